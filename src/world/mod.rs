@@ -1,0 +1,102 @@
+//! The world: model, file formats and validation. Pure: the only I/O is [`load`].
+//!
+//! Two formats are read, detected from the content:
+//! - the Yaks-style text format (documented in `worlds/README.md`), read and written;
+//! - Khepera Simulator 2.0 `.world` files, imported.
+
+mod diagnostic;
+pub mod geometry;
+pub mod ksim;
+mod model;
+pub mod yaks;
+
+pub use diagnostic::{Diagnostic, Diagnostics, line_col};
+pub use model::*;
+
+use std::path::Path;
+
+/// Diameter of a Khepera II body, mm: starts must leave room for it.
+pub const KHEPERA_II_DIAMETER_MM: f64 = 70.0;
+
+/// A world file's format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// The Yaks-style text format.
+    Yaks,
+    /// Khepera Simulator 2.0.
+    Ksim,
+}
+
+impl std::fmt::Display for Format {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Format::Yaks => "yaks",
+            Format::Ksim => "ksim2",
+        })
+    }
+}
+
+/// Why a world could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The file could not be read.
+    #[error("cannot read world file {path}: {source}")]
+    Io {
+        /// The path as given.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The file was read but is not a valid world; every problem is listed.
+    #[error("{0}")]
+    Invalid(Diagnostics),
+}
+
+/// Guess the format from the content: a KSim file starts with two comma-separated integers
+/// (`HAS_OBJECTS,KIT_SELECTED`); anything else is taken as Yaks-style text.
+pub fn detect_format(text: &str) -> Format {
+    let first = text.trim_start().lines().next().unwrap_or("");
+    let mut parts = first.trim().split(',');
+    let is_int = |s: Option<&str>| s.is_some_and(|s| !s.trim().is_empty() && s.trim().bytes().all(|b| b.is_ascii_digit()));
+    if is_int(parts.next()) && is_int(parts.next()) && parts.next().is_none() {
+        Format::Ksim
+    } else {
+        Format::Yaks
+    }
+}
+
+/// Parse a world from bytes in either format. `file` names the source in messages.
+/// Invalid UTF-8 is an error (located), and the rest of the file is still checked.
+pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<(World, Format), Diagnostics> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut utf8_error = None;
+    if let Err(e) = std::str::from_utf8(bytes) {
+        // Map the byte offset in `bytes` to the lossy text: identical up to the first error.
+        utf8_error = Some(
+            Diagnostic::new(e.valid_up_to(), 1, "the file is not valid UTF-8 text")
+                .with_help("save the world file as UTF-8 (plain ASCII is fine)"),
+        );
+    }
+    let format = detect_format(&text);
+    let result = match format {
+        Format::Yaks => yaks::parse(file, &text),
+        Format::Ksim => ksim::parse(file, &text),
+    };
+    match (result, utf8_error) {
+        (Ok(w), None) => Ok((w, format)),
+        (Ok(_), Some(e)) => Err(Diagnostics { file: file.into(), source: text.into_owned(), items: vec![e] }),
+        (Err(mut d), Some(e)) => {
+            d.items.insert(0, e);
+            d.items.sort_by_key(|d| d.offset);
+            Err(d)
+        }
+        (Err(d), None) => Err(d),
+    }
+}
+
+/// Read and parse a world file in either format.
+pub fn load(path: &Path) -> Result<(World, Format), WorldError> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| WorldError::Io { path: shown.clone(), source })?;
+    parse_bytes(&shown, &bytes).map_err(WorldError::Invalid)
+}

@@ -1,0 +1,194 @@
+//! The world model: what a world file describes, in one coordinate convention.
+//!
+//! Conventions, everywhere in yaks-rs:
+//! - lengths in millimetres (`_mm`), angles in degrees (`_deg`) in the model and files;
+//! - x to the right, y up, origin at the arena's bottom-left corner;
+//! - headings and rotations counter-clockwise from +x.
+//!
+//! The arena's outer walls enclose `0..width_mm x 0..height_mm`; everything else is an
+//! explicit obstacle. The model holds no derived geometry: the simulator builds its own
+//! acceleration structures from it.
+
+/// A point or position in world coordinates, millimetres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    /// x, mm (to the right).
+    pub x_mm: f64,
+    /// y, mm (up).
+    pub y_mm: f64,
+}
+
+impl Point {
+    /// A point at (`x_mm`, `y_mm`).
+    pub const fn new(x_mm: f64, y_mm: f64) -> Self {
+        Self { x_mm, y_mm }
+    }
+}
+
+/// The rectangular arena: outer walls around `0..width_mm x 0..height_mm`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arena {
+    /// Inner width, mm.
+    pub width_mm: f64,
+    /// Inner height, mm.
+    pub height_mm: f64,
+}
+
+impl Arena {
+    /// Whether `p` lies inside the arena (borders included).
+    pub fn contains(&self, p: Point) -> bool {
+        (0.0..=self.width_mm).contains(&p.x_mm) && (0.0..=self.height_mm).contains(&p.y_mm)
+    }
+}
+
+/// A straight wall from `a` to `b`: a rectangle `thickness_mm` wide centred on the segment,
+/// with square ends at `a` and `b`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wall {
+    /// One end of the centre line.
+    pub a: Point,
+    /// The other end of the centre line.
+    pub b: Point,
+    /// Full thickness, mm.
+    pub thickness_mm: f64,
+}
+
+/// Default wall thickness, mm, when a `wall` statement gives none.
+pub const DEFAULT_WALL_THICKNESS_MM: f64 = 10.0;
+
+/// A solid rectangle rotated `angle_deg` (counter-clockwise) about its centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoxObstacle {
+    /// Centre of the rectangle.
+    pub center: Point,
+    /// Extent along the box's own x axis (before rotation), mm.
+    pub width_mm: f64,
+    /// Extent along the box's own y axis (before rotation), mm.
+    pub height_mm: f64,
+    /// Rotation about the centre, degrees counter-clockwise.
+    pub angle_deg: f64,
+}
+
+/// A solid round post.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cylinder {
+    /// Centre of the post.
+    pub center: Point,
+    /// Radius, mm.
+    pub radius_mm: f64,
+}
+
+/// A lamp seen by the ambient-light sensors (not an obstacle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    /// Position of the bulb.
+    pub position: Point,
+    /// Relative intensity, 1 = a standard lamp.
+    pub intensity: f64,
+}
+
+/// Default light intensity when a `light` statement gives none.
+pub const DEFAULT_LIGHT_INTENSITY: f64 = 1.0;
+
+/// A start location: where an episode may put the robot's centre, and its heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Start {
+    /// Robot centre.
+    pub position: Point,
+    /// Heading, degrees counter-clockwise from +x.
+    pub heading_deg: f64,
+}
+
+/// A circular zone: invisible to the robot, counted when the robot's centre enters it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Zone {
+    /// Centre of the zone.
+    pub center: Point,
+    /// Radius, mm.
+    pub radius_mm: f64,
+}
+
+/// Kind of an object in a KSim 2.0 object list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum KsimObjectKind {
+    /// Type 0: a 50 x 20 mm brick (an obstacle through the bitmap only).
+    Brick,
+    /// Type 1: a lamp that is on.
+    Lamp,
+    /// Type 2: a 16 mm cork (an obstacle through the bitmap only).
+    Cork,
+    /// Type 3: a lamp that is off.
+    LampOff,
+}
+
+/// One entry of a KSim 2.0 object list, converted to yaks-rs coordinates (y up).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KsimObject {
+    /// Object type.
+    pub kind: KsimObjectKind,
+    /// Centre, converted to y-up world coordinates.
+    pub center: Point,
+    /// Rotation, degrees counter-clockwise in y-up coordinates (KSim's own angle negated).
+    pub angle_deg: f64,
+}
+
+/// Where a world came from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Origin {
+    /// A Yaks-style text world (or one built in code).
+    #[default]
+    Yaks,
+    /// A Khepera Simulator 2.0 `.world` file; its object list is kept for counts and drawing.
+    Ksim {
+        /// The object list as stored in the file, in file order.
+        objects: Vec<KsimObject>,
+    },
+}
+
+/// A whole world: arena, obstacles, lights, start locations and zones.
+///
+/// Obstacles are `walls`, `boxes` and `cylinders`; lights, starts and zones are not
+/// obstacles. Each list keeps file order, which is what `--start K` indexes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct World {
+    /// Optional human-readable name.
+    pub name: Option<String>,
+    /// The arena and its outer walls.
+    pub arena: Arena,
+    /// Straight walls.
+    pub walls: Vec<Wall>,
+    /// Rotated rectangles.
+    pub boxes: Vec<BoxObstacle>,
+    /// Round posts.
+    pub cylinders: Vec<Cylinder>,
+    /// Lamps for the ambient-light sensors.
+    pub lights: Vec<Light>,
+    /// Start locations, in file order.
+    pub starts: Vec<Start>,
+    /// Zones, in file order.
+    pub zones: Vec<Zone>,
+    /// The format the world was read from.
+    pub origin: Origin,
+}
+
+impl World {
+    /// An empty world: an arena of the given size and nothing in it.
+    pub fn empty(width_mm: f64, height_mm: f64) -> Self {
+        Self {
+            name: None,
+            arena: Arena { width_mm, height_mm },
+            walls: Vec::new(),
+            boxes: Vec::new(),
+            cylinders: Vec::new(),
+            lights: Vec::new(),
+            starts: Vec::new(),
+            zones: Vec::new(),
+            origin: Origin::Yaks,
+        }
+    }
+
+    /// Number of obstacles (walls, boxes and cylinders; the outer walls not counted).
+    pub fn obstacle_count(&self) -> usize {
+        self.walls.len() + self.boxes.len() + self.cylinders.len()
+    }
+}
