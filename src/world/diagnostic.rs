@@ -79,18 +79,13 @@ impl fmt::Display for Diagnostics {
             let (line, col) = line_col(&self.source, start);
             writeln!(f, "{}:{}:{}: error: {}", self.file, line, col, d.message)?;
             let line_start = self.source[..start].rfind('\n').map_or(0, |i| i + 1);
-            let line_end =
-                self.source[start..].find('\n').map_or(self.source.len(), |i| start + i);
+            let line_end = self.source[start..].find('\n').map_or(self.source.len(), |i| start + i);
             let text = self.source[line_start..line_end].trim_end_matches('\r');
             let gutter = " ".repeat(line.to_string().len());
             writeln!(f, "{gutter} |")?;
             writeln!(f, "{line} | {text}")?;
             // Keep tabs in the caret line so the caret lines up under the text.
-            let pad: String = text
-                .chars()
-                .take(col - 1)
-                .map(|c| if c == '\t' { '\t' } else { ' ' })
-                .collect();
+            let pad: String = text.chars().take(col - 1).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
             let end = floor_char_boundary(&self.source, (start + d.len).min(line_end));
             let width = self.source[start..end.max(start)].chars().count().max(1);
             writeln!(f, "{gutter} | {pad}{}", "^".repeat(width))?;

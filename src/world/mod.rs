@@ -57,12 +57,9 @@ pub enum WorldError {
 pub fn detect_format(text: &str) -> Format {
     let first = text.trim_start().lines().next().unwrap_or("");
     let mut parts = first.trim().split(',');
-    let is_int = |s: Option<&str>| s.is_some_and(|s| !s.trim().is_empty() && s.trim().bytes().all(|b| b.is_ascii_digit()));
-    if is_int(parts.next()) && is_int(parts.next()) && parts.next().is_none() {
-        Format::Ksim
-    } else {
-        Format::Yaks
-    }
+    let is_int =
+        |s: Option<&str>| s.is_some_and(|s| !s.trim().is_empty() && s.trim().bytes().all(|b| b.is_ascii_digit()));
+    if is_int(parts.next()) && is_int(parts.next()) && parts.next().is_none() { Format::Ksim } else { Format::Yaks }
 }
 
 /// Parse a world from bytes in either format. `file` names the source in messages.

@@ -1,12 +1,8 @@
-//! The Yaks-style text world format: parser and writer.
+//! The Yaks-style text world format (reference: `worlds/README.md`): parser and writer.
 
-use super::{Diagnostic, Diagnostics, World};
+mod lex;
+mod parse;
+mod write;
 
-/// Parse a Yaks-style world file's text.
-pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
-    Err(Diagnostics {
-        file: file.into(),
-        source: text.into(),
-        items: vec![Diagnostic::new(0, 0, "not implemented yet")],
-    })
-}
+pub use parse::{KEYWORDS, parse};
+pub use write::write;

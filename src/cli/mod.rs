@@ -1,0 +1,90 @@
+//! The command line: a thin layer over the library. Each subcommand has its own file;
+//! all of them report failures through [`Failure`], turned into one message and an exit code.
+
+mod world;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Evolve neural controllers for the Khepera robot in simulation, then drive the real robot.
+#[derive(Debug, Parser)]
+#[command(name = "yaks-rs", version, about, propagate_version = true)]
+pub struct Cli {
+    /// More log output (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+    /// Only errors.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Check, summarise and convert world files (Yaks-style or KSim 2.0).
+    #[command(subcommand)]
+    World(world::WorldCommand),
+}
+
+/// Why a command failed, and so which exit code it gets.
+#[derive(Debug)]
+pub enum Failure {
+    /// Bad input or usage (exit code 2): the message says what to fix.
+    Input(String),
+    /// Something went wrong while running (exit code 1).
+    Runtime(String),
+}
+
+impl Failure {
+    fn exit_code(&self) -> ExitCode {
+        match self {
+            Failure::Input(_) => ExitCode::from(2),
+            Failure::Runtime(_) => ExitCode::from(1),
+        }
+    }
+}
+
+/// Run a parsed command line; prints the failure report, if any, and returns the exit code.
+pub fn run(cli: Cli) -> ExitCode {
+    init_tracing(cli.verbose, cli.quiet);
+    let result = match cli.command {
+        Command::World(cmd) => world::run(cmd),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            let (Failure::Input(m) | Failure::Runtime(m)) = &failure;
+            let m = m.trim_end();
+            if !m.is_empty() {
+                eprintln!("{m}");
+            }
+            failure.exit_code()
+        }
+    }
+}
+
+fn init_tracing(verbose: u8, quiet: bool) {
+    use tracing_subscriber::EnvFilter;
+    let level = match (quiet, verbose) {
+        (true, _) => "error",
+        (false, 0) => "warn",
+        (false, 1) => "info",
+        (false, 2) => "debug",
+        _ => "trace",
+    };
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).without_time().try_init();
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        super::Cli::command().debug_assert();
+    }
+}

@@ -1,0 +1,407 @@
+//! Yaks-style world parser: statements into a [`World`], then whole-world checks.
+//!
+//! Every problem is collected and reported with its location; parsing goes on after an
+//! error so that a file with three mistakes gets three messages.
+
+use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
+
+use super::lex::{Token, lex_line};
+use crate::world::geometry::clearance_mm;
+use crate::world::{
+    Arena, BoxObstacle, Cylinder, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Diagnostic, Diagnostics,
+    KHEPERA_II_DIAMETER_MM, Light, Point, Start, Wall, World, Zone,
+};
+
+/// The statements of the format: keyword, positional fields, optional `key value` fields.
+struct Spec {
+    keyword: &'static str,
+    positional: &'static [&'static str],
+    optional: &'static [(&'static str, f64)],
+}
+
+const SPECS: &[Spec] = &[
+    Spec { keyword: "name", positional: &["\"TEXT\""], optional: &[] },
+    Spec { keyword: "arena", positional: &["W", "H"], optional: &[] },
+    Spec {
+        keyword: "wall",
+        positional: &["X1", "Y1", "X2", "Y2"],
+        optional: &[("thickness", DEFAULT_WALL_THICKNESS_MM)],
+    },
+    Spec { keyword: "box", positional: &["CX", "CY", "W", "H"], optional: &[("angle", 0.0)] },
+    Spec { keyword: "cylinder", positional: &["CX", "CY", "R"], optional: &[] },
+    Spec { keyword: "light", positional: &["X", "Y"], optional: &[("intensity", DEFAULT_LIGHT_INTENSITY)] },
+    Spec { keyword: "start", positional: &["X", "Y", "HEADING"], optional: &[] },
+    Spec { keyword: "zone", positional: &["X", "Y", "R"], optional: &[] },
+];
+
+/// The keywords, for messages.
+pub const KEYWORDS: &[&str] = &["name", "arena", "wall", "box", "cylinder", "light", "start", "zone"];
+
+impl Spec {
+    fn usage(&self) -> String {
+        let mut s = self.keyword.to_string();
+        for p in self.positional {
+            s.push(' ');
+            s.push_str(p);
+        }
+        for (k, _) in self.optional {
+            s.push_str(&format!(" [{k} {}]", k.chars().next().unwrap_or('V').to_ascii_uppercase()));
+        }
+        s
+    }
+}
+
+/// A number field with where it was written, for later checks.
+#[derive(Clone, Copy)]
+struct Num {
+    value: f64,
+    offset: usize,
+    len: usize,
+}
+
+impl Num {
+    fn error(&self, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::new(self.offset, self.len, message)
+    }
+}
+
+/// Where a start or zone was written, so the whole-world checks can point at it.
+struct Placed {
+    /// Offset and length of the `X Y` fields.
+    offset: usize,
+    len: usize,
+}
+
+/// Parse a Yaks-style world file. `file` names the source in messages.
+pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
+    let mut errors = Vec::new();
+    let mut world = World::empty(0.0, 0.0);
+    let mut arena_at: Option<usize> = None;
+    let mut name_at: Option<usize> = None;
+    let mut start_places = Vec::new();
+    let mut zone_places = Vec::new();
+
+    let mut base = 0;
+    for raw_line in text.split_inclusive('\n') {
+        let line = raw_line.trim_end_matches('\n').trim_end_matches('\r');
+        let (tokens, lex_error) = lex_line(line, base);
+        errors.extend(lex_error);
+        let line_no = text[..base].matches('\n').count() + 1;
+        if let Some((keyword, fields)) = tokens.split_first() {
+            statement(
+                keyword,
+                fields,
+                base + line.len(),
+                line_no,
+                &mut world,
+                &mut Ctx {
+                    errors: &mut errors,
+                    arena_at: &mut arena_at,
+                    name_at: &mut name_at,
+                    start_places: &mut start_places,
+                    zone_places: &mut zone_places,
+                },
+            );
+        }
+        base += raw_line.len();
+    }
+
+    if arena_at.is_none() {
+        errors.push(
+            Diagnostic::new(0, 0, "the world has no `arena` statement")
+                .with_help("add a line `arena W H` with the arena's width and height in mm"),
+        );
+    } else {
+        check_placements(&world, &start_places, &zone_places, &mut errors);
+    }
+
+    if errors.is_empty() {
+        Ok(world)
+    } else {
+        errors.sort_by_key(|d| d.offset);
+        Err(Diagnostics { file: file.into(), source: text.into(), items: errors })
+    }
+}
+
+struct Ctx<'e> {
+    errors: &'e mut Vec<Diagnostic>,
+    /// Line of the first `arena`, once seen.
+    arena_at: &'e mut Option<usize>,
+    /// Line of the first `name`, once seen.
+    name_at: &'e mut Option<usize>,
+    start_places: &'e mut Vec<Placed>,
+    zone_places: &'e mut Vec<Placed>,
+}
+
+fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize, world: &mut World, ctx: &mut Ctx) {
+    let Some(spec) = SPECS.iter().find(|s| s.keyword == keyword.raw) else {
+        ctx.errors.push(unknown_keyword(keyword));
+        return;
+    };
+    if spec.keyword == "name" {
+        name_statement(keyword, fields, line_end, line_no, world, ctx);
+        return;
+    }
+    let Some(values) = numeric_fields(spec, keyword, fields, line_end, ctx.errors) else {
+        return;
+    };
+    let v = |i: usize| values[i].value;
+    let positive = |i: usize, what: &str, errors: &mut Vec<Diagnostic>| {
+        let ok = values[i].value > 0.0;
+        if !ok {
+            errors.push(values[i].error(format!("{what} must be positive, not {}", values[i].value)));
+        }
+        ok
+    };
+    match spec.keyword {
+        "arena" => {
+            if let Some(first) = *ctx.arena_at {
+                ctx.errors.push(
+                    keyword
+                        .error("a second `arena` statement")
+                        .with_help(format!("a world has exactly one arena; the first is on line {first}")),
+                );
+                return;
+            }
+            *ctx.arena_at = Some(line_no);
+            let ok_w = positive(0, "the arena width", ctx.errors);
+            let ok_h = positive(1, "the arena height", ctx.errors);
+            if ok_w && ok_h {
+                world.arena = Arena { width_mm: v(0), height_mm: v(1) };
+            }
+        }
+        "wall" => {
+            let (a, b) = (Point::new(v(0), v(1)), Point::new(v(2), v(3)));
+            let mut ok = positive(4, "the wall thickness", ctx.errors);
+            if a == b {
+                ctx.errors.push(
+                    Diagnostic::new(values[0].offset, span(&values[0], &values[3]), "this wall has zero length")
+                        .with_help("a wall goes from (X1, Y1) to a different (X2, Y2); use `cylinder` for a post"),
+                );
+                ok = false;
+            }
+            if ok {
+                world.walls.push(Wall { a, b, thickness_mm: v(4) });
+            }
+        }
+        "box" => {
+            let ok_w = positive(2, "the box width", ctx.errors);
+            let ok_h = positive(3, "the box height", ctx.errors);
+            if ok_w && ok_h {
+                world.boxes.push(BoxObstacle {
+                    center: Point::new(v(0), v(1)),
+                    width_mm: v(2),
+                    height_mm: v(3),
+                    angle_deg: v(4),
+                });
+            }
+        }
+        "cylinder" => {
+            if positive(2, "the cylinder radius", ctx.errors) {
+                world.cylinders.push(Cylinder { center: Point::new(v(0), v(1)), radius_mm: v(2) });
+            }
+        }
+        "light" => {
+            if positive(2, "the light intensity", ctx.errors) {
+                world.lights.push(Light { position: Point::new(v(0), v(1)), intensity: v(2) });
+            }
+        }
+        "start" => {
+            world.starts.push(Start { position: Point::new(v(0), v(1)), heading_deg: v(2) });
+            ctx.start_places.push(Placed { offset: values[0].offset, len: span(&values[0], &values[1]) });
+        }
+        "zone" => {
+            if positive(2, "the zone radius", ctx.errors) {
+                world.zones.push(Zone { center: Point::new(v(0), v(1)), radius_mm: v(2) });
+                ctx.zone_places.push(Placed { offset: values[0].offset, len: span(&values[0], &values[1]) });
+            }
+        }
+        _ => unreachable!("every keyword in SPECS is handled"),
+    }
+}
+
+fn span(first: &Num, last: &Num) -> usize {
+    last.offset + last.len - first.offset
+}
+
+fn name_statement(
+    keyword: &Token,
+    fields: &[Token],
+    line_end: usize,
+    line_no: usize,
+    world: &mut World,
+    ctx: &mut Ctx,
+) {
+    let Some(first) = fields.first() else {
+        ctx.errors.push(
+            Diagnostic::new(line_end, 0, "`name` needs a quoted text").with_help("write it as `name \"My world\"`"),
+        );
+        return;
+    };
+    let Some(text) = &first.string else {
+        ctx.errors.push(
+            first.error("the name must be in double quotes").with_help(format!("write `name \"{}\"`", first.raw)),
+        );
+        return;
+    };
+    if let Some(extra) = fields.get(1) {
+        ctx.errors.push(
+            extra.error(format!("unexpected `{}` after the name", extra.raw)).with_help("`name` takes one quoted text"),
+        );
+        return;
+    }
+    if let Some(line) = *ctx.name_at {
+        ctx.errors.push(keyword.error("a second `name` statement").with_help(format!("the first is on line {line}")));
+        return;
+    }
+    *ctx.name_at = Some(line_no);
+    world.name = Some(text.clone());
+}
+
+/// Parse the positional numbers and the optional `key value` pairs of a statement, in the
+/// order positional..., then one value per optional key (default when absent).
+fn numeric_fields(
+    spec: &Spec,
+    keyword: &Token,
+    fields: &[Token],
+    line_end: usize,
+    errors: &mut Vec<Diagnostic>,
+) -> Option<Vec<Num>> {
+    let n = spec.positional.len();
+    let before = errors.len();
+    let mut values: Vec<Num> = Vec::with_capacity(n + spec.optional.len());
+    for i in 0..n {
+        match fields.get(i) {
+            Some(t) if !is_key(spec, t) => values.extend(number(t, errors)),
+            other => {
+                let (at, len) = other.map_or((line_end, 0), |t| (t.offset, t.raw.len()));
+                let missing = spec.positional[i..].join(" ");
+                let what = if missing.contains(' ') { "fields" } else { "field" };
+                errors.push(
+                    Diagnostic::new(at, len, format!("`{}` is missing {what} {missing}", keyword.raw))
+                        .with_help(format!("write it as `{}`", spec.usage())),
+                );
+                return None;
+            }
+        }
+    }
+    let mut optional: Vec<Option<Num>> = vec![None; spec.optional.len()];
+    let mut rest = fields[n..].iter();
+    while let Some(t) = rest.next() {
+        let Some(k) = spec.optional.iter().position(|(k, _)| *k == t.raw) else {
+            let help = if spec.optional.is_empty() {
+                format!("`{}` takes exactly: {}", keyword.raw, spec.usage())
+            } else {
+                format!("after the positional fields, `{}` accepts only: {}", keyword.raw, spec.usage())
+            };
+            errors.push(t.error(format!("unexpected `{}` in `{}`", t.raw, keyword.raw)).with_help(help));
+            return None;
+        };
+        let Some(value) = rest.next() else {
+            errors.push(t.error(format!("`{}` needs a value", t.raw)).with_help(format!("write `{} VALUE`", t.raw)));
+            return None;
+        };
+        if optional[k].is_some() {
+            errors.push(t.error(format!("`{}` is given twice", t.raw)));
+            return None;
+        }
+        optional[k] = number(value, errors);
+    }
+    if errors.len() > before {
+        return None;
+    }
+    for (slot, (_, default)) in optional.into_iter().zip(spec.optional) {
+        values.push(slot.unwrap_or(Num { value: *default, offset: keyword.offset, len: keyword.raw.len() }));
+    }
+    Some(values)
+}
+
+fn is_key(spec: &Spec, t: &Token) -> bool {
+    spec.optional.iter().any(|(k, _)| *k == t.raw)
+}
+
+/// A number: optional sign, digits with an optional decimal point, optional exponent.
+fn number(t: &Token, errors: &mut Vec<Diagnostic>) -> Option<Num> {
+    let bad = |errors: &mut Vec<Diagnostic>, message: String| {
+        errors.push(t.error(message).with_help("numbers look like 120, -3.5 or 1e3 (mm or degrees)"));
+        None
+    };
+    if t.string.is_some() {
+        return bad(errors, format!("expected a number, found the string {}", t.raw));
+    }
+    if all_consuming(recognize_float::<&str, ()>).parse(t.raw).is_err() {
+        return bad(errors, format!("`{}` is not a number", t.raw));
+    }
+    match t.raw.parse::<f64>() {
+        Ok(v) if v.is_finite() => Some(Num { value: v, offset: t.offset, len: t.raw.len() }),
+        Ok(_) => bad(errors, format!("`{}` is too large: numbers must be finite", t.raw)),
+        Err(_) => bad(errors, format!("`{}` is not a number", t.raw)),
+    }
+}
+
+fn unknown_keyword(t: &Token) -> Diagnostic {
+    let lower = t.raw.to_lowercase();
+    let message = format!("unknown statement `{}`", t.raw);
+    let list = KEYWORDS.join(", ");
+    if KEYWORDS.contains(&lower.as_str()) {
+        t.error(message).with_help(format!("keywords are lower case: write `{lower}`"))
+    } else if let Some(near) = KEYWORDS.iter().find(|k| edit_distance(k, &lower) <= 2) {
+        t.error(message).with_help(format!("did you mean `{near}`? The statements are: {list}"))
+    } else {
+        t.error(message).with_help(format!("the statements are: {list}"))
+    }
+}
+
+/// Levenshtein distance, for "did you mean" hints on short keywords.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// Starts and zones must lie in the arena; a robot at a start must not touch anything.
+fn check_placements(world: &World, starts: &[Placed], zones: &[Placed], errors: &mut Vec<Diagnostic>) {
+    let arena = world.arena;
+    if arena.width_mm <= 0.0 || arena.height_mm <= 0.0 {
+        return; // already reported
+    }
+    let size = format!("0..{} x 0..{}", arena.width_mm, arena.height_mm);
+    let radius = KHEPERA_II_DIAMETER_MM / 2.0;
+    for (s, at) in world.starts.iter().zip(starts) {
+        if !arena.contains(s.position) {
+            errors.push(Diagnostic::new(at.offset, at.len, format!("this start is outside the arena ({size} mm)")));
+            continue;
+        }
+        let clearance = clearance_mm(world, s.position);
+        if clearance < radius {
+            errors.push(
+                Diagnostic::new(
+                    at.offset,
+                    at.len,
+                    format!(
+                        "a {KHEPERA_II_DIAMETER_MM} mm Khepera II at this start would overlap an obstacle or the outer wall"
+                    ),
+                )
+                .with_help(if clearance <= 0.0 {
+                    "the start's centre is inside an obstacle or on the outer wall".to_string()
+                } else {
+                    format!("the nearest surface is {clearance:.1} mm from the centre; it must be at least {radius} mm")
+                }),
+            );
+        }
+    }
+    for (z, at) in world.zones.iter().zip(zones) {
+        if !arena.contains(z.center) {
+            errors.push(Diagnostic::new(at.offset, at.len, format!("this zone is outside the arena ({size} mm)")));
+        }
+    }
+}
