@@ -56,7 +56,7 @@ pub(super) fn run(cmd: WorldCommand) -> Result<(), Failure> {
         }
         WorldCommand::Convert { file, output } => {
             let (w, _) = load(&file)?;
-            let text = world::yaks::write(&w);
+            let text = world::yaks_style::write(&w);
             if output.as_os_str() == "-" {
                 print!("{text}");
                 return Ok(());

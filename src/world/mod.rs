@@ -8,7 +8,7 @@ mod diagnostic;
 pub mod geometry;
 pub mod ksim;
 mod model;
-pub mod yaks;
+pub mod yaks_style;
 
 pub use diagnostic::{Diagnostic, Diagnostics, line_col};
 pub use model::*;
@@ -76,7 +76,7 @@ pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<(World, Format), Diagnost
     }
     let format = detect_format(&text);
     let result = match format {
-        Format::Yaks => yaks::parse(file, &text),
+        Format::Yaks => yaks_style::parse(file, &text),
         Format::Ksim => ksim::parse(file, &text),
     };
     match (result, utf8_error) {

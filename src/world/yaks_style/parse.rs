@@ -142,6 +142,18 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         name_statement(keyword, fields, line_end, line_no, world, ctx);
         return;
     }
+    if spec.keyword == "arena" {
+        // Counted even when its fields are bad, so a broken arena is not also "missing".
+        if let Some(first) = *ctx.arena_at {
+            ctx.errors.push(
+                keyword
+                    .error("a second `arena` statement")
+                    .with_help(format!("a world has exactly one arena; the first is on line {first}")),
+            );
+            return;
+        }
+        *ctx.arena_at = Some(line_no);
+    }
     let Some(values) = numeric_fields(spec, keyword, fields, line_end, ctx.errors) else {
         return;
     };
@@ -155,15 +167,6 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
     };
     match spec.keyword {
         "arena" => {
-            if let Some(first) = *ctx.arena_at {
-                ctx.errors.push(
-                    keyword
-                        .error("a second `arena` statement")
-                        .with_help(format!("a world has exactly one arena; the first is on line {first}")),
-                );
-                return;
-            }
-            *ctx.arena_at = Some(line_no);
             let ok_w = positive(0, "the arena width", ctx.errors);
             let ok_h = positive(1, "the arena height", ctx.errors);
             if ok_w && ok_h {

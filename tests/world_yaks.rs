@@ -1,0 +1,309 @@
+//! The Yaks-style world format: every statement, every error kind with its location,
+//! CRLF and tabs, the writer round trip, and no panic on any bytes.
+
+use proptest::prelude::*;
+use yaks::world::{
+    Arena, BoxObstacle, Cylinder, Light, Origin, Point, Start, Wall, World, Zone, geometry, line_col, parse_bytes,
+    yaks_style,
+};
+
+fn parse(text: &str) -> Result<World, yaks::world::Diagnostics> {
+    yaks_style::parse("t.world", text)
+}
+
+/// (line, column, message) of every error in `text`.
+fn errors(text: &str) -> Vec<(usize, usize, String)> {
+    let d = parse(text).expect_err("the text should not parse");
+    d.items
+        .iter()
+        .map(|e| {
+            let (l, c) = line_col(text, e.offset);
+            (l, c, e.message.clone())
+        })
+        .collect()
+}
+
+fn p(x: f64, y: f64) -> Point {
+    Point::new(x, y)
+}
+
+#[test]
+fn every_statement_with_and_without_optional_fields() {
+    let w = parse(
+        "# a world\nname \"Two \\\"rooms\\\"\"\narena 800 670\nwall 100 0 100 300\nwall 0 400 300 400 thickness 20\n\
+         box 500 300 80 40\nbox 600 500 50 20 angle 30\ncylinder 700 100 25\nlight 400 600\nlight 50 50 intensity 2.5\n\
+         start 50 200 90\nstart 300 200 -45\nzone 200 600 50\n",
+    )
+    .expect("valid world");
+    assert_eq!(w.name.as_deref(), Some("Two \"rooms\""));
+    assert_eq!(w.arena, Arena { width_mm: 800.0, height_mm: 670.0 });
+    assert_eq!(
+        w.walls,
+        [
+            Wall { a: p(100.0, 0.0), b: p(100.0, 300.0), thickness_mm: 10.0 },
+            Wall { a: p(0.0, 400.0), b: p(300.0, 400.0), thickness_mm: 20.0 }
+        ]
+    );
+    assert_eq!(
+        w.boxes,
+        [
+            BoxObstacle { center: p(500.0, 300.0), width_mm: 80.0, height_mm: 40.0, angle_deg: 0.0 },
+            BoxObstacle { center: p(600.0, 500.0), width_mm: 50.0, height_mm: 20.0, angle_deg: 30.0 }
+        ]
+    );
+    assert_eq!(w.cylinders, [Cylinder { center: p(700.0, 100.0), radius_mm: 25.0 }]);
+    assert_eq!(
+        w.lights,
+        [Light { position: p(400.0, 600.0), intensity: 1.0 }, Light { position: p(50.0, 50.0), intensity: 2.5 }]
+    );
+    assert_eq!(
+        w.starts,
+        [
+            Start { position: p(50.0, 200.0), heading_deg: 90.0 },
+            Start { position: p(300.0, 200.0), heading_deg: -45.0 }
+        ]
+    );
+    assert_eq!(w.zones, [Zone { center: p(200.0, 600.0), radius_mm: 50.0 }]);
+    assert_eq!(w.origin, Origin::Yaks);
+}
+
+#[test]
+fn numbers_take_signs_decimals_and_exponents() {
+    let w = parse("arena 1e3 +5.5E2\nlight -1.5 .5\nlight 2. 1e-1 intensity 3e0\n").expect("valid");
+    assert_eq!(w.arena, Arena { width_mm: 1000.0, height_mm: 550.0 });
+    assert_eq!(w.lights[0].position, p(-1.5, 0.5));
+    assert_eq!(w.lights[1].position, p(2.0, 0.1));
+    assert_eq!(w.lights[1].intensity, 3.0);
+}
+
+#[test]
+fn crlf_tabs_comments_and_blank_lines_are_accepted() {
+    let unix = "arena 500 400\nstart 250 200 0\n";
+    let dos = "\r\n# comment\r\n\tarena\t500   400 # size\r\n\r\n  start 250\t200 0\r\n";
+    assert_eq!(parse(unix).expect("unix"), parse(dos).expect("dos"));
+    // Locations on CRLF lines: the error is on line 3, column 7.
+    assert_eq!(errors("arena 500 400\r\n\r\nstart x 1 2\r\n"), [(3, 7, "`x` is not a number".to_string())]);
+    // Columns count a tab as one character.
+    assert_eq!(errors("arena 500 400\n\tbox 1 2 3 -4\n")[0].0..errors("arena 500 400\n\tbox 1 2 3 -4\n")[0].1, 2..12);
+}
+
+#[test]
+fn unknown_keyword_lists_the_valid_ones() {
+    let d = parse("arena 100 100\nlamp 1 2\n").expect_err("unknown");
+    assert_eq!(line_col(&d.source, d.items[0].offset), (2, 1));
+    assert_eq!(d.items[0].message, "unknown statement `lamp`");
+    let help = d.items[0].help.as_deref().unwrap_or("");
+    for k in yaks_style::KEYWORDS {
+        assert!(help.contains(k), "help should list `{k}`: {help}");
+    }
+    let d = parse("ARENA 100 100\n").expect_err("upper case");
+    assert!(d.items[0].help.as_deref().is_some_and(|h| h.contains("lower case")));
+    let d = parse("arena 100 100\nstrat 1 2 3\n").expect_err("typo");
+    assert!(d.items[0].help.as_deref().is_some_and(|h| h.contains("did you mean `start`")));
+}
+
+#[test]
+fn missing_and_extra_fields_are_located() {
+    assert_eq!(errors("arena 100\n"), [(1, 10, "`arena` is missing field H".to_string())]);
+    assert_eq!(errors("arena 100 100\nbox 1 2\n"), [(2, 8, "`box` is missing fields W H".to_string())]);
+    assert_eq!(errors("arena 100 100\ncylinder 1 2 3 4\n"), [(2, 16, "unexpected `4` in `cylinder`".to_string())]);
+    assert_eq!(errors("arena 100 100\nbox 1 2 3 4 angle\n"), [(2, 13, "`angle` needs a value".to_string())]);
+    assert_eq!(errors("arena 100 100\nbox 1 2 3 4 angle 1 angle 2\n"), [(2, 21, "`angle` is given twice".to_string())]);
+    assert_eq!(errors("arena 100 100\nwall 1 2 3 thickness 4\n"), [(2, 12, "`wall` is missing field Y2".to_string())]);
+    assert_eq!(errors("arena 100 100\nname\n"), [(2, 5, "`name` needs a quoted text".to_string())]);
+    assert_eq!(errors("arena 100 100\nname \"a\" b\n"), [(2, 10, "unexpected `b` after the name".to_string())]);
+    assert_eq!(errors("arena 100 100\nname a\n"), [(2, 6, "the name must be in double quotes".to_string())]);
+    assert_eq!(errors("arena 100 100\nname \"a\nx\n")[0], (2, 6, "this string is not closed".to_string()));
+}
+
+#[test]
+fn bad_and_non_finite_numbers() {
+    assert_eq!(errors("arena 1x0 100\n"), [(1, 7, "`1x0` is not a number".to_string())]);
+    assert_eq!(errors("arena 1e999 100\n"), [(1, 7, "`1e999` is too large: numbers must be finite".to_string())]);
+    assert_eq!(errors("arena inf 100\n"), [(1, 7, "`inf` is not a number".to_string())]);
+    assert_eq!(errors("arena NaN 100\n"), [(1, 7, "`NaN` is not a number".to_string())]);
+    assert_eq!(
+        errors("arena 100 100\nlight 1 \"2\"\n"),
+        [(2, 9, "expected a number, found the string \"2\"".to_string())]
+    );
+}
+
+#[test]
+fn arena_must_appear_exactly_once() {
+    let e = errors("start 1 2 3\n");
+    assert_eq!(e, [(1, 1, "the world has no `arena` statement".to_string())]);
+    let d = parse("arena 100 100\n\narena 200 200\n").expect_err("twice");
+    assert_eq!(line_col(&d.source, d.items[0].offset), (3, 1));
+    assert_eq!(d.items[0].message, "a second `arena` statement");
+    assert!(d.items[0].help.as_deref().is_some_and(|h| h.contains("line 1")));
+    assert_eq!(errors("name \"a\"\nname \"b\"\narena 1 1\n"), [(2, 1, "a second `name` statement".to_string())]);
+}
+
+#[test]
+fn sizes_and_radii_must_be_positive() {
+    assert_eq!(
+        errors("arena 0 -5\n"),
+        [
+            (1, 7, "the arena width must be positive, not 0".to_string()),
+            (1, 9, "the arena height must be positive, not -5".to_string())
+        ]
+    );
+    let e = errors(
+        "arena 500 500\nbox 1 2 0 4\ncylinder 1 2 -1\nzone 100 100 0\nwall 1 2 3 4 thickness 0\nlight 1 1 intensity -1\n",
+    );
+    let lines: Vec<usize> = e.iter().map(|x| x.0).collect();
+    assert_eq!(lines, [2, 3, 4, 5, 6]);
+    assert_eq!(errors("arena 500 500\nwall 10 10 10 10\n"), [(2, 6, "this wall has zero length".to_string())]);
+}
+
+#[test]
+fn starts_and_zones_must_be_inside_and_starts_free() {
+    let e = errors("arena 500 400\nstart 600 100 0\nzone -1 100 20\n");
+    assert_eq!(e[0], (2, 7, "this start is outside the arena (0..500 x 0..400 mm)".to_string()));
+    assert_eq!(e[1], (3, 6, "this zone is outside the arena (0..500 x 0..400 mm)".to_string()));
+    // Too close to the outer wall: 30 mm < 35 mm.
+    let e = errors("arena 500 400\nstart 30 200 0\n");
+    assert_eq!(e[0].0..e[0].1, 2..7);
+    assert!(e[0].2.contains("would overlap"), "{}", e[0].2);
+    // Too close to a wall, a box and a cylinder; the obstacle may come after the start.
+    let e = errors(
+        "arena 1000 1000\nstart 130 500 0\nwall 100 0 100 900\nstart 500 500 0\nbox 540 500 20 20\nstart 800 500 0\ncylinder 800 540 10\n",
+    );
+    assert_eq!(e.iter().map(|x| x.0).collect::<Vec<_>>(), [2, 4, 6]);
+    // 36 mm clear is fine.
+    parse("arena 500 400\nstart 36 200 0\nwall 100 0 100 300\nstart 141 200 0\n").expect("free starts");
+}
+
+#[test]
+fn three_mistakes_get_three_located_errors() {
+    let text = "arena 800 600\nbox 100 100 50\ncylinder 300 300 abc\nstart 900 100 0\n";
+    let e = errors(text);
+    assert_eq!(e.iter().map(|x| (x.0, x.1)).collect::<Vec<_>>(), [(2, 15), (3, 18), (4, 7)]);
+}
+
+#[test]
+fn rendered_report_has_file_line_col_and_caret() {
+    let d = parse("arena 800 600\ncylinder 300 300 abc\n").expect_err("bad");
+    let text = d.to_string();
+    assert!(text.starts_with("t.world:2:18: error: `abc` is not a number\n"), "{text}");
+    assert!(text.contains("2 | cylinder 300 300 abc\n  |                  ^^^\n"), "{text}");
+}
+
+#[test]
+fn invalid_utf8_is_located_and_the_rest_still_checked() {
+    let mut bytes = b"arena 100 100\nname \"caf".to_vec();
+    bytes.extend([0xff, b'"', b'\n']);
+    bytes.extend(b"box 1 2 3\n");
+    let d = parse_bytes("b.world", &bytes).expect_err("bad bytes");
+    let where_: Vec<(usize, usize)> = d.items.iter().map(|e| line_col(&d.source, e.offset)).collect();
+    assert_eq!(where_, [(2, 10), (3, 10)]);
+    assert!(d.items[0].message.contains("UTF-8"));
+}
+
+#[test]
+fn writer_output_is_readable() {
+    let text =
+        "name \"x\"\narena 500 400\nwall 100 0 100 300 thickness 12\nbox 300 200 50 20 angle 30\nstart 50 200 90\n";
+    let w = parse(text).expect("valid");
+    let out = yaks_style::write(&w);
+    assert!(out.contains("wall 100 0 100 300 thickness 12\n"), "{out}");
+    assert!(out.contains("box 300 200 50 20 angle 30\n"), "{out}");
+    assert_eq!(parse(&out).expect("round trip"), w);
+}
+
+fn coord() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        (-200i32..1200).prop_map(f64::from),
+        -200.0f64..1200.0,
+        any::<f64>().prop_filter("finite", |v| v.is_finite())
+    ]
+}
+
+fn positive() -> impl Strategy<Value = f64> {
+    prop_oneof![(1i32..300).prop_map(f64::from), 1e-3f64..500.0, 1e-300f64..1e300]
+}
+
+fn point() -> impl Strategy<Value = Point> {
+    (coord(), coord()).prop_map(|(x, y)| Point::new(x, y))
+}
+
+fn world() -> impl Strategy<Value = World> {
+    let name = proptest::option::of("[ -~\t\n\"\\\\é]{0,20}");
+    let arena = (positive(), positive()).prop_map(|(w, h)| Arena { width_mm: w, height_mm: h });
+    let wall = (point(), point(), prop_oneof![Just(10.0), positive()])
+        .prop_filter("non-zero length", |(a, b, _)| a != b)
+        .prop_map(|(a, b, thickness_mm)| Wall { a, b, thickness_mm });
+    let boxes = (point(), positive(), positive(), prop_oneof![Just(0.0), coord()])
+        .prop_map(|(center, width_mm, height_mm, angle_deg)| BoxObstacle { center, width_mm, height_mm, angle_deg });
+    let cyl = (point(), positive()).prop_map(|(center, radius_mm)| Cylinder { center, radius_mm });
+    let light =
+        (point(), prop_oneof![Just(1.0), positive()]).prop_map(|(position, intensity)| Light { position, intensity });
+    let start = (point(), coord()).prop_map(|(position, heading_deg)| Start { position, heading_deg });
+    let zone = (point(), positive()).prop_map(|(center, radius_mm)| Zone { center, radius_mm });
+    (
+        name,
+        arena,
+        prop::collection::vec(wall, 0..4),
+        prop::collection::vec(boxes, 0..4),
+        prop::collection::vec(cyl, 0..4),
+        prop::collection::vec(light, 0..3),
+        prop::collection::vec(start, 0..6),
+        prop::collection::vec(zone, 0..4),
+    )
+        .prop_map(|(name, arena, walls, boxes, cylinders, lights, starts, zones)| {
+            let mut w = World {
+                name,
+                arena,
+                walls,
+                boxes,
+                cylinders,
+                lights,
+                starts: vec![],
+                zones: vec![],
+                origin: Origin::Yaks,
+            };
+            // Keep only what a valid world may hold: free starts and zones inside the arena.
+            w.starts = starts
+                .into_iter()
+                .filter(|s| w.arena.contains(s.position) && geometry::clearance_mm(&w, s.position) >= 35.0)
+                .collect();
+            w.zones = zones.into_iter().filter(|z| w.arena.contains(z.center)).collect();
+            w
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    #[test]
+    fn write_then_parse_gives_the_same_world(w in world()) {
+        let text = yaks_style::write(&w);
+        match parse(&text) {
+            Ok(back) => prop_assert_eq!(back, w, "text:\n{}", text),
+            Err(d) => prop_assert!(false, "text:\n{}\nerrors:\n{}", text, d),
+        }
+    }
+
+    #[test]
+    fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
+        let _ = parse_bytes("r.world", &bytes);
+    }
+
+    #[test]
+    fn random_statement_soup_never_panics(lines in prop::collection::vec(
+        prop_oneof![
+            Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
+            Just("start".to_string()), Just("zone".to_string()), Just("angle".to_string()), Just("\"".to_string()),
+            Just("thickness".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
+            "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",
+        ], 0..60)) {
+        let text = lines.join(" ");
+        if let Err(d) = parse(&text) {
+            // Rendering must not panic either, and every error is located inside the text.
+            let _ = d.to_string();
+            for e in &d.items {
+                prop_assert!(e.offset <= text.len());
+            }
+        }
+    }
+}
