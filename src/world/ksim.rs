@@ -12,8 +12,8 @@
 //! angle a becomes -a, because KSim bricks turn clockwise on screen.
 
 use super::{
-    BoxObstacle, DEFAULT_LIGHT_INTENSITY, Diagnostic, Diagnostics, KsimObject, KsimObjectKind,
-    Light, Origin, Point, World,
+    BoxObstacle, DEFAULT_LIGHT_INTENSITY, Diagnostic, Diagnostics, KsimObject, KsimObjectKind, Light, Origin, Point,
+    World,
 };
 
 /// Side of the (square) KSim arena, mm.
@@ -35,8 +35,7 @@ const OBJECT_FIELDS: usize = 5;
 
 const HELP_HEADER: &str = "a KSim world starts with `HAS_OBJECTS,KIT_SELECTED` and then the \
      lines `brick`, angle, `lamp`, angle, `cork`, angle";
-const HELP_BITMAP: &str =
-    "the header is followed by 16 x 500 hexadecimal words, each ending with a comma";
+const HELP_BITMAP: &str = "the header is followed by 16 x 500 hexadecimal words, each ending with a comma";
 const HELP_NO_OBJECTS: &str = "the header's first field (HAS_OBJECTS) is 0, so nothing may \
      follow the bitmap; set it to 1 if this is an object list";
 const HELP_OBJECT: &str = "each object is a line `TYPE,X,Y,ANGLE,MORE`; the last one has MORE = 0";
@@ -51,10 +50,7 @@ const HELP_TRAILING: &str = "the object list ends at the first object whose fift
 /// become lights of intensity 1; the whole object list is kept in [`Origin::Ksim`]. Every
 /// problem found is reported, located at the offending token.
 pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
-    let mut p = Parser {
-        tokens: tokenize(text),
-        errors: Vec::new(),
-    };
+    let mut p = Parser { tokens: tokenize(text), errors: Vec::new() };
     let has_objects = p.header();
     let pixels = p.bitmap();
     let objects = if has_objects { p.objects() } else { Vec::new() };
@@ -65,11 +61,7 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
     if !p.errors.is_empty() {
         let mut items = p.errors;
         items.sort_by_key(|d| d.offset);
-        return Err(Diagnostics {
-            file: file.into(),
-            source: text.into(),
-            items,
-        });
+        return Err(Diagnostics { file: file.into(), source: text.into(), items });
     }
 
     let mut world = World::empty(ARENA_MM, ARENA_MM);
@@ -77,10 +69,7 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
     world.lights = objects
         .iter()
         .filter(|o| o.kind == KsimObjectKind::Lamp)
-        .map(|o| Light {
-            position: o.center,
-            intensity: DEFAULT_LIGHT_INTENSITY,
-        })
+        .map(|o| Light { position: o.center, intensity: DEFAULT_LIGHT_INTENSITY })
         .collect();
     world.origin = Origin::Ksim { objects };
     Ok(world)
@@ -104,10 +93,7 @@ impl Token<'_> {
 fn tokenize(text: &str) -> Vec<Token<'_>> {
     let mut tokens = Vec::new();
     let mut start = 0;
-    for (i, c) in text
-        .char_indices()
-        .chain(std::iter::once((text.len(), ',')))
-    {
+    for (i, c) in text.char_indices().chain(std::iter::once((text.len(), ','))) {
         if c != ',' && c != '\n' {
             continue;
         }
@@ -116,10 +102,7 @@ fn tokenize(text: &str) -> Vec<Token<'_>> {
         let offset = start + (raw.len() - trimmed.len());
         let trimmed = trimmed.trim_end();
         if !trimmed.is_empty() {
-            tokens.push(Token {
-                text: trimmed,
-                offset,
-            });
+            tokens.push(Token { text: trimmed, offset });
         }
         start = i + c.len_utf8();
     }
@@ -138,22 +121,17 @@ impl Parser<'_> {
     }
 
     fn report(&mut self, offset: usize, len: usize, message: String, help: &str) {
-        self.errors
-            .push(Diagnostic::new(offset, len, message).with_help(help));
+        self.errors.push(Diagnostic::new(offset, len, message).with_help(help));
     }
 
     fn error(&mut self, t: Token<'_>, message: String) {
-        self.errors
-            .push(Diagnostic::new(t.offset, t.text.len(), message));
+        self.errors.push(Diagnostic::new(t.offset, t.text.len(), message));
     }
 
     fn integer(&mut self, t: Token<'_>, what: &str) -> Option<i64> {
         let v = t.text.parse::<i64>().ok();
         if v.is_none() {
-            self.error(
-                t,
-                format!("expected {what} (an integer), found `{}`", t.text),
-            );
+            self.error(t, format!("expected {what} (an integer), found `{}`", t.text));
         }
         v
     }
@@ -174,8 +152,7 @@ impl Parser<'_> {
         let n = self.tokens.len().min(HEADER_TOKENS);
         let header: Vec<Token<'_>> = self.tokens[..n].to_vec();
         if n < HEADER_TOKENS {
-            let message =
-                format!("the file ends in the header: expected {HEADER_TOKENS} fields, found {n}");
+            let message = format!("the file ends in the header: expected {HEADER_TOKENS} fields, found {n}");
             self.report(self.end_offset(), 0, message, HELP_HEADER);
         }
         let mut has_objects = true;
@@ -183,10 +160,7 @@ impl Parser<'_> {
             match self.integer(t, "HAS_OBJECTS") {
                 Some(0) => has_objects = false,
                 Some(1) | None => {}
-                Some(_) => self.error(
-                    t,
-                    format!("expected HAS_OBJECTS 0 or 1, found `{}`", t.text),
-                ),
+                Some(_) => self.error(t, format!("expected HAS_OBJECTS 0 or 1, found `{}`", t.text)),
             }
         }
         if let Some(&t) = header.get(1) {
@@ -196,10 +170,7 @@ impl Parser<'_> {
             if let Some(&t) = header.get(2 + 2 * k)
                 && t.text != *name
             {
-                self.error(
-                    t,
-                    format!("expected the kit name `{name}`, found `{}`", t.text),
-                );
+                self.error(t, format!("expected the kit name `{name}`, found `{}`", t.text));
             }
             if let Some(&t) = header.get(3 + 2 * k) {
                 self.number(t, &format!("the kit angle of `{name}`"));
@@ -216,11 +187,7 @@ impl Parser<'_> {
     /// outside the arena and are ignored. A bad word counts as empty after it is reported.
     fn bitmap(&mut self) -> Vec<bool> {
         let mut pixels = vec![false; BITMAP_PX * BITMAP_PX];
-        let available = self
-            .tokens
-            .len()
-            .saturating_sub(HEADER_TOKENS)
-            .min(BITMAP_WORDS);
+        let available = self.tokens.len().saturating_sub(HEADER_TOKENS).min(BITMAP_WORDS);
         for k in 0..available {
             let t = self.tokens[HEADER_TOKENS + k];
             let Some(word) = self.hex_word(t) else {
@@ -235,9 +202,7 @@ impl Parser<'_> {
             }
         }
         if available < BITMAP_WORDS && self.tokens.len() >= HEADER_TOKENS {
-            let message = format!(
-                "the bitmap is truncated: expected {BITMAP_WORDS} bitmap words, found {available}"
-            );
+            let message = format!("the bitmap is truncated: expected {BITMAP_WORDS} bitmap words, found {available}");
             self.report(self.end_offset(), 0, message, HELP_BITMAP);
         }
         pixels
@@ -245,23 +210,14 @@ impl Parser<'_> {
 
     fn hex_word(&mut self, t: Token<'_>) -> Option<u32> {
         if !t.text.bytes().all(|b| b.is_ascii_hexdigit()) {
-            self.error(
-                t,
-                format!(
-                    "expected a bitmap word (hexadecimal digits), found `{}`",
-                    t.text
-                ),
-            );
+            self.error(t, format!("expected a bitmap word (hexadecimal digits), found `{}`", t.text));
             return None;
         }
         match u64::from_str_radix(t.text, 16) {
             // Masking is the point: see `bitmap`.
             Ok(v) => Some((v & 0xffff_ffff) as u32),
             Err(_) => {
-                self.error(
-                    t,
-                    format!("bitmap word `{}` is longer than 64 bits", t.text),
-                );
+                self.error(t, format!("bitmap word `{}` is longer than 64 bits", t.text));
                 None
             }
         }
@@ -280,13 +236,9 @@ impl Parser<'_> {
             let rest = &self.tokens[i..];
             if rest.is_empty() {
                 let message = if number == 1 {
-                    "expected the object list after the bitmap, found the end of the file"
-                        .to_string()
+                    "expected the object list after the bitmap, found the end of the file".to_string()
                 } else {
-                    format!(
-                        "the object list has no end: object {} has MORE = 1, but the file ends",
-                        number - 1
-                    )
+                    format!("the object list has no end: object {} has MORE = 1, but the file ends", number - 1)
                 };
                 self.report(self.end_offset(), 0, message, HELP_MORE);
                 break;
@@ -298,12 +250,7 @@ impl Parser<'_> {
                      (TYPE,X,Y,ANGLE,MORE), found {}",
                     rest.len()
                 );
-                self.report(
-                    first.offset,
-                    last.end() - first.offset,
-                    message,
-                    HELP_OBJECT,
-                );
+                self.report(first.offset, last.end() - first.offset, message, HELP_OBJECT);
                 break;
             }
             let f: [Token<'_>; OBJECT_FIELDS] = [rest[0], rest[1], rest[2], rest[3], rest[4]];
@@ -376,9 +323,7 @@ fn merge_boxes(pixels: &[bool]) -> Vec<BoxObstacle> {
     let mut open: Vec<Open> = Vec::new();
     // One extra, empty row closes every box still open at the bottom.
     for y in 0..=BITMAP_PX {
-        let row = pixels
-            .get(y * BITMAP_PX..(y + 1) * BITMAP_PX)
-            .unwrap_or(&[]);
+        let row = pixels.get(y * BITMAP_PX..(y + 1) * BITMAP_PX).unwrap_or(&[]);
         let mut above = open.into_iter().peekable();
         let mut next = Vec::new();
         let mut x = 0;
