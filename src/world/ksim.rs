@@ -251,6 +251,7 @@ impl Parser<'_> {
                     rest.len()
                 );
                 self.report(first.offset, last.end() - first.offset, message, HELP_OBJECT);
+                i = self.tokens.len(); // Consumed: not "after the last object" as well.
                 break;
             }
             let f: [Token<'_>; OBJECT_FIELDS] = [rest[0], rest[1], rest[2], rest[3], rest[4]];
