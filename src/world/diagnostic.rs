@@ -81,14 +81,15 @@ impl fmt::Display for Diagnostics {
             let line_start = self.source[..start].rfind('\n').map_or(0, |i| i + 1);
             let line_end = self.source[start..].find('\n').map_or(self.source.len(), |i| start + i);
             let text = self.source[line_start..line_end].trim_end_matches('\r');
-            let gutter = " ".repeat(line.to_string().len());
-            writeln!(f, "{gutter} |")?;
-            writeln!(f, "{line} | {text}")?;
-            // Keep tabs in the caret line so the caret lines up under the text.
-            let pad: String = text.chars().take(col - 1).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
             let end = floor_char_boundary(&self.source, (start + d.len).min(line_end));
             let width = self.source[start..end.max(start)].chars().count().max(1);
-            writeln!(f, "{gutter} | {pad}{}", "^".repeat(width))?;
+            let (shown, caret_col) = clip(text, col - 1, width);
+            let gutter = " ".repeat(line.to_string().len());
+            writeln!(f, "{gutter} |")?;
+            writeln!(f, "{line} | {shown}")?;
+            // Keep tabs in the caret line so the caret lines up under the text.
+            let pad: String = shown.chars().take(caret_col).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
+            writeln!(f, "{gutter} | {pad}{}", "^".repeat(width.min(MAX_SHOWN)))?;
             if let Some(help) = &d.help {
                 writeln!(f, "{gutter} = help: {help}")?;
             }
@@ -98,6 +99,30 @@ impl fmt::Display for Diagnostics {
 }
 
 impl std::error::Error for Diagnostics {}
+
+/// Longest part of a source line shown, in characters (KSim bitmap lines are 16,000 long).
+const MAX_SHOWN: usize = 100;
+
+/// The part of `line` to show around a caret at character `col` spanning `width` characters,
+/// and the caret's column in it: long lines are cut around the caret, marked with `…`.
+fn clip(line: &str, col: usize, width: usize) -> (String, usize) {
+    let n = line.chars().count();
+    if n <= MAX_SHOWN {
+        return (line.to_string(), col);
+    }
+    let from = col.saturating_sub(MAX_SHOWN / 3);
+    let to = (from + MAX_SHOWN).max(col + width.min(MAX_SHOWN)).min(n);
+    let mut shown: String = line.chars().skip(from).take(to - from).collect();
+    let mut caret = col - from;
+    if from > 0 {
+        shown.insert(0, '…');
+        caret += 1;
+    }
+    if to < n {
+        shown.push('…');
+    }
+    (shown, caret)
+}
 
 #[cfg(test)]
 mod tests {
@@ -111,6 +136,18 @@ mod tests {
         assert_eq!(line_col(src, 6), (2, 4)); // 'c' after a 2-byte 'é'
         assert_eq!(line_col(src, 9), (3, 2));
         assert_eq!(line_col(src, 99), (3, 3));
+    }
+
+    #[test]
+    fn long_lines_are_cut_around_the_caret() {
+        let source = format!("{}bad{}", "a,".repeat(3000), ",b".repeat(3000));
+        let d = Diagnostics { file: "k.world".into(), source, items: vec![Diagnostic::new(6000, 3, "bad word")] };
+        let text = d.to_string();
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(lines[2].starts_with("1 | …") && lines[2].ends_with('…') && lines[2].contains("bad"), "{text}");
+        assert!(lines[2].chars().count() < 110);
+        let caret = lines[3].chars().position(|c| c == '^');
+        assert_eq!(caret, lines[2].find("bad").map(|b| lines[2][..b].chars().count()));
     }
 
     #[test]

@@ -1,0 +1,111 @@
+//! End-to-end: the `yaks-rs world` commands as a user runs them.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn yaks() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
+}
+
+fn shipped(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name)
+}
+
+fn ksim_dir() -> Option<PathBuf> {
+    let dir = std::env::var_os("YAKS_KSIM_WORLDS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/ksim2/WORLD"));
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    assert!(std::env::var_os("CI").is_none(), "KSim sample worlds not found at {}", dir.display());
+    eprintln!("note: KSim sample worlds not found at {}; skipping", dir.display());
+    None
+}
+
+#[test]
+fn check_accepts_the_shipped_and_the_ksim_worlds() {
+    let mut files: Vec<PathBuf> = ["avoid-walls.world", "maze.world", "arena.world"].map(shipped).into();
+    if let Some(dir) = ksim_dir() {
+        let mut k: Vec<PathBuf> = std::fs::read_dir(dir)
+            .expect("read KSim folder")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == "world"))
+            .collect();
+        k.sort();
+        assert_eq!(k.len(), 19);
+        files.extend(k);
+    }
+    let out = yaks().arg("world").arg("check").args(&files).output().expect("run");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "stdout:\n{stdout}\nstderr:\n{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(stdout.lines().count(), files.len());
+    assert!(stdout.contains("avoid-walls.world: ok (yaks): arena 800 x 670 mm"), "{stdout}");
+    assert!(stdout.contains("maze.world: ok (yaks): arena 1000 x 1000 mm, 9 walls, 6 starts, 2 zones"), "{stdout}");
+    if files.len() > 3 {
+        assert!(stdout.contains("chaos.world: ok (ksim2)"), "{stdout}");
+    }
+}
+
+#[test]
+fn three_mistakes_give_three_located_errors_and_exit_code_2() {
+    let dir = std::env::temp_dir().join(format!("yaks-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let bad = dir.join("bad.world");
+    std::fs::write(&bad, "arena 800 600\nbox 100 100 50\ncylinder 300 300 abc\nstrat 100 100 0\n").expect("write");
+    let out = yaks().args(["world", "check"]).arg(&bad).output().expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let located: Vec<&str> = stderr.lines().filter(|l| l.contains(": error: ")).collect();
+    let shown = bad.display().to_string();
+    assert_eq!(located.len(), 3, "{stderr}");
+    assert!(located[0].starts_with(&format!("{shown}:2:15: error: `box` is missing field H")), "{stderr}");
+    assert!(located[1].starts_with(&format!("{shown}:3:18: error: `abc` is not a number")), "{stderr}");
+    assert!(located[2].starts_with(&format!("{shown}:4:1: error: unknown statement `strat`")), "{stderr}");
+    assert!(stderr.contains("3 errors found"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn missing_file_is_bad_input() {
+    let out = yaks().args(["world", "check", "no/such.world"]).output().expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("world file no/such.world does not exist"));
+}
+
+#[test]
+fn usage_errors_exit_2_and_help_and_version_work() {
+    assert_eq!(yaks().args(["world", "frobnicate"]).output().expect("run").status.code(), Some(2));
+    let help = yaks().arg("--help").output().expect("run");
+    assert!(help.status.success() && String::from_utf8_lossy(&help.stdout).contains("world"));
+    let version = yaks().arg("--version").output().expect("run");
+    assert_eq!(String::from_utf8_lossy(&version.stdout).trim(), format!("yaks-rs {}", env!("CARGO_PKG_VERSION")));
+}
+
+#[test]
+fn show_summarises_and_convert_round_trips() {
+    let out = yaks().args(["world", "show"]).arg(shipped("maze.world")).output().expect("run");
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{s}");
+    assert!(s.contains("arena:     1000 x 1000 mm") && s.contains("starts:    6") && s.contains("zones:     2"), "{s}");
+    let dir = std::env::temp_dir().join(format!("yaks-convert-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let out_file = dir.join("maze-copy.world");
+    let st =
+        yaks().args(["world", "convert"]).arg(shipped("maze.world")).arg("-o").arg(&out_file).status().expect("run");
+    assert!(st.success());
+    let original = yaks::world::load(&shipped("maze.world")).expect("load").0;
+    let copy = yaks::world::load(&out_file).expect("load copy").0;
+    assert_eq!(original, copy);
+    if let Some(k) = ksim_dir() {
+        let out_file = dir.join("maze-ksim.world");
+        let st =
+            yaks().args(["world", "convert"]).arg(k.join("maze.world")).arg("-o").arg(&out_file).status().expect("run");
+        assert!(st.success());
+        let (converted, format) = yaks::world::load(&out_file).expect("converted KSim world reads back");
+        assert_eq!(format, yaks::world::Format::Yaks);
+        let (original, _) = yaks::world::load(&k.join("maze.world")).expect("load KSim");
+        assert_eq!(converted.boxes, original.boxes);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
