@@ -1,0 +1,116 @@
+//! The one interface every controller is run through, in simulation or on the real robot.
+//!
+//! Both backends quantise as the Khepera does: proximity readings are integers 0..=1023
+//! (higher = closer), wheel speeds are integer pulse units (1 unit = 1 encoder pulse per
+//! 10 ms; a pulse is 1/12 mm, so 1 unit is about 8 mm/s). Controllers see the normalised
+//! values, so a network meets the same numbers in the simulator and on the robot.
+
+/// Number of IR proximity / ambient-light sensors, in the Khepera order: 0 left 90°, 1 left
+/// 45°, 2 front left, 3 front right, 4 right 45°, 5 right 90°, 6 back right, 7 back left.
+pub const IR_COUNT: usize = 8;
+
+/// Largest raw proximity or ambient reading (10-bit).
+pub const IR_RAW_MAX: u16 = 1023;
+
+/// One control step, seconds.
+pub const STEP_S: f64 = 0.1;
+
+/// Distance per encoder pulse, mm (Khepera I and II).
+pub const PULSE_MM: f64 = 1.0 / 12.0;
+
+/// Speed of 1 pulse unit, mm/s: one pulse per 10 ms.
+pub const UNIT_MM_PER_S: f64 = PULSE_MM * 100.0;
+
+/// Default full speed, pulse units (Yaks and KSim use ±10).
+pub const DEFAULT_MAX_SPEED: i32 = 10;
+
+/// Largest full speed the robot accepts, pulse units.
+pub const MAX_SPEED_LIMIT: i32 = 127;
+
+/// Raw proximity readings, Khepera order.
+pub type ProximityRaw = [u16; IR_COUNT];
+
+/// Normalised proximity readings in [0, 1] (raw / 1023), Khepera order.
+pub type Proximity = [f32; IR_COUNT];
+
+/// Normalise raw readings to [0, 1].
+pub fn normalise(raw: &ProximityRaw) -> Proximity {
+    raw.map(|r| f32::from(r.min(IR_RAW_MAX)) / f32::from(IR_RAW_MAX))
+}
+
+/// A wheel speed in [-0.5, 0.5] (0.5 = full speed forward, as in the paper) to pulse units,
+/// rounded to the nearest unit, with full speed = `max_speed` units. Out-of-range and NaN
+/// speeds are clamped (NaN stops the wheel).
+pub fn speed_to_units(speed: f32, max_speed: i32) -> i32 {
+    if speed.is_nan() {
+        return 0;
+    }
+    (speed.clamp(-0.5, 0.5) * 2.0 * max_speed as f32).round() as i32
+}
+
+/// What happened during one step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StepOutcome {
+    /// The robot touched an obstacle during the step (and stopped at the contact).
+    pub hit: bool,
+}
+
+/// A Khepera: read the sensors, set the wheels, advance one 100 ms control step.
+pub trait Robot {
+    /// What can go wrong (nothing, for the simulator).
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// The 8 proximity readings, 0..=1023, as measured at the start of the current step.
+    fn proximity_raw(&mut self) -> Result<ProximityRaw, Self::Error>;
+
+    /// The 8 ambient-light readings, 0..=1023 (about 500 in the dark, lower = brighter).
+    fn ambient_raw(&mut self) -> Result<ProximityRaw, Self::Error>;
+
+    /// Set the wheel speeds in pulse units; values beyond ±[`Robot::max_speed`] are clamped.
+    fn set_speed_units(&mut self, left: i32, right: i32) -> Result<(), Self::Error>;
+
+    /// Full speed, pulse units: what a speed of 0.5 becomes.
+    fn max_speed(&self) -> i32;
+
+    /// Advance one control step: the simulator integrates 100 ms, the real robot waits for the tick.
+    fn step(&mut self) -> Result<StepOutcome, Self::Error>;
+
+    /// The proximity readings normalised to [0, 1].
+    fn proximity(&mut self) -> Result<Proximity, Self::Error> {
+        self.proximity_raw().map(|r| normalise(&r))
+    }
+
+    /// Set the wheel speeds in [-0.5, 0.5]; returns the pulse units sent.
+    fn set_speeds(&mut self, left: f32, right: f32) -> Result<(i32, i32), Self::Error> {
+        let m = self.max_speed();
+        let (l, r) = (speed_to_units(left, m), speed_to_units(right, m));
+        self.set_speed_units(l, r)?;
+        Ok((l, r))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn speeds_quantise_to_pulse_units() {
+        assert_eq!(speed_to_units(0.5, 10), 10);
+        assert_eq!(speed_to_units(-0.5, 10), -10);
+        assert_eq!(speed_to_units(0.26, 10), 5);
+        assert_eq!(speed_to_units(0.24, 10), 5);
+        assert_eq!(speed_to_units(0.22, 10), 4);
+        assert_eq!(speed_to_units(3.0, 127), 127);
+        assert_eq!(speed_to_units(f32::NAN, 10), 0);
+        assert!((UNIT_MM_PER_S - 8.333).abs() < 1e-3);
+    }
+
+    #[test]
+    fn readings_normalise_by_1023() {
+        let n = normalise(&[0, 1023, 2000, 511, 0, 0, 0, 1]);
+        assert_eq!(n[0], 0.0);
+        assert_eq!(n[1], 1.0);
+        assert_eq!(n[2], 1.0);
+        assert!((n[3] - 0.4995).abs() < 1e-3);
+    }
+}

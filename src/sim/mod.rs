@@ -1,0 +1,15 @@
+//! The simulated Khepera: body, kinematics, sensors, collisions and zones, behind the
+//! [`Robot`](crate::robot::Robot) trait. Pure: no I/O.
+
+pub mod body;
+pub mod kinematics;
+pub mod scene;
+pub mod sensor;
+
+pub use body::{Body, Model};
+pub use kinematics::Pose;
+pub use scene::Scene;
+
+/// The random generator every episode owns: a named, portable generator, so a seed gives
+/// the same episode on every machine and every version of `rand`.
+pub type SimRng = rand_pcg::Pcg64Mcg;

@@ -1,0 +1,252 @@
+//! The world's obstacles as parry2d shapes, with a uniform grid of the shapes near each cell
+//! so that a step only looks at the few obstacles within reach of the robot.
+//!
+//! Units: millimetres, f32, world frame (x right, y up). The outer walls are four solid
+//! slabs just outside the arena, so every obstacle is a convex solid: a ray from outside
+//! hits its surface, and a point's distance is its distance to the surface.
+
+use parry2d::math::{Pose, Vector};
+use parry2d::query::{PointQuery, Ray, RayCast};
+use parry2d::shape::{Ball, Cuboid};
+
+use crate::world::{World, geometry::wall_as_box};
+
+/// Thickness of the slabs that stand for the outer walls, mm (anything large will do).
+const OUTER_SLAB_MM: f32 = 1000.0;
+
+/// What an obstacle is in the world file, for sensor models that treat kinds differently.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObstacleKind {
+    /// One of the arena's four outer walls.
+    OuterWall,
+    /// A `wall` or a `box` (or a KSim bitmap box): flat surfaces.
+    Flat,
+    /// A `cylinder`: a round post.
+    Round,
+}
+
+/// A parry2d shape.
+#[derive(Debug, Clone, Copy)]
+pub enum Shape {
+    /// A rectangle, by half extents.
+    Cuboid(Cuboid),
+    /// A disc.
+    Ball(Ball),
+}
+
+/// One obstacle: a shape at a pose.
+#[derive(Debug, Clone, Copy)]
+pub struct Obstacle {
+    /// The shape, in its own frame.
+    pub shape: Shape,
+    /// Where the shape is in the world.
+    pub pose: Pose,
+    /// What it is.
+    pub kind: ObstacleKind,
+}
+
+/// Where a ray met an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RayHit {
+    /// Distance from the ray's origin, mm.
+    pub distance_mm: f32,
+    /// Outward unit normal of the surface at the hit point.
+    pub normal: Vector,
+}
+
+impl Obstacle {
+    /// The first hit of `ray` (unit direction) within `max_mm`, from outside the shape.
+    #[inline]
+    pub fn cast_ray(&self, ray: &Ray, max_mm: f32) -> Option<RayHit> {
+        let hit = match &self.shape {
+            Shape::Cuboid(c) => c.cast_ray_and_get_normal(&self.pose, ray, max_mm, true),
+            Shape::Ball(b) => b.cast_ray_and_get_normal(&self.pose, ray, max_mm, true),
+        }?;
+        Some(RayHit { distance_mm: hit.time_of_impact, normal: hit.normal })
+    }
+
+    /// Distance from `p` to the shape, mm; 0 inside.
+    #[inline]
+    pub fn distance_mm(&self, p: Vector) -> f32 {
+        match &self.shape {
+            Shape::Cuboid(c) => c.distance_to_point(&self.pose, p, true),
+            Shape::Ball(b) => b.distance_to_point(&self.pose, p, true),
+        }
+    }
+
+    /// The point of the shape nearest to `p` (`p` itself inside).
+    #[inline]
+    pub fn nearest_point(&self, p: Vector) -> Vector {
+        match &self.shape {
+            Shape::Cuboid(c) => c.project_point(&self.pose, p, true).point,
+            Shape::Ball(b) => b.project_point(&self.pose, p, true).point,
+        }
+    }
+}
+
+/// The obstacles of a world and a grid over the arena: each cell lists the obstacles within
+/// `reach_mm` of any point of the cell.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    obstacles: Vec<Obstacle>,
+    width_mm: f32,
+    height_mm: f32,
+    reach_mm: f32,
+    cell_mm: f32,
+    cols: usize,
+    rows: usize,
+    /// `cell_start[c]..cell_start[c + 1]` indexes `cell_items` for cell `c` (row-major).
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+}
+
+impl Scene {
+    /// Build the scene of `world`. A query at a point may rely on seeing every obstacle within
+    /// `reach_mm` of it (robot radius + sensor range is what the simulator asks for).
+    pub fn new(world: &World, reach_mm: f32) -> Self {
+        let obstacles = obstacles_of(world);
+        let (width_mm, height_mm) = (world.arena.width_mm as f32, world.arena.height_mm as f32);
+        // Cells of about a third of the reach keep lists short without making the grid huge.
+        let cell_mm = (reach_mm / 3.0).max(5.0);
+        let cols = ((width_mm / cell_mm).ceil() as usize).max(1);
+        let rows = ((height_mm / cell_mm).ceil() as usize).max(1);
+        let half_diagonal = cell_mm * std::f32::consts::FRAC_1_SQRT_2;
+        let mut cell_start = Vec::with_capacity(cols * rows + 1);
+        let mut cell_items = Vec::new();
+        for row in 0..rows {
+            for col in 0..cols {
+                cell_start.push(cell_items.len() as u32);
+                let centre = Vector::new((col as f32 + 0.5) * cell_mm, (row as f32 + 0.5) * cell_mm);
+                for (i, o) in obstacles.iter().enumerate() {
+                    if o.distance_mm(centre) <= reach_mm + half_diagonal {
+                        cell_items.push(i as u32);
+                    }
+                }
+            }
+        }
+        cell_start.push(cell_items.len() as u32);
+        Self { obstacles, width_mm, height_mm, reach_mm, cell_mm, cols, rows, cell_start, cell_items }
+    }
+
+    /// All obstacles, outer walls first.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// The distance up to which [`Scene::near`] is complete, mm.
+    pub fn reach_mm(&self) -> f32 {
+        self.reach_mm
+    }
+
+    /// Arena size, mm.
+    pub fn size_mm(&self) -> (f32, f32) {
+        (self.width_mm, self.height_mm)
+    }
+
+    /// Indices of the obstacles that may lie within the reach of `p`: a superset of those that
+    /// do. Points outside the arena use the nearest border cell.
+    #[inline]
+    pub fn near(&self, p: Vector) -> &[u32] {
+        let col = ((p.x / self.cell_mm) as isize).clamp(0, self.cols as isize - 1) as usize;
+        let row = ((p.y / self.cell_mm) as isize).clamp(0, self.rows as isize - 1) as usize;
+        let c = row * self.cols + col;
+        &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
+    }
+
+    /// Distance from `p` to the nearest obstacle within reach, mm (`reach_mm` if none is).
+    pub fn clearance_mm(&self, p: Vector) -> f32 {
+        self.near(p).iter().map(|&i| self.obstacles[i as usize].distance_mm(p)).fold(self.reach_mm, f32::min)
+    }
+
+    /// The nearest hit of a ray (unit direction, origin within reach of the grid) within
+    /// `max_mm`, which must not exceed the reach.
+    pub fn cast_ray(&self, ray: &Ray, max_mm: f32) -> Option<RayHit> {
+        let mut best: Option<RayHit> = None;
+        for &i in self.near(ray.origin) {
+            let limit = best.map_or(max_mm, |b| b.distance_mm);
+            if let Some(h) = self.obstacles[i as usize].cast_ray(ray, limit)
+                && best.is_none_or(|b| h.distance_mm < b.distance_mm)
+            {
+                best = Some(h);
+            }
+        }
+        best
+    }
+
+    /// Number of (cell, obstacle) entries: a measure of the grid's size.
+    pub fn grid_entries(&self) -> usize {
+        self.cell_items.len()
+    }
+}
+
+fn obstacles_of(world: &World) -> Vec<Obstacle> {
+    let (w, h) = (world.arena.width_mm as f32, world.arena.height_mm as f32);
+    let s = OUTER_SLAB_MM;
+    let slab = |cx: f32, cy: f32, hw: f32, hh: f32| Obstacle {
+        shape: Shape::Cuboid(Cuboid::new(Vector::new(hw, hh))),
+        pose: Pose::translation(cx, cy),
+        kind: ObstacleKind::OuterWall,
+    };
+    let mut out = vec![
+        slab(-s / 2.0, h / 2.0, s / 2.0, h / 2.0 + s),
+        slab(w + s / 2.0, h / 2.0, s / 2.0, h / 2.0 + s),
+        slab(w / 2.0, -s / 2.0, w / 2.0 + s, s / 2.0),
+        slab(w / 2.0, h + s / 2.0, w / 2.0 + s, s / 2.0),
+    ];
+    let boxes = world
+        .walls
+        .iter()
+        .map(|wall| wall_as_box(wall.a, wall.b, wall.thickness_mm))
+        .chain(world.boxes.iter().copied());
+    for b in boxes {
+        out.push(Obstacle {
+            shape: Shape::Cuboid(Cuboid::new(Vector::new(b.width_mm as f32 / 2.0, b.height_mm as f32 / 2.0))),
+            pose: Pose::new(Vector::new(b.center.x_mm as f32, b.center.y_mm as f32), b.angle_deg.to_radians() as f32),
+            kind: ObstacleKind::Flat,
+        });
+    }
+    for c in &world.cylinders {
+        out.push(Obstacle {
+            shape: Shape::Ball(Ball::new(c.radius_mm as f32)),
+            pose: Pose::translation(c.center.x_mm as f32, c.center.y_mm as f32),
+            kind: ObstacleKind::Round,
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{Cylinder, Point, Wall};
+
+    fn world() -> World {
+        let mut w = World::empty(1000.0, 500.0);
+        w.walls.push(Wall { a: Point::new(500.0, 0.0), b: Point::new(500.0, 300.0), thickness_mm: 10.0 });
+        w.cylinders.push(Cylinder { center: Point::new(800.0, 250.0), radius_mm: 20.0 });
+        w
+    }
+
+    #[test]
+    fn rays_hit_walls_posts_and_the_outer_wall() {
+        let s = Scene::new(&world(), 100.0);
+        let east = Vector::new(1.0, 0.0);
+        let h = s.cast_ray(&Ray::new(Vector::new(450.0, 100.0), east), 100.0).expect("wall");
+        assert!((h.distance_mm - 45.0).abs() < 1e-3 && (h.normal - Vector::new(-1.0, 0.0)).length() < 1e-5);
+        let h = s.cast_ray(&Ray::new(Vector::new(750.0, 250.0), east), 100.0).expect("post");
+        assert!((h.distance_mm - 30.0).abs() < 1e-3);
+        let h = s.cast_ray(&Ray::new(Vector::new(950.0, 100.0), east), 100.0).expect("outer wall");
+        assert!((h.distance_mm - 50.0).abs() < 1e-3);
+        assert!(s.cast_ray(&Ray::new(Vector::new(300.0, 250.0), east), 100.0).is_none());
+    }
+
+    #[test]
+    fn clearance_matches_the_exact_world_geometry() {
+        let w = world();
+        let s = Scene::new(&w, 100.0);
+        for (x, y) in [(450.0, 100.0), (505.0, 350.0), (760.0, 250.0), (30.0, 470.0), (250.0, 250.0)] {
+            let exact = crate::world::geometry::clearance_mm(&w, Point::new(x, y)).min(100.0) as f32;
+            assert!((s.clearance_mm(Vector::new(x as f32, y as f32)) - exact).abs() < 1e-3, "at ({x}, {y})");
+        }
+    }
+}

@@ -1,0 +1,24 @@
+//! IR proximity and ambient-light sensor models.
+//!
+//! A model turns the robot's pose in a scene into the 8 raw readings (0..=1023, Khepera
+//! order) the real robot would report, noise included. Models are shared, read-only, by
+//! every episode; randomness comes from the episode's own generator.
+
+mod geometric;
+mod light;
+
+pub use geometric::GeometricIr;
+pub use light::ambient;
+
+use super::{Body, Pose, Scene, SimRng};
+use crate::robot::ProximityRaw;
+
+/// A proximity sensor model.
+pub trait SensorModel: Send + Sync + std::fmt::Debug {
+    /// The raw proximity readings of a robot with `body` at `pose` in `scene`.
+    fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw);
+
+    /// How far from the body's edge the model can see anything, mm: the scene must be built
+    /// with at least body radius + this reach.
+    fn range_mm(&self) -> f32;
+}
