@@ -54,7 +54,7 @@ mod tests {
         for v in ambient(&[], &body, &pose, &mut rng) {
             assert!((475..=525).contains(&v), "{v}");
         }
-        let lamp = [Light { position: Point::new(140.0, 100.0), intensity: 1.0 }];
+        let lamp = [Light { position: Point::new(165.0, 100.0), intensity: 1.0 }];
         let r = ambient(&lamp, &body, &pose, &mut rng);
         assert!(r[2] < 150 && r[3] < 150, "front sensors see the lamp: {r:?}");
         assert!(r[6] > 450 && r[7] > 450, "back sensors do not: {r:?}");
