@@ -1,6 +1,7 @@
 //! The command line: a thin layer over the library. Each subcommand has its own file;
 //! all of them report failures through [`Failure`], turned into one message and an exit code.
 
+mod sim;
 mod world;
 
 use std::process::ExitCode;
@@ -27,6 +28,8 @@ pub enum Command {
     /// Check, summarise and convert world files (Yaks-style or KSim 2.0).
     #[command(subcommand)]
     World(world::WorldCommand),
+    /// Run one simulated episode and print steps, hits, distance and zone visits.
+    Sim(sim::SimArgs),
 }
 
 /// Why a command failed, and so which exit code it gets.
@@ -52,6 +55,7 @@ pub fn run(cli: Cli) -> ExitCode {
     init_tracing(cli.verbose, cli.quiet);
     let result = match cli.command {
         Command::World(cmd) => world::run(cmd),
+        Command::Sim(args) => sim::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

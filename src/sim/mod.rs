@@ -2,13 +2,18 @@
 //! [`Robot`](crate::robot::Robot) trait. Pure: no I/O.
 
 pub mod body;
+pub mod collision;
+pub mod episode;
 pub mod kinematics;
 pub mod scene;
 pub mod sensor;
+mod simulated;
+pub mod zones;
 
 pub use body::{Body, Model};
 pub use kinematics::Pose;
 pub use scene::Scene;
+pub use simulated::{SimConfig, SimRobot, StartChoice, StartError};
 
 /// The random generator every episode owns: a named, portable generator, so a seed gives
 /// the same episode on every machine and every version of `rand`.

@@ -1,0 +1,143 @@
+//! `yaks-rs sim`: one episode of a controller in a world.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+
+use super::{Failure, world::load};
+use yaks::controller::{Braitenberg, Controller};
+use yaks::robot::MAX_SPEED_LIMIT;
+use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
+use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice};
+
+/// Options of `yaks-rs sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// The world file (Yaks-style or KSim 2.0).
+    world: PathBuf,
+    /// Which controller drives the robot.
+    #[arg(long, value_enum, default_value_t = ControllerKind::Braitenberg)]
+    controller: ControllerKind,
+    /// Start at the world's start K (0-based, file order); default: one at random.
+    #[arg(long, value_name = "K")]
+    start: Option<usize>,
+    /// Number of 100 ms steps.
+    #[arg(long, default_value_t = 200)]
+    steps: u64,
+    /// Seed of every random choice (start, noise, zone moves).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Stop at the first contact (as an evaluation during evolution does).
+    #[arg(long)]
+    stop_on_hit: bool,
+    /// Which Khepera.
+    #[arg(long, value_enum, default_value_t = RobotKind::Khepera2)]
+    robot: RobotKind,
+    /// Full speed in pulse units (1 unit = 8.33 mm/s).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    max_speed: i32,
+    /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
+    #[arg(long, default_value_t = 0.0, value_name = "FRACTION")]
+    motor_noise: f64,
+    /// Move a zone to a random free place when it is visited (the maze experiment).
+    #[arg(long)]
+    relocate_zones: bool,
+    /// Write one CSV row per step (step 0 is the start) to this file.
+    #[arg(long, value_name = "CSV")]
+    trajectory: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ControllerKind {
+    /// The hand-written Braitenberg obstacle avoider.
+    Braitenberg,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum RobotKind {
+    /// Khepera II, 70 mm (the paper's robot).
+    Khepera2,
+    /// Khepera I, 55 mm.
+    Khepera1,
+}
+
+pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
+    let (world, _) = load(&args.world)?;
+    let model = match args.robot {
+        RobotKind::Khepera2 => Model::KheperaII,
+        RobotKind::Khepera1 => Model::KheperaI,
+    };
+    if !(0.0..1.0).contains(&args.motor_noise) {
+        return Err(Failure::Input(format!("error: --motor-noise must be in [0, 1), not {}", args.motor_noise)));
+    }
+    let ir = GeometricIr::default();
+    let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
+    let config = SimConfig {
+        model,
+        max_speed: args.max_speed,
+        motor_noise: args.motor_noise,
+        relocate_zones: args.relocate_zones,
+    };
+    let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
+    let mut robot = SimRobot::new(&world, &scene, &ir, config, start, args.seed)
+        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+    let mut controller: Box<dyn Controller> = match args.controller {
+        ControllerKind::Braitenberg => Box::new(Braitenberg::default()),
+    };
+
+    let mut csv = match &args.trajectory {
+        Some(path) => {
+            let f = std::fs::File::create(path)
+                .map_err(|e| Failure::Runtime(format!("error: cannot create {}: {e}", path.display())))?;
+            let mut w = std::io::BufWriter::new(f);
+            writeln!(w, "{TRAJECTORY_HEADER}").map_err(|e| write_failure(path, &e))?;
+            Some((w, path.clone()))
+        }
+        None => None,
+    };
+    let mut write_error = None;
+    let began = Instant::now();
+    let summary = run_episode(&mut robot, controller.as_mut(), args.steps, args.stop_on_hit, |r| {
+        if let Some((w, _)) = &mut csv
+            && write_error.is_none()
+            && let Err(e) = writeln!(w, "{}", trajectory_row(r))
+        {
+            write_error = Some(e);
+        }
+    });
+    let seconds = began.elapsed().as_secs_f64();
+    if let Some((mut w, path)) = csv {
+        if let Some(e) = write_error.take().or_else(|| w.flush().err()) {
+            return Err(write_failure(&path, &e));
+        }
+    }
+
+    let start_text = robot.start_index().map_or("a random free pose".to_string(), |k| format!("start {k}"));
+    let hit_text = match summary.first_hit {
+        Some(s) => format!("{} (first at step {s})", summary.hits),
+        None => "0".to_string(),
+    };
+    let zones = summary.zone_visits.iter().map(u32::to_string).collect::<Vec<_>>().join(" + ");
+    println!("world:      {}", args.world.display());
+    println!("start:      {start_text}");
+    println!("steps:      {}", summary.steps);
+    println!("hits:       {hit_text}");
+    println!("distance:   {:.0} mm", summary.distance_mm);
+    println!(
+        "zone visits: {}{}",
+        summary.zone_visits.iter().sum::<u32>(),
+        if summary.zone_visits.len() > 1 { format!(" ({zones})") } else { String::new() }
+    );
+    println!("time:       {seconds:.3} s ({:.0} steps/s)", summary.steps as f64 / seconds.max(1e-9));
+    if let Some(path) = &args.trajectory {
+        println!("trajectory: {}", path.display());
+    }
+    Ok(())
+}
+
+fn write_failure(path: &std::path::Path, e: &std::io::Error) -> Failure {
+    Failure::Runtime(format!("error: cannot write {}: {e}", path.display()))
+}

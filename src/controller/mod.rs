@@ -1,0 +1,41 @@
+//! Controllers: sensors in, wheel speeds out. The same controller runs on the simulator
+//! and on the real robot, through the [`Robot`](crate::robot::Robot) trait.
+
+mod braitenberg;
+
+pub use braitenberg::Braitenberg;
+
+use crate::robot::{Proximity, Robot, StepOutcome};
+
+/// A controller: normalised proximity readings in [0, 1] in, wheel speeds (left, right) in
+/// [-0.5, 0.5] out, once per 100 ms step.
+pub trait Controller {
+    /// The wheel speeds for these readings.
+    fn speeds(&mut self, proximity: &Proximity) -> (f32, f32);
+}
+
+/// What one control step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlStep {
+    /// The readings the controller saw, normalised.
+    pub proximity: Proximity,
+    /// The speeds it asked for, in [-0.5, 0.5].
+    pub speeds: (f32, f32),
+    /// The speeds sent, pulse units.
+    pub units: (i32, i32),
+    /// What the step did.
+    pub outcome: StepOutcome,
+}
+
+/// One control step on any robot: read the sensors, run the controller, set the speeds,
+/// advance 100 ms.
+pub fn control_step<R: Robot + ?Sized, C: Controller + ?Sized>(
+    robot: &mut R,
+    controller: &mut C,
+) -> Result<ControlStep, R::Error> {
+    let proximity = robot.proximity()?;
+    let speeds = controller.speeds(&proximity);
+    let units = robot.set_speeds(speeds.0, speeds.1)?;
+    let outcome = robot.step()?;
+    Ok(ControlStep { proximity, speeds, units, outcome })
+}

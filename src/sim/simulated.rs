@@ -1,0 +1,248 @@
+//! The simulated Khepera behind the [`Robot`] trait.
+
+use std::convert::Infallible;
+
+use parry2d::math::Vector;
+use rand::{RngExt, SeedableRng};
+
+use super::collision::{is_free, move_body};
+use super::sensor::{SensorModel, ambient};
+use super::zones::Zones;
+use super::{Body, Model, Pose, Scene, SimRng};
+use crate::robot::{DEFAULT_MAX_SPEED, MAX_SPEED_LIMIT, ProximityRaw, Robot, STEP_S, StepOutcome, UNIT_MM_PER_S};
+use crate::world::World;
+
+/// How the simulated robot is set up; the defaults are the paper's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Which Khepera.
+    pub model: Model,
+    /// Full speed in pulse units (1..=127).
+    pub max_speed: i32,
+    /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±this, every step.
+    pub motor_noise: f64,
+    /// Move a zone to a random free place when it is visited (the maze experiment).
+    pub relocate_zones: bool,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self { model: Model::KheperaII, max_speed: DEFAULT_MAX_SPEED, motor_noise: 0.0, relocate_zones: false }
+    }
+}
+
+/// Where an episode starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartChoice {
+    /// One of the world's starts at random (a random free pose if it has none).
+    Random,
+    /// The world's start number K (0-based, file order).
+    Index(usize),
+}
+
+/// Why an episode cannot start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StartError {
+    /// `--start K` beyond the world's starts.
+    #[error("start {index} does not exist: the world has {count} start{} (0..{count})", if *.count == 1 { "" } else { "s" })]
+    NoSuchStart {
+        /// The index asked for.
+        index: usize,
+        /// How many starts the world has.
+        count: usize,
+    },
+    /// No free place for the body was found in a world without starts.
+    #[error("no free place for the robot was found: the world has no starts and is too full")]
+    NoFreePlace,
+    /// The chosen start overlaps an obstacle for this body (a Khepera I world used with a Khepera II).
+    #[error("start {0} is too close to an obstacle for this robot's body")]
+    Blocked(usize),
+}
+
+/// A simulated Khepera in a world: an episode's whole state. An episode is a pure function
+/// of (world, sensor model, config, controller, seed, start).
+#[derive(Debug)]
+pub struct SimRobot<'a> {
+    scene: &'a Scene,
+    world: &'a World,
+    ir: &'a dyn SensorModel,
+    body: Body,
+    config: SimConfig,
+    pose: Pose,
+    speed_units: (i32, i32),
+    proximity: ProximityRaw,
+    zones: Zones,
+    rng: SimRng,
+    ambient_rng: SimRng,
+    distance_mm: f64,
+    steps: u64,
+    hits: u64,
+    start_index: Option<usize>,
+}
+
+/// Most tries at a random free pose.
+const POSE_TRIES: u32 = 100_000;
+
+impl<'a> SimRobot<'a> {
+    /// Put a robot in `world` (whose scene is `scene`) at the chosen start. `seed` fixes every
+    /// random choice of the episode: the start, sensor noise, motor noise, zone moves.
+    pub fn new(
+        world: &'a World,
+        scene: &'a Scene,
+        ir: &'a dyn SensorModel,
+        config: SimConfig,
+        start: StartChoice,
+        seed: u64,
+    ) -> Result<Self, StartError> {
+        let body = Body::new(config.model);
+        let mut rng = SimRng::seed_from_u64(seed);
+        // The ambient sensors are read on demand: their own stream keeps the rest of the
+        // episode identical whether or not anybody reads them.
+        let ambient_rng = SimRng::seed_from_u64(seed ^ 0xA3B1_95C4_D2E7_F601);
+        let (pose, start_index) = start_pose(world, scene, &body, start, &mut rng)?;
+        let zones = Zones::new(&world.zones, config.relocate_zones, Vector::new(pose.x_mm as f32, pose.y_mm as f32));
+        let mut robot = Self {
+            scene,
+            world,
+            ir,
+            body,
+            config: SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config },
+            pose,
+            speed_units: (0, 0),
+            proximity: [0; 8],
+            zones,
+            rng,
+            ambient_rng,
+            distance_mm: 0.0,
+            steps: 0,
+            hits: 0,
+            start_index,
+        };
+        robot.sense();
+        Ok(robot)
+    }
+
+    fn sense(&mut self) {
+        self.ir.proximity(self.scene, &self.body, &self.pose, &mut self.rng, &mut self.proximity);
+    }
+
+    /// The world start the episode began at (`None`: a random free pose).
+    pub fn start_index(&self) -> Option<usize> {
+        self.start_index
+    }
+
+    /// The robot's pose now.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// The wheel speeds set, pulse units (left, right).
+    pub fn speed_units(&self) -> (i32, i32) {
+        self.speed_units
+    }
+
+    /// The body.
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
+    /// The zones with their visit counts (and current places).
+    pub fn zones(&self) -> &Zones {
+        &self.zones
+    }
+
+    /// Distance the centre has travelled, mm.
+    pub fn distance_mm(&self) -> f64 {
+        self.distance_mm
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Steps that ended in contact.
+    pub fn hits(&self) -> u64 {
+        self.hits
+    }
+
+    fn wheel_mm_s(&mut self, units: i32) -> f64 {
+        let mut v = f64::from(units) * UNIT_MM_PER_S;
+        if self.config.motor_noise > 0.0 {
+            let n = self.config.motor_noise;
+            v *= 1.0 + self.rng.random_range(-n..=n);
+        }
+        v
+    }
+}
+
+fn start_pose(
+    world: &World,
+    scene: &Scene,
+    body: &Body,
+    start: StartChoice,
+    rng: &mut SimRng,
+) -> Result<(Pose, Option<usize>), StartError> {
+    let count = world.starts.len();
+    let index = match start {
+        StartChoice::Index(index) if index >= count => return Err(StartError::NoSuchStart { index, count }),
+        StartChoice::Index(index) => Some(index),
+        StartChoice::Random if count > 0 => Some(rng.random_range(0..count)),
+        StartChoice::Random => None,
+    };
+    if let Some(i) = index {
+        let s = world.starts[i];
+        let pose = Pose { x_mm: s.position.x_mm, y_mm: s.position.y_mm, heading_rad: s.heading_deg.to_radians() };
+        let pose = Pose { heading_rad: super::kinematics::wrap_angle(pose.heading_rad), ..pose };
+        return if is_free(scene, &pose, body.radius_mm()) { Ok((pose, Some(i))) } else { Err(StartError::Blocked(i)) };
+    }
+    let (w, h) = (world.arena.width_mm, world.arena.height_mm);
+    (0..POSE_TRIES)
+        .find_map(|_| {
+            let pose = Pose {
+                x_mm: rng.random_range(0.0..w),
+                y_mm: rng.random_range(0.0..h),
+                heading_rad: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+            };
+            is_free(scene, &pose, body.radius_mm()).then_some((pose, None))
+        })
+        .ok_or(StartError::NoFreePlace)
+}
+
+impl Robot for SimRobot<'_> {
+    type Error = Infallible;
+
+    fn proximity_raw(&mut self) -> Result<ProximityRaw, Infallible> {
+        Ok(self.proximity)
+    }
+
+    fn ambient_raw(&mut self) -> Result<ProximityRaw, Infallible> {
+        Ok(ambient(&self.world.lights, &self.body, &self.pose, &mut self.ambient_rng))
+    }
+
+    fn set_speed_units(&mut self, left: i32, right: i32) -> Result<(), Infallible> {
+        let m = self.config.max_speed;
+        self.speed_units = (left.clamp(-m, m), right.clamp(-m, m));
+        Ok(())
+    }
+
+    fn max_speed(&self) -> i32 {
+        self.config.max_speed
+    }
+
+    fn step(&mut self) -> Result<StepOutcome, Infallible> {
+        let (l, r) = self.speed_units;
+        let (vl, vr) = (self.wheel_mm_s(l), self.wheel_mm_s(r));
+        let from = self.pose;
+        let (to, hit) =
+            move_body(self.scene, from, vl, vr, f64::from(self.body.wheel_base_mm), self.body.radius_mm(), STEP_S);
+        self.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
+        self.pose = to;
+        self.steps += 1;
+        self.hits += u64::from(hit);
+        let centre = Vector::new(to.x_mm as f32, to.y_mm as f32);
+        self.zones.update(centre, self.scene, self.body.radius_mm(), &mut self.rng);
+        self.sense();
+        Ok(StepOutcome { hit })
+    }
+}

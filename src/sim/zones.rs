@@ -1,0 +1,126 @@
+//! Zones: circles the robot cannot sense. A visit is counted when the robot's centre
+//! enters a zone (not on every step inside). In the maze experiment a visited zone moves
+//! to a random free place.
+
+use parry2d::math::Vector;
+use rand::RngExt;
+
+use super::{Scene, SimRng};
+use crate::world::Zone;
+
+/// One zone's state during an episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZoneState {
+    /// Centre, mm.
+    pub center: Vector,
+    /// Radius, mm.
+    pub radius_mm: f32,
+    /// Times the robot's centre has entered it.
+    pub visits: u32,
+    /// Whether the robot's centre is inside now.
+    inside: bool,
+}
+
+/// The zones of an episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Zones {
+    zones: Vec<ZoneState>,
+    relocate: bool,
+}
+
+/// Tries at finding a free place for a moved zone before leaving it where it is.
+const RELOCATE_TRIES: u32 = 1000;
+
+impl Zones {
+    /// The world's zones, none visited; `relocate`: move a zone to a random free place
+    /// when it is visited. `start` is the robot's first position: starting inside a zone is
+    /// not a visit.
+    pub fn new(zones: &[Zone], relocate: bool, start: Vector) -> Self {
+        let zones = zones
+            .iter()
+            .map(|z| {
+                let center = Vector::new(z.center.x_mm as f32, z.center.y_mm as f32);
+                let radius_mm = z.radius_mm as f32;
+                ZoneState { center, radius_mm, visits: 0, inside: center.distance(start) < radius_mm }
+            })
+            .collect();
+        Self { zones, relocate }
+    }
+
+    /// Update with the robot's new centre; returns the number of zones entered.
+    /// `free_radius_mm`: a moved zone's centre keeps at least this clearance (the body's
+    /// radius, so the robot can reach it).
+    pub fn update(&mut self, robot: Vector, scene: &Scene, free_radius_mm: f32, rng: &mut SimRng) -> u32 {
+        let mut entered = 0;
+        for z in &mut self.zones {
+            let inside = z.center.distance(robot) < z.radius_mm;
+            if inside && !z.inside {
+                z.visits += 1;
+                entered += 1;
+                if self.relocate {
+                    if let Some(c) = free_place(scene, free_radius_mm, robot, z.radius_mm, rng) {
+                        z.center = c;
+                    }
+                    z.inside = z.center.distance(robot) < z.radius_mm;
+                    continue;
+                }
+            }
+            z.inside = inside;
+        }
+        entered
+    }
+
+    /// The zones now (centres move when relocation is on).
+    pub fn states(&self) -> &[ZoneState] {
+        &self.zones
+    }
+
+    /// Total visits over all zones.
+    pub fn total_visits(&self) -> u32 {
+        self.zones.iter().map(|z| z.visits).sum()
+    }
+}
+
+/// A uniformly random point of the arena with at least `clearance_mm` to every obstacle
+/// and not within `radius_mm` of `away_from`.
+fn free_place(scene: &Scene, clearance_mm: f32, away_from: Vector, radius_mm: f32, rng: &mut SimRng) -> Option<Vector> {
+    let (w, h) = scene.size_mm();
+    (0..RELOCATE_TRIES).find_map(|_| {
+        let p = Vector::new(rng.random_range(0.0..w), rng.random_range(0.0..h));
+        (scene.clearance_mm(p) >= clearance_mm && p.distance(away_from) >= radius_mm).then_some(p)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{Point, World};
+    use rand::SeedableRng;
+
+    #[test]
+    fn entry_counts_once_per_entry() {
+        let scene = Scene::new(&World::empty(500.0, 500.0), 100.0);
+        let mut rng = SimRng::seed_from_u64(0);
+        let zone = [Zone { center: Point::new(250.0, 250.0), radius_mm: 50.0 }];
+        let mut z = Zones::new(&zone, false, Vector::new(100.0, 250.0));
+        let path = [120.0, 180.0, 210.0, 250.0, 290.0, 310.0, 250.0, 100.0, 230.0];
+        let entered: Vec<u32> = path.iter().map(|&x| z.update(Vector::new(x, 250.0), &scene, 35.0, &mut rng)).collect();
+        assert_eq!(entered, [0, 0, 1, 0, 0, 0, 1, 0, 1]);
+        assert_eq!(z.total_visits(), 3);
+    }
+
+    #[test]
+    fn starting_inside_is_not_a_visit_and_relocated_zones_move_to_free_places() {
+        let mut w = World::empty(500.0, 500.0);
+        w.zones.push(Zone { center: Point::new(250.0, 250.0), radius_mm: 40.0 });
+        let scene = Scene::new(&w, 100.0);
+        let mut rng = SimRng::seed_from_u64(7);
+        let mut z = Zones::new(&w.zones, true, Vector::new(250.0, 250.0));
+        assert_eq!(z.update(Vector::new(255.0, 250.0), &scene, 35.0, &mut rng), 0);
+        assert_eq!(z.update(Vector::new(400.0, 400.0), &scene, 35.0, &mut rng), 0);
+        assert_eq!(z.update(Vector::new(250.0, 250.0), &scene, 35.0, &mut rng), 1);
+        let moved = z.states()[0].center;
+        assert!(moved != Vector::new(250.0, 250.0));
+        assert!(scene.clearance_mm(moved) >= 35.0 && moved.distance(Vector::new(250.0, 250.0)) >= 40.0);
+    }
+}
