@@ -109,10 +109,10 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         }
     });
     let seconds = began.elapsed().as_secs_f64();
-    if let Some((mut w, path)) = csv {
-        if let Some(e) = write_error.take().or_else(|| w.flush().err()) {
-            return Err(write_failure(&path, &e));
-        }
+    if let Some((mut w, path)) = csv
+        && let Some(e) = write_error.take().or_else(|| w.flush().err())
+    {
+        return Err(write_failure(&path, &e));
     }
 
     let start_text = robot.start_index().map_or("a random free pose".to_string(), |k| format!("start {k}"));
