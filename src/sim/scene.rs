@@ -6,7 +6,7 @@
 //! hits its surface, and a point's distance is its distance to the surface.
 
 use parry2d::math::{Pose, Vector};
-use parry2d::query::{PointQuery, Ray, RayCast};
+use parry2d::query::Ray;
 use parry2d::shape::{Ball, Cuboid};
 
 use crate::world::{World, geometry::wall_as_box};
@@ -34,7 +34,9 @@ pub enum Shape {
     Ball(Ball),
 }
 
-/// One obstacle: a shape at a pose.
+/// One obstacle: a parry2d shape at a pose, plus the same geometry unpacked for the hot
+/// path (the step queries it tens of times; the unpacked form skips parry's general pose
+/// machinery and is checked against parry in the tests).
 #[derive(Debug, Clone, Copy)]
 pub struct Obstacle {
     /// The shape, in its own frame.
@@ -43,6 +45,12 @@ pub struct Obstacle {
     pub pose: Pose,
     /// What it is.
     pub kind: ObstacleKind,
+    center: Vector,
+    /// The shape's x axis in the world (cos, sin of its rotation).
+    axis: Vector,
+    /// Half extents for a cuboid; (radius, radius) for a ball.
+    half: Vector,
+    round: bool,
 }
 
 /// Where a ray met an obstacle.
@@ -55,32 +63,114 @@ pub struct RayHit {
 }
 
 impl Obstacle {
-    /// The first hit of `ray` (unit direction) within `max_mm`, from outside the shape.
+    fn new(shape: Shape, pose: Pose, kind: ObstacleKind) -> Self {
+        let (half, round) = match shape {
+            Shape::Cuboid(c) => (c.half_extents, false),
+            Shape::Ball(b) => (Vector::splat(b.radius), true),
+        };
+        let axis = pose.rotation * Vector::X;
+        Self { shape, pose, kind, center: pose.translation, axis, half, round }
+    }
+
+    /// `v` in the shape's frame.
+    #[inline]
+    fn local(&self, v: Vector) -> Vector {
+        Vector::new(v.x * self.axis.x + v.y * self.axis.y, v.y * self.axis.x - v.x * self.axis.y)
+    }
+
+    /// `v` from the shape's frame to the world.
+    #[inline]
+    fn world(&self, v: Vector) -> Vector {
+        Vector::new(v.x * self.axis.x - v.y * self.axis.y, v.x * self.axis.y + v.y * self.axis.x)
+    }
+
+    /// The first hit of `ray` (unit direction) within `max_mm`. A ray that starts inside the
+    /// solid hits at distance 0.
     #[inline]
     pub fn cast_ray(&self, ray: &Ray, max_mm: f32) -> Option<RayHit> {
-        let hit = match &self.shape {
-            Shape::Cuboid(c) => c.cast_ray_and_get_normal(&self.pose, ray, max_mm, true),
-            Shape::Ball(b) => b.cast_ray_and_get_normal(&self.pose, ray, max_mm, true),
-        }?;
-        Some(RayHit { distance_mm: hit.time_of_impact, normal: hit.normal })
+        let o = ray.origin - self.center;
+        if self.round {
+            let r = self.half.x;
+            let b = o.dot(ray.dir);
+            let c = o.length_squared() - r * r;
+            if c <= 0.0 {
+                return Some(RayHit { distance_mm: 0.0, normal: -ray.dir });
+            }
+            let disc = b * b - c;
+            if b > 0.0 || disc < 0.0 {
+                return None;
+            }
+            let t = -b - disc.sqrt();
+            return (t <= max_mm).then(|| RayHit { distance_mm: t, normal: (o + ray.dir * t) / r });
+        }
+        let (o, d) = (self.local(o), self.local(ray.dir));
+        let (mut t_in, mut t_out, mut normal) = (f32::NEG_INFINITY, f32::INFINITY, Vector::ZERO);
+        for (oa, da, ha, unit) in [(o.x, d.x, self.half.x, Vector::X), (o.y, d.y, self.half.y, Vector::Y)] {
+            if da.abs() < 1e-12 {
+                if oa.abs() > ha {
+                    return None;
+                }
+                continue;
+            }
+            let inv = 1.0 / da;
+            let (t1, t2) = ((-ha - oa) * inv, (ha - oa) * inv);
+            let (near, far) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
+            if near > t_in {
+                t_in = near;
+                normal = if da > 0.0 { -unit } else { unit };
+            }
+            t_out = t_out.min(far);
+        }
+        if t_out < t_in.max(0.0) || t_in > max_mm {
+            return None;
+        }
+        if t_in < 0.0 {
+            return Some(RayHit { distance_mm: 0.0, normal: -ray.dir });
+        }
+        Some(RayHit { distance_mm: t_in, normal: self.world(normal) })
     }
 
     /// Distance from `p` to the shape, mm; 0 inside.
     #[inline]
     pub fn distance_mm(&self, p: Vector) -> f32 {
-        match &self.shape {
-            Shape::Cuboid(c) => c.distance_to_point(&self.pose, p, true),
-            Shape::Ball(b) => b.distance_to_point(&self.pose, p, true),
+        let d = p - self.center;
+        if self.round {
+            return (d.length() - self.half.x).max(0.0);
         }
+        let q = self.local(d).abs() - self.half;
+        q.max(Vector::ZERO).length()
     }
 
     /// The point of the shape nearest to `p` (`p` itself inside).
     #[inline]
     pub fn nearest_point(&self, p: Vector) -> Vector {
-        match &self.shape {
-            Shape::Cuboid(c) => c.project_point(&self.pose, p, true).point,
-            Shape::Ball(b) => b.project_point(&self.pose, p, true).point,
+        let d = p - self.center;
+        if self.round {
+            let len = d.length();
+            return if len <= self.half.x { p } else { self.center + d * (self.half.x / len) };
         }
+        let l = self.local(d);
+        self.center + self.world(l.clamp(-self.half, self.half))
+    }
+}
+
+/// Most obstacles a [`Nearby`] list holds before it falls back to the whole grid cell.
+const NEARBY_CAP: usize = 24;
+
+/// The obstacles near a point, from [`Scene::nearby`]; on the stack, no allocation.
+#[derive(Debug, Clone, Copy)]
+pub struct Nearby {
+    centre: Vector,
+    len: usize,
+    ids: [u32; NEARBY_CAP],
+    /// More than `NEARBY_CAP` were near: use the cell's whole list.
+    overflow: bool,
+}
+
+impl Nearby {
+    /// Whether no obstacle is near.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0 && !self.overflow
     }
 }
 
@@ -92,7 +182,7 @@ pub struct Scene {
     width_mm: f32,
     height_mm: f32,
     reach_mm: f32,
-    cell_mm: f32,
+    inv_cell_mm: f32,
     cols: usize,
     rows: usize,
     /// `cell_start[c]..cell_start[c + 1]` indexes `cell_items` for cell `c` (row-major).
@@ -125,7 +215,8 @@ impl Scene {
             }
         }
         cell_start.push(cell_items.len() as u32);
-        Self { obstacles, width_mm, height_mm, reach_mm, cell_mm, cols, rows, cell_start, cell_items }
+        let inv_cell_mm = 1.0 / cell_mm;
+        Self { obstacles, width_mm, height_mm, reach_mm, inv_cell_mm, cols, rows, cell_start, cell_items }
     }
 
     /// All obstacles, outer walls first.
@@ -147,8 +238,9 @@ impl Scene {
     /// do. Points outside the arena use the nearest border cell.
     #[inline]
     pub fn near(&self, p: Vector) -> &[u32] {
-        let col = ((p.x / self.cell_mm) as isize).clamp(0, self.cols as isize - 1) as usize;
-        let row = ((p.y / self.cell_mm) as isize).clamp(0, self.rows as isize - 1) as usize;
+        // Float-to-int casts saturate: negative coordinates give cell 0.
+        let col = ((p.x * self.inv_cell_mm) as usize).min(self.cols - 1);
+        let row = ((p.y * self.inv_cell_mm) as usize).min(self.rows - 1);
         let c = row * self.cols + col;
         &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
     }
@@ -173,6 +265,40 @@ impl Scene {
         best
     }
 
+    /// The obstacles within `within_mm` of `p` (`within_mm` at most the reach): computed once
+    /// per step, so that the sensors' rays only test what they can possibly hit.
+    #[inline]
+    pub fn nearby(&self, p: Vector, within_mm: f32) -> Nearby {
+        let mut n = Nearby { centre: p, len: 0, ids: [0; NEARBY_CAP], overflow: false };
+        for &i in self.near(p) {
+            if self.obstacles[i as usize].distance_mm(p) <= within_mm {
+                if n.len == NEARBY_CAP {
+                    n.overflow = true;
+                    break;
+                }
+                n.ids[n.len] = i;
+                n.len += 1;
+            }
+        }
+        n
+    }
+
+    /// Like [`Scene::cast_ray`], among the obstacles of `nearby` only.
+    #[inline]
+    pub fn cast_ray_among(&self, nearby: &Nearby, ray: &Ray, max_mm: f32) -> Option<RayHit> {
+        let ids = if nearby.overflow { self.near(nearby.centre) } else { &nearby.ids[..nearby.len] };
+        let mut best: Option<RayHit> = None;
+        for &i in ids {
+            let limit = best.map_or(max_mm, |b| b.distance_mm);
+            if let Some(h) = self.obstacles[i as usize].cast_ray(ray, limit)
+                && best.is_none_or(|b| h.distance_mm < b.distance_mm)
+            {
+                best = Some(h);
+            }
+        }
+        best
+    }
+
     /// Number of (cell, obstacle) entries: a measure of the grid's size.
     pub fn grid_entries(&self) -> usize {
         self.cell_items.len()
@@ -182,10 +308,12 @@ impl Scene {
 fn obstacles_of(world: &World) -> Vec<Obstacle> {
     let (w, h) = (world.arena.width_mm as f32, world.arena.height_mm as f32);
     let s = OUTER_SLAB_MM;
-    let slab = |cx: f32, cy: f32, hw: f32, hh: f32| Obstacle {
-        shape: Shape::Cuboid(Cuboid::new(Vector::new(hw, hh))),
-        pose: Pose::translation(cx, cy),
-        kind: ObstacleKind::OuterWall,
+    let slab = |cx: f32, cy: f32, hw: f32, hh: f32| {
+        Obstacle::new(
+            Shape::Cuboid(Cuboid::new(Vector::new(hw, hh))),
+            Pose::translation(cx, cy),
+            ObstacleKind::OuterWall,
+        )
     };
     let mut out = vec![
         slab(-s / 2.0, h / 2.0, s / 2.0, h / 2.0 + s),
@@ -199,18 +327,18 @@ fn obstacles_of(world: &World) -> Vec<Obstacle> {
         .map(|wall| wall_as_box(wall.a, wall.b, wall.thickness_mm))
         .chain(world.boxes.iter().copied());
     for b in boxes {
-        out.push(Obstacle {
-            shape: Shape::Cuboid(Cuboid::new(Vector::new(b.width_mm as f32 / 2.0, b.height_mm as f32 / 2.0))),
-            pose: Pose::new(Vector::new(b.center.x_mm as f32, b.center.y_mm as f32), b.angle_deg.to_radians() as f32),
-            kind: ObstacleKind::Flat,
-        });
+        out.push(Obstacle::new(
+            Shape::Cuboid(Cuboid::new(Vector::new(b.width_mm as f32 / 2.0, b.height_mm as f32 / 2.0))),
+            Pose::new(Vector::new(b.center.x_mm as f32, b.center.y_mm as f32), b.angle_deg.to_radians() as f32),
+            ObstacleKind::Flat,
+        ));
     }
     for c in &world.cylinders {
-        out.push(Obstacle {
-            shape: Shape::Ball(Ball::new(c.radius_mm as f32)),
-            pose: Pose::translation(c.center.x_mm as f32, c.center.y_mm as f32),
-            kind: ObstacleKind::Round,
-        });
+        out.push(Obstacle::new(
+            Shape::Ball(Ball::new(c.radius_mm as f32)),
+            Pose::translation(c.center.x_mm as f32, c.center.y_mm as f32),
+            ObstacleKind::Round,
+        ));
     }
     out
 }
@@ -238,6 +366,57 @@ mod tests {
         let h = s.cast_ray(&Ray::new(Vector::new(950.0, 100.0), east), 100.0).expect("outer wall");
         assert!((h.distance_mm - 50.0).abs() < 1e-3);
         assert!(s.cast_ray(&Ray::new(Vector::new(300.0, 250.0), east), 100.0).is_none());
+    }
+
+    #[test]
+    fn hot_path_geometry_agrees_with_parry() {
+        use parry2d::query::{PointQuery, RayCast};
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(3);
+        let shapes = [
+            Obstacle::new(
+                Shape::Cuboid(Cuboid::new(Vector::new(40.0, 10.0))),
+                Pose::new(Vector::new(5.0, -3.0), 0.7),
+                ObstacleKind::Flat,
+            ),
+            Obstacle::new(
+                Shape::Cuboid(Cuboid::new(Vector::new(5.0, 25.0))),
+                Pose::translation(0.0, 0.0),
+                ObstacleKind::Flat,
+            ),
+            Obstacle::new(Shape::Ball(Ball::new(12.0)), Pose::translation(-4.0, 9.0), ObstacleKind::Round),
+        ];
+        for _ in 0..20_000 {
+            let o = &shapes[rng.random_range(0..shapes.len())];
+            let p = Vector::new(rng.random_range(-80.0..80.0), rng.random_range(-80.0..80.0));
+            let a: f32 = rng.random_range(-3.2..3.2);
+            let ray = Ray::new(p, Vector::new(a.cos(), a.sin()));
+            let (theirs, their_d) = match &o.shape {
+                Shape::Cuboid(c) => {
+                    (c.cast_ray_and_get_normal(&o.pose, &ray, 60.0, true), c.distance_to_point(&o.pose, p, true))
+                }
+                Shape::Ball(b) => {
+                    (b.cast_ray_and_get_normal(&o.pose, &ray, 60.0, true), b.distance_to_point(&o.pose, p, true))
+                }
+            };
+            let ours = o.cast_ray(&ray, 60.0);
+            assert!((o.distance_mm(p) - their_d).abs() < 1e-3, "distance at {p:?}");
+            match (ours, theirs) {
+                (None, None) => {}
+                (Some(h), Some(t)) => {
+                    assert!((h.distance_mm - t.time_of_impact).abs() < 1e-3, "{h:?} vs {t:?}");
+                    if h.distance_mm > 1e-3 {
+                        assert!((h.normal - t.normal).length() < 1e-3, "{h:?} vs {t:?}");
+                    }
+                }
+                (a, b) => {
+                    // Only grazing rays (at a corner or tangent) may disagree.
+                    let t = a.map(|h| h.distance_mm).or(b.map(|h| h.time_of_impact)).unwrap_or(0.0);
+                    let q = ray.point_at(t);
+                    assert!(o.distance_mm(q) < 1e-2, "{a:?} vs {b:?} for {ray:?}");
+                }
+            }
+        }
     }
 
     #[test]

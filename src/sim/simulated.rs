@@ -69,6 +69,8 @@ pub struct SimRobot<'a> {
     body: Body,
     config: SimConfig,
     pose: Pose,
+    /// Clearance of `pose`, mm (capped at the scene's reach).
+    clearance_mm: f32,
     speed_units: (i32, i32),
     proximity: ProximityRaw,
     zones: Zones,
@@ -108,6 +110,7 @@ impl<'a> SimRobot<'a> {
             body,
             config: SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config },
             pose,
+            clearance_mm: scene.clearance_mm(Vector::new(pose.x_mm as f32, pose.y_mm as f32)),
             speed_units: (0, 0),
             proximity: [0; 8],
             zones,
@@ -234,13 +237,15 @@ impl Robot for SimRobot<'_> {
         let (l, r) = self.speed_units;
         let (vl, vr) = (self.wheel_mm_s(l), self.wheel_mm_s(r));
         let from = self.pose;
+        let wheel_base = f64::from(self.body.wheel_base_mm);
         let (to, hit) =
-            move_body(self.scene, from, vl, vr, f64::from(self.body.wheel_base_mm), self.body.radius_mm(), STEP_S);
+            move_body(self.scene, from, self.clearance_mm, vl, vr, wheel_base, self.body.radius_mm(), STEP_S);
         self.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
         self.pose = to;
         self.steps += 1;
         self.hits += u64::from(hit);
         let centre = Vector::new(to.x_mm as f32, to.y_mm as f32);
+        self.clearance_mm = self.scene.clearance_mm(centre);
         self.zones.update(centre, self.scene, self.body.radius_mm(), &mut self.rng);
         self.sense();
         Ok(StepOutcome { hit })
