@@ -64,7 +64,8 @@ pub fn move_body(
             }
             continue;
         }
-        done_mm += gap;
+        // Stop half the contact distance short: f32 rounding never puts the body inside.
+        done_mm += gap - f64::from(CONTACT_MM) / 2.0;
         if done_mm >= path_mm {
             return (to, false);
         }
@@ -99,7 +100,7 @@ mod tests {
         // 1 m/s at a 1 mm wall: stops at it, not behind it.
         let from = Pose { x_mm: 400.0, y_mm: 150.0, heading_rad: 0.0 };
         let (p, hit) = move_body(&scene, from, c(&from), 1000.0, 1000.0, 53.0, 35.0, 0.1);
-        assert!(hit && p.x_mm <= 464.5 && p.x_mm > 464.4, "{p:?}");
+        assert!(hit && p.x_mm < 464.5 && p.x_mm > 464.4, "{p:?}");
     }
 
     #[test]
@@ -109,7 +110,7 @@ mod tests {
         let c = |p: &Pose| scene.clearance_mm(Vector::new(p.x_mm as f32, p.y_mm as f32));
         let (p, hit) = move_body(&scene, from, c(&from), 200.0, 200.0, 53.0, 35.0, 0.1);
         assert!(hit);
-        assert!(p.x_mm <= 265.0 && p.x_mm > 264.98, "{p:?}");
+        assert!(p.x_mm < 265.0 && p.x_mm > 264.98, "{p:?}");
         assert!(is_free(&scene, &p, 35.0));
         // Backing away is free again.
         let (q, hit) = move_body(&scene, p, c(&p), -100.0, -100.0, 53.0, 35.0, 0.1);
