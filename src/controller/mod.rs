@@ -2,8 +2,13 @@
 //! and on the real robot, through the [`Robot`](crate::robot::Robot) trait.
 
 mod braitenberg;
+mod network;
 
 pub use braitenberg::Braitenberg;
+pub use network::{
+    DEFAULT_LAYERS, DEFAULT_STEEPNESS, MOTOR_COUNT, NetController, Network, NetworkError, Scratch, output_to_speed,
+    sigmoid,
+};
 
 use crate::robot::{Proximity, Robot, StepOutcome};
 
