@@ -2,9 +2,11 @@
 //! and on the real robot, through the [`Robot`](crate::robot::Robot) trait.
 
 mod braitenberg;
+mod netfile;
 mod network;
 
 pub use braitenberg::Braitenberg;
+pub use netfile::{NET_FORMAT_VERSION, NET_MAGIC, NetFile, NetFileError, ParseError, ParseErrorKind, Provenance};
 pub use network::{
     DEFAULT_LAYERS, DEFAULT_STEEPNESS, MOTOR_COUNT, NetController, Network, NetworkError, Scratch, output_to_speed,
     sigmoid,
