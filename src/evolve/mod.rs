@@ -1,0 +1,11 @@
+//! Evolution of network controllers (paper §2.2, Algorithm 1).
+//!
+//! [`ga`] holds the pure genetic-algorithm operators over real-valued genomes (a genome is a
+//! network's flat weight vector, in the order documented on
+//! [`Network`](crate::controller::Network#weight-order)). They take their randomness from one
+//! sequential RNG passed in, so a run is a function of its seed whatever the thread count used
+//! to evaluate fitness.
+
+pub mod ga;
+
+pub use ga::{GaError, GaParams, GaParamsError, Genome, Reproduction, Roulette};
