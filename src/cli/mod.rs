@@ -1,6 +1,8 @@
 //! The command line: a thin layer over the library. Each subcommand has its own file;
 //! all of them report failures through [`Failure`], turned into one message and an exit code.
 
+mod evolve;
+mod run;
 mod sim;
 mod world;
 
@@ -28,6 +30,10 @@ pub enum Command {
     /// Check, summarise and convert world files (Yaks-style or KSim 2.0).
     #[command(subcommand)]
     World(world::WorldCommand),
+    /// Evolve a network controller with the paper's genetic algorithm.
+    Evolve(evolve::EvolveArgs),
+    /// Run an evolved network in the simulator: fitness, episode summary, trajectory.
+    Run(run::RunArgs),
     /// Run one simulated episode and print steps, hits, distance and zone visits.
     Sim(sim::SimArgs),
 }
@@ -55,6 +61,8 @@ pub fn run(cli: Cli) -> ExitCode {
     init_tracing(cli.verbose, cli.quiet);
     let result = match cli.command {
         Command::World(cmd) => world::run(cmd),
+        Command::Evolve(args) => evolve::run(args),
+        Command::Run(args) => run::run(args),
         Command::Sim(args) => sim::run(args),
     };
     match result {

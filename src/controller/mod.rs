@@ -1,5 +1,5 @@
 //! Controllers: sensors in, wheel speeds out. The same controller runs on the simulator
-//! and on the real robot, through the [`Robot`](crate::robot::Robot) trait.
+//! and on the real robot, through the [`Robot`] trait.
 
 mod braitenberg;
 mod netfile;

@@ -1,4 +1,6 @@
-//! Evolution of network controllers (paper §2.2, Algorithm 1).
+//! Evolution of network controllers (paper §2.2, Algorithm 1): the GA operators, the
+//! paper's two fitness functions, evaluation in the simulator, the generational loop with its
+//! checkpoints, and the run configuration.
 //!
 //! [`ga`] holds the pure genetic-algorithm operators over real-valued genomes (a genome is a
 //! network's flat weight vector, in the order documented on
@@ -6,6 +8,11 @@
 //! sequential RNG passed in, so a run is a function of its seed whatever the thread count used
 //! to evaluate fitness.
 
+pub mod checkpoint;
+pub mod config;
+pub mod evaluate;
+pub mod evolution;
+pub mod fitness;
 pub mod ga;
 
 pub use ga::{GaError, GaParams, GaParamsError, Genome, Reproduction, Roulette};

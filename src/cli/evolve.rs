@@ -1,0 +1,377 @@
+//! `yaks-rs evolve`: the paper's genetic algorithm, with progress, logs, checkpoints and resume.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+
+use super::{Failure, world::load};
+use yaks::controller::{NetFile, Network, Provenance};
+use yaks::evolve::checkpoint::{self, write_atomically};
+use yaks::evolve::config::RunConfig;
+use yaks::evolve::evaluate::{EvalConfig, Evaluator};
+use yaks::evolve::evolution::{LOG_HEADER, State, log_row};
+use yaks::evolve::fitness::{Experiment, Normalize};
+use yaks::evolve::ga::GaParams;
+use yaks::robot::MAX_SPEED_LIMIT;
+use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::{Body, Model, Scene, SimConfig};
+
+/// Options of `yaks-rs evolve`.
+#[derive(Debug, Args)]
+pub struct EvolveArgs {
+    /// The world file (Yaks-style or KSim 2.0). Not needed with --resume.
+    #[arg(required_unless_present = "resume")]
+    world: Option<PathBuf>,
+    /// Which fitness; default: maze if the world has zones, else avoid-walls.
+    #[arg(long, value_enum)]
+    experiment: Option<ExperimentArg>,
+    /// Individuals per generation (N).
+    #[arg(long, default_value_t = 150)]
+    population: usize,
+    /// Generations (G_max). With --resume: run until this many generations in all.
+    #[arg(long)]
+    generations: Option<u32>,
+    /// Best individuals copied unchanged into the next generation (E; the paper gives none).
+    #[arg(long, default_value_t = GaParams::default().elites)]
+    elites: usize,
+    /// Crossover probability per pair (p_c).
+    #[arg(long, default_value_t = 0.7)]
+    crossover: f64,
+    /// Mutation probability per chromosome (p_m).
+    #[arg(long, default_value_t = 0.7)]
+    mutation: f64,
+    /// Probability that a gene of a mutated chromosome changes.
+    #[arg(long, default_value_t = GaParams::default().mutation_rate)]
+    mutation_rate: f64,
+    /// Standard deviation of the Gaussian noise added to a mutated weight.
+    #[arg(long, default_value_t = GaParams::default().mutation_sigma)]
+    mutation_sigma: f32,
+    /// Initial weights are uniform in [-R, R].
+    #[arg(long, default_value_t = GaParams::default().init_range, value_name = "R")]
+    init_range: f32,
+    /// Step limit of an evaluation (100 ms steps); a hit ends it earlier.
+    #[arg(long, default_value_t = 200)]
+    steps: u64,
+    /// Episodes averaged per evaluation, each from a random start.
+    #[arg(long, default_value_t = 1)]
+    trials: u32,
+    /// Hidden layer sizes, e.g. 4 or 6,4 (0 for none).
+    #[arg(long, default_value = "4", value_delimiter = ',')]
+    hidden: Vec<usize>,
+    /// Sigmoid steepness t.
+    #[arg(long, default_value_t = 1.0)]
+    steepness: f32,
+    /// The fitness average's n: steps taken, or the step limit.
+    #[arg(long, value_enum, default_value_t = NormalizeArg::Max)]
+    normalize: NormalizeArg,
+    /// The run's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Full speed, pulse units (1 unit = 8.33 mm/s).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    max_speed: i32,
+    /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
+    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
+    motor_noise: f64,
+    /// Evaluation threads (default: all cores). Results are the same for any number.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run folder (default: runs/<world>-<experiment>-<seed>/).
+    #[arg(long, conflicts_with = "resume")]
+    out: Option<PathBuf>,
+    /// Continue the run in this folder from its checkpoint.
+    #[arg(long, value_name = "DIR")]
+    resume: Option<PathBuf>,
+}
+
+/// The experiments, on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ExperimentArg {
+    /// Paper §4.1: fast, straight, away from walls.
+    AvoidWalls,
+    /// Paper §4.2: away from walls, plus zone visits.
+    Maze,
+}
+
+impl From<ExperimentArg> for Experiment {
+    fn from(e: ExperimentArg) -> Self {
+        match e {
+            ExperimentArg::AvoidWalls => Experiment::AvoidWalls,
+            ExperimentArg::Maze => Experiment::Maze,
+        }
+    }
+}
+
+/// The fitness normalisations, on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum NormalizeArg {
+    /// n = the steps actually taken.
+    Taken,
+    /// n = the step limit.
+    Max,
+}
+
+impl From<NormalizeArg> for Normalize {
+    fn from(n: NormalizeArg) -> Self {
+        match n {
+            NormalizeArg::Taken => Normalize::Taken,
+            NormalizeArg::Max => Normalize::Max,
+        }
+    }
+}
+
+const DEFAULT_GENERATIONS: u32 = 150;
+
+fn input(m: impl std::fmt::Display) -> Failure {
+    Failure::Input(format!("error: {m}"))
+}
+
+fn runtime(m: impl std::fmt::Display) -> Failure {
+    Failure::Runtime(format!("error: {m}"))
+}
+
+pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
+    let (config, dir, state) = match &args.resume {
+        Some(dir) => resume(dir, &args)?,
+        None => fresh(&args)?,
+    };
+    let (world, _) = load(Path::new(&config.world))?;
+    let ir = GeometricIr::default();
+    let body = Body::new(config.model);
+    let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
+    let evaluator = Evaluator {
+        world: &world,
+        scene: &scene,
+        ir: &ir,
+        config: EvalConfig {
+            experiment: config.experiment,
+            steps: config.steps,
+            trials: config.trials,
+            normalize: config.normalize,
+            layers: config.layers(),
+            steepness: config.steepness,
+            sim: SimConfig {
+                model: config.model,
+                max_speed: config.max_speed,
+                motor_noise: config.motor_noise,
+                relocate_zones: false,
+            },
+        },
+    };
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads {
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().map_err(|e| runtime(format!("cannot start the evaluation threads: {e}")))?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C is not caught: the first asks for a clean stop after the generation.
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+    evolve_loop(&config, &dir, state, &evaluator, &pool, &stop)
+}
+
+/// A new run: its configuration from the flags, a new folder.
+fn fresh(args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
+    let world_path = args.world.clone().ok_or_else(|| input("a world file is needed (or --resume DIR)"))?;
+    let (world, _) = load(&world_path)?;
+    let experiment = args.experiment.map(Experiment::from).unwrap_or(if world.zones.is_empty() {
+        Experiment::AvoidWalls
+    } else {
+        Experiment::Maze
+    });
+    let ga = GaParams {
+        population: args.population,
+        elites: args.elites,
+        crossover_prob: args.crossover,
+        mutation_prob: args.mutation,
+        mutation_rate: args.mutation_rate,
+        mutation_sigma: args.mutation_sigma,
+        init_range: args.init_range,
+    };
+    ga.validate().map_err(input)?;
+    if args.steps == 0 || args.trials == 0 {
+        return Err(input("--steps and --trials must be at least 1"));
+    }
+    if !(0.0..1.0).contains(&args.motor_noise) {
+        return Err(input(format!("--motor-noise must be in [0, 1), not {}", args.motor_noise)));
+    }
+    if !(args.steepness.is_finite() && args.steepness > 0.0) {
+        return Err(input(format!("--steepness must be positive, not {}", args.steepness)));
+    }
+    let hidden: Vec<usize> = args.hidden.iter().copied().filter(|&h| h > 0).collect();
+    let config = RunConfig {
+        world: world_path.display().to_string(),
+        experiment,
+        ga,
+        generations: args.generations.unwrap_or(DEFAULT_GENERATIONS),
+        steps: args.steps,
+        trials: args.trials,
+        hidden,
+        steepness: args.steepness,
+        normalize: args.normalize.into(),
+        seed: args.seed,
+        max_speed: args.max_speed,
+        motor_noise: args.motor_noise,
+        model: Model::KheperaII,
+    };
+    let dir = args.out.clone().unwrap_or_else(|| {
+        let stem = world_path.file_stem().map_or("world".into(), |s| s.to_string_lossy().into_owned());
+        PathBuf::from("runs").join(format!("{stem}-{}-{}", experiment.name(), args.seed))
+    });
+    if dir.join("checkpoint").exists() {
+        return Err(input(format!(
+            "{} already holds a run: continue it with `yaks-rs evolve --resume {}`, or choose another --out",
+            dir.display(),
+            dir.display()
+        )));
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| runtime(format!("cannot create {}: {e}", dir.display())))?;
+    write_atomically(&dir.join("config"), &config.to_text())
+        .map_err(|e| runtime(format!("cannot write {}: {e}", dir.join("config").display())))?;
+    write_atomically(&dir.join("log.csv"), &format!("{LOG_HEADER}\n"))
+        .map_err(|e| runtime(format!("cannot write {}: {e}", dir.join("log.csv").display())))?;
+    let genes = Network::weight_count(&config.layers());
+    let state = State::new(&config.ga, genes, config.seed).map_err(input)?;
+    checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
+    Ok((config, dir, state))
+}
+
+/// An interrupted or finished run, from its folder.
+fn resume(dir: &Path, args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
+    let config_path = dir.join("config");
+    let text = std::fs::read_to_string(&config_path).map_err(|e| {
+        input(format!("{} is not a run folder: cannot read {}: {e}", dir.display(), config_path.display()))
+    })?;
+    let mut config = RunConfig::from_text(&text).map_err(|e| input(format!("{}: {e}", config_path.display())))?;
+    if let Some(g) = args.generations {
+        config.generations = g;
+    }
+    let state = checkpoint::load(&dir.join("checkpoint")).map_err(input)?;
+    let genes = Network::weight_count(&config.layers());
+    if state.population.iter().any(|g| g.len() != genes) {
+        return Err(input(format!("{}: the checkpoint does not match the config's network", dir.display())));
+    }
+    // Keep exactly the log rows of the generations the checkpoint has: a crash between the
+    // log and the checkpoint must not leave a row twice.
+    let log_path = dir.join("log.csv");
+    let log = std::fs::read_to_string(&log_path).unwrap_or_default();
+    let kept: Vec<&str> = log.lines().skip(1).take(state.generation as usize).collect();
+    let mut text = format!("{LOG_HEADER}\n");
+    for row in kept {
+        text.push_str(row);
+        text.push('\n');
+    }
+    write_atomically(&log_path, &text).map_err(|e| runtime(format!("cannot write {}: {e}", log_path.display())))?;
+    eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, config.generations);
+    Ok((config, dir.to_path_buf(), state))
+}
+
+fn evolve_loop(
+    config: &RunConfig,
+    dir: &Path,
+    mut state: State,
+    evaluator: &Evaluator<'_>,
+    pool: &rayon::ThreadPool,
+    stop: &AtomicBool,
+) -> Result<(), Failure> {
+    let log_path = dir.join("log.csv");
+    let mut log = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&log_path)
+        .map_err(|e| runtime(format!("cannot open {}: {e}", log_path.display())))?;
+    let total = config.generations;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(u64::from(total));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} generations  {msg}  ETA {eta}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar.set_position(u64::from(state.generation));
+        bar
+    });
+    println!(
+        "evolving {} ({}): population {}, {} generations, {} steps, seed {}, {} threads -> {}",
+        config.world,
+        config.experiment.name(),
+        config.ga.population,
+        total,
+        config.steps,
+        config.seed,
+        pool.current_num_threads(),
+        dir.display()
+    );
+    let began = Instant::now();
+    let mut best_saved = state.best.as_ref().map(|b| b.fitness);
+    while state.generation < total {
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+        let t = Instant::now();
+        let stats = pool.install(|| state.advance(evaluator, &config.ga, config.seed)).map_err(runtime)?;
+        let seconds = t.elapsed().as_secs_f64();
+        writeln!(log, "{}", log_row(&stats, seconds))
+            .and_then(|()| log.flush())
+            .map_err(|e| runtime(format!("cannot write {}: {e}", log_path.display())))?;
+        if let Some(b) = &state.best
+            && best_saved != Some(b.fitness)
+        {
+            save_best(config, dir, &b.genome, b.fitness, b.generation)?;
+            best_saved = Some(b.fitness);
+        }
+        checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
+        let line = format!("best {:.4}  mean {:.4}", stats.best, stats.mean);
+        match &bar {
+            Some(bar) => {
+                bar.set_message(line);
+                bar.set_position(u64::from(state.generation));
+            }
+            None => println!("generation {}/{total}: {line} ({seconds:.2} s)", stats.generation + 1),
+        }
+    }
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let elapsed = began.elapsed().as_secs_f64();
+    if state.generation < total {
+        return Err(Failure::Runtime(format!(
+            "interrupted after generation {} of {total}; the checkpoint is saved: continue with `yaks-rs evolve --resume {}`",
+            state.generation,
+            dir.display()
+        )));
+    }
+    match &state.best {
+        Some(b) => println!(
+            "done in {elapsed:.1} s: best fitness {:.4} (generation {}), written to {}",
+            b.fitness,
+            b.generation + 1,
+            dir.join("best.net").display()
+        ),
+        None => println!("nothing to do: the run already has {total} generations"),
+    }
+    Ok(())
+}
+
+fn save_best(config: &RunConfig, dir: &Path, genome: &[f32], fitness: f64, generation: u32) -> Result<(), Failure> {
+    let network = Network::new(config.layers(), config.steepness, genome.to_vec()).map_err(runtime)?;
+    let mut file = NetFile::new(network);
+    file.provenance = Provenance {
+        world: Some(config.world.clone()),
+        experiment: Some(config.experiment.name().to_string()),
+        seed: Some(config.seed),
+        generation: Some(u64::from(generation) + 1),
+        fitness: Some(fitness),
+        yaks_rs: Some(Provenance::this_version()),
+    };
+    file.save(&dir.join("best.net")).map_err(runtime)
+}

@@ -1,0 +1,122 @@
+//! `yaks-rs run`: an evolved network in the simulator, one evaluation episode.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::evolve::ExperimentArg;
+use super::{Failure, world::load};
+use yaks::controller::NetFile;
+use yaks::evolve::evaluate::{EvalConfig, Evaluator};
+use yaks::evolve::fitness::{Experiment, Normalize};
+use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT};
+use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
+use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::{Body, Model, Scene, SimConfig, StartChoice};
+
+/// Options of `yaks-rs run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The world file.
+    world: PathBuf,
+    /// The network (`best.net` of a run).
+    net: PathBuf,
+    /// Which fitness to report; default: the one the network was evolved for, else by the world.
+    #[arg(long, value_enum)]
+    experiment: Option<ExperimentArg>,
+    /// Start at the world's start K (0-based); default: one at random.
+    #[arg(long, value_name = "K")]
+    start: Option<usize>,
+    /// Step limit (100 ms steps); the episode also ends at the first hit.
+    #[arg(long, default_value_t = 200)]
+    steps: u64,
+    /// Seed of the start choice, sensor and motor noise, zone moves.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The fitness average's n, as in `evolve`.
+    #[arg(long, value_enum, default_value_t = super::evolve::NormalizeArg::Max)]
+    normalize: super::evolve::NormalizeArg,
+    /// Full speed, pulse units.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    max_speed: i32,
+    /// Motor noise fraction, as in `evolve`.
+    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
+    motor_noise: f64,
+    /// Write one CSV row per step (the `sim` format) to this file.
+    #[arg(long, value_name = "CSV")]
+    trajectory: Option<PathBuf>,
+}
+
+pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
+    let (world, _) = load(&args.world)?;
+    let file = NetFile::load(&args.net).map_err(|e| Failure::Input(format!("error: {e}")))?;
+    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
+    let experiment = match (args.experiment, file.provenance.experiment.as_deref()) {
+        (Some(e), _) => e.into(),
+        (None, Some(name)) => Experiment::from_name(name).unwrap_or(Experiment::AvoidWalls),
+        (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
+        (None, None) => Experiment::Maze,
+    };
+    let ir = GeometricIr::default();
+    let scene = Scene::new(&world, Body::new(Model::KheperaII).radius_mm() + ir.range_mm());
+    let network = &file.network;
+    let evaluator = Evaluator {
+        world: &world,
+        scene: &scene,
+        ir: &ir,
+        config: EvalConfig {
+            experiment,
+            steps: args.steps,
+            trials: 1,
+            normalize: Normalize::from(args.normalize),
+            layers: network.layers().to_vec(),
+            steepness: network.steepness(),
+            sim: SimConfig { max_speed: args.max_speed, motor_noise: args.motor_noise, ..SimConfig::default() },
+        },
+    };
+    let mut rows = String::new();
+    let mut distance_mm = 0.0;
+    let mut last: Option<(f64, f64)> = None;
+    let mut start_at = None;
+    let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
+    let result = evaluator
+        .episode_with(network.weights(), start, args.seed, |r| {
+            if args.trajectory.is_some() {
+                rows.push_str(&trajectory_row(r));
+                rows.push('\n');
+            }
+            let p = (r.pose.x_mm, r.pose.y_mm);
+            if let Some(q) = last {
+                distance_mm += (p.0 - q.0).hypot(p.1 - q.1);
+            } else {
+                start_at = Some(r.pose);
+            }
+            last = Some(p);
+        })
+        .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    if let Some(path) = &args.trajectory {
+        let text = format!("{TRAJECTORY_HEADER}\n{rows}");
+        std::fs::File::create(path)
+            .and_then(|mut f| f.write_all(text.as_bytes()))
+            .map_err(|e| Failure::Runtime(format!("error: cannot write {}: {e}", path.display())))?;
+    }
+    println!("world:       {}", args.world.display());
+    println!("network:     {} ({})", args.net.display(), layers_text(network.layers()));
+    if let Some(p) = start_at {
+        println!("start:       ({:.0}, {:.0}) mm, heading {:.0} deg", p.x_mm, p.y_mm, p.heading_rad.to_degrees());
+    }
+    println!("experiment:  {}", experiment.name());
+    println!("fitness:     {:.4}", result.fitness);
+    println!("steps:       {}{}", result.steps, if result.hit { " (ended by a hit)" } else { "" });
+    println!("distance:    {distance_mm:.0} mm");
+    println!("zone visits: {}", result.zone_visits);
+    if let Some(path) = &args.trajectory {
+        println!("trajectory:  {}", path.display());
+    }
+    Ok(())
+}
+
+fn layers_text(layers: &[usize]) -> String {
+    layers.iter().map(usize::to_string).collect::<Vec<_>>().join("-")
+}

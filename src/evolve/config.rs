@@ -1,0 +1,162 @@
+//! A run's configuration: every parameter, written to `config` in the run folder so that a
+//! run can be repeated exactly (`yaks-rs evolve --resume DIR` reads it back).
+//!
+//! One `key = value` per line, `#` comments; the keys are the `yaks-rs evolve` flags.
+
+use std::fmt::Write as _;
+
+use super::fitness::{Experiment, Normalize};
+use super::ga::GaParams;
+use crate::sim::Model;
+
+/// Everything that defines an evolution run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// The world file, as given.
+    pub world: String,
+    /// Which fitness.
+    pub experiment: Experiment,
+    /// The genetic algorithm.
+    pub ga: GaParams,
+    /// Generations to run.
+    pub generations: u32,
+    /// Step limit per evaluation (100 ms each).
+    pub steps: u64,
+    /// Episodes per evaluation.
+    pub trials: u32,
+    /// Hidden layer sizes (empty: inputs straight to outputs).
+    pub hidden: Vec<usize>,
+    /// Sigmoid steepness.
+    pub steepness: f32,
+    /// What n is in the fitness average.
+    pub normalize: Normalize,
+    /// The run's seed.
+    pub seed: u64,
+    /// Full speed, pulse units.
+    pub max_speed: i32,
+    /// Motor noise fraction.
+    pub motor_noise: f64,
+    /// Which Khepera.
+    pub model: Model,
+}
+
+/// Why a config file could not be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("line {line}: {message}")]
+pub struct ConfigError {
+    /// 1-based line.
+    pub line: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl RunConfig {
+    /// Layer sizes of the network: 8 sensors, the hidden layers, 2 motors.
+    pub fn layers(&self) -> Vec<usize> {
+        let mut l = vec![crate::robot::IR_COUNT];
+        l.extend(&self.hidden);
+        l.push(2);
+        l
+    }
+
+    /// The `config` file's text.
+    pub fn to_text(&self) -> String {
+        let g = &self.ga;
+        let mut s = String::from("# yaks-rs evolve run configuration; `yaks-rs evolve --resume DIR` reads it\n");
+        let hidden = self.hidden.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
+        let model = match self.model {
+            Model::KheperaII => "khepera2",
+            Model::KheperaI => "khepera1",
+        };
+        for (k, v) in [
+            ("world", self.world.clone()),
+            ("experiment", self.experiment.name().to_string()),
+            ("population", g.population.to_string()),
+            ("generations", self.generations.to_string()),
+            ("elites", g.elites.to_string()),
+            ("crossover", g.crossover_prob.to_string()),
+            ("mutation", g.mutation_prob.to_string()),
+            ("mutation-rate", g.mutation_rate.to_string()),
+            ("mutation-sigma", g.mutation_sigma.to_string()),
+            ("init-range", g.init_range.to_string()),
+            ("steps", self.steps.to_string()),
+            ("trials", self.trials.to_string()),
+            ("hidden", hidden),
+            ("steepness", self.steepness.to_string()),
+            ("normalize", self.normalize.name().to_string()),
+            ("seed", self.seed.to_string()),
+            ("max-speed", self.max_speed.to_string()),
+            ("motor-noise", self.motor_noise.to_string()),
+            ("robot", model.to_string()),
+            ("yaks-rs", env!("CARGO_PKG_VERSION").to_string()),
+        ] {
+            let _ = writeln!(s, "{k} = {v}");
+        }
+        s
+    }
+
+    /// Read a `config` file's text.
+    pub fn from_text(text: &str) -> Result<Self, ConfigError> {
+        let mut pairs = std::collections::BTreeMap::new();
+        for (i, line) in text.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let (k, v) = line.split_once('=').ok_or_else(|| ConfigError {
+                line: i + 1,
+                message: format!("expected `key = value`, found `{line}`"),
+            })?;
+            pairs.insert(k.trim().to_string(), (i + 1, v.trim().to_string()));
+        }
+        let get = |k: &str| pairs.get(k).ok_or_else(|| ConfigError { line: 0, message: format!("missing `{k}`") });
+        fn num<T: std::str::FromStr>(k: &str, (line, v): &(usize, String)) -> Result<T, ConfigError> {
+            v.parse().map_err(|_| ConfigError { line: *line, message: format!("`{k} = {v}`: not a valid value") })
+        }
+        let (line, e) = get("experiment")?;
+        let experiment = Experiment::from_name(e)
+            .ok_or_else(|| ConfigError { line: *line, message: format!("unknown experiment `{e}`") })?;
+        let (line, n) = get("normalize")?;
+        let normalize = Normalize::from_name(n)
+            .ok_or_else(|| ConfigError { line: *line, message: format!("unknown normalize `{n}`") })?;
+        let (line, h) = get("hidden")?;
+        let hidden = if h.is_empty() {
+            Vec::new()
+        } else {
+            h.split(',')
+                .map(|x| x.trim().parse::<usize>().ok().filter(|&n| n > 0))
+                .collect::<Option<Vec<_>>>()
+                .ok_or_else(|| ConfigError { line: *line, message: format!("`hidden = {h}`: sizes like 4 or 6,4") })?
+        };
+        let (line, r) = get("robot")?;
+        let model = match r.as_str() {
+            "khepera2" => Model::KheperaII,
+            "khepera1" => Model::KheperaI,
+            _ => return Err(ConfigError { line: *line, message: format!("unknown robot `{r}`") }),
+        };
+        let ga = GaParams {
+            population: num("population", get("population")?)?,
+            elites: num("elites", get("elites")?)?,
+            crossover_prob: num("crossover", get("crossover")?)?,
+            mutation_prob: num("mutation", get("mutation")?)?,
+            mutation_rate: num("mutation-rate", get("mutation-rate")?)?,
+            mutation_sigma: num("mutation-sigma", get("mutation-sigma")?)?,
+            init_range: num("init-range", get("init-range")?)?,
+        };
+        Ok(Self {
+            world: get("world")?.1.clone(),
+            experiment,
+            ga,
+            generations: num("generations", get("generations")?)?,
+            steps: num("steps", get("steps")?)?,
+            trials: num("trials", get("trials")?)?,
+            hidden,
+            steepness: num("steepness", get("steepness")?)?,
+            normalize,
+            seed: num("seed", get("seed")?)?,
+            max_speed: num("max-speed", get("max-speed")?)?,
+            motor_noise: num("motor-noise", get("motor-noise")?)?,
+            model,
+        })
+    }
+}

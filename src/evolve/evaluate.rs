@@ -1,0 +1,151 @@
+//! Evaluating one genome: build its network, run episodes in the simulator, score them.
+
+use super::fitness::{Experiment, Fitness, Normalize};
+use crate::controller::{NetController, Network, NetworkError};
+use crate::robot::{Robot, normalise};
+use crate::sim::episode::{StepRecord, run_episode};
+use crate::sim::sensor::SensorModel;
+use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError};
+use crate::world::World;
+
+/// Everything an evaluation depends on besides the genome and its seed.
+#[derive(Debug, Clone)]
+pub struct EvalConfig {
+    /// Which fitness.
+    pub experiment: Experiment,
+    /// Step limit of an episode (100 ms each).
+    pub steps: u64,
+    /// Episodes averaged per evaluation, each from a start drawn at random.
+    pub trials: u32,
+    /// What n is in the paper's average.
+    pub normalize: Normalize,
+    /// Layer sizes, inputs (8) first, outputs (2) last.
+    pub layers: Vec<usize>,
+    /// Sigmoid steepness.
+    pub steepness: f32,
+    /// The simulated robot.
+    pub sim: SimConfig,
+}
+
+/// A world ready for evaluations: shared, read-only, by every thread.
+#[derive(Debug)]
+pub struct Evaluator<'a> {
+    /// The world.
+    pub world: &'a World,
+    /// Its scene.
+    pub scene: &'a Scene,
+    /// The IR model.
+    pub ir: &'a dyn SensorModel,
+    /// The settings.
+    pub config: EvalConfig,
+}
+
+/// The seed of one episode: a hash of (run seed, generation, individual, trial), so every
+/// episode has its own stream whatever order, or thread, runs it.
+pub fn episode_seed(seed: u64, generation: u64, individual: u64, trial: u64) -> u64 {
+    let mut h = seed ^ 0x9E37_79B9_7F4A_7C15;
+    for v in [generation, individual, trial] {
+        h = splitmix(h ^ v.wrapping_mul(0xD1B5_4A32_D192_ED03));
+    }
+    h
+}
+
+/// SplitMix64's finaliser: a good 64-bit mix.
+pub fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// One episode's result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// Fitness of the episode.
+    pub fitness: f64,
+    /// Steps lived.
+    pub steps: u64,
+    /// Whether it ended on a hit.
+    pub hit: bool,
+    /// Zone visits.
+    pub zone_visits: u32,
+}
+
+impl Evaluator<'_> {
+    /// The mean fitness of `genome` over the configured trials.
+    pub fn evaluate(&self, genome: &[f32], seed: u64, generation: u64, individual: u64) -> f64 {
+        let trials = self.config.trials.max(1);
+        let total: f64 = (0..trials)
+            .map(|t| {
+                let s = episode_seed(seed, generation, individual, u64::from(t));
+                self.episode(genome, StartChoice::Random, s).fitness
+            })
+            .sum();
+        total / f64::from(trials)
+    }
+
+    /// One evaluation episode: stops at the step limit or the first hit.
+    pub fn episode(&self, genome: &[f32], start: StartChoice, seed: u64) -> Evaluation {
+        self.episode_with(genome, start, seed, |_| {}).unwrap_or(Evaluation {
+            fitness: 0.0,
+            steps: 0,
+            hit: false,
+            zone_visits: 0,
+        })
+    }
+
+    /// [`Evaluator::episode`], showing every step to `observe` (step 0 is the start).
+    pub fn episode_with(
+        &self,
+        genome: &[f32],
+        start: StartChoice,
+        seed: u64,
+        mut observe: impl FnMut(&StepRecord),
+    ) -> Result<Evaluation, EvalError> {
+        let net = Network::new(self.config.layers.clone(), self.config.steepness, genome.to_vec())?;
+        let mut controller = NetController::new(net)?;
+        let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
+        let mut robot = SimRobot::new(self.world, self.scene, self.ir, sim, start, seed)?;
+        let full = 2.0 * f64::from(robot.max_speed());
+        let mut fitness = Fitness::new(self.config.experiment);
+        let summary = run_episode(&mut robot, &mut controller, self.config.steps, true, |r| {
+            if r.step > 0 {
+                let p = normalise(&r.proximity);
+                fitness.step(&p, f64::from(r.units.0) / full, f64::from(r.units.1) / full);
+            }
+            observe(r);
+        });
+        let zone_visits = summary.zone_visits.iter().sum();
+        Ok(Evaluation {
+            fitness: fitness.finish(self.config.normalize, self.config.steps, zone_visits),
+            steps: summary.steps,
+            hit: summary.first_hit.is_some(),
+            zone_visits,
+        })
+    }
+}
+
+/// Why an episode could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// The genome does not fit the layers.
+    #[error(transparent)]
+    Network(#[from] NetworkError),
+    /// The start is not usable.
+    #[error(transparent)]
+    Start(#[from] StartError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn episode_seeds_differ_per_index_and_are_stable() {
+        let a = episode_seed(1, 2, 3, 0);
+        assert_eq!(a, episode_seed(1, 2, 3, 0));
+        assert_ne!(a, episode_seed(1, 2, 3, 1));
+        assert_ne!(a, episode_seed(1, 3, 2, 0));
+        assert_ne!(a, episode_seed(2, 2, 3, 0));
+    }
+}

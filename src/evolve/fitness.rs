@@ -1,0 +1,141 @@
+//! The paper's two fitness functions (§4.1 and §4.2), accumulated step by step.
+//!
+//! Speeds enter as the robot drives them: pulse units divided by twice the full speed, so
+//! in [-0.5, 0.5] like the network's outputs, but quantised as on the real robot. The
+//! sensor term `i` is the most active proximity sensor in [0, 1] during the step.
+
+use crate::robot::Proximity;
+
+/// Which experiment's fitness.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Experiment {
+    /// §4.1: move fast and straight, away from walls. Per step V(1 − √Δv)(1 − i) with
+    /// V = |V_L| + |V_R| and Δv = |V_L − V_R| (eqs 4.1–4.4).
+    AvoidWalls,
+    /// §4.2: stay away from walls, find zones. Per step (1 − i), plus the zone visits Z at the
+    /// end (eqs 4.5–4.6); zones move when visited.
+    Maze,
+}
+
+impl Experiment {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Experiment::AvoidWalls => "avoid-walls",
+            Experiment::Maze => "maze",
+        }
+    }
+
+    /// The experiment of a name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Experiment::AvoidWalls, Experiment::Maze].into_iter().find(|e| e.name() == name)
+    }
+}
+
+/// What the paper's "divided by the number of steps n" means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Normalize {
+    /// n = the steps actually taken (a hit ends the evaluation early).
+    Taken,
+    /// n = the step limit: an early hit forfeits the steps not lived.
+    Max,
+}
+
+impl Normalize {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Normalize::Taken => "taken",
+            Normalize::Max => "max",
+        }
+    }
+
+    /// The reading of a name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Normalize::Taken, Normalize::Max].into_iter().find(|n| n.name() == name)
+    }
+}
+
+/// A running fitness: feed it every step, then [`Fitness::finish`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fitness {
+    experiment: Experiment,
+    sum: f64,
+    steps: u64,
+}
+
+impl Fitness {
+    /// Nothing accumulated yet.
+    pub fn new(experiment: Experiment) -> Self {
+        Self { experiment, sum: 0.0, steps: 0 }
+    }
+
+    /// The fitness gain of one step: `proximity` as the controller saw it, `left`/`right`
+    /// the wheel speeds in [-0.5, 0.5].
+    pub fn gain(experiment: Experiment, proximity: &Proximity, left: f64, right: f64) -> f64 {
+        let i = f64::from(proximity.iter().copied().fold(0.0f32, f32::max));
+        match experiment {
+            Experiment::AvoidWalls => {
+                let v = left.abs() + right.abs();
+                let dv = (left - right).abs().min(1.0);
+                v * (1.0 - dv.sqrt()) * (1.0 - i)
+            }
+            Experiment::Maze => 1.0 - i,
+        }
+    }
+
+    /// Add one step.
+    pub fn step(&mut self, proximity: &Proximity, left: f64, right: f64) {
+        self.sum += Self::gain(self.experiment, proximity, left, right);
+        self.steps += 1;
+    }
+
+    /// The fitness of the evaluation: the average gain over n steps (see [`Normalize`]), plus
+    /// the zone visits for the maze.
+    pub fn finish(&self, normalize: Normalize, max_steps: u64, zone_visits: u32) -> f64 {
+        let n = match normalize {
+            Normalize::Taken => self.steps,
+            Normalize::Max => max_steps,
+        };
+        let average = if n == 0 { 0.0 } else { self.sum / n as f64 };
+        match self.experiment {
+            Experiment::AvoidWalls => average,
+            Experiment::Maze => average + f64::from(zone_visits),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn avoid_walls_gain_by_hand() {
+        let clear = [0.0; 8];
+        // Full speed straight, nothing seen: 1.
+        assert_eq!(Fitness::gain(Experiment::AvoidWalls, &clear, 0.5, 0.5), 1.0);
+        // Turning in place: Δv = 1, no gain.
+        assert_eq!(Fitness::gain(Experiment::AvoidWalls, &clear, 0.5, -0.5), 0.0);
+        // V = 0.6, Δv = 0.2, i = 0.5: 0.6 · (1 − √0.2) · 0.5.
+        let mut p = clear;
+        p[3] = 0.5;
+        p[1] = 0.25;
+        let g = Fitness::gain(Experiment::AvoidWalls, &p, 0.4, 0.2);
+        assert!((g - 0.6 * (1.0 - 0.2f64.sqrt()) * 0.5).abs() < 1e-7, "{g}");
+        assert!((Fitness::gain(Experiment::Maze, &p, 0.0, 0.0) - 0.5).abs() < 1e-7);
+    }
+
+    #[test]
+    fn normalisation_and_zones() {
+        let mut f = Fitness::new(Experiment::AvoidWalls);
+        f.step(&[0.0; 8], 0.5, 0.5);
+        f.step(&[0.0; 8], 0.25, 0.25);
+        assert_eq!(f.finish(Normalize::Taken, 200, 0), 0.75);
+        assert_eq!(f.finish(Normalize::Max, 200, 0), 1.5 / 200.0);
+        let mut m = Fitness::new(Experiment::Maze);
+        m.step(&[0.2; 8], 0.0, 0.0);
+        m.step(&[0.0; 8], 0.0, 0.0);
+        assert!((m.finish(Normalize::Taken, 2, 3) - (0.9 + 3.0)).abs() < 1e-7);
+        assert_eq!(Fitness::new(Experiment::Maze).finish(Normalize::Taken, 200, 0), 0.0);
+    }
+}
