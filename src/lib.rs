@@ -4,6 +4,7 @@
 //! [`robot`] (the interface both the simulator and the real robot implement).
 
 pub mod controller;
+pub mod khepera;
 pub mod robot;
 pub mod sim;
 pub mod world;
