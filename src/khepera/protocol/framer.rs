@@ -8,8 +8,8 @@
 //! reply with a bare CR, and treating CR as a terminator on the host side would leave the LF
 //! of every CR LF pending, which looks like a backlog to a driver that checks for one.
 
-/// Default longest line, bytes, without the terminator. The longest base reply (`n`/`o`) is
-/// 41 bytes; turret replies are the only open-ended ones.
+/// Default longest line, bytes, without the terminator. The longest common reply (`n`/`o`)
+/// is 41 bytes, `k` with full-width values 73; turret replies are the only open-ended ones.
 pub const MAX_LINE_BYTES: usize = 256;
 
 /// Which bytes end a line.
