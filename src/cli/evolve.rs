@@ -80,7 +80,7 @@ pub struct EvolveArgs {
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
-    /// Run folder (default: runs/<world>-<experiment>-<seed>/).
+    /// Run folder (default: runs/WORLD-EXPERIMENT-SEED/).
     #[arg(long, conflicts_with = "resume")]
     out: Option<PathBuf>,
     /// Continue the run in this folder from its checkpoint.
