@@ -1,0 +1,229 @@
+//! Evolution: fitness on hand-computed episodes, determinism across thread counts, resume
+//! equivalence, and the `evolve` / `run` commands end to end.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use yaks::controller::{Network, sigmoid};
+use yaks::evolve::evaluate::{EvalConfig, Evaluator};
+use yaks::evolve::evolution::State;
+use yaks::evolve::fitness::{Experiment, Normalize};
+use yaks::evolve::{checkpoint, ga::GaParams};
+use yaks::robot::ProximityRaw;
+use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::{Body, Pose, Scene, SimConfig, SimRng, StartChoice};
+use yaks::world::{Point, Start, World, Zone};
+
+/// Every sensor reads the same raw value: makes fitness computable by hand.
+#[derive(Debug)]
+struct Constant(u16);
+
+impl SensorModel for Constant {
+    fn proximity(&self, _: &Scene, _: &Body, _: &Pose, _: &mut SimRng, out: &mut ProximityRaw) {
+        *out = [self.0; 8];
+    }
+    fn range_mm(&self) -> f32 {
+        50.0
+    }
+}
+
+/// An 8-4-2 network whose outputs are σ(left_bias) and σ(right_bias), whatever it sees.
+fn constant_net(left_bias: f32, right_bias: f32) -> Vec<f32> {
+    let mut w = vec![0.0; Network::weight_count(&[8, 4, 2])];
+    w[36] = left_bias;
+    w[41] = right_bias;
+    w
+}
+
+fn config(experiment: Experiment, steps: u64, normalize: Normalize) -> EvalConfig {
+    EvalConfig {
+        experiment,
+        steps,
+        trials: 1,
+        normalize,
+        layers: vec![8, 4, 2],
+        steepness: 1.0,
+        sim: SimConfig::default(),
+    }
+}
+
+/// Units the robot drives for a constant output σ(b): round((σ(b) − 0.5) · 2 · 10).
+fn units(bias: f32) -> f64 {
+    ((sigmoid(bias, 1.0) - 0.5) * 20.0).round() as f64
+}
+
+#[test]
+fn avoid_walls_fitness_of_a_hand_computed_episode() {
+    // Unequal wheels: a clockwise circle of about 115 mm radius, clear of the walls.
+    let mut w = World::empty(1000.0, 600.0);
+    w.starts.push(Start { position: Point::new(300.0, 350.0), heading_deg: 0.0 });
+    let ir = Constant(256);
+    let scene = Scene::new(&w, 90.0);
+    let e =
+        Evaluator { world: &w, scene: &scene, ir: &ir, config: config(Experiment::AvoidWalls, 50, Normalize::Taken) };
+    let genome = constant_net(2.0, 1.0);
+    let r = e.episode(&genome, StartChoice::Index(0), 1);
+    let (l, rr) = (units(2.0) / 20.0, units(1.0) / 20.0);
+    let i = 256.0 / 1023.0;
+    let gain = (l.abs() + rr.abs()) * (1.0 - (l - rr).abs().sqrt()) * (1.0 - i);
+    assert_eq!(r.steps, 50);
+    assert!(!r.hit);
+    assert!((r.fitness - gain).abs() < 1e-9, "{} vs {gain}", r.fitness);
+}
+
+#[test]
+fn a_hit_ends_the_evaluation_and_normalisation_decides_what_it_costs() {
+    let mut w = World::empty(400.0, 400.0);
+    w.starts.push(Start { position: Point::new(300.0, 200.0), heading_deg: 0.0 });
+    let ir = Constant(0);
+    let scene = Scene::new(&w, 90.0);
+    let genome = constant_net(5.0, 5.0); // σ(5) = 0.9933: 10 units, full speed straight
+    let taken =
+        Evaluator { world: &w, scene: &scene, ir: &ir, config: config(Experiment::AvoidWalls, 200, Normalize::Taken) };
+    let r = taken.episode(&genome, StartChoice::Index(0), 1);
+    // 65 mm to the wall at 8.33 mm per step: the 8th step ends in contact.
+    assert!(r.hit && r.steps == 8, "{r:?}");
+    assert!((r.fitness - 1.0).abs() < 1e-9, "every step lived scored 1: {}", r.fitness);
+    let max = Evaluator { config: config(Experiment::AvoidWalls, 200, Normalize::Max), ..taken };
+    let r = max.episode(&genome, StartChoice::Index(0), 1);
+    assert!((r.fitness - 8.0 / 200.0).abs() < 1e-9, "{}", r.fitness);
+}
+
+#[test]
+fn maze_fitness_adds_zone_visits() {
+    let mut w = World::empty(2000.0, 400.0);
+    w.starts.push(Start { position: Point::new(100.0, 200.0), heading_deg: 0.0 });
+    w.zones.push(Zone { center: Point::new(200.0, 200.0), radius_mm: 30.0 });
+    let ir = Constant(512);
+    let scene = Scene::new(&w, 90.0);
+    let e = Evaluator { world: &w, scene: &scene, ir: &ir, config: config(Experiment::Maze, 30, Normalize::Taken) };
+    let r = e.episode(&constant_net(5.0, 5.0), StartChoice::Index(0), 1);
+    // 30 steps of 8.33 mm go through the zone once (it then moves away at random).
+    assert!(r.zone_visits >= 1, "{r:?}");
+    assert!((r.fitness - ((1.0 - 512.0 / 1023.0) + f64::from(r.zone_visits))).abs() < 1e-9, "{r:?}");
+}
+
+fn shipped(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name)
+}
+
+fn small_params() -> GaParams {
+    GaParams { population: 16, ..GaParams::default() }
+}
+
+/// `generations` generations on avoid-walls with `threads` threads: final state and log rows.
+fn evolve(threads: usize, from: Option<State>, generations: u32) -> (State, Vec<String>) {
+    let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
+    let ir = GeometricIr::default();
+    let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
+    let config = EvalConfig {
+        sim: SimConfig { motor_noise: 0.05, ..SimConfig::default() },
+        ..config(Experiment::AvoidWalls, 60, Normalize::Max)
+    };
+    let e = Evaluator { world: &world, scene: &scene, ir: &ir, config };
+    let params = small_params();
+    let mut state = from.unwrap_or_else(|| State::new(&params, 46, 9).expect("state"));
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+    let mut rows = Vec::new();
+    while state.generation < generations {
+        let s = pool.install(|| state.advance(&e, &params, 9)).expect("generation");
+        rows.push(format!("{:?}", s));
+    }
+    (state, rows)
+}
+
+#[test]
+fn same_results_with_one_and_two_threads() {
+    let (a, rows_a) = evolve(1, None, 4);
+    let (b, rows_b) = evolve(2, None, 4);
+    assert_eq!(rows_a, rows_b);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn a_resumed_run_equals_an_uninterrupted_one() {
+    let (straight, rows) = evolve(2, None, 6);
+    let (half, first) = evolve(2, None, 3);
+    let saved = checkpoint::parse("c", &checkpoint::write(&half)).expect("checkpoint");
+    let (resumed, second) = evolve(2, Some(saved), 6);
+    assert_eq!(resumed, straight);
+    assert_eq!([first, second].concat(), rows);
+}
+
+fn yaks(args: &[&str], dir: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_yaks-rs")).args(args).current_dir(dir).output().expect("run yaks-rs")
+}
+
+fn without_seconds(log: &str) -> Vec<String> {
+    log.lines().map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string()).collect()
+}
+
+#[test]
+fn evolve_writes_a_run_folder_and_resume_continues_it_exactly() {
+    let dir = std::env::temp_dir().join(format!("yaks-evolve-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let world = shipped("avoid-walls.world");
+    let world = world.to_str().expect("utf-8 path");
+    let common = ["--population", "12", "--steps", "40", "--seed", "5"];
+    let run = |out: &str, generations: &str| {
+        let mut a = vec!["evolve", world, "--generations", generations, "--out", out];
+        a.extend(common);
+        yaks(&a, &dir)
+    };
+    let out = run("straight", "4");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["log.csv", "best.net", "config", "checkpoint"] {
+        assert!(dir.join("straight").join(f).is_file(), "{f}");
+    }
+    let log = std::fs::read_to_string(dir.join("straight/log.csv")).expect("log");
+    assert_eq!(log.lines().next(), Some("generation,best,mean,std,min,evaluations,seconds"));
+    assert_eq!(log.lines().count(), 5);
+
+    // A run stopped after 2 generations, resumed to 4: the same log and the same best.net.
+    assert!(run("split", "2").status.success());
+    let out = yaks(&["evolve", "--resume", "split", "--generations", "4"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let split = std::fs::read_to_string(dir.join("split/log.csv")).expect("log");
+    assert_eq!(without_seconds(&split), without_seconds(&log));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("split/best.net")).expect("net"),
+        std::fs::read_to_string(dir.join("straight/best.net")).expect("net")
+    );
+    // Starting again in a used folder is refused with advice.
+    let out = run("straight", "4");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--resume"));
+
+    // The best network runs in the simulator and writes a trajectory.
+    let out = yaks(&["run", world, "straight/best.net", "--start", "1", "--trajectory", "t.csv"], &dir);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("fitness:") && stdout.contains("experiment:  avoid-walls"), "{stdout}");
+    let t = std::fs::read_to_string(dir.join("t.csv")).expect("trajectory");
+    assert!(t.starts_with(yaks::sim::episode::TRAJECTORY_HEADER));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn run_rejects_bad_network_files_clearly() {
+    let dir = std::env::temp_dir().join(format!("yaks-badnet-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let world = shipped("arena.world");
+    let world = world.to_str().expect("utf-8 path");
+    std::fs::write(dir.join("short.net"), "yaks-net 1\nlayers 8 4 2\nweights\n1 2 3\n").expect("write");
+    let out = yaks(&["run", world, "short.net"], &dir);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("need 46 weights"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let weights = vec!["0.1"; Network::weight_count(&[9, 4, 2])].join(" ");
+    std::fs::write(dir.join("nine.net"), format!("yaks-net 1\nlayers 9 4 2\nweights\n{weights}\n")).expect("write");
+    let out = yaks(&["run", world, "nine.net"], &dir);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("9 inputs"), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = yaks(&["run", world, "missing.net"], &dir);
+    assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).ok();
+}
