@@ -1,7 +1,14 @@
-//! The real Khepera I/II: the serial protocol spoken by its BIOS.
+//! The real Khepera I/II: the serial protocol spoken by its BIOS, the driver that speaks it,
+//! and a fake robot that answers it.
 //!
 //! [`protocol`] is pure (bytes in, typed values out, no I/O) so that the serial driver and
 //! the pty-backed fake robot share one definition of the wire format and can both be tested
-//! without hardware.
+//! without hardware. [`driver`] is the [`Robot`](crate::robot::Robot) backend over a
+//! [`link`] (a serial port or TCP), paced by a [`ticker`]; [`fake`] serves the protocol on a
+//! pty, backed by the simulator.
 
+pub mod driver;
+pub mod fake;
+pub mod link;
 pub mod protocol;
+pub mod ticker;

@@ -1,0 +1,44 @@
+//! A fake Khepera: the BIOS protocol on a real pseudo-terminal (and TCP), backed by the
+//! simulator, for tests and for users without a robot.
+//!
+//! * [`FakeKhepera`] interprets command lines over any [`Robot`](crate::robot::Robot):
+//!   `N` reads the simulated sensors, `D` sets the simulated wheels, `H`/`G` are position
+//!   counters integrating the wheel speeds, and the rest answer as the BIOS does.
+//! * [`FakeServer`] serves it on a pty and optionally TCP, with faults injected on demand
+//!   ([`FaultSpec`]).
+//! * [`simulated`] builds the simulated robot exactly as `yaks-rs run` does, so a drive
+//!   against a lockstep fake reproduces a `run`.
+
+mod faults;
+mod robot;
+mod server;
+
+pub use faults::{FaultSpec, FaultSpecError, Injector, SPLIT_GAP};
+pub use robot::{ANALOG_VALUES, Clock, FAKE_VERSION, FakeKhepera, NO_TURRET, RESET_BANNER};
+pub use server::{Brain, FakeServer, STOP_GRACE, ServeOptions};
+
+use crate::sim::sensor::{GeometricIr, SensorModel};
+use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, StartError};
+use crate::world::World;
+
+/// A fake Khepera over a [`SimRobot`] in `world`, built as `yaks-rs run` builds its robot:
+/// the default geometric IR model, a scene reaching body radius + IR range, then
+/// `SimRobot::new(world, scene, ir, config, start, seed)`.
+///
+/// The world, its scene and the sensor model are leaked (a few kilobytes) so the fake can
+/// live on a server thread for as long as the process: meant for `yaks-rs fake-khepera`,
+/// which serves until it is killed, and for tests.
+pub fn simulated(
+    world: World,
+    config: SimConfig,
+    start: StartChoice,
+    seed: u64,
+    clock: Clock,
+) -> Result<FakeKhepera<SimRobot<'static>>, StartError> {
+    let ir: &'static GeometricIr = Box::leak(Box::default());
+    let world: &'static World = Box::leak(Box::new(world));
+    let scene: &'static Scene =
+        Box::leak(Box::new(Scene::new(world, Body::new(config.model).radius_mm() + ir.range_mm())));
+    let robot = SimRobot::new(world, scene, ir, config, start, seed)?;
+    Ok(FakeKhepera::new(robot, clock))
+}

@@ -1,0 +1,281 @@
+//! The fake Khepera's BIOS: the command interpreter over a simulated robot.
+//!
+//! Pure apart from the clock it is handed: every answer is a function of the command line,
+//! the state and (in real-time mode) the time. The servers in `server.rs` move bytes.
+
+use std::time::{Duration, Instant};
+
+use crate::khepera::protocol::{Command, LedAction, MAX_BUS_ADDRESS, MAX_LED, MotionStatus, Reply, WheelStatus};
+use crate::robot::{Robot, STEP_S};
+
+/// The version the fake reports to `B`: a BIOS 5.0x example from the K-Team FAQ.
+pub const FAKE_VERSION: (&str, &str) = ("5.02", "5.01");
+
+/// The reset banner the BIOS prints at power-up (K-Team FAQ), two lines.
+pub const RESET_BANNER: [&str; 2] = [
+    "ROM of minirobot KHEPERA, Edoardo Franzi K-Team S.A. October 22, 1998 Rev. 5.01",
+    "Serial Communication Protocol",
+];
+
+/// The answer to `T` with no turret fitted (KiKS's wording; unverified on a real BIOS).
+pub const NO_TURRET: &str = "Turret order not supported";
+
+/// A/D readings of the fake's channels 0..=5, 10 bits (invented: the base's channels at
+/// mid-scale, the free General I/O channels at 0).
+pub const ANALOG_VALUES: [u16; 6] = [512, 512, 512, 0, 0, 0];
+
+/// Encoder pulses per 10 ms per speed unit, times the 10-ms slices in a step: a step at
+/// speed v adds `10 · v` pulses.
+const SLICES_PER_STEP: f64 = STEP_S / 0.01;
+
+/// When the simulated world moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Clock {
+    /// With the wall clock: one 100 ms step per 100 ms elapsed since the fake started,
+    /// caught up lazily before each command is answered.
+    RealTime,
+    /// One 100 ms step at each `D` (a `D` that repeats the previous line exactly, with
+    /// nothing in between, is a driver's retry after a lost reply, and does not step again).
+    Lockstep,
+}
+
+/// How the wheels are driven.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Control {
+    /// `D`: constant speeds.
+    Speed,
+    /// `C`: toward position targets, pulses, with the `J` profile's maximum speed.
+    Position { left: f64, right: f64 },
+    /// `P`: open loop; modelled as the speed a duty cycle gives (255 ≈ 127 units).
+    Pwm,
+}
+
+/// A fake Khepera over a robot (normally a [`SimRobot`](crate::sim::SimRobot)).
+#[derive(Debug)]
+pub struct FakeKhepera<R> {
+    robot: R,
+    clock: Clock,
+    origin: Instant,
+    steps: u64,
+    control: Control,
+    /// Wheel speeds in effect, pulse units (clamped to the robot's maximum).
+    speeds: (i32, i32),
+    /// Position counters, pulses.
+    counters: (f64, f64),
+    speed_pid: [i32; 3],
+    position_pid: [i32; 3],
+    /// Max speed left, acc left, max speed right, acc right.
+    profile: [i32; 4],
+    leds: [bool; 2],
+    bus: [u8; MAX_BUS_ADDRESS as usize + 1],
+    /// The last line executed, to recognise a retried `D` in lockstep mode.
+    last: Option<Command>,
+}
+
+impl<R: Robot> FakeKhepera<R> {
+    /// A fake robot with the K-Team power-up defaults (speed mode, stopped, counters 0).
+    pub fn new(robot: R, clock: Clock) -> Self {
+        Self {
+            robot,
+            clock,
+            origin: Instant::now(),
+            steps: 0,
+            control: Control::Speed,
+            speeds: (0, 0),
+            counters: (0.0, 0.0),
+            speed_pid: [3800, 800, 100],
+            position_pid: [3000, 20, 4000],
+            profile: [20, 64, 20, 64],
+            leds: [false; 2],
+            bus: [0; MAX_BUS_ADDRESS as usize + 1],
+            last: None,
+        }
+    }
+
+    /// The robot underneath.
+    pub fn robot(&self) -> &R {
+        &self.robot
+    }
+
+    /// Steps the world has taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The wheel speeds in effect, pulse units.
+    pub fn speeds(&self) -> (i32, i32) {
+        self.speeds
+    }
+
+    /// The clock mode.
+    pub fn clock(&self) -> Clock {
+        self.clock
+    }
+
+    /// A host hung up: forget the last line (a new host's first `D` is not a retry).
+    pub fn hang_up(&mut self) {
+        self.last = None;
+    }
+
+    /// The answer to one command line received at `now` (without its terminator or with it);
+    /// `None` for an empty line, which the BIOS ignores.
+    pub fn answer(&mut self, line: &[u8], now: Instant) -> Result<Option<Reply>, R::Error> {
+        if self.clock == Clock::RealTime {
+            self.catch_up(now)?;
+        }
+        let command = match Command::parse(line) {
+            Ok(c) => c,
+            Err(e) => {
+                if e.robot_reply().is_some() {
+                    self.last = None;
+                }
+                return Ok(e.robot_reply());
+            }
+        };
+        let retry = self.last.as_ref() == Some(&command);
+        let reply = self.execute(&command, retry)?;
+        self.last = Some(command);
+        Ok(Some(reply))
+    }
+
+    /// Run the world up to `now` (real-time mode).
+    fn catch_up(&mut self, now: Instant) -> Result<(), R::Error> {
+        let due = (now.saturating_duration_since(self.origin).as_secs_f64() / STEP_S) as u64;
+        while self.steps < due {
+            self.step_world()?;
+        }
+        Ok(())
+    }
+
+    /// One 100 ms step: drive the wheels as the control mode says, move the counters.
+    fn step_world(&mut self) -> Result<(), R::Error> {
+        let m = self.robot.max_speed();
+        if let Control::Position { left, right } = self.control {
+            let toward = |target: f64, at: f64, max: i32| {
+                let per_step = ((target - at) / SLICES_PER_STEP).round() as i64;
+                per_step.clamp(-i64::from(max.min(m)), i64::from(max.min(m))) as i32
+            };
+            self.speeds =
+                (toward(left, self.counters.0, self.profile[0]), toward(right, self.counters.1, self.profile[2]));
+        }
+        self.robot.set_speed_units(self.speeds.0, self.speeds.1)?;
+        self.robot.step()?;
+        self.counters.0 += f64::from(self.speeds.0) * SLICES_PER_STEP;
+        self.counters.1 += f64::from(self.speeds.1) * SLICES_PER_STEP;
+        self.steps += 1;
+        Ok(())
+    }
+
+    fn set_speeds(&mut self, left: i32, right: i32) -> Result<(), R::Error> {
+        let m = self.robot.max_speed();
+        self.speeds = (left.clamp(-m, m), right.clamp(-m, m));
+        self.robot.set_speed_units(self.speeds.0, self.speeds.1)
+    }
+
+    /// Counters as the robot prints them: 32-bit, wrapping.
+    fn counter(value: f64) -> i32 {
+        (value.round() as i64) as i32
+    }
+
+    fn wheel_status(target: Option<f64>, at: f64) -> WheelStatus {
+        match target {
+            Some(t) => WheelStatus {
+                target_flag: i32::from((t - at).abs() < 0.5),
+                mode_flag: 1,
+                error: (t - at).round().clamp(f64::from(i32::MIN), f64::from(i32::MAX)) as i32,
+            },
+            // In speed mode the (perfect) controller has no error; the target flag is 0.
+            None => WheelStatus { target_flag: 0, mode_flag: 0, error: 0 },
+        }
+    }
+
+    fn execute(&mut self, command: &Command, retry: bool) -> Result<Reply, R::Error> {
+        let ack = Reply::Ack(command.letter());
+        Ok(match *command {
+            Command::SetSpeedPid { kp, ki, kd } => {
+                self.speed_pid = [kp, ki, kd];
+                ack
+            }
+            Command::ReadVersion => {
+                Reply::Version { bios: FAKE_VERSION.0.to_string(), protocol: FAKE_VERSION.1.to_string() }
+            }
+            Command::SetPositionTarget { left, right } => {
+                self.control = Control::Position { left: f64::from(left), right: f64::from(right) };
+                ack
+            }
+            Command::SetSpeed { left, right } => {
+                self.control = Control::Speed;
+                self.set_speeds(left, right)?;
+                if self.clock == Clock::Lockstep && !retry {
+                    self.step_world()?;
+                }
+                ack
+            }
+            Command::ReadSpeed => Reply::Speed { left: self.speeds.0, right: self.speeds.1 },
+            Command::SetPositionPid { kp, ki, kd } => {
+                self.position_pid = [kp, ki, kd];
+                ack
+            }
+            Command::SetPositionCounters { left, right } => {
+                self.counters = (f64::from(left), f64::from(right));
+                ack
+            }
+            Command::ReadPosition => {
+                Reply::Position { left: Self::counter(self.counters.0), right: Self::counter(self.counters.1) }
+            }
+            Command::ReadAnalog { channel } => Reply::Analog(ANALOG_VALUES[usize::from(channel.min(5))]),
+            Command::SetProfile { max_speed_left, acceleration_left, max_speed_right, acceleration_right } => {
+                self.profile = [max_speed_left, acceleration_left, max_speed_right, acceleration_right];
+                ack
+            }
+            Command::ReadStatus => {
+                let (tl, tr) = match self.control {
+                    Control::Position { left, right } => (Some(left), Some(right)),
+                    _ => (None, None),
+                };
+                Reply::Status(MotionStatus {
+                    left: Self::wheel_status(tl, self.counters.0),
+                    right: Self::wheel_status(tr, self.counters.1),
+                })
+            }
+            Command::SetLed { led, action } => {
+                let slot = &mut self.leds[usize::from(led.min(MAX_LED))];
+                *slot = match action {
+                    LedAction::Off => false,
+                    LedAction::On => true,
+                    LedAction::Toggle => !*slot,
+                };
+                ack
+            }
+            Command::ReadProximity => Reply::Proximity(self.robot.proximity_raw()?),
+            Command::ReadAmbient => Reply::Ambient(self.robot.ambient_raw()?),
+            Command::SetPwm { left, right } => {
+                self.control = Control::Pwm;
+                let units = |pwm: i16| (f64::from(pwm) * 127.0 / 255.0).round() as i32;
+                self.set_speeds(units(left), units(right))?;
+                ack
+            }
+            Command::ReadByte { address } => Reply::Byte(self.bus[usize::from(address.min(MAX_BUS_ADDRESS))]),
+            Command::WriteByte { data, address } => {
+                self.bus[usize::from(address.min(MAX_BUS_ADDRESS))] = data;
+                ack
+            }
+            Command::Turret { .. } => Reply::Error(NO_TURRET.to_string()),
+        })
+    }
+
+    /// The LEDs (0, 1): on or off.
+    pub fn leds(&self) -> [bool; 2] {
+        self.leds
+    }
+
+    /// The speed PID, position PID and profile last set.
+    pub fn settings(&self) -> ([i32; 3], [i32; 3], [i32; 4]) {
+        (self.speed_pid, self.position_pid, self.profile)
+    }
+
+    /// Time since the fake started (its real-time clock's origin).
+    pub fn uptime(&self, now: Instant) -> Duration {
+        now.saturating_duration_since(self.origin)
+    }
+}
