@@ -1,7 +1,9 @@
 //! The command line: a thin layer over the library. Each subcommand has its own file;
 //! all of them report failures through [`Failure`], turned into one message and an exit code.
 
+mod drive;
 mod evolve;
+mod fake;
 mod run;
 mod sim;
 mod world;
@@ -36,6 +38,10 @@ pub enum Command {
     Run(run::RunArgs),
     /// Run one simulated episode and print steps, hits, distance and zone visits.
     Sim(sim::SimArgs),
+    /// Drive the real Khepera (or a fake one) with an evolved network over a serial port.
+    Drive(drive::DriveArgs),
+    /// Serve a simulated Khepera on a pseudo-terminal (and TCP) that speaks the serial protocol.
+    FakeKhepera(fake::FakeArgs),
 }
 
 /// Why a command failed, and so which exit code it gets.
@@ -64,6 +70,8 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Evolve(args) => evolve::run(args),
         Command::Run(args) => run::run(args),
         Command::Sim(args) => sim::run(args),
+        Command::Drive(args) => drive::run(args),
+        Command::FakeKhepera(args) => fake::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
