@@ -133,8 +133,8 @@ pub enum DriverError {
         command: String,
         /// Tries made.
         tries: u32,
-        /// The last failure.
-        last: TryFailure,
+        /// The last failure (boxed: it is large and rare, and keeps every `Result` small).
+        last: Box<TryFailure>,
     },
     /// The device never fell quiet.
     #[error(
@@ -453,7 +453,12 @@ impl KheperaRobot {
         }
         // Leave the link quiet for whatever comes next (the stop, most likely).
         self.drain()?;
-        Err(DriverError::NoAnswer { port: self.port.clone(), command: command.to_string(), tries, last })
+        Err(DriverError::NoAnswer {
+            port: self.port.clone(),
+            command: command.to_string(),
+            tries,
+            last: Box::new(last),
+        })
     }
 
     fn io_error(&self, source: io::Error) -> DriverError {
@@ -486,13 +491,14 @@ impl KheperaRobot {
                         Err(e) => Err(TryFailure::Protocol(e)),
                     },
                 };
-                let rest = n - i - 1;
-                if rest > 0 {
-                    // Bytes after the answer: a backlog the next command will drain and report.
-                    debug!(bytes = rest, "bytes after the reply, discarded");
+                let rest = (n - i - 1) as u64;
+                if rest > 0 || !self.framer.is_idle() {
+                    // Bytes after this line: after an answer, a backlog (something came
+                    // unasked); after a failure, the rest of the mess, which the retry drains.
+                    debug!(bytes = rest, "bytes after the line, discarded");
                     self.framer.clear();
-                    self.stats.backlogs += 1;
-                    self.stats.drained_bytes += rest as u64;
+                    self.stats.backlogs += u64::from(outcome.is_ok());
+                    self.stats.drained_bytes += rest;
                 }
                 return Ok(outcome);
             }

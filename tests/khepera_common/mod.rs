@@ -1,0 +1,137 @@
+//! Helpers shared by the `khepera_*` tests: a fake robot on a pty, the reference run in
+//! process, a hand-made network, children that cannot outlive a test.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::Child;
+use std::time::{Duration, Instant};
+
+use yaks::controller::{NetController, NetFile, control_step};
+use yaks::khepera::driver::{DriverConfig, DriverError, KheperaRobot, LinkStats};
+use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
+use yaks::robot::{IR_RAW_MAX, ProximityRaw};
+use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice};
+use yaks::world::World;
+
+/// A hand-made obstacle avoider (8-4-2): hidden 0 sees the left sensors, hidden 1 the right
+/// ones, and each pushes the wheel on its side. In `avoid-walls.world` from start 0 with
+/// seed 1 it drives 300 steps without a hit, with the sensors busy and varied speeds.
+pub const AVOIDER_NET: &str = "yaks-net 1
+# hand-made obstacle avoider for the driver tests
+layers 8 4 2
+weights
+-2 6 6 6 0 0 0 0 0
+-2 0 0 0 6 6 6 0 0
+0 0 0 0 0 0 0 0 0
+0 0 0 0 0 0 0 0 0
+1 3 -3 0 0
+1 -3 3 0 0
+";
+
+/// The world the equivalence tests use, and its start and seed.
+pub const WORLD: &str = "avoid-walls.world";
+pub const START: usize = 0;
+pub const SEED: u64 = 1;
+
+/// One control step as both logs record it: raw readings and the speeds sent.
+pub type Row = (ProximityRaw, (i32, i32));
+
+pub fn world_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name)
+}
+
+pub fn world(name: &str) -> World {
+    let path = world_path(name);
+    let bytes = std::fs::read(&path).expect("world file");
+    yaks::world::parse_bytes(name, &bytes).expect("world parses").0
+}
+
+/// What `yaks-rs run` simulates by default: motor noise 0.05, full speed 10.
+pub fn run_config() -> SimConfig {
+    SimConfig { max_speed: 10, motor_noise: 0.05, ..SimConfig::default() }
+}
+
+pub fn controller() -> NetController {
+    NetController::new(NetFile::parse(AVOIDER_NET).expect("net parses").network).expect("8-4-2")
+}
+
+/// A fake robot in the test world on a pty.
+pub fn fake_server(clock: Clock, faults: &str) -> FakeServer {
+    fake_server_with(clock, faults, None)
+}
+
+pub fn fake_server_with(clock: Clock, faults: &str, tcp: Option<std::net::SocketAddr>) -> FakeServer {
+    let faults: FaultSpec = faults.parse().expect("fault spec");
+    let brain = fake::simulated(world(WORLD), run_config(), StartChoice::Index(START), SEED, clock).expect("start");
+    FakeServer::start(brain, ServeOptions { faults, tcp, ..ServeOptions::default() }).expect("pty")
+}
+
+/// The reference: `steps` control steps in process, as `yaks-rs run` takes them.
+pub fn reference_rows(steps: u64) -> Vec<Row> {
+    let world = world(WORLD);
+    let ir = GeometricIr::default();
+    let scene = Scene::new(&world, Body::new(Model::KheperaII).radius_mm() + ir.range_mm());
+    let mut robot = SimRobot::new(&world, &scene, &ir, run_config(), StartChoice::Index(START), SEED).expect("start");
+    let mut c = controller();
+    (0..steps)
+        .map(|_| {
+            let Ok(s) = control_step(&mut robot, &mut c);
+            assert!(!s.outcome.hit, "the reference run must not hit anything");
+            (s.proximity.map(|v| (v * f32::from(IR_RAW_MAX)).round() as u16), s.units)
+        })
+        .collect()
+}
+
+/// Drive `steps` control steps through the serial driver.
+pub fn drive_rows(port: &str, config: DriverConfig, steps: u64) -> Result<(Vec<Row>, LinkStats), DriverError> {
+    let mut robot = KheperaRobot::open(port, config)?;
+    let mut c = controller();
+    let mut rows = Vec::new();
+    for _ in 0..steps {
+        let s = control_step(&mut robot, &mut c)?;
+        rows.push((s.proximity.map(|v| (v * f32::from(IR_RAW_MAX)).round() as u16), s.units));
+    }
+    robot.stop()?;
+    Ok((rows, robot.stats()))
+}
+
+/// A driver configuration for tests: short margin and drain, no waiting between steps.
+pub fn quick(margin_ms: u64) -> DriverConfig {
+    DriverConfig { period: Duration::ZERO, ..DriverConfig::quick(Duration::from_millis(margin_ms)) }
+}
+
+/// A scratch directory for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("yaks-khepera-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+/// A child process killed (by its handle) when the test ends, however it ends.
+pub struct ChildGuard(pub Child);
+
+impl ChildGuard {
+    /// Wait for the exit at most `timeout`; `None` if it is still running.
+    pub fn wait_timeout(&mut self, timeout: Duration) -> Option<std::process::ExitStatus> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(status) = self.0.try_wait().expect("try_wait") {
+                return Some(status);
+            }
+            if Instant::now() >= deadline {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for ChildGuard {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
