@@ -15,10 +15,6 @@ use serialport::SerialPort;
 
 use super::protocol::StopBits;
 
-/// Shortest timeout handed to the OS: a socket refuses a zero read timeout, and a poll of
-/// 1 ms is as good as "is anything pending?".
-const MIN_TIMEOUT: Duration = Duration::from_millis(1);
-
 /// How long a write may block. Commands are at most a few hundred bytes; a write that takes
 /// longer means the other side stopped reading (or there is flow control on the port).
 const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
@@ -39,7 +35,8 @@ pub trait Link: Send {
 }
 
 /// Retry `read` until it returns data, a real error or the deadline passes; a signal (EINTR,
-/// e.g. Ctrl-C arriving during serialport's `ppoll`) is not an error.
+/// e.g. Ctrl-C arriving during serialport's `ppoll`) is not an error. `read` gets the time
+/// left, which is zero for a zero `timeout`: "is anything pending?", without waiting.
 fn read_until_deadline(
     buf: &mut [u8],
     timeout: Duration,
@@ -47,10 +44,10 @@ fn read_until_deadline(
 ) -> io::Result<Option<usize>> {
     let deadline = Instant::now() + timeout;
     loop {
-        let left = deadline.saturating_duration_since(Instant::now()).max(MIN_TIMEOUT);
+        let left = deadline.saturating_duration_since(Instant::now());
         match read(buf, left) {
             Ok(n) => return Ok(Some(n)),
-            Err(e) if e.kind() == io::ErrorKind::Interrupted && Instant::now() < deadline => continue,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted && !left.is_zero() => continue,
             Err(e)
                 if matches!(
                     e.kind(),
@@ -160,9 +157,7 @@ impl OpenError {
         match e.kind() {
             serialport::ErrorKind::Io(io::ErrorKind::NotFound) => Self::Missing { port },
             serialport::ErrorKind::Io(io::ErrorKind::PermissionDenied) => Self::PermissionDenied { port },
-            serialport::ErrorKind::NoDevice if detail.contains("lock") || detail.contains("busy") => {
-                Self::Busy { port }
-            }
+            // EBUSY from TIOCEXCL, or the exclusive `flock` held by another process.
             serialport::ErrorKind::NoDevice => Self::Busy { port },
             serialport::ErrorKind::InvalidInput => Self::Settings { port, baud, detail },
             _ if detail.contains("Inappropriate ioctl") || detail.contains("Not a typewriter") => {
@@ -255,8 +250,14 @@ impl Link for TcpLink {
     fn read_within(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {
         let stream = &mut self.stream;
         let got = read_until_deadline(buf, timeout, |buf, left| {
-            stream.set_read_timeout(Some(left))?;
-            match stream.read(buf)? {
+            // A socket refuses a zero read timeout: poll without waiting in non-blocking mode.
+            stream.set_nonblocking(left.is_zero())?;
+            if !left.is_zero() {
+                stream.set_read_timeout(Some(left))?;
+            }
+            let n = stream.read(buf);
+            stream.set_nonblocking(false)?;
+            match n? {
                 0 => Err(io::Error::new(io::ErrorKind::UnexpectedEof, "the robot closed the connection")),
                 n => Ok(n),
             }
