@@ -122,8 +122,8 @@ fn sigint_stops_the_motors_before_drive_exits() {
     );
     let moving = |log: &[String]| log.iter().filter(|l| l.starts_with("D,") && *l != "D,0,0").count() >= 3;
     assert!(server.wait_for(Duration::from_secs(10), moving), "drive did not start driving: {:?}", server.received());
-    let pid = drive.0.id().to_string();
-    let killed = Command::new("kill").args(["-INT", &pid]).status().expect("kill -INT");
+    // The shell's own `kill`, so the test needs no procps; the pid is our child's.
+    let killed = Command::new("sh").arg("-c").arg(format!("kill -INT {}", drive.0.id())).status().expect("kill -INT");
     assert!(killed.success());
     let status = drive.wait_timeout(Duration::from_secs(5)).expect("drive exits within 5 s of SIGINT");
     // Received before the exit: drive waits for the acknowledgement, which the fake sends

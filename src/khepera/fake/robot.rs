@@ -3,7 +3,7 @@
 //! Pure apart from the clock it is handed: every answer is a function of the command line,
 //! the state and (in real-time mode) the time. The servers in `server.rs` move bytes.
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use crate::khepera::protocol::{Command, LedAction, MAX_BUS_ADDRESS, MAX_LED, MotionStatus, Reply, WheelStatus};
 use crate::robot::{Robot, STEP_S};
@@ -272,10 +272,5 @@ impl<R: Robot> FakeKhepera<R> {
     /// The speed PID, position PID and profile last set.
     pub fn settings(&self) -> ([i32; 3], [i32; 3], [i32; 4]) {
         (self.speed_pid, self.position_pid, self.profile)
-    }
-
-    /// Time since the fake started (its real-time clock's origin).
-    pub fn uptime(&self, now: Instant) -> Duration {
-        now.saturating_duration_since(self.origin)
     }
 }
