@@ -1,45 +1,633 @@
-//! The geometric IR model: rays over each sensor's emission cone against the scene.
+//! The geometric IR model: rays over each sensor's emission cone against the scene, mapped
+//! to a 10-bit reading by a response curve fitted to a real Khepera.
+//!
+//! Each sensor casts [`RAYS`] rays spread evenly over ±[`CONE_HALF_ANGLE_DEG`] about its
+//! axis. A ray that meets an obstacle at distance `d` (mm, from the sensor on the body's
+//! edge) with incidence cosine `cos θ` brings back
+//!
+//! ```text
+//! s = w · cos θ · A · (1 / max(d, 1)² − 1 / range²)        (d < range, else 0)
+//! ```
+//!
+//! the inverse-square fall-off of reflected light with Lambert's cosine, tapered so a ray
+//! leaving the range brings back exactly 0 (no jump). The weights `w` are a Gaussian lobe
+//! over the cone (`exp(−½ (α/σ)²)`, normalised to sum 1). A sensor reads
+//! `max(Σ s − B, 0)`: the threshold `B` is why the real sensor drops to its noise floor a few
+//! centimetres out where `1/d²` alone would not. Noise ([`IrNoise`]) is applied to that, and
+//! the result is clipped to 0..=1023 (the 10-bit ceiling: the real sensor saturates within
+//! about 15 mm of a wall).
+//!
+//! Only the nearest hit of each ray counts (obstacles occlude). Obstacles of every kind use
+//! the same curve: the scene has no colours or materials.
 
 use parry2d::math::Vector;
 use parry2d::query::Ray;
-use rand::RngExt;
+use rand::Rng;
 
 use super::SensorModel;
-use crate::robot::{IR_RAW_MAX, ProximityRaw};
+use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
+use crate::sim::scene::{Obstacle, Shape};
 use crate::sim::{Body, Pose, Scene, SimRng};
 
-/// Ray-cast IR model (provisional response: linear fall-off to the range).
+/// Rays per sensor. 5 fits the wall table as well as 7 or 9 (MAE within 0.1 raw) and sees
+/// posts as well as 7; 3 leaves gaps between rays that a post can hide in.
+pub const RAYS: usize = 5;
+
+/// Half-angle of the emission cone, degrees: the rays sit at 0, ±30°, ±60° off the axis.
+/// The real sensor answers to a wall up to about ±60° off its axis (the wall table).
+pub const CONE_HALF_ANGLE_DEG: f32 = 60.0;
+
+/// Calibrated width of the Gaussian lobe over the cone, degrees (see [`IrCurve`]).
+pub const WEIGHT_SIGMA_DEG: f32 = 42.65;
+
+/// Calibrated strength `A` of the returned light, raw units · mm² (see [`IrCurve`]).
+pub const GAIN_RAW_MM2: f32 = 970_462.0;
+
+/// Calibrated detection threshold `B`, raw units (see [`IrCurve`]).
+pub const THRESHOLD_RAW: f32 = 215.6;
+
+/// Range of the rays, mm from the sensor: the response is tapered to exactly 0 there.
+pub const RANGE_MM: f32 = 50.0;
+
+/// Per-sensor light multipliers of the Khepera that recorded the Evorobot wall table
+/// (Khepera order), fitted with the shared curve fixed: its sensors differ by a factor of 3
+/// (sensor 3 is weak, 5 and 7 are strong). For reproducing that one robot; the default
+/// model treats all sensors alike.
+pub const EVOROBOT_UNIT_GAINS: [f32; IR_COUNT] = [1.023, 0.935, 0.788, 0.544, 1.07, 1.738, 0.858, 1.846];
+
+/// Largest number of obstacles within reach that the fast path tracks; more (a KSim bitmap
+/// cut into many small boxes) and the model casts against every candidate instead.
+const MAX_NEAR: usize = 16;
+
+/// The response curve and cone of [`GeometricIr`].
+///
+/// The calibrated values ([`IrCurve::default`]) are fitted by `tools/fit-ir.py` to the
+/// Evorobot wall table (`khepera-wall.sample`, recorded on a real Khepera: 8 sensors × 180
+/// orientations × 20 gaps of 5..43 mm). The script rebuilds each situation analytically (a
+/// Khepera II body, 35 mm radius, before an infinite straight wall: 3,600 poses, 28,800
+/// readings) and minimises the mean absolute error of the raw readings over σ, A and B by
+/// Nelder–Mead from several starts; the ray count, cone and range are fixed by choice (the
+/// error hardly depends on them). Result: MAE 25.9 raw units over the whole table (its own
+/// sensors differ from each other by more than that), 14.7 with [`EVOROBOT_UNIT_GAINS`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IrCurve {
+    /// Half-angle of the cone the rays are spread over, degrees.
+    pub cone_half_angle_deg: f32,
+    /// Width σ of the Gaussian weight over the cone, degrees.
+    pub weight_sigma_deg: f32,
+    /// Strength `A` of the returned light, raw units · mm².
+    pub gain_raw_mm2: f32,
+    /// Threshold `B` subtracted from the summed light, raw units.
+    pub threshold_raw: f32,
+    /// Range of the rays, mm from the sensor (> 1).
+    pub range_mm: f32,
+}
+
+impl Default for IrCurve {
+    fn default() -> Self {
+        Self {
+            cone_half_angle_deg: CONE_HALF_ANGLE_DEG,
+            weight_sigma_deg: WEIGHT_SIGMA_DEG,
+            gain_raw_mm2: GAIN_RAW_MM2,
+            threshold_raw: THRESHOLD_RAW,
+            range_mm: RANGE_MM,
+        }
+    }
+}
+
+/// Sensor noise: `v · (1 + relative · u) + a`, with `u` uniform in [−1, 1] and `a` uniform
+/// in [`additive_min_raw`, `additive_max_raw`], then rounded and clipped to 0..=1023.
+///
+/// [`IrNoise::default`] ([`IrNoise::CALIBRATED`]): ±10 % (sd ≈ 6 %; the wall table's
+/// scatter between neighbouring orientations bounds the real noise at about 10 % sd) and
+/// −10..+12 raw, which rounded and clipped at 0 reproduces the table's floor far from walls:
+/// 0 about half the time (table: 47 %), otherwise 1..12, mean ≈ 3.3.
+///
+/// [`additive_min_raw`]: IrNoise::additive_min_raw
+/// [`additive_max_raw`]: IrNoise::additive_max_raw
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IrNoise {
+    /// Relative amplitude of the multiplicative noise (0.1 = ±10 %).
+    pub relative: f32,
+    /// Lower end of the additive noise, raw units.
+    pub additive_min_raw: f32,
+    /// Upper end of the additive noise, raw units.
+    pub additive_max_raw: f32,
+}
+
+impl IrNoise {
+    /// No noise: readings are a function of the pose, and no random number is drawn.
+    pub const NONE: Self = Self { relative: 0.0, additive_min_raw: 0.0, additive_max_raw: 0.0 };
+
+    /// The calibrated noise (see the type's documentation).
+    pub const CALIBRATED: Self = Self { relative: 0.1, additive_min_raw: -10.0, additive_max_raw: 12.0 };
+
+    /// Whether this is no noise at all.
+    pub fn is_none(&self) -> bool {
+        *self == Self::NONE
+    }
+
+    /// `v` with noise from 64 random bits: the top 24 for the factor, the next 24 for the
+    /// offset (one draw per sensor).
+    #[inline]
+    pub(crate) fn apply(&self, v: f32, bits: u64) -> f32 {
+        const SCALE: f32 = 1.0 / (1u32 << 24) as f32;
+        let u = (bits >> 40) as f32 * SCALE;
+        let a = ((bits >> 16) & 0xFF_FFFF) as f32 * SCALE;
+        v * (1.0 + self.relative * (2.0 * u - 1.0))
+            + self.additive_min_raw
+            + (self.additive_max_raw - self.additive_min_raw) * a
+    }
+}
+
+impl Default for IrNoise {
+    fn default() -> Self {
+        Self::CALIBRATED
+    }
+}
+
+/// Ray-cast IR model calibrated on a real Khepera (see the module documentation).
+///
+/// [`GeometricIr::default`] is the calibrated model with the calibrated noise. Built once
+/// and shared; a read allocates nothing.
 #[derive(Debug, Clone)]
 pub struct GeometricIr {
-    /// Sensing range from the sensor, mm.
-    pub range_mm: f32,
-    /// Uniform noise amplitude, raw units.
-    pub noise_raw: f32,
+    /// Noise applied to every reading.
+    pub noise: IrNoise,
+    /// Multiplier of the light each sensor receives, Khepera order (1 = the shared curve).
+    pub sensor_gain: [f32; IR_COUNT],
+    curve: IrCurve,
+    /// (cos, sin) of each ray's angle off the sensor axis.
+    offsets: [(f32, f32); RAYS],
+    /// A · w for each ray, raw units · mm².
+    strength: [f32; RAYS],
+    /// 1 / range², 1/mm².
+    tail: f32,
+    /// Facing angle and its (cos, sin) for the standard Khepera layout, so a read needs no
+    /// trigonometry but the heading's (bodies with other facings are computed on the fly).
+    facing: [(f32, f32, f32); IR_COUNT],
 }
 
 impl Default for GeometricIr {
     fn default() -> Self {
-        Self { range_mm: 50.0, noise_raw: 10.0 }
+        Self::new(IrCurve::default(), IrNoise::CALIBRATED)
+    }
+}
+
+/// An obstacle within reach of the robot, with the half-plane that contains it.
+#[derive(Clone, Copy)]
+struct Near<'a> {
+    obstacle: &'a Obstacle,
+    /// The obstacle's point nearest to the robot's centre.
+    point: Vector,
+    /// Unit vector from the centre to `point`: the obstacle (convex) lies entirely in
+    /// `{x : (x − point) · normal ≥ 0}`. Zero when the centre is inside it.
+    normal: Vector,
+    /// When `point` lies on a flat face of the obstacle: the face's extent along
+    /// `perp(normal)`, mm from `point` (lo, hi). A ray that crosses the half-plane's edge
+    /// within it hits the face there, first. `lo > hi` for posts and corners.
+    face: (f32, f32),
+}
+
+/// No flat face at the nearest point.
+const NO_FACE: (f32, f32) = (1.0, -1.0);
+
+/// `v` turned a quarter turn counter-clockwise.
+#[inline]
+fn perp(v: Vector) -> Vector {
+    Vector::new(-v.y, v.x)
+}
+
+impl<'a> Near<'a> {
+    /// `obstacle` as seen from `centre`, or `None` when it is `reach` mm away or more.
+    #[inline]
+    fn of(obstacle: &'a Obstacle, centre: Vector, reach: f32) -> Option<Self> {
+        let point = obstacle.nearest_point(centre);
+        let to = point - centre;
+        let dist = to.length();
+        if dist >= reach {
+            return None;
+        }
+        if dist <= 1e-3 {
+            return Some(Self { obstacle, point, normal: Vector::ZERO, face: NO_FACE });
+        }
+        let normal = to / dist;
+        let face = match &obstacle.shape {
+            Shape::Ball(_) => NO_FACE,
+            Shape::Cuboid(c) => {
+                let h = c.half_extents;
+                let (cl, pl) =
+                    (obstacle.pose.inverse_transform_point(centre), obstacle.pose.inverse_transform_point(point));
+                // The tangent in the box's frame is ±x on a y face, ±y on an x face.
+                let t = obstacle.pose.inverse_transform_vector(perp(normal));
+                let (lo, hi) = if cl.x.abs() > h.x && cl.y.abs() <= h.y {
+                    ((-h.y - pl.y) * t.y, (h.y - pl.y) * t.y)
+                } else if cl.y.abs() > h.y && cl.x.abs() <= h.x {
+                    ((-h.x - pl.x) * t.x, (h.x - pl.x) * t.x)
+                } else {
+                    return Some(Self { obstacle, point, normal, face: NO_FACE });
+                };
+                // Rounding may leave the signs of t a hair off ±1: shrink by a micron.
+                (lo.min(hi) + 1e-3, lo.max(hi) - 1e-3)
+            }
+        };
+        Some(Self { obstacle, point, normal, face })
+    }
+}
+
+impl GeometricIr {
+    /// A model with `curve` and `noise`, all sensor gains 1.
+    pub fn new(curve: IrCurve, noise: IrNoise) -> Self {
+        let half = curve.cone_half_angle_deg.to_radians();
+        let sigma = curve.weight_sigma_deg.to_radians();
+        let mut offsets = [(1.0, 0.0); RAYS];
+        let mut weights = [1.0f32; RAYS];
+        for (j, (o, w)) in offsets.iter_mut().zip(&mut weights).enumerate() {
+            let alpha = if RAYS > 1 { half * (2.0 * j as f32 / (RAYS - 1) as f32 - 1.0) } else { 0.0 };
+            let (s, c) = alpha.sin_cos();
+            *o = (c, s);
+            *w = if sigma > 0.0 { (-0.5 * (alpha / sigma).powi(2)).exp() } else { f32::from(alpha == 0.0) };
+        }
+        let total: f32 = weights.iter().sum::<f32>().max(f32::MIN_POSITIVE);
+        let strength = weights.map(|w| curve.gain_raw_mm2 * w / total);
+        let facing = Body::default().sensors.map(|s| {
+            let (sin, cos) = s.direction_rad.sin_cos();
+            (s.direction_rad, cos, sin)
+        });
+        let range = curve.range_mm.max(1.0);
+        Self {
+            noise,
+            sensor_gain: [1.0; IR_COUNT],
+            curve: IrCurve { range_mm: range, ..curve },
+            offsets,
+            strength,
+            tail: 1.0 / (range * range),
+            facing,
+        }
+    }
+
+    /// The calibrated model without noise: readings depend on the pose only.
+    pub fn noise_free() -> Self {
+        Self::new(IrCurve::default(), IrNoise::NONE)
+    }
+
+    /// The calibrated curve with [`EVOROBOT_UNIT_GAINS`]: the individual robot that recorded
+    /// the Evorobot table, sensor by sensor, with the calibrated noise.
+    pub fn evorobot_unit() -> Self {
+        Self { sensor_gain: EVOROBOT_UNIT_GAINS, ..Self::default() }
+    }
+
+    /// This model with `noise` instead.
+    pub fn with_noise(self, noise: IrNoise) -> Self {
+        Self { noise, ..self }
+    }
+
+    /// The response curve and cone.
+    pub fn curve(&self) -> &IrCurve {
+        &self.curve
+    }
+
+    /// The light a ray brings back from distance `d` mm at incidence cosine `cos`, per unit
+    /// strength.
+    #[inline]
+    fn response(&self, d: f32, cos: f32) -> f32 {
+        let d = d.max(1.0);
+        cos * (1.0 / (d * d) - self.tail).max(0.0)
+    }
+
+    /// Light summed over the rays of one sensor at `origin` facing `axis` (unit, world
+    /// frame), before gain and threshold.
+    ///
+    /// Distances are tracked as `1/d²`, which is what the response needs: a ray that hits a
+    /// face found by [`Near::of`] costs no division. Everything else goes through
+    /// [`cast_local`].
+    #[inline]
+    fn sensor_light(&self, origin: Vector, axis: Vector, near: &[Near<'_>]) -> f32 {
+        let range = self.curve.range_mm;
+        let dirs = self.offsets.map(|(c, s)| Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y));
+        // Per ray: 1/d² of the nearest hit so far (starting at the range) and its incidence
+        // cosine (0: no hit).
+        let mut best = [self.tail; RAYS];
+        let mut cos = [0.0f32; RAYS];
+        let mut any = false;
+        for n in near {
+            // Distance from the sensor to the half-plane; zero or negative when the sensor is
+            // already past it (in contact), and then no ray is culled.
+            let p = (n.point - origin).dot(n.normal);
+            if p >= range {
+                continue;
+            }
+            any = true;
+            let tangent = perp(n.normal);
+            let (inv_p2, along0) = (1.0 / (p * p), (origin - n.point).dot(tangent));
+            let local = n.obstacle.pose.inverse_transform_point(origin);
+            for ((dir, best), cos) in dirs.iter().zip(&mut best).zip(&mut cos) {
+                if p > 0.0 {
+                    let toward = dir.dot(n.normal);
+                    if toward <= 0.0 {
+                        continue; // heads away from the half-plane
+                    }
+                    let inv = toward * toward * inv_p2; // 1 / (distance to the half-plane)²
+                    if inv <= *best {
+                        continue; // meets the half-plane beyond the nearest hit so far
+                    }
+                    // Where it meets the edge, times `toward` (> 0), along the face.
+                    let along = along0 * toward + p * dir.dot(tangent);
+                    if n.face.0 * toward <= along && along <= n.face.1 * toward {
+                        *best = inv;
+                        *cos = toward;
+                        continue;
+                    }
+                }
+                let d = n.obstacle.pose.inverse_transform_vector(*dir);
+                if let Some((t, c)) = cast_local(&n.obstacle.shape, local, d, range)
+                    && t * t * *best < 1.0
+                {
+                    *best = 1.0 / (t * t);
+                    *cos = c;
+                }
+            }
+        }
+        if !any {
+            return 0.0;
+        }
+        // d < 1 mm counts as 1 mm; contact (d = 0) saturates.
+        let mut light = 0.0;
+        for ((&strength, &best), &cos) in self.strength.iter().zip(&best).zip(&cos) {
+            light += strength * cos * (best.min(1.0) - self.tail);
+        }
+        light
+    }
+
+    /// The readings from the obstacles in `near`, which must hold every obstacle within
+    /// body radius + range of the centre.
+    #[inline]
+    fn read(&self, near: &[Near<'_>], body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
+        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
+        let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
+        let noisy = !self.noise.is_none();
+        for (s, (o, sensor)) in out.iter_mut().zip(&body.sensors).enumerate() {
+            let mut v = 0.0;
+            if !near.is_empty() {
+                let p = sensor.position;
+                let origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
+                let (f, fc, fs) = self.facing[s];
+                let (fs, fc) = if f == sensor.direction_rad { (fs, fc) } else { sensor.direction_rad.sin_cos() };
+                let axis = Vector::new(ch * fc - sh * fs, sh * fc + ch * fs);
+                let light = self.sensor_light(origin, axis, near) * self.sensor_gain[s];
+                v = (light - self.curve.threshold_raw).max(0.0);
+            }
+            if noisy {
+                v = self.noise.apply(v, rng.next_u64());
+            }
+            *o = to_raw(v);
+        }
+    }
+}
+
+/// Round a non-negative reading to the nearest integer and clip it to 0..=1023 (`f32::round`
+/// is a library call; this is two instructions).
+#[inline]
+pub(crate) fn to_raw(v: f32) -> u16 {
+    (v.clamp(0.0, f32::from(IR_RAW_MAX)) + 0.5) as u16
+}
+
+/// The first hit of a ray (origin `o`, unit direction `d`, both in the shape's own frame)
+/// within `max` mm, as (distance, incidence cosine); distance 0 and cosine 1 when `o` is
+/// inside. The same answers as parry2d's solid ray casts (a unit test checks), without the
+/// generality that makes those several times slower.
+#[inline]
+fn cast_local(shape: &Shape, o: Vector, d: Vector, max: f32) -> Option<(f32, f32)> {
+    match shape {
+        Shape::Cuboid(c) => {
+            let h = c.half_extents;
+            let (mut enter, mut exit, mut cos) = (f32::NEG_INFINITY, f32::INFINITY, 0.0);
+            for (oa, da, ha) in [(o.x, d.x, h.x), (o.y, d.y, h.y)] {
+                if da == 0.0 {
+                    if oa.abs() > ha {
+                        return None;
+                    }
+                    continue;
+                }
+                let inv = 1.0 / da;
+                let (t1, t2) = ((-ha - oa) * inv, (ha - oa) * inv);
+                let (near, far) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
+                if near > enter {
+                    enter = near;
+                    cos = da.abs();
+                }
+                exit = exit.min(far);
+            }
+            if exit < enter.max(0.0) || enter > max {
+                None
+            } else if enter <= 0.0 {
+                Some((0.0, 1.0))
+            } else {
+                Some((enter, cos))
+            }
+        }
+        Shape::Ball(b) => {
+            let r = b.radius;
+            let along = o.dot(d);
+            let c = o.length_squared() - r * r;
+            if c <= 0.0 {
+                return Some((0.0, 1.0));
+            }
+            let disc = along * along - c;
+            if along >= 0.0 || disc < 0.0 {
+                return None;
+            }
+            let root = disc.sqrt();
+            let t = -along - root;
+            (t <= max).then(|| (t, root / r))
+        }
     }
 }
 
 impl SensorModel for GeometricIr {
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        let (s, c) = (pose.heading_rad as f32).sin_cos();
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
-        for (o, sensor) in out.iter_mut().zip(&body.sensors) {
-            let p = sensor.position;
-            let origin = centre + Vector::new(c * p.x - s * p.y, s * p.x + c * p.y);
-            let (ds, dc) = (pose.heading_rad as f32 + sensor.direction_rad).sin_cos();
-            let d = scene
-                .cast_ray(&Ray::new(origin, Vector::new(dc, ds)), self.range_mm)
-                .map_or(self.range_mm, |h| h.distance_mm);
-            let v = f32::from(IR_RAW_MAX) * (1.0 - d / self.range_mm) + rng.random_range(-1.0f32..1.0) * self.noise_raw;
-            *o = v.clamp(0.0, f32::from(IR_RAW_MAX)) as u16;
+        let reach = body.radius_mm() + self.curve.range_mm;
+        let obstacles = scene.obstacles();
+        let candidates = scene.near(centre);
+        let Some(first) = obstacles.first() else {
+            return self.read(&[], body, pose, rng, out);
+        };
+        let mut near = [Near { obstacle: first, point: Vector::ZERO, normal: Vector::ZERO, face: NO_FACE }; MAX_NEAR];
+        let mut count = 0;
+        for &i in candidates {
+            let Some(n) = Near::of(&obstacles[i as usize], centre, reach) else { continue };
+            if count == MAX_NEAR {
+                // Crowded: fall back to every candidate, without the half-plane culling.
+                return self.read_crowded(scene, body, pose, rng, out);
+            }
+            near[count] = n;
+            count += 1;
         }
+        self.read(&near[..count], body, pose, rng, out);
     }
 
     fn range_mm(&self) -> f32 {
-        self.range_mm
+        self.curve.range_mm
+    }
+}
+
+impl GeometricIr {
+    /// The slow path for more than [`MAX_NEAR`] obstacles within reach: each sensor casts
+    /// through [`Scene::cast_ray`].
+    #[cold]
+    fn read_crowded(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
+        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
+        let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
+        let range = self.curve.range_mm.min(scene.reach_mm());
+        for (s, (o, sensor)) in out.iter_mut().zip(&body.sensors).enumerate() {
+            let p = sensor.position;
+            let origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
+            let (fs, fc) = (pose.heading_rad as f32 + sensor.direction_rad).sin_cos();
+            let axis = Vector::new(fc, fs);
+            let mut light = 0.0;
+            for (&(c, s), &strength) in self.offsets.iter().zip(&self.strength) {
+                let dir = Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y);
+                if let Some(h) = scene.cast_ray(&Ray::new(origin, dir), range) {
+                    // Inside an obstacle parry reports distance 0 with no normal: contact.
+                    let cos = if h.distance_mm <= 0.0 { 1.0 } else { (-dir.dot(h.normal)).max(0.0) };
+                    light += strength * self.response(h.distance_mm, cos);
+                }
+            }
+            let mut v = (light * self.sensor_gain[s] - self.curve.threshold_raw).max(0.0);
+            if !self.noise.is_none() {
+                v = self.noise.apply(v, rng.next_u64());
+            }
+            *o = to_raw(v);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{Point, Wall, World};
+    use rand::SeedableRng;
+
+    #[test]
+    fn weights_follow_the_fit() {
+        // tools/fit-ir.py prints these normalised weights for the committed σ.
+        let m = GeometricIr::noise_free();
+        let w = m.strength.map(|s| s / GAIN_RAW_MM2);
+        for (got, want) in w.iter().zip([0.1125, 0.2363, 0.3026, 0.2363, 0.1125]) {
+            assert!((got - want).abs() < 1e-4, "{w:?}");
+        }
+    }
+
+    #[test]
+    fn local_casts_agree_with_parry() {
+        let mut world = World::empty(1000.0, 1000.0);
+        world.boxes.push(crate::world::BoxObstacle {
+            center: Point::new(500.0, 500.0),
+            width_mm: 80.0,
+            height_mm: 30.0,
+            angle_deg: 25.0,
+        });
+        world.cylinders.push(crate::world::Cylinder { center: Point::new(300.0, 300.0), radius_mm: 20.0 });
+        let scene = Scene::new(&world, 100.0);
+        let mut rng = SimRng::seed_from_u64(9);
+        use rand::RngExt;
+        let mut hits = 0;
+        for o in scene.obstacles() {
+            let c = o.pose.translation;
+            for _ in 0..20_000 {
+                let origin = c + Vector::new(rng.random_range(-90.0..90.0), rng.random_range(-90.0..90.0));
+                let a: f32 = rng.random_range(-3.2..3.2);
+                let dir = Vector::new(a.cos(), a.sin());
+                let max = rng.random_range(1.0..80.0);
+                let ours = cast_local(
+                    &o.shape,
+                    o.pose.inverse_transform_point(origin),
+                    o.pose.inverse_transform_vector(dir),
+                    max,
+                );
+                let theirs = o
+                    .cast_ray(&Ray::new(origin, dir), max)
+                    .map(|h| (h.distance_mm, if h.distance_mm <= 0.0 { 1.0 } else { -dir.dot(h.normal) }));
+                match (ours, theirs) {
+                    (Some((t, c)), Some((u, e))) => {
+                        assert!((t - u).abs() < 1e-3 && (c - e).abs() < 1e-3, "{ours:?} vs {theirs:?}");
+                        hits += 1;
+                    }
+                    (None, None) => {}
+                    // Grazing rays may differ by rounding.
+                    (Some((t, c)), None) | (None, Some((t, c))) => {
+                        assert!(c < 1e-3 || (t - max).abs() < 1e-3, "{ours:?} vs {theirs:?}")
+                    }
+                }
+            }
+        }
+        assert!(hits > 10_000, "{hits}");
+    }
+
+    #[test]
+    fn the_fast_path_agrees_with_plain_ray_casts() {
+        // Boxes at angles, walls, posts, corners: culling and the face shortcut must not
+        // change a reading (compared with casting every ray through Scene::cast_ray).
+        let mut world = World::empty(600.0, 600.0);
+        world.boxes.push(crate::world::BoxObstacle {
+            center: Point::new(200.0, 200.0),
+            width_mm: 120.0,
+            height_mm: 60.0,
+            angle_deg: 30.0,
+        });
+        world.walls.push(Wall { a: Point::new(350.0, 100.0), b: Point::new(500.0, 250.0), thickness_mm: 10.0 });
+        world.walls.push(Wall { a: Point::new(100.0, 450.0), b: Point::new(300.0, 450.0), thickness_mm: 6.0 });
+        world.cylinders.push(crate::world::Cylinder { center: Point::new(420.0, 420.0), radius_mm: 20.0 });
+        world.cylinders.push(crate::world::Cylinder { center: Point::new(480.0, 470.0), radius_mm: 8.0 });
+        let m = GeometricIr::noise_free();
+        let body = Body::default();
+        let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
+        let mut rng = SimRng::seed_from_u64(4);
+        use rand::RngExt;
+        let mut seen = 0;
+        for _ in 0..20_000 {
+            let pose = Pose {
+                x_mm: rng.random_range(0.0..600.0),
+                y_mm: rng.random_range(0.0..600.0),
+                heading_rad: rng.random_range(-3.2..3.2),
+            };
+            let (mut fast, mut slow) = ([0; IR_COUNT], [0; IR_COUNT]);
+            m.proximity(&scene, &body, &pose, &mut rng, &mut fast);
+            m.read_crowded(&scene, &body, &pose, &mut rng, &mut slow);
+            for (a, b) in fast.iter().zip(&slow) {
+                assert!(a.abs_diff(*b) <= 1, "{pose:?}: {fast:?} vs {slow:?}");
+            }
+            seen += usize::from(fast.iter().any(|&v| v > 0));
+        }
+        assert!(seen > 5_000, "{seen}");
+    }
+
+    #[test]
+    fn crowded_scenes_give_the_same_readings() {
+        // 80 short walls in a row force the slow path; it must agree with the fast path on
+        // the same geometry (one long wall on the same line).
+        let mut crowded = World::empty(1000.0, 1000.0);
+        for i in 0..80 {
+            let x = 400.0 + 2.5 * f64::from(i);
+            crowded.walls.push(Wall { a: Point::new(x, 540.0), b: Point::new(x + 2.5, 540.0), thickness_mm: 4.0 });
+        }
+        let mut simple = World::empty(1000.0, 1000.0);
+        simple.walls.push(Wall { a: Point::new(400.0, 540.0), b: Point::new(600.0, 540.0), thickness_mm: 4.0 });
+        let m = GeometricIr::noise_free();
+        let body = Body::default();
+        let reach = body.radius_mm() + m.range_mm();
+        let (a, b) = (Scene::new(&crowded, reach), Scene::new(&simple, reach));
+        let mut rng = SimRng::seed_from_u64(1);
+        for heading in [0.0f64, 1.0, 2.0, 3.0] {
+            let pose = Pose { x_mm: 500.0, y_mm: 490.0, heading_rad: heading };
+            let (mut ra, mut rb) = ([0; IR_COUNT], [0; IR_COUNT]);
+            m.proximity(&a, &body, &pose, &mut rng, &mut ra);
+            m.proximity(&b, &body, &pose, &mut rng, &mut rb);
+            for (x, y) in ra.iter().zip(&rb) {
+                assert!(x.abs_diff(*y) <= 1, "{ra:?} vs {rb:?}");
+            }
+            assert!(ra.iter().any(|&v| v > 0), "the wall is seen: {ra:?}");
+        }
     }
 }

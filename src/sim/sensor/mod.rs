@@ -7,7 +7,10 @@
 mod geometric;
 mod light;
 
-pub use geometric::GeometricIr;
+pub use geometric::{
+    CONE_HALF_ANGLE_DEG, EVOROBOT_UNIT_GAINS, GAIN_RAW_MM2, GeometricIr, IrCurve, IrNoise, RANGE_MM, RAYS,
+    THRESHOLD_RAW, WEIGHT_SIGMA_DEG,
+};
 pub use light::ambient;
 
 use super::{Body, Pose, Scene, SimRng};
