@@ -6,12 +6,14 @@
 
 mod geometric;
 mod light;
+mod sampled;
 
 pub use geometric::{
     CONE_HALF_ANGLE_DEG, EVOROBOT_UNIT_GAINS, GAIN_RAW_MM2, GeometricIr, IrCurve, IrNoise, RANGE_MM, RAYS,
     THRESHOLD_RAW, WEIGHT_SIGMA_DEG,
 };
 pub use light::ambient;
+pub use sampled::{SampleError, SampleTable, SampledIr};
 
 use super::{Body, Pose, Scene, SimRng};
 use crate::robot::ProximityRaw;
