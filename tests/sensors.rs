@@ -502,9 +502,15 @@ fn geometric_sees_posts_like_the_cylinder_table() {
 #[test]
 #[ignore]
 fn time_an_8_sensor_read() {
-    let world = yaks::world::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds/avoid-walls.world"))
-        .expect("world")
-        .0;
+    for file in ["avoid-walls.world", "arena.world"] {
+        let world =
+            yaks::world::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds").join(file)).expect("world").0;
+        println!("{file}:");
+        time_reads(&world);
+    }
+}
+
+fn time_reads(world: &World) {
     let body = Body::default();
     let models: [(&str, Box<dyn SensorModel>); 3] = [
         ("geometric", Box::new(GeometricIr::default())),
@@ -518,7 +524,7 @@ fn time_an_8_sensor_read() {
         ),
     ];
     for (name, m) in &models {
-        let scene = scene_for(&world, &body, m.as_ref());
+        let scene = scene_for(world, &body, m.as_ref());
         // A wandering robot: 8 mm steps (full speed for 100 ms), small random turns, a big
         // turn instead of a step that would overlap a wall. Successive reads are alike, as
         // in a simulation.
@@ -537,7 +543,7 @@ fn time_an_8_sensor_read() {
             }
             poses.push(pose);
         }
-        let share = poses.iter().filter(|p| clear(p.x_mm, p.y_mm) < body.radius_mm() + 50.0).count() as f64
+        let share = poses.iter().filter(|p| clear(p.x_mm, p.y_mm) < body.radius_mm() + m.range_mm()).count() as f64
             / poses.len() as f64;
         // The fastest of 25 batches: the machine is shared, the minimum is the model's cost.
         let mut out = [0u16; IR_COUNT];
@@ -551,6 +557,9 @@ fn time_an_8_sensor_read() {
             }
             ns = ns.min(t.elapsed().as_nanos() as f64 / poses.len() as f64);
         }
-        println!("{name}: {ns:.0} ns per 8-sensor read ({:.0} % of poses near a wall; {check})", share * 100.0);
+        println!(
+            "  {name}: {ns:.0} ns per 8-sensor read ({:.0} % of poses with a wall in range; {check})",
+            share * 100.0
+        );
     }
 }
