@@ -227,3 +227,38 @@ fn run_rejects_bad_network_files_clearly() {
     assert_eq!(out.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("yaks-sigint-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let world = shipped("avoid-walls.world");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
+        .args(["evolve"])
+        .arg(&world)
+        .args(["--population", "20", "--steps", "100", "--generations", "100000", "--out", "r"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let log = dir.join("r/log.csv");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while std::fs::read_to_string(&log).map_or(0, |l| l.lines().count()) < 3 {
+        assert!(std::time::Instant::now() < deadline, "no generation finished in 20 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let st = Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill");
+    assert!(st.success());
+    let out = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("interrupted after generation") && stderr.contains("--resume"), "{stderr}");
+    let state = checkpoint::load(&dir.join("r/checkpoint")).expect("checkpoint");
+    let rows = std::fs::read_to_string(&log).expect("log").lines().count() - 1;
+    assert_eq!(state.generation as usize, rows, "the checkpoint and the log agree");
+    let resumed = yaks(&["evolve", "--resume", "r", "--generations", &(rows + 1).to_string()], &dir);
+    assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
+    assert_eq!(std::fs::read_to_string(&log).expect("log").lines().count() - 1, rows + 1);
+    std::fs::remove_dir_all(&dir).ok();
+}
