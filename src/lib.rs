@@ -1,8 +1,13 @@
 //! yaks-rs: a Khepera simulator, evolution of neural controllers, and a serial driver.
 //!
-//! Layers, from pure to I/O: [`world`] (model and files), [`sim`] (the simulated robot),
-//! [`robot`] (the interface both the simulator and the real robot implement).
+//! Pure cores, no I/O but where named: [`world`] (model and files; `world::load` reads),
+//! [`robot`] (the interface the simulator and the real robot both implement), [`sim`] (the
+//! simulated robot), [`controller`] (Braitenberg, networks, `.net` files), [`evolve`] (GA,
+//! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec).
 
+pub mod controller;
+pub mod evolve;
+pub mod khepera;
 pub mod robot;
 pub mod sim;
 pub mod world;

@@ -394,8 +394,9 @@ pub(crate) fn to_raw(v: f32) -> u16 {
 
 /// The first hit of a ray (origin `o`, unit direction `d`, both in the shape's own frame)
 /// within `max` mm, as (distance, incidence cosine); distance 0 and cosine 1 when `o` is
-/// inside. The same answers as parry2d's solid ray casts (a unit test checks), without the
-/// generality that makes those several times slower.
+/// inside. The same answers as parry2d's solid ray casts (a unit test checks); unlike
+/// [`Obstacle::cast_ray`] it takes the origin already in the shape's frame, computed once per
+/// sensor rather than once per ray.
 #[inline]
 fn cast_local(shape: &Shape, o: Vector, d: Vector, max: f32) -> Option<(f32, f32)> {
     match shape {
