@@ -7,7 +7,7 @@ Usage:
 
 SAMPLES_DIR holds khepera-wall.sample and khepera-cylinder.sample; default: env
 YAKS_EVOROBOT_SAMPLES, else ../shared/worlds-upstream/evorobot-samples next to the repo.
-Needs Python 3 and numpy. Deterministic: same tables, same output. Takes about a minute.
+Needs Python 3 and numpy. Deterministic: same tables, same output. Takes about 15 s.
 
 What it does
 ------------
