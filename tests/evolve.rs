@@ -233,7 +233,7 @@ fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
     let dir = std::env::temp_dir().join(format!("yaks-sigint-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let world = shipped("avoid-walls.world");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
+    let child = Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
         .args(["evolve"])
         .arg(&world)
         .args(["--population", "20", "--steps", "100", "--generations", "100000", "--out", "r"])
