@@ -3,11 +3,13 @@
 //! Pure cores, no I/O but where named: [`world`] (model and files; `world::load` reads),
 //! [`robot`] (the interface the simulator and the real robot both implement), [`sim`] (the
 //! simulated robot), [`controller`] (Braitenberg, networks, `.net` files), [`evolve`] (GA,
-//! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec).
+//! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec), [`render`] (pictures:
+//! world and paths, fitness curves, replay page).
 
 pub mod controller;
 pub mod evolve;
 pub mod khepera;
+pub mod render;
 pub mod robot;
 pub mod sim;
 pub mod world;

@@ -1,0 +1,25 @@
+//! Pictures: the world with the robot's paths (the paper's Figures 4.2 and 4.3), fitness
+//! curves, and an animated replay page; SVG first, PNG on request.
+//!
+//! - [`world`]: world + trajectories as SVG;
+//! - [`plot`]: fitness curves from one or more `log.csv`;
+//! - [`replay`]: one self-contained HTML page that animates a trajectory;
+//! - [`png`]: any of the SVGs as PNG, with a built-in font;
+//! - [`csv`]: the trajectory and log readers, with `file:line` errors;
+//! - [`svg`]: the small SVG writer they share.
+//!
+//! Pure but for [`csv::read_trajectory`] and [`csv::read_log`], which read files: callers
+//! decide where pictures go.
+
+pub mod csv;
+pub mod plot;
+pub mod png;
+pub mod replay;
+pub mod svg;
+pub mod world;
+
+pub use csv::{CsvError, FitnessLog, LogRow, Trajectory, TrajectoryStep, read_log, read_trajectory};
+pub use plot::{PlotError, PlotOptions, fitness_svg};
+pub use png::{PngError, svg_to_png};
+pub use replay::{ReplayError, ReplayOptions, replay_html};
+pub use world::{PictureOptions, world_svg};
