@@ -2,6 +2,8 @@
 //! all of them report failures through [`Failure`], turned into one message and an exit code.
 
 mod evolve;
+mod plot;
+mod render;
 mod run;
 mod sim;
 mod world;
@@ -36,6 +38,10 @@ pub enum Command {
     Run(run::RunArgs),
     /// Run one simulated episode and print steps, hits, distance and zone visits.
     Sim(sim::SimArgs),
+    /// Draw a world with trajectories (SVG or PNG), or write an animated replay page (HTML).
+    Render(render::RenderArgs),
+    /// Draw fitness curves from one or more log.csv (SVG or PNG).
+    Plot(plot::PlotArgs),
 }
 
 /// Why a command failed, and so which exit code it gets.
@@ -64,6 +70,8 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Evolve(args) => evolve::run(args),
         Command::Run(args) => run::run(args),
         Command::Sim(args) => sim::run(args),
+        Command::Render(args) => render::run(args),
+        Command::Plot(args) => plot::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
