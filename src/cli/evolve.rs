@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
+use super::render::{picture_options, write_picture};
 use super::{Failure, world::load};
 use yaks::controller::{NetFile, Network, Provenance};
 use yaks::evolve::checkpoint::{self, write_atomically};
@@ -16,9 +17,10 @@ use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::evolution::{LOG_HEADER, State, log_row};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
+use yaks::render::{self, PlotOptions, Trajectory};
 use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::sim::sensor::{GeometricIr, SensorModel};
-use yaks::sim::{Body, Model, Scene, SimConfig};
+use yaks::sim::{Body, Model, Scene, SimConfig, StartChoice};
 
 /// Options of `yaks-rs evolve`.
 #[derive(Debug, Args)]
@@ -350,6 +352,7 @@ fn evolve_loop(
             dir.display()
         )));
     }
+    write_pictures(config, dir, &state, evaluator)?;
     match &state.best {
         Some(b) => println!(
             "done in {elapsed:.1} s: best fitness {:.4} (generation {}), written to {}",
@@ -359,6 +362,40 @@ fn evolve_loop(
         ),
         None => println!("nothing to do: the run already has {total} generations"),
     }
+    Ok(())
+}
+
+/// `fitness.svg` (the run's log) and `best.svg` (the best network from each start, or from a
+/// random place in a world without starts), so a finished run can be judged by eye.
+fn write_pictures(config: &RunConfig, dir: &Path, state: &State, evaluator: &Evaluator<'_>) -> Result<(), Failure> {
+    let log = render::read_log(&dir.join("log.csv")).map_err(runtime)?;
+    if !log.rows.is_empty() {
+        let opts =
+            PlotOptions { title: Some(super::plot::plot_title(std::slice::from_ref(&log))), ..PlotOptions::default() };
+        let svg = render::fitness_svg(std::slice::from_ref(&log), &opts).map_err(runtime)?;
+        write_picture(&dir.join("fitness.svg"), &svg, 1.0)?;
+    }
+    let Some(best) = &state.best else { return Ok(()) };
+    let starts: Vec<(String, StartChoice)> = match evaluator.world.starts.len() {
+        0 => vec![("random place".into(), StartChoice::Random)],
+        n => (0..n).map(|k| (format!("start {k}"), StartChoice::Index(k))).collect(),
+    };
+    let mut paths = Vec::with_capacity(starts.len());
+    for (name, start) in starts {
+        let mut records = Vec::new();
+        let e = evaluator.episode_with(&best.genome, start, config.seed, |r| records.push(*r)).map_err(runtime)?;
+        paths.push(Trajectory::from_records(format!("{name} (fitness {:.3})", e.fitness), &records));
+    }
+    let world_path = Path::new(&config.world);
+    let title = format!(
+        "{}: best network, generation {}, fitness {:.3}",
+        super::render::world_title(evaluator.world, world_path),
+        best.generation + 1,
+        best.fitness
+    );
+    let opts = picture_options(evaluator.world, world_path, Some(title));
+    write_picture(&dir.join("best.svg"), &render::world_svg(evaluator.world, &paths, &opts), 1.0)?;
+    println!("pictures: {} and {}", dir.join("fitness.svg").display(), dir.join("best.svg").display());
     Ok(())
 }
 
