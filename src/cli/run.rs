@@ -6,10 +6,12 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::evolve::ExperimentArg;
+use super::render::{picture_kind, picture_options, write_picture};
 use super::{Failure, world::load};
 use yaks::controller::NetFile;
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::fitness::{Experiment, Normalize};
+use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT};
 use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
 use yaks::sim::sensor::{GeometricIr, SensorModel};
@@ -46,9 +48,15 @@ pub struct RunArgs {
     /// Write one CSV row per step (the `sim` format) to this file.
     #[arg(long, value_name = "CSV")]
     trajectory: Option<PathBuf>,
+    /// Draw the world and this episode's path to FILE.svg or FILE.png.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
 }
 
 pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
+    if let Some(p) = &args.svg {
+        picture_kind(p)?;
+    }
     let (world, _) = load(&args.world)?;
     let file = NetFile::load(&args.net).map_err(|e| Failure::Input(format!("error: {e}")))?;
     file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
@@ -79,12 +87,16 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     let mut distance_mm = 0.0;
     let mut last: Option<(f64, f64)> = None;
     let mut start_at = None;
+    let mut records = Vec::new();
     let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
     let result = evaluator
         .episode_with(network.weights(), start, args.seed, |r| {
             if args.trajectory.is_some() {
                 rows.push_str(&trajectory_row(r));
                 rows.push('\n');
+            }
+            if args.svg.is_some() {
+                records.push(*r);
             }
             let p = (r.pose.x_mm, r.pose.y_mm);
             if let Some(q) = last {
@@ -101,6 +113,13 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             .and_then(|mut f| f.write_all(text.as_bytes()))
             .map_err(|e| Failure::Runtime(format!("error: cannot write {}: {e}", path.display())))?;
     }
+    if let Some(path) = &args.svg {
+        let label = format!("{} (fitness {:.3})", label_for(&args.net), result.fitness);
+        let path_drawn = Trajectory::from_records(label, &records);
+        let svg =
+            render::world_svg(&world, std::slice::from_ref(&path_drawn), &picture_options(&world, &args.world, None));
+        write_picture(path, &svg, 1.0)?;
+    }
     println!("world:       {}", args.world.display());
     println!("network:     {} ({})", args.net.display(), layers_text(network.layers()));
     if let Some(p) = start_at {
@@ -113,6 +132,9 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     println!("zone visits: {}", result.zone_visits);
     if let Some(path) = &args.trajectory {
         println!("trajectory:  {}", path.display());
+    }
+    if let Some(path) = &args.svg {
+        println!("picture:     {}", path.display());
     }
     Ok(())
 }

@@ -6,8 +6,10 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
+use super::render::{picture_kind, picture_options, write_picture};
 use super::{Failure, world::load};
 use yaks::controller::{Braitenberg, Controller};
+use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
 use yaks::sim::sensor::{GeometricIr, SensorModel};
@@ -48,6 +50,9 @@ pub struct SimArgs {
     /// Write one CSV row per step (step 0 is the start) to this file.
     #[arg(long, value_name = "CSV")]
     trajectory: Option<PathBuf>,
+    /// Draw the world and this episode's path to FILE.svg or FILE.png.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -65,6 +70,9 @@ enum RobotKind {
 }
 
 pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
+    if let Some(p) = &args.svg {
+        picture_kind(p)?;
+    }
     let (world, _) = load(&args.world)?;
     let model = match args.robot {
         RobotKind::Khepera2 => Model::KheperaII,
@@ -99,8 +107,12 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         None => None,
     };
     let mut write_error = None;
+    let mut records = Vec::new();
     let began = Instant::now();
     let summary = run_episode(&mut robot, controller.as_mut(), args.steps, args.stop_on_hit, |r| {
+        if args.svg.is_some() {
+            records.push(*r);
+        }
         if let Some((w, _)) = &mut csv
             && write_error.is_none()
             && let Err(e) = writeln!(w, "{}", trajectory_row(r))
@@ -115,6 +127,15 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         return Err(write_failure(&path, &e));
     }
 
+    if let Some(path) = &args.svg {
+        let body = Body::new(model);
+        let drawn = Trajectory::from_records(format!("{:?} controller", args.controller).to_lowercase(), &records);
+        let opts = PictureOptions {
+            body_diameter_mm: f64::from(body.diameter_mm),
+            ..picture_options(&world, &args.world, None)
+        };
+        write_picture(path, &render::world_svg(&world, std::slice::from_ref(&drawn), &opts), 1.0)?;
+    }
     let start_text = robot.start_index().map_or("a random free pose".to_string(), |k| format!("start {k}"));
     let hit_text = match summary.first_hit {
         Some(s) => format!("{} (first at step {s})", summary.hits),
@@ -134,6 +155,9 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     println!("time:       {seconds:.3} s ({:.0} steps/s)", summary.steps as f64 / seconds.max(1e-9));
     if let Some(path) = &args.trajectory {
         println!("trajectory: {}", path.display());
+    }
+    if let Some(path) = &args.svg {
+        println!("picture:    {}", path.display());
     }
     Ok(())
 }
