@@ -2,8 +2,9 @@
 //!
 //! resvg (pure Rust) with one font compiled in, DejaVu Sans from the `dejavu` crate, and no
 //! system fonts: the same SVG gives the same pixels on every machine, and text appears on a
-//! fresh machine without fonts. fontdb's default sans-serif family is "Arial", which is not
-//! there, and then text silently disappears: every generic family is pointed at DejaVu Sans.
+//! fresh machine without fonts (with no font at all, resvg drops text without a word; the
+//! tests check that text is drawn). fontdb's default sans-serif family is "Arial", so every
+//! generic family is pointed at DejaVu Sans rather than left to resvg's fallback search.
 
 use resvg::{tiny_skia, usvg};
 

@@ -455,7 +455,7 @@ fn draw_legend(svg: &mut Svg, world: &World, trajectories: &[Trajectory], l: &La
     svg.open("g", &attrs!["id" => "key", "font-size" => 12.0, "fill" => "#333333"]);
     let label = |svg: &mut Svg, kx: &mut f64, text: &str| {
         svg.text("text", &attrs!["x" => *kx + 14.0, "y" => ky + 4.0], text);
-        *kx += 14.0 + 7.0 * text.len() as f64 + 18.0;
+        *kx += 14.0 + 6.5 * text.chars().count() as f64 + 18.0;
     };
     if !world.starts.is_empty() {
         let (cx, cy) = (kx + 4.0, ky);
