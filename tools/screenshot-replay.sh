@@ -5,7 +5,7 @@
 #   tools/screenshot-replay.sh REPLAY.html [OUT.png] [WIDTHxHEIGHT] [HASH]
 #
 # HASH is passed to the page as its #fragment: `step=120` shows step 120 (the default shows
-# step 60, so the robot has moved and its rays show readings). Installs Debian's `chromium`
+# step 60, so the robot has moved and its rays show readings; `autoplay` plays it). Installs Debian's `chromium`
 # package when it is missing (needs root and apt).
 set -euo pipefail
 page="${1:?usage: tools/screenshot-replay.sh REPLAY.html [OUT.png] [WIDTHxHEIGHT] [HASH]}"

@@ -19,7 +19,7 @@ pub struct RenderArgs {
     /// A trajectory CSV (from `sim` or `run --trajectory`) to draw; repeat for several paths.
     #[arg(long = "trajectory", value_name = "CSV")]
     trajectories: Vec<PathBuf>,
-    /// The picture: FILE.svg or FILE.png (default: WORLD-NAME.svg here, unless --html is given).
+    /// The picture: FILE.svg or FILE.png (default: the world file's stem + .svg, here; none with only --html).
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Also (or only) write the animated replay page, one self-contained HTML file.

@@ -246,12 +246,13 @@ const SCRIPT: &str = r##"
     else if (e.key === "Home") { stop(); show(0); }
     else if (e.key === "End") { stop(); show(last); }
   });
-  // #step=N shows step row N; #play starts playing (both for screenshots and links).
+  // #step=N shows step row N; #autoplay starts playing (for screenshots and links; not
+  // #play, which would also scroll to the button of that id).
   var h = location.hash.replace(/^#/, "").split("&"), autoplay = false, first = 0;
   h.forEach(function (p) {
     var kv = p.split("=");
     if (kv[0] === "step") first = parseInt(kv[1], 10) || 0;
-    if (kv[0] === "play") autoplay = true;
+    if (kv[0] === "autoplay") autoplay = true;
   });
   show(first);
   if (autoplay) start();

@@ -147,7 +147,7 @@ pub(crate) fn draw_all(
     }
     draw_world(svg, world, &l.frame, opts);
     draw_trajectories(svg, &l.frame, trajectories, opts.body_diameter_mm, bodies);
-    draw_legend(svg, world, trajectories, l);
+    draw_legend(svg, world, trajectories, l, bodies);
 }
 
 /// Corners of a (rotated) box, world coordinates, counter-clockwise.
@@ -434,7 +434,7 @@ pub(crate) fn path_summary(t: &Trajectory, zones: bool) -> String {
 }
 
 /// The scale bar, a key of the symbols in use, and one line per path.
-fn draw_legend(svg: &mut Svg, world: &World, trajectories: &[Trajectory], l: &Layout) {
+fn draw_legend(svg: &mut Svg, world: &World, trajectories: &[Trajectory], l: &Layout, bodies: bool) {
     let f = &l.frame;
     let x0 = f.left_px.min(MARGIN_PX * 2.0);
     let y = l.legend_top_px + 10.0;
@@ -473,11 +473,13 @@ fn draw_legend(svg: &mut Svg, world: &World, trajectories: &[Trajectory], l: &La
         );
         label(svg, &mut kx, "light");
     }
-    if !trajectories.is_empty() {
+    if bodies && !trajectories.is_empty() {
         svg.leaf("circle", &attrs!["cx" => kx + 5.0, "cy" => ky, "r" => 6.0, "fill" => "none", "stroke" => "#333333", "stroke-dasharray" => "3 2"]);
         label(svg, &mut kx, "body at start");
         svg.leaf("circle", &attrs!["cx" => kx + 5.0, "cy" => ky, "r" => 6.0, "fill" => "#333333", "fill-opacity" => "0.25", "stroke" => "#333333"]);
         label(svg, &mut kx, "at end");
+    }
+    if !trajectories.is_empty() {
         svg.leaf("path", &attrs!["d" => cross(kx + 5.0, ky, 5.0), "stroke" => HIT, "stroke-width" => 2.5]);
         label(svg, &mut kx, "contact");
     }
