@@ -36,7 +36,7 @@ fn counts(fitness: &[f64], draws: usize, seed: u64) -> Vec<usize> {
 fn defaults_are_table_4_1() {
     let p = GaParams::default();
     assert_eq!((p.population, p.crossover_prob, p.mutation_prob), (150, 0.7, 0.7));
-    assert_eq!((p.elites, p.mutation_rate, p.mutation_sigma, p.init_range), (2, 0.1, 0.3, 1.0));
+    assert_eq!((p.elites, p.mutation_rate, p.mutation_sigma, p.init_range), (2, 1.0, 0.5, 1.0));
     p.validate().expect("defaults are valid");
 }
 
@@ -385,7 +385,7 @@ fn pinned_streams() {
     let mut r = rng(2024);
     let pop = initial_population(6, 4, 1.0, &mut r).expect("valid");
     let fitness = [0.1, 0.5, 0.2, 0.0, 0.9, 0.3];
-    let params = GaParams { population: 6, elites: 1, ..GaParams::default() };
+    let params = GaParams { population: 6, elites: 1, mutation_rate: 0.1, mutation_sigma: 0.3, ..GaParams::default() };
     let next = ga::next_generation(&pop, &fitness, &params, &mut r).expect("valid");
     let checksum = next.iter().flatten().fold(0u64, |h, w| h.rotate_left(5) ^ u64::from(w.to_bits()));
     assert_eq!(checksum, 0x98fb_d641_cdef_8c16, "pinned checksum of one generation: {checksum:#x}");

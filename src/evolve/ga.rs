@@ -42,16 +42,18 @@ pub struct GaParams {
     /// which genes change is [`GaParams::mutation_rate`].
     pub mutation_prob: f64,
     /// Probability that each gene of a chromosome being mutated receives noise. Not in the
-    /// paper; the default 0.1 is Montana & Davis' (1989) per-weight probability for their
-    /// biased mutation, the operator the paper names: about 4.6 of the 46 weights of an
-    /// 8-4-2 net change per mutation (so a "mutated" chromosome is left unchanged with
-    /// probability 0.9⁴⁶ ≈ 0.8 %).
+    /// paper. The default 1 (every weight of a mutated chromosome moves, as in Montana &
+    /// Davis' (1989) biased mutation, which adds noise to each weight) was chosen by
+    /// experiment (EXPERIMENTS.md): on `worlds/avoid-walls.world` at the paper's settings,
+    /// over seeds 1–10, the best network of the run drove 200 steps without a hit from 58
+    /// of the 60 (seed, start) pairs, against 21 of 60 with a per-gene rate of 0.1 and
+    /// sd 0.3.
     pub mutation_rate: f64,
     /// Standard deviation of the Gaussian noise added to a mutated weight ("biased"
     /// mutation: noise is added to the weight, not a fresh value put in its place). Not in
-    /// the paper; the default 0.3 is about half the spread of the initial weights (sd of
-    /// U[−1, 1] is 0.58), a step rather than a restart: inputs are in [0, 1] and the sigmoid
-    /// has steepness 1, so 0.3 moves a neuron's input by at most 0.3 per weight.
+    /// the paper; the default 0.5 was chosen with `mutation_rate` (0.2 and 0.3 evolved too
+    /// slowly within 150 generations, 0.7 slightly worse than 0.5). It is below the spread
+    /// of the initial weights' range, so it is a step, not a restart.
     pub mutation_sigma: f32,
     /// Initial weights are uniform in [−init_range, init_range] (the paper: "randomly
     /// initialized weights"; default 1).
@@ -65,8 +67,8 @@ impl Default for GaParams {
             elites: 2,
             crossover_prob: 0.7,
             mutation_prob: 0.7,
-            mutation_rate: 0.1,
-            mutation_sigma: 0.3,
+            mutation_rate: 1.0,
+            mutation_sigma: 0.5,
             init_range: 1.0,
         }
     }
