@@ -352,6 +352,9 @@ fn evolve_loop(
             dir.display()
         )));
     }
+    if let Some(b) = &state.last_best {
+        save_net(config, &dir.join("last.net"), &b.genome, b.fitness, b.generation)?;
+    }
     write_pictures(config, dir, &state, evaluator)?;
     match &state.best {
         Some(b) => println!(
@@ -400,6 +403,10 @@ fn write_pictures(config: &RunConfig, dir: &Path, state: &State, evaluator: &Eva
 }
 
 fn save_best(config: &RunConfig, dir: &Path, genome: &[f32], fitness: f64, generation: u32) -> Result<(), Failure> {
+    save_net(config, &dir.join("best.net"), genome, fitness, generation)
+}
+
+fn save_net(config: &RunConfig, path: &Path, genome: &[f32], fitness: f64, generation: u32) -> Result<(), Failure> {
     let network = Network::new(config.layers(), config.steepness, genome.to_vec()).map_err(runtime)?;
     let mut file = NetFile::new(network);
     file.provenance = Provenance {
@@ -410,5 +417,5 @@ fn save_best(config: &RunConfig, dir: &Path, genome: &[f32], fitness: f64, gener
         fitness: Some(fitness),
         yaks_rs: Some(Provenance::this_version()),
     };
-    file.save(&dir.join("best.net")).map_err(runtime)
+    file.save(path).map_err(runtime)
 }

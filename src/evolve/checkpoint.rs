@@ -78,7 +78,7 @@ pub fn parse(path: &str, text: &str) -> Result<State, CheckpointError> {
     let (_, generation) = field("generation")?;
     let (_, genes) = field("genes")?;
     let generation = u32::try_from(generation).map_err(|_| bad(2, "generation out of range".into()))?;
-    let mut state = State { generation, population: Vec::new(), best: None };
+    let mut state = State { generation, population: Vec::new(), best: None, last_best: None };
     for (n, l) in lines {
         let mut words = l.split_whitespace();
         let weights = |words: std::str::SplitWhitespace<'_>| -> Result<Vec<f32>, CheckpointError> {
@@ -144,6 +144,7 @@ mod tests {
             generation: 17,
             population: vec![vec![0.1, -1.0 / 3.0, f32::MIN_POSITIVE], vec![1e-30, 7.0, -0.0]],
             best: Some(Best { genome: vec![0.5, 0.25, -2.0], fitness: 0.123_456_789_012_345_67, generation: 12 }),
+            last_best: None,
         };
         let back = parse("c", &write(&state)).expect("parse");
         assert_eq!(back, state);

@@ -22,6 +22,9 @@ pub struct State {
     pub population: Vec<Vec<f32>>,
     /// The best individual evaluated so far, with its fitness and generation.
     pub best: Option<Best>,
+    /// The best individual of the last generation evaluated in this process (the paper's
+    /// "best individual from the last generation"); not checkpointed.
+    pub last_best: Option<Best>,
 }
 
 /// The best individual of a run.
@@ -60,7 +63,7 @@ impl State {
     pub fn new(params: &GaParams, genes: usize, seed: u64) -> Result<Self, GaError> {
         let mut rng = SimRng::seed_from_u64(splitmix(seed ^ 0x5EED_0000_0000_0001));
         let population = ga::initial_population(params.population, genes, params.init_range, &mut rng)?;
-        Ok(Self { generation: 0, population, best: None })
+        Ok(Self { generation: 0, population, best: None, last_best: None })
     }
 
     /// Evaluate the current generation (on the current rayon pool), update the best, breed
@@ -80,9 +83,11 @@ impl State {
             .collect();
         let stats = statistics(g, &fitness, evaluator.config.trials.max(1));
         let top = ga::best(&fitness).unwrap_or(0);
-        if self.best.as_ref().is_none_or(|b| fitness[top] > b.fitness) {
-            self.best = Some(Best { genome: self.population[top].clone(), fitness: fitness[top], generation: g });
+        let champion = Best { genome: self.population[top].clone(), fitness: fitness[top], generation: g };
+        if self.best.as_ref().is_none_or(|b| champion.fitness > b.fitness) {
+            self.best = Some(champion.clone());
         }
+        self.last_best = Some(champion);
         let mut rng = SimRng::seed_from_u64(splitmix(seed ^ splitmix(u64::from(g) + 1)));
         self.population = ga::next_generation(&self.population, &fitness, params, &mut rng)?;
         self.generation += 1;
