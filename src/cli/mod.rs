@@ -4,6 +4,8 @@
 mod drive;
 mod evolve;
 mod fake;
+mod plot;
+mod render;
 mod run;
 mod sim;
 mod world;
@@ -42,6 +44,10 @@ pub enum Command {
     Drive(drive::DriveArgs),
     /// Serve a simulated Khepera on a pseudo-terminal (and TCP) that speaks the serial protocol.
     FakeKhepera(fake::FakeArgs),
+    /// Draw a world with trajectories (SVG or PNG), or write an animated replay page (HTML).
+    Render(render::RenderArgs),
+    /// Draw fitness curves from one or more log.csv (SVG or PNG).
+    Plot(plot::PlotArgs),
 }
 
 /// Why a command failed, and so which exit code it gets.
@@ -72,6 +78,8 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Sim(args) => sim::run(args),
         Command::Drive(args) => drive::run(args),
         Command::FakeKhepera(args) => fake::run(args),
+        Command::Render(args) => render::run(args),
+        Command::Plot(args) => plot::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
