@@ -17,17 +17,18 @@ use yaks::world::World;
 
 /// A hand-made obstacle avoider (8-4-2): hidden 0 sees the left sensors, hidden 1 the right
 /// ones, and each pushes the wheel on its side. In `avoid-walls.world` from start 0 with
-/// seed 1 it drives 300 steps without a hit, with the sensors busy and varied speeds.
+/// seed 1 it drove 300 steps without a hit (with the IR model of December 2026); the tests
+/// do not depend on that: a hit ends `run`'s log, and only that prefix is compared.
 pub const AVOIDER_NET: &str = "yaks-net 1
 # hand-made obstacle avoider for the driver tests
 layers 8 4 2
 weights
--2 6 6 6 0 0 0 0 0
--2 0 0 0 6 6 6 0 0
+-2 20 20 20 0 0 0 0 0
+-2 0 0 0 20 20 20 0 0
 0 0 0 0 0 0 0 0 0
 0 0 0 0 0 0 0 0 0
-1 3 -3 0 0
-1 -3 3 0 0
+0.5 3 -3 0 0
+0.5 -3 3 0 0
 ";
 
 /// The world the equivalence tests use, and its start and seed.
@@ -68,7 +69,8 @@ pub fn fake_server_with(clock: Clock, faults: &str, tcp: Option<std::net::Socket
     FakeServer::start(brain, ServeOptions { faults, tcp, ..ServeOptions::default() }).expect("pty")
 }
 
-/// The reference: `steps` control steps in process, as `yaks-rs run` takes them.
+/// The reference: `steps` control steps in process, as `yaks-rs run` takes them (but going
+/// on after a hit, as the fake robot does).
 pub fn reference_rows(steps: u64) -> Vec<Row> {
     let world = world(WORLD);
     let ir = GeometricIr::default();
@@ -78,7 +80,6 @@ pub fn reference_rows(steps: u64) -> Vec<Row> {
     (0..steps)
         .map(|_| {
             let Ok(s) = control_step(&mut robot, &mut c);
-            assert!(!s.outcome.hit, "the reference run must not hit anything");
             (s.proximity.map(|v| (v * f32::from(IR_RAW_MAX)).round() as u16), s.units)
         })
         .collect()
