@@ -19,7 +19,7 @@ use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::render::{self, PlotOptions, Trajectory};
 use yaks::robot::MAX_SPEED_LIMIT;
-use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::sensor::SensorModel;
 use yaks::sim::{Body, Model, Scene, SimConfig, StartChoice};
 
 /// Options of `yaks-rs evolve`.
@@ -79,6 +79,9 @@ pub struct EvolveArgs {
     /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
     #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
     motor_noise: f64,
+    /// The IR model.
+    #[command(flatten)]
+    ir: super::ir::IrArgs,
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
@@ -142,13 +145,14 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
         None => fresh(&args)?,
     };
     let (world, _) = load(Path::new(&config.world))?;
-    let ir = GeometricIr::default();
+    let ir = ir_model(&config)?;
+    let ir = ir.as_ref();
     let body = Body::new(config.model);
     let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
     let evaluator = Evaluator {
         world: &world,
         scene: &scene,
-        ir: &ir,
+        ir,
         config: EvalConfig {
             experiment: config.experiment,
             steps: config.steps,
@@ -181,6 +185,15 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
         });
     }
     evolve_loop(&config, &dir, state, &evaluator, &pool, &stop)
+}
+
+/// The run's IR model, as its configuration names it.
+fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failure> {
+    let (kind, wall_table, cylinder_table) = match &config.ir_tables {
+        Some((w, c)) => (super::ir::IrKind::Sampled, Some(PathBuf::from(w)), Some(PathBuf::from(c))),
+        None => (super::ir::IrKind::Geometric, None, None),
+    };
+    super::ir::IrArgs { ir: kind, wall_table, cylinder_table }.model()
 }
 
 /// A new run: its configuration from the flags, a new folder.
@@ -226,7 +239,12 @@ fn fresh(args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
         max_speed: args.max_speed,
         motor_noise: args.motor_noise,
         model: Model::KheperaII,
+        ir_tables: match (args.ir.ir, &args.ir.wall_table, &args.ir.cylinder_table) {
+            (super::ir::IrKind::Sampled, Some(w), Some(c)) => Some((w.display().to_string(), c.display().to_string())),
+            _ => None,
+        },
     };
+    ir_model(&config)?;
     let dir = args.out.clone().unwrap_or_else(|| {
         let stem = world_path.file_stem().map_or("world".into(), |s| s.to_string_lossy().into_owned());
         PathBuf::from("runs").join(format!("{stem}-{}-{}", experiment.name(), args.seed))

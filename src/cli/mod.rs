@@ -2,6 +2,7 @@
 //! all of them report failures through [`Failure`], turned into one message and an exit code.
 
 mod evolve;
+mod ir;
 mod plot;
 mod render;
 mod run;

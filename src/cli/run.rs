@@ -14,7 +14,6 @@ use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT};
 use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
-use yaks::sim::sensor::{GeometricIr, SensorModel};
 use yaks::sim::{Body, Model, Scene, SimConfig, StartChoice};
 
 /// Options of `yaks-rs run`.
@@ -45,6 +44,9 @@ pub struct RunArgs {
     /// Motor noise fraction, as in `evolve`.
     #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
     motor_noise: f64,
+    /// The IR model.
+    #[command(flatten)]
+    ir: super::ir::IrArgs,
     /// Write one CSV row per step (the `sim` format) to this file.
     #[arg(long, value_name = "CSV")]
     trajectory: Option<PathBuf>,
@@ -66,13 +68,14 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
         (None, None) => Experiment::Maze,
     };
-    let ir = GeometricIr::default();
+    let ir = args.ir.model()?;
+    let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(Model::KheperaII).radius_mm() + ir.range_mm());
     let network = &file.network;
     let evaluator = Evaluator {
         world: &world,
         scene: &scene,
-        ir: &ir,
+        ir,
         config: EvalConfig {
             experiment,
             steps: args.steps,

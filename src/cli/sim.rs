@@ -12,7 +12,6 @@ use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
-use yaks::sim::sensor::{GeometricIr, SensorModel};
 use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice};
 
 /// Options of `yaks-rs sim`.
@@ -42,11 +41,14 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
     max_speed: i32,
     /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
-    #[arg(long, default_value_t = 0.0, value_name = "FRACTION")]
+    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
     motor_noise: f64,
     /// Move a zone to a random free place when it is visited (the maze experiment).
     #[arg(long)]
     relocate_zones: bool,
+    /// The IR model.
+    #[command(flatten)]
+    ir: super::ir::IrArgs,
     /// Write one CSV row per step (step 0 is the start) to this file.
     #[arg(long, value_name = "CSV")]
     trajectory: Option<PathBuf>,
@@ -81,7 +83,8 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     if !(0.0..1.0).contains(&args.motor_noise) {
         return Err(Failure::Input(format!("error: --motor-noise must be in [0, 1), not {}", args.motor_noise)));
     }
-    let ir = GeometricIr::default();
+    let ir = args.ir.model()?;
+    let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
     let config = SimConfig {
         model,
@@ -90,7 +93,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         relocate_zones: args.relocate_zones,
     };
     let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
-    let mut robot = SimRobot::new(&world, &scene, &ir, config, start, args.seed)
+    let mut robot = SimRobot::new(&world, &scene, ir, config, start, args.seed)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let mut controller: Box<dyn Controller> = match args.controller {
         ControllerKind::Braitenberg => Box::new(Braitenberg::default()),

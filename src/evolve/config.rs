@@ -38,6 +38,9 @@ pub struct RunConfig {
     pub motor_noise: f64,
     /// Which Khepera.
     pub model: Model,
+    /// The IR model: `None` for the geometric one, else the sampled model's (wall table,
+    /// cylinder table) files.
+    pub ir_tables: Option<(String, String)>,
 }
 
 /// Why a config file could not be read.
@@ -88,9 +91,13 @@ impl RunConfig {
             ("max-speed", self.max_speed.to_string()),
             ("motor-noise", self.motor_noise.to_string()),
             ("robot", model.to_string()),
+            ("ir", if self.ir_tables.is_some() { "sampled" } else { "geometric" }.to_string()),
             ("yaks-rs", env!("CARGO_PKG_VERSION").to_string()),
         ] {
             let _ = writeln!(s, "{k} = {v}");
+        }
+        if let Some((wall, cylinder)) = &self.ir_tables {
+            let _ = writeln!(s, "wall-table = {wall}\ncylinder-table = {cylinder}");
         }
         s
     }
@@ -134,6 +141,12 @@ impl RunConfig {
             "khepera1" => Model::KheperaI,
             _ => return Err(ConfigError { line: *line, message: format!("unknown robot `{r}`") }),
         };
+        // Older configs have no `ir`: they used the geometric model.
+        let ir_tables = match pairs.get("ir").map(|(l, v)| (*l, v.as_str())) {
+            None | Some((_, "geometric")) => None,
+            Some((_, "sampled")) => Some((get("wall-table")?.1.clone(), get("cylinder-table")?.1.clone())),
+            Some((line, other)) => return Err(ConfigError { line, message: format!("unknown ir model `{other}`") }),
+        };
         let ga = GaParams {
             population: num("population", get("population")?)?,
             elites: num("elites", get("elites")?)?,
@@ -157,6 +170,48 @@ impl RunConfig {
             max_speed: num("max-speed", get("max-speed")?)?,
             motor_noise: num("motor-noise", get("motor-noise")?)?,
             model,
+            ir_tables,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config() -> RunConfig {
+        RunConfig {
+            world: "worlds/maze.world".into(),
+            experiment: Experiment::Maze,
+            ga: GaParams { mutation_sigma: 0.25, ..GaParams::default() },
+            generations: 150,
+            steps: 200,
+            trials: 3,
+            hidden: vec![6, 4],
+            steepness: 1.5,
+            normalize: Normalize::Max,
+            seed: 42,
+            max_speed: 12,
+            motor_noise: 0.05,
+            model: Model::KheperaII,
+            ir_tables: None,
+        }
+    }
+
+    #[test]
+    fn text_round_trips() {
+        let c = config();
+        assert_eq!(RunConfig::from_text(&c.to_text()), Ok(c.clone()));
+        let sampled = RunConfig { ir_tables: Some(("w.sample".into(), "c.sample".into())), hidden: vec![], ..c };
+        assert_eq!(RunConfig::from_text(&sampled.to_text()), Ok(sampled));
+        assert_eq!(config().layers(), [8, 6, 4, 2]);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let text = config().to_text().replace("trials = 3", "trials = three");
+        let e = RunConfig::from_text(&text).expect_err("bad");
+        assert!(e.message.contains("trials") && e.line > 1, "{e}");
+        assert!(RunConfig::from_text("world = x\n").is_err());
     }
 }
