@@ -4,6 +4,7 @@
 mod drive;
 mod evolve;
 mod fake;
+mod ir;
 mod plot;
 mod render;
 mod run;
