@@ -19,14 +19,22 @@ use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
 use yaks::khepera::protocol::{Command, StopBits, wire_time};
 use yaks::khepera::ticker::quantile;
 use yaks::sim::StartChoice;
+use yaks::sim::sensor::GeometricIr;
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
 fn bench(baud: u32, steps: u64) {
-    let brain =
-        fake::simulated(world(WORLD), run_config(), StartChoice::Index(START), SEED, Clock::RealTime).expect("start");
+    let brain = fake::simulated(
+        world(WORLD),
+        Box::new(GeometricIr::default()),
+        run_config(),
+        StartChoice::Index(START),
+        SEED,
+        Clock::RealTime,
+    )
+    .expect("start");
     let faults: FaultSpec = "pace".parse().expect("spec");
     let server = FakeServer::start(brain, ServeOptions { faults, baud, ..ServeOptions::default() }).expect("pty");
     let config = DriverConfig { baud, ..DriverConfig::default() };

@@ -49,6 +49,9 @@ pub struct FakeArgs {
     /// Move a zone when it is visited (what `run` does for the maze experiment).
     #[arg(long)]
     relocate_zones: bool,
+    /// The IR model (as `run --ir`).
+    #[command(flatten)]
+    ir: super::ir::IrArgs,
 }
 
 pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
@@ -60,6 +63,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     }
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
     let (world, _) = load(&args.world)?;
+    let ir = args.ir.model()?;
     // Exactly the SimConfig `run` builds (model and anything else at their defaults).
     let config = SimConfig {
         max_speed: args.max_speed,
@@ -69,7 +73,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     };
     let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
-    let brain = fake::simulated(world, config, start, args.seed, clock)
+    let brain = fake::simulated(world, ir, config, start, args.seed, clock)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let stop_bits = if args.one_stop_bit { StopBits::One } else { StopBits::Two };
     let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp };

@@ -65,7 +65,15 @@ pub fn fake_server(clock: Clock, faults: &str) -> FakeServer {
 
 pub fn fake_server_with(clock: Clock, faults: &str, tcp: Option<std::net::SocketAddr>) -> FakeServer {
     let faults: FaultSpec = faults.parse().expect("fault spec");
-    let brain = fake::simulated(world(WORLD), run_config(), StartChoice::Index(START), SEED, clock).expect("start");
+    let brain = fake::simulated(
+        world(WORLD),
+        Box::new(GeometricIr::default()),
+        run_config(),
+        StartChoice::Index(START),
+        SEED,
+        clock,
+    )
+    .expect("start");
     FakeServer::start(brain, ServeOptions { faults, tcp, ..ServeOptions::default() }).expect("pty")
 }
 

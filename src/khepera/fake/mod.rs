@@ -17,25 +17,26 @@ pub use faults::{FaultSpec, FaultSpecError, Injector, SPLIT_GAP};
 pub use robot::{ANALOG_VALUES, Clock, FAKE_VERSION, FakeKhepera, NO_TURRET, RESET_BANNER};
 pub use server::{Brain, FakeServer, STOP_GRACE, ServeOptions};
 
-use crate::sim::sensor::{GeometricIr, SensorModel};
+use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, StartError};
 use crate::world::World;
 
 /// A fake Khepera over a [`SimRobot`] in `world`, built as `yaks-rs run` builds its robot:
-/// the default geometric IR model, a scene reaching body radius + IR range, then
-/// `SimRobot::new(world, scene, ir, config, start, seed)`.
+/// the IR model `ir` (what `run --ir` gives; `GeometricIr::default()` without flags), a scene
+/// reaching body radius + IR range, then `SimRobot::new(world, scene, ir, config, start, seed)`.
 ///
-/// The world, its scene and the sensor model are leaked (a few kilobytes) so the fake can
-/// live on a server thread for as long as the process: meant for `yaks-rs fake-khepera`,
-/// which serves until it is killed, and for tests.
+/// The world, its scene and the sensor model are leaked (a few kilobytes, more with sampled
+/// tables) so the fake can live on a server thread for as long as the process: meant for
+/// `yaks-rs fake-khepera`, which serves until it is killed, and for tests.
 pub fn simulated(
     world: World,
+    ir: Box<dyn SensorModel>,
     config: SimConfig,
     start: StartChoice,
     seed: u64,
     clock: Clock,
 ) -> Result<FakeKhepera<SimRobot<'static>>, StartError> {
-    let ir: &'static GeometricIr = Box::leak(Box::default());
+    let ir: &'static dyn SensorModel = Box::leak(ir);
     let world: &'static World = Box::leak(Box::new(world));
     let scene: &'static Scene =
         Box::leak(Box::new(Scene::new(world, Body::new(config.model).radius_mm() + ir.range_mm())));
