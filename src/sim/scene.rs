@@ -84,29 +84,49 @@ impl Obstacle {
         Vector::new(v.x * self.axis.x - v.y * self.axis.y, v.x * self.axis.y + v.y * self.axis.x)
     }
 
+    /// `p` (world) in the shape's own frame.
+    #[inline]
+    pub fn to_local_point(&self, p: Vector) -> Vector {
+        self.local(p - self.center)
+    }
+
+    /// Direction `d` (world) in the shape's own frame.
+    #[inline]
+    pub fn to_local_dir(&self, d: Vector) -> Vector {
+        self.local(d)
+    }
+
     /// The first hit of `ray` (unit direction) within `max_mm`. A ray that starts inside the
     /// solid hits at distance 0.
     #[inline]
     pub fn cast_ray(&self, ray: &Ray, max_mm: f32) -> Option<RayHit> {
-        let o = ray.origin - self.center;
+        let h = self.cast_local_ray(self.to_local_point(ray.origin), self.local(ray.dir), max_mm)?;
+        Some(RayHit { distance_mm: h.distance_mm, normal: self.world(h.normal) })
+    }
+
+    /// [`Obstacle::cast_ray`] with the ray already in the shape's frame (origin `o`, unit
+    /// direction `d`): the sensor model moves each sensor into an obstacle's frame once and
+    /// casts all its rays there. The normal is in the shape's frame too; a ray that starts
+    /// inside gets the normal −d.
+    #[inline]
+    pub fn cast_local_ray(&self, o: Vector, d: Vector, max_mm: f32) -> Option<RayHit> {
         if self.round {
             let r = self.half.x;
-            let b = o.dot(ray.dir);
+            let along = o.dot(d);
             let c = o.length_squared() - r * r;
             if c <= 0.0 {
-                return Some(RayHit { distance_mm: 0.0, normal: -ray.dir });
+                return Some(RayHit { distance_mm: 0.0, normal: -d });
             }
-            let disc = b * b - c;
-            if b > 0.0 || disc < 0.0 {
+            let disc = along * along - c;
+            if along >= 0.0 || disc < 0.0 {
                 return None;
             }
-            let t = -b - disc.sqrt();
-            return (t <= max_mm).then(|| RayHit { distance_mm: t, normal: (o + ray.dir * t) / r });
+            let t = -along - disc.sqrt();
+            return (t <= max_mm).then(|| RayHit { distance_mm: t, normal: (o + d * t) / r });
         }
-        let (o, d) = (self.local(o), self.local(ray.dir));
         let (mut t_in, mut t_out, mut normal) = (f32::NEG_INFINITY, f32::INFINITY, Vector::ZERO);
         for (oa, da, ha, unit) in [(o.x, d.x, self.half.x, Vector::X), (o.y, d.y, self.half.y, Vector::Y)] {
-            if da.abs() < 1e-12 {
+            if da == 0.0 {
                 if oa.abs() > ha {
                     return None;
                 }
@@ -124,10 +144,10 @@ impl Obstacle {
         if t_out < t_in.max(0.0) || t_in > max_mm {
             return None;
         }
-        if t_in < 0.0 {
-            return Some(RayHit { distance_mm: 0.0, normal: -ray.dir });
+        if t_in <= 0.0 {
+            return Some(RayHit { distance_mm: 0.0, normal: -d });
         }
-        Some(RayHit { distance_mm: t_in, normal: self.world(normal) })
+        Some(RayHit { distance_mm: t_in, normal })
     }
 
     /// Distance from `p` to the shape, mm; 0 inside.

@@ -216,8 +216,7 @@ impl<'a> Near<'a> {
             Shape::Ball(_) => NO_FACE,
             Shape::Cuboid(c) => {
                 let h = c.half_extents;
-                let (cl, pl) =
-                    (obstacle.pose.inverse_transform_point(centre), obstacle.pose.inverse_transform_point(point));
+                let (cl, pl) = (obstacle.to_local_point(centre), obstacle.to_local_point(point));
                 // The tangent in the box's frame is ±x on a y face, ±y on an x face.
                 let t = obstacle.pose.inverse_transform_vector(perp(normal));
                 let (lo, hi) = if cl.x.abs() > h.x && cl.y.abs() <= h.y {
@@ -300,7 +299,7 @@ impl GeometricIr {
     ///
     /// Distances are tracked as `1/d²`, which is what the response needs: a ray that hits a
     /// face found by [`Near::of`] costs no division. Everything else goes through
-    /// [`cast_local`].
+    /// [`Obstacle::cast_local_ray`].
     #[inline]
     fn sensor_light(&self, origin: Vector, axis: Vector, near: &[Near<'_>]) -> f32 {
         let range = self.curve.range_mm;
@@ -320,7 +319,7 @@ impl GeometricIr {
             any = true;
             let tangent = perp(n.normal);
             let (inv_p2, along0) = (1.0 / (p * p), (origin - n.point).dot(tangent));
-            let local = n.obstacle.pose.inverse_transform_point(origin);
+            let local = n.obstacle.to_local_point(origin);
             for ((dir, best), cos) in dirs.iter().zip(&mut best).zip(&mut cos) {
                 if p > 0.0 {
                     let toward = dir.dot(n.normal);
@@ -339,12 +338,12 @@ impl GeometricIr {
                         continue;
                     }
                 }
-                let d = n.obstacle.pose.inverse_transform_vector(*dir);
-                if let Some((t, c)) = cast_local(&n.obstacle.shape, local, d, range)
-                    && t * t * *best < 1.0
+                let d = n.obstacle.to_local_dir(*dir);
+                if let Some(h) = n.obstacle.cast_local_ray(local, d, range)
+                    && h.distance_mm * h.distance_mm * *best < 1.0
                 {
-                    *best = 1.0 / (t * t);
-                    *cos = c;
+                    *best = 1.0 / (h.distance_mm * h.distance_mm);
+                    *cos = h.normal.dot(d).abs();
                 }
             }
         }
@@ -390,59 +389,6 @@ impl GeometricIr {
 #[inline]
 pub(crate) fn to_raw(v: f32) -> u16 {
     (v.clamp(0.0, f32::from(IR_RAW_MAX)) + 0.5) as u16
-}
-
-/// The first hit of a ray (origin `o`, unit direction `d`, both in the shape's own frame)
-/// within `max` mm, as (distance, incidence cosine); distance 0 and cosine 1 when `o` is
-/// inside. The same answers as parry2d's solid ray casts (a unit test checks); unlike
-/// [`Obstacle::cast_ray`] it takes the origin already in the shape's frame, computed once per
-/// sensor rather than once per ray.
-#[inline]
-fn cast_local(shape: &Shape, o: Vector, d: Vector, max: f32) -> Option<(f32, f32)> {
-    match shape {
-        Shape::Cuboid(c) => {
-            let h = c.half_extents;
-            let (mut enter, mut exit, mut cos) = (f32::NEG_INFINITY, f32::INFINITY, 0.0);
-            for (oa, da, ha) in [(o.x, d.x, h.x), (o.y, d.y, h.y)] {
-                if da == 0.0 {
-                    if oa.abs() > ha {
-                        return None;
-                    }
-                    continue;
-                }
-                let inv = 1.0 / da;
-                let (t1, t2) = ((-ha - oa) * inv, (ha - oa) * inv);
-                let (near, far) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
-                if near > enter {
-                    enter = near;
-                    cos = da.abs();
-                }
-                exit = exit.min(far);
-            }
-            if exit < enter.max(0.0) || enter > max {
-                None
-            } else if enter <= 0.0 {
-                Some((0.0, 1.0))
-            } else {
-                Some((enter, cos))
-            }
-        }
-        Shape::Ball(b) => {
-            let r = b.radius;
-            let along = o.dot(d);
-            let c = o.length_squared() - r * r;
-            if c <= 0.0 {
-                return Some((0.0, 1.0));
-            }
-            let disc = along * along - c;
-            if along >= 0.0 || disc < 0.0 {
-                return None;
-            }
-            let root = disc.sqrt();
-            let t = -along - root;
-            (t <= max).then(|| (t, root / r))
-        }
-    }
 }
 
 impl SensorModel for GeometricIr {
@@ -518,52 +464,6 @@ mod tests {
         for (got, want) in w.iter().zip([0.1125, 0.2363, 0.3026, 0.2363, 0.1125]) {
             assert!((got - want).abs() < 1e-4, "{w:?}");
         }
-    }
-
-    #[test]
-    fn local_casts_agree_with_parry() {
-        let mut world = World::empty(1000.0, 1000.0);
-        world.boxes.push(crate::world::BoxObstacle {
-            center: Point::new(500.0, 500.0),
-            width_mm: 80.0,
-            height_mm: 30.0,
-            angle_deg: 25.0,
-        });
-        world.cylinders.push(crate::world::Cylinder { center: Point::new(300.0, 300.0), radius_mm: 20.0 });
-        let scene = Scene::new(&world, 100.0);
-        let mut rng = SimRng::seed_from_u64(9);
-        use rand::RngExt;
-        let mut hits = 0;
-        for o in scene.obstacles() {
-            let c = o.pose.translation;
-            for _ in 0..20_000 {
-                let origin = c + Vector::new(rng.random_range(-90.0..90.0), rng.random_range(-90.0..90.0));
-                let a: f32 = rng.random_range(-3.2..3.2);
-                let dir = Vector::new(a.cos(), a.sin());
-                let max = rng.random_range(1.0..80.0);
-                let ours = cast_local(
-                    &o.shape,
-                    o.pose.inverse_transform_point(origin),
-                    o.pose.inverse_transform_vector(dir),
-                    max,
-                );
-                let theirs = o
-                    .cast_ray(&Ray::new(origin, dir), max)
-                    .map(|h| (h.distance_mm, if h.distance_mm <= 0.0 { 1.0 } else { -dir.dot(h.normal) }));
-                match (ours, theirs) {
-                    (Some((t, c)), Some((u, e))) => {
-                        assert!((t - u).abs() < 1e-3 && (c - e).abs() < 1e-3, "{ours:?} vs {theirs:?}");
-                        hits += 1;
-                    }
-                    (None, None) => {}
-                    // Grazing rays may differ by rounding.
-                    (Some((t, c)), None) | (None, Some((t, c))) => {
-                        assert!(c < 1e-3 || (t - max).abs() < 1e-3, "{ours:?} vs {theirs:?}")
-                    }
-                }
-            }
-        }
-        assert!(hits > 10_000, "{hits}");
     }
 
     #[test]
