@@ -9,6 +9,7 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 
 use super::render::{picture_options, write_picture};
+use super::robot_flags::{IrArgs, IrKind};
 use super::{Failure, world::load};
 use yaks::controller::{NetFile, Network, Provenance};
 use yaks::evolve::checkpoint::{self, write_atomically};
@@ -18,7 +19,6 @@ use yaks::evolve::evolution::{LOG_HEADER, State, log_row};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::render::{self, PlotOptions, Trajectory};
-use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::{Body, Model, Scene, SimConfig, StartChoice};
 
@@ -73,15 +73,9 @@ pub struct EvolveArgs {
     /// The run's seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Full speed, pulse units (1 unit = 8.33 mm/s).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
-    max_speed: i32,
-    /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
-    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
-    motor_noise: f64,
-    /// The IR model.
+    /// The simulated robot.
     #[command(flatten)]
-    ir: super::ir::IrArgs,
+    robot_flags: super::robot_flags::RobotFlags,
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
@@ -189,11 +183,11 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
 
 /// The run's IR model, as its configuration names it.
 fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failure> {
-    let (kind, wall_table, cylinder_table) = match &config.ir_tables {
-        Some((w, c)) => (super::ir::IrKind::Sampled, Some(PathBuf::from(w)), Some(PathBuf::from(c))),
-        None => (super::ir::IrKind::Geometric, None, None),
+    let (ir, wall_table, cylinder_table) = match &config.ir_tables {
+        Some((w, c)) => (IrKind::Sampled, Some(PathBuf::from(w)), Some(PathBuf::from(c))),
+        None => (IrKind::Geometric, None, None),
     };
-    super::ir::IrArgs { ir: kind, wall_table, cylinder_table }.model()
+    IrArgs { ir, wall_table, cylinder_table }.model()
 }
 
 /// A new run: its configuration from the flags, a new folder.
@@ -218,9 +212,7 @@ fn fresh(args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
     if args.steps == 0 || args.trials == 0 {
         return Err(input("--steps and --trials must be at least 1"));
     }
-    if !(0.0..1.0).contains(&args.motor_noise) {
-        return Err(input(format!("--motor-noise must be in [0, 1), not {}", args.motor_noise)));
-    }
+    let sim = args.robot_flags.sim_config(Model::KheperaII, false)?;
     if !(args.steepness.is_finite() && args.steepness > 0.0) {
         return Err(input(format!("--steepness must be positive, not {}", args.steepness)));
     }
@@ -236,11 +228,13 @@ fn fresh(args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
         steepness: args.steepness,
         normalize: args.normalize.into(),
         seed: args.seed,
-        max_speed: args.max_speed,
-        motor_noise: args.motor_noise,
-        model: Model::KheperaII,
-        ir_tables: match (args.ir.ir, &args.ir.wall_table, &args.ir.cylinder_table) {
-            (super::ir::IrKind::Sampled, Some(w), Some(c)) => Some((w.display().to_string(), c.display().to_string())),
+        max_speed: sim.max_speed,
+        motor_noise: sim.motor_noise,
+        model: sim.model,
+        ir_tables: match &args.robot_flags.ir {
+            IrArgs { ir: IrKind::Sampled, wall_table: Some(w), cylinder_table: Some(c) } => {
+                Some((w.display().to_string(), c.display().to_string()))
+            }
             _ => None,
         },
     };

@@ -9,8 +9,7 @@ use clap::Args;
 use super::{Failure, world::load};
 use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
 use yaks::khepera::protocol::{BAUD_RATES, StopBits};
-use yaks::robot::MAX_SPEED_LIMIT;
-use yaks::sim::{SimConfig, StartChoice};
+use yaks::sim::{Model, StartChoice};
 
 /// Options of `yaks-rs fake-khepera`. The simulation options and their defaults are those of
 /// `yaks-rs run`, so that `drive` against `fake-khepera --lockstep` reproduces a `run`.
@@ -40,37 +39,23 @@ pub struct FakeArgs {
     /// Faults to inject, e.g. pace,banner,drop=0.01 (see protocol/README.md).
     #[arg(long, value_name = "SPEC", default_value = "")]
     faults: String,
-    /// Full speed of the simulated robot, pulse units (as `run --max-speed`).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
-    max_speed: i32,
-    /// Motor noise fraction (as `run --motor-noise`).
-    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
-    motor_noise: f64,
     /// Move a zone when it is visited (what `run` does for the maze experiment).
     #[arg(long)]
     relocate_zones: bool,
-    /// The IR model (as `run --ir`).
+    /// The simulated robot.
     #[command(flatten)]
-    ir: super::ir::IrArgs,
+    robot_flags: super::robot_flags::RobotFlags,
 }
 
 pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     if !BAUD_RATES.contains(&args.baud) {
         return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
     }
-    if !(0.0..1.0).contains(&args.motor_noise) {
-        return Err(Failure::Input(format!("error: --motor-noise must be in [0, 1), not {}", args.motor_noise)));
-    }
+    // Exactly the SimConfig `run` builds.
+    let config = args.robot_flags.sim_config(Model::KheperaII, args.relocate_zones)?;
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
     let (world, _) = load(&args.world)?;
-    let ir = args.ir.model()?;
-    // Exactly the SimConfig `run` builds (model and anything else at their defaults).
-    let config = SimConfig {
-        max_speed: args.max_speed,
-        motor_noise: args.motor_noise,
-        relocate_zones: args.relocate_zones,
-        ..SimConfig::default()
-    };
+    let ir = args.robot_flags.ir.model()?;
     let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
     let brain = fake::simulated(world, ir, config, start, args.seed, clock)

@@ -4,9 +4,9 @@
 mod drive;
 mod evolve;
 mod fake;
-mod ir;
 mod plot;
 mod render;
+mod robot_flags;
 mod run;
 mod sim;
 mod world;

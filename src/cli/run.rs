@@ -12,9 +12,9 @@ use yaks::controller::NetFile;
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
-use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT};
+use yaks::robot::IR_COUNT;
 use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
-use yaks::sim::{Body, Model, Scene, SimConfig, StartChoice};
+use yaks::sim::{Body, Model, Scene, StartChoice};
 
 /// Options of `yaks-rs run`.
 #[derive(Debug, Args)]
@@ -38,15 +38,9 @@ pub struct RunArgs {
     /// The fitness average's n, as in `evolve`.
     #[arg(long, value_enum, default_value_t = super::evolve::NormalizeArg::Max)]
     normalize: super::evolve::NormalizeArg,
-    /// Full speed, pulse units.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
-    max_speed: i32,
-    /// Motor noise fraction, as in `evolve`.
-    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
-    motor_noise: f64,
-    /// The IR model.
+    /// The simulated robot.
     #[command(flatten)]
-    ir: super::ir::IrArgs,
+    robot_flags: super::robot_flags::RobotFlags,
     /// Write one CSV row per step (the `sim` format) to this file.
     #[arg(long, value_name = "CSV")]
     trajectory: Option<PathBuf>,
@@ -68,7 +62,8 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
         (None, None) => Experiment::Maze,
     };
-    let ir = args.ir.model()?;
+    let sim = args.robot_flags.sim_config(Model::KheperaII, false)?;
+    let ir = args.robot_flags.ir.model()?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(Model::KheperaII).radius_mm() + ir.range_mm());
     let network = &file.network;
@@ -83,7 +78,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             normalize: Normalize::from(args.normalize),
             layers: network.layers().to_vec(),
             steepness: network.steepness(),
-            sim: SimConfig { max_speed: args.max_speed, motor_noise: args.motor_noise, ..SimConfig::default() },
+            sim,
         },
     };
     let mut rows = String::new();

@@ -10,9 +10,8 @@ use super::render::{picture_kind, picture_options, write_picture};
 use super::{Failure, world::load};
 use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
-use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
-use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice};
+use yaks::sim::{Body, Model, Scene, SimRobot, StartChoice};
 
 /// Options of `yaks-rs sim`.
 #[derive(Debug, Args)]
@@ -37,18 +36,12 @@ pub struct SimArgs {
     /// Which Khepera.
     #[arg(long, value_enum, default_value_t = RobotKind::Khepera2)]
     robot: RobotKind,
-    /// Full speed in pulse units (1 unit = 8.33 mm/s).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
-    max_speed: i32,
-    /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
-    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
-    motor_noise: f64,
     /// Move a zone to a random free place when it is visited (the maze experiment).
     #[arg(long)]
     relocate_zones: bool,
-    /// The IR model.
+    /// The simulated robot.
     #[command(flatten)]
-    ir: super::ir::IrArgs,
+    robot_flags: super::robot_flags::RobotFlags,
     /// Write one CSV row per step (step 0 is the start) to this file.
     #[arg(long, value_name = "CSV")]
     trajectory: Option<PathBuf>,
@@ -80,18 +73,10 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         RobotKind::Khepera2 => Model::KheperaII,
         RobotKind::Khepera1 => Model::KheperaI,
     };
-    if !(0.0..1.0).contains(&args.motor_noise) {
-        return Err(Failure::Input(format!("error: --motor-noise must be in [0, 1), not {}", args.motor_noise)));
-    }
-    let ir = args.ir.model()?;
+    let config = args.robot_flags.sim_config(model, args.relocate_zones)?;
+    let ir = args.robot_flags.ir.model()?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
-    let config = SimConfig {
-        model,
-        max_speed: args.max_speed,
-        motor_noise: args.motor_noise,
-        relocate_zones: args.relocate_zones,
-    };
     let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
     let mut robot = SimRobot::new(&world, &scene, ir, config, start, args.seed)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;

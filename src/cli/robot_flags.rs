@@ -1,12 +1,39 @@
-//! The IR model flags shared by the commands that simulate: `--ir`, `--wall-table`,
-//! `--cylinder-table`.
+//! The flags of the simulated robot, shared by every command that simulates (`sim`, `run`,
+//! `evolve`, `fake-khepera`), so that they mean the same everywhere: `--max-speed`,
+//! `--motor-noise`, `--ir`, `--wall-table`, `--cylinder-table`.
 
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
 use super::Failure;
+use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::sim::sensor::{GeometricIr, SampledIr, SensorModel};
+use yaks::sim::{Model, SimConfig};
+
+/// The simulated robot's motors and sensors.
+#[derive(Debug, Args, Clone)]
+pub struct RobotFlags {
+    /// Full speed, pulse units (what a network's 0.5 becomes; 1 unit = 8.33 mm/s).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    pub max_speed: i32,
+    /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
+    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
+    pub motor_noise: f64,
+    /// The IR model.
+    #[command(flatten)]
+    pub ir: IrArgs,
+}
+
+impl RobotFlags {
+    /// The simulator settings these flags give (a Khepera II unless `model` says otherwise).
+    pub fn sim_config(&self, model: Model, relocate_zones: bool) -> Result<SimConfig, Failure> {
+        if !(0.0..1.0).contains(&self.motor_noise) {
+            return Err(Failure::Input(format!("error: --motor-noise must be in [0, 1), not {}", self.motor_noise)));
+        }
+        Ok(SimConfig { model, max_speed: self.max_speed, motor_noise: self.motor_noise, relocate_zones })
+    }
+}
 
 /// Which IR proximity model the simulated robot uses.
 #[derive(Debug, Args, Clone)]
