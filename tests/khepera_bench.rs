@@ -15,28 +15,17 @@ use std::time::Duration;
 use khepera_common::*;
 use yaks::controller::control_step;
 use yaks::khepera::driver::{DriverConfig, KheperaRobot};
-use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
+use yaks::khepera::fake::{Clock, FaultSpec, ServeOptions};
 use yaks::khepera::protocol::{Command, StopBits, wire_time};
 use yaks::khepera::ticker::quantile;
-use yaks::sim::StartChoice;
-use yaks::sim::sensor::GeometricIr;
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
 fn bench(baud: u32, steps: u64) {
-    let brain = fake::simulated(
-        world(WORLD),
-        Box::new(GeometricIr::default()),
-        run_config(),
-        StartChoice::Index(START),
-        SEED,
-        Clock::RealTime,
-    )
-    .expect("start");
     let faults: FaultSpec = "pace".parse().expect("spec");
-    let server = FakeServer::start(brain, ServeOptions { faults, baud, ..ServeOptions::default() }).expect("pty");
+    let server = fake_server_options(Clock::RealTime, ServeOptions { faults, baud, ..ServeOptions::default() });
     let config = DriverConfig { baud, ..DriverConfig::default() };
     let mut robot = KheperaRobot::open(server.pty_path(), config).expect("open");
     robot.record_round_trips(true);

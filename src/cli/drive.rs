@@ -8,7 +8,7 @@
 //! driver's `Drop` then stops the robot properly while unwinding).
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -89,7 +89,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
             let f = std::fs::File::create(path)
                 .map_err(|e| Failure::Input(format!("error: cannot create {}: {e}", path.display())))?;
             let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "{LOG_HEADER}").map_err(|e| write_failure(path, &e))?;
+            writeln!(w, "{LOG_HEADER}").map_err(|e| Failure::cannot_write(path, &e))?;
             Some((w, path.clone()))
         }
         None => None,
@@ -171,7 +171,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     println!("motors:      {}", if stopped.is_ok() { "stopped (D,0,0 acknowledged)" } else { "STOP NOT CONFIRMED" });
     if let Some((w, path)) = &mut log {
         if let Some(e) = write_error.take().or_else(|| w.flush().err()) {
-            return Err(write_failure(path, &e));
+            return Err(Failure::cannot_write(path, &e));
         }
         println!("log:         {}", path.display());
     }
@@ -234,8 +234,4 @@ fn install_panic_hook(estop: &Arc<Mutex<Option<EmergencyStop>>>) {
         }
         previous(info);
     }));
-}
-
-fn write_failure(path: &Path, e: &std::io::Error) -> Failure {
-    Failure::Runtime(format!("error: cannot write {}: {e}", path.display()))
 }

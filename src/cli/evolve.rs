@@ -252,9 +252,9 @@ fn fresh(args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
     }
     std::fs::create_dir_all(&dir).map_err(|e| runtime(format!("cannot create {}: {e}", dir.display())))?;
     write_atomically(&dir.join("config"), &config.to_text())
-        .map_err(|e| runtime(format!("cannot write {}: {e}", dir.join("config").display())))?;
+        .map_err(|e| Failure::cannot_write(&dir.join("config"), &e))?;
     write_atomically(&dir.join("log.csv"), &format!("{LOG_HEADER}\n"))
-        .map_err(|e| runtime(format!("cannot write {}: {e}", dir.join("log.csv").display())))?;
+        .map_err(|e| Failure::cannot_write(&dir.join("log.csv"), &e))?;
     let genes = Network::weight_count(&config.layers());
     let state = State::new(&config.ga, genes, config.seed).map_err(input)?;
     checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
@@ -286,7 +286,7 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), 
         text.push_str(row);
         text.push('\n');
     }
-    write_atomically(&log_path, &text).map_err(|e| runtime(format!("cannot write {}: {e}", log_path.display())))?;
+    write_atomically(&log_path, &text).map_err(|e| Failure::cannot_write(&log_path, &e))?;
     eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, config.generations);
     Ok((config, dir.to_path_buf(), state))
 }
@@ -336,7 +336,7 @@ fn evolve_loop(
         let seconds = t.elapsed().as_secs_f64();
         writeln!(log, "{}", log_row(&stats, seconds))
             .and_then(|()| log.flush())
-            .map_err(|e| runtime(format!("cannot write {}: {e}", log_path.display())))?;
+            .map_err(|e| Failure::cannot_write(&log_path, &e))?;
         if let Some(b) = &state.best
             && best_saved != Some(b.fitness)
         {

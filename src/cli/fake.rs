@@ -9,7 +9,7 @@ use clap::Args;
 use super::{Failure, world::load};
 use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
 use yaks::khepera::protocol::{BAUD_RATES, StopBits};
-use yaks::sim::{Model, StartChoice};
+use yaks::sim::Model;
 
 /// Options of `yaks-rs fake-khepera`. The simulation options and their defaults are those of
 /// `yaks-rs run`, so that `drive` against `fake-khepera --lockstep` reproduces a `run`.
@@ -18,12 +18,9 @@ pub struct FakeArgs {
     /// The world the simulated robot lives in.
     #[arg(long)]
     world: PathBuf,
-    /// Start at the world's start K (0-based); default: one at random (from the seed).
-    #[arg(long, value_name = "K")]
-    start: Option<usize>,
-    /// Seed of the start choice, sensor and motor noise, zone moves (as `run --seed`).
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    /// Where the episode starts, and its seed.
+    #[command(flatten)]
+    episode: super::robot_flags::EpisodeFlags,
     /// Advance the world one 100 ms step at each D command instead of with the clock.
     #[arg(long)]
     lockstep: bool,
@@ -56,9 +53,9 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
     let (world, _) = load(&args.world)?;
     let ir = args.robot_flags.ir.model()?;
-    let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
+    let start = args.episode.start_choice();
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
-    let brain = fake::simulated(world, ir, config, start, args.seed, clock)
+    let brain = fake::simulated(world, ir, config, start, args.episode.seed, clock)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let stop_bits = if args.one_stop_bit { StopBits::One } else { StopBits::Two };
     let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp };

@@ -61,6 +61,11 @@ pub enum Failure {
 }
 
 impl Failure {
+    /// Writing an output file failed: a runtime failure naming the file.
+    pub fn cannot_write(path: &std::path::Path, e: &std::io::Error) -> Self {
+        Failure::Runtime(format!("error: cannot write {}: {e}", path.display()))
+    }
+
     fn exit_code(&self) -> ExitCode {
         match self {
             Failure::Input(_) => ExitCode::from(2),

@@ -63,7 +63,7 @@ pub(super) fn write_picture(path: &Path, svg: &str, png_scale: f32) -> Result<()
         PictureKind::Png => render::svg_to_png(svg, png_scale)
             .map_err(|e| Failure::Runtime(format!("error: {}: {e}", path.display())))?,
     };
-    std::fs::write(path, bytes).map_err(|e| Failure::Runtime(format!("error: cannot write {}: {e}", path.display())))
+    std::fs::write(path, bytes).map_err(|e| Failure::cannot_write(path, &e))
 }
 
 /// The picture's title: the world's name, else the file's name.
@@ -119,8 +119,7 @@ pub(super) fn run(args: RenderArgs) -> Result<(), Failure> {
         let ir = GeometricIr::default();
         let replay = ReplayOptions::for_body(&Body::new(Model::KheperaII), f64::from(ir.range_mm()), opts);
         let page = render::replay_html(&world, &trajectories, &replay).map_err(input)?;
-        std::fs::write(path, page)
-            .map_err(|e| Failure::Runtime(format!("error: cannot write {}: {e}", path.display())))?;
+        std::fs::write(path, page).map_err(|e| Failure::cannot_write(path, &e))?;
         println!("replay:  {}", path.display());
     }
     Ok(())

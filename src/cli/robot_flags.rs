@@ -1,6 +1,7 @@
 //! The flags of the simulated robot, shared by every command that simulates (`sim`, `run`,
 //! `evolve`, `fake-khepera`), so that they mean the same everywhere: `--max-speed`,
-//! `--motor-noise`, `--ir`, `--wall-table`, `--cylinder-table`.
+//! `--motor-noise`, `--ir`, `--wall-table`, `--cylinder-table`, and for one episode `--start`
+//! and `--seed`.
 
 use std::path::PathBuf;
 
@@ -9,7 +10,27 @@ use clap::{Args, ValueEnum};
 use super::Failure;
 use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::sim::sensor::{GeometricIr, SampledIr, SensorModel};
-use yaks::sim::{Model, SimConfig};
+use yaks::sim::{Model, SimConfig, StartChoice};
+
+/// Where an episode starts and the seed of its random choices: the same flags, with the
+/// same meaning, on `sim`, `run` and `fake-khepera` (so that `drive` against the fake
+/// reproduces a `run`).
+#[derive(Debug, Args, Clone)]
+pub struct EpisodeFlags {
+    /// Start at the world's start K (0-based, file order); default: one at random, chosen by --seed.
+    #[arg(long, value_name = "K")]
+    pub start: Option<usize>,
+    /// Seed of every random choice of the episode: the start, sensor and motor noise, zone moves.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl EpisodeFlags {
+    /// The start the flags choose.
+    pub fn start_choice(&self) -> StartChoice {
+        self.start.map_or(StartChoice::Random, StartChoice::Index)
+    }
+}
 
 /// The simulated robot's motors and sensors.
 #[derive(Debug, Args, Clone)]

@@ -14,7 +14,7 @@ use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
 use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
-use yaks::sim::{Body, Model, Scene, StartChoice};
+use yaks::sim::{Body, Model, Scene};
 
 /// Options of `yaks-rs run`.
 #[derive(Debug, Args)]
@@ -26,15 +26,12 @@ pub struct RunArgs {
     /// Which fitness to report; default: the one the network was evolved for, else by the world.
     #[arg(long, value_enum)]
     experiment: Option<ExperimentArg>,
-    /// Start at the world's start K (0-based); default: one at random.
-    #[arg(long, value_name = "K")]
-    start: Option<usize>,
+    /// Where the episode starts, and its seed.
+    #[command(flatten)]
+    episode: super::robot_flags::EpisodeFlags,
     /// Step limit (100 ms steps); the episode also ends at the first hit.
     #[arg(long, default_value_t = 200)]
     steps: u64,
-    /// Seed of the start choice, sensor and motor noise, zone moves.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
     /// The fitness average's n, as in `evolve`.
     #[arg(long, value_enum, default_value_t = super::evolve::NormalizeArg::Max)]
     normalize: super::evolve::NormalizeArg,
@@ -86,9 +83,9 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     let mut last: Option<(f64, f64)> = None;
     let mut start_at = None;
     let mut records = Vec::new();
-    let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
+    let start = args.episode.start_choice();
     let result = evaluator
-        .episode_with(network.weights(), start, args.seed, |r| {
+        .episode_with(network.weights(), start, args.episode.seed, |r| {
             if args.trajectory.is_some() {
                 rows.push_str(&trajectory_row(r));
                 rows.push('\n');
@@ -109,7 +106,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         let text = format!("{TRAJECTORY_HEADER}\n{rows}");
         std::fs::File::create(path)
             .and_then(|mut f| f.write_all(text.as_bytes()))
-            .map_err(|e| Failure::Runtime(format!("error: cannot write {}: {e}", path.display())))?;
+            .map_err(|e| Failure::cannot_write(path, &e))?;
     }
     if let Some(path) = &args.svg {
         let label = format!("{} (fitness {:.3})", label_for(&args.net), result.fitness);

@@ -11,7 +11,7 @@ use super::{Failure, world::load};
 use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
-use yaks::sim::{Body, Model, Scene, SimRobot, StartChoice};
+use yaks::sim::{Body, Model, Scene, SimRobot};
 
 /// Options of `yaks-rs sim`.
 #[derive(Debug, Args)]
@@ -21,15 +21,12 @@ pub struct SimArgs {
     /// Which controller drives the robot.
     #[arg(long, value_enum, default_value_t = ControllerKind::Braitenberg)]
     controller: ControllerKind,
-    /// Start at the world's start K (0-based, file order); default: one at random.
-    #[arg(long, value_name = "K")]
-    start: Option<usize>,
+    /// Where the episode starts, and its seed.
+    #[command(flatten)]
+    episode: super::robot_flags::EpisodeFlags,
     /// Number of 100 ms steps.
     #[arg(long, default_value_t = 200)]
     steps: u64,
-    /// Seed of every random choice (start, noise, zone moves).
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
     /// Stop at the first contact (as an evaluation during evolution does).
     #[arg(long)]
     stop_on_hit: bool,
@@ -77,8 +74,8 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     let ir = args.robot_flags.ir.model()?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
-    let start = args.start.map_or(StartChoice::Random, StartChoice::Index);
-    let mut robot = SimRobot::new(&world, &scene, ir, config, start, args.seed)
+    let start = args.episode.start_choice();
+    let mut robot = SimRobot::new(&world, &scene, ir, config, start, args.episode.seed)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let mut controller: Box<dyn Controller> = match args.controller {
         ControllerKind::Braitenberg => Box::new(Braitenberg::default()),
@@ -89,7 +86,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
             let f = std::fs::File::create(path)
                 .map_err(|e| Failure::Runtime(format!("error: cannot create {}: {e}", path.display())))?;
             let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "{TRAJECTORY_HEADER}").map_err(|e| write_failure(path, &e))?;
+            writeln!(w, "{TRAJECTORY_HEADER}").map_err(|e| Failure::cannot_write(path, &e))?;
             Some((w, path.clone()))
         }
         None => None,
@@ -112,7 +109,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     if let Some((mut w, path)) = csv
         && let Some(e) = write_error.take().or_else(|| w.flush().err())
     {
-        return Err(write_failure(&path, &e));
+        return Err(Failure::cannot_write(&path, &e));
     }
 
     if let Some(path) = &args.svg {
@@ -148,8 +145,4 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         println!("picture:    {}", path.display());
     }
     Ok(())
-}
-
-fn write_failure(path: &std::path::Path, e: &std::io::Error) -> Failure {
-    Failure::Runtime(format!("error: cannot write {}: {e}", path.display()))
 }

@@ -61,8 +61,7 @@ pub(super) fn run(cmd: WorldCommand) -> Result<(), Failure> {
                 print!("{text}");
                 return Ok(());
             }
-            std::fs::write(&output, text)
-                .map_err(|e| Failure::Runtime(format!("error: cannot write {}: {e}", output.display())))?;
+            std::fs::write(&output, text).map_err(|e| Failure::cannot_write(&output, &e))?;
             println!("wrote {}", output.display());
             Ok(())
         }

@@ -65,6 +65,11 @@ pub fn fake_server(clock: Clock, faults: &str) -> FakeServer {
 
 pub fn fake_server_with(clock: Clock, faults: &str, tcp: Option<std::net::SocketAddr>) -> FakeServer {
     let faults: FaultSpec = faults.parse().expect("fault spec");
+    fake_server_options(clock, ServeOptions { faults, tcp, ..ServeOptions::default() })
+}
+
+/// A fake robot in the test world, served with `options`.
+pub fn fake_server_options(clock: Clock, options: ServeOptions) -> FakeServer {
     let brain = fake::simulated(
         world(WORLD),
         Box::new(GeometricIr::default()),
@@ -74,7 +79,7 @@ pub fn fake_server_with(clock: Clock, faults: &str, tcp: Option<std::net::Socket
         clock,
     )
     .expect("start");
-    FakeServer::start(brain, ServeOptions { faults, tcp, ..ServeOptions::default() }).expect("pty")
+    FakeServer::start(brain, options).expect("pty")
 }
 
 /// The reference: `steps` control steps in process, as `yaks-rs run` takes them (but going
