@@ -174,26 +174,6 @@ impl Obstacle {
     }
 }
 
-/// Most obstacles a [`Nearby`] list holds before it falls back to the whole grid cell.
-const NEARBY_CAP: usize = 24;
-
-/// The obstacles near a point, from [`Scene::nearby`]; on the stack, no allocation.
-#[derive(Debug, Clone, Copy)]
-pub struct Nearby {
-    centre: Vector,
-    len: usize,
-    ids: [u32; NEARBY_CAP],
-    /// More than `NEARBY_CAP` were near: use the cell's whole list.
-    overflow: bool,
-}
-
-impl Nearby {
-    /// Whether no obstacle is near.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0 && !self.overflow
-    }
-}
-
 /// The obstacles of a world and a grid over the arena: each cell lists the obstacles within
 /// `reach_mm` of any point of the cell.
 #[derive(Debug, Clone)]
@@ -283,45 +263,6 @@ impl Scene {
             }
         }
         best
-    }
-
-    /// The obstacles within `within_mm` of `p` (`within_mm` at most the reach): computed once
-    /// per step, so that the sensors' rays only test what they can possibly hit.
-    #[inline]
-    pub fn nearby(&self, p: Vector, within_mm: f32) -> Nearby {
-        let mut n = Nearby { centre: p, len: 0, ids: [0; NEARBY_CAP], overflow: false };
-        for &i in self.near(p) {
-            if self.obstacles[i as usize].distance_mm(p) <= within_mm {
-                if n.len == NEARBY_CAP {
-                    n.overflow = true;
-                    break;
-                }
-                n.ids[n.len] = i;
-                n.len += 1;
-            }
-        }
-        n
-    }
-
-    /// Like [`Scene::cast_ray`], among the obstacles of `nearby` only.
-    #[inline]
-    pub fn cast_ray_among(&self, nearby: &Nearby, ray: &Ray, max_mm: f32) -> Option<RayHit> {
-        let ids = if nearby.overflow { self.near(nearby.centre) } else { &nearby.ids[..nearby.len] };
-        let mut best: Option<RayHit> = None;
-        for &i in ids {
-            let limit = best.map_or(max_mm, |b| b.distance_mm);
-            if let Some(h) = self.obstacles[i as usize].cast_ray(ray, limit)
-                && best.is_none_or(|b| h.distance_mm < b.distance_mm)
-            {
-                best = Some(h);
-            }
-        }
-        best
-    }
-
-    /// Number of (cell, obstacle) entries: a measure of the grid's size.
-    pub fn grid_entries(&self) -> usize {
-        self.cell_items.len()
     }
 }
 
