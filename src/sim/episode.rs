@@ -2,7 +2,7 @@
 
 use super::{Pose, SimRobot};
 use crate::controller::{Controller, control_step};
-use crate::robot::{IR_RAW_MAX, ProximityRaw, Robot, STEP_S};
+use crate::robot::{ProximityRaw, Robot, STEP_S};
 
 /// One step of an episode, as the trajectory CSV records it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,8 +59,9 @@ pub fn run_episode<C: Controller + ?Sized>(
     });
     let mut first_hit = None;
     for step in 1..=steps {
+        // The raw readings the controller is about to see (the robot keeps them until it moves).
+        let Ok(proximity) = robot.proximity_raw();
         let Ok(s) = control_step(robot, controller);
-        let proximity = s.proximity.map(|v| (v * f32::from(IR_RAW_MAX)).round() as u16);
         if s.outcome.hit && first_hit.is_none() {
             first_hit = Some(step);
         }
