@@ -21,6 +21,7 @@ use yaks::evolve::ga::GaParams;
 use yaks::render::{self, PlotOptions, Trajectory};
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::{Body, Model, Scene, SimConfig, StartChoice};
+use yaks::world::World;
 
 /// Options of `yaks-rs evolve`.
 #[derive(Debug, Args)]
@@ -133,13 +134,21 @@ fn runtime(m: impl std::fmt::Display) -> Failure {
     Failure::Runtime(format!("error: {m}"))
 }
 
+/// A run ready to go on: its configuration, folder and state, with the world and IR model
+/// it names, each loaded once.
+struct Setup {
+    config: RunConfig,
+    dir: PathBuf,
+    state: State,
+    world: World,
+    ir: Box<dyn SensorModel>,
+}
+
 pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
-    let (config, dir, state) = match &args.resume {
+    let Setup { config, dir, state, world, ir } = match &args.resume {
         Some(dir) => resume(dir, &args)?,
         None => fresh(&args)?,
     };
-    let (world, _) = load(Path::new(&config.world))?;
-    let ir = ir_model(&config)?;
     let ir = ir.as_ref();
     let body = Body::new(config.model);
     let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
@@ -191,7 +200,7 @@ fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failure> {
 }
 
 /// A new run: its configuration from the flags, a new folder.
-fn fresh(args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
+fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let world_path = args.world.clone().ok_or_else(|| input("a world file is needed (or --resume DIR)"))?;
     let (world, _) = load(&world_path)?;
     let experiment = args.experiment.map(Experiment::from).unwrap_or(if world.zones.is_empty() {
@@ -238,7 +247,8 @@ fn fresh(args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
             _ => None,
         },
     };
-    ir_model(&config)?;
+    // Before the folder exists: a bad table path must not leave an empty run behind.
+    let ir = ir_model(&config)?;
     let dir = args.out.clone().unwrap_or_else(|| {
         let stem = world_path.file_stem().map_or("world".into(), |s| s.to_string_lossy().into_owned());
         PathBuf::from("runs").join(format!("{stem}-{}-{}", experiment.name(), args.seed))
@@ -258,11 +268,11 @@ fn fresh(args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
     let genes = Network::weight_count(&config.layers());
     let state = State::new(&config.ga, genes, config.seed).map_err(input)?;
     checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
-    Ok((config, dir, state))
+    Ok(Setup { config, dir, state, world, ir })
 }
 
 /// An interrupted or finished run, from its folder.
-fn resume(dir: &Path, args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), Failure> {
+fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     let config_path = dir.join("config");
     let text = std::fs::read_to_string(&config_path).map_err(|e| {
         input(format!("{} is not a run folder: cannot read {}: {e}", dir.display(), config_path.display()))
@@ -272,6 +282,8 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), 
         config.generations = g;
     }
     let state = checkpoint::load(&dir.join("checkpoint")).map_err(input)?;
+    let (world, _) = load(Path::new(&config.world))?;
+    let ir = ir_model(&config)?;
     let genes = Network::weight_count(&config.layers());
     if state.population.iter().any(|g| g.len() != genes) {
         return Err(input(format!("{}: the checkpoint does not match the config's network", dir.display())));
@@ -288,7 +300,7 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<(RunConfig, PathBuf, State), 
     }
     write_atomically(&log_path, &text).map_err(|e| Failure::cannot_write(&log_path, &e))?;
     eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, config.generations);
-    Ok((config, dir.to_path_buf(), state))
+    Ok(Setup { config, dir: dir.to_path_buf(), state, world, ir })
 }
 
 fn evolve_loop(
