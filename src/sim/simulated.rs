@@ -195,8 +195,8 @@ fn start_pose(
     };
     if let Some(i) = index {
         let s = world.starts[i];
-        let pose = Pose { x_mm: s.position.x_mm, y_mm: s.position.y_mm, heading_rad: s.heading_deg.to_radians() };
-        let pose = Pose { heading_rad: super::kinematics::wrap_angle(pose.heading_rad), ..pose };
+        let heading_rad = super::kinematics::wrap_angle(s.heading_deg.to_radians());
+        let pose = Pose { x_mm: s.position.x_mm, y_mm: s.position.y_mm, heading_rad };
         return if is_free(scene, &pose, body.radius_mm()) { Ok((pose, Some(i))) } else { Err(StartError::Blocked(i)) };
     }
     let (w, h) = (world.arena.width_mm, world.arena.height_mm);
