@@ -115,7 +115,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     install_ctrl_c(&interrupt, &estop);
     install_panic_hook(&estop);
 
-    let full = 2.0 * f64::from(robot.max_speed());
+    let max_speed = robot.max_speed();
     let mut fitness = Fitness::new(Experiment::AvoidWalls);
     let began = Instant::now();
     let limit = args.duration.map(Duration::from_secs_f64);
@@ -141,7 +141,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         };
         steps += 1;
         let raw = s.proximity.map(|v| (v * f32::from(IR_RAW_MAX)).round() as u16);
-        fitness.step(&s.proximity, f64::from(s.units.0) / full, f64::from(s.units.1) / full);
+        fitness.step_units(&s.proximity, s.units, max_speed);
         if let Some((w, _)) = &mut log
             && write_error.is_none()
             && let Err(e) = writeln!(w, "{}", log_row(steps, at, &raw, s.units))

@@ -106,12 +106,11 @@ impl Evaluator<'_> {
         let mut controller = NetController::new(net)?;
         let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
         let mut robot = SimRobot::new(self.world, self.scene, self.ir, sim, start, seed)?;
-        let full = 2.0 * f64::from(robot.max_speed());
+        let max_speed = robot.max_speed();
         let mut fitness = Fitness::new(self.config.experiment);
         let summary = run_episode(&mut robot, &mut controller, self.config.steps, true, |r| {
             if r.step > 0 {
-                let p = normalise(&r.proximity);
-                fitness.step(&p, f64::from(r.units.0) / full, f64::from(r.units.1) / full);
+                fitness.step_units(&normalise(&r.proximity), r.units, max_speed);
             }
             observe(r);
         });

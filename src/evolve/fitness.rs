@@ -90,6 +90,13 @@ impl Fitness {
         self.steps += 1;
     }
 
+    /// Add one step with the wheel speeds as the robot drove them, in pulse units, full
+    /// speed `max_speed` units (= 0.5): the inverse of [`crate::robot::speed_to_units`].
+    pub fn step_units(&mut self, proximity: &Proximity, units: (i32, i32), max_speed: i32) {
+        let full = 2.0 * f64::from(max_speed);
+        self.step(proximity, f64::from(units.0) / full, f64::from(units.1) / full);
+    }
+
     /// The fitness of the evaluation: the average gain over n steps (see [`Normalize`]), plus
     /// the zone visits for the maze.
     pub fn finish(&self, normalize: Normalize, max_steps: u64, zone_visits: u32) -> f64 {
@@ -132,6 +139,10 @@ mod tests {
         f.step(&[0.0; 8], 0.25, 0.25);
         assert_eq!(f.finish(Normalize::Taken, 200, 0), 0.75);
         assert_eq!(f.finish(Normalize::Max, 200, 0), 1.5 / 200.0);
+        let mut u = Fitness::new(Experiment::AvoidWalls);
+        u.step_units(&[0.0; 8], (10, 10), 10);
+        u.step_units(&[0.0; 8], (5, 5), 10);
+        assert_eq!(u, f);
         let mut m = Fitness::new(Experiment::Maze);
         m.step(&[0.2; 8], 0.0, 0.0);
         m.step(&[0.0; 8], 0.0, 0.0);
