@@ -36,7 +36,7 @@ fn bench(baud: u32, steps: u64) {
     let mut wire = Vec::new();
     for _ in 0..steps {
         let s = control_step(&mut robot, &mut c).expect("step");
-        let raw = s.proximity.map(|v| (v * 1023.0).round() as u16);
+        let raw = s.raw;
         let n_bytes = 2 + 1 + raw.iter().map(|v| 1 + v.to_string().len()).sum::<usize>() + 2;
         let d_bytes = format!("D,{},{}\n", s.units.0, s.units.1).len() + 3;
         wire.push((wire_time(n_bytes, baud, StopBits::Two), wire_time(d_bytes, baud, StopBits::Two)));

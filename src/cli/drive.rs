@@ -20,7 +20,7 @@ use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
 use yaks::khepera::driver::{DriverConfig, DriverError, EmergencyStop, KheperaRobot};
 use yaks::khepera::protocol::{BAUD_RATES, StopBits};
 use yaks::khepera::ticker::Interrupt;
-use yaks::robot::{IR_COUNT, IR_RAW_MAX, MAX_SPEED_LIMIT, Robot};
+use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
 
 /// The log's header: one row per step.
 pub const LOG_HEADER: &str = "step,time_s,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,left,right";
@@ -140,7 +140,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
             Err(e) => break End::Failed(e),
         };
         steps += 1;
-        let raw = s.proximity.map(|v| (v * f32::from(IR_RAW_MAX)).round() as u16);
+        let raw = s.raw;
         fitness.step_units(&s.proximity, s.units, max_speed);
         if let Some((w, _)) = &mut log
             && write_error.is_none()

@@ -12,7 +12,7 @@ pub use network::{
     sigmoid,
 };
 
-use crate::robot::{Proximity, Robot, StepOutcome};
+use crate::robot::{Proximity, ProximityRaw, Robot, StepOutcome, normalise};
 
 /// A controller: normalised proximity readings in [0, 1] in, wheel speeds (left, right) in
 /// [-0.5, 0.5] out, once per 100 ms step.
@@ -24,7 +24,9 @@ pub trait Controller {
 /// What one control step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlStep {
-    /// The readings the controller saw, normalised.
+    /// The readings as the robot reported them, raw 0..=1023.
+    pub raw: ProximityRaw,
+    /// The readings the controller saw, normalised (raw / 1023).
     pub proximity: Proximity,
     /// The speeds it asked for, in [-0.5, 0.5].
     pub speeds: (f32, f32),
@@ -40,9 +42,10 @@ pub fn control_step<R: Robot + ?Sized, C: Controller + ?Sized>(
     robot: &mut R,
     controller: &mut C,
 ) -> Result<ControlStep, R::Error> {
-    let proximity = robot.proximity()?;
+    let raw = robot.proximity_raw()?;
+    let proximity = normalise(&raw);
     let speeds = controller.speeds(&proximity);
     let units = robot.set_speeds(speeds.0, speeds.1)?;
     let outcome = robot.step()?;
-    Ok(ControlStep { proximity, speeds, units, outcome })
+    Ok(ControlStep { raw, proximity, speeds, units, outcome })
 }

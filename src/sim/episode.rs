@@ -59,8 +59,6 @@ pub fn run_episode<C: Controller + ?Sized>(
     });
     let mut first_hit = None;
     for step in 1..=steps {
-        // The raw readings the controller is about to see (the robot keeps them until it moves).
-        let Ok(proximity) = robot.proximity_raw();
         let Ok(s) = control_step(robot, controller);
         if s.outcome.hit && first_hit.is_none() {
             first_hit = Some(step);
@@ -69,7 +67,7 @@ pub fn run_episode<C: Controller + ?Sized>(
             step,
             time_s: step as f64 * STEP_S,
             pose: robot.pose(),
-            proximity,
+            proximity: s.raw,
             units: s.units,
             hit: s.outcome.hit,
             zone_visits: robot.zones().total_visits(),

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use yaks::controller::{NetController, NetFile, control_step};
 use yaks::khepera::driver::{DriverConfig, DriverError, KheperaRobot, LinkStats};
 use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
-use yaks::robot::{IR_RAW_MAX, ProximityRaw};
+use yaks::robot::ProximityRaw;
 use yaks::sim::sensor::{GeometricIr, SensorModel};
 use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice};
 use yaks::world::World;
@@ -93,7 +93,7 @@ pub fn reference_rows(steps: u64) -> Vec<Row> {
     (0..steps)
         .map(|_| {
             let Ok(s) = control_step(&mut robot, &mut c);
-            (s.proximity.map(|v| (v * f32::from(IR_RAW_MAX)).round() as u16), s.units)
+            (s.raw, s.units)
         })
         .collect()
 }
@@ -105,7 +105,7 @@ pub fn drive_rows(port: &str, config: DriverConfig, steps: u64) -> Result<(Vec<R
     let mut rows = Vec::new();
     for _ in 0..steps {
         let s = control_step(&mut robot, &mut c)?;
-        rows.push((s.proximity.map(|v| (v * f32::from(IR_RAW_MAX)).round() as u16), s.units));
+        rows.push((s.raw, s.units));
     }
     robot.stop()?;
     Ok((rows, robot.stats()))
