@@ -126,7 +126,9 @@ fn evolve(threads: usize, from: Option<State>, generations: u32) -> (State, Vec<
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
     let mut rows = Vec::new();
     while state.generation < generations {
-        let s = pool.install(|| state.advance(&e, &params, 9)).expect("generation");
+        let s = pool
+            .install(|| state.advance(&e, &params, yaks::evolve::evolution::Champions::default(), 9))
+            .expect("generation");
         rows.push(format!("{:?}", s));
     }
     (state, rows)
@@ -154,8 +156,11 @@ fn yaks(args: &[&str], dir: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_yaks-rs")).args(args).current_dir(dir).output().expect("run yaks-rs")
 }
 
+/// The log without its `seconds` column (the 7th), which differs between runs.
 fn without_seconds(log: &str) -> Vec<String> {
-    log.lines().map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string()).collect()
+    log.lines()
+        .map(|l| l.split(',').enumerate().filter(|&(i, _)| i != 6).map(|(_, f)| f).collect::<Vec<_>>().join(","))
+        .collect()
 }
 
 #[test]
@@ -176,7 +181,7 @@ fn evolve_writes_a_run_folder_and_resume_continues_it_exactly() {
         assert!(dir.join("straight").join(f).is_file(), "{f}");
     }
     let log = std::fs::read_to_string(dir.join("straight/log.csv")).expect("log");
-    assert_eq!(log.lines().next(), Some("generation,best,mean,std,min,evaluations,seconds"));
+    assert_eq!(log.lines().next(), Some("generation,best,mean,std,min,evaluations,seconds,champion"));
     assert_eq!(log.lines().count(), 5);
 
     // A run stopped after 2 generations, resumed to 4: the same log and the same best.net.

@@ -7,6 +7,7 @@
 //! `$CARGO_MANIFEST_DIR/../shared/worlds-upstream/evorobot-samples`. Without them the tests
 //! that need them print a note and pass, unless `CI` is set, where they fail.
 
+use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
 
 use proptest::prelude::*;
@@ -302,8 +303,15 @@ proptest! {
 
 #[test]
 fn geometric_rises_monotonically_as_a_wall_approaches_each_sensor() {
-    let m = GeometricIr::noise_free();
-    let body = Body::default();
+    for model in [Model::KheperaI, Model::KheperaII] {
+        rises_monotonically(model);
+    }
+}
+
+fn rises_monotonically(model: Model) {
+    let m = GeometricIr::for_model(model).with_noise(IrNoise::NONE);
+    let body = Body::new(model);
+    let range = f64::from(m.range_mm());
     let scene = scene_for(&arena(), &body, &m);
     let mut rng = SimRng::seed_from_u64(0);
     for (s, sensor) in body.sensors.iter().enumerate() {
@@ -314,32 +322,32 @@ fn geometric_rises_monotonically_as_a_wall_approaches_each_sensor() {
         // Height of the sensor above the robot's centre, so the gap is the sensor's own.
         let sensor_dy = sin * f64::from(p.x) + cos * f64::from(p.y);
         let mut last = 0;
-        for step in 0..=140 {
-            let gap = 70.0 - 0.5 * f64::from(step);
+        for step in 0..=2 * (range as u32 + 20) {
+            let gap = range + 20.0 - 0.5 * f64::from(step);
             let pose = Pose { x_mm: 500.0, y_mm: gap - sensor_dy, heading_rad: heading };
             let v = read(&m, &scene, &body, &pose, &mut rng)[s];
-            assert!(v >= last, "sensor {s}: {v} at {gap} mm after {last}");
-            if gap >= 50.0 {
-                assert_eq!(v, 0, "sensor {s} at {gap} mm");
+            assert!(v >= last, "{model:?} sensor {s}: {v} at {gap} mm after {last}");
+            if gap >= range {
+                assert_eq!(v, 0, "{model:?} sensor {s} at {gap} mm");
             }
             last = v;
         }
         assert_eq!(last, 1023, "sensor {s} in contact");
-        // Saturated at 10 mm, as the real sensors are.
-        let pose = Pose { x_mm: 500.0, y_mm: 10.0 - sensor_dy, heading_rad: heading };
-        assert_eq!(read(&m, &scene, &body, &pose, &mut rng)[s], 1023, "sensor {s} at 10 mm");
+        // Saturated within 8 mm, as the real sensors are.
+        let pose = Pose { x_mm: 500.0, y_mm: 7.0 - sensor_dy, heading_rad: heading };
+        assert_eq!(read(&m, &scene, &body, &pose, &mut rng)[s], 1023, "{model:?} sensor {s} at 7 mm");
     }
 }
 
 #[test]
-fn geometric_sits_at_the_noise_floor_beyond_50_mm() {
+fn geometric_sits_at_the_noise_floor_beyond_its_range() {
     let m = GeometricIr::default();
     let body = Body::default();
     let scene = scene_for(&arena(), &body, &m);
     let mut rng = SimRng::seed_from_u64(3);
     let (mut n, mut sum, mut zeros) = (0u32, 0u32, 0u32);
     for j in 0..400 {
-        let pose = over_bottom_wall(&body, 50.0 + f64::from(j % 100), f64::from(j) * 7.0);
+        let pose = over_bottom_wall(&body, f64::from(m.range_mm()) + f64::from(j % 100), f64::from(j) * 7.0);
         for v in read(&m, &scene, &body, &pose, &mut rng) {
             assert!(v <= 12, "{v}");
             n += 1;
@@ -354,11 +362,11 @@ fn geometric_sits_at_the_noise_floor_beyond_50_mm() {
 
 #[test]
 fn geometric_wall_on_the_left_activates_0_and_1_not_4_and_5() {
-    let m = GeometricIr::noise_free();
-    let body = Body::default();
+    let m = GeometricIr::khepera1().with_noise(IrNoise::NONE);
+    let body = Body::new(Model::KheperaI);
     let scene = scene_for(&arena(), &body, &m);
     let mut rng = SimRng::seed_from_u64(0);
-    let left = Pose { x_mm: 500.0, y_mm: 45.0, heading_rad: std::f64::consts::PI };
+    let left = Pose { x_mm: 500.0, y_mm: 37.5, heading_rad: std::f64::consts::PI };
     let r = read(&m, &scene, &body, &left, &mut rng);
     assert!(r[0] > 500 && r[1] > 200, "{r:?}");
     assert_eq!([r[3], r[4], r[5]], [0, 0, 0], "{r:?}");
@@ -391,8 +399,8 @@ fn geometric_noise_is_seeded() {
 
 #[test]
 fn geometric_contact_and_overlap_are_safe() {
-    let m = GeometricIr::noise_free();
-    let body = Body::default();
+    let m = GeometricIr::khepera1().with_noise(IrNoise::NONE);
+    let body = Body::new(Model::KheperaI);
     let mut world = arena();
     world.boxes.push(BoxObstacle {
         center: Point::new(500.0, 500.0),
@@ -420,36 +428,62 @@ fn geometric_contact_and_overlap_are_safe() {
     assert!(touching.iter().any(|r| r.contains(&1023)), "{touching:?}");
 }
 
-/// The geometric model (noise off) against every cell of the real wall table.
+/// The Khepera I model (noise off) against every cell of the real wall table, recorded on
+/// a Khepera I.
 #[test]
 fn geometric_matches_the_real_wall_table() {
     let Some(m) = sampled() else { return };
-    let body = Body::default();
-    let per = wall_table_mae(&GeometricIr::noise_free(), &body, m.wall());
+    let body = Body::new(Model::KheperaI);
+    let k1 = GeometricIr::khepera1().with_noise(IrNoise::NONE);
+    let per = wall_table_mae(&k1, &body, m.wall());
     let mae = mean(&per);
-    println!("geometric vs wall table: MAE {mae:.3} raw; per sensor {per:.1?}");
-    // Measured 25.94 (tools/fit-ir.py: 25.941); per sensor 15.8 12.2 18.6 37.8 10.2 43.2
-    // 21.7 48.1 — sensors 3, 5 and 7 of the recorded robot are unusually weak or strong.
-    assert!(mae < 26.2, "MAE {mae}");
+    println!("Khepera I model vs wall table: MAE {mae:.3} raw; per sensor {per:.1?}");
+    // tools/fit-ir.py: 26.174; per sensor 24.1 12.4 18.4 37.9 10.7 43.7 13.6 48.6 — sensors
+    // 3, 5 and 7 of the recorded robot are unusually weak or strong.
+    assert!(mae < 26.4, "MAE {mae}");
     assert!(per.iter().all(|&e| e < 49.0), "{per:?}");
 
     let gains = GeometricIr::evorobot_unit().with_noise(IrNoise::NONE);
     let per = wall_table_mae(&gains, &body, m.wall());
     println!("with the recorded robot's sensor gains: MAE {:.3}; per sensor {per:.1?}", mean(&per));
-    assert!(mean(&per) < 14.9, "{per:?}");
+    assert!(mean(&per) < 15.1, "{per:?}");
 
-    let k1 = Body::new(Model::KheperaI);
-    let per = wall_table_mae(&GeometricIr::noise_free(), &k1, m.wall());
-    println!("on a Khepera I body (55 mm): MAE {:.3}", mean(&per));
-    assert!(mean(&per) < 28.0, "{per:?}");
+    // The Khepera II sees much further than the robot that recorded this table.
+    let per = wall_table_mae(&GeometricIr::noise_free(), &Body::default(), m.wall());
+    println!("Khepera II model vs the Khepera I table: MAE {:.3}", mean(&per));
+    assert!(mean(&per) > 40.0, "{per:?}");
+}
+
+/// The Khepera II model against the RoadNarrows Khepera II calibration (a sensor squarely
+/// facing a white wall; the table less its 80 raw far-field floor).
+#[test]
+fn khepera2_model_follows_the_roadnarrows_calibration() {
+    let m = GeometricIr::noise_free();
+    let body = Body::default();
+    let scene = scene_for(&arena(), &body, &m);
+    let mut rng = SimRng::seed_from_u64(0);
+    let table = [(10.0, 1000), (20.0, 450), (30.0, 275), (40.0, 190), (50.0, 150), (60.0, 125)];
+    let table = table.iter().chain(&[(70.0, 110), (80.0, 100), (90.0, 90), (100.0, 80)]);
+    let mut err = 0.0;
+    for (n, &(d, v)) in table.enumerate() {
+        // Sensor 2 (facing forward) at d mm from the bottom wall, facing it.
+        let pose = Pose { x_mm: 500.0, y_mm: d + f64::from(body.sensors[2].position.x), heading_rad: -FRAC_PI_2 };
+        let got = f64::from(read(&m, &scene, &body, &pose, &mut rng)[2]);
+        let want = f64::from(v - 80);
+        println!("{d:5.0} mm: RoadNarrows - 80 = {want:4.0}, model {got:4.0}");
+        assert!((got - want).abs() <= 12.0, "{d} mm: {got} vs {want}");
+        err += ((got - want).abs() - err) / (n + 1) as f64;
+    }
+    // tools/fit-ir.py: MAE 1.1 over these points and saturation.
+    assert!(err < 3.0, "MAE {err}");
 }
 
 /// Facing a wall, the model follows the mean over the 8 real sensors.
 #[test]
 fn geometric_facing_curve_follows_the_mean_real_sensor() {
     let Some(sm) = sampled() else { return };
-    let m = GeometricIr::noise_free();
-    let body = Body::default();
+    let m = GeometricIr::khepera1().with_noise(IrNoise::NONE);
+    let body = Body::new(Model::KheperaI);
     let scene = scene_for(&arena(), &body, &m);
     let mut rng = SimRng::seed_from_u64(0);
     // The orientation each sensor's axis faces (2° steps, clockwise).
@@ -475,8 +509,8 @@ fn geometric_facing_curve_follows_the_mean_real_sensor() {
 #[test]
 fn geometric_sees_posts_like_the_cylinder_table() {
     let Some(sm) = sampled() else { return };
-    let m = GeometricIr::noise_free();
-    let body = Body::default();
+    let m = GeometricIr::khepera1().with_noise(IrNoise::NONE);
+    let body = Body::new(Model::KheperaI);
     let mut world = arena();
     world.cylinders.push(Cylinder { center: Point::new(500.0, 500.0), radius_mm: 20.0 });
     let scene = scene_for(&world, &body, &m);

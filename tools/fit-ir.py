@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Fit the geometric IR model of yaks-rs (src/sim/sensor/geometric.rs) to the Evorobot
-real-Khepera wall table, and print the constants that geometric.rs commits.
+"""Fit the geometric IR model of yaks-rs (src/sim/sensor/geometric.rs): the Khepera I curve
+to the Evorobot real-Khepera wall table, the Khepera II curve to the RoadNarrows Khepera II
+calibration, and print the constants that geometric.rs commits.
 
 Usage:
     python3 tools/fit-ir.py [SAMPLES_DIR]
@@ -32,6 +33,14 @@ What it does
    factor of about 3): with the shape fixed, one multiplier per sensor, by 1-D search.
 5. Prints the constants, the MAE (overall and per sensor), the facing curves, the
    RoadNarrows sanity check and the cylinder table check.
+6. The Khepera II curve: the RoadNarrows white-paper table (reference/khepera-robot.md §4)
+   less its far-field floor (80 raw at 100 mm, which RoadNarrows treats as no object), plus
+   saturation below 8 mm, a sensor squarely facing a wall at distance d. The response gets
+   a distance offset d0 (the table falls off more slowly than 1/d^2):
+       s_j = w_j * cos * A * (1/(max(D, 1) + d0)^2 - 1/(RANGE + d0)^2),   D = d / cos
+   sigma and the cone are the Khepera I fit's (this table has no turned-away readings);
+   A, B >= 0 and d0 >= 0 are fitted by Nelder-Mead on the MAE over the 12 points, for a few
+   ranges; RANGE = 120 mm is the shortest whose fit leaves no reading beyond the range.
 """
 
 import os
@@ -42,7 +51,10 @@ import numpy as np
 RAYS = 5
 CONE_HALF_ANGLE_DEG = 60.0
 RANGE_MM = 50.0
-BODY_RADIUS_MM = 35.0  # Khepera II, the default body of yaks-rs
+BODY_RADIUS_MM = 27.5  # Khepera I, the robot that recorded the Evorobot table
+K2_RANGES_MM = (80.0, 100.0, 120.0, 150.0)
+K2_RANGE_MM = 120.0
+RN_FLOOR = 80.0
 # (bearing of the mounting point, facing), degrees CCW from forward: src/sim/body.rs.
 LAYOUT_DEG = [(67.56, 90.0), (44.19, 45.0), (12.65, 0.0), (-12.65, 0.0),
               (-44.19, -45.0), (-67.56, -90.0), (-157.56, 180.0), (157.56, 180.0)]
@@ -184,8 +196,8 @@ def main():
     print(f"THRESHOLD_RAW    = {b:.1f}")
     print("ray weights      =", np.round(weights(sigma), 4))
     print(f"MAE vs wall table: {v:.3f} raw; per sensor {np.round(per_sensor, 1)}")
-    print(f"  (zero model: {wall.mean():.2f}; Khepera I body 27.5 mm: "
-          f"{np.abs(raw(x, wall_rays(27.5)) - wall).mean():.3f})")
+    print(f"  (zero model: {wall.mean():.2f}; "
+          f"{np.abs(raw(x, wall_rays(35.0)) - wall).mean():.3f} on a Khepera II body 35 mm)")
 
     # Facing curves: each sensor at the orientation its axis faces, then the mean.
     face = [135, 158, 0, 0, 22, 45, 90, 90]
@@ -230,6 +242,45 @@ def main():
     far = wall[16:].ravel()
     print(f"table beyond 37 mm: mean {far.mean():.2f}, zeros {np.mean(far == 0) * 100:.0f} %, "
           f"99th percentile {np.percentile(far, 99):.0f}")
+
+    fit_khepera2(sigma)
+
+
+def k2_readings(params, range_mm, d, sigma):
+    """The Khepera II curve, a sensor squarely facing a wall at distances d (mm)."""
+    a, b, d0 = params
+    c = np.cos(ALPHA)
+    dd = d[:, None] / c[None, :]
+    f = a * np.maximum(1.0 / (np.maximum(dd, 1.0) + d0) ** 2 - 1.0 / (range_mm + d0) ** 2, 0.0)
+    s = (weights(sigma) * c * np.where(dd < range_mm, f, 0.0)).sum(-1) - b
+    return np.rint(np.clip(s, 0.0, 1023.0))
+
+
+def fit_khepera2(sigma):
+    d = np.array([5.0, 7.5] + [p[0] for p in ROADNARROWS], float)
+    t = np.array([1023.0, 1023.0] + [max(p[1] - RN_FLOOR, 0.0) for p in ROADNARROWS])
+    print()
+    print(f"Khepera II: RoadNarrows less its floor {RN_FLOOR:.0f} raw, sigma {sigma:.2f} deg (the Khepera I fit's)")
+    print("distance mm    " + " ".join(f"{q:5.1f}" for q in d))
+    print("target         " + " ".join(f"{q:5.0f}" for q in t))
+    for range_mm in K2_RANGES_MM:
+        def mae(x):
+            if min(x) < 0.0:
+                return 1e9
+            return np.abs(k2_readings(x, range_mm, d, sigma) - t).mean()
+        best = None
+        for start in ([1e6, 100.0, 5.0], [3e5, 10.0, 10.0], [1e5, 0.0, 2.0], [5e5, 50.0, 15.0]):
+            x, v = nelder_mead(mae, start, [2e5, 30.0, 3.0])
+            x, v = nelder_mead(mae, x, [5e4, 10.0, 1.0])
+            if best is None or v < best[1]:
+                best = (x, v)
+        x, v = best
+        m = k2_readings(x, range_mm, d, sigma)
+        far = k2_readings(x, range_mm, np.array([110.0, 130.0, 150.0]), sigma)
+        mark = "  <- committed" if range_mm == K2_RANGE_MM else ""
+        print(f"range {range_mm:5.0f}: A {x[0]:.0f}, B {x[1]:.2f}, d0 {x[2]:.2f}: MAE {v:.2f}, "
+              f"worst {np.abs(m - t).max():.0f}{mark}")
+        print("  model        " + " ".join(f"{q:5.0f}" for q in m) + f"   at 110/130/150 mm: {far}")
 
 
 if __name__ == "__main__":

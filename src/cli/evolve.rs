@@ -15,12 +15,12 @@ use yaks::controller::{NetFile, Network, Provenance};
 use yaks::evolve::checkpoint::{self, write_atomically};
 use yaks::evolve::config::RunConfig;
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
-use yaks::evolve::evolution::{LOG_HEADER, State, log_row};
+use yaks::evolve::evolution::{Champions, LOG_HEADER, State, log_row};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::render::{self, PlotOptions, Trajectory};
 use yaks::sim::sensor::SensorModel;
-use yaks::sim::{Body, Model, Scene, SimConfig, StartChoice};
+use yaks::sim::{Body, Scene, SimConfig, StartChoice};
 use yaks::world::World;
 
 /// Options of `yaks-rs evolve`.
@@ -62,6 +62,14 @@ pub struct EvolveArgs {
     /// Episodes averaged per evaluation, each from a random start.
     #[arg(long, default_value_t = 1)]
     trials: u32,
+    /// Post-evaluation: re-evaluate the K fittest of each generation from every start; the
+    /// best of them is the generation's champion (`last.net`, and `best.net` over the run).
+    /// 0: the champion is the single highest fitness.
+    #[arg(long, value_name = "K", default_value_t = Champions::default().top)]
+    champions: usize,
+    /// Post-evaluation episodes per start and champion.
+    #[arg(long, value_name = "T", default_value_t = Champions::default().trials)]
+    champion_trials: u32,
     /// Hidden layer sizes, e.g. 4 or 6,4 (0 for none).
     #[arg(long, default_value = "4", value_delimiter = ',')]
     hidden: Vec<usize>,
@@ -196,7 +204,7 @@ fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failure> {
         Some((w, c)) => (IrKind::Sampled, Some(PathBuf::from(w)), Some(PathBuf::from(c))),
         None => (IrKind::Geometric, None, None),
     };
-    IrArgs { ir, wall_table, cylinder_table }.model()
+    IrArgs { ir, wall_table, cylinder_table }.model(config.model)
 }
 
 /// A new run: its configuration from the flags, a new folder.
@@ -218,10 +226,10 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         init_range: args.init_range,
     };
     ga.validate().map_err(input)?;
-    if args.steps == 0 || args.trials == 0 {
-        return Err(input("--steps and --trials must be at least 1"));
+    if args.steps == 0 || args.trials == 0 || args.champion_trials == 0 {
+        return Err(input("--steps, --trials and --champion-trials must be at least 1"));
     }
-    let sim = args.robot_flags.sim_config(Model::KheperaII, false)?;
+    let sim = args.robot_flags.sim_config(false)?;
     if !(args.steepness.is_finite() && args.steepness > 0.0) {
         return Err(input(format!("--steepness must be positive, not {}", args.steepness)));
     }
@@ -233,6 +241,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         generations: args.generations.unwrap_or(DEFAULT_GENERATIONS),
         steps: args.steps,
         trials: args.trials,
+        champions: Champions { top: args.champions, trials: args.champion_trials },
         hidden,
         steepness: args.steepness,
         normalize: args.normalize.into(),
@@ -344,7 +353,8 @@ fn evolve_loop(
             break;
         }
         let t = Instant::now();
-        let stats = pool.install(|| state.advance(evaluator, &config.ga, config.seed)).map_err(runtime)?;
+        let stats =
+            pool.install(|| state.advance(evaluator, &config.ga, config.champions, config.seed)).map_err(runtime)?;
         let seconds = t.elapsed().as_secs_f64();
         writeln!(log, "{}", log_row(&stats, seconds))
             .and_then(|()| log.flush())

@@ -9,7 +9,6 @@ use clap::Args;
 use super::{Failure, world::load};
 use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
 use yaks::khepera::protocol::{BAUD_RATES, StopBits};
-use yaks::sim::Model;
 
 /// Options of `yaks-rs fake-khepera`. The simulation options and their defaults are those of
 /// `yaks-rs run`, so that `drive` against `fake-khepera --lockstep` reproduces a `run`.
@@ -49,10 +48,10 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
         return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
     }
     // Exactly the SimConfig `run` builds.
-    let config = args.robot_flags.sim_config(Model::KheperaII, args.relocate_zones)?;
+    let config = args.robot_flags.sim_config(args.relocate_zones)?;
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
     let (world, _) = load(&args.world)?;
-    let ir = args.robot_flags.ir.model()?;
+    let ir = args.robot_flags.ir_model()?;
     let start = args.episode.start_choice();
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
     let brain = fake::simulated(world, ir, config, start, args.episode.seed, clock)

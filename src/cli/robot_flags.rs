@@ -1,5 +1,5 @@
 //! The flags of the simulated robot, shared by every command that simulates (`sim`, `run`,
-//! `evolve`, `fake-khepera`), so that they mean the same everywhere: `--max-speed`,
+//! `evolve`, `fake-khepera`), so that they mean the same everywhere: `--robot`, `--max-speed`,
 //! `--motor-noise`, `--ir`, `--wall-table`, `--cylinder-table`, and for one episode `--start`
 //! and `--seed`.
 
@@ -32,9 +32,12 @@ impl EpisodeFlags {
     }
 }
 
-/// The simulated robot's motors and sensors.
+/// The simulated robot: which Khepera, its motors and sensors.
 #[derive(Debug, Args, Clone)]
 pub struct RobotFlags {
+    /// Which Khepera: its body and, with `--ir geometric`, its sensors' calibration.
+    #[arg(long, value_enum, default_value_t = RobotKind::Khepera2)]
+    pub robot: RobotKind,
     /// Full speed, pulse units (what a network's 0.5 becomes; 1 unit = 8.33 mm/s).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
     pub max_speed: i32,
@@ -46,20 +49,48 @@ pub struct RobotFlags {
     pub ir: IrArgs,
 }
 
+/// The Kheperas, on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RobotKind {
+    /// Khepera II, 70 mm, IR range about 5 cm (the paper's robot).
+    Khepera2,
+    /// Khepera I, 55 mm, IR range about 3 cm (the robot of the Evorobot tables).
+    Khepera1,
+}
+
+impl From<RobotKind> for Model {
+    fn from(r: RobotKind) -> Self {
+        match r {
+            RobotKind::Khepera2 => Model::KheperaII,
+            RobotKind::Khepera1 => Model::KheperaI,
+        }
+    }
+}
+
 impl RobotFlags {
-    /// The simulator settings these flags give (a Khepera II unless `model` says otherwise).
-    pub fn sim_config(&self, model: Model, relocate_zones: bool) -> Result<SimConfig, Failure> {
+    /// Which Khepera.
+    pub fn model(&self) -> Model {
+        self.robot.into()
+    }
+
+    /// The simulator settings these flags give.
+    pub fn sim_config(&self, relocate_zones: bool) -> Result<SimConfig, Failure> {
         if !(0.0..1.0).contains(&self.motor_noise) {
             return Err(Failure::Input(format!("error: --motor-noise must be in [0, 1), not {}", self.motor_noise)));
         }
-        Ok(SimConfig { model, max_speed: self.max_speed, motor_noise: self.motor_noise, relocate_zones })
+        Ok(SimConfig { model: self.model(), max_speed: self.max_speed, motor_noise: self.motor_noise, relocate_zones })
+    }
+
+    /// The IR model these flags give, for this robot.
+    pub fn ir_model(&self) -> Result<Box<dyn SensorModel>, Failure> {
+        self.ir.model(self.model())
     }
 }
 
 /// Which IR proximity model the simulated robot uses.
 #[derive(Debug, Args, Clone)]
 pub struct IrArgs {
-    /// IR proximity model: rays fitted to real readings, or the real-robot tables.
+    /// IR proximity model: rays fitted to the robot's real readings, or the real-robot tables.
     #[arg(long, value_enum, default_value_t = IrKind::Geometric)]
     pub ir: IrKind,
     /// With `--ir sampled`: the wall table (Evorobot `.sample` format, e.g. khepera-wall.sample).
@@ -73,15 +104,15 @@ pub struct IrArgs {
 /// The IR models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum IrKind {
-    /// Several rays per sensor over its emission cone, response fitted to a real Khepera.
+    /// Several rays per sensor over its emission cone, response fitted to the real robot.
     Geometric,
     /// Look-up in real-robot tables (8 sensors x 180 orientations x 20 distances).
     Sampled,
 }
 
 impl IrArgs {
-    /// The model the flags name; a table that cannot be read is bad input.
-    pub fn model(&self) -> Result<Box<dyn SensorModel>, Failure> {
+    /// The model the flags name for `robot`; a table that cannot be read is bad input.
+    pub fn model(&self, robot: Model) -> Result<Box<dyn SensorModel>, Failure> {
         match (self.ir, &self.wall_table, &self.cylinder_table) {
             (IrKind::Sampled, Some(wall), Some(cylinder)) => {
                 let m = SampledIr::load(wall, cylinder).map_err(|e| Failure::Input(format!("error: {e}")))?;
@@ -90,7 +121,7 @@ impl IrArgs {
             (IrKind::Sampled, _, _) => {
                 Err(Failure::Input("error: --ir sampled needs --wall-table FILE and --cylinder-table FILE".into()))
             }
-            (IrKind::Geometric, _, _) => Ok(Box::new(GeometricIr::default())),
+            (IrKind::Geometric, _, _) => Ok(Box::new(GeometricIr::for_model(robot))),
         }
     }
 }

@@ -14,7 +14,7 @@ use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
 use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
-use yaks::sim::{Body, Model, Scene};
+use yaks::sim::{Body, Scene};
 
 /// Options of `yaks-rs run`.
 #[derive(Debug, Args)]
@@ -59,10 +59,10 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
         (None, None) => Experiment::Maze,
     };
-    let sim = args.robot_flags.sim_config(Model::KheperaII, false)?;
-    let ir = args.robot_flags.ir.model()?;
+    let sim = args.robot_flags.sim_config(false)?;
+    let ir = args.robot_flags.ir_model()?;
     let ir = ir.as_ref();
-    let scene = Scene::new(&world, Body::new(Model::KheperaII).radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
     let network = &file.network;
     let evaluator = Evaluator {
         world: &world,

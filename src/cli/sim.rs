@@ -11,7 +11,7 @@ use super::{Failure, world::load};
 use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
-use yaks::sim::{Body, Model, Scene, SimRobot};
+use yaks::sim::{Body, Scene, SimRobot};
 
 /// Options of `yaks-rs sim`.
 #[derive(Debug, Args)]
@@ -30,9 +30,6 @@ pub struct SimArgs {
     /// Stop at the first contact (as an evaluation during evolution does).
     #[arg(long)]
     stop_on_hit: bool,
-    /// Which Khepera.
-    #[arg(long, value_enum, default_value_t = RobotKind::Khepera2)]
-    robot: RobotKind,
     /// Move a zone to a random free place when it is visited (the maze experiment).
     #[arg(long)]
     relocate_zones: bool,
@@ -53,25 +50,14 @@ enum ControllerKind {
     Braitenberg,
 }
 
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum RobotKind {
-    /// Khepera II, 70 mm (the paper's robot).
-    Khepera2,
-    /// Khepera I, 55 mm.
-    Khepera1,
-}
-
 pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     if let Some(p) = &args.svg {
         picture_kind(p)?;
     }
     let (world, _) = load(&args.world)?;
-    let model = match args.robot {
-        RobotKind::Khepera2 => Model::KheperaII,
-        RobotKind::Khepera1 => Model::KheperaI,
-    };
-    let config = args.robot_flags.sim_config(model, args.relocate_zones)?;
-    let ir = args.robot_flags.ir.model()?;
+    let model = args.robot_flags.model();
+    let config = args.robot_flags.sim_config(args.relocate_zones)?;
+    let ir = args.robot_flags.ir_model()?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
     let start = args.episode.start_choice();

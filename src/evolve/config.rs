@@ -5,6 +5,7 @@
 
 use std::fmt::Write as _;
 
+use super::evolution::Champions;
 use super::fitness::{Experiment, Normalize};
 use super::ga::GaParams;
 use crate::sim::Model;
@@ -24,6 +25,8 @@ pub struct RunConfig {
     pub steps: u64,
     /// Episodes per evaluation.
     pub trials: u32,
+    /// How each generation's champion is chosen (post-evaluation).
+    pub champions: Champions,
     /// Hidden layer sizes (empty: inputs straight to outputs).
     pub hidden: Vec<usize>,
     /// Sigmoid steepness.
@@ -84,6 +87,8 @@ impl RunConfig {
             ("init-range", g.init_range.to_string()),
             ("steps", self.steps.to_string()),
             ("trials", self.trials.to_string()),
+            ("champions", self.champions.top.to_string()),
+            ("champion-trials", self.champions.trials.to_string()),
             ("hidden", hidden),
             ("steepness", self.steepness.to_string()),
             ("normalize", self.normalize.name().to_string()),
@@ -163,6 +168,11 @@ impl RunConfig {
             generations: num("generations", get("generations")?)?,
             steps: num("steps", get("steps")?)?,
             trials: num("trials", get("trials")?)?,
+            // Configs written before post-evaluation existed had none.
+            champions: Champions {
+                top: pairs.get("champions").map_or(Ok(0), |p| num("champions", p))?,
+                trials: pairs.get("champion-trials").map_or(Ok(1), |p| num("champion-trials", p))?,
+            },
             hidden,
             steepness: num("steepness", get("steepness")?)?,
             normalize,
@@ -187,6 +197,7 @@ mod tests {
             generations: 150,
             steps: 200,
             trials: 3,
+            champions: Champions { top: 4, trials: 3 },
             hidden: vec![6, 4],
             steepness: 1.5,
             normalize: Normalize::Max,

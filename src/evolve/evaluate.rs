@@ -50,6 +50,9 @@ pub fn episode_seed(seed: u64, generation: u64, individual: u64, trial: u64) -> 
     h
 }
 
+/// Mixed into the post-evaluation seeds, so they differ from every evolution episode's.
+const POST_SEED: u64 = 0x5057_4556_414C_0001;
+
 /// SplitMix64's finaliser: a good 64-bit mix.
 pub fn splitmix(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -82,6 +85,29 @@ impl Evaluator<'_> {
             })
             .sum();
         total / f64::from(trials)
+    }
+
+    /// The post-evaluation score of `genome`: its mean fitness over one episode from every
+    /// start of the world (six random starts in a world without any), `trials` times each.
+    /// The seeds depend on (run seed, start, trial) only, so every champion of a run is
+    /// judged on exactly the same episodes, whatever its generation.
+    pub fn post_evaluate(&self, genome: &[f32], seed: u64, trials: u32) -> f64 {
+        let episodes = self.post_episodes(seed, trials);
+        let total: f64 = episodes.iter().map(|&(start, s)| self.episode(genome, start, s).fitness).sum();
+        total / episodes.len().max(1) as f64
+    }
+
+    /// The (start, episode seed) of every post-evaluation episode of run `seed`.
+    pub fn post_episodes(&self, seed: u64, trials: u32) -> Vec<(StartChoice, u64)> {
+        let starts = self.world.starts.len();
+        let (count, choice): (usize, fn(usize) -> StartChoice) =
+            if starts == 0 { (6, |_| StartChoice::Random) } else { (starts, StartChoice::Index) };
+        (0..count)
+            .flat_map(|k| {
+                (0..trials.max(1))
+                    .map(move |t| (choice(k), episode_seed(seed ^ POST_SEED, u64::MAX, k as u64, u64::from(t))))
+            })
+            .collect()
     }
 
     /// One evaluation episode: stops at the step limit or the first hit.

@@ -102,7 +102,8 @@ impl<'a> SimRobot<'a> {
         // episode identical whether or not anybody reads them.
         let ambient_rng = SimRng::seed_from_u64(seed ^ 0xA3B1_95C4_D2E7_F601);
         let (pose, start_index) = start_pose(world, scene, &body, start, &mut rng)?;
-        let zones = Zones::new(&world.zones, config.relocate_zones, Vector::new(pose.x_mm as f32, pose.y_mm as f32));
+        let start = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
+        let zones = Zones::new(&world.zones, config.relocate_zones, start, body.radius_mm());
         let mut robot = Self {
             scene,
             world,
@@ -246,7 +247,7 @@ impl Robot for SimRobot<'_> {
         self.hits += u64::from(hit);
         let centre = Vector::new(to.x_mm as f32, to.y_mm as f32);
         self.clearance_mm = self.scene.clearance_mm(centre);
-        self.zones.update(centre, self.scene, self.body.radius_mm(), &mut self.rng);
+        self.zones.update(centre, self.scene, &mut self.rng);
         self.sense();
         Ok(StepOutcome { hit })
     }

@@ -1,6 +1,7 @@
-//! Zones: circles the robot cannot sense. A visit is counted when the robot's centre
-//! enters a zone (not on every step inside). In the maze experiment a visited zone moves
-//! to a random free place.
+//! Zones: circles the robot cannot sense. A visit is counted when the robot's body comes
+//! to touch a zone (the paper: "when the zone was hit by robot"), that is when its centre
+//! comes within zone radius + body radius of the zone's centre; once per entry, not on
+//! every step inside. In the maze experiment a visited zone moves to a random free place.
 
 use parry2d::math::Vector;
 use rand::RngExt;
@@ -15,9 +16,9 @@ pub struct ZoneState {
     pub center: Vector,
     /// Radius, mm.
     pub radius_mm: f32,
-    /// Times the robot's centre has entered it.
+    /// Times the robot's body has entered it.
     pub visits: u32,
-    /// Whether the robot's centre is inside now.
+    /// Whether the robot's body overlaps it now.
     inside: bool,
 }
 
@@ -26,6 +27,8 @@ pub struct ZoneState {
 pub struct Zones {
     zones: Vec<ZoneState>,
     relocate: bool,
+    /// The robot's body radius, mm.
+    body_radius_mm: f32,
 }
 
 /// Tries at finding a free place for a moved zone before leaving it where it is.
@@ -34,34 +37,37 @@ const RELOCATE_TRIES: u32 = 1000;
 impl Zones {
     /// The world's zones, none visited; `relocate`: move a zone to a random free place
     /// when it is visited. `start` is the robot's first position: starting inside a zone is
-    /// not a visit.
-    pub fn new(zones: &[Zone], relocate: bool, start: Vector) -> Self {
+    /// not a visit. `body_radius_mm`: the robot's.
+    pub fn new(zones: &[Zone], relocate: bool, start: Vector, body_radius_mm: f32) -> Self {
         let zones = zones
             .iter()
             .map(|z| {
                 let center = Vector::new(z.center.x_mm as f32, z.center.y_mm as f32);
                 let radius_mm = z.radius_mm as f32;
-                ZoneState { center, radius_mm, visits: 0, inside: center.distance(start) < radius_mm }
+                let inside = center.distance(start) < radius_mm + body_radius_mm;
+                ZoneState { center, radius_mm, visits: 0, inside }
             })
             .collect();
-        Self { zones, relocate }
+        Self { zones, relocate, body_radius_mm }
     }
 
-    /// Update with the robot's new centre; returns the number of zones entered.
-    /// `free_radius_mm`: a moved zone's centre keeps at least this clearance (the body's
-    /// radius, so the robot can reach it).
-    pub fn update(&mut self, robot: Vector, scene: &Scene, free_radius_mm: f32, rng: &mut SimRng) -> u32 {
+    /// Update with the robot's new centre; returns the number of zones entered. A moved
+    /// zone's centre keeps at least the body's radius of clearance, so the robot can reach
+    /// it, and lies clear of the body.
+    pub fn update(&mut self, robot: Vector, scene: &Scene, rng: &mut SimRng) -> u32 {
         let mut entered = 0;
+        let body = self.body_radius_mm;
         for z in &mut self.zones {
-            let inside = z.center.distance(robot) < z.radius_mm;
+            let touch = z.radius_mm + body;
+            let inside = z.center.distance(robot) < touch;
             if inside && !z.inside {
                 z.visits += 1;
                 entered += 1;
                 if self.relocate {
-                    if let Some(c) = free_place(scene, free_radius_mm, robot, z.radius_mm, rng) {
+                    if let Some(c) = free_place(scene, body, robot, touch, rng) {
                         z.center = c;
                     }
-                    z.inside = z.center.distance(robot) < z.radius_mm;
+                    z.inside = z.center.distance(robot) < touch;
                     continue;
                 }
             }
@@ -102,10 +108,11 @@ mod tests {
         let scene = Scene::new(&World::empty(500.0, 500.0), 100.0);
         let mut rng = SimRng::seed_from_u64(0);
         let zone = [Zone { center: Point::new(250.0, 250.0), radius_mm: 50.0 }];
-        let mut z = Zones::new(&zone, false, Vector::new(100.0, 250.0));
-        let path = [120.0, 180.0, 210.0, 250.0, 290.0, 310.0, 250.0, 100.0, 230.0];
-        let entered: Vec<u32> = path.iter().map(|&x| z.update(Vector::new(x, 250.0), &scene, 35.0, &mut rng)).collect();
-        assert_eq!(entered, [0, 0, 1, 0, 0, 0, 1, 0, 1]);
+        let mut z = Zones::new(&zone, false, Vector::new(100.0, 250.0), 35.0);
+        // The body (35 mm) touches the zone (50 mm) within 85 mm of its centre.
+        let path = [120.0, 170.0, 210.0, 250.0, 290.0, 340.0, 250.0, 100.0, 230.0];
+        let entered: Vec<u32> = path.iter().map(|&x| z.update(Vector::new(x, 250.0), &scene, &mut rng)).collect();
+        assert_eq!(entered, [0, 1, 0, 0, 0, 0, 1, 0, 1]);
         assert_eq!(z.total_visits(), 3);
     }
 
@@ -115,12 +122,12 @@ mod tests {
         w.zones.push(Zone { center: Point::new(250.0, 250.0), radius_mm: 40.0 });
         let scene = Scene::new(&w, 100.0);
         let mut rng = SimRng::seed_from_u64(7);
-        let mut z = Zones::new(&w.zones, true, Vector::new(250.0, 250.0));
-        assert_eq!(z.update(Vector::new(255.0, 250.0), &scene, 35.0, &mut rng), 0);
-        assert_eq!(z.update(Vector::new(400.0, 400.0), &scene, 35.0, &mut rng), 0);
-        assert_eq!(z.update(Vector::new(250.0, 250.0), &scene, 35.0, &mut rng), 1);
+        let mut z = Zones::new(&w.zones, true, Vector::new(250.0, 250.0), 35.0);
+        assert_eq!(z.update(Vector::new(255.0, 250.0), &scene, &mut rng), 0);
+        assert_eq!(z.update(Vector::new(400.0, 400.0), &scene, &mut rng), 0);
+        assert_eq!(z.update(Vector::new(250.0, 250.0), &scene, &mut rng), 1);
         let moved = z.states()[0].center;
         assert!(moved != Vector::new(250.0, 250.0));
-        assert!(scene.clearance_mm(moved) >= 35.0 && moved.distance(Vector::new(250.0, 250.0)) >= 40.0);
+        assert!(scene.clearance_mm(moved) >= 35.0 && moved.distance(Vector::new(250.0, 250.0)) >= 75.0);
     }
 }

@@ -6,11 +6,13 @@
 //! edge) with incidence cosine `cos θ` brings back
 //!
 //! ```text
-//! s = w · cos θ · A · (1 / max(d, 1)² − 1 / range²)        (d < range, else 0)
+//! s = w · cos θ · A · (1 / (max(d, 1) + d₀)² − 1 / (range + d₀)²)        (d < range, else 0)
 //! ```
 //!
 //! the inverse-square fall-off of reflected light with Lambert's cosine, tapered so a ray
-//! leaving the range brings back exactly 0 (no jump). The weights `w` are a Gaussian lobe
+//! leaving the range brings back exactly 0 (no jump). The offset `d₀` places the light's
+//! apparent source behind the sensor's window (0 for the Khepera I fit, about 9.6 mm for
+//! the Khepera II's, whose response falls off more slowly than `1/d²`). The weights `w` are a Gaussian lobe
 //! over the cone (`exp(−½ (α/σ)²)`, normalised to sum 1). A sensor reads
 //! `max(Σ s − B, 0)`: the threshold `B` is why the real sensor drops to its noise floor a few
 //! centimetres out where `1/d²` alone would not. Noise ([`IrNoise`]) is applied to that, and
@@ -27,7 +29,7 @@ use rand::Rng;
 use super::SensorModel;
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
 use crate::sim::scene::{Obstacle, Shape};
-use crate::sim::{Body, Pose, Scene, SimRng};
+use crate::sim::{Body, Model, Pose, Scene, SimRng};
 
 /// Rays per sensor. 5 fits the wall table as well as 7 or 9 (MAE within 0.1 raw) and sees
 /// posts as well as 7; 3 leaves gaps between rays that a post can hide in.
@@ -37,38 +39,44 @@ pub const RAYS: usize = 5;
 /// The real sensor answers to a wall up to about ±60° off its axis (the wall table).
 pub const CONE_HALF_ANGLE_DEG: f32 = 60.0;
 
-/// Calibrated width of the Gaussian lobe over the cone, degrees (see [`IrCurve`]).
-pub const WEIGHT_SIGMA_DEG: f32 = 42.65;
+/// Calibrated width of the Gaussian lobe over the cone, degrees (see [`IrCurve`]): fitted
+/// on the Khepera I table, the only data with the sensor turned away from the wall, and
+/// shared by both robots' curves.
+pub const WEIGHT_SIGMA_DEG: f32 = 28.49;
 
-/// Calibrated strength `A` of the returned light, raw units · mm² (see [`IrCurve`]).
-pub const GAIN_RAW_MM2: f32 = 970_462.0;
+/// Calibrated strength `A` of the returned light, raw units · mm² (see [`IrCurve::KHEPERA_I`]).
+pub const GAIN_RAW_MM2: f32 = 784_990.0;
 
-/// Calibrated detection threshold `B`, raw units (see [`IrCurve`]).
-pub const THRESHOLD_RAW: f32 = 215.6;
+/// Calibrated detection threshold `B`, raw units (see [`IrCurve::KHEPERA_I`]).
+pub const THRESHOLD_RAW: f32 = 213.2;
 
-/// Range of the rays, mm from the sensor: the response is tapered to exactly 0 there.
+/// Range of the Khepera I rays, mm from the sensor: the response is tapered to exactly 0 there.
 pub const RANGE_MM: f32 = 50.0;
+
+/// Calibrated strength `A` of the Khepera II curve, raw units · mm² (see [`IrCurve::KHEPERA_II`]).
+pub const K2_GAIN_RAW_MM2: f32 = 420_274.0;
+
+/// Calibrated threshold `B` of the Khepera II curve, raw units (see [`IrCurve::KHEPERA_II`]).
+pub const K2_THRESHOLD_RAW: f32 = 0.39;
+
+/// Calibrated distance offset `d₀` of the Khepera II curve, mm (see [`IrCurve::KHEPERA_II`]).
+pub const K2_OFFSET_MM: f32 = 8.90;
+
+/// Range of the Khepera II rays, mm from the sensor (see [`IrCurve::KHEPERA_II`]).
+pub const K2_RANGE_MM: f32 = 120.0;
 
 /// Per-sensor light multipliers of the Khepera that recorded the Evorobot wall table
 /// (Khepera order), fitted with the shared curve fixed: its sensors differ by a factor of 3
 /// (sensor 3 is weak, 5 and 7 are strong). For reproducing that one robot; the default
 /// model treats all sensors alike.
-pub const EVOROBOT_UNIT_GAINS: [f32; IR_COUNT] = [1.023, 0.935, 0.788, 0.544, 1.07, 1.738, 0.858, 1.846];
+pub const EVOROBOT_UNIT_GAINS: [f32; IR_COUNT] = [1.012, 0.949, 0.796, 0.55, 1.075, 1.765, 0.925, 1.893];
 
 /// Largest number of obstacles within reach that the fast path tracks; more (a KSim bitmap
 /// cut into many small boxes) and the model casts against every candidate instead.
 const MAX_NEAR: usize = 16;
 
-/// The response curve and cone of [`GeometricIr`].
-///
-/// The calibrated values ([`IrCurve::default`]) are fitted by `tools/fit-ir.py` to the
-/// Evorobot wall table (`khepera-wall.sample`, recorded on a real Khepera: 8 sensors × 180
-/// orientations × 20 gaps of 5..43 mm). The script rebuilds each situation analytically (a
-/// Khepera II body, 35 mm radius, before an infinite straight wall: 3,600 poses, 28,800
-/// readings) and minimises the mean absolute error of the raw readings over σ, A and B by
-/// Nelder–Mead from several starts; the ray count, cone and range are fixed by choice (the
-/// error hardly depends on them). Result: MAE 25.9 raw units over the whole table (its own
-/// sensors differ from each other by more than that), 14.7 with [`EVOROBOT_UNIT_GAINS`].
+/// The response curve and cone of [`GeometricIr`]: one calibration per robot,
+/// [`IrCurve::KHEPERA_I`] and [`IrCurve::KHEPERA_II`] ([`IrCurve::default`], the paper's robot).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IrCurve {
     /// Half-angle of the cone the rays are spread over, degrees.
@@ -81,17 +89,60 @@ pub struct IrCurve {
     pub threshold_raw: f32,
     /// Range of the rays, mm from the sensor (> 1).
     pub range_mm: f32,
+    /// Offset `d₀` added to every ray's distance in the response, mm (≥ 0).
+    pub offset_mm: f32,
+}
+
+impl IrCurve {
+    /// The Khepera I: fitted by `tools/fit-ir.py` to the Evorobot wall table
+    /// (`khepera-wall.sample`, recorded on a real Khepera I: 8 sensors × 180 orientations ×
+    /// 20 gaps of 5..43 mm). The script rebuilds each situation analytically (the body
+    /// before an infinite straight wall: 3,600 poses, 28,800 readings) and minimises the mean
+    /// absolute error of the raw readings over σ, A and B by Nelder–Mead from several starts,
+    /// on the Khepera I body (27.5 mm radius); the ray count, cone and range are fixed by
+    /// choice (the error hardly depends on them). Result: MAE 26.2 raw units over the whole
+    /// table (its own sensors differ from each other by more than that), 14.9 with
+    /// [`EVOROBOT_UNIT_GAINS`]. It reads 0 beyond a gap of about 33 mm, as the table does.
+    /// This robot's sensors see only about 3 cm, not the paper's 5.
+    pub const KHEPERA_I: Self = Self {
+        cone_half_angle_deg: CONE_HALF_ANGLE_DEG,
+        weight_sigma_deg: WEIGHT_SIGMA_DEG,
+        gain_raw_mm2: GAIN_RAW_MM2,
+        threshold_raw: THRESHOLD_RAW,
+        range_mm: RANGE_MM,
+        offset_mm: 0.0,
+    };
+
+    /// The Khepera II: fitted by `tools/fit-ir.py` to the RoadNarrows white-paper
+    /// calibration of a Khepera II (`reference/khepera-robot.md` §4: 1000 raw at 10 mm, 450
+    /// at 20, 190 at 40, 150 at 50, ... 80 at 100 mm, 1023 below 8 mm) less its far-field
+    /// floor (80 raw at 100 mm, the level RoadNarrows treats as no object), a sensor facing
+    /// a flat wall. A, B and d₀ are fitted (σ and the cone are the Khepera I fit's: that
+    /// calibration has no turned-away readings); the range is chosen so the curve reaches 0
+    /// smoothly after the table's last point. Result: MAE 1.1 raw over the 12 points (largest
+    /// error 5 raw, at 100 mm); it reads 192 at 30 mm, 70 at 50 mm (the paper's "detects a
+    /// white paper up to about 5 cm"), 29 at 70 mm and 0 from about 120 mm.
+    pub const KHEPERA_II: Self = Self {
+        cone_half_angle_deg: CONE_HALF_ANGLE_DEG,
+        weight_sigma_deg: WEIGHT_SIGMA_DEG,
+        gain_raw_mm2: K2_GAIN_RAW_MM2,
+        threshold_raw: K2_THRESHOLD_RAW,
+        range_mm: K2_RANGE_MM,
+        offset_mm: K2_OFFSET_MM,
+    };
+
+    /// The calibration of `model`'s sensors.
+    pub fn for_model(model: Model) -> Self {
+        match model {
+            Model::KheperaI => Self::KHEPERA_I,
+            Model::KheperaII => Self::KHEPERA_II,
+        }
+    }
 }
 
 impl Default for IrCurve {
     fn default() -> Self {
-        Self {
-            cone_half_angle_deg: CONE_HALF_ANGLE_DEG,
-            weight_sigma_deg: WEIGHT_SIGMA_DEG,
-            gain_raw_mm2: GAIN_RAW_MM2,
-            threshold_raw: THRESHOLD_RAW,
-            range_mm: RANGE_MM,
-        }
+        Self::KHEPERA_II
     }
 }
 
@@ -161,16 +212,19 @@ pub struct GeometricIr {
     offsets: [(f32, f32); RAYS],
     /// A · w for each ray, raw units · mm².
     strength: [f32; RAYS],
-    /// 1 / range², 1/mm².
+    /// 1 / range², 1/mm²: rays track 1/d² of their nearest hit, starting here.
     tail: f32,
+    /// 1 / (range + d₀)², 1/mm²: the response's taper.
+    taper: f32,
     /// Facing angle and its (cos, sin) for the standard Khepera layout, so a read needs no
     /// trigonometry but the heading's (bodies with other facings are computed on the fly).
     facing: [(f32, f32, f32); IR_COUNT],
 }
 
 impl Default for GeometricIr {
+    /// The Khepera II's calibrated model with the calibrated noise.
     fn default() -> Self {
-        Self::new(IrCurve::default(), IrNoise::CALIBRATED)
+        Self::for_model(Model::KheperaII)
     }
 }
 
@@ -261,19 +315,30 @@ impl GeometricIr {
             offsets,
             strength,
             tail: 1.0 / (range * range),
+            taper: 1.0 / (range + curve.offset_mm).powi(2),
             facing,
         }
     }
 
-    /// The calibrated model without noise: readings depend on the pose only.
+    /// The calibrated model of `model`'s sensors, with the calibrated noise.
+    pub fn for_model(model: Model) -> Self {
+        Self::new(IrCurve::for_model(model), IrNoise::CALIBRATED)
+    }
+
+    /// The Khepera I model (fitted to the Evorobot table), with the calibrated noise.
+    pub fn khepera1() -> Self {
+        Self::for_model(Model::KheperaI)
+    }
+
+    /// The Khepera II model without noise: readings depend on the pose only.
     pub fn noise_free() -> Self {
         Self::new(IrCurve::default(), IrNoise::NONE)
     }
 
-    /// The calibrated curve with [`EVOROBOT_UNIT_GAINS`]: the individual robot that recorded
+    /// The Khepera I curve with [`EVOROBOT_UNIT_GAINS`]: the individual robot that recorded
     /// the Evorobot table, sensor by sensor, with the calibrated noise.
     pub fn evorobot_unit() -> Self {
-        Self { sensor_gain: EVOROBOT_UNIT_GAINS, ..Self::default() }
+        Self { sensor_gain: EVOROBOT_UNIT_GAINS, ..Self::khepera1() }
     }
 
     /// This model with `noise` instead.
@@ -290,8 +355,8 @@ impl GeometricIr {
     /// strength.
     #[inline]
     fn response(&self, d: f32, cos: f32) -> f32 {
-        let d = d.max(1.0);
-        cos * (1.0 / (d * d) - self.tail).max(0.0)
+        let d = d.max(1.0) + self.curve.offset_mm;
+        cos * (1.0 / (d * d) - self.taper).max(0.0)
     }
 
     /// Light summed over the rays of one sensor at `origin` facing `axis` (unit, world
@@ -352,8 +417,18 @@ impl GeometricIr {
         }
         // d < 1 mm counts as 1 mm; contact (d = 0) saturates.
         let mut light = 0.0;
+        let offset = self.curve.offset_mm;
         for ((&strength, &best), &cos) in self.strength.iter().zip(&best).zip(&cos) {
-            light += strength * cos * (best.min(1.0) - self.tail);
+            if cos == 0.0 {
+                continue;
+            }
+            let inv = if offset == 0.0 {
+                best.min(1.0)
+            } else {
+                let d = best.sqrt().recip().max(1.0) + offset;
+                1.0 / (d * d)
+            };
+            light += strength * cos * (inv - self.taper).max(0.0);
         }
         light
     }
@@ -459,10 +534,10 @@ mod tests {
     #[test]
     fn weights_follow_the_fit() {
         // tools/fit-ir.py prints these normalised weights for the committed σ.
-        let m = GeometricIr::noise_free();
+        let m = GeometricIr::khepera1();
         let w = m.strength.map(|s| s / GAIN_RAW_MM2);
-        for (got, want) in w.iter().zip([0.1125, 0.2363, 0.3026, 0.2363, 0.1125]) {
-            assert!((got - want).abs() < 1e-4, "{w:?}");
+        for (got, want) in w.iter().zip([0.046, 0.2427, 0.4226, 0.2427, 0.046]) {
+            assert!((got - want).abs() < 2e-4, "{w:?}");
         }
     }
 
