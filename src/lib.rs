@@ -4,8 +4,10 @@
 //! [`robot`] (the interface the simulator and the real robot both implement), [`sim`] (the
 //! simulated robot), [`controller`] (Braitenberg, networks, `.net` files), [`evolve`] (GA,
 //! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec), [`render`] (pictures:
-//! world and paths, fitness curves, replay page).
+//! world and paths, fitness curves, replay page), [`analysis`] (behaviour measures of a
+//! network: survival, speed, wall side, coverage).
 
+pub mod analysis;
 pub mod controller;
 pub mod evolve;
 pub mod khepera;

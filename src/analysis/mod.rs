@@ -1,0 +1,686 @@
+//! Behaviour measures: what an evolved robot *does*, not how fit it is.
+//!
+//! Fitness mixes speed, straightness, sensor activity and zone visits into one number, and
+//! the maze experiment's claim ("the evolved strategy follows the right-hand wall") is about
+//! behaviour that no fitness value shows. [`analyze`] runs a network from each start for a
+//! long episode that goes on after contacts (the simulator keeps the robot at the wall; it
+//! may turn away) and measures, per episode:
+//!
+//! - survival: steps until the first contact, and how many separate contacts there were;
+//! - activity: the share of steps with a wall in sensor range;
+//! - speed: how hard the wheels turn, and how fast the centre actually moves forward;
+//! - wall side: how often a wall is right beside the body on its right, and on its left,
+//!   measured from the geometry ([`side`]) so the sensor model cannot bias it, and a
+//!   classification ([`WallSide`]) of the side the robot follows;
+//! - zone visits, distance travelled;
+//! - coverage: the share of the space the robot could reach that its path came near
+//!   ([`coverage`]).
+//!
+//! Pure: no I/O. Every episode is a function of the options' seed, the start and the trial,
+//! so a report is reproducible, and each episode's seed is reported so that one can be
+//! replayed alone.
+
+pub mod coverage;
+pub mod side;
+
+use rand::{RngExt, SeedableRng};
+
+use crate::controller::{NetController, Network, NetworkError};
+use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
+use crate::sim::collision::is_free;
+use crate::sim::episode::{StepRecord, run_episode};
+use crate::sim::kinematics::wrap_angle;
+use crate::sim::sensor::SensorModel;
+use crate::sim::{Body, Pose, Scene, SimConfig, SimRng, SimRobot, StartChoice, StartError};
+use crate::world::{Point, Start, World};
+use coverage::{Coverage, FreeGrid, MAX_CELLS, Reachable};
+use side::SideProbe;
+
+/// A side is *followed* when the body is within the contact distance of a wall on that side
+/// for at least this share of the steps: most of the time, so a robot that only brushes
+/// walls now and then follows none.
+pub const FOLLOW_SHARE: f64 = 0.5;
+
+/// ... and on the other side for at most this share: a robot in a corridor barely wider
+/// than itself touches both sides and follows neither in particular.
+pub const OTHER_SIDE_MAX_SHARE: f64 = 0.2;
+
+/// Default coverage radius, mm: one Khepera II body diameter. A path then covers a band two
+/// bodies wide centred on it: the strip the body swept plus half a body on each side, a
+/// little less than the side sensors see (about 5 cm beyond the body). A place that close
+/// to the path is one the robot has explored, not just passed by at a distance.
+pub const DEFAULT_COVERAGE_MM: f64 = 70.0;
+
+/// Most tries at a random free start pose in a world without starts.
+const START_TRIES: u32 = 100_000;
+
+/// What to run and how to measure it. The defaults are those of `yaks-rs analyze`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisOptions {
+    /// Steps per episode (100 ms each).
+    pub steps: u64,
+    /// Episodes per start, each with its own seed.
+    pub trials: u32,
+    /// Master seed: every episode's seed is a hash of (this, start, trial).
+    pub seed: u64,
+    /// Which starts (0-based, world order); `None`: all. Repeated indices count once.
+    pub starts: Option<Vec<usize>>,
+    /// For a world without starts: how many random free start poses to draw (by `seed`).
+    pub random_starts: usize,
+    /// Move a zone to a random free place when it is visited (the maze experiment, as in
+    /// evaluation). Overrides the `SimConfig`'s own flag.
+    pub relocate_zones: bool,
+    /// A step is *active* when its strongest raw proximity reading (0..=1023) exceeds this.
+    pub active_threshold_raw: u16,
+    /// A side is in contact when an obstacle is within this distance of the body's edge
+    /// there, mm.
+    pub contact_mm: f64,
+    /// A cell is covered when its centre came within this distance of the robot's centre, mm.
+    pub coverage_mm: f64,
+    /// Side of the coverage grid's square cells, mm.
+    pub grid_mm: f64,
+}
+
+impl Default for AnalysisOptions {
+    fn default() -> Self {
+        Self {
+            steps: 3000,
+            trials: 1,
+            seed: 1,
+            starts: None,
+            random_starts: 6,
+            relocate_zones: false,
+            active_threshold_raw: 50,
+            contact_mm: 30.0,
+            coverage_mm: DEFAULT_COVERAGE_MM,
+            grid_mm: 10.0,
+        }
+    }
+}
+
+/// Why an analysis cannot run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    /// An option is out of its range.
+    #[error("{0}")]
+    Option(String),
+    /// A start index beyond the world's starts.
+    #[error("start {index} does not exist: there {} {count} start{} (0..{count})", if *.count == 1 { "is" } else { "are" }, if *.count == 1 { "" } else { "s" })]
+    NoSuchStart {
+        /// The index asked for.
+        index: usize,
+        /// How many starts there are.
+        count: usize,
+    },
+    /// The network does not fit the robot (8 inputs, 2 outputs).
+    #[error(transparent)]
+    Network(#[from] NetworkError),
+    /// A start is not usable (blocked for this body), or no free place was found.
+    #[error(transparent)]
+    Start(#[from] StartError),
+    /// No place in the arena is free for the body, so nothing is reachable.
+    #[error("no place in the arena is free for the robot's body")]
+    NoFreeSpace,
+}
+
+/// Which wall the robot keeps beside it: see [`WallSide::classify`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WallSide {
+    /// Neither side is followed.
+    None,
+    /// A wall on the right most of the time, rarely one on the left.
+    Right,
+    /// A wall on the left most of the time, rarely one on the right.
+    Left,
+    /// Walls on both sides most of the time (a tight corridor).
+    Both,
+}
+
+impl WallSide {
+    /// The classification of contact shares (in [0, 1]): `Right` when the right share is at
+    /// least [`FOLLOW_SHARE`] and the left one at most [`OTHER_SIDE_MAX_SHARE`], `Left`
+    /// likewise, `Both` when both reach [`FOLLOW_SHARE`], else `None`.
+    pub fn classify(right_share: f64, left_share: f64) -> Self {
+        match (right_share >= FOLLOW_SHARE, left_share >= FOLLOW_SHARE) {
+            (true, true) => WallSide::Both,
+            (true, false) if left_share <= OTHER_SIDE_MAX_SHARE => WallSide::Right,
+            (false, true) if right_share <= OTHER_SIDE_MAX_SHARE => WallSide::Left,
+            _ => WallSide::None,
+        }
+    }
+
+    /// The name reports use: `none`, `right`, `left`, `both`.
+    pub fn name(self) -> &'static str {
+        match self {
+            WallSide::None => "none",
+            WallSide::Right => "right",
+            WallSide::Left => "left",
+            WallSide::Both => "both",
+        }
+    }
+}
+
+/// What one episode's robot did. Shares are fractions of the steps run, in [0, 1].
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeMeasures {
+    /// The start's index: the world's start, or the random one drawn for a world without
+    /// starts.
+    pub start: usize,
+    /// The trial, 0-based.
+    pub trial: u32,
+    /// The episode's seed (of the simulator's noise and zone moves).
+    pub seed: u64,
+    /// Steps run.
+    pub steps: u64,
+    /// The step that first ended in contact, or `steps` if none did: the steps an
+    /// evaluation (which stops at the first hit) would have run.
+    pub steps_lived: u64,
+    /// Contact events: steps that ended in contact after one that did not.
+    pub hits: u64,
+    /// Steps that ended in contact (a robot pressing against a wall counts every step).
+    pub contact_steps: u64,
+    /// Share of steps whose strongest raw proximity reading exceeded the active threshold.
+    pub active_share: f64,
+    /// Mean over steps of (|left| + |right|) / (2 · full speed), wheel speeds in pulse units:
+    /// 1 is both wheels at full speed, either way.
+    pub mean_wheel_speed: f64,
+    /// Mean over steps of the centre's displacement along the heading (the heading halfway
+    /// through the step, which is the chord's direction on an arc) divided by the distance
+    /// full speed covers in a step: 1 is full speed straight ahead, negative is backwards,
+    /// 0 is turning on the spot or pressing against a wall.
+    pub forward_speed: f64,
+    /// Share of steps with an obstacle within the contact distance of the body's right side.
+    pub right_contact_share: f64,
+    /// Share of steps with an obstacle within the contact distance of the body's left side.
+    pub left_contact_share: f64,
+    /// The side followed, from the two shares.
+    pub wall_side: WallSide,
+    /// Zone visits, all zones together.
+    pub zone_visits: u32,
+    /// Covered reachable cells / reachable cells from the start, in [0, 1].
+    pub coverage: f64,
+    /// Reachable cells covered.
+    pub covered_cells: usize,
+    /// Distance travelled by the centre, mm.
+    pub distance_mm: f64,
+}
+
+/// Episodes summed up: sums for counts, means for shares and speeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Aggregate {
+    /// Episodes.
+    pub episodes: usize,
+    /// Steps run, all episodes.
+    pub steps: u64,
+    /// Mean [`EpisodeMeasures::steps_lived`].
+    pub mean_steps_lived: f64,
+    /// Contact events, all episodes.
+    pub hits: u64,
+    /// Steps that ended in contact, all episodes.
+    pub contact_steps: u64,
+    /// Episodes without any contact.
+    pub episodes_without_hit: usize,
+    /// Mean active share.
+    pub active_share: f64,
+    /// Mean wheel speed (fraction of full).
+    pub mean_wheel_speed: f64,
+    /// Mean forward speed (fraction of full).
+    pub forward_speed: f64,
+    /// Mean right contact share.
+    pub right_contact_share: f64,
+    /// Mean left contact share.
+    pub left_contact_share: f64,
+    /// The side more than half of the episodes follow ([`WallSide::None`] if none is): a
+    /// majority, not the class of the mean shares, which would call half right followers
+    /// and half left followers `Both`.
+    pub wall_side: WallSide,
+    /// Episodes whose wall side is [`WallSide::Right`].
+    pub right_followers: usize,
+    /// Episodes whose wall side is [`WallSide::Left`].
+    pub left_followers: usize,
+    /// Zone visits, all episodes.
+    pub zone_visits: u64,
+    /// Mean coverage, in [0, 1].
+    pub mean_coverage: f64,
+    /// Smallest coverage of an episode, in [0, 1].
+    pub min_coverage: f64,
+    /// Distance travelled, all episodes, mm.
+    pub distance_mm: f64,
+}
+
+impl Aggregate {
+    /// The aggregate of `episodes` (all zeros for none).
+    pub fn of<'e>(episodes: impl IntoIterator<Item = &'e EpisodeMeasures>) -> Self {
+        let list: Vec<&EpisodeMeasures> = episodes.into_iter().collect();
+        let n = list.len();
+        let mean = |f: fn(&EpisodeMeasures) -> f64| {
+            if n == 0 { 0.0 } else { list.iter().map(|e| f(e)).sum::<f64>() / n as f64 }
+        };
+        let (right_contact_share, left_contact_share) =
+            (mean(|e| e.right_contact_share), mean(|e| e.left_contact_share));
+        Self {
+            episodes: n,
+            steps: list.iter().map(|e| e.steps).sum(),
+            mean_steps_lived: mean(|e| e.steps_lived as f64),
+            hits: list.iter().map(|e| e.hits).sum(),
+            contact_steps: list.iter().map(|e| e.contact_steps).sum(),
+            episodes_without_hit: list.iter().filter(|e| e.hits == 0).count(),
+            active_share: mean(|e| e.active_share),
+            mean_wheel_speed: mean(|e| e.mean_wheel_speed),
+            forward_speed: mean(|e| e.forward_speed),
+            right_contact_share,
+            left_contact_share,
+            wall_side: [WallSide::Right, WallSide::Left, WallSide::Both]
+                .into_iter()
+                .find(|&side| 2 * list.iter().filter(|e| e.wall_side == side).count() > n)
+                .unwrap_or(WallSide::None),
+            right_followers: list.iter().filter(|e| e.wall_side == WallSide::Right).count(),
+            left_followers: list.iter().filter(|e| e.wall_side == WallSide::Left).count(),
+            zone_visits: list.iter().map(|e| u64::from(e.zone_visits)).sum(),
+            mean_coverage: mean(|e| e.coverage),
+            min_coverage: if n == 0 { 0.0 } else { list.iter().map(|e| e.coverage).fold(f64::INFINITY, f64::min) },
+            distance_mm: list.iter().map(|e| e.distance_mm).sum(),
+        }
+    }
+}
+
+/// One start's place and its episodes summed up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartReport {
+    /// The start's index.
+    pub index: usize,
+    /// Where it is and its heading.
+    pub start: Start,
+    /// Free cells reachable from it: coverage's denominator.
+    pub reachable_cells: usize,
+    /// Its episodes.
+    pub summary: Aggregate,
+}
+
+/// The coverage grid, for the record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridInfo {
+    /// Cell side, mm.
+    pub cell_mm: f64,
+    /// Columns (along x).
+    pub cols: usize,
+    /// Rows (along y).
+    pub rows: usize,
+    /// Cells where the body fits.
+    pub free_cells: usize,
+}
+
+/// Everything [`analyze`] measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// One row per (start, trial), start by start in the order asked, trials in order.
+    pub episodes: Vec<EpisodeMeasures>,
+    /// One entry per start analysed, in the order asked.
+    pub starts: Vec<StartReport>,
+    /// All episodes.
+    pub total: Aggregate,
+    /// The coverage grid.
+    pub grid: GridInfo,
+    /// Whether the starts were drawn at random (the world has none).
+    pub random_starts: bool,
+}
+
+/// The seed of the episode of (`start`, `trial`) under master seed `seed`: a SplitMix64
+/// hash, so every episode has its own noise whatever else is analysed alongside it.
+pub fn episode_seed(seed: u64, start: u64, trial: u64) -> u64 {
+    let mut h = splitmix(seed ^ 0x5DEE_CE66_D1CE_4E5B);
+    for v in [start, trial] {
+        h = splitmix(h ^ v.wrapping_mul(0xD1B5_4A32_D192_ED03));
+    }
+    h
+}
+
+/// SplitMix64's finaliser.
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Run `network` on a simulated robot (`sim`, in `world` with its `scene` and IR model
+/// `ir`) from each start of `opts` for `opts.trials` episodes of `opts.steps` steps, going
+/// on after contacts, and measure what it did. The scene must be built as the simulator
+/// needs it (reach at least body radius + `ir.range_mm()`); the side measure works for any
+/// contact distance.
+pub fn analyze(
+    world: &World,
+    scene: &Scene,
+    ir: &dyn SensorModel,
+    sim: SimConfig,
+    network: &Network,
+    opts: &AnalysisOptions,
+) -> Result<Report, AnalysisError> {
+    check_options(opts)?;
+    let controller = NetController::new(network.clone())?;
+    let sim = SimConfig { relocate_zones: opts.relocate_zones, ..sim };
+    let radius_mm = Body::new(sim.model).radius_mm();
+    let (cols, rows) = FreeGrid::cells_for(scene, opts.grid_mm);
+    if cols.saturating_mul(rows) > MAX_CELLS {
+        return Err(AnalysisError::Option(format!(
+            "a {} mm grid over this arena has {cols} x {rows} cells, more than {MAX_CELLS}: choose a coarser grid",
+            opts.grid_mm
+        )));
+    }
+    let grid = FreeGrid::new(scene, radius_mm, opts.grid_mm);
+
+    let random_starts = world.starts.is_empty();
+    let mut with_starts;
+    let world = if random_starts {
+        with_starts = world.clone();
+        with_starts.starts = draw_starts(scene, radius_mm, opts.random_starts, opts.seed)?;
+        &with_starts
+    } else {
+        world
+    };
+    let count = world.starts.len();
+    let mut chosen: Vec<usize> = Vec::new();
+    for &index in opts.starts.as_deref().unwrap_or(&(0..count).collect::<Vec<_>>()) {
+        if index >= count {
+            return Err(AnalysisError::NoSuchStart { index, count });
+        }
+        if !chosen.contains(&index) {
+            chosen.push(index);
+        }
+    }
+
+    let mut episodes = Vec::with_capacity(chosen.len() * opts.trials as usize);
+    let mut starts = Vec::with_capacity(chosen.len());
+    for &index in &chosen {
+        let start = world.starts[index];
+        let reachable =
+            grid.reachable_from(start.position.x_mm, start.position.y_mm).ok_or(AnalysisError::NoFreeSpace)?;
+        let first = episodes.len();
+        for trial in 0..opts.trials {
+            let seed = episode_seed(opts.seed, index as u64, u64::from(trial));
+            let mut robot = SimRobot::new(world, scene, ir, sim.clone(), StartChoice::Index(index), seed)?;
+            let mut meter = Meter::new(scene, &grid, &reachable, radius_mm, robot.max_speed(), opts);
+            let summary = run_episode(&mut robot, &mut controller.clone(), opts.steps, false, |r| meter.observe(r));
+            episodes.push(meter.finish(index, trial, seed, summary.zone_visits.iter().sum(), summary.distance_mm));
+        }
+        let summary = Aggregate::of(&episodes[first..]);
+        starts.push(StartReport { index, start, reachable_cells: reachable.count(), summary });
+    }
+    let total = Aggregate::of(&episodes);
+    let grid = GridInfo { cell_mm: opts.grid_mm, cols, rows, free_cells: grid.free_count() };
+    Ok(Report { episodes, starts, total, grid, random_starts })
+}
+
+fn check_options(opts: &AnalysisOptions) -> Result<(), AnalysisError> {
+    let bad = |m: String| Err(AnalysisError::Option(m));
+    if opts.steps == 0 {
+        return bad("the episodes need at least 1 step".into());
+    }
+    if opts.trials == 0 {
+        return bad("at least 1 trial per start is needed".into());
+    }
+    if opts.random_starts == 0 {
+        return bad("at least 1 random start is needed for a world without starts".into());
+    }
+    if !(opts.contact_mm.is_finite() && opts.contact_mm >= 0.0) {
+        return bad(format!("the contact distance must be a finite number of mm, 0 or more, not {}", opts.contact_mm));
+    }
+    if !(opts.coverage_mm.is_finite() && opts.coverage_mm >= 0.0) {
+        return bad(format!("the coverage radius must be a finite number of mm, 0 or more, not {}", opts.coverage_mm));
+    }
+    if !(opts.grid_mm.is_finite() && opts.grid_mm >= 0.1) {
+        return bad(format!("the grid cell must be a finite number of mm, at least 0.1, not {}", opts.grid_mm));
+    }
+    Ok(())
+}
+
+/// `count` random poses where the body fits, for a world without starts: the same for the
+/// same seed, whichever starts or trials are then analysed.
+fn draw_starts(scene: &Scene, radius_mm: f32, count: usize, seed: u64) -> Result<Vec<Start>, StartError> {
+    let mut rng = SimRng::seed_from_u64(splitmix(seed ^ 0x57A2_75EE_D5EE_D000));
+    let (w, h) = scene.size_mm();
+    (0..count)
+        .map(|_| {
+            (0..START_TRIES)
+                .find_map(|_| {
+                    let pose = Pose {
+                        x_mm: rng.random_range(0.0..f64::from(w)),
+                        y_mm: rng.random_range(0.0..f64::from(h)),
+                        heading_rad: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                    };
+                    is_free(scene, &pose, radius_mm).then(|| Start {
+                        position: Point::new(pose.x_mm, pose.y_mm),
+                        heading_deg: pose.heading_rad.to_degrees(),
+                    })
+                })
+                .ok_or(StartError::NoFreePlace)
+        })
+        .collect()
+}
+
+/// The running measures of one episode.
+struct Meter<'a> {
+    probe: SideProbe<'a>,
+    coverage: Coverage<'a>,
+    active_threshold_raw: u16,
+    /// Distance full speed covers in one step, mm.
+    full_step_mm: f64,
+    max_speed: f64,
+    last: Option<Pose>,
+    last_hit: bool,
+    steps: u64,
+    first_hit: Option<u64>,
+    hits: u64,
+    contact_steps: u64,
+    active_steps: u64,
+    right_steps: u64,
+    left_steps: u64,
+    wheel_sum: f64,
+    forward_sum_mm: f64,
+}
+
+impl<'a> Meter<'a> {
+    fn new(
+        scene: &'a Scene,
+        grid: &'a FreeGrid,
+        reachable: &'a Reachable,
+        radius_mm: f32,
+        max_speed: i32,
+        opts: &AnalysisOptions,
+    ) -> Self {
+        Self {
+            probe: SideProbe::new(scene, radius_mm, opts.contact_mm),
+            coverage: Coverage::new(grid, reachable, opts.coverage_mm),
+            active_threshold_raw: opts.active_threshold_raw,
+            full_step_mm: f64::from(max_speed) * UNIT_MM_PER_S * STEP_S,
+            max_speed: f64::from(max_speed),
+            last: None,
+            last_hit: false,
+            steps: 0,
+            first_hit: None,
+            hits: 0,
+            contact_steps: 0,
+            active_steps: 0,
+            right_steps: 0,
+            left_steps: 0,
+            wheel_sum: 0.0,
+            forward_sum_mm: 0.0,
+        }
+    }
+
+    fn observe(&mut self, r: &StepRecord) {
+        let pose = r.pose;
+        self.coverage.add_point(pose.x_mm, pose.y_mm);
+        let Some(from) = self.last.replace(pose) else {
+            return; // step 0: the start, before any motion
+        };
+        self.steps += 1;
+        if r.hit {
+            self.contact_steps += 1;
+            self.first_hit.get_or_insert(r.step);
+            self.hits += u64::from(!self.last_hit);
+        }
+        self.last_hit = r.hit;
+        let strongest = r.proximity.iter().copied().max().unwrap_or(0);
+        self.active_steps += u64::from(strongest > self.active_threshold_raw);
+        let sides = self.probe.contact(&pose);
+        self.right_steps += u64::from(sides.right);
+        self.left_steps += u64::from(sides.left);
+        self.wheel_sum += f64::from(r.units.0.unsigned_abs() + r.units.1.unsigned_abs()) / (2.0 * self.max_speed);
+        let mid = from.heading_rad + wrap_angle(pose.heading_rad - from.heading_rad) / 2.0;
+        self.forward_sum_mm += (pose.x_mm - from.x_mm) * mid.cos() + (pose.y_mm - from.y_mm) * mid.sin();
+    }
+
+    fn finish(self, start: usize, trial: u32, seed: u64, zone_visits: u32, distance_mm: f64) -> EpisodeMeasures {
+        let n = self.steps.max(1) as f64;
+        let share = |k: u64| k as f64 / n;
+        let (right_contact_share, left_contact_share) = (share(self.right_steps), share(self.left_steps));
+        EpisodeMeasures {
+            start,
+            trial,
+            seed,
+            steps: self.steps,
+            steps_lived: self.first_hit.unwrap_or(self.steps),
+            hits: self.hits,
+            contact_steps: self.contact_steps,
+            active_share: share(self.active_steps),
+            mean_wheel_speed: self.wheel_sum / n,
+            forward_speed: self.forward_sum_mm / (n * self.full_step_mm),
+            right_contact_share,
+            left_contact_share,
+            wall_side: WallSide::classify(right_contact_share, left_contact_share),
+            zone_visits,
+            coverage: self.coverage.share(),
+            covered_cells: self.coverage.covered_count(),
+            distance_mm,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::sensor::GeometricIr;
+    use crate::world::Wall;
+
+    /// An 8-4-2 network whose outputs ignore the sensors: σ(bias) on each wheel (bias 0 stands
+    /// still, large is full speed ahead).
+    fn fixed_speed(left_bias: f32, right_bias: f32) -> Network {
+        let mut w = vec![0.0; Network::weight_count(&[8, 4, 2])];
+        w[36] = left_bias;
+        w[41] = right_bias;
+        Network::new(vec![8, 4, 2], 1.0, w).expect("network")
+    }
+
+    fn corridor_world() -> World {
+        // A corridor along x: the outer wall at y = 0 below, a wall at y 120..130 above.
+        let mut w = World::empty(2000.0, 400.0);
+        w.walls.push(Wall { a: Point::new(0.0, 125.0), b: Point::new(2000.0, 125.0), thickness_mm: 10.0 });
+        w.starts.push(Start { position: Point::new(100.0, 60.0), heading_deg: 0.0 });
+        w.starts.push(Start { position: Point::new(1900.0, 60.0), heading_deg: 180.0 });
+        w
+    }
+
+    fn run(world: &World, net: &Network, opts: &AnalysisOptions) -> Report {
+        let ir = GeometricIr::default();
+        let scene = Scene::new(world, 35.0 + ir.range_mm());
+        let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
+        analyze(world, &scene, &ir, sim, net, opts).expect("analysis")
+    }
+
+    #[test]
+    fn driving_straight_along_a_wall_is_right_or_left_following() {
+        // Centre at y 60, the wall above moved up to 170: only the outer wall below is within
+        // 30 mm (25 mm; the other is 75 mm away), on the right heading east (start 0) and on
+        // the left heading west (start 1).
+        let mut w = corridor_world();
+        w.walls[0] = Wall { a: Point::new(0.0, 175.0), b: Point::new(2000.0, 175.0), thickness_mm: 10.0 };
+        let opts = AnalysisOptions { steps: 150, contact_mm: 30.0, ..AnalysisOptions::default() };
+        let r = run(&w, &fixed_speed(20.0, 20.0), &opts);
+        assert_eq!(r.episodes.len(), 2);
+        let (east, west) = (&r.episodes[0], &r.episodes[1]);
+        assert_eq!(east.hits, 0);
+        assert_eq!(east.steps_lived, 150);
+        assert!(east.right_contact_share > 0.99 && east.left_contact_share == 0.0, "{east:?}");
+        assert_eq!(east.wall_side, WallSide::Right);
+        assert_eq!(west.wall_side, WallSide::Left);
+        assert!((east.mean_wheel_speed - 1.0).abs() < 1e-9);
+        assert!((east.forward_speed - 1.0).abs() < 1e-3, "{}", east.forward_speed);
+        assert!((east.distance_mm - 150.0 * 10.0 * UNIT_MM_PER_S * STEP_S).abs() < 0.1);
+        assert_eq!(r.total.right_followers, 1);
+        assert_eq!(r.total.left_followers, 1);
+        assert_eq!(r.total.wall_side, WallSide::None);
+        assert_eq!(r.total.episodes_without_hit, 2);
+    }
+
+    #[test]
+    fn standing_still_covers_little_and_driving_into_a_wall_is_one_hit() {
+        let w = corridor_world();
+        let opts = AnalysisOptions { steps: 100, starts: Some(vec![1, 1]), ..AnalysisOptions::default() };
+        let still = run(&w, &fixed_speed(0.0, 0.0), &opts);
+        assert_eq!(still.episodes.len(), 1);
+        let e = &still.episodes[0];
+        assert_eq!((e.start, e.hits, e.steps_lived, e.distance_mm), (1, 0, 100, 0.0));
+        assert_eq!((e.mean_wheel_speed, e.forward_speed), (0.0, 0.0));
+        assert_eq!(e.wall_side, WallSide::Both);
+        assert!(e.coverage > 0.0 && e.coverage < 0.1, "{}", e.coverage);
+        // Left wheel at full speed, right at 4 units: a tight clockwise circle from heading
+        // west, which meets the wall above and presses on against it.
+        let into = run(&w, &fixed_speed(20.0, 0.8), &opts);
+        let e = &into.episodes[0];
+        assert_eq!(e.hits, 1, "{e:?}");
+        assert!(e.steps_lived < 100 && e.contact_steps >= 100 - e.steps_lived);
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_report_and_trials_differ() {
+        let w = corridor_world();
+        let opts = AnalysisOptions { steps: 50, trials: 2, ..AnalysisOptions::default() };
+        let net = fixed_speed(3.0, 2.0);
+        let ir = GeometricIr::default();
+        let scene = Scene::new(&w, 35.0 + ir.range_mm());
+        let a = analyze(&w, &scene, &ir, SimConfig::default(), &net, &opts).expect("a");
+        let b = analyze(&w, &scene, &ir, SimConfig::default(), &net, &opts).expect("b");
+        assert_eq!(a, b);
+        assert_ne!(a.episodes[0].seed, a.episodes[1].seed);
+        assert_eq!(a.starts.len(), 2);
+        assert_eq!(a.starts[0].summary.episodes, 2);
+    }
+
+    #[test]
+    fn a_world_without_starts_gets_random_ones_and_bad_input_is_an_error() {
+        let w = World::empty(600.0, 600.0);
+        let opts = AnalysisOptions { steps: 20, random_starts: 3, ..AnalysisOptions::default() };
+        let r = run(&w, &fixed_speed(1.0, 1.0), &opts);
+        assert!(r.random_starts);
+        assert_eq!(r.starts.len(), 3);
+        let ir = GeometricIr::default();
+        let scene = Scene::new(&w, 85.0);
+        let net = fixed_speed(0.0, 0.0);
+        let go = |o: AnalysisOptions| analyze(&w, &scene, &ir, SimConfig::default(), &net, &o);
+        let e = go(AnalysisOptions { starts: Some(vec![3]), random_starts: 3, ..AnalysisOptions::default() });
+        assert_eq!(e, Err(AnalysisError::NoSuchStart { index: 3, count: 3 }));
+        assert!(matches!(
+            go(AnalysisOptions { grid_mm: 0.0, ..AnalysisOptions::default() }),
+            Err(AnalysisError::Option(_))
+        ));
+        assert!(matches!(
+            go(AnalysisOptions { steps: 0, ..AnalysisOptions::default() }),
+            Err(AnalysisError::Option(_))
+        ));
+        let wrong = Network::new(vec![4, 2], 1.0, vec![0.0; 10]).expect("net");
+        assert!(matches!(
+            analyze(&w, &scene, &ir, SimConfig::default(), &wrong, &AnalysisOptions::default()),
+            Err(AnalysisError::Network(_))
+        ));
+    }
+
+    #[test]
+    fn wall_sides_classify_by_the_named_thresholds() {
+        assert_eq!(WallSide::classify(0.5, 0.2), WallSide::Right);
+        assert_eq!(WallSide::classify(0.2, 0.9), WallSide::Left);
+        assert_eq!(WallSide::classify(0.6, 0.5), WallSide::Both);
+        assert_eq!(WallSide::classify(0.6, 0.3), WallSide::None);
+        assert_eq!(WallSide::classify(0.0, 0.0), WallSide::None);
+    }
+}
