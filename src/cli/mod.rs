@@ -1,6 +1,7 @@
 //! The command line: a thin layer over the library. Each subcommand has its own file;
 //! all of them report failures through [`Failure`], turned into one message and an exit code.
 
+mod analyze;
 mod drive;
 mod evolve;
 mod fake;
@@ -39,6 +40,8 @@ pub enum Command {
     Evolve(evolve::EvolveArgs),
     /// Run an evolved network in the simulator: fitness, episode summary, trajectory.
     Run(run::RunArgs),
+    /// Measure what an evolved network does: survival, speed, wall side, zones, coverage.
+    Analyze(analyze::AnalyzeArgs),
     /// Run one simulated episode and print steps, hits, distance and zone visits.
     Sim(sim::SimArgs),
     /// Drive the real Khepera (or a fake one) with an evolved network over a serial port.
@@ -81,6 +84,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::World(cmd) => world::run(cmd),
         Command::Evolve(args) => evolve::run(args),
         Command::Run(args) => run::run(args),
+        Command::Analyze(args) => analyze::run(args),
         Command::Sim(args) => sim::run(args),
         Command::Drive(args) => drive::run(args),
         Command::FakeKhepera(args) => fake::run(args),

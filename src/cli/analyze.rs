@@ -1,0 +1,432 @@
+//! `yaks-rs analyze`: what an evolved network does, measured over long episodes from every
+//! start (see [`yaks::analysis`]): a table, JSON or CSV on stdout.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+
+use super::evolve::ExperimentArg;
+use super::{Failure, world::load};
+use yaks::analysis::{self, Aggregate, AnalysisOptions, EpisodeMeasures, Report};
+use yaks::controller::NetFile;
+use yaks::evolve::fitness::Experiment;
+use yaks::robot::{IR_COUNT, IR_RAW_MAX};
+use yaks::sim::{Body, Model, Scene};
+
+/// Options of `yaks-rs analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// The world file.
+    world: PathBuf,
+    /// The network (`best.net` or `last.net` of a run).
+    net: PathBuf,
+    /// Steps per episode (100 ms each); episodes go on after contacts.
+    #[arg(long, default_value_t = 3000)]
+    steps: u64,
+    /// Episodes per start, each with its own seed.
+    #[arg(long, default_value_t = 1)]
+    trials: u32,
+    /// Master seed: each episode's seed is a hash of (seed, start, trial).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Analyse only start K (0-based, file order); repeat it or give a list (`--start 0,3`).
+    /// Default: every start.
+    #[arg(long = "start", value_name = "K", value_delimiter = ',')]
+    starts: Vec<usize>,
+    /// For a world without starts: how many random free starts to draw (by --seed).
+    #[arg(long, default_value_t = 6, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    random_starts: u64,
+    /// The experiment (maze relocates visited zones); default: the network's, else by the world.
+    #[arg(long, value_enum)]
+    experiment: Option<ExperimentArg>,
+    /// A step is active when its strongest raw proximity reading (0..1023) exceeds this.
+    #[arg(long, default_value_t = 50, value_name = "RAW", value_parser = clap::value_parser!(u16).range(0..=i64::from(IR_RAW_MAX)))]
+    active_threshold: u16,
+    /// A side is in contact with an obstacle within this distance of the body's edge, mm.
+    #[arg(long, default_value_t = 30.0, value_name = "MM")]
+    contact_mm: f64,
+    /// A place is covered when the robot's centre came within this distance, mm (default: one
+    /// Khepera II diameter).
+    #[arg(long, default_value_t = analysis::DEFAULT_COVERAGE_MM, value_name = "MM")]
+    coverage_mm: f64,
+    /// Cell side of the coverage grid, mm.
+    #[arg(long, default_value_t = 10.0, value_name = "MM")]
+    grid_mm: f64,
+    /// Print one JSON object: options, every episode, per-start summaries and totals.
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// Print CSV: a header and one row per episode.
+    #[arg(long)]
+    csv: bool,
+    /// The simulated robot.
+    #[command(flatten)]
+    robot_flags: super::robot_flags::RobotFlags,
+}
+
+pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
+    let (world, _) = load(&args.world)?;
+    let file = NetFile::load(&args.net).map_err(|e| Failure::Input(format!("error: {e}")))?;
+    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
+    let experiment = match (args.experiment, file.provenance.experiment.as_deref()) {
+        (Some(e), _) => e.into(),
+        (None, Some(name)) => Experiment::from_name(name).unwrap_or(Experiment::AvoidWalls),
+        (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
+        (None, None) => Experiment::Maze,
+    };
+    let relocate = experiment == Experiment::Maze;
+    let sim = args.robot_flags.sim_config(Model::KheperaII, relocate)?;
+    let ir = args.robot_flags.ir.model()?;
+    let ir = ir.as_ref();
+    let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
+    let opts = AnalysisOptions {
+        steps: args.steps,
+        trials: args.trials,
+        seed: args.seed,
+        starts: (!args.starts.is_empty()).then(|| args.starts.clone()),
+        random_starts: args.random_starts as usize,
+        relocate_zones: relocate,
+        active_threshold_raw: args.active_threshold,
+        contact_mm: args.contact_mm,
+        coverage_mm: args.coverage_mm,
+        grid_mm: args.grid_mm,
+    };
+    let began = Instant::now();
+    let report = analysis::analyze(&world, &scene, ir, sim.clone(), &file.network, &opts)
+        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+    let seconds = began.elapsed().as_secs_f64();
+    tracing::info!("analysed {} episodes in {seconds:.3} s", report.episodes.len());
+    let context = Context { world: &args.world, net: &args.net, experiment, opts: &opts, args: &args };
+    let text = if args.json {
+        json(&context, &report)
+    } else if args.csv {
+        csv(&report)
+    } else {
+        table(&context, &report, seconds)
+    };
+    print!("{text}");
+    Ok(())
+}
+
+/// What the outputs say besides the report.
+struct Context<'a> {
+    world: &'a Path,
+    net: &'a Path,
+    experiment: Experiment,
+    opts: &'a AnalysisOptions,
+    args: &'a AnalyzeArgs,
+}
+
+fn percent(share: f64) -> String {
+    format!("{:.1}", 100.0 * share)
+}
+
+/// The aligned table: one row per start, then the totals.
+fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
+    let o = c.opts;
+    let mut out = String::new();
+    let _ = writeln!(out, "world:      {}", c.world.display());
+    let _ = writeln!(out, "network:    {}", c.net.display());
+    let _ = writeln!(
+        out,
+        "experiment: {}{}",
+        c.experiment.name(),
+        if o.relocate_zones { " (zones relocate when visited)" } else { "" }
+    );
+    let _ = writeln!(
+        out,
+        "episodes:   {} start{} x {} trial{} x {} steps, seed {}{}",
+        r.starts.len(),
+        if r.starts.len() == 1 { "" } else { "s" },
+        o.trials,
+        if o.trials == 1 { "" } else { "s" },
+        o.steps,
+        o.seed,
+        if r.random_starts { " (random starts: the world has none)" } else { "" }
+    );
+    let _ = writeln!(
+        out,
+        "measures:   active > {} raw, contact within {} mm of the body, coverage within {} mm, {} mm grid ({} free cells)",
+        o.active_threshold_raw, o.contact_mm, o.coverage_mm, o.grid_mm, r.grid.free_cells
+    );
+    if o.trials > 1 {
+        let _ = writeln!(out, "per start:  means over trials; hits, zones and distance are sums");
+    }
+    let _ = writeln!(out);
+    let header = [
+        "start",
+        "steps lived",
+        "hits",
+        "active %",
+        "wheel speed",
+        "forward speed",
+        "right %",
+        "left %",
+        "side",
+        "zones",
+        "coverage %",
+        "distance m",
+    ];
+    let row = |label: String, a: &Aggregate| -> Vec<String> {
+        vec![
+            label,
+            format!("{:.0}", a.mean_steps_lived),
+            a.hits.to_string(),
+            percent(a.active_share),
+            format!("{:.2}", a.mean_wheel_speed),
+            format!("{:.2}", a.forward_speed),
+            percent(a.right_contact_share),
+            percent(a.left_contact_share),
+            a.wall_side.name().to_string(),
+            a.zone_visits.to_string(),
+            percent(a.mean_coverage),
+            format!("{:.2}", a.distance_mm / 1000.0),
+        ]
+    };
+    let mut rows: Vec<Vec<String>> = vec![header.iter().map(|h| h.to_string()).collect()];
+    rows.extend(r.starts.iter().map(|s| row(s.index.to_string(), &s.summary)));
+    rows.push(row("total".into(), &r.total));
+    let widths: Vec<usize> =
+        (0..header.len()).map(|i| rows.iter().map(|row| row[i].chars().count()).max().unwrap_or(0)).collect();
+    for (k, cells) in rows.iter().enumerate() {
+        let line: Vec<String> = cells
+            .iter()
+            .zip(&widths)
+            .enumerate()
+            .map(|(i, (cell, &w))| if i == 8 { format!("{cell:<w$}") } else { format!("{cell:>w$}") })
+            .collect();
+        let _ = writeln!(out, "{}", line.join("  ").trim_end());
+        if k == 0 || k == rows.len() - 2 {
+            let total: usize = widths.iter().sum::<usize>() + 2 * (widths.len() - 1);
+            let _ = writeln!(out, "{}", "-".repeat(total));
+        }
+    }
+    let t = &r.total;
+    let _ = writeln!(out);
+    let _ = writeln!(out, "coverage:   mean {} %, min {} %", percent(t.mean_coverage), percent(t.min_coverage));
+    let _ = writeln!(
+        out,
+        "episodes:   {} of {} without a hit; right-wall followers {}, left-wall followers {} (side: >= {:.0} % of steps on that side, <= {:.0} % on the other)",
+        t.episodes_without_hit,
+        t.episodes,
+        t.right_followers,
+        t.left_followers,
+        100.0 * analysis::FOLLOW_SHARE,
+        100.0 * analysis::OTHER_SIDE_MAX_SHARE
+    );
+    let _ = writeln!(out, "time:       {seconds:.3} s");
+    out
+}
+
+/// The CSV columns, one row per episode.
+const CSV_HEADER: &str = "start,trial,seed,steps,steps_lived,hits,contact_steps,active_share,mean_wheel_speed,\
+forward_speed,right_contact_share,left_contact_share,wall_side,zone_visits,coverage,covered_cells,reachable_cells,distance_mm";
+
+fn csv(r: &Report) -> String {
+    let mut out = format!("{CSV_HEADER}\n");
+    for e in &r.episodes {
+        let reachable = r.starts.iter().find(|s| s.index == e.start).map_or(0, |s| s.reachable_cells);
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{},{},{:.1}",
+            e.start,
+            e.trial,
+            e.seed,
+            e.steps,
+            e.steps_lived,
+            e.hits,
+            e.contact_steps,
+            e.active_share,
+            e.mean_wheel_speed,
+            e.forward_speed,
+            e.right_contact_share,
+            e.left_contact_share,
+            e.wall_side.name(),
+            e.zone_visits,
+            e.coverage,
+            e.covered_cells,
+            reachable,
+            e.distance_mm
+        );
+    }
+    out
+}
+
+/// A JSON string literal: quotes, backslashes and control characters escaped.
+fn json_string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for ch in s.chars() {
+        match ch {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if u32::from(c) < 0x20 => {
+                let _ = write!(out, "\\u{:04x}", u32::from(c));
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// A JSON number; JSON has no infinities or NaN, so those are `null`.
+fn json_number(x: f64) -> String {
+    if x.is_finite() { format!("{x}") } else { "null".to_string() }
+}
+
+/// One JSON object, fields in the order added.
+#[derive(Default)]
+struct Object(Vec<(String, String)>);
+
+impl Object {
+    fn raw(mut self, key: &str, value: String) -> Self {
+        self.0.push((key.to_string(), value));
+        self
+    }
+    fn num(self, key: &str, x: f64) -> Self {
+        self.raw(key, json_number(x))
+    }
+    fn int(self, key: &str, n: impl std::fmt::Display) -> Self {
+        self.raw(key, n.to_string())
+    }
+    fn str(self, key: &str, s: &str) -> Self {
+        self.raw(key, json_string(s))
+    }
+    fn render(&self, indent: usize) -> String {
+        if self.0.is_empty() {
+            return "{}".into();
+        }
+        let pad = "  ".repeat(indent + 1);
+        let fields: Vec<String> = self.0.iter().map(|(k, v)| format!("{pad}{}: {v}", json_string(k))).collect();
+        format!("{{\n{}\n{}}}", fields.join(",\n"), "  ".repeat(indent))
+    }
+}
+
+fn json_array(items: Vec<String>, indent: usize) -> String {
+    if items.is_empty() {
+        return "[]".into();
+    }
+    let pad = "  ".repeat(indent + 1);
+    let items: Vec<String> = items.iter().map(|i| format!("{pad}{i}")).collect();
+    format!("[\n{}\n{}]", items.join(",\n"), "  ".repeat(indent))
+}
+
+fn aggregate_json(a: &Aggregate, indent: usize) -> String {
+    Object::default()
+        .int("episodes", a.episodes)
+        .int("steps", a.steps)
+        .num("mean_steps_lived", a.mean_steps_lived)
+        .int("hits", a.hits)
+        .int("contact_steps", a.contact_steps)
+        .int("episodes_without_hit", a.episodes_without_hit)
+        .num("active_share", a.active_share)
+        .num("mean_wheel_speed", a.mean_wheel_speed)
+        .num("forward_speed", a.forward_speed)
+        .num("right_contact_share", a.right_contact_share)
+        .num("left_contact_share", a.left_contact_share)
+        .str("wall_side", a.wall_side.name())
+        .int("right_followers", a.right_followers)
+        .int("left_followers", a.left_followers)
+        .int("zone_visits", a.zone_visits)
+        .num("mean_coverage", a.mean_coverage)
+        .num("min_coverage", a.min_coverage)
+        .num("distance_mm", a.distance_mm)
+        .render(indent)
+}
+
+fn episode_json(e: &EpisodeMeasures, reachable: usize, indent: usize) -> String {
+    Object::default()
+        .int("start", e.start)
+        .int("trial", e.trial)
+        .int("seed", e.seed)
+        .int("steps", e.steps)
+        .int("steps_lived", e.steps_lived)
+        .int("hits", e.hits)
+        .int("contact_steps", e.contact_steps)
+        .num("active_share", e.active_share)
+        .num("mean_wheel_speed", e.mean_wheel_speed)
+        .num("forward_speed", e.forward_speed)
+        .num("right_contact_share", e.right_contact_share)
+        .num("left_contact_share", e.left_contact_share)
+        .str("wall_side", e.wall_side.name())
+        .int("zone_visits", e.zone_visits)
+        .num("coverage", e.coverage)
+        .int("covered_cells", e.covered_cells)
+        .int("reachable_cells", reachable)
+        .num("distance_mm", e.distance_mm)
+        .render(indent)
+}
+
+fn json(c: &Context<'_>, r: &Report) -> String {
+    let o = c.opts;
+    let starts_asked = match &o.starts {
+        Some(list) => json_array(list.iter().map(usize::to_string).collect(), 2),
+        None => "null".into(),
+    };
+    let options = Object::default()
+        .int("steps", o.steps)
+        .int("trials", o.trials)
+        .int("seed", o.seed)
+        .raw("starts", starts_asked)
+        .int("random_starts", o.random_starts)
+        .raw("relocate_zones", o.relocate_zones.to_string())
+        .int("active_threshold_raw", o.active_threshold_raw)
+        .num("contact_mm", o.contact_mm)
+        .num("coverage_mm", o.coverage_mm)
+        .num("grid_mm", o.grid_mm)
+        .int("max_speed", c.args.robot_flags.max_speed)
+        .num("motor_noise", c.args.robot_flags.motor_noise)
+        .str("ir", &format!("{:?}", c.args.robot_flags.ir.ir).to_lowercase());
+    let grid = Object::default()
+        .num("cell_mm", r.grid.cell_mm)
+        .int("cols", r.grid.cols)
+        .int("rows", r.grid.rows)
+        .int("free_cells", r.grid.free_cells);
+    let reachable = |start: usize| r.starts.iter().find(|s| s.index == start).map_or(0, |s| s.reachable_cells);
+    let episodes = r.episodes.iter().map(|e| episode_json(e, reachable(e.start), 2)).collect();
+    let starts = r
+        .starts
+        .iter()
+        .map(|s| {
+            Object::default()
+                .int("start", s.index)
+                .num("x_mm", s.start.position.x_mm)
+                .num("y_mm", s.start.position.y_mm)
+                .num("heading_deg", s.start.heading_deg)
+                .int("reachable_cells", s.reachable_cells)
+                .raw("summary", aggregate_json(&s.summary, 3))
+                .render(2)
+        })
+        .collect();
+    let top = Object::default()
+        .str("world", &c.world.display().to_string())
+        .str("network", &c.net.display().to_string())
+        .str("experiment", c.experiment.name())
+        .raw("options", options.render(1))
+        .raw("grid", grid.render(1))
+        .raw("starts_drawn_at_random", r.random_starts.to_string())
+        .raw("episodes", json_array(episodes, 1))
+        .raw("starts", json_array(starts, 1))
+        .raw("totals", aggregate_json(&r.total, 1));
+    format!("{}\n", top.render(0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_strings_and_numbers_are_escaped() {
+        assert_eq!(json_string("a\"b\\c\nd\u{1}é"), "\"a\\\"b\\\\c\\nd\\u0001é\"");
+        assert_eq!(json_number(0.25), "0.25");
+        assert_eq!(json_number(3.0), "3");
+        assert_eq!(json_number(f64::NAN), "null");
+        let o = Object::default().int("a", 1).str("b", "x").render(0);
+        assert_eq!(o, "{\n  \"a\": 1,\n  \"b\": \"x\"\n}");
+    }
+}

@@ -1,0 +1,297 @@
+//! End-to-end: `yaks-rs analyze` on a shipped world with hand-made networks: the JSON parses
+//! and its numbers are in range and agree with each other; the table and CSV have their rows;
+//! bad input exits 2 with a message.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn yaks(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_yaks-rs")).args(args).output().expect("run yaks-rs")
+}
+
+fn ok(out: &Output) -> String {
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    stdout
+}
+
+fn world(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name).display().to_string()
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("yaks-analyze-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// An 8-4-2 `.net` whose wheels ignore the sensors: output biases `left`, `right`, every
+/// other weight 0 (bias 0 stands still, 20 is full speed ahead).
+fn fixed_net(dir: &Path, name: &str, left: f32, right: f32) -> String {
+    let mut text = String::from("yaks-net 1\nlayers 8 4 2\nweights\n");
+    for _ in 0..4 {
+        text.push_str("0 0 0 0 0 0 0 0 0\n");
+    }
+    text.push_str(&format!("{left} 0 0 0 0\n{right} 0 0 0 0\n"));
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write net");
+    path.display().to_string()
+}
+
+/// A JSON value, from a small strict parser (no JSON crate in the tree).
+#[derive(Debug, Clone, PartialEq)]
+enum Json {
+    Null,
+    Bool(bool),
+    Num(f64),
+    Str(String),
+    Arr(Vec<Json>),
+    Obj(BTreeMap<String, Json>),
+}
+
+impl Json {
+    fn get(&self, key: &str) -> &Json {
+        match self {
+            Json::Obj(m) => m.get(key).unwrap_or_else(|| panic!("no key {key}")),
+            _ => panic!("not an object looking for {key}"),
+        }
+    }
+    fn num(&self, key: &str) -> f64 {
+        match self.get(key) {
+            Json::Num(x) => *x,
+            v => panic!("{key} is {v:?}"),
+        }
+    }
+    fn str(&self, key: &str) -> &str {
+        match self.get(key) {
+            Json::Str(s) => s,
+            v => panic!("{key} is {v:?}"),
+        }
+    }
+    fn arr(&self, key: &str) -> &[Json] {
+        match self.get(key) {
+            Json::Arr(a) => a,
+            v => panic!("{key} is {v:?}"),
+        }
+    }
+}
+
+fn parse_json(text: &str) -> Json {
+    let b = text.as_bytes();
+    let mut i = 0;
+    let v = value(b, &mut i);
+    ws(b, &mut i);
+    assert_eq!(i, b.len(), "trailing text at {i}");
+    v
+}
+
+fn ws(b: &[u8], i: &mut usize) {
+    while *i < b.len() && b[*i].is_ascii_whitespace() {
+        *i += 1;
+    }
+}
+
+fn value(b: &[u8], i: &mut usize) -> Json {
+    ws(b, i);
+    let lit = |i: &mut usize, word: &str, v: Json| {
+        assert!(b[*i..].starts_with(word.as_bytes()), "bad literal at {i}");
+        *i += word.len();
+        v
+    };
+    match b[*i] {
+        b'{' => {
+            *i += 1;
+            let mut m = BTreeMap::new();
+            ws(b, i);
+            if b[*i] == b'}' {
+                *i += 1;
+                return Json::Obj(m);
+            }
+            loop {
+                ws(b, i);
+                let Json::Str(k) = value(b, i) else { panic!("key at {i}") };
+                ws(b, i);
+                assert_eq!(b[*i], b':', "colon at {i}");
+                *i += 1;
+                let v = value(b, i);
+                assert!(m.insert(k.clone(), v).is_none(), "duplicate key {k}");
+                ws(b, i);
+                *i += 1;
+                match b[*i - 1] {
+                    b',' => continue,
+                    b'}' => return Json::Obj(m),
+                    c => panic!("unexpected {} at {i}", c as char),
+                }
+            }
+        }
+        b'[' => {
+            *i += 1;
+            let mut a = Vec::new();
+            ws(b, i);
+            if b[*i] == b']' {
+                *i += 1;
+                return Json::Arr(a);
+            }
+            loop {
+                a.push(value(b, i));
+                ws(b, i);
+                *i += 1;
+                match b[*i - 1] {
+                    b',' => continue,
+                    b']' => return Json::Arr(a),
+                    c => panic!("unexpected {} at {i}", c as char),
+                }
+            }
+        }
+        b'"' => {
+            *i += 1;
+            let mut s = String::new();
+            loop {
+                let c = b[*i];
+                *i += 1;
+                match c {
+                    b'"' => return Json::Str(s),
+                    b'\\' => {
+                        let e = b[*i];
+                        *i += 1;
+                        match e {
+                            b'"' | b'\\' | b'/' => s.push(e as char),
+                            b'n' => s.push('\n'),
+                            b't' => s.push('\t'),
+                            b'r' => s.push('\r'),
+                            b'u' => {
+                                let hex = std::str::from_utf8(&b[*i..*i + 4]).expect("hex");
+                                s.push(char::from_u32(u32::from_str_radix(hex, 16).expect("hex")).expect("char"));
+                                *i += 4;
+                            }
+                            _ => panic!("bad escape at {i}"),
+                        }
+                    }
+                    c if c < 0x20 => panic!("raw control character at {i}"),
+                    _ => {
+                        // Copy one UTF-8 character.
+                        let start = *i - 1;
+                        while *i < b.len() && (b[*i] & 0xC0) == 0x80 {
+                            *i += 1;
+                        }
+                        s.push_str(std::str::from_utf8(&b[start..*i]).expect("utf-8"));
+                    }
+                }
+            }
+        }
+        b't' => lit(i, "true", Json::Bool(true)),
+        b'f' => lit(i, "false", Json::Bool(false)),
+        b'n' => lit(i, "null", Json::Null),
+        _ => {
+            let start = *i;
+            while *i < b.len() && matches!(b[*i], b'-' | b'+' | b'.' | b'e' | b'E' | b'0'..=b'9') {
+                *i += 1;
+            }
+            let t = std::str::from_utf8(&b[start..*i]).expect("ascii");
+            Json::Num(t.parse().unwrap_or_else(|_| panic!("bad number {t:?} at {start}")))
+        }
+    }
+}
+
+#[test]
+fn json_report_parses_and_its_numbers_agree() {
+    let dir = temp("json");
+    let net = fixed_net(&dir, "ahead.net", 20.0, 20.0);
+    let w = world("avoid-walls.world");
+    let out = yaks(&["analyze", &w, &net, "--steps", "300", "--json"]);
+    let report = parse_json(&ok(&out));
+    assert_eq!(report.str("experiment"), "avoid-walls");
+    assert_eq!(report.get("options").num("steps"), 300.0);
+    let episodes = report.arr("episodes");
+    assert_eq!(episodes.len(), 6);
+    let (mut hits, mut clean, mut zones, mut distance) = (0.0, 0.0, 0.0, 0.0);
+    for e in episodes {
+        let (steps, lived, h) = (e.num("steps"), e.num("steps_lived"), e.num("hits"));
+        assert_eq!(steps, 300.0);
+        assert!((1.0..=steps).contains(&lived), "{e:?}");
+        if h == 0.0 {
+            assert_eq!(lived, steps);
+            assert_eq!(e.num("contact_steps"), 0.0);
+            clean += 1.0;
+        } else {
+            assert!(e.num("contact_steps") >= h && e.num("contact_steps") <= steps - lived + 1.0, "{e:?}");
+        }
+        for k in ["active_share", "right_contact_share", "left_contact_share", "coverage"] {
+            assert!((0.0..=1.0).contains(&e.num(k)), "{k}: {e:?}");
+        }
+        // Both wheels are always set to full speed ahead; the robot moves forward or not at all.
+        assert_eq!(e.num("mean_wheel_speed"), 1.0);
+        assert!((0.0..=1.1).contains(&e.num("forward_speed")), "{e:?}");
+        assert!(e.num("coverage") > 0.0 && e.num("covered_cells") <= e.num("reachable_cells"));
+        assert!(["none", "right", "left", "both"].contains(&e.str("wall_side")));
+        hits += h;
+        zones += e.num("zone_visits");
+        distance += e.num("distance_mm");
+    }
+    // Driving straight in a corridor ring of 140 mm, every start ends at a wall.
+    assert!(hits >= 6.0, "{hits}");
+    let totals = report.get("totals");
+    assert_eq!(totals.num("episodes"), 6.0);
+    assert_eq!(totals.num("hits"), hits);
+    assert_eq!(totals.num("episodes_without_hit"), clean);
+    assert_eq!(totals.num("zone_visits"), zones);
+    assert!((totals.num("distance_mm") - distance).abs() < 1e-6 * distance.max(1.0));
+    assert!(totals.num("min_coverage") <= totals.num("mean_coverage"));
+    let starts = report.arr("starts");
+    assert_eq!(starts.len(), 6);
+    assert_eq!(starts[3].num("start"), 3.0);
+    assert_eq!(starts[3].get("summary").num("episodes"), 1.0);
+}
+
+#[test]
+fn table_and_csv_have_a_row_per_start_and_per_episode() {
+    let dir = temp("table");
+    let net = fixed_net(&dir, "still.net", 0.0, 0.0);
+    let w = world("avoid-walls.world");
+    let table = ok(&yaks(&["analyze", &w, &net, "--steps", "50", "--start", "0,2", "--start", "4"]));
+    assert!(table.contains("steps lived") && table.contains("coverage %"), "{table}");
+    let rows: Vec<&str> = table
+        .lines()
+        .filter(|l| l.split_whitespace().next().is_some_and(|f| f == "total" || f.parse::<usize>().is_ok()))
+        .collect();
+    assert_eq!(rows.len(), 4, "{table}");
+    assert!(rows[0].trim_start().starts_with("0 ") && rows[3].trim_start().starts_with("total"), "{table}");
+    // Standing still: every start lives all 50 steps and goes nowhere.
+    assert!(rows[3].split_whitespace().nth(1) == Some("50"), "{table}");
+    let csv = ok(&yaks(&["analyze", &w, &net, "--steps", "50", "--trials", "2", "--start", "1", "--csv"]));
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3, "{csv}");
+    let columns = lines[0].split(',').count();
+    assert!(lines[0].starts_with("start,trial,seed,steps,steps_lived,hits"));
+    for l in &lines[1..] {
+        assert_eq!(l.split(',').count(), columns, "{l}");
+        assert!(l.starts_with("1,"), "{l}");
+    }
+    assert_ne!(lines[1].split(',').nth(2), lines[2].split(',').nth(2), "trials have their own seeds");
+}
+
+#[test]
+fn bad_input_exits_2_with_a_message() {
+    let dir = temp("bad");
+    let net = fixed_net(&dir, "still.net", 0.0, 0.0);
+    let w = world("avoid-walls.world");
+    let junk = dir.join("junk.net");
+    std::fs::write(&junk, "not a network\n").expect("write");
+    let missing = dir.join("missing.world").display().to_string();
+    for (args, says) in [
+        (vec!["analyze", &w, &net, "--start", "6"], "start 6 does not exist"),
+        (vec!["analyze", &w, &net, "--grid-mm", "0"], "grid cell"),
+        (vec!["analyze", &w, &net, "--contact-mm=-1"], "contact distance"),
+        (vec!["analyze", &w, &net, "--steps", "0"], "at least 1 step"),
+        (vec!["analyze", &w, junk.to_str().expect("utf-8")], "not a yaks-rs network file"),
+        (vec!["analyze", &missing, &net], "does not exist"),
+        (vec!["analyze", &w, &net, "--json", "--csv"], "cannot be used with"),
+    ] {
+        let out = yaks(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+    }
+}
