@@ -3,10 +3,14 @@
 //! Two formats are read, detected from the content:
 //! - the Yaks-style text format (documented in `worlds/README.md`), read and written;
 //! - Khepera Simulator 2.0 `.world` files, imported.
+//!
+//! Worlds can also be made: [`maze::perfect_maze`] generates perfect mazes, for
+//! generalisation tests.
 
 mod diagnostic;
 pub mod geometry;
 pub mod ksim;
+pub mod maze;
 mod model;
 pub mod yaks_style;
 
