@@ -4,17 +4,19 @@
 //! - the Yaks-style text format (documented in `worlds/README.md`), read and written;
 //! - Khepera Simulator 2.0 `.world` files, imported.
 //!
-//! Worlds can also be made: [`maze::perfect_maze`] generates perfect mazes, for
-//! generalisation tests.
+//! Worlds can also be made: [`maze::perfect_maze`] generates perfect mazes, and
+//! [`World::mirrored`] gives a world's mirror image, both for generalisation tests.
 
 mod diagnostic;
 pub mod geometry;
 pub mod ksim;
 pub mod maze;
+mod mirror;
 mod model;
 pub mod yaks_style;
 
 pub use diagnostic::{Diagnostic, Diagnostics, line_col};
+pub use mirror::MIRRORED_SUFFIX;
 pub use model::*;
 
 use std::path::Path;
