@@ -109,3 +109,73 @@ fn show_summarises_and_convert_round_trips() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn maze_writes_a_checked_world_and_mirror_mirrors_it() {
+    use yaks::world::maze::{MazeSpec, perfect_maze};
+    let dir = std::env::temp_dir().join(format!("yaks-maze-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let maze = dir.join("maze.world");
+    let flags = ["--columns", "6", "--rows", "4", "--seed", "3"];
+    let out = yaks().args(["world", "maze"]).args(flags).arg("-o").arg(&maze).output().expect("run");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("wrote "));
+    let text = std::fs::read_to_string(&maze).expect("read the maze");
+    let header = "# made by `yaks-rs world maze --columns 6 --rows 4 --cell-mm 200 --thickness 10 --seed 3 --starts 6 \
+                  --zones 2 --zone-radius-mm 55`\n";
+    assert!(text.starts_with(header), "{text}");
+    let (w, _) = yaks::world::load(&maze).expect("the maze reads back");
+    assert_eq!(w, perfect_maze(&MazeSpec { columns: 6, rows: 4, ..MazeSpec::default() }, 3).expect("valid"));
+    assert_eq!(w.name.as_deref(), Some("Perfect maze 6x4 seed 3"));
+
+    let check = yaks().args(["world", "check"]).arg(&maze).output().expect("run");
+    let stdout = String::from_utf8_lossy(&check.stdout);
+    assert!(check.status.success() && stdout.contains("ok (yaks): arena 1200 x 800 mm"), "{stdout}");
+    let to_stdout = yaks().args(["world", "maze"]).args(flags).args(["-o", "-"]).output().expect("run");
+    assert_eq!(String::from_utf8_lossy(&to_stdout.stdout), text, "the same flags give the same bytes");
+
+    let mirror = dir.join("mirror.world");
+    let out = yaks().args(["world", "mirror"]).arg(&maze).arg("-o").arg(&mirror).output().expect("run");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mirror_text = std::fs::read_to_string(&mirror).expect("read the mirror");
+    assert!(mirror_text.starts_with("# the mirror image (x -> width - x) of "), "{mirror_text}");
+    let (m, _) = yaks::world::load(&mirror).expect("the mirror reads back");
+    assert_eq!(m, w.mirrored());
+    assert_eq!(m.name.as_deref(), Some("Perfect maze 6x4 seed 3 (mirrored)"));
+    let back = yaks().args(["world", "mirror"]).arg(&mirror).args(["-o", "-"]).output().expect("run");
+    let back = yaks::world::yaks_style::parse("back", &String::from_utf8_lossy(&back.stdout)).expect("parses");
+    assert_eq!(back, w, "the mirror of the mirror is the maze");
+
+    // The paper's maze, mirrored, passes the checks too.
+    let out = yaks().args(["world", "mirror"]).arg(shipped("maze.world")).args(["-o", "-"]).output().expect("run");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mirrored = yaks::world::yaks_style::parse("m", &String::from_utf8_lossy(&out.stdout)).expect("valid");
+    assert_eq!(mirrored, yaks::world::load(&shipped("maze.world")).expect("load").0.mirrored());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_maze_flags_exit_2_with_a_clear_message() {
+    let cases: [(&[&str], &str); 8] = [
+        (&["--columns", "0"], "a maze needs at least 2 cells, not 0 x 5"),
+        (&["--rows", "101"], "too large: at most 100 cells per side"),
+        (&["--cell-mm", "75"], "no wider than a 70 mm Khepera II"),
+        (&["--cell-mm", "-5"], "the cell size must be more than 0"),
+        (&["--thickness", "nan"], "the wall thickness must be a positive number"),
+        (&["--columns", "2", "--rows", "2"], "6 starts and 2 zones need 8 cells"),
+        (&["--columns", "abc"], "invalid value 'abc'"),
+        (&["--colums", "5"], "unexpected argument '--colums'"),
+    ];
+    for (flags, message) in cases {
+        let out = yaks().args(["world", "maze", "-o", "-"]).args(flags).output().expect("run");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(stderr.contains(message), "{flags:?}: {stderr}");
+        assert!(out.stdout.is_empty(), "{flags:?}");
+    }
+    let out = yaks().args(["world", "maze"]).output().expect("run");
+    assert_eq!(out.status.code(), Some(2), "-o is required");
+    let out = yaks().args(["world", "mirror", "no/such.world", "-o", "-"]).output().expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("world file no/such.world does not exist"));
+}

@@ -1,11 +1,12 @@
-//! `yaks-rs world check|show|convert`.
+//! `yaks-rs world check|show|convert|maze|mirror`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use clap::Subcommand;
+use clap::{Args, Subcommand};
 
 use super::Failure;
+use yaks::world::maze::{MazeSpec, perfect_maze};
 use yaks::world::{self, Format, KsimObjectKind, Origin, World, WorldError};
 
 /// World file commands.
@@ -30,6 +31,95 @@ pub enum WorldCommand {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Generate a random perfect maze (every cell reachable, every wall joined to the outer
+    /// wall) with starts and zones, as a Yaks-style world.
+    Maze(MazeArgs),
+    /// Write the mirror image (x -> width - x) of a world, as a Yaks-style world: a right-wall
+    /// follower's world becomes a left-wall follower's.
+    Mirror {
+        /// A world file.
+        file: PathBuf,
+        /// Where to write the mirrored world (`-` for standard output).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+/// `world maze`: the maze's size and contents; the defaults are the paper's maze layout.
+#[derive(Debug, Args)]
+pub struct MazeArgs {
+    /// Cells along x (1 to 100; at least 2 cells in all).
+    #[arg(long, default_value_t = MazeSpec::default().columns)]
+    columns: usize,
+    /// Cells along y (1 to 100).
+    #[arg(long, default_value_t = MazeSpec::default().rows)]
+    rows: usize,
+    /// Cell size, grid line to grid line, mm (a corridor plus one wall).
+    #[arg(
+        long = "cell-mm",
+        value_name = "MM",
+        default_value_t = MazeSpec::default().cell_mm,
+        allow_negative_numbers = true
+    )]
+    cell_mm: f64,
+    /// Wall thickness, mm; cells must be more than 70 mm (a Khepera II) wider.
+    #[arg(
+        long = "thickness",
+        value_name = "MM",
+        default_value_t = MazeSpec::default().wall_thickness_mm,
+        allow_negative_numbers = true
+    )]
+    wall_thickness_mm: f64,
+    /// Random seed: the same flags and seed give the same maze.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Start locations, each at a cell centre heading down an open side.
+    #[arg(long, default_value_t = MazeSpec::default().starts)]
+    starts: usize,
+    /// Zones, each at the centre of a cell with no start.
+    #[arg(long, default_value_t = MazeSpec::default().zones)]
+    zones: usize,
+    /// Zone radius, mm.
+    #[arg(
+        long = "zone-radius-mm",
+        value_name = "MM",
+        default_value_t = MazeSpec::default().zone_radius_mm,
+        allow_negative_numbers = true
+    )]
+    zone_radius_mm: f64,
+    /// Where to write the Yaks-style world (`-` for standard output).
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+impl MazeArgs {
+    fn spec(&self) -> MazeSpec {
+        MazeSpec {
+            columns: self.columns,
+            rows: self.rows,
+            cell_mm: self.cell_mm,
+            wall_thickness_mm: self.wall_thickness_mm,
+            starts: self.starts,
+            zones: self.zones,
+            zone_radius_mm: self.zone_radius_mm,
+        }
+    }
+
+    /// The command line that makes this maze again, for the file's header.
+    fn command_line(&self) -> String {
+        format!(
+            "yaks-rs world maze --columns {} --rows {} --cell-mm {} --thickness {} --seed {} --starts {} --zones {} \
+             --zone-radius-mm {}",
+            self.columns,
+            self.rows,
+            self.cell_mm,
+            self.wall_thickness_mm,
+            self.seed,
+            self.starts,
+            self.zones,
+            self.zone_radius_mm
+        )
+    }
 }
 
 /// Load a world for a command; a bad file is an input error whose message is the full report.
@@ -56,16 +146,37 @@ pub(super) fn run(cmd: WorldCommand) -> Result<(), Failure> {
         }
         WorldCommand::Convert { file, output } => {
             let (w, _) = load(&file)?;
-            let text = world::yaks_style::write(&w);
-            if output.as_os_str() == "-" {
-                print!("{text}");
-                return Ok(());
-            }
-            std::fs::write(&output, text).map_err(|e| Failure::cannot_write(&output, &e))?;
-            println!("wrote {}", output.display());
-            Ok(())
+            write_world(&output, String::new(), &w)
+        }
+        WorldCommand::Maze(args) => {
+            let w = perfect_maze(&args.spec(), args.seed).map_err(|e| Failure::Input(format!("error: {e}")))?;
+            write_world(&args.output, format!("# made by `{}`\n", args.command_line()), &w)
+        }
+        WorldCommand::Mirror { file, output } => {
+            let (w, _) = load(&file)?;
+            // The path goes into a comment: keep it on one line.
+            let shown: String =
+                file.display().to_string().chars().map(|c| if c.is_control() { '?' } else { c }).collect();
+            write_world(
+                &output,
+                format!("# the mirror image (x -> width - x) of {shown}, made by `yaks-rs world mirror`\n"),
+                &w.mirrored(),
+            )
         }
     }
+}
+
+/// Write `world` in the Yaks-style format after the comment lines `header`, to `output` or,
+/// for `-`, to standard output.
+fn write_world(output: &Path, header: String, world: &World) -> Result<(), Failure> {
+    let text = header + &world::yaks_style::write(world);
+    if output.as_os_str() == "-" {
+        print!("{text}");
+        return Ok(());
+    }
+    std::fs::write(output, text).map_err(|e| Failure::cannot_write(output, &e))?;
+    println!("wrote {}", output.display());
+    Ok(())
 }
 
 fn check(files: &[PathBuf]) -> Result<(), Failure> {
