@@ -73,13 +73,19 @@ pub struct AnalysisOptions {
     /// A step is *active* when its strongest raw proximity reading (0..=1023) exceeds this.
     pub active_threshold_raw: u16,
     /// A side is in contact when an obstacle is within this distance of the body's edge
-    /// there, mm.
+    /// there, mm ([`DEFAULT_CONTACT_MM`]).
     pub contact_mm: f64,
     /// A cell is covered when its centre came within this distance of the robot's centre, mm.
     pub coverage_mm: f64,
     /// Side of the coverage grid's square cells, mm.
     pub grid_mm: f64,
 }
+
+/// The default contact distance, mm: a Khepera II's side sensor reads about 110 raw (of
+/// 1023) at 40 mm, clearly sensed, and a robot centred in a 160 mm corridor (45 mm each
+/// side) touches neither wall by this measure. The paper's maze robot "does not lose contact
+/// with the wall on its right side" at this sort of distance, not touching it.
+pub const DEFAULT_CONTACT_MM: f64 = 40.0;
 
 impl Default for AnalysisOptions {
     fn default() -> Self {
@@ -91,7 +97,7 @@ impl Default for AnalysisOptions {
             random_starts: 6,
             relocate_zones: false,
             active_threshold_raw: 50,
-            contact_mm: 30.0,
+            contact_mm: DEFAULT_CONTACT_MM,
             coverage_mm: DEFAULT_COVERAGE_MM,
             grid_mm: 10.0,
         }

@@ -13,7 +13,7 @@ use yaks::analysis::{self, Aggregate, AnalysisOptions, EpisodeMeasures, Report};
 use yaks::controller::NetFile;
 use yaks::evolve::fitness::Experiment;
 use yaks::robot::{IR_COUNT, IR_RAW_MAX};
-use yaks::sim::{Body, Model, Scene};
+use yaks::sim::{Body, Scene};
 
 /// Options of `yaks-rs analyze`.
 #[derive(Debug, Args)]
@@ -45,7 +45,7 @@ pub struct AnalyzeArgs {
     #[arg(long, default_value_t = 50, value_name = "RAW", value_parser = clap::value_parser!(u16).range(0..=i64::from(IR_RAW_MAX)))]
     active_threshold: u16,
     /// A side is in contact with an obstacle within this distance of the body's edge, mm.
-    #[arg(long, default_value_t = 30.0, value_name = "MM")]
+    #[arg(long, default_value_t = analysis::DEFAULT_CONTACT_MM, value_name = "MM")]
     contact_mm: f64,
     /// A place is covered when the robot's centre came within this distance, mm (default: one
     /// Khepera II diameter).
@@ -76,8 +76,8 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
         (None, None) => Experiment::Maze,
     };
     let relocate = experiment == Experiment::Maze;
-    let sim = args.robot_flags.sim_config(Model::KheperaII, relocate)?;
-    let ir = args.robot_flags.ir.model()?;
+    let sim = args.robot_flags.sim_config(relocate)?;
+    let ir = args.robot_flags.ir_model()?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
     let opts = AnalysisOptions {

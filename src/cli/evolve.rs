@@ -56,12 +56,14 @@ pub struct EvolveArgs {
     /// Initial weights are uniform in [-R, R].
     #[arg(long, default_value_t = GaParams::default().init_range, value_name = "R")]
     init_range: f32,
-    /// Step limit of an evaluation (100 ms steps); a hit ends it earlier.
-    #[arg(long, default_value_t = 200)]
-    steps: u64,
-    /// Episodes averaged per evaluation, each from a random start.
-    #[arg(long, default_value_t = 1)]
-    trials: u32,
+    /// Step limit of an evaluation (100 ms steps); a hit ends it earlier. Default: the
+    /// paper's 200 for avoid-walls, 1000 for the maze (see EXPERIMENTS.md).
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Episodes averaged per evaluation, each from a random start. Default: the paper's 1
+    /// for avoid-walls, 2 for the maze (see EXPERIMENTS.md).
+    #[arg(long)]
+    trials: Option<u32>,
     /// Post-evaluation: re-evaluate the K fittest of each generation from every start; the
     /// best of them is the generation's champion (`last.net`, and `best.net` over the run).
     /// 0: the champion is the single highest fitness.
@@ -226,7 +228,9 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         init_range: args.init_range,
     };
     ga.validate().map_err(input)?;
-    if args.steps == 0 || args.trials == 0 || args.champion_trials == 0 {
+    let steps = args.steps.unwrap_or(experiment.default_steps());
+    let trials = args.trials.unwrap_or(experiment.default_trials());
+    if steps == 0 || trials == 0 || args.champion_trials == 0 {
         return Err(input("--steps, --trials and --champion-trials must be at least 1"));
     }
     let sim = args.robot_flags.sim_config(false)?;
@@ -239,8 +243,8 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         experiment,
         ga,
         generations: args.generations.unwrap_or(DEFAULT_GENERATIONS),
-        steps: args.steps,
-        trials: args.trials,
+        steps,
+        trials,
         champions: Champions { top: args.champions, trials: args.champion_trials },
         hidden,
         steepness: args.steepness,

@@ -29,9 +29,10 @@ pub struct RunArgs {
     /// Where the episode starts, and its seed.
     #[command(flatten)]
     episode: super::robot_flags::EpisodeFlags,
-    /// Step limit (100 ms steps); the episode also ends at the first hit.
-    #[arg(long, default_value_t = 200)]
-    steps: u64,
+    /// Step limit (100 ms steps); the episode also ends at the first hit. Default: the
+    /// experiment's evaluation length (200 for avoid-walls, 1000 for the maze).
+    #[arg(long)]
+    steps: Option<u64>,
     /// The fitness average's n, as in `evolve`.
     #[arg(long, value_enum, default_value_t = super::evolve::NormalizeArg::Max)]
     normalize: super::evolve::NormalizeArg,
@@ -70,7 +71,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         ir,
         config: EvalConfig {
             experiment,
-            steps: args.steps,
+            steps: args.steps.unwrap_or(experiment.default_steps()),
             trials: 1,
             normalize: Normalize::from(args.normalize),
             layers: network.layers().to_vec(),

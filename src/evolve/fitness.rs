@@ -26,11 +26,44 @@ impl Experiment {
         }
     }
 
+    /// The step limit of an evaluation unless told otherwise (100 ms steps).
+    ///
+    /// Avoid walls: the paper's 200. Maze: [`MAZE_STEPS`], not the paper's 200: in 200
+    /// steps a robot that explores meets a zone too rarely for eq. 4.6 to reward it, and
+    /// evolution settles on turning in place (EXPERIMENTS.md measures both).
+    pub fn default_steps(self) -> u64 {
+        match self {
+            Experiment::AvoidWalls => PAPER_STEPS,
+            Experiment::Maze => MAZE_STEPS,
+        }
+    }
+
+    /// Episodes per evaluation unless told otherwise, each from a random start.
+    ///
+    /// Avoid walls: 1, the paper's. Maze: [`MAZE_TRIALS`]: zone visits in one episode from
+    /// one random start are so noisy that selection keeps lucky individuals; the mean of two
+    /// selects robots that explore from wherever they start (EXPERIMENTS.md).
+    pub fn default_trials(self) -> u32 {
+        match self {
+            Experiment::AvoidWalls => 1,
+            Experiment::Maze => MAZE_TRIALS,
+        }
+    }
+
     /// The experiment of a name.
     pub fn from_name(name: &str) -> Option<Self> {
         [Experiment::AvoidWalls, Experiment::Maze].into_iter().find(|e| e.name() == name)
     }
 }
+
+/// The paper's step limit of an evaluation (§4: "at most 200 steps").
+pub const PAPER_STEPS: u64 = 200;
+
+/// The maze experiment's default step limit (see [`Experiment::default_steps`]).
+pub const MAZE_STEPS: u64 = 1000;
+
+/// The maze experiment's default episodes per evaluation (see [`Experiment::default_trials`]).
+pub const MAZE_TRIALS: u32 = 2;
 
 /// What the paper's "divided by the number of steps n" means.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
