@@ -7,12 +7,11 @@ use std::time::Instant;
 
 use clap::Args;
 
+use super::Failure;
 use super::evolve::ExperimentArg;
-use super::{Failure, world::load};
 use yaks::analysis::{self, Aggregate, AnalysisOptions, EpisodeMeasures, Report};
-use yaks::controller::NetFile;
 use yaks::evolve::fitness::Experiment;
-use yaks::robot::{IR_COUNT, IR_RAW_MAX};
+use yaks::robot::IR_RAW_MAX;
 use yaks::sim::{Body, Scene};
 
 /// Options of `yaks-rs analyze`.
@@ -66,15 +65,7 @@ pub struct AnalyzeArgs {
 }
 
 pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
-    let (world, _) = load(&args.world)?;
-    let file = NetFile::load(&args.net).map_err(|e| Failure::Input(format!("error: {e}")))?;
-    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
-    let experiment = match (args.experiment, file.provenance.experiment.as_deref()) {
-        (Some(e), _) => e.into(),
-        (None, Some(name)) => Experiment::from_name(name).unwrap_or(Experiment::AvoidWalls),
-        (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
-        (None, None) => Experiment::Maze,
-    };
+    let (world, file, experiment) = super::run::load_world_and_net(&args.world, &args.net, args.experiment)?;
     let relocate = experiment == Experiment::Maze;
     let sim = args.robot_flags.sim_config(relocate)?;
     let ir = args.robot_flags.ir_model()?;

@@ -50,9 +50,10 @@ pub struct EvolveArgs {
     /// Probability that a gene of a mutated chromosome changes.
     #[arg(long, default_value_t = GaParams::default().mutation_rate)]
     mutation_rate: f64,
-    /// Standard deviation of the Gaussian noise added to a mutated weight.
-    #[arg(long, default_value_t = GaParams::default().mutation_sigma)]
-    mutation_sigma: f32,
+    /// Standard deviation of the Gaussian noise added to a mutated weight. Default: 0.5 for
+    /// avoid-walls, 1.5 for the maze (see EXPERIMENTS.md).
+    #[arg(long)]
+    mutation_sigma: Option<f32>,
     /// Initial weights are uniform in [-R, R].
     #[arg(long, default_value_t = GaParams::default().init_range, value_name = "R")]
     init_range: f32,
@@ -66,12 +67,14 @@ pub struct EvolveArgs {
     trials: Option<u32>,
     /// Post-evaluation: re-evaluate the K fittest of each generation from every start; the
     /// best of them is the generation's champion (`last.net`, and `best.net` over the run).
-    /// 0: the champion is the single highest fitness.
-    #[arg(long, value_name = "K", default_value_t = Champions::default().top)]
-    champions: usize,
-    /// Post-evaluation episodes per start and champion.
-    #[arg(long, value_name = "T", default_value_t = Champions::default().trials)]
-    champion_trials: u32,
+    /// 0: the champion is the single highest fitness. Default: 10 for avoid-walls, 5 for
+    /// the maze.
+    #[arg(long, value_name = "K")]
+    champions: Option<usize>,
+    /// Post-evaluation episodes per start and champion. Default: 5 for avoid-walls, 2 for
+    /// the maze.
+    #[arg(long, value_name = "T")]
+    champion_trials: Option<u32>,
     /// Hidden layer sizes, e.g. 4 or 6,4 (0 for none).
     #[arg(long, default_value = "4", value_delimiter = ',')]
     hidden: Vec<usize>,
@@ -218,19 +221,24 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     } else {
         Experiment::Maze
     });
+    let defaults = experiment.defaults();
     let ga = GaParams {
         population: args.population,
         elites: args.elites,
         crossover_prob: args.crossover,
         mutation_prob: args.mutation,
         mutation_rate: args.mutation_rate,
-        mutation_sigma: args.mutation_sigma,
+        mutation_sigma: args.mutation_sigma.unwrap_or(defaults.mutation_sigma),
         init_range: args.init_range,
     };
     ga.validate().map_err(input)?;
-    let steps = args.steps.unwrap_or(experiment.default_steps());
-    let trials = args.trials.unwrap_or(experiment.default_trials());
-    if steps == 0 || trials == 0 || args.champion_trials == 0 {
+    let steps = args.steps.unwrap_or(defaults.steps);
+    let trials = args.trials.unwrap_or(defaults.trials);
+    let champions = Champions {
+        top: args.champions.unwrap_or(defaults.champions),
+        trials: args.champion_trials.unwrap_or(defaults.champion_trials),
+    };
+    if steps == 0 || trials == 0 || champions.trials == 0 {
         return Err(input("--steps, --trials and --champion-trials must be at least 1"));
     }
     let sim = args.robot_flags.sim_config(false)?;
@@ -245,7 +253,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         generations: args.generations.unwrap_or(DEFAULT_GENERATIONS),
         steps,
         trials,
-        champions: Champions { top: args.champions, trials: args.champion_trials },
+        champions,
         hidden,
         steepness: args.steepness,
         normalize: args.normalize.into(),

@@ -1,7 +1,7 @@
 //! `yaks-rs run`: an evolved network in the simulator, one evaluation episode.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
@@ -15,6 +15,7 @@ use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
 use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
 use yaks::sim::{Body, Scene};
+use yaks::world::World;
 
 /// Options of `yaks-rs run`.
 #[derive(Debug, Args)]
@@ -51,15 +52,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     if let Some(p) = &args.svg {
         picture_kind(p)?;
     }
-    let (world, _) = load(&args.world)?;
-    let file = NetFile::load(&args.net).map_err(|e| Failure::Input(format!("error: {e}")))?;
-    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
-    let experiment = match (args.experiment, file.provenance.experiment.as_deref()) {
-        (Some(e), _) => e.into(),
-        (None, Some(name)) => Experiment::from_name(name).unwrap_or(Experiment::AvoidWalls),
-        (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
-        (None, None) => Experiment::Maze,
-    };
+    let (world, file, experiment) = load_world_and_net(&args.world, &args.net, args.experiment)?;
     let sim = args.robot_flags.sim_config(false)?;
     let ir = args.robot_flags.ir_model()?;
     let ir = ir.as_ref();
@@ -71,7 +64,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         ir,
         config: EvalConfig {
             experiment,
-            steps: args.steps.unwrap_or(experiment.default_steps()),
+            steps: args.steps.unwrap_or(experiment.defaults().steps),
             trials: 1,
             normalize: Normalize::from(args.normalize),
             layers: network.layers().to_vec(),
@@ -133,6 +126,26 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         println!("picture:     {}", path.display());
     }
     Ok(())
+}
+
+/// The world, the network (checked against the robot's 8 sensors and 2 wheels) and the
+/// experiment: `experiment`, else the one the network was evolved for, else by the world
+/// (maze if it has zones). Shared by `run` and `analyze`.
+pub(super) fn load_world_and_net(
+    world_path: &Path,
+    net_path: &Path,
+    experiment: Option<ExperimentArg>,
+) -> Result<(World, NetFile, Experiment), Failure> {
+    let (world, _) = load(world_path)?;
+    let file = NetFile::load(net_path).map_err(|e| Failure::Input(format!("error: {e}")))?;
+    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", net_path.display())))?;
+    let experiment = match (experiment, file.provenance.experiment.as_deref()) {
+        (Some(e), _) => e.into(),
+        (None, Some(name)) => Experiment::from_name(name).unwrap_or(Experiment::AvoidWalls),
+        (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
+        (None, None) => Experiment::Maze,
+    };
+    Ok((world, file, experiment))
 }
 
 fn layers_text(layers: &[usize]) -> String {

@@ -26,27 +26,11 @@ impl Experiment {
         }
     }
 
-    /// The step limit of an evaluation unless told otherwise (100 ms steps).
-    ///
-    /// Avoid walls: the paper's 200. Maze: [`MAZE_STEPS`], not the paper's 200: in 200
-    /// steps a robot that explores meets a zone too rarely for eq. 4.6 to reward it, and
-    /// evolution settles on turning in place (EXPERIMENTS.md measures both).
-    pub fn default_steps(self) -> u64 {
+    /// What `yaks-rs evolve` does for this experiment unless told otherwise.
+    pub fn defaults(self) -> ExperimentDefaults {
         match self {
-            Experiment::AvoidWalls => PAPER_STEPS,
-            Experiment::Maze => MAZE_STEPS,
-        }
-    }
-
-    /// Episodes per evaluation unless told otherwise, each from a random start.
-    ///
-    /// Avoid walls: 1, the paper's. Maze: [`MAZE_TRIALS`]: zone visits in one episode from
-    /// one random start are so noisy that selection keeps lucky individuals; the mean of two
-    /// selects robots that explore from wherever they start (EXPERIMENTS.md).
-    pub fn default_trials(self) -> u32 {
-        match self {
-            Experiment::AvoidWalls => 1,
-            Experiment::Maze => MAZE_TRIALS,
+            Experiment::AvoidWalls => ExperimentDefaults::AVOID_WALLS,
+            Experiment::Maze => ExperimentDefaults::MAZE,
         }
     }
 
@@ -59,11 +43,37 @@ impl Experiment {
 /// The paper's step limit of an evaluation (§4: "at most 200 steps").
 pub const PAPER_STEPS: u64 = 200;
 
-/// The maze experiment's default step limit (see [`Experiment::default_steps`]).
-pub const MAZE_STEPS: u64 = 1000;
+/// The settings the paper leaves open, or that had to differ from its text for its result
+/// to emerge, per experiment: the defaults of `yaks-rs evolve`, each chosen by the sweeps in
+/// EXPERIMENTS.md (on seeds other than those the results are reported for).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExperimentDefaults {
+    /// Step limit of an evaluation (100 ms steps).
+    pub steps: u64,
+    /// Episodes per evaluation, each from a random start.
+    pub trials: u32,
+    /// Standard deviation of the mutation noise.
+    pub mutation_sigma: f32,
+    /// Champions re-evaluated per generation (post-evaluation).
+    pub champions: usize,
+    /// Post-evaluation episodes per start and champion.
+    pub champion_trials: u32,
+}
 
-/// The maze experiment's default episodes per evaluation (see [`Experiment::default_trials`]).
-pub const MAZE_TRIALS: u32 = 2;
+impl ExperimentDefaults {
+    /// Avoid walls: the paper's 200 steps and one episode; mutation noise 0.5 (larger
+    /// steps evolve robots that shuttle to and fro in one corridor); 10 champions
+    /// post-evaluated 5 times from each start (cheap at 200 steps, and fewer lucky ones).
+    pub const AVOID_WALLS: Self =
+        Self { steps: PAPER_STEPS, trials: 1, mutation_sigma: 0.5, champions: 10, champion_trials: 5 };
+
+    /// Maze: 1000 steps, the mean of 2 episodes, mutation noise 1.5. In 200 steps a robot
+    /// that explores meets a zone too rarely for eq. 4.6 to reward it, and one episode from
+    /// one random start is so noisy that lucky individuals win; then evolution settles on
+    /// turning in place, a plateau that mutation noise 0.5 leaves late or never. 5 champions
+    /// post-evaluated twice from each start.
+    pub const MAZE: Self = Self { steps: 1000, trials: 2, mutation_sigma: 1.5, champions: 5, champion_trials: 2 };
+}
 
 /// What the paper's "divided by the number of steps n" means.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
