@@ -1,6 +1,8 @@
 //! The paper's two results, guarded as behaviours (EXPERIMENTS.md has the full 10-seed
-//! measurement, `tools/experiments.sh`): champions evolved at the defaults, committed in
-//! `tests/data/`, must still do what the paper's robots did in the simulator as it is now.
+//! measurement, `tools/experiments.sh`): champions evolved at the defaults (`best.net` of
+//! `yaks-rs evolve worlds/maze.world --seed 103` and of `worlds/avoid-walls.world --seed
+//! 108`), committed in `tests/data/`, must still do what the paper's robots did in the
+//! simulator as it is now.
 //! A change to the sensor model, the kinematics, the zones or the network that breaks the
 //! reproduction fails here.
 //!
