@@ -404,7 +404,7 @@ fn evolve_loop(
     write_pictures(config, dir, &state, evaluator)?;
     match &state.best {
         Some(b) => println!(
-            "done in {elapsed:.1} s: best fitness {:.4} (generation {}), written to {}",
+            "done in {elapsed:.1} s: champion score {:.4} (generation {}), written to {}",
             b.fitness,
             b.generation + 1,
             dir.join("best.net").display()

@@ -87,17 +87,10 @@ impl Evaluator<'_> {
         total / f64::from(trials)
     }
 
-    /// The post-evaluation score of `genome`: its mean fitness over one episode from every
-    /// start of the world (six random starts in a world without any), `trials` times each.
-    /// The seeds depend on (run seed, start, trial) only, so every champion of a run is
-    /// judged on exactly the same episodes, whatever its generation.
-    pub fn post_evaluate(&self, genome: &[f32], seed: u64, trials: u32) -> f64 {
-        let episodes = self.post_episodes(seed, trials);
-        let total: f64 = episodes.iter().map(|&(start, s)| self.episode(genome, start, s).fitness).sum();
-        total / episodes.len().max(1) as f64
-    }
-
-    /// The (start, episode seed) of every post-evaluation episode of run `seed`.
+    /// The (start, episode seed) of every post-evaluation episode of run `seed`: one episode
+    /// from every start of the world (six random starts in a world without any), `trials`
+    /// times each. The seeds depend on (run seed, start, trial) only, so every champion of a
+    /// run is judged on exactly the same episodes, whatever its generation.
     pub fn post_episodes(&self, seed: u64, trials: u32) -> Vec<(StartChoice, u64)> {
         let starts = self.world.starts.len();
         let (count, choice): (usize, fn(usize) -> StartChoice) =

@@ -33,7 +33,7 @@ pub struct State {
 /// the highest fitness is often a lucky one. With `top > 0` the `top` best of each
 /// generation are re-evaluated (post-evaluation, standard practice in evolutionary
 /// robotics) on every start of the world, `trials` times each, with seeds fixed for the
-/// whole run ([`Evaluator::post_evaluate`]); the champion is the one with the highest mean.
+/// whole run ([`Evaluator::post_episodes`]); the champion is the one with the highest mean.
 /// With `top = 0` the champion is simply the highest fitness.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Champions {
