@@ -267,3 +267,31 @@ fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
     assert_eq!(std::fs::read_to_string(&log).expect("log").lines().count() - 1, rows + 1);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn each_experiment_gets_its_own_defaults_and_flags_override_them() {
+    let dir = std::env::temp_dir().join(format!("yaks-evolve-defaults-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let config = |world: &str, out: &str, extra: &[&str]| -> String {
+        let world = shipped(world);
+        let mut a = vec!["evolve", world.to_str().expect("utf-8 path"), "--population", "4", "--generations", "1"];
+        a.extend(["--champions", "1", "--champion-trials", "1", "--out", out]);
+        a.extend(extra);
+        let output = yaks(&a, &dir);
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        std::fs::read_to_string(dir.join(out).join("config")).expect("config")
+    };
+    // The maze: 1000 steps, 2 episodes, mutation noise 1.5 (EXPERIMENTS.md); short here only
+    // because the steps are overridden.
+    let maze = config("maze.world", "maze", &["--steps", "30"]);
+    for line in ["experiment = maze", "steps = 30", "trials = 2", "mutation-sigma = 1.5"] {
+        assert!(maze.lines().any(|l| l == line), "{line} in\n{maze}");
+    }
+    let aw = config("avoid-walls.world", "aw", &["--trials", "3"]);
+    for line in ["experiment = avoid-walls", "steps = 200", "trials = 3", "mutation-sigma = 0.5"] {
+        assert!(aw.lines().any(|l| l == line), "{line} in\n{aw}");
+    }
+    let defaults = yaks::evolve::fitness::ExperimentDefaults::MAZE;
+    assert_eq!((defaults.steps, defaults.trials), (1000, 2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
