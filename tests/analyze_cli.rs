@@ -3,28 +3,14 @@
 //! bad input exits 2 with a message.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
+
+mod cli_common;
+use cli_common::{ok, temp, world};
 
 fn yaks(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_yaks-rs")).args(args).output().expect("run yaks-rs")
-}
-
-fn ok(out: &Output) -> String {
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    stdout
-}
-
-fn world(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name).display().to_string()
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("yaks-analyze-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
 }
 
 /// An 8-4-2 `.net` whose wheels ignore the sensors: output biases `left`, `right`, every

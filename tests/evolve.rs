@@ -6,7 +6,7 @@ use std::process::Command;
 
 use yaks::controller::{Network, sigmoid};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
-use yaks::evolve::evolution::State;
+use yaks::evolve::evolution::{Champions, State};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::{checkpoint, ga::GaParams};
 use yaks::robot::ProximityRaw;
@@ -126,9 +126,7 @@ fn evolve(threads: usize, from: Option<State>, generations: u32) -> (State, Vec<
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
     let mut rows = Vec::new();
     while state.generation < generations {
-        let s = pool
-            .install(|| state.advance(&e, &params, yaks::evolve::evolution::Champions::default(), 9))
-            .expect("generation");
+        let s = pool.install(|| state.advance(&e, &params, Champions { top: 5, trials: 2 }, 9)).expect("generation");
         rows.push(format!("{:?}", s));
     }
     (state, rows)

@@ -2,28 +2,14 @@
 //! `run --svg`, and the pictures `evolve` leaves in its run folder; bad input exits 2 with a
 //! located message.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
+
+mod cli_common;
+use cli_common::{ok, temp, world};
 
 fn yaks(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_yaks-rs")).args(args).current_dir(dir).output().expect("run yaks-rs")
-}
-
-fn ok(out: &Output) -> String {
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    stdout
-}
-
-fn world(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name).display().to_string()
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("yaks-render-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
 }
 
 fn xml(path: &Path) -> String {

@@ -170,8 +170,10 @@ impl RunConfig {
             trials: num("trials", get("trials")?)?,
             // Configs written before post-evaluation existed had none.
             champions: Champions {
-                top: pairs.get("champions").map_or(Ok(0), |p| num("champions", p))?,
-                trials: pairs.get("champion-trials").map_or(Ok(1), |p| num("champion-trials", p))?,
+                top: pairs.get("champions").map_or(Ok(Champions::NONE.top), |p| num("champions", p))?,
+                trials: pairs
+                    .get("champion-trials")
+                    .map_or(Ok(Champions::NONE.trials), |p| num("champion-trials", p))?,
             },
             hidden,
             steepness: num("steepness", get("steepness")?)?,

@@ -48,13 +48,6 @@ impl Champions {
     pub const NONE: Self = Self { top: 0, trials: 1 };
 }
 
-impl Default for Champions {
-    /// The 5 best, twice from every start.
-    fn default() -> Self {
-        Self { top: 5, trials: 2 }
-    }
-}
-
 /// The best individual of a run, or of a generation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Best {

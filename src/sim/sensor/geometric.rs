@@ -351,12 +351,12 @@ impl GeometricIr {
         &self.curve
     }
 
-    /// The light a ray brings back from distance `d` mm at incidence cosine `cos`, per unit
-    /// strength.
+    /// The light a ray brings back from distance `d` mm, per unit strength and before the
+    /// incidence cosine: `1 / (max(d, 1) + d₀)² − 1 / (range + d₀)²`, never negative.
     #[inline]
-    fn response(&self, d: f32, cos: f32) -> f32 {
+    fn falloff(&self, d: f32) -> f32 {
         let d = d.max(1.0) + self.curve.offset_mm;
-        cos * (1.0 / (d * d) - self.taper).max(0.0)
+        (1.0 / (d * d) - self.taper).max(0.0)
     }
 
     /// Light summed over the rays of one sensor at `origin` facing `axis` (unit, world
@@ -417,18 +417,17 @@ impl GeometricIr {
         }
         // d < 1 mm counts as 1 mm; contact (d = 0) saturates.
         let mut light = 0.0;
-        let offset = self.curve.offset_mm;
         for ((&strength, &best), &cos) in self.strength.iter().zip(&best).zip(&cos) {
             if cos == 0.0 {
                 continue;
             }
-            let inv = if offset == 0.0 {
-                best.min(1.0)
+            // Without an offset the response is 1/d² itself: no square root needed.
+            let falloff = if self.curve.offset_mm == 0.0 {
+                (best.min(1.0) - self.taper).max(0.0)
             } else {
-                let d = best.sqrt().recip().max(1.0) + offset;
-                1.0 / (d * d)
+                self.falloff(best.sqrt().recip())
             };
-            light += strength * cos * (inv - self.taper).max(0.0);
+            light += strength * cos * falloff;
         }
         light
     }
@@ -513,7 +512,7 @@ impl GeometricIr {
                 if let Some(h) = scene.cast_ray(&Ray::new(origin, dir), range) {
                     // Inside an obstacle parry reports distance 0 with no normal: contact.
                     let cos = if h.distance_mm <= 0.0 { 1.0 } else { (-dir.dot(h.normal)).max(0.0) };
-                    light += strength * self.response(h.distance_mm, cos);
+                    light += strength * (cos * self.falloff(h.distance_mm));
                 }
             }
             let mut v = (light * self.sensor_gain[s] - self.curve.threshold_raw).max(0.0);
