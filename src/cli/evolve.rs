@@ -320,7 +320,9 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
         text.push('\n');
     }
     write_atomically(&log_path, &text).map_err(|e| Failure::cannot_write(&log_path, &e))?;
-    eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, config.generations);
+    if !super::quiet() {
+        eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, config.generations);
+    }
     Ok(Setup { config, dir: dir.to_path_buf(), state, world, ir })
 }
 
@@ -338,7 +340,7 @@ fn evolve_loop(
         .open(&log_path)
         .map_err(|e| runtime(format!("cannot open {}: {e}", log_path.display())))?;
     let total = config.generations;
-    let bar = std::io::stderr().is_terminal().then(|| {
+    let bar = (std::io::stderr().is_terminal() && !super::quiet()).then(|| {
         let bar = indicatif::ProgressBar::new(u64::from(total));
         bar.set_style(
             indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} generations  {msg}  ETA {eta}")
@@ -347,7 +349,7 @@ fn evolve_loop(
         bar.set_position(u64::from(state.generation));
         bar
     });
-    println!(
+    say(&format!(
         "evolving {} ({}): population {}, {} generations, {} steps, seed {}, {} threads -> {}",
         config.world,
         config.experiment.name(),
@@ -357,7 +359,7 @@ fn evolve_loop(
         config.seed,
         pool.current_num_threads(),
         dir.display()
-    );
+    ));
     let began = Instant::now();
     let mut best_saved = state.best.as_ref().map(|b| b.fitness);
     while state.generation < total {
@@ -384,7 +386,7 @@ fn evolve_loop(
                 bar.set_message(line);
                 bar.set_position(u64::from(state.generation));
             }
-            None => println!("generation {}/{total}: {line} ({seconds:.2} s)", stats.generation + 1),
+            None => say(&format!("generation {}/{total}: {line} ({seconds:.2} s)", stats.generation + 1)),
         }
     }
     if let Some(bar) = &bar {
@@ -444,8 +446,15 @@ fn write_pictures(config: &RunConfig, dir: &Path, state: &State, evaluator: &Eva
     );
     let opts = picture_options(evaluator.world, world_path, Some(title));
     write_picture(&dir.join("best.svg"), &render::world_svg(evaluator.world, &paths, &opts), 1.0)?;
-    println!("pictures: {} and {}", dir.join("fitness.svg").display(), dir.join("best.svg").display());
+    say(&format!("pictures: {} and {}", dir.join("fitness.svg").display(), dir.join("best.svg").display()));
     Ok(())
+}
+
+/// A progress or status line on stdout, left out under `-q` (the final result line is not).
+fn say(line: &str) {
+    if !super::quiet() {
+        println!("{line}");
+    }
 }
 
 fn save_best(config: &RunConfig, dir: &Path, genome: &[f32], fitness: f64, generation: u32) -> Result<(), Failure> {

@@ -12,7 +12,9 @@ mod run;
 mod sim;
 mod world;
 
+use std::io::IsTerminal;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 
@@ -23,7 +25,7 @@ pub struct Cli {
     /// More log output (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]
     pub verbose: u8,
-    /// Only errors.
+    /// Only errors and each command's results: no progress, no status lines, no warnings.
     #[arg(short, long, global = true, conflicts_with = "verbose")]
     pub quiet: bool,
     #[command(subcommand)]
@@ -77,8 +79,17 @@ impl Failure {
     }
 }
 
+/// Set once by `-q`: progress and status lines are left out (results and errors are not).
+static QUIET: AtomicBool = AtomicBool::new(false);
+
+/// Whether `-q` was given: commands ask before printing progress or status.
+fn quiet() -> bool {
+    QUIET.load(Ordering::Relaxed)
+}
+
 /// Run a parsed command line; prints the failure report, if any, and returns the exit code.
 pub fn run(cli: Cli) -> ExitCode {
+    QUIET.store(cli.quiet, Ordering::Relaxed);
     init_tracing(cli.verbose, cli.quiet);
     let result = match cli.command {
         Command::World(cmd) => world::run(cmd),
@@ -114,7 +125,14 @@ fn init_tracing(verbose: u8, quiet: bool) {
         _ => "trace",
     };
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(level));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).without_time().try_init();
+    // Colour only for a person at a terminal: a redirected log gets plain text (and NO_COLOR is honoured).
+    let ansi = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(ansi)
+        .without_time()
+        .try_init();
 }
 
 #[cfg(test)]
