@@ -57,3 +57,48 @@ fn logs_written_to_a_file_have_no_colour_codes() {
     assert!(stderr.contains("analysed"), "the info line is logged: {stderr}");
     assert!(!stderr.contains('\u{1b}'), "no ANSI escape codes off a terminal: {stderr:?}");
 }
+
+#[test]
+fn render_warns_when_a_path_was_recorded_in_another_world() {
+    let dir = temp("render-misfit");
+    let net = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net");
+    let csv = dir.join("aw.csv").display().to_string();
+    let out = yaks()
+        .args(["run", &world("avoid-walls.world"), &net.display().to_string(), "--steps", "300", "--trajectory", &csv])
+        .output()
+        .expect("run yaks-rs");
+    ok(&out);
+    let svg = dir.join("x.svg").display().to_string();
+    let own =
+        yaks().args(["render", &world("avoid-walls.world"), "--trajectory", &csv, "-o", &svg]).output().expect("run");
+    ok(&own);
+    assert!(own.stderr.is_empty(), "no warning in its own world: {}", String::from_utf8_lossy(&own.stderr));
+    let other = yaks().args(["render", &world("maze.world"), "--trajectory", &csv, "-o", &svg]).output().expect("run");
+    ok(&other);
+    let stderr = String::from_utf8_lossy(&other.stderr);
+    assert!(stderr.starts_with("warning: ") && stderr.contains("inside obstacles"), "{stderr}");
+    assert!(stderr.contains("maze.world"), "{stderr}");
+}
+
+#[test]
+fn plot_keeps_runs_of_different_experiments_apart() {
+    let dir = temp("plot-kinds");
+    for (name, w) in [("a1", "avoid-walls.world"), ("a2", "avoid-walls.world"), ("m1", "maze.world")] {
+        let out = yaks()
+            .current_dir(&dir)
+            .args(["-q", "evolve", &world(w), "--generations", "2", "--population", "10", "--steps", "50"])
+            .args(["--champions", "1", "--champion-trials", "1", "--out", name])
+            .output()
+            .expect("run yaks-rs");
+        ok(&out);
+    }
+    let out = yaks().current_dir(&dir).args(["plot", "a1", "m1", "a2", "-o", "f.svg"]).output().expect("run yaks-rs");
+    let stdout = ok(&out);
+    assert!(stdout.contains("f-avoid-walls-avoid-walls.svg (2 runs)"), "{stdout}");
+    assert!(stdout.contains("f-maze-maze.svg (1 run)"), "{stdout}");
+    assert!(!dir.join("f.svg").exists());
+    // One kind: the file named as given.
+    let out = yaks().current_dir(&dir).args(["plot", "a1", "a2", "-o", "g.svg"]).output().expect("run yaks-rs");
+    ok(&out);
+    assert!(dir.join("g.svg").exists());
+}

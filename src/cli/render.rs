@@ -82,6 +82,28 @@ pub(super) fn picture_options(world: &World, path: &Path, title: Option<String>)
     }
 }
 
+/// A path that leaves the arena or runs through obstacles was most likely recorded in another
+/// world: still drawn (it may be what the user wants to see), but never silently.
+fn warn_if_misfit(world: &Path, csv: &Path, fit: render::PathFit) {
+    if fit.fits() || super::quiet() {
+        return;
+    }
+    let mut what = Vec::new();
+    if fit.in_obstacles > 0 {
+        what.push(format!("{} lie inside obstacles", fit.in_obstacles));
+    }
+    if fit.outside > 0 {
+        what.push(format!("{} outside the arena", fit.outside));
+    }
+    eprintln!(
+        "warning: {}: of its {} positions, {}: was it recorded in another world than {}?",
+        csv.display(),
+        fit.positions,
+        what.join(", "),
+        world.display()
+    );
+}
+
 pub(super) fn run(args: RenderArgs) -> Result<(), Failure> {
     if let Some(o) = &args.output {
         picture_kind(o)?;
@@ -100,6 +122,9 @@ pub(super) fn run(args: RenderArgs) -> Result<(), Failure> {
     let (world, _) = load(&args.world)?;
     let trajectories: Vec<Trajectory> =
         args.trajectories.iter().map(|p| render::read_trajectory(p).map_err(input)).collect::<Result<_, _>>()?;
+    for (path, t) in args.trajectories.iter().zip(&trajectories) {
+        warn_if_misfit(&args.world, path, render::path_fit(&world, t));
+    }
     let mut opts = picture_options(&world, &args.world, args.title.clone());
     opts.px_per_mm = args.px_per_mm;
 

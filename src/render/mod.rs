@@ -6,12 +6,14 @@
 //! - [`replay`]: one self-contained HTML page that animates a trajectory;
 //! - [`png`]: any of the SVGs as PNG, with a built-in font;
 //! - [`csv`]: the trajectory and log readers, with `file:line` errors;
+//! - [`fit`]: whether a trajectory fits the world it is drawn on;
 //! - [`svg`]: the small SVG writer they share.
 //!
 //! Pure but for [`csv::read_trajectory`] and [`csv::read_log`], which read files: callers
 //! decide where pictures go.
 
 pub mod csv;
+pub mod fit;
 pub mod plot;
 pub mod png;
 pub mod replay;
@@ -19,6 +21,7 @@ pub mod svg;
 pub mod world;
 
 pub use csv::{CsvError, FitnessLog, LogRow, Trajectory, TrajectoryStep, read_log, read_trajectory};
+pub use fit::{PathFit, path_fit};
 pub use plot::{PlotError, PlotOptions, fitness_svg};
 pub use png::{PngError, svg_to_png};
 pub use replay::{ReplayError, ReplayOptions, replay_html};
