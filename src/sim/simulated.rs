@@ -76,6 +76,8 @@ pub struct SimRobot<'a> {
     zones: Zones,
     rng: SimRng,
     ambient_rng: SimRng,
+    /// Noise of the on-demand proximity readings ([`SimRobot::read_proximity_raw`]).
+    read_rng: SimRng,
     distance_mm: f64,
     steps: u64,
     hits: u64,
@@ -101,6 +103,8 @@ impl<'a> SimRobot<'a> {
         // The ambient sensors are read on demand: their own stream keeps the rest of the
         // episode identical whether or not anybody reads them.
         let ambient_rng = SimRng::seed_from_u64(seed ^ 0xA3B1_95C4_D2E7_F601);
+        // Likewise for proximity readings taken on demand between steps (a real-time fake).
+        let read_rng = SimRng::seed_from_u64(seed ^ 0x5E4D_17C2_9B08_A36F);
         let (pose, start_index) = start_pose(world, scene, &body, start, &mut rng)?;
         let start = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let zones = Zones::new(&world.zones, config.relocate_zones, start, body.radius_mm());
@@ -117,6 +121,7 @@ impl<'a> SimRobot<'a> {
             zones,
             rng,
             ambient_rng,
+            read_rng,
             distance_mm: 0.0,
             steps: 0,
             hits: 0,
@@ -168,6 +173,38 @@ impl<'a> SimRobot<'a> {
     /// Steps that ended in contact.
     pub fn hits(&self) -> u64 {
         self.hits
+    }
+
+    /// Drive the wheels as set for `dt_s` seconds (the simulator's step is [`STEP_S`]; a
+    /// real-time fake robot advances by the wall time between commands, in pieces of at
+    /// most a step): motor noise drawn once for the piece, the motion and its contacts as in
+    /// a step, zones visited. Whether the motion ended in contact.
+    ///
+    /// Neither senses nor counts a step: [`Robot::step`] is this for [`STEP_S`], then a
+    /// step counted and the sensors read.
+    pub fn advance_s(&mut self, dt_s: f64) -> bool {
+        let (l, r) = self.speed_units;
+        let (vl, vr) = (self.wheel_mm_s(l), self.wheel_mm_s(r));
+        let from = self.pose;
+        let wheel_base = f64::from(self.body.wheel_base_mm);
+        let (to, hit) =
+            move_body(self.scene, from, self.clearance_mm, vl, vr, wheel_base, self.body.radius_mm(), dt_s);
+        self.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
+        self.pose = to;
+        let centre = Vector::new(to.x_mm as f32, to.y_mm as f32);
+        self.clearance_mm = self.scene.clearance_mm(centre);
+        self.zones.update(centre, self.scene, &mut self.rng);
+        hit
+    }
+
+    /// A proximity reading taken now, at the current pose, with noise of its own: every
+    /// call draws fresh noise, from a stream separate from the episode's, so the steps
+    /// (and [`Robot::proximity_raw`], the reading of the step) are the same whether or not
+    /// anybody reads, and the n-th reading's noise depends on the seed and n only.
+    pub fn read_proximity_raw(&mut self) -> ProximityRaw {
+        let mut out = [0; 8];
+        self.ir.proximity(self.scene, &self.body, &self.pose, &mut self.read_rng, &mut out);
+        out
     }
 
     fn wheel_mm_s(&mut self, units: i32) -> f64 {
@@ -235,19 +272,9 @@ impl Robot for SimRobot<'_> {
     }
 
     fn step(&mut self) -> Result<StepOutcome, Infallible> {
-        let (l, r) = self.speed_units;
-        let (vl, vr) = (self.wheel_mm_s(l), self.wheel_mm_s(r));
-        let from = self.pose;
-        let wheel_base = f64::from(self.body.wheel_base_mm);
-        let (to, hit) =
-            move_body(self.scene, from, self.clearance_mm, vl, vr, wheel_base, self.body.radius_mm(), STEP_S);
-        self.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
-        self.pose = to;
+        let hit = self.advance_s(STEP_S);
         self.steps += 1;
         self.hits += u64::from(hit);
-        let centre = Vector::new(to.x_mm as f32, to.y_mm as f32);
-        self.clearance_mm = self.scene.clearance_mm(centre);
-        self.zones.update(centre, self.scene, &mut self.rng);
         self.sense();
         Ok(StepOutcome { hit })
     }

@@ -1,9 +1,10 @@
 //! A fake Khepera: the BIOS protocol on a real pseudo-terminal (and TCP), backed by the
 //! simulator, for tests and for users without a robot.
 //!
-//! * [`FakeKhepera`] interprets command lines over any [`Robot`](crate::robot::Robot):
-//!   `N` reads the simulated sensors, `D` sets the simulated wheels, `H`/`G` are position
-//!   counters integrating the wheel speeds, and the rest answer as the BIOS does.
+//! * [`FakeKhepera`] interprets command lines over a [`ContinuousRobot`] (a simulated one):
+//!   `N` reads the simulated sensors, `D` sets the simulated wheels (up to the real
+//!   robot's ±127), `H`/`G` are position counters integrating the wheel speeds, and the
+//!   rest answer as the BIOS does.
 //! * [`FakeServer`] serves it on a pty and optionally TCP, with faults injected on demand
 //!   ([`FaultSpec`]).
 //! * [`simulated`] builds the simulated robot exactly as `yaks-rs run` does, so a drive
@@ -14,16 +15,21 @@ mod robot;
 mod server;
 
 pub use faults::{FaultSpec, FaultSpecError, Injector, SPLIT_GAP};
-pub use robot::{ANALOG_VALUES, Clock, FAKE_VERSION, FakeKhepera, NO_TURRET, RESET_BANNER};
+pub use robot::{ANALOG_VALUES, Clock, ContinuousRobot, FAKE_VERSION, FakeKhepera, NO_TURRET, RESET_BANNER};
 pub use server::{Brain, FakeServer, STOP_GRACE, ServeOptions};
 
+use crate::khepera::protocol::PRACTICAL_MAX_SPEED;
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, StartError};
 use crate::world::World;
 
 /// A fake Khepera over a [`SimRobot`] in `world`, built as `yaks-rs run` builds its robot:
 /// the IR model `ir` (what `run --ir` gives; `GeometricIr::default()` without flags), a scene
-/// reaching body radius + IR range, then `SimRobot::new(world, scene, ir, config, start, seed)`.
+/// reaching body radius + IR range, then `SimRobot::new(world, scene, ir, config, start, seed)`
+/// — except that `config.max_speed` is replaced by the real robot's limit, 127: full speed
+/// is a controller's mapping, and the fake is the robot, which takes any speed up to
+/// ±127. (The episode is otherwise the same: `max_speed` only ever clamps the wheels, and
+/// a driver at full speed 10 sends nothing beyond ±10.)
 ///
 /// The world, its scene and the sensor model are leaked (a few kilobytes, more with sampled
 /// tables) so the fake can live on a server thread for as long as the process: meant for
@@ -40,6 +46,7 @@ pub fn simulated(
     let world: &'static World = Box::leak(Box::new(world));
     let scene: &'static Scene =
         Box::leak(Box::new(Scene::new(world, Body::new(config.model).radius_mm() + ir.range_mm())));
+    let config = SimConfig { max_speed: PRACTICAL_MAX_SPEED, ..config };
     let robot = SimRobot::new(world, scene, ir, config, start, seed)?;
     Ok(FakeKhepera::new(robot, clock))
 }

@@ -2,11 +2,21 @@
 //!
 //! Pure apart from the clock it is handed: every answer is a function of the command line,
 //! the state and (in real-time mode) the time. The servers in `server.rs` move bytes.
+//!
+//! The fake is the robot, not a controller: it takes wheel speeds up to the BIOS's
+//! practical limit ([`PRACTICAL_MAX_SPEED`], ±127 pulses per 10 ms, ≈ 1 m/s) as sent and
+//! reports them with `E`. The 10-unit "full speed" of Yaks and KSim is a controller's
+//! mapping (`drive --max-speed`), which the robot knows nothing of.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-use crate::khepera::protocol::{Command, LedAction, MAX_BUS_ADDRESS, MAX_LED, MotionStatus, Reply, WheelStatus};
-use crate::robot::{Robot, STEP_S};
+use tracing::debug;
+
+use crate::khepera::protocol::{
+    Command, LedAction, MAX_BUS_ADDRESS, MAX_LED, MotionStatus, PRACTICAL_MAX_SPEED, Reply, WheelStatus,
+};
+use crate::robot::{ProximityRaw, Robot, STEP_S};
+use crate::sim::SimRobot;
 
 /// The version the fake reports to `B`: a BIOS 5.0x example from the K-Team FAQ.
 pub const FAKE_VERSION: (&str, &str) = ("5.02", "5.01");
@@ -24,15 +34,45 @@ pub const NO_TURRET: &str = "Turret order not supported";
 /// mid-scale, the free General I/O channels at 0).
 pub const ANALOG_VALUES: [u16; 6] = [512, 512, 512, 0, 0, 0];
 
-/// Encoder pulses per 10 ms per speed unit, times the 10-ms slices in a step: a step at
-/// speed v adds `10 · v` pulses.
-const SLICES_PER_STEP: f64 = STEP_S / 0.01;
+/// The time a speed unit is per: a wheel at speed v turns v encoder pulses per slice.
+const SLICE_S: f64 = 0.01;
+
+/// The 10-ms slices in a step: a step at speed v adds `10 · v` pulses.
+const SLICES_PER_STEP: f64 = STEP_S / SLICE_S;
+
+/// One step of the simulated world, the longest piece a real-time fake advances at once.
+const STEP: Duration = Duration::from_millis(100);
+
+/// What the fake needs from its robot beyond [`Robot`] in real-time mode: motion over any
+/// span of time (the world moves continuously between commands, not in 100 ms jumps) and
+/// readings taken at any moment (each with fresh noise, as a real sensor gives).
+pub trait ContinuousRobot: Robot {
+    /// Drive the wheels as set for `dt_s` seconds, at most a step ([`STEP_S`]), with the
+    /// motion of a step.
+    fn advance_s(&mut self, dt_s: f64) -> Result<(), Self::Error>;
+
+    /// The proximity sensors read now, with fresh noise.
+    fn read_proximity_raw(&mut self) -> Result<ProximityRaw, Self::Error>;
+}
+
+impl ContinuousRobot for SimRobot<'_> {
+    fn advance_s(&mut self, dt_s: f64) -> Result<(), Self::Error> {
+        SimRobot::advance_s(self, dt_s);
+        Ok(())
+    }
+
+    fn read_proximity_raw(&mut self) -> Result<ProximityRaw, Self::Error> {
+        Ok(SimRobot::read_proximity_raw(self))
+    }
+}
 
 /// When the simulated world moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Clock {
-    /// With the wall clock: one 100 ms step per 100 ms elapsed since the fake started,
-    /// caught up lazily before each command is answered.
+    /// With the wall clock: before each command is answered, the world (pose, position
+    /// counters) is advanced by the wall time elapsed since the previous command, in pieces
+    /// of at most a step, the last one fractional; `N` reads the sensors then, with fresh
+    /// noise on every read.
     RealTime,
     /// One 100 ms step at each `D` (a `D` that repeats the previous line exactly, with
     /// nothing in between, is a driver's retry after a lost reply, and does not step again).
@@ -56,9 +96,12 @@ pub struct FakeKhepera<R> {
     robot: R,
     clock: Clock,
     origin: Instant,
+    /// Whole steps taken (lockstep mode).
     steps: u64,
+    /// The wall time since `origin` the world has been advanced to (real-time mode).
+    advanced: Duration,
     control: Control,
-    /// Wheel speeds in effect, pulse units (clamped to the robot's maximum).
+    /// Wheel speeds in effect, pulse units (clamped to ±[`PRACTICAL_MAX_SPEED`]).
     speeds: (i32, i32),
     /// Position counters, pulses.
     counters: (f64, f64),
@@ -72,7 +115,7 @@ pub struct FakeKhepera<R> {
     last: Option<Command>,
 }
 
-impl<R: Robot> FakeKhepera<R> {
+impl<R: ContinuousRobot> FakeKhepera<R> {
     /// A fake robot with the K-Team power-up defaults (speed mode, stopped, counters 0).
     pub fn new(robot: R, clock: Clock) -> Self {
         Self {
@@ -80,6 +123,7 @@ impl<R: Robot> FakeKhepera<R> {
             clock,
             origin: Instant::now(),
             steps: 0,
+            advanced: Duration::ZERO,
             control: Control::Speed,
             speeds: (0, 0),
             counters: (0.0, 0.0),
@@ -97,9 +141,12 @@ impl<R: Robot> FakeKhepera<R> {
         &self.robot
     }
 
-    /// Steps the world has taken.
+    /// Steps the world has taken: in real-time mode, whole 100 ms of simulated time.
     pub fn steps(&self) -> u64 {
-        self.steps
+        match self.clock {
+            Clock::Lockstep => self.steps,
+            Clock::RealTime => (self.advanced.as_nanos() / STEP.as_nanos()) as u64,
+        }
     }
 
     /// The wheel speeds in effect, pulse units.
@@ -138,37 +185,68 @@ impl<R: Robot> FakeKhepera<R> {
         Ok(Some(reply))
     }
 
-    /// Run the world up to `now` (real-time mode).
+    /// Run the world up to `now` (real-time mode): pieces of a step, the last one
+    /// fractional, so the pose and the counters are where the wall clock says.
     fn catch_up(&mut self, now: Instant) -> Result<(), R::Error> {
-        let due = (now.saturating_duration_since(self.origin).as_secs_f64() / STEP_S) as u64;
-        while self.steps < due {
-            self.step_world()?;
+        let due = now.saturating_duration_since(self.origin);
+        while self.advanced < due {
+            let piece = (due - self.advanced).min(STEP);
+            let dt_s = piece.as_secs_f64();
+            self.drive_wheels(dt_s / SLICE_S)?;
+            self.robot.advance_s(dt_s)?;
+            self.count(dt_s / SLICE_S);
+            self.advanced += piece;
         }
         Ok(())
     }
 
-    /// One 100 ms step: drive the wheels as the control mode says, move the counters.
+    /// One 100 ms step (lockstep mode): drive the wheels as the control mode says, move the
+    /// counters.
     fn step_world(&mut self) -> Result<(), R::Error> {
-        let m = self.robot.max_speed();
-        if let Control::Position { left, right } = self.control {
-            let toward = |target: f64, at: f64, max: i32| {
-                let per_step = ((target - at) / SLICES_PER_STEP).round() as i64;
-                per_step.clamp(-i64::from(max.min(m)), i64::from(max.min(m))) as i32
-            };
-            self.speeds =
-                (toward(left, self.counters.0, self.profile[0]), toward(right, self.counters.1, self.profile[2]));
-        }
-        self.robot.set_speed_units(self.speeds.0, self.speeds.1)?;
+        self.drive_wheels(SLICES_PER_STEP)?;
         self.robot.step()?;
-        self.counters.0 += f64::from(self.speeds.0) * SLICES_PER_STEP;
-        self.counters.1 += f64::from(self.speeds.1) * SLICES_PER_STEP;
+        self.count(SLICES_PER_STEP);
         self.steps += 1;
         Ok(())
     }
 
+    /// Set the wheels for the next `slices` 10-ms slices: in position mode, the speed that
+    /// reaches the targets in that time, within the `J` profile's maximum.
+    fn drive_wheels(&mut self, slices: f64) -> Result<(), R::Error> {
+        let m = self.speed_limit();
+        if let Control::Position { left, right } = self.control {
+            let toward = |target: f64, at: f64, max: i32| {
+                let max = i64::from(max.clamp(0, m));
+                (((target - at) / slices).round() as i64).clamp(-max, max) as i32
+            };
+            self.speeds =
+                (toward(left, self.counters.0, self.profile[0]), toward(right, self.counters.1, self.profile[2]));
+        }
+        self.robot.set_speed_units(self.speeds.0, self.speeds.1)
+    }
+
+    /// Move the position counters by `slices` 10-ms slices at the speeds in effect.
+    fn count(&mut self, slices: f64) {
+        self.counters.0 += f64::from(self.speeds.0) * slices;
+        self.counters.1 += f64::from(self.speeds.1) * slices;
+    }
+
+    /// The largest wheel speed the fake runs, pulse units: the BIOS's practical limit (or
+    /// the robot underneath's, if lower; [`super::simulated`] makes it 127).
+    fn speed_limit(&self) -> i32 {
+        PRACTICAL_MAX_SPEED.min(self.robot.max_speed())
+    }
+
+    /// `D` (and `P`): speeds as sent, up to the limit. What a real BIOS does beyond ±127 is
+    /// undocumented (hosts clamp); the fake acknowledges and saturates, so `E` then says
+    /// what it drives.
     fn set_speeds(&mut self, left: i32, right: i32) -> Result<(), R::Error> {
-        let m = self.robot.max_speed();
-        self.speeds = (left.clamp(-m, m), right.clamp(-m, m));
+        let m = self.speed_limit();
+        let speeds = (left.clamp(-m, m), right.clamp(-m, m));
+        if speeds != (left, right) {
+            debug!(left, right, limit = m, "speeds beyond the limit saturated");
+        }
+        self.speeds = speeds;
         self.robot.set_speed_units(self.speeds.0, self.speeds.1)
     }
 
@@ -247,7 +325,11 @@ impl<R: Robot> FakeKhepera<R> {
                 };
                 ack
             }
-            Command::ReadProximity => Reply::Proximity(self.robot.proximity_raw()?),
+            Command::ReadProximity => Reply::Proximity(match self.clock {
+                // Lockstep: the step's reading, as `run` sees it.
+                Clock::Lockstep => self.robot.proximity_raw()?,
+                Clock::RealTime => self.robot.read_proximity_raw()?,
+            }),
             Command::ReadAmbient => Reply::Ambient(self.robot.ambient_raw()?),
             Command::SetPwm { left, right } => {
                 self.control = Control::Pwm;

@@ -20,9 +20,8 @@ use serialport::{SerialPort, TTYPort};
 use tracing::{debug, info, warn};
 
 use super::faults::{FaultSpec, Injector};
-use super::robot::FakeKhepera;
+use super::robot::{ContinuousRobot, FakeKhepera};
 use crate::khepera::protocol::{LineFramer, Reply, StopBits};
-use crate::robot::Robot;
 
 /// How often the serving threads look at the stop flag and the hang-up state.
 const POLL: Duration = Duration::from_millis(10);
@@ -46,7 +45,7 @@ pub trait Brain: Send {
     fn speeds(&self) -> (i32, i32);
 }
 
-impl<R: Robot + Send> Brain for FakeKhepera<R> {
+impl<R: ContinuousRobot + Send> Brain for FakeKhepera<R> {
     fn answer(&mut self, line: &[u8], now: Instant) -> Option<Reply> {
         // A robot error (none for the simulator) becomes an error line, like a BIOS fault.
         FakeKhepera::answer(self, line, now).unwrap_or_else(|e| Some(Reply::Error(e.to_string())))
