@@ -371,8 +371,8 @@ fn json(c: &Context<'_>, r: &Report) -> String {
         .num("coverage_mm", o.coverage_mm)
         .num("grid_mm", o.grid_mm)
         .int("max_speed", c.args.robot_flags.max_speed)
-        .num("motor_noise", c.args.robot_flags.motor_noise)
-        .str("ir", &format!("{:?}", c.args.robot_flags.ir.ir).to_lowercase());
+        .num("motor_noise", c.args.robot_flags.hardware.motor_noise)
+        .str("ir", &format!("{:?}", c.args.robot_flags.hardware.ir.ir).to_lowercase());
     let grid = Object::default()
         .num("cell_mm", r.grid.cell_mm)
         .int("cols", r.grid.cols)

@@ -261,7 +261,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         max_speed: sim.max_speed,
         motor_noise: sim.motor_noise,
         model: sim.model,
-        ir_tables: match &args.robot_flags.ir {
+        ir_tables: match &args.robot_flags.hardware.ir {
             IrArgs { ir: IrKind::Sampled, wall_table: Some(w), cylinder_table: Some(c) } => {
                 Some((w.display().to_string(), c.display().to_string()))
             }

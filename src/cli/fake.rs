@@ -8,10 +8,12 @@ use clap::Args;
 
 use super::{Failure, world::load};
 use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
-use yaks::khepera::protocol::{BAUD_RATES, StopBits};
+use yaks::khepera::protocol::{BAUD_RATES, PRACTICAL_MAX_SPEED, StopBits};
 
 /// Options of `yaks-rs fake-khepera`. The simulation options and their defaults are those of
-/// `yaks-rs run`, so that `drive` against `fake-khepera --lockstep` reproduces a `run`.
+/// `yaks-rs run`, so that `drive` against `fake-khepera --lockstep` reproduces a `run`; but
+/// no `--max-speed`: full speed is the controller's (`drive --max-speed`), and the fake,
+/// like a Khepera, takes any speed up to ±127.
 #[derive(Debug, Args)]
 pub struct FakeArgs {
     /// The world the simulated robot lives in.
@@ -20,7 +22,8 @@ pub struct FakeArgs {
     /// Where the episode starts, and its seed.
     #[command(flatten)]
     episode: super::robot_flags::EpisodeFlags,
-    /// Advance the world one 100 ms step at each D command instead of with the clock.
+    /// Advance the world one 100 ms step at each D command instead of with the clock (by
+    /// default the world moves continuously, by the wall time before every command).
     #[arg(long)]
     lockstep: bool,
     /// The baud rate to pretend (for the pace fault); the pty itself does not care.
@@ -40,7 +43,7 @@ pub struct FakeArgs {
     relocate_zones: bool,
     /// The simulated robot.
     #[command(flatten)]
-    robot_flags: super::robot_flags::RobotFlags,
+    robot_flags: super::robot_flags::HardwareFlags,
 }
 
 pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
@@ -48,7 +51,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
         return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
     }
     // Exactly the SimConfig `run` builds.
-    let config = args.robot_flags.sim_config(args.relocate_zones)?;
+    let config = args.robot_flags.sim_config(PRACTICAL_MAX_SPEED, args.relocate_zones)?;
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
     let (world, _) = load(&args.world)?;
     let ir = args.robot_flags.ir_model()?;

@@ -1,7 +1,8 @@
 //! The flags of the simulated robot, shared by every command that simulates (`sim`, `run`,
-//! `evolve`, `fake-khepera`), so that they mean the same everywhere: `--robot`, `--max-speed`,
+//! `evolve`, `fake-khepera`), so that they mean the same everywhere: `--robot`,
 //! `--motor-noise`, `--ir`, `--wall-table`, `--cylinder-table`, and for one episode `--start`
-//! and `--seed`.
+//! and `--seed`; and, for the commands that run a controller in the simulator (not
+//! `fake-khepera`, which is a robot and takes any speed up to the real ±127), `--max-speed`.
 
 use std::path::PathBuf;
 
@@ -32,15 +33,23 @@ impl EpisodeFlags {
     }
 }
 
-/// The simulated robot: which Khepera, its motors and sensors.
+/// The simulated robot driven by a controller: the robot, and the controller's full speed.
 #[derive(Debug, Args, Clone)]
 pub struct RobotFlags {
-    /// Which Khepera: its body and, with `--ir geometric`, its sensors' calibration.
-    #[arg(long, value_enum, default_value_t = RobotKind::Khepera2)]
-    pub robot: RobotKind,
+    /// The robot.
+    #[command(flatten)]
+    pub hardware: HardwareFlags,
     /// Full speed, pulse units (what a network's 0.5 becomes; 1 unit = 8.33 mm/s).
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
     pub max_speed: i32,
+}
+
+/// The simulated robot: which Khepera, its motors and sensors.
+#[derive(Debug, Args, Clone)]
+pub struct HardwareFlags {
+    /// Which Khepera: its body and, with `--ir geometric`, its sensors' calibration.
+    #[arg(long, value_enum, default_value_t = RobotKind::Khepera2)]
+    pub robot: RobotKind,
     /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
     #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
     pub motor_noise: f64,
@@ -70,15 +79,32 @@ impl From<RobotKind> for Model {
 impl RobotFlags {
     /// Which Khepera.
     pub fn model(&self) -> Model {
-        self.robot.into()
+        self.hardware.model()
     }
 
     /// The simulator settings these flags give.
     pub fn sim_config(&self, relocate_zones: bool) -> Result<SimConfig, Failure> {
+        self.hardware.sim_config(self.max_speed, relocate_zones)
+    }
+
+    /// The IR model these flags give, for this robot.
+    pub fn ir_model(&self) -> Result<Box<dyn SensorModel>, Failure> {
+        self.hardware.ir_model()
+    }
+}
+
+impl HardwareFlags {
+    /// Which Khepera.
+    pub fn model(&self) -> Model {
+        self.robot.into()
+    }
+
+    /// The simulator settings these flags give, with full speed `max_speed` units.
+    pub fn sim_config(&self, max_speed: i32, relocate_zones: bool) -> Result<SimConfig, Failure> {
         if !(0.0..1.0).contains(&self.motor_noise) {
             return Err(Failure::Input(format!("error: --motor-noise must be in [0, 1), not {}", self.motor_noise)));
         }
-        Ok(SimConfig { model: self.model(), max_speed: self.max_speed, motor_noise: self.motor_noise, relocate_zones })
+        Ok(SimConfig { model: self.model(), max_speed, motor_noise: self.motor_noise, relocate_zones })
     }
 
     /// The IR model these flags give, for this robot.
