@@ -149,9 +149,9 @@ fn real_time_mode_moves_with_the_clock() {
     std::thread::sleep(Duration::from_millis(450));
     let (l, r) = robot.read_position().expect("H");
     let steps = t.elapsed().as_secs_f64() / 0.1;
-    // 50 pulses per step at speed 5; the counters move at 100 ms boundaries.
+    // 50 pulses per step at speed 5, continuously (tests/khepera_fake.rs bounds it tightly).
     assert_eq!(l, -r);
-    assert!(f64::from(l) >= 50.0 * (steps - 1.5) && f64::from(l) <= 50.0 * (steps + 1.5), "{l} after {steps:.1} steps");
+    assert!(f64::from(l) >= 50.0 * (steps - 0.5) && f64::from(l) <= 50.0 * (steps + 0.5), "{l} after {steps:.1} steps");
     assert!(server.steps() >= 4);
 }
 

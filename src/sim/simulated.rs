@@ -187,8 +187,7 @@ impl<'a> SimRobot<'a> {
         let (vl, vr) = (self.wheel_mm_s(l), self.wheel_mm_s(r));
         let from = self.pose;
         let wheel_base = f64::from(self.body.wheel_base_mm);
-        let (to, hit) =
-            move_body(self.scene, from, self.clearance_mm, vl, vr, wheel_base, self.body.radius_mm(), dt_s);
+        let (to, hit) = move_body(self.scene, from, self.clearance_mm, vl, vr, wheel_base, self.body.radius_mm(), dt_s);
         self.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
         self.pose = to;
         let centre = Vector::new(to.x_mm as f32, to.y_mm as f32);

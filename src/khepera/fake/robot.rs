@@ -90,7 +90,7 @@ enum Control {
     Pwm,
 }
 
-/// A fake Khepera over a robot (normally a [`SimRobot`](crate::sim::SimRobot)).
+/// A fake Khepera over a simulated robot (normally a [`SimRobot`]).
 #[derive(Debug)]
 pub struct FakeKhepera<R> {
     robot: R,
@@ -354,5 +354,103 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
     /// The speed PID, position PID and profile last set.
     pub fn settings(&self) -> ([i32; 3], [i32; 3], [i32; 4]) {
         (self.speed_pid, self.position_pid, self.profile)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::sensor::{GeometricIr, SensorModel};
+    use crate::sim::{Body, Model, Scene, SimConfig, StartChoice};
+    use crate::world::World;
+
+    /// A fake in an empty 1 m arena, facing +x from its centre, without motor noise.
+    fn fake(clock: Clock, seed: u64) -> FakeKhepera<SimRobot<'static>> {
+        let text = "arena 1000 1000\nstart 500 500 0\n";
+        let world: &'static World =
+            Box::leak(Box::new(crate::world::parse_bytes("t", text.as_bytes()).expect("world").0));
+        let ir: &'static GeometricIr = Box::leak(Box::new(GeometricIr::default()));
+        let scene: &'static Scene =
+            Box::leak(Box::new(Scene::new(world, Body::new(Model::KheperaII).radius_mm() + ir.range_mm())));
+        let config = SimConfig { max_speed: PRACTICAL_MAX_SPEED, ..SimConfig::default() };
+        let robot = SimRobot::new(world, scene, ir, config, StartChoice::Index(0), seed).expect("start");
+        FakeKhepera::new(robot, clock)
+    }
+
+    /// The reply to `line` at `at_ms` after the fake was made, as text.
+    fn at(f: &mut FakeKhepera<SimRobot<'static>>, line: &str, at_ms: u64) -> String {
+        let now = f.origin + Duration::from_millis(at_ms);
+        let Ok(reply) = f.answer(line.as_bytes(), now);
+        String::from_utf8_lossy(&reply.expect("a reply").encode()).trim_end().to_string()
+    }
+
+    #[test]
+    fn speeds_up_to_the_real_limit_are_taken_as_sent() {
+        for clock in [Clock::RealTime, Clock::Lockstep] {
+            let mut f = fake(clock, 1);
+            assert_eq!(at(&mut f, "D,12,-12", 0), "d");
+            assert_eq!(at(&mut f, "E", 0), "e,12,-12");
+            assert_eq!(at(&mut f, "D,-127,127", 0), "d");
+            assert_eq!(at(&mut f, "E", 0), "e,-127,127");
+            // Beyond: acknowledged and saturated (undocumented on the BIOS; hosts clamp).
+            assert_eq!(at(&mut f, "D,128,-2147483648", 0), "d");
+            assert_eq!(at(&mut f, "E", 0), "e,127,-127");
+            // PWM 255 is about 127 units, no longer cut to a controller's 10.
+            assert_eq!(at(&mut f, "P,255,-128", 0), "p");
+            assert_eq!(at(&mut f, "E", 0), "e,127,-64");
+        }
+    }
+
+    #[test]
+    fn real_time_counters_and_pose_follow_the_clock_between_steps() {
+        let mut f = fake(Clock::RealTime, 1);
+        assert_eq!(at(&mut f, "G,0,0", 20), "g");
+        assert_eq!(at(&mut f, "D,5,5", 20), "d");
+        // 5 pulses per 10 ms: 37 ms later, 18.5 pulses (printed rounded), not a 100 ms jump.
+        assert_eq!(at(&mut f, "H", 57), "h,19,19");
+        let x0 = f.robot().pose().x_mm;
+        assert_eq!(at(&mut f, "H", 520), "h,250,250");
+        // The pose moved with the counters: 500 ms at 5 units is 250 pulses of 1/12 mm.
+        let moved_mm = f.robot().pose().x_mm - 500.0;
+        assert!((moved_mm - 250.0 / 12.0).abs() < 1e-9, "{moved_mm}");
+        assert!(f.robot().pose().x_mm > x0);
+        // G resets the counters mid-motion; they go on from there.
+        assert_eq!(at(&mut f, "G,1000,-1000", 520), "g");
+        assert_eq!(at(&mut f, "D,-3,3", 520), "d");
+        assert_eq!(at(&mut f, "H", 1_234), "h,786,-786");
+        assert_eq!(f.steps(), 12, "whole 100 ms of simulated time");
+    }
+
+    #[test]
+    fn pieces_of_a_step_drive_the_arc_of_the_step() {
+        let (mut pieces, mut whole) = (fake(Clock::RealTime, 3), fake(Clock::Lockstep, 3));
+        at(&mut pieces, "D,7,-2", 0);
+        for ms in [13, 40, 41, 77, 100] {
+            at(&mut pieces, "E", ms);
+        }
+        at(&mut whole, "D,7,-2", 0);
+        let (p, w) = (pieces.robot().pose(), whole.robot().pose());
+        assert!((p.x_mm - w.x_mm).abs() < 1e-9 && (p.y_mm - w.y_mm).abs() < 1e-9, "{p:?} {w:?}");
+        assert!((p.heading_rad - w.heading_rad).abs() < 1e-12);
+        assert_eq!(at(&mut pieces, "H", 100), at(&mut whole, "H", 100));
+    }
+
+    #[test]
+    fn real_time_reads_draw_fresh_noise_and_a_seed_repeats_them() {
+        let reads = |f: &mut FakeKhepera<SimRobot<'static>>, times: &[u64]| -> Vec<String> {
+            times.iter().map(|&ms| at(f, "N", ms)).collect()
+        };
+        let mut a = fake(Clock::RealTime, 9);
+        let first = reads(&mut a, &[5, 5, 5, 6, 250]);
+        for pair in first.windows(2) {
+            assert_ne!(pair[0], pair[1], "two reads, the same noise: {first:?}");
+        }
+        // The same seed and the same reads (at other times: the robot stands still) give
+        // the same readings; another seed others.
+        assert_eq!(reads(&mut fake(Clock::RealTime, 9), &[1, 70, 71, 300, 301]), first);
+        assert_ne!(reads(&mut fake(Clock::RealTime, 10), &[5, 5, 5, 6, 250]), first);
+        // Lockstep: the step's reading, the same until the next D.
+        let mut l = fake(Clock::Lockstep, 9);
+        assert_eq!(at(&mut l, "N", 0), at(&mut l, "N", 500));
     }
 }
