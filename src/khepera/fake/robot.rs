@@ -360,21 +360,17 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::sensor::{GeometricIr, SensorModel};
-    use crate::sim::{Body, Model, Scene, SimConfig, StartChoice};
-    use crate::world::World;
+    use crate::sim::sensor::GeometricIr;
+    use crate::sim::{SimConfig, StartChoice};
 
-    /// A fake in an empty 1 m arena, facing +x from its centre, without motor noise.
+    /// A fake in an empty 1 m arena, facing +x from its centre, without motor noise, built
+    /// with a controller's full speed of 10 (which the fake must not take for its limit).
     fn fake(clock: Clock, seed: u64) -> FakeKhepera<SimRobot<'static>> {
         let text = "arena 1000 1000\nstart 500 500 0\n";
-        let world: &'static World =
-            Box::leak(Box::new(crate::world::parse_bytes("t", text.as_bytes()).expect("world").0));
-        let ir: &'static GeometricIr = Box::leak(Box::new(GeometricIr::default()));
-        let scene: &'static Scene =
-            Box::leak(Box::new(Scene::new(world, Body::new(Model::KheperaII).radius_mm() + ir.range_mm())));
-        let config = SimConfig { max_speed: PRACTICAL_MAX_SPEED, ..SimConfig::default() };
-        let robot = SimRobot::new(world, scene, ir, config, StartChoice::Index(0), seed).expect("start");
-        FakeKhepera::new(robot, clock)
+        let world = crate::world::parse_bytes("t", text.as_bytes()).expect("world").0;
+        let config = SimConfig { max_speed: 10, ..SimConfig::default() };
+        super::super::simulated(world, Box::new(GeometricIr::default()), config, StartChoice::Index(0), seed, clock)
+            .expect("start")
     }
 
     /// The reply to `line` at `at_ms` after the fake was made, as text.
