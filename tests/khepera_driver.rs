@@ -67,8 +67,8 @@ fn every_command_gets_the_bios_answer() {
     assert_eq!(cmd(Command::ReadAnalog { channel: 2 }), Reply::Analog(512));
     assert_eq!(cmd(Command::ReadAnalog { channel: 5 }), Reply::Analog(0));
     assert!(ack('p')(&cmd(Command::SetPwm { left: 255, right: -51 })));
-    // The PWM becomes a speed (255 ≈ 127 units), clamped to the simulated robot's maximum.
-    assert_eq!(cmd(Command::ReadSpeed), Reply::Speed { left: 10, right: -10 });
+    // The PWM becomes a speed (255 ≈ 127 units), not cut to a controller's full speed.
+    assert_eq!(cmd(Command::ReadSpeed), Reply::Speed { left: 127, right: -25 });
     assert!(ack('w')(&cmd(Command::WriteByte { data: 171, address: 32 })));
     assert_eq!(cmd(Command::ReadByte { address: 32 }), Reply::Byte(171));
     assert_eq!(cmd(Command::ReadByte { address: 33 }), Reply::Byte(0));
