@@ -1,0 +1,7 @@
+//! Fuzz target `csv`: see `checks::csv` in src/checks.rs.
+#![no_main]
+
+#[path = "../src/checks.rs"]
+mod checks;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| checks::csv(data));

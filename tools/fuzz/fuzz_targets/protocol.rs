@@ -1,0 +1,7 @@
+//! Fuzz target `protocol`: see `checks::protocol` in src/checks.rs.
+#![no_main]
+
+#[path = "../src/checks.rs"]
+mod checks;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| checks::protocol(data));
