@@ -9,6 +9,7 @@ use yaks::controller::{
     Controller, DEFAULT_LAYERS, NetController, NetFile, NetFileError, Network, NetworkError, ParseErrorKind,
     Provenance, Scratch, output_to_speed, sigmoid,
 };
+use yaks::evolve::fitness::Experiment;
 
 /// σ(ξ) = 1 / (1 + e^(−ξt)), in f64 for reference values.
 fn s(xi: f64, t: f64) -> f64 {
@@ -208,7 +209,7 @@ fn documented_example_parses() {
     assert_eq!(f.network.weights()[45], 0.5);
     let p = &f.provenance;
     assert_eq!(p.world.as_deref(), Some("worlds/avoid-walls.world"));
-    assert_eq!(p.experiment.as_deref(), Some("avoid-walls"));
+    assert_eq!(p.experiment, Some(Experiment::AvoidWalls));
     assert_eq!((p.seed, p.generation, p.fitness), (Some(7), Some(150), Some(0.5123)));
     assert_eq!(p.yaks_rs.as_deref(), Some("0.1.0"));
     f.check_io(8, 2).expect("fits the Khepera");
@@ -298,6 +299,138 @@ fn missing_duplicate_and_unknown() {
 }
 
 #[test]
+fn unknown_experiment_and_non_finite_numbers_are_refused() {
+    let (line, kind, msg) = parse_err(&EXAMPLE.replace("experiment avoid-walls", "experiment bogus"));
+    assert_eq!((line, kind), (6, ParseErrorKind::UnknownExperiment("bogus".to_string())));
+    assert_eq!(msg, "line 6: unknown experiment `bogus`; expected avoid-walls or maze");
+    assert_eq!(
+        NetFile::parse(&EXAMPLE.replace("experiment avoid-walls", "experiment maze"))
+            .expect("maze")
+            .provenance
+            .experiment,
+        Some(Experiment::Maze)
+    );
+    for bad in ["nan", "NaN", "inf", "-infinity", "1e999"] {
+        let (line, _, msg) = parse_err(&EXAMPLE.replace("fitness 0.5123", &format!("fitness {bad}")));
+        assert_eq!(line, 9, "{bad}");
+        assert_eq!(msg, format!("line 9: expected a finite fitness after `fitness`, found `{bad}`"));
+    }
+    for bad in ["nan", "-inf", "3.5e38"] {
+        let (line, _, msg) = parse_err(&EXAMPLE.replace("0.3 -0.2 0.1", &format!("0.3 {bad} 0.1")));
+        assert_eq!(line, 14, "{bad}: {msg}");
+        assert!(msg.contains(&format!("finite weight within the f32 range after `weights`, found `{bad}`")), "{msg}");
+    }
+    let (line, _, msg) = parse_err(&EXAMPLE.replace("steepness 1", "steepness NaN"));
+    assert!(line == 4 && msg.contains("steepness must be a finite positive number"), "{msg}");
+}
+
+#[test]
+fn the_writer_leaves_a_non_finite_fitness_out() {
+    let mut f = NetFile::parse(EXAMPLE).expect("valid");
+    for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        f.provenance.fitness = Some(v);
+        let text = f.write();
+        assert!(!text.contains("fitness"), "{text}");
+        assert_eq!(NetFile::parse(&text).expect("own output parses").provenance.fitness, None);
+    }
+}
+
+/// Nasty replacements for a token of a valid file.
+const NASTY: [&str; 16] = [
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "1e39",
+    "-1e400",
+    "bogus",
+    "-1",
+    "0",
+    "18446744073709551616",
+    "4294967296",
+    "",
+    "weights",
+    "layers",
+    "maze",
+    "\u{0}",
+];
+
+/// One edit of a valid `.net` text.
+#[derive(Debug, Clone)]
+enum Mutation {
+    /// Replace the byte at (index mod length).
+    Byte(usize, u8),
+    /// Delete the byte at (index mod length).
+    Delete(usize),
+    /// Insert a byte before (index mod length).
+    Insert(usize, u8),
+    /// Replace the whitespace-separated token (index mod count) with a nasty one.
+    Token(usize, usize),
+    /// Duplicate the line (index mod count).
+    DupLine(usize),
+    /// Delete the line (index mod count).
+    DropLine(usize),
+}
+
+fn mutate(text: &str, mutations: &[Mutation]) -> Vec<u8> {
+    let mut bytes = text.as_bytes().to_vec();
+    for m in mutations {
+        let n = bytes.len().max(1);
+        match *m {
+            Mutation::Byte(i, b) if !bytes.is_empty() => bytes[i % n] = b,
+            Mutation::Delete(i) if !bytes.is_empty() => {
+                bytes.remove(i % n);
+            }
+            Mutation::Insert(i, b) => bytes.insert(i % (bytes.len() + 1), b),
+            Mutation::Token(i, t) => {
+                let s = String::from_utf8_lossy(&bytes).into_owned();
+                let tokens: Vec<(usize, &str)> = s
+                    .split_inclusive(char::is_whitespace)
+                    .scan(0, |at, piece| {
+                        let start = *at;
+                        *at += piece.len();
+                        Some((start, piece.trim_end()))
+                    })
+                    .filter(|(_, t)| !t.is_empty())
+                    .collect();
+                if let Some(&(start, token)) = tokens.get(i % tokens.len().max(1)) {
+                    let mut out = s[..start].to_string();
+                    out.push_str(NASTY[t % NASTY.len()]);
+                    out.push_str(&s[start + token.len()..]);
+                    bytes = out.into_bytes();
+                }
+            }
+            Mutation::DupLine(i) | Mutation::DropLine(i) => {
+                let mut lines: Vec<Vec<u8>> = bytes.split(|&b| b == b'\n').map(<[u8]>::to_vec).collect();
+                let k = i % lines.len();
+                if matches!(m, Mutation::DupLine(_)) {
+                    let l = lines[k].clone();
+                    lines.insert(k, l);
+                } else {
+                    lines.remove(k);
+                }
+                bytes = lines.join(&b'\n');
+            }
+            _ => {}
+        }
+    }
+    bytes
+}
+
+fn arb_mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Mutation::Byte(i, b)),
+        (any::<usize>(), prop::sample::select(b" \n#.-+e0123456789abcdefinNaxyz".to_vec()))
+            .prop_map(|(i, b)| Mutation::Byte(i, b)),
+        any::<usize>().prop_map(Mutation::Delete),
+        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Mutation::Insert(i, b)),
+        (any::<usize>(), any::<usize>()).prop_map(|(i, t)| Mutation::Token(i, t)),
+        any::<usize>().prop_map(Mutation::DupLine),
+        any::<usize>().prop_map(Mutation::DropLine),
+    ]
+}
+
+#[test]
 fn weight_count_mismatch() {
     let short: String = EXAMPLE.replace("-0.1 -1 1 -0.5 0.5", "-0.1 -1 1 -0.5");
     let (line, _, msg) = parse_err(&short);
@@ -340,10 +473,7 @@ fn save_and_load() {
     std::fs::write(dir.join("bad.net"), "yaks-net 2\n").expect("write");
     let e = NetFile::load(&dir.join("bad.net")).expect_err("version 2");
     assert!(matches!(e, NetFileError::Invalid { .. }));
-    assert!(
-        e.to_string().ends_with("bad.net: line 1: this .net file is version 2; this yaks-rs reads version 1"),
-        "{e}"
-    );
+    assert!(e.to_string().ends_with("bad.net:1: this .net file is version 2; this yaks-rs reads version 1"), "{e}");
     assert!(matches!(f.save(&dir.join("no/such/dir/x.net")), Err(NetFileError::Write { .. })));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -352,10 +482,10 @@ fn save_and_load() {
 fn writer_keeps_text_values_on_one_line() {
     let mut f = NetFile::new(Network::new(vec![1, 1], 1.0, vec![0.0, 0.0]).expect("valid"));
     f.provenance.world = Some("a\nlayers 9 9\nweights".to_string());
-    f.provenance.experiment = Some("  \n ".to_string());
+    f.provenance.yaks_rs = Some("  \n ".to_string());
     let back = NetFile::parse(&f.write()).expect("still one value");
     assert_eq!(back.provenance.world.as_deref(), Some("a layers 9 9 weights"));
-    assert_eq!(back.provenance.experiment, None, "an empty value is left out");
+    assert_eq!(back.provenance.yaks_rs, None, "an empty value is left out");
     assert_eq!(back.network, f.network);
 }
 
@@ -377,7 +507,7 @@ fn arb_text() -> impl Strategy<Value = Option<String>> {
 fn arb_provenance() -> impl Strategy<Value = Provenance> {
     (
         arb_text(),
-        arb_text(),
+        proptest::option::of(prop_oneof![Just(Experiment::AvoidWalls), Just(Experiment::Maze)]),
         any::<Option<u64>>(),
         any::<Option<u64>>(),
         proptest::option::of(-1e300f64..1e300),
@@ -404,6 +534,29 @@ proptest! {
         prop_assert_eq!(back, f);
     }
 
+    /// Mutated valid files never panic: each either loads, and then holds only what the
+    /// format allows (and writes back to itself), or is refused with a line inside the file.
+    #[test]
+    fn mutated_valid_files_load_or_are_refused(mutations in proptest::collection::vec(arb_mutation(), 1..4)) {
+        let bytes = mutate(EXAMPLE, &mutations);
+        match NetFile::parse_bytes(&bytes) {
+            Ok(f) => {
+                let net = &f.network;
+                prop_assert!(net.layers().len() >= 2 && net.layers().iter().all(|&n| n > 0));
+                prop_assert_eq!(net.weights().len(), Network::weight_count(net.layers()));
+                prop_assert!(net.weights().iter().all(|w| w.is_finite()));
+                prop_assert!(net.steepness().is_finite() && net.steepness() > 0.0);
+                prop_assert!(f.provenance.fitness.is_none_or(f64::is_finite));
+                prop_assert_eq!(NetFile::parse(&f.write()).expect("own output parses"), f);
+            }
+            Err(e) => {
+                let lines = bytes.split(|&b| b == b'\n').count();
+                prop_assert!(e.line >= 1 && e.line <= lines + 1, "line {} of {}: {}", e.line, lines, e);
+                prop_assert!(!e.kind.to_string().is_empty());
+            }
+        }
+    }
+
     #[test]
     fn any_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
         let _ = NetFile::parse_bytes(&bytes);
@@ -426,4 +579,36 @@ proptest! {
         let _ = NetFile::parse(&text);
         let _ = NetFile::parse(&format!("yaks-net 1\n{text}"));
     }
+}
+
+// Only `temp` and `world` are used here.
+#[allow(dead_code)]
+mod cli_common;
+
+/// Every command that loads a network refuses a bad field with FILE:LINE and exit code 2,
+/// before it touches a world, a robot or a port.
+#[test]
+fn commands_refuse_bad_fields_with_file_and_line() {
+    let dir = cli_common::temp("netfields");
+    let world = cli_common::world("arena.world");
+    for (name, from, to, line, says) in [
+        ("bogus.net", "experiment avoid-walls", "experiment bogus", 6, "unknown experiment `bogus`"),
+        ("nan.net", "fitness 0.5123", "fitness nan", 9, "expected a finite fitness after `fitness`, found `nan`"),
+        ("weight.net", "0.3 -0.2 0.1", "0.3 NaN 0.1", 14, "expected a finite weight"),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, EXAMPLE.replace(from, to)).expect("write");
+        let net = path.to_str().expect("utf-8 path");
+        for args in [
+            vec!["run", world.as_str(), net],
+            vec!["analyze", world.as_str(), net],
+            vec!["drive", "--port", "/nonexistent/tty", net],
+        ] {
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_yaks-rs")).args(&args).output().expect("run");
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+            assert!(stderr.contains(&format!("{net}:{line}: {says}")), "{args:?}: {stderr}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -466,7 +466,7 @@ fn save_net(config: &RunConfig, path: &Path, genome: &[f32], fitness: f64, gener
     let mut file = NetFile::new(network);
     file.provenance = Provenance {
         world: Some(config.world.clone()),
-        experiment: Some(config.experiment.name().to_string()),
+        experiment: Some(config.experiment),
         seed: Some(config.seed),
         generation: Some(u64::from(generation) + 1),
         fitness: Some(fitness),

@@ -139,9 +139,9 @@ pub(super) fn load_world_and_net(
     let (world, _) = load(world_path)?;
     let file = NetFile::load(net_path).map_err(|e| Failure::Input(format!("error: {e}")))?;
     file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", net_path.display())))?;
-    let experiment = match (experiment, file.provenance.experiment.as_deref()) {
+    let experiment = match (experiment, file.provenance.experiment) {
         (Some(e), _) => e.into(),
-        (None, Some(name)) => Experiment::from_name(name).unwrap_or(Experiment::AvoidWalls),
+        (None, Some(e)) => e,
         (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
         (None, None) => Experiment::Maze,
     };

@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::network::{DEFAULT_STEEPNESS, Network, NetworkError, join};
+use crate::evolve::fitness::Experiment;
 
 /// The format version this yaks-rs reads and writes.
 pub const NET_FORMAT_VERSION: u32 = 1;
@@ -16,13 +17,16 @@ pub const NET_MAGIC: &str = "yaks-net";
 pub struct Provenance {
     /// The world file it was evolved in, as given on the command line.
     pub world: Option<String>,
-    /// The experiment (fitness function) name, e.g. `avoid-walls`.
-    pub experiment: Option<String>,
+    /// The experiment (fitness function) it was evolved for; in the file, its name, e.g.
+    /// `avoid-walls`. A typed value, so a file naming no known experiment is refused rather
+    /// than run under a guessed fitness.
+    pub experiment: Option<Experiment>,
     /// The evolution run's master seed.
     pub seed: Option<u64>,
     /// The generation it was taken from (0 = the initial population).
     pub generation: Option<u64>,
     /// Its fitness when it was saved (as the experiment defines it; higher is better).
+    /// Always finite in a file: the writer leaves a non-finite value out.
     pub fitness: Option<f64>,
     /// The yaks-rs version that wrote it.
     pub yaks_rs: Option<String>,
@@ -70,11 +74,11 @@ impl Provenance {
 /// * Then `key value` lines, in any order, each at most once:
 ///   - `layers N0 N1 … Nk` (required): layer sizes, inputs first, at least two, none zero;
 ///   - `steepness T` (optional, default 1): the sigmoid steepness `t` of eq. 2.2, finite, > 0;
-///   - provenance, all optional (a hand-made net has none): `world PATH` and
-///     `experiment NAME` (the rest of the line, trimmed), `seed N` and `generation N`
-///     (unsigned integers), `fitness F` (a decimal number; `inf` and `NaN` are
-///     accepted, so a broken evaluation can still be saved and looked at), `yaks-rs VERSION`
-///     (the version that wrote the file).
+///   - provenance, all optional (a hand-made net has none): `world PATH` (the rest of the
+///     line, trimmed), `experiment NAME` (`avoid-walls` or `maze`; any other name is an
+///     error), `seed N` and `generation N` (unsigned integers), `fitness F` (a finite decimal
+///     number; `inf` and `NaN` are refused, and the writer leaves a non-finite fitness out),
+///     `yaks-rs VERSION` (the version that wrote the file).
 /// * `weights` (required) comes last: every whitespace-separated token after it, on the same
 ///   line or the following ones, is one weight, in the order documented on
 ///   [`Network`](super::Network#weight-order). Their count must be exactly what the layers
@@ -164,6 +168,9 @@ pub enum ParseErrorKind {
     /// The bytes are not UTF-8 text.
     #[error("the file is not valid UTF-8 text")]
     NotUtf8,
+    /// An experiment name this yaks-rs does not know.
+    #[error("unknown experiment `{0}`; expected avoid-walls or maze")]
+    UnknownExperiment(String),
 }
 
 /// Why a `.net` file could not be loaded or saved.
@@ -185,8 +192,8 @@ pub enum NetFileError {
         /// The underlying error.
         source: std::io::Error,
     },
-    /// The file was read but is not a valid `.net` file.
-    #[error("{path}: {error}")]
+    /// The file was read but is not a valid `.net` file: `FILE:LINE: what is wrong`.
+    #[error("{path}:{}: {}", error.line, error.kind)]
     Invalid {
         /// The path as given.
         path: String,
@@ -235,14 +242,16 @@ impl NetFile {
             }
         };
         text(&mut s, "world", &p.world);
-        text(&mut s, "experiment", &p.experiment);
+        if let Some(e) = p.experiment {
+            let _ = writeln!(s, "experiment {}", e.name());
+        }
         if let Some(v) = p.seed {
             let _ = writeln!(s, "seed {v}");
         }
         if let Some(v) = p.generation {
             let _ = writeln!(s, "generation {v}");
         }
-        if let Some(v) = p.fitness {
+        if let Some(v) = p.fitness.filter(|v| v.is_finite()) {
             let _ = writeln!(s, "fitness {v}");
         }
         text(&mut s, "yaks-rs", &p.yaks_rs);
@@ -485,8 +494,19 @@ impl Parser {
                 *(if key == "seed" { &mut p.seed } else { &mut p.generation }) = Some(v);
             }
             "fitness" => {
-                let v: f64 = number(n, key, tokens.next(), "a fitness (a decimal number)")?;
+                let token = tokens.next();
+                let v: f64 = number(n, key, token, "a fitness (a decimal number)")?;
                 single(n, key, tokens.next(), "one number")?;
+                if !v.is_finite() {
+                    return Err(ParseError {
+                        line: n,
+                        kind: ParseErrorKind::BadValue {
+                            key: key.to_string(),
+                            expected: "a finite fitness",
+                            found: found(token),
+                        },
+                    });
+                }
                 p.fitness = Some(v);
             }
             _ => {
@@ -500,12 +520,17 @@ impl Parser {
                         },
                     });
                 }
-                let slot = match key {
-                    "world" => &mut p.world,
-                    "experiment" => &mut p.experiment,
-                    _ => &mut p.yaks_rs,
-                };
-                *slot = Some(rest.to_string());
+                match key {
+                    "experiment" => {
+                        let e = Experiment::from_name(rest).ok_or_else(|| ParseError {
+                            line: n,
+                            kind: ParseErrorKind::UnknownExperiment(rest.chars().take(40).collect()),
+                        })?;
+                        p.experiment = Some(e);
+                    }
+                    "world" => p.world = Some(rest.to_string()),
+                    _ => p.yaks_rs = Some(rest.to_string()),
+                }
             }
         }
         Ok(())
