@@ -93,7 +93,8 @@ pub struct EvolveArgs {
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
-    /// Run folder (default: runs/WORLD-EXPERIMENT-SEED/).
+    /// Run folder (default: runs/WORLD-EXPERIMENT-SEED/, or runs/WORLD-SEED/ when the world
+    /// file is named after the experiment, as worlds/maze.world is).
     #[arg(long, conflicts_with = "resume")]
     out: Option<PathBuf>,
     /// Continue the run in this folder from its checkpoint.
@@ -270,10 +271,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     };
     // Before the folder exists: a bad table path must not leave an empty run behind.
     let ir = ir_model(&config)?;
-    let dir = args.out.clone().unwrap_or_else(|| {
-        let stem = world_path.file_stem().map_or("world".into(), |s| s.to_string_lossy().into_owned());
-        PathBuf::from("runs").join(format!("{stem}-{}-{}", experiment.name(), args.seed))
-    });
+    let dir = args.out.clone().unwrap_or_else(|| default_run_dir(&world_path, experiment, args.seed));
     if dir.join("checkpoint").exists() {
         return Err(input(format!(
             "{} already holds a run: continue it with `yaks-rs evolve --resume {}`, or choose another --out",
@@ -290,6 +288,19 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let state = State::new(&config.ga, genes, config.seed).map_err(input)?;
     checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
     Ok(Setup { config, dir, state, world, ir })
+}
+
+/// The run folder when `--out` is not given: `runs/WORLD-SEED` when the world's file stem is
+/// the experiment's name (`worlds/maze.world`, maze: `runs/maze-1`), else
+/// `runs/WORLD-EXPERIMENT-SEED`, so the name never says the same thing twice.
+fn default_run_dir(world_path: &Path, experiment: Experiment, seed: u64) -> PathBuf {
+    let stem = world_path.file_stem().map_or("world".into(), |s| s.to_string_lossy().into_owned());
+    let name = if stem == experiment.name() {
+        format!("{stem}-{seed}")
+    } else {
+        format!("{stem}-{}-{seed}", experiment.name())
+    };
+    PathBuf::from("runs").join(name)
 }
 
 /// An interrupted or finished run, from its folder.
@@ -473,4 +484,18 @@ fn save_net(config: &RunConfig, path: &Path, genome: &[f32], fitness: f64, gener
         yaks_rs: Some(Provenance::this_version()),
     };
     file.save(path).map_err(runtime)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_run_folders_do_not_repeat_themselves() {
+        let dir = |w: &str, e, seed| default_run_dir(Path::new(w), e, seed);
+        assert_eq!(dir("worlds/avoid-walls.world", Experiment::AvoidWalls, 1), Path::new("runs/avoid-walls-1"));
+        assert_eq!(dir("worlds/maze.world", Experiment::Maze, 2), Path::new("runs/maze-2"));
+        assert_eq!(dir("worlds/maze.world", Experiment::AvoidWalls, 3), Path::new("runs/maze-avoid-walls-3"));
+        assert_eq!(dir("arena.world", Experiment::AvoidWalls, 1), Path::new("runs/arena-avoid-walls-1"));
+    }
 }
