@@ -293,3 +293,154 @@ fn each_experiment_gets_its_own_defaults_and_flags_override_them() {
     assert_eq!((defaults.steps, defaults.trials), (1000, 2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A real checkpoint (after 2 generations) with any single byte changed, or cut short, is
+/// refused: none resumes silently with a wrong population.
+#[test]
+fn corrupted_checkpoints_are_refused() {
+    let (state, _) = evolve(2, None, 2);
+    // The checkpoint keeps what a resume needs; the last champion is not part of it.
+    let state = State { last_best: None, ..state };
+    let text = checkpoint::write(&state);
+    let bytes = text.as_bytes();
+    assert_eq!(checkpoint::parse_bytes("c", bytes).expect("intact").state, state);
+    // A fixed-seed LCG picks the 100 positions and new values.
+    let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = || {
+        x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        x >> 33
+    };
+    for _ in 0..100 {
+        let at = next() as usize % bytes.len();
+        let mut bad = bytes.to_vec();
+        bad[at] = bad[at].wrapping_add(1 + (next() % 255) as u8);
+        let e = checkpoint::parse_bytes("c", &bad).expect_err("a changed byte is refused");
+        if at >= text.find("generation").expect("payload") {
+            assert!(matches!(e, checkpoint::CheckpointError::Corrupted { .. }), "byte {at}: {e}");
+        }
+    }
+    for _ in 0..100 {
+        let len = next() as usize % bytes.len();
+        assert!(checkpoint::parse_bytes("c", &bytes[..len]).is_err(), "cut to {len} bytes");
+    }
+}
+
+/// A run started with a relative world path, in a folder that is later left: its run folder
+/// holds a copy of the world, so `evolve --resume` works from anywhere.
+fn relative_run(dir: &Path, generations: &str) -> std::process::Output {
+    std::fs::create_dir_all(dir.join("worlds")).expect("dir");
+    std::fs::copy(shipped("avoid-walls.world"), dir.join("worlds/avoid-walls.world")).expect("copy");
+    let args = ["evolve", "worlds/avoid-walls.world", "--generations", generations];
+    yaks(&[&args[..], &["--population", "12", "--steps", "40", "--seed", "5"]].concat(), dir)
+}
+
+#[test]
+fn resume_works_from_any_directory_and_old_folders_still_resume() {
+    let dir = std::env::temp_dir().join(format!("yaks-anywhere-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).expect("dir");
+    let start = dir.join("start");
+    let out = relative_run(&start, "2");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let run = start.join("runs/avoid-walls-5");
+    assert_eq!(
+        std::fs::read(run.join("avoid-walls.world")).expect("the copy"),
+        std::fs::read(shipped("avoid-walls.world")).expect("world")
+    );
+    let config = std::fs::read_to_string(run.join("config")).expect("config");
+    assert!(
+        config.contains("world = worlds/avoid-walls.world\n") && config.contains("world-copy = avoid-walls.world\n")
+    );
+    // The world the run started from is gone; the copy carries on.
+    std::fs::remove_dir_all(start.join("worlds")).expect("rm");
+    let abs = run.to_str().expect("utf-8 path");
+    let out = yaks(&["evolve", "--resume", abs, "--generations", "3"], &elsewhere);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    // An uninterrupted run to 4 generations, to compare with.
+    let straight = dir.join("straight");
+    assert!(relative_run(&straight, "4").status.success());
+    let straight_log = std::fs::read_to_string(straight.join("runs/avoid-walls-5/log.csv")).expect("log");
+
+    // A run folder from before the copy: its world is looked for from here, then from the
+    // run folder and the folders above it.
+    std::fs::remove_file(run.join("avoid-walls.world")).expect("rm");
+    std::fs::write(run.join("config"), config.replace("world-copy = avoid-walls.world\n", "")).expect("old config");
+    let out = yaks(&["evolve", "--resume", abs, "--generations", "4"], &elsewhere);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("the world `worlds/avoid-walls.world` is not found") && stderr.contains("older"),
+        "{stderr}"
+    );
+    std::fs::create_dir_all(start.join("worlds")).expect("dir");
+    std::fs::copy(shipped("avoid-walls.world"), start.join("worlds/avoid-walls.world")).expect("copy");
+    let out = yaks(&["evolve", "--resume", abs, "--generations", "4"], &elsewhere);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let log = std::fs::read_to_string(run.join("log.csv")).expect("log");
+    assert_eq!(without_seconds(&log), without_seconds(&straight_log));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A full disk (the checkpoint's temporary file is /dev/full) stops the run with the exact
+/// command that continues it, and leaves nothing partial: no temporary file, no extra log
+/// row. Continuing gives the uninterrupted run.
+#[test]
+fn a_full_disk_stops_cleanly_with_a_resume_hint() {
+    let dir = std::env::temp_dir().join(format!("yaks-full-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = dir.join("runs/avoid-walls-5");
+    assert!(relative_run(&dir, "2").status.success());
+    std::os::unix::fs::symlink("/dev/full", run.join("checkpoint.tmp")).expect("symlink");
+    let out = yaks(&["evolve", "--resume", "runs/avoid-walls-5", "--generations", "4"], &dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("checkpoint: No space left on device"), "{stderr}");
+    assert!(stderr.contains("checkpoint (2 generations done)"), "{stderr}");
+    assert!(stderr.ends_with("continue with:\n  yaks-rs evolve --resume runs/avoid-walls-5\n"), "{stderr}");
+    assert!(!run.join("checkpoint.tmp").exists() && std::fs::symlink_metadata(run.join("checkpoint.tmp")).is_err());
+    let log = std::fs::read_to_string(run.join("log.csv")).expect("log");
+    assert_eq!(log.lines().count(), 3, "the header and 2 rows: {log}");
+    assert_eq!(checkpoint::load(&run.join("checkpoint")).expect("checkpoint").generation, 2);
+
+    let out = yaks(&["evolve", "--resume", "runs/avoid-walls-5", "--generations", "4"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let straight = dir.join("straight");
+    assert!(relative_run(&straight, "4").status.success());
+    assert_eq!(
+        without_seconds(&std::fs::read_to_string(run.join("log.csv")).expect("log")),
+        without_seconds(&std::fs::read_to_string(straight.join("runs/avoid-walls-5/log.csv")).expect("log"))
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A corrupted checkpoint is refused on resume with the command that redoes the run; that
+/// command gives the same generations.
+#[test]
+fn a_corrupted_checkpoint_is_refused_with_the_command_that_redoes_the_run() {
+    let dir = std::env::temp_dir().join(format!("yaks-corrupt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = dir.join("runs/avoid-walls-5");
+    assert!(relative_run(&dir, "2").status.success());
+    let path = run.join("checkpoint");
+    let mut bytes = std::fs::read(&path).expect("checkpoint");
+    let at = bytes.len() / 2;
+    bytes[at] ^= 0x01;
+    std::fs::write(&path, bytes).expect("write");
+    let out = yaks(&["evolve", "--resume", "runs/avoid-walls-5"], &dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("runs/avoid-walls-5/checkpoint is corrupted (checksum mismatch"), "{stderr}");
+    let command = stderr.lines().last().expect("the command").trim();
+    assert!(command.starts_with("yaks-rs evolve runs/avoid-walls-5/avoid-walls.world "), "{command}");
+    assert!(command.ends_with(" --out runs/avoid-walls-5-again"), "{command}");
+    let words: Vec<&str> = command.split(' ').skip(1).collect();
+    let out = yaks(&words, &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        without_seconds(&std::fs::read_to_string(dir.join("runs/avoid-walls-5-again/log.csv")).expect("log")),
+        without_seconds(&std::fs::read_to_string(run.join("log.csv")).expect("log"))
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -12,8 +12,8 @@ use super::render::{picture_options, write_picture};
 use super::robot_flags::{IrArgs, IrKind};
 use super::{Failure, world::load};
 use yaks::controller::{NetFile, Network, Provenance};
-use yaks::evolve::checkpoint::{self, write_atomically};
-use yaks::evolve::config::RunConfig;
+use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
+use yaks::evolve::config::{RunConfig, shell_quote};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::evolution::{Champions, LOG_HEADER, State, log_row};
 use yaks::evolve::fitness::{Experiment, Normalize};
@@ -247,8 +247,10 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         return Err(input(format!("--steepness must be positive, not {}", args.steepness)));
     }
     let hidden: Vec<usize> = args.hidden.iter().copied().filter(|&h| h > 0).collect();
+    let world_copy = copy_name(&world_path);
     let config = RunConfig {
         world: world_path.display().to_string(),
+        world_copy: Some(world_copy.clone()),
         experiment,
         ga,
         generations: args.generations.unwrap_or(DEFAULT_GENERATIONS),
@@ -263,8 +265,10 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         motor_noise: sim.motor_noise,
         model: sim.model,
         ir_tables: match &args.robot_flags.hardware.ir {
+            // Absolute, so the run resumes from any directory.
             IrArgs { ir: IrKind::Sampled, wall_table: Some(w), cylinder_table: Some(c) } => {
-                Some((w.display().to_string(), c.display().to_string()))
+                let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+                Some((absolute(w).display().to_string(), absolute(c).display().to_string()))
             }
             _ => None,
         },
@@ -280,14 +284,57 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         )));
     }
     std::fs::create_dir_all(&dir).map_err(|e| runtime(format!("cannot create {}: {e}", dir.display())))?;
-    write_atomically(&dir.join("config"), &config.to_text())
+    // The run keeps its own copy of the world: it resumes from any directory, and the world
+    // cannot change under it.
+    let bytes = std::fs::read(&world_path).map_err(|e| input(format!("cannot read {}: {e}", world_path.display())))?;
+    let copy = dir.join(&world_copy);
+    write_atomically(&copy, bytes).map_err(|e| Failure::cannot_write(&copy, &e))?;
+    write_atomically(&dir.join("config"), config.to_text())
         .map_err(|e| Failure::cannot_write(&dir.join("config"), &e))?;
-    write_atomically(&dir.join("log.csv"), &format!("{LOG_HEADER}\n"))
+    write_atomically(&dir.join("log.csv"), format!("{LOG_HEADER}\n"))
         .map_err(|e| Failure::cannot_write(&dir.join("log.csv"), &e))?;
     let genes = Network::weight_count(&config.layers());
     let state = State::new(&config.ga, genes, config.seed).map_err(input)?;
     checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
     Ok(Setup { config, dir, state, world, ir })
+}
+
+/// The name of the world's copy in the run folder: the world file's own name, unless that
+/// could be taken for one of the run's files or does not fit on a `config` line.
+fn copy_name(world_path: &Path) -> String {
+    const RUN_FILES: [&str; 7] = ["config", "log.csv", "checkpoint", "best.net", "last.net", "fitness.svg", "best.svg"];
+    match world_path.file_name().and_then(|n| n.to_str()) {
+        Some(n) if !RUN_FILES.contains(&n) && !n.ends_with(".tmp") && !n.contains('#') && n.trim() == n => n.into(),
+        _ => "world".into(),
+    }
+}
+
+/// Where an older run folder's file is: `given` as it stands (relative to here), else
+/// relative to the run folder or a folder above it (the default run folder is `runs/NAME`
+/// under the directory the run was started in, which is what `given` was relative to).
+fn locate_old(dir: &Path, given: &str) -> Option<PathBuf> {
+    let given = Path::new(given);
+    if given.is_file() || given.is_absolute() {
+        return Some(given.to_path_buf());
+    }
+    let dir = std::path::absolute(dir).ok()?;
+    dir.ancestors().map(|a| a.join(given)).find(|p| p.is_file())
+}
+
+/// The world file a run evolves in: its copy in the run folder, or in a run folder from
+/// before the copy, the world it names, found by [`locate_old`].
+fn run_world(dir: &Path, config: &RunConfig) -> Result<PathBuf, Failure> {
+    match &config.world_copy {
+        Some(copy) => Ok(dir.join(copy)),
+        None => locate_old(dir, &config.world).ok_or_else(|| {
+            input(format!(
+                "{}: the world `{}` is not found; this run folder was written by an older yaks-rs, \
+                 which named the world relative to the directory the run was started in: resume from there",
+                dir.join("config").display(),
+                config.world
+            ))
+        }),
+    }
 }
 
 /// The run folder when `--out` is not given: `runs/WORLD-SEED` when the world's file stem is
@@ -303,7 +350,8 @@ fn default_run_dir(world_path: &Path, experiment: Experiment, seed: u64) -> Path
     PathBuf::from("runs").join(name)
 }
 
-/// An interrupted or finished run, from its folder.
+/// An interrupted or finished run, from its folder (any directory: the folder holds a copy
+/// of its world, and table paths are absolute).
 fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     let config_path = dir.join("config");
     let text = std::fs::read_to_string(&config_path).map_err(|e| {
@@ -313,8 +361,34 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     if let Some(g) = args.generations {
         config.generations = g;
     }
-    let state = checkpoint::load(&dir.join("checkpoint")).map_err(input)?;
-    let (world, _) = load(Path::new(&config.world))?;
+    let world_path = run_world(dir, &config)?;
+    if config.world_copy.is_none()
+        && let Some((w, c)) = &config.ir_tables
+    {
+        let found = |t: &String| locate_old(dir, t).map_or_else(|| t.clone(), |p| p.display().to_string());
+        config.ir_tables = Some((found(w), found(c)));
+    }
+    let checkpoint_path = dir.join("checkpoint");
+    let saved = checkpoint::read(&checkpoint_path).map_err(|e| match e {
+        CheckpointError::Io { ref source, .. } if source.kind() != std::io::ErrorKind::NotFound => input(e),
+        e => {
+            let again = format!("{}-again", dir.display());
+            input(format!(
+                "{e}\nThe run cannot continue from this checkpoint (its log.csv and best.net are left as they are). \
+                 A run is a function of its settings, so this command redoes it from the start, exactly, in a new folder:\n  {}",
+                config.command_line(&world_path.display().to_string(), &again)
+            ))
+        }
+    })?;
+    if saved.version < checkpoint::FORMAT_VERSION {
+        eprintln!(
+            "note: {} has no checksum (an older yaks-rs wrote it): it is read as it is, and rewritten with one \
+             after the next generation",
+            checkpoint_path.display()
+        );
+    }
+    let state = saved.state;
+    let (world, _) = load(&world_path)?;
     let ir = ir_model(&config)?;
     let genes = Network::weight_count(&config.layers());
     if state.population.iter().any(|g| g.len() != genes) {
@@ -330,7 +404,8 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
         text.push_str(row);
         text.push('\n');
     }
-    write_atomically(&log_path, &text).map_err(|e| Failure::cannot_write(&log_path, &e))?;
+    write_atomically(&log_path, text)
+        .map_err(|e| stopped_by_write(format!("cannot write {}: {e}", log_path.display()), dir, state.generation))?;
     if !super::quiet() {
         eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, config.generations);
     }
@@ -378,19 +453,30 @@ fn evolve_loop(
             break;
         }
         let t = Instant::now();
+        let saved = state.generation;
+        let log_len = log.metadata().map_err(|e| runtime(format!("cannot read {}: {e}", log_path.display())))?.len();
         let stats =
             pool.install(|| state.advance(evaluator, &config.ga, config.champions, config.seed)).map_err(runtime)?;
         let seconds = t.elapsed().as_secs_f64();
-        writeln!(log, "{}", log_row(&stats, seconds))
-            .and_then(|()| log.flush())
-            .map_err(|e| Failure::cannot_write(&log_path, &e))?;
-        if let Some(b) = &state.best
-            && best_saved != Some(b.fitness)
-        {
-            save_best(config, dir, &b.genome, b.fitness, b.generation)?;
-            best_saved = Some(b.fitness);
+        // The generation's files: the log row, best.net, then the checkpoint. If one cannot be
+        // written (a full disk), the log loses the row again, so the folder is as the last
+        // good checkpoint left it, and resuming redoes this generation exactly.
+        let written = (|| {
+            writeln!(log, "{}", log_row(&stats, seconds))
+                .and_then(|()| log.flush())
+                .map_err(|e| format!("cannot write {}: {e}", log_path.display()))?;
+            if let Some(b) = &state.best
+                && best_saved != Some(b.fitness)
+            {
+                save_best(config, dir, &b.genome, b.fitness, b.generation).map_err(|e| e.to_string())?;
+                best_saved = Some(b.fitness);
+            }
+            checkpoint::save(&dir.join("checkpoint"), &state).map_err(|e| format!("cannot write {e}"))
+        })();
+        if let Err(what) = written {
+            let _ = log.set_len(log_len);
+            return Err(stopped_by_write(what, dir, saved));
         }
-        checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
         let line = format!("best {:.4}  mean {:.4}", stats.best, stats.mean);
         match &bar {
             Some(bar) => {
@@ -468,12 +554,39 @@ fn say(line: &str) {
     }
 }
 
-fn save_best(config: &RunConfig, dir: &Path, genome: &[f32], fitness: f64, generation: u32) -> Result<(), Failure> {
-    save_net(config, &dir.join("best.net"), genome, fitness, generation)
+fn save_best(
+    config: &RunConfig,
+    dir: &Path,
+    genome: &[f32],
+    fitness: f64,
+    generation: u32,
+) -> Result<(), yaks::controller::NetFileError> {
+    let network = Network::new(config.layers(), config.steepness, genome.to_vec()).map_err(|e| {
+        yaks::controller::NetFileError::Write {
+            path: dir.join("best.net").display().to_string(),
+            source: std::io::Error::other(e.to_string()),
+        }
+    })?;
+    net_file(config, network, fitness, generation).save(&dir.join("best.net"))
+}
+
+/// A file of the run could not be written: what failed, and how the run continues from its
+/// last good checkpoint (which holds `saved` generations).
+fn stopped_by_write(what: String, dir: &Path, saved: u32) -> Failure {
+    Failure::Runtime(format!(
+        "error: {what}\nThe run stopped; its checkpoint ({saved} generations done) and its log are intact \
+         (nothing partial is left). Once there is room, continue with:\n  yaks-rs evolve --resume {}",
+        shell_quote(&dir.display().to_string())
+    ))
 }
 
 fn save_net(config: &RunConfig, path: &Path, genome: &[f32], fitness: f64, generation: u32) -> Result<(), Failure> {
     let network = Network::new(config.layers(), config.steepness, genome.to_vec()).map_err(runtime)?;
+    net_file(config, network, fitness, generation).save(path).map_err(runtime)
+}
+
+/// A network of the run, with its provenance.
+fn net_file(config: &RunConfig, network: Network, fitness: f64, generation: u32) -> NetFile {
     let mut file = NetFile::new(network);
     file.provenance = Provenance {
         world: Some(config.world.clone()),
@@ -483,7 +596,7 @@ fn save_net(config: &RunConfig, path: &Path, genome: &[f32], fitness: f64, gener
         fitness: Some(fitness),
         yaks_rs: Some(Provenance::this_version()),
     };
-    file.save(path).map_err(runtime)
+    file
 }
 
 #[cfg(test)]

@@ -63,7 +63,8 @@ pub(super) fn write_picture(path: &Path, svg: &str, png_scale: f32) -> Result<()
         PictureKind::Png => render::svg_to_png(svg, png_scale)
             .map_err(|e| Failure::Runtime(format!("error: {}: {e}", path.display())))?,
     };
-    std::fs::write(path, bytes).map_err(|e| Failure::cannot_write(path, &e))
+    // Atomically: a full disk leaves no half picture behind.
+    yaks::evolve::checkpoint::write_atomically(path, bytes).map_err(|e| Failure::cannot_write(path, &e))
 }
 
 /// The picture's title: the world's name, else the file's name.

@@ -1,7 +1,10 @@
 //! A run's configuration: every parameter, written to `config` in the run folder so that a
 //! run can be repeated exactly (`yaks-rs evolve --resume DIR` reads it back).
 //!
-//! One `key = value` per line, `#` comments; the keys are the `yaks-rs evolve` flags.
+//! One `key = value` per line, `#` comments; the keys are the `yaks-rs evolve` flags, plus
+//! `world-copy`: the name of the copy of the world file kept in the run folder, so the run
+//! resumes from any directory and the world cannot change under it. (Configs written before
+//! the copy have none; `evolve --resume` then looks for `world` as given, see its docs.)
 
 use std::fmt::Write as _;
 
@@ -13,8 +16,11 @@ use crate::sim::Model;
 /// Everything that defines an evolution run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunConfig {
-    /// The world file, as given.
+    /// The world file, as given on the command line (for messages and `.net` provenance).
     pub world: String,
+    /// The copy of the world file in the run folder, a file name relative to it; `None` in
+    /// run folders from before the copy.
+    pub world_copy: Option<String>,
     /// Which fitness.
     pub experiment: Experiment,
     /// The genetic algorithm.
@@ -42,7 +48,8 @@ pub struct RunConfig {
     /// Which Khepera.
     pub model: Model,
     /// The IR model: `None` for the geometric one, else the sampled model's (wall table,
-    /// cylinder table) files.
+    /// cylinder table) files; `evolve` stores them absolute, so they are found from any
+    /// directory.
     pub ir_tables: Option<(String, String)>,
 }
 
@@ -65,16 +72,16 @@ impl RunConfig {
         l
     }
 
-    /// The `config` file's text.
-    pub fn to_text(&self) -> String {
+    /// Every `key = value` of the file but `world-copy` and the tables, in file order; the
+    /// keys are the `yaks-rs evolve` flags.
+    fn fields(&self) -> Vec<(&'static str, String)> {
         let g = &self.ga;
-        let mut s = String::from("# yaks-rs evolve run configuration; `yaks-rs evolve --resume DIR` reads it\n");
         let hidden = self.hidden.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
         let model = match self.model {
             Model::KheperaII => "khepera2",
             Model::KheperaI => "khepera1",
         };
-        for (k, v) in [
+        vec![
             ("world", self.world.clone()),
             ("experiment", self.experiment.name().to_string()),
             ("population", g.population.to_string()),
@@ -98,13 +105,41 @@ impl RunConfig {
             ("robot", model.to_string()),
             ("ir", if self.ir_tables.is_some() { "sampled" } else { "geometric" }.to_string()),
             ("yaks-rs", env!("CARGO_PKG_VERSION").to_string()),
-        ] {
+        ]
+    }
+
+    /// The `config` file's text.
+    pub fn to_text(&self) -> String {
+        let mut s = String::from("# yaks-rs evolve run configuration; `yaks-rs evolve --resume DIR` reads it\n");
+        for (k, v) in self.fields() {
             let _ = writeln!(s, "{k} = {v}");
+        }
+        if let Some(copy) = &self.world_copy {
+            let _ = writeln!(s, "world-copy = {copy}");
         }
         if let Some((wall, cylinder)) = &self.ir_tables {
             let _ = writeln!(s, "wall-table = {wall}\ncylinder-table = {cylinder}");
         }
         s
+    }
+
+    /// The `yaks-rs evolve` command that starts this run afresh from `world` into the folder
+    /// `out`, shell-quoted: a run is a function of its configuration, so it redoes exactly the
+    /// same generations.
+    pub fn command_line(&self, world: &str, out: &str) -> String {
+        let mut words = vec!["yaks-rs".to_string(), "evolve".to_string(), shell_quote(world)];
+        for (k, v) in self.fields() {
+            match k {
+                "world" | "yaks-rs" => {}
+                "hidden" if v.is_empty() => words.push("--hidden 0".into()),
+                _ => words.push(format!("--{k} {}", shell_quote(&v))),
+            }
+        }
+        if let Some((wall, cylinder)) = &self.ir_tables {
+            words.push(format!("--wall-table {} --cylinder-table {}", shell_quote(wall), shell_quote(cylinder)));
+        }
+        words.push(format!("--out {}", shell_quote(out)));
+        words.join(" ")
     }
 
     /// Read a `config` file's text.
@@ -163,6 +198,7 @@ impl RunConfig {
         };
         Ok(Self {
             world: get("world")?.1.clone(),
+            world_copy: pairs.get("world-copy").map(|(_, v)| v.clone()),
             experiment,
             ga,
             generations: num("generations", get("generations")?)?,
@@ -187,6 +223,15 @@ impl RunConfig {
     }
 }
 
+/// `s` as one word for a POSIX shell: as it is when it is plainly safe, else in single quotes.
+pub fn shell_quote(s: &str) -> String {
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./,:=+@%".contains(c)) {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -194,6 +239,7 @@ mod tests {
     fn config() -> RunConfig {
         RunConfig {
             world: "worlds/maze.world".into(),
+            world_copy: Some("maze.world".into()),
             experiment: Experiment::Maze,
             ga: GaParams { mutation_sigma: 0.25, ..GaParams::default() },
             generations: 150,
@@ -215,7 +261,12 @@ mod tests {
     fn text_round_trips() {
         let c = config();
         assert_eq!(RunConfig::from_text(&c.to_text()), Ok(c.clone()));
-        let sampled = RunConfig { ir_tables: Some(("w.sample".into(), "c.sample".into())), hidden: vec![], ..c };
+        let sampled = RunConfig {
+            ir_tables: Some(("w.sample".into(), "c.sample".into())),
+            hidden: vec![],
+            world_copy: None,
+            ..c
+        };
         assert_eq!(RunConfig::from_text(&sampled.to_text()), Ok(sampled));
         assert_eq!(config().layers(), [8, 6, 4, 2]);
     }
@@ -226,5 +277,25 @@ mod tests {
         let e = RunConfig::from_text(&text).expect_err("bad");
         assert!(e.message.contains("trials") && e.line > 1, "{e}");
         assert!(RunConfig::from_text("world = x\n").is_err());
+    }
+
+    #[test]
+    fn the_command_line_names_every_setting() {
+        let c = RunConfig { hidden: vec![], ..config() };
+        let line = c.command_line("runs/my run/maze.world", "runs/maze-42-again");
+        assert!(
+            line.starts_with("yaks-rs evolve 'runs/my run/maze.world' --experiment maze --population 150 "),
+            "{line}"
+        );
+        for flag in ["--mutation-sigma 0.25", "--champions 4", "--hidden 0", "--robot khepera2", "--ir geometric"] {
+            assert!(line.contains(flag), "{flag} in {line}");
+        }
+        assert!(
+            line.ends_with(
+                " --seed 42 --max-speed 12 --motor-noise 0.05 --robot khepera2 --ir geometric --out runs/maze-42-again"
+            ),
+            "{line}"
+        );
+        assert_eq!(shell_quote("it's"), "'it'\\''s'");
     }
 }
