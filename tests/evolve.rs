@@ -444,3 +444,32 @@ fn a_corrupted_checkpoint_is_refused_with_the_command_that_redoes_the_run() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An output that cannot be written in full (here: a file size limit, as a full disk would
+/// do it) is removed, not left half written, and the message says so.
+#[test]
+fn a_trajectory_that_cannot_be_written_in_full_is_removed() {
+    let dir = std::env::temp_dir().join(format!("yaks-partial-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let net = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net");
+    // Writes past 2 blocks fail with EFBIG; SIGXFSZ, ignored here, stays ignored across exec.
+    let script = "trap '' XFSZ; ulimit -f 2; exec \"$0\" \"$@\"";
+    for args in [
+        vec!["run", shipped("avoid-walls.world").to_str().expect("utf-8"), net.to_str().expect("utf-8")],
+        vec!["sim", shipped("avoid-walls.world").to_str().expect("utf-8")],
+    ] {
+        let out = Command::new("sh")
+            .args(["-c", script, env!("CARGO_BIN_EXE_yaks-rs")])
+            .args(&args)
+            .args(["--trajectory", "t.csv"])
+            .current_dir(&dir)
+            .output()
+            .expect("sh");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains("cannot write t.csv: File too large") && stderr.contains("partial file is removed"));
+        assert!(!dir.join("t.csv").exists(), "{args:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -337,6 +337,19 @@ fn run_world(dir: &Path, config: &RunConfig) -> Result<PathBuf, Failure> {
     }
 }
 
+/// A new folder beside the run folder `dir` for redoing its run: `NAME-again`.
+fn again_dir(dir: &Path) -> PathBuf {
+    // Without `.` and trailing slashes; `.` or `..` by its real name.
+    let mut d: PathBuf = dir.components().collect();
+    if d.file_name().is_none() {
+        d = std::fs::canonicalize(dir).unwrap_or(d);
+    }
+    match d.file_name() {
+        Some(name) => d.with_file_name(format!("{}-again", name.to_string_lossy())),
+        None => d.join("again"),
+    }
+}
+
 /// The run folder when `--out` is not given: `runs/WORLD-SEED` when the world's file stem is
 /// the experiment's name (`worlds/maze.world`, maze: `runs/maze-1`), else
 /// `runs/WORLD-EXPERIMENT-SEED`, so the name never says the same thing twice.
@@ -372,7 +385,7 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     let saved = checkpoint::read(&checkpoint_path).map_err(|e| match e {
         CheckpointError::Io { ref source, .. } if source.kind() != std::io::ErrorKind::NotFound => input(e),
         e => {
-            let again = format!("{}-again", dir.display());
+            let again = again_dir(dir).display().to_string();
             input(format!(
                 "{e}\nThe run cannot continue from this checkpoint (its log.csv and best.net are left as they are). \
                  A run is a function of its settings, so this command redoes it from the start, exactly, in a new folder:\n  {}",
@@ -610,5 +623,16 @@ mod tests {
         assert_eq!(dir("worlds/maze.world", Experiment::Maze, 2), Path::new("runs/maze-2"));
         assert_eq!(dir("worlds/maze.world", Experiment::AvoidWalls, 3), Path::new("runs/maze-avoid-walls-3"));
         assert_eq!(dir("arena.world", Experiment::AvoidWalls, 1), Path::new("runs/arena-avoid-walls-1"));
+    }
+
+    #[test]
+    fn a_run_is_redone_beside_its_folder() {
+        assert_eq!(again_dir(Path::new("runs/maze-2/")), Path::new("runs/maze-2-again"));
+        assert_eq!(again_dir(Path::new("./r/")), Path::new("./r-again"));
+        let here = std::env::current_dir().expect("cwd");
+        assert_eq!(
+            again_dir(Path::new(".")),
+            here.with_file_name(format!("{}-again", here.file_name().expect("name").to_string_lossy()))
+        );
     }
 }

@@ -71,6 +71,15 @@ impl Failure {
         Failure::Runtime(format!("error: cannot write {}: {e}", path.display()))
     }
 
+    /// Writing an output file failed part way: what was written is removed (a regular file
+    /// only, never a device or a pipe), so no half file looks like a whole one.
+    pub fn partial_write(path: &std::path::Path, e: &std::io::Error) -> Self {
+        if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_file()) {
+            let _ = std::fs::remove_file(path);
+        }
+        Failure::Runtime(format!("error: cannot write {}: {e} (the partial file is removed)", path.display()))
+    }
+
     fn exit_code(&self) -> ExitCode {
         match self {
             Failure::Input(_) => ExitCode::from(2),

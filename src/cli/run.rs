@@ -98,9 +98,8 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Input(format!("error: {e}")))?;
     if let Some(path) = &args.trajectory {
         let text = format!("{TRAJECTORY_HEADER}\n{rows}");
-        std::fs::File::create(path)
-            .and_then(|mut f| f.write_all(text.as_bytes()))
-            .map_err(|e| Failure::cannot_write(path, &e))?;
+        let mut f = std::fs::File::create(path).map_err(|e| Failure::cannot_write(path, &e))?;
+        f.write_all(text.as_bytes()).and_then(|()| f.flush()).map_err(|e| Failure::partial_write(path, &e))?;
     }
     if let Some(path) = &args.svg {
         let label = format!("{} (fitness {:.3})", label_for(&args.net), result.fitness);

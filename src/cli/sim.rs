@@ -72,7 +72,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
             let f = std::fs::File::create(path)
                 .map_err(|e| Failure::Runtime(format!("error: cannot create {}: {e}", path.display())))?;
             let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "{TRAJECTORY_HEADER}").map_err(|e| Failure::cannot_write(path, &e))?;
+            writeln!(w, "{TRAJECTORY_HEADER}").map_err(|e| Failure::partial_write(path, &e))?;
             Some((w, path.clone()))
         }
         None => None,
@@ -95,7 +95,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     if let Some((mut w, path)) = csv
         && let Some(e) = write_error.take().or_else(|| w.flush().err())
     {
-        return Err(Failure::cannot_write(&path, &e));
+        return Err(Failure::partial_write(&path, &e));
     }
 
     if let Some(path) = &args.svg {
