@@ -380,6 +380,9 @@ fn resume_works_from_any_directory_and_old_folders_still_resume() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let log = std::fs::read_to_string(run.join("log.csv")).expect("log");
     assert_eq!(without_seconds(&log), without_seconds(&straight_log));
+    // The config says how long the run now is.
+    let config = std::fs::read_to_string(run.join("config")).expect("config");
+    assert!(config.contains("\ngenerations = 4\n"), "{config}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

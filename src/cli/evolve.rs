@@ -419,6 +419,12 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     }
     write_atomically(&log_path, text)
         .map_err(|e| stopped_by_write(format!("cannot write {}: {e}", log_path.display()), dir, state.generation))?;
+    if args.generations.is_some() {
+        // The config says how long the run is, so the run can be repeated from it.
+        write_atomically(&config_path, config.to_text()).map_err(|e| {
+            stopped_by_write(format!("cannot write {}: {e}", config_path.display()), dir, state.generation)
+        })?;
+    }
     if !super::quiet() {
         eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, config.generations);
     }
