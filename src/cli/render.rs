@@ -145,7 +145,7 @@ pub(super) fn run(args: RenderArgs) -> Result<(), Failure> {
         let ir = GeometricIr::default();
         let replay = ReplayOptions::for_body(&Body::new(Model::KheperaII), f64::from(ir.range_mm()), opts);
         let page = render::replay_html(&world, &trajectories, &replay).map_err(input)?;
-        std::fs::write(path, page).map_err(|e| Failure::cannot_write(path, &e))?;
+        yaks::evolve::checkpoint::write_atomically(path, page).map_err(|e| Failure::cannot_write(path, &e))?;
         println!("replay:  {}", path.display());
     }
     Ok(())
