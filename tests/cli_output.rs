@@ -94,8 +94,8 @@ fn plot_keeps_runs_of_different_experiments_apart() {
     }
     let out = yaks().current_dir(&dir).args(["plot", "a1", "m1", "a2", "-o", "f.svg"]).output().expect("run yaks-rs");
     let stdout = ok(&out);
-    assert!(stdout.contains("f-avoid-walls-avoid-walls.svg (2 runs)"), "{stdout}");
-    assert!(stdout.contains("f-maze-maze.svg (1 run)"), "{stdout}");
+    assert!(stdout.contains("f-avoid-walls.svg (2 runs)"), "{stdout}");
+    assert!(stdout.contains("f-maze.svg (1 run)"), "{stdout}");
     assert!(!dir.join("f.svg").exists());
     // One kind: the file named as given.
     let out = yaks().current_dir(&dir).args(["plot", "a1", "a2", "-o", "g.svg"]).output().expect("run yaks-rs");

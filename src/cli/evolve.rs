@@ -393,7 +393,7 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
             ))
         }
     })?;
-    if saved.version < checkpoint::FORMAT_VERSION {
+    if saved.version < checkpoint::FORMAT_VERSION && !super::quiet() {
         eprintln!(
             "note: {} has no checksum (an older yaks-rs wrote it): it is read as it is, and rewritten with one \
              after the next generation",

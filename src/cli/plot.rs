@@ -41,15 +41,18 @@ pub(super) fn plot_title(logs: &[FitnessLog]) -> String {
 }
 
 /// What a log's runs have in common for averaging: the experiment and the world's file stem,
-/// from the run's `config`, e.g. "maze-maze"; `None` for a bare CSV with no config beside it.
+/// from the run's `config`, e.g. "avoid-walls-arena", said once when they are the same
+/// ("maze" for the maze experiment on `maze.world`); `None` for a bare CSV with no config
+/// beside it.
 fn run_kind(log_file: &Path) -> Option<String> {
     let config = log_file.parent()?.join("config");
     let config = RunConfig::from_text(&std::fs::read_to_string(config).ok()?).ok()?;
     let world = Path::new(&config.world).file_stem()?.to_string_lossy().into_owned();
-    Some(format!("{}-{world}", config.experiment.name()))
+    let experiment = config.experiment.name();
+    Some(if world == experiment { world } else { format!("{experiment}-{world}") })
 }
 
-/// `fitness.svg` for kind `maze-maze` becomes `fitness-maze-maze.svg`.
+/// `fitness.svg` for kind `maze` becomes `fitness-maze.svg`.
 fn output_for(output: &Path, kind: &str) -> PathBuf {
     let stem = output.file_stem().map_or_else(|| "fitness".into(), |s| s.to_string_lossy().into_owned());
     let ext = output.extension().map_or_else(|| "svg".into(), |e| e.to_string_lossy().into_owned());
