@@ -320,6 +320,9 @@ fn unknown_experiment_and_non_finite_numbers_are_refused() {
         assert_eq!(line, 14, "{bad}: {msg}");
         assert!(msg.contains(&format!("finite weight within the f32 range after `weights`, found `{bad}`")), "{msg}");
     }
+    let (line, _, msg) = parse_err(&EXAMPLE.replace("worlds/avoid", "wor\0lds/avoid"));
+    assert_eq!(msg, "line 5: expected text without control characters after `world`, found '\\0'");
+    assert_eq!(line, 5);
     let (line, _, msg) = parse_err(&EXAMPLE.replace("steepness 1", "steepness NaN"));
     assert!(line == 4 && msg.contains("steepness must be a finite positive number"), "{msg}");
 }

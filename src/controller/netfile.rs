@@ -86,8 +86,9 @@ impl Provenance {
 ///
 /// Numbers are decimal (`0.5`, `-1e-3`); weights must be finite. The writer prints `f32` with
 /// Rust's shortest round-trip formatting, so write → parse gives back the identical bits.
-/// Text values are one line: the writer replaces control characters (line breaks) with
-/// spaces and trims, and leaves out an empty value.
+/// Text values are one line without control characters (tabs included): the reader refuses
+/// them, and the writer replaces them (line breaks too) with spaces and trims, and leaves out
+/// an empty value, so what it writes reads back as it was.
 ///
 /// Errors name the line and what was expected there ([`ParseError`]). Whether the network
 /// fits a robot is a separate check, [`NetFile::check_io`].
@@ -517,6 +518,16 @@ impl Parser {
                             key: key.to_string(),
                             expected: "a value",
                             found: "nothing".to_string(),
+                        },
+                    });
+                }
+                if let Some(c) = rest.chars().find(|c| c.is_control()) {
+                    return Err(ParseError {
+                        line: n,
+                        kind: ParseErrorKind::BadValue {
+                            key: key.to_string(),
+                            expected: "text without control characters",
+                            found: format!("{:?}", c),
                         },
                     });
                 }
