@@ -315,7 +315,8 @@ fn corrupted_checkpoints_are_refused() {
         let mut bad = bytes.to_vec();
         bad[at] = bad[at].wrapping_add(1 + (next() % 255) as u8);
         let e = checkpoint::parse_bytes("c", &bad).expect_err("a changed byte is refused");
-        if at >= text.find("generation").expect("payload") {
+        // Past the first line, any change is reported as corruption.
+        if at >= "yaks-checkpoint 2\n".len() {
             assert!(matches!(e, checkpoint::CheckpointError::Corrupted { .. }), "byte {at}: {e}");
         }
     }

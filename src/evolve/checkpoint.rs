@@ -138,20 +138,14 @@ pub fn parse_bytes(path: &str, bytes: &[u8]) -> Result<Checkpoint, CheckpointErr
             None => Err(bad(1, "the checkpoint is empty".into())),
         };
     };
-    let line_end = rest.iter().position(|&b| b == b'\n').ok_or_else(|| bad(2, "missing the checksum line".into()))?;
+    // yaks-rs writes the checksum line exactly so: any other second line is damage too.
+    let corrupted = || CheckpointError::Corrupted { path: path.into() };
+    let line_end = rest.iter().position(|&b| b == b'\n').ok_or_else(corrupted)?;
     let (line, payload) = (&rest[..line_end], &rest[line_end + 1..]);
-    let expected = format!("{CHECKSUM}{:016x}", fnv1a64(payload));
-    if line != expected.as_bytes() {
-        let well_formed = line
-            .strip_prefix(CHECKSUM.as_bytes())
-            .is_some_and(|h| h.len() == 16 && h.iter().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(b)));
-        return Err(if well_formed || line.starts_with(b"checksum") {
-            CheckpointError::Corrupted { path: path.into() }
-        } else {
-            bad(2, "expected the checksum line `checksum fnv1a64 HEX`".into())
-        });
+    if line != format!("{CHECKSUM}{:016x}", fnv1a64(payload)).as_bytes() {
+        return Err(corrupted());
     }
-    let text = std::str::from_utf8(payload).map_err(|_| CheckpointError::Corrupted { path: path.into() })?;
+    let text = std::str::from_utf8(payload).map_err(|_| corrupted())?;
     // Numbered as in the file: the payload starts on line 3.
     let state = parse_payload(path, text, 0).map_err(|e| match e {
         CheckpointError::Invalid { path, line, message } => CheckpointError::Invalid { path, line: line + 2, message },
@@ -295,7 +289,7 @@ mod tests {
         let state = c.state;
         let text = write(&state).replace("individual 3", "individual 5");
         assert!(matches!(parse("c", &text), Err(CheckpointError::Corrupted { .. })));
-        assert!(matches!(parse("c", "yaks-checkpoint 2\nchecksum"), Err(CheckpointError::Invalid { line: 2, .. })));
+        assert!(matches!(parse("c", "yaks-checkpoint 2\nchecksum"), Err(CheckpointError::Corrupted { .. })));
         let e = parse("c", "yaks-world 1\n").expect_err("not a checkpoint");
         assert!(e.to_string().contains("not a checkpoint"), "{e}");
     }
