@@ -98,9 +98,8 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Input(format!("error: {e}")))?;
     if let Some(path) = &args.trajectory {
         let text = format!("{TRAJECTORY_HEADER}\n{rows}");
-        std::fs::File::create(path)
-            .and_then(|mut f| f.write_all(text.as_bytes()))
-            .map_err(|e| Failure::cannot_write(path, &e))?;
+        let mut f = std::fs::File::create(path).map_err(|e| Failure::cannot_write(path, &e))?;
+        f.write_all(text.as_bytes()).and_then(|()| f.flush()).map_err(|e| Failure::partial_write(path, &e))?;
     }
     if let Some(path) = &args.svg {
         let label = format!("{} (fitness {:.3})", label_for(&args.net), result.fitness);
@@ -139,9 +138,9 @@ pub(super) fn load_world_and_net(
     let (world, _) = load(world_path)?;
     let file = NetFile::load(net_path).map_err(|e| Failure::Input(format!("error: {e}")))?;
     file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", net_path.display())))?;
-    let experiment = match (experiment, file.provenance.experiment.as_deref()) {
+    let experiment = match (experiment, file.provenance.experiment) {
         (Some(e), _) => e.into(),
-        (None, Some(name)) => Experiment::from_name(name).unwrap_or(Experiment::AvoidWalls),
+        (None, Some(e)) => e,
         (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
         (None, None) => Experiment::Maze,
     };
