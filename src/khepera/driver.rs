@@ -20,8 +20,16 @@
 //!   [`EmergencyStop`] for a panic hook or a second Ctrl-C, where the driver itself may be
 //!   mid-transaction.
 //!
-//! A robot that never answers is reported by the handshake within about a second with the
-//! defaults (5 tries of ≈ 0.1 s plus a drain each), far inside the 10 s the issue allows.
+//! A robot that never answers is reported by the handshake within about two seconds with the
+//! defaults (5 tries of ≈ 0.1 s plus a drain each, then a second's listening for a late
+//! reply), far inside the 10 s the issue allows.
+//!
+//! **Messages fit the link.** A robot that answers, but after the reply timeout, is reported
+//! as late ([`DriverError::Late`]), with the margin that would do: every try that times out is
+//! remembered, and a valid reply to it that turns up later (in a drain, as a backlog, or in
+//! place of another command's reply) is proof of a slow robot or link rather than a wrong
+//! baud rate. On `tcp:` ports the messages speak of the server and the connection, not of
+//! baud rates, jumpers and cables.
 
 use std::io::{self, Write};
 use std::time::{Duration, Instant};
@@ -54,6 +62,10 @@ pub struct DriverConfig {
     pub drain_limit: Duration,
     /// `B` tries at open before giving up with "no Khepera answered".
     pub handshake_tries: u32,
+    /// After the last `B` try failed, how long to listen on before saying that nothing
+    /// answered: a robot slower than the reply timeout is then reported as late, with the
+    /// margin it needs, rather than as absent.
+    pub late_grace: Duration,
     /// Full speed, pulse units (1..=127): what a speed of 0.5 becomes, and the clamp on `D`.
     pub max_speed: i32,
     /// The control period [`Robot::step`] waits for; zero does not wait (for a lockstep fake).
@@ -70,6 +82,7 @@ impl Default for DriverConfig {
             drain_quiet: Duration::from_millis(100),
             drain_limit: Duration::from_secs(2),
             handshake_tries: 5,
+            late_grace: Duration::from_secs(1),
             max_speed: DEFAULT_MAX_SPEED,
             period: Duration::from_secs_f64(STEP_S),
         }
@@ -77,9 +90,9 @@ impl Default for DriverConfig {
 }
 
 impl DriverConfig {
-    /// The defaults with a shorter margin and drain, for tests against a fake on a pty.
+    /// The defaults with a shorter margin, drain and grace, for tests against a fake on a pty.
     pub fn quick(margin: Duration) -> Self {
-        Self { reply_margin: margin, drain_quiet: margin, ..Self::default() }
+        Self { reply_margin: margin, drain_quiet: margin, late_grace: margin, ..Self::default() }
     }
 }
 
@@ -100,6 +113,8 @@ pub struct LinkStats {
     pub refused: u64,
     /// Times unread bytes were waiting before a command (a reply arrived after its timeout).
     pub backlogs: u64,
+    /// Valid replies that came after their command's timeout (a slow robot or link).
+    pub late: u64,
     /// Bytes thrown away by drains.
     pub drained_bytes: u64,
 }
@@ -111,11 +126,7 @@ pub enum DriverError {
     #[error(transparent)]
     Open(#[from] OpenError),
     /// Nothing answered the handshake.
-    #[error(
-        "no Khepera answered on {port} at {baud} baud{}: check the baud-rate jumpers (the robot's \
-         mode) and the cable, and that the robot is switched on",
-        garbage_note(*.garbage_bytes)
-    )]
+    #[error("{}", no_khepera(port, *.baud, *.garbage_bytes, *.tcp))]
     NoKhepera {
         /// The port.
         port: String,
@@ -123,6 +134,22 @@ pub enum DriverError {
         baud: u32,
         /// Bytes received that made no valid reply (a wrong baud rate looks like this).
         garbage_bytes: u64,
+        /// Whether the port is a TCP connection (no baud rate, no jumpers).
+        tcp: bool,
+    },
+    /// The robot answers, but after the reply timeout: the margin is too short for it.
+    #[error("{}", late_message(port, command, *.timeout, late, *.margin))]
+    Late {
+        /// The port.
+        port: String,
+        /// The command that got no reply in time, as sent.
+        command: String,
+        /// Its reply timeout.
+        timeout: Duration,
+        /// The quickest of the late replies seen.
+        late: LateReply,
+        /// The reply margin in use ([`DriverConfig::reply_margin`]).
+        margin: Duration,
     },
     /// The robot stopped answering, or kept answering wrongly, after the retries.
     #[error("the robot on {port} did not answer {command} correctly after {tries} tr{}: {last}", if *.tries == 1 { "y" } else { "ies" })]
@@ -138,8 +165,8 @@ pub enum DriverError {
     },
     /// The device never fell quiet.
     #[error(
-        "{port} keeps sending data ({bytes} bytes in {secs:.1} s without a pause): is a Khepera at {baud} \
-         baud on this port?",
+        "{port} keeps sending data ({bytes} bytes in {secs:.1} s without a pause): {}",
+        if *.tcp { "is a Khepera's server at this address?".to_string() } else { format!("is a Khepera at {baud} baud on this port?") },
         secs = .limit.as_secs_f64()
     )]
     Babbling {
@@ -151,14 +178,21 @@ pub enum DriverError {
         bytes: u64,
         /// The drain limit.
         limit: Duration,
+        /// Whether the port is a TCP connection.
+        tcp: bool,
     },
     /// Reading or writing failed (the port vanished, the other side hung up).
-    #[error("the link to {port} failed: {source} (was the cable or adapter unplugged?)")]
+    #[error(
+        "the link to {port} failed: {source} ({})",
+        if *.tcp { "did the robot's server close the connection?" } else { "was the cable or adapter unplugged?" }
+    )]
     Io {
         /// The port.
         port: String,
         /// The I/O error.
         source: io::Error,
+        /// Whether the port is a TCP connection.
+        tcp: bool,
     },
     /// A command that cannot be encoded (a bug in the caller: values out of range).
     #[error("invalid command: {0}")]
@@ -177,9 +211,63 @@ pub enum DriverError {
     Interrupted,
 }
 
-fn garbage_note(bytes: u64) -> String {
-    if bytes == 0 { String::new() } else { format!(" (only {bytes} bytes of garbage came back: wrong baud rate?)") }
+/// Nothing answered `B`: on a serial port the usual causes are the baud rate (the mode
+/// jumpers), the cable and the power; on TCP, the server behind the address.
+fn no_khepera(port: &str, baud: u32, garbage_bytes: u64, tcp: bool) -> String {
+    if tcp {
+        let garbage = match garbage_bytes {
+            0 => String::new(),
+            n => format!(" ({n} bytes came back, none of them a valid reply)"),
+        };
+        return format!(
+            "no Khepera answered on {port}{garbage}: the connection is open, but check that the server behind \
+             it (fake-khepera --tcp, or a serial bridge) serves a robot that is switched on"
+        );
+    }
+    let garbage = match garbage_bytes {
+        0 => String::new(),
+        n => format!(" (only {n} bytes of garbage came back: wrong baud rate?)"),
+    };
+    format!(
+        "no Khepera answered on {port} at {baud} baud{garbage}: check the baud-rate jumpers (the robot's mode) \
+         and the cable, and that the robot is switched on"
+    )
 }
+
+/// A reply that came, valid, after its command's timeout.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LateReply {
+    /// The command it answered, as sent.
+    pub command: String,
+    /// How long after the command was written it arrived (replies queued behind other late
+    /// ones arrive later still, so the quickest one is kept).
+    pub after: Duration,
+}
+
+impl LateReply {
+    /// A reply margin that would have caught it, with room to spare: half as long again,
+    /// rounded up to 50 ms.
+    pub fn suggested_margin(&self) -> Duration {
+        let ms = self.after.as_millis().saturating_mul(3).div_ceil(2);
+        Duration::from_millis(u64::try_from(ms.div_ceil(50) * 50).unwrap_or(u64::MAX))
+    }
+}
+
+fn late_message(port: &str, command: &str, timeout: Duration, late: &LateReply, margin: Duration) -> String {
+    format!(
+        "the robot on {port} answers, but too late: {command} got no reply within its {} ms timeout, and a \
+         reply to {} came {} ms after its command; give the robot more time with --reply-margin-ms {} \
+         (the margin now is {} ms)",
+        timeout.as_millis(),
+        late.command,
+        late.after.as_millis(),
+        late.suggested_margin().as_millis(),
+        margin.as_millis()
+    )
+}
+
+/// How many timed-out tries are remembered for spotting their late replies.
+const OVERDUE_KEPT: usize = 8;
 
 /// Why one try of a command failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -254,6 +342,13 @@ pub struct KheperaRobot {
     record_round_trips: bool,
     /// Every byte read, drained or not.
     received_bytes: u64,
+    /// Whether the port is `tcp:` (for messages).
+    tcp: bool,
+    /// The latest tries that timed out, with when they were written: a valid reply to one of
+    /// them arriving later means a slow robot.
+    overdue: Vec<(Command, Instant)>,
+    /// The quickest late reply seen so far.
+    late: Option<LateReply>,
 }
 
 impl std::fmt::Debug for KheperaRobot {
@@ -293,6 +388,9 @@ impl KheperaRobot {
             round_trips: Vec::new(),
             record_round_trips: false,
             received_bytes: 0,
+            tcp: port.starts_with(TCP_PREFIX),
+            overdue: Vec::new(),
+            late: None,
         };
         let drained = robot.drain()?;
         if drained > 0 {
@@ -308,12 +406,14 @@ impl KheperaRobot {
         let bytes = command.encode()?;
         let timeout = reply_timeout(&command, self.config.baud, self.config.reply_margin);
         let received_before = self.received_bytes;
+        let late_before = self.stats.late;
         for attempt in 0..self.config.handshake_tries.max(1) {
             if attempt > 0 {
                 self.stats.retries += 1;
                 self.drain()?;
             }
             self.write(&bytes)?;
+            let sent = Instant::now();
             match self.await_reply(&command, timeout)? {
                 Ok(Reply::Version { bios, protocol }) => {
                     info!(%bios, %protocol, port = %self.port, "Khepera answered");
@@ -324,13 +424,26 @@ impl KheperaRobot {
                     return Ok(());
                 }
                 Ok(other) => debug!(reply = %other, "handshake: not a version"),
-                Err(failure) => debug!(%failure, "handshake try failed"),
+                Err(failure) => {
+                    debug!(%failure, "handshake try failed");
+                    if let TryFailure::Timeout(_) = failure {
+                        self.overdue(&command, sent);
+                    }
+                }
             }
         }
-        self.drain()?;
+        self.drain_until_quiet(self.config.late_grace.max(self.config.drain_quiet))?;
+        if let Some(e) = self.late_error(late_before, &command, timeout) {
+            return Err(e);
+        }
         // No version came back, so every byte received was garbage.
         let garbage = self.received_bytes - received_before;
-        Err(DriverError::NoKhepera { port: self.port.clone(), baud: self.config.baud, garbage_bytes: garbage })
+        Err(DriverError::NoKhepera {
+            port: self.port.clone(),
+            baud: self.config.baud,
+            garbage_bytes: garbage,
+            tcp: self.tcp,
+        })
     }
 
     /// The firmware's `B` answer: (BIOS version, protocol version), e.g. ("5.02", "5.01").
@@ -359,7 +472,8 @@ impl KheperaRobot {
     }
 
     /// Let `interrupt` cut [`Robot::step`]'s wait short (it then fails with
-    /// [`DriverError::Interrupted`]).
+    /// [`DriverError::Interrupted`]); once it is set, motion commands fail the same way
+    /// without being sent, so nothing but a stop follows a signal.
     pub fn set_interrupt(&mut self, interrupt: Interrupt) {
         self.interrupt = Some(interrupt);
     }
@@ -382,7 +496,7 @@ impl KheperaRobot {
 
     /// A handle that can write `D,0,0` from a panic hook or signal handler.
     pub fn emergency_stop(&self) -> Result<EmergencyStop, DriverError> {
-        let writer = self.link.writer().map_err(|source| DriverError::Io { port: self.port.clone(), source })?;
+        let writer = self.link.writer().map_err(|source| self.io_error(source))?;
         Ok(EmergencyStop { writer })
     }
 
@@ -392,6 +506,25 @@ impl KheperaRobot {
         let result = self.command(&STOP);
         self.config.retries = retries;
         result.map(|_| ())
+    }
+
+    /// The error to report for `error`, a failure of this robot: a [`DriverError::NoAnswer`]
+    /// whose last try timed out becomes [`DriverError::Late`] if late replies have been seen,
+    /// or turn up while listening for up to [`DriverConfig::late_grace`]. Call it after
+    /// [`KheperaRobot::stop`], so that the listening does not delay the stop.
+    pub fn explain(&mut self, error: DriverError) -> DriverError {
+        let DriverError::NoAnswer { command, last, tries, port } = error else { return error };
+        let TryFailure::Timeout(timeout) = *last else {
+            return DriverError::NoAnswer { command, last, tries, port };
+        };
+        if self.late.is_none() {
+            // Errors here are the link's; the failure being explained is the one to report.
+            let _ = self.drain_until_quiet(self.config.late_grace.max(self.config.drain_quiet));
+        }
+        match self.late.clone() {
+            Some(late) => DriverError::Late { port, command, timeout, late, margin: self.config.reply_margin },
+            None => DriverError::NoAnswer { command, last, tries, port },
+        }
     }
 
     /// Whether the motors may still be turning (a motion command was sent and no `D,0,0` has
@@ -412,10 +545,15 @@ impl KheperaRobot {
             Command::SetPwm { left, right } => *left != 0 || *right != 0,
             _ => false,
         };
+        // Once a stop is asked for (a signal), no motion command leaves: the next is `D,0,0`.
+        if moves && self.interrupt.as_ref().is_some_and(Interrupt::is_set) {
+            return Err(DriverError::Interrupted);
+        }
         if moves {
             self.may_move = true;
         }
         let began = Instant::now();
+        let late_before = self.stats.late;
         let mut last = TryFailure::Timeout(timeout);
         for attempt in 0..tries {
             if attempt > 0 {
@@ -426,6 +564,7 @@ impl KheperaRobot {
                 self.discard_backlog()?;
             }
             self.write(&bytes)?;
+            let sent = Instant::now();
             match self.await_reply(command, timeout)? {
                 Ok(reply) if reply.is_error() => {
                     self.stats.refused += 1;
@@ -443,7 +582,10 @@ impl KheperaRobot {
                 }
                 Err(failure) => {
                     match failure {
-                        TryFailure::Timeout(_) => self.stats.timeouts += 1,
+                        TryFailure::Timeout(_) => {
+                            self.stats.timeouts += 1;
+                            self.overdue(command, sent);
+                        }
                         TryFailure::Protocol(ref e) if e.is_out_of_step() => self.stats.foreign += 1,
                         _ => self.stats.damaged += 1,
                     }
@@ -453,6 +595,9 @@ impl KheperaRobot {
         }
         // Leave the link quiet for whatever comes next (the stop, most likely).
         self.drain()?;
+        if let Some(e) = self.late_error(late_before, command, timeout) {
+            return Err(e);
+        }
         Err(DriverError::NoAnswer {
             port: self.port.clone(),
             command: command.to_string(),
@@ -462,7 +607,55 @@ impl KheperaRobot {
     }
 
     fn io_error(&self, source: io::Error) -> DriverError {
-        DriverError::Io { port: self.port.clone(), source }
+        DriverError::Io { port: self.port.clone(), source, tcp: self.tcp }
+    }
+
+    /// Remember a try that timed out, for spotting its reply if it comes late.
+    fn overdue(&mut self, command: &Command, sent: Instant) {
+        if self.overdue.len() == OVERDUE_KEPT {
+            self.overdue.remove(0);
+        }
+        self.overdue.push((command.clone(), sent));
+    }
+
+    /// A line that is not the answer awaited (drained, a backlog, another command's reply):
+    /// if it validly answers a try that timed out, that reply was late.
+    fn observe_line(&mut self, line: &[u8]) {
+        let answers = |c: &Command| super::protocol::decode_reply(c, line).is_ok_and(|r| !r.is_error());
+        let Some(i) = self.overdue.iter().position(|(c, _)| answers(c)) else { return };
+        let (command, sent) = self.overdue.remove(i);
+        let after = sent.elapsed();
+        self.stats.late += 1;
+        debug!(command = %command, after_ms = after.as_millis(), "a reply came after its timeout");
+        if self.late.as_ref().is_none_or(|l| after < l.after) {
+            self.late = Some(LateReply { command: command.to_string(), after });
+        }
+    }
+
+    /// Feed bytes that were not awaited (a drain, a backlog) through the framer, watching for
+    /// late replies.
+    fn observe(&mut self, bytes: &[u8]) {
+        for &byte in bytes {
+            if let Some(Ok(line)) = self.framer.push_byte(byte) {
+                self.observe_line(&line);
+            }
+        }
+    }
+
+    /// If late replies turned up since `late_before` (the count when `command` was first
+    /// tried), the failure to report is lateness, with the margin that would do.
+    fn late_error(&self, late_before: u64, command: &Command, timeout: Duration) -> Option<DriverError> {
+        if self.stats.late == late_before {
+            return None;
+        }
+        let late = self.late.clone()?;
+        Some(DriverError::Late {
+            port: self.port.clone(),
+            command: command.to_string(),
+            timeout,
+            late,
+            margin: self.config.reply_margin,
+        })
     }
 
     fn write(&mut self, bytes: &[u8]) -> Result<(), DriverError> {
@@ -488,7 +681,10 @@ impl KheperaRobot {
                     Ok(line) => match super::protocol::decode_reply(command, &line) {
                         Err(ProtocolError::Empty) => continue,
                         Ok(reply) => Ok(reply),
-                        Err(e) => Err(TryFailure::Protocol(e)),
+                        Err(e) => {
+                            self.observe_line(&line);
+                            Err(TryFailure::Protocol(e))
+                        }
                     },
                 };
                 let rest = (n - i - 1) as u64;
@@ -511,6 +707,7 @@ impl KheperaRobot {
         let n = self.link.read_within(&mut buf, Duration::ZERO).map_err(|e| self.io_error(e))?;
         self.received_bytes += n as u64;
         if n > 0 || !self.framer.is_idle() {
+            self.observe(&buf[..n]);
             self.stats.backlogs += 1;
             self.stats.drained_bytes += n as u64;
             let more = self.drain()?;
@@ -519,26 +716,35 @@ impl KheperaRobot {
         Ok(())
     }
 
-    /// Read and discard until the link has been quiet for `drain_quiet`; the bytes discarded.
+    /// Read and discard until the link has been quiet for `drain_quiet`; the bytes discarded
+    /// (watched for late replies on the way: a partial line left from before may complete).
     fn drain(&mut self) -> Result<u64, DriverError> {
-        self.framer.clear();
+        self.drain_until_quiet(self.config.drain_quiet)
+    }
+
+    /// [`Self::drain`] with another silence to wait for.
+    fn drain_until_quiet(&mut self, quiet: Duration) -> Result<u64, DriverError> {
         let began = Instant::now();
         let mut total = 0u64;
         let mut buf = [0u8; 256];
         loop {
-            let n = self.link.read_within(&mut buf, self.config.drain_quiet).map_err(|e| self.io_error(e))?;
+            let n = self.link.read_within(&mut buf, quiet).map_err(|e| self.io_error(e))?;
             self.received_bytes += n as u64;
             if n == 0 {
+                self.framer.clear();
                 self.stats.drained_bytes += total;
                 return Ok(total);
             }
+            self.observe(&buf[..n]);
             total += n as u64;
             if began.elapsed() > self.config.drain_limit {
+                self.framer.clear();
                 return Err(DriverError::Babbling {
                     port: self.port.clone(),
                     baud: self.config.baud,
                     bytes: total,
                     limit: self.config.drain_limit,
+                    tcp: self.tcp,
                 });
             }
         }
