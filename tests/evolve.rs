@@ -231,9 +231,11 @@ fn run_rejects_bad_network_files_clearly() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
-fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
-    let dir = std::env::temp_dir().join(format!("yaks-sigint-{}", std::process::id()));
+/// A signal to `evolve` (SIGINT, SIGTERM, SIGHUP: Ctrl-C, `kill`, a closed terminal) ends it
+/// after the generation, with the checkpoint saved, the resume hint printed, and exit code
+/// 128 + the signal's number.
+fn a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint(signal: &str, code: i32) {
+    let dir = std::env::temp_dir().join(format!("yaks-signal-{signal}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let world = shipped("avoid-walls.world");
     let child = Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
@@ -251,11 +253,11 @@ fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
         assert!(std::time::Instant::now() < deadline, "no generation finished in 20 s");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let st = Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill");
+    let st = Command::new("sh").arg("-c").arg(format!("kill -{signal} {}", child.id())).status().expect("kill");
     assert!(st.success());
     let out = child.wait_with_output().expect("wait");
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(out.status.code(), Some(code), "{stderr}");
     assert!(stderr.contains("interrupted after generation") && stderr.contains("--resume"), "{stderr}");
     let state = checkpoint::load(&dir.join("r/checkpoint")).expect("checkpoint");
     let rows = std::fs::read_to_string(&log).expect("log").lines().count() - 1;
@@ -264,6 +266,21 @@ fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert_eq!(std::fs::read_to_string(&log).expect("log").lines().count() - 1, rows + 1);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
+    a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint("INT", 130);
+}
+
+#[test]
+fn sigterm_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
+    a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint("TERM", 143);
+}
+
+#[test]
+fn sighup_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
+    a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint("HUP", 129);
 }
 
 #[test]

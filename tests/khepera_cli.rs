@@ -112,37 +112,210 @@ fn drive_against_a_lockstep_fake_reproduces_run() {
     }
 }
 
-/// SIGINT to `drive`: the fake receives `D,0,0` before the program exits.
-#[test]
-fn sigint_stops_the_motors_before_drive_exits() {
-    let dir = scratch("sigint");
+/// `drive` on `port` (the in-process fake's), in real time, with a log; stdout and stderr piped.
+fn spawn_drive(port: &str, dir: &Path, extra: &[&str]) -> ChildGuard {
     std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
-    let server = fake_server(Clock::RealTime, "");
-    let mut drive = ChildGuard(
+    ChildGuard(
         yaks()
-            .args(["drive", "--port", server.pty_path(), "avoid.net"])
-            .current_dir(&dir)
+            .args(["drive", "--port", port, "avoid.net", "--log", "d.csv"])
+            .args(extra)
+            .current_dir(dir)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .expect("spawn drive"),
-    );
-    let moving = |log: &[String]| log.iter().filter(|l| l.starts_with("D,") && *l != "D,0,0").count() >= 3;
+    )
+}
+
+/// Wait until the fake has received `n` motion commands (`D` with a speed not zero).
+fn wait_until_driving(server: &yaks::khepera::fake::FakeServer, n: usize) {
+    let moving = |log: &[String]| log.iter().filter(|l| l.starts_with("D,") && *l != "D,0,0").count() >= n;
     assert!(server.wait_for(Duration::from_secs(10), moving), "drive did not start driving: {:?}", server.received());
-    // The shell's own `kill`, so the test needs no procps; the pid is our child's.
-    let killed = Command::new("sh").arg("-c").arg(format!("kill -INT {}", drive.0.id())).status().expect("kill -INT");
-    assert!(killed.success());
-    let status = drive.wait_timeout(Duration::from_secs(5)).expect("drive exits within 5 s of SIGINT");
-    // Received before the exit: drive waits for the acknowledgement, which the fake sends
-    // after logging the line.
+}
+
+/// The motion commands the fake received: every `D` but the stops at the end.
+fn motion_commands(log: &[String]) -> usize {
+    let d: Vec<&String> = log.iter().filter(|l| l.starts_with("D,")).collect();
+    d.len() - d.iter().rev().take_while(|l| **l == "D,0,0").count()
+}
+
+/// Send `signal` (a name for the shell's `kill`, so the test needs no procps) to the child.
+fn send_signal(child: &ChildGuard, signal: &str) {
+    let killed = Command::new("sh").arg("-c").arg(format!("kill -{signal} {}", child.0.id())).status().expect("kill");
+    assert!(killed.success(), "kill -{signal}");
+}
+
+/// The child's stdout and stderr, once it has exited.
+fn outputs(child: &mut ChildGuard) -> (String, String) {
+    use std::io::Read;
+    let (mut out, mut err) = (String::new(), String::new());
+    child.0.stdout.take().expect("stdout").read_to_string(&mut out).expect("read");
+    child.0.stderr.take().expect("stderr").read_to_string(&mut err).expect("read");
+    (out, err)
+}
+
+/// The log's rows, checked: the header, then whole rows of 12 numbers, steps 1, 2, 3...
+fn log_rows(path: &Path) -> usize {
+    let text = std::fs::read_to_string(path).expect("log");
+    assert!(text.is_empty() || text.ends_with('\n'), "a partial last row: {text:?}");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("step,time_s,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,left,right"));
+    let mut rows = 0;
+    for (i, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), 12, "row {}: {line}", i + 1);
+        assert_eq!(fields[0], (i + 1).to_string(), "{line}");
+        assert!(fields[1].parse::<f64>().is_ok_and(f64::is_finite), "{line}");
+        for f in &fields[2..10] {
+            assert!(f.parse::<u16>().is_ok_and(|v| v <= 1023), "{line}");
+        }
+        for f in &fields[10..] {
+            assert!(f.parse::<i32>().is_ok(), "{line}");
+        }
+        rows += 1;
+    }
+    rows
+}
+
+/// A signal to a driving `drive`: the fake's last command is `D,0,0` (received before the
+/// exit: drive waits for the acknowledgement, which the fake sends after logging the line),
+/// the exit code is 128 + the signal's number, and the log holds the rows driven so far.
+fn a_signal_stops_the_motors(signal: &str, code: i32) {
+    let dir = scratch(&format!("signal-{signal}"));
+    let server = fake_server(Clock::RealTime, "");
+    let mut drive = spawn_drive(server.pty_path(), &dir, &[]);
+    // About a second of driving at the default 100 ms period.
+    wait_until_driving(&server, 10);
+    send_signal(&drive, signal);
+    let status = drive.wait_timeout(Duration::from_secs(5)).expect("drive exits within 5 s of the signal");
     let log = server.received();
     assert_eq!(log.last().map(String::as_str), Some("D,0,0"), "{log:?}");
     assert_eq!(server.speeds(), (0, 0));
-    let mut out = String::new();
-    use std::io::Read;
-    drive.0.stdout.take().expect("stdout").read_to_string(&mut out).expect("read");
-    assert!(status.success(), "{status:?}: {out}");
-    assert!(out.contains("stopped by Ctrl-C") && out.contains("motors:      stopped"), "{out}");
+    let (out, err) = outputs(&mut drive);
+    assert_eq!(status.code(), Some(code), "{status:?}: {out}{err}");
+    assert!(out.contains("motors:      stopped"), "{out}");
+    assert!(err.contains(&format!("stopped by SIG{signal}")), "{err}");
+    let rows = log_rows(&dir.join("d.csv"));
+    let driven = motion_commands(&log);
+    assert!(rows >= 9 && rows <= driven, "{rows} rows for {driven} motion commands");
+    assert!(out.contains(&format!("log:         d.csv ({rows} rows)")), "{out}");
+}
+
+#[test]
+fn sigint_stops_the_motors_before_drive_exits() {
+    a_signal_stops_the_motors("INT", 130);
+}
+
+/// `timeout`, `kill`, `systemctl stop`.
+#[test]
+fn sigterm_stops_the_motors_before_drive_exits() {
+    a_signal_stops_the_motors("TERM", 143);
+}
+
+/// A closed terminal or ssh session.
+#[test]
+fn sighup_stops_the_motors_before_drive_exits() {
+    a_signal_stops_the_motors("HUP", 129);
+}
+
+/// Ctrl-\.
+#[test]
+fn sigquit_stops_the_motors_before_drive_exits() {
+    a_signal_stops_the_motors("QUIT", 131);
+}
+
+/// A second signal while the main thread is still stopping the robot (a slow robot: 300 ms
+/// per reply): the signal thread writes `D,0,0` itself and drive exits at once. Over TCP,
+/// where the fake can still read what drive wrote after it has exited (a pty loses it).
+#[test]
+fn a_second_signal_sends_the_stop_itself_and_exits() {
+    let dir = scratch("second-signal");
+    let server = fake_server_with(Clock::RealTime, "delay=300", Some("127.0.0.1:0".parse().expect("address")));
+    let port = format!("tcp:{}", server.tcp_addr().expect("tcp"));
+    let mut drive = spawn_drive(&port, &dir, &["--reply-margin-ms", "1000"]);
+    wait_until_driving(&server, 2);
+    send_signal(&drive, "TERM");
+    std::thread::sleep(Duration::from_millis(100));
+    send_signal(&drive, "TERM");
+    let status = drive.wait_timeout(Duration::from_secs(5)).expect("drive exits at the second signal");
+    let (out, err) = outputs(&mut drive);
+    assert_eq!(status.code(), Some(143), "{out}{err}");
+    assert!(err.contains("SIGTERM again: sent D,0,0 and gave up"), "{err}");
+    // The fake reads the stop after the replies it is still delaying.
+    let stopped = |l: &[String]| l.last().is_some_and(|l| l == "D,0,0");
+    assert!(server.wait_for(Duration::from_secs(5), stopped), "{:?}", server.received());
+    assert_eq!(server.speeds(), (0, 0));
+}
+
+/// A robot that stops answering mid-run: an error (exit 1), the motors stopped (the fake
+/// still executes what it receives), the rows so far in the log.
+#[test]
+fn an_error_mid_run_stops_the_motors() {
+    let dir = scratch("mute");
+    let server = fake_server(Clock::RealTime, "mute-after=30");
+    let mut drive = spawn_drive(server.pty_path(), &dir, &[]);
+    let status = drive.wait_timeout(Duration::from_secs(15)).expect("drive gives up");
+    let (out, err) = outputs(&mut drive);
+    assert_eq!(status.code(), Some(1), "{out}{err}");
+    assert!(err.contains("did not answer") && !err.contains("too late"), "{err}");
+    let log = server.received();
+    assert_eq!(log.last().map(String::as_str), Some("D,0,0"), "{log:?}");
+    assert_eq!(server.speeds(), (0, 0));
+    let rows = log_rows(&dir.join("d.csv"));
+    assert!(rows >= 10, "{rows} rows");
+}
+
+/// A log on a full disk: the header cannot be written, so drive fails before it even opens
+/// the robot (exit 1, naming the file).
+#[test]
+fn a_log_on_a_full_disk_fails_before_the_robot_moves() {
+    let dir = scratch("dev-full");
+    let server = fake_server(Clock::RealTime, "");
+    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    let mut drive = yaks();
+    drive.args(["drive", "--port", server.pty_path(), "avoid.net", "--log", "/dev/full"]).current_dir(&dir);
+    let out = output_within(drive, Duration::from_secs(10));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write /dev/full: No space left on device"), "{err}");
+    assert!(!server.received().iter().any(|l| l.starts_with('D')), "{:?}", server.received());
+}
+
+/// The log fills up mid-run (a file-size limit, which fails a write as a full disk does: the
+/// shell's `ulimit -f`, in 512-byte blocks for sh, 1024 for bash): the robot is stopped at that
+/// step, the error names the file, and the log keeps whole rows only.
+#[test]
+fn a_log_write_failing_mid_run_stops_the_motors_at_once() {
+    let dir = scratch("fsize");
+    let server = fake_server(Clock::RealTime, "");
+    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    let mut drive = ChildGuard(
+        Command::new("sh")
+            .arg("-c")
+            .arg("ulimit -f 2 && exec \"$0\" \"$@\"")
+            .arg(env!("CARGO_BIN_EXE_yaks-rs"))
+            .args(["drive", "--port", server.pty_path(), "avoid.net", "--log", "d.csv"])
+            .current_dir(&dir)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn"),
+    );
+    let status = drive.wait_timeout(Duration::from_secs(15)).expect("drive stops when the log is full");
+    let (out, err) = outputs(&mut drive);
+    assert_eq!(status.code(), Some(1), "{out}{err}");
+    assert!(err.contains("error: cannot write d.csv: File too large"), "{err}");
+    assert!(err.contains("the robot was stopped at step"), "{err}");
+    let log = server.received();
+    assert_eq!(log.last().map(String::as_str), Some("D,0,0"), "{log:?}");
+    assert_eq!(server.speeds(), (0, 0));
+    let size = std::fs::metadata(dir.join("d.csv")).expect("log").len();
+    assert!(size <= 2048, "{size} bytes");
+    let rows = log_rows(&dir.join("d.csv"));
+    assert!(rows > 5, "{rows} rows");
+    // Stopped at the first row that did not fit: one motion command more than rows logged.
+    let driven = motion_commands(&log);
+    assert!(driven <= rows + 1, "{driven} motion commands for {rows} rows");
 }
 
 #[test]
@@ -239,4 +412,61 @@ fn drive_reports_a_silent_robot_within_10_s() {
     assert!(stderr.contains(&want), "{stderr}");
     assert!(took < Duration::from_secs(10), "{took:?}");
     eprintln!("drive reported the silent robot in {took:?}");
+}
+
+/// A robot that answers, but 250 ms late: reported as late, naming the flag that fixes it,
+/// without the serial hints (baud rate, jumpers, cable) on `tcp:`; with the margin it
+/// suggests, the same robot drives.
+#[test]
+fn a_late_robot_is_reported_as_late_with_the_flag_that_fixes_it() {
+    let dir = scratch("late");
+    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    let drive = |port: &str, extra: &[&str]| {
+        let mut c = yaks();
+        c.args(["drive", "--port", port, "avoid.net", "--steps", "3"]).args(extra).current_dir(&dir);
+        output_within(c, Duration::from_secs(30))
+    };
+    let tcp = Some("127.0.0.1:0".parse().expect("address"));
+    let late_server = fake_server_with(Clock::RealTime, "delay=250", tcp);
+    let late_tcp = format!("tcp:{}", late_server.tcp_addr().expect("tcp"));
+    let out = drive(&late_tcp, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("answers, but too late") && err.contains("--reply-margin-ms"), "{err}");
+    for serial_hint in ["baud", "jumper", "cable", "garbage"] {
+        assert!(!err.contains(serial_hint), "{serial_hint}: {err}");
+    }
+    let suggested: String = err
+        .split("--reply-margin-ms ")
+        .nth(1)
+        .expect("a suggested margin")
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    assert!(suggested.parse::<u64>().is_ok_and(|ms| ms >= 300), "{err}");
+
+    // Late on a serial port (the pty) too: late, not a wrong baud rate.
+    let pty_server = fake_server(Clock::RealTime, "delay=250");
+    let out = drive(pty_server.pty_path(), &["--reply-margin-ms", "20"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("answers, but too late") && !err.contains("wrong baud rate"), "{err}");
+
+    // The suggested margin works.
+    let patient = fake_server_with(Clock::RealTime, "delay=250", tcp);
+    let port = format!("tcp:{}", patient.tcp_addr().expect("tcp"));
+    let out = drive(&port, &["--reply-margin-ms", &suggested]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("steps:       3\n") && !stdout.contains("baud"), "{stdout}");
+
+    // A silent robot on TCP: no serial hints either.
+    let silent = fake_server_with(Clock::RealTime, "silent", tcp);
+    let out = drive(&format!("tcp:{}", silent.tcp_addr().expect("tcp")), &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("no Khepera answered on tcp:"), "{err}");
+    for serial_hint in ["baud", "jumper", "cable"] {
+        assert!(!err.contains(serial_hint), "{serial_hint}: {err}");
+    }
 }

@@ -2,22 +2,35 @@
 //!
 //! A plain synchronous loop, no async runtime: every 100 ms read the proximity sensors (`N`),
 //! run the network, set the speeds (`D`), then wait for the next tick. The ticker sleeps
-//! until absolute deadlines, so the period does not drift, and a Ctrl-C handler wakes it
-//! (see `yaks::khepera::ticker`). The motors are stopped with `D,0,0` on every way out: the
-//! loop's end, an error, Ctrl-C, and a panic (a panic hook writes `D,0,0` at once; the
-//! driver's `Drop` then stops the robot properly while unwinding).
+//! until absolute deadlines, so the period does not drift, and a signal wakes it (see
+//! `yaks::khepera::ticker`).
+//!
+//! The motors are stopped with `D,0,0` on every way out:
+//! * the loop's end (`--steps`, `--duration`) and an error of the robot or the link;
+//! * SIGINT, SIGTERM, SIGHUP, SIGQUIT (see `super::signals`): the first ends the loop and the
+//!   main thread stops the robot and waits for the acknowledgement, then the command exits
+//!   with 128 + the signal's number; a second one (the main thread is stuck) writes `D,0,0`
+//!   from the signal thread and exits at once, with the same code;
+//! * a failed write of the `--log` file (a full disk, a file-size limit: SIGXFSZ is caught so
+//!   the write fails instead of the process dying): the loop ends at that step;
+//! * a panic: a panic hook writes `D,0,0` at once; the driver's `Drop` then stops the robot
+//!   properly while unwinding.
+//!
+//! SIGKILL cannot be caught: nothing but the robot's own watchdog (it has none) could stop it.
 
+use std::fs::File;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicI32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use clap::Args;
 
-use super::Failure;
+use super::{Failure, signals};
 use yaks::controller::{NetController, NetFile, control_step};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
-use yaks::khepera::driver::{DriverConfig, DriverError, EmergencyStop, KheperaRobot};
+use yaks::khepera::driver::{DriverConfig, DriverError, EmergencyStop, KheperaRobot, TCP_PREFIX};
 use yaks::khepera::protocol::{BAUD_RATES, StopBits};
 use yaks::khepera::ticker::Interrupt;
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
@@ -48,7 +61,8 @@ pub struct DriveArgs {
     /// Full speed, pulse units (what the network's 0.5 becomes); speeds are clamped to it.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
     max_speed: i32,
-    /// Write one CSV row per step: step,time_s,ir0..ir7,left,right.
+    /// Write one CSV row per step: step,time_s,ir0..ir7,left,right. Each row reaches the file
+    /// as its step ends; if a write fails (a full disk), the robot is stopped at once.
     #[arg(long, value_name = "CSV")]
     log: Option<PathBuf>,
     /// Added to the wire time of each exchange to make its reply timeout, milliseconds.
@@ -66,8 +80,23 @@ pub struct DriveArgs {
 /// Why the loop ended.
 enum End {
     Done,
-    Interrupted,
+    /// A signal (its number).
+    Interrupted(i32),
     Failed(DriverError),
+    /// The log could not be written.
+    LogFailed(std::io::Error),
+}
+
+/// What the signal thread and the panic hook share with the control loop.
+#[derive(Default)]
+struct Shared {
+    /// Wakes the ticker and ends the loop.
+    interrupt: Interrupt,
+    /// The first signal's number (0: none yet).
+    signal: AtomicI32,
+    /// Writes `D,0,0` without the driver while the loop runs (`None` before the robot is open
+    /// and once the driver is idle again).
+    estop: Mutex<Option<EmergencyStop>>,
 }
 
 pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
@@ -83,17 +112,17 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
     let mut controller =
         NetController::new(file.network).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
-    // Create the log before the robot moves: a bad path must not cost a run.
-    let mut log = match &args.log {
-        Some(path) => {
-            let f = std::fs::File::create(path)
-                .map_err(|e| Failure::Input(format!("error: cannot create {}: {e}", path.display())))?;
-            let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "{LOG_HEADER}").map_err(|e| Failure::cannot_write(path, &e))?;
-            Some((w, path.clone()))
-        }
-        None => None,
-    };
+    // Create the log, header written, before the robot moves: a bad path or a full disk must
+    // not cost a run.
+    let mut log = args.log.as_deref().map(Log::create).transpose()?;
+
+    // Signals are caught before the port is opened, so one during the handshake still ends
+    // with the robot stopped.
+    let shared = Arc::new(Shared::default());
+    watch_signals(&shared);
+    if let Err(e) = signals::catch_file_size_limit() {
+        tracing::warn!(error = %e, "cannot catch SIGXFSZ; a file-size limit would kill drive with the robot moving");
+    }
 
     let config = DriverConfig {
         baud: args.baud,
@@ -107,27 +136,30 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     };
     let mut robot = KheperaRobot::open(&args.port, config).map_err(|e| Failure::Runtime(format!("error: {e}")))?;
     let (bios, protocol) = robot.version();
-    println!("robot:       Khepera BIOS {bios}, protocol {protocol}, on {} at {} baud", args.port, args.baud);
+    let link = if args.port.starts_with(TCP_PREFIX) {
+        args.port.clone()
+    } else {
+        format!("{} at {} baud", args.port, args.baud)
+    };
+    say(&format!("robot:       Khepera BIOS {bios}, protocol {protocol}, on {link}"));
 
-    let interrupt = Interrupt::new();
-    robot.set_interrupt(interrupt.clone());
-    let estop: Arc<Mutex<Option<EmergencyStop>>> = Arc::new(Mutex::new(robot.emergency_stop().ok()));
-    install_ctrl_c(&interrupt, &estop);
-    install_panic_hook(&estop);
+    robot.set_interrupt(shared.interrupt.clone());
+    *lock(&shared.estop) = robot.emergency_stop().ok();
+    install_panic_hook(&shared);
 
     let max_speed = robot.max_speed();
     let mut fitness = Fitness::new(Experiment::AvoidWalls);
     let began = Instant::now();
     let limit = args.duration.map(Duration::from_secs_f64);
     let mut steps = 0u64;
-    let mut write_error = None;
+    let interrupted = || End::Interrupted(shared.signal.load(Ordering::SeqCst));
     robot.restart_clock();
     let end = loop {
         if args.steps.is_some_and(|n| steps >= n) || limit.is_some_and(|d| began.elapsed() >= d) {
             break End::Done;
         }
-        if interrupt.is_set() {
-            break End::Interrupted;
+        if shared.interrupt.is_set() {
+            break interrupted();
         }
         let at = began.elapsed();
         let s = match control_step(&mut robot, &mut controller) {
@@ -135,55 +167,124 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
             Err(DriverError::Interrupted) => {
                 // The step's commands were sent; only its wait was cut short: count it.
                 steps += 1;
-                break End::Interrupted;
+                break interrupted();
             }
             Err(e) => break End::Failed(e),
         };
         steps += 1;
         let raw = s.raw;
         fitness.step_units(&s.proximity, s.units, max_speed);
-        if let Some((w, _)) = &mut log
-            && write_error.is_none()
-            && let Err(e) = writeln!(w, "{}", log_row(steps, at, &raw, s.units))
+        if let Some(log) = &mut log
+            && let Err(e) = log.append(&log_row(steps, at, &raw, s.units))
         {
-            write_error = Some(e);
+            break End::LogFailed(e);
         }
     };
     let stopped = robot.stop();
     // From here on the driver is idle: the hook may not write into a transaction any more.
-    if let Ok(mut e) = estop.lock() {
-        e.take();
-    }
+    lock(&shared.estop).take();
+    // With the robot stopped, tell a slow robot from a silent one.
+    let end = match end {
+        End::Failed(e) => End::Failed(robot.explain(e)),
+        end => end,
+    };
 
     let stats = robot.stats();
     let ticks = robot.tick_stats();
-    println!("steps:       {steps}");
-    println!(
-        "retries:     {} ({} timeouts, {} damaged, {} foreign, {} refused replies; {} backlogs)",
-        stats.retries, stats.timeouts, stats.damaged, stats.foreign, stats.refused, stats.backlogs
-    );
-    println!("late ticks:  {} of {} ({} skipped)", ticks.late, ticks.ticks, ticks.skipped);
-    println!("jitter:      worst {:.1} ms, p99 {:.1} ms", ms(ticks.worst_jitter), ms(ticks.jitter_quantile(0.99)));
-    println!(
-        "fitness:     {:.4} (avoid-walls, measured on the robot, over {steps} steps)",
-        fitness.finish(Normalize::Taken, steps, 0)
-    );
-    println!("motors:      {}", if stopped.is_ok() { "stopped (D,0,0 acknowledged)" } else { "STOP NOT CONFIRMED" });
-    if let Some((w, path)) = &mut log {
-        if let Some(e) = write_error.take().or_else(|| w.flush().err()) {
-            return Err(Failure::cannot_write(path, &e));
-        }
-        println!("log:         {}", path.display());
+    let mut summary = vec![
+        format!("steps:       {steps}"),
+        format!(
+            "retries:     {} ({} timeouts, {} damaged, {} foreign, {} refused, {} late replies; {} backlogs)",
+            stats.retries, stats.timeouts, stats.damaged, stats.foreign, stats.refused, stats.late, stats.backlogs
+        ),
+        format!("late ticks:  {} of {} ({} skipped)", ticks.late, ticks.ticks, ticks.skipped),
+        format!("jitter:      worst {:.1} ms, p99 {:.1} ms", ms(ticks.worst_jitter), ms(ticks.jitter_quantile(0.99))),
+        format!(
+            "fitness:     {:.4} (avoid-walls, measured on the robot, over {steps} steps)",
+            fitness.finish(Normalize::Taken, steps, 0)
+        ),
+        format!("motors:      {}", if stopped.is_ok() { "stopped (D,0,0 acknowledged)" } else { "STOP NOT CONFIRMED" }),
+    ];
+    if let Some(log) = &log {
+        summary.push(format!("log:         {} ({} rows)", log.path.display(), log.rows));
     }
+    say(&summary.join("\n"));
     match (end, stopped) {
         (End::Failed(e), _) => Err(Failure::Runtime(format!("error: {e}"))),
+        (End::LogFailed(e), stopped) => {
+            let path = log.as_ref().map_or_else(String::new, |l| l.path.display().to_string());
+            let robot = match stopped {
+                Ok(()) => format!("the robot was stopped at step {steps}"),
+                Err(e) => format!("the motors may still be running: {e}"),
+            };
+            Err(Failure::Runtime(format!("error: cannot write {path}: {e}; {robot}; the log keeps the rows before")))
+        }
         (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
-        (End::Interrupted, Ok(())) => {
-            println!("stopped by Ctrl-C");
-            Ok(())
+        (End::Interrupted(signal), Ok(())) => {
+            Err(Failure::Signal { message: format!("stopped by {}", signals::name(signal)), signal })
         }
         (End::Done, Ok(())) => Ok(()),
     }
+}
+
+/// The `--log` file, written as the run goes. Each row is handed to the kernel with one
+/// `write` as its step ends (no buffer in the program, so "flushed" after every row, ten
+/// times a second at the default period): a killed `drive` loses no row already written,
+/// and a full disk shows at the row that does not fit, not at the end of the run. (No
+/// `fsync`: a power cut may still lose what the kernel had not written out.)
+struct Log {
+    file: File,
+    path: PathBuf,
+    /// Bytes of whole lines written.
+    whole: u64,
+    /// Rows written.
+    rows: u64,
+}
+
+impl Log {
+    /// Create the file and write the header (a full disk fails here, before the robot is
+    /// opened).
+    fn create(path: &Path) -> Result<Self, Failure> {
+        let file =
+            File::create(path).map_err(|e| Failure::Input(format!("error: cannot create {}: {e}", path.display())))?;
+        let mut log = Self { file, path: path.to_path_buf(), whole: 0, rows: 0 };
+        log.write_line(LOG_HEADER).map_err(|e| Failure::cannot_write(path, &e))?;
+        Ok(log)
+    }
+
+    /// Append one row.
+    fn append(&mut self, row: &str) -> std::io::Result<()> {
+        self.write_line(row)?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Write `line` and its newline; on failure cut the file back to its last whole line
+    /// (shrinking needs no space), so every row in it stays well-formed.
+    fn write_line(&mut self, line: &str) -> std::io::Result<()> {
+        let bytes = format!("{line}\n");
+        match self.file.write_all(bytes.as_bytes()) {
+            Ok(()) => {
+                self.whole += bytes.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                let _ = self.file.set_len(self.whole);
+                Err(e)
+            }
+        }
+    }
+}
+
+/// Print on standard output, ignoring failure: after SIGHUP the terminal may be gone, and a
+/// panic on the `EIO` must not replace the summary's exit code.
+fn say(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{text}").and_then(|()| out.flush());
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 fn ms(d: Duration) -> f64 {
@@ -197,37 +298,37 @@ fn log_row(step: u64, at: Duration, raw: &[u16; IR_COUNT], units: (i32, i32)) ->
     format!("{step},{:.3},{ir},{},{}", at.as_secs_f64(), units.0, units.1)
 }
 
-/// First Ctrl-C: end the loop (the main thread stops the motors). A second one: the main
-/// thread is stuck, so write `D,0,0` from here and exit.
-fn install_ctrl_c(interrupt: &Interrupt, estop: &Arc<Mutex<Option<EmergencyStop>>>) {
-    let interrupt = interrupt.clone();
-    let estop = Arc::clone(estop);
-    let result = ctrlc::set_handler(move || {
-        if !interrupt.is_set() {
-            eprintln!("Ctrl-C: stopping the robot");
-            interrupt.trigger();
+/// The first termination signal ends the loop (the main thread stops the motors). A second
+/// one: the main thread is stuck, so write `D,0,0` from here and exit.
+fn watch_signals(shared: &Arc<Shared>) {
+    let shared = Arc::clone(shared);
+    let result = signals::watch(move |signal, count| {
+        if count == 1 {
+            shared.signal.store(signal, Ordering::SeqCst);
+            shared.interrupt.trigger();
+            signals::note(&format!("{}: stopping the robot", signals::name(signal)));
             return;
         }
-        if let Ok(mut guard) = estop.try_lock()
-            && let Some(e) = guard.as_mut()
-        {
-            let _ = e.send();
-        }
-        eprintln!("second Ctrl-C: sent D,0,0 and gave up");
-        std::process::exit(130);
+        let sent = lock(&shared.estop).as_mut().map(|e| e.send().is_ok());
+        signals::note(&match sent {
+            Some(true) => format!("{} again: sent D,0,0 and gave up", signals::name(signal)),
+            Some(false) => format!("{} again: could not send D,0,0; gave up", signals::name(signal)),
+            None => format!("{} again: gave up", signals::name(signal)),
+        });
+        signals::exit(signal);
     });
     if let Err(e) = result {
-        tracing::warn!(error = %e, "cannot handle Ctrl-C; the robot is still stopped at the end of the run");
+        tracing::warn!(error = %e, "cannot catch signals; the robot is still stopped at the end of the run");
     }
 }
 
 /// On a panic, write `D,0,0` at once, before anything else can go wrong; unwinding then
 /// drops the driver, which stops the robot and reads the acknowledgement.
-fn install_panic_hook(estop: &Arc<Mutex<Option<EmergencyStop>>>) {
-    let estop = Arc::clone(estop);
+fn install_panic_hook(shared: &Arc<Shared>) {
+    let shared = Arc::clone(shared);
     let previous = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
-        if let Ok(mut guard) = estop.try_lock()
+        if let Ok(mut guard) = shared.estop.try_lock()
             && let Some(e) = guard.as_mut()
         {
             let _ = e.send();

@@ -3,14 +3,14 @@
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicI32, Ordering};
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
 use super::render::{picture_options, write_picture};
 use super::robot_flags::{IrArgs, IrKind};
-use super::{Failure, world::load};
+use super::{Failure, signals, world::load};
 use yaks::controller::{NetFile, Network, Provenance};
 use yaks::evolve::checkpoint::{self, write_atomically};
 use yaks::evolve::config::RunConfig;
@@ -190,15 +190,28 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     }
     let pool = pool.build().map_err(|e| runtime(format!("cannot start the evaluation threads: {e}")))?;
 
-    let stop = Arc::new(AtomicBool::new(false));
+    // The first SIGINT, SIGTERM, SIGHUP or SIGQUIT asks for a clean stop after the generation
+    // (its number is kept for the exit code); a second one quits at once, the checkpoint of
+    // the last finished generation being already on disk.
+    let stop = Arc::new(AtomicI32::new(0));
     {
         let stop = stop.clone();
-        // A second Ctrl-C is not caught: the first asks for a clean stop after the generation.
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
+        let hint = format!("continue with `yaks-rs evolve --resume {}`", dir.display());
+        let watching = signals::watch(move |signal, count| {
+            if count == 1 {
+                stop.store(signal, Ordering::SeqCst);
+                signals::note(&format!(
+                    "{}: stopping after this generation (again to quit at once)",
+                    signals::name(signal)
+                ));
+            } else {
+                signals::note(&format!("{}: quitting; the last checkpoint is saved: {hint}", signals::name(signal)));
+                signals::exit(signal);
             }
         });
+        if let Err(e) = watching {
+            tracing::warn!(error = %e, "cannot catch Ctrl-C and SIGTERM; a signal ends the run at once");
+        }
     }
     evolve_loop(&config, &dir, state, &evaluator, &pool, &stop)
 }
@@ -332,7 +345,7 @@ fn evolve_loop(
     mut state: State,
     evaluator: &Evaluator<'_>,
     pool: &rayon::ThreadPool,
-    stop: &AtomicBool,
+    stop: &AtomicI32,
 ) -> Result<(), Failure> {
     let log_path = dir.join("log.csv");
     let mut log = std::fs::OpenOptions::new()
@@ -363,7 +376,7 @@ fn evolve_loop(
     let began = Instant::now();
     let mut best_saved = state.best.as_ref().map(|b| b.fitness);
     while state.generation < total {
-        if stop.load(Ordering::SeqCst) {
+        if stop.load(Ordering::SeqCst) != 0 {
             break;
         }
         let t = Instant::now();
@@ -394,11 +407,14 @@ fn evolve_loop(
     }
     let elapsed = began.elapsed().as_secs_f64();
     if state.generation < total {
-        return Err(Failure::Runtime(format!(
-            "interrupted after generation {} of {total}; the checkpoint is saved: continue with `yaks-rs evolve --resume {}`",
-            state.generation,
-            dir.display()
-        )));
+        return Err(Failure::Signal {
+            message: format!(
+                "interrupted after generation {} of {total}; the checkpoint is saved: continue with `yaks-rs evolve --resume {}`",
+                state.generation,
+                dir.display()
+            ),
+            signal: stop.load(Ordering::SeqCst),
+        });
     }
     if let Some(b) = &state.last_best {
         save_net(config, &dir.join("last.net"), &b.genome, b.fitness, b.generation)?;

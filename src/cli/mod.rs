@@ -9,6 +9,7 @@ mod plot;
 mod render;
 mod robot_flags;
 mod run;
+mod signals;
 mod sim;
 mod world;
 
@@ -63,6 +64,14 @@ pub enum Failure {
     Input(String),
     /// Something went wrong while running (exit code 1).
     Runtime(String),
+    /// A signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT) ended the command, which cleaned up: exit
+    /// code 128 + the signal's number (see `signals`).
+    Signal {
+        /// What was done, and how to go on.
+        message: String,
+        /// The signal's number.
+        signal: i32,
+    },
 }
 
 impl Failure {
@@ -75,6 +84,7 @@ impl Failure {
         match self {
             Failure::Input(_) => ExitCode::from(2),
             Failure::Runtime(_) => ExitCode::from(1),
+            Failure::Signal { signal, .. } => ExitCode::from(signals::exit_code(*signal)),
         }
     }
 }
@@ -105,7 +115,7 @@ pub fn run(cli: Cli) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
-            let (Failure::Input(m) | Failure::Runtime(m)) = &failure;
+            let (Failure::Input(m) | Failure::Runtime(m) | Failure::Signal { message: m, .. }) = &failure;
             let m = m.trim_end();
             if !m.is_empty() {
                 eprintln!("{m}");

@@ -184,7 +184,7 @@ fn check(files: &[PathBuf]) -> Result<(), Failure> {
     for file in files {
         match load(file) {
             Ok((w, format)) => println!("{}: ok ({format}): {}", file.display(), one_line(&w)),
-            Err(Failure::Input(m) | Failure::Runtime(m)) => {
+            Err(Failure::Input(m) | Failure::Runtime(m) | Failure::Signal { message: m, .. }) => {
                 failed += 1;
                 eprintln!("{m}");
             }
