@@ -313,6 +313,7 @@ fn a_log_write_failing_mid_run_stops_the_motors_at_once() {
     assert!(size <= 2048, "{size} bytes");
     let rows = log_rows(&dir.join("d.csv"));
     assert!(rows > 5, "{rows} rows");
+    assert!(err.contains(&format!("the log keeps the {rows} rows before")), "{err}");
     // Stopped at the first row that did not fit: one motion command more than rows logged.
     let driven = motion_commands(&log);
     assert!(driven <= rows + 1, "{driven} motion commands for {rows} rows");

@@ -52,7 +52,7 @@ pub struct DriveArgs {
     /// Use 1 stop bit (8N1) instead of the K-Team 2 (8N2).
     #[arg(long)]
     one_stop_bit: bool,
-    /// Stop after N steps (default: run until Ctrl-C).
+    /// Stop after N steps (default: run until Ctrl-C or another signal).
     #[arg(long, conflicts_with = "duration")]
     steps: Option<u64>,
     /// Stop after S seconds.
@@ -213,11 +213,14 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         (End::Failed(e), _) => Err(Failure::Runtime(format!("error: {e}"))),
         (End::LogFailed(e), stopped) => {
             let path = log.as_ref().map_or_else(String::new, |l| l.path.display().to_string());
+            let rows = log.as_ref().map_or(0, |l| l.rows);
             let robot = match stopped {
                 Ok(()) => format!("the robot was stopped at step {steps}"),
                 Err(e) => format!("the motors may still be running: {e}"),
             };
-            Err(Failure::Runtime(format!("error: cannot write {path}: {e}; {robot}; the log keeps the rows before")))
+            Err(Failure::Runtime(format!(
+                "error: cannot write {path}: {e}; {robot}; the log keeps the {rows} rows before"
+            )))
         }
         (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
         (End::Interrupted(signal), Ok(())) => {

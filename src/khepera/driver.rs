@@ -17,7 +17,7 @@
 //! * **Speeds** are clamped to the configured maximum before they are sent.
 //! * **Stopping:** whatever ends the program sends `D,0,0` (bounded: two short tries):
 //!   [`KheperaRobot::stop`] on a normal end, `Drop` on an error or a panic that unwinds, and
-//!   [`EmergencyStop`] for a panic hook or a second Ctrl-C, where the driver itself may be
+//!   [`EmergencyStop`] for a panic hook or a second signal, where the driver itself may be
 //!   mid-transaction.
 //!
 //! A robot that never answers is reported by the handshake within about two seconds with the
@@ -206,7 +206,7 @@ pub enum DriverError {
         /// The reply.
         reply: String,
     },
-    /// Ctrl-C (or another [`Interrupt`]) ended the run.
+    /// A signal (or another [`Interrupt`]) ended the run.
     #[error("interrupted")]
     Interrupted,
 }

@@ -1,4 +1,4 @@
-//! The 100 ms control tick on the real robot, and a way to interrupt it (Ctrl-C).
+//! The 100 ms control tick on the real robot, and a way to interrupt it (a signal).
 //!
 //! The network was evolved with 100 ms steps, so on the robot a step must last 100 ms of
 //! wall time whatever the serial round trips cost. The ticker sleeps until absolute
@@ -11,7 +11,7 @@
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-/// A flag that wakes a sleeping ticker: set by a Ctrl-C handler, checked by the control loop.
+/// A flag that wakes a sleeping ticker: set by the signal thread, checked by the control loop.
 /// Cloning shares the flag.
 #[derive(Debug, Clone, Default)]
 pub struct Interrupt {
