@@ -826,3 +826,31 @@ impl Robot for KheperaRobot {
         Ok(StepOutcome::default())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_late_reply_suggests_half_again_its_delay_in_50_ms_steps() {
+        let late = |ms| LateReply { command: "N".into(), after: Duration::from_millis(ms) };
+        assert_eq!(late(250).suggested_margin(), Duration::from_millis(400));
+        assert_eq!(late(396).suggested_margin(), Duration::from_millis(600));
+        assert_eq!(late(1).suggested_margin(), Duration::from_millis(50));
+        let text =
+            late_message("tcp:127.0.0.1:4000", "N", Duration::from_millis(112), &late(250), Duration::from_millis(100));
+        assert!(text.contains("too late") && text.contains("--reply-margin-ms 400"), "{text}");
+    }
+
+    #[test]
+    fn tcp_messages_have_no_serial_hints() {
+        for garbage in [0, 13] {
+            let text = no_khepera("tcp:127.0.0.1:4000", 38400, garbage, true);
+            assert!(!text.contains("baud") && !text.contains("jumper") && !text.contains("cable"), "{text}");
+            let text = no_khepera("/dev/ttyS0", 38400, garbage, false);
+            assert!(text.contains("38400 baud") && text.contains("jumpers"), "{text}");
+        }
+        let e = DriverError::Io { port: "tcp:h:1".into(), source: io::ErrorKind::BrokenPipe.into(), tcp: true };
+        assert!(e.to_string().contains("server close the connection"), "{e}");
+    }
+}
