@@ -16,7 +16,7 @@
 //! * a panic: a panic hook writes `D,0,0` at once; the driver's `Drop` then stops the robot
 //!   properly while unwinding.
 //!
-//! SIGKILL cannot be caught: nothing but the robot's own watchdog (it has none) could stop it.
+//! SIGKILL cannot be caught: after it the robot keeps its last speeds.
 
 use std::fs::File;
 use std::io::Write;
