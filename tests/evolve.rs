@@ -238,24 +238,37 @@ fn a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint(signal: &
     let dir = std::env::temp_dir().join(format!("yaks-signal-{signal}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let world = shipped("avoid-walls.world");
+    // One thread: the three signal tests run side by side on a small machine.
     let child = Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
         .args(["evolve"])
         .arg(&world)
-        .args(["--population", "20", "--steps", "100", "--generations", "100000", "--out", "r"])
+        .args(["--population", "20", "--steps", "100", "--generations", "100000", "--threads", "1", "--out", "r"])
         .current_dir(&dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawn");
+    // Killed if the test fails before it ends: it would run 100,000 generations.
+    struct Guard(Option<std::process::Child>);
+    impl Drop for Guard {
+        fn drop(&mut self) {
+            if let Some(c) = &mut self.0 {
+                let _ = c.kill();
+                let _ = c.wait();
+            }
+        }
+    }
+    let mut child = Guard(Some(child));
+    let pid = child.0.as_ref().expect("child").id();
     let log = dir.join("r/log.csv");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     while std::fs::read_to_string(&log).map_or(0, |l| l.lines().count()) < 3 {
-        assert!(std::time::Instant::now() < deadline, "no generation finished in 20 s");
+        assert!(std::time::Instant::now() < deadline, "no two generations finished in 60 s");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let st = Command::new("sh").arg("-c").arg(format!("kill -{signal} {}", child.id())).status().expect("kill");
+    let st = Command::new("sh").arg("-c").arg(format!("kill -{signal} {pid}")).status().expect("kill");
     assert!(st.success());
-    let out = child.wait_with_output().expect("wait");
+    let out = child.0.take().expect("child").wait_with_output().expect("wait");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(code), "{stderr}");
     assert!(stderr.contains("interrupted after generation") && stderr.contains("--resume"), "{stderr}");

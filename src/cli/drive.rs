@@ -309,7 +309,9 @@ fn watch_signals(shared: &Arc<Shared>) {
         if count == 1 {
             shared.signal.store(signal, Ordering::SeqCst);
             shared.interrupt.trigger();
-            signals::note(&format!("{}: stopping the robot", signals::name(signal)));
+            if !super::quiet() {
+                signals::note(&format!("{}: stopping the robot", signals::name(signal)));
+            }
             return;
         }
         let sent = lock(&shared.estop).as_mut().map(|e| e.send().is_ok());

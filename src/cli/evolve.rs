@@ -200,10 +200,12 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
         let watching = signals::watch(move |signal, count| {
             if count == 1 {
                 stop.store(signal, Ordering::SeqCst);
-                signals::note(&format!(
-                    "{}: stopping after this generation (again to quit at once)",
-                    signals::name(signal)
-                ));
+                if !super::quiet() {
+                    signals::note(&format!(
+                        "{}: stopping after this generation (again to quit at once)",
+                        signals::name(signal)
+                    ));
+                }
             } else {
                 signals::note(&format!("{}: quitting; the last checkpoint is saved: {hint}", signals::name(signal)));
                 signals::exit(signal);
