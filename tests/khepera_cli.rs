@@ -422,15 +422,17 @@ fn drive_reports_a_silent_robot_within_10_s() {
 fn a_late_robot_is_reported_as_late_with_the_flag_that_fixes_it() {
     let dir = scratch("late");
     std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    // 20 steps: with retries a few steps may limp through on replies that came for earlier
+    // tries; 20 do not.
     let drive = |port: &str, extra: &[&str]| {
         let mut c = yaks();
-        c.args(["drive", "--port", port, "avoid.net", "--steps", "3"]).args(extra).current_dir(&dir);
+        c.args(["drive", "--port", port, "avoid.net"]).args(extra).current_dir(&dir);
         output_within(c, Duration::from_secs(30))
     };
     let tcp = Some("127.0.0.1:0".parse().expect("address"));
     let late_server = fake_server_with(Clock::RealTime, "delay=250", tcp);
     let late_tcp = format!("tcp:{}", late_server.tcp_addr().expect("tcp"));
-    let out = drive(&late_tcp, &[]);
+    let out = drive(&late_tcp, &["--steps", "20"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("answers, but too late") && err.contains("--reply-margin-ms"), "{err}");
@@ -448,7 +450,7 @@ fn a_late_robot_is_reported_as_late_with_the_flag_that_fixes_it() {
 
     // Late on a serial port (the pty) too: late, not a wrong baud rate.
     let pty_server = fake_server(Clock::RealTime, "delay=250");
-    let out = drive(pty_server.pty_path(), &["--reply-margin-ms", "20"]);
+    let out = drive(pty_server.pty_path(), &["--steps", "20", "--reply-margin-ms", "20"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("answers, but too late") && !err.contains("wrong baud rate"), "{err}");
@@ -456,14 +458,14 @@ fn a_late_robot_is_reported_as_late_with_the_flag_that_fixes_it() {
     // The suggested margin works.
     let patient = fake_server_with(Clock::RealTime, "delay=250", tcp);
     let port = format!("tcp:{}", patient.tcp_addr().expect("tcp"));
-    let out = drive(&port, &["--reply-margin-ms", &suggested]);
+    let out = drive(&port, &["--reply-margin-ms", &suggested, "--duration", "1.5"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("steps:       3\n") && !stdout.contains("baud"), "{stdout}");
+    assert!(stdout.contains("retries:     0 (") && !stdout.contains("baud"), "{stdout}");
 
     // A silent robot on TCP: no serial hints either.
     let silent = fake_server_with(Clock::RealTime, "silent", tcp);
-    let out = drive(&format!("tcp:{}", silent.tcp_addr().expect("tcp")), &[]);
+    let out = drive(&format!("tcp:{}", silent.tcp_addr().expect("tcp")), &["--steps", "20"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("no Khepera answered on tcp:"), "{err}");

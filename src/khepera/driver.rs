@@ -62,9 +62,10 @@ pub struct DriverConfig {
     pub drain_limit: Duration,
     /// `B` tries at open before giving up with "no Khepera answered".
     pub handshake_tries: u32,
-    /// After the last `B` try failed, how long to listen on before saying that nothing
-    /// answered: a robot slower than the reply timeout is then reported as late, with the
-    /// margin it needs, rather than as absent.
+    /// After the last `B` try failed (and after a command failed, in
+    /// [`KheperaRobot::explain`]), how long to listen for a late reply before saying that
+    /// nothing answered: a robot slower than the reply timeout is then reported as late, with
+    /// the margin it needs, rather than as absent.
     pub late_grace: Duration,
     /// Full speed, pulse units (1..=127): what a speed of 0.5 becomes, and the clamp on `D`.
     pub max_speed: i32,
@@ -146,7 +147,7 @@ pub enum DriverError {
         command: String,
         /// Its reply timeout.
         timeout: Duration,
-        /// The quickest of the late replies seen.
+        /// The latest of the late replies seen.
         late: LateReply,
         /// The reply margin in use ([`DriverConfig::reply_margin`]).
         margin: Duration,
@@ -239,8 +240,10 @@ fn no_khepera(port: &str, baud: u32, garbage_bytes: u64, tcp: bool) -> String {
 pub struct LateReply {
     /// The command it answered, as sent.
     pub command: String,
-    /// How long after the command was written it arrived (replies queued behind other late
-    /// ones arrive later still, so the quickest one is kept).
+    /// How long after the command was written it arrived. The latest one seen is kept: a
+    /// margin that catches it catches the others. (Each late reply is matched to the oldest
+    /// timed-out try it answers; a robot that answers in order makes that the right one, or,
+    /// when a reply taken for a retry's answer was an older try's, one sent earlier still.)
     pub after: Duration,
 }
 
@@ -347,7 +350,7 @@ pub struct KheperaRobot {
     /// The latest tries that timed out, with when they were written: a valid reply to one of
     /// them arriving later means a slow robot.
     overdue: Vec<(Command, Instant)>,
-    /// The quickest late reply seen so far.
+    /// The latest late reply seen so far.
     late: Option<LateReply>,
 }
 
@@ -432,7 +435,10 @@ impl KheperaRobot {
                 }
             }
         }
-        self.drain_until_quiet(self.config.late_grace.max(self.config.drain_quiet))?;
+        self.drain()?;
+        if self.stats.late == late_before {
+            self.listen_for_late(self.config.late_grace)?;
+        }
         if let Some(e) = self.late_error(late_before, &command, timeout) {
             return Err(e);
         }
@@ -519,7 +525,7 @@ impl KheperaRobot {
         };
         if self.late.is_none() {
             // Errors here are the link's; the failure being explained is the one to report.
-            let _ = self.drain_until_quiet(self.config.late_grace.max(self.config.drain_quiet));
+            let _ = self.listen_for_late(self.config.late_grace);
         }
         match self.late.clone() {
             Some(late) => DriverError::Late { port, command, timeout, late, margin: self.config.reply_margin },
@@ -627,7 +633,7 @@ impl KheperaRobot {
         let after = sent.elapsed();
         self.stats.late += 1;
         debug!(command = %command, after_ms = after.as_millis(), "a reply came after its timeout");
-        if self.late.as_ref().is_none_or(|l| after < l.after) {
+        if self.late.as_ref().is_none_or(|l| after > l.after) {
             self.late = Some(LateReply { command: command.to_string(), after });
         }
     }
@@ -716,14 +722,30 @@ impl KheperaRobot {
         Ok(())
     }
 
+    /// Listen for up to `window`, until a late reply turns up (see [`Self::observe_line`]);
+    /// everything read is discarded.
+    fn listen_for_late(&mut self, window: Duration) -> Result<(), DriverError> {
+        let until = Instant::now() + window;
+        let before = self.stats.late;
+        let mut buf = [0u8; 256];
+        while self.stats.late == before {
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            let n = self.link.read_within(&mut buf, left).map_err(|e| self.io_error(e))?;
+            self.received_bytes += n as u64;
+            self.stats.drained_bytes += n as u64;
+            self.observe(&buf[..n]);
+        }
+        self.framer.clear();
+        Ok(())
+    }
+
     /// Read and discard until the link has been quiet for `drain_quiet`; the bytes discarded
     /// (watched for late replies on the way: a partial line left from before may complete).
     fn drain(&mut self) -> Result<u64, DriverError> {
-        self.drain_until_quiet(self.config.drain_quiet)
-    }
-
-    /// [`Self::drain`] with another silence to wait for.
-    fn drain_until_quiet(&mut self, quiet: Duration) -> Result<u64, DriverError> {
+        let quiet = self.config.drain_quiet;
         let began = Instant::now();
         let mut total = 0u64;
         let mut buf = [0u8; 256];
