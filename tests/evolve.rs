@@ -231,31 +231,46 @@ fn run_rejects_bad_network_files_clearly() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
-fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
-    let dir = std::env::temp_dir().join(format!("yaks-sigint-{}", std::process::id()));
+/// A signal to `evolve` (SIGINT, SIGTERM, SIGHUP: Ctrl-C, `kill`, a closed terminal) ends it
+/// after the generation, with the checkpoint saved, the resume hint printed, and exit code
+/// 128 + the signal's number.
+fn a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint(signal: &str, code: i32) {
+    let dir = std::env::temp_dir().join(format!("yaks-signal-{signal}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let world = shipped("avoid-walls.world");
+    // One thread: the three signal tests run side by side on a small machine.
     let child = Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
         .args(["evolve"])
         .arg(&world)
-        .args(["--population", "20", "--steps", "100", "--generations", "100000", "--out", "r"])
+        .args(["--population", "20", "--steps", "100", "--generations", "100000", "--threads", "1", "--out", "r"])
         .current_dir(&dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawn");
+    // Killed if the test fails before it ends: it would run 100,000 generations.
+    struct Guard(Option<std::process::Child>);
+    impl Drop for Guard {
+        fn drop(&mut self) {
+            if let Some(c) = &mut self.0 {
+                let _ = c.kill();
+                let _ = c.wait();
+            }
+        }
+    }
+    let mut child = Guard(Some(child));
+    let pid = child.0.as_ref().expect("child").id();
     let log = dir.join("r/log.csv");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     while std::fs::read_to_string(&log).map_or(0, |l| l.lines().count()) < 3 {
-        assert!(std::time::Instant::now() < deadline, "no generation finished in 20 s");
+        assert!(std::time::Instant::now() < deadline, "no two generations finished in 60 s");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let st = Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill");
+    let st = Command::new("sh").arg("-c").arg(format!("kill -{signal} {pid}")).status().expect("kill");
     assert!(st.success());
-    let out = child.wait_with_output().expect("wait");
+    let out = child.0.take().expect("child").wait_with_output().expect("wait");
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(out.status.code(), Some(code), "{stderr}");
     assert!(stderr.contains("interrupted after generation") && stderr.contains("--resume"), "{stderr}");
     let state = checkpoint::load(&dir.join("r/checkpoint")).expect("checkpoint");
     let rows = std::fs::read_to_string(&log).expect("log").lines().count() - 1;
@@ -264,6 +279,21 @@ fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
     assert!(resumed.status.success(), "{}", String::from_utf8_lossy(&resumed.stderr));
     assert_eq!(std::fs::read_to_string(&log).expect("log").lines().count() - 1, rows + 1);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn ctrl_c_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
+    a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint("INT", 130);
+}
+
+#[test]
+fn sigterm_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
+    a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint("TERM", 143);
+}
+
+#[test]
+fn sighup_stops_after_a_generation_and_leaves_a_resumable_checkpoint() {
+    a_signal_stops_after_a_generation_and_leaves_a_resumable_checkpoint("HUP", 129);
 }
 
 #[test]
