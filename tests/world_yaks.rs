@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use yaks::world::{
-    Arena, BoxObstacle, Cylinder, Light, Origin, Point, Start, Wall, World, Zone, geometry, line_col, parse_bytes,
-    yaks_style,
+    Arena, BoxObstacle, Cylinder, Light, Origin, Point, Start, Wall, World, Zone, geometry, limits, line_col,
+    parse_bytes, yaks_style,
 };
 
 fn parse(text: &str) -> Result<World, yaks::world::Diagnostics> {
@@ -211,34 +211,59 @@ fn writer_output_is_readable() {
     assert_eq!(parse(&out).expect("round trip"), w);
 }
 
+/// Coordinates: whole and fractional millimetres near a metre-sized arena, and anything up to
+/// the largest coordinate the limits allow (an arena side beyond a 20 m arena).
 fn coord() -> impl Strategy<Value = f64> {
     prop_oneof![
         (-200i32..1200).prop_map(f64::from),
         -200.0f64..1200.0,
-        any::<f64>().prop_filter("finite", |v| v.is_finite())
+        -limits::MAX_ARENA_SIDE_MM..2.0 * limits::MAX_ARENA_SIDE_MM,
+        Just(-limits::MAX_ARENA_SIDE_MM),
+        Just(2.0 * limits::MAX_ARENA_SIDE_MM),
     ]
 }
 
+/// Sizes: ordinary ones, and the smallest and largest the limits allow.
 fn positive() -> impl Strategy<Value = f64> {
-    prop_oneof![(1i32..300).prop_map(f64::from), 1e-3f64..500.0, 1e-300f64..1e300]
+    prop_oneof![
+        (1i32..300).prop_map(f64::from),
+        limits::MIN_SIZE_MM..500.0,
+        limits::MIN_SIZE_MM..3.0 * limits::MAX_ARENA_SIDE_MM,
+        Just(limits::MIN_SIZE_MM),
+    ]
+}
+
+fn side() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        (100i32..3000).prop_map(f64::from),
+        limits::MIN_ARENA_SIDE_MM..limits::MAX_ARENA_SIDE_MM,
+        Just(limits::MIN_ARENA_SIDE_MM),
+        Just(limits::MAX_ARENA_SIDE_MM),
+    ]
+}
+
+fn angle() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), -360.0..360.0, -limits::MAX_ANGLE_DEG..=limits::MAX_ANGLE_DEG]
 }
 
 fn point() -> impl Strategy<Value = Point> {
     (coord(), coord()).prop_map(|(x, y)| Point::new(x, y))
 }
 
+/// Worlds that `world check` accepts, extremes included: generated freely, then every object
+/// that breaks a limit, every start that is not free and every zone outside the arena dropped.
 fn world() -> impl Strategy<Value = World> {
     let name = proptest::option::of("[ -~\t\n\"\\\\é]{0,20}");
-    let arena = (positive(), positive()).prop_map(|(w, h)| Arena { width_mm: w, height_mm: h });
+    let arena = (side(), side()).prop_map(|(w, h)| Arena { width_mm: w, height_mm: h });
     let wall = (point(), point(), prop_oneof![Just(10.0), positive()])
         .prop_filter("non-zero length", |(a, b, _)| a != b)
         .prop_map(|(a, b, thickness_mm)| Wall { a, b, thickness_mm });
-    let boxes = (point(), positive(), positive(), prop_oneof![Just(0.0), coord()])
+    let boxes = (point(), positive(), positive(), angle())
         .prop_map(|(center, width_mm, height_mm, angle_deg)| BoxObstacle { center, width_mm, height_mm, angle_deg });
     let cyl = (point(), positive()).prop_map(|(center, radius_mm)| Cylinder { center, radius_mm });
-    let light =
-        (point(), prop_oneof![Just(1.0), positive()]).prop_map(|(position, intensity)| Light { position, intensity });
-    let start = (point(), coord()).prop_map(|(position, heading_deg)| Start { position, heading_deg });
+    let light = (point(), prop_oneof![Just(1.0), 1e-3..=limits::MAX_LIGHT_INTENSITY])
+        .prop_map(|(position, intensity)| Light { position, intensity });
+    let start = (point(), angle()).prop_map(|(position, heading_deg)| Start { position, heading_deg });
     let zone = (point(), positive()).prop_map(|(center, radius_mm)| Zone { center, radius_mm });
     (
         name,
@@ -251,23 +276,32 @@ fn world() -> impl Strategy<Value = World> {
         prop::collection::vec(zone, 0..4),
     )
         .prop_map(|(name, arena, walls, boxes, cylinders, lights, starts, zones)| {
-            let mut w = World {
-                name,
-                arena,
-                walls,
-                boxes,
-                cylinders,
-                lights,
-                starts: vec![],
-                zones: vec![],
-                origin: Origin::Yaks,
+            let mut w = World { name, arena, walls, boxes, cylinders, lights, starts, zones, origin: Origin::Yaks };
+            let bad = limits::check(&w);
+            let keep = |item: fn(usize) -> limits::Item| {
+                let bad = &bad;
+                move |i: &usize| !bad.iter().any(|v| v.item == item(*i))
             };
+            fn retain<T>(v: &mut Vec<T>, keep: impl Fn(&usize) -> bool) {
+                let mut i = 0;
+                v.retain(|_| {
+                    i += 1;
+                    keep(&(i - 1))
+                });
+            }
+            retain(&mut w.walls, keep(limits::Item::Wall));
+            retain(&mut w.boxes, keep(limits::Item::Box));
+            retain(&mut w.cylinders, keep(limits::Item::Cylinder));
+            retain(&mut w.lights, keep(limits::Item::Light));
+            retain(&mut w.starts, keep(limits::Item::Start));
+            retain(&mut w.zones, keep(limits::Item::Zone));
             // Keep only what a valid world may hold: free starts and zones inside the arena.
+            let starts = std::mem::take(&mut w.starts);
             w.starts = starts
                 .into_iter()
                 .filter(|s| w.arena.contains(s.position) && geometry::clearance_mm(&w, s.position) >= 35.0)
                 .collect();
-            w.zones = zones.into_iter().filter(|z| w.arena.contains(z.center)).collect();
+            w.zones.retain(|z| w.arena.contains(z.center));
             w
         })
 }

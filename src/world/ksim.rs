@@ -11,6 +11,7 @@
 //! angles counter-clockwise): a KSim point (x, y) becomes (x, 1000 - y), and a KSim brick
 //! angle a becomes -a, because KSim bricks turn clockwise on screen.
 
+use super::limits::{self, Item};
 use super::{
     BoxObstacle, DEFAULT_LIGHT_INTENSITY, Diagnostic, Diagnostics, KsimObject, KsimObjectKind, Light, Origin, Point,
     World,
@@ -50,7 +51,7 @@ const HELP_TRAILING: &str = "the object list ends at the first object whose fift
 /// become lights of intensity 1; the whole object list is kept in [`Origin::Ksim`]. Every
 /// problem found is reported, located at the offending token.
 pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
-    let mut p = Parser { tokens: tokenize(text), errors: Vec::new() };
+    let mut p = Parser { tokens: tokenize(text), errors: Vec::new(), object_places: Vec::new() };
     let has_objects = p.header();
     let pixels = p.bitmap();
     let objects = if has_objects { p.objects() } else { Vec::new() };
@@ -72,6 +73,33 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
         .map(|o| Light { position: o.center, intensity: DEFAULT_LIGHT_INTENSITY })
         .collect();
     world.origin = Origin::Ksim { objects };
+
+    // The bitmap's boxes lie in the arena by construction; the object list may not.
+    let lamps: Vec<usize> = match &world.origin {
+        Origin::Ksim { objects } => {
+            objects.iter().enumerate().filter(|(_, o)| o.kind == KsimObjectKind::Lamp).map(|(i, _)| i).collect()
+        }
+        Origin::Yaks => Vec::new(),
+    };
+    let mut items = Vec::new();
+    for v in limits::check(&world) {
+        let object = match v.item {
+            Item::KsimObject(i) => Some(i),
+            Item::Light(i) => lamps.get(i).copied(),
+            _ => None,
+        };
+        // An object's fields are TYPE, X, Y, ANGLE, MORE; the limits number them the same way.
+        let at = object.and_then(|i| p.object_places.get(i)).map(|fields| match v.field {
+            Some(f) => fields[f.min(OBJECT_FIELDS - 1)],
+            None => (fields[1].0, fields[2].0 + fields[2].1 - fields[1].0),
+        });
+        let (offset, len) = at.unwrap_or((0, 0));
+        items.push(Diagnostic::new(offset, len, v.message).with_help(v.help));
+    }
+    if !items.is_empty() {
+        items.sort_by_key(|d| d.offset);
+        return Err(Diagnostics { file: file.into(), source: text.into(), items });
+    }
     Ok(world)
 }
 
@@ -112,6 +140,8 @@ fn tokenize(text: &str) -> Vec<Token<'_>> {
 struct Parser<'a> {
     tokens: Vec<Token<'a>>,
     errors: Vec<Diagnostic>,
+    /// (offset, length) of the five fields of each object read, in list order.
+    object_places: Vec<[(usize, usize); OBJECT_FIELDS]>,
 }
 
 impl Parser<'_> {
@@ -261,6 +291,7 @@ impl Parser<'_> {
             let angle = self.number(f[3], "the object's angle in degrees");
             let more = self.integer(f[4], "MORE");
             if let (Some(kind), Some(x), Some(y), Some(angle)) = (kind, x, y, angle) {
+                self.object_places.push(f.map(|t| (t.offset, t.text.len())));
                 objects.push(KsimObject {
                     kind,
                     center: Point::new(x as f64, ARENA_MM - y as f64),

@@ -10,6 +10,7 @@
 mod diagnostic;
 pub mod geometry;
 pub mod ksim;
+pub mod limits;
 pub mod maze;
 mod mirror;
 mod model;

@@ -7,6 +7,7 @@ use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
 use crate::world::geometry::clearance_mm;
+use crate::world::limits::{self, Item, Violation};
 use crate::world::{
     Arena, BoxObstacle, Cylinder, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Diagnostic, Diagnostics,
     KHEPERA_II_DIAMETER_MM, Light, Point, Start, Wall, World, Zone,
@@ -65,42 +66,72 @@ impl Num {
     }
 }
 
-/// Where a start or zone was written, so the whole-world checks can point at it.
+/// Where an object's statement was written, so the whole-world checks can point at it.
 struct Placed {
-    /// Offset and length of the `X Y` fields.
-    offset: usize,
-    len: usize,
+    /// Offset of the keyword.
+    start: usize,
+    /// Offset of the end of the line.
+    end: usize,
+    /// The numeric fields, positional then optional (a defaulted one points at the keyword).
+    values: Vec<Num>,
+}
+
+impl Placed {
+    /// A diagnostic over field `field`, or over the whole statement.
+    fn error(&self, field: Option<usize>, message: impl Into<String>) -> Diagnostic {
+        match field.and_then(|f| self.values.get(f)) {
+            Some(n) => n.error(message),
+            None => Diagnostic::new(self.start, self.end - self.start, message),
+        }
+    }
+
+    /// A diagnostic over the `X Y` fields.
+    fn position_error(&self, message: impl Into<String>) -> Diagnostic {
+        match self.values.get(..2) {
+            Some([x, y]) => Diagnostic::new(x.offset, span(x, y), message),
+            _ => self.error(None, message),
+        }
+    }
+}
+
+/// Where every object of the world was written, list by list.
+#[derive(Default)]
+struct Places {
+    arena: Option<Placed>,
+    walls: Vec<Placed>,
+    boxes: Vec<Placed>,
+    cylinders: Vec<Placed>,
+    lights: Vec<Placed>,
+    starts: Vec<Placed>,
+    zones: Vec<Placed>,
+    /// Keyword offsets of the obstacle statements, in file order.
+    obstacles: Vec<usize>,
 }
 
 /// Parse a Yaks-style world file. `file` names the source in messages.
+///
+/// A world that parses is then held to the [limits](crate::world::limits), each violation
+/// located at the statement (or field) that breaks it.
 pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
     let mut errors = Vec::new();
     let mut world = World::empty(0.0, 0.0);
     let mut arena_at: Option<usize> = None;
     let mut name_at: Option<usize> = None;
-    let mut start_places = Vec::new();
-    let mut zone_places = Vec::new();
+    let mut places = Places::default();
 
     let mut base = 0;
-    for raw_line in text.split_inclusive('\n') {
+    for (line_index, raw_line) in text.split_inclusive('\n').enumerate() {
         let line = raw_line.trim_end_matches('\n').trim_end_matches('\r');
         let (tokens, lex_error) = lex_line(line, base);
         errors.extend(lex_error);
-        let line_no = text[..base].matches('\n').count() + 1;
         if let Some((keyword, fields)) = tokens.split_first() {
             statement(
                 keyword,
                 fields,
                 base + line.len(),
-                line_no,
+                line_index + 1,
                 &mut world,
-                &mut Ctx {
-                    errors: &mut errors,
-                    arena_at: &mut arena_at,
-                    name_at: &mut name_at,
-                    start_places: &mut start_places,
-                    zone_places: &mut zone_places,
-                },
+                &mut Ctx { errors: &mut errors, arena_at: &mut arena_at, name_at: &mut name_at, places: &mut places },
             );
         }
         base += raw_line.len();
@@ -111,8 +142,15 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
             Diagnostic::new(0, 0, "the world has no `arena` statement")
                 .with_help("add a line `arena W H` with the arena's width and height in mm"),
         );
-    } else {
-        check_placements(&world, &start_places, &zone_places, &mut errors);
+    } else if world.arena.width_mm > 0.0 && world.arena.height_mm > 0.0 {
+        let violations = limits::check(&world);
+        let arena_ok = !violations.iter().any(|v| v.item == Item::Arena);
+        for v in violations {
+            errors.push(locate(v, &places));
+        }
+        if arena_ok {
+            check_placements(&world, &places, &mut errors);
+        }
     }
 
     if errors.is_empty() {
@@ -123,14 +161,35 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
     }
 }
 
+/// Where a limit's violation was written.
+fn locate(v: Violation, places: &Places) -> Diagnostic {
+    let place = match v.item {
+        Item::Arena => places.arena.as_ref(),
+        Item::Wall(i) => places.walls.get(i),
+        Item::Box(i) => places.boxes.get(i),
+        Item::Cylinder(i) => places.cylinders.get(i),
+        Item::Light(i) => places.lights.get(i),
+        Item::Start(i) => places.starts.get(i),
+        Item::Zone(i) => places.zones.get(i),
+        Item::KsimObject(_) => None,
+        Item::TooManyObstacles => {
+            let at = places.obstacles.get(limits::MAX_OBSTACLES).copied().unwrap_or(0);
+            return Diagnostic::new(at, 0, v.message).with_help(v.help);
+        }
+    };
+    match place {
+        Some(p) => p.error(v.field, v.message).with_help(v.help),
+        None => Diagnostic::new(0, 0, v.message).with_help(v.help),
+    }
+}
+
 struct Ctx<'e> {
     errors: &'e mut Vec<Diagnostic>,
     /// Line of the first `arena`, once seen.
     arena_at: &'e mut Option<usize>,
     /// Line of the first `name`, once seen.
     name_at: &'e mut Option<usize>,
-    start_places: &'e mut Vec<Placed>,
-    zone_places: &'e mut Vec<Placed>,
+    places: &'e mut Places,
 }
 
 fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize, world: &mut World, ctx: &mut Ctx) {
@@ -165,12 +224,17 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         }
         ok
     };
+    let values = values.clone();
+    let placed = Placed { start: keyword.offset, end: line_end, values };
+    let values = &placed.values;
+    let places = &mut *ctx.places;
     match spec.keyword {
         "arena" => {
             let ok_w = positive(0, "the arena width", ctx.errors);
             let ok_h = positive(1, "the arena height", ctx.errors);
             if ok_w && ok_h {
                 world.arena = Arena { width_mm: v(0), height_mm: v(1) };
+                places.arena = Some(placed);
             }
         }
         "wall" => {
@@ -185,6 +249,8 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
             }
             if ok {
                 world.walls.push(Wall { a, b, thickness_mm: v(4) });
+                places.walls.push(placed);
+                places.obstacles.push(keyword.offset);
             }
         }
         "box" => {
@@ -197,26 +263,31 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
                     height_mm: v(3),
                     angle_deg: v(4),
                 });
+                places.boxes.push(placed);
+                places.obstacles.push(keyword.offset);
             }
         }
         "cylinder" => {
             if positive(2, "the cylinder radius", ctx.errors) {
                 world.cylinders.push(Cylinder { center: Point::new(v(0), v(1)), radius_mm: v(2) });
+                places.cylinders.push(placed);
+                places.obstacles.push(keyword.offset);
             }
         }
         "light" => {
             if positive(2, "the light intensity", ctx.errors) {
                 world.lights.push(Light { position: Point::new(v(0), v(1)), intensity: v(2) });
+                places.lights.push(placed);
             }
         }
         "start" => {
             world.starts.push(Start { position: Point::new(v(0), v(1)), heading_deg: v(2) });
-            ctx.start_places.push(Placed { offset: values[0].offset, len: span(&values[0], &values[1]) });
+            places.starts.push(placed);
         }
         "zone" => {
             if positive(2, "the zone radius", ctx.errors) {
                 world.zones.push(Zone { center: Point::new(v(0), v(1)), radius_mm: v(2) });
-                ctx.zone_places.push(Placed { offset: values[0].offset, len: span(&values[0], &values[1]) });
+                places.zones.push(placed);
             }
         }
         _ => unreachable!("every keyword in SPECS is handled"),
@@ -372,28 +443,21 @@ fn edit_distance(a: &str, b: &str) -> usize {
 }
 
 /// Starts and zones must lie in the arena; a robot at a start must not touch anything.
-fn check_placements(world: &World, starts: &[Placed], zones: &[Placed], errors: &mut Vec<Diagnostic>) {
+fn check_placements(world: &World, places: &Places, errors: &mut Vec<Diagnostic>) {
     let arena = world.arena;
-    if arena.width_mm <= 0.0 || arena.height_mm <= 0.0 {
-        return; // already reported
-    }
     let size = format!("0..{} x 0..{}", arena.width_mm, arena.height_mm);
     let radius = KHEPERA_II_DIAMETER_MM / 2.0;
-    for (s, at) in world.starts.iter().zip(starts) {
+    for (s, at) in world.starts.iter().zip(&places.starts) {
         if !arena.contains(s.position) {
-            errors.push(Diagnostic::new(at.offset, at.len, format!("this start is outside the arena ({size} mm)")));
+            errors.push(at.position_error(format!("this start is outside the arena ({size} mm)")));
             continue;
         }
         let clearance = clearance_mm(world, s.position);
         if clearance < radius {
             errors.push(
-                Diagnostic::new(
-                    at.offset,
-                    at.len,
-                    format!(
-                        "a {KHEPERA_II_DIAMETER_MM} mm Khepera II at this start would overlap an obstacle or the outer wall"
-                    ),
-                )
+                at.position_error(format!(
+                    "a {KHEPERA_II_DIAMETER_MM} mm Khepera II at this start would overlap an obstacle or the outer wall"
+                ))
                 .with_help(if clearance <= 0.0 {
                     "the start's centre is inside an obstacle or on the outer wall".to_string()
                 } else {
@@ -402,9 +466,9 @@ fn check_placements(world: &World, starts: &[Placed], zones: &[Placed], errors: 
             );
         }
     }
-    for (z, at) in world.zones.iter().zip(zones) {
+    for (z, at) in world.zones.iter().zip(&places.zones) {
         if !arena.contains(z.center) {
-            errors.push(Diagnostic::new(at.offset, at.len, format!("this zone is outside the arena ({size} mm)")));
+            errors.push(at.position_error(format!("this zone is outside the arena ({size} mm)")));
         }
     }
 }
