@@ -129,6 +129,9 @@ pub fn load(path: &Path) -> Result<(World, Format), Failure> {
             Failure::Input(format!("error: world file {path} does not exist"))
         }
         WorldError::Io { .. } => Failure::Input(format!("error: {e}")),
+        WorldError::Invalid(d) if d.items.iter().any(|i| !i.show_source) => {
+            Failure::Input(d.to_string().trim_end().to_string())
+        }
         WorldError::Invalid(d) => {
             let n = d.items.len();
             Failure::Input(format!("{d}\n{}: {n} error{} found", d.file, if n == 1 { "" } else { "s" }))

@@ -161,6 +161,17 @@ impl Obstacle {
         q.max(Vector::ZERO).length()
     }
 
+    /// The shape's axis-aligned bounding box in the world: (lowest corner, highest corner).
+    pub fn bounds(&self) -> (Vector, Vector) {
+        let extent = if self.round {
+            self.half
+        } else {
+            let (c, s) = (self.axis.x.abs(), self.axis.y.abs());
+            Vector::new(c * self.half.x + s * self.half.y, s * self.half.x + c * self.half.y)
+        };
+        (self.center - extent, self.center + extent)
+    }
+
     /// The point of the shape nearest to `p` (`p` itself inside).
     #[inline]
     pub fn nearest_point(&self, p: Vector) -> Vector {
@@ -193,6 +204,12 @@ pub struct Scene {
 impl Scene {
     /// Build the scene of `world`. A query at a point may rely on seeing every obstacle within
     /// `reach_mm` of it (robot radius + sensor range is what the simulator asks for).
+    ///
+    /// A cell lists an obstacle when the obstacle lies within `reach_mm` plus half the cell's
+    /// diagonal of the cell's centre. Each obstacle is tested only against the cells its
+    /// bounding box (grown by that distance and a cell more) overlaps, so building takes time
+    /// in proportion to the area the obstacles cover, not to obstacles times cells; the lists
+    /// are those of testing every cell, in obstacle order.
     pub fn new(world: &World, reach_mm: f32) -> Self {
         let obstacles = obstacles_of(world);
         let (width_mm, height_mm) = (world.arena.width_mm as f32, world.arena.height_mm as f32);
@@ -201,20 +218,46 @@ impl Scene {
         let cols = ((width_mm / cell_mm).ceil() as usize).max(1);
         let rows = ((height_mm / cell_mm).ceil() as usize).max(1);
         let half_diagonal = cell_mm * std::f32::consts::FRAC_1_SQRT_2;
-        let mut cell_start = Vec::with_capacity(cols * rows + 1);
-        let mut cell_items = Vec::new();
-        for row in 0..rows {
-            for col in 0..cols {
-                cell_start.push(cell_items.len() as u32);
-                let centre = Vector::new((col as f32 + 0.5) * cell_mm, (row as f32 + 0.5) * cell_mm);
-                for (i, o) in obstacles.iter().enumerate() {
-                    if o.distance_mm(centre) <= reach_mm + half_diagonal {
-                        cell_items.push(i as u32);
+        let within = reach_mm + half_diagonal;
+        // (cell, obstacle) pairs, obstacle by obstacle: sorted by cell below, stably.
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
+        for (i, o) in obstacles.iter().enumerate() {
+            let (lo, hi) = o.bounds();
+            // Cell index ranges, a cell wider than needed each way against rounding.
+            let span = |lo: f32, hi: f32, n: usize| {
+                let first = ((lo - within) / cell_mm).floor() - 1.0;
+                let last = ((hi + within) / cell_mm).floor() + 1.0;
+                // Float-to-int casts saturate: a range wholly outside the grid is empty.
+                let first = first.max(0.0) as usize;
+                let last = if last < 0.0 { None } else { Some((last as usize).min(n - 1)) };
+                last.filter(|&l| l >= first).map(|l| first..=l)
+            };
+            let (Some(col_range), Some(row_range)) = (span(lo.x, hi.x, cols), span(lo.y, hi.y, rows)) else {
+                continue;
+            };
+            for row in row_range {
+                for col in col_range.clone() {
+                    let centre = Vector::new((col as f32 + 0.5) * cell_mm, (row as f32 + 0.5) * cell_mm);
+                    if o.distance_mm(centre) <= within {
+                        pairs.push(((row * cols + col) as u32, i as u32));
                     }
                 }
             }
         }
-        cell_start.push(cell_items.len() as u32);
+        let mut cell_start = vec![0u32; cols * rows + 1];
+        for &(c, _) in &pairs {
+            cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..cols * rows {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let mut next: Vec<u32> = cell_start[..cols * rows].to_vec();
+        let mut cell_items = vec![0u32; pairs.len()];
+        for (c, i) in pairs {
+            let at = &mut next[c as usize];
+            cell_items[*at as usize] = i;
+            *at += 1;
+        }
         let inv_cell_mm = 1.0 / cell_mm;
         Self { obstacles, width_mm, height_mm, reach_mm, inv_cell_mm, cols, rows, cell_start, cell_items }
     }
@@ -377,6 +420,62 @@ mod tests {
                     assert!(o.distance_mm(q) < 1e-2, "{a:?} vs {b:?} for {ray:?}");
                 }
             }
+        }
+    }
+
+    /// The lists of testing every obstacle against every cell, as the scene was first built.
+    fn every_cell_against_every_obstacle(s: &Scene) -> (Vec<u32>, Vec<u32>) {
+        let cell_mm = 1.0 / s.inv_cell_mm;
+        let within = s.reach_mm + cell_mm * std::f32::consts::FRAC_1_SQRT_2;
+        let (mut start, mut items) = (Vec::new(), Vec::new());
+        for row in 0..s.rows {
+            for col in 0..s.cols {
+                start.push(items.len() as u32);
+                let centre = Vector::new((col as f32 + 0.5) * cell_mm, (row as f32 + 0.5) * cell_mm);
+                for (i, o) in s.obstacles.iter().enumerate() {
+                    if o.distance_mm(centre) <= within {
+                        items.push(i as u32);
+                    }
+                }
+            }
+        }
+        start.push(items.len() as u32);
+        (start, items)
+    }
+
+    #[test]
+    fn the_grid_is_the_one_of_testing_every_cell() {
+        use crate::world::BoxObstacle;
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        for case in 0..40 {
+            let (w, h) = (rng.random_range(1.0..1500.0), rng.random_range(1.0..1500.0));
+            let mut world = World::empty(w, h);
+            let coord = |rng: &mut rand_pcg::Pcg64Mcg, side: f64| rng.random_range(-side..2.0 * side);
+            for _ in 0..rng.random_range(0..30) {
+                let center = Point::new(coord(&mut rng, w), coord(&mut rng, h));
+                match rng.random_range(0..3) {
+                    0 => world.walls.push(Wall {
+                        a: center,
+                        b: Point::new(coord(&mut rng, w), coord(&mut rng, h)),
+                        thickness_mm: rng.random_range(0.01..50.0),
+                    }),
+                    1 => world.boxes.push(BoxObstacle {
+                        center,
+                        width_mm: rng.random_range(0.01..800.0),
+                        height_mm: rng.random_range(0.01..800.0),
+                        angle_deg: rng.random_range(-720.0..720.0),
+                    }),
+                    _ => world.cylinders.push(Cylinder { center, radius_mm: rng.random_range(0.01..300.0) }),
+                }
+            }
+            let reach = [62.5, 85.0, 10.0, 200.0][case % 4];
+            let s = Scene::new(&world, reach);
+            assert_eq!(
+                (s.cell_start.clone(), s.cell_items.clone()),
+                every_cell_against_every_obstacle(&s),
+                "case {case}"
+            );
         }
     }
 

@@ -17,12 +17,20 @@ pub struct Diagnostic {
     pub message: String,
     /// What to do about it, if there is something useful to say.
     pub help: Option<String>,
+    /// Whether the message shows the source line with a caret; not for a problem with the
+    /// whole file (a file that is not a world at all, whose lines may be binary junk).
+    pub show_source: bool,
 }
 
 impl Diagnostic {
     /// A diagnostic over `offset..offset + len`.
     pub fn new(offset: usize, len: usize, message: impl Into<String>) -> Self {
-        Self { offset, len, message: message.into(), help: None }
+        Self { offset, len, message: message.into(), help: None, show_source: true }
+    }
+
+    /// A problem with the whole file, shown as `FILE: error: MESSAGE` without a source line.
+    pub fn whole_file(message: impl Into<String>) -> Self {
+        Self { show_source: false, ..Self::new(0, 0, message) }
     }
 
     /// The same diagnostic with a help line.
@@ -50,15 +58,43 @@ impl Diagnostics {
     }
 }
 
+/// Most problems shown for one file: the first ones in file order, then a count of the rest
+/// (a file that is not a world at all would otherwise print one error per line).
+pub const MAX_SHOWN_ERRORS: usize = 20;
+
 /// 1-based (line, column) of byte `offset` in `source`; columns count characters.
 /// Offsets past the end or inside a character are clamped to a valid position.
 pub fn line_col(source: &str, offset: usize) -> (usize, usize) {
-    let offset = floor_char_boundary(source, offset);
-    let before = &source[..offset];
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let col = source[line_start..offset].chars().count() + 1;
-    (line, col)
+    LineIndex::new(source).line_col(offset)
+}
+
+/// The byte offset of every line's start, built once per text so that locating many
+/// offsets takes a binary search each rather than a scan from the start of the file.
+pub(crate) struct LineIndex<'a> {
+    source: &'a str,
+    /// `starts[k]` is the offset of line k + 1's first byte.
+    starts: Vec<usize>,
+}
+
+impl<'a> LineIndex<'a> {
+    /// Index the lines of `source`.
+    pub(crate) fn new(source: &'a str) -> Self {
+        let starts = std::iter::once(0).chain(source.match_indices('\n').map(|(i, _)| i + 1)).collect();
+        Self { source, starts }
+    }
+
+    /// 0-based line number and start offset of the line holding byte `offset`.
+    fn line_of(&self, offset: usize) -> (usize, usize) {
+        let k = self.starts.partition_point(|&s| s <= offset).saturating_sub(1);
+        (k, self.starts[k])
+    }
+
+    /// 1-based (line, column), as [`line_col`].
+    pub(crate) fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = floor_char_boundary(self.source, offset);
+        let (k, start) = self.line_of(offset);
+        (k + 1, self.source[start..offset].chars().count() + 1)
+    }
 }
 
 fn floor_char_boundary(s: &str, offset: usize) -> usize {
@@ -71,14 +107,22 @@ fn floor_char_boundary(s: &str, offset: usize) -> usize {
 
 impl fmt::Display for Diagnostics {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (n, d) in self.items.iter().enumerate() {
+        let index = LineIndex::new(&self.source);
+        for (n, d) in self.items.iter().take(MAX_SHOWN_ERRORS).enumerate() {
             if n > 0 {
                 writeln!(f)?;
             }
+            if !d.show_source {
+                writeln!(f, "{}: error: {}", self.file, d.message)?;
+                if let Some(help) = &d.help {
+                    writeln!(f, "  = help: {help}")?;
+                }
+                continue;
+            }
             let start = floor_char_boundary(&self.source, d.offset);
-            let (line, col) = line_col(&self.source, start);
+            let (line, col) = index.line_col(start);
             writeln!(f, "{}:{}:{}: error: {}", self.file, line, col, d.message)?;
-            let line_start = self.source[..start].rfind('\n').map_or(0, |i| i + 1);
+            let (_, line_start) = index.line_of(start);
             let line_end = self.source[start..].find('\n').map_or(self.source.len(), |i| start + i);
             let text = self.source[line_start..line_end].trim_end_matches('\r');
             let end = floor_char_boundary(&self.source, (start + d.len).min(line_end));
@@ -94,11 +138,24 @@ impl fmt::Display for Diagnostics {
                 writeln!(f, "{gutter} = help: {help}")?;
             }
         }
+        if let Some(more) = self.items.len().checked_sub(MAX_SHOWN_ERRORS).filter(|&n| n > 0) {
+            writeln!(f, "\n… and {more} more error{}", if more == 1 { "" } else { "s" })?;
+        }
         Ok(())
     }
 }
 
 impl std::error::Error for Diagnostics {}
+
+/// `text` for a message: at most 40 characters, cut with `…` (a "word" of junk may be a
+/// whole megabyte long).
+pub(crate) fn clip_text(text: &str) -> String {
+    const MAX: usize = 40;
+    match text.char_indices().nth(MAX) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text.to_string(),
+    }
+}
 
 /// Longest part of a source line shown, in characters (KSim bitmap lines are 16,000 long).
 const MAX_SHOWN: usize = 100;
@@ -148,6 +205,16 @@ mod tests {
         assert!(lines[2].chars().count() < 110);
         let caret = lines[3].chars().position(|c| c == '^');
         assert_eq!(caret, lines[2].find("bad").map(|b| lines[2][..b].chars().count()));
+    }
+
+    #[test]
+    fn at_most_twenty_errors_are_shown() {
+        let source = "x\n".repeat(30);
+        let items = (0..30).map(|i| Diagnostic::new(2 * i, 1, "bad")).collect();
+        let text = Diagnostics { file: "j".into(), source, items }.to_string();
+        assert_eq!(text.matches(": error: bad").count(), 20);
+        assert!(text.contains("j:20:1: error") && !text.contains("j:21:1"), "{text}");
+        assert!(text.trim_end().ends_with("… and 10 more errors"), "{text}");
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! angles counter-clockwise): a KSim point (x, y) becomes (x, 1000 - y), and a KSim brick
 //! angle a becomes -a, because KSim bricks turn clockwise on screen.
 
+use super::diagnostic::clip_text;
 use super::limits::{self, Item};
 use super::{
     BoxObstacle, DEFAULT_LIGHT_INTENSITY, Diagnostic, Diagnostics, KsimObject, KsimObjectKind, Light, Origin, Point,
@@ -56,7 +57,7 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
     let pixels = p.bitmap();
     let objects = if has_objects { p.objects() } else { Vec::new() };
     if let (false, Some(&t)) = (has_objects, p.tokens.get(HEADER_TOKENS + BITMAP_WORDS)) {
-        let message = format!("unexpected `{}` after the bitmap", t.text);
+        let message = format!("unexpected `{}` after the bitmap", clip_text(t.text));
         p.report(t.offset, t.text.len(), message, HELP_NO_OBJECTS);
     }
     if !p.errors.is_empty() {
@@ -161,7 +162,7 @@ impl Parser<'_> {
     fn integer(&mut self, t: Token<'_>, what: &str) -> Option<i64> {
         let v = t.text.parse::<i64>().ok();
         if v.is_none() {
-            self.error(t, format!("expected {what} (an integer), found `{}`", t.text));
+            self.error(t, format!("expected {what} (an integer), found `{}`", clip_text(t.text)));
         }
         v
     }
@@ -170,7 +171,7 @@ impl Parser<'_> {
     fn number(&mut self, t: Token<'_>, what: &str) -> Option<f64> {
         let v = t.text.parse::<f64>().ok().filter(|v| v.is_finite());
         if v.is_none() {
-            self.error(t, format!("expected {what} (a number), found `{}`", t.text));
+            self.error(t, format!("expected {what} (a number), found `{}`", clip_text(t.text)));
         }
         v
     }
@@ -190,7 +191,7 @@ impl Parser<'_> {
             match self.integer(t, "HAS_OBJECTS") {
                 Some(0) => has_objects = false,
                 Some(1) | None => {}
-                Some(_) => self.error(t, format!("expected HAS_OBJECTS 0 or 1, found `{}`", t.text)),
+                Some(_) => self.error(t, format!("expected HAS_OBJECTS 0 or 1, found `{}`", clip_text(t.text))),
             }
         }
         if let Some(&t) = header.get(1) {
@@ -200,7 +201,7 @@ impl Parser<'_> {
             if let Some(&t) = header.get(2 + 2 * k)
                 && t.text != *name
             {
-                self.error(t, format!("expected the kit name `{name}`, found `{}`", t.text));
+                self.error(t, format!("expected the kit name `{name}`, found `{}`", clip_text(t.text)));
             }
             if let Some(&t) = header.get(3 + 2 * k) {
                 self.number(t, &format!("the kit angle of `{name}`"));
@@ -240,14 +241,14 @@ impl Parser<'_> {
 
     fn hex_word(&mut self, t: Token<'_>) -> Option<u32> {
         if !t.text.bytes().all(|b| b.is_ascii_hexdigit()) {
-            self.error(t, format!("expected a bitmap word (hexadecimal digits), found `{}`", t.text));
+            self.error(t, format!("expected a bitmap word (hexadecimal digits), found `{}`", clip_text(t.text)));
             return None;
         }
         match u64::from_str_radix(t.text, 16) {
             // Masking is the point: see `bitmap`.
             Ok(v) => Some((v & 0xffff_ffff) as u32),
             Err(_) => {
-                self.error(t, format!("bitmap word `{}` is longer than 64 bits", t.text));
+                self.error(t, format!("bitmap word `{}` is longer than 64 bits", clip_text(t.text)));
                 None
             }
         }
@@ -304,7 +305,7 @@ impl Parser<'_> {
             match more {
                 Some(0) => break,
                 Some(1) => {}
-                Some(_) => self.error(f[4], format!("expected MORE 0 or 1, found `{}`", f[4].text)),
+                Some(_) => self.error(f[4], format!("expected MORE 0 or 1, found `{}`", clip_text(f[4].text))),
                 None => {}
             }
             // After a bad MORE, read on while there is something to read, to report more.
@@ -313,7 +314,7 @@ impl Parser<'_> {
             }
         }
         if let Some(&t) = self.tokens.get(i) {
-            let message = format!("unexpected `{}` after the last object", t.text);
+            let message = format!("unexpected `{}` after the last object", clip_text(t.text));
             self.report(t.offset, t.text.len(), message, HELP_TRAILING);
         }
         objects

@@ -16,7 +16,7 @@ mod mirror;
 mod model;
 pub mod yaks_style;
 
-pub use diagnostic::{Diagnostic, Diagnostics, line_col};
+pub use diagnostic::{Diagnostic, Diagnostics, MAX_SHOWN_ERRORS, line_col};
 pub use mirror::MIRRORED_SUFFIX;
 pub use model::*;
 
@@ -70,9 +70,14 @@ pub fn detect_format(text: &str) -> Format {
 }
 
 /// Parse a world from bytes in either format. `file` names the source in messages.
-/// Invalid UTF-8 is an error (located), and the rest of the file is still checked.
+/// Invalid UTF-8 is an error (located), and the rest of the file is still checked; a file
+/// that is plainly not a world (binary data, a CSV table) gets one message saying so.
 pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<(World, Format), Diagnostics> {
     let text = String::from_utf8_lossy(bytes);
+    let format = detect_format(&text);
+    if let Some(d) = not_a_world(bytes, &text, format) {
+        return Err(Diagnostics { file: file.into(), source: text.into_owned(), items: vec![d] });
+    }
     let mut utf8_error = None;
     if let Err(e) = std::str::from_utf8(bytes) {
         // Map the byte offset in `bytes` to the lossy text: identical up to the first error.
@@ -81,7 +86,6 @@ pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<(World, Format), Diagnost
                 .with_help("save the world file as UTF-8 (plain ASCII is fine)"),
         );
     }
-    let format = detect_format(&text);
     let result = match format {
         Format::Yaks => yaks_style::parse(file, &text),
         Format::Ksim => ksim::parse(file, &text),
@@ -96,6 +100,43 @@ pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<(World, Format), Diagnost
         }
         (Err(d), None) => Err(d),
     }
+}
+
+/// How much of a file is looked at to tell binary data from text.
+const SNIFF_BYTES: usize = 4096;
+
+/// Whether the file is plainly something else than a world: binary data (a NUL byte, or
+/// more than a tenth of its first 4 KiB control characters or invalid UTF-8), or a CSV table
+/// (its first statement line holds commas and does not start with a keyword: a trajectory,
+/// a `log.csv`). Anything else goes to the parser, which says what is wrong line by line.
+fn not_a_world(bytes: &[u8], text: &str, format: Format) -> Option<Diagnostic> {
+    let head: String = text.chars().take(SNIFF_BYTES).collect();
+    let odd = head.chars().filter(|&c| c == '\u{FFFD}' || (c.is_control() && !"\t\n\r\x0c".contains(c))).count();
+    if bytes.contains(&0) || odd * 10 > head.chars().count() {
+        return Some(
+            Diagnostic::whole_file("this looks like binary data, not a world file")
+                .with_help("a world file is text: Yaks-style statements (see worlds/README.md) or a KSim 2.0 world"),
+        );
+    }
+    if format == Format::Ksim {
+        return None;
+    }
+    let first = text.lines().map(str::trim).find(|l| !l.is_empty() && !l.starts_with('#'))?;
+    let keyword = first.split([' ', '\t']).next().unwrap_or("");
+    if !first.contains(',') || yaks_style::KEYWORDS.contains(&keyword) {
+        return None;
+    }
+    let what = if first.starts_with("step,") {
+        "a trajectory CSV file (from `sim` or `run --trajectory`)"
+    } else if first.starts_with("generation,") {
+        "an evolution log (log.csv)"
+    } else {
+        "a CSV file"
+    };
+    Some(Diagnostic::whole_file(format!("this looks like {what}, not a world file")).with_help(
+        "a world file holds Yaks-style statements such as `arena 800 600` (see worlds/README.md) or is a KSim 2.0 \
+         world; did you swap two arguments?",
+    ))
 }
 
 /// Read and parse a world file in either format.

@@ -6,6 +6,7 @@
 use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
+use crate::world::diagnostic::clip_text;
 use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, Violation};
 use crate::world::{
@@ -314,13 +315,17 @@ fn name_statement(
     };
     let Some(text) = &first.string else {
         ctx.errors.push(
-            first.error("the name must be in double quotes").with_help(format!("write `name \"{}\"`", first.raw)),
+            first
+                .error("the name must be in double quotes")
+                .with_help(format!("write `name \"{}\"`", clip_text(first.raw))),
         );
         return;
     };
     if let Some(extra) = fields.get(1) {
         ctx.errors.push(
-            extra.error(format!("unexpected `{}` after the name", extra.raw)).with_help("`name` takes one quoted text"),
+            extra
+                .error(format!("unexpected `{}` after the name", clip_text(extra.raw)))
+                .with_help("`name` takes one quoted text"),
         );
         return;
     }
@@ -352,7 +357,7 @@ fn numeric_fields(
                 let missing = spec.positional[i..].join(" ");
                 let what = if missing.contains(' ') { "fields" } else { "field" };
                 errors.push(
-                    Diagnostic::new(at, len, format!("`{}` is missing {what} {missing}", keyword.raw))
+                    Diagnostic::new(at, len, format!("`{}` is missing {what} {missing}", clip_text(keyword.raw)))
                         .with_help(format!("write it as `{}`", spec.usage())),
                 );
                 return None;
@@ -364,19 +369,24 @@ fn numeric_fields(
     while let Some(t) = rest.next() {
         let Some(k) = spec.optional.iter().position(|(k, _)| *k == t.raw) else {
             let help = if spec.optional.is_empty() {
-                format!("`{}` takes exactly: {}", keyword.raw, spec.usage())
+                format!("`{}` takes exactly: {}", clip_text(keyword.raw), spec.usage())
             } else {
-                format!("after the positional fields, `{}` accepts only: {}", keyword.raw, spec.usage())
+                format!("after the positional fields, `{}` accepts only: {}", clip_text(keyword.raw), spec.usage())
             };
-            errors.push(t.error(format!("unexpected `{}` in `{}`", t.raw, keyword.raw)).with_help(help));
+            errors.push(
+                t.error(format!("unexpected `{}` in `{}`", clip_text(t.raw), clip_text(keyword.raw))).with_help(help),
+            );
             return None;
         };
         let Some(value) = rest.next() else {
-            errors.push(t.error(format!("`{}` needs a value", t.raw)).with_help(format!("write `{} VALUE`", t.raw)));
+            errors.push(
+                t.error(format!("`{}` needs a value", clip_text(t.raw)))
+                    .with_help(format!("write `{} VALUE`", clip_text(t.raw))),
+            );
             return None;
         };
         if optional[k].is_some() {
-            errors.push(t.error(format!("`{}` is given twice", t.raw)));
+            errors.push(t.error(format!("`{}` is given twice", clip_text(t.raw))));
             return None;
         }
         optional[k] = number(value, errors);
@@ -401,21 +411,21 @@ fn number(t: &Token, errors: &mut Vec<Diagnostic>) -> Option<Num> {
         None
     };
     if t.string.is_some() {
-        return bad(errors, format!("expected a number, found the string {}", t.raw));
+        return bad(errors, format!("expected a number, found the string {}", clip_text(t.raw)));
     }
     if all_consuming(recognize_float::<&str, ()>).parse(t.raw).is_err() {
-        return bad(errors, format!("`{}` is not a number", t.raw));
+        return bad(errors, format!("`{}` is not a number", clip_text(t.raw)));
     }
     match t.raw.parse::<f64>() {
         Ok(v) if v.is_finite() => Some(Num { value: v, offset: t.offset, len: t.raw.len() }),
-        Ok(_) => bad(errors, format!("`{}` is too large: numbers must be finite", t.raw)),
-        Err(_) => bad(errors, format!("`{}` is not a number", t.raw)),
+        Ok(_) => bad(errors, format!("`{}` is too large: numbers must be finite", clip_text(t.raw))),
+        Err(_) => bad(errors, format!("`{}` is not a number", clip_text(t.raw))),
     }
 }
 
 fn unknown_keyword(t: &Token) -> Diagnostic {
     let lower = t.raw.to_lowercase();
-    let message = format!("unknown statement `{}`", t.raw);
+    let message = format!("unknown statement `{}`", clip_text(t.raw));
     let list = KEYWORDS.join(", ");
     if KEYWORDS.contains(&lower.as_str()) {
         t.error(message).with_help(format!("keywords are lower case: write `{lower}`"))
