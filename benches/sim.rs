@@ -1,5 +1,6 @@
 //! Simulator throughput: robot-steps per second for one Khepera II with 8 IR sensors, driven
-//! by the Braitenberg avoider, one thread. `cargo bench --bench sim`.
+//! by the Braitenberg avoider, one thread; and the time to load big and bad world files.
+//! `cargo bench --bench sim`.
 
 use std::path::PathBuf;
 
@@ -60,4 +61,60 @@ fn ksim_maze(bencher: divan::Bencher) {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/ksim2/WORLD"));
     // KSim worlds have no starts: the robot starts at a random free pose.
     run(bencher, load(dir.join("maze.world")));
+}
+
+/// A Yaks-style world of `n` small boxes (about 24 bytes a line) in a 10 x 10 m arena.
+fn many_boxes(n: usize) -> String {
+    let mut text = String::from("arena 10000 10000\nstart 35 35 0\n");
+    let mut x: u64 = 12345;
+    for _ in 0..n {
+        // A fixed linear congruential sequence: the same world every run.
+        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let (px, py) = (200 + (x >> 33) % 9700, 200 + (x >> 13) % 9700);
+        text.push_str(&format!("box {px}.5 {py}.5 12 8\n"));
+    }
+    text
+}
+
+/// 2 MB of lines that are no statements at all.
+fn junk_text() -> String {
+    let mut text = String::new();
+    let mut x: u64 = 7;
+    while text.len() < 2_000_000 {
+        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let len = (x >> 58) as usize + 8;
+        let line: String =
+            (0..len).map(|i| b"qwertyuiop 0123456789.e-#\"\t"[((x >> (i % 50)) % 27) as usize] as char).collect();
+        text.push_str(&line);
+        text.push('\n');
+    }
+    text
+}
+
+/// Checking a world of 100,000 boxes (2.4 MB; target: well under 1 s).
+#[divan::bench(sample_count = 5)]
+fn check_100k_boxes(bencher: divan::Bencher) {
+    let text = many_boxes(100_000);
+    bencher.bench_local(|| divan::black_box(yaks::world::parse_bytes("boxes.world", text.as_bytes()).is_ok()));
+}
+
+/// Checking it and building the simulator's scene: what `sim` does before its first step.
+#[divan::bench(sample_count = 5)]
+fn check_and_scene_100k_boxes(bencher: divan::Bencher) {
+    let text = many_boxes(100_000);
+    let ir = GeometricIr::default();
+    bencher.bench_local(|| {
+        let Ok((world, _)) = yaks::world::parse_bytes("boxes.world", text.as_bytes()) else { return 0 };
+        Scene::new(&world, Body::default().radius_mm() + ir.range_mm()).grid_len().1
+    });
+}
+
+/// Rejecting 2 MB of junk text, and writing the (capped) report (target: under 1 s).
+#[divan::bench(sample_count = 5)]
+fn reject_2mb_junk(bencher: divan::Bencher) {
+    let text = junk_text();
+    bencher.bench_local(|| match yaks::world::parse_bytes("junk.world", text.as_bytes()) {
+        Ok(_) => 0,
+        Err(d) => d.to_string().len(),
+    });
 }

@@ -341,3 +341,43 @@ proptest! {
         }
     }
 }
+
+/// A few steps of the simulator and both pictures, for a world `world check` accepts.
+fn simulate_and_draw(w: &World) -> Result<(), TestCaseError> {
+    use yaks::controller::Braitenberg;
+    use yaks::render::{PictureOptions, Trajectory, svg_to_png, world_svg};
+    use yaks::sim::episode::run_episode;
+    use yaks::sim::sensor::{GeometricIr, SensorModel};
+    use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
+    let ir = GeometricIr::default();
+    let scene = Scene::new(w, Body::default().radius_mm() + ir.range_mm());
+    let (cells, entries) = scene.grid_len();
+    prop_assert!(cells <= 20_000_000 && entries <= 50_000_000, "grid of {cells} cells, {entries} entries");
+    let mut records = Vec::new();
+    let config = SimConfig { motor_noise: 0.05, ..SimConfig::default() };
+    // A world without starts may have no room for the robot: an error, not a panic.
+    if let Ok(mut robot) = SimRobot::new(w, &scene, &ir, config, StartChoice::Random, 3) {
+        run_episode(&mut robot, &mut Braitenberg::default(), 10, false, |r| records.push(*r));
+        let p = robot.pose();
+        prop_assert!(p.x_mm.is_finite() && p.y_mm.is_finite() && p.heading_rad.is_finite());
+    }
+    let path = Trajectory::from_records("t", &records);
+    let svg = world_svg(w, std::slice::from_ref(&path), &PictureOptions::default());
+    prop_assert!(svg.starts_with("<?xml"));
+    let png = svg_to_png(&svg, 1.0).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    prop_assert!(png.starts_with(b"\x89PNG"));
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// `world check` ok means every command runs the world: the simulator takes steps and
+    /// both pictures draw, in bounded memory, for worlds at the limits too.
+    #[test]
+    fn accepted_worlds_simulate_and_draw(w in world()) {
+        let text = yaks_style::write(&w);
+        let back = parse(&text).map_err(|d| TestCaseError::fail(d.to_string()))?;
+        simulate_and_draw(&back)?;
+    }
+}

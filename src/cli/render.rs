@@ -60,8 +60,11 @@ pub(super) fn picture_kind(path: &Path) -> Result<PictureKind, Failure> {
 pub(super) fn write_picture(path: &Path, svg: &str, png_scale: f32) -> Result<(), Failure> {
     let bytes = match picture_kind(path)? {
         PictureKind::Svg => svg.as_bytes().to_vec(),
-        PictureKind::Png => render::svg_to_png(svg, png_scale)
-            .map_err(|e| Failure::Runtime(format!("error: {}: {e}", path.display())))?,
+        PictureKind::Png => render::svg_to_png(svg, png_scale).map_err(|e| {
+            let m = format!("error: {}: {e}", path.display());
+            // Too large a picture is the flags' doing: a usage error, as for any bad input.
+            if matches!(e, render::PngError::Size(..)) { Failure::Input(m) } else { Failure::Runtime(m) }
+        })?,
     };
     std::fs::write(path, bytes).map_err(|e| Failure::cannot_write(path, &e))
 }

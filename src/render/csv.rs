@@ -228,6 +228,20 @@ fn field<T: std::str::FromStr>(
     text.parse().map_err(|_| t.bad(line, format!("column `{column}`: `{text}` is not {what}")))
 }
 
+/// Farthest a trajectory point may lie from the origin, mm (1 km): worlds are at most 20 m
+/// (see [`crate::world::limits`]), so a point beyond is a corrupt row, not a robot.
+pub const MAX_TRAJECTORY_MM: f64 = 1e6;
+
+fn position(t: &Table<'_>, line: usize, column: &str, text: &str) -> Result<f64, CsvError> {
+    let v = finite(t, line, column, text)?;
+    if v.abs() <= MAX_TRAJECTORY_MM {
+        Ok(v)
+    } else {
+        Err(t
+            .bad(line, format!("column `{column}`: {text} mm is farther than {MAX_TRAJECTORY_MM:e} mm from any world")))
+    }
+}
+
 fn finite(t: &Table<'_>, line: usize, column: &str, text: &str) -> Result<f64, CsvError> {
     let v: f64 = field(t, line, column, text, "a number")?;
     if v.is_finite() { Ok(v) } else { Err(t.bad(line, format!("column `{column}`: `{text}` is not a finite number"))) }
@@ -261,8 +275,8 @@ pub fn parse_trajectory(file: &str, label: String, text: &str) -> Result<Traject
         steps.push(TrajectoryStep {
             step: field(&table, n, "step", f[0], "a step number")?,
             time_s: finite(&table, n, "time_s", f[1])?,
-            x_mm: finite(&table, n, "x_mm", f[2])?,
-            y_mm: finite(&table, n, "y_mm", f[3])?,
+            x_mm: position(&table, n, "x_mm", f[2])?,
+            y_mm: position(&table, n, "y_mm", f[3])?,
             heading_deg: finite(&table, n, "heading_deg", f[4])?,
             ir,
             left: field(&table, n, "left", f[13], "a whole number")?,

@@ -72,14 +72,21 @@ pub struct Frame {
     pub height_mm: f64,
 }
 
+/// Farthest a drawn point may lie from the picture's origin, px: far outside any picture, and
+/// well inside what the PNG rasteriser handles (a point at 1e19 px made it panic). A point
+/// beyond is drawn at the border of that square, so only a line to so wild a point (which no
+/// world or trajectory file that loads holds at the default scale) changes its direction.
+pub const MAX_DRAWN_PX: f64 = 1e6;
+
 impl Frame {
-    /// Pixel x of world `x_mm`.
+    /// Pixel x of world `x_mm` (within ±[`MAX_DRAWN_PX`]).
     pub fn x(&self, x_mm: f64) -> f64 {
-        self.left_px + x_mm * self.px_per_mm
+        (self.left_px + x_mm * self.px_per_mm).clamp(-MAX_DRAWN_PX, MAX_DRAWN_PX)
     }
-    /// Pixel y of world `y_mm` (flipped: up in the world is up on the screen).
+    /// Pixel y of world `y_mm` (flipped: up in the world is up on the screen; within
+    /// ±[`MAX_DRAWN_PX`]).
     pub fn y(&self, y_mm: f64) -> f64 {
-        self.top_px + (self.height_mm - y_mm) * self.px_per_mm
+        (self.top_px + (self.height_mm - y_mm) * self.px_per_mm).clamp(-MAX_DRAWN_PX, MAX_DRAWN_PX)
     }
     /// A world point in pixels.
     pub fn p(&self, p: Point) -> (f64, f64) {

@@ -262,6 +262,12 @@ impl Scene {
         Self { obstacles, width_mm, height_mm, reach_mm, inv_cell_mm, cols, rows, cell_start, cell_items }
     }
 
+    /// The grid's size: (cells, entries over all the cells' lists). Its memory is about
+    /// 4 bytes for each, which the [world limits](crate::world::limits) keep bounded.
+    pub fn grid_len(&self) -> (usize, usize) {
+        (self.cols * self.rows, self.cell_items.len())
+    }
+
     /// All obstacles, outer walls first.
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles

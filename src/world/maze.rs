@@ -88,6 +88,10 @@ pub enum MazeError {
     /// The zone radius is not a positive, finite number of mm.
     #[error("the zone radius must be a positive number of mm, not {0}")]
     BadZoneRadius(f64),
+    /// The maze would break a [world limit](crate::world::limits) (too large an arena, too
+    /// large zones): `world check` would refuse it.
+    #[error("the maze would break a world limit: {0}")]
+    Limit(String),
     /// The corridors, cells minus walls, are no wider than a Khepera II: a robot touching both
     /// walls could not drive (and rounding would put it into them).
     #[error(
@@ -192,6 +196,9 @@ pub fn perfect_maze(spec: &MazeSpec, seed: u64) -> Result<World, MazeError> {
     let radius_mm = KHEPERA_II_DIAMETER_MM / 2.0;
     if world.starts.iter().any(|s| clearance_mm(&world, s.position) < radius_mm) {
         return Err(spec.no_room());
+    }
+    if let Some(v) = super::limits::check(&world).into_iter().next() {
+        return Err(MazeError::Limit(format!("{} ({})", v.message, v.help)));
     }
     Ok(world)
 }
