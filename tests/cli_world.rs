@@ -179,3 +179,88 @@ fn bad_maze_flags_exit_2_with_a_clear_message() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("world file no/such.world does not exist"));
 }
+
+/// The worlds that `world check` once passed and then broke a command: each is refused by
+/// `world check` and by every command that reads a world, located, with exit code 2.
+#[test]
+fn worlds_beyond_the_limits_are_refused_by_every_command() {
+    let dir = std::env::temp_dir().join(format!("yaks-cli-limits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let net = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net");
+    let cases = [
+        (
+            "wide.world",
+            "arena 99999999999 600\nstart 300 300 0\n",
+            ":1:7: error: the arena width must be 1 to 20000 mm",
+        ),
+        ("tall.world", "arena 600 4294967296\n", ":1:11: error: the arena height must be 1 to 20000 mm"),
+        (
+            "far.world",
+            "arena 1000 1000\nwall 600 600 1e39 600\nstart 100 300 90\n",
+            ":2:1: error: this wall reaches x = 1.000e39 mm, more than one arena size (1000 mm) outside the arena",
+        ),
+        ("zone.world", "arena 1000 1000\nzone 500 500 1.8e19\n", ":2:1: error: this zone reaches"),
+    ];
+    for (name, text, message) in cases {
+        let file = dir.join(name);
+        std::fs::write(&file, text).expect("write");
+        let w = file.display().to_string();
+        let out_dir = dir.join(format!("run-{name}")).display().to_string();
+        let png = dir.join("x.png").display().to_string();
+        let n = net.display().to_string();
+        let commands: [Vec<&str>; 6] = [
+            vec!["world", "check", &w],
+            vec!["sim", &w, "--steps", "5"],
+            vec!["evolve", &w, "--population", "4", "--generations", "1", "--steps", "5", "--out", &out_dir],
+            vec!["run", &w, &n, "--steps", "5"],
+            vec!["render", &w, "-o", &png],
+            vec!["analyze", &w, &n, "--steps", "5"],
+        ];
+        for args in commands {
+            let out = yaks().args(&args).output().expect("run");
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+            assert!(stderr.contains(&format!("{w}{message}")), "{args:?}: {stderr}");
+        }
+    }
+}
+
+/// A trajectory CSV or binary data given as a world is named as such in one line.
+#[test]
+fn files_that_are_not_worlds_are_named_as_such() {
+    let dir = std::env::temp_dir().join(format!("yaks-cli-notworld-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let csv = dir.join("path.csv");
+    let rows: String = (0..3000).map(|i| format!("{i},0.0,100,200,90,0,0,0,0,0,0,0,0,0,0,0,0\n")).collect();
+    std::fs::write(&csv, format!("{}\n{rows}", yaks::sim::episode::TRAJECTORY_HEADER)).expect("write");
+    let bin = dir.join("b.world");
+    std::fs::write(&bin, [0x7f, b'E', b'L', b'F', 2, 1, 1, 0, 0, 0, 0xff, 0xfe, b'\n', 0]).expect("write");
+    for (file, what) in [(&csv, "looks like a trajectory CSV file"), (&bin, "looks like binary data")] {
+        let out = yaks().args(["world", "check"]).arg(file).output().expect("run");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        let errors: Vec<&str> = stderr.lines().filter(|l| l.contains("error:")).collect();
+        assert_eq!(errors.len(), 1, "{stderr}");
+        assert!(
+            errors[0].starts_with(&format!("{}: error: this {what}", file.display()))
+                && errors[0].ends_with("not a world file"),
+            "{stderr}"
+        );
+        assert!(stderr.lines().count() <= 3, "{stderr}");
+    }
+}
+
+/// A file of junk lines gets the first 20 errors and a count of the rest.
+#[test]
+fn errors_are_capped() {
+    let dir = std::env::temp_dir().join(format!("yaks-cli-junk-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let junk = dir.join("junk.world");
+    std::fs::write(&junk, "qwerty 1 2\n".repeat(500)).expect("write");
+    let out = yaks().args(["world", "check"]).arg(&junk).output().expect("run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(stderr.matches(": error: ").count(), 20, "{stderr}");
+    assert!(stderr.contains("… and 481 more errors"), "{stderr}");
+    assert!(stderr.contains("501 errors found"), "{stderr}");
+}

@@ -355,3 +355,36 @@ proptest! {
         prop_assert!(roxmltree::Document::parse(&svg).is_ok());
     }
 }
+
+/// A trajectory point far outside any world (1e19 mm once made the PNG rasteriser panic) is
+/// drawn at the border of the drawable square, and a corrupt trajectory file is refused.
+#[test]
+fn wild_trajectory_points_neither_panic_nor_load() {
+    let world = shipped("maze.world");
+    let mut wild = line_path("wild", 100.0, 500.0, 4, &[2]);
+    wild.steps[2].y_mm = 1e19;
+    wild.steps[3].x_mm = -1e300;
+    for px_per_mm in [None, Some(20.0)] {
+        let opts = PictureOptions { px_per_mm, ..PictureOptions::default() };
+        let svg = world_svg(&world, std::slice::from_ref(&wild), &opts);
+        assert!(!svg.contains("e19") && !svg.contains("e300"), "coordinates are clamped");
+        if px_per_mm.is_none() {
+            let png = svg_to_png(&svg, 1.0).unwrap_or_else(|e| panic!("{e}"));
+            assert!(png.starts_with(b"\x89PNG"));
+        }
+    }
+    let text = format!(
+        "{TRAJECTORY_HEADER}\n0,0.0,100,200,90,0,0,0,0,0,0,0,0,0,0,0,0\n1,0.1,100,1e19,90,0,0,0,0,0,0,0,0,0,0,0,0\n"
+    );
+    let e = parse_trajectory("w.csv", "w".into(), &text).expect_err("refused").to_string();
+    assert!(e.starts_with("w.csv:3: column `y_mm`: 1e19 mm is farther than"), "{e}");
+}
+
+/// A picture too large for a PNG is refused with a message, not allocated.
+#[test]
+fn too_large_a_png_is_an_error() {
+    let world = World::empty(20_000.0, 20_000.0);
+    let opts = PictureOptions { px_per_mm: Some(20.0), ..PictureOptions::default() };
+    let e = svg_to_png(&world_svg(&world, &[], &opts), 1.0).expect_err("too large").to_string();
+    assert!(e.contains("a PNG has 1 to 64000000 pixels"), "{e}");
+}

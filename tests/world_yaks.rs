@@ -136,7 +136,7 @@ fn arena_must_appear_exactly_once() {
     assert_eq!(line_col(&d.source, d.items[0].offset), (3, 1));
     assert_eq!(d.items[0].message, "a second `arena` statement");
     assert!(d.items[0].help.as_deref().is_some_and(|h| h.contains("line 1")));
-    assert_eq!(errors("name \"a\"\nname \"b\"\narena 1 1\n"), [(2, 1, "a second `name` statement".to_string())]);
+    assert_eq!(errors("name \"a\"\nname \"b\"\narena 100 100\n"), [(2, 1, "a second `name` statement".to_string())]);
 }
 
 #[test]
@@ -302,6 +302,14 @@ fn world() -> impl Strategy<Value = World> {
                 .filter(|s| w.arena.contains(s.position) && geometry::clearance_mm(&w, s.position) >= 35.0)
                 .collect();
             w.zones.retain(|z| w.arena.contains(z.center));
+            // A world without starts needs room for the robot somewhere.
+            if w.starts.is_empty() && limits::free_place(&w).is_none() {
+                w.walls.clear();
+                w.boxes.clear();
+                w.cylinders.clear();
+                w.arena.width_mm = w.arena.width_mm.max(100.0);
+                w.arena.height_mm = w.arena.height_mm.max(100.0);
+            }
             w
         })
 }

@@ -210,6 +210,12 @@ fn start_pose(
             };
             is_free(scene, &pose, body.radius_mm()).then_some((pose, None))
         })
+        // Where random tries find nothing, the place `world check` found (it promises one).
+        .or_else(|| {
+            let p = crate::world::limits::free_place(world)?;
+            let pose = Pose { x_mm: p.x_mm, y_mm: p.y_mm, heading_rad: 0.0 };
+            is_free(scene, &pose, body.radius_mm()).then_some((pose, None))
+        })
         .ok_or(StartError::NoFreePlace)
 }
 

@@ -11,7 +11,8 @@
 //! micrometres, far beyond any real arena, and refuse what can only be a mistake (a length in
 //! metres read as millimetres, a stray exponent).
 
-use super::geometry::wall_as_box;
+use super::KHEPERA_II_DIAMETER_MM;
+use super::geometry::{clearance_mm, wall_as_box};
 use super::model::{BoxObstacle, Origin, Point, World};
 
 /// Longest side of an arena, mm (20 m): ten times the largest real Khepera arena. It keeps
@@ -230,6 +231,20 @@ pub fn check(world: &World) -> Vec<Violation> {
     out
 }
 
+/// Points per side of the grid a world without starts is searched on for room.
+pub const FREE_GRID: usize = 64;
+
+/// A point of a `FREE_GRID` x `FREE_GRID` grid over the arena where a Khepera II fits with
+/// a millimetre to spare (the simulator's own test is in f32), if there is one.
+pub fn free_place(world: &World) -> Option<Point> {
+    let a = world.arena;
+    let need = KHEPERA_II_DIAMETER_MM / 2.0 + 1.0;
+    let at = |i: usize, side: f64| (i as f64 + 0.5) * side / FREE_GRID as f64;
+    (0..FREE_GRID * FREE_GRID)
+        .map(|k| Point::new(at(k % FREE_GRID, a.width_mm), at(k / FREE_GRID, a.height_mm)))
+        .find(|&p| clearance_mm(world, p) >= need)
+}
+
 /// An axis-aligned rectangle, mm.
 #[derive(Debug, Clone, Copy)]
 struct Bounds {
@@ -392,10 +407,16 @@ mod tests {
                 angle_deg: 0.0,
             });
         }
-        let v = check(&w);
+        let cover = |w: &World| check(w).into_iter().filter(|v| v.message.contains("cover")).collect::<Vec<_>>();
+        let v = cover(&w);
         assert_eq!(v.len(), 1);
         assert_eq!(v[0].item, Item::Box(0));
         w.boxes.truncate(20);
+        assert_eq!(cover(&w), vec![]);
+        // Covered wall to wall, it has no room for a robot either.
+        assert_eq!(free_place(&w), None);
+        w.boxes.clear();
+        assert_eq!(free_place(&w), Some(Point::new(156.25, 156.25)));
         assert_eq!(check(&w), vec![]);
     }
 }

@@ -145,7 +145,7 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
         );
     } else if world.arena.width_mm > 0.0 && world.arena.height_mm > 0.0 {
         let violations = limits::check(&world);
-        let arena_ok = !violations.iter().any(|v| v.item == Item::Arena);
+        let arena_ok = !violations.iter().any(|v| v.item == Item::Arena && v.field.is_some());
         for v in violations {
             errors.push(locate(v, &places));
         }
@@ -452,7 +452,8 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-/// Starts and zones must lie in the arena; a robot at a start must not touch anything.
+/// Starts and zones must lie in the arena; a robot at a start must not touch anything; a
+/// world without starts must have room for one somewhere.
 fn check_placements(world: &World, places: &Places, errors: &mut Vec<Diagnostic>) {
     let arena = world.arena;
     let size = format!("0..{} x 0..{}", arena.width_mm, arena.height_mm);
@@ -475,6 +476,19 @@ fn check_placements(world: &World, places: &Places, errors: &mut Vec<Diagnostic>
                 }),
             );
         }
+    }
+    if world.starts.is_empty()
+        && limits::free_place(world).is_none()
+        && let Some(at) = &places.arena
+    {
+        errors.push(
+            at.error(None, format!("the world has no starts and no room for a {KHEPERA_II_DIAMETER_MM} mm Khepera II"))
+                .with_help(format!(
+                    "without starts the robot starts at a random free place; none was found on a grid of {n} x {n} \
+                     points over the arena: add a `start`, or make room",
+                    n = limits::FREE_GRID
+                )),
+        );
     }
     for (z, at) in world.zones.iter().zip(&places.zones) {
         if !arena.contains(z.center) {
