@@ -111,7 +111,7 @@ struct Places {
 
 /// Parse a Yaks-style world file. `file` names the source in messages.
 ///
-/// A world that parses is then held to the [limits](crate::world::limits), each violation
+/// A world that parses is then held to the [`limits`], each violation
 /// located at the statement (or field) that breaks it.
 pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
     let mut errors = Vec::new();
