@@ -207,7 +207,7 @@ impl Scene {
     ///
     /// A cell lists an obstacle when the obstacle lies within `reach_mm` plus half the cell's
     /// diagonal of the cell's centre. Each obstacle is tested only against the cells its
-    /// bounding box (grown by that distance and a cell more) overlaps, so building takes time
+    /// bounding box (grown by that distance and a millimetre more) overlaps, so building takes time
     /// in proportion to the area the obstacles cover, not to obstacles times cells; the lists
     /// are those of testing every cell, in obstacle order.
     pub fn new(world: &World, reach_mm: f32) -> Self {
@@ -223,10 +223,11 @@ impl Scene {
         let mut pairs: Vec<(u32, u32)> = Vec::new();
         for (i, o) in obstacles.iter().enumerate() {
             let (lo, hi) = o.bounds();
-            // Cell index ranges, a cell wider than needed each way against rounding.
+            // Cell index ranges, a millimetre wider than needed each way against rounding (f32
+            // resolves micrometres at the largest coordinates the world limits allow).
             let span = |lo: f32, hi: f32, n: usize| {
-                let first = ((lo - within) / cell_mm).floor() - 1.0;
-                let last = ((hi + within) / cell_mm).floor() + 1.0;
+                let first = ((lo - within - 1.0) / cell_mm).floor();
+                let last = ((hi + within + 1.0) / cell_mm).floor();
                 // Float-to-int casts saturate: a range wholly outside the grid is empty.
                 let first = first.max(0.0) as usize;
                 let last = if last < 0.0 { None } else { Some((last as usize).min(n - 1)) };
@@ -455,7 +456,9 @@ mod tests {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
         for case in 0..40 {
-            let (w, h) = (rng.random_range(1.0..1500.0), rng.random_range(1.0..1500.0));
+            // Now and then an arena as large as the world limits allow, for f32 rounding far out.
+            let side = if case % 8 == 0 { 20_000.0 } else { 1500.0 };
+            let (w, h) = (rng.random_range(1.0..side), rng.random_range(1.0..side));
             let mut world = World::empty(w, h);
             let coord = |rng: &mut rand_pcg::Pcg64Mcg, side: f64| rng.random_range(-side..2.0 * side);
             for _ in 0..rng.random_range(0..30) {
