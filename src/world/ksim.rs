@@ -11,6 +11,8 @@
 //! angles counter-clockwise): a KSim point (x, y) becomes (x, 1000 - y), and a KSim brick
 //! angle a becomes -a, because KSim bricks turn clockwise on screen.
 
+use super::diagnostic::clip_text;
+use super::limits::{self, Item};
 use super::{
     BoxObstacle, DEFAULT_LIGHT_INTENSITY, Diagnostic, Diagnostics, KsimObject, KsimObjectKind, Light, Origin, Point,
     World,
@@ -50,12 +52,12 @@ const HELP_TRAILING: &str = "the object list ends at the first object whose fift
 /// become lights of intensity 1; the whole object list is kept in [`Origin::Ksim`]. Every
 /// problem found is reported, located at the offending token.
 pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
-    let mut p = Parser { tokens: tokenize(text), errors: Vec::new() };
+    let mut p = Parser { tokens: tokenize(text), errors: Vec::new(), object_places: Vec::new() };
     let has_objects = p.header();
     let pixels = p.bitmap();
     let objects = if has_objects { p.objects() } else { Vec::new() };
     if let (false, Some(&t)) = (has_objects, p.tokens.get(HEADER_TOKENS + BITMAP_WORDS)) {
-        let message = format!("unexpected `{}` after the bitmap", t.text);
+        let message = format!("unexpected `{}` after the bitmap", clip_text(t.text));
         p.report(t.offset, t.text.len(), message, HELP_NO_OBJECTS);
     }
     if !p.errors.is_empty() {
@@ -72,6 +74,33 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
         .map(|o| Light { position: o.center, intensity: DEFAULT_LIGHT_INTENSITY })
         .collect();
     world.origin = Origin::Ksim { objects };
+
+    // The bitmap's boxes lie in the arena by construction; the object list may not.
+    let lamps: Vec<usize> = match &world.origin {
+        Origin::Ksim { objects } => {
+            objects.iter().enumerate().filter(|(_, o)| o.kind == KsimObjectKind::Lamp).map(|(i, _)| i).collect()
+        }
+        Origin::Yaks => Vec::new(),
+    };
+    let mut items = Vec::new();
+    for v in limits::check(&world) {
+        let object = match v.item {
+            Item::KsimObject(i) => Some(i),
+            Item::Light(i) => lamps.get(i).copied(),
+            _ => None,
+        };
+        // An object's fields are TYPE, X, Y, ANGLE, MORE; the limits number them the same way.
+        let at = object.and_then(|i| p.object_places.get(i)).map(|fields| match v.field {
+            Some(f) => fields[f.min(OBJECT_FIELDS - 1)],
+            None => (fields[1].0, fields[2].0 + fields[2].1 - fields[1].0),
+        });
+        let (offset, len) = at.unwrap_or((0, 0));
+        items.push(Diagnostic::new(offset, len, v.message).with_help(v.help));
+    }
+    if !items.is_empty() {
+        items.sort_by_key(|d| d.offset);
+        return Err(Diagnostics { file: file.into(), source: text.into(), items });
+    }
     Ok(world)
 }
 
@@ -112,6 +141,8 @@ fn tokenize(text: &str) -> Vec<Token<'_>> {
 struct Parser<'a> {
     tokens: Vec<Token<'a>>,
     errors: Vec<Diagnostic>,
+    /// (offset, length) of the five fields of each object read, in list order.
+    object_places: Vec<[(usize, usize); OBJECT_FIELDS]>,
 }
 
 impl Parser<'_> {
@@ -131,7 +162,7 @@ impl Parser<'_> {
     fn integer(&mut self, t: Token<'_>, what: &str) -> Option<i64> {
         let v = t.text.parse::<i64>().ok();
         if v.is_none() {
-            self.error(t, format!("expected {what} (an integer), found `{}`", t.text));
+            self.error(t, format!("expected {what} (an integer), found `{}`", clip_text(t.text)));
         }
         v
     }
@@ -140,7 +171,7 @@ impl Parser<'_> {
     fn number(&mut self, t: Token<'_>, what: &str) -> Option<f64> {
         let v = t.text.parse::<f64>().ok().filter(|v| v.is_finite());
         if v.is_none() {
-            self.error(t, format!("expected {what} (a number), found `{}`", t.text));
+            self.error(t, format!("expected {what} (a number), found `{}`", clip_text(t.text)));
         }
         v
     }
@@ -160,7 +191,7 @@ impl Parser<'_> {
             match self.integer(t, "HAS_OBJECTS") {
                 Some(0) => has_objects = false,
                 Some(1) | None => {}
-                Some(_) => self.error(t, format!("expected HAS_OBJECTS 0 or 1, found `{}`", t.text)),
+                Some(_) => self.error(t, format!("expected HAS_OBJECTS 0 or 1, found `{}`", clip_text(t.text))),
             }
         }
         if let Some(&t) = header.get(1) {
@@ -170,7 +201,7 @@ impl Parser<'_> {
             if let Some(&t) = header.get(2 + 2 * k)
                 && t.text != *name
             {
-                self.error(t, format!("expected the kit name `{name}`, found `{}`", t.text));
+                self.error(t, format!("expected the kit name `{name}`, found `{}`", clip_text(t.text)));
             }
             if let Some(&t) = header.get(3 + 2 * k) {
                 self.number(t, &format!("the kit angle of `{name}`"));
@@ -210,14 +241,14 @@ impl Parser<'_> {
 
     fn hex_word(&mut self, t: Token<'_>) -> Option<u32> {
         if !t.text.bytes().all(|b| b.is_ascii_hexdigit()) {
-            self.error(t, format!("expected a bitmap word (hexadecimal digits), found `{}`", t.text));
+            self.error(t, format!("expected a bitmap word (hexadecimal digits), found `{}`", clip_text(t.text)));
             return None;
         }
         match u64::from_str_radix(t.text, 16) {
             // Masking is the point: see `bitmap`.
             Ok(v) => Some((v & 0xffff_ffff) as u32),
             Err(_) => {
-                self.error(t, format!("bitmap word `{}` is longer than 64 bits", t.text));
+                self.error(t, format!("bitmap word `{}` is longer than 64 bits", clip_text(t.text)));
                 None
             }
         }
@@ -261,6 +292,7 @@ impl Parser<'_> {
             let angle = self.number(f[3], "the object's angle in degrees");
             let more = self.integer(f[4], "MORE");
             if let (Some(kind), Some(x), Some(y), Some(angle)) = (kind, x, y, angle) {
+                self.object_places.push(f.map(|t| (t.offset, t.text.len())));
                 objects.push(KsimObject {
                     kind,
                     center: Point::new(x as f64, ARENA_MM - y as f64),
@@ -273,7 +305,7 @@ impl Parser<'_> {
             match more {
                 Some(0) => break,
                 Some(1) => {}
-                Some(_) => self.error(f[4], format!("expected MORE 0 or 1, found `{}`", f[4].text)),
+                Some(_) => self.error(f[4], format!("expected MORE 0 or 1, found `{}`", clip_text(f[4].text))),
                 None => {}
             }
             // After a bad MORE, read on while there is something to read, to report more.
@@ -282,7 +314,7 @@ impl Parser<'_> {
             }
         }
         if let Some(&t) = self.tokens.get(i) {
-            let message = format!("unexpected `{}` after the last object", t.text);
+            let message = format!("unexpected `{}` after the last object", clip_text(t.text));
             self.report(t.offset, t.text.len(), message, HELP_TRAILING);
         }
         objects
