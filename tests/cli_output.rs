@@ -102,3 +102,25 @@ fn plot_keeps_runs_of_different_experiments_apart() {
     ok(&out);
     assert!(dir.join("g.svg").exists());
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_the_command_without_a_panic() {
+    use std::io::{BufRead, BufReader};
+    use std::os::unix::process::ExitStatusExt;
+    let net = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net");
+    // About 200 kB of CSV: more than a pipe holds, so writing goes on after the reader is gone.
+    let mut child = yaks()
+        .args(["analyze", &world("avoid-walls.world"), &net.display().to_string(), "--csv", "--steps", "5"])
+        .args(["--trials", "400"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run yaks-rs");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().expect("stdout")).read_line(&mut first).expect("a first line");
+    assert!(!first.is_empty());
+    let out = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.signal(), Some(13), "ended by SIGPIPE, as `head` expects: {:?} {stderr}", out.status);
+}

@@ -109,6 +109,9 @@ fn quiet() -> bool {
 /// Run a parsed command line; prints the failure report, if any, and returns the exit code.
 pub fn run(cli: Cli) -> ExitCode {
     QUIET.store(cli.quiet, Ordering::Relaxed);
+    if !matches!(cli.command, Command::Drive(_) | Command::FakeKhepera(_)) {
+        die_quietly_on_closed_pipe();
+    }
     init_tracing(cli.verbose, cli.quiet);
     let result = match cli.command {
         Command::World(cmd) => world::run(cmd),
@@ -131,6 +134,20 @@ pub fn run(cli: Cli) -> ExitCode {
             }
             failure.exit_code()
         }
+    }
+}
+
+/// `yaks-rs sim … | head` closes the pipe early; Rust ignores SIGPIPE, so the next `println!`
+/// would panic. A command that only reports ends quietly instead, as Unix tools do (and
+/// evolve's files are written whole, so ending it there loses at most the generation running).
+/// `drive` and `fake-khepera` keep ignoring it: a closed stdout must never end a drive before
+/// its motors are stopped.
+fn die_quietly_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to SIG_DFL at start-up, before any other thread
+    // exists, has no memory-safety conditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
