@@ -4,7 +4,6 @@
 
 mod khepera_common;
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -27,22 +26,6 @@ fn output_within(mut cmd: Command, timeout: Duration) -> Output {
     child.0.stdout.take().expect("stdout").read_to_string(&mut out).expect("read");
     child.0.stderr.take().expect("stderr").read_to_string(&mut err).expect("read");
     Output { status: status.expect("status"), stdout: out.into_bytes(), stderr: err.into_bytes() }
-}
-
-/// Start `yaks-rs fake-khepera` and read its first line (the pty path, maybe a TCP address).
-fn start_fake(args: &[&str]) -> (ChildGuard, String) {
-    let mut child = ChildGuard(
-        yaks().arg("fake-khepera").args(args).stdout(Stdio::piped()).stderr(Stdio::null()).spawn().expect("spawn"),
-    );
-    let stdout = child.0.stdout.take().expect("stdout");
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let mut line = String::new();
-        let _ = BufReader::new(stdout).read_line(&mut line);
-        let _ = tx.send(line);
-    });
-    let line = rx.recv_timeout(Duration::from_secs(10)).expect("the fake prints its pty path");
-    (child, line.trim().to_string())
 }
 
 /// The `ir0..ir7,left,right` columns of a CSV whose header names them.

@@ -4,8 +4,8 @@
 
 mod khepera_common;
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::process::{Command, Stdio};
+use std::io::{Read, Write};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use serialport::SerialPort;
@@ -61,24 +61,10 @@ fn pair(reply: &str, key: &str) -> (i64, i64) {
 /// `yaks-rs fake-khepera` in the test world, and its pty path.
 fn fake_process(extra: &[&str]) -> (ChildGuard, String) {
     let world = world_path(WORLD);
-    let mut child = ChildGuard(
-        Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
-            .args(["fake-khepera", "--world", world.to_str().expect("utf-8"), "--start", "0"])
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("spawn"),
-    );
-    let stdout = child.0.stdout.take().expect("stdout");
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let mut line = String::new();
-        let _ = BufReader::new(stdout).read_line(&mut line);
-        let _ = tx.send(line);
-    });
-    let line = rx.recv_timeout(Duration::from_secs(10)).expect("the fake prints its pty path");
-    let path = line.split(' ').next().expect("a path").trim().to_string();
+    let mut args = vec!["--world", world.to_str().expect("utf-8"), "--start", "0"];
+    args.extend_from_slice(extra);
+    let (child, line) = start_fake(&args);
+    let path = line.split(' ').next().expect("a path").to_string();
     (child, path)
 }
 

@@ -238,6 +238,27 @@ fn test3_is_one_box_over_the_whole_arena() {
     );
 }
 
+/// A world with no room for the robot checks (it can be drawn) with a warning that the
+/// simulating commands refuse it, and is not converted to a Yaks-style file that would not read.
+#[test]
+fn test3_checks_with_a_warning_and_is_not_converted() {
+    let Some(dir) = worlds_dir() else { return };
+    let file = dir.join("test3.world").display().to_string();
+    let yaks = || std::process::Command::new(env!("CARGO_BIN_EXE_yaks-rs"));
+    let out = yaks().args(["world", "check", &file]).output().expect("run yaks-rs");
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.starts_with("warning: ") && stderr.contains("no room for the robot"), "{stderr}");
+    let target = std::env::temp_dir().join(format!("yaks-test3-{}.world", std::process::id()));
+    let out =
+        yaks().args(["world", "convert", &file, "-o", &target.display().to_string()]).output().expect("run yaks-rs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not written"));
+    assert!(!target.exists());
+    let out = yaks().args(["sim", &file]).output().expect("run yaks-rs");
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
 #[test]
 fn labo_and_home_import_the_same() {
     let Some(dir) = worlds_dir() else { return };

@@ -173,6 +173,11 @@ pub(super) fn run(cmd: WorldCommand) -> Result<(), Failure> {
 /// for `-`, to standard output.
 fn write_world(output: &Path, header: String, world: &World) -> Result<(), Failure> {
     let text = header + &world::yaks_style::write(world);
+    // What is written must read back: a KSim world without room for the robot imports, but
+    // the Yaks-style format refuses it, and a file that `world check` refuses helps nobody.
+    if let Err(d) = world::parse_bytes(&output.display().to_string(), text.as_bytes()) {
+        return Err(Failure::Input(format!("error: not written: the Yaks-style file would not read back:\n{d}")));
+    }
     if output.as_os_str() == "-" {
         print!("{text}");
         return Ok(());
@@ -186,7 +191,16 @@ fn check(files: &[PathBuf]) -> Result<(), Failure> {
     let mut failed = 0;
     for file in files {
         match load(file) {
-            Ok((w, format)) => println!("{}: ok ({format}): {}", file.display(), one_line(&w)),
+            Ok((w, format)) => {
+                println!("{}: ok ({format}): {}", file.display(), one_line(&w));
+                if w.starts.is_empty() && world::limits::free_place(&w).is_none() && !super::quiet() {
+                    eprintln!(
+                        "warning: {}: no start and no room for the robot anywhere: it can be drawn, but sim, run, \
+                         evolve and analyze will refuse it",
+                        file.display()
+                    );
+                }
+            }
             Err(Failure::Input(m) | Failure::Runtime(m) | Failure::Signal { message: m, .. }) => {
                 failed += 1;
                 eprintln!("{m}");

@@ -3,8 +3,9 @@
 
 #![allow(dead_code)]
 
+use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::Child;
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use yaks::controller::{NetController, NetFile, control_step};
@@ -148,4 +149,26 @@ impl Drop for ChildGuard {
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
+}
+
+/// Start `yaks-rs fake-khepera ARGS` and read its first line (the pty path, maybe a TCP address).
+pub fn start_fake(args: &[&str]) -> (ChildGuard, String) {
+    let mut child = ChildGuard(
+        Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
+            .arg("fake-khepera")
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn"),
+    );
+    let stdout = child.0.stdout.take().expect("stdout");
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = tx.send(line);
+    });
+    let line = rx.recv_timeout(Duration::from_secs(10)).expect("the fake prints its pty path");
+    (child, line.trim().to_string())
 }

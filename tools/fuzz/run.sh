@@ -14,16 +14,17 @@ command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 rustup toolchain list | grep -q nightly || rustup toolchain install nightly --profile minimal
 
 fuzz=tools/fuzz
-seed() { # seed TARGET FILES...: start a target's corpus from real files
+seed() { # seed TARGET FILES...: start a target's corpus from real files (and its seeds/)
     local t="$1"; shift
     mkdir -p "$fuzz/corpus/$t"
+    set -- "$@" "$fuzz/seeds/$t"/*
     for f in "$@"; do [ -f "$f" ] && cp -n "$f" "$fuzz/corpus/$t/" 2>/dev/null || true; done
 }
 ksim="${YAKS_KSIM_WORLDS:-../shared/worlds-upstream/ksim2/WORLD}"
 seed world worlds/*.world "$ksim"/*
 seed ksim "$ksim"/*
 seed netfile tests/data/*.net
-seed csv runs/*/log.csv tests/data/*.csv
+seed csv runs/*/log.csv
 seed checkpoint runs/*/checkpoint
 seed config runs/*/config
 seed protocol protocol/sessions/*

@@ -37,7 +37,11 @@ pub fn world(data: &[u8]) {
     }
     let svg = world_svg(&world, &[], &PictureOptions::default());
     let _ = svg_to_png(&svg, 0.25);
-    // `world convert` output must read back.
+    // `world convert` output must read back, but for a KSim world with no room for the robot,
+    // which imports (to be drawn) and which the Yaks-style format refuses (`convert` says so).
+    if world.starts.is_empty() && yaks::world::limits::free_place(&world).is_none() {
+        return;
+    }
     let text = yaks::world::yaks_style::write(&world);
     if let Err(d) = yaks::world::parse_bytes("converted.world", text.as_bytes()) {
         panic!("an accepted world, written out, does not read back:\n{d}\n{text}");
