@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fuzz every parser for SECONDS each (default 600), one target after another, with cargo-fuzz
 # (libFuzzer, nightly). Not part of CI: a documented bench, see tools/fuzz/README.md.
-#   tools/fuzz/run.sh [SECONDS] [TARGET...]
+#   tools/fuzz/run.sh [SECONDS] [TARGET...]     (FUZZ_MAX_LEN=BYTES: longest input, default 65536)
 # Corpora grow in tools/fuzz/corpus/TARGET (git-ignored); crashes land in
 # tools/fuzz/artifacts/TARGET. A summary line per target goes to stdout.
 set -euo pipefail
@@ -35,7 +35,7 @@ for t in "${targets[@]}"; do
     mkdir -p "$fuzz/artifacts"
     # A run that finds a crash stops early and exits non-zero: report it and go on.
     if cargo +nightly fuzz run --fuzz-dir "$fuzz" "$t" "$fuzz/corpus/$t" -- \
-        -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 -max_len=65536 -print_final_stats=1 >"$log" 2>&1; then
+        -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 -max_len="${FUZZ_MAX_LEN:-65536}" -print_final_stats=1 >"$log" 2>&1; then
         status=clean
     else
         status="FOUND (see $log and $fuzz/artifacts/$t/)"
