@@ -15,3 +15,8 @@ pub mod render;
 pub mod robot;
 pub mod sim;
 pub mod world;
+
+/// `import yaks`: the Python bindings, built by maturin (`pip install .`); only with the
+/// `python` feature, so the CLI never compiles PyO3.
+#[cfg(feature = "python")]
+mod python;

@@ -7,7 +7,7 @@ use clap::{Args, Subcommand};
 
 use super::Failure;
 use yaks::world::maze::{MazeSpec, perfect_maze};
-use yaks::world::{self, Format, KsimObjectKind, Origin, World, WorldError};
+use yaks::world::{self, Format, KsimObjectKind, Origin, World};
 
 /// World file commands.
 #[derive(Debug, Subcommand)]
@@ -124,19 +124,7 @@ impl MazeArgs {
 
 /// Load a world for a command; a bad file is an input error whose message is the full report.
 pub fn load(path: &Path) -> Result<(World, Format), Failure> {
-    world::load(path).map_err(|e| match e {
-        WorldError::Io { path, source } if source.kind() == std::io::ErrorKind::NotFound => {
-            Failure::Input(format!("error: world file {path} does not exist"))
-        }
-        WorldError::Io { .. } => Failure::Input(format!("error: {e}")),
-        WorldError::Invalid(d) if d.items.iter().any(|i| !i.show_source) => {
-            Failure::Input(d.to_string().trim_end().to_string())
-        }
-        WorldError::Invalid(d) => {
-            let n = d.items.len();
-            Failure::Input(format!("{d}\n{}: {n} error{} found", d.file, if n == 1 { "" } else { "s" }))
-        }
-    })
+    world::load(path).map_err(|e| Failure::Input(e.report()))
 }
 
 pub(super) fn run(cmd: WorldCommand) -> Result<(), Failure> {

@@ -135,6 +135,11 @@ impl<'a> SimRobot<'a> {
         self.ir.proximity(self.scene, &self.body, &self.pose, &mut self.rng, &mut self.proximity);
     }
 
+    /// The readings of the step, raw: what [`Robot::proximity_raw`] returns, without `&mut`.
+    pub fn proximity(&self) -> ProximityRaw {
+        self.proximity
+    }
+
     /// The world start the episode began at (`None`: a random free pose).
     pub fn start_index(&self) -> Option<usize> {
         self.start_index

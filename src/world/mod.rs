@@ -59,6 +59,36 @@ pub enum WorldError {
     Invalid(Diagnostics),
 }
 
+impl WorldError {
+    /// The whole user-facing report, as `yaks-rs` prints it (no trailing newline): a missing file in one line, else every located problem with its
+    /// source line and caret, then the count. Shared by the CLI and the Python bindings, so
+    /// both say the same.
+    pub fn report(&self) -> String {
+        match self {
+            WorldError::Io { path, source } if source.kind() == std::io::ErrorKind::NotFound => {
+                format!("error: world file {path} does not exist")
+            }
+            WorldError::Io { .. } => format!("error: {self}"),
+            WorldError::Invalid(d) if d.items.iter().any(|i| !i.show_source) => d.to_string().trim_end().to_string(),
+            WorldError::Invalid(d) => {
+                let n = d.items.len();
+                format!("{d}\n{}: {n} error{} found", d.file, if n == 1 { "" } else { "s" })
+            }
+        }
+    }
+
+    /// The file named, and the 1-based (line, column) of the first problem: `None` when the
+    /// file could not be read or the problem is with the whole file.
+    pub fn location(&self) -> (&str, Option<(usize, usize)>) {
+        match self {
+            WorldError::Io { path, .. } => (path, None),
+            WorldError::Invalid(d) => {
+                (&d.file, d.items.first().filter(|i| i.show_source).map(|i| d.line_col(i.offset)))
+            }
+        }
+    }
+}
+
 /// Guess the format from the content: a KSim file starts with two comma-separated integers
 /// (`HAS_OBJECTS,KIT_SELECTED`); anything else is taken as Yaks-style text.
 pub fn detect_format(text: &str) -> Format {

@@ -1,0 +1,31 @@
+"""yaks: the yaks-rs Khepera simulator from Python.
+
+Everything is computed by the Rust library behind the CLI ``yaks-rs``, so the numbers are
+the CLI's: ``World`` (a world file), ``Simulator`` (one robot stepped from Python),
+``Network`` (``.net`` files), ``evaluate`` (a batch of genomes scored on all cores).
+Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in the paper.
+"""
+
+import numpy as _np
+
+from ._yaks import NetError, Network, Simulator, World, WorldError, __version__
+from ._yaks import evaluate as _evaluate
+
+__all__ = ["NetError", "Network", "Simulator", "World", "WorldError", "evaluate", "__version__"]
+
+
+def evaluate(world, genomes, **options):
+    """The fitness of every genome (one per row), as ``yaks-rs evolve`` computes it.
+
+    ``genomes`` is anything NumPy turns into an N x genes array; it is converted to float32,
+    the genome type of the CLI. Returns N fitnesses (float64). Keywords: ``experiment``,
+    ``seed``, ``generation``, ``first_individual`` (the index of row 0 in the generation),
+    ``trials``, ``steps``, ``hidden``, ``steepness``, ``normalize``, ``robot``, ``ir``,
+    ``wall_table``, ``cylinder_table``, ``max_speed``, ``motor_noise``, ``threads``.
+    """
+    g = _np.ascontiguousarray(genomes, dtype=_np.float32)
+    if g.ndim == 1:
+        g = g.reshape(1, -1)
+    if g.ndim != 2:
+        raise ValueError(f"genomes must be a 2-D array (N x genes), not {g.ndim}-D")
+    return _evaluate(world, g, **options)

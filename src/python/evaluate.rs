@@ -1,0 +1,92 @@
+//! `yaks.evaluate`: a batch of genomes scored in Rust on all cores, the GIL released, by the
+//! CLI evolution's own [`Evaluator`] and episode seeds.
+
+use std::path::PathBuf;
+
+use numpy::{PyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+
+use super::world::PyWorld;
+use super::{Hardware, experiment, value_error};
+use crate::controller::Network;
+use crate::evolve::evaluate::{EvalConfig, Evaluator};
+use crate::evolve::fitness::Normalize;
+use crate::robot::IR_COUNT;
+use crate::sim::{Body, Scene};
+
+/// The fitness of every row of `genomes` (N x genes, float32), as `yaks-rs evolve` computes
+/// it for individual `first_individual + i` of `generation` in a run of `seed`: the mean over
+/// `trials` episodes, each seeded by (seed, generation, individual, trial). The other keywords
+/// are `evolve`'s flags with its defaults (`steps`, `trials` by the experiment; `hidden` the
+/// hidden layer sizes). Results do not depend on `threads` (default: all cores).
+#[pyfunction]
+#[pyo3(signature = (world, genomes, *, experiment=None, seed=1, generation=0, first_individual=0, trials=None,
+    steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot="khepera2", ir="geometric",
+    wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, threads=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    world: &PyWorld,
+    genomes: PyReadonlyArray2<'py, f32>,
+    experiment: Option<&str>,
+    seed: u64,
+    generation: u64,
+    first_individual: u64,
+    trials: Option<u32>,
+    steps: Option<u64>,
+    hidden: Vec<usize>,
+    steepness: f32,
+    normalize: &str,
+    robot: &str,
+    ir: &str,
+    wall_table: Option<PathBuf>,
+    cylinder_table: Option<PathBuf>,
+    max_speed: i32,
+    motor_noise: f64,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
+    let experiment = self::experiment(experiment, &world.world)?;
+    let normalize = Normalize::from_name(normalize)
+        .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
+    let mut layers = vec![IR_COUNT];
+    layers.extend(hidden.into_iter().filter(|&h| h > 0));
+    layers.push(2);
+    let genes = Network::weight_count(&layers);
+    let view = genomes.as_array();
+    if view.ncols() != genes {
+        return Err(value_error(format!("genomes have {} genes, the layers {layers:?} need {genes}", view.ncols())));
+    }
+    let rows: Vec<Vec<f32>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
+    let defaults = experiment.defaults();
+    let config = EvalConfig {
+        experiment,
+        steps: steps.unwrap_or(defaults.steps),
+        trials: trials.unwrap_or(defaults.trials),
+        normalize,
+        layers,
+        steepness,
+        sim: hardware.config,
+    };
+    let world = &*world.world;
+    let ir = hardware.ir;
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = threads {
+            b = b.num_threads(n);
+        }
+        b.build().map_err(|e| value_error(format!("cannot start the evaluation threads: {e}")))?
+    };
+    let fitness: Vec<f64> = py.detach(|| {
+        let scene = Scene::new(world, Body::new(config.sim.model).radius_mm() + ir.range_mm());
+        let evaluator = Evaluator { world, scene: &scene, ir: ir.as_ref(), config };
+        pool.install(|| {
+            rows.par_iter()
+                .enumerate()
+                .map(|(i, g)| evaluator.evaluate(g, seed, generation, first_individual + i as u64))
+                .collect()
+        })
+    });
+    Ok(PyArray1::from_vec(py, fitness))
+}

@@ -1,0 +1,176 @@
+//! `yaks.Simulator`: one simulated Khepera stepped from Python, through the library's own
+//! episode machinery ([`SimRobot`], [`control_step`]), so its numbers are the CLI's.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use pyo3::prelude::*;
+use self_cell::self_cell;
+
+use super::world::PyWorld;
+use super::{Hardware, experiment, value_error};
+use crate::controller::{Controller, control_step};
+use crate::evolve::fitness::Experiment;
+use crate::robot::{Proximity, normalise};
+use crate::sim::sensor::SensorModel;
+use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
+use crate::world::World;
+
+/// What every episode of a simulator reads: the world, its scene, the IR model.
+struct Shared {
+    world: Arc<World>,
+    scene: Scene,
+    ir: Box<dyn SensorModel>,
+}
+
+type Robot<'a> = SimRobot<'a>;
+
+self_cell!(
+    /// A robot together with the world it borrows, so that a Python object can own both.
+    struct Episode {
+        owner: Arc<Shared>,
+        #[covariant]
+        dependent: Robot,
+    }
+);
+
+/// A controller that asks for the same speeds whatever it senses: the speeds given to
+/// `step`, sent through [`control_step`] exactly as a network's would be.
+struct Fixed(f32, f32);
+
+impl Controller for Fixed {
+    fn speeds(&mut self, _: &Proximity) -> (f32, f32) {
+        (self.0, self.1)
+    }
+}
+
+/// A simulated Khepera in a world. Every random choice of an episode (the start when it is
+/// random, sensor and motor noise, zone moves) comes from `seed`, so an episode driven by
+/// a network is the one `yaks-rs run WORLD NET --seed SEED [--start K]` runs.
+///
+/// Readings are the 8 proximity sensors normalised to [0, 1] (raw / 1023), what a network
+/// sees; a pose is (x_mm, y_mm, heading_deg), heading counter-clockwise from +x.
+#[pyclass(module = "yaks")]
+pub struct Simulator {
+    shared: Arc<Shared>,
+    config: SimConfig,
+    start: StartChoice,
+    seed: u64,
+    episode: Episode,
+}
+
+#[pymethods]
+impl Simulator {
+    /// A robot at its start. `robot`, `ir`, `wall_table`, `cylinder_table`, `max_speed`
+    /// (pulse units that speed 0.5 becomes) and `motor_noise` are the CLI's flags of the same
+    /// names, with its defaults; `start` is the world's start K (None: one at random, chosen
+    /// by the seed); `experiment` "maze" moves a visited zone elsewhere, as the maze
+    /// evaluation does (default: maze if the world has zones, as `run` chooses).
+    #[new]
+    #[pyo3(signature = (world, *, robot="khepera2", ir="geometric", seed=0, start=None, experiment=None,
+        max_speed=10, motor_noise=0.05, wall_table=None, cylinder_table=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        world: &PyWorld,
+        robot: &str,
+        ir: &str,
+        seed: u64,
+        start: Option<usize>,
+        experiment: Option<&str>,
+        max_speed: i32,
+        motor_noise: f64,
+        wall_table: Option<PathBuf>,
+        cylinder_table: Option<PathBuf>,
+    ) -> PyResult<Self> {
+        let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
+        let experiment = self::experiment(experiment, &world.world)?;
+        let reach_mm = Body::new(hardware.config.model).radius_mm() + hardware.ir.range_mm();
+        let scene = Scene::new(&world.world, reach_mm);
+        let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
+        let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };
+        let start = start.map_or(StartChoice::Random, StartChoice::Index);
+        let episode = new_episode(&shared, &config, start, seed)?;
+        Ok(Self { shared, config, start, seed, episode })
+    }
+
+    /// Start the episode again: at start K (None: the simulator's start choice), with
+    /// `seed` (None: the simulator's seed, so the same episode again). Returns the readings.
+    #[pyo3(signature = (start=None, seed=None))]
+    fn reset(&mut self, start: Option<usize>, seed: Option<u64>) -> PyResult<Vec<f32>> {
+        let start = start.map_or(self.start, StartChoice::Index);
+        let seed = seed.unwrap_or(self.seed);
+        self.episode = new_episode(&self.shared, &self.config, start, seed)?;
+        Ok(self.readings())
+    }
+
+    /// One 100 ms step at wheel speeds (left, right) in [-0.5, 0.5] (0.5 is `max_speed`
+    /// units; beyond is clamped). Returns (readings, hit, pose) at the end of the step; `hit`
+    /// is whether the step ended in contact (the CLI's episodes end there).
+    fn step(&mut self, left: f32, right: f32) -> (Vec<f32>, bool, (f64, f64, f64)) {
+        if !(left.is_finite() && right.is_finite()) {
+            // NaN speeds would reach the pulse conversion; stand still instead.
+            return self.step(0.0, 0.0);
+        }
+        let hit = self.episode.with_dependent_mut(|_, robot| {
+            let Ok(s) = control_step(robot, &mut Fixed(left, right));
+            s.outcome.hit
+        });
+        (self.readings(), hit, self.pose())
+    }
+
+    /// The current readings, normalised to [0, 1].
+    #[getter]
+    fn readings(&self) -> Vec<f32> {
+        normalise(&self.raw()).to_vec()
+    }
+
+    /// The current readings, raw 0..=1023 (as the trajectory CSV's ir0..ir7).
+    #[getter]
+    fn proximity_raw(&self) -> Vec<u16> {
+        self.raw().to_vec()
+    }
+
+    /// (x_mm, y_mm, heading_deg) now.
+    #[getter]
+    fn pose(&self) -> (f64, f64, f64) {
+        let p = self.episode.borrow_dependent().pose();
+        (p.x_mm, p.y_mm, p.heading_rad.to_degrees())
+    }
+
+    /// Zone visits so far, all zones together.
+    #[getter]
+    fn zone_visits(&self) -> u32 {
+        self.episode.borrow_dependent().zones().total_visits()
+    }
+
+    /// Steps taken since the reset.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.episode.borrow_dependent().steps()
+    }
+
+    /// The world start the episode began at (None: a random free pose).
+    #[getter]
+    fn start_index(&self) -> Option<usize> {
+        self.episode.borrow_dependent().start_index()
+    }
+
+    /// The wheel speeds last sent, pulse units (the trajectory CSV's left, right).
+    #[getter]
+    fn speed_units(&self) -> (i32, i32) {
+        self.episode.borrow_dependent().speed_units()
+    }
+}
+
+impl Simulator {
+    fn raw(&self) -> crate::robot::ProximityRaw {
+        self.episode.borrow_dependent().proximity()
+    }
+}
+
+fn new_episode(shared: &Arc<Shared>, config: &SimConfig, start: StartChoice, seed: u64) -> PyResult<Episode> {
+    Episode::try_new(Arc::clone(shared), |s| {
+        SimRobot::new(&s.world, &s.scene, s.ir.as_ref(), config.clone(), start, seed)
+    })
+    .map_err(|e| value_error(format!("error: {e}")))
+}

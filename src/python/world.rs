@@ -1,0 +1,81 @@
+//! `yaks.World`: a world file read once, shared read-only by simulators and evaluations.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use pyo3::create_exception;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+
+use crate::world::{self, World};
+
+create_exception!(
+    yaks,
+    WorldError,
+    PyException,
+    "A world file that cannot be read or is not a valid world. `str(e)` is the CLI's whole \
+     report; `e.file` is the file, `e.line` and `e.column` (1-based) locate the first problem \
+     (None when the file cannot be read or the problem is with the whole file)."
+);
+
+/// A world (Yaks-style or KSim 2.0, detected from the content). Coordinates in mm, x to the
+/// right, y up; headings in degrees counter-clockwise from +x.
+#[pyclass(name = "World", module = "yaks", frozen)]
+pub struct PyWorld {
+    pub(super) world: Arc<World>,
+    path: String,
+}
+
+#[pymethods]
+impl PyWorld {
+    /// Read a world file; raises `yaks.WorldError` with the CLI's located report.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        match world::load(&path) {
+            Ok((w, _)) => Ok(Self { world: Arc::new(w), path: path.display().to_string() }),
+            Err(e) => {
+                let (file, at) = e.location();
+                let err = WorldError::new_err(e.report());
+                let value = err.value(py);
+                value.setattr("file", file)?;
+                value.setattr("line", at.map(|a| a.0))?;
+                value.setattr("column", at.map(|a| a.1))?;
+                Err(err)
+            }
+        }
+    }
+
+    /// The file it was read from, as given.
+    #[getter]
+    fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// (width_mm, height_mm) of the arena.
+    #[getter]
+    fn size_mm(&self) -> (f64, f64) {
+        (self.world.arena.width_mm, self.world.arena.height_mm)
+    }
+
+    /// The starts in file order, each (x_mm, y_mm, heading_deg); `start=K` picks the K-th.
+    #[getter]
+    fn starts(&self) -> Vec<(f64, f64, f64)> {
+        self.world.starts.iter().map(|s| (s.position.x_mm, s.position.y_mm, s.heading_deg)).collect()
+    }
+
+    /// The zones in file order, each (x_mm, y_mm, radius_mm).
+    #[getter]
+    fn zones(&self) -> Vec<(f64, f64, f64)> {
+        self.world.zones.iter().map(|z| (z.center.x_mm, z.center.y_mm, z.radius_mm)).collect()
+    }
+
+    fn __repr__(&self) -> String {
+        let (w, h) = self.size_mm();
+        format!(
+            "yaks.World({:?}: {w} x {h} mm, {} starts, {} zones)",
+            self.path,
+            self.world.starts.len(),
+            self.world.zones.len()
+        )
+    }
+}
