@@ -8,10 +8,10 @@ Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in
 
 import numpy as _np
 
-from ._yaks import NetError, Network, Simulator, World, WorldError, __version__
+from ._yaks import NetError, Network, Simulator, World, WorldError, __version__, episode_seed
 from ._yaks import evaluate as _evaluate
 
-__all__ = ["NetError", "Network", "Simulator", "World", "WorldError", "evaluate", "__version__"]
+__all__ = ["NetError", "Network", "Simulator", "World", "WorldError", "episode_seed", "evaluate", "__version__"]
 
 
 def evaluate(world, genomes, **options):

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use super::world::PyWorld;
 use super::{Hardware, experiment, value_error};
 use crate::controller::Network;
-use crate::evolve::evaluate::{EvalConfig, Evaluator};
+use crate::evolve::evaluate::{self as eval, EvalConfig, Evaluator};
 use crate::evolve::fitness::Normalize;
 use crate::robot::IR_COUNT;
 use crate::sim::{Body, Scene};
@@ -89,4 +89,11 @@ pub fn evaluate<'py>(
         })
     });
     Ok(PyArray1::from_vec(py, fitness))
+}
+
+/// The seed of one evolution episode: (run seed, generation, individual, trial) hashed, as
+/// `yaks-rs evolve` seeds every episode; `yaks.Simulator(world, seed=...)` replays one.
+#[pyfunction]
+pub fn episode_seed(seed: u64, generation: u64, individual: u64, trial: u64) -> u64 {
+    eval::episode_seed(seed, generation, individual, trial)
 }

@@ -1,0 +1,75 @@
+"""yaks.Simulator driven by a network from Python gives, step for step, the trajectory of
+`yaks-rs run --trajectory` for the same world, network, start and seed."""
+
+import csv
+
+import pytest
+
+import yaks
+
+
+def cli_trajectory(run_cli, tmp_path, world, net, seed, start, experiment):
+    out = tmp_path / "trajectory.csv"
+    args = ["run", world, net, "--seed", seed, "--trajectory", out, "--experiment", experiment]
+    if start is not None:
+        args += ["--start", start]
+    run_cli(*args)
+    with open(out, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def python_trajectory(world, net, seed, start, experiment, steps):
+    """The same episode stepped from Python, as trajectory rows (the CSV's fixed decimals)."""
+    sim = yaks.Simulator(yaks.World.load(world), seed=seed, start=start, experiment=experiment)
+    network = yaks.Network.load(net)
+    readings = sim.reset()
+
+    def row(step, raw, hit):
+        x, y, heading = sim.pose
+        left, right = sim.speed_units
+        r = {"step": str(step), "time_s": f"{step * 0.1:.1f}", "x_mm": f"{x:.3f}", "y_mm": f"{y:.3f}",
+             "heading_deg": f"{heading:.3f}"}
+        r.update({f"ir{k}": str(v) for k, v in enumerate(raw)})
+        r.update({"left": str(left), "right": str(right), "hit": str(int(hit)), "zone_visits": str(sim.zone_visits)})
+        return r
+
+    rows = [row(0, sim.proximity_raw, False)]
+    for step in range(1, steps + 1):
+        seen = sim.proximity_raw  # the readings the network acts on in this step
+        readings, hit, pose = sim.step(*network.speeds(readings))
+        assert pose == sim.pose
+        rows.append(row(step, seen, hit))
+        if hit:
+            break
+    return rows
+
+
+@pytest.mark.parametrize(
+    "world, net, seed, start, experiment, steps",
+    [
+        ("worlds/avoid-walls.world", "tests/data/avoid-walls-champion.net", 3, None, "avoid-walls", 200),
+        ("worlds/avoid-walls.world", "tests/data/avoid-walls-champion.net", 11, 2, "avoid-walls", 200),
+        ("worlds/maze.world", "tests/data/maze-champion.net", 5, 0, "maze", 1000),
+    ],
+)
+def test_simulator_matches_cli_run(root, run_cli, tmp_path, world, net, seed, start, experiment, steps):
+    expected = cli_trajectory(run_cli, tmp_path, world, net, seed, start, experiment)
+    got = python_trajectory(root / world, root / net, seed, start, experiment, steps)
+    assert len(got) == len(expected)
+    for g, e in zip(got, expected):
+        assert g == e, f"step {e['step']}"
+
+
+def test_reset_repeats_and_reseeds(root):
+    sim = yaks.Simulator(yaks.World.load(root / "worlds" / "avoid-walls.world"), seed=7)
+    first = sim.reset()
+    path = [sim.step(0.3, 0.5)[2] for _ in range(20)]
+    assert sim.reset() == first
+    assert [sim.step(0.3, 0.5)[2] for _ in range(20)] == path
+    sim.reset(start=1, seed=8)
+    assert sim.start_index == 1 and sim.steps == 0
+
+
+def test_bad_start_is_a_value_error(root):
+    with pytest.raises(ValueError, match="start 99 does not exist"):
+        yaks.Simulator(yaks.World.load(root / "worlds" / "avoid-walls.world"), start=99)

@@ -1,0 +1,48 @@
+"""yaks.World: both formats, and the CLI's located errors."""
+
+import pytest
+
+import yaks
+
+
+def test_yaks_style_world(root):
+    w = yaks.World.load(root / "worlds" / "maze.world")
+    assert w.size_mm[0] > 0 and w.size_mm[1] > 0
+    assert len(w.starts) > 0 and len(w.zones) > 0
+    for x, y, heading in w.starts:
+        assert 0 < x < w.size_mm[0] and 0 < y < w.size_mm[1]
+    for x, y, r in w.zones:
+        assert r > 0
+
+
+def test_ksim_world(tmp_path, run_cli):
+    # An empty KSim 2.0 world: the header, then the 8000-word obstacle bitmap, no objects.
+    ksim = tmp_path / "empty.ksim"
+    ksim.write_text("0,0\nbrick\n0\nlamp\n0\ncork\n0\n" + "0," * 8000 + "\n")
+    w = yaks.World.load(ksim)
+    shown = run_cli("world", "show", ksim).stdout
+    assert "Khepera Simulator 2.0" in shown
+    width, height = w.size_mm
+    assert f"arena:     {width:g} x {height:g}" in shown
+    assert (w.starts, w.zones) == ([], [])
+
+
+def test_located_error_is_the_cli_report(tmp_path, run_cli):
+    bad = tmp_path / "bad.world"
+    bad.write_text("arena 800 600\nwall 0 0 100\n")
+    with pytest.raises(yaks.WorldError) as info:
+        yaks.World.load(bad)
+    e = info.value
+    assert (e.file, e.line) == (str(bad), 2)
+    assert e.column >= 1
+    cli = run_cli("world", "show", bad, check=False)
+    assert cli.returncode == 2
+    assert str(e) == cli.stderr.rstrip("\n")
+
+
+def test_missing_file(tmp_path, run_cli):
+    missing = tmp_path / "nope.world"
+    with pytest.raises(yaks.WorldError) as info:
+        yaks.World.load(missing)
+    assert info.value.line is None and info.value.column is None
+    assert str(info.value) == run_cli("world", "show", missing, check=False).stderr.rstrip("\n")
