@@ -1,0 +1,69 @@
+"""yaks.evaluate scores genomes bit for bit as `yaks-rs evolve` does."""
+
+import csv
+
+import numpy as np
+import pytest
+
+import yaks
+
+
+def read_checkpoint(path):
+    best, population = None, []
+    for line in path.read_text().splitlines():
+        words = line.split()
+        if words[0] == "generation":
+            generation = int(words[1])
+        elif words[0] == "best":
+            best = (int(words[1]), float(words[2]), np.array(words[3:], dtype=np.float32))
+        elif words[0] == "individual":
+            population.append(np.array(words[1:], dtype=np.float32))
+    return generation, best, np.array(population)
+
+
+@pytest.mark.parametrize("world, extra", [("avoid-walls.world", []), ("maze.world", ["--trials", "2"])])
+def test_evaluate_equals_the_cli_evolution(root, tmp_path, run_cli, world, extra):
+    """Generation 1 of a CLI run, evaluated by yaks.evaluate, has the statistics the CLI logs
+    for it, and the best fitness bit for bit."""
+    run = tmp_path / "run"
+    path = root / "worlds" / world
+    flags = ["--population", "8", "--seed", "4", "--champions", "0", "--steps", "60", *extra]
+    run_cli("evolve", path, "--generations", "1", *flags, "--out", run)
+    generation, (_, best_before, _), population = read_checkpoint(run / "checkpoint")
+    assert generation == 1 and population.shape == (8, 46)
+    trials = 2 if extra else 1
+    fitness = yaks.evaluate(yaks.World.load(path), population, seed=4, generation=1, steps=60, trials=trials)
+    assert fitness.dtype == np.float64 and fitness.shape == (8,)
+    # The same generation, evaluated by the CLI.
+    run_cli("evolve", "--resume", run, "--generations", "2")
+    with open(run / "log.csv", newline="") as f:
+        row = list(csv.DictReader(f))[1]
+    assert row["generation"] == "2"
+    assert row["best"] == f"{fitness.max():.6f}"
+    assert row["mean"] == f"{fitness.mean():.6f}"
+    assert row["min"] == f"{fitness.min():.6f}"
+    _, (best_generation, best, weights), _ = read_checkpoint(run / "checkpoint")
+    assert best == max(best_before, fitness.max())
+    if best_generation == 1:
+        assert np.array_equal(weights, population[fitness.argmax()])
+
+
+def test_any_batch_split_and_thread_count_give_the_same(root):
+    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    genomes = np.random.default_rng(1).uniform(-1, 1, (12, 46))
+    whole = yaks.evaluate(world, genomes, seed=3, generation=2)
+    parts = np.concatenate(
+        [yaks.evaluate(world, genomes[:5], seed=3, generation=2, threads=1),
+         yaks.evaluate(world, genomes[5:], seed=3, generation=2, first_individual=5)]
+    )
+    assert np.array_equal(whole, parts)
+    assert len(set(whole.tolist())) > 1
+
+
+def test_shape_errors(root):
+    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    with pytest.raises(ValueError, match="46"):
+        yaks.evaluate(world, np.zeros((2, 45)))
+    assert yaks.evaluate(world, np.zeros((0, 46))).shape == (0,)
+    with pytest.raises(ValueError, match="experiment"):
+        yaks.evaluate(world, np.zeros((1, 46)), experiment="fly")

@@ -1,0 +1,44 @@
+"""yaks.Network: `.net` files read and written by both sides."""
+
+import re
+
+import numpy as np
+import pytest
+
+import yaks
+
+
+def test_round_trip_of_an_evolved_network(root, tmp_path):
+    net = yaks.Network.load(root / "tests" / "data" / "avoid-walls-champion.net")
+    assert net.layers == [8, 4, 2] and net.experiment == "avoid-walls"
+    copy = tmp_path / "copy.net"
+    net.save(copy)
+    again = yaks.Network.load(copy)
+    assert again.to_text() == net.to_text()
+    assert np.array_equal(again.weights, net.weights) and again.weights.dtype == np.float32
+
+
+def test_a_network_made_in_python_runs_in_the_cli(root, tmp_path, run_cli):
+    """A random network saved from Python drives `yaks-rs run`, which scores it as
+    yaks.evaluate does the same genome on the same episode."""
+    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    genome = np.random.default_rng(5).uniform(-1, 1, 46).astype(np.float32)
+    path = tmp_path / "made.net"
+    yaks.Network([8, 4, 2], genome, experiment="avoid-walls").save(path)
+    seed = yaks.episode_seed(9, 0, 0, 0)
+    out = run_cli("run", root / "worlds" / "avoid-walls.world", path, "--seed", seed).stdout
+    fitness = re.search(r"^fitness:\s+(\S+)$", out, re.M).group(1)
+    assert fitness == f"{yaks.evaluate(world, [genome], seed=9)[0]:.4f}"
+
+
+def test_bad_files_and_shapes(tmp_path):
+    bad = tmp_path / "bad.net"
+    bad.write_text("yaks-net 1\nlayers 8 2\nweights\n1 2\n")
+    with pytest.raises(yaks.NetError, match=r"bad\.net"):
+        yaks.Network.load(bad)
+    with pytest.raises(yaks.NetError, match="cannot read"):
+        yaks.Network.load(tmp_path / "missing.net")
+    with pytest.raises(ValueError):
+        yaks.Network([8, 2], [0.0] * 5)
+    with pytest.raises(ValueError, match="8 readings"):
+        yaks.Network([8, 2], [0.0] * 18).speeds([0.0] * 7)
