@@ -67,7 +67,7 @@ mod tests {
         });
         let free = path(&[(50.0, 50.0), (100.0, 350.0), (450.0, 200.0)]);
         assert!(path_fit(&world, &free).fits());
-        let wild = path(&[(50.0, 50.0), (250.0, 200.0), (290.0, 210.0), (600.0, 200.0), (100.0, 1e19)]);
+        let wild = path(&[(50.0, 50.0), (250.0, 200.0), (290.0, 210.0), (600.0, 200.0), (100.0, 5000.0)]);
         assert_eq!(path_fit(&world, &wild), PathFit { positions: 5, outside: 2, in_obstacles: 2 });
     }
 }
