@@ -13,7 +13,7 @@ use crate::controller::Network;
 use crate::evolve::evaluate::{self as eval, EvalConfig, Evaluator};
 use crate::evolve::fitness::Normalize;
 use crate::robot::IR_COUNT;
-use crate::sim::{Body, Scene};
+use crate::sim::Body;
 
 /// The fitness of every row of `genomes` (N x genes, float32), as `yaks-rs evolve` computes
 /// it for individual `first_individual + i` of `generation` in a run of `seed`: the mean over
@@ -69,24 +69,31 @@ pub fn evaluate<'py>(
         steepness,
         sim: hardware.config,
     };
-    let world = &*world.world;
     let ir = hardware.ir;
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = threads {
-            b = b.num_threads(n);
-        }
-        b.build().map_err(|e| value_error(format!("cannot start the evaluation threads: {e}")))?
+    let scene = world.scene(Body::new(config.sim.model).radius_mm() + ir.range_mm());
+    let world = &*world.world;
+    // A pool of its own only for an explicit thread count; else rayon's global one, as the CLI.
+    let pool = match threads {
+        Some(n) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| value_error(format!("cannot start the evaluation threads: {e}")))?,
+        ),
+        None => None,
     };
     let fitness: Vec<f64> = py.detach(|| {
-        let scene = Scene::new(world, Body::new(config.sim.model).radius_mm() + ir.range_mm());
         let evaluator = Evaluator { world, scene: &scene, ir: ir.as_ref(), config };
-        pool.install(|| {
+        let run = || -> Vec<f64> {
             rows.par_iter()
                 .enumerate()
                 .map(|(i, g)| evaluator.evaluate(g, seed, generation, first_individual + i as u64))
                 .collect()
-        })
+        };
+        match &pool {
+            Some(p) => p.install(run),
+            None => run(),
+        }
     });
     Ok(PyArray1::from_vec(py, fitness))
 }

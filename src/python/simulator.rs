@@ -19,7 +19,7 @@ use crate::world::World;
 /// What every episode of a simulator reads: the world, its scene, the IR model.
 struct Shared {
     world: Arc<World>,
-    scene: Scene,
+    scene: Arc<Scene>,
     ir: Box<dyn SensorModel>,
 }
 
@@ -85,7 +85,7 @@ impl Simulator {
         let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
         let experiment = self::experiment(experiment, &world.world)?;
         let reach_mm = Body::new(hardware.config.model).radius_mm() + hardware.ir.range_mm();
-        let scene = Scene::new(&world.world, reach_mm);
+        let scene = world.scene(reach_mm);
         let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
         let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };
         let start = start.map_or(StartChoice::Random, StartChoice::Index);

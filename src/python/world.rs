@@ -1,12 +1,13 @@
 //! `yaks.World`: a world file read once, shared read-only by simulators and evaluations.
 
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
+use crate::sim::Scene;
 use crate::world::{self, World};
 
 create_exception!(
@@ -24,6 +25,22 @@ create_exception!(
 pub struct PyWorld {
     pub(super) world: Arc<World>,
     path: String,
+    /// The scenes built so far, by reach (its f32 bits): built once, as the CLI does once per
+    /// run, rather than on every `evaluate` call.
+    scenes: Mutex<Vec<(u32, Arc<Scene>)>>,
+}
+
+impl PyWorld {
+    /// The world's scene for a robot whose body and IR reach `reach_mm` from its centre.
+    pub(super) fn scene(&self, reach_mm: f32) -> Arc<Scene> {
+        let mut scenes = self.scenes.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, scene)) = scenes.iter().find(|(r, _)| *r == reach_mm.to_bits()) {
+            return Arc::clone(scene);
+        }
+        let scene = Arc::new(Scene::new(&self.world, reach_mm));
+        scenes.push((reach_mm.to_bits(), Arc::clone(&scene)));
+        scene
+    }
 }
 
 #[pymethods]
@@ -32,7 +49,7 @@ impl PyWorld {
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         match world::load(&path) {
-            Ok((w, _)) => Ok(Self { world: Arc::new(w), path: path.display().to_string() }),
+            Ok((w, _)) => Ok(Self { world: Arc::new(w), path: path.display().to_string(), scenes: Mutex::default() }),
             Err(e) => {
                 let (file, at) = e.location();
                 let err = WorldError::new_err(e.report());
