@@ -73,3 +73,17 @@ def test_reset_repeats_and_reseeds(root):
 def test_bad_start_is_a_value_error(root):
     with pytest.raises(ValueError, match="start 99 does not exist"):
         yaks.Simulator(yaks.World.load(root / "worlds" / "avoid-walls.world"), start=99)
+
+
+def test_odd_speeds_and_options(root):
+    world = yaks.World.load(root / "worlds" / "maze.world")
+    sim = yaks.Simulator(world, robot="khepera1", start=0, motor_noise=0.0)
+    before = sim.pose
+    readings, hit, pose = sim.step(float("nan"), 0.5)  # not a speed: the robot stands still
+    assert pose == before and not hit and len(readings) == 8
+    sim.step(9.0, 9.0)  # beyond 0.5: clamped to full speed
+    assert sim.speed_units == (10, 10)
+    for bad in [dict(robot="khepera3"), dict(ir="sonar"), dict(motor_noise=1.5), dict(max_speed=0),
+                dict(ir="sampled"), dict(experiment="fly")]:
+        with pytest.raises(ValueError):
+            yaks.Simulator(world, **bad)
