@@ -281,3 +281,41 @@ fn bad_input_exits_2_with_a_message() {
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn population_measures_every_robot_of_a_run_folder() {
+    let dir = temp("population");
+    let run = dir.join("run");
+    let w = world("avoid-walls.world");
+    let run_s = run.display().to_string();
+    ok(&yaks(&["evolve", &w, "--population", "6", "--generations", "2", "--champions", "0", "--out", &run_s, "-q"]));
+    let csv = ok(&yaks(&["analyze", &w, &run_s, "--population", "--steps", "40", "--start", "0,3", "--csv"]));
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 7, "a header and one row per robot: {csv}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let full = header.iter().position(|h| *h == "full_speed_share").expect("full_speed_share column");
+    for (i, l) in lines[1..].iter().enumerate() {
+        let cells: Vec<&str> = l.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{l}");
+        assert_eq!(cells[0], i.to_string());
+        assert_eq!(cells[1], "2", "two starts, one trial: {l}");
+        let share: f64 = cells[full].parse().expect("a number");
+        assert!((0.0..=1.0).contains(&share), "{l}");
+    }
+    // Robots are measured in parallel; the rows come out the same every time.
+    let again = ok(&yaks(&["analyze", &w, &run_s, "--population", "--steps", "40", "--start", "0,3", "--csv"]));
+    assert_eq!(csv, again, "deterministic");
+    let table = ok(&yaks(&["analyze", &w, &run_s, "--population", "--steps", "40"]));
+    assert!(table.contains("population: 6 robots") && table.contains("full speed %"), "{table}");
+    assert!(table.contains("of 6 robots have both wheels at full speed forward in every step"), "{table}");
+    // A folder without --population, and --population on something that is not a run.
+    for (args, says) in [
+        (vec!["analyze", &w, &run_s], "--population"),
+        (vec!["analyze", &w, &w, "--population"], "NET must be a run folder"),
+    ] {
+        let out = yaks(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+    }
+}

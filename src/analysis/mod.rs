@@ -190,6 +190,10 @@ pub struct EpisodeMeasures {
     /// Mean over steps of (|left| + |right|) / (2 · full speed), wheel speeds in pulse units:
     /// 1 is both wheels at full speed, either way.
     pub mean_wheel_speed: f64,
+    /// Share of steps with both wheels at full speed forward: the robot "moving at full
+    /// speed" of the paper's §4.1, which a robot that turns on the spot at full wheel speed
+    /// is not.
+    pub full_speed_share: f64,
     /// Mean over steps of the centre's displacement along the heading (the heading halfway
     /// through the step, which is the chord's direction on an arc) divided by the distance
     /// full speed covers in a step: 1 is full speed straight ahead, negative is backwards,
@@ -230,6 +234,8 @@ pub struct Aggregate {
     pub active_share: f64,
     /// Mean wheel speed (fraction of full).
     pub mean_wheel_speed: f64,
+    /// Mean share of steps with both wheels at full speed forward.
+    pub full_speed_share: f64,
     /// Mean forward speed (fraction of full).
     pub forward_speed: f64,
     /// Mean right contact share.
@@ -273,6 +279,7 @@ impl Aggregate {
             episodes_without_hit: list.iter().filter(|e| e.hits == 0).count(),
             active_share: mean(|e| e.active_share),
             mean_wheel_speed: mean(|e| e.mean_wheel_speed),
+            full_speed_share: mean(|e| e.full_speed_share),
             forward_speed: mean(|e| e.forward_speed),
             right_contact_share,
             left_contact_share,
@@ -482,6 +489,7 @@ struct Meter<'a> {
     right_steps: u64,
     left_steps: u64,
     wheel_sum: f64,
+    full_speed_steps: u64,
     forward_sum_mm: f64,
 }
 
@@ -510,6 +518,7 @@ impl<'a> Meter<'a> {
             right_steps: 0,
             left_steps: 0,
             wheel_sum: 0.0,
+            full_speed_steps: 0,
             forward_sum_mm: 0.0,
         }
     }
@@ -533,6 +542,7 @@ impl<'a> Meter<'a> {
         self.right_steps += u64::from(sides.right);
         self.left_steps += u64::from(sides.left);
         self.wheel_sum += f64::from(r.units.0.unsigned_abs() + r.units.1.unsigned_abs()) / (2.0 * self.max_speed);
+        self.full_speed_steps += u64::from(f64::from(r.units.0.min(r.units.1)) >= self.max_speed);
         let mid = from.heading_rad + wrap_angle(pose.heading_rad - from.heading_rad) / 2.0;
         self.forward_sum_mm += (pose.x_mm - from.x_mm) * mid.cos() + (pose.y_mm - from.y_mm) * mid.sin();
     }
@@ -551,6 +561,7 @@ impl<'a> Meter<'a> {
             contact_steps: self.contact_steps,
             active_share: share(self.active_steps),
             mean_wheel_speed: self.wheel_sum / n,
+            full_speed_share: share(self.full_speed_steps),
             forward_speed: self.forward_sum_mm / (n * self.full_step_mm),
             right_contact_share,
             left_contact_share,
@@ -611,6 +622,7 @@ mod tests {
         assert_eq!(east.wall_side, WallSide::Right);
         assert_eq!(west.wall_side, WallSide::Left);
         assert!((east.mean_wheel_speed - 1.0).abs() < 1e-9);
+        assert_eq!(east.full_speed_share, 1.0);
         assert!((east.forward_speed - 1.0).abs() < 1e-3, "{}", east.forward_speed);
         assert!((east.distance_mm - 150.0 * 10.0 * UNIT_MM_PER_S * STEP_S).abs() < 0.1);
         assert_eq!(r.total.right_followers, 1);
@@ -635,6 +647,7 @@ mod tests {
         let into = run(&w, &fixed_speed(20.0, 0.8), &opts);
         let e = &into.episodes[0];
         assert_eq!(e.hits, 1, "{e:?}");
+        assert_eq!(e.full_speed_share, 0.0, "one wheel at 4 units is not full speed");
         assert!(e.steps_lived < 100 && e.contact_steps >= 100 - e.steps_lived);
     }
 

@@ -9,17 +9,21 @@ use clap::Args;
 
 use super::Failure;
 use super::evolve::ExperimentArg;
+use rayon::prelude::*;
 use yaks::analysis::{self, Aggregate, AnalysisOptions, EpisodeMeasures, Report};
+use yaks::controller::Network;
+use yaks::evolve::checkpoint;
+use yaks::evolve::config::RunConfig;
 use yaks::evolve::fitness::Experiment;
 use yaks::robot::IR_RAW_MAX;
-use yaks::sim::{Body, Scene};
+use yaks::sim::{Body, Scene, SimConfig};
 
 /// Options of `yaks-rs analyze`.
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
     /// The world file.
     world: PathBuf,
-    /// The network (`best.net` or `last.net` of a run).
+    /// The network (`best.net` or `last.net` of a run); with `--population`, the run folder.
     net: PathBuf,
     /// Steps per episode (100 ms each); episodes go on after contacts.
     #[arg(long, default_value_t = 3000)]
@@ -56,33 +60,38 @@ pub struct AnalyzeArgs {
     /// Print one JSON object: options, every episode, per-start summaries and totals.
     #[arg(long, conflicts_with = "csv")]
     json: bool,
-    /// Print CSV: a header and one row per episode.
+    /// Print CSV: a header and one row per episode (with `--population`: per robot).
     #[arg(long)]
     csv: bool,
+    /// NET is a run folder (`evolve --out`): measure every robot of the population its
+    /// checkpoint holds (the last generation's elites and offspring), each over the same
+    /// episodes, on the run's own robot (its config; the robot flags are not used), and
+    /// print how the measures spread over the population.
+    #[arg(long, conflicts_with = "json")]
+    population: bool,
     /// The simulated robot.
     #[command(flatten)]
     robot_flags: super::robot_flags::RobotFlags,
 }
 
 pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
+    if args.population {
+        return population(&args);
+    }
+    if args.net.is_dir() {
+        return Err(Failure::Input(format!(
+            "error: {} is a folder: give a network (e.g. {}), or --population to measure the run's population",
+            args.net.display(),
+            args.net.join("best.net").display()
+        )));
+    }
     let (world, file, experiment) = super::run::load_world_and_net(&args.world, &args.net, args.experiment)?;
     let relocate = experiment == Experiment::Maze;
     let sim = args.robot_flags.sim_config(relocate)?;
     let ir = args.robot_flags.ir_model()?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
-    let opts = AnalysisOptions {
-        steps: args.steps,
-        trials: args.trials,
-        seed: args.seed,
-        starts: (!args.starts.is_empty()).then(|| args.starts.clone()),
-        random_starts: args.random_starts as usize,
-        relocate_zones: relocate,
-        active_threshold_raw: args.active_threshold,
-        contact_mm: args.contact_mm,
-        coverage_mm: args.coverage_mm,
-        grid_mm: args.grid_mm,
-    };
+    let opts = options(&args, relocate);
     let began = Instant::now();
     let report = analysis::analyze(&world, &scene, ir, sim.clone(), &file.network, &opts)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
@@ -98,6 +107,165 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     };
     print!("{text}");
     Ok(())
+}
+
+/// The analysis options the flags give.
+fn options(args: &AnalyzeArgs, relocate_zones: bool) -> AnalysisOptions {
+    AnalysisOptions {
+        steps: args.steps,
+        trials: args.trials,
+        seed: args.seed,
+        starts: (!args.starts.is_empty()).then(|| args.starts.clone()),
+        random_starts: args.random_starts as usize,
+        relocate_zones,
+        active_threshold_raw: args.active_threshold,
+        contact_mm: args.contact_mm,
+        coverage_mm: args.coverage_mm,
+        grid_mm: args.grid_mm,
+    }
+}
+
+/// `--population`: every robot of a run's checkpoint, measured as one network would be.
+fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
+    let dir = &args.net;
+    let not_a_run = |what: &str, e: &dyn std::fmt::Display| {
+        Failure::Input(format!(
+            "error: {}: {e}: with --population, NET must be a run folder (`yaks-rs evolve --out DIR`) with its {what}",
+            dir.display()
+        ))
+    };
+    let text = std::fs::read_to_string(dir.join("config")).map_err(|e| not_a_run("config", &e))?;
+    let config = RunConfig::from_text(&text).map_err(|e| not_a_run("config", &e))?;
+    let state = checkpoint::load(&dir.join("checkpoint")).map_err(|e| not_a_run("checkpoint", &e))?;
+    let (world, _) = super::world::load(&args.world)?;
+    let experiment = args.experiment.map_or(config.experiment, Experiment::from);
+    let relocate = experiment == Experiment::Maze;
+    let sim = SimConfig {
+        model: config.model,
+        max_speed: config.max_speed,
+        motor_noise: config.motor_noise,
+        relocate_zones: relocate,
+    };
+    let ir = super::evolve::ir_model(&config)?;
+    let ir = ir.as_ref();
+    let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
+    let opts = options(args, relocate);
+    let networks = state
+        .population
+        .iter()
+        .map(|genome| Network::new(config.layers(), config.steepness, genome.clone()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| not_a_run("checkpoint", &e))?;
+    let began = Instant::now();
+    let totals = networks
+        .par_iter()
+        .map(|net| analysis::analyze(&world, &scene, ir, sim.clone(), net, &opts).map(|r| r.total))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+    let seconds = began.elapsed().as_secs_f64();
+    if args.csv {
+        print!("{}", population_csv(&totals));
+    } else {
+        print!("{}", population_table(args, &opts, experiment, state.generation, &totals, seconds));
+    }
+    Ok(())
+}
+
+/// One row per robot of the population: its totals over the episodes.
+fn population_csv(totals: &[Aggregate]) -> String {
+    let mut out = String::from(
+        "robot,episodes,episodes_without_hit,mean_steps_lived,hits,active_share,mean_wheel_speed,full_speed_share,forward_speed,right_contact_share,left_contact_share,zone_visits,mean_coverage,distance_mm\n",
+    );
+    for (i, a) in totals.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{i},{},{},{:.1},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.1}",
+            a.episodes,
+            a.episodes_without_hit,
+            a.mean_steps_lived,
+            a.hits,
+            a.active_share,
+            a.mean_wheel_speed,
+            a.full_speed_share,
+            a.forward_speed,
+            a.right_contact_share,
+            a.left_contact_share,
+            a.zone_visits,
+            a.mean_coverage,
+            a.distance_mm
+        );
+    }
+    out
+}
+
+/// One number of a robot's totals.
+type Measure = fn(&Aggregate) -> f64;
+
+/// How each measure spreads over the population: min, quartiles, max.
+fn population_table(
+    args: &AnalyzeArgs,
+    o: &AnalysisOptions,
+    experiment: Experiment,
+    generation: u32,
+    totals: &[Aggregate],
+    seconds: f64,
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "world:      {}", args.world.display());
+    let _ = writeln!(
+        out,
+        "population: {} robots of {} (the checkpoint after generation {generation})",
+        totals.len(),
+        args.net.display()
+    );
+    let _ = writeln!(out, "experiment: {}", experiment.name());
+    let _ = writeln!(
+        out,
+        "episodes:   each robot from {} start(s) x {} trial(s) x {} steps, seed {}",
+        totals.first().map_or(0, |a| a.episodes) / o.trials.max(1) as usize,
+        o.trials,
+        o.steps,
+        o.seed
+    );
+    let _ = writeln!(out);
+    let measures: [(&str, Measure); 7] = [
+        ("episodes without a hit %", |a| 100.0 * a.episodes_without_hit as f64 / a.episodes.max(1) as f64),
+        ("steps lived", |a| a.mean_steps_lived),
+        ("active %", |a| 100.0 * a.active_share),
+        ("wheel speed", |a| a.mean_wheel_speed),
+        ("full speed %", |a| 100.0 * a.full_speed_share),
+        ("forward speed", |a| a.forward_speed),
+        ("zones", |a| a.zone_visits as f64),
+    ];
+    let width = measures.iter().map(|(name, _)| name.len()).max().unwrap_or(0);
+    let _ = writeln!(
+        out,
+        "{:<width$}  {:>8}  {:>8}  {:>8}  {:>8}  {:>8}",
+        "measure", "min", "25 %", "median", "75 %", "max"
+    );
+    for (name, f) in measures {
+        let mut v: Vec<f64> = totals.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| v.get(((v.len().max(1) - 1) as f64 * p).round() as usize).copied().unwrap_or(0.0);
+        let _ = writeln!(
+            out,
+            "{name:<width$}  {:>8.2}  {:>8.2}  {:>8.2}  {:>8.2}  {:>8.2}",
+            q(0.0),
+            q(0.25),
+            q(0.5),
+            q(0.75),
+            q(1.0)
+        );
+    }
+    let always_full = totals.iter().filter(|a| a.full_speed_share >= 1.0).count();
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "full speed: {always_full} of {} robots have both wheels at full speed forward in every step",
+        totals.len()
+    );
+    let _ = writeln!(out, "time:       {seconds:.3} s");
+    out
 }
 
 /// What the outputs say besides the report.
@@ -151,6 +319,7 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
         "hits",
         "active %",
         "wheel speed",
+        "full speed %",
         "forward speed",
         "right %",
         "left %",
@@ -166,6 +335,7 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
             a.hits.to_string(),
             percent(a.active_share),
             format!("{:.2}", a.mean_wheel_speed),
+            percent(a.full_speed_share),
             format!("{:.2}", a.forward_speed),
             percent(a.right_contact_share),
             percent(a.left_contact_share),
@@ -185,7 +355,7 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
             .iter()
             .zip(&widths)
             .enumerate()
-            .map(|(i, (cell, &w))| if i == 8 { format!("{cell:<w$}") } else { format!("{cell:>w$}") })
+            .map(|(i, (cell, &w))| if i == 9 { format!("{cell:<w$}") } else { format!("{cell:>w$}") })
             .collect();
         let _ = writeln!(out, "{}", line.join("  ").trim_end());
         if k == 0 || k == rows.len() - 2 {
@@ -212,7 +382,7 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
 
 /// The CSV columns, one row per episode.
 const CSV_HEADER: &str = "start,trial,seed,steps,steps_lived,hits,contact_steps,active_share,mean_wheel_speed,\
-forward_speed,right_contact_share,left_contact_share,wall_side,zone_visits,coverage,covered_cells,reachable_cells,distance_mm";
+full_speed_share,forward_speed,right_contact_share,left_contact_share,wall_side,zone_visits,coverage,covered_cells,reachable_cells,distance_mm";
 
 fn csv(r: &Report) -> String {
     let mut out = format!("{CSV_HEADER}\n");
@@ -220,7 +390,7 @@ fn csv(r: &Report) -> String {
         let reachable = r.starts.iter().find(|s| s.index == e.start).map_or(0, |s| s.reachable_cells);
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{},{},{:.1}",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{},{},{:.1}",
             e.start,
             e.trial,
             e.seed,
@@ -230,6 +400,7 @@ fn csv(r: &Report) -> String {
             e.contact_steps,
             e.active_share,
             e.mean_wheel_speed,
+            e.full_speed_share,
             e.forward_speed,
             e.right_contact_share,
             e.left_contact_share,
@@ -317,6 +488,7 @@ fn aggregate_json(a: &Aggregate, indent: usize) -> String {
         .int("episodes_without_hit", a.episodes_without_hit)
         .num("active_share", a.active_share)
         .num("mean_wheel_speed", a.mean_wheel_speed)
+        .num("full_speed_share", a.full_speed_share)
         .num("forward_speed", a.forward_speed)
         .num("right_contact_share", a.right_contact_share)
         .num("left_contact_share", a.left_contact_share)
@@ -341,6 +513,7 @@ fn episode_json(e: &EpisodeMeasures, reachable: usize, indent: usize) -> String 
         .int("contact_steps", e.contact_steps)
         .num("active_share", e.active_share)
         .num("mean_wheel_speed", e.mean_wheel_speed)
+        .num("full_speed_share", e.full_speed_share)
         .num("forward_speed", e.forward_speed)
         .num("right_contact_share", e.right_contact_share)
         .num("left_contact_share", e.left_contact_share)

@@ -50,7 +50,7 @@ pub struct EvolveArgs {
     /// Probability that a gene of a mutated chromosome changes.
     #[arg(long, default_value_t = GaParams::default().mutation_rate)]
     mutation_rate: f64,
-    /// Standard deviation of the Gaussian noise added to a mutated weight. Default: 0.5 for
+    /// Standard deviation of the Gaussian noise added to a mutated weight. Default: 0.75 for
     /// avoid-walls, 1.5 for the maze (see EXPERIMENTS.md).
     #[arg(long)]
     mutation_sigma: Option<f32>,
@@ -220,7 +220,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
 }
 
 /// The run's IR model, as its configuration names it.
-fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failure> {
+pub(super) fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failure> {
     let (ir, wall_table, cylinder_table) = match &config.ir_tables {
         Some((w, c)) => (IrKind::Sampled, Some(PathBuf::from(w)), Some(PathBuf::from(c))),
         None => (IrKind::Geometric, None, None),

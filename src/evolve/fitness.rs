@@ -61,11 +61,12 @@ pub struct ExperimentDefaults {
 }
 
 impl ExperimentDefaults {
-    /// Avoid walls: the paper's 200 steps and one episode; mutation noise 0.5 (larger
-    /// steps evolve robots that shuttle to and fro in one corridor); 10 champions
-    /// post-evaluated 5 times from each start (cheap at 200 steps, and fewer lucky ones).
+    /// Avoid walls: the paper's 200 steps and one episode; mutation noise 0.75 (with 0.5 one
+    /// run in ten stays on robots that drive straight into the first wall; two episodes per
+    /// evaluation do less at twice the cost); 10 champions post-evaluated 5 times from each
+    /// start (cheap at 200 steps, and fewer lucky ones).
     pub const AVOID_WALLS: Self =
-        Self { steps: PAPER_STEPS, trials: 1, mutation_sigma: 0.5, champions: 10, champion_trials: 5 };
+        Self { steps: PAPER_STEPS, trials: 1, mutation_sigma: 0.75, champions: 10, champion_trials: 5 };
 
     /// Maze: 1000 steps, the mean of 2 episodes, mutation noise 1.5. In 200 steps a robot
     /// that explores meets a zone too rarely for eq. 4.6 to reward it, and one episode from
