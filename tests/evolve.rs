@@ -316,7 +316,7 @@ fn each_experiment_gets_its_own_defaults_and_flags_override_them() {
         assert!(maze.lines().any(|l| l == line), "{line} in\n{maze}");
     }
     let aw = config("avoid-walls.world", "aw", &["--trials", "3"]);
-    for line in ["experiment = avoid-walls", "steps = 200", "trials = 3", "mutation-sigma = 0.5"] {
+    for line in ["experiment = avoid-walls", "steps = 200", "trials = 3", "mutation-sigma = 0.75"] {
         assert!(aw.lines().any(|l| l == line), "{line} in\n{aw}");
     }
     let defaults = yaks::evolve::fitness::ExperimentDefaults::MAZE;

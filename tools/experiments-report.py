@@ -69,8 +69,9 @@ def avoid_walls():
         return None
     print(f"### {exp}: each champion (best.net) from every start, 3 episodes of 200 steps each\n")
     print("| seed | episodes without a hit | steps lived (mean) | strongest sensor > 50 raw | "
-          "wheel speed | forward speed | right / left contact | distance per episode (m) |")
-    print("|---|---|---|---|---|---|---|---|")
+          "wheel speed | both wheels at full speed | forward speed | right / left contact | "
+          "distance per episode (m) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     pairs = clean = 0
     active, wheel = [], []
     for s, r in rows:
@@ -82,13 +83,36 @@ def avoid_walls():
         active.append(t["active_share"])
         wheel.append(t["mean_wheel_speed"])
         print(f"| {s} | {t['episodes_without_hit']}/{t['episodes']} | {t['mean_steps_lived']:.0f} | "
-              f"{100 * t['active_share']:.0f} % | {t['mean_wheel_speed']:.2f} | {t['forward_speed']:.2f} | "
+              f"{100 * t['active_share']:.0f} % | {t['mean_wheel_speed']:.2f} | "
+              f"{100 * t['full_speed_share']:.0f} % of steps | {t['forward_speed']:.2f} | "
               f"{100 * t['right_contact_share']:.0f} % / {100 * t['left_contact_share']:.0f} % | "
               f"{t['distance_mm'] / 1000 / t['episodes']:.2f} |")
     print(f"\n{exp}: {clean} of {pairs} (seed, start) pairs without a hit in any of their episodes; "
           f"sensors active {100 * min(active):.0f}-{100 * max(active):.0f} % of steps; "
           f"wheel speed {min(wheel):.2f}-{max(wheel):.2f} of full\n")
+    population(exp)
     return statistics.fmean(wheel)
+
+
+def population(exp):
+    """The last population of each run (`analyze --population`): the paper's "no robot from
+    the last generation was moving at full speed" is about all of them, not the champion."""
+    robots = []
+    for s in seeds:
+        path = out / f"{exp}-{s}" / "population.csv"
+        if path.exists():
+            with open(path) as f:
+                robots += list(csv.DictReader(f))
+    if not robots:
+        return
+    wheel = [float(r["mean_wheel_speed"]) for r in robots]
+    full = [float(r["full_speed_share"]) for r in robots]
+    always = sum(1 for x in full if x >= 1.0)
+    print(f"{exp}, the last population of every run ({len(robots)} robots, each from every start, "
+          f"3 episodes of 200 steps): {always} of {len(robots)} have both wheels at full speed forward "
+          f"in every step; median wheel speed {statistics.median(wheel):.2f} of full; both wheels at full "
+          f"speed in a median {100 * statistics.median(full):.0f} % of steps; "
+          f"{sum(1 for x in wheel if x <= 0.95)} robots at most 0.95\n")
 
 
 def maze(avoid_wheel):

@@ -35,6 +35,8 @@ for exp in ${EXPERIMENTS:-avoid-walls maze}; do
     "$bin" evolve "$world" --experiment "$exp" --seed "$seed" --out "$dir" ${EVOLVE_ARGS:-} > "$dir.out"
     if [ "$exp" = avoid-walls ]; then
       "$bin" analyze "$world" "$dir/best.net" --steps 200 --trials 3 --json > "$dir/analyze-$exp.json"
+      # The whole last population, for the paper's "no robot from the last generation".
+      "$bin" analyze "$world" "$dir" --population --steps 200 --trials 3 --csv > "$dir/population.csv"
     else
       for w in "$world" "$out"/worlds/*.world; do
         name=$(basename "$w" .world)
