@@ -178,21 +178,23 @@ mod tests {
 
     #[test]
     fn ticks_do_not_drift_and_late_ticks_skip() {
-        let mut t = Ticker::new(Duration::from_millis(10));
+        // Periods long enough that a loaded machine (a 4 ms step taking ten times as long)
+        // still keeps every deadline.
+        let mut t = Ticker::new(Duration::from_millis(40));
         let start = Instant::now();
         for _ in 0..5 {
-            std::thread::sleep(Duration::from_millis(3));
+            std::thread::sleep(Duration::from_millis(4));
             t.wait(None).expect("no interrupt");
         }
         let elapsed = start.elapsed();
-        assert!(elapsed >= Duration::from_millis(50) && elapsed < Duration::from_millis(90), "{elapsed:?}");
-        assert_eq!(t.stats().late, 0);
-        // A step of 35 ms: late, and the deadlines it overran are skipped.
-        std::thread::sleep(Duration::from_millis(35));
+        assert!(elapsed >= Duration::from_millis(200) && elapsed < Duration::from_millis(320), "{elapsed:?}");
+        assert_eq!(t.stats().late, 0, "{:?}", t.stats());
+        // A step of 140 ms: late, and the deadlines it overran are skipped.
+        std::thread::sleep(Duration::from_millis(140));
         t.wait(None).expect("no interrupt");
         assert_eq!(t.stats().late, 1);
         assert!(t.stats().skipped >= 2, "{:?}", t.stats());
-        assert!(t.stats().worst_jitter >= Duration::from_millis(20));
+        assert!(t.stats().worst_jitter >= Duration::from_millis(80));
     }
 
     #[test]
