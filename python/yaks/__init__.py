@@ -2,16 +2,50 @@
 
 Everything is computed by the Rust library behind the CLI ``yaks-rs``, so the numbers are
 the CLI's: ``World`` (a world file), ``Simulator`` (one robot stepped from Python),
-``Network`` (``.net`` files), ``evaluate`` (a batch of genomes scored on all cores).
+``Network`` (``.net`` files), ``evaluate`` (a batch of genomes scored on all cores),
+``Evolution`` (``yaks-rs evolve``'s run, one generation at a time, evaluated by the caller;
+``python -m yaks.ray_evolve`` spreads it over Ray).
 Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in the paper.
 """
 
 import numpy as _np
 
-from ._yaks import NetError, Network, Simulator, World, WorldError, __version__, episode_seed
+from ._yaks import (
+    Evolution,
+    NetError,
+    Network,
+    Simulator,
+    World,
+    WorldError,
+    __version__,
+    default_run_folder,
+    episode_seed,
+)
 from ._yaks import evaluate as _evaluate
+from ._yaks import post_evaluate as _post_evaluate
 
-__all__ = ["NetError", "Network", "Simulator", "World", "WorldError", "episode_seed", "evaluate", "__version__"]
+__all__ = [
+    "Evolution",
+    "NetError",
+    "Network",
+    "Simulator",
+    "World",
+    "WorldError",
+    "default_run_folder",
+    "episode_seed",
+    "evaluate",
+    "post_evaluate",
+    "__version__",
+]
+
+
+def _genomes(genomes):
+    g = _np.ascontiguousarray(genomes, dtype=_np.float32)
+    if g.ndim == 1:
+        g = g.reshape(1, -1)
+    if g.ndim != 2:
+        raise ValueError(f"genomes must be a 2-D array (N x genes), not {g.ndim}-D")
+    return g
 
 
 def evaluate(world, genomes, **options):
@@ -23,9 +57,14 @@ def evaluate(world, genomes, **options):
     ``trials``, ``steps``, ``hidden``, ``steepness``, ``normalize``, ``robot``, ``ir``,
     ``wall_table``, ``cylinder_table``, ``max_speed``, ``motor_noise``, ``threads``.
     """
-    g = _np.ascontiguousarray(genomes, dtype=_np.float32)
-    if g.ndim == 1:
-        g = g.reshape(1, -1)
-    if g.ndim != 2:
-        raise ValueError(f"genomes must be a 2-D array (N x genes), not {g.ndim}-D")
-    return _evaluate(world, g, **options)
+    return _evaluate(world, _genomes(genomes), **options)
+
+
+def post_evaluate(world, genomes, **options):
+    """The post-evaluation score of every genome, as ``yaks-rs evolve`` scores a generation's
+    champion candidates: the mean fitness over one episode from every start of the world (six
+    random starts in a world without any), ``champion_trials`` times each, on episodes fixed
+    by ``seed`` for the whole run. Keywords: ``champion_trials`` (required) and those of
+    ``evaluate`` (``Evolution.post_options`` gives a run's).
+    """
+    return _post_evaluate(world, _genomes(genomes), **options)

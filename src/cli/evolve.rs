@@ -11,16 +11,16 @@ use clap::{Args, ValueEnum};
 use super::render::{picture_options, write_picture};
 use super::robot_flags::{IrArgs, IrKind};
 use super::{Failure, signals, world::load};
-use yaks::controller::{NetFile, Network, Provenance};
+use yaks::controller::Network;
 use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
-use yaks::evolve::config::{RunConfig, shell_quote};
-use yaks::evolve::evaluate::{EvalConfig, Evaluator};
+use yaks::evolve::config::{RunConfig, default_run_dir, shell_quote, world_copy_name};
+use yaks::evolve::evaluate::Evaluator;
 use yaks::evolve::evolution::{Champions, LOG_HEADER, State, log_row};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::render::{self, PlotOptions, Trajectory};
 use yaks::sim::sensor::SensorModel;
-use yaks::sim::{Body, Scene, SimConfig, StartChoice};
+use yaks::sim::{Body, Scene, StartChoice};
 use yaks::world::World;
 
 /// Options of `yaks-rs evolve`.
@@ -166,25 +166,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     let ir = ir.as_ref();
     let body = Body::new(config.model);
     let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
-    let evaluator = Evaluator {
-        world: &world,
-        scene: &scene,
-        ir,
-        config: EvalConfig {
-            experiment: config.experiment,
-            steps: config.steps,
-            trials: config.trials,
-            normalize: config.normalize,
-            layers: config.layers(),
-            steepness: config.steepness,
-            sim: SimConfig {
-                model: config.model,
-                max_speed: config.max_speed,
-                motor_noise: config.motor_noise,
-                relocate_zones: false,
-            },
-        },
-    };
+    let evaluator = Evaluator { world: &world, scene: &scene, ir, config: config.eval_config() };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
         pool = pool.num_threads(n);
@@ -262,7 +244,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         return Err(input(format!("--steepness must be positive, not {}", args.steepness)));
     }
     let hidden: Vec<usize> = args.hidden.iter().copied().filter(|&h| h > 0).collect();
-    let world_copy = copy_name(&world_path);
+    let world_copy = world_copy_name(&world_path);
     let config = RunConfig {
         world: world_path.display().to_string(),
         world_copy: Some(world_copy.clone()),
@@ -314,16 +296,6 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     Ok(Setup { config, dir, state, world, ir })
 }
 
-/// The name of the world's copy in the run folder: the world file's own name, unless that
-/// could be taken for one of the run's files or does not fit on a `config` line.
-fn copy_name(world_path: &Path) -> String {
-    const RUN_FILES: [&str; 7] = ["config", "log.csv", "checkpoint", "best.net", "last.net", "fitness.svg", "best.svg"];
-    match world_path.file_name().and_then(|n| n.to_str()) {
-        Some(n) if !RUN_FILES.contains(&n) && !n.ends_with(".tmp") && !n.contains('#') && n.trim() == n => n.into(),
-        _ => "world".into(),
-    }
-}
-
 /// Where an older run folder's file is: `given` as it stands (relative to here), else
 /// relative to the run folder or a folder above it (the default run folder is `runs/NAME`
 /// under the directory the run was started in, which is what `given` was relative to).
@@ -363,19 +335,6 @@ fn again_dir(dir: &Path) -> PathBuf {
         Some(name) => d.with_file_name(format!("{}-again", name.to_string_lossy())),
         None => d.join("again"),
     }
-}
-
-/// The run folder when `--out` is not given: `runs/WORLD-SEED` when the world's file stem is
-/// the experiment's name (`worlds/maze.world`, maze: `runs/maze-1`), else
-/// `runs/WORLD-EXPERIMENT-SEED`, so the name never says the same thing twice.
-fn default_run_dir(world_path: &Path, experiment: Experiment, seed: u64) -> PathBuf {
-    let stem = world_path.file_stem().map_or("world".into(), |s| s.to_string_lossy().into_owned());
-    let name = if stem == experiment.name() {
-        format!("{stem}-{seed}")
-    } else {
-        format!("{stem}-{}-{seed}", experiment.name())
-    };
-    PathBuf::from("runs").join(name)
 }
 
 /// An interrupted or finished run, from its folder (any directory: the folder holds a copy
@@ -598,13 +557,11 @@ fn save_best(
     fitness: f64,
     generation: u32,
 ) -> Result<(), yaks::controller::NetFileError> {
-    let network = Network::new(config.layers(), config.steepness, genome.to_vec()).map_err(|e| {
-        yaks::controller::NetFileError::Write {
-            path: dir.join("best.net").display().to_string(),
-            source: std::io::Error::other(e.to_string()),
-        }
+    let file = config.net_file(genome, fitness, generation).map_err(|e| yaks::controller::NetFileError::Write {
+        path: dir.join("best.net").display().to_string(),
+        source: std::io::Error::other(e.to_string()),
     })?;
-    net_file(config, network, fitness, generation).save(&dir.join("best.net"))
+    file.save(&dir.join("best.net"))
 }
 
 /// A file of the run could not be written: what failed, and how the run continues from its
@@ -618,22 +575,7 @@ fn stopped_by_write(what: String, dir: &Path, saved: u32) -> Failure {
 }
 
 fn save_net(config: &RunConfig, path: &Path, genome: &[f32], fitness: f64, generation: u32) -> Result<(), Failure> {
-    let network = Network::new(config.layers(), config.steepness, genome.to_vec()).map_err(runtime)?;
-    net_file(config, network, fitness, generation).save(path).map_err(runtime)
-}
-
-/// A network of the run, with its provenance.
-fn net_file(config: &RunConfig, network: Network, fitness: f64, generation: u32) -> NetFile {
-    let mut file = NetFile::new(network);
-    file.provenance = Provenance {
-        world: Some(config.world.clone()),
-        experiment: Some(config.experiment),
-        seed: Some(config.seed),
-        generation: Some(u64::from(generation) + 1),
-        fitness: Some(fitness),
-        yaks_rs: Some(Provenance::this_version()),
-    };
-    file
+    config.net_file(genome, fitness, generation).map_err(runtime)?.save(path).map_err(runtime)
 }
 
 #[cfg(test)]

@@ -7,11 +7,39 @@
 //! the copy have none; `evolve --resume` then looks for `world` as given, see its docs.)
 
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
+use super::evaluate::EvalConfig;
 use super::evolution::Champions;
 use super::fitness::{Experiment, Normalize};
 use super::ga::GaParams;
-use crate::sim::Model;
+use crate::controller::{NetFile, Network, NetworkError, Provenance};
+use crate::sim::{Model, SimConfig};
+
+/// The files of a run folder besides the world's copy.
+pub const RUN_FILES: [&str; 7] = ["config", "log.csv", "checkpoint", "best.net", "last.net", "fitness.svg", "best.svg"];
+
+/// The name of the world's copy in the run folder: the world file's own name, unless that
+/// could be taken for one of the run's files or does not fit on a `config` line.
+pub fn world_copy_name(world_path: &Path) -> String {
+    match world_path.file_name().and_then(|n| n.to_str()) {
+        Some(n) if !RUN_FILES.contains(&n) && !n.ends_with(".tmp") && !n.contains('#') && n.trim() == n => n.into(),
+        _ => "world".into(),
+    }
+}
+
+/// The run folder when `--out` is not given: `runs/WORLD-SEED` when the world's file stem is
+/// the experiment's name (`worlds/maze.world`, maze: `runs/maze-1`), else
+/// `runs/WORLD-EXPERIMENT-SEED`, so the name never says the same thing twice.
+pub fn default_run_dir(world_path: &Path, experiment: Experiment, seed: u64) -> PathBuf {
+    let stem = world_path.file_stem().map_or("world".into(), |s| s.to_string_lossy().into_owned());
+    let name = if stem == experiment.name() {
+        format!("{stem}-{seed}")
+    } else {
+        format!("{stem}-{}-{seed}", experiment.name())
+    };
+    PathBuf::from("runs").join(name)
+}
 
 /// Everything that defines an evolution run.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,6 +98,43 @@ impl RunConfig {
         l.extend(&self.hidden);
         l.push(2);
         l
+    }
+
+    /// The evaluation settings of the run.
+    pub fn eval_config(&self) -> EvalConfig {
+        EvalConfig {
+            experiment: self.experiment,
+            steps: self.steps,
+            trials: self.trials,
+            normalize: self.normalize,
+            layers: self.layers(),
+            steepness: self.steepness,
+            sim: SimConfig {
+                model: self.model,
+                max_speed: self.max_speed,
+                motor_noise: self.motor_noise,
+                relocate_zones: false,
+            },
+        }
+    }
+
+    /// A network of the run (`best.net`, `last.net`) with its provenance: the run's world,
+    /// experiment and seed, and the 1-based generation it was evaluated in.
+    ///
+    /// # Errors
+    /// The genome does not fit the run's layers.
+    pub fn net_file(&self, genome: &[f32], fitness: f64, generation: u32) -> Result<NetFile, NetworkError> {
+        let network = Network::new(self.layers(), self.steepness, genome.to_vec())?;
+        let mut file = NetFile::new(network);
+        file.provenance = Provenance {
+            world: Some(self.world.clone()),
+            experiment: Some(self.experiment),
+            seed: Some(self.seed),
+            generation: Some(u64::from(generation) + 1),
+            fitness: Some(fitness),
+            yaks_rs: Some(Provenance::this_version()),
+        };
+        Ok(file)
     }
 
     /// Every `key = value` of the file but `world-copy` and the tables, in file order; the

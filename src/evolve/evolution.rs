@@ -93,6 +93,11 @@ impl State {
 
     /// Evaluate the current generation (on the current rayon pool), choose its champion,
     /// update the best, breed the next one. Returns the generation's statistics.
+    ///
+    /// The same as [`State::finish`] given the population's fitness (each individual `i`
+    /// scored by `evaluator.evaluate(genome, seed, generation, i)`) and, with post-evaluation,
+    /// the [`post_score`] of each of the [`candidates`]: that is how evaluation can be done
+    /// elsewhere (the Python package spreads it over Ray) with the same result.
     pub fn advance(
         &mut self,
         evaluator: &Evaluator<'_>,
@@ -107,53 +112,112 @@ impl State {
             .enumerate()
             .map(|(i, genome)| evaluator.evaluate(genome, seed, u64::from(g), i as u64))
             .collect();
-        let mut stats = statistics(g, &fitness, evaluator.config.trials.max(1));
-        let champion = if champions.top == 0 {
-            let top = ga::best(&fitness).unwrap_or(0);
-            Best { genome: self.population[top].clone(), fitness: fitness[top], generation: g }
-        } else {
-            let (i, score) = post_evaluate(&self.population, &fitness, evaluator, champions, seed);
-            stats.champion = Some(score);
-            Best { genome: self.population[i].clone(), fitness: score, generation: g }
+        let scores = (champions.top > 0).then(|| post_evaluate(&self.population, &fitness, evaluator, champions, seed));
+        self.finish(&fitness, scores.as_deref(), evaluator.config.trials, params, champions, seed)
+    }
+
+    /// End the current generation from its fitness (one per individual, in order) and, with
+    /// post-evaluation (`champions.top > 0`), the post-evaluation score of each of the
+    /// [`candidates`] (in their order): choose its champion, update the best, breed the next
+    /// generation. `trials` is the episodes per evaluation (for the evaluation count).
+    ///
+    /// # Errors
+    /// The population is empty, the fitness or scores do not match the population or the
+    /// candidates, or breeding fails ([`GaError`]).
+    pub fn finish(
+        &mut self,
+        fitness: &[f64],
+        scores: Option<&[f64]>,
+        trials: u32,
+        params: &GaParams,
+        champions: Champions,
+        seed: u64,
+    ) -> Result<GenerationStats, GaError> {
+        let g = self.generation;
+        let n = self.population.len();
+        if n == 0 {
+            return Err(GaError::EmptyPopulation);
+        }
+        if fitness.len() != n {
+            return Err(GaError::FitnessCount { population: n, fitness: fitness.len() });
+        }
+        let mut stats = statistics(g, fitness, trials.max(1));
+        let champion = match (champions.top, scores) {
+            (0, _) => {
+                let top = ga::best(fitness).unwrap_or(0);
+                Best { genome: self.population[top].clone(), fitness: fitness[top], generation: g }
+            }
+            (_, Some(scores)) => {
+                let order = candidates(fitness, champions.top);
+                if scores.len() != order.len() {
+                    return Err(GaError::FitnessCount { population: order.len(), fitness: scores.len() });
+                }
+                let (i, score) = choose(&order, scores);
+                stats.champion = Some(score);
+                Best { genome: self.population[i].clone(), fitness: score, generation: g }
+            }
+            (_, None) => return Err(GaError::FitnessCount { population: champions.top.min(n), fitness: 0 }),
         };
         if self.best.as_ref().is_none_or(|b| champion.fitness > b.fitness) {
             self.best = Some(champion.clone());
         }
         self.last_best = Some(champion);
         let mut rng = SimRng::seed_from_u64(splitmix(seed ^ splitmix(u64::from(g) + 1)));
-        self.population = ga::next_generation(&self.population, &fitness, params, &mut rng)?;
+        self.population = ga::next_generation(&self.population, fitness, params, &mut rng)?;
         self.generation += 1;
         Ok(stats)
     }
 }
 
-/// The index and post-evaluation score of the champion among the `champions.top` fittest
-/// (ties: the fitter, then the lower index). Every episode runs on the pool; the sums are
-/// sequential, so the result does not depend on the thread count.
+/// The individuals post-evaluated for the champion: the `top` fittest (at least one), the
+/// fitter first, ties by the lower index.
+pub fn candidates(fitness: &[f64], top: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..fitness.len()).collect();
+    order.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
+    order.truncate(top.max(1));
+    order
+}
+
+/// A candidate's post-evaluation score: its mean fitness over `episodes` (from
+/// [`Evaluator::post_episodes`]), summed in their order.
+pub fn post_score(evaluator: &Evaluator<'_>, genome: &[f32], episodes: &[(StartChoice, u64)]) -> f64 {
+    let results: Vec<f64> = episodes.iter().map(|&(start, s)| evaluator.episode(genome, start, s).fitness).collect();
+    mean_score(&results)
+}
+
+/// The mean of one candidate's post-evaluation episodes, summed in order.
+fn mean_score(results: &[f64]) -> f64 {
+    results.iter().sum::<f64>() / results.len().max(1) as f64
+}
+
+/// The champion among the candidates: the first with the highest score.
+fn choose(order: &[usize], scores: &[f64]) -> (usize, f64) {
+    let mut best = (order[0], f64::NEG_INFINITY);
+    for (&i, &score) in order.iter().zip(scores) {
+        if score > best.1 {
+            best = (i, score);
+        }
+    }
+    best
+}
+
+/// The post-evaluation score of each of the [`candidates`]. Every episode runs on the pool;
+/// the sums are sequential, so the result does not depend on the thread count.
 fn post_evaluate(
     population: &[Vec<f32>],
     fitness: &[f64],
     evaluator: &Evaluator<'_>,
     champions: Champions,
     seed: u64,
-) -> (usize, f64) {
-    let mut order: Vec<usize> = (0..population.len()).collect();
-    order.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
-    order.truncate(champions.top.max(1));
+) -> Vec<f64> {
+    let order = candidates(fitness, champions.top);
     let episodes = evaluator.post_episodes(seed, champions.trials);
     let jobs: Vec<(usize, StartChoice, u64)> =
         order.iter().flat_map(|&i| episodes.iter().map(move |&(start, s)| (i, start, s))).collect();
     let results: Vec<f64> =
         jobs.par_iter().map(|&(i, start, s)| evaluator.episode(&population[i], start, s).fitness).collect();
     let per = episodes.len().max(1);
-    let mut best = (order[0], f64::NEG_INFINITY);
-    for (k, &i) in order.iter().enumerate() {
-        let score = results[k * per..(k + 1) * per].iter().sum::<f64>() / per as f64;
-        if score > best.1 {
-            best = (i, score);
-        }
-    }
-    best
+    results.chunks(per).map(mean_score).collect()
 }
 
 fn statistics(generation: u32, fitness: &[f64], trials: u32) -> GenerationStats {

@@ -11,9 +11,98 @@ use super::world::PyWorld;
 use super::{Hardware, experiment, value_error};
 use crate::controller::Network;
 use crate::evolve::evaluate::{self as eval, EvalConfig, Evaluator};
+use crate::evolve::evolution::post_score;
 use crate::evolve::fitness::Normalize;
 use crate::robot::IR_COUNT;
 use crate::sim::Body;
+use crate::sim::sensor::SensorModel;
+
+/// The settings of `evaluate` and `post_evaluate`, as `evolve`'s flags give them.
+struct Setup {
+    config: EvalConfig,
+    ir: Box<dyn SensorModel>,
+    rows: Vec<Vec<f32>>,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl Setup {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        world: &PyWorld,
+        genomes: &PyReadonlyArray2<'_, f32>,
+        experiment: Option<&str>,
+        trials: Option<u32>,
+        steps: Option<u64>,
+        hidden: Vec<usize>,
+        steepness: f32,
+        normalize: &str,
+        robot: &str,
+        ir: &str,
+        wall_table: Option<PathBuf>,
+        cylinder_table: Option<PathBuf>,
+        max_speed: i32,
+        motor_noise: f64,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
+        let experiment = self::experiment(experiment, &world.world)?;
+        let normalize = Normalize::from_name(normalize)
+            .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
+        let mut layers = vec![IR_COUNT];
+        layers.extend(hidden.into_iter().filter(|&h| h > 0));
+        layers.push(2);
+        let genes = Network::weight_count(&layers);
+        let view = genomes.as_array();
+        if view.ncols() != genes {
+            return Err(value_error(format!(
+                "genomes have {} genes, the layers {layers:?} need {genes}",
+                view.ncols()
+            )));
+        }
+        let rows: Vec<Vec<f32>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
+        let defaults = experiment.defaults();
+        let config = EvalConfig {
+            experiment,
+            steps: steps.unwrap_or(defaults.steps),
+            trials: trials.unwrap_or(defaults.trials),
+            normalize,
+            layers,
+            steepness,
+            sim: hardware.config,
+        };
+        // A pool of its own only for an explicit thread count; else rayon's global one, as the CLI.
+        let pool = match threads {
+            Some(n) => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map_err(|e| value_error(format!("cannot start the evaluation threads: {e}")))?,
+            ),
+            None => None,
+        };
+        Ok(Self { config, ir: hardware.ir, rows, pool })
+    }
+
+    /// `score(evaluator, row index, genome)` for every row, on the pool, the GIL released.
+    fn run(
+        self,
+        py: Python<'_>,
+        world: &PyWorld,
+        score: impl Fn(&Evaluator<'_>, usize, &[f32]) -> f64 + Sync,
+    ) -> Vec<f64> {
+        let Self { config, ir, rows, pool } = self;
+        let scene = world.scene(Body::new(config.sim.model).radius_mm() + ir.range_mm());
+        let world = &*world.world;
+        py.detach(|| {
+            let evaluator = Evaluator { world, scene: &scene, ir: ir.as_ref(), config };
+            let run = || -> Vec<f64> { rows.par_iter().enumerate().map(|(i, g)| score(&evaluator, i, g)).collect() };
+            match &pool {
+                Some(p) => p.install(run),
+                None => run(),
+            }
+        })
+    }
+}
 
 /// The fitness of every row of `genomes` (N x genes, float32), as `yaks-rs evolve` computes
 /// it for individual `first_individual + i` of `generation` in a run of `seed`: the mean over
@@ -46,56 +135,79 @@ pub fn evaluate<'py>(
     motor_noise: f64,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
-    let experiment = self::experiment(experiment, &world.world)?;
-    let normalize = Normalize::from_name(normalize)
-        .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
-    let mut layers = vec![IR_COUNT];
-    layers.extend(hidden.into_iter().filter(|&h| h > 0));
-    layers.push(2);
-    let genes = Network::weight_count(&layers);
-    let view = genomes.as_array();
-    if view.ncols() != genes {
-        return Err(value_error(format!("genomes have {} genes, the layers {layers:?} need {genes}", view.ncols())));
-    }
-    let rows: Vec<Vec<f32>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
-    let defaults = experiment.defaults();
-    let config = EvalConfig {
+    let setup = Setup::new(
+        world,
+        &genomes,
         experiment,
-        steps: steps.unwrap_or(defaults.steps),
-        trials: trials.unwrap_or(defaults.trials),
-        normalize,
-        layers,
+        trials,
+        steps,
+        hidden,
         steepness,
-        sim: hardware.config,
-    };
-    let ir = hardware.ir;
-    let scene = world.scene(Body::new(config.sim.model).radius_mm() + ir.range_mm());
-    let world = &*world.world;
-    // A pool of its own only for an explicit thread count; else rayon's global one, as the CLI.
-    let pool = match threads {
-        Some(n) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| value_error(format!("cannot start the evaluation threads: {e}")))?,
-        ),
-        None => None,
-    };
-    let fitness: Vec<f64> = py.detach(|| {
-        let evaluator = Evaluator { world, scene: &scene, ir: ir.as_ref(), config };
-        let run = || -> Vec<f64> {
-            rows.par_iter()
-                .enumerate()
-                .map(|(i, g)| evaluator.evaluate(g, seed, generation, first_individual + i as u64))
-                .collect()
-        };
-        match &pool {
-            Some(p) => p.install(run),
-            None => run(),
-        }
-    });
+        normalize,
+        robot,
+        ir,
+        wall_table,
+        cylinder_table,
+        max_speed,
+        motor_noise,
+        threads,
+    )?;
+    let fitness = setup.run(py, world, |e, i, g| e.evaluate(g, seed, generation, first_individual + i as u64));
     Ok(PyArray1::from_vec(py, fitness))
+}
+
+/// The post-evaluation score of every row of `genomes`, as `yaks-rs evolve --seed SEED
+/// --champions K --champion-trials T` scores a generation's candidates: the mean fitness over
+/// one episode from every start of the world (six random starts in a world without any),
+/// `champion_trials` times each, on episodes fixed for the whole run. The other keywords are
+/// `evaluate`'s (`trials` is not used).
+#[pyfunction]
+#[pyo3(signature = (world, genomes, *, champion_trials, experiment=None, seed=1, trials=None,
+    steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot="khepera2", ir="geometric",
+    wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, threads=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn post_evaluate<'py>(
+    py: Python<'py>,
+    world: &PyWorld,
+    genomes: PyReadonlyArray2<'py, f32>,
+    champion_trials: u32,
+    experiment: Option<&str>,
+    seed: u64,
+    trials: Option<u32>,
+    steps: Option<u64>,
+    hidden: Vec<usize>,
+    steepness: f32,
+    normalize: &str,
+    robot: &str,
+    ir: &str,
+    wall_table: Option<PathBuf>,
+    cylinder_table: Option<PathBuf>,
+    max_speed: i32,
+    motor_noise: f64,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    if champion_trials == 0 {
+        return Err(value_error("champion_trials must be at least 1"));
+    }
+    let setup = Setup::new(
+        world,
+        &genomes,
+        experiment,
+        trials,
+        steps,
+        hidden,
+        steepness,
+        normalize,
+        robot,
+        ir,
+        wall_table,
+        cylinder_table,
+        max_speed,
+        motor_noise,
+        threads,
+    )?;
+    let scores = setup.run(py, world, |e, _, g| post_score(e, g, &e.post_episodes(seed, champion_trials)));
+    Ok(PyArray1::from_vec(py, scores))
 }
 
 /// The seed of one evolution episode: (run seed, generation, individual, trial) hashed, as

@@ -1,8 +1,9 @@
 //! The Python module `yaks._yaks` (wrapped by `python/yaks/`): worlds, the simulator, `.net`
-//! networks and batch evaluation, each a thin layer over the library so that Python gets
+//! networks, batch evaluation and stepwise evolution, each a thin layer over the library so that Python gets
 //! exactly the CLI's numbers. Errors become Python exceptions carrying the CLI's message.
 
 mod evaluate;
+mod evolution;
 mod network;
 mod simulator;
 mod world;
@@ -28,6 +29,9 @@ fn _yaks(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<network::PyNetwork>()?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::episode_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::post_evaluate, m)?)?;
+    m.add_class::<evolution::Evolution>()?;
+    m.add_function(wrap_pyfunction!(evolution::default_run_folder, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

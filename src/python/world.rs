@@ -43,13 +43,20 @@ impl PyWorld {
     }
 }
 
-#[pymethods]
 impl PyWorld {
-    /// Read a world file; raises `yaks.WorldError` with the CLI's located report.
-    #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        match world::load(&path) {
-            Ok((w, _)) => Ok(Self { world: Arc::new(w), path: path.display().to_string(), scenes: Mutex::default() }),
+    /// `World.load`, for the other classes.
+    pub(super) fn load_path(py: Python<'_>, path: &std::path::Path) -> PyResult<Self> {
+        Self::from_result(py, world::load(path), path.display().to_string())
+    }
+
+    /// A loaded world, or its `yaks.WorldError` with the CLI's located report.
+    fn from_result(
+        py: Python<'_>,
+        result: Result<(World, world::Format), world::WorldError>,
+        path: String,
+    ) -> PyResult<Self> {
+        match result {
+            Ok((w, _)) => Ok(Self { world: Arc::new(w), path, scenes: Mutex::default() }),
             Err(e) => {
                 let (file, at) = e.location();
                 let err = WorldError::new_err(e.report());
@@ -60,6 +67,24 @@ impl PyWorld {
                 Err(err)
             }
         }
+    }
+}
+
+#[pymethods]
+impl PyWorld {
+    /// Read a world file; raises `yaks.WorldError` with the CLI's located report.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        Self::load_path(py, &path)
+    }
+
+    /// A world from the bytes of a world file (either format); `name` stands for the file in
+    /// messages and in `.path`. This is how a world travels to other machines (Ray workers).
+    #[staticmethod]
+    #[pyo3(signature = (data, name="<bytes>".to_string()))]
+    fn from_bytes(py: Python<'_>, data: &[u8], name: String) -> PyResult<Self> {
+        let result = world::parse_bytes(&name, data).map_err(world::WorldError::Invalid);
+        Self::from_result(py, result, name)
     }
 
     /// The file it was read from, as given.

@@ -1,0 +1,458 @@
+//! `yaks.Evolution`: the run of `yaks-rs evolve`, one generation at a time, with its
+//! evaluations done by the caller (`yaks.evaluate` here, or on Ray workers).
+//!
+//! Everything but the evaluations is the CLI's own code: the configuration ([`RunConfig`],
+//! the flags' defaults), the GA state and its breeding ([`State::finish`]), the champion's
+//! post-evaluation candidates ([`candidates`]), and the run folder's files (`config`,
+//! `log.csv` rows by [`log_row`], `checkpoint`, `best.net`, `last.net`, the pictures). Since
+//! every episode has its own seed, any split of the evaluations gives the CLI's run, file for
+//! file (`log.csv`'s `seconds` column aside).
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::exceptions::PyOSError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::world::PyWorld;
+use super::{Hardware, experiment, value_error};
+use crate::controller::Network;
+use crate::evolve::checkpoint::{self, write_atomically};
+use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
+use crate::evolve::evaluate::Evaluator;
+use crate::evolve::evolution::{Champions, LOG_HEADER, State, candidates, log_row};
+use crate::evolve::fitness::Normalize;
+use crate::evolve::ga::GaParams;
+use crate::render::{self, PictureOptions, PlotOptions, Trajectory};
+use crate::sim::sensor::SensorModel;
+use crate::sim::{Body, Model, Scene, StartChoice};
+use crate::world::World;
+
+/// A run's best individual for Python: (genome, score, 1-based generation).
+type PyBest<'py> = (Bound<'py, PyArray1<f32>>, f64, u32);
+
+/// The CLI's default generation count.
+const DEFAULT_GENERATIONS: u32 = 150;
+
+fn os_error(message: impl std::fmt::Display) -> PyErr {
+    PyOSError::new_err(format!("error: {message}"))
+}
+
+/// An evolution run in a run folder, exactly as `yaks-rs evolve` runs it, driven from Python:
+///
+/// ```python
+/// evo = yaks.Evolution("worlds/maze.world", "runs/maze-1", seed=1)
+/// while not evo.done:
+///     genomes = evo.ask()                                   # the generation's population
+///     fitness = yaks.evaluate(evo.world, genomes, **evo.evaluate_options)
+///     picked = evo.candidates(fitness)                      # post-evaluation, if any
+///     scores = yaks.post_evaluate(evo.world, genomes[picked], **evo.post_options) if len(picked) else None
+///     evo.tell(fitness, scores)                             # log row, best.net, checkpoint
+/// evo.finish()                                              # last.net, fitness.svg, best.svg
+/// ```
+///
+/// The evaluations may be split in any way (`first_individual=` gives a batch's first row):
+/// the folder is the CLI's, byte for byte, but for `log.csv`'s `seconds` column.
+#[pyclass(module = "yaks")]
+pub struct Evolution {
+    config: RunConfig,
+    dir: PathBuf,
+    state: State,
+    world: Py<PyWorld>,
+    ir: Box<dyn SensorModel>,
+    scene: Arc<Scene>,
+    /// Whether the IR model is the sampled one, with its tables.
+    hardware_ir: (String, Option<PathBuf>, Option<PathBuf>),
+    /// When the current generation was asked for (the `seconds` column counts from there).
+    asked: Option<Instant>,
+    /// The fitness of the best network saved as `best.net`.
+    best_saved: Option<f64>,
+}
+
+#[pymethods]
+impl Evolution {
+    /// A new run of `world` (a world file) in the folder `out` (default: the CLI's
+    /// `runs/WORLD-EXPERIMENT-SEED`). The keywords are `yaks-rs evolve`'s flags, with its
+    /// defaults (those left None depend on the experiment, as there). Writes the folder's
+    /// `config`, world copy, `log.csv` header and generation-0 checkpoint, as `evolve` does;
+    /// a folder that already holds a run is refused.
+    #[new]
+    #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=DEFAULT_GENERATIONS,
+        elites=GaParams::default().elites, crossover=0.7, mutation=0.7, mutation_rate=GaParams::default().mutation_rate,
+        mutation_sigma=None, init_range=GaParams::default().init_range, steps=None, trials=None, champions=None,
+        champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot="khepera2",
+        ir="geometric", wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        world: PathBuf,
+        out: Option<PathBuf>,
+        experiment: Option<&str>,
+        population: usize,
+        generations: u32,
+        elites: usize,
+        crossover: f64,
+        mutation: f64,
+        mutation_rate: f64,
+        mutation_sigma: Option<f32>,
+        init_range: f32,
+        steps: Option<u64>,
+        trials: Option<u32>,
+        champions: Option<usize>,
+        champion_trials: Option<u32>,
+        hidden: Vec<usize>,
+        steepness: f32,
+        normalize: &str,
+        seed: u64,
+        robot: &str,
+        ir: &str,
+        wall_table: Option<PathBuf>,
+        cylinder_table: Option<PathBuf>,
+        max_speed: i32,
+        motor_noise: f64,
+    ) -> PyResult<Self> {
+        let loaded = PyWorld::load_path(py, &world)?;
+        let experiment = self::experiment(experiment, &loaded.world)?;
+        let defaults = experiment.defaults();
+        let ga = GaParams {
+            population,
+            elites,
+            crossover_prob: crossover,
+            mutation_prob: mutation,
+            mutation_rate,
+            mutation_sigma: mutation_sigma.unwrap_or(defaults.mutation_sigma),
+            init_range,
+        };
+        ga.validate().map_err(|e| value_error(format!("error: {e}")))?;
+        let steps = steps.unwrap_or(defaults.steps);
+        let trials = trials.unwrap_or(defaults.trials);
+        let champions = Champions {
+            top: champions.unwrap_or(defaults.champions),
+            trials: champion_trials.unwrap_or(defaults.champion_trials),
+        };
+        if steps == 0 || trials == 0 || champions.trials == 0 {
+            return Err(value_error("steps, trials and champion_trials must be at least 1"));
+        }
+        if !(steepness.is_finite() && steepness > 0.0) {
+            return Err(value_error(format!("steepness must be positive, not {steepness}")));
+        }
+        let normalize = Normalize::from_name(normalize)
+            .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
+        let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+        let (wall_table, cylinder_table) = (wall_table.map(|p| absolute(&p)), cylinder_table.map(|p| absolute(&p)));
+        let hardware = Hardware::new(robot, ir, wall_table.clone(), cylinder_table.clone(), max_speed, motor_noise)?;
+        let world_copy = world_copy_name(&world);
+        let config = RunConfig {
+            world: world.display().to_string(),
+            world_copy: Some(world_copy.clone()),
+            experiment,
+            ga,
+            generations,
+            steps,
+            trials,
+            champions,
+            hidden: hidden.into_iter().filter(|&h| h > 0).collect(),
+            steepness,
+            normalize,
+            seed,
+            max_speed,
+            motor_noise,
+            model: hardware.config.model,
+            ir_tables: match (ir, &wall_table, &cylinder_table) {
+                ("sampled", Some(w), Some(c)) => Some((w.display().to_string(), c.display().to_string())),
+                _ => None,
+            },
+        };
+        let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, seed));
+        if dir.join("checkpoint").exists() {
+            return Err(value_error(format!(
+                "error: {} already holds a run: continue it with `yaks-rs evolve --resume {}`, or choose another out",
+                dir.display(),
+                dir.display()
+            )));
+        }
+        std::fs::create_dir_all(&dir).map_err(|e| os_error(format!("cannot create {}: {e}", dir.display())))?;
+        let bytes = std::fs::read(&world).map_err(|e| os_error(format!("cannot read {}: {e}", world.display())))?;
+        let write = |name: &str, bytes: &[u8]| {
+            let path = dir.join(name);
+            write_atomically(&path, bytes).map_err(|e| os_error(format!("cannot write {}: {e}", path.display())))
+        };
+        write(&world_copy, &bytes)?;
+        write("config", config.to_text().as_bytes())?;
+        write("log.csv", format!("{LOG_HEADER}\n").as_bytes())?;
+        let genes = Network::weight_count(&config.layers());
+        let state = State::new(&config.ga, genes, config.seed).map_err(|e| value_error(format!("error: {e}")))?;
+        checkpoint::save(&dir.join("checkpoint"), &state).map_err(os_error)?;
+        let scene = loaded.scene(Body::new(config.model).radius_mm() + hardware.ir.range_mm());
+        Ok(Self {
+            config,
+            dir,
+            state,
+            world: Py::new(py, loaded)?,
+            ir: hardware.ir,
+            scene,
+            hardware_ir: (ir.to_string(), wall_table, cylinder_table),
+            asked: None,
+            best_saved: None,
+        })
+    }
+
+    /// The run folder.
+    #[getter]
+    fn dir(&self) -> PathBuf {
+        self.dir.clone()
+    }
+
+    /// The run's world (loaded from the file given).
+    #[getter]
+    fn world(&self, py: Python<'_>) -> Py<PyWorld> {
+        self.world.clone_ref(py)
+    }
+
+    /// The world's copy in the run folder: the file to send to other machines.
+    #[getter]
+    fn world_copy(&self) -> PathBuf {
+        self.dir.join(self.config.world_copy.as_deref().unwrap_or("world"))
+    }
+
+    /// The next generation to evaluate, 0-based (`log.csv` numbers it from 1).
+    #[getter]
+    fn generation(&self) -> u32 {
+        self.state.generation
+    }
+
+    /// The generations the run has in all.
+    #[getter]
+    fn generations(&self) -> u32 {
+        self.config.generations
+    }
+
+    /// Whether every generation is evaluated.
+    #[getter]
+    fn done(&self) -> bool {
+        self.state.generation >= self.config.generations
+    }
+
+    /// The run's seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.config.seed
+    }
+
+    /// The `config` file's text.
+    #[getter]
+    fn config(&self) -> String {
+        self.config.to_text()
+    }
+
+    /// The keywords of `yaks.evaluate` for the current generation (with `seed` and
+    /// `generation`; add `first_individual` for a batch that does not start at row 0).
+    #[getter]
+    fn evaluate_options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.common_options(py)?;
+        d.set_item("generation", self.state.generation)?;
+        d.set_item("trials", self.config.trials)?;
+        Ok(d)
+    }
+
+    /// The keywords of `yaks.post_evaluate` for the run (the same for every generation).
+    #[getter]
+    fn post_options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.common_options(py)?;
+        d.set_item("champion_trials", self.config.champions.trials)?;
+        Ok(d)
+    }
+
+    /// The current generation's population (N x genes, float32), to evaluate. Its `seconds`
+    /// in `log.csv` count from the first `ask` of the generation.
+    fn ask<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        self.asked.get_or_insert_with(Instant::now);
+        PyArray2::from_vec2(py, &self.state.population).map_err(|e| value_error(format!("error: {e}")))
+    }
+
+    /// The rows of the population to post-evaluate (`yaks.post_evaluate`) given the
+    /// generation's fitness, fittest first: empty when the run has no post-evaluation
+    /// (`champions=0`).
+    fn candidates(&self, fitness: PyReadonlyArray1<'_, f64>) -> PyResult<Vec<usize>> {
+        let fitness = fitness.as_slice()?;
+        if fitness.len() != self.state.population.len() {
+            return Err(value_error(format!(
+                "{} fitness values for {} individuals",
+                fitness.len(),
+                self.state.population.len()
+            )));
+        }
+        Ok(if self.config.champions.top == 0 { Vec::new() } else { candidates(fitness, self.config.champions.top) })
+    }
+
+    /// End the generation: `fitness` of every individual (in order) and, with
+    /// post-evaluation, `scores` of the `candidates(fitness)` (in their order). Chooses the
+    /// champion, breeds the next generation, and writes the generation's files as `evolve`
+    /// does: the `log.csv` row, `best.net` when the best changed, the checkpoint. Returns the
+    /// row's statistics as a dict.
+    #[pyo3(signature = (fitness, scores=None))]
+    fn tell<'py>(
+        &mut self,
+        py: Python<'py>,
+        fitness: PyReadonlyArray1<'py, f64>,
+        scores: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        if self.done() {
+            return Err(value_error(format!("the run already has its {} generations", self.config.generations)));
+        }
+        let fitness = fitness.as_slice()?;
+        let scores = match &scores {
+            Some(s) => Some(s.as_slice()?),
+            None => None,
+        };
+        if self.config.champions.top > 0 && scores.is_none() {
+            return Err(value_error("this run post-evaluates its champions: give the scores of candidates(fitness)"));
+        }
+        let c = &self.config;
+        let stats = self
+            .state
+            .finish(fitness, scores, c.trials, &c.ga, c.champions, c.seed)
+            .map_err(|e| value_error(format!("error: {e}")))?;
+        let seconds = self.asked.take().map_or(0.0, |t| t.elapsed().as_secs_f64());
+        let log_path = self.dir.join("log.csv");
+        let cannot = |e: std::io::Error| os_error(format!("cannot write {}: {e}", log_path.display()));
+        let mut log = std::fs::OpenOptions::new().append(true).open(&log_path).map_err(cannot)?;
+        writeln!(log, "{}", log_row(&stats, seconds)).and_then(|()| log.flush()).map_err(cannot)?;
+        if let Some(b) = &self.state.best
+            && self.best_saved != Some(b.fitness)
+        {
+            self.save_net("best.net", &b.genome, b.fitness, b.generation)?;
+            self.best_saved = Some(b.fitness);
+        }
+        checkpoint::save(&self.dir.join("checkpoint"), &self.state).map_err(os_error)?;
+        let d = PyDict::new(py);
+        d.set_item("generation", stats.generation + 1)?;
+        d.set_item("best", stats.best)?;
+        d.set_item("mean", stats.mean)?;
+        d.set_item("std", stats.std)?;
+        d.set_item("min", stats.min)?;
+        d.set_item("evaluations", stats.evaluations)?;
+        d.set_item("seconds", seconds)?;
+        d.set_item("champion", stats.champion)?;
+        Ok(d)
+    }
+
+    /// The best individual so far: (genome, score, 1-based generation), or None.
+    #[getter]
+    fn best<'py>(&self, py: Python<'py>) -> Option<PyBest<'py>> {
+        self.state.best.as_ref().map(|b| (PyArray1::from_slice(py, &b.genome), b.fitness, b.generation + 1))
+    }
+
+    /// Once every generation is done, the end of `evolve`: `last.net` (the last
+    /// generation's champion), `fitness.svg` and `best.svg`. Returns `best` (None for a run
+    /// of no generations).
+    fn finish<'py>(&self, py: Python<'py>) -> PyResult<Option<PyBest<'py>>> {
+        if !self.done() {
+            return Err(value_error(format!(
+                "generation {} of {} is next: finish once the run is done",
+                self.state.generation + 1,
+                self.config.generations
+            )));
+        }
+        if let Some(b) = &self.state.last_best {
+            self.save_net("last.net", &b.genome, b.fitness, b.generation)?;
+        }
+        let world = self.world.get();
+        py.detach(|| self.write_pictures(&world.world)).map_err(os_error)?;
+        Ok(self.best(py))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "yaks.Evolution({:?}: {}, generation {} of {}, seed {})",
+            self.dir.display().to_string(),
+            self.config.experiment.name(),
+            self.state.generation,
+            self.config.generations,
+            self.config.seed
+        )
+    }
+}
+
+impl Evolution {
+    /// The keywords `evaluate` and `post_evaluate` share: the run's settings.
+    fn common_options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = &self.config;
+        let d = PyDict::new(py);
+        d.set_item("experiment", c.experiment.name())?;
+        d.set_item("seed", c.seed)?;
+        d.set_item("steps", c.steps)?;
+        d.set_item("hidden", c.hidden.clone())?;
+        d.set_item("steepness", c.steepness)?;
+        d.set_item("normalize", c.normalize.name())?;
+        d.set_item("robot", if c.model == Model::KheperaI { "khepera1" } else { "khepera2" })?;
+        let (ir, wall, cylinder) = &self.hardware_ir;
+        d.set_item("ir", ir)?;
+        d.set_item("wall_table", wall)?;
+        d.set_item("cylinder_table", cylinder)?;
+        d.set_item("max_speed", c.max_speed)?;
+        d.set_item("motor_noise", c.motor_noise)?;
+        Ok(d)
+    }
+
+    fn save_net(&self, name: &str, genome: &[f32], fitness: f64, generation: u32) -> PyResult<()> {
+        let path = self.dir.join(name);
+        let file = self.config.net_file(genome, fitness, generation).map_err(os_error)?;
+        file.save(&path).map_err(os_error)
+    }
+
+    /// `fitness.svg` and `best.svg`, as `evolve` draws them at the end of a run.
+    fn write_pictures(&self, world: &World) -> Result<(), String> {
+        let log = render::read_log(&self.dir.join("log.csv")).map_err(|e| e.to_string())?;
+        let save = |name: &str, svg: String| {
+            let path = self.dir.join(name);
+            write_atomically(&path, svg).map_err(|e| format!("cannot write {}: {e}", path.display()))
+        };
+        if !log.rows.is_empty() {
+            let title = format!("Fitness per generation: {}", log.label);
+            let opts = PlotOptions { title: Some(title), ..PlotOptions::default() };
+            save("fitness.svg", render::fitness_svg(std::slice::from_ref(&log), &opts).map_err(|e| e.to_string())?)?;
+        }
+        let Some(best) = &self.state.best else { return Ok(()) };
+        let evaluator =
+            Evaluator { world, scene: &self.scene, ir: self.ir.as_ref(), config: self.config.eval_config() };
+        let starts: Vec<(String, StartChoice)> = match world.starts.len() {
+            0 => vec![("random place".into(), StartChoice::Random)],
+            n => (0..n).map(|k| (format!("start {k}"), StartChoice::Index(k))).collect(),
+        };
+        let mut paths = Vec::with_capacity(starts.len());
+        for (name, start) in starts {
+            let mut records = Vec::new();
+            let e = evaluator
+                .episode_with(&best.genome, start, self.config.seed, |r| records.push(*r))
+                .map_err(|e| e.to_string())?;
+            paths.push(Trajectory::from_records(format!("{name} (fitness {:.3})", e.fitness), &records));
+        }
+        let world_path = Path::new(&self.config.world);
+        let world_title = world.name.clone().unwrap_or_else(|| {
+            world_path.file_name().map_or_else(|| self.config.world.clone(), |n| n.to_string_lossy().into_owned())
+        });
+        let title =
+            format!("{world_title}: best network, generation {}, fitness {:.3}", best.generation + 1, best.fitness);
+        let opts = PictureOptions {
+            title: Some(title),
+            body_diameter_mm: f64::from(Body::new(Model::KheperaII).diameter_mm),
+            ..PictureOptions::default()
+        };
+        save("best.svg", render::world_svg(world, &paths, &opts))
+    }
+}
+
+/// The folder `yaks-rs evolve` would choose for a run of `world` (a world file) with this
+/// experiment (None: maze if the world has zones) and seed: `runs/WORLD-EXPERIMENT-SEED`.
+#[pyfunction]
+#[pyo3(signature = (world, seed=1, experiment=None))]
+pub fn default_run_folder(py: Python<'_>, world: PathBuf, seed: u64, experiment: Option<&str>) -> PyResult<PathBuf> {
+    let loaded = PyWorld::load_path(py, &world)?;
+    let experiment = self::experiment(experiment, &loaded.world)?;
+    Ok(default_run_dir(&world, experiment, seed))
+}

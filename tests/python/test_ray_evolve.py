@@ -1,0 +1,134 @@
+"""yaks.Evolution and yaks.ray_evolve write the run folder of `yaks-rs evolve` with the same
+flags: the same files byte for byte (log.csv but for its seconds column), however the
+evaluations are split, on this machine or over Ray workers."""
+
+import numpy as np
+import pytest
+
+import yaks
+from yaks import ray_evolve
+
+# Small runs: the maze (post-evaluated champions, two trials, moving zones) and avoid-walls.
+RUNS = {
+    "maze": ("maze.world", dict(population=10, generations=3, steps=60, seed=5)),
+    "avoid-walls": ("avoid-walls.world", dict(population=9, generations=3, steps=50, seed=2, champions=3)),
+}
+SAME = ["config", "checkpoint", "best.net", "last.net", "best.svg"]
+
+
+def cli_flags(flags):
+    return [w for k, v in flags.items() for w in (f"--{k.replace('_', '-')}", v)]
+
+
+def without_seconds(log):
+    rows = [line.split(",") for line in log.read_text().splitlines()]
+    assert rows[0][6] == "seconds"
+    return [r[:6] + r[7:] for r in rows]
+
+
+def assert_same_run(cli_dir, other):
+    for name in SAME:
+        assert (other / name).read_bytes() == (cli_dir / name).read_bytes(), name
+    assert without_seconds(other / "log.csv") == without_seconds(cli_dir / "log.csv")
+    assert len(without_seconds(cli_dir / "log.csv")) == 4
+
+
+@pytest.fixture(scope="module")
+def cli_runs(root, run_cli, tmp_path_factory):
+    """Each run, by the CLI, with the world given by the same path as below."""
+    out = {}
+    for name, (world, flags) in RUNS.items():
+        d = tmp_path_factory.mktemp("cli") / name
+        run_cli("evolve", f"worlds/{world}", *cli_flags(flags), "--out", d)
+        out[name] = d
+    return out
+
+
+@pytest.mark.parametrize("name", RUNS)
+def test_stepwise_evolution_in_odd_batches_is_the_cli_run(root, cli_runs, tmp_path, monkeypatch, name):
+    monkeypatch.chdir(root)
+    world, flags = RUNS[name]
+    evo = yaks.Evolution(f"worlds/{world}", tmp_path / "run", **flags)
+    assert evo.world_copy == tmp_path / "run" / world
+    while not evo.done:
+        genomes = evo.ask()
+        options = evo.evaluate_options
+        fitness = np.concatenate([
+            yaks.evaluate(evo.world, genomes[a:b], first_individual=a, threads=1, **options)
+            for a, b in [(0, 4), (4, 5), (5, len(genomes))]
+        ])
+        picked = evo.candidates(fitness)
+        assert len(picked) == min(flags.get("champions", 5), len(genomes))
+        assert fitness[picked[0]] == fitness.max()
+        scores = np.concatenate([yaks.post_evaluate(evo.world, genomes[[i]], **evo.post_options) for i in picked])
+        row = evo.tell(fitness, scores)
+        assert row["best"] == fitness.max() and row["champion"] == scores.max()
+    best = evo.finish()
+    assert best[2] >= 1
+    assert_same_run(cli_runs[name], tmp_path / "run")
+
+
+def test_evolution_refuses_what_evolve_refuses(root, tmp_path, monkeypatch):
+    monkeypatch.chdir(root)
+    evo = yaks.Evolution("worlds/maze.world", tmp_path / "run", population=4, generations=1, steps=10)
+    with pytest.raises(ValueError, match="post-evaluates"):
+        evo.tell(np.zeros(4))
+    with pytest.raises(ValueError, match="3 fitness values for 4"):
+        evo.candidates(np.zeros(3))
+    with pytest.raises(ValueError, match="finish once"):
+        evo.finish()
+    with pytest.raises(ValueError, match="already holds a run"):
+        yaks.Evolution("worlds/maze.world", tmp_path / "run")
+    with pytest.raises(ValueError, match="mutation"):
+        yaks.Evolution("worlds/maze.world", tmp_path / "other", mutation=2.0)
+    with pytest.raises(yaks.WorldError):
+        yaks.Evolution(tmp_path / "nowhere.world", tmp_path / "third")
+    assert yaks.default_run_folder("worlds/maze.world", 3).as_posix() == "runs/maze-3"
+    assert ray_evolve.parse_seeds("1..3,7") == [1, 2, 3, 7]
+
+
+@pytest.fixture(scope="module")
+def ray_cluster():
+    """A local Ray of two worker slots for the module (its start takes seconds)."""
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING", log_to_driver=False)
+    yield ray
+    ray.shutdown()
+
+
+@pytest.mark.parametrize("name", RUNS)
+def test_ray_evolution_is_the_cli_run(root, cli_runs, ray_cluster, tmp_path, monkeypatch, capsys, name):
+    monkeypatch.chdir(root)
+    world, flags = RUNS[name]
+    # The command line, with its default batches (one per slot)...
+    argv = [f"worlds/{world}", *map(str, cli_flags(flags)), "--out", str(tmp_path / "a"), "--timing"]
+    assert ray_evolve.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "on Ray (2 task slots" in out and "timing: 2 slots" in out
+    assert_same_run(cli_runs[name], tmp_path / "a")
+    # ... and batches of 2 individuals: 5 tasks per generation on the 2 slots.
+    evo, timing = ray_evolve.evolve(f"worlds/{world}", tmp_path / "b", batch=2, quiet=True, **flags)
+    assert evo.done and len(timing.wall_s) == 3
+    assert_same_run(cli_runs[name], tmp_path / "b")
+
+
+def test_ray_seed_sweep_runs_are_the_cli_runs(root, run_cli, ray_cluster, tmp_path, monkeypatch):
+    monkeypatch.chdir(root)
+    flags = dict(population=6, generations=2, steps=40, champions=2)
+    results = ray_evolve.sweep("worlds/avoid-walls.world", ray_evolve.parse_seeds("3..5"), tmp_path / "sweep",
+                               **flags)
+    assert [r[0] for r in results] == [3, 4, 5]
+    for seed, folder, score in results:
+        assert folder == str(tmp_path / "sweep" / f"avoid-walls-{seed}")
+        cli = tmp_path / f"cli-{seed}"
+        run_cli("evolve", "worlds/avoid-walls.world", *cli_flags({**flags, "seed": seed}), "--out", cli)
+        for name in SAME:
+            assert (tmp_path / "sweep" / f"avoid-walls-{seed}" / name).read_bytes() == (cli / name).read_bytes()
+        assert f"\nfitness {score!r}\n" in (cli / "best.net").read_text()
+    assert len({r[2] for r in results}) == 3
+
+
+def test_bad_flags_exit_2(root, monkeypatch, tmp_path, capsys):
+    monkeypatch.chdir(root)
+    assert ray_evolve.main(["worlds/maze.world", "--mutation", "3", "--out", str(tmp_path / "r")]) == 2
+    assert "error:" in capsys.readouterr().err
