@@ -11,6 +11,7 @@ Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in
 import numpy as _np
 
 from ._yaks import (
+    BatchSimulator,
     Evolution,
     NetError,
     Network,
@@ -20,11 +21,13 @@ from ._yaks import (
     __version__,
     default_run_folder,
     episode_seed,
+    step_reward,
 )
 from ._yaks import evaluate as _evaluate
 from ._yaks import post_evaluate as _post_evaluate
 
 __all__ = [
+    "BatchSimulator",
     "Evolution",
     "NetError",
     "Network",
@@ -35,6 +38,7 @@ __all__ = [
     "episode_seed",
     "evaluate",
     "post_evaluate",
+    "step_reward",
     "__version__",
 ]
 

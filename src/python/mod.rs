@@ -2,6 +2,7 @@
 //! networks, batch evaluation and stepwise evolution, each a thin layer over the library so that Python gets
 //! exactly the CLI's numbers. Errors become Python exceptions carrying the CLI's message.
 
+mod batch;
 mod evaluate;
 mod evolution;
 mod network;
@@ -31,6 +32,8 @@ fn _yaks(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::episode_seed, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::post_evaluate, m)?)?;
     m.add_class::<evolution::Evolution>()?;
+    m.add_class::<batch::BatchSimulator>()?;
+    m.add_function(wrap_pyfunction!(batch::step_reward, m)?)?;
     m.add_function(wrap_pyfunction!(evolution::default_run_folder, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -17,17 +17,17 @@ use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
 use crate::world::World;
 
 /// What every episode of a simulator reads: the world, its scene, the IR model.
-struct Shared {
-    world: Arc<World>,
-    scene: Arc<Scene>,
-    ir: Box<dyn SensorModel>,
+pub(super) struct Shared {
+    pub(super) world: Arc<World>,
+    pub(super) scene: Arc<Scene>,
+    pub(super) ir: Box<dyn SensorModel>,
 }
 
 type Robot<'a> = SimRobot<'a>;
 
 self_cell!(
     /// A robot together with the world it borrows, so that a Python object can own both.
-    struct Episode {
+    pub(super) struct Episode {
         owner: Arc<Shared>,
         #[covariant]
         dependent: Robot,
@@ -36,7 +36,7 @@ self_cell!(
 
 /// A controller that asks for the same speeds whatever it senses: the speeds given to
 /// `step`, sent through [`control_step`] exactly as a network's would be.
-struct Fixed(f32, f32);
+pub(super) struct Fixed(pub(super) f32, pub(super) f32);
 
 impl Controller for Fixed {
     fn speeds(&mut self, _: &Proximity) -> (f32, f32) {
@@ -168,7 +168,12 @@ impl Simulator {
     }
 }
 
-fn new_episode(shared: &Arc<Shared>, config: &SimConfig, start: StartChoice, seed: u64) -> PyResult<Episode> {
+pub(super) fn new_episode(
+    shared: &Arc<Shared>,
+    config: &SimConfig,
+    start: StartChoice,
+    seed: u64,
+) -> PyResult<Episode> {
     Episode::try_new(Arc::clone(shared), |s| {
         SimRobot::new(&s.world, &s.scene, s.ir.as_ref(), config.clone(), start, seed)
     })

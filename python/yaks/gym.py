@@ -1,0 +1,156 @@
+"""The Khepera task as a Gymnasium environment: ``yaks/Khepera-v0`` (``pip install gymnasium``).
+
+    import gymnasium as gym, yaks.gym
+    env = gym.make("yaks/Khepera-v0", world="worlds/avoid-walls.world")
+    envs = gym.make_vec("yaks/Khepera-v0", num_envs=64, vectorization_mode="vector_entry_point",
+                        world="worlds/avoid-walls.world")           # all 64 robots stepped in one Rust call
+
+- observation: the 8 proximity readings normalised to [0, 1] (float32), what a network sees;
+- action: the wheel speeds (left, right) in [-0.5, 0.5], as the paper's network outputs;
+- reward: the paper's fitness gain of the experiment in the step, over the step limit (plus,
+  for the maze, the zones visited in the step), computed by the crate's fitness code: over an
+  episode the rewards add up to the fitness ``yaks.evaluate`` gives it (``normalize="max"``);
+- terminated on a hit (as the evolution's episodes end), truncated at the step limit ``steps``
+  (default: the experiment's, 200 for avoid-walls, 1000 for the maze).
+
+Options: ``world`` (a file or a ``yaks.World``), ``experiment`` (default: maze if the world has
+zones), ``robot``, ``steps``, ``start`` (a world start K; None: random), and ``yaks.Simulator``'s
+``ir``, ``max_speed``, ``motor_noise``, ``wall_table``, ``cylinder_table``. ``reset(seed=S)``
+runs the episode ``yaks.Simulator(world, seed=S)`` runs (so ``yaks.episode_seed`` replays an
+evolution episode) and seeds the environment's generator; ``reset()`` then draws a fresh
+episode seed from it, as Gymnasium expects (``info["seed"]`` says which).
+"""
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+import yaks
+
+ENV_ID = "yaks/Khepera-v0"
+_SEEDS = 2**63
+
+
+def _world(world):
+    return world if isinstance(world, yaks.World) else yaks.World.load(world)
+
+
+def _spaces():
+    return (spaces.Box(0.0, 1.0, (8,), np.float32), spaces.Box(-0.5, 0.5, (2,), np.float32))
+
+
+class KheperaEnv(gymnasium.Env):
+    """One simulated Khepera (``yaks.Simulator``) in a world; see the module's text."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, world, experiment=None, robot="khepera2", steps=None, start=None, render_mode=None,
+                 **simulator):
+        if render_mode is not None:
+            raise ValueError("yaks/Khepera-v0 draws nothing: render_mode must be None (see `yaks-rs render`)")
+        self.world = _world(world)
+        self.experiment = experiment or ("maze" if self.world.zones else "avoid-walls")
+        # The step limit's default is the experiment's, as evolve's; the batch knows it.
+        self.steps = yaks.BatchSimulator(self.world, 0, experiment=self.experiment, steps=steps).steps
+        self.max_speed = simulator.get("max_speed", 10)
+        self.start = start
+        self._sim = yaks.Simulator(self.world, robot=robot, experiment=self.experiment, start=start, **simulator)
+        self.observation_space, self.action_space = _spaces()
+        self._readings = None
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        episode = int(seed) if seed is not None else int(self.np_random.integers(_SEEDS))
+        start = (options or {}).get("start", self.start)
+        self._readings = np.asarray(self._sim.reset(start=start, seed=episode), dtype=np.float32)
+        return self._readings.copy(), {"seed": episode, "pose": self._sim.pose}
+
+    def step(self, action):
+        if self._readings is None:
+            raise RuntimeError("reset() the environment before step()")
+        left, right = np.asarray(action, dtype=np.float32).reshape(2)
+        visits = self._sim.zone_visits
+        readings, hit, pose = self._sim.step(float(left), float(right))
+        reward = yaks.step_reward(self.experiment, self._readings, self._sim.speed_units, max_speed=self.max_speed,
+                                  steps=self.steps, new_visits=self._sim.zone_visits - visits)
+        self._readings = np.asarray(readings, dtype=np.float32)
+        truncated = not hit and self._sim.steps >= self.steps
+        info = {"pose": pose, "zone_visits": self._sim.zone_visits}
+        return self._readings.copy(), float(reward), bool(hit), bool(truncated), info
+
+
+class KheperaVectorEnv(VectorEnv):
+    """``num_envs`` Kheperas in one world, all stepped by one ``yaks.BatchSimulator.step`` call.
+
+    Robot i is the single environment reset with seed ``seed + i`` (``reset(seed=[...])``
+    gives each its own), step for step, with Gymnasium's next-step autoreset: the step after
+    an episode ends resets that robot (reward 0), drawing its episode seed from robot i's
+    own generator as a single environment's ``reset()`` does.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs, world, experiment=None, robot="khepera2", steps=None, start=None, render_mode=None,
+                 **simulator):
+        if render_mode is not None:
+            raise ValueError("yaks/Khepera-v0 draws nothing: render_mode must be None")
+        self.world = _world(world)
+        self.num_envs = int(num_envs)
+        self._batch = yaks.BatchSimulator(self.world, self.num_envs, experiment=experiment, steps=steps, robot=robot,
+                                          start=start, **simulator)
+        self.experiment, self.steps, self.start = self._batch.experiment, self._batch.steps, start
+        self.single_observation_space, self.single_action_space = _spaces()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._rngs = [None] * self.num_envs
+        self._ended = np.zeros(self.num_envs, dtype=bool)
+        self._started = False
+
+    def _reset_one(self, i, seed, start):
+        if seed is not None:
+            self._rngs[i], _ = seeding.np_random(int(seed))
+            episode = int(seed)
+        else:
+            if self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random()
+            episode = int(self._rngs[i].integers(_SEEDS))
+        return self._batch.reset(i, episode, start), episode
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        n = self.num_envs
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, int | np.integer):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"{len(seeds)} seeds for {n} environments")
+        options = options or {}
+        mask = np.asarray(options.get("reset_mask", np.ones(n, dtype=bool)), dtype=bool)
+        start = options.get("start", self.start)
+        obs = self._batch.readings
+        episodes = np.full(n, -1, dtype=np.int64)
+        for i in np.flatnonzero(mask):
+            obs[i], episodes[i] = self._reset_one(i, seeds[i], start)
+            self._ended[i] = False
+        self._started = True
+        return obs, {"seed": episodes}
+
+    def step(self, actions):
+        if not self._started:
+            raise RuntimeError("reset() the environments before step()")
+        actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, 2)
+        ended = self._ended
+        obs, reward, terminated, truncated = self._batch.step(actions, ~ended)
+        for i in np.flatnonzero(ended):
+            obs[i], _ = self._reset_one(i, None, self.start)
+        self._ended = terminated | truncated
+        return obs, reward, terminated, truncated, {}
+
+
+gymnasium.register(id=ENV_ID, entry_point="yaks.gym:KheperaEnv", vector_entry_point="yaks.gym:KheperaVectorEnv")

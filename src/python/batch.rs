@@ -1,0 +1,238 @@
+//! `yaks.BatchSimulator`: many simulated Kheperas in one world, all stepped by one call
+//! (the GIL released), with the paper's fitness gain of each step as a reward; the engine of
+//! `yaks.gym`'s vector environment.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+
+use super::simulator::{Episode, Fixed, Shared, new_episode};
+use super::world::PyWorld;
+use super::{Hardware, experiment, value_error};
+use crate::controller::control_step;
+use crate::evolve::fitness::{Experiment, Fitness};
+use crate::robot::{IR_COUNT, Robot, normalise};
+use crate::sim::{Body, SimConfig, StartChoice};
+
+/// The reward of one step: the paper's fitness gain of the step ([`Fitness::gain`] on the
+/// readings the controller saw and the wheel speeds driven, pulse units over twice the full
+/// speed) over the step limit, plus the zones visited in the step for the maze. Over an
+/// episode the rewards add up to the fitness `evaluate` gives it (with `normalize="max"`).
+fn reward(experiment: Experiment, seen: &[f32; IR_COUNT], units: (i32, i32), max_speed: i32, steps: u64) -> f64 {
+    let full = 2.0 * f64::from(max_speed);
+    let gain = Fitness::gain(experiment, seen, f64::from(units.0) / full, f64::from(units.1) / full);
+    gain / steps.max(1) as f64
+}
+
+/// The reward of a step (see `BatchSimulator.step`): `readings` the 8 normalised readings
+/// the step started from, `speed_units` the wheel speeds driven (pulse units, full speed
+/// `max_speed`), `steps` the step limit, `new_visits` the zone visits made in the step
+/// (counted for the maze only).
+#[pyfunction]
+#[pyo3(signature = (experiment, readings, speed_units, *, max_speed=10, steps, new_visits=0))]
+pub fn step_reward(
+    experiment: &str,
+    readings: [f32; IR_COUNT],
+    speed_units: (i32, i32),
+    max_speed: i32,
+    steps: u64,
+    new_visits: u32,
+) -> PyResult<f64> {
+    let experiment = Experiment::from_name(experiment)
+        .ok_or_else(|| value_error(format!("experiment must be \"avoid-walls\" or \"maze\", not {experiment:?}")))?;
+    let zones = if experiment == Experiment::Maze { f64::from(new_visits) } else { 0.0 };
+    Ok(reward(experiment, &readings, speed_units, max_speed, steps) + zones)
+}
+
+/// `count` simulated Kheperas in one world, each in its own episode, stepped together.
+///
+/// Each robot is what `yaks.Simulator` is with the same options and seed (the same
+/// episode, number for number); `step` moves every robot one 100 ms step and returns
+/// `(readings N x 8, rewards N, terminated N, truncated N)`: terminated on a hit, truncated
+/// at the step limit `steps` (default: the experiment's, 200 for avoid-walls, 1000 for the
+/// maze). A robot keeps its episode until `reset(i, seed)`; robots not `active` stand still.
+#[pyclass(module = "yaks")]
+pub struct BatchSimulator {
+    shared: Arc<Shared>,
+    config: SimConfig,
+    experiment: Experiment,
+    steps: u64,
+    start: StartChoice,
+    robots: Vec<Episode>,
+}
+
+#[pymethods]
+impl BatchSimulator {
+    /// `count` robots, robot i in the episode of seed i until reset. The options are
+    /// `yaks.Simulator`'s, plus `steps` (the step limit).
+    #[new]
+    #[pyo3(signature = (world, count, *, experiment=None, steps=None, robot="khepera2", ir="geometric", start=None,
+        max_speed=10, motor_noise=0.05, wall_table=None, cylinder_table=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        world: &PyWorld,
+        count: usize,
+        experiment: Option<&str>,
+        steps: Option<u64>,
+        robot: &str,
+        ir: &str,
+        start: Option<usize>,
+        max_speed: i32,
+        motor_noise: f64,
+        wall_table: Option<PathBuf>,
+        cylinder_table: Option<PathBuf>,
+    ) -> PyResult<Self> {
+        let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
+        let experiment = self::experiment(experiment, &world.world)?;
+        let steps = steps.unwrap_or(experiment.defaults().steps);
+        if steps == 0 {
+            return Err(value_error("steps must be at least 1"));
+        }
+        let scene = world.scene(Body::new(hardware.config.model).radius_mm() + hardware.ir.range_mm());
+        let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
+        let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };
+        let start = start.map_or(StartChoice::Random, StartChoice::Index);
+        let robots =
+            (0..count).map(|i| new_episode(&shared, &config, start, i as u64)).collect::<PyResult<Vec<_>>>()?;
+        Ok(Self { shared, config, experiment, steps, start, robots })
+    }
+
+    /// The number of robots.
+    fn __len__(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// The step limit of an episode.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The experiment whose fitness the rewards are.
+    #[getter]
+    fn experiment(&self) -> &'static str {
+        self.experiment.name()
+    }
+
+    /// Robot `index` in a new episode of `seed` at start K (None: the simulator's choice).
+    /// Returns its readings.
+    #[pyo3(signature = (index, seed, start=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        index: usize,
+        seed: u64,
+        start: Option<usize>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let count = self.robots.len();
+        let start = start.map_or(self.start, StartChoice::Index);
+        let episode = new_episode(&self.shared, &self.config, start, seed)?;
+        let slot =
+            self.robots.get_mut(index).ok_or_else(|| value_error(format!("robot {index} of {count}: out of range")))?;
+        *slot = episode;
+        Ok(PyArray1::from_slice(py, &readings(slot)))
+    }
+
+    /// Every robot's readings now (N x 8, normalised to [0, 1]).
+    #[getter]
+    fn readings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let rows: Vec<Vec<f32>> = self.robots.iter().map(|r| readings(r).to_vec()).collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| value_error(format!("error: {e}")))
+    }
+
+    /// Every robot's (x_mm, y_mm, heading_deg).
+    #[getter]
+    fn poses(&self) -> Vec<(f64, f64, f64)> {
+        self.robots
+            .iter()
+            .map(|r| {
+                let p = r.borrow_dependent().pose();
+                (p.x_mm, p.y_mm, p.heading_rad.to_degrees())
+            })
+            .collect()
+    }
+
+    /// Every robot's steps since its reset.
+    #[getter]
+    fn steps_taken(&self) -> Vec<u64> {
+        self.robots.iter().map(|r| r.borrow_dependent().steps()).collect()
+    }
+
+    /// One 100 ms step of every robot (of the `active` ones, if given) at wheel speeds
+    /// `actions` (N x 2, (left, right) in [-0.5, 0.5]; NaN stands still). Returns
+    /// (readings N x 8, rewards N, terminated N, truncated N); an inactive robot's reward is 0
+    /// and its flags false.
+    #[pyo3(signature = (actions, active=None))]
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f32>,
+        active: Option<PyReadonlyArray1<'py, bool>>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let n = self.robots.len();
+        let actions = actions.as_array();
+        if actions.shape() != [n, 2] {
+            return Err(value_error(format!("actions must be {n} x 2, not {:?}", actions.shape())));
+        }
+        let actions: Vec<(f32, f32)> = actions.rows().into_iter().map(|r| (r[0], r[1])).collect();
+        let active: Vec<bool> = match &active {
+            Some(a) => {
+                let a = a.as_slice()?;
+                if a.len() != n {
+                    return Err(value_error(format!("active must have {n} flags, not {}", a.len())));
+                }
+                a.to_vec()
+            }
+            None => vec![true; n],
+        };
+        let (experiment, limit) = (self.experiment, self.steps);
+        let robots = &mut self.robots;
+        let results: Vec<(f64, bool, bool)> = py.detach(|| {
+            robots
+                .iter_mut()
+                .zip(actions.iter().zip(&active))
+                .map(
+                    |(robot, (&(l, r), &on))| {
+                        if on { step_one(robot, l, r, experiment, limit) } else { (0.0, false, false) }
+                    },
+                )
+                .collect()
+        });
+        let rows: Vec<Vec<f32>> = self.robots.iter().map(|r| readings(r).to_vec()).collect();
+        let obs = PyArray2::from_vec2(py, &rows).map_err(|e| value_error(format!("error: {e}")))?;
+        Ok((
+            obs,
+            PyArray1::from_iter(py, results.iter().map(|r| r.0)),
+            PyArray1::from_iter(py, results.iter().map(|r| r.1)),
+            PyArray1::from_iter(py, results.iter().map(|r| r.2)),
+        ))
+    }
+}
+
+/// A robot's normalised readings.
+fn readings(episode: &Episode) -> [f32; IR_COUNT] {
+    normalise(&episode.borrow_dependent().proximity())
+}
+
+/// One step of one robot: (reward, hit, step limit reached without a hit).
+fn step_one(episode: &mut Episode, left: f32, right: f32, experiment: Experiment, limit: u64) -> (f64, bool, bool) {
+    let (left, right) = if left.is_finite() && right.is_finite() { (left, right) } else { (0.0, 0.0) };
+    episode.with_dependent_mut(|_, robot| {
+        let visits = robot.zones().total_visits();
+        let max_speed = robot.max_speed();
+        let Ok(s) = control_step(robot, &mut Fixed(left, right));
+        let new_visits = robot.zones().total_visits() - visits;
+        let zones = if experiment == Experiment::Maze { f64::from(new_visits) } else { 0.0 };
+        let reward = reward(experiment, &s.proximity, s.units, max_speed, limit) + zones;
+        let hit = s.outcome.hit;
+        (reward, hit, !hit && robot.steps() >= limit)
+    })
+}
