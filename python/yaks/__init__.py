@@ -25,10 +25,13 @@ from ._yaks import (
 )
 from ._yaks import evaluate as _evaluate
 from ._yaks import post_evaluate as _post_evaluate
+from .khepera import Khepera, KheperaError
 
 __all__ = [
     "BatchSimulator",
     "Evolution",
+    "Khepera",
+    "KheperaError",
     "NetError",
     "Network",
     "Simulator",

@@ -5,6 +5,7 @@
 mod batch;
 mod evaluate;
 mod evolution;
+mod khepera;
 mod network;
 mod simulator;
 mod world;
@@ -33,6 +34,8 @@ fn _yaks(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::post_evaluate, m)?)?;
     m.add_class::<evolution::Evolution>()?;
     m.add_class::<batch::BatchSimulator>()?;
+    m.add("KheperaError", m.py().get_type::<khepera::KheperaError>())?;
+    m.add_class::<khepera::KheperaDriver>()?;
     m.add_function(wrap_pyfunction!(batch::step_reward, m)?)?;
     m.add_function(wrap_pyfunction!(evolution::default_run_folder, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

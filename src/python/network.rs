@@ -28,6 +28,19 @@ pub struct PyNetwork {
 }
 
 impl PyNetwork {
+    /// The controller, for a robot: refused unless the network has 8 inputs and 2 outputs.
+    pub(super) fn controller_mut(&mut self) -> PyResult<&mut NetController> {
+        let net = &self.file.network;
+        if net.inputs() != IR_COUNT || net.outputs() != 2 {
+            return Err(value_error(format!(
+                "the network has {} inputs and {} outputs; a Khepera controller has {IR_COUNT} and 2",
+                net.inputs(),
+                net.outputs()
+            )));
+        }
+        Ok(&mut self.controller)
+    }
+
     fn from_file(file: NetFile) -> PyResult<Self> {
         let controller = NetController::new(file.network.clone()).map_err(value_error)?;
         Ok(Self { file, controller })

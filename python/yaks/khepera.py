@@ -1,0 +1,89 @@
+"""``yaks.Khepera``: a real Khepera (or ``yaks-rs fake-khepera``) from Python, through the driver of
+``yaks-rs drive``: drain and handshake at open, retries of the idempotent commands, and the
+motors stopped (``D,0,0``, bounded) when the robot is closed, when a ``with`` block ends by an
+exception, when the object is collected and when the interpreter exits.
+
+    with yaks.Khepera("/dev/ttyUSB0") as robot:            # drive's flags: baud=, max_speed=, period_ms=, ...
+        rows = robot.drive(yaks.Network.load("best.net"), steps=300)   # [(raw readings, (left, right) units)]
+        robot.set_speeds(0.2, 0.2); robot.wait()            # or step by step: readings(), set_speeds(), wait()
+"""
+
+import atexit
+import weakref
+
+from ._yaks import KheperaDriver, KheperaError
+
+__all__ = ["Khepera", "KheperaError"]
+
+_open = weakref.WeakSet()
+
+
+class Khepera:
+    """A Khepera on ``port`` (a serial device, or ``tcp:HOST:PORT``). Keywords are ``yaks-rs
+    drive``'s flags: ``baud`` (38400), ``one_stop_bit``, ``max_speed`` (10: the pulse units
+    speed 0.5 becomes), ``reply_margin_ms`` (100), ``retries`` (3), ``period_ms`` (100: the
+    control period ``wait`` keeps; 0 for a lockstep fake). Raises ``yaks.KheperaError`` with
+    drive's report when no Khepera answers.
+
+    Methods: ``readings()`` (8 normalised), ``proximity_raw()``, ``ambient_raw()``,
+    ``set_speeds(left, right)`` (in [-0.5, 0.5]; returns the units sent),
+    ``set_speed_units(l, r)``, ``wait()``, ``control_step(network)``, ``drive(network, steps)``,
+    ``read_speed()``, ``read_position()``, ``set_position(l, r)``, ``set_led(led, "on")``,
+    ``stop()``, ``close()``; properties ``port``, ``version``, ``stats``, ``may_be_moving``,
+    ``is_open``.
+    """
+
+    def __init__(self, port, **options):
+        self._driver = KheperaDriver(str(port), **options)
+        _open.add(self)
+
+    def __getattr__(self, name):
+        return getattr(self.__dict__["_driver"], name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        try:
+            self.close()
+        except KheperaError:
+            if exc_type is None:
+                raise  # else the block's own exception is the one to see
+        return False
+
+    def close(self):
+        """Stop the motors (``D,0,0``) and close the port; a closed robot stays closed."""
+        _open.discard(self)
+        self._driver.close()
+
+    def drive(self, network, steps):
+        """``steps`` control steps of ``network`` (a ``yaks.Network``), as ``yaks-rs drive``
+        takes them, then ``D,0,0``. Returns every step's (raw readings, (left, right) units)."""
+        rows = []
+        try:
+            for _ in range(steps):
+                rows.append(self._driver.control_step(network))
+        finally:
+            self._driver.stop()
+        return rows
+
+    def __repr__(self):
+        return repr(self._driver)
+
+    def __del__(self):
+        driver = self.__dict__.get("_driver")
+        if driver is not None:
+            try:
+                driver.close()
+            except Exception:  # noqa: BLE001 - nothing to report to at collection time
+                pass
+
+
+@atexit.register
+def _stop_all():
+    """The interpreter is exiting: no robot is left driving."""
+    for robot in list(_open):
+        try:
+            robot.close()
+        except Exception:  # noqa: BLE001 - exiting; the driver has tried its bounded stop
+            pass
