@@ -52,6 +52,7 @@ impl KheperaDriver {
     #[new]
     #[pyo3(signature = (port, *, baud=38400, one_stop_bit=false, max_speed=10, reply_margin_ms=100, retries=3,
         period_ms=100))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         port: String,
