@@ -88,17 +88,23 @@ class Timing:
         return wall, busy, wall - busy
 
 
-def evolve(world, out=None, *, address=None, batch=None, task_cpus=1, quiet=False, **flags):
+def _init(address, num_cpus):
+    import ray
+
+    if not ray.is_initialized():
+        ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
+                 logging_level="WARNING", log_to_driver=False)
+    return ray
+
+
+def evolve(world, out=None, *, address=None, num_cpus=None, batch=None, task_cpus=1, quiet=False, **flags):
     """One run of ``yaks-rs evolve`` (``flags`` are its, as ``yaks.Evolution`` keywords), each
     generation's evaluations in Ray tasks of ``batch`` individuals (default: the population
     shared evenly over the cluster's CPUs), each task using ``task_cpus`` threads. Connects to
-    the cluster at ``address`` (None: the one running, else a local one). Returns
-    (``yaks.Evolution``, ``Timing``)."""
-    import ray
-
+    the cluster at ``address`` (None: the one running, else a local one of ``num_cpus`` CPUs,
+    default all). Returns (``yaks.Evolution``, ``Timing``)."""
     evo = yaks.Evolution(world, out, **flags)  # bad flags fail before Ray starts
-    if not ray.is_initialized():
-        ray.init(address=address, include_dashboard=False, logging_level="WARNING", log_to_driver=False)
+    ray = _init(address, num_cpus)
     slots = max(1, int(ray.cluster_resources().get("CPU", 1)) // task_cpus)
     evaluate_task = ray.remote(num_cpus=task_cpus)(_evaluate_batch)
     post_task = ray.remote(num_cpus=task_cpus)(_post_batch)
@@ -162,14 +168,11 @@ def _sweep_run(world, out, threads, flags):
     return flags["seed"], str(evo.dir), None if best is None else best[1]
 
 
-def sweep(world, seeds, out=None, *, address=None, task_cpus=1, **flags):
+def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, **flags):
     """Independent runs, one Ray task each (``task_cpus`` threads): seed ``s`` in
     ``OUT/NAME`` where NAME is the CLI's default run folder name (``out`` None: ``runs``, as
     the CLI). Returns [(seed, run folder, champion score)] in the order of ``seeds``."""
-    import ray
-
-    if not ray.is_initialized():
-        ray.init(address=address, include_dashboard=False, logging_level="WARNING", log_to_driver=False)
+    ray = _init(address, num_cpus)
     parent = pathlib.Path("runs" if out is None else out)
     task = ray.remote(num_cpus=task_cpus)(_sweep_run)
     world = str(pathlib.Path(world))
@@ -205,6 +208,7 @@ def _parser():
                     "is the CLI's with the same flags (see `yaks-rs evolve --help` for them).")
     p.add_argument("world", help="the world file (Yaks-style or KSim 2.0)")
     p.add_argument("--address", help="the Ray cluster (default: the one running, else a local one)")
+    p.add_argument("--num-cpus", type=int, help="CPUs of the local Ray started without --address (default: all)")
     p.add_argument("--batch", type=int, help="individuals per Ray task (default: the population over the CPUs)")
     p.add_argument("--task-cpus", type=int, default=1, help="CPUs (evaluation threads) per task (default 1)")
     p.add_argument("--seeds", help="a seed sweep: one whole run per seed, each a Ray task (1..8, or 1,4,9)")
@@ -236,10 +240,10 @@ def main(argv=None):
         if args.seeds:
             seeds = parse_seeds(args.seeds)
             for seed, folder, score in sweep(args.world, seeds, args.out, address=args.address,
-                                             task_cpus=args.task_cpus, **flags):
+                                             num_cpus=args.num_cpus, task_cpus=args.task_cpus, **flags):
                 print(f"seed {seed}: champion score {score:.4f} in {folder}")
         else:
-            _, timing = evolve(args.world, args.out, address=args.address, batch=args.batch,
+            _, timing = evolve(args.world, args.out, address=args.address, num_cpus=args.num_cpus, batch=args.batch,
                                task_cpus=args.task_cpus, quiet=args.quiet, **flags)
             if args.timing:
                 wall, busy, overhead = timing.summary()

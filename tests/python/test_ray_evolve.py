@@ -2,6 +2,9 @@
 flags: the same files byte for byte (log.csv but for its seconds column), however the
 evaluations are split, on this machine or over Ray workers."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -113,19 +116,23 @@ def test_ray_evolution_is_the_cli_run(root, cli_runs, ray_cluster, tmp_path, mon
 
 
 def test_ray_seed_sweep_runs_are_the_cli_runs(root, run_cli, ray_cluster, tmp_path, monkeypatch):
-    monkeypatch.chdir(root)
+    """`python -m yaks.ray_evolve --seeds`: each seed a Ray task, each run the CLI's."""
     flags = dict(population=6, generations=2, steps=40, champions=2)
-    results = ray_evolve.sweep("worlds/avoid-walls.world", ray_evolve.parse_seeds("3..5"), tmp_path / "sweep",
-                               **flags)
-    assert [r[0] for r in results] == [3, 4, 5]
-    for seed, folder, score in results:
-        assert folder == str(tmp_path / "sweep" / f"avoid-walls-{seed}")
+    p = subprocess.run([sys.executable, "-m", "yaks.ray_evolve", "worlds/avoid-walls.world", "--seeds", "3..5",
+                        "--num-cpus", "2", "--out", tmp_path / "sweep", *map(str, cli_flags(flags))],
+                       cwd=root, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert [line.split(":")[0] for line in lines] == ["seed 3", "seed 4", "seed 5"]
+    for seed, line in zip([3, 4, 5], lines):
+        folder = tmp_path / "sweep" / f"avoid-walls-{seed}"
+        assert line.endswith(f" in {folder}")
         cli = tmp_path / f"cli-{seed}"
         run_cli("evolve", "worlds/avoid-walls.world", *cli_flags({**flags, "seed": seed}), "--out", cli)
         for name in SAME:
-            assert (tmp_path / "sweep" / f"avoid-walls-{seed}" / name).read_bytes() == (cli / name).read_bytes()
-        assert f"\nfitness {score!r}\n" in (cli / "best.net").read_text()
-    assert len({r[2] for r in results}) == 3
+            assert (folder / name).read_bytes() == (cli / name).read_bytes()
+        score = float(line.split("champion score ")[1].split()[0])
+        assert yaks.Network.load(cli / "best.net").fitness == pytest.approx(score, abs=5e-5)
 
 
 def test_bad_flags_exit_2(root, monkeypatch, tmp_path, capsys):
