@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
-use super::render::{picture_options, write_picture};
+use super::render::write_picture;
 use super::robot_flags::{IrArgs, IrKind};
 use super::{Failure, signals, world::load};
 use yaks::controller::Network;
@@ -18,9 +18,9 @@ use yaks::evolve::evaluate::Evaluator;
 use yaks::evolve::evolution::{Champions, LOG_HEADER, State, log_row};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
-use yaks::render::{self, PlotOptions, Trajectory};
+use yaks::render;
 use yaks::sim::sensor::SensorModel;
-use yaks::sim::{Body, Scene, StartChoice};
+use yaks::sim::{Body, Scene};
 use yaks::world::World;
 
 /// Options of `yaks-rs evolve`.
@@ -513,32 +513,12 @@ fn evolve_loop(
 /// random place in a world without starts), so a finished run can be judged by eye.
 fn write_pictures(config: &RunConfig, dir: &Path, state: &State, evaluator: &Evaluator<'_>) -> Result<(), Failure> {
     let log = render::read_log(&dir.join("log.csv")).map_err(runtime)?;
-    if !log.rows.is_empty() {
-        let opts =
-            PlotOptions { title: Some(super::plot::plot_title(std::slice::from_ref(&log))), ..PlotOptions::default() };
-        let svg = render::fitness_svg(std::slice::from_ref(&log), &opts).map_err(runtime)?;
+    if let Some(svg) = render::run_fitness_svg(&log).map_err(runtime)? {
         write_picture(&dir.join("fitness.svg"), &svg, 1.0)?;
     }
     let Some(best) = &state.best else { return Ok(()) };
-    let starts: Vec<(String, StartChoice)> = match evaluator.world.starts.len() {
-        0 => vec![("random place".into(), StartChoice::Random)],
-        n => (0..n).map(|k| (format!("start {k}"), StartChoice::Index(k))).collect(),
-    };
-    let mut paths = Vec::with_capacity(starts.len());
-    for (name, start) in starts {
-        let mut records = Vec::new();
-        let e = evaluator.episode_with(&best.genome, start, config.seed, |r| records.push(*r)).map_err(runtime)?;
-        paths.push(Trajectory::from_records(format!("{name} (fitness {:.3})", e.fitness), &records));
-    }
-    let world_path = Path::new(&config.world);
-    let title = format!(
-        "{}: best network, generation {}, fitness {:.3}",
-        super::render::world_title(evaluator.world, world_path),
-        best.generation + 1,
-        best.fitness
-    );
-    let opts = picture_options(evaluator.world, world_path, Some(title));
-    write_picture(&dir.join("best.svg"), &render::world_svg(evaluator.world, &paths, &opts), 1.0)?;
+    let svg = render::run_best_svg(evaluator, Path::new(&config.world), best, config.seed).map_err(runtime)?;
+    write_picture(&dir.join("best.svg"), &svg, 1.0)?;
     say(&format!("pictures: {} and {}", dir.join("fitness.svg").display(), dir.join("best.svg").display()));
     Ok(())
 }

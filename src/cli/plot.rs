@@ -33,12 +33,7 @@ pub struct PlotArgs {
 }
 
 /// The default title of a plot of `logs`.
-pub(super) fn plot_title(logs: &[FitnessLog]) -> String {
-    match logs {
-        [one] => format!("Fitness per generation: {}", one.label),
-        many => format!("Fitness per generation: {} runs", many.len()),
-    }
-}
+pub(super) use yaks::render::plot_title;
 
 /// What a log's runs have in common for averaging: the experiment and the world's file stem,
 /// from the run's `config`, e.g. "avoid-walls-arena", said once when they are the same

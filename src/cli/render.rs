@@ -6,10 +6,9 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::{Failure, world::load};
-use yaks::render::{self, PictureOptions, ReplayOptions, Trajectory};
+use yaks::render::{self, ReplayOptions, Trajectory};
 use yaks::sim::sensor::{GeometricIr, SensorModel};
 use yaks::sim::{Body, Model};
-use yaks::world::World;
 
 /// Options of `yaks-rs render`.
 #[derive(Debug, Args)]
@@ -70,21 +69,7 @@ pub(super) fn write_picture(path: &Path, svg: &str, png_scale: f32) -> Result<()
     yaks::evolve::checkpoint::write_atomically(path, bytes).map_err(|e| Failure::cannot_write(path, &e))
 }
 
-/// The picture's title: the world's name, else the file's name.
-pub(super) fn world_title(world: &World, path: &Path) -> String {
-    world.name.clone().unwrap_or_else(|| {
-        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())
-    })
-}
-
-/// Options for a picture of a Khepera II with the default title.
-pub(super) fn picture_options(world: &World, path: &Path, title: Option<String>) -> PictureOptions {
-    PictureOptions {
-        title: Some(title.unwrap_or_else(|| world_title(world, path))),
-        body_diameter_mm: f64::from(Body::new(Model::KheperaII).diameter_mm),
-        ..PictureOptions::default()
-    }
-}
+pub(super) use yaks::render::picture_options;
 
 /// A path that leaves the arena or runs through obstacles was most likely recorded in another
 /// world: still drawn (it may be what the user wants to see), but never silently.

@@ -27,9 +27,9 @@ use crate::evolve::evaluate::Evaluator;
 use crate::evolve::evolution::{Champions, LOG_HEADER, State, candidates, log_row};
 use crate::evolve::fitness::Normalize;
 use crate::evolve::ga::GaParams;
-use crate::render::{self, PictureOptions, PlotOptions, Trajectory};
+use crate::render;
 use crate::sim::sensor::SensorModel;
-use crate::sim::{Body, Model, Scene, StartChoice};
+use crate::sim::{Body, Model, Scene};
 use crate::world::World;
 
 /// A run's best individual for Python: (genome, score, 1-based generation).
@@ -412,38 +412,15 @@ impl Evolution {
             let path = self.dir.join(name);
             write_atomically(&path, svg).map_err(|e| format!("cannot write {}: {e}", path.display()))
         };
-        if !log.rows.is_empty() {
-            let title = format!("Fitness per generation: {}", log.label);
-            let opts = PlotOptions { title: Some(title), ..PlotOptions::default() };
-            save("fitness.svg", render::fitness_svg(std::slice::from_ref(&log), &opts).map_err(|e| e.to_string())?)?;
+        if let Some(svg) = render::run_fitness_svg(&log).map_err(|e| e.to_string())? {
+            save("fitness.svg", svg)?;
         }
         let Some(best) = &self.state.best else { return Ok(()) };
         let evaluator =
             Evaluator { world, scene: &self.scene, ir: self.ir.as_ref(), config: self.config.eval_config() };
-        let starts: Vec<(String, StartChoice)> = match world.starts.len() {
-            0 => vec![("random place".into(), StartChoice::Random)],
-            n => (0..n).map(|k| (format!("start {k}"), StartChoice::Index(k))).collect(),
-        };
-        let mut paths = Vec::with_capacity(starts.len());
-        for (name, start) in starts {
-            let mut records = Vec::new();
-            let e = evaluator
-                .episode_with(&best.genome, start, self.config.seed, |r| records.push(*r))
-                .map_err(|e| e.to_string())?;
-            paths.push(Trajectory::from_records(format!("{name} (fitness {:.3})", e.fitness), &records));
-        }
-        let world_path = Path::new(&self.config.world);
-        let world_title = world.name.clone().unwrap_or_else(|| {
-            world_path.file_name().map_or_else(|| self.config.world.clone(), |n| n.to_string_lossy().into_owned())
-        });
-        let title =
-            format!("{world_title}: best network, generation {}, fitness {:.3}", best.generation + 1, best.fitness);
-        let opts = PictureOptions {
-            title: Some(title),
-            body_diameter_mm: f64::from(Body::new(Model::KheperaII).diameter_mm),
-            ..PictureOptions::default()
-        };
-        save("best.svg", render::world_svg(world, &paths, &opts))
+        let svg = render::run_best_svg(&evaluator, Path::new(&self.config.world), best, self.config.seed)
+            .map_err(|e| e.to_string())?;
+        save("best.svg", svg)
     }
 }
 

@@ -7,6 +7,7 @@
 //! - [`png`]: any of the SVGs as PNG, with a built-in font;
 //! - [`csv`]: the trajectory and log readers, with `file:line` errors;
 //! - [`fit`]: whether a trajectory fits the world it is drawn on;
+//! - [`run`]: a run folder's `fitness.svg` and `best.svg`;
 //! - [`svg`]: the small SVG writer they share.
 //!
 //! Pure but for [`csv::read_trajectory`] and [`csv::read_log`], which read files: callers
@@ -17,6 +18,7 @@ pub mod fit;
 pub mod plot;
 pub mod png;
 pub mod replay;
+pub mod run;
 pub mod svg;
 pub mod world;
 
@@ -25,4 +27,5 @@ pub use fit::{PathFit, path_fit};
 pub use plot::{PlotError, PlotOptions, fitness_svg};
 pub use png::{PngError, svg_to_png};
 pub use replay::{ReplayError, ReplayOptions, replay_html};
+pub use run::{picture_options, plot_title, run_best_svg, run_fitness_svg, world_title};
 pub use world::{PictureOptions, world_svg};
