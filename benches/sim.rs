@@ -41,26 +41,31 @@ fn run(bencher: divan::Bencher, world: Option<World>) {
     });
 }
 
-/// `worlds/maze.world`: 1000 x 1000 mm, 9 walls.
-#[divan::bench(sample_count = 20)]
-fn yaks_maze(bencher: divan::Bencher) {
-    run(bencher, load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds/maze.world")));
+/// The shipped worlds (`worlds/`).
+const SHIPPED: &[&str] = &["arena", "avoid-walls", "maze"];
+
+/// The 19 worlds shipped with Khepera Simulator 2.0, read from `YAKS_KSIM_WORLDS` (default
+/// `../shared/worlds-upstream/ksim2/WORLD`); a missing file is skipped with a message.
+const KSIM: &[&str] = &[
+    "T", "T2", "Y", "chaos", "circle", "first", "home", "labo", "lamp", "lamp2", "lamps", "maze", "maze1", "snail",
+    "summer", "teach", "test", "test2", "test3",
+];
+
+/// A shipped world: `arena` (600 x 600 mm, empty), `avoid-walls` (800 x 670 mm, 4 boxes: the
+/// issue's "arena"), `maze` (1000 x 1000 mm, 9 walls).
+#[divan::bench(sample_count = 20, args = SHIPPED)]
+fn yaks(bencher: divan::Bencher, name: &str) {
+    run(bencher, load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("worlds/{name}.world"))));
 }
 
-/// `worlds/avoid-walls.world`: 800 x 670 mm, 4 boxes.
-#[divan::bench(sample_count = 20)]
-fn yaks_avoid_walls(bencher: divan::Bencher) {
-    run(bencher, load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds/avoid-walls.world")));
-}
-
-/// KSim 2.0 `maze.world`: its bitmap as 104 boxes.
-#[divan::bench(sample_count = 20)]
-fn ksim_maze(bencher: divan::Bencher) {
+/// A KSim 2.0 world: its bitmap as boxes. KSim worlds have no starts: the robot starts at a
+/// random free pose.
+#[divan::bench(sample_count = 20, args = KSIM)]
+fn ksim(bencher: divan::Bencher, name: &str) {
     let dir = std::env::var_os("YAKS_KSIM_WORLDS")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/ksim2/WORLD"));
-    // KSim worlds have no starts: the robot starts at a random free pose.
-    run(bencher, load(dir.join("maze.world")));
+    run(bencher, load(dir.join(format!("{name}.world"))));
 }
 
 /// A Yaks-style world of `n` small boxes (about 24 bytes a line) in a 10 x 10 m arena.

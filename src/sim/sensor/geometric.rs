@@ -23,7 +23,6 @@
 //! the same curve: the scene has no colours or materials.
 
 use parry2d::math::Vector;
-use parry2d::query::Ray;
 use rand::Rng;
 
 use super::SensorModel;
@@ -70,10 +69,6 @@ pub const K2_RANGE_MM: f32 = 120.0;
 /// (sensor 3 is weak, 5 and 7 are strong). For reproducing that one robot; the default
 /// model treats all sensors alike.
 pub const EVOROBOT_UNIT_GAINS: [f32; IR_COUNT] = [1.012, 0.949, 0.796, 0.55, 1.075, 1.765, 0.925, 1.893];
-
-/// Largest number of obstacles within reach that the fast path tracks; more (a KSim bitmap
-/// cut into many small boxes) and the model casts against every candidate instead.
-const MAX_NEAR: usize = 16;
 
 /// The response curve and cone of [`GeometricIr`]: one calibration per robot,
 /// [`IrCurve::KHEPERA_I`] and [`IrCurve::KHEPERA_II`] ([`IrCurve::default`], the paper's robot).
@@ -359,65 +354,73 @@ impl GeometricIr {
         (1.0 / (d * d) - self.taper).max(0.0)
     }
 
-    /// Light summed over the rays of one sensor at `origin` facing `axis` (unit, world
-    /// frame), before gain and threshold.
+    /// Fold obstacle `n` into the nearest hits of the rays of one sensor at `origin` with
+    /// ray directions `dirs` (unit, world frame).
     ///
     /// Distances are tracked as `1/d²`, which is what the response needs: a ray that hits a
     /// face found by [`Near::of`] costs no division. Everything else goes through
-    /// [`Obstacle::cast_local_ray`].
+    /// [`Obstacle::cast_local_ray`]. Folding the obstacles in the scene's order, for every
+    /// sensor, is what reading sensor by sensor over the same obstacles did: each ray sees the
+    /// same comparisons in the same order, so the readings are the same bit for bit.
     #[inline]
-    fn sensor_light(&self, origin: Vector, axis: Vector, near: &[Near<'_>]) -> f32 {
+    fn fold(&self, n: &Near<'_>, origin: Vector, dirs: &[Vector; RAYS], rays: &mut SensorRays) {
         let range = self.curve.range_mm;
-        let dirs = self.offsets.map(|(c, s)| Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y));
-        // Per ray: 1/d² of the nearest hit so far (starting at the range) and its incidence
-        // cosine (0: no hit).
-        let mut best = [self.tail; RAYS];
-        let mut cos = [0.0f32; RAYS];
-        let mut any = false;
-        for n in near {
-            // Distance from the sensor to the half-plane; zero or negative when the sensor is
-            // already past it (in contact), and then no ray is culled.
-            let p = (n.point - origin).dot(n.normal);
-            if p >= range {
-                continue;
-            }
-            any = true;
-            let tangent = perp(n.normal);
-            let (inv_p2, along0) = (1.0 / (p * p), (origin - n.point).dot(tangent));
-            let local = n.obstacle.to_local_point(origin);
-            for ((dir, best), cos) in dirs.iter().zip(&mut best).zip(&mut cos) {
-                if p > 0.0 {
-                    let toward = dir.dot(n.normal);
-                    if toward <= 0.0 {
-                        continue; // heads away from the half-plane
-                    }
-                    let inv = toward * toward * inv_p2; // 1 / (distance to the half-plane)²
-                    if inv <= *best {
-                        continue; // meets the half-plane beyond the nearest hit so far
-                    }
-                    // Where it meets the edge, times `toward` (> 0), along the face.
-                    let along = along0 * toward + p * dir.dot(tangent);
-                    if n.face.0 * toward <= along && along <= n.face.1 * toward {
-                        *best = inv;
-                        *cos = toward;
-                        continue;
-                    }
+        // Distance from the sensor to the half-plane; zero or negative when the sensor is
+        // already past it (in contact), and then no ray is culled.
+        let p = (n.point - origin).dot(n.normal);
+        if p >= range {
+            return;
+        }
+        // Every ray meets the half-plane at p / toward ≥ p (toward ≤ 1 within a few ulps), so
+        // when p is beyond every ray's nearest hit (with a margin far above the rounding of
+        // toward), each ray below would `continue` at `inv <= best`: skip them all at once.
+        if p > 0.0 && p * p * rays.nearest >= OCCLUDED {
+            return;
+        }
+        let tangent = perp(n.normal);
+        let (inv_p2, along0) = (1.0 / (p * p), (origin - n.point).dot(tangent));
+        let mut local = None;
+        let mut changed = false;
+        for ((dir, best), cos) in dirs.iter().zip(&mut rays.best).zip(&mut rays.cos) {
+            if p > 0.0 {
+                let toward = dir.dot(n.normal);
+                if toward <= 0.0 {
+                    continue; // heads away from the half-plane
                 }
-                let d = n.obstacle.to_local_dir(*dir);
-                if let Some(h) = n.obstacle.cast_local_ray(local, d, range)
-                    && h.distance_mm * h.distance_mm * *best < 1.0
-                {
-                    *best = 1.0 / (h.distance_mm * h.distance_mm);
-                    *cos = h.normal.dot(d).abs();
+                let inv = toward * toward * inv_p2; // 1 / (distance to the half-plane)²
+                if inv <= *best {
+                    continue; // meets the half-plane beyond the nearest hit so far
+                }
+                // Where it meets the edge, times `toward` (> 0), along the face.
+                let along = along0 * toward + p * dir.dot(tangent);
+                if n.face.0 * toward <= along && along <= n.face.1 * toward {
+                    *best = inv;
+                    *cos = toward;
+                    changed = true;
+                    continue;
                 }
             }
+            let local = *local.get_or_insert_with(|| n.obstacle.to_local_point(origin));
+            let d = n.obstacle.to_local_dir(*dir);
+            if let Some(h) = n.obstacle.cast_local_ray(local, d, range)
+                && h.distance_mm * h.distance_mm * *best < 1.0
+            {
+                *best = 1.0 / (h.distance_mm * h.distance_mm);
+                *cos = h.normal.dot(d).abs();
+                changed = true;
+            }
         }
-        if !any {
-            return 0.0;
+        if changed {
+            rays.nearest = rays.best.iter().copied().fold(f32::INFINITY, f32::min);
         }
+    }
+
+    /// Light summed over the rays of one sensor, before gain and threshold.
+    #[inline]
+    fn light(&self, rays: &SensorRays) -> f32 {
         // d < 1 mm counts as 1 mm; contact (d = 0) saturates.
         let mut light = 0.0;
-        for ((&strength, &best), &cos) in self.strength.iter().zip(&best).zip(&cos) {
+        for ((&strength, &best), &cos) in self.strength.iter().zip(&rays.best).zip(&rays.cos) {
             if cos == 0.0 {
                 continue;
             }
@@ -431,32 +434,22 @@ impl GeometricIr {
         }
         light
     }
-
-    /// The readings from the obstacles in `near`, which must hold every obstacle within
-    /// body radius + range of the centre.
-    #[inline]
-    fn read(&self, near: &[Near<'_>], body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
-        let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
-        let noisy = !self.noise.is_none();
-        for (s, (o, sensor)) in out.iter_mut().zip(&body.sensors).enumerate() {
-            let mut v = 0.0;
-            if !near.is_empty() {
-                let p = sensor.position;
-                let origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
-                let (f, fc, fs) = self.facing[s];
-                let (fs, fc) = if f == sensor.direction_rad { (fs, fc) } else { sensor.direction_rad.sin_cos() };
-                let axis = Vector::new(ch * fc - sh * fs, sh * fc + ch * fs);
-                let light = self.sensor_light(origin, axis, near) * self.sensor_gain[s];
-                v = (light - self.curve.threshold_raw).max(0.0);
-            }
-            if noisy {
-                v = self.noise.apply(v, rng.next_u64());
-            }
-            *o = to_raw(v);
-        }
-    }
 }
+
+/// The nearest hits of one sensor's rays during a read.
+#[derive(Clone, Copy)]
+struct SensorRays {
+    /// Per ray: 1/d² of the nearest hit so far (starting at 1 / range²).
+    best: [f32; RAYS],
+    /// Per ray: the incidence cosine of that hit (0: no hit).
+    cos: [f32; RAYS],
+    /// The smallest of `best`: 1/d² of the farthest of the rays' nearest hits.
+    nearest: f32,
+}
+
+/// `p² · nearest` at or above which an obstacle's half-plane lies beyond every ray's nearest
+/// hit: 1 plus a margin (a thousandth) far above the rounding of a ray's cosine to it.
+const OCCLUDED: f32 = 1.001;
 
 /// Round a non-negative reading to the nearest integer and clip it to 0..=1023 (`f32::round`
 /// is a library call; this is two instructions).
@@ -466,26 +459,47 @@ pub(crate) fn to_raw(v: f32) -> u16 {
 }
 
 impl SensorModel for GeometricIr {
+    /// Obstacle by obstacle, in the scene's order, every sensor's rays at once: each nearby
+    /// obstacle is examined once ([`Near::of`]) whatever the number of obstacles, and an
+    /// obstacle beyond a sensor's nearest hits costs that sensor one comparison.
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let reach = body.radius_mm() + self.curve.range_mm;
-        let obstacles = scene.obstacles();
-        let candidates = scene.near(centre);
-        let Some(first) = obstacles.first() else {
-            return self.read(&[], body, pose, rng, out);
-        };
-        let mut near = [Near { obstacle: first, point: Vector::ZERO, normal: Vector::ZERO, face: NO_FACE }; MAX_NEAR];
-        let mut count = 0;
-        for &i in candidates {
-            let Some(n) = Near::of(&obstacles[i as usize], centre, reach) else { continue };
-            if count == MAX_NEAR {
-                // Crowded: fall back to every candidate, without the half-plane culling.
-                return self.read_crowded(scene, body, pose, rng, out);
-            }
-            near[count] = n;
-            count += 1;
+        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
+        let mut origins = [Vector::ZERO; IR_COUNT];
+        let mut dirs = [[Vector::ZERO; RAYS]; IR_COUNT];
+        for (s, ((origin, dirs), sensor)) in origins.iter_mut().zip(&mut dirs).zip(&body.sensors).enumerate() {
+            let p = sensor.position;
+            *origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
+            let (f, fc, fs) = self.facing[s];
+            let (fs, fc) = if f == sensor.direction_rad { (fs, fc) } else { sensor.direction_rad.sin_cos() };
+            let axis = Vector::new(ch * fc - sh * fs, sh * fc + ch * fs);
+            *dirs = self.offsets.map(|(c, s)| Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y));
         }
-        self.read(&near[..count], body, pose, rng, out);
+        let mut rays = [SensorRays { best: [self.tail; RAYS], cos: [0.0; RAYS], nearest: self.tail }; IR_COUNT];
+        let obstacles = scene.obstacles();
+        let mut seen = false;
+        for &i in scene.near(centre) {
+            let Some(n) = Near::of(&obstacles[i as usize], centre, reach) else { continue };
+            seen = true;
+            for ((origin, dirs), rays) in origins.iter().zip(&dirs).zip(&mut rays) {
+                self.fold(&n, *origin, dirs, rays);
+            }
+        }
+        let noisy = !self.noise.is_none();
+        for (s, (o, rays)) in out.iter_mut().zip(&rays).enumerate() {
+            let mut v = 0.0;
+            // With nothing within reach no light is computed at all (a negative threshold
+            // would otherwise read as light).
+            if seen {
+                let light = self.light(rays) * self.sensor_gain[s];
+                v = (light - self.curve.threshold_raw).max(0.0);
+            }
+            if noisy {
+                v = self.noise.apply(v, rng.next_u64());
+            }
+            *o = to_raw(v);
+        }
     }
 
     fn range_mm(&self) -> f32 {
@@ -493,42 +507,96 @@ impl SensorModel for GeometricIr {
     }
 }
 
-impl GeometricIr {
-    /// The slow path for more than [`MAX_NEAR`] obstacles within reach: each sensor casts
-    /// through [`Scene::cast_ray`].
-    #[cold]
-    fn read_crowded(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
-        let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
-        let range = self.curve.range_mm.min(scene.reach_mm());
-        for (s, (o, sensor)) in out.iter_mut().zip(&body.sensors).enumerate() {
-            let p = sensor.position;
-            let origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
-            let (fs, fc) = (pose.heading_rad as f32 + sensor.direction_rad).sin_cos();
-            let axis = Vector::new(fc, fs);
-            let mut light = 0.0;
-            for (&(c, s), &strength) in self.offsets.iter().zip(&self.strength) {
-                let dir = Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y);
-                if let Some(h) = scene.cast_ray(&Ray::new(origin, dir), range) {
-                    // Inside an obstacle parry reports distance 0 with no normal: contact.
-                    let cos = if h.distance_mm <= 0.0 { 1.0 } else { (-dir.dot(h.normal)).max(0.0) };
-                    light += strength * (cos * self.falloff(h.distance_mm));
-                }
-            }
-            let mut v = (light * self.sensor_gain[s] - self.curve.threshold_raw).max(0.0);
-            if !self.noise.is_none() {
-                v = self.noise.apply(v, rng.next_u64());
-            }
-            *o = to_raw(v);
-        }
-    }
-}
+#[cfg(test)]
+mod oracle;
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::world::{Point, Wall, World};
     use rand::SeedableRng;
+
+    /// Worlds for the oracle: the shipped ones, a crowded row of short walls, boxes at angles
+    /// with walls and posts, and (when the upstream files are there) KSim worlds.
+    fn oracle_worlds() -> Vec<(String, World)> {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut worlds = Vec::new();
+        for name in ["arena", "avoid-walls", "maze"] {
+            let path = root.join(format!("worlds/{name}.world"));
+            let (w, _) = crate::world::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            worlds.push((name.to_string(), w));
+        }
+        let ksim = std::env::var_os("YAKS_KSIM_WORLDS")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(|| root.join("../shared/worlds-upstream/ksim2/WORLD"));
+        for name in ["chaos", "Y", "maze1", "circle"] {
+            if let Ok((w, _)) = crate::world::load(&ksim.join(format!("{name}.world"))) {
+                worlds.push((format!("ksim {name}"), w));
+            }
+        }
+        let mut crowded = World::empty(1000.0, 1000.0);
+        for i in 0..80 {
+            let x = 400.0 + 2.5 * f64::from(i);
+            crowded.walls.push(Wall { a: Point::new(x, 540.0), b: Point::new(x + 2.5, 540.0), thickness_mm: 4.0 });
+        }
+        worlds.push(("crowded".into(), crowded));
+        let mut mixed = World::empty(600.0, 600.0);
+        mixed.boxes.push(crate::world::BoxObstacle {
+            center: Point::new(200.0, 200.0),
+            width_mm: 120.0,
+            height_mm: 60.0,
+            angle_deg: 30.0,
+        });
+        mixed.walls.push(Wall { a: Point::new(350.0, 100.0), b: Point::new(500.0, 250.0), thickness_mm: 10.0 });
+        mixed.cylinders.push(crate::world::Cylinder { center: Point::new(420.0, 420.0), radius_mm: 20.0 });
+        mixed.cylinders.push(crate::world::Cylinder { center: Point::new(480.0, 470.0), radius_mm: 8.0 });
+        worlds.push(("mixed".into(), mixed));
+        worlds
+    }
+
+    #[test]
+    fn the_read_is_the_old_read_bit_for_bit() {
+        // Random poses (inside obstacles too), both robots, with and without noise, and the
+        // Evorobot unit's gains: the same readings and the same draws as the old read, which
+        // had a slow path beyond 16 obstacles within reach; there the old fast path,
+        // unlimited, is the reference (the slow path agreed with it within 1 raw).
+        use rand::RngExt;
+        let models = [
+            (Body::default(), GeometricIr::noise_free()),
+            (Body::default(), GeometricIr::default()),
+            (Body::new(Model::KheperaI), GeometricIr::khepera1()),
+            (Body::new(Model::KheperaI), GeometricIr::evorobot_unit().with_noise(IrNoise::NONE)),
+        ];
+        let mut rng = SimRng::seed_from_u64(11);
+        let (mut nonzero, mut crowded) = (0, 0);
+        for (name, world) in oracle_worlds() {
+            let (w, h) = (world.arena.width_mm, world.arena.height_mm);
+            for (body, m) in &models {
+                let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
+                for _ in 0..1_500 {
+                    let pose = Pose {
+                        x_mm: rng.random_range(-20.0..w + 20.0),
+                        y_mm: rng.random_range(-20.0..h + 20.0),
+                        heading_rad: rng.random_range(-3.2..3.2),
+                    };
+                    let (mut new, mut old) = ([0; IR_COUNT], [0; IR_COUNT]);
+                    let (mut a, mut b) = (SimRng::seed_from_u64(rng.random()), SimRng::seed_from_u64(0));
+                    b.clone_from(&a);
+                    m.proximity(&scene, body, &pose, &mut a, &mut new);
+                    if m.old_near_count(&scene, body, &pose) <= oracle::MAX_NEAR {
+                        m.old_proximity(&scene, body, &pose, &mut b, &mut old);
+                    } else {
+                        crowded += 1;
+                        m.old_unlimited(&scene, body, &pose, &mut b, &mut old);
+                    }
+                    assert_eq!(new, old, "{name}, {pose:?}");
+                    assert_eq!(a.random::<u64>(), b.random::<u64>(), "the same draws");
+                    nonzero += usize::from(new.iter().any(|&v| v > 0));
+                }
+            }
+        }
+        assert!(nonzero > 5_000 && crowded > 100, "{nonzero} {crowded}");
+    }
 
     #[test]
     fn weights_follow_the_fit() {

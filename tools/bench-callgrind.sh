@@ -1,0 +1,37 @@
+#!/bin/sh
+# Instructions per robot-step of the simulator, counted by callgrind: a figure that, unlike
+# wall-clock time, does not move with the machine's load. For each world it runs
+# `yaks-rs sim WORLD --steps N` (Braitenberg avoider, Khepera II, motor noise 0.05, seed 7)
+# for two step counts under valgrind and prints the difference of the instruction totals per
+# extra step, so start-up (reading the world, building the scene) cancels out.
+#
+# Usage: tools/bench-callgrind.sh [WORLD ...]
+#   default: worlds/*.world and the 19 KSim worlds in $YAKS_KSIM_WORLDS
+#   (default ../shared/worlds-upstream/ksim2/WORLD). Builds `cargo build --release` first;
+#   BIN=path skips the build and uses that binary (to compare two builds).
+# Needs valgrind (`apt-get install -y valgrind`).
+set -eu
+cd "$(dirname "$0")/.."
+if [ -z "${BIN:-}" ]; then
+    cargo build --release --quiet
+    BIN=target/release/yaks-rs
+fi
+SHORT=${SHORT:-1000}
+LONG=${LONG:-6000}
+KSIM=${YAKS_KSIM_WORLDS:-../shared/worlds-upstream/ksim2/WORLD}
+if [ $# -eq 0 ]; then
+    set -- worlds/*.world
+    for f in "$KSIM"/*.world; do
+        case "$f" in */test3.world) ;; *) set -- "$@" "$f" ;; esac   # test3: no room for a robot
+    done
+fi
+count() {
+    valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN" -q sim "$1" --steps "$2" --seed 7 2>&1 >/dev/null |
+        sed -n 's/.*Collected : \([0-9]*\).*/\1/p'
+}
+printf '%-28s %14s\n' world instr/step
+for w in "$@"; do
+    a=$(count "$w" "$SHORT")
+    b=$(count "$w" "$LONG")
+    printf '%-28s %14d\n' "$(basename "$w")" $(( (b - a) / (LONG - SHORT) ))
+done
