@@ -51,6 +51,8 @@ pub struct Obstacle {
     /// Half extents for a cuboid; (radius, radius) for a ball.
     half: Vector,
     round: bool,
+    /// Radius of the smallest disc about `center` that holds the shape, mm.
+    bound_mm: f32,
 }
 
 /// Where a ray met an obstacle.
@@ -69,7 +71,21 @@ impl Obstacle {
             Shape::Ball(b) => (Vector::splat(b.radius), true),
         };
         let axis = pose.rotation * Vector::X;
-        Self { shape, pose, kind, center: pose.translation, axis, half, round }
+        let bound_mm = if round { half.x } else { half.length() };
+        Self { shape, pose, kind, center: pose.translation, axis, half, round, bound_mm }
+    }
+
+    /// The shape's centre in the world, mm.
+    #[inline]
+    pub fn center(&self) -> Vector {
+        self.center
+    }
+
+    /// Radius of the smallest disc about [`Obstacle::center`] that holds the shape, mm (the
+    /// half diagonal of a box): a ray that passes farther from the centre misses the shape.
+    #[inline]
+    pub fn bounding_radius_mm(&self) -> f32 {
+        self.bound_mm
     }
 
     /// `v` in the shape's frame.

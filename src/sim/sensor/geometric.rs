@@ -363,7 +363,7 @@ impl GeometricIr {
     /// sensor, is what reading sensor by sensor over the same obstacles did: each ray sees the
     /// same comparisons in the same order, so the readings are the same bit for bit.
     #[inline]
-    fn fold(&self, n: &Near<'_>, origin: Vector, dirs: &[Vector; RAYS], rays: &mut SensorRays) {
+    fn fold(&self, n: &Near<'_>, origin: Vector, dirs: &[Vector; RAYS], rays: &mut SensorRays, small: bool) {
         let range = self.curve.range_mm;
         // Distance from the sensor to the half-plane; zero or negative when the sensor is
         // already past it (in contact), and then no ray is culled.
@@ -381,7 +381,23 @@ impl GeometricIr {
         let (inv_p2, along0) = (1.0 / (p * p), (origin - n.point).dot(tangent));
         let mut local = None;
         let mut changed = false;
+        // A small obstacle lies in a disc: a ray that passes outside it, or meets it beyond
+        // the range or beyond the ray's nearest hit, cannot hit it, and the tests below would
+        // change nothing for it. The margin is far above the rounding of these products.
+        let to_centre = n.obstacle.center() - origin;
+        let bound = n.obstacle.bounding_radius_mm() + BOUND_MARGIN_MM;
         for ((dir, best), cos) in dirs.iter().zip(&mut rays.best).zip(&mut rays.cos) {
+            if small {
+                let along = dir.dot(to_centre);
+                let first = along - bound; // no point of the disc is nearer along the ray
+                if (dir.x * to_centre.y - dir.y * to_centre.x).abs() > bound
+                    || along < -bound
+                    || first > range
+                    || (first > 0.0 && first * first * *best >= OCCLUDED)
+                {
+                    continue;
+                }
+            }
             if p > 0.0 {
                 let toward = dir.dot(n.normal);
                 if toward <= 0.0 {
@@ -447,6 +463,13 @@ struct SensorRays {
     nearest: f32,
 }
 
+/// Obstacles whose bounding disc is at most this wide (radius, mm) are culled ray by ray
+/// against it (a KSim bitmap's pixel boxes); larger ones are not worth the test.
+const SMALL_MM: f32 = 25.0;
+
+/// Margin of the disc culling, mm: far above f32 rounding at arena coordinates (≈ 10⁻⁴ mm).
+const BOUND_MARGIN_MM: f32 = 0.01;
+
 /// `p² · nearest` at or above which an obstacle's half-plane lies beyond every ray's nearest
 /// hit: 1 plus a margin (a thousandth) far above the rounding of a ray's cosine to it.
 const OCCLUDED: f32 = 1.001;
@@ -482,8 +505,9 @@ impl SensorModel for GeometricIr {
         for &i in scene.near(centre) {
             let Some(n) = Near::of(&obstacles[i as usize], centre, reach) else { continue };
             seen = true;
+            let small = n.obstacle.bounding_radius_mm() <= SMALL_MM;
             for ((origin, dirs), rays) in origins.iter().zip(&dirs).zip(&mut rays) {
-                self.fold(&n, *origin, dirs, rays);
+                self.fold(&n, *origin, dirs, rays, small);
             }
         }
         let noisy = !self.noise.is_none();

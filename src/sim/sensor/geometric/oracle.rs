@@ -113,7 +113,14 @@ impl GeometricIr {
         }
     }
 
-    pub(super) fn old_proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
+    pub(super) fn old_proximity(
+        &self,
+        scene: &Scene,
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let reach = body.radius_mm() + self.curve.range_mm;
         let obstacles = scene.obstacles();
@@ -137,7 +144,14 @@ impl GeometricIr {
 
     /// The old fast path with no limit on the obstacles within reach: what the new read
     /// computes everywhere (the old read took [`GeometricIr::read_crowded`] beyond [`MAX_NEAR`]).
-    pub(super) fn old_unlimited(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
+    pub(super) fn old_unlimited(
+        &self,
+        scene: &Scene,
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let reach = body.radius_mm() + self.curve.range_mm;
         let obstacles = scene.obstacles();
@@ -156,7 +170,14 @@ impl GeometricIr {
 
     /// The slow path for more than [`MAX_NEAR`] obstacles within reach: each sensor casts
     /// through [`Scene::cast_ray`].
-    pub(super) fn read_crowded(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
+    pub(super) fn read_crowded(
+        &self,
+        scene: &Scene,
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
         let (sh, ch) = (pose.heading_rad as f32).sin_cos();
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let range = self.curve.range_mm.min(scene.reach_mm());
