@@ -44,11 +44,12 @@ fn run(bencher: divan::Bencher, world: Option<World>) {
 /// The shipped worlds (`worlds/`).
 const SHIPPED: &[&str] = &["arena", "avoid-walls", "maze"];
 
-/// The 19 worlds shipped with Khepera Simulator 2.0, read from `YAKS_KSIM_WORLDS` (default
-/// `../shared/worlds-upstream/ksim2/WORLD`); a missing file is skipped with a message.
+/// The worlds shipped with Khepera Simulator 2.0, read from `YAKS_KSIM_WORLDS` (default
+/// `../shared/worlds-upstream/ksim2/WORLD`); a missing file is skipped with a message. All 19
+/// but `test3`, whose bitmap fills the arena: no robot fits in it.
 const KSIM: &[&str] = &[
     "T", "T2", "Y", "chaos", "circle", "first", "home", "labo", "lamp", "lamp2", "lamps", "maze", "maze1", "snail",
-    "summer", "teach", "test", "test2", "test3",
+    "summer", "teach", "test", "test2",
 ];
 
 /// A shipped world: `arena` (600 x 600 mm, empty), `avoid-walls` (800 x 670 mm, 4 boxes: the

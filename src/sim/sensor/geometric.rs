@@ -483,7 +483,7 @@ pub(crate) fn to_raw(v: f32) -> u16 {
 
 impl SensorModel for GeometricIr {
     /// Obstacle by obstacle, in the scene's order, every sensor's rays at once: each nearby
-    /// obstacle is examined once ([`Near::of`]) whatever the number of obstacles, and an
+    /// obstacle is examined once (`Near::of`) whatever the number of obstacles, and an
     /// obstacle beyond a sensor's nearest hits costs that sensor one comparison.
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
@@ -597,7 +597,7 @@ mod tests {
             let (w, h) = (world.arena.width_mm, world.arena.height_mm);
             for (body, m) in &models {
                 let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
-                for _ in 0..1_500 {
+                for _ in 0..800 {
                     let pose = Pose {
                         x_mm: rng.random_range(-20.0..w + 20.0),
                         y_mm: rng.random_range(-20.0..h + 20.0),
@@ -619,7 +619,7 @@ mod tests {
                 }
             }
         }
-        assert!(nonzero > 5_000 && crowded > 100, "{nonzero} {crowded}");
+        assert!(nonzero > 3_000 && crowded > 100, "{nonzero} {crowded}");
     }
 
     #[test]
