@@ -363,7 +363,7 @@ impl GeometricIr {
     /// sensor, is what reading sensor by sensor over the same obstacles did: each ray sees the
     /// same comparisons in the same order, so the readings are the same bit for bit.
     #[inline]
-    fn fold(&self, n: &Near<'_>, origin: Vector, dirs: &[Vector; RAYS], rays: &mut SensorRays, small: bool) {
+    fn fold<const SMALL: bool>(&self, n: &Near<'_>, origin: Vector, dirs: &[Vector; RAYS], rays: &mut SensorRays) {
         let range = self.curve.range_mm;
         // Distance from the sensor to the half-plane; zero or negative when the sensor is
         // already past it (in contact), and then no ray is culled.
@@ -384,10 +384,11 @@ impl GeometricIr {
         // A small obstacle lies in a disc: a ray that passes outside it, or meets it beyond
         // the range or beyond the ray's nearest hit, cannot hit it, and the tests below would
         // change nothing for it. The margin is far above the rounding of these products.
-        let to_centre = n.obstacle.center() - origin;
+        // (A large one skips this: a separate copy of the loop, without the test.)
+        let to_centre = if SMALL { n.obstacle.center() - origin } else { Vector::ZERO };
         let bound = n.obstacle.bounding_radius_mm() + BOUND_MARGIN_MM;
         for ((dir, best), cos) in dirs.iter().zip(&mut rays.best).zip(&mut rays.cos) {
-            if small {
+            if SMALL {
                 let along = dir.dot(to_centre);
                 let first = along - bound; // no point of the disc is nearer along the ray
                 if (dir.x * to_centre.y - dir.y * to_centre.x).abs() > bound
@@ -507,7 +508,11 @@ impl SensorModel for GeometricIr {
             seen = true;
             let small = n.obstacle.bounding_radius_mm() <= SMALL_MM;
             for ((origin, dirs), rays) in origins.iter().zip(&dirs).zip(&mut rays) {
-                self.fold(&n, *origin, dirs, rays, small);
+                if small {
+                    self.fold::<true>(&n, *origin, dirs, rays);
+                } else {
+                    self.fold::<false>(&n, *origin, dirs, rays);
+                }
             }
         }
         let noisy = !self.noise.is_none();
