@@ -5,7 +5,8 @@
 //! simulated robot), [`controller`] (Braitenberg, networks, `.net` files), [`evolve`] (GA,
 //! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec), [`render`] (pictures:
 //! world and paths, fitness curves, replay page), [`analysis`] (behaviour measures of a
-//! network: survival, speed, wall side, coverage).
+//! network: survival, speed, wall side, coverage), [`view`] (the live web view: its server
+//! is I/O, its frames and page are pure).
 
 pub mod analysis;
 pub mod controller;
@@ -14,6 +15,7 @@ pub mod khepera;
 pub mod render;
 pub mod robot;
 pub mod sim;
+pub mod view;
 pub mod world;
 
 /// `import yaks`: the Python bindings, built by maturin (`pip install .`); only with the

@@ -11,6 +11,7 @@ mod robot_flags;
 mod run;
 mod signals;
 mod sim;
+mod view_flags;
 mod world;
 
 use std::io::IsTerminal;

@@ -15,6 +15,7 @@ use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
 use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
 use yaks::sim::{Body, Scene};
+use yaks::view::{Page, Scenery, View};
 use yaks::world::World;
 
 /// Options of `yaks-rs run`.
@@ -46,6 +47,10 @@ pub struct RunArgs {
     /// Draw the world and this episode's path to FILE.svg or FILE.png.
     #[arg(long, value_name = "FILE")]
     svg: Option<PathBuf>,
+    #[command(flatten)]
+    view: super::view_flags::ViewFlags,
+    #[command(flatten)]
+    pace: super::view_flags::PaceFlag,
 }
 
 pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
@@ -72,6 +77,21 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             sim,
         },
     };
+    let view = args.view.start(
+        || Page {
+            title: format!("run: {} in {}", args.net.display(), args.world.display()),
+            scenery: Scenery::World {
+                world: world.clone(),
+                body: Body::new(evaluator.config.sim.model),
+                range_mm: ir.range_mm(),
+            },
+            fitness: false,
+        },
+        None,
+    )?;
+    let mut publisher = view.as_ref().map(View::publisher);
+    let mut last_record = None;
+    let pacer = args.pace.pacer();
     let mut rows = String::new();
     let mut distance_mm = 0.0;
     let mut last: Option<(f64, f64)> = None;
@@ -80,6 +100,11 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     let start = args.episode.start_choice();
     let result = evaluator
         .episode_with(network.weights(), start, args.episode.seed, |r| {
+            if let Some(p) = &mut publisher {
+                p.step(r);
+                last_record = Some(*r);
+            }
+            pacer.wait(r.step);
             if args.trajectory.is_some() {
                 rows.push_str(&trajectory_row(r));
                 rows.push('\n');
@@ -96,6 +121,9 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             last = Some(p);
         })
         .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    if let (Some(p), Some(r)) = (&mut publisher, &last_record) {
+        p.last_step(r);
+    }
     if let Some(path) = &args.trajectory {
         let text = format!("{TRAJECTORY_HEADER}\n{rows}");
         let mut f = std::fs::File::create(path).map_err(|e| Failure::cannot_write(path, &e))?;

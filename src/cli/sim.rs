@@ -12,6 +12,7 @@ use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
 use yaks::sim::{Body, Scene, SimRobot};
+use yaks::view::{Page, Scenery, View};
 
 /// Options of `yaks-rs sim`.
 #[derive(Debug, Args)]
@@ -42,6 +43,10 @@ pub struct SimArgs {
     /// Draw the world and this episode's path to FILE.svg or FILE.png.
     #[arg(long, value_name = "FILE")]
     svg: Option<PathBuf>,
+    #[command(flatten)]
+    view: super::view_flags::ViewFlags,
+    #[command(flatten)]
+    pace: super::view_flags::PaceFlag,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -77,10 +82,26 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         }
         None => None,
     };
+    let view = args.view.start(
+        || Page {
+            title: format!("sim: {}", args.world.display()),
+            scenery: Scenery::World { world: world.clone(), body: Body::new(model), range_mm: ir.range_mm() },
+            fitness: false,
+        },
+        None,
+    )?;
+    let mut publisher = view.as_ref().map(View::publisher);
+    let mut last = None;
     let mut write_error = None;
     let mut records = Vec::new();
     let began = Instant::now();
+    let pacer = args.pace.pacer();
     let summary = run_episode(&mut robot, controller.as_mut(), args.steps, args.stop_on_hit, |r| {
+        if let Some(p) = &mut publisher {
+            p.step(r);
+            last = Some(*r);
+        }
+        pacer.wait(r.step);
         if args.svg.is_some() {
             records.push(*r);
         }
@@ -92,6 +113,9 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         }
     });
     let seconds = began.elapsed().as_secs_f64();
+    if let (Some(p), Some(r)) = (&mut publisher, &last) {
+        p.last_step(r);
+    }
     if let Some((mut w, path)) = csv
         && let Some(e) = write_error.take().or_else(|| w.flush().err())
     {

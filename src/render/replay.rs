@@ -46,7 +46,7 @@ pub enum ReplayError {
 }
 
 /// A JSON string literal that is also safe inside an HTML `<script>` element.
-fn json_string(s: &str) -> String {
+pub(crate) fn json_string(s: &str) -> String {
     let mut out = String::from("\"");
     for c in s.chars() {
         match c {

@@ -1,0 +1,259 @@
+//! What the live view shows, as data and as the JSON messages the page reads. Pure.
+//!
+//! The simulation side hands over plain copies ([`StepRecord`], [`DriveFrame`],
+//! [`GenPoint`]); the IR rays are cast here, on the view's thread, from the pose alone, so
+//! the simulation does no work for a picture nobody may be looking at.
+
+use std::fmt::Write as _;
+
+use parry2d::math::Vector;
+use parry2d::query::Ray;
+
+use crate::robot::IR_COUNT;
+use crate::sim::episode::StepRecord;
+use crate::sim::sensor::{GeometricIr, RAYS};
+use crate::sim::{Body, Pose, Scene};
+use crate::world::World;
+
+/// Rays drawn per robot: [`RAYS`] per sensor, sensor by sensor.
+pub const DRAWN_RAYS: usize = IR_COUNT * RAYS;
+
+/// The robot's IR rays in a world: each sensor's [`RAYS`] rays, spread over the geometric
+/// model's cone as that model casts them (from the sensor's place on the body, the middle
+/// ray along the sensor's facing), cut at the first obstacle or at the model's range.
+#[derive(Debug)]
+pub struct RayCaster {
+    scene: Scene,
+    body: Body,
+    /// How far a ray reaches from the body's edge, mm.
+    range_mm: f32,
+    /// Each ray's angle off its sensor's axis, radians counter-clockwise.
+    offsets_rad: [f32; RAYS],
+}
+
+impl RayCaster {
+    /// Rays of `body` in `world`, `range_mm` long at most (the sensor model's range); the
+    /// cone is the geometric model's for the body's Khepera.
+    pub fn new(world: &World, body: Body, range_mm: f32) -> Self {
+        let half = GeometricIr::for_model(body.model).curve().cone_half_angle_deg.to_radians();
+        let offsets_rad =
+            std::array::from_fn(|j| if RAYS > 1 { half * (2.0 * j as f32 / (RAYS - 1) as f32 - 1.0) } else { 0.0 });
+        let range_mm = if range_mm.is_finite() { range_mm.max(0.0) } else { 0.0 };
+        let scene = Scene::new(world, body.radius_mm() + range_mm);
+        Self { scene, body, range_mm, offsets_rad }
+    }
+
+    /// Each ray's angle off its sensor's axis, radians counter-clockwise.
+    pub fn offsets_rad(&self) -> &[f32; RAYS] {
+        &self.offsets_rad
+    }
+
+    /// The longest ray, mm.
+    pub fn range_mm(&self) -> f32 {
+        self.range_mm
+    }
+
+    /// The length of every ray of a robot at `pose`, mm, sensor by sensor ([`DRAWN_RAYS`]).
+    pub fn lengths_mm(&self, pose: &Pose) -> [f32; DRAWN_RAYS] {
+        let mut out = [self.range_mm; DRAWN_RAYS];
+        if !(pose.x_mm.is_finite() && pose.y_mm.is_finite() && pose.heading_rad.is_finite()) {
+            return out;
+        }
+        let heading = pose.heading_rad as f32;
+        let (sh, ch) = heading.sin_cos();
+        let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
+        let max = self.range_mm.min(self.scene.reach_mm());
+        for (k, sensor) in self.body.sensors.iter().enumerate() {
+            let p = sensor.position;
+            let origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
+            for (j, off) in self.offsets_rad.iter().enumerate() {
+                let (s, c) = (heading + sensor.direction_rad + off).sin_cos();
+                let ray = Ray::new(origin, Vector::new(c, s));
+                if let Some(hit) = self.scene.cast_ray(&ray, max) {
+                    out[k * RAYS + j] = hit.distance_mm.clamp(0.0, max);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// One step of the real robot (`drive`), as it happens.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveFrame {
+    /// Steps done, from 1.
+    pub step: u64,
+    /// When the step's sensors were read, seconds from the start.
+    pub time_s: f64,
+    /// The raw proximity readings (0..=1023, Khepera order).
+    pub proximity: [u16; IR_COUNT],
+    /// The speeds sent, pulse units.
+    pub units: (i32, i32),
+    /// Retries of commands so far.
+    pub retries: u64,
+    /// Replies that timed out so far.
+    pub timeouts: u64,
+    /// Ticks whose deadline had passed when the step's work was done.
+    pub late_ticks: u64,
+    /// Ticks waited for.
+    pub ticks: u64,
+    /// Ticks skipped to catch up.
+    pub skipped_ticks: u64,
+    /// The worst lateness of a tick so far, milliseconds.
+    pub worst_jitter_ms: f64,
+}
+
+/// One generation of an evolution, for the fitness curves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GenPoint {
+    /// Generation, from 1 (as `log.csv` counts).
+    pub generation: u32,
+    /// Highest fitness.
+    pub best: f64,
+    /// Mean fitness.
+    pub mean: f64,
+    /// The post-evaluation score of the generation's champion, if any.
+    pub champion: Option<f64>,
+}
+
+/// A number for JSON: `null` for NaN and infinities, which JSON has not.
+fn n(out: &mut String, v: f64, decimals: usize) {
+    if v.is_finite() {
+        let _ = write!(out, "{v:.decimals$}");
+    } else {
+        out.push_str("null");
+    }
+}
+
+/// The JSON object of one simulated step (without braces' neighbours): pose, readings,
+/// wheels, contact, zone visits and, with a caster, the ray lengths.
+fn step_fields(out: &mut String, r: &StepRecord, rays: Option<&RayCaster>) {
+    let _ = write!(out, "{{\"step\":{},\"time_s\":", r.step);
+    n(out, r.time_s, 1);
+    out.push_str(",\"x\":");
+    n(out, r.pose.x_mm, 2);
+    out.push_str(",\"y\":");
+    n(out, r.pose.y_mm, 2);
+    out.push_str(",\"h\":");
+    n(out, r.pose.heading_rad.to_degrees(), 2);
+    let _ = write!(
+        out,
+        ",\"ir\":{:?},\"l\":{},\"r\":{},\"hit\":{},\"zones\":{}",
+        r.proximity, r.units.0, r.units.1, r.hit, r.zone_visits
+    );
+    if let Some(c) = rays {
+        out.push_str(",\"rays\":[");
+        for (i, l) in c.lengths_mm(&r.pose).iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            n(out, f64::from(*l), 1);
+        }
+        out.push(']');
+    }
+    out.push('}');
+}
+
+/// `{"type":"live", ...}`: the robot now (`sim`, `run`, `fake-khepera`).
+pub fn live_json(r: &StepRecord, rays: Option<&RayCaster>) -> String {
+    let mut body = String::with_capacity(512);
+    step_fields(&mut body, r, rays);
+    format!("{{\"type\":\"live\",\"now\":{body}}}")
+}
+
+/// `{"type":"replay", ...}`: a whole episode to animate (the current champion of `evolve`).
+pub fn replay_json(label: &str, records: &[StepRecord], rays: Option<&RayCaster>) -> String {
+    let mut out = String::with_capacity(64 + records.len() * 420);
+    let _ = write!(out, "{{\"type\":\"replay\",\"label\":{},\"steps\":[", crate::render::replay::json_string(label));
+    for (i, r) in records.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        step_fields(&mut out, r, rays);
+    }
+    out.push_str("]}");
+    out
+}
+
+/// `{"type":"gens", ...}`: the fitness curves so far, one `[generation, best, mean,
+/// champion]` per generation.
+pub fn gens_json(points: &[GenPoint]) -> String {
+    let mut out = String::with_capacity(32 + points.len() * 40);
+    out.push_str("{\"type\":\"gens\",\"rows\":[");
+    for (i, p) in points.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        let _ = write!(out, "[{},", p.generation);
+        n(&mut out, p.best, 4);
+        out.push(',');
+        n(&mut out, p.mean, 4);
+        out.push(',');
+        n(&mut out, p.champion.unwrap_or(f64::NAN), 4);
+        out.push(']');
+    }
+    out.push_str("]}");
+    out
+}
+
+/// `{"type":"drive", ...}`: the real robot's step.
+pub fn drive_json(d: &DriveFrame) -> String {
+    let mut out = String::with_capacity(256);
+    let _ = write!(out, "{{\"type\":\"drive\",\"step\":{},\"time_s\":", d.step);
+    n(&mut out, d.time_s, 3);
+    let _ = write!(
+        out,
+        ",\"ir\":{:?},\"l\":{},\"r\":{},\"retries\":{},\"timeouts\":{},\"late\":{},\"ticks\":{},\"skipped\":{},\"jitter_ms\":",
+        d.proximity, d.units.0, d.units.1, d.retries, d.timeouts, d.late_ticks, d.ticks, d.skipped_ticks
+    );
+    n(&mut out, d.worst_jitter_ms, 1);
+    out.push('}');
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Model;
+
+    fn arena() -> World {
+        crate::world::parse_bytes("t.world", b"arena 500 500\n").expect("world").0
+    }
+
+    #[test]
+    fn a_ray_facing_a_wall_is_cut_at_the_wall() {
+        let caster = RayCaster::new(&arena(), Body::new(Model::KheperaII), 50.0);
+        // Facing +x, 60 mm from the right wall: the front sensors (2, 3) sit on the body's
+        // edge, 34 mm ahead of the centre, so their middle rays meet the wall within reach.
+        let pose = Pose { x_mm: 440.0, y_mm: 250.0, heading_rad: 0.0 };
+        let lengths = caster.lengths_mm(&pose);
+        let middle = RAYS / 2;
+        let front = lengths[2 * RAYS + middle];
+        let edge_x = 440.0 + f64::from(Body::new(Model::KheperaII).sensors[2].position.x);
+        assert!((f64::from(front) - (500.0 - edge_x)).abs() < 0.01, "front ray {front}");
+        // The back sensors see nothing within range: full length.
+        assert_eq!(lengths[6 * RAYS + middle], 50.0);
+    }
+
+    #[test]
+    fn frames_are_json_without_nan() {
+        let r = StepRecord {
+            step: 3,
+            time_s: 0.3,
+            pose: Pose { x_mm: f64::NAN, y_mm: 1.0, heading_rad: 0.5 },
+            proximity: [1, 2, 3, 4, 5, 6, 7, 8],
+            units: (4, -4),
+            hit: true,
+            zone_visits: 2,
+        };
+        let j = live_json(&r, None);
+        assert_eq!(
+            j,
+            "{\"type\":\"live\",\"now\":{\"step\":3,\"time_s\":0.3,\"x\":null,\"y\":1.00,\"h\":28.65,\
+             \"ir\":[1, 2, 3, 4, 5, 6, 7, 8],\"l\":4,\"r\":-4,\"hit\":true,\"zones\":2}}"
+        );
+        let g = gens_json(&[GenPoint { generation: 1, best: 0.5, mean: 0.25, champion: None }]);
+        assert_eq!(g, "{\"type\":\"gens\",\"rows\":[[1,0.5000,0.2500,null]]}");
+        assert!(replay_json("a</script>", &[r], None).contains("a\\u003c/script\\u003e"));
+    }
+}
