@@ -11,6 +11,8 @@
 //!   main thread stops the robot and waits for the acknowledgement, then the command exits
 //!   with 128 + the signal's number; a second one (the main thread is stuck) writes `D,0,0`
 //!   from the signal thread and exits at once, with the same code;
+//! * STOP in the live view (`--view`): the same path as SIGINT (exit code 130), from the
+//!   view's thread;
 //! * a failed write of the `--log` file (a full disk, a file-size limit: SIGXFSZ is caught so
 //!   the write fails instead of the process dying): the loop ends at that step;
 //! * a panic: a panic hook writes `D,0,0` at once; the driver's `Drop` then stops the robot
@@ -21,11 +23,13 @@
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicI32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use clap::Args;
+
+use signal_hook::consts::signal::SIGINT;
 
 use super::{Failure, signals};
 use yaks::controller::{NetController, NetFile, control_step};
@@ -34,6 +38,9 @@ use yaks::khepera::driver::{DriverConfig, DriverError, EmergencyStop, KheperaRob
 use yaks::khepera::protocol::{BAUD_RATES, StopBits};
 use yaks::khepera::ticker::Interrupt;
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
+use yaks::sim::Body;
+use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::view::{DriveFrame, Page, Scenery, StopAction, View};
 
 /// The log's header: one row per step.
 pub const LOG_HEADER: &str = "step,time_s,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,left,right";
@@ -75,6 +82,9 @@ pub struct DriveArgs {
     /// link allows, which only makes sense against `fake-khepera --lockstep`.
     #[arg(long, default_value_t = 100, value_name = "MS")]
     period_ms: u64,
+    /// The live view has a STOP button: it ends the run as Ctrl-C does.
+    #[command(flatten)]
+    view: super::view_flags::ViewFlags,
 }
 
 /// Why the loop ended.
@@ -92,8 +102,12 @@ enum End {
 struct Shared {
     /// Wakes the ticker and ends the loop.
     interrupt: Interrupt,
-    /// The first signal's number (0: none yet).
+    /// The first signal's number (0: none yet); SIGINT for the view's STOP.
     signal: AtomicI32,
+    /// Requests to end so far: signals and STOPs together.
+    requests: AtomicU32,
+    /// The first request was the view's STOP.
+    by_view: AtomicBool,
     /// Writes `D,0,0` without the driver while the loop runs (`None` before the robot is open
     /// and once the driver is idle again).
     estop: Mutex<Option<EmergencyStop>>,
@@ -123,6 +137,19 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     if let Err(e) = signals::catch_file_size_limit() {
         tracing::warn!(error = %e, "cannot catch SIGXFSZ; a file-size limit would kill drive with the robot moving");
     }
+    let stop: StopAction = {
+        let shared = Arc::clone(&shared);
+        Arc::new(move || ask_to_end(&shared, SIGINT, true))
+    };
+    let view = args.view.start(
+        || Page {
+            title: format!("drive: {} on {}", args.net.display(), args.port),
+            scenery: Scenery::Robot { body: Body::default(), range_mm: GeometricIr::default().range_mm() },
+            fitness: false,
+        },
+        Some(stop),
+    )?;
+    let mut publisher = view.as_ref().map(View::publisher);
 
     let config = DriverConfig {
         baud: args.baud,
@@ -173,6 +200,21 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         };
         steps += 1;
         let raw = s.raw;
+        if let Some(p) = &mut publisher {
+            let (stats, ticks) = (robot.stats(), robot.tick_stats());
+            p.drive(&DriveFrame {
+                step: steps,
+                time_s: at.as_secs_f64(),
+                proximity: raw,
+                units: s.units,
+                retries: stats.retries,
+                timeouts: stats.timeouts,
+                late_ticks: ticks.late,
+                ticks: ticks.ticks,
+                skipped_ticks: ticks.skipped,
+                worst_jitter_ms: ms(ticks.worst_jitter),
+            });
+        }
         fitness.step_units(&s.proximity, s.units, max_speed);
         if let Some(log) = &mut log
             && let Err(e) = log.append(&log_row(steps, at, &raw, s.units))
@@ -224,7 +266,12 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         }
         (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
         (End::Interrupted(signal), Ok(())) => {
-            Err(Failure::Signal { message: format!("stopped by {}", signals::name(signal)), signal })
+            let by = if shared.by_view.load(Ordering::SeqCst) {
+                "STOP in the live view".to_string()
+            } else {
+                signals::name(signal)
+            };
+            Err(Failure::Signal { message: format!("stopped by {by}"), signal })
         }
         (End::Done, Ok(())) => Ok(()),
     }
@@ -301,27 +348,34 @@ fn log_row(step: u64, at: Duration, raw: &[u16; IR_COUNT], units: (i32, i32)) ->
     format!("{step},{:.3},{ir},{},{}", at.as_secs_f64(), units.0, units.1)
 }
 
-/// The first termination signal ends the loop (the main thread stops the motors). A second
-/// one: the main thread is stuck, so write `D,0,0` from here and exit.
+/// A termination signal, or the view's STOP (`by_view`, which counts as SIGINT): the first
+/// request ends the loop (the main thread stops the motors). A second one, whichever it is:
+/// the main thread is stuck, so write `D,0,0` from here and exit.
+fn ask_to_end(shared: &Shared, signal: i32, by_view: bool) {
+    let count = shared.requests.fetch_add(1, Ordering::SeqCst).saturating_add(1);
+    let name = if by_view { "STOP (live view)".to_string() } else { signals::name(signal) };
+    if count == 1 {
+        shared.by_view.store(by_view, Ordering::SeqCst);
+        shared.signal.store(signal, Ordering::SeqCst);
+        shared.interrupt.trigger();
+        if !super::quiet() {
+            signals::note(&format!("{name}: stopping the robot"));
+        }
+        return;
+    }
+    let sent = lock(&shared.estop).as_mut().map(|e| e.send().is_ok());
+    signals::note(&match sent {
+        Some(true) => format!("{name} again: sent D,0,0 and gave up"),
+        Some(false) => format!("{name} again: could not send D,0,0; gave up"),
+        None => format!("{name} again: gave up"),
+    });
+    signals::exit(signal);
+}
+
+/// Termination signals go through [`ask_to_end`], as the view's STOP does.
 fn watch_signals(shared: &Arc<Shared>) {
     let shared = Arc::clone(shared);
-    let result = signals::watch(move |signal, count| {
-        if count == 1 {
-            shared.signal.store(signal, Ordering::SeqCst);
-            shared.interrupt.trigger();
-            if !super::quiet() {
-                signals::note(&format!("{}: stopping the robot", signals::name(signal)));
-            }
-            return;
-        }
-        let sent = lock(&shared.estop).as_mut().map(|e| e.send().is_ok());
-        signals::note(&match sent {
-            Some(true) => format!("{} again: sent D,0,0 and gave up", signals::name(signal)),
-            Some(false) => format!("{} again: could not send D,0,0; gave up", signals::name(signal)),
-            None => format!("{} again: gave up", signals::name(signal)),
-        });
-        signals::exit(signal);
-    });
+    let result = signals::watch(move |signal, _| ask_to_end(&shared, signal, false));
     if let Err(e) = result {
         tracing::warn!(error = %e, "cannot catch signals; the robot is still stopped at the end of the run");
     }

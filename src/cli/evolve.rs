@@ -15,12 +15,13 @@ use yaks::controller::{NetFile, Network, Provenance};
 use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
 use yaks::evolve::config::{RunConfig, shell_quote};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
-use yaks::evolve::evolution::{Champions, LOG_HEADER, State, log_row};
+use yaks::evolve::evolution::{Champions, GenerationStats, LOG_HEADER, State, log_row};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::render::{self, PlotOptions, Trajectory};
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::{Body, Scene, SimConfig, StartChoice};
+use yaks::view::{GenPoint, Page, Publisher, Scenery, View};
 use yaks::world::World;
 
 /// Options of `yaks-rs evolve`.
@@ -100,6 +101,8 @@ pub struct EvolveArgs {
     /// Continue the run in this folder from its checkpoint.
     #[arg(long, value_name = "DIR")]
     resume: Option<PathBuf>,
+    #[command(flatten)]
+    view: super::view_flags::ViewFlags,
 }
 
 /// The experiments, on the command line.
@@ -216,7 +219,16 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
             tracing::warn!(error = %e, "cannot catch Ctrl-C and SIGTERM; a signal ends the run at once");
         }
     }
-    evolve_loop(&config, &dir, state, &evaluator, &pool, &stop)
+    let view = args.view.start(
+        || Page {
+            title: format!("evolve: {} ({})", config.world, config.experiment.name()),
+            scenery: Scenery::World { world: world.clone(), body: body.clone(), range_mm: ir.range_mm() },
+            fitness: true,
+        },
+        None,
+    )?;
+    let publisher = view.as_ref().map(View::publisher);
+    evolve_loop(&config, &dir, state, &evaluator, &pool, &stop, publisher)
 }
 
 /// The run's IR model, as its configuration names it.
@@ -453,6 +465,7 @@ fn evolve_loop(
     evaluator: &Evaluator<'_>,
     pool: &rayon::ThreadPool,
     stop: &AtomicI32,
+    mut view: Option<Publisher>,
 ) -> Result<(), Failure> {
     let log_path = dir.join("log.csv");
     let mut log = std::fs::OpenOptions::new()
@@ -482,6 +495,7 @@ fn evolve_loop(
     ));
     let began = Instant::now();
     let mut best_saved = state.best.as_ref().map(|b| b.fitness);
+    let mut replayed = None;
     while state.generation < total {
         if stop.load(Ordering::SeqCst) != 0 {
             break;
@@ -510,6 +524,9 @@ fn evolve_loop(
         if let Err(what) = written {
             let _ = log.set_len(log_len);
             return Err(stopped_by_write(what, dir, saved));
+        }
+        if let Some(v) = &mut view {
+            show(v, config, &state, &stats, evaluator, &mut replayed);
         }
         let line = format!("best {:.4}  mean {:.4}", stats.best, stats.mean);
         match &bar {
@@ -548,6 +565,36 @@ fn evolve_loop(
         None => println!("nothing to do: the run already has {total} generations"),
     }
     Ok(())
+}
+
+/// The live view's share of a generation: its fitness, and the best network so far
+/// replayed in the world when it has changed and a page is watching (one more episode,
+/// a pure function of the genome, start and seed: the run is the same without it).
+fn show(
+    view: &mut Publisher,
+    config: &RunConfig,
+    state: &State,
+    stats: &GenerationStats,
+    evaluator: &Evaluator<'_>,
+    replayed: &mut Option<f64>,
+) {
+    view.generation(GenPoint {
+        generation: stats.generation + 1,
+        best: stats.best,
+        mean: stats.mean,
+        champion: stats.champion,
+    });
+    let Some(best) = &state.best else { return };
+    if !view.watched() || *replayed == Some(best.fitness) {
+        return;
+    }
+    let start = if evaluator.world.starts.is_empty() { StartChoice::Random } else { StartChoice::Index(0) };
+    let mut records = Vec::new();
+    if evaluator.episode_with(&best.genome, start, config.seed, |r| records.push(*r)).is_ok() {
+        let label = format!("best network: generation {}, fitness {:.4}", best.generation + 1, best.fitness);
+        view.champion(label, records);
+        *replayed = Some(best.fitness);
+    }
 }
 
 /// `fitness.svg` (the run's log) and `best.svg` (the best network from each start, or from a

@@ -3,12 +3,17 @@
 use std::io::Write;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::time::Instant;
 
 use clap::Args;
 
 use super::{Failure, world::load};
-use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
-use yaks::khepera::protocol::{BAUD_RATES, PRACTICAL_MAX_SPEED, StopBits};
+use yaks::khepera::fake::{self, Brain, Clock, FakeKhepera, FakeServer, FaultSpec, ServeOptions};
+use yaks::khepera::protocol::{BAUD_RATES, PRACTICAL_MAX_SPEED, Reply, StopBits};
+use yaks::robot::STEP_S;
+use yaks::sim::episode::StepRecord;
+use yaks::sim::{Body, SimRobot};
+use yaks::view::{Page, Publisher, Scenery, View};
 
 /// Options of `yaks-rs fake-khepera`. The simulation options and their defaults are those of
 /// `yaks-rs run`, so that `drive` against `fake-khepera --lockstep` reproduces a `run`; but
@@ -44,6 +49,8 @@ pub struct FakeArgs {
     /// The simulated robot.
     #[command(flatten)]
     robot_flags: super::robot_flags::HardwareFlags,
+    #[command(flatten)]
+    view: super::view_flags::ViewFlags,
 }
 
 pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
@@ -57,8 +64,17 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let ir = args.robot_flags.ir_model()?;
     let start = args.episode.start_choice();
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
+    let view = args.view.start(
+        || Page {
+            title: format!("fake-khepera: {}", args.world.display()),
+            scenery: Scenery::World { world: world.clone(), body: Body::new(config.model), range_mm: ir.range_mm() },
+            fitness: false,
+        },
+        None,
+    )?;
     let brain = fake::simulated(world, ir, config, start, args.episode.seed, clock)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+    let brain = Watched { fake: brain, view: view.as_ref().map(View::publisher), hits: 0 };
     let stop_bits = if args.one_stop_bit { StopBits::One } else { StopBits::Two };
     let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp };
     let server =
@@ -77,8 +93,51 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
         if args.lockstep { "lockstep" } else { "real-time" },
         first.split(' ').next().unwrap_or_default()
     );
-    // Serve until killed.
+    // Serve until killed (the view, if any, with it).
+    let _view = view;
     loop {
         std::thread::park();
+    }
+}
+
+/// The simulated robot, shown in the live view after every command.
+struct Watched {
+    fake: FakeKhepera<SimRobot<'static>>,
+    view: Option<Publisher>,
+    /// Contacts seen so far.
+    hits: u64,
+}
+
+impl Brain for Watched {
+    fn answer(&mut self, line: &[u8], now: Instant) -> Option<Reply> {
+        let reply = Brain::answer(&mut self.fake, line, now);
+        if let Some(view) = &mut self.view {
+            let robot = self.fake.robot();
+            let hits = robot.hits();
+            let steps = self.fake.steps();
+            view.step(&StepRecord {
+                step: steps,
+                time_s: steps as f64 * STEP_S,
+                pose: robot.pose(),
+                proximity: robot.proximity(),
+                units: self.fake.speeds(),
+                hit: hits > self.hits,
+                zone_visits: robot.zones().total_visits(),
+            });
+            self.hits = hits;
+        }
+        reply
+    }
+
+    fn hang_up(&mut self) {
+        Brain::hang_up(&mut self.fake);
+    }
+
+    fn steps(&self) -> u64 {
+        Brain::steps(&self.fake)
+    }
+
+    fn speeds(&self) -> (i32, i32) {
+        Brain::speeds(&self.fake)
     }
 }
