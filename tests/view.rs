@@ -1,0 +1,215 @@
+//! The live view (`--view`) end to end, real processes over real sockets: the token, the
+//! Origin check, STOP on `drive` (over HTTP and over the WebSocket) reaching a fake robot on
+//! a pty as `D,0,0`, frames streamed, and results the same with or without a view.
+
+mod khepera_common;
+mod view_common;
+
+use std::time::{Duration, Instant};
+
+use khepera_common::{AVOIDER_NET, fake_server, scratch, world_path};
+use view_common::{Viewed, http, start_viewed, ws_connect, ws_read_text, ws_send_text};
+use yaks::khepera::fake::{Clock, FakeServer};
+
+/// `drive --view` against a fake robot on a pty, driving (10 motion commands received).
+fn driving_with_view(name: &str) -> (FakeServer, Viewed) {
+    let dir = scratch(name);
+    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    let server = fake_server(Clock::RealTime, "");
+    let viewed = start_viewed(&["drive", "--port", server.pty_path(), "avoid.net", "--view"], &dir);
+    let moving = |log: &[String]| log.iter().filter(|l| l.starts_with("D,") && *l != "D,0,0").count() >= 10;
+    assert!(server.wait_for(Duration::from_secs(10), moving), "drive did not drive: {:?}", server.received());
+    (server, viewed)
+}
+
+/// The number of `D,0,0` the fake received.
+fn stops(server: &FakeServer) -> usize {
+    server.received().iter().filter(|l| *l == "D,0,0").count()
+}
+
+/// STOPped: drive exits as after Ctrl-C (130), the fake's last command is `D,0,0`, its
+/// wheels are still, and both outputs say what happened.
+fn stopped_by_the_view(server: &FakeServer, viewed: &mut Viewed) {
+    let status = viewed.child.wait_timeout(Duration::from_secs(5)).expect("drive exits within 5 s of STOP");
+    let log = server.received();
+    assert_eq!(log.last().map(String::as_str), Some("D,0,0"), "{log:?}");
+    assert_eq!(server.speeds(), (0, 0));
+    let out = viewed.stdout();
+    let err = viewed.stderr();
+    assert_eq!(status.code(), Some(130), "{status:?}: {out}{err}");
+    assert!(out.contains("motors:      stopped (D,0,0 acknowledged)"), "{out}");
+    assert!(err.contains("STOP (live view): stopping the robot"), "{err}");
+    assert!(err.contains("stopped by STOP in the live view"), "{err}");
+}
+
+#[test]
+fn requests_without_the_token_get_403_and_change_nothing_then_stop_over_http_stops_the_motors() {
+    let (server, mut viewed) = driving_with_view("token");
+    let (addr, token) = (viewed.view.addr, viewed.view.token.clone());
+    let before = stops(&server);
+    let wrong = format!("{}0", &token[1..]);
+    for (method, path) in [
+        ("GET", "/".to_string()),
+        ("GET", "/ws".to_string()),
+        ("POST", "/stop".to_string()),
+        ("POST", format!("/stop?token={wrong}")),
+        ("POST", format!("/stop?token={}", &token[..16])),
+        ("GET", "/nothing".to_string()),
+    ] {
+        let (status, body) = http(addr, method, &path, &[]);
+        assert_eq!(status, 403, "{method} {path}: {body}");
+    }
+    // A page of another site posting STOP with the token it cannot know, or even with it.
+    let (status, _) = http(addr, "POST", &format!("/stop?token={token}"), &[("Origin", "http://evil.example")]);
+    assert_eq!(status, 403);
+    // Nothing changed: still driving, no stop sent.
+    let driven = server.received().len();
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(viewed.child.0.try_wait().expect("try_wait").is_none(), "drive ended: {}", viewed.stderr());
+    assert_eq!(stops(&server), before, "{:?}", server.received());
+    assert!(server.received().len() > driven, "drive kept driving");
+    // The page itself, with the token: served, with its STOP.
+    let (status, page) = http(addr, "GET", &format!("/?token={token}"), &[]);
+    assert_eq!(status, 200);
+    assert!(page.contains("id=\"stop\"") && page.contains("<svg"), "{page}");
+
+    let (status, body) = http(addr, "POST", &format!("/stop?token={token}"), &[]);
+    assert_eq!((status, body.as_str()), (200, "stopping\n"));
+    stopped_by_the_view(&server, &mut viewed);
+}
+
+#[test]
+fn stop_over_the_websocket_stops_the_motors_and_a_foreign_origin_is_refused() {
+    let (server, mut viewed) = driving_with_view("ws-stop");
+    let (addr, token) = (viewed.view.addr, viewed.view.token.clone());
+    let path = format!("/ws?token={token}");
+    assert_eq!(ws_connect(addr, &path, Some("http://evil.example")).err(), Some(403));
+    assert_eq!(ws_connect(addr, &path, Some("null")).err(), Some(403));
+    assert_eq!(ws_connect(addr, "/ws", Some(&format!("http://{addr}"))).err(), Some(403), "no token");
+    let mut ws = ws_connect(addr, &path, Some(&format!("http://{addr}"))).expect("the page's own origin is let in");
+    // The real robot's steps stream in.
+    let first = ws_read_text(&mut ws).expect("a frame");
+    assert!(first.starts_with("{\"type\":\"drive\",\"step\":") && first.contains("\"late\":"), "{first}");
+    // A message without the token does nothing.
+    ws_send_text(&mut ws, "stop");
+    ws_send_text(&mut ws, &format!("stop {}", &token[..31]));
+    std::thread::sleep(Duration::from_millis(400));
+    assert!(viewed.child.0.try_wait().expect("try_wait").is_none(), "drive ended: {}", viewed.stderr());
+    assert_eq!(server.received().last().map(String::as_str).filter(|l| *l == "D,0,0"), None);
+
+    ws_send_text(&mut ws, &format!("stop {token}"));
+    let mut acknowledged = false;
+    while let Some(m) = ws_read_text(&mut ws) {
+        if m == "{\"type\":\"stopping\"}" {
+            acknowledged = true;
+            break;
+        }
+    }
+    assert!(acknowledged, "the view answers STOP");
+    stopped_by_the_view(&server, &mut viewed);
+}
+
+/// Read live frames from a view until `enough` of them (or the end of the run); returns them.
+fn frames(addr: std::net::SocketAddr, token: &str, enough: usize) -> Vec<String> {
+    let mut ws = ws_connect(addr, &format!("/ws?token={token}"), Some(&format!("http://{addr}"))).expect("ws");
+    let mut got = Vec::new();
+    while got.len() < enough {
+        match ws_read_text(&mut ws) {
+            Some(m) => got.push(m),
+            None => break,
+        }
+    }
+    got
+}
+
+/// `sim --view --realtime` with a page watching writes the same trajectory and prints the
+/// same results as `sim` alone; the page gets the robot with its rays.
+#[test]
+fn a_watched_sim_gives_the_same_results_and_streams_the_robot() {
+    let dir = scratch("sim-same");
+    let world = world_path("avoid-walls.world").display().to_string();
+    let common = ["sim", world.as_str(), "--start", "2", "--seed", "7", "--steps", "15"];
+    let plain = std::process::Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
+        .args(common)
+        .args(["--trajectory", "plain.csv"])
+        .current_dir(&dir)
+        .output()
+        .expect("sim");
+    assert!(plain.status.success());
+    let mut viewed =
+        start_viewed(&[&common[..], &["--trajectory", "viewed.csv", "--view", "--realtime"]].concat(), &dir);
+    let began = Instant::now();
+    let got = frames(viewed.view.addr, &viewed.view.token, 5);
+    let status = viewed.child.wait_timeout(Duration::from_secs(20)).expect("sim ends");
+    assert!(status.success(), "{}", viewed.stderr());
+    assert!(began.elapsed() >= Duration::from_millis(1000), "--realtime: 15 steps take 1.5 s");
+    assert_eq!(got.len(), 5, "{got:?}");
+    let steps: Vec<&str> = got.iter().filter_map(|m| m.split("\"step\":").nth(1)?.split(',').next()).collect();
+    assert!(got.iter().all(|m| m.starts_with("{\"type\":\"live\"") && m.contains("\"rays\":[")), "{got:?}");
+    assert!(steps.windows(2).all(|w| w[0] != w[1]), "the robot moves on: {steps:?}");
+
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).expect("trajectory");
+    assert_eq!(read("plain.csv"), read("viewed.csv"));
+    let results = |out: &str| {
+        out.lines()
+            .filter(|l| !l.starts_with("time:") && !l.starts_with("trajectory:"))
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(results(&String::from_utf8_lossy(&plain.stdout)), results(&viewed.stdout()));
+}
+
+/// `evolve --view` with a page watching (so the best network is replayed for it) writes the
+/// same networks, checkpoint and log (but for the timing column) as `evolve` alone.
+#[test]
+fn a_watched_evolution_gives_the_same_run_and_streams_fitness_and_the_champion() {
+    let dir = scratch("evolve-same");
+    let world = world_path("avoid-walls.world").display().to_string();
+    let common =
+        ["evolve", world.as_str(), "--population", "12", "--generations", "6", "--steps", "60", "--threads", "2"];
+    let plain = std::process::Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
+        .args(common)
+        .args(["--out", "plain"])
+        .current_dir(&dir)
+        .output()
+        .expect("evolve");
+    assert!(plain.status.success(), "{}", String::from_utf8_lossy(&plain.stderr));
+    let mut viewed = start_viewed(&[&common[..], &["--out", "viewed", "--view"]].concat(), &dir);
+    let got = frames(viewed.view.addr, &viewed.view.token, usize::MAX);
+    let status = viewed.child.wait_timeout(Duration::from_secs(60)).expect("evolve ends");
+    assert!(status.success(), "{}", viewed.stderr());
+    assert!(got.iter().any(|m| m.starts_with("{\"type\":\"gens\",\"rows\":[[")), "{got:?}");
+    assert!(got.iter().any(|m| m.starts_with("{\"type\":\"replay\"") && m.contains("\"rays\":[")), "{got:?}");
+
+    for file in ["best.net", "last.net", "checkpoint", "config"] {
+        let a = std::fs::read(dir.join("plain").join(file)).expect(file);
+        let b = std::fs::read(dir.join("viewed").join(file)).expect(file);
+        assert!(a == b, "{file} differs");
+    }
+    // log.csv: the same but for `seconds` (column 7).
+    let log = |d: &str| {
+        std::fs::read_to_string(dir.join(d).join("log.csv"))
+            .expect("log")
+            .lines()
+            .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 6).map(|(_, f)| f).collect::<Vec<_>>().join(","))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(log("plain"), log("viewed"));
+}
+
+#[test]
+fn an_address_that_is_not_loopback_is_warned_about_and_a_bad_one_is_bad_input() {
+    let dir = scratch("addr");
+    let world = world_path("avoid-walls.world").display().to_string();
+    let mut viewed = start_viewed(&["sim", &world, "--steps", "5", "--view=0.0.0.0"], &dir);
+    let status = viewed.child.wait_timeout(Duration::from_secs(20)).expect("sim ends");
+    assert!(status.success());
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(viewed.stderr().contains("warning: the live view listens on 0.0.0.0:"), "{}", viewed.stderr());
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
+        .args(["sim", &world, "--view=nowhere:1"])
+        .output()
+        .expect("sim");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("error: --view: `nowhere:1` is not an address"));
+}
