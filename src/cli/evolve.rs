@@ -222,7 +222,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     let view = args.view.start(
         || Page {
             title: format!("evolve: {} ({})", config.world, config.experiment.name()),
-            scenery: Scenery::World { world: world.clone(), body: body.clone(), range_mm: ir.range_mm() },
+            scenery: Scenery::World { world: Box::new(world.clone()), body: body.clone(), range_mm: ir.range_mm() },
             fitness: true,
         },
         None,

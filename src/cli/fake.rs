@@ -67,7 +67,11 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let view = args.view.start(
         || Page {
             title: format!("fake-khepera: {}", args.world.display()),
-            scenery: Scenery::World { world: world.clone(), body: Body::new(config.model), range_mm: ir.range_mm() },
+            scenery: Scenery::World {
+                world: Box::new(world.clone()),
+                body: Body::new(config.model),
+                range_mm: ir.range_mm(),
+            },
             fitness: false,
         },
         None,

@@ -81,7 +81,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         || Page {
             title: format!("run: {} in {}", args.net.display(), args.world.display()),
             scenery: Scenery::World {
-                world: world.clone(),
+                world: Box::new(world.clone()),
                 body: Body::new(evaluator.config.sim.model),
                 range_mm: ir.range_mm(),
             },

@@ -85,7 +85,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     let view = args.view.start(
         || Page {
             title: format!("sim: {}", args.world.display()),
-            scenery: Scenery::World { world: world.clone(), body: Body::new(model), range_mm: ir.range_mm() },
+            scenery: Scenery::World { world: Box::new(world.clone()), body: Body::new(model), range_mm: ir.range_mm() },
             fitness: false,
         },
         None,

@@ -67,10 +67,19 @@ struct Hub {
     drive: watch::Sender<Option<DriveFrame>>,
     /// The fitness curves so far.
     gens: watch::Sender<Vec<GenPoint>>,
-    /// The champion's episode to replay: its label and steps.
-    champion: watch::Sender<Option<Arc<(String, Vec<StepRecord>)>>>,
+    /// The champion's episode to replay.
+    champion: watch::Sender<Option<Arc<Champion>>>,
     /// Connected viewers.
     viewers: AtomicUsize,
+}
+
+/// An episode to replay in the world: the current champion of `evolve`.
+#[derive(Debug)]
+struct Champion {
+    /// What the page says about it.
+    label: String,
+    /// Its steps, from the start (step 0).
+    records: Vec<StepRecord>,
 }
 
 /// A running view server. Dropping it stops serving (the process usually just ends).
@@ -187,7 +196,7 @@ impl Publisher {
 
     /// The episode of the current champion, to replay in the world.
     pub fn champion(&mut self, label: String, records: Vec<StepRecord>) {
-        self.hub.champion.send_replace(Some(Arc::new((label, records))));
+        self.hub.champion.send_replace(Some(Arc::new(Champion { label, records })));
     }
 }
 

@@ -20,8 +20,8 @@ use crate::world::World;
 pub enum Scenery {
     /// A simulated world: the robot moves in it, its rays are cut by its obstacles.
     World {
-        /// The world.
-        world: World,
+        /// The world (boxed: it is large, and the page is built once).
+        world: Box<World>,
         /// The robot's body.
         body: Body,
         /// The IR model's range, mm (the rays' longest).
@@ -261,7 +261,7 @@ const SCRIPT: &str = r##"
         var a = s[2] + D.offsets[j], l = (lengths ? lengths[k * NR + j] : D.range_mm) * S, el = rays[k * NR + j];
         el.setAttribute("x2", (x1 + l * Math.cos(a)).toFixed(2));
         el.setAttribute("y2", (y1 - l * Math.sin(a)).toFixed(2));
-        if (!lengths) el.setAttribute("stroke-opacity", (0.1 + 0.9 * v).toFixed(3));
+        el.setAttribute("stroke-opacity", ((lengths ? 0.3 : 0.1) + 0.7 * v).toFixed(3));
       }
     }
   }
@@ -273,7 +273,7 @@ const SCRIPT: &str = r##"
       if (trailPts.length > 600) trailPts.shift();
       trail.setAttribute("points", trailPts.join(" "));
     }
-    setRays(s.rays, null);
+    setRays(s.rays, s.ir);
     bars(s.ir);
   }
   function stepText(s, what) {
@@ -366,7 +366,7 @@ mod tests {
         let world = crate::world::parse_bytes("t.world", b"arena 500 400\nbox 100 100 40 40\n").expect("world").0;
         let page = Page {
             title: "sim: <t>".into(),
-            scenery: Scenery::World { world, body: Body::new(Model::KheperaII), range_mm: 50.0 },
+            scenery: Scenery::World { world: Box::new(world), body: Body::new(Model::KheperaII), range_mm: 50.0 },
             fitness: true,
         };
         let html = page.html(false);

@@ -186,7 +186,7 @@ async fn viewer(mut socket: WebSocket, st: Shared) {
             r = champion.changed() => {
                 if r.is_err() { break }
                 let c = champion.borrow_and_update().clone();
-                c.map(|c| replay_json(&c.0, &c.1, caster))
+                c.map(|c| replay_json(&c.label, &c.records, caster))
             }
             m = socket.recv() => match m {
                 Some(Ok(Message::Text(t))) => {
