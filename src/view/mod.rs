@@ -3,7 +3,7 @@
 //!
 //! * [`View::start`] serves one self-contained page ([`page`]: no scripts, styles or fonts to
 //!   fetch, so it opens offline) and a WebSocket that streams frames ([`frame`]), from a
-//!   tokio runtime on a thread of its own ([`server`]). The command's own code stays
+//!   tokio runtime on a thread of its own (`server.rs`). The command's own code stays
 //!   synchronous: it hands plain copies to a [`Publisher`].
 //! * **The program never waits for the browser.** A publisher stores the latest frame in a
 //!   `tokio::sync::watch` slot and returns: a slow viewer gets the newest frame when it is
