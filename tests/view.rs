@@ -213,3 +213,28 @@ fn an_address_that_is_not_loopback_is_warned_about_and_a_bad_one_is_bad_input() 
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("error: --view: `nowhere:1` is not an address"));
 }
+
+/// `run --view` and `fake-khepera --view` serve their page too (the fake's first stdout line
+/// is still its pty path).
+#[test]
+fn run_and_fake_khepera_serve_a_view() {
+    let dir = scratch("run-fake");
+    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    let world = world_path("avoid-walls.world").display().to_string();
+    let mut run = start_viewed(&["run", &world, "avoid.net", "--steps", "20", "--view"], &dir);
+    let status = run.child.wait_timeout(Duration::from_secs(20)).expect("run ends");
+    assert!(status.success(), "{}", run.stderr());
+    assert!(run.stdout().contains("fitness:"));
+
+    let mut fake = start_viewed(&["fake-khepera", "--world", &world, "--view"], &dir);
+    let (status, page) = http(fake.view.addr, "GET", &format!("/?token={}", fake.view.token), &[]);
+    assert_eq!(status, 200);
+    assert!(page.contains("fake-khepera: ") && page.contains("id=\"robot\"") && !page.contains("id=\"stop\""));
+    let mut first = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(fake.child.0.stdout.as_mut().expect("stdout")),
+        &mut first,
+    )
+    .expect("first line");
+    assert!(first.starts_with("/dev/pts/"), "{first}");
+}

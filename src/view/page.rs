@@ -373,9 +373,10 @@ mod tests {
         assert!(html.contains("sim: &lt;t&gt;"));
         assert!(!html.contains("id=\"stop\""));
         assert!(page.html(true).contains("id=\"stop\""));
-        for needle in ["src=", "href=", "@import", "url(", "xmlns:xlink"] {
+        for needle in ["src=", "href=", "@import", "xmlns:xlink"] {
             assert!(!html.contains(needle), "the page refers to something outside: {needle}");
         }
+        assert_eq!(html.matches("url(").count(), html.matches("url(#").count(), "only references within the page");
         assert!(html.contains("id=\"ray-7-4\"") && html.contains("id=\"fit-best\""));
     }
 }
