@@ -251,6 +251,12 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         summary.push(format!("log:         {} ({} rows)", log.path.display(), log.rows));
     }
     say(&summary.join("\n"));
+    if shared.by_view.load(Ordering::SeqCst) {
+        // The motors are stopped: give the view a moment to answer the STOP that ended the
+        // run, so the page (or `curl`) hears "stopping" before the process is gone.
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    drop(view);
     match (end, stopped) {
         (End::Failed(e), _) => Err(Failure::Runtime(format!("error: {e}"))),
         (End::LogFailed(e), stopped) => {
