@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """What a watching page costs `sim` and `evolve` (README, "Live view"): each run alone, then
-with `--view` and a viewer attached from the start, alternately, several times; medians.
+with `--view` and a viewer attached from the start, in turns (ABBA), several times; medians of
+the wall time and of the CPU time (user + system, all threads: the view's own thread
+included), which a busy machine disturbs less.
 
 The viewer is a minimal WebSocket client (standard library only) that reads every frame, so
 what is measured is the program's own cost (frames built, rays cast, the champion's replay);
@@ -11,6 +13,7 @@ a browser drawing the frames needs CPU of its own besides. Usage:
 
 import os
 import re
+import resource
 import socket
 import statistics
 import subprocess
@@ -69,8 +72,20 @@ def watch(url, counts):
         return
 
 
+def cpu_s():
+    """CPU seconds (user + system) of the finished children so far."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def run(cmd, view):
-    """Run `cmd` (with --view and a viewer when `view`); its stdout and the frames seen."""
+    """Run `cmd` (with --view and a viewer when `view`); its stdout, the frames seen and its CPU seconds."""
+    before = cpu_s()
+    out, frames = run_only(cmd, view)
+    return out, frames, cpu_s() - before
+
+
+def run_only(cmd, view):
     counts = [0]
     if not view:
         out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
@@ -101,33 +116,41 @@ def main():
 
     sim = [exe, "sim", WORLD, "--steps", "3000000"]
     rates = {False: [], True: []}
+    cpu = {False: [], True: []}
     frames = []
     for r in range(rounds):
-        for view in (False, True):
-            out, n = run(sim, view)
+        for view in ((False, True) if r % 2 == 0 else (True, False)):
+            out, n, c = run(sim, view)
             rate = float(re.search(r"\(([\d.]+) steps/s\)", out).group(1))
             rates[view].append(rate)
+            cpu[view].append(c)
             if view:
                 frames.append(n)
     a, b = statistics.median(rates[False]), statistics.median(rates[True])
+    ca, cb = statistics.median(cpu[False]), statistics.median(cpu[True])
     print(f"sim, 3,000,000 steps: alone {a:,.0f} steps/s, watched {b:,.0f} steps/s "
-          f"({100 * (a - b) / a:+.1f} % slower; {statistics.median(frames):.0f} frames received), "
+          f"({100 * (a - b) / a:+.1f} % slower); CPU {ca:.2f} s alone, {cb:.2f} s watched "
+          f"({100 * (cb - ca) / ca:+.1f} %); {statistics.median(frames):.0f} frames received; "
           f"{rounds} rounds, medians")
 
     times = {False: [], True: []}
+    cpu = {False: [], True: []}
     frames = []
     for r in range(rounds):
-        for view in (False, True):
+        for view in ((False, True) if r % 2 == 0 else (True, False)):
             out_dir = os.path.join(tmp, f"evolve-{r}-{int(view)}")
-            cmd = [exe, "evolve", WORLD, "--generations", "40", "--threads", "1", "--out", out_dir]
+            cmd = [exe, "evolve", WORLD, "--generations", "20", "--threads", "1", "--out", out_dir]
             began = time.monotonic()
-            out, n = run(cmd, view)
+            out, n, c = run(cmd, view)
             times[view].append(time.monotonic() - began)
+            cpu[view].append(c)
             if view:
                 frames.append(n)
     a, b = statistics.median(times[False]), statistics.median(times[True])
-    print(f"evolve, population 150, 40 generations, 1 thread: alone {a:.2f} s, watched {b:.2f} s "
-          f"({100 * (b - a) / a:+.1f} % slower; {statistics.median(frames):.0f} messages received), "
+    ca, cb = statistics.median(cpu[False]), statistics.median(cpu[True])
+    print(f"evolve, population 150, 20 generations, 1 thread: alone {a:.2f} s, watched {b:.2f} s "
+          f"({100 * (b - a) / a:+.1f} % slower); CPU {ca:.2f} s alone, {cb:.2f} s watched "
+          f"({100 * (cb - ca) / ca:+.1f} %); {statistics.median(frames):.0f} messages received; "
           f"{rounds} rounds, medians")
 
 

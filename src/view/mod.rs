@@ -125,7 +125,7 @@ impl View {
 
     /// A handle for the command's code to hand frames over with.
     pub fn publisher(&self) -> Publisher {
-        Publisher { hub: self.hub.clone(), last: None }
+        Publisher { hub: self.hub.clone(), last: None, checked: Instant::now(), calls: 0, stride: 1 }
     }
 
     /// How many pages are connected now.
@@ -148,6 +148,14 @@ pub struct Publisher {
     hub: Arc<Hub>,
     /// When the last live frame was handed over.
     last: Option<Instant>,
+    /// When the clock was last read.
+    checked: Instant,
+    /// Calls since the clock was last read.
+    calls: u32,
+    /// Calls between readings of the clock: grows while they come fast (a simulation at
+    /// 300,000 steps a second reads it a few thousand times a second, not at every step),
+    /// shrinks while they come slowly (a drive at 10 Hz reads it every time).
+    stride: u32,
 }
 
 impl Publisher {
@@ -157,13 +165,25 @@ impl Publisher {
     }
 
     /// Whether a live frame is due now: a viewer is connected and the last frame is at
-    /// least 1/[`FRAMES_PER_S`] s old.
+    /// least 1/[`FRAMES_PER_S`] s old. Reading the clock at every step of a fast
+    /// simulation would cost it a few percent, so the clock is read every `stride` calls,
+    /// aiming at about eight readings per frame.
     fn due(&mut self) -> bool {
-        if !self.watched() {
+        self.calls += 1;
+        if self.calls < self.stride || !self.watched() {
             return false;
         }
+        self.calls = 0;
+        let period = Duration::from_secs(1) / FRAMES_PER_S;
         let now = Instant::now();
-        if self.last.is_some_and(|t| now.duration_since(t) < Duration::from_secs(1) / FRAMES_PER_S) {
+        let since = now.duration_since(self.checked);
+        self.checked = now;
+        if since < period / 8 {
+            self.stride = (self.stride * 2).min(1 << 16);
+        } else if since > period / 4 {
+            self.stride = (self.stride / 2).max(1);
+        }
+        if self.last.is_some_and(|t| now.duration_since(t) < period) {
             return false;
         }
         self.last = Some(now);
