@@ -266,6 +266,7 @@ const SCRIPT: &str = r##"
     }
   }
   function place(s, keepTrail) {
+    robot.setAttribute("visibility", "visible");
     robot.setAttribute("transform", "translate(" + X(s.x).toFixed(2) + " " + Y(s.y).toFixed(2) + ") rotate(" + (-s.h).toFixed(2) + ")");
     bodyEl.setAttribute("stroke", s.hit ? "#e0201b" : "#1f5fbf");
     if (keepTrail) {
@@ -323,6 +324,7 @@ const SCRIPT: &str = r##"
       "  mean " + last[2].toFixed(4) + (last[3] !== null ? "\nchampion " + last[3].toFixed(4) : "");
   }
   function drive(m) {
+    robot.setAttribute("visibility", "visible");
     setRays(null, m.ir);
     bars(m.ir);
     readout.textContent = "step " + m.step + "   t = " + m.time_s.toFixed(2) + " s" +
