@@ -155,13 +155,20 @@ impl Browser {
 }
 
 impl Drop for Browser {
+    /// End the session, which makes chromedriver quit Chromium (killing chromedriver alone
+    /// would leave Chromium running): the request, then its answer's first bytes.
     fn drop(&mut self) {
-        if !self.session.is_empty() {
-            let mut s = TcpStream::connect(self.addr);
-            if let Ok(s) = &mut s {
-                let _ = write!(s, "DELETE /session/{} HTTP/1.0\r\nHost: {}\r\n\r\n", self.session, self.addr);
-                let _ = s.read_to_end(&mut Vec::new());
-            }
+        if self.session.is_empty() {
+            return;
+        }
+        if let Ok(mut s) = TcpStream::connect(self.addr) {
+            let _ = s.set_read_timeout(Some(Duration::from_secs(20)));
+            let _ = write!(
+                s,
+                "DELETE /session/{} HTTP/1.1\r\nHost: {}\r\nContent-Length: 0\r\n\r\n",
+                self.session, self.addr
+            );
+            let _ = s.read(&mut [0u8; 256]);
         }
     }
 }
