@@ -2,6 +2,7 @@
 
     python -m yaks.ray_evolve WORLD [--address ADDR] [evolve's flags] [--batch N] [--task-cpus C]
     python -m yaks.ray_evolve WORLD --seeds 1..8 [--out DIR] [evolve's flags]     # a seed sweep
+    python -m yaks.ray_evolve --resume DIR [--generations G] [--address ADDR]     # go on with a run
 
 The genetic algorithm, the champions' post-evaluation candidates and the run folder are the
 crate's own (``yaks.Evolution``); only the evaluations travel: each generation's population
@@ -97,13 +98,20 @@ def _init(address, num_cpus):
     return ray
 
 
-def evolve(world, out=None, *, address=None, num_cpus=None, batch=None, task_cpus=1, quiet=False, **flags):
+def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=None, task_cpus=1, quiet=False,
+           **flags):
     """One run of ``yaks-rs evolve`` (``flags`` are its, as ``yaks.Evolution`` keywords), each
     generation's evaluations in Ray tasks of ``batch`` individuals (default: the population
     shared evenly over the cluster's CPUs), each task using ``task_cpus`` threads. Connects to
     the cluster at ``address`` (None: the one running, else a local one of ``num_cpus`` CPUs,
-    default all). Returns (``yaks.Evolution``, ``Timing``)."""
-    evo = yaks.Evolution(world, out, **flags)  # bad flags fail before Ray starts
+    default all). ``resume``: a run folder to go on with from its checkpoint instead (as
+    ``yaks-rs evolve --resume``; of ``flags`` only ``generations`` counts, and ``world`` is
+    not used). Returns (``yaks.Evolution``, ``Timing``)."""
+    if resume is not None:
+        evo = yaks.Evolution.resume(resume, generations=flags.get("generations"))
+        world = evo.world_copy
+    else:
+        evo = yaks.Evolution(world, out, **flags)  # bad flags fail before Ray starts
     ray = _init(address, num_cpus)
     slots = max(1, int(ray.cluster_resources().get("CPU", 1)) // task_cpus)
     evaluate_task = ray.remote(num_cpus=task_cpus)(_evaluate_batch)
@@ -206,7 +214,9 @@ def _parser():
         prog="python -m yaks.ray_evolve",
         description="yaks-rs evolve with each generation's evaluations spread over Ray workers; the run folder "
                     "is the CLI's with the same flags (see `yaks-rs evolve --help` for them).")
-    p.add_argument("world", help="the world file (Yaks-style or KSim 2.0)")
+    p.add_argument("world", nargs="?", help="the world file (Yaks-style or KSim 2.0)")
+    p.add_argument("--resume", metavar="DIR",
+                   help="go on with the run in DIR from its checkpoint (no WORLD; --generations may lengthen it)")
     p.add_argument("--address", help="the Ray cluster (default: the one running, else a local one)")
     p.add_argument("--num-cpus", type=int, help="CPUs of the local Ray started without --address (default: all)")
     p.add_argument("--batch", type=int, help="individuals per Ray task (default: the population over the CPUs)")
@@ -217,8 +227,8 @@ def _parser():
     p.add_argument("--timing", action="store_true",
                    help="print the mean time per generation, its evaluation part and the rest (Ray overhead)")
     p.add_argument("--experiment", choices=["avoid-walls", "maze"])
-    p.add_argument("--population", type=int, default=150)
-    p.add_argument("--generations", type=int, default=150)
+    p.add_argument("--population", type=int, help="population size (default 150)")
+    p.add_argument("--generations", type=int, help="generations to run (default 150)")
     for flag, kind in [("elites", int), ("crossover", float), ("mutation", float), ("mutation-rate", float),
                        ("mutation-sigma", float), ("init-range", float), ("steps", int), ("trials", int),
                        ("champions", int), ("champion-trials", int), ("steepness", float), ("seed", int),
@@ -237,13 +247,17 @@ def main(argv=None):
     args = _parser().parse_args(argv)
     flags = {k: v for k, v in vars(args).items() if k in EVOLVE_FLAGS and v is not None}
     try:
+        if (args.world is None) == (args.resume is None):
+            raise ValueError("give a world file, or --resume DIR to go on with a run (not both)")
+        if args.resume and (args.seeds or set(flags) - {"generations"}):
+            raise ValueError("--resume takes only --generations of evolve's flags: the run's config has the rest")
         if args.seeds:
             seeds = parse_seeds(args.seeds)
             for seed, folder, score in sweep(args.world, seeds, args.out, address=args.address,
                                              num_cpus=args.num_cpus, task_cpus=args.task_cpus, **flags):
                 print(f"seed {seed}: champion score {score:.4f} in {folder}")
         else:
-            _, timing = evolve(args.world, args.out, address=args.address, num_cpus=args.num_cpus, batch=args.batch,
+            _, timing = evolve(args.world, args.out, resume=args.resume, address=args.address, num_cpus=args.num_cpus, batch=args.batch,
                                task_cpus=args.task_cpus, quiet=args.quiet, **flags)
             if args.timing:
                 wall, busy, overhead = timing.summary()

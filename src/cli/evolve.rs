@@ -15,7 +15,7 @@ use yaks::controller::Network;
 use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
 use yaks::evolve::config::{RunConfig, default_run_dir, shell_quote, world_copy_name};
 use yaks::evolve::evaluate::Evaluator;
-use yaks::evolve::evolution::{Champions, GenerationStats, LOG_HEADER, State, log_row};
+use yaks::evolve::evolution::{Champions, GenerationStats, LOG_HEADER, State, log_row, log_up_to};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::render;
@@ -397,13 +397,7 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     // log and the checkpoint must not leave a row twice.
     let log_path = dir.join("log.csv");
     let log = std::fs::read_to_string(&log_path).unwrap_or_default();
-    let kept: Vec<&str> = log.lines().skip(1).take(state.generation as usize).collect();
-    let mut text = format!("{LOG_HEADER}\n");
-    for row in kept {
-        text.push_str(row);
-        text.push('\n');
-    }
-    write_atomically(&log_path, text)
+    write_atomically(&log_path, log_up_to(&log, state.generation))
         .map_err(|e| stopped_by_write(format!("cannot write {}: {e}", log_path.display()), dir, state.generation))?;
     if args.generations.is_some() {
         // The config says how long the run is, so the run can be repeated from it.

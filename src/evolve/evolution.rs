@@ -236,6 +236,18 @@ fn statistics(generation: u32, fitness: &[f64], trials: u32) -> GenerationStats 
     }
 }
 
+/// `log.csv` cut back to the header and the rows of the first `generations` generations: what
+/// a run resumed from a checkpoint at that generation continues, so that a crash between the
+/// log and the checkpoint never leaves a row twice.
+pub fn log_up_to(log: &str, generations: u32) -> String {
+    let mut text = format!("{LOG_HEADER}\n");
+    for row in log.lines().skip(1).take(generations as usize) {
+        text.push_str(row);
+        text.push('\n');
+    }
+    text
+}
+
 /// A `log.csv` row (no line terminator); generations are numbered from 1 there.
 pub fn log_row(s: &GenerationStats, seconds: f64) -> String {
     let champion = s.champion.map_or(String::new(), |c| format!("{c:.6}"));

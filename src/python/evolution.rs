@@ -24,7 +24,7 @@ use crate::controller::Network;
 use crate::evolve::checkpoint::{self, write_atomically};
 use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
 use crate::evolve::evaluate::Evaluator;
-use crate::evolve::evolution::{Champions, LOG_HEADER, State, candidates, log_row};
+use crate::evolve::evolution::{Champions, LOG_HEADER, State, candidates, log_row, log_up_to};
 use crate::evolve::fitness::Normalize;
 use crate::evolve::ga::GaParams;
 use crate::render;
@@ -198,6 +198,75 @@ impl Evolution {
             hardware_ir: (ir.to_string(), wall_table, cylinder_table),
             asked: None,
             best_saved: None,
+        })
+    }
+
+    /// The run in the folder `dir` (written by `yaks-rs evolve`, `yaks.Evolution` or
+    /// `yaks.ray_evolve`), continued from its checkpoint as `yaks-rs evolve --resume DIR`
+    /// continues it: the same generations follow, so an interrupted run ends exactly as an
+    /// uninterrupted one. `generations` lengthens (or shortens) the run, as `--generations`
+    /// does with `--resume`.
+    #[staticmethod]
+    #[pyo3(signature = (dir, generations=None))]
+    fn resume(py: Python<'_>, dir: PathBuf, generations: Option<u32>) -> PyResult<Self> {
+        let config_path = dir.join("config");
+        let text = std::fs::read_to_string(&config_path).map_err(|e| {
+            value_error(format!(
+                "error: {} is not a run folder: cannot read {}: {e}",
+                dir.display(),
+                config_path.display()
+            ))
+        })?;
+        let mut config =
+            RunConfig::from_text(&text).map_err(|e| value_error(format!("error: {}: {e}", config_path.display())))?;
+        if let Some(g) = generations {
+            config.generations = g;
+        }
+        let copy = config.world_copy.clone().ok_or_else(|| {
+            value_error(format!(
+                "error: {}: this run folder has no copy of its world (an older yaks-rs wrote it): resume it with `yaks-rs evolve --resume`",
+                dir.display()
+            ))
+        })?;
+        let state = checkpoint::load(&dir.join("checkpoint")).map_err(|e| value_error(format!("error: {e}")))?;
+        let genes = Network::weight_count(&config.layers());
+        if state.population.iter().any(|g| g.len() != genes) {
+            return Err(value_error(format!(
+                "error: {}: the checkpoint does not match the config's network",
+                dir.display()
+            )));
+        }
+        let loaded = PyWorld::load_path(py, &dir.join(copy))?;
+        let (ir, wall_table, cylinder_table) = match &config.ir_tables {
+            Some((w, c)) => ("sampled", Some(PathBuf::from(w)), Some(PathBuf::from(c))),
+            None => ("geometric", None, None),
+        };
+        let robot = match config.model {
+            Model::KheperaII => "khepera2",
+            Model::KheperaI => "khepera1",
+        };
+        let hardware =
+            Hardware::new(robot, ir, wall_table.clone(), cylinder_table.clone(), config.max_speed, config.motor_noise)?;
+        let log_path = dir.join("log.csv");
+        let log = std::fs::read_to_string(&log_path).unwrap_or_default();
+        write_atomically(&log_path, log_up_to(&log, state.generation))
+            .map_err(|e| os_error(format!("cannot write {}: {e}", log_path.display())))?;
+        if generations.is_some() {
+            write_atomically(&config_path, config.to_text())
+                .map_err(|e| os_error(format!("cannot write {}: {e}", config_path.display())))?;
+        }
+        let scene = loaded.scene(Body::new(config.model).radius_mm() + hardware.ir.range_mm());
+        let best_saved = state.best.as_ref().map(|b| b.fitness);
+        Ok(Self {
+            config,
+            dir,
+            state,
+            world: Py::new(py, loaded)?,
+            ir: hardware.ir,
+            scene,
+            hardware_ir: (ir.to_string(), wall_table, cylinder_table),
+            asked: None,
+            best_saved,
         })
     }
 

@@ -115,6 +115,28 @@ def test_ray_evolution_is_the_cli_run(root, cli_runs, ray_cluster, tmp_path, mon
     assert_same_run(cli_runs[name], tmp_path / "b")
 
 
+def test_an_interrupted_run_resumed_on_ray_is_the_cli_run(root, cli_runs, ray_cluster, tmp_path, monkeypatch, capsys):
+    """A run stopped after its first generation (the object dropped, as by a crash) and taken
+    up again with `--resume` ends exactly as the uninterrupted CLI run."""
+    monkeypatch.chdir(root)
+    world, flags = RUNS["maze"]
+    evo = yaks.Evolution(f"worlds/{world}", tmp_path / "r", **flags)
+    genomes = evo.ask()
+    fitness = yaks.evaluate(evo.world, genomes, **evo.evaluate_options)
+    picked = evo.candidates(fitness)
+    evo.tell(fitness, yaks.post_evaluate(evo.world, genomes[picked], **evo.post_options))
+    del evo
+    # A log row written after the checkpoint, as a crash between the two leaves it.
+    with open(tmp_path / "r" / "log.csv", "a") as log:
+        log.write("2,9,9,9,9,9,9,9\n")
+    assert ray_evolve.main(["--resume", str(tmp_path / "r"), "-q"]) == 0
+    assert_same_run(cli_runs["maze"], tmp_path / "r")
+    assert ray_evolve.main(["--resume", str(tmp_path / "r"), "--seed", "3"]) == 2
+    assert "only --generations" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="not a run folder"):
+        yaks.Evolution.resume(tmp_path / "nothing")
+
+
 def test_ray_seed_sweep_runs_are_the_cli_runs(root, run_cli, ray_cluster, tmp_path, monkeypatch):
     """`python -m yaks.ray_evolve --seeds`: each seed a Ray task, each run the CLI's."""
     flags = dict(population=6, generations=2, steps=40, champions=2)
