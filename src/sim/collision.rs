@@ -41,6 +41,24 @@ pub fn move_body(
     radius_mm: f32,
     dt_s: f64,
 ) -> (Pose, bool) {
+    move_body_among(|p: &Pose| clearance(scene, p), from, from_clearance_mm, left_mm_s, right_mm_s, wheel_base_mm, radius_mm, dt_s)
+}
+
+/// [`move_body`] against any obstacles: `clearance` gives the distance from a pose's centre
+/// to the nearest obstacle, mm, as [`Scene::clearance_mm`] does for the world's (a team adds
+/// the other robots' bodies). `from_clearance_mm` is `clearance(&from)`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn move_body_among(
+    clearance: impl Fn(&Pose) -> f32,
+    from: Pose,
+    from_clearance_mm: f32,
+    left_mm_s: f64,
+    right_mm_s: f64,
+    wheel_base_mm: f64,
+    radius_mm: f32,
+    dt_s: f64,
+) -> (Pose, bool) {
     let to = advance(from, left_mm_s, right_mm_s, wheel_base_mm, dt_s);
     // The centre's path length along the arc; a pure rotation needs no check (round body).
     let path_mm = (left_mm_s + right_mm_s).abs() / 2.0 * dt_s;
@@ -54,7 +72,7 @@ pub fn move_body(
             // Touching: go on only if the motion leads away from the contact.
             let probe_mm = (done_mm + PROBE_MM).min(path_mm);
             let probe = advance(from, left_mm_s, right_mm_s, wheel_base_mm, dt_s * probe_mm / path_mm);
-            let probe_gap = f64::from(clearance(scene, &probe) - radius_mm);
+            let probe_gap = f64::from(clearance(&probe) - radius_mm);
             if probe_gap <= gap {
                 break;
             }
@@ -70,7 +88,7 @@ pub fn move_body(
             return (to, false);
         }
         at = advance(from, left_mm_s, right_mm_s, wheel_base_mm, dt_s * done_mm / path_mm);
-        gap = f64::from(clearance(scene, &at) - radius_mm);
+        gap = f64::from(clearance(&at) - radius_mm);
         if gap >= path_mm - done_mm {
             return (to, false);
         }

@@ -113,3 +113,96 @@ pub fn trajectory_row(r: &StepRecord) -> String {
         r.zone_visits
     )
 }
+
+/// The trajectory CSV header of a team: the lone robot's columns, then `robot`, the robot's
+/// number (0-based); one row per robot and step, robots in order within a step.
+pub const TEAM_TRAJECTORY_HEADER: &str =
+    "step,time_s,x_mm,y_mm,heading_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,left,right,hit,zone_visits,robot";
+
+/// One team trajectory CSV row: [`trajectory_row`] and the robot's number.
+pub fn team_trajectory_row(robot: usize, r: &StepRecord) -> String {
+    format!("{},{robot}", trajectory_row(r))
+}
+
+/// How a team's episode went, per robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamSummary {
+    /// Steps the team took (the longest any robot lived).
+    pub steps: u64,
+    /// Each robot's steps that ended in contact.
+    pub hits: Vec<u64>,
+    /// Each robot's first step that ended in contact.
+    pub first_hits: Vec<Option<u64>>,
+    /// Each robot's distance travelled, mm.
+    pub distances_mm: Vec<f64>,
+    /// The team's visits per zone, world order.
+    pub zone_visits: Vec<u32>,
+}
+
+/// Run a team: robot `i` is driven by `controllers[i]` (there must be one per robot), for
+/// up to `steps` steps. With `stop_on_hit` a robot is halted at its first hit (and shows no
+/// more steps), and the episode ends when every robot is. `observe` sees every robot's start
+/// (step 0) and every step of a robot not halted before it, with the robot's number.
+pub fn run_team_episode<C: Controller>(
+    team: &mut super::Swarm<'_>,
+    controllers: &mut [C],
+    steps: u64,
+    stop_on_hit: bool,
+    mut observe: impl FnMut(usize, &StepRecord),
+) -> TeamSummary {
+    let n = team.len();
+    assert_eq!(controllers.len(), n, "one controller per robot");
+    for i in 0..n {
+        let proximity = team.proximity(i);
+        observe(i, &StepRecord { step: 0, time_s: 0.0, pose: team.pose(i), proximity, units: (0, 0), hit: false, zone_visits: 0 });
+    }
+    let mut first_hits = vec![None; n];
+    let mut raws = vec![[0u16; 8]; n];
+    let mut taken = 0;
+    let max_speed = team.max_speed();
+    for step in 1..=steps {
+        for (i, c) in controllers.iter_mut().enumerate() {
+            if team.halted(i) {
+                continue;
+            }
+            raws[i] = team.proximity(i);
+            let (l, r) = c.speeds(&crate::robot::normalise(&raws[i]));
+            let (l, r) = (crate::robot::speed_to_units(l, max_speed), crate::robot::speed_to_units(r, max_speed));
+            team.set_speed_units(i, l, r);
+        }
+        let active: Vec<bool> = (0..n).map(|i| !team.halted(i)).collect();
+        let hits = team.step();
+        taken = step;
+        let visits = team.zone_visits();
+        for i in (0..n).filter(|&i| active[i]) {
+            if hits[i] && first_hits[i].is_none() {
+                first_hits[i] = Some(step);
+            }
+            observe(
+                i,
+                &StepRecord {
+                    step,
+                    time_s: step as f64 * STEP_S,
+                    pose: team.pose(i),
+                    proximity: raws[i],
+                    units: team.speed_units(i),
+                    hit: hits[i],
+                    zone_visits: visits,
+                },
+            );
+            if hits[i] && stop_on_hit {
+                team.halt(i);
+            }
+        }
+        if (0..n).all(|i| team.halted(i)) {
+            break;
+        }
+    }
+    TeamSummary {
+        steps: taken,
+        hits: (0..n).map(|i| team.hits(i)).collect(),
+        first_hits,
+        distances_mm: (0..n).map(|i| team.distance_mm(i)).collect(),
+        zone_visits: team.zones().iter().map(|z| z.visits).collect(),
+    }
+}

@@ -8,12 +8,14 @@ pub mod kinematics;
 pub mod scene;
 pub mod sensor;
 mod simulated;
+pub mod swarm;
 pub mod zones;
 
 pub use body::{Body, Model};
 pub use kinematics::Pose;
 pub use scene::Scene;
 pub use simulated::{SimConfig, SimRobot, StartChoice, StartError};
+pub use swarm::Swarm;
 
 /// The random generator every episode owns: a named, portable generator, so a seed gives
 /// the same episode on every machine and every version of `rand`.

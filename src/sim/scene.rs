@@ -72,6 +72,12 @@ impl Obstacle {
         Self { shape, pose, kind, center: pose.translation, axis, half, round }
     }
 
+    /// A round post of `radius_mm` centred at `center`, as the world's cylinders are: what
+    /// another robot's body is to a robot's sensors and body (a team in one world).
+    pub fn disc(center: Vector, radius_mm: f32) -> Self {
+        Self::new(Shape::Ball(Ball::new(radius_mm)), Pose::translation(center.x, center.y), ObstacleKind::Round)
+    }
+
     /// `v` in the shape's frame.
     #[inline]
     fn local(&self, v: Vector) -> Vector {

@@ -221,7 +221,7 @@ impl<'a> SimRobot<'a> {
     }
 }
 
-fn start_pose(
+pub(super) fn start_pose(
     world: &World,
     scene: &Scene,
     body: &Body,

@@ -488,8 +488,86 @@ impl SensorModel for GeometricIr {
         self.read(&near[..count], body, pose, rng, out);
     }
 
+    fn proximity_among(
+        &self,
+        scene: &Scene,
+        others: &[Obstacle],
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
+        let Some(first) = others.first() else {
+            return self.proximity(scene, body, pose, rng, out);
+        };
+        // As `proximity`, with the other robots after the world's obstacles.
+        let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
+        let reach = body.radius_mm() + self.curve.range_mm;
+        let obstacles = scene.obstacles();
+        let world = scene.near(centre).iter().map(|&i| &obstacles[i as usize]);
+        let mut near = [Near { obstacle: first, point: Vector::ZERO, normal: Vector::ZERO, face: NO_FACE }; MAX_NEAR];
+        let mut count = 0;
+        for o in world.chain(others) {
+            let Some(n) = Near::of(o, centre, reach) else { continue };
+            if count == MAX_NEAR {
+                return self.read_crowded_among(scene, others, body, pose, rng, out);
+            }
+            near[count] = n;
+            count += 1;
+        }
+        self.read(&near[..count], body, pose, rng, out);
+    }
+
     fn range_mm(&self) -> f32 {
         self.curve.range_mm
+    }
+}
+
+impl GeometricIr {
+    /// [`GeometricIr::read_crowded`] with other robots' bodies as well: each ray's nearest
+    /// hit among the scene's and theirs.
+    #[cold]
+    fn read_crowded_among(
+        &self,
+        scene: &Scene,
+        others: &[Obstacle],
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
+        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
+        let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
+        let range = self.curve.range_mm.min(scene.reach_mm());
+        for (s, (o, sensor)) in out.iter_mut().zip(&body.sensors).enumerate() {
+            let p = sensor.position;
+            let origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
+            let (fs, fc) = (pose.heading_rad as f32 + sensor.direction_rad).sin_cos();
+            let axis = Vector::new(fc, fs);
+            let mut light = 0.0;
+            for (&(c, s), &strength) in self.offsets.iter().zip(&self.strength) {
+                let dir = Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y);
+                let ray = Ray::new(origin, dir);
+                let mut hit = scene.cast_ray(&ray, range);
+                for other in others {
+                    let limit = hit.map_or(range, |h| h.distance_mm);
+                    if let Some(h) = other.cast_ray(&ray, limit)
+                        && hit.is_none_or(|b| h.distance_mm < b.distance_mm)
+                    {
+                        hit = Some(h);
+                    }
+                }
+                if let Some(h) = hit {
+                    let cos = if h.distance_mm <= 0.0 { 1.0 } else { (-dir.dot(h.normal)).max(0.0) };
+                    light += strength * (cos * self.falloff(h.distance_mm));
+                }
+            }
+            let mut v = (light * self.sensor_gain[s] - self.curve.threshold_raw).max(0.0);
+            if !self.noise.is_none() {
+                v = self.noise.apply(v, rng.next_u64());
+            }
+            *o = to_raw(v);
+        }
     }
 }
 

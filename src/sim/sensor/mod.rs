@@ -15,6 +15,7 @@ pub use geometric::{
 pub use light::ambient;
 pub use sampled::{SampleError, SampleTable, SampledIr};
 
+use super::scene::Obstacle;
 use super::{Body, Pose, Scene, SimRng};
 use crate::robot::ProximityRaw;
 
@@ -22,6 +23,24 @@ use crate::robot::ProximityRaw;
 pub trait SensorModel: Send + Sync + std::fmt::Debug {
     /// The raw proximity readings of a robot with `body` at `pose` in `scene`.
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw);
+
+    /// The raw proximity readings with other robots' bodies, `others` ([`Obstacle::disc`]s),
+    /// standing in `scene` too: each is one more round obstacle under the same model.
+    /// `others` must hold every body within the body's radius plus [`SensorModel::range_mm`]
+    /// of `pose` (more do no harm). With no others this is [`SensorModel::proximity`],
+    /// noise draws included. The default ignores `others`: a model that cannot see robots.
+    fn proximity_among(
+        &self,
+        scene: &Scene,
+        others: &[Obstacle],
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
+        let _ = others;
+        self.proximity(scene, body, pose, rng, out);
+    }
 
     /// How far from the body's edge the model can see anything, mm: the scene must be built
     /// with at least body radius + this reach.

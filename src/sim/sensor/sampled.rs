@@ -25,7 +25,7 @@ use rand::Rng;
 
 use super::{IrNoise, SensorModel};
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
-use crate::sim::scene::ObstacleKind;
+use crate::sim::scene::{Obstacle, ObstacleKind};
 use crate::sim::{Body, Pose, Scene, SimRng};
 
 /// A `.sample` file could not be read or is not a valid table.
@@ -325,12 +325,25 @@ impl SampledIr {
 
 impl SensorModel for SampledIr {
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
+        self.proximity_among(scene, &[], body, pose, rng, out);
+    }
+
+    /// Other robots read as posts, through the cylinder table.
+    fn proximity_among(
+        &self,
+        scene: &Scene,
+        others: &[Obstacle],
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let heading = pose.heading_rad as f32;
         let radius = body.radius_mm();
         let mut sum = [0.0f32; IR_COUNT];
-        for &i in scene.near(centre) {
-            let obstacle = &scene.obstacles()[i as usize];
+        let world = scene.near(centre).iter().map(|&i| &scene.obstacles()[i as usize]);
+        for obstacle in world.chain(others) {
             let table = match obstacle.kind {
                 ObstacleKind::OuterWall | ObstacleKind::Flat => &self.wall,
                 ObstacleKind::Round => &self.cylinder,

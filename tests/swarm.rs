@@ -1,0 +1,154 @@
+//! Several robots in one world: they see each other, bump into each other, and a team of
+//! one is the lone robot.
+
+use std::path::PathBuf;
+
+use yaks::controller::{Braitenberg, control_step};
+use yaks::sim::episode::run_team_episode;
+use yaks::sim::sensor::{GeometricIr, SensorModel, SampledIr};
+use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Swarm};
+use yaks::world::{Point, Start, World};
+
+fn shipped(name: &str) -> World {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name);
+    yaks::world::load(&path).expect("shipped world").0
+}
+
+fn scene_for(world: &World, ir: &dyn SensorModel) -> Scene {
+    Scene::new(world, Body::default().radius_mm() + ir.range_mm())
+}
+
+#[test]
+fn a_team_of_one_is_the_lone_robot_step_by_step() {
+    let ir = GeometricIr::default();
+    for (name, relocate) in [("maze.world", true), ("avoid-walls.world", false), ("arena.world", false)] {
+        let world = shipped(name);
+        let scene = scene_for(&world, &ir);
+        for seed in [1, 7, 42] {
+            let config = SimConfig { motor_noise: 0.05, relocate_zones: relocate, ..SimConfig::default() };
+            let mut lone = SimRobot::new(&world, &scene, &ir, config.clone(), StartChoice::Random, seed).expect("start");
+            let mut team = Swarm::new(&world, &scene, &ir, config, 1, StartChoice::Random, seed).expect("start");
+            let (mut a, mut b) = (Braitenberg::default(), Braitenberg::default());
+            assert_eq!(lone.pose(), team.pose(0));
+            for step in 0..600 {
+                let Ok(s) = control_step(&mut lone, &mut a);
+                let raw = team.proximity(0);
+                assert_eq!(raw, s.raw, "{name} seed {seed} step {step}");
+                let (l, r) = yaks::controller::Controller::speeds(&mut b, &yaks::robot::normalise(&raw));
+                let m = team.max_speed();
+                team.set_speed_units(0, yaks::robot::speed_to_units(l, m), yaks::robot::speed_to_units(r, m));
+                let hits = team.step();
+                assert_eq!(hits, [s.outcome.hit], "{name} seed {seed} step {step}");
+                assert_eq!(lone.pose(), team.pose(0), "{name} seed {seed} step {step}");
+                assert_eq!(lone.zones().total_visits(), team.zone_visits());
+            }
+            assert_eq!(lone.distance_mm(), team.distance_mm(0));
+            assert_eq!(lone.hits(), team.hits(0));
+        }
+    }
+}
+
+/// An empty 1 m arena with two robots on the line y = 500, facing each other `gap_mm`
+/// apart (centre to centre).
+fn facing(gap_mm: f64) -> World {
+    let mut w = World::empty(1000.0, 1000.0);
+    w.starts.push(Start { position: Point::new(500.0 - gap_mm / 2.0, 500.0), heading_deg: 0.0 });
+    w.starts.push(Start { position: Point::new(500.0 + gap_mm / 2.0, 500.0), heading_deg: 180.0 });
+    w
+}
+
+#[test]
+fn two_robots_facing_each_other_read_each_other_and_stop_at_contact() {
+    let world = facing(400.0);
+    for ir in [Box::new(GeometricIr::noise_free()) as Box<dyn SensorModel>, Box::new(GeometricIr::default())] {
+        let ir = ir.as_ref();
+        let scene = scene_for(&world, ir);
+        let mut team =
+            Swarm::new(&world, &scene, ir, SimConfig::default(), 2, StartChoice::Index(0), 3).expect("start");
+        assert_eq!((team.start_index(0), team.start_index(1)), (Some(0), Some(1)));
+        // 330 mm between the bodies: nothing in range.
+        assert!(team.proximity(0)[2..4].iter().all(|&v| v < 30), "{:?}", team.proximity(0));
+        let mut contact_at = None;
+        let mut front_seen = [0u16; 2];
+        for step in 1..=60 {
+            for i in 0..2 {
+                team.set_speed_units(i, 5, 5);
+            }
+            let hits = team.step();
+            let gap = (team.pose(1).x_mm - team.pose(0).x_mm) - 70.0;
+            assert!(gap >= 0.0, "the bodies overlap at step {step}: {gap}");
+            for i in 0..2 {
+                let p = team.proximity(i);
+                front_seen[i] = front_seen[i].max(p[2].min(p[3]));
+            }
+            if let Some(at) = contact_at {
+                assert!(gap < 0.05, "they stay in contact: {gap} at step {step}");
+                if step > at {
+                    assert_eq!(hits, [true, true], "both push at step {step}");
+                }
+            } else if hits.iter().any(|&h| h) {
+                assert!(gap < 0.05, "stopped at contact: {gap}");
+                contact_at = Some(step);
+            }
+        }
+        // Both front sensors saturate near the other robot, as at a post.
+        assert!(front_seen.iter().all(|&v| v > 900), "{front_seen:?}");
+        // At 5 units (41.7 mm/s each) the 330 mm close in about 40 steps; then they stay.
+        let at = contact_at.expect("contact");
+        assert!((38..=42).contains(&at), "{at}");
+        assert!((team.pose(0).x_mm - 300.0 - 4.17 * f64::from(at as u32)).abs() < 10.0);
+        assert!(team.hits(0) >= 60 - at && team.hits(1) >= 60 - at);
+        // A lone robot where robot 0 stands sees nothing ahead.
+        let mut lone_world = world.clone();
+        lone_world.starts = vec![Start { position: Point::new(team.pose(0).x_mm, 500.0), heading_deg: 0.0 }];
+        let lone_scene = scene_for(&lone_world, ir);
+        let lone = SimRobot::new(&lone_world, &lone_scene, ir, SimConfig::default(), StartChoice::Index(0), 3)
+            .expect("start");
+        assert!(lone.proximity()[2..4].iter().all(|&v| v < 30), "{:?}", lone.proximity());
+    }
+}
+
+#[test]
+fn the_sampled_model_sees_robots_as_posts() {
+    let dir = std::env::var_os("YAKS_EVOROBOT_SAMPLES").map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/evorobot-samples")
+    });
+    let Ok(ir) = SampledIr::load(dir.join("khepera-wall.sample"), dir.join("khepera-cylinder.sample")) else {
+        eprintln!("note: skipped, no Evorobot sample tables in {}", dir.display());
+        return;
+    };
+    let world = facing(80.0);
+    let scene = scene_for(&world, &ir);
+    let team = Swarm::new(&world, &scene, &ir, SimConfig::default(), 2, StartChoice::Index(0), 3).expect("start");
+    assert!(team.proximity(0)[2] > 100 && team.proximity(1)[3] > 100, "{:?}", team.proximity(0));
+}
+
+#[test]
+fn a_crowd_never_overlaps_and_a_seed_repeats_it() {
+    let world = shipped("arena.world");
+    let ir = GeometricIr::default();
+    let scene = scene_for(&world, &ir);
+    let run = || {
+        let config = SimConfig { motor_noise: 0.05, ..SimConfig::default() };
+        let mut team = Swarm::new(&world, &scene, &ir, config, 30, StartChoice::Random, 11).expect("start");
+        // One on the world's start, the others on random free poses.
+        assert_eq!(team.start_index(0), Some(0));
+        assert!((1..30).all(|i| team.start_index(i).is_none()));
+        let mut controllers = vec![Braitenberg::default(); 30];
+        let mut poses = Vec::new();
+        let summary = run_team_episode(&mut team, &mut controllers, 300, false, |i, r| poses.push((i, r.pose)));
+        for step in poses.chunks(30) {
+            for (a, (_, p)) in step.iter().enumerate() {
+                for (_, q) in &step[a + 1..] {
+                    let d = (p.x_mm - q.x_mm).hypot(p.y_mm - q.y_mm);
+                    assert!(d >= 70.0 - 1e-3, "overlap: {d}");
+                }
+            }
+        }
+        (poses.len(), summary, team.pose(29))
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a.0, 30 * 301);
+    assert_eq!(a, b);
+    assert!(a.1.hits.iter().sum::<u64>() > 0, "30 robots in 0.36 m² bump into something");
+}
