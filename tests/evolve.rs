@@ -44,6 +44,7 @@ fn config(experiment: Experiment, steps: u64, normalize: Normalize) -> EvalConfi
         layers: vec![8, 4, 2],
         steepness: 1.0,
         sim: SimConfig::default(),
+        robots: 1,
     }
 }
 
@@ -505,5 +506,49 @@ fn a_trajectory_that_cannot_be_written_in_full_is_removed() {
         assert!(stderr.contains("cannot write t.csv: File too large") && stderr.contains("partial file is removed"));
         assert!(!dir.join("t.csv").exists(), "{args:?}");
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_team_evolves_the_same_with_one_and_two_threads() {
+    let dir = std::env::temp_dir().join(format!("yaks-evolve-team-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let world = shipped("maze.world");
+    let world = world.to_str().expect("utf-8 path");
+    let run = |threads: &str| {
+        let out = format!("team-{threads}");
+        let args = [
+            "evolve",
+            world,
+            "--robots",
+            "3",
+            "--population",
+            "8",
+            "--generations",
+            "2",
+            "--steps",
+            "120",
+            "--champions",
+            "2",
+            "--champion-trials",
+            "1",
+            "--seed",
+            "4",
+            "--threads",
+            threads,
+            "--out",
+            &out,
+        ];
+        let o = yaks(&args, &dir);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let log = std::fs::read_to_string(dir.join(&out).join("log.csv")).expect("log");
+        let best = std::fs::read_to_string(dir.join(&out).join("best.net")).expect("best.net");
+        let config = std::fs::read_to_string(dir.join(&out).join("config")).expect("config");
+        assert!(config.contains("robots = 3"), "{config}");
+        (without_seconds(&log), best)
+    };
+    let (one, two) = (run("1"), run("2"));
+    assert_eq!(one, two);
+    assert_eq!(one.0.len(), 3, "a header and two generations: {:?}", one.0);
     let _ = std::fs::remove_dir_all(&dir);
 }

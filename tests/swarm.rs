@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use yaks::controller::{Braitenberg, control_step};
 use yaks::sim::episode::run_team_episode;
-use yaks::sim::sensor::{GeometricIr, SensorModel, SampledIr};
+use yaks::sim::sensor::{GeometricIr, SampledIr, SensorModel};
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Swarm};
 use yaks::world::{Point, Start, World};
 
@@ -26,7 +26,8 @@ fn a_team_of_one_is_the_lone_robot_step_by_step() {
         let scene = scene_for(&world, &ir);
         for seed in [1, 7, 42] {
             let config = SimConfig { motor_noise: 0.05, relocate_zones: relocate, ..SimConfig::default() };
-            let mut lone = SimRobot::new(&world, &scene, &ir, config.clone(), StartChoice::Random, seed).expect("start");
+            let mut lone =
+                SimRobot::new(&world, &scene, &ir, config.clone(), StartChoice::Random, seed).expect("start");
             let mut team = Swarm::new(&world, &scene, &ir, config, 1, StartChoice::Random, seed).expect("start");
             let (mut a, mut b) = (Braitenberg::default(), Braitenberg::default());
             assert_eq!(lone.pose(), team.pose(0));
@@ -102,8 +103,8 @@ fn two_robots_facing_each_other_read_each_other_and_stop_at_contact() {
         let mut lone_world = world.clone();
         lone_world.starts = vec![Start { position: Point::new(team.pose(0).x_mm, 500.0), heading_deg: 0.0 }];
         let lone_scene = scene_for(&lone_world, ir);
-        let lone = SimRobot::new(&lone_world, &lone_scene, ir, SimConfig::default(), StartChoice::Index(0), 3)
-            .expect("start");
+        let lone =
+            SimRobot::new(&lone_world, &lone_scene, ir, SimConfig::default(), StartChoice::Index(0), 3).expect("start");
         assert!(lone.proximity()[2..4].iter().all(|&v| v < 30), "{:?}", lone.proximity());
     }
 }

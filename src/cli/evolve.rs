@@ -90,6 +90,10 @@ pub struct EvolveArgs {
     /// The simulated robot.
     #[command(flatten)]
     robot_flags: super::robot_flags::RobotFlags,
+    /// Robots in the world: a homogeneous team, every robot a clone of the genome, scored
+    /// by the mean of its robots' fitness with the zones the team found.
+    #[arg(long, default_value_t = 1, value_parser = super::sim::robots_in_range)]
+    robots: usize,
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
@@ -183,6 +187,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
                 motor_noise: config.motor_noise,
                 relocate_zones: false,
             },
+            robots: config.robots,
         },
     };
     let mut pool = rayon::ThreadPoolBuilder::new();
@@ -287,6 +292,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
             }
             _ => None,
         },
+        robots: args.robots,
     };
     // Before the folder exists: a bad table path must not leave an empty run behind.
     let ir = ir_model(&config)?;

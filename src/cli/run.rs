@@ -8,12 +8,12 @@ use clap::Args;
 use super::evolve::ExperimentArg;
 use super::render::{picture_kind, picture_options, write_picture};
 use super::{Failure, world::load};
-use yaks::controller::NetFile;
+use yaks::controller::{NetFile, Network};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
-use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
+use yaks::sim::episode::{TEAM_TRAJECTORY_HEADER, TRAJECTORY_HEADER, team_trajectory_row, trajectory_row};
 use yaks::sim::{Body, Scene};
 use yaks::world::World;
 
@@ -46,6 +46,11 @@ pub struct RunArgs {
     /// Draw the world and this episode's path to FILE.svg or FILE.png.
     #[arg(long, value_name = "FILE")]
     svg: Option<PathBuf>,
+    /// Robots in the world, each a clone of the network (a team, scored as `evolve
+    /// --robots` scores it): robot 0 where one robot would start, the others on the
+    /// world's other starts, then on random free poses.
+    #[arg(long, default_value_t = 1, value_parser = super::sim::robots_in_range)]
+    robots: usize,
 }
 
 pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
@@ -70,8 +75,12 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             layers: network.layers().to_vec(),
             steepness: network.steepness(),
             sim,
+            robots: args.robots,
         },
     };
+    if args.robots > 1 {
+        return run_team(&args, &world, &evaluator, &file.network);
+    }
     let mut rows = String::new();
     let mut distance_mm = 0.0;
     let mut last: Option<(f64, f64)> = None;
@@ -145,6 +154,49 @@ pub(super) fn load_world_and_net(
         (None, None) => Experiment::Maze,
     };
     Ok((world, file, experiment))
+}
+
+/// `run --robots N`, N > 1: the team's episode.
+fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &Network) -> Result<(), Failure> {
+    let n = args.robots;
+    let mut rows = String::new();
+    let mut records = vec![Vec::new(); n];
+    let start = args.episode.start_choice();
+    let result = evaluator
+        .team_episode_with(network.weights(), start, args.episode.seed, |i, r| {
+            if args.trajectory.is_some() {
+                rows.push_str(&team_trajectory_row(i, r));
+                rows.push('\n');
+            }
+            records[i].push(*r);
+        })
+        .map_err(|e| Failure::Input(format!("error: {e}")))?;
+    if let Some(path) = &args.trajectory {
+        super::sim::write_text(path, &format!("{TEAM_TRAJECTORY_HEADER}\n{rows}"))?;
+    }
+    let drawn: Vec<Trajectory> =
+        records.iter().enumerate().map(|(i, r)| Trajectory::from_records(format!("robot {i}"), r)).collect();
+    if let Some(path) = &args.svg {
+        let svg = render::world_svg(world, &drawn, &picture_options(world, &args.world, None));
+        write_picture(path, &svg, 1.0)?;
+    }
+    let distance_mm: f64 = drawn.iter().map(Trajectory::distance_mm).sum();
+    println!("world:       {}", args.world.display());
+    println!("network:     {} ({})", args.net.display(), layers_text(network.layers()));
+    println!("robots:      {n}");
+    println!("experiment:  {}", evaluator.config.experiment.name());
+    println!("fitness:     {:.4} (team: the mean of the robots')", result.fitness);
+    let hit = drawn.iter().filter(|t| t.steps.last().is_some_and(|s| s.hit)).count();
+    println!("steps:       {} ({hit} of {n} robots ended by a hit)", result.steps);
+    println!("distance:    {distance_mm:.0} mm (all robots)");
+    println!("zone visits: {} (the team's)", result.zone_visits);
+    if let Some(path) = &args.trajectory {
+        println!("trajectory:  {}", path.display());
+    }
+    if let Some(path) = &args.svg {
+        println!("picture:     {}", path.display());
+    }
+    Ok(())
 }
 
 fn layers_text(layers: &[usize]) -> String {

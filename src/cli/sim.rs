@@ -10,8 +10,10 @@ use super::render::{picture_kind, picture_options, write_picture};
 use super::{Failure, world::load};
 use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
+use yaks::sim::episode::{TEAM_TRAJECTORY_HEADER, run_team_episode, team_trajectory_row};
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
-use yaks::sim::{Body, Scene, SimRobot};
+use yaks::sim::swarm::MAX_ROBOTS;
+use yaks::sim::{Body, Scene, SimRobot, Swarm};
 
 /// Options of `yaks-rs sim`.
 #[derive(Debug, Args)]
@@ -36,6 +38,10 @@ pub struct SimArgs {
     /// The simulated robot.
     #[command(flatten)]
     robot_flags: super::robot_flags::RobotFlags,
+    /// Robots in the world, each driven by its own controller: robot 0 where one robot
+    /// would start, the others on the world's other starts, then on random free poses.
+    #[arg(long, default_value_t = 1, value_parser = robots_in_range)]
+    robots: usize,
     /// Write one CSV row per step (step 0 is the start) to this file.
     #[arg(long, value_name = "CSV")]
     trajectory: Option<PathBuf>,
@@ -50,9 +56,18 @@ enum ControllerKind {
     Braitenberg,
 }
 
+/// `--robots`: 1 up to [`MAX_ROBOTS`].
+pub(super) fn robots_in_range(s: &str) -> Result<usize, String> {
+    let n: usize = s.parse().map_err(|_| format!("`{s}` is not a number of robots"))?;
+    if (1..=MAX_ROBOTS).contains(&n) { Ok(n) } else { Err(format!("must be 1..={MAX_ROBOTS}, not {n}")) }
+}
+
 pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     if let Some(p) = &args.svg {
         picture_kind(p)?;
+    }
+    if args.robots > 1 {
+        return run_team(args);
     }
     let (world, _) = load(&args.world)?;
     let model = args.robot_flags.model();
@@ -131,4 +146,85 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         println!("picture:    {}", path.display());
     }
     Ok(())
+}
+
+/// `sim --robots N`, N > 1: a team, one controller per robot.
+fn run_team(args: SimArgs) -> Result<(), Failure> {
+    let (world, _) = load(&args.world)?;
+    let model = args.robot_flags.model();
+    let config = args.robot_flags.sim_config(args.relocate_zones)?;
+    let ir = args.robot_flags.ir_model()?;
+    let ir = ir.as_ref();
+    let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
+    let start = args.episode.start_choice();
+    let mut team = Swarm::new(&world, &scene, ir, config, args.robots, start, args.episode.seed)
+        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+    let mut controllers = match args.controller {
+        ControllerKind::Braitenberg => vec![Braitenberg::default(); args.robots],
+    };
+    let mut rows = String::new();
+    let mut records = vec![Vec::new(); args.robots];
+    let began = Instant::now();
+    let summary = run_team_episode(&mut team, &mut controllers, args.steps, args.stop_on_hit, |i, r| {
+        if args.svg.is_some() {
+            records[i].push(*r);
+        }
+        if args.trajectory.is_some() {
+            rows.push_str(&team_trajectory_row(i, r));
+            rows.push('\n');
+        }
+    });
+    let seconds = began.elapsed().as_secs_f64();
+    if let Some(path) = &args.trajectory {
+        write_text(path, &format!("{TEAM_TRAJECTORY_HEADER}\n{rows}"))?;
+    }
+    if let Some(path) = &args.svg {
+        let body = Body::new(model);
+        let name = format!("{:?}", args.controller).to_lowercase();
+        let drawn: Vec<Trajectory> = records
+            .iter()
+            .enumerate()
+            .map(|(i, r)| Trajectory::from_records(format!("robot {i} ({name})"), r))
+            .collect();
+        let opts = PictureOptions {
+            body_diameter_mm: f64::from(body.diameter_mm),
+            ..picture_options(&world, &args.world, None)
+        };
+        write_picture(path, &render::world_svg(&world, &drawn, &opts), 1.0)?;
+    }
+    let from_starts = (0..team.len()).filter(|&i| team.start_index(i).is_some()).count();
+    let hits: u64 = summary.hits.iter().sum();
+    let robot_steps: u64 = (0..team.len()).map(|i| team.steps(i)).sum();
+    let zones = summary.zone_visits.iter().map(u32::to_string).collect::<Vec<_>>().join(" + ");
+    println!("world:      {}", args.world.display());
+    println!(
+        "robots:     {} ({from_starts} on world starts, {} on random free poses)",
+        team.len(),
+        team.len() - from_starts
+    );
+    println!("steps:      {}", summary.steps);
+    println!(
+        "hits:       {hits} ({} robots touched something)",
+        summary.first_hits.iter().filter(|h| h.is_some()).count()
+    );
+    println!("distance:   {:.0} mm (all robots)", summary.distances_mm.iter().sum::<f64>());
+    println!(
+        "zone visits: {}{}",
+        summary.zone_visits.iter().sum::<u32>(),
+        if summary.zone_visits.len() > 1 { format!(" ({zones})") } else { String::new() }
+    );
+    println!("time:       {seconds:.3} s ({:.0} robot-steps/s)", robot_steps as f64 / seconds.max(1e-9));
+    if let Some(path) = &args.trajectory {
+        println!("trajectory: {}", path.display());
+    }
+    if let Some(path) = &args.svg {
+        println!("picture:    {}", path.display());
+    }
+    Ok(())
+}
+
+/// Write `text` to `path` (a CSV).
+pub(super) fn write_text(path: &std::path::Path, text: &str) -> Result<(), Failure> {
+    let mut f = std::fs::File::create(path).map_err(|e| Failure::cannot_write(path, &e))?;
+    f.write_all(text.as_bytes()).and_then(|()| f.flush()).map_err(|e| Failure::partial_write(path, &e))
 }

@@ -51,6 +51,9 @@ pub struct RunConfig {
     /// cylinder table) files; `evolve` stores them absolute, so they are found from any
     /// directory.
     pub ir_tables: Option<(String, String)>,
+    /// Robots in the world: 1, or a homogeneous team evolved together. In the file only
+    /// when more than 1 (files without it are runs of one robot).
+    pub robots: usize,
 }
 
 /// Why a config file could not be read.
@@ -81,7 +84,7 @@ impl RunConfig {
             Model::KheperaII => "khepera2",
             Model::KheperaI => "khepera1",
         };
-        vec![
+        let mut fields = vec![
             ("world", self.world.clone()),
             ("experiment", self.experiment.name().to_string()),
             ("population", g.population.to_string()),
@@ -104,8 +107,12 @@ impl RunConfig {
             ("motor-noise", self.motor_noise.to_string()),
             ("robot", model.to_string()),
             ("ir", if self.ir_tables.is_some() { "sampled" } else { "geometric" }.to_string()),
-            ("yaks-rs", env!("CARGO_PKG_VERSION").to_string()),
-        ]
+        ];
+        if self.robots > 1 {
+            fields.push(("robots", self.robots.to_string()));
+        }
+        fields.push(("yaks-rs", env!("CARGO_PKG_VERSION").to_string()));
+        fields
     }
 
     /// The `config` file's text.
@@ -219,6 +226,7 @@ impl RunConfig {
             motor_noise: num("motor-noise", get("motor-noise")?)?,
             model,
             ir_tables,
+            robots: pairs.get("robots").map_or(Ok(1), |p| num("robots", p))?,
         })
     }
 }
@@ -254,6 +262,7 @@ mod tests {
             motor_noise: 0.05,
             model: Model::KheperaII,
             ir_tables: None,
+            robots: 1,
         }
     }
 
@@ -268,6 +277,10 @@ mod tests {
             ..c
         };
         assert_eq!(RunConfig::from_text(&sampled.to_text()), Ok(sampled));
+        let team = RunConfig { robots: 3, ..config() };
+        assert!(team.to_text().contains("robots = 3\n") && !config().to_text().contains("robots"));
+        assert_eq!(RunConfig::from_text(&team.to_text()), Ok(team.clone()));
+        assert!(team.command_line("w", "o").contains(" --robots 3 "));
         assert_eq!(config().layers(), [8, 6, 4, 2]);
     }
 

@@ -3,9 +3,9 @@
 use super::fitness::{Experiment, Fitness, Normalize};
 use crate::controller::{NetController, Network, NetworkError};
 use crate::robot::{Robot, normalise};
-use crate::sim::episode::{StepRecord, run_episode};
+use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
 use crate::sim::sensor::SensorModel;
-use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError};
+use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError, Swarm};
 use crate::world::World;
 
 /// Everything an evaluation depends on besides the genome and its seed.
@@ -25,6 +25,10 @@ pub struct EvalConfig {
     pub steepness: f32,
     /// The simulated robot.
     pub sim: SimConfig,
+    /// Robots in the world (1: the paper's lone robot). More make a homogeneous team: every
+    /// robot runs a clone of the genome, and the fitness is the team's
+    /// ([`Evaluator::team_episode_with`]).
+    pub robots: usize,
 }
 
 /// A world ready for evaluations: shared, read-only, by every thread.
@@ -103,14 +107,15 @@ impl Evaluator<'_> {
             .collect()
     }
 
-    /// One evaluation episode: stops at the step limit or the first hit.
+    /// One evaluation episode: stops at the step limit or the first hit (a team's, when
+    /// every robot has hit).
     pub fn episode(&self, genome: &[f32], start: StartChoice, seed: u64) -> Evaluation {
-        self.episode_with(genome, start, seed, |_| {}).unwrap_or(Evaluation {
-            fitness: 0.0,
-            steps: 0,
-            hit: false,
-            zone_visits: 0,
-        })
+        let result = if self.config.robots > 1 {
+            self.team_episode_with(genome, start, seed, |_, _| {})
+        } else {
+            self.episode_with(genome, start, seed, |_| {})
+        };
+        result.unwrap_or(Evaluation { fitness: 0.0, steps: 0, hit: false, zone_visits: 0 })
     }
 
     /// [`Evaluator::episode`], showing every step to `observe` (step 0 is the start).
@@ -138,6 +143,45 @@ impl Evaluator<'_> {
             fitness: fitness.finish(self.config.normalize, self.config.steps, zone_visits),
             steps: summary.steps,
             hit: summary.first_hit.is_some(),
+            zone_visits,
+        })
+    }
+}
+
+impl Evaluator<'_> {
+    /// A team's evaluation episode: [`EvalConfig::robots`] robots ([`Swarm`]) each driven by
+    /// a clone of `genome`'s network, each halted at its own first hit; the episode ends at
+    /// the step limit or when every robot has hit. Zones are the team's: a zone found by any
+    /// robot counts for all (and moves, in the maze). Each robot's fitness is the paper's,
+    /// over its own steps, with the team's zone visits; the team's fitness is their mean.
+    /// `observe` sees each robot's steps with its number (step 0 is the start).
+    pub fn team_episode_with(
+        &self,
+        genome: &[f32],
+        start: StartChoice,
+        seed: u64,
+        mut observe: impl FnMut(usize, &StepRecord),
+    ) -> Result<Evaluation, EvalError> {
+        let net = Network::new(self.config.layers.clone(), self.config.steepness, genome.to_vec())?;
+        let controller = NetController::new(net)?;
+        let n = self.config.robots.max(1);
+        let mut controllers = vec![controller; n];
+        let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
+        let mut team = Swarm::new(self.world, self.scene, self.ir, sim, n, start, seed)?;
+        let max_speed = team.max_speed();
+        let mut fitness = vec![Fitness::new(self.config.experiment); n];
+        let summary = run_team_episode(&mut team, &mut controllers, self.config.steps, true, |i, r| {
+            if r.step > 0 {
+                fitness[i].step_units(&normalise(&r.proximity), r.units, max_speed);
+            }
+            observe(i, r);
+        });
+        let zone_visits = summary.zone_visits.iter().sum();
+        let total: f64 = fitness.iter().map(|f| f.finish(self.config.normalize, self.config.steps, zone_visits)).sum();
+        Ok(Evaluation {
+            fitness: total / n as f64,
+            steps: summary.steps,
+            hit: summary.first_hits.iter().any(Option::is_some),
             zone_visits,
         })
     }

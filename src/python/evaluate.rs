@@ -68,6 +68,7 @@ pub fn evaluate<'py>(
         layers,
         steepness,
         sim: hardware.config,
+        robots: 1,
     };
     let ir = hardware.ir;
     let scene = world.scene(Body::new(config.sim.model).radius_mm() + ir.range_mm());

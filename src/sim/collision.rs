@@ -41,7 +41,16 @@ pub fn move_body(
     radius_mm: f32,
     dt_s: f64,
 ) -> (Pose, bool) {
-    move_body_among(|p: &Pose| clearance(scene, p), from, from_clearance_mm, left_mm_s, right_mm_s, wheel_base_mm, radius_mm, dt_s)
+    move_body_among(
+        |p: &Pose| clearance(scene, p),
+        from,
+        from_clearance_mm,
+        left_mm_s,
+        right_mm_s,
+        wheel_base_mm,
+        radius_mm,
+        dt_s,
+    )
 }
 
 /// [`move_body`] against any obstacles: `clearance` gives the distance from a pose's centre

@@ -154,7 +154,18 @@ pub fn run_team_episode<C: Controller>(
     assert_eq!(controllers.len(), n, "one controller per robot");
     for i in 0..n {
         let proximity = team.proximity(i);
-        observe(i, &StepRecord { step: 0, time_s: 0.0, pose: team.pose(i), proximity, units: (0, 0), hit: false, zone_visits: 0 });
+        observe(
+            i,
+            &StepRecord {
+                step: 0,
+                time_s: 0.0,
+                pose: team.pose(i),
+                proximity,
+                units: (0, 0),
+                hit: false,
+                zone_visits: 0,
+            },
+        );
     }
     let mut first_hits = vec![None; n];
     let mut raws = vec![[0u16; 8]; n];

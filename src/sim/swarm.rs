@@ -201,11 +201,17 @@ impl<'a> Swarm<'a> {
                 start_pose(world, scene, &body, start, &mut rng)?
             } else {
                 let clear_of_team = |p: &Pose| {
-                    members.iter().all(|m| (m.pose.x_mm - p.x_mm).hypot(m.pose.y_mm - p.y_mm) >= f64::from(2.0 * radius))
+                    members
+                        .iter()
+                        .all(|m| (m.pose.x_mm - p.x_mm).hypot(m.pose.y_mm - p.y_mm) >= f64::from(2.0 * radius))
                 };
                 let pose_of = |k: usize| {
                     let s = world.starts[k];
-                    Pose { x_mm: s.position.x_mm, y_mm: s.position.y_mm, heading_rad: wrap_angle(s.heading_deg.to_radians()) }
+                    Pose {
+                        x_mm: s.position.x_mm,
+                        y_mm: s.position.y_mm,
+                        heading_rad: wrap_angle(s.heading_deg.to_radians()),
+                    }
                 };
                 let free: Vec<usize> = (0..world.starts.len())
                     .filter(|&k| !used[k])

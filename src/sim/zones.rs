@@ -89,7 +89,13 @@ impl Zones {
 
 /// A uniformly random point of the arena with at least `clearance_mm` to every obstacle
 /// and not within `radius_mm` of `away_from`.
-pub(crate) fn free_place(scene: &Scene, clearance_mm: f32, away_from: Vector, radius_mm: f32, rng: &mut SimRng) -> Option<Vector> {
+pub(crate) fn free_place(
+    scene: &Scene,
+    clearance_mm: f32,
+    away_from: Vector,
+    radius_mm: f32,
+    rng: &mut SimRng,
+) -> Option<Vector> {
     let (w, h) = scene.size_mm();
     (0..RELOCATE_TRIES).find_map(|_| {
         let p = Vector::new(rng.random_range(0.0..w), rng.random_range(0.0..h));
