@@ -60,7 +60,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let brain = fake::simulated(world, ir, config, start, args.episode.seed, clock)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let stop_bits = if args.one_stop_bit { StopBits::One } else { StopBits::Two };
-    let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp };
+    let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp, concurrent_tcp: false };
     let server =
         FakeServer::start(brain, options).map_err(|e| Failure::Runtime(format!("error: cannot serve: {e}")))?;
     let mut first = server.pty_path().to_string();

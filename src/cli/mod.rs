@@ -9,6 +9,7 @@ mod plot;
 mod render;
 mod robot_flags;
 mod run;
+mod serve;
 mod signals;
 mod sim;
 mod world;
@@ -51,6 +52,8 @@ pub enum Command {
     Drive(drive::DriveArgs),
     /// Serve a simulated Khepera on a pseudo-terminal (and TCP) that speaks the serial protocol.
     FakeKhepera(fake::FakeArgs),
+    /// Serve a team of simulated Kheperas over TCP with the Yaks protocol (`*n`, `#E`, `#G`, `#C`).
+    Serve(serve::ServeArgs),
     /// Draw a world with trajectories (SVG or PNG), or write an animated replay page (HTML).
     Render(render::RenderArgs),
     /// Draw fitness curves from one or more log.csv (SVG or PNG).
@@ -109,7 +112,7 @@ fn quiet() -> bool {
 /// Run a parsed command line; prints the failure report, if any, and returns the exit code.
 pub fn run(cli: Cli) -> ExitCode {
     QUIET.store(cli.quiet, Ordering::Relaxed);
-    if !matches!(cli.command, Command::Drive(_) | Command::FakeKhepera(_)) {
+    if !matches!(cli.command, Command::Drive(_) | Command::FakeKhepera(_) | Command::Serve(_)) {
         die_quietly_on_closed_pipe();
     }
     init_tracing(cli.verbose, cli.quiet);
@@ -121,6 +124,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Sim(args) => sim::run(args),
         Command::Drive(args) => drive::run(args),
         Command::FakeKhepera(args) => fake::run(args),
+        Command::Serve(args) => serve::run(args),
         Command::Render(args) => render::run(args),
         Command::Plot(args) => plot::run(args),
     };

@@ -510,6 +510,41 @@ impl<'a> Swarm<'a> {
         hits
     }
 
+    /// Drive robot `i` alone for `dt_s` seconds, at most a step, against the world and the
+    /// others where they stand (a real-time server moves each robot by the wall time
+    /// between its commands): motor noise, motion, zones and energy as in
+    /// [`Swarm::advance_s`]. Neither senses nor counts a step. Whether it ended in contact.
+    pub fn advance_member_s(&mut self, i: usize, dt_s: f64) -> bool {
+        if self.members[i].halted {
+            return false;
+        }
+        let radius = self.body.radius_mm();
+        let noise = self.config.motor_noise;
+        let m = &mut self.members[i];
+        let (l, r) = m.speed_units;
+        let wheels = (wheel_mm_s(l, noise, &mut m.rng), wheel_mm_s(r, noise, &mut m.rng));
+        let from = m.pose;
+        let path = ((wheels.0 + wheels.1).abs() / 2.0 * dt_s) as f32;
+        let mut near = std::mem::take(&mut self.near);
+        self.grid.around(centre(&from), self.scene.reach_mm() + radius + path + 1.0, &mut near);
+        let mut pts = std::mem::take(&mut self.pts);
+        pts.clear();
+        pts.extend(near.iter().filter(|&&j| j as usize != i).map(|&j| centre(&self.members[j as usize].pose)));
+        let wheel_base = f64::from(self.body.wheel_base_mm);
+        let c = self.members[i].clearance_mm;
+        let (to, hit) = move_among(self.scene, &pts, c, from, wheels, wheel_base, radius, dt_s);
+        self.near = near;
+        self.pts = pts;
+        let m = &mut self.members[i];
+        m.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
+        m.pose = to;
+        m.clearance_mm = self.scene.clearance_mm(centre(&to));
+        m.energy -= (wheels.0.abs() + wheels.1.abs()) / 2.0 * dt_s * ENERGY_PER_MM;
+        self.visit_zones(i, dt_s);
+        self.rebuild_grid();
+        hit
+    }
+
     /// Robot `i`'s zones after a motion of `dt_s` (as [`super::zones::Zones::update`], with
     /// the team's zones): visits counted, zones relocated, energy refilled.
     fn visit_zones(&mut self, i: usize, dt_s: f64) {

@@ -7,16 +7,20 @@
 //!   rest answer as the BIOS does.
 //! * [`FakeServer`] serves it on a pty and optionally TCP, with faults injected on demand
 //!   ([`FaultSpec`]).
+//! * [`Team`] is several of them in one world, with the Yaks TCP commands (`*n`, `#E`,
+//!   `#G`, `#C`), served by the same server (`yaks-rs serve`); [`team`] builds it.
 //! * [`simulated`] builds the simulated robot exactly as `yaks-rs run` does, so a drive
 //!   against a lockstep fake reproduces a `run`.
 
 mod faults;
 mod robot;
 mod server;
+mod team;
 
 pub use faults::{FaultSpec, FaultSpecError, Injector, SPLIT_GAP};
 pub use robot::{ANALOG_VALUES, Clock, ContinuousRobot, FAKE_VERSION, FakeKhepera, NO_TURRET, RESET_BANNER};
 pub use server::{Brain, FakeServer, STOP_GRACE, ServeOptions};
+pub use team::{Member, Team, team};
 
 use crate::khepera::protocol::PRACTICAL_MAX_SPEED;
 use crate::sim::sensor::SensorModel;

@@ -185,6 +185,13 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
         Ok(Some(reply))
     }
 
+    /// In real-time mode, run the world up to `now` without answering anything (a team's
+    /// server moves every robot, not only the one a command is for); in lockstep mode,
+    /// nothing.
+    pub fn catch_up_to(&mut self, now: Instant) -> Result<(), R::Error> {
+        if self.clock == Clock::RealTime { self.catch_up(now) } else { Ok(()) }
+    }
+
     /// Run the world up to `now` (real-time mode): pieces of a step, the last one
     /// fractional, so the pose and the counters are where the wall clock says.
     fn catch_up(&mut self, now: Instant) -> Result<(), R::Error> {

@@ -33,25 +33,29 @@ pub const STOP_GRACE: Duration = Duration::from_secs(2);
 /// Most command lines kept by [`FakeServer::received`] (the oldest are kept).
 const LOG_LIMIT: usize = 1_000_000;
 
-/// What a server needs from a fake robot: answers to lines, and the end of a connection.
+/// What a server needs from a fake robot (or a team of them): answers to lines, and the end
+/// of a connection. Hosts are numbered from 1 as they connect, so a team can keep each
+/// host's selected robot; a single robot does not care which host speaks.
 pub trait Brain: Send {
-    /// The answer to one command line received at `now`; `None` for an ignored line.
-    fn answer(&mut self, line: &[u8], now: Instant) -> Option<Reply>;
-    /// A host hung up.
-    fn hang_up(&mut self);
+    /// The reply bytes to one command line from host `connection`, received at `now`;
+    /// `None` for an ignored line.
+    fn answer_on(&mut self, connection: u64, line: &[u8], now: Instant) -> Option<Vec<u8>>;
+    /// Host `connection` hung up.
+    fn hang_up_on(&mut self, connection: u64);
     /// Steps the world has taken.
     fn steps(&self) -> u64;
-    /// The wheel speeds in effect, pulse units.
+    /// The wheel speeds in effect, pulse units (a team's: robot 0's).
     fn speeds(&self) -> (i32, i32);
 }
 
 impl<R: ContinuousRobot + Send> Brain for FakeKhepera<R> {
-    fn answer(&mut self, line: &[u8], now: Instant) -> Option<Reply> {
+    fn answer_on(&mut self, _connection: u64, line: &[u8], now: Instant) -> Option<Vec<u8>> {
         // A robot error (none for the simulator) becomes an error line, like a BIOS fault.
-        FakeKhepera::answer(self, line, now).unwrap_or_else(|e| Some(Reply::Error(e.to_string())))
+        let reply = FakeKhepera::answer(self, line, now).unwrap_or_else(|e| Some(Reply::Error(e.to_string())));
+        reply.map(|r| r.encode())
     }
 
-    fn hang_up(&mut self) {
+    fn hang_up_on(&mut self, _connection: u64) {
         FakeKhepera::hang_up(self);
     }
 
@@ -75,11 +79,14 @@ pub struct ServeOptions {
     pub stop_bits: StopBits,
     /// Also listen on this TCP address (`127.0.0.1:0` picks a free port).
     pub tcp: Option<SocketAddr>,
+    /// Serve TCP hosts at the same time, each on its own thread (a team, one host per
+    /// robot); otherwise one after the other, as a serial line is.
+    pub concurrent_tcp: bool,
 }
 
 impl Default for ServeOptions {
     fn default() -> Self {
-        Self { faults: FaultSpec::default(), baud: 38400, stop_bits: StopBits::Two, tcp: None }
+        Self { faults: FaultSpec::default(), baud: 38400, stop_bits: StopBits::Two, tcp: None, concurrent_tcp: false }
     }
 }
 
@@ -211,6 +218,8 @@ impl Drop for FakeServer {
 struct Session {
     framer: LineFramer,
     injector: Injector,
+    /// The host's number (connections so far when it connected).
+    id: u64,
 }
 
 impl Session {
@@ -224,7 +233,7 @@ impl Session {
             out.write_all(&banner)?;
             out.flush()?;
         }
-        Ok(Self { framer: LineFramer::for_commands(), injector })
+        Ok(Self { framer: LineFramer::for_commands(), injector, id: n })
     }
 
     /// Bytes from the host: answer every complete line.
@@ -248,17 +257,17 @@ impl Session {
                     log.push(text);
                 }
             }
-            let reply = shared.lock_brain().answer(&line, received);
+            let reply = shared.lock_brain().answer_on(self.id, &line, received);
             if let Some(reply) = reply {
-                self.injector.send(out, &reply.encode(), line.len() + 1, received)?;
+                self.injector.send(out, &reply, line.len() + 1, received)?;
             }
         }
         Ok(())
     }
 
     fn close(self, shared: &Shared) {
-        shared.lock_brain().hang_up();
-        info!("host hung up");
+        shared.lock_brain().hang_up_on(self.id);
+        info!(connection = self.id, "host hung up");
     }
 }
 
@@ -311,9 +320,23 @@ fn serve_pty(mut master: TTYPort, shared: &Shared) {
     // Dropping the master here is safe: the host has hung up (or the grace ran out).
 }
 
-fn serve_tcp(listener: &TcpListener, shared: &Shared) {
+fn serve_tcp(listener: &TcpListener, shared: &Arc<Shared>) {
+    let mut hosts: Vec<JoinHandle<()>> = Vec::new();
     while !shared.stop.load(Ordering::SeqCst) {
         match listener.accept() {
+            Ok((stream, peer)) if shared.options.concurrent_tcp => {
+                let s = Arc::clone(shared);
+                let spawned = std::thread::Builder::new().name(format!("fake-tcp-{peer}")).spawn(move || {
+                    if let Err(e) = serve_stream(stream, &s, peer) {
+                        debug!(error = %e, "TCP connection ended");
+                    }
+                });
+                match spawned {
+                    Ok(h) => hosts.push(h),
+                    Err(e) => warn!(error = %e, "cannot serve a TCP host"),
+                }
+                hosts.retain(|h| !h.is_finished());
+            }
             Ok((stream, peer)) => {
                 if let Err(e) = serve_stream(stream, shared, peer) {
                     debug!(error = %e, "TCP connection ended");
@@ -324,6 +347,11 @@ fn serve_tcp(listener: &TcpListener, shared: &Shared) {
                 warn!(error = %e, "accept failed");
                 std::thread::sleep(POLL);
             }
+        }
+    }
+    for h in hosts {
+        if h.join().is_err() {
+            warn!("a TCP host's thread panicked");
         }
     }
 }
