@@ -8,6 +8,7 @@ use clap::Args;
 use super::evolve::ExperimentArg;
 use super::render::{picture_kind, picture_options, write_picture};
 use super::{Failure, world::load};
+use yaks::analysis::coverage::{Coverage, FreeGrid};
 use yaks::controller::{NetFile, Network};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::fitness::{Experiment, Normalize};
@@ -181,6 +182,18 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
         write_picture(path, &svg, 1.0)?;
     }
     let distance_mm: f64 = drawn.iter().map(Trajectory::distance_mm).sum();
+    // Coverage as `analyze` measures it (the free space reachable from robot 0's start that
+    // came within 70 mm of a path, 10 mm grid), over every robot's path together.
+    let coverage = drawn.first().and_then(|t| t.steps.first()).and_then(|s0| {
+        let radius_mm = Body::new(evaluator.config.sim.model).radius_mm();
+        let grid = FreeGrid::new(evaluator.scene, radius_mm, 10.0);
+        let reachable = grid.reachable_from(s0.x_mm, s0.y_mm)?;
+        let mut c = Coverage::new(&grid, &reachable, 70.0);
+        for s in drawn.iter().flat_map(|t| &t.steps) {
+            c.add_point(s.x_mm, s.y_mm);
+        }
+        Some(c.share())
+    });
     println!("world:       {}", args.world.display());
     println!("network:     {} ({})", args.net.display(), layers_text(network.layers()));
     println!("robots:      {n}");
@@ -190,6 +203,12 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
     println!("steps:       {} ({hit} of {n} robots ended by a hit)", result.steps);
     println!("distance:    {distance_mm:.0} mm (all robots)");
     println!("zone visits: {} (the team's)", result.zone_visits);
+    if let Some(c) = coverage {
+        println!(
+            "coverage:    {:.1} % (all robots' paths, within 70 mm, of the free space reachable from robot 0's start)",
+            100.0 * c
+        );
+    }
     if let Some(path) = &args.trajectory {
         println!("trajectory:  {}", path.display());
     }
