@@ -124,10 +124,14 @@ pub(super) fn run(args: RenderArgs) -> Result<(), Failure> {
         return Err(input(format!("--png-scale must be in (0, 8], not {}", args.png_scale)));
     }
     let (world, _) = load(&args.world)?;
-    let trajectories: Vec<Trajectory> =
-        args.trajectories.iter().map(|p| render::read_trajectory(p).map_err(input)).collect::<Result<_, _>>()?;
-    for (path, t) in args.trajectories.iter().zip(&trajectories) {
-        warn_if_misfit(&args.world, path, render::path_fit(&world, t));
+    // A team's file (a `robot` column) is one path per robot.
+    let mut trajectories: Vec<Trajectory> = Vec::new();
+    for path in &args.trajectories {
+        let team = render::read_trajectories(path).map_err(input)?;
+        for t in &team {
+            warn_if_misfit(&args.world, path, render::path_fit(&world, t));
+        }
+        trajectories.extend(team);
     }
     let mut opts = picture_options(&world, &args.world, args.title.clone());
     opts.px_per_mm = args.px_per_mm;

@@ -247,9 +247,59 @@ fn finite(t: &Table<'_>, line: usize, column: &str, text: &str) -> Result<f64, C
     if v.is_finite() { Ok(v) } else { Err(t.bad(line, format!("column `{column}`: `{text}` is not a finite number"))) }
 }
 
-/// Parse a trajectory CSV (the `sim --trajectory` format). `file` names it in messages.
+/// Parse a trajectory CSV (the `sim --trajectory` format). `file` names it in messages. A
+/// `robot` column, if any, is ignored: every row is one path's ([`parse_trajectories`]
+/// splits a team's file by robot).
 pub fn parse_trajectory(file: &str, label: String, text: &str) -> Result<Trajectory, CsvError> {
-    let wanted: Vec<&str> = TRAJECTORY_HEADER.split(',').collect();
+    let (rows, table, header_line) = parse_rows(file, text, false)?;
+    if rows.is_empty() {
+        return Err(table.bad(header_line, "the header is not followed by any step"));
+    }
+    Ok(Trajectory { label, steps: rows.into_iter().map(|(_, s)| s).collect() })
+}
+
+/// Parse a trajectory CSV that may hold a team (`sim`/`run --robots N`: a `robot` column,
+/// 0-based): one trajectory per robot, in robot order, labelled `LABEL robot K`; a file
+/// without the column is one trajectory labelled `label`, as [`parse_trajectory`] reads it.
+pub fn parse_trajectories(file: &str, label: String, text: &str) -> Result<Vec<Trajectory>, CsvError> {
+    let (rows, table, header_line) = parse_rows(file, text, true)?;
+    if rows.is_empty() {
+        return Err(table.bad(header_line, "the header is not followed by any step"));
+    }
+    if rows.iter().all(|(r, _)| r.is_none()) {
+        return Ok(vec![Trajectory { label, steps: rows.into_iter().map(|(_, s)| s).collect() }]);
+    }
+    let mut robots: std::collections::BTreeMap<usize, Vec<TrajectoryStep>> = Default::default();
+    for (r, s) in rows {
+        robots.entry(r.unwrap_or(0)).or_default().push(s);
+    }
+    Ok(robots.into_iter().map(|(k, steps)| Trajectory { label: format!("{label} robot {k}"), steps }).collect())
+}
+
+/// Read a trajectory CSV, a team's split by robot ([`parse_trajectories`]).
+pub fn read_trajectories(path: &Path) -> Result<Vec<Trajectory>, CsvError> {
+    let text = read_text(path)?;
+    parse_trajectories(&path.display().to_string(), label_for(path), &text)
+}
+
+/// Largest robot number a team trajectory may hold (`--robots` takes at most
+/// [`crate::sim::swarm::MAX_ROBOTS`]).
+const MAX_ROBOT_NUMBER: usize = crate::sim::swarm::MAX_ROBOTS - 1;
+
+/// The rows of a trajectory CSV, each with its robot number when `robots` is asked for and
+/// the header has a `robot` column; the table and its header's line.
+#[allow(clippy::type_complexity)]
+fn parse_rows<'a>(
+    file: &'a str,
+    text: &'a str,
+    robots: bool,
+) -> Result<(Vec<(Option<usize>, TrajectoryStep)>, Table<'a>, usize), CsvError> {
+    let mut wanted: Vec<&str> = TRAJECTORY_HEADER.split(',').collect();
+    let has_robot = robots
+        && text.lines().find(|l| !l.trim().is_empty()).is_some_and(|h| h.split(',').any(|c| c.trim() == "robot"));
+    if has_robot {
+        wanted.push("robot");
+    }
     let (table, header_line) = Table::new(file, text, &wanted, TRAJECTORY_HEADER)?;
     let mut steps = Vec::new();
     for (i, line) in text.lines().enumerate().skip(header_line) {
@@ -272,7 +322,16 @@ pub fn parse_trajectory(file: &str, label: String, text: &str) -> Result<Traject
             "1" => true,
             other => return Err(table.bad(n, format!("column `hit`: `{other}` is not 0 or 1"))),
         };
-        steps.push(TrajectoryStep {
+        let robot = if has_robot {
+            let r: usize = field(&table, n, "robot", f[17], "a robot number")?;
+            if r > MAX_ROBOT_NUMBER {
+                return Err(table.bad(n, format!("column `robot`: {r} is above {MAX_ROBOT_NUMBER}")));
+            }
+            Some(r)
+        } else {
+            None
+        };
+        let step = TrajectoryStep {
             step: field(&table, n, "step", f[0], "a step number")?,
             time_s: finite(&table, n, "time_s", f[1])?,
             x_mm: position(&table, n, "x_mm", f[2])?,
@@ -283,12 +342,10 @@ pub fn parse_trajectory(file: &str, label: String, text: &str) -> Result<Traject
             right: field(&table, n, "right", f[14], "a whole number")?,
             hit,
             zone_visits: field(&table, n, "zone_visits", f[16], "a count")?,
-        });
+        };
+        steps.push((robot, step));
     }
-    if steps.is_empty() {
-        return Err(table.bad(header_line, "the header is not followed by any step"));
-    }
-    Ok(Trajectory { label, steps })
+    Ok((steps, table, header_line))
 }
 
 /// The `log.csv` columns the plot needs (`evaluations` and `seconds` may be there too).

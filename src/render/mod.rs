@@ -20,7 +20,7 @@ pub mod replay;
 pub mod svg;
 pub mod world;
 
-pub use csv::{CsvError, FitnessLog, LogRow, Trajectory, TrajectoryStep, read_log, read_trajectory};
+pub use csv::{CsvError, FitnessLog, LogRow, Trajectory, TrajectoryStep, read_log, read_trajectories, read_trajectory};
 pub use fit::{PathFit, path_fit};
 pub use plot::{PlotError, PlotOptions, fitness_svg};
 pub use png::{PngError, svg_to_png};
