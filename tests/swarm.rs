@@ -78,9 +78,9 @@ fn two_robots_facing_each_other_read_each_other_and_stop_at_contact() {
             let hits = team.step();
             let gap = (team.pose(1).x_mm - team.pose(0).x_mm) - 70.0;
             assert!(gap >= 0.0, "the bodies overlap at step {step}: {gap}");
-            for i in 0..2 {
+            for (i, seen) in front_seen.iter_mut().enumerate() {
                 let p = team.proximity(i);
-                front_seen[i] = front_seen[i].max(p[2].min(p[3]));
+                *seen = (*seen).max(p[2].min(p[3]));
             }
             if let Some(at) = contact_at {
                 assert!(gap < 0.05, "they stay in contact: {gap} at step {step}");

@@ -24,6 +24,8 @@
 use parry2d::math::Vector;
 use rand::{RngExt, SeedableRng};
 
+#[cfg(doc)]
+use super::SimRobot;
 use super::collision::{is_free, move_body_among};
 use super::kinematics::wrap_angle;
 use super::scene::Obstacle;

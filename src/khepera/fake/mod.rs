@@ -8,7 +8,7 @@
 //! * [`FakeServer`] serves it on a pty and optionally TCP, with faults injected on demand
 //!   ([`FaultSpec`]).
 //! * [`Team`] is several of them in one world, with the Yaks TCP commands (`*n`, `#E`,
-//!   `#G`, `#C`), served by the same server (`yaks-rs serve`); [`team`] builds it.
+//!   `#G`, `#C`), served by the same server (`yaks-rs serve`); [`team()`] builds it.
 //! * [`simulated`] builds the simulated robot exactly as `yaks-rs run` does, so a drive
 //!   against a lockstep fake reproduces a `run`.
 
