@@ -572,7 +572,18 @@ fn write_pictures(config: &RunConfig, dir: &Path, state: &State, evaluator: &Eva
         n => (0..n).map(|k| (format!("start {k}"), StartChoice::Index(k))).collect(),
     };
     let mut paths = Vec::with_capacity(starts.len());
-    for (name, start) in starts {
+    if evaluator.config.robots > 1 {
+        // A team: one episode from the first start, a path per robot.
+        let (name, start) = &starts[0];
+        let mut records = vec![Vec::new(); evaluator.config.robots];
+        let e = evaluator
+            .team_episode_with(&best.genome, *start, config.seed, |i, r| records[i].push(*r))
+            .map_err(runtime)?;
+        for (i, r) in records.iter().enumerate() {
+            paths.push(Trajectory::from_records(format!("robot {i}, {name} (team fitness {:.3})", e.fitness), r));
+        }
+    }
+    for (name, start) in starts.into_iter().filter(|_| evaluator.config.robots <= 1) {
         let mut records = Vec::new();
         let e = evaluator.episode_with(&best.genome, start, config.seed, |r| records.push(*r)).map_err(runtime)?;
         paths.push(Trajectory::from_records(format!("{name} (fitness {:.3})", e.fitness), &records));

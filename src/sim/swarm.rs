@@ -649,3 +649,42 @@ fn zone_centre(z: &crate::world::Zone) -> Vector {
 /// The largest team `--robots` takes: a bound on memory and on start placement, not on the
 /// simulator.
 pub const MAX_ROBOTS: usize = 100_000;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_finds_every_robot_within_reach() {
+        let mut rng = SimRng::seed_from_u64(2);
+        let mut grid = Grid::new(3000.0, 2000.0, 190.0);
+        for _ in 0..20 {
+            let points: Vec<Vector> = (0..300)
+                .map(|_| Vector::new(rng.random_range(-50.0..3050.0), rng.random_range(-50.0..2050.0)))
+                .collect();
+            grid.rebuild(points.iter().copied());
+            let mut out = Vec::new();
+            for _ in 0..50 {
+                let p = Vector::new(rng.random_range(0.0..3000.0), rng.random_range(0.0..2000.0));
+                let within = rng.random_range(10.0..500.0);
+                grid.around(p, within, &mut out);
+                let mut sorted = out.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                assert_eq!(sorted.len(), out.len(), "no robot twice");
+                for (i, q) in points.iter().enumerate() {
+                    if q.distance(p) <= within {
+                        assert!(out.contains(&(i as u32)), "robot {i} at {q:?} is within {within} of {p:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn member_seeds_differ_and_robot_0_has_the_teams() {
+        assert_eq!(member_seed(9, 0), 9);
+        let seeds: std::collections::BTreeSet<u64> = (0..1000).map(|i| member_seed(9, i)).collect();
+        assert_eq!(seeds.len(), 1000);
+    }
+}
