@@ -63,6 +63,13 @@ fn team_maze(bencher: divan::Bencher, robots: usize) {
     team(bencher, "maze.world", robots, 20_000 / robots as u64);
 }
 
+/// Teams in `worlds/swarm.world` (100 m², no starts: random free poses): robots that meet
+/// less often than in the 1 m² maze.
+#[divan::bench(args = [1, 10], sample_count = 10)]
+fn team_hall(bencher: divan::Bencher, robots: usize) {
+    team(bencher, "swarm.world", robots, 20_000 / robots as u64);
+}
+
 /// 1000 robots in `worlds/swarm.world` (100 m²), 200 steps.
 #[divan::bench(sample_count = 5)]
 fn swarm_1000(bencher: divan::Bencher) {

@@ -1,6 +1,6 @@
 #!/bin/sh
 # The team experiment of EXPERIMENTS.md ("Several robots: a team of 3 in the maze"): evolve
-# the maze at the defaults with 1 robot and with 3 (`--robots 3`), seeds 101-105, then measure
+# the maze at the defaults (but 50 generations) with 1 robot and with 3 (`--robots 3`), seeds 101-105, then measure
 # every champion alone (`analyze`) and as a team of 3 clones (`run --robots 3`) from each of
 # the six starts, for 300 and 1000 steps. Prints one CSV row per (champion, team size, start,
 # steps) on stdout; tools/team-experiment-report.py makes the tables.
@@ -10,10 +10,12 @@ set -eu
 out=${1:?usage: tools/team-experiment.sh OUT_DIR}
 bin=${YAKS:-target/release/yaks-rs}
 seeds=${SEEDS:-101 102 103 104 105}
+# 50 generations, not the default 150: a team run costs three times a lone one (see EXPERIMENTS.md).
+generations=${GENERATIONS:-50}
 mkdir -p "$out"
 for s in $seeds; do
-    [ -f "$out/solo-$s/best.net" ] || "$bin" -q evolve worlds/maze.world --seed "$s" --out "$out/solo-$s" >/dev/null
-    [ -f "$out/team-$s/best.net" ] || "$bin" -q evolve worlds/maze.world --seed "$s" --robots 3 --out "$out/team-$s" >/dev/null
+    [ -f "$out/solo-$s/best.net" ] || "$bin" -q evolve worlds/maze.world --seed "$s" --generations "$generations" --out "$out/solo-$s" >/dev/null
+    [ -f "$out/team-$s/best.net" ] || "$bin" -q evolve worlds/maze.world --seed "$s" --generations "$generations" --robots 3 --out "$out/team-$s" >/dev/null
 done
 echo "evolved,seed,robots,start,steps,zone_visits,coverage"
 for s in $seeds; do

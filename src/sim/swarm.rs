@@ -101,13 +101,16 @@ struct Grid {
     start: Vec<u32>,
     items: Vec<u32>,
     cell_of: Vec<u32>,
+    /// Scratch of `rebuild`.
+    next: Vec<u32>,
 }
 
 impl Grid {
     fn new(width_mm: f32, height_mm: f32, cell_mm: f32) -> Self {
         let cols = ((width_mm / cell_mm).ceil() as usize).max(1);
         let rows = ((height_mm / cell_mm).ceil() as usize).max(1);
-        Self { cell_mm, cols, rows, start: vec![0; cols * rows + 1], items: Vec::new(), cell_of: Vec::new() }
+        let start = vec![0; cols * rows + 1];
+        Self { cell_mm, cols, rows, start, items: Vec::new(), cell_of: Vec::new(), next: Vec::new() }
     }
 
     #[inline]
@@ -132,9 +135,10 @@ impl Grid {
             self.start[c + 1] += self.start[c];
         }
         self.items.resize(self.cell_of.len(), 0);
-        let mut next = self.start.clone();
+        self.next.clear();
+        self.next.extend_from_slice(&self.start);
         for (i, &cell) in self.cell_of.iter().enumerate() {
-            let at = &mut next[cell as usize];
+            let at = &mut self.next[cell as usize];
             self.items[*at as usize] = i as u32;
             *at += 1;
         }
@@ -270,9 +274,12 @@ impl<'a> Swarm<'a> {
             .iter()
             .map(|z| TeamZone { center: zone_centre(z), radius_mm: z.radius_mm as f32, visits: 0 })
             .collect();
-        // A cell as wide as the farthest a robot looks for another: the scene's reach (its
-        // radius and sensor range) plus the other's radius.
-        let grid = Grid::new(w, h, scene.reach_mm() + radius);
+        // A cell at least as wide as the farthest a robot looks for another (the scene's
+        // reach: its radius and sensor range, plus the other's radius), and wider when the
+        // robots are few for the arena, so a step's rebuild of the grid costs about a cell
+        // per robot.
+        let cell_mm = (scene.reach_mm() + radius).max((w * h / members.len() as f32).sqrt());
+        let grid = Grid::new(w, h, cell_mm);
         let mut swarm = Self {
             scene,
             world,
