@@ -9,7 +9,7 @@ use clap::Args;
 
 use super::{Failure, world::load};
 use yaks::khepera::fake::{self, Brain, Clock, FakeKhepera, FakeServer, FaultSpec, ServeOptions};
-use yaks::khepera::protocol::{BAUD_RATES, PRACTICAL_MAX_SPEED, Reply, StopBits};
+use yaks::khepera::protocol::{BAUD_RATES, PRACTICAL_MAX_SPEED, StopBits};
 use yaks::robot::STEP_S;
 use yaks::sim::episode::StepRecord;
 use yaks::sim::{Body, SimRobot};
@@ -80,7 +80,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let brain = Watched { fake: brain, view: view.as_ref().map(View::publisher), hits: 0 };
     let stop_bits = if args.one_stop_bit { StopBits::One } else { StopBits::Two };
-    let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp };
+    let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp, concurrent_tcp: false };
     let server =
         FakeServer::start(brain, options).map_err(|e| Failure::Runtime(format!("error: cannot serve: {e}")))?;
     let mut first = server.pty_path().to_string();
@@ -113,8 +113,8 @@ struct Watched {
 }
 
 impl Brain for Watched {
-    fn answer(&mut self, line: &[u8], now: Instant) -> Option<Reply> {
-        let reply = Brain::answer(&mut self.fake, line, now);
+    fn answer_on(&mut self, connection: u64, line: &[u8], now: Instant) -> Option<Vec<u8>> {
+        let reply = self.fake.answer_on(connection, line, now);
         if let Some(view) = &mut self.view {
             let robot = self.fake.robot();
             let hits = robot.hits();
@@ -133,8 +133,8 @@ impl Brain for Watched {
         reply
     }
 
-    fn hang_up(&mut self) {
-        Brain::hang_up(&mut self.fake);
+    fn hang_up_on(&mut self, connection: u64) {
+        self.fake.hang_up_on(connection);
     }
 
     fn steps(&self) -> u64 {

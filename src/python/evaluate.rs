@@ -69,6 +69,7 @@ impl Setup {
             layers,
             steepness,
             sim: hardware.config,
+            robots: 1,
         };
         // A pool of its own only for an explicit thread count; else rayon's global one, as the CLI.
         let pool = match threads {

@@ -166,6 +166,7 @@ impl Evolution {
                 ("sampled", Some(w), Some(c)) => Some((w.display().to_string(), c.display().to_string())),
                 _ => None,
             },
+            robots: 1,
         };
         let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, seed));
         if dir.join("checkpoint").exists() {

@@ -45,7 +45,8 @@ pub fn run_fitness_svg(log: &FitnessLog) -> Result<Option<String>, PlotError> {
 }
 
 /// `best.svg` of a run: its best network driving from each start of the evaluator's world
-/// (from a random place if it has none, chosen by `seed`), in the world read from `world_path`.
+/// (from a random place if it has none, chosen by `seed`), in the world read from `world_path`;
+/// a team's (`robots` > 1) one episode from the first start, a path per robot.
 pub fn run_best_svg(evaluator: &Evaluator<'_>, world_path: &Path, best: &Best, seed: u64) -> Result<String, EvalError> {
     let world = evaluator.world;
     let starts: Vec<(String, StartChoice)> = match world.starts.len() {
@@ -53,10 +54,20 @@ pub fn run_best_svg(evaluator: &Evaluator<'_>, world_path: &Path, best: &Best, s
         n => (0..n).map(|k| (format!("start {k}"), StartChoice::Index(k))).collect(),
     };
     let mut paths = Vec::with_capacity(starts.len());
-    for (name, start) in starts {
-        let mut records = Vec::new();
-        let e = evaluator.episode_with(&best.genome, start, seed, |r| records.push(*r))?;
-        paths.push(Trajectory::from_records(format!("{name} (fitness {:.3})", e.fitness), &records));
+    if evaluator.config.robots > 1 {
+        // A team: one episode from the first start, a path per robot.
+        let (name, start) = &starts[0];
+        let mut records = vec![Vec::new(); evaluator.config.robots];
+        let e = evaluator.team_episode_with(&best.genome, *start, seed, |i, r| records[i].push(*r))?;
+        for (i, r) in records.iter().enumerate() {
+            paths.push(Trajectory::from_records(format!("robot {i}, {name} (team fitness {:.3})", e.fitness), r));
+        }
+    } else {
+        for (name, start) in starts {
+            let mut records = Vec::new();
+            let e = evaluator.episode_with(&best.genome, start, seed, |r| records.push(*r))?;
+            paths.push(Trajectory::from_records(format!("{name} (fitness {:.3})", e.fitness), &records));
+        }
     }
     let title = format!(
         "{}: best network, generation {}, fitness {:.3}",

@@ -487,6 +487,38 @@ impl SensorModel for GeometricIr {
     /// obstacle is examined once (`Near::of`) whatever the number of obstacles, and an
     /// obstacle beyond a sensor's nearest hits costs that sensor one comparison.
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
+        self.proximity_with(scene, &[], body, pose, rng, out);
+    }
+
+    fn proximity_among(
+        &self,
+        scene: &Scene,
+        others: &[Obstacle],
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
+        self.proximity_with(scene, others, body, pose, rng, out);
+    }
+
+    fn range_mm(&self) -> f32 {
+        self.curve.range_mm
+    }
+}
+
+impl GeometricIr {
+    /// The reading among the scene's obstacles and `others` (other robots' bodies), folded
+    /// in after the scene's: with no others, exactly [`SensorModel::proximity`].
+    fn proximity_with(
+        &self,
+        scene: &Scene,
+        others: &[Obstacle],
+        body: &Body,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let reach = body.radius_mm() + self.curve.range_mm;
         let (sh, ch) = (pose.heading_rad as f32).sin_cos();
@@ -503,8 +535,8 @@ impl SensorModel for GeometricIr {
         let mut rays = [SensorRays { best: [self.tail; RAYS], cos: [0.0; RAYS], nearest: self.tail }; IR_COUNT];
         let obstacles = scene.obstacles();
         let mut seen = false;
-        for &i in scene.near(centre) {
-            let Some(n) = Near::of(&obstacles[i as usize], centre, reach) else { continue };
+        for o in scene.near(centre).iter().map(|&i| &obstacles[i as usize]).chain(others) {
+            let Some(n) = Near::of(o, centre, reach) else { continue };
             seen = true;
             let small = n.obstacle.bounding_radius_mm() <= SMALL_MM;
             for ((origin, dirs), rays) in origins.iter().zip(&dirs).zip(&mut rays) {
@@ -529,10 +561,6 @@ impl SensorModel for GeometricIr {
             }
             *o = to_raw(v);
         }
-    }
-
-    fn range_mm(&self) -> f32 {
-        self.curve.range_mm
     }
 }
 
