@@ -5,7 +5,7 @@
 mod khepera_common;
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use khepera_common::*;
@@ -13,34 +13,6 @@ use yaks::khepera::fake::Clock;
 
 fn yaks() -> Command {
     Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
-}
-
-/// Run a command to its end, killing it after `timeout`.
-fn output_within(mut cmd: Command, timeout: Duration) -> Output {
-    let mut child = ChildGuard(cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("spawn"));
-    let status = child.wait_timeout(timeout);
-    assert!(status.is_some(), "{cmd:?} did not finish within {timeout:?}");
-    let mut out = String::new();
-    let mut err = String::new();
-    use std::io::Read;
-    child.0.stdout.take().expect("stdout").read_to_string(&mut out).expect("read");
-    child.0.stderr.take().expect("stderr").read_to_string(&mut err).expect("read");
-    Output { status: status.expect("status"), stdout: out.into_bytes(), stderr: err.into_bytes() }
-}
-
-/// The `ir0..ir7,left,right` columns of a CSV whose header names them.
-fn columns(path: &Path, skip_step_zero: bool) -> Vec<String> {
-    let text = std::fs::read_to_string(path).expect("csv");
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let at = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
-    let wanted: Vec<usize> = ["ir0", "ir1", "ir2", "ir3", "ir4", "ir5", "ir6", "ir7", "left", "right"].map(at).to_vec();
-    let step = at("step");
-    lines
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|f| !(skip_step_zero && f[step] == "0"))
-        .map(|f| wanted.iter().map(|&i| f[i]).collect::<Vec<_>>().join(","))
-        .collect()
 }
 
 /// The proof that evolved networks run unchanged on the robot: `drive` against a lockstep

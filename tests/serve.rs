@@ -3,44 +3,25 @@
 
 mod khepera_common;
 
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 use khepera_common::*;
 
 /// Start `yaks-rs serve` with `args`; the child and its address (`tcp:HOST:PORT`).
 fn start_serve(args: &[&str]) -> (ChildGuard, String) {
-    let mut child = ChildGuard(
-        Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
-            .arg("serve")
-            .args(args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("spawn"),
-    );
-    let stdout = child.0.stdout.take().expect("stdout");
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let mut line = String::new();
-        let _ = BufReader::new(stdout).read_line(&mut line);
-        let _ = tx.send(line);
-    });
-    let line = rx.recv_timeout(Duration::from_secs(10)).expect("serve prints its address");
-    (child, line.trim().to_string())
+    start_yaks("serve", args)
 }
 
 /// Run `cmd` to its end within `timeout`; (success, stdout, stderr).
 fn finish(cmd: &mut Command, timeout: Duration) -> (bool, String, String) {
-    let mut child = ChildGuard(cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("spawn"));
-    let status = child.wait_timeout(timeout).unwrap_or_else(|| panic!("{cmd:?} did not finish in {timeout:?}"));
-    use std::io::Read;
-    let (mut out, mut err) = (String::new(), String::new());
-    child.0.stdout.take().expect("stdout").read_to_string(&mut out).expect("read");
-    child.0.stderr.take().expect("stderr").read_to_string(&mut err).expect("read");
-    (status.success(), out, err)
+    let out = output_within(std::mem::replace(cmd, Command::new("true")), timeout);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -74,21 +55,6 @@ fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
     assert!(ok, "{out}{err}");
     // 205 mm at 10 units (8.33 mm a step): the 25th step enters the zone.
     assert_eq!(out.trim(), "ground 1 at step 25", "{err}");
-}
-
-/// The `ir0..ir7,left,right` columns of a CSV (without step 0 when asked).
-fn columns(path: &Path, skip_step_zero: bool) -> Vec<String> {
-    let text = std::fs::read_to_string(path).expect("csv");
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let at = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
-    let wanted: Vec<usize> = ["ir0", "ir1", "ir2", "ir3", "ir4", "ir5", "ir6", "ir7", "left", "right"].map(at).to_vec();
-    let step = at("step");
-    lines
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|f| !(skip_step_zero && f[step] == "0"))
-        .map(|f| wanted.iter().map(|&i| f[i]).collect::<Vec<_>>().join(","))
-        .collect()
 }
 
 #[test]

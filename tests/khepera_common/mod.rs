@@ -5,7 +5,7 @@
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use yaks::controller::{NetController, NetFile, control_step};
@@ -153,9 +153,14 @@ impl Drop for ChildGuard {
 
 /// Start `yaks-rs fake-khepera ARGS` and read its first line (the pty path, maybe a TCP address).
 pub fn start_fake(args: &[&str]) -> (ChildGuard, String) {
+    start_yaks("fake-khepera", args)
+}
+
+/// Start `yaks-rs SUBCOMMAND ARGS` and read the first line it prints (the address it serves).
+pub fn start_yaks(subcommand: &str, args: &[&str]) -> (ChildGuard, String) {
     let mut child = ChildGuard(
         Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
-            .arg("fake-khepera")
+            .arg(subcommand)
             .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
@@ -169,6 +174,35 @@ pub fn start_fake(args: &[&str]) -> (ChildGuard, String) {
         let _ = BufReader::new(stdout).read_line(&mut line);
         let _ = tx.send(line);
     });
-    let line = rx.recv_timeout(Duration::from_secs(10)).expect("the fake prints its pty path");
+    let line = rx.recv_timeout(Duration::from_secs(10)).unwrap_or_else(|_| panic!("{subcommand} prints its address"));
     (child, line.trim().to_string())
+}
+
+/// Run a command to its end, killing it after `timeout`.
+pub fn output_within(mut cmd: Command, timeout: Duration) -> Output {
+    let mut child = ChildGuard(cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("spawn"));
+    let status = child.wait_timeout(timeout);
+    assert!(status.is_some(), "{cmd:?} did not finish within {timeout:?}");
+    let mut out = String::new();
+    let mut err = String::new();
+    use std::io::Read;
+    child.0.stdout.take().expect("stdout").read_to_string(&mut out).expect("read");
+    child.0.stderr.take().expect("stderr").read_to_string(&mut err).expect("read");
+    Output { status: status.expect("status"), stdout: out.into_bytes(), stderr: err.into_bytes() }
+}
+
+/// The `ir0..ir7,left,right` columns of a CSV whose header names them (without step 0 when
+/// asked).
+pub fn columns(path: &std::path::Path, skip_step_zero: bool) -> Vec<String> {
+    let text = std::fs::read_to_string(path).expect("csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let at = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let wanted: Vec<usize> = ["ir0", "ir1", "ir2", "ir3", "ir4", "ir5", "ir6", "ir7", "left", "right"].map(at).to_vec();
+    let step = at("step");
+    lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|f| !(skip_step_zero && f[step] == "0"))
+        .map(|f| wanted.iter().map(|&i| f[i]).collect::<Vec<_>>().join(","))
+        .collect()
 }
