@@ -84,6 +84,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             robots: args.robots,
         },
     };
+    args.view.refuse_for_team(args.robots)?;
     if args.robots > 1 {
         return run_team(&args, &world, &evaluator, &file.network);
     }

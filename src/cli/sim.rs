@@ -71,6 +71,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     if let Some(p) = &args.svg {
         picture_kind(p)?;
     }
+    args.view.refuse_for_team(args.robots)?;
     if args.robots > 1 {
         return run_team(args);
     }
