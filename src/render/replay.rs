@@ -103,6 +103,33 @@ fn data_json(frame: &Frame, trajectories: &[Trajectory]) -> String {
 const SENSOR_NAMES: [&str; IR_COUNT] =
     ["left", "left 45°", "front left", "front right", "right 45°", "right", "back right", "back left"];
 
+/// The style of [`push_sensor_bars`], for a page's `<style>`.
+pub(crate) const SENSOR_BARS_CSS: &str = r#"
+#bars { display: flex; gap: 6px; align-items: flex-end; height: 150px; border-bottom: 1px solid #999; }
+.bar { flex: 1; display: flex; flex-direction: column; justify-content: flex-end; align-items: center; height: 100%; }
+.fill { width: 100%; background: #e0201b; height: 0; }
+.val { font-family: monospace; font-size: 11px; }
+.names { display: flex; gap: 6px; font-size: 10px; text-align: center; }
+.names div { flex: 1; }
+"#;
+
+/// The 8 readings as bars, their values in `#val-K` and heights in `#fill-K` (set by the
+/// page's script), with the sensors' names under them: the replay's and the live view's.
+pub(crate) fn push_sensor_bars(h: &mut String) {
+    h.push_str("<div id=\"bars\">\n");
+    for k in 0..IR_COUNT {
+        let _ = writeln!(
+            h,
+            "<div class=\"bar\"><span class=\"val\" id=\"val-{k}\">0</span><div class=\"fill\" id=\"fill-{k}\"></div></div>"
+        );
+    }
+    h.push_str("</div>\n<div class=\"names\">");
+    for (k, name) in SENSOR_NAMES.iter().enumerate() {
+        let _ = write!(h, "<div>{k}<br>{name}</div>");
+    }
+    h.push_str("</div>\n");
+}
+
 /// The robots, drawn at the origin in their own frame; the script moves each with a
 /// `transform` and shades its rays by the readings.
 fn draw_robots(svg: &mut Svg, frame: &Frame, trajectories: &[Trajectory], opts: &ReplayOptions) {
@@ -156,12 +183,6 @@ h1 { font-size: 18px; margin: 0 0 10px 0; }
 button { font-size: 14px; padding: 4px 12px; min-width: 84px; }
 #slider { width: 100%; }
 #readout { font-family: monospace; font-size: 13px; white-space: pre; margin: 8px 0; }
-#bars { display: flex; gap: 6px; align-items: flex-end; height: 150px; border-bottom: 1px solid #999; }
-.bar { flex: 1; display: flex; flex-direction: column; justify-content: flex-end; align-items: center; height: 100%; }
-.fill { width: 100%; background: #e0201b; height: 0; }
-.val { font-family: monospace; font-size: 11px; }
-.names { display: flex; gap: 6px; font-size: 10px; text-align: center; }
-.names div { flex: 1; }
 .help { font-size: 12px; color: #666; }
 "#;
 
@@ -279,7 +300,7 @@ pub fn replay_html(
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
     let _ = writeln!(h, "<title>{} – replay</title>", escape(&title));
-    let _ = writeln!(h, "<style>{STYLE}</style>\n</head>\n<body>");
+    let _ = writeln!(h, "<style>{STYLE}{SENSOR_BARS_CSS}</style>\n</head>\n<body>");
     let _ = writeln!(h, "<h1>{}</h1>", escape(&title));
     h.push_str("<div id=\"wrap\">\n<div id=\"view\">\n");
     h.push_str(&svg);
@@ -303,18 +324,11 @@ pub fn replay_html(
     h.push_str(
         "</div>\n<input id=\"slider\" type=\"range\" min=\"0\" max=\"0\" value=\"0\" step=\"1\" aria-label=\"step\">\n",
     );
-    h.push_str("<div id=\"readout\"></div>\n<div id=\"bars\">\n");
-    for k in 0..IR_COUNT {
-        let _ = writeln!(
-            h,
-            "<div class=\"bar\"><span class=\"val\" id=\"val-{k}\">0</span><div class=\"fill\" id=\"fill-{k}\"></div></div>"
-        );
-    }
-    h.push_str("</div>\n<div class=\"names\">");
-    for (k, name) in SENSOR_NAMES.iter().enumerate() {
-        let _ = write!(h, "<div>{k}<br>{name}</div>");
-    }
-    h.push_str("</div>\n<p class=\"help\">IR proximity, raw 0–1023 (high = close); the rays on the robot show the same readings. ");
+    h.push_str("<div id=\"readout\"></div>\n");
+    push_sensor_bars(&mut h);
+    h.push_str(
+        "<p class=\"help\">IR proximity, raw 0–1023 (high = close); the rays on the robot show the same readings. ",
+    );
     h.push_str("Keys: space play/pause, ←/→ one step, Home/End.</p>\n</div>\n</div>\n");
     let _ = writeln!(
         h,

@@ -8,9 +8,9 @@ use std::fmt::Write as _;
 
 use super::frame::RayCaster;
 use crate::render::PictureOptions;
+use crate::render::replay::{SENSOR_BARS_CSS, push_sensor_bars};
 use crate::render::svg::{Svg, attrs, escape, num};
 use crate::render::world::{Frame, draw_all, layout};
-use crate::robot::IR_COUNT;
 use crate::sim::Body;
 use crate::sim::sensor::RAYS;
 use crate::world::World;
@@ -126,27 +126,16 @@ impl Page {
         h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
         h.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
         let _ = writeln!(h, "<title>{} – live</title>", escape(&self.title));
-        let _ = writeln!(h, "<style>{STYLE}</style>\n</head>\n<body>");
+        let _ = writeln!(h, "<style>{STYLE}{SENSOR_BARS_CSS}</style>\n</head>\n<body>");
         let _ = writeln!(h, "<h1>{} <span id=\"status\">connecting…</span></h1>", escape(&self.title));
         if stop {
             h.push_str("<button id=\"stop\" type=\"button\" title=\"Stop the motors (D,0,0) and end the run, as Ctrl-C does\">STOP</button>\n");
         }
         h.push_str("<div id=\"wrap\">\n<div id=\"view\">\n");
         h.push_str(&svg);
-        h.push_str(
-            "</div>\n<div id=\"panel\">\n<div id=\"readout\">waiting for the first frame…</div>\n<div id=\"bars\">\n",
-        );
-        for k in 0..IR_COUNT {
-            let _ = writeln!(
-                h,
-                "<div class=\"bar\"><span class=\"val\" id=\"val-{k}\">0</span><div class=\"fill\" id=\"fill-{k}\"></div></div>"
-            );
-        }
-        h.push_str("</div>\n<div class=\"names\">");
-        for (k, name) in SENSOR_NAMES.iter().enumerate() {
-            let _ = write!(h, "<div>{k}<br>{name}</div>");
-        }
-        h.push_str("</div>\n<p class=\"help\">IR proximity, raw 0–1023 (high = close).</p>\n");
+        h.push_str("</div>\n<div id=\"panel\">\n<div id=\"readout\">waiting for the first frame…</div>\n");
+        push_sensor_bars(&mut h);
+        h.push_str("<p class=\"help\">IR proximity, raw 0–1023 (high = close).</p>\n");
         if self.fitness {
             h.push_str("<h2>Fitness per generation</h2>\n");
             h.push_str("<svg id=\"fitness\" width=\"360\" height=\"200\" viewBox=\"0 0 360 200\">");
@@ -167,10 +156,6 @@ impl Page {
         h
     }
 }
-
-/// Sensor names in Khepera order, for the bars.
-const SENSOR_NAMES: [&str; IR_COUNT] =
-    ["left", "left 45°", "front left", "front right", "right 45°", "right", "back right", "back left"];
 
 /// The robot at the origin in its own frame (the script moves it with a `transform`): a
 /// trail, the rays (their ends set by each frame), the body and a heading mark.
@@ -224,12 +209,6 @@ h2 { font-size: 14px; margin: 14px 0 4px 0; }
 #view svg { max-width: 100%; height: auto; background: #fff; box-shadow: 0 1px 4px rgba(0,0,0,.2); }
 #panel { min-width: 300px; max-width: 380px; background: #fff; padding: 12px; box-shadow: 0 1px 4px rgba(0,0,0,.2); }
 #readout, #fit-readout { font-family: monospace; font-size: 13px; white-space: pre; margin: 0 0 8px 0; }
-#bars { display: flex; gap: 6px; align-items: flex-end; height: 150px; border-bottom: 1px solid #999; }
-.bar { flex: 1; display: flex; flex-direction: column; justify-content: flex-end; align-items: center; height: 100%; }
-.fill { width: 100%; background: #e0201b; height: 0; }
-.val { font-family: monospace; font-size: 11px; }
-.names { display: flex; gap: 6px; font-size: 10px; text-align: center; }
-.names div { flex: 1; }
 .help { font-size: 12px; color: #666; }
 "#;
 
