@@ -73,6 +73,34 @@ pub struct Evolution {
     best_saved: Option<f64>,
 }
 
+impl Evolution {
+    /// The run in `dir` at `state`, its files written: the scene is built for the run's robot,
+    /// and `best.net` already holds the state's best (if any), as after a generation.
+    fn open(
+        py: Python<'_>,
+        config: RunConfig,
+        dir: PathBuf,
+        state: State,
+        loaded: PyWorld,
+        hardware: Hardware,
+        hardware_ir: (String, Option<PathBuf>, Option<PathBuf>),
+    ) -> PyResult<Self> {
+        let scene = loaded.scene(Body::new(config.model).radius_mm() + hardware.ir.range_mm());
+        let best_saved = state.best.as_ref().map(|b| b.fitness);
+        Ok(Self {
+            config,
+            dir,
+            state,
+            world: Py::new(py, loaded)?,
+            ir: hardware.ir,
+            scene,
+            hardware_ir,
+            asked: None,
+            best_saved,
+        })
+    }
+}
+
 #[pymethods]
 impl Evolution {
     /// A new run of `world` (a world file) in the folder `out` (default: the CLI's
@@ -188,18 +216,7 @@ impl Evolution {
         let genes = Network::weight_count(&config.layers());
         let state = State::new(&config.ga, genes, config.seed).map_err(|e| value_error(format!("error: {e}")))?;
         checkpoint::save(&dir.join("checkpoint"), &state).map_err(os_error)?;
-        let scene = loaded.scene(Body::new(config.model).radius_mm() + hardware.ir.range_mm());
-        Ok(Self {
-            config,
-            dir,
-            state,
-            world: Py::new(py, loaded)?,
-            ir: hardware.ir,
-            scene,
-            hardware_ir: (ir.to_string(), wall_table, cylinder_table),
-            asked: None,
-            best_saved: None,
-        })
+        Self::open(py, config, dir, state, loaded, hardware, (ir.to_string(), wall_table, cylinder_table))
     }
 
     /// The run in the folder `dir` (written by `yaks-rs evolve`, `yaks.Evolution` or
@@ -256,19 +273,7 @@ impl Evolution {
             write_atomically(&config_path, config.to_text())
                 .map_err(|e| os_error(format!("cannot write {}: {e}", config_path.display())))?;
         }
-        let scene = loaded.scene(Body::new(config.model).radius_mm() + hardware.ir.range_mm());
-        let best_saved = state.best.as_ref().map(|b| b.fitness);
-        Ok(Self {
-            config,
-            dir,
-            state,
-            world: Py::new(py, loaded)?,
-            ir: hardware.ir,
-            scene,
-            hardware_ir: (ir.to_string(), wall_table, cylinder_table),
-            asked: None,
-            best_saved,
-        })
+        Self::open(py, config, dir, state, loaded, hardware, (ir.to_string(), wall_table, cylinder_table))
     }
 
     /// The run folder.
