@@ -12,9 +12,11 @@ use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::sim::episode::{TEAM_TRAJECTORY_HEADER, run_team_episode, team_trajectory_row};
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
+use yaks::sim::sensor::SensorModel;
 use yaks::sim::swarm::MAX_ROBOTS;
-use yaks::sim::{Body, Scene, SimRobot, Swarm};
+use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Swarm};
 use yaks::view::{Page, Scenery, View};
+use yaks::world::World;
 
 /// Options of `yaks-rs sim`.
 #[derive(Debug, Args)]
@@ -72,9 +74,6 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         picture_kind(p)?;
     }
     args.view.refuse_for_team(args.robots)?;
-    if args.robots > 1 {
-        return run_team(args);
-    }
     let (world, _) = load(&args.world)?;
     let model = args.robot_flags.model();
     let config = args.robot_flags.sim_config(args.relocate_zones)?;
@@ -82,6 +81,9 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
     let start = args.episode.start_choice();
+    if args.robots > 1 {
+        return run_team(&args, &world, &scene, ir, config, start);
+    }
     let mut robot = SimRobot::new(&world, &scene, ir, config, start, args.episode.seed)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let mut controller: Box<dyn Controller> = match args.controller {
@@ -174,15 +176,16 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
 }
 
 /// `sim --robots N`, N > 1: a team, one controller per robot.
-fn run_team(args: SimArgs) -> Result<(), Failure> {
-    let (world, _) = load(&args.world)?;
-    let model = args.robot_flags.model();
-    let config = args.robot_flags.sim_config(args.relocate_zones)?;
-    let ir = args.robot_flags.ir_model()?;
-    let ir = ir.as_ref();
-    let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
-    let start = args.episode.start_choice();
-    let mut team = Swarm::new(&world, &scene, ir, config, args.robots, start, args.episode.seed)
+fn run_team(
+    args: &SimArgs,
+    world: &World,
+    scene: &Scene,
+    ir: &dyn SensorModel,
+    config: SimConfig,
+    start: StartChoice,
+) -> Result<(), Failure> {
+    let model = config.model;
+    let mut team = Swarm::new(world, scene, ir, config, args.robots, start, args.episode.seed)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let mut controllers = match args.controller {
         ControllerKind::Braitenberg => vec![Braitenberg::default(); args.robots],
@@ -213,9 +216,9 @@ fn run_team(args: SimArgs) -> Result<(), Failure> {
             .collect();
         let opts = PictureOptions {
             body_diameter_mm: f64::from(body.diameter_mm),
-            ..picture_options(&world, &args.world, None)
+            ..picture_options(world, &args.world, None)
         };
-        write_picture(path, &render::world_svg(&world, &drawn, &opts), 1.0)?;
+        write_picture(path, &render::world_svg(world, &drawn, &opts), 1.0)?;
     }
     let from_starts = (0..team.len()).filter(|&i| team.start_index(i).is_some()).count();
     let hits: u64 = summary.hits.iter().sum();
