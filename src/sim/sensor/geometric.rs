@@ -464,6 +464,15 @@ struct SensorRays {
     nearest: f32,
 }
 
+/// `x.sin_cos()` out of line: a body whose sensors face other ways than the standard layout
+/// is rare, and inlined, the compiler computes the sines of every sensor whatever the test
+/// says (it vectorises the loop and blends), eight library calls a read for nothing.
+#[cold]
+#[inline(never)]
+fn sin_cos_cold(x: f32) -> (f32, f32) {
+    x.sin_cos()
+}
+
 /// Obstacles whose bounding disc is at most this wide (radius, mm) are culled ray by ray
 /// against it (a KSim bitmap's pixel boxes); larger ones are not worth the test.
 const SMALL_MM: f32 = 25.0;
@@ -508,6 +517,30 @@ impl SensorModel for GeometricIr {
 }
 
 impl GeometricIr {
+    /// Each sensor's position (world frame, mm) and its rays' unit directions, for a robot
+    /// with centre `centre` (mm) at `pose`, into `origins` and `dirs`.
+    #[inline]
+    fn place_sensors(
+        &self,
+        centre: Vector,
+        body: &Body,
+        pose: &Pose,
+        origins: &mut [Vector; IR_COUNT],
+        dirs: &mut [[Vector; RAYS]; IR_COUNT],
+    ) {
+        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
+        for (s, ((origin, dirs), sensor)) in origins.iter_mut().zip(dirs.iter_mut()).zip(&body.sensors).enumerate() {
+            let p = sensor.position;
+            *origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
+            let (f, fc, fs) = self.facing[s];
+            let (fs, fc) = if f == sensor.direction_rad { (fs, fc) } else { sin_cos_cold(sensor.direction_rad) };
+            let axis = Vector::new(ch * fc - sh * fs, sh * fc + ch * fs);
+            *dirs = self.offsets.map(|(c, s)| Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y));
+        }
+    }
+}
+
+impl GeometricIr {
     /// The reading among the scene's obstacles and `others` (other robots' bodies), folded
     /// in after the scene's: with no others, exactly [`SensorModel::proximity`].
     fn proximity_with(
@@ -521,23 +554,19 @@ impl GeometricIr {
     ) {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let reach = body.radius_mm() + self.curve.range_mm;
-        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
-        let mut origins = [Vector::ZERO; IR_COUNT];
-        let mut dirs = [[Vector::ZERO; RAYS]; IR_COUNT];
-        for (s, ((origin, dirs), sensor)) in origins.iter_mut().zip(&mut dirs).zip(&body.sensors).enumerate() {
-            let p = sensor.position;
-            *origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
-            let (f, fc, fs) = self.facing[s];
-            let (fs, fc) = if f == sensor.direction_rad { (fs, fc) } else { sensor.direction_rad.sin_cos() };
-            let axis = Vector::new(ch * fc - sh * fs, sh * fc + ch * fs);
-            *dirs = self.offsets.map(|(c, s)| Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y));
-        }
         let mut rays = [SensorRays { best: [self.tail; RAYS], cos: [0.0; RAYS], nearest: self.tail }; IR_COUNT];
         let obstacles = scene.obstacles();
+        // The sensors' positions and rays, placed when the first obstacle within reach is
+        // found: a robot in the open reads noise alone and costs no trigonometry.
+        let mut origins = [Vector::ZERO; IR_COUNT];
+        let mut dirs = [[Vector::ZERO; RAYS]; IR_COUNT];
         let mut seen = false;
         for o in scene.near(centre).iter().map(|&i| &obstacles[i as usize]).chain(others) {
             let Some(n) = Near::of(o, centre, reach) else { continue };
-            seen = true;
+            if !seen {
+                self.place_sensors(centre, body, pose, &mut origins, &mut dirs);
+                seen = true;
+            }
             let small = n.obstacle.bounding_radius_mm() <= SMALL_MM;
             for ((origin, dirs), rays) in origins.iter().zip(&dirs).zip(&mut rays) {
                 if small {
