@@ -39,7 +39,7 @@ EVOLVE_FLAGS = (
     "experiment", "population", "generations", "elites", "crossover", "mutation", "mutation_rate",
     "mutation_sigma", "init_range", "steps", "trials", "champions", "champion_trials", "hidden",
     "steepness", "normalize", "seed", "robot", "ir", "wall_table", "cylinder_table", "max_speed",
-    "motor_noise",
+    "motor_noise", "robots",
 )
 
 _worlds = {}
@@ -232,7 +232,7 @@ def _parser():
     for flag, kind in [("elites", int), ("crossover", float), ("mutation", float), ("mutation-rate", float),
                        ("mutation-sigma", float), ("init-range", float), ("steps", int), ("trials", int),
                        ("champions", int), ("champion-trials", int), ("steepness", float), ("seed", int),
-                       ("max-speed", int), ("motor-noise", float)]:
+                       ("max-speed", int), ("motor-noise", float), ("robots", int)]:
         p.add_argument(f"--{flag}", type=kind)
     p.add_argument("--hidden", type=lambda s: [int(h) for h in s.split(",")], help="hidden layer sizes, e.g. 4 or 6,4")
     p.add_argument("--normalize", choices=["taken", "max"])

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use super::world::PyWorld;
-use super::{Hardware, experiment, value_error};
+use super::{Hardware, check_robots, experiment, value_error};
 use crate::controller::Network;
 use crate::evolve::evaluate::{self as eval, EvalConfig, Evaluator};
 use crate::evolve::evolution::post_score;
@@ -42,8 +42,10 @@ impl Setup {
         cylinder_table: Option<PathBuf>,
         max_speed: i32,
         motor_noise: f64,
+        robots: usize,
         threads: Option<usize>,
     ) -> PyResult<Self> {
+        check_robots(robots)?;
         let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
         let experiment = self::experiment(experiment, &world.world)?;
         let normalize = Normalize::from_name(normalize)
@@ -69,7 +71,7 @@ impl Setup {
             layers,
             steepness,
             sim: hardware.config,
-            robots: 1,
+            robots,
         };
         // A pool of its own only for an explicit thread count; else rayon's global one, as the CLI.
         let pool = match threads {
@@ -109,11 +111,12 @@ impl Setup {
 /// it for individual `first_individual + i` of `generation` in a run of `seed`: the mean over
 /// `trials` episodes, each seeded by (seed, generation, individual, trial). The other keywords
 /// are `evolve`'s flags with its defaults (`steps`, `trials` by the experiment; `hidden` the
-/// hidden layer sizes). Results do not depend on `threads` (default: all cores).
+/// hidden layer sizes; `robots` > 1 scores a team of clones, as `evolve --robots`). Results
+/// do not depend on `threads` (default: all cores).
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, experiment=None, seed=1, generation=0, first_individual=0, trials=None,
     steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot="khepera2", ir="geometric",
-    wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, threads=None))]
+    wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, robots=1, threads=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -134,6 +137,7 @@ pub fn evaluate<'py>(
     cylinder_table: Option<PathBuf>,
     max_speed: i32,
     motor_noise: f64,
+    robots: usize,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let setup = Setup::new(
@@ -151,6 +155,7 @@ pub fn evaluate<'py>(
         cylinder_table,
         max_speed,
         motor_noise,
+        robots,
         threads,
     )?;
     let fitness = setup.run(py, world, |e, i, g| e.evaluate(g, seed, generation, first_individual + i as u64));
@@ -165,7 +170,7 @@ pub fn evaluate<'py>(
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, champion_trials, experiment=None, seed=1, trials=None,
     steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot="khepera2", ir="geometric",
-    wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, threads=None))]
+    wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, robots=1, threads=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn post_evaluate<'py>(
     py: Python<'py>,
@@ -185,6 +190,7 @@ pub fn post_evaluate<'py>(
     cylinder_table: Option<PathBuf>,
     max_speed: i32,
     motor_noise: f64,
+    robots: usize,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     if champion_trials == 0 {
@@ -205,6 +211,7 @@ pub fn post_evaluate<'py>(
         cylinder_table,
         max_speed,
         motor_noise,
+        robots,
         threads,
     )?;
     let scores = setup.run(py, world, |e, _, g| post_score(e, g, &e.post_episodes(seed, champion_trials)));

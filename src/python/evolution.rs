@@ -19,7 +19,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::world::PyWorld;
-use super::{Hardware, experiment, value_error};
+use super::{Hardware, check_robots, experiment, value_error};
 use crate::controller::Network;
 use crate::evolve::checkpoint::{self, write_atomically};
 use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
@@ -113,7 +113,7 @@ impl Evolution {
         elites=GaParams::default().elites, crossover=0.7, mutation=0.7, mutation_rate=GaParams::default().mutation_rate,
         mutation_sigma=None, init_range=GaParams::default().init_range, steps=None, trials=None, champions=None,
         champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot="khepera2",
-        ir="geometric", wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05))]
+        ir="geometric", wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, robots=1))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -142,7 +142,9 @@ impl Evolution {
         cylinder_table: Option<PathBuf>,
         max_speed: i32,
         motor_noise: f64,
+        robots: usize,
     ) -> PyResult<Self> {
+        check_robots(robots)?;
         let loaded = PyWorld::load_path(py, &world)?;
         let experiment = self::experiment(experiment, &loaded.world)?;
         let defaults = experiment.defaults();
@@ -194,7 +196,7 @@ impl Evolution {
                 ("sampled", Some(w), Some(c)) => Some((w.display().to_string(), c.display().to_string())),
                 _ => None,
             },
-            robots: 1,
+            robots,
         };
         let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, seed));
         if dir.join("checkpoint").exists() {
@@ -471,6 +473,7 @@ impl Evolution {
         d.set_item("cylinder_table", cylinder)?;
         d.set_item("max_speed", c.max_speed)?;
         d.set_item("motor_noise", c.motor_noise)?;
+        d.set_item("robots", c.robots)?;
         Ok(d)
     }
 

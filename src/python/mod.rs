@@ -42,6 +42,16 @@ fn _yaks(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
+/// A team size as `evolve --robots` takes it: 1 up to [`crate::sim::swarm::MAX_ROBOTS`].
+fn check_robots(robots: usize) -> PyResult<()> {
+    use crate::sim::swarm::MAX_ROBOTS;
+    if (1..=MAX_ROBOTS).contains(&robots) {
+        Ok(())
+    } else {
+        Err(value_error(format!("robots must be 1..={MAX_ROBOTS}, not {robots}")))
+    }
+}
+
 /// A bad argument, as a `ValueError`.
 fn value_error(message: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(message.to_string())

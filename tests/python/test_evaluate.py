@@ -21,8 +21,12 @@ def read_checkpoint(path):
     return generation, best, np.array(population)
 
 
-@pytest.mark.parametrize("world, extra", [("avoid-walls.world", []), ("maze.world", ["--trials", "2"])])
-def test_evaluate_equals_the_cli_evolution(root, tmp_path, run_cli, world, extra):
+@pytest.mark.parametrize("world, extra, options", [
+    ("avoid-walls.world", [], dict(trials=1)),
+    ("maze.world", ["--trials", "2"], dict(trials=2)),
+    ("maze.world", ["--robots", "3"], dict(trials=2, robots=3)),  # a team of clones
+])
+def test_evaluate_equals_the_cli_evolution(root, tmp_path, run_cli, world, extra, options):
     """Generation 1 of a CLI run, evaluated by yaks.evaluate, has the statistics the CLI logs
     for it, and the best fitness bit for bit."""
     run = tmp_path / "run"
@@ -31,8 +35,7 @@ def test_evaluate_equals_the_cli_evolution(root, tmp_path, run_cli, world, extra
     run_cli("evolve", path, "--generations", "1", *flags, "--out", run)
     generation, (_, best_before, _), population = read_checkpoint(run / "checkpoint")
     assert generation == 1 and population.shape == (8, 46)
-    trials = 2 if extra else 1
-    fitness = yaks.evaluate(yaks.World.load(path), population, seed=4, generation=1, steps=60, trials=trials)
+    fitness = yaks.evaluate(yaks.World.load(path), population, seed=4, generation=1, steps=60, **options)
     assert fitness.dtype == np.float64 and fitness.shape == (8,)
     # The same generation, evaluated by the CLI.
     run_cli("evolve", "--resume", run, "--generations", "2")

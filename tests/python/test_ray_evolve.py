@@ -15,6 +15,8 @@ from yaks import ray_evolve
 RUNS = {
     "maze": ("maze.world", dict(population=10, generations=3, steps=60, seed=5)),
     "avoid-walls": ("avoid-walls.world", dict(population=9, generations=3, steps=50, seed=2, champions=3)),
+    # A team of three clones per evaluation (`evolve --robots 3`).
+    "maze-team": ("maze.world", dict(population=8, generations=3, steps=40, seed=3, robots=3)),
 }
 SAME = ["config", "checkpoint", "best.net", "last.net", "best.svg"]
 
@@ -84,6 +86,8 @@ def test_evolution_refuses_what_evolve_refuses(root, tmp_path, monkeypatch):
         yaks.Evolution("worlds/maze.world", tmp_path / "run")
     with pytest.raises(ValueError, match="mutation"):
         yaks.Evolution("worlds/maze.world", tmp_path / "other", mutation=2.0)
+    with pytest.raises(ValueError, match="robots must be 1..="):
+        yaks.Evolution("worlds/maze.world", tmp_path / "other", robots=0)
     with pytest.raises(yaks.WorldError):
         yaks.Evolution(tmp_path / "nowhere.world", tmp_path / "third")
     assert yaks.default_run_folder("worlds/maze.world", 3).as_posix() == "runs/maze-3"
@@ -161,3 +165,5 @@ def test_bad_flags_exit_2(root, monkeypatch, tmp_path, capsys):
     monkeypatch.chdir(root)
     assert ray_evolve.main(["worlds/maze.world", "--mutation", "3", "--out", str(tmp_path / "r")]) == 2
     assert "error:" in capsys.readouterr().err
+    assert ray_evolve.main(["worlds/maze.world", "--robots", "0", "--out", str(tmp_path / "r")]) == 2
+    assert "robots must be" in capsys.readouterr().err
