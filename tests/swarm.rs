@@ -75,7 +75,7 @@ fn two_robots_facing_each_other_read_each_other_and_stop_at_contact() {
             for i in 0..2 {
                 team.set_speed_units(i, 5, 5);
             }
-            let hits = team.step();
+            let hits = team.step().to_vec();
             let gap = (team.pose(1).x_mm - team.pose(0).x_mm) - 70.0;
             assert!(gap >= 0.0, "the bodies overlap at step {step}: {gap}");
             for (i, seen) in front_seen.iter_mut().enumerate() {

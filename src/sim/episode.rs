@@ -169,6 +169,7 @@ pub fn run_team_episode<C: Controller>(
     }
     let mut first_hits = vec![None; n];
     let mut raws = vec![[0u16; 8]; n];
+    let (mut active, mut hits) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut taken = 0;
     let max_speed = team.max_speed();
     for step in 1..=steps {
@@ -181,8 +182,10 @@ pub fn run_team_episode<C: Controller>(
             let (l, r) = (crate::robot::speed_to_units(l, max_speed), crate::robot::speed_to_units(r, max_speed));
             team.set_speed_units(i, l, r);
         }
-        let active: Vec<bool> = (0..n).map(|i| !team.halted(i)).collect();
-        let hits = team.step();
+        active.clear();
+        active.extend((0..n).map(|i| !team.halted(i)));
+        hits.clear();
+        hits.extend_from_slice(team.step());
         taken = step;
         let visits = team.zone_visits();
         for i in (0..n).filter(|&i| active[i]) {
@@ -214,6 +217,6 @@ pub fn run_team_episode<C: Controller>(
         hits: (0..n).map(|i| team.hits(i)).collect(),
         first_hits,
         distances_mm: (0..n).map(|i| team.distance_mm(i)).collect(),
-        zone_visits: team.zones().iter().map(|z| z.visits).collect(),
+        zone_visits: team.zones().states().iter().map(|z| z.visits).collect(),
     }
 }

@@ -5,6 +5,7 @@ pub mod body;
 pub mod collision;
 pub mod episode;
 pub mod kinematics;
+mod robot_core;
 pub mod scene;
 pub mod sensor;
 mod simulated;

@@ -2,14 +2,14 @@
 
 use std::convert::Infallible;
 
-use parry2d::math::Vector;
-use rand::{RngExt, SeedableRng};
+use rand::RngExt;
 
-use super::collision::{is_free, move_body};
-use super::sensor::{SensorModel, ambient};
+use super::collision::is_free;
+use super::robot_core::RobotCore;
+use super::sensor::SensorModel;
 use super::zones::Zones;
 use super::{Body, Model, Pose, Scene, SimRng};
-use crate::robot::{DEFAULT_MAX_SPEED, MAX_SPEED_LIMIT, ProximityRaw, Robot, STEP_S, StepOutcome, UNIT_MM_PER_S};
+use crate::robot::{DEFAULT_MAX_SPEED, MAX_SPEED_LIMIT, ProximityRaw, Robot, STEP_S, StepOutcome};
 use crate::world::World;
 
 /// How the simulated robot is set up; the defaults are the paper's.
@@ -68,20 +68,8 @@ pub struct SimRobot<'a> {
     ir: &'a dyn SensorModel,
     body: Body,
     config: SimConfig,
-    pose: Pose,
-    /// Clearance of `pose`, mm (capped at the scene's reach).
-    clearance_mm: f32,
-    speed_units: (i32, i32),
-    proximity: ProximityRaw,
+    core: RobotCore,
     zones: Zones,
-    rng: SimRng,
-    ambient_rng: SimRng,
-    /// Noise of the on-demand proximity readings ([`SimRobot::read_proximity_raw`]).
-    read_rng: SimRng,
-    distance_mm: f64,
-    steps: u64,
-    hits: u64,
-    start_index: Option<usize>,
 }
 
 /// Most tries at a random free pose.
@@ -99,60 +87,31 @@ impl<'a> SimRobot<'a> {
         seed: u64,
     ) -> Result<Self, StartError> {
         let body = Body::new(config.model);
-        let mut rng = SimRng::seed_from_u64(seed);
-        // The ambient sensors are read on demand: their own stream keeps the rest of the
-        // episode identical whether or not anybody reads them.
-        let ambient_rng = SimRng::seed_from_u64(seed ^ 0xA3B1_95C4_D2E7_F601);
-        // Likewise for proximity readings taken on demand between steps (a real-time fake).
-        let read_rng = SimRng::seed_from_u64(seed ^ 0x5E4D_17C2_9B08_A36F);
-        let (pose, start_index) = start_pose(world, scene, &body, start, &mut rng)?;
-        let start = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
-        let zones = Zones::new(&world.zones, config.relocate_zones, start, body.radius_mm());
-        let mut robot = Self {
-            scene,
-            world,
-            ir,
-            body,
-            config: SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config },
-            pose,
-            clearance_mm: scene.clearance_mm(Vector::new(pose.x_mm as f32, pose.y_mm as f32)),
-            speed_units: (0, 0),
-            proximity: [0; 8],
-            zones,
-            rng,
-            ambient_rng,
-            read_rng,
-            distance_mm: 0.0,
-            steps: 0,
-            hits: 0,
-            start_index,
-        };
-        robot.sense();
-        Ok(robot)
-    }
-
-    fn sense(&mut self) {
-        self.ir.proximity(self.scene, &self.body, &self.pose, &mut self.rng, &mut self.proximity);
+        let mut core = RobotCore::new(seed, scene, |rng| start_pose(world, scene, &body, start, rng))?;
+        let zones = Zones::new(&world.zones, config.relocate_zones, &[core.centre], body.radius_mm());
+        core.sense(ir, scene, &[], &body);
+        let config = SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config };
+        Ok(Self { scene, world, ir, body, config, core, zones })
     }
 
     /// The readings of the step, raw: what [`Robot::proximity_raw`] returns, without `&mut`.
     pub fn proximity(&self) -> ProximityRaw {
-        self.proximity
+        self.core.proximity
     }
 
     /// The world start the episode began at (`None`: a random free pose).
     pub fn start_index(&self) -> Option<usize> {
-        self.start_index
+        self.core.start_index
     }
 
     /// The robot's pose now.
     pub fn pose(&self) -> Pose {
-        self.pose
+        self.core.pose
     }
 
     /// The wheel speeds set, pulse units (left, right).
     pub fn speed_units(&self) -> (i32, i32) {
-        self.speed_units
+        self.core.speed_units
     }
 
     /// The body.
@@ -167,17 +126,17 @@ impl<'a> SimRobot<'a> {
 
     /// Distance the centre has travelled, mm.
     pub fn distance_mm(&self) -> f64 {
-        self.distance_mm
+        self.core.distance_mm
     }
 
     /// Steps taken.
     pub fn steps(&self) -> u64 {
-        self.steps
+        self.core.steps
     }
 
     /// Steps that ended in contact.
     pub fn hits(&self) -> u64 {
-        self.hits
+        self.core.hits
     }
 
     /// Drive the wheels as set for `dt_s` seconds (the simulator's step is [`STEP_S`]; a
@@ -188,16 +147,11 @@ impl<'a> SimRobot<'a> {
     /// Neither senses nor counts a step: [`Robot::step`] is this for [`STEP_S`], then a
     /// step counted and the sensors read.
     pub fn advance_s(&mut self, dt_s: f64) -> bool {
-        let (l, r) = self.speed_units;
-        let (vl, vr) = (self.wheel_mm_s(l), self.wheel_mm_s(r));
-        let from = self.pose;
-        let wheel_base = f64::from(self.body.wheel_base_mm);
-        let (to, hit) = move_body(self.scene, from, self.clearance_mm, vl, vr, wheel_base, self.body.radius_mm(), dt_s);
-        self.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
-        self.pose = to;
-        let centre = Vector::new(to.x_mm as f32, to.y_mm as f32);
-        self.clearance_mm = self.scene.clearance_mm(centre);
-        self.zones.update(centre, self.scene, &mut self.rng);
+        let core = &mut self.core;
+        let wheels = core.wheels_mm_s(self.config.motor_noise);
+        let (to, hit) = core.motion(self.scene, &[], wheels, &self.body, dt_s);
+        core.arrive(self.scene, to);
+        self.zones.update(0, core.centre, self.scene, &mut core.rng);
         hit
     }
 
@@ -206,18 +160,7 @@ impl<'a> SimRobot<'a> {
     /// (and [`Robot::proximity_raw`], the reading of the step) are the same whether or not
     /// anybody reads, and the n-th reading's noise depends on the seed and n only.
     pub fn read_proximity_raw(&mut self) -> ProximityRaw {
-        let mut out = [0; 8];
-        self.ir.proximity(self.scene, &self.body, &self.pose, &mut self.read_rng, &mut out);
-        out
-    }
-
-    fn wheel_mm_s(&mut self, units: i32) -> f64 {
-        let mut v = f64::from(units) * UNIT_MM_PER_S;
-        if self.config.motor_noise > 0.0 {
-            let n = self.config.motor_noise;
-            v *= 1.0 + self.rng.random_range(-n..=n);
-        }
-        v
+        self.core.read_proximity(self.ir, self.scene, &[], &self.body)
     }
 }
 
@@ -264,16 +207,15 @@ impl Robot for SimRobot<'_> {
     type Error = Infallible;
 
     fn proximity_raw(&mut self) -> Result<ProximityRaw, Infallible> {
-        Ok(self.proximity)
+        Ok(self.core.proximity)
     }
 
     fn ambient_raw(&mut self) -> Result<ProximityRaw, Infallible> {
-        Ok(ambient(&self.world.lights, &self.body, &self.pose, &mut self.ambient_rng))
+        Ok(self.core.ambient(&self.world.lights, &self.body))
     }
 
     fn set_speed_units(&mut self, left: i32, right: i32) -> Result<(), Infallible> {
-        let m = self.config.max_speed;
-        self.speed_units = (left.clamp(-m, m), right.clamp(-m, m));
+        self.core.set_speed_units(left, right, self.config.max_speed);
         Ok(())
     }
 
@@ -283,9 +225,8 @@ impl Robot for SimRobot<'_> {
 
     fn step(&mut self) -> Result<StepOutcome, Infallible> {
         let hit = self.advance_s(STEP_S);
-        self.steps += 1;
-        self.hits += u64::from(hit);
-        self.sense();
+        self.core.count_step(hit);
+        self.core.sense(self.ir, self.scene, &[], &self.body);
         Ok(StepOutcome { hit })
     }
 }

@@ -18,22 +18,28 @@
 //! when any robot enters it, and a relocated zone moves for all (the finder's generator
 //! draws the new place).
 //!
+//! Each robot is the lone robot's core ([`super::robot_core`]): its wheels, motor noise,
+//! motion, counts and readings are the lone robot's code; the team adds the others' bodies.
+//!
 //! Other robots are found through a uniform grid of the robots' centres, rebuilt once a
-//! step, so a step costs time in proportion to the robots, not to their pairs.
+//! step, so a step costs time in proportion to the robots, not to their pairs: once a step,
+//! each robot's neighbours (the robots near enough to matter to its motion) are listed,
+//! and the same lists serve the contacts between robots and the readings after the motion.
 
 use parry2d::math::Vector;
-use rand::{RngExt, SeedableRng};
+use rand::RngExt;
 
 #[cfg(doc)]
 use super::SimRobot;
-use super::collision::{is_free, move_body_among};
+use super::collision::is_free;
 use super::kinematics::wrap_angle;
+use super::robot_core::{RobotCore, centre};
 use super::scene::Obstacle;
-use super::sensor::{SensorModel, ambient};
+use super::sensor::SensorModel;
 use super::simulated::start_pose;
-use super::zones::free_place;
+use super::zones::Zones;
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartChoice, StartError};
-use crate::robot::{MAX_SPEED_LIMIT, ProximityRaw, STEP_S, UNIT_MM_PER_S};
+use crate::robot::{MAX_SPEED_LIMIT, ProximityRaw, STEP_S};
 use crate::world::World;
 
 /// Most tries at a random free pose for a robot beyond the world's starts.
@@ -59,37 +65,13 @@ pub fn member_seed(seed: u64, index: usize) -> u64 {
     z ^ (z >> 31)
 }
 
-/// One zone of a team's episode.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TeamZone {
-    /// Centre, mm (it moves when relocation is on).
-    pub center: Vector,
-    /// Radius, mm.
-    pub radius_mm: f32,
-    /// Times a robot's body has entered it, all robots together.
-    pub visits: u32,
-}
-
-/// One robot of a team.
+/// One robot of a team: the lone robot's core, and what only a team's robot has.
 #[derive(Debug)]
 struct Member {
-    pose: Pose,
-    /// Clearance of `pose` to the world's obstacles (not the robots), mm, capped at the reach.
-    clearance_mm: f32,
-    speed_units: (i32, i32),
-    proximity: ProximityRaw,
-    rng: SimRng,
-    ambient_rng: SimRng,
-    read_rng: SimRng,
-    distance_mm: f64,
-    steps: u64,
-    hits: u64,
-    start_index: Option<usize>,
+    core: RobotCore,
     /// Stopped for good (an evaluation's robot after its hit): does not move.
     halted: bool,
     energy: f64,
-    /// Whether the body touches each zone now.
-    inside: Vec<bool>,
 }
 
 /// A uniform grid of the robots' centres: each cell lists the robots whose centre is in it.
@@ -145,15 +127,36 @@ impl Grid {
     }
 
     /// Every robot in the cells that a square of half side `within_mm` about `p` meets
-    /// (a superset of those within `within_mm`), in cell order.
-    fn around(&self, p: Vector, within_mm: f32, out: &mut Vec<u32>) {
-        out.clear();
+    /// (a superset of those within `within_mm`), in cell order, to `visit`.
+    #[inline]
+    fn visit(&self, p: Vector, within_mm: f32, mut visit: impl FnMut(u32)) {
         let (lo_c, lo_r) = self.cell(p - Vector::splat(within_mm));
         let (hi_c, hi_r) = self.cell(p + Vector::splat(within_mm));
         for r in lo_r..=hi_r {
             let row = r * self.cols;
-            out.extend_from_slice(&self.items[self.start[row + lo_c] as usize..self.start[row + hi_c + 1] as usize]);
+            let cells = self.start[row + lo_c] as usize..self.start[row + hi_c + 1] as usize;
+            self.items[cells].iter().for_each(|&j| visit(j));
         }
+    }
+
+    /// [`Grid::visit`]'s robots into `out`.
+    fn around(&self, p: Vector, within_mm: f32, out: &mut Vec<u32>) {
+        out.clear();
+        self.visit(p, within_mm, |j| out.push(j));
+    }
+}
+
+/// Each robot's neighbours: robot `i`'s are `items[start[i]..start[i + 1]]`, in grid order.
+#[derive(Debug, Clone, Default)]
+struct Neighbours {
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Neighbours {
+    #[inline]
+    fn of(&self, i: usize) -> &[u32] {
+        &self.items[self.start[i] as usize..self.start[i + 1] as usize]
     }
 }
 
@@ -167,16 +170,21 @@ pub struct Swarm<'a> {
     body: Body,
     config: SimConfig,
     members: Vec<Member>,
-    zones: Vec<TeamZone>,
+    zones: Zones,
     grid: Grid,
-    /// Scratch: robot indices near a point, discs of the other robots, poses at the start
-    /// of a step, and the step's motions.
+    /// Each robot's neighbours, listed once a step from the grid.
+    neighbours: Neighbours,
+    /// Whether each robot's last motion ended in contact.
+    hits: Vec<bool>,
+    /// Scratch: robot indices near a point, centres and discs of the other robots, and a
+    /// step's wheel speeds, motions, conflicts and positions while they are resolved.
     near: Vec<u32>,
     pts: Vec<Vector>,
     discs: Vec<Obstacle>,
-    old: Vec<Pose>,
     wheels: Vec<(f64, f64)>,
     moved: Vec<(Pose, bool)>,
+    conflict: Vec<bool>,
+    current: Vec<Vector>,
 }
 
 impl<'a> Swarm<'a> {
@@ -199,17 +207,17 @@ impl<'a> Swarm<'a> {
         let mut members: Vec<Member> = Vec::with_capacity(robots.max(1));
         let mut used = vec![false; world.starts.len()];
         for i in 0..robots.max(1) {
-            let s = member_seed(seed, i);
-            let mut rng = SimRng::seed_from_u64(s);
-            let ambient_rng = SimRng::seed_from_u64(s ^ 0xA3B1_95C4_D2E7_F601);
-            let read_rng = SimRng::seed_from_u64(s ^ 0x5E4D_17C2_9B08_A36F);
-            let (pose, start_index) = if i == 0 {
-                start_pose(world, scene, &body, start, &mut rng)?
-            } else {
+            let place = |rng: &mut SimRng| {
+                if i == 0 {
+                    return start_pose(world, scene, &body, start, rng);
+                }
+                let apart = f64::from(2.0 * radius);
+                // hypot ≥ the larger leg: only robots near on both axes need it.
                 let clear_of_team = |p: &Pose| {
-                    members
-                        .iter()
-                        .all(|m| (m.pose.x_mm - p.x_mm).hypot(m.pose.y_mm - p.y_mm) >= f64::from(2.0 * radius))
+                    members.iter().all(|m| {
+                        let (dx, dy) = (m.core.pose.x_mm - p.x_mm, m.core.pose.y_mm - p.y_mm);
+                        dx.abs() >= apart || dy.abs() >= apart || dx.hypot(dy) >= apart
+                    })
                 };
                 let pose_of = |k: usize| {
                     let s = world.starts[k];
@@ -231,49 +239,27 @@ impl<'a> Swarm<'a> {
                     StartChoice::Random if free.is_empty() => None,
                     StartChoice::Random => Some(free[rng.random_range(0..free.len())]),
                 };
-                match chosen {
-                    Some(k) => (pose_of(k), Some(k)),
-                    None => {
-                        let pose = (0..POSE_TRIES)
-                            .map(|_| Pose {
-                                x_mm: rng.random_range(0.0..f64::from(w)),
-                                y_mm: rng.random_range(0.0..f64::from(h)),
-                                heading_rad: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
-                            })
-                            .find(|p| is_free(scene, p, radius) && clear_of_team(p))
-                            .ok_or(StartError::NoFreePlace)?;
-                        (pose, None)
-                    }
+                if let Some(k) = chosen {
+                    return Ok((pose_of(k), Some(k)));
                 }
+                let pose = (0..POSE_TRIES)
+                    .map(|_| Pose {
+                        x_mm: rng.random_range(0.0..f64::from(w)),
+                        y_mm: rng.random_range(0.0..f64::from(h)),
+                        heading_rad: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                    })
+                    .find(|p| is_free(scene, p, radius) && clear_of_team(p))
+                    .ok_or(StartError::NoFreePlace)?;
+                Ok((pose, None))
             };
-            if let Some(k) = start_index {
+            let core = RobotCore::new(member_seed(seed, i), scene, place)?;
+            if let Some(k) = core.start_index {
                 used[k] = true;
             }
-            let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
-            let inside =
-                world.zones.iter().map(|z| centre.distance(zone_centre(z)) < z.radius_mm as f32 + radius).collect();
-            members.push(Member {
-                pose,
-                clearance_mm: scene.clearance_mm(centre),
-                speed_units: (0, 0),
-                proximity: [0; 8],
-                rng,
-                ambient_rng,
-                read_rng,
-                distance_mm: 0.0,
-                steps: 0,
-                hits: 0,
-                start_index,
-                halted: false,
-                energy: 1.0,
-                inside,
-            });
+            members.push(Member { core, halted: false, energy: 1.0 });
         }
-        let zones = world
-            .zones
-            .iter()
-            .map(|z| TeamZone { center: zone_centre(z), radius_mm: z.radius_mm as f32, visits: 0 })
-            .collect();
+        let starts: Vec<Vector> = members.iter().map(|m| m.core.centre).collect();
+        let zones = Zones::new(&world.zones, config.relocate_zones, &starts, radius);
         // A cell at least as wide as the farthest a robot looks for another (the scene's
         // reach: its radius and sensor range, plus the other's radius), and wider when the
         // robots are few for the arena, so a step's rebuild of the grid costs about a cell
@@ -289,14 +275,18 @@ impl<'a> Swarm<'a> {
             members,
             zones,
             grid,
+            neighbours: Neighbours::default(),
+            hits: Vec::new(),
             near: Vec::new(),
             pts: Vec::new(),
             discs: Vec::new(),
-            old: Vec::new(),
             wheels: Vec::new(),
             moved: Vec::new(),
+            conflict: Vec::new(),
+            current: Vec::new(),
         };
         swarm.rebuild_grid();
+        swarm.find_neighbours(swarm.sight_mm() + 1.0);
         swarm.sense_all();
         Ok(swarm)
     }
@@ -323,23 +313,22 @@ impl<'a> Swarm<'a> {
 
     /// Robot `i`'s pose. Panics if there is no robot `i` (as indexing does).
     pub fn pose(&self, i: usize) -> Pose {
-        self.members[i].pose
+        self.members[i].core.pose
     }
 
     /// Robot `i`'s readings of the step, raw.
     pub fn proximity(&self, i: usize) -> ProximityRaw {
-        self.members[i].proximity
+        self.members[i].core.proximity
     }
 
     /// Robot `i`'s wheel speeds set, pulse units (left, right).
     pub fn speed_units(&self, i: usize) -> (i32, i32) {
-        self.members[i].speed_units
+        self.members[i].core.speed_units
     }
 
     /// Set robot `i`'s wheel speeds, pulse units, clamped to ±[`Swarm::max_speed`].
     pub fn set_speed_units(&mut self, i: usize, left: i32, right: i32) {
-        let m = self.config.max_speed;
-        self.members[i].speed_units = (left.clamp(-m, m), right.clamp(-m, m));
+        self.members[i].core.set_speed_units(left, right, self.config.max_speed);
     }
 
     /// Stop robot `i` for good: it stays where it is, an obstacle to the others, and visits
@@ -347,7 +336,7 @@ impl<'a> Swarm<'a> {
     pub fn halt(&mut self, i: usize) {
         let m = &mut self.members[i];
         m.halted = true;
-        m.speed_units = (0, 0);
+        m.core.speed_units = (0, 0);
     }
 
     /// Whether robot `i` was halted.
@@ -357,22 +346,22 @@ impl<'a> Swarm<'a> {
 
     /// The world start robot `i` began at (`None`: a random free pose).
     pub fn start_index(&self, i: usize) -> Option<usize> {
-        self.members[i].start_index
+        self.members[i].core.start_index
     }
 
     /// Distance robot `i`'s centre has travelled, mm.
     pub fn distance_mm(&self, i: usize) -> f64 {
-        self.members[i].distance_mm
+        self.members[i].core.distance_mm
     }
 
     /// Steps robot `i` has taken (a halted robot takes none).
     pub fn steps(&self, i: usize) -> u64 {
-        self.members[i].steps
+        self.members[i].core.steps
     }
 
     /// Steps of robot `i` that ended in contact.
     pub fn hits(&self, i: usize) -> u64 {
-        self.members[i].hits
+        self.members[i].core.hits
     }
 
     /// Robot `i`'s energy, 0..=1: 1 at the start, [`ENERGY_PER_MM`] spent per millimetre
@@ -383,274 +372,221 @@ impl<'a> Swarm<'a> {
 
     /// Whether robot `i`'s body touches a zone now (the Yaks "ground" sensor).
     pub fn in_zone(&self, i: usize) -> bool {
-        self.members[i].inside.iter().any(|&b| b)
+        self.zones.touching(i)
     }
 
     /// The zones, with the team's visits.
-    pub fn zones(&self) -> &[TeamZone] {
+    pub fn zones(&self) -> &Zones {
         &self.zones
     }
 
     /// Zone visits of the team, all zones together.
     pub fn zone_visits(&self) -> u32 {
-        self.zones.iter().map(|z| z.visits).sum()
+        self.zones.total_visits()
     }
 
     /// Robot `i`'s ambient-light readings now.
     pub fn ambient_raw(&mut self, i: usize) -> ProximityRaw {
-        let m = &mut self.members[i];
-        ambient(&self.world.lights, &self.body, &m.pose, &mut m.ambient_rng)
+        self.members[i].core.ambient(&self.world.lights, &self.body)
     }
 
     /// A proximity reading of robot `i` taken now, with noise of its own stream (as
     /// [`SimRobot::read_proximity_raw`]).
     pub fn read_proximity_raw(&mut self, i: usize) -> ProximityRaw {
-        self.collect_discs(i);
-        let mut out = [0; 8];
-        let m = &mut self.members[i];
-        self.ir.proximity_among(self.scene, &self.discs, &self.body, &m.pose, &mut m.read_rng, &mut out);
-        out
+        let mut near = std::mem::take(&mut self.near);
+        self.grid.around(self.members[i].core.centre, self.sight_mm(), &mut near);
+        self.collect_discs(i, &near);
+        self.near = near;
+        self.members[i].core.read_proximity(self.ir, self.scene, &self.discs, &self.body)
     }
 
     /// One 100 ms step of every robot, simultaneous, then every robot reads its sensors;
     /// whether each robot's motion ended in contact.
-    pub fn step(&mut self) -> Vec<bool> {
-        let hits = self.advance_s(STEP_S);
-        for m in self.members.iter_mut().filter(|m| !m.halted) {
-            m.steps += 1;
-        }
-        for (m, &hit) in self.members.iter_mut().zip(&hits) {
-            m.hits += u64::from(hit);
+    pub fn step(&mut self) -> &[bool] {
+        self.advance_s(STEP_S);
+        for (m, &hit) in self.members.iter_mut().zip(&self.hits) {
+            if m.halted {
+                m.core.hits += u64::from(hit);
+            } else {
+                m.core.count_step(hit);
+            }
         }
         self.sense_all();
-        hits
+        &self.hits
     }
 
     /// Drive every robot's wheels as set for `dt_s` seconds, at most a step, simultaneously
     /// (see the module documentation): motor noise drawn once per robot, the motions and
-    /// their contacts, zones visited, energy. Neither senses nor counts a step. Whether each
-    /// robot's motion ended in contact.
-    pub fn advance_s(&mut self, dt_s: f64) -> Vec<bool> {
+    /// their contacts, zones visited, energy, into `hits`. Lists the neighbours at the
+    /// poses before the motion, near enough to serve the readings after it too.
+    fn advance_s(&mut self, dt_s: f64) {
         let n = self.members.len();
         let radius = self.body.radius_mm();
-        let wheel_base = f64::from(self.body.wheel_base_mm);
-        self.old.clear();
-        self.old.extend(self.members.iter().map(|m| m.pose));
-        self.wheels.clear();
         let noise = self.config.motor_noise;
-        for m in &mut self.members {
-            let v = if m.halted {
-                (0.0, 0.0)
-            } else {
-                let (l, r) = m.speed_units;
-                (wheel_mm_s(l, noise, &mut m.rng), wheel_mm_s(r, noise, &mut m.rng))
-            };
-            self.wheels.push(v);
-        }
+        self.wheels.clear();
+        self.wheels
+            .extend(self.members.iter_mut().map(|m| if m.halted { (0.0, 0.0) } else { m.core.wheels_mm_s(noise) }));
         let max_path = self.wheels.iter().map(|(l, r)| (l + r).abs() / 2.0 * dt_s).fold(0.0, f64::max) as f32;
-        // Robots within this of a robot's start may matter to its motion: the reach of the
-        // clearance, the other's radius, and both robots' paths.
-        let within = self.scene.reach_mm() + radius + 2.0 * max_path + 1.0;
+        // Robots within this of a robot's start may matter to its motion (the reach of the
+        // clearance, the other's radius, both robots' paths) or, after the motion, to its
+        // sensors.
+        let within = self.scene.reach_mm().max(self.sight_mm() - radius) + radius + 2.0 * max_path + 1.0;
+        self.find_neighbours(within);
         // First, every robot against the world and the others where they stood.
         self.moved.clear();
-        let mut near = std::mem::take(&mut self.near);
         let mut pts = std::mem::take(&mut self.pts);
         for i in 0..n {
-            let from = self.old[i];
-            if self.members[i].halted {
-                self.moved.push((from, false));
+            let m = &self.members[i];
+            if m.halted {
+                self.moved.push((m.core.pose, false));
                 continue;
             }
-            self.grid.around(centre(&from), within, &mut near);
             pts.clear();
-            pts.extend(near.iter().filter(|&&j| j as usize != i).map(|&j| centre(&self.old[j as usize])));
-            let c = self.members[i].clearance_mm;
-            self.moved.push(move_among(self.scene, &pts, c, from, self.wheels[i], wheel_base, radius, dt_s));
+            pts.extend(self.neighbours.of(i).iter().map(|&j| self.members[j as usize].core.centre));
+            self.moved.push(m.core.motion(self.scene, &pts, self.wheels[i], &self.body, dt_s));
         }
         // Then the pairs whose new bodies overlap: both go back, and move again in robot order.
-        let mut conflict = vec![false; n];
+        self.conflict.clear();
+        self.conflict.resize(n, false);
+        let mut any = false;
         for i in 0..n {
-            self.grid.around(centre(&self.old[i]), within, &mut near);
             let p = centre(&self.moved[i].0);
-            for &j in &near {
+            for &j in self.neighbours.of(i) {
                 let j = j as usize;
                 if j > i && p.distance(centre(&self.moved[j].0)) < 2.0 * radius {
-                    conflict[i] = true;
-                    conflict[j] = true;
+                    self.conflict[i] = true;
+                    self.conflict[j] = true;
+                    any = true;
                 }
             }
         }
-        let mut current: Vec<Pose> = Vec::new();
-        if conflict.contains(&true) {
-            current.extend((0..n).map(|i| if conflict[i] { self.old[i] } else { self.moved[i].0 }));
-        }
-        for i in (0..n).filter(|&i| conflict[i]) {
-            let from = self.old[i];
-            self.grid.around(centre(&from), within, &mut near);
-            pts.clear();
-            pts.extend(near.iter().filter(|&&j| j as usize != i).map(|&j| centre(&current[j as usize])));
-            let c = self.members[i].clearance_mm;
-            let result = move_among(self.scene, &pts, c, from, self.wheels[i], wheel_base, radius, dt_s);
-            current[i] = result.0;
-            self.moved[i] = result;
-        }
-        self.near = near;
-        self.pts = pts;
-        // The motions are settled: update the robots, then the zones in robot order.
-        let mut hits = Vec::with_capacity(n);
-        for i in 0..n {
-            let (to, hit) = self.moved[i];
-            let m = &mut self.members[i];
-            let from = self.old[i];
-            m.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
-            m.pose = to;
-            let c = centre(&to);
-            m.clearance_mm = self.scene.clearance_mm(c);
-            let (vl, vr) = self.wheels[i];
-            m.energy -= (vl.abs() + vr.abs()) / 2.0 * dt_s * ENERGY_PER_MM;
-            hits.push(hit);
-        }
-        for i in 0..n {
-            if !self.members[i].halted {
-                self.visit_zones(i, dt_s);
+        if any {
+            self.current.clear();
+            self.current.extend(
+                (0..n).map(|i| if self.conflict[i] { self.members[i].core.centre } else { centre(&self.moved[i].0) }),
+            );
+            for i in (0..n).filter(|&i| self.conflict[i]) {
+                pts.clear();
+                pts.extend(self.neighbours.of(i).iter().map(|&j| self.current[j as usize]));
+                let result = self.members[i].core.motion(self.scene, &pts, self.wheels[i], &self.body, dt_s);
+                self.current[i] = centre(&result.0);
+                self.moved[i] = result;
             }
         }
+        self.pts = pts;
+        // The motions are settled: the robots move, in robot order, and visit the zones.
+        self.hits.clear();
+        for (i, m) in self.members.iter_mut().enumerate() {
+            let (to, hit) = self.moved[i];
+            m.core.arrive(self.scene, to);
+            let (vl, vr) = self.wheels[i];
+            m.energy -= (vl.abs() + vr.abs()) / 2.0 * dt_s * ENERGY_PER_MM;
+            if !m.halted {
+                visit_zones(&mut self.zones, i, m, self.scene, dt_s);
+            }
+            self.hits.push(hit);
+        }
         self.rebuild_grid();
-        hits
     }
 
     /// Drive robot `i` alone for `dt_s` seconds, at most a step, against the world and the
     /// others where they stand (a real-time server moves each robot by the wall time
-    /// between its commands): motor noise, motion, zones and energy as in
-    /// [`Swarm::advance_s`]. Neither senses nor counts a step. Whether it ended in contact.
+    /// between its commands): motor noise, motion, zones and energy as in a step. Neither
+    /// senses nor counts a step. Whether it ended in contact.
     pub fn advance_member_s(&mut self, i: usize, dt_s: f64) -> bool {
         if self.members[i].halted {
             return false;
         }
         let radius = self.body.radius_mm();
-        let noise = self.config.motor_noise;
-        let m = &mut self.members[i];
-        let (l, r) = m.speed_units;
-        let wheels = (wheel_mm_s(l, noise, &mut m.rng), wheel_mm_s(r, noise, &mut m.rng));
-        let from = m.pose;
+        let wheels = self.members[i].core.wheels_mm_s(self.config.motor_noise);
         let path = ((wheels.0 + wheels.1).abs() / 2.0 * dt_s) as f32;
         let mut near = std::mem::take(&mut self.near);
-        self.grid.around(centre(&from), self.scene.reach_mm() + radius + path + 1.0, &mut near);
+        self.grid.around(self.members[i].core.centre, self.scene.reach_mm() + radius + path + 1.0, &mut near);
         let mut pts = std::mem::take(&mut self.pts);
         pts.clear();
-        pts.extend(near.iter().filter(|&&j| j as usize != i).map(|&j| centre(&self.members[j as usize].pose)));
-        let wheel_base = f64::from(self.body.wheel_base_mm);
-        let c = self.members[i].clearance_mm;
-        let (to, hit) = move_among(self.scene, &pts, c, from, wheels, wheel_base, radius, dt_s);
+        pts.extend(near.iter().filter(|&&j| j as usize != i).map(|&j| self.members[j as usize].core.centre));
+        let m = &mut self.members[i];
+        let (to, hit) = m.core.motion(self.scene, &pts, wheels, &self.body, dt_s);
         self.near = near;
         self.pts = pts;
-        let m = &mut self.members[i];
-        m.distance_mm += (to.x_mm - from.x_mm).hypot(to.y_mm - from.y_mm);
-        m.pose = to;
-        m.clearance_mm = self.scene.clearance_mm(centre(&to));
+        m.core.arrive(self.scene, to);
         m.energy -= (wheels.0.abs() + wheels.1.abs()) / 2.0 * dt_s * ENERGY_PER_MM;
-        self.visit_zones(i, dt_s);
+        visit_zones(&mut self.zones, i, m, self.scene, dt_s);
         self.rebuild_grid();
         hit
     }
 
-    /// Robot `i`'s zones after a motion of `dt_s` (as [`super::zones::Zones::update`], with
-    /// the team's zones): visits counted, zones relocated, energy refilled.
-    fn visit_zones(&mut self, i: usize, dt_s: f64) {
-        let radius = self.body.radius_mm();
-        let relocate = self.config.relocate_zones;
-        let m = &mut self.members[i];
-        let robot = centre(&m.pose);
-        for (z, inside_before) in self.zones.iter_mut().zip(&mut m.inside) {
-            let touch = z.radius_mm + radius;
-            let inside = z.center.distance(robot) < touch;
-            if inside && !*inside_before {
-                z.visits += 1;
-                if relocate {
-                    if let Some(c) = free_place(self.scene, radius, robot, touch, &mut m.rng) {
-                        z.center = c;
-                    }
-                    *inside_before = z.center.distance(robot) < touch;
-                    continue;
-                }
-            }
-            *inside_before = inside;
-        }
-        if m.inside.iter().any(|&b| b) {
-            m.energy += ENERGY_REFILL_PER_S * dt_s;
-        }
-        m.energy = m.energy.clamp(0.0, 1.0);
+    /// How far from a robot's centre another robot's centre can be and still be seen: the
+    /// body's radius, the sensors' range and the other's radius, mm.
+    fn sight_mm(&self) -> f32 {
+        2.0 * self.body.radius_mm() + self.ir.range_mm()
     }
 
+    /// Sort the robots' centres into the grid (a team of one never looks for others).
     fn rebuild_grid(&mut self) {
-        let members = &self.members;
-        self.grid.rebuild(members.iter().map(|m| centre(&m.pose)));
+        if self.members.len() > 1 {
+            let members = &self.members;
+            self.grid.rebuild(members.iter().map(|m| m.core.centre));
+        }
     }
 
-    /// The discs of the robots other than `i` within its sensors' reach, into `self.discs`.
-    fn collect_discs(&mut self, i: usize) {
+    /// List each robot's neighbours: the others whose centre is within `within_mm` of its
+    /// own, from the grid (which must hold the centres now).
+    fn find_neighbours(&mut self, within_mm: f32) {
+        let Neighbours { start, items } = &mut self.neighbours;
+        start.clear();
+        items.clear();
+        start.push(0);
+        let within2 = within_mm * within_mm;
+        let members = &self.members;
+        for (i, m) in members.iter().enumerate() {
+            if members.len() > 1 {
+                let p = m.core.centre;
+                self.grid.visit(p, within_mm, |j| {
+                    if j as usize != i && (members[j as usize].core.centre - p).length_squared() < within2 {
+                        items.push(j);
+                    }
+                });
+            }
+            start.push(items.len() as u32);
+        }
+    }
+
+    /// The discs of the robots among `candidates` other than `i` within sight of it, into
+    /// `self.discs`.
+    fn collect_discs(&mut self, i: usize, candidates: &[u32]) {
         let radius = self.body.radius_mm();
-        let p = centre(&self.members[i].pose);
-        let within = radius + self.ir.range_mm() + radius;
-        let mut near = std::mem::take(&mut self.near);
-        self.grid.around(p, within, &mut near);
+        let within = self.sight_mm();
+        let p = self.members[i].core.centre;
         self.discs.clear();
-        for &j in &near {
-            let q = centre(&self.members[j as usize].pose);
+        for &j in candidates {
+            let q = self.members[j as usize].core.centre;
             if j as usize != i && q.distance(p) < within {
                 self.discs.push(Obstacle::disc(q, radius));
             }
         }
-        self.near = near;
     }
 
+    /// Every robot reads its sensors, among the robots its neighbour list holds (listed
+    /// near enough for the poses now).
     fn sense_all(&mut self) {
+        let neighbours = std::mem::take(&mut self.neighbours);
         for i in 0..self.members.len() {
-            self.collect_discs(i);
-            let m = &mut self.members[i];
-            self.ir.proximity_among(self.scene, &self.discs, &self.body, &m.pose, &mut m.rng, &mut m.proximity);
+            self.collect_discs(i, neighbours.of(i));
+            self.members[i].core.sense(self.ir, self.scene, &self.discs, &self.body);
         }
+        self.neighbours = neighbours;
     }
 }
 
-/// Move a body of `radius_mm` from `from` (whose clearance to the world is
-/// `world_clearance_mm`) against the world and the robots centred at `others`.
-#[allow(clippy::too_many_arguments)]
-fn move_among(
-    scene: &Scene,
-    others: &[Vector],
-    world_clearance_mm: f32,
-    from: Pose,
-    (vl, vr): (f64, f64),
-    wheel_base_mm: f64,
-    radius_mm: f32,
-    dt_s: f64,
-) -> (Pose, bool) {
-    let robots = |p: Vector| others.iter().map(|o| p.distance(*o) - radius_mm).fold(f32::INFINITY, f32::min);
-    let start = world_clearance_mm.min(robots(centre(&from)));
-    let clearance = |p: &Pose| {
-        let c = centre(p);
-        scene.clearance_mm(c).min(robots(c))
-    };
-    move_body_among(clearance, from, start, vl, vr, wheel_base_mm, radius_mm, dt_s)
-}
-
-/// A wheel's speed in mm/s with the step's motor noise (as the lone robot draws it).
-fn wheel_mm_s(units: i32, noise: f64, rng: &mut SimRng) -> f64 {
-    let mut v = f64::from(units) * UNIT_MM_PER_S;
-    if noise > 0.0 {
-        v *= 1.0 + rng.random_range(-noise..=noise);
+/// Robot `i`'s zones after a motion of `dt_s` ([`Zones::update`], the team's zones, its
+/// generator drawing a visited zone's new place), and its energy refilled in a zone.
+fn visit_zones(zones: &mut Zones, i: usize, m: &mut Member, scene: &Scene, dt_s: f64) {
+    zones.update(i, m.core.centre, scene, &mut m.core.rng);
+    if zones.touching(i) {
+        m.energy += ENERGY_REFILL_PER_S * dt_s;
     }
-    v
-}
-
-#[inline]
-fn centre(p: &Pose) -> Vector {
-    Vector::new(p.x_mm as f32, p.y_mm as f32)
-}
-
-fn zone_centre(z: &crate::world::Zone) -> Vector {
-    Vector::new(z.center.x_mm as f32, z.center.y_mm as f32)
+    m.energy = m.energy.clamp(0.0, 1.0);
 }
 
 /// The largest team `--robots` takes: a bound on memory and on start placement, not on the
@@ -660,6 +596,7 @@ pub const MAX_ROBOTS: usize = 100_000;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
 
     #[test]
     fn the_grid_finds_every_robot_within_reach() {

@@ -16,18 +16,19 @@ pub struct ZoneState {
     pub center: Vector,
     /// Radius, mm.
     pub radius_mm: f32,
-    /// Times the robot's body has entered it.
+    /// Times a robot's body has entered it (all robots of a team together).
     pub visits: u32,
-    /// Whether the robot's body overlaps it now.
-    inside: bool,
 }
 
-/// The zones of an episode.
+/// The zones of an episode, shared by its robots (one, or a team's): a zone counts a visit
+/// when any robot enters it, and a relocated zone moves for all.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Zones {
     zones: Vec<ZoneState>,
+    /// Whether robot `i`'s body overlaps zone `z` now, at `i * zones.len() + z`.
+    inside: Vec<bool>,
     relocate: bool,
-    /// The robot's body radius, mm.
+    /// The robots' body radius, mm.
     body_radius_mm: f32,
 }
 
@@ -35,45 +36,57 @@ pub struct Zones {
 const RELOCATE_TRIES: u32 = 1000;
 
 impl Zones {
-    /// The world's zones, none visited; `relocate`: move a zone to a random free place
-    /// when it is visited. `start` is the robot's first position: starting inside a zone is
-    /// not a visit. `body_radius_mm`: the robot's.
-    pub fn new(zones: &[Zone], relocate: bool, start: Vector, body_radius_mm: f32) -> Self {
-        let zones = zones
+    /// The world's zones, none visited, for robots whose first positions are `starts`
+    /// (starting inside a zone is not a visit); `relocate`: move a zone to a random free
+    /// place when it is visited. `body_radius_mm`: the robots'.
+    pub fn new(zones: &[Zone], relocate: bool, starts: &[Vector], body_radius_mm: f32) -> Self {
+        let zones: Vec<ZoneState> = zones
             .iter()
-            .map(|z| {
-                let center = Vector::new(z.center.x_mm as f32, z.center.y_mm as f32);
-                let radius_mm = z.radius_mm as f32;
-                let inside = center.distance(start) < radius_mm + body_radius_mm;
-                ZoneState { center, radius_mm, visits: 0, inside }
+            .map(|z| ZoneState {
+                center: Vector::new(z.center.x_mm as f32, z.center.y_mm as f32),
+                radius_mm: z.radius_mm as f32,
+                visits: 0,
             })
             .collect();
-        Self { zones, relocate, body_radius_mm }
+        let inside = starts
+            .iter()
+            .flat_map(|&start| zones.iter().map(move |z| z.center.distance(start) < z.radius_mm + body_radius_mm))
+            .collect();
+        Self { zones, inside, relocate, body_radius_mm }
     }
 
-    /// Update with the robot's new centre; returns the number of zones entered. A moved
-    /// zone's centre keeps at least the body's radius of clearance, so the robot can reach
-    /// it, and lies clear of the body.
-    pub fn update(&mut self, robot: Vector, scene: &Scene, rng: &mut SimRng) -> u32 {
+    /// Update with robot `robot`'s new centre `at`; returns the number of zones it entered.
+    /// `rng` (the robot's) draws a visited zone's new place. A moved zone's centre keeps at
+    /// least the body's radius of clearance, so a robot can reach it, and lies clear of the
+    /// body.
+    pub fn update(&mut self, robot: usize, at: Vector, scene: &Scene, rng: &mut SimRng) -> u32 {
         let mut entered = 0;
         let body = self.body_radius_mm;
-        for z in &mut self.zones {
+        let n = self.zones.len();
+        let inside = &mut self.inside[robot * n..(robot + 1) * n];
+        for (z, was_inside) in self.zones.iter_mut().zip(inside) {
             let touch = z.radius_mm + body;
-            let inside = z.center.distance(robot) < touch;
-            if inside && !z.inside {
+            let now_inside = z.center.distance(at) < touch;
+            if now_inside && !*was_inside {
                 z.visits += 1;
                 entered += 1;
                 if self.relocate {
-                    if let Some(c) = free_place(scene, body, robot, touch, rng) {
+                    if let Some(c) = free_place(scene, body, at, touch, rng) {
                         z.center = c;
                     }
-                    z.inside = z.center.distance(robot) < touch;
+                    *was_inside = z.center.distance(at) < touch;
                     continue;
                 }
             }
-            z.inside = inside;
+            *was_inside = now_inside;
         }
         entered
+    }
+
+    /// Whether robot `robot`'s body touches a zone now.
+    pub fn touching(&self, robot: usize) -> bool {
+        let n = self.zones.len();
+        self.inside[robot * n..(robot + 1) * n].contains(&true)
     }
 
     /// The zones now (centres move when relocation is on).
@@ -114,10 +127,10 @@ mod tests {
         let scene = Scene::new(&World::empty(500.0, 500.0), 100.0);
         let mut rng = SimRng::seed_from_u64(0);
         let zone = [Zone { center: Point::new(250.0, 250.0), radius_mm: 50.0 }];
-        let mut z = Zones::new(&zone, false, Vector::new(100.0, 250.0), 35.0);
+        let mut z = Zones::new(&zone, false, &[Vector::new(100.0, 250.0)], 35.0);
         // The body (35 mm) touches the zone (50 mm) within 85 mm of its centre.
         let path = [120.0, 170.0, 210.0, 250.0, 290.0, 340.0, 250.0, 100.0, 230.0];
-        let entered: Vec<u32> = path.iter().map(|&x| z.update(Vector::new(x, 250.0), &scene, &mut rng)).collect();
+        let entered: Vec<u32> = path.iter().map(|&x| z.update(0, Vector::new(x, 250.0), &scene, &mut rng)).collect();
         assert_eq!(entered, [0, 1, 0, 0, 0, 0, 1, 0, 1]);
         assert_eq!(z.total_visits(), 3);
     }
@@ -128,10 +141,10 @@ mod tests {
         w.zones.push(Zone { center: Point::new(250.0, 250.0), radius_mm: 40.0 });
         let scene = Scene::new(&w, 100.0);
         let mut rng = SimRng::seed_from_u64(7);
-        let mut z = Zones::new(&w.zones, true, Vector::new(250.0, 250.0), 35.0);
-        assert_eq!(z.update(Vector::new(255.0, 250.0), &scene, &mut rng), 0);
-        assert_eq!(z.update(Vector::new(400.0, 400.0), &scene, &mut rng), 0);
-        assert_eq!(z.update(Vector::new(250.0, 250.0), &scene, &mut rng), 1);
+        let mut z = Zones::new(&w.zones, true, &[Vector::new(250.0, 250.0)], 35.0);
+        assert_eq!(z.update(0, Vector::new(255.0, 250.0), &scene, &mut rng), 0);
+        assert_eq!(z.update(0, Vector::new(400.0, 400.0), &scene, &mut rng), 0);
+        assert_eq!(z.update(0, Vector::new(250.0, 250.0), &scene, &mut rng), 1);
         let moved = z.states()[0].center;
         assert!(moved != Vector::new(250.0, 250.0));
         assert!(scene.clearance_mm(moved) >= 35.0 && moved.distance(Vector::new(250.0, 250.0)) >= 75.0);

@@ -1,0 +1,193 @@
+//! One simulated Khepera's own state and the pieces of its step, written once for the lone
+//! robot ([`SimRobot`]) and every robot of a team ([`Swarm`]): the wheel speeds and their
+//! motor noise, the motion and its contacts, the distance, step and hit counts, the
+//! clearance to the world, and the three sensor readings with their generators. What
+//! differs between the two lies around this core: a lone robot moves against the world
+//! alone, a team's robots also against each other's bodies, which they sense as discs.
+//!
+//! The episode's generator draws, in a step's order, the motor noise, a visited zone's new
+//! place and the sensor noise; the ambient and on-demand proximity readings have streams of
+//! their own, so a step is the same whether or not anybody reads them.
+
+use parry2d::math::Vector;
+use rand::{RngExt, SeedableRng};
+
+use super::collision::move_body_among;
+use super::scene::Obstacle;
+use super::sensor::{SensorModel, ambient};
+use super::{Body, Pose, Scene, SimRng, StartError};
+#[cfg(doc)]
+use super::{SimRobot, Swarm};
+use crate::robot::{ProximityRaw, UNIT_MM_PER_S};
+use crate::world::Light;
+
+/// One robot's state in an episode (see the module documentation).
+#[derive(Debug, Clone)]
+pub(super) struct RobotCore {
+    /// The pose now.
+    pub(super) pose: Pose,
+    /// `pose`'s centre, f32 (the scene's precision).
+    pub(super) centre: Vector,
+    /// Clearance of `pose` to the world's obstacles (not other robots), mm, capped at the
+    /// scene's reach.
+    pub(super) clearance_mm: f32,
+    /// Wheel speeds set, pulse units (left, right).
+    pub(super) speed_units: (i32, i32),
+    /// The readings of the step, raw.
+    pub(super) proximity: ProximityRaw,
+    /// The episode's generator: motor noise, zone moves, sensor noise.
+    pub(super) rng: SimRng,
+    /// Noise of the ambient readings.
+    ambient_rng: SimRng,
+    /// Noise of the on-demand proximity readings ([`RobotCore::read_proximity`]).
+    read_rng: SimRng,
+    /// Distance the centre has travelled, mm.
+    pub(super) distance_mm: f64,
+    /// Steps taken.
+    pub(super) steps: u64,
+    /// Steps that ended in contact.
+    pub(super) hits: u64,
+    /// The world start the episode began at (`None`: a random free pose).
+    pub(super) start_index: Option<usize>,
+}
+
+impl RobotCore {
+    /// A robot with `seed`, placed by `place` (which draws from the episode's generator and
+    /// gives the pose and the start it is); no readings yet.
+    pub(super) fn new(
+        seed: u64,
+        scene: &Scene,
+        place: impl FnOnce(&mut SimRng) -> Result<(Pose, Option<usize>), StartError>,
+    ) -> Result<Self, StartError> {
+        let mut rng = SimRng::seed_from_u64(seed);
+        let ambient_rng = SimRng::seed_from_u64(seed ^ 0xA3B1_95C4_D2E7_F601);
+        let read_rng = SimRng::seed_from_u64(seed ^ 0x5E4D_17C2_9B08_A36F);
+        let (pose, start_index) = place(&mut rng)?;
+        let centre = centre(&pose);
+        Ok(Self {
+            pose,
+            centre,
+            clearance_mm: scene.clearance_mm(centre),
+            speed_units: (0, 0),
+            proximity: [0; 8],
+            rng,
+            ambient_rng,
+            read_rng,
+            distance_mm: 0.0,
+            steps: 0,
+            hits: 0,
+            start_index,
+        })
+    }
+
+    /// Set the wheel speeds, pulse units, clamped to ±`max_speed`.
+    pub(super) fn set_speed_units(&mut self, left: i32, right: i32, max_speed: i32) {
+        self.speed_units = (left.clamp(-max_speed, max_speed), right.clamp(-max_speed, max_speed));
+    }
+
+    /// The wheels' speeds for the next motion, mm/s (left, right): each scaled by 1 + u, u
+    /// drawn uniform in ±`motor_noise` (left first; no draw without noise).
+    pub(super) fn wheels_mm_s(&mut self, motor_noise: f64) -> (f64, f64) {
+        let (l, r) = self.speed_units;
+        (wheel_mm_s(l, motor_noise, &mut self.rng), wheel_mm_s(r, motor_noise, &mut self.rng))
+    }
+
+    /// Where driving `wheels_mm_s` for `dt_s` from the pose now takes the body, against the
+    /// world and other robots' bodies centred at `others` (a superset of those near enough to
+    /// matter does no harm); whether the motion ended in contact. Does not move the robot.
+    pub(super) fn motion(
+        &self,
+        scene: &Scene,
+        others: &[Vector],
+        wheels_mm_s: (f64, f64),
+        body: &Body,
+        dt_s: f64,
+    ) -> (Pose, bool) {
+        let radius_mm = body.radius_mm();
+        let (l, r) = wheels_mm_s;
+        let wheel_base_mm = f64::from(body.wheel_base_mm);
+        if others.is_empty() {
+            let world = |p: &Pose| scene.clearance_mm(centre(p));
+            return move_body_among(world, self.pose, self.clearance_mm, l, r, wheel_base_mm, radius_mm, dt_s);
+        }
+        let robots = |p: Vector| others.iter().map(|o| p.distance(*o) - radius_mm).fold(f32::INFINITY, f32::min);
+        let start = self.clearance_mm.min(robots(self.centre));
+        let clearance = |p: &Pose| {
+            let c = centre(p);
+            scene.clearance_mm(c).min(robots(c))
+        };
+        move_body_among(clearance, self.pose, start, l, r, wheel_base_mm, radius_mm, dt_s)
+    }
+
+    /// Move the robot to `to` (a motion's end): distance, pose and clearance updated.
+    pub(super) fn arrive(&mut self, scene: &Scene, to: Pose) {
+        self.distance_mm += (to.x_mm - self.pose.x_mm).hypot(to.y_mm - self.pose.y_mm);
+        self.pose = to;
+        self.centre = centre(&to);
+        self.clearance_mm = scene.clearance_mm(self.centre);
+    }
+
+    /// Count a step, and a hit if it ended in contact.
+    pub(super) fn count_step(&mut self, hit: bool) {
+        self.steps += 1;
+        self.hits += u64::from(hit);
+    }
+
+    /// Take the readings of the step, with the episode's generator; `others`: the discs of
+    /// the other robots within the body's radius plus the model's range ([`SensorModel::proximity_among`]).
+    pub(super) fn sense(&mut self, ir: &dyn SensorModel, scene: &Scene, others: &[Obstacle], body: &Body) {
+        read(ir, scene, others, body, &self.pose, &mut self.rng, &mut self.proximity);
+    }
+
+    /// A proximity reading taken now, with noise of its own stream: every call draws fresh
+    /// noise, and the n-th reading's noise depends on the seed and n only.
+    pub(super) fn read_proximity(
+        &mut self,
+        ir: &dyn SensorModel,
+        scene: &Scene,
+        others: &[Obstacle],
+        body: &Body,
+    ) -> ProximityRaw {
+        let mut out = [0; 8];
+        read(ir, scene, others, body, &self.pose, &mut self.read_rng, &mut out);
+        out
+    }
+
+    /// The ambient-light readings now.
+    pub(super) fn ambient(&mut self, lights: &[Light], body: &Body) -> ProximityRaw {
+        ambient(lights, body, &self.pose, &mut self.ambient_rng)
+    }
+}
+
+/// The model's reading among `others`; with none, the model's own read of the world alone
+/// (the same reading, by [`SensorModel::proximity_among`]'s contract, perhaps faster).
+fn read(
+    ir: &dyn SensorModel,
+    scene: &Scene,
+    others: &[Obstacle],
+    body: &Body,
+    pose: &Pose,
+    rng: &mut SimRng,
+    out: &mut ProximityRaw,
+) {
+    if others.is_empty() {
+        ir.proximity(scene, body, pose, rng, out);
+    } else {
+        ir.proximity_among(scene, others, body, pose, rng, out);
+    }
+}
+
+/// A wheel's speed in mm/s with the motion's motor noise.
+fn wheel_mm_s(units: i32, noise: f64, rng: &mut SimRng) -> f64 {
+    let mut v = f64::from(units) * UNIT_MM_PER_S;
+    if noise > 0.0 {
+        v *= 1.0 + rng.random_range(-noise..=noise);
+    }
+    v
+}
+
+/// A pose's centre at the scene's precision.
+#[inline]
+pub(super) fn centre(p: &Pose) -> Vector {
+    Vector::new(p.x_mm as f32, p.y_mm as f32)
+}
