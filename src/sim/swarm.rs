@@ -22,7 +22,8 @@
 //! motion, counts and readings are the lone robot's code; the team adds the others' bodies.
 //!
 //! Other robots are found through a uniform grid of the robots' centres, rebuilt once a
-//! step, so a step costs time in proportion to the robots, not to their pairs: once a step,
+//! step, so a step costs time in proportion to the robots, not to their pairs (a small
+//! team checks every pair, which costs less than the grid's upkeep): once a step,
 //! each robot's neighbours (the robots near enough to matter to its motion) are listed,
 //! and the same lists serve the contacts between robots and the readings after the motion.
 
@@ -77,7 +78,10 @@ struct Member {
 /// A uniform grid of the robots' centres: each cell lists the robots whose centre is in it.
 #[derive(Debug, Clone)]
 struct Grid {
-    cell_mm: f32,
+    /// 1 / the cell's side, 1/mm.
+    per_mm: f32,
+    /// The last column's and row's index.
+    last: (i32, i32),
     cols: usize,
     rows: usize,
     start: Vec<u32>,
@@ -92,14 +96,26 @@ impl Grid {
         let cols = ((width_mm / cell_mm).ceil() as usize).max(1);
         let rows = ((height_mm / cell_mm).ceil() as usize).max(1);
         let start = vec![0; cols * rows + 1];
-        Self { cell_mm, cols, rows, start, items: Vec::new(), cell_of: Vec::new(), next: Vec::new() }
+        let last = |n: usize| i32::try_from(n - 1).unwrap_or(i32::MAX);
+        let per_mm = 1.0 / cell_mm;
+        Self {
+            per_mm,
+            last: (last(cols), last(rows)),
+            cols,
+            rows,
+            start,
+            items: Vec::new(),
+            cell_of: Vec::new(),
+            next: Vec::new(),
+        }
     }
 
     #[inline]
     fn cell(&self, p: Vector) -> (usize, usize) {
-        // Float-to-int casts saturate: points outside the arena use the border cells.
-        let col = ((p.x / self.cell_mm) as usize).min(self.cols - 1);
-        let row = ((p.y / self.cell_mm) as usize).min(self.rows - 1);
+        // Float-to-int casts saturate (NaN gives 0): points outside the arena use the border
+        // cells. (To i32, not usize: a few instructions fewer on x86-64.)
+        let col = ((p.x * self.per_mm) as i32).clamp(0, self.last.0) as usize;
+        let row = ((p.y * self.per_mm) as i32).clamp(0, self.last.1) as usize;
         (col, row)
     }
 
@@ -168,10 +184,14 @@ pub struct Swarm<'a> {
     world: &'a World,
     ir: &'a dyn SensorModel,
     body: Body,
+    /// How far from a robot's centre another robot's centre can be and still be seen: the
+    /// body's radius, the sensors' range and the other's radius, mm.
+    sight_mm: f32,
     config: SimConfig,
     members: Vec<Member>,
     zones: Zones,
-    grid: Grid,
+    /// The robots' centres sorted into cells; none for a team below [`GRID_FROM`] robots.
+    grid: Option<Grid>,
     /// Each robot's neighbours, listed once a step from the grid.
     neighbours: Neighbours,
     /// Whether each robot's last motion ended in contact.
@@ -265,12 +285,13 @@ impl<'a> Swarm<'a> {
         // robots are few for the arena, so a step's rebuild of the grid costs about a cell
         // per robot.
         let cell_mm = (scene.reach_mm() + radius).max((w * h / members.len() as f32).sqrt());
-        let grid = Grid::new(w, h, cell_mm);
+        let grid = (members.len() >= GRID_FROM).then(|| Grid::new(w, h, cell_mm));
         let mut swarm = Self {
             scene,
             world,
             ir,
             body,
+            sight_mm: 2.0 * radius + ir.range_mm(),
             config: SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config },
             members,
             zones,
@@ -286,7 +307,7 @@ impl<'a> Swarm<'a> {
             current: Vec::new(),
         };
         swarm.rebuild_grid();
-        swarm.find_neighbours(swarm.sight_mm() + 1.0);
+        swarm.find_neighbours(swarm.sight_mm + 1.0);
         swarm.sense_all();
         Ok(swarm)
     }
@@ -394,7 +415,7 @@ impl<'a> Swarm<'a> {
     /// [`SimRobot::read_proximity_raw`]).
     pub fn read_proximity_raw(&mut self, i: usize) -> ProximityRaw {
         let mut near = std::mem::take(&mut self.near);
-        self.grid.around(self.members[i].core.centre, self.sight_mm(), &mut near);
+        self.candidates(self.members[i].core.centre, self.sight_mm, &mut near);
         self.collect_discs(i, &near);
         self.near = near;
         self.members[i].core.read_proximity(self.ir, self.scene, &self.discs, &self.body)
@@ -404,20 +425,14 @@ impl<'a> Swarm<'a> {
     /// whether each robot's motion ended in contact.
     pub fn step(&mut self) -> &[bool] {
         self.advance_s(STEP_S);
-        for (m, &hit) in self.members.iter_mut().zip(&self.hits) {
-            if m.halted {
-                m.core.hits += u64::from(hit);
-            } else {
-                m.core.count_step(hit);
-            }
-        }
         self.sense_all();
         &self.hits
     }
 
     /// Drive every robot's wheels as set for `dt_s` seconds, at most a step, simultaneously
     /// (see the module documentation): motor noise drawn once per robot, the motions and
-    /// their contacts, zones visited, energy, into `hits`. Lists the neighbours at the
+    /// their contacts, zones visited, energy, into `hits`, a step counted (not for a halted
+    /// robot). Lists the neighbours at the
     /// poses before the motion, near enough to serve the readings after it too.
     fn advance_s(&mut self, dt_s: f64) {
         let n = self.members.len();
@@ -430,7 +445,7 @@ impl<'a> Swarm<'a> {
         // Robots within this of a robot's start may matter to its motion (the reach of the
         // clearance, the other's radius, both robots' paths) or, after the motion, to its
         // sensors.
-        let within = self.scene.reach_mm().max(self.sight_mm() - radius) + radius + 2.0 * max_path + 1.0;
+        let within = self.scene.reach_mm().max(self.sight_mm - radius) + radius + 2.0 * max_path + 1.0;
         self.find_neighbours(within);
         // First, every robot against the world and the others where they stood.
         self.moved.clear();
@@ -481,8 +496,11 @@ impl<'a> Swarm<'a> {
             m.core.arrive(self.scene, to);
             let (vl, vr) = self.wheels[i];
             m.energy -= (vl.abs() + vr.abs()) / 2.0 * dt_s * ENERGY_PER_MM;
-            if !m.halted {
+            if m.halted {
+                m.core.hits += u64::from(hit);
+            } else {
                 visit_zones(&mut self.zones, i, m, self.scene, dt_s);
+                m.core.count_step(hit);
             }
             self.hits.push(hit);
         }
@@ -501,7 +519,7 @@ impl<'a> Swarm<'a> {
         let wheels = self.members[i].core.wheels_mm_s(self.config.motor_noise);
         let path = ((wheels.0 + wheels.1).abs() / 2.0 * dt_s) as f32;
         let mut near = std::mem::take(&mut self.near);
-        self.grid.around(self.members[i].core.centre, self.scene.reach_mm() + radius + path + 1.0, &mut near);
+        self.candidates(self.members[i].core.centre, self.scene.reach_mm() + radius + path + 1.0, &mut near);
         let mut pts = std::mem::take(&mut self.pts);
         pts.clear();
         pts.extend(near.iter().filter(|&&j| j as usize != i).map(|&j| self.members[j as usize].core.centre));
@@ -516,17 +534,21 @@ impl<'a> Swarm<'a> {
         hit
     }
 
-    /// How far from a robot's centre another robot's centre can be and still be seen: the
-    /// body's radius, the sensors' range and the other's radius, mm.
-    fn sight_mm(&self) -> f32 {
-        2.0 * self.body.radius_mm() + self.ir.range_mm()
+    /// Sort the robots' centres into the grid, if the team has one.
+    fn rebuild_grid(&mut self) {
+        if let Some(grid) = &mut self.grid {
+            grid.rebuild(self.members.iter().map(|m| m.core.centre));
+        }
     }
 
-    /// Sort the robots' centres into the grid (a team of one never looks for others).
-    fn rebuild_grid(&mut self) {
-        if self.members.len() > 1 {
-            let members = &self.members;
-            self.grid.rebuild(members.iter().map(|m| m.core.centre));
+    /// Every robot that may lie within `within_mm` of `p` (a superset), into `out`.
+    fn candidates(&self, p: Vector, within_mm: f32, out: &mut Vec<u32>) {
+        match &self.grid {
+            Some(grid) => grid.around(p, within_mm, out),
+            None => {
+                out.clear();
+                out.extend(0..self.members.len() as u32);
+            }
         }
     }
 
@@ -539,14 +561,20 @@ impl<'a> Swarm<'a> {
         start.push(0);
         let within2 = within_mm * within_mm;
         let members = &self.members;
+        if members.len() == 1 {
+            start.push(0);
+            return;
+        }
         for (i, m) in members.iter().enumerate() {
-            if members.len() > 1 {
-                let p = m.core.centre;
-                self.grid.visit(p, within_mm, |j| {
-                    if j as usize != i && (members[j as usize].core.centre - p).length_squared() < within2 {
-                        items.push(j);
-                    }
-                });
+            let p = m.core.centre;
+            let near = |j: u32| {
+                if j as usize != i && (members[j as usize].core.centre - p).length_squared() < within2 {
+                    items.push(j);
+                }
+            };
+            match &self.grid {
+                Some(grid) => grid.visit(p, within_mm, near),
+                None => (0..members.len() as u32).for_each(near),
             }
             start.push(items.len() as u32);
         }
@@ -556,7 +584,7 @@ impl<'a> Swarm<'a> {
     /// `self.discs`.
     fn collect_discs(&mut self, i: usize, candidates: &[u32]) {
         let radius = self.body.radius_mm();
-        let within = self.sight_mm();
+        let within = self.sight_mm;
         let p = self.members[i].core.centre;
         self.discs.clear();
         for &j in candidates {
@@ -588,6 +616,10 @@ fn visit_zones(zones: &mut Zones, i: usize, m: &mut Member, scene: &Scene, dt_s:
     }
     m.energy = m.energy.clamp(0.0, 1.0);
 }
+
+/// The smallest team that sorts its robots into a grid: below, checking every pair costs
+/// less than the grid's upkeep.
+const GRID_FROM: usize = 32;
 
 /// The largest team `--robots` takes: a bound on memory and on start placement, not on the
 /// simulator.
