@@ -663,4 +663,39 @@ mod tests {
         let seeds: std::collections::BTreeSet<u64> = (0..1000).map(|i| member_seed(9, i)).collect();
         assert_eq!(seeds.len(), 1000);
     }
+
+    #[test]
+    fn the_grid_gives_the_steps_that_checking_every_pair_gives() {
+        // A crowded team with a grid, and the same team checking every pair: the neighbour
+        // lists differ in order and size only, so every step is the same, contacts between
+        // robots (a second motion pass) included.
+        use crate::sim::sensor::GeometricIr;
+        let mut world = World::empty(1200.0, 1200.0);
+        world.zones.push(crate::world::Zone { center: crate::world::Point::new(600.0, 600.0), radius_mm: 80.0 });
+        let ir = GeometricIr::default();
+        let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
+        let config = SimConfig { motor_noise: 0.1, relocate_zones: true, ..SimConfig::default() };
+        let new = || Swarm::new(&world, &scene, &ir, config.clone(), 2 * GRID_FROM, StartChoice::Random, 5);
+        let (mut grid, mut pairs) = (new().expect("start"), new().expect("start"));
+        pairs.grid = None;
+        assert!(grid.grid.is_some());
+        let mut contacts = 0;
+        for step in 0..150 {
+            for i in 0..grid.len() {
+                // Straight on, and now and then a turn: robots meet and push.
+                let (l, r) = if (step / 20 + i) % 3 == 0 { (-4, 6) } else { (8, 8) };
+                grid.set_speed_units(i, l, r);
+                pairs.set_speed_units(i, l, r);
+            }
+            let hits = grid.step().to_vec();
+            assert_eq!(hits, pairs.step(), "step {step}");
+            for i in 0..grid.len() {
+                assert_eq!((grid.pose(i), grid.proximity(i)), (pairs.pose(i), pairs.proximity(i)), "step {step}");
+                let p = centre(&grid.pose(i));
+                contacts += (0..i).filter(|&j| p.distance(centre(&grid.pose(j))) < 70.05).count();
+            }
+        }
+        assert!(contacts > 100, "the robots touched each other {contacts} times");
+        assert_eq!(grid.zones(), pairs.zones());
+    }
 }

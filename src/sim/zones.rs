@@ -149,4 +149,21 @@ mod tests {
         assert!(moved != Vector::new(250.0, 250.0));
         assert!(scene.clearance_mm(moved) >= 35.0 && moved.distance(Vector::new(250.0, 250.0)) >= 75.0);
     }
+
+    #[test]
+    fn each_robot_enters_on_its_own_and_the_visits_are_shared() {
+        let scene = Scene::new(&World::empty(500.0, 500.0), 100.0);
+        let mut rng = SimRng::seed_from_u64(0);
+        let zone = [Zone { center: Point::new(250.0, 250.0), radius_mm: 50.0 }];
+        // Robot 1 starts inside (not a visit), robot 0 outside.
+        let mut z = Zones::new(&zone, false, &[Vector::new(100.0, 250.0), Vector::new(250.0, 250.0)], 35.0);
+        assert!(!z.touching(0) && z.touching(1));
+        assert_eq!(z.update(0, Vector::new(200.0, 250.0), &scene, &mut rng), 1);
+        // Robot 1 staying inside is no new visit; leaving and coming back is.
+        assert_eq!(z.update(1, Vector::new(260.0, 250.0), &scene, &mut rng), 0);
+        assert_eq!(z.update(1, Vector::new(400.0, 250.0), &scene, &mut rng), 0);
+        assert!(z.touching(0) && !z.touching(1));
+        assert_eq!(z.update(1, Vector::new(300.0, 250.0), &scene, &mut rng), 1);
+        assert_eq!(z.total_visits(), 2);
+    }
 }
