@@ -4,8 +4,10 @@
 # `yaks-rs sim WORLD --steps N` (Braitenberg avoider, Khepera II, motor noise 0.05, seed 7)
 # for two step counts under valgrind and prints the difference of the instruction totals per
 # extra step, so start-up (reading the world, building the scene) cancels out.
+# ROBOTS=N runs a team instead (`sim --robots N`) and prints instructions per robot-step
+# (for a large team, lower SHORT and LONG, the two step counts: e.g. 20 and 70 for 1000).
 #
-# Usage: tools/bench-callgrind.sh [WORLD ...]
+# Usage: [ROBOTS=N] tools/bench-callgrind.sh [WORLD ...]
 #   default: worlds/*.world and the 19 KSim worlds in $YAKS_KSIM_WORLDS
 #   (default ../shared/worlds-upstream/ksim2/WORLD). Builds `cargo build --release` first;
 #   BIN=path skips the build and uses that binary (to compare two builds).
@@ -18,6 +20,9 @@ if [ -z "${BIN:-}" ]; then
 fi
 SHORT=${SHORT:-1000}
 LONG=${LONG:-6000}
+ROBOTS=${ROBOTS:-1}
+TEAM=""
+if [ "$ROBOTS" -gt 1 ]; then TEAM="--robots $ROBOTS"; fi
 KSIM=${YAKS_KSIM_WORLDS:-../shared/worlds-upstream/ksim2/WORLD}
 if [ $# -eq 0 ]; then
     set -- worlds/*.world
@@ -26,12 +31,12 @@ if [ $# -eq 0 ]; then
     done
 fi
 count() {
-    valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN" -q sim "$1" --steps "$2" --seed 7 2>&1 >/dev/null |
+    valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN" -q sim "$1" --steps "$2" --seed 7 $TEAM 2>&1 >/dev/null |
         sed -n 's/.*Collected : \([0-9]*\).*/\1/p'
 }
-printf '%-28s %14s\n' world instr/step
+printf '%-28s %14s\n' world instr/robot-step
 for w in "$@"; do
     a=$(count "$w" "$SHORT")
     b=$(count "$w" "$LONG")
-    printf '%-28s %14d\n' "$(basename "$w")" $(( (b - a) / (LONG - SHORT) ))
+    printf '%-28s %14d\n' "$(basename "$w")" $(( (b - a) / (LONG - SHORT) / ROBOTS ))
 done
