@@ -196,9 +196,11 @@ pub struct Swarm<'a> {
     neighbours: Neighbours,
     /// Whether each robot's last motion ended in contact.
     hits: Vec<bool>,
-    /// Scratch: robot indices near a point, centres and discs of the other robots, and a
+    /// Scratch: robot indices near a point, every robot's centre (packed, for the neighbour
+    /// search), centres and discs of the other robots, and a
     /// step's wheel speeds, motions, conflicts and positions while they are resolved.
     near: Vec<u32>,
+    centres: Vec<Vector>,
     pts: Vec<Vector>,
     discs: Vec<Obstacle>,
     wheels: Vec<(f64, f64)>,
@@ -299,6 +301,7 @@ impl<'a> Swarm<'a> {
             neighbours: Neighbours::default(),
             hits: Vec::new(),
             near: Vec::new(),
+            centres: Vec::new(),
             pts: Vec::new(),
             discs: Vec::new(),
             wheels: Vec::new(),
@@ -457,7 +460,7 @@ impl<'a> Swarm<'a> {
                 continue;
             }
             pts.clear();
-            pts.extend(self.neighbours.of(i).iter().map(|&j| self.members[j as usize].core.centre));
+            pts.extend(self.neighbours.of(i).iter().map(|&j| self.centres[j as usize]));
             self.moved.push(m.core.motion(self.scene, &pts, self.wheels[i], &self.body, dt_s));
         }
         // Then the pairs whose new bodies overlap: both go back, and move again in robot order.
@@ -553,28 +556,26 @@ impl<'a> Swarm<'a> {
     }
 
     /// List each robot's neighbours: the others whose centre is within `within_mm` of its
-    /// own, from the grid (which must hold the centres now).
+    /// own, from the grid (which must hold the centres now); `centres` are the centres.
     fn find_neighbours(&mut self, within_mm: f32) {
         let Neighbours { start, items } = &mut self.neighbours;
         start.clear();
         items.clear();
         start.push(0);
+        self.centres.clear();
+        self.centres.extend(self.members.iter().map(|m| m.core.centre));
+        let centres = &self.centres[..];
         let within2 = within_mm * within_mm;
-        let members = &self.members;
-        if members.len() == 1 {
-            start.push(0);
-            return;
-        }
-        for (i, m) in members.iter().enumerate() {
-            let p = m.core.centre;
-            let near = |j: u32| {
-                if j as usize != i && (members[j as usize].core.centre - p).length_squared() < within2 {
+        for (i, &p) in centres.iter().enumerate() {
+            let mut near = |j: u32, q: Vector| {
+                if j as usize != i && (q - p).length_squared() < within2 {
                     items.push(j);
                 }
             };
             match &self.grid {
-                Some(grid) => grid.visit(p, within_mm, near),
-                None => (0..members.len() as u32).for_each(near),
+                Some(grid) => grid.visit(p, within_mm, |j| near(j, centres[j as usize])),
+                None if centres.len() > 1 => centres.iter().zip(0..).for_each(|(&q, j)| near(j, q)),
+                None => {}
             }
             start.push(items.len() as u32);
         }
