@@ -18,7 +18,7 @@
 //! when any robot enters it, and a relocated zone moves for all (the finder's generator
 //! draws the new place).
 //!
-//! Each robot is the lone robot's core ([`super::robot_core`]): its wheels, motor noise,
+//! Each robot is the lone robot's core (`sim/robot_core.rs`): its wheels, motor noise,
 //! motion, counts and readings are the lone robot's code; the team adds the others' bodies.
 //!
 //! Other robots are found through a uniform grid of the robots' centres, rebuilt once a
