@@ -562,6 +562,10 @@ impl<'a> Swarm<'a> {
         start.clear();
         items.clear();
         start.push(0);
+        if self.members.len() == 1 {
+            start.push(0);
+            return;
+        }
         self.centres.clear();
         self.centres.extend(self.members.iter().map(|m| m.core.centre));
         let centres = &self.centres[..];
@@ -574,8 +578,7 @@ impl<'a> Swarm<'a> {
             };
             match &self.grid {
                 Some(grid) => grid.visit(p, within_mm, |j| near(j, centres[j as usize])),
-                None if centres.len() > 1 => centres.iter().zip(0..).for_each(|(&q, j)| near(j, q)),
-                None => {}
+                None => centres.iter().zip(0..).for_each(|(&q, j)| near(j, q)),
             }
             start.push(items.len() as u32);
         }
