@@ -12,7 +12,7 @@
 use parry2d::math::Vector;
 use rand::{RngExt, SeedableRng};
 
-use super::collision::move_body_among;
+use super::collision::{move_body, move_body_among};
 use super::scene::Obstacle;
 use super::sensor::{SensorModel, ambient};
 use super::{Body, Pose, Scene, SimRng, StartError};
@@ -93,8 +93,10 @@ impl RobotCore {
     }
 
     /// Where driving `wheels_mm_s` for `dt_s` from the pose now takes the body, against the
-    /// world and other robots' bodies centred at `others` (a superset of those near enough to
-    /// matter does no harm); whether the motion ended in contact. Does not move the robot.
+    /// world and other robots' bodies centred at `others`; whether the motion ended in
+    /// contact. Does not move the robot. `others` must hold every robot whose centre comes
+    /// within the scene's reach plus a radius of the path; more change nothing (their bodies
+    /// lie beyond the reach, at which the world's clearance is capped).
     pub(super) fn motion(
         &self,
         scene: &Scene,
@@ -107,8 +109,7 @@ impl RobotCore {
         let (l, r) = wheels_mm_s;
         let wheel_base_mm = f64::from(body.wheel_base_mm);
         if others.is_empty() {
-            let world = |p: &Pose| scene.clearance_mm(centre(p));
-            return move_body_among(world, self.pose, self.clearance_mm, l, r, wheel_base_mm, radius_mm, dt_s);
+            return move_body(scene, self.pose, self.clearance_mm, l, r, wheel_base_mm, radius_mm, dt_s);
         }
         let robots = |p: Vector| others.iter().map(|o| p.distance(*o) - radius_mm).fold(f32::INFINITY, f32::min);
         let start = self.clearance_mm.min(robots(self.centre));
