@@ -14,6 +14,10 @@ use crate::world::{World, geometry::wall_as_box};
 /// Thickness of the slabs that stand for the outer walls, mm (anything large will do).
 const OUTER_SLAB_MM: f32 = 1000.0;
 
+/// Margin of the bounding-disc test in [`Scene::clearance_mm`], mm: far above f32 rounding at
+/// arena coordinates (≈ 10⁻⁴ mm).
+const CLEARANCE_MARGIN_MM: f32 = 0.05;
+
 /// What an obstacle is in the world file, for sensor models that treat kinds differently.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ObstacleKind {
@@ -318,8 +322,20 @@ impl Scene {
     }
 
     /// Distance from `p` to the nearest obstacle within reach, mm (`reach_mm` if none is).
+    ///
+    /// An obstacle whose bounding disc lies farther than the nearest found so far (by a
+    /// margin far above f32 rounding) is not measured: its distance could not be smaller, and
+    /// the minimum, whatever the order, is the same number.
     pub fn clearance_mm(&self, p: Vector) -> f32 {
-        self.near(p).iter().map(|&i| self.obstacles[i as usize].distance_mm(p)).fold(self.reach_mm, f32::min)
+        let mut best = self.reach_mm;
+        for &i in self.near(p) {
+            let o = &self.obstacles[i as usize];
+            let beyond = best + o.bound_mm + CLEARANCE_MARGIN_MM;
+            if (o.center - p).length_squared() < beyond * beyond {
+                best = best.min(o.distance_mm(p));
+            }
+        }
+        best
     }
 
     /// The nearest hit of a ray (unit direction, origin within reach of the grid) within

@@ -249,7 +249,7 @@ fn perp(v: Vector) -> Vector {
 
 impl<'a> Near<'a> {
     /// `obstacle` as seen from `centre`, or `None` when it is `reach` mm away or more.
-    #[inline]
+    #[inline(always)]
     fn of(obstacle: &'a Obstacle, centre: Vector, reach: f32) -> Option<Self> {
         let point = obstacle.nearest_point(centre);
         let to = point - centre;
@@ -534,18 +534,44 @@ impl GeometricIr {
         }
         let mut rays = [SensorRays { best: [self.tail; RAYS], cos: [0.0; RAYS], nearest: self.tail }; IR_COUNT];
         let obstacles = scene.obstacles();
-        let mut seen = false;
-        for o in scene.near(centre).iter().map(|&i| &obstacles[i as usize]).chain(others) {
+        let nearby = || scene.near(centre).iter().map(|&i| &obstacles[i as usize]).chain(others);
+        let wedges = cull::Wedges::new(&origins, &dirs, self.curve.range_mm, self.curve.cone_half_angle_deg);
+        // `seen`: some obstacle lies within reach. One that meets no sensor's rays is skipped
+        // unexamined, so whether it is within reach is settled below only if that matters.
+        let (mut seen, mut skipped) = (false, false);
+        for o in nearby() {
+            let mut mask = cull::Wedges::ALL;
+            // An obstacle larger than the range (an outer wall, a long wall) meets a ray of
+            // nearly every sensor: not worth the tests.
+            if o.bounding_radius_mm() < self.curve.range_mm {
+                // Wholly beyond reach (with a margin): beyond every sensor's range, and
+                // `Near::of` would find it out of reach too.
+                let far = reach + o.bounding_radius_mm() + cull::CULL_MARGIN_MM;
+                if (o.center() - centre).length_squared() >= far * far {
+                    continue;
+                }
+                mask = wedges.mask(o);
+                if mask == 0 {
+                    skipped = true;
+                    continue;
+                }
+            }
             let Some(n) = Near::of(o, centre, reach) else { continue };
             seen = true;
             let small = n.obstacle.bounding_radius_mm() <= SMALL_MM;
-            for ((origin, dirs), rays) in origins.iter().zip(&dirs).zip(&mut rays) {
+            for (s, ((origin, dirs), rays)) in origins.iter().zip(&dirs).zip(&mut rays).enumerate() {
+                if !cull::Wedges::has(mask, s) {
+                    continue; // meets none of this sensor's rays: folding it changes nothing
+                }
                 if small {
                     self.fold::<true>(&n, *origin, dirs, rays);
                 } else {
                     self.fold::<false>(&n, *origin, dirs, rays);
                 }
             }
+        }
+        if !seen && skipped {
+            seen = nearby().any(|o| Near::of(o, centre, reach).is_some());
         }
         let noisy = !self.noise.is_none();
         for (s, (o, rays)) in out.iter_mut().zip(&rays).enumerate() {
@@ -563,6 +589,8 @@ impl GeometricIr {
         }
     }
 }
+
+mod cull;
 
 #[cfg(test)]
 mod oracle;

@@ -1,0 +1,90 @@
+//! Which sensors an obstacle can matter to, decided before the obstacle is looked at
+//! closely: a KSim bitmap puts a hundred or more small boxes within reach of the robot, and
+//! most of them lie outside a given sensor's cone or beyond its range.
+//!
+//! Every ray of a sensor is a segment from the sensor of the sensor's range, and the rays
+//! fan out over the cone, so all of them lie in the wedge between the outermost two rays,
+//! within the range of the sensor. An obstacle whose bounding disc, grown by
+//! [`CULL_MARGIN_MM`], lies wholly outside that wedge or beyond that range meets none of the
+//! rays, so folding it into that sensor's rays changes nothing: not a comparison that could
+//! come out otherwise, since the margin is far above f32 rounding at arena coordinates
+//! (about 10⁻⁴ mm). Skipping it gives the same reading, bit for bit.
+
+use parry2d::math::Vector;
+
+use super::RAYS;
+use crate::robot::IR_COUNT;
+use crate::sim::scene::Obstacle;
+
+/// Margin of the culling, mm: far above f32 rounding at arena coordinates (≈ 10⁻⁴ mm).
+pub(super) const CULL_MARGIN_MM: f32 = 0.05;
+
+/// The eight sensors' wedges of one read, laid out lane by lane so that the test of one
+/// obstacle against all of them is one short loop the compiler can vectorise.
+pub(super) struct Wedges {
+    /// Sensor positions (world frame, mm).
+    ox: [f32; IR_COUNT],
+    oy: [f32; IR_COUNT],
+    /// Direction of each sensor's first ray (the cone's clockwise edge), unit.
+    lox: [f32; IR_COUNT],
+    loy: [f32; IR_COUNT],
+    /// Direction of each sensor's last ray (the cone's counter-clockwise edge), unit.
+    hix: [f32; IR_COUNT],
+    hiy: [f32; IR_COUNT],
+    /// Range of the rays, mm.
+    range_mm: f32,
+}
+
+impl Wedges {
+    /// The wedges of sensors at `origins` with ray directions `dirs` (unit, fanned out from
+    /// the first ray to the last counter-clockwise, as [`super::GeometricIr`] builds them)
+    /// and rays `range_mm` long. A cone wider than a half turn is not convex: then only the
+    /// range is used.
+    pub(super) fn new(
+        origins: &[Vector; IR_COUNT],
+        dirs: &[[Vector; RAYS]; IR_COUNT],
+        range_mm: f32,
+        cone_half_angle_deg: f32,
+    ) -> Self {
+        let convex = cone_half_angle_deg.abs() <= 90.0;
+        let edge = |d: Vector| if convex { d } else { Vector::ZERO };
+        Self {
+            ox: origins.map(|o| o.x),
+            oy: origins.map(|o| o.y),
+            lox: dirs.map(|d| edge(d[0]).x),
+            loy: dirs.map(|d| edge(d[0]).y),
+            hix: dirs.map(|d| edge(d[RAYS - 1]).x),
+            hiy: dirs.map(|d| edge(d[RAYS - 1]).y),
+            range_mm,
+        }
+    }
+
+    /// Every sensor set (see [`Wedges::mask`]).
+    pub(super) const ALL: u64 = u64::from_ne_bytes([1; IR_COUNT]);
+
+    /// Byte `s` (in memory order) 1: `obstacle` may meet a ray of sensor `s`; 0: it meets
+    /// none of them. As a `u64`, so that "no sensor" is one comparison.
+    #[inline]
+    pub(super) fn mask(&self, obstacle: &Obstacle) -> u64 {
+        let c = obstacle.center();
+        let b = obstacle.bounding_radius_mm() + CULL_MARGIN_MM;
+        let far = (self.range_mm + b) * (self.range_mm + b);
+        // Lane by lane, without branches, so that it compiles to a few vector instructions.
+        let mut meets = [0u8; IR_COUNT];
+        for (s, m) in meets.iter_mut().enumerate() {
+            let (vx, vy) = (c.x - self.ox[s], c.y - self.oy[s]);
+            // Signed distances of the centre inside the two edges (the wedge is convex: the
+            // intersection of the two half-planes), and the distance from the sensor.
+            let inside_lo = self.lox[s] * vy - self.loy[s] * vx;
+            let inside_hi = vx * self.hiy[s] - vy * self.hix[s];
+            *m = u8::from((vx * vx + vy * vy <= far) & (inside_lo >= -b) & (inside_hi >= -b));
+        }
+        u64::from_ne_bytes(meets)
+    }
+
+    /// Whether sensor `s` is set in `mask` (from [`Wedges::mask`]).
+    #[inline]
+    pub(super) fn has(mask: u64, s: usize) -> bool {
+        mask.to_ne_bytes()[s] != 0
+    }
+}
