@@ -527,6 +527,31 @@ mod tests {
     }
 
     #[test]
+    fn clearance_is_the_nearest_of_every_listed_obstacle() {
+        // Skipping the obstacles whose bounding disc is farther than the nearest so far must
+        // give the very number of measuring them all.
+        use crate::world::BoxObstacle;
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+        let mut w = World::empty(500.0, 500.0);
+        for _ in 0..300 {
+            let center = Point::new(rng.random_range(0.0..500.0), rng.random_range(0.0..500.0));
+            if rng.random_range(0..3) == 0 {
+                w.cylinders.push(Cylinder { center, radius_mm: rng.random_range(0.5..10.0) });
+            } else {
+                let (width_mm, height_mm) = (rng.random_range(1.0..40.0), rng.random_range(1.0..40.0));
+                w.boxes.push(BoxObstacle { center, width_mm, height_mm, angle_deg: rng.random_range(-90.0..90.0) });
+            }
+        }
+        let s = Scene::new(&w, 155.0);
+        for _ in 0..20_000 {
+            let p = Vector::new(rng.random_range(-20.0..520.0), rng.random_range(-20.0..520.0));
+            let all = s.near(p).iter().map(|&i| s.obstacles[i as usize].distance_mm(p)).fold(s.reach_mm, f32::min);
+            assert_eq!(s.clearance_mm(p).to_bits(), all.to_bits(), "at {p:?}");
+        }
+    }
+
+    #[test]
     fn clearance_matches_the_exact_world_geometry() {
         let w = world();
         let s = Scene::new(&w, 100.0);

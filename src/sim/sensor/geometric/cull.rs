@@ -88,3 +88,69 @@ impl Wedges {
         mask.to_ne_bytes()[s] != 0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use super::super::{GeometricIr, IrCurve, IrNoise};
+    use crate::robot::IR_COUNT;
+    use crate::sim::sensor::SensorModel;
+    use crate::sim::{Body, Model, Pose, Scene, SimRng};
+    use crate::world::{BoxObstacle, Cylinder, Point, World};
+
+    /// A field of small boxes and posts, as cluttered as a KSim bitmap: many obstacles
+    /// outside each cone, many at its edges.
+    fn clutter() -> World {
+        let mut w = World::empty(600.0, 600.0);
+        let mut rng = SimRng::seed_from_u64(8);
+        for _ in 0..400 {
+            let center = Point::new(rng.random_range(0.0..600.0), rng.random_range(0.0..600.0));
+            if rng.random_range(0..4) == 0 {
+                w.cylinders.push(Cylinder { center, radius_mm: rng.random_range(1.0..8.0) });
+            } else {
+                let angle_deg = if rng.random_range(0..2) == 0 { 0.0 } else { rng.random_range(-90.0..90.0) };
+                let (width_mm, height_mm) = (rng.random_range(2.0..30.0), rng.random_range(2.0..30.0));
+                w.boxes.push(BoxObstacle { center, width_mm, height_mm, angle_deg });
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn culled_obstacles_change_no_reading() {
+        // Against the old read, which folds every obstacle within reach into every sensor:
+        // the default cone, a narrow one, one wider than a half turn (no wedge test) and a
+        // single ray, with noise so that the draws are compared too.
+        let narrow = IrCurve { cone_half_angle_deg: 20.0, ..IrCurve::KHEPERA_II };
+        let wide = IrCurve { cone_half_angle_deg: 120.0, ..IrCurve::KHEPERA_II };
+        let models = [
+            (Body::default(), GeometricIr::default()),
+            (Body::new(Model::KheperaI), GeometricIr::khepera1()),
+            (Body::default(), GeometricIr::new(narrow, IrNoise::CALIBRATED)),
+            (Body::default(), GeometricIr::new(wide, IrNoise::NONE)),
+        ];
+        let world = clutter();
+        let mut rng = SimRng::seed_from_u64(21);
+        let mut lit = 0;
+        for (body, m) in &models {
+            let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
+            for _ in 0..3000 {
+                let pose = Pose {
+                    x_mm: rng.random_range(-10.0..610.0),
+                    y_mm: rng.random_range(-10.0..610.0),
+                    heading_rad: rng.random_range(-3.2..3.2),
+                };
+                let (mut new, mut old) = ([0; IR_COUNT], [0; IR_COUNT]);
+                let mut a = SimRng::seed_from_u64(rng.random());
+                let mut b = a.clone();
+                m.proximity(&scene, body, &pose, &mut a, &mut new);
+                m.old_unlimited(&scene, body, &pose, &mut b, &mut old);
+                assert_eq!(new, old, "{pose:?}");
+                assert_eq!(a.random::<u64>(), b.random::<u64>(), "the same draws");
+                lit += usize::from(new.iter().filter(|&&v| v > 20).count() >= 2);
+            }
+        }
+        assert!(lit > 2_000, "{lit}");
+    }
+}
