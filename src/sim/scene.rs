@@ -14,6 +14,10 @@ use crate::world::{World, geometry::wall_as_box};
 /// Thickness of the slabs that stand for the outer walls, mm (anything large will do).
 const OUTER_SLAB_MM: f32 = 1000.0;
 
+/// Margin of the bounding-disc test in [`Scene::clearance_mm`], mm: far above f32 rounding at
+/// arena coordinates (≈ 10⁻⁴ mm).
+const CLEARANCE_MARGIN_MM: f32 = 0.05;
+
 /// What an obstacle is in the world file, for sensor models that treat kinds differently.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ObstacleKind {
@@ -318,8 +322,20 @@ impl Scene {
     }
 
     /// Distance from `p` to the nearest obstacle within reach, mm (`reach_mm` if none is).
+    ///
+    /// An obstacle whose bounding disc lies farther than the nearest found so far (by a
+    /// margin far above f32 rounding) is not measured: its distance could not be smaller, and
+    /// the minimum, whatever the order, is the same number.
     pub fn clearance_mm(&self, p: Vector) -> f32 {
-        self.near(p).iter().map(|&i| self.obstacles[i as usize].distance_mm(p)).fold(self.reach_mm, f32::min)
+        let mut best = self.reach_mm;
+        for &i in self.near(p) {
+            let o = &self.obstacles[i as usize];
+            let beyond = best + o.bound_mm + CLEARANCE_MARGIN_MM;
+            if (o.center - p).length_squared() < beyond * beyond {
+                best = best.min(o.distance_mm(p));
+            }
+        }
+        best
     }
 
     /// The nearest hit of a ray (unit direction, origin within reach of the grid) within
@@ -507,6 +523,31 @@ mod tests {
                 every_cell_against_every_obstacle(&s),
                 "case {case}"
             );
+        }
+    }
+
+    #[test]
+    fn clearance_is_the_nearest_of_every_listed_obstacle() {
+        // Skipping the obstacles whose bounding disc is farther than the nearest so far must
+        // give the very number of measuring them all.
+        use crate::world::BoxObstacle;
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(9);
+        let mut w = World::empty(500.0, 500.0);
+        for _ in 0..300 {
+            let center = Point::new(rng.random_range(0.0..500.0), rng.random_range(0.0..500.0));
+            if rng.random_range(0..3) == 0 {
+                w.cylinders.push(Cylinder { center, radius_mm: rng.random_range(0.5..10.0) });
+            } else {
+                let (width_mm, height_mm) = (rng.random_range(1.0..40.0), rng.random_range(1.0..40.0));
+                w.boxes.push(BoxObstacle { center, width_mm, height_mm, angle_deg: rng.random_range(-90.0..90.0) });
+            }
+        }
+        let s = Scene::new(&w, 155.0);
+        for _ in 0..20_000 {
+            let p = Vector::new(rng.random_range(-20.0..520.0), rng.random_range(-20.0..520.0));
+            let all = s.near(p).iter().map(|&i| s.obstacles[i as usize].distance_mm(p)).fold(s.reach_mm, f32::min);
+            assert_eq!(s.clearance_mm(p).to_bits(), all.to_bits(), "at {p:?}");
         }
     }
 
