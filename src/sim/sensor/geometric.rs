@@ -518,7 +518,8 @@ impl SensorModel for GeometricIr {
 
 impl GeometricIr {
     /// Each sensor's position (world frame, mm) and its rays' unit directions, for a robot
-    /// with centre `centre` (mm) at `pose`, into `origins` and `dirs`.
+    /// with centre `centre` (mm) at `pose`, into `origins` and `dirs` (written in place: returning
+    /// the 384 bytes cost a copy, about 140 instructions a read in callgrind).
     #[inline]
     fn place_sensors(
         &self,
@@ -556,13 +557,14 @@ impl GeometricIr {
         let reach = body.radius_mm() + self.curve.range_mm;
         let mut rays = [SensorRays { best: [self.tail; RAYS], cos: [0.0; RAYS], nearest: self.tail }; IR_COUNT];
         let obstacles = scene.obstacles();
-        let nearby = || scene.near(centre).iter().map(|&i| &obstacles[i as usize]).chain(others);
+        let listed = scene.near(centre);
+        let nearby = || listed.iter().map(|&i| &obstacles[i as usize]).chain(others);
         // `seen`: some obstacle lies within reach. One that meets no sensor's rays is skipped
         // unexamined, so whether it is within reach is settled below only if that matters.
         let (mut seen, mut skipped) = (false, false);
         // With no obstacle listed near, the robot in the open reads noise alone: the sensors
         // are not even placed (no trigonometry).
-        if !scene.near(centre).is_empty() || !others.is_empty() {
+        if !listed.is_empty() || !others.is_empty() {
             let mut origins = [Vector::ZERO; IR_COUNT];
             let mut dirs = [[Vector::ZERO; RAYS]; IR_COUNT];
             self.place_sensors(centre, body, pose, &mut origins, &mut dirs);
