@@ -632,6 +632,31 @@ mod tests {
     use crate::world::{Point, Wall, World};
     use rand::SeedableRng;
 
+    /// 80 short walls in a row, 2.5 mm each: many small obstacles within reach at once.
+    fn crowded_row() -> World {
+        let mut crowded = World::empty(1000.0, 1000.0);
+        for i in 0..80 {
+            let x = 400.0 + 2.5 * f64::from(i);
+            crowded.walls.push(Wall { a: Point::new(x, 540.0), b: Point::new(x + 2.5, 540.0), thickness_mm: 4.0 });
+        }
+        crowded
+    }
+
+    /// A box at an angle, a wall at an angle and two posts: faces, corners and discs.
+    fn mixed_world() -> World {
+        let mut mixed = World::empty(600.0, 600.0);
+        mixed.boxes.push(crate::world::BoxObstacle {
+            center: Point::new(200.0, 200.0),
+            width_mm: 120.0,
+            height_mm: 60.0,
+            angle_deg: 30.0,
+        });
+        mixed.walls.push(Wall { a: Point::new(350.0, 100.0), b: Point::new(500.0, 250.0), thickness_mm: 10.0 });
+        mixed.cylinders.push(crate::world::Cylinder { center: Point::new(420.0, 420.0), radius_mm: 20.0 });
+        mixed.cylinders.push(crate::world::Cylinder { center: Point::new(480.0, 470.0), radius_mm: 8.0 });
+        mixed
+    }
+
     /// Worlds for the oracle: the shipped ones, a crowded row of short walls, boxes at angles
     /// with walls and posts, and (when the upstream files are there) KSim worlds.
     fn oracle_worlds() -> Vec<(String, World)> {
@@ -650,23 +675,8 @@ mod tests {
                 worlds.push((format!("ksim {name}"), w));
             }
         }
-        let mut crowded = World::empty(1000.0, 1000.0);
-        for i in 0..80 {
-            let x = 400.0 + 2.5 * f64::from(i);
-            crowded.walls.push(Wall { a: Point::new(x, 540.0), b: Point::new(x + 2.5, 540.0), thickness_mm: 4.0 });
-        }
-        worlds.push(("crowded".into(), crowded));
-        let mut mixed = World::empty(600.0, 600.0);
-        mixed.boxes.push(crate::world::BoxObstacle {
-            center: Point::new(200.0, 200.0),
-            width_mm: 120.0,
-            height_mm: 60.0,
-            angle_deg: 30.0,
-        });
-        mixed.walls.push(Wall { a: Point::new(350.0, 100.0), b: Point::new(500.0, 250.0), thickness_mm: 10.0 });
-        mixed.cylinders.push(crate::world::Cylinder { center: Point::new(420.0, 420.0), radius_mm: 20.0 });
-        mixed.cylinders.push(crate::world::Cylinder { center: Point::new(480.0, 470.0), radius_mm: 8.0 });
-        worlds.push(("mixed".into(), mixed));
+        worlds.push(("crowded".into(), crowded_row()));
+        worlds.push(("mixed".into(), mixed_world()));
         worlds
     }
 
@@ -728,17 +738,8 @@ mod tests {
     fn the_fast_path_agrees_with_plain_ray_casts() {
         // Boxes at angles, walls, posts, corners: culling and the face shortcut must not
         // change a reading (compared with casting every ray through Scene::cast_ray).
-        let mut world = World::empty(600.0, 600.0);
-        world.boxes.push(crate::world::BoxObstacle {
-            center: Point::new(200.0, 200.0),
-            width_mm: 120.0,
-            height_mm: 60.0,
-            angle_deg: 30.0,
-        });
-        world.walls.push(Wall { a: Point::new(350.0, 100.0), b: Point::new(500.0, 250.0), thickness_mm: 10.0 });
+        let mut world = mixed_world();
         world.walls.push(Wall { a: Point::new(100.0, 450.0), b: Point::new(300.0, 450.0), thickness_mm: 6.0 });
-        world.cylinders.push(crate::world::Cylinder { center: Point::new(420.0, 420.0), radius_mm: 20.0 });
-        world.cylinders.push(crate::world::Cylinder { center: Point::new(480.0, 470.0), radius_mm: 8.0 });
         let m = GeometricIr::noise_free();
         let body = Body::default();
         let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
@@ -766,11 +767,7 @@ mod tests {
     fn crowded_scenes_give_the_same_readings() {
         // 80 short walls in a row force the slow path; it must agree with the fast path on
         // the same geometry (one long wall on the same line).
-        let mut crowded = World::empty(1000.0, 1000.0);
-        for i in 0..80 {
-            let x = 400.0 + 2.5 * f64::from(i);
-            crowded.walls.push(Wall { a: Point::new(x, 540.0), b: Point::new(x + 2.5, 540.0), thickness_mm: 4.0 });
-        }
+        let crowded = crowded_row();
         let mut simple = World::empty(1000.0, 1000.0);
         simple.walls.push(Wall { a: Point::new(400.0, 540.0), b: Point::new(600.0, 540.0), thickness_mm: 4.0 });
         let m = GeometricIr::noise_free();
