@@ -112,8 +112,11 @@ fn small_params() -> GaParams {
     GaParams { population: 16, ..GaParams::default() }
 }
 
-/// `generations` generations on avoid-walls with `threads` threads: final state and log rows.
-fn evolve(threads: usize, from: Option<State>, generations: u32) -> (State, Vec<String>) {
+/// The post-evaluation of the small runs below.
+const CHAMPIONS: Champions = Champions { top: 5, trials: 2 };
+
+/// `f` with an evaluator of 60-step avoid-walls episodes with motor noise 0.05.
+fn with_avoid_walls<R>(f: impl FnOnce(&Evaluator<'_>) -> R) -> R {
     let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
     let ir = GeometricIr::default();
     let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
@@ -122,15 +125,22 @@ fn evolve(threads: usize, from: Option<State>, generations: u32) -> (State, Vec<
         ..config(Experiment::AvoidWalls, 60, Normalize::Max)
     };
     let e = Evaluator { world: &world, scene: &scene, ir: &ir, config };
-    let params = small_params();
-    let mut state = from.unwrap_or_else(|| State::new(&params, 46, 9).expect("state"));
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-    let mut rows = Vec::new();
-    while state.generation < generations {
-        let s = pool.install(|| state.advance(&e, &params, Champions { top: 5, trials: 2 }, 9)).expect("generation");
-        rows.push(format!("{:?}", s));
-    }
-    (state, rows)
+    f(&e)
+}
+
+/// `generations` generations on avoid-walls with `threads` threads: final state and log rows.
+fn evolve(threads: usize, from: Option<State>, generations: u32) -> (State, Vec<String>) {
+    with_avoid_walls(|e| {
+        let params = small_params();
+        let mut state = from.unwrap_or_else(|| State::new(&params, 46, 9).expect("state"));
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        let mut rows = Vec::new();
+        while state.generation < generations {
+            let s = pool.install(|| state.advance(e, &params, CHAMPIONS, 9)).expect("generation");
+            rows.push(format!("{:?}", s));
+        }
+        (state, rows)
+    })
 }
 
 #[test]
@@ -145,42 +155,35 @@ fn same_results_with_one_and_two_threads() {
 /// order, then `State::finish`) is `State::advance`: what `yaks.Evolution` and Ray rely on.
 #[test]
 fn finishing_with_fitness_computed_elsewhere_equals_advancing() {
-    let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
-    let ir = GeometricIr::default();
-    let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
-    let config = EvalConfig {
-        sim: SimConfig { motor_noise: 0.05, ..SimConfig::default() },
-        ..config(Experiment::AvoidWalls, 60, Normalize::Max)
-    };
-    let e = Evaluator { world: &world, scene: &scene, ir: &ir, config };
-    let params = small_params();
-    let champions = Champions { top: 5, trials: 2 };
-    let (straight, rows) = evolve(2, None, 4);
-    let mut state = State::new(&params, 46, 9).expect("state");
-    let mut stepwise = Vec::new();
-    while state.generation < 4 {
-        let g = u64::from(state.generation);
-        // Backwards, one at a time: the order does not matter, every episode has its seed.
-        let mut fitness: Vec<f64> =
-            state.population.iter().enumerate().rev().map(|(i, x)| e.evaluate(x, 9, g, i as u64)).collect();
-        fitness.reverse();
-        let episodes = e.post_episodes(9, champions.trials);
-        let scores: Vec<f64> = evolution::candidates(&fitness, champions.top)
-            .into_iter()
-            .map(|i| evolution::post_score(&e, &state.population[i], &episodes))
-            .collect();
-        let s = state.finish(&fitness, Some(&scores), e.config.trials, &params, champions, 9).expect("generation");
-        stepwise.push(format!("{s:?}"));
-    }
-    assert_eq!(stepwise, rows);
-    assert_eq!(state, straight);
-    // A post-evaluating run needs the scores, of as many candidates as there are.
-    let mut again = State::new(&params, 46, 9).expect("state");
-    let zeros = vec![0.0; 16];
-    assert!(again.finish(&zeros, None, 1, &params, champions, 9).is_err());
-    assert!(again.finish(&zeros, Some(&[0.0; 4]), 1, &params, champions, 9).is_err());
-    assert!(again.finish(&zeros[..15], Some(&[0.0; 5]), 1, &params, champions, 9).is_err());
-    assert_eq!(again.generation, 0);
+    with_avoid_walls(|e| {
+        let params = small_params();
+        let (straight, rows) = evolve(2, None, 4);
+        let mut state = State::new(&params, 46, 9).expect("state");
+        let mut stepwise = Vec::new();
+        while state.generation < 4 {
+            let g = u64::from(state.generation);
+            // Backwards, one at a time: the order does not matter, every episode has its seed.
+            let mut fitness: Vec<f64> =
+                state.population.iter().enumerate().rev().map(|(i, x)| e.evaluate(x, 9, g, i as u64)).collect();
+            fitness.reverse();
+            let episodes = e.post_episodes(9, CHAMPIONS.trials);
+            let scores: Vec<f64> = evolution::candidates(&fitness, CHAMPIONS.top)
+                .into_iter()
+                .map(|i| evolution::post_score(e, &state.population[i], &episodes))
+                .collect();
+            let s = state.finish(&fitness, Some(&scores), e.config.trials, &params, CHAMPIONS, 9).expect("generation");
+            stepwise.push(format!("{s:?}"));
+        }
+        assert_eq!(stepwise, rows);
+        assert_eq!(state, straight);
+        // A post-evaluating run needs the scores, of as many candidates as there are.
+        let mut again = State::new(&params, 46, 9).expect("state");
+        let zeros = vec![0.0; 16];
+        assert!(again.finish(&zeros, None, 1, &params, CHAMPIONS, 9).is_err());
+        assert!(again.finish(&zeros, Some(&[0.0; 4]), 1, &params, CHAMPIONS, 9).is_err());
+        assert!(again.finish(&zeros[..15], Some(&[0.0; 5]), 1, &params, CHAMPIONS, 9).is_err());
+        assert_eq!(again.generation, 0);
+    });
 }
 
 #[test]
