@@ -11,6 +11,14 @@ use parry2d::shape::{Ball, Cuboid};
 
 use crate::world::{World, geometry::wall_as_box};
 
+pub mod ray_grid;
+
+use ray_grid::RayGrid;
+
+/// A cell of the scene's grid that lists more obstacles than this is crowded: the scene then
+/// builds a [`RayGrid`] too, and a sensor read there walks its rays through it.
+pub const CROWDED: usize = 32;
+
 /// Thickness of the slabs that stand for the outer walls, mm (anything large will do).
 const OUTER_SLAB_MM: f32 = 1000.0;
 
@@ -90,6 +98,22 @@ impl Obstacle {
     #[inline]
     pub fn bounding_radius_mm(&self) -> f32 {
         self.bound_mm
+    }
+
+    /// For a box whose sides run along the world's axes (every KSim bitmap box), its half
+    /// extents along x and y, mm: rays can be tested against it without turning them.
+    #[inline]
+    pub fn aligned_half(&self) -> Option<Vector> {
+        let (ax, ay) = (self.axis.x, self.axis.y);
+        if self.round {
+            None
+        } else if ay == 0.0 && ax.abs() == 1.0 {
+            Some(self.half)
+        } else if ax == 0.0 && ay.abs() == 1.0 {
+            Some(Vector::new(self.half.y, self.half.x))
+        } else {
+            None
+        }
     }
 
     /// A round post of `radius_mm` centred at `center`, as the world's cylinders are: what
@@ -225,6 +249,8 @@ pub struct Scene {
     /// `cell_start[c]..cell_start[c + 1]` indexes `cell_items` for cell `c` (row-major).
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
+    /// The fine grid for walking rays, when some cell is [`CROWDED`].
+    ray_grid: Option<RayGrid>,
 }
 
 impl Scene {
@@ -286,7 +312,45 @@ impl Scene {
             *at += 1;
         }
         let inv_cell_mm = 1.0 / cell_mm;
-        Self { obstacles, width_mm, height_mm, reach_mm, inv_cell_mm, cols, rows, cell_start, cell_items }
+        let crowded = cell_start.windows(2).any(|w| (w[1] - w[0]) as usize > CROWDED);
+        let mut scene = Self {
+            obstacles,
+            width_mm,
+            height_mm,
+            reach_mm,
+            inv_cell_mm,
+            cols,
+            rows,
+            cell_start,
+            cell_items,
+            ray_grid: None,
+        };
+        if crowded {
+            scene.build_ray_grid();
+        }
+        scene
+    }
+
+    /// Build the [`RayGrid`]: rays start within the body's radius of a robot inside the arena
+    /// and run less than the reach, so a margin of the reach and two cells holds them.
+    fn build_ray_grid(&mut self) {
+        let pad = Vector::splat(self.reach_mm + 2.0 * ray_grid::CELL_MM);
+        let hi = Vector::new(self.width_mm, self.height_mm) + pad;
+        self.ray_grid = Some(RayGrid::new(&self.obstacles, -pad, hi));
+    }
+
+    /// The scene of `world` with a [`RayGrid`] even if no cell is crowded, for tests.
+    #[cfg(test)]
+    pub(crate) fn with_ray_grid(world: &World, reach_mm: f32) -> Self {
+        let mut scene = Self::new(world, reach_mm);
+        scene.build_ray_grid();
+        scene
+    }
+
+    /// The fine grid for walking rays, built when some cell of the scene's grid is
+    /// [`CROWDED`].
+    pub fn ray_grid(&self) -> Option<&RayGrid> {
+        self.ray_grid.as_ref()
     }
 
     /// The grid's size: (cells, entries over all the cells' lists). Its memory is about

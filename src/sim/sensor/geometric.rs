@@ -27,7 +27,8 @@ use rand::Rng;
 
 use super::SensorModel;
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
-use crate::sim::scene::{Obstacle, Shape};
+use crate::sim::scene::ray_grid::RayGrid;
+use crate::sim::scene::{CROWDED, Obstacle, Shape};
 use crate::sim::{Body, Model, Pose, Scene, SimRng};
 
 /// Rays per sensor. 5 fits the wall table as well as 7 or 9 (MAE within 0.1 raw) and sees
@@ -362,7 +363,7 @@ impl GeometricIr {
     /// [`Obstacle::cast_local_ray`]. Folding the obstacles in the scene's order, for every
     /// sensor, is what reading sensor by sensor over the same obstacles did: each ray sees the
     /// same comparisons in the same order, so the readings are the same bit for bit.
-    #[inline]
+    #[inline(always)]
     fn fold<const SMALL: bool>(&self, n: &Near<'_>, origin: Vector, dirs: &[Vector; RAYS], rays: &mut SensorRays) {
         let range = self.curve.range_mm;
         // Distance from the sensor to the half-plane; zero or negative when the sensor is
@@ -496,7 +497,7 @@ impl SensorModel for GeometricIr {
     /// obstacle is examined once (`Near::of`) whatever the number of obstacles, and an
     /// obstacle beyond a sensor's nearest hits costs that sensor one comparison.
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        self.proximity_with(scene, &[], body, pose, rng, out);
+        self.proximity_with(scene, &[], body, pose, rng, out, CROWDED);
     }
 
     fn proximity_among(
@@ -508,7 +509,7 @@ impl SensorModel for GeometricIr {
         rng: &mut SimRng,
         out: &mut ProximityRaw,
     ) {
-        self.proximity_with(scene, others, body, pose, rng, out);
+        self.proximity_with(scene, others, body, pose, rng, out, CROWDED);
     }
 
     fn range_mm(&self) -> f32 {
@@ -542,8 +543,68 @@ impl GeometricIr {
 }
 
 impl GeometricIr {
+    /// Fold `n` into the rays of the sensors that `mask` names ([`cull::Wedges::mask`]'s
+    /// layout): the others' rays it meets none of, and folding it would change nothing.
+    #[inline(always)]
+    fn fold_masked(
+        &self,
+        n: &Near<'_>,
+        mask: u64,
+        origins: &[Vector; IR_COUNT],
+        dirs: &[[Vector; RAYS]; IR_COUNT],
+        rays: &mut [SensorRays; IR_COUNT],
+    ) {
+        let small = n.obstacle.bounding_radius_mm() <= SMALL_MM;
+        for (s, ((origin, dirs), rays)) in origins.iter().zip(dirs).zip(rays).enumerate() {
+            if !cull::Wedges::has(mask, s) {
+                continue;
+            }
+            if small {
+                self.fold::<true>(n, *origin, dirs, rays);
+            } else {
+                self.fold::<false>(n, *origin, dirs, rays);
+            }
+        }
+    }
+
+    /// Fold the scene's obstacles that the rays meet, walked through `grid` (see `walk`), in
+    /// the scene's order, each into the sensors whose rays met it (those within `reach` mm of
+    /// `centre`, as the whole list's fold would). Returns `false`, having
+    /// folded nothing, when a ray leaves the grid: then the caller folds the whole list.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn fold_walked(
+        &self,
+        grid: &RayGrid,
+        obstacles: &[Obstacle],
+        (centre, reach): (Vector, f32),
+        origins: &[Vector; IR_COUNT],
+        dirs: &[[Vector; RAYS]; IR_COUNT],
+        rays: &mut [SensorRays; IR_COUNT],
+        seen: &mut bool,
+    ) -> bool {
+        walk::with_walked(|w| {
+            if !w.walk(grid, obstacles.len(), origins, dirs, self.curve.range_mm) {
+                return false;
+            }
+            for (i, mask) in w.met() {
+                if let Some(n) = Near::of(&obstacles[i], centre, reach) {
+                    *seen = true;
+                    self.fold_masked(&n, mask, origins, dirs, rays);
+                }
+            }
+            true
+        })
+    }
+}
+
+impl GeometricIr {
     /// The reading among the scene's obstacles and `others` (other robots' bodies), folded
     /// in after the scene's: with no others, exactly [`SensorModel::proximity`].
+    ///
+    /// A read walks its rays when the robot's list is longer than `crowded` (and the scene has
+    /// a ray grid); it returns whether it did.
+    #[allow(clippy::too_many_arguments)]
     fn proximity_with(
         &self,
         scene: &Scene,
@@ -552,7 +613,8 @@ impl GeometricIr {
         pose: &Pose,
         rng: &mut SimRng,
         out: &mut ProximityRaw,
-    ) {
+        crowded: usize,
+    ) -> bool {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let reach = body.radius_mm() + self.curve.range_mm;
         let mut rays = [SensorRays { best: [self.tail; RAYS], cos: [0.0; RAYS], nearest: self.tail }; IR_COUNT];
@@ -561,7 +623,7 @@ impl GeometricIr {
         let nearby = || listed.iter().map(|&i| &obstacles[i as usize]).chain(others);
         // `seen`: some obstacle lies within reach. One that meets no sensor's rays is skipped
         // unexamined, so whether it is within reach is settled below only if that matters.
-        let (mut seen, mut skipped) = (false, false);
+        let (mut seen, mut skipped, mut walked) = (false, false, false);
         // With no obstacle listed near, the robot in the open reads noise alone: the sensors
         // are not even placed (no trigonometry).
         if !listed.is_empty() || !others.is_empty() {
@@ -569,7 +631,14 @@ impl GeometricIr {
             let mut dirs = [[Vector::ZERO; RAYS]; IR_COUNT];
             self.place_sensors(centre, body, pose, &mut origins, &mut dirs);
             let wedges = cull::Wedges::new(&origins, &dirs, self.curve.range_mm, self.curve.cone_half_angle_deg);
-            for o in nearby() {
+            // In a crowded place, only the obstacles along the rays (see `walk`), still in the
+            // scene's order; elsewhere, or when a ray leaves the walk's grid, the whole list.
+            let grid = scene.ray_grid().filter(|_| listed.len() > crowded);
+            walked = grid.is_some_and(|grid| {
+                self.fold_walked(grid, obstacles, (centre, reach), &origins, &dirs, &mut rays, &mut seen)
+            });
+            let scene_part = if walked { &[][..] } else { listed };
+            for o in scene_part.iter().map(|&i| &obstacles[i as usize]).chain(others) {
                 let mut mask = cull::Wedges::ALL;
                 // An obstacle larger than the range (an outer wall, a long wall) meets a ray of
                 // nearly every sensor: not worth the tests.
@@ -588,20 +657,13 @@ impl GeometricIr {
                 }
                 let Some(n) = Near::of(o, centre, reach) else { continue };
                 seen = true;
-                let small = n.obstacle.bounding_radius_mm() <= SMALL_MM;
-                for (s, ((origin, dirs), rays)) in origins.iter().zip(&dirs).zip(&mut rays).enumerate() {
-                    if !cull::Wedges::has(mask, s) {
-                        continue; // meets none of this sensor's rays: folding it changes nothing
-                    }
-                    if small {
-                        self.fold::<true>(&n, *origin, dirs, rays);
-                    } else {
-                        self.fold::<false>(&n, *origin, dirs, rays);
-                    }
-                }
+                self.fold_masked(&n, mask, &origins, &dirs, &mut rays);
             }
         }
-        if !seen && skipped {
+        // A walk meets only the obstacles along the rays, so it may miss one within reach that
+        // no ray meets. That matters only to a curve whose threshold is negative: otherwise a
+        // read with no ray's hit reads 0 whether anything is within reach or not.
+        if !seen && (skipped || (walked && self.curve.threshold_raw < 0.0)) {
             seen = nearby().any(|o| Near::of(o, centre, reach).is_some());
         }
         let noisy = !self.noise.is_none();
@@ -618,10 +680,12 @@ impl GeometricIr {
             }
             *o = to_raw(v);
         }
+        walked
     }
 }
 
 mod cull;
+mod walk;
 
 #[cfg(test)]
 mod oracle;
@@ -722,6 +786,55 @@ mod tests {
             }
         }
         assert!(nonzero > 3_000 && crowded > 100, "{nonzero} {crowded}");
+    }
+
+    #[test]
+    fn walking_the_rays_gives_the_readings_of_the_whole_list() {
+        // Every read walked, short lists too, in every oracle world with a ray grid (rotated
+        // boxes, walls at angles, posts, the crowded row, KSim bitmaps), both robots, with and
+        // without noise, and other robots' bodies near: the same readings and the same draws,
+        // bit for bit, as folding the whole list.
+        use rand::RngExt;
+        let models = [
+            (Body::default(), GeometricIr::noise_free()),
+            (Body::default(), GeometricIr::default()),
+            (Body::new(Model::KheperaI), GeometricIr::khepera1()),
+        ];
+        let mut rng = SimRng::seed_from_u64(12);
+        let (mut walked, mut nonzero, mut reads) = (0, 0, 0);
+        for (name, world) in oracle_worlds() {
+            let (w, h) = (world.arena.width_mm, world.arena.height_mm);
+            for (body, m) in &models {
+                let scene = Scene::with_ray_grid(&world, body.radius_mm() + m.range_mm());
+                for k in 0..600 {
+                    let pose = Pose {
+                        x_mm: rng.random_range(-20.0..w + 20.0),
+                        y_mm: rng.random_range(-20.0..h + 20.0),
+                        heading_rad: rng.random_range(-3.2..3.2),
+                    };
+                    // Every third read with a robot's body 10..60 mm away.
+                    let mut others = Vec::new();
+                    if k % 3 == 0 {
+                        let (a, r) = (
+                            rng.random_range(-3.2f64..3.2),
+                            rng.random_range(10.0..60.0) + 2.0 * f64::from(body.radius_mm()),
+                        );
+                        let at = Vector::new((pose.x_mm + r * a.cos()) as f32, (pose.y_mm + r * a.sin()) as f32);
+                        others.push(Obstacle::disc(at, body.radius_mm()));
+                    }
+                    let (mut a, mut b) = (SimRng::seed_from_u64(rng.random()), SimRng::seed_from_u64(0));
+                    b.clone_from(&a);
+                    let (mut walk, mut list) = ([0; IR_COUNT], [0; IR_COUNT]);
+                    walked += usize::from(m.proximity_with(&scene, &others, body, &pose, &mut a, &mut walk, 0));
+                    assert!(!m.proximity_with(&scene, &others, body, &pose, &mut b, &mut list, usize::MAX));
+                    assert_eq!(walk, list, "{name}, {pose:?}");
+                    assert_eq!(a.random::<u64>(), b.random::<u64>(), "the same draws");
+                    nonzero += usize::from(walk.iter().any(|&v| v > 0));
+                    reads += 1;
+                }
+            }
+        }
+        assert!(walked * 10 > reads * 8 && nonzero * 3 > reads, "{walked} walked, {nonzero} seen of {reads}");
     }
 
     #[test]

@@ -1,0 +1,154 @@
+//! A crowded read's rays walked through the scene's [`RayGrid`]: which obstacles each
+//! sensor's rays meet before their first certain hits, so that only those are folded.
+//!
+//! Folding only these, in the scene's order, gives each ray the same nearest hit, bit for bit,
+//! as folding the robot's whole list: every other obstacle misses the ray's bounding-disc test
+//! (the fold's own culling test, with its margin) or lies clearly farther along the ray than a
+//! certain hit, or beyond the range; and every test of the fold leaves a ray alone when an
+//! obstacle is clearly farther than its nearest hit so far, whatever came before it.
+
+use std::cell::RefCell;
+
+use parry2d::math::Vector;
+
+use super::{BOUND_MARGIN_MM, RAYS};
+use crate::robot::IR_COUNT;
+use crate::sim::scene::ray_grid::{RayGrid, stop_beyond};
+
+/// The obstacles met by a read's walks, with the sensors whose rays met each.
+#[derive(Default)]
+pub(super) struct Walked {
+    /// Per obstacle of the scene: bit `s · RAYS + j` is set when ray `j` of sensor `s` meets
+    /// the obstacle before its walk stops. Zero but for the obstacles in `met`.
+    rays: Vec<u64>,
+    /// The obstacles with a bit set, in the scene's order once a walk is done.
+    met: Vec<u32>,
+}
+
+thread_local! {
+    /// One per thread, reused by every read: a read allocates nothing once it has grown.
+    static WALKED: RefCell<Walked> = RefCell::default();
+}
+
+/// Run `f` with this thread's [`Walked`].
+#[inline]
+pub(super) fn with_walked<R>(f: impl FnOnce(&mut Walked) -> R) -> R {
+    WALKED.with_borrow_mut(f)
+}
+
+impl Walked {
+    /// Walk every ray (sensor positions `origins`, unit directions `dirs`, world frame, mm)
+    /// through `grid` (of a scene of `obstacles` obstacles) up to `range_mm`. Returns `false` when a ray leaves the grid: then the
+    /// walks are incomplete and must not be used.
+    ///
+    /// An obstacle meets a ray when the ray passes its bounding disc, or for a box along the
+    /// axes, the box grown by [`BOUND_MARGIN_MM`]: anything else the fold would cull or miss
+    /// as well. A ray that passes through such a box shrunk by the margin has certainly hit
+    /// it, and its walk stops soon after.
+    #[inline]
+    pub(super) fn walk(
+        &mut self,
+        grid: &RayGrid,
+        obstacles: usize,
+        origins: &[Vector; IR_COUNT],
+        dirs: &[[Vector; RAYS]; IR_COUNT],
+        range_mm: f32,
+    ) -> bool {
+        for &i in &self.met {
+            self.rays[i as usize] = 0;
+        }
+        self.met.clear();
+        if self.rays.len() < obstacles {
+            self.rays.resize(obstacles, 0);
+        }
+        let (rays, met) = (&mut self.rays, &mut self.met);
+        for (s, (&origin, dirs)) in origins.iter().zip(dirs).enumerate() {
+            for (j, &dir) in dirs.iter().enumerate() {
+                let bit = 1u64 << (s * RAYS + j);
+                let inv = Vector::new(1.0 / dir.x, 1.0 / dir.y);
+                let inside = grid.walk(origin, dir, range_mm, |entries, limit| {
+                    for e in entries {
+                        let of_ray = &mut rays[e.index as usize];
+                        if *of_ray & bit != 0 {
+                            continue;
+                        }
+                        let to_centre = e.center - origin;
+                        if e.half.x >= 0.0 {
+                            let grown = e.half + Vector::splat(BOUND_MARGIN_MM);
+                            if slab(-to_centre, dir, inv, grown, *limit).is_none() {
+                                continue;
+                            }
+                            if let Some(t) = slab(-to_centre, dir, inv, e.half - Vector::splat(BOUND_MARGIN_MM), *limit)
+                            {
+                                *limit = min(*limit, stop_beyond(t));
+                            }
+                        } else {
+                            let bound = e.half.y + BOUND_MARGIN_MM;
+                            let along = dir.dot(to_centre);
+                            if (dir.x * to_centre.y - dir.y * to_centre.x).abs() > bound
+                                || along < -bound
+                                || along - bound > *limit
+                            {
+                                continue;
+                            }
+                        }
+                        if *of_ray == 0 {
+                            met.push(e.index);
+                        }
+                        *of_ray |= bit;
+                    }
+                });
+                if !inside {
+                    return false;
+                }
+            }
+        }
+        met.sort_unstable();
+        true
+    }
+
+    /// The obstacles met, in the scene's order, each with the sensors whose rays met it as a
+    /// mask in [`Wedges::mask`]'s layout (byte `s` is 1 for sensor `s`).
+    ///
+    /// [`Wedges::mask`]: super::cull::Wedges::mask
+    #[inline]
+    pub(super) fn met(&self) -> impl Iterator<Item = (usize, u64)> + '_ {
+        self.met.iter().map(|&i| {
+            let rays = self.rays[i as usize];
+            let sensors = std::array::from_fn(|s| u8::from((rays >> (s * RAYS)) & ((1 << RAYS) - 1) != 0));
+            (i as usize, u64::from_ne_bytes(sensors))
+        })
+    }
+}
+
+/// Where the ray from `l` (relative to a box's centre; unit direction `d`, `inv` its
+/// componentwise inverse) enters the box of half extents `half` about the centre, mm (0 when
+/// it starts inside), or `None` when it misses it or enters beyond `max_mm`.
+#[inline]
+fn slab(l: Vector, d: Vector, inv: Vector, half: Vector, max_mm: f32) -> Option<f32> {
+    let (mut t_in, mut t_out) = (0.0f32, max_mm);
+    for (la, da, ia, ha) in [(l.x, d.x, inv.x, half.x), (l.y, d.y, inv.y, half.y)] {
+        if da == 0.0 {
+            if la.abs() > ha {
+                return None;
+            }
+            continue;
+        }
+        let (t1, t2) = ((-ha - la) * ia, (ha - la) * ia);
+        t_in = max(t_in, min(t1, t2));
+        t_out = min(t_out, max(t1, t2));
+    }
+    (t_in <= t_out).then_some(t_in)
+}
+
+/// The smaller of two numbers that are not NaN, in one instruction (`f32::min` also handles NaN).
+#[inline]
+fn min(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// The larger of two numbers that are not NaN, in one instruction.
+#[inline]
+fn max(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
