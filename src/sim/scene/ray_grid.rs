@@ -17,7 +17,7 @@ use super::{Obstacle, Shape};
 
 /// Side of a cell, mm: four KSim pixels, so a cell fits inside a 20 mm brick at any angle and
 /// the sensors' rays (50 or 120 mm) cross few cells.
-pub const CELL_MM: f32 = 8.0;
+pub const CELL_MM: f32 = 4.0;
 
 /// Margin by which an obstacle's bounding box is grown when it is listed in cells, mm: far
 /// above the rounding of a walk's crossing distances, so a ray that clips a cell's corner
@@ -32,6 +32,9 @@ const STOP_MARGIN_MM: f32 = 0.05;
 /// the nearest certain hit by this factor cannot be the ray's nearest, whatever the rounding.
 const STOP_MARGIN: f32 = 2e-3;
 
+/// A walk jumps over empty cells when it may jump more than this many at once.
+const JUMP_CELLS: u8 = 2;
+
 /// Where a walk may stop once the ray has certainly hit something within `hit_mm`: far
 /// enough beyond that no obstacle met later could be nearer, whatever the rounding.
 #[inline]
@@ -41,7 +44,7 @@ pub fn stop_beyond(hit_mm: f32) -> f32 {
 
 /// Halvings of a cell when testing whether obstacles cover it: 2 tests 2 mm squares, the
 /// KSim pixels, each of which lies in a single bitmap box.
-const COVER_DEPTH: u32 = 2;
+const COVER_DEPTH: u32 = 1;
 
 /// Margin inside which a point must lie to count as covered by a rotated box or a disc, mm
 /// (their f32 frames round; axis-aligned boxes are tested exactly).
@@ -163,13 +166,15 @@ impl RayGrid {
             if !(p.x >= 0.0 && p.y >= 0.0 && p.x < self.cols as f32 && p.y < self.rows as f32) {
                 return false;
             }
-            let (mut col, mut row) = (p.x as usize, p.y as usize);
+            // Through i32: one instruction, where a float-to-usize cast takes a dozen.
+            let (mut col, mut row) = (p.x as i32 as usize, p.y as i32 as usize);
             let mut next_x = next(entered, p.x, col, step_x, delta_x);
             let mut next_y = next(entered, p.y, row, step_y, delta_y);
             loop {
                 let cell = self.cells[row * self.cols + col];
-                if cell.clear > 1 {
-                    // Every cell within `clear - 1` of this one is empty: jump that far.
+                if cell.clear > JUMP_CELLS {
+                    // Every cell within `clear - 1` of this one is empty: jump that far (worth
+                    // it beyond a few cells, since resuming costs more than a step).
                     entered += f32::from(cell.clear - 1) * CELL_MM;
                     if entered > limit {
                         return true;

@@ -569,8 +569,9 @@ impl GeometricIr {
 
     /// Fold the scene's obstacles that the rays meet, walked through `grid` (see `walk`), in
     /// the scene's order, each into the sensors whose rays met it (those within `reach` mm of
-    /// `centre`, as the whole list's fold would). Returns `false`, having
-    /// folded nothing, when a ray leaves the grid: then the caller folds the whole list.
+    /// `centre`, as the whole list's fold would). Returns whether any was within reach, or
+    /// `None`, having folded nothing, when a ray leaves the grid: then the caller folds the
+    /// whole list.
     #[inline(never)]
     #[allow(clippy::too_many_arguments)]
     fn fold_walked(
@@ -581,19 +582,19 @@ impl GeometricIr {
         origins: &[Vector; IR_COUNT],
         dirs: &[[Vector; RAYS]; IR_COUNT],
         rays: &mut [SensorRays; IR_COUNT],
-        seen: &mut bool,
-    ) -> bool {
+    ) -> Option<bool> {
         walk::with_walked(|w| {
             if !w.walk(grid, obstacles.len(), origins, dirs, self.curve.range_mm) {
-                return false;
+                return None;
             }
+            let mut seen = false;
             for (i, mask) in w.met() {
                 if let Some(n) = Near::of(&obstacles[i], centre, reach) {
-                    *seen = true;
+                    seen = true;
                     self.fold_masked(&n, mask, origins, dirs, rays);
                 }
             }
-            true
+            Some(seen)
         })
     }
 }
@@ -634,9 +635,11 @@ impl GeometricIr {
             // In a crowded place, only the obstacles along the rays (see `walk`), still in the
             // scene's order; elsewhere, or when a ray leaves the walk's grid, the whole list.
             let grid = scene.ray_grid().filter(|_| listed.len() > crowded);
-            walked = grid.is_some_and(|grid| {
-                self.fold_walked(grid, obstacles, (centre, reach), &origins, &dirs, &mut rays, &mut seen)
-            });
+            if let Some(grid) = grid
+                && let Some(any) = self.fold_walked(grid, obstacles, (centre, reach), &origins, &dirs, &mut rays)
+            {
+                (walked, seen) = (true, any);
+            }
             let scene_part = if walked { &[][..] } else { listed };
             for o in scene_part.iter().map(|&i| &obstacles[i as usize]).chain(others) {
                 let mut mask = cull::Wedges::ALL;

@@ -18,11 +18,24 @@ use crate::sim::scene::ray_grid::{RayGrid, stop_beyond};
 /// The obstacles met by a read's walks, with the sensors whose rays met each.
 #[derive(Default)]
 pub(super) struct Walked {
-    /// Per obstacle of the scene: bit `s · RAYS + j` is set when ray `j` of sensor `s` meets
-    /// the obstacle before its walk stops. Zero but for the obstacles in `met`.
-    rays: Vec<u64>,
-    /// The obstacles with a bit set, in the scene's order once a walk is done.
+    /// Per obstacle of the scene, what this read's walks found of it (valid when its `read`
+    /// is this read's number).
+    slots: Vec<Slot>,
+    /// The obstacles that met a ray, in the scene's order once a walk is done.
     met: Vec<u32>,
+    /// This read's number: slots of other numbers are stale, and count as empty.
+    read: u32,
+}
+
+/// What the walks of one read found of one obstacle.
+#[derive(Default, Clone, Copy)]
+struct Slot {
+    /// The read these bits belong to.
+    read: u32,
+    /// Bit `s · RAYS + j`: ray `j` of sensor `s` has tested the obstacle.
+    tested: u64,
+    /// Bit `s · RAYS + j`: ray `j` of sensor `s` meets the obstacle before its walk stops.
+    met: u64,
 }
 
 thread_local! {
@@ -38,8 +51,8 @@ pub(super) fn with_walked<R>(f: impl FnOnce(&mut Walked) -> R) -> R {
 
 impl Walked {
     /// Walk every ray (sensor positions `origins`, unit directions `dirs`, world frame, mm)
-    /// through `grid` (of a scene of `obstacles` obstacles) up to `range_mm`. Returns `false` when a ray leaves the grid: then the
-    /// walks are incomplete and must not be used.
+    /// through `grid` (of a scene of `obstacles` obstacles) up to `range_mm`. Returns `false`
+    /// when a ray leaves the grid: then the walks are incomplete and must not be used.
     ///
     /// An obstacle meets a ray when the ray passes its bounding disc, or for a box along the
     /// axes, the box grown by [`BOUND_MARGIN_MM`]: anything else the fold would cull or miss
@@ -54,24 +67,31 @@ impl Walked {
         dirs: &[[Vector; RAYS]; IR_COUNT],
         range_mm: f32,
     ) -> bool {
-        for &i in &self.met {
-            self.rays[i as usize] = 0;
-        }
         self.met.clear();
-        if self.rays.len() < obstacles {
-            self.rays.resize(obstacles, 0);
+        if self.slots.len() < obstacles {
+            self.slots.resize(obstacles, Slot::default());
         }
-        let (rays, met) = (&mut self.rays, &mut self.met);
+        self.read = self.read.wrapping_add(1);
+        if self.read == 0 {
+            // Numbers wrapped: forget every slot rather than trust one from 2³² reads ago.
+            self.slots.fill(Slot::default());
+            self.read = 1;
+        }
+        let (slots, met, read) = (&mut self.slots, &mut self.met, self.read);
         for (s, (&origin, dirs)) in origins.iter().zip(dirs).enumerate() {
             for (j, &dir) in dirs.iter().enumerate() {
                 let bit = 1u64 << (s * RAYS + j);
                 let inv = Vector::new(1.0 / dir.x, 1.0 / dir.y);
                 let inside = grid.walk(origin, dir, range_mm, |entries, limit| {
                     for e in entries {
-                        let of_ray = &mut rays[e.index as usize];
-                        if *of_ray & bit != 0 {
-                            continue;
+                        let slot = &mut slots[e.index as usize];
+                        if slot.read != read {
+                            *slot = Slot { read, tested: 0, met: 0 };
                         }
+                        if slot.tested & bit != 0 {
+                            continue; // listed again in a later cell of this ray
+                        }
+                        slot.tested |= bit;
                         let to_centre = e.center - origin;
                         if e.half.x >= 0.0 {
                             let grown = e.half + Vector::splat(BOUND_MARGIN_MM);
@@ -92,10 +112,10 @@ impl Walked {
                                 continue;
                             }
                         }
-                        if *of_ray == 0 {
+                        if slot.met == 0 {
                             met.push(e.index);
                         }
-                        *of_ray |= bit;
+                        slot.met |= bit;
                     }
                 });
                 if !inside {
@@ -114,7 +134,7 @@ impl Walked {
     #[inline]
     pub(super) fn met(&self) -> impl Iterator<Item = (usize, u64)> + '_ {
         self.met.iter().map(|&i| {
-            let rays = self.rays[i as usize];
+            let rays = self.slots[i as usize].met;
             let sensors = std::array::from_fn(|s| u8::from((rays >> (s * RAYS)) & ((1 << RAYS) - 1) != 0));
             (i as usize, u64::from_ne_bytes(sensors))
         })
