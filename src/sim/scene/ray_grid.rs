@@ -15,8 +15,9 @@ use parry2d::math::Vector;
 
 use super::{Obstacle, Shape};
 
-/// Side of a cell, mm: four KSim pixels, so a cell fits inside a 20 mm brick at any angle and
-/// the sensors' rays (50 or 120 mm) cross few cells.
+/// Side of a cell, mm: two KSim pixels. Small cells let a walk stop close behind a hit and
+/// be covered inside a 20 mm brick at any angle; measured against 8 and 16 mm, they take
+/// the fewest instructions in the crowded KSim worlds (empty runs are jumped, see `clear`).
 pub const CELL_MM: f32 = 4.0;
 
 /// Margin by which an obstacle's bounding box is grown when it is listed in cells, mm: far
@@ -42,7 +43,7 @@ pub fn stop_beyond(hit_mm: f32) -> f32 {
     (hit_mm + STOP_MARGIN_MM) * (1.0 + STOP_MARGIN) + STOP_MARGIN_MM
 }
 
-/// Halvings of a cell when testing whether obstacles cover it: 2 tests 2 mm squares, the
+/// Halvings of a cell when testing whether obstacles cover it: 1 tests 2 mm squares, the
 /// KSim pixels, each of which lies in a single bitmap box.
 const COVER_DEPTH: u32 = 1;
 
@@ -171,7 +172,7 @@ impl RayGrid {
             let mut next_x = next(entered, p.x, col, step_x, delta_x);
             let mut next_y = next(entered, p.y, row, step_y, delta_y);
             loop {
-                let cell = self.cells[row * self.cols + col];
+                let cell = &self.cells[row * self.cols + col];
                 if cell.clear > JUMP_CELLS {
                     // Every cell within `clear - 1` of this one is empty: jump that far (worth
                     // it beyond a few cells, since resuming costs more than a step).
@@ -181,14 +182,17 @@ impl RayGrid {
                     }
                     continue 'resume;
                 }
-                if cell.covered {
-                    limit = limit.min(stop_beyond(entered));
-                }
-                visit(&self.entries[cell.start as usize..cell.end as usize], &mut limit);
-                if next_x.min(next_y) > limit {
-                    return true;
+                // A covered cell lists what covers it, so an empty one is neither.
+                if cell.start != cell.end {
+                    if cell.covered {
+                        limit = limit.min(stop_beyond(entered));
+                    }
+                    visit(&self.entries[cell.start as usize..cell.end as usize], &mut limit);
                 }
                 if next_x < next_y {
+                    if next_x > limit {
+                        return true;
+                    }
                     entered = next_x;
                     next_x += delta_x;
                     col = col.wrapping_add_signed(step_x);
@@ -196,6 +200,9 @@ impl RayGrid {
                         return false;
                     }
                 } else {
+                    if next_y > limit {
+                        return true;
+                    }
                     entered = next_y;
                     next_y += delta_y;
                     row = row.wrapping_add_signed(step_y);
