@@ -331,12 +331,13 @@ impl Scene {
         scene
     }
 
-    /// Build the [`RayGrid`]: rays start within the body's radius of a robot inside the arena
-    /// and run less than the reach, so a margin of the reach and two cells holds them.
+    /// Build the [`RayGrid`] (none for a world too large for one): rays start within the
+    /// body's radius of a robot inside the arena and run less than the reach, so a margin of
+    /// the reach and two cells holds them.
     fn build_ray_grid(&mut self) {
         let pad = Vector::splat(self.reach_mm + 2.0 * ray_grid::CELL_MM);
         let hi = Vector::new(self.width_mm, self.height_mm) + pad;
-        self.ray_grid = Some(RayGrid::new(&self.obstacles, -pad, hi));
+        self.ray_grid = RayGrid::new(&self.obstacles, -pad, hi);
     }
 
     /// The scene of `world` with a [`RayGrid`] even if no cell is crowded, for tests.
@@ -348,7 +349,7 @@ impl Scene {
     }
 
     /// The fine grid for walking rays, built when some cell of the scene's grid is
-    /// [`CROWDED`].
+    /// [`CROWDED`] (and the world is not too large for one, see [`RayGrid::new`]).
     pub fn ray_grid(&self) -> Option<&RayGrid> {
         self.ray_grid.as_ref()
     }

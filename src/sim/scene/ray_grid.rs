@@ -33,6 +33,15 @@ const STOP_MARGIN_MM: f32 = 0.05;
 /// the nearest certain hit by this factor cannot be the ray's nearest, whatever the rounding.
 const STOP_MARGIN: f32 = 2e-3;
 
+/// Most cells a grid may have (16 MB of cells): a 4 m square arena at [`CELL_MM`].
+const MAX_CELLS: usize = 1 << 20;
+
+/// Most entries a grid may list (20 bytes each).
+const MAX_ENTRIES: usize = 4 << 20;
+
+/// Largest cell a grid may use, mm.
+const MAX_CELL_MM: f32 = 256.0;
+
 /// A walk jumps over empty cells when it may jump more than this many at once.
 const JUMP_CELLS: u8 = 2;
 
@@ -42,10 +51,6 @@ const JUMP_CELLS: u8 = 2;
 pub fn stop_beyond(hit_mm: f32) -> f32 {
     (hit_mm + STOP_MARGIN_MM) * (1.0 + STOP_MARGIN) + STOP_MARGIN_MM
 }
-
-/// Halvings of a cell when testing whether obstacles cover it: 1 tests 2 mm squares, the
-/// KSim pixels, each of which lies in a single bitmap box.
-const COVER_DEPTH: u32 = 1;
 
 /// Margin inside which a point must lie to count as covered by a rotated box or a disc, mm
 /// (their f32 frames round; axis-aligned boxes are tested exactly).
@@ -82,6 +87,8 @@ pub struct RayGrid {
     /// World position of the corner of cell (0, 0), mm: a whole number of cells below and left
     /// of the origin.
     origin: Vector,
+    /// Side of a cell, mm: [`CELL_MM`] or a power of two times it.
+    cell_mm: f32,
     cols: usize,
     rows: usize,
     /// Row-major.
@@ -90,44 +97,86 @@ pub struct RayGrid {
 }
 
 impl RayGrid {
-    /// The grid over `lo..hi` (mm, grown to whole cells) for `obstacles`.
-    pub fn new(obstacles: &[Obstacle], lo: Vector, hi: Vector) -> Self {
-        let first = (lo / CELL_MM).floor();
-        let origin = first * CELL_MM;
-        let cols = (((hi.x - origin.x) / CELL_MM).ceil() as usize).max(1);
-        let rows = (((hi.y - origin.y) / CELL_MM).ceil() as usize).max(1);
-        let cell_of = |v: f32, o: f32, n: usize| (((v - o) / CELL_MM).floor().max(0.0) as usize).min(n - 1);
-        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); cols * rows];
-        for (i, o) in obstacles.iter().enumerate() {
+    /// The grid over `lo..hi` (mm, grown to whole cells) for `obstacles`, with cells of
+    /// [`CELL_MM`], or of twice, four times, ... that where the grid would otherwise exceed
+    /// [`MAX_CELLS`] cells or [`MAX_ENTRIES`] entries; `None` if even [`MAX_CELL_MM`] cells
+    /// would (a world far larger or more crowded than any Khepera arena).
+    pub fn new(obstacles: &[Obstacle], lo: Vector, hi: Vector) -> Option<Self> {
+        let grown = |o: &Obstacle| {
             let (a, b) = o.bounds();
-            let (a, b) = (a - Vector::splat(REGISTER_MARGIN_MM), b + Vector::splat(REGISTER_MARGIN_MM));
-            if b.x < origin.x || b.y < origin.y || a.x > hi.x || a.y > hi.y {
+            (a - Vector::splat(REGISTER_MARGIN_MM), b + Vector::splat(REGISTER_MARGIN_MM))
+        };
+        let mut cell_mm = CELL_MM;
+        loop {
+            let origin = (lo / cell_mm).floor() * cell_mm;
+            let cols = (((hi.x - origin.x) / cell_mm).ceil() as usize).max(1);
+            let rows = (((hi.y - origin.y) / cell_mm).ceil() as usize).max(1);
+            let span =
+                |a: Vector, b: Vector| -> Option<(std::ops::RangeInclusive<usize>, std::ops::RangeInclusive<usize>)> {
+                    if b.x < origin.x || b.y < origin.y || a.x > hi.x || a.y > hi.y {
+                        return None;
+                    }
+                    let at = |v: f32, o: f32, n: usize| (((v - o) / cell_mm).floor().max(0.0) as usize).min(n - 1);
+                    Some((
+                        at(a.x, origin.x, cols)..=at(b.x, origin.x, cols),
+                        at(a.y, origin.y, rows)..=at(b.y, origin.y, rows),
+                    ))
+                };
+            let entries: usize =
+                obstacles.iter().filter_map(|o| span(grown(o).0, grown(o).1)).map(|(c, r)| c.count() * r.count()).sum();
+            if cols * rows > MAX_CELLS || entries > MAX_ENTRIES {
+                if cell_mm >= MAX_CELL_MM {
+                    return None;
+                }
+                cell_mm *= 2.0;
                 continue;
             }
-            for row in cell_of(a.y, origin.y, rows)..=cell_of(b.y, origin.y, rows) {
-                for col in cell_of(a.x, origin.x, cols)..=cell_of(b.x, origin.x, cols) {
-                    lists[row * cols + col].push(i as u32);
+            // Lists by counting: cell `c`'s entries are `start[c]..start[c + 1]`.
+            let mut start = vec![0u32; cols * rows + 1];
+            for (c, r) in obstacles.iter().filter_map(|o| span(grown(o).0, grown(o).1)) {
+                for row in r {
+                    for col in c.clone() {
+                        start[row * cols + col + 1] += 1;
+                    }
                 }
             }
+            for c in 0..cols * rows {
+                start[c + 1] += start[c];
+            }
+            let mut fill = start.clone();
+            let mut list = vec![0u32; entries];
+            for (i, o) in obstacles.iter().enumerate() {
+                let Some((c, r)) = span(grown(o).0, grown(o).1) else { continue };
+                for row in r {
+                    for col in c.clone() {
+                        let at = &mut fill[row * cols + col];
+                        list[*at as usize] = i as u32;
+                        *at += 1;
+                    }
+                }
+            }
+            // Halvings down to 2 mm squares (the KSim pixels), at most three.
+            let depth = ((cell_mm / 2.0).log2().round() as u32).min(3);
+            let mut cells = Vec::with_capacity(cols * rows);
+            for c in 0..cols * rows {
+                let (a, b) = (start[c], start[c + 1]);
+                let (col, row) = (c % cols, c / cols);
+                let x0 = f64::from(origin.x) + col as f64 * f64::from(cell_mm);
+                let y0 = f64::from(origin.y) + row as f64 * f64::from(cell_mm);
+                let covered = covers(obstacles, &list[a as usize..b as usize], x0, y0, f64::from(cell_mm), depth);
+                cells.push(Cell { start: a, end: b, covered, clear: 0 });
+            }
+            clearances(&mut cells, cols, rows);
+            let entries = list
+                .iter()
+                .map(|&i| {
+                    let o = &obstacles[i as usize];
+                    let half = o.aligned_half().unwrap_or(Vector::new(-1.0, o.bounding_radius_mm()));
+                    Entry { index: i, center: o.center(), half }
+                })
+                .collect();
+            return Some(Self { origin, cell_mm, cols, rows, cells, entries });
         }
-        let entry = |i: u32| {
-            let o = &obstacles[i as usize];
-            let half = o.aligned_half().unwrap_or(Vector::new(-1.0, o.bounding_radius_mm()));
-            Entry { index: i, center: o.center(), half }
-        };
-        let mut cells = Vec::with_capacity(cols * rows);
-        let mut entries = Vec::new();
-        for (c, list) in lists.iter().enumerate() {
-            let (col, row) = (c % cols, c / cols);
-            let corner = Vector::new(origin.x + col as f32 * CELL_MM, origin.y + row as f32 * CELL_MM);
-            let (x0, y0) = (f64::from(corner.x), f64::from(corner.y));
-            let covered = covers(obstacles, list, x0, y0, f64::from(CELL_MM), COVER_DEPTH);
-            let start = entries.len() as u32;
-            entries.extend(list.iter().map(|&i| entry(i)));
-            cells.push(Cell { start, end: entries.len() as u32, covered, clear: 0 });
-        }
-        clearances(&mut cells, cols, rows);
-        Self { origin, cols, rows, cells, entries }
     }
 
     /// Walk the ray from `o` (unit direction `d`) cell by cell and hand `visit` each cell's
@@ -143,9 +192,9 @@ impl RayGrid {
         // Per axis: the step between cells, and the distance along the ray between boundaries.
         let axis = |dir: f32| -> (isize, f32) {
             if dir > 0.0 {
-                (1, CELL_MM / dir)
+                (1, self.cell_mm / dir)
             } else if dir < 0.0 {
-                (-1, CELL_MM / -dir)
+                (-1, self.cell_mm / -dir)
             } else {
                 (0, f32::INFINITY)
             }
@@ -163,7 +212,7 @@ impl RayGrid {
         // it entered the cell, or where it resumed after a jump.
         let mut entered = 0.0f32;
         'resume: loop {
-            let p = (o + d * entered - self.origin) / CELL_MM;
+            let p = (o + d * entered - self.origin) / self.cell_mm;
             if !(p.x >= 0.0 && p.y >= 0.0 && p.x < self.cols as f32 && p.y < self.rows as f32) {
                 return false;
             }
@@ -176,7 +225,7 @@ impl RayGrid {
                 if cell.clear > JUMP_CELLS {
                     // Every cell within `clear - 1` of this one is empty: jump that far (worth
                     // it beyond a few cells, since resuming costs more than a step).
-                    entered += f32::from(cell.clear - 1) * CELL_MM;
+                    entered += f32::from(cell.clear - 1) * self.cell_mm;
                     if entered > limit {
                         return true;
                     }
@@ -305,5 +354,155 @@ fn holds(o: &Obstacle, x: f64, y: f64) -> bool {
                 lx.abs() <= hx - COVER_MARGIN_MM && ly.abs() <= hy - COVER_MARGIN_MM
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+    use crate::sim::Scene;
+    use crate::world::{BoxObstacle, Cylinder, Point, Wall, World};
+
+    /// Short walls at angles, boxes along the axes and at angles, posts, and a tiling of
+    /// 2 mm pixel boxes (as a KSim bitmap gives): everything a cell can list.
+    fn cluttered() -> World {
+        let mut w = World::empty(600.0, 600.0);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        for _ in 0..40 {
+            let (x, y) = (rng.random_range(20.0..580.0), rng.random_range(20.0..580.0));
+            let (a, l) = (rng.random_range(0.0..6.3f64), rng.random_range(5.0..60.0));
+            w.walls.push(Wall {
+                a: Point::new(x, y),
+                b: Point::new(x + l * a.cos(), y + l * a.sin()),
+                thickness_mm: 3.0,
+            });
+        }
+        for _ in 0..30 {
+            let angle_deg = if rng.random_bool(0.5) { 0.0 } else { rng.random_range(0.0..90.0) };
+            let center = Point::new(rng.random_range(20.0..580.0), rng.random_range(20.0..580.0));
+            let (width_mm, height_mm) = (rng.random_range(2.0..40.0), rng.random_range(2.0..25.0));
+            w.boxes.push(BoxObstacle { center, width_mm, height_mm, angle_deg });
+        }
+        for _ in 0..15 {
+            let center = Point::new(rng.random_range(20.0..580.0), rng.random_range(20.0..580.0));
+            w.cylinders.push(Cylinder { center, radius_mm: rng.random_range(2.0..20.0) });
+        }
+        // Staircases of pixel rows, as bricks at angles come out of a KSim bitmap.
+        for k in 0..12 {
+            let (sx, sy) = (40.0 + 45.0 * f64::from(k), 60.0 + 40.0 * f64::from(k % 5));
+            let (slope, width) = (f64::from(k % 3 + 1), 10.0 + 4.0 * f64::from(k % 4));
+            for row in 0..12 {
+                let (x0, y) = (sx + 2.0 * slope * f64::from(row), sy + 2.0 * f64::from(row));
+                let center = Point::new(x0 + width / 2.0, y + 1.0);
+                w.boxes.push(BoxObstacle { center, width_mm: width, height_mm: 2.0, angle_deg: 0.0 });
+            }
+        }
+        w
+    }
+
+    fn grid_of(scene: &Scene) -> RayGrid {
+        let pad = Vector::splat(scene.reach_mm() + 2.0 * CELL_MM);
+        let (w, h) = scene.size_mm();
+        RayGrid::new(scene.obstacles(), -pad, Vector::new(w, h) + pad).expect("a small world gets a grid")
+    }
+
+    #[test]
+    fn clear_is_the_chebyshev_distance_to_the_nearest_listing_cell() {
+        let scene = Scene::new(&cluttered(), 155.0);
+        let g = grid_of(&scene);
+        let listing: Vec<(usize, usize)> = (0..g.cells.len())
+            .filter(|&c| g.cells[c].end > g.cells[c].start)
+            .map(|c| (c % g.cols, c / g.cols))
+            .collect();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+        for _ in 0..300 {
+            let c = rng.random_range(0..g.cells.len());
+            let (col, row) = (c % g.cols, c / g.cols);
+            let want = listing.iter().map(|&(x, y)| x.abs_diff(col).max(y.abs_diff(row))).min().unwrap_or(usize::MAX);
+            assert_eq!(usize::from(g.cells[c].clear), want.min(255), "cell ({col}, {row})");
+        }
+    }
+
+    #[test]
+    fn covered_cells_lie_inside_obstacles() {
+        let scene = Scene::new(&cluttered(), 155.0);
+        let g = grid_of(&scene);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(2);
+        let mut checked = 0;
+        for (c, _) in g.cells.iter().enumerate().filter(|(_, c)| c.covered) {
+            let corner = g.origin + Vector::new((c % g.cols) as f32, (c / g.cols) as f32) * g.cell_mm;
+            for _ in 0..8 {
+                let p = corner + Vector::new(rng.random_range(0.0..g.cell_mm), rng.random_range(0.0..g.cell_mm));
+                let inside = scene.obstacles().iter().any(|o| o.distance_mm(p) <= 1e-4);
+                assert!(inside, "{p:?} in covered cell {c}");
+                checked += 1;
+            }
+        }
+        // The outer slabs, the posts' and boxes' insides and the staircase's rows.
+        assert!(checked > 8 * 1000, "{checked}");
+    }
+
+    #[test]
+    fn a_walk_hands_over_every_obstacle_hit_up_to_the_nearest_hit() {
+        // Against every obstacle cast separately: whatever a ray hits within its range, not
+        // clearly beyond its nearest hit, is in a list the walk handed over at a stopping
+        // distance beyond the hit; and the walk stops soon after the nearest hit.
+        let scene = Scene::new(&cluttered(), 155.0);
+        let g = grid_of(&scene);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let (mut hits, mut stopped_early) = (0, 0);
+        for _ in 0..20_000 {
+            let o = Vector::new(rng.random_range(0.0..600.0), rng.random_range(0.0..600.0));
+            let a = rng.random_range(-3.2f32..3.2);
+            let d = Vector::new(a.cos(), a.sin());
+            let range = 120.0;
+            let ray = parry2d::query::Ray::new(o, d);
+            let casts: Vec<(usize, f32)> = scene
+                .obstacles()
+                .iter()
+                .enumerate()
+                .filter_map(|(i, ob)| ob.cast_ray(&ray, range).map(|h| (i, h.distance_mm)))
+                .collect();
+            let nearest = casts.iter().map(|&(_, t)| t).fold(f32::INFINITY, f32::min);
+            let mut handed: Vec<(u32, f32)> = Vec::new();
+            let mut last = 0.0;
+            assert!(g.walk(o, d, range, |entries, limit| {
+                handed.extend(entries.iter().map(|e| (e.index, *limit)));
+                last = *limit;
+            }));
+            for &(i, t) in &casts {
+                if t <= nearest * 1.001 {
+                    hits += 1;
+                    assert!(
+                        handed.iter().any(|&(j, limit)| j as usize == i && limit >= t),
+                        "obstacle {i} at {t} mm missed"
+                    );
+                    assert!(last >= t, "the walk stopped at {last} mm, before a hit at {t} mm");
+                }
+            }
+            // A hit makes the walk stop before the range, at the latest once it enters a
+            // covered cell or passes through an axis-aligned box (neither is certain for a
+            // thin wall at an angle).
+            stopped_early += usize::from(nearest < range && last < range);
+        }
+        assert!(hits > 8000 && stopped_early > 3000, "{hits} hits, {stopped_early} walks stopped early");
+    }
+
+    #[test]
+    fn a_huge_world_gets_coarser_cells_a_walk_off_the_grid_says_so_and_one_in_a_wall_stops() {
+        let mut w = World::empty(20_000.0, 20_000.0);
+        w.cylinders.push(Cylinder { center: Point::new(100.0, 100.0), radius_mm: 10.0 });
+        let scene = Scene::new(&w, 155.0);
+        let pad = Vector::splat(200.0);
+        let g = RayGrid::new(scene.obstacles(), -pad, Vector::splat(20_000.0) + pad).expect("coarser cells fit");
+        assert!(g.cell_mm > CELL_MM && g.cells.len() <= MAX_CELLS, "{} mm, {} cells", g.cell_mm, g.cells.len());
+        let small = grid_of(&Scene::new(&cluttered(), 155.0));
+        assert!(!small.walk(Vector::new(-1000.0, 10.0), Vector::X, 120.0, |_, _| {}), "starts off the grid");
+        // Inside the outer wall's slab: covered, the walk stops at once.
+        let mut cells = 0;
+        assert!(small.walk(Vector::new(700.0, 300.0), Vector::X, 120.0, |_, _| cells += 1));
+        assert!(cells <= 2, "{cells}");
     }
 }
