@@ -8,8 +8,12 @@
 //! obstacle. So a walk can stop a little past the first covered cell and still have met every
 //! obstacle whose hit could be nearest.
 //!
-//! Units: millimetres, f32, world frame. Cells are [`CELL_MM`] wide and aligned on whole
-//! multiples of it from the world's origin, so they align with a KSim bitmap's 2 mm pixels.
+//! Each empty cell also knows how far the nearest listing cell is, so a walk through open
+//! space jumps instead of stepping cell by cell.
+//!
+//! Units: millimetres, f32, world frame. Cells are [`CELL_MM`] wide (a power of two times
+//! that in a world too large for so many) and aligned on whole multiples of their side from
+//! the world's origin, so they align with a KSim bitmap's 2 mm pixels.
 
 use parry2d::math::Vector;
 

@@ -495,7 +495,9 @@ pub(crate) fn to_raw(v: f32) -> u16 {
 impl SensorModel for GeometricIr {
     /// Obstacle by obstacle, in the scene's order, every sensor's rays at once: each nearby
     /// obstacle is examined once (`Near::of`) whatever the number of obstacles, and an
-    /// obstacle beyond a sensor's nearest hits costs that sensor one comparison.
+    /// obstacle beyond a sensor's nearest hits costs that sensor one comparison. Where the
+    /// robot's list is [`CROWDED`] (a KSim bitmap's pixel boxes), the rays are first walked
+    /// through the scene's ray grid and only the obstacles they meet are folded (`walk`).
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
         self.proximity_with(scene, &[], body, pose, rng, out, CROWDED);
     }
@@ -881,8 +883,8 @@ mod tests {
 
     #[test]
     fn crowded_scenes_give_the_same_readings() {
-        // 80 short walls in a row force the slow path; it must agree with the fast path on
-        // the same geometry (one long wall on the same line).
+        // 80 short walls in a row make a crowded read (the rays are walked); it must agree
+        // with the plain read of the same geometry (one long wall on the same line).
         let crowded = crowded_row();
         let mut simple = World::empty(1000.0, 1000.0);
         simple.walls.push(Wall { a: Point::new(400.0, 540.0), b: Point::new(600.0, 540.0), thickness_mm: 4.0 });

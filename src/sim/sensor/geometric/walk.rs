@@ -2,10 +2,15 @@
 //! sensor's rays meet before their first certain hits, so that only those are folded.
 //!
 //! Folding only these, in the scene's order, gives each ray the same nearest hit, bit for bit,
-//! as folding the robot's whole list: every other obstacle misses the ray's bounding-disc test
-//! (the fold's own culling test, with its margin) or lies clearly farther along the ray than a
-//! certain hit, or beyond the range; and every test of the fold leaves a ray alone when an
-//! obstacle is clearly farther than its nearest hit so far, whatever came before it.
+//! as folding the robot's whole list. Every other obstacle misses the ray by a margin (its
+//! bounding disc, as the fold's own culling test says, or for a box along the axes, the box
+//! grown by the margin), or lies clearly farther along the ray than a certain hit, or beyond
+//! the range. And every test of the fold leaves a ray alone when an obstacle is clearly
+//! farther than its nearest hit so far, whatever came before it, so such an obstacle changes
+//! nothing wherever it comes in the order: the fold over the whole list and the fold over
+//! the walked ones agree once they reach the obstacles that can be nearest, and those are in
+//! both, in the same order. The test `walking_the_rays_gives_the_readings_of_the_whole_list`
+//! checks it read by read.
 
 use std::cell::RefCell;
 
@@ -26,6 +31,9 @@ pub(super) struct Walked {
     /// This read's number: slots of other numbers are stale, and count as empty.
     read: u32,
 }
+
+// One bit per ray of the read.
+const _: () = assert!(IR_COUNT * RAYS <= 64);
 
 /// What the walks of one read found of one obstacle.
 #[derive(Default, Clone, Copy)]
