@@ -27,7 +27,7 @@ pub const CELL_MM: f32 = 4.0;
 /// Margin by which an obstacle's bounding box is grown when it is listed in cells, mm: far
 /// above the rounding of a walk's crossing distances, so a ray that clips a cell's corner
 /// meets the obstacles there whichever neighbour the walk steps into.
-const REGISTER_MARGIN_MM: f32 = 0.05;
+pub const REGISTER_MARGIN_MM: f32 = 0.05;
 
 /// Absolute margin of a walk's stopping distance, mm: far above the rounding of the crossing
 /// distances and of the sensor model's hit distances (≈ 10⁻⁴ mm at arena coordinates).
@@ -38,13 +38,13 @@ const STOP_MARGIN_MM: f32 = 0.05;
 const STOP_MARGIN: f32 = 2e-3;
 
 /// Most cells a grid may have (16 MB of cells): a 4 m square arena at [`CELL_MM`].
-const MAX_CELLS: usize = 1 << 20;
+pub const MAX_CELLS: usize = 1 << 20;
 
 /// Most entries a grid may list (20 bytes each).
-const MAX_ENTRIES: usize = 4 << 20;
+pub const MAX_ENTRIES: usize = 4 << 20;
 
 /// Largest cell a grid may use, mm.
-const MAX_CELL_MM: f32 = 256.0;
+pub const MAX_CELL_MM: f32 = 256.0;
 
 /// A walk jumps over empty cells when it may jump more than this many at once.
 const JUMP_CELLS: u8 = 2;
@@ -227,9 +227,12 @@ impl RayGrid {
             loop {
                 let cell = &self.cells[row * self.cols + col];
                 if cell.clear > JUMP_CELLS {
-                    // Every cell within `clear - 1` of this one is empty: jump that far (worth
-                    // it beyond a few cells, since resuming costs more than a step).
-                    entered += f32::from(cell.clear - 1) * self.cell_mm;
+                    // Every cell within `clear - 1` of this one is empty: jump to where the ray
+                    // leaves that square of cells, `clear - 1` boundaries beyond this cell's
+                    // own on either axis (worth it beyond a few cells, since resuming costs
+                    // more than a step).
+                    let beyond = f32::from(cell.clear - 1);
+                    entered = (next_x + beyond * delta_x).min(next_y + beyond * delta_y);
                     if entered > limit {
                         return true;
                     }
