@@ -749,6 +749,26 @@ mod tests {
         worlds
     }
 
+    /// Both robots, with and without noise, and the Evorobot unit's gains.
+    fn oracle_models() -> [(Body, GeometricIr); 4] {
+        [
+            (Body::default(), GeometricIr::noise_free()),
+            (Body::default(), GeometricIr::default()),
+            (Body::new(Model::KheperaI), GeometricIr::khepera1()),
+            (Body::new(Model::KheperaI), GeometricIr::evorobot_unit().with_noise(IrNoise::NONE)),
+        ]
+    }
+
+    /// A pose anywhere in a `w` x `h` mm arena or up to 20 mm outside it, at any heading.
+    fn random_pose(rng: &mut SimRng, w: f64, h: f64) -> Pose {
+        use rand::RngExt;
+        Pose {
+            x_mm: rng.random_range(-20.0..w + 20.0),
+            y_mm: rng.random_range(-20.0..h + 20.0),
+            heading_rad: rng.random_range(-3.2..3.2),
+        }
+    }
+
     #[test]
     fn the_read_is_the_old_read_bit_for_bit() {
         // Random poses (inside obstacles too), both robots, with and without noise, and the
@@ -756,12 +776,7 @@ mod tests {
         // had a slow path beyond 16 obstacles within reach; there the old fast path,
         // unlimited, is the reference (the slow path agreed with it within 1 raw).
         use rand::RngExt;
-        let models = [
-            (Body::default(), GeometricIr::noise_free()),
-            (Body::default(), GeometricIr::default()),
-            (Body::new(Model::KheperaI), GeometricIr::khepera1()),
-            (Body::new(Model::KheperaI), GeometricIr::evorobot_unit().with_noise(IrNoise::NONE)),
-        ];
+        let models = oracle_models();
         let mut rng = SimRng::seed_from_u64(11);
         let (mut nonzero, mut crowded) = (0, 0);
         for (name, world) in oracle_worlds() {
@@ -769,11 +784,7 @@ mod tests {
             for (body, m) in &models {
                 let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
                 for _ in 0..800 {
-                    let pose = Pose {
-                        x_mm: rng.random_range(-20.0..w + 20.0),
-                        y_mm: rng.random_range(-20.0..h + 20.0),
-                        heading_rad: rng.random_range(-3.2..3.2),
-                    };
+                    let pose = random_pose(&mut rng, w, h);
                     let (mut new, mut old) = ([0; IR_COUNT], [0; IR_COUNT]);
                     let (mut a, mut b) = (SimRng::seed_from_u64(rng.random()), SimRng::seed_from_u64(0));
                     b.clone_from(&a);
@@ -797,14 +808,10 @@ mod tests {
     fn walking_the_rays_gives_the_readings_of_the_whole_list() {
         // Every read walked, short lists too, in every oracle world with a ray grid (rotated
         // boxes, walls at angles, posts, the crowded row, KSim bitmaps), both robots, with and
-        // without noise, and other robots' bodies near: the same readings and the same draws,
-        // bit for bit, as folding the whole list.
+        // without noise, the Evorobot unit, and other robots' bodies near: the same readings
+        // and the same draws, bit for bit, as folding the whole list.
         use rand::RngExt;
-        let models = [
-            (Body::default(), GeometricIr::noise_free()),
-            (Body::default(), GeometricIr::default()),
-            (Body::new(Model::KheperaI), GeometricIr::khepera1()),
-        ];
+        let models = oracle_models();
         let mut rng = SimRng::seed_from_u64(12);
         let (mut walked, mut nonzero, mut reads) = (0, 0, 0);
         for (name, world) in oracle_worlds() {
@@ -812,11 +819,7 @@ mod tests {
             for (body, m) in &models {
                 let scene = Scene::with_ray_grid(&world, body.radius_mm() + m.range_mm());
                 for k in 0..600 {
-                    let pose = Pose {
-                        x_mm: rng.random_range(-20.0..w + 20.0),
-                        y_mm: rng.random_range(-20.0..h + 20.0),
-                        heading_rad: rng.random_range(-3.2..3.2),
-                    };
+                    let pose = random_pose(&mut rng, w, h);
                     // Every third read with a robot's body 10..60 mm away.
                     let mut others = Vec::new();
                     if k % 3 == 0 {
