@@ -137,7 +137,7 @@ impl RobotCore {
     /// Take the readings of the step, with the episode's generator; `others`: the discs of
     /// the other robots within the body's radius plus the model's range ([`SensorModel::proximity_among`]).
     pub(super) fn sense(&mut self, ir: &dyn SensorModel, scene: &Scene, others: &[Obstacle], body: &Body) {
-        read(ir, scene, others, body, &self.pose, &mut self.rng, &mut self.proximity);
+        ir.proximity_among(scene, others, body, &self.pose, &mut self.rng, &mut self.proximity);
     }
 
     /// A proximity reading taken now, with noise of its own stream: every call draws fresh
@@ -150,31 +150,13 @@ impl RobotCore {
         body: &Body,
     ) -> ProximityRaw {
         let mut out = [0; 8];
-        read(ir, scene, others, body, &self.pose, &mut self.read_rng, &mut out);
+        ir.proximity_among(scene, others, body, &self.pose, &mut self.read_rng, &mut out);
         out
     }
 
     /// The ambient-light readings now.
     pub(super) fn ambient(&mut self, lights: &[Light], body: &Body) -> ProximityRaw {
         ambient(lights, body, &self.pose, &mut self.ambient_rng)
-    }
-}
-
-/// The model's reading among `others`; with none, the model's own read of the world alone
-/// (the same reading, by [`SensorModel::proximity_among`]'s contract, perhaps faster).
-fn read(
-    ir: &dyn SensorModel,
-    scene: &Scene,
-    others: &[Obstacle],
-    body: &Body,
-    pose: &Pose,
-    rng: &mut SimRng,
-    out: &mut ProximityRaw,
-) {
-    if others.is_empty() {
-        ir.proximity(scene, body, pose, rng, out);
-    } else {
-        ir.proximity_among(scene, others, body, pose, rng, out);
     }
 }
 
