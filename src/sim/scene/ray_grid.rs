@@ -106,29 +106,29 @@ impl RayGrid {
     /// [`MAX_CELLS`] cells or [`MAX_ENTRIES`] entries; `None` if even [`MAX_CELL_MM`] cells
     /// would (a world far larger or more crowded than any Khepera arena).
     pub fn new(obstacles: &[Obstacle], lo: Vector, hi: Vector) -> Option<Self> {
-        let grown = |o: &Obstacle| {
-            let (a, b) = o.bounds();
-            (a - Vector::splat(REGISTER_MARGIN_MM), b + Vector::splat(REGISTER_MARGIN_MM))
-        };
         let mut cell_mm = CELL_MM;
         loop {
             let origin = (lo / cell_mm).floor() * cell_mm;
             let cols = (((hi.x - origin.x) / cell_mm).ceil() as usize).max(1);
             let rows = (((hi.y - origin.y) / cell_mm).ceil() as usize).max(1);
-            let span =
-                |a: Vector, b: Vector| -> Option<(std::ops::RangeInclusive<usize>, std::ops::RangeInclusive<usize>)> {
-                    if b.x < origin.x || b.y < origin.y || a.x > hi.x || a.y > hi.y {
-                        return None;
-                    }
-                    let at = |v: f32, o: f32, n: usize| (((v - o) / cell_mm).floor().max(0.0) as usize).min(n - 1);
-                    Some((
-                        at(a.x, origin.x, cols)..=at(b.x, origin.x, cols),
-                        at(a.y, origin.y, rows)..=at(b.y, origin.y, rows),
-                    ))
-                };
-            let entries: usize =
-                obstacles.iter().filter_map(|o| span(grown(o).0, grown(o).1)).map(|(c, r)| c.count() * r.count()).sum();
-            if cols * rows > MAX_CELLS || entries > MAX_ENTRIES {
+            // Each obstacle's columns and rows: its bounding box grown by the margin.
+            let at = |v: f32, o: f32, n: usize| (((v - o) / cell_mm).floor().max(0.0) as usize).min(n - 1);
+            let spans: Vec<_> = obstacles
+                .iter()
+                .map(|o| {
+                    let (a, b) = o.bounds();
+                    let (a, b) = (a - Vector::splat(REGISTER_MARGIN_MM), b + Vector::splat(REGISTER_MARGIN_MM));
+                    let outside = b.x < origin.x || b.y < origin.y || a.x > hi.x || a.y > hi.y;
+                    (!outside).then(|| {
+                        (
+                            at(a.x, origin.x, cols)..=at(b.x, origin.x, cols),
+                            at(a.y, origin.y, rows)..=at(b.y, origin.y, rows),
+                        )
+                    })
+                })
+                .collect();
+            let listed: usize = spans.iter().flatten().map(|(c, r)| c.clone().count() * r.clone().count()).sum();
+            if cols * rows > MAX_CELLS || listed > MAX_ENTRIES {
                 if cell_mm >= MAX_CELL_MM {
                     return None;
                 }
@@ -137,8 +137,8 @@ impl RayGrid {
             }
             // Lists by counting: cell `c`'s entries are `start[c]..start[c + 1]`.
             let mut start = vec![0u32; cols * rows + 1];
-            for (c, r) in obstacles.iter().filter_map(|o| span(grown(o).0, grown(o).1)) {
-                for row in r {
+            for (c, r) in spans.iter().flatten() {
+                for row in r.clone() {
                     for col in c.clone() {
                         start[row * cols + col + 1] += 1;
                     }
@@ -148,10 +148,10 @@ impl RayGrid {
                 start[c + 1] += start[c];
             }
             let mut fill = start.clone();
-            let mut list = vec![0u32; entries];
-            for (i, o) in obstacles.iter().enumerate() {
-                let Some((c, r)) = span(grown(o).0, grown(o).1) else { continue };
-                for row in r {
+            let mut list = vec![0u32; listed];
+            for (i, span) in spans.iter().enumerate() {
+                let Some((c, r)) = span else { continue };
+                for row in r.clone() {
                     for col in c.clone() {
                         let at = &mut fill[row * cols + col];
                         list[*at as usize] = i as u32;
