@@ -390,13 +390,8 @@ impl GeometricIr {
         let bound = n.obstacle.bounding_radius_mm() + BOUND_MARGIN_MM;
         for ((dir, best), cos) in dirs.iter().zip(&mut rays.best).zip(&mut rays.cos) {
             if SMALL {
-                let along = dir.dot(to_centre);
-                let first = along - bound; // no point of the disc is nearer along the ray
-                if (dir.x * to_centre.y - dir.y * to_centre.x).abs() > bound
-                    || along < -bound
-                    || first > range
-                    || (first > 0.0 && first * first * *best >= OCCLUDED)
-                {
+                let first = dir.dot(to_centre) - bound; // no point of the disc is nearer along the ray
+                if misses_disc(*dir, to_centre, bound, range) || (first > 0.0 && first * first * *best >= OCCLUDED) {
                     continue;
                 }
             }
@@ -472,6 +467,17 @@ struct SensorRays {
 #[inline(never)]
 fn sin_cos_cold(x: f32) -> (f32, f32) {
     x.sin_cos()
+}
+
+/// Whether the ray from a sensor along `dir` (unit) certainly misses, within `max_mm`, a disc
+/// of radius `bound` (mm, the margin included) whose centre lies `to_centre` from the sensor:
+/// the ray passes beside it, the disc lies behind the sensor, or the disc's nearest point
+/// along the ray is beyond `max_mm`. The fold culls small obstacles with it, and a walk
+/// (`walk`) decides with it which obstacles other than boxes along the axes a ray meets.
+#[inline(always)]
+pub(super) fn misses_disc(dir: Vector, to_centre: Vector, bound: f32, max_mm: f32) -> bool {
+    let along = dir.dot(to_centre);
+    (dir.x * to_centre.y - dir.y * to_centre.x).abs() > bound || along < -bound || along - bound > max_mm
 }
 
 /// Obstacles whose bounding disc is at most this wide (radius, mm) are culled ray by ray

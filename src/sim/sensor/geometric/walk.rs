@@ -16,7 +16,7 @@ use std::cell::RefCell;
 
 use parry2d::math::Vector;
 
-use super::{BOUND_MARGIN_MM, RAYS};
+use super::{BOUND_MARGIN_MM, RAYS, misses_disc};
 use crate::robot::IR_COUNT;
 use crate::sim::scene::ray_grid::{RayGrid, stop_beyond};
 
@@ -62,9 +62,9 @@ impl Walked {
     /// through `grid` (of a scene of `obstacles` obstacles) up to `range_mm`. Returns `false`
     /// when a ray leaves the grid: then the walks are incomplete and must not be used.
     ///
-    /// An obstacle meets a ray when the ray passes its bounding disc, or for a box along the
-    /// axes, the box grown by [`BOUND_MARGIN_MM`]: anything else the fold would cull or miss
-    /// as well. A ray that passes through such a box shrunk by the margin has certainly hit
+    /// An obstacle meets a ray when the ray passes its bounding disc (the fold's own culling
+    /// test, [`misses_disc`]), or for a box along the axes, the box grown by
+    /// [`BOUND_MARGIN_MM`]: anything else the fold would cull or miss as well. A ray that passes through such a box shrunk by the margin has certainly hit
     /// it, and its walk stops soon after.
     #[inline]
     pub(super) fn walk(
@@ -110,15 +110,8 @@ impl Walked {
                             {
                                 *limit = min(*limit, stop_beyond(t));
                             }
-                        } else {
-                            let bound = e.half.y + BOUND_MARGIN_MM;
-                            let along = dir.dot(to_centre);
-                            if (dir.x * to_centre.y - dir.y * to_centre.x).abs() > bound
-                                || along < -bound
-                                || along - bound > *limit
-                            {
-                                continue;
-                            }
+                        } else if misses_disc(dir, to_centre, e.half.y + BOUND_MARGIN_MM, *limit) {
+                            continue;
                         }
                         if slot.met == 0 {
                             met.push(e.index);
