@@ -548,9 +548,7 @@ impl GeometricIr {
             *dirs = self.offsets.map(|(c, s)| Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y));
         }
     }
-}
 
-impl GeometricIr {
     /// Fold `n` into the rays of the sensors that `mask` names ([`cull::Wedges::mask`]'s
     /// layout): the others' rays it meets none of, and folding it would change nothing.
     #[inline(always)]
@@ -605,9 +603,7 @@ impl GeometricIr {
             Some(seen)
         })
     }
-}
 
-impl GeometricIr {
     /// The reading among the scene's obstacles and `others` (other robots' bodies), folded
     /// in after the scene's: with no others, exactly [`SensorModel::proximity`].
     ///
