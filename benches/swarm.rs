@@ -90,7 +90,7 @@ fn ir_read_with_a_robot(bencher: divan::Bencher, robot: bool) {
     let mut rng = <yaks::sim::SimRng as rand::SeedableRng>::seed_from_u64(1);
     bencher.bench_local(|| {
         let mut out = [0; 8];
-        ir.proximity_among(&scene, others, &body, &pose, &mut rng, &mut out);
+        ir.proximity_among(&scene, others, &body, &pose, &yaks::sim::sensor::SensorUnits::IDEAL, &mut rng, &mut out);
         divan::black_box(out)
     });
 }

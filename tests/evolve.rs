@@ -10,7 +10,8 @@ use yaks::evolve::evolution::{self, Champions, State};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::{checkpoint, ga::GaParams};
 use yaks::robot::ProximityRaw;
-use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::scene::Obstacle;
+use yaks::sim::sensor::{GeometricIr, SensorModel, SensorUnits};
 use yaks::sim::{Body, Pose, Scene, SimConfig, SimRng, StartChoice};
 use yaks::world::{Point, Start, World, Zone};
 
@@ -21,6 +22,18 @@ struct Constant(u16);
 impl SensorModel for Constant {
     fn proximity(&self, _: &Scene, _: &Body, _: &Pose, _: &mut SimRng, out: &mut ProximityRaw) {
         *out = [self.0; 8];
+    }
+    fn proximity_among(
+        &self,
+        scene: &Scene,
+        _: &[Obstacle],
+        body: &Body,
+        pose: &Pose,
+        _: &SensorUnits,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
+        self.proximity(scene, body, pose, rng, out);
     }
     fn range_mm(&self) -> f32 {
         50.0

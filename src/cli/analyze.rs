@@ -16,7 +16,7 @@ use yaks::evolve::checkpoint;
 use yaks::evolve::config::RunConfig;
 use yaks::evolve::fitness::Experiment;
 use yaks::robot::IR_RAW_MAX;
-use yaks::sim::{Body, Scene, SimConfig};
+use yaks::sim::{Body, IrSpec, RobotSpec, Scene, SimConfig, Variation};
 
 /// Options of `yaks-rs analyze`.
 #[derive(Debug, Args)]
@@ -87,8 +87,9 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     }
     let (world, file, experiment) = super::run::load_world_and_net(&args.world, &args.net, args.experiment)?;
     let relocate = experiment == Experiment::Maze;
-    let sim = args.robot_flags.sim_config(relocate)?;
-    let ir = args.robot_flags.ir_model()?;
+    let spec = args.robot_flags.spec()?;
+    let sim = spec.sim_config(relocate, Variation::NONE);
+    let ir = super::robot_flags::sensor_model(&spec)?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
     let opts = options(&args, relocate);
@@ -97,7 +98,7 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
     let seconds = began.elapsed().as_secs_f64();
     tracing::info!("analysed {} episodes in {seconds:.3} s", report.episodes.len());
-    let context = Context { world: &args.world, net: &args.net, experiment, opts: &opts, args: &args };
+    let context = Context { world: &args.world, net: &args.net, experiment, opts: &opts, spec: &spec };
     let text = if args.json {
         json(&context, &report)
     } else if args.csv {
@@ -140,12 +141,7 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
     let (world, _) = super::world::load(&args.world)?;
     let experiment = args.experiment.map_or(config.experiment, Experiment::from);
     let relocate = experiment == Experiment::Maze;
-    let sim = SimConfig {
-        model: config.model,
-        max_speed: config.max_speed,
-        motor_noise: config.motor_noise,
-        relocate_zones: relocate,
-    };
+    let sim = SimConfig { relocate_zones: relocate, ..config.eval_config().sim };
     let ir = super::evolve::ir_model(&config)?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
@@ -274,7 +270,7 @@ struct Context<'a> {
     net: &'a Path,
     experiment: Experiment,
     opts: &'a AnalysisOptions,
-    args: &'a AnalyzeArgs,
+    spec: &'a RobotSpec,
 }
 
 fn percent(share: f64) -> String {
@@ -543,9 +539,9 @@ fn json(c: &Context<'_>, r: &Report) -> String {
         .num("contact_mm", o.contact_mm)
         .num("coverage_mm", o.coverage_mm)
         .num("grid_mm", o.grid_mm)
-        .int("max_speed", c.args.robot_flags.max_speed)
-        .num("motor_noise", c.args.robot_flags.hardware.motor_noise)
-        .str("ir", &format!("{:?}", c.args.robot_flags.hardware.ir.ir).to_lowercase());
+        .int("max_speed", c.spec.max_speed)
+        .num("motor_noise", c.spec.motor_noise)
+        .str("ir", if matches!(c.spec.ir, IrSpec::Sampled { .. }) { "sampled" } else { "geometric" });
     let grid = Object::default()
         .num("cell_mm", r.grid.cell_mm)
         .int("cols", r.grid.cols)

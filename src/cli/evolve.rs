@@ -9,7 +9,6 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 
 use super::render::write_picture;
-use super::robot_flags::{IrArgs, IrKind};
 use super::{Failure, signals, world::load};
 use yaks::controller::Network;
 use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
@@ -20,7 +19,7 @@ use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::render;
 use yaks::sim::sensor::SensorModel;
-use yaks::sim::{Body, Scene, StartChoice};
+use yaks::sim::{Body, IrSpec, RobotSpec, Scene, StartChoice, Variation};
 use yaks::view::{GenPoint, Page, Publisher, Scenery, View};
 use yaks::world::World;
 
@@ -95,6 +94,11 @@ pub struct EvolveArgs {
     /// by the mean of its robots' fitness with the zones the team found.
     #[arg(long, default_value_t = 1, value_parser = super::sim::robots_in_range)]
     robots: usize,
+    /// How far each episode's robot strays from the robot described, so champions do not
+    /// depend on one exact robot: `none`, `typical` (sensor gains ±15 %, offsets ±15 raw,
+    /// wheels ±3 %, the motors' lag ±50 %) or `gain=F,offset=RAW,wheels=F,lag=F`.
+    #[arg(long, default_value = "none", value_parser = Variation::parse)]
+    variation: Variation,
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
@@ -219,11 +223,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
 
 /// The run's IR model, as its configuration names it.
 pub(super) fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failure> {
-    let (ir, wall_table, cylinder_table) = match &config.ir_tables {
-        Some((w, c)) => (IrKind::Sampled, Some(PathBuf::from(w)), Some(PathBuf::from(c))),
-        None => (IrKind::Geometric, None, None),
-    };
-    IrArgs { ir, wall_table, cylinder_table }.model(config.model)
+    super::robot_flags::sensor_model(&config.robot_spec())
 }
 
 /// A new run: its configuration from the flags, a new folder.
@@ -255,7 +255,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     if steps == 0 || trials == 0 || champions.trials == 0 {
         return Err(input("--steps, --trials and --champion-trials must be at least 1"));
     }
-    let sim = args.robot_flags.sim_config(false)?;
+    let spec = args.robot_flags.spec()?;
     if !(args.steepness.is_finite() && args.steepness > 0.0) {
         return Err(input(format!("--steepness must be positive, not {}", args.steepness)));
     }
@@ -274,18 +274,21 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         steepness: args.steepness,
         normalize: args.normalize.into(),
         seed: args.seed,
-        max_speed: sim.max_speed,
-        motor_noise: sim.motor_noise,
-        model: sim.model,
-        ir_tables: match &args.robot_flags.hardware.ir {
+        max_speed: spec.max_speed,
+        motor_noise: spec.motor_noise,
+        model: spec.model,
+        ir_tables: match &spec.ir {
             // Absolute, so the run resumes from any directory.
-            IrArgs { ir: IrKind::Sampled, wall_table: Some(w), cylinder_table: Some(c) } => {
+            IrSpec::Sampled { wall_table, cylinder_table } if args.robot_flags.hardware.robot_file.is_none() => {
                 let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-                Some((absolute(w).display().to_string(), absolute(c).display().to_string()))
+                Some((absolute(wall_table).display().to_string(), absolute(cylinder_table).display().to_string()))
             }
             _ => None,
         },
         robots: args.robots,
+        robot_file: args.robot_flags.hardware.robot_file.as_ref().map(|p| robot_copy_name(p, &world_copy)),
+        robot: args.robot_flags.hardware.robot_file.is_some().then(|| absolute_tables(spec.clone())),
+        variation: args.variation,
     };
     // Before the folder exists: a bad table path must not leave an empty run behind.
     let ir = ir_model(&config)?;
@@ -303,6 +306,14 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let bytes = std::fs::read(&world_path).map_err(|e| input(format!("cannot read {}: {e}", world_path.display())))?;
     let copy = dir.join(&world_copy);
     write_atomically(&copy, bytes).map_err(|e| Failure::cannot_write(&copy, &e))?;
+    // And of its robot, as this yaks-rs reads it (every setting written out).
+    if let (Some(name), Some(robot), Some(path)) =
+        (&config.robot_file, &config.robot, &args.robot_flags.hardware.robot_file)
+    {
+        let copy = dir.join(name);
+        let text = robot.to_text(&[format!("the robot of this run, from {}", path.display())]);
+        write_atomically(&copy, text).map_err(|e| Failure::cannot_write(&copy, &e))?;
+    }
     write_atomically(&dir.join("config"), config.to_text())
         .map_err(|e| Failure::cannot_write(&dir.join("config"), &e))?;
     write_atomically(&dir.join("log.csv"), format!("{LOG_HEADER}\n"))
@@ -311,6 +322,23 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let state = State::new(&config.ga, genes, config.seed).map_err(input)?;
     checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
     Ok(Setup { config, dir, state, world, ir })
+}
+
+/// The name of the robot file's copy in the run folder: its own name, unless that could be
+/// taken for one of the run's files or the world's copy.
+fn robot_copy_name(path: &Path, world_copy: &str) -> String {
+    let name = world_copy_name(path);
+    if name == "world" || name == world_copy { "robot".into() } else { name }
+}
+
+/// `spec` with its table paths absolute, so the run's copy finds them from its own folder.
+fn absolute_tables(mut spec: RobotSpec) -> RobotSpec {
+    if let IrSpec::Sampled { wall_table, cylinder_table } = &mut spec.ir {
+        for p in [wall_table, cylinder_table] {
+            *p = std::path::absolute(&*p).unwrap_or_else(|_| p.clone());
+        }
+    }
+    spec
 }
 
 /// Where an older run folder's file is: `given` as it stands (relative to here), else
@@ -393,6 +421,12 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     }
     let state = saved.state;
     let (world, _) = load(&world_path)?;
+    if let Some(name) = config.robot_file.clone() {
+        let path = dir.join(&name);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| input(format!("{}: cannot read the run's robot file: {e}", path.display())))?;
+        config.attach_robot(&text, dir).map_err(|e| input(format!("{}: {e}", dir.display())))?;
+    }
     let ir = ir_model(&config)?;
     let genes = Network::weight_count(&config.layers());
     if state.population.iter().any(|g| g.len() != genes) {

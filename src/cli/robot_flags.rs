@@ -1,17 +1,20 @@
 //! The flags of the simulated robot, shared by every command that simulates (`sim`, `run`,
-//! `evolve`, `fake-khepera`), so that they mean the same everywhere: `--robot`,
-//! `--motor-noise`, `--ir`, `--wall-table`, `--cylinder-table`, and for one episode `--start`
-//! and `--seed`; and, for the commands that run a controller in the simulator (not
-//! `fake-khepera`, which is a robot and takes any speed up to the real ±127), `--max-speed`.
+//! `evolve`, `analyze`, `fake-khepera`, `serve`), so that they mean the same everywhere:
+//! `--robot-file`, or `--robot`, `--motor-noise`, `--ir`, `--wall-table`, `--cylinder-table`;
+//! for one episode `--start` and `--seed`; and, for the commands that run a controller in
+//! the simulator (not `fake-khepera`, which is a robot and takes any speed up to the real
+//! ±127), `--max-speed`. Every one of them becomes one [`RobotSpec`].
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
 use super::Failure;
 use yaks::robot::MAX_SPEED_LIMIT;
-use yaks::sim::sensor::{GeometricIr, SampledIr, SensorModel};
-use yaks::sim::{Model, SimConfig, StartChoice};
+use yaks::sim::motors::Variation;
+use yaks::sim::sensor::SensorModel;
+use yaks::sim::spec::validate_motor_noise;
+use yaks::sim::{IrSpec, Model, RobotSpec, SimConfig, StartChoice};
 
 /// Where an episode starts and the seed of its random choices: the same flags, with the
 /// same meaning, on `sim`, `run` and `fake-khepera` (so that `drive` against the fake
@@ -39,19 +42,24 @@ pub struct RobotFlags {
     /// The robot.
     #[command(flatten)]
     pub hardware: HardwareFlags,
-    /// Full speed, pulse units (what a network's 0.5 becomes; 1 unit = 8.33 mm/s).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
-    pub max_speed: i32,
+    /// Full speed, pulse units (what a network's 0.5 becomes; 1 unit = 8.33 mm/s) [default:
+    /// the robot file's, else 10].
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    pub max_speed: Option<i32>,
 }
 
 /// The simulated robot: which Khepera, its motors and sensors.
 #[derive(Debug, Args, Clone)]
 pub struct HardwareFlags {
+    /// The robot described by a robot file (body, IR model, each sensor's gain and floor,
+    /// motors): a shipped one (worlds/khepera2.robot) or one `yaks-rs calibrate` measured.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["robot", "motor_noise", "ir", "wall_table", "cylinder_table"])]
+    pub robot_file: Option<PathBuf>,
     /// Which Khepera: its body and, with `--ir geometric`, its sensors' calibration.
     #[arg(long, value_enum, default_value_t = RobotKind::Khepera2)]
     pub robot: RobotKind,
     /// Motor noise: each wheel's speed is scaled by 1 + u, u uniform in ±FRACTION, every step.
-    #[arg(long, default_value_t = 0.05, value_name = "FRACTION")]
+    #[arg(long, default_value_t = yaks::sim::spec::DEFAULT_MOTOR_NOISE, value_name = "FRACTION")]
     pub motor_noise: f64,
     /// The IR model.
     #[command(flatten)]
@@ -77,14 +85,18 @@ impl From<RobotKind> for Model {
 }
 
 impl RobotFlags {
-    /// Which Khepera.
-    pub fn model(&self) -> Model {
-        self.hardware.model()
+    /// The robot these flags describe, with full speed from `--max-speed` if given.
+    pub fn spec(&self) -> Result<RobotSpec, Failure> {
+        let mut spec = self.hardware.spec()?;
+        if let Some(m) = self.max_speed {
+            spec.max_speed = m;
+        }
+        Ok(spec)
     }
 
     /// The simulator settings these flags give.
     pub fn sim_config(&self, relocate_zones: bool) -> Result<SimConfig, Failure> {
-        self.hardware.sim_config(self.max_speed, relocate_zones)
+        Ok(self.spec()?.sim_config(relocate_zones, Variation::NONE))
     }
 
     /// The IR model these flags give, for this robot.
@@ -94,23 +106,51 @@ impl RobotFlags {
 }
 
 impl HardwareFlags {
-    /// Which Khepera.
-    pub fn model(&self) -> Model {
-        self.robot.into()
+    /// The robot these flags describe: the robot file's, or the flags' ideal Khepera.
+    pub fn spec(&self) -> Result<RobotSpec, Failure> {
+        if let Some(path) = &self.robot_file {
+            return read_robot_file(path);
+        }
+        validate_motor_noise(self.motor_noise).map_err(|e| Failure::Input(format!("error: --motor-noise: {e}")))?;
+        let mut spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.robot.into()) };
+        if self.ir.ir == IrKind::Sampled {
+            match (&self.ir.wall_table, &self.ir.cylinder_table) {
+                (Some(wall), Some(cylinder)) => {
+                    spec.ir = IrSpec::Sampled { wall_table: wall.clone(), cylinder_table: cylinder.clone() };
+                    spec.ir_noise = yaks::sim::sensor::IrNoise::NONE;
+                }
+                _ => {
+                    return Err(Failure::Input(
+                        "error: --ir sampled needs --wall-table FILE and --cylinder-table FILE".into(),
+                    ));
+                }
+            }
+        }
+        Ok(spec)
     }
 
     /// The simulator settings these flags give, with full speed `max_speed` units.
     pub fn sim_config(&self, max_speed: i32, relocate_zones: bool) -> Result<SimConfig, Failure> {
-        if !(0.0..1.0).contains(&self.motor_noise) {
-            return Err(Failure::Input(format!("error: --motor-noise must be in [0, 1), not {}", self.motor_noise)));
-        }
-        Ok(SimConfig { model: self.model(), max_speed, motor_noise: self.motor_noise, relocate_zones })
+        Ok(SimConfig { max_speed, ..self.spec()?.sim_config(relocate_zones, Variation::NONE) })
     }
 
     /// The IR model these flags give, for this robot.
     pub fn ir_model(&self) -> Result<Box<dyn SensorModel>, Failure> {
-        self.ir.model(self.model())
+        sensor_model(&self.spec()?)
     }
+}
+
+/// The IR model of `spec`; a table that cannot be read is bad input.
+pub fn sensor_model(spec: &RobotSpec) -> Result<Box<dyn SensorModel>, Failure> {
+    spec.sensor_model().map_err(|e| Failure::Input(format!("error: {e}")))
+}
+
+/// Read a robot file; an error names the file, the line and the column.
+pub fn read_robot_file(path: &Path) -> Result<RobotSpec, Failure> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::Input(format!("error: cannot read the robot file {}: {e}", path.display())))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    RobotSpec::from_text(&text, base).map_err(|e| Failure::Input(format!("error: {}:{e}", path.display())))
 }
 
 /// Which IR proximity model the simulated robot uses.
@@ -134,20 +174,4 @@ pub enum IrKind {
     Geometric,
     /// Look-up in real-robot tables (8 sensors x 180 orientations x 20 distances).
     Sampled,
-}
-
-impl IrArgs {
-    /// The model the flags name for `robot`; a table that cannot be read is bad input.
-    pub fn model(&self, robot: Model) -> Result<Box<dyn SensorModel>, Failure> {
-        match (self.ir, &self.wall_table, &self.cylinder_table) {
-            (IrKind::Sampled, Some(wall), Some(cylinder)) => {
-                let m = SampledIr::load(wall, cylinder).map_err(|e| Failure::Input(format!("error: {e}")))?;
-                Ok(Box::new(m))
-            }
-            (IrKind::Sampled, _, _) => {
-                Err(Failure::Input("error: --ir sampled needs --wall-table FILE and --cylinder-table FILE".into()))
-            }
-            (IrKind::Geometric, _, _) => Ok(Box::new(GeometricIr::for_model(robot))),
-        }
-    }
 }

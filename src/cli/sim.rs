@@ -75,9 +75,10 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     }
     args.view.refuse_for_team(args.robots)?;
     let (world, _) = load(&args.world)?;
-    let model = args.robot_flags.model();
-    let config = args.robot_flags.sim_config(args.relocate_zones)?;
-    let ir = args.robot_flags.ir_model()?;
+    let spec = args.robot_flags.spec()?;
+    let model = spec.model;
+    let config = spec.sim_config(args.relocate_zones, yaks::sim::Variation::NONE);
+    let ir = super::robot_flags::sensor_model(&spec)?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
     let start = args.episode.start_choice();

@@ -14,7 +14,8 @@ use super::evolution::Champions;
 use super::fitness::{Experiment, Normalize};
 use super::ga::GaParams;
 use crate::controller::{NetFile, Network, NetworkError, Provenance};
-use crate::sim::{Model, SimConfig};
+use crate::sim::sensor::IrNoise;
+use crate::sim::{IrSpec, Model, RobotSpec, SimConfig, Variation};
 
 /// The files of a run folder besides the world's copy.
 pub const RUN_FILES: [&str; 7] = ["config", "log.csv", "checkpoint", "best.net", "last.net", "fitness.svg", "best.svg"];
@@ -82,6 +83,15 @@ pub struct RunConfig {
     /// Robots in the world: 1, or a homogeneous team evolved together. In the file only
     /// when more than 1 (files without it are runs of one robot).
     pub robots: usize,
+    /// The copy of the robot file in the run folder (a file name relative to it), when the
+    /// run's robot is described by one (`evolve --robot-file`); `None`: the ideal robot of
+    /// `model`, `motor-noise` and `ir`.
+    pub robot_file: Option<String>,
+    /// The robot of `robot_file`, once read from the copy ([`RunConfig::attach_robot`]); not
+    /// written to the config's text, whose `model`, `max-speed` and `motor-noise` repeat it.
+    pub robot: Option<RobotSpec>,
+    /// How far each episode's robot strays from the run's (in the file only when some).
+    pub variation: Variation,
 }
 
 /// Why a config file could not be read.
@@ -105,6 +115,16 @@ impl RunConfig {
 
     /// The evaluation settings of the run.
     pub fn eval_config(&self) -> EvalConfig {
+        let sim = match &self.robot {
+            Some(robot) => SimConfig { max_speed: self.max_speed, ..robot.sim_config(false, self.variation) },
+            None => SimConfig {
+                model: self.model,
+                max_speed: self.max_speed,
+                motor_noise: self.motor_noise,
+                variation: self.variation,
+                ..SimConfig::default()
+            },
+        };
         EvalConfig {
             experiment: self.experiment,
             steps: self.steps,
@@ -112,14 +132,39 @@ impl RunConfig {
             normalize: self.normalize,
             layers: self.layers(),
             steepness: self.steepness,
-            sim: SimConfig {
-                model: self.model,
-                max_speed: self.max_speed,
-                motor_noise: self.motor_noise,
-                relocate_zones: false,
-            },
+            sim,
             robots: self.robots,
         }
+    }
+
+    /// The run's robot: the robot file's, or the ideal robot of the config's `robot`,
+    /// `motor-noise` and `ir`; full speed the config's.
+    pub fn robot_spec(&self) -> RobotSpec {
+        let mut spec = self.robot.clone().unwrap_or_else(|| {
+            let mut spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.model) };
+            if let Some((wall, cylinder)) = &self.ir_tables {
+                spec.ir = IrSpec::Sampled { wall_table: wall.into(), cylinder_table: cylinder.into() };
+                spec.ir_noise = IrNoise::NONE;
+            }
+            spec
+        });
+        spec.max_speed = self.max_speed;
+        spec
+    }
+
+    /// The run's robot from the text of its robot file's copy (`robot_file`, in the run
+    /// folder `dir`): `model` and `motor-noise` must agree with it.
+    ///
+    /// # Errors
+    /// The copy does not read, or says another robot than the config.
+    pub fn attach_robot(&mut self, text: &str, dir: &std::path::Path) -> Result<(), String> {
+        let name = self.robot_file.as_deref().unwrap_or("robot");
+        let spec = RobotSpec::from_text(text, dir).map_err(|e| format!("{name}:{e}"))?;
+        if spec.model != self.model || spec.motor_noise != self.motor_noise {
+            return Err(format!("{name} describes another robot than the config's `robot` and `motor-noise`"));
+        }
+        self.robot = Some(spec);
+        Ok(())
     }
 
     /// A network of the run (`best.net`, `last.net`) with its provenance: the run's world,
@@ -177,6 +222,12 @@ impl RunConfig {
         if self.robots > 1 {
             fields.push(("robots", self.robots.to_string()));
         }
+        if let Some(copy) = &self.robot_file {
+            fields.push(("robot-file", copy.clone()));
+        }
+        if !self.variation.is_none() {
+            fields.push(("variation", self.variation.to_string()));
+        }
         fields.push(("yaks-rs", env!("CARGO_PKG_VERSION").to_string()));
         fields
     }
@@ -204,6 +255,12 @@ impl RunConfig {
         for (k, v) in self.fields() {
             match k {
                 "world" | "yaks-rs" => {}
+                // The robot file says these (its copy lies beside the world's).
+                "robot" | "motor-noise" | "ir" if self.robot_file.is_some() => {}
+                "robot-file" => {
+                    let copy = Path::new(world).parent().unwrap_or(Path::new("")).join(&v);
+                    words.push(format!("--robot-file {}", shell_quote(&copy.display().to_string())));
+                }
                 "hidden" if v.is_empty() => words.push("--hidden 0".into()),
                 _ => words.push(format!("--{k} {}", shell_quote(&v))),
             }
@@ -293,6 +350,12 @@ impl RunConfig {
             model,
             ir_tables,
             robots: pairs.get("robots").map_or(Ok(1), |p| num("robots", p))?,
+            robot_file: pairs.get("robot-file").map(|(_, v)| v.clone()),
+            robot: None,
+            variation: match pairs.get("variation") {
+                None => Variation::NONE,
+                Some((line, v)) => Variation::parse(v).map_err(|message| ConfigError { line: *line, message })?,
+            },
         })
     }
 }
@@ -329,6 +392,9 @@ mod tests {
             model: Model::KheperaII,
             ir_tables: None,
             robots: 1,
+            robot_file: None,
+            robot: None,
+            variation: Variation::NONE,
         }
     }
 
@@ -348,6 +414,11 @@ mod tests {
         assert_eq!(RunConfig::from_text(&team.to_text()), Ok(team.clone()));
         assert!(team.command_line("w", "o").contains(" --robots 3 "));
         assert_eq!(config().layers(), [8, 6, 4, 2]);
+        let real = RunConfig { robot_file: Some("mine.robot".into()), variation: Variation::TYPICAL, ..config() };
+        let text = real.to_text();
+        assert!(text.contains("robot-file = mine.robot\n") && text.contains("variation = gain=0.15,"), "{text}");
+        assert_eq!(RunConfig::from_text(&text), Ok(real.clone()));
+        assert!(real.command_line("w", "o").contains(" --robot-file mine.robot --variation gain=0.15,"));
     }
 
     #[test]

@@ -197,6 +197,9 @@ impl Evolution {
                 _ => None,
             },
             robots,
+            robot_file: None,
+            robot: None,
+            variation: crate::sim::Variation::NONE,
         };
         let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, seed));
         if dir.join("checkpoint").exists() {

@@ -94,7 +94,7 @@ impl Hardware {
                 return Err(value_error(format!("ir must be \"geometric\" or \"sampled\", not {other:?}")));
             }
         };
-        Ok(Self { config: SimConfig { model, max_speed, motor_noise, relocate_zones: false }, ir })
+        Ok(Self { config: SimConfig { model, max_speed, motor_noise, ..SimConfig::default() }, ir })
     }
 }
 

@@ -5,17 +5,21 @@ pub mod body;
 pub mod collision;
 pub mod episode;
 pub mod kinematics;
+pub mod motors;
 mod robot_core;
 pub mod scene;
 pub mod sensor;
 mod simulated;
+pub mod spec;
 pub mod swarm;
 pub mod zones;
 
 pub use body::{Body, Model};
 pub use kinematics::Pose;
+pub use motors::{Motors, Variation};
 pub use scene::Scene;
 pub use simulated::{SimConfig, SimRobot, StartChoice, StartError};
+pub use spec::{IrSpec, RobotSpec};
 pub use swarm::Swarm;
 
 /// The random generator every episode owns: a named, portable generator, so a seed gives

@@ -13,12 +13,16 @@ use parry2d::math::Vector;
 use rand::{RngExt, SeedableRng};
 
 use super::collision::{move_body, move_body_among};
+use super::motors::{Motors, respond};
 use super::scene::Obstacle;
-use super::sensor::{SensorModel, ambient};
-use super::{Body, Pose, Scene, SimRng, StartError};
+use super::sensor::{SensorModel, SensorUnits, ambient};
+use super::{Body, Pose, Scene, SimConfig, SimRng, StartError};
 #[cfg(doc)]
 use super::{SimRobot, Swarm};
 use crate::robot::{ProximityRaw, UNIT_MM_PER_S};
+
+/// The time a speed unit is per: a wheel at speed v turns v encoder pulses per slice, s.
+const SLICE_S: f64 = 0.01;
 use crate::world::Light;
 
 /// One robot's state in an episode (see the module documentation).
@@ -49,16 +53,28 @@ pub(super) struct RobotCore {
     pub(super) hits: u64,
     /// The world start the episode began at (`None`: a random free pose).
     pub(super) start_index: Option<usize>,
+    /// This robot's sensor units (the config's, varied for the episode).
+    pub(super) units: SensorUnits,
+    /// This robot's motors (the config's, varied for the episode).
+    pub(super) motors: Motors,
+    /// The wheels' speeds now, pulse units (left, right), before slip: the motors' lag state.
+    wheel_now: (f64, f64),
+    /// What the wheels have turned, encoder pulses (left, right): what the robot's position
+    /// counters count.
+    pub(super) travel_pulses: (f64, f64),
 }
 
 impl RobotCore {
-    /// A robot with `seed`, placed by `place` (which draws from the episode's generator and
-    /// gives the pose and the start it is); no readings yet.
+    /// A robot with `seed`, its sensors and motors those of `config` (varied for the
+    /// episode as its variation says), placed by `place` (which draws from the episode's
+    /// generator and gives the pose and the start it is); no readings yet.
     pub(super) fn new(
         seed: u64,
+        config: &SimConfig,
         scene: &Scene,
         place: impl FnOnce(&mut SimRng) -> Result<(Pose, Option<usize>), StartError>,
     ) -> Result<Self, StartError> {
+        let (units, motors) = config.variation.draw(&config.sensors, &config.motors, seed);
         let mut rng = SimRng::seed_from_u64(seed);
         let ambient_rng = SimRng::seed_from_u64(seed ^ 0xA3B1_95C4_D2E7_F601);
         let read_rng = SimRng::seed_from_u64(seed ^ 0x5E4D_17C2_9B08_A36F);
@@ -77,6 +93,10 @@ impl RobotCore {
             steps: 0,
             hits: 0,
             start_index,
+            units,
+            motors,
+            wheel_now: (0.0, 0.0),
+            travel_pulses: (0.0, 0.0),
         })
     }
 
@@ -85,11 +105,21 @@ impl RobotCore {
         self.speed_units = (left.clamp(-max_speed, max_speed), right.clamp(-max_speed, max_speed));
     }
 
-    /// The wheels' speeds for the next motion, mm/s (left, right): each scaled by 1 + u, u
-    /// drawn uniform in ±`motor_noise` (left first; no draw without noise).
-    pub(super) fn wheels_mm_s(&mut self, motor_noise: f64) -> (f64, f64) {
+    /// The wheels' speeds for the next motion of `dt_s` seconds, mm/s (left, right): each
+    /// wheel's mean speed over the span as its motor follows the command (gain and lag, see
+    /// [`super::motors`]), counted by the encoders, then scaled by 1 + u, u drawn uniform in
+    /// ±`motor_noise` (left first; no draw without noise): the slip.
+    pub(super) fn wheels_mm_s(&mut self, motor_noise: f64, dt_s: f64) -> (f64, f64) {
         let (l, r) = self.speed_units;
-        (wheel_mm_s(l, motor_noise, &mut self.rng), wheel_mm_s(r, motor_noise, &mut self.rng))
+        let tau = self.motors.time_constant_s;
+        // In pulse units (pulses per 10 ms), as the encoders count.
+        let (ml, el) = respond(self.wheel_now.0, f64::from(l) * self.motors.gain[0], tau, dt_s);
+        let (mr, er) = respond(self.wheel_now.1, f64::from(r) * self.motors.gain[1], tau, dt_s);
+        self.wheel_now = (el, er);
+        let slices = dt_s / SLICE_S;
+        self.travel_pulses.0 += ml * slices;
+        self.travel_pulses.1 += mr * slices;
+        (slip(ml * UNIT_MM_PER_S, motor_noise, &mut self.rng), slip(mr * UNIT_MM_PER_S, motor_noise, &mut self.rng))
     }
 
     /// Where driving `wheels_mm_s` for `dt_s` from the pose now takes the body, against the
@@ -137,7 +167,7 @@ impl RobotCore {
     /// Take the readings of the step, with the episode's generator; `others`: the discs of
     /// the other robots within the body's radius plus the model's range ([`SensorModel::proximity_among`]).
     pub(super) fn sense(&mut self, ir: &dyn SensorModel, scene: &Scene, others: &[Obstacle], body: &Body) {
-        ir.proximity_among(scene, others, body, &self.pose, &mut self.rng, &mut self.proximity);
+        ir.proximity_among(scene, others, body, &self.pose, &self.units, &mut self.rng, &mut self.proximity);
     }
 
     /// A proximity reading taken now, with noise of its own stream: every call draws fresh
@@ -150,7 +180,7 @@ impl RobotCore {
         body: &Body,
     ) -> ProximityRaw {
         let mut out = [0; 8];
-        ir.proximity_among(scene, others, body, &self.pose, &mut self.read_rng, &mut out);
+        ir.proximity_among(scene, others, body, &self.pose, &self.units, &mut self.read_rng, &mut out);
         out
     }
 
@@ -160,9 +190,8 @@ impl RobotCore {
     }
 }
 
-/// A wheel's speed in mm/s with the motion's motor noise.
-fn wheel_mm_s(units: i32, noise: f64, rng: &mut SimRng) -> f64 {
-    let mut v = f64::from(units) * UNIT_MM_PER_S;
+/// A wheel's speed `v` (mm/s) with the motion's motor noise.
+fn slip(mut v: f64, noise: f64, rng: &mut SimRng) -> f64 {
     if noise > 0.0 {
         v *= 1.0 + rng.random_range(-noise..=noise);
     }

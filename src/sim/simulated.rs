@@ -5,8 +5,9 @@ use std::convert::Infallible;
 use rand::RngExt;
 
 use super::collision::is_free;
+use super::motors::{Motors, Variation};
 use super::robot_core::RobotCore;
-use super::sensor::SensorModel;
+use super::sensor::{SensorModel, SensorUnits};
 use super::zones::Zones;
 use super::{Body, Model, Pose, Scene, SimRng};
 use crate::robot::{DEFAULT_MAX_SPEED, MAX_SPEED_LIMIT, ProximityRaw, Robot, STEP_S, StepOutcome};
@@ -23,11 +24,25 @@ pub struct SimConfig {
     pub motor_noise: f64,
     /// Move a zone to a random free place when it is visited (the maze experiment).
     pub relocate_zones: bool,
+    /// The robot's own sensor units ([`SensorUnits::IDEAL`]: the model's sensors).
+    pub sensors: SensorUnits,
+    /// The robot's motors ([`Motors::IDEAL`]: equal wheels, no lag).
+    pub motors: Motors,
+    /// How far each episode's robot strays from `sensors` and `motors`.
+    pub variation: Variation,
 }
 
 impl Default for SimConfig {
     fn default() -> Self {
-        Self { model: Model::KheperaII, max_speed: DEFAULT_MAX_SPEED, motor_noise: 0.0, relocate_zones: false }
+        Self {
+            model: Model::KheperaII,
+            max_speed: DEFAULT_MAX_SPEED,
+            motor_noise: 0.0,
+            relocate_zones: false,
+            sensors: SensorUnits::IDEAL,
+            motors: Motors::IDEAL,
+            variation: Variation::NONE,
+        }
     }
 }
 
@@ -87,7 +102,7 @@ impl<'a> SimRobot<'a> {
         seed: u64,
     ) -> Result<Self, StartError> {
         let body = Body::new(config.model);
-        let mut core = RobotCore::new(seed, scene, |rng| start_pose(world, scene, &body, start, rng))?;
+        let mut core = RobotCore::new(seed, &config, scene, |rng| start_pose(world, scene, &body, start, rng))?;
         let zones = Zones::new(&world.zones, config.relocate_zones, &[core.centre], body.radius_mm());
         core.sense(ir, scene, &[], &body);
         let config = SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config };
@@ -139,6 +154,17 @@ impl<'a> SimRobot<'a> {
         self.core.hits
     }
 
+    /// What the wheels have turned since the start, encoder pulses (left, right): what the
+    /// robot's position counters count (the motors' gain and lag, not the slip).
+    pub fn wheel_travel_pulses(&self) -> (f64, f64) {
+        self.core.travel_pulses
+    }
+
+    /// This episode's sensor units and motors (the config's, varied for the episode).
+    pub fn hardware(&self) -> (SensorUnits, Motors) {
+        (self.core.units, self.core.motors)
+    }
+
     /// Drive the wheels as set for `dt_s` seconds (the simulator's step is [`STEP_S`]; a
     /// real-time fake robot advances by the wall time between commands, in pieces of at
     /// most a step): motor noise drawn once for the piece, the motion and its contacts as in
@@ -148,7 +174,7 @@ impl<'a> SimRobot<'a> {
     /// step counted and the sensors read.
     pub fn advance_s(&mut self, dt_s: f64) -> bool {
         let core = &mut self.core;
-        let wheels = core.wheels_mm_s(self.config.motor_noise);
+        let wheels = core.wheels_mm_s(self.config.motor_noise, dt_s);
         let (to, hit) = core.motion(self.scene, &[], wheels, &self.body, dt_s);
         core.arrive(self.scene, to);
         self.zones.update(0, core.centre, self.scene, &mut core.rng);

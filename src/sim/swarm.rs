@@ -274,7 +274,7 @@ impl<'a> Swarm<'a> {
                     .ok_or(StartError::NoFreePlace)?;
                 Ok((pose, None))
             };
-            let core = RobotCore::new(member_seed(seed, i), scene, place)?;
+            let core = RobotCore::new(member_seed(seed, i), &config, scene, place)?;
             if let Some(k) = core.start_index {
                 used[k] = true;
             }
@@ -373,6 +373,12 @@ impl<'a> Swarm<'a> {
         self.members[i].core.start_index
     }
 
+    /// What robot `i`'s wheels have turned since the start, encoder pulses (left, right):
+    /// what its position counters count.
+    pub fn wheel_travel_pulses(&self, i: usize) -> (f64, f64) {
+        self.members[i].core.travel_pulses
+    }
+
     /// Distance robot `i`'s centre has travelled, mm.
     pub fn distance_mm(&self, i: usize) -> f64 {
         self.members[i].core.distance_mm
@@ -442,8 +448,9 @@ impl<'a> Swarm<'a> {
         let radius = self.body.radius_mm();
         let noise = self.config.motor_noise;
         self.wheels.clear();
-        self.wheels
-            .extend(self.members.iter_mut().map(|m| if m.halted { (0.0, 0.0) } else { m.core.wheels_mm_s(noise) }));
+        self.wheels.extend(
+            self.members.iter_mut().map(|m| if m.halted { (0.0, 0.0) } else { m.core.wheels_mm_s(noise, dt_s) }),
+        );
         let max_path = self.wheels.iter().map(|(l, r)| (l + r).abs() / 2.0 * dt_s).fold(0.0, f64::max) as f32;
         // Robots within this of a robot's start may matter to its motion (the reach of the
         // clearance, the other's radius, both robots' paths) or, after the motion, to its
@@ -519,7 +526,7 @@ impl<'a> Swarm<'a> {
             return false;
         }
         let radius = self.body.radius_mm();
-        let wheels = self.members[i].core.wheels_mm_s(self.config.motor_noise);
+        let wheels = self.members[i].core.wheels_mm_s(self.config.motor_noise, dt_s);
         let path = ((wheels.0 + wheels.1).abs() / 2.0 * dt_s) as f32;
         let mut near = std::mem::take(&mut self.near);
         self.candidates(self.members[i].core.centre, self.scene.reach_mm() + radius + path + 1.0, &mut near);

@@ -53,6 +53,10 @@ pub trait ContinuousRobot: Robot {
 
     /// The proximity sensors read now, with fresh noise.
     fn read_proximity_raw(&mut self) -> Result<ProximityRaw, Self::Error>;
+
+    /// What the wheels have turned since the start, encoder pulses (left, right): what the
+    /// position counters count.
+    fn wheel_travel_pulses(&self) -> (f64, f64);
 }
 
 impl ContinuousRobot for SimRobot<'_> {
@@ -63,6 +67,10 @@ impl ContinuousRobot for SimRobot<'_> {
 
     fn read_proximity_raw(&mut self) -> Result<ProximityRaw, Self::Error> {
         Ok(SimRobot::read_proximity_raw(self))
+    }
+
+    fn wheel_travel_pulses(&self) -> (f64, f64) {
+        SimRobot::wheel_travel_pulses(self)
     }
 }
 
@@ -200,8 +208,9 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
             let piece = (due - self.advanced).min(STEP);
             let dt_s = piece.as_secs_f64();
             self.drive_wheels(dt_s / SLICE_S)?;
+            let before = self.robot.wheel_travel_pulses();
             self.robot.advance_s(dt_s)?;
-            self.count(dt_s / SLICE_S);
+            self.count(before);
             self.advanced += piece;
         }
         Ok(())
@@ -211,8 +220,9 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
     /// counters.
     fn step_world(&mut self) -> Result<(), R::Error> {
         self.drive_wheels(SLICES_PER_STEP)?;
+        let before = self.robot.wheel_travel_pulses();
         self.robot.step()?;
-        self.count(SLICES_PER_STEP);
+        self.count(before);
         self.steps += 1;
         Ok(())
     }
@@ -232,10 +242,13 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
         self.robot.set_speed_units(self.speeds.0, self.speeds.1)
     }
 
-    /// Move the position counters by `slices` 10-ms slices at the speeds in effect.
-    fn count(&mut self, slices: f64) {
-        self.counters.0 += f64::from(self.speeds.0) * slices;
-        self.counters.1 += f64::from(self.speeds.1) * slices;
+    /// Move the position counters by what the wheels turned since they had turned `before`
+    /// (the encoders count the motors, gain and lag included; with ideal motors, the speeds
+    /// in effect times the 10-ms slices).
+    fn count(&mut self, before: (f64, f64)) {
+        let now = self.robot.wheel_travel_pulses();
+        self.counters.0 += now.0 - before.0;
+        self.counters.1 += now.1 - before.1;
     }
 
     /// The largest wheel speed the fake runs, pulse units: the BIOS's practical limit (or

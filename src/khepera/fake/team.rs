@@ -94,6 +94,10 @@ impl ContinuousRobot for Member {
     fn read_proximity_raw(&mut self) -> Result<ProximityRaw, Infallible> {
         Ok(self.lock().swarm.read_proximity_raw(self.index))
     }
+
+    fn wheel_travel_pulses(&self) -> (f64, f64) {
+        self.lock().swarm.wheel_travel_pulses(self.index)
+    }
 }
 
 /// A team served over the Yaks protocol (see the module documentation).

@@ -25,7 +25,7 @@
 use parry2d::math::Vector;
 use rand::Rng;
 
-use super::SensorModel;
+use super::{SensorModel, SensorUnits};
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
 use crate::sim::scene::ray_grid::RayGrid;
 use crate::sim::scene::{CROWDED, Obstacle, Shape};
@@ -505,7 +505,7 @@ impl SensorModel for GeometricIr {
     /// robot's list is [`CROWDED`] (a KSim bitmap's pixel boxes), the rays are first walked
     /// through the scene's ray grid and only the obstacles they meet are folded (`walk`).
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        self.proximity_with(scene, &[], body, pose, rng, out, CROWDED);
+        self.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out, CROWDED);
     }
 
     fn proximity_among(
@@ -514,10 +514,11 @@ impl SensorModel for GeometricIr {
         others: &[Obstacle],
         body: &Body,
         pose: &Pose,
+        units: &SensorUnits,
         rng: &mut SimRng,
         out: &mut ProximityRaw,
     ) {
-        self.proximity_with(scene, others, body, pose, rng, out, CROWDED);
+        self.proximity_with(scene, others, body, pose, units, rng, out, CROWDED);
     }
 
     fn range_mm(&self) -> f32 {
@@ -616,6 +617,7 @@ impl GeometricIr {
         others: &[Obstacle],
         body: &Body,
         pose: &Pose,
+        units: &SensorUnits,
         rng: &mut SimRng,
         out: &mut ProximityRaw,
         crowded: usize,
@@ -682,6 +684,7 @@ impl GeometricIr {
                 let light = self.light(rays) * self.sensor_gain[s];
                 v = (light - self.curve.threshold_raw).max(0.0);
             }
+            v = units.apply(s, v);
             if noisy {
                 v = self.noise.apply(v, rng.next_u64());
             }
@@ -835,8 +838,26 @@ mod tests {
                     let (mut a, mut b) = (SimRng::seed_from_u64(rng.random()), SimRng::seed_from_u64(0));
                     b.clone_from(&a);
                     let (mut walk, mut list) = ([0; IR_COUNT], [0; IR_COUNT]);
-                    walked += usize::from(m.proximity_with(&scene, &others, body, &pose, &mut a, &mut walk, 0));
-                    assert!(!m.proximity_with(&scene, &others, body, &pose, &mut b, &mut list, usize::MAX));
+                    walked += usize::from(m.proximity_with(
+                        &scene,
+                        &others,
+                        body,
+                        &pose,
+                        &SensorUnits::IDEAL,
+                        &mut a,
+                        &mut walk,
+                        0,
+                    ));
+                    assert!(!m.proximity_with(
+                        &scene,
+                        &others,
+                        body,
+                        &pose,
+                        &SensorUnits::IDEAL,
+                        &mut b,
+                        &mut list,
+                        usize::MAX
+                    ));
                     assert_eq!(walk, list, "{name}, {pose:?}");
                     assert_eq!(a.random::<u64>(), b.random::<u64>(), "the same draws");
                     nonzero += usize::from(walk.iter().any(|&v| v > 0));

@@ -17,30 +17,59 @@ pub use sampled::{SampleError, SampleTable, SampledIr};
 
 use super::scene::Obstacle;
 use super::{Body, Pose, Scene, SimRng};
-use crate::robot::ProximityRaw;
+use crate::robot::{IR_COUNT, ProximityRaw};
+
+/// One robot's own sensor units: what sets each of its eight sensors apart from the model's
+/// ideal sensor. A model's signal `v` (raw units, after its threshold, before noise) becomes
+/// `gain · v + offset_raw` before the noise and the 10-bit clip: a real Khepera's sensors
+/// differ by ±10–20 % in gain, and far from anything each reads a floor of its own (tens of
+/// raw, up to about 80 on a Khepera II in a lit room) that the ideal model does not have.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorUnits {
+    /// Multiplier of each sensor's signal, Khepera order (1: the model's sensor).
+    pub gain: [f32; IR_COUNT],
+    /// Reading of each sensor with nothing in range, raw units, Khepera order (0: the model's).
+    pub offset_raw: [f32; IR_COUNT],
+}
+
+impl SensorUnits {
+    /// The model's own sensors: gain 1, no offset. Readings are bit for bit the model's.
+    pub const IDEAL: Self = Self { gain: [1.0; IR_COUNT], offset_raw: [0.0; IR_COUNT] };
+
+    /// Sensor `s`'s reading of signal `v`, before noise.
+    #[inline]
+    pub fn apply(&self, s: usize, v: f32) -> f32 {
+        v * self.gain[s] + self.offset_raw[s]
+    }
+}
+
+impl Default for SensorUnits {
+    fn default() -> Self {
+        Self::IDEAL
+    }
+}
 
 /// A proximity sensor model.
 pub trait SensorModel: Send + Sync + std::fmt::Debug {
     /// The raw proximity readings of a robot with `body` at `pose` in `scene`.
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw);
 
-    /// The raw proximity readings with other robots' bodies, `others` ([`Obstacle::disc`]s),
-    /// standing in `scene` too: each is one more round obstacle under the same model.
-    /// `others` must hold every body within the body's radius plus [`SensorModel::range_mm`]
-    /// of `pose` (more do no harm). With no others this is [`SensorModel::proximity`],
-    /// noise draws included. The default ignores `others`: a model that cannot see robots.
+    /// The raw proximity readings of a robot whose sensors are `units`, with other robots'
+    /// bodies, `others` ([`Obstacle::disc`]s), standing in `scene` too: each is one more
+    /// round obstacle under the same model. `others` must hold every body within the body's
+    /// radius plus [`SensorModel::range_mm`] of `pose` (more do no harm). With no others and
+    /// [`SensorUnits::IDEAL`] this is [`SensorModel::proximity`], noise draws included.
+    #[allow(clippy::too_many_arguments)]
     fn proximity_among(
         &self,
         scene: &Scene,
         others: &[Obstacle],
         body: &Body,
         pose: &Pose,
+        units: &SensorUnits,
         rng: &mut SimRng,
         out: &mut ProximityRaw,
-    ) {
-        let _ = others;
-        self.proximity(scene, body, pose, rng, out);
-    }
+    );
 
     /// How far from the body's edge the model can see anything, mm: the scene must be built
     /// with at least body radius + this reach.

@@ -23,7 +23,7 @@ use std::path::Path;
 use parry2d::math::Vector;
 use rand::Rng;
 
-use super::{IrNoise, SensorModel};
+use super::{IrNoise, SensorModel, SensorUnits};
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
 use crate::sim::scene::{Obstacle, ObstacleKind};
 use crate::sim::{Body, Pose, Scene, SimRng};
@@ -325,7 +325,7 @@ impl SampledIr {
 
 impl SensorModel for SampledIr {
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        self.proximity_among(scene, &[], body, pose, rng, out);
+        self.proximity_among(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out);
     }
 
     /// Other robots read as posts, through the cylinder table.
@@ -335,6 +335,7 @@ impl SensorModel for SampledIr {
         others: &[Obstacle],
         body: &Body,
         pose: &Pose,
+        units: &SensorUnits,
         rng: &mut SimRng,
         out: &mut ProximityRaw,
     ) {
@@ -358,8 +359,8 @@ impl SensorModel for SampledIr {
             }
         }
         let noisy = !self.noise.is_none();
-        for (o, s) in out.iter_mut().zip(sum) {
-            let mut v = s.min(1.0) * f32::from(IR_RAW_MAX);
+        for (i, (o, s)) in out.iter_mut().zip(sum).enumerate() {
+            let mut v = units.apply(i, s.min(1.0) * f32::from(IR_RAW_MAX));
             if noisy {
                 v = self.noise.apply(v, rng.next_u64());
             }
