@@ -38,8 +38,8 @@ use yaks::khepera::driver::{DriverConfig, DriverError, EmergencyStop, KheperaRob
 use yaks::khepera::protocol::{BAUD_RATES, StopBits};
 use yaks::khepera::ticker::Interrupt;
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
-use yaks::sim::Body;
 use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::{Body, RobotSpec};
 use yaks::view::{DriveFrame, Page, Scenery, StopAction, View};
 
 /// The log's header: one row per step.
@@ -65,9 +65,15 @@ pub struct DriveArgs {
     /// Stop after S seconds.
     #[arg(long, value_name = "S")]
     duration: Option<f64>,
-    /// Full speed, pulse units (what the network's 0.5 becomes); speeds are clamped to it.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
-    max_speed: i32,
+    /// Full speed, pulse units (what the network's 0.5 becomes); speeds are clamped to it
+    /// [default: the robot file's, else 10].
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    max_speed: Option<i32>,
+    /// The robot file the network was evolved with (`evolve --robot-file`): its full speed and
+    /// body. The readings go to the network as the robot sends them, floor and all: a network
+    /// evolved with this robot's file met the same raw scale in the simulator.
+    #[arg(long, value_name = "FILE")]
+    robot_file: Option<PathBuf>,
     /// Write one CSV row per step: step,time_s,ir0..ir7,left,right. Each row reaches the file
     /// as its step ends; if a write fails (a full disk), the robot is stopped at once.
     #[arg(long, value_name = "CSV")]
@@ -122,6 +128,11 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     {
         return Err(Failure::Input(format!("error: --duration must be a positive number of seconds, not {d}")));
     }
+    let spec = match &args.robot_file {
+        Some(path) => super::robot_flags::read_robot_file(path)?,
+        None => RobotSpec::khepera2(),
+    };
+    let max_speed = args.max_speed.unwrap_or(spec.max_speed);
     let file = NetFile::load(&args.net).map_err(|e| Failure::Input(format!("error: {e}")))?;
     file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
     let mut controller =
@@ -144,7 +155,10 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     let view = args.view.start(
         || Page {
             title: format!("drive: {} on {}", args.net.display(), args.port),
-            scenery: Scenery::Robot { body: Body::default(), range_mm: GeometricIr::default().range_mm() },
+            scenery: Scenery::Robot {
+                body: Body::new(spec.model),
+                range_mm: spec.sensor_model().map_or(GeometricIr::default().range_mm(), |m| m.range_mm()),
+            },
             fitness: false,
         },
         Some(stop),
@@ -157,7 +171,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         reply_margin: Duration::from_millis(args.reply_margin_ms),
         drain_quiet: Duration::from_millis(args.reply_margin_ms.max(20)),
         retries: args.retries,
-        max_speed: args.max_speed,
+        max_speed,
         period: Duration::from_millis(args.period_ms),
         ..DriverConfig::default()
     };
