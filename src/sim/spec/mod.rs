@@ -2,7 +2,7 @@
 //! its own sensor units (gain and floor of each sensor), its motors (noise, unequal wheels,
 //! lag) and the controller's full speed. Every front end builds the simulated robot from it,
 //! the fake robot plays it, and `calibrate` measures one on a real robot; it is written and
-//! read as a robot file ([`RobotSpec::to_text`], [`RobotSpec::from_text`], see [`file`]).
+//! read as a robot file ([`RobotSpec::to_text`], [`RobotSpec::from_text`], see [`mod@file`]).
 
 pub mod file;
 
