@@ -289,6 +289,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         robot_file: args.robot_flags.hardware.robot_file.as_ref().map(|p| robot_copy_name(p, &world_copy)),
         robot: args.robot_flags.hardware.robot_file.is_some().then(|| absolute_tables(spec.clone())),
         variation: args.variation,
+        evaluate_on: None,
     };
     // Before the folder exists: a bad table path must not leave an empty run behind.
     let ir = ir_model(&config)?;

@@ -7,8 +7,12 @@
 //! generation 17                        <- the next generation to evaluate
 //! genes 46
 //! best 12 0.5321 w1 w2 ...             <- generation, fitness, weights (absent before the first)
+//! evaluated 0.41 0.07 ...              <- the fitness measured so far in this generation
 //! individual w1 w2 ...                 <- one line per individual, population order
 //! ```
+//! `evaluated` is written only by a run that evaluates one individual at a time on a robot
+//! (`evolve --evaluate-on`), after every evaluation, and only while its generation is under
+//! way: its values are the fitness of the first individuals, in population order.
 //! The random state is implied: generation g's generator is seeded from (run seed, g).
 //! Weights are written in Rust's shortest exact form, so they read back bit for bit.
 //!
@@ -93,6 +97,13 @@ fn payload(state: &State) -> String {
         let _ = write!(s, "best {} {}", b.generation, b.fitness);
         push_weights(&mut s, &b.genome);
     }
+    if !state.evaluated.is_empty() {
+        s.push_str("evaluated");
+        for f in &state.evaluated {
+            let _ = write!(s, " {f}");
+        }
+        s.push('\n');
+    }
     for g in &state.population {
         s.push_str("individual");
         push_weights(&mut s, g);
@@ -168,7 +179,8 @@ fn parse_payload(path: &str, text: &str, header: usize) -> Result<State, Checkpo
     let (n, generation) = field("generation")?;
     let (_, genes) = field("genes")?;
     let generation = u32::try_from(generation).map_err(|_| bad(n, "generation out of range".into()))?;
-    let mut state = State { generation, population: Vec::new(), best: None, last_best: None };
+    let mut state = State { generation, population: Vec::new(), best: None, last_best: None, evaluated: Vec::new() };
+    let mut evaluated = false;
     for (n, l) in lines {
         let mut words = l.split_whitespace();
         let weights = |words: std::str::SplitWhitespace<'_>| -> Result<Vec<f32>, CheckpointError> {
@@ -194,11 +206,28 @@ fn parse_payload(path: &str, text: &str, header: usize) -> Result<State, Checkpo
                     words.next().and_then(|t| t.parse().ok()).ok_or_else(|| bad(n, "bad best fitness".into()))?;
                 state.best = Some(Best { genome: weights(words)?, fitness, generation });
             }
+            Some("evaluated") if !evaluated => {
+                evaluated = true;
+                state.evaluated = words
+                    .map(|t| {
+                        t.parse::<f64>()
+                            .ok()
+                            .filter(|v| v.is_finite())
+                            .ok_or_else(|| bad(n, format!("`{t}` is not a fitness")))
+                    })
+                    .collect::<Result<_, _>>()?;
+            }
             other => return Err(bad(n, format!("unexpected `{}`", other.unwrap_or("")))),
         }
     }
     if state.population.is_empty() {
         return Err(bad(end, "the checkpoint holds no individuals".into()));
+    }
+    if state.evaluated.len() > state.population.len() {
+        return Err(bad(
+            end,
+            format!("{} fitness values evaluated for {} individuals", state.evaluated.len(), state.population.len()),
+        ));
     }
     Ok(state)
 }
@@ -259,11 +288,20 @@ mod tests {
             population: vec![vec![0.1, -1.0 / 3.0, f32::MIN_POSITIVE], vec![1e-30, 7.0, -0.0]],
             best: Some(Best { genome: vec![0.5, 0.25, -2.0], fitness: 0.123_456_789_012_345_67, generation: 12 }),
             last_best: None,
+            evaluated: Vec::new(),
         };
         let text = write(&state);
         assert!(text.starts_with("yaks-checkpoint 2\nchecksum fnv1a64 "), "{text}");
         let back = parse("c", &text).expect("parse");
         assert_eq!(back, state);
+        assert!(!text.contains("evaluated"), "{text}");
+        // A generation under way on a robot: the fitness measured so far, bit for bit.
+        let under_way = State { evaluated: vec![0.1 + 0.2, 1.0 / 3.0], ..state.clone() };
+        let text = write(&under_way);
+        assert!(text.contains("\nevaluated 0.30000000000000004 0.3333333333333333\n"), "{text}");
+        assert_eq!(parse("c", &text).expect("parse"), under_way);
+        let too_many = State { evaluated: vec![0.5; 3], ..state.clone() };
+        assert!(parse("c", &write(&too_many)).expect_err("3 for 2").to_string().contains("3 fitness values"));
         assert!(parse("c", "yaks-checkpoint 2\n").is_err());
         assert!(parse("c", "yaks-checkpoint 3\n").is_err());
         assert!(parse("c", "yaks-checkpoint 1\ngeneration 1\ngenes 2\nindividual 1 x\n").is_err());

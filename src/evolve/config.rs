@@ -18,7 +18,17 @@ use crate::sim::sensor::IrNoise;
 use crate::sim::{IrSpec, Model, RobotSpec, SimConfig, Variation};
 
 /// The files of a run folder besides the world's copy.
-pub const RUN_FILES: [&str; 7] = ["config", "log.csv", "checkpoint", "best.net", "last.net", "fitness.svg", "best.svg"];
+pub const RUN_FILES: [&str; 9] = [
+    "config",
+    "log.csv",
+    "checkpoint",
+    "best.net",
+    "last.net",
+    "fitness.svg",
+    "best.svg",
+    "robot.csv",
+    "evaluations.csv",
+];
 
 /// The name of the world's copy in the run folder: the world file's own name, unless that
 /// could be taken for one of the run's files or does not fit on a `config` line.
@@ -92,6 +102,21 @@ pub struct RunConfig {
     pub robot: Option<RobotSpec>,
     /// How far each episode's robot strays from the run's (in the file only when some).
     pub variation: Variation,
+    /// Where the individuals are evaluated when not in the simulator: on the robot behind
+    /// this port (`evolve --evaluate-on`). In the file only when some.
+    pub evaluate_on: Option<OnRobot>,
+}
+
+/// A run whose individuals are evaluated on a robot, one after another, in real time
+/// (`evolve --evaluate-on`): what it takes to go on with it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OnRobot {
+    /// The robot's serial port (or `tcp:HOST:PORT`), as given: `evolve --resume` goes on
+    /// there unless given another.
+    pub port: String,
+    /// The control period, milliseconds: 100, the simulator's step, on a real robot; 0 (no
+    /// waiting) makes sense only against a lockstep fake robot.
+    pub period_ms: u64,
 }
 
 /// Why a config file could not be read.
@@ -228,6 +253,10 @@ impl RunConfig {
         if !self.variation.is_none() {
             fields.push(("variation", self.variation.to_string()));
         }
+        if let Some(on) = &self.evaluate_on {
+            fields.push(("evaluate-on", on.port.clone()));
+            fields.push(("period-ms", on.period_ms.to_string()));
+        }
         fields.push(("yaks-rs", env!("CARGO_PKG_VERSION").to_string()));
         fields
     }
@@ -356,6 +385,12 @@ impl RunConfig {
                 None => Variation::NONE,
                 Some((line, v)) => Variation::parse(v).map_err(|message| ConfigError { line: *line, message })?,
             },
+            evaluate_on: match pairs.get("evaluate-on") {
+                None => None,
+                Some((_, port)) => {
+                    Some(OnRobot { port: port.clone(), period_ms: num("period-ms", get("period-ms")?)? })
+                }
+            },
         })
     }
 }
@@ -395,6 +430,7 @@ mod tests {
             robot_file: None,
             robot: None,
             variation: Variation::NONE,
+            evaluate_on: None,
         }
     }
 
@@ -419,6 +455,13 @@ mod tests {
         assert!(text.contains("robot-file = mine.robot\n") && text.contains("variation = gain=0.15,"), "{text}");
         assert_eq!(RunConfig::from_text(&text), Ok(real.clone()));
         assert!(real.command_line("w", "o").contains(" --robot-file mine.robot --variation gain=0.15,"));
+        let on_robot =
+            RunConfig { evaluate_on: Some(OnRobot { port: "tcp:127.0.0.1:4000".into(), period_ms: 100 }), ..config() };
+        let text = on_robot.to_text();
+        assert!(text.contains("evaluate-on = tcp:127.0.0.1:4000\nperiod-ms = 100\n"), "{text}");
+        assert_eq!(RunConfig::from_text(&text), Ok(on_robot.clone()));
+        assert!(on_robot.command_line("w", "o").contains(" --evaluate-on tcp:127.0.0.1:4000 --period-ms 100 "));
+        assert!(!config().to_text().contains("evaluate-on"));
     }
 
     #[test]

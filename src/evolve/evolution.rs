@@ -5,6 +5,12 @@
 //! and generation g breeds with a generator seeded from (run seed, g). The run's random
 //! state is therefore the pair (seed, generation): a checkpoint that stores the generation
 //! and the population resumes exactly, and the thread count changes nothing.
+//!
+//! A run evaluated on a robot (`evolve --evaluate-on`) measures one individual at a time
+//! ([`State::record`]) and keeps the fitness measured so far in [`State::evaluated`], so its
+//! checkpoint can be written after every evaluation; breeding is the same [`State::finish`],
+//! so the selection and mutation of a generation depend on its fitness alone, never on
+//! where the run was interrupted.
 
 use rand::SeedableRng;
 use rayon::prelude::*;
@@ -25,6 +31,10 @@ pub struct State {
     /// The best individual of the last generation evaluated in this process (the paper's
     /// "best individual from the last generation"); not checkpointed.
     pub last_best: Option<Best>,
+    /// The fitness of the first individuals of this generation, in population order, when
+    /// they are evaluated one at a time ([`State::record`]); empty otherwise, and again once
+    /// the generation is finished. Checkpointed.
+    pub evaluated: Vec<f64>,
 }
 
 /// How each generation's champion is chosen.
@@ -88,7 +98,42 @@ impl State {
     pub fn new(params: &GaParams, genes: usize, seed: u64) -> Result<Self, GaError> {
         let mut rng = SimRng::seed_from_u64(splitmix(seed ^ 0x5EED_0000_0000_0001));
         let population = ga::initial_population(params.population, genes, params.init_range, &mut rng)?;
-        Ok(Self { generation: 0, population, best: None, last_best: None })
+        Ok(Self { generation: 0, population, best: None, last_best: None, evaluated: Vec::new() })
+    }
+
+    /// The individual to evaluate next when they are evaluated one at a time: the first
+    /// without a fitness in [`State::evaluated`]; `None` once all of them have one (then
+    /// [`State::finish_recorded`] ends the generation).
+    pub fn next_individual(&self) -> Option<usize> {
+        let i = self.evaluated.len();
+        (i < self.population.len()).then_some(i)
+    }
+
+    /// Record the fitness of [`State::next_individual`].
+    ///
+    /// # Errors
+    /// Every individual of the generation has its fitness already.
+    pub fn record(&mut self, fitness: f64) -> Result<(), GaError> {
+        if self.next_individual().is_none() {
+            return Err(GaError::FitnessCount { population: self.population.len(), fitness: self.evaluated.len() + 1 });
+        }
+        self.evaluated.push(fitness);
+        Ok(())
+    }
+
+    /// End the generation from the fitness [`State::record`]ed, without post-evaluation
+    /// (the champion is the highest fitness): [`State::finish`] with
+    /// [`State::evaluated`].
+    ///
+    /// # Errors
+    /// Not every individual has its fitness yet, or breeding fails ([`GaError`]).
+    pub fn finish_recorded(&mut self, trials: u32, params: &GaParams, seed: u64) -> Result<GenerationStats, GaError> {
+        let fitness = std::mem::take(&mut self.evaluated);
+        let result = self.finish(&fitness, None, trials, params, Champions::NONE, seed);
+        if result.is_err() {
+            self.evaluated = fitness;
+        }
+        result
     }
 
     /// Evaluate the current generation (on the current rayon pool), choose its champion,
@@ -105,6 +150,23 @@ impl State {
         champions: Champions,
         seed: u64,
     ) -> Result<GenerationStats, GaError> {
+        self.advance_ranked(evaluator, params, champions, seed, 0).map(|(stats, _)| stats)
+    }
+
+    /// [`State::advance`], also returning the generation's `keep` best individuals, best
+    /// first, as [`ranked`] orders them: by their post-evaluation score, or by their fitness
+    /// without post-evaluation. The run is the same whatever `keep` is.
+    ///
+    /// # Errors
+    /// As [`State::finish`].
+    pub fn advance_ranked(
+        &mut self,
+        evaluator: &Evaluator<'_>,
+        params: &GaParams,
+        champions: Champions,
+        seed: u64,
+        keep: usize,
+    ) -> Result<(GenerationStats, Vec<Ranked>), GaError> {
         let g = self.generation;
         let fitness: Vec<f64> = self
             .population
@@ -113,7 +175,13 @@ impl State {
             .map(|(i, genome)| evaluator.evaluate(genome, seed, u64::from(g), i as u64))
             .collect();
         let scores = (champions.top > 0).then(|| post_evaluate(&self.population, &fitness, evaluator, champions, seed));
-        self.finish(&fitness, scores.as_deref(), evaluator.config.trials, params, champions, seed)
+        let best: Vec<Ranked> = ranked(&fitness, scores.as_deref(), champions.top)
+            .into_iter()
+            .take(keep)
+            .map(|(individual, score)| Ranked { individual, genome: self.population[individual].clone(), score })
+            .collect();
+        let stats = self.finish(&fitness, scores.as_deref(), evaluator.config.trials, params, champions, seed)?;
+        Ok((stats, best))
     }
 
     /// End the current generation from its fitness (one per individual, in order) and, with
@@ -165,7 +233,37 @@ impl State {
         let mut rng = SimRng::seed_from_u64(splitmix(seed ^ splitmix(u64::from(g) + 1)));
         self.population = ga::next_generation(&self.population, fitness, params, &mut rng)?;
         self.generation += 1;
+        self.evaluated.clear();
         Ok(stats)
+    }
+}
+
+/// One individual of an evaluated generation, as [`State::advance_ranked`] returns it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ranked {
+    /// Its index in the generation's population.
+    pub individual: usize,
+    /// Its weights.
+    pub genome: Vec<f32>,
+    /// Its score: the post-evaluation mean when champions are post-evaluated, else its
+    /// fitness (as [`Best::fitness`]).
+    pub score: f64,
+}
+
+/// A generation's individuals from best to worst with their scores: with post-evaluation
+/// (`top > 0` and `scores` those of the [`candidates`]), the candidates alone, by score,
+/// ties in candidate order, so the first is the generation's champion; without, every
+/// individual by fitness (ties by the lower index, NaN last).
+pub fn ranked(fitness: &[f64], scores: Option<&[f64]>, top: usize) -> Vec<(usize, f64)> {
+    match scores {
+        Some(scores) if top > 0 => {
+            let mut order: Vec<(usize, f64)> =
+                candidates(fitness, top).into_iter().zip(scores.iter().copied()).collect();
+            // A stable sort: equal scores keep the candidates' order, as the champion's choice does.
+            order.sort_by(|a, b| ga::rank_key(b.1).total_cmp(&ga::rank_key(a.1)));
+            order
+        }
+        _ => ga::ranking(fitness).into_iter().map(|i| (i, fitness[i])).collect(),
     }
 }
 
@@ -261,4 +359,51 @@ pub fn log_row(s: &GenerationStats, seconds: f64) -> String {
         s.evaluations,
         seconds
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> GaParams {
+        GaParams { population: 6, ..GaParams::default() }
+    }
+
+    #[test]
+    fn recording_one_at_a_time_breeds_as_finishing_at_once() {
+        let fitness = [0.3, 0.1, 0.7, 0.2, 0.7, 0.0];
+        let start = State::new(&params(), 5, 9).expect("state");
+        let mut at_once = start.clone();
+        let stats = at_once.finish(&fitness, None, 1, &params(), Champions::NONE, 9).expect("finish");
+        let mut one_by_one = start.clone();
+        for (i, &f) in fitness.iter().enumerate() {
+            assert_eq!(one_by_one.next_individual(), Some(i));
+            one_by_one.record(f).expect("record");
+        }
+        assert_eq!(one_by_one.next_individual(), None);
+        assert!(one_by_one.record(0.5).is_err(), "a seventh fitness for six individuals");
+        // Interrupted and resumed anywhere: the state is all there is, so the result is the same.
+        let mut resumed = State { evaluated: one_by_one.evaluated.clone(), ..start };
+        assert_eq!(one_by_one.finish_recorded(1, &params(), 9).expect("finish"), stats);
+        assert_eq!(one_by_one, at_once);
+        assert!(one_by_one.evaluated.is_empty());
+        resumed.finish_recorded(1, &params(), 9).expect("finish");
+        assert_eq!(resumed, at_once);
+        // The champion is the first of the highest fitness.
+        assert_eq!(at_once.best.as_ref().map(|b| b.fitness), Some(0.7));
+        let mut short = State::new(&params(), 5, 9).expect("state");
+        short.record(0.5).expect("record");
+        assert!(short.finish_recorded(1, &params(), 9).is_err());
+        assert_eq!(short.evaluated, [0.5], "a failed finish keeps what was measured");
+    }
+
+    #[test]
+    fn ranking_follows_the_post_evaluation_scores_and_starts_with_the_champion() {
+        let fitness = [0.3, 0.9, 0.5, 0.8];
+        // Candidates by fitness: 1, 3, 2; their scores put 2 first, then 1 and 3 tied.
+        let scores = [0.4, 0.4, 0.6];
+        assert_eq!(ranked(&fitness, Some(&scores), 3), [(2, 0.6), (1, 0.4), (3, 0.4)]);
+        assert_eq!(choose(&candidates(&fitness, 3), &scores), (2, 0.6));
+        assert_eq!(ranked(&fitness, None, 0), [(1, 0.9), (3, 0.8), (2, 0.5), (0, 0.3)]);
+    }
 }

@@ -344,8 +344,8 @@ pub fn reproduce<R: Rng + ?Sized>(selected: &mut [Genome], params: &GaParams, rn
     stats
 }
 
-/// Sort key making NaN the worst fitness.
-fn rank_key(f: f64) -> f64 {
+/// Sort key making NaN the worst fitness (the order of [`ranking`]).
+pub fn rank_key(f: f64) -> f64 {
     if f.is_nan() { f64::NEG_INFINITY } else { f }
 }
 

@@ -1,6 +1,6 @@
 //! Evolution of network controllers (paper §2.2, Algorithm 1): the GA operators, the
-//! paper's two fitness functions, evaluation in the simulator, the generational loop with its
-//! checkpoints, and the run configuration.
+//! paper's two fitness functions, evaluation in the simulator or on a robot ([`on_robot`]),
+//! the generational loop with its checkpoints, and the run configuration.
 //!
 //! [`ga`] holds the pure genetic-algorithm operators over real-valued genomes (a genome is a
 //! network's flat weight vector, in the order documented on
@@ -14,5 +14,6 @@ pub mod evaluate;
 pub mod evolution;
 pub mod fitness;
 pub mod ga;
+pub mod on_robot;
 
 pub use ga::{GaError, GaParams, GaParamsError, Genome, Reproduction, Roulette};

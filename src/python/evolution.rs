@@ -200,6 +200,7 @@ impl Evolution {
             robot_file: None,
             robot: None,
             variation: crate::sim::Variation::NONE,
+            evaluate_on: None,
         };
         let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, seed));
         if dir.join("checkpoint").exists() {
@@ -244,6 +245,12 @@ impl Evolution {
             RunConfig::from_text(&text).map_err(|e| value_error(format!("error: {}: {e}", config_path.display())))?;
         if let Some(g) = generations {
             config.generations = g;
+        }
+        if config.evaluate_on.is_some() {
+            return Err(value_error(format!(
+                "error: {}: this run evaluates its individuals on a robot: continue it with `yaks-rs evolve --resume`",
+                dir.display()
+            )));
         }
         let copy = config.world_copy.clone().ok_or_else(|| {
             value_error(format!(
