@@ -23,19 +23,19 @@
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use clap::Args;
 
 use signal_hook::consts::signal::SIGINT;
 
+use super::link_flags::{self, DEFAULT_PERIOD_MS, SharedStop, lock};
 use super::{Failure, signals};
 use yaks::controller::{NetController, NetFile, control_step};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
-use yaks::khepera::driver::{DriverConfig, DriverError, EmergencyStop, KheperaRobot, TCP_PREFIX};
-use yaks::khepera::protocol::{BAUD_RATES, StopBits};
+use yaks::khepera::driver::DriverError;
 use yaks::khepera::ticker::Interrupt;
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
 use yaks::sim::Body;
@@ -53,12 +53,6 @@ pub struct DriveArgs {
     port: String,
     /// The network (`best.net` of a run).
     net: PathBuf,
-    /// Baud rate: the robot's mode jumpers decide it (Khepera I: up to 38400).
-    #[arg(long, default_value_t = 38400)]
-    baud: u32,
-    /// Use 1 stop bit (8N1) instead of the K-Team 2 (8N2).
-    #[arg(long)]
-    one_stop_bit: bool,
     /// Stop after N steps (default: run until Ctrl-C or another signal).
     #[arg(long, conflicts_with = "duration")]
     steps: Option<u64>,
@@ -72,16 +66,9 @@ pub struct DriveArgs {
     /// as its step ends; if a write fails (a full disk), the robot is stopped at once.
     #[arg(long, value_name = "CSV")]
     log: Option<PathBuf>,
-    /// Added to the wire time of each exchange to make its reply timeout, milliseconds.
-    #[arg(long, default_value_t = 100, value_name = "MS")]
-    reply_margin_ms: u64,
-    /// Retries of a failed N or D (and the other idempotent commands).
-    #[arg(long, default_value_t = 3)]
-    retries: u32,
-    /// Control period, milliseconds. The network was evolved at 100; 0 runs as fast as the
-    /// link allows, which only makes sense against `fake-khepera --lockstep`.
-    #[arg(long, default_value_t = 100, value_name = "MS")]
-    period_ms: u64,
+    /// The link to the robot.
+    #[command(flatten)]
+    link: super::link_flags::LinkFlags,
     /// The live view has a STOP button: it ends the run as Ctrl-C does.
     #[command(flatten)]
     view: super::view_flags::ViewFlags,
@@ -110,13 +97,11 @@ struct Shared {
     by_view: AtomicBool,
     /// Writes `D,0,0` without the driver while the loop runs (`None` before the robot is open
     /// and once the driver is idle again).
-    estop: Mutex<Option<EmergencyStop>>,
+    estop: SharedStop,
 }
 
 pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
-    if !BAUD_RATES.contains(&args.baud) {
-        return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
-    }
+    let config = args.link.driver_config(args.max_speed, args.link.period_ms_or(DEFAULT_PERIOD_MS))?;
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {
@@ -151,28 +136,12 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     )?;
     let mut publisher = view.as_ref().map(View::publisher);
 
-    let config = DriverConfig {
-        baud: args.baud,
-        stop_bits: if args.one_stop_bit { StopBits::One } else { StopBits::Two },
-        reply_margin: Duration::from_millis(args.reply_margin_ms),
-        drain_quiet: Duration::from_millis(args.reply_margin_ms.max(20)),
-        retries: args.retries,
-        max_speed: args.max_speed,
-        period: Duration::from_millis(args.period_ms),
-        ..DriverConfig::default()
-    };
-    let mut robot = KheperaRobot::open(&args.port, config).map_err(|e| Failure::Runtime(format!("error: {e}")))?;
-    let (bios, protocol) = robot.version();
-    let link = if args.port.starts_with(TCP_PREFIX) {
-        args.port.clone()
-    } else {
-        format!("{} at {} baud", args.port, args.baud)
-    };
-    say(&format!("robot:       Khepera BIOS {bios}, protocol {protocol}, on {link}"));
+    let (mut robot, answered) = link_flags::open(&args.port, config)?;
+    say(&answered);
 
     robot.set_interrupt(shared.interrupt.clone());
     *lock(&shared.estop) = robot.emergency_stop().ok();
-    install_panic_hook(&shared);
+    link_flags::stop_on_panic(&shared.estop);
 
     let max_speed = robot.max_speed();
     let mut fitness = Fitness::new(Experiment::AvoidWalls);
@@ -339,10 +308,6 @@ fn say(text: &str) {
     let _ = writeln!(out, "{text}").and_then(|()| out.flush());
 }
 
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1000.0
 }
@@ -385,19 +350,4 @@ fn watch_signals(shared: &Arc<Shared>) {
     if let Err(e) = result {
         tracing::warn!(error = %e, "cannot catch signals; the robot is still stopped at the end of the run");
     }
-}
-
-/// On a panic, write `D,0,0` at once, before anything else can go wrong; unwinding then
-/// drops the driver, which stops the robot and reads the acknowledgement.
-fn install_panic_hook(shared: &Arc<Shared>) {
-    let shared = Arc::clone(shared);
-    let previous = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        if let Ok(mut guard) = shared.estop.try_lock()
-            && let Some(e) = guard.as_mut()
-        {
-            let _ = e.send();
-        }
-        previous(info);
-    }));
 }

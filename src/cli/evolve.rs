@@ -1,4 +1,8 @@
-//! `yaks-rs evolve`: the paper's genetic algorithm, with progress, logs, checkpoints and resume.
+//! `yaks-rs evolve`: the paper's genetic algorithm, with progress, logs, checkpoints and resume;
+//! its individuals evaluated in the simulator, or on a robot ([`on_robot`]: `--evaluate-on`),
+//! and the simulator's champions tested on a robot (`--robot-champions`).
+
+mod on_robot;
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -8,11 +12,12 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
+use super::link_flags::{DEFAULT_PERIOD_MS, SharedStop, lock};
 use super::render::write_picture;
 use super::{Failure, signals, world::load};
 use yaks::controller::Network;
 use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
-use yaks::evolve::config::{RunConfig, default_run_dir, shell_quote, world_copy_name};
+use yaks::evolve::config::{OnRobot, RunConfig, default_run_dir, shell_quote, world_copy_name};
 use yaks::evolve::evaluate::Evaluator;
 use yaks::evolve::evolution::{Champions, GenerationStats, LOG_HEADER, State, log_row, log_up_to};
 use yaks::evolve::fitness::{Experiment, Normalize};
@@ -102,6 +107,30 @@ pub struct EvolveArgs {
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
+    /// Evaluate every individual ON THE ROBOT behind this serial port (or tcp:HOST:PORT)
+    /// instead of in the simulator: in real time, one after another, each episode after
+    /// about 3 s of a built-in obstacle avoider that drives the robot to a fresh place (a
+    /// real robot is not reset). A checkpoint after every evaluation: --resume goes on from
+    /// the next one (on the port the run names, or on the one given again here). No
+    /// post-evaluation, far too costly on a robot: the champion (best.net, last.net) is the
+    /// individual with the best robot fitness. Avoid-walls only (a robot sees no zones), one
+    /// robot, no hit ends an episode (a robot reports none).
+    #[arg(long, value_name = "PORT", conflicts_with_all = ["champions", "champion_trials", "robot_champions"])]
+    evaluate_on: Option<String>,
+    /// After each generation, test its K best (by their post-evaluated score, or their
+    /// fitness with --champions 0) on the robot behind --robot-port: one episode each of the
+    /// run's step count, in real time, each after about 3 s of a built-in avoider; robot.csv
+    /// gets the simulator's and the robot's fitness. The simulator's fitness still selects:
+    /// the run is the same with or without it. Not kept in the run: give it again with
+    /// --resume to go on testing.
+    #[arg(long, value_name = "K", requires = "robot_port", value_parser = clap::value_parser!(u32).range(1..))]
+    robot_champions: Option<u32>,
+    /// The robot of --robot-champions: a serial port (e.g. /dev/ttyUSB0) or tcp:HOST:PORT.
+    #[arg(long, value_name = "PORT", requires = "robot_champions")]
+    robot_port: Option<String>,
+    /// The link to the robot (with --evaluate-on or --robot-champions).
+    #[command(flatten)]
+    link: super::link_flags::LinkFlags,
     /// Run folder (default: runs/WORLD-EXPERIMENT-SEED/, or runs/WORLD-SEED/ when the world
     /// file is named after the experiment, as worlds/maze.world is).
     #[arg(long, conflicts_with = "resume")]
@@ -184,24 +213,35 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     }
     let pool = pool.build().map_err(|e| runtime(format!("cannot start the evaluation threads: {e}")))?;
 
-    // The first SIGINT, SIGTERM, SIGHUP or SIGQUIT asks for a clean stop after the generation
-    // (its number is kept for the exit code); a second one quits at once, the checkpoint of
-    // the last finished generation being already on disk.
+    // The first SIGINT, SIGTERM, SIGHUP or SIGQUIT asks for a clean stop after the generation,
+    // or the evaluation on a robot (its number is kept for the exit code); a second one
+    // quits at once, the checkpoint of the last finished generation (or evaluation) being
+    // already on disk, after writing `D,0,0` to a robot, as `drive` does.
     let stop = Arc::new(AtomicI32::new(0));
+    let estop = SharedStop::default();
     {
-        let stop = stop.clone();
+        let (stop, estop) = (stop.clone(), estop.clone());
         let hint = format!("continue with `yaks-rs evolve --resume {}`", dir.display());
+        let after = if config.evaluate_on.is_some() { "evaluation" } else { "generation" };
         let watching = signals::watch(move |signal, count| {
             if count == 1 {
                 stop.store(signal, Ordering::SeqCst);
                 if !super::quiet() {
                     signals::note(&format!(
-                        "{}: stopping after this generation (again to quit at once)",
+                        "{}: stopping after this {after} (again to quit at once)",
                         signals::name(signal)
                     ));
                 }
             } else {
-                signals::note(&format!("{}: quitting; the last checkpoint is saved: {hint}", signals::name(signal)));
+                let sent = match lock(&estop).as_mut().map(|e| e.send().is_ok()) {
+                    Some(true) => "sent D,0,0 and quit",
+                    Some(false) => "could not send D,0,0; quit",
+                    None => "quitting",
+                };
+                signals::note(&format!(
+                    "{} again: {sent}; the last checkpoint is saved: {hint}",
+                    signals::name(signal)
+                ));
                 signals::exit(signal);
             }
         });
@@ -218,7 +258,34 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
         None,
     )?;
     let publisher = view.as_ref().map(View::publisher);
-    evolve_loop(&config, &dir, state, &evaluator, &pool, &stop, publisher)
+    if let Some(on) = &config.evaluate_on {
+        let run = on_robot::Run { config: &config, dir: &dir, evaluator: &evaluator, stop: &stop, estop: &estop };
+        return run.evolve(state, on, &args.link, publisher);
+    }
+    let bench = match (args.robot_champions, &args.robot_port) {
+        (Some(k), Some(port)) if state.generation < config.generations => {
+            Some(on_robot::Bench::open(&config, &dir, &state, k as usize, port, &args.link, &estop)?)
+        }
+        _ => None,
+    };
+    evolve_loop(&config, &dir, state, &evaluator, &pool, &stop, publisher, bench)
+}
+
+/// What a run on a robot cannot do: the maze (a robot does not see the zones its fitness
+/// counts) and a team (one robot); with --robot-champions, more champions than are
+/// post-evaluated (the others have no comparable simulator score).
+fn check_robot_run(config: &RunConfig) -> Result<(), Failure> {
+    if config.experiment != Experiment::AvoidWalls {
+        return Err(input(format!(
+            "a robot cannot evaluate the {} experiment: its fitness counts zone visits, which a robot does not \
+             see; only avoid-walls is evaluated on a robot",
+            config.experiment.name()
+        )));
+    }
+    if config.robots > 1 {
+        return Err(input("a team (--robots) is evaluated in the simulator only: there is one robot on the port"));
+    }
+    Ok(())
 }
 
 /// The run's IR model, as its configuration names it.
@@ -248,9 +315,28 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     ga.validate().map_err(input)?;
     let steps = args.steps.unwrap_or(defaults.steps);
     let trials = args.trials.unwrap_or(defaults.trials);
-    let champions = Champions {
-        top: args.champions.unwrap_or(defaults.champions),
-        trials: args.champion_trials.unwrap_or(defaults.champion_trials),
+    // On a robot, post-evaluation would cost more than the evolution itself.
+    let champions = if args.evaluate_on.is_some() {
+        Champions::NONE
+    } else {
+        Champions {
+            top: args.champions.unwrap_or(defaults.champions),
+            trials: args.champion_trials.unwrap_or(defaults.champion_trials),
+        }
+    };
+    if let Some(k) = args.robot_champions
+        && champions.top > 0
+        && k as usize > champions.top
+    {
+        return Err(input(format!(
+            "--robot-champions {k} is more than the {} champions post-evaluated (--champions): only those have a \
+             simulator score to compare with the robot's",
+            champions.top
+        )));
+    }
+    let evaluate_on = match &args.evaluate_on {
+        Some(port) => Some(OnRobot { port: config_port(port)?, period_ms: args.link.period_ms_or(DEFAULT_PERIOD_MS) }),
+        None => None,
     };
     if steps == 0 || trials == 0 || champions.trials == 0 {
         return Err(input("--steps, --trials and --champion-trials must be at least 1"));
@@ -289,8 +375,11 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         robot_file: args.robot_flags.hardware.robot_file.as_ref().map(|p| robot_copy_name(p, &world_copy)),
         robot: args.robot_flags.hardware.robot_file.is_some().then(|| absolute_tables(spec.clone())),
         variation: args.variation,
-        evaluate_on: None,
+        evaluate_on,
     };
+    if config.evaluate_on.is_some() || args.robot_champions.is_some() {
+        check_robot_run(&config)?;
+    }
     // Before the folder exists: a bad table path must not leave an empty run behind.
     let ir = ir_model(&config)?;
     let dir = args.out.clone().unwrap_or_else(|| default_run_dir(&world_path, experiment, args.seed));
@@ -391,8 +480,46 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
         input(format!("{} is not a run folder: cannot read {}: {e}", dir.display(), config_path.display()))
     })?;
     let mut config = RunConfig::from_text(&text).map_err(|e| input(format!("{}: {e}", config_path.display())))?;
+    let on_robot_before = config.evaluate_on.clone();
     if let Some(g) = args.generations {
         config.generations = g;
+    }
+    match (&mut config.evaluate_on, &args.evaluate_on) {
+        (Some(on), port) => {
+            if let Some(port) = port {
+                on.port = config_port(port)?;
+            }
+            on.period_ms = args.link.period_ms_or(on.period_ms);
+            if args.robot_champions.is_some() {
+                return Err(input(format!(
+                    "{} evaluates its individuals on the robot: there is no simulator fitness for \
+                     --robot-champions to compare",
+                    dir.display()
+                )));
+            }
+        }
+        (None, Some(_)) => {
+            return Err(input(format!(
+                "{} evaluates its individuals in the simulator: --evaluate-on starts a new run on a robot \
+                 (with --resume it only names the port of a run that was started so)",
+                dir.display()
+            )));
+        }
+        (None, None) => {}
+    }
+    let rewrite = args.generations.is_some() || config.evaluate_on != on_robot_before;
+    if config.evaluate_on.is_some() || args.robot_champions.is_some() {
+        check_robot_run(&config)?;
+    }
+    if let Some(k) = args.robot_champions
+        && config.champions.top > 0
+        && k as usize > config.champions.top
+    {
+        return Err(input(format!(
+            "--robot-champions {k} is more than the run's {} post-evaluated champions: only those have a \
+             simulator score to compare with the robot's",
+            config.champions.top
+        )));
     }
     let world_path = run_world(dir, &config)?;
     if config.world_copy.is_none()
@@ -439,8 +566,9 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     let log = std::fs::read_to_string(&log_path).unwrap_or_default();
     write_atomically(&log_path, log_up_to(&log, state.generation))
         .map_err(|e| stopped_by_write(format!("cannot write {}: {e}", log_path.display()), dir, state.generation))?;
-    if args.generations.is_some() {
-        // The config says how long the run is, so the run can be repeated from it.
+    if rewrite {
+        // The config says how long the run is, so the run can be repeated from it (and, on a
+        // robot, where the robot is and at which period it runs).
         write_atomically(&config_path, config.to_text()).map_err(|e| {
             stopped_by_write(format!("cannot write {}: {e}", config_path.display()), dir, state.generation)
         })?;
@@ -451,6 +579,7 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     Ok(Setup { config, dir: dir.to_path_buf(), state, world, ir })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn evolve_loop(
     config: &RunConfig,
     dir: &Path,
@@ -459,12 +588,9 @@ fn evolve_loop(
     pool: &rayon::ThreadPool,
     stop: &AtomicI32,
     mut view: Option<Publisher>,
+    mut bench: Option<on_robot::Bench>,
 ) -> Result<(), Failure> {
-    let log_path = dir.join("log.csv");
-    let mut log = std::fs::OpenOptions::new()
-        .append(true)
-        .open(&log_path)
-        .map_err(|e| runtime(format!("cannot open {}: {e}", log_path.display())))?;
+    let mut files = RunFiles::open(config, dir, &state)?;
     let total = config.generations;
     let bar = (std::io::stderr().is_terminal() && !super::quiet()).then(|| {
         let bar = indicatif::ProgressBar::new(u64::from(total));
@@ -487,37 +613,19 @@ fn evolve_loop(
         dir.display()
     ));
     let began = Instant::now();
-    let mut best_saved = state.best.as_ref().map(|b| b.fitness);
     let mut replayed = None;
+    let keep = bench.as_ref().map_or(0, on_robot::Bench::champions);
     while state.generation < total {
         if stop.load(Ordering::SeqCst) != 0 {
             break;
         }
         let t = Instant::now();
         let saved = state.generation;
-        let log_len = log.metadata().map_err(|e| runtime(format!("cannot read {}: {e}", log_path.display())))?.len();
-        let stats =
-            pool.install(|| state.advance(evaluator, &config.ga, config.champions, config.seed)).map_err(runtime)?;
+        let (stats, ranked) = pool
+            .install(|| state.advance_ranked(evaluator, &config.ga, config.champions, config.seed, keep))
+            .map_err(runtime)?;
         let seconds = t.elapsed().as_secs_f64();
-        // The generation's files: the log row, best.net, then the checkpoint. If one cannot be
-        // written (a full disk), the log loses the row again, so the folder is as the last
-        // good checkpoint left it, and resuming redoes this generation exactly.
-        let written = (|| {
-            writeln!(log, "{}", log_row(&stats, seconds))
-                .and_then(|()| log.flush())
-                .map_err(|e| format!("cannot write {}: {e}", log_path.display()))?;
-            if let Some(b) = &state.best
-                && best_saved != Some(b.fitness)
-            {
-                save_best(config, dir, &b.genome, b.fitness, b.generation).map_err(|e| e.to_string())?;
-                best_saved = Some(b.fitness);
-            }
-            checkpoint::save(&dir.join("checkpoint"), &state).map_err(|e| format!("cannot write {e}"))
-        })();
-        if let Err(what) = written {
-            let _ = log.set_len(log_len);
-            return Err(stopped_by_write(what, dir, saved));
-        }
+        files.save_generation(&stats, seconds, &state, saved)?;
         if let Some(v) = &mut view {
             show(v, config, &state, &stats, evaluator, &mut replayed);
         }
@@ -529,25 +637,102 @@ fn evolve_loop(
             }
             None => say(&format!("generation {}/{total}: {line} ({seconds:.2} s)", stats.generation + 1)),
         }
+        if let Some(bench) = &mut bench {
+            let lines = bench.test(stats.generation, &ranked, stop)?;
+            let print = || lines.iter().for_each(|line| say(line));
+            match &bar {
+                Some(bar) => bar.suspend(print),
+                None => print(),
+            }
+        }
     }
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
+    let tested = bench.is_some();
+    if let Some(bench) = bench {
+        bench.close()?;
+    }
     let elapsed = began.elapsed().as_secs_f64();
     if state.generation < total {
+        let motors = if tested { "the motors are stopped and " } else { "" };
         return Err(Failure::Signal {
             message: format!(
-                "interrupted after generation {} of {total}; the checkpoint is saved: continue with `yaks-rs evolve --resume {}`",
+                "interrupted after generation {} of {total}; {motors}the checkpoint is saved: continue with `yaks-rs evolve --resume {}`",
                 state.generation,
                 dir.display()
             ),
             signal: stop.load(Ordering::SeqCst),
         });
     }
+    finish_run(config, dir, &state, evaluator, elapsed)
+}
+
+/// The files a run keeps up to date after each generation: `log.csv`, `best.net` and the
+/// checkpoint.
+struct RunFiles<'a> {
+    config: &'a RunConfig,
+    dir: &'a Path,
+    log: std::fs::File,
+    log_path: PathBuf,
+    /// The fitness of the network in `best.net`.
+    best_saved: Option<f64>,
+}
+
+impl<'a> RunFiles<'a> {
+    fn open(config: &'a RunConfig, dir: &'a Path, state: &State) -> Result<Self, Failure> {
+        let log_path = dir.join("log.csv");
+        let log = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&log_path)
+            .map_err(|e| runtime(format!("cannot open {}: {e}", log_path.display())))?;
+        Ok(Self { config, dir, log, log_path, best_saved: state.best.as_ref().map(|b| b.fitness) })
+    }
+
+    /// The generation's files: the log row, best.net, then the checkpoint of `state` (which
+    /// has just finished the generation `saved`). If one cannot be written (a full disk),
+    /// the log loses the row again, so the folder is as the last good checkpoint left it,
+    /// and resuming redoes this generation exactly.
+    fn save_generation(
+        &mut self,
+        stats: &GenerationStats,
+        seconds: f64,
+        state: &State,
+        saved: u32,
+    ) -> Result<(), Failure> {
+        let log_len =
+            self.log.metadata().map_err(|e| runtime(format!("cannot read {}: {e}", self.log_path.display())))?.len();
+        let written = (|| {
+            writeln!(self.log, "{}", log_row(stats, seconds))
+                .and_then(|()| self.log.flush())
+                .map_err(|e| format!("cannot write {}: {e}", self.log_path.display()))?;
+            if let Some(b) = &state.best
+                && self.best_saved != Some(b.fitness)
+            {
+                save_best(self.config, self.dir, &b.genome, b.fitness, b.generation).map_err(|e| e.to_string())?;
+                self.best_saved = Some(b.fitness);
+            }
+            checkpoint::save(&self.dir.join("checkpoint"), state).map_err(|e| format!("cannot write {e}"))
+        })();
+        written.map_err(|what| {
+            let _ = self.log.set_len(log_len);
+            stopped_by_write(what, self.dir, saved)
+        })
+    }
+}
+
+/// The end of a run that has all its generations: `last.net`, the pictures, the result line.
+fn finish_run(
+    config: &RunConfig,
+    dir: &Path,
+    state: &State,
+    evaluator: &Evaluator<'_>,
+    elapsed: f64,
+) -> Result<(), Failure> {
     if let Some(b) = &state.last_best {
         save_net(config, &dir.join("last.net"), &b.genome, b.fitness, b.generation)?;
     }
-    write_pictures(config, dir, &state, evaluator)?;
+    write_pictures(config, dir, state, evaluator)?;
     match &state.best {
         Some(b) => println!(
             "done in {elapsed:.1} s: champion score {:.4} (generation {}), written to {}",
@@ -555,9 +740,20 @@ fn evolve_loop(
             b.generation + 1,
             dir.join("best.net").display()
         ),
-        None => println!("nothing to do: the run already has {total} generations"),
+        None => println!("nothing to do: the run already has {} generations", config.generations),
     }
     Ok(())
+}
+
+/// A port as a run's `config` can keep it: one line, no comment sign, no edge spaces.
+fn config_port(port: &str) -> Result<String, Failure> {
+    if port.is_empty() || port.trim() != port || port.contains(['#', '\n', '\r']) {
+        return Err(input(format!(
+            "--evaluate-on {port:?}: a port name must be one line without `#` or leading and trailing spaces \
+             (the run's config keeps it)"
+        )));
+    }
+    Ok(port.to_string())
 }
 
 /// The live view's share of a generation: its fitness, and the best network so far

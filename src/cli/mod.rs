@@ -5,6 +5,7 @@ mod analyze;
 mod drive;
 mod evolve;
 mod fake;
+mod link_flags;
 mod plot;
 mod render;
 mod robot_flags;
@@ -42,7 +43,7 @@ pub enum Command {
     #[command(subcommand)]
     World(world::WorldCommand),
     /// Evolve a network controller with the paper's genetic algorithm.
-    Evolve(evolve::EvolveArgs),
+    Evolve(Box<evolve::EvolveArgs>),
     /// Run an evolved network in the simulator: fitness, episode summary, trajectory.
     Run(run::RunArgs),
     /// Measure what an evolved network does: survival, speed, wall side, zones, coverage.
@@ -119,7 +120,7 @@ pub fn run(cli: Cli) -> ExitCode {
     init_tracing(cli.verbose, cli.quiet);
     let result = match cli.command {
         Command::World(cmd) => world::run(cmd),
-        Command::Evolve(args) => evolve::run(args),
+        Command::Evolve(args) => evolve::run(*args),
         Command::Run(args) => run::run(args),
         Command::Analyze(args) => analyze::run(args),
         Command::Sim(args) => sim::run(args),
