@@ -108,7 +108,12 @@ impl Run<'_> {
                 let saved = state.generation;
                 let stats = state.finish_recorded(config.trials, &config.ga, config.seed).map_err(runtime)?;
                 if let Err(f) = files.save_generation(&stats, seconds, &state, saved) {
-                    break Some(f);
+                    let stopped = motors(robot.stop());
+                    lock(self.estop).take();
+                    break Some(match f {
+                        Failure::Runtime(m) => Failure::Runtime(format!("{m}\n({stopped})")),
+                        f => f,
+                    });
                 }
                 seconds = 0.0;
                 if let Some(v) = &mut view {
