@@ -8,7 +8,8 @@
 # 0.85-1.15, wheels 0.97/1.02, a 40 ms motor lag), played by `fake-khepera --robot-file`.
 # 1. `calibrate` measures it on the fake (lockstep), giving OUT/calibrated.robot.
 # 2. Avoid walls, seeds 301-303, at the defaults: evolved for the ideal robot, for the
-#    calibrated one, and for the calibrated one with `--variation typical`; each champion
+#    calibrated one with `--variation none`, and for the calibrated one at the defaults
+#    (with a robot file, `--variation typical`); each champion
 #    measured on the robot from every start (200 steps). `run --robot-file ROBOT` is what
 #    `drive` against `fake-khepera --robot-file ROBOT --lockstep` sees, step for step (tested
 #    in tests/robot_file.rs); one drive per condition is rerun here over the pty to show it.
@@ -51,8 +52,8 @@ for exp in avoid-walls maze; do
   [ "$exp" = maze ] && steps=3000
   for seed in 301 302 303; do
     evolve "$exp" "$seed" ideal
-    evolve "$exp" "$seed" calibrated --robot-file "$out/calibrated.robot"
-    evolve "$exp" "$seed" varied --robot-file "$out/calibrated.robot" --variation typical
+    evolve "$exp" "$seed" calibrated --robot-file "$out/calibrated.robot" --variation none
+    evolve "$exp" "$seed" varied --robot-file "$out/calibrated.robot"
     for name in ideal calibrated varied; do
       dir="$out/$exp-$name-$seed"
       "$bin" analyze "worlds/$exp.world" "$dir/best.net" --steps "$steps" --json --robot-file "$robot" \

@@ -101,9 +101,11 @@ pub struct EvolveArgs {
     robots: usize,
     /// How far each episode's robot strays from the robot described, so champions do not
     /// depend on one exact robot: `none`, `typical` (sensor gains ±15 %, offsets ±15 raw,
-    /// wheels ±3 %, the motors' lag ±50 %) or `gain=F,offset=RAW,wheels=F,lag=F`.
-    #[arg(long, default_value = "none", value_parser = Variation::parse)]
-    variation: Variation,
+    /// wheels ±3 %, the motors' lag ±50 %) or `gain=F,offset=RAW,wheels=F,lag=F` [default:
+    /// `typical` with --robot-file (evolving for a real robot), else `none` (the paper's
+    /// simulated robot)].
+    #[arg(long, value_parser = Variation::parse)]
+    variation: Option<Variation>,
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
@@ -374,7 +376,11 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         robots: args.robots,
         robot_file: args.robot_flags.hardware.robot_file.as_ref().map(|p| robot_copy_name(p, &world_copy)),
         robot: args.robot_flags.hardware.robot_file.is_some().then(|| absolute_tables(spec.clone())),
-        variation: args.variation,
+        variation: args.variation.unwrap_or(if args.robot_flags.hardware.robot_file.is_some() {
+            Variation::TYPICAL
+        } else {
+            Variation::NONE
+        }),
         evaluate_on,
     };
     if config.evaluate_on.is_some() || args.robot_champions.is_some() {
