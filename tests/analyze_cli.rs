@@ -193,6 +193,7 @@ fn json_report_parses_and_its_numbers_agree() {
     let episodes = report.arr("episodes");
     assert_eq!(episodes.len(), 6);
     let (mut hits, mut clean, mut zones, mut distance) = (0.0, 0.0, 0.0, 0.0);
+    let (mut net_sum, mut farthest_sum, mut in_place) = (0.0, 0.0, 0);
     for e in episodes {
         let (steps, lived, h) = (e.num("steps"), e.num("steps_lived"), e.num("hits"));
         assert_eq!(steps, 300.0);
@@ -212,9 +213,16 @@ fn json_report_parses_and_its_numbers_agree() {
         assert!((0.0..=1.1).contains(&e.num("forward_speed")), "{e:?}");
         assert!(e.num("coverage") > 0.0 && e.num("covered_cells") <= e.num("reachable_cells"));
         assert!(["none", "right", "left", "both"].contains(&e.str("wall_side")));
+        // The straight line from start to end is no longer than the farthest the robot got,
+        // which is no longer than the path.
+        let (net, farthest) = (e.num("net_displacement_mm"), e.num("farthest_from_start_mm"));
+        assert!(0.0 <= net && net <= farthest + 1e-9 && farthest <= e.num("distance_mm") + 1e-9, "{e:?}");
+        assert_eq!(e.get("stays_in_place"), &Json::Bool(farthest < 70.0), "{e:?}");
         hits += h;
         zones += e.num("zone_visits");
         distance += e.num("distance_mm");
+        (net_sum, farthest_sum) = (net_sum + net, farthest_sum + farthest);
+        in_place += u32::from(farthest < 70.0);
     }
     // Driving straight in a corridor ring of 140 mm, every start ends at a wall.
     assert!(hits >= 6.0, "{hits}");
@@ -225,6 +233,9 @@ fn json_report_parses_and_its_numbers_agree() {
     assert_eq!(totals.num("zone_visits"), zones);
     assert!((totals.num("distance_mm") - distance).abs() < 1e-6 * distance.max(1.0));
     assert!(totals.num("min_coverage") <= totals.num("mean_coverage"));
+    assert!((totals.num("mean_net_displacement_mm") - net_sum / 6.0).abs() < 1e-6);
+    assert!((totals.num("mean_farthest_from_start_mm") - farthest_sum / 6.0).abs() < 1e-6);
+    assert_eq!(totals.num("episodes_in_place"), f64::from(in_place));
     let starts = report.arr("starts");
     assert_eq!(starts.len(), 6);
     assert_eq!(starts[3].num("start"), 3.0);
@@ -246,14 +257,20 @@ fn table_and_csv_have_a_row_per_start_and_per_episode() {
     assert!(rows[0].trim_start().starts_with("0 ") && rows[3].trim_start().starts_with("total"), "{table}");
     // Standing still: every start lives all 50 steps and goes nowhere.
     assert!(rows[3].split_whitespace().nth(1) == Some("50"), "{table}");
+    assert!(table.contains("net m") && table.contains("farthest m"), "{table}");
+    let last3: Vec<&str> = rows[3].split_whitespace().rev().take(3).collect();
+    assert_eq!(last3, ["0.00"; 3], "no distance, no displacement: {table}");
+    assert!(table.contains("in place:   3 of 3 episodes never got a body diameter (70 mm)"), "{table}");
     let csv = ok(&yaks(&["analyze", &w, &net, "--steps", "50", "--trials", "2", "--start", "1", "--csv"]));
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 3, "{csv}");
     let columns = lines[0].split(',').count();
     assert!(lines[0].starts_with("start,trial,seed,steps,steps_lived,hits"));
+    assert!(lines[0].ends_with(",distance_mm,net_displacement_mm,farthest_from_start_mm,stays_in_place"), "{csv}");
     for l in &lines[1..] {
         assert_eq!(l.split(',').count(), columns, "{l}");
         assert!(l.starts_with("1,"), "{l}");
+        assert!(l.ends_with(",0.0,0.0,0.0,1"), "standing still stays in place: {l}");
     }
     assert_ne!(lines[1].split(',').nth(2), lines[2].split(',').nth(2), "trials have their own seeds");
 }

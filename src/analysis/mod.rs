@@ -12,7 +12,10 @@
 //! - wall side: how often a wall is right beside the body on its right, and on its left,
 //!   measured from the geometry ([`side`]) so the sensor model cannot bias it, and a
 //!   classification ([`WallSide`]) of the side the robot follows;
-//! - zone visits, distance travelled;
+//! - zone visits, distance travelled, and net displacement: how far from its start the
+//!   robot ended and got at most. A robot that never gets a body diameter away from its
+//!   start *stays in place* whatever its wheels do (a robot that vibrates back and forth
+//!   travels a distance and shows wheel speed, yet goes nowhere), and follows no wall;
 //! - coverage: the share of the space the robot could reach that its path came near
 //!   ([`coverage`]).
 //!
@@ -25,7 +28,7 @@ pub mod side;
 
 use rand::{RngExt, SeedableRng};
 
-use crate::controller::{NetController, Network, NetworkError};
+use crate::controller::{Controller, NetController, Network, NetworkError};
 use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
 use crate::sim::collision::is_free;
 use crate::sim::episode::{StepRecord, run_episode};
@@ -203,7 +206,8 @@ pub struct EpisodeMeasures {
     pub right_contact_share: f64,
     /// Share of steps with an obstacle within the contact distance of the body's left side.
     pub left_contact_share: f64,
-    /// The side followed, from the two shares.
+    /// The side followed, from the two shares ([`WallSide::classify`]); [`WallSide::None`]
+    /// for a robot that stays in place, which follows nothing whatever walls it stays by.
     pub wall_side: WallSide,
     /// Zone visits, all zones together.
     pub zone_visits: u32,
@@ -213,6 +217,14 @@ pub struct EpisodeMeasures {
     pub covered_cells: usize,
     /// Distance travelled by the centre, mm.
     pub distance_mm: f64,
+    /// Net displacement: the straight-line distance from the start to where the episode
+    /// ended, mm.
+    pub net_displacement_mm: f64,
+    /// The farthest the centre got from the start during the episode, mm.
+    pub farthest_from_start_mm: f64,
+    /// The robot never got a body diameter away from its start
+    /// (`farthest_from_start_mm` below it): it stays in place, however much its wheels turn.
+    pub stays_in_place: bool,
 }
 
 /// Episodes summed up: sums for counts, means for shares and speeds.
@@ -258,6 +270,12 @@ pub struct Aggregate {
     pub min_coverage: f64,
     /// Distance travelled, all episodes, mm.
     pub distance_mm: f64,
+    /// Mean net displacement (start to end), mm.
+    pub mean_net_displacement_mm: f64,
+    /// Mean of the episodes' farthest distances from their starts, mm.
+    pub mean_farthest_from_start_mm: f64,
+    /// Episodes whose robot stays in place ([`EpisodeMeasures::stays_in_place`]).
+    pub episodes_in_place: usize,
 }
 
 impl Aggregate {
@@ -293,6 +311,9 @@ impl Aggregate {
             mean_coverage: mean(|e| e.coverage),
             min_coverage: if n == 0 { 0.0 } else { list.iter().map(|e| e.coverage).fold(f64::INFINITY, f64::min) },
             distance_mm: list.iter().map(|e| e.distance_mm).sum(),
+            mean_net_displacement_mm: mean(|e| e.net_displacement_mm),
+            mean_farthest_from_start_mm: mean(|e| e.farthest_from_start_mm),
+            episodes_in_place: list.iter().filter(|e| e.stays_in_place).count(),
         }
     }
 }
@@ -369,8 +390,21 @@ pub fn analyze(
     network: &Network,
     opts: &AnalysisOptions,
 ) -> Result<Report, AnalysisError> {
-    check_options(opts)?;
     let controller = NetController::new(network.clone())?;
+    analyze_controller(world, scene, ir, sim, &controller, opts)
+}
+
+/// [`analyze`] for any controller: each episode drives a fresh clone of `controller` (so a
+/// controller with a state starts every episode from the state it is given).
+pub fn analyze_controller<C: Controller + Clone>(
+    world: &World,
+    scene: &Scene,
+    ir: &dyn SensorModel,
+    sim: SimConfig,
+    controller: &C,
+    opts: &AnalysisOptions,
+) -> Result<Report, AnalysisError> {
+    check_options(opts)?;
     let sim = SimConfig { relocate_zones: opts.relocate_zones, ..sim };
     let radius_mm = Body::new(sim.model).radius_mm();
     let (cols, rows) = FreeGrid::cells_for(scene, opts.grid_mm);
@@ -412,7 +446,7 @@ pub fn analyze(
         for trial in 0..opts.trials {
             let seed = episode_seed(opts.seed, index as u64, u64::from(trial));
             let mut robot = SimRobot::new(world, scene, ir, sim.clone(), StartChoice::Index(index), seed)?;
-            let mut meter = Meter::new(scene, &grid, &reachable, radius_mm, robot.max_speed(), opts);
+            let mut meter = EpisodeMeter::new(scene, &grid, &reachable, radius_mm, robot.max_speed(), opts);
             let summary = run_episode(&mut robot, &mut controller.clone(), opts.steps, false, |r| meter.observe(r));
             episodes.push(meter.finish(index, trial, seed, summary.zone_visits.iter().sum(), summary.distance_mm));
         }
@@ -471,14 +505,21 @@ fn draw_starts(scene: &Scene, radius_mm: f32, count: usize, seed: u64) -> Result
         .collect()
 }
 
-/// The running measures of one episode.
-struct Meter<'a> {
+/// The running measures of one episode: fed its step records in order (step 0, the start,
+/// first), it gives the episode's [`EpisodeMeasures`]. [`analyze`] feeds it the simulator's
+/// steps; any other source of step records (a real robot's, with its poses estimated) is
+/// measured the same way.
+#[derive(Debug)]
+pub struct EpisodeMeter<'a> {
     probe: SideProbe<'a>,
     coverage: Coverage<'a>,
     active_threshold_raw: u16,
     /// Distance full speed covers in one step, mm.
     full_step_mm: f64,
     max_speed: f64,
+    /// The body's diameter, mm: a robot never farther than this from its start stays in place.
+    diameter_mm: f64,
+    origin: Option<Pose>,
     last: Option<Pose>,
     last_hit: bool,
     steps: u64,
@@ -491,10 +532,13 @@ struct Meter<'a> {
     wheel_sum: f64,
     full_speed_steps: u64,
     forward_sum_mm: f64,
+    farthest_mm: f64,
 }
 
-impl<'a> Meter<'a> {
-    fn new(
+impl<'a> EpisodeMeter<'a> {
+    /// A meter for a body of `radius_mm` in `scene`, coverage on `grid` over the cells
+    /// `reachable` from the start, full speed `max_speed` pulse units, thresholds of `opts`.
+    pub fn new(
         scene: &'a Scene,
         grid: &'a FreeGrid,
         reachable: &'a Reachable,
@@ -508,6 +552,8 @@ impl<'a> Meter<'a> {
             active_threshold_raw: opts.active_threshold_raw,
             full_step_mm: f64::from(max_speed) * UNIT_MM_PER_S * STEP_S,
             max_speed: f64::from(max_speed),
+            diameter_mm: 2.0 * f64::from(radius_mm),
+            origin: None,
             last: None,
             last_hit: false,
             steps: 0,
@@ -520,16 +566,20 @@ impl<'a> Meter<'a> {
             wheel_sum: 0.0,
             full_speed_steps: 0,
             forward_sum_mm: 0.0,
+            farthest_mm: 0.0,
         }
     }
 
-    fn observe(&mut self, r: &StepRecord) {
+    /// Take the next step's record (the first one is the start, before any motion).
+    pub fn observe(&mut self, r: &StepRecord) {
         let pose = r.pose;
         self.coverage.add_point(pose.x_mm, pose.y_mm);
+        let origin = *self.origin.get_or_insert(pose);
         let Some(from) = self.last.replace(pose) else {
             return; // step 0: the start, before any motion
         };
         self.steps += 1;
+        self.farthest_mm = self.farthest_mm.max(distance(&origin, &pose));
         if r.hit {
             self.contact_steps += 1;
             self.first_hit.get_or_insert(r.step);
@@ -547,10 +597,13 @@ impl<'a> Meter<'a> {
         self.forward_sum_mm += (pose.x_mm - from.x_mm) * mid.cos() + (pose.y_mm - from.y_mm) * mid.sin();
     }
 
-    fn finish(self, start: usize, trial: u32, seed: u64, zone_visits: u32, distance_mm: f64) -> EpisodeMeasures {
+    /// The episode's measures; `start`, `trial` and `seed` name it, `zone_visits` and
+    /// `distance_mm` (travelled by the centre) come from its source.
+    pub fn finish(self, start: usize, trial: u32, seed: u64, zone_visits: u32, distance_mm: f64) -> EpisodeMeasures {
         let n = self.steps.max(1) as f64;
         let share = |k: u64| k as f64 / n;
         let (right_contact_share, left_contact_share) = (share(self.right_steps), share(self.left_steps));
+        let stays_in_place = self.farthest_mm < self.diameter_mm;
         EpisodeMeasures {
             start,
             trial,
@@ -565,13 +618,28 @@ impl<'a> Meter<'a> {
             forward_speed: self.forward_sum_mm / (n * self.full_step_mm),
             right_contact_share,
             left_contact_share,
-            wall_side: WallSide::classify(right_contact_share, left_contact_share),
+            wall_side: if stays_in_place {
+                WallSide::None
+            } else {
+                WallSide::classify(right_contact_share, left_contact_share)
+            },
             zone_visits,
             coverage: self.coverage.share(),
             covered_cells: self.coverage.covered_count(),
             distance_mm,
+            net_displacement_mm: match (self.origin, self.last) {
+                (Some(a), Some(b)) => distance(&a, &b),
+                _ => 0.0,
+            },
+            farthest_from_start_mm: self.farthest_mm,
+            stays_in_place,
         }
     }
+}
+
+/// The straight-line distance between two poses' centres, mm.
+fn distance(a: &Pose, b: &Pose) -> f64 {
+    (b.x_mm - a.x_mm).hypot(b.y_mm - a.y_mm)
 }
 
 #[cfg(test)]
@@ -640,7 +708,10 @@ mod tests {
         let e = &still.episodes[0];
         assert_eq!((e.start, e.hits, e.steps_lived, e.distance_mm), (1, 0, 100, 0.0));
         assert_eq!((e.mean_wheel_speed, e.forward_speed), (0.0, 0.0));
-        assert_eq!(e.wall_side, WallSide::Both);
+        // Both walls are beside it all the time, but a robot that goes nowhere follows none.
+        assert!(e.right_contact_share > 0.99 && e.left_contact_share > 0.99, "{e:?}");
+        assert!(e.stays_in_place && e.farthest_from_start_mm == 0.0 && e.net_displacement_mm == 0.0);
+        assert_eq!(e.wall_side, WallSide::None);
         assert!(e.coverage > 0.0 && e.coverage < 0.1, "{}", e.coverage);
         // Left wheel at full speed, right at 4 units: a tight clockwise circle from heading
         // west, which meets the wall above and presses on against it.
@@ -649,6 +720,52 @@ mod tests {
         assert_eq!(e.hits, 1, "{e:?}");
         assert_eq!(e.full_speed_share, 0.0, "one wheel at 4 units is not full speed");
         assert!(e.steps_lived < 100 && e.contact_steps >= 100 - e.steps_lived);
+    }
+
+    /// Full speed forward one step, full speed backward the next: the wheels always turn
+    /// hard, the robot goes nowhere.
+    #[derive(Debug, Clone, Default)]
+    struct Vibrator {
+        backward: bool,
+    }
+
+    impl Controller for Vibrator {
+        fn speeds(&mut self, _: &crate::robot::Proximity) -> (f32, f32) {
+            self.backward = !self.backward;
+            if self.backward { (-0.5, -0.5) } else { (0.5, 0.5) }
+        }
+    }
+
+    #[test]
+    fn a_robot_that_vibrates_in_place_stays_in_place_and_follows_no_wall() {
+        // Along the outer wall, within the contact distance on the right (as in the
+        // wall-following test), where a robot driving ahead is a right-wall follower.
+        let mut w = corridor_world();
+        w.walls[0] = Wall { a: Point::new(0.0, 175.0), b: Point::new(2000.0, 175.0), thickness_mm: 10.0 };
+        let opts =
+            AnalysisOptions { steps: 150, contact_mm: 30.0, starts: Some(vec![0]), ..AnalysisOptions::default() };
+        let ir = GeometricIr::default();
+        let scene = Scene::new(&w, 35.0 + ir.range_mm());
+        let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
+        let r = analyze_controller(&w, &scene, &ir, sim, &Vibrator::default(), &opts).expect("analysis");
+        let e = &r.episodes[0];
+        // The wheels turn at full speed every step and the centre covers 150 steps' worth of
+        // distance, yet it never gets farther than one step's travel from the start.
+        let step_mm = 10.0 * UNIT_MM_PER_S * STEP_S;
+        assert!((e.mean_wheel_speed - 1.0).abs() < 1e-9, "{e:?}");
+        assert!((e.distance_mm - 150.0 * step_mm).abs() < 0.1, "{e:?}");
+        assert!(e.farthest_from_start_mm <= step_mm + 1e-6 && e.net_displacement_mm < 1e-6, "{e:?}");
+        assert!(e.right_contact_share > 0.99 && e.left_contact_share == 0.0, "{e:?}");
+        assert!(e.stays_in_place);
+        assert_eq!(e.wall_side, WallSide::None, "stays by the wall, follows nothing");
+        assert_eq!((r.total.right_followers, r.total.episodes_in_place), (0, 1));
+        // Driving ahead from the same start, by contrast, is a right-wall follower that gets away.
+        let ahead = run(&w, &fixed_speed(20.0, 20.0), &opts);
+        let a = &ahead.episodes[0];
+        assert_eq!(a.wall_side, WallSide::Right);
+        assert!(!a.stays_in_place && (a.net_displacement_mm - 150.0 * step_mm).abs() < 0.1, "{a:?}");
+        assert_eq!(a.farthest_from_start_mm, a.net_displacement_mm);
+        assert_eq!(ahead.total.episodes_in_place, 0);
     }
 
     #[test]

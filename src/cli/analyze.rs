@@ -170,12 +170,12 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
 /// One row per robot of the population: its totals over the episodes.
 fn population_csv(totals: &[Aggregate]) -> String {
     let mut out = String::from(
-        "robot,episodes,episodes_without_hit,mean_steps_lived,hits,active_share,mean_wheel_speed,full_speed_share,forward_speed,right_contact_share,left_contact_share,zone_visits,mean_coverage,distance_mm\n",
+        "robot,episodes,episodes_without_hit,mean_steps_lived,hits,active_share,mean_wheel_speed,full_speed_share,forward_speed,right_contact_share,left_contact_share,zone_visits,mean_coverage,distance_mm,mean_net_displacement_mm,mean_farthest_from_start_mm,episodes_in_place\n",
     );
     for (i, a) in totals.iter().enumerate() {
         let _ = writeln!(
             out,
-            "{i},{},{},{:.1},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.1}",
+            "{i},{},{},{:.1},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{:.4},{:.1},{:.1},{:.1},{}",
             a.episodes,
             a.episodes_without_hit,
             a.mean_steps_lived,
@@ -188,7 +188,10 @@ fn population_csv(totals: &[Aggregate]) -> String {
             a.left_contact_share,
             a.zone_visits,
             a.mean_coverage,
-            a.distance_mm
+            a.distance_mm,
+            a.mean_net_displacement_mm,
+            a.mean_farthest_from_start_mm,
+            a.episodes_in_place
         );
     }
     out
@@ -224,7 +227,7 @@ fn population_table(
         o.seed
     );
     let _ = writeln!(out);
-    let measures: [(&str, Measure); 7] = [
+    let measures: [(&str, Measure); 8] = [
         ("episodes without a hit %", |a| 100.0 * a.episodes_without_hit as f64 / a.episodes.max(1) as f64),
         ("steps lived", |a| a.mean_steps_lived),
         ("active %", |a| 100.0 * a.active_share),
@@ -232,6 +235,7 @@ fn population_table(
         ("full speed %", |a| 100.0 * a.full_speed_share),
         ("forward speed", |a| a.forward_speed),
         ("zones", |a| a.zone_visits as f64),
+        ("farthest from start m", |a| a.mean_farthest_from_start_mm / 1000.0),
     ];
     let width = measures.iter().map(|(name, _)| name.len()).max().unwrap_or(0);
     let _ = writeln!(
@@ -323,6 +327,8 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
         "zones",
         "coverage %",
         "distance m",
+        "net m",
+        "farthest m",
     ];
     let row = |label: String, a: &Aggregate| -> Vec<String> {
         vec![
@@ -339,6 +345,8 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
             a.zone_visits.to_string(),
             percent(a.mean_coverage),
             format!("{:.2}", a.distance_mm / 1000.0),
+            format!("{:.2}", a.mean_net_displacement_mm / 1000.0),
+            format!("{:.2}", a.mean_farthest_from_start_mm / 1000.0),
         ]
     };
     let mut rows: Vec<Vec<String>> = vec![header.iter().map(|h| h.to_string()).collect()];
@@ -372,13 +380,21 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
         100.0 * analysis::FOLLOW_SHARE,
         100.0 * analysis::OTHER_SIDE_MAX_SHARE
     );
+    let _ = writeln!(
+        out,
+        "in place:   {} of {} episodes never got a body diameter ({} mm) from their start: they follow no wall (net: start to end, farthest: from the start)",
+        t.episodes_in_place,
+        t.episodes,
+        Body::new(c.spec.model).diameter_mm
+    );
     let _ = writeln!(out, "time:       {seconds:.3} s");
     out
 }
 
 /// The CSV columns, one row per episode.
 const CSV_HEADER: &str = "start,trial,seed,steps,steps_lived,hits,contact_steps,active_share,mean_wheel_speed,\
-full_speed_share,forward_speed,right_contact_share,left_contact_share,wall_side,zone_visits,coverage,covered_cells,reachable_cells,distance_mm";
+full_speed_share,forward_speed,right_contact_share,left_contact_share,wall_side,zone_visits,coverage,covered_cells,reachable_cells,distance_mm,\
+net_displacement_mm,farthest_from_start_mm,stays_in_place";
 
 fn csv(r: &Report) -> String {
     let mut out = format!("{CSV_HEADER}\n");
@@ -386,7 +402,7 @@ fn csv(r: &Report) -> String {
         let reachable = r.starts.iter().find(|s| s.index == e.start).map_or(0, |s| s.reachable_cells);
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{},{},{:.1}",
+            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{},{},{:.1},{:.1},{:.1},{}",
             e.start,
             e.trial,
             e.seed,
@@ -405,7 +421,10 @@ fn csv(r: &Report) -> String {
             e.coverage,
             e.covered_cells,
             reachable,
-            e.distance_mm
+            e.distance_mm,
+            e.net_displacement_mm,
+            e.farthest_from_start_mm,
+            u8::from(e.stays_in_place)
         );
     }
     out
@@ -495,6 +514,9 @@ fn aggregate_json(a: &Aggregate, indent: usize) -> String {
         .num("mean_coverage", a.mean_coverage)
         .num("min_coverage", a.min_coverage)
         .num("distance_mm", a.distance_mm)
+        .num("mean_net_displacement_mm", a.mean_net_displacement_mm)
+        .num("mean_farthest_from_start_mm", a.mean_farthest_from_start_mm)
+        .int("episodes_in_place", a.episodes_in_place)
         .render(indent)
 }
 
@@ -519,6 +541,9 @@ fn episode_json(e: &EpisodeMeasures, reachable: usize, indent: usize) -> String 
         .int("covered_cells", e.covered_cells)
         .int("reachable_cells", reachable)
         .num("distance_mm", e.distance_mm)
+        .num("net_displacement_mm", e.net_displacement_mm)
+        .num("farthest_from_start_mm", e.farthest_from_start_mm)
+        .raw("stays_in_place", e.stays_in_place.to_string())
         .render(indent)
 }
 
