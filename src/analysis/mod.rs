@@ -24,6 +24,7 @@
 //! replayed alone.
 
 pub mod coverage;
+pub mod odometry;
 pub mod side;
 
 use rand::{RngExt, SeedableRng};
@@ -190,6 +191,8 @@ pub struct EpisodeMeasures {
     pub contact_steps: u64,
     /// Share of steps whose strongest raw proximity reading exceeded the active threshold.
     pub active_share: f64,
+    /// The strongest raw proximity reading of any sensor in any step (0..=1023).
+    pub max_reading_raw: u16,
     /// Mean over steps of (|left| + |right|) / (2 · full speed), wheel speeds in pulse units:
     /// 1 is both wheels at full speed, either way.
     pub mean_wheel_speed: f64,
@@ -202,6 +205,14 @@ pub struct EpisodeMeasures {
     /// full speed covers in a step: 1 is full speed straight ahead, negative is backwards,
     /// 0 is turning on the spot or pressing against a wall.
     pub forward_speed: f64,
+    /// Mean over steps of the length of the centre's displacement divided by the distance
+    /// full speed covers in a step: how fast the robot moves, whichever way (1 is full
+    /// speed; a robot that vibrates back and forth has it and no forward speed).
+    pub path_speed: f64,
+    /// Mean turning rate, degrees per second, positive counter-clockwise (to the left).
+    pub turn_deg_s: f64,
+    /// Mean of the turning rate's magnitude, degrees per second.
+    pub abs_turn_deg_s: f64,
     /// Share of steps with an obstacle within the contact distance of the body's right side.
     pub right_contact_share: f64,
     /// Share of steps with an obstacle within the contact distance of the body's left side.
@@ -532,6 +543,10 @@ pub struct EpisodeMeter<'a> {
     wheel_sum: f64,
     full_speed_steps: u64,
     forward_sum_mm: f64,
+    path_sum_mm: f64,
+    turn_sum_rad: f64,
+    abs_turn_sum_rad: f64,
+    max_reading_raw: u16,
     farthest_mm: f64,
 }
 
@@ -566,6 +581,10 @@ impl<'a> EpisodeMeter<'a> {
             wheel_sum: 0.0,
             full_speed_steps: 0,
             forward_sum_mm: 0.0,
+            path_sum_mm: 0.0,
+            turn_sum_rad: 0.0,
+            abs_turn_sum_rad: 0.0,
+            max_reading_raw: 0,
             farthest_mm: 0.0,
         }
     }
@@ -588,13 +607,24 @@ impl<'a> EpisodeMeter<'a> {
         self.last_hit = r.hit;
         let strongest = r.proximity.iter().copied().max().unwrap_or(0);
         self.active_steps += u64::from(strongest > self.active_threshold_raw);
+        self.max_reading_raw = self.max_reading_raw.max(strongest);
         let sides = self.probe.contact(&pose);
         self.right_steps += u64::from(sides.right);
         self.left_steps += u64::from(sides.left);
         self.wheel_sum += f64::from(r.units.0.unsigned_abs() + r.units.1.unsigned_abs()) / (2.0 * self.max_speed);
         self.full_speed_steps += u64::from(f64::from(r.units.0.min(r.units.1)) >= self.max_speed);
-        let mid = from.heading_rad + wrap_angle(pose.heading_rad - from.heading_rad) / 2.0;
+        let turn_rad = wrap_angle(pose.heading_rad - from.heading_rad);
+        self.turn_sum_rad += turn_rad;
+        self.abs_turn_sum_rad += turn_rad.abs();
+        let mid = from.heading_rad + turn_rad / 2.0;
         self.forward_sum_mm += (pose.x_mm - from.x_mm) * mid.cos() + (pose.y_mm - from.y_mm) * mid.sin();
+        self.path_sum_mm += distance(&from, &pose);
+    }
+
+    /// The length of the path so far, step by step (each step's straight chord), mm: what
+    /// the simulator counts as the distance travelled.
+    pub fn path_mm(&self) -> f64 {
+        self.path_sum_mm
     }
 
     /// The episode's measures; `start`, `trial` and `seed` name it, `zone_visits` and
@@ -613,9 +643,13 @@ impl<'a> EpisodeMeter<'a> {
             hits: self.hits,
             contact_steps: self.contact_steps,
             active_share: share(self.active_steps),
+            max_reading_raw: self.max_reading_raw,
             mean_wheel_speed: self.wheel_sum / n,
             full_speed_share: share(self.full_speed_steps),
             forward_speed: self.forward_sum_mm / (n * self.full_step_mm),
+            path_speed: self.path_sum_mm / (n * self.full_step_mm),
+            turn_deg_s: self.turn_sum_rad.to_degrees() / (n * STEP_S),
+            abs_turn_deg_s: self.abs_turn_sum_rad.to_degrees() / (n * STEP_S),
             right_contact_share,
             left_contact_share,
             wall_side: if stays_in_place {
@@ -692,6 +726,7 @@ mod tests {
         assert!((east.mean_wheel_speed - 1.0).abs() < 1e-9);
         assert_eq!(east.full_speed_share, 1.0);
         assert!((east.forward_speed - 1.0).abs() < 1e-3, "{}", east.forward_speed);
+        assert!((east.path_speed - 1.0).abs() < 1e-3 && east.abs_turn_deg_s < 1e-6, "{east:?}");
         assert!((east.distance_mm - 150.0 * 10.0 * UNIT_MM_PER_S * STEP_S).abs() < 0.1);
         assert_eq!(r.total.right_followers, 1);
         assert_eq!(r.total.left_followers, 1);
@@ -717,6 +752,9 @@ mod tests {
         // west, which meets the wall above and presses on against it.
         let into = run(&w, &fixed_speed(20.0, 0.8), &opts);
         let e = &into.episodes[0];
+        // Clockwise: turning to the right, negative; at the wall its sensors read it.
+        assert!(e.turn_deg_s < -1.0 && e.abs_turn_deg_s >= -e.turn_deg_s - 1e-9, "{e:?}");
+        assert!(e.max_reading_raw > 500, "{e:?}");
         assert_eq!(e.hits, 1, "{e:?}");
         assert_eq!(e.full_speed_share, 0.0, "one wheel at 4 units is not full speed");
         assert!(e.steps_lived < 100 && e.contact_steps >= 100 - e.steps_lived);
@@ -754,6 +792,7 @@ mod tests {
         let step_mm = 10.0 * UNIT_MM_PER_S * STEP_S;
         assert!((e.mean_wheel_speed - 1.0).abs() < 1e-9, "{e:?}");
         assert!((e.distance_mm - 150.0 * step_mm).abs() < 0.1, "{e:?}");
+        assert!((e.path_speed - 1.0).abs() < 1e-3 && e.forward_speed.abs() < 0.01, "{e:?}");
         assert!(e.farthest_from_start_mm <= step_mm + 1e-6 && e.net_displacement_mm < 1e-6, "{e:?}");
         assert!(e.right_contact_share > 0.99 && e.left_contact_share == 0.0, "{e:?}");
         assert!(e.stays_in_place);

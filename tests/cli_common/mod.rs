@@ -1,5 +1,7 @@
 //! Helpers shared by the end-to-end CLI tests.
 
+pub mod json;
+
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
