@@ -62,7 +62,9 @@ def evaluate(world, genomes, **options):
     the genome type of the CLI. Returns N fitnesses (float64). Keywords: ``experiment``,
     ``seed``, ``generation``, ``first_individual`` (the index of row 0 in the generation),
     ``trials``, ``steps``, ``hidden``, ``steepness``, ``normalize``, ``robot``, ``ir``,
-    ``wall_table``, ``cylinder_table``, ``max_speed``, ``motor_noise``, ``threads``.
+    ``wall_table``, ``cylinder_table``, ``max_speed``, ``motor_noise``, ``robots``, ``threads``,
+    and ``robot_file`` (a robot file, as ``--robot-file``: not with ``robot``, ``ir``, the
+    tables or ``motor_noise``).
     """
     return _evaluate(world, _genomes(genomes), **options)
 

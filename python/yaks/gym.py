@@ -15,7 +15,7 @@
 
 Options: ``world`` (a file or a ``yaks.World``), ``experiment`` (default: maze if the world has
 zones), ``robot``, ``steps``, ``start`` (a world start K; None: random), and ``yaks.Simulator``'s
-``ir``, ``max_speed``, ``motor_noise``, ``wall_table``, ``cylinder_table``. ``reset(seed=S)``
+``ir``, ``max_speed``, ``motor_noise``, ``wall_table``, ``cylinder_table``, ``robot_file``. ``reset(seed=S)``
 runs the episode ``yaks.Simulator(world, seed=S)`` runs (so ``yaks.episode_seed`` replays an
 evolution episode) and seeds the environment's generator; ``reset()`` then draws a fresh
 episode seed from it, as Gymnasium expects (``info["seed"]`` says which).
@@ -47,7 +47,7 @@ class KheperaEnv(gymnasium.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, world, experiment=None, robot="khepera2", steps=None, start=None, render_mode=None,
+    def __init__(self, world, experiment=None, robot=None, steps=None, start=None, render_mode=None,
                  **simulator):
         if render_mode is not None:
             raise ValueError("yaks/Khepera-v0 draws nothing: render_mode must be None (see `yaks-rs render`)")
@@ -55,9 +55,9 @@ class KheperaEnv(gymnasium.Env):
         self.experiment = experiment or ("maze" if self.world.zones else "avoid-walls")
         # The step limit's default is the experiment's, as evolve's; the batch knows it.
         self.steps = yaks.BatchSimulator(self.world, 0, experiment=self.experiment, steps=steps).steps
-        self.max_speed = simulator.get("max_speed", 10)
         self.start = start
         self._sim = yaks.Simulator(self.world, robot=robot, experiment=self.experiment, start=start, **simulator)
+        self.max_speed = self._sim.max_speed
         self.observation_space, self.action_space = _spaces()
         self._readings = None
 
@@ -93,7 +93,7 @@ class KheperaVectorEnv(VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs, world, experiment=None, robot="khepera2", steps=None, start=None, render_mode=None,
+    def __init__(self, num_envs, world, experiment=None, robot=None, steps=None, start=None, render_mode=None,
                  **simulator):
         if render_mode is not None:
             raise ValueError("yaks/Khepera-v0 draws nothing: render_mode must be None")

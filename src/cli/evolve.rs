@@ -19,7 +19,7 @@ use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::render;
 use yaks::sim::sensor::SensorModel;
-use yaks::sim::{Body, IrSpec, RobotSpec, Scene, StartChoice, Variation};
+use yaks::sim::{Body, IrSpec, Scene, StartChoice, Variation};
 use yaks::view::{GenPoint, Page, Publisher, Scenery, View};
 use yaks::world::World;
 
@@ -261,7 +261,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     }
     let hidden: Vec<usize> = args.hidden.iter().copied().filter(|&h| h > 0).collect();
     let world_copy = world_copy_name(&world_path);
-    let config = RunConfig {
+    let mut config = RunConfig {
         world: world_path.display().to_string(),
         world_copy: Some(world_copy.clone()),
         experiment,
@@ -279,17 +279,20 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         model: spec.model,
         ir_tables: match &spec.ir {
             // Absolute, so the run resumes from any directory.
-            IrSpec::Sampled { wall_table, cylinder_table } if args.robot_flags.hardware.robot_file.is_none() => {
+            IrSpec::Sampled { wall_table, cylinder_table } => {
                 let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
                 Some((absolute(wall_table).display().to_string(), absolute(cylinder_table).display().to_string()))
             }
-            _ => None,
+            IrSpec::Geometric(_) => None,
         },
         robots: args.robots,
-        robot_file: args.robot_flags.hardware.robot_file.as_ref().map(|p| robot_copy_name(p, &world_copy)),
-        robot: args.robot_flags.hardware.robot_file.is_some().then(|| absolute_tables(spec.clone())),
+        robot_file: None,
+        robot: None,
         variation: args.variation,
     };
+    if let Some(path) = &args.robot_flags.hardware.robot_file {
+        config.use_robot_file(path, spec.clone());
+    }
     // Before the folder exists: a bad table path must not leave an empty run behind.
     let ir = ir_model(&config)?;
     let dir = args.out.clone().unwrap_or_else(|| default_run_dir(&world_path, experiment, args.seed));
@@ -307,11 +310,10 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let copy = dir.join(&world_copy);
     write_atomically(&copy, bytes).map_err(|e| Failure::cannot_write(&copy, &e))?;
     // And of its robot, as this yaks-rs reads it (every setting written out).
-    if let (Some(name), Some(robot), Some(path)) =
-        (&config.robot_file, &config.robot, &args.robot_flags.hardware.robot_file)
+    if let Some(path) = &args.robot_flags.hardware.robot_file
+        && let Some((name, text)) = config.robot_copy(path)
     {
         let copy = dir.join(name);
-        let text = robot.to_text(&[format!("the robot of this run, from {}", path.display())]);
         write_atomically(&copy, text).map_err(|e| Failure::cannot_write(&copy, &e))?;
     }
     write_atomically(&dir.join("config"), config.to_text())
@@ -322,23 +324,6 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let state = State::new(&config.ga, genes, config.seed).map_err(input)?;
     checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
     Ok(Setup { config, dir, state, world, ir })
-}
-
-/// The name of the robot file's copy in the run folder: its own name, unless that could be
-/// taken for one of the run's files or the world's copy.
-fn robot_copy_name(path: &Path, world_copy: &str) -> String {
-    let name = world_copy_name(path);
-    if name == "world" || name == world_copy { "robot".into() } else { name }
-}
-
-/// `spec` with its table paths absolute, so the run's copy finds them from its own folder.
-fn absolute_tables(mut spec: RobotSpec) -> RobotSpec {
-    if let IrSpec::Sampled { wall_table, cylinder_table } = &mut spec.ir {
-        for p in [wall_table, cylinder_table] {
-            *p = std::path::absolute(&*p).unwrap_or_else(|_| p.clone());
-        }
-    }
-    spec
 }
 
 /// Where an older run folder's file is: `given` as it stands (relative to here), else
@@ -421,12 +406,7 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
     }
     let state = saved.state;
     let (world, _) = load(&world_path)?;
-    if let Some(name) = config.robot_file.clone() {
-        let path = dir.join(&name);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| input(format!("{}: cannot read the run's robot file: {e}", path.display())))?;
-        config.attach_robot(&text, dir).map_err(|e| input(format!("{}: {e}", dir.display())))?;
-    }
+    config.attach_robot_copy(dir).map_err(input)?;
     let ir = ir_model(&config)?;
     let genes = Network::weight_count(&config.layers());
     if state.population.iter().any(|g| g.len() != genes) {

@@ -147,10 +147,7 @@ pub fn sensor_model(spec: &RobotSpec) -> Result<Box<dyn SensorModel>, Failure> {
 
 /// Read a robot file; an error names the file, the line and the column.
 pub fn read_robot_file(path: &Path) -> Result<RobotSpec, Failure> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::Input(format!("error: cannot read the robot file {}: {e}", path.display())))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    RobotSpec::from_text(&text, base).map_err(|e| Failure::Input(format!("error: {}:{e}", path.display())))
+    RobotSpec::load(path).map_err(|e| Failure::Input(format!("error: {e}")))
 }
 
 /// Which IR proximity model the simulated robot uses.

@@ -167,6 +167,46 @@ impl RunConfig {
         Ok(())
     }
 
+    /// Make the robot of the robot file `path` (read as `spec`, full speed included) the
+    /// run's: the config names the file's copy in the run folder (the file's own name,
+    /// unless that could be taken for one of the run's files or the world's copy) and
+    /// repeats its body, motor noise and full speed; the robot is kept with its table paths
+    /// absolute, so that the copy finds them from the run folder.
+    pub fn use_robot_file(&mut self, path: &Path, mut spec: RobotSpec) {
+        if let IrSpec::Sampled { wall_table, cylinder_table } = &mut spec.ir {
+            for p in [wall_table, cylinder_table] {
+                *p = std::path::absolute(&*p).unwrap_or_else(|_| p.clone());
+            }
+        }
+        let name = world_copy_name(path);
+        let taken = name == "world" || self.world_copy.as_deref() == Some(name.as_str());
+        self.robot_file = Some(if taken { "robot".into() } else { name });
+        (self.model, self.motor_noise, self.max_speed) = (spec.model, spec.motor_noise, spec.max_speed);
+        self.ir_tables = None;
+        self.robot = Some(spec);
+    }
+
+    /// The copy of the run's robot file to write into the run folder: its name and its text
+    /// (every setting written out, and a comment naming `source`, the file it came from);
+    /// `None` for a run without a robot file.
+    pub fn robot_copy(&self, source: &Path) -> Option<(String, String)> {
+        let (name, robot) = (self.robot_file.as_ref()?, self.robot.as_ref()?);
+        Some((name.clone(), robot.to_text(&[format!("the robot of this run, from {}", source.display())])))
+    }
+
+    /// Read the run's robot from its copy in the run folder `dir`, as resuming a run does
+    /// ([`RunConfig::attach_robot`]); nothing to do for a run without a robot file.
+    ///
+    /// # Errors
+    /// The copy cannot be read or says another robot: a message naming the file.
+    pub fn attach_robot_copy(&mut self, dir: &Path) -> Result<(), String> {
+        let Some(name) = self.robot_file.clone() else { return Ok(()) };
+        let path = dir.join(name);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| format!("{}: cannot read the run's robot file: {e}", path.display()))?;
+        self.attach_robot(&text, dir).map_err(|e| format!("{}: {e}", dir.display()))
+    }
+
     /// A network of the run (`best.net`, `last.net`) with its provenance: the run's world,
     /// experiment and seed, and the 1-based generation it was evaluated in.
     ///

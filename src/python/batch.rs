@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 
 use super::simulator::{Episode, Fixed, Shared, new_episode};
 use super::world::PyWorld;
-use super::{Hardware, experiment, value_error};
+use super::{RobotArgs, experiment, value_error};
 use crate::controller::control_step;
 use crate::evolve::fitness::{Experiment, Fitness};
 use crate::robot::{IR_COUNT, Robot, normalise};
@@ -68,23 +68,25 @@ impl BatchSimulator {
     /// `count` robots, robot i in the episode of seed i until reset. The options are
     /// `yaks.Simulator`'s, plus `steps` (the step limit).
     #[new]
-    #[pyo3(signature = (world, count, *, experiment=None, steps=None, robot="khepera2", ir="geometric", start=None,
-        max_speed=10, motor_noise=0.05, wall_table=None, cylinder_table=None))]
+    #[pyo3(signature = (world, count, *, experiment=None, steps=None, robot=None, ir=None, start=None,
+        max_speed=None, motor_noise=None, wall_table=None, cylinder_table=None, robot_file=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         world: &PyWorld,
         count: usize,
         experiment: Option<&str>,
         steps: Option<u64>,
-        robot: &str,
-        ir: &str,
+        robot: Option<&str>,
+        ir: Option<&str>,
         start: Option<usize>,
-        max_speed: i32,
-        motor_noise: f64,
+        max_speed: Option<i32>,
+        motor_noise: Option<f64>,
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
+        robot_file: Option<PathBuf>,
     ) -> PyResult<Self> {
-        let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
+        let hardware =
+            RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise }.hardware()?;
         let experiment = self::experiment(experiment, &world.world)?;
         let steps = steps.unwrap_or(experiment.defaults().steps);
         if steps == 0 {

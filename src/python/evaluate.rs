@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use super::world::PyWorld;
-use super::{Hardware, check_robots, experiment, value_error};
+use super::{RobotArgs, check_robots, experiment, value_error};
 use crate::controller::Network;
 use crate::evolve::evaluate::{self as eval, EvalConfig, Evaluator};
 use crate::evolve::evolution::post_score;
@@ -36,17 +36,12 @@ impl Setup {
         hidden: Vec<usize>,
         steepness: f32,
         normalize: &str,
-        robot: &str,
-        ir: &str,
-        wall_table: Option<PathBuf>,
-        cylinder_table: Option<PathBuf>,
-        max_speed: i32,
-        motor_noise: f64,
+        robot: RobotArgs<'_>,
         robots: usize,
         threads: Option<usize>,
     ) -> PyResult<Self> {
         check_robots(robots)?;
-        let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
+        let hardware = robot.hardware()?;
         let experiment = self::experiment(experiment, &world.world)?;
         let normalize = Normalize::from_name(normalize)
             .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
@@ -110,13 +105,14 @@ impl Setup {
 /// The fitness of every row of `genomes` (N x genes, float32), as `yaks-rs evolve` computes
 /// it for individual `first_individual + i` of `generation` in a run of `seed`: the mean over
 /// `trials` episodes, each seeded by (seed, generation, individual, trial). The other keywords
-/// are `evolve`'s flags with its defaults (`steps`, `trials` by the experiment; `hidden` the
+/// are `evolve`'s flags with its defaults and rules (`robot_file`, a robot file's path, with
+/// none of `robot`, `ir`, the tables and `motor_noise`) (`steps`, `trials` by the experiment; `hidden` the
 /// hidden layer sizes; `robots` > 1 scores a team of clones, as `evolve --robots`). Results
 /// do not depend on `threads` (default: all cores).
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, experiment=None, seed=1, generation=0, first_individual=0, trials=None,
-    steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot="khepera2", ir="geometric",
-    wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, robots=1, threads=None))]
+    steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
+    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -131,14 +127,15 @@ pub fn evaluate<'py>(
     hidden: Vec<usize>,
     steepness: f32,
     normalize: &str,
-    robot: &str,
-    ir: &str,
+    robot: Option<&str>,
+    ir: Option<&str>,
     wall_table: Option<PathBuf>,
     cylinder_table: Option<PathBuf>,
-    max_speed: i32,
-    motor_noise: f64,
+    max_speed: Option<i32>,
+    motor_noise: Option<f64>,
     robots: usize,
     threads: Option<usize>,
+    robot_file: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let setup = Setup::new(
         world,
@@ -149,12 +146,7 @@ pub fn evaluate<'py>(
         hidden,
         steepness,
         normalize,
-        robot,
-        ir,
-        wall_table,
-        cylinder_table,
-        max_speed,
-        motor_noise,
+        RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise },
         robots,
         threads,
     )?;
@@ -169,8 +161,8 @@ pub fn evaluate<'py>(
 /// `evaluate`'s (`trials` is not used).
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, champion_trials, experiment=None, seed=1, trials=None,
-    steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot="khepera2", ir="geometric",
-    wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, robots=1, threads=None))]
+    steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
+    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn post_evaluate<'py>(
     py: Python<'py>,
@@ -184,14 +176,15 @@ pub fn post_evaluate<'py>(
     hidden: Vec<usize>,
     steepness: f32,
     normalize: &str,
-    robot: &str,
-    ir: &str,
+    robot: Option<&str>,
+    ir: Option<&str>,
     wall_table: Option<PathBuf>,
     cylinder_table: Option<PathBuf>,
-    max_speed: i32,
-    motor_noise: f64,
+    max_speed: Option<i32>,
+    motor_noise: Option<f64>,
     robots: usize,
     threads: Option<usize>,
+    robot_file: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     if champion_trials == 0 {
         return Err(value_error("champion_trials must be at least 1"));
@@ -205,12 +198,7 @@ pub fn post_evaluate<'py>(
         hidden,
         steepness,
         normalize,
-        robot,
-        ir,
-        wall_table,
-        cylinder_table,
-        max_speed,
-        motor_noise,
+        RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise },
         robots,
         threads,
     )?;

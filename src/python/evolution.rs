@@ -19,7 +19,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::world::PyWorld;
-use super::{Hardware, check_robots, experiment, value_error};
+use super::{Hardware, RobotArgs, check_robots, experiment, value_error};
 use crate::controller::Network;
 use crate::evolve::checkpoint::{self, write_atomically};
 use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
@@ -29,7 +29,7 @@ use crate::evolve::fitness::Normalize;
 use crate::evolve::ga::GaParams;
 use crate::render;
 use crate::sim::sensor::SensorModel;
-use crate::sim::{Body, Model, Scene};
+use crate::sim::{Body, IrSpec, Model, Scene};
 use crate::world::World;
 
 /// A run's best individual for Python: (genome, score, 1-based generation).
@@ -65,8 +65,6 @@ pub struct Evolution {
     world: Py<PyWorld>,
     ir: Box<dyn SensorModel>,
     scene: Arc<Scene>,
-    /// Whether the IR model is the sampled one, with its tables.
-    hardware_ir: (String, Option<PathBuf>, Option<PathBuf>),
     /// When the current generation was asked for (the `seconds` column counts from there).
     asked: Option<Instant>,
     /// The fitness of the best network saved as `best.net`.
@@ -83,21 +81,10 @@ impl Evolution {
         state: State,
         loaded: PyWorld,
         hardware: Hardware,
-        hardware_ir: (String, Option<PathBuf>, Option<PathBuf>),
     ) -> PyResult<Self> {
         let scene = loaded.scene(Body::new(config.model).radius_mm() + hardware.ir.range_mm());
         let best_saved = state.best.as_ref().map(|b| b.fitness);
-        Ok(Self {
-            config,
-            dir,
-            state,
-            world: Py::new(py, loaded)?,
-            ir: hardware.ir,
-            scene,
-            hardware_ir,
-            asked: None,
-            best_saved,
-        })
+        Ok(Self { config, dir, state, world: Py::new(py, loaded)?, ir: hardware.ir, scene, asked: None, best_saved })
     }
 }
 
@@ -105,15 +92,17 @@ impl Evolution {
 impl Evolution {
     /// A new run of `world` (a world file) in the folder `out` (default: the CLI's
     /// `runs/WORLD-EXPERIMENT-SEED`). The keywords are `yaks-rs evolve`'s flags, with its
-    /// defaults (those left None depend on the experiment, as there). Writes the folder's
-    /// `config`, world copy, `log.csv` header and generation-0 checkpoint, as `evolve` does;
-    /// a folder that already holds a run is refused.
+    /// defaults (those left None depend on the experiment, as there) and rules (`robot_file`,
+    /// a robot file's path, with none of `robot`, `ir`, the tables and `motor_noise`).
+    /// Writes the folder's `config`, world copy, robot copy (with `robot_file`), `log.csv`
+    /// header and generation-0 checkpoint, as `evolve` does; a folder that already holds a
+    /// run is refused.
     #[new]
     #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=DEFAULT_GENERATIONS,
         elites=GaParams::default().elites, crossover=0.7, mutation=0.7, mutation_rate=GaParams::default().mutation_rate,
         mutation_sigma=None, init_range=GaParams::default().init_range, steps=None, trials=None, champions=None,
-        champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot="khepera2",
-        ir="geometric", wall_table=None, cylinder_table=None, max_speed=10, motor_noise=0.05, robots=1))]
+        champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot=None,
+        ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -136,13 +125,14 @@ impl Evolution {
         steepness: f32,
         normalize: &str,
         seed: u64,
-        robot: &str,
-        ir: &str,
+        robot: Option<&str>,
+        ir: Option<&str>,
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
-        max_speed: i32,
-        motor_noise: f64,
+        max_speed: Option<i32>,
+        motor_noise: Option<f64>,
         robots: usize,
+        robot_file: Option<PathBuf>,
     ) -> PyResult<Self> {
         check_robots(robots)?;
         let loaded = PyWorld::load_path(py, &world)?;
@@ -174,9 +164,12 @@ impl Evolution {
             .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
         let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
         let (wall_table, cylinder_table) = (wall_table.map(|p| absolute(&p)), cylinder_table.map(|p| absolute(&p)));
-        let hardware = Hardware::new(robot, ir, wall_table.clone(), cylinder_table.clone(), max_speed, motor_noise)?;
+        let args =
+            RobotArgs { robot_file: robot_file.clone(), robot, ir, wall_table, cylinder_table, max_speed, motor_noise };
+        let hardware = args.hardware()?;
+        let spec = &hardware.spec;
         let world_copy = world_copy_name(&world);
-        let config = RunConfig {
+        let mut config = RunConfig {
             world: world.display().to_string(),
             world_copy: Some(world_copy.clone()),
             experiment,
@@ -189,18 +182,23 @@ impl Evolution {
             steepness,
             normalize,
             seed,
-            max_speed,
-            motor_noise,
-            model: hardware.config.model,
-            ir_tables: match (ir, &wall_table, &cylinder_table) {
-                ("sampled", Some(w), Some(c)) => Some((w.display().to_string(), c.display().to_string())),
-                _ => None,
+            max_speed: spec.max_speed,
+            motor_noise: spec.motor_noise,
+            model: spec.model,
+            ir_tables: match &spec.ir {
+                IrSpec::Sampled { wall_table, cylinder_table } => {
+                    Some((wall_table.display().to_string(), cylinder_table.display().to_string()))
+                }
+                IrSpec::Geometric(_) => None,
             },
             robots,
             robot_file: None,
             robot: None,
             variation: crate::sim::Variation::NONE,
         };
+        if let Some(path) = &robot_file {
+            config.use_robot_file(path, spec.clone());
+        }
         let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, seed));
         if dir.join("checkpoint").exists() {
             return Err(value_error(format!(
@@ -216,12 +214,17 @@ impl Evolution {
             write_atomically(&path, bytes).map_err(|e| os_error(format!("cannot write {}: {e}", path.display())))
         };
         write(&world_copy, &bytes)?;
+        if let Some(path) = &robot_file
+            && let Some((name, text)) = config.robot_copy(path)
+        {
+            write(&name, text.as_bytes())?;
+        }
         write("config", config.to_text().as_bytes())?;
         write("log.csv", format!("{LOG_HEADER}\n").as_bytes())?;
         let genes = Network::weight_count(&config.layers());
         let state = State::new(&config.ga, genes, config.seed).map_err(|e| value_error(format!("error: {e}")))?;
         checkpoint::save(&dir.join("checkpoint"), &state).map_err(os_error)?;
-        Self::open(py, config, dir, state, loaded, hardware, (ir.to_string(), wall_table, cylinder_table))
+        Self::open(py, config, dir, state, loaded, hardware)
     }
 
     /// The run in the folder `dir` (written by `yaks-rs evolve`, `yaks.Evolution` or
@@ -260,16 +263,8 @@ impl Evolution {
             )));
         }
         let loaded = PyWorld::load_path(py, &dir.join(copy))?;
-        let (ir, wall_table, cylinder_table) = match &config.ir_tables {
-            Some((w, c)) => ("sampled", Some(PathBuf::from(w)), Some(PathBuf::from(c))),
-            None => ("geometric", None, None),
-        };
-        let robot = match config.model {
-            Model::KheperaII => "khepera2",
-            Model::KheperaI => "khepera1",
-        };
-        let hardware =
-            Hardware::new(robot, ir, wall_table.clone(), cylinder_table.clone(), config.max_speed, config.motor_noise)?;
+        config.attach_robot_copy(&dir).map_err(|e| value_error(format!("error: {e}")))?;
+        let hardware = Hardware::of(config.robot_spec())?;
         let log_path = dir.join("log.csv");
         let log = std::fs::read_to_string(&log_path).unwrap_or_default();
         write_atomically(&log_path, log_up_to(&log, state.generation))
@@ -278,7 +273,7 @@ impl Evolution {
             write_atomically(&config_path, config.to_text())
                 .map_err(|e| os_error(format!("cannot write {}: {e}", config_path.display())))?;
         }
-        Self::open(py, config, dir, state, loaded, hardware, (ir.to_string(), wall_table, cylinder_table))
+        Self::open(py, config, dir, state, loaded, hardware)
     }
 
     /// The run folder.
@@ -469,13 +464,19 @@ impl Evolution {
         d.set_item("hidden", c.hidden.clone())?;
         d.set_item("steepness", c.steepness)?;
         d.set_item("normalize", c.normalize.name())?;
-        d.set_item("robot", if c.model == Model::KheperaI { "khepera1" } else { "khepera2" })?;
-        let (ir, wall, cylinder) = &self.hardware_ir;
-        d.set_item("ir", ir)?;
-        d.set_item("wall_table", wall)?;
-        d.set_item("cylinder_table", cylinder)?;
+        match &c.robot_file {
+            // The run's robot is its copy's, as resuming reads it.
+            Some(name) => d.set_item("robot_file", std::path::absolute(self.dir.join(name)).map_err(os_error)?)?,
+            None => {
+                d.set_item("robot", if c.model == Model::KheperaI { "khepera1" } else { "khepera2" })?;
+                let (wall, cylinder) = c.ir_tables.clone().unzip();
+                d.set_item("ir", if wall.is_some() { "sampled" } else { "geometric" })?;
+                d.set_item("wall_table", wall)?;
+                d.set_item("cylinder_table", cylinder)?;
+                d.set_item("motor_noise", c.motor_noise)?;
+            }
+        }
         d.set_item("max_speed", c.max_speed)?;
-        d.set_item("motor_noise", c.motor_noise)?;
         d.set_item("robots", c.robots)?;
         Ok(d)
     }

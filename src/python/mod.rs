@@ -17,8 +17,9 @@ use pyo3::prelude::*;
 
 use crate::evolve::fitness::Experiment;
 use crate::robot::MAX_SPEED_LIMIT;
-use crate::sim::sensor::{GeometricIr, SampledIr, SensorModel};
-use crate::sim::{Model, SimConfig};
+use crate::sim::sensor::{IrNoise, SensorModel};
+use crate::sim::spec::{DEFAULT_MOTOR_NOISE, validate_motor_noise};
+use crate::sim::{IrSpec, Model, RobotSpec, SimConfig, Variation};
 use crate::world::World;
 
 /// The native module; `python/yaks/__init__.py` re-exports it.
@@ -57,44 +58,96 @@ fn value_error(message: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(message.to_string())
 }
 
-/// The simulated robot as the CLI's `--robot`, `--ir`, `--wall-table`, `--cylinder-table`,
-/// `--max-speed` and `--motor-noise` give it (same names, same defaults, same checks).
+/// The simulated robot as the CLI's `--robot-file`, or `--robot`, `--ir`, `--wall-table`,
+/// `--cylinder-table`, `--motor-noise`, and `--max-speed` give it (same names, same defaults,
+/// same checks, the same messages): one [`RobotSpec`], its simulator settings and IR model.
 struct Hardware {
+    spec: RobotSpec,
     config: SimConfig,
     ir: Box<dyn SensorModel>,
 }
 
-impl Hardware {
-    fn new(
-        robot: &str,
-        ir: &str,
-        wall_table: Option<PathBuf>,
-        cylinder_table: Option<PathBuf>,
-        max_speed: i32,
-        motor_noise: f64,
-    ) -> PyResult<Self> {
-        let model = match robot {
+/// The robot keywords every simulating function takes, as given (None: not given).
+#[derive(Default)]
+struct RobotArgs<'a> {
+    robot_file: Option<PathBuf>,
+    robot: Option<&'a str>,
+    ir: Option<&'a str>,
+    wall_table: Option<PathBuf>,
+    cylinder_table: Option<PathBuf>,
+    max_speed: Option<i32>,
+    motor_noise: Option<f64>,
+}
+
+impl RobotArgs<'_> {
+    /// The robot these keywords describe: the robot file's (which the keywords of the
+    /// robot itself may not be given with, as `--robot-file` may not with their flags), else
+    /// the ideal robot of `robot`, `ir` and `motor_noise` (defaults "khepera2", "geometric",
+    /// 0.05); full speed `max_speed`, else the robot file's, else 10.
+    fn spec(&self) -> PyResult<RobotSpec> {
+        let mut spec = match &self.robot_file {
+            Some(path) => {
+                let given = [
+                    ("robot", self.robot.is_some()),
+                    ("motor_noise", self.motor_noise.is_some()),
+                    ("ir", self.ir.is_some()),
+                    ("wall_table", self.wall_table.is_some()),
+                    ("cylinder_table", self.cylinder_table.is_some()),
+                ];
+                if let Some((name, _)) = given.iter().find(|(_, given)| *given) {
+                    return Err(value_error(format!("error: the argument 'robot_file' cannot be used with '{name}'")));
+                }
+                RobotSpec::load(path).map_err(|e| value_error(format!("error: {e}")))?
+            }
+            None => self.flags_spec()?,
+        };
+        if let Some(m) = self.max_speed {
+            if !(1..=MAX_SPEED_LIMIT).contains(&m) {
+                return Err(value_error(format!("max_speed must be in 1..={MAX_SPEED_LIMIT}, not {m}")));
+            }
+            spec.max_speed = m;
+        }
+        Ok(spec)
+    }
+
+    /// The ideal robot of the keywords `robot`, `ir` and `motor_noise`.
+    fn flags_spec(&self) -> PyResult<RobotSpec> {
+        let model = match self.robot.unwrap_or("khepera2") {
             "khepera2" => Model::KheperaII,
             "khepera1" => Model::KheperaI,
             other => return Err(value_error(format!("robot must be \"khepera2\" or \"khepera1\", not {other:?}"))),
         };
-        if !(1..=MAX_SPEED_LIMIT).contains(&max_speed) {
-            return Err(value_error(format!("max_speed must be in 1..={MAX_SPEED_LIMIT}, not {max_speed}")));
-        }
-        if !(0.0..1.0).contains(&motor_noise) {
+        let motor_noise = self.motor_noise.unwrap_or(DEFAULT_MOTOR_NOISE);
+        if validate_motor_noise(motor_noise).is_err() {
             return Err(value_error(format!("motor_noise must be in [0, 1), not {motor_noise}")));
         }
-        let ir: Box<dyn SensorModel> = match (ir, wall_table, cylinder_table) {
-            ("geometric", _, _) => Box::new(GeometricIr::for_model(model)),
+        let mut spec = RobotSpec { motor_noise, ..RobotSpec::for_model(model) };
+        match (self.ir.unwrap_or("geometric"), &self.wall_table, &self.cylinder_table) {
+            ("geometric", _, _) => {}
             ("sampled", Some(wall), Some(cylinder)) => {
-                Box::new(SampledIr::load(wall, cylinder).map_err(|e| value_error(format!("error: {e}")))?)
+                spec.ir = IrSpec::Sampled { wall_table: wall.clone(), cylinder_table: cylinder.clone() };
+                spec.ir_noise = IrNoise::NONE;
             }
             ("sampled", _, _) => return Err(value_error("ir=\"sampled\" needs wall_table and cylinder_table")),
             (other, _, _) => {
                 return Err(value_error(format!("ir must be \"geometric\" or \"sampled\", not {other:?}")));
             }
-        };
-        Ok(Self { config: SimConfig { model, max_speed, motor_noise, ..SimConfig::default() }, ir })
+        }
+        Ok(spec)
+    }
+
+    /// The robot, its simulator settings and its IR model.
+    fn hardware(&self) -> PyResult<Hardware> {
+        Hardware::of(self.spec()?)
+    }
+}
+
+impl Hardware {
+    /// `spec`'s simulator settings (no variation) and IR model; a table that cannot be read
+    /// is an error.
+    fn of(spec: RobotSpec) -> PyResult<Self> {
+        let ir = spec.sensor_model().map_err(|e| value_error(format!("error: {e}")))?;
+        Ok(Self { config: spec.sim_config(false, Variation::NONE), ir, spec })
     }
 }
 

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use self_cell::self_cell;
 
 use super::world::PyWorld;
-use super::{Hardware, experiment, value_error};
+use super::{RobotArgs, experiment, value_error};
 use crate::controller::{Controller, control_step};
 use crate::evolve::fitness::Experiment;
 use crate::robot::{Proximity, normalise};
@@ -61,28 +61,32 @@ pub struct Simulator {
 
 #[pymethods]
 impl Simulator {
-    /// A robot at its start. `robot`, `ir`, `wall_table`, `cylinder_table`, `max_speed`
-    /// (pulse units that speed 0.5 becomes) and `motor_noise` are the CLI's flags of the same
-    /// names, with its defaults; `start` is the world's start K (None: one at random, chosen
+    /// A robot at its start. `robot_file` (a robot file's path), `robot`, `ir`,
+    /// `wall_table`, `cylinder_table`, `max_speed` (pulse units that speed 0.5 becomes) and
+    /// `motor_noise` are the CLI's flags of the same names, with its defaults and its rules
+    /// (`robot_file` with none of `robot`, `ir`, the tables and `motor_noise`; `max_speed`
+    /// defaults to the robot file's, else 10); `start` is the world's start K (None: one at random, chosen
     /// by the seed); `experiment` "maze" moves a visited zone elsewhere, as the maze
     /// evaluation does (default: maze if the world has zones, as `run` chooses).
     #[new]
-    #[pyo3(signature = (world, *, robot="khepera2", ir="geometric", seed=0, start=None, experiment=None,
-        max_speed=10, motor_noise=0.05, wall_table=None, cylinder_table=None))]
+    #[pyo3(signature = (world, *, robot=None, ir=None, seed=0, start=None, experiment=None,
+        max_speed=None, motor_noise=None, wall_table=None, cylinder_table=None, robot_file=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         world: &PyWorld,
-        robot: &str,
-        ir: &str,
+        robot: Option<&str>,
+        ir: Option<&str>,
         seed: u64,
         start: Option<usize>,
         experiment: Option<&str>,
-        max_speed: i32,
-        motor_noise: f64,
+        max_speed: Option<i32>,
+        motor_noise: Option<f64>,
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
+        robot_file: Option<PathBuf>,
     ) -> PyResult<Self> {
-        let hardware = Hardware::new(robot, ir, wall_table, cylinder_table, max_speed, motor_noise)?;
+        let hardware =
+            RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise }.hardware()?;
         let experiment = self::experiment(experiment, &world.world)?;
         let reach_mm = Body::new(hardware.config.model).radius_mm() + hardware.ir.range_mm();
         let scene = world.scene(reach_mm);
@@ -153,6 +157,13 @@ impl Simulator {
     #[getter]
     fn start_index(&self) -> Option<usize> {
         self.episode.borrow_dependent().start_index()
+    }
+
+    /// Full speed, pulse units: what a speed of 0.5 becomes (`max_speed`, else the robot
+    /// file's, else 10).
+    #[getter]
+    fn max_speed(&self) -> i32 {
+        self.config.max_speed
     }
 
     /// The wheel speeds last sent, pulse units (the trajectory CSV's left, right).

@@ -41,14 +41,20 @@ def network_episode(env, net, seed):
             return total, steps, terminated
 
 
-@pytest.mark.parametrize("world, steps", [("avoid-walls.world", 200), ("maze.world", 300)])
-def test_rewards_add_up_to_the_evolution_fitness(root, world, steps):
+@pytest.mark.parametrize("world, steps, robot", [
+    ("avoid-walls.world", 200, {}),
+    ("maze.world", 300, {}),
+    # A robot file's robot, full speed 8 (the rewards are in its units).
+    ("avoid-walls.world", 200, {"robot_file": "tests/data/uneven.robot"}),
+])
+def test_rewards_add_up_to_the_evolution_fitness(root, world, steps, robot):
     """A network's episode in the environment, seeded as evolve seeds individual i's, earns
     in all the fitness yaks.evaluate (the CLI's evaluation) gives that individual."""
     w = yaks.World.load(root / "worlds" / world)
-    env = yaks.gym.KheperaEnv(w, steps=steps)
+    robot = {k: root / v for k, v in robot.items()}
+    env = yaks.gym.KheperaEnv(w, steps=steps, **robot)
     genomes = np.random.default_rng(5).uniform(-2, 2, (6, 46)).astype(np.float32)
-    fitness = yaks.evaluate(w, genomes, seed=9, generation=4, trials=1, steps=steps)
+    fitness = yaks.evaluate(w, genomes, seed=9, generation=4, trials=1, steps=steps, **robot)
     for i, g in enumerate(genomes):
         net = yaks.Network([8, 4, 2], g.tolist())
         total, taken, hit = network_episode(env, net, yaks.episode_seed(9, 4, i, 0))

@@ -17,6 +17,10 @@ RUNS = {
     "avoid-walls": ("avoid-walls.world", dict(population=9, generations=3, steps=50, seed=2, champions=3)),
     # A team of three clones per evaluation (`evolve --robots 3`).
     "maze-team": ("maze.world", dict(population=8, generations=3, steps=40, seed=3, robots=3)),
+    # The robot of a robot file (`evolve --robot-file`), kept in the run folder; Ray's workers
+    # get its bytes.
+    "robot-file": ("avoid-walls.world", dict(population=8, generations=3, steps=40, seed=6, champions=2,
+                                              robot_file="tests/data/uneven.robot")),
 }
 SAME = ["config", "checkpoint", "best.net", "last.net", "best.svg"]
 
@@ -34,6 +38,8 @@ def without_seconds(log):
 def assert_same_run(cli_dir, other):
     for name in SAME:
         assert (other / name).read_bytes() == (cli_dir / name).read_bytes(), name
+    for robot in cli_dir.glob("*.robot"):  # the copy of the robot file, if the run has one
+        assert (other / robot.name).read_bytes() == robot.read_bytes(), robot.name
     assert without_seconds(other / "log.csv") == without_seconds(cli_dir / "log.csv")
     assert len(without_seconds(cli_dir / "log.csv")) == 4
 

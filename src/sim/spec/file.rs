@@ -45,6 +45,28 @@ pub struct RobotFileError {
     pub message: String,
 }
 
+/// Why a robot file cannot be loaded ([`RobotSpec::load`]): it cannot be read, or its text
+/// is not a robot. The messages are those every front end reports.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotLoadError {
+    /// The file could not be read.
+    #[error("cannot read the robot file {path}: {source}")]
+    Read {
+        /// The path as given.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The text is not a robot: the file, then where and what.
+    #[error("{path}:{error}")]
+    Invalid {
+        /// The path as given.
+        path: String,
+        /// Where (line and column) and what.
+        error: RobotFileError,
+    },
+}
+
 /// A word of a line and its 1-based column.
 #[derive(Debug, Clone, Copy)]
 struct Word<'a> {
@@ -136,6 +158,18 @@ impl Line<'_> {
 }
 
 impl RobotSpec {
+    /// Read and parse the robot file at `path`; relative table paths are taken from its folder.
+    ///
+    /// # Errors
+    /// The file cannot be read, or its text is not a robot ([`RobotSpec::from_text`]).
+    pub fn load(path: &Path) -> Result<Self, RobotLoadError> {
+        let shown = path.display().to_string();
+        let text =
+            std::fs::read_to_string(path).map_err(|source| RobotLoadError::Read { path: shown.clone(), source })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::from_text(&text, base).map_err(|error| RobotLoadError::Invalid { path: shown, error })
+    }
+
     /// Read a robot file's text; relative table paths are taken from `base` (the file's
     /// folder).
     ///

@@ -2,7 +2,7 @@
 //! its own sensor units (gain and floor of each sensor), its motors (noise, unequal wheels,
 //! lag) and the controller's full speed. Every front end builds the simulated robot from it,
 //! the fake robot plays it, and `calibrate` measures one on a real robot; it is written and
-//! read as a robot file ([`RobotSpec::to_text`], [`RobotSpec::from_text`], see [`file`]).
+//! read as a robot file ([`RobotSpec::to_text`], [`RobotSpec::from_text`], see [`file`](mod@file)).
 
 pub mod file;
 
@@ -13,7 +13,7 @@ use super::sensor::{GeometricIr, IrCurve, IrNoise, SampleError, SampledIr, Senso
 use super::{Model, SimConfig};
 use crate::robot::{DEFAULT_MAX_SPEED, IR_COUNT, MAX_SPEED_LIMIT};
 
-pub use file::RobotFileError;
+pub use file::{RobotFileError, RobotLoadError};
 
 /// The default motor noise of a simulated robot: each wheel's speed × (1 ± 5 %) every step.
 pub const DEFAULT_MOTOR_NOISE: f64 = 0.05;

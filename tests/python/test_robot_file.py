@@ -1,0 +1,172 @@
+"""robot_file= means what the CLI's --robot-file means: the simulated robot of a robot file
+(here tests/data/uneven.robot: sensor floors and gains, unequal wheels, lagging motors, full
+speed 8), refused together with the robot's own keywords, with the CLI's messages, and kept
+in the run folder of an evolution as `evolve --robot-file` keeps it."""
+
+import csv
+
+import numpy as np
+import pytest
+
+import yaks
+
+ROBOT = "tests/data/uneven.robot"
+
+# The `sim` controller (src/controller/braitenberg.rs), in float32 as there: each wheel is
+# the cruise speed plus the readings weighted, summed sensor by sensor, clamped to ±0.5.
+CRUISE = np.float32(0.4)
+LEFT = np.array([0.3, 0.5, 0.7, -1.6, -1.0, -0.5, 0.0, 0.0], dtype=np.float32)
+RIGHT = np.array([-0.5, -1.0, -1.4, 0.7, 0.5, 0.3, 0.0, 0.0], dtype=np.float32)
+
+
+def braitenberg(readings):
+    seen = np.asarray(readings, dtype=np.float32)
+
+    def wheel(weights):
+        dot = np.float32(0.0)
+        for w, s in zip(weights, seen):
+            dot = np.float32(dot + w * s)
+        return float(np.clip(np.float32(CRUISE + dot), np.float32(-0.5), np.float32(0.5)))
+
+    return wheel(LEFT), wheel(RIGHT)
+
+
+def trajectory_rows(sim, steps):
+    """The episode driven by the Braitenberg avoider, as `yaks-rs sim --trajectory` rows."""
+
+    def row(step, raw, hit):
+        x, y, heading = sim.pose
+        left, right = sim.speed_units
+        r = {"step": str(step), "time_s": f"{step * 0.1:.1f}", "x_mm": f"{x:.3f}", "y_mm": f"{y:.3f}",
+             "heading_deg": f"{heading:.3f}"}
+        r.update({f"ir{k}": str(v) for k, v in enumerate(raw)})
+        r.update({"left": str(left), "right": str(right), "hit": str(int(hit)), "zone_visits": str(sim.zone_visits)})
+        return r
+
+    readings = sim.reset()
+    rows = [row(0, sim.proximity_raw, False)]
+    for step in range(1, steps + 1):
+        seen = sim.proximity_raw
+        readings, hit, _ = sim.step(*braitenberg(readings))
+        rows.append(row(step, seen, hit))
+    return rows
+
+
+@pytest.mark.parametrize("world, seed, start", [("avoid-walls.world", 3, 0), ("maze.world", 8, 2)])
+def test_a_simulator_with_a_robot_file_is_cli_sim_row_for_row(root, run_cli, tmp_path, world, seed, start):
+    out = tmp_path / "sim.csv"
+    run_cli("sim", f"worlds/{world}", "--robot-file", ROBOT, "--seed", seed, "--start", start, "--steps", 300,
+            "--trajectory", out)
+    with open(out, newline="") as f:
+        expected = list(csv.DictReader(f))
+    # `sim` moves no zones; the simulator does so only for the maze experiment.
+    sim = yaks.Simulator(yaks.World.load(root / "worlds" / world), robot_file=root / ROBOT, seed=seed, start=start,
+                         experiment="avoid-walls")
+    got = trajectory_rows(sim, 300)
+    assert len(got) == len(expected) == 301
+    for g, e in zip(got, expected):
+        assert g == e, f"step {e['step']}"
+    # The robot file is what made them so: full speed 8, and the ideal robot drives elsewhere.
+    assert max(abs(int(r["left"])) for r in got) <= 8
+    ideal = trajectory_rows(yaks.Simulator(yaks.World.load(root / "worlds" / world), seed=seed, start=start,
+                                           experiment="avoid-walls"), 300)
+    assert ideal[1:] != got[1:]
+
+
+def test_max_speed_overrides_the_robot_file_as_on_the_cli(root):
+    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    sim = yaks.Simulator(world, robot_file=root / ROBOT, start=0, max_speed=12)
+    sim.step(0.5, 0.5)
+    assert sim.speed_units == (12, 12)
+    sim = yaks.Simulator(world, robot_file=root / ROBOT, start=0)
+    sim.step(0.5, 0.5)
+    assert sim.speed_units == (8, 8)
+
+
+def test_a_batch_robot_is_the_simulator_with_the_robot_file(root):
+    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    batch = yaks.BatchSimulator(world, 2, robot_file=root / ROBOT, start=1)
+    sim = yaks.Simulator(world, robot_file=root / ROBOT, start=1, seed=1)
+    speeds = np.array([[0.5, 0.3], [0.4, 0.5]], dtype=np.float32)
+    for _ in range(30):
+        readings, _, _, _ = batch.step(speeds)
+        sim_readings, _, _ = sim.step(0.4, 0.5)
+        assert [float(r) for r in readings[1]] == sim_readings
+
+
+def cli_error(run_cli, *args):
+    p = run_cli(*args, check=False)
+    assert p.returncode == 2
+    return p.stderr.strip().splitlines()[0]
+
+
+def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_the_cli_says(root, run_cli, tmp_path):
+    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    genomes = np.zeros((1, 46), dtype=np.float32)
+    makers = [
+        lambda **k: yaks.Simulator(world, **k),
+        lambda **k: yaks.BatchSimulator(world, 1, **k),
+        lambda **k: yaks.evaluate(world, genomes, **k),
+        lambda **k: yaks.post_evaluate(world, genomes, champion_trials=1, **k),
+        lambda **k: yaks.Evolution(root / "worlds" / "avoid-walls.world", tmp_path / "never", **k),
+    ]
+    for given in [dict(robot="khepera1"), dict(ir="geometric"), dict(motor_noise=0.1),
+                  dict(wall_table="w.sample"), dict(cylinder_table="c.sample")]:
+        (name,) = given
+        for make in makers:
+            with pytest.raises(ValueError, match=f"^error: the argument 'robot_file' cannot be used with '{name}'$"):
+                make(robot_file=root / ROBOT, **given)
+    assert not (tmp_path / "never").exists()
+    # The CLI refuses the same pairs.
+    assert "cannot be used with" in cli_error(run_cli, "sim", "worlds/avoid-walls.world", "--robot-file", ROBOT,
+                                              "--motor-noise", "0.1")
+    # A file that is not there, and one that is not a robot: the CLI's words, exactly.
+    bad = tmp_path / "bad.robot"
+    bad.write_text("yaks-robot 1\nbody khepera3\n")
+    for path in [tmp_path / "missing.robot", bad]:
+        said = cli_error(run_cli, "sim", "worlds/avoid-walls.world", "--robot-file", path)
+        for make in makers:
+            with pytest.raises(ValueError) as e:
+                make(robot_file=path)
+            assert str(e.value) == said
+    assert "bad.robot:2:6: unknown body" in said
+
+
+def run_files(d):
+    return {p.name: p.read_bytes() for p in d.iterdir() if p.name not in ("log.csv", "fitness.svg")}
+
+
+def evolve_in_python(evo, generations):
+    while evo.generation < generations:
+        genomes = evo.ask()
+        fitness = yaks.evaluate(evo.world, genomes, **evo.evaluate_options)
+        picked = evo.candidates(fitness)
+        scores = yaks.post_evaluate(evo.world, genomes[picked], **evo.post_options) if picked else None
+        evo.tell(fitness, scores)
+
+
+def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(root, run_cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(root)
+    flags = dict(population=8, generations=3, steps=40, seed=6, champions=2)
+    cli_flags = [w for k, v in flags.items() for w in (f"--{k.replace('_', '-')}", str(v))]
+    cli = tmp_path / "cli"
+    run_cli("evolve", "worlds/avoid-walls.world", *cli_flags, "--robot-file", ROBOT, "--out", cli)
+    # Two generations, the object dropped (as by a crash), then resumed for the third.
+    evo = yaks.Evolution("worlds/avoid-walls.world", tmp_path / "py", robot_file=ROBOT, **flags)
+    assert "robot-file = uneven.robot" in evo.config
+    assert "max-speed = 8" in evo.config and "motor-noise = 0.03" in evo.config
+    assert evo.evaluate_options["robot_file"] == tmp_path / "py" / "uneven.robot"
+    assert not {"robot", "ir", "motor_noise"} & set(evo.evaluate_options)
+    evolve_in_python(evo, 2)
+    del evo
+    evo = yaks.Evolution.resume(tmp_path / "py")
+    assert evo.evaluate_options["robot_file"] == tmp_path / "py" / "uneven.robot"
+    evolve_in_python(evo, 3)
+    evo.finish()
+    files = run_files(tmp_path / "py")
+    assert "uneven.robot" in files and files == run_files(cli)
+    # The copy is the robot: a simulator of it is one of the original file.
+    w = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    a = yaks.Simulator(w, robot_file=tmp_path / "py" / "uneven.robot", start=0, seed=2)
+    b = yaks.Simulator(w, robot_file=ROBOT, start=0, seed=2)
+    assert [a.step(0.5, 0.2) for _ in range(20)] == [b.step(0.5, 0.2) for _ in range(20)]
