@@ -2,11 +2,11 @@
 //! and its numbers are in range and agree with each other; the table and CSV have their rows;
 //! bad input exits 2 with a message.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output};
 
 mod cli_common;
+use cli_common::json::{Json, parse_json};
 use cli_common::{ok, temp, world};
 
 fn yaks(args: &[&str]) -> Output {
@@ -26,161 +26,6 @@ fn fixed_net(dir: &Path, name: &str, left: f32, right: f32) -> String {
     path.display().to_string()
 }
 
-/// A JSON value, from a small strict parser (no JSON crate in the tree).
-#[derive(Debug, Clone, PartialEq)]
-enum Json {
-    Null,
-    Bool(bool),
-    Num(f64),
-    Str(String),
-    Arr(Vec<Json>),
-    Obj(BTreeMap<String, Json>),
-}
-
-impl Json {
-    fn get(&self, key: &str) -> &Json {
-        match self {
-            Json::Obj(m) => m.get(key).unwrap_or_else(|| panic!("no key {key}")),
-            _ => panic!("not an object looking for {key}"),
-        }
-    }
-    fn num(&self, key: &str) -> f64 {
-        match self.get(key) {
-            Json::Num(x) => *x,
-            v => panic!("{key} is {v:?}"),
-        }
-    }
-    fn str(&self, key: &str) -> &str {
-        match self.get(key) {
-            Json::Str(s) => s,
-            v => panic!("{key} is {v:?}"),
-        }
-    }
-    fn arr(&self, key: &str) -> &[Json] {
-        match self.get(key) {
-            Json::Arr(a) => a,
-            v => panic!("{key} is {v:?}"),
-        }
-    }
-}
-
-fn parse_json(text: &str) -> Json {
-    let b = text.as_bytes();
-    let mut i = 0;
-    let v = value(b, &mut i);
-    ws(b, &mut i);
-    assert_eq!(i, b.len(), "trailing text at {i}");
-    v
-}
-
-fn ws(b: &[u8], i: &mut usize) {
-    while *i < b.len() && b[*i].is_ascii_whitespace() {
-        *i += 1;
-    }
-}
-
-fn value(b: &[u8], i: &mut usize) -> Json {
-    ws(b, i);
-    let lit = |i: &mut usize, word: &str, v: Json| {
-        assert!(b[*i..].starts_with(word.as_bytes()), "bad literal at {i}");
-        *i += word.len();
-        v
-    };
-    match b[*i] {
-        b'{' => {
-            *i += 1;
-            let mut m = BTreeMap::new();
-            ws(b, i);
-            if b[*i] == b'}' {
-                *i += 1;
-                return Json::Obj(m);
-            }
-            loop {
-                ws(b, i);
-                let Json::Str(k) = value(b, i) else { panic!("key at {i}") };
-                ws(b, i);
-                assert_eq!(b[*i], b':', "colon at {i}");
-                *i += 1;
-                let v = value(b, i);
-                assert!(m.insert(k.clone(), v).is_none(), "duplicate key {k}");
-                ws(b, i);
-                *i += 1;
-                match b[*i - 1] {
-                    b',' => continue,
-                    b'}' => return Json::Obj(m),
-                    c => panic!("unexpected {} at {i}", c as char),
-                }
-            }
-        }
-        b'[' => {
-            *i += 1;
-            let mut a = Vec::new();
-            ws(b, i);
-            if b[*i] == b']' {
-                *i += 1;
-                return Json::Arr(a);
-            }
-            loop {
-                a.push(value(b, i));
-                ws(b, i);
-                *i += 1;
-                match b[*i - 1] {
-                    b',' => continue,
-                    b']' => return Json::Arr(a),
-                    c => panic!("unexpected {} at {i}", c as char),
-                }
-            }
-        }
-        b'"' => {
-            *i += 1;
-            let mut s = String::new();
-            loop {
-                let c = b[*i];
-                *i += 1;
-                match c {
-                    b'"' => return Json::Str(s),
-                    b'\\' => {
-                        let e = b[*i];
-                        *i += 1;
-                        match e {
-                            b'"' | b'\\' | b'/' => s.push(e as char),
-                            b'n' => s.push('\n'),
-                            b't' => s.push('\t'),
-                            b'r' => s.push('\r'),
-                            b'u' => {
-                                let hex = std::str::from_utf8(&b[*i..*i + 4]).expect("hex");
-                                s.push(char::from_u32(u32::from_str_radix(hex, 16).expect("hex")).expect("char"));
-                                *i += 4;
-                            }
-                            _ => panic!("bad escape at {i}"),
-                        }
-                    }
-                    c if c < 0x20 => panic!("raw control character at {i}"),
-                    _ => {
-                        // Copy one UTF-8 character.
-                        let start = *i - 1;
-                        while *i < b.len() && (b[*i] & 0xC0) == 0x80 {
-                            *i += 1;
-                        }
-                        s.push_str(std::str::from_utf8(&b[start..*i]).expect("utf-8"));
-                    }
-                }
-            }
-        }
-        b't' => lit(i, "true", Json::Bool(true)),
-        b'f' => lit(i, "false", Json::Bool(false)),
-        b'n' => lit(i, "null", Json::Null),
-        _ => {
-            let start = *i;
-            while *i < b.len() && matches!(b[*i], b'-' | b'+' | b'.' | b'e' | b'E' | b'0'..=b'9') {
-                *i += 1;
-            }
-            let t = std::str::from_utf8(&b[start..*i]).expect("ascii");
-            Json::Num(t.parse().unwrap_or_else(|_| panic!("bad number {t:?} at {start}")))
-        }
-    }
-}
-
 #[test]
 fn json_report_parses_and_its_numbers_agree() {
     let dir = temp("json");
@@ -193,6 +38,7 @@ fn json_report_parses_and_its_numbers_agree() {
     let episodes = report.arr("episodes");
     assert_eq!(episodes.len(), 6);
     let (mut hits, mut clean, mut zones, mut distance) = (0.0, 0.0, 0.0, 0.0);
+    let (mut net_sum, mut farthest_sum, mut in_place) = (0.0, 0.0, 0);
     for e in episodes {
         let (steps, lived, h) = (e.num("steps"), e.num("steps_lived"), e.num("hits"));
         assert_eq!(steps, 300.0);
@@ -212,9 +58,16 @@ fn json_report_parses_and_its_numbers_agree() {
         assert!((0.0..=1.1).contains(&e.num("forward_speed")), "{e:?}");
         assert!(e.num("coverage") > 0.0 && e.num("covered_cells") <= e.num("reachable_cells"));
         assert!(["none", "right", "left", "both"].contains(&e.str("wall_side")));
+        // The straight line from start to end is no longer than the farthest the robot got,
+        // which is no longer than the path.
+        let (net, farthest) = (e.num("net_displacement_mm"), e.num("farthest_from_start_mm"));
+        assert!(0.0 <= net && net <= farthest + 1e-9 && farthest <= e.num("distance_mm") + 1e-9, "{e:?}");
+        assert_eq!(e.get("stays_in_place"), &Json::Bool(farthest < 70.0), "{e:?}");
         hits += h;
         zones += e.num("zone_visits");
         distance += e.num("distance_mm");
+        (net_sum, farthest_sum) = (net_sum + net, farthest_sum + farthest);
+        in_place += u32::from(farthest < 70.0);
     }
     // Driving straight in a corridor ring of 140 mm, every start ends at a wall.
     assert!(hits >= 6.0, "{hits}");
@@ -225,6 +78,9 @@ fn json_report_parses_and_its_numbers_agree() {
     assert_eq!(totals.num("zone_visits"), zones);
     assert!((totals.num("distance_mm") - distance).abs() < 1e-6 * distance.max(1.0));
     assert!(totals.num("min_coverage") <= totals.num("mean_coverage"));
+    assert!((totals.num("mean_net_displacement_mm") - net_sum / 6.0).abs() < 1e-6);
+    assert!((totals.num("mean_farthest_from_start_mm") - farthest_sum / 6.0).abs() < 1e-6);
+    assert_eq!(totals.num("episodes_in_place"), f64::from(in_place));
     let starts = report.arr("starts");
     assert_eq!(starts.len(), 6);
     assert_eq!(starts[3].num("start"), 3.0);
@@ -246,14 +102,20 @@ fn table_and_csv_have_a_row_per_start_and_per_episode() {
     assert!(rows[0].trim_start().starts_with("0 ") && rows[3].trim_start().starts_with("total"), "{table}");
     // Standing still: every start lives all 50 steps and goes nowhere.
     assert!(rows[3].split_whitespace().nth(1) == Some("50"), "{table}");
+    assert!(table.contains("net m") && table.contains("farthest m"), "{table}");
+    let last3: Vec<&str> = rows[3].split_whitespace().rev().take(3).collect();
+    assert_eq!(last3, ["0.00"; 3], "no distance, no displacement: {table}");
+    assert!(table.contains("in place:   3 of 3 episodes never got a body diameter (70 mm)"), "{table}");
     let csv = ok(&yaks(&["analyze", &w, &net, "--steps", "50", "--trials", "2", "--start", "1", "--csv"]));
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 3, "{csv}");
     let columns = lines[0].split(',').count();
     assert!(lines[0].starts_with("start,trial,seed,steps,steps_lived,hits"));
+    assert!(lines[0].ends_with(",distance_mm,net_displacement_mm,farthest_from_start_mm,stays_in_place"), "{csv}");
     for l in &lines[1..] {
         assert_eq!(l.split(',').count(), columns, "{l}");
         assert!(l.starts_with("1,"), "{l}");
+        assert!(l.ends_with(",0.0,0.0,0.0,1"), "standing still stays in place: {l}");
     }
     assert_ne!(lines[1].split(',').nth(2), lines[2].split(',').nth(2), "trials have their own seeds");
 }
