@@ -5,10 +5,12 @@
 //! simulated robot), [`controller`] (Braitenberg, networks, `.net` files), [`evolve`] (GA,
 //! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec), [`render`] (pictures:
 //! world and paths, fitness curves, replay page), [`analysis`] (behaviour measures of a
-//! network: survival, speed, wall side, coverage), [`view`] (the live web view: its server
+//! network: survival, speed, wall side, coverage), [`calibrate`] (the procedure that measures a
+//! real robot's sensor units and motors, and its fit), [`view`] (the live web view: its server
 //! is I/O, its frames and page are pure).
 
 pub mod analysis;
+pub mod calibrate;
 pub mod controller;
 pub mod evolve;
 pub mod khepera;
