@@ -148,16 +148,15 @@ impl Calibration {
     /// (rounded to what the measurement resolves: gains to 0.001, offsets to 0.1 raw, wheel
     /// gains to 0.0001, the time constant to 1 ms).
     pub fn apply(&self, base: &RobotSpec) -> RobotSpec {
-        let round = |v: f64, step: f64| (v / step).round() * step;
+        // Rounded through their decimal text, so the file says 0.97, not 0.9700000000000001.
+        let round = |v: f64, decimals: usize| format!("{v:.decimals$}").parse::<f64>().unwrap_or(v);
         let mut spec = base.clone();
         for (s, fit) in self.sensors.iter().enumerate() {
-            spec.sensors.gain[s] = round(fit.gain, 1e-3) as f32;
-            spec.sensors.offset_raw[s] = round(fit.offset_raw, 0.1) as f32;
+            spec.sensors.gain[s] = round(fit.gain, 3) as f32;
+            spec.sensors.offset_raw[s] = round(fit.offset_raw, 1) as f32;
         }
-        spec.motors = Motors {
-            gain: self.wheel_gain.map(|g| round(g, 1e-4)),
-            time_constant_s: round(self.time_constant_s, 1e-3),
-        };
+        spec.motors =
+            Motors { gain: self.wheel_gain.map(|g| round(g, 4)), time_constant_s: round(self.time_constant_s, 3) };
         spec
     }
 }

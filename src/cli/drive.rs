@@ -5,7 +5,8 @@
 //! until absolute deadlines, so the period does not drift, and a signal wakes it (see
 //! `yaks::khepera::ticker`).
 //!
-//! The motors are stopped with `D,0,0` on every way out:
+//! The motors are stopped with `D,0,0` on every way out (see `super::robot_link`, shared
+//! with `calibrate`):
 //! * the loop's end (`--steps`, `--duration`) and an error of the robot or the link;
 //! * SIGINT, SIGTERM, SIGHUP, SIGQUIT (see `super::signals`): the first ends the loop and the
 //!   main thread stops the robot and waits for the acknowledgement, then the command exits
@@ -23,20 +24,18 @@
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use clap::Args;
 
 use signal_hook::consts::signal::SIGINT;
 
+use super::robot_link::{PortFlags, Stopper};
 use super::{Failure, signals};
 use yaks::controller::{NetController, NetFile, control_step};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
-use yaks::khepera::driver::{DriverConfig, DriverError, EmergencyStop, KheperaRobot, TCP_PREFIX};
-use yaks::khepera::protocol::{BAUD_RATES, StopBits};
-use yaks::khepera::ticker::Interrupt;
+use yaks::khepera::driver::DriverError;
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
 use yaks::sim::Body;
 use yaks::sim::sensor::{GeometricIr, SensorModel};
@@ -48,17 +47,11 @@ pub const LOG_HEADER: &str = "step,time_s,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,left,r
 /// Options of `yaks-rs drive`.
 #[derive(Debug, Args)]
 pub struct DriveArgs {
-    /// The serial port (e.g. /dev/ttyS0, /dev/ttyUSB0), or tcp:HOST:PORT for a fake robot's TCP side.
-    #[arg(long)]
-    port: String,
+    /// The robot's port and link.
+    #[command(flatten)]
+    link: PortFlags,
     /// The network (`best.net` of a run).
     net: PathBuf,
-    /// Baud rate: the robot's mode jumpers decide it (Khepera I: up to 38400).
-    #[arg(long, default_value_t = 38400)]
-    baud: u32,
-    /// Use 1 stop bit (8N1) instead of the K-Team 2 (8N2).
-    #[arg(long)]
-    one_stop_bit: bool,
     /// Stop after N steps (default: run until Ctrl-C or another signal).
     #[arg(long, conflicts_with = "duration")]
     steps: Option<u64>,
@@ -72,16 +65,6 @@ pub struct DriveArgs {
     /// as its step ends; if a write fails (a full disk), the robot is stopped at once.
     #[arg(long, value_name = "CSV")]
     log: Option<PathBuf>,
-    /// Added to the wire time of each exchange to make its reply timeout, milliseconds.
-    #[arg(long, default_value_t = 100, value_name = "MS")]
-    reply_margin_ms: u64,
-    /// Retries of a failed N or D (and the other idempotent commands).
-    #[arg(long, default_value_t = 3)]
-    retries: u32,
-    /// Control period, milliseconds. The network was evolved at 100; 0 runs as fast as the
-    /// link allows, which only makes sense against `fake-khepera --lockstep`.
-    #[arg(long, default_value_t = 100, value_name = "MS")]
-    period_ms: u64,
     /// The live view has a STOP button: it ends the run as Ctrl-C does.
     #[command(flatten)]
     view: super::view_flags::ViewFlags,
@@ -97,26 +80,8 @@ enum End {
     LogFailed(std::io::Error),
 }
 
-/// What the signal thread and the panic hook share with the control loop.
-#[derive(Default)]
-struct Shared {
-    /// Wakes the ticker and ends the loop.
-    interrupt: Interrupt,
-    /// The first signal's number (0: none yet); SIGINT for the view's STOP.
-    signal: AtomicI32,
-    /// Requests to end so far: signals and STOPs together.
-    requests: AtomicU32,
-    /// The first request was the view's STOP.
-    by_view: AtomicBool,
-    /// Writes `D,0,0` without the driver while the loop runs (`None` before the robot is open
-    /// and once the driver is idle again).
-    estop: Mutex<Option<EmergencyStop>>,
-}
-
 pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
-    if !BAUD_RATES.contains(&args.baud) {
-        return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
-    }
+    args.link.check()?;
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {
@@ -132,18 +97,14 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
 
     // Signals are caught before the port is opened, so one during the handshake still ends
     // with the robot stopped.
-    let shared = Arc::new(Shared::default());
-    watch_signals(&shared);
-    if let Err(e) = signals::catch_file_size_limit() {
-        tracing::warn!(error = %e, "cannot catch SIGXFSZ; a file-size limit would kill drive with the robot moving");
-    }
+    let shared = Stopper::watch();
     let stop: StopAction = {
         let shared = Arc::clone(&shared);
-        Arc::new(move || ask_to_end(&shared, SIGINT, true))
+        Arc::new(move || shared.ask_to_end(SIGINT, true))
     };
     let view = args.view.start(
         || Page {
-            title: format!("drive: {} on {}", args.net.display(), args.port),
+            title: format!("drive: {} on {}", args.net.display(), args.link.port),
             scenery: Scenery::Robot { body: Body::default(), range_mm: GeometricIr::default().range_mm() },
             fitness: false,
         },
@@ -151,41 +112,23 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     )?;
     let mut publisher = view.as_ref().map(View::publisher);
 
-    let config = DriverConfig {
-        baud: args.baud,
-        stop_bits: if args.one_stop_bit { StopBits::One } else { StopBits::Two },
-        reply_margin: Duration::from_millis(args.reply_margin_ms),
-        drain_quiet: Duration::from_millis(args.reply_margin_ms.max(20)),
-        retries: args.retries,
-        max_speed: args.max_speed,
-        period: Duration::from_millis(args.period_ms),
-        ..DriverConfig::default()
-    };
-    let mut robot = KheperaRobot::open(&args.port, config).map_err(|e| Failure::Runtime(format!("error: {e}")))?;
+    let mut robot = args.link.open(args.max_speed)?;
     let (bios, protocol) = robot.version();
-    let link = if args.port.starts_with(TCP_PREFIX) {
-        args.port.clone()
-    } else {
-        format!("{} at {} baud", args.port, args.baud)
-    };
-    say(&format!("robot:       Khepera BIOS {bios}, protocol {protocol}, on {link}"));
-
-    robot.set_interrupt(shared.interrupt.clone());
-    *lock(&shared.estop) = robot.emergency_stop().ok();
-    install_panic_hook(&shared);
+    say(&format!("robot:       Khepera BIOS {bios}, protocol {protocol}, on {}", args.link.describe()));
+    shared.arm(&mut robot);
 
     let max_speed = robot.max_speed();
     let mut fitness = Fitness::new(Experiment::AvoidWalls);
     let began = Instant::now();
     let limit = args.duration.map(Duration::from_secs_f64);
     let mut steps = 0u64;
-    let interrupted = || End::Interrupted(shared.signal.load(Ordering::SeqCst));
+    let interrupted = || End::Interrupted(shared.signal());
     robot.restart_clock();
     let end = loop {
         if args.steps.is_some_and(|n| steps >= n) || limit.is_some_and(|d| began.elapsed() >= d) {
             break End::Done;
         }
-        if shared.interrupt.is_set() {
+        if shared.is_set() {
             break interrupted();
         }
         let at = began.elapsed();
@@ -224,7 +167,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     };
     let stopped = robot.stop();
     // From here on the driver is idle: the hook may not write into a transaction any more.
-    lock(&shared.estop).take();
+    shared.disarm();
     // With the robot stopped, tell a slow robot from a silent one.
     let end = match end {
         End::Failed(e) => End::Failed(robot.explain(e)),
@@ -251,7 +194,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         summary.push(format!("log:         {} ({} rows)", log.path.display(), log.rows));
     }
     say(&summary.join("\n"));
-    if shared.by_view.load(Ordering::SeqCst) {
+    if shared.by_request() {
         // The motors are stopped: give the view a moment to answer the STOP that ended the
         // run, so the page (or `curl`) hears "stopping" before the process is gone.
         std::thread::sleep(Duration::from_millis(200));
@@ -272,11 +215,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         }
         (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
         (End::Interrupted(signal), Ok(())) => {
-            let by = if shared.by_view.load(Ordering::SeqCst) {
-                "STOP in the live view".to_string()
-            } else {
-                signals::name(signal)
-            };
+            let by = if shared.by_request() { "STOP in the live view".to_string() } else { signals::name(signal) };
             Err(Failure::Signal { message: format!("stopped by {by}"), signal })
         }
         (End::Done, Ok(())) => Ok(()),
@@ -339,10 +278,6 @@ fn say(text: &str) {
     let _ = writeln!(out, "{text}").and_then(|()| out.flush());
 }
 
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1000.0
 }
@@ -352,52 +287,4 @@ fn ms(d: Duration) -> f64 {
 fn log_row(step: u64, at: Duration, raw: &[u16; IR_COUNT], units: (i32, i32)) -> String {
     let ir = raw.iter().map(u16::to_string).collect::<Vec<_>>().join(",");
     format!("{step},{:.3},{ir},{},{}", at.as_secs_f64(), units.0, units.1)
-}
-
-/// A termination signal, or the view's STOP (`by_view`, which counts as SIGINT): the first
-/// request ends the loop (the main thread stops the motors). A second one, whichever it is:
-/// the main thread is stuck, so write `D,0,0` from here and exit.
-fn ask_to_end(shared: &Shared, signal: i32, by_view: bool) {
-    let count = shared.requests.fetch_add(1, Ordering::SeqCst).saturating_add(1);
-    let name = if by_view { "STOP (live view)".to_string() } else { signals::name(signal) };
-    if count == 1 {
-        shared.by_view.store(by_view, Ordering::SeqCst);
-        shared.signal.store(signal, Ordering::SeqCst);
-        shared.interrupt.trigger();
-        if !super::quiet() {
-            signals::note(&format!("{name}: stopping the robot"));
-        }
-        return;
-    }
-    let sent = lock(&shared.estop).as_mut().map(|e| e.send().is_ok());
-    signals::note(&match sent {
-        Some(true) => format!("{name} again: sent D,0,0 and gave up"),
-        Some(false) => format!("{name} again: could not send D,0,0; gave up"),
-        None => format!("{name} again: gave up"),
-    });
-    signals::exit(signal);
-}
-
-/// Termination signals go through [`ask_to_end`], as the view's STOP does.
-fn watch_signals(shared: &Arc<Shared>) {
-    let shared = Arc::clone(shared);
-    let result = signals::watch(move |signal, _| ask_to_end(&shared, signal, false));
-    if let Err(e) = result {
-        tracing::warn!(error = %e, "cannot catch signals; the robot is still stopped at the end of the run");
-    }
-}
-
-/// On a panic, write `D,0,0` at once, before anything else can go wrong; unwinding then
-/// drops the driver, which stops the robot and reads the acknowledgement.
-fn install_panic_hook(shared: &Arc<Shared>) {
-    let shared = Arc::clone(shared);
-    let previous = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        if let Ok(mut guard) = shared.estop.try_lock()
-            && let Some(e) = guard.as_mut()
-        {
-            let _ = e.send();
-        }
-        previous(info);
-    }));
 }

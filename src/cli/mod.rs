@@ -2,12 +2,14 @@
 //! all of them report failures through [`Failure`], turned into one message and an exit code.
 
 mod analyze;
+mod calibrate;
 mod drive;
 mod evolve;
 mod fake;
 mod plot;
 mod render;
 mod robot_flags;
+mod robot_link;
 mod run;
 mod serve;
 mod signals;
@@ -51,6 +53,8 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// Drive the real Khepera (or a fake one) with an evolved network over a serial port.
     Drive(drive::DriveArgs),
+    /// Measure a real Khepera (facing a wall) and write its robot file: sensor units, wheels, lag.
+    Calibrate(calibrate::CalibrateArgs),
     /// Serve a simulated Khepera on a pseudo-terminal (and TCP) that speaks the serial protocol.
     FakeKhepera(fake::FakeArgs),
     /// Serve a team of simulated Kheperas over TCP with the Yaks protocol (`*n`, `#E`, `#G`, `#C`).
@@ -113,7 +117,7 @@ fn quiet() -> bool {
 /// Run a parsed command line; prints the failure report, if any, and returns the exit code.
 pub fn run(cli: Cli) -> ExitCode {
     QUIET.store(cli.quiet, Ordering::Relaxed);
-    if !matches!(cli.command, Command::Drive(_) | Command::FakeKhepera(_) | Command::Serve(_)) {
+    if !matches!(cli.command, Command::Drive(_) | Command::Calibrate(_) | Command::FakeKhepera(_) | Command::Serve(_)) {
         die_quietly_on_closed_pipe();
     }
     init_tracing(cli.verbose, cli.quiet);
@@ -124,6 +128,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Analyze(args) => analyze::run(args),
         Command::Sim(args) => sim::run(args),
         Command::Drive(args) => drive::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::FakeKhepera(args) => fake::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Render(args) => render::run(args),
@@ -145,8 +150,8 @@ pub fn run(cli: Cli) -> ExitCode {
 /// `yaks-rs sim … | head` closes the pipe early; Rust ignores SIGPIPE, so the next `println!`
 /// would panic. A command that only reports ends quietly instead, as Unix tools do (and
 /// evolve's files are written whole, so ending it there loses at most the generation running).
-/// `drive` and `fake-khepera` keep ignoring it: a closed stdout must never end a drive before
-/// its motors are stopped.
+/// `drive`, `calibrate` and `fake-khepera` keep ignoring it: a closed stdout must never end a
+/// drive before its motors are stopped.
 fn die_quietly_on_closed_pipe() {
     #[cfg(unix)]
     // SAFETY: setting a signal's disposition to SIG_DFL at start-up, before any other thread

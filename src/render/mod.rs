@@ -4,6 +4,7 @@
 //! - [`world`]: world + trajectories as SVG;
 //! - [`plot`]: fitness curves from one or more `log.csv`;
 //! - [`replay`]: one self-contained HTML page that animates a trajectory;
+//! - [`calibration`]: a calibrated robot's readings against distance, with the fitted model;
 //! - [`png`]: any of the SVGs as PNG, with a built-in font;
 //! - [`csv`]: the trajectory and log readers, with `file:line` errors;
 //! - [`fit`]: whether a trajectory fits the world it is drawn on;
@@ -13,6 +14,7 @@
 //! Pure but for [`csv::read_trajectory`] and [`csv::read_log`], which read files: callers
 //! decide where pictures go.
 
+pub mod calibration;
 pub mod csv;
 pub mod fit;
 pub mod plot;
@@ -22,6 +24,7 @@ pub mod run;
 pub mod svg;
 pub mod world;
 
+pub use calibration::calibration_svg;
 pub use csv::{CsvError, FitnessLog, LogRow, Trajectory, TrajectoryStep, read_log, read_trajectories, read_trajectory};
 pub use fit::{PathFit, path_fit};
 pub use plot::{PlotError, PlotOptions, fitness_svg};
