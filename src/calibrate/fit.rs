@@ -2,23 +2,26 @@
 //!
 //! **Sensors.** The wall's prediction for each recorded pose comes from the simulator
 //! itself: a world with one long flat wall, the base robot's ideal sensor model (its curve,
-//! no noise, [`SensorUnits::IDEAL`]) read at the pose the counters give (dead reckoning from
-//! the start, [`super::odometry`]). The start's gap to the wall ("about 1 cm") and heading
-//! error are unknown: they are found by a small search (a grid, then a pattern search),
-//! each candidate scored by the residual of the best per-sensor line through it. For each
-//! sensor, `reading = gain · prediction + offset` by least squares; readings near the
-//! 10-bit ceiling are left out (their noise may be clipped), as are predictions the model
-//! itself saturates.
+//! no noise, [`SensorUnits::IDEAL`](crate::sim::sensor::SensorUnits::IDEAL)) read at the
+//! pose the counters give (dead reckoning from the start, [`super::odometry`]). The start's
+//! gap to the wall ("about 1 cm") and heading error are unknown, and so is the heading each
+//! full turn drifted by (the wheels slip, and the counters do not see it): they are found
+//! by a small search (a grid, then a pattern search), each candidate scored by the
+//! residuals of the best per-sensor lines through it. For each sensor,
+//! `reading = gain · prediction + offset` by least squares, first unweighted, then each
+//! reading weighted by its noise (the floor's, plus a part growing with the signal, both
+//! measured); readings near the 10-bit ceiling are left out (their noise may be clipped),
+//! as are predictions the model itself saturates.
 //!
 //! **Wheels.** In steady state (at least [`SETTLE_S`] after a speed change) a wheel at
 //! speed `v` turns `gain · v` pulses per 10 ms: the gain is the least-squares ratio of the
 //! counted pulses to the commanded ones over every steady interval.
 //!
-//! **Lag.** After a speed change from `v₀` to `u` a first-order wheel (see
-//! [`crate::sim::motors::respond`]) lags behind an instant one by `gain · (u − v₀) · τ`
-//! pulse-seconds per 10 ms, once settled: τ is the least-squares ratio of the counted
-//! deficit to that, over every change that follows and precedes [`SETTLE_S`] of steady
-//! speed. It is measured if it is well below [`SETTLE_S`] (a Khepera's is tens of ms).
+//! **Lag.** After a speed change from `v₀` to `u` (pulse units) a first-order wheel (see
+//! [`crate::sim::motors::respond`]) has, once settled, counted `gain · (u − v₀) · τ / 10 ms`
+//! pulses fewer than an instant one: τ is the least-squares ratio of the counted deficit to
+//! `gain · (u − v₀) / 10 ms`, over every change with [`SETTLE_S`] of steady speed before and
+//! after it. It is measured if it is well below [`SETTLE_S`] (a Khepera's is tens of ms).
 
 use rand::SeedableRng;
 
