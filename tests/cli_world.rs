@@ -25,7 +25,8 @@ fn ksim_dir() -> Option<PathBuf> {
 
 #[test]
 fn check_accepts_the_shipped_and_the_ksim_worlds() {
-    let mut files: Vec<PathBuf> = ["avoid-walls.world", "maze.world", "arena.world"].map(shipped).into();
+    let mut files: Vec<PathBuf> =
+        ["avoid-walls.world", "maze.world", "arena.world", "calibration.world"].map(shipped).into();
     if let Some(dir) = ksim_dir() {
         let mut k: Vec<PathBuf> = std::fs::read_dir(dir)
             .expect("read KSim folder")
@@ -42,7 +43,8 @@ fn check_accepts_the_shipped_and_the_ksim_worlds() {
     assert_eq!(stdout.lines().count(), files.len());
     assert!(stdout.contains("avoid-walls.world: ok (yaks): arena 800 x 670 mm"), "{stdout}");
     assert!(stdout.contains("maze.world: ok (yaks): arena 1000 x 1000 mm, 9 walls, 6 starts, 2 zones"), "{stdout}");
-    if files.len() > 3 {
+    assert!(stdout.contains("calibration.world: ok (yaks): arena 1200 x 800 mm, 1 wall, 2 starts"), "{stdout}");
+    if files.len() > 4 {
         assert!(stdout.contains("chaos.world: ok (ksim2)"), "{stdout}");
     }
 }
