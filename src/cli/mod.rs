@@ -2,12 +2,14 @@
 //! all of them report failures through [`Failure`], turned into one message and an exit code.
 
 mod analyze;
+mod calibrate;
 mod drive;
 mod evolve;
 mod fake;
 mod json;
 mod link_flags;
 mod plot;
+mod port_flags;
 mod render;
 mod robot_flags;
 mod robot_link;
@@ -58,6 +60,8 @@ pub enum Command {
     /// Run a network on the robot and in the simulator from the same start, and show both
     /// behaviours side by side.
     Transfer(transfer::TransferArgs),
+    /// Measure a real Khepera (facing a wall) and write its robot file: sensor units, wheels, lag.
+    Calibrate(calibrate::CalibrateArgs),
     /// Serve a simulated Khepera on a pseudo-terminal (and TCP) that speaks the serial protocol.
     FakeKhepera(fake::FakeArgs),
     /// Serve a team of simulated Kheperas over TCP with the Yaks protocol (`*n`, `#E`, `#G`, `#C`).
@@ -120,7 +124,10 @@ fn quiet() -> bool {
 /// Run a parsed command line; prints the failure report, if any, and returns the exit code.
 pub fn run(cli: Cli) -> ExitCode {
     QUIET.store(cli.quiet, Ordering::Relaxed);
-    if !matches!(cli.command, Command::Drive(_) | Command::Transfer(_) | Command::FakeKhepera(_) | Command::Serve(_)) {
+    if !matches!(
+        cli.command,
+        Command::Drive(_) | Command::Transfer(_) | Command::Calibrate(_) | Command::FakeKhepera(_) | Command::Serve(_)
+    ) {
         die_quietly_on_closed_pipe();
     }
     init_tracing(cli.verbose, cli.quiet);
@@ -132,6 +139,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Sim(args) => sim::run(args),
         Command::Drive(args) => drive::run(args),
         Command::Transfer(args) => transfer::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::FakeKhepera(args) => fake::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Render(args) => render::run(args),
@@ -153,7 +161,8 @@ pub fn run(cli: Cli) -> ExitCode {
 /// `yaks-rs sim … | head` closes the pipe early; Rust ignores SIGPIPE, so the next `println!`
 /// would panic. A command that only reports ends quietly instead, as Unix tools do (and
 /// evolve's files are written whole, so ending it there loses at most the generation running).
-/// `drive`, `transfer` and `fake-khepera` keep ignoring it: a closed stdout must never end a
+/// `drive`, `transfer`, `calibrate` and `fake-khepera` keep ignoring it: a closed stdout must
+/// never end a
 /// drive before its motors are stopped.
 fn die_quietly_on_closed_pipe() {
     #[cfg(unix)]
