@@ -6,16 +6,15 @@
 //! the recording against the `--base` robot's sensor model, prints the fit and writes the
 //! base robot file with the measured units and motors. Speeds are at most
 //! [`yaks::calibrate::MAX_SPEED`] units; the motors are stopped on every way out, as `drive`
-//! stops them (`super::port_flags`).
+//! stops them (`super::robot_link`).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use clap::Args;
 
-use super::port_flags::{PortFlags, Stopper};
 use super::robot_flags::read_robot_file;
+use super::robot_link::{Ending, PortFlags, Stopper, robot_line, say};
 use super::{Failure, signals};
 use yaks::calibrate::{self, Calibration, ProcedureError, Rig, Stage};
 use yaks::khepera::driver::{DriverError, KheperaRobot};
@@ -45,7 +44,7 @@ pub struct CalibrateArgs {
 }
 
 pub(super) fn run(args: CalibrateArgs) -> Result<(), Failure> {
-    args.link.check()?;
+    let config = args.link.driver_config(calibrate::MAX_SPEED)?;
     let (base, base_name) = match &args.base {
         Some(path) => (read_robot_file(path)?, path.display().to_string()),
         None => (RobotSpec::khepera2(), "the shipped Khepera II (worlds/khepera2.robot)".to_string()),
@@ -58,16 +57,14 @@ pub(super) fn run(args: CalibrateArgs) -> Result<(), Failure> {
     let output = Output::create(&args.output, args.force)?;
     let svg = args.svg.as_deref().map(|p| Output::create(p, args.force)).transpose()?;
 
-    let stopper = Stopper::watch();
-    let mut robot = args.link.open(calibrate::MAX_SPEED)?;
-    let (bios, protocol) = robot.version();
-    say(&format!("robot:       Khepera BIOS {bios}, protocol {protocol}, on {}", args.link.describe()));
-    stopper.arm(&mut robot);
+    let stopper = Stopper::watch("calibrate", Ending::AfterTheStep);
+    let (mut robot, answered) = stopper.open(&args.link.port, config)?;
+    say(&robot_line(&answered));
     robot.restart_clock();
     let wheel_base_mm = f64::from(Body::new(base.model).wheel_base_mm);
     let recorded = {
         let mut rig =
-            DriverRig { robot: &mut robot, lockstep: args.link.period_ms == 0, began: Instant::now(), steps: 0 };
+            DriverRig { robot: &mut robot, lockstep: args.link.period_ms() == 0, began: Instant::now(), steps: 0 };
         calibrate::run(&mut rig, wheel_base_mm)
     };
     let stopped = robot.stop();
@@ -284,13 +281,6 @@ impl Output {
             let _ = std::fs::remove_file(&self.path);
         }
     }
-}
-
-/// Print on standard output, ignoring failure (as `drive` does: after SIGHUP the terminal
-/// may be gone).
-fn say(text: &str) {
-    let mut out = std::io::stdout().lock();
-    let _ = writeln!(out, "{text}").and_then(|()| out.flush());
 }
 
 #[cfg(test)]

@@ -5,7 +5,8 @@
 //! until absolute deadlines, so the period does not drift, and a signal wakes it (see
 //! `yaks::khepera::ticker`).
 //!
-//! The motors are stopped with `D,0,0` on every way out:
+//! The motors are stopped with `D,0,0` on every way out (by `super::robot_link`'s
+//! [`Stopper`], as in every command that drives a robot):
 //! * the loop's end (`--steps`, `--duration`) and an error of the robot or the link;
 //! * SIGINT, SIGTERM, SIGHUP, SIGQUIT (see `super::signals`): the first ends the loop and the
 //!   main thread stops the robot and waits for the acknowledgement, then the command exits
@@ -23,24 +24,19 @@
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 use clap::Args;
 
-use signal_hook::consts::signal::SIGINT;
-
-use super::link_flags::{self, DEFAULT_PERIOD_MS, SharedStop, lock};
-use super::{Failure, signals};
+use super::Failure;
+use super::robot_link::{Ending, PortFlags, Stopper, robot_line, say};
 use yaks::controller::{NetController, NetFile, control_step};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
 use yaks::khepera::driver::DriverError;
-use yaks::khepera::ticker::Interrupt;
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
 use yaks::sim::sensor::{GeometricIr, SensorModel};
 use yaks::sim::{Body, RobotSpec};
-use yaks::view::{DriveFrame, Page, Scenery, StopAction, View};
+use yaks::view::{DriveFrame, Page, Scenery, View};
 
 /// The log's header: one row per step.
 pub const LOG_HEADER: &str = "step,time_s,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,left,right";
@@ -48,9 +44,9 @@ pub const LOG_HEADER: &str = "step,time_s,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,left,r
 /// Options of `yaks-rs drive`.
 #[derive(Debug, Args)]
 pub struct DriveArgs {
-    /// The serial port (e.g. /dev/ttyS0, /dev/ttyUSB0), or tcp:HOST:PORT for a fake robot's TCP side.
-    #[arg(long)]
-    port: String,
+    /// The robot's port and the link to it.
+    #[command(flatten)]
+    link: PortFlags,
     /// The network (`best.net` of a run).
     net: PathBuf,
     /// Stop after N steps (default: run until Ctrl-C or another signal).
@@ -72,9 +68,6 @@ pub struct DriveArgs {
     /// as its step ends; if a write fails (a full disk), the robot is stopped at once.
     #[arg(long, value_name = "CSV")]
     log: Option<PathBuf>,
-    /// The link to the robot.
-    #[command(flatten)]
-    link: super::link_flags::LinkFlags,
     /// The live view has a STOP button: it ends the run as Ctrl-C does.
     #[command(flatten)]
     view: super::view_flags::ViewFlags,
@@ -90,29 +83,12 @@ enum End {
     LogFailed(std::io::Error),
 }
 
-/// What the signal thread and the panic hook share with the control loop.
-#[derive(Default)]
-struct Shared {
-    /// Wakes the ticker and ends the loop.
-    interrupt: Interrupt,
-    /// The first signal's number (0: none yet); SIGINT for the view's STOP.
-    signal: AtomicI32,
-    /// Requests to end so far: signals and STOPs together.
-    requests: AtomicU32,
-    /// The first request was the view's STOP.
-    by_view: AtomicBool,
-    /// Writes `D,0,0` without the driver while the loop runs (`None` before the robot is open
-    /// and once the driver is idle again).
-    estop: SharedStop,
-}
-
 pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     let spec = match &args.robot_file {
         Some(path) => super::robot_flags::read_robot_file(path)?,
         None => RobotSpec::khepera2(),
     };
-    let config =
-        args.link.driver_config(args.max_speed.unwrap_or(spec.max_speed), args.link.period_ms_or(DEFAULT_PERIOD_MS))?;
+    let config = args.link.driver_config(args.max_speed.unwrap_or(spec.max_speed))?;
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {
@@ -128,47 +104,35 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
 
     // Signals are caught before the port is opened, so one during the handshake still ends
     // with the robot stopped.
-    let shared = Arc::new(Shared::default());
-    watch_signals(&shared);
-    if let Err(e) = signals::catch_file_size_limit() {
-        tracing::warn!(error = %e, "cannot catch SIGXFSZ; a file-size limit would kill drive with the robot moving");
-    }
-    let stop: StopAction = {
-        let shared = Arc::clone(&shared);
-        Arc::new(move || ask_to_end(&shared, SIGINT, true))
-    };
+    let stopper = Stopper::watch("drive", Ending::AfterTheStep);
     let view = args.view.start(
         || Page {
-            title: format!("drive: {} on {}", args.net.display(), args.port),
+            title: format!("drive: {} on {}", args.net.display(), args.link.port),
             scenery: Scenery::Robot {
                 body: Body::new(spec.model),
                 range_mm: spec.sensor_model().map_or(GeometricIr::default().range_mm(), |m| m.range_mm()),
             },
             fitness: false,
         },
-        Some(stop),
+        Some(stopper.stop_action()),
     )?;
     let mut publisher = view.as_ref().map(View::publisher);
 
-    let (mut robot, answered) = link_flags::open(&args.port, config)?;
-    say(&answered);
-
-    robot.set_interrupt(shared.interrupt.clone());
-    *lock(&shared.estop) = robot.emergency_stop().ok();
-    link_flags::stop_on_panic(&shared.estop);
+    let (mut robot, answered) = stopper.open(&args.link.port, config)?;
+    say(&robot_line(&answered));
 
     let max_speed = robot.max_speed();
     let mut fitness = Fitness::new(Experiment::AvoidWalls);
     let began = Instant::now();
     let limit = args.duration.map(Duration::from_secs_f64);
     let mut steps = 0u64;
-    let interrupted = || End::Interrupted(shared.signal.load(Ordering::SeqCst));
+    let interrupted = || End::Interrupted(stopper.signal());
     robot.restart_clock();
     let end = loop {
         if args.steps.is_some_and(|n| steps >= n) || limit.is_some_and(|d| began.elapsed() >= d) {
             break End::Done;
         }
-        if shared.interrupt.is_set() {
+        if stopper.interrupted() {
             break interrupted();
         }
         let at = began.elapsed();
@@ -206,8 +170,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         }
     };
     let stopped = robot.stop();
-    // From here on the driver is idle: the hook may not write into a transaction any more.
-    lock(&shared.estop).take();
+    stopper.disarm();
     // With the robot stopped, tell a slow robot from a silent one.
     let end = match end {
         End::Failed(e) => End::Failed(robot.explain(e)),
@@ -234,7 +197,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         summary.push(format!("log:         {} ({} rows)", log.path.display(), log.rows));
     }
     say(&summary.join("\n"));
-    if shared.by_view.load(Ordering::SeqCst) {
+    if stopper.by_view() {
         // The motors are stopped: give the view a moment to answer the STOP that ended the
         // run, so the page (or `curl`) hears "stopping" before the process is gone.
         std::thread::sleep(Duration::from_millis(200));
@@ -254,14 +217,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
             )))
         }
         (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
-        (End::Interrupted(signal), Ok(())) => {
-            let by = if shared.by_view.load(Ordering::SeqCst) {
-                "STOP in the live view".to_string()
-            } else {
-                signals::name(signal)
-            };
-            Err(Failure::Signal { message: format!("stopped by {by}"), signal })
-        }
+        (End::Interrupted(signal), Ok(())) => Err(stopper.signal_failure(signal)),
         (End::Done, Ok(())) => Ok(()),
     }
 }
@@ -315,13 +271,6 @@ impl Log {
     }
 }
 
-/// Print on standard output, ignoring failure: after SIGHUP the terminal may be gone, and a
-/// panic on the `EIO` must not replace the summary's exit code.
-fn say(text: &str) {
-    let mut out = std::io::stdout().lock();
-    let _ = writeln!(out, "{text}").and_then(|()| out.flush());
-}
-
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1000.0
 }
@@ -331,37 +280,4 @@ fn ms(d: Duration) -> f64 {
 fn log_row(step: u64, at: Duration, raw: &[u16; IR_COUNT], units: (i32, i32)) -> String {
     let ir = raw.iter().map(u16::to_string).collect::<Vec<_>>().join(",");
     format!("{step},{:.3},{ir},{},{}", at.as_secs_f64(), units.0, units.1)
-}
-
-/// A termination signal, or the view's STOP (`by_view`, which counts as SIGINT): the first
-/// request ends the loop (the main thread stops the motors). A second one, whichever it is:
-/// the main thread is stuck, so write `D,0,0` from here and exit.
-fn ask_to_end(shared: &Shared, signal: i32, by_view: bool) {
-    let count = shared.requests.fetch_add(1, Ordering::SeqCst).saturating_add(1);
-    let name = if by_view { "STOP (live view)".to_string() } else { signals::name(signal) };
-    if count == 1 {
-        shared.by_view.store(by_view, Ordering::SeqCst);
-        shared.signal.store(signal, Ordering::SeqCst);
-        shared.interrupt.trigger();
-        if !super::quiet() {
-            signals::note(&format!("{name}: stopping the robot"));
-        }
-        return;
-    }
-    let sent = lock(&shared.estop).as_mut().map(|e| e.send().is_ok());
-    signals::note(&match sent {
-        Some(true) => format!("{name} again: sent D,0,0 and gave up"),
-        Some(false) => format!("{name} again: could not send D,0,0; gave up"),
-        None => format!("{name} again: gave up"),
-    });
-    signals::exit(signal);
-}
-
-/// Termination signals go through [`ask_to_end`], as the view's STOP does.
-fn watch_signals(shared: &Arc<Shared>) {
-    let shared = Arc::clone(shared);
-    let result = signals::watch(move |signal, _| ask_to_end(&shared, signal, false));
-    if let Err(e) = result {
-        tracing::warn!(error = %e, "cannot catch signals; the robot is still stopped at the end of the run");
-    }
 }

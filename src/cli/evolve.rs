@@ -6,15 +6,13 @@ mod on_robot;
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicI32, Ordering};
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
-use super::link_flags::{DEFAULT_PERIOD_MS, SharedStop, lock};
 use super::render::write_picture;
-use super::{Failure, signals, world::load};
+use super::robot_link::{DEFAULT_PERIOD_MS, Ending, LinkFlags, Stopper};
+use super::{Failure, world::load};
 use yaks::controller::Network;
 use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
 use yaks::evolve::config::{OnRobot, RunConfig, default_run_dir, shell_quote, world_copy_name};
@@ -30,6 +28,7 @@ use yaks::world::World;
 
 /// Options of `yaks-rs evolve`.
 #[derive(Debug, Args)]
+#[command(mut_arg("period_ms", |a| a.help(PERIOD_HELP)))]
 pub struct EvolveArgs {
     /// The world file (Yaks-style or KSim 2.0). Not needed with --resume.
     #[arg(required_unless_present = "resume")]
@@ -132,7 +131,7 @@ pub struct EvolveArgs {
     robot_port: Option<String>,
     /// The link to the robot (with --evaluate-on or --robot-champions).
     #[command(flatten)]
-    link: super::link_flags::LinkFlags,
+    link: LinkFlags,
     /// Run folder (default: runs/WORLD-EXPERIMENT-SEED/, or runs/WORLD-SEED/ when the world
     /// file is named after the experiment, as worlds/maze.world is).
     #[arg(long, conflicts_with = "resume")]
@@ -143,6 +142,11 @@ pub struct EvolveArgs {
     #[command(flatten)]
     view: super::view_flags::ViewFlags,
 }
+
+/// `--period-ms` as evolve takes it: a resumed run keeps the period it was started with.
+const PERIOD_HELP: &str = "Control period, milliseconds [default: 100, the step networks are evolved at; `evolve \
+                           --resume` keeps its run's]. 0 runs as fast as the link allows, which only makes sense \
+                           against `fake-khepera --lockstep`";
 
 /// The experiments, on the command line.
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -218,39 +222,12 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     // The first SIGINT, SIGTERM, SIGHUP or SIGQUIT asks for a clean stop after the generation,
     // or the evaluation on a robot (its number is kept for the exit code); a second one
     // quits at once, the checkpoint of the last finished generation (or evaluation) being
-    // already on disk, after writing `D,0,0` to a robot, as `drive` does.
-    let stop = Arc::new(AtomicI32::new(0));
-    let estop = SharedStop::default();
-    {
-        let (stop, estop) = (stop.clone(), estop.clone());
-        let hint = format!("continue with `yaks-rs evolve --resume {}`", dir.display());
-        let after = if config.evaluate_on.is_some() { "evaluation" } else { "generation" };
-        let watching = signals::watch(move |signal, count| {
-            if count == 1 {
-                stop.store(signal, Ordering::SeqCst);
-                if !super::quiet() {
-                    signals::note(&format!(
-                        "{}: stopping after this {after} (again to quit at once)",
-                        signals::name(signal)
-                    ));
-                }
-            } else {
-                let sent = match lock(&estop).as_mut().map(|e| e.send().is_ok()) {
-                    Some(true) => "sent D,0,0 and quit",
-                    Some(false) => "could not send D,0,0; quit",
-                    None => "quitting",
-                };
-                signals::note(&format!(
-                    "{} again: {sent}; the last checkpoint is saved: {hint}",
-                    signals::name(signal)
-                ));
-                signals::exit(signal);
-            }
-        });
-        if let Err(e) = watching {
-            tracing::warn!(error = %e, "cannot catch Ctrl-C and SIGTERM; a signal ends the run at once");
-        }
-    }
+    // already on disk, after writing `D,0,0` to a robot, as `drive` does (see
+    // `super::robot_link`). SIGXFSZ is caught too: a write past a file-size limit fails and
+    // is reported, with the robot stopped, instead of killing the run.
+    let what = if config.evaluate_on.is_some() { "evaluation" } else { "generation" };
+    let resume = format!("continue with `yaks-rs evolve --resume {}`", dir.display());
+    let stopper = Stopper::watch("evolve", Ending::AfterThe { what, resume });
     let view = args.view.start(
         || Page {
             title: format!("evolve: {} ({})", config.world, config.experiment.name()),
@@ -261,16 +238,16 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     )?;
     let publisher = view.as_ref().map(View::publisher);
     if let Some(on) = &config.evaluate_on {
-        let run = on_robot::Run { config: &config, dir: &dir, evaluator: &evaluator, stop: &stop, estop: &estop };
+        let run = on_robot::Run { config: &config, dir: &dir, evaluator: &evaluator, stopper: &stopper };
         return run.evolve(state, on, &args.link, publisher);
     }
     let bench = match (args.robot_champions, &args.robot_port) {
         (Some(k), Some(port)) if state.generation < config.generations => {
-            Some(on_robot::Bench::open(&config, &dir, &state, k as usize, port, &args.link, &estop)?)
+            Some(on_robot::Bench::open(&config, &dir, &state, k as usize, port, &args.link, &stopper)?)
         }
         _ => None,
     };
-    evolve_loop(&config, &dir, state, &evaluator, &pool, &stop, publisher, bench)
+    evolve_loop(&config, &dir, state, &evaluator, &pool, &stopper, publisher, bench)
 }
 
 /// What a run on a robot cannot do: the maze (a robot does not see the zones its fitness
@@ -572,7 +549,7 @@ fn evolve_loop(
     mut state: State,
     evaluator: &Evaluator<'_>,
     pool: &rayon::ThreadPool,
-    stop: &AtomicI32,
+    stopper: &Stopper,
     mut view: Option<Publisher>,
     mut bench: Option<on_robot::Bench>,
 ) -> Result<(), Failure> {
@@ -602,7 +579,7 @@ fn evolve_loop(
     let mut replayed = None;
     let keep = bench.as_ref().map_or(0, on_robot::Bench::champions);
     while state.generation < total {
-        if stop.load(Ordering::SeqCst) != 0 {
+        if stopper.interrupted() {
             break;
         }
         let t = Instant::now();
@@ -624,7 +601,7 @@ fn evolve_loop(
             None => say(&format!("generation {}/{total}: {line} ({seconds:.2} s)", stats.generation + 1)),
         }
         if let Some(bench) = &mut bench {
-            let lines = bench.test(stats.generation, &ranked, stop)?;
+            let lines = bench.test(stats.generation, &ranked, stopper)?;
             let print = || lines.iter().for_each(|line| say(line));
             match &bar {
                 Some(bar) => bar.suspend(print),
@@ -648,7 +625,7 @@ fn evolve_loop(
                 state.generation,
                 dir.display()
             ),
-            signal: stop.load(Ordering::SeqCst),
+            signal: stopper.signal(),
         });
     }
     finish_run(config, dir, &state, evaluator, elapsed)

@@ -25,7 +25,7 @@ use super::Failure;
 use super::evolve::ExperimentArg;
 use super::json::Object;
 use super::robot_flags::{EpisodeFlags, RobotFlags, sensor_model};
-use super::robot_link::{LinkFlags, Session, identify, say};
+use super::robot_link::{Ending, PortFlags, Stopper, say};
 use yaks::analysis::coverage::Reachable;
 use yaks::analysis::coverage::{FreeGrid, MAX_CELLS};
 use yaks::analysis::odometry::{HitSigns, Odometry, RobotStep, SATURATED_RAW, STALL_SHARE};
@@ -53,7 +53,7 @@ pub struct TransferArgs {
     net: PathBuf,
     /// The robot's port and how to talk to it.
     #[command(flatten)]
-    link: LinkFlags,
+    link: PortFlags,
     /// Where both episodes start (put the robot there), and the simulator's seed.
     #[command(flatten)]
     episode: EpisodeFlags,
@@ -112,7 +112,7 @@ struct Measuring<'a> {
 
 pub(super) fn run(args: TransferArgs) -> Result<(), Failure> {
     let spec = args.robot_flags.spec()?;
-    let config = args.link.config(spec.max_speed)?;
+    let config = args.link.driver_config(spec.max_speed)?;
     let (world, file, experiment) = super::run::load_world_and_net(&args.world, &args.net, args.experiment)?;
     let steps = args.steps.unwrap_or(experiment.defaults().steps);
     let sim = spec.sim_config(experiment == Experiment::Maze, Variation::NONE);
@@ -144,19 +144,21 @@ pub(super) fn run(args: TransferArgs) -> Result<(), Failure> {
 
     // Signals are caught before the port is opened, so one during the handshake still ends
     // with the robot stopped.
-    let session = Session::start("transfer");
-    let mut khepera = session.open(&args.link, config)?;
-    let firmware = identify(&khepera, &args.link);
-    let step_s = if args.link.period_ms == 0 { STEP_S } else { args.link.period_ms as f64 / 1000.0 };
+    let stopper = Stopper::watch("transfer", Ending::AfterTheStep);
+    let (mut khepera, firmware) = stopper.open(&args.link.port, config)?;
+    let step_s = match args.link.period_ms() {
+        0 => STEP_S,
+        ms => ms as f64 / 1000.0,
+    };
     let (driven, end) = match khepera.read_position() {
         Ok(counters) => {
             let odometry = Odometry::new(start, f64::from(body.wheel_base_mm), counters, step_s);
-            drive(&mut khepera, &mut controller.clone(), &session, odometry, steps)
+            drive(&mut khepera, &mut controller.clone(), &stopper, odometry, steps)
         }
         Err(e) => (Steps { records: Vec::new(), signs: Vec::new() }, End::Failed(e)),
     };
     let stopped = khepera.stop();
-    session.release();
+    stopper.disarm();
     let end = match end {
         End::Failed(e) => End::Failed(khepera.explain(e)),
         end => end,
@@ -188,7 +190,7 @@ pub(super) fn run(args: TransferArgs) -> Result<(), Failure> {
     match (end, stopped) {
         (End::Failed(e), _) => Err(Failure::Runtime(format!("error: {e}"))),
         (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
-        (End::Interrupted(signal), Ok(())) => Err(session.signal_failure(signal)),
+        (End::Interrupted(signal), Ok(())) => Err(stopper.signal_failure(signal)),
         (End::Done, Ok(())) => Ok(()),
     }
 }
@@ -232,7 +234,7 @@ fn simulate(robot: &mut SimRobot<'_>, controller: &mut NetController, steps: u64
 fn drive(
     robot: &mut KheperaRobot,
     controller: &mut NetController,
-    session: &Session,
+    stopper: &Stopper,
     mut odometry: Odometry,
     steps: u64,
 ) -> (Steps, End) {
@@ -243,12 +245,12 @@ fn drive(
         if signs.len() as u64 >= steps {
             break End::Done;
         }
-        if session.interrupted() {
-            break End::Interrupted(session.signal());
+        if stopper.interrupted() {
+            break End::Interrupted(stopper.signal());
         }
         let s = match control_step(robot, controller) {
             Ok(s) => s,
-            Err(DriverError::Interrupted) => break End::Interrupted(session.signal()),
+            Err(DriverError::Interrupted) => break End::Interrupted(stopper.signal()),
             Err(e) => break End::Failed(e),
         };
         let counters = match robot.read_position() {
@@ -430,7 +432,7 @@ impl Report<'_> {
             .num("contact_mm", AnalysisOptions::default().contact_mm)
             .int("saturated_raw", SATURATED_RAW)
             .num("stall_share", STALL_SHARE)
-            .int("period_ms", a.link.period_ms)
+            .int("period_ms", a.link.period_ms())
             .int("max_speed", self.max_speed)
             .render(1);
         let robot_file = a

@@ -22,10 +22,9 @@
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicI32, Ordering};
 use std::time::Instant;
 
-use super::super::link_flags::{self, LinkFlags, SharedStop, lock};
+use super::super::robot_link::{DEFAULT_PERIOD_MS, LinkFlags, Stopper, robot_line};
 use super::{Failure, RunConfig, RunFiles, State, finish_run, input, runtime, say, show};
 use yaks::evolve::checkpoint;
 use yaks::evolve::config::{OnRobot, shell_quote};
@@ -50,10 +49,9 @@ pub(super) struct Run<'a> {
     pub dir: &'a Path,
     /// The simulator's evaluator, for the live view and the pictures of the best network.
     pub evaluator: &'a Evaluator<'a>,
-    /// Set by the first signal (its number): stop after the evaluation in progress.
-    pub stop: &'a AtomicI32,
-    /// The stop a second signal or a panic writes.
-    pub estop: &'a SharedStop,
+    /// Asked by the first signal to stop after the evaluation in progress; writes `D,0,0`
+    /// on a second signal or a panic.
+    pub stopper: &'a Stopper,
 }
 
 impl Run<'_> {
@@ -66,7 +64,7 @@ impl Run<'_> {
         link: &LinkFlags,
         mut view: Option<Publisher>,
     ) -> Result<(), Failure> {
-        let Run { config, dir, evaluator, stop, .. } = self;
+        let Run { config, dir, evaluator, stopper } = self;
         let n = config.ga.population;
         let total = config.generations;
         let counted = u64::from(state.generation) * n as u64 + state.evaluated.len() as u64;
@@ -85,10 +83,8 @@ impl Run<'_> {
         }
         let resume = resume_hint(dir);
         let driver = link.driver_config(config.max_speed, on.period_ms)?;
-        let (mut robot, answered) = link_flags::open(&on.port, driver).map_err(|f| not_open(f, &resume))?;
-        say(&answered);
-        *lock(self.estop) = robot.emergency_stop().ok();
-        link_flags::stop_on_panic(self.estop);
+        let (mut robot, answered) = stopper.open(&on.port, driver).map_err(|f| not_open(f, &resume))?;
+        say(&robot_line(&answered));
         let robot_eval = RobotEvaluator::new(config.eval_config());
         say(&format!(
             "evolving {} ({}) on the robot on {}: population {n}, {total} generations, {} steps every {} ms, seed {} -> {}",
@@ -109,7 +105,7 @@ impl Run<'_> {
                 let stats = state.finish_recorded(config.trials, &config.ga, config.seed).map_err(runtime)?;
                 if let Err(f) = files.save_generation(&stats, seconds, &state, saved) {
                     let stopped = motors(robot.stop());
-                    lock(self.estop).take();
+                    stopper.disarm();
                     break Some(match f {
                         Failure::Runtime(m) => Failure::Runtime(format!("{m}\n({stopped})")),
                         f => f,
@@ -130,7 +126,7 @@ impl Run<'_> {
                 }
                 continue;
             };
-            if stop.load(Ordering::SeqCst) != 0 {
+            if stopper.interrupted() {
                 break None;
             }
             robot.restart_clock();
@@ -139,7 +135,7 @@ impl Run<'_> {
                 Ok(e) => e,
                 Err(e) => {
                     let saved = format!("the checkpoint holds the {} evaluations before this one", progress.done);
-                    break Some(robot_failed(&mut robot, self.estop, e, &saved, &resume));
+                    break Some(robot_failed(&mut robot, stopper, e, &saved, &resume));
                 }
             };
             let secs = t.elapsed().as_secs_f64();
@@ -163,7 +159,7 @@ impl Run<'_> {
                 });
             if let Err(what) = written {
                 let stopped = motors(robot.stop());
-                lock(self.estop).take();
+                stopper.disarm();
                 break Some(Failure::Runtime(format!(
                     "error: {what}\n{stopped}; the run stopped, its checkpoint intact (the evaluation just made is \
                      lost). Once there is room, continue with:\n  {resume}"
@@ -183,7 +179,7 @@ impl Run<'_> {
             return Err(failure);
         }
         let stopped = robot.stop();
-        lock(self.estop).take();
+        stopper.disarm();
         say(&format!("motors:      {}", motors_line(&stopped)));
         stopped.map_err(|e| runtime(format!("the motors may still be running: {e}")))?;
         if state.generation < total {
@@ -194,7 +190,7 @@ impl Run<'_> {
                     state.evaluated.len(),
                     state.generation + 1,
                 ),
-                signal: stop.load(Ordering::SeqCst),
+                signal: stopper.signal(),
             });
         }
         finish_run(config, dir, &state, evaluator, began.elapsed().as_secs_f64())
@@ -203,17 +199,17 @@ impl Run<'_> {
 
 /// The robot of `--robot-champions`: after each generation its best are tested on it, and
 /// `robot.csv` gets a row for each.
-pub(super) struct Bench {
+pub(super) struct Bench<'a> {
     robot: KheperaRobot,
     evaluator: RobotEvaluator,
     champions: usize,
     csv: Csv,
-    estop: SharedStop,
+    stopper: &'a Stopper,
     /// How to resume the run with the robot (for messages).
     resume: String,
 }
 
-impl Bench {
+impl<'a> Bench<'a> {
     /// Open the robot on `port`, and `robot.csv` in the run folder with the rows of the
     /// generations the checkpoint has (what a resumed run goes on after).
     pub fn open(
@@ -223,7 +219,7 @@ impl Bench {
         champions: usize,
         port: &str,
         link: &LinkFlags,
-        estop: &SharedStop,
+        stopper: &'a Stopper,
     ) -> Result<Self, Failure> {
         let done = state.generation;
         let (csv, _) = Csv::keep(&dir.join("robot.csv"), ROBOT_HEADER, |_, row| {
@@ -234,19 +230,10 @@ impl Bench {
             args.push_str(&format!(" --period-ms {ms}"));
         }
         let resume = format!("{} {args}", resume_hint(dir));
-        let driver = link.driver_config(config.max_speed, link.period_ms_or(link_flags::DEFAULT_PERIOD_MS))?;
-        let (robot, answered) = link_flags::open(port, driver).map_err(|f| not_open(f, &resume))?;
-        say(&answered);
-        *lock(estop) = robot.emergency_stop().ok();
-        link_flags::stop_on_panic(estop);
-        Ok(Self {
-            robot,
-            evaluator: RobotEvaluator::new(config.eval_config()),
-            champions,
-            csv,
-            estop: estop.clone(),
-            resume,
-        })
+        let driver = link.driver_config(config.max_speed, link.period_ms_or(DEFAULT_PERIOD_MS))?;
+        let (robot, answered) = stopper.open(port, driver).map_err(|f| not_open(f, &resume))?;
+        say(&robot_line(&answered));
+        Ok(Self { robot, evaluator: RobotEvaluator::new(config.eval_config()), champions, csv, stopper, resume })
     }
 
     /// How many of each generation's best are tested.
@@ -257,10 +244,10 @@ impl Bench {
     /// Test `ranked` (generation `generation`'s best, best first) on the robot, one episode
     /// each, stopping early after a signal; the motors are stopped at the end. Returns a line
     /// per champion for the terminal.
-    pub fn test(&mut self, generation: u32, ranked: &[Ranked], stop: &AtomicI32) -> Result<Vec<String>, Failure> {
+    pub fn test(&mut self, generation: u32, ranked: &[Ranked], stopper: &Stopper) -> Result<Vec<String>, Failure> {
         let mut lines = Vec::new();
         for (rank, r) in ranked.iter().enumerate() {
-            if stop.load(Ordering::SeqCst) != 0 {
+            if stopper.interrupted() {
                 break;
             }
             self.robot.restart_clock();
@@ -269,7 +256,7 @@ impl Bench {
                 Err(e) => {
                     let saved =
                         format!("the checkpoint holds generation {} and the robot.csv rows before", generation + 1);
-                    return Err(robot_failed(&mut self.robot, &self.estop, e, &saved, &self.resume));
+                    return Err(robot_failed(&mut self.robot, self.stopper, e, &saved, &self.resume));
                 }
             };
             let row = robot_row(generation, rank + 1, r.score, &e);
@@ -311,7 +298,7 @@ impl Bench {
     /// stop of the signal thread put away.
     pub fn close(mut self) -> Result<(), Failure> {
         let stopped = self.robot.stop();
-        lock(&self.estop).take();
+        self.stopper.disarm();
         say(&format!("motors:      {}", motors_line(&stopped)));
         stopped.map_err(|e| runtime(format!("the motors may still be running: {e}")))
     }
@@ -350,13 +337,13 @@ fn resume_hint(dir: &Path) -> String {
 /// wrong (explained, once the robot is stopped), what the run kept and how it goes on.
 fn robot_failed(
     robot: &mut KheperaRobot,
-    estop: &SharedStop,
+    stopper: &Stopper,
     error: RobotEvalError<DriverError>,
     saved: &str,
     resume: &str,
 ) -> Failure {
     let stopped = robot.stop();
-    lock(estop).take();
+    stopper.disarm();
     let error = match error {
         RobotEvalError::Robot(e) => robot.explain(e).to_string(),
         RobotEvalError::Network(e) => e.to_string(),
