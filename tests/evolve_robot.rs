@@ -187,6 +187,29 @@ fn a_signal_stops_the_run_on_the_robot_after_the_evaluation_with_the_motors_stop
     assert_eq!(rows(&dir.join("out/log.csv")).len(), 2);
 }
 
+/// A closed standard output (`evolve --evaluate-on … | head -1`, the reader gone before the
+/// first line) does not kill a run on the robot, as it would a simulated one: the run goes
+/// on to its end, every evaluation written, and stops the motors.
+#[test]
+fn a_closed_stdout_does_not_kill_a_run_on_the_robot() {
+    let dir = scratch("evolve-on-closed-stdout");
+    let server = fake_server(Clock::Lockstep, "");
+    let port = server.pty_path().to_string();
+    let mut child = ChildGuard(
+        evolve_on(&port, &dir, &["--period-ms", "0", "--population", "4"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn"),
+    );
+    drop(child.0.stdout.take());
+    let status = child.wait_timeout(Duration::from_secs(30)).expect("evolve ends");
+    assert_eq!(status.code(), Some(0), "{status:?}");
+    assert_eq!(rows(&dir.join("out/evaluations.csv")).len(), 8);
+    assert_eq!(server.received().last().map(String::as_str), Some("D,0,0"));
+    assert_eq!(server.speeds(), (0, 0));
+}
+
 /// The robot falls silent mid-evaluation (the fake answers 250 commands a connection: the
 /// handshake and two evaluations of 120, `N` and `D` for 30 steps of the avoider and 30 of
 /// the network, then part of the third): the command stops the motors (the fake, which still obeys,

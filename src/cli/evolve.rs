@@ -11,7 +11,7 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 
 use super::render::write_picture;
-use super::robot_link::{DEFAULT_PERIOD_MS, Ending, LinkFlags, Stopper};
+use super::robot_link::{self, DEFAULT_PERIOD_MS, Ending, LinkFlags, Stopper};
 use super::{Failure, world::load};
 use yaks::controller::Network;
 use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
@@ -696,15 +696,15 @@ fn finish_run(
         save_net(config, &dir.join("last.net"), &b.genome, b.fitness, b.generation)?;
     }
     write_pictures(config, dir, state, evaluator)?;
-    match &state.best {
-        Some(b) => println!(
+    robot_link::say(&match &state.best {
+        Some(b) => format!(
             "done in {elapsed:.1} s: champion score {:.4} (generation {}), written to {}",
             b.fitness,
             b.generation + 1,
             dir.join("best.net").display()
         ),
-        None => println!("nothing to do: the run already has {} generations", config.generations),
-    }
+        None => format!("nothing to do: the run already has {} generations", config.generations),
+    });
     Ok(())
 }
 
@@ -764,9 +764,11 @@ fn write_pictures(config: &RunConfig, dir: &Path, state: &State, evaluator: &Eva
 }
 
 /// A progress or status line on stdout, left out under `-q` (the final result line is not).
+/// A failed write is ignored, as `drive`'s are: with a robot open, a closed stdout must not
+/// end the run before its motors are stopped (without one, SIGPIPE ends it quietly).
 fn say(line: &str) {
     if !super::quiet() {
-        println!("{line}");
+        robot_link::say(line);
     }
 }
 

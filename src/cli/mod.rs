@@ -160,14 +160,26 @@ pub fn run(cli: Cli) -> ExitCode {
 /// would panic. A command that only reports ends quietly instead, as Unix tools do (and
 /// evolve's files are written whole, so ending it there loses at most the generation running).
 /// `drive`, `transfer`, `calibrate` and `fake-khepera` keep ignoring it: a closed stdout must
-/// never end a
-/// drive before its motors are stopped.
+/// never end a drive before its motors are stopped (and `evolve` ignores it again once it has
+/// a robot open: [`ignore_closed_pipe`]).
 fn die_quietly_on_closed_pipe() {
     #[cfg(unix)]
     // SAFETY: setting a signal's disposition to SIG_DFL at start-up, before any other thread
     // exists, has no memory-safety conditions.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+/// From now on a closed pipe (a standard output whose reader is gone) makes writes fail
+/// instead of killing the process: a robot is open, and its motors must be stopped
+/// first. (What a command prints then ignores a failure, as [`robot_link::say`] does.)
+fn ignore_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: SIG_IGN as a signal's disposition runs no handler, so setting it, from any
+    // thread, has no memory-safety conditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
     }
 }
 

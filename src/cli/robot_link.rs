@@ -21,9 +21,11 @@
 //! * a panic: a panic hook writes `D,0,0` at once; the driver's `Drop` then stops the robot
 //!   properly while unwinding.
 //!
-//! SIGXFSZ is caught too, so that a write past a file-size limit fails (and the command stops
-//! the robot and reports it) instead of killing the process with the motors running. SIGKILL
-//! cannot be caught: after it the robot keeps its last speeds.
+//! SIGXFSZ is caught too, and SIGPIPE ignored once the robot is open, so that neither kills
+//! the process with the motors running: a write past a file-size limit fails (the command
+//! stops the robot and reports it), and one into a closed pipe (a standard output whose
+//! reader is gone) fails and is ignored ([`say`]). SIGKILL cannot be caught: after it the
+//! robot keeps its last speeds.
 
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
@@ -225,13 +227,15 @@ impl Stopper {
     }
 
     /// [`open`] the robot and arm the stops on it: from now on a second signal or a panic
-    /// writes `D,0,0` to it, and with [`Ending::AfterTheStep`] a signal wakes the driver's
-    /// waits and refuses its motion commands.
+    /// writes `D,0,0` to it, with [`Ending::AfterTheStep`] a signal wakes the driver's waits
+    /// and refuses its motion commands, and a closed pipe no longer kills the command
+    /// (SIGPIPE is ignored: print with [`say`]).
     ///
     /// # Errors
     /// As [`open`].
     pub fn open(&self, port: &str, config: DriverConfig) -> Result<(KheperaRobot, String), Failure> {
         let (mut robot, answered) = open(port, config)?;
+        super::ignore_closed_pipe();
         if matches!(self.ending, Ending::AfterTheStep) {
             robot.set_interrupt(self.interrupt.clone());
         }
