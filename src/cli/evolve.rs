@@ -551,7 +551,7 @@ fn evolve_loop(
     pool: &rayon::ThreadPool,
     stopper: &Stopper,
     mut view: Option<Publisher>,
-    mut bench: Option<on_robot::Bench>,
+    mut bench: Option<on_robot::Bench<'_>>,
 ) -> Result<(), Failure> {
     let mut files = RunFiles::open(config, dir, &state)?;
     let total = config.generations;
@@ -601,7 +601,7 @@ fn evolve_loop(
             None => say(&format!("generation {}/{total}: {line} ({seconds:.2} s)", stats.generation + 1)),
         }
         if let Some(bench) = &mut bench {
-            let lines = bench.test(stats.generation, &ranked, stopper)?;
+            let lines = bench.test(stats.generation, &ranked)?;
             let print = || lines.iter().for_each(|line| say(line));
             match &bar {
                 Some(bar) => bar.suspend(print),

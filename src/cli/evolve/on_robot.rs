@@ -244,10 +244,10 @@ impl<'a> Bench<'a> {
     /// Test `ranked` (generation `generation`'s best, best first) on the robot, one episode
     /// each, stopping early after a signal; the motors are stopped at the end. Returns a line
     /// per champion for the terminal.
-    pub fn test(&mut self, generation: u32, ranked: &[Ranked], stopper: &Stopper) -> Result<Vec<String>, Failure> {
+    pub fn test(&mut self, generation: u32, ranked: &[Ranked]) -> Result<Vec<String>, Failure> {
         let mut lines = Vec::new();
         for (rank, r) in ranked.iter().enumerate() {
-            if stopper.interrupted() {
+            if self.stopper.interrupted() {
                 break;
             }
             self.robot.restart_clock();
