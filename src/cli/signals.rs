@@ -1,8 +1,9 @@
-//! The signals that ask a long command (`drive`, `evolve`) to end: SIGINT (Ctrl-C), SIGTERM
-//! (`kill`, `timeout`, `systemctl stop`), SIGHUP (a closed terminal or ssh session) and
-//! SIGQUIT (Ctrl-\). Each command treats them alike: the first asks for a clean end (`drive`
-//! stops the robot, `evolve` finishes the generation and checkpoints), a second one gives up
-//! at once (`drive` still writes `D,0,0` first).
+//! The signals that ask a long command (`drive`, `transfer`, `calibrate`, `evolve`) to end:
+//! SIGINT (Ctrl-C), SIGTERM (`kill`, `timeout`, `systemctl stop`), SIGHUP (a closed terminal
+//! or ssh session) and SIGQUIT (Ctrl-\). Each command treats them alike, through
+//! `super::robot_link::Stopper`: the first asks for a clean end (`drive` stops the robot,
+//! `evolve` finishes the generation, or the evaluation on a robot, and checkpoints), a second
+//! one gives up at once (writing `D,0,0` first to a robot that is open).
 //!
 //! **Why signal-hook and not `ctrlc`:** `ctrlc` catches SIGINT only, or SIGINT, SIGTERM and
 //! SIGHUP with its `termination` feature, but never SIGQUIT, and its handler is not told which
