@@ -6,7 +6,7 @@
 
 mod khepera_common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -15,7 +15,7 @@ use yaks::controller::Network;
 use yaks::evolve::checkpoint;
 use yaks::evolve::config::RunConfig;
 use yaks::evolve::evolution::{Champions, State, log_row};
-use yaks::khepera::fake::{Clock, ServeOptions};
+use yaks::khepera::fake::{Clock, FakeServer, ServeOptions};
 
 fn yaks() -> Command {
     Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
@@ -34,6 +34,16 @@ fn evolve_on(port: &str, dir: &Path, extra: &[&str]) -> Command {
     }
     cmd.args(extra).current_dir(dir);
     cmd
+}
+
+/// `evolve_on` a lockstep fake served in process, in a new scratch folder named after `test`,
+/// spawned with its standard output and error piped.
+fn spawn_on_fake(test: &str, extra: &[&str]) -> (PathBuf, FakeServer, ChildGuard) {
+    let dir = scratch(test);
+    let server = fake_server(Clock::Lockstep, "");
+    let port = server.pty_path().to_string();
+    let cmd = evolve_on(&port, &dir, extra).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn();
+    (dir, server, ChildGuard(cmd.expect("spawn")))
 }
 
 /// The rows of a CSV file, without its header.
@@ -152,16 +162,7 @@ fn a_run_on_the_robot_survives_a_kill_and_resumes_from_the_next_evaluation() {
 /// exits with 128 + the signal's number and says how to resume; the resume finishes the run.
 #[test]
 fn a_signal_stops_the_run_on_the_robot_after_the_evaluation_with_the_motors_stopped() {
-    let dir = scratch("evolve-on-signal");
-    let server = fake_server(Clock::Lockstep, "");
-    let port = server.pty_path().to_string();
-    let mut child = ChildGuard(
-        evolve_on(&port, &dir, &["--period-ms", "3"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn"),
-    );
+    let (dir, server, mut child) = spawn_on_fake("evolve-on-signal", &["--period-ms", "3"]);
     let evaluations = dir.join("out/evaluations.csv");
     wait_for_rows(&evaluations, 2, &mut child);
     let killed = Command::new("sh").arg("-c").arg(format!("kill -INT {}", child.0.id())).status().expect("kill");
@@ -192,16 +193,7 @@ fn a_signal_stops_the_run_on_the_robot_after_the_evaluation_with_the_motors_stop
 /// on to its end, every evaluation written, and stops the motors.
 #[test]
 fn a_closed_stdout_does_not_kill_a_run_on_the_robot() {
-    let dir = scratch("evolve-on-closed-stdout");
-    let server = fake_server(Clock::Lockstep, "");
-    let port = server.pty_path().to_string();
-    let mut child = ChildGuard(
-        evolve_on(&port, &dir, &["--period-ms", "0", "--population", "4"])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("spawn"),
-    );
+    let (dir, server, mut child) = spawn_on_fake("evolve-on-closed-stdout", &["--period-ms", "0", "--population", "4"]);
     drop(child.0.stdout.take());
     let status = child.wait_timeout(Duration::from_secs(30)).expect("evolve ends");
     assert_eq!(status.code(), Some(0), "{status:?}");
