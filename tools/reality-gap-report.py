@@ -69,7 +69,11 @@ def avoid_walls(out):
         "|---|---|---|---|---|---|---|",
     ]
     for name, label in CONDITIONS:
-        for where, file in [("its simulator", "in-sim.json"), ("the robot", "on-robot.json")]:
+        for where, file in [
+            ("its simulator", "in-sim.json"),
+            ("the robot", "on-robot.json"),
+            ("the robot, drifted", "on-drifted.json"),
+        ]:
             eps = [e for seed in SEEDS for e in episodes(out / f"avoid-walls-{name}-{seed}" / file)]
             clean = sum(e["hits"] == 0 for e in eps)
             moving = sum(e["forward_speed"] >= 0.5 for e in eps)
@@ -89,19 +93,27 @@ def explores(eps):
 
 def maze(out):
     rows = [
-        "| champions | seed | on the robot: coverage min / mean | hits | explores | in its simulator: coverage min / mean | explores |",
-        "|---|---|---|---|---|---|---|",
+        "| champions | seed | in its simulator: coverage min / mean | explores | on the robot: coverage min / mean | hits | explores | drifted: coverage min / mean | explores |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     counts = {}
     for name, label in CONDITIONS:
         for seed in SEEDS:
             d = out / f"maze-{name}-{seed}"
             robot, sim = episodes(d / "on-robot.json"), episodes(d / "in-sim.json")
+            drifted = episodes(d / "on-drifted.json")
             cov = lambda eps: f"{100 * min(e['coverage'] for e in eps):.0f} / {100 * sum(e['coverage'] for e in eps) / len(eps):.0f} %"
-            er, es = explores(robot), explores(sim)
-            counts[name] = counts.get(name, 0) + er
-            rows.append(f"| {label} | {seed} | {cov(robot)} | {sum(e['hits'] for e in robot)} | {'yes' if er else 'no'} | {cov(sim)} | {'yes' if es else 'no'} |")
-    summary = ", ".join(f"{label.split(' (')[0]}: {counts[name]} of {len(SEEDS)} explore on the robot" for name, label in CONDITIONS)
+            er, es, ed = explores(robot), explores(sim), explores(drifted)
+            yes = lambda b: "yes" if b else "no"
+            c = counts.setdefault(name, [0, 0, 0])
+            c[0], c[1], c[2] = c[0] + es, c[1] + er, c[2] + ed
+            rows.append(
+                f"| {label} | {seed} | {cov(sim)} | {yes(es)} | {cov(robot)} | {sum(e['hits'] for e in robot)} | {yes(er)} | {cov(drifted)} | {yes(ed)} |"
+            )
+    summary = "; ".join(
+        f"{name}: {c[0]} of {len(SEEDS)} explore in their simulator, {c[1]} on the robot, {c[2]} on the drifted robot"
+        for name, c in counts.items()
+    )
     return "\n".join(rows) + "\n\n" + summary
 
 

@@ -13,14 +13,17 @@
 #    measured on the robot from every start (200 steps). `run --robot-file ROBOT` is what
 #    `drive` against `fake-khepera --robot-file ROBOT --lockstep` sees, step for step (tested
 #    in tests/robot_file.rs); one drive per condition is rerun here over the pty to show it.
+#    Each champion is measured again on DRIFTED (default tests/data/odd-khepera-drifted.robot:
+#    the same robot some weeks later, no longer what was calibrated).
 # 3. Maze, seeds 301-303: the same three conditions, 3000 steps from every start.
 # 4. Vibrating champions: avoid walls, seeds 311-320, with instantaneous motors and with a
-#    40 ms lag (worlds/khepera2.robot plus `motor-time-constant-s 0.04`).
+#    40 ms lag (worlds/khepera2.robot plus `motor-time-constant-s 0.04`, `--variation none`).
 # About 25 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/reality-gap}"
 robot="${ROBOT:-tests/data/odd-khepera.robot}"
+drifted="${DRIFTED:-tests/data/odd-khepera-drifted.robot}"
 cargo build --release --quiet
 bin=target/release/yaks-rs
 mkdir -p "$out"
@@ -58,6 +61,8 @@ for exp in avoid-walls maze; do
       dir="$out/$exp-$name-$seed"
       "$bin" analyze "worlds/$exp.world" "$dir/best.net" --steps "$steps" --json --robot-file "$robot" \
         > "$dir/on-robot.json"
+      "$bin" analyze "worlds/$exp.world" "$dir/best.net" --steps "$steps" --json --robot-file "$drifted" \
+        > "$dir/on-drifted.json"
       "$bin" analyze "worlds/$exp.world" "$dir/best.net" --steps "$steps" --json \
         $([ "$name" = ideal ] || echo "--robot-file $out/calibrated.robot") > "$dir/in-sim.json"
     done
@@ -84,7 +89,7 @@ done
 
 for seed in $(seq 311 320); do
   evolve avoid-walls "$seed" instant
-  evolve avoid-walls "$seed" lagged --robot-file "$lag"
+  evolve avoid-walls "$seed" lagged --robot-file "$lag" --variation none
   for name in instant lagged; do
     dir="$out/avoid-walls-$name-$seed"
     for start in 0 1 2 3 4 5; do
