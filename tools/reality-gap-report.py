@@ -19,8 +19,8 @@ from pathlib import Path
 
 CONDITIONS = [
     ("ideal", "evolved for the ideal Khepera II (no robot file)"),
-    ("calibrated", "evolved with `--robot-file calibrated.robot --variation none`"),
-    ("varied", "evolved with `--robot-file calibrated.robot` (the default, `--variation typical`)"),
+    ("calibrated", "evolved with `--robot-file calibrated.robot`"),
+    ("varied", "evolved with `--robot-file calibrated.robot --variation typical`"),
 ]
 SEEDS = [301, 302, 303]
 VIBRATION_SEEDS = range(311, 321)

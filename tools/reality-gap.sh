@@ -8,8 +8,7 @@
 # 0.85-1.15, wheels 0.97/1.02, a 40 ms motor lag), played by `fake-khepera --robot-file`.
 # 1. `calibrate` measures it on the fake (lockstep), giving OUT/calibrated.robot.
 # 2. Avoid walls, seeds 301-303, at the defaults: evolved for the ideal robot, for the
-#    calibrated one with `--variation none`, and for the calibrated one at the defaults
-#    (with a robot file, `--variation typical`); each champion
+#    calibrated one, and for the calibrated one with `--variation typical`; each champion
 #    measured on the robot from every start (200 steps). `run --robot-file ROBOT` is what
 #    `drive` against `fake-khepera --robot-file ROBOT --lockstep` sees, step for step (tested
 #    in tests/robot_file.rs); one drive per condition is rerun here over the pty to show it.
@@ -17,7 +16,7 @@
 #    the same robot some weeks later, no longer what was calibrated).
 # 3. Maze, seeds 301-303: the same three conditions, 3000 steps from every start.
 # 4. Vibrating champions: avoid walls, seeds 311-320, with instantaneous motors and with a
-#    40 ms lag (worlds/khepera2.robot plus `motor-time-constant-s 0.04`, `--variation none`).
+#    40 ms lag (worlds/khepera2.robot plus `motor-time-constant-s 0.04`).
 # About 25 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -55,8 +54,8 @@ for exp in avoid-walls maze; do
   [ "$exp" = maze ] && steps=3000
   for seed in 301 302 303; do
     evolve "$exp" "$seed" ideal
-    evolve "$exp" "$seed" calibrated --robot-file "$out/calibrated.robot" --variation none
-    evolve "$exp" "$seed" varied --robot-file "$out/calibrated.robot"
+    evolve "$exp" "$seed" calibrated --robot-file "$out/calibrated.robot"
+    evolve "$exp" "$seed" varied --robot-file "$out/calibrated.robot" --variation typical
     for name in ideal calibrated varied; do
       dir="$out/$exp-$name-$seed"
       "$bin" analyze "worlds/$exp.world" "$dir/best.net" --steps "$steps" --json --robot-file "$robot" \
@@ -89,7 +88,7 @@ done
 
 for seed in $(seq 311 320); do
   evolve avoid-walls "$seed" instant
-  evolve avoid-walls "$seed" lagged --robot-file "$lag" --variation none
+  evolve avoid-walls "$seed" lagged --robot-file "$lag"
   for name in instant lagged; do
     dir="$out/avoid-walls-$name-$seed"
     for start in 0 1 2 3 4 5; do

@@ -100,11 +100,10 @@ pub struct EvolveArgs {
     robots: usize,
     /// How far each episode's robot strays from the robot described, so champions do not
     /// depend on one exact robot: `none`, `typical` (sensor gains ±15 %, offsets ±15 raw,
-    /// wheels ±3 %, the motors' lag ±50 %) or `gain=F,offset=RAW,wheels=F,lag=F` [default:
-    /// `typical` with --robot-file (evolving for a real robot), else `none` (the paper's
-    /// simulated robot)].
-    #[arg(long, value_parser = Variation::parse)]
-    variation: Option<Variation>,
+    /// wheels ±3 %, the motors' lag ±50 %: for a robot whose calibration is old or
+    /// uncertain) or `gain=F,offset=RAW,wheels=F,lag=F`.
+    #[arg(long, default_value = "none", value_parser = Variation::parse)]
+    variation: Variation,
     /// Evaluation threads (default: all cores). Results are the same for any number.
     #[arg(long)]
     threads: Option<usize>,
@@ -353,11 +352,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         robots: args.robots,
         robot_file: None,
         robot: None,
-        variation: args.variation.unwrap_or(if args.robot_flags.hardware.robot_file.is_some() {
-            Variation::TYPICAL
-        } else {
-            Variation::NONE
-        }),
+        variation: args.variation,
         evaluate_on,
     };
     if let Some(path) = &args.robot_flags.hardware.robot_file {
