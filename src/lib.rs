@@ -2,7 +2,8 @@
 //!
 //! Pure cores, no I/O but where named: [`world`] (model and files; `world::load` reads),
 //! [`robot`] (the interface the simulator and the real robot both implement), [`sim`] (the
-//! simulated robot), [`controller`] (Braitenberg, networks, `.net` files), [`evolve`] (GA,
+//! simulated robot), [`experiment`] (which of the paper's two experiments), [`controller`]
+//! (Braitenberg, networks, `.net` files), [`evolve`] (GA,
 //! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec), [`render`] (pictures:
 //! world and paths, fitness curves, replay page), [`analysis`] (behaviour measures of a
 //! network: survival, speed, wall side, coverage), [`calibrate`] (the procedure that measures a
@@ -13,6 +14,7 @@ pub mod analysis;
 pub mod calibrate;
 pub mod controller;
 pub mod evolve;
+pub mod experiment;
 pub mod khepera;
 pub mod render;
 pub mod robot;

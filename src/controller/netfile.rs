@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::network::{DEFAULT_STEEPNESS, Network, NetworkError, join};
-use crate::evolve::fitness::Experiment;
+use crate::experiment::Experiment;
 
 /// The format version this yaks-rs reads and writes.
 pub const NET_FORMAT_VERSION: u32 = 1;

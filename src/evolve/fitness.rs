@@ -6,37 +6,15 @@
 
 use crate::robot::Proximity;
 
-/// Which experiment's fitness.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Experiment {
-    /// §4.1: move fast and straight, away from walls. Per step V(1 − √Δv)(1 − i) with
-    /// V = |V_L| + |V_R| and Δv = |V_L − V_R| (eqs 4.1–4.4).
-    AvoidWalls,
-    /// §4.2: stay away from walls, find zones. Per step (1 − i), plus the zone visits Z at the
-    /// end (eqs 4.5–4.6); zones move when visited.
-    Maze,
-}
+pub use crate::experiment::Experiment;
 
 impl Experiment {
-    /// The name used on the command line and in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Experiment::AvoidWalls => "avoid-walls",
-            Experiment::Maze => "maze",
-        }
-    }
-
     /// What `yaks-rs evolve` does for this experiment unless told otherwise.
     pub fn defaults(self) -> ExperimentDefaults {
         match self {
             Experiment::AvoidWalls => ExperimentDefaults::AVOID_WALLS,
             Experiment::Maze => ExperimentDefaults::MAZE,
         }
-    }
-
-    /// The experiment of a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        [Experiment::AvoidWalls, Experiment::Maze].into_iter().find(|e| e.name() == name)
     }
 }
 
