@@ -63,8 +63,9 @@ def evaluate(world, genomes, **options):
     ``seed``, ``generation``, ``first_individual`` (the index of row 0 in the generation),
     ``trials``, ``steps``, ``hidden``, ``steepness``, ``normalize``, ``robot``, ``ir``,
     ``wall_table``, ``cylinder_table``, ``max_speed``, ``motor_noise``, ``robots``, ``threads``,
-    and ``robot_file`` (a robot file, as ``--robot-file``: not with ``robot``, ``ir``, the
-    tables or ``motor_noise``).
+    ``robot_file`` (a robot file, as ``--robot-file``: not with ``robot``, ``ir``, the
+    tables or ``motor_noise``) and ``variation`` (how far each episode's robot strays, as
+    ``--variation``: ``"none"``, the default, ``"typical"`` or ``"gain=F,offset=RAW,wheels=F,lag=F"``).
     """
     return _evaluate(world, _genomes(genomes), **options)
 

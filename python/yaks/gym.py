@@ -15,7 +15,7 @@
 
 Options: ``world`` (a file or a ``yaks.World``), ``experiment`` (default: maze if the world has
 zones), ``robot``, ``steps``, ``start`` (a world start K; None: random), and ``yaks.Simulator``'s
-``ir``, ``max_speed``, ``motor_noise``, ``wall_table``, ``cylinder_table``, ``robot_file``. ``reset(seed=S)``
+``ir``, ``max_speed``, ``motor_noise``, ``wall_table``, ``cylinder_table``, ``robot_file``, ``variation``. ``reset(seed=S)``
 runs the episode ``yaks.Simulator(world, seed=S)`` runs (so ``yaks.episode_seed`` replays an
 evolution episode) and seeds the environment's generator; ``reset()`` then draws a fresh
 episode seed from it, as Gymnasium expects (``info["seed"]`` says which).

@@ -16,7 +16,8 @@ of it but names the run folder).
 Only the driver writes run files; workers get the world file's bytes, and a run's robot file
 (``--robot-file``) as the bytes of its copy in the run folder, which each worker keeps in a
 temporary file of its own (the robot file's tables, if it names any, are read where the
-worker runs, as ``--wall-table``'s are). With ``--seeds`` every seed
+worker runs, as ``--wall-table``'s are); the run's ``--variation`` travels in the evaluation
+options as the text its ``config`` keeps. With ``--seeds`` every seed
 is a whole run in one Ray task (the GA is sequential, so a sweep is what scales over a cluster
 of many machines); its run folders are written where the task runs: ``OUT/NAME`` with the
 CLI's default NAME (``avoid-walls-3``, ``maze-2``...), so on a cluster of several machines
@@ -44,7 +45,7 @@ EVOLVE_FLAGS = (
     "experiment", "population", "generations", "elites", "crossover", "mutation", "mutation_rate",
     "mutation_sigma", "init_range", "steps", "trials", "champions", "champion_trials", "hidden",
     "steepness", "normalize", "seed", "robot", "ir", "wall_table", "cylinder_table", "max_speed",
-    "motor_noise", "robots", "robot_file",
+    "motor_noise", "robots", "robot_file", "variation",
 )
 
 _worlds = {}
@@ -267,6 +268,8 @@ def _parser():
     p.add_argument("--wall-table")
     p.add_argument("--cylinder-table")
     p.add_argument("--robot-file", help="the robot of a robot file (not with --robot, --ir, the tables, --motor-noise)")
+    p.add_argument("--variation", help="how far each episode's robot strays: none (default), typical, or "
+                                       "gain=F,offset=RAW,wheels=F,lag=F")
     return p
 
 

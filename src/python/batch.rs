@@ -69,7 +69,7 @@ impl BatchSimulator {
     /// `yaks.Simulator`'s, plus `steps` (the step limit).
     #[new]
     #[pyo3(signature = (world, count, *, experiment=None, steps=None, robot=None, ir=None, start=None,
-        max_speed=None, motor_noise=None, wall_table=None, cylinder_table=None, robot_file=None))]
+        max_speed=None, motor_noise=None, wall_table=None, cylinder_table=None, robot_file=None, variation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         world: &PyWorld,
@@ -84,9 +84,11 @@ impl BatchSimulator {
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
         robot_file: Option<PathBuf>,
+        variation: Option<&str>,
     ) -> PyResult<Self> {
         let hardware =
-            RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise }.hardware()?;
+            RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation }
+                .hardware()?;
         let experiment = self::experiment(experiment, &world.world)?;
         let steps = steps.unwrap_or(experiment.defaults().steps);
         if steps == 0 {

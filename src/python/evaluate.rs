@@ -106,13 +106,14 @@ impl Setup {
 /// it for individual `first_individual + i` of `generation` in a run of `seed`: the mean over
 /// `trials` episodes, each seeded by (seed, generation, individual, trial). The other keywords
 /// are `evolve`'s flags with its defaults and rules (`robot_file`, a robot file's path, with
-/// none of `robot`, `ir`, the tables and `motor_noise`) (`steps`, `trials` by the experiment; `hidden` the
+/// none of `robot`, `ir`, the tables and `motor_noise`; `variation` as `--variation` takes it,
+/// None: "none") (`steps`, `trials` by the experiment; `hidden` the
 /// hidden layer sizes; `robots` > 1 scores a team of clones, as `evolve --robots`). Results
 /// do not depend on `threads` (default: all cores).
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, experiment=None, seed=1, generation=0, first_individual=0, trials=None,
     steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
-    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None))]
+    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -136,6 +137,7 @@ pub fn evaluate<'py>(
     robots: usize,
     threads: Option<usize>,
     robot_file: Option<PathBuf>,
+    variation: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let setup = Setup::new(
         world,
@@ -146,7 +148,7 @@ pub fn evaluate<'py>(
         hidden,
         steepness,
         normalize,
-        RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise },
+        RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation },
         robots,
         threads,
     )?;
@@ -162,7 +164,7 @@ pub fn evaluate<'py>(
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, champion_trials, experiment=None, seed=1, trials=None,
     steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
-    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None))]
+    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn post_evaluate<'py>(
     py: Python<'py>,
@@ -185,6 +187,7 @@ pub fn post_evaluate<'py>(
     robots: usize,
     threads: Option<usize>,
     robot_file: Option<PathBuf>,
+    variation: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     if champion_trials == 0 {
         return Err(value_error("champion_trials must be at least 1"));
@@ -198,7 +201,7 @@ pub fn post_evaluate<'py>(
         hidden,
         steepness,
         normalize,
-        RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise },
+        RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation },
         robots,
         threads,
     )?;

@@ -93,16 +93,18 @@ impl Evolution {
     /// A new run of `world` (a world file) in the folder `out` (default: the CLI's
     /// `runs/WORLD-EXPERIMENT-SEED`). The keywords are `yaks-rs evolve`'s flags, with its
     /// defaults (those left None depend on the experiment, as there) and rules (`robot_file`,
-    /// a robot file's path, with none of `robot`, `ir`, the tables and `motor_noise`).
-    /// Writes the folder's `config`, world copy, robot copy (with `robot_file`), `log.csv`
-    /// header and generation-0 checkpoint, as `evolve` does; a folder that already holds a
-    /// run is refused.
+    /// a robot file's path, with none of `robot`, `ir`, the tables and `motor_noise`;
+    /// `variation`, how far each episode's robot strays, as `--variation` takes it: "none"
+    /// (None), "typical" or "gain=F,offset=RAW,wheels=F,lag=F"; kept in the config as
+    /// `evolve` keeps it). Writes the folder's `config`, world copy, robot copy (with
+    /// `robot_file`), `log.csv` header and generation-0 checkpoint, as `evolve` does; a folder
+    /// that already holds a run is refused.
     #[new]
     #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=DEFAULT_GENERATIONS,
         elites=GaParams::default().elites, crossover=0.7, mutation=0.7, mutation_rate=GaParams::default().mutation_rate,
         mutation_sigma=None, init_range=GaParams::default().init_range, steps=None, trials=None, champions=None,
         champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot=None,
-        ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None))]
+        ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None, variation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -133,6 +135,7 @@ impl Evolution {
         motor_noise: Option<f64>,
         robots: usize,
         robot_file: Option<PathBuf>,
+        variation: Option<&str>,
     ) -> PyResult<Self> {
         check_robots(robots)?;
         let loaded = PyWorld::load_path(py, &world)?;
@@ -164,8 +167,16 @@ impl Evolution {
             .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
         let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
         let (wall_table, cylinder_table) = (wall_table.map(|p| absolute(&p)), cylinder_table.map(|p| absolute(&p)));
-        let args =
-            RobotArgs { robot_file: robot_file.clone(), robot, ir, wall_table, cylinder_table, max_speed, motor_noise };
+        let args = RobotArgs {
+            robot_file: robot_file.clone(),
+            robot,
+            ir,
+            wall_table,
+            cylinder_table,
+            max_speed,
+            motor_noise,
+            variation,
+        };
         let hardware = args.hardware()?;
         let spec = &hardware.spec;
         let world_copy = world_copy_name(&world);
@@ -194,7 +205,7 @@ impl Evolution {
             robots,
             robot_file: None,
             robot: None,
-            variation: crate::sim::Variation::NONE,
+            variation: hardware.config.variation,
             evaluate_on: None,
         };
         if let Some(path) = &robot_file {
@@ -231,8 +242,8 @@ impl Evolution {
     /// The run in the folder `dir` (written by `yaks-rs evolve`, `yaks.Evolution` or
     /// `yaks.ray_evolve`), continued from its checkpoint as `yaks-rs evolve --resume DIR`
     /// continues it: the same generations follow, so an interrupted run ends exactly as an
-    /// uninterrupted one. `generations` lengthens (or shortens) the run, as `--generations`
-    /// does with `--resume`.
+    /// uninterrupted one (with the run's robot and `variation`, as its config says).
+    /// `generations` lengthens (or shortens) the run, as `--generations` does with `--resume`.
     #[staticmethod]
     #[pyo3(signature = (dir, generations=None))]
     fn resume(py: Python<'_>, dir: PathBuf, generations: Option<u32>) -> PyResult<Self> {
@@ -271,7 +282,7 @@ impl Evolution {
         }
         let loaded = PyWorld::load_path(py, &dir.join(copy))?;
         config.attach_robot_copy(&dir).map_err(|e| value_error(format!("error: {e}")))?;
-        let hardware = Hardware::of(config.robot_spec())?;
+        let hardware = Hardware::of(config.robot_spec(), config.variation)?;
         let log_path = dir.join("log.csv");
         let log = std::fs::read_to_string(&log_path).unwrap_or_default();
         write_atomically(&log_path, log_up_to(&log, state.generation))
@@ -484,6 +495,7 @@ impl Evolution {
             }
         }
         d.set_item("max_speed", c.max_speed)?;
+        d.set_item("variation", c.variation.to_string())?;
         d.set_item("robots", c.robots)?;
         Ok(d)
     }

@@ -59,8 +59,9 @@ fn value_error(message: impl std::fmt::Display) -> PyErr {
 }
 
 /// The simulated robot as the CLI's `--robot-file`, or `--robot`, `--ir`, `--wall-table`,
-/// `--cylinder-table`, `--motor-noise`, and `--max-speed` give it (same names, same defaults,
-/// same checks, the same messages): one [`RobotSpec`], its simulator settings and IR model.
+/// `--cylinder-table`, `--motor-noise`, and `--max-speed` give it, strayed from each episode
+/// as `--variation` says (same names, same defaults, same checks, the same messages): one
+/// [`RobotSpec`], its simulator settings and IR model.
 struct Hardware {
     spec: RobotSpec,
     config: SimConfig,
@@ -77,6 +78,7 @@ struct RobotArgs<'a> {
     cylinder_table: Option<PathBuf>,
     max_speed: Option<i32>,
     motor_noise: Option<f64>,
+    variation: Option<&'a str>,
 }
 
 impl RobotArgs<'_> {
@@ -136,18 +138,26 @@ impl RobotArgs<'_> {
         Ok(spec)
     }
 
-    /// The robot, its simulator settings and its IR model.
+    /// The spread of each episode's robot: `variation` as `--variation` reads it (None:
+    /// "none"), refused with the CLI's message.
+    fn variation(&self) -> PyResult<Variation> {
+        let text = self.variation.unwrap_or("none");
+        Variation::parse(text)
+            .map_err(|message| value_error(format!("error: invalid value '{text}' for 'variation': {message}")))
+    }
+
+    /// The robot, its simulator settings (with the variation) and its IR model.
     fn hardware(&self) -> PyResult<Hardware> {
-        Hardware::of(self.spec()?)
+        Hardware::of(self.spec()?, self.variation()?)
     }
 }
 
 impl Hardware {
-    /// `spec`'s simulator settings (no variation) and IR model; a table that cannot be read
-    /// is an error.
-    fn of(spec: RobotSpec) -> PyResult<Self> {
+    /// `spec`'s simulator settings (each episode's robot drawn by `variation`) and IR model;
+    /// a table that cannot be read is an error.
+    fn of(spec: RobotSpec, variation: Variation) -> PyResult<Self> {
         let ir = spec.sensor_model().map_err(|e| value_error(format!("error: {e}")))?;
-        Ok(Self { config: spec.sim_config(false, Variation::NONE), ir, spec })
+        Ok(Self { config: spec.sim_config(false, variation), ir, spec })
     }
 }
 

@@ -65,12 +65,14 @@ impl Simulator {
     /// `wall_table`, `cylinder_table`, `max_speed` (pulse units that speed 0.5 becomes) and
     /// `motor_noise` are the CLI's flags of the same names, with its defaults and its rules
     /// (`robot_file` with none of `robot`, `ir`, the tables and `motor_noise`; `max_speed`
-    /// defaults to the robot file's, else 10); `start` is the world's start K (None: one at random, chosen
+    /// defaults to the robot file's, else 10; `variation`, as `evolve --variation` takes it
+    /// (None: "none"), draws each episode's robot from the episode's seed, as an evolution
+    /// episode's); `start` is the world's start K (None: one at random, chosen
     /// by the seed); `experiment` "maze" moves a visited zone elsewhere, as the maze
     /// evaluation does (default: maze if the world has zones, as `run` chooses).
     #[new]
     #[pyo3(signature = (world, *, robot=None, ir=None, seed=0, start=None, experiment=None,
-        max_speed=None, motor_noise=None, wall_table=None, cylinder_table=None, robot_file=None))]
+        max_speed=None, motor_noise=None, wall_table=None, cylinder_table=None, robot_file=None, variation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         world: &PyWorld,
@@ -84,9 +86,11 @@ impl Simulator {
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
         robot_file: Option<PathBuf>,
+        variation: Option<&str>,
     ) -> PyResult<Self> {
         let hardware =
-            RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise }.hardware()?;
+            RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation }
+                .hardware()?;
         let experiment = self::experiment(experiment, &world.world)?;
         let reach_mm = Body::new(hardware.config.model).radius_mm() + hardware.ir.range_mm();
         let scene = world.scene(reach_mm);

@@ -21,6 +21,10 @@ RUNS = {
     # get its bytes.
     "robot-file": ("avoid-walls.world", dict(population=8, generations=3, steps=40, seed=6, champions=2,
                                               robot_file="tests/data/uneven.robot")),
+    # ... and each episode's robot strayed from it (`evolve --variation typical`): Ray's
+    # workers get the variation in their options.
+    "variation": ("avoid-walls.world", dict(population=8, generations=3, steps=40, seed=7, champions=2,
+                                             robot_file="tests/data/uneven.robot", variation="typical")),
 }
 SAME = ["config", "checkpoint", "best.net", "last.net", "best.svg"]
 
