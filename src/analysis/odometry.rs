@@ -14,7 +14,7 @@
 use crate::robot::{IR_RAW_MAX, PULSE_MM, ProximityRaw, UNIT_MM_PER_S};
 use crate::sim::Pose;
 use crate::sim::episode::StepRecord;
-use crate::sim::kinematics::advance;
+use crate::sim::kinematics::DeadReckoning;
 
 /// A reading this high is saturated: the sensor's 10-bit maximum.
 pub const SATURATED_RAW: u16 = IR_RAW_MAX;
@@ -72,12 +72,10 @@ pub fn stalled(command: i32, before: i32, turned_pulses: f64, step_s: f64) -> bo
     turned_pulses * f64::from(command.signum()) < STALL_SHARE * expected
 }
 
-/// Dead reckoning of a real robot's steps from its position counters.
+/// A real robot's steps from its position counters ([`DeadReckoning`]) and readings.
 #[derive(Debug, Clone)]
 pub struct Odometry {
-    pose: Pose,
-    wheel_base_mm: f64,
-    counters: (i32, i32),
+    reckoning: DeadReckoning,
     units: (i32, i32),
     step: u64,
     step_s: f64,
@@ -96,7 +94,7 @@ impl Odometry {
     /// Start at `start` (where the robot was put), wheels `wheel_base_mm` apart, the
     /// counters reading `counters` before any motion; each step lasts `step_s` seconds.
     pub fn new(start: Pose, wheel_base_mm: f64, counters: (i32, i32), step_s: f64) -> Self {
-        Self { pose: start, wheel_base_mm, counters, units: (0, 0), step: 0, step_s }
+        Self { reckoning: DeadReckoning::new(start, wheel_base_mm, Some(counters)), units: (0, 0), step: 0, step_s }
     }
 
     /// The start's record (step 0, before any motion; no readings).
@@ -104,7 +102,7 @@ impl Odometry {
         StepRecord {
             step: 0,
             time_s: 0.0,
-            pose: self.pose,
+            pose: self.reckoning.pose(),
             proximity: [0; 8],
             units: (0, 0),
             hit: false,
@@ -115,18 +113,14 @@ impl Odometry {
     /// The next step: the readings `raw` it began with, the speeds `units` sent, and the
     /// counters `counters` read at its end. The counters wrap as the robot's 32-bit ones do.
     pub fn step(&mut self, raw: ProximityRaw, units: (i32, i32), counters: (i32, i32)) -> RobotStep {
-        let turned =
-            (f64::from(counters.0.wrapping_sub(self.counters.0)), f64::from(counters.1.wrapping_sub(self.counters.1)));
+        let turned = self.reckoning.update(counters);
         let signs = HitSigns::of(&raw, units, self.units, turned, self.step_s);
-        // Millimetres over one second are millimetres per second: the step's arc.
-        self.pose = advance(self.pose, turned.0 * PULSE_MM, turned.1 * PULSE_MM, self.wheel_base_mm, 1.0);
-        self.counters = counters;
         self.units = units;
         self.step += 1;
         let record = StepRecord {
             step: self.step,
             time_s: self.step as f64 * self.step_s,
-            pose: self.pose,
+            pose: self.reckoning.pose(),
             proximity: raw,
             units,
             hit: signs.hit(),

@@ -3,7 +3,7 @@
 //! **Sensors.** The wall's prediction for each recorded pose comes from the simulator
 //! itself: a world with one long flat wall, the base robot's ideal sensor model (its curve,
 //! no noise, [`SensorUnits::IDEAL`](crate::sim::sensor::SensorUnits::IDEAL)) read at the
-//! pose the counters give (dead reckoning from the start, [`super::odometry`]). The start's
+//! pose the counters give (dead reckoning from the start, [`DeadReckoning`]). The start's
 //! gap to the wall ("about 1 cm") and heading error are unknown, and so is the heading each
 //! full turn drifted by (the wheels slip, and the counters do not see it): they are found
 //! by a small search (a grid, then a pattern search), each candidate scored by the
@@ -25,9 +25,9 @@
 
 use rand::SeedableRng;
 
-use super::odometry::poses;
 use super::procedure::{Recording, Sample, SpeedCommand, Stage};
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
+use crate::sim::kinematics::DeadReckoning;
 use crate::sim::kinematics::{Pose, wrap_angle};
 use crate::sim::motors::Motors;
 use crate::sim::sensor::{GeometricIr, IrNoise, SensorModel};
@@ -542,7 +542,15 @@ struct Track {
 
 impl Track {
     fn new(samples: &[Sample], wheel_base_mm: f64) -> Self {
-        let odometry = poses(samples.iter().map(|s| s.counters), wheel_base_mm);
+        let origin = Pose { x_mm: 0.0, y_mm: 0.0, heading_rad: 0.0 };
+        let mut reckoning = DeadReckoning::new(origin, wheel_base_mm, None);
+        let odometry: Vec<Pose> = samples
+            .iter()
+            .map(|s| {
+                reckoning.update(s.counters);
+                reckoning.pose()
+            })
+            .collect();
         // The turns: runs of Turn samples, each with its first and last index.
         let mut runs: Vec<(usize, usize)> = Vec::new();
         for (i, s) in samples.iter().enumerate() {

@@ -30,7 +30,7 @@
 //!
 //! Only speed commands (`D`), position reads (`H`) and proximity reads (`N`) are used, one
 //! of each a 100 ms step ([`procedure`]), and the poses come from the counters alone (dead
-//! reckoning, [`odometry`]). The fit ([`mod@fit`]) predicts every reading with the simulator's
+//! reckoning, [`DeadReckoning`](crate::sim::kinematics::DeadReckoning)). The fit ([`mod@fit`]) predicts every reading with the simulator's
 //! own noise-free sensor model before one flat wall, finds the start's gap and heading (and
 //! the heading each turn's wheel slip added) by a small search, and fits each sensor's gain
 //! and offset by weighted least squares; wheel gains and the time constant come from
@@ -48,7 +48,6 @@
 //! serial driver (and the tests over a simulated robot).
 
 pub mod fit;
-pub mod odometry;
 pub mod procedure;
 
 pub use fit::{Calibration, FitError, SensorFit, SensorPlot, fit};

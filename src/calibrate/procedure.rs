@@ -12,7 +12,7 @@ use std::f64::consts::TAU;
 use crate::robot::{IR_RAW_MAX, ProximityRaw};
 use crate::sim::kinematics::wrap_angle;
 
-use super::odometry::Odometry;
+use crate::sim::kinematics::{DeadReckoning, Pose};
 
 /// Most steps (speed commands, 100 ms each) the procedure may take: two minutes of robot time.
 pub const MAX_STEPS: usize = 1200;
@@ -270,7 +270,8 @@ const HEADING_DEADBAND_RAD: f64 = 1.0_f64 * std::f64::consts::PI / 180.0;
 /// A refusal ([`ProcedureError::NoWall`], [`ProcedureError::Saturated`],
 /// [`ProcedureError::NotMoving`], [`ProcedureError::TooLong`]) or the robot's own error.
 pub fn run<R: Rig>(rig: &mut R, wheel_base_mm: f64) -> Result<Recording, ProcedureError<R::Error>> {
-    let mut runner = Runner { rig, recording: Recording::default(), odometry: Odometry::new(wheel_base_mm) };
+    let mut runner =
+        Runner { rig, recording: Recording::default(), odometry: DeadReckoning::new(ORIGIN, wheel_base_mm, None) };
     runner.sense(Stage::Settle)?;
     let mut last = None;
     for item in PLAN {
@@ -285,7 +286,7 @@ pub fn run<R: Rig>(rig: &mut R, wheel_base_mm: f64) -> Result<Recording, Procedu
         if let Some(stage) = stage
             && last != Some(stage)
         {
-            let moved = runner.odometry.back_mm();
+            let moved = back_mm(&runner.odometry);
             runner.rig.stage(stage, moved);
             last = Some(stage);
         }
@@ -297,7 +298,7 @@ pub fn run<R: Rig>(rig: &mut R, wheel_base_mm: f64) -> Result<Recording, Procedu
 struct Runner<'a, R> {
     rig: &'a mut R,
     recording: Recording,
-    odometry: Odometry,
+    odometry: DeadReckoning,
 }
 
 impl<R: Rig> Runner<'_, R> {
@@ -336,7 +337,7 @@ impl<R: Rig> Runner<'_, R> {
             }
             Item::BackOff { to_mm, speed } => {
                 let mut motion = Motion::start(self);
-                while self.odometry.back_mm() < to_mm {
+                while back_mm(&self.odometry) < to_mm {
                     // Backing (both wheels negative), a heading turned counter-clockwise is
                     // brought back by slowing the left wheel, and the other way round.
                     let error = wrap_angle(self.odometry.pose().heading_rad);
@@ -353,7 +354,7 @@ impl<R: Rig> Runner<'_, R> {
             }
             Item::Approach { to_mm, speed } => {
                 let mut motion = Motion::start(self);
-                while self.odometry.back_mm() > to_mm {
+                while back_mm(&self.odometry) > to_mm {
                     // Forward, a heading turned counter-clockwise is brought back by slowing
                     // the right wheel, and the other way round.
                     let error = wrap_angle(self.odometry.pose().heading_rad);
@@ -404,7 +405,7 @@ impl<R: Rig> Runner<'_, R> {
                 let front = FRONT.map(|s| raw[s]);
                 if front.iter().any(|&r| r >= IR_RAW_MAX) {
                     return Err(ProcedureError::Saturated {
-                        when: format!("{:.0} mm back from the start", self.odometry.back_mm()),
+                        when: format!("{:.0} mm back from the start", back_mm(&self.odometry)),
                         front,
                     });
                 }
@@ -450,4 +451,13 @@ impl Motion {
         }
         Ok(())
     }
+}
+
+/// Where dead reckoning starts: the start's pose, x forward (toward the wall), y to the
+/// robot's left.
+const ORIGIN: Pose = Pose { x_mm: 0.0, y_mm: 0.0, heading_rad: 0.0 };
+
+/// How far the robot is behind its start, mm, along the start's heading.
+fn back_mm(odometry: &DeadReckoning) -> f64 {
+    -odometry.pose().x_mm
 }

@@ -1,4 +1,7 @@
-//! Differential-drive kinematics: the exact arc a two-wheeled robot drives in one step.
+//! Differential-drive kinematics: the exact arc a two-wheeled robot drives in one step, and
+//! dead reckoning from its wheels' counters.
+
+use crate::robot::PULSE_MM;
 
 /// The robot's pose in the world: centre in mm (x right, y up), heading in radians
 /// counter-clockwise from +x. f64, so thousands of steps do not accumulate rounding.
@@ -37,6 +40,50 @@ pub fn advance(pose: Pose, left_mm_s: f64, right_mm_s: f64, wheel_base_mm: f64, 
     Pose { x_mm: pose.x_mm + dx, y_mm: pose.y_mm + dy, heading_rad: wrap_angle(pose.heading_rad + dtheta) }
 }
 
+/// Dead reckoning from a differential-drive robot's position counters (the Khepera's `H`,
+/// encoder pulses of [`PULSE_MM`]): each reading's wheel travel since the last drives the
+/// exact arc of [`advance`] from the pose so far. The counters are 32-bit and wrap, as the
+/// robot's do. Wheel slip is not counted by encoders, so the estimate drifts from the truth.
+#[derive(Debug, Clone)]
+pub struct DeadReckoning {
+    pose: Pose,
+    wheel_base_mm: f64,
+    /// The last counters read; `None` until the first (which then sets the origin).
+    counters: Option<(i32, i32)>,
+    /// The heading's change since the start, radians, not wrapped: how far it turned in all.
+    turned_rad: f64,
+}
+
+impl DeadReckoning {
+    /// At `start`, wheels `wheel_base_mm` apart; `counters`, the counters before any motion,
+    /// or `None` to take the first [`DeadReckoning::update`]'s as the origin.
+    pub fn new(start: Pose, wheel_base_mm: f64, counters: Option<(i32, i32)>) -> Self {
+        Self { pose: start, wheel_base_mm, counters, turned_rad: 0.0 }
+    }
+
+    /// Move by what the counters say since the last reading; what each wheel turned,
+    /// pulses (left, right; 0 at the origin's reading).
+    pub fn update(&mut self, counters: (i32, i32)) -> (f64, f64) {
+        let last = self.counters.replace(counters).unwrap_or(counters);
+        let turned = (f64::from(counters.0.wrapping_sub(last.0)), f64::from(counters.1.wrapping_sub(last.1)));
+        let (left_mm, right_mm) = (turned.0 * PULSE_MM, turned.1 * PULSE_MM);
+        // Millimetres over one second are millimetres per second: the reading's arc.
+        self.pose = advance(self.pose, left_mm, right_mm, self.wheel_base_mm, 1.0);
+        self.turned_rad += (right_mm - left_mm) / self.wheel_base_mm;
+        turned
+    }
+
+    /// The pose now.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// The total turn since the start, radians (counter-clockwise positive, not wrapped).
+    pub fn turned_rad(&self) -> f64 {
+        self.turned_rad
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,6 +120,27 @@ mod tests {
         }
         let one = advance(O, 10.0, 30.0, b, 10.0);
         assert!((q.x_mm - one.x_mm).abs() < 1e-6 && (q.y_mm - one.y_mm).abs() < 1e-6);
+    }
+
+    #[test]
+    fn dead_reckoning_follows_the_counters_and_their_wrap() {
+        // A full turn: each wheel travels π · 53 mm, in opposite directions.
+        let mut d = DeadReckoning::new(O, 53.0, None);
+        assert_eq!(d.update((100, -40)), (0.0, 0.0), "the first reading is the origin");
+        let half = (PI * 53.0 / PULSE_MM / 2.0).round() as i32;
+        for k in 1..=20 {
+            d.update((100 - half * k / 10, -40 + half * k / 10));
+        }
+        assert!((d.turned_rad() - std::f64::consts::TAU).abs() < 1e-3, "{}", d.turned_rad());
+        assert!(d.pose().x_mm.abs() < 1e-9 && d.pose().y_mm.abs() < 1e-9);
+        // 120 pulses back on both wheels: 10 mm behind.
+        let turned = d.update((100 - 2 * half - 120, -40 + 2 * half - 120));
+        assert_eq!(turned, (-120.0, -120.0));
+        assert!((d.pose().x_mm + 10.0).abs() < 0.02, "{:?}", d.pose());
+        // Counters wrap at 32 bits.
+        let mut w = DeadReckoning::new(O, 53.0, Some((i32::MAX - 5, 0)));
+        assert_eq!(w.update((i32::MIN + 6, 12)), (12.0, 12.0));
+        assert!((w.pose().x_mm - 1.0).abs() < 1e-9, "{:?}", w.pose());
     }
 
     #[test]
