@@ -87,6 +87,9 @@ fn calibrate_measures_the_robot_the_fake_plays() {
         assert!((g / w - 1.0).abs() < 0.05, "sensor {s}: gain {g} for {w}\n{stdout}");
         let (g, w) = (got.sensors.offset_raw[s], want.sensors.offset_raw[s]);
         assert!((g - w).abs() < 5.0, "sensor {s}: offset {g} for {w}\n{stdout}");
+        // 40 readings of the floor: the noise's scale (the model's, 1) within about a quarter.
+        let (g, w) = (got.sensors.noise[s], want.sensors.noise[s]);
+        assert!((g / w - 1.0).abs() < 0.3, "sensor {s}: noise scale {g} for {w}\n{stdout}");
     }
     for (g, w) in got.motors.gain.iter().zip(want.motors.gain) {
         assert!((g / w - 1.0).abs() < 0.01, "wheel gain {g} for {w}\n{stdout}");

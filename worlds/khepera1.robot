@@ -9,6 +9,7 @@ ir-curve cone-deg 60 sigma-deg 28.49 gain-raw-mm2 784990 threshold-raw 213.2 ran
 ir-noise relative 0.1 additive-min-raw -10 additive-max-raw 12
 sensor-gain 1 1 1 1 1 1 1 1
 sensor-offset-raw 0 0 0 0 0 0 0 0
+sensor-noise 1 1 1 1 1 1 1 1
 motor-noise 0.05
 wheel-gain 1 1
 motor-time-constant-s 0

@@ -147,9 +147,10 @@ pub enum FitError {
 }
 
 impl Calibration {
-    /// `base` with the measured sensor gains and offsets, wheel gains and time constant
-    /// (rounded to what the measurement resolves: gains to 0.001, offsets to 0.1 raw, wheel
-    /// gains to 0.0001, the time constant to 1 ms).
+    /// `base` with the measured sensor gains, offsets and noise scales, wheel gains and time
+    /// constant (rounded to what the measurement resolves: gains to 0.001, offsets to 0.1 raw,
+    /// noise scales to 0.01, wheel gains to 0.0001, the time constant to 1 ms).
+    /// A sensor's noise scale is [`noise_scale`] (without noise in the base, the scales stay).
     pub fn apply(&self, base: &RobotSpec) -> RobotSpec {
         // Rounded through their decimal text, so the file says 0.97, not 0.9700000000000001.
         let round = |v: f64, decimals: usize| format!("{v:.decimals$}").parse::<f64>().unwrap_or(v);
@@ -157,11 +158,24 @@ impl Calibration {
         for (s, fit) in self.sensors.iter().enumerate() {
             spec.sensors.gain[s] = round(fit.gain, 3) as f32;
             spec.sensors.offset_raw[s] = round(fit.offset_raw, 1) as f32;
+            if let Some(k) = noise_scale(fit.floor_raw, fit.floor_noise_raw, &base.ir_noise) {
+                spec.sensors.noise[s] = round(k, 2) as f32;
+            }
         }
         spec.motors =
             Motors { gain: self.wheel_gain.map(|g| round(g, 4)), time_constant_s: round(self.time_constant_s, 3) };
         spec
     }
+}
+
+/// The scale of `noise` (the model's) that gives a sensor reading `floor_raw` in open space the
+/// standard deviation `floor_sd_raw` measured there: the sd of `o · (1 + k·r·u) + k·a`, with u
+/// uniform in ±1 and a in [lo, hi], is k · √(r²o²/3 + (hi − lo)²/12). `None` when the model has
+/// no noise or the measurement is not a number; at most 10.
+pub fn noise_scale(floor_raw: f64, floor_sd_raw: f64, noise: &IrNoise) -> Option<f64> {
+    let (r, width) = (f64::from(noise.relative), f64::from(noise.additive_max_raw - noise.additive_min_raw));
+    let model_sd = (r * r * floor_raw * floor_raw / 3.0 + width * width / 12.0).sqrt();
+    (model_sd > 0.0 && floor_sd_raw.is_finite()).then(|| (floor_sd_raw / model_sd).clamp(0.0, 10.0))
 }
 
 /// Fit `recording`, made on a robot whose sensors and body `base` describes.
@@ -692,6 +706,25 @@ fn motors(samples: &[Sample], commands: &[SpeedCommand]) -> Result<([f64; 2], f6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_noise_scale_inverts_the_models_floor_noise() {
+        // The calibrated noise at a floor of 80: √(0.01 · 6400 / 3 + 22² / 12) = 7.84 raw.
+        let n = IrNoise::CALIBRATED;
+        let sd = (0.01 * 6400.0 / 3.0 + 22.0f64 * 22.0 / 12.0).sqrt();
+        assert!((noise_scale(80.0, sd, &n).expect("noisy") - 1.0).abs() < 1e-6);
+        assert!((noise_scale(80.0, 1.5 * sd, &n).expect("noisy") - 1.5).abs() < 1e-6);
+        assert_eq!(noise_scale(80.0, 3.0, &IrNoise::NONE), None);
+        assert_eq!(noise_scale(0.0, 1e9, &n), Some(10.0));
+        // Sampling the model's own noise at scale 1.5 measures 1.5 (within sampling error).
+        let mut rng = <crate::sim::SimRng as rand::SeedableRng>::seed_from_u64(3);
+        let scaled = IrNoise { relative: 0.15, additive_min_raw: -15.0, additive_max_raw: 18.0 };
+        let xs: Vec<f64> = (0..20_000).map(|_| f64::from(scaled.apply(80.0, rand::Rng::next_u64(&mut rng)))).collect();
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        let sd = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64).sqrt();
+        let k = noise_scale(80.0, sd, &n).expect("noisy");
+        assert!((k - 1.5).abs() < 0.03, "{k}");
+    }
 
     #[test]
     fn a_line_through_exact_points_is_exact() {

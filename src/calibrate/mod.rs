@@ -4,7 +4,8 @@
 //! ±10–20 % and a floor of tens of raw units far from anything; its wheels differ a little
 //! and follow a new speed with a lag. This module measures those on the robot and writes
 //! them into a robot file ([`RobotSpec`](crate::sim::RobotSpec)), the base robot's with the
-//! measured `sensor-gain`, `sensor-offset-raw`, `wheel-gain` and `motor-time-constant-s`.
+//! measured `sensor-gain`, `sensor-offset-raw`, `sensor-noise`, `wheel-gain` and
+//! `motor-time-constant-s`.
 //!
 //! # The procedure, for the user
 //!

@@ -204,7 +204,9 @@ fn comments(fit: &Calibration, port: &str, base: &str) -> Vec<String> {
             fit.duration_s,
             fit.start_gap_mm
         ),
-        format!("Base: {base}; measured here: sensor-gain, sensor-offset-raw, wheel-gain, motor-time-constant-s."),
+        format!(
+            "Base: {base}; measured here: sensor-gain, sensor-offset-raw, sensor-noise, wheel-gain, motor-time-constant-s."
+        ),
         format!(
             "Fit RMS error per sensor, raw: {}.",
             join(fit.sensors.iter().map(|f| format!("{:.1}", f.rms_raw)).collect())

@@ -686,7 +686,7 @@ impl GeometricIr {
             }
             v = units.apply(s, v);
             if noisy {
-                v = self.noise.apply(v, rng.next_u64());
+                v = units.noise_of(s, &self.noise).apply(v, rng.next_u64());
             }
             *o = to_raw(v);
         }

@@ -30,16 +30,31 @@ pub struct SensorUnits {
     pub gain: [f32; IR_COUNT],
     /// Reading of each sensor with nothing in range, raw units, Khepera order (0: the model's).
     pub offset_raw: [f32; IR_COUNT],
+    /// Scale of the model's noise on each sensor, Khepera order (1: the model's noise; 2:
+    /// twice as wide, both its relative and its additive part).
+    pub noise: [f32; IR_COUNT],
 }
 
 impl SensorUnits {
     /// The model's own sensors: gain 1, no offset. Readings are bit for bit the model's.
-    pub const IDEAL: Self = Self { gain: [1.0; IR_COUNT], offset_raw: [0.0; IR_COUNT] };
+    pub const IDEAL: Self = Self { gain: [1.0; IR_COUNT], offset_raw: [0.0; IR_COUNT], noise: [1.0; IR_COUNT] };
 
     /// Sensor `s`'s reading of signal `v`, before noise.
     #[inline]
     pub fn apply(&self, s: usize, v: f32) -> f32 {
         v * self.gain[s] + self.offset_raw[s]
+    }
+
+    /// The noise on sensor `s`: the model's `noise`, scaled by the sensor's own (at scale 1,
+    /// exactly the model's).
+    #[inline]
+    pub fn noise_of(&self, s: usize, noise: &IrNoise) -> IrNoise {
+        let k = self.noise[s];
+        IrNoise {
+            relative: noise.relative * k,
+            additive_min_raw: noise.additive_min_raw * k,
+            additive_max_raw: noise.additive_max_raw * k,
+        }
     }
 }
 

@@ -362,7 +362,7 @@ impl SensorModel for SampledIr {
         for (i, (o, s)) in out.iter_mut().zip(sum).enumerate() {
             let mut v = units.apply(i, s.min(1.0) * f32::from(IR_RAW_MAX));
             if noisy {
-                v = self.noise.apply(v, rng.next_u64());
+                v = units.noise_of(i, &self.noise).apply(v, rng.next_u64());
             }
             *o = super::geometric::to_raw(v);
         }

@@ -10,6 +10,7 @@
 //! ir-noise relative 0.1 additive-min-raw -10 additive-max-raw 12
 //! sensor-gain 1 1 1 1 1 1 1 1
 //! sensor-offset-raw 80 80 80 80 80 80 80 80
+//! sensor-noise 1 1 1 1 1 1 1 1
 //! motor-noise 0.05
 //! wheel-gain 1 1
 //! motor-time-constant-s 0.04
@@ -268,6 +269,7 @@ impl RobotSpec {
                 "sensor-offset-raw" => {
                     spec.sensors.offset_raw = line.numbers::<f32, IR_COUNT>("one offset a sensor, raw")?;
                 }
+                "sensor-noise" => spec.sensors.noise = line.numbers::<f32, IR_COUNT>("one noise scale a sensor")?,
                 "motor-noise" => spec.motor_noise = line.numbers::<f64, 1>("the noise fraction")?[0],
                 "wheel-gain" => spec.motors.gain = line.numbers::<f64, 2>("left and right")?,
                 "motor-time-constant-s" => {
@@ -278,7 +280,7 @@ impl RobotSpec {
                         line.key.column,
                         format!(
                             "unknown setting `{k}`: body, max-speed, ir, ir-curve, ir-noise, sensor-gain, \
-                             sensor-offset-raw, motor-noise, wheel-gain, motor-time-constant-s"
+                             sensor-offset-raw, sensor-noise, motor-noise, wheel-gain, motor-time-constant-s"
                         ),
                     ));
                 }
@@ -297,6 +299,7 @@ impl RobotSpec {
                 SpecError::MotorNoise(_) => "motor-noise",
                 SpecError::SensorGain { .. } => "sensor-gain",
                 SpecError::SensorOffset { .. } => "sensor-offset-raw",
+                SpecError::SensorNoise { .. } => "sensor-noise",
                 SpecError::WheelGain(_) => "wheel-gain",
                 SpecError::TimeConstant(_) => "motor-time-constant-s",
                 SpecError::IrNoise => "ir-noise",
@@ -346,6 +349,7 @@ impl RobotSpec {
         let join = |v: &[f32]| v.iter().map(f32::to_string).collect::<Vec<_>>().join(" ");
         let _ = writeln!(s, "sensor-gain {}", join(&self.sensors.gain));
         let _ = writeln!(s, "sensor-offset-raw {}", join(&self.sensors.offset_raw));
+        let _ = writeln!(s, "sensor-noise {}", join(&self.sensors.noise));
         let _ = writeln!(s, "motor-noise {}", self.motor_noise);
         let _ = writeln!(s, "wheel-gain {} {}", self.motors.gain[0], self.motors.gain[1]);
         let _ = writeln!(s, "motor-time-constant-s {}", self.motors.time_constant_s);
@@ -374,6 +378,7 @@ mod tests {
         let mut odd = RobotSpec::khepera2();
         odd.sensors.offset_raw = [80.0, 81.5, 79.0, 65.25, 95.0, 80.0, 70.0, 90.0];
         odd.sensors.gain = [0.85, 1.15, 1.0, 0.9, 1.1, 1.05, 0.95, 1.0];
+        odd.sensors.noise = [1.0, 1.2, 0.8, 1.0, 1.0, 1.5, 1.0, 0.9];
         odd.motors.gain = [0.97, 1.02];
         odd.motors.time_constant_s = 0.04;
         odd.max_speed = 12;
@@ -438,12 +443,14 @@ mod tests {
         fn written_specs_read_back(
             gains in proptest::array::uniform8(0.5f32..1.5),
             offsets in proptest::array::uniform8(-100f32..100.0),
+            noise in proptest::array::uniform8(0f32..3.0),
             wheels in proptest::array::uniform2(0.9f64..1.1),
             tau in 0.0f64..0.2,
         ) {
             let mut spec = RobotSpec::khepera2();
             spec.sensors.gain = gains;
             spec.sensors.offset_raw = offsets;
+            spec.sensors.noise = noise;
             spec.motors.gain = wheels;
             spec.motors.time_constant_s = tau;
             prop_assert_eq!(read(&spec.to_text(&[])), Ok(spec));

@@ -69,6 +69,14 @@ pub enum SpecError {
         /// Its gain.
         gain: f32,
     },
+    /// A sensor noise scale that is not a number from 0 to 10.
+    #[error("sensor {sensor}'s noise scale must be a number from 0 to 10, not {noise}")]
+    SensorNoise {
+        /// The sensor, Khepera order.
+        sensor: usize,
+        /// Its noise scale.
+        noise: f32,
+    },
     /// A sensor offset outside ±1023.
     #[error("sensor {sensor}'s offset must be within ±1023 raw, not {offset}")]
     SensorOffset {
@@ -138,6 +146,10 @@ impl RobotSpec {
             }
             if !(offset.is_finite() && offset.abs() <= 1023.0) {
                 return Err(SpecError::SensorOffset { sensor: s, offset });
+            }
+            let noise = self.sensors.noise[s];
+            if !(noise.is_finite() && (0.0..=10.0).contains(&noise)) {
+                return Err(SpecError::SensorNoise { sensor: s, noise });
             }
         }
         if let Some(&g) = self.motors.gain.iter().find(|g| !(g.is_finite() && **g > 0.0 && **g <= 2.0)) {
