@@ -12,7 +12,7 @@ use yaks::khepera::fake::{self, Brain, Clock, FakeKhepera, FakeServer, FaultSpec
 use yaks::khepera::protocol::{BAUD_RATES, PRACTICAL_MAX_SPEED, StopBits};
 use yaks::robot::STEP_S;
 use yaks::sim::episode::StepRecord;
-use yaks::sim::{Body, SimRobot};
+use yaks::sim::{Body, RobotSpec, SimRobot, Variation};
 use yaks::view::{Page, Publisher, Scenery, View};
 
 /// Options of `yaks-rs fake-khepera`. The simulation options and their defaults are those of
@@ -58,10 +58,12 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
         return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
     }
     // Exactly the SimConfig `run` builds.
-    let config = args.robot_flags.sim_config(PRACTICAL_MAX_SPEED, args.relocate_zones)?;
+    // The robot takes any speed up to its limit: full speed is the driver's.
+    let spec = RobotSpec { max_speed: PRACTICAL_MAX_SPEED, ..args.robot_flags.spec()? };
+    let config = spec.sim_config(args.relocate_zones, Variation::NONE);
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
     let (world, _) = load(&args.world)?;
-    let ir = args.robot_flags.ir_model()?;
+    let ir = super::robot_flags::sensor_model(&spec)?;
     let start = args.episode.start_choice();
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
     let view = args.view.start(

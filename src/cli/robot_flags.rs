@@ -11,10 +11,9 @@ use clap::{Args, ValueEnum};
 
 use super::Failure;
 use yaks::robot::MAX_SPEED_LIMIT;
-use yaks::sim::motors::Variation;
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::spec::validate_motor_noise;
-use yaks::sim::{IrSpec, Model, RobotSpec, SimConfig, StartChoice};
+use yaks::sim::{IrSpec, Model, RobotSpec, StartChoice};
 
 /// Where an episode starts and the seed of its random choices: the same flags, with the
 /// same meaning, on `sim`, `run` and `fake-khepera` (so that `drive` against the fake
@@ -93,16 +92,6 @@ impl RobotFlags {
         }
         Ok(spec)
     }
-
-    /// The simulator settings these flags give.
-    pub fn sim_config(&self, relocate_zones: bool) -> Result<SimConfig, Failure> {
-        Ok(self.spec()?.sim_config(relocate_zones, Variation::NONE))
-    }
-
-    /// The IR model these flags give, for this robot.
-    pub fn ir_model(&self) -> Result<Box<dyn SensorModel>, Failure> {
-        self.hardware.ir_model()
-    }
 }
 
 impl HardwareFlags {
@@ -127,16 +116,6 @@ impl HardwareFlags {
             }
         }
         Ok(spec)
-    }
-
-    /// The simulator settings these flags give, with full speed `max_speed` units.
-    pub fn sim_config(&self, max_speed: i32, relocate_zones: bool) -> Result<SimConfig, Failure> {
-        Ok(SimConfig { max_speed, ..self.spec()?.sim_config(relocate_zones, Variation::NONE) })
-    }
-
-    /// The IR model these flags give, for this robot.
-    pub fn ir_model(&self) -> Result<Box<dyn SensorModel>, Failure> {
-        sensor_model(&self.spec()?)
     }
 }
 

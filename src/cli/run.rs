@@ -15,7 +15,7 @@ use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
 use yaks::sim::episode::{TEAM_TRAJECTORY_HEADER, TRAJECTORY_HEADER, team_trajectory_row, trajectory_row};
-use yaks::sim::{Body, Scene};
+use yaks::sim::{Body, Scene, Variation};
 use yaks::view::{Page, Scenery, View};
 use yaks::world::World;
 
@@ -64,8 +64,9 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         picture_kind(p)?;
     }
     let (world, file, experiment) = load_world_and_net(&args.world, &args.net, args.experiment)?;
-    let sim = args.robot_flags.sim_config(false)?;
-    let ir = args.robot_flags.ir_model()?;
+    let spec = args.robot_flags.spec()?;
+    let sim = spec.sim_config(false, Variation::NONE);
+    let ir = super::robot_flags::sensor_model(&spec)?;
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
     let network = &file.network;

@@ -10,6 +10,7 @@ use clap::Args;
 use super::{Failure, world::load};
 use yaks::khepera::fake::{self, Clock, FakeServer, ServeOptions};
 use yaks::khepera::protocol::PRACTICAL_MAX_SPEED;
+use yaks::sim::{RobotSpec, Variation};
 
 /// Options of `yaks-rs serve`. The simulation options are those of `fake-khepera` (and so of
 /// `run`): with one robot, `drive` against `serve --lockstep` reproduces a `run`.
@@ -40,9 +41,11 @@ pub struct ServeArgs {
 }
 
 pub(super) fn run(args: ServeArgs) -> Result<(), Failure> {
-    let config = args.robot_flags.sim_config(PRACTICAL_MAX_SPEED, args.relocate_zones)?;
+    // The robot takes any speed up to its limit: full speed is the driver's.
+    let spec = RobotSpec { max_speed: PRACTICAL_MAX_SPEED, ..args.robot_flags.spec()? };
+    let config = spec.sim_config(args.relocate_zones, Variation::NONE);
     let (world, _) = load(&args.world)?;
-    let ir = args.robot_flags.ir_model()?;
+    let ir = super::robot_flags::sensor_model(&spec)?;
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
     let team = fake::team(world, ir, config, args.robots, args.episode.start_choice(), args.episode.seed, clock)
         .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
