@@ -18,6 +18,9 @@ pub const STEP_S: f64 = 0.1;
 /// Distance per encoder pulse, mm (Khepera I and II).
 pub const PULSE_MM: f64 = 1.0 / 12.0;
 
+/// The time a speed unit is per, s: a wheel at speed v turns v encoder pulses in it.
+pub const SPEED_UNIT_S: f64 = 0.01;
+
 /// Speed of 1 pulse unit, mm/s: one pulse per 10 ms.
 pub const UNIT_MM_PER_S: f64 = PULSE_MM * 100.0;
 

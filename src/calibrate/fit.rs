@@ -26,7 +26,7 @@
 use rand::SeedableRng;
 
 use super::procedure::{Recording, Sample, SpeedCommand, Stage};
-use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
+use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw, SPEED_UNIT_S};
 use crate::sim::kinematics::DeadReckoning;
 use crate::sim::kinematics::{Pose, wrap_angle};
 use crate::sim::motors::Motors;
@@ -60,9 +60,6 @@ pub const TURN_DRIFT_DEG: f64 = 8.0;
 
 /// A point of a sensor's plot: within this of facing the wall, degrees.
 pub const FACING_DEG: f64 = 10.0;
-
-/// The time a speed unit is per: a wheel at speed v turns v pulses per 10 ms.
-const SLICE_S: f64 = 0.01;
 
 /// Where the fit's wall is: its face along y = this, mm, the robot below it.
 const WALL_FACE_Y_MM: f64 = 1000.0;
@@ -638,11 +635,11 @@ fn commanded_pulses(commands: &[SpeedCommand], wheel: usize, from_s: f64, to_s: 
     let mut v = first.checked_sub(1).map_or(0, |i| speed(&commands[i], wheel));
     let mut pulses = 0.0;
     for c in commands[first..].iter().take_while(|c| c.time_s < to_s) {
-        pulses += f64::from(v) * (c.time_s - at) / SLICE_S;
+        pulses += f64::from(v) * (c.time_s - at) / SPEED_UNIT_S;
         at = c.time_s;
         v = speed(c, wheel);
     }
-    pulses + f64::from(v) * (to_s - at) / SLICE_S
+    pulses + f64::from(v) * (to_s - at) / SPEED_UNIT_S
 }
 
 /// A wheel's counter in a sample.
@@ -688,7 +685,7 @@ fn motors(samples: &[Sample], commands: &[SpeedCommand]) -> Result<([f64; 2], f6
             if !steady_before || t - samples[j].time_s > SETTLE_S {
                 continue;
             }
-            let slope = gain * f64::from(u - v0) / SLICE_S;
+            let slope = gain * f64::from(u - v0) / SPEED_UNIT_S;
             for m in samples[j..].iter().filter(|m| m.time_s >= t + SETTLE_S && m.time_s <= next) {
                 let instant = gain * commanded_pulses(commands, wheel, samples[j].time_s, m.time_s);
                 let counted = f64::from(counter(m, wheel).wrapping_sub(counter(&samples[j], wheel)));

@@ -19,10 +19,7 @@ use super::sensor::{SensorModel, SensorUnits, ambient};
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartError};
 #[cfg(doc)]
 use super::{SimRobot, Swarm};
-use crate::robot::{ProximityRaw, UNIT_MM_PER_S};
-
-/// The time a speed unit is per: a wheel at speed v turns v encoder pulses per slice, s.
-const SLICE_S: f64 = 0.01;
+use crate::robot::{ProximityRaw, SPEED_UNIT_S, UNIT_MM_PER_S};
 use crate::world::Light;
 
 /// One robot's state in an episode (see the module documentation).
@@ -116,7 +113,7 @@ impl RobotCore {
         let (ml, el) = respond(self.wheel_now.0, f64::from(l) * self.motors.gain[0], tau, dt_s);
         let (mr, er) = respond(self.wheel_now.1, f64::from(r) * self.motors.gain[1], tau, dt_s);
         self.wheel_now = (el, er);
-        let slices = dt_s / SLICE_S;
+        let slices = dt_s / SPEED_UNIT_S;
         self.travel_pulses.0 += ml * slices;
         self.travel_pulses.1 += mr * slices;
         (slip(ml * UNIT_MM_PER_S, motor_noise, &mut self.rng), slip(mr * UNIT_MM_PER_S, motor_noise, &mut self.rng))

@@ -15,7 +15,7 @@ use tracing::debug;
 use crate::khepera::protocol::{
     Command, LedAction, MAX_BUS_ADDRESS, MAX_LED, MotionStatus, PRACTICAL_MAX_SPEED, Reply, WheelStatus,
 };
-use crate::robot::{ProximityRaw, Robot, STEP_S};
+use crate::robot::{ProximityRaw, Robot, SPEED_UNIT_S, STEP_S};
 use crate::sim::SimRobot;
 
 /// The version the fake reports to `B`: a BIOS 5.0x example from the K-Team FAQ.
@@ -34,11 +34,8 @@ pub const NO_TURRET: &str = "Turret order not supported";
 /// mid-scale, the free General I/O channels at 0).
 pub const ANALOG_VALUES: [u16; 6] = [512, 512, 512, 0, 0, 0];
 
-/// The time a speed unit is per: a wheel at speed v turns v encoder pulses per slice.
-const SLICE_S: f64 = 0.01;
-
 /// The 10-ms slices in a step: a step at speed v adds `10 · v` pulses.
-const SLICES_PER_STEP: f64 = STEP_S / SLICE_S;
+const SLICES_PER_STEP: f64 = STEP_S / SPEED_UNIT_S;
 
 /// One step of the simulated world, the longest piece a real-time fake advances at once.
 const STEP: Duration = Duration::from_millis(100);
@@ -207,7 +204,7 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
         while self.advanced < due {
             let piece = (due - self.advanced).min(STEP);
             let dt_s = piece.as_secs_f64();
-            self.drive_wheels(dt_s / SLICE_S)?;
+            self.drive_wheels(dt_s / SPEED_UNIT_S)?;
             let before = self.robot.wheel_travel_pulses();
             self.robot.advance_s(dt_s)?;
             self.count(before);
