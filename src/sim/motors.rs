@@ -66,7 +66,7 @@ impl Variation {
     /// No variation.
     pub const NONE: Self = Self { sensor_gain: 0.0, sensor_offset_raw: 0.0, wheel_gain: 0.0, time_constant: 0.0 };
 
-    /// The spread `evolve --variation on` uses: about what tells two Kheperas apart (sensor
+    /// The spread `evolve --variation typical` uses: about what tells two Kheperas apart (sensor
     /// gains ±15 %, offsets ±15 raw, wheels ±3 %, the lag ±50 %).
     pub const TYPICAL: Self = Self { sensor_gain: 0.15, sensor_offset_raw: 15.0, wheel_gain: 0.03, time_constant: 0.5 };
 

@@ -303,7 +303,7 @@ impl RobotSpec {
                 SpecError::WheelGain(_) => "wheel-gain",
                 SpecError::TimeConstant(_) => "motor-time-constant-s",
                 SpecError::IrNoise => "ir-noise",
-                SpecError::Curve | SpecError::Variation => "ir-curve",
+                SpecError::Curve => "ir-curve",
             };
             let (line, column) =
                 blame.iter().find(|(k, _)| *k == key).map_or((1, 1), |(_, l)| (l.number, l.key.column));

@@ -97,11 +97,6 @@ pub enum SpecError {
     /// A response curve that is not finite or positive where it must be.
     #[error("the IR curve's gain, range (> 1 mm) and cone must be positive and every value finite")]
     Curve,
-    /// A variation spread that is negative, not finite, or so wide it makes gains negative.
-    #[error(
-        "each variation spread must be a finite number from 0: below 1 for the relative ones, below 1024 raw for offsets"
-    )]
-    Variation,
 }
 
 impl RobotSpec {
@@ -214,12 +209,6 @@ impl RobotSpec {
             variation,
         }
     }
-
-    /// Whether this is an ideal robot: ideal sensor units and motors (what the flags alone
-    /// can describe).
-    pub fn is_ideal(&self) -> bool {
-        self.sensors == SensorUnits::IDEAL && self.motors == Motors::IDEAL
-    }
 }
 
 impl Default for RobotSpec {
@@ -244,7 +233,6 @@ mod tests {
     fn the_ideal_robots_are_what_the_simulator_always_was() {
         let k2 = RobotSpec::khepera2();
         assert_eq!(k2.validate(), Ok(()));
-        assert!(k2.is_ideal());
         let c = k2.sim_config(true, Variation::NONE);
         assert_eq!(
             c,
