@@ -99,15 +99,7 @@ impl Odometry {
 
     /// The start's record (step 0, before any motion; no readings).
     pub fn start_record(&self) -> StepRecord {
-        StepRecord {
-            step: 0,
-            time_s: 0.0,
-            pose: self.reckoning.pose(),
-            proximity: [0; 8],
-            units: (0, 0),
-            hit: false,
-            zone_visits: 0,
-        }
+        StepRecord::start(self.reckoning.pose(), [0; 8])
     }
 
     /// The next step: the readings `raw` it began with, the speeds `units` sent, and the

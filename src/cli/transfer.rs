@@ -199,15 +199,7 @@ pub(super) fn run(args: TransferArgs) -> Result<(), Failure> {
 /// robot's rule would see in them (its wheels' travel is what the encoders would count).
 fn simulate(robot: &mut SimRobot<'_>, controller: &mut NetController, steps: u64) -> Steps {
     let Ok(proximity) = robot.proximity_raw();
-    let mut records = vec![StepRecord {
-        step: 0,
-        time_s: 0.0,
-        pose: robot.pose(),
-        proximity,
-        units: (0, 0),
-        hit: false,
-        zone_visits: 0,
-    }];
+    let mut records = vec![StepRecord::start(robot.pose(), proximity)];
     let mut signs = Vec::new();
     let (mut travel, mut before) = (robot.wheel_travel_pulses(), (0, 0));
     for step in 1..=steps {

@@ -23,6 +23,13 @@ pub struct StepRecord {
     pub zone_visits: u32,
 }
 
+impl StepRecord {
+    /// The start of an episode (step 0, before any motion): the pose and the first readings.
+    pub fn start(pose: Pose, proximity: ProximityRaw) -> Self {
+        Self { step: 0, time_s: 0.0, pose, proximity, units: (0, 0), hit: false, zone_visits: 0 }
+    }
+}
+
 /// How an episode went.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EpisodeSummary {
@@ -48,15 +55,7 @@ pub fn run_episode<C: Controller + ?Sized>(
     mut observe: impl FnMut(&StepRecord),
 ) -> EpisodeSummary {
     let Ok(proximity) = robot.proximity_raw();
-    observe(&StepRecord {
-        step: 0,
-        time_s: 0.0,
-        pose: robot.pose(),
-        proximity,
-        units: (0, 0),
-        hit: false,
-        zone_visits: 0,
-    });
+    observe(&StepRecord::start(robot.pose(), proximity));
     let mut first_hit = None;
     for step in 1..=steps {
         let Ok(s) = control_step(robot, controller);
@@ -154,18 +153,7 @@ pub fn run_team_episode<C: Controller>(
     assert_eq!(controllers.len(), n, "one controller per robot");
     for i in 0..n {
         let proximity = team.proximity(i);
-        observe(
-            i,
-            &StepRecord {
-                step: 0,
-                time_s: 0.0,
-                pose: team.pose(i),
-                proximity,
-                units: (0, 0),
-                hit: false,
-                zone_visits: 0,
-            },
-        );
+        observe(i, &StepRecord::start(team.pose(i), proximity));
     }
     let mut first_hits = vec![None; n];
     let mut raws = vec![[0u16; 8]; n];
