@@ -10,6 +10,8 @@
 //! real robot's sensor units and motors, and its fit), [`view`] (the live web view: its server
 //! is I/O, its frames and page are pure).
 
+#![warn(missing_docs)]
+
 pub mod analysis;
 pub mod calibrate;
 pub mod controller;
