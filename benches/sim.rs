@@ -52,8 +52,8 @@ const KSIM: &[&str] = &[
     "summer", "teach", "test", "test2",
 ];
 
-/// A shipped world: `arena` (600 x 600 mm, empty), `avoid-walls` (800 x 670 mm, 4 boxes: the
-/// issue's "arena"), `maze` (1000 x 1000 mm, 9 walls).
+/// A shipped world: `arena` (600 x 600 mm, empty), `avoid-walls` (800 x 670 mm, 4 boxes),
+/// `maze` (1000 x 1000 mm, 9 walls).
 #[divan::bench(sample_count = 20, args = SHIPPED)]
 fn yaks(bencher: divan::Bencher, name: &str) {
     run(bencher, load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("worlds/{name}.world"))));

@@ -2,7 +2,7 @@
 //! teams of 1 and 10 in the paper's maze, and a swarm of 1000 in `worlds/swarm.world`
 //! (10 x 10 m), every robot driven by the Braitenberg avoider. `cargo bench --bench swarm`.
 //!
-//! Targets (issue 12): 10 robots within 25 % of a lone robot's robot-steps/s; the swarm at
+//! Targets: 10 robots within 25 % of a lone robot's robot-steps/s; the swarm at
 //! 1 million robot-steps/s or more.
 
 use std::path::PathBuf;
