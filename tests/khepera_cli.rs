@@ -134,7 +134,8 @@ fn log_rows(path: &Path) -> usize {
 
 /// A signal to a driving `drive`: the fake's last command is `D,0,0` (received before the
 /// exit: drive waits for the acknowledgement, which the fake sends after logging the line),
-/// the exit code is 128 + the signal's number, and the log holds the rows driven so far.
+/// the exit code is 128 + the signal's number, and the log holds a row for every step driven:
+/// as many as the summary's steps and the motion commands the fake received.
 fn a_signal_stops_the_motors(signal: &str, code: i32) {
     let dir = scratch(&format!("signal-{signal}"));
     let server = fake_server(Clock::RealTime, "");
@@ -152,8 +153,15 @@ fn a_signal_stops_the_motors(signal: &str, code: i32) {
     assert!(err.contains(&format!("stopped by SIG{signal}")), "{err}");
     let rows = log_rows(&dir.join("d.csv"));
     let driven = motion_commands(&log);
-    assert!(rows >= 9 && rows <= driven, "{rows} rows for {driven} motion commands");
+    assert!(rows >= 9, "{rows} rows");
+    assert_eq!(rows, driven, "{rows} rows for {driven} motion commands");
+    assert!(out.contains(&format!("steps:       {rows}\n")), "{out}");
+    assert!(out.contains(&format!("over {rows} steps")), "{out}");
     assert!(out.contains(&format!("log:         d.csv ({rows} rows)")), "{out}");
+    // Every step read the sensors first; a signal between N and D leaves one N unanswered by
+    // a D (the step not driven, not counted).
+    let reads = log.iter().filter(|l| *l == "N").count();
+    assert!(reads == rows || reads == rows + 1, "{reads} N for {rows} steps");
 }
 
 #[test]

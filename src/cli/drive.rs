@@ -30,7 +30,7 @@ use clap::Args;
 
 use super::Failure;
 use super::robot_link::{Ending, PortFlags, Stopper, robot_line, say};
-use yaks::controller::{NetController, NetFile, control_step};
+use yaks::controller::{NetController, NetFile, sense_and_act};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
 use yaks::khepera::driver::DriverError;
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
@@ -136,15 +136,15 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
             break interrupted();
         }
         let at = began.elapsed();
-        let s = match control_step(&mut robot, &mut controller) {
+        // A signal before the speeds leave refuses them (no `D` after a signal): that step
+        // was not driven, and is not counted.
+        let s = match sense_and_act(&mut robot, &mut controller) {
             Ok(s) => s,
-            Err(DriverError::Interrupted) => {
-                // The step's commands were sent; only its wait was cut short: count it.
-                steps += 1;
-                break interrupted();
-            }
+            Err(DriverError::Interrupted) => break interrupted(),
             Err(e) => break End::Failed(e),
         };
+        // The speeds were sent: the step counts, in the summary, the fitness and the log,
+        // whatever happens to its wait.
         steps += 1;
         let raw = s.raw;
         if let Some(p) = &mut publisher {
@@ -167,6 +167,12 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
             && let Err(e) = log.append(&log_row(steps, at, &raw, s.units))
         {
             break End::LogFailed(e);
+        }
+        match robot.step() {
+            Ok(_) => {}
+            // Only the wait was cut short.
+            Err(DriverError::Interrupted) => break interrupted(),
+            Err(e) => break End::Failed(e),
         }
     };
     let stopped = robot.stop();

@@ -42,10 +42,22 @@ pub fn control_step<R: Robot + ?Sized, C: Controller + ?Sized>(
     robot: &mut R,
     controller: &mut C,
 ) -> Result<ControlStep, R::Error> {
+    let mut s = sense_and_act(robot, controller)?;
+    s.outcome = robot.step()?;
+    Ok(s)
+}
+
+/// The first half of [`control_step`]: read the sensors, run the controller, set the speeds,
+/// without advancing (`outcome` is the default). For a caller that must keep a step whose
+/// speeds were sent even when the wait that follows ([`Robot::step`]) fails: a real robot's
+/// driver, whose wait a signal cuts short.
+pub fn sense_and_act<R: Robot + ?Sized, C: Controller + ?Sized>(
+    robot: &mut R,
+    controller: &mut C,
+) -> Result<ControlStep, R::Error> {
     let raw = robot.proximity_raw()?;
     let proximity = normalise(&raw);
     let speeds = controller.speeds(&proximity);
     let units = robot.set_speeds(speeds.0, speeds.1)?;
-    let outcome = robot.step()?;
-    Ok(ControlStep { raw, proximity, speeds, units, outcome })
+    Ok(ControlStep { raw, proximity, speeds, units, outcome: StepOutcome::default() })
 }
