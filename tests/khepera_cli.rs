@@ -188,13 +188,16 @@ fn sigquit_stops_the_motors_before_drive_exits() {
 }
 
 /// A second signal while the main thread is still stopping the robot (a slow robot: 300 ms
-/// per reply): the signal thread writes `D,0,0` itself and drive exits at once. Over TCP,
-/// where the fake can still read what drive wrote after it has exited (a pty loses it).
-#[test]
-fn a_second_signal_sends_the_stop_itself_and_exits() {
-    let dir = scratch("second-signal");
-    let server = fake_server_with(Clock::RealTime, "delay=300", Some("127.0.0.1:0".parse().expect("address")));
-    let port = format!("tcp:{}", server.tcp_addr().expect("tcp"));
+/// per reply): the signal thread writes `D,0,0` itself and drive exits at once, saying that
+/// the stop was written but not acknowledged. The fake executes it: over TCP it reads what
+/// drive wrote after drive has exited; on a pty it reads what is left after the hang-up.
+fn a_second_signal_writes_the_stop_itself_and_exits(tcp: bool) {
+    let dir = scratch(&format!("second-signal-{tcp}"));
+    let server = fake_server_with(Clock::RealTime, "delay=300", tcp.then(|| "127.0.0.1:0".parse().expect("address")));
+    let port = match server.tcp_addr() {
+        Some(addr) => format!("tcp:{addr}"),
+        None => server.pty_path().to_string(),
+    };
     let mut drive = spawn_drive(&port, &dir, &["--reply-margin-ms", "1000"]);
     wait_until_driving(&server, 2);
     send_signal(&drive, "TERM");
@@ -203,11 +206,21 @@ fn a_second_signal_sends_the_stop_itself_and_exits() {
     let status = drive.wait_timeout(Duration::from_secs(5)).expect("drive exits at the second signal");
     let (out, err) = outputs(&mut drive);
     assert_eq!(status.code(), Some(143), "{out}{err}");
-    assert!(err.contains("SIGTERM again: sent D,0,0 and gave up"), "{err}");
+    assert!(err.contains("SIGTERM again: wrote D,0,0, unacknowledged (the motors may still run); gave up"), "{err}");
     // The fake reads the stop after the replies it is still delaying.
     let stopped = |l: &[String]| l.last().is_some_and(|l| l == "D,0,0");
     assert!(server.wait_for(Duration::from_secs(5), stopped), "{:?}", server.received());
     assert_eq!(server.speeds(), (0, 0));
+}
+
+#[test]
+fn a_second_signal_writes_the_stop_itself_and_exits_over_tcp() {
+    a_second_signal_writes_the_stop_itself_and_exits(true);
+}
+
+#[test]
+fn a_second_signal_writes_the_stop_itself_and_exits_on_a_pty() {
+    a_second_signal_writes_the_stop_itself_and_exits(false);
 }
 
 /// A robot that stops answering mid-run: an error (exit 1), the motors stopped (the fake

@@ -159,3 +159,23 @@ fn lockstep_reads_repeat_within_a_step() {
     assert_eq!(wire.say("H"), "h,50,50", "the clock does not move a lockstep world");
     assert_eq!(server.steps(), 1);
 }
+
+/// A host that writes a motion and a stop and closes the port at once (a `drive` killed by a
+/// second signal): the fake executes both before it notices the hang-up, every time.
+#[test]
+fn a_stop_written_just_before_the_host_hangs_up_is_executed() {
+    let server = fake_server(Clock::RealTime, "");
+    for attempt in 1..=30 {
+        {
+            let mut port = Wire::open(server.pty_path());
+            port.0.write_all(b"D,10,10\nD,0,0\n").expect("write");
+        }
+        let hung_up = |log: &[String]| log.len() >= 2 * attempt;
+        assert!(server.wait_for(Duration::from_secs(2), hung_up), "attempt {attempt}: {:?}", server.received());
+        // The hang-up is noticed within a poll of the server; wait for it before the next open.
+        std::thread::sleep(Duration::from_millis(30));
+        let log = server.received();
+        assert_eq!(log[log.len() - 2..], ["D,10,10", "D,0,0"], "attempt {attempt}");
+        assert_eq!(server.speeds(), (0, 0), "attempt {attempt}");
+    }
+}

@@ -293,13 +293,13 @@ impl Stopper {
         let sent = lock(&self.estop).as_mut().map(|e| e.send().is_ok());
         signals::note(&match &self.ending {
             Ending::AfterTheStep => match sent {
-                Some(true) => format!("{name} again: sent D,0,0 and gave up"),
+                Some(true) => format!("{name} again: wrote D,0,0, unacknowledged (the motors may still run); gave up"),
                 Some(false) => format!("{name} again: could not send D,0,0; gave up"),
                 None => format!("{name} again: gave up"),
             },
             Ending::AfterThe { resume, .. } => {
                 let sent = match sent {
-                    Some(true) => "sent D,0,0 and quit",
+                    Some(true) => "wrote D,0,0, unacknowledged (the motors may still run), and quit",
                     Some(false) => "could not send D,0,0; quit",
                     None => "quitting",
                 };

@@ -8,6 +8,10 @@
 //! * Closing the master discards what the host has not read yet, so the master is kept
 //!   open until the host hangs up: [`FakeServer::stop`] waits (bounded) for that.
 //! * Reads time out as `Err(TimedOut)`, never `Ok(0)`.
+//! * A hang-up with bytes still unread shows as `Err(BrokenPipe)` too (serialport's poll
+//!   reports `POLLHUP` before `POLLIN`): a host that writes `D,0,0` and closes at once would
+//!   lose its stop. So, on a hang-up, the bytes left in the master are read past serialport
+//!   ([`read_left_over`]) and executed before the session closes.
 
 use std::io::{self, Read};
 use std::net::{SocketAddr, TcpListener, TcpStream};
@@ -308,8 +312,21 @@ fn serve_pty(mut master: TTYPort, shared: &Shared) {
         match outcome {
             Ok(s) => session = Some(s),
             Err(e) => {
-                if let Some(s) = session.take() {
+                // A host may have come and gone between two polls, its bytes still unread.
+                let left = read_left_over(&master);
+                let host = match session.take() {
+                    None if !left.is_empty() => Session::open(&mut io::sink(), shared, "a host opened the pty").ok(),
+                    s => s,
+                };
+                if let Some(mut s) = host {
                     debug!(error = %e, "pty hang-up");
+                    if !left.is_empty() {
+                        debug!(bytes = left.len(), "read after the hang-up");
+                        // The host is gone: replies go nowhere, but every command is executed.
+                        if let Err(e) = s.bytes(&mut io::sink(), shared, &left) {
+                            debug!(error = %e, "answering the bytes left after a hang-up");
+                        }
+                    }
                     s.close(shared);
                 }
                 // Nobody has the slave open: poll returns at once, so wait a little.
@@ -318,6 +335,34 @@ fn serve_pty(mut master: TTYPort, shared: &Shared) {
         }
     }
     // Dropping the master here is safe: the host has hung up (or the grace ran out).
+}
+
+/// The bytes a host wrote to the pty before it hung up and nobody read yet: read with
+/// `poll` (no wait) and `read` on the master directly, until nothing is left (the kernel then
+/// reports `EIO`), at most 64 KiB.
+fn read_left_over(master: &TTYPort) -> Vec<u8> {
+    use std::os::fd::AsRawFd;
+    const MOST: usize = 64 * 1024;
+    let fd = master.as_raw_fd();
+    let mut left = Vec::new();
+    let mut buf = [0u8; 512];
+    while left.len() < MOST {
+        let mut poll = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
+        // SAFETY: one valid `pollfd` for a descriptor the master owns, for the whole call.
+        let ready = unsafe { libc::poll(&raw mut poll, 1, 0) };
+        if ready != 1 || poll.revents & libc::POLLIN == 0 {
+            break;
+        }
+        // SAFETY: `buf` is writable for its whole length; `fd` stays open (borrowed from
+        // `master`) during the call.
+        let n = unsafe { libc::read(fd, buf.as_mut_ptr().cast(), buf.len()) };
+        let Ok(n) = usize::try_from(n) else { break };
+        if n == 0 {
+            break;
+        }
+        left.extend_from_slice(&buf[..n]);
+    }
+    left
 }
 
 fn serve_tcp(listener: &TcpListener, shared: &Arc<Shared>) {
