@@ -108,8 +108,10 @@ pub struct FakeKhepera<R> {
     control: Control,
     /// Wheel speeds in effect, pulse units (clamped to ±[`PRACTICAL_MAX_SPEED`]).
     speeds: (i32, i32),
-    /// Position counters, pulses.
-    counters: (f64, f64),
+    /// The position counters minus what the wheels have turned ([`ContinuousRobot::
+    /// wheel_travel_pulses`]), pulses: `G` sets it. The counters follow the wheels, so they
+    /// move when the world does, and only then (in a team, when another robot's `D` steps it).
+    counter_offset: (f64, f64),
     speed_pid: [i32; 3],
     position_pid: [i32; 3],
     /// Max speed left, acc left, max speed right, acc right.
@@ -131,7 +133,7 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
             advanced: Duration::ZERO,
             control: Control::Speed,
             speeds: (0, 0),
-            counters: (0.0, 0.0),
+            counter_offset: (0.0, 0.0),
             speed_pid: [3800, 800, 100],
             position_pid: [3000, 20, 4000],
             profile: [20, 64, 20, 64],
@@ -205,21 +207,16 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
             let piece = (due - self.advanced).min(STEP);
             let dt_s = piece.as_secs_f64();
             self.drive_wheels(dt_s / SPEED_UNIT_S)?;
-            let before = self.robot.wheel_travel_pulses();
             self.robot.advance_s(dt_s)?;
-            self.count(before);
             self.advanced += piece;
         }
         Ok(())
     }
 
-    /// One 100 ms step (lockstep mode): drive the wheels as the control mode says, move the
-    /// counters.
+    /// One 100 ms step (lockstep mode): drive the wheels as the control mode says.
     fn step_world(&mut self) -> Result<(), R::Error> {
         self.drive_wheels(SLICES_PER_STEP)?;
-        let before = self.robot.wheel_travel_pulses();
         self.robot.step()?;
-        self.count(before);
         self.steps += 1;
         Ok(())
     }
@@ -233,19 +230,18 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
                 let max = i64::from(max.clamp(0, m));
                 (((target - at) / slices).round() as i64).clamp(-max, max) as i32
             };
-            self.speeds =
-                (toward(left, self.counters.0, self.profile[0]), toward(right, self.counters.1, self.profile[2]));
+            let at = self.counters();
+            self.speeds = (toward(left, at.0, self.profile[0]), toward(right, at.1, self.profile[2]));
         }
         self.robot.set_speed_units(self.speeds.0, self.speeds.1)
     }
 
-    /// Move the position counters by what the wheels turned since they had turned `before`
-    /// (the encoders count the motors, gain and lag included; with ideal motors, the speeds
-    /// in effect times the 10-ms slices).
-    fn count(&mut self, before: (f64, f64)) {
-        let now = self.robot.wheel_travel_pulses();
-        self.counters.0 += now.0 - before.0;
-        self.counters.1 += now.1 - before.1;
+    /// The position counters, pulses: what the wheels have turned since the last `G` (the
+    /// encoders count the motors, gain and lag included; with ideal motors, the speeds in
+    /// effect times the 10-ms slices), plus the value `G` set.
+    fn counters(&self) -> (f64, f64) {
+        let turned = self.robot.wheel_travel_pulses();
+        (turned.0 + self.counter_offset.0, turned.1 + self.counter_offset.1)
     }
 
     /// The largest wheel speed the fake runs, pulse units: the BIOS's practical limit (or
@@ -312,11 +308,13 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
                 ack
             }
             Command::SetPositionCounters { left, right } => {
-                self.counters = (f64::from(left), f64::from(right));
+                let turned = self.robot.wheel_travel_pulses();
+                self.counter_offset = (f64::from(left) - turned.0, f64::from(right) - turned.1);
                 ack
             }
             Command::ReadPosition => {
-                Reply::Position { left: Self::counter(self.counters.0), right: Self::counter(self.counters.1) }
+                let at = self.counters();
+                Reply::Position { left: Self::counter(at.0), right: Self::counter(at.1) }
             }
             Command::ReadAnalog { channel } => Reply::Analog(ANALOG_VALUES[usize::from(channel.min(5))]),
             Command::SetProfile { max_speed_left, acceleration_left, max_speed_right, acceleration_right } => {
@@ -328,10 +326,8 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
                     Control::Position { left, right } => (Some(left), Some(right)),
                     _ => (None, None),
                 };
-                Reply::Status(MotionStatus {
-                    left: Self::wheel_status(tl, self.counters.0),
-                    right: Self::wheel_status(tr, self.counters.1),
-                })
+                let at = self.counters();
+                Reply::Status(MotionStatus { left: Self::wheel_status(tl, at.0), right: Self::wheel_status(tr, at.1) })
             }
             Command::SetLed { led, action } => {
                 let slot = &mut self.leds[usize::from(led.min(MAX_LED))];

@@ -308,6 +308,25 @@ mod tests {
         assert!((energy - (1.0 - 16.667 / 10_000.0)).abs() < 1e-3, "{energy}");
     }
 
+    /// The position counters count what the wheels turned: in lockstep nothing until the
+    /// world steps, then each robot's own step, whichever robot's `D` stepped the world.
+    #[test]
+    fn lockstep_odometry_follows_the_world() {
+        let mut t = two(Clock::Lockstep);
+        assert_eq!(say(&mut t, 1, "D,10,10"), "d");
+        assert_eq!(say(&mut t, 1, "H"), "h,0,0", "the world has not stepped");
+        assert_eq!(say(&mut t, 1, "D,10,10"), "d");
+        assert_eq!(say(&mut t, 1, "H"), "h,0,0", "robot 1 still has no speeds");
+        assert_eq!(say(&mut t, 1, "*1"), "*1");
+        assert_eq!(say(&mut t, 1, "D,5,-5"), "d");
+        // 10 units for 10 slices of 10 ms; 5 for robot 1.
+        assert_eq!(say(&mut t, 1, "H"), "h,50,-50");
+        assert_eq!(say(&mut t, 1, "*0"), "*0");
+        assert_eq!(say(&mut t, 1, "H"), "h,100,100", "robot 0 moved when robot 1's D stepped the world");
+        assert_eq!(say(&mut t, 1, "G,7,7"), "g");
+        assert_eq!(say(&mut t, 1, "H"), "h,7,7");
+    }
+
     #[test]
     fn energy_refills_in_a_zone() {
         let mut t = two(Clock::Lockstep);
