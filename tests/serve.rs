@@ -112,3 +112,60 @@ fn a_lockstep_team_of_one_gives_the_log_of_run() {
         assert_eq!(e, g, "step {}", i + 1);
     }
 }
+
+/// One line to a TCP server and its answer.
+fn ask(stream: &mut std::net::TcpStream, line: &str) -> String {
+    use std::io::{BufRead, BufReader, Write};
+    stream.write_all(format!("{line}\n").as_bytes()).expect("write");
+    let mut reply = String::new();
+    BufReader::new(stream).read_line(&mut reply).expect("a reply");
+    reply.trim_end().to_string()
+}
+
+/// A plain `drive` against a lockstep team of two would drive robot 0 of a world that never
+/// steps: its speeds are refused, it says how to pick a robot, and it exits 1 after no step.
+/// With `--robot K`, two drives drive the two robots, the world steps and every robot's
+/// position counters move; `--robot` against a single robot is refused.
+#[test]
+fn drive_selects_its_robot_of_a_lockstep_team_or_is_refused() {
+    let dir = scratch("serve-drive-robot");
+    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    let world = world_path(WORLD);
+    let world = world.to_str().expect("utf-8");
+    let yaks = || Command::new(env!("CARGO_BIN_EXE_yaks-rs"));
+    let (_serve, address) =
+        start_serve(&[world, "--tcp", "127.0.0.1:0", "--robots", "2", "--lockstep", "--start", "0", "--seed", "1"]);
+    let drive = |extra: &[&str]| {
+        let mut c = yaks();
+        c.args(["drive", "--port", &address, "avoid.net", "--steps", "10"]).args(extra).current_dir(&dir);
+        c
+    };
+    let (ok, out, err) = finish(&mut drive(&["--period-ms", "0"]), Duration::from_secs(30));
+    assert!(!ok, "{out}{err}");
+    assert!(err.contains("lockstep team of 2 robots: select one first, *0 to *1 (drive --robot K)"), "{err}");
+    assert!(out.contains("steps:       0\n"), "{out}");
+
+    let mut first = drive(&["--robot", "0"]);
+    let first = std::thread::spawn(move || finish(&mut first, Duration::from_secs(30)));
+    let (ok, out, err) = finish(&mut drive(&["--robot", "1"]), Duration::from_secs(30));
+    assert!(ok, "{out}{err}");
+    assert!(out.contains(", robot 1 of the team"), "{out}");
+    let (ok, out, err) = first.join().expect("drive --robot 0");
+    assert!(ok, "{out}{err}");
+    let mut watch = std::net::TcpStream::connect(address.strip_prefix("tcp:").expect("tcp:")).expect("connect");
+    for k in ["0", "1"] {
+        assert_eq!(ask(&mut watch, &format!("*{k}")), format!("*{k}"));
+        let h = ask(&mut watch, "H");
+        assert!(h.starts_with("h,") && h != "h,0,0", "robot {k}: {h}");
+        assert_eq!(ask(&mut watch, "E"), "e,0,0", "robot {k} stopped");
+    }
+
+    let (_fake, line) = start_fake(&["--world", world, "--tcp", "127.0.0.1:0"]);
+    let tcp = line.split(' ').nth(1).expect("a TCP address").to_string();
+    let mut single = yaks();
+    single.args(["drive", "--port", &tcp, "avoid.net", "--robot", "0"]).current_dir(&dir);
+    let out = output_within(single, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("it is a single robot, not a team server"), "{err}");
+}

@@ -49,6 +49,11 @@ pub struct DriveArgs {
     link: PortFlags,
     /// The network (`best.net` of a run).
     net: PathBuf,
+    /// On a team server (`yaks-rs serve --robots N`), drive robot K (from 0): `*K`, the Yaks
+    /// protocol's robot select, is sent after the handshake. A lockstep team of several robots
+    /// refuses the speeds of a connection that selected none.
+    #[arg(long, value_name = "K")]
+    robot: Option<u32>,
     /// Stop after N steps (default: run until Ctrl-C or another signal).
     #[arg(long, conflicts_with = "duration")]
     steps: Option<u64>,
@@ -118,7 +123,11 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     )?;
     let mut publisher = view.as_ref().map(View::publisher);
 
-    let (mut robot, answered) = stopper.open(&args.link.port, config)?;
+    let (mut robot, mut answered) = stopper.open(&args.link.port, config)?;
+    if let Some(k) = args.robot {
+        robot.select_robot(k).map_err(|e| Failure::Input(format!("error: --robot {k}: {e}")))?;
+        answered.push_str(&format!(", robot {k} of the team"));
+    }
     say(&robot_line(&answered));
 
     let max_speed = robot.max_speed();

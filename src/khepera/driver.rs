@@ -22,7 +22,7 @@
 //!
 //! A robot that never answers is reported by the handshake within about two seconds with the
 //! defaults (5 tries of ≈ 0.1 s plus a drain each, then a second's listening for a late
-//! reply), far inside the 10 s the issue allows.
+//! reply), far inside 10 s (`tests/khepera_cli.rs` holds it to that).
 //!
 //! **Messages fit the link.** A robot that answers, but after the reply timeout, is reported
 //! as late ([`DriverError::Late`]), with the margin that would do: every try that times out is
@@ -37,7 +37,9 @@ use std::time::{Duration, Instant};
 use tracing::{debug, info, warn};
 
 use super::link::{Link, OpenError, SerialLink, TcpLink};
-use super::protocol::{Command, LedAction, LineFramer, ProtocolError, Reply, StopBits, reply_timeout};
+use super::protocol::{
+    Command, LedAction, LineFramer, MAX_ERROR_REPLY_BYTES, ProtocolError, Reply, StopBits, reply_timeout, wire_time,
+};
 use super::ticker::{Interrupt, TickStats, Ticker};
 use crate::robot::{DEFAULT_MAX_SPEED, MAX_SPEED_LIMIT, ProximityRaw, Robot, STEP_S, StepOutcome};
 
@@ -210,6 +212,28 @@ pub enum DriverError {
     /// A signal (or another [`Interrupt`]) ended the run.
     #[error("interrupted")]
     Interrupted,
+    /// `*n` ([`KheperaRobot::select_robot`]) did not select the robot.
+    #[error("{}", not_selected(port, *.robot, reply.as_deref()))]
+    NotSelected {
+        /// The port.
+        port: String,
+        /// The robot asked for.
+        robot: u32,
+        /// The answer, if a line came back in time.
+        reply: Option<String>,
+    },
+}
+
+/// `*robot` got `reply` (or nothing) instead of `*robot`.
+fn not_selected(port: &str, robot: u32, reply: Option<&str>) -> String {
+    match reply {
+        None => format!("nothing on {port} answered *{robot} (the robot select of a team server) in time"),
+        Some(r) if r.eq_ignore_ascii_case(super::protocol::COMMAND_NOT_FOUND) => format!(
+            "the robot on {port} does not know *{robot}: it is a single robot, not a team server (yaks-rs serve); \
+             drive it without --robot"
+        ),
+        Some(r) => format!("the team server on {port} did not select robot {robot}: it answered {r}"),
+    }
 }
 
 /// Nothing answered `B`: on a serial port the usual causes are the baud rate (the mode
@@ -289,8 +313,10 @@ pub enum TryFailure {
     Refused(String),
 }
 
-/// The commands that may be sent twice without harm (the reference lists more: A C F J P W
-/// are idempotent too, but the issue limits retries to these).
+/// The commands the driver retries: idempotent, and the ones yaks-rs's commands send
+/// (the handshake, the sensors, the speeds, the position counters). The reference lists more
+/// idempotent ones (A C F J P W); the driver does not retry them, a documented limit
+/// (`protocol/README.md` §12).
 pub fn is_retryable(command: &Command) -> bool {
     matches!(
         command,
@@ -795,6 +821,43 @@ impl KheperaRobot {
     /// `G`: set the position counters.
     pub fn set_position(&mut self, left: i32, right: i32) -> Result<(), DriverError> {
         self.command(&Command::SetPositionCounters { left, right }).map(|_| ())
+    }
+
+    /// `*n`, the robot select of the Yaks simulator's TCP protocol (`yaks-rs serve`,
+    /// `protocol/README.md` §14): from now on this connection drives robot `n` (from 0) of
+    /// the team, its answer `*n`. Not a Khepera command (a robot answers `Command not
+    /// found`), so one try, its timeout that of a line and an error line at the baud rate
+    /// plus the margin.
+    pub fn select_robot(&mut self, n: u32) -> Result<(), DriverError> {
+        let select = format!("*{n}");
+        let bytes = select.len() + 1 + MAX_ERROR_REPLY_BYTES;
+        let timeout =
+            wire_time(bytes, self.config.baud, self.config.stop_bits).saturating_add(self.config.reply_margin);
+        self.discard_backlog()?;
+        self.write(format!("{select}\n").as_bytes())?;
+        let deadline = Instant::now() + timeout;
+        let mut buf = [0u8; 1];
+        let reply = loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break None;
+            }
+            if self.link.read_within(&mut buf, left).map_err(|e| self.io_error(e))? == 0 {
+                continue;
+            }
+            self.received_bytes += 1;
+            match self.framer.push_byte(buf[0]) {
+                Some(Ok(line)) if line.iter().all(u8::is_ascii_whitespace) => {}
+                Some(Ok(line)) => break Some(String::from_utf8_lossy(&line).trim().to_string()),
+                Some(Err(_)) => break Some("a line too long".to_string()),
+                None => {}
+            }
+        };
+        if reply.as_deref() == Some(select.as_str()) {
+            return Ok(());
+        }
+        self.drain()?;
+        Err(DriverError::NotSelected { port: self.port.clone(), robot: n, reply })
     }
 
     /// `L`: switch an LED. A toggle is not retried (it would toggle twice).

@@ -15,7 +15,10 @@
 //! with `*n`, or each robot have its own host.
 //!
 //! Lockstep: the world takes a step when every robot has been given its speeds (`D`) for
-//! the step; readings (`N`) are those of the last step. Real time: before every line the
+//! the step; readings (`N`) are those of the last step. With several robots, a host's `D`
+//! is refused (`z,lockstep team of N robots: select one first, *0 to *N-1`) until it has
+//! selected a robot: a host that knows nothing of the team would drive robot 0 of a world
+//! that never steps. Real time: before every line the
 //! server moves every robot by the wall time since it last moved, robot after robot.
 
 use std::collections::BTreeMap;
@@ -25,7 +28,7 @@ use std::time::Instant;
 
 use super::robot::{Clock, ContinuousRobot, FakeKhepera};
 use super::server::Brain;
-use crate::khepera::protocol::{PRACTICAL_MAX_SPEED, Reply};
+use crate::khepera::protocol::{Command, PRACTICAL_MAX_SPEED, Reply};
 use crate::robot::{ProximityRaw, Robot, StepOutcome};
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, Scene, SimConfig, StartChoice, StartError, Swarm};
@@ -172,6 +175,13 @@ impl Team {
         f(&self.shared.lock().unwrap_or_else(|p| p.into_inner()).swarm)
     }
 
+    /// Whether host `connection` must select a robot (`*n`) before its `D` is taken: in a
+    /// lockstep team of several robots, where a host that drives only robot 0 (unaware of
+    /// the team) would freeze the world, waiting for the others' speeds.
+    fn needs_selection(&self, connection: u64) -> bool {
+        self.robots.len() > 1 && self.robots[0].clock() == Clock::Lockstep && !self.selected.contains_key(&connection)
+    }
+
     /// The reply to one line from host `connection` at `now`.
     pub fn answer(&mut self, connection: u64, text: &[u8], now: Instant) -> Option<Vec<u8>> {
         for r in &mut self.robots {
@@ -179,6 +189,16 @@ impl Team {
         }
         let selected = self.selected.get(&connection).copied().unwrap_or(0);
         let Some(command) = yaks_command(text) else {
+            if self.needs_selection(connection) && matches!(Command::parse(text), Ok(Command::SetSpeed { .. })) {
+                let n = self.robots.len();
+                return Some(
+                    Reply::Error(format!(
+                        "lockstep team of {n} robots: select one first, *0 to *{} (drive --robot K)",
+                        n - 1
+                    ))
+                    .encode(),
+                );
+            }
             let Ok(reply) = self.robots[selected].answer(text, now);
             return reply.map(|r| r.encode());
         };
@@ -288,6 +308,11 @@ mod tests {
     #[test]
     fn lockstep_steps_when_every_robot_has_its_speeds() {
         let mut t = two(Clock::Lockstep);
+        assert_eq!(
+            say(&mut t, 1, "D,-5,5"),
+            "z,lockstep team of 2 robots: select one first, *0 to *1 (drive --robot K)"
+        );
+        assert_eq!(say(&mut t, 1, "*0"), "*0");
         assert_eq!(say(&mut t, 1, "D,-5,5"), "d");
         assert_eq!(t.with_swarm(|s| s.pose(0).heading_rad), 0.0, "robot 1 has no speeds yet");
         assert_eq!(say(&mut t, 1, "*1"), "*1");
@@ -313,6 +338,7 @@ mod tests {
     #[test]
     fn lockstep_odometry_follows_the_world() {
         let mut t = two(Clock::Lockstep);
+        assert_eq!(say(&mut t, 1, "*0"), "*0");
         assert_eq!(say(&mut t, 1, "D,10,10"), "d");
         assert_eq!(say(&mut t, 1, "H"), "h,0,0", "the world has not stepped");
         assert_eq!(say(&mut t, 1, "D,10,10"), "d");
