@@ -1,7 +1,15 @@
 """``yaks.Khepera``: a real Khepera (or ``yaks-rs fake-khepera``) from Python, through the driver of
 ``yaks-rs drive``: drain and handshake at open, retries of the idempotent commands, and the
 motors stopped (``D,0,0``, bounded) when the robot is closed, when a ``with`` block ends by an
-exception, when the object is collected and when the interpreter exits.
+exception, when the object is collected, when the interpreter exits, and on SIGTERM and SIGHUP
+(as ``yaks-rs drive`` does; SIGINT is Python's ``KeyboardInterrupt``, an exception like any).
+
+The SIGTERM and SIGHUP handlers are installed when the first robot opens (from the main thread:
+Python runs signal handlers there only), unless the signal is ignored. They stop every open
+robot, then hand the signal on: to the handler that was there before (called as Python would
+have called it), or, if there was none, to the default action, so the process still ends with
+the signal (exit status 143 or 129 in a shell). A handler installed after the robot opened
+replaces this one; SIGKILL cannot be caught: after it the robot keeps its last speeds.
 
     with yaks.Khepera("/dev/ttyUSB0") as robot:            # drive's flags: baud=, max_speed=, period_ms=, ...
         rows = robot.drive(yaks.Network.load("best.net"), steps=300)   # [(raw readings, (left, right) units)]
@@ -9,6 +17,9 @@ exception, when the object is collected and when the interpreter exits.
 """
 
 import atexit
+import os
+import signal
+import threading
 import weakref
 
 from ._yaks import KheperaDriver, KheperaError
@@ -36,6 +47,7 @@ class Khepera:
     def __init__(self, port, **options):
         self._driver = KheperaDriver(str(port), **options)
         _open.add(self)
+        _watch_signals()
 
     def __getattr__(self, name):
         return getattr(self.__dict__["_driver"], name)
@@ -87,3 +99,44 @@ def _stop_all():
             robot.close()
         except Exception:  # noqa: BLE001 - exiting; the driver has tried its bounded stop
             pass
+
+
+# The termination signals `yaks-rs drive` stops the robot on, besides SIGINT.
+_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+# Each watched signal's handler from before ours.
+_previous = {}
+
+
+def _watch_signals():
+    """Install the stopping handler for SIGTERM and SIGHUP, once (see the module docstring)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for signum in _SIGNALS:
+        if signum in _previous:
+            continue
+        previous = signal.getsignal(signum)
+        if previous is signal.SIG_IGN or previous is None:
+            continue  # ignored (or set outside Python): nothing would end the program
+        _previous[signum] = previous
+        signal.signal(signum, _on_signal)
+
+
+def _on_signal(signum, frame):
+    """Stop every open robot (``D,0,0``, acknowledged or bounded), then pass the signal on: to
+    the previous handler (the robots stay open, stopped), or to the default action (closed)."""
+    previous = _previous.get(signum, signal.SIG_DFL)
+    ending = not callable(previous)
+    for robot in list(_open):
+        try:
+            if ending:
+                robot.close()
+            else:
+                robot._driver.stop()
+        except Exception:  # noqa: BLE001 - the driver has tried its bounded stop; go on
+            pass
+    if not ending:
+        previous(signum, frame)
+        return
+    # End the process by the signal itself, as without this handler.
+    signal.signal(signum, signal.SIG_DFL)
+    os.kill(os.getpid(), signum)

@@ -1,9 +1,10 @@
 """yaks.Khepera against `yaks-rs fake-khepera` on a real pty: the driver of `yaks-rs drive`,
-the motors stopped (D,0,0) on close, on an exception and at interpreter exit; and a network
-made in Python drives `yaks-rs drive` as it drives the simulator."""
+the motors stopped (D,0,0) on close, on an exception, at interpreter exit and on SIGTERM and
+SIGHUP; and a network made in Python drives `yaks-rs drive` as it drives the simulator."""
 
 import csv
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -134,3 +135,40 @@ def test_a_python_network_drives_yaks_rs_drive(root, fake, cli, tmp_path):
         logged = [([int(r[f"ir{i}"]) for i in range(8)], (int(r["left"]), int(r["right"]))) for r in csv.DictReader(f)]
     assert logged == simulated_rows(root, yaks.Network.load(tmp_path / "py.net"), steps)
     assert last_d(fake.commands()) == "D,0,0"
+
+
+# Opens the robot, sets D,5,5, says so and waits to be signalled. With "chain", a handler of
+# the program's own comes first: it is called after the stop and exits 3.
+SIGNALLED = """
+import signal, sys, time, yaks
+if sys.argv[2] == "chain":
+    def mine(signum, frame):
+        print("mine", signum, flush=True)
+        sys.exit(3)
+    signal.signal(signal.SIGTERM, mine)
+    signal.signal(signal.SIGHUP, mine)
+robot = yaks.Khepera(sys.argv[1], period_ms=0, reply_margin_ms=50)
+robot.set_speed_units(5, 5)
+print("driving", flush=True)
+while True:
+    time.sleep(0.05)
+"""
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
+@pytest.mark.parametrize("chain", ["default", "chain"])
+def test_sigterm_and_sighup_stop_the_motors(fake, signum, chain):
+    proc = subprocess.Popen([sys.executable, "-c", SIGNALLED, fake.port, chain], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline() == "driving\n"
+        fake.wait_for(lambda c: "D,5,5" in c)
+        proc.send_signal(signum)
+        out = proc.communicate(timeout=10)[0]
+    finally:
+        proc.kill()
+    if chain == "chain":
+        assert (proc.returncode, out) == (3, f"mine {int(signum)}\n")
+    else:
+        assert proc.returncode == -signum, "the process ends by the signal, as without the handler"
+    commands = fake.wait_for(lambda c: c[-1] == "D,0,0")
+    assert commands.index("D,5,5") < len(commands) - 1
