@@ -61,7 +61,7 @@ fn pair(reply: &str, key: &str) -> (i64, i64) {
 /// `yaks-rs fake-khepera` in the test world, and its pty path.
 fn fake_process(extra: &[&str]) -> (ChildGuard, String) {
     let world = world_path(WORLD);
-    let mut args = vec!["--world", world.to_str().expect("utf-8"), "--start", "0"];
+    let mut args = vec![world.to_str().expect("utf-8"), "--start", "0"];
     args.extend_from_slice(extra);
     let (child, line) = start_fake(&args);
     let path = line.split(' ').next().expect("a path").to_string();
@@ -178,4 +178,51 @@ fn a_stop_written_just_before_the_host_hangs_up_is_executed() {
         assert_eq!(log[log.len() - 2..], ["D,10,10", "D,0,0"], "attempt {attempt}");
         assert_eq!(server.speeds(), (0, 0), "attempt {attempt}");
     }
+}
+
+/// One line from a TCP stream (up to its LF), or `None` at the end of the stream.
+fn tcp_line(stream: &mut std::net::TcpStream) -> Option<String> {
+    let mut got = Vec::new();
+    let mut byte = [0u8; 1];
+    while !got.ends_with(b"\n") {
+        if stream.read(&mut byte).expect("read within 2 s") == 0 {
+            return None;
+        }
+        got.push(byte[0]);
+    }
+    Some(String::from_utf8_lossy(&got).trim_end().to_string())
+}
+
+/// The fake serves one TCP host at a time: a second one is told so at once and disconnected,
+/// and a host silent for longer than the idle timeout is told so and dropped, which frees the
+/// robot for the next.
+#[test]
+fn a_busy_fake_refuses_a_second_tcp_host_and_drops_an_idle_one() {
+    use std::net::TcpStream;
+    use yaks::khepera::fake::{BUSY_LINE, FaultSpec, ServeOptions};
+    let options = ServeOptions {
+        faults: FaultSpec::default(),
+        tcp: Some("127.0.0.1:0".parse().expect("address")),
+        tcp_idle: Some(Duration::from_millis(400)),
+        ..ServeOptions::default()
+    };
+    let server = fake_server_options(Clock::RealTime, options);
+    let address = server.tcp_addr().expect("tcp");
+    let connect = || {
+        let s = TcpStream::connect(address).expect("connect");
+        s.set_read_timeout(Some(Duration::from_secs(2))).expect("timeout");
+        s
+    };
+    let mut holder = connect();
+    holder.write_all(b"B\n").expect("write");
+    assert_eq!(tcp_line(&mut holder).as_deref(), Some("b,5.02,5.01"));
+    let mut second = connect();
+    assert_eq!(tcp_line(&mut second).as_deref(), Some(BUSY_LINE));
+    assert_eq!(tcp_line(&mut second), None, "and disconnected");
+    // The holder says nothing for 0.4 s.
+    assert_eq!(tcp_line(&mut holder).as_deref(), Some("z,idle for 0.4 s: disconnected"));
+    assert_eq!(tcp_line(&mut holder), None);
+    let mut next = connect();
+    next.write_all(b"B\n").expect("write");
+    assert_eq!(tcp_line(&mut next).as_deref(), Some("b,5.02,5.01"));
 }

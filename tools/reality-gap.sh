@@ -28,7 +28,7 @@ bin=target/release/yaks-rs
 mkdir -p "$out"
 
 # 1. Calibrate the robot: a fake playing it in the calibration world, in lockstep.
-"$bin" fake-khepera --world worlds/calibration.world --start 0 --lockstep --robot-file "$robot" > "$out/fake.txt" &
+"$bin" fake-khepera worlds/calibration.world --start 0 --lockstep --robot-file "$robot" > "$out/fake.txt" &
 fake=$!
 trap 'kill $fake 2>/dev/null || true' EXIT
 for _ in $(seq 50); do [ -s "$out/fake.txt" ] && break; sleep 0.1; done
@@ -73,7 +73,7 @@ for name in ideal calibrated varied; do
   dir="$out/avoid-walls-$name-301"
   "$bin" run worlds/avoid-walls.world "$dir/best.net" --start 0 --seed 1 --steps 200 --robot-file "$robot" \
     --trajectory "$dir/run-on-robot.csv" > /dev/null
-  "$bin" fake-khepera --world worlds/avoid-walls.world --start 0 --seed 1 --lockstep --robot-file "$robot" \
+  "$bin" fake-khepera worlds/avoid-walls.world --start 0 --seed 1 --lockstep --robot-file "$robot" \
     > "$out/fake.txt" &
   fake=$!
   for _ in $(seq 50); do [ -s "$out/fake.txt" ] && break; sleep 0.1; done

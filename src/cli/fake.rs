@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use clap::Args;
 
@@ -22,8 +22,11 @@ use yaks::view::{Page, Publisher, Scenery, View};
 #[derive(Debug, Args)]
 pub struct FakeArgs {
     /// The world the simulated robot lives in.
-    #[arg(long)]
-    world: PathBuf,
+    #[arg(required_unless_present = "world_flag")]
+    world: Option<PathBuf>,
+    /// The world as a flag, for older scripts (the positional argument is the one to use).
+    #[arg(long = "world", value_name = "WORLD", hide = true, conflicts_with = "world")]
+    world_flag: Option<PathBuf>,
     /// Where the episode starts, and its seed.
     #[command(flatten)]
     episode: super::robot_flags::EpisodeFlags,
@@ -37,9 +40,15 @@ pub struct FakeArgs {
     /// Pretend 8N1 instead of 8N2 (for the pace fault).
     #[arg(long)]
     one_stop_bit: bool,
-    /// Also serve on this TCP address, e.g. 127.0.0.1:4000 (port 0: any free port).
+    /// Also serve on this TCP address, e.g. 127.0.0.1:4000 (port 0: any free port). One TCP
+    /// host at a time, as on a serial line: one that connects while another is served gets
+    /// the line `z,busy: ...` and is disconnected.
     #[arg(long, value_name = "ADDR")]
     tcp: Option<SocketAddr>,
+    /// Drop a TCP host that has sent nothing for S seconds (after a line `z,idle ...`), so a
+    /// forgotten client or a stale socat does not hold the robot for ever; 0: never.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_TCP_IDLE_S)]
+    tcp_idle_timeout_s: u64,
     /// Faults to inject, e.g. pace,banner,drop=0.01 (see protocol/README.md).
     #[arg(long, value_name = "SPEC", default_value = "")]
     faults: String,
@@ -53,7 +62,14 @@ pub struct FakeArgs {
     view: super::view_flags::ViewFlags,
 }
 
+/// `--tcp-idle-timeout-s`'s default: a minute, far longer than any pause of a control loop.
+const DEFAULT_TCP_IDLE_S: u64 = 60;
+
 pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
+    let world_path =
+        args.world.clone().or_else(|| args.world_flag.clone()).ok_or_else(|| {
+            Failure::Input("error: fake-khepera needs a world: yaks-rs fake-khepera WORLD".to_string())
+        })?;
     if !BAUD_RATES.contains(&args.baud) {
         return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
     }
@@ -62,13 +78,13 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let spec = RobotSpec { max_speed: PRACTICAL_MAX_SPEED, ..args.robot_flags.spec()? };
     let config = spec.sim_config(args.relocate_zones, Variation::NONE);
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
-    let (world, _) = load(&args.world)?;
+    let (world, _) = load(&world_path)?;
     let ir = super::robot_flags::sensor_model(&spec)?;
     let start = args.episode.start_choice();
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
     let view = args.view.start(
         || Page {
-            title: format!("fake-khepera: {}", args.world.display()),
+            title: format!("fake-khepera: {}", world_path.display()),
             scenery: Scenery::World {
                 world: Box::new(world.clone()),
                 body: Body::new(config.model),
@@ -79,10 +95,11 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
         None,
     )?;
     let brain = fake::simulated(world, ir, config, start, args.episode.seed, clock)
-        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+        .map_err(|e| Failure::Input(format!("error: {}: {e}", world_path.display())))?;
     let brain = Watched { fake: brain, view: view.as_ref().map(View::publisher), hits: 0 };
     let stop_bits = if args.one_stop_bit { StopBits::One } else { StopBits::Two };
-    let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp, concurrent_tcp: false };
+    let tcp_idle = (args.tcp_idle_timeout_s > 0).then(|| Duration::from_secs(args.tcp_idle_timeout_s));
+    let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp, concurrent_tcp: false, tcp_idle };
     let server =
         FakeServer::start(brain, options).map_err(|e| Failure::Runtime(format!("error: cannot serve: {e}")))?;
     let mut first = server.pty_path().to_string();

@@ -25,7 +25,7 @@ class Fake:
         self.log_path = tmp_path / "fake.log"
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(
-            [cli, "fake-khepera", "--world", root / "worlds" / "avoid-walls.world", "--start", "0", "--seed", "1",
+            [cli, "fake-khepera", root / "worlds" / "avoid-walls.world", "--start", "0", "--seed", "1",
              "--lockstep"],
             stdout=subprocess.PIPE, stderr=self._log, text=True, env={"RUST_LOG": "debug", "PATH": "/usr/bin:/bin"})
         self.port = self.proc.stdout.readline().split()[0]

@@ -19,7 +19,7 @@ mod team;
 
 pub use faults::{FaultSpec, FaultSpecError, Injector, SPLIT_GAP};
 pub use robot::{ANALOG_VALUES, Clock, ContinuousRobot, FAKE_VERSION, FakeKhepera, NO_TURRET, RESET_BANNER};
-pub use server::{Brain, FakeServer, STOP_GRACE, ServeOptions};
+pub use server::{BUSY_LINE, Brain, FakeServer, STOP_GRACE, ServeOptions};
 pub use team::{Member, Team, team};
 
 use crate::khepera::protocol::PRACTICAL_MAX_SPEED;

@@ -13,7 +13,7 @@
 //!   lose its stop. So, on a hang-up, the bytes left in the master are read past serialport
 //!   ([`read_left_over`]) and executed before the session closes.
 
-use std::io::{self, Read};
+use std::io::{self, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -84,13 +84,24 @@ pub struct ServeOptions {
     /// Also listen on this TCP address (`127.0.0.1:0` picks a free port).
     pub tcp: Option<SocketAddr>,
     /// Serve TCP hosts at the same time, each on its own thread (a team, one host per
-    /// robot); otherwise one after the other, as a serial line is.
+    /// robot); otherwise one at a time, as a serial line is: a host that connects while
+    /// another is served gets [`BUSY_LINE`] and is disconnected.
     pub concurrent_tcp: bool,
+    /// Drop a TCP host that has sent nothing for this long (after a `z,idle` line), so that a
+    /// forgotten client or a stale bridge does not hold the robot for ever; `None`: never.
+    pub tcp_idle: Option<Duration>,
 }
 
 impl Default for ServeOptions {
     fn default() -> Self {
-        Self { faults: FaultSpec::default(), baud: 38400, stop_bits: StopBits::Two, tcp: None, concurrent_tcp: false }
+        Self {
+            faults: FaultSpec::default(),
+            baud: 38400,
+            stop_bits: StopBits::Two,
+            tcp: None,
+            concurrent_tcp: false,
+            tcp_idle: None,
+        }
     }
 }
 
@@ -365,11 +376,23 @@ fn read_left_over(master: &TTYPort) -> Vec<u8> {
     left
 }
 
+/// The line a TCP host gets, before it is disconnected, when another holds the fake
+/// (`ServeOptions::concurrent_tcp` off).
+pub const BUSY_LINE: &str = "z,busy: this fake Khepera serves one TCP host at a time, and another is connected";
+
 fn serve_tcp(listener: &TcpListener, shared: &Arc<Shared>) {
     let mut hosts: Vec<JoinHandle<()>> = Vec::new();
     while !shared.stop.load(Ordering::SeqCst) {
         match listener.accept() {
-            Ok((stream, peer)) if shared.options.concurrent_tcp => {
+            Ok((mut stream, peer)) => {
+                hosts.retain(|h| !h.is_finished());
+                if !shared.options.concurrent_tcp && !hosts.is_empty() {
+                    // One robot, one host: a second one (or a stale bridge) is told so at
+                    // once rather than left waiting in silence.
+                    info!(%peer, "a TCP host refused: another holds the robot");
+                    let _ = stream.write_all(format!("{BUSY_LINE}\r\n").as_bytes());
+                    continue;
+                }
                 let s = Arc::clone(shared);
                 let spawned = std::thread::Builder::new().name(format!("fake-tcp-{peer}")).spawn(move || {
                     if let Err(e) = serve_stream(stream, &s, peer) {
@@ -379,12 +402,6 @@ fn serve_tcp(listener: &TcpListener, shared: &Arc<Shared>) {
                 match spawned {
                     Ok(h) => hosts.push(h),
                     Err(e) => warn!(error = %e, "cannot serve a TCP host"),
-                }
-                hosts.retain(|h| !h.is_finished());
-            }
-            Ok((stream, peer)) => {
-                if let Err(e) = serve_stream(stream, shared, peer) {
-                    debug!(error = %e, "TCP connection ended");
                 }
             }
             Err(e) if e.kind() == io::ErrorKind::WouldBlock => std::thread::sleep(POLL),
@@ -401,20 +418,30 @@ fn serve_tcp(listener: &TcpListener, shared: &Arc<Shared>) {
     }
 }
 
-/// One TCP connection at a time, until the host closes it.
+/// One TCP connection, until the host closes it, the server stops, or the host has sent
+/// nothing for `ServeOptions::tcp_idle` (it is then told so, with a `z,` line, and dropped).
 fn serve_stream(mut stream: TcpStream, shared: &Shared, peer: SocketAddr) -> io::Result<()> {
     stream.set_nonblocking(false)?;
     stream.set_nodelay(true)?;
     stream.set_read_timeout(Some(POLL))?;
     let mut session = Session::open(&mut stream, shared, &format!("TCP host {peer} connected"))?;
     let mut buf = [0u8; 512];
+    let mut heard = Instant::now();
     let result = loop {
         if shared.stop.load(Ordering::SeqCst) {
             break Ok(());
         }
+        if let Some(idle) = shared.options.tcp_idle
+            && heard.elapsed() >= idle
+        {
+            info!(%peer, idle_s = idle.as_secs_f64(), "TCP host idle: dropped");
+            let line = format!("z,idle for {} s: disconnected\r\n", idle.as_secs_f64());
+            break stream.write_all(line.as_bytes());
+        }
         match stream.read(&mut buf) {
             Ok(0) => break Ok(()),
             Ok(n) => {
+                heard = Instant::now();
                 if let Err(e) = session.bytes(&mut stream, shared, &buf[..n]) {
                     break Err(e);
                 }
