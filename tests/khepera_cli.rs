@@ -38,8 +38,7 @@ fn drive_against_a_lockstep_fake_reproduces_run() {
 
     // Two processes, and the banner waiting on the pty when the driver opens it (the
     // two-process TCSAFLUSH pitfall of the crates reference).
-    let (_fake, first) =
-        start_fake(&["--world", world, "--start", "0", "--seed", "1", "--lockstep", "--faults", "banner"]);
+    let (_fake, first) = start_fake(&[world, "--start", "0", "--seed", "1", "--lockstep", "--faults", "banner"]);
     let mut drive = yaks();
     drive
         .args(["drive", "--port", &first, "avoid.net", "--steps", &steps, "--period-ms", "0", "--log", "drive.csv"])
@@ -301,7 +300,7 @@ fn fake_khepera_serves_tcp_too() {
     std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
     let world = world_path(WORLD);
     let (_fake, first) =
-        start_fake(&["--world", world.to_str().expect("utf-8"), "--start", "0", "--lockstep", "--tcp", "127.0.0.1:0"]);
+        start_fake(&[world.to_str().expect("utf-8"), "--start", "0", "--lockstep", "--tcp", "127.0.0.1:0"]);
     let mut words = first.split(' ');
     let pty = words.next().expect("pty path");
     let tcp = words.next().expect("tcp address");
@@ -364,12 +363,26 @@ fn drive_rejects_bad_input_and_reports_missing_ports() {
     assert_eq!(out.status.code(), Some(2));
     let out = run(&["--port", "/dev/null", "avoid.net", "--steps", "3", "--duration", "1"]);
     assert_eq!(out.status.code(), Some(2), "--steps and --duration exclude each other");
+    // A port that does not open is bad input too; no log is left behind.
+    for port in ["/dev/ttyYAKS-missing", "/dev/null", "tcp:127.0.0.1:1"] {
+        let out = run(&["--port", port, "avoid.net", "--log", "never.csv"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{port}: {err}");
+        assert!(err.starts_with("error: ") && err.contains(port.trim_start_matches("tcp:")), "{port}: {err}");
+        assert!(!dir.join("never.csv").exists(), "{port}: a log without a run");
+    }
     let out = run(&["--port", "/dev/ttyYAKS-missing", "avoid.net"]);
-    assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("does not exist"));
-    let out = yaks().args(["fake-khepera", "--world", "x.world", "--faults", "fast"]).output().expect("run");
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown fault"));
+    // fake-khepera takes the world as every other command does; --world still works.
+    for args in [&["x.world", "--faults", "fast"][..], &["--world", "x.world", "--faults", "fast"]] {
+        let out = yaks().arg("fake-khepera").args(args).output().expect("run");
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("unknown fault"), "{args:?}");
+    }
+    let help = yaks().args(["fake-khepera", "--help"]).output().expect("run");
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(help.contains("[WORLD]") && !help.contains("--world"), "{help}");
+    assert!(help.contains("--tcp-idle-timeout-s <S>") && help.contains("[default: 60]"), "{help}");
 }
 
 /// With the default timeouts, a robot that never answers is reported well within 10 s.

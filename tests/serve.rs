@@ -140,10 +140,12 @@ fn drive_selects_its_robot_of_a_lockstep_team_or_is_refused() {
         c.args(["drive", "--port", &address, "avoid.net", "--steps", "10"]).args(extra).current_dir(&dir);
         c
     };
-    let (ok, out, err) = finish(&mut drive(&["--period-ms", "0"]), Duration::from_secs(30));
+    let (ok, out, err) = finish(&mut drive(&["--period-ms", "0", "--log", "refused.csv"]), Duration::from_secs(30));
     assert!(!ok, "{out}{err}");
     assert!(err.contains("lockstep team of 2 robots: select one first, *0 to *1 (drive --robot K)"), "{err}");
     assert!(out.contains("steps:       0\n"), "{out}");
+    assert!(out.contains("log:         none (refused.csv removed: no step was driven)"), "{out}");
+    assert!(!dir.join("refused.csv").exists(), "a header-only log");
 
     let mut first = drive(&["--robot", "0"]);
     let first = std::thread::spawn(move || finish(&mut first, Duration::from_secs(30)));
@@ -160,7 +162,7 @@ fn drive_selects_its_robot_of_a_lockstep_team_or_is_refused() {
         assert_eq!(ask(&mut watch, "E"), "e,0,0", "robot {k} stopped");
     }
 
-    let (_fake, line) = start_fake(&["--world", world, "--tcp", "127.0.0.1:0"]);
+    let (_fake, line) = start_fake(&[world, "--tcp", "127.0.0.1:0"]);
     let tcp = line.split(' ').nth(1).expect("a TCP address").to_string();
     let mut single = yaks();
     single.args(["drive", "--port", &tcp, "avoid.net", "--robot", "0"]).current_dir(&dir);

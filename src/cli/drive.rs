@@ -123,11 +123,23 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     )?;
     let mut publisher = view.as_ref().map(View::publisher);
 
-    let (mut robot, mut answered) = stopper.open(&args.link.port, config)?;
-    if let Some(k) = args.robot {
-        robot.select_robot(k).map_err(|e| Failure::Input(format!("error: --robot {k}: {e}")))?;
-        answered.push_str(&format!(", robot {k} of the team"));
-    }
+    // A run that never starts leaves no log behind.
+    let opened = stopper.open(&args.link.port, config).and_then(|(mut robot, mut answered)| {
+        if let Some(k) = args.robot {
+            robot.select_robot(k).map_err(|e| Failure::Input(format!("error: --robot {k}: {e}")))?;
+            answered.push_str(&format!(", robot {k} of the team"));
+        }
+        Ok((robot, answered))
+    });
+    let (mut robot, answered) = match opened {
+        Ok(opened) => opened,
+        Err(e) => {
+            if let Some(log) = log {
+                let _ = log.remove();
+            }
+            return Err(e);
+        }
+    };
     say(&robot_line(&answered));
 
     let max_speed = robot.max_speed();
@@ -208,8 +220,12 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         ),
         format!("motors:      {}", if stopped.is_ok() { "stopped (D,0,0 acknowledged)" } else { "STOP NOT CONFIRMED" }),
     ];
+    // No row, no file: a header alone would pass for a run.
+    let log = log.and_then(|log| if log.rows == 0 { log.remove() } else { Some(log) });
     if let Some(log) = &log {
         summary.push(format!("log:         {} ({} rows)", log.path.display(), log.rows));
+    } else if let Some(path) = &args.log {
+        summary.push(format!("log:         none ({} removed: no step was driven)", path.display()));
     }
     say(&summary.join("\n"));
     if stopper.by_view() {
@@ -221,15 +237,16 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     match (end, stopped) {
         (End::Failed(e), _) => Err(Failure::Runtime(format!("error: {e}"))),
         (End::LogFailed(e), stopped) => {
-            let path = log.as_ref().map_or_else(String::new, |l| l.path.display().to_string());
-            let rows = log.as_ref().map_or(0, |l| l.rows);
+            let path = args.log.as_ref().map_or_else(String::new, |p| p.display().to_string());
+            let kept = match &log {
+                Some(l) => format!("the log keeps the {} rows before", l.rows),
+                None => "the log, without a row, was removed".to_string(),
+            };
             let robot = match stopped {
                 Ok(()) => format!("the robot was stopped at step {steps}"),
                 Err(e) => format!("the motors may still be running: {e}"),
             };
-            Err(Failure::Runtime(format!(
-                "error: cannot write {path}: {e}; {robot}; the log keeps the {rows} rows before"
-            )))
+            Err(Failure::Runtime(format!("error: cannot write {path}: {e}; {robot}; {kept}")))
         }
         (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
         (End::Interrupted(signal), Ok(())) => Err(stopper.signal_failure(signal)),
@@ -260,6 +277,18 @@ impl Log {
         let mut log = Self { file, path: path.to_path_buf(), whole: 0, rows: 0 };
         log.write_line(LOG_HEADER).map_err(|e| Failure::cannot_write(path, &e))?;
         Ok(log)
+    }
+
+    /// Remove the file (a run without a row); `None`, or the log back if it cannot be removed
+    /// (then it stays, header only, and the summary says so).
+    fn remove(self) -> Option<Self> {
+        match std::fs::remove_file(&self.path) {
+            Ok(()) => None,
+            Err(e) => {
+                tracing::warn!(error = %e, path = %self.path.display(), "cannot remove the empty log");
+                Some(self)
+            }
+        }
     }
 
     /// Append one row.

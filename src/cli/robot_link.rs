@@ -36,7 +36,7 @@ use clap::Args;
 use signal_hook::consts::signal::SIGINT;
 
 use super::{Failure, signals};
-use yaks::khepera::driver::{DriverConfig, EmergencyStop, KheperaRobot, TCP_PREFIX};
+use yaks::khepera::driver::{DriverConfig, DriverError, EmergencyStop, KheperaRobot, TCP_PREFIX};
 use yaks::khepera::protocol::{BAUD_RATES, StopBits};
 use yaks::khepera::ticker::Interrupt;
 use yaks::view::StopAction;
@@ -129,10 +129,15 @@ impl PortFlags {
 /// (its firmware and the link: see [`robot_line`]).
 ///
 /// # Errors
-/// The port does not open or no Khepera answers (a runtime failure, with the driver's advice).
+/// The port does not open (missing, not permitted, busy, not a serial port, a TCP address
+/// that refuses: bad input, exit 2) or no Khepera answers there (a runtime failure, exit 1),
+/// with the driver's advice.
 pub fn open(port: &str, config: DriverConfig) -> Result<(KheperaRobot, String), Failure> {
     let baud = config.baud;
-    let robot = KheperaRobot::open(port, config).map_err(|e| Failure::Runtime(format!("error: {e}")))?;
+    let robot = KheperaRobot::open(port, config).map_err(|e| match e {
+        DriverError::Open(_) => Failure::Input(format!("error: {e}")),
+        e => Failure::Runtime(format!("error: {e}")),
+    })?;
     let (bios, protocol) = robot.version();
     let link = if port.starts_with(TCP_PREFIX) { port.to_string() } else { format!("{port} at {baud} baud") };
     let answered = format!("Khepera BIOS {bios}, protocol {protocol}, on {link}");
