@@ -24,11 +24,42 @@ fn finish(cmd: &mut Command, timeout: Duration) -> (bool, String, String) {
     )
 }
 
-#[test]
-fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
+/// Whether python3 runs (under CI it must).
+fn have_python() -> bool {
     if Command::new("python3").arg("--version").output().is_err() {
         assert!(std::env::var_os("CI").is_none(), "python3 is needed");
         eprintln!("note: skipped, no python3");
+        return false;
+    }
+    true
+}
+
+/// `tests/yaks_client.py` against `serve`, at `address` (`tcp:HOST:PORT`): success, stdout
+/// and stderr.
+fn yaks_client(address: &str) -> (bool, String, String) {
+    let address = address.strip_prefix("tcp:").expect("tcp: address");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/yaks_client.py");
+    finish(Command::new("python3").arg(&script).arg(address), Duration::from_secs(30))
+}
+
+/// The README's `serve` command (three robots in the maze, lockstep): the client counts the
+/// robots and gives each its speeds, so the world steps.
+#[test]
+fn the_python_client_works_with_the_readme_serve_command() {
+    if !have_python() {
+        return;
+    }
+    let maze = world_path("maze.world");
+    let (_serve, address) =
+        start_serve(&[maze.to_str().expect("utf-8"), "--tcp", "127.0.0.1:0", "--robots", "3", "--lockstep"]);
+    let (ok, out, err) = yaks_client(&address);
+    assert!(ok, "{out}{err}");
+    assert!(out.starts_with("ground 1 at step ") || out.starts_with("robot 1 reached no zone in 60 steps"), "{out}");
+}
+
+#[test]
+fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
+    if !have_python() {
         return;
     }
     let dir = scratch("serve-python");
@@ -49,9 +80,7 @@ fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
         "--motor-noise",
         "0",
     ]);
-    let address = address.strip_prefix("tcp:").expect("tcp: address");
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/yaks_client.py");
-    let (ok, out, err) = finish(Command::new("python3").arg(&script).arg(address), Duration::from_secs(30));
+    let (ok, out, err) = yaks_client(&address);
     assert!(ok, "{out}{err}");
     // 205 mm at 10 units (8.33 mm a step): the 25th step enters the zone.
     assert_eq!(out.trim(), "ground 1 at step 25", "{err}");
