@@ -68,7 +68,8 @@ fn fake_process(extra: &[&str]) -> (ChildGuard, String) {
     (child, path)
 }
 
-/// The reproduction: `D,12,-12` then `E` gave `e,10,-10`. The process, as a user runs it.
+/// `D,12,-12` then `E` gives `e,12,-12` (a fake that clamped to a full speed of 10 gave
+/// `e,10,-10`). The process, as a user runs it.
 #[test]
 fn fake_khepera_takes_and_reports_speeds_up_to_127() {
     for mode in [&[][..], &["--lockstep"][..]] {
