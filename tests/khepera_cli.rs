@@ -38,8 +38,7 @@ fn drive_against_a_lockstep_fake_reproduces_run() {
 
     // Two processes, and the banner waiting on the pty when the driver opens it (the
     // two-process TCSAFLUSH pitfall of the crates reference).
-    let (_fake, first) =
-        start_fake(&["--world", world, "--start", "0", "--seed", "1", "--lockstep", "--faults", "banner"]);
+    let (_fake, first) = start_fake(&[world, "--start", "0", "--seed", "1", "--lockstep", "--faults", "banner"]);
     let mut drive = yaks();
     drive
         .args(["drive", "--port", &first, "avoid.net", "--steps", &steps, "--period-ms", "0", "--log", "drive.csv"])
@@ -134,7 +133,8 @@ fn log_rows(path: &Path) -> usize {
 
 /// A signal to a driving `drive`: the fake's last command is `D,0,0` (received before the
 /// exit: drive waits for the acknowledgement, which the fake sends after logging the line),
-/// the exit code is 128 + the signal's number, and the log holds the rows driven so far.
+/// the exit code is 128 + the signal's number, and the log holds a row for every step driven:
+/// as many as the summary's steps and the motion commands the fake received.
 fn a_signal_stops_the_motors(signal: &str, code: i32) {
     let dir = scratch(&format!("signal-{signal}"));
     let server = fake_server(Clock::RealTime, "");
@@ -152,8 +152,15 @@ fn a_signal_stops_the_motors(signal: &str, code: i32) {
     assert!(err.contains(&format!("stopped by SIG{signal}")), "{err}");
     let rows = log_rows(&dir.join("d.csv"));
     let driven = motion_commands(&log);
-    assert!(rows >= 9 && rows <= driven, "{rows} rows for {driven} motion commands");
+    assert!(rows >= 9, "{rows} rows");
+    assert_eq!(rows, driven, "{rows} rows for {driven} motion commands");
+    assert!(out.contains(&format!("steps:       {rows}\n")), "{out}");
+    assert!(out.contains(&format!("over {rows} steps")), "{out}");
     assert!(out.contains(&format!("log:         d.csv ({rows} rows)")), "{out}");
+    // Every step read the sensors first; a signal between N and D leaves one N unanswered by
+    // a D (the step not driven, not counted).
+    let reads = log.iter().filter(|l| *l == "N").count();
+    assert!(reads == rows || reads == rows + 1, "{reads} N for {rows} steps");
 }
 
 #[test]
@@ -180,13 +187,16 @@ fn sigquit_stops_the_motors_before_drive_exits() {
 }
 
 /// A second signal while the main thread is still stopping the robot (a slow robot: 300 ms
-/// per reply): the signal thread writes `D,0,0` itself and drive exits at once. Over TCP,
-/// where the fake can still read what drive wrote after it has exited (a pty loses it).
-#[test]
-fn a_second_signal_sends_the_stop_itself_and_exits() {
-    let dir = scratch("second-signal");
-    let server = fake_server_with(Clock::RealTime, "delay=300", Some("127.0.0.1:0".parse().expect("address")));
-    let port = format!("tcp:{}", server.tcp_addr().expect("tcp"));
+/// per reply): the signal thread writes `D,0,0` itself and drive exits at once, saying that
+/// the stop was written but not acknowledged. The fake executes it: over TCP it reads what
+/// drive wrote after drive has exited; on a pty it reads what is left after the hang-up.
+fn a_second_signal_writes_the_stop_itself_and_exits(tcp: bool) {
+    let dir = scratch(&format!("second-signal-{tcp}"));
+    let server = fake_server_with(Clock::RealTime, "delay=300", tcp.then(|| "127.0.0.1:0".parse().expect("address")));
+    let port = match server.tcp_addr() {
+        Some(addr) => format!("tcp:{addr}"),
+        None => server.pty_path().to_string(),
+    };
     let mut drive = spawn_drive(&port, &dir, &["--reply-margin-ms", "1000"]);
     wait_until_driving(&server, 2);
     send_signal(&drive, "TERM");
@@ -195,11 +205,21 @@ fn a_second_signal_sends_the_stop_itself_and_exits() {
     let status = drive.wait_timeout(Duration::from_secs(5)).expect("drive exits at the second signal");
     let (out, err) = outputs(&mut drive);
     assert_eq!(status.code(), Some(143), "{out}{err}");
-    assert!(err.contains("SIGTERM again: sent D,0,0 and gave up"), "{err}");
+    assert!(err.contains("SIGTERM again: wrote D,0,0, unacknowledged (the motors may still run); gave up"), "{err}");
     // The fake reads the stop after the replies it is still delaying.
     let stopped = |l: &[String]| l.last().is_some_and(|l| l == "D,0,0");
     assert!(server.wait_for(Duration::from_secs(5), stopped), "{:?}", server.received());
     assert_eq!(server.speeds(), (0, 0));
+}
+
+#[test]
+fn a_second_signal_writes_the_stop_itself_and_exits_over_tcp() {
+    a_second_signal_writes_the_stop_itself_and_exits(true);
+}
+
+#[test]
+fn a_second_signal_writes_the_stop_itself_and_exits_on_a_pty() {
+    a_second_signal_writes_the_stop_itself_and_exits(false);
 }
 
 /// A robot that stops answering mid-run: an error (exit 1), the motors stopped (the fake
@@ -280,7 +300,7 @@ fn fake_khepera_serves_tcp_too() {
     std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
     let world = world_path(WORLD);
     let (_fake, first) =
-        start_fake(&["--world", world.to_str().expect("utf-8"), "--start", "0", "--lockstep", "--tcp", "127.0.0.1:0"]);
+        start_fake(&[world.to_str().expect("utf-8"), "--start", "0", "--lockstep", "--tcp", "127.0.0.1:0"]);
     let mut words = first.split(' ');
     let pty = words.next().expect("pty path");
     let tcp = words.next().expect("tcp address");
@@ -343,12 +363,26 @@ fn drive_rejects_bad_input_and_reports_missing_ports() {
     assert_eq!(out.status.code(), Some(2));
     let out = run(&["--port", "/dev/null", "avoid.net", "--steps", "3", "--duration", "1"]);
     assert_eq!(out.status.code(), Some(2), "--steps and --duration exclude each other");
+    // A port that does not open is bad input too; no log is left behind.
+    for port in ["/dev/ttyYAKS-missing", "/dev/null", "tcp:127.0.0.1:1"] {
+        let out = run(&["--port", port, "avoid.net", "--log", "never.csv"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{port}: {err}");
+        assert!(err.starts_with("error: ") && err.contains(port.trim_start_matches("tcp:")), "{port}: {err}");
+        assert!(!dir.join("never.csv").exists(), "{port}: a log without a run");
+    }
     let out = run(&["--port", "/dev/ttyYAKS-missing", "avoid.net"]);
-    assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("does not exist"));
-    let out = yaks().args(["fake-khepera", "--world", "x.world", "--faults", "fast"]).output().expect("run");
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown fault"));
+    // fake-khepera takes the world as every other command does; --world still works.
+    for args in [&["x.world", "--faults", "fast"][..], &["--world", "x.world", "--faults", "fast"]] {
+        let out = yaks().arg("fake-khepera").args(args).output().expect("run");
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("unknown fault"), "{args:?}");
+    }
+    let help = yaks().args(["fake-khepera", "--help"]).output().expect("run");
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(help.contains("[WORLD]") && !help.contains("--world"), "{help}");
+    assert!(help.contains("--tcp-idle-timeout-s <S>") && help.contains("[default: 60]"), "{help}");
 }
 
 /// With the default timeouts, a robot that never answers is reported well within 10 s.

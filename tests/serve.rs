@@ -24,11 +24,42 @@ fn finish(cmd: &mut Command, timeout: Duration) -> (bool, String, String) {
     )
 }
 
-#[test]
-fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
+/// Whether python3 runs (under CI it must).
+fn have_python() -> bool {
     if Command::new("python3").arg("--version").output().is_err() {
         assert!(std::env::var_os("CI").is_none(), "python3 is needed");
         eprintln!("note: skipped, no python3");
+        return false;
+    }
+    true
+}
+
+/// `tests/yaks_client.py` against `serve`, at `address` (`tcp:HOST:PORT`): success, stdout
+/// and stderr.
+fn yaks_client(address: &str) -> (bool, String, String) {
+    let address = address.strip_prefix("tcp:").expect("tcp: address");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/yaks_client.py");
+    finish(Command::new("python3").arg(&script).arg(address), Duration::from_secs(30))
+}
+
+/// The README's `serve` command (three robots in the maze, lockstep): the client counts the
+/// robots and gives each its speeds, so the world steps.
+#[test]
+fn the_python_client_works_with_the_readme_serve_command() {
+    if !have_python() {
+        return;
+    }
+    let maze = world_path("maze.world");
+    let (_serve, address) =
+        start_serve(&[maze.to_str().expect("utf-8"), "--tcp", "127.0.0.1:0", "--robots", "3", "--lockstep"]);
+    let (ok, out, err) = yaks_client(&address);
+    assert!(ok, "{out}{err}");
+    assert!(out.starts_with("ground 1 at step ") || out.starts_with("robot 1 reached no zone in 60 steps"), "{out}");
+}
+
+#[test]
+fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
+    if !have_python() {
         return;
     }
     let dir = scratch("serve-python");
@@ -49,9 +80,7 @@ fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
         "--motor-noise",
         "0",
     ]);
-    let address = address.strip_prefix("tcp:").expect("tcp: address");
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/yaks_client.py");
-    let (ok, out, err) = finish(Command::new("python3").arg(&script).arg(address), Duration::from_secs(30));
+    let (ok, out, err) = yaks_client(&address);
     assert!(ok, "{out}{err}");
     // 205 mm at 10 units (8.33 mm a step): the 25th step enters the zone.
     assert_eq!(out.trim(), "ground 1 at step 25", "{err}");
@@ -111,4 +140,63 @@ fn a_lockstep_team_of_one_gives_the_log_of_run() {
     for (i, (e, g)) in expected.iter().zip(&got).enumerate() {
         assert_eq!(e, g, "step {}", i + 1);
     }
+}
+
+/// One line to a TCP server and its answer.
+fn ask(stream: &mut std::net::TcpStream, line: &str) -> String {
+    use std::io::{BufRead, BufReader, Write};
+    stream.write_all(format!("{line}\n").as_bytes()).expect("write");
+    let mut reply = String::new();
+    BufReader::new(stream).read_line(&mut reply).expect("a reply");
+    reply.trim_end().to_string()
+}
+
+/// A plain `drive` against a lockstep team of two would drive robot 0 of a world that never
+/// steps: its speeds are refused, it says how to pick a robot, and it exits 1 after no step.
+/// With `--robot K`, two drives drive the two robots, the world steps and every robot's
+/// position counters move; `--robot` against a single robot is refused.
+#[test]
+fn drive_selects_its_robot_of_a_lockstep_team_or_is_refused() {
+    let dir = scratch("serve-drive-robot");
+    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    let world = world_path(WORLD);
+    let world = world.to_str().expect("utf-8");
+    let yaks = || Command::new(env!("CARGO_BIN_EXE_yaks-rs"));
+    let (_serve, address) =
+        start_serve(&[world, "--tcp", "127.0.0.1:0", "--robots", "2", "--lockstep", "--start", "0", "--seed", "1"]);
+    let drive = |extra: &[&str]| {
+        let mut c = yaks();
+        c.args(["drive", "--port", &address, "avoid.net", "--steps", "10"]).args(extra).current_dir(&dir);
+        c
+    };
+    let (ok, out, err) = finish(&mut drive(&["--period-ms", "0", "--log", "refused.csv"]), Duration::from_secs(30));
+    assert!(!ok, "{out}{err}");
+    assert!(err.contains("lockstep team of 2 robots: select one first, *0 to *1 (drive --robot K)"), "{err}");
+    assert!(out.contains("steps:       0\n"), "{out}");
+    assert!(out.contains("log:         none (refused.csv removed: no step was driven)"), "{out}");
+    assert!(!dir.join("refused.csv").exists(), "a header-only log");
+
+    let mut first = drive(&["--robot", "0"]);
+    let first = std::thread::spawn(move || finish(&mut first, Duration::from_secs(30)));
+    let (ok, out, err) = finish(&mut drive(&["--robot", "1"]), Duration::from_secs(30));
+    assert!(ok, "{out}{err}");
+    assert!(out.contains(", robot 1 of the team"), "{out}");
+    let (ok, out, err) = first.join().expect("drive --robot 0");
+    assert!(ok, "{out}{err}");
+    let mut watch = std::net::TcpStream::connect(address.strip_prefix("tcp:").expect("tcp:")).expect("connect");
+    for k in ["0", "1"] {
+        assert_eq!(ask(&mut watch, &format!("*{k}")), format!("*{k}"));
+        let h = ask(&mut watch, "H");
+        assert!(h.starts_with("h,") && h != "h,0,0", "robot {k}: {h}");
+        assert_eq!(ask(&mut watch, "E"), "e,0,0", "robot {k} stopped");
+    }
+
+    let (_fake, line) = start_fake(&[world, "--tcp", "127.0.0.1:0"]);
+    let tcp = line.split(' ').nth(1).expect("a TCP address").to_string();
+    let mut single = yaks();
+    single.args(["drive", "--port", &tcp, "avoid.net", "--robot", "0"]).current_dir(&dir);
+    let out = output_within(single, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("it is a single robot, not a team server"), "{err}");
 }

@@ -30,7 +30,7 @@ use clap::Args;
 
 use super::Failure;
 use super::robot_link::{Ending, PortFlags, Stopper, robot_line, say};
-use yaks::controller::{NetController, NetFile, control_step};
+use yaks::controller::{NetController, NetFile, sense_and_act};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
 use yaks::khepera::driver::DriverError;
 use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
@@ -49,6 +49,11 @@ pub struct DriveArgs {
     link: PortFlags,
     /// The network (`best.net` of a run).
     net: PathBuf,
+    /// On a team server (`yaks-rs serve --robots N`), drive robot K (from 0): `*K`, the Yaks
+    /// protocol's robot select, is sent after the handshake. A lockstep team of several robots
+    /// refuses the speeds of a connection that selected none.
+    #[arg(long, value_name = "K")]
+    robot: Option<u32>,
     /// Stop after N steps (default: run until Ctrl-C or another signal).
     #[arg(long, conflicts_with = "duration")]
     steps: Option<u64>,
@@ -118,7 +123,23 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     )?;
     let mut publisher = view.as_ref().map(View::publisher);
 
-    let (mut robot, answered) = stopper.open(&args.link.port, config)?;
+    // A run that never starts leaves no log behind.
+    let opened = stopper.open(&args.link.port, config).and_then(|(mut robot, mut answered)| {
+        if let Some(k) = args.robot {
+            robot.select_robot(k).map_err(|e| Failure::Input(format!("error: --robot {k}: {e}")))?;
+            answered.push_str(&format!(", robot {k} of the team"));
+        }
+        Ok((robot, answered))
+    });
+    let (mut robot, answered) = match opened {
+        Ok(opened) => opened,
+        Err(e) => {
+            if let Some(log) = log {
+                let _ = log.remove();
+            }
+            return Err(e);
+        }
+    };
     say(&robot_line(&answered));
 
     let max_speed = robot.max_speed();
@@ -136,15 +157,15 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
             break interrupted();
         }
         let at = began.elapsed();
-        let s = match control_step(&mut robot, &mut controller) {
+        // A signal before the speeds leave refuses them (no `D` after a signal): that step
+        // was not driven, and is not counted.
+        let s = match sense_and_act(&mut robot, &mut controller) {
             Ok(s) => s,
-            Err(DriverError::Interrupted) => {
-                // The step's commands were sent; only its wait was cut short: count it.
-                steps += 1;
-                break interrupted();
-            }
+            Err(DriverError::Interrupted) => break interrupted(),
             Err(e) => break End::Failed(e),
         };
+        // The speeds were sent: the step counts, in the summary, the fitness and the log,
+        // whatever happens to its wait.
         steps += 1;
         let raw = s.raw;
         if let Some(p) = &mut publisher {
@@ -167,6 +188,12 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
             && let Err(e) = log.append(&log_row(steps, at, &raw, s.units))
         {
             break End::LogFailed(e);
+        }
+        match robot.step() {
+            Ok(_) => {}
+            // Only the wait was cut short.
+            Err(DriverError::Interrupted) => break interrupted(),
+            Err(e) => break End::Failed(e),
         }
     };
     let stopped = robot.stop();
@@ -193,8 +220,12 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         ),
         format!("motors:      {}", if stopped.is_ok() { "stopped (D,0,0 acknowledged)" } else { "STOP NOT CONFIRMED" }),
     ];
+    // No row, no file: a header alone would pass for a run.
+    let log = log.and_then(|log| if log.rows == 0 { log.remove() } else { Some(log) });
     if let Some(log) = &log {
         summary.push(format!("log:         {} ({} rows)", log.path.display(), log.rows));
+    } else if let Some(path) = &args.log {
+        summary.push(format!("log:         none ({} removed: no step was driven)", path.display()));
     }
     say(&summary.join("\n"));
     if stopper.by_view() {
@@ -206,15 +237,16 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     match (end, stopped) {
         (End::Failed(e), _) => Err(Failure::Runtime(format!("error: {e}"))),
         (End::LogFailed(e), stopped) => {
-            let path = log.as_ref().map_or_else(String::new, |l| l.path.display().to_string());
-            let rows = log.as_ref().map_or(0, |l| l.rows);
+            let path = args.log.as_ref().map_or_else(String::new, |p| p.display().to_string());
+            let kept = match &log {
+                Some(l) => format!("the log keeps the {} rows before", l.rows),
+                None => "the log, without a row, was removed".to_string(),
+            };
             let robot = match stopped {
                 Ok(()) => format!("the robot was stopped at step {steps}"),
                 Err(e) => format!("the motors may still be running: {e}"),
             };
-            Err(Failure::Runtime(format!(
-                "error: cannot write {path}: {e}; {robot}; the log keeps the {rows} rows before"
-            )))
+            Err(Failure::Runtime(format!("error: cannot write {path}: {e}; {robot}; {kept}")))
         }
         (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
         (End::Interrupted(signal), Ok(())) => Err(stopper.signal_failure(signal)),
@@ -245,6 +277,18 @@ impl Log {
         let mut log = Self { file, path: path.to_path_buf(), whole: 0, rows: 0 };
         log.write_line(LOG_HEADER).map_err(|e| Failure::cannot_write(path, &e))?;
         Ok(log)
+    }
+
+    /// Remove the file (a run without a row); `None`, or the log back if it cannot be removed
+    /// (then it stays, header only, and the summary says so).
+    fn remove(self) -> Option<Self> {
+        match std::fs::remove_file(&self.path) {
+            Ok(()) => None,
+            Err(e) => {
+                tracing::warn!(error = %e, path = %self.path.display(), "cannot remove the empty log");
+                Some(self)
+            }
+        }
     }
 
     /// Append one row.

@@ -8,8 +8,12 @@
 //! * Closing the master discards what the host has not read yet, so the master is kept
 //!   open until the host hangs up: [`FakeServer::stop`] waits (bounded) for that.
 //! * Reads time out as `Err(TimedOut)`, never `Ok(0)`.
+//! * A hang-up with bytes still unread shows as `Err(BrokenPipe)` too (serialport's poll
+//!   reports `POLLHUP` before `POLLIN`): a host that writes `D,0,0` and closes at once would
+//!   lose its stop. So, on a hang-up, the bytes left in the master are read past serialport
+//!   ([`read_left_over`]) and executed before the session closes.
 
-use std::io::{self, Read};
+use std::io::{self, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -80,13 +84,24 @@ pub struct ServeOptions {
     /// Also listen on this TCP address (`127.0.0.1:0` picks a free port).
     pub tcp: Option<SocketAddr>,
     /// Serve TCP hosts at the same time, each on its own thread (a team, one host per
-    /// robot); otherwise one after the other, as a serial line is.
+    /// robot); otherwise one at a time, as a serial line is: a host that connects while
+    /// another is served gets [`BUSY_LINE`] and is disconnected.
     pub concurrent_tcp: bool,
+    /// Drop a TCP host that has sent nothing for this long (after a `z,idle` line), so that a
+    /// forgotten client or a stale bridge does not hold the robot for ever; `None`: never.
+    pub tcp_idle: Option<Duration>,
 }
 
 impl Default for ServeOptions {
     fn default() -> Self {
-        Self { faults: FaultSpec::default(), baud: 38400, stop_bits: StopBits::Two, tcp: None, concurrent_tcp: false }
+        Self {
+            faults: FaultSpec::default(),
+            baud: 38400,
+            stop_bits: StopBits::Two,
+            tcp: None,
+            concurrent_tcp: false,
+            tcp_idle: None,
+        }
     }
 }
 
@@ -308,8 +323,21 @@ fn serve_pty(mut master: TTYPort, shared: &Shared) {
         match outcome {
             Ok(s) => session = Some(s),
             Err(e) => {
-                if let Some(s) = session.take() {
+                // A host may have come and gone between two polls, its bytes still unread.
+                let left = read_left_over(&master);
+                let host = match session.take() {
+                    None if !left.is_empty() => Session::open(&mut io::sink(), shared, "a host opened the pty").ok(),
+                    s => s,
+                };
+                if let Some(mut s) = host {
                     debug!(error = %e, "pty hang-up");
+                    if !left.is_empty() {
+                        debug!(bytes = left.len(), "read after the hang-up");
+                        // The host is gone: replies go nowhere, but every command is executed.
+                        if let Err(e) = s.bytes(&mut io::sink(), shared, &left) {
+                            debug!(error = %e, "answering the bytes left after a hang-up");
+                        }
+                    }
                     s.close(shared);
                 }
                 // Nobody has the slave open: poll returns at once, so wait a little.
@@ -320,11 +348,51 @@ fn serve_pty(mut master: TTYPort, shared: &Shared) {
     // Dropping the master here is safe: the host has hung up (or the grace ran out).
 }
 
+/// The bytes a host wrote to the pty before it hung up and nobody read yet: read with
+/// `poll` (no wait) and `read` on the master directly, until nothing is left (the kernel then
+/// reports `EIO`), at most 64 KiB.
+fn read_left_over(master: &TTYPort) -> Vec<u8> {
+    use std::os::fd::AsRawFd;
+    const MOST: usize = 64 * 1024;
+    let fd = master.as_raw_fd();
+    let mut left = Vec::new();
+    let mut buf = [0u8; 512];
+    while left.len() < MOST {
+        let mut poll = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
+        // SAFETY: one valid `pollfd` for a descriptor the master owns, for the whole call.
+        let ready = unsafe { libc::poll(&raw mut poll, 1, 0) };
+        if ready != 1 || poll.revents & libc::POLLIN == 0 {
+            break;
+        }
+        // SAFETY: `buf` is writable for its whole length; `fd` stays open (borrowed from
+        // `master`) during the call.
+        let n = unsafe { libc::read(fd, buf.as_mut_ptr().cast(), buf.len()) };
+        let Ok(n) = usize::try_from(n) else { break };
+        if n == 0 {
+            break;
+        }
+        left.extend_from_slice(&buf[..n]);
+    }
+    left
+}
+
+/// The line a TCP host gets, before it is disconnected, when another holds the fake
+/// (`ServeOptions::concurrent_tcp` off).
+pub const BUSY_LINE: &str = "z,busy: this fake Khepera serves one TCP host at a time, and another is connected";
+
 fn serve_tcp(listener: &TcpListener, shared: &Arc<Shared>) {
     let mut hosts: Vec<JoinHandle<()>> = Vec::new();
     while !shared.stop.load(Ordering::SeqCst) {
         match listener.accept() {
-            Ok((stream, peer)) if shared.options.concurrent_tcp => {
+            Ok((mut stream, peer)) => {
+                hosts.retain(|h| !h.is_finished());
+                if !shared.options.concurrent_tcp && !hosts.is_empty() {
+                    // One robot, one host: a second one (or a stale bridge) is told so at
+                    // once rather than left waiting in silence.
+                    info!(%peer, "a TCP host refused: another holds the robot");
+                    let _ = stream.write_all(format!("{BUSY_LINE}\r\n").as_bytes());
+                    continue;
+                }
                 let s = Arc::clone(shared);
                 let spawned = std::thread::Builder::new().name(format!("fake-tcp-{peer}")).spawn(move || {
                     if let Err(e) = serve_stream(stream, &s, peer) {
@@ -334,12 +402,6 @@ fn serve_tcp(listener: &TcpListener, shared: &Arc<Shared>) {
                 match spawned {
                     Ok(h) => hosts.push(h),
                     Err(e) => warn!(error = %e, "cannot serve a TCP host"),
-                }
-                hosts.retain(|h| !h.is_finished());
-            }
-            Ok((stream, peer)) => {
-                if let Err(e) = serve_stream(stream, shared, peer) {
-                    debug!(error = %e, "TCP connection ended");
                 }
             }
             Err(e) if e.kind() == io::ErrorKind::WouldBlock => std::thread::sleep(POLL),
@@ -356,20 +418,30 @@ fn serve_tcp(listener: &TcpListener, shared: &Arc<Shared>) {
     }
 }
 
-/// One TCP connection at a time, until the host closes it.
+/// One TCP connection, until the host closes it, the server stops, or the host has sent
+/// nothing for `ServeOptions::tcp_idle` (it is then told so, with a `z,` line, and dropped).
 fn serve_stream(mut stream: TcpStream, shared: &Shared, peer: SocketAddr) -> io::Result<()> {
     stream.set_nonblocking(false)?;
     stream.set_nodelay(true)?;
     stream.set_read_timeout(Some(POLL))?;
     let mut session = Session::open(&mut stream, shared, &format!("TCP host {peer} connected"))?;
     let mut buf = [0u8; 512];
+    let mut heard = Instant::now();
     let result = loop {
         if shared.stop.load(Ordering::SeqCst) {
             break Ok(());
         }
+        if let Some(idle) = shared.options.tcp_idle
+            && heard.elapsed() >= idle
+        {
+            info!(%peer, idle_s = idle.as_secs_f64(), "TCP host idle: dropped");
+            let line = format!("z,idle for {} s: disconnected\r\n", idle.as_secs_f64());
+            break stream.write_all(line.as_bytes());
+        }
         match stream.read(&mut buf) {
             Ok(0) => break Ok(()),
             Ok(n) => {
+                heard = Instant::now();
                 if let Err(e) = session.bytes(&mut stream, shared, &buf[..n]) {
                     break Err(e);
                 }
