@@ -36,15 +36,17 @@ impl ViewFlags {
     pub fn start(&self, page: impl FnOnce() -> Page, on_stop: Option<StopAction>) -> Result<Option<View>, Failure> {
         let Some(text) = &self.view else { return Ok(None) };
         let addr = parse_addr(text).map_err(|e| Failure::Input(format!("error: --view: {e}")))?;
-        if !addr.ip().is_loopback() && !super::quiet() {
-            signals::note(&format!(
-                "warning: the live view listens on {addr}, which other machines may reach; anyone with its address \
-                 (token included) can watch{}",
-                if on_stop.is_some() { " and press STOP" } else { "" }
-            ));
-        }
+        let stop = if on_stop.is_some() { " and press STOP" } else { "" };
         let view = View::start(addr, page(), on_stop)
             .map_err(|e| Failure::Runtime(format!("error: --view: cannot listen on {addr}: {e}")))?;
+        // The bound address: the port chosen when none was given.
+        let bound = view.local_addr();
+        if !bound.ip().is_loopback() && !super::quiet() {
+            signals::note(&format!(
+                "warning: the live view listens on {bound}, which other machines may reach; anyone with its address \
+                 (token included) can watch{stop}"
+            ));
+        }
         signals::note(&format!("view: {}", view.url()));
         Ok(Some(view))
     }

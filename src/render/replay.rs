@@ -45,26 +45,13 @@ pub enum ReplayError {
     NoTrajectory,
 }
 
-/// A JSON string literal that is also safe inside an HTML `<script>` element.
-pub(crate) fn json_string(s: &str) -> String {
-    let mut out = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '<' => out.push_str("\\u003c"),
-            '>' => out.push_str("\\u003e"),
-            '&' => out.push_str("\\u0026"),
-            '\u{2028}' => out.push_str("\\u2028"),
-            '\u{2029}' => out.push_str("\\u2029"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(out, "\\u{:04x}", c as u32);
-            }
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
+/// `value` as JSON that is also safe inside an HTML `<script>` element: `<`, `>` and `&`,
+/// which JSON has only inside strings, are written as `\u` escapes, so no string can close
+/// the element or open a comment.
+pub(crate) fn script_json<T: serde::Serialize + ?Sized>(value: &T) -> String {
+    // Plain data (numbers, strings, arrays, structs of them) always serializes.
+    let json = serde_json::to_string(value).expect("plain data serializes to JSON");
+    json.replace('<', "\\u003c").replace('>', "\\u003e").replace('&', "\\u0026")
 }
 
 /// The data the page's script animates, as JSON: the frame (mm to px), and per trajectory
@@ -82,7 +69,7 @@ fn data_json(frame: &Frame, trajectories: &[Trajectory]) -> String {
             j.push(',');
         }
         let _ =
-            write!(j, "{{\"label\":{},\"colour\":{},\"steps\":[", json_string(&t.label), json_string(path_colour(i)));
+            write!(j, "{{\"label\":{},\"colour\":{},\"steps\":[", script_json(&t.label), script_json(path_colour(i)));
         for (k, s) in t.steps.iter().enumerate() {
             if k > 0 {
                 j.push(',');
@@ -345,6 +332,6 @@ mod tests {
 
     #[test]
     fn json_strings_cannot_close_the_script() {
-        assert_eq!(json_string("a</script>\"\\\n"), "\"a\\u003c/script\\u003e\\\"\\\\\\u000a\"");
+        assert_eq!(script_json("a</script>\"\\\n&"), "\"a\\u003c/script\\u003e\\\"\\\\\\n\\u0026\"");
     }
 }

@@ -60,7 +60,7 @@ impl Default for PictureOptions {
 }
 
 /// World millimetres to picture pixels: a scale, an offset, and the y flip.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Frame {
     /// Pixels per millimetre.
     pub px_per_mm: f64,

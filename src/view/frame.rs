@@ -4,11 +4,12 @@
 //! [`GenPoint`]); the IR rays are cast here, on the view's thread, from the pose alone, so
 //! the simulation does no work for a picture nobody may be looking at.
 
-use std::fmt::Write as _;
-
 use parry2d::math::Vector;
 use parry2d::query::Ray;
 
+use serde::Serialize;
+
+use crate::render::replay::script_json;
 use crate::robot::IR_COUNT;
 use crate::sim::episode::StepRecord;
 use crate::sim::sensor::{GeometricIr, RAYS};
@@ -116,99 +117,124 @@ pub struct GenPoint {
     pub champion: Option<f64>,
 }
 
-/// A number for JSON: `null` for NaN and infinities, which JSON has not.
-fn n(out: &mut String, v: f64, decimals: usize) {
-    if v.is_finite() {
-        let _ = write!(out, "{v:.decimals$}");
-    } else {
-        out.push_str("null");
+/// `v` rounded to `decimals` places, so the frames carry no more digits than the page shows
+/// (NaN and infinities stay, and are written `null`: JSON has not them).
+fn round(v: f64, decimals: i32) -> f64 {
+    let scale = 10f64.powi(decimals);
+    if v.is_finite() { (v * scale).round() / scale } else { v }
+}
+
+/// One simulated step as the page reads it: pose (mm, degrees), readings, wheels, contact,
+/// zone visits and, with a caster, the ray lengths (mm, sensor by sensor).
+#[derive(Debug, Serialize)]
+struct StepJson {
+    step: u64,
+    time_s: f64,
+    x: f64,
+    y: f64,
+    h: f64,
+    ir: [u16; IR_COUNT],
+    l: i32,
+    r: i32,
+    hit: bool,
+    zones: u32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rays: Option<Vec<f32>>,
+}
+
+impl StepJson {
+    fn new(r: &StepRecord, rays: Option<&RayCaster>) -> Self {
+        Self {
+            step: r.step,
+            time_s: round(r.time_s, 1),
+            x: round(r.pose.x_mm, 2),
+            y: round(r.pose.y_mm, 2),
+            h: round(r.pose.heading_rad.to_degrees(), 2),
+            ir: r.proximity,
+            l: r.units.0,
+            r: r.units.1,
+            hit: r.hit,
+            zones: r.zone_visits,
+            rays: rays.map(|c| c.lengths_mm(&r.pose).iter().map(|&l| round(f64::from(l), 1) as f32).collect()),
+        }
     }
 }
 
-/// The JSON object of one simulated step (without braces' neighbours): pose, readings,
-/// wheels, contact, zone visits and, with a caster, the ray lengths.
-fn step_fields(out: &mut String, r: &StepRecord, rays: Option<&RayCaster>) {
-    let _ = write!(out, "{{\"step\":{},\"time_s\":", r.step);
-    n(out, r.time_s, 1);
-    out.push_str(",\"x\":");
-    n(out, r.pose.x_mm, 2);
-    out.push_str(",\"y\":");
-    n(out, r.pose.y_mm, 2);
-    out.push_str(",\"h\":");
-    n(out, r.pose.heading_rad.to_degrees(), 2);
-    let _ = write!(
-        out,
-        ",\"ir\":{:?},\"l\":{},\"r\":{},\"hit\":{},\"zones\":{}",
-        r.proximity, r.units.0, r.units.1, r.hit, r.zone_visits
-    );
-    if let Some(c) = rays {
-        out.push_str(",\"rays\":[");
-        for (i, l) in c.lengths_mm(&r.pose).iter().enumerate() {
-            if i > 0 {
-                out.push(',');
-            }
-            n(out, f64::from(*l), 1);
-        }
-        out.push(']');
+/// The messages of the WebSocket, each a JSON object whose `type` says which.
+#[derive(Debug, Serialize)]
+#[serde(tag = "type", rename_all = "lowercase")]
+enum Message<'a> {
+    /// The robot now.
+    Live { now: StepJson },
+    /// A whole episode to animate.
+    Replay { label: &'a str, steps: Vec<StepJson> },
+    /// The fitness curves: `[generation, best, mean, champion]` per generation.
+    Gens { rows: Vec<(u32, f64, f64, Option<f64>)> },
+    /// The real robot's step.
+    Drive {
+        step: u64,
+        time_s: f64,
+        ir: [u16; IR_COUNT],
+        l: i32,
+        r: i32,
+        retries: u64,
+        timeouts: u64,
+        late: u64,
+        ticks: u64,
+        skipped: u64,
+        jitter_ms: f64,
+    },
+    /// STOP was received.
+    Stopping,
+}
+
+impl Message<'_> {
+    fn json(&self) -> String {
+        script_json(self)
     }
-    out.push('}');
 }
 
 /// `{"type":"live", ...}`: the robot now (`sim`, `run`, `fake-khepera`).
 pub fn live_json(r: &StepRecord, rays: Option<&RayCaster>) -> String {
-    let mut body = String::with_capacity(512);
-    step_fields(&mut body, r, rays);
-    format!("{{\"type\":\"live\",\"now\":{body}}}")
+    Message::Live { now: StepJson::new(r, rays) }.json()
 }
 
 /// `{"type":"replay", ...}`: a whole episode to animate (the current champion of `evolve`).
 pub fn replay_json(label: &str, records: &[StepRecord], rays: Option<&RayCaster>) -> String {
-    let mut out = String::with_capacity(64 + records.len() * 420);
-    let _ = write!(out, "{{\"type\":\"replay\",\"label\":{},\"steps\":[", crate::render::replay::json_string(label));
-    for (i, r) in records.iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
-        step_fields(&mut out, r, rays);
-    }
-    out.push_str("]}");
-    out
+    Message::Replay { label, steps: records.iter().map(|r| StepJson::new(r, rays)).collect() }.json()
 }
 
 /// `{"type":"gens", ...}`: the fitness curves so far, one `[generation, best, mean,
-/// champion]` per generation.
+/// champion]` per generation (4 decimals; `null` for no champion).
 pub fn gens_json(points: &[GenPoint]) -> String {
-    let mut out = String::with_capacity(32 + points.len() * 40);
-    out.push_str("{\"type\":\"gens\",\"rows\":[");
-    for (i, p) in points.iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
-        let _ = write!(out, "[{},", p.generation);
-        n(&mut out, p.best, 4);
-        out.push(',');
-        n(&mut out, p.mean, 4);
-        out.push(',');
-        n(&mut out, p.champion.unwrap_or(f64::NAN), 4);
-        out.push(']');
-    }
-    out.push_str("]}");
-    out
+    let rows = points
+        .iter()
+        .map(|p| (p.generation, round(p.best, 4), round(p.mean, 4), p.champion.map(|c| round(c, 4))))
+        .collect();
+    Message::Gens { rows }.json()
 }
 
 /// `{"type":"drive", ...}`: the real robot's step.
 pub fn drive_json(d: &DriveFrame) -> String {
-    let mut out = String::with_capacity(256);
-    let _ = write!(out, "{{\"type\":\"drive\",\"step\":{},\"time_s\":", d.step);
-    n(&mut out, d.time_s, 3);
-    let _ = write!(
-        out,
-        ",\"ir\":{:?},\"l\":{},\"r\":{},\"retries\":{},\"timeouts\":{},\"late\":{},\"ticks\":{},\"skipped\":{},\"jitter_ms\":",
-        d.proximity, d.units.0, d.units.1, d.retries, d.timeouts, d.late_ticks, d.ticks, d.skipped_ticks
-    );
-    n(&mut out, d.worst_jitter_ms, 1);
-    out.push('}');
-    out
+    Message::Drive {
+        step: d.step,
+        time_s: round(d.time_s, 3),
+        ir: d.proximity,
+        l: d.units.0,
+        r: d.units.1,
+        retries: d.retries,
+        timeouts: d.timeouts,
+        late: d.late_ticks,
+        ticks: d.ticks,
+        skipped: d.skipped_ticks,
+        jitter_ms: round(d.worst_jitter_ms, 1),
+    }
+    .json()
+}
+
+/// `{"type":"stopping"}`: the answer to STOP on the WebSocket.
+pub fn stopping_json() -> String {
+    Message::Stopping.json()
 }
 
 #[cfg(test)]
@@ -249,11 +275,12 @@ mod tests {
         let j = live_json(&r, None);
         assert_eq!(
             j,
-            "{\"type\":\"live\",\"now\":{\"step\":3,\"time_s\":0.3,\"x\":null,\"y\":1.00,\"h\":28.65,\
-             \"ir\":[1, 2, 3, 4, 5, 6, 7, 8],\"l\":4,\"r\":-4,\"hit\":true,\"zones\":2}}"
+            "{\"type\":\"live\",\"now\":{\"step\":3,\"time_s\":0.3,\"x\":null,\"y\":1.0,\"h\":28.65,\
+             \"ir\":[1,2,3,4,5,6,7,8],\"l\":4,\"r\":-4,\"hit\":true,\"zones\":2}}"
         );
-        let g = gens_json(&[GenPoint { generation: 1, best: 0.5, mean: 0.25, champion: None }]);
-        assert_eq!(g, "{\"type\":\"gens\",\"rows\":[[1,0.5000,0.2500,null]]}");
+        let g = gens_json(&[GenPoint { generation: 1, best: 0.5, mean: 0.123456, champion: None }]);
+        assert_eq!(g, "{\"type\":\"gens\",\"rows\":[[1,0.5,0.1235,null]]}");
+        assert_eq!(stopping_json(), "{\"type\":\"stopping\"}");
         assert!(replay_json("a</script>", &[r], None).contains("a\\u003c/script\\u003e"));
     }
 }

@@ -1,7 +1,16 @@
 //! The HTTP and WebSocket server of the live view: axum on a current-thread tokio runtime,
 //! on a thread of its own, so the command's code never runs on it nor waits for it.
 //!
-//! Routes, each behind the token check (403 without the token, whatever the path):
+//! Every answer carries a `Content-Security-Policy` that lets the page run only its own
+//! script and style and connect only to its own server, and may not be framed, with
+//! `Referrer-Policy: no-referrer` (the token is in the page's address) and
+//! `X-Content-Type-Options: nosniff`. Bound to a loopback address, the server answers only
+//! requests whose `Host` is that address (`127.0.0.1:PORT`, `[::1]:PORT`, `localhost:PORT`):
+//! a page of another site whose name it points at 127.0.0.1 (DNS rebinding) gets 403.
+//!
+//! `GET /style.css`, `GET /app.js` (the page's style and script, the same for every run)
+//! and `GET /favicon.ico` (204, no icon) need no token. Every other route is behind the
+//! token check (403 without the token, whatever the path):
 //! * `GET /?token=T`: the page;
 //! * `GET /ws?token=T`: the frames (WebSocket; refused with 403 when `Origin` is not the
 //!   page's own origin, `http://` + the request's `Host`);
@@ -15,13 +24,19 @@ use std::sync::atomic::Ordering;
 use axum::Router;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Request, State as Extract};
-use axum::http::{HeaderMap, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::middleware::{Next, from_fn_with_state};
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post};
 
-use super::frame::{RayCaster, drive_json, gens_json, live_json, replay_json};
+use super::frame::{RayCaster, drive_json, gens_json, live_json, replay_json, stopping_json};
+use super::page::{APP_JS, style_css};
 use super::{Hub, Page, StopAction};
+
+/// The page may run its own script and style only, connect to its own server only (its
+/// WebSocket), show its own images, and may not be put in a frame.
+const CONTENT_SECURITY_POLICY: &str = "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self'; \
+     connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'";
 
 /// A fresh random token: 128 bits from the operating system's generator (through rand's
 /// thread generator, a CSPRNG seeded by the OS), as 32 hex digits.
@@ -34,6 +49,9 @@ pub(super) fn new_token() -> String {
 pub(super) struct State {
     token: String,
     html: String,
+    css: String,
+    /// With a loopback address, the `Host` values that name it (set once bound).
+    hosts: Option<Vec<String>>,
     hub: Arc<Hub>,
     caster: Option<RayCaster>,
     on_stop: Option<StopAction>,
@@ -41,7 +59,8 @@ pub(super) struct State {
 
 impl State {
     pub(super) fn new(token: String, page: Page, hub: Arc<Hub>, on_stop: Option<StopAction>) -> Self {
-        Self { html: page.html(on_stop.is_some()), caster: page.caster(), token, hub, on_stop }
+        let html = page.html(on_stop.is_some());
+        Self { html, css: style_css(), hosts: None, caster: page.caster(), token, hub, on_stop }
     }
 }
 
@@ -51,12 +70,13 @@ type Shared = Arc<State>;
 /// `shutdown` fires or the process ends. Returns the bound address.
 pub(super) fn spawn(
     addr: SocketAddr,
-    state: State,
+    mut state: State,
     shutdown: tokio::sync::oneshot::Receiver<()>,
 ) -> std::io::Result<SocketAddr> {
     let listener = std::net::TcpListener::bind(addr)?;
     listener.set_nonblocking(true)?;
     let bound = listener.local_addr()?;
+    state.hosts = loopback_hosts(bound);
     let runtime = tokio::runtime::Builder::new_current_thread().enable_io().enable_time().build()?;
     let state = Arc::new(state);
     std::thread::Builder::new().name("view".into()).spawn(move || {
@@ -68,6 +88,11 @@ pub(super) fn spawn(
                 .route("/stop", post(stop))
                 .fallback(|| async { (StatusCode::NOT_FOUND, "not found\n") })
                 .layer(from_fn_with_state(state.clone(), check_token))
+                .route("/style.css", get(style))
+                .route("/app.js", get(script))
+                .route("/favicon.ico", get(|| async { StatusCode::NO_CONTENT }))
+                .layer(from_fn_with_state(state.clone(), check_host))
+                .layer(axum::middleware::map_response(secure_headers))
                 .with_state(state);
             let _ = axum::serve(listener, app)
                 .with_graceful_shutdown(async move {
@@ -77,6 +102,44 @@ pub(super) fn spawn(
         });
     })?;
     Ok(bound)
+}
+
+/// The `Host` values that name a loopback address `bound` (`None` for another address,
+/// whose names the server cannot know): the address itself, and `localhost` with its port.
+fn loopback_hosts(bound: SocketAddr) -> Option<Vec<String>> {
+    bound.ip().is_loopback().then(|| {
+        let port = bound.port();
+        let mut hosts = vec![bound.to_string(), format!("localhost:{port}")];
+        for other in [format!("127.0.0.1:{port}"), format!("[::1]:{port}")] {
+            if !hosts.contains(&other) {
+                hosts.push(other);
+            }
+        }
+        hosts
+    })
+}
+
+/// Bound to loopback, only requests for this server's own address: 403 for any other
+/// `Host` (or none), which is what a page of another site gets whose name was pointed at
+/// 127.0.0.1 to reach this server as its own origin (DNS rebinding).
+async fn check_host(Extract(st): Extract<Shared>, req: Request, next: Next) -> Response {
+    let Some(hosts) = &st.hosts else { return next.run(req).await };
+    let host = req.headers().get(header::HOST).and_then(|h| h.to_str().ok());
+    if host.is_some_and(|h| hosts.iter().any(|ok| ok.eq_ignore_ascii_case(h))) {
+        next.run(req).await
+    } else {
+        (StatusCode::FORBIDDEN, format!("forbidden: the Host header is not this server's address ({})\n", hosts[0]))
+            .into_response()
+    }
+}
+
+/// The security headers of every answer (see the module documentation).
+async fn secure_headers(mut res: Response) -> Response {
+    let h = res.headers_mut();
+    h.insert(header::CONTENT_SECURITY_POLICY, HeaderValue::from_static(CONTENT_SECURITY_POLICY));
+    h.insert(header::REFERRER_POLICY, HeaderValue::from_static("no-referrer"));
+    h.insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));
+    res
 }
 
 /// Equal tokens, compared in time that does not depend on where they differ.
@@ -113,6 +176,16 @@ fn same_origin(headers: &HeaderMap) -> bool {
 
 async fn index(Extract(st): Extract<Shared>) -> Response {
     ([(header::CACHE_CONTROL, "no-store")], Html(st.html.clone())).into_response()
+}
+
+async fn style(Extract(st): Extract<Shared>) -> Response {
+    ([(header::CONTENT_TYPE, "text/css; charset=utf-8"), (header::CACHE_CONTROL, "no-store")], st.css.clone())
+        .into_response()
+}
+
+async fn script() -> Response {
+    ([(header::CONTENT_TYPE, "text/javascript; charset=utf-8"), (header::CACHE_CONTROL, "no-store")], APP_JS)
+        .into_response()
 }
 
 async fn stop(Extract(st): Extract<Shared>, headers: HeaderMap) -> Response {
@@ -193,7 +266,7 @@ async fn viewer(mut socket: WebSocket, st: Shared) {
                     match &st.on_stop {
                         Some(action) if same_token(t.as_str(), &stop_message) => {
                             action();
-                            Some("{\"type\":\"stopping\"}".to_string())
+                            Some(stopping_json())
                         }
                         _ => None,
                     }

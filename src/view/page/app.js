@@ -1,0 +1,131 @@
+// The live view's script: draws the frames the WebSocket streams (see src/view/frame.rs for
+// the messages) and sends STOP.
+(function () {
+  "use strict";
+  var D = JSON.parse(document.getElementById("view-data").textContent);
+  var F = D.frame, S = F.px_per_mm, NR = D.offsets.length;
+  function X(x) { return F.left_px + x * S; }
+  function Y(y) { return F.top_px + (F.height_mm - y) * S; }
+  var token = new URLSearchParams(location.search).get("token") || "";
+  var status = document.getElementById("status");
+  var readout = document.getElementById("readout");
+  var robot = document.getElementById("robot"), bodyEl = document.getElementById("body");
+  var trail = document.getElementById("trail"), trailPts = [];
+  var rays = [];
+  for (var k = 0; k < 8; k++) for (var j = 0; j < NR; j++) rays.push(document.getElementById("ray-" + k + "-" + j));
+  function setStatus(text, cls) { status.textContent = text; status.className = cls || ""; }
+  function bars(ir) {
+    for (var k = 0; k < 8; k++) {
+      document.getElementById("fill-" + k).style.height = (100 * ir[k] / 1023).toFixed(1) + "%";
+      document.getElementById("val-" + k).textContent = ir[k];
+    }
+  }
+  function setRays(lengths, ir) {
+    for (var k = 0; k < 8; k++) {
+      var s = D.sensors[k], x1 = s[0] * S, y1 = -s[1] * S, v = ir ? ir[k] / 1023 : 0;
+      for (var j = 0; j < NR; j++) {
+        var a = s[2] + D.offsets[j], l = (lengths ? lengths[k * NR + j] : D.range_mm) * S, el = rays[k * NR + j];
+        el.setAttribute("x2", (x1 + l * Math.cos(a)).toFixed(2));
+        el.setAttribute("y2", (y1 - l * Math.sin(a)).toFixed(2));
+        el.setAttribute("stroke-opacity", ((lengths ? 0.3 : 0.1) + 0.7 * v).toFixed(3));
+      }
+    }
+  }
+  function place(s, keepTrail) {
+    robot.setAttribute("visibility", "visible");
+    robot.setAttribute("transform", "translate(" + X(s.x).toFixed(2) + " " + Y(s.y).toFixed(2) + ") rotate(" + (-s.h).toFixed(2) + ")");
+    bodyEl.setAttribute("stroke", s.hit ? "#e0201b" : "#1f5fbf");
+    if (keepTrail) {
+      trailPts.push(X(s.x).toFixed(1) + "," + Y(s.y).toFixed(1));
+      if (trailPts.length > 600) trailPts.shift();
+      trail.setAttribute("points", trailPts.join(" "));
+    }
+    setRays(s.rays, s.ir);
+    bars(s.ir);
+  }
+  function stepText(s, what) {
+    return (what ? what + "\n" : "") + "step " + s.step + "   t = " + s.time_s.toFixed(1) + " s" +
+      "\nx = " + (s.x === null ? "?" : s.x.toFixed(1)) + " mm   y = " + (s.y === null ? "?" : s.y.toFixed(1)) + " mm" +
+      "\nheading = " + (s.h === null ? "?" : s.h.toFixed(1)) + " deg" +
+      "\nwheels: left " + s.l + ", right " + s.r + " units" +
+      "\nzone visits " + s.zones + (s.hit ? "   CONTACT" : "");
+  }
+  var lastStep = -1;
+  function live(s) {
+    if (s.step < lastStep) trailPts = [];
+    lastStep = s.step;
+    place(s, true);
+    readout.textContent = stepText(s, null);
+  }
+  // The champion's episode, replayed at 10 steps per second, over and over.
+  var replay = null, ri = 0, timer = null;
+  function startReplay(m) {
+    replay = m; ri = 0; trailPts = [];
+    if (timer === null) timer = setInterval(function () {
+      if (!replay || replay.steps.length === 0) return;
+      if (ri >= replay.steps.length) { ri = 0; trailPts = []; }
+      var s = replay.steps[ri++];
+      place(s, true);
+      readout.textContent = stepText(s, replay.label);
+    }, 100);
+  }
+  function gens(rows) {
+    if (rows.length === 0) return;
+    // The axis reaches a tenth above the highest value; the label says the best fitness.
+    var best = null, top = 0;
+    rows.forEach(function (r) {
+      if (r[1] !== null && (best === null || r[1] > best)) best = r[1];
+      top = Math.max(top, r[1] || 0, r[3] || 0);
+    });
+    top = top > 0 ? top * 1.1 : 1;
+    var n = rows[rows.length - 1][0];
+    function px(g) { return (4 + 352 * (n > 1 ? (g - 1) / (n - 1) : 1)).toFixed(1); }
+    function py(v) { return (196 - 180 * v / top).toFixed(1); }
+    function line(id, i) {
+      var pts = [];
+      rows.forEach(function (r) { if (r[i] !== null) pts.push(px(r[0]) + "," + py(r[i])); });
+      document.getElementById(id).setAttribute("points", pts.join(" "));
+    }
+    line("fit-best", 1); line("fit-mean", 2); line("fit-champion", 3);
+    document.getElementById("fit-top").textContent = best === null ? "" : "best " + best.toFixed(4);
+    document.getElementById("fit-gens").textContent = "generation " + n;
+    var last = rows[rows.length - 1];
+    document.getElementById("fit-readout").textContent = "generation " + last[0] + ": best " + last[1].toFixed(4) +
+      "  mean " + last[2].toFixed(4) + (last[3] !== null ? "\nchampion " + last[3].toFixed(4) : "");
+  }
+  function drive(m) {
+    robot.setAttribute("visibility", "visible");
+    setRays(null, m.ir);
+    bars(m.ir);
+    readout.textContent = "step " + m.step + "   t = " + m.time_s.toFixed(2) + " s" +
+      "\nspeeds sent: left " + m.l + ", right " + m.r + " units" +
+      "\nlate ticks " + m.late + " of " + m.ticks + " (" + m.skipped + " skipped)" +
+      "\nworst jitter " + m.jitter_ms.toFixed(1) + " ms" +
+      "\nretries " + m.retries + " (" + m.timeouts + " timeouts)";
+  }
+  var ws = null, stopping = false;
+  var stopButton = document.getElementById("stop");
+  if (stopButton) stopButton.addEventListener("click", function () {
+    stopping = true; stopButton.disabled = true; stopButton.textContent = "STOPPING…";
+    if (ws && ws.readyState === 1) ws.send("stop " + token);
+    else fetch("/stop" + location.search, { method: "POST" });
+  });
+  function connect() {
+    ws = new WebSocket((location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws" + location.search);
+    ws.onopen = function () { setStatus("live", "live"); };
+    ws.onmessage = function (e) {
+      var m = JSON.parse(e.data);
+      if (m.type === "live") live(m.now);
+      else if (m.type === "replay") startReplay(m);
+      else if (m.type === "gens") gens(m.rows);
+      else if (m.type === "drive") drive(m);
+      else if (m.type === "stopping") { setStatus("stopping the robot…", "gone"); if (stopButton) stopButton.disabled = true; }
+    };
+    ws.onclose = function () {
+      setStatus(stopping ? "stopped: the run has ended" : "disconnected: the run has ended (or the server is gone)", "gone");
+      if (stopButton) { stopButton.disabled = true; stopButton.textContent = stopping ? "STOPPED: RUN ENDED" : "RUN ENDED"; }
+    };
+  }
+  setRays(null, null);
+  connect();
+})();
