@@ -8,7 +8,7 @@ mod view_common;
 use std::time::{Duration, Instant};
 
 use khepera_common::{AVOIDER_NET, fake_server, scratch, world_path};
-use view_common::{Viewed, http, start_viewed, ws_connect, ws_read_text, ws_send_text};
+use view_common::{Viewed, header, http, http_with_head, start_viewed, ws_connect, ws_read_text, ws_send_text};
 use yaks::khepera::fake::{Clock, FakeServer};
 
 /// `drive --view` against a fake robot on a pty, driving (10 motion commands received).
@@ -205,7 +205,9 @@ fn an_address_that_is_not_loopback_is_warned_about_and_a_bad_one_is_bad_input() 
     let status = viewed.child.wait_timeout(Duration::from_secs(20)).expect("sim ends");
     assert!(status.success());
     std::thread::sleep(Duration::from_millis(100));
-    assert!(viewed.stderr().contains("warning: the live view listens on 0.0.0.0:"), "{}", viewed.stderr());
+    // The port it listens on, not the 0 asked for.
+    let listening = format!("warning: the live view listens on 0.0.0.0:{},", viewed.view.addr.port());
+    assert!(viewed.view.addr.port() != 0 && viewed.stderr().contains(&listening), "{}", viewed.stderr());
     let bad = std::process::Command::new(env!("CARGO_BIN_EXE_yaks-rs"))
         .args(["sim", &world, "--view=nowhere:1"])
         .output()
@@ -237,4 +239,98 @@ fn run_and_fake_khepera_serve_a_view() {
     )
     .expect("first line");
     assert!(first.starts_with("/dev/pts/"), "{first}");
+}
+
+/// Every answer forbids inline and foreign script and framing, sends no referrer (the token
+/// is in the address) and no sniffing; the page's script, style and icon need no token; and
+/// on loopback a request for another host name (DNS rebinding) is refused.
+#[test]
+fn answers_carry_security_headers_and_a_foreign_host_is_refused() {
+    let dir = scratch("headers");
+    let world = world_path("avoid-walls.world").display().to_string();
+    let viewed = start_viewed(&["sim", &world, "--steps", "300", "--realtime", "--view"], &dir);
+    let (addr, token) = (viewed.view.addr, viewed.view.token.clone());
+    let page = format!("/?token={token}");
+    for path in [page.as_str(), "/app.js", "/style.css", "/nothing"] {
+        let (status, head, body) = http_with_head(addr, "GET", path, &[]);
+        assert_eq!(status, if path == "/nothing" { 403 } else { 200 }, "{path}: {head}");
+        let csp = header(&head, "Content-Security-Policy").unwrap_or_else(|| panic!("{path}: no CSP: {head}"));
+        for rule in ["script-src 'self'", "style-src 'self'", "frame-ancestors 'none'", "default-src 'none'"] {
+            assert!(csp.contains(rule), "{path}: {csp}");
+        }
+        assert!(!csp.contains("unsafe"), "{csp}");
+        assert_eq!(header(&head, "Referrer-Policy"), Some("no-referrer"), "{path}");
+        assert_eq!(header(&head, "X-Content-Type-Options"), Some("nosniff"), "{path}");
+        if path == "/app.js" {
+            assert!(header(&head, "Content-Type").is_some_and(|t| t.starts_with("text/javascript")), "{head}");
+            assert!(body.contains("new WebSocket("), "{body}");
+        }
+        if path == "/style.css" {
+            assert!(header(&head, "Content-Type").is_some_and(|t| t.starts_with("text/css")), "{head}");
+            assert!(body.contains("#panel"), "{body}");
+        }
+    }
+    // A browser asks for the icon without the token: no icon, and no 403 in its console.
+    assert_eq!(http(addr, "GET", "/favicon.ico", &[]).0, 204);
+    // The names of loopback pass, with the port; any other name is refused, token or not.
+    let port = addr.port();
+    for host in [format!("localhost:{port}"), format!("127.0.0.1:{port}"), format!("LOCALHOST:{port}")] {
+        assert_eq!(http(addr, "GET", &page, &[("Host", &host)]).0, 200, "{host}");
+    }
+    for host in [format!("evil.example:{port}"), "evil.example".to_string(), format!("localhost:{}", port ^ 1)] {
+        for path in [page.as_str(), "/app.js", "/favicon.ico"] {
+            let (status, body) = http(addr, "GET", path, &[("Host", &host)]);
+            assert_eq!(status, 403, "{host} {path}: {body}");
+        }
+    }
+    let origin = format!("http://evil.example:{port}");
+    let upgrade = [
+        ("Host", &origin[7..]),
+        ("Origin", origin.as_str()),
+        ("Connection", "Upgrade"),
+        ("Upgrade", "websocket"),
+        ("Sec-WebSocket-Version", "13"),
+        ("Sec-WebSocket-Key", "dGhlIHNhbXBsZSBub25jZQ=="),
+    ];
+    assert_eq!(http(addr, "GET", &format!("/ws?token={token}"), &upgrade).0, 403, "a WebSocket for another host");
+}
+
+/// The readings in a frame: its `"ir":[...]`.
+fn frame_ir(frame: &str) -> Vec<u16> {
+    let list = frame.split("\"ir\":[").nth(1).and_then(|r| r.split(']').next()).unwrap_or_else(|| panic!("{frame}"));
+    list.split(',').map(|v| v.trim().parse().expect("a reading")).collect()
+}
+
+/// `fake-khepera --view` in real-time mode shows the readings its host reads (each `N` reads
+/// afresh, with noise of its own), not the start's.
+#[test]
+fn a_real_time_fake_shows_the_readings_it_answers() {
+    use std::io::{BufRead, Write};
+    let dir = scratch("fake-readings");
+    let world = world_path("avoid-walls.world").display().to_string();
+    // Start 0 is 70 mm from a wall: the readings are not all 0.
+    let mut fake = start_viewed(&["fake-khepera", "--world", &world, "--start", "0", "--tcp", "127.0.0.1:0", "--view"], &dir);
+    let mut first = String::new();
+    std::io::BufReader::new(fake.child.0.stdout.as_mut().expect("stdout")).read_line(&mut first).expect("first line");
+    let tcp = first.split(" tcp:").nth(1).unwrap_or_else(|| panic!("{first}")).trim().to_string();
+    let (addr, token) = (fake.view.addr, fake.view.token.clone());
+    let mut ws = ws_connect(addr, &format!("/ws?token={token}"), Some(&format!("http://{addr}"))).expect("ws");
+    let host = std::net::TcpStream::connect(&tcp).expect("connect to the fake");
+    host.set_read_timeout(Some(Duration::from_secs(5))).expect("timeout");
+    let mut replies = std::io::BufReader::new(host.try_clone().expect("clone"));
+    let mut readings = Vec::new();
+    for _ in 0..4 {
+        // Slower than the view's frame rate, so each command's frame is sent.
+        std::thread::sleep(Duration::from_millis(80));
+        (&host).write_all(b"N\n").expect("send N");
+        let mut reply = String::new();
+        replies.read_line(&mut reply).expect("reply");
+        let read: Vec<u16> =
+            reply.trim().strip_prefix("n,").unwrap_or_else(|| panic!("{reply}")).split(',').map(|v| v.parse().expect("raw")).collect();
+        let frame = ws_read_text(&mut ws).expect("a frame");
+        assert_eq!(frame_ir(&frame), read, "the page shows what N answered: {frame}");
+        readings.push(read);
+    }
+    assert!(readings.iter().any(|r| r.iter().any(|&v| v > 0)), "{readings:?}");
+    assert!(readings.windows(2).any(|w| w[0] != w[1]), "fresh noise at every N: {readings:?}");
 }

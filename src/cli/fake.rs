@@ -125,7 +125,9 @@ impl Brain for Watched {
                 step: steps,
                 time_s: steps as f64 * STEP_S,
                 pose: robot.pose(),
-                proximity: robot.proximity(),
+                // In real-time mode, what the host last read (the robot's step reading
+                // is never taken then: it stays the start's).
+                proximity: self.fake.last_read().unwrap_or_else(|| robot.proximity()),
                 units: self.fake.speeds(),
                 hit: hits > self.hits,
                 zone_visits: robot.zones().total_visits(),

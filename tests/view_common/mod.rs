@@ -91,9 +91,19 @@ pub fn parse_url(url: &str) -> ViewUrl {
 
 /// One HTTP/1.0 request (so the answer is neither chunked nor kept alive): its status and body.
 pub fn http(addr: SocketAddr, method: &str, path: &str, headers: &[(&str, &str)]) -> (u16, String) {
+    let (status, _, body) = http_with_head(addr, method, path, headers);
+    (status, body)
+}
+
+/// [`http`], with the answer's head (status line and headers) too. The request's `Host` is
+/// `addr` unless `headers` has one.
+pub fn http_with_head(addr: SocketAddr, method: &str, path: &str, headers: &[(&str, &str)]) -> (u16, String, String) {
     let mut s = TcpStream::connect_timeout(&addr, Duration::from_secs(5)).expect("connect");
     s.set_read_timeout(Some(Duration::from_secs(10))).expect("timeout");
-    let mut req = format!("{method} {path} HTTP/1.0\r\nHost: {addr}\r\nContent-Length: 0\r\n");
+    let mut req = format!("{method} {path} HTTP/1.0\r\nContent-Length: 0\r\n");
+    if !headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("host")) {
+        req.push_str(&format!("Host: {addr}\r\n"));
+    }
     for (k, v) in headers {
         req.push_str(&format!("{k}: {v}\r\n"));
     }
@@ -103,8 +113,13 @@ pub fn http(addr: SocketAddr, method: &str, path: &str, headers: &[(&str, &str)]
     let _ = s.read_to_end(&mut answer);
     let text = String::from_utf8_lossy(&answer).to_string();
     let status = text.split(' ').nth(1).and_then(|c| c.parse().ok()).unwrap_or(0);
-    let body = text.split_once("\r\n\r\n").map_or(String::new(), |(_, b)| b.to_string());
-    (status, body)
+    let (head, body) = text.split_once("\r\n\r\n").map_or((text.as_str(), ""), |(h, b)| (h, b));
+    (status, head.to_string(), body.to_string())
+}
+
+/// The value of header `name` in an answer's head (`None` without it).
+pub fn header<'a>(head: &'a str, name: &str) -> Option<&'a str> {
+    head.lines().find_map(|l| l.split_once(':').filter(|(k, _)| k.trim().eq_ignore_ascii_case(name)).map(|(_, v)| v.trim()))
 }
 
 /// A WebSocket opened on `path`, with `origin` as its `Origin` header if any: the stream

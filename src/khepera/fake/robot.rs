@@ -118,6 +118,8 @@ pub struct FakeKhepera<R> {
     bus: [u8; MAX_BUS_ADDRESS as usize + 1],
     /// The last line executed, to recognise a retried `D` in lockstep mode.
     last: Option<Command>,
+    /// The proximity readings of the last `N` answered in real-time mode.
+    last_read: Option<ProximityRaw>,
 }
 
 impl<R: ContinuousRobot> FakeKhepera<R> {
@@ -138,6 +140,7 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
             leds: [false; 2],
             bus: [0; MAX_BUS_ADDRESS as usize + 1],
             last: None,
+            last_read: None,
         }
     }
 
@@ -152,6 +155,13 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
             Clock::Lockstep => self.steps,
             Clock::RealTime => (self.advanced.as_nanos() / STEP.as_nanos()) as u64,
         }
+    }
+
+    /// The proximity readings the host last got, raw, in real-time mode: each `N` reads the
+    /// sensors afresh (the robot's own step reading is not updated between steps). `None`
+    /// before the first `N`, and in lockstep mode, where `N` answers the step's reading.
+    pub fn last_read(&self) -> Option<ProximityRaw> {
+        self.last_read
     }
 
     /// The wheel speeds in effect, pulse units.
@@ -345,7 +355,11 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
             Command::ReadProximity => Reply::Proximity(match self.clock {
                 // Lockstep: the step's reading, as `run` sees it.
                 Clock::Lockstep => self.robot.proximity_raw()?,
-                Clock::RealTime => self.robot.read_proximity_raw()?,
+                Clock::RealTime => {
+                    let read = self.robot.read_proximity_raw()?;
+                    self.last_read = Some(read);
+                    read
+                }
             }),
             Command::ReadAmbient => Reply::Ambient(self.robot.ambient_raw()?),
             Command::SetPwm { left, right } => {
