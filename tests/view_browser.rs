@@ -1,8 +1,11 @@
 //! The live view in a real browser: headless Chromium (Debian's `chromium` and
 //! `chromium-driver` packages) driven by chromedriver over WebDriver (plain HTTP + JSON).
-//! It opens the view of a `sim` run and sees the drawn robot move between frames, keeps a
-//! screenshot (`target/view-browser/sim.png`), then presses STOP on the view of a `drive`
-//! against a fake robot on a pty: the fake receives `D,0,0` and drive exits as after Ctrl-C.
+//! In a 1280×900 window, it opens the view of a `sim` run in the maze and sees the drawn
+//! robot move between frames, then the view of an `evolve` (the fitness curves labelled with
+//! the run's best), each page within the window, keeping screenshots
+//! (`target/view-browser/sim.png`, `evolve.png`), then presses STOP on the view of a `drive`
+//! against a fake robot on a pty: the fake receives `D,0,0`, drive exits as after Ctrl-C, and
+//! the button says the run ended.
 //!
 //! Without chromium or chromedriver the test says so and passes, unless
 //! `YAKS_BROWSER_TESTS=1` (set by `.ci/run`), which makes a missing browser a failure.
@@ -135,9 +138,9 @@ impl Browser {
         self.cmd("POST", "execute/sync", Some(&json!({ "script": js, "args": [] })))
     }
 
-    /// Wait (20 s at most) until `js` returns true.
+    /// Wait (60 s at most: the machine may be busy) until `js` returns true.
     fn wait_for(&self, js: &str, what: &str) {
-        let deadline = Instant::now() + Duration::from_secs(20);
+        let deadline = Instant::now() + Duration::from_secs(60);
         while self.script(js) != Value::Bool(true) {
             assert!(Instant::now() < deadline, "timed out waiting for {what}");
             std::thread::sleep(Duration::from_millis(100));
@@ -191,10 +194,11 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
         return;
     };
     let browser = Browser::start(&chromium, &chromedriver);
+    browser.cmd("POST", "window/rect", Some(&json!({"width": 1280, "height": 900})));
 
     // sim: the drawn robot moves between frames.
     let dir = scratch("browser");
-    let world = world_path("avoid-walls.world").display().to_string();
+    let world = world_path("maze.world").display().to_string();
     let mut sim = start_viewed(&["sim", &world, "--steps", "600", "--realtime", "--view"], &dir);
     browser.open(&sim.view.url);
     browser.wait_for("return document.getElementById('status').textContent === 'live'", "the WebSocket");
@@ -211,8 +215,29 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
     assert_ne!(first, second, "the robot's drawn position changes between frames");
     let readout = browser.script("return document.getElementById('readout').textContent");
     assert!(readout.as_str().is_some_and(|t| t.starts_with("step ")), "{readout}");
+    fits_the_window(&browser, "sim");
     browser.screenshot(&artefacts().join("sim.png"));
     let _ = sim.child.0.kill();
+
+    // evolve: the world, readings and fitness curves all in the window; the curves' label
+    // is the best fitness of the run.
+    let evolve_world = world_path("avoid-walls.world").display().to_string();
+    let mut evolve = start_viewed(
+        &["evolve", &evolve_world, "--population", "12", "--generations", "8", "--steps", "60", "--out", "ev", "--view"],
+        &dir,
+    );
+    browser.open(&evolve.view.url);
+    browser.wait_for("return document.getElementById('status').textContent.indexOf('disconnected') === 0", "the end");
+    let status = evolve.child.wait_timeout(Duration::from_secs(60)).expect("evolve ends");
+    assert!(status.success(), "{}", evolve.stderr());
+    let log = std::fs::read_to_string(dir.join("ev").join("log.csv")).expect("log.csv");
+    let best = log.lines().skip(1).filter_map(|l| l.split(',').nth(1)?.parse::<f64>().ok()).fold(f64::MIN, f64::max);
+    let label = browser.script("return document.getElementById('fit-top').textContent");
+    assert_eq!(label.as_str(), Some(format!("best {best:.4}").as_str()), "{log}");
+    fits_the_window(&browser, "evolve");
+    let fitness_bottom = browser.script("return document.getElementById('fit-readout').getBoundingClientRect().bottom");
+    assert!(fitness_bottom.as_f64().is_some_and(|b| b > 0.0 && b <= 900.0), "fitness below the window: {fitness_bottom}");
+    browser.screenshot(&artefacts().join("evolve.png"));
 
     // drive against a fake robot: STOP.
     std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
@@ -235,4 +260,25 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
         "return document.getElementById('status').textContent.indexOf('stopped') === 0",
         "the page to say so",
     );
+    // The button no longer says the robot is stopping.
+    let button = browser.script("var b = document.getElementById('stop'); return [b.textContent, b.disabled]");
+    assert_eq!(button, json!(["STOPPED: RUN ENDED", true]));
+}
+
+/// At 1280×900 the page needs no scrolling (world, readings and curves side by side), and the
+/// robot, once drawn, lies within the world's picture and the window.
+fn fits_the_window(browser: &Browser, page: &str) {
+    let sizes = browser.script(
+        "var e = document.documentElement; return [e.scrollHeight, window.innerHeight, e.scrollWidth, window.innerWidth]",
+    );
+    let v: Vec<f64> = sizes.as_array().expect("sizes").iter().filter_map(Value::as_f64).collect();
+    assert!(v[3] >= 1200.0, "{page}: a 1280 px wide window: {sizes}");
+    assert!(v[0] <= v[1] && v[2] <= v[3], "{page}: the page is larger than the window: {sizes}");
+    let inside = browser.script(
+        "var r = document.getElementById('body').getBoundingClientRect(); \
+         var w = document.querySelector('#view svg').getBoundingClientRect(); \
+         return r.width > 0 && r.left >= w.left && r.right <= w.right && r.top >= w.top && r.bottom <= w.bottom \
+           && w.bottom <= window.innerHeight && w.right <= window.innerWidth",
+    );
+    assert_eq!(inside, Value::Bool(true), "{page}: the robot or the world is cut off");
 }
