@@ -147,6 +147,17 @@ impl Browser {
         }
     }
 
+    /// Make the page's viewport `width` × `height` px (the window around it is larger).
+    fn viewport(&self, width: i64, height: i64) {
+        let inner = "return [window.innerWidth, window.innerHeight]";
+        self.cmd("POST", "window/rect", Some(&json!({"width": width, "height": height})));
+        let got = self.script(inner);
+        let (w, h) = (got[0].as_i64().expect("innerWidth"), got[1].as_i64().expect("innerHeight"));
+        self.cmd("POST", "window/rect", Some(&json!({"width": 2 * width - w, "height": 2 * height - h})));
+        let got = self.script(inner);
+        assert_eq!(got, json!([width, height]), "the viewport");
+    }
+
     /// A screenshot of the page, as PNG bytes.
     fn screenshot(&self, path: &Path) {
         let b64 = self.cmd("GET", "screenshot", None);
@@ -194,7 +205,7 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
         return;
     };
     let browser = Browser::start(&chromium, &chromedriver);
-    browser.cmd("POST", "window/rect", Some(&json!({"width": 1280, "height": 900})));
+    browser.viewport(1280, 900);
 
     // sim: the drawn robot moves between frames.
     let dir = scratch("browser");
@@ -272,8 +283,12 @@ fn fits_the_window(browser: &Browser, page: &str) {
         "var e = document.documentElement; return [e.scrollHeight, window.innerHeight, e.scrollWidth, window.innerWidth]",
     );
     let v: Vec<f64> = sizes.as_array().expect("sizes").iter().filter_map(Value::as_f64).collect();
-    assert!(v[3] >= 1200.0, "{page}: a 1280 px wide window: {sizes}");
     assert!(v[0] <= v[1] && v[2] <= v[3], "{page}: the page is larger than the window: {sizes}");
+    let panel = browser.script(
+        "var p = document.getElementById('panel'); return [p.scrollWidth, p.clientWidth, p.scrollHeight, p.clientHeight]",
+    );
+    let p: Vec<f64> = panel.as_array().expect("sizes").iter().filter_map(Value::as_f64).collect();
+    assert!(p[0] <= p[1] && p[2] <= p[3], "{page}: the panel's content does not fit it: {panel}");
     let inside = browser.script(
         "var r = document.getElementById('body').getBoundingClientRect(); \
          var w = document.querySelector('#view svg').getBoundingClientRect(); \
