@@ -309,7 +309,8 @@ fn a_real_time_fake_shows_the_readings_it_answers() {
     let dir = scratch("fake-readings");
     let world = world_path("avoid-walls.world").display().to_string();
     // Start 0 is 70 mm from a wall: the readings are not all 0.
-    let mut fake = start_viewed(&["fake-khepera", "--world", &world, "--start", "0", "--tcp", "127.0.0.1:0", "--view"], &dir);
+    let mut fake =
+        start_viewed(&["fake-khepera", "--world", &world, "--start", "0", "--tcp", "127.0.0.1:0", "--view"], &dir);
     let mut first = String::new();
     std::io::BufReader::new(fake.child.0.stdout.as_mut().expect("stdout")).read_line(&mut first).expect("first line");
     let tcp = first.split(" tcp:").nth(1).unwrap_or_else(|| panic!("{first}")).trim().to_string();
@@ -325,8 +326,13 @@ fn a_real_time_fake_shows_the_readings_it_answers() {
         (&host).write_all(b"N\n").expect("send N");
         let mut reply = String::new();
         replies.read_line(&mut reply).expect("reply");
-        let read: Vec<u16> =
-            reply.trim().strip_prefix("n,").unwrap_or_else(|| panic!("{reply}")).split(',').map(|v| v.parse().expect("raw")).collect();
+        let read: Vec<u16> = reply
+            .trim()
+            .strip_prefix("n,")
+            .unwrap_or_else(|| panic!("{reply}"))
+            .split(',')
+            .map(|v| v.parse().expect("raw"))
+            .collect();
         let frame = ws_read_text(&mut ws).expect("a frame");
         assert_eq!(frame_ir(&frame), read, "the page shows what N answered: {frame}");
         readings.push(read);

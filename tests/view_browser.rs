@@ -234,7 +234,19 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
     // is the best fitness of the run.
     let evolve_world = world_path("avoid-walls.world").display().to_string();
     let mut evolve = start_viewed(
-        &["evolve", &evolve_world, "--population", "12", "--generations", "8", "--steps", "60", "--out", "ev", "--view"],
+        &[
+            "evolve",
+            &evolve_world,
+            "--population",
+            "12",
+            "--generations",
+            "8",
+            "--steps",
+            "60",
+            "--out",
+            "ev",
+            "--view",
+        ],
         &dir,
     );
     browser.open(&evolve.view.url);
@@ -247,7 +259,10 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
     assert_eq!(label.as_str(), Some(format!("best {best:.4}").as_str()), "{log}");
     fits_the_window(&browser, "evolve");
     let fitness_bottom = browser.script("return document.getElementById('fit-readout').getBoundingClientRect().bottom");
-    assert!(fitness_bottom.as_f64().is_some_and(|b| b > 0.0 && b <= 900.0), "fitness below the window: {fitness_bottom}");
+    assert!(
+        fitness_bottom.as_f64().is_some_and(|b| b > 0.0 && b <= 900.0),
+        "fitness below the window: {fitness_bottom}"
+    );
     browser.screenshot(&artefacts().join("evolve.png"));
 
     // drive against a fake robot: STOP.

@@ -9,7 +9,9 @@ use clap::Args;
 
 use super::Failure;
 use super::evolve::ExperimentArg;
-use super::json::{Object, json_array};
+use serde_json::{Value, json};
+
+use super::json::report;
 use rayon::prelude::*;
 use yaks::analysis::{self, Aggregate, AnalysisOptions, EpisodeMeasures, Report};
 use yaks::controller::Network;
@@ -431,110 +433,108 @@ fn csv(r: &Report) -> String {
     out
 }
 
-fn aggregate_json(a: &Aggregate, indent: usize) -> String {
-    Object::default()
-        .int("episodes", a.episodes)
-        .int("steps", a.steps)
-        .num("mean_steps_lived", a.mean_steps_lived)
-        .int("hits", a.hits)
-        .int("contact_steps", a.contact_steps)
-        .int("episodes_without_hit", a.episodes_without_hit)
-        .num("active_share", a.active_share)
-        .num("mean_wheel_speed", a.mean_wheel_speed)
-        .num("full_speed_share", a.full_speed_share)
-        .num("forward_speed", a.forward_speed)
-        .num("right_contact_share", a.right_contact_share)
-        .num("left_contact_share", a.left_contact_share)
-        .str("wall_side", a.wall_side.name())
-        .int("right_followers", a.right_followers)
-        .int("left_followers", a.left_followers)
-        .int("zone_visits", a.zone_visits)
-        .num("mean_coverage", a.mean_coverage)
-        .num("min_coverage", a.min_coverage)
-        .num("distance_mm", a.distance_mm)
-        .num("mean_net_displacement_mm", a.mean_net_displacement_mm)
-        .num("mean_farthest_from_start_mm", a.mean_farthest_from_start_mm)
-        .int("episodes_in_place", a.episodes_in_place)
-        .render(indent)
+fn aggregate_json(a: &Aggregate) -> Value {
+    json!({
+        "episodes": a.episodes,
+        "steps": a.steps,
+        "mean_steps_lived": a.mean_steps_lived,
+        "hits": a.hits,
+        "contact_steps": a.contact_steps,
+        "episodes_without_hit": a.episodes_without_hit,
+        "active_share": a.active_share,
+        "mean_wheel_speed": a.mean_wheel_speed,
+        "full_speed_share": a.full_speed_share,
+        "forward_speed": a.forward_speed,
+        "right_contact_share": a.right_contact_share,
+        "left_contact_share": a.left_contact_share,
+        "wall_side": a.wall_side.name(),
+        "right_followers": a.right_followers,
+        "left_followers": a.left_followers,
+        "zone_visits": a.zone_visits,
+        "mean_coverage": a.mean_coverage,
+        "min_coverage": a.min_coverage,
+        "distance_mm": a.distance_mm,
+        "mean_net_displacement_mm": a.mean_net_displacement_mm,
+        "mean_farthest_from_start_mm": a.mean_farthest_from_start_mm,
+        "episodes_in_place": a.episodes_in_place,
+    })
 }
 
-fn episode_json(e: &EpisodeMeasures, reachable: usize, indent: usize) -> String {
-    Object::default()
-        .int("start", e.start)
-        .int("trial", e.trial)
-        .int("seed", e.seed)
-        .int("steps", e.steps)
-        .int("steps_lived", e.steps_lived)
-        .int("hits", e.hits)
-        .int("contact_steps", e.contact_steps)
-        .num("active_share", e.active_share)
-        .num("mean_wheel_speed", e.mean_wheel_speed)
-        .num("full_speed_share", e.full_speed_share)
-        .num("forward_speed", e.forward_speed)
-        .num("right_contact_share", e.right_contact_share)
-        .num("left_contact_share", e.left_contact_share)
-        .str("wall_side", e.wall_side.name())
-        .int("zone_visits", e.zone_visits)
-        .num("coverage", e.coverage)
-        .int("covered_cells", e.covered_cells)
-        .int("reachable_cells", reachable)
-        .num("distance_mm", e.distance_mm)
-        .num("net_displacement_mm", e.net_displacement_mm)
-        .num("farthest_from_start_mm", e.farthest_from_start_mm)
-        .raw("stays_in_place", e.stays_in_place.to_string())
-        .render(indent)
+fn episode_json(e: &EpisodeMeasures, reachable: usize) -> Value {
+    json!({
+        "start": e.start,
+        "trial": e.trial,
+        "seed": e.seed,
+        "steps": e.steps,
+        "steps_lived": e.steps_lived,
+        "hits": e.hits,
+        "contact_steps": e.contact_steps,
+        "active_share": e.active_share,
+        "mean_wheel_speed": e.mean_wheel_speed,
+        "full_speed_share": e.full_speed_share,
+        "forward_speed": e.forward_speed,
+        "right_contact_share": e.right_contact_share,
+        "left_contact_share": e.left_contact_share,
+        "wall_side": e.wall_side.name(),
+        "zone_visits": e.zone_visits,
+        "coverage": e.coverage,
+        "covered_cells": e.covered_cells,
+        "reachable_cells": reachable,
+        "distance_mm": e.distance_mm,
+        "net_displacement_mm": e.net_displacement_mm,
+        "farthest_from_start_mm": e.farthest_from_start_mm,
+        "stays_in_place": e.stays_in_place,
+    })
 }
 
 fn json(c: &Context<'_>, r: &Report) -> String {
     let o = c.opts;
-    let starts_asked = match &o.starts {
-        Some(list) => json_array(list.iter().map(usize::to_string).collect(), 2),
-        None => "null".into(),
-    };
-    let options = Object::default()
-        .int("steps", o.steps)
-        .int("trials", o.trials)
-        .int("seed", o.seed)
-        .raw("starts", starts_asked)
-        .int("random_starts", o.random_starts)
-        .raw("relocate_zones", o.relocate_zones.to_string())
-        .int("active_threshold_raw", o.active_threshold_raw)
-        .num("contact_mm", o.contact_mm)
-        .num("coverage_mm", o.coverage_mm)
-        .num("grid_mm", o.grid_mm)
-        .int("max_speed", c.spec.max_speed)
-        .num("motor_noise", c.spec.motor_noise)
-        .str("ir", if matches!(c.spec.ir, IrSpec::Sampled { .. }) { "sampled" } else { "geometric" });
-    let grid = Object::default()
-        .num("cell_mm", r.grid.cell_mm)
-        .int("cols", r.grid.cols)
-        .int("rows", r.grid.rows)
-        .int("free_cells", r.grid.free_cells);
+    let options = json!({
+        "steps": o.steps,
+        "trials": o.trials,
+        "seed": o.seed,
+        "starts": o.starts,
+        "random_starts": o.random_starts,
+        "relocate_zones": o.relocate_zones,
+        "active_threshold_raw": o.active_threshold_raw,
+        "contact_mm": o.contact_mm,
+        "coverage_mm": o.coverage_mm,
+        "grid_mm": o.grid_mm,
+        "max_speed": c.spec.max_speed,
+        "motor_noise": c.spec.motor_noise,
+        "ir": if matches!(c.spec.ir, IrSpec::Sampled { .. }) { "sampled" } else { "geometric" },
+    });
+    let grid = json!({
+        "cell_mm": r.grid.cell_mm,
+        "cols": r.grid.cols,
+        "rows": r.grid.rows,
+        "free_cells": r.grid.free_cells,
+    });
     let reachable = |start: usize| r.starts.iter().find(|s| s.index == start).map_or(0, |s| s.reachable_cells);
-    let episodes = r.episodes.iter().map(|e| episode_json(e, reachable(e.start), 2)).collect();
-    let starts = r
+    let episodes: Vec<Value> = r.episodes.iter().map(|e| episode_json(e, reachable(e.start))).collect();
+    let starts: Vec<Value> = r
         .starts
         .iter()
         .map(|s| {
-            Object::default()
-                .int("start", s.index)
-                .num("x_mm", s.start.position.x_mm)
-                .num("y_mm", s.start.position.y_mm)
-                .num("heading_deg", s.start.heading_deg)
-                .int("reachable_cells", s.reachable_cells)
-                .raw("summary", aggregate_json(&s.summary, 3))
-                .render(2)
+            json!({
+                "start": s.index,
+                "x_mm": s.start.position.x_mm,
+                "y_mm": s.start.position.y_mm,
+                "heading_deg": s.start.heading_deg,
+                "reachable_cells": s.reachable_cells,
+                "summary": aggregate_json(&s.summary),
+            })
         })
         .collect();
-    let top = Object::default()
-        .str("world", &c.world.display().to_string())
-        .str("network", &c.net.display().to_string())
-        .str("experiment", c.experiment.name())
-        .raw("options", options.render(1))
-        .raw("grid", grid.render(1))
-        .raw("starts_drawn_at_random", r.random_starts.to_string())
-        .raw("episodes", json_array(episodes, 1))
-        .raw("starts", json_array(starts, 1))
-        .raw("totals", aggregate_json(&r.total, 1));
-    format!("{}\n", top.render(0))
+    report(&json!({
+        "world": c.world.display().to_string(),
+        "network": c.net.display().to_string(),
+        "experiment": c.experiment.name(),
+        "options": options,
+        "grid": grid,
+        "starts_drawn_at_random": r.random_starts,
+        "episodes": episodes,
+        "starts": starts,
+        "totals": aggregate_json(&r.total),
+    }))
 }

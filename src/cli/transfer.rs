@@ -23,7 +23,9 @@ use clap::Args;
 
 use super::Failure;
 use super::evolve::ExperimentArg;
-use super::json::Object;
+use serde_json::{Value, json};
+
+use super::json::report;
 use super::robot_flags::{EpisodeFlags, RobotFlags, sensor_model};
 use super::robot_link::{Ending, PortFlags, Stopper, say};
 use yaks::analysis::coverage::Reachable;
@@ -413,71 +415,66 @@ impl Report<'_> {
     fn json(&self) -> String {
         let a = self.args;
         let p = &self.start;
-        let start = Object::default()
-            .raw("index", self.start_index.map_or_else(|| "null".to_string(), |k| k.to_string()))
-            .num("x_mm", p.x_mm)
-            .num("y_mm", p.y_mm)
-            .num("heading_deg", p.heading_rad.to_degrees())
-            .render(1);
-        let options = Object::default()
-            .int("active_threshold_raw", a.active_threshold)
-            .num("contact_mm", AnalysisOptions::default().contact_mm)
-            .int("saturated_raw", SATURATED_RAW)
-            .num("stall_share", STALL_SHARE)
-            .int("period_ms", a.link.period_ms())
-            .int("max_speed", self.max_speed)
-            .render(1);
-        let robot_file = a
-            .robot_flags
-            .hardware
-            .robot_file
-            .as_ref()
-            .map_or_else(|| "null".to_string(), |p| super::json::json_string(&p.display().to_string()));
-        let top = Object::default()
-            .str("world", &a.world.display().to_string())
-            .str("network", &a.net.display().to_string())
-            .str("experiment", self.experiment.name())
-            .raw("start", start)
-            .int("seed", a.episode.seed)
-            .int("steps_asked", self.steps)
-            .raw("robot_file", robot_file)
-            .str("robot_firmware", self.firmware)
-            .raw("options", options)
-            .raw("simulator", side_json(self.sim, true))
-            .raw("robot", self.robot.map_or_else(|| "null".to_string(), |r| side_json(r, false)))
-            .str("ended", self.ended)
-            .raw("motors_stopped", self.stopped.to_string())
-            .str("hits", HITS_NOTE)
-            .str("poses", POSES_NOTE);
-        format!("{}\n", top.render(0))
+        let start = json!({
+            "index": self.start_index,
+            "x_mm": p.x_mm,
+            "y_mm": p.y_mm,
+            "heading_deg": p.heading_rad.to_degrees(),
+        });
+        let options = json!({
+            "active_threshold_raw": a.active_threshold,
+            "contact_mm": AnalysisOptions::default().contact_mm,
+            "saturated_raw": SATURATED_RAW,
+            "stall_share": STALL_SHARE,
+            "period_ms": a.link.period_ms(),
+            "max_speed": self.max_speed,
+        });
+        let robot_file = a.robot_flags.hardware.robot_file.as_ref().map(|p| p.display().to_string());
+        report(&json!({
+            "world": a.world.display().to_string(),
+            "network": a.net.display().to_string(),
+            "experiment": self.experiment.name(),
+            "start": start,
+            "seed": a.episode.seed,
+            "steps_asked": self.steps,
+            "robot_file": robot_file,
+            "robot_firmware": self.firmware,
+            "options": options,
+            "simulator": side_json(self.sim, true),
+            "robot": self.robot.map(|r| side_json(r, false)),
+            "ended": self.ended,
+            "motors_stopped": self.stopped,
+            "hits": HITS_NOTE,
+            "poses": POSES_NOTE,
+        }))
     }
 }
 
-fn side_json(s: &Side, simulator: bool) -> String {
+fn side_json(s: &Side, simulator: bool) -> Value {
     let m = &s.m;
-    Object::default()
-        .int("steps", m.steps)
-        .int("hits", m.hits)
-        .int("steps_lived", m.steps_lived)
-        .int("hit_steps", m.contact_steps)
-        .int("saturated_steps", s.saturated_steps)
-        .int("stalled_steps", s.stalled_steps)
-        .num("active_share", m.active_share)
-        .int("max_reading_raw", m.max_reading_raw)
-        .num("forward_speed", m.forward_speed)
-        .num("path_speed", m.path_speed)
-        .num("mean_wheel_speed", m.mean_wheel_speed)
-        .num("turn_deg_s", m.turn_deg_s)
-        .num("abs_turn_deg_s", m.abs_turn_deg_s)
-        .num("right_contact_share", m.right_contact_share)
-        .num("left_contact_share", m.left_contact_share)
-        .str("wall_side", m.wall_side.name())
-        .num("coverage", m.coverage)
-        .num("distance_mm", m.distance_mm)
-        .num("net_displacement_mm", m.net_displacement_mm)
-        .num("farthest_from_start_mm", m.farthest_from_start_mm)
-        .raw("stays_in_place", m.stays_in_place.to_string())
-        .raw("zone_visits", if simulator { m.zone_visits.to_string() } else { "null".into() })
-        .num("fitness", s.fitness)
-        .render(2)
+    json!({
+        "steps": m.steps,
+        "hits": m.hits,
+        "steps_lived": m.steps_lived,
+        "hit_steps": m.contact_steps,
+        "saturated_steps": s.saturated_steps,
+        "stalled_steps": s.stalled_steps,
+        "active_share": m.active_share,
+        "max_reading_raw": m.max_reading_raw,
+        "forward_speed": m.forward_speed,
+        "path_speed": m.path_speed,
+        "mean_wheel_speed": m.mean_wheel_speed,
+        "turn_deg_s": m.turn_deg_s,
+        "abs_turn_deg_s": m.abs_turn_deg_s,
+        "right_contact_share": m.right_contact_share,
+        "left_contact_share": m.left_contact_share,
+        "wall_side": m.wall_side.name(),
+        "coverage": m.coverage,
+        "distance_mm": m.distance_mm,
+        "net_displacement_mm": m.net_displacement_mm,
+        "farthest_from_start_mm": m.farthest_from_start_mm,
+        "stays_in_place": m.stays_in_place,
+        "zone_visits": simulator.then_some(m.zone_visits),
+        "fitness": s.fitness,
+    })
 }

@@ -119,7 +119,8 @@ pub fn http_with_head(addr: SocketAddr, method: &str, path: &str, headers: &[(&s
 
 /// The value of header `name` in an answer's head (`None` without it).
 pub fn header<'a>(head: &'a str, name: &str) -> Option<&'a str> {
-    head.lines().find_map(|l| l.split_once(':').filter(|(k, _)| k.trim().eq_ignore_ascii_case(name)).map(|(_, v)| v.trim()))
+    head.lines()
+        .find_map(|l| l.split_once(':').filter(|(k, _)| k.trim().eq_ignore_ascii_case(name)).map(|(_, v)| v.trim()))
 }
 
 /// A WebSocket opened on `path`, with `origin` as its `Origin` header if any: the stream
