@@ -1,9 +1,9 @@
 //! The live view: a local web page that shows a running `sim`, `run`, `evolve`, `drive` or
 //! `fake-khepera` as it goes, with a STOP button for the real robot.
 //!
-//! * [`View::start`] serves one self-contained page ([`page`]: no scripts, styles or fonts to
-//!   fetch, so it opens offline) and a WebSocket that streams frames ([`frame`]), from a
-//!   tokio runtime on a thread of its own (`server.rs`). The command's own code stays
+//! * [`View::start`] serves one page ([`page`]: its HTML, script and style, built into the
+//!   program, so it opens offline) and a WebSocket that streams frames ([`frame`], JSON
+//!   through `serde_json`), from a tokio runtime on a thread of its own (`server.rs`). The command's own code stays
 //!   synchronous: it hands plain copies to a [`Publisher`].
 //! * **The program never waits for the browser.** A publisher stores the latest frame in a
 //!   `tokio::sync::watch` slot and returns: a slow viewer gets the newest frame when it is
@@ -12,10 +12,14 @@
 //!   (the fitness curves are kept, so a late viewer sees them whole). Rays are cast on the
 //!   view's thread, from the pose.
 //! * **Security.** The server listens on loopback unless an address is given. Every request
-//!   needs the random 128-bit token of the printed URL (else 403); a WebSocket upgrade whose
-//!   `Origin` is not the page's own is refused (403), so another site open in the browser
-//!   cannot read the stream or press STOP; STOP (`POST /stop?token=…`, or the message
-//!   `stop TOKEN` on the WebSocket) needs the token too.
+//!   but the page's script, style and icon needs the random 128-bit token of the printed URL
+//!   (else 403); a WebSocket upgrade whose `Origin` is not the page's own is refused (403),
+//!   so another site open in the browser cannot read the stream or press STOP; STOP
+//!   (`POST /stop?token=…`, or the message `stop TOKEN` on the WebSocket) needs the token
+//!   too. On loopback, a request for another `Host` than the server's own address is
+//!   refused (DNS rebinding), and every answer carries a `Content-Security-Policy` that
+//!   allows only the page's own script, style and server and no framing, with
+//!   `Referrer-Policy: no-referrer` (the token is in the URL) and `nosniff`.
 
 pub mod frame;
 pub mod page;
