@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""What a watching page costs `sim` and `evolve` (README, "Live view"): each run alone, then
+"""What a watching page costs `sim` and `evolve` (docs/live-view.md, docs/speed.md): each run alone, then
 with `--view` and a viewer attached from the start, in turns (ABBA), several times; medians of
 the wall time and of the CPU time (user + system, all threads: the view's own thread
 included), which a busy machine disturbs less.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the README's figures, the paper's Figures 4.2 and 4.3: the champion of a run at
+# Regenerate the figures of docs/evolution.md, the paper's Figures 4.2 and 4.3: the champion of a run at
 # the defaults in each of the paper's worlds, and its path.
 #   tools/figures.sh        (about 3 minutes; writes worlds/figures/*.svg)
 set -euo pipefail
