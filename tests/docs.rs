@@ -7,8 +7,10 @@
 //! who followed it would. A command must exit 0 within [`TIMEOUT`].
 //!
 //! So that the whole test takes seconds, commands are shortened, visibly, by [`shorten`]:
-//! - `evolve` runs 2 generations of 10 (with `--resume`, a `--generations` becomes 3), with
-//!   3 champions post-evaluated once each (not with `--evaluate-on`, which refuses them);
+//! - `evolve` runs 2 generations of 10, evaluations of 100 steps unless the doc sets
+//!   `--steps` (with `--resume`, only a `--generations` changes: it becomes 3), with 3
+//!   champions post-evaluated once each (not with `--evaluate-on`, which refuses them);
+//! - `analyze` runs episodes of 300 steps unless the doc sets `--steps`;
 //! - `--realtime` (100 ms of wall time a step) is dropped;
 //! - a command on a robot gets `--period-ms 0` (no waiting for the clock), `drive` without
 //!   `--steps` or `--duration` gets `--steps 20`.
@@ -154,6 +156,9 @@ fn shorten(text: &str) -> String {
         } else {
             set(&mut tokens, "--generations", "2");
             set(&mut tokens, "--population", "10");
+            if !has(&tokens, "--steps") {
+                set(&mut tokens, "--steps", "100");
+            }
             if !has(&tokens, "--evaluate-on") {
                 if !has(&tokens, "--champions") {
                     set(&mut tokens, "--champions", "3");
@@ -161,6 +166,9 @@ fn shorten(text: &str) -> String {
                 set(&mut tokens, "--champion-trials", "1");
             }
         }
+    }
+    if subcommand == "analyze" && !has(&tokens, "--steps") {
+        set(&mut tokens, "--steps", "300");
     }
     if on_robot && !has(&tokens, "--period-ms") {
         set(&mut tokens, "--period-ms", "0");
@@ -314,7 +322,7 @@ fn run_doc(name: &str, text: &str, work: &Path, bin: &Path) -> (usize, Vec<Strin
             (true, Some(why)) => failures.push(now_works(why)),
             (false, None) => {
                 let stderr = String::from_utf8_lossy(&out.stderr);
-                let tail: Vec<&str> = stderr.lines().rev().take(4).collect();
+                let tail: Vec<&str> = stderr.lines().rev().take(6).collect();
                 let tail: Vec<&str> = tail.into_iter().rev().collect();
                 failures.push(format!(
                     "{}: `{}` failed ({})\n  ran: {run}\n  {}",
@@ -382,7 +390,7 @@ fn code_blocks_are_read_as_written() {
 fn long_commands_are_shortened_visibly() {
     assert_eq!(
         shorten("yaks-rs evolve worlds/maze.world --population 150"),
-        "yaks-rs evolve worlds/maze.world --population 10 --generations 2 --champions 3 --champion-trials 1"
+        "yaks-rs evolve worlds/maze.world --population 10 --generations 2 --steps 100 --champions 3 --champion-trials 1"
     );
     assert_eq!(
         shorten("yaks-rs evolve --resume runs/x --generations 200"),
@@ -390,4 +398,5 @@ fn long_commands_are_shortened_visibly() {
     );
     assert_eq!(shorten("yaks-rs drive --port P n.net"), "yaks-rs drive --port P n.net --period-ms 0 --steps 20");
     assert_eq!(shorten("yaks-rs sim w --realtime --view"), "yaks-rs sim w --view");
+    assert_eq!(shorten("yaks-rs analyze w n.net --steps 50"), "yaks-rs analyze w n.net --steps 50");
 }
