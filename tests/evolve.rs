@@ -477,7 +477,7 @@ fn resume_works_from_any_directory_and_old_folders_still_resume() {
 }
 
 /// A full disk (the checkpoint's temporary file is /dev/full) stops the run with the exact
-/// command that continues it, and leaves nothing partial: no temporary file, no extra log
+/// command that continues it (from any directory), and leaves nothing partial: no temporary file, no extra log
 /// row. Continuing gives the uninterrupted run.
 #[test]
 fn a_full_disk_stops_cleanly_with_a_resume_hint() {
@@ -491,7 +491,9 @@ fn a_full_disk_stops_cleanly_with_a_resume_hint() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("checkpoint: No space left on device"), "{stderr}");
     assert!(stderr.contains("checkpoint (2 generations done)"), "{stderr}");
-    assert!(stderr.ends_with("continue with:\n  yaks-rs evolve --resume runs/avoid-walls-5\n"), "{stderr}");
+    // The folder by its absolute path: the command works from any directory.
+    let resume = format!("continue with:\n  yaks-rs evolve --resume {}\n", run.display());
+    assert!(stderr.ends_with(&resume), "{stderr}");
     assert!(!run.join("checkpoint.tmp").exists() && std::fs::symlink_metadata(run.join("checkpoint.tmp")).is_err());
     let log = std::fs::read_to_string(run.join("log.csv")).expect("log");
     assert_eq!(log.lines().count(), 3, "the header and 2 rows: {log}");

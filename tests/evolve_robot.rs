@@ -172,7 +172,7 @@ fn a_signal_stops_the_run_on_the_robot_after_the_evaluation_with_the_motors_stop
     assert_eq!(status.code(), Some(130), "{err}");
     assert!(err.contains("SIGINT (Ctrl-C): stopping after this evaluation"), "{err}");
     assert!(err.contains("the motors are stopped and the checkpoint is saved"), "{err}");
-    assert!(err.contains("yaks-rs evolve --resume out"), "{err}");
+    assert!(err.contains(&format!("yaks-rs evolve --resume {}", dir.join("out").display())), "{err}");
     assert_eq!(server.received().last().map(String::as_str), Some("D,0,0"));
     assert_eq!(server.speeds(), (0, 0));
     let state = checkpoint::load(&dir.join("out/checkpoint")).expect("checkpoint");
@@ -220,7 +220,7 @@ fn a_serial_fault_stops_the_motors_and_leaves_a_resumable_run() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("did not answer"), "{err}");
     assert!(err.contains("the evaluation in progress is lost"), "{err}");
-    assert!(err.contains("continue with:\n  yaks-rs evolve --resume out"), "{err}");
+    assert!(err.contains(&format!("continue with:\n  yaks-rs evolve --resume {}", dir.join("out").display())), "{err}");
     assert_eq!(server.received().last().map(String::as_str), Some("D,0,0"));
     assert_eq!(server.speeds(), (0, 0));
     let state = checkpoint::load(&dir.join("out/checkpoint")).expect("checkpoint");

@@ -213,7 +213,7 @@ def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, *
     world = str(pathlib.Path(world))
     jobs = []
     for s in seeds:
-        folder = parent / pathlib.Path(yaks.default_run_folder(world, s, flags.get("experiment"))).name
+        folder = parent / pathlib.Path(yaks.default_run_folder(world, s, flags.get("experiment"), flags.get("robots", 1))).name
         jobs.append(task.remote(world, str(folder), task_cpus, {**flags, "seed": s}))
     return ray.get(jobs)
 

@@ -4,23 +4,21 @@
 
 mod on_robot;
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 
-use super::render::write_picture;
 use super::robot_link::{self, DEFAULT_PERIOD_MS, Ending, LinkFlags, Stopper};
 use super::{Failure, world::load};
-use yaks::controller::Network;
-use yaks::evolve::checkpoint::{self, CheckpointError, write_atomically};
-use yaks::evolve::config::{OnRobot, RunConfig, default_run_dir, shell_quote, world_copy_name};
+use yaks::evolve::checkpoint;
+use yaks::evolve::config::{OnRobot, RunConfig, default_run_dir, world_copy_name};
 use yaks::evolve::evaluate::Evaluator;
-use yaks::evolve::evolution::{Champions, GenerationStats, LOG_HEADER, State, log_row, log_up_to};
+use yaks::evolve::evolution::{Champions, GenerationStats, State};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
-use yaks::render;
+use yaks::evolve::run_folder::{Resumed, RunFolder, RunFolderError};
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::{Body, IrSpec, Scene, StartChoice, Variation};
 use yaks::view::{GenPoint, Page, Publisher, Scenery, View};
@@ -36,7 +34,8 @@ pub struct EvolveArgs {
     /// Which fitness; default: maze if the world has zones, else avoid-walls.
     #[arg(long, value_enum)]
     experiment: Option<ExperimentArg>,
-    /// Individuals per generation (N).
+    /// Individuals per generation (N), at most 100000; a generation (N × the network's
+    /// weights) at most 50 million weights.
     #[arg(long, default_value_t = 150)]
     population: usize,
     /// Generations (G_max). With --resume: run until this many generations in all.
@@ -65,8 +64,8 @@ pub struct EvolveArgs {
     /// paper's 200 for avoid-walls, 1000 for the maze (see EXPERIMENTS.md).
     #[arg(long)]
     steps: Option<u64>,
-    /// Episodes averaged per evaluation, each from a random start. Default: the paper's 1
-    /// for avoid-walls, 2 for the maze (see EXPERIMENTS.md).
+    /// Episodes averaged per evaluation, each from a random start, at most 10000. Default:
+    /// the paper's 1 for avoid-walls, 2 for the maze (see EXPERIMENTS.md).
     #[arg(long)]
     trials: Option<u32>,
     /// Post-evaluation: re-evaluate the K fittest of each generation from every start; the
@@ -75,11 +74,11 @@ pub struct EvolveArgs {
     /// the maze.
     #[arg(long, value_name = "K")]
     champions: Option<usize>,
-    /// Post-evaluation episodes per start and champion. Default: 5 for avoid-walls, 2 for
-    /// the maze.
+    /// Post-evaluation episodes per start and champion, at most 10000. Default: 5 for
+    /// avoid-walls, 2 for the maze.
     #[arg(long, value_name = "T")]
     champion_trials: Option<u32>,
-    /// Hidden layer sizes, e.g. 4 or 6,4 (0 for none).
+    /// Hidden layer sizes, e.g. 4 or 6,4 (0 for none), each at most 100000.
     #[arg(long, default_value = "4", value_delimiter = ',')]
     hidden: Vec<usize>,
     /// Sigmoid steepness t.
@@ -132,7 +131,8 @@ pub struct EvolveArgs {
     #[command(flatten)]
     link: LinkFlags,
     /// Run folder (default: runs/WORLD-EXPERIMENT-SEED/, or runs/WORLD-SEED/ when the world
-    /// file is named after the experiment, as worlds/maze.world is).
+    /// file is named after the experiment, as worlds/maze.world is; a team's
+    /// runs/WORLD-teamN-SEED/, e.g. runs/maze-team3-1/).
     #[arg(long, conflicts_with = "resume")]
     out: Option<PathBuf>,
     /// Continue the run in this folder from its checkpoint.
@@ -193,21 +193,29 @@ fn runtime(m: impl std::fmt::Display) -> Failure {
     Failure::Runtime(format!("error: {m}"))
 }
 
-/// A run ready to go on: its configuration, folder and state, with the world and IR model
-/// it names, each loaded once.
+/// A run folder's failure as the command's: a usage error (exit code 2) or a runtime one.
+fn folder_failure(e: RunFolderError) -> Failure {
+    match e {
+        RunFolderError::Refused(m) => input(m),
+        RunFolderError::Files(m) => runtime(m),
+    }
+}
+
+/// A run ready to go on: its folder (with its configuration) and state, with the world and
+/// IR model it names, each loaded once.
 struct Setup {
-    config: RunConfig,
-    dir: PathBuf,
+    folder: RunFolder,
     state: State,
     world: World,
     ir: Box<dyn SensorModel>,
 }
 
 pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
-    let Setup { config, dir, state, world, ir } = match &args.resume {
+    let Setup { mut folder, state, world, ir } = match &args.resume {
         Some(dir) => resume(dir, &args)?,
         None => fresh(&args)?,
     };
+    let config = folder.config().clone();
     let ir = ir.as_ref();
     let body = Body::new(config.model);
     let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
@@ -225,7 +233,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     // `super::robot_link`). SIGXFSZ is caught too: a write past a file-size limit fails and
     // is reported, with the robot stopped, instead of killing the run.
     let what = if config.evaluate_on.is_some() { "evaluation" } else { "generation" };
-    let resume = format!("continue with `yaks-rs evolve --resume {}`", dir.display());
+    let resume = format!("continue with `{}`", folder.resume_command());
     let stopper = Stopper::watch("evolve", Ending::AfterThe { what, resume });
     let view = args.view.start(
         || Page {
@@ -237,16 +245,16 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     )?;
     let publisher = view.as_ref().map(View::publisher);
     if let Some(on) = &config.evaluate_on {
-        let run = on_robot::Run { config: &config, dir: &dir, evaluator: &evaluator, stopper: &stopper };
+        let run = on_robot::Run { folder: &mut folder, evaluator: &evaluator, stopper: &stopper };
         return run.evolve(state, on, &args.link, publisher);
     }
     let bench = match (args.robot_champions, &args.robot_port) {
         (Some(k), Some(port)) if state.generation < config.generations => {
-            Some(on_robot::Bench::open(&config, &dir, &state, k as usize, port, &args.link, &stopper)?)
+            Some(on_robot::Bench::open(&folder, &state, k as usize, port, &args.link, &stopper)?)
         }
         _ => None,
     };
-    evolve_loop(&config, &dir, state, &evaluator, &pool, &stopper, publisher, bench)
+    evolve_loop(&mut folder, state, &evaluator, &pool, &stopper, publisher, bench)
 }
 
 /// What a run on a robot cannot do: the maze (a robot does not see the zones its fitness
@@ -290,7 +298,6 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         mutation_sigma: args.mutation_sigma.unwrap_or(defaults.mutation_sigma),
         init_range: args.init_range,
     };
-    ga.validate().map_err(input)?;
     let steps = args.steps.unwrap_or(defaults.steps);
     let trials = args.trials.unwrap_or(defaults.trials);
     // On a robot, post-evaluation would cost more than the evolution itself.
@@ -316,13 +323,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         Some(port) => Some(OnRobot { port: config_port(port)?, period_ms: args.link.period_ms_or(DEFAULT_PERIOD_MS) }),
         None => None,
     };
-    if steps == 0 || trials == 0 || champions.trials == 0 {
-        return Err(input("--steps, --trials and --champion-trials must be at least 1"));
-    }
     let spec = args.robot_flags.spec()?;
-    if !(args.steepness.is_finite() && args.steepness > 0.0) {
-        return Err(input(format!("--steepness must be positive, not {}", args.steepness)));
-    }
     let hidden: Vec<usize> = args.hidden.iter().copied().filter(|&h| h > 0).collect();
     let world_copy = world_copy_name(&world_path);
     let mut config = RunConfig {
@@ -358,91 +359,23 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     if let Some(path) = &args.robot_flags.hardware.robot_file {
         config.use_robot_file(path, spec.clone());
     }
+    // Before anything is allocated or written.
+    config.validate().map_err(input)?;
     if config.evaluate_on.is_some() || args.robot_champions.is_some() {
         check_robot_run(&config)?;
     }
     // Before the folder exists: a bad table path must not leave an empty run behind.
     let ir = ir_model(&config)?;
-    let dir = args.out.clone().unwrap_or_else(|| default_run_dir(&world_path, experiment, args.seed));
-    if dir.join("checkpoint").exists() {
-        return Err(input(format!(
-            "{} already holds a run: continue it with `yaks-rs evolve --resume {}`, or choose another --out",
-            dir.display(),
-            dir.display()
-        )));
-    }
-    std::fs::create_dir_all(&dir).map_err(|e| runtime(format!("cannot create {}: {e}", dir.display())))?;
-    // The run keeps its own copy of the world: it resumes from any directory, and the world
-    // cannot change under it.
-    let bytes = std::fs::read(&world_path).map_err(|e| input(format!("cannot read {}: {e}", world_path.display())))?;
-    let copy = dir.join(&world_copy);
-    write_atomically(&copy, bytes).map_err(|e| Failure::cannot_write(&copy, &e))?;
-    // And of its robot, as this yaks-rs reads it (every setting written out).
-    if let Some(path) = &args.robot_flags.hardware.robot_file
-        && let Some((name, text)) = config.robot_copy(path)
-    {
-        let copy = dir.join(name);
-        write_atomically(&copy, text).map_err(|e| Failure::cannot_write(&copy, &e))?;
-    }
-    write_atomically(&dir.join("config"), config.to_text())
-        .map_err(|e| Failure::cannot_write(&dir.join("config"), &e))?;
-    write_atomically(&dir.join("log.csv"), format!("{LOG_HEADER}\n"))
-        .map_err(|e| Failure::cannot_write(&dir.join("log.csv"), &e))?;
-    let genes = Network::weight_count(&config.layers());
-    let state = State::new(&config.ga, genes, config.seed).map_err(input)?;
-    checkpoint::save(&dir.join("checkpoint"), &state).map_err(runtime)?;
-    Ok(Setup { config, dir, state, world, ir })
-}
-
-/// Where an older run folder's file is: `given` as it stands (relative to here), else
-/// relative to the run folder or a folder above it (the default run folder is `runs/NAME`
-/// under the directory the run was started in, which is what `given` was relative to).
-fn locate_old(dir: &Path, given: &str) -> Option<PathBuf> {
-    let given = Path::new(given);
-    if given.is_file() || given.is_absolute() {
-        return Some(given.to_path_buf());
-    }
-    let dir = std::path::absolute(dir).ok()?;
-    dir.ancestors().map(|a| a.join(given)).find(|p| p.is_file())
-}
-
-/// The world file a run evolves in: its copy in the run folder, or in a run folder from
-/// before the copy, the world it names, found by [`locate_old`].
-fn run_world(dir: &Path, config: &RunConfig) -> Result<PathBuf, Failure> {
-    match &config.world_copy {
-        Some(copy) => Ok(dir.join(copy)),
-        None => locate_old(dir, &config.world).ok_or_else(|| {
-            input(format!(
-                "{}: the world `{}` is not found; this run folder was written by an older yaks-rs, \
-                 which named the world relative to the directory the run was started in: resume from there",
-                dir.join("config").display(),
-                config.world
-            ))
-        }),
-    }
-}
-
-/// A new folder beside the run folder `dir` for redoing its run: `NAME-again`.
-fn again_dir(dir: &Path) -> PathBuf {
-    // Without `.` and trailing slashes; `.` or `..` by its real name.
-    let mut d: PathBuf = dir.components().collect();
-    if d.file_name().is_none() {
-        d = std::fs::canonicalize(dir).unwrap_or(d);
-    }
-    match d.file_name() {
-        Some(name) => d.with_file_name(format!("{}-again", name.to_string_lossy())),
-        None => d.join("again"),
-    }
+    let dir = args.out.clone().unwrap_or_else(|| default_run_dir(&world_path, experiment, args.robots, args.seed));
+    let robot_file = args.robot_flags.hardware.robot_file.as_deref();
+    let (folder, state) = RunFolder::create(&dir, config, &world_path, robot_file).map_err(folder_failure)?;
+    Ok(Setup { folder, state, world, ir })
 }
 
 /// An interrupted or finished run, from its folder (any directory: the folder holds a copy
 /// of its world, and table paths are absolute).
 fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
-    let config_path = dir.join("config");
-    let text = std::fs::read_to_string(&config_path).map_err(|e| {
-        input(format!("{} is not a run folder: cannot read {}: {e}", dir.display(), config_path.display()))
-    })?;
-    let mut config = RunConfig::from_text(&text).map_err(|e| input(format!("{}: {e}", config_path.display())))?;
+    let mut config = RunFolder::read_config(dir).map_err(folder_failure)?;
     let on_robot_before = config.evaluate_on.clone();
     if let Some(g) = args.generations {
         config.generations = g;
@@ -484,63 +417,25 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
             config.champions.top
         )));
     }
-    let world_path = run_world(dir, &config)?;
-    if config.world_copy.is_none()
-        && let Some((w, c)) = &config.ir_tables
-    {
-        let found = |t: &String| locate_old(dir, t).map_or_else(|| t.clone(), |p| p.display().to_string());
-        config.ir_tables = Some((found(w), found(c)));
-    }
-    let checkpoint_path = dir.join("checkpoint");
-    let saved = checkpoint::read(&checkpoint_path).map_err(|e| match e {
-        CheckpointError::Io { ref source, .. } if source.kind() != std::io::ErrorKind::NotFound => input(e),
-        e => {
-            let again = again_dir(dir).display().to_string();
-            input(format!(
-                "{e}\nThe run cannot continue from this checkpoint (its log.csv and best.net are left as they are). \
-                 A run is a function of its settings, so this command redoes it from the start, exactly, in a new folder:\n  {}",
-                config.command_line(&world_path.display().to_string(), &again)
-            ))
-        }
-    })?;
-    if saved.version < checkpoint::FORMAT_VERSION && !super::quiet() {
+    let Resumed { folder, state, version } = RunFolder::resume(dir, config, rewrite).map_err(folder_failure)?;
+    if version < checkpoint::FORMAT_VERSION && !super::quiet() {
         eprintln!(
             "note: {} has no checksum (an older yaks-rs wrote it): it is read as it is, and rewritten with one \
              after the next generation",
-            checkpoint_path.display()
+            dir.join("checkpoint").display()
         );
     }
-    let state = saved.state;
-    let (world, _) = load(&world_path)?;
-    config.attach_robot_copy(dir).map_err(input)?;
-    let ir = ir_model(&config)?;
-    let genes = Network::weight_count(&config.layers());
-    if state.population.iter().any(|g| g.len() != genes) {
-        return Err(input(format!("{}: the checkpoint does not match the config's network", dir.display())));
-    }
-    // Keep exactly the log rows of the generations the checkpoint has: a crash between the
-    // log and the checkpoint must not leave a row twice.
-    let log_path = dir.join("log.csv");
-    let log = std::fs::read_to_string(&log_path).unwrap_or_default();
-    write_atomically(&log_path, log_up_to(&log, state.generation))
-        .map_err(|e| stopped_by_write(format!("cannot write {}: {e}", log_path.display()), dir, state.generation))?;
-    if rewrite {
-        // The config says how long the run is, so the run can be repeated from it (and, on a
-        // robot, where the robot is and at which period it runs).
-        write_atomically(&config_path, config.to_text()).map_err(|e| {
-            stopped_by_write(format!("cannot write {}: {e}", config_path.display()), dir, state.generation)
-        })?;
-    }
+    let (world, _) = load(&RunFolder::world_path(dir, folder.config()).map_err(folder_failure)?)?;
+    let ir = ir_model(folder.config())?;
     if !super::quiet() {
-        eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, config.generations);
+        eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, folder.config().generations);
     }
-    Ok(Setup { config, dir: dir.to_path_buf(), state, world, ir })
+    Ok(Setup { folder, state, world, ir })
 }
 
 #[allow(clippy::too_many_arguments)]
 fn evolve_loop(
-    config: &RunConfig,
-    dir: &Path,
+    folder: &mut RunFolder,
     mut state: State,
     evaluator: &Evaluator<'_>,
     pool: &rayon::ThreadPool,
@@ -548,7 +443,7 @@ fn evolve_loop(
     mut view: Option<Publisher>,
     mut bench: Option<on_robot::Bench<'_>>,
 ) -> Result<(), Failure> {
-    let mut files = RunFiles::open(config, dir, &state)?;
+    let config = &folder.config().clone();
     let total = config.generations;
     let bar = (std::io::stderr().is_terminal() && !super::quiet()).then(|| {
         let bar = indicatif::ProgressBar::new(u64::from(total));
@@ -568,7 +463,7 @@ fn evolve_loop(
         config.steps,
         config.seed,
         pool.current_num_threads(),
-        dir.display()
+        folder.dir().display()
     ));
     let began = Instant::now();
     let mut replayed = None;
@@ -583,7 +478,7 @@ fn evolve_loop(
             .install(|| state.advance_ranked(evaluator, &config.ga, config.champions, config.seed, keep))
             .map_err(runtime)?;
         let seconds = t.elapsed().as_secs_f64();
-        files.save_generation(&stats, seconds, &state, saved)?;
+        folder.save_generation(&stats, seconds, &state, saved).map_err(folder_failure)?;
         if let Some(v) = &mut view {
             show(v, config, &state, &stats, evaluator, &mut replayed);
         }
@@ -616,89 +511,30 @@ fn evolve_loop(
         let motors = if tested { "the motors are stopped and " } else { "" };
         return Err(Failure::Signal {
             message: format!(
-                "interrupted after generation {} of {total}; {motors}the checkpoint is saved: continue with `yaks-rs evolve --resume {}`",
+                "interrupted after generation {} of {total}; {motors}the checkpoint is saved: continue with `{}`",
                 state.generation,
-                dir.display()
+                folder.resume_command()
             ),
             signal: stopper.signal(),
         });
     }
-    finish_run(config, dir, &state, evaluator, elapsed)
-}
-
-/// The files a run keeps up to date after each generation: `log.csv`, `best.net` and the
-/// checkpoint.
-struct RunFiles<'a> {
-    config: &'a RunConfig,
-    dir: &'a Path,
-    log: std::fs::File,
-    log_path: PathBuf,
-    /// The fitness of the network in `best.net`.
-    best_saved: Option<f64>,
-}
-
-impl<'a> RunFiles<'a> {
-    fn open(config: &'a RunConfig, dir: &'a Path, state: &State) -> Result<Self, Failure> {
-        let log_path = dir.join("log.csv");
-        let log = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&log_path)
-            .map_err(|e| runtime(format!("cannot open {}: {e}", log_path.display())))?;
-        Ok(Self { config, dir, log, log_path, best_saved: state.best.as_ref().map(|b| b.fitness) })
-    }
-
-    /// The generation's files: the log row, best.net, then the checkpoint of `state` (which
-    /// has just finished the generation `saved`). If one cannot be written (a full disk),
-    /// the log loses the row again, so the folder is as the last good checkpoint left it,
-    /// and resuming redoes this generation exactly.
-    fn save_generation(
-        &mut self,
-        stats: &GenerationStats,
-        seconds: f64,
-        state: &State,
-        saved: u32,
-    ) -> Result<(), Failure> {
-        let log_len =
-            self.log.metadata().map_err(|e| runtime(format!("cannot read {}: {e}", self.log_path.display())))?.len();
-        let written = (|| {
-            writeln!(self.log, "{}", log_row(stats, seconds))
-                .and_then(|()| self.log.flush())
-                .map_err(|e| format!("cannot write {}: {e}", self.log_path.display()))?;
-            if let Some(b) = &state.best
-                && self.best_saved != Some(b.fitness)
-            {
-                save_best(self.config, self.dir, &b.genome, b.fitness, b.generation).map_err(|e| e.to_string())?;
-                self.best_saved = Some(b.fitness);
-            }
-            checkpoint::save(&self.dir.join("checkpoint"), state).map_err(|e| format!("cannot write {e}"))
-        })();
-        written.map_err(|what| {
-            let _ = self.log.set_len(log_len);
-            stopped_by_write(what, self.dir, saved)
-        })
-    }
+    finish_run(folder, &state, evaluator, elapsed)
 }
 
 /// The end of a run that has all its generations: `last.net`, the pictures, the result line.
-fn finish_run(
-    config: &RunConfig,
-    dir: &Path,
-    state: &State,
-    evaluator: &Evaluator<'_>,
-    elapsed: f64,
-) -> Result<(), Failure> {
-    if let Some(b) = &state.last_best {
-        save_net(config, &dir.join("last.net"), &b.genome, b.fitness, b.generation)?;
+fn finish_run(folder: &RunFolder, state: &State, evaluator: &Evaluator<'_>, elapsed: f64) -> Result<(), Failure> {
+    let pictures = folder.finish(state, evaluator).map_err(folder_failure)?;
+    if let [fitness, best] = pictures.as_slice() {
+        say(&format!("pictures: {} and {}", fitness.display(), best.display()));
     }
-    write_pictures(config, dir, state, evaluator)?;
     robot_link::say(&match &state.best {
         Some(b) => format!(
             "done in {elapsed:.1} s: champion score {:.4} (generation {}), written to {}",
             b.fitness,
             b.generation + 1,
-            dir.join("best.net").display()
+            folder.dir().join("best.net").display()
         ),
-        None => format!("nothing to do: the run already has {} generations", config.generations),
+        None => format!("nothing to do: the run already has {} generations", folder.config().generations),
     });
     Ok(())
 }
@@ -744,20 +580,6 @@ fn show(
     }
 }
 
-/// `fitness.svg` (the run's log) and `best.svg` (the best network from each start, or from a
-/// random place in a world without starts), so a finished run can be judged by eye.
-fn write_pictures(config: &RunConfig, dir: &Path, state: &State, evaluator: &Evaluator<'_>) -> Result<(), Failure> {
-    let log = render::read_log(&dir.join("log.csv")).map_err(runtime)?;
-    if let Some(svg) = render::run_fitness_svg(&log).map_err(runtime)? {
-        write_picture(&dir.join("fitness.svg"), &svg, 1.0)?;
-    }
-    let Some(best) = &state.best else { return Ok(()) };
-    let svg = render::run_best_svg(evaluator, Path::new(&config.world), best, config.seed).map_err(runtime)?;
-    write_picture(&dir.join("best.svg"), &svg, 1.0)?;
-    say(&format!("pictures: {} and {}", dir.join("fitness.svg").display(), dir.join("best.svg").display()));
-    Ok(())
-}
-
 /// A progress or status line on stdout, left out under `-q` (the final result line is not).
 /// A failed write is ignored, as `drive`'s are: with a robot open, a closed stdout must not
 /// end the run before its motors are stopped (without one, SIGPIPE ends it quietly).
@@ -767,55 +589,23 @@ fn say(line: &str) {
     }
 }
 
-fn save_best(
-    config: &RunConfig,
-    dir: &Path,
-    genome: &[f32],
-    fitness: f64,
-    generation: u32,
-) -> Result<(), yaks::controller::NetFileError> {
-    let file = config.net_file(genome, fitness, generation).map_err(|e| yaks::controller::NetFileError::Write {
-        path: dir.join("best.net").display().to_string(),
-        source: std::io::Error::other(e.to_string()),
-    })?;
-    file.save(&dir.join("best.net"))
-}
-
-/// A file of the run could not be written: what failed, and how the run continues from its
-/// last good checkpoint (which holds `saved` generations).
-fn stopped_by_write(what: String, dir: &Path, saved: u32) -> Failure {
-    Failure::Runtime(format!(
-        "error: {what}\nThe run stopped; its checkpoint ({saved} generations done) and its log are intact \
-         (nothing partial is left). Once there is room, continue with:\n  yaks-rs evolve --resume {}",
-        shell_quote(&dir.display().to_string())
-    ))
-}
-
-fn save_net(config: &RunConfig, path: &Path, genome: &[f32], fitness: f64, generation: u32) -> Result<(), Failure> {
-    config.net_file(genome, fitness, generation).map_err(runtime)?.save(path).map_err(runtime)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn default_run_folders_do_not_repeat_themselves() {
-        let dir = |w: &str, e, seed| default_run_dir(Path::new(w), e, seed);
-        assert_eq!(dir("worlds/avoid-walls.world", Experiment::AvoidWalls, 1), Path::new("runs/avoid-walls-1"));
-        assert_eq!(dir("worlds/maze.world", Experiment::Maze, 2), Path::new("runs/maze-2"));
-        assert_eq!(dir("worlds/maze.world", Experiment::AvoidWalls, 3), Path::new("runs/maze-avoid-walls-3"));
-        assert_eq!(dir("arena.world", Experiment::AvoidWalls, 1), Path::new("runs/arena-avoid-walls-1"));
+        let dir = |w: &str, e, robots, seed| default_run_dir(Path::new(w), e, robots, seed);
+        assert_eq!(dir("worlds/avoid-walls.world", Experiment::AvoidWalls, 1, 1), Path::new("runs/avoid-walls-1"));
+        assert_eq!(dir("worlds/maze.world", Experiment::Maze, 1, 2), Path::new("runs/maze-2"));
+        assert_eq!(dir("worlds/maze.world", Experiment::AvoidWalls, 1, 3), Path::new("runs/maze-avoid-walls-3"));
+        assert_eq!(dir("arena.world", Experiment::AvoidWalls, 1, 1), Path::new("runs/arena-avoid-walls-1"));
     }
 
     #[test]
-    fn a_run_is_redone_beside_its_folder() {
-        assert_eq!(again_dir(Path::new("runs/maze-2/")), Path::new("runs/maze-2-again"));
-        assert_eq!(again_dir(Path::new("./r/")), Path::new("./r-again"));
-        let here = std::env::current_dir().expect("cwd");
-        assert_eq!(
-            again_dir(Path::new(".")),
-            here.with_file_name(format!("{}-again", here.file_name().expect("name").to_string_lossy()))
-        );
+    fn a_team_run_has_a_folder_of_its_own() {
+        let dir = |w: &str, e, robots, seed| default_run_dir(Path::new(w), e, robots, seed);
+        assert_eq!(dir("worlds/maze.world", Experiment::Maze, 3, 1), Path::new("runs/maze-team3-1"));
+        assert_eq!(dir("arena.world", Experiment::AvoidWalls, 2, 4), Path::new("runs/arena-avoid-walls-team2-4"));
     }
 }

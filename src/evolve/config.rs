@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use super::evaluate::EvalConfig;
 use super::evolution::Champions;
 use super::fitness::{Experiment, Normalize};
-use super::ga::GaParams;
+use super::ga::{GaParams, GaParamsError};
 use crate::controller::{NetFile, Network, NetworkError, Provenance};
 use crate::sim::sensor::IrNoise;
 use crate::sim::{IrSpec, Model, RobotSpec, SimConfig, Variation};
@@ -41,15 +41,16 @@ pub fn world_copy_name(world_path: &Path) -> String {
 
 /// The run folder when `--out` is not given: `runs/WORLD-SEED` when the world's file stem is
 /// the experiment's name (`worlds/maze.world`, maze: `runs/maze-1`), else
-/// `runs/WORLD-EXPERIMENT-SEED`, so the name never says the same thing twice.
-pub fn default_run_dir(world_path: &Path, experiment: Experiment, seed: u64) -> PathBuf {
+/// `runs/WORLD-EXPERIMENT-SEED`, so the name never says the same thing twice; a team of
+/// `robots` > 1 has `-teamN` before the seed (`runs/maze-team3-1`), so it never takes the
+/// folder of a lone robot's run with the same seed.
+pub fn default_run_dir(world_path: &Path, experiment: Experiment, robots: usize, seed: u64) -> PathBuf {
     let stem = world_path.file_stem().map_or("world".into(), |s| s.to_string_lossy().into_owned());
-    let name = if stem == experiment.name() {
-        format!("{stem}-{seed}")
-    } else {
-        format!("{stem}-{}-{seed}", experiment.name())
-    };
-    PathBuf::from("runs").join(name)
+    let mut name = if stem == experiment.name() { stem } else { format!("{stem}-{}", experiment.name()) };
+    if robots > 1 {
+        name.push_str(&format!("-team{robots}"));
+    }
+    PathBuf::from("runs").join(format!("{name}-{seed}"))
 }
 
 /// Everything that defines an evolution run.
@@ -129,7 +130,90 @@ pub struct ConfigError {
     pub message: String,
 }
 
+/// Most individuals in a generation: far more than evolution needs (the paper's is 150), few
+/// enough that a generation fits in memory.
+pub const MAX_POPULATION: usize = 100_000;
+
+/// Most neurons in a hidden layer: far more than a Khepera's 8 sensors and 2 motors use.
+pub const MAX_HIDDEN: usize = 100_000;
+
+/// Most weights in a generation (population × weights per network): 200 MB of `f32`, which
+/// a generation and its offspring fit in.
+pub const MAX_GENERATION_WEIGHTS: u64 = 50_000_000;
+
+/// Most episodes per evaluation (`trials`) and per start and champion (`champion_trials`).
+pub const MAX_TRIALS: u32 = 10_000;
+
+/// Why a run's settings cannot make a run; the flags are named as `yaks-rs evolve` takes
+/// them.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InvalidRun {
+    /// The genetic algorithm's parameters.
+    #[error(transparent)]
+    Ga(#[from] GaParamsError),
+    /// A step or trial count of 0.
+    #[error("--steps, --trials and --champion-trials must be at least 1")]
+    Zero,
+    /// A steepness that is not a positive number.
+    #[error("--steepness must be positive, not {0}")]
+    Steepness(f32),
+    /// A size above its limit.
+    #[error("--{flag} {value} is more than the limit of {limit}")]
+    TooLarge {
+        /// The flag, e.g. `population`.
+        flag: &'static str,
+        /// Its value.
+        value: u64,
+        /// The most it may be.
+        limit: u64,
+    },
+    /// A generation of more weights than [`MAX_GENERATION_WEIGHTS`].
+    #[error(
+        "a population of {population} networks of {weights} weights is {} weights, more than the limit of \
+         {MAX_GENERATION_WEIGHTS}: choose a smaller --population or --hidden",
+        *population as u128 * *weights as u128
+    )]
+    TooManyWeights {
+        /// Individuals per generation.
+        population: usize,
+        /// Weights per network.
+        weights: u64,
+    },
+}
+
 impl RunConfig {
+    /// Whether the settings make a run that fits in memory: the GA's parameters valid, step
+    /// and trial counts at least 1, sizes within [`MAX_POPULATION`], [`MAX_HIDDEN`],
+    /// [`MAX_TRIALS`] and [`MAX_GENERATION_WEIGHTS`]. Checked before anything is allocated or
+    /// written.
+    ///
+    /// # Errors
+    /// The first setting out of range, named by its `evolve` flag.
+    pub fn validate(&self) -> Result<(), InvalidRun> {
+        let too_large = |flag, value: u64, limit: u64| {
+            if value > limit { Err(InvalidRun::TooLarge { flag, value, limit }) } else { Ok(()) }
+        };
+        too_large("population", self.ga.population as u64, MAX_POPULATION as u64)?;
+        self.ga.validate()?;
+        if self.steps == 0 || self.trials == 0 || self.champions.trials == 0 {
+            return Err(InvalidRun::Zero);
+        }
+        too_large("trials", self.trials.into(), MAX_TRIALS.into())?;
+        too_large("champion-trials", self.champions.trials.into(), MAX_TRIALS.into())?;
+        if !(self.steepness.is_finite() && self.steepness > 0.0) {
+            return Err(InvalidRun::Steepness(self.steepness));
+        }
+        for &h in &self.hidden {
+            too_large("hidden", h as u64, MAX_HIDDEN as u64)?;
+        }
+        // Within these limits, no count overflows.
+        let weights = Network::weight_count(&self.layers()) as u64;
+        if (self.ga.population as u64).saturating_mul(weights) > MAX_GENERATION_WEIGHTS {
+            return Err(InvalidRun::TooManyWeights { population: self.ga.population, weights });
+        }
+        Ok(())
+    }
+
     /// Layer sizes of the network: 8 sensors, the hidden layers, 2 motors.
     pub fn layers(&self) -> Vec<usize> {
         let mut l = vec![crate::robot::IR_COUNT];

@@ -15,8 +15,9 @@
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-use super::evaluate::{Evaluator, splitmix};
+use super::evaluate::{EvalError, Evaluator, splitmix};
 use super::ga::{self, GaError, GaParams};
+use crate::sim::episode::StepRecord;
 use crate::sim::{SimRng, StartChoice};
 
 /// Where an evolution stands: the population about to be evaluated, and the best so far.
@@ -274,6 +275,43 @@ pub fn candidates(fitness: &[f64], top: usize) -> Vec<usize> {
     order.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
     order.truncate(top.max(1));
     order
+}
+
+/// The paths a run's best network (`genome`) drives, as `best.svg` draws them, each with its
+/// label: one episode from each start of the evaluator's world (from a random place, chosen
+/// by `seed`, if it has none); a team's (`robots` > 1) one episode from the first start, a
+/// path per robot. Step 0 of each path is its start.
+///
+/// # Errors
+/// The genome does not fit the network, or a start is not usable.
+pub fn best_paths(
+    evaluator: &Evaluator<'_>,
+    genome: &[f32],
+    seed: u64,
+) -> Result<Vec<(String, Vec<StepRecord>)>, EvalError> {
+    let starts: Vec<(String, StartChoice)> = match evaluator.world.starts.len() {
+        0 => vec![("random place".into(), StartChoice::Random)],
+        n => (0..n).map(|k| (format!("start {k}"), StartChoice::Index(k))).collect(),
+    };
+    let robots = evaluator.config.robots;
+    if robots > 1 {
+        let (name, start) = &starts[0];
+        let mut records = vec![Vec::new(); robots];
+        let e = evaluator.team_episode_with(genome, *start, seed, |i, r| records[i].push(*r))?;
+        return Ok(records
+            .into_iter()
+            .enumerate()
+            .map(|(i, r)| (format!("robot {i}, {name} (team fitness {:.3})", e.fitness), r))
+            .collect());
+    }
+    starts
+        .into_iter()
+        .map(|(name, start)| {
+            let mut records = Vec::new();
+            let e = evaluator.episode_with(genome, start, seed, |r| records.push(*r))?;
+            Ok((format!("{name} (fitness {:.3})", e.fitness), records))
+        })
+        .collect()
 }
 
 /// A candidate's post-evaluation score: its mean fitness over `episodes` (from

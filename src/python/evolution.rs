@@ -2,13 +2,12 @@
 //! evaluations done by the caller (`yaks.evaluate` here, or on Ray workers).
 //!
 //! Everything but the evaluations is the CLI's own code: the configuration ([`RunConfig`],
-//! the flags' defaults), the GA state and its breeding ([`State::finish`]), the champion's
-//! post-evaluation candidates ([`candidates`]), and the run folder's files (`config`,
-//! `log.csv` rows by [`log_row`], `checkpoint`, `best.net`, `last.net`, the pictures). Since
-//! every episode has its own seed, any split of the evaluations gives the CLI's run, file for
-//! file (`log.csv`'s `seconds` column aside).
+//! the flags' defaults, [`RunConfig::validate`]), the GA state and its breeding
+//! ([`State::finish`]), the champion's post-evaluation candidates ([`candidates`]), and the
+//! run folder with its files and messages ([`RunFolder`]). Since every episode has its own
+//! seed, any split of the evaluations gives the CLI's run, file for file (`log.csv`'s
+//! `seconds` column aside).
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -20,17 +19,14 @@ use pyo3::types::PyDict;
 
 use super::world::PyWorld;
 use super::{Hardware, RobotArgs, check_robots, experiment, value_error};
-use crate::controller::Network;
-use crate::evolve::checkpoint::{self, write_atomically};
 use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
 use crate::evolve::evaluate::Evaluator;
-use crate::evolve::evolution::{Champions, LOG_HEADER, State, candidates, log_row, log_up_to};
+use crate::evolve::evolution::{Champions, State, candidates};
 use crate::evolve::fitness::Normalize;
 use crate::evolve::ga::GaParams;
-use crate::render;
+use crate::evolve::run_folder::{Resumed, RunFolder, RunFolderError};
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, IrSpec, Model, Scene};
-use crate::world::World;
 
 /// A run's best individual for Python: (genome, score, 1-based generation).
 type PyBest<'py> = (Bound<'py, PyArray1<f32>>, f64, u32);
@@ -40,6 +36,15 @@ const DEFAULT_GENERATIONS: u32 = 150;
 
 fn os_error(message: impl std::fmt::Display) -> PyErr {
     PyOSError::new_err(format!("error: {message}"))
+}
+
+/// A run folder's failure as Python's: a `ValueError` for what the caller asked, an
+/// `OSError` for a file that could not be written.
+fn folder_error(e: RunFolderError) -> PyErr {
+    match e {
+        RunFolderError::Refused(m) => value_error(format!("error: {m}")),
+        RunFolderError::Files(m) => os_error(m),
+    }
 }
 
 /// An evolution run in a run folder, exactly as `yaks-rs evolve` runs it, driven from Python:
@@ -59,32 +64,21 @@ fn os_error(message: impl std::fmt::Display) -> PyErr {
 /// the folder is the CLI's, byte for byte, but for `log.csv`'s `seconds` column.
 #[pyclass(module = "yaks")]
 pub struct Evolution {
-    config: RunConfig,
-    dir: PathBuf,
+    folder: RunFolder,
     state: State,
     world: Py<PyWorld>,
     ir: Box<dyn SensorModel>,
     scene: Arc<Scene>,
     /// When the current generation was asked for (the `seconds` column counts from there).
     asked: Option<Instant>,
-    /// The fitness of the best network saved as `best.net`.
-    best_saved: Option<f64>,
 }
 
 impl Evolution {
-    /// The run in `dir` at `state`, its files written: the scene is built for the run's robot,
-    /// and `best.net` already holds the state's best (if any), as after a generation.
-    fn open(
-        py: Python<'_>,
-        config: RunConfig,
-        dir: PathBuf,
-        state: State,
-        loaded: PyWorld,
-        hardware: Hardware,
-    ) -> PyResult<Self> {
-        let scene = loaded.scene(Body::new(config.model).radius_mm() + hardware.ir.range_mm());
-        let best_saved = state.best.as_ref().map(|b| b.fitness);
-        Ok(Self { config, dir, state, world: Py::new(py, loaded)?, ir: hardware.ir, scene, asked: None, best_saved })
+    /// The run in `folder` at `state`, its files written: the scene is built for the run's
+    /// robot.
+    fn open(py: Python<'_>, folder: RunFolder, state: State, loaded: PyWorld, hardware: Hardware) -> PyResult<Self> {
+        let scene = loaded.scene(Body::new(folder.config().model).radius_mm() + hardware.ir.range_mm());
+        Ok(Self { folder, state, world: Py::new(py, loaded)?, ir: hardware.ir, scene, asked: None })
     }
 }
 
@@ -150,19 +144,12 @@ impl Evolution {
             mutation_sigma: mutation_sigma.unwrap_or(defaults.mutation_sigma),
             init_range,
         };
-        ga.validate().map_err(|e| value_error(format!("error: {e}")))?;
         let steps = steps.unwrap_or(defaults.steps);
         let trials = trials.unwrap_or(defaults.trials);
         let champions = Champions {
             top: champions.unwrap_or(defaults.champions),
             trials: champion_trials.unwrap_or(defaults.champion_trials),
         };
-        if steps == 0 || trials == 0 || champions.trials == 0 {
-            return Err(value_error("steps, trials and champion_trials must be at least 1"));
-        }
-        if !(steepness.is_finite() && steepness > 0.0) {
-            return Err(value_error(format!("steepness must be positive, not {steepness}")));
-        }
         let normalize = Normalize::from_name(normalize)
             .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
         let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
@@ -211,32 +198,9 @@ impl Evolution {
         if let Some(path) = &robot_file {
             config.use_robot_file(path, spec.clone());
         }
-        let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, seed));
-        if dir.join("checkpoint").exists() {
-            return Err(value_error(format!(
-                "error: {} already holds a run: continue it with `yaks-rs evolve --resume {}`, or choose another out",
-                dir.display(),
-                dir.display()
-            )));
-        }
-        std::fs::create_dir_all(&dir).map_err(|e| os_error(format!("cannot create {}: {e}", dir.display())))?;
-        let bytes = std::fs::read(&world).map_err(|e| os_error(format!("cannot read {}: {e}", world.display())))?;
-        let write = |name: &str, bytes: &[u8]| {
-            let path = dir.join(name);
-            write_atomically(&path, bytes).map_err(|e| os_error(format!("cannot write {}: {e}", path.display())))
-        };
-        write(&world_copy, &bytes)?;
-        if let Some(path) = &robot_file
-            && let Some((name, text)) = config.robot_copy(path)
-        {
-            write(&name, text.as_bytes())?;
-        }
-        write("config", config.to_text().as_bytes())?;
-        write("log.csv", format!("{LOG_HEADER}\n").as_bytes())?;
-        let genes = Network::weight_count(&config.layers());
-        let state = State::new(&config.ga, genes, config.seed).map_err(|e| value_error(format!("error: {e}")))?;
-        checkpoint::save(&dir.join("checkpoint"), &state).map_err(os_error)?;
-        Self::open(py, config, dir, state, loaded, hardware)
+        let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, robots, seed));
+        let (folder, state) = RunFolder::create(&dir, config, &world, robot_file.as_deref()).map_err(folder_error)?;
+        Self::open(py, folder, state, loaded, hardware)
     }
 
     /// The run in the folder `dir` (written by `yaks-rs evolve`, `yaks.Evolution` or
@@ -247,16 +211,7 @@ impl Evolution {
     #[staticmethod]
     #[pyo3(signature = (dir, generations=None))]
     fn resume(py: Python<'_>, dir: PathBuf, generations: Option<u32>) -> PyResult<Self> {
-        let config_path = dir.join("config");
-        let text = std::fs::read_to_string(&config_path).map_err(|e| {
-            value_error(format!(
-                "error: {} is not a run folder: cannot read {}: {e}",
-                dir.display(),
-                config_path.display()
-            ))
-        })?;
-        let mut config =
-            RunConfig::from_text(&text).map_err(|e| value_error(format!("error: {}: {e}", config_path.display())))?;
+        let mut config = RunFolder::read_config(&dir).map_err(folder_error)?;
         if let Some(g) = generations {
             config.generations = g;
         }
@@ -266,38 +221,17 @@ impl Evolution {
                 dir.display()
             )));
         }
-        let copy = config.world_copy.clone().ok_or_else(|| {
-            value_error(format!(
-                "error: {}: this run folder has no copy of its world (an older yaks-rs wrote it): resume it with `yaks-rs evolve --resume`",
-                dir.display()
-            ))
-        })?;
-        let state = checkpoint::load(&dir.join("checkpoint")).map_err(|e| value_error(format!("error: {e}")))?;
-        let genes = Network::weight_count(&config.layers());
-        if state.population.iter().any(|g| g.len() != genes) {
-            return Err(value_error(format!(
-                "error: {}: the checkpoint does not match the config's network",
-                dir.display()
-            )));
-        }
-        let loaded = PyWorld::load_path(py, &dir.join(copy))?;
-        config.attach_robot_copy(&dir).map_err(|e| value_error(format!("error: {e}")))?;
-        let hardware = Hardware::of(config.robot_spec(), config.variation)?;
-        let log_path = dir.join("log.csv");
-        let log = std::fs::read_to_string(&log_path).unwrap_or_default();
-        write_atomically(&log_path, log_up_to(&log, state.generation))
-            .map_err(|e| os_error(format!("cannot write {}: {e}", log_path.display())))?;
-        if generations.is_some() {
-            write_atomically(&config_path, config.to_text())
-                .map_err(|e| os_error(format!("cannot write {}: {e}", config_path.display())))?;
-        }
-        Self::open(py, config, dir, state, loaded, hardware)
+        let Resumed { folder, state, .. } =
+            RunFolder::resume(&dir, config, generations.is_some()).map_err(folder_error)?;
+        let loaded = PyWorld::load_path(py, &RunFolder::world_path(&dir, folder.config()).map_err(folder_error)?)?;
+        let hardware = Hardware::of(folder.config().robot_spec(), folder.config().variation)?;
+        Self::open(py, folder, state, loaded, hardware)
     }
 
     /// The run folder.
     #[getter]
     fn dir(&self) -> PathBuf {
-        self.dir.clone()
+        self.folder.dir().to_path_buf()
     }
 
     /// The run's world (loaded from the file given).
@@ -309,7 +243,7 @@ impl Evolution {
     /// The world's copy in the run folder: the file to send to other machines.
     #[getter]
     fn world_copy(&self) -> PathBuf {
-        self.dir.join(self.config.world_copy.as_deref().unwrap_or("world"))
+        self.folder.dir().join(self.folder.config().world_copy.as_deref().unwrap_or("world"))
     }
 
     /// The next generation to evaluate, 0-based (`log.csv` numbers it from 1).
@@ -321,25 +255,25 @@ impl Evolution {
     /// The generations the run has in all.
     #[getter]
     fn generations(&self) -> u32 {
-        self.config.generations
+        self.folder.config().generations
     }
 
     /// Whether every generation is evaluated.
     #[getter]
     fn done(&self) -> bool {
-        self.state.generation >= self.config.generations
+        self.state.generation >= self.folder.config().generations
     }
 
     /// The run's seed.
     #[getter]
     fn seed(&self) -> u64 {
-        self.config.seed
+        self.folder.config().seed
     }
 
     /// The `config` file's text.
     #[getter]
     fn config(&self) -> String {
-        self.config.to_text()
+        self.folder.config().to_text()
     }
 
     /// The keywords of `yaks.evaluate` for the current generation (with `seed` and
@@ -348,7 +282,7 @@ impl Evolution {
     fn evaluate_options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = self.common_options(py)?;
         d.set_item("generation", self.state.generation)?;
-        d.set_item("trials", self.config.trials)?;
+        d.set_item("trials", self.folder.config().trials)?;
         Ok(d)
     }
 
@@ -356,7 +290,7 @@ impl Evolution {
     #[getter]
     fn post_options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = self.common_options(py)?;
-        d.set_item("champion_trials", self.config.champions.trials)?;
+        d.set_item("champion_trials", self.folder.config().champions.trials)?;
         Ok(d)
     }
 
@@ -379,7 +313,11 @@ impl Evolution {
                 self.state.population.len()
             )));
         }
-        Ok(if self.config.champions.top == 0 { Vec::new() } else { candidates(fitness, self.config.champions.top) })
+        Ok(if self.folder.config().champions.top == 0 {
+            Vec::new()
+        } else {
+            candidates(fitness, self.folder.config().champions.top)
+        })
     }
 
     /// End the generation: `fitness` of every individual (in order) and, with
@@ -395,33 +333,26 @@ impl Evolution {
         scores: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         if self.done() {
-            return Err(value_error(format!("the run already has its {} generations", self.config.generations)));
+            return Err(value_error(format!(
+                "the run already has its {} generations",
+                self.folder.config().generations
+            )));
         }
         let fitness = fitness.as_slice()?;
         let scores = match &scores {
             Some(s) => Some(s.as_slice()?),
             None => None,
         };
-        if self.config.champions.top > 0 && scores.is_none() {
+        if self.folder.config().champions.top > 0 && scores.is_none() {
             return Err(value_error("this run post-evaluates its champions: give the scores of candidates(fitness)"));
         }
-        let c = &self.config;
+        let c = self.folder.config();
         let stats = self
             .state
             .finish(fitness, scores, c.trials, &c.ga, c.champions, c.seed)
             .map_err(|e| value_error(format!("error: {e}")))?;
         let seconds = self.asked.take().map_or(0.0, |t| t.elapsed().as_secs_f64());
-        let log_path = self.dir.join("log.csv");
-        let cannot = |e: std::io::Error| os_error(format!("cannot write {}: {e}", log_path.display()));
-        let mut log = std::fs::OpenOptions::new().append(true).open(&log_path).map_err(cannot)?;
-        writeln!(log, "{}", log_row(&stats, seconds)).and_then(|()| log.flush()).map_err(cannot)?;
-        if let Some(b) = &self.state.best
-            && self.best_saved != Some(b.fitness)
-        {
-            self.save_net("best.net", &b.genome, b.fitness, b.generation)?;
-            self.best_saved = Some(b.fitness);
-        }
-        checkpoint::save(&self.dir.join("checkpoint"), &self.state).map_err(os_error)?;
+        self.folder.save_generation(&stats, seconds, &self.state, stats.generation).map_err(folder_error)?;
         let d = PyDict::new(py);
         d.set_item("generation", stats.generation + 1)?;
         d.set_item("best", stats.best)?;
@@ -448,25 +379,24 @@ impl Evolution {
             return Err(value_error(format!(
                 "generation {} of {} is next: finish once the run is done",
                 self.state.generation + 1,
-                self.config.generations
+                self.folder.config().generations
             )));
         }
-        if let Some(b) = &self.state.last_best {
-            self.save_net("last.net", &b.genome, b.fitness, b.generation)?;
-        }
-        let world = self.world.get();
-        py.detach(|| self.write_pictures(&world.world)).map_err(os_error)?;
+        let world = &self.world.get().world;
+        let evaluator =
+            Evaluator { world, scene: &self.scene, ir: self.ir.as_ref(), config: self.folder.config().eval_config() };
+        py.detach(|| self.folder.finish(&self.state, &evaluator)).map_err(folder_error)?;
         Ok(self.best(py))
     }
 
     fn __repr__(&self) -> String {
         format!(
             "yaks.Evolution({:?}: {}, generation {} of {}, seed {})",
-            self.dir.display().to_string(),
-            self.config.experiment.name(),
+            self.folder.dir().display().to_string(),
+            self.folder.config().experiment.name(),
             self.state.generation,
-            self.config.generations,
-            self.config.seed
+            self.folder.config().generations,
+            self.folder.config().seed
         )
     }
 }
@@ -474,7 +404,7 @@ impl Evolution {
 impl Evolution {
     /// The keywords `evaluate` and `post_evaluate` share: the run's settings.
     fn common_options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let c = &self.config;
+        let c = self.folder.config();
         let d = PyDict::new(py);
         d.set_item("experiment", c.experiment.name())?;
         d.set_item("seed", c.seed)?;
@@ -484,7 +414,9 @@ impl Evolution {
         d.set_item("normalize", c.normalize.name())?;
         match &c.robot_file {
             // The run's robot is its copy's, as resuming reads it.
-            Some(name) => d.set_item("robot_file", std::path::absolute(self.dir.join(name)).map_err(os_error)?)?,
+            Some(name) => {
+                d.set_item("robot_file", std::path::absolute(self.folder.dir().join(name)).map_err(os_error)?)?
+            }
             None => {
                 d.set_item("robot", if c.model == Model::KheperaI { "khepera1" } else { "khepera2" })?;
                 let (wall, cylinder) = c.ir_tables.clone().unzip();
@@ -499,38 +431,21 @@ impl Evolution {
         d.set_item("robots", c.robots)?;
         Ok(d)
     }
-
-    fn save_net(&self, name: &str, genome: &[f32], fitness: f64, generation: u32) -> PyResult<()> {
-        let path = self.dir.join(name);
-        let file = self.config.net_file(genome, fitness, generation).map_err(os_error)?;
-        file.save(&path).map_err(os_error)
-    }
-
-    /// `fitness.svg` and `best.svg`, as `evolve` draws them at the end of a run.
-    fn write_pictures(&self, world: &World) -> Result<(), String> {
-        let log = render::read_log(&self.dir.join("log.csv")).map_err(|e| e.to_string())?;
-        let save = |name: &str, svg: String| {
-            let path = self.dir.join(name);
-            write_atomically(&path, svg).map_err(|e| format!("cannot write {}: {e}", path.display()))
-        };
-        if let Some(svg) = render::run_fitness_svg(&log).map_err(|e| e.to_string())? {
-            save("fitness.svg", svg)?;
-        }
-        let Some(best) = &self.state.best else { return Ok(()) };
-        let evaluator =
-            Evaluator { world, scene: &self.scene, ir: self.ir.as_ref(), config: self.config.eval_config() };
-        let svg = render::run_best_svg(&evaluator, Path::new(&self.config.world), best, self.config.seed)
-            .map_err(|e| e.to_string())?;
-        save("best.svg", svg)
-    }
 }
 
 /// The folder `yaks-rs evolve` would choose for a run of `world` (a world file) with this
-/// experiment (None: maze if the world has zones) and seed: `runs/WORLD-EXPERIMENT-SEED`.
+/// experiment (None: maze if the world has zones), seed and team size:
+/// `runs/WORLD-EXPERIMENT-SEED` (`runs/WORLD-EXPERIMENT-teamN-SEED` for a team).
 #[pyfunction]
-#[pyo3(signature = (world, seed=1, experiment=None))]
-pub fn default_run_folder(py: Python<'_>, world: PathBuf, seed: u64, experiment: Option<&str>) -> PyResult<PathBuf> {
+#[pyo3(signature = (world, seed=1, experiment=None, robots=1))]
+pub fn default_run_folder(
+    py: Python<'_>,
+    world: PathBuf,
+    seed: u64,
+    experiment: Option<&str>,
+    robots: usize,
+) -> PyResult<PathBuf> {
     let loaded = PyWorld::load_path(py, &world)?;
     let experiment = self::experiment(experiment, &loaded.world)?;
-    Ok(default_run_dir(&world, experiment, seed))
+    Ok(default_run_dir(&world, experiment, robots, seed))
 }

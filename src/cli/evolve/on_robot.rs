@@ -25,12 +25,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::super::robot_link::{DEFAULT_PERIOD_MS, LinkFlags, Stopper, robot_line};
-use super::{Failure, RunConfig, RunFiles, State, finish_run, input, runtime, say, show};
+use super::{Failure, RunConfig, State, finish_run, folder_failure, input, runtime, say, show};
 use yaks::evolve::checkpoint;
 use yaks::evolve::config::{OnRobot, shell_quote};
 use yaks::evolve::evaluate::Evaluator;
 use yaks::evolve::evolution::Ranked;
 use yaks::evolve::on_robot::{RobotEvalError, RobotEvaluation, RobotEvaluator};
+use yaks::evolve::run_folder::{RunFolder, resume_command};
 use yaks::khepera::driver::{DriverError, KheperaRobot};
 use yaks::view::Publisher;
 
@@ -43,10 +44,8 @@ pub const ROBOT_HEADER: &str =
 
 /// A run evaluated on a robot (`evolve --evaluate-on`), ready to go on.
 pub(super) struct Run<'a> {
-    /// The run's settings.
-    pub config: &'a RunConfig,
-    /// Its folder.
-    pub dir: &'a Path,
+    /// The run's folder, with its settings.
+    pub folder: &'a mut RunFolder,
     /// The simulator's evaluator, for the live view and the pictures of the best network.
     pub evaluator: &'a Evaluator<'a>,
     /// Asked by the first signal to stop after the evaluation in progress; writes `D,0,0`
@@ -64,7 +63,9 @@ impl Run<'_> {
         link: &LinkFlags,
         mut view: Option<Publisher>,
     ) -> Result<(), Failure> {
-        let Run { config, dir, evaluator, stopper } = self;
+        let Run { folder, evaluator, stopper } = self;
+        let config: &RunConfig = &folder.config().clone();
+        let dir = &folder.dir().to_path_buf();
         let n = config.ga.population;
         let total = config.generations;
         let counted = u64::from(state.generation) * n as u64 + state.evaluated.len() as u64;
@@ -76,12 +77,11 @@ impl Run<'_> {
             .filter(|row| row.split(',').next() == Some(this_generation.as_str()))
             .filter_map(|row| row.rsplit(',').next().and_then(|s| s.parse::<f64>().ok()))
             .sum();
-        let mut files = RunFiles::open(config, dir, &state)?;
         if state.generation >= total {
             // Nothing to evaluate: the robot is not needed.
-            return finish_run(config, dir, &state, evaluator, 0.0);
+            return finish_run(folder, &state, evaluator, 0.0);
         }
-        let resume = resume_hint(dir);
+        let resume = folder.resume_command();
         let driver = link.driver_config(config.max_speed, on.period_ms)?;
         let (mut robot, answered) = stopper.open(&on.port, driver).map_err(|f| not_open(f, &resume))?;
         say(&robot_line(&answered));
@@ -103,10 +103,10 @@ impl Run<'_> {
             let Some(i) = state.next_individual() else {
                 let saved = state.generation;
                 let stats = state.finish_recorded(config.trials, &config.ga, config.seed).map_err(runtime)?;
-                if let Err(f) = files.save_generation(&stats, seconds, &state, saved) {
+                if let Err(e) = folder.save_generation(&stats, seconds, &state, saved) {
                     let stopped = motors(robot.stop());
                     stopper.disarm();
-                    break Some(match f {
+                    break Some(match folder_failure(e) {
                         Failure::Runtime(m) => Failure::Runtime(format!("{m}\n({stopped})")),
                         f => f,
                     });
@@ -154,9 +154,7 @@ impl Run<'_> {
                 .append(&row)
                 .map_err(|err| format!("cannot write {}: {err}", evaluations.path.display()))
                 .and_then(|()| state.record(e.fitness).map_err(|err| err.to_string()))
-                .and_then(|()| {
-                    checkpoint::save(&dir.join("checkpoint"), &state).map_err(|err| format!("cannot write {err}"))
-                });
+                .and_then(|()| folder.save_checkpoint(&state));
             if let Err(what) = written {
                 let stopped = motors(robot.stop());
                 stopper.disarm();
@@ -193,7 +191,7 @@ impl Run<'_> {
                 signal: stopper.signal(),
             });
         }
-        finish_run(config, dir, &state, evaluator, began.elapsed().as_secs_f64())
+        finish_run(folder, &state, evaluator, began.elapsed().as_secs_f64())
     }
 }
 
@@ -213,14 +211,14 @@ impl<'a> Bench<'a> {
     /// Open the robot on `port`, and `robot.csv` in the run folder with the rows of the
     /// generations the checkpoint has (what a resumed run goes on after).
     pub fn open(
-        config: &RunConfig,
-        dir: &Path,
+        folder: &RunFolder,
         state: &State,
         champions: usize,
         port: &str,
         link: &LinkFlags,
         stopper: &'a Stopper,
     ) -> Result<Self, Failure> {
+        let (config, dir) = (folder.config(), folder.dir());
         let done = state.generation;
         let (csv, _) = Csv::keep(&dir.join("robot.csv"), ROBOT_HEADER, |_, row| {
             row.split(',').next().and_then(|g| g.parse::<u32>().ok()).is_some_and(|g| g <= done)
@@ -229,7 +227,7 @@ impl<'a> Bench<'a> {
         if let Some(ms) = link.period_ms {
             args.push_str(&format!(" --period-ms {ms}"));
         }
-        let resume = format!("{} {args}", resume_hint(dir));
+        let resume = format!("{} {args}", resume_command(dir));
         let driver = link.driver_config(config.max_speed, link.period_ms_or(DEFAULT_PERIOD_MS))?;
         let (robot, answered) = stopper.open(port, driver).map_err(|f| not_open(f, &resume))?;
         say(&robot_line(&answered));
@@ -326,11 +324,6 @@ fn not_open(failure: Failure, resume: &str) -> Failure {
         )),
         f => f,
     }
-}
-
-/// The command that continues the run in `dir`.
-fn resume_hint(dir: &Path) -> String {
-    format!("yaks-rs evolve --resume {}", shell_quote(&dir.display().to_string()))
 }
 
 /// The robot or the link failed during an evaluation: stop the motors, then say what went
