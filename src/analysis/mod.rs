@@ -55,6 +55,10 @@ pub const OTHER_SIDE_MAX_SHARE: f64 = 0.2;
 /// to the path is one the robot has explored, not just passed by at a distance.
 pub const DEFAULT_COVERAGE_MM: f64 = 70.0;
 
+/// Most episodes per start (`trials`): far more than any statistics needs (each episode is
+/// thousands of steps), and few enough that the report's rows fit in memory.
+pub const MAX_TRIALS: u32 = 10_000;
+
 /// Most tries at a random free start pose in a world without starts.
 const START_TRIES: u32 = 100_000;
 
@@ -63,7 +67,7 @@ const START_TRIES: u32 = 100_000;
 pub struct AnalysisOptions {
     /// Steps per episode (100 ms each).
     pub steps: u64,
-    /// Episodes per start, each with its own seed.
+    /// Episodes per start, each with its own seed: 1 to [`MAX_TRIALS`].
     pub trials: u32,
     /// Master seed: every episode's seed is a hash of (this, start, trial).
     pub seed: u64,
@@ -476,6 +480,9 @@ fn check_options(opts: &AnalysisOptions) -> Result<(), AnalysisError> {
     }
     if opts.trials == 0 {
         return bad("at least 1 trial per start is needed".into());
+    }
+    if opts.trials > MAX_TRIALS {
+        return bad(format!("{} trials per start are more than the limit of {MAX_TRIALS}", opts.trials));
     }
     if opts.random_starts == 0 {
         return bad("at least 1 random start is needed for a world without starts".into());

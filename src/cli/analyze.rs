@@ -29,7 +29,7 @@ pub struct AnalyzeArgs {
     /// Steps per episode (100 ms each); episodes go on after contacts.
     #[arg(long, default_value_t = 3000)]
     steps: u64,
-    /// Episodes per start, each with its own seed.
+    /// Episodes per start, each with its own seed (at most 10000).
     #[arg(long, default_value_t = 1)]
     trials: u32,
     /// Master seed: each episode's seed is a hash of (seed, start, trial).
