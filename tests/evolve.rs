@@ -612,3 +612,95 @@ fn a_team_evolves_the_same_with_one_and_two_threads() {
     assert_eq!(one.0.len(), 3, "a header and two generations: {:?}", one.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Sizes no experiment needs, but that would not fit in memory, are refused before anything
+/// is allocated or written: exit code 2, the limit named, no run folder left.
+#[test]
+fn sizes_beyond_the_limits_are_refused_before_anything_is_written() {
+    let dir = std::env::temp_dir().join(format!("yaks-limits-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let world = shipped("avoid-walls.world");
+    let world = world.to_str().expect("utf-8");
+    for (flags, limit) in [
+        (&["--population", "1000000000"][..], "--population 1000000000 is more than the limit of 100000"),
+        (&["--hidden", "100000000"], "--hidden 100000000 is more than the limit of 100000"),
+        (&["--hidden", "50000,50000"], "more than the limit of 50000000: choose a smaller --population or --hidden"),
+        (&["--trials", "1000000000"], "--trials 1000000000 is more than the limit of 10000"),
+        (&["--champion-trials", "1000000000"], "--champion-trials 1000000000 is more than the limit of 10000"),
+    ] {
+        let out = yaks(&[&["evolve", world, "--out", "run"][..], flags].concat(), &dir);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(stderr.contains(limit), "{flags:?}: {stderr}");
+        assert!(!dir.join("run").exists(), "{flags:?}: nothing is written");
+    }
+    let net = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net");
+    let out = yaks(&["analyze", world, net.to_str().expect("utf-8"), "--trials", "10000000"], &dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("10000000 trials per start are more than the limit of 10000"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The words of the command a message ends with (its last line; the paths here have no
+/// spaces), without `yaks-rs`.
+fn last_command(stderr: &str) -> Vec<String> {
+    let line = stderr.lines().last().expect("a command").trim();
+    assert!(line.starts_with("yaks-rs "), "{stderr}");
+    line.split(' ').skip(1).map(String::from).collect()
+}
+
+/// A full disk before the first checkpoint (its temporary file is /dev/full): the run
+/// removes what it wrote, so no folder is left that looks like a run but cannot be resumed,
+/// and gives the command that starts it again, which works from any directory.
+#[test]
+fn a_full_disk_before_the_first_checkpoint_leaves_no_half_run() {
+    let dir = std::env::temp_dir().join(format!("yaks-full-start-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = dir.join("run");
+    std::fs::create_dir_all(&run).expect("dir");
+    std::os::unix::fs::symlink("/dev/full", run.join("checkpoint.tmp")).expect("symlink");
+    let world = shipped("avoid-walls.world");
+    let args = ["evolve", world.to_str().expect("utf-8"), "--generations", "2", "--population", "12"];
+    let out = yaks(&[&args[..], &["--steps", "40", "--seed", "5", "--out", "run"]].concat(), &dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("checkpoint: No space left on device"), "{stderr}");
+    assert!(stderr.contains("Once there is room, start it again with:"), "{stderr}");
+    let left: Vec<_> = std::fs::read_dir(&run).expect("dir").map(|e| e.expect("entry").file_name()).collect();
+    assert!(left.is_empty(), "the files written are removed: {left:?}");
+    let again = last_command(&stderr);
+    assert!(again.ends_with(&["--out".into(), run.display().to_string()]), "{again:?}");
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).expect("dir");
+    let words: Vec<&str> = again.iter().map(String::as_str).collect();
+    let out = yaks(&words, &elsewhere);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(checkpoint::load(&run.join("checkpoint")).expect("checkpoint").generation, 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A full disk when the pictures are drawn (`best.svg`'s temporary file is /dev/full): the
+/// run is complete, the message says so and how to draw them, and that command does.
+#[test]
+fn a_full_disk_at_the_pictures_says_the_run_is_complete_and_how_to_draw_them() {
+    let dir = std::env::temp_dir().join(format!("yaks-full-pictures-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = dir.join("runs/avoid-walls-5");
+    std::fs::create_dir_all(&run).expect("dir");
+    std::os::unix::fs::symlink("/dev/full", run.join("best.svg.tmp")).expect("symlink");
+    let out = relative_run(&dir, "2");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("best.svg: No space left on device"), "{stderr}");
+    assert!(stderr.contains("The run is complete"), "{stderr}");
+    assert_eq!(checkpoint::load(&run.join("checkpoint")).expect("checkpoint").generation, 2);
+    assert!(!run.join("best.svg").exists());
+    let words = last_command(&stderr);
+    assert_eq!(words, ["evolve", "--resume", &run.display().to_string()]);
+    let out = yaks(&["evolve", "--resume", &run.display().to_string()], Path::new("/"));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(run.join("best.svg").is_file() && run.join("last.net").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -140,3 +140,27 @@ fn evolve_leaves_fitness_and_best_pictures_and_plot_and_run_draw() {
     assert_eq!(count_class(&xml(&dir.join("run.svg")), "path", "trajectory"), 1);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A team run and a lone run of the same world and seed go to folders of their own, and
+/// `plot` never averages them together: a picture for the lone runs, one for the team.
+#[test]
+fn team_runs_have_their_own_folder_and_plot() {
+    let dir = temp("team-plot");
+    let maze = world("maze.world");
+    let quick = ["--population", "4", "--generations", "2", "--steps", "20", "--threads", "1"];
+    for extra in [&["--robots", "3"][..], &[], &["--seed", "2"]] {
+        let mut args = vec!["evolve", maze.as_str()];
+        args.extend(quick);
+        args.extend(extra);
+        ok(&yaks(&args, &dir));
+    }
+    for run in ["runs/maze-team3-1", "runs/maze-1", "runs/maze-2"] {
+        assert!(dir.join(run).join("checkpoint").is_file(), "{run}");
+    }
+    let out = ok(&yaks(&["plot", "runs/maze-1", "runs/maze-team3-1", "runs/maze-2", "-o", "f.svg"], &dir));
+    assert!(out.contains("plot: f-maze.svg (2 runs)"), "{out}");
+    assert!(out.contains("plot: f-maze-team3.svg (1 run)"), "{out}");
+    assert_eq!(count_class(&xml(&dir.join("f-maze.svg")), "polygon", "band-best"), 1);
+    assert_eq!(count_class(&xml(&dir.join("f-maze-team3.svg")), "path", "series-best"), 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,9 +1,10 @@
 //! `yaks-rs plot`: fitness curves from one or more `log.csv`, as SVG or PNG.
 //!
-//! Runs of different experiments or worlds are never averaged into one band: their fitness
-//! means different things (the maze score counts zones; avoid-walls is at most 1). Each run's
-//! `config` beside its `log.csv` names its experiment and world; logs are grouped by them and
-//! each group gets its own picture.
+//! Runs of different experiments, worlds or team sizes are never averaged into one band:
+//! their fitness means different things (the maze score counts zones; avoid-walls is at most
+//! 1; a team's zones are found by all its robots). Each run's `config` beside its `log.csv`
+//! names its experiment, world and robots; logs are grouped by them and each group gets its
+//! own picture.
 
 use std::path::{Path, PathBuf};
 
@@ -18,7 +19,8 @@ use yaks::render::{self, FitnessLog, PlotOptions};
 #[derive(Debug, Args)]
 pub struct PlotArgs {
     /// `log.csv` files, or run folders holding one; several runs are drawn as bands (runs of
-    /// different experiments or worlds as separate pictures, FILE-EXPERIMENT-WORLD.svg).
+    /// different experiments, worlds or team sizes as separate pictures,
+    /// FILE-EXPERIMENT-WORLD.svg, FILE-EXPERIMENT-WORLD-teamN.svg for teams of N robots).
     #[arg(required = true, value_name = "LOG")]
     logs: Vec<PathBuf>,
     /// The picture: FILE.svg or FILE.png.
@@ -37,14 +39,15 @@ pub(super) use yaks::render::plot_title;
 
 /// What a log's runs have in common for averaging: the experiment and the world's file stem,
 /// from the run's `config`, e.g. "avoid-walls-arena", said once when they are the same
-/// ("maze" for the maze experiment on `maze.world`); `None` for a bare CSV with no config
-/// beside it.
+/// ("maze" for the maze experiment on `maze.world`), and for a team its size ("maze-team3");
+/// `None` for a bare CSV with no config beside it.
 fn run_kind(log_file: &Path) -> Option<String> {
     let config = log_file.parent()?.join("config");
     let config = RunConfig::from_text(&std::fs::read_to_string(config).ok()?).ok()?;
     let world = Path::new(&config.world).file_stem()?.to_string_lossy().into_owned();
     let experiment = config.experiment.name();
-    Some(if world == experiment { world } else { format!("{experiment}-{world}") })
+    let kind = if world == experiment { world } else { format!("{experiment}-{world}") };
+    Some(if config.robots > 1 { format!("{kind}-team{}", config.robots) } else { kind })
 }
 
 /// `fitness.svg` for kind `maze` becomes `fitness-maze.svg`.

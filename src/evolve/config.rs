@@ -559,6 +559,26 @@ mod tests {
     }
 
     #[test]
+    fn sizes_are_checked_against_their_limits() {
+        assert_eq!(config().validate(), Ok(()));
+        let too_large = |flag, value, limit| Err(InvalidRun::TooLarge { flag, value, limit });
+        let big = RunConfig { ga: GaParams { population: MAX_POPULATION + 1, ..GaParams::default() }, ..config() };
+        assert_eq!(big.validate(), too_large("population", 100_001, 100_000));
+        assert_eq!(
+            RunConfig { hidden: vec![MAX_HIDDEN + 1], ..config() }.validate(),
+            too_large("hidden", 100_001, 100_000)
+        );
+        assert_eq!(RunConfig { trials: 10_001, ..config() }.validate(), too_large("trials", 10_001, 10_000));
+        let c = RunConfig { champions: Champions { top: 4, trials: 10_001 }, ..config() };
+        assert_eq!(c.validate(), too_large("champion-trials", 10_001, 10_000));
+        // 150 networks of 9 × 50000 + 50001 × 2 weights: 82.5 million weights.
+        let wide = RunConfig { hidden: vec![50_000], ..config() };
+        assert_eq!(wide.validate(), Err(InvalidRun::TooManyWeights { population: 150, weights: 550_002 }));
+        assert_eq!(RunConfig { steps: 0, ..config() }.validate(), Err(InvalidRun::Zero));
+        assert_eq!(RunConfig { steepness: 0.0, ..config() }.validate(), Err(InvalidRun::Steepness(0.0)));
+    }
+
+    #[test]
     fn text_round_trips() {
         let c = config();
         assert_eq!(RunConfig::from_text(&c.to_text()), Ok(c.clone()));
