@@ -101,6 +101,12 @@ def test_evolution_refuses_what_evolve_refuses(root, tmp_path, monkeypatch):
     with pytest.raises(yaks.WorldError):
         yaks.Evolution(tmp_path / "nowhere.world", tmp_path / "third")
     assert yaks.default_run_folder("worlds/maze.world", 3).as_posix() == "runs/maze-3"
+    assert yaks.default_run_folder("worlds/maze.world", 3, robots=3).as_posix() == "runs/maze-team3-3"
+    # Sizes that would not fit in memory are refused before anything is written, as evolve refuses them.
+    for size in [dict(population=10**9), dict(hidden=[10**8]), dict(champion_trials=10**9)]:
+        with pytest.raises(ValueError, match="more than the limit of"):
+            yaks.Evolution("worlds/maze.world", tmp_path / "big", **size)
+        assert not (tmp_path / "big").exists()
     assert ray_evolve.parse_seeds("1..3,7") == [1, 2, 3, 7]
 
 
