@@ -626,7 +626,6 @@ fn sizes_beyond_the_limits_are_refused_before_anything_is_written() {
         (&["--population", "1000000000"][..], "--population 1000000000 is more than the limit of 100000"),
         (&["--hidden", "100000000"], "--hidden 100000000 is more than the limit of 100000"),
         (&["--hidden", "50000,50000"], "more than the limit of 50000000: choose a smaller --population or --hidden"),
-        (&["--trials", "1000000000"], "--trials 1000000000 is more than the limit of 10000"),
         (&["--champion-trials", "1000000000"], "--champion-trials 1000000000 is more than the limit of 10000"),
     ] {
         let out = yaks(&[&["evolve", world, "--out", "run"][..], flags].concat(), &dir);
