@@ -477,8 +477,8 @@ fn resume_works_from_any_directory_and_old_folders_still_resume() {
 }
 
 /// A full disk (the checkpoint's temporary file is /dev/full) stops the run with the exact
-/// command that continues it (from any directory), and leaves nothing partial: no temporary file, no extra log
-/// row. Continuing gives the uninterrupted run.
+/// command that continues it (from any directory), and leaves nothing partial: no temporary
+/// file, no extra log row. Continuing gives the uninterrupted run.
 #[test]
 fn a_full_disk_stops_cleanly_with_a_resume_hint() {
     let dir = std::env::temp_dir().join(format!("yaks-full-{}", std::process::id()));
@@ -617,9 +617,7 @@ fn a_team_evolves_the_same_with_one_and_two_threads() {
 /// is allocated or written: exit code 2, the limit named, no run folder left.
 #[test]
 fn sizes_beyond_the_limits_are_refused_before_anything_is_written() {
-    let dir = std::env::temp_dir().join(format!("yaks-limits-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = empty_dir("limits");
     let world = shipped("avoid-walls.world");
     let world = world.to_str().expect("utf-8");
     for (flags, limit) in [
@@ -642,6 +640,31 @@ fn sizes_beyond_the_limits_are_refused_before_anything_is_written() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A new empty folder for a test, `yaks-NAME-PID` in the temporary directory.
+fn empty_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("yaks-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    dir
+}
+
+/// The folder `run`, made, where writing `file` fails as on a full disk: its temporary file
+/// (see `checkpoint::write_atomically`) is /dev/full.
+fn full_at(run: &Path, file: &str) -> PathBuf {
+    std::fs::create_dir_all(run).expect("dir");
+    std::os::unix::fs::symlink("/dev/full", run.join(format!("{file}.tmp"))).expect("symlink");
+    run.to_path_buf()
+}
+
+/// The standard error of a run that failed (exit code 1) writing `file` on a full disk,
+/// saying `what`.
+fn full_disk_failure(out: &std::process::Output, file: &str, what: &str) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains(&format!("{file}: No space left on device")) && stderr.contains(what), "{stderr}");
+    stderr
+}
+
 /// The words of the command a message ends with (its last line; the paths here have no
 /// spaces), without `yaks-rs`.
 fn last_command(stderr: &str) -> Vec<String> {
@@ -655,18 +678,9 @@ fn last_command(stderr: &str) -> Vec<String> {
 /// and gives the command that starts it again, which works from any directory.
 #[test]
 fn a_full_disk_before_the_first_checkpoint_leaves_no_half_run() {
-    let dir = std::env::temp_dir().join(format!("yaks-full-start-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let run = dir.join("run");
-    std::fs::create_dir_all(&run).expect("dir");
-    std::os::unix::fs::symlink("/dev/full", run.join("checkpoint.tmp")).expect("symlink");
-    let world = shipped("avoid-walls.world");
-    let args = ["evolve", world.to_str().expect("utf-8"), "--generations", "2", "--population", "12"];
-    let out = yaks(&[&args[..], &["--steps", "40", "--seed", "5", "--out", "run"]].concat(), &dir);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("checkpoint: No space left on device"), "{stderr}");
-    assert!(stderr.contains("Once there is room, start it again with:"), "{stderr}");
+    let dir = empty_dir("full-start");
+    let run = full_at(&dir.join("runs/avoid-walls-5"), "checkpoint");
+    let stderr = full_disk_failure(&relative_run(&dir, "2"), "checkpoint", "Once there is room, start it again with:");
     let left: Vec<_> = std::fs::read_dir(&run).expect("dir").map(|e| e.expect("entry").file_name()).collect();
     assert!(left.is_empty(), "the files written are removed: {left:?}");
     let again = last_command(&stderr);
@@ -684,16 +698,9 @@ fn a_full_disk_before_the_first_checkpoint_leaves_no_half_run() {
 /// run is complete, the message says so and how to draw them, and that command does.
 #[test]
 fn a_full_disk_at_the_pictures_says_the_run_is_complete_and_how_to_draw_them() {
-    let dir = std::env::temp_dir().join(format!("yaks-full-pictures-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let run = dir.join("runs/avoid-walls-5");
-    std::fs::create_dir_all(&run).expect("dir");
-    std::os::unix::fs::symlink("/dev/full", run.join("best.svg.tmp")).expect("symlink");
-    let out = relative_run(&dir, "2");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("best.svg: No space left on device"), "{stderr}");
-    assert!(stderr.contains("The run is complete"), "{stderr}");
+    let dir = empty_dir("full-pictures");
+    let run = full_at(&dir.join("runs/avoid-walls-5"), "best.svg");
+    let stderr = full_disk_failure(&relative_run(&dir, "2"), "best.svg", "The run is complete");
     assert_eq!(checkpoint::load(&run.join("checkpoint")).expect("checkpoint").generation, 2);
     assert!(!run.join("best.svg").exists());
     let words = last_command(&stderr);
