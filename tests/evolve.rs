@@ -477,8 +477,8 @@ fn resume_works_from_any_directory_and_old_folders_still_resume() {
 }
 
 /// A full disk (the checkpoint's temporary file is /dev/full) stops the run with the exact
-/// command that continues it, and leaves nothing partial: no temporary file, no extra log
-/// row. Continuing gives the uninterrupted run.
+/// command that continues it (from any directory), and leaves nothing partial: no temporary
+/// file, no extra log row. Continuing gives the uninterrupted run.
 #[test]
 fn a_full_disk_stops_cleanly_with_a_resume_hint() {
     let dir = std::env::temp_dir().join(format!("yaks-full-{}", std::process::id()));
@@ -491,7 +491,9 @@ fn a_full_disk_stops_cleanly_with_a_resume_hint() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("checkpoint: No space left on device"), "{stderr}");
     assert!(stderr.contains("checkpoint (2 generations done)"), "{stderr}");
-    assert!(stderr.ends_with("continue with:\n  yaks-rs evolve --resume runs/avoid-walls-5\n"), "{stderr}");
+    // The folder by its absolute path: the command works from any directory.
+    let resume = format!("continue with:\n  yaks-rs evolve --resume {}\n", run.display());
+    assert!(stderr.ends_with(&resume), "{stderr}");
     assert!(!run.join("checkpoint.tmp").exists() && std::fs::symlink_metadata(run.join("checkpoint.tmp")).is_err());
     let log = std::fs::read_to_string(run.join("log.csv")).expect("log");
     assert_eq!(log.lines().count(), 3, "the header and 2 rows: {log}");
@@ -608,5 +610,103 @@ fn a_team_evolves_the_same_with_one_and_two_threads() {
     let (one, two) = (run("1"), run("2"));
     assert_eq!(one, two);
     assert_eq!(one.0.len(), 3, "a header and two generations: {:?}", one.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Sizes no experiment needs, but that would not fit in memory, are refused before anything
+/// is allocated or written: exit code 2, the limit named, no run folder left.
+#[test]
+fn sizes_beyond_the_limits_are_refused_before_anything_is_written() {
+    let dir = empty_dir("limits");
+    let world = shipped("avoid-walls.world");
+    let world = world.to_str().expect("utf-8");
+    for (flags, limit) in [
+        (&["--population", "1000000000"][..], "--population 1000000000 is more than the limit of 100000"),
+        (&["--hidden", "100000000"], "--hidden 100000000 is more than the limit of 100000"),
+        (&["--hidden", "50000,50000"], "more than the limit of 50000000: choose a smaller --population or --hidden"),
+        (&["--champion-trials", "1000000000"], "--champion-trials 1000000000 is more than the limit of 10000"),
+    ] {
+        let out = yaks(&[&["evolve", world, "--out", "run"][..], flags].concat(), &dir);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(stderr.contains(limit), "{flags:?}: {stderr}");
+        assert!(!dir.join("run").exists(), "{flags:?}: nothing is written");
+    }
+    let net = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net");
+    let out = yaks(&["analyze", world, net.to_str().expect("utf-8"), "--trials", "10000000"], &dir);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("10000000 trials per start are more than the limit of 10000"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A new empty folder for a test, `yaks-NAME-PID` in the temporary directory.
+fn empty_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("yaks-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    dir
+}
+
+/// The folder `run`, made, where writing `file` fails as on a full disk: its temporary file
+/// (see `checkpoint::write_atomically`) is /dev/full.
+fn full_at(run: &Path, file: &str) -> PathBuf {
+    std::fs::create_dir_all(run).expect("dir");
+    std::os::unix::fs::symlink("/dev/full", run.join(format!("{file}.tmp"))).expect("symlink");
+    run.to_path_buf()
+}
+
+/// The standard error of a run that failed (exit code 1) writing `file` on a full disk,
+/// saying `what`.
+fn full_disk_failure(out: &std::process::Output, file: &str, what: &str) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains(&format!("{file}: No space left on device")) && stderr.contains(what), "{stderr}");
+    stderr
+}
+
+/// The words of the command a message ends with (its last line; the paths here have no
+/// spaces), without `yaks-rs`.
+fn last_command(stderr: &str) -> Vec<String> {
+    let line = stderr.lines().last().expect("a command").trim();
+    assert!(line.starts_with("yaks-rs "), "{stderr}");
+    line.split(' ').skip(1).map(String::from).collect()
+}
+
+/// A full disk before the first checkpoint (its temporary file is /dev/full): the run
+/// removes what it wrote, so no folder is left that looks like a run but cannot be resumed,
+/// and gives the command that starts it again, which works from any directory.
+#[test]
+fn a_full_disk_before_the_first_checkpoint_leaves_no_half_run() {
+    let dir = empty_dir("full-start");
+    let run = full_at(&dir.join("runs/avoid-walls-5"), "checkpoint");
+    let stderr = full_disk_failure(&relative_run(&dir, "2"), "checkpoint", "Once there is room, start it again with:");
+    let left: Vec<_> = std::fs::read_dir(&run).expect("dir").map(|e| e.expect("entry").file_name()).collect();
+    assert!(left.is_empty(), "the files written are removed: {left:?}");
+    let again = last_command(&stderr);
+    assert!(again.ends_with(&["--out".into(), run.display().to_string()]), "{again:?}");
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).expect("dir");
+    let words: Vec<&str> = again.iter().map(String::as_str).collect();
+    let out = yaks(&words, &elsewhere);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(checkpoint::load(&run.join("checkpoint")).expect("checkpoint").generation, 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A full disk when the pictures are drawn (`best.svg`'s temporary file is /dev/full): the
+/// run is complete, the message says so and how to draw them, and that command does.
+#[test]
+fn a_full_disk_at_the_pictures_says_the_run_is_complete_and_how_to_draw_them() {
+    let dir = empty_dir("full-pictures");
+    let run = full_at(&dir.join("runs/avoid-walls-5"), "best.svg");
+    let stderr = full_disk_failure(&relative_run(&dir, "2"), "best.svg", "The run is complete");
+    assert_eq!(checkpoint::load(&run.join("checkpoint")).expect("checkpoint").generation, 2);
+    assert!(!run.join("best.svg").exists());
+    let words = last_command(&stderr);
+    assert_eq!(words, ["evolve", "--resume", &run.display().to_string()]);
+    let out = yaks(&["evolve", "--resume", &run.display().to_string()], Path::new("/"));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(run.join("best.svg").is_file() && run.join("last.net").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
