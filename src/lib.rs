@@ -19,6 +19,7 @@ pub mod khepera;
 pub mod render;
 pub mod robot;
 pub mod sim;
+#[cfg(feature = "view")]
 pub mod view;
 pub mod world;
 

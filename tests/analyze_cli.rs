@@ -1,6 +1,7 @@
 //! End-to-end: `yaks-rs analyze` on a shipped world with hand-made networks: the JSON parses
 //! and its numbers are in range and agree with each other; the table and CSV have their rows;
 //! bad input exits 2 with a message.
+#![cfg(feature = "cli")]
 
 use std::path::Path;
 use std::process::{Command, Output};

@@ -1,6 +1,7 @@
 //! `yaks-rs calibrate` against the fake Khepera on a real pty, playing a robot unlike the
 //! model's (`--robot-file`): what it measures, how long it takes, its refusals, and Ctrl-C.
 //! Every child is killed when its test ends, and every wait is bounded.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 

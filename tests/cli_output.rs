@@ -1,5 +1,6 @@
 //! What the commands print, for a person and for a log file: `-q` leaves only results and
 //! errors, and output that is not a terminal carries no colour codes.
+#![cfg(feature = "cli")]
 
 mod cli_common;
 

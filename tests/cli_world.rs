@@ -1,4 +1,5 @@
 //! End-to-end: the `yaks-rs world` commands as a user runs them.
+#![cfg(feature = "cli")]
 
 use std::path::PathBuf;
 use std::process::Command;

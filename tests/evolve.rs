@@ -1,5 +1,6 @@
 //! Evolution: fitness on hand-computed episodes, determinism across thread counts, resume
 //! equivalence, and the `evolve` / `run` commands end to end.
+#![cfg(feature = "cli")]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -3,6 +3,7 @@
 //! `--evaluate-on` end to end, killed and resumed, interrupted, cut off by a serial fault;
 //! `--robot-champions` beside an evolution it leaves unchanged. Every child is killed when
 //! its test ends, and every wait is bounded.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 

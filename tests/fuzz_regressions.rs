@@ -1,6 +1,7 @@
 //! Every input the fuzzers found a defect with, replayed through the same check as its fuzz
 //! target (`tools/fuzz/src/checks.rs`), with the real files the fuzzers start from: none may
 //! panic. `tools/fuzz/README.md` says how to fuzz and how a finding becomes a file here.
+#![cfg(feature = "png")]
 
 #[path = "../tools/fuzz/src/checks.rs"]
 mod checks;

@@ -7,6 +7,7 @@
 //!
 //! Prints, per baud rate: N and D round trips (p50, p99) against their wire time, the
 //! overhead above it, and the tick jitter (p50, p99, worst) over the run.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 

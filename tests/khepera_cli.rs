@@ -1,6 +1,7 @@
 //! `yaks-rs drive` and `yaks-rs fake-khepera` as separate processes: the equivalence with
 //! `yaks-rs run`, Ctrl-C, TCP, input errors and the silent-robot bound. Every child is
 //! killed when its test ends, and every wait is bounded.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 

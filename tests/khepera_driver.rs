@@ -1,6 +1,7 @@
 //! The serial driver against the fake Khepera on real ptys: every command, the fake's own
 //! answers to bad lines, both clock modes, each injected fault, open errors, and the motors
 //! stopped on every way out. Every wait is bounded.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 

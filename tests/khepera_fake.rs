@@ -1,6 +1,7 @@
 //! The fake Khepera as a robot, over real ptys: speeds up to the real ±127 taken and
 //! reported, odometry that follows the wall clock in real-time mode, fresh sensor noise on
 //! every read, and lockstep mode as it was. Each test sleeps at most 0.5 s.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 

@@ -4,6 +4,7 @@
 //!
 //! Data: `$YAKS_KSIM_WORLDS`, else `../shared/worlds-upstream/ksim2/WORLD` beside the crate.
 //! Missing data fails the tests under CI (`CI` set) and skips them otherwise.
+#![cfg(feature = "cli")]
 
 use std::path::{Path, PathBuf};
 

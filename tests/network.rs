@@ -1,6 +1,7 @@
 //! The feed-forward network (forward pass against hand-computed values, steepness, output to
 //! wheel speed, errors) and the `.net` file (parse, write, round trip, located errors, no
 //! panic on any bytes, atomic save).
+#![cfg(feature = "cli")]
 
 use std::path::PathBuf;
 

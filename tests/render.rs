@@ -1,6 +1,7 @@
 //! Pictures: every SVG parses as XML (roxmltree) and holds the expected elements, PNGs
 //! decode (png) at the declared size and show text, the replay page embeds the trajectory
 //! and refers to nothing outside itself, the CSV readers locate errors and never panic.
+#![cfg(feature = "png")]
 
 use std::path::Path;
 

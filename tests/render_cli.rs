@@ -1,6 +1,7 @@
 //! The picture commands end to end: `render` (SVG, PNG, HTML), `plot`, `sim --svg`,
 //! `run --svg`, and the pictures `evolve` leaves in its run folder; bad input exits 2 with a
 //! located message.
+#![cfg(feature = "cli")]
 
 use std::path::Path;
 use std::process::{Command, Output};

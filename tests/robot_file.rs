@@ -3,6 +3,7 @@
 //! fake's counters; `drive --robot-file` against a fake playing that robot reproduces `run
 //! --robot-file` (one raw scale in both); evolve keeps the robot in its run folder and
 //! resumes with it; bad files are refused with FILE:LINE:COL.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 

@@ -1,5 +1,6 @@
 //! `yaks-rs serve`: the Yaks TCP protocol driven by a Python client with plain sockets, and
 //! a team of one in lockstep reproducing `run` through `drive`.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 

@@ -1,5 +1,6 @@
 //! The simulated Khepera through the Robot trait: motion, contact, zones, determinism, and
 //! `yaks-rs sim` end to end.
+#![cfg(feature = "cli")]
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -1,5 +1,6 @@
 //! `--robots N` on the command line: `sim` and `run` with a team, the trajectory CSV's
 //! `robot` column, and every robot its own colour in `render`'s pictures and replay.
+#![cfg(feature = "cli")]
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

@@ -3,6 +3,7 @@
 //! floor of 80 on every sensor) gives columns that differ, and the robot's shows the floor;
 //! a signal mid-run still stops the motors and reports the steps taken. Every child is
 //! killed when its test ends, and every wait is bounded.
+#![cfg(feature = "cli")]
 
 // Only the JSON parser is used here.
 #[allow(dead_code)]

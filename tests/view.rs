@@ -1,6 +1,7 @@
 //! The live view (`--view`) end to end, real processes over real sockets: the token, the
 //! Origin check, STOP on `drive` (over HTTP and over the WebSocket) reaching a fake robot on
 //! a pty as `D,0,0`, frames streamed, and results the same with or without a view.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 mod view_common;

@@ -7,6 +7,7 @@
 //! Without chromium or chromedriver the test says so and passes, unless
 //! `YAKS_BROWSER_TESTS=1` (set by `.ci/run`), which makes a missing browser a failure.
 //! `CHROMIUM` and `CHROMEDRIVER` name other binaries.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 mod view_common;

@@ -353,7 +353,7 @@ proptest! {
 /// A few steps of the simulator and both pictures, for a world `world check` accepts.
 fn simulate_and_draw(w: &World) -> Result<(), TestCaseError> {
     use yaks::controller::Braitenberg;
-    use yaks::render::{PictureOptions, Trajectory, svg_to_png, world_svg};
+    use yaks::render::{PictureOptions, Trajectory, world_svg};
     use yaks::sim::episode::run_episode;
     use yaks::sim::sensor::{GeometricIr, SensorModel};
     use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
@@ -372,8 +372,11 @@ fn simulate_and_draw(w: &World) -> Result<(), TestCaseError> {
     let path = Trajectory::from_records("t", &records);
     let svg = world_svg(w, std::slice::from_ref(&path), &PictureOptions::default());
     prop_assert!(svg.starts_with("<?xml"));
-    let png = svg_to_png(&svg, 1.0).map_err(|e| TestCaseError::fail(e.to_string()))?;
-    prop_assert!(png.starts_with(b"\x89PNG"));
+    #[cfg(feature = "png")]
+    {
+        let png = yaks::render::svg_to_png(&svg, 1.0).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert!(png.starts_with(b"\x89PNG"));
+    }
     Ok(())
 }
 

@@ -7,8 +7,11 @@
 //! [`link`] (a serial port or TCP), paced by a [`ticker`]; [`fake`] serves the protocol on a
 //! pty, backed by the simulator.
 
+#[cfg(feature = "serial")]
 pub mod driver;
+#[cfg(feature = "serial")]
 pub mod fake;
+#[cfg(feature = "serial")]
 pub mod link;
 pub mod protocol;
 pub mod ticker;

@@ -18,6 +18,7 @@ pub mod calibration;
 pub mod csv;
 pub mod fit;
 pub mod plot;
+#[cfg(feature = "png")]
 pub mod png;
 pub mod replay;
 pub mod run;
@@ -28,6 +29,7 @@ pub use calibration::calibration_svg;
 pub use csv::{CsvError, FitnessLog, LogRow, Trajectory, TrajectoryStep, read_log, read_trajectories, read_trajectory};
 pub use fit::{PathFit, path_fit};
 pub use plot::{PlotError, PlotOptions, fitness_svg};
+#[cfg(feature = "png")]
 pub use png::{PngError, svg_to_png};
 pub use replay::{ReplayError, ReplayOptions, replay_html};
 pub use run::{picture_options, plot_title, run_best_svg, run_fitness_svg, world_title};
