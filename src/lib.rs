@@ -9,6 +9,13 @@
 //! network: survival, speed, wall side, coverage), [`calibrate`] (the procedure that measures a
 //! real robot's sensor units and motors, and its fit), [`view`] (the live web view: its server
 //! is I/O, its frames and page are pure).
+//!
+//! Cargo features: `serial` adds [`khepera`]'s driver, link and fake robot (serialport);
+//! `png` adds `render::png` (resvg); `view` adds [`view`] (tokio, axum); `cli` is the
+//! `yaks-rs` binary (clap, indicatif, and the three others); `python` the bindings (PyO3,
+//! numpy, and `serial`). All but `python` are on by default; without them
+//! (`--no-default-features`) the rest is the core, which the Python wheel builds with
+//! `python` alone. `ARCHITECTURE.md` says what each costs and why.
 
 pub mod analysis;
 pub mod calibrate;

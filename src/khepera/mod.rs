@@ -5,7 +5,8 @@
 //! the pty-backed fake robot share one definition of the wire format and can both be tested
 //! without hardware. [`driver`] is the [`Robot`](crate::robot::Robot) backend over a
 //! [`link`] (a serial port or TCP), paced by a [`ticker`]; [`fake`] serves the protocol on a
-//! pty, backed by the simulator.
+//! pty, backed by the simulator. The driver, the link and the fake come with the cargo feature
+//! `serial` (serialport); the protocol and the ticker are in the core.
 
 #[cfg(feature = "serial")]
 pub mod driver;

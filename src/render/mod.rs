@@ -5,7 +5,7 @@
 //! - [`plot`]: fitness curves from one or more `log.csv`;
 //! - [`replay`]: one self-contained HTML page that animates a trajectory;
 //! - [`calibration`]: a calibrated robot's readings against distance, with the fitted model;
-//! - [`png`]: any of the SVGs as PNG, with a built-in font;
+//! - [`png`]: any of the SVGs as PNG, with a built-in font (the cargo feature `png`: resvg);
 //! - [`csv`]: the trajectory and log readers, with `file:line` errors;
 //! - [`fit`]: whether a trajectory fits the world it is drawn on;
 //! - [`run`]: a run folder's `fitness.svg` and `best.svg`;
