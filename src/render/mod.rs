@@ -5,7 +5,7 @@
 //! - [`plot`]: fitness curves from one or more `log.csv`;
 //! - [`replay`]: one self-contained HTML page that animates a trajectory;
 //! - [`calibration`]: a calibrated robot's readings against distance, with the fitted model;
-//! - [`png`]: any of the SVGs as PNG, with a built-in font;
+//! - [`png`]: any of the SVGs as PNG, with a built-in font (the cargo feature `png`: resvg);
 //! - [`csv`]: the trajectory and log readers, with `file:line` errors;
 //! - [`fit`]: whether a trajectory fits the world it is drawn on;
 //! - [`run`]: a run folder's `fitness.svg` and `best.svg`;
@@ -18,6 +18,7 @@ pub mod calibration;
 pub mod csv;
 pub mod fit;
 pub mod plot;
+#[cfg(feature = "png")]
 pub mod png;
 pub mod replay;
 pub mod run;
@@ -28,6 +29,7 @@ pub use calibration::calibration_svg;
 pub use csv::{CsvError, FitnessLog, LogRow, Trajectory, TrajectoryStep, read_log, read_trajectories, read_trajectory};
 pub use fit::{PathFit, path_fit};
 pub use plot::{PlotError, PlotOptions, fitness_svg};
+#[cfg(feature = "png")]
 pub use png::{PngError, svg_to_png};
 pub use replay::{ReplayError, ReplayOptions, replay_html};
 pub use run::{picture_options, plot_title, run_best_svg, run_fitness_svg, world_title};
