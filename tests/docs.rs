@@ -22,9 +22,7 @@
 //! on its first line replaces `/dev/pts/N` and `tcp:127.0.0.1:PORT` in the lines after it.
 //!
 //! Every other line of an `sh` block must be in [`NOT_RUN`], with the reason it is not run.
-//! [`PENDING`] lists commands written for a behaviour another branch brings: they must
-//! still fail here (a fake they would have started is replaced by the test's own), and the
-//! test says when one starts to pass. Python snippets (`python` blocks) are not run here:
+//! Python snippets (`python` blocks) are not run here:
 //! `tests/python/` covers the package and its examples.
 
 mod khepera_common;
@@ -59,10 +57,6 @@ const NOT_RUN: &[(&str, &str)] = &[
     ),
     ("yaks-rs sim worlds/avoid-walls.world --ir sampled", "needs the Evorobot tables, not shipped (tests/sensors.rs)"),
 ];
-
-/// Commands the docs write for a behaviour another branch brings, with which: each must
-/// fail until then.
-const PENDING: &[(&str, &str)] = &[("yaks-rs fake-khepera worlds/", "fake-khepera takes its world as an argument")];
 
 /// One runnable line of a doc.
 #[derive(Debug, Clone, PartialEq)]
@@ -248,10 +242,6 @@ fn start_server(command: &str, work: &Path, bin: &Path) -> (ChildGuard, Option<S
     (child, (!line.is_empty()).then_some(line))
 }
 
-fn pending(text: &str) -> Option<&'static str> {
-    PENDING.iter().find(|(prefix, _)| text.starts_with(prefix)).map(|(_, why)| *why)
-}
-
 /// The doc files, README.md first.
 fn doc_files() -> Vec<PathBuf> {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -302,37 +292,27 @@ fn run_doc(name: &str, text: &str, work: &Path, bin: &Path) -> (usize, Vec<Strin
             }
         }
         ran += 1;
-        let now_works =
-            |why: &str| format!("{}: `{}` now works ({why}): remove it from PENDING", line.place, line.text);
         if line.background {
             let (child, first) = start_server(&run, work, bin);
-            match (first, pending(&line.text)) {
-                (Some(_), Some(why)) => failures.push(now_works(why)),
-                (Some(first), None) => address = Some(first),
-                (None, Some(_)) => {}
-                (None, None) => {
-                    failures.push(format!("{}: `{}` printed no address\n  ran: {run}", line.place, line.text))
-                }
+            match first {
+                Some(first) => address = Some(first),
+                None => failures.push(format!("{}: `{}` printed no address\n  ran: {run}", line.place, line.text)),
             }
             servers.push(child);
             continue;
         }
         let out = output_within(shell(&run, work, bin), TIMEOUT);
-        match (out.status.success(), pending(&line.text)) {
-            (true, Some(why)) => failures.push(now_works(why)),
-            (false, None) => {
-                let stderr = String::from_utf8_lossy(&out.stderr);
-                let tail: Vec<&str> = stderr.lines().rev().take(6).collect();
-                let tail: Vec<&str> = tail.into_iter().rev().collect();
-                failures.push(format!(
-                    "{}: `{}` failed ({})\n  ran: {run}\n  {}",
-                    line.place,
-                    line.text,
-                    out.status,
-                    tail.join("\n  ")
-                ));
-            }
-            _ => {}
+        if !out.status.success() {
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            let tail: Vec<&str> = stderr.lines().rev().take(6).collect();
+            let tail: Vec<&str> = tail.into_iter().rev().collect();
+            failures.push(format!(
+                "{}: `{}` failed ({})\n  ran: {run}\n  {}",
+                line.place,
+                line.text,
+                out.status,
+                tail.join("\n  ")
+            ));
         }
     }
     (ran, failures)
