@@ -132,7 +132,7 @@ const CHAMPIONS: Champions = Champions { top: 5, trials: 2 };
 fn with_avoid_walls<R>(f: impl FnOnce(&Evaluator<'_>) -> R) -> R {
     let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
     let ir = GeometricIr::default();
-    let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
     let config = EvalConfig {
         sim: SimConfig { motor_noise: 0.05, ..SimConfig::default() },
         ..config(Experiment::AvoidWalls, 60, Normalize::Max)

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 
 use yaks::analysis::{AnalysisOptions, Report, analyze};
 use yaks::controller::NetFile;
-use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Scene, SimConfig};
 use yaks::world::World;
 use yaks::world::maze::{MazeSpec, perfect_maze};
@@ -35,7 +35,7 @@ fn champion(name: &str) -> NetFile {
 /// `analyze` with the defaults of `yaks-rs analyze`, as the experiments use it.
 fn measure(world: &World, net: &NetFile, steps: u64, trials: u32, maze: bool) -> Report {
     let ir = GeometricIr::default();
-    let scene = Scene::new(world, Body::default().radius_mm() + ir.range_mm());
+    let scene = Scene::new(world, Body::default().scene_reach_mm(&ir));
     let sim = SimConfig { motor_noise: 0.05, relocate_zones: maze, ..SimConfig::default() };
     let opts = AnalysisOptions { steps, trials, relocate_zones: maze, ..AnalysisOptions::default() };
     analyze(world, &scene, &ir, sim, &net.network, &opts).expect("analysis")

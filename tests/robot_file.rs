@@ -63,7 +63,7 @@ fn a_robots_floor_gains_wheels_and_lag_reach_its_episode() {
     // Far from every wall, the readings sit at each sensor's floor (noise ±10 %, −10..+12).
     let mut open = yaks::world::World::empty(2000.0, 2000.0);
     open.starts.push(yaks::world::Start { position: yaks::world::Point::new(1000.0, 1000.0), heading_deg: 0.0 });
-    let open_scene = Scene::new(&open, 35.0 + ir.range_mm());
+    let open_scene = Scene::new(&open, yaks::sim::Body::default().scene_reach_mm(&*ir));
     let config = spec.sim_config(false, Variation::NONE);
     let mut robot =
         SimRobot::new(&open, &open_scene, ir.as_ref(), config.clone(), StartChoice::Index(0), 3).expect("start");
@@ -248,7 +248,7 @@ fn variation_draws_a_robot_per_episode_and_none_draws_nothing() {
     let world = world(WORLD);
     let spec = RobotSpec::khepera2();
     let ir = spec.sensor_model().expect("model");
-    let scene = Scene::new(&world, 35.0 + ir.range_mm());
+    let scene = Scene::new(&world, yaks::sim::Body::default().scene_reach_mm(&*ir));
     let hardware = |v: Variation, seed| {
         SimRobot::new(&world, &scene, ir.as_ref(), spec.sim_config(false, v), StartChoice::Index(0), seed)
             .expect("start")

@@ -60,7 +60,7 @@ fn read(model: &dyn SensorModel, scene: &Scene, body: &Body, pose: &Pose, rng: &
 }
 
 fn scene_for(world: &World, body: &Body, model: &dyn SensorModel) -> Scene {
-    Scene::new(world, body.radius_mm() + model.range_mm())
+    Scene::new(world, body.scene_reach_mm(model))
 }
 
 /// Mean absolute error (raw units) of `model` against the wall table over every
@@ -577,7 +577,7 @@ fn time_reads(world: &World) {
             }
             poses.push(pose);
         }
-        let share = poses.iter().filter(|p| clear(p.x_mm, p.y_mm) < body.radius_mm() + m.range_mm()).count() as f64
+        let share = poses.iter().filter(|p| clear(p.x_mm, p.y_mm) < body.scene_reach_mm(&**m)).count() as f64
             / poses.len() as f64;
         // The fastest of 25 batches: the machine is shared, the minimum is the model's cost.
         let mut out = [0u16; IR_COUNT];

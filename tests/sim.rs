@@ -7,7 +7,7 @@ use std::process::Command;
 use yaks::controller::{Braitenberg, Controller};
 use yaks::robot::{Robot, UNIT_MM_PER_S};
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
-use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, StartError};
 use yaks::world::{Point, Start, World, Zone};
 
@@ -17,7 +17,7 @@ fn shipped(name: &str) -> World {
 }
 
 fn scene_for(world: &World, ir: &GeometricIr) -> Scene {
-    Scene::new(world, Body::default().radius_mm() + ir.range_mm())
+    Scene::new(world, Body::default().scene_reach_mm(ir))
 }
 
 /// A box with one start at (x, y) facing `heading_deg`.

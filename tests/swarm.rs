@@ -15,7 +15,7 @@ fn shipped(name: &str) -> World {
 }
 
 fn scene_for(world: &World, ir: &dyn SensorModel) -> Scene {
-    Scene::new(world, Body::default().radius_mm() + ir.range_mm())
+    Scene::new(world, Body::default().scene_reach_mm(ir))
 }
 
 #[test]

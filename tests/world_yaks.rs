@@ -355,10 +355,10 @@ fn simulate_and_draw(w: &World) -> Result<(), TestCaseError> {
     use yaks::controller::Braitenberg;
     use yaks::render::{PictureOptions, Trajectory, svg_to_png, world_svg};
     use yaks::sim::episode::run_episode;
-    use yaks::sim::sensor::{GeometricIr, SensorModel};
+    use yaks::sim::sensor::GeometricIr;
     use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
     let ir = GeometricIr::default();
-    let scene = Scene::new(w, Body::default().radius_mm() + ir.range_mm());
+    let scene = Scene::new(w, Body::default().scene_reach_mm(&ir));
     let (cells, entries) = scene.grid_len();
     prop_assert!(cells <= 20_000_000 && entries <= 50_000_000, "grid of {cells} cells, {entries} entries");
     let mut records = Vec::new();

@@ -702,7 +702,7 @@ mod tests {
 
     fn run(world: &World, net: &Network, opts: &AnalysisOptions) -> Report {
         let ir = GeometricIr::default();
-        let scene = Scene::new(world, 35.0 + ir.range_mm());
+        let scene = Scene::new(world, crate::sim::Body::default().scene_reach_mm(&ir));
         let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
         analyze(world, &scene, &ir, sim, net, opts).expect("analysis")
     }
@@ -783,7 +783,7 @@ mod tests {
         let opts =
             AnalysisOptions { steps: 150, contact_mm: 30.0, starts: Some(vec![0]), ..AnalysisOptions::default() };
         let ir = GeometricIr::default();
-        let scene = Scene::new(&w, 35.0 + ir.range_mm());
+        let scene = Scene::new(&w, crate::sim::Body::default().scene_reach_mm(&ir));
         let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
         let r = analyze_controller(&w, &scene, &ir, sim, &Vibrator::default(), &opts).expect("analysis");
         let e = &r.episodes[0];
@@ -813,7 +813,7 @@ mod tests {
         let opts = AnalysisOptions { steps: 50, trials: 2, ..AnalysisOptions::default() };
         let net = fixed_speed(3.0, 2.0);
         let ir = GeometricIr::default();
-        let scene = Scene::new(&w, 35.0 + ir.range_mm());
+        let scene = Scene::new(&w, crate::sim::Body::default().scene_reach_mm(&ir));
         let a = analyze(&w, &scene, &ir, SimConfig::default(), &net, &opts).expect("a");
         let b = analyze(&w, &scene, &ir, SimConfig::default(), &net, &opts).expect("b");
         assert_eq!(a, b);

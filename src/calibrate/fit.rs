@@ -293,7 +293,7 @@ impl WallModel {
             b: Point::new(2.0 * START_X_MM, WALL_FACE_Y_MM + 10.0),
             thickness_mm: 20.0,
         });
-        let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
+        let scene = Scene::new(&world, body.scene_reach_mm(&ir));
         Self { body, ir, scene, rng: std::cell::RefCell::new(SimRng::seed_from_u64(0)) }
     }
 

@@ -108,7 +108,7 @@ mod tests {
     fn record(spec: &RobotSpec, gap_mm: f64, heading_deg: f64) -> Result<Recording, ProcedureError<Infallible>> {
         let world = wall_world(gap_mm, heading_deg);
         let ir = spec.sensor_model().expect("geometric");
-        let scene = Scene::new(&world, Body::new(spec.model).radius_mm() + ir.range_mm());
+        let scene = Scene::new(&world, Body::new(spec.model).scene_reach_mm(&*ir));
         let config = spec.sim_config(false, Variation::NONE);
         let robot = SimRobot::new(&world, &scene, ir.as_ref(), config, StartChoice::Index(0), 7).expect("start");
         run(&mut SimRig { robot, steps: 0 }, 53.0)

@@ -92,7 +92,7 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     let sim = spec.sim_config(relocate, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
     let ir = ir.as_ref();
-    let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::new(sim.model).scene_reach_mm(ir));
     let opts = options(&args, relocate);
     let began = Instant::now();
     let report = analysis::analyze(&world, &scene, ir, sim.clone(), &file.network, &opts)
@@ -145,7 +145,7 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
     let sim = SimConfig { relocate_zones: relocate, ..config.eval_config().sim };
     let ir = super::evolve::ir_model(&config)?;
     let ir = ir.as_ref();
-    let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::new(sim.model).scene_reach_mm(ir));
     let opts = options(args, relocate);
     let networks = state
         .population

@@ -210,7 +210,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     };
     let ir = ir.as_ref();
     let body = Body::new(config.model);
-    let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, body.scene_reach_mm(ir));
     let evaluator = Evaluator { world: &world, scene: &scene, ir, config: config.eval_config() };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {

@@ -68,7 +68,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     let sim = spec.sim_config(false, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
     let ir = ir.as_ref();
-    let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::new(sim.model).scene_reach_mm(ir));
     let network = &file.network;
     let evaluator = Evaluator {
         world: &world,

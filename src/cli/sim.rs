@@ -80,7 +80,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     let config = spec.sim_config(args.relocate_zones, yaks::sim::Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
     let ir = ir.as_ref();
-    let scene = Scene::new(&world, Body::new(model).radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::new(model).scene_reach_mm(ir));
     let start = args.episode.start_choice();
     if args.robots > 1 {
         return run_team(&args, &world, &scene, ir, config, start);

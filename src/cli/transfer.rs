@@ -119,7 +119,7 @@ pub(super) fn run(args: TransferArgs) -> Result<(), Failure> {
     let ir = sensor_model(&spec)?;
     let ir = ir.as_ref();
     let body = Body::new(spec.model);
-    let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, body.scene_reach_mm(ir));
     let controller =
         NetController::new(file.network).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
 

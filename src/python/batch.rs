@@ -94,7 +94,7 @@ impl BatchSimulator {
         if steps == 0 {
             return Err(value_error("steps must be at least 1"));
         }
-        let scene = world.scene(Body::new(hardware.config.model).radius_mm() + hardware.ir.range_mm());
+        let scene = world.scene(Body::new(hardware.config.model).scene_reach_mm(&*hardware.ir));
         let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
         let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };
         let start = start.map_or(StartChoice::Random, StartChoice::Index);

@@ -89,7 +89,7 @@ impl Setup {
         score: impl Fn(&Evaluator<'_>, usize, &[f32]) -> f64 + Sync,
     ) -> Vec<f64> {
         let Self { config, ir, rows, pool } = self;
-        let scene = world.scene(Body::new(config.sim.model).radius_mm() + ir.range_mm());
+        let scene = world.scene(Body::new(config.sim.model).scene_reach_mm(&*ir));
         let world = &*world.world;
         py.detach(|| {
             let evaluator = Evaluator { world, scene: &scene, ir: ir.as_ref(), config };

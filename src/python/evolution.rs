@@ -82,7 +82,7 @@ impl Evolution {
         loaded: PyWorld,
         hardware: Hardware,
     ) -> PyResult<Self> {
-        let scene = loaded.scene(Body::new(config.model).radius_mm() + hardware.ir.range_mm());
+        let scene = loaded.scene(Body::new(config.model).scene_reach_mm(&*hardware.ir));
         let best_saved = state.best.as_ref().map(|b| b.fitness);
         Ok(Self { config, dir, state, world: Py::new(py, loaded)?, ir: hardware.ir, scene, asked: None, best_saved })
     }

@@ -92,7 +92,7 @@ impl Simulator {
             RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation }
                 .hardware()?;
         let experiment = self::experiment(experiment, &world.world)?;
-        let reach_mm = Body::new(hardware.config.model).radius_mm() + hardware.ir.range_mm();
+        let reach_mm = Body::new(hardware.config.model).scene_reach_mm(&*hardware.ir);
         let scene = world.scene(reach_mm);
         let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
         let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };

@@ -71,6 +71,13 @@ impl Body {
     pub fn radius_mm(&self) -> f32 {
         self.diameter_mm / 2.0
     }
+
+    /// How far from the robot's centre anything can touch or be seen by it, mm: the body's
+    /// radius plus the IR model's range. A [`Scene`](super::Scene) for this robot is built with
+    /// this reach (or more).
+    pub fn scene_reach_mm(&self, ir: &dyn super::sensor::SensorModel) -> f32 {
+        self.radius_mm() + ir.range_mm()
+    }
 }
 
 impl Default for Body {

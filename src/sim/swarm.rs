@@ -684,7 +684,7 @@ mod tests {
         let mut world = World::empty(1200.0, 1200.0);
         world.zones.push(crate::world::Zone { center: crate::world::Point::new(600.0, 600.0), radius_mm: 80.0 });
         let ir = GeometricIr::default();
-        let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
+        let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
         let config = SimConfig { motor_noise: 0.1, relocate_zones: true, ..SimConfig::default() };
         let new = || Swarm::new(&world, &scene, &ir, config.clone(), 2 * GRID_FROM, StartChoice::Random, 5);
         let (mut grid, mut pairs) = (new().expect("start"), new().expect("start"));

@@ -12,7 +12,7 @@ use yaks::controller::{NetController, NetFile, control_step};
 use yaks::khepera::driver::{DriverConfig, DriverError, KheperaRobot, LinkStats};
 use yaks::khepera::fake::{self, Clock, FakeServer, FaultSpec, ServeOptions};
 use yaks::robot::ProximityRaw;
-use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice};
 use yaks::world::World;
 
@@ -88,7 +88,7 @@ pub fn fake_server_options(clock: Clock, options: ServeOptions) -> FakeServer {
 pub fn reference_rows(steps: u64) -> Vec<Row> {
     let world = world(WORLD);
     let ir = GeometricIr::default();
-    let scene = Scene::new(&world, Body::new(Model::KheperaII).radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::new(Model::KheperaII).scene_reach_mm(&ir));
     let mut robot = SimRobot::new(&world, &scene, &ir, run_config(), StartChoice::Index(START), SEED).expect("start");
     let mut c = controller();
     (0..steps)

@@ -48,8 +48,7 @@ pub fn simulated(
 ) -> Result<FakeKhepera<SimRobot<'static>>, StartError> {
     let ir: &'static dyn SensorModel = Box::leak(ir);
     let world: &'static World = Box::leak(Box::new(world));
-    let scene: &'static Scene =
-        Box::leak(Box::new(Scene::new(world, Body::new(config.model).radius_mm() + ir.range_mm())));
+    let scene: &'static Scene = Box::leak(Box::new(Scene::new(world, Body::new(config.model).scene_reach_mm(ir))));
     let config = SimConfig { max_speed: PRACTICAL_MAX_SPEED, ..config };
     let robot = SimRobot::new(world, scene, ir, config, start, seed)?;
     Ok(FakeKhepera::new(robot, clock))

@@ -240,8 +240,7 @@ pub fn team(
 ) -> Result<Team, StartError> {
     let ir: &'static dyn SensorModel = Box::leak(ir);
     let world: &'static World = Box::leak(Box::new(world));
-    let scene: &'static Scene =
-        Box::leak(Box::new(Scene::new(world, Body::new(config.model).radius_mm() + ir.range_mm())));
+    let scene: &'static Scene = Box::leak(Box::new(Scene::new(world, Body::new(config.model).scene_reach_mm(ir))));
     let config = SimConfig { max_speed: PRACTICAL_MAX_SPEED, ..config };
     let swarm = Swarm::new(world, scene, ir, config, robots, start, seed)?;
     let n = swarm.len();

@@ -787,7 +787,7 @@ mod tests {
         for (name, world) in oracle_worlds() {
             let (w, h) = (world.arena.width_mm, world.arena.height_mm);
             for (body, m) in &models {
-                let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
+                let scene = Scene::new(&world, body.scene_reach_mm(m));
                 for _ in 0..800 {
                     let pose = random_pose(&mut rng, w, h);
                     let (mut new, mut old) = ([0; IR_COUNT], [0; IR_COUNT]);
@@ -822,7 +822,7 @@ mod tests {
         for (name, world) in oracle_worlds() {
             let (w, h) = (world.arena.width_mm, world.arena.height_mm);
             for (body, m) in &models {
-                let scene = Scene::with_ray_grid(&world, body.radius_mm() + m.range_mm());
+                let scene = Scene::with_ray_grid(&world, body.scene_reach_mm(m));
                 for k in 0..600 {
                     let pose = random_pose(&mut rng, w, h);
                     // Every third read with a robot's body 10..60 mm away.
@@ -886,7 +886,7 @@ mod tests {
         world.walls.push(Wall { a: Point::new(100.0, 450.0), b: Point::new(300.0, 450.0), thickness_mm: 6.0 });
         let m = GeometricIr::noise_free();
         let body = Body::default();
-        let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
+        let scene = Scene::new(&world, body.scene_reach_mm(&m));
         let mut rng = SimRng::seed_from_u64(4);
         use rand::RngExt;
         let mut seen = 0;
@@ -916,7 +916,7 @@ mod tests {
         simple.walls.push(Wall { a: Point::new(400.0, 540.0), b: Point::new(600.0, 540.0), thickness_mm: 4.0 });
         let m = GeometricIr::noise_free();
         let body = Body::default();
-        let reach = body.radius_mm() + m.range_mm();
+        let reach = body.scene_reach_mm(&m);
         let (a, b) = (Scene::new(&crowded, reach), Scene::new(&simple, reach));
         let mut rng = SimRng::seed_from_u64(1);
         for heading in [0.0f64, 1.0, 2.0, 3.0] {

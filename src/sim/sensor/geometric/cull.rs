@@ -134,7 +134,7 @@ mod tests {
         let mut rng = SimRng::seed_from_u64(21);
         let mut lit = 0;
         for (body, m) in &models {
-            let scene = Scene::new(&world, body.radius_mm() + m.range_mm());
+            let scene = Scene::new(&world, body.scene_reach_mm(m));
             for _ in 0..3000 {
                 let pose = Pose {
                     x_mm: rng.random_range(-10.0..610.0),
