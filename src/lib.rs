@@ -18,6 +18,7 @@ pub mod experiment;
 pub mod khepera;
 pub mod render;
 pub mod robot;
+pub mod seed;
 pub mod sim;
 pub mod view;
 pub mod world;

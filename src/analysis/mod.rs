@@ -31,6 +31,7 @@ use rand::{RngExt, SeedableRng};
 
 use crate::controller::{Controller, NetController, Network, NetworkError};
 use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
+use crate::seed::{Stream, stream_seed};
 use crate::sim::collision::is_free;
 use crate::sim::episode::{StepRecord, run_episode};
 use crate::sim::kinematics::wrap_angle;
@@ -370,24 +371,6 @@ pub struct Report {
     pub random_starts: bool,
 }
 
-/// The seed of the episode of (`start`, `trial`) under master seed `seed`: a SplitMix64
-/// hash, so every episode has its own noise whatever else is analysed alongside it.
-pub fn episode_seed(seed: u64, start: u64, trial: u64) -> u64 {
-    let mut h = splitmix(seed ^ 0x5DEE_CE66_D1CE_4E5B);
-    for v in [start, trial] {
-        h = splitmix(h ^ v.wrapping_mul(0xD1B5_4A32_D192_ED03));
-    }
-    h
-}
-
-/// SplitMix64's finaliser.
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// Run `network` on a simulated robot (`sim`, in `world` with its `scene` and IR model
 /// `ir`) from each start of `opts` for `opts.trials` episodes of `opts.steps` steps, going
 /// on after contacts, and measure what it did. The scene must be built as the simulator
@@ -455,7 +438,7 @@ pub fn analyze_controller<C: Controller + Clone>(
             grid.reachable_from(start.position.x_mm, start.position.y_mm).ok_or(AnalysisError::NoFreeSpace)?;
         let first = episodes.len();
         for trial in 0..opts.trials {
-            let seed = episode_seed(opts.seed, index as u64, u64::from(trial));
+            let seed = stream_seed(opts.seed, Stream::Analysis { start: index as u64, trial: u64::from(trial) });
             let mut robot = SimRobot::new(world, scene, ir, sim.clone(), StartChoice::Index(index), seed)?;
             let mut meter = EpisodeMeter::new(scene, &grid, &reachable, radius_mm, robot.max_speed(), opts);
             let summary = run_episode(&mut robot, &mut controller.clone(), opts.steps, false, |r| meter.observe(r));
@@ -495,7 +478,7 @@ fn check_options(opts: &AnalysisOptions) -> Result<(), AnalysisError> {
 /// `count` random poses where the body fits, for a world without starts: the same for the
 /// same seed, whichever starts or trials are then analysed.
 fn draw_starts(scene: &Scene, radius_mm: f32, count: usize, seed: u64) -> Result<Vec<Start>, StartError> {
-    let mut rng = SimRng::seed_from_u64(splitmix(seed ^ 0x57A2_75EE_D5EE_D000));
+    let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::AnalysisStarts));
     let (w, h) = scene.size_mm();
     (0..count)
         .map(|_| {

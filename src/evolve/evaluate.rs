@@ -3,6 +3,7 @@
 use super::fitness::{Experiment, Fitness, Normalize};
 use crate::controller::{NetController, Network, NetworkError};
 use crate::robot::{Robot, normalise};
+use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError, Swarm};
@@ -44,27 +45,6 @@ pub struct Evaluator<'a> {
     pub config: EvalConfig,
 }
 
-/// The seed of one episode: a hash of (run seed, generation, individual, trial), so every
-/// episode has its own stream whatever order, or thread, runs it.
-pub fn episode_seed(seed: u64, generation: u64, individual: u64, trial: u64) -> u64 {
-    let mut h = seed ^ 0x9E37_79B9_7F4A_7C15;
-    for v in [generation, individual, trial] {
-        h = splitmix(h ^ v.wrapping_mul(0xD1B5_4A32_D192_ED03));
-    }
-    h
-}
-
-/// Mixed into the post-evaluation seeds, so they differ from every evolution episode's.
-const POST_SEED: u64 = 0x5057_4556_414C_0001;
-
-/// SplitMix64's finaliser: a good 64-bit mix.
-pub fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// One episode's result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
@@ -84,7 +64,7 @@ impl Evaluator<'_> {
         let trials = self.config.trials.max(1);
         let total: f64 = (0..trials)
             .map(|t| {
-                let s = episode_seed(seed, generation, individual, u64::from(t));
+                let s = stream_seed(seed, Stream::Evolution { generation, individual, trial: u64::from(t) });
                 self.episode(genome, StartChoice::Random, s).fitness
             })
             .sum();
@@ -101,8 +81,9 @@ impl Evaluator<'_> {
             if starts == 0 { (6, |_| StartChoice::Random) } else { (starts, StartChoice::Index) };
         (0..count)
             .flat_map(|k| {
-                (0..trials.max(1))
-                    .map(move |t| (choice(k), episode_seed(seed ^ POST_SEED, u64::MAX, k as u64, u64::from(t))))
+                (0..trials.max(1)).map(move |t| {
+                    (choice(k), stream_seed(seed, Stream::PostEvaluation { start: k as u64, trial: u64::from(t) }))
+                })
             })
             .collect()
     }
@@ -196,18 +177,4 @@ pub enum EvalError {
     /// The start is not usable.
     #[error(transparent)]
     Start(#[from] StartError),
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn episode_seeds_differ_per_index_and_are_stable() {
-        let a = episode_seed(1, 2, 3, 0);
-        assert_eq!(a, episode_seed(1, 2, 3, 0));
-        assert_ne!(a, episode_seed(1, 2, 3, 1));
-        assert_ne!(a, episode_seed(1, 3, 2, 0));
-        assert_ne!(a, episode_seed(2, 2, 3, 0));
-    }
 }

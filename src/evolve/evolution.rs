@@ -15,8 +15,9 @@
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-use super::evaluate::{Evaluator, splitmix};
+use super::evaluate::Evaluator;
 use super::ga::{self, GaError, GaParams};
+use crate::seed::{Stream, stream_seed};
 use crate::sim::{SimRng, StartChoice};
 
 /// Where an evolution stands: the population about to be evaluated, and the best so far.
@@ -96,7 +97,7 @@ pub const LOG_HEADER: &str = "generation,best,mean,std,min,evaluations,seconds,c
 impl State {
     /// Generation 0: a random population drawn from the run's seed.
     pub fn new(params: &GaParams, genes: usize, seed: u64) -> Result<Self, GaError> {
-        let mut rng = SimRng::seed_from_u64(splitmix(seed ^ 0x5EED_0000_0000_0001));
+        let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::InitialPopulation));
         let population = ga::initial_population(params.population, genes, params.init_range, &mut rng)?;
         Ok(Self { generation: 0, population, best: None, last_best: None, evaluated: Vec::new() })
     }
@@ -230,7 +231,7 @@ impl State {
             self.best = Some(champion.clone());
         }
         self.last_best = Some(champion);
-        let mut rng = SimRng::seed_from_u64(splitmix(seed ^ splitmix(u64::from(g) + 1)));
+        let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::Breeding { generation: g }));
         self.population = ga::next_generation(&self.population, fitness, params, &mut rng)?;
         self.generation += 1;
         self.evaluated.clear();

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use super::world::PyWorld;
 use super::{RobotArgs, check_robots, experiment, value_error};
 use crate::controller::Network;
-use crate::evolve::evaluate::{self as eval, EvalConfig, Evaluator};
+use crate::evolve::evaluate::{EvalConfig, Evaluator};
 use crate::evolve::evolution::post_score;
 use crate::evolve::fitness::Normalize;
 use crate::robot::IR_COUNT;
@@ -213,5 +213,5 @@ pub fn post_evaluate<'py>(
 /// `yaks-rs evolve` seeds every episode; `yaks.Simulator(world, seed=...)` replays one.
 #[pyfunction]
 pub fn episode_seed(seed: u64, generation: u64, individual: u64, trial: u64) -> u64 {
-    eval::episode_seed(seed, generation, individual, trial)
+    crate::seed::stream_seed(seed, crate::seed::Stream::Evolution { generation, individual, trial })
 }

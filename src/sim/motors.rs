@@ -128,7 +128,7 @@ impl Variation {
         if self.is_none() {
             return (*units, *motors);
         }
-        let mut rng = SimRng::seed_from_u64(seed ^ 0x7A51_C0DE_4E3F_9B21);
+        let mut rng = SimRng::seed_from_u64(crate::seed::stream_seed(seed, crate::seed::Stream::Variation));
         let mut spread = |s: f64| if s > 0.0 { rng.random_range(-s..=s) } else { 0.0 };
         let mut u = *units;
         for s in 0..IR_COUNT {

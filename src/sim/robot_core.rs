@@ -20,6 +20,7 @@ use super::{Body, Pose, Scene, SimConfig, SimRng, StartError};
 #[cfg(doc)]
 use super::{SimRobot, Swarm};
 use crate::robot::{ProximityRaw, SPEED_UNIT_S, UNIT_MM_PER_S};
+use crate::seed::{Stream, stream_seed};
 use crate::world::Light;
 
 /// One robot's state in an episode (see the module documentation).
@@ -73,8 +74,8 @@ impl RobotCore {
     ) -> Result<Self, StartError> {
         let (units, motors) = config.variation.draw(&config.sensors, &config.motors, seed);
         let mut rng = SimRng::seed_from_u64(seed);
-        let ambient_rng = SimRng::seed_from_u64(seed ^ 0xA3B1_95C4_D2E7_F601);
-        let read_rng = SimRng::seed_from_u64(seed ^ 0x5E4D_17C2_9B08_A36F);
+        let ambient_rng = SimRng::seed_from_u64(stream_seed(seed, Stream::Ambient));
+        let read_rng = SimRng::seed_from_u64(stream_seed(seed, Stream::Readings));
         let (pose, start_index) = place(&mut rng)?;
         let centre = centre(&pose);
         Ok(Self {
