@@ -27,8 +27,30 @@ pub const UNIT_MM_PER_S: f64 = PULSE_MM * 100.0;
 /// Default full speed, pulse units (Yaks and KSim use ±10).
 pub const DEFAULT_MAX_SPEED: i32 = 10;
 
-/// Largest full speed the robot accepts, pulse units.
+/// Largest full speed, pulse units (pulses per 10 ms, about 1 m/s): the Khepera's practical
+/// wheel speed limit for `D`, above which its behaviour is undocumented. The one limit of every
+/// full speed: the simulator's, the driver's and the fake robot's.
 pub const MAX_SPEED_LIMIT: i32 = 127;
+
+/// A full speed outside 1..=[`MAX_SPEED_LIMIT`] pulse units.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("full speed must be 1 to {MAX_SPEED_LIMIT} pulse units, not {0}")]
+pub struct MaxSpeedError(pub i32);
+
+/// `max_speed` if it is a full speed a robot can have, 1..=[`MAX_SPEED_LIMIT`] pulse units: the
+/// one check of every front end's full speed (flags, Python, robot files).
+///
+/// # Errors
+/// It is not.
+pub fn check_max_speed(max_speed: i32) -> Result<i32, MaxSpeedError> {
+    if (1..=MAX_SPEED_LIMIT).contains(&max_speed) { Ok(max_speed) } else { Err(MaxSpeedError(max_speed)) }
+}
+
+/// `max_speed` brought into 1..=[`MAX_SPEED_LIMIT`]: what the simulator and the driver run at
+/// when given a full speed no front end checked.
+pub fn clamp_max_speed(max_speed: i32) -> i32 {
+    max_speed.clamp(1, MAX_SPEED_LIMIT)
+}
 
 /// Raw proximity readings, Khepera order.
 pub type ProximityRaw = [u16; IR_COUNT];

@@ -33,7 +33,7 @@ use super::robot_link::{Ending, PortFlags, Stopper, robot_line, say};
 use yaks::controller::{NetController, NetFile, control_step};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
 use yaks::khepera::driver::DriverError;
-use yaks::robot::{IR_COUNT, MAX_SPEED_LIMIT, Robot};
+use yaks::robot::{IR_COUNT, Robot};
 use yaks::sim::sensor::{GeometricIr, SensorModel};
 use yaks::sim::{Body, RobotSpec};
 use yaks::view::{DriveFrame, Page, Scenery, View};
@@ -57,7 +57,7 @@ pub struct DriveArgs {
     duration: Option<f64>,
     /// Full speed, pulse units (what the network's 0.5 becomes); speeds are clamped to it
     /// [default: the robot file's, else 10].
-    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    #[arg(long, value_parser = super::robot_flags::parse_max_speed)]
     max_speed: Option<i32>,
     /// The robot file the network was evolved with (`evolve --robot-file`): its full speed and
     /// body. The readings go to the network as the robot sends them, floor and all: a network

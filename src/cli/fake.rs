@@ -9,7 +9,8 @@ use clap::Args;
 
 use super::{Failure, world::load};
 use yaks::khepera::fake::{self, Brain, Clock, FakeKhepera, FakeServer, FaultSpec, ServeOptions};
-use yaks::khepera::protocol::{BAUD_RATES, PRACTICAL_MAX_SPEED, StopBits};
+use yaks::khepera::protocol::{BAUD_RATES, StopBits};
+use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::robot::STEP_S;
 use yaks::sim::episode::StepRecord;
 use yaks::sim::{Body, RobotSpec, SimRobot, Variation};
@@ -59,7 +60,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     }
     // Exactly the SimConfig `run` builds.
     // The robot takes any speed up to its limit: full speed is the driver's.
-    let spec = RobotSpec { max_speed: PRACTICAL_MAX_SPEED, ..args.robot_flags.spec()? };
+    let spec = RobotSpec { max_speed: MAX_SPEED_LIMIT, ..args.robot_flags.spec()? };
     let config = spec.sim_config(args.relocate_zones, Variation::NONE);
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
     let (world, _) = load(&args.world)?;

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 
 use super::Failure;
-use yaks::robot::MAX_SPEED_LIMIT;
+use yaks::robot::check_max_speed;
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::spec::validate_motor_noise;
 use yaks::sim::{IrSpec, Model, RobotSpec, StartChoice};
@@ -43,7 +43,7 @@ pub struct RobotFlags {
     pub hardware: HardwareFlags,
     /// Full speed, pulse units (what a network's 0.5 becomes; 1 unit = 8.33 mm/s) [default:
     /// the robot file's, else 10].
-    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    #[arg(long, value_parser = parse_max_speed)]
     pub max_speed: Option<i32>,
 }
 
@@ -127,6 +127,12 @@ pub fn sensor_model(spec: &RobotSpec) -> Result<Box<dyn SensorModel>, Failure> {
 /// Read a robot file; an error names the file, the line and the column.
 pub fn read_robot_file(path: &Path) -> Result<RobotSpec, Failure> {
     RobotSpec::load(path).map_err(|e| Failure::Input(format!("error: {e}")))
+}
+
+/// `--max-speed`'s value: a full speed the robot can have ([`check_max_speed`]).
+pub fn parse_max_speed(text: &str) -> Result<i32, String> {
+    let speed = text.parse::<i32>().map_err(|e| format!("{e}"))?;
+    check_max_speed(speed).map_err(|e| e.to_string())
 }
 
 /// Which IR proximity model the simulated robot uses.

@@ -9,7 +9,7 @@ use clap::Args;
 
 use super::{Failure, world::load};
 use yaks::khepera::fake::{self, Clock, FakeServer, ServeOptions};
-use yaks::khepera::protocol::PRACTICAL_MAX_SPEED;
+use yaks::robot::MAX_SPEED_LIMIT;
 use yaks::sim::{RobotSpec, Variation};
 
 /// Options of `yaks-rs serve`. The simulation options are those of `fake-khepera` (and so of
@@ -42,7 +42,7 @@ pub struct ServeArgs {
 
 pub(super) fn run(args: ServeArgs) -> Result<(), Failure> {
     // The robot takes any speed up to its limit: full speed is the driver's.
-    let spec = RobotSpec { max_speed: PRACTICAL_MAX_SPEED, ..args.robot_flags.spec()? };
+    let spec = RobotSpec { max_speed: MAX_SPEED_LIMIT, ..args.robot_flags.spec()? };
     let config = spec.sim_config(args.relocate_zones, Variation::NONE);
     let (world, _) = load(&args.world)?;
     let ir = super::robot_flags::sensor_model(&spec)?;

@@ -39,7 +39,7 @@ use tracing::{debug, info, warn};
 use super::link::{Link, OpenError, SerialLink, TcpLink};
 use super::protocol::{Command, LedAction, LineFramer, ProtocolError, Reply, StopBits, reply_timeout};
 use super::ticker::{Interrupt, TickStats, Ticker};
-use crate::robot::{DEFAULT_MAX_SPEED, MAX_SPEED_LIMIT, ProximityRaw, Robot, STEP_S, StepOutcome};
+use crate::robot::{DEFAULT_MAX_SPEED, ProximityRaw, Robot, STEP_S, StepOutcome, clamp_max_speed};
 
 /// The prefix of a `--port` that names a TCP address instead of a device: `tcp:HOST:PORT`.
 pub const TCP_PREFIX: &str = "tcp:";
@@ -376,7 +376,7 @@ impl KheperaRobot {
 
     /// Drain and handshake on a link opened elsewhere; `port` names it in messages.
     pub fn connect(link: Box<dyn Link>, port: &str, config: DriverConfig) -> Result<Self, DriverError> {
-        let max_speed = config.max_speed.clamp(1, MAX_SPEED_LIMIT);
+        let max_speed = clamp_max_speed(config.max_speed);
         let config = DriverConfig { max_speed, ..config };
         let mut robot = Self {
             link,

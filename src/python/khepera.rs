@@ -14,7 +14,7 @@ use super::value_error;
 use crate::controller::control_step;
 use crate::khepera::driver::{DriverConfig, DriverError, KheperaRobot};
 use crate::khepera::protocol::{BAUD_RATES, LedAction, StopBits};
-use crate::robot::{MAX_SPEED_LIMIT, Robot, normalise};
+use crate::robot::{Robot, check_max_speed, normalise};
 
 create_exception!(
     yaks,
@@ -66,9 +66,7 @@ impl KheperaDriver {
         if !BAUD_RATES.contains(&baud) {
             return Err(value_error(format!("baud must be one of {BAUD_RATES:?}, not {baud}")));
         }
-        if !(1..=MAX_SPEED_LIMIT).contains(&max_speed) {
-            return Err(value_error(format!("max_speed must be in 1..={MAX_SPEED_LIMIT}, not {max_speed}")));
-        }
+        check_max_speed(max_speed).map_err(|e| value_error(format!("max_speed: {e}")))?;
         let config = DriverConfig {
             baud,
             stop_bits: if one_stop_bit { StopBits::One } else { StopBits::Two },

@@ -16,7 +16,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::evolve::fitness::Experiment;
-use crate::robot::MAX_SPEED_LIMIT;
+use crate::robot::check_max_speed;
 use crate::sim::sensor::{IrNoise, SensorModel};
 use crate::sim::spec::{DEFAULT_MOTOR_NOISE, validate_motor_noise};
 use crate::sim::{IrSpec, Model, RobotSpec, SimConfig, Variation};
@@ -104,10 +104,7 @@ impl RobotArgs<'_> {
             None => self.flags_spec()?,
         };
         if let Some(m) = self.max_speed {
-            if !(1..=MAX_SPEED_LIMIT).contains(&m) {
-                return Err(value_error(format!("max_speed must be in 1..={MAX_SPEED_LIMIT}, not {m}")));
-            }
-            spec.max_speed = m;
+            spec.max_speed = check_max_speed(m).map_err(|e| value_error(format!("max_speed: {e}")))?;
         }
         Ok(spec)
     }

@@ -10,7 +10,7 @@ use super::robot_core::RobotCore;
 use super::sensor::{SensorModel, SensorUnits};
 use super::zones::Zones;
 use super::{Body, Model, Pose, Scene, SimRng};
-use crate::robot::{DEFAULT_MAX_SPEED, MAX_SPEED_LIMIT, ProximityRaw, Robot, STEP_S, StepOutcome};
+use crate::robot::{DEFAULT_MAX_SPEED, ProximityRaw, Robot, STEP_S, StepOutcome, clamp_max_speed};
 use crate::world::World;
 
 /// How the simulated robot is set up; the defaults are the paper's.
@@ -105,7 +105,7 @@ impl<'a> SimRobot<'a> {
         let mut core = RobotCore::new(seed, &config, scene, |rng| start_pose(world, scene, &body, start, rng))?;
         let zones = Zones::new(&world.zones, config.relocate_zones, &[core.centre], body.radius_mm());
         core.sense(ir, scene, &[], &body);
-        let config = SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config };
+        let config = SimConfig { max_speed: clamp_max_speed(config.max_speed), ..config };
         Ok(Self { scene, world, ir, body, config, core, zones })
     }
 

@@ -40,7 +40,8 @@ use super::sensor::SensorModel;
 use super::simulated::start_pose;
 use super::zones::Zones;
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartChoice, StartError};
-use crate::robot::{MAX_SPEED_LIMIT, ProximityRaw, STEP_S};
+use crate::robot::{ProximityRaw, STEP_S, clamp_max_speed};
+use crate::seed::{Stream, stream_seed};
 use crate::world::World;
 
 /// Most tries at a random free pose for a robot beyond the world's starts.
@@ -53,18 +54,6 @@ pub const ENERGY_PER_MM: f64 = 1.0 / 10_000.0;
 /// Energy a robot gains per second while its body touches a zone: an empty robot refills in
 /// 10 s.
 pub const ENERGY_REFILL_PER_S: f64 = 0.1;
-
-/// The seed of robot `index` of a team with seed `seed`: robot 0 has the team's seed (so a
-/// team of one is the lone robot), the others a SplitMix64 mix of it.
-pub fn member_seed(seed: u64, index: usize) -> u64 {
-    if index == 0 {
-        return seed;
-    }
-    let mut z = seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
 
 /// One robot of a team: the lone robot's core, and what only a team's robot has.
 #[derive(Debug)]
@@ -274,7 +263,7 @@ impl<'a> Swarm<'a> {
                     .ok_or(StartError::NoFreePlace)?;
                 Ok((pose, None))
             };
-            let core = RobotCore::new(member_seed(seed, i), &config, scene, place)?;
+            let core = RobotCore::new(stream_seed(seed, Stream::TeamMember { index: i }), &config, scene, place)?;
             if let Some(k) = core.start_index {
                 used[k] = true;
             }
@@ -294,7 +283,7 @@ impl<'a> Swarm<'a> {
             ir,
             body,
             sight_mm: 2.0 * radius + ir.range_mm(),
-            config: SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config },
+            config: SimConfig { max_speed: clamp_max_speed(config.max_speed), ..config },
             members,
             zones,
             grid,
@@ -666,13 +655,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn member_seeds_differ_and_robot_0_has_the_teams() {
-        assert_eq!(member_seed(9, 0), 9);
-        let seeds: std::collections::BTreeSet<u64> = (0..1000).map(|i| member_seed(9, i)).collect();
-        assert_eq!(seeds.len(), 1000);
     }
 
     #[test]

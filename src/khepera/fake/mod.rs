@@ -22,7 +22,7 @@ pub use robot::{ANALOG_VALUES, Clock, ContinuousRobot, FAKE_VERSION, FakeKhepera
 pub use server::{Brain, FakeServer, STOP_GRACE, ServeOptions};
 pub use team::{Member, Team, team};
 
-use crate::khepera::protocol::PRACTICAL_MAX_SPEED;
+use crate::robot::MAX_SPEED_LIMIT;
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, StartError};
 use crate::world::World;
@@ -49,7 +49,7 @@ pub fn simulated(
     let ir: &'static dyn SensorModel = Box::leak(ir);
     let world: &'static World = Box::leak(Box::new(world));
     let scene: &'static Scene = Box::leak(Box::new(Scene::new(world, Body::new(config.model).scene_reach_mm(ir))));
-    let config = SimConfig { max_speed: PRACTICAL_MAX_SPEED, ..config };
+    let config = SimConfig { max_speed: MAX_SPEED_LIMIT, ..config };
     let robot = SimRobot::new(world, scene, ir, config, start, seed)?;
     Ok(FakeKhepera::new(robot, clock))
 }

@@ -4,7 +4,7 @@
 //! the state and (in real-time mode) the time. The servers in `server.rs` move bytes.
 //!
 //! The fake is the robot, not a controller: it takes wheel speeds up to the BIOS's
-//! practical limit ([`PRACTICAL_MAX_SPEED`], ±127 pulses per 10 ms, ≈ 1 m/s) as sent and
+//! practical limit ([`MAX_SPEED_LIMIT`](crate::robot::MAX_SPEED_LIMIT), ±127 pulses per 10 ms, ≈ 1 m/s) as sent and
 //! reports them with `E`. The 10-unit "full speed" of Yaks and KSim is a controller's
 //! mapping (`drive --max-speed`), which the robot knows nothing of.
 
@@ -12,9 +12,7 @@ use std::time::{Duration, Instant};
 
 use tracing::debug;
 
-use crate::khepera::protocol::{
-    Command, LedAction, MAX_BUS_ADDRESS, MAX_LED, MotionStatus, PRACTICAL_MAX_SPEED, Reply, WheelStatus,
-};
+use crate::khepera::protocol::{Command, LedAction, MAX_BUS_ADDRESS, MAX_LED, MotionStatus, Reply, WheelStatus};
 use crate::robot::{ProximityRaw, Robot, SPEED_UNIT_S, STEP_S};
 use crate::sim::SimRobot;
 
@@ -106,7 +104,7 @@ pub struct FakeKhepera<R> {
     /// The wall time since `origin` the world has been advanced to (real-time mode).
     advanced: Duration,
     control: Control,
-    /// Wheel speeds in effect, pulse units (clamped to ±[`PRACTICAL_MAX_SPEED`]).
+    /// Wheel speeds in effect, pulse units (clamped to ±[`MAX_SPEED_LIMIT`](crate::robot::MAX_SPEED_LIMIT)).
     speeds: (i32, i32),
     /// Position counters, pulses.
     counters: (f64, f64),
@@ -251,7 +249,7 @@ impl<R: ContinuousRobot> FakeKhepera<R> {
     /// The largest wheel speed the fake runs, pulse units: the BIOS's practical limit (or
     /// the robot underneath's, if lower; [`super::simulated`] makes it 127).
     fn speed_limit(&self) -> i32 {
-        PRACTICAL_MAX_SPEED.min(self.robot.max_speed())
+        crate::robot::MAX_SPEED_LIMIT.min(self.robot.max_speed())
     }
 
     /// `D` (and `P`): speeds as sent, up to the limit. What a real BIOS does beyond ±127 is

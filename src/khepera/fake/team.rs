@@ -25,7 +25,8 @@ use std::time::Instant;
 
 use super::robot::{Clock, ContinuousRobot, FakeKhepera};
 use super::server::Brain;
-use crate::khepera::protocol::{PRACTICAL_MAX_SPEED, Reply};
+use crate::khepera::protocol::Reply;
+use crate::robot::MAX_SPEED_LIMIT;
 use crate::robot::{ProximityRaw, Robot, StepOutcome};
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, Scene, SimConfig, StartChoice, StartError, Swarm};
@@ -241,7 +242,7 @@ pub fn team(
     let ir: &'static dyn SensorModel = Box::leak(ir);
     let world: &'static World = Box::leak(Box::new(world));
     let scene: &'static Scene = Box::leak(Box::new(Scene::new(world, Body::new(config.model).scene_reach_mm(ir))));
-    let config = SimConfig { max_speed: PRACTICAL_MAX_SPEED, ..config };
+    let config = SimConfig { max_speed: MAX_SPEED_LIMIT, ..config };
     let swarm = Swarm::new(world, scene, ir, config, robots, start, seed)?;
     let n = swarm.len();
     let shared = Arc::new(Mutex::new(Shared { swarm, given: vec![false; n] }));

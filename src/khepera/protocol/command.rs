@@ -17,10 +17,6 @@ pub const MAX_TURRET_ID: u8 = 31;
 pub const MAX_BUS_ADDRESS: u8 = 63;
 /// Largest PWM duty cycle magnitude (`P`), open loop.
 pub const MAX_PWM: i16 = 255;
-/// The practical wheel speed limit for `D`, pulses per 10 ms (≈ 1 m/s). Behaviour above it is
-/// undocumented. The codec does not clamp: clamping is the driver's decision (it may want ±10
-/// for KSim compatibility), and the fake robot must be able to see what a driver really sent.
-pub const PRACTICAL_MAX_SPEED: i32 = 127;
 
 /// What `L` does to an LED.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -81,7 +77,9 @@ pub enum Command {
         right: i32,
     },
     /// `D,spdL,spdR` → `d`: wheel speeds, pulses per 10 ms; switches to speed mode. Not
-    /// clamped here; see [`PRACTICAL_MAX_SPEED`].
+    /// clamped here (see [`crate::robot::MAX_SPEED_LIMIT`]): clamping is the driver's decision
+    /// (it may want ±10 for KSim compatibility), and the fake robot must be able to see what a
+    /// driver really sent.
     SetSpeed {
         /// Left speed, pulses per 10 ms.
         left: i32,

@@ -18,9 +18,7 @@ mod reply;
 mod text;
 mod timing;
 
-pub use command::{
-    Command, LedAction, MAX_ANALOG_CHANNEL, MAX_BUS_ADDRESS, MAX_LED, MAX_PWM, MAX_TURRET_ID, PRACTICAL_MAX_SPEED,
-};
+pub use command::{Command, LedAction, MAX_ANALOG_CHANNEL, MAX_BUS_ADDRESS, MAX_LED, MAX_PWM, MAX_TURRET_ID};
 pub use decode::decode_reply;
 pub use error::{CommandError, PROTOCOL_ERROR, ProtocolError};
 pub use framer::{FrameError, LineFramer, MAX_LINE_BYTES, Terminators};

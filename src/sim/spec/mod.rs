@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use super::motors::{Motors, Variation};
 use super::sensor::{GeometricIr, IrCurve, IrNoise, SampleError, SampledIr, SensorModel, SensorUnits};
 use super::{Model, SimConfig};
-use crate::robot::{DEFAULT_MAX_SPEED, IR_COUNT, MAX_SPEED_LIMIT};
+use crate::robot::{DEFAULT_MAX_SPEED, IR_COUNT, MaxSpeedError, check_max_speed};
 
 pub use file::RobotFileError;
 
@@ -55,9 +55,9 @@ pub struct RobotSpec {
 /// Why a robot description cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SpecError {
-    /// Full speed outside 1..=127.
-    #[error("full speed must be 1 to {MAX_SPEED_LIMIT} pulse units, not {0}")]
-    MaxSpeed(i32),
+    /// Full speed outside 1..=[`MAX_SPEED_LIMIT`](crate::robot::MAX_SPEED_LIMIT).
+    #[error(transparent)]
+    MaxSpeed(#[from] MaxSpeedError),
     /// Motor noise outside [0, 1).
     #[error("motor noise must be in [0, 1), not {0}")]
     MotorNoise(f64),
@@ -130,9 +130,7 @@ impl RobotSpec {
     /// # Errors
     /// The first value that is not.
     pub fn validate(&self) -> Result<(), SpecError> {
-        if !(1..=MAX_SPEED_LIMIT).contains(&self.max_speed) {
-            return Err(SpecError::MaxSpeed(self.max_speed));
-        }
+        check_max_speed(self.max_speed)?;
         validate_motor_noise(self.motor_noise)?;
         for s in 0..IR_COUNT {
             let (gain, offset) = (self.sensors.gain[s], self.sensors.offset_raw[s]);
@@ -245,7 +243,7 @@ mod tests {
     #[test]
     fn validation_names_the_value() {
         let k2 = RobotSpec::khepera2();
-        assert_eq!(RobotSpec { max_speed: 128, ..k2.clone() }.validate(), Err(SpecError::MaxSpeed(128)));
+        assert_eq!(RobotSpec { max_speed: 128, ..k2.clone() }.validate(), Err(SpecError::MaxSpeed(MaxSpeedError(128))));
         let mut s = k2.clone();
         s.sensors.gain[3] = 0.0;
         assert_eq!(s.validate(), Err(SpecError::SensorGain { sensor: 3, gain: 0.0 }));
