@@ -1,5 +1,7 @@
 //! End-to-end: the `yaks-rs world` commands as a user runs them.
 
+mod data_common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -12,15 +14,7 @@ fn shipped(name: &str) -> PathBuf {
 }
 
 fn ksim_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("YAKS_KSIM_WORLDS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/ksim2/WORLD"));
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    assert!(std::env::var_os("CI").is_none(), "KSim sample worlds not found at {}", dir.display());
-    eprintln!("note: KSim sample worlds not found at {}; skipping", dir.display());
-    None
+    data_common::dataset(data_common::Dataset::KsimWorlds)
 }
 
 #[test]

@@ -5,6 +5,8 @@
 //! Data: `$YAKS_KSIM_WORLDS`, else `../shared/worlds-upstream/ksim2/WORLD` beside the crate.
 //! Missing data fails the tests under CI (`CI` set) and skips them otherwise.
 
+mod data_common;
+
 use std::path::{Path, PathBuf};
 
 use yaks::world::{BoxObstacle, Format, KsimObject, KsimObjectKind, Origin, Point, World, ksim, line_col, parse_bytes};
@@ -46,20 +48,9 @@ const SAMPLES: [Sample; 19] = [
 
 const PX: usize = 500;
 
-/// The sample folder, or `None` (after a note) when it is missing outside CI.
+/// The sample folder, or `None` (after a SKIPPED line) when it is missing outside CI.
 fn worlds_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("YAKS_KSIM_WORLDS") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/ksim2/WORLD"),
-    };
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    if std::env::var_os("CI").is_some() {
-        panic!("KSim sample worlds not found in {}: set YAKS_KSIM_WORLDS to the ksim2/WORLD folder", dir.display());
-    }
-    eprintln!("note: KSim sample worlds not found in {}; skipping (set YAKS_KSIM_WORLDS)", dir.display());
-    None
+    data_common::dataset(data_common::Dataset::KsimWorlds)
 }
 
 /// A sample file's text and its import, through the format detection a user gets.

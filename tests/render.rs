@@ -2,6 +2,8 @@
 //! decode (png) at the declared size and show text, the replay page embeds the trajectory
 //! and refers to nothing outside itself, the CSV readers locate errors and never panic.
 
+mod data_common;
+
 use std::path::Path;
 
 use proptest::prelude::*;
@@ -169,10 +171,8 @@ fn every_shipped_and_sample_world_renders_as_xml() {
         .iter()
         .map(|n| Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(n))
         .collect();
-    let ksim = std::env::var_os("YAKS_KSIM_WORLDS")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/ksim2/WORLD"));
-    if let Ok(dir) = std::fs::read_dir(&ksim) {
+    if let Some(ksim) = data_common::dataset(data_common::Dataset::KsimWorlds) {
+        let dir = std::fs::read_dir(&ksim).expect("the KSim worlds' folder");
         files.extend(dir.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension() == Some("world".as_ref())));
     }
     for f in &files {

@@ -7,6 +7,8 @@
 //! `$CARGO_MANIFEST_DIR/../shared/worlds-upstream/evorobot-samples`. Without them the tests
 //! that need them print a note and pass, unless `CI` is set, where they fail.
 
+mod data_common;
+
 use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
 
@@ -21,15 +23,7 @@ use yaks::world::{BoxObstacle, Cylinder, Point, Wall, World};
 // Helpers
 
 fn samples_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("YAKS_EVOROBOT_SAMPLES").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/evorobot-samples")
-    });
-    if dir.join("khepera-wall.sample").is_file() && dir.join("khepera-cylinder.sample").is_file() {
-        return Some(dir);
-    }
-    assert!(std::env::var_os("CI").is_none(), "the Evorobot sample tables are missing from {}", dir.display());
-    eprintln!("note: skipped, no Evorobot sample tables in {} (set YAKS_EVOROBOT_SAMPLES)", dir.display());
-    None
+    data_common::dataset(data_common::Dataset::EvorobotSamples)
 }
 
 fn sampled() -> Option<SampledIr> {

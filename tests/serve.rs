@@ -1,6 +1,7 @@
 //! `yaks-rs serve`: the Yaks TCP protocol driven by a Python client with plain sockets, and
 //! a team of one in lockstep reproducing `run` through `drive`.
 
+mod data_common;
 mod khepera_common;
 
 use std::path::Path;
@@ -27,8 +28,7 @@ fn finish(cmd: &mut Command, timeout: Duration) -> (bool, String, String) {
 #[test]
 fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
     if Command::new("python3").arg("--version").output().is_err() {
-        assert!(std::env::var_os("CI").is_none(), "python3 is needed");
-        eprintln!("note: skipped, no python3");
+        data_common::needs("needs python3", data_common::ci());
         return;
     }
     let dir = scratch("serve-python");

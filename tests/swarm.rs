@@ -1,6 +1,8 @@
 //! Several robots in one world: they see each other, bump into each other, and a team of
 //! one is the lone robot.
 
+mod data_common;
+
 use std::path::PathBuf;
 
 use yaks::controller::{Braitenberg, control_step};
@@ -111,13 +113,8 @@ fn two_robots_facing_each_other_read_each_other_and_stop_at_contact() {
 
 #[test]
 fn the_sampled_model_sees_robots_as_posts() {
-    let dir = std::env::var_os("YAKS_EVOROBOT_SAMPLES").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/evorobot-samples")
-    });
-    let Ok(ir) = SampledIr::load(dir.join("khepera-wall.sample"), dir.join("khepera-cylinder.sample")) else {
-        eprintln!("note: skipped, no Evorobot sample tables in {}", dir.display());
-        return;
-    };
+    let Some(dir) = data_common::dataset(data_common::Dataset::EvorobotSamples) else { return };
+    let ir = SampledIr::load(dir.join("khepera-wall.sample"), dir.join("khepera-cylinder.sample")).expect("tables");
     let world = facing(80.0);
     let scene = scene_for(&world, &ir);
     let team = Swarm::new(&world, &scene, &ir, SimConfig::default(), 2, StartChoice::Index(0), 3).expect("start");

@@ -8,6 +8,7 @@
 //! `YAKS_BROWSER_TESTS=1` (set by `.ci/run`), which makes a missing browser a failure.
 //! `CHROMIUM` and `CHROMEDRIVER` name other binaries.
 
+mod data_common;
 mod khepera_common;
 mod view_common;
 
@@ -183,11 +184,10 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
     let (Some(chromium), Some(chromedriver)) =
         (find("CHROMIUM", &["chromium", "chromium-browser"]), find("CHROMEDRIVER", &["chromedriver"]))
     else {
-        assert!(
-            std::env::var("YAKS_BROWSER_TESTS").as_deref() != Ok("1"),
-            "YAKS_BROWSER_TESTS=1 but chromium or chromedriver is missing (apt-get install chromium chromium-driver)"
+        data_common::needs(
+            "needs chromium and chromedriver (apt-get install chromium chromium-driver; with YAKS_BROWSER_TESTS=1 their absence fails)",
+            std::env::var("YAKS_BROWSER_TESTS").as_deref() == Ok("1"),
         );
-        eprintln!("skipped: no chromium and chromedriver (apt-get install chromium chromium-driver)");
         return;
     };
     let browser = Browser::start(&chromium, &chromedriver);
