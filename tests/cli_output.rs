@@ -124,3 +124,37 @@ fn a_reader_that_stops_early_ends_the_command_without_a_panic() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(out.status.signal(), Some(13), "ended by SIGPIPE, as `head` expects: {:?} {stderr}", out.status);
 }
+
+/// Standard error of `yaks-rs ARGS` (which must succeed).
+fn stderr_of(args: &[&str], dir: &std::path::Path) -> String {
+    let out = yaks().current_dir(dir).args(args).env_remove("RUST_LOG").output().expect("run yaks-rs");
+    ok(&out);
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn verbose_sim_and_evolve_log_each_step_generation_and_evaluation() {
+    let dir = temp("verbose");
+    let w = world("avoid-walls.world");
+    let sim = |v: &[&str]| stderr_of(&[v, &["sim", &w, "--steps", "5", "--start", "0"]].concat(), &dir);
+    assert_eq!(sim(&[]), "", "by default sim logs nothing");
+    let info = sim(&["-v"]);
+    assert!(info.contains("episode starts") && !info.contains(" step "), "{info}");
+    let debug = sim(&["-vv"]);
+    assert_eq!(
+        debug.lines().filter(|l| l.contains(" step ")).count(),
+        1 + 5,
+        "the start, then one line per step: {debug}"
+    );
+
+    let evolve = |v: &[&str], out: &str| {
+        let args = ["evolve", &w, "--generations", "2", "--population", "4", "--steps", "20", "--out", out];
+        stderr_of(&[v, &args].concat(), &dir)
+    };
+    assert_eq!(evolve(&[], "quiet"), "", "by default evolve logs nothing");
+    let info = evolve(&["-v"], "info");
+    assert_eq!(info.lines().filter(|l| l.contains("generation done")).count(), 2, "{info}");
+    assert!(!info.contains("evaluated "), "{info}");
+    let debug = evolve(&["-vv"], "debug");
+    assert_eq!(debug.lines().filter(|l| l.contains(": evaluated ")).count(), 2 * 4, "one line per evaluation: {debug}");
+}

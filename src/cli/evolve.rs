@@ -584,6 +584,17 @@ fn evolve_loop(
             .map_err(runtime)?;
         let seconds = t.elapsed().as_secs_f64();
         files.save_generation(&stats, seconds, &state, saved)?;
+        tracing::info!(
+            generation = stats.generation + 1,
+            best = stats.best,
+            mean = stats.mean,
+            std = stats.std,
+            min = stats.min,
+            champion = ?stats.champion,
+            evaluations = stats.evaluations,
+            seconds,
+            "generation done"
+        );
         if let Some(v) = &mut view {
             show(v, config, &state, &stats, evaluator, &mut replayed);
         }

@@ -115,7 +115,28 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     let mut records = Vec::new();
     let began = Instant::now();
     let pacer = args.pace.pacer();
+    tracing::info!(
+        start = ?robot.start_index(),
+        seed = args.episode.seed,
+        steps = args.steps,
+        "episode starts"
+    );
     let summary = run_episode(&mut robot, controller.as_mut(), args.steps, args.stop_on_hit, |r| {
+        let p = &r.pose;
+        tracing::debug!(
+            step = r.step,
+            x_mm = p.x_mm,
+            y_mm = p.y_mm,
+            heading_deg = p.heading_rad.to_degrees(),
+            left = r.units.0,
+            right = r.units.1,
+            proximity = ?r.proximity,
+            hit = r.hit,
+            "step"
+        );
+        if r.hit {
+            tracing::info!(step = r.step, x_mm = p.x_mm, y_mm = p.y_mm, "hit");
+        }
         if let Some(p) = &mut publisher {
             p.step(r);
             last = Some(*r);

@@ -175,7 +175,17 @@ impl State {
             .enumerate()
             .map(|(i, genome)| evaluator.evaluate(genome, seed, u64::from(g), i as u64))
             .collect();
+        // In population order, after the parallel evaluation, so the log is the same whatever
+        // the thread count (`yaks-rs -vv evolve`).
+        for (individual, f) in fitness.iter().enumerate() {
+            tracing::debug!(generation = g + 1, individual, fitness = f, "evaluated");
+        }
         let scores = (champions.top > 0).then(|| post_evaluate(&self.population, &fitness, evaluator, champions, seed));
+        if let Some(scores) = &scores {
+            for (individual, score) in candidates(&fitness, champions.top).into_iter().zip(scores) {
+                tracing::debug!(generation = g + 1, individual, score, "post-evaluated");
+            }
+        }
         let best: Vec<Ranked> = ranked(&fitness, scores.as_deref(), champions.top)
             .into_iter()
             .take(keep)
