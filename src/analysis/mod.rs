@@ -15,7 +15,11 @@
 //! - zone visits, distance travelled, and net displacement: how far from its start the
 //!   robot ended and got at most. A robot that never gets a body diameter away from its
 //!   start *stays in place* whatever its wheels do (a robot that vibrates back and forth
-//!   travels a distance and shows wheel speed, yet goes nowhere), and follows no wall;
+//!   travels a distance and shows wheel speed, yet goes nowhere), and follows no wall; nor
+//!   does a robot that *shuttles*, whose forward progress is less than
+//!   [`MIN_PROGRESS_SHARE`] of its path (one that drives to a wall and vibrates there, or
+//!   vibrates with a drift: it gets away from its start, yet most of its odometer is back
+//!   and forth);
 //! - coverage: the share of the space the robot could reach that its path came near
 //!   ([`coverage`]).
 //!
@@ -45,6 +49,12 @@ use side::SideProbe;
 /// for at least this share of the steps: most of the time, so a robot that only brushes
 /// walls now and then follows none.
 pub const FOLLOW_SHARE: f64 = 0.5;
+
+/// A wall is followed only by a robot whose forward progress (the path's steps projected on
+/// the heading, signed, summed, in magnitude) is at least this share of its path's length:
+/// a robot driving along a wall, straight or turning, makes all of its path forward
+/// progress; one shuttling back and forth makes almost none, however far it drifts.
+pub const MIN_PROGRESS_SHARE: f64 = 0.5;
 
 /// ... and on the other side for at most this share: a robot in a corridor barely wider
 /// than itself touches both sides and follows neither in particular.
@@ -219,7 +229,8 @@ pub struct EpisodeMeasures {
     /// Share of steps with an obstacle within the contact distance of the body's left side.
     pub left_contact_share: f64,
     /// The side followed, from the two shares ([`WallSide::classify`]); [`WallSide::None`]
-    /// for a robot that stays in place, which follows nothing whatever walls it stays by.
+    /// for a robot that stays in place or shuttles (forward progress below
+    /// [`MIN_PROGRESS_SHARE`] of its path), which follows nothing whatever walls it stays by.
     pub wall_side: WallSide,
     /// Zone visits, all zones together.
     pub zone_visits: u32,
@@ -617,6 +628,7 @@ impl<'a> EpisodeMeter<'a> {
         let share = |k: u64| k as f64 / n;
         let (right_contact_share, left_contact_share) = (share(self.right_steps), share(self.left_steps));
         let stays_in_place = self.farthest_mm < self.diameter_mm;
+        let shuttles = self.forward_sum_mm.abs() < MIN_PROGRESS_SHARE * self.path_sum_mm;
         EpisodeMeasures {
             start,
             trial,
@@ -635,7 +647,7 @@ impl<'a> EpisodeMeter<'a> {
             abs_turn_deg_s: self.abs_turn_sum_rad.to_degrees() / (n * STEP_S),
             right_contact_share,
             left_contact_share,
-            wall_side: if stays_in_place {
+            wall_side: if stays_in_place || shuttles {
                 WallSide::None
             } else {
                 WallSide::classify(right_contact_share, left_contact_share)
@@ -788,6 +800,38 @@ mod tests {
         assert!(!a.stays_in_place && (a.net_displacement_mm - 150.0 * step_mm).abs() < 0.1, "{a:?}");
         assert_eq!(a.farthest_from_start_mm, a.net_displacement_mm);
         assert_eq!(ahead.total.episodes_in_place, 0);
+    }
+
+    /// Full speed forward, then 80 % of it backward: a vibrator that drifts ahead.
+    #[derive(Debug, Clone, Default)]
+    struct DriftingVibrator {
+        backward: bool,
+    }
+
+    impl Controller for DriftingVibrator {
+        fn speeds(&mut self, _: &crate::robot::Proximity) -> (f32, f32) {
+            self.backward = !self.backward;
+            if self.backward { (-0.4, -0.4) } else { (0.5, 0.5) }
+        }
+    }
+
+    #[test]
+    fn a_robot_that_vibrates_along_a_wall_follows_no_wall_though_it_drifts_away() {
+        let mut w = corridor_world();
+        w.walls[0] = Wall { a: Point::new(0.0, 175.0), b: Point::new(2000.0, 175.0), thickness_mm: 10.0 };
+        let opts =
+            AnalysisOptions { steps: 150, contact_mm: 30.0, starts: Some(vec![0]), ..AnalysisOptions::default() };
+        let ir = GeometricIr::default();
+        let scene = Scene::new(&w, crate::sim::Body::default().scene_reach_mm(&ir));
+        let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
+        let r = analyze_controller(&w, &scene, &ir, sim, &DriftingVibrator::default(), &opts).expect("analysis");
+        let e = &r.episodes[0];
+        // It gets more than a body diameter away, along the wall on its right all the time,
+        // but nine tenths of its odometer is back and forth.
+        assert!(!e.stays_in_place && e.net_displacement_mm > 100.0, "{e:?}");
+        assert!(e.distance_mm > 8.0 * e.net_displacement_mm, "{e:?}");
+        assert!(e.right_contact_share > 0.99 && e.left_contact_share == 0.0, "{e:?}");
+        assert_eq!(e.wall_side, WallSide::None, "it shuttles by the wall, follows nothing");
     }
 
     #[test]
