@@ -388,3 +388,47 @@ fn too_large_a_png_is_an_error() {
     let e = svg_to_png(&world_svg(&world, &[], &opts), 1.0).expect_err("too large").to_string();
     assert!(e.contains("a PNG has 1 to 64000000 pixels"), "{e}");
 }
+
+/// The (x, y) px points of a path's data `M x y L x y ...`.
+fn path_points(d: &str) -> Vec<(f64, f64)> {
+    let nums: Vec<f64> =
+        d.split(|c: char| c == ' ' || c.is_ascii_alphabetic()).filter_map(|t| t.parse().ok()).collect();
+    nums.chunks(2).map(|p| (p[0], p[1])).collect()
+}
+
+#[test]
+fn direction_marks_point_along_each_path_and_the_legend_gives_net_displacement() {
+    let world = World::empty(1000.0, 1000.0);
+    // East along y = 200 for 600 mm, then back west 300 mm: it ends 300 mm from its start.
+    let mut there_and_back = line_path("there and back", 100.0, 200.0, 121, &[]);
+    let back = line_path("", 700.0, 200.0, 61, &[]);
+    there_and_back.steps.extend(back.steps.iter().skip(1).map(|s| TrajectoryStep {
+        x_mm: 1400.0 - s.x_mm,
+        step: s.step + 120,
+        time_s: s.time_s + 12.0,
+        ..*s
+    }));
+    let svg = world_svg(&world, &[there_and_back], &PictureOptions::default());
+    let doc = parse(&svg);
+    let path = doc.descendants().find(|n| n.attribute("class") == Some("trajectory")).expect("the path");
+    let line = path_points(path.attribute("d").expect("d"));
+    let (east_y, x_turn) = (line[0].1, line.iter().map(|p| p.0).fold(f64::MIN, f64::max));
+    let marks: Vec<Vec<(f64, f64)>> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("path") && n.attribute("class") == Some("direction"))
+        .map(|n| path_points(n.attribute("d").expect("d")))
+        .collect();
+    // 900 mm of path, a mark every 150 mm from 75 mm in: 6 marks, 4 going east and 2 west.
+    assert_eq!(marks.len(), 6, "{svg}");
+    let mut east = 0;
+    for m in &marks {
+        let (tip, base) = (m[0], ((m[1].0 + m[2].0) / 2.0, (m[1].1 + m[2].1) / 2.0));
+        assert!((tip.1 - east_y).abs() < 1.0 && (base.1 - east_y).abs() < 1.0, "on the path: {m:?}");
+        assert!(tip.0 <= x_turn + 5.0, "{m:?}");
+        east += usize::from(tip.0 > base.0);
+    }
+    assert_eq!(east, 4, "the first 600 mm go east, the last 300 mm west: {marks:?}");
+    let legend = doc.descendants().find(|n| n.attribute("id") == Some("legend")).expect("legend");
+    let text: String = legend.descendants().filter_map(|n| n.text()).collect();
+    assert!(text.contains("900 mm travelled, 300 mm net"), "{text}");
+}

@@ -80,9 +80,42 @@ impl Trajectory {
         out
     }
 
-    /// Distance travelled by the centre, mm.
+    /// Distance travelled by the centre, mm: the odometer, which a robot vibrating in place
+    /// runs up as fast as one that drives on.
     pub fn distance_mm(&self) -> f64 {
         self.steps.windows(2).map(|w| (w[1].x_mm - w[0].x_mm).hypot(w[1].y_mm - w[0].y_mm)).sum()
+    }
+
+    /// Net displacement of the centre, mm: the straight line from the first row to the last.
+    pub fn net_displacement_mm(&self) -> f64 {
+        match (self.steps.first(), self.steps.last()) {
+            (Some(a), Some(b)) => (b.x_mm - a.x_mm).hypot(b.y_mm - a.y_mm),
+            _ => 0.0,
+        }
+    }
+
+    /// Points every `spacing_mm` of the path's length (the first `spacing_mm / 2` in, so a
+    /// short path has one), at most `max_marks` of them, with the direction of travel there:
+    /// (x mm, y mm, direction rad, counter-clockwise from +x). Where the direction marks of a
+    /// picture go.
+    pub fn direction_marks(&self, spacing_mm: f64, max_marks: usize) -> Vec<(f64, f64, f64)> {
+        let mut marks = Vec::new();
+        if !(spacing_mm.is_finite() && spacing_mm > 0.0) {
+            return marks;
+        }
+        let mut next_mm = spacing_mm / 2.0;
+        let mut walked_mm = 0.0;
+        for w in self.steps.windows(2) {
+            let (dx, dy) = (w[1].x_mm - w[0].x_mm, w[1].y_mm - w[0].y_mm);
+            let len = dx.hypot(dy);
+            while len > 0.0 && walked_mm + len >= next_mm && marks.len() < max_marks {
+                let t = (next_mm - walked_mm) / len;
+                marks.push((w[0].x_mm + t * dx, w[0].y_mm + t * dy, dy.atan2(dx)));
+                next_mm += spacing_mm;
+            }
+            walked_mm += len;
+        }
+        marks
     }
 }
 

@@ -380,7 +380,31 @@ fn body(svg: &mut Svg, f: &Frame, x_mm: f64, y_mm: f64, heading_deg: f64, diamet
     svg.close();
 }
 
-/// Paths in distinct colours (one `<path class="trajectory">` each), the bodies at their start
+/// Path length between two direction marks, mm: a few per arena side (more apart on a path
+/// so long that it would have more than [`MAX_DIRECTION_MARKS`]).
+pub const DIRECTION_MARK_SPACING_MM: f64 = 150.0;
+
+/// The most direction marks on one path.
+pub const MAX_DIRECTION_MARKS: usize = 400;
+
+/// A filled arrowhead of size `r` px centred on (`x`, `y`) px, pointing `dir_rad`
+/// (counter-clockwise from +x in the world, so with y flipped on the screen): the path data
+/// `M tip L corner L corner Z`.
+fn arrowhead(x: f64, y: f64, dir_rad: f64, r: f64) -> String {
+    let (ux, uy) = (dir_rad.cos(), -dir_rad.sin());
+    let (nx, ny) = (-uy, ux);
+    let (bx, by) = (x - 0.6 * r * ux, y - 0.6 * r * uy);
+    let p = |px: f64, py: f64| format!("{} {}", num(px), num(py));
+    format!(
+        "M{} L{} L{} Z",
+        p(x + r * ux, y + r * uy),
+        p(bx + 0.7 * r * nx, by + 0.7 * r * ny),
+        p(bx - 0.7 * r * nx, by - 0.7 * r * ny)
+    )
+}
+
+/// Paths in distinct colours (one `<path class="trajectory">` each, with `direction` arrowheads
+/// along it every [`DIRECTION_MARK_SPACING_MM`]), the bodies at their start
 /// (dashed) and end (tinted), and a red cross where each contact began.
 pub(crate) fn draw_trajectories(svg: &mut Svg, f: &Frame, trajectories: &[Trajectory], diameter_mm: f64, bodies: bool) {
     svg.open(
@@ -393,6 +417,13 @@ pub(crate) fn draw_trajectories(svg: &mut Svg, f: &Frame, trajectories: &[Trajec
         svg.title(&t.label);
         let d = path_data(t.steps.iter().map(|s| (f.x(s.x_mm), f.y(s.y_mm))));
         svg.leaf("path", &attrs!["class" => "trajectory", "d" => d, "stroke-width" => 2.0, "stroke-opacity" => "0.9"]);
+        // Which way the path runs (a right-wall follower is told from a left one by it).
+        svg.open("g", &attrs!["class" => "direction-marks", "fill" => colour, "stroke" => "none"]);
+        let spacing_mm = DIRECTION_MARK_SPACING_MM.max(t.distance_mm() / MAX_DIRECTION_MARKS as f64);
+        for (x_mm, y_mm, dir_rad) in t.direction_marks(spacing_mm, MAX_DIRECTION_MARKS) {
+            svg.leaf("path", &attrs!["class" => "direction", "d" => arrowhead(f.x(x_mm), f.y(y_mm), dir_rad, 5.0)]);
+        }
+        svg.close();
         if bodies && let (Some(a), Some(b)) = (t.steps.first(), t.steps.last()) {
             svg.open("g", &attrs!["stroke-width" => 1.5]);
             svg.open("g", &attrs!["stroke-dasharray" => "4 3"]);
@@ -428,10 +459,11 @@ pub(crate) fn path_summary(t: &Trajectory, zones: bool) -> String {
     let steps = last.step.saturating_sub(first.step);
     let contacts = t.contact_starts().len();
     let mut s = format!(
-        "{}: {steps} steps ({:.1} s), {:.0} mm, {contacts} contact{}",
+        "{}: {steps} steps ({:.1} s), {:.0} mm travelled, {:.0} mm net, {contacts} contact{}",
         t.label,
         last.time_s - first.time_s,
         t.distance_mm(),
+        t.net_displacement_mm(),
         if contacts == 1 { "" } else { "s" }
     );
     if zones {
