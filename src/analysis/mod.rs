@@ -755,24 +755,25 @@ mod tests {
         assert!(e.steps_lived < 100 && e.contact_steps >= 100 - e.steps_lived);
     }
 
-    /// Full speed forward one step, full speed backward the next: the wheels always turn
-    /// hard, the robot goes nowhere.
-    #[derive(Debug, Clone, Default)]
+    /// Full speed forward one step, `back` (0.5: full speed) backward the next: the wheels
+    /// always turn hard; with full speed back the robot goes nowhere.
+    #[derive(Debug, Clone)]
     struct Vibrator {
         backward: bool,
+        back: f32,
     }
 
     impl Controller for Vibrator {
         fn speeds(&mut self, _: &crate::robot::Proximity) -> (f32, f32) {
             self.backward = !self.backward;
-            if self.backward { (-0.5, -0.5) } else { (0.5, 0.5) }
+            if self.backward { (-self.back, -self.back) } else { (0.5, 0.5) }
         }
     }
 
-    #[test]
-    fn a_robot_that_vibrates_in_place_stays_in_place_and_follows_no_wall() {
-        // Along the outer wall, within the contact distance on the right (as in the
-        // wall-following test), where a robot driving ahead is a right-wall follower.
+    /// The corridor with its outer wall alone within the contact distance on the right (as
+    /// in the wall-following test, where a robot driving ahead is a right-wall follower), the
+    /// options of 150 steps from start 0, and the analysis of a [`Vibrator`] going `back`.
+    fn vibrating_by_the_wall(back: f32) -> (World, AnalysisOptions, Report) {
         let mut w = corridor_world();
         w.walls[0] = Wall { a: Point::new(0.0, 175.0), b: Point::new(2000.0, 175.0), thickness_mm: 10.0 };
         let opts =
@@ -780,7 +781,14 @@ mod tests {
         let ir = GeometricIr::default();
         let scene = Scene::new(&w, crate::sim::Body::default().scene_reach_mm(&ir));
         let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
-        let r = analyze_controller(&w, &scene, &ir, sim, &Vibrator::default(), &opts).expect("analysis");
+        let vibrator = Vibrator { backward: false, back };
+        let r = analyze_controller(&w, &scene, &ir, sim, &vibrator, &opts).expect("analysis");
+        (w, opts, r)
+    }
+
+    #[test]
+    fn a_robot_that_vibrates_in_place_stays_in_place_and_follows_no_wall() {
+        let (w, opts, r) = vibrating_by_the_wall(0.5);
         let e = &r.episodes[0];
         // The wheels turn at full speed every step and the centre covers 150 steps' worth of
         // distance, yet it never gets farther than one step's travel from the start.
@@ -802,29 +810,10 @@ mod tests {
         assert_eq!(ahead.total.episodes_in_place, 0);
     }
 
-    /// Full speed forward, then 80 % of it backward: a vibrator that drifts ahead.
-    #[derive(Debug, Clone, Default)]
-    struct DriftingVibrator {
-        backward: bool,
-    }
-
-    impl Controller for DriftingVibrator {
-        fn speeds(&mut self, _: &crate::robot::Proximity) -> (f32, f32) {
-            self.backward = !self.backward;
-            if self.backward { (-0.4, -0.4) } else { (0.5, 0.5) }
-        }
-    }
-
     #[test]
     fn a_robot_that_vibrates_along_a_wall_follows_no_wall_though_it_drifts_away() {
-        let mut w = corridor_world();
-        w.walls[0] = Wall { a: Point::new(0.0, 175.0), b: Point::new(2000.0, 175.0), thickness_mm: 10.0 };
-        let opts =
-            AnalysisOptions { steps: 150, contact_mm: 30.0, starts: Some(vec![0]), ..AnalysisOptions::default() };
-        let ir = GeometricIr::default();
-        let scene = Scene::new(&w, crate::sim::Body::default().scene_reach_mm(&ir));
-        let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
-        let r = analyze_controller(&w, &scene, &ir, sim, &DriftingVibrator::default(), &opts).expect("analysis");
+        // Back at 80 % of full speed: it drifts ahead.
+        let (_, _, r) = vibrating_by_the_wall(0.4);
         let e = &r.episodes[0];
         // It gets more than a body diameter away, along the wall on its right all the time,
         // but nine tenths of its odometer is back and forth.
