@@ -17,7 +17,7 @@ use yaks::evolve::checkpoint;
 use yaks::evolve::config::RunConfig;
 use yaks::evolve::fitness::Experiment;
 use yaks::robot::IR_RAW_MAX;
-use yaks::sim::{Body, IrSpec, RobotSpec, Scene, SimConfig, Variation};
+use yaks::sim::{Body, RobotSpec, Scene, SimConfig, Variation};
 
 /// Options of `yaks-rs analyze`.
 #[derive(Debug, Args)]
@@ -504,7 +504,7 @@ fn json(c: &Context<'_>, r: &Report) -> String {
         .num("grid_mm", o.grid_mm)
         .int("max_speed", c.spec.max_speed)
         .num("motor_noise", c.spec.motor_noise)
-        .str("ir", if matches!(c.spec.ir, IrSpec::Sampled { .. }) { "sampled" } else { "geometric" });
+        .str("ir", c.spec.ir.name());
     let grid = Object::default()
         .num("cell_mm", r.grid.cell_mm)
         .int("cols", r.grid.cols)

@@ -13,7 +13,7 @@ use super::Failure;
 use yaks::robot::check_max_speed;
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::spec::validate_motor_noise;
-use yaks::sim::{IrSpec, Model, RobotSpec, StartChoice};
+use yaks::sim::{Model, RobotSpec, StartChoice};
 
 /// Where an episode starts and the seed of its random choices: the same flags, with the
 /// same meaning, on `sim`, `run` and `fake-khepera` (so that `drive` against the fake
@@ -101,21 +101,14 @@ impl HardwareFlags {
             return read_robot_file(path);
         }
         validate_motor_noise(self.motor_noise).map_err(|e| Failure::Input(format!("error: --motor-noise: {e}")))?;
-        let mut spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.robot.into()) };
-        if self.ir.ir == IrKind::Sampled {
-            match (&self.ir.wall_table, &self.ir.cylinder_table) {
-                (Some(wall), Some(cylinder)) => {
-                    spec.ir = IrSpec::Sampled { wall_table: wall.clone(), cylinder_table: cylinder.clone() };
-                    spec.ir_noise = yaks::sim::sensor::IrNoise::NONE;
-                }
-                _ => {
-                    return Err(Failure::Input(
-                        "error: --ir sampled needs --wall-table FILE and --cylinder-table FILE".into(),
-                    ));
-                }
-            }
+        let spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.robot.into()) };
+        if self.ir.ir == IrKind::Geometric {
+            return Ok(spec);
         }
-        Ok(spec)
+        match (&self.ir.wall_table, &self.ir.cylinder_table) {
+            (Some(wall), Some(cylinder)) => Ok(spec.with_sampled_ir(wall.clone(), cylinder.clone())),
+            _ => Err(Failure::Input("error: --ir sampled needs --wall-table FILE and --cylinder-table FILE".into())),
+        }
     }
 }
 

@@ -14,7 +14,6 @@ use super::evolution::Champions;
 use super::fitness::{Experiment, Normalize};
 use super::ga::GaParams;
 use crate::controller::{NetFile, Network, NetworkError, Provenance};
-use crate::sim::sensor::IrNoise;
 use crate::sim::{IrSpec, Model, RobotSpec, SimConfig, Variation};
 
 /// The files of a run folder besides the world's copy.
@@ -166,12 +165,11 @@ impl RunConfig {
     /// `motor-noise` and `ir`; full speed the config's.
     pub fn robot_spec(&self) -> RobotSpec {
         let mut spec = self.robot.clone().unwrap_or_else(|| {
-            let mut spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.model) };
-            if let Some((wall, cylinder)) = &self.ir_tables {
-                spec.ir = IrSpec::Sampled { wall_table: wall.into(), cylinder_table: cylinder.into() };
-                spec.ir_noise = IrNoise::NONE;
+            let spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.model) };
+            match &self.ir_tables {
+                Some((wall, cylinder)) => spec.with_sampled_ir(wall.into(), cylinder.into()),
+                None => spec,
             }
-            spec
         });
         spec.max_speed = self.max_speed;
         spec

@@ -17,9 +17,9 @@ use pyo3::prelude::*;
 
 use crate::evolve::fitness::Experiment;
 use crate::robot::check_max_speed;
-use crate::sim::sensor::{IrNoise, SensorModel};
+use crate::sim::sensor::SensorModel;
 use crate::sim::spec::{DEFAULT_MOTOR_NOISE, validate_motor_noise};
-use crate::sim::{IrSpec, Model, RobotSpec, SimConfig, Variation};
+use crate::sim::{Model, RobotSpec, SimConfig, Variation};
 use crate::world::World;
 
 /// The native module; `python/yaks/__init__.py` re-exports it.
@@ -120,19 +120,15 @@ impl RobotArgs<'_> {
         if validate_motor_noise(motor_noise).is_err() {
             return Err(value_error(format!("motor_noise must be in [0, 1), not {motor_noise}")));
         }
-        let mut spec = RobotSpec { motor_noise, ..RobotSpec::for_model(model) };
-        match (self.ir.unwrap_or("geometric"), &self.wall_table, &self.cylinder_table) {
-            ("geometric", _, _) => {}
-            ("sampled", Some(wall), Some(cylinder)) => {
-                spec.ir = IrSpec::Sampled { wall_table: wall.clone(), cylinder_table: cylinder.clone() };
-                spec.ir_noise = IrNoise::NONE;
-            }
+        let spec = RobotSpec { motor_noise, ..RobotSpec::for_model(model) };
+        Ok(match (self.ir.unwrap_or("geometric"), &self.wall_table, &self.cylinder_table) {
+            ("geometric", _, _) => spec,
+            ("sampled", Some(wall), Some(cylinder)) => spec.with_sampled_ir(wall.clone(), cylinder.clone()),
             ("sampled", _, _) => return Err(value_error("ir=\"sampled\" needs wall_table and cylinder_table")),
             (other, _, _) => {
                 return Err(value_error(format!("ir must be \"geometric\" or \"sampled\", not {other:?}")));
             }
-        }
-        Ok(spec)
+        })
     }
 
     /// The spread of each episode's robot: `variation` as `--variation` reads it (None:

@@ -33,6 +33,17 @@ pub enum IrSpec {
     },
 }
 
+impl IrSpec {
+    /// The model's name as flags, Python keywords, robot files and run configs spell it:
+    /// `geometric` or `sampled`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Geometric(_) => "geometric",
+            Self::Sampled { .. } => "sampled",
+        }
+    }
+}
+
 /// A Khepera as the simulator, the fake robot and the driver see it (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotSpec {
@@ -123,6 +134,13 @@ impl RobotSpec {
             motors: Motors::IDEAL,
             max_speed: DEFAULT_MAX_SPEED,
         }
+    }
+
+    /// This robot with the sampled IR model of the tables `wall_table` and `cylinder_table`,
+    /// noise off (the tables hold real readings, noise included): what `--ir sampled`, the
+    /// Python keyword `ir="sampled"` and a run config's `ir = sampled` each mean.
+    pub fn with_sampled_ir(self, wall_table: PathBuf, cylinder_table: PathBuf) -> Self {
+        Self { ir: IrSpec::Sampled { wall_table, cylinder_table }, ir_noise: IrNoise::NONE, ..self }
     }
 
     /// Whether every value is one a robot can have.
@@ -238,6 +256,16 @@ mod tests {
             "only the motor noise differs from the simulator's defaults"
         );
         assert_eq!(RobotSpec::khepera1().sim_config(false, Variation::NONE).model, Model::KheperaI);
+    }
+
+    #[test]
+    fn the_sampled_model_turns_the_noise_off_and_is_named_as_the_flags_name_it() {
+        let k2 = RobotSpec::khepera2();
+        assert_eq!(k2.ir.name(), "geometric");
+        let s = k2.with_sampled_ir("w.sample".into(), "c.sample".into());
+        assert_eq!(s.ir, IrSpec::Sampled { wall_table: "w.sample".into(), cylinder_table: "c.sample".into() });
+        assert_eq!((s.ir.name(), s.ir_noise), ("sampled", IrNoise::NONE));
+        assert_eq!(s.motor_noise, DEFAULT_MOTOR_NOISE, "the rest is the robot's");
     }
 
     #[test]
