@@ -27,6 +27,7 @@ pub mod experiment;
 pub mod khepera;
 pub mod render;
 pub mod robot;
+pub mod seed;
 pub mod sim;
 #[cfg(feature = "view")]
 pub mod view;

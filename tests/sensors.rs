@@ -7,6 +7,8 @@
 //! `$CARGO_MANIFEST_DIR/../shared/worlds-upstream/evorobot-samples`. Without them the tests
 //! that need them print a note and pass, unless `CI` is set, where they fail.
 
+mod data_common;
+
 use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
 
@@ -21,15 +23,7 @@ use yaks::world::{BoxObstacle, Cylinder, Point, Wall, World};
 // Helpers
 
 fn samples_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("YAKS_EVOROBOT_SAMPLES").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/worlds-upstream/evorobot-samples")
-    });
-    if dir.join("khepera-wall.sample").is_file() && dir.join("khepera-cylinder.sample").is_file() {
-        return Some(dir);
-    }
-    assert!(std::env::var_os("CI").is_none(), "the Evorobot sample tables are missing from {}", dir.display());
-    eprintln!("note: skipped, no Evorobot sample tables in {} (set YAKS_EVOROBOT_SAMPLES)", dir.display());
-    None
+    data_common::dataset(data_common::Dataset::EvorobotSamples)
 }
 
 fn sampled() -> Option<SampledIr> {
@@ -60,7 +54,7 @@ fn read(model: &dyn SensorModel, scene: &Scene, body: &Body, pose: &Pose, rng: &
 }
 
 fn scene_for(world: &World, body: &Body, model: &dyn SensorModel) -> Scene {
-    Scene::new(world, body.radius_mm() + model.range_mm())
+    Scene::new(world, body.scene_reach_mm(model))
 }
 
 /// Mean absolute error (raw units) of `model` against the wall table over every
@@ -577,7 +571,7 @@ fn time_reads(world: &World) {
             }
             poses.push(pose);
         }
-        let share = poses.iter().filter(|p| clear(p.x_mm, p.y_mm) < body.radius_mm() + m.range_mm()).count() as f64
+        let share = poses.iter().filter(|p| clear(p.x_mm, p.y_mm) < body.scene_reach_mm(&**m)).count() as f64
             / poses.len() as f64;
         // The fastest of 25 batches: the machine is shared, the minimum is the model's cost.
         let mut out = [0u16; IR_COUNT];

@@ -2,6 +2,7 @@
 //! a team of one in lockstep reproducing `run` through `drive`.
 #![cfg(feature = "cli")]
 
+mod data_common;
 mod khepera_common;
 
 use std::path::Path;
@@ -25,11 +26,10 @@ fn finish(cmd: &mut Command, timeout: Duration) -> (bool, String, String) {
     )
 }
 
-/// Whether python3 runs (under CI it must).
+/// Whether python3 runs (under CI it must; without it a test says it skipped).
 fn have_python() -> bool {
     if Command::new("python3").arg("--version").output().is_err() {
-        assert!(std::env::var_os("CI").is_none(), "python3 is needed");
-        eprintln!("note: skipped, no python3");
+        data_common::needs("needs python3", data_common::ci());
         return false;
     }
     true

@@ -15,7 +15,11 @@
 //! - zone visits, distance travelled, and net displacement: how far from its start the
 //!   robot ended and got at most. A robot that never gets a body diameter away from its
 //!   start *stays in place* whatever its wheels do (a robot that vibrates back and forth
-//!   travels a distance and shows wheel speed, yet goes nowhere), and follows no wall;
+//!   travels a distance and shows wheel speed, yet goes nowhere), and follows no wall; nor
+//!   does a robot that *shuttles*, whose forward progress is less than
+//!   [`MIN_PROGRESS_SHARE`] of its path (one that drives to a wall and vibrates there, or
+//!   vibrates with a drift: it gets away from its start, yet most of its odometer is back
+//!   and forth);
 //! - coverage: the share of the space the robot could reach that its path came near
 //!   ([`coverage`]).
 //!
@@ -31,6 +35,7 @@ use rand::{RngExt, SeedableRng};
 
 use crate::controller::{Controller, NetController, Network, NetworkError};
 use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
+use crate::seed::{Stream, stream_seed};
 use crate::sim::collision::is_free;
 use crate::sim::episode::{StepRecord, run_episode};
 use crate::sim::kinematics::wrap_angle;
@@ -44,6 +49,12 @@ use side::SideProbe;
 /// for at least this share of the steps: most of the time, so a robot that only brushes
 /// walls now and then follows none.
 pub const FOLLOW_SHARE: f64 = 0.5;
+
+/// A wall is followed only by a robot whose forward progress (the path's steps projected on
+/// the heading, signed, summed, in magnitude) is at least this share of its path's length:
+/// a robot driving along a wall, straight or turning, makes all of its path forward
+/// progress; one shuttling back and forth makes almost none, however far it drifts.
+pub const MIN_PROGRESS_SHARE: f64 = 0.5;
 
 /// ... and on the other side for at most this share: a robot in a corridor barely wider
 /// than itself touches both sides and follows neither in particular.
@@ -222,7 +233,8 @@ pub struct EpisodeMeasures {
     /// Share of steps with an obstacle within the contact distance of the body's left side.
     pub left_contact_share: f64,
     /// The side followed, from the two shares ([`WallSide::classify`]); [`WallSide::None`]
-    /// for a robot that stays in place, which follows nothing whatever walls it stays by.
+    /// for a robot that stays in place or shuttles (forward progress below
+    /// [`MIN_PROGRESS_SHARE`] of its path), which follows nothing whatever walls it stays by.
     pub wall_side: WallSide,
     /// Zone visits, all zones together.
     pub zone_visits: u32,
@@ -374,24 +386,6 @@ pub struct Report {
     pub random_starts: bool,
 }
 
-/// The seed of the episode of (`start`, `trial`) under master seed `seed`: a SplitMix64
-/// hash, so every episode has its own noise whatever else is analysed alongside it.
-pub fn episode_seed(seed: u64, start: u64, trial: u64) -> u64 {
-    let mut h = splitmix(seed ^ 0x5DEE_CE66_D1CE_4E5B);
-    for v in [start, trial] {
-        h = splitmix(h ^ v.wrapping_mul(0xD1B5_4A32_D192_ED03));
-    }
-    h
-}
-
-/// SplitMix64's finaliser.
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// Run `network` on a simulated robot (`sim`, in `world` with its `scene` and IR model
 /// `ir`) from each start of `opts` for `opts.trials` episodes of `opts.steps` steps, going
 /// on after contacts, and measure what it did. The scene must be built as the simulator
@@ -459,7 +453,7 @@ pub fn analyze_controller<C: Controller + Clone>(
             grid.reachable_from(start.position.x_mm, start.position.y_mm).ok_or(AnalysisError::NoFreeSpace)?;
         let first = episodes.len();
         for trial in 0..opts.trials {
-            let seed = episode_seed(opts.seed, index as u64, u64::from(trial));
+            let seed = stream_seed(opts.seed, Stream::Analysis { start: index as u64, trial: u64::from(trial) });
             let mut robot = SimRobot::new(world, scene, ir, sim.clone(), StartChoice::Index(index), seed)?;
             let mut meter = EpisodeMeter::new(scene, &grid, &reachable, radius_mm, robot.max_speed(), opts);
             let summary = run_episode(&mut robot, &mut controller.clone(), opts.steps, false, |r| meter.observe(r));
@@ -502,7 +496,7 @@ fn check_options(opts: &AnalysisOptions) -> Result<(), AnalysisError> {
 /// `count` random poses where the body fits, for a world without starts: the same for the
 /// same seed, whichever starts or trials are then analysed.
 fn draw_starts(scene: &Scene, radius_mm: f32, count: usize, seed: u64) -> Result<Vec<Start>, StartError> {
-    let mut rng = SimRng::seed_from_u64(splitmix(seed ^ 0x57A2_75EE_D5EE_D000));
+    let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::AnalysisStarts));
     let (w, h) = scene.size_mm();
     (0..count)
         .map(|_| {
@@ -641,6 +635,7 @@ impl<'a> EpisodeMeter<'a> {
         let share = |k: u64| k as f64 / n;
         let (right_contact_share, left_contact_share) = (share(self.right_steps), share(self.left_steps));
         let stays_in_place = self.farthest_mm < self.diameter_mm;
+        let shuttles = self.forward_sum_mm.abs() < MIN_PROGRESS_SHARE * self.path_sum_mm;
         EpisodeMeasures {
             start,
             trial,
@@ -659,7 +654,7 @@ impl<'a> EpisodeMeter<'a> {
             abs_turn_deg_s: self.abs_turn_sum_rad.to_degrees() / (n * STEP_S),
             right_contact_share,
             left_contact_share,
-            wall_side: if stays_in_place {
+            wall_side: if stays_in_place || shuttles {
                 WallSide::None
             } else {
                 WallSide::classify(right_contact_share, left_contact_share)
@@ -709,7 +704,7 @@ mod tests {
 
     fn run(world: &World, net: &Network, opts: &AnalysisOptions) -> Report {
         let ir = GeometricIr::default();
-        let scene = Scene::new(world, 35.0 + ir.range_mm());
+        let scene = Scene::new(world, crate::sim::Body::default().scene_reach_mm(&ir));
         let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
         analyze(world, &scene, &ir, sim, net, opts).expect("analysis")
     }
@@ -767,32 +762,40 @@ mod tests {
         assert!(e.steps_lived < 100 && e.contact_steps >= 100 - e.steps_lived);
     }
 
-    /// Full speed forward one step, full speed backward the next: the wheels always turn
-    /// hard, the robot goes nowhere.
-    #[derive(Debug, Clone, Default)]
+    /// Full speed forward one step, `back` (0.5: full speed) backward the next: the wheels
+    /// always turn hard; with full speed back the robot goes nowhere.
+    #[derive(Debug, Clone)]
     struct Vibrator {
         backward: bool,
+        back: f32,
     }
 
     impl Controller for Vibrator {
         fn speeds(&mut self, _: &crate::robot::Proximity) -> (f32, f32) {
             self.backward = !self.backward;
-            if self.backward { (-0.5, -0.5) } else { (0.5, 0.5) }
+            if self.backward { (-self.back, -self.back) } else { (0.5, 0.5) }
         }
     }
 
-    #[test]
-    fn a_robot_that_vibrates_in_place_stays_in_place_and_follows_no_wall() {
-        // Along the outer wall, within the contact distance on the right (as in the
-        // wall-following test), where a robot driving ahead is a right-wall follower.
+    /// The corridor with its outer wall alone within the contact distance on the right (as
+    /// in the wall-following test, where a robot driving ahead is a right-wall follower), the
+    /// options of 150 steps from start 0, and the analysis of a [`Vibrator`] going `back`.
+    fn vibrating_by_the_wall(back: f32) -> (World, AnalysisOptions, Report) {
         let mut w = corridor_world();
         w.walls[0] = Wall { a: Point::new(0.0, 175.0), b: Point::new(2000.0, 175.0), thickness_mm: 10.0 };
         let opts =
             AnalysisOptions { steps: 150, contact_mm: 30.0, starts: Some(vec![0]), ..AnalysisOptions::default() };
         let ir = GeometricIr::default();
-        let scene = Scene::new(&w, 35.0 + ir.range_mm());
+        let scene = Scene::new(&w, crate::sim::Body::default().scene_reach_mm(&ir));
         let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
-        let r = analyze_controller(&w, &scene, &ir, sim, &Vibrator::default(), &opts).expect("analysis");
+        let vibrator = Vibrator { backward: false, back };
+        let r = analyze_controller(&w, &scene, &ir, sim, &vibrator, &opts).expect("analysis");
+        (w, opts, r)
+    }
+
+    #[test]
+    fn a_robot_that_vibrates_in_place_stays_in_place_and_follows_no_wall() {
+        let (w, opts, r) = vibrating_by_the_wall(0.5);
         let e = &r.episodes[0];
         // The wheels turn at full speed every step and the centre covers 150 steps' worth of
         // distance, yet it never gets farther than one step's travel from the start.
@@ -815,12 +818,25 @@ mod tests {
     }
 
     #[test]
+    fn a_robot_that_vibrates_along_a_wall_follows_no_wall_though_it_drifts_away() {
+        // Back at 80 % of full speed: it drifts ahead.
+        let (_, _, r) = vibrating_by_the_wall(0.4);
+        let e = &r.episodes[0];
+        // It gets more than a body diameter away, along the wall on its right all the time,
+        // but nine tenths of its odometer is back and forth.
+        assert!(!e.stays_in_place && e.net_displacement_mm > 100.0, "{e:?}");
+        assert!(e.distance_mm > 8.0 * e.net_displacement_mm, "{e:?}");
+        assert!(e.right_contact_share > 0.99 && e.left_contact_share == 0.0, "{e:?}");
+        assert_eq!(e.wall_side, WallSide::None, "it shuttles by the wall, follows nothing");
+    }
+
+    #[test]
     fn the_same_seed_gives_the_same_report_and_trials_differ() {
         let w = corridor_world();
         let opts = AnalysisOptions { steps: 50, trials: 2, ..AnalysisOptions::default() };
         let net = fixed_speed(3.0, 2.0);
         let ir = GeometricIr::default();
-        let scene = Scene::new(&w, 35.0 + ir.range_mm());
+        let scene = Scene::new(&w, crate::sim::Body::default().scene_reach_mm(&ir));
         let a = analyze(&w, &scene, &ir, SimConfig::default(), &net, &opts).expect("a");
         let b = analyze(&w, &scene, &ir, SimConfig::default(), &net, &opts).expect("b");
         assert_eq!(a, b);

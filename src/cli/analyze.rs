@@ -19,7 +19,7 @@ use yaks::evolve::checkpoint;
 use yaks::evolve::config::RunConfig;
 use yaks::evolve::fitness::Experiment;
 use yaks::robot::IR_RAW_MAX;
-use yaks::sim::{Body, IrSpec, RobotSpec, Scene, SimConfig, Variation};
+use yaks::sim::{Body, RobotSpec, Scene, SimConfig, Variation};
 
 /// Options of `yaks-rs analyze`.
 #[derive(Debug, Args)]
@@ -94,7 +94,7 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     let sim = spec.sim_config(relocate, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
     let ir = ir.as_ref();
-    let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::new(sim.model).scene_reach_mm(ir));
     let opts = options(&args, relocate);
     let began = Instant::now();
     let report = analysis::analyze(&world, &scene, ir, sim.clone(), &file.network, &opts)
@@ -147,7 +147,7 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
     let sim = SimConfig { relocate_zones: relocate, ..config.eval_config().sim };
     let ir = super::evolve::ir_model(&config)?;
     let ir = ir.as_ref();
-    let scene = Scene::new(&world, Body::new(sim.model).radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::new(sim.model).scene_reach_mm(ir));
     let opts = options(args, relocate);
     let networks = state
         .population
@@ -502,7 +502,7 @@ fn json(c: &Context<'_>, r: &Report) -> String {
         "grid_mm": o.grid_mm,
         "max_speed": c.spec.max_speed,
         "motor_noise": c.spec.motor_noise,
-        "ir": if matches!(c.spec.ir, IrSpec::Sampled { .. }) { "sampled" } else { "geometric" },
+        "ir": c.spec.ir.name(),
     });
     let grid = json!({
         "cell_mm": r.grid.cell_mm,

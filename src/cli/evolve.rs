@@ -218,7 +218,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     let config = folder.config().clone();
     let ir = ir.as_ref();
     let body = Body::new(config.model);
-    let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, body.scene_reach_mm(ir));
     let evaluator = Evaluator { world: &world, scene: &scene, ir, config: config.eval_config() };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
@@ -479,6 +479,17 @@ fn evolve_loop(
             .map_err(runtime)?;
         let seconds = t.elapsed().as_secs_f64();
         folder.save_generation(&stats, seconds, &state, saved).map_err(folder_failure)?;
+        tracing::info!(
+            generation = stats.generation + 1,
+            best = stats.best,
+            mean = stats.mean,
+            std = stats.std,
+            min = stats.min,
+            champion = ?stats.champion,
+            evaluations = stats.evaluations,
+            seconds,
+            "generation done"
+        );
         if let Some(v) = &mut view {
             show(v, config, &state, &stats, evaluator, &mut replayed);
         }

@@ -10,10 +10,10 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 
 use super::Failure;
-use yaks::robot::MAX_SPEED_LIMIT;
+use yaks::robot::check_max_speed;
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::spec::validate_motor_noise;
-use yaks::sim::{IrSpec, Model, RobotSpec, StartChoice};
+use yaks::sim::{Model, RobotSpec, StartChoice};
 
 /// Where an episode starts and the seed of its random choices: the same flags, with the
 /// same meaning, on `sim`, `run` and `fake-khepera` (so that `drive` against the fake
@@ -43,7 +43,7 @@ pub struct RobotFlags {
     pub hardware: HardwareFlags,
     /// Full speed, pulse units (what a network's 0.5 becomes; 1 unit = 8.33 mm/s) [default:
     /// the robot file's, else 10].
-    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=i64::from(MAX_SPEED_LIMIT)))]
+    #[arg(long, value_parser = parse_max_speed)]
     pub max_speed: Option<i32>,
 }
 
@@ -101,21 +101,14 @@ impl HardwareFlags {
             return read_robot_file(path);
         }
         validate_motor_noise(self.motor_noise).map_err(|e| Failure::Input(format!("error: --motor-noise: {e}")))?;
-        let mut spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.robot.into()) };
-        if self.ir.ir == IrKind::Sampled {
-            match (&self.ir.wall_table, &self.ir.cylinder_table) {
-                (Some(wall), Some(cylinder)) => {
-                    spec.ir = IrSpec::Sampled { wall_table: wall.clone(), cylinder_table: cylinder.clone() };
-                    spec.ir_noise = yaks::sim::sensor::IrNoise::NONE;
-                }
-                _ => {
-                    return Err(Failure::Input(
-                        "error: --ir sampled needs --wall-table FILE and --cylinder-table FILE".into(),
-                    ));
-                }
-            }
+        let spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.robot.into()) };
+        if self.ir.ir == IrKind::Geometric {
+            return Ok(spec);
         }
-        Ok(spec)
+        match (&self.ir.wall_table, &self.ir.cylinder_table) {
+            (Some(wall), Some(cylinder)) => Ok(spec.with_sampled_ir(wall.clone(), cylinder.clone())),
+            _ => Err(Failure::Input("error: --ir sampled needs --wall-table FILE and --cylinder-table FILE".into())),
+        }
     }
 }
 
@@ -127,6 +120,12 @@ pub fn sensor_model(spec: &RobotSpec) -> Result<Box<dyn SensorModel>, Failure> {
 /// Read a robot file; an error names the file, the line and the column.
 pub fn read_robot_file(path: &Path) -> Result<RobotSpec, Failure> {
     RobotSpec::load(path).map_err(|e| Failure::Input(format!("error: {e}")))
+}
+
+/// `--max-speed`'s value: a full speed the robot can have ([`check_max_speed`]).
+pub fn parse_max_speed(text: &str) -> Result<i32, String> {
+    let speed = text.parse::<i32>().map_err(|e| format!("{e}"))?;
+    check_max_speed(speed).map_err(|e| e.to_string())
 }
 
 /// Which IR proximity model the simulated robot uses.

@@ -15,8 +15,9 @@
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-use super::evaluate::{EvalError, Evaluator, splitmix};
+use super::evaluate::{EvalError, Evaluator};
 use super::ga::{self, GaError, GaParams};
+use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::StepRecord;
 use crate::sim::{SimRng, StartChoice};
 
@@ -97,7 +98,7 @@ pub const LOG_HEADER: &str = "generation,best,mean,std,min,evaluations,seconds,c
 impl State {
     /// Generation 0: a random population drawn from the run's seed.
     pub fn new(params: &GaParams, genes: usize, seed: u64) -> Result<Self, GaError> {
-        let mut rng = SimRng::seed_from_u64(splitmix(seed ^ 0x5EED_0000_0000_0001));
+        let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::InitialPopulation));
         let population = ga::initial_population(params.population, genes, params.init_range, &mut rng)?;
         Ok(Self { generation: 0, population, best: None, last_best: None, evaluated: Vec::new() })
     }
@@ -175,7 +176,17 @@ impl State {
             .enumerate()
             .map(|(i, genome)| evaluator.evaluate(genome, seed, u64::from(g), i as u64))
             .collect();
+        // In population order, after the parallel evaluation, so the log is the same whatever
+        // the thread count (`yaks-rs -vv evolve`).
+        for (individual, f) in fitness.iter().enumerate() {
+            tracing::debug!(generation = g + 1, individual, fitness = f, "evaluated");
+        }
         let scores = (champions.top > 0).then(|| post_evaluate(&self.population, &fitness, evaluator, champions, seed));
+        if let Some(scores) = &scores {
+            for (individual, score) in candidates(&fitness, champions.top).into_iter().zip(scores) {
+                tracing::debug!(generation = g + 1, individual, score, "post-evaluated");
+            }
+        }
         let best: Vec<Ranked> = ranked(&fitness, scores.as_deref(), champions.top)
             .into_iter()
             .take(keep)
@@ -231,7 +242,7 @@ impl State {
             self.best = Some(champion.clone());
         }
         self.last_best = Some(champion);
-        let mut rng = SimRng::seed_from_u64(splitmix(seed ^ splitmix(u64::from(g) + 1)));
+        let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::Breeding { generation: g }));
         self.population = ga::next_generation(&self.population, fitness, params, &mut rng)?;
         self.generation += 1;
         self.evaluated.clear();

@@ -77,7 +77,7 @@ impl Evolution {
     /// The run in `folder` at `state`, its files written: the scene is built for the run's
     /// robot.
     fn open(py: Python<'_>, folder: RunFolder, state: State, loaded: PyWorld, hardware: Hardware) -> PyResult<Self> {
-        let scene = loaded.scene(Body::new(folder.config().model).radius_mm() + hardware.ir.range_mm());
+        let scene = loaded.scene(Body::new(folder.config().model).scene_reach_mm(&*hardware.ir));
         Ok(Self { folder, state, world: Py::new(py, loaded)?, ir: hardware.ir, scene, asked: None })
     }
 }

@@ -40,7 +40,8 @@ use super::sensor::SensorModel;
 use super::simulated::start_pose;
 use super::zones::Zones;
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartChoice, StartError};
-use crate::robot::{MAX_SPEED_LIMIT, ProximityRaw, STEP_S};
+use crate::robot::{ProximityRaw, STEP_S, clamp_max_speed};
+use crate::seed::{Stream, stream_seed};
 use crate::world::World;
 
 /// Most tries at a random free pose for a robot beyond the world's starts.
@@ -53,18 +54,6 @@ pub const ENERGY_PER_MM: f64 = 1.0 / 10_000.0;
 /// Energy a robot gains per second while its body touches a zone: an empty robot refills in
 /// 10 s.
 pub const ENERGY_REFILL_PER_S: f64 = 0.1;
-
-/// The seed of robot `index` of a team with seed `seed`: robot 0 has the team's seed (so a
-/// team of one is the lone robot), the others a SplitMix64 mix of it.
-pub fn member_seed(seed: u64, index: usize) -> u64 {
-    if index == 0 {
-        return seed;
-    }
-    let mut z = seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
 
 /// One robot of a team: the lone robot's core, and what only a team's robot has.
 #[derive(Debug)]
@@ -274,7 +263,7 @@ impl<'a> Swarm<'a> {
                     .ok_or(StartError::NoFreePlace)?;
                 Ok((pose, None))
             };
-            let core = RobotCore::new(member_seed(seed, i), &config, scene, place)?;
+            let core = RobotCore::new(stream_seed(seed, Stream::TeamMember { index: i }), &config, scene, place)?;
             if let Some(k) = core.start_index {
                 used[k] = true;
             }
@@ -294,7 +283,7 @@ impl<'a> Swarm<'a> {
             ir,
             body,
             sight_mm: 2.0 * radius + ir.range_mm(),
-            config: SimConfig { max_speed: config.max_speed.clamp(1, MAX_SPEED_LIMIT), ..config },
+            config: SimConfig { max_speed: clamp_max_speed(config.max_speed), ..config },
             members,
             zones,
             grid,
@@ -669,13 +658,6 @@ mod tests {
     }
 
     #[test]
-    fn member_seeds_differ_and_robot_0_has_the_teams() {
-        assert_eq!(member_seed(9, 0), 9);
-        let seeds: std::collections::BTreeSet<u64> = (0..1000).map(|i| member_seed(9, i)).collect();
-        assert_eq!(seeds.len(), 1000);
-    }
-
-    #[test]
     fn the_grid_gives_the_steps_that_checking_every_pair_gives() {
         // A crowded team with a grid, and the same team checking every pair: the neighbour
         // lists differ in order and size only, so every step is the same, contacts between
@@ -684,7 +666,7 @@ mod tests {
         let mut world = World::empty(1200.0, 1200.0);
         world.zones.push(crate::world::Zone { center: crate::world::Point::new(600.0, 600.0), radius_mm: 80.0 });
         let ir = GeometricIr::default();
-        let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
+        let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
         let config = SimConfig { motor_noise: 0.1, relocate_zones: true, ..SimConfig::default() };
         let new = || Swarm::new(&world, &scene, &ir, config.clone(), 2 * GRID_FROM, StartChoice::Random, 5);
         let (mut grid, mut pairs) = (new().expect("start"), new().expect("start"));

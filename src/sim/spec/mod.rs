@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use super::motors::{Motors, Variation};
 use super::sensor::{GeometricIr, IrCurve, IrNoise, SampleError, SampledIr, SensorModel, SensorUnits};
 use super::{Model, SimConfig};
-use crate::robot::{DEFAULT_MAX_SPEED, IR_COUNT, MAX_SPEED_LIMIT};
+use crate::robot::{DEFAULT_MAX_SPEED, IR_COUNT, MaxSpeedError, check_max_speed};
 
 pub use file::RobotFileError;
 
@@ -31,6 +31,17 @@ pub enum IrSpec {
         /// The cylinder table.
         cylinder_table: PathBuf,
     },
+}
+
+impl IrSpec {
+    /// The model's name as flags, Python keywords, robot files and run configs spell it:
+    /// `geometric` or `sampled`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Geometric(_) => "geometric",
+            Self::Sampled { .. } => "sampled",
+        }
+    }
 }
 
 /// A Khepera as the simulator, the fake robot and the driver see it (see the module docs).
@@ -55,9 +66,9 @@ pub struct RobotSpec {
 /// Why a robot description cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SpecError {
-    /// Full speed outside 1..=127.
-    #[error("full speed must be 1 to {MAX_SPEED_LIMIT} pulse units, not {0}")]
-    MaxSpeed(i32),
+    /// Full speed outside 1..=[`MAX_SPEED_LIMIT`](crate::robot::MAX_SPEED_LIMIT).
+    #[error(transparent)]
+    MaxSpeed(#[from] MaxSpeedError),
     /// Motor noise outside [0, 1).
     #[error("motor noise must be in [0, 1), not {0}")]
     MotorNoise(f64),
@@ -125,14 +136,19 @@ impl RobotSpec {
         }
     }
 
+    /// This robot with the sampled IR model of the tables `wall_table` and `cylinder_table`,
+    /// noise off (the tables hold real readings, noise included): what `--ir sampled`, the
+    /// Python keyword `ir="sampled"` and a run config's `ir = sampled` each mean.
+    pub fn with_sampled_ir(self, wall_table: PathBuf, cylinder_table: PathBuf) -> Self {
+        Self { ir: IrSpec::Sampled { wall_table, cylinder_table }, ir_noise: IrNoise::NONE, ..self }
+    }
+
     /// Whether every value is one a robot can have.
     ///
     /// # Errors
     /// The first value that is not.
     pub fn validate(&self) -> Result<(), SpecError> {
-        if !(1..=MAX_SPEED_LIMIT).contains(&self.max_speed) {
-            return Err(SpecError::MaxSpeed(self.max_speed));
-        }
+        check_max_speed(self.max_speed)?;
         validate_motor_noise(self.motor_noise)?;
         for s in 0..IR_COUNT {
             let (gain, offset) = (self.sensors.gain[s], self.sensors.offset_raw[s]);
@@ -243,9 +259,19 @@ mod tests {
     }
 
     #[test]
+    fn the_sampled_model_turns_the_noise_off_and_is_named_as_the_flags_name_it() {
+        let k2 = RobotSpec::khepera2();
+        assert_eq!(k2.ir.name(), "geometric");
+        let s = k2.with_sampled_ir("w.sample".into(), "c.sample".into());
+        assert_eq!(s.ir, IrSpec::Sampled { wall_table: "w.sample".into(), cylinder_table: "c.sample".into() });
+        assert_eq!((s.ir.name(), s.ir_noise), ("sampled", IrNoise::NONE));
+        assert_eq!(s.motor_noise, DEFAULT_MOTOR_NOISE, "the rest is the robot's");
+    }
+
+    #[test]
     fn validation_names_the_value() {
         let k2 = RobotSpec::khepera2();
-        assert_eq!(RobotSpec { max_speed: 128, ..k2.clone() }.validate(), Err(SpecError::MaxSpeed(128)));
+        assert_eq!(RobotSpec { max_speed: 128, ..k2.clone() }.validate(), Err(SpecError::MaxSpeed(MaxSpeedError(128))));
         let mut s = k2.clone();
         s.sensors.gain[3] = 0.0;
         assert_eq!(s.validate(), Err(SpecError::SensorGain { sensor: 3, gain: 0.0 }));
