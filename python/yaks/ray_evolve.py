@@ -273,6 +273,13 @@ def _parser():
     return p
 
 
+
+def _report(e: Exception) -> str:
+    """The error as the CLI prints it: `error: ` and the message, or a located report (a world
+    file's `FILE:LINE:COL: error: ...` lines, which label themselves) as it is."""
+    text = str(e)
+    return text if ": error: " in text.split("\n", 1)[0] else f"error: {text}"
+
 def main(argv=None):
     args = _parser().parse_args(argv)
     flags = {k: v for k, v in vars(args).items() if k in EVOLVE_FLAGS and v is not None}
@@ -294,10 +301,10 @@ def main(argv=None):
                 print(f"timing: {timing.slots} slots, {wall:.3f} s per generation, evaluation {busy:.3f} s, "
                       f"overhead {overhead:.3f} s")
     except (ValueError, yaks.WorldError, yaks.NetError) as e:
-        print(e if str(e).startswith("error") else f"error: {e}", file=sys.stderr)
+        print(_report(e), file=sys.stderr)
         return 2
     except OSError as e:
-        print(e if str(e).startswith("error") else f"error: {e}", file=sys.stderr)
+        print(_report(e), file=sys.stderr)
         return 1
     return 0
 

@@ -83,7 +83,7 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     }
     if args.net.is_dir() {
         return Err(Failure::Input(format!(
-            "error: {} is a folder: give a network (e.g. {}), or --population to measure the run's population",
+            "{} is a folder: give a network (e.g. {}), or --population to measure the run's population",
             args.net.display(),
             args.net.join("best.net").display()
         )));
@@ -98,7 +98,7 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     let opts = options(&args, relocate);
     let began = Instant::now();
     let report = analysis::analyze(&world, &scene, ir, sim.clone(), &file.network, &opts)
-        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+        .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let seconds = began.elapsed().as_secs_f64();
     tracing::info!("analysed {} episodes in {seconds:.3} s", report.episodes.len());
     let context = Context { world: &args.world, net: &args.net, experiment, opts: &opts, spec: &spec };
@@ -134,7 +134,7 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
     let dir = &args.net;
     let not_a_run = |what: &str, e: &dyn std::fmt::Display| {
         Failure::Input(format!(
-            "error: {}: {e}: with --population, NET must be a run folder (`yaks-rs evolve --out DIR`) with its {what}",
+            "{}: {e}: with --population, NET must be a run folder (`yaks-rs evolve --out DIR`) with its {what}",
             dir.display()
         ))
     };
@@ -160,7 +160,7 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
         .par_iter()
         .map(|net| analysis::analyze(&world, &scene, ir, sim.clone(), net, &opts).map(|r| r.total))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+        .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let seconds = began.elapsed().as_secs_f64();
     if args.csv {
         print!("{}", population_csv(&totals));

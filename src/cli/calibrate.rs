@@ -50,7 +50,7 @@ pub(super) fn run(args: CalibrateArgs) -> Result<(), Failure> {
         None => (RobotSpec::khepera2(), "the shipped Khepera II (worlds/khepera2.robot)".to_string()),
     };
     if !matches!(base.ir, yaks::sim::IrSpec::Geometric(_)) {
-        return Err(Failure::Input(format!("error: {base_name}: {}", calibrate::FitError::NotGeometric)));
+        return Err(Failure::Input(format!("{base_name}: {}", calibrate::FitError::NotGeometric)));
     }
     // The outputs are created (empty) before the robot moves: a bad path, an existing file
     // or a read-only folder must not cost a run.
@@ -83,13 +83,13 @@ pub(super) fn run(args: CalibrateArgs) -> Result<(), Failure> {
     };
     if let Err(e) = stopped {
         output.discard();
-        return Err(Failure::Runtime(format!("error: the motors may still be running: {}", robot.explain(e))));
+        return Err(Failure::Runtime(format!("the motors may still be running: {}", robot.explain(e))));
     }
     let fit = match calibrate::fit(&recording, &base) {
         Ok(f) => f,
         Err(e) => {
             output.discard();
-            return Err(Failure::Runtime(format!("error: {e}")));
+            return Err(Failure::Runtime(e.to_string()));
         }
     };
     say(&report(&fit, motors));
@@ -158,14 +158,14 @@ fn refusal(
     signal: i32,
 ) -> Failure {
     if let Some(stop) = stop_error {
-        return Failure::Runtime(format!("error: {e}; and the motors may still be running: {stop}"));
+        return Failure::Runtime(format!("{e}; and the motors may still be running: {stop}"));
     }
     match e {
         ProcedureError::Robot(DriverError::Interrupted) => {
             Failure::Signal { message: format!("stopped by {}; nothing was written", signals::name(signal)), signal }
         }
-        ProcedureError::Robot(e) => Failure::Runtime(format!("error: {}", robot.explain(e))),
-        refused => Failure::Runtime(format!("error: {refused}")),
+        ProcedureError::Robot(e) => Failure::Runtime(format!("{}", robot.explain(e))),
+        refused => Failure::Runtime(format!("{refused}")),
     }
 }
 
@@ -254,12 +254,12 @@ impl Output {
         if let Ok(meta) = std::fs::metadata(path) {
             if !force {
                 return Err(Failure::Input(format!(
-                    "error: {} exists: name another file, or give --force to replace it",
+                    "{} exists: name another file, or give --force to replace it",
                     path.display()
                 )));
             }
             if meta.is_dir() {
-                return Err(Failure::Input(format!("error: {} is a folder, not a file", path.display())));
+                return Err(Failure::Input(format!("{} is a folder, not a file", path.display())));
             }
             return Ok(Self { path: path.to_path_buf(), existed: true });
         }
@@ -267,7 +267,7 @@ impl Output {
             .write(true)
             .create_new(true)
             .open(path)
-            .map_err(|e| Failure::Input(format!("error: cannot create {}: {e}", path.display())))?;
+            .map_err(|e| Failure::Input(format!("cannot create {}: {e}", path.display())))?;
         Ok(Self { path: path.to_path_buf(), existed: false })
     }
 

@@ -97,12 +97,12 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     if let Some(d) = args.duration
         && !(d.is_finite() && d > 0.0)
     {
-        return Err(Failure::Input(format!("error: --duration must be a positive number of seconds, not {d}")));
+        return Err(Failure::Input(format!("--duration must be a positive number of seconds, not {d}")));
     }
-    let file = NetFile::load(&args.net).map_err(|e| Failure::Input(format!("error: {e}")))?;
-    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
+    let file = NetFile::load(&args.net).map_err(|e| Failure::Input(e.to_string()))?;
+    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
     let mut controller =
-        NetController::new(file.network).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
+        NetController::new(file.network).map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
     // Create the log, header written, before the robot moves: a bad path or a full disk must
     // not cost a run.
     let mut log = args.log.as_deref().map(Log::create).transpose()?;
@@ -126,7 +126,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     // A run that never starts leaves no log behind.
     let opened = stopper.open(&args.link.port, config).and_then(|(mut robot, mut answered)| {
         if let Some(k) = args.robot {
-            robot.select_robot(k).map_err(|e| Failure::Input(format!("error: --robot {k}: {e}")))?;
+            robot.select_robot(k).map_err(|e| Failure::Input(format!("--robot {k}: {e}")))?;
             answered.push_str(&format!(", robot {k} of the team"));
         }
         Ok((robot, answered))
@@ -235,7 +235,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
     }
     drop(view);
     match (end, stopped) {
-        (End::Failed(e), _) => Err(Failure::Runtime(format!("error: {e}"))),
+        (End::Failed(e), _) => Err(Failure::Runtime(e.to_string())),
         (End::LogFailed(e), stopped) => {
             let path = args.log.as_ref().map_or_else(String::new, |p| p.display().to_string());
             let kept = match &log {
@@ -246,9 +246,9 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
                 Ok(()) => format!("the robot was stopped at step {steps}"),
                 Err(e) => format!("the motors may still be running: {e}"),
             };
-            Err(Failure::Runtime(format!("error: cannot write {path}: {e}; {robot}; {kept}")))
+            Err(Failure::Runtime(format!("cannot write {path}: {e}; {robot}; {kept}")))
         }
-        (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
+        (_, Err(e)) => Err(Failure::Runtime(format!("the motors may still be running: {e}"))),
         (End::Interrupted(signal), Ok(())) => Err(stopper.signal_failure(signal)),
         (End::Done, Ok(())) => Ok(()),
     }
@@ -273,7 +273,7 @@ impl Log {
     /// opened).
     fn create(path: &Path) -> Result<Self, Failure> {
         let file =
-            File::create(path).map_err(|e| Failure::Input(format!("error: cannot create {}: {e}", path.display())))?;
+            File::create(path).map_err(|e| Failure::Input(format!("cannot create {}: {e}", path.display())))?;
         let mut log = Self { file, path: path.to_path_buf(), whole: 0, rows: 0 };
         log.write_line(LOG_HEADER).map_err(|e| Failure::cannot_write(path, &e))?;
         Ok(log)

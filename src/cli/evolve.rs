@@ -186,11 +186,11 @@ impl From<NormalizeArg> for Normalize {
 const DEFAULT_GENERATIONS: u32 = 150;
 
 fn input(m: impl std::fmt::Display) -> Failure {
-    Failure::Input(format!("error: {m}"))
+    Failure::Input(m.to_string())
 }
 
 fn runtime(m: impl std::fmt::Display) -> Failure {
-    Failure::Runtime(format!("error: {m}"))
+    Failure::Runtime(m.to_string())
 }
 
 /// A run folder's failure as the command's: a usage error (exit code 2) or a runtime one.

@@ -69,16 +69,16 @@ const DEFAULT_TCP_IDLE_S: u64 = 60;
 pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let world_path =
         args.world.clone().or_else(|| args.world_flag.clone()).ok_or_else(|| {
-            Failure::Input("error: fake-khepera needs a world: yaks-rs fake-khepera WORLD".to_string())
+            Failure::Input("fake-khepera needs a world: yaks-rs fake-khepera WORLD".to_string())
         })?;
     if !BAUD_RATES.contains(&args.baud) {
-        return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
+        return Err(Failure::Input(format!("--baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
     }
     // Exactly the SimConfig `run` builds.
     // The robot takes any speed up to its limit: full speed is the driver's.
     let spec = RobotSpec { max_speed: MAX_SPEED_LIMIT, ..args.robot_flags.spec()? };
     let config = spec.sim_config(args.relocate_zones, Variation::NONE);
-    let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
+    let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("--faults: {e}")))?;
     let (world, _) = load(&world_path)?;
     let ir = super::robot_flags::sensor_model(&spec)?;
     let start = args.episode.start_choice();
@@ -96,13 +96,13 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
         None,
     )?;
     let brain = fake::simulated(world, ir, config, start, args.episode.seed, clock)
-        .map_err(|e| Failure::Input(format!("error: {}: {e}", world_path.display())))?;
+        .map_err(|e| Failure::Input(format!("{}: {e}", world_path.display())))?;
     let brain = Watched { fake: brain, view: view.as_ref().map(View::publisher), hits: 0 };
     let stop_bits = if args.one_stop_bit { StopBits::One } else { StopBits::Two };
     let tcp_idle = (args.tcp_idle_timeout_s > 0).then(|| Duration::from_secs(args.tcp_idle_timeout_s));
     let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp, concurrent_tcp: false, tcp_idle };
     let server =
-        FakeServer::start(brain, options).map_err(|e| Failure::Runtime(format!("error: cannot serve: {e}")))?;
+        FakeServer::start(brain, options).map_err(|e| Failure::Runtime(format!("cannot serve: {e}")))?;
     let mut first = server.pty_path().to_string();
     if let Some(addr) = server.tcp_addr() {
         first.push_str(&format!(" tcp:{addr}"));
@@ -110,7 +110,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     writeln!(out, "{first}")
         .and_then(|()| out.flush())
-        .map_err(|e| Failure::Runtime(format!("error: cannot write to standard output: {e}")))?;
+        .map_err(|e| Failure::Runtime(format!("cannot write to standard output: {e}")))?;
     drop(out);
     eprintln!(
         "fake Khepera ({} mode) serving {first}; drive it with: yaks-rs drive --port {} NET; stop with Ctrl-C",

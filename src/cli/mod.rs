@@ -70,11 +70,15 @@ pub enum Command {
     Plot(plot::PlotArgs),
 }
 
-/// Why a command failed, and so which exit code it gets.
+/// Why a command failed, and so which exit code it gets. Messages are written without the
+/// `error: ` that [`Failure::report`] puts before them, once, where they are printed.
 #[derive(Debug)]
 pub enum Failure {
     /// Bad input or usage (exit code 2): the message says what to fix.
     Input(String),
+    /// Bad input whose report labels and locates each problem itself (a world file's
+    /// `FILE:LINE:COL: error: ...` lines): exit code 2, printed as it is.
+    Located(String),
     /// Something went wrong while running (exit code 1).
     Runtime(String),
     /// A signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT) ended the command, which cleaned up: exit
@@ -90,7 +94,7 @@ pub enum Failure {
 impl Failure {
     /// Writing an output file failed: a runtime failure naming the file.
     pub fn cannot_write(path: &std::path::Path, e: &std::io::Error) -> Self {
-        Failure::Runtime(format!("error: cannot write {}: {e}", path.display()))
+        Failure::Runtime(format!("cannot write {}: {e}", path.display()))
     }
 
     /// Writing an output file failed part way: what was written is removed (a regular file
@@ -99,12 +103,21 @@ impl Failure {
         if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_file()) {
             let _ = std::fs::remove_file(path);
         }
-        Failure::Runtime(format!("error: cannot write {}: {e} (the partial file is removed)", path.display()))
+        Failure::Runtime(format!("cannot write {}: {e} (the partial file is removed)", path.display()))
+    }
+
+    /// The failure as the user reads it: `error: ` and the message, or the located report or
+    /// the signal's message as they are.
+    pub fn report(&self) -> String {
+        match self {
+            Failure::Input(m) | Failure::Runtime(m) => format!("error: {}", m.trim_end()),
+            Failure::Located(m) | Failure::Signal { message: m, .. } => m.trim_end().to_string(),
+        }
     }
 
     fn exit_code(&self) -> ExitCode {
         match self {
-            Failure::Input(_) => ExitCode::from(2),
+            Failure::Input(_) | Failure::Located(_) => ExitCode::from(2),
             Failure::Runtime(_) => ExitCode::from(1),
             Failure::Signal { signal, .. } => ExitCode::from(signals::exit_code(*signal)),
         }
@@ -146,10 +159,9 @@ pub fn run(cli: Cli) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
-            let (Failure::Input(m) | Failure::Runtime(m) | Failure::Signal { message: m, .. }) = &failure;
-            let m = m.trim_end();
-            if !m.is_empty() {
-                eprintln!("{m}");
+            let report = failure.report();
+            if !report.is_empty() {
+                eprintln!("{report}");
             }
             failure.exit_code()
         }

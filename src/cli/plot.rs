@@ -60,13 +60,13 @@ fn output_for(output: &Path, kind: &str) -> PathBuf {
 pub(super) fn run(args: PlotArgs) -> Result<(), Failure> {
     picture_kind(&args.output)?;
     if !(args.png_scale.is_finite() && args.png_scale > 0.0 && args.png_scale <= 8.0) {
-        return Err(Failure::Input(format!("error: --png-scale must be in (0, 8], not {}", args.png_scale)));
+        return Err(Failure::Input(format!("--png-scale must be in (0, 8], not {}", args.png_scale)));
     }
     // Groups in the order their first log was given.
     let mut groups: Vec<(Option<String>, Vec<FitnessLog>)> = Vec::new();
     for p in &args.logs {
         let file = if p.is_dir() { p.join("log.csv") } else { p.clone() };
-        let log = render::read_log(&file).map_err(|e| Failure::Input(format!("error: {e}")))?;
+        let log = render::read_log(&file).map_err(|e| Failure::Input(e.to_string()))?;
         let kind = run_kind(&file);
         match groups.iter_mut().find(|(k, _)| *k == kind) {
             Some((_, logs)) => logs.push(log),
@@ -87,7 +87,7 @@ pub(super) fn run(args: PlotArgs) -> Result<(), Failure> {
         };
         let opts = PlotOptions { title: Some(title), ..PlotOptions::default() };
         let svg = render::fitness_svg(logs, &opts)
-            .map_err(|e| Failure::Input(format!("error: {}: {e}", output.display())))?;
+            .map_err(|e| Failure::Input(format!("{}: {e}", output.display())))?;
         write_picture(&output, &svg, args.png_scale)?;
         println!("plot: {} ({} run{})", output.display(), logs.len(), if logs.len() == 1 { "" } else { "s" });
     }

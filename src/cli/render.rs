@@ -36,7 +36,7 @@ pub struct RenderArgs {
 }
 
 fn input(m: impl std::fmt::Display) -> Failure {
-    Failure::Input(format!("error: {m}"))
+    Failure::Input(m.to_string())
 }
 
 /// The kind of picture a file name asks for.
@@ -60,7 +60,7 @@ pub(super) fn write_picture(path: &Path, svg: &str, png_scale: f32) -> Result<()
     let bytes = match picture_kind(path)? {
         PictureKind::Svg => svg.as_bytes().to_vec(),
         PictureKind::Png => render::svg_to_png(svg, png_scale).map_err(|e| {
-            let m = format!("error: {}: {e}", path.display());
+            let m = format!("{}: {e}", path.display());
             // Too large a picture is the flags' doing: a usage error, as for any bad input.
             if matches!(e, render::PngError::Size(..)) { Failure::Input(m) } else { Failure::Runtime(m) }
         })?,

@@ -100,31 +100,31 @@ impl HardwareFlags {
         if let Some(path) = &self.robot_file {
             return read_robot_file(path);
         }
-        validate_motor_noise(self.motor_noise).map_err(|e| Failure::Input(format!("error: --motor-noise: {e}")))?;
+        validate_motor_noise(self.motor_noise).map_err(|e| Failure::Input(format!("--motor-noise: {e}")))?;
         let spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.robot.into()) };
         if self.ir.ir == IrKind::Geometric {
             return Ok(spec);
         }
         match (&self.ir.wall_table, &self.ir.cylinder_table) {
             (Some(wall), Some(cylinder)) => Ok(spec.with_sampled_ir(wall.clone(), cylinder.clone())),
-            _ => Err(Failure::Input("error: --ir sampled needs --wall-table FILE and --cylinder-table FILE".into())),
+            _ => Err(Failure::Input("--ir sampled needs --wall-table FILE and --cylinder-table FILE".into())),
         }
     }
 }
 
 /// The IR model of `spec`; a table that cannot be read is bad input.
 pub fn sensor_model(spec: &RobotSpec) -> Result<Box<dyn SensorModel>, Failure> {
-    spec.sensor_model().map_err(|e| Failure::Input(format!("error: {e}")))
+    spec.sensor_model().map_err(|e| Failure::Input(e.to_string()))
 }
 
 /// Read a robot file; an error names the file, the line and the column.
 pub fn read_robot_file(path: &Path) -> Result<RobotSpec, Failure> {
-    RobotSpec::load(path).map_err(|e| Failure::Input(format!("error: {e}")))
+    RobotSpec::load(path).map_err(|e| Failure::Input(e.to_string()))
 }
 
 /// `--max-speed`'s value: a full speed the robot can have ([`check_max_speed`]).
 pub fn parse_max_speed(text: &str) -> Result<i32, String> {
-    let speed = text.parse::<i32>().map_err(|e| format!("{e}"))?;
+    let speed = text.parse::<i32>().map_err(|e| e.to_string())?;
     check_max_speed(speed).map_err(|e| e.to_string())
 }
 

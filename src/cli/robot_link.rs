@@ -77,7 +77,7 @@ impl LinkFlags {
     /// The baud rate is not one a Khepera has (bad input).
     pub fn driver_config(&self, max_speed: i32, period_ms: u64) -> Result<DriverConfig, Failure> {
         if !BAUD_RATES.contains(&self.baud) {
-            return Err(Failure::Input(format!("error: --baud must be one of {BAUD_RATES:?}, not {}", self.baud)));
+            return Err(Failure::Input(format!("--baud must be one of {BAUD_RATES:?}, not {}", self.baud)));
         }
         Ok(DriverConfig {
             baud: self.baud,
@@ -135,8 +135,8 @@ impl PortFlags {
 pub fn open(port: &str, config: DriverConfig) -> Result<(KheperaRobot, String), Failure> {
     let baud = config.baud;
     let robot = KheperaRobot::open(port, config).map_err(|e| match e {
-        DriverError::Open(_) => Failure::Input(format!("error: {e}")),
-        e => Failure::Runtime(format!("error: {e}")),
+        DriverError::Open(_) => Failure::Input(e.to_string()),
+        e => Failure::Runtime(e.to_string()),
     })?;
     let (bios, protocol) = robot.version();
     let link = if port.starts_with(TCP_PREFIX) { port.to_string() } else { format!("{port} at {baud} baud") };

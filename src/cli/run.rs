@@ -132,7 +132,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             }
             last = Some(p);
         })
-        .map_err(|e| Failure::Input(format!("error: {e}")))?;
+        .map_err(|e| Failure::Input(e.to_string()))?;
     if let (Some(p), Some(r)) = (&mut publisher, &last_record) {
         p.last_step(r);
     }
@@ -176,8 +176,8 @@ pub(super) fn load_world_and_net(
     experiment: Option<ExperimentArg>,
 ) -> Result<(World, NetFile, Experiment), Failure> {
     let (world, _) = load(world_path)?;
-    let file = NetFile::load(net_path).map_err(|e| Failure::Input(format!("error: {e}")))?;
-    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("error: {}: {e}", net_path.display())))?;
+    let file = NetFile::load(net_path).map_err(|e| Failure::Input(e.to_string()))?;
+    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("{}: {e}", net_path.display())))?;
     let experiment = match (experiment, file.provenance.experiment) {
         (Some(e), _) => e.into(),
         (None, Some(e)) => e,
@@ -201,7 +201,7 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
             }
             records[i].push(*r);
         })
-        .map_err(|e| Failure::Input(format!("error: {e}")))?;
+        .map_err(|e| Failure::Input(e.to_string()))?;
     if let Some(path) = &args.trajectory {
         super::sim::write_text(path, &format!("{TEAM_TRAJECTORY_HEADER}\n{rows}"))?;
     }

@@ -48,14 +48,14 @@ pub(super) fn run(args: ServeArgs) -> Result<(), Failure> {
     let ir = super::robot_flags::sensor_model(&spec)?;
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
     let team = fake::team(world, ir, config, args.robots, args.episode.start_choice(), args.episode.seed, clock)
-        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+        .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let options = ServeOptions { tcp: Some(args.tcp), concurrent_tcp: true, ..ServeOptions::default() };
-    let server = FakeServer::start(team, options).map_err(|e| Failure::Runtime(format!("error: cannot serve: {e}")))?;
+    let server = FakeServer::start(team, options).map_err(|e| Failure::Runtime(format!("cannot serve: {e}")))?;
     let addr = server.tcp_addr().map_or_else(String::new, |a| a.to_string());
     let mut out = std::io::stdout().lock();
     writeln!(out, "tcp:{addr}")
         .and_then(|()| out.flush())
-        .map_err(|e| Failure::Runtime(format!("error: cannot write to standard output: {e}")))?;
+        .map_err(|e| Failure::Runtime(format!("cannot write to standard output: {e}")))?;
     drop(out);
     eprintln!(
         "{} robot{} ({} mode) serving tcp:{addr} (and {}); select one with *n (0-based); stop with Ctrl-C",

@@ -86,7 +86,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         return run_team(&args, &world, &scene, ir, config, start);
     }
     let mut robot = SimRobot::new(&world, &scene, ir, config, start, args.episode.seed)
-        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+        .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let mut controller: Box<dyn Controller> = match args.controller {
         ControllerKind::Braitenberg => Box::new(Braitenberg::default()),
     };
@@ -94,7 +94,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     let mut csv = match &args.trajectory {
         Some(path) => {
             let f = std::fs::File::create(path)
-                .map_err(|e| Failure::Runtime(format!("error: cannot create {}: {e}", path.display())))?;
+                .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", path.display())))?;
             let mut w = std::io::BufWriter::new(f);
             writeln!(w, "{TRAJECTORY_HEADER}").map_err(|e| Failure::partial_write(path, &e))?;
             Some((w, path.clone()))
@@ -208,7 +208,7 @@ fn run_team(
 ) -> Result<(), Failure> {
     let model = config.model;
     let mut team = Swarm::new(world, scene, ir, config, args.robots, start, args.episode.seed)
-        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+        .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let mut controllers = match args.controller {
         ControllerKind::Braitenberg => vec![Braitenberg::default(); args.robots],
     };

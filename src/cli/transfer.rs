@@ -123,16 +123,16 @@ pub(super) fn run(args: TransferArgs) -> Result<(), Failure> {
     let body = Body::new(spec.model);
     let scene = Scene::new(&world, body.scene_reach_mm(ir));
     let controller =
-        NetController::new(file.network).map_err(|e| Failure::Input(format!("error: {}: {e}", args.net.display())))?;
+        NetController::new(file.network).map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
 
     let mut robot = SimRobot::new(&world, &scene, ir, sim, args.episode.start_choice(), args.episode.seed)
-        .map_err(|e| Failure::Input(format!("error: {}: {e}", args.world.display())))?;
+        .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let start_index = robot.start_index();
     let simulated = simulate(&mut robot, &mut controller.clone(), steps);
     let start = simulated.records[0].pose;
     let grid = coverage_grid(&scene, body.radius_mm());
     let reachable = grid.reachable_from(start.x_mm, start.y_mm).ok_or_else(|| {
-        Failure::Input(format!("error: {}: no place in the arena is free for the robot's body", args.world.display()))
+        Failure::Input(format!("{}: no place in the arena is free for the robot's body", args.world.display()))
     })?;
     let measuring = Measuring {
         scene: &scene,
@@ -190,8 +190,8 @@ pub(super) fn run(args: TransferArgs) -> Result<(), Failure> {
     };
     say(if args.json { report.json() } else { report.table() }.trim_end());
     match (end, stopped) {
-        (End::Failed(e), _) => Err(Failure::Runtime(format!("error: {e}"))),
-        (_, Err(e)) => Err(Failure::Runtime(format!("error: the motors may still be running: {e}"))),
+        (End::Failed(e), _) => Err(Failure::Runtime(e.to_string())),
+        (_, Err(e)) => Err(Failure::Runtime(format!("the motors may still be running: {e}"))),
         (End::Interrupted(signal), Ok(())) => Err(stopper.signal_failure(signal)),
         (End::Done, Ok(())) => Ok(()),
     }

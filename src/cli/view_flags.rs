@@ -25,7 +25,7 @@ impl ViewFlags {
     pub fn refuse_for_team(&self, robots: usize) -> Result<(), Failure> {
         if self.view.is_some() && robots > 1 {
             return Err(Failure::Input(format!(
-                "error: the live view draws one robot, not a team of {robots}: leave out --view or --robots"
+                "the live view draws one robot, not a team of {robots}: leave out --view or --robots"
             )));
         }
         Ok(())
@@ -35,10 +35,10 @@ impl ViewFlags {
     /// `-q` too: the address is what `--view` is for.
     pub fn start(&self, page: impl FnOnce() -> Page, on_stop: Option<StopAction>) -> Result<Option<View>, Failure> {
         let Some(text) = &self.view else { return Ok(None) };
-        let addr = parse_addr(text).map_err(|e| Failure::Input(format!("error: --view: {e}")))?;
+        let addr = parse_addr(text).map_err(|e| Failure::Input(format!("--view: {e}")))?;
         let stop = if on_stop.is_some() { " and press STOP" } else { "" };
         let view = View::start(addr, page(), on_stop)
-            .map_err(|e| Failure::Runtime(format!("error: --view: cannot listen on {addr}: {e}")))?;
+            .map_err(|e| Failure::Runtime(format!("--view: cannot listen on {addr}: {e}")))?;
         // The bound address: the port chosen when none was given.
         let bound = view.local_addr();
         if !bound.ip().is_loopback() && !super::quiet() {

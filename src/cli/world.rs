@@ -124,7 +124,10 @@ impl MazeArgs {
 
 /// Load a world for a command; a bad file is an input error whose message is the full report.
 pub fn load(path: &Path) -> Result<(World, Format), Failure> {
-    world::load(path).map_err(|e| Failure::Input(e.report()))
+    world::load(path).map_err(|e| match e {
+        world::WorldError::Invalid(_) => Failure::Located(e.report()),
+        _ => Failure::Input(e.report()),
+    })
 }
 
 pub(super) fn run(cmd: WorldCommand) -> Result<(), Failure> {
@@ -140,7 +143,7 @@ pub(super) fn run(cmd: WorldCommand) -> Result<(), Failure> {
             write_world(&output, String::new(), &w)
         }
         WorldCommand::Maze(args) => {
-            let w = perfect_maze(&args.spec(), args.seed).map_err(|e| Failure::Input(format!("error: {e}")))?;
+            let w = perfect_maze(&args.spec(), args.seed).map_err(|e| Failure::Input(e.to_string()))?;
             write_world(&args.output, format!("# made by `{}`\n", args.command_line()), &w)
         }
         WorldCommand::Mirror { file, output } => {
@@ -164,7 +167,7 @@ fn write_world(output: &Path, header: String, world: &World) -> Result<(), Failu
     // What is written must read back: a KSim world without room for the robot imports, but
     // the Yaks-style format refuses it, and a file that `world check` refuses helps nobody.
     if let Err(d) = world::parse_bytes(&output.display().to_string(), text.as_bytes()) {
-        return Err(Failure::Input(format!("error: not written: the Yaks-style file would not read back:\n{d}")));
+        return Err(Failure::Input(format!("not written: the Yaks-style file would not read back:\n{d}")));
     }
     if output.as_os_str() == "-" {
         print!("{text}");
@@ -189,9 +192,9 @@ fn check(files: &[PathBuf]) -> Result<(), Failure> {
                     );
                 }
             }
-            Err(Failure::Input(m) | Failure::Runtime(m) | Failure::Signal { message: m, .. }) => {
+            Err(failure) => {
                 failed += 1;
-                eprintln!("{m}");
+                eprintln!("{}", failure.report());
             }
         }
     }

@@ -143,7 +143,7 @@ impl BatchSimulator {
     #[getter]
     fn readings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let rows: Vec<Vec<f32>> = self.robots.iter().map(|r| readings(r).to_vec()).collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| value_error(format!("error: {e}")))
+        PyArray2::from_vec2(py, &rows).map_err(|e| value_error(e.to_string()))
     }
 
     /// Every robot's (x_mm, y_mm, heading_deg).
@@ -211,7 +211,7 @@ impl BatchSimulator {
                 .collect()
         });
         let rows: Vec<Vec<f32>> = self.robots.iter().map(|r| readings(r).to_vec()).collect();
-        let obs = PyArray2::from_vec2(py, &rows).map_err(|e| value_error(format!("error: {e}")))?;
+        let obs = PyArray2::from_vec2(py, &rows).map_err(|e| value_error(e.to_string()))?;
         Ok((
             obs,
             PyArray1::from_iter(py, results.iter().map(|r| r.0)),

@@ -35,14 +35,14 @@ type PyBest<'py> = (Bound<'py, PyArray1<f32>>, f64, u32);
 const DEFAULT_GENERATIONS: u32 = 150;
 
 fn os_error(message: impl std::fmt::Display) -> PyErr {
-    PyOSError::new_err(format!("error: {message}"))
+    PyOSError::new_err(format!("{message}"))
 }
 
 /// A run folder's failure as Python's: a `ValueError` for what the caller asked, an
 /// `OSError` for a file that could not be written.
 fn folder_error(e: RunFolderError) -> PyErr {
     match e {
-        RunFolderError::Refused(m) => value_error(format!("error: {m}")),
+        RunFolderError::Refused(m) => value_error(m.to_string()),
         RunFolderError::Files(m) => os_error(m),
     }
 }
@@ -217,7 +217,7 @@ impl Evolution {
         }
         if config.evaluate_on.is_some() {
             return Err(value_error(format!(
-                "error: {}: this run evaluates its individuals on a robot: continue it with `yaks-rs evolve --resume`",
+                "{}: this run evaluates its individuals on a robot: continue it with `yaks-rs evolve --resume`",
                 dir.display()
             )));
         }
@@ -298,7 +298,7 @@ impl Evolution {
     /// in `log.csv` count from the first `ask` of the generation.
     fn ask<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
         self.asked.get_or_insert_with(Instant::now);
-        PyArray2::from_vec2(py, &self.state.population).map_err(|e| value_error(format!("error: {e}")))
+        PyArray2::from_vec2(py, &self.state.population).map_err(|e| value_error(e.to_string()))
     }
 
     /// The rows of the population to post-evaluate (`yaks.post_evaluate`) given the
@@ -350,7 +350,7 @@ impl Evolution {
         let stats = self
             .state
             .finish(fitness, scores, c.trials, &c.ga, c.champions, c.seed)
-            .map_err(|e| value_error(format!("error: {e}")))?;
+            .map_err(|e| value_error(e.to_string()))?;
         let seconds = self.asked.take().map_or(0.0, |t| t.elapsed().as_secs_f64());
         self.folder.save_generation(&stats, seconds, &self.state, stats.generation).map_err(folder_error)?;
         let d = PyDict::new(py);

@@ -25,7 +25,7 @@ create_exception!(
 );
 
 fn driver_error(e: DriverError) -> PyErr {
-    KheperaError::new_err(format!("error: {e}"))
+    KheperaError::new_err(e.to_string())
 }
 
 /// A Khepera on a serial port (or `tcp:HOST:PORT`, a fake robot's TCP side), through the
@@ -40,7 +40,7 @@ pub struct KheperaDriver {
 impl KheperaDriver {
     fn robot(&mut self) -> PyResult<&mut KheperaRobot> {
         let port = &self.port;
-        self.robot.as_mut().ok_or_else(|| KheperaError::new_err(format!("error: {port}: the robot is closed")))
+        self.robot.as_mut().ok_or_else(|| KheperaError::new_err(format!("{port}: the robot is closed")))
     }
 }
 
@@ -218,7 +218,7 @@ impl KheperaDriver {
             drop(robot);
             result
         });
-        stopped.map_err(|e| KheperaError::new_err(format!("error: the motors may still be turning: {e}")))
+        stopped.map_err(|e| KheperaError::new_err(format!("the motors may still be turning: {e}")))
     }
 
     fn __repr__(&self) -> String {

@@ -97,9 +97,9 @@ impl RobotArgs<'_> {
                     ("cylinder_table", self.cylinder_table.is_some()),
                 ];
                 if let Some((name, _)) = given.iter().find(|(_, given)| *given) {
-                    return Err(value_error(format!("error: the argument 'robot_file' cannot be used with '{name}'")));
+                    return Err(value_error(format!("the argument 'robot_file' cannot be used with '{name}'")));
                 }
-                RobotSpec::load(path).map_err(|e| value_error(format!("error: {e}")))?
+                RobotSpec::load(path).map_err(|e| value_error(e.to_string()))?
             }
             None => self.flags_spec()?,
         };
@@ -136,7 +136,7 @@ impl RobotArgs<'_> {
     fn variation(&self) -> PyResult<Variation> {
         let text = self.variation.unwrap_or("none");
         Variation::parse(text)
-            .map_err(|message| value_error(format!("error: invalid value '{text}' for 'variation': {message}")))
+            .map_err(|message| value_error(format!("invalid value '{text}' for 'variation': {message}")))
     }
 
     /// The robot, its simulator settings (with the variation) and its IR model.
@@ -149,7 +149,7 @@ impl Hardware {
     /// `spec`'s simulator settings (each episode's robot drawn by `variation`) and IR model;
     /// a table that cannot be read is an error.
     fn of(spec: RobotSpec, variation: Variation) -> PyResult<Self> {
-        let ir = spec.sensor_model().map_err(|e| value_error(format!("error: {e}")))?;
+        let ir = spec.sensor_model().map_err(|e| value_error(e.to_string()))?;
         Ok(Self { config: spec.sim_config(false, variation), ir, spec })
     }
 }

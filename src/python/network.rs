@@ -83,13 +83,13 @@ impl PyNetwork {
     /// Read a `.net` file (a `best.net` of `yaks-rs evolve`); raises `yaks.NetError`.
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
-        let file = NetFile::load(&path).map_err(|e| NetError::new_err(format!("error: {e}")))?;
+        let file = NetFile::load(&path).map_err(|e| NetError::new_err(e.to_string()))?;
         Self::from_file(file)
     }
 
     /// Write the `.net` file (atomically, as the CLI does); raises `yaks.NetError`.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        self.file.save(&path).map_err(|e| NetError::new_err(format!("error: {e}")))
+        self.file.save(&path).map_err(|e| NetError::new_err(e.to_string()))
     }
 
     /// The `.net` text.

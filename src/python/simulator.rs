@@ -192,5 +192,5 @@ pub(super) fn new_episode(
     Episode::try_new(Arc::clone(shared), |s| {
         SimRobot::new(&s.world, &s.scene, s.ir.as_ref(), config.clone(), start, seed)
     })
-    .map_err(|e| value_error(format!("error: {e}")))
+    .map_err(|e| value_error(e.to_string()))
 }

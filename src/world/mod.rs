@@ -66,9 +66,9 @@ impl WorldError {
     pub fn report(&self) -> String {
         match self {
             WorldError::Io { path, source } if source.kind() == std::io::ErrorKind::NotFound => {
-                format!("error: world file {path} does not exist")
+                format!("world file {path} does not exist")
             }
-            WorldError::Io { .. } => format!("error: {self}"),
+            WorldError::Io { .. } => self.to_string(),
             WorldError::Invalid(d) if d.items.iter().any(|i| !i.show_source) => d.to_string().trim_end().to_string(),
             WorldError::Invalid(d) => {
                 let n = d.items.len();

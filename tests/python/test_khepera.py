@@ -116,7 +116,7 @@ def test_interpreter_exit_stops_the_motors(fake):
 
 
 def test_no_robot_is_a_khepera_error(tmp_path):
-    with pytest.raises(yaks.KheperaError, match="error: .*nowhere"):
+    with pytest.raises(yaks.KheperaError, match="nowhere"):
         yaks.Khepera(tmp_path / "nowhere", **QUICK)
     with pytest.raises(ValueError, match="baud"):
         yaks.Khepera(tmp_path / "nowhere", baud=12345)

@@ -114,7 +114,7 @@ def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_th
                   dict(wall_table="w.sample"), dict(cylinder_table="c.sample")]:
         (name,) = given
         for make in makers:
-            with pytest.raises(ValueError, match=f"^error: the argument 'robot_file' cannot be used with '{name}'$"):
+            with pytest.raises(ValueError, match=f"^the argument 'robot_file' cannot be used with '{name}'$"):
                 make(robot_file=root / ROBOT, **given)
     assert not (tmp_path / "never").exists()
     # The CLI refuses the same pairs.

@@ -159,7 +159,7 @@ impl Run<'_> {
                 let stopped = motors(robot.stop());
                 stopper.disarm();
                 break Some(Failure::Runtime(format!(
-                    "error: {what}\n{stopped}; the run stopped, its checkpoint intact (the evaluation just made is \
+                    "{what}\n{stopped}; the run stopped, its checkpoint intact (the evaluation just made is \
                      lost). Once there is room, continue with:\n  {resume}"
                 )));
             }
@@ -261,7 +261,7 @@ impl<'a> Bench<'a> {
             if let Err(err) = self.csv.append(&row) {
                 let stopped = motors(self.robot.stop());
                 return Err(Failure::Runtime(format!(
-                    "error: cannot write {}: {err}\n{stopped}; the run's checkpoint holds generation {}. Once there \
+                    "cannot write {}: {err}\n{stopped}; the run's checkpoint holds generation {}. Once there \
                      is room, continue with:\n  {}",
                     self.csv.path.display(),
                     generation + 1,
@@ -283,7 +283,7 @@ impl<'a> Bench<'a> {
         if let Err(e) = self.robot.stop() {
             let e = self.robot.explain(e);
             return Err(Failure::Runtime(format!(
-                "error: {e}\nthe motors may still be running; the run's checkpoint holds generation {}: continue \
+                "{e}\nthe motors may still be running; the run's checkpoint holds generation {}: continue \
                  with:\n  {}",
                 generation + 1,
                 self.resume
@@ -342,7 +342,7 @@ fn robot_failed(
         RobotEvalError::Network(e) => e.to_string(),
     };
     Failure::Runtime(format!(
-        "error: {error}\n{}; the evaluation in progress is lost, {saved}. Once the robot answers again, continue \
+        "{error}\n{}; the evaluation in progress is lost, {saved}. Once the robot answers again, continue \
          with:\n  {resume}",
         motors(stopped)
     ))
