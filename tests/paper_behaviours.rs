@@ -14,11 +14,12 @@
 use std::path::PathBuf;
 
 use yaks::analysis::{AnalysisOptions, Report, analyze};
-use yaks::controller::NetFile;
+use yaks::controller::{NetController, NetFile};
+use yaks::sim::episode::run_episode;
 use yaks::sim::sensor::{GeometricIr, SensorModel};
-use yaks::sim::{Body, Scene, SimConfig};
-use yaks::world::World;
+use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
 use yaks::world::maze::{MazeSpec, perfect_maze};
+use yaks::world::{Point, World};
 
 fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
@@ -90,4 +91,110 @@ fn the_avoid_walls_champion_keeps_going_with_its_sensors_busy_and_is_faster() {
         maze.total.mean_wheel_speed,
         t.mean_wheel_speed
     );
+}
+
+/// The arena's symmetries but the identity: a half turn about its centre and the two mirrors.
+#[derive(Debug, Clone, Copy)]
+enum Symmetry {
+    HalfTurn,
+    /// x -> width - x.
+    MirrorX,
+    /// y -> height - y.
+    MirrorY,
+}
+
+impl Symmetry {
+    const ALL: [Symmetry; 3] = [Symmetry::HalfTurn, Symmetry::MirrorX, Symmetry::MirrorY];
+
+    fn point(self, w: &World, p: Point) -> Point {
+        let (x, y) = (w.arena.width_mm - p.x_mm, w.arena.height_mm - p.y_mm);
+        match self {
+            Symmetry::HalfTurn => Point::new(x, y),
+            Symmetry::MirrorX => Point::new(x, p.y_mm),
+            Symmetry::MirrorY => Point::new(p.x_mm, y),
+        }
+    }
+
+    fn heading_deg(self, h: f64) -> f64 {
+        match self {
+            Symmetry::HalfTurn => h + 180.0,
+            Symmetry::MirrorX => 180.0 - h,
+            Symmetry::MirrorY => -h,
+        }
+    }
+}
+
+/// The smallest angle between two headings, degrees (0..=180).
+fn heading_gap_deg(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(360.0);
+    d.min(360.0 - d)
+}
+
+#[test]
+fn no_symmetry_maps_the_avoid_walls_world_or_its_starts_onto_themselves() {
+    let w = world("avoid-walls.world");
+    let scene = Scene::new(&w, 100.0);
+    let solid = |p: Point| scene.clearance_mm(parry2d::math::Vector::new(p.x_mm as f32, p.y_mm as f32)) < 0.5;
+    // The obstacles on a 5 mm grid (cell centres), and where each symmetry sends them.
+    let cell_mm = 5.0;
+    let (nx, ny) = ((w.arena.width_mm / cell_mm) as usize, (w.arena.height_mm / cell_mm) as usize);
+    let cells: Vec<Point> = (0..nx)
+        .flat_map(|i| (0..ny).map(move |j| Point::new((i as f64 + 0.5) * cell_mm, (j as f64 + 0.5) * cell_mm)))
+        .collect();
+    let solid_cells = cells.iter().filter(|&&p| solid(p)).count();
+    assert!(solid_cells > 0);
+    for g in Symmetry::ALL {
+        let moved = cells.iter().filter(|&&p| solid(p) != solid(g.point(&w, p))).count();
+        // A strip along one block's side is not enough: a robot that never goes there
+        // cannot tell the two halves apart.
+        assert!(
+            moved * 5 >= solid_cells,
+            "{g:?} maps the obstacles nearly onto themselves: {moved} of {solid_cells} cells differ"
+        );
+        for (i, s) in w.starts.iter().enumerate() {
+            let image = g.point(&w, s.position);
+            for (j, t) in w.starts.iter().enumerate().filter(|&(j, _)| j != i) {
+                let gap_mm = (image.x_mm - t.position.x_mm).hypot(image.y_mm - t.position.y_mm);
+                let turn_deg = heading_gap_deg(g.heading_deg(s.heading_deg), t.heading_deg);
+                assert!(gap_mm >= 40.0 || turn_deg >= 45.0, "{g:?} maps start {i} onto start {j}");
+            }
+        }
+    }
+}
+
+#[test]
+fn one_network_takes_six_different_paths_from_the_six_avoid_walls_starts() {
+    let w = world("avoid-walls.world");
+    let ir = GeometricIr::default();
+    let scene = Scene::new(&w, Body::default().radius_mm() + ir.range_mm());
+    let net = champion("avoid-walls-champion.net");
+    let paths: Vec<Vec<Point>> = (0..w.starts.len())
+        .map(|k| {
+            let mut robot =
+                SimRobot::new(&w, &scene, &ir, SimConfig::default(), StartChoice::Index(k), 7).expect("start");
+            let mut c = NetController::new(net.network.clone()).expect("8-4-2");
+            let mut path = Vec::new();
+            run_episode(&mut robot, &mut c, 200, false, |r| path.push(Point::new(r.pose.x_mm, r.pose.y_mm)));
+            path
+        })
+        .collect();
+    let apart_mm = |a: &[Point], b: &[Point], g: Option<Symmetry>| {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| {
+                let q = g.map_or(*q, |g| g.point(&w, *q));
+                (p.x_mm - q.x_mm).hypot(p.y_mm - q.y_mm)
+            })
+            .fold(0.0, f64::max)
+    };
+    for (i, a) in paths.iter().enumerate() {
+        for (j, b) in paths.iter().enumerate() {
+            // The same network from a start and from its half-turn image takes the half-turned
+            // path; mirrors are left out, as a mirror swaps the network's sensors.
+            assert!(apart_mm(a, b, Some(Symmetry::HalfTurn)) > 50.0, "path {i} is path {j} turned by 180°");
+            if i != j {
+                assert!(apart_mm(a, b, None) > 50.0, "starts {i} and {j} take the same path");
+            }
+        }
+    }
 }
