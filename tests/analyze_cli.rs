@@ -130,7 +130,7 @@ fn bad_input_exits_2_with_a_message() {
     std::fs::write(&junk, "not a network\n").expect("write");
     let missing = dir.join("missing.world").display().to_string();
     for (args, says) in [
-        (vec!["analyze", &w, &net, "--start", "6"], "start 6 does not exist"),
+        (vec!["analyze", &w, &net, "--start", "6"], "start 6 does not exist (6 starts, numbered 0 to 5)"),
         (vec!["analyze", &w, &net, "--grid-mm", "0"], "grid cell"),
         (vec!["analyze", &w, &net, "--contact-mm=-1"], "contact distance"),
         (vec!["analyze", &w, &net, "--steps", "0"], "at least 1 step"),

@@ -197,6 +197,9 @@ fn sim_command_prints_a_summary_and_writes_the_trajectory() {
     // Bad start index: bad input.
     let out = run("9");
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("start 9 does not exist"));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("start 9 does not exist: the world has 6 starts, numbered 0 to 5")
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

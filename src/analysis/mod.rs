@@ -119,7 +119,7 @@ pub enum AnalysisError {
     #[error("{0}")]
     Option(String),
     /// A start index beyond the world's starts.
-    #[error("start {index} does not exist: there {} {count} start{} (0..{count})", if *.count == 1 { "is" } else { "are" }, if *.count == 1 { "" } else { "s" })]
+    #[error("start {index} does not exist ({})", crate::sim::starts_numbered(*.count))]
     NoSuchStart {
         /// The index asked for.
         index: usize,

@@ -18,7 +18,7 @@ pub use body::{Body, Model};
 pub use kinematics::Pose;
 pub use motors::{Motors, Variation};
 pub use scene::Scene;
-pub use simulated::{SimConfig, SimRobot, StartChoice, StartError};
+pub use simulated::{SimConfig, SimRobot, StartChoice, StartError, starts_numbered};
 pub use spec::{IrSpec, RobotSpec};
 pub use swarm::Swarm;
 

@@ -55,11 +55,21 @@ pub enum StartChoice {
     Index(usize),
 }
 
+/// How many starts there are and their valid indices, for messages: "6 starts, numbered 0 to
+/// 5", "1 start, numbered 0", "no starts".
+pub fn starts_numbered(count: usize) -> String {
+    match count {
+        0 => "no starts".into(),
+        1 => "1 start, numbered 0".into(),
+        n => format!("{n} starts, numbered 0 to {}", n - 1),
+    }
+}
+
 /// Why an episode cannot start.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StartError {
     /// `--start K` beyond the world's starts.
-    #[error("start {index} does not exist: the world has {count} start{} (0..{count})", if *.count == 1 { "" } else { "s" })]
+    #[error("start {index} does not exist: the world has {}", starts_numbered(*.count))]
     NoSuchStart {
         /// The index asked for.
         index: usize,
