@@ -1,5 +1,5 @@
-//! KSim 2.0 `.world` import: the 19 upstream sample worlds against the counts measured in
-//! `reference/ksim-world-format.md` §5 and against their own bitmap words (decoded here,
+//! KSim 2.0 `.world` import: the 19 sample worlds of the KSim 2.0 package (`WORLD/`) against
+//! counts measured on them and against their own bitmap words (decoded here,
 //! independently of the importer), plus located errors and no panic on any input.
 //!
 //! Data: `$YAKS_KSIM_WORLDS`, else `../shared/worlds-upstream/ksim2/WORLD` beside the crate.

@@ -96,7 +96,7 @@ fn sampled_tables_hold_the_recorded_values() {
     for t in [w, c] {
         assert_eq!((t.angles(), t.distances(), t.first_mm(), t.step_mm()), (180, 20, 5.0, 2.0));
     }
-    // reference/ksim-world-format.md §14.3: sensors facing the wall, row k = gap 5 + 2k mm.
+    // Sensors facing the wall (orientation 0) in evorobotpy2's khepera-wall.sample, row k = gap 5 + 2k mm.
     assert_eq!(raw(w, 7, 0, 2), 868, "sensor 2, orientation 0, gap 19");
     assert_eq!(raw(w, 6, 0, 3), 829, "sensor 3, orientation 0, gap 17");
     assert_eq!(raw(w, 8, 135, 0), 572, "sensor 0, orientation 135, gap 21");

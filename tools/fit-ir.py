@@ -14,7 +14,7 @@ What it does
 ------------
 1. Reads the wall table (8 sensors x 180 orientations x 20 distances, activations 0..1,
    raw = round(v * 1023)). Row k <-> gap 5 + 2k mm between body edge and wall; orientation
-   i <-> wall at 2i degrees CLOCKWISE from the heading (reference/ksim-world-format.md §14).
+   i <-> wall at 2i degrees CLOCKWISE from the heading (read from the data; src/sim/sensor/sampled.rs).
 2. Rebuilds the same situations analytically: a Khepera II body (radius 35 mm, sensors on
    the edge, layout of src/sim/body.rs) in front of an infinite straight wall, each sensor
    casting RAYS rays over +-CONE_HALF_ANGLE_DEG, ray/wall distance d and incidence cosine.
@@ -33,7 +33,7 @@ What it does
    factor of about 3): with the shape fixed, one multiplier per sensor, by 1-D search.
 5. Prints the constants, the MAE (overall and per sensor), the facing curves, the
    RoadNarrows sanity check and the cylinder table check.
-6. The Khepera II curve: the RoadNarrows white-paper table (reference/khepera-robot.md §4)
+6. The Khepera II curve: the RoadNarrows white-paper table (rnr-sdk, KheCmdBase.py)
    less its far-field floor (80 raw at 100 mm, which RoadNarrows treats as no object), plus
    saturation below 8 mm, a sensor squarely facing a wall at distance d. The response gets
    a distance offset d0 (the table falls off more slowly than 1/d^2):

@@ -1,4 +1,5 @@
-//! Khepera Simulator 2.0 `.world` import (format: `reference/ksim-world-format.md`).
+//! Khepera Simulator 2.0 `.world` import (the format: Olivier Michel's Khepera Simulator 2.0
+//! user manual, 1996, and its source, `SRC/world.c` of the KSim 2.0 package).
 //!
 //! A KSim world is a 1000 x 1000 mm arena with its origin at the top-left and y pointing
 //! down the screen. It carries two descriptions of the same scene: an obstacle bitmap

@@ -110,7 +110,7 @@ impl IrCurve {
     };
 
     /// The Khepera II: fitted by `tools/fit-ir.py` to the RoadNarrows white-paper
-    /// calibration of a Khepera II (`reference/khepera-robot.md` §4: 1000 raw at 10 mm, 450
+    /// calibration of a Khepera II (RoadNarrows' rnr-sdk, `KheCmdBase.py`: 1000 raw at 10 mm, 450
     /// at 20, 190 at 40, 150 at 50, ... 80 at 100 mm, 1023 below 8 mm) less its far-field
     /// floor (80 raw at 100 mm, the level RoadNarrows treats as no object), a sensor facing
     /// a flat wall. A, B and d₀ are fitted (σ and the cone are the Khepera I fit's: that

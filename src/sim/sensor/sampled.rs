@@ -2,9 +2,11 @@
 //! Evorobot `.sample` files of Miglino, Lund & Nolfi's "sampling" approach).
 //!
 //! A table holds, for each of `distances` gaps and `angles` orientations, the 8 sensor
-//! activations (0..1) of a real robot facing an obstacle. Lookup, as recommended in
-//! `reference/ksim-world-format.md` §14: for every obstacle near the robot, the obstacle's
-//! point nearest to the robot's centre gives
+//! activations (0..1) of a real robot facing an obstacle (the files and their loader:
+//! `xdiscrim/khepera-*.sample` and `lib/robot-env.cpp` of Stefano Nolfi's evorobotpy2).
+//! Lookup, as Evorobot's `updateInfraredSensor` does it but with its wall convention for
+//! every obstacle: for every obstacle near the robot, the obstacle's point nearest to the
+//! robot's centre gives
 //!
 //! * the gap: centre distance − body radius; row `k = round((gap − first) / step)`,
 //!   clamped to the table (the wall convention, row k ↔ gap 5 + 2k mm, for posts too);
