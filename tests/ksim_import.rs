@@ -128,6 +128,15 @@ fn covered(w: &World, px: usize, py: usize) -> bool {
 }
 
 #[test]
+fn a_sample_saved_with_a_byte_order_mark_imports_the_same() {
+    let Some(dir) = worlds_dir() else { return };
+    let (text, world) = load(&dir, "T");
+    let bom = format!("\u{FEFF}{text}");
+    let (again, format) = parse_bytes("T.world", bom.as_bytes()).unwrap_or_else(|d| panic!("{d}"));
+    assert_eq!((again, format), (world, Format::Ksim));
+}
+
+#[test]
 fn samples_have_the_reference_object_counts() {
     let Some(dir) = worlds_dir() else { return };
     for s in &SAMPLES {

@@ -221,6 +221,13 @@ fn documented_example_parses() {
 }
 
 #[test]
+fn a_leading_byte_order_mark_is_skipped() {
+    let text = "yaks-net 1\nlayers 2 1\nweights 0.5 1\n  -1\n";
+    let with = NetFile::parse_bytes(format!("\u{FEFF}{text}").as_bytes()).expect("with a BOM");
+    assert_eq!(with, NetFile::parse(text).expect("without"));
+}
+
+#[test]
 fn hand_made_net_without_provenance() {
     let f = NetFile::parse("\n  # a hand-made net\n\nyaks-net 1\nlayers 2 1\nweights 0.5 1\n  -1\n").expect("valid");
     assert_eq!(f.network.weights(), &[0.5, 1.0, -1.0]);

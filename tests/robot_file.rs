@@ -33,6 +33,12 @@ fn odd() -> RobotSpec {
     RobotSpec::from_text(ODD_ROBOT, Path::new(".")).expect("the odd robot reads")
 }
 
+#[test]
+fn a_leading_byte_order_mark_is_skipped() {
+    let bom = format!("\u{FEFF}{ODD_ROBOT}");
+    assert_eq!(RobotSpec::from_text(&bom, Path::new(".")).expect("with a BOM"), odd());
+}
+
 fn ok(mut cmd: Command, dir: &Path) -> String {
     cmd.current_dir(dir);
     let what = format!("{cmd:?}");

@@ -77,6 +77,21 @@ fn numbers_take_signs_decimals_and_exponents() {
 }
 
 #[test]
+fn a_leading_byte_order_mark_is_skipped() {
+    let text = "# a world saved by a Windows editor\narena 500 400\nstart 250 200 0\n";
+    let bom = format!("\u{FEFF}{text}");
+    assert_eq!(
+        parse_bytes("t.world", bom.as_bytes()).expect("with a BOM"),
+        parse_bytes("t.world", text.as_bytes()).expect("without")
+    );
+    // Without a comment first, the mark would sit in front of the first keyword.
+    let bare = "\u{FEFF}arena 500 400\nstart 250 200 x\n";
+    let d = parse_bytes("t.world", bare.as_bytes()).expect_err("a bad start");
+    assert_eq!(d.items.len(), 1, "{d}");
+    assert_eq!(line_col(&d.source, d.items[0].offset), (2, 15), "{d}");
+}
+
+#[test]
 fn crlf_tabs_comments_and_blank_lines_are_accepted() {
     let unix = "arena 500 400\nstart 250 200 0\n";
     let dos = "\r\n# comment\r\n\tarena\t500   400 # size\r\n\r\n  start 250\t200 0\r\n";

@@ -276,9 +276,9 @@ impl NetFile {
         s
     }
 
-    /// Parse the text of a `.net` file.
+    /// Parse the text of a `.net` file; a leading byte-order mark is skipped.
     pub fn parse(text: &str) -> Result<Self, ParseError> {
-        Parser::default().run(text)
+        Parser::default().run(text.strip_prefix('\u{FEFF}').unwrap_or(text))
     }
 
     /// Parse the bytes of a `.net` file; invalid UTF-8 is an error on the line where it starts.

@@ -100,9 +100,12 @@ pub fn detect_format(text: &str) -> Format {
 }
 
 /// Parse a world from bytes in either format. `file` names the source in messages.
-/// Invalid UTF-8 is an error (located), and the rest of the file is still checked; a file
-/// that is plainly not a world (binary data, a CSV table) gets one message saying so.
+/// A leading UTF-8 byte-order mark (as some Windows editors write) is skipped, and
+/// locations count from after it. Invalid UTF-8 is an error (located), and the rest of the
+/// file is still checked; a file that is plainly not a world (binary data, a CSV table) gets
+/// one message saying so.
 pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<(World, Format), Diagnostics> {
+    let bytes = bytes.strip_prefix("\u{FEFF}".as_bytes()).unwrap_or(bytes);
     let text = String::from_utf8_lossy(bytes);
     let format = detect_format(&text);
     if let Some(d) = not_a_world(bytes, &text, format) {

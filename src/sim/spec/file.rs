@@ -172,12 +172,13 @@ impl RobotSpec {
     }
 
     /// Read a robot file's text; relative table paths are taken from `base` (the file's
-    /// folder).
+    /// folder). A leading byte-order mark is skipped.
     ///
     /// # Errors
     /// The first line at fault, with its column, or a value no robot can have (on the line
     /// that gives it).
     pub fn from_text(text: &str, base: &Path) -> Result<Self, RobotFileError> {
+        let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
         let mut lines = Vec::new();
         for (i, raw) in text.lines().enumerate() {
             let mut w = words(raw);
