@@ -249,24 +249,33 @@ fn test3_is_one_box_over_the_whole_arena() {
 }
 
 /// A world with no room for the robot checks (it can be drawn) with a warning that the
-/// simulating commands refuse it, and is not converted to a Yaks-style file that would not read.
+/// simulating commands refuse it; it converts, and the Yaks-style file checks with the same
+/// warning and is refused by `sim` the same way.
 #[test]
-fn test3_checks_with_a_warning_and_is_not_converted() {
+fn test3_checks_with_a_warning_and_converts_to_a_file_that_does_too() {
     let Some(dir) = worlds_dir() else { return };
     let file = dir.join("test3.world").display().to_string();
-    let yaks = || std::process::Command::new(env!("CARGO_BIN_EXE_yaks-rs"));
-    let out = yaks().args(["world", "check", &file]).output().expect("run yaks-rs");
-    assert!(out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.starts_with("warning: ") && stderr.contains("no room for the robot"), "{stderr}");
     let target = std::env::temp_dir().join(format!("yaks-test3-{}.world", std::process::id()));
-    let out =
-        yaks().args(["world", "convert", &file, "-o", &target.display().to_string()]).output().expect("run yaks-rs");
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not written"));
-    assert!(!target.exists());
-    let out = yaks().args(["sim", &file]).output().expect("run yaks-rs");
-    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let converted = target.display().to_string();
+    let yaks = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_yaks-rs")).args(args).output().expect("run yaks-rs")
+    };
+    let out = yaks(&["world", "convert", &file, "-o", &converted]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (original, _) = yaks::world::load(Path::new(&file)).expect("test3 loads");
+    let (back, format) = yaks::world::load(&target).expect("the converted file loads");
+    assert_eq!((back.boxes, format), (original.boxes, Format::Yaks));
+    for (f, format) in [(&file, "ksim2"), (&converted, "yaks")] {
+        let out = yaks(&["world", "check", f]);
+        assert!(out.status.success(), "{f}");
+        assert!(String::from_utf8_lossy(&out.stdout).contains(&format!("ok ({format})")), "{f}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.starts_with("warning: ") && stderr.contains("no room for the robot"), "{f}: {stderr}");
+        let out = yaks(&["sim", f]);
+        assert_eq!(out.status.code(), Some(2), "{f}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stderr).contains("no free place"), "{f}");
+    }
+    std::fs::remove_file(&target).ok();
 }
 
 #[test]

@@ -161,8 +161,7 @@ pub(super) fn run(cmd: WorldCommand) -> Result<(), Failure> {
 /// for `-`, to standard output.
 fn write_world(output: &Path, header: String, world: &World) -> Result<(), Failure> {
     let text = header + &world::yaks_style::write(world);
-    // What is written must read back: a KSim world without room for the robot imports, but
-    // the Yaks-style format refuses it, and a file that `world check` refuses helps nobody.
+    // What is written must read back: a file that `world check` refuses helps nobody.
     if let Err(d) = world::parse_bytes(&output.display().to_string(), text.as_bytes()) {
         return Err(Failure::Input(format!("error: not written: the Yaks-style file would not read back:\n{d}")));
     }

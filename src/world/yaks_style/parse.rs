@@ -452,8 +452,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-/// Starts and zones must lie in the arena; a robot at a start must not touch anything; a
-/// world without starts must have room for one somewhere.
+/// Starts and zones must lie in the arena; a robot at a start must not touch anything. A
+/// world without starts and without room for the robot is not refused here, in either format:
+/// it can be drawn and converted, `world check` warns, and the simulating commands refuse it.
 fn check_placements(world: &World, places: &Places, errors: &mut Vec<Diagnostic>) {
     let arena = world.arena;
     let size = format!("0..{} x 0..{}", arena.width_mm, arena.height_mm);
@@ -476,19 +477,6 @@ fn check_placements(world: &World, places: &Places, errors: &mut Vec<Diagnostic>
                 }),
             );
         }
-    }
-    if world.starts.is_empty()
-        && limits::free_place(world).is_none()
-        && let Some(at) = &places.arena
-    {
-        errors.push(
-            at.error(None, format!("the world has no starts and no room for a {KHEPERA_II_DIAMETER_MM} mm Khepera II"))
-                .with_help(format!(
-                    "without starts the robot starts at a random free place; none was found on a grid of {n} x {n} \
-                     points over the arena: add a `start`, or make room",
-                    n = limits::FREE_GRID
-                )),
-        );
     }
     for (z, at) in world.zones.iter().zip(&places.zones) {
         if !arena.contains(z.center) {
