@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use yaks::world::{
-    Arena, BoxObstacle, Cylinder, Light, Origin, Point, Start, Wall, World, Zone, geometry, limits, line_col,
-    parse_bytes, yaks_style,
+    Arena, BoxObstacle, Cylinder, Light, MAX_SHOWN_ERRORS, Origin, Point, Start, Wall, World, Zone, geometry, limits,
+    line_col, parse_bytes, yaks_style,
 };
 
 fn parse(text: &str) -> Result<World, yaks::world::Diagnostics> {
@@ -74,6 +74,29 @@ fn numbers_take_signs_decimals_and_exponents() {
     assert_eq!(w.lights[0].position, p(-1.5, 0.5));
     assert_eq!(w.lights[1].position, p(2.0, 0.1));
     assert_eq!(w.lights[1].intensity, 3.0);
+}
+
+#[test]
+fn megabytes_of_junk_keep_only_the_errors_shown_and_count_the_rest() {
+    // 3 MB: a line's comment costs no error.
+    let lines = 100_000;
+    let junk = format!("lamp 1 2 # {}\n", "-".repeat(20)).repeat(lines);
+    let d = parse_bytes("junk.world", junk.as_bytes()).expect_err("junk");
+    // One error a line, and the missing arena; only those shown are kept.
+    assert_eq!(d.count(), lines + 1);
+    assert_eq!(d.items.len(), MAX_SHOWN_ERRORS);
+    let shown: Vec<usize> = d.items.iter().map(|e| d.line_col(e.offset).0).collect();
+    assert_eq!(shown, [1].into_iter().chain(1..MAX_SHOWN_ERRORS).collect::<Vec<_>>());
+    let report = yaks::world::WorldError::Invalid(d).report();
+    assert!(
+        report.ends_with(&format!("… and {} more errors\n\njunk.world: {} errors found", lines + 1 - 20, lines + 1)),
+        "{}",
+        &report[report.len() - 200..]
+    );
+    // The same for a KSim file whose every bitmap word is junk.
+    let ksim = format!("0,0\nbrick\n0\nlamp\n0\ncork\n0\n{}", "zz,\n".repeat(8000));
+    let d = parse_bytes("junk.world", ksim.as_bytes()).expect_err("junk bitmap");
+    assert_eq!((d.count(), d.items.len()), (8000, MAX_SHOWN_ERRORS), "{d}");
 }
 
 #[test]

@@ -40,21 +40,80 @@ impl Diagnostic {
     }
 }
 
-/// All the problems found in one file, with the text needed to show them.
+/// The problems found in one file, with the text needed to show them.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Diagnostics {
     /// The file name as the user gave it.
     pub file: String,
     /// The file's text (invalid UTF-8 replaced by U+FFFD).
     pub source: String,
-    /// The problems, in source order.
+    /// The problems kept, in source order: the parsers keep the first [`MAX_SHOWN_ERRORS`].
     pub items: Vec<Diagnostic>,
+    /// Problems found after those and only counted, so that a file of junk costs memory for
+    /// its text, not for millions of messages.
+    pub not_kept: usize,
 }
 
 impl Diagnostics {
+    /// The problems in `items`, none left out.
+    pub fn new(file: impl Into<String>, source: impl Into<String>, items: Vec<Diagnostic>) -> Self {
+        Self { file: file.into(), source: source.into(), items, not_kept: 0 }
+    }
+
     /// 1-based (line, column) of a byte offset; columns count characters.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
         line_col(&self.source, offset)
+    }
+
+    /// How many problems were found, the ones not kept too.
+    pub fn count(&self) -> usize {
+        self.items.len() + self.not_kept
+    }
+}
+
+/// The problems of a file as a parser finds them, in any order: the first
+/// [`MAX_SHOWN_ERRORS`] in file order are kept, the others only counted.
+#[derive(Debug, Default)]
+pub(crate) struct Collected {
+    kept: Vec<Diagnostic>,
+    found: usize,
+}
+
+impl Collected {
+    /// Record a problem; once [`MAX_SHOWN_ERRORS`] are kept, it replaces the kept one placed
+    /// last in the file if it comes before it, else it is only counted.
+    pub(crate) fn push(&mut self, d: Diagnostic) {
+        self.found += 1;
+        if self.kept.len() < MAX_SHOWN_ERRORS {
+            self.kept.push(d);
+        } else if let Some(last) = self.kept.iter_mut().max_by_key(|k| k.offset)
+            && d.offset < last.offset
+        {
+            *last = d;
+        }
+    }
+
+    /// How many problems were recorded, kept or not.
+    pub(crate) fn len(&self) -> usize {
+        self.found
+    }
+
+    /// Whether no problem was recorded.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.found == 0
+    }
+
+    /// The kept problems in file order, with the count of the others.
+    pub(crate) fn into_diagnostics(mut self, file: &str, source: &str) -> Diagnostics {
+        self.kept.sort_by_key(|d| d.offset);
+        let not_kept = self.found - self.kept.len();
+        Diagnostics { not_kept, ..Diagnostics::new(file, source, self.kept) }
+    }
+}
+
+impl Extend<Diagnostic> for Collected {
+    fn extend<I: IntoIterator<Item = Diagnostic>>(&mut self, items: I) {
+        items.into_iter().for_each(|d| self.push(d));
     }
 }
 
@@ -138,7 +197,7 @@ impl fmt::Display for Diagnostics {
                 writeln!(f, "{gutter} = help: {help}")?;
             }
         }
-        if let Some(more) = self.items.len().checked_sub(MAX_SHOWN_ERRORS).filter(|&n| n > 0) {
+        if let Some(more) = self.count().checked_sub(MAX_SHOWN_ERRORS).filter(|&n| n > 0) {
             writeln!(f, "\n… and {more} more error{}", if more == 1 { "" } else { "s" })?;
         }
         Ok(())
@@ -198,7 +257,7 @@ mod tests {
     #[test]
     fn long_lines_are_cut_around_the_caret() {
         let source = format!("{}bad{}", "a,".repeat(3000), ",b".repeat(3000));
-        let d = Diagnostics { file: "k.world".into(), source, items: vec![Diagnostic::new(6000, 3, "bad word")] };
+        let d = Diagnostics::new("k.world", source, vec![Diagnostic::new(6000, 3, "bad word")]);
         let text = d.to_string();
         let lines: Vec<&str> = text.lines().collect();
         assert!(lines[2].starts_with("1 | …") && lines[2].ends_with('…') && lines[2].contains("bad"), "{text}");
@@ -211,7 +270,7 @@ mod tests {
     fn at_most_twenty_errors_are_shown() {
         let source = "x\n".repeat(30);
         let items = (0..30).map(|i| Diagnostic::new(2 * i, 1, "bad")).collect();
-        let text = Diagnostics { file: "j".into(), source, items }.to_string();
+        let text = Diagnostics::new("j", source, items).to_string();
         assert_eq!(text.matches(": error: bad").count(), 20);
         assert!(text.contains("j:20:1: error") && !text.contains("j:21:1"), "{text}");
         assert!(text.trim_end().ends_with("… and 10 more errors"), "{text}");
@@ -219,11 +278,11 @@ mod tests {
 
     #[test]
     fn renders_location_line_and_caret() {
-        let d = Diagnostics {
-            file: "w.world".into(),
-            source: "arena 10 10\n\tbox 1 x 3 4\r\n".into(),
-            items: vec![Diagnostic::new(19, 1, "bad number `x`").with_help("write a number")],
-        };
+        let d = Diagnostics::new(
+            "w.world",
+            "arena 10 10\n\tbox 1 x 3 4\r\n",
+            vec![Diagnostic::new(19, 1, "bad number `x`").with_help("write a number")],
+        );
         let text = d.to_string();
         assert_eq!(
             text,

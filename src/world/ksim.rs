@@ -12,7 +12,7 @@
 //! angles counter-clockwise): a KSim point (x, y) becomes (x, 1000 - y), and a KSim brick
 //! angle a becomes -a, because KSim bricks turn clockwise on screen.
 
-use super::diagnostic::clip_text;
+use super::diagnostic::{Collected, clip_text};
 use super::limits::{self, Item};
 use super::{
     BoxObstacle, DEFAULT_LIGHT_INTENSITY, Diagnostic, Diagnostics, KsimObject, KsimObjectKind, Light, Origin, Point,
@@ -53,7 +53,7 @@ const HELP_TRAILING: &str = "the object list ends at the first object whose fift
 /// become lights of intensity 1; the whole object list is kept in [`Origin::Ksim`]. Every
 /// problem found is reported, located at the offending token.
 pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
-    let mut p = Parser { tokens: tokenize(text), errors: Vec::new(), object_places: Vec::new() };
+    let mut p = Parser { tokens: tokenize(text), errors: Collected::default(), object_places: Vec::new() };
     let has_objects = p.header();
     let pixels = p.bitmap();
     let objects = if has_objects { p.objects() } else { Vec::new() };
@@ -62,9 +62,7 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
         p.report(t.offset, t.text.len(), message, HELP_NO_OBJECTS);
     }
     if !p.errors.is_empty() {
-        let mut items = p.errors;
-        items.sort_by_key(|d| d.offset);
-        return Err(Diagnostics { file: file.into(), source: text.into(), items });
+        return Err(p.errors.into_diagnostics(file, text));
     }
 
     let mut world = World::empty(ARENA_MM, ARENA_MM);
@@ -83,7 +81,7 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
         }
         Origin::Yaks => Vec::new(),
     };
-    let mut items = Vec::new();
+    let mut items = Collected::default();
     for v in limits::check(&world) {
         let object = match v.item {
             Item::KsimObject(i) => Some(i),
@@ -99,8 +97,7 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
         items.push(Diagnostic::new(offset, len, v.message).with_help(v.help));
     }
     if !items.is_empty() {
-        items.sort_by_key(|d| d.offset);
-        return Err(Diagnostics { file: file.into(), source: text.into(), items });
+        return Err(items.into_diagnostics(file, text));
     }
     Ok(world)
 }
@@ -141,7 +138,7 @@ fn tokenize(text: &str) -> Vec<Token<'_>> {
 
 struct Parser<'a> {
     tokens: Vec<Token<'a>>,
-    errors: Vec<Diagnostic>,
+    errors: Collected,
     /// (offset, length) of the five fields of each object read, in list order.
     object_places: Vec<[(usize, usize); OBJECT_FIELDS]>,
 }

@@ -71,7 +71,7 @@ impl WorldError {
             WorldError::Io { .. } => format!("error: {self}"),
             WorldError::Invalid(d) if d.items.iter().any(|i| !i.show_source) => d.to_string().trim_end().to_string(),
             WorldError::Invalid(d) => {
-                let n = d.items.len();
+                let n = d.count();
                 format!("{d}\n{}: {n} error{} found", d.file, if n == 1 { "" } else { "s" })
             }
         }
@@ -109,7 +109,7 @@ pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<(World, Format), Diagnost
     let text = String::from_utf8_lossy(bytes);
     let format = detect_format(&text);
     if let Some(d) = not_a_world(bytes, &text, format) {
-        return Err(Diagnostics { file: file.into(), source: text.into_owned(), items: vec![d] });
+        return Err(Diagnostics::new(file, text, vec![d]));
     }
     let mut utf8_error = None;
     if let Err(e) = std::str::from_utf8(bytes) {
@@ -125,10 +125,14 @@ pub fn parse_bytes(file: &str, bytes: &[u8]) -> Result<(World, Format), Diagnost
     };
     match (result, utf8_error) {
         (Ok(w), None) => Ok((w, format)),
-        (Ok(_), Some(e)) => Err(Diagnostics { file: file.into(), source: text.into_owned(), items: vec![e] }),
+        (Ok(_), Some(e)) => Err(Diagnostics::new(file, text, vec![e])),
         (Err(mut d), Some(e)) => {
             d.items.insert(0, e);
             d.items.sort_by_key(|d| d.offset);
+            if d.items.len() > MAX_SHOWN_ERRORS {
+                d.items.truncate(MAX_SHOWN_ERRORS);
+                d.not_kept += 1;
+            }
             Err(d)
         }
         (Err(d), None) => Err(d),

@@ -6,7 +6,7 @@
 use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
-use crate::world::diagnostic::clip_text;
+use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, Violation};
 use crate::world::{
@@ -114,7 +114,7 @@ struct Places {
 /// A world that parses is then held to the [`limits`], each violation
 /// located at the statement (or field) that breaks it.
 pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
-    let mut errors = Vec::new();
+    let mut errors = Collected::default();
     let mut world = World::empty(0.0, 0.0);
     let mut arena_at: Option<usize> = None;
     let mut name_at: Option<usize> = None;
@@ -154,12 +154,7 @@ pub fn parse(file: &str, text: &str) -> Result<World, Diagnostics> {
         }
     }
 
-    if errors.is_empty() {
-        Ok(world)
-    } else {
-        errors.sort_by_key(|d| d.offset);
-        Err(Diagnostics { file: file.into(), source: text.into(), items: errors })
-    }
+    if errors.is_empty() { Ok(world) } else { Err(errors.into_diagnostics(file, text)) }
 }
 
 /// Where a limit's violation was written.
@@ -185,7 +180,7 @@ fn locate(v: Violation, places: &Places) -> Diagnostic {
 }
 
 struct Ctx<'e> {
-    errors: &'e mut Vec<Diagnostic>,
+    errors: &'e mut Collected,
     /// Line of the first `arena`, once seen.
     arena_at: &'e mut Option<usize>,
     /// Line of the first `name`, once seen.
@@ -218,7 +213,7 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         return;
     };
     let v = |i: usize| values[i].value;
-    let positive = |i: usize, what: &str, errors: &mut Vec<Diagnostic>| {
+    let positive = |i: usize, what: &str, errors: &mut Collected| {
         let ok = values[i].value > 0.0;
         if !ok {
             errors.push(values[i].error(format!("{what} must be positive, not {}", values[i].value)));
@@ -344,7 +339,7 @@ fn numeric_fields(
     keyword: &Token,
     fields: &[Token],
     line_end: usize,
-    errors: &mut Vec<Diagnostic>,
+    errors: &mut Collected,
 ) -> Option<Vec<Num>> {
     let n = spec.positional.len();
     let before = errors.len();
@@ -405,8 +400,8 @@ fn is_key(spec: &Spec, t: &Token) -> bool {
 }
 
 /// A number: optional sign, digits with an optional decimal point, optional exponent.
-fn number(t: &Token, errors: &mut Vec<Diagnostic>) -> Option<Num> {
-    let bad = |errors: &mut Vec<Diagnostic>, message: String| {
+fn number(t: &Token, errors: &mut Collected) -> Option<Num> {
+    let bad = |errors: &mut Collected, message: String| {
         errors.push(t.error(message).with_help("numbers look like 120, -3.5 or 1e3 (mm or degrees)"));
         None
     };
@@ -455,7 +450,7 @@ fn edit_distance(a: &str, b: &str) -> usize {
 /// Starts and zones must lie in the arena; a robot at a start must not touch anything. A
 /// world without starts and without room for the robot is not refused here, in either format:
 /// it can be drawn and converted, `world check` warns, and the simulating commands refuse it.
-fn check_placements(world: &World, places: &Places, errors: &mut Vec<Diagnostic>) {
+fn check_placements(world: &World, places: &Places, errors: &mut Collected) {
     let arena = world.arena;
     let size = format!("0..{} x 0..{}", arena.width_mm, arena.height_mm);
     let radius = KHEPERA_II_DIAMETER_MM / 2.0;
