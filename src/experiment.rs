@@ -22,6 +22,12 @@ impl Experiment {
         }
     }
 
+    /// The experiment a world is for when nothing else says: the maze if it has zones (the
+    /// maze's fitness counts visits to them), else avoid walls.
+    pub fn of_world(world: &crate::world::World) -> Self {
+        if world.zones.is_empty() { Experiment::AvoidWalls } else { Experiment::Maze }
+    }
+
     /// The experiment of a name.
     pub fn from_name(name: &str) -> Option<Self> {
         [Experiment::AvoidWalls, Experiment::Maze].into_iter().find(|e| e.name() == name)

@@ -201,3 +201,45 @@ fn drive_selects_its_robot_of_a_lockstep_team_or_is_refused() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("it is a single robot, not a team server"), "{err}");
 }
+
+/// The maze moves its zones in `run` (its experiment's), and so, by default, in `serve` and
+/// `fake-khepera`: driven in lockstep, the maze champion's log is `run`'s step for step, past
+/// its zone visits.
+#[test]
+fn a_lockstep_maze_moves_its_zones_as_run_does() {
+    let dir = scratch("serve-maze");
+    let net = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/maze-champion.net");
+    let net = net.to_str().expect("utf-8");
+    let world = world_path("maze.world");
+    let world = world.to_str().expect("utf-8");
+    let yaks = || Command::new(env!("CARGO_BIN_EXE_yaks-rs"));
+    let episode = ["--start", "0", "--seed", "1"];
+    let (ok, run_out, err) = finish(
+        yaks().args(["run", world, net, "--steps", "600", "--trajectory", "run.csv"]).args(episode).current_dir(&dir),
+        Duration::from_secs(30),
+    );
+    assert!(ok, "{run_out}{err}");
+    assert!(run_out.contains("experiment:  maze") && !run_out.contains("zone visits: 0"), "{run_out}");
+    let expected = columns(&dir.join("run.csv"), true);
+    let steps = expected.len().to_string();
+    for (command, args) in [
+        ("serve", &[world, "--tcp", "127.0.0.1:0", "--lockstep"][..]),
+        ("fake-khepera", &["--world", world, "--lockstep"][..]),
+    ] {
+        let (_child, first) = start_yaks(command, &[args, &episode].concat());
+        let port = first.split(' ').next().expect("an address");
+        let log = format!("{command}.csv");
+        let (ok, out, err) = finish(
+            yaks()
+                .args(["drive", "--port", port, net, "--steps", &steps, "--period-ms", "0", "--log", &log])
+                .current_dir(&dir),
+            Duration::from_secs(60),
+        );
+        assert!(ok, "{command}: {out}{err}");
+        let got = columns(&dir.join(&log), false);
+        assert_eq!(got.len(), expected.len(), "{command}");
+        for (i, (e, g)) in expected.iter().zip(&got).enumerate() {
+            assert_eq!(e, g, "{command}: step {}", i + 1);
+        }
+    }
+}

@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use clap::Args;
 
 use super::{Failure, world::load};
+use yaks::experiment::Experiment;
 use yaks::khepera::fake::{self, Brain, Clock, FakeKhepera, FakeServer, FaultSpec, ServeOptions};
 use yaks::khepera::protocol::{BAUD_RATES, PRACTICAL_MAX_SPEED, StopBits};
 use yaks::robot::STEP_S;
@@ -52,9 +53,11 @@ pub struct FakeArgs {
     /// Faults to inject, e.g. pace,banner,drop=0.01 (see protocol/README.md).
     #[arg(long, value_name = "SPEC", default_value = "")]
     faults: String,
-    /// Move a zone when it is visited (what `run` does for the maze experiment).
-    #[arg(long)]
-    relocate_zones: bool,
+    /// Move a zone when it is visited. Default: as `run` does, by the world's experiment (a
+    /// world with zones is the maze's, whose zones move); `--relocate-zones=false` keeps
+    /// them in place, `--relocate-zones` moves them in any world.
+    #[arg(long, value_name = "BOOL", num_args = 0..=1, require_equals = true, default_missing_value = "true")]
+    relocate_zones: Option<bool>,
     /// The simulated robot.
     #[command(flatten)]
     robot_flags: super::robot_flags::HardwareFlags,
@@ -76,9 +79,10 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     // Exactly the SimConfig `run` builds.
     // The robot takes any speed up to its limit: full speed is the driver's.
     let spec = RobotSpec { max_speed: PRACTICAL_MAX_SPEED, ..args.robot_flags.spec()? };
-    let config = spec.sim_config(args.relocate_zones, Variation::NONE);
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("error: --faults: {e}")))?;
     let (world, _) = load(&world_path)?;
+    let relocate = args.relocate_zones.unwrap_or(Experiment::of_world(&world) == Experiment::Maze);
+    let config = spec.sim_config(relocate, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
     let start = args.episode.start_choice();
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };

@@ -181,8 +181,7 @@ pub(super) fn load_world_and_net(
     let experiment = match (experiment, file.provenance.experiment) {
         (Some(e), _) => e.into(),
         (None, Some(e)) => e,
-        (None, None) if world.zones.is_empty() => Experiment::AvoidWalls,
-        (None, None) => Experiment::Maze,
+        (None, None) => Experiment::of_world(&world),
     };
     Ok((world, file, experiment))
 }

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::{Failure, world::load};
+use yaks::experiment::Experiment;
 use yaks::khepera::fake::{self, Clock, FakeServer, ServeOptions};
 use yaks::khepera::protocol::PRACTICAL_MAX_SPEED;
 use yaks::sim::{RobotSpec, Variation};
@@ -32,9 +33,11 @@ pub struct ServeArgs {
     /// Where robot 0 starts, and the seed.
     #[command(flatten)]
     episode: super::robot_flags::EpisodeFlags,
-    /// Move a zone when it is visited (what `run` does for the maze experiment).
-    #[arg(long)]
-    relocate_zones: bool,
+    /// Move a zone when it is visited. Default: as `run` does, by the world's experiment (a
+    /// world with zones is the maze's, whose zones move); `--relocate-zones=false` keeps
+    /// them in place, `--relocate-zones` moves them in any world.
+    #[arg(long, value_name = "BOOL", num_args = 0..=1, require_equals = true, default_missing_value = "true")]
+    relocate_zones: Option<bool>,
     /// The simulated robots.
     #[command(flatten)]
     robot_flags: super::robot_flags::HardwareFlags,
@@ -43,8 +46,9 @@ pub struct ServeArgs {
 pub(super) fn run(args: ServeArgs) -> Result<(), Failure> {
     // The robot takes any speed up to its limit: full speed is the driver's.
     let spec = RobotSpec { max_speed: PRACTICAL_MAX_SPEED, ..args.robot_flags.spec()? };
-    let config = spec.sim_config(args.relocate_zones, Variation::NONE);
     let (world, _) = load(&args.world)?;
+    let relocate = args.relocate_zones.unwrap_or(Experiment::of_world(&world) == Experiment::Maze);
+    let config = spec.sim_config(relocate, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };
     let team = fake::team(world, ir, config, args.robots, args.episode.start_choice(), args.episode.seed, clock)
