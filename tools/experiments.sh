@@ -7,7 +7,7 @@
 #   tools/experiments.sh [OUT_DIR] [SEEDS...]      default: runs/experiments, seeds 101..110
 #
 # Seeds 101..110 were not used while the defaults were chosen (the sweep used 1..5).
-# Extra evolve flags for both experiments: EVOLVE_ARGS="--steps 200" (the literal reading).
+# Extra evolve flags for both experiments: EVOLVE_ARGS="--steps 200 --trials 1" (the paper's literal setting).
 # Only one experiment: EXPERIMENTS="maze". About 15 minutes on 2 cores for 10 seeds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
