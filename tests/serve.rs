@@ -80,6 +80,8 @@ fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
         "0",
         "--motor-noise",
         "0",
+        // A world with zones is the maze's, whose zones move when visited: this one stays.
+        "--relocate-zones=false",
     ]);
     let (ok, out, err) = yaks_client(&address);
     assert!(ok, "{out}{err}");
