@@ -62,7 +62,7 @@ const NOT_RUN: &[(&str, &str)] = &[
 
 /// Commands the docs write for a behaviour another branch brings, with which: each must
 /// fail until then.
-const PENDING: &[(&str, &str)] = &[("yaks-rs fake-khepera worlds/", "fake-khepera takes its world as an argument")];
+const PENDING: &[(&str, &str)] = &[];
 
 /// One runnable line of a doc.
 #[derive(Debug, Clone, PartialEq)]
