@@ -29,7 +29,7 @@ fn load(path: PathBuf) -> Option<World> {
 fn run(bencher: divan::Bencher, world: Option<World>) {
     let Some(world) = world else { return };
     let ir = GeometricIr::default();
-    let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
     let config = SimConfig { motor_noise: 0.05, ..SimConfig::default() };
     bencher.counter(ItemsCount::new(STEPS)).bench_local(|| {
         let mut robot = SimRobot::new(&world, &scene, &ir, config.clone(), StartChoice::Random, 7).expect("start");
@@ -111,7 +111,7 @@ fn check_and_scene_100k_boxes(bencher: divan::Bencher) {
     let ir = GeometricIr::default();
     bencher.bench_local(|| {
         let Ok((world, _)) = yaks::world::parse_bytes("boxes.world", text.as_bytes()) else { return 0 };
-        Scene::new(&world, Body::default().radius_mm() + ir.range_mm()).grid_len().1
+        Scene::new(&world, Body::default().scene_reach_mm(&ir)).grid_len().1
     });
 }
 

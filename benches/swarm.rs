@@ -32,7 +32,7 @@ fn config() -> SimConfig {
 fn lone_maze(bencher: divan::Bencher) {
     let world = world("maze.world");
     let ir = GeometricIr::default();
-    let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
     const STEPS: usize = 20_000;
     bencher.counter(ItemsCount::new(STEPS)).bench_local(|| {
         let mut robot = SimRobot::new(&world, &scene, &ir, config(), StartChoice::Random, 7).expect("start");
@@ -48,7 +48,7 @@ fn lone_maze(bencher: divan::Bencher) {
 fn team(bencher: divan::Bencher, name: &str, robots: usize, steps: u64) {
     let world = world(name);
     let ir = GeometricIr::default();
-    let scene = Scene::new(&world, Body::default().radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
     bencher.counter(ItemsCount::new(robots * steps as usize)).bench_local(|| {
         let mut team = Swarm::new(&world, &scene, &ir, config(), robots, StartChoice::Random, 7).expect("start");
         let mut controllers = vec![Braitenberg::default(); robots];
@@ -83,7 +83,7 @@ fn ir_read_with_a_robot(bencher: divan::Bencher, robot: bool) {
     let world = world("arena.world");
     let ir = GeometricIr::default();
     let body = Body::default();
-    let scene = Scene::new(&world, body.radius_mm() + ir.range_mm());
+    let scene = Scene::new(&world, body.scene_reach_mm(&ir));
     let other = [yaks::sim::scene::Obstacle::disc(parry2d::math::Vector::new(380.0, 300.0), 35.0)];
     let others: &[_] = if robot { &other } else { &[] };
     let pose = yaks::sim::Pose { x_mm: 300.0, y_mm: 300.0, heading_rad: 0.0 };
