@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use divan::counter::ItemsCount;
 use yaks::controller::{Braitenberg, control_step};
-use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
 use yaks::world::World;
 

@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use yaks::analysis::{AnalysisOptions, Report, analyze};
 use yaks::controller::{NetController, NetFile};
 use yaks::sim::episode::run_episode;
-use yaks::sim::sensor::{GeometricIr, SensorModel};
+use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
 use yaks::world::maze::{MazeSpec, perfect_maze};
 use yaks::world::{Point, World};

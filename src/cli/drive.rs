@@ -272,8 +272,7 @@ impl Log {
     /// Create the file and write the header (a full disk fails here, before the robot is
     /// opened).
     fn create(path: &Path) -> Result<Self, Failure> {
-        let file =
-            File::create(path).map_err(|e| Failure::Input(format!("cannot create {}: {e}", path.display())))?;
+        let file = File::create(path).map_err(|e| Failure::Input(format!("cannot create {}: {e}", path.display())))?;
         let mut log = Self { file, path: path.to_path_buf(), whole: 0, rows: 0 };
         log.write_line(LOG_HEADER).map_err(|e| Failure::cannot_write(path, &e))?;
         Ok(log)

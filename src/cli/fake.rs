@@ -70,10 +70,11 @@ pub struct FakeArgs {
 const DEFAULT_TCP_IDLE_S: u64 = 60;
 
 pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
-    let world_path =
-        args.world.clone().or_else(|| args.world_flag.clone()).ok_or_else(|| {
-            Failure::Input("fake-khepera needs a world: yaks-rs fake-khepera WORLD".to_string())
-        })?;
+    let world_path = args
+        .world
+        .clone()
+        .or_else(|| args.world_flag.clone())
+        .ok_or_else(|| Failure::Input("fake-khepera needs a world: yaks-rs fake-khepera WORLD".to_string()))?;
     if !BAUD_RATES.contains(&args.baud) {
         return Err(Failure::Input(format!("--baud must be one of {BAUD_RATES:?}, not {}", args.baud)));
     }
@@ -105,8 +106,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let stop_bits = if args.one_stop_bit { StopBits::One } else { StopBits::Two };
     let tcp_idle = (args.tcp_idle_timeout_s > 0).then(|| Duration::from_secs(args.tcp_idle_timeout_s));
     let options = ServeOptions { faults, baud: args.baud, stop_bits, tcp: args.tcp, concurrent_tcp: false, tcp_idle };
-    let server =
-        FakeServer::start(brain, options).map_err(|e| Failure::Runtime(format!("cannot serve: {e}")))?;
+    let server = FakeServer::start(brain, options).map_err(|e| Failure::Runtime(format!("cannot serve: {e}")))?;
     let mut first = server.pty_path().to_string();
     if let Some(addr) = server.tcp_addr() {
         first.push_str(&format!(" tcp:{addr}"));

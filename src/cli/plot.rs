@@ -86,8 +86,7 @@ pub(super) fn run(args: PlotArgs) -> Result<(), Failure> {
             (None, _, _) => plot_title(logs),
         };
         let opts = PlotOptions { title: Some(title), ..PlotOptions::default() };
-        let svg = render::fitness_svg(logs, &opts)
-            .map_err(|e| Failure::Input(format!("{}: {e}", output.display())))?;
+        let svg = render::fitness_svg(logs, &opts).map_err(|e| Failure::Input(format!("{}: {e}", output.display())))?;
         write_picture(&output, &svg, args.png_scale)?;
         println!("plot: {} ({} run{})", output.display(), logs.len(), if logs.len() == 1 { "" } else { "s" });
     }
