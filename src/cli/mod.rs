@@ -76,9 +76,10 @@ pub enum Command {
 pub enum Failure {
     /// Bad input or usage (exit code 2): the message says what to fix.
     Input(String),
-    /// Bad input whose report labels and locates each problem itself (a world file's
-    /// `FILE:LINE:COL: error: ...` lines): exit code 2, printed as it is.
-    Located(String),
+    /// Bad input whose text is the whole report, labels included (a world file's located
+    /// `FILE:LINE:COL: error: ...` lines, `world check`'s count of bad files): exit code 2,
+    /// printed as it is.
+    Reported(String),
     /// Something went wrong while running (exit code 1).
     Runtime(String),
     /// A signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT) ended the command, which cleaned up: exit
@@ -106,18 +107,18 @@ impl Failure {
         Failure::Runtime(format!("cannot write {}: {e} (the partial file is removed)", path.display()))
     }
 
-    /// The failure as the user reads it: `error: ` and the message, or the located report or
+    /// The failure as the user reads it: `error: ` and the message, or a whole report or
     /// the signal's message as they are.
     pub fn report(&self) -> String {
         match self {
             Failure::Input(m) | Failure::Runtime(m) => format!("error: {}", m.trim_end()),
-            Failure::Located(m) | Failure::Signal { message: m, .. } => m.trim_end().to_string(),
+            Failure::Reported(m) | Failure::Signal { message: m, .. } => m.trim_end().to_string(),
         }
     }
 
     fn exit_code(&self) -> ExitCode {
         match self {
-            Failure::Input(_) | Failure::Located(_) => ExitCode::from(2),
+            Failure::Input(_) | Failure::Reported(_) => ExitCode::from(2),
             Failure::Runtime(_) => ExitCode::from(1),
             Failure::Signal { signal, .. } => ExitCode::from(signals::exit_code(*signal)),
         }

@@ -125,7 +125,7 @@ impl MazeArgs {
 /// Load a world for a command; a bad file is an input error whose message is the full report.
 pub fn load(path: &Path) -> Result<(World, Format), Failure> {
     world::load(path).map_err(|e| match e {
-        world::WorldError::Invalid(_) => Failure::Located(e.report()),
+        world::WorldError::Invalid(_) => Failure::Reported(e.report()),
         _ => Failure::Input(e.report()),
     })
 }
@@ -199,7 +199,7 @@ fn check(files: &[PathBuf]) -> Result<(), Failure> {
     }
     match failed {
         0 => Ok(()),
-        n => Err(Failure::Input(format!("{n} of {} world files have errors", files.len()))),
+        n => Err(Failure::Reported(format!("{n} of {} world files have errors", files.len()))),
     }
 }
 
