@@ -24,6 +24,7 @@
 //! Every other line of an `sh` block must be in [`NOT_RUN`], with the reason it is not run.
 //! Python snippets (`python` blocks) are not run here:
 //! `tests/python/` covers the package and its examples.
+#![cfg(feature = "cli")]
 
 mod khepera_common;
 
