@@ -95,9 +95,12 @@ def test_a_batch_robot_is_the_simulator_with_the_robot_file(root):
 
 
 def cli_error(run_cli, *args):
+    """The CLI's first error line, without the `error: ` the CLI prints before every message."""
     p = run_cli(*args, check=False)
     assert p.returncode == 2
-    return p.stderr.strip().splitlines()[0]
+    line = p.stderr.strip().splitlines()[0]
+    assert line.startswith("error: ")
+    return line.removeprefix("error: ")
 
 
 def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_the_cli_says(root, run_cli, tmp_path):

@@ -80,7 +80,8 @@ def test_a_bad_variation_is_refused_with_the_cli_message(root, run_cli, tmp_path
         p = run_cli("evolve", "worlds/avoid-walls.world", "--variation", bad, "--out", tmp_path / "never", check=False)
         assert p.returncode == 2
         said = p.stderr.strip().splitlines()[0].replace("'--variation <VARIATION>'", "'variation'")
-        assert said.startswith(f"invalid value '{bad}' for 'variation': ")
+        assert said.startswith(f"error: invalid value '{bad}' for 'variation': ")
+        said = said.removeprefix("error: ")
         for make in makers:
             with pytest.raises(ValueError) as e:
                 make(variation=bad)

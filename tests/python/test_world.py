@@ -45,4 +45,4 @@ def test_missing_file(tmp_path, run_cli):
     with pytest.raises(yaks.WorldError) as info:
         yaks.World.load(missing)
     assert info.value.line is None and info.value.column is None
-    assert str(info.value) == run_cli("world", "show", missing, check=False).stderr.rstrip("\n")
+    assert f"error: {info.value}" == run_cli("world", "show", missing, check=False).stderr.rstrip("\n")
