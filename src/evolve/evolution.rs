@@ -17,6 +17,7 @@ use rayon::prelude::*;
 
 use super::evaluate::{EvalError, Evaluator};
 use super::ga::{self, GaError, GaParams};
+use crate::render::csv::LOG_HEADER;
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::StepRecord;
 use crate::sim::{SimRng, StartChoice};
@@ -91,9 +92,6 @@ pub struct GenerationStats {
     /// The post-evaluation score of the generation's champion (`None` without post-evaluation).
     pub champion: Option<f64>,
 }
-
-/// The `log.csv` header.
-pub const LOG_HEADER: &str = "generation,best,mean,std,min,evaluations,seconds,champion";
 
 impl State {
     /// Generation 0: a random population drawn from the run's seed.

@@ -20,8 +20,9 @@ use std::path::{Path, PathBuf};
 use super::checkpoint::{self, CheckpointError, write_atomically};
 use super::config::{RunConfig, shell_quote};
 use super::evaluate::Evaluator;
-use super::evolution::{GenerationStats, LOG_HEADER, State, best_paths, log_row, log_up_to};
+use super::evolution::{GenerationStats, State, best_paths, log_row, log_up_to};
 use crate::controller::Network;
+use crate::render::csv::LOG_HEADER;
 use crate::render::{self, Trajectory};
 
 /// Why a run folder could not be created, resumed or written, in words that say what to do.
@@ -359,7 +360,8 @@ impl RunFolder {
             .iter()
             .map(|(label, records)| Trajectory::from_records(label.clone(), records))
             .collect();
-        let svg = render::run_best_svg(evaluator.world, Path::new(&self.config.world), best, &paths);
+        let svg =
+            render::run_best_svg(evaluator.world, Path::new(&self.config.world), best.generation, best.fitness, &paths);
         pictures.push(save("best.svg", svg)?);
         Ok(pictures)
     }

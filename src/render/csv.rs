@@ -381,12 +381,16 @@ fn parse_rows<'a>(
     Ok((steps, table, header_line))
 }
 
+/// The `log.csv` header, as an evolution writes it (one row per generation: see
+/// [`LogRow`]).
+pub const LOG_HEADER: &str = "generation,best,mean,std,min,evaluations,seconds,champion";
+
 /// The `log.csv` columns the plot needs (`evaluations` and `seconds` may be there too).
 pub const LOG_COLUMNS: [&str; 5] = ["generation", "best", "mean", "std", "min"];
 
 /// Parse a `log.csv`. A log with a header and no rows is valid (a run that has just begun).
 pub fn parse_log(file: &str, label: String, text: &str) -> Result<FitnessLog, CsvError> {
-    let expected = crate::evolve::evolution::LOG_HEADER;
+    let expected = LOG_HEADER;
     let (table, header_line) = Table::new(file, text, &LOG_COLUMNS, expected)?;
     let mut rows: Vec<LogRow> = Vec::new();
     for (i, line) in text.lines().enumerate().skip(header_line) {

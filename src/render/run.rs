@@ -6,7 +6,6 @@
 use std::path::Path;
 
 use super::{FitnessLog, PictureOptions, PlotError, PlotOptions, Trajectory, fitness_svg, world_svg};
-use crate::evolve::evolution::Best;
 use crate::sim::{Body, Model};
 use crate::world::World;
 
@@ -44,14 +43,15 @@ pub fn run_fitness_svg(log: &FitnessLog) -> Result<Option<String>, PlotError> {
     fitness_svg(logs, &opts).map(Some)
 }
 
-/// `best.svg` of a run: `paths`, its best network's (from
-/// [`best_paths`](crate::evolve::evolution::best_paths)), in `world`, read from `world_path`.
-pub fn run_best_svg(world: &World, world_path: &Path, best: &Best, paths: &[Trajectory]) -> String {
+/// `best.svg` of a run: `paths`, its best network's (evaluated by the evolution), in `world`,
+/// read from `world_path`; the title names the network's `generation` (0-based, shown
+/// 1-based) and its `fitness`.
+pub fn run_best_svg(world: &World, world_path: &Path, generation: u32, fitness: f64, paths: &[Trajectory]) -> String {
     let title = format!(
         "{}: best network, generation {}, fitness {:.3}",
         world_title(world, world_path),
-        best.generation + 1,
-        best.fitness
+        generation + 1,
+        fitness
     );
     world_svg(world, paths, &picture_options(world, world_path, Some(title)))
 }
