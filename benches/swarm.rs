@@ -11,7 +11,7 @@ use divan::counter::ItemsCount;
 use yaks::controller::{Braitenberg, control_step};
 use yaks::sim::episode::run_team_episode;
 use yaks::sim::sensor::{GeometricIr, SensorModel};
-use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Swarm};
+use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};
 use yaks::world::World;
 
 fn main() {
@@ -50,7 +50,7 @@ fn team(bencher: divan::Bencher, name: &str, robots: usize, steps: u64) {
     let ir = GeometricIr::default();
     let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
     bencher.counter(ItemsCount::new(robots * steps as usize)).bench_local(|| {
-        let mut team = Swarm::new(&world, &scene, &ir, config(), robots, StartChoice::Random, 7).expect("start");
+        let mut team = Team::new(&world, &scene, &ir, config(), robots, StartChoice::Random, 7).expect("start");
         let mut controllers = vec![Braitenberg::default(); robots];
         let summary = run_team_episode(&mut team, &mut controllers, steps, false, |_, _| {});
         divan::black_box(summary.steps)

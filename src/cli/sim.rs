@@ -13,8 +13,8 @@ use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::sim::episode::{TEAM_TRAJECTORY_HEADER, run_team_episode, team_trajectory_row};
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
 use yaks::sim::sensor::SensorModel;
-use yaks::sim::swarm::MAX_ROBOTS;
-use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Swarm};
+use yaks::sim::team::MAX_ROBOTS;
+use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};
 use yaks::view::{Page, Scenery, View};
 use yaks::world::World;
 
@@ -207,7 +207,7 @@ fn run_team(
     start: StartChoice,
 ) -> Result<(), Failure> {
     let model = config.model;
-    let mut team = Swarm::new(world, scene, ir, config, args.robots, start, args.episode.seed)
+    let mut team = Team::new(world, scene, ir, config, args.robots, start, args.episode.seed)
         .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let mut controllers = match args.controller {
         ControllerKind::Braitenberg => vec![Braitenberg::default(); args.robots],

@@ -6,7 +6,7 @@ use crate::robot::{Robot, normalise};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
 use crate::sim::sensor::SensorModel;
-use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError, Swarm};
+use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError, Team};
 use crate::world::World;
 
 /// Everything an evaluation depends on besides the genome and its seed.
@@ -130,7 +130,7 @@ impl Evaluator<'_> {
 }
 
 impl Evaluator<'_> {
-    /// A team's evaluation episode: [`EvalConfig::robots`] robots ([`Swarm`]) each driven by
+    /// A team's evaluation episode: [`EvalConfig::robots`] robots ([`Team`]) each driven by
     /// a clone of `genome`'s network, each halted at its own first hit; the episode ends at
     /// the step limit or when every robot has hit. Zones are the team's: a zone found by any
     /// robot counts for all (and moves, in the maze). Each robot's fitness is the paper's,
@@ -148,7 +148,7 @@ impl Evaluator<'_> {
         let n = self.config.robots.max(1);
         let mut controllers = vec![controller; n];
         let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
-        let mut team = Swarm::new(self.world, self.scene, self.ir, sim, n, start, seed)?;
+        let mut team = Team::new(self.world, self.scene, self.ir, sim, n, start, seed)?;
         let max_speed = team.max_speed();
         let mut fitness = vec![Fitness::new(self.config.experiment); n];
         let summary = run_team_episode(&mut team, &mut controllers, self.config.steps, true, |i, r| {

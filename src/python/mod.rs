@@ -43,9 +43,9 @@ fn _yaks(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// A team size as `evolve --robots` takes it: 1 up to [`crate::sim::swarm::MAX_ROBOTS`].
+/// A team size as `evolve --robots` takes it: 1 up to [`crate::sim::team::MAX_ROBOTS`].
 fn check_robots(robots: usize) -> PyResult<()> {
-    use crate::sim::swarm::MAX_ROBOTS;
+    use crate::sim::team::MAX_ROBOTS;
     if (1..=MAX_ROBOTS).contains(&robots) {
         Ok(())
     } else {

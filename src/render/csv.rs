@@ -316,8 +316,8 @@ pub fn read_trajectories(path: &Path) -> Result<Vec<Trajectory>, CsvError> {
 }
 
 /// Largest robot number a team trajectory may hold (`--robots` takes at most
-/// [`crate::sim::swarm::MAX_ROBOTS`]).
-const MAX_ROBOT_NUMBER: usize = crate::sim::swarm::MAX_ROBOTS - 1;
+/// [`crate::sim::team::MAX_ROBOTS`]).
+const MAX_ROBOT_NUMBER: usize = crate::sim::team::MAX_ROBOTS - 1;
 
 /// The rows of a trajectory CSV, each with its robot number when `robots` is asked for and
 /// the header has a `robot` column; the table and its header's line.

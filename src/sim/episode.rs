@@ -143,7 +143,7 @@ pub struct TeamSummary {
 /// more steps), and the episode ends when every robot is. `observe` sees every robot's start
 /// (step 0) and every step of a robot not halted before it, with the robot's number.
 pub fn run_team_episode<C: Controller>(
-    team: &mut super::Swarm<'_>,
+    team: &mut super::Team<'_>,
     controllers: &mut [C],
     steps: u64,
     stop_on_hit: bool,

@@ -11,7 +11,7 @@ pub mod scene;
 pub mod sensor;
 mod simulated;
 pub mod spec;
-pub mod swarm;
+pub mod team;
 pub mod zones;
 
 pub use body::{Body, Model};
@@ -20,7 +20,7 @@ pub use motors::{Motors, Variation};
 pub use scene::Scene;
 pub use simulated::{SimConfig, SimRobot, StartChoice, StartError, starts_numbered};
 pub use spec::{IrSpec, RobotSpec};
-pub use swarm::Swarm;
+pub use team::Team;
 
 /// The random generator every episode owns: a named, portable generator, so a seed gives
 /// the same episode on every machine and every version of `rand`.

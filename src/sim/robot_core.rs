@@ -1,5 +1,5 @@
 //! One simulated Khepera's own state and the pieces of its step, written once for the lone
-//! robot ([`SimRobot`]) and every robot of a team ([`Swarm`]): the wheel speeds and their
+//! robot ([`SimRobot`]) and every robot of a team ([`Team`]): the wheel speeds and their
 //! motor noise, the motion and its contacts, the distance, step and hit counts, the
 //! clearance to the world, and the three sensor readings with their generators. What
 //! differs between the two lies around this core: a lone robot moves against the world
@@ -18,7 +18,7 @@ use super::scene::Obstacle;
 use super::sensor::{SensorModel, SensorUnits, ambient};
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartError};
 #[cfg(doc)]
-use super::{SimRobot, Swarm};
+use super::{SimRobot, Team};
 use crate::robot::{ProximityRaw, SPEED_UNIT_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
 use crate::world::Light;

@@ -4,7 +4,7 @@
 //!
 //! * `*n` selects robot `n` (0-based) for the host that sends it, reply `*n`; an unknown
 //!   robot gets `z,No robot n (robots 0 to N-1)` and the selection stays.
-//! * `#E` → `#e,<energy>`: the robot's energy, 0..=1, three decimals ([`Swarm::energy`]:
+//! * `#E` → `#e,<energy>`: the robot's energy, 0..=1, three decimals ([`sim::Team::energy`]:
 //!   spent by driving, refilled inside a zone).
 //! * `#G` → `#g,<0|1>`: 1 while the robot's body touches a zone.
 //! * `#C` → `#c,<heading>`: the compass, whole degrees 0..=359 counter-clockwise from the
@@ -32,13 +32,13 @@ use crate::khepera::protocol::{Command, Reply};
 use crate::robot::MAX_SPEED_LIMIT;
 use crate::robot::{ProximityRaw, Robot, StepOutcome};
 use crate::sim::sensor::SensorModel;
-use crate::sim::{Body, Scene, SimConfig, StartChoice, StartError, Swarm};
+use crate::sim::{self, Body, Scene, SimConfig, StartChoice, StartError};
 use crate::world::World;
 
 /// The world of a team, shared by its robots' interpreters.
 #[derive(Debug)]
 struct Shared {
-    swarm: Swarm<'static>,
+    team: sim::Team<'static>,
     /// Lockstep: which robots have been given their speeds for the coming step.
     given: Vec<bool>,
 }
@@ -60,20 +60,20 @@ impl Robot for Member {
     type Error = Infallible;
 
     fn proximity_raw(&mut self) -> Result<ProximityRaw, Infallible> {
-        Ok(self.lock().swarm.proximity(self.index))
+        Ok(self.lock().team.proximity(self.index))
     }
 
     fn ambient_raw(&mut self) -> Result<ProximityRaw, Infallible> {
-        Ok(self.lock().swarm.ambient_raw(self.index))
+        Ok(self.lock().team.ambient_raw(self.index))
     }
 
     fn set_speed_units(&mut self, left: i32, right: i32) -> Result<(), Infallible> {
-        self.lock().swarm.set_speed_units(self.index, left, right);
+        self.lock().team.set_speed_units(self.index, left, right);
         Ok(())
     }
 
     fn max_speed(&self) -> i32 {
-        self.lock().swarm.max_speed()
+        self.lock().team.max_speed()
     }
 
     /// This robot's speeds are given for the step: the world steps once every robot's are.
@@ -82,7 +82,7 @@ impl Robot for Member {
         shared.given[self.index] = true;
         let mut hit = false;
         if shared.given.iter().all(|&g| g) {
-            hit = shared.swarm.step()[self.index];
+            hit = shared.team.step()[self.index];
             shared.given.fill(false);
         }
         Ok(StepOutcome { hit })
@@ -91,16 +91,16 @@ impl Robot for Member {
 
 impl ContinuousRobot for Member {
     fn advance_s(&mut self, dt_s: f64) -> Result<(), Infallible> {
-        self.lock().swarm.advance_member_s(self.index, dt_s);
+        self.lock().team.advance_member_s(self.index, dt_s);
         Ok(())
     }
 
     fn read_proximity_raw(&mut self) -> Result<ProximityRaw, Infallible> {
-        Ok(self.lock().swarm.read_proximity_raw(self.index))
+        Ok(self.lock().team.read_proximity_raw(self.index))
     }
 
     fn wheel_travel_pulses(&self) -> (f64, f64) {
-        self.lock().swarm.wheel_travel_pulses(self.index)
+        self.lock().team.wheel_travel_pulses(self.index)
     }
 }
 
@@ -172,8 +172,8 @@ impl Team {
     }
 
     /// Run `f` on the team's world (poses, zones, energy).
-    pub fn with_swarm<T>(&self, f: impl FnOnce(&Swarm<'static>) -> T) -> T {
-        f(&self.shared.lock().unwrap_or_else(|p| p.into_inner()).swarm)
+    pub fn with_team<T>(&self, f: impl FnOnce(&sim::Team<'static>) -> T) -> T {
+        f(&self.shared.lock().unwrap_or_else(|p| p.into_inner()).team)
     }
 
     /// Whether host `connection` must select a robot (`*n`) before its `D` is taken: in a
@@ -204,7 +204,7 @@ impl Team {
             return reply.map(|r| r.encode());
         };
         let shared = self.shared.lock().unwrap_or_else(|p| p.into_inner());
-        let swarm = &shared.swarm;
+        let team = &shared.team;
         Some(match command {
             YaksCommand::Select(n) => match usize::try_from(n).ok().filter(|&n| n < self.robots.len()) {
                 Some(n) => {
@@ -216,10 +216,10 @@ impl Team {
                 }
                 None => Reply::Error(format!("No robot {n} (robots 0 to {})", self.robots.len() - 1)).encode(),
             },
-            YaksCommand::Energy => line(&format!("#e,{:.3}", swarm.energy(selected))),
-            YaksCommand::Ground => line(&format!("#g,{}", u8::from(swarm.in_zone(selected)))),
+            YaksCommand::Energy => line(&format!("#e,{:.3}", team.energy(selected))),
+            YaksCommand::Ground => line(&format!("#g,{}", u8::from(team.in_zone(selected)))),
             YaksCommand::Compass => {
-                let deg = swarm.pose(selected).heading_rad.to_degrees().rem_euclid(360.0).round() as u32 % 360;
+                let deg = team.pose(selected).heading_rad.to_degrees().rem_euclid(360.0).round() as u32 % 360;
                 line(&format!("#c,{deg}"))
             }
             YaksCommand::Unknown => Reply::CommandNotFound.encode(),
@@ -263,9 +263,9 @@ pub fn team(
     let world: &'static World = Box::leak(Box::new(world));
     let scene: &'static Scene = Box::leak(Box::new(Scene::new(world, Body::new(config.model).scene_reach_mm(ir))));
     let config = SimConfig { max_speed: MAX_SPEED_LIMIT, ..config };
-    let swarm = Swarm::new(world, scene, ir, config, robots, start, seed)?;
-    let n = swarm.len();
-    let shared = Arc::new(Mutex::new(Shared { swarm, given: vec![false; n] }));
+    let team = sim::Team::new(world, scene, ir, config, robots, start, seed)?;
+    let n = team.len();
+    let shared = Arc::new(Mutex::new(Shared { team, given: vec![false; n] }));
     let robots = (0..n).map(|index| FakeKhepera::new(Member { shared: Arc::clone(&shared), index }, clock)).collect();
     Ok(Team { shared, robots, selected: BTreeMap::new() })
 }
@@ -314,10 +314,10 @@ mod tests {
         );
         assert_eq!(say(&mut t, 1, "*0"), "*0");
         assert_eq!(say(&mut t, 1, "D,-5,5"), "d");
-        assert_eq!(t.with_swarm(|s| s.pose(0).heading_rad), 0.0, "robot 1 has no speeds yet");
+        assert_eq!(t.with_team(|s| s.pose(0).heading_rad), 0.0, "robot 1 has no speeds yet");
         assert_eq!(say(&mut t, 1, "*1"), "*1");
         assert_eq!(say(&mut t, 1, "D,10,10"), "d");
-        let (h, x) = t.with_swarm(|s| (s.pose(0).heading_rad, s.pose(1).x_mm));
+        let (h, x) = t.with_team(|s| (s.pose(0).heading_rad, s.pose(1).x_mm));
         assert!(h > 0.0 && x > 700.0, "{h} {x}");
         // The compass turns with robot 0 (counter-clockwise), energy drains with driving.
         assert_eq!(say(&mut t, 1, "*0"), "*0");
@@ -327,7 +327,7 @@ mod tests {
         assert_eq!(say(&mut t, 1, "D,-5,5"), "d");
         assert_eq!(say(&mut t, 1, "*1"), "*1");
         assert_eq!(say(&mut t, 1, "D,10,10"), "d");
-        assert_eq!(t.with_swarm(|s| s.steps(1)), 2);
+        assert_eq!(t.with_team(|s| s.steps(1)), 2);
         let energy: f64 = say(&mut t, 1, "#E")[3..].parse().expect("energy");
         // 2 steps of 0.1 s at 10 units: 16.7 mm rolled, of 10 m.
         assert!((energy - (1.0 - 16.667 / 10_000.0)).abs() < 1e-3, "{energy}");
@@ -366,6 +366,6 @@ mod tests {
         assert_eq!(say(&mut t, 1, "#E"), format!("#e,{:.3}", 1.0 - 5.0 * 4.1667 / 10_000.0));
         assert_eq!(say(&mut t, 1, "*0"), "*0");
         assert_eq!(say(&mut t, 1, "#E"), "#e,1.000", "full: refilled as fast as spent, capped at 1");
-        t.with_swarm(|s| assert!(s.in_zone(0) && !s.in_zone(1)));
+        t.with_team(|s| assert!(s.in_zone(0) && !s.in_zone(1)));
     }
 }

@@ -168,7 +168,7 @@ impl Neighbours {
 /// Several simulated Kheperas in one world (see the module documentation). An episode is a
 /// pure function of (world, sensor model, config, robots, controllers, seed, start).
 #[derive(Debug)]
-pub struct Swarm<'a> {
+pub struct Team<'a> {
     scene: &'a Scene,
     world: &'a World,
     ir: &'a dyn SensorModel,
@@ -198,7 +198,7 @@ pub struct Swarm<'a> {
     current: Vec<Vector>,
 }
 
-impl<'a> Swarm<'a> {
+impl<'a> Team<'a> {
     /// Put `robots` (at least 1) robots in `world` (whose scene is `scene`). Robot 0 starts
     /// as a lone [`SimRobot`] with `seed` and `start` would; the others on distinct world
     /// starts (after `start`'s index in file order, or drawn at random), then, when the
@@ -277,7 +277,7 @@ impl<'a> Swarm<'a> {
         // per robot.
         let cell_mm = (scene.reach_mm() + radius).max((w * h / members.len() as f32).sqrt());
         let grid = (members.len() >= GRID_FROM).then(|| Grid::new(w, h, cell_mm));
-        let mut swarm = Self {
+        let mut team = Self {
             scene,
             world,
             ir,
@@ -298,10 +298,10 @@ impl<'a> Swarm<'a> {
             conflict: Vec::new(),
             current: Vec::new(),
         };
-        swarm.rebuild_grid();
-        swarm.find_neighbours(swarm.sight_mm + 1.0);
-        swarm.sense_all();
-        Ok(swarm)
+        team.rebuild_grid();
+        team.find_neighbours(team.sight_mm + 1.0);
+        team.sense_all();
+        Ok(team)
     }
 
     /// Robots in the team.
@@ -339,7 +339,7 @@ impl<'a> Swarm<'a> {
         self.members[i].core.speed_units
     }
 
-    /// Set robot `i`'s wheel speeds, pulse units, clamped to ±[`Swarm::max_speed`].
+    /// Set robot `i`'s wheel speeds, pulse units, clamped to ±[`Team::max_speed`].
     pub fn set_speed_units(&mut self, i: usize, left: i32, right: i32) {
         self.members[i].core.set_speed_units(left, right, self.config.max_speed);
     }
@@ -668,7 +668,7 @@ mod tests {
         let ir = GeometricIr::default();
         let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
         let config = SimConfig { motor_noise: 0.1, relocate_zones: true, ..SimConfig::default() };
-        let new = || Swarm::new(&world, &scene, &ir, config.clone(), 2 * GRID_FROM, StartChoice::Random, 5);
+        let new = || Team::new(&world, &scene, &ir, config.clone(), 2 * GRID_FROM, StartChoice::Random, 5);
         let (mut grid, mut pairs) = (new().expect("start"), new().expect("start"));
         pairs.grid = None;
         assert!(grid.grid.is_some());

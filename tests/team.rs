@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use yaks::controller::{Braitenberg, control_step};
 use yaks::sim::episode::run_team_episode;
 use yaks::sim::sensor::{GeometricIr, SampledIr, SensorModel};
-use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Swarm};
+use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};
 use yaks::world::{Point, Start, World};
 
 fn shipped(name: &str) -> World {
@@ -30,7 +30,7 @@ fn a_team_of_one_is_the_lone_robot_step_by_step() {
             let config = SimConfig { motor_noise: 0.05, relocate_zones: relocate, ..SimConfig::default() };
             let mut lone =
                 SimRobot::new(&world, &scene, &ir, config.clone(), StartChoice::Random, seed).expect("start");
-            let mut team = Swarm::new(&world, &scene, &ir, config, 1, StartChoice::Random, seed).expect("start");
+            let mut team = Team::new(&world, &scene, &ir, config, 1, StartChoice::Random, seed).expect("start");
             let (mut a, mut b) = (Braitenberg::default(), Braitenberg::default());
             assert_eq!(lone.pose(), team.pose(0));
             for step in 0..600 {
@@ -66,8 +66,7 @@ fn two_robots_facing_each_other_read_each_other_and_stop_at_contact() {
     for ir in [Box::new(GeometricIr::noise_free()) as Box<dyn SensorModel>, Box::new(GeometricIr::default())] {
         let ir = ir.as_ref();
         let scene = scene_for(&world, ir);
-        let mut team =
-            Swarm::new(&world, &scene, ir, SimConfig::default(), 2, StartChoice::Index(0), 3).expect("start");
+        let mut team = Team::new(&world, &scene, ir, SimConfig::default(), 2, StartChoice::Index(0), 3).expect("start");
         assert_eq!((team.start_index(0), team.start_index(1)), (Some(0), Some(1)));
         // 330 mm between the bodies: nothing in range.
         assert!(team.proximity(0)[2..4].iter().all(|&v| v < 30), "{:?}", team.proximity(0));
@@ -117,7 +116,7 @@ fn the_sampled_model_sees_robots_as_posts() {
     let ir = SampledIr::load(dir.join("khepera-wall.sample"), dir.join("khepera-cylinder.sample")).expect("tables");
     let world = facing(80.0);
     let scene = scene_for(&world, &ir);
-    let team = Swarm::new(&world, &scene, &ir, SimConfig::default(), 2, StartChoice::Index(0), 3).expect("start");
+    let team = Team::new(&world, &scene, &ir, SimConfig::default(), 2, StartChoice::Index(0), 3).expect("start");
     assert!(team.proximity(0)[2] > 100 && team.proximity(1)[3] > 100, "{:?}", team.proximity(0));
 }
 
@@ -128,7 +127,7 @@ fn a_crowd_never_overlaps_and_a_seed_repeats_it() {
     let scene = scene_for(&world, &ir);
     let run = || {
         let config = SimConfig { motor_noise: 0.05, ..SimConfig::default() };
-        let mut team = Swarm::new(&world, &scene, &ir, config, 30, StartChoice::Random, 11).expect("start");
+        let mut team = Team::new(&world, &scene, &ir, config, 30, StartChoice::Random, 11).expect("start");
         // One on the world's start, the others on random free poses.
         assert_eq!(team.start_index(0), Some(0));
         assert!((1..30).all(|i| team.start_index(i).is_none()));
