@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use khepera_common::*;
 use yaks::controller::Network;
 use yaks::evolve::checkpoint;
-use yaks::evolve::config::RunConfig;
 use yaks::evolve::evolution::{Champions, State, log_row};
+use yaks::evolve::run_folder::RunFolder;
 use yaks::khepera::fake::{Clock, FakeServer, ServeOptions};
 
 fn yaks() -> Command {
@@ -126,8 +126,7 @@ fn a_run_on_the_robot_survives_a_kill_and_resumes_from_the_next_evaluation() {
     assert_eq!(numbered, expected, "each evaluation once, in order");
 
     // The GA in process, from the fitness the robot measured, breeds the same run.
-    let config =
-        RunConfig::from_text(&std::fs::read_to_string(dir.join("out/config")).expect("config")).expect("config");
+    let config = RunFolder::read_config(&dir.join("out")).expect("config");
     assert_eq!(config.champions, Champions::NONE);
     let mut state = State::new(&config.ga, Network::weight_count(&config.layers()), config.seed).expect("state");
     let mut log = Vec::new();

@@ -16,8 +16,8 @@ use rayon::prelude::*;
 use yaks::analysis::{self, Aggregate, AnalysisOptions, EpisodeMeasures, Report};
 use yaks::controller::Network;
 use yaks::evolve::checkpoint;
-use yaks::evolve::config::RunConfig;
 use yaks::evolve::fitness::Experiment;
+use yaks::evolve::run_folder::RunFolder;
 use yaks::robot::IR_RAW_MAX;
 use yaks::sim::{Body, RobotSpec, Scene, SimConfig, Variation};
 
@@ -138,8 +138,7 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
             dir.display()
         ))
     };
-    let text = std::fs::read_to_string(dir.join("config")).map_err(|e| not_a_run("config", &e))?;
-    let config = RunConfig::from_text(&text).map_err(|e| not_a_run("config", &e))?;
+    let config = RunFolder::read_config(dir).map_err(|e| not_a_run("config", &e))?;
     let state = checkpoint::load(&dir.join("checkpoint")).map_err(|e| not_a_run("checkpoint", &e))?;
     let (world, _) = super::world::load(&args.world)?;
     let experiment = args.experiment.map_or(config.experiment, Experiment::from);

@@ -20,7 +20,7 @@ use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::evolve::run_folder::{Resumed, RunFolder, RunFolderError};
 use yaks::sim::sensor::SensorModel;
-use yaks::sim::{Body, IrSpec, Scene, StartChoice, Variation};
+use yaks::sim::{Body, Scene, StartChoice, Variation};
 use yaks::view::{GenPoint, Page, Publisher, Scenery, View};
 use yaks::world::World;
 
@@ -217,7 +217,7 @@ pub(super) fn run(args: EvolveArgs) -> Result<(), Failure> {
     };
     let config = folder.config().clone();
     let ir = ir.as_ref();
-    let body = Body::new(config.model);
+    let body = Body::new(config.robot.model);
     let scene = Scene::new(&world, body.scene_reach_mm(ir));
     let evaluator = Evaluator { world: &world, scene: &scene, ir, config: config.eval_config() };
     let mut pool = rayon::ThreadPoolBuilder::new();
@@ -274,9 +274,9 @@ fn check_robot_run(config: &RunConfig) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The run's IR model, as its configuration names it.
+/// The run's IR model, its robot's.
 pub(super) fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failure> {
-    super::robot_flags::sensor_model(&config.robot_spec())
+    super::robot_flags::sensor_model(&config.robot)
 }
 
 /// A new run: its configuration from the flags, a new folder.
@@ -339,25 +339,15 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         steepness: args.steepness,
         normalize: args.normalize.into(),
         seed: args.seed,
-        max_speed: spec.max_speed,
-        motor_noise: spec.motor_noise,
-        model: spec.model,
-        ir_tables: match &spec.ir {
-            // Absolute, so the run resumes from any directory.
-            IrSpec::Sampled { wall_table, cylinder_table } => {
-                let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-                Some((absolute(wall_table).display().to_string(), absolute(cylinder_table).display().to_string()))
-            }
-            IrSpec::Geometric(_) => None,
-        },
+        // Tables absolute, so the run resumes from any directory.
+        robot: spec.with_absolute_tables(),
         robots: args.robots,
         robot_file: None,
-        robot: None,
         variation: args.variation,
         evaluate_on,
     };
     if let Some(path) = &args.robot_flags.hardware.robot_file {
-        config.use_robot_file(path, spec.clone());
+        config.use_robot_file(path);
     }
     // Before anything is allocated or written.
     config.validate().map_err(input)?;

@@ -12,7 +12,7 @@ use clap::Args;
 
 use super::Failure;
 use super::render::{picture_kind, write_picture};
-use yaks::evolve::config::RunConfig;
+use yaks::evolve::run_folder::RunFolder;
 use yaks::render::{self, FitnessLog, PlotOptions};
 
 /// Options of `yaks-rs plot`.
@@ -42,8 +42,7 @@ pub(super) use yaks::render::plot_title;
 /// ("maze" for the maze experiment on `maze.world`), and for a team its size ("maze-team3");
 /// `None` for a bare CSV with no config beside it.
 fn run_kind(log_file: &Path) -> Option<String> {
-    let config = log_file.parent()?.join("config");
-    let config = RunConfig::from_text(&std::fs::read_to_string(config).ok()?).ok()?;
+    let config = RunFolder::read_config(log_file.parent()?).ok()?;
     let world = Path::new(&config.world).file_stem()?.to_string_lossy().into_owned();
     let experiment = config.experiment.name();
     let kind = if world == experiment { world } else { format!("{experiment}-{world}") };

@@ -14,7 +14,7 @@ use super::evolution::Champions;
 use super::fitness::{Experiment, Normalize};
 use super::ga::{GaParams, GaParamsError};
 use crate::controller::{NetFile, Network, NetworkError, Provenance};
-use crate::sim::{IrSpec, Model, RobotSpec, SimConfig, Variation};
+use crate::sim::{IrSpec, Model, RobotSpec, Variation};
 
 /// The files of a run folder besides the world's copy.
 pub const RUN_FILES: [&str; 9] = [
@@ -80,26 +80,17 @@ pub struct RunConfig {
     pub normalize: Normalize,
     /// The run's seed.
     pub seed: u64,
-    /// Full speed, pulse units.
-    pub max_speed: i32,
-    /// Motor noise fraction.
-    pub motor_noise: f64,
-    /// Which Khepera.
-    pub model: Model,
-    /// The IR model: `None` for the geometric one, else the sampled model's (wall table,
-    /// cylinder table) files; `evolve` stores them absolute, so they are found from any
-    /// directory.
-    pub ir_tables: Option<(String, String)>,
+    /// The robot, every setting of it (its full speed included); table paths absolute, so
+    /// that they are found from any directory. In the file as the lines of its robot file
+    /// ([`RobotSpec::to_text`]), each after `robot.` (`robot.body = khepera2`).
+    pub robot: RobotSpec,
     /// Robots in the world: 1, or a homogeneous team evolved together. In the file only
     /// when more than 1 (files without it are runs of one robot).
     pub robots: usize,
     /// The copy of the robot file in the run folder (a file name relative to it), when the
-    /// run's robot is described by one (`evolve --robot-file`); `None`: the ideal robot of
-    /// `model`, `motor-noise` and `ir`.
+    /// run's robot is described by one (`evolve --robot-file`): the file the run's command
+    /// line names; the config's own `robot` is what the run reads back.
     pub robot_file: Option<String>,
-    /// The robot of `robot_file`, once read from the copy ([`RunConfig::attach_robot`]); not
-    /// written to the config's text, whose `model`, `max-speed` and `motor-noise` repeat it.
-    pub robot: Option<RobotSpec>,
     /// How far each episode's robot strays from the run's (in the file only when some).
     pub variation: Variation,
     /// Where the individuals are evaluated when not in the simulator: on the robot behind
@@ -223,16 +214,7 @@ impl RunConfig {
 
     /// The evaluation settings of the run.
     pub fn eval_config(&self) -> EvalConfig {
-        let sim = match &self.robot {
-            Some(robot) => SimConfig { max_speed: self.max_speed, ..robot.sim_config(false, self.variation) },
-            None => SimConfig {
-                model: self.model,
-                max_speed: self.max_speed,
-                motor_noise: self.motor_noise,
-                variation: self.variation,
-                ..SimConfig::default()
-            },
-        };
+        let sim = self.robot.sim_config(false, self.variation);
         EvalConfig {
             experiment: self.experiment,
             steps: self.steps,
@@ -245,73 +227,21 @@ impl RunConfig {
         }
     }
 
-    /// The run's robot: the robot file's, or the ideal robot of the config's `robot`,
-    /// `motor-noise` and `ir`; full speed the config's.
-    pub fn robot_spec(&self) -> RobotSpec {
-        let mut spec = self.robot.clone().unwrap_or_else(|| {
-            let spec = RobotSpec { motor_noise: self.motor_noise, ..RobotSpec::for_model(self.model) };
-            match &self.ir_tables {
-                Some((wall, cylinder)) => spec.with_sampled_ir(wall.into(), cylinder.into()),
-                None => spec,
-            }
-        });
-        spec.max_speed = self.max_speed;
-        spec
-    }
-
-    /// The run's robot from the text of its robot file's copy (`robot_file`, in the run
-    /// folder `dir`): `model` and `motor-noise` must agree with it.
-    ///
-    /// # Errors
-    /// The copy does not read, or says another robot than the config.
-    pub fn attach_robot(&mut self, text: &str, dir: &std::path::Path) -> Result<(), String> {
-        let name = self.robot_file.as_deref().unwrap_or("robot");
-        let spec = RobotSpec::from_text(text, dir).map_err(|e| format!("{name}:{e}"))?;
-        if spec.model != self.model || spec.motor_noise != self.motor_noise {
-            return Err(format!("{name} describes another robot than the config's `robot` and `motor-noise`"));
-        }
-        self.robot = Some(spec);
-        Ok(())
-    }
-
-    /// Make the robot of the robot file `path` (read as `spec`, full speed included) the
-    /// run's: the config names the file's copy in the run folder (the file's own name,
-    /// unless that could be taken for one of the run's files or the world's copy) and
-    /// repeats its body, motor noise and full speed; the robot is kept with its table paths
-    /// absolute, so that the copy finds them from the run folder.
-    pub fn use_robot_file(&mut self, path: &Path, mut spec: RobotSpec) {
-        if let IrSpec::Sampled { wall_table, cylinder_table } = &mut spec.ir {
-            for p in [wall_table, cylinder_table] {
-                *p = std::path::absolute(&*p).unwrap_or_else(|_| p.clone());
-            }
-        }
+    /// Name the copy of the robot file `path`, which the run's robot was read from, in the
+    /// run folder: the file's own name, unless that could be taken for one of the run's
+    /// files or the world's copy.
+    pub fn use_robot_file(&mut self, path: &Path) {
         let name = world_copy_name(path);
         let taken = name == "world" || self.world_copy.as_deref() == Some(name.as_str());
         self.robot_file = Some(if taken { "robot".into() } else { name });
-        (self.model, self.motor_noise, self.max_speed) = (spec.model, spec.motor_noise, spec.max_speed);
-        self.ir_tables = None;
-        self.robot = Some(spec);
     }
 
     /// The copy of the run's robot file to write into the run folder: its name and its text
     /// (every setting written out, and a comment naming `source`, the file it came from);
     /// `None` for a run without a robot file.
     pub fn robot_copy(&self, source: &Path) -> Option<(String, String)> {
-        let (name, robot) = (self.robot_file.as_ref()?, self.robot.as_ref()?);
-        Some((name.clone(), robot.to_text(&[format!("the robot of this run, from {}", source.display())])))
-    }
-
-    /// Read the run's robot from its copy in the run folder `dir`, as resuming a run does
-    /// ([`RunConfig::attach_robot`]); nothing to do for a run without a robot file.
-    ///
-    /// # Errors
-    /// The copy cannot be read or says another robot: a message naming the file.
-    pub fn attach_robot_copy(&mut self, dir: &Path) -> Result<(), String> {
-        let Some(name) = self.robot_file.clone() else { return Ok(()) };
-        let path = dir.join(name);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| format!("{}: cannot read the run's robot file: {e}", path.display()))?;
-        self.attach_robot(&text, dir).map_err(|e| format!("{}: {e}", dir.display()))
+        let name = self.robot_file.as_ref()?;
+        Some((name.clone(), self.robot.to_text(&[format!("the robot of this run, from {}", source.display())])))
     }
 
     /// A network of the run (`best.net`, `last.net`) with its provenance: the run's world,
@@ -333,15 +263,11 @@ impl RunConfig {
         Ok(file)
     }
 
-    /// Every `key = value` of the file but `world-copy` and the tables, in file order; the
+    /// Every `key = value` of the file but `world-copy` and the robot's, in file order; the
     /// keys are the `yaks-rs evolve` flags.
     fn fields(&self) -> Vec<(&'static str, String)> {
         let g = &self.ga;
         let hidden = self.hidden.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
-        let model = match self.model {
-            Model::KheperaII => "khepera2",
-            Model::KheperaI => "khepera1",
-        };
         let mut fields = vec![
             ("world", self.world.clone()),
             ("experiment", self.experiment.name().to_string()),
@@ -361,10 +287,6 @@ impl RunConfig {
             ("steepness", self.steepness.to_string()),
             ("normalize", self.normalize.name().to_string()),
             ("seed", self.seed.to_string()),
-            ("max-speed", self.max_speed.to_string()),
-            ("motor-noise", self.motor_noise.to_string()),
-            ("robot", model.to_string()),
-            ("ir", if self.ir_tables.is_some() { "sampled" } else { "geometric" }.to_string()),
         ];
         if self.robots > 1 {
             fields.push(("robots", self.robots.to_string()));
@@ -383,7 +305,7 @@ impl RunConfig {
         fields
     }
 
-    /// The `config` file's text.
+    /// The `config` file's text: the run's settings, then the robot's lines.
     pub fn to_text(&self) -> String {
         let mut s = String::from("# yaks-rs evolve run configuration; `yaks-rs evolve --resume DIR` reads it\n");
         for (k, v) in self.fields() {
@@ -392,22 +314,22 @@ impl RunConfig {
         if let Some(copy) = &self.world_copy {
             let _ = writeln!(s, "world-copy = {copy}");
         }
-        if let Some((wall, cylinder)) = &self.ir_tables {
-            let _ = writeln!(s, "wall-table = {wall}\ncylinder-table = {cylinder}");
+        for line in self.robot.to_text(&[]).lines() {
+            let (k, v) = line.split_once(' ').unwrap_or((line, ""));
+            let _ = writeln!(s, "{ROBOT_PREFIX}{k} = {v}");
         }
         s
     }
 
     /// The `yaks-rs evolve` command that starts this run afresh from `world` into the folder
     /// `out`, shell-quoted: a run is a function of its configuration, so it redoes exactly the
-    /// same generations.
+    /// same generations. The robot is the copy of its robot file beside `world`, else the
+    /// flags of the ideal robot it is (`--max-speed`, `--motor-noise`, `--robot`, `--ir`).
     pub fn command_line(&self, world: &str, out: &str) -> String {
         let mut words = vec!["yaks-rs".to_string(), "evolve".to_string(), shell_quote(world)];
         for (k, v) in self.fields() {
             match k {
                 "world" | "yaks-rs" => {}
-                // The robot file says these (its copy lies beside the world's).
-                "robot" | "motor-noise" | "ir" if self.robot_file.is_some() => {}
                 "robot-file" => {
                     let copy = Path::new(world).parent().unwrap_or(Path::new("")).join(&v);
                     words.push(format!("--robot-file {}", shell_quote(&copy.display().to_string())));
@@ -415,17 +337,39 @@ impl RunConfig {
                 "hidden" if v.is_empty() => words.push("--hidden 0".into()),
                 _ => words.push(format!("--{k} {}", shell_quote(&v))),
             }
-        }
-        if let Some((wall, cylinder)) = &self.ir_tables {
-            words.push(format!("--wall-table {} --cylinder-table {}", shell_quote(wall), shell_quote(cylinder)));
+            if k == "seed" && self.robot_file.is_none() {
+                let r = &self.robot;
+                words.push(format!("--max-speed {} --motor-noise {}", r.max_speed, r.motor_noise));
+                words.push(format!("--robot {} --ir {}", model_name(r.model), r.ir.name()));
+                if let IrSpec::Sampled { wall_table, cylinder_table } = &r.ir {
+                    let quoted = |p: &Path| shell_quote(&p.display().to_string());
+                    words.push(format!(
+                        "--wall-table {} --cylinder-table {}",
+                        quoted(wall_table),
+                        quoted(cylinder_table)
+                    ));
+                }
+            }
         }
         words.push(format!("--out {}", shell_quote(out)));
         words.join(" ")
     }
 
-    /// Read a `config` file's text.
-    pub fn from_text(text: &str) -> Result<Self, ConfigError> {
+    /// Read a `config` file's text. The robot is its `robot.` lines, read as a robot file
+    /// ([`RobotSpec::from_text`]); a config written before them names
+    /// the ideal robot of `robot`, `motor-noise`, `max-speed` and `ir` (with `wall-table` and
+    /// `cylinder-table`), or the copy of a robot file (`robot-file`), which `robot_copy` reads
+    /// from the run folder given its name.
+    ///
+    /// # Errors
+    /// The line at fault (0 for a missing key), or the copy's error.
+    pub fn from_text(
+        text: &str,
+        robot_copy: impl FnOnce(&str) -> Result<RobotSpec, String>,
+    ) -> Result<Self, ConfigError> {
         let mut pairs = std::collections::BTreeMap::new();
+        // The robot's lines, in file order: (config line, robot file line).
+        let mut robot_lines = Vec::new();
         for (i, line) in text.lines().enumerate() {
             let line = line.split('#').next().unwrap_or("").trim();
             if line.is_empty() {
@@ -435,12 +379,21 @@ impl RunConfig {
                 line: i + 1,
                 message: format!("expected `key = value`, found `{line}`"),
             })?;
-            pairs.insert(k.trim().to_string(), (i + 1, v.trim().to_string()));
+            match k.trim().strip_prefix(ROBOT_PREFIX) {
+                Some(key) => robot_lines.push((i + 1, format!("{key} {}", v.trim()))),
+                None => drop(pairs.insert(k.trim().to_string(), (i + 1, v.trim().to_string()))),
+            }
         }
-        let get = |k: &str| pairs.get(k).ok_or_else(|| ConfigError { line: 0, message: format!("missing `{k}`") });
-        fn num<T: std::str::FromStr>(k: &str, (line, v): &(usize, String)) -> Result<T, ConfigError> {
-            v.parse().map_err(|_| ConfigError { line: *line, message: format!("`{k} = {v}`: not a valid value") })
-        }
+        let get = |k: &str| get(&pairs, k);
+        let robot = if robot_lines.is_empty() {
+            legacy_robot(&pairs, robot_copy)?
+        } else {
+            let text: String = robot_lines.iter().map(|(_, l)| format!("{l}\n")).collect();
+            RobotSpec::from_text(&text, Path::new("")).map_err(|e| {
+                let line = robot_lines.get(e.line.saturating_sub(1)).map_or(0, |(n, _)| *n);
+                ConfigError { line, message: format!("the run's robot: {}", e.message) }
+            })?
+        };
         let (line, e) = get("experiment")?;
         let experiment = Experiment::from_name(e)
             .ok_or_else(|| ConfigError { line: *line, message: format!("unknown experiment `{e}`") })?;
@@ -455,18 +408,6 @@ impl RunConfig {
                 .map(|x| x.trim().parse::<usize>().ok().filter(|&n| n > 0))
                 .collect::<Option<Vec<_>>>()
                 .ok_or_else(|| ConfigError { line: *line, message: format!("`hidden = {h}`: sizes like 4 or 6,4") })?
-        };
-        let (line, r) = get("robot")?;
-        let model = match r.as_str() {
-            "khepera2" => Model::KheperaII,
-            "khepera1" => Model::KheperaI,
-            _ => return Err(ConfigError { line: *line, message: format!("unknown robot `{r}`") }),
-        };
-        // Older configs have no `ir`: they used the geometric model.
-        let ir_tables = match pairs.get("ir").map(|(l, v)| (*l, v.as_str())) {
-            None | Some((_, "geometric")) => None,
-            Some((_, "sampled")) => Some((get("wall-table")?.1.clone(), get("cylinder-table")?.1.clone())),
-            Some((line, other)) => return Err(ConfigError { line, message: format!("unknown ir model `{other}`") }),
         };
         let ga = GaParams {
             population: num("population", get("population")?)?,
@@ -496,13 +437,9 @@ impl RunConfig {
             steepness: num("steepness", get("steepness")?)?,
             normalize,
             seed: num("seed", get("seed")?)?,
-            max_speed: num("max-speed", get("max-speed")?)?,
-            motor_noise: num("motor-noise", get("motor-noise")?)?,
-            model,
-            ir_tables,
+            robot,
             robots: pairs.get("robots").map_or(Ok(1), |p| num("robots", p))?,
             robot_file: pairs.get("robot-file").map(|(_, v)| v.clone()),
-            robot: None,
             variation: match pairs.get("variation") {
                 None => Variation::NONE,
                 Some((line, v)) => Variation::parse(v).map_err(|message| ConfigError { line: *line, message })?,
@@ -515,6 +452,77 @@ impl RunConfig {
             },
         })
     }
+}
+
+/// The key prefix of the robot's lines in a config: `robot.` and a robot file's setting.
+const ROBOT_PREFIX: &str = "robot.";
+
+/// A config's `key = value` pairs but the robot's lines: each value with its 1-based line.
+type Pairs = std::collections::BTreeMap<String, (usize, String)>;
+
+/// The value of `k`, with its line.
+fn get<'a>(pairs: &'a Pairs, k: &str) -> Result<&'a (usize, String), ConfigError> {
+    pairs.get(k).ok_or_else(|| ConfigError { line: 0, message: format!("missing `{k}`") })
+}
+
+/// The value of `k` on `line` read as a `T`.
+fn num<T: std::str::FromStr>(k: &str, (line, v): &(usize, String)) -> Result<T, ConfigError> {
+    v.parse().map_err(|_| ConfigError { line: *line, message: format!("`{k} = {v}`: not a valid value") })
+}
+
+/// The body's name, as flags, robot files and configs spell it.
+fn model_name(model: Model) -> &'static str {
+    match model {
+        Model::KheperaII => "khepera2",
+        Model::KheperaI => "khepera1",
+    }
+}
+
+/// The robot of a config from before its `robot.` lines: the copy of its robot file
+/// (`robot-file`, read by `robot_copy`), whose body and motor noise `robot` and
+/// `motor-noise` repeat, else the ideal robot of `robot`, `motor-noise` and `ir` (none: the
+/// geometric model; `sampled`: with `wall-table` and `cylinder-table`); full speed
+/// `max-speed`.
+fn legacy_robot(
+    pairs: &Pairs,
+    robot_copy: impl FnOnce(&str) -> Result<RobotSpec, String>,
+) -> Result<RobotSpec, ConfigError> {
+    let (robot_line, r) = get(pairs, "robot")?;
+    let model = match r.as_str() {
+        "khepera2" => Model::KheperaII,
+        "khepera1" => Model::KheperaI,
+        _ => return Err(ConfigError { line: *robot_line, message: format!("unknown robot `{r}`") }),
+    };
+    let motor_noise: f64 = num("motor-noise", get(pairs, "motor-noise")?)?;
+    let max_speed = num("max-speed", get(pairs, "max-speed")?)?;
+    let mut spec = match pairs.get("robot-file") {
+        Some((line, name)) => {
+            let spec = robot_copy(name).map_err(|message| ConfigError { line: *line, message })?;
+            if spec.model != model || spec.motor_noise != motor_noise {
+                return Err(ConfigError {
+                    line: *line,
+                    message: format!("{name} describes another robot than the config's `robot` and `motor-noise`"),
+                });
+            }
+            spec
+        }
+        None => {
+            let spec = RobotSpec { motor_noise, ..RobotSpec::for_model(model) };
+            match pairs.get("ir").map(|(l, v)| (*l, v.as_str())) {
+                None | Some((_, "geometric")) => spec,
+                Some((_, "sampled")) => spec.with_sampled_ir(
+                    get(pairs, "wall-table")?.1.clone().into(),
+                    get(pairs, "cylinder-table")?.1.clone().into(),
+                ),
+                Some((line, other)) => {
+                    return Err(ConfigError { line, message: format!("unknown ir model `{other}`") });
+                }
+            }
+        }
+    };
+    spec.max_speed = max_speed;
+    spec.validate().map_err(|e| ConfigError { line: *robot_line, message: e.to_string() })?;
+    Ok(spec)
 }
 
 /// `s` as one word for a POSIX shell: as it is when it is plainly safe, else in single quotes.
@@ -544,13 +552,9 @@ mod tests {
             steepness: 1.5,
             normalize: Normalize::Max,
             seed: 42,
-            max_speed: 12,
-            motor_noise: 0.05,
-            model: Model::KheperaII,
-            ir_tables: None,
+            robot: RobotSpec { max_speed: 12, ..RobotSpec::khepera2() },
             robots: 1,
             robot_file: None,
-            robot: None,
             variation: Variation::NONE,
             evaluate_on: None,
         }
@@ -576,32 +580,41 @@ mod tests {
         assert_eq!(RunConfig { steepness: 0.0, ..config() }.validate(), Err(InvalidRun::Steepness(0.0)));
     }
 
+    /// A config's text read back, for a config whose robot is in its text.
+    fn read(text: &str) -> Result<RunConfig, ConfigError> {
+        RunConfig::from_text(text, |name| Err(format!("no copy {name}")))
+    }
+
     #[test]
     fn text_round_trips() {
         let c = config();
-        assert_eq!(RunConfig::from_text(&c.to_text()), Ok(c.clone()));
-        let sampled = RunConfig {
-            ir_tables: Some(("w.sample".into(), "c.sample".into())),
-            hidden: vec![],
-            world_copy: None,
-            ..c
-        };
-        assert_eq!(RunConfig::from_text(&sampled.to_text()), Ok(sampled));
+        assert_eq!(read(&c.to_text()), Ok(c.clone()));
+        let robot = RobotSpec { max_speed: 12, ..RobotSpec::khepera1() }
+            .with_sampled_ir("/w.sample".into(), "/c.sample".into());
+        let sampled = RunConfig { robot, hidden: vec![], world_copy: None, ..c };
+        let text = sampled.to_text();
+        assert!(text.contains("\nrobot.ir = sampled /w.sample /c.sample\n"), "{text}");
+        assert_eq!(read(&text), Ok(sampled));
         let team = RunConfig { robots: 3, ..config() };
         assert!(team.to_text().contains("robots = 3\n") && !config().to_text().contains("robots"));
-        assert_eq!(RunConfig::from_text(&team.to_text()), Ok(team.clone()));
+        assert_eq!(read(&team.to_text()), Ok(team.clone()));
         assert!(team.command_line("w", "o").contains(" --robots 3 "));
         assert_eq!(config().layers(), [8, 6, 4, 2]);
-        let real = RunConfig { robot_file: Some("mine.robot".into()), variation: Variation::TYPICAL, ..config() };
+        let mut odd = RobotSpec::khepera2();
+        odd.sensors.offset_raw[2] = 40.5;
+        odd.motors.gain = [1.0, 0.93];
+        let real =
+            RunConfig { robot_file: Some("mine.robot".into()), robot: odd, variation: Variation::TYPICAL, ..config() };
         let text = real.to_text();
         assert!(text.contains("robot-file = mine.robot\n") && text.contains("variation = gain=0.15,"), "{text}");
-        assert_eq!(RunConfig::from_text(&text), Ok(real.clone()));
+        assert!(text.contains("\nrobot.wheel-gain = 1 0.93\n"), "{text}");
+        assert_eq!(read(&text), Ok(real.clone()));
         assert!(real.command_line("w", "o").contains(" --robot-file mine.robot --variation gain=0.15,"));
         let on_robot =
             RunConfig { evaluate_on: Some(OnRobot { port: "tcp:127.0.0.1:4000".into(), period_ms: 100 }), ..config() };
         let text = on_robot.to_text();
         assert!(text.contains("evaluate-on = tcp:127.0.0.1:4000\nperiod-ms = 100\n"), "{text}");
-        assert_eq!(RunConfig::from_text(&text), Ok(on_robot.clone()));
+        assert_eq!(read(&text), Ok(on_robot.clone()));
         assert!(on_robot.command_line("w", "o").contains(" --evaluate-on tcp:127.0.0.1:4000 --period-ms 100 "));
         assert!(!config().to_text().contains("evaluate-on"));
     }
@@ -609,9 +622,47 @@ mod tests {
     #[test]
     fn errors_name_the_line() {
         let text = config().to_text().replace("trials = 3", "trials = three");
-        let e = RunConfig::from_text(&text).expect_err("bad");
+        let e = read(&text).expect_err("bad");
         assert!(e.message.contains("trials") && e.line > 1, "{e}");
-        assert!(RunConfig::from_text("world = x\n").is_err());
+        assert!(read("world = x\n").is_err());
+        let text = config().to_text().replace("robot.max-speed = 12", "robot.max-speed = 200");
+        let e = read(&text).expect_err("bad");
+        assert_eq!(text.lines().nth(e.line - 1), Some("robot.max-speed = 200"), "{e}");
+        assert!(e.message.contains("1 to 127"), "{e}");
+    }
+
+    /// The settings of a config before its `robot.` lines, as `evolve` wrote them.
+    fn legacy_text(robot: &str) -> String {
+        let text = config().to_text();
+        let head: String = text.lines().filter(|l| !l.starts_with("robot.")).map(|l| format!("{l}\n")).collect();
+        format!("{head}max-speed = 12\nmotor-noise = 0.03\n{robot}")
+    }
+
+    #[test]
+    fn configs_from_before_the_robot_lines_read_as_the_robot_they_named() {
+        let k2 = RobotSpec { max_speed: 12, motor_noise: 0.03, ..RobotSpec::khepera2() };
+        // Before the `ir` key, the geometric model.
+        assert_eq!(read(&legacy_text("robot = khepera2\n")).map(|c| c.robot), Ok(k2.clone()));
+        let sampled =
+            legacy_text("robot = khepera2\nir = sampled\nwall-table = /t/w.sample\ncylinder-table = /t/c.sample\n");
+        let expected = k2.clone().with_sampled_ir("/t/w.sample".into(), "/t/c.sample".into());
+        assert_eq!(read(&sampled).map(|c| c.robot), Ok(expected));
+        // A robot file's run: its copy is the robot, full speed the config's.
+        let mut odd = RobotSpec { motor_noise: 0.03, max_speed: 8, ..RobotSpec::khepera2() };
+        odd.sensors.gain[1] = 1.1;
+        let text = legacy_text("robot = khepera2\nir = geometric\nrobot-file = odd.robot\n");
+        let c = RunConfig::from_text(&text, |name| {
+            assert_eq!(name, "odd.robot");
+            Ok(odd.clone())
+        })
+        .expect("reads");
+        assert_eq!((c.robot, c.robot_file.as_deref()), (RobotSpec { max_speed: 12, ..odd.clone() }, Some("odd.robot")));
+        let e = RunConfig::from_text(&text.replace("khepera2", "khepera1"), |_| Ok(odd.clone())).expect_err("another");
+        assert!(e.message.contains("another robot"), "{e}");
+        let e = read(&text).expect_err("no copy");
+        assert_eq!((e.line, e.message.as_str()), (text.lines().count(), "no copy odd.robot"));
+        let e = read(&legacy_text("robot = khepera2\nir = bent\n")).expect_err("bad");
+        assert!(e.message.contains("unknown ir model `bent`"), "{e}");
     }
 
     #[test]

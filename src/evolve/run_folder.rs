@@ -24,6 +24,7 @@ use super::evolution::{GenerationStats, State, best_paths, log_row, log_up_to};
 use crate::controller::Network;
 use crate::render::csv::LOG_HEADER;
 use crate::render::{self, Trajectory};
+use crate::sim::{IrSpec, RobotSpec};
 
 /// Why a run folder could not be created, resumed or written, in words that say what to do.
 #[derive(Debug, thiserror::Error)]
@@ -104,7 +105,8 @@ fn stopped_by_write(what: String, dir: &Path, saved: u32) -> RunFolderError {
 }
 
 impl RunFolder {
-    /// Read the `config` of the run folder `dir`.
+    /// Read the `config` of the run folder `dir`, its robot with it (from the folder's copy of
+    /// the robot file, for a config written before the config kept the robot).
     ///
     /// # Errors
     /// [`RunFolderError::Refused`]: `dir` is not a run folder, or its config is malformed (the
@@ -118,7 +120,8 @@ impl RunFolder {
                 path.display()
             ))
         })?;
-        RunConfig::from_text(&text).map_err(|e| RunFolderError::Refused(format!("{}: {e}", path.display())))
+        let robot_copy = |name: &str| RobotSpec::load(&dir.join(name)).map_err(|e| e.to_string());
+        RunConfig::from_text(&text, robot_copy).map_err(|e| RunFolderError::Refused(format!("{}: {e}", path.display())))
     }
 
     /// The world file the run in `dir` evolves in: its copy in the folder or, in a folder
@@ -209,22 +212,25 @@ impl RunFolder {
 
     /// The run in `dir`, whose `config` (read by [`RunFolder::read_config`]) the caller may
     /// have changed to `config` (more generations, another port): its checkpoint read and
-    /// checked against the config, the robot's copy read, `log.csv` cut back to the
+    /// checked against the config, `log.csv` cut back to the
     /// generations the checkpoint has (a crash between the log and the checkpoint must not
     /// leave a row twice), and `config` rewritten if `rewrite` (the config says how long the
     /// run is, so it can be repeated from it).
     ///
     /// # Errors
     /// [`RunFolderError::Refused`]: the checkpoint is corrupted (the message gives the command
-    /// that redoes the run), does not fit the config, or the robot copy is wrong;
+    /// that redoes the run) or does not fit the config;
     /// [`RunFolderError::Files`]: the log or config cannot be written.
     pub fn resume(dir: &Path, mut config: RunConfig, rewrite: bool) -> Result<Resumed, RunFolderError> {
         let world_path = Self::world_path(dir, &config)?;
         if config.world_copy.is_none()
-            && let Some((w, c)) = &config.ir_tables
+            && let IrSpec::Sampled { wall_table, cylinder_table } = &mut config.robot.ir
         {
-            let found = |t: &String| locate_old(dir, t).map_or_else(|| t.clone(), |p| p.display().to_string());
-            config.ir_tables = Some((found(w), found(c)));
+            for table in [wall_table, cylinder_table] {
+                if let Some(found) = locate_old(dir, &table.display().to_string()) {
+                    *table = found;
+                }
+            }
         }
         let saved = checkpoint::read(&dir.join("checkpoint")).map_err(|e| match e {
             CheckpointError::Io { ref source, .. } if source.kind() != std::io::ErrorKind::NotFound => {
@@ -237,7 +243,6 @@ impl RunFolder {
             )),
         })?;
         let state = saved.state;
-        config.attach_robot_copy(dir).map_err(RunFolderError::Refused)?;
         let genes = Network::weight_count(&config.layers());
         if state.population.iter().any(|g| g.len() != genes) {
             return Err(RunFolderError::Refused(format!(

@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 
 use super::simulator::{Episode, Fixed, Shared, new_episode};
 use super::world::PyWorld;
-use super::{RobotArgs, experiment, value_error};
+use super::{RobotArgs, RobotKeyword, experiment, value_error};
 use crate::controller::control_step;
 use crate::evolve::fitness::{Experiment, Fitness};
 use crate::robot::{IR_COUNT, Robot, normalise};
@@ -76,7 +76,7 @@ impl BatchSimulator {
         count: usize,
         experiment: Option<&str>,
         steps: Option<u64>,
-        robot: Option<&str>,
+        robot: Option<RobotKeyword>,
         ir: Option<&str>,
         start: Option<usize>,
         max_speed: Option<i32>,

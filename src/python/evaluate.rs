@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use super::world::PyWorld;
-use super::{RobotArgs, check_robots, experiment, value_error};
+use super::{RobotArgs, RobotKeyword, check_robots, experiment, value_error};
 use crate::controller::Network;
 use crate::evolve::evaluate::{EvalConfig, Evaluator};
 use crate::evolve::evolution::post_score;
@@ -128,7 +128,7 @@ pub fn evaluate<'py>(
     hidden: Vec<usize>,
     steepness: f32,
     normalize: &str,
-    robot: Option<&str>,
+    robot: Option<RobotKeyword>,
     ir: Option<&str>,
     wall_table: Option<PathBuf>,
     cylinder_table: Option<PathBuf>,
@@ -178,7 +178,7 @@ pub fn post_evaluate<'py>(
     hidden: Vec<usize>,
     steepness: f32,
     normalize: &str,
-    robot: Option<&str>,
+    robot: Option<RobotKeyword>,
     ir: Option<&str>,
     wall_table: Option<PathBuf>,
     cylinder_table: Option<PathBuf>,

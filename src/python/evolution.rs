@@ -8,7 +8,7 @@
 //! seed, any split of the evaluations gives the CLI's run, file for file (`log.csv`'s
 //! `seconds` column aside).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -17,8 +17,9 @@ use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use super::robot::PyRobot;
 use super::world::PyWorld;
-use super::{Hardware, RobotArgs, check_robots, experiment, value_error};
+use super::{Hardware, RobotArgs, RobotKeyword, check_robots, experiment, value_error};
 use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
 use crate::evolve::evaluate::Evaluator;
 use crate::evolve::evolution::{Champions, State, candidates};
@@ -26,7 +27,7 @@ use crate::evolve::fitness::Normalize;
 use crate::evolve::ga::GaParams;
 use crate::evolve::run_folder::{Resumed, RunFolder, RunFolderError};
 use crate::sim::sensor::SensorModel;
-use crate::sim::{Body, IrSpec, Model, Scene};
+use crate::sim::{Body, Scene};
 
 /// A run's best individual for Python: (genome, score, 1-based generation).
 type PyBest<'py> = (Bound<'py, PyArray1<f32>>, f64, u32);
@@ -77,7 +78,7 @@ impl Evolution {
     /// The run in `folder` at `state`, its files written: the scene is built for the run's
     /// robot.
     fn open(py: Python<'_>, folder: RunFolder, state: State, loaded: PyWorld, hardware: Hardware) -> PyResult<Self> {
-        let scene = loaded.scene(Body::new(folder.config().model).scene_reach_mm(&*hardware.ir));
+        let scene = loaded.scene(Body::new(folder.config().robot.model).scene_reach_mm(&*hardware.ir));
         Ok(Self { folder, state, world: Py::new(py, loaded)?, ir: hardware.ir, scene, asked: None })
     }
 }
@@ -152,11 +153,9 @@ impl Evolution {
         };
         let normalize = Normalize::from_name(normalize)
             .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
-        let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
-        let (wall_table, cylinder_table) = (wall_table.map(|p| absolute(&p)), cylinder_table.map(|p| absolute(&p)));
         let args = RobotArgs {
             robot_file: robot_file.clone(),
-            robot,
+            robot: robot.map(|name| RobotKeyword::Name(name.into())),
             ir,
             wall_table,
             cylinder_table,
@@ -165,7 +164,6 @@ impl Evolution {
             variation,
         };
         let hardware = args.hardware()?;
-        let spec = &hardware.spec;
         let world_copy = world_copy_name(&world);
         let mut config = RunConfig {
             world: world.display().to_string(),
@@ -180,23 +178,15 @@ impl Evolution {
             steepness,
             normalize,
             seed,
-            max_speed: spec.max_speed,
-            motor_noise: spec.motor_noise,
-            model: spec.model,
-            ir_tables: match &spec.ir {
-                IrSpec::Sampled { wall_table, cylinder_table } => {
-                    Some((wall_table.display().to_string(), cylinder_table.display().to_string()))
-                }
-                IrSpec::Geometric(_) => None,
-            },
+            // Tables absolute, so the run resumes from any directory.
+            robot: hardware.spec.clone().with_absolute_tables(),
             robots,
             robot_file: None,
-            robot: None,
             variation: hardware.config.variation,
             evaluate_on: None,
         };
         if let Some(path) = &robot_file {
-            config.use_robot_file(path, spec.clone());
+            config.use_robot_file(path);
         }
         let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, robots, seed));
         let (folder, state) = RunFolder::create(&dir, config, &world, robot_file.as_deref()).map_err(folder_error)?;
@@ -224,7 +214,7 @@ impl Evolution {
         let Resumed { folder, state, .. } =
             RunFolder::resume(&dir, config, generations.is_some()).map_err(folder_error)?;
         let loaded = PyWorld::load_path(py, &RunFolder::world_path(&dir, folder.config()).map_err(folder_error)?)?;
-        let hardware = Hardware::of(folder.config().robot_spec(), folder.config().variation)?;
+        let hardware = Hardware::of(folder.config().robot.clone(), folder.config().variation)?;
         Self::open(py, folder, state, loaded, hardware)
     }
 
@@ -268,6 +258,13 @@ impl Evolution {
     #[getter]
     fn seed(&self) -> u64 {
         self.folder.config().seed
+    }
+
+    /// The run's robot (`yaks.Robot`), as its `config` holds it: what the evaluation options
+    /// give `yaks.evaluate` as `robot`.
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        PyRobot { spec: self.folder.config().robot.clone() }
     }
 
     /// The `config` file's text.
@@ -412,21 +409,8 @@ impl Evolution {
         d.set_item("hidden", c.hidden.clone())?;
         d.set_item("steepness", c.steepness)?;
         d.set_item("normalize", c.normalize.name())?;
-        match &c.robot_file {
-            // The run's robot is its copy's, as resuming reads it.
-            Some(name) => {
-                d.set_item("robot_file", std::path::absolute(self.folder.dir().join(name)).map_err(os_error)?)?
-            }
-            None => {
-                d.set_item("robot", if c.model == Model::KheperaI { "khepera1" } else { "khepera2" })?;
-                let (wall, cylinder) = c.ir_tables.clone().unzip();
-                d.set_item("ir", if wall.is_some() { "sampled" } else { "geometric" })?;
-                d.set_item("wall_table", wall)?;
-                d.set_item("cylinder_table", cylinder)?;
-                d.set_item("motor_noise", c.motor_noise)?;
-            }
-        }
-        d.set_item("max_speed", c.max_speed)?;
+        // The run's robot, every setting of it, as its config holds it.
+        d.set_item("robot", PyRobot { spec: c.robot.clone() })?;
         d.set_item("variation", c.variation.to_string())?;
         d.set_item("robots", c.robots)?;
         Ok(d)

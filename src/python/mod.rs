@@ -7,6 +7,7 @@ mod evaluate;
 mod evolution;
 mod khepera;
 mod network;
+mod robot;
 mod simulator;
 mod world;
 
@@ -30,6 +31,7 @@ fn _yaks(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<world::PyWorld>()?;
     m.add_class::<simulator::Simulator>()?;
     m.add_class::<network::PyNetwork>()?;
+    m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::episode_seed, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::post_evaluate, m)?)?;
@@ -68,11 +70,20 @@ struct Hardware {
     ir: Box<dyn SensorModel>,
 }
 
+/// The `robot` keyword: a Khepera's name, or a whole robot.
+#[derive(FromPyObject)]
+enum RobotKeyword {
+    /// A `yaks.Robot`: every setting (a run's, as `Evolution` gives it).
+    Described(robot::PyRobot),
+    /// "khepera2" or "khepera1": the ideal robot of the other keywords.
+    Name(String),
+}
+
 /// The robot keywords every simulating function takes, as given (None: not given).
 #[derive(Default)]
 struct RobotArgs<'a> {
     robot_file: Option<PathBuf>,
-    robot: Option<&'a str>,
+    robot: Option<RobotKeyword>,
     ir: Option<&'a str>,
     wall_table: Option<PathBuf>,
     cylinder_table: Option<PathBuf>,
@@ -82,26 +93,23 @@ struct RobotArgs<'a> {
 }
 
 impl RobotArgs<'_> {
-    /// The robot these keywords describe: the robot file's (which the keywords of the
-    /// robot itself may not be given with, as `--robot-file` may not with their flags), else
-    /// the ideal robot of `robot`, `ir` and `motor_noise` (defaults "khepera2", "geometric",
-    /// 0.05); full speed `max_speed`, else the robot file's, else 10.
+    /// The robot these keywords describe: the robot file's, or the `yaks.Robot` given as
+    /// `robot` (which the keywords of the robot itself may not be given with, as
+    /// `--robot-file` may not with their flags), else the ideal robot of `robot`, `ir` and
+    /// `motor_noise` (defaults "khepera2", "geometric", 0.05); full speed `max_speed`, else
+    /// the robot file's or `yaks.Robot`'s, else 10.
     fn spec(&self) -> PyResult<RobotSpec> {
-        let mut spec = match &self.robot_file {
-            Some(path) => {
-                let given = [
-                    ("robot", self.robot.is_some()),
-                    ("motor_noise", self.motor_noise.is_some()),
-                    ("ir", self.ir.is_some()),
-                    ("wall_table", self.wall_table.is_some()),
-                    ("cylinder_table", self.cylinder_table.is_some()),
-                ];
-                if let Some((name, _)) = given.iter().find(|(_, given)| *given) {
-                    return Err(value_error(format!("the argument 'robot_file' cannot be used with '{name}'")));
-                }
+        let mut spec = match (&self.robot_file, &self.robot) {
+            (Some(_), Some(_)) => return Err(value_error("the argument 'robot_file' cannot be used with 'robot'")),
+            (Some(path), None) => {
+                self.alone("robot_file")?;
                 RobotSpec::load(path).map_err(|e| value_error(e.to_string()))?
             }
-            None => self.flags_spec()?,
+            (None, Some(RobotKeyword::Described(robot))) => {
+                self.alone("robot")?;
+                robot.spec.clone()
+            }
+            (None, _) => self.flags_spec()?,
         };
         if let Some(m) = self.max_speed {
             spec.max_speed = check_max_speed(m).map_err(|e| value_error(format!("max_speed: {e}")))?;
@@ -109,9 +117,27 @@ impl RobotArgs<'_> {
         Ok(spec)
     }
 
+    /// Refuses the keywords of the robot itself with `what`, which describes it whole.
+    fn alone(&self, what: &str) -> PyResult<()> {
+        let given = [
+            ("motor_noise", self.motor_noise.is_some()),
+            ("ir", self.ir.is_some()),
+            ("wall_table", self.wall_table.is_some()),
+            ("cylinder_table", self.cylinder_table.is_some()),
+        ];
+        match given.iter().find(|(_, given)| *given) {
+            Some((name, _)) => Err(value_error(format!("the argument '{what}' cannot be used with '{name}'"))),
+            None => Ok(()),
+        }
+    }
+
     /// The ideal robot of the keywords `robot`, `ir` and `motor_noise`.
     fn flags_spec(&self) -> PyResult<RobotSpec> {
-        let model = match self.robot.unwrap_or("khepera2") {
+        let name = match &self.robot {
+            Some(RobotKeyword::Name(name)) => name.as_str(),
+            _ => "khepera2",
+        };
+        let model = match name {
             "khepera2" => Model::KheperaII,
             "khepera1" => Model::KheperaI,
             other => return Err(value_error(format!("robot must be \"khepera2\" or \"khepera1\", not {other:?}"))),

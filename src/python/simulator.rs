@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use self_cell::self_cell;
 
 use super::world::PyWorld;
-use super::{RobotArgs, experiment, value_error};
+use super::{RobotArgs, RobotKeyword, experiment, value_error};
 use crate::controller::{Controller, control_step};
 use crate::evolve::fitness::Experiment;
 use crate::robot::{Proximity, normalise};
@@ -76,7 +76,7 @@ impl Simulator {
     #[allow(clippy::too_many_arguments)]
     fn new(
         world: &PyWorld,
-        robot: Option<&str>,
+        robot: Option<RobotKeyword>,
         ir: Option<&str>,
         seed: u64,
         start: Option<usize>,

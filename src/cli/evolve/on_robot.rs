@@ -82,7 +82,7 @@ impl Run<'_> {
             return finish_run(folder, &state, evaluator, 0.0);
         }
         let resume = folder.resume_command();
-        let driver = link.driver_config(config.max_speed, on.period_ms)?;
+        let driver = link.driver_config(config.robot.max_speed, on.period_ms)?;
         let (mut robot, answered) = stopper.open(&on.port, driver).map_err(|f| not_open(f, &resume))?;
         say(&robot_line(&answered));
         let robot_eval = RobotEvaluator::new(config.eval_config());
@@ -228,7 +228,7 @@ impl<'a> Bench<'a> {
             args.push_str(&format!(" --period-ms {ms}"));
         }
         let resume = format!("{} {args}", resume_command(dir));
-        let driver = link.driver_config(config.max_speed, link.period_ms_or(DEFAULT_PERIOD_MS))?;
+        let driver = link.driver_config(config.robot.max_speed, link.period_ms_or(DEFAULT_PERIOD_MS))?;
         let (robot, answered) = stopper.open(port, driver).map_err(|f| not_open(f, &resume))?;
         say(&robot_line(&answered));
         Ok(Self { robot, evaluator: RobotEvaluator::new(config.eval_config()), champions, csv, stopper, resume })

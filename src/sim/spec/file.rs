@@ -20,7 +20,8 @@
 //! required; every other line is optional and defaults to that body's ideal robot
 //! ([`RobotSpec::for_model`]), so a file may say only what differs. `ir sampled WALL
 //! CYLINDER` names real-robot tables instead of the curve (paths relative to the robot
-//! file's folder). Sensor values are in Khepera order (0 left 90°, …, 5 right 90°, 6 back
+//! file's folder; a path with blanks or `#` in quotes, `"my tables/wall.sample"`, with `\"`
+//! for `"` and `\\` for `\` inside). Sensor values are in Khepera order (0 left 90°, …, 5 right 90°, 6 back
 //! right, 7 back left). Each setting may appear once.
 
 use std::fmt::Write as _;
@@ -75,22 +76,76 @@ struct Word<'a> {
     column: usize,
 }
 
-/// The words of `line` before any `#`, with their columns.
-fn words(line: &str) -> Vec<Word<'_>> {
-    let line = line.split('#').next().unwrap_or("");
+/// The words of `line` before any `#` outside quotes, with their columns. A word that
+/// starts with `"` runs to the next `"` not after a `\` (inside, `\"` is `"` and `\\` is `\`:
+/// see [`unquoted`]), so that a table path may hold blanks and `#`.
+///
+/// # Errors
+/// The column of a quoted word without its closing `"`, or with more than a blank after it.
+fn words(line: &str) -> Result<Vec<Word<'_>>, usize> {
     let mut out = Vec::new();
-    let mut start = None;
-    for (i, c) in line.char_indices().chain([(line.len(), ' ')]) {
-        match (c.is_whitespace(), start) {
-            (false, None) => start = Some(i),
-            (true, Some(s)) => {
-                out.push(Word { text: &line[s..i], column: line[..s].chars().count() + 1 });
-                start = None;
-            }
-            _ => {}
+    let mut chars = line.char_indices().peekable();
+    while let Some(&(start, c)) = chars.peek() {
+        if c.is_whitespace() {
+            chars.next();
+            continue;
         }
+        if c == '#' {
+            break;
+        }
+        let column = line[..start].chars().count() + 1;
+        let ends = |c: char| c.is_whitespace() || c == '#';
+        let mut end = line.len();
+        chars.next();
+        if c == '"' {
+            let mut closed = false;
+            while let Some((i, c)) = chars.next() {
+                match c {
+                    '\\' => drop(chars.next()),
+                    '"' => {
+                        (end, closed) = (i + 1, true);
+                        break;
+                    }
+                    _ => {}
+                }
+            }
+            if !closed || chars.peek().is_some_and(|&(_, c)| !ends(c)) {
+                return Err(column);
+            }
+        } else {
+            while let Some(&(i, c)) = chars.peek() {
+                if ends(c) {
+                    end = i;
+                    break;
+                }
+                chars.next();
+            }
+        }
+        out.push(Word { text: &line[start..end], column });
+    }
+    Ok(out)
+}
+
+/// The text a word stands for: a quoted word's without its quotes and escapes, any other as
+/// it is.
+fn unquoted(word: &str) -> String {
+    let Some(inner) = word.strip_prefix('"').and_then(|w| w.strip_suffix('"')) else { return word.into() };
+    let mut out = String::new();
+    let mut chars = inner.chars();
+    while let Some(c) = chars.next() {
+        out.extend(if c == '\\' { chars.next() } else { Some(c) });
     }
     out
+}
+
+/// A table path as one word of a robot file: as it is, or quoted (see [`words`]) when it is
+/// empty, holds a blank or `#`, or starts with `"`.
+fn quoted(path: &Path) -> String {
+    let p = path.display().to_string();
+    if !p.is_empty() && !p.starts_with('"') && !p.chars().any(|c| c.is_whitespace() || c == '#') {
+        return p;
+    }
+    format!("\"{}\"", p.replace('\\', "\\\\").replace('"', "\\\""))
 }
 
 /// One line being read: its number, its words after the key, and the key's column.
@@ -181,7 +236,11 @@ impl RobotSpec {
         let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
         let mut lines = Vec::new();
         for (i, raw) in text.lines().enumerate() {
-            let mut w = words(raw);
+            let mut w = words(raw).map_err(|column| RobotFileError {
+                line: i + 1,
+                column,
+                message: "a quoted word must end with `\"` and a blank".into(),
+            })?;
             if w.is_empty() {
                 continue;
             }
@@ -237,8 +296,8 @@ impl RobotSpec {
                     Some("sampled") => {
                         line.exactly(3, "`sampled WALL CYLINDER`: the two table files")?;
                         spec.ir = IrSpec::Sampled {
-                            wall_table: base.join(line.args[1].text),
-                            cylinder_table: base.join(line.args[2].text),
+                            wall_table: base.join(unquoted(line.args[1].text)),
+                            cylinder_table: base.join(unquoted(line.args[2].text)),
                         };
                         sampled = true;
                     }
@@ -338,7 +397,7 @@ impl RobotSpec {
                 );
             }
             IrSpec::Sampled { wall_table, cylinder_table } => {
-                let _ = writeln!(s, "ir sampled {} {}", wall_table.display(), cylinder_table.display());
+                let _ = writeln!(s, "ir sampled {} {}", quoted(wall_table), quoted(cylinder_table));
             }
         }
         let n = &self.ir_noise;
@@ -416,6 +475,28 @@ mod tests {
         assert_eq!(e.line, 2, "{e}");
         let e = read("body khepera2\nsensor-gain 1 1 1 1 1 1 1 -1\n").expect_err("bad");
         assert!(e.message.contains("sensor 7"), "{e}");
+    }
+
+    #[test]
+    fn table_paths_with_blanks_quotes_or_hashes_are_quoted_and_read_back() {
+        for (wall, cylinder) in [("my tables/w.sample", "c#1.sample"), ("\"odd\\name\"", ""), ("C:\\a b\\w", "plain")] {
+            let spec = RobotSpec::khepera1().with_sampled_ir(wall.into(), cylinder.into());
+            let text = spec.to_text(&[]);
+            assert_eq!(RobotSpec::from_text(&text, Path::new("")), Ok(spec), "{text}");
+        }
+        let text = "body khepera2\nir sampled \"my tables/w.sample\" c.sample # the tables\n";
+        let spec = read(text).expect("reads");
+        assert_eq!(
+            spec.ir,
+            IrSpec::Sampled {
+                wall_table: "robots/my tables/w.sample".into(),
+                cylinder_table: "robots/c.sample".into()
+            }
+        );
+        let e = read("body khepera2\nir sampled \"w.sample c.sample\n").expect_err("unclosed");
+        assert_eq!((e.line, e.column), (2, 12), "{e}");
+        let e = read("body khepera2\nir sampled \"w\"x c.sample\n").expect_err("glued");
+        assert_eq!((e.line, e.column), (2, 12), "{e}");
     }
 
     /// The shipped robot files are the ideal robots, written out.

@@ -143,6 +143,17 @@ impl RobotSpec {
         Self { ir: IrSpec::Sampled { wall_table, cylinder_table }, ir_noise: IrNoise::NONE, ..self }
     }
 
+    /// This robot with its table paths (if any) absolute, so that they name the same files
+    /// from any directory (a path that cannot be made absolute is kept as it is).
+    pub fn with_absolute_tables(mut self) -> Self {
+        if let IrSpec::Sampled { wall_table, cylinder_table } = &mut self.ir {
+            for p in [wall_table, cylinder_table] {
+                *p = std::path::absolute(&*p).unwrap_or_else(|_| p.clone());
+            }
+        }
+        self
+    }
+
     /// Whether every value is one a robot can have.
     ///
     /// # Errors

@@ -13,7 +13,7 @@ use yaks::render::csv::{parse_log, parse_trajectory};
 use yaks::render::{PictureOptions, fitness_svg, path_fit, svg_to_png, world_svg};
 use yaks::robot::Robot;
 use yaks::sim::sensor::{GeometricIr, SensorModel};
-use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice};
+use yaks::sim::{Body, Model, RobotSpec, Scene, SimConfig, SimRobot, StartChoice};
 use yaks::world::World;
 
 /// Any bytes as a world file (either format, detected as `world check` does). A world that is
@@ -96,8 +96,10 @@ pub fn checkpoint(data: &[u8]) {
 /// Any text as a run folder's `config`; one that reads must write back to the same settings.
 pub fn config(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    if let Ok(config) = RunConfig::from_text(text) {
-        let again = RunConfig::from_text(&config.to_text()).expect("a written config reads back");
+    // A config from before the robot lines names a robot file's copy: any robot will do.
+    let copy = |_: &str| Ok(RobotSpec::khepera2());
+    if let Ok(config) = RunConfig::from_text(text, copy) {
+        let again = RunConfig::from_text(&config.to_text(), copy).expect("a written config reads back");
         assert_eq!(again.to_text(), config.to_text());
     }
 }
