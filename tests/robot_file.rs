@@ -266,3 +266,69 @@ fn variation_draws_a_robot_per_episode_and_none_draws_nothing() {
     assert_ne!(a, b, "each episode its own robot");
     assert_eq!(a, hardware(Variation::TYPICAL, 1), "the same seed, the same robot");
 }
+
+/// A small `.sample` table (8 sensors, 4 orientations, 3 gaps of 5 + 10k mm), its readings
+/// growing as the gap shrinks.
+fn tiny_table() -> String {
+    let mut t = String::from("8 4 3 5 10\n");
+    for k in 0..3 {
+        t.push_str(&format!("TURN {k}\n"));
+        for i in 0..4 {
+            let row: Vec<String> =
+                (0..8).map(|s| format!("{}", if s / 2 == i { 0.8 / (k + 1) as f32 } else { 0.0 })).collect();
+            t.push_str(&(row.join(" ") + "\n"));
+        }
+    }
+    t + "END\n"
+}
+
+/// A run's robot, every setting of it (sampled IR and its tables, sensor units), is the one
+/// it was created with, in its config and again after `evolve --resume` rewrote that config,
+/// whether it came from a robot file or from the flags; table paths with a blank included.
+#[test]
+fn a_resumed_run_has_the_robot_it_was_created_with() {
+    use yaks::evolve::run_folder::RunFolder;
+    let dir = scratch("robot-file-resumed");
+    std::fs::create_dir_all(dir.join("my tables")).expect("tables dir");
+    for name in ["w.sample", "c.sample"] {
+        std::fs::write(dir.join("my tables").join(name), tiny_table()).expect("table");
+    }
+    std::fs::write(
+        dir.join("sampled.robot"),
+        "body khepera1\nmax-speed 9\nir sampled \"my tables/w.sample\" \"my tables/c.sample\"\n\
+         sensor-gain 1 1.1 0.9 1 1.05 0.95 1 1\nsensor-offset-raw 30 25 40 35 30 20 15 15\nwheel-gain 1 0.95\n",
+    )
+    .expect("robot");
+    let from_file = RobotSpec::load(&dir.join("sampled.robot")).expect("the robot reads");
+    assert!(from_file.sensors.offset_raw[2] == 40.0 && from_file.ir.name() == "sampled");
+    let tables = ["--wall-table", "my tables/w.sample", "--cylinder-table", "my tables/c.sample"];
+    let from_flags = RobotSpec { max_speed: 12, motor_noise: 0.02, ..RobotSpec::khepera1() }
+        .with_sampled_ir(dir.join("my tables/w.sample"), dir.join("my tables/c.sample"));
+    let world = world_path(WORLD);
+    let world = world.to_str().expect("utf-8");
+    let small = ["--population", "6", "--steps", "30", "--champions", "0", "--seed", "3", "--generations", "1"];
+    let runs: [(&str, Vec<&str>, &RobotSpec); 2] = [
+        ("file", vec!["--robot-file", "sampled.robot"], &from_file),
+        (
+            "flags",
+            [&["--robot", "khepera1", "--ir", "sampled", "--max-speed", "12", "--motor-noise", "0.02"][..], &tables]
+                .concat(),
+            &from_flags,
+        ),
+    ];
+    for (out, robot, expected) in runs {
+        let mut start = yaks();
+        start.args(["-q", "evolve", world, "--out", out]).args(small).args(&robot);
+        ok(start, &dir);
+        let run = dir.join(out);
+        assert_eq!(&RunFolder::read_config(&run).expect("config").robot, expected, "{out}: created");
+        // Resumed from elsewhere, for a generation more: the config rewritten from the robot read back.
+        let mut more = yaks();
+        more.args(["-q", "evolve", "--resume", run.to_str().expect("utf-8"), "--generations", "2"]);
+        ok(more, Path::new("/"));
+        let config = RunFolder::read_config(&run).expect("config");
+        assert_eq!(&config.robot, expected, "{out}: resumed");
+        let log = std::fs::read_to_string(run.join("log.csv")).expect("log");
+        assert_eq!(log.lines().count(), 3, "{out}: two generations in all: {log}");
+    }
+}

@@ -2,7 +2,7 @@
 
 Everything is computed by the Rust library behind the CLI ``yaks-rs``, so the numbers are
 the CLI's: ``World`` (a world file), ``Simulator`` (one robot stepped from Python),
-``Network`` (``.net`` files), ``evaluate`` (a batch of genomes scored on all cores),
+``Network`` (``.net`` files), ``Robot`` (a simulated Khepera, every setting), ``evaluate`` (a batch of genomes scored on all cores),
 ``Evolution`` (``yaks-rs evolve``'s run, one generation at a time, evaluated by the caller;
 ``python -m yaks.ray_evolve`` spreads it over Ray).
 Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in the paper.
@@ -15,6 +15,7 @@ from ._yaks import (
     Evolution,
     NetError,
     Network,
+    Robot,
     Simulator,
     World,
     WorldError,
@@ -34,6 +35,7 @@ __all__ = [
     "KheperaError",
     "NetError",
     "Network",
+    "Robot",
     "Simulator",
     "World",
     "WorldError",
@@ -61,7 +63,9 @@ def evaluate(world, genomes, **options):
     ``genomes`` is anything NumPy turns into an N x genes array; it is converted to float32,
     the genome type of the CLI. Returns N fitnesses (float64). Keywords: ``experiment``,
     ``seed``, ``generation``, ``first_individual`` (the index of row 0 in the generation),
-    ``trials``, ``steps``, ``hidden``, ``steepness``, ``normalize``, ``robot``, ``ir``,
+    ``trials``, ``steps``, ``hidden``, ``steepness``, ``normalize``, ``robot`` (a Khepera's name, or
+    a whole ``yaks.Robot``, as ``Evolution.evaluate_options`` gives a run's: not with ``ir``, the
+    tables or ``motor_noise``), ``ir``,
     ``wall_table``, ``cylinder_table``, ``max_speed``, ``motor_noise``, ``robots``, ``threads``,
     ``robot_file`` (a robot file, as ``--robot-file``: not with ``robot``, ``ir``, the
     tables or ``motor_noise``) and ``variation`` (how far each episode's robot strays, as

@@ -13,11 +13,11 @@ or the batch size: ``config``, ``checkpoint``, ``best.net``, ``last.net``, ``bes
 for byte, ``log.csv`` but for its ``seconds`` column (and ``fitness.svg``, which draws nothing
 of it but names the run folder).
 
-Only the driver writes run files; workers get the world file's bytes, and a run's robot file
-(``--robot-file``) as the bytes of its copy in the run folder, which each worker keeps in a
-temporary file of its own (the robot file's tables, if it names any, are read where the
-worker runs, as ``--wall-table``'s are); the run's ``--variation`` travels in the evaluation
-options as the text its ``config`` keeps. With ``--seeds`` every seed
+Only the driver writes run files; workers get the world file's bytes, and the run's robot in
+the evaluation options as the ``yaks.Robot`` its ``config`` holds (pickled as its robot
+file's text; the tables of the sampled IR model, if any, are read where the worker runs, by
+their absolute paths); the run's ``--variation`` travels there too, as the text its ``config``
+keeps. With ``--seeds`` every seed
 is a whole run in one Ray task (the GA is sequential, so a sweep is what scales over a cluster
 of many machines); its run folders are written where the task runs: ``OUT/NAME`` with the
 CLI's default NAME (``avoid-walls-3``, ``maze-2``...), so on a cluster of several machines
@@ -29,10 +29,8 @@ Ray is imported only when a run starts (``pip install ray``).
 import argparse
 import hashlib
 import math
-import os
 import pathlib
 import sys
-import tempfile
 import time
 
 import numpy as np
@@ -49,7 +47,6 @@ EVOLVE_FLAGS = (
 )
 
 _worlds = {}
-_robot_files = {}
 
 
 def _world(data, name):
@@ -60,33 +57,15 @@ def _world(data, name):
     return _worlds[key]
 
 
-def _here(options, robot):
-    """The evaluation options with the run's robot file, sent as its bytes (``robot``; None for
-    a run without one), as a file on this worker: written once per worker process, under a name
-    of its contents."""
-    if robot is None:
-        return options
-    key = hashlib.sha256(robot).hexdigest()
-    if key not in _robot_files:
-        path = pathlib.Path(tempfile.gettempdir()) / f"yaks-robot-{key[:16]}.robot"
-        if not path.exists() or path.read_bytes() != robot:
-            part = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-            part.write_bytes(robot)
-            os.replace(part, path)
-        _robot_files[key] = path
-    return {**options, "robot_file": _robot_files[key]}
-
-
-def _evaluate_batch(data, name, genomes, first, options, threads, robot=None):
+def _evaluate_batch(data, name, genomes, first, options, threads):
     t = time.perf_counter()
-    fitness = yaks.evaluate(_world(data, name), genomes, first_individual=first, threads=threads,
-                            **_here(options, robot))
+    fitness = yaks.evaluate(_world(data, name), genomes, first_individual=first, threads=threads, **options)
     return fitness, time.perf_counter() - t
 
 
-def _post_batch(data, name, genomes, options, threads, robot=None):
+def _post_batch(data, name, genomes, options, threads):
     t = time.perf_counter()
-    scores = yaks.post_evaluate(_world(data, name), genomes, threads=threads, **_here(options, robot))
+    scores = yaks.post_evaluate(_world(data, name), genomes, threads=threads, **options)
     return scores, time.perf_counter() - t
 
 
@@ -145,8 +124,6 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
     name = str(world)
     data_ref = ray.put(data)
     post_options = evo.post_options
-    robot_file = post_options.get("robot_file")
-    robot_ref = ray.put(pathlib.Path(robot_file).read_bytes() if robot_file else None)
     timing = Timing(slots)
     say = (lambda *a: None) if quiet else print
     say(f"evolving {world} on Ray ({slots} task slots of {task_cpus} CPU) -> {evo.dir}")
@@ -157,7 +134,7 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
         n = len(genomes)
         size = batch or math.ceil(n / slots)
         options = evo.evaluate_options
-        parts = ray.get([evaluate_task.remote(data_ref, name, genomes[a:b], a, options, task_cpus, robot_ref)
+        parts = ray.get([evaluate_task.remote(data_ref, name, genomes[a:b], a, options, task_cpus)
                          for a, b in _batches(n, size)])
         fitness = np.concatenate([f for f, _ in parts])
         busy = sum(s for _, s in parts)
@@ -166,7 +143,7 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
         if picked:
             chosen = genomes[picked]
             k = math.ceil(len(chosen) / slots)
-            posts = ray.get([post_task.remote(data_ref, name, chosen[a:b], post_options, task_cpus, robot_ref)
+            posts = ray.get([post_task.remote(data_ref, name, chosen[a:b], post_options, task_cpus)
                              for a, b in _batches(len(chosen), k)])
             scores = np.concatenate([s for s, _ in posts])
             busy += sum(s for _, s in posts)

@@ -4,6 +4,7 @@ speed 8), refused together with the robot's own keywords, with the CLI's message
 in the run folder of an evolution as `evolve --robot-file` keeps it."""
 
 import csv
+import pickle
 
 import numpy as np
 import pytest
@@ -158,12 +159,13 @@ def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(root,
     evo = yaks.Evolution("worlds/avoid-walls.world", tmp_path / "py", robot_file=ROBOT, **flags)
     assert "robot-file = uneven.robot" in evo.config
     assert "max-speed = 8" in evo.config and "motor-noise = 0.03" in evo.config
-    assert evo.evaluate_options["robot_file"] == tmp_path / "py" / "uneven.robot"
-    assert not {"robot", "ir", "motor_noise"} & set(evo.evaluate_options)
+    # The evaluations get the run's robot whole, as its config holds it.
+    assert evo.evaluate_options["robot"] == evo.robot == yaks.Robot(robot_file=ROBOT)
+    assert not {"robot_file", "ir", "motor_noise", "max_speed"} & set(evo.evaluate_options)
     evolve_in_python(evo, 2)
     del evo
     evo = yaks.Evolution.resume(tmp_path / "py")
-    assert evo.evaluate_options["robot_file"] == tmp_path / "py" / "uneven.robot"
+    assert evo.evaluate_options["robot"] == evo.robot == yaks.Robot(robot_file=ROBOT)
     evolve_in_python(evo, 3)
     evo.finish()
     files = run_files(tmp_path / "py")
@@ -173,3 +175,54 @@ def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(root,
     a = yaks.Simulator(w, robot_file=tmp_path / "py" / "uneven.robot", start=0, seed=2)
     b = yaks.Simulator(w, robot_file=ROBOT, start=0, seed=2)
     assert [a.step(0.5, 0.2) for _ in range(20)] == [b.step(0.5, 0.2) for _ in range(20)]
+
+
+def tiny_table():
+    """A small `.sample` table: 8 sensors, 4 orientations, 3 gaps of 5 + 10k mm."""
+    rows = ["8 4 3 5 10"]
+    for k in range(3):
+        rows.append(f"TURN {k}")
+        rows += [" ".join(str(0.8 / (k + 1)) if s // 2 == i else "0" for s in range(8)) for i in range(4)]
+    return "\n".join(rows + ["END", ""])
+
+
+def test_a_resumed_evolution_has_the_robot_it_was_created_with(root, tmp_path, monkeypatch):
+    """Sampled IR with its tables (in a folder with a blank) and sensor units, from a robot
+    file or from the keywords: `Evolution.robot` and the evaluation options' `robot` are the
+    robot the run was created with, after `Evolution.resume` too, and after a pickle."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "my tables").mkdir()
+    for name in ["w.sample", "c.sample"]:
+        (tmp_path / "my tables" / name).write_text(tiny_table())
+    (tmp_path / "sampled.robot").write_text(
+        'body khepera1\nmax-speed 9\nir sampled "my tables/w.sample" "my tables/c.sample"\n'
+        "sensor-gain 1 1.1 0.9 1 1.05 0.95 1 1\nsensor-offset-raw 30 25 40 35 30 20 15 15\nwheel-gain 1 0.95\n")
+    from_file = yaks.Robot(robot_file=tmp_path / "sampled.robot")
+    assert from_file.ir == "sampled" and from_file.max_speed == 9
+    assert from_file.tables == (tmp_path / "my tables" / "w.sample", tmp_path / "my tables" / "c.sample")
+    keywords = dict(robot="khepera1", ir="sampled", max_speed=12, motor_noise=0.02)
+    from_keywords = yaks.Robot(wall_table=tmp_path / "my tables" / "w.sample",
+                               cylinder_table=tmp_path / "my tables" / "c.sample", **keywords)
+    world = root / "worlds" / "avoid-walls.world"
+    small = dict(population=6, generations=1, steps=30, champions=0, seed=3)
+    cases = [("file", dict(robot_file="sampled.robot"), from_file),
+             ("keywords", dict(wall_table="my tables/w.sample", cylinder_table="my tables/c.sample", **keywords),
+              from_keywords)]
+    for out, given, robot in cases:
+        evo = yaks.Evolution(world, tmp_path / out, **small, **given)
+        assert evo.robot == robot and evo.evaluate_options["robot"] == robot, out
+        evolve_in_python(evo, 1)
+        del evo
+        evo = yaks.Evolution.resume(tmp_path / out, generations=2)
+        assert evo.robot == robot and evo.post_options["robot"] == robot, out
+        assert pickle.loads(pickle.dumps(evo.robot)) == robot
+        evolve_in_python(evo, 2)
+        assert yaks.Evolution.resume(tmp_path / out).robot == robot, out
+    # The robot as `robot=` is the robot file's, and describes the robot whole.
+    w = yaks.World.load(world)
+    genomes = np.random.default_rng(1).uniform(-1, 1, (4, 46))
+    assert np.array_equal(yaks.evaluate(w, genomes, robot=from_file, steps=30),
+                          yaks.evaluate(w, genomes, robot_file=tmp_path / "sampled.robot", steps=30))
+    assert from_file != from_keywords and yaks.Robot() == yaks.Robot.from_text("body khepera2\n")
+    with pytest.raises(ValueError, match="^the argument 'robot' cannot be used with 'ir'$"):
+        yaks.evaluate(w, genomes, robot=from_file, ir="geometric")
