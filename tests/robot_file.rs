@@ -330,5 +330,21 @@ fn a_resumed_run_has_the_robot_it_was_created_with() {
         assert_eq!(&config.robot, expected, "{out}: resumed");
         let log = std::fs::read_to_string(run.join("log.csv")).expect("log");
         assert_eq!(log.lines().count(), 3, "{out}: two generations in all: {log}");
+        // The same run as an older yaks-rs wrote its config: the robot's keys (and, for a
+        // robot file, the copy) instead of its lines; it resumes with the same robot.
+        let text = std::fs::read_to_string(run.join("config")).expect("config");
+        let mut old: String = text.lines().filter(|l| !l.starts_with("robot.")).map(|l| format!("{l}\n")).collect();
+        let r = expected;
+        old += &format!("max-speed = {}\nmotor-noise = {}\nrobot = khepera1\n", r.max_speed, r.motor_noise);
+        if out == "flags" {
+            let (w, c) = (dir.join("my tables/w.sample"), dir.join("my tables/c.sample"));
+            old += &format!("ir = sampled\nwall-table = {}\ncylinder-table = {}\n", w.display(), c.display());
+        }
+        std::fs::write(run.join("config"), old).expect("old config");
+        assert_eq!(&RunFolder::read_config(&run).expect("old config").robot, expected, "{out}: old config");
+        let mut again = yaks();
+        again.args(["-q", "evolve", "--resume", run.to_str().expect("utf-8"), "--generations", "3"]);
+        ok(again, Path::new("/"));
+        assert_eq!(&RunFolder::read_config(&run).expect("config").robot, expected, "{out}: resumed from an old config");
     }
 }
