@@ -34,7 +34,7 @@ pub enum IrSpec {
 }
 
 impl IrSpec {
-    /// The model's name as flags, Python keywords, robot files and run configs spell it:
+    /// The model's name as flags, Python keywords, and robot files (and run configs, in their `robot.ir` line) spell it:
     /// `geometric` or `sampled`.
     pub fn name(&self) -> &'static str {
         match self {
@@ -138,7 +138,7 @@ impl RobotSpec {
 
     /// This robot with the sampled IR model of the tables `wall_table` and `cylinder_table`,
     /// noise off (the tables hold real readings, noise included): what `--ir sampled`, the
-    /// Python keyword `ir="sampled"` and a run config's `ir = sampled` each mean.
+    /// Python keyword `ir="sampled"` and an older run config's `ir = sampled` each mean.
     pub fn with_sampled_ir(self, wall_table: PathBuf, cylinder_table: PathBuf) -> Self {
         Self { ir: IrSpec::Sampled { wall_table, cylinder_table }, ir_noise: IrNoise::NONE, ..self }
     }
