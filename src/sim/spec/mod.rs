@@ -34,8 +34,8 @@ pub enum IrSpec {
 }
 
 impl IrSpec {
-    /// The model's name as flags, Python keywords, and robot files (and run configs, in their `robot.ir` line) spell it:
-    /// `geometric` or `sampled`.
+    /// The model's name as flags, Python keywords and robot files (and so run configs, in
+    /// their `robot.ir` line) spell it: `geometric` or `sampled`.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Geometric(_) => "geometric",
