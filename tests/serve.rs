@@ -58,6 +58,8 @@ fn the_python_client_works_with_the_readme_serve_command() {
     assert!(out.starts_with("ground 1 at step ") || out.starts_with("robot 1 reached no zone in 60 steps"), "{out}");
 }
 
+/// The ground sensor sees the visit whether the zone stays or, as a maze world's zones do
+/// by default, moves away in the step that entered it.
 #[test]
 fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
     if !have_python() {
@@ -69,24 +71,25 @@ fn a_python_client_drives_two_robots_with_star_n_and_reads_the_ground_sensor() {
     let world = "arena 1000 1000\nstart 200 200 90\nstart 300 600 0\nzone 600 600 60\n";
     std::fs::write(dir.join("zone.world"), world).expect("world");
     let world = dir.join("zone.world");
-    let (_serve, address) = start_serve(&[
-        world.to_str().expect("utf-8"),
-        "--tcp",
-        "127.0.0.1:0",
-        "--robots",
-        "2",
-        "--lockstep",
-        "--start",
-        "0",
-        "--motor-noise",
-        "0",
-        // A world with zones is the maze's, whose zones move when visited: this one stays.
-        "--relocate-zones=false",
-    ]);
-    let (ok, out, err) = yaks_client(&address);
-    assert!(ok, "{out}{err}");
-    // 205 mm at 10 units (8.33 mm a step): the 25th step enters the zone.
-    assert_eq!(out.trim(), "ground 1 at step 25", "{err}");
+    for relocate in ["--relocate-zones=true", "--relocate-zones=false"] {
+        let (_serve, address) = start_serve(&[
+            world.to_str().expect("utf-8"),
+            "--tcp",
+            "127.0.0.1:0",
+            "--robots",
+            "2",
+            "--lockstep",
+            "--start",
+            "0",
+            "--motor-noise",
+            "0",
+            relocate,
+        ]);
+        let (ok, out, err) = yaks_client(&address);
+        assert!(ok, "{relocate}: {out}{err}");
+        // 205 mm at 10 units (8.33 mm a step): the 25th step enters the zone.
+        assert_eq!(out.trim(), "ground 1 at step 25", "{relocate}: {err}");
+    }
 }
 
 #[test]

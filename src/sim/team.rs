@@ -62,6 +62,9 @@ struct Member {
     /// Stopped for good (an evaluation's robot after its hit): does not move.
     halted: bool,
     energy: f64,
+    /// Seconds of its own motion since its body last touched a zone (0 in the motion that
+    /// touched one, infinite if it never has): what the ground sensor reads.
+    since_zone_s: f64,
 }
 
 /// A uniform grid of the robots' centres: each cell lists the robots whose centre is in it.
@@ -267,10 +270,15 @@ impl<'a> Team<'a> {
             if let Some(k) = core.start_index {
                 used[k] = true;
             }
-            members.push(Member { core, halted: false, energy: 1.0 });
+            members.push(Member { core, halted: false, energy: 1.0, since_zone_s: f64::INFINITY });
         }
         let starts: Vec<Vector> = members.iter().map(|m| m.core.centre).collect();
         let zones = Zones::new(&world.zones, config.relocate_zones, &starts, radius);
+        for (i, m) in members.iter_mut().enumerate() {
+            if zones.touching(i) {
+                m.since_zone_s = 0.0;
+            }
+        }
         // A cell at least as wide as the farthest a robot looks for another (the scene's
         // reach: its radius and sensor range, plus the other's radius), and wider when the
         // robots are few for the arena, so a step's rebuild of the grid costs about a cell
@@ -384,14 +392,18 @@ impl<'a> Team<'a> {
     }
 
     /// Robot `i`'s energy, 0..=1: 1 at the start, [`ENERGY_PER_MM`] spent per millimetre
-    /// rolled (mean of the wheels), [`ENERGY_REFILL_PER_S`] gained per second in a zone.
+    /// rolled (mean of the wheels), [`ENERGY_REFILL_PER_S`] gained per second of a motion
+    /// that ends with its body touching a zone (or entering one that then moves away).
     pub fn energy(&self, i: usize) -> f64 {
         self.members[i].energy
     }
 
-    /// Whether robot `i`'s body touches a zone now (the Yaks "ground" sensor).
-    pub fn in_zone(&self, i: usize) -> bool {
-        self.zones.touching(i)
+    /// The Yaks ground sensor: whether robot `i`'s body touched a zone within the last
+    /// step ([`STEP_S`] of its motion), or does now. A touch at the end of a motion counts
+    /// even when the zone it entered moved away at once (a relocated zone), so a visit is
+    /// always seen: in lockstep, for the step that made it.
+    pub fn ground(&self, i: usize) -> bool {
+        self.members[i].since_zone_s < STEP_S
     }
 
     /// The zones, with the team's visits.
@@ -608,11 +620,15 @@ impl<'a> Team<'a> {
 }
 
 /// Robot `i`'s zones after a motion of `dt_s` ([`Zones::update`], the team's zones, its
-/// generator drawing a visited zone's new place), and its energy refilled in a zone.
+/// generator drawing a visited zone's new place), its ground sensor, and its energy
+/// refilled if the motion ended touching a zone (entering one counts, even if it moved).
 fn visit_zones(zones: &mut Zones, i: usize, m: &mut Member, scene: &Scene, dt_s: f64) {
-    zones.update(i, m.core.centre, scene, &mut m.core.rng);
-    if zones.touching(i) {
+    let entered = zones.update(i, m.core.centre, scene, &mut m.core.rng);
+    if entered > 0 || zones.touching(i) {
+        m.since_zone_s = 0.0;
         m.energy += ENERGY_REFILL_PER_S * dt_s;
+    } else {
+        m.since_zone_s += dt_s;
     }
     m.energy = m.energy.clamp(0.0, 1.0);
 }

@@ -6,7 +6,9 @@
 //!   robot gets `z,No robot n (robots 0 to N-1)` and the selection stays.
 //! * `#E` → `#e,<energy>`: the robot's energy, 0..=1, three decimals ([`sim::Team::energy`]:
 //!   spent by driving, refilled inside a zone).
-//! * `#G` → `#g,<0|1>`: 1 while the robot's body touches a zone.
+//! * `#G` → `#g,<0|1>`: 1 if the robot's body touched a zone within the last step
+//!   ([`sim::Team::ground`]): while it is inside one, and for the step that entered a zone
+//!   even when that zone moved away at once (a relocated zone).
 //! * `#C` → `#c,<heading>`: the compass, whole degrees 0..=359 counter-clockwise from the
 //!   arena's +x axis.
 //!
@@ -217,7 +219,7 @@ impl Team {
                 None => Reply::Error(format!("No robot {n} (robots 0 to {})", self.robots.len() - 1)).encode(),
             },
             YaksCommand::Energy => line(&format!("#e,{:.3}", team.energy(selected))),
-            YaksCommand::Ground => line(&format!("#g,{}", u8::from(team.in_zone(selected)))),
+            YaksCommand::Ground => line(&format!("#g,{}", u8::from(team.ground(selected)))),
             YaksCommand::Compass => {
                 let deg = team.pose(selected).heading_rad.to_degrees().rem_euclid(360.0).round() as u32 % 360;
                 line(&format!("#c,{deg}"))
@@ -275,12 +277,16 @@ mod tests {
     use super::*;
     use crate::sim::sensor::GeometricIr;
 
+    /// A team of `robots` in the world `text`, from start 0.
+    fn served(text: &str, config: SimConfig, robots: usize, clock: Clock) -> Team {
+        let world = crate::world::parse_bytes("t", text.as_bytes()).expect("world").0;
+        team(world, Box::new(GeometricIr::default()), config, robots, StartChoice::Index(0), 1, clock).expect("start")
+    }
+
     /// Two robots in an empty 1 m arena, facing +x, robot 0 inside a zone, robot 1 not.
     fn two(clock: Clock) -> Team {
         let text = "arena 1000 1000\nstart 200 500 0\nstart 700 500 0\nzone 200 500 60\n";
-        let world = crate::world::parse_bytes("t", text.as_bytes()).expect("world").0;
-        team(world, Box::new(GeometricIr::default()), SimConfig::default(), 2, StartChoice::Index(0), 1, clock)
-            .expect("start")
+        served(text, SimConfig::default(), 2, clock)
     }
 
     fn say(t: &mut Team, connection: u64, text: &str) -> String {
@@ -366,6 +372,32 @@ mod tests {
         assert_eq!(say(&mut t, 1, "#E"), format!("#e,{:.3}", 1.0 - 5.0 * 4.1667 / 10_000.0));
         assert_eq!(say(&mut t, 1, "*0"), "*0");
         assert_eq!(say(&mut t, 1, "#E"), "#e,1.000", "full: refilled as fast as spent, capped at 1");
-        t.with_team(|s| assert!(s.in_zone(0) && !s.in_zone(1)));
+        t.with_team(|s| assert!(s.ground(0) && !s.ground(1)));
+    }
+
+    /// A relocated zone moves away in the step that enters it: the ground sensor still
+    /// reads 1 for that step, and the step refills the energy.
+    #[test]
+    fn ground_sees_the_entry_into_a_zone_that_moves_away() {
+        let text = "arena 1000 1000\nstart 400 500 0\nzone 600 500 60\n";
+        let config = SimConfig { relocate_zones: true, motor_noise: 0.0, ..SimConfig::default() };
+        let mut t = served(text, config, 1, Clock::Lockstep);
+        let mut grounds = Vec::new();
+        for _ in 0..9 {
+            assert_eq!(say(&mut t, 1, "D,20,20"), "d");
+            // A line to the robot between two `D`s, so the second is not a retry.
+            assert!(say(&mut t, 1, "N").starts_with("n,"));
+            grounds.push(say(&mut t, 1, "#G"));
+        }
+        // 16.7 mm a step: the body (35 mm) touches the zone (60 mm) after 105 mm, at step 7.
+        let mut want = vec!["#g,0"; 9];
+        want[6] = "#g,1";
+        assert_eq!(grounds, want);
+        let (visits, centre) = t.with_team(|s| (s.zone_visits(), s.zones().states()[0].center));
+        assert_eq!(visits, 1);
+        assert!(centre.distance(parry2d::math::Vector::new(600.0, 500.0)) > 1.0, "the zone moved: {centre:?}");
+        // 9 steps spent, one refilled (0.1 s at 0.1 a second).
+        let energy: f64 = say(&mut t, 1, "#E")[3..].parse().expect("energy");
+        assert!((energy - (1.0 - 9.0 * 16.667 / 10_000.0 + 0.01)).abs() < 1e-3, "{energy}");
     }
 }
