@@ -88,12 +88,6 @@ fn wait_until_driving(server: &yaks::khepera::fake::FakeServer, n: usize) {
     assert!(server.wait_for(Duration::from_secs(10), moving), "drive did not start driving: {:?}", server.received());
 }
 
-/// The motion commands the fake received: every `D` but the stops at the end.
-fn motion_commands(log: &[String]) -> usize {
-    let d: Vec<&String> = log.iter().filter(|l| l.starts_with("D,")).collect();
-    d.len() - d.iter().rev().take_while(|l| **l == "D,0,0").count()
-}
-
 /// Send `signal` (a name for the shell's `kill`, so the test needs no procps) to the child.
 fn send_signal(child: &ChildGuard, signal: &str) {
     let killed = Command::new("sh").arg("-c").arg(format!("kill -{signal} {}", child.0.id())).status().expect("kill");

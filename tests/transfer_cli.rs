@@ -142,5 +142,9 @@ fn a_signal_mid_transfer_stops_the_motors_and_reports_the_steps_taken() {
     let cells: Vec<&str> = steps.split_whitespace().collect();
     assert_eq!(cells[1], cells[2], "both sides over the robot's steps: {out}");
     assert!(cells[1].parse::<u32>().is_ok_and(|n| (3..3000).contains(&n)), "{out}");
+    // Every step whose speeds were sent is measured, the one whose wait the signal cut
+    // short too: as many steps as motion commands the fake received.
+    let driven = motion_commands(&received);
+    assert_eq!(cells[1], driven.to_string(), "{driven} motion commands: {out}");
     assert!(out.contains("ended:       after"), "{out}");
 }

@@ -32,7 +32,7 @@ use yaks::analysis::coverage::Reachable;
 use yaks::analysis::coverage::{FreeGrid, MAX_CELLS};
 use yaks::analysis::odometry::{HitSigns, Odometry, RobotStep, SATURATED_RAW, STALL_SHARE};
 use yaks::analysis::{AnalysisOptions, EpisodeMeasures, EpisodeMeter};
-use yaks::controller::{NetController, control_step};
+use yaks::controller::{NetController, control_step, sense_and_act};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
 use yaks::khepera::driver::{DriverError, KheperaRobot};
 use yaks::robot::{IR_RAW_MAX, Robot, STEP_S, normalise};
@@ -223,8 +223,10 @@ fn simulate(robot: &mut SimRobot<'_>, controller: &mut NetController, steps: u64
 }
 
 /// Up to `steps` control steps on the robot, each followed by a read of its counters; the
-/// loop ends early at a signal or an error (a step whose counters were not read is not
-/// counted). The caller stops the motors.
+/// loop ends early at a signal or an error. A step whose speeds were sent counts if its
+/// counters were read, even when a signal cut its wait short (its travel is then that of
+/// part of a step); one whose counters could not be read does not. The caller stops the
+/// motors.
 fn drive(
     robot: &mut KheperaRobot,
     controller: &mut NetController,
@@ -242,11 +244,16 @@ fn drive(
         if stopper.interrupted() {
             break End::Interrupted(stopper.signal());
         }
-        let s = match control_step(robot, controller) {
+        // A signal before the speeds leave refuses them (no `D` after a signal): that step
+        // was not driven, and is not counted.
+        let s = match sense_and_act(robot, controller) {
             Ok(s) => s,
             Err(DriverError::Interrupted) => break End::Interrupted(stopper.signal()),
             Err(e) => break End::Failed(e),
         };
+        // The speeds were sent: the step counts, with the counters where its wait ended,
+        // even when a signal cut that wait short (reading the counters is no motion).
+        let waited = robot.step();
         let counters = match robot.read_position() {
             Ok(c) => c,
             Err(e) => break End::Failed(e),
@@ -254,6 +261,11 @@ fn drive(
         let RobotStep { record, signs: step_signs } = odometry.step(s.raw, s.units, counters);
         records.push(record);
         signs.push(step_signs);
+        match waited {
+            Ok(_) => {}
+            Err(DriverError::Interrupted) => break End::Interrupted(stopper.signal()),
+            Err(e) => break End::Failed(e),
+        }
     };
     (Steps { records, signs }, end)
 }

@@ -206,3 +206,9 @@ pub fn columns(path: &std::path::Path, skip_step_zero: bool) -> Vec<String> {
         .map(|f| wanted.iter().map(|&i| f[i]).collect::<Vec<_>>().join(","))
         .collect()
 }
+
+/// The motion commands the fake received: every `D` but the stops at the end.
+pub fn motion_commands(log: &[String]) -> usize {
+    let d: Vec<&String> = log.iter().filter(|l| l.starts_with("D,")).collect();
+    d.len() - d.iter().rev().take_while(|l| **l == "D,0,0").count()
+}
