@@ -14,7 +14,7 @@ use yaks::render::{
     replay_html, svg_to_png, world_svg,
 };
 use yaks::sim::Body;
-use yaks::sim::episode::{TRAJECTORY_HEADER, trajectory_row};
+use yaks::sim::episode::{TRAJECTORY_HEADER, TrajectoryCsv, trajectory_row};
 use yaks::world::{BoxObstacle, KsimObject, KsimObjectKind, Light, Origin, Point, World};
 
 fn shipped(name: &str) -> World {
@@ -38,7 +38,7 @@ fn line_path(label: &str, x: f64, y: f64, rows: usize, hits: &[usize]) -> Trajec
             zone_visits: 0,
         })
         .collect();
-    Trajectory { label: label.into(), steps }
+    Trajectory::new(label, steps)
 }
 
 fn parse(svg: &str) -> roxmltree::Document<'_> {
@@ -98,6 +98,80 @@ fn the_maze_picture_has_its_walls_and_one_circle_per_zone() {
     assert_eq!(world.zones.len(), 2);
     assert_eq!(count(&doc, "g", "start"), 6);
     assert_eq!(count(&doc, "path", "trajectory"), 1);
+}
+
+/// The rings of a picture's zone entries: (cx, cy, r) px.
+fn entry_rings(doc: &roxmltree::Document<'_>) -> Vec<(f64, f64, f64)> {
+    let num = |n: roxmltree::Node<'_, '_>, a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok()).expect(a);
+    doc.descendants()
+        .filter(|n| n.has_tag_name("circle") && n.attribute("class") == Some("zone-entry"))
+        .map(|n| (num(n, "cx"), num(n, "cy"), num(n, "r")))
+        .collect()
+}
+
+/// The maze's zones move away when entered: the picture rings each place a zone was
+/// entered at (the world's place for a first visit, a relocated one after), from the
+/// episode's records (`run --svg`, `best.svg`) and from its trajectory CSV (`render`) alike.
+#[test]
+fn pictures_ring_the_zones_where_the_robot_entered_them() {
+    let world = shipped("maze.world");
+    let ir = yaks::sim::sensor::GeometricIr::default();
+    let scene = yaks::sim::Scene::new(&world, Body::new(yaks::sim::Model::KheperaII).scene_reach_mm(&ir));
+    let config = yaks::sim::SimConfig { relocate_zones: true, ..yaks::sim::SimConfig::default() };
+    let start = yaks::sim::StartChoice::Index(0);
+    let mut robot = yaks::sim::SimRobot::new(&world, &scene, &ir, config, start, 1).expect("robot");
+    let net =
+        yaks::controller::NetFile::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/maze-champion.net"))
+            .expect("net");
+    let mut controller = yaks::controller::NetController::new(net.network).expect("controller");
+    let csv = TrajectoryCsv { team: false, zone_entries: true };
+    let mut text = format!("{}\n", csv.header());
+    let mut records = Vec::new();
+    yaks::sim::episode::run_episode(&mut robot, &mut controller, 1000, false, |r| {
+        records.push(r.clone());
+        text.push_str(&csv.row(0, r));
+        text.push('\n');
+    });
+    let direct = Trajectory::from_records("t", &records);
+    let entries = &direct.zone_entries;
+    let visits = records.last().map_or(0, |r| r.zone_visits);
+    assert_eq!(entries.len(), visits as usize, "one entry per visit");
+    let relocated = |e: &yaks::sim::zones::ZoneEntry| {
+        let z = world.zones[e.zone].center;
+        (e.center.x_mm - z.x_mm).hypot(e.center.y_mm - z.y_mm) > 1.0
+    };
+    assert!(entries.iter().any(|(_, e)| relocated(e)), "a zone found again where it moved to: {entries:?}");
+
+    let read = parse_trajectory("t.csv", "t".into(), &text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(read.zone_entries.len(), entries.len());
+    for ((s, a), (t, b)) in read.zone_entries.iter().zip(entries) {
+        assert_eq!((s, a.zone), (t, b.zone));
+        assert!((a.center.x_mm - b.center.x_mm).abs() < 1e-3 && (a.center.y_mm - b.center.y_mm).abs() < 1e-3);
+    }
+    for t in [direct.clone(), read] {
+        let svg = world_svg(&world, std::slice::from_ref(&t), &PictureOptions::default());
+        let doc = parse(&svg);
+        let arena = doc.descendants().find(|n| n.attribute("class") == Some("arena")).expect("arena");
+        let num = |a: &str| arena.attribute(a).and_then(|v| v.parse::<f64>().ok()).expect(a);
+        let (left, top, px_per_mm) = (num("x"), num("y"), num("width") / world.arena.width_mm);
+        let want: Vec<(f64, f64, f64)> = entries
+            .iter()
+            .map(|(_, e)| {
+                let x = left + e.center.x_mm * px_per_mm;
+                let y = top + (world.arena.height_mm - e.center.y_mm) * px_per_mm;
+                (x, y, world.zones[e.zone].radius_mm * px_per_mm)
+            })
+            .collect();
+        let got = entry_rings(&doc);
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g.0 - w.0).abs() < 0.01 && (g.1 - w.1).abs() < 0.01 && (g.2 - w.2).abs() < 0.01, "{g:?} {w:?}");
+        }
+        assert!(svg.contains(">zone entered<"), "the key shows the rings");
+    }
+    // A path that entered no zone (or whose file does not say) has no rings.
+    let none = world_svg(&world, &[line_path("a", 100.0, 300.0, 10, &[])], &PictureOptions::default());
+    assert!(entry_rings(&parse(&none)).is_empty() && !none.contains("zone entered"));
 }
 
 #[test]
@@ -308,7 +382,7 @@ fn trajectories_written_by_the_simulator_read_back() {
     let mut records = Vec::new();
     let mut text = format!("{TRAJECTORY_HEADER}\n");
     yaks::sim::episode::run_episode(&mut robot, &mut yaks::controller::Braitenberg::default(), 30, false, |r| {
-        records.push(*r);
+        records.push(r.clone());
         text.push_str(&trajectory_row(r));
         text.push('\n');
     });
@@ -351,7 +425,7 @@ proptest! {
         let steps = points.iter().enumerate().map(|(i, &(x, y, h, hit))| TrajectoryStep {
             step: i as u64, time_s: i as f64 * 0.1, x_mm: x, y_mm: y, heading_deg: h, ir: [0; 8], left: 0, right: 0, hit, zone_visits: 0,
         }).collect();
-        let t = Trajectory { label: "p&<q>".into(), steps };
+        let t = Trajectory::new("p&<q>", steps);
         let svg = world_svg(&World::empty(500.0, 300.0), std::slice::from_ref(&t), &PictureOptions::default());
         prop_assert!(roxmltree::Document::parse(&svg).is_ok());
     }

@@ -403,7 +403,7 @@ fn simulate_and_draw(w: &World) -> Result<(), TestCaseError> {
     let config = SimConfig { motor_noise: 0.05, ..SimConfig::default() };
     // A world without starts may have no room for the robot: an error, not a panic.
     if let Ok(mut robot) = SimRobot::new(w, &scene, &ir, config, StartChoice::Random, 3) {
-        run_episode(&mut robot, &mut Braitenberg::default(), 10, false, |r| records.push(*r));
+        run_episode(&mut robot, &mut Braitenberg::default(), 10, false, |r| records.push(r.clone()));
         let p = robot.pose();
         prop_assert!(p.x_mm.is_finite() && p.y_mm.is_finite() && p.heading_rad.is_finite());
     }

@@ -82,7 +82,7 @@ pub struct Odometry {
 }
 
 /// One real-robot step: its record and why it is a hit, if it is one.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RobotStep {
     /// The record: the estimated pose, the readings, the speeds sent, `hit` from the signs.
     pub record: StepRecord,
@@ -117,6 +117,7 @@ impl Odometry {
             units,
             hit: signs.hit(),
             zone_visits: 0,
+            zones_entered: Vec::new(),
         };
         RobotStep { record, signs }
     }

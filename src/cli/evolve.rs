@@ -584,7 +584,7 @@ fn show(
     }
     let start = if evaluator.world.starts.is_empty() { StartChoice::Random } else { StartChoice::Index(0) };
     let mut records = Vec::new();
-    if evaluator.episode_with(&best.genome, start, config.seed, |r| records.push(*r)).is_ok() {
+    if evaluator.episode_with(&best.genome, start, config.seed, |r| records.push(r.clone())).is_ok() {
         let label = format!("best network: generation {}, fitness {:.4}", best.generation + 1, best.fitness);
         view.champion(label, records);
         *replayed = Some(best.fitness);

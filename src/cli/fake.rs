@@ -153,6 +153,7 @@ impl Brain for Watched {
                 units: self.fake.speeds(),
                 hit: hits > self.hits,
                 zone_visits: robot.zones().total_visits(),
+                zones_entered: robot.zones().entered(0).to_vec(),
             });
             self.hits = hits;
         }

@@ -14,7 +14,7 @@ use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
-use yaks::sim::episode::{TEAM_TRAJECTORY_HEADER, TRAJECTORY_HEADER, team_trajectory_row, trajectory_row};
+use yaks::sim::episode::TrajectoryCsv;
 use yaks::sim::{Body, Scene, Variation};
 use yaks::view::{Page, Scenery, View};
 use yaks::world::World;
@@ -109,20 +109,22 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     let mut last: Option<(f64, f64)> = None;
     let mut start_at = None;
     let mut records = Vec::new();
+    // The maze's evaluation moves its zones: the trajectory says where each was entered.
+    let columns = TrajectoryCsv { team: false, zone_entries: experiment == Experiment::Maze };
     let start = args.episode.start_choice();
     let result = evaluator
         .episode_with(network.weights(), start, args.episode.seed, |r| {
             if let Some(p) = &mut publisher {
                 p.step(r);
-                last_record = Some(*r);
+                last_record = Some(r.clone());
             }
             pacer.wait(r.step);
             if args.trajectory.is_some() {
-                rows.push_str(&trajectory_row(r));
+                rows.push_str(&columns.row(0, r));
                 rows.push('\n');
             }
             if args.svg.is_some() {
-                records.push(*r);
+                records.push(r.clone());
             }
             let p = (r.pose.x_mm, r.pose.y_mm);
             if let Some(q) = last {
@@ -137,7 +139,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         p.last_step(r);
     }
     if let Some(path) = &args.trajectory {
-        let text = format!("{TRAJECTORY_HEADER}\n{rows}");
+        let text = format!("{}\n{rows}", columns.header());
         let mut f = std::fs::File::create(path).map_err(|e| Failure::cannot_write(path, &e))?;
         f.write_all(text.as_bytes()).and_then(|()| f.flush()).map_err(|e| Failure::partial_write(path, &e))?;
     }
@@ -191,18 +193,19 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
     let n = args.robots;
     let mut rows = String::new();
     let mut records = vec![Vec::new(); n];
+    let columns = TrajectoryCsv { team: true, zone_entries: evaluator.config.experiment == Experiment::Maze };
     let start = args.episode.start_choice();
     let result = evaluator
         .team_episode_with(network.weights(), start, args.episode.seed, |i, r| {
             if args.trajectory.is_some() {
-                rows.push_str(&team_trajectory_row(i, r));
+                rows.push_str(&columns.row(i, r));
                 rows.push('\n');
             }
-            records[i].push(*r);
+            records[i].push(r.clone());
         })
         .map_err(|e| Failure::Input(e.to_string()))?;
     if let Some(path) = &args.trajectory {
-        super::sim::write_text(path, &format!("{TEAM_TRAJECTORY_HEADER}\n{rows}"))?;
+        super::sim::write_text(path, &format!("{}\n{rows}", columns.header()))?;
     }
     let drawn: Vec<Trajectory> =
         records.iter().enumerate().map(|(i, r)| Trajectory::from_records(format!("robot {i}"), r)).collect();

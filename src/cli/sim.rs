@@ -10,8 +10,7 @@ use super::render::{picture_kind, picture_options, write_picture};
 use super::{Failure, world::load};
 use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
-use yaks::sim::episode::{TEAM_TRAJECTORY_HEADER, run_team_episode, team_trajectory_row};
-use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
+use yaks::sim::episode::{TrajectoryCsv, run_episode, run_team_episode};
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::team::MAX_ROBOTS;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};
@@ -91,12 +90,13 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         ControllerKind::Braitenberg => Box::new(Braitenberg::default()),
     };
 
+    let columns = TrajectoryCsv { team: false, zone_entries: args.relocate_zones };
     let mut csv = match &args.trajectory {
         Some(path) => {
             let f = std::fs::File::create(path)
                 .map_err(|e| Failure::Runtime(format!("cannot create {}: {e}", path.display())))?;
             let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "{TRAJECTORY_HEADER}").map_err(|e| Failure::partial_write(path, &e))?;
+            writeln!(w, "{}", columns.header()).map_err(|e| Failure::partial_write(path, &e))?;
             Some((w, path.clone()))
         }
         None => None,
@@ -139,15 +139,15 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         }
         if let Some(p) = &mut publisher {
             p.step(r);
-            last = Some(*r);
+            last = Some(r.clone());
         }
         pacer.wait(r.step);
         if args.svg.is_some() {
-            records.push(*r);
+            records.push(r.clone());
         }
         if let Some((w, _)) = &mut csv
             && write_error.is_none()
-            && let Err(e) = writeln!(w, "{}", trajectory_row(r))
+            && let Err(e) = writeln!(w, "{}", columns.row(0, r))
         {
             write_error = Some(e);
         }
@@ -207,6 +207,7 @@ fn run_team(
     start: StartChoice,
 ) -> Result<(), Failure> {
     let model = config.model;
+    let columns = TrajectoryCsv { team: true, zone_entries: config.relocate_zones };
     let mut team = Team::new(world, scene, ir, config, args.robots, start, args.episode.seed)
         .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let mut controllers = match args.controller {
@@ -217,16 +218,16 @@ fn run_team(
     let began = Instant::now();
     let summary = run_team_episode(&mut team, &mut controllers, args.steps, args.stop_on_hit, |i, r| {
         if args.svg.is_some() {
-            records[i].push(*r);
+            records[i].push(r.clone());
         }
         if args.trajectory.is_some() {
-            rows.push_str(&team_trajectory_row(i, r));
+            rows.push_str(&columns.row(i, r));
             rows.push('\n');
         }
     });
     let seconds = began.elapsed().as_secs_f64();
     if let Some(path) = &args.trajectory {
-        write_text(path, &format!("{TEAM_TRAJECTORY_HEADER}\n{rows}"))?;
+        write_text(path, &format!("{}\n{rows}", columns.header()))?;
     }
     if let Some(path) = &args.svg {
         let body = Body::new(model);

@@ -217,6 +217,7 @@ fn simulate(robot: &mut SimRobot<'_>, controller: &mut NetController, steps: u64
             units: s.units,
             hit: s.outcome.hit,
             zone_visits: robot.zones().total_visits(),
+            zones_entered: robot.zones().entered(0).to_vec(),
         });
     }
     Steps { records, signs }

@@ -306,7 +306,7 @@ pub fn best_paths(
     if robots > 1 {
         let (name, start) = &starts[0];
         let mut records = vec![Vec::new(); robots];
-        let e = evaluator.team_episode_with(genome, *start, seed, |i, r| records[i].push(*r))?;
+        let e = evaluator.team_episode_with(genome, *start, seed, |i, r| records[i].push(r.clone()))?;
         return Ok(records
             .into_iter()
             .enumerate()
@@ -317,7 +317,7 @@ pub fn best_paths(
         .into_iter()
         .map(|(name, start)| {
             let mut records = Vec::new();
-            let e = evaluator.episode_with(genome, start, seed, |r| records.push(*r))?;
+            let e = evaluator.episode_with(genome, start, seed, |r| records.push(r.clone()))?;
             Ok((format!("{name} (fitness {:.3})", e.fitness), records))
         })
         .collect()

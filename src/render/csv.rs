@@ -9,7 +9,9 @@
 use std::path::Path;
 
 use crate::robot::IR_COUNT;
-use crate::sim::episode::{StepRecord, TRAJECTORY_HEADER};
+use crate::sim::episode::{StepRecord, TRAJECTORY_HEADER, ZONE_ENTRIES_COLUMN};
+use crate::sim::zones::ZoneEntry;
+use crate::world::Point;
 
 /// One row of a trajectory CSV.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,6 +45,10 @@ pub struct Trajectory {
     pub label: String,
     /// The rows, in file order; never empty when read from a file.
     pub steps: Vec<TrajectoryStep>,
+    /// The zones the path entered, in order, each with its step: where each zone was then
+    /// (a relocated zone moves at once after). Empty for a file without the
+    /// [`ZONE_ENTRIES_COLUMN`], whose zones stayed where the world puts them.
+    pub zone_entries: Vec<(u64, ZoneEntry)>,
 }
 
 impl Trajectory {
@@ -63,7 +69,13 @@ impl Trajectory {
                 zone_visits: r.zone_visits,
             })
             .collect();
-        Self { label: label.into(), steps }
+        let zone_entries = records.iter().flat_map(|r| r.zones_entered.iter().map(|&e| (r.step, e))).collect();
+        Self { label: label.into(), steps, zone_entries }
+    }
+
+    /// A trajectory of `steps` that entered no zone (or whose file does not say).
+    pub fn new(label: impl Into<String>, steps: Vec<TrajectoryStep>) -> Self {
+        Self { label: label.into(), steps, zone_entries: Vec::new() }
     }
 
     /// Indices of the steps where a contact begins (a hit after a step without one): a robot
@@ -288,7 +300,17 @@ pub fn parse_trajectory(file: &str, label: String, text: &str) -> Result<Traject
     if rows.is_empty() {
         return Err(table.bad(header_line, "the header is not followed by any step"));
     }
-    Ok(Trajectory { label, steps: rows.into_iter().map(|(_, s)| s).collect() })
+    Ok(path_of(label, rows))
+}
+
+/// One path of `rows`: their steps and zone entries.
+fn path_of(label: String, rows: Vec<Row>) -> Trajectory {
+    let mut t = Trajectory::new(label, Vec::with_capacity(rows.len()));
+    for row in rows {
+        t.zone_entries.extend(row.zones_entered.into_iter().map(|e| (row.step.step, e)));
+        t.steps.push(row.step);
+    }
+    t
 }
 
 /// Parse a trajectory CSV that may hold a team (`sim`/`run --robots N`: a `robot` column,
@@ -299,14 +321,14 @@ pub fn parse_trajectories(file: &str, label: String, text: &str) -> Result<Vec<T
     if rows.is_empty() {
         return Err(table.bad(header_line, "the header is not followed by any step"));
     }
-    if rows.iter().all(|(r, _)| r.is_none()) {
-        return Ok(vec![Trajectory { label, steps: rows.into_iter().map(|(_, s)| s).collect() }]);
+    if rows.iter().all(|r| r.robot.is_none()) {
+        return Ok(vec![path_of(label, rows)]);
     }
-    let mut robots: std::collections::BTreeMap<usize, Vec<TrajectoryStep>> = Default::default();
-    for (r, s) in rows {
-        robots.entry(r.unwrap_or(0)).or_default().push(s);
+    let mut robots: std::collections::BTreeMap<usize, Vec<Row>> = Default::default();
+    for r in rows {
+        robots.entry(r.robot.unwrap_or(0)).or_default().push(r);
     }
-    Ok(robots.into_iter().map(|(k, steps)| Trajectory { label: format!("{label} robot {k}"), steps }).collect())
+    Ok(robots.into_iter().map(|(k, rows)| path_of(format!("{label} robot {k}"), rows)).collect())
 }
 
 /// Read a trajectory CSV, a team's split by robot ([`parse_trajectories`]).
@@ -319,19 +341,32 @@ pub fn read_trajectories(path: &Path) -> Result<Vec<Trajectory>, CsvError> {
 /// [`crate::sim::team::MAX_ROBOTS`]).
 const MAX_ROBOT_NUMBER: usize = crate::sim::team::MAX_ROBOTS - 1;
 
+/// One row of a trajectory CSV.
+struct Row {
+    /// The robot's number, for a team's file read as one.
+    robot: Option<usize>,
+    step: TrajectoryStep,
+    /// The [`ZONE_ENTRIES_COLUMN`]'s entries.
+    zones_entered: Vec<ZoneEntry>,
+}
+
+/// Whether the header (the first non-blank line of `text`) has the column `name`.
+fn has_column(text: &str, name: &str) -> bool {
+    text.lines().find(|l| !l.trim().is_empty()).is_some_and(|h| h.split(',').any(|c| c.trim() == name))
+}
+
 /// The rows of a trajectory CSV, each with its robot number when `robots` is asked for and
-/// the header has a `robot` column; the table and its header's line.
-#[allow(clippy::type_complexity)]
-fn parse_rows<'a>(
-    file: &'a str,
-    text: &'a str,
-    robots: bool,
-) -> Result<(Vec<(Option<usize>, TrajectoryStep)>, Table<'a>, usize), CsvError> {
+/// the header has a `robot` column, and its zone entries if it has the
+/// [`ZONE_ENTRIES_COLUMN`]; the table and its header's line.
+fn parse_rows<'a>(file: &'a str, text: &'a str, robots: bool) -> Result<(Vec<Row>, Table<'a>, usize), CsvError> {
     let mut wanted: Vec<&str> = TRAJECTORY_HEADER.split(',').collect();
-    let has_robot = robots
-        && text.lines().find(|l| !l.trim().is_empty()).is_some_and(|h| h.split(',').any(|c| c.trim() == "robot"));
+    let has_robot = robots && has_column(text, "robot");
     if has_robot {
         wanted.push("robot");
+    }
+    let has_entries = has_column(text, ZONE_ENTRIES_COLUMN);
+    if has_entries {
+        wanted.push(ZONE_ENTRIES_COLUMN);
     }
     let (table, header_line) = Table::new(file, text, &wanted, TRAJECTORY_HEADER)?;
     let mut steps = Vec::new();
@@ -376,9 +411,28 @@ fn parse_rows<'a>(
             hit,
             zone_visits: field(&table, n, "zone_visits", f[16], "a count")?,
         };
-        steps.push((robot, step));
+        let zones_entered = if has_entries { zone_entries(&table, n, f[wanted.len() - 1])? } else { Vec::new() };
+        steps.push(Row { robot, step, zones_entered });
     }
     Ok((steps, table, header_line))
+}
+
+/// The [`ZONE_ENTRIES_COLUMN`] of line `n`: `zone:x_mm:y_mm` entries, `;` between two.
+fn zone_entries(t: &Table<'_>, n: usize, text: &str) -> Result<Vec<ZoneEntry>, CsvError> {
+    let column = ZONE_ENTRIES_COLUMN;
+    text.split(';')
+        .filter(|e| !e.trim().is_empty())
+        .map(|e| {
+            let parts: Vec<&str> = e.split(':').map(str::trim).collect();
+            let [zone, x, y] = parts[..] else {
+                return Err(t.bad(n, format!("column `{column}`: `{e}` is not zone:x_mm:y_mm")));
+            };
+            Ok(ZoneEntry {
+                zone: field(t, n, column, zone, "a zone number")?,
+                center: Point::new(position(t, n, column, x)?, position(t, n, column, y)?),
+            })
+        })
+        .collect()
 }
 
 /// The `log.csv` header, as an evolution writes it (one row per generation: see
@@ -448,6 +502,20 @@ mod tests {
         assert!(e.starts_with("t.csv:1: the file is empty"), "{e}");
         let e = parse_trajectory("t.csv", "t".into(), &format!("{TRAJECTORY_HEADER}\n1,2\n")).unwrap_err().to_string();
         assert_eq!(e, "t.csv:2: 2 fields, but the header has 17");
+    }
+
+    #[test]
+    fn zone_entries_read_by_step_and_bad_ones_are_located() {
+        let header = format!("{TRAJECTORY_HEADER},{ZONE_ENTRIES_COLUMN}");
+        let text = format!("{header}\n{ROW},\n1,0.1,101,200,90,0,0,0,0,0,0,0,0,0,0,0,2,0:500.000:900.000;1:10.5:20\n");
+        let t = parse_trajectory("t.csv", "t".into(), &text).unwrap_or_else(|e| panic!("{e}"));
+        let at = |zone, x, y| ZoneEntry { zone, center: Point::new(x, y) };
+        assert_eq!(t.zone_entries, [(1, at(0, 500.0, 900.0)), (1, at(1, 10.5, 20.0))]);
+        for (cell, what) in [("0:500", "`0:500` is not zone:x_mm:y_mm"), ("x:1:2", "`x` is not a zone number")] {
+            let text = format!("{header}\n{ROW},{cell}\n");
+            let e = parse_trajectory("t.csv", "t".into(), &text).unwrap_err().to_string();
+            assert_eq!(e, format!("t.csv:2: column `{ZONE_ENTRIES_COLUMN}`: {what}"));
+        }
     }
 
     #[test]

@@ -153,6 +153,7 @@ pub(crate) fn draw_all(
         );
     }
     draw_world(svg, world, &l.frame, opts);
+    draw_zone_entries(svg, world, &l.frame, trajectories);
     draw_trajectories(svg, &l.frame, trajectories, opts.body_diameter_mm, bodies);
     draw_legend(svg, world, trajectories, l, bodies);
 }
@@ -354,6 +355,39 @@ pub(crate) fn draw_world(svg: &mut Svg, world: &World, f: &Frame, opts: &Picture
     svg.close();
 }
 
+/// The zones where the paths entered them ([`Trajectory::zone_entries`]): a faint dashed
+/// ring of the zone's size at each entry, over the zones and under the paths. A relocated
+/// zone (the maze) moves at once after an entry, so the rings show where it was found, and
+/// the world's zones only where the zones began. An entry of a zone the world lacks (a
+/// path from another world) is not drawn.
+fn draw_zone_entries(svg: &mut Svg, world: &World, f: &Frame, trajectories: &[Trajectory]) {
+    if trajectories.iter().all(|t| t.zone_entries.is_empty()) {
+        return;
+    }
+    svg.open(
+        "g",
+        &attrs!["id" => "zone-entries", "fill" => "none", "stroke" => ZONE, "stroke-opacity" => "0.6",
+            "stroke-width" => 1.5, "stroke-dasharray" => "5 3"],
+    );
+    for t in trajectories {
+        for (step, e) in &t.zone_entries {
+            let Some(zone) = world.zones.get(e.zone) else { continue };
+            let (cx, cy) = f.p(e.center);
+            svg.open("g", &[]);
+            svg.title(&format!(
+                "{}: zone {} entered at step {step}, at ({}, {}) mm",
+                t.label,
+                e.zone,
+                num(e.center.x_mm),
+                num(e.center.y_mm)
+            ));
+            svg.leaf("circle", &attrs!["class" => "zone-entry", "cx" => cx, "cy" => cy, "r" => f.len(zone.radius_mm)]);
+            svg.close();
+        }
+    }
+    svg.close();
+}
+
 /// A contact cross, `r` px from the centre to each arm's end.
 fn cross(x: f64, y: f64, r: f64) -> String {
     format!(
@@ -504,6 +538,10 @@ fn draw_legend(svg: &mut Svg, world: &World, trajectories: &[Trajectory], l: &La
     if !world.zones.is_empty() {
         svg.leaf("circle", &attrs!["cx" => kx + 5.0, "cy" => ky, "r" => 6.0, "fill" => ZONE, "fill-opacity" => "0.18", "stroke" => ZONE, "stroke-width" => 1.5]);
         label(svg, &mut kx, "zone");
+        if trajectories.iter().any(|t| !t.zone_entries.is_empty()) {
+            svg.leaf("circle", &attrs!["cx" => kx + 5.0, "cy" => ky, "r" => 6.0, "fill" => "none", "stroke" => ZONE, "stroke-opacity" => "0.6", "stroke-width" => 1.5, "stroke-dasharray" => "3 2"]);
+            label(svg, &mut kx, "zone entered");
+        }
     }
     if !world.lights.is_empty() {
         svg.leaf(

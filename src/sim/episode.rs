@@ -1,11 +1,12 @@
 //! Episodes: a controller drives a simulated robot for a number of steps.
 
+use super::zones::ZoneEntry;
 use super::{Pose, SimRobot};
 use crate::controller::{Controller, control_step};
 use crate::robot::{ProximityRaw, Robot, STEP_S};
 
 /// One step of an episode, as the trajectory CSV records it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct StepRecord {
     /// Step number: 0 is the start (before any motion), then 1, 2, ...
     pub step: u64,
@@ -21,12 +22,24 @@ pub struct StepRecord {
     pub hit: bool,
     /// Zone visits so far, all zones together.
     pub zone_visits: u32,
+    /// The zones this robot entered in the step, with where each was then (a relocated
+    /// zone moves away at once); empty in most steps.
+    pub zones_entered: Vec<ZoneEntry>,
 }
 
 impl StepRecord {
     /// The start of an episode (step 0, before any motion): the pose and the first readings.
     pub fn start(pose: Pose, proximity: ProximityRaw) -> Self {
-        Self { step: 0, time_s: 0.0, pose, proximity, units: (0, 0), hit: false, zone_visits: 0 }
+        Self {
+            step: 0,
+            time_s: 0.0,
+            pose,
+            proximity,
+            units: (0, 0),
+            hit: false,
+            zone_visits: 0,
+            zones_entered: Vec::new(),
+        }
     }
 }
 
@@ -70,6 +83,7 @@ pub fn run_episode<C: Controller + ?Sized>(
             units: s.units,
             hit: s.outcome.hit,
             zone_visits: robot.zones().total_visits(),
+            zones_entered: robot.zones().entered(0).to_vec(),
         });
         if s.outcome.hit && stop_on_hit {
             break;
@@ -121,6 +135,45 @@ pub const TEAM_TRAJECTORY_HEADER: &str =
 /// One team trajectory CSV row: [`trajectory_row`] and the robot's number.
 pub fn team_trajectory_row(robot: usize, r: &StepRecord) -> String {
     format!("{},{robot}", trajectory_row(r))
+}
+
+/// The optional last column of a trajectory CSV, written when the episode's zones move
+/// (the maze): the zones the step entered, each `zone:x_mm:y_mm` (its index in world order
+/// and where it was when entered, 3 decimals), `;` between two, empty for none. Without it
+/// a zone was always where the world file puts it.
+pub const ZONE_ENTRIES_COLUMN: &str = "zone_entries";
+
+/// Which columns a trajectory CSV has: a team's (`robot`) or not, and [`ZONE_ENTRIES_COLUMN`]
+/// or not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TrajectoryCsv {
+    /// A team's file: the `robot` column.
+    pub team: bool,
+    /// The episode's zones move: the [`ZONE_ENTRIES_COLUMN`].
+    pub zone_entries: bool,
+}
+
+impl TrajectoryCsv {
+    /// The header line (no terminator).
+    pub fn header(&self) -> String {
+        let base = if self.team { TEAM_TRAJECTORY_HEADER } else { TRAJECTORY_HEADER };
+        if self.zone_entries { format!("{base},{ZONE_ENTRIES_COLUMN}") } else { base.to_string() }
+    }
+
+    /// Robot `robot`'s row of `r` (no terminator; `robot` is written for a team only).
+    pub fn row(&self, robot: usize, r: &StepRecord) -> String {
+        let mut row = if self.team { team_trajectory_row(robot, r) } else { trajectory_row(r) };
+        if self.zone_entries {
+            row.push(',');
+            let entries: Vec<String> = r
+                .zones_entered
+                .iter()
+                .map(|e| format!("{}:{:.3}:{:.3}", e.zone, e.center.x_mm, e.center.y_mm))
+                .collect();
+            row.push_str(&entries.join(";"));
+        }
+        row
+    }
 }
 
 /// How a team's episode went, per robot.
@@ -190,6 +243,7 @@ pub fn run_team_episode<C: Controller>(
                     units: team.speed_units(i),
                     hit: hits[i],
                     zone_visits: visits,
+                    zones_entered: team.zones().entered(i).to_vec(),
                 },
             );
             if hits[i] && stop_on_hit {

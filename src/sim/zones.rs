@@ -7,7 +7,7 @@ use parry2d::math::Vector;
 use rand::RngExt;
 
 use super::{Scene, SimRng};
-use crate::world::Zone;
+use crate::world::{Point, Zone};
 
 /// One zone's state during an episode.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,6 +20,16 @@ pub struct ZoneState {
     pub visits: u32,
 }
 
+/// A zone a robot entered: which (world order), and where it was then. A relocated zone
+/// moves away at once, so this is the only record of the places it was visited at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ZoneEntry {
+    /// The zone's index, world order.
+    pub zone: usize,
+    /// Its centre when entered, mm.
+    pub center: Point,
+}
+
 /// The zones of an episode, shared by its robots (one, or a team's): a zone counts a visit
 /// when any robot enters it, and a relocated zone moves for all.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +40,8 @@ pub struct Zones {
     relocate: bool,
     /// The robots' body radius, mm.
     body_radius_mm: f32,
+    /// The zones each robot entered at its last update, by robot.
+    entered: Vec<Vec<ZoneEntry>>,
 }
 
 /// Tries at finding a free place for a moved zone before leaving it where it is.
@@ -52,24 +64,25 @@ impl Zones {
             .iter()
             .flat_map(|&start| zones.iter().map(move |z| z.center.distance(start) < z.radius_mm + body_radius_mm))
             .collect();
-        Self { zones, inside, relocate, body_radius_mm }
+        Self { zones, inside, relocate, body_radius_mm, entered: vec![Vec::new(); starts.len()] }
     }
 
-    /// Update with robot `robot`'s new centre `at`; returns the number of zones it entered.
-    /// `rng` (the robot's) draws a visited zone's new place. A moved zone's centre keeps at
-    /// least the body's radius of clearance, so a robot can reach it, and lies clear of the
-    /// body.
+    /// Update with robot `robot`'s new centre `at`; returns the number of zones it entered
+    /// ([`Zones::entered`] says which, and where). `rng` (the robot's) draws a visited
+    /// zone's new place. A moved zone's centre keeps at least the body's radius of
+    /// clearance, so a robot can reach it, and lies clear of the body.
     pub fn update(&mut self, robot: usize, at: Vector, scene: &Scene, rng: &mut SimRng) -> u32 {
-        let mut entered = 0;
         let body = self.body_radius_mm;
         let n = self.zones.len();
         let inside = &mut self.inside[robot * n..(robot + 1) * n];
-        for (z, was_inside) in self.zones.iter_mut().zip(inside) {
+        let entered = &mut self.entered[robot];
+        entered.clear();
+        for (k, (z, was_inside)) in self.zones.iter_mut().zip(inside).enumerate() {
             let touch = z.radius_mm + body;
             let now_inside = z.center.distance(at) < touch;
             if now_inside && !*was_inside {
                 z.visits += 1;
-                entered += 1;
+                entered.push(ZoneEntry { zone: k, center: Point::new(f64::from(z.center.x), f64::from(z.center.y)) });
                 if self.relocate {
                     if let Some(c) = free_place(scene, body, at, touch, rng) {
                         z.center = c;
@@ -80,7 +93,13 @@ impl Zones {
             }
             *was_inside = now_inside;
         }
-        entered
+        entered.len() as u32
+    }
+
+    /// The zones robot `robot` entered at its last update (a step, or a piece of one), in
+    /// world order, with where each was when entered.
+    pub fn entered(&self, robot: usize) -> &[ZoneEntry] {
+        &self.entered[robot]
     }
 
     /// Whether robot `robot`'s body touches a zone now.
@@ -145,9 +164,16 @@ mod tests {
         assert_eq!(z.update(0, Vector::new(255.0, 250.0), &scene, &mut rng), 0);
         assert_eq!(z.update(0, Vector::new(400.0, 400.0), &scene, &mut rng), 0);
         assert_eq!(z.update(0, Vector::new(250.0, 250.0), &scene, &mut rng), 1);
+        assert_eq!(z.entered(0), [ZoneEntry { zone: 0, center: Point::new(250.0, 250.0) }], "where it was entered");
         let moved = z.states()[0].center;
         assert!(moved != Vector::new(250.0, 250.0));
         assert!(scene.clearance_mm(moved) >= 35.0 && moved.distance(Vector::new(250.0, 250.0)) >= 75.0);
+        // The next entry is at the new place; an update without one enters nothing.
+        assert_eq!(z.update(0, Vector::new(250.0, 250.0), &scene, &mut rng), 0);
+        assert!(z.entered(0).is_empty());
+        assert_eq!(z.update(0, moved, &scene, &mut rng), 1);
+        let at = Point::new(f64::from(moved.x), f64::from(moved.y));
+        assert_eq!(z.entered(0), [ZoneEntry { zone: 0, center: at }]);
     }
 
     #[test]

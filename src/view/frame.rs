@@ -271,6 +271,7 @@ mod tests {
             units: (4, -4),
             hit: true,
             zone_visits: 2,
+            zones_entered: Vec::new(),
         };
         let j = live_json(&r, None);
         assert_eq!(

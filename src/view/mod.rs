@@ -197,13 +197,13 @@ impl Publisher {
     /// The simulated robot's step; dropped unless a frame is due.
     pub fn step(&mut self, r: &StepRecord) {
         if self.due() {
-            self.hub.live.send_replace(Some(*r));
+            self.hub.live.send_replace(Some(r.clone()));
         }
     }
 
     /// The simulated robot's last step: always kept, so a page shows how a run ended.
     pub fn last_step(&mut self, r: &StepRecord) {
-        self.hub.live.send_replace(Some(*r));
+        self.hub.live.send_replace(Some(r.clone()));
     }
 
     /// The real robot's step; dropped unless a frame is due.

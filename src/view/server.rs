@@ -243,7 +243,7 @@ async fn viewer(mut socket: WebSocket, st: Shared) {
         let text = tokio::select! {
             r = live.changed() => {
                 if r.is_err() { break }
-                let now = *live.borrow_and_update();
+                let now = live.borrow_and_update().clone();
                 now.map(|r| live_json(&r, caster))
             }
             r = drive.changed() => {
