@@ -151,6 +151,15 @@ impl Simulator {
         self.episode.borrow_dependent().zones().total_visits()
     }
 
+    /// The zones entered in the last step, as (zone index in world order, x_mm, y_mm of its
+    /// centre when entered): a relocated zone moves away at once, so this is where it was
+    /// visited (the trajectory CSV's `zone_entries` column).
+    #[getter]
+    fn zones_entered(&self) -> Vec<(usize, f64, f64)> {
+        let zones = self.episode.borrow_dependent().zones();
+        zones.entered(0).iter().map(|e| (e.zone, e.center.x_mm, e.center.y_mm)).collect()
+    }
+
     /// Steps taken since the reset.
     #[getter]
     fn steps(&self) -> u64 {

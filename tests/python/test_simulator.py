@@ -31,6 +31,8 @@ def python_trajectory(world, net, seed, start, experiment, steps):
              "heading_deg": f"{heading:.3f}"}
         r.update({f"ir{k}": str(v) for k, v in enumerate(raw)})
         r.update({"left": str(left), "right": str(right), "hit": str(int(hit)), "zone_visits": str(sim.zone_visits)})
+        if experiment == "maze":  # zones move: the CSV says where each was entered
+            r["zone_entries"] = ";".join(f"{z}:{x:.3f}:{y:.3f}" for z, x, y in (sim.zones_entered if step else []))
         return r
 
     rows = [row(0, sim.proximity_raw, False)]
