@@ -4,7 +4,10 @@ import os
 import pathlib
 import subprocess
 
+import numpy as np
 import pytest
+
+import yaks
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -33,3 +36,18 @@ def run_cli(cli):
         return p
 
     return run
+
+
+@pytest.fixture
+def robot_takers(root, tmp_path):
+    """Every function that takes the robot keywords, over avoid-walls.world: each called with
+    the keywords under test (an `Evolution` would write `tmp_path / "never"`)."""
+    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    genomes = np.zeros((1, 46), dtype=np.float32)
+    return [
+        lambda **k: yaks.Simulator(world, **k),
+        lambda **k: yaks.BatchSimulator(world, 1, **k),
+        lambda **k: yaks.evaluate(world, genomes, **k),
+        lambda **k: yaks.post_evaluate(world, genomes, champion_trials=1, **k),
+        lambda **k: yaks.Evolution(root / "worlds" / "avoid-walls.world", tmp_path / "never", **k),
+    ]

@@ -104,20 +104,11 @@ def cli_error(run_cli, *args):
     return line.removeprefix("error: ")
 
 
-def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_the_cli_says(root, run_cli, tmp_path):
-    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
-    genomes = np.zeros((1, 46), dtype=np.float32)
-    makers = [
-        lambda **k: yaks.Simulator(world, **k),
-        lambda **k: yaks.BatchSimulator(world, 1, **k),
-        lambda **k: yaks.evaluate(world, genomes, **k),
-        lambda **k: yaks.post_evaluate(world, genomes, champion_trials=1, **k),
-        lambda **k: yaks.Evolution(root / "worlds" / "avoid-walls.world", tmp_path / "never", **k),
-    ]
+def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_the_cli_says(root, run_cli, tmp_path, robot_takers):
     for given in [dict(robot="khepera1"), dict(ir="geometric"), dict(motor_noise=0.1),
                   dict(wall_table="w.sample"), dict(cylinder_table="c.sample")]:
         (name,) = given
-        for make in makers:
+        for make in robot_takers:
             with pytest.raises(ValueError, match=f"^the argument 'robot_file' cannot be used with '{name}'$"):
                 make(robot_file=root / ROBOT, **given)
     assert not (tmp_path / "never").exists()
@@ -129,7 +120,7 @@ def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_th
     bad.write_text("yaks-robot 1\nbody khepera3\n")
     for path in [tmp_path / "missing.robot", bad]:
         said = cli_error(run_cli, "sim", "worlds/avoid-walls.world", "--robot-file", path)
-        for make in makers:
+        for make in robot_takers:
             with pytest.raises(ValueError) as e:
                 make(robot_file=path)
             assert str(e.value) == said

@@ -66,23 +66,14 @@ def test_no_variation_is_left_out_of_the_config_as_the_cli_leaves_it(root, tmp_p
         assert "variation" not in evo.config and evo.evaluate_options["variation"] == "none"
 
 
-def test_a_bad_variation_is_refused_with_the_cli_message(root, run_cli, tmp_path):
-    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
-    genomes = np.zeros((1, 46), dtype=np.float32)
-    makers = [
-        lambda **k: yaks.Simulator(world, **k),
-        lambda **k: yaks.BatchSimulator(world, 1, **k),
-        lambda **k: yaks.evaluate(world, genomes, **k),
-        lambda **k: yaks.post_evaluate(world, genomes, champion_trials=1, **k),
-        lambda **k: yaks.Evolution(root / "worlds" / "avoid-walls.world", tmp_path / "never", **k),
-    ]
+def test_a_bad_variation_is_refused_with_the_cli_message(run_cli, tmp_path, robot_takers):
     for bad in ["bogus", "gain=2", "speed=0.1", "lag=x"]:
         p = run_cli("evolve", "worlds/avoid-walls.world", "--variation", bad, "--out", tmp_path / "never", check=False)
         assert p.returncode == 2
         said = p.stderr.strip().splitlines()[0].replace("'--variation <VARIATION>'", "'variation'")
         assert said.startswith(f"error: invalid value '{bad}' for 'variation': ")
         said = said.removeprefix("error: ")
-        for make in makers:
+        for make in robot_takers:
             with pytest.raises(ValueError) as e:
                 make(variation=bad)
             assert str(e.value) == said
