@@ -261,12 +261,11 @@ fn run_doc(name: &str, text: &str, work: &Path, bin: &Path) -> (usize, Vec<Strin
     let mut failures = Vec::new();
     let mut ran = 0;
     let mut servers: Vec<ChildGuard> = Vec::new();
-    let mut fallback: Option<FakeServer> = None;
     let mut address: Option<String> = None;
     let mut block = usize::MAX;
     for line in sh_lines(name, text) {
         if line.block != block {
-            (block, address, fallback) = (line.block, None, None);
+            (block, address) = (line.block, None);
             servers.clear();
         }
         if NOT_RUN.iter().any(|(prefix, _)| line.text.starts_with(prefix)) {
@@ -278,13 +277,17 @@ fn run_doc(name: &str, text: &str, work: &Path, bin: &Path) -> (usize, Vec<Strin
         }
         let mut run = shorten(&line.text);
         let mut robot = None;
-        for placeholder in ["/dev/pts/N", "tcp:127.0.0.1:PORT"] {
-            if run.contains(placeholder) {
-                let at = address
-                    .clone()
-                    .unwrap_or_else(|| fallback.get_or_insert_with(|| test_fake(&run)).pty_path().to_string());
-                run = run.replace(placeholder, &at);
+        let placeholders = ["/dev/pts/N", "tcp:127.0.0.1:PORT"];
+        match (&address, placeholders.iter().find(|p| run.contains(*p))) {
+            (Some(at), _) => placeholders.iter().for_each(|p| run = run.replace(p, at)),
+            (None, Some(placeholder)) => {
+                failures.push(format!(
+                    "{}: `{}` uses {placeholder}, but no server of its block printed an address",
+                    line.place, line.text
+                ));
+                continue;
             }
+            (None, None) => {}
         }
         for port in ["/dev/ttyS0", "/dev/ttyUSB0"] {
             if run.contains(port) {
