@@ -11,12 +11,15 @@ use parry2d::shape::{Ball, Cuboid};
 
 use crate::world::{World, geometry::wall_as_box};
 
+pub mod pixels;
 pub mod ray_grid;
 
+use pixels::Pixels;
 use ray_grid::RayGrid;
 
 /// A cell of the scene's grid that lists more obstacles than this is crowded: the scene then
-/// builds a [`RayGrid`] too, and a sensor read there walks its rays through it.
+/// builds its [`Pixels`] (a KSim bitmap's boxes) or else a [`RayGrid`] too, and a sensor read
+/// there casts its rays through the pixels or walks them through the grid.
 pub const CROWDED: usize = 32;
 
 /// Thickness of the slabs that stand for the outer walls, mm (anything large will do).
@@ -249,8 +252,12 @@ pub struct Scene {
     /// `cell_start[c]..cell_start[c + 1]` indexes `cell_items` for cell `c` (row-major).
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
-    /// The fine grid for walking rays, when some cell is [`CROWDED`].
+    /// The fine grid for walking rays, when some cell is [`CROWDED`] and the scene has no
+    /// `pixels`.
     ray_grid: Option<RayGrid>,
+    /// The obstacles as a bitmap, when some cell is [`CROWDED`] and they are all boxes on
+    /// the 2 mm lattice.
+    pixels: Option<Pixels>,
 }
 
 impl Scene {
@@ -324,32 +331,69 @@ impl Scene {
             cell_start,
             cell_items,
             ray_grid: None,
+            pixels: None,
         };
         if crowded {
-            scene.build_ray_grid();
+            let (lo, hi) = scene.ray_bounds(pixels::PIXEL_MM);
+            scene.pixels = Pixels::new(&scene.obstacles, lo, hi);
+            if scene.pixels.is_none() {
+                scene.build_ray_grid();
+            }
         }
         scene
     }
 
-    /// Build the [`RayGrid`] (none for a world too large for one): rays start within the
-    /// body's radius of a robot inside the arena and run less than the reach, so a margin of
-    /// the reach and two cells holds them.
-    fn build_ray_grid(&mut self) {
-        let pad = Vector::splat(self.reach_mm + 2.0 * ray_grid::CELL_MM);
-        let hi = Vector::new(self.width_mm, self.height_mm) + pad;
-        self.ray_grid = RayGrid::new(&self.obstacles, -pad, hi);
+    /// The region where the rays of a robot inside the arena lie: they start within the
+    /// body's radius of its centre and run less than the reach, so a margin of the reach and
+    /// two cells of side `cell_mm` holds them.
+    fn ray_bounds(&self, cell_mm: f32) -> (Vector, Vector) {
+        let pad = Vector::splat(self.reach_mm + 2.0 * cell_mm);
+        (-pad, Vector::new(self.width_mm, self.height_mm) + pad)
     }
 
-    /// The scene of `world` with a [`RayGrid`] even if no cell is crowded, for tests.
+    /// Build the [`RayGrid`] (none for a world too large for one) over [`Scene::ray_bounds`].
+    fn build_ray_grid(&mut self) {
+        let (lo, hi) = self.ray_bounds(ray_grid::CELL_MM);
+        self.ray_grid = RayGrid::new(&self.obstacles, lo, hi);
+    }
+
+    /// The scene of `world` with a [`RayGrid`] even if no cell is crowded, and no [`Pixels`],
+    /// for tests.
     #[cfg(test)]
     pub(crate) fn with_ray_grid(world: &World, reach_mm: f32) -> Self {
         let mut scene = Self::new(world, reach_mm);
+        scene.pixels = None;
         scene.build_ray_grid();
         scene
     }
 
+    /// The scene of `world` with [`Pixels`] even if no cell is crowded (`None` if its
+    /// obstacles are not all boxes on the lattice), for tests.
+    #[cfg(test)]
+    pub(crate) fn with_pixels(world: &World, reach_mm: f32) -> Option<Self> {
+        let mut scene = Self::new(world, reach_mm);
+        let (lo, hi) = scene.ray_bounds(pixels::PIXEL_MM);
+        scene.pixels = Some(Pixels::new(&scene.obstacles, lo, hi)?);
+        Some(scene)
+    }
+
+    /// A read whose robot's list holds more obstacles than this is crowded: casts its rays
+    /// through the [`Scene::pixels`] or walks them through the [`Scene::ray_grid`]. Every
+    /// read in a scene with pixels (cheaper than folding even a few pixel boxes); else
+    /// [`CROWDED`].
+    pub fn crowded_above(&self) -> usize {
+        if self.pixels.is_some() { 0 } else { CROWDED }
+    }
+
+    /// The scene's obstacles as a bitmap, built when some cell of the scene's grid is
+    /// [`CROWDED`] and every obstacle is a box on the 2 mm lattice (a KSim world).
+    pub fn pixels(&self) -> Option<&Pixels> {
+        self.pixels.as_ref()
+    }
+
     /// The fine grid for walking rays, built when some cell of the scene's grid is
-    /// [`CROWDED`] (and the world is not too large for one, see [`RayGrid::new`]).
+    /// [`CROWDED`], the scene has no [`Scene::pixels`], and the world is not too large for
+    /// one (see [`RayGrid::new`]).
     pub fn ray_grid(&self) -> Option<&RayGrid> {
         self.ray_grid.as_ref()
     }

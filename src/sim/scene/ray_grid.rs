@@ -170,7 +170,10 @@ impl RayGrid {
                 let covered = covers(obstacles, &list[a as usize..b as usize], x0, y0, f64::from(cell_mm), depth);
                 cells.push(Cell { start: a, end: b, covered, clear: 0 });
             }
-            clearances(&mut cells, cols, rows);
+            let clear = clearances(|c| cells[c].end > cells[c].start, cols, rows);
+            for (cell, clear) in cells.iter_mut().zip(clear) {
+                cell.clear = clear;
+            }
             let entries = list
                 .iter()
                 .map(|&i| {
@@ -276,10 +279,11 @@ impl RayGrid {
     }
 }
 
-/// Set each cell's `clear`: a chamfer distance transform (two passes over the rows, with
-/// the eight neighbours) gives the exact Chebyshev distance to the nearest listing cell.
-fn clearances(cells: &mut [Cell], cols: usize, rows: usize) {
-    let mut d: Vec<u32> = cells.iter().map(|c| if c.end > c.start { 0 } else { u32::MAX / 2 }).collect();
+/// Each cell's Chebyshev distance, in cells (at most 255), to the nearest cell `c` of a
+/// `cols` x `rows` row-major grid for which `full(c)` holds (0 for those): a chamfer distance
+/// transform, two passes over the rows with the eight neighbours, which is exact for it.
+pub(super) fn clearances(full: impl Fn(usize) -> bool, cols: usize, rows: usize) -> Vec<u8> {
+    let mut d: Vec<u32> = (0..cols * rows).map(|c| if full(c) { 0 } else { u32::MAX / 2 }).collect();
     let at = |r: usize, c: usize| r * cols + c;
     for r in 0..rows {
         for c in 0..cols {
@@ -317,9 +321,7 @@ fn clearances(cells: &mut [Cell], cols: usize, rows: usize) {
             d[at(r, c)] = v;
         }
     }
-    for (cell, v) in cells.iter_mut().zip(d) {
-        cell.clear = v.min(255) as u8;
-    }
+    d.into_iter().map(|v| v.min(255) as u8).collect()
 }
 
 /// Whether the obstacles `list` of `obstacles` cover the square with lower-left corner

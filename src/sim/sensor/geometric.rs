@@ -501,11 +501,13 @@ pub(crate) fn to_raw(v: f32) -> u16 {
 impl SensorModel for GeometricIr {
     /// Obstacle by obstacle, in the scene's order, every sensor's rays at once: each nearby
     /// obstacle is examined once (`Near::of`) whatever the number of obstacles, and an
-    /// obstacle beyond a sensor's nearest hits costs that sensor one comparison. Where the
-    /// robot's list is [`CROWDED`] (a KSim bitmap's pixel boxes), the rays are first walked
-    /// through the scene's ray grid and only the obstacles they meet are folded (`walk`).
+    /// obstacle beyond a sensor's nearest hits costs that sensor one comparison. In a scene
+    /// made of pixels (a KSim bitmap's boxes) each ray is cast through them instead
+    /// ([`Scene::pixels`]); elsewhere, where the robot's list is [`CROWDED`], the rays are
+    /// first walked through the scene's ray grid and only the obstacles they meet are folded
+    /// (`walk`).
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        self.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out, CROWDED);
+        self.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out, scene.crowded_above());
     }
 
     fn proximity_among(
@@ -518,7 +520,7 @@ impl SensorModel for GeometricIr {
         rng: &mut SimRng,
         out: &mut ProximityRaw,
     ) {
-        self.proximity_with(scene, others, body, pose, units, rng, out, CROWDED);
+        self.proximity_with(scene, others, body, pose, units, rng, out, scene.crowded_above());
     }
 
     fn range_mm(&self) -> f32 {
@@ -574,12 +576,44 @@ impl GeometricIr {
         }
     }
 
+    /// A crowded read's nearest hits: cast through the scene's [`Pixels`] when it has them,
+    /// else the rays walked through its [`RayGrid`] ([`GeometricIr::fold_walked`]). Returns
+    /// whether any obstacle was seen, or `None`, having changed nothing, when the scene has
+    /// neither or a ray leaves them: then the caller folds the whole list.
+    ///
+    /// [`Pixels`]: crate::sim::scene::pixels::Pixels
+    #[inline(never)]
+    fn fold_crowded(
+        &self,
+        scene: &Scene,
+        centre_reach: (Vector, f32),
+        origins: &[Vector; IR_COUNT],
+        dirs: &[[Vector; RAYS]; IR_COUNT],
+        rays: &mut [SensorRays; IR_COUNT],
+    ) -> Option<bool> {
+        let Some(pixels) = scene.pixels() else {
+            return self.fold_walked(scene.ray_grid()?, scene.obstacles(), centre_reach, origins, dirs, rays);
+        };
+        let hits = pixels.cast(origins, dirs, self.curve.range_mm)?;
+        let mut seen = false;
+        for (rays, hits) in rays.iter_mut().zip(&hits) {
+            for ((best, cos), hit) in rays.best.iter_mut().zip(&mut rays.cos).zip(hits) {
+                if let Some(h) = hit {
+                    (*best, *cos) = (1.0 / (h.distance_mm * h.distance_mm), h.cos);
+                    seen = true;
+                }
+            }
+            rays.nearest = rays.best.iter().copied().fold(f32::INFINITY, f32::min);
+        }
+        Some(seen)
+    }
+
     /// Fold the scene's obstacles that the rays meet, walked through `grid` (see `walk`), in
     /// the scene's order, each into the sensors whose rays met it (those within `reach` mm of
     /// `centre`, as the whole list's fold would). Returns whether any was within reach, or
     /// `None`, having folded nothing, when a ray leaves the grid: then the caller folds the
     /// whole list.
-    #[inline(never)]
+    #[inline]
     #[allow(clippy::too_many_arguments)]
     fn fold_walked(
         &self,
@@ -640,9 +674,8 @@ impl GeometricIr {
             let wedges = cull::Wedges::new(&origins, &dirs, self.curve.range_mm, self.curve.cone_half_angle_deg);
             // In a crowded place, only the obstacles along the rays (see `walk`), still in the
             // scene's order; elsewhere, or when a ray leaves the walk's grid, the whole list.
-            let grid = scene.ray_grid().filter(|_| listed.len() > crowded);
-            if let Some(grid) = grid
-                && let Some(any) = self.fold_walked(grid, obstacles, (centre, reach), &origins, &dirs, &mut rays)
+            if listed.len() > crowded
+                && let Some(any) = self.fold_crowded(scene, (centre, reach), &origins, &dirs, &mut rays)
             {
                 (walked, seen) = (true, any);
             }
@@ -775,11 +808,13 @@ mod tests {
     }
 
     #[test]
-    fn the_read_is_the_old_read_bit_for_bit() {
+    fn the_read_is_the_old_read() {
         // Random poses (inside obstacles too), both robots, with and without noise, and the
         // Evorobot unit's gains: the same readings and the same draws as the old read, which
         // had a slow path beyond 16 obstacles within reach; there the old fast path,
-        // unlimited, is the reference (the slow path agreed with it within 1 raw).
+        // unlimited, is the reference (the slow path agreed with it within 1 raw). Bit for
+        // bit, but within 1 raw in a scene with pixels (KSim worlds), whose crowded reads
+        // cast through them (their crossing distances round differently).
         use rand::RngExt;
         let models = oracle_models();
         let mut rng = SimRng::seed_from_u64(11);
@@ -793,6 +828,7 @@ mod tests {
                     let (mut new, mut old) = ([0; IR_COUNT], [0; IR_COUNT]);
                     let (mut a, mut b) = (SimRng::seed_from_u64(rng.random()), SimRng::seed_from_u64(0));
                     b.clone_from(&a);
+                    let plain_rng = b.clone();
                     m.proximity(&scene, body, &pose, &mut a, &mut new);
                     if m.old_near_count(&scene, body, &pose) <= oracle::MAX_NEAR {
                         m.old_proximity(&scene, body, &pose, &mut b, &mut old);
@@ -800,7 +836,16 @@ mod tests {
                         crowded += 1;
                         m.old_unlimited(&scene, body, &pose, &mut b, &mut old);
                     }
-                    assert_eq!(new, old, "{name}, {pose:?}");
+                    if scene.pixels().is_some() {
+                        // Against the plain ray casts (see `walk`'s tests for why).
+                        m.read_crowded(&scene, body, &pose, &mut plain_rng.clone(), &mut old);
+                        assert!(
+                            new.iter().zip(&old).all(|(x, y)| x.abs_diff(*y) <= 1),
+                            "{name}, {pose:?}: {new:?} {old:?}"
+                        );
+                    } else {
+                        assert_eq!(new, old, "{name}, {pose:?}");
+                    }
                     assert_eq!(a.random::<u64>(), b.random::<u64>(), "the same draws");
                     nonzero += usize::from(new.iter().any(|&v| v > 0));
                 }

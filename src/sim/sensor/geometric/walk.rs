@@ -173,3 +173,114 @@ fn min(a: f32, b: f32) -> f32 {
 fn max(a: f32, b: f32) -> f32 {
     if a > b { a } else { b }
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use crate::robot::{IR_COUNT, ProximityRaw};
+    use crate::sim::sensor::{GeometricIr, IrNoise, SensorUnits};
+    use crate::sim::{Body, Model, Pose, Scene, SimRng};
+
+    /// Every KSim world in `$YAKS_KSIM_WORLDS`, with its name; `None`, after a `SKIPPED` line,
+    /// when the variable is unset (a failure under CI, where the worlds are provided).
+    fn ksim_worlds() -> Option<Vec<(String, crate::world::World)>> {
+        let Some(dir) = std::env::var_os("YAKS_KSIM_WORLDS") else {
+            let why = "needs the KSim 2.0 worlds; set YAKS_KSIM_WORLDS to their WORLD folder";
+            assert!(std::env::var_os("CI").is_none(), "{why}");
+            let test = std::thread::current().name().unwrap_or("a test").to_string();
+            eprintln!("SKIPPED: {test}: {why}");
+            return None;
+        };
+        let mut paths: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .map(|e| e.expect("a folder entry").path())
+            .filter(|p| p.extension().is_some_and(|x| x == "world"))
+            .collect();
+        paths.sort();
+        assert!(paths.len() >= 19, "{} KSim worlds in {}", paths.len(), dir.display());
+        let load = |p: &std::path::Path| crate::world::load(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())).0;
+        Some(
+            paths.iter().map(|p| (p.file_stem().unwrap_or_default().to_string_lossy().into_owned(), load(p))).collect(),
+        )
+    }
+
+    /// Both robots, with and without noise.
+    fn models() -> [(Body, GeometricIr); 3] {
+        [
+            (Body::default(), GeometricIr::noise_free()),
+            (Body::default(), GeometricIr::default()),
+            (Body::new(Model::KheperaI), GeometricIr::khepera1().with_noise(IrNoise::NONE)),
+        ]
+    }
+
+    /// The read cast through the scene's pixels (every read, not only crowded ones), whether
+    /// it did, and the next draw of its generator.
+    fn cast_read(m: &GeometricIr, scene: &Scene, body: &Body, pose: &Pose, seed: u64) -> (ProximityRaw, bool, u64) {
+        let (mut rng, mut out) = (SimRng::seed_from_u64(seed), [0; IR_COUNT]);
+        let cast = m.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, &mut rng, &mut out, 0);
+        (out, cast, rng.random())
+    }
+
+    /// A pose anywhere in a KSim arena (1000 x 1000 mm), inside obstacles too, at any heading.
+    fn random_pose(rng: &mut SimRng) -> Pose {
+        Pose {
+            x_mm: rng.random_range(0.0..1000.0),
+            y_mm: rng.random_range(0.0..1000.0),
+            heading_rad: rng.random_range(-3.2..3.2),
+        }
+    }
+
+    #[test]
+    fn reads_cast_through_the_pixels_are_within_1_raw_of_the_plain_read_in_every_ksim_world() {
+        // Against the plain read (each ray cast through `Scene::cast_ray`), with the same
+        // draws. (Not against the whole list's fold: with the robot's centre a hair from a
+        // face, its half-plane's normal is a few 10⁻⁴ off, which a Khepera I sensor millimetres
+        // away reads as several raw.)
+        let Some(worlds) = ksim_worlds() else { return };
+        let mut rng = SimRng::seed_from_u64(31);
+        let (mut cast, mut lit, mut reads) = (0, 0, 0);
+        for (name, world) in &worlds {
+            for (body, m) in &models() {
+                let scene = Scene::with_pixels(world, body.scene_reach_mm(m)).expect("a KSim world is pixels");
+                for _ in 0..200 {
+                    let pose = random_pose(&mut rng);
+                    let seed = rng.random();
+                    let (got, was_cast, draw) = cast_read(m, &scene, body, &pose, seed);
+                    let (mut plain, mut b) = ([0; IR_COUNT], SimRng::seed_from_u64(seed));
+                    m.read_crowded(&scene, body, &pose, &mut b, &mut plain);
+                    let close = got.iter().zip(&plain).all(|(x, y)| x.abs_diff(*y) <= 1);
+                    assert!(close, "{name}, {pose:?}: {got:?} against {plain:?}");
+                    assert_eq!(draw, b.random::<u64>(), "the same draws");
+                    cast += usize::from(was_cast);
+                    lit += usize::from(got.iter().filter(|&&v| v > 20).count() >= 2);
+                    reads += 1;
+                }
+            }
+        }
+        // The reads that are not cast have no obstacle listed near: in open space.
+        assert!(cast * 5 > reads * 4 && lit * 2 > reads, "{cast} cast, {lit} lit of {reads}");
+    }
+
+    #[test]
+    fn reads_cast_through_the_pixels_are_the_same_bits_on_any_thread() {
+        let Some(worlds) = ksim_worlds() else { return };
+        let chaos = &worlds.iter().find(|(n, _)| n == "chaos").expect("chaos.world").1;
+        let (body, m) = (Body::default(), GeometricIr::default());
+        let scene = Scene::new(chaos, body.scene_reach_mm(&m));
+        assert!(scene.pixels().is_some(), "chaos is crowded");
+        let mut rng = SimRng::seed_from_u64(32);
+        let poses: Vec<(Pose, u64)> = (0..2000).map(|_| (random_pose(&mut rng), rng.random())).collect();
+        let read_all = |poses: &[(Pose, u64)]| -> Vec<_> {
+            poses.iter().map(|(p, seed)| cast_read(&m, &scene, &body, p, *seed)).collect()
+        };
+        let once = read_all(&poses);
+        assert_eq!(once, read_all(&poses), "twice on one thread");
+        let halves: Vec<_> = std::thread::scope(|s| {
+            let jobs: Vec<_> = poses.chunks(500).map(|c| s.spawn(move || read_all(c))).collect();
+            jobs.into_iter().flat_map(|j| j.join().expect("a reading thread")).collect()
+        });
+        assert_eq!(once, halves, "on four threads");
+        assert!(once.iter().filter(|(_, cast, _)| *cast).count() > 1000);
+    }
+}

@@ -1,0 +1,290 @@
+//! A scene made only of boxes along the axes on a 2 mm lattice (a KSim world: its bitmap's
+//! pixel boxes and the outer slabs), as the bitmap of its [`PIXEL_MM`] pixels, so that a ray
+//! finds its first hit by walking the pixels it crosses (Amanatides and Woo's traversal)
+//! instead of testing the hundreds of small boxes within reach.
+//!
+//! The union of closed boxes on the lattice is exactly the union of the closed pixels they
+//! cover, so the first boundary crossing into a set pixel is where the ray first meets an
+//! obstacle, and the axis of that boundary is the face's normal. Only the rounding of the
+//! crossing distances differs from casting the ray against each box (about 10⁻⁵ mm), and a
+//! ray that grazes a face or slips exactly through the corner where two pixels touch, which
+//! random rays never do.
+//!
+//! Each free pixel also stores its Chebyshev distance to the nearest set pixel, so that a ray
+//! in open space jumps across the square of free pixels around it instead of stepping.
+//!
+//! Units: millimetres, f32, world frame. Pixels are aligned on whole multiples of
+//! [`PIXEL_MM`] from the world's origin.
+
+use parry2d::math::Vector;
+
+use super::Obstacle;
+use super::ray_grid::clearances;
+
+/// Side of a pixel, mm: a KSim bitmap's.
+pub const PIXEL_MM: f32 = 2.0;
+
+/// Most pixels a bitmap may have (one byte each): a 4 m square arena.
+pub const MAX_PIXELS: usize = 1 << 22;
+
+/// A walk jumps over free pixels when it may jump more than this many at once (resuming after
+/// a jump costs more than a few steps).
+const JUMP_PIXELS: u8 = 2;
+
+/// Where a ray first meets an obstacle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelHit {
+    /// Distance from the ray's origin, mm (0 when it starts inside an obstacle).
+    pub distance_mm: f32,
+    /// Incidence cosine: |d · n| for the face's normal n; 1 when the ray starts inside.
+    pub cos: f32,
+}
+
+/// The scene's pixels (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct Pixels {
+    /// World position of the corner of pixel (0, 0), mm: a whole number of pixels below and
+    /// left of the origin.
+    origin: Vector,
+    cols: usize,
+    rows: usize,
+    /// Row-major: 0 for a set pixel; otherwise the Chebyshev distance, in pixels, to the
+    /// nearest set one (at most 255): every pixel nearer than that is free.
+    clear: Vec<u8>,
+}
+
+/// `v / PIXEL_MM` when `v` is a whole multiple of [`PIXEL_MM`] (exactly, as a float).
+fn on_lattice(v: f64) -> Option<i64> {
+    let k = v / f64::from(PIXEL_MM);
+    (k.fract() == 0.0 && k.abs() < 1e9).then_some(k as i64)
+}
+
+impl Pixels {
+    /// The bitmap over `lo..hi` (mm, grown to whole pixels) of `obstacles`, or `None` unless
+    /// every obstacle is a box along the axes whose sides lie on the lattice, or when it would
+    /// take more than [`MAX_PIXELS`] pixels.
+    pub fn new(obstacles: &[Obstacle], lo: Vector, hi: Vector) -> Option<Self> {
+        let pixel_of = |v: f32| (f64::from(v) / f64::from(PIXEL_MM)).floor() as i64;
+        let (c0, r0) = (pixel_of(lo.x), pixel_of(lo.y));
+        let cols = usize::try_from(pixel_of(hi.x) + 1 - c0).ok()?.max(1);
+        let rows = usize::try_from(pixel_of(hi.y) + 1 - r0).ok()?.max(1);
+        if cols.checked_mul(rows)? > MAX_PIXELS {
+            return None;
+        }
+        let mut set = vec![false; cols * rows];
+        for o in obstacles {
+            let half = o.aligned_half()?;
+            let (c, h) = (o.center(), half);
+            let edges = [c.x - h.x, c.x + h.x, c.y - h.y, c.y + h.y].map(|v| on_lattice(f64::from(v)));
+            let [Some(x0), Some(x1), Some(y0), Some(y1)] = edges else { return None };
+            // Its pixels within the bitmap: columns x0..x1, rows y0..y1 of the lattice.
+            let span = |a: i64, b: i64, first: i64, n: usize| {
+                let (a, b) = ((a - first).clamp(0, n as i64) as usize, (b - first).clamp(0, n as i64) as usize);
+                a..b
+            };
+            for row in span(y0, y1, r0, rows) {
+                set[row * cols..(row + 1) * cols][span(x0, x1, c0, cols)].fill(true);
+            }
+        }
+        let clear = clearances(|p| set[p], cols, rows);
+        let origin = Vector::new(c0 as f32, r0 as f32) * PIXEL_MM;
+        Some(Self { origin, cols, rows, clear })
+    }
+
+    /// The first hit of each ray within `range_mm` (`None`: no hit before the range), for
+    /// sensors at `origins` with rays along the unit directions `dirs` (world frame, mm), or
+    /// `None` when some ray leaves the bitmap: then nothing is known.
+    #[inline]
+    pub fn cast<const SENSORS: usize, const RAYS: usize>(
+        &self,
+        origins: &[Vector; SENSORS],
+        dirs: &[[Vector; RAYS]; SENSORS],
+        range_mm: f32,
+    ) -> Option<[[Option<PixelHit>; RAYS]; SENSORS]> {
+        let mut hits = [[None; RAYS]; SENSORS];
+        for ((&o, dirs), hits) in origins.iter().zip(dirs).zip(&mut hits) {
+            // Both ends of every ray a pixel inside the bitmap: then so is all of each ray (the
+            // bitmap is convex), and a walk never leaves it.
+            if !self.holds(o) {
+                return None;
+            }
+            for (&d, hit) in dirs.iter().zip(hits) {
+                if !self.holds(o + d * range_mm) {
+                    return None;
+                }
+                *hit = self.cast_one(o, d, range_mm);
+            }
+        }
+        Some(hits)
+    }
+
+    /// Whether `p` (mm) lies at least a pixel inside the bitmap's edges.
+    #[inline]
+    fn holds(&self, p: Vector) -> bool {
+        let q = (p - self.origin) / PIXEL_MM;
+        q.x >= 1.0 && q.y >= 1.0 && q.x < (self.cols - 1) as f32 && q.y < (self.rows - 1) as f32
+    }
+
+    /// The first hit of the ray from `o` along `d` (unit) before `range_mm`; `o` and the ray's
+    /// end must lie inside the bitmap ([`Pixels::holds`]).
+    #[inline]
+    fn cast_one(&self, o: Vector, d: Vector, range_mm: f32) -> Option<PixelHit> {
+        // Per axis: the step between pixels (in the row-major index), and the distance along
+        // the ray between boundaries.
+        let axis = |dir: f32, stride: isize| -> (isize, f32) {
+            if dir > 0.0 {
+                (stride, PIXEL_MM / dir)
+            } else if dir < 0.0 {
+                (-stride, PIXEL_MM / -dir)
+            } else {
+                (0, f32::INFINITY)
+            }
+        };
+        let ((step_x, delta_x), (step_y, delta_y)) = (axis(d.x, 1), axis(d.y, self.cols as isize));
+        // Distance along the ray from its point at `t` (at `pos` in pixel units, in pixel
+        // `cell`) to the next boundary of the axis.
+        let next = |t: f32, pos: f32, cell: f32, step: isize, delta: f32| match step.signum() {
+            1 => t + (cell + 1.0 - pos) * delta,
+            -1 => t + (pos - cell) * delta,
+            _ => f32::INFINITY,
+        };
+        // `entered`: where the ray entered the current pixel (or resumed after a jump), mm
+        // along it; `across_x`: whether that was through a boundary between columns.
+        let (mut entered, mut across_x) = (0.0f32, false);
+        'resume: loop {
+            let p = (o + d * entered - self.origin) / PIXEL_MM;
+            // The point is inside the bitmap, so positive: truncation is the floor, and through
+            // i32 it is one instruction (`f32::floor` is a library call).
+            let (col, row) = (p.x as i32, p.y as i32);
+            let mut at = row as usize * self.cols + col as usize;
+            let (col, row) = (col as f32, row as f32);
+            let mut next_x = next(entered, p.x, col, step_x, delta_x);
+            let mut next_y = next(entered, p.y, row, step_y, delta_y);
+            loop {
+                let clear = self.clear[at];
+                if clear == 0 {
+                    let cos = if entered <= 0.0 {
+                        1.0
+                    } else if across_x {
+                        d.x.abs()
+                    } else {
+                        d.y.abs()
+                    };
+                    return Some(PixelHit { distance_mm: entered, cos });
+                }
+                if clear > JUMP_PIXELS {
+                    // Every pixel within `clear - 1` of this one is free: jump to where the ray
+                    // leaves that square, `clear - 1` boundaries beyond this pixel's own on
+                    // either axis.
+                    let beyond = f32::from(clear - 1);
+                    let (jump_x, jump_y) = (next_x + beyond * delta_x, next_y + beyond * delta_y);
+                    (entered, across_x) = if jump_x < jump_y { (jump_x, true) } else { (jump_y, false) };
+                    if entered >= range_mm {
+                        return None;
+                    }
+                    continue 'resume;
+                }
+                if next_x < next_y {
+                    if next_x >= range_mm {
+                        return None;
+                    }
+                    (entered, across_x) = (next_x, true);
+                    next_x += delta_x;
+                    at = at.wrapping_add_signed(step_x);
+                } else {
+                    if next_y >= range_mm {
+                        return None;
+                    }
+                    (entered, across_x) = (next_y, false);
+                    next_y += delta_y;
+                    at = at.wrapping_add_signed(step_y);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+    use crate::sim::Scene;
+    use crate::world::{BoxObstacle, Cylinder, Point, World};
+
+    /// Pixel boxes in a 300 x 200 mm arena: single pixels, runs, a diagonal staircase whose
+    /// steps touch at corners, and one large block.
+    fn pixel_world() -> World {
+        let mut w = World::empty(300.0, 200.0);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let mut push = |x: f64, y: f64, cols: f64, rows: f64| {
+            let center = Point::new(x + cols, y + rows);
+            w.boxes.push(BoxObstacle { center, width_mm: 2.0 * cols, height_mm: 2.0 * rows, angle_deg: 0.0 });
+        };
+        for _ in 0..150 {
+            let (x, y) = (2.0 * f64::from(rng.random_range(0..150)), 2.0 * f64::from(rng.random_range(0..100)));
+            push(x, y, f64::from(rng.random_range(1..6)), f64::from(rng.random_range(1..3)));
+        }
+        for k in 0..30 {
+            push(150.0 + 2.0 * f64::from(k), 20.0 + 2.0 * f64::from(k), 1.0, 1.0);
+        }
+        push(40.0, 120.0, 20.0, 15.0);
+        w
+    }
+
+    fn pixels_of(scene: &Scene) -> Option<Pixels> {
+        let pad = Vector::splat(scene.reach_mm() + 2.0 * PIXEL_MM);
+        let (w, h) = scene.size_mm();
+        Pixels::new(scene.obstacles(), -pad, Vector::new(w, h) + pad)
+    }
+
+    #[test]
+    fn a_cast_meets_what_casting_against_every_box_meets() {
+        let scene = Scene::new(&pixel_world(), 155.0);
+        let pixels = pixels_of(&scene).expect("pixel boxes make a bitmap");
+        let mut rng = rand::rngs::StdRng::seed_from_u64(4);
+        let (mut hits, mut inside) = (0, 0);
+        for _ in 0..20_000 {
+            let o = Vector::new(rng.random_range(-5.0..305.0), rng.random_range(-5.0..205.0));
+            let a = rng.random_range(-3.2f32..3.2);
+            let d = Vector::new(a.cos(), a.sin());
+            let range = 120.0;
+            let ray = parry2d::query::Ray::new(o, d);
+            let want = scene
+                .obstacles()
+                .iter()
+                .filter_map(|ob| ob.cast_ray(&ray, range))
+                .filter(|h| h.distance_mm < range)
+                .min_by(|a, b| a.distance_mm.total_cmp(&b.distance_mm));
+            let got = pixels.cast(&[o], &[[d]], range).expect("inside the bitmap")[0][0];
+            match (want, got) {
+                (None, None) => {}
+                (Some(w), Some(g)) => {
+                    // The crossing distances round differently: across the face by a few
+                    // 10⁻⁵ mm, which along a ray that grazes it (a small cosine) grows by 1 / cos.
+                    let cos = if w.distance_mm <= 0.0 { 1.0 } else { w.normal.dot(d).abs() };
+                    let error = (w.distance_mm - g.distance_mm).abs();
+                    assert!(error * cos < 1e-4 && error < 0.05, "{o:?} {d:?}: {w:?} vs {g:?}");
+                    assert!((cos - g.cos).abs() < 1e-6, "{o:?} {d:?}: {w:?} vs {g:?}");
+                    hits += 1;
+                    inside += usize::from(g.distance_mm == 0.0);
+                }
+                _ => panic!("{o:?} {d:?}: {want:?} vs {got:?}"),
+            }
+        }
+        assert!(hits > 10_000 && inside > 100, "{hits} hits, {inside} from inside");
+    }
+
+    #[test]
+    fn only_boxes_on_the_lattice_make_a_bitmap_and_a_ray_off_it_says_so() {
+        let mut w = pixel_world();
+        let pixels = pixels_of(&Scene::new(&w, 155.0)).expect("a bitmap");
+        assert!(pixels.cast(&[Vector::new(-400.0, 10.0)], &[[Vector::X]], 120.0).is_none(), "starts off the bitmap");
+        assert!(pixels.cast(&[Vector::new(10.0, 10.0)], &[[-Vector::X]], 500.0).is_none(), "ends off the bitmap");
+        w.cylinders.push(Cylinder { center: Point::new(100.0, 100.0), radius_mm: 10.0 });
+        assert!(pixels_of(&Scene::new(&w, 155.0)).is_none(), "a post");
+        w.cylinders.clear();
+        w.boxes.push(BoxObstacle { center: Point::new(100.5, 100.0), width_mm: 4.0, height_mm: 2.0, angle_deg: 0.0 });
+        assert!(pixels_of(&Scene::new(&w, 155.0)).is_none(), "a box off the lattice");
+    }
+}
