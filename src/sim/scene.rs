@@ -437,6 +437,14 @@ impl Scene {
     /// the minimum, whatever the order, is the same number.
     pub fn clearance_mm(&self, p: Vector) -> f32 {
         let mut best = self.reach_mm;
+        // With pixels, the nearest obstacle is nearer than their upper bound: starting there
+        // prunes all but the few nearest, and the minimum is the same number.
+        if let Some((lo_mm, hi_mm)) = self.pixels.as_ref().and_then(|px| px.distance_bounds_mm(p)) {
+            if lo_mm > self.reach_mm + CLEARANCE_MARGIN_MM {
+                return self.reach_mm;
+            }
+            best = best.min(hi_mm + CLEARANCE_MARGIN_MM);
+        }
         for &i in self.near(p) {
             let o = &self.obstacles[i as usize];
             let beyond = best + o.bound_mm + CLEARANCE_MARGIN_MM;

@@ -51,6 +51,7 @@ pub struct Pixels {
     /// Row-major: 0 for a set pixel; otherwise the Chebyshev distance, in pixels, to the
     /// nearest set one (at most 255): every pixel nearer than that is free.
     clear: Vec<u8>,
+    jump: u8,
 }
 
 /// `v / PIXEL_MM` when `v` is a whole multiple of [`PIXEL_MM`] (exactly, as a float).
@@ -88,7 +89,13 @@ impl Pixels {
         }
         let clear = clearances(|p| set[p], cols, rows);
         let origin = Vector::new(c0 as f32, r0 as f32) * PIXEL_MM;
-        Some(Self { origin, cols, rows, clear })
+        Some(Self {
+            origin,
+            cols,
+            rows,
+            clear,
+            jump: std::env::var("YAKS_TMP_JUMP").ok().and_then(|v| v.parse().ok()).unwrap_or(JUMP_PIXELS),
+        })
     }
 
     /// The first hit of each ray within `range_mm` (`None`: no hit before the range), for
@@ -116,6 +123,19 @@ impl Pixels {
             }
         }
         Some(hits)
+    }
+
+    /// Bounds on the distance from `p` to the nearest obstacle, mm (`None` outside the
+    /// bitmap): the nearest set pixel is `k` pixels from `p`'s in Chebyshev distance, so at
+    /// least `k − 1` pixels' width away along an axis and at most `k` along each.
+    #[inline]
+    pub fn distance_bounds_mm(&self, p: Vector) -> Option<(f32, f32)> {
+        if !self.holds(p) {
+            return None;
+        }
+        let q = (p - self.origin) / PIXEL_MM;
+        let k = f32::from(self.clear[q.y as i32 as usize * self.cols + q.x as i32 as usize]);
+        Some(((k - 1.0).max(0.0) * PIXEL_MM, k * PIXEL_MM * std::f32::consts::SQRT_2))
     }
 
     /// Whether `p` (mm) lies at least a pixel inside the bitmap's edges.
@@ -148,20 +168,23 @@ impl Pixels {
             -1 => t + (pos - cell) * delta,
             _ => f32::INFINITY,
         };
-        // `entered`: where the ray entered the current pixel (or resumed after a jump), mm
-        // along it; `across_x`: whether that was through a boundary between columns.
+        // The ray's pixel at its start and the distances to its next boundaries.
+        let p = (o - self.origin) / PIXEL_MM;
+        // The point is inside the bitmap, so positive: truncation is the floor, and through
+        // i32 it is one instruction (`f32::floor` is a library call).
+        let (col, row) = (p.x as i32, p.y as i32);
+        let mut at = row as usize * self.cols + col as usize;
+        let mut next_x = next(0.0, p.x, col as f32, step_x, delta_x);
+        let mut next_y = next(0.0, p.y, row as f32, step_y, delta_y);
+        // Boundaries per mm along the ray, per axis (1 / delta, for counting crossings).
+        let (per_mm_x, per_mm_y) = (d.x.abs() / PIXEL_MM, d.y.abs() / PIXEL_MM);
+        // `entered`: where the ray entered the current pixel, mm along it; `across_x`: whether
+        // through a boundary between columns.
         let (mut entered, mut across_x) = (0.0f32, false);
-        'resume: loop {
-            let p = (o + d * entered - self.origin) / PIXEL_MM;
-            // The point is inside the bitmap, so positive: truncation is the floor, and through
-            // i32 it is one instruction (`f32::floor` is a library call).
-            let (col, row) = (p.x as i32, p.y as i32);
-            let mut at = row as usize * self.cols + col as usize;
-            let (col, row) = (col as f32, row as f32);
-            let mut next_x = next(entered, p.x, col, step_x, delta_x);
-            let mut next_y = next(entered, p.y, row, step_y, delta_y);
-            loop {
-                let clear = self.clear[at];
+        loop {
+            let clear = self.clear[at];
+            // One test for the usual pixel: free, but too near a set one to jump.
+            if clear.wrapping_sub(1) >= self.jump {
                 if clear == 0 {
                     let cos = if entered <= 0.0 {
                         1.0
@@ -172,33 +195,51 @@ impl Pixels {
                     };
                     return Some(PixelHit { distance_mm: entered, cos });
                 }
-                if clear > JUMP_PIXELS {
-                    // Every pixel within `clear - 1` of this one is free: jump to where the ray
-                    // leaves that square, `clear - 1` boundaries beyond this pixel's own on
-                    // either axis.
-                    let beyond = f32::from(clear - 1);
-                    let (jump_x, jump_y) = (next_x + beyond * delta_x, next_y + beyond * delta_y);
-                    (entered, across_x) = if jump_x < jump_y { (jump_x, true) } else { (jump_y, false) };
-                    if entered >= range_mm {
+                // Every pixel within `clear - 1` of this one is free: jump to where the ray
+                // leaves that square, `clear` boundaries on from here on one axis, and on the
+                // other, across the boundaries it meets before that (at most `clear - 1`;
+                // counted in floats, so off by one only at a pixel's corner, where either
+                // pixel is the ray's).
+                let beyond = f32::from(clear - 1);
+                let (jump_x, jump_y) = (next_x + beyond * delta_x, next_y + beyond * delta_y);
+                let crossed = |jump: f32, next: f32, per_mm: f32| {
+                    if jump < next { 0 } else { (((jump - next) * per_mm) as i32 + 1).min(i32::from(clear) - 1) }
+                };
+                if jump_x < jump_y {
+                    if jump_x >= range_mm {
                         return None;
                     }
-                    continue 'resume;
-                }
-                if next_x < next_y {
-                    if next_x >= range_mm {
-                        return None;
-                    }
-                    (entered, across_x) = (next_x, true);
-                    next_x += delta_x;
-                    at = at.wrapping_add_signed(step_x);
+                    let n = crossed(jump_x, next_y, per_mm_y);
+                    (entered, across_x) = (jump_x, true);
+                    next_x = jump_x + delta_x;
+                    next_y += n as f32 * delta_y;
+                    at = at.wrapping_add_signed(isize::from(clear) * step_x + n as isize * step_y);
                 } else {
-                    if next_y >= range_mm {
+                    if jump_y >= range_mm {
                         return None;
                     }
-                    (entered, across_x) = (next_y, false);
-                    next_y += delta_y;
-                    at = at.wrapping_add_signed(step_y);
+                    let n = crossed(jump_y, next_x, per_mm_x);
+                    (entered, across_x) = (jump_y, false);
+                    next_y = jump_y + delta_y;
+                    next_x += n as f32 * delta_x;
+                    at = at.wrapping_add_signed(isize::from(clear) * step_y + n as isize * step_x);
                 }
+                continue;
+            }
+            if next_x < next_y {
+                if next_x >= range_mm {
+                    return None;
+                }
+                (entered, across_x) = (next_x, true);
+                next_x += delta_x;
+                at = at.wrapping_add_signed(step_x);
+            } else {
+                if next_y >= range_mm {
+                    return None;
+                }
+                (entered, across_x) = (next_y, false);
+                next_y += delta_y;
+                at = at.wrapping_add_signed(step_y);
             }
         }
     }
