@@ -51,7 +51,6 @@ pub struct Pixels {
     /// Row-major: 0 for a set pixel; otherwise the Chebyshev distance, in pixels, to the
     /// nearest set one (at most 255): every pixel nearer than that is free.
     clear: Vec<u8>,
-    jump: u8,
 }
 
 /// `v / PIXEL_MM` when `v` is a whole multiple of [`PIXEL_MM`] (exactly, as a float).
@@ -89,13 +88,7 @@ impl Pixels {
         }
         let clear = clearances(|p| set[p], cols, rows);
         let origin = Vector::new(c0 as f32, r0 as f32) * PIXEL_MM;
-        Some(Self {
-            origin,
-            cols,
-            rows,
-            clear,
-            jump: std::env::var("YAKS_TMP_JUMP").ok().and_then(|v| v.parse().ok()).unwrap_or(JUMP_PIXELS),
-        })
+        Some(Self { origin, cols, rows, clear })
     }
 
     /// The first hit of each ray within `range_mm` (`None`: no hit before the range), for
@@ -161,11 +154,11 @@ impl Pixels {
             }
         };
         let ((step_x, delta_x), (step_y, delta_y)) = (axis(d.x, 1), axis(d.y, self.cols as isize));
-        // Distance along the ray from its point at `t` (at `pos` in pixel units, in pixel
-        // `cell`) to the next boundary of the axis.
-        let next = |t: f32, pos: f32, cell: f32, step: isize, delta: f32| match step.signum() {
-            1 => t + (cell + 1.0 - pos) * delta,
-            -1 => t + (pos - cell) * delta,
+        // Distance along the ray from its start (at `pos` in pixel units, in pixel `cell`) to
+        // the first boundary of the axis.
+        let first = |pos: f32, cell: f32, step: isize, delta: f32| match step.signum() {
+            1 => (cell + 1.0 - pos) * delta,
+            -1 => (pos - cell) * delta,
             _ => f32::INFINITY,
         };
         // The ray's pixel at its start and the distances to its next boundaries.
@@ -174,8 +167,8 @@ impl Pixels {
         // i32 it is one instruction (`f32::floor` is a library call).
         let (col, row) = (p.x as i32, p.y as i32);
         let mut at = row as usize * self.cols + col as usize;
-        let mut next_x = next(0.0, p.x, col as f32, step_x, delta_x);
-        let mut next_y = next(0.0, p.y, row as f32, step_y, delta_y);
+        let mut next_x = first(p.x, col as f32, step_x, delta_x);
+        let mut next_y = first(p.y, row as f32, step_y, delta_y);
         // Boundaries per mm along the ray, per axis (1 / delta, for counting crossings).
         let (per_mm_x, per_mm_y) = (d.x.abs() / PIXEL_MM, d.y.abs() / PIXEL_MM);
         // `entered`: where the ray entered the current pixel, mm along it; `across_x`: whether
@@ -184,7 +177,7 @@ impl Pixels {
         loop {
             let clear = self.clear[at];
             // One test for the usual pixel: free, but too near a set one to jump.
-            if clear.wrapping_sub(1) >= self.jump {
+            if clear.wrapping_sub(1) >= JUMP_PIXELS {
                 if clear == 0 {
                     let cos = if entered <= 0.0 {
                         1.0

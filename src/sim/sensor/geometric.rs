@@ -28,7 +28,7 @@ use rand::Rng;
 use super::{SensorModel, SensorUnits};
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
 use crate::sim::scene::ray_grid::RayGrid;
-use crate::sim::scene::{CROWDED, Obstacle, Shape};
+use crate::sim::scene::{Obstacle, Shape};
 use crate::sim::{Body, Model, Pose, Scene, SimRng};
 
 /// Rays per sensor. 5 fits the wall table as well as 7 or 9 (MAE within 0.1 raw) and sees
@@ -506,6 +506,8 @@ impl SensorModel for GeometricIr {
     /// ([`Scene::pixels`]); elsewhere, where the robot's list is [`CROWDED`], the rays are
     /// first walked through the scene's ray grid and only the obstacles they meet are folded
     /// (`walk`).
+    ///
+    /// [`CROWDED`]: crate::sim::scene::CROWDED
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
         self.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out, scene.crowded_above());
     }
