@@ -377,14 +377,6 @@ impl Scene {
         Some(scene)
     }
 
-    /// A read whose robot's list holds more obstacles than this is crowded: casts its rays
-    /// through the [`Scene::pixels`] or walks them through the [`Scene::ray_grid`]. Every
-    /// read in a scene with pixels (cheaper than folding even a few pixel boxes); else
-    /// [`CROWDED`].
-    pub fn crowded_above(&self) -> usize {
-        if self.pixels.is_some() { 0 } else { CROWDED }
-    }
-
     /// The scene's obstacles as a bitmap, built when some cell of the scene's grid is
     /// [`CROWDED`] and every obstacle is a box on the 2 mm lattice (a KSim world).
     pub fn pixels(&self) -> Option<&Pixels> {

@@ -205,7 +205,9 @@ impl Pixels {
                     let n = crossed(jump_x, next_y, per_mm_y);
                     (entered, across_x) = (jump_x, true);
                     next_x = jump_x + delta_x;
-                    next_y += n as f32 * delta_y;
+                    if n > 0 {
+                        next_y += n as f32 * delta_y; // finite: not along the axis (0 · ∞ is NaN)
+                    }
                     at = at.wrapping_add_signed(isize::from(clear) * step_x + n as isize * step_y);
                 } else {
                     if jump_y >= range_mm {
@@ -214,7 +216,9 @@ impl Pixels {
                     let n = crossed(jump_y, next_x, per_mm_x);
                     (entered, across_x) = (jump_y, false);
                     next_y = jump_y + delta_y;
-                    next_x += n as f32 * delta_x;
+                    if n > 0 {
+                        next_x += n as f32 * delta_x;
+                    }
                     at = at.wrapping_add_signed(isize::from(clear) * step_y + n as isize * step_x);
                 }
                 continue;
@@ -280,8 +284,11 @@ mod tests {
         let (mut hits, mut inside) = (0, 0);
         for _ in 0..20_000 {
             let o = Vector::new(rng.random_range(-5.0..305.0), rng.random_range(-5.0..205.0));
+            // One ray in ten along an axis (a heading of exactly 0 makes them).
             let a = rng.random_range(-3.2f32..3.2);
-            let d = Vector::new(a.cos(), a.sin());
+            let axes = [Vector::X, Vector::Y, -Vector::X, -Vector::Y];
+            let d =
+                if rng.random_range(0..10) == 0 { axes[rng.random_range(0..4)] } else { Vector::new(a.cos(), a.sin()) };
             let range = 120.0;
             let ray = parry2d::query::Ray::new(o, d);
             let want = scene

@@ -28,7 +28,7 @@ use rand::Rng;
 use super::{SensorModel, SensorUnits};
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
 use crate::sim::scene::ray_grid::RayGrid;
-use crate::sim::scene::{Obstacle, Shape};
+use crate::sim::scene::{CROWDED, Obstacle, Shape};
 use crate::sim::{Body, Model, Pose, Scene, SimRng};
 
 /// Rays per sensor. 5 fits the wall table as well as 7 or 9 (MAE within 0.1 raw) and sees
@@ -501,15 +501,12 @@ pub(crate) fn to_raw(v: f32) -> u16 {
 impl SensorModel for GeometricIr {
     /// Obstacle by obstacle, in the scene's order, every sensor's rays at once: each nearby
     /// obstacle is examined once (`Near::of`) whatever the number of obstacles, and an
-    /// obstacle beyond a sensor's nearest hits costs that sensor one comparison. In a scene
-    /// made of pixels (a KSim bitmap's boxes) each ray is cast through them instead
-    /// ([`Scene::pixels`]); elsewhere, where the robot's list is [`CROWDED`], the rays are
-    /// first walked through the scene's ray grid and only the obstacles they meet are folded
-    /// (`walk`).
-    ///
-    /// [`CROWDED`]: crate::sim::scene::CROWDED
+    /// obstacle beyond a sensor's nearest hits costs that sensor one comparison. Where the
+    /// robot's list is [`CROWDED`], each ray is cast through the scene's pixels instead
+    /// ([`Scene::pixels`], a KSim bitmap), or else the rays are first walked through the
+    /// scene's ray grid and only the obstacles they meet are folded (`walk`).
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        self.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out, scene.crowded_above());
+        self.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out, CROWDED);
     }
 
     fn proximity_among(
@@ -522,7 +519,7 @@ impl SensorModel for GeometricIr {
         rng: &mut SimRng,
         out: &mut ProximityRaw,
     ) {
-        self.proximity_with(scene, others, body, pose, units, rng, out, scene.crowded_above());
+        self.proximity_with(scene, others, body, pose, units, rng, out, CROWDED);
     }
 
     fn range_mm(&self) -> f32 {
