@@ -4,7 +4,8 @@ Everything is computed by the Rust library behind the CLI ``yaks-rs``, so the nu
 the CLI's: ``World`` (a world file), ``Simulator`` (one robot stepped from Python),
 ``Network`` (``.net`` files), ``Robot`` (a simulated Khepera, every setting), ``evaluate`` (a batch of genomes scored on all cores),
 ``Evolution`` (``yaks-rs evolve``'s run, one generation at a time, evaluated by the caller;
-``python -m yaks.ray_evolve`` spreads it over Ray).
+``python -m yaks.ray_evolve`` spreads it over Ray); ``yaks.worlds`` and ``yaks.champions``:
+the shipped worlds (``World.builtin("maze")``) and the paper's champion networks.
 Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in the paper.
 """
 
@@ -26,6 +27,7 @@ from ._yaks import (
 )
 from ._yaks import evaluate as _evaluate
 from ._yaks import post_evaluate as _post_evaluate
+from . import champions, worlds
 from .khepera import Khepera, KheperaError
 
 __all__ = [
@@ -45,6 +47,8 @@ __all__ = [
     "post_evaluate",
     "step_reward",
     "__version__",
+    "champions",
+    "worlds",
 ]
 
 

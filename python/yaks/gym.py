@@ -1,9 +1,12 @@
-"""The Khepera task as a Gymnasium environment: ``yaks/Khepera-v0`` (``pip install gymnasium``).
+"""The Khepera task as a Gymnasium environment: ``yaks/Khepera-v0`` (the paper's avoid-walls
+world and settings) and ``yaks/KheperaMaze-v0`` (its maze), registered when Gymnasium is
+imported (``pip install ".[gym]"``; no ``import yaks.gym`` needed).
 
-    import gymnasium as gym, yaks.gym
-    env = gym.make("yaks/Khepera-v0", world="worlds/avoid-walls.world")
-    envs = gym.make_vec("yaks/Khepera-v0", num_envs=64, vectorization_mode="vector_entry_point",
-                        world="worlds/avoid-walls.world")           # all 64 robots stepped in one Rust call
+    import gymnasium as gym
+    env = gym.make("yaks/Khepera-v0", render_mode="rgb_array")       # env.render(): H x W x 3 uint8
+    env = gym.make("yaks/Khepera-v0", world="my.world")              # a world file, or a shipped world's name
+    envs = gym.make_vec("yaks/KheperaMaze-v0", num_envs=64, vectorization_mode="vector_entry_point")
+                                                                    # all 64 robots stepped in one Rust call
 
 - observation: the 8 proximity readings normalised to [0, 1] (float32), what a network sees;
 - action: the wheel speeds (left, right) in [-0.5, 0.5], as the paper's network outputs;
@@ -13,14 +16,18 @@
 - terminated on a hit (as the evolution's episodes end), truncated at the step limit ``steps``
   (default: the experiment's, 200 for avoid-walls, 1000 for the maze).
 
-Options: ``world`` (a file or a ``yaks.World``), ``experiment`` (default: maze if the world has
-zones), ``robot``, ``steps``, ``start`` (a world start K; None: random), and ``yaks.Simulator``'s
+Options: ``world`` (a ``yaks.World``, a shipped world's name as ``yaks.worlds.names()`` lists
+them, or a world file; default ``"avoid-walls"``), ``experiment`` (default: maze if the world has
+zones), ``render_mode`` (``"rgb_array"``: ``render()`` returns ``yaks.Simulator.frame()``, the
+world, the robot and its IR rays; ``"human"``: that frame in a matplotlib window, redrawn at every
+step), ``render_size_px`` (the frame's longer side, 480), ``robot``, ``steps``, ``start`` (a world start K; None: random), and ``yaks.Simulator``'s
 ``ir``, ``max_speed``, ``motor_noise``, ``wall_table``, ``cylinder_table``, ``robot_file``, ``variation``. ``reset(seed=S)``
 runs the episode ``yaks.Simulator(world, seed=S)`` runs (so ``yaks.episode_seed`` replays an
 evolution episode) and seeds the environment's generator; ``reset()`` then draws a fresh
 episode seed from it, as Gymnasium expects (``info["seed"]`` says which).
 """
 
+import _yaks_gymnasium
 import gymnasium
 import numpy as np
 from gymnasium import spaces
@@ -31,11 +38,19 @@ from gymnasium.vector.utils import batch_space
 import yaks
 
 ENV_ID = "yaks/Khepera-v0"
+MAZE_ENV_ID = "yaks/KheperaMaze-v0"
 _SEEDS = 2**63
 
 
 def _world(world):
-    return world if isinstance(world, yaks.World) else yaks.World.load(world)
+    """A ``yaks.World``; a shipped world's name (``yaks.worlds.names()``); else a file."""
+    if world is None:
+        world = "avoid-walls"
+    if isinstance(world, yaks.World):
+        return world
+    if isinstance(world, str) and world in yaks.worlds.names():
+        return yaks.World.builtin(world)
+    return yaks.World.load(world)
 
 
 def _spaces():
@@ -45,14 +60,17 @@ def _spaces():
 class KheperaEnv(gymnasium.Env):
     """One simulated Khepera (``yaks.Simulator``) in a world; see the module's text."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
 
-    def __init__(self, world, experiment=None, robot=None, steps=None, start=None, render_mode=None,
-                 **simulator):
-        if render_mode is not None:
-            raise ValueError("yaks/Khepera-v0 draws nothing: render_mode must be None (see `yaks-rs render`)")
+    def __init__(self, world=None, experiment=None, robot=None, steps=None, start=None, render_mode=None,
+                 render_size_px=480, **simulator):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None, \"rgb_array\" or \"human\", not {render_mode!r}")
+        self.render_mode = render_mode
+        self.render_size_px = render_size_px
+        self._window = None
         self.world = _world(world)
-        self.experiment = experiment or ("maze" if self.world.zones else "avoid-walls")
+        self.experiment = experiment or ("maze" if len(self.world.zones) else "avoid-walls")
         # The step limit's default is the experiment's, as evolve's; the batch knows it.
         self.steps = yaks.BatchSimulator(self.world, 0, experiment=self.experiment, steps=steps).steps
         self.start = start
@@ -66,6 +84,8 @@ class KheperaEnv(gymnasium.Env):
         episode = int(seed) if seed is not None else int(self.np_random.integers(_SEEDS))
         start = (options or {}).get("start", self.start)
         self._readings = np.asarray(self._sim.reset(start=start, seed=episode), dtype=np.float32)
+        if self.render_mode == "human":
+            self.render()
         return self._readings.copy(), {"seed": episode, "pose": self._sim.pose}
 
     def step(self, action):
@@ -79,7 +99,37 @@ class KheperaEnv(gymnasium.Env):
         self._readings = np.asarray(readings, dtype=np.float32)
         truncated = not hit and self._sim.steps >= self.steps
         info = {"pose": pose, "zone_visits": self._sim.zone_visits}
+        if self.render_mode == "human":
+            self.render()
         return self._readings.copy(), float(reward), bool(hit), bool(truncated), info
+
+    def render(self):
+        """``"rgb_array"``: the frame now (H x W x 3 uint8, see ``yaks.Simulator.frame``);
+        ``"human"``: shows it in a matplotlib window (``pip install matplotlib``) and returns
+        None; no render mode: None."""
+        if self.render_mode is None:
+            return None
+        frame = self._sim.frame(size_px=self.render_size_px)
+        if self.render_mode == "rgb_array":
+            return frame
+        import matplotlib.pyplot as plt
+
+        if self._window is None:
+            plt.ion()
+            figure, axes = plt.subplots()
+            axes.set_axis_off()
+            self._window = (figure, axes.imshow(frame))
+        else:
+            self._window[1].set_data(frame)
+        plt.pause(1 / self.metadata["render_fps"])
+        return None
+
+    def close(self):
+        if self._window is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._window[0])
+            self._window = None
 
 
 class KheperaVectorEnv(VectorEnv):
@@ -93,7 +143,7 @@ class KheperaVectorEnv(VectorEnv):
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs, world, experiment=None, robot=None, steps=None, start=None, render_mode=None,
+    def __init__(self, num_envs, world=None, experiment=None, robot=None, steps=None, start=None, render_mode=None,
                  **simulator):
         if render_mode is not None:
             raise ValueError("yaks/Khepera-v0 draws nothing: render_mode must be None")
@@ -153,4 +203,5 @@ class KheperaVectorEnv(VectorEnv):
         return obs, reward, terminated, truncated, {}
 
 
-gymnasium.register(id=ENV_ID, entry_point="yaks.gym:KheperaEnv", vector_entry_point="yaks.gym:KheperaVectorEnv")
+# Registered already if Gymnasium was imported in an installed yaks' interpreter; else now.
+_yaks_gymnasium.register()

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use self_cell::self_cell;
 
@@ -11,10 +12,12 @@ use super::world::PyWorld;
 use super::{RobotArgs, RobotKeyword, experiment, value_error};
 use crate::controller::{Controller, control_step};
 use crate::evolve::fitness::Experiment;
+use crate::render::raster::{RobotMark, world_rgb};
 use crate::robot::{Proximity, normalise};
+use crate::sim::rays::RayCaster;
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
-use crate::world::World;
+use crate::world::{Point, World, Zone};
 
 /// What every episode of a simulator reads: the world, its scene, the IR model.
 pub(super) struct Shared {
@@ -183,6 +186,33 @@ impl Simulator {
     #[getter]
     fn speed_units(&self) -> (i32, i32) {
         self.episode.borrow_dependent().speed_units()
+    }
+
+    /// The world now, as an H x W x 3 uint8 RGB image (rows from the top; the top row is the
+    /// arena's far edge, y = height): obstacles, the zones where they are now, the robot's
+    /// body and heading (red once it has touched something this episode) and, with `rays`,
+    /// its IR rays cut where they meet an obstacle. The arena's longer side is `size_px`
+    /// pixels (1 to 4096). Gymnasium's `render_mode="rgb_array"` frame.
+    #[pyo3(signature = (size_px=480, rays=true))]
+    fn frame<'py>(&self, py: Python<'py>, size_px: u32, rays: bool) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let robot = self.episode.borrow_dependent();
+        let body = robot.body().clone();
+        let pose = robot.pose();
+        let zones: Vec<Zone> = robot
+            .zones()
+            .states()
+            .iter()
+            .map(|z| Zone { center: Point::new(z.center.x.into(), z.center.y.into()), radius_mm: z.radius_mm.into() })
+            .collect();
+        let rays_mm = if rays {
+            RayCaster::new(&self.shared.world, body.clone(), self.shared.ir.range_mm()).segments_mm(&pose)
+        } else {
+            Vec::new()
+        };
+        let mark = RobotMark { pose, diameter_mm: body.diameter_mm.into(), rays_mm, hit: robot.hits() > 0 };
+        let image = world_rgb(&self.shared.world, &zones, &[mark], size_px).map_err(value_error)?;
+        let shape = [image.height_px as usize, image.width_px as usize, 3];
+        PyArray1::from_vec(py, image.rgb).reshape(shape)
     }
 }
 

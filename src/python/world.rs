@@ -3,11 +3,13 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, PoisonError};
 
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 use crate::sim::Scene;
+use crate::world::geometry::wall_as_box;
 use crate::world::{self, World};
 
 create_exception!(
@@ -99,16 +101,47 @@ impl PyWorld {
         (self.world.arena.width_mm, self.world.arena.height_mm)
     }
 
-    /// The starts in file order, each (x_mm, y_mm, heading_deg); `start=K` picks the K-th.
+    /// The arena, `[width_mm, height_mm]` (float64): the floor is x in [0, width_mm], y in
+    /// [0, height_mm], inside the outer walls.
     #[getter]
-    fn starts(&self) -> Vec<(f64, f64, f64)> {
-        self.world.starts.iter().map(|s| (s.position.x_mm, s.position.y_mm, s.heading_deg)).collect()
+    fn arena<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &[self.world.arena.width_mm, self.world.arena.height_mm])
     }
 
-    /// The zones in file order, each (x_mm, y_mm, radius_mm).
+    /// The starts in file order, an N x 3 float64 array of rows (x_mm, y_mm, heading_deg),
+    /// heading counter-clockwise from +x; `start=K` picks row K.
     #[getter]
-    fn zones(&self) -> Vec<(f64, f64, f64)> {
-        self.world.zones.iter().map(|z| (z.center.x_mm, z.center.y_mm, z.radius_mm)).collect()
+    fn starts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, self.world.starts.iter().map(|s| [s.position.x_mm, s.position.y_mm, s.heading_deg]))
+    }
+
+    /// The zones in file order, an N x 3 float64 array of rows (x_mm, y_mm, radius_mm).
+    #[getter]
+    fn zones<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        rows(py, self.world.zones.iter().map(|z| [z.center.x_mm, z.center.y_mm, z.radius_mm]))
+    }
+
+    /// The obstacles inside the arena (not its outer walls), an N x 6 float64 array of rows
+    /// (x_mm, y_mm, width_mm, height_mm, angle_deg, round): walls and boxes first, in file
+    /// order, as rectangles centred on (x_mm, y_mm), width_mm along their own x axis, turned
+    /// angle_deg counter-clockwise, round 0; then cylinders as discs of diameter width_mm =
+    /// height_mm, angle 0, round 1. A KSim world's bitmap gives boxes.
+    #[getter]
+    fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let w = &self.world;
+        let boxes = w.walls.iter().map(|w| wall_as_box(w.a, w.b, w.thickness_mm)).chain(w.boxes.iter().copied());
+        let rects = boxes.map(|b| [b.center.x_mm, b.center.y_mm, b.width_mm, b.height_mm, b.angle_deg, 0.0]);
+        let d = |c: &world::Cylinder| 2.0 * c.radius_mm;
+        let discs = w.cylinders.iter().map(|c| [c.center.x_mm, c.center.y_mm, d(c), d(c), 0.0, 1.0]);
+        rows(py, rects.chain(discs))
+    }
+
+    /// A world shipped with the package, by name (`yaks.worlds.names()`: "avoid-walls",
+    /// "maze", ...): `World.load(yaks.worlds.path(name))`.
+    #[staticmethod]
+    fn builtin(py: Python<'_>, name: &str) -> PyResult<Self> {
+        let path: PathBuf = py.import("yaks.worlds")?.call_method1("path", (name,))?.extract()?;
+        Self::load_path(py, &path)
     }
 
     fn __repr__(&self) -> String {
@@ -120,4 +153,14 @@ impl PyWorld {
             self.world.zones.len()
         )
     }
+}
+
+/// Rows of `N` numbers as an n x N float64 array (0 x N when there are none).
+fn rows<'py, const N: usize>(
+    py: Python<'py>,
+    rows: impl Iterator<Item = [f64; N]>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = rows.flatten().collect();
+    let n = flat.len() / N;
+    PyArray1::from_vec(py, flat).reshape([n, N])
 }

@@ -6,6 +6,7 @@
 //! - [`replay`]: one self-contained HTML page that animates a trajectory;
 //! - [`calibration`]: a calibrated robot's readings against distance, with the fitted model;
 //! - [`png`]: any of the SVGs as PNG, with a built-in font (the cargo feature `png`: resvg);
+//! - `raster`: the world and robots as RGB pixels (the cargo feature `raster`: tiny-skia);
 //! - [`csv`]: the trajectory and log readers, with `file:line` errors;
 //! - [`fit`]: whether a trajectory fits the world it is drawn on;
 //! - [`run`]: a run folder's `fitness.svg` and `best.svg`;
@@ -20,6 +21,8 @@ pub mod fit;
 pub mod plot;
 #[cfg(feature = "png")]
 pub mod png;
+#[cfg(feature = "raster")]
+pub mod raster;
 pub mod replay;
 pub mod run;
 pub mod svg;

@@ -26,9 +26,9 @@ pub fn path_colour(i: usize) -> &'static str {
 const KSIM_BRICK_MM: (f64, f64) = (50.0, 20.0);
 /// A KSim cork's diameter, mm (a 16 x 16 mm disc).
 const KSIM_CORK_DIAMETER_MM: f64 = 16.0;
-const OBSTACLE: &str = "#5b5f66";
-const ZONE: &str = "#2e9d3a";
-const HIT: &str = "#e0201b";
+pub(crate) const OBSTACLE: &str = "#5b5f66";
+pub(crate) const ZONE: &str = "#2e9d3a";
+pub(crate) const HIT: &str = "#e0201b";
 const MARGIN_PX: f64 = 24.0;
 const TITLE_PX: f64 = 30.0;
 const ROW_PX: f64 = 24.0;
@@ -159,7 +159,7 @@ pub(crate) fn draw_all(
 }
 
 /// Corners of a (rotated) box, world coordinates, counter-clockwise.
-fn box_corners(b: &BoxObstacle) -> [Point; 4] {
+pub(crate) fn box_corners(b: &BoxObstacle) -> [Point; 4] {
     let (s, c) = b.angle_deg.to_radians().sin_cos();
     let (hw, hh) = (b.width_mm / 2.0, b.height_mm / 2.0);
     [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)]

@@ -6,6 +6,7 @@ pub mod collision;
 pub mod episode;
 pub mod kinematics;
 pub mod motors;
+pub mod rays;
 mod robot_core;
 pub mod scene;
 pub mod sensor;
