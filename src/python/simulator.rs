@@ -6,13 +6,14 @@ use std::sync::Arc;
 
 use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::PySlice;
 use self_cell::self_cell;
 
 use super::world::PyWorld;
 use super::{RobotArgs, RobotKeyword, experiment, value_error};
 use crate::controller::{Controller, control_step};
 use crate::evolve::fitness::Experiment;
-use crate::render::raster::{RobotMark, world_rgb};
+use crate::render::raster::{RobotMark, world_image};
 use crate::robot::{Proximity, normalise};
 use crate::sim::rays::RayCaster;
 use crate::sim::sensor::SensorModel;
@@ -210,9 +211,12 @@ impl Simulator {
             Vec::new()
         };
         let mark = RobotMark { pose, diameter_mm: body.diameter_mm.into(), rays_mm, hit: robot.hits() > 0 };
-        let image = world_rgb(&self.shared.world, &zones, &[mark], size_px).map_err(value_error)?;
-        let shape = [image.height_px as usize, image.width_px as usize, 3];
-        PyArray1::from_vec(py, image.rgb).reshape(shape)
+        let image = world_image(&self.shared.world, &zones, &[mark], size_px).map_err(value_error)?;
+        let rgba =
+            PyArray1::from_vec(py, image.rgba).reshape([image.height_px as usize, image.width_px as usize, 4])?;
+        // Alpha dropped by NumPy, fast in a debug build too.
+        let rgb = rgba.get_item((PySlice::full(py), PySlice::full(py), PySlice::new(py, 0, 3, 1)))?;
+        py.import("numpy")?.call_method1("ascontiguousarray", (rgb,))?.cast_into::<PyArray3<u8>>().map_err(Into::into)
     }
 }
 

@@ -1,4 +1,4 @@
-//! The world and robots as an RGB image, for programs that want pixels rather than a file
+//! The world and robots as an image, for programs that want pixels rather than a file
 //! (the Python package's `render_mode="rgb_array"`): the arena exactly, no title, legend or
 //! margin, drawn with tiny-skia (pure Rust, a handful of crates; the cargo feature `raster`).
 //!
@@ -38,15 +38,15 @@ pub struct RobotMark {
     pub hit: bool,
 }
 
-/// An image, rows from the top, 3 bytes (R, G, B) a pixel.
+/// An image, rows from the top, 4 bytes (R, G, B, A) a pixel, every pixel opaque (A = 255).
 #[derive(Debug, Clone, PartialEq)]
-pub struct RgbImage {
+pub struct Image {
     /// Width, pixels.
     pub width_px: u32,
     /// Height, pixels.
     pub height_px: u32,
-    /// `height_px * width_px * 3` bytes.
-    pub rgb: Vec<u8>,
+    /// `height_px * width_px * 4` bytes.
+    pub rgba: Vec<u8>,
 }
 
 /// `#rrggbb` as a colour with `alpha` (0..=255).
@@ -68,12 +68,12 @@ const ARENA_EDGE: &str = "#2b2b2b";
 
 /// `world` with its zones at `zones` (the world's own, or where a maze episode has moved
 /// them) and `robots` on it, the arena's longer side `longer_side_px` pixels.
-pub fn world_rgb(
+pub fn world_image(
     world: &World,
     zones: &[Zone],
     robots: &[RobotMark],
     longer_side_px: u32,
-) -> Result<RgbImage, RasterError> {
+) -> Result<Image, RasterError> {
     let (w_mm, h_mm) = (world.arena.width_mm, world.arena.height_mm);
     if !(1..=MAX_RASTER_SIDE_PX).contains(&longer_side_px) {
         return Err(RasterError::Size(longer_side_px));
@@ -143,8 +143,7 @@ pub fn world_rgb(
     }
 
     // Every pixel is opaque (the background is), so premultiplied RGBA is plain RGBA.
-    let rgb = pixmap.data().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-    Ok(RgbImage { width_px: w_px, height_px: h_px, rgb })
+    Ok(Image { width_px: w_px, height_px: h_px, rgba: pixmap.take() })
 }
 
 fn polygon(path: &mut PathBuilder, corners: &[Point]) {
@@ -159,9 +158,10 @@ fn polygon(path: &mut PathBuilder, corners: &[Point]) {
 mod tests {
     use super::*;
 
-    fn pixel(img: &RgbImage, x: u32, y: u32) -> [u8; 3] {
-        let i = ((y * img.width_px + x) * 3) as usize;
-        [img.rgb[i], img.rgb[i + 1], img.rgb[i + 2]]
+    fn pixel(img: &Image, x: u32, y: u32) -> [u8; 3] {
+        let i = ((y * img.width_px + x) * 4) as usize;
+        assert_eq!(img.rgba[i + 3], 255, "opaque");
+        [img.rgba[i], img.rgba[i + 1], img.rgba[i + 2]]
     }
 
     fn world(text: &str) -> World {
@@ -172,8 +172,8 @@ mod tests {
     fn the_image_is_the_arena_with_y_up() {
         // A box in the top-left corner of the world (high y) is in the image's top-left.
         let w = world("arena 400 200\nbox 50 175 100 50\n");
-        let img = world_rgb(&w, &w.zones, &[], 200).expect("image");
-        assert_eq!((img.width_px, img.height_px, img.rgb.len()), (200, 100, 200 * 100 * 3));
+        let img = world_image(&w, &w.zones, &[], 200).expect("image");
+        assert_eq!((img.width_px, img.height_px, img.rgba.len()), (200, 100, 200 * 100 * 4));
         assert_eq!(pixel(&img, 25, 6), [0x5b, 0x5f, 0x66], "the box");
         assert_eq!(pixel(&img, 25, 94), [0xfb, 0xfb, 0xf8], "the floor below it");
     }
@@ -187,7 +187,7 @@ mod tests {
             rays_mm: Vec::new(),
             hit: false,
         };
-        let img = world_rgb(&w, &[], &[robot], 400).expect("image");
+        let img = world_image(&w, &[], &[robot], 400).expect("image");
         // Just behind its centre (the heading line runs forward), at image row 400 - 100.
         assert_ne!(pixel(&img, 290, 300), [0xfb, 0xfb, 0xf8]);
         assert_eq!(pixel(&img, 100, 300), [0xfb, 0xfb, 0xf8]);
@@ -196,9 +196,9 @@ mod tests {
     #[test]
     fn sizes_out_of_range_are_refused() {
         let w = world("arena 400 400\n");
-        assert_eq!(world_rgb(&w, &w.zones, &[], 0), Err(RasterError::Size(0)));
+        assert_eq!(world_image(&w, &w.zones, &[], 0), Err(RasterError::Size(0)));
         assert_eq!(
-            world_rgb(&w, &w.zones, &[], MAX_RASTER_SIDE_PX + 1),
+            world_image(&w, &w.zones, &[], MAX_RASTER_SIDE_PX + 1),
             Err(RasterError::Size(MAX_RASTER_SIDE_PX + 1))
         );
     }

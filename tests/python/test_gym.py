@@ -5,8 +5,11 @@ import numpy as np
 import pytest
 
 gym = pytest.importorskip("gymnasium")
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+
 import yaks  # noqa: E402
-import yaks.gym  # noqa: E402,F401  (registers yaks/Khepera-v0)
+import yaks.gym  # noqa: E402,F401  (registered already when gymnasium was imported; see test_ids_need_no_import)
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 
@@ -106,5 +109,60 @@ def test_batch_simulator_checks_its_input(root):
                                                     np.array([True, False, True]))
     assert obs.shape == (3, 8) and reward[1] == 0.0 and batch.steps_taken == [1, 0, 1]
     assert batch.steps == 200 and len(batch) == 3
-    with pytest.raises(ValueError, match="render_mode"):
-        yaks.gym.KheperaEnv(w, render_mode="human")
+    with pytest.raises(ValueError, match="render_mode must be None, \"rgb_array\" or \"human\", not 'ansi'"):
+        yaks.gym.KheperaEnv(w, render_mode="ansi")
+
+
+def test_ids_need_no_import_nor_arguments(tmp_path):
+    """In a fresh interpreter, ``gymnasium.make`` knows both ids before anything of yaks is
+    imported, and makes them with no argument: the paper's avoid-walls world and maze."""
+    code = ("import sys, gymnasium as g\n"
+            "assert 'yaks' not in sys.modules\n"
+            "for i in ['yaks/Khepera-v0', 'yaks/KheperaMaze-v0']:\n"
+            "    e = g.make(i).unwrapped\n"
+            "    print(i, e.world.path.rsplit('/', 1)[-1], e.experiment, e.steps)\n")
+    out = subprocess.run([sys.executable, "-I", "-c", code], cwd=tmp_path, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == ["yaks/Khepera-v0 avoid-walls.world avoid-walls 200",
+                                       "yaks/KheperaMaze-v0 maze.world maze 1000"]
+    assert "Overriding" not in out.stderr
+
+
+@pytest.mark.parametrize("env_id", ["yaks/Khepera-v0", "yaks/KheperaMaze-v0"])
+def test_rendering_passes_the_checker(env_id):
+    env = gym.make(env_id, render_mode="rgb_array")
+    check_env(env.unwrapped)
+    env.reset(seed=2)
+    frame = env.render()
+    width, height = env.unwrapped.world.size_mm
+    assert frame.dtype == np.uint8 and frame.shape == (round(480 * height / max(width, height)),
+                                                       round(480 * width / max(width, height)), 3)
+
+
+def test_the_frame_shows_the_robot_where_it_is():
+    env = yaks.gym.KheperaEnv(render_mode="rgb_array", render_size_px=400)
+    _, info = env.reset(seed=4)
+    before = env.render()
+    floor = before[before.shape[0] // 2, 3].tolist()   # the left corridor, next to the outer wall
+    for _ in range(5):
+        _, _, _, _, info = env.step(np.array([0.3, 0.3], dtype=np.float32))
+    frame = env.render()
+    scale = 400 / max(env.world.size_mm)
+    x, y, _ = info["pose"]
+    behind_centre = frame[frame.shape[0] - 1 - int(y * scale), int(x * scale)].tolist()
+    red, _, blue = behind_centre
+    assert behind_centre != floor and blue > red + 50, f"the (blue) body at the pose: {behind_centre}"
+    assert not np.array_equal(frame, before), "the robot moved"
+    assert not np.array_equal(frame, env._sim.frame(size_px=400, rays=False)), "its rays are drawn"
+
+
+def test_human_mode_draws_in_a_matplotlib_window():
+    matplotlib = pytest.importorskip("matplotlib", reason="render_mode='human' needs matplotlib")
+    matplotlib.use("Agg")
+    env = gym.make("yaks/Khepera-v0", render_mode="human")
+    env.reset(seed=1)
+    env.step(np.zeros(2, dtype=np.float32))
+    assert env.render() is None
+    figure = env.unwrapped._window[0]
+    assert figure.axes[0].images[0].get_array().shape == (402, 480, 3)
+    env.close()

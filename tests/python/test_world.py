@@ -24,7 +24,7 @@ def test_ksim_world(tmp_path, run_cli):
     assert "Khepera Simulator 2.0" in shown
     width, height = w.size_mm
     assert f"arena:     {width:g} x {height:g}" in shown
-    assert (w.starts, w.zones) == ([], [])
+    assert w.starts.shape == (0, 3) and w.zones.shape == (0, 3)
 
 
 def test_located_error_is_the_cli_report(tmp_path, run_cli):
