@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Notebook-style (run cell by cell in Jupyter/VS Code, or as a script): a run folder of
 `yaks-rs evolve` (or `python -m yaks.ray_evolve`): its fitness per generation from `log.csv`,
-and the trajectory of its `best.net` from every start of the world, simulated by `yaks.Simulator`.
+and the trajectory of its `best.net` from every start of the world, simulated by `yaks.Simulator`,
+over the world's walls (drawn by plot_path.py's `draw_world`).
 
     pip install matplotlib
     python python/examples/plot_run.py RUN_FOLDER [--out run.png] [--steps 200]
@@ -18,6 +19,7 @@ matplotlib.use("Agg")  # a file, no window; remove in a notebook
 import matplotlib.pyplot as plt  # noqa: E402
 
 import yaks  # noqa: E402
+from plot_path import draw_world, path  # noqa: E402  (beside this file)
 
 p = argparse.ArgumentParser(description="fitness and best trajectory of a run folder")
 p.add_argument("run", type=pathlib.Path)
@@ -44,25 +46,14 @@ if any(r["champion"] for r in log):
 ax_fit.set(xlabel="generation", ylabel="fitness", title=f"{config['experiment']}, seed {config['seed']}")
 ax_fit.legend()
 
-# %% The best network's trajectory from every start (a random place if the world has none)
-width, height = world.size_mm
-ax_path.add_patch(plt.Rectangle((0, 0), width, height, fill=False))
-for x, y, r in world.zones:
-    ax_path.add_patch(plt.Circle((x, y), r, color="gold", alpha=0.4))
+# %% The best network's trajectory from every start (a random place if the world has none), over the walls
+draw_world(ax_path, world)
 for start in range(len(world.starts)) or [None]:
     sim = yaks.Simulator(world, start=start, seed=int(config["seed"]), experiment=config["experiment"])
-    readings = sim.reset()
-    xs, ys = [sim.pose[0]], [sim.pose[1]]
-    for _ in range(steps):
-        readings, hit, (x, y, _) = sim.step(*net.speeds(readings))
-        xs.append(x)
-        ys.append(y)
-        if hit:
-            break
+    xs, ys, hit = path(sim, net, steps)
     ax_path.plot(xs, ys, label=f"start {start}" + (" (hit)" if hit else ""))
     ax_path.plot(xs[:1], ys[:1], "ko")
-ax_path.set(xlim=(0, width), ylim=(0, height), aspect="equal", xlabel="x (mm)", ylabel="y (mm)",
-            title=f"best.net (fitness {net.fitness:.3f})")
+ax_path.set(title=f"best.net (fitness {net.fitness:.3f})")
 ax_path.legend(fontsize="small")
 
 # %% Save

@@ -36,3 +36,14 @@ def test_plot_a_run(root, tmp_path, monkeypatch):
     out = run_example(root, "plot_run.py", evo.dir, "--out", tmp_path / "run.png", "--steps", "30")
     assert "written to" in out
     assert (tmp_path / "run.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_plot_a_path_from_the_package_alone(root, tmp_path):
+    pytest.importorskip("matplotlib", reason="the plotting example needs `pip install matplotlib`")
+    out = subprocess.run([sys.executable, root / "python" / "examples" / "plot_path.py", "--steps", "300",
+                          "--out", tmp_path / "path.png"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    # The maze champion from start 0 (seed 1), as the Simulator runs it: no hit in 300 steps.
+    assert out.stdout == f"300 steps, zone visits 1, hit False: written to {tmp_path / 'path.png'}\n"
+    assert (tmp_path / "path.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
