@@ -10,7 +10,8 @@ cd "$(dirname "$0")/.."
 MAX=60
 # Crates that only the features may bring: the live view's, PNG's, the CLI's, Python's.
 CORE_FORBIDDEN="tokio axum hyper resvg tiny-skia clap indicatif pyo3"
-PYTHON_FORBIDDEN="tokio axum hyper resvg tiny-skia clap indicatif"
+# tiny-skia alone is the wheel's rasteriser (the feature `raster`), without resvg's SVG and fonts.
+PYTHON_FORBIDDEN="tokio axum hyper resvg clap indicatif"
 
 # The unique `name version` pairs of the normal (non-dev, non-build) dependency graph.
 crates() {
