@@ -7,16 +7,20 @@ for Gymnasium's import, registers after it, and steps aside.
 """
 
 import importlib.abc
+import importlib.machinery
 import importlib.util
 import sys
+from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
 ENTRY_POINT = "yaks.gym:KheperaEnv"
 VECTOR_ENTRY_POINT = "yaks.gym:KheperaVectorEnv"
 # id -> the environment's keywords: the paper's two experiments in the shipped worlds.
-ENVS = {"yaks/Khepera-v0": {}, "yaks/KheperaMaze-v0": {"world": "maze"}}
+ENVS: dict[str, dict[str, Any]] = {"yaks/Khepera-v0": {}, "yaks/KheperaMaze-v0": {"world": "maze"}}
 
 
-def register():
+def register() -> None:
     """Register the ids not yet registered (so registering twice warns of nothing)."""
     import gymnasium
 
@@ -29,7 +33,8 @@ def register():
 class _AfterGymnasium(importlib.abc.MetaPathFinder):
     """Finds ``gymnasium`` as the other finders do, and runs ``register`` once it is loaded."""
 
-    def find_spec(self, name, path=None, target=None):
+    def find_spec(self, name: str, path: Sequence[str] | None = None,
+                  target: ModuleType | None = None) -> importlib.machinery.ModuleSpec | None:
         if name != "gymnasium":
             return None
         sys.meta_path.remove(self)
@@ -38,15 +43,15 @@ class _AfterGymnasium(importlib.abc.MetaPathFinder):
             return spec
         load = spec.loader.exec_module
 
-        def exec_module(module):
+        def exec_module(module: ModuleType) -> None:
             load(module)
             register()
 
-        spec.loader.exec_module = exec_module
+        spec.loader.exec_module = exec_module  # type: ignore[method-assign]
         return spec
 
 
-def install():
+def install() -> None:
     """Register now if Gymnasium is already imported, else when it is."""
     if "gymnasium" in sys.modules:
         register()
