@@ -115,4 +115,19 @@ mod tests {
         // The back sensors see nothing within range: full length.
         assert_eq!(lengths[6 * RAYS + middle], 50.0);
     }
+
+    #[test]
+    fn segments_are_the_rays_from_their_sensors() {
+        let caster = RayCaster::new(&arena(), Body::new(Model::KheperaII), 50.0);
+        let pose = Pose { x_mm: 440.0, y_mm: 250.0, heading_rad: 0.0 };
+        let segments = caster.segments_mm(&pose);
+        let lengths = caster.lengths_mm(&pose);
+        assert_eq!(segments.len(), DRAWN_RAYS);
+        for (i, [x0, y0, x1, y1]) in segments.iter().enumerate() {
+            let sensor = Body::new(Model::KheperaII).sensors[i / RAYS].position;
+            assert!((x0 - (440.0 + sensor.x)).abs() < 1e-3 && (y0 - (250.0 + sensor.y)).abs() < 1e-3);
+            assert!(((x1 - x0).hypot(y1 - y0) - lengths[i]).abs() < 1e-3, "ray {i}");
+        }
+        assert!(caster.segments_mm(&Pose { x_mm: f64::NAN, ..pose }).is_empty());
+    }
 }

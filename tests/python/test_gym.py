@@ -166,3 +166,11 @@ def test_human_mode_draws_in_a_matplotlib_window():
     figure = env.unwrapped._window[0]
     assert figure.axes[0].images[0].get_array().shape == (402, 480, 3)
     env.close()
+
+
+@pytest.mark.parametrize("env_id, experiment, steps", [("yaks/Khepera-v0", "avoid-walls", 200),
+                                                        ("yaks/KheperaMaze-v0", "maze", 1000)])
+def test_vector_ids_need_no_argument(env_id, experiment, steps):
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+    assert (envs.experiment, envs.steps) == (experiment, steps)
+    assert envs.reset(seed=1)[0].shape == (2, 8)
