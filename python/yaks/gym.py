@@ -19,12 +19,14 @@ imported (``pip install ".[gym]"``; no ``import yaks.gym`` needed).
 Options: ``world`` (a ``yaks.World``, a shipped world's name as ``yaks.worlds.names()`` lists
 them, or a world file; default ``"avoid-walls"``), ``experiment`` (default: maze if the world has
 zones), ``render_mode`` (``"rgb_array"``: ``render()`` returns ``yaks.Simulator.frame()``, the
-world, the robot and its IR rays; ``"human"``: that frame in a matplotlib window, redrawn at every
-step), ``render_size_px`` (the frame's longer side, 480), ``robot``, ``steps``, ``start`` (a world start K; None: random), and ``yaks.Simulator``'s
-``ir``, ``max_speed``, ``motor_noise``, ``wall_table``, ``cylinder_table``, ``robot_file``, ``variation``. ``reset(seed=S)``
-runs the episode ``yaks.Simulator(world, seed=S)`` runs (so ``yaks.episode_seed`` replays an
-evolution episode) and seeds the environment's generator; ``reset()`` then draws a fresh
-episode seed from it, as Gymnasium expects (``info["seed"]`` says which).
+world, the robot and its IR rays; ``"human"``: that frame in a matplotlib window, redrawn at
+every step), ``render_size_px`` (the frame's longer side, 480), ``robot``, ``steps``, ``start``
+(a world start K; None: random), and ``yaks.Simulator``'s ``ir``, ``max_speed``,
+``motor_noise``, ``wall_table``, ``cylinder_table``, ``robot_file``, ``variation``.
+``reset(seed=S)`` runs the episode ``yaks.Simulator(world, seed=S)`` runs (so
+``yaks.episode_seed`` replays an evolution episode) and seeds the environment's generator;
+``reset()`` then draws a fresh episode seed from it, as Gymnasium expects (``info["seed"]``
+says which).
 """
 
 import _yaks_gymnasium
