@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""The peer benchmark: yaks-rs against Enki on the same layouts, one core, CPU time.
+
+For each layout, `yaks-rs sim WORLD --seed 7 [--robots N]` (release, one thread) and
+`tools/enki-bench/` (Enki's Khepera with its 8 IR sensors, 100 ms steps, the same
+Braitenberg avoider, the same obstacles and first poses, from `examples/enki_layout.rs`) run in
+turns, A B A B ..., each pinned to one core with `taskset`. A run's figure is robot-steps per
+second of CPU time (user + system, the operating system's own accounting of the finished
+process), less the CPU time of a one-step run of the same command (reading the world, placing
+the robots), the median of three. Prints per layout each side's median, minimum and maximum, and
+the ratio yaks-rs / Enki taken pair by pair (median, minimum, maximum), with the load average.
+
+Usage: tools/bench-peer.py [--rounds N] [--cpu K] [--only NAME ...]
+Needs Enki (`apt-get install -y libenki-dev`), g++ and taskset; builds both first.
+"""
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "target" / "enki-bench"
+YAKS = ROOT / "target" / "release" / "yaks-rs"
+ENKI = OUT / "enki-bench"
+
+# name, world, robots, yaks-rs steps, Enki steps: each run about a second on a quiet core.
+LAYOUTS = [
+    ("avoid-walls", "worlds/avoid-walls.world", 1, 1_000_000, 200_000),
+    ("maze", "worlds/maze.world", 1, 1_000_000, 50_000),
+    ("hall-1000", "worlds/swarm.world", 1000, 1_000, 50),
+]
+
+
+def build():
+    subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "enki_layout"], cwd=ROOT, check=True)
+    OUT.mkdir(parents=True, exist_ok=True)
+    src = ROOT / "tools" / "enki-bench" / "enki_bench.cpp"
+    subprocess.run(["g++", "-O2", "-o", str(ENKI), str(src), "-lenki"], check=True)
+
+
+def layout_file(name, world, robots):
+    path = OUT / f"{name}.layout"
+    text = subprocess.run(
+        [str(ROOT / "target" / "release" / "examples" / "enki_layout"), world, str(robots), "7"],
+        cwd=ROOT, check=True, capture_output=True, text=True,
+    ).stdout
+    path.write_text(text)
+    return path
+
+
+def cpu_s(cmd, cpu):
+    """CPU seconds (user + system) of one run of `cmd` pinned to core `cpu`."""
+    proc = subprocess.Popen(["taskset", "-c", str(cpu), *cmd], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(proc.pid, 0)
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    if os.waitstatus_to_exitcode(status) != 0:
+        sys.exit(f"{' '.join(cmd)} failed: {err}")
+    return usage.ru_utime + usage.ru_stime
+
+
+def spread(xs, unit=1.0, fmt="{:.3g}"):
+    return "{} [{}-{}]".format(*(fmt.format(v / unit) for v in (statistics.median(xs), min(xs), max(xs))))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=5, help="A B turns per layout (default 5)")
+    ap.add_argument("--cpu", type=int, default=1, help="the core to pin both to (default 1)")
+    ap.add_argument("--only", nargs="*", help="layouts to run (default all: %s)" % ", ".join(l[0] for l in LAYOUTS))
+    args = ap.parse_args()
+    build()
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"{'layout':<12} {'yaks-rs robot-steps/s':>26} {'Enki robot-steps/s':>24} {'ratio':>20}")
+    for name, world, robots, yaks_steps, enki_steps in LAYOUTS:
+        if args.only and name not in args.only:
+            continue
+        layout = layout_file(name, world, robots)
+        yaks = lambda steps: [str(YAKS), "-q", "sim", world, "--seed", "7", "--robots", str(robots), "--steps", str(steps)]
+        enki = lambda steps: [str(ENKI), str(layout), str(steps)]
+        yaks0 = statistics.median(cpu_s(yaks(1), args.cpu) for _ in range(3))
+        enki0 = statistics.median(cpu_s(enki(1), args.cpu) for _ in range(3))
+        a, b = [], []
+        for _ in range(args.rounds):
+            a.append(robots * (yaks_steps - 1) / (cpu_s(yaks(yaks_steps), args.cpu) - yaks0))
+            b.append(robots * (enki_steps - 1) / (cpu_s(enki(enki_steps), args.cpu) - enki0))
+        ratios = [x / y for x, y in zip(a, b)]
+        print(f"{name:<12} {spread(a, 1e6) + ' M':>26} {spread(b, 1e3) + ' k':>24} {spread(ratios, fmt='{:.1f}') + 'x':>20}")
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
