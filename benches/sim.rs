@@ -1,6 +1,7 @@
 //! Simulator throughput: robot-steps per second for one Khepera II with 8 IR sensors, driven
 //! by the Braitenberg avoider, one thread; and the time to load big and bad world files.
-//! `cargo bench --bench sim`.
+//! `cargo bench --bench sim`; `YAKS_SIMD=scalar|sse2|avx2|avx512 cargo bench --bench sim` forces
+//! the IR read's SIMD level (a yaks-rs that does not know the variable ignores it).
 
 use std::path::PathBuf;
 
@@ -13,6 +14,10 @@ use yaks::world::World;
 const STEPS: usize = 20_000;
 
 fn main() {
+    match std::env::var("YAKS_SIMD") {
+        Ok(level) => eprintln!("YAKS_SIMD={level}"),
+        Err(_) => eprintln!("YAKS_SIMD unset: the best level the CPU has"),
+    }
     divan::main();
 }
 
