@@ -8,14 +8,16 @@ turns, A B A B ..., each pinned to one core with `taskset`. A run's figure is ro
 second of CPU time (user + system, the operating system's own accounting of the finished
 process), less the CPU time of a one-step run of the same command (reading the world, placing
 the robots), the median of three. Prints per layout each side's median, minimum and maximum, and
-the ratio yaks-rs / Enki taken pair by pair (median, minimum, maximum), with the load average.
+the ratio yaks-rs / Enki taken pair by pair (median, minimum, maximum), with the load average;
+and each side's mean robot speed over its runs (mm/s), to show both avoiders on the move.
 
-Usage: tools/bench-peer.py [--rounds N] [--cpu K] [--only NAME ...]
+Usage: tools/bench-peer.py [--rounds N] [--cpu K] [--robot khepera|epuck] [--only NAME ...]
 Needs Enki (`apt-get install -y libenki-dev`), g++ and taskset; builds both first.
 """
 
 import argparse
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -52,16 +54,24 @@ def layout_file(name, world, robots):
     return path
 
 
-def cpu_s(cmd, cpu):
-    """CPU seconds (user + system) of one run of `cmd` pinned to core `cpu`."""
+def run(cmd, cpu):
+    """CPU seconds (user + system) of one run of `cmd` pinned to core `cpu`, and what it printed."""
     proc = subprocess.Popen(["taskset", "-c", str(cpu), *cmd], cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    out, err = proc.stdout.read().decode(), proc.stderr.read().decode()
     _, status, usage = os.wait4(proc.pid, 0)
-    err = proc.stderr.read().decode()
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    proc.stdout.close()
     proc.stderr.close()
-    if os.waitstatus_to_exitcode(status) != 0:
+    if proc.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed: {err}")
-    return usage.ru_utime + usage.ru_stime
+    return usage.ru_utime + usage.ru_stime, out
+
+
+def travel_mm(out):
+    """The distance a run printed: yaks-rs's `distance:` (all robots), Enki's `mean_travel_mm`."""
+    m = re.search(r"^distance:\s+(\d+) mm", out, re.M) or re.search(r"mean_travel_mm (\S+)", out)
+    return float(m.group(1))
 
 
 def spread(xs, unit=1.0, fmt="{:.3g}"):
@@ -72,25 +82,33 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=5, help="A B turns per layout (default 5)")
     ap.add_argument("--cpu", type=int, default=1, help="the core to pin both to (default 1)")
+    ap.add_argument("--robot", choices=["khepera", "epuck"], default="khepera",
+                    help="Enki's robot (default khepera; the e-puck's IR sensors see farther)")
     ap.add_argument("--only", nargs="*", help="layouts to run (default all: %s)" % ", ".join(l[0] for l in LAYOUTS))
     args = ap.parse_args()
     build()
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    print(f"{'layout':<12} {'yaks-rs robot-steps/s':>26} {'Enki robot-steps/s':>24} {'ratio':>20}")
+    print(f"Enki's robot: {args.robot}; robot-steps per CPU second, median [min-max] of {args.rounds} turns")
+    print(f"{'layout':<12} {'yaks-rs':>24} {'Enki':>22} {'yaks-rs/Enki':>18} {'speeds, mm/s':>14}")
     for name, world, robots, yaks_steps, enki_steps in LAYOUTS:
         if args.only and name not in args.only:
             continue
         layout = layout_file(name, world, robots)
         yaks = lambda steps: [str(YAKS), "-q", "sim", world, "--seed", "7", "--robots", str(robots), "--steps", str(steps)]
-        enki = lambda steps: [str(ENKI), str(layout), str(steps)]
-        yaks0 = statistics.median(cpu_s(yaks(1), args.cpu) for _ in range(3))
-        enki0 = statistics.median(cpu_s(enki(1), args.cpu) for _ in range(3))
-        a, b = [], []
+        enki = lambda steps: [str(ENKI), str(layout), str(steps), args.robot]
+        yaks0 = statistics.median(run(yaks(1), args.cpu)[0] for _ in range(3))
+        enki0 = statistics.median(run(enki(1), args.cpu)[0] for _ in range(3))
+        a, b, a_mm_s, b_mm_s = [], [], [], []
         for _ in range(args.rounds):
-            a.append(robots * (yaks_steps - 1) / (cpu_s(yaks(yaks_steps), args.cpu) - yaks0))
-            b.append(robots * (enki_steps - 1) / (cpu_s(enki(enki_steps), args.cpu) - enki0))
+            cpu, out = run(yaks(yaks_steps), args.cpu)
+            a.append(robots * (yaks_steps - 1) / (cpu - yaks0))
+            a_mm_s.append(travel_mm(out) / robots / (0.1 * yaks_steps))
+            cpu, out = run(enki(enki_steps), args.cpu)
+            b.append(robots * (enki_steps - 1) / (cpu - enki0))
+            b_mm_s.append(travel_mm(out) / (0.1 * enki_steps))
         ratios = [x / y for x, y in zip(a, b)]
-        print(f"{name:<12} {spread(a, 1e6) + ' M':>26} {spread(b, 1e3) + ' k':>24} {spread(ratios, fmt='{:.1f}') + 'x':>20}")
+        print(f"{name:<12} {spread(a, 1e6) + ' M':>24} {spread(b, 1e3) + ' k':>22} "
+              f"{spread(ratios, fmt='{:.1f}') + 'x':>18} {statistics.median(a_mm_s):>7.0f} {statistics.median(b_mm_s):>6.0f}")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 

@@ -1,9 +1,10 @@
 // The peer benchmark: the same layouts as yaks-rs's `sim` benchmarks, stepped by Enki
-// (https://github.com/enki-community/enki, Debian's libenki-dev) with its Khepera model and
-// its 8 IR sensors, at 100 ms steps, each robot driven by yaks-rs's Braitenberg avoider
-// (src/controller/braitenberg.rs: the same weights, cruise speed and clamp).
+// (https://github.com/enki-community/enki, Debian's libenki-dev) with its Khepera model (or its
+// e-puck, whose IR sensors see farther) and their 8 IR sensors, at 100 ms steps, each robot
+// driven by yaks-rs's Braitenberg avoider (src/controller/braitenberg.rs: the same weights,
+// cruise speed and clamp).
 //
-// Usage: enki-bench LAYOUT STEPS
+// Usage: enki-bench LAYOUT STEPS [khepera|epuck]
 //   LAYOUT: the text of `cargo run --release --example enki_layout -- WORLD [ROBOTS]`
 //   (format in tools/enki-bench/layout.rs: mm and degrees; Enki works in cm and radians).
 // Prints one line: robots, steps, CPU seconds of the stepping loop, robot-steps per CPU
@@ -11,6 +12,7 @@
 // Build: g++ -O2 -o enki-bench enki_bench.cpp -lenki   (tools/bench-peer.py does it).
 
 #include <enki/PhysicalEngine.h>
+#include <enki/robots/e-puck/EPuck.h>
 #include <enki/robots/khepera/Khepera.h>
 
 #include <cmath>
@@ -31,10 +33,34 @@ const double LEFT[8] = {0.3, 0.5, 0.7, -1.6, -1.0, -0.5, 0.0, 0.0};
 const double RIGHT[8] = {-0.5, -1.0, -1.4, 0.7, 0.5, 0.3, 0.0, 0.0};
 // yaks-rs's full speed: a controller output of 0.5 is 10 units of 8.333 mm/s (src/robot.rs).
 const double FULL_SPEED_CM_S = 10 * 0.8333;
-// Enki's Khepera IR readings are on the real Khepera's raw scale (about 780 at contact, a few
-// tens of noise, 0 to 1023): divided by 1023 as yaks-rs normalises its raw readings.
-const double IR_MAX = 1023.0;
 const double OBSTACLE_HEIGHT_CM = 5.0;
+
+// A robot: its body, its IR sensors in Khepera order (left, front-left 45, front-left,
+// front-right, front-right 45, right, back right, back left), and the reading that stands for
+// 1 (yaks-rs divides its raw readings by 1023).
+struct Bot {
+    Enki::DifferentialWheeled* body;
+    const Enki::IRSensor* ir[8];
+    double ir_full;
+};
+
+// Enki's Khepera reads on the real Khepera's raw scale (about 780 at contact, 0 to 1023).
+Bot khepera() {
+    auto* k = new Enki::Khepera;
+    return {k,
+            {&k->infraredSensor0, &k->infraredSensor1, &k->infraredSensor2, &k->infraredSensor3, &k->infraredSensor4,
+             &k->infraredSensor5, &k->infraredSensor6, &k->infraredSensor7},
+            1023.0};
+}
+
+// Enki's e-puck numbers its sensors clockwise from front-right, and reads up to about 3700.
+Bot epuck() {
+    auto* e = new Enki::EPuck;
+    return {e,
+            {&e->infraredSensor5, &e->infraredSensor6, &e->infraredSensor7, &e->infraredSensor0, &e->infraredSensor1,
+             &e->infraredSensor2, &e->infraredSensor3, &e->infraredSensor4},
+            3731.0};
+}
 
 double cpu_s() {
     timespec t;
@@ -50,14 +76,17 @@ double cpu_s() {
 }  // namespace
 
 int main(int argc, char** argv) {
-    if (argc != 3) fail("usage: enki-bench LAYOUT STEPS");
+    if (argc != 3 && argc != 4) fail("usage: enki-bench LAYOUT STEPS [khepera|epuck]");
+    std::string robot = argc == 4 ? argv[3] : "khepera";
+    if (robot != "khepera" && robot != "epuck") fail("the robot is khepera or epuck, not " + robot);
+    Bot (*make)() = robot == "epuck" ? epuck : khepera;
     std::ifstream in(argv[1]);
     if (!in) fail(std::string("cannot read ") + argv[1]);
     long steps = std::atol(argv[2]);
     if (steps <= 0) fail("STEPS must be a positive number");
 
     Enki::World* world = nullptr;
-    std::vector<Enki::Khepera*> robots;
+    std::vector<Bot> robots;
     std::string line;
     int line_no = 0;
     while (std::getline(in, line)) {
@@ -82,40 +111,34 @@ int main(int argc, char** argv) {
             o->pos = Enki::Point(a / 10, b / 10);
             world->addObject(o);
         } else if (kind == "robot" && words >> a >> b >> c) {
-            auto* k = new Enki::Khepera;
-            k->pos = Enki::Point(a / 10, b / 10);
-            k->angle = c * M_PI / 180;
-            world->addObject(k);
-            robots.push_back(k);
+            Bot bot = make();
+            bot.body->pos = Enki::Point(a / 10, b / 10);
+            bot.body->angle = c * M_PI / 180;
+            world->addObject(bot.body);
+            robots.push_back(bot);
         } else {
             fail("line " + std::to_string(line_no) + ": not a layout statement: " + line);
         }
     }
     if (robots.empty()) fail("no robot in the layout");
 
-    std::vector<Enki::Point> start;
-    for (auto* k : robots) start.push_back(k->pos);
     std::vector<double> travelled_cm(robots.size(), 0.0);
     double t0 = cpu_s();
     for (long s = 0; s < steps; ++s) {
-        for (std::size_t i = 0; i < robots.size(); ++i) {
-            Enki::Khepera* k = robots[i];
-            const Enki::IRSensor* ir[8] = {&k->infraredSensor0, &k->infraredSensor1, &k->infraredSensor2,
-                                           &k->infraredSensor3, &k->infraredSensor4, &k->infraredSensor5,
-                                           &k->infraredSensor6, &k->infraredSensor7};
+        for (const Bot& bot : robots) {
             double l = CRUISE, r = CRUISE;
             for (int j = 0; j < 8; ++j) {
-                double p = std::fmin(ir[j]->getValue() / IR_MAX, 1.0);
+                double p = std::fmin(bot.ir[j]->getValue() / bot.ir_full, 1.0);
                 l += LEFT[j] * p;
                 r += RIGHT[j] * p;
             }
-            k->leftSpeed = std::fmax(-0.5, std::fmin(0.5, l)) * 2 * FULL_SPEED_CM_S;
-            k->rightSpeed = std::fmax(-0.5, std::fmin(0.5, r)) * 2 * FULL_SPEED_CM_S;
+            bot.body->leftSpeed = std::fmax(-0.5, std::fmin(0.5, l)) * 2 * FULL_SPEED_CM_S;
+            bot.body->rightSpeed = std::fmax(-0.5, std::fmin(0.5, r)) * 2 * FULL_SPEED_CM_S;
         }
         std::vector<Enki::Point> before;
-        for (auto* k : robots) before.push_back(k->pos);
+        for (const Bot& bot : robots) before.push_back(bot.body->pos);
         world->step(0.1);
-        for (std::size_t i = 0; i < robots.size(); ++i) travelled_cm[i] += (robots[i]->pos - before[i]).norm();
+        for (std::size_t i = 0; i < robots.size(); ++i) travelled_cm[i] += (robots[i].body->pos - before[i]).norm();
     }
     double cpu = cpu_s() - t0;
     double total_cm = 0;
