@@ -1,8 +1,14 @@
 //! The peer benchmark's layouts (`examples/enki_layout.rs`, read by `tools/enki-bench/`) are
 //! the shipped worlds: read back, every rectangle and post is where the world puts an
-//! obstacle, and the robots are where `yaks-rs sim` starts them.
+//! obstacle, and the robots are where `yaks-rs sim` starts them; and Enki's side builds and
+//! steps them (it needs g++ and `libenki-dev`: without them, a SKIPPED line outside CI).
+
+mod data_common;
 
 use std::path::PathBuf;
+use std::process::Command;
+
+use data_common::{ci, needs};
 
 use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
@@ -82,4 +88,51 @@ fn the_hall_layout_holds_1000_robots_apart_and_clear_of_obstacles() {
             assert!((a[0] - b[0]).hypot(a[1] - b[1]) >= 2.0 * radius_mm, "robots at {a:?} and {b:?}");
         }
     }
+}
+
+/// `tools/enki-bench/enki_bench.cpp` built, or `None` (after a SKIPPED line) where it cannot be.
+fn enki_bench() -> Option<PathBuf> {
+    let exe = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("enki-bench");
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tools/enki-bench/enki_bench.cpp");
+    match Command::new("g++").arg("-o").arg(&exe).arg(&src).arg("-lenki").output() {
+        Ok(o) if o.status.success() => return Some(exe),
+        Ok(o) => needs(
+            &format!(
+                "enki-bench does not build (apt-get install -y libenki-dev): {}",
+                String::from_utf8_lossy(&o.stderr)
+            ),
+            ci(),
+        ),
+        Err(e) => needs(&format!("no g++ to build enki-bench: {e}"), ci()),
+    }
+    None
+}
+
+#[test]
+fn enki_bench_steps_every_layout_and_refuses_a_bad_line() {
+    let Some(exe) = enki_bench() else { return };
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    for (name, robots) in [("avoid-walls.world", 1), ("maze.world", 1), ("swarm.world", 1000)] {
+        let path = dir.join(format!("{name}.layout"));
+        std::fs::write(&path, layout::layout(&shipped(name), robots, 7).expect("layout")).expect("write");
+        let out = Command::new(&exe).arg(&path).arg("30").output().expect("run enki-bench");
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let words: Vec<&str> = text.split_whitespace().collect();
+        let field = |key: &str| -> f64 {
+            let i = words.iter().position(|w| *w == key).unwrap_or_else(|| panic!("{name}: no {key} in {text}"));
+            words[i + 1].parse().expect("a number")
+        };
+        assert_eq!(field("robots"), robots as f64, "{name}");
+        assert_eq!(field("steps"), 30.0, "{name}");
+        // 3 s at the avoider's cruise speed (67 mm/s) is 200 mm; robots that turn cover less.
+        let travel_mm = field("mean_travel_mm");
+        assert!((20.0..=210.0).contains(&travel_mm), "{name}: {travel_mm} mm");
+    }
+    let bad = dir.join("bad.layout");
+    std::fs::write(&bad, "arena 100 100\nbox 50 50 10 10\n").expect("write");
+    let out = Command::new(&exe).arg(&bad).arg("10").output().expect("run enki-bench");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line 2: not a layout statement: box 50 50 10 10"), "{err}");
 }

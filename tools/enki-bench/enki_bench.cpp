@@ -44,22 +44,27 @@ struct Bot {
     double ir_full;
 };
 
+// A robot `r` whose sensor `order[i]` is Khepera's sensor i, with full reading `full`.
+template <class R>
+Bot bot(R* r, const int (&order)[8], double full) {
+    const Enki::IRSensor* own[8] = {&r->infraredSensor0, &r->infraredSensor1, &r->infraredSensor2,
+                                    &r->infraredSensor3, &r->infraredSensor4, &r->infraredSensor5,
+                                    &r->infraredSensor6, &r->infraredSensor7};
+    Bot b{r, {}, full};
+    for (int i = 0; i < 8; ++i) b.ir[i] = own[order[i]];
+    return b;
+}
+
 // Enki's Khepera reads on the real Khepera's raw scale (about 780 at contact, 0 to 1023).
 Bot khepera() {
-    auto* k = new Enki::Khepera;
-    return {k,
-            {&k->infraredSensor0, &k->infraredSensor1, &k->infraredSensor2, &k->infraredSensor3, &k->infraredSensor4,
-             &k->infraredSensor5, &k->infraredSensor6, &k->infraredSensor7},
-            1023.0};
+    static const int order[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+    return bot(new Enki::Khepera, order, 1023.0);
 }
 
 // Enki's e-puck numbers its sensors clockwise from front-right, and reads up to about 3700.
 Bot epuck() {
-    auto* e = new Enki::EPuck;
-    return {e,
-            {&e->infraredSensor5, &e->infraredSensor6, &e->infraredSensor7, &e->infraredSensor0, &e->infraredSensor1,
-             &e->infraredSensor2, &e->infraredSensor3, &e->infraredSensor4},
-            3731.0};
+    static const int order[8] = {5, 6, 7, 0, 1, 2, 3, 4};
+    return bot(new Enki::EPuck, order, 3731.0);
 }
 
 double cpu_s() {
