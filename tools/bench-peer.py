@@ -10,6 +10,8 @@ process), less the CPU time of a one-step run of the same command (reading the w
 the robots), the median of three. Prints per layout each side's median, minimum and maximum, and
 the ratio yaks-rs / Enki taken pair by pair (median, minimum, maximum), with the load average;
 and each side's mean robot speed over its runs (mm/s), to show both avoiders on the move.
+`YAKS_SIMD` in the environment reaches yaks-rs (the IR read's SIMD level; a yaks-rs that does
+not know it ignores it).
 
 Usage: tools/bench-peer.py [--rounds N] [--cpu K] [--robot khepera|epuck] [--only NAME ...]
 Needs Enki (`apt-get install -y libenki-dev`), g++ and taskset; builds both first.
@@ -88,7 +90,7 @@ def main():
     args = ap.parse_args()
     build()
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    print(f"Enki's robot: {args.robot}; robot-steps per CPU second, median [min-max] of {args.rounds} turns")
+    print(f"YAKS_SIMD={os.environ.get('YAKS_SIMD', '(unset)')}; Enki's robot: {args.robot}; robot-steps per CPU second, median [min-max] of {args.rounds} turns")
     print(f"{'layout':<12} {'yaks-rs':>24} {'Enki':>22} {'yaks-rs/Enki':>18} {'speeds, mm/s':>14}")
     for name, world, robots, yaks_steps, enki_steps in LAYOUTS:
         if args.only and name not in args.only:
