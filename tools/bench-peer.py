@@ -13,7 +13,8 @@ and each side's mean robot speed over its runs (mm/s), to show both avoiders on 
 `YAKS_SIMD` in the environment reaches yaks-rs (the IR read's SIMD level; a yaks-rs that does
 not know it ignores it).
 
-Usage: tools/bench-peer.py [--rounds N] [--cpu K] [--robot khepera|epuck] [--only NAME ...]
+Usage: tools/bench-peer.py [--rounds N] [--cpu K] [--robot khepera|epuck]
+                           [--yaks-robot khepera1|khepera2] [--only NAME ...]
 Needs Enki (`apt-get install -y libenki-dev`), g++ and taskset; builds both first.
 """
 
@@ -86,17 +87,21 @@ def main():
     ap.add_argument("--cpu", type=int, default=1, help="the core to pin both to (default 1)")
     ap.add_argument("--robot", choices=["khepera", "epuck"], default="khepera",
                     help="Enki's robot (default khepera; the e-puck's IR sensors see farther)")
+    ap.add_argument("--yaks-robot", choices=["khepera1", "khepera2"],
+                    help="yaks-rs's robot (`sim --robot`; default sim's, the Khepera II)")
     ap.add_argument("--only", nargs="*", help="layouts to run (default all: %s)" % ", ".join(l[0] for l in LAYOUTS))
     args = ap.parse_args()
     build()
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    print(f"YAKS_SIMD={os.environ.get('YAKS_SIMD', '(unset)')}; Enki's robot: {args.robot}; robot-steps per CPU second, median [min-max] of {args.rounds} turns")
+    print(f"YAKS_SIMD={os.environ.get('YAKS_SIMD', '(unset)')}; yaks-rs's robot: {args.yaks_robot or 'khepera2'}; "
+          f"Enki's robot: {args.robot}; robot-steps per CPU second, median [min-max] of {args.rounds} turns")
     print(f"{'layout':<12} {'yaks-rs':>24} {'Enki':>22} {'yaks-rs/Enki':>18} {'speeds, mm/s':>14}")
     for name, world, robots, yaks_steps, enki_steps in LAYOUTS:
         if args.only and name not in args.only:
             continue
         layout = layout_file(name, world, robots)
-        yaks = lambda steps: [str(YAKS), "-q", "sim", world, "--seed", "7", "--robots", str(robots), "--steps", str(steps)]
+        model = ["--robot", args.yaks_robot] if args.yaks_robot else []
+        yaks = lambda steps: [str(YAKS), "-q", "sim", world, *model, "--seed", "7", "--robots", str(robots), "--steps", str(steps)]
         enki = lambda steps: [str(ENKI), str(layout), str(steps), args.robot]
         yaks0 = statistics.median(run(yaks(1), args.cpu)[0] for _ in range(3))
         enki0 = statistics.median(run(enki(1), args.cpu)[0] for _ in range(3))
