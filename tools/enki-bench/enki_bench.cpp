@@ -128,6 +128,7 @@ int main(int argc, char** argv) {
     if (robots.empty()) fail("no robot in the layout");
 
     std::vector<double> travelled_cm(robots.size(), 0.0);
+    std::vector<Enki::Point> before(robots.size());
     double t0 = cpu_s();
     for (long s = 0; s < steps; ++s) {
         for (const Bot& bot : robots) {
@@ -140,8 +141,7 @@ int main(int argc, char** argv) {
             bot.body->leftSpeed = std::fmax(-0.5, std::fmin(0.5, l)) * 2 * FULL_SPEED_CM_S;
             bot.body->rightSpeed = std::fmax(-0.5, std::fmin(0.5, r)) * 2 * FULL_SPEED_CM_S;
         }
-        std::vector<Enki::Point> before;
-        for (const Bot& bot : robots) before.push_back(bot.body->pos);
+        for (std::size_t i = 0; i < robots.size(); ++i) before[i] = robots[i].body->pos;
         world->step(0.1);
         for (std::size_t i = 0; i < robots.size(); ++i) travelled_cm[i] += (robots[i].body->pos - before[i]).norm();
     }
