@@ -29,11 +29,19 @@ pub struct Viewed {
     pub child: ChildGuard,
     pub view: ViewUrl,
     pub stderr: Arc<Mutex<String>>,
+    /// The thread collecting standard error: it ends when the child's standard error closes.
+    reader: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Viewed {
-    /// Standard error so far.
-    pub fn stderr(&self) -> String {
+    /// Standard error so far; all of it once the child has exited (the collecting thread is
+    /// waited for, so the last lines written before the exit are never missed).
+    pub fn stderr(&mut self) -> String {
+        if matches!(self.child.0.try_wait(), Ok(Some(_)))
+            && let Some(reader) = self.reader.take()
+        {
+            let _ = reader.join();
+        }
         self.stderr.lock().expect("stderr").clone()
     }
 
@@ -62,9 +70,10 @@ pub fn start_viewed(args: &[&str], dir: &Path) -> Viewed {
     let stderr = child.0.stderr.take().expect("stderr");
     let collected = Arc::new(Mutex::new(String::new()));
     let (tx, rx) = std::sync::mpsc::channel();
+    let reader;
     {
         let collected = collected.clone();
-        std::thread::spawn(move || {
+        reader = std::thread::spawn(move || {
             let mut sent = false;
             for line in BufReader::new(stderr).lines() {
                 let Ok(line) = line else { break };
@@ -79,7 +88,7 @@ pub fn start_viewed(args: &[&str], dir: &Path) -> Viewed {
     let url = rx
         .recv_timeout(Duration::from_secs(20))
         .unwrap_or_else(|_| panic!("no `view: URL` line on standard error: {}", collected.lock().expect("stderr")));
-    Viewed { child, view: parse_url(&url), stderr: collected }
+    Viewed { child, view: parse_url(&url), stderr: collected, reader: Some(reader) }
 }
 
 /// `http://HOST:PORT/?token=T` split up.
