@@ -32,10 +32,11 @@ pub const DEFAULT_MAX_SPEED: i32 = 10;
 /// full speed: the simulator's, the driver's and the fake robot's.
 pub const MAX_SPEED_LIMIT: i32 = 127;
 
-/// A full speed outside 1..=[`MAX_SPEED_LIMIT`] pulse units.
+/// A full speed outside 1..=[`MAX_SPEED_LIMIT`] pulse units (held wide: a front end may be
+/// given a number no `i32` holds).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("full speed must be 1 to {MAX_SPEED_LIMIT} pulse units, not {0}")]
-pub struct MaxSpeedError(pub i32);
+pub struct MaxSpeedError(pub i128);
 
 /// `max_speed` if it is a full speed a robot can have, 1..=[`MAX_SPEED_LIMIT`] pulse units: the
 /// one check of every front end's full speed (flags, Python, robot files).
@@ -43,7 +44,7 @@ pub struct MaxSpeedError(pub i32);
 /// # Errors
 /// It is not.
 pub fn check_max_speed(max_speed: i32) -> Result<i32, MaxSpeedError> {
-    if (1..=MAX_SPEED_LIMIT).contains(&max_speed) { Ok(max_speed) } else { Err(MaxSpeedError(max_speed)) }
+    if (1..=MAX_SPEED_LIMIT).contains(&max_speed) { Ok(max_speed) } else { Err(MaxSpeedError(max_speed.into())) }
 }
 
 /// `max_speed` brought into 1..=[`MAX_SPEED_LIMIT`]: what the simulator and the driver run at
@@ -71,6 +72,21 @@ pub fn speed_to_units(speed: f32, max_speed: i32) -> i32 {
         return 0;
     }
     (speed.clamp(-0.5, 0.5) * 2.0 * max_speed as f32).round() as i32
+}
+
+/// Wheel speeds of which one at least is not a finite number.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("wheel speeds must be finite numbers, not ({0}, {1})")]
+pub struct SpeedError(pub f32, pub f32);
+
+/// `(left, right)` if both are finite: the one check of the wheel speeds a caller gives
+/// (Python's `Simulator.step`, `BatchSimulator.step`, `Khepera.set_speeds`), where NaN or
+/// an infinity is a mistake to report, not a speed to clamp.
+///
+/// # Errors
+/// One of them is NaN or infinite.
+pub fn check_speeds(left: f32, right: f32) -> Result<(f32, f32), SpeedError> {
+    if left.is_finite() && right.is_finite() { Ok((left, right)) } else { Err(SpeedError(left, right)) }
 }
 
 /// What happened during one step.
@@ -128,6 +144,14 @@ mod tests {
         assert_eq!(speed_to_units(3.0, 127), 127);
         assert_eq!(speed_to_units(f32::NAN, 10), 0);
         assert!((UNIT_MM_PER_S - 8.333).abs() < 1e-3);
+    }
+
+    #[test]
+    fn only_finite_speeds_pass_the_check() {
+        assert_eq!(check_speeds(0.5, -3.0), Ok((0.5, -3.0)));
+        let nan = check_speeds(f32::NAN, 0.1).unwrap_err();
+        assert_eq!(nan.to_string(), "wheel speeds must be finite numbers, not (NaN, 0.1)");
+        assert!(check_speeds(0.0, f32::INFINITY).is_err());
     }
 
     #[test]

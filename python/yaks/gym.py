@@ -65,7 +65,7 @@ class KheperaEnv(gymnasium.Env):
         super().reset(seed=seed)
         episode = int(seed) if seed is not None else int(self.np_random.integers(_SEEDS))
         start = (options or {}).get("start", self.start)
-        self._readings = np.asarray(self._sim.reset(start=start, seed=episode), dtype=np.float32)
+        self._readings = self._sim.reset(start=start, seed=episode)
         return self._readings.copy(), {"seed": episode, "pose": self._sim.pose}
 
     def step(self, action):
@@ -76,7 +76,7 @@ class KheperaEnv(gymnasium.Env):
         readings, hit, pose = self._sim.step(float(left), float(right))
         reward = yaks.step_reward(self.experiment, self._readings, self._sim.speed_units, max_speed=self.max_speed,
                                   steps=self.steps, new_visits=self._sim.zone_visits - visits)
-        self._readings = np.asarray(readings, dtype=np.float32)
+        self._readings = readings
         truncated = not hit and self._sim.steps >= self.steps
         info = {"pose": pose, "zone_visits": self._sim.zone_visits}
         return self._readings.copy(), float(reward), bool(hit), bool(truncated), info
@@ -144,7 +144,7 @@ class KheperaVectorEnv(VectorEnv):
     def step(self, actions):
         if not self._started:
             raise RuntimeError("reset() the environments before step()")
-        actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, 2)
+        actions = np.asarray(actions).reshape(self.num_envs, 2)  # float32 or float64
         ended = self._ended
         obs, reward, terminated, truncated = self._batch.step(actions, ~ended)
         for i in np.flatnonzero(ended):

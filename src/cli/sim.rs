@@ -12,7 +12,7 @@ use yaks::controller::{Braitenberg, Controller};
 use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::sim::episode::{TrajectoryCsv, run_episode, run_team_episode};
 use yaks::sim::sensor::SensorModel;
-use yaks::sim::team::MAX_ROBOTS;
+use yaks::sim::team::check_robots;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};
 use yaks::view::{Page, Scenery, View};
 use yaks::world::World;
@@ -62,10 +62,10 @@ enum ControllerKind {
     Braitenberg,
 }
 
-/// `--robots`: 1 up to [`MAX_ROBOTS`].
+/// `--robots`: 1 up to [`MAX_ROBOTS`](yaks::sim::team::MAX_ROBOTS).
 pub(super) fn robots_in_range(s: &str) -> Result<usize, String> {
     let n: usize = s.parse().map_err(|_| format!("`{s}` is not a number of robots"))?;
-    if (1..=MAX_ROBOTS).contains(&n) { Ok(n) } else { Err(format!("must be 1..={MAX_ROBOTS}, not {n}")) }
+    check_robots(n).map_err(|e| e.to_string())
 }
 
 pub(super) fn run(args: SimArgs) -> Result<(), Failure> {

@@ -149,10 +149,20 @@ impl Network {
         if weights.len() != expected {
             return Err(NetworkError::WeightCount { layers, expected, got: weights.len() });
         }
-        if let Some((index, &value)) = weights.iter().enumerate().find(|(_, w)| !w.is_finite()) {
-            return Err(NetworkError::NonFiniteWeight { index, value });
-        }
+        Self::check_weights(&weights)?;
         Ok(Self { layers, steepness, weights })
+    }
+
+    /// Whether every weight is a finite number: the check of [`Network::new`], also run on
+    /// genomes before they are scored (a NaN weight would score as a robot that never moves).
+    ///
+    /// # Errors
+    /// The first weight that is NaN or infinite.
+    pub fn check_weights(weights: &[f32]) -> Result<(), NetworkError> {
+        match weights.iter().enumerate().find(|(_, w)| !w.is_finite()) {
+            Some((index, &value)) => Err(NetworkError::NonFiniteWeight { index, value }),
+            None => Ok(()),
+        }
     }
 
     /// Layer sizes, inputs first.

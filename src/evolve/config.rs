@@ -141,6 +141,9 @@ pub enum InvalidRun {
     /// The genetic algorithm's parameters.
     #[error(transparent)]
     Ga(#[from] GaParamsError),
+    /// A team size out of range.
+    #[error("--robots: {0}")]
+    Robots(#[from] crate::sim::team::RobotsError),
     /// A step or trial count of 0.
     #[error("--steps, --trials and --champion-trials must be at least 1")]
     Zero,
@@ -171,31 +174,39 @@ pub enum InvalidRun {
     },
 }
 
+impl InvalidRun {
+    /// `value` of the flag `flag` if it is at most `limit`.
+    pub(crate) fn check_size(flag: &'static str, value: u64, limit: u64) -> Result<(), Self> {
+        if value > limit { Err(Self::TooLarge { flag, value, limit }) } else { Ok(()) }
+    }
+}
+
+/// Whether `trials`, the post-evaluation episodes per start and champion
+/// (`--champion-trials`), is 1 to [`MAX_TRIALS`]: the check of [`RunConfig::validate`] and of
+/// Python's `yaks.post_evaluate`.
+///
+/// # Errors
+/// It is not.
+pub fn check_champion_trials(trials: u32) -> Result<(), InvalidRun> {
+    if trials == 0 {
+        return Err(InvalidRun::Zero);
+    }
+    InvalidRun::check_size("champion-trials", trials.into(), MAX_TRIALS.into())
+}
+
 impl RunConfig {
-    /// Whether the settings make a run that fits in memory: the GA's parameters valid, step
-    /// and trial counts at least 1, sizes within [`MAX_POPULATION`], [`MAX_HIDDEN`],
-    /// [`MAX_TRIALS`] and [`MAX_GENERATION_WEIGHTS`]. Checked before anything is allocated or
-    /// written.
+    /// Whether the settings make a run that fits in memory: the GA's parameters valid, its
+    /// evaluations' ([`EvalConfig::validate`]), the champions' trial count 1 to
+    /// [`MAX_TRIALS`], the population within [`MAX_POPULATION`] and a generation within
+    /// [`MAX_GENERATION_WEIGHTS`]. Checked before anything is allocated or written.
     ///
     /// # Errors
     /// The first setting out of range, named by its `evolve` flag.
     pub fn validate(&self) -> Result<(), InvalidRun> {
-        let too_large = |flag, value: u64, limit: u64| {
-            if value > limit { Err(InvalidRun::TooLarge { flag, value, limit }) } else { Ok(()) }
-        };
-        too_large("population", self.ga.population as u64, MAX_POPULATION as u64)?;
+        InvalidRun::check_size("population", self.ga.population as u64, MAX_POPULATION as u64)?;
         self.ga.validate()?;
-        if self.steps == 0 || self.trials == 0 || self.champions.trials == 0 {
-            return Err(InvalidRun::Zero);
-        }
-        too_large("trials", self.trials.into(), MAX_TRIALS.into())?;
-        too_large("champion-trials", self.champions.trials.into(), MAX_TRIALS.into())?;
-        if !(self.steepness.is_finite() && self.steepness > 0.0) {
-            return Err(InvalidRun::Steepness(self.steepness));
-        }
-        for &h in &self.hidden {
-            too_large("hidden", h as u64, MAX_HIDDEN as u64)?;
-        }
+        check_champion_trials(self.champions.trials)?;
+        self.eval_config().validate()?;
         // Within these limits, no count overflows.
         let weights = Network::weight_count(&self.layers()) as u64;
         if (self.ga.population as u64).saturating_mul(weights) > MAX_GENERATION_WEIGHTS {

@@ -1,11 +1,13 @@
 //! Evaluating one genome: build its network, run episodes in the simulator, score them.
 
+use super::config::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
 use super::fitness::{Experiment, Fitness, Normalize};
 use crate::controller::{NetController, Network, NetworkError};
 use crate::robot::{Robot, normalise};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
 use crate::sim::sensor::SensorModel;
+use crate::sim::team::check_robots;
 use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError, Team};
 use crate::world::World;
 
@@ -30,6 +32,31 @@ pub struct EvalConfig {
     /// robot runs a clone of the genome, and the fitness is the team's
     /// ([`Evaluator::team_episode_with`]).
     pub robots: usize,
+}
+
+impl EvalConfig {
+    /// Whether these settings are ones `yaks-rs evolve` accepts, the one check of the CLI's
+    /// runs and of Python's `yaks.evaluate`: step and trial counts at least 1, `trials` at
+    /// most [`MAX_TRIALS`], a positive finite steepness, hidden layers of at most
+    /// [`MAX_HIDDEN`] neurons, 1 to [`MAX_ROBOTS`](crate::sim::team::MAX_ROBOTS) robots.
+    ///
+    /// # Errors
+    /// The first setting out of range, named by its `evolve` flag.
+    pub fn validate(&self) -> Result<(), InvalidRun> {
+        if self.steps == 0 || self.trials == 0 {
+            return Err(InvalidRun::Zero);
+        }
+        InvalidRun::check_size("trials", self.trials.into(), MAX_TRIALS.into())?;
+        if !(self.steepness.is_finite() && self.steepness > 0.0) {
+            return Err(InvalidRun::Steepness(self.steepness));
+        }
+        let hidden = self.layers.get(1..self.layers.len().saturating_sub(1)).unwrap_or_default();
+        for &h in hidden {
+            InvalidRun::check_size("hidden", h as u64, MAX_HIDDEN as u64)?;
+        }
+        check_robots(self.robots)?;
+        Ok(())
+    }
 }
 
 /// A world ready for evaluations: shared, read-only, by every thread.

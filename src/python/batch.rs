@@ -5,15 +5,16 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use super::simulator::{Episode, Fixed, Shared, new_episode};
+use super::simulator::{Episode, Fixed, Shared, new_episode, start_choice};
 use super::world::PyWorld;
-use super::{RobotArgs, RobotKeyword, experiment, value_error};
+use super::{RobotArgs, RobotKeyword, experiment, value_error, whole, whole_opt};
 use crate::controller::control_step;
+use crate::evolve::config::InvalidRun;
 use crate::evolve::fitness::{Experiment, Fitness};
-use crate::robot::{IR_COUNT, Robot, normalise};
+use crate::robot::{IR_COUNT, Robot, check_speeds, normalise};
 use crate::sim::{Body, SimConfig, StartChoice};
 
 /// The reward of one step: the paper's fitness gain of the step ([`Fitness::gain`] on the
@@ -73,13 +74,13 @@ impl BatchSimulator {
     #[allow(clippy::too_many_arguments)]
     fn new(
         world: &PyWorld,
-        count: usize,
+        count: i128,
         experiment: Option<&str>,
-        steps: Option<u64>,
+        steps: Option<i128>,
         robot: Option<RobotKeyword>,
         ir: Option<&str>,
-        start: Option<usize>,
-        max_speed: Option<i32>,
+        start: Option<i128>,
+        max_speed: Option<i128>,
         motor_noise: Option<f64>,
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
@@ -90,14 +91,15 @@ impl BatchSimulator {
             RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation }
                 .hardware()?;
         let experiment = self::experiment(experiment, &world.world)?;
-        let steps = steps.unwrap_or(experiment.defaults().steps);
+        let steps = whole_opt("steps", steps)?.unwrap_or(experiment.defaults().steps);
         if steps == 0 {
-            return Err(value_error("steps must be at least 1"));
+            return Err(value_error(InvalidRun::Zero));
         }
+        let count: usize = whole("count", count)?;
         let scene = world.scene(Body::new(hardware.config.model).scene_reach_mm(&*hardware.ir));
         let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
         let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };
-        let start = start.map_or(StartChoice::Random, StartChoice::Index);
+        let start = start_choice(start)?;
         let robots =
             (0..count).map(|i| new_episode(&shared, &config, start, i as u64)).collect::<PyResult<Vec<_>>>()?;
         Ok(Self { shared, config, experiment, steps, start, robots })
@@ -126,12 +128,13 @@ impl BatchSimulator {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        index: usize,
-        seed: u64,
-        start: Option<usize>,
+        index: i128,
+        seed: i128,
+        start: Option<i128>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let count = self.robots.len();
-        let start = start.map_or(self.start, StartChoice::Index);
+        let start = if start.is_some() { start_choice(start)? } else { self.start };
+        let (index, seed): (usize, u64) = (whole("index", index)?, whole("seed", seed)?);
         let episode = new_episode(&self.shared, &self.config, start, seed)?;
         let slot =
             self.robots.get_mut(index).ok_or_else(|| value_error(format!("robot {index} of {count}: out of range")))?;
@@ -139,11 +142,16 @@ impl BatchSimulator {
         Ok(PyArray1::from_slice(py, &readings(slot)))
     }
 
-    /// Every robot's readings now (N x 8, normalised to [0, 1]).
+    /// Every robot's readings now (float32, N x 8, normalised to [0, 1]).
     #[getter]
-    fn readings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let rows: Vec<Vec<f32>> = self.robots.iter().map(|r| readings(r).to_vec()).collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| value_error(e.to_string()))
+    fn readings<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        rows(py, self.robots.iter().map(readings))
+    }
+
+    /// Every robot's readings now, raw 0..=1023 (uint16, N x 8).
+    #[getter]
+    fn proximity_raw<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u16>> {
+        rows(py, self.robots.iter().map(|r| r.borrow_dependent().proximity()))
     }
 
     /// Every robot's (x_mm, y_mm, heading_deg).
@@ -165,7 +173,8 @@ impl BatchSimulator {
     }
 
     /// One 100 ms step of every robot (of the `active` ones, if given) at wheel speeds
-    /// `actions` (N x 2, (left, right) in [-0.5, 0.5]; NaN stands still). Returns
+    /// `actions` (N x 2, float32 or float64, (left, right) in [-0.5, 0.5]; NaN or an infinity is
+    /// a `ValueError`, but in an inactive robot's row). Returns
     /// (readings N x 8, rewards N, terminated N, truncated N); an inactive robot's reward is 0
     /// and its flags false.
     #[pyo3(signature = (actions, active=None))]
@@ -173,7 +182,7 @@ impl BatchSimulator {
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: PyReadonlyArray2<'py, f32>,
+        actions: Actions<'py>,
         active: Option<PyReadonlyArray1<'py, bool>>,
     ) -> PyResult<(
         Bound<'py, PyArray2<f32>>,
@@ -182,11 +191,7 @@ impl BatchSimulator {
         Bound<'py, PyArray1<bool>>,
     )> {
         let n = self.robots.len();
-        let actions = actions.as_array();
-        if actions.shape() != [n, 2] {
-            return Err(value_error(format!("actions must be {n} x 2, not {:?}", actions.shape())));
-        }
-        let actions: Vec<(f32, f32)> = actions.rows().into_iter().map(|r| (r[0], r[1])).collect();
+        let actions = actions.speeds(n)?;
         let active: Vec<bool> = match &active {
             Some(a) => {
                 let a = a.as_slice()?;
@@ -197,6 +202,9 @@ impl BatchSimulator {
             }
             None => vec![true; n],
         };
+        for (i, (&(l, r), _)) in actions.iter().zip(&active).enumerate().filter(|(_, (_, on))| **on) {
+            check_speeds(l, r).map_err(|e| value_error(format!("actions row {i}: {e}")))?;
+        }
         let (experiment, limit) = (self.experiment, self.steps);
         let robots = &mut self.robots;
         let results: Vec<(f64, bool, bool)> = py.detach(|| {
@@ -210,8 +218,7 @@ impl BatchSimulator {
                 )
                 .collect()
         });
-        let rows: Vec<Vec<f32>> = self.robots.iter().map(|r| readings(r).to_vec()).collect();
-        let obs = PyArray2::from_vec2(py, &rows).map_err(|e| value_error(e.to_string()))?;
+        let obs = rows(py, self.robots.iter().map(readings));
         Ok((
             obs,
             PyArray1::from_iter(py, results.iter().map(|r| r.0)),
@@ -221,6 +228,41 @@ impl BatchSimulator {
     }
 }
 
+/// The wheel speeds of `BatchSimulator.step`, in either float type.
+#[derive(FromPyObject)]
+enum Actions<'py> {
+    /// float32, as the CLI's networks compute.
+    Single(PyReadonlyArray2<'py, f32>),
+    /// float64, NumPy's default (each converted to the nearest float32).
+    Double(PyReadonlyArray2<'py, f64>),
+}
+
+impl Actions<'_> {
+    /// The (left, right) speeds of `n` robots: refused unless the array is n x 2.
+    fn speeds(&self, n: usize) -> PyResult<Vec<(f32, f32)>> {
+        let shape = match self {
+            Self::Single(a) => a.as_array().shape().to_vec(),
+            Self::Double(a) => a.as_array().shape().to_vec(),
+        };
+        if shape != [n, 2] {
+            return Err(value_error(format!("actions must be {n} x 2, not {shape:?}")));
+        }
+        let rows: Vec<(f32, f32)> = match self {
+            Self::Single(a) => a.as_array().rows().into_iter().map(|r| (r[0], r[1])).collect(),
+            Self::Double(a) => a.as_array().rows().into_iter().map(|r| (r[0] as f32, r[1] as f32)).collect(),
+        };
+        Ok(rows)
+    }
+}
+
+/// One row of 8 readings per robot, as an N x 8 array.
+fn rows<'py, T: numpy::Element + Copy>(
+    py: Python<'py>,
+    robots: impl Iterator<Item = [T; IR_COUNT]>,
+) -> Bound<'py, PyArray2<T>> {
+    numpy::ndarray::Array2::from(robots.collect::<Vec<_>>()).into_pyarray(py)
+}
+
 /// A robot's normalised readings.
 fn readings(episode: &Episode) -> [f32; IR_COUNT] {
     normalise(&episode.borrow_dependent().proximity())
@@ -228,7 +270,6 @@ fn readings(episode: &Episode) -> [f32; IR_COUNT] {
 
 /// One step of one robot: (reward, hit, step limit reached without a hit).
 fn step_one(episode: &mut Episode, left: f32, right: f32, experiment: Experiment, limit: u64) -> (f64, bool, bool) {
-    let (left, right) = if left.is_finite() && right.is_finite() { (left, right) } else { (0.0, 0.0) };
     episode.with_dependent_mut(|_, robot| {
         let visits = robot.zones().total_visits();
         let max_speed = robot.max_speed();

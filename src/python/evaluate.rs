@@ -8,8 +8,9 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use super::world::PyWorld;
-use super::{RobotArgs, RobotKeyword, check_robots, experiment, value_error};
+use super::{RobotArgs, RobotKeyword, check_robots, experiment, value_error, whole, whole_opt};
 use crate::controller::Network;
+use crate::evolve::config::check_champion_trials;
 use crate::evolve::evaluate::{EvalConfig, Evaluator};
 use crate::evolve::evolution::post_score;
 use crate::evolve::fitness::Normalize;
@@ -31,16 +32,19 @@ impl Setup {
         world: &PyWorld,
         genomes: &PyReadonlyArray2<'_, f32>,
         experiment: Option<&str>,
-        trials: Option<u32>,
-        steps: Option<u64>,
-        hidden: Vec<usize>,
+        trials: Option<i128>,
+        steps: Option<i128>,
+        hidden: Vec<i128>,
         steepness: f32,
         normalize: &str,
         robot: RobotArgs<'_>,
-        robots: usize,
-        threads: Option<usize>,
+        robots: i128,
+        threads: Option<i128>,
     ) -> PyResult<Self> {
-        check_robots(robots)?;
+        let robots = check_robots(whole("robots", robots)?)?;
+        let (trials, steps) = (whole_opt::<u32>("trials", trials)?, whole_opt::<u64>("steps", steps)?);
+        let hidden = hidden.into_iter().map(|h| whole::<usize>("hidden", h)).collect::<PyResult<Vec<_>>>()?;
+        let threads = whole_opt::<usize>("threads", threads)?;
         let hardware = robot.hardware()?;
         let experiment = self::experiment(experiment, &world.world)?;
         let normalize = Normalize::from_name(normalize)
@@ -48,15 +52,6 @@ impl Setup {
         let mut layers = vec![IR_COUNT];
         layers.extend(hidden.into_iter().filter(|&h| h > 0));
         layers.push(2);
-        let genes = Network::weight_count(&layers);
-        let view = genomes.as_array();
-        if view.ncols() != genes {
-            return Err(value_error(format!(
-                "genomes have {} genes, the layers {layers:?} need {genes}",
-                view.ncols()
-            )));
-        }
-        let rows: Vec<Vec<f32>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
         let defaults = experiment.defaults();
         let config = EvalConfig {
             experiment,
@@ -68,6 +63,20 @@ impl Setup {
             sim: hardware.config,
             robots,
         };
+        config.validate().map_err(value_error)?;
+        let genes = Network::weight_count(&config.layers);
+        let view = genomes.as_array();
+        if view.ncols() != genes {
+            return Err(value_error(format!(
+                "genomes have {} genes, the layers {:?} need {genes}",
+                view.ncols(),
+                config.layers
+            )));
+        }
+        let rows: Vec<Vec<f32>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
+        for (i, row) in rows.iter().enumerate() {
+            Network::check_weights(row).map_err(|e| value_error(format!("genome {i}: {e}")))?;
+        }
         // A pool of its own only for an explicit thread count; else rayon's global one, as the CLI.
         let pool = match threads {
             Some(n) => Some(
@@ -120,22 +129,22 @@ pub fn evaluate<'py>(
     world: &PyWorld,
     genomes: PyReadonlyArray2<'py, f32>,
     experiment: Option<&str>,
-    seed: u64,
-    generation: u64,
-    first_individual: u64,
-    trials: Option<u32>,
-    steps: Option<u64>,
-    hidden: Vec<usize>,
+    seed: i128,
+    generation: i128,
+    first_individual: i128,
+    trials: Option<i128>,
+    steps: Option<i128>,
+    hidden: Vec<i128>,
     steepness: f32,
     normalize: &str,
     robot: Option<RobotKeyword>,
     ir: Option<&str>,
     wall_table: Option<PathBuf>,
     cylinder_table: Option<PathBuf>,
-    max_speed: Option<i32>,
+    max_speed: Option<i128>,
     motor_noise: Option<f64>,
-    robots: usize,
-    threads: Option<usize>,
+    robots: i128,
+    threads: Option<i128>,
     robot_file: Option<PathBuf>,
     variation: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
@@ -152,6 +161,8 @@ pub fn evaluate<'py>(
         robots,
         threads,
     )?;
+    let (seed, generation) = (whole::<u64>("seed", seed)?, whole::<u64>("generation", generation)?);
+    let first_individual = whole::<u64>("first_individual", first_individual)?;
     let fitness = setup.run(py, world, |e, i, g| e.evaluate(g, seed, generation, first_individual + i as u64));
     Ok(PyArray1::from_vec(py, fitness))
 }
@@ -170,28 +181,28 @@ pub fn post_evaluate<'py>(
     py: Python<'py>,
     world: &PyWorld,
     genomes: PyReadonlyArray2<'py, f32>,
-    champion_trials: u32,
+    champion_trials: i128,
     experiment: Option<&str>,
-    seed: u64,
-    trials: Option<u32>,
-    steps: Option<u64>,
-    hidden: Vec<usize>,
+    seed: i128,
+    trials: Option<i128>,
+    steps: Option<i128>,
+    hidden: Vec<i128>,
     steepness: f32,
     normalize: &str,
     robot: Option<RobotKeyword>,
     ir: Option<&str>,
     wall_table: Option<PathBuf>,
     cylinder_table: Option<PathBuf>,
-    max_speed: Option<i32>,
+    max_speed: Option<i128>,
     motor_noise: Option<f64>,
-    robots: usize,
-    threads: Option<usize>,
+    robots: i128,
+    threads: Option<i128>,
     robot_file: Option<PathBuf>,
     variation: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    if champion_trials == 0 {
-        return Err(value_error("champion_trials must be at least 1"));
-    }
+    let champion_trials = whole::<u32>("champion_trials", champion_trials)?;
+    check_champion_trials(champion_trials).map_err(value_error)?;
+    let seed = whole::<u64>("seed", seed)?;
     let setup = Setup::new(
         world,
         &genomes,

@@ -19,7 +19,7 @@ use pyo3::types::PyDict;
 
 use super::robot::PyRobot;
 use super::world::PyWorld;
-use super::{Hardware, RobotArgs, RobotKeyword, check_robots, experiment, value_error};
+use super::{Hardware, RobotArgs, RobotKeyword, check_robots, experiment, value_error, whole, whole_opt};
 use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
 use crate::evolve::evaluate::Evaluator;
 use crate::evolve::evolution::{Champions, State, candidates};
@@ -95,8 +95,8 @@ impl Evolution {
     /// `robot_file`), `log.csv` header and generation-0 checkpoint, as `evolve` does; a folder
     /// that already holds a run is refused.
     #[new]
-    #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=DEFAULT_GENERATIONS,
-        elites=GaParams::default().elites, crossover=0.7, mutation=0.7, mutation_rate=GaParams::default().mutation_rate,
+    #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=i128::from(DEFAULT_GENERATIONS),
+        elites=GaParams::default().elites as i128, crossover=0.7, mutation=0.7, mutation_rate=GaParams::default().mutation_rate,
         mutation_sigma=None, init_range=GaParams::default().init_range, steps=None, trials=None, champions=None,
         champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot=None,
         ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None, variation=None))]
@@ -106,33 +106,40 @@ impl Evolution {
         world: PathBuf,
         out: Option<PathBuf>,
         experiment: Option<&str>,
-        population: usize,
-        generations: u32,
-        elites: usize,
+        population: i128,
+        generations: i128,
+        elites: i128,
         crossover: f64,
         mutation: f64,
         mutation_rate: f64,
         mutation_sigma: Option<f32>,
         init_range: f32,
-        steps: Option<u64>,
-        trials: Option<u32>,
-        champions: Option<usize>,
-        champion_trials: Option<u32>,
-        hidden: Vec<usize>,
+        steps: Option<i128>,
+        trials: Option<i128>,
+        champions: Option<i128>,
+        champion_trials: Option<i128>,
+        hidden: Vec<i128>,
         steepness: f32,
         normalize: &str,
-        seed: u64,
+        seed: i128,
         robot: Option<&str>,
         ir: Option<&str>,
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
-        max_speed: Option<i32>,
+        max_speed: Option<i128>,
         motor_noise: Option<f64>,
-        robots: usize,
+        robots: i128,
         robot_file: Option<PathBuf>,
         variation: Option<&str>,
     ) -> PyResult<Self> {
-        check_robots(robots)?;
+        let robots = check_robots(whole("robots", robots)?)?;
+        let (population, generations, elites) =
+            (whole("population", population)?, whole("generations", generations)?, whole("elites", elites)?);
+        let (steps, trials) = (whole_opt("steps", steps)?, whole_opt("trials", trials)?);
+        let (champions, champion_trials) =
+            (whole_opt("champions", champions)?, whole_opt("champion_trials", champion_trials)?);
+        let hidden = hidden.into_iter().map(|h| whole::<usize>("hidden", h)).collect::<PyResult<Vec<_>>>()?;
+        let seed = whole("seed", seed)?;
         let loaded = PyWorld::load_path(py, &world)?;
         let experiment = self::experiment(experiment, &loaded.world)?;
         let defaults = experiment.defaults();
@@ -200,7 +207,8 @@ impl Evolution {
     /// `generations` lengthens (or shortens) the run, as `--generations` does with `--resume`.
     #[staticmethod]
     #[pyo3(signature = (dir, generations=None))]
-    fn resume(py: Python<'_>, dir: PathBuf, generations: Option<u32>) -> PyResult<Self> {
+    fn resume(py: Python<'_>, dir: PathBuf, generations: Option<i128>) -> PyResult<Self> {
+        let generations = whole_opt("generations", generations)?;
         let mut config = RunFolder::read_config(&dir).map_err(folder_error)?;
         if let Some(g) = generations {
             config.generations = g;
@@ -425,10 +433,11 @@ impl Evolution {
 pub fn default_run_folder(
     py: Python<'_>,
     world: PathBuf,
-    seed: u64,
+    seed: i128,
     experiment: Option<&str>,
-    robots: usize,
+    robots: i128,
 ) -> PyResult<PathBuf> {
+    let (seed, robots) = (whole("seed", seed)?, check_robots(whole("robots", robots)?)?);
     let loaded = PyWorld::load_path(py, &world)?;
     let experiment = self::experiment(experiment, &loaded.world)?;
     Ok(default_run_dir(&world, experiment, robots, seed))

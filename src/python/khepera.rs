@@ -4,17 +4,18 @@
 
 use std::time::Duration;
 
+use numpy::PyArray1;
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::network::PyNetwork;
-use super::value_error;
+use super::{value_error, whole};
 use crate::controller::control_step;
 use crate::khepera::driver::{DriverConfig, DriverError, KheperaRobot};
 use crate::khepera::protocol::{BAUD_RATES, LedAction, StopBits};
-use crate::robot::{Robot, check_max_speed, normalise};
+use crate::robot::{Robot, check_speeds, normalise};
 
 create_exception!(
     yaks,
@@ -56,17 +57,20 @@ impl KheperaDriver {
     fn new(
         py: Python<'_>,
         port: String,
-        baud: u32,
+        baud: i128,
         one_stop_bit: bool,
-        max_speed: i32,
-        reply_margin_ms: u64,
-        retries: u32,
-        period_ms: u64,
+        max_speed: i128,
+        reply_margin_ms: i128,
+        retries: i128,
+        period_ms: i128,
     ) -> PyResult<Self> {
+        let (baud, retries): (u32, u32) = (whole("baud", baud)?, whole("retries", retries)?);
+        let (reply_margin_ms, period_ms): (u64, u64) =
+            (whole("reply_margin_ms", reply_margin_ms)?, whole("period_ms", period_ms)?);
         if !BAUD_RATES.contains(&baud) {
             return Err(value_error(format!("baud must be one of {BAUD_RATES:?}, not {baud}")));
         }
-        check_max_speed(max_speed).map_err(|e| value_error(format!("max_speed: {e}")))?;
+        let max_speed = super::max_speed(max_speed)?;
         let config = DriverConfig {
             baud,
             stop_bits: if one_stop_bit { StopBits::One } else { StopBits::Two },
@@ -128,27 +132,29 @@ impl KheperaDriver {
         Ok(d)
     }
 
-    /// `N`: the 8 proximity readings, raw 0..=1023.
-    fn proximity_raw(&mut self, py: Python<'_>) -> PyResult<Vec<u16>> {
+    /// `N`: the 8 proximity readings, raw 0..=1023 (uint16, shape (8,)).
+    fn proximity_raw<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<u16>>> {
         let robot = self.robot()?;
-        py.detach(|| robot.proximity_raw()).map(|r| r.to_vec()).map_err(driver_error)
+        py.detach(|| robot.proximity_raw()).map(|r| PyArray1::from_slice(py, &r)).map_err(driver_error)
     }
 
-    /// `N`: the 8 proximity readings normalised to [0, 1], what a network sees.
-    fn readings(&mut self, py: Python<'_>) -> PyResult<Vec<f32>> {
+    /// `N`: the 8 proximity readings normalised to [0, 1], what a network sees (float32,
+    /// shape (8,)).
+    fn readings<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let robot = self.robot()?;
-        py.detach(|| robot.proximity_raw()).map(|r| normalise(&r).to_vec()).map_err(driver_error)
+        py.detach(|| robot.proximity_raw()).map(|r| PyArray1::from_slice(py, &normalise(&r))).map_err(driver_error)
     }
 
-    /// `O`: the 8 ambient-light readings, raw 0..=1023.
-    fn ambient_raw(&mut self, py: Python<'_>) -> PyResult<Vec<u16>> {
+    /// `O`: the 8 ambient-light readings, raw 0..=1023 (uint16, shape (8,)).
+    fn ambient_raw<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<u16>>> {
         let robot = self.robot()?;
-        py.detach(|| robot.ambient_raw()).map(|r| r.to_vec()).map_err(driver_error)
+        py.detach(|| robot.ambient_raw()).map(|r| PyArray1::from_slice(py, &r)).map_err(driver_error)
     }
 
     /// `D`: wheel speeds (left, right) in [-0.5, 0.5] (0.5 is `max_speed` units). Returns the
     /// pulse units sent.
     fn set_speeds(&mut self, py: Python<'_>, left: f32, right: f32) -> PyResult<(i32, i32)> {
+        let (left, right) = check_speeds(left, right).map_err(value_error)?;
         let robot = self.robot()?;
         py.detach(|| robot.set_speeds(left, right)).map_err(driver_error)
     }
@@ -166,11 +172,18 @@ impl KheperaDriver {
     }
 
     /// One control step of `network`, as `yaks-rs drive` takes it: read the sensors, send the
-    /// network's speeds, wait for the period. Returns (raw readings, (left, right) units).
-    fn control_step(&mut self, py: Python<'_>, network: &mut PyNetwork) -> PyResult<(Vec<u16>, (i32, i32))> {
+    /// network's speeds, wait for the period. Returns (raw readings (uint16, shape (8,)),
+    /// (left, right) units).
+    #[allow(clippy::type_complexity)]
+    fn control_step<'py>(
+        &mut self,
+        py: Python<'py>,
+        network: &mut PyNetwork,
+    ) -> PyResult<(Bound<'py, PyArray1<u16>>, (i32, i32))> {
         let controller = network.controller_mut()?;
         let robot = self.robot()?;
-        py.detach(|| control_step(robot, controller)).map(|s| (s.raw.to_vec(), s.units)).map_err(driver_error)
+        let step = py.detach(|| control_step(robot, controller)).map_err(driver_error)?;
+        Ok((PyArray1::from_slice(py, &step.raw), step.units))
     }
 
     /// `E`: the wheel speeds measured, pulse units.

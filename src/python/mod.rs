@@ -17,7 +17,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::evolve::fitness::Experiment;
-use crate::robot::check_max_speed;
+use crate::robot::{MaxSpeedError, check_max_speed};
 use crate::sim::sensor::SensorModel;
 use crate::sim::spec::{DEFAULT_MOTOR_NOISE, validate_motor_noise};
 use crate::sim::{Model, RobotSpec, SimConfig, Variation};
@@ -45,15 +45,56 @@ fn _yaks(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// A team size as `evolve --robots` takes it: 1 up to [`crate::sim::team::MAX_ROBOTS`].
-fn check_robots(robots: usize) -> PyResult<()> {
-    use crate::sim::team::MAX_ROBOTS;
-    if (1..=MAX_ROBOTS).contains(&robots) {
-        Ok(())
-    } else {
-        Err(value_error(format!("robots must be 1..={MAX_ROBOTS}, not {robots}")))
-    }
+/// A team size as `evolve --robots` takes it ([`crate::sim::team::check_robots`]), refused
+/// as the CLI refuses the flag's value.
+fn check_robots(robots: usize) -> PyResult<usize> {
+    crate::sim::team::check_robots(robots).map_err(|e| invalid_value("robots", robots, e))
 }
+
+/// A refused keyword's value, worded as the CLI words a refused flag's value:
+/// `invalid value 'VALUE' for 'NAME': WHY`.
+fn invalid_value(name: &str, value: impl std::fmt::Display, why: impl std::fmt::Display) -> PyErr {
+    value_error(format!("invalid value '{value}' for '{name}': {why}"))
+}
+
+/// A whole-number keyword as the Rust type the CLI parses its flag into: any Python int is
+/// taken in, so that one out of the type's range (a negative count, say) is a `ValueError`
+/// that says what is allowed, not PyO3's `OverflowError`.
+fn whole<T: Whole>(name: &str, value: i128) -> PyResult<T> {
+    T::try_from(value)
+        .map_err(|_| invalid_value(name, value, format!("must be a whole number from {} to {}", T::MIN, T::MAX)))
+}
+
+/// The `max_speed` keyword checked as `--max-speed` is ([`check_max_speed`]).
+fn max_speed(value: i128) -> PyResult<i32> {
+    i32::try_from(value)
+        .map_err(|_| MaxSpeedError(value))
+        .and_then(check_max_speed)
+        .map_err(|e| invalid_value("max_speed", value, e))
+}
+
+/// [`whole`] of an optional keyword.
+fn whole_opt<T: Whole>(name: &str, value: Option<i128>) -> PyResult<Option<T>> {
+    value.map(|v| whole(name, v)).transpose()
+}
+
+/// The integer types of the CLI's whole-number flags, with their ranges.
+trait Whole: TryFrom<i128> {
+    /// The least value.
+    const MIN: i128;
+    /// The greatest value.
+    const MAX: i128;
+}
+
+macro_rules! whole_types {
+    ($($t:ty),*) => {$(
+        impl Whole for $t {
+            const MIN: i128 = <$t>::MIN as i128;
+            const MAX: i128 = <$t>::MAX as i128;
+        }
+    )*};
+}
+whole_types!(u32, u64, usize, i32);
 
 /// A bad argument, as a `ValueError`.
 fn value_error(message: impl std::fmt::Display) -> PyErr {
@@ -87,7 +128,7 @@ struct RobotArgs<'a> {
     ir: Option<&'a str>,
     wall_table: Option<PathBuf>,
     cylinder_table: Option<PathBuf>,
-    max_speed: Option<i32>,
+    max_speed: Option<i128>,
     motor_noise: Option<f64>,
     variation: Option<&'a str>,
 }
@@ -112,7 +153,7 @@ impl RobotArgs<'_> {
             (None, _) => self.flags_spec()?,
         };
         if let Some(m) = self.max_speed {
-            spec.max_speed = check_max_speed(m).map_err(|e| value_error(format!("max_speed: {e}")))?;
+            spec.max_speed = max_speed(m)?;
         }
         Ok(spec)
     }
@@ -143,9 +184,7 @@ impl RobotArgs<'_> {
             other => return Err(value_error(format!("robot must be \"khepera2\" or \"khepera1\", not {other:?}"))),
         };
         let motor_noise = self.motor_noise.unwrap_or(DEFAULT_MOTOR_NOISE);
-        if validate_motor_noise(motor_noise).is_err() {
-            return Err(value_error(format!("motor_noise must be in [0, 1), not {motor_noise}")));
-        }
+        validate_motor_noise(motor_noise).map_err(|e| value_error(format!("motor_noise: {e}")))?;
         let spec = RobotSpec { motor_noise, ..RobotSpec::for_model(model) };
         Ok(match (self.ir.unwrap_or("geometric"), &self.wall_table, &self.cylinder_table) {
             ("geometric", _, _) => spec,

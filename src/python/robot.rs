@@ -34,7 +34,7 @@ impl PyRobot {
         ir: Option<&str>,
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
-        max_speed: Option<i32>,
+        max_speed: Option<i128>,
         motor_noise: Option<f64>,
     ) -> PyResult<Self> {
         let robot = robot.map(RobotKeyword::Name);

@@ -4,14 +4,15 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use self_cell::self_cell;
 
 use super::world::PyWorld;
-use super::{RobotArgs, RobotKeyword, experiment, value_error};
+use super::{RobotArgs, RobotKeyword, experiment, value_error, whole, whole_opt};
 use crate::controller::{Controller, control_step};
 use crate::evolve::fitness::Experiment;
-use crate::robot::{Proximity, normalise};
+use crate::robot::{Proximity, check_speeds, normalise};
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
 use crate::world::World;
@@ -78,10 +79,10 @@ impl Simulator {
         world: &PyWorld,
         robot: Option<RobotKeyword>,
         ir: Option<&str>,
-        seed: u64,
-        start: Option<usize>,
+        seed: i128,
+        start: Option<i128>,
         experiment: Option<&str>,
-        max_speed: Option<i32>,
+        max_speed: Option<i128>,
         motor_noise: Option<f64>,
         wall_table: Option<PathBuf>,
         cylinder_table: Option<PathBuf>,
@@ -96,7 +97,8 @@ impl Simulator {
         let scene = world.scene(reach_mm);
         let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
         let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };
-        let start = start.map_or(StartChoice::Random, StartChoice::Index);
+        let start = start_choice(start)?;
+        let seed = whole("seed", seed)?;
         let episode = new_episode(&shared, &config, start, seed)?;
         Ok(Self { shared, config, start, seed, episode })
     }
@@ -104,38 +106,48 @@ impl Simulator {
     /// Start the episode again: at start K (None: the simulator's start choice), with
     /// `seed` (None: the simulator's seed, so the same episode again). Returns the readings.
     #[pyo3(signature = (start=None, seed=None))]
-    fn reset(&mut self, start: Option<usize>, seed: Option<u64>) -> PyResult<Vec<f32>> {
-        let start = start.map_or(self.start, StartChoice::Index);
-        let seed = seed.unwrap_or(self.seed);
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        start: Option<i128>,
+        seed: Option<i128>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let start = if start.is_some() { start_choice(start)? } else { self.start };
+        let seed = whole_opt("seed", seed)?.unwrap_or(self.seed);
         self.episode = new_episode(&self.shared, &self.config, start, seed)?;
-        Ok(self.readings())
+        Ok(self.readings(py))
     }
 
     /// One 100 ms step at wheel speeds (left, right) in [-0.5, 0.5] (0.5 is `max_speed`
-    /// units; beyond is clamped). Returns (readings, hit, pose) at the end of the step; `hit`
-    /// is whether the step ended in contact (the CLI's episodes end there).
-    fn step(&mut self, left: f32, right: f32) -> (Vec<f32>, bool, (f64, f64, f64)) {
-        if !(left.is_finite() && right.is_finite()) {
-            // NaN speeds would reach the pulse conversion; stand still instead.
-            return self.step(0.0, 0.0);
-        }
+    /// units; beyond is clamped; NaN or an infinity is a `ValueError`). Returns (readings,
+    /// hit, pose) at the end of the step; `hit` is whether the step ended in contact (the
+    /// CLI's episodes end there).
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        left: f32,
+        right: f32,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, bool, (f64, f64, f64))> {
+        let (left, right) = check_speeds(left, right).map_err(value_error)?;
         let hit = self.episode.with_dependent_mut(|_, robot| {
             let Ok(s) = control_step(robot, &mut Fixed(left, right));
             s.outcome.hit
         });
-        (self.readings(), hit, self.pose())
+        Ok((self.readings(py), hit, self.pose()))
     }
 
-    /// The current readings, normalised to [0, 1].
+    /// The current readings, normalised to [0, 1] (float32, shape (8,)).
     #[getter]
-    fn readings(&self) -> Vec<f32> {
-        normalise(&self.raw()).to_vec()
+    fn readings<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &normalise(&self.raw()))
     }
 
-    /// The current readings, raw 0..=1023 (as the trajectory CSV's ir0..ir7).
+    /// The current readings, raw 0..=1023 (uint16, shape (8,); the trajectory CSV's
+    /// ir0..ir7).
     #[getter]
-    fn proximity_raw(&self) -> Vec<u16> {
-        self.raw().to_vec()
+    fn proximity_raw<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u16>> {
+        PyArray1::from_slice(py, &self.raw())
     }
 
     /// (x_mm, y_mm, heading_deg) now.
@@ -190,6 +202,11 @@ impl Simulator {
     fn raw(&self) -> crate::robot::ProximityRaw {
         self.episode.borrow_dependent().proximity()
     }
+}
+
+/// The `start` keyword (a world start's index; None: at random) as the simulator's choice.
+pub(super) fn start_choice(start: Option<i128>) -> PyResult<StartChoice> {
+    Ok(whole_opt("start", start)?.map_or(StartChoice::Random, StartChoice::Index))
 }
 
 pub(super) fn new_episode(

@@ -641,6 +641,20 @@ const GRID_FROM: usize = 32;
 /// simulator.
 pub const MAX_ROBOTS: usize = 100_000;
 
+/// A team size outside 1..=[`MAX_ROBOTS`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("must be 1..={MAX_ROBOTS}, not {0}")]
+pub struct RobotsError(pub usize);
+
+/// `robots` if it is a team size `--robots` takes, 1..=[`MAX_ROBOTS`]: the one check of the
+/// CLI's flag and of Python's `robots=`.
+///
+/// # Errors
+/// It is not.
+pub fn check_robots(robots: usize) -> Result<usize, RobotsError> {
+    if (1..=MAX_ROBOTS).contains(&robots) { Ok(robots) } else { Err(RobotsError(robots)) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -102,9 +102,31 @@ def test_batch_simulator_checks_its_input(root):
         batch.step(np.zeros((2, 2), dtype=np.float32))
     with pytest.raises(ValueError, match="out of range"):
         batch.reset(3, 0)
-    obs, reward, terminated, truncated = batch.step(np.full((3, 2), np.nan, dtype=np.float32),
+    with pytest.raises(ValueError, match="^actions row 2: wheel speeds must be finite numbers"):
+        batch.step(np.array([[0.1, 0.1], [0.1, 0.1], [np.nan, 0.0]], dtype=np.float32))
+    assert batch.steps_taken == [0, 0, 0]
+    # An inactive robot's speeds are not used, and so not checked.
+    obs, reward, terminated, truncated = batch.step(np.array([[0.1, 0.1], [np.nan, np.nan], [0.1, 0.1]]),
                                                     np.array([True, False, True]))
     assert obs.shape == (3, 8) and reward[1] == 0.0 and batch.steps_taken == [1, 0, 1]
     assert batch.steps == 200 and len(batch) == 3
     with pytest.raises(ValueError, match="render_mode"):
         yaks.gym.KheperaEnv(w, render_mode="human")
+
+
+def test_readings_are_numpy_arrays_and_actions_either_float(root):
+    w = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    sim = yaks.Simulator(w, start=0)
+    readings = sim.reset()
+    assert readings.dtype == np.float32 and readings.shape == (8,)
+    assert sim.proximity_raw.dtype == np.uint16 and sim.proximity_raw.shape == (8,)
+    assert sim.step(0.2, 0.3)[0].dtype == np.float32
+    single, double = yaks.BatchSimulator(w, 4, start=0), yaks.BatchSimulator(w, 4, start=0)
+    assert single.readings.dtype == np.float32 and single.readings.shape == (4, 8)
+    assert single.proximity_raw.dtype == np.uint16 and single.proximity_raw.shape == (4, 8)
+    speeds = np.random.default_rng(1).uniform(-0.5, 0.5, (4, 2))  # float64, NumPy's default
+    for _ in range(10):
+        a, b = single.step(speeds.astype(np.float32)), double.step(speeds)
+        assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert np.array_equal(single.proximity_raw, double.proximity_raw)
+    assert np.array_equal(single.readings, single.proximity_raw / np.float32(1023))

@@ -66,7 +66,7 @@ def simulated_rows(root, net, steps):
     rows = []
     readings = sim.reset()
     for _ in range(steps):
-        raw = sim.proximity_raw
+        raw = sim.proximity_raw.tolist()
         readings, _, _ = sim.step(*net.speeds(readings))
         rows.append((raw, sim.speed_units))
     return rows
@@ -86,7 +86,7 @@ def test_a_network_drives_the_fake_as_it_drives_the_simulator(root, fake):
         assert not robot.may_be_moving
         assert robot.stats["commands"] >= 81 and robot.stats["retries"] == 0
     assert not robot.is_open
-    assert [(list(r), u) for r, u in rows] == simulated_rows(root, net, 40)
+    assert [(r.tolist(), u) for r, u in rows] == simulated_rows(root, net, 40)
     commands = fake.commands()
     assert commands[0] == "B" and commands.count("N") == 40
     assert any(c != "D,0,0" for c in commands if c.startswith("D,")) and last_d(commands) == "D,0,0"

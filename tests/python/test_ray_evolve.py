@@ -96,7 +96,7 @@ def test_evolution_refuses_what_evolve_refuses(root, tmp_path, monkeypatch):
         yaks.Evolution("worlds/maze.world", tmp_path / "run")
     with pytest.raises(ValueError, match="mutation"):
         yaks.Evolution("worlds/maze.world", tmp_path / "other", mutation=2.0)
-    with pytest.raises(ValueError, match="robots must be 1..="):
+    with pytest.raises(ValueError, match="must be 1..="):
         yaks.Evolution("worlds/maze.world", tmp_path / "other", robots=0)
     with pytest.raises(yaks.WorldError):
         yaks.Evolution(tmp_path / "nowhere.world", tmp_path / "third")
@@ -182,4 +182,4 @@ def test_bad_flags_exit_2(root, monkeypatch, tmp_path, capsys):
     assert ray_evolve.main(["worlds/maze.world", "--mutation", "3", "--out", str(tmp_path / "r")]) == 2
     assert "error:" in capsys.readouterr().err
     assert ray_evolve.main(["worlds/maze.world", "--robots", "0", "--out", str(tmp_path / "r")]) == 2
-    assert "robots must be" in capsys.readouterr().err
+    assert "must be 1..=" in capsys.readouterr().err

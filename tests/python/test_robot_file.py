@@ -92,7 +92,7 @@ def test_a_batch_robot_is_the_simulator_with_the_robot_file(root):
     for _ in range(30):
         readings, _, _, _ = batch.step(speeds)
         sim_readings, _, _ = sim.step(0.4, 0.5)
-        assert [float(r) for r in readings[1]] == sim_readings
+        assert readings[1].tolist() == sim_readings.tolist()
 
 
 def cli_error(run_cli, *args):
@@ -165,7 +165,8 @@ def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(root,
     w = yaks.World.load(root / "worlds" / "avoid-walls.world")
     a = yaks.Simulator(w, robot_file=tmp_path / "py" / "uneven.robot", start=0, seed=2)
     b = yaks.Simulator(w, robot_file=ROBOT, start=0, seed=2)
-    assert [a.step(0.5, 0.2) for _ in range(20)] == [b.step(0.5, 0.2) for _ in range(20)]
+    steps = [(a.step(0.5, 0.2), b.step(0.5, 0.2)) for _ in range(20)]
+    assert all(ra.tolist() == rb.tolist() and rest_a == rest_b for (ra, *rest_a), (rb, *rest_b) in steps)
 
 
 def tiny_table():

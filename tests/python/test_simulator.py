@@ -66,7 +66,7 @@ def test_reset_repeats_and_reseeds(root):
     sim = yaks.Simulator(yaks.World.load(root / "worlds" / "avoid-walls.world"), seed=7)
     first = sim.reset()
     path = [sim.step(0.3, 0.5)[2] for _ in range(20)]
-    assert sim.reset() == first
+    assert sim.reset().tolist() == first.tolist()
     assert [sim.step(0.3, 0.5)[2] for _ in range(20)] == path
     sim.reset(start=1, seed=8)
     assert sim.start_index == 1 and sim.steps == 0
@@ -81,8 +81,10 @@ def test_odd_speeds_and_options(root):
     world = yaks.World.load(root / "worlds" / "maze.world")
     sim = yaks.Simulator(world, robot="khepera1", start=0, motor_noise=0.0)
     before = sim.pose
-    readings, hit, pose = sim.step(float("nan"), 0.5)  # not a speed: the robot stands still
-    assert pose == before and not hit and len(readings) == 8
+    with pytest.raises(ValueError, match="wheel speeds must be finite numbers"):  # not a speed
+        sim.step(float("nan"), 0.5)
+    readings, hit, pose = sim.step(0.0, 0.0)
+    assert pose == before and not hit and readings.shape == (8,)
     sim.step(9.0, 9.0)  # beyond 0.5: clamped to full speed
     assert sim.speed_units == (10, 10)
     for bad in [dict(robot="khepera3"), dict(ir="sonar"), dict(motor_noise=1.5), dict(max_speed=0),
