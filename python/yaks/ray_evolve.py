@@ -23,7 +23,8 @@ of many machines); its run folders are written where the task runs: ``OUT/NAME``
 CLI's default NAME (``avoid-walls-3``, ``maze-2``...), so on a cluster of several machines
 ``--out`` must be a shared folder.
 
-Ray is imported only when a run starts (``pip install ray``).
+Ray is imported only when a run starts (``pip install 'yaks-rs[ray]'``: Ray with its
+dashboard, which ``ray job submit`` needs).
 """
 
 import argparse
@@ -94,23 +95,36 @@ class Timing:
 
 
 def _init(address, num_cpus):
-    import ray
+    """Ray, connected to the cluster at ``address`` (None: the one ``RAY_ADDRESS`` names, as
+    in a ``ray job submit`` job, else a local one of ``num_cpus`` CPUs)."""
+    try:
+        import ray
+    except ImportError as e:
+        raise ImportError("yaks.ray_evolve needs Ray: pip install 'yaks-rs[ray]'") from e
 
     if not ray.is_initialized():
-        ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
-                 logging_level="WARNING", log_to_driver=False)
+        try:
+            ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
+                     logging_level="WARNING", log_to_driver=False)
+        except ConnectionError as e:
+            raise ConnectionError(f"no Ray cluster at --address {address}: {e}") from None
     return ray
 
 
-def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=None, task_cpus=1, quiet=False,
-           **flags):
+def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=None, task_cpus=1, threads=None,
+           quiet=False, **flags):
     """One run of ``yaks-rs evolve`` (``flags`` are its, as ``yaks.Evolution`` keywords), each
     generation's evaluations in Ray tasks of ``batch`` individuals (default: the population
-    shared evenly over the cluster's CPUs), each task using ``task_cpus`` threads. Connects to
-    the cluster at ``address`` (None: the one running, else a local one of ``num_cpus`` CPUs,
-    default all). ``resume``: a run folder to go on with from its checkpoint instead (as
-    ``yaks-rs evolve --resume``; of ``flags`` only ``generations`` counts, and ``world`` is
-    not used). Returns (``yaks.Evolution``, ``Timing``)."""
+    shared evenly over the cluster's CPUs), each task taking ``task_cpus`` CPUs and
+    evaluating on ``threads`` threads (default ``task_cpus``; as ``evolve --threads``, the
+    run is the same for any number). Connects to the cluster at ``address`` (None: the one
+    ``RAY_ADDRESS`` names, else a local one of ``num_cpus`` CPUs, default all) before
+    anything is written. ``resume``: a run folder to go on with from its checkpoint instead
+    (as ``yaks-rs evolve --resume``; of ``flags`` only ``generations`` counts, and ``world``
+    is not used). Returns (``yaks.Evolution``, ``Timing``)."""
+    threads = task_cpus if threads is None else threads
+    if address is not None:
+        _init(address, num_cpus)  # a cluster that is not there must leave no run folder behind
     if resume is not None:
         evo = yaks.Evolution.resume(resume, generations=flags.get("generations"))
         world = evo.world_copy
@@ -134,7 +148,7 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
         n = len(genomes)
         size = batch or math.ceil(n / slots)
         options = evo.evaluate_options
-        parts = ray.get([evaluate_task.remote(data_ref, name, genomes[a:b], a, options, task_cpus)
+        parts = ray.get([evaluate_task.remote(data_ref, name, genomes[a:b], a, options, threads)
                          for a, b in _batches(n, size)])
         fitness = np.concatenate([f for f, _ in parts])
         busy = sum(s for _, s in parts)
@@ -143,7 +157,7 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
         if picked:
             chosen = genomes[picked]
             k = math.ceil(len(chosen) / slots)
-            posts = ray.get([post_task.remote(data_ref, name, chosen[a:b], post_options, task_cpus)
+            posts = ray.get([post_task.remote(data_ref, name, chosen[a:b], post_options, threads)
                              for a, b in _batches(len(chosen), k)])
             scores = np.concatenate([s for s, _ in posts])
             busy += sum(s for _, s in posts)
@@ -180,8 +194,9 @@ def _sweep_run(world, out, threads, flags):
     return flags["seed"], str(evo.dir), None if best is None else best[1]
 
 
-def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, **flags):
-    """Independent runs, one Ray task each (``task_cpus`` threads): seed ``s`` in
+def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, threads=None, **flags):
+    """Independent runs, one Ray task each (``task_cpus`` CPUs, ``threads`` threads, default
+    ``task_cpus``): seed ``s`` in
     ``OUT/NAME`` where NAME is the CLI's default run folder name (``out`` None: ``runs``, as
     the CLI). Returns [(seed, run folder, champion score)] in the order of ``seeds``."""
     ray = _init(address, num_cpus)
@@ -191,7 +206,7 @@ def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, *
     jobs = []
     for s in seeds:
         folder = parent / pathlib.Path(yaks.default_run_folder(world, s, flags.get("experiment"), flags.get("robots", 1))).name
-        jobs.append(task.remote(world, str(folder), task_cpus, {**flags, "seed": s}))
+        jobs.append(task.remote(world, str(folder), task_cpus if threads is None else threads, {**flags, "seed": s}))
     return ray.get(jobs)
 
 
@@ -224,7 +239,9 @@ def _parser():
     p.add_argument("--address", help="the Ray cluster (default: the one running, else a local one)")
     p.add_argument("--num-cpus", type=int, help="CPUs of the local Ray started without --address (default: all)")
     p.add_argument("--batch", type=int, help="individuals per Ray task (default: the population over the CPUs)")
-    p.add_argument("--task-cpus", type=int, default=1, help="CPUs (evaluation threads) per task (default 1)")
+    p.add_argument("--task-cpus", type=int, default=1, help="CPUs per task (default 1)")
+    p.add_argument("--threads", type=int,
+                   help="evaluation threads of each task (default: --task-cpus); the run is the same for any number")
     p.add_argument("--seeds", help="a seed sweep: one whole run per seed, each a Ray task (1..8, or 1,4,9)")
     p.add_argument("--out", help="run folder (with --seeds: the folder of the runs); default: the CLI's")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
@@ -258,7 +275,10 @@ def _report(e: Exception) -> str:
     return text if ": error: " in text.split("\n", 1)[0] else f"error: {text}"
 
 def main(argv=None):
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.threads is not None and args.threads < 0:
+        parser.error(f"argument --threads: invalid value '{args.threads}': must be a whole number, 0 or more")
     flags = {k: v for k, v in vars(args).items() if k in EVOLVE_FLAGS and v is not None}
     try:
         if (args.world is None) == (args.resume is None):
@@ -268,11 +288,12 @@ def main(argv=None):
         if args.seeds:
             seeds = parse_seeds(args.seeds)
             for seed, folder, score in sweep(args.world, seeds, args.out, address=args.address,
-                                             num_cpus=args.num_cpus, task_cpus=args.task_cpus, **flags):
+                                             num_cpus=args.num_cpus, task_cpus=args.task_cpus, threads=args.threads,
+                                             **flags):
                 print(f"seed {seed}: champion score {score:.4f} in {folder}")
         else:
             _, timing = evolve(args.world, args.out, resume=args.resume, address=args.address, num_cpus=args.num_cpus, batch=args.batch,
-                               task_cpus=args.task_cpus, quiet=args.quiet, **flags)
+                               task_cpus=args.task_cpus, threads=args.threads, quiet=args.quiet, **flags)
             if args.timing:
                 wall, busy, overhead = timing.summary()
                 print(f"timing: {timing.slots} slots, {wall:.3f} s per generation, evaluation {busy:.3f} s, "
