@@ -49,6 +49,7 @@ const NOT_RUN: &[(&str, &str)] = &[
     ("python3 -m venv", "Python set-up: tests/python covers the package"),
     ("pip install", "installs packages"),
     ("python -m yaks.ray_evolve", "needs the Python package and Ray: tests/python/test_ray_evolve.py"),
+    ("ray job submit", "needs a Ray cluster and the Python package: tests/python/test_ray_cluster.py"),
     ("python tools/", "needs the Python package"),
     ("python3 tools/", "needs the Python package"),
     ("tools/bench-callgrind.sh", "needs valgrind and a release build"),
