@@ -7,7 +7,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
-use super::value_error;
+use super::{value_error, whole, whole_opt};
 use crate::controller::{Controller, NetController, NetFile, Network};
 use crate::evolve::fitness::Experiment;
 use crate::robot::IR_COUNT;
@@ -58,15 +58,17 @@ impl PyNetwork {
         generation=None, fitness=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        layers: Vec<usize>,
+        layers: Vec<i128>,
         weights: Vec<f32>,
         steepness: f32,
         experiment: Option<&str>,
         world: Option<String>,
-        seed: Option<u64>,
-        generation: Option<u64>,
+        seed: Option<i128>,
+        generation: Option<i128>,
         fitness: Option<f64>,
     ) -> PyResult<Self> {
+        let layers = layers.into_iter().map(|n| whole("layers", n)).collect::<PyResult<Vec<usize>>>()?;
+        let (seed, generation) = (whole_opt("seed", seed)?, whole_opt("generation", generation)?);
         let network = Network::new(layers, steepness, weights).map_err(value_error)?;
         let mut file = NetFile::new(network);
         file.provenance.experiment = experiment

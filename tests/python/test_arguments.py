@@ -116,6 +116,8 @@ WHOLE = {
     "batch count": (batch(count=-1), "invalid value '-1' for 'count'", None),
     "evolution population": (evolution(population=-5), "invalid value '-5' for 'population'", evolve("--population=-5")),
     "evolution generations": (evolution(generations=-1), "invalid value '-1' for 'generations'", None),
+    "network layers": (lambda world: yaks.Network([8, -4, 2], [0.0] * 46), "invalid value '-4' for 'layers'", None),
+    "network seed": (lambda world: yaks.Network([8, 2], [0.0] * 18, seed=-1), "invalid value '-1' for 'seed'", None),
 }
 
 
