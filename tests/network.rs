@@ -534,7 +534,42 @@ fn arb_provenance() -> impl Strategy<Value = Provenance> {
         })
 }
 
+/// The forward pass as the network's documentation writes it, neuron after neuron in the
+/// weight order: each sum starts at the bias and adds `w_i x_i` for the inputs in order.
+fn forward_neuron_by_neuron(net: &Network, input: &[f32]) -> Vec<f32> {
+    let mut x = input.to_vec();
+    let mut weights = net.weights();
+    for pair in net.layers().windows(2) {
+        let (layer, rest) = weights.split_at((pair[0] + 1) * pair[1]);
+        weights = rest;
+        x = layer
+            .chunks_exact(pair[0] + 1)
+            .map(|row| {
+                let mut sum = row[0];
+                for (w, x) in row[1..].iter().zip(&x) {
+                    sum += w * x;
+                }
+                sigmoid(sum, net.steepness())
+            })
+            .collect();
+    }
+    x
+}
+
 proptest! {
+    /// The pass gives the same bits as the plain neuron-by-neuron formula, for any layers
+    /// and weights: it may read the weights in another order, never add them in another.
+    #[test]
+    fn forward_is_the_neuron_by_neuron_sum_bit_for_bit(
+        (network, input) in arb_network().prop_flat_map(|n| {
+            let inputs = n.inputs();
+            (Just(n), proptest::collection::vec(-2.0f32..2.0, inputs))
+        })
+    ) {
+        let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+        prop_assert_eq!(bits(&forward(&network, &input)), bits(&forward_neuron_by_neuron(&network, &input)));
+    }
+
     #[test]
     fn write_parse_round_trips_exactly(network in arb_network(), provenance in arb_provenance()) {
         let f = NetFile { network, provenance };

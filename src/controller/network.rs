@@ -118,6 +118,26 @@ pub struct Network {
     layers: Vec<usize>,
     steepness: f32,
     weights: Vec<f32>,
+    /// The same weights, each layer column by column (see [`columns`]), the order
+    /// [`Network::forward`] reads them in.
+    columns: Vec<f32>,
+}
+
+/// The weights of every layer in the order a forward pass reads them: a layer's `n_out`
+/// biases, then for each input `i` in order the `n_out` weights `w_{j,i}` of the receiving
+/// neurons `j`. Reading them so, the pass updates all of a layer's sums at once, input after
+/// input (independent sums a compiler can put side by side in vector lanes), while each sum
+/// still adds its terms in the documented order: the same bits as neuron after neuron.
+fn columns(layers: &[usize], weights: &[f32]) -> Vec<f32> {
+    let mut columns = Vec::with_capacity(weights.len());
+    let mut rest = weights;
+    for pair in layers.windows(2) {
+        let (n_in, n_out) = (pair[0], pair[1]);
+        let (layer, tail) = rest.split_at((n_in + 1) * n_out);
+        rest = tail;
+        columns.extend((0..=n_in).flat_map(|i| layer.iter().skip(i).step_by(n_in + 1)));
+    }
+    columns
 }
 
 impl Network {
@@ -152,7 +172,8 @@ impl Network {
         if let Some((index, &value)) = weights.iter().enumerate().find(|(_, w)| !w.is_finite()) {
             return Err(NetworkError::NonFiniteWeight { index, value });
         }
-        Ok(Self { layers, steepness, weights })
+        let columns = columns(&layers, &weights);
+        Ok(Self { layers, steepness, weights, columns })
     }
 
     /// Layer sizes, inputs first.
@@ -222,15 +243,21 @@ impl Network {
         }
         let (mut current, mut next) = (a, b);
         current[..input.len()].copy_from_slice(input);
-        let mut weights = self.weights.as_slice();
+        let mut columns = self.columns.as_slice();
         for pair in self.layers.windows(2) {
             let (n_in, n_out) = (pair[0], pair[1]);
-            let (layer, rest) = weights.split_at((n_in + 1) * n_out);
-            weights = rest;
-            let x = &current[..n_in];
-            for (y, row) in next[..n_out].iter_mut().zip(layer.chunks_exact(n_in + 1)) {
-                let xi = row[1..].iter().zip(x).fold(row[0], |s, (w, x)| s + w * x);
-                *y = sigmoid(xi, self.steepness);
+            let (layer, rest) = columns.split_at((n_in + 1) * n_out);
+            columns = rest;
+            let (bias, layer) = layer.split_at(n_out);
+            let sums = &mut next[..n_out];
+            sums.copy_from_slice(bias);
+            for (column, &x) in layer.chunks_exact(n_out).zip(&current[..n_in]) {
+                for (s, &w) in sums.iter_mut().zip(column) {
+                    *s = *s + w * x;
+                }
+            }
+            for s in sums {
+                *s = sigmoid(*s, self.steepness);
             }
             std::mem::swap(&mut current, &mut next);
         }
