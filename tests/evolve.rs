@@ -157,6 +157,79 @@ fn evolve(threads: usize, from: Option<State>, generations: u32) -> (State, Vec<
     })
 }
 
+/// The geometric IR model, counting its reads.
+#[derive(Debug, Default)]
+struct Counting {
+    ir: GeometricIr,
+    reads: std::sync::atomic::AtomicUsize,
+}
+
+impl Counting {
+    fn reads(&self) -> usize {
+        self.reads.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl SensorModel for Counting {
+    fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
+        self.reads.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.ir.proximity(scene, body, pose, rng, out);
+    }
+    fn proximity_among(
+        &self,
+        scene: &Scene,
+        others: &[Obstacle],
+        body: &Body,
+        pose: &Pose,
+        units: &SensorUnits,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
+        self.reads.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.ir.proximity_among(scene, others, body, pose, units, rng, out);
+    }
+    fn range_mm(&self) -> f32 {
+        self.ir.range_mm()
+    }
+}
+
+/// A genome met again among the candidates, in the same generation or the next, is
+/// post-evaluated once: its score is a function of the genome and the run's fixed episodes.
+#[test]
+fn a_candidate_met_again_is_post_evaluated_once() {
+    let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
+    let ir = Counting::default();
+    let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
+    let e =
+        Evaluator { world: &world, scene: &scene, ir: &ir, config: config(Experiment::AvoidWalls, 30, Normalize::Max) };
+    let params = small_params();
+    let genome = State::new(&params, 46, 9).expect("state").population[0].clone();
+    // Sixteen copies of one genome: the five candidates are one genome.
+    let mut state = State { population: vec![genome.clone(); 16], ..State::new(&params, 46, 9).expect("state") };
+    let before = ir.reads();
+    let alone: Vec<f64> = (0..16).map(|i| e.evaluate(&genome, 9, 0, i)).collect();
+    let evaluations = ir.reads() - before;
+    let episodes = e.post_episodes(9, CHAMPIONS.trials);
+    let score = evolution::post_score(&e, &genome, &episodes);
+    let post = ir.reads() - before - evaluations;
+    let before = ir.reads();
+    let stats = state.advance(&e, &params, CHAMPIONS, 9).expect("generation");
+    assert_eq!(ir.reads() - before, evaluations + post, "the post-evaluation of one genome, once");
+    assert_eq!(stats.champion, Some(score));
+    assert_eq!(stats.best, alone.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    // The next generation keeps the genome (two elites): its score is known.
+    assert!(state.population.iter().filter(|g| **g == genome).count() >= 2);
+    let next = state.clone();
+    let before = ir.reads();
+    let stats = state.advance(&e, &params, CHAMPIONS, 9).expect("generation");
+    let with_memo = ir.reads() - before;
+    let mut fresh = State { post_scores: Default::default(), ..next };
+    let before = ir.reads();
+    assert_eq!(fresh.advance(&e, &params, CHAMPIONS, 9).expect("generation"), stats);
+    assert!(with_memo < ir.reads() - before, "{with_memo} reads with the scores known");
+    assert_eq!(fresh, state);
+}
+
 #[test]
 fn same_results_with_one_and_two_threads() {
     let (a, rows_a) = evolve(1, None, 4);

@@ -28,7 +28,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::evolution::{Best, State};
+use super::evolution::{Best, PostScores, State};
 
 /// The checkpoint format this yaks-rs writes.
 pub const FORMAT_VERSION: u32 = 2;
@@ -179,7 +179,14 @@ fn parse_payload(path: &str, text: &str, header: usize) -> Result<State, Checkpo
     let (n, generation) = field("generation")?;
     let (_, genes) = field("genes")?;
     let generation = u32::try_from(generation).map_err(|_| bad(n, "generation out of range".into()))?;
-    let mut state = State { generation, population: Vec::new(), best: None, last_best: None, evaluated: Vec::new() };
+    let mut state = State {
+        generation,
+        population: Vec::new(),
+        best: None,
+        last_best: None,
+        evaluated: Vec::new(),
+        post_scores: PostScores::default(),
+    };
     let mut evaluated = false;
     for (n, l) in lines {
         let mut words = l.split_whitespace();
@@ -289,6 +296,7 @@ mod tests {
             best: Some(Best { genome: vec![0.5, 0.25, -2.0], fitness: 0.123_456_789_012_345_67, generation: 12 }),
             last_best: None,
             evaluated: Vec::new(),
+            post_scores: PostScores::default(),
         };
         let text = write(&state);
         assert!(text.starts_with("yaks-checkpoint 2\nchecksum fnv1a64 "), "{text}");

@@ -38,6 +38,46 @@ pub struct State {
     /// they are evaluated one at a time ([`State::record`]); empty otherwise, and again once
     /// the generation is finished. Checkpointed.
     pub evaluated: Vec<f64>,
+    /// The post-evaluation scores of the last generation's candidates, so that a candidate
+    /// met again is not run again; not checkpointed (see [`PostScores`]).
+    pub post_scores: PostScores,
+}
+
+/// The post-evaluation scores of the last generation's [`candidates`], by genome.
+///
+/// A candidate's score is a pure function of its genome and of the run's post-evaluation
+/// episodes, whose seeds are fixed for the whole run ([`Evaluator::post_episodes`]). The
+/// candidates of a generation are often those of the one before (the elites, copies that
+/// neither crossover nor mutation touched), so their scores are taken from here instead of
+/// being measured again: the same numbers, without the episodes. A cache, not part of the
+/// run's state: any two compare equal, and a resumed run starts with an empty one.
+#[derive(Debug, Clone, Default)]
+pub struct PostScores {
+    /// The episodes the scores were measured on.
+    episodes: Vec<(StartChoice, u64)>,
+    /// Each candidate's genome, as bits (so `-0.0` and `0.0` differ), and its score.
+    scores: Vec<(Vec<u32>, f64)>,
+}
+
+impl PartialEq for PostScores {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl PostScores {
+    /// The score of `genome` measured on `episodes`, if it is known.
+    fn get(&self, episodes: &[(StartChoice, u64)], genome: &[u32]) -> Option<f64> {
+        if self.episodes != episodes {
+            return None;
+        }
+        self.scores.iter().find(|(g, _)| g == genome).map(|&(_, score)| score)
+    }
+}
+
+/// A genome's weights as bits: equal genomes, and only they, give the same episodes.
+fn genome_bits(genome: &[f32]) -> Vec<u32> {
+    genome.iter().map(|w| w.to_bits()).collect()
 }
 
 /// How each generation's champion is chosen.
@@ -98,7 +138,14 @@ impl State {
     pub fn new(params: &GaParams, genes: usize, seed: u64) -> Result<Self, GaError> {
         let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::InitialPopulation));
         let population = ga::initial_population(params.population, genes, params.init_range, &mut rng)?;
-        Ok(Self { generation: 0, population, best: None, last_best: None, evaluated: Vec::new() })
+        Ok(Self {
+            generation: 0,
+            population,
+            best: None,
+            last_best: None,
+            evaluated: Vec::new(),
+            post_scores: PostScores::default(),
+        })
     }
 
     /// The individual to evaluate next when they are evaluated one at a time: the first
@@ -179,7 +226,8 @@ impl State {
         for (individual, f) in fitness.iter().enumerate() {
             tracing::debug!(generation = g + 1, individual, fitness = f, "evaluated");
         }
-        let scores = (champions.top > 0).then(|| post_evaluate(&self.population, &fitness, evaluator, champions, seed));
+        let scores = (champions.top > 0)
+            .then(|| post_evaluate(&self.population, &fitness, evaluator, champions, seed, &mut self.post_scores));
         if let Some(scores) = &scores {
             for (individual, score) in candidates(&fitness, champions.top).into_iter().zip(scores) {
                 tracing::debug!(generation = g + 1, individual, score, "post-evaluated");
@@ -346,23 +394,44 @@ fn choose(order: &[usize], scores: &[f64]) -> (usize, f64) {
     best
 }
 
-/// The post-evaluation score of each of the [`candidates`]. Every episode runs on the pool;
-/// the sums are sequential, so the result does not depend on the thread count.
+/// The post-evaluation score of each of the [`candidates`]. Every episode of a candidate not
+/// in `known` (nor the same genome as an earlier candidate) runs on the pool; the sums are
+/// sequential, so the result does not depend on the thread count, nor on what `known` held.
+/// `known` is left with this generation's candidates.
 fn post_evaluate(
     population: &[Vec<f32>],
     fitness: &[f64],
     evaluator: &Evaluator<'_>,
     champions: Champions,
     seed: u64,
+    known: &mut PostScores,
 ) -> Vec<f64> {
     let order = candidates(fitness, champions.top);
     let episodes = evaluator.post_episodes(seed, champions.trials);
+    let genomes: Vec<Vec<u32>> = order.iter().map(|&i| genome_bits(&population[i])).collect();
+    // The candidates to measure: the first of each genome whose score is not known.
+    let new: Vec<usize> = (0..order.len())
+        .filter(|&k| known.get(&episodes, &genomes[k]).is_none() && !genomes[..k].contains(&genomes[k]))
+        .collect();
     let jobs: Vec<(usize, StartChoice, u64)> =
-        order.iter().flat_map(|&i| episodes.iter().map(move |&(start, s)| (i, start, s))).collect();
+        new.iter().flat_map(|&k| episodes.iter().map(move |&(start, s)| (k, start, s))).collect();
     let results: Vec<f64> =
-        jobs.par_iter().map(|&(i, start, s)| evaluator.episode(&population[i], start, s).fitness).collect();
-    let per = episodes.len().max(1);
-    results.chunks(per).map(mean_score).collect()
+        jobs.par_iter().map(|&(k, start, s)| evaluator.episode(&population[order[k]], start, s).fitness).collect();
+    let measured: Vec<(Vec<u32>, f64)> = new
+        .iter()
+        .zip(results.chunks(episodes.len().max(1)))
+        .map(|(&k, r)| (genomes[k].clone(), mean_score(r)))
+        .collect();
+    let scores: Vec<f64> = genomes
+        .iter()
+        .map(|g| {
+            // Every genome is measured now or known: `new` holds the first of each unknown one.
+            let fresh = measured.iter().find(|(m, _)| m == g).map(|&(_, score)| score);
+            fresh.or_else(|| known.get(&episodes, g)).unwrap_or(f64::NAN)
+        })
+        .collect();
+    *known = PostScores { episodes, scores: genomes.into_iter().zip(scores.iter().copied()).collect() };
+    scores
 }
 
 fn statistics(generation: u32, fitness: &[f64], trials: u32) -> GenerationStats {
