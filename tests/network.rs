@@ -501,7 +501,12 @@ fn writer_keeps_text_values_on_one_line() {
 }
 
 fn arb_network() -> impl Strategy<Value = Network> {
-    (proptest::collection::vec(1usize..6, 2..5), 0.01f32..100.0).prop_flat_map(|(layers, t)| {
+    arb_network_of(proptest::collection::vec(1usize..6, 2..5))
+}
+
+/// A network of the layers `layers` gives, with any finite weights and steepness.
+fn arb_network_of(layers: impl Strategy<Value = Vec<usize>>) -> impl Strategy<Value = Network> {
+    (layers, 0.01f32..100.0).prop_flat_map(|(layers, t)| {
         let n = Network::weight_count(&layers);
         // Any finite f32, subnormals and -0 included.
         let weight = any::<f32>().prop_filter("finite", |w| w.is_finite());
@@ -558,10 +563,11 @@ fn forward_neuron_by_neuron(net: &Network, input: &[f32]) -> Vec<f32> {
 
 proptest! {
     /// The pass gives the same bits as the plain neuron-by-neuron formula, for any layers
-    /// and weights: it may read the weights in another order, never add them in another.
+    /// and weights, the paper's 8-4-2 (a pass of its own) included: it may read the weights
+    /// in another order, never add them in another.
     #[test]
     fn forward_is_the_neuron_by_neuron_sum_bit_for_bit(
-        (network, input) in arb_network().prop_flat_map(|n| {
+        (network, input) in prop_oneof![arb_network(), arb_network_of(Just(DEFAULT_LAYERS.to_vec()))].prop_flat_map(|n| {
             let inputs = n.inputs();
             (Just(n), proptest::collection::vec(-2.0f32..2.0, inputs))
         })

@@ -241,6 +241,14 @@ impl Network {
         if b.len() < width {
             b.resize(width, 0.0);
         }
+        if let ([8, 4, 2], Some(input)) = (self.layers.as_slice(), input.first_chunk::<8>()) {
+            // The paper's 8-4-2, with sizes the compiler knows: the same sums, unrolled.
+            let (hidden, output) = self.columns.split_at(Network::weight_count(&[8, 4]));
+            let hidden: [f32; 4] = fixed_layer(hidden, input, self.steepness);
+            let output: [f32; 2] = fixed_layer(output, &hidden, self.steepness);
+            a[..2].copy_from_slice(&output);
+            return &a[..2];
+        }
         let (mut current, mut next) = (a, b);
         current[..input.len()].copy_from_slice(input);
         let mut columns = self.columns.as_slice();
@@ -263,6 +271,20 @@ impl Network {
         }
         &current[..self.outputs()]
     }
+}
+
+/// One layer of `I` inputs and `O` neurons of [`Network::forward`], from its [`columns`]
+/// (`(I + 1) · O` of them): the same sums in the same order as the general pass.
+#[inline]
+fn fixed_layer<const I: usize, const O: usize>(columns: &[f32], x: &[f32; I], steepness: f32) -> [f32; O] {
+    let columns = &columns[..(I + 1) * O];
+    let mut sums: [f32; O] = std::array::from_fn(|j| columns[j]);
+    for (column, &x) in columns[O..].chunks_exact(O).zip(x) {
+        for (s, &w) in sums.iter_mut().zip(column) {
+            *s = *s + w * x;
+        }
+    }
+    sums.map(|s| sigmoid(s, steepness))
 }
 
 /// Two activation buffers for [`Network::forward`], reused between steps so a forward pass
