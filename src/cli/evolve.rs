@@ -468,7 +468,7 @@ fn evolve_loop(
             .install(|| state.advance_ranked(evaluator, &config.ga, config.champions, config.seed, keep))
             .map_err(runtime)?;
         let seconds = t.elapsed().as_secs_f64();
-        folder.save_generation(&stats, seconds, &state, saved).map_err(folder_failure)?;
+        folder.save_generation_behind(&stats, seconds, &state, saved).map_err(folder_failure)?;
         tracing::info!(
             generation = stats.generation + 1,
             best = stats.best,
@@ -500,6 +500,7 @@ fn evolve_loop(
             }
         }
     }
+    folder.settle().map_err(folder_failure)?;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }

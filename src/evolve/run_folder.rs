@@ -21,7 +21,7 @@ use super::checkpoint::{self, CheckpointError, write_atomically};
 use super::config::{RunConfig, shell_quote};
 use super::evaluate::Evaluator;
 use super::evolution::{GenerationStats, State, best_paths, log_row, log_up_to};
-use crate::controller::Network;
+use crate::controller::{NetFile, Network};
 use crate::render::csv::LOG_HEADER;
 use crate::render::{self, Trajectory};
 use crate::sim::{IrSpec, RobotSpec};
@@ -46,6 +46,30 @@ pub struct RunFolder {
     config: RunConfig,
     /// The fitness of the network in `best.net`.
     best_saved: Option<f64>,
+    /// The last generation's `best.net` and checkpoint, being written behind the run
+    /// ([`RunFolder::save_generation_behind`]).
+    writing: Option<Writing>,
+}
+
+/// A generation's `best.net` and checkpoint being written on a thread of their own.
+#[derive(Debug)]
+struct Writing {
+    /// The thread: what could not be written, if anything.
+    thread: std::thread::JoinHandle<Result<(), String>>,
+    /// The length of `log.csv` before the generation's row.
+    log_len: u64,
+    /// The generations the checkpoint before it has.
+    saved: u32,
+}
+
+impl Drop for RunFolder {
+    /// A write still under way is finished (its error, if any, was for
+    /// [`RunFolder::settle`] to report).
+    fn drop(&mut self) {
+        if let Some(w) = self.writing.take() {
+            let _ = w.thread.join();
+        }
+    }
 }
 
 /// A run folder resumed from its checkpoint.
@@ -207,7 +231,7 @@ impl RunFolder {
                 config.command_line(&absolute(world_path).display().to_string(), &absolute(dir).display().to_string())
             )));
         }
-        Ok((Self { dir: dir.to_path_buf(), config, best_saved: None }, state))
+        Ok((Self { dir: dir.to_path_buf(), config, best_saved: None, writing: None }, state))
     }
 
     /// The run in `dir`, whose `config` (read by [`RunFolder::read_config`]) the caller may
@@ -261,7 +285,11 @@ impl RunFolder {
             write(&dir.join("config"), config.to_text())?;
         }
         let best_saved = state.best.as_ref().map(|b| b.fitness);
-        Ok(Resumed { folder: Self { dir: dir.to_path_buf(), config, best_saved }, state, version: saved.version })
+        Ok(Resumed {
+            folder: Self { dir: dir.to_path_buf(), config, best_saved, writing: None },
+            state,
+            version: saved.version,
+        })
     }
 
     /// The folder.
@@ -291,7 +319,8 @@ impl RunFolder {
     /// when the best changed, then the checkpoint of `state` (which has just finished the
     /// generation `saved`). If one cannot be written (a full disk), the log loses the row
     /// again, so the folder is as the last good checkpoint left it, and resuming redoes this
-    /// generation exactly.
+    /// generation exactly. A write still under way ([`RunFolder::save_generation_behind`]) is
+    /// finished first.
     ///
     /// # Errors
     /// [`RunFolderError::Files`]: what could not be written, and the command that continues.
@@ -302,6 +331,67 @@ impl RunFolder {
         state: &State,
         saved: u32,
     ) -> Result<(), RunFolderError> {
+        self.settle()?;
+        let log_len = self.append_row(stats, seconds, saved)?;
+        let written = self.best_net(state).and_then(|best| {
+            if let Some((path, file, fitness)) = best {
+                file.save(&path).map_err(|e| e.to_string())?;
+                self.best_saved = Some(fitness);
+            }
+            self.save_checkpoint(state)
+        });
+        written.map_err(|what| self.cut_log(log_len, what, saved))
+    }
+
+    /// [`RunFolder::save_generation`], with `best.net` and the checkpoint written on a thread
+    /// of their own while the run goes on: each is written to the disk (fsync) before it
+    /// replaces the file before, which makes the caller wait as long as the disk does, longer
+    /// than a generation may take. The log's row is written at once; a write still under way
+    /// is finished first, and an error of the last generation's files is reported here (or by
+    /// [`RunFolder::settle`]), the log cut back to that generation's checkpoint, as
+    /// [`RunFolder::save_generation`] leaves it. Until then a crash leaves the checkpoint
+    /// before, with the log's rows after it, which resuming cuts off and redoes exactly.
+    ///
+    /// # Errors
+    /// As [`RunFolder::save_generation`], for this generation's row or the last one's files.
+    pub fn save_generation_behind(
+        &mut self,
+        stats: &GenerationStats,
+        seconds: f64,
+        state: &State,
+        saved: u32,
+    ) -> Result<(), RunFolderError> {
+        self.settle()?;
+        let log_len = self.append_row(stats, seconds, saved)?;
+        let best = self.best_net(state).map_err(|what| self.cut_log(log_len, what, saved))?;
+        if let Some((_, _, fitness)) = &best {
+            self.best_saved = Some(*fitness);
+        }
+        let (path, state) = (self.dir.join("checkpoint"), state.clone());
+        let thread = std::thread::spawn(move || {
+            if let Some((path, file, _)) = best {
+                file.save(&path).map_err(|e| e.to_string())?;
+            }
+            checkpoint::save(&path, &state).map_err(|e| format!("cannot write {e}"))
+        });
+        self.writing = Some(Writing { thread, log_len, saved });
+        Ok(())
+    }
+
+    /// Wait for the files [`RunFolder::save_generation_behind`] is writing; call it before the
+    /// run's end and before saying a checkpoint is saved.
+    ///
+    /// # Errors
+    /// As [`RunFolder::save_generation`]: they could not be written (the log is cut back).
+    pub fn settle(&mut self) -> Result<(), RunFolderError> {
+        let Some(w) = self.writing.take() else { return Ok(()) };
+        let written =
+            w.thread.join().unwrap_or_else(|_| Err("the thread writing the checkpoint stopped unexpectedly".into()));
+        written.map_err(|what| self.cut_log(w.log_len, what, w.saved))
+    }
+
+    /// Append the `log.csv` row of `stats`; returns the log's length before it.
+    fn append_row(&self, stats: &GenerationStats, seconds: f64, saved: u32) -> Result<u64, RunFolderError> {
         let log_path = self.dir.join("log.csv");
         let mut log = std::fs::OpenOptions::new()
             .append(true)
@@ -311,22 +401,25 @@ impl RunFolder {
             .metadata()
             .map_err(|e| stopped_by_write(format!("cannot read {}: {e}", log_path.display()), &self.dir, saved))?
             .len();
-        let written = (|| {
-            writeln!(log, "{}", log_row(stats, seconds))
-                .and_then(|()| log.flush())
-                .map_err(|e| format!("cannot write {}: {e}", log_path.display()))?;
-            if let Some(b) = &state.best
-                && self.best_saved != Some(b.fitness)
-            {
-                self.save_net("best.net", &b.genome, b.fitness, b.generation)?;
-                self.best_saved = Some(b.fitness);
-            }
-            self.save_checkpoint(state)
-        })();
-        written.map_err(|what| {
-            let _ = log.set_len(log_len);
-            stopped_by_write(what, &self.dir, saved)
-        })
+        writeln!(log, "{}", log_row(stats, seconds))
+            .and_then(|()| log.flush())
+            .map_err(|e| self.cut_log(log_len, format!("cannot write {}: {e}", log_path.display()), saved))?;
+        Ok(log_len)
+    }
+
+    /// `log.csv` cut back to `log_len` bytes after `what` failed: the error that says so.
+    fn cut_log(&self, log_len: u64, what: String, saved: u32) -> RunFolderError {
+        let log = std::fs::OpenOptions::new().write(true).open(self.dir.join("log.csv"));
+        let _ = log.and_then(|log| log.set_len(log_len));
+        stopped_by_write(what, &self.dir, saved)
+    }
+
+    /// `best.net`'s path and file, and the fitness, when the best of `state` is not the one
+    /// saved.
+    fn best_net(&self, state: &State) -> Result<Option<(PathBuf, NetFile, f64)>, String> {
+        let Some(b) = state.best.as_ref().filter(|b| self.best_saved != Some(b.fitness)) else { return Ok(None) };
+        let (path, file) = self.net("best.net", &b.genome, b.fitness, b.generation)?;
+        Ok(Some((path, file, b.fitness)))
     }
 
     /// The end of a run that has all its generations: `last.net` (the last generation's
@@ -372,9 +465,15 @@ impl RunFolder {
     }
 
     fn save_net(&self, name: &str, genome: &[f32], fitness: f64, generation: u32) -> Result<(), String> {
+        let (path, file) = self.net(name, genome, fitness, generation)?;
+        file.save(&path).map_err(|e| e.to_string())
+    }
+
+    /// The network file `name` of the folder: its path and contents.
+    fn net(&self, name: &str, genome: &[f32], fitness: f64, generation: u32) -> Result<(PathBuf, NetFile), String> {
         let path = self.dir.join(name);
         let file = self.config.net_file(genome, fitness, generation).map_err(|e| format!("{}: {e}", path.display()))?;
-        file.save(&path).map_err(|e| e.to_string())
+        Ok((path, file))
     }
 }
 
