@@ -259,11 +259,7 @@ impl Network {
             let (bias, layer) = layer.split_at(n_out);
             let sums = &mut next[..n_out];
             sums.copy_from_slice(bias);
-            for (column, &x) in layer.chunks_exact(n_out).zip(&current[..n_in]) {
-                for (s, &w) in sums.iter_mut().zip(column) {
-                    *s = *s + w * x;
-                }
-            }
+            add_columns(sums, layer, &current[..n_in]);
             for s in sums {
                 *s = sigmoid(*s, self.steepness);
             }
@@ -279,12 +275,20 @@ impl Network {
 fn fixed_layer<const I: usize, const O: usize>(columns: &[f32], x: &[f32; I], steepness: f32) -> [f32; O] {
     let columns = &columns[..(I + 1) * O];
     let mut sums: [f32; O] = std::array::from_fn(|j| columns[j]);
-    for (column, &x) in columns[O..].chunks_exact(O).zip(x) {
+    add_columns(&mut sums, &columns[O..], x);
+    sums.map(|s| sigmoid(s, steepness))
+}
+
+/// Add to each of `sums` its neuron's `w_{j,i} x_i`, input after input: `columns` holds, for
+/// each input `i` in order, the weights of the `sums.len()` neurons (a layer's [`columns`]
+/// after the biases).
+#[inline(always)]
+fn add_columns(sums: &mut [f32], columns: &[f32], x: &[f32]) {
+    for (column, &x) in columns.chunks_exact(sums.len()).zip(x) {
         for (s, &w) in sums.iter_mut().zip(column) {
-            *s = *s + w * x;
+            *s += w * x;
         }
     }
-    sums.map(|s| sigmoid(s, steepness))
 }
 
 /// Two activation buffers for [`Network::forward`], reused between steps so a forward pass
