@@ -52,6 +52,7 @@ const NOT_RUN: &[(&str, &str)] = &[
     ("python tools/", "needs the Python package"),
     ("python3 tools/", "needs the Python package"),
     ("tools/bench-callgrind.sh", "needs valgrind and a release build"),
+    ("tools/bench-evolve.sh", "a benchmark: whole evolution runs, minutes"),
     (
         "yaks-rs world convert chaos.world",
         "needs a KSim 2.0 world, not shipped (tests/ksim_import.rs converts them all)",
