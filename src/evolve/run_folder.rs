@@ -60,6 +60,8 @@ struct Writing {
     log_len: u64,
     /// The generations the checkpoint before it has.
     saved: u32,
+    /// What `best.net` held before (it is again if the write fails).
+    best_before: Option<f64>,
 }
 
 impl Drop for RunFolder {
@@ -331,16 +333,8 @@ impl RunFolder {
         state: &State,
         saved: u32,
     ) -> Result<(), RunFolderError> {
-        self.settle()?;
-        let log_len = self.append_row(stats, seconds, saved)?;
-        let written = self.best_net(state).and_then(|best| {
-            if let Some((path, file, fitness)) = best {
-                file.save(&path).map_err(|e| e.to_string())?;
-                self.best_saved = Some(fitness);
-            }
-            self.save_checkpoint(state)
-        });
-        written.map_err(|what| self.cut_log(log_len, what, saved))
+        self.save_generation_behind(stats, seconds, state, saved)?;
+        self.settle()
     }
 
     /// [`RunFolder::save_generation`], with `best.net` and the checkpoint written on a thread
@@ -364,6 +358,7 @@ impl RunFolder {
         self.settle()?;
         let log_len = self.append_row(stats, seconds, saved)?;
         let best = self.best_net(state).map_err(|what| self.cut_log(log_len, what, saved))?;
+        let best_before = self.best_saved;
         if let Some((_, _, fitness)) = &best {
             self.best_saved = Some(*fitness);
         }
@@ -374,7 +369,7 @@ impl RunFolder {
             }
             checkpoint::save(&path, &state).map_err(|e| format!("cannot write {e}"))
         });
-        self.writing = Some(Writing { thread, log_len, saved });
+        self.writing = Some(Writing { thread, log_len, saved, best_before });
         Ok(())
     }
 
@@ -387,7 +382,10 @@ impl RunFolder {
         let Some(w) = self.writing.take() else { return Ok(()) };
         let written =
             w.thread.join().unwrap_or_else(|_| Err("the thread writing the checkpoint stopped unexpectedly".into()));
-        written.map_err(|what| self.cut_log(w.log_len, what, w.saved))
+        written.map_err(|what| {
+            self.best_saved = w.best_before;
+            self.cut_log(w.log_len, what, w.saved)
+        })
     }
 
     /// Append the `log.csv` row of `stats`; returns the log's length before it.
