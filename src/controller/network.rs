@@ -118,6 +118,26 @@ pub struct Network {
     layers: Vec<usize>,
     steepness: f32,
     weights: Vec<f32>,
+    /// The same weights, each layer column by column (see [`columns`]), the order
+    /// [`Network::forward`] reads them in.
+    columns: Vec<f32>,
+}
+
+/// The weights of every layer in the order a forward pass reads them: a layer's `n_out`
+/// biases, then for each input `i` in order the `n_out` weights `w_{j,i}` of the receiving
+/// neurons `j`. Reading them so, the pass updates all of a layer's sums at once, input after
+/// input (independent sums a compiler can put side by side in vector lanes), while each sum
+/// still adds its terms in the documented order: the same bits as neuron after neuron.
+fn columns(layers: &[usize], weights: &[f32]) -> Vec<f32> {
+    let mut columns = Vec::with_capacity(weights.len());
+    let mut rest = weights;
+    for pair in layers.windows(2) {
+        let (n_in, n_out) = (pair[0], pair[1]);
+        let (layer, tail) = rest.split_at((n_in + 1) * n_out);
+        rest = tail;
+        columns.extend((0..=n_in).flat_map(|i| layer.iter().skip(i).step_by(n_in + 1)));
+    }
+    columns
 }
 
 impl Network {
@@ -150,7 +170,8 @@ impl Network {
             return Err(NetworkError::WeightCount { layers, expected, got: weights.len() });
         }
         Self::check_weights(&weights)?;
-        Ok(Self { layers, steepness, weights })
+        let columns = columns(&layers, &weights);
+        Ok(Self { layers, steepness, weights, columns })
     }
 
     /// Whether every weight is a finite number: the check of [`Network::new`], also run on
@@ -230,21 +251,53 @@ impl Network {
         if b.len() < width {
             b.resize(width, 0.0);
         }
+        if let ([8, 4, 2], Some(input)) = (self.layers.as_slice(), input.first_chunk::<8>()) {
+            // The paper's 8-4-2, with sizes the compiler knows: the same sums, unrolled.
+            let (hidden, output) = self.columns.split_at(Network::weight_count(&[8, 4]));
+            let hidden: [f32; 4] = fixed_layer(hidden, input, self.steepness);
+            let output: [f32; 2] = fixed_layer(output, &hidden, self.steepness);
+            a[..2].copy_from_slice(&output);
+            return &a[..2];
+        }
         let (mut current, mut next) = (a, b);
         current[..input.len()].copy_from_slice(input);
-        let mut weights = self.weights.as_slice();
+        let mut columns = self.columns.as_slice();
         for pair in self.layers.windows(2) {
             let (n_in, n_out) = (pair[0], pair[1]);
-            let (layer, rest) = weights.split_at((n_in + 1) * n_out);
-            weights = rest;
-            let x = &current[..n_in];
-            for (y, row) in next[..n_out].iter_mut().zip(layer.chunks_exact(n_in + 1)) {
-                let xi = row[1..].iter().zip(x).fold(row[0], |s, (w, x)| s + w * x);
-                *y = sigmoid(xi, self.steepness);
+            let (layer, rest) = columns.split_at((n_in + 1) * n_out);
+            columns = rest;
+            let (bias, layer) = layer.split_at(n_out);
+            let sums = &mut next[..n_out];
+            sums.copy_from_slice(bias);
+            add_columns(sums, layer, &current[..n_in]);
+            for s in sums {
+                *s = sigmoid(*s, self.steepness);
             }
             std::mem::swap(&mut current, &mut next);
         }
         &current[..self.outputs()]
+    }
+}
+
+/// One layer of `I` inputs and `O` neurons of [`Network::forward`], from its [`columns`]
+/// (`(I + 1) · O` of them): the same sums in the same order as the general pass.
+#[inline]
+fn fixed_layer<const I: usize, const O: usize>(columns: &[f32], x: &[f32; I], steepness: f32) -> [f32; O] {
+    let columns = &columns[..(I + 1) * O];
+    let mut sums: [f32; O] = std::array::from_fn(|j| columns[j]);
+    add_columns(&mut sums, &columns[O..], x);
+    sums.map(|s| sigmoid(s, steepness))
+}
+
+/// Add to each of `sums` its neuron's `w_{j,i} x_i`, input after input: `columns` holds, for
+/// each input `i` in order, the weights of the `sums.len()` neurons (a layer's [`columns`]
+/// after the biases).
+#[inline(always)]
+fn add_columns(sums: &mut [f32], columns: &[f32], x: &[f32]) {
+    for (column, &x) in columns.chunks_exact(sums.len()).zip(x) {
+        for (s, &w) in sums.iter_mut().zip(column) {
+            *s += w * x;
+        }
     }
 }
 
