@@ -7,14 +7,15 @@ use std::sync::Arc;
 
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
-use super::simulator::{Episode, Fixed, Shared, new_episode};
+use super::robot::PyRobot;
+use super::simulator::{EpisodeState, Shared, Tracked, start_index};
 use super::world::PyWorld;
 use super::{RobotArgs, RobotKeyword, experiment, value_error};
-use crate::controller::control_step;
 use crate::evolve::fitness::{Experiment, Fitness};
 use crate::robot::{IR_COUNT, Robot, normalise};
-use crate::sim::{Body, SimConfig, StartChoice};
+use crate::sim::{Body, RobotSpec, SimConfig, StartChoice};
 
 /// The reward of one step: the paper's fitness gain of the step ([`Fitness::gain`] on the
 /// readings the controller saw and the wheel speeds driven, pulse units over twice the full
@@ -53,14 +54,18 @@ pub fn step_reward(
 /// `(readings N x 8, rewards N, terminated N, truncated N)`: terminated on a hit, truncated
 /// at the step limit `steps` (default: the experiment's, 200 for avoid-walls, 1000 for the
 /// maze). A robot keeps its episode until `reset(i, seed)`; robots not `active` stand still.
+///
+/// Pickled (and copied) whole, as `yaks.Simulator` is: every robot's episode is replayed.
 #[pyclass(module = "yaks")]
 pub struct BatchSimulator {
+    world: Py<PyWorld>,
+    spec: RobotSpec,
     shared: Arc<Shared>,
     config: SimConfig,
     experiment: Experiment,
     steps: u64,
     start: StartChoice,
-    robots: Vec<Episode>,
+    robots: Vec<Tracked>,
 }
 
 #[pymethods]
@@ -72,7 +77,7 @@ impl BatchSimulator {
         max_speed=None, motor_noise=None, wall_table=None, cylinder_table=None, robot_file=None, variation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        world: &PyWorld,
+        world: Bound<'_, PyWorld>,
         count: usize,
         experiment: Option<&str>,
         steps: Option<u64>,
@@ -89,18 +94,19 @@ impl BatchSimulator {
         let hardware =
             RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation }
                 .hardware()?;
-        let experiment = self::experiment(experiment, &world.world)?;
+        let loaded = world.get();
+        let experiment = self::experiment(experiment, &loaded.world)?;
         let steps = steps.unwrap_or(experiment.defaults().steps);
         if steps == 0 {
             return Err(value_error("steps must be at least 1"));
         }
-        let scene = world.scene(Body::new(hardware.config.model).scene_reach_mm(&*hardware.ir));
-        let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
+        let scene = loaded.scene(Body::new(hardware.config.model).scene_reach_mm(&*hardware.ir));
+        let shared = Arc::new(Shared { world: Arc::clone(&loaded.world), scene, ir: hardware.ir });
         let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };
         let start = start.map_or(StartChoice::Random, StartChoice::Index);
         let robots =
-            (0..count).map(|i| new_episode(&shared, &config, start, i as u64)).collect::<PyResult<Vec<_>>>()?;
-        Ok(Self { shared, config, experiment, steps, start, robots })
+            (0..count).map(|i| Tracked::new(&shared, &config, start, i as u64)).collect::<PyResult<Vec<_>>>()?;
+        Ok(Self { world: world.unbind(), spec: hardware.spec, shared, config, experiment, steps, start, robots })
     }
 
     /// The number of robots.
@@ -132,7 +138,7 @@ impl BatchSimulator {
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let count = self.robots.len();
         let start = start.map_or(self.start, StartChoice::Index);
-        let episode = new_episode(&self.shared, &self.config, start, seed)?;
+        let episode = Tracked::new(&self.shared, &self.config, start, seed)?;
         let slot =
             self.robots.get_mut(index).ok_or_else(|| value_error(format!("robot {index} of {count}: out of range")))?;
         *slot = episode;
@@ -152,7 +158,7 @@ impl BatchSimulator {
         self.robots
             .iter()
             .map(|r| {
-                let p = r.borrow_dependent().pose();
+                let p = r.robot().pose();
                 (p.x_mm, p.y_mm, p.heading_rad.to_degrees())
             })
             .collect()
@@ -161,7 +167,7 @@ impl BatchSimulator {
     /// Every robot's steps since its reset.
     #[getter]
     fn steps_taken(&self) -> Vec<u64> {
-        self.robots.iter().map(|r| r.borrow_dependent().steps()).collect()
+        self.robots.iter().map(|r| r.robot().steps()).collect()
     }
 
     /// One 100 ms step of every robot (of the `active` ones, if given) at wheel speeds
@@ -219,24 +225,48 @@ impl BatchSimulator {
             PyArray1::from_iter(py, results.iter().map(|r| r.2)),
         ))
     }
+
+    /// The constructor's arguments for a copy (pickle protocol 2 and later, `copy`): the
+    /// world and the robot count, the robot as a `yaks.Robot`, the options.
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<((Py<PyWorld>, usize), Bound<'py, PyDict>)> {
+        let options = PyDict::new(py);
+        options.set_item("robot", PyRobot { spec: self.spec.clone() })?;
+        options.set_item("experiment", self.experiment.name())?;
+        options.set_item("steps", self.steps)?;
+        options.set_item("start", start_index(self.start))?;
+        options.set_item("variation", self.config.variation.to_string())?;
+        Ok(((self.world.clone_ref(py), self.robots.len()), options))
+    }
+
+    /// Every robot's episode so far, as `Simulator.__getstate__` gives one.
+    fn __getstate__<'py>(&self, py: Python<'py>) -> Vec<EpisodeState<'py>> {
+        self.robots.iter().map(|r| r.state(py)).collect()
+    }
+
+    /// Replays the episodes of `__getstate__`.
+    fn __setstate__(&mut self, state: Vec<(Option<usize>, u64, Vec<u8>)>) -> PyResult<()> {
+        if state.len() != self.robots.len() {
+            return Err(value_error(format!("{} episodes for {} robots", state.len(), self.robots.len())));
+        }
+        self.robots =
+            state.into_iter().map(|s| Tracked::replay(&self.shared, &self.config, s)).collect::<PyResult<_>>()?;
+        Ok(())
+    }
 }
 
 /// A robot's normalised readings.
-fn readings(episode: &Episode) -> [f32; IR_COUNT] {
-    normalise(&episode.borrow_dependent().proximity())
+fn readings(episode: &Tracked) -> [f32; IR_COUNT] {
+    normalise(&episode.robot().proximity())
 }
 
 /// One step of one robot: (reward, hit, step limit reached without a hit).
-fn step_one(episode: &mut Episode, left: f32, right: f32, experiment: Experiment, limit: u64) -> (f64, bool, bool) {
-    let (left, right) = if left.is_finite() && right.is_finite() { (left, right) } else { (0.0, 0.0) };
-    episode.with_dependent_mut(|_, robot| {
-        let visits = robot.zones().total_visits();
-        let max_speed = robot.max_speed();
-        let Ok(s) = control_step(robot, &mut Fixed(left, right));
-        let new_visits = robot.zones().total_visits() - visits;
-        let zones = if experiment == Experiment::Maze { f64::from(new_visits) } else { 0.0 };
-        let reward = reward(experiment, &s.proximity, s.units, max_speed, limit) + zones;
-        let hit = s.outcome.hit;
-        (reward, hit, !hit && robot.steps() >= limit)
-    })
+fn step_one(episode: &mut Tracked, left: f32, right: f32, experiment: Experiment, limit: u64) -> (f64, bool, bool) {
+    let visits = episode.robot().zones().total_visits();
+    let s = episode.step(left, right);
+    let robot = episode.robot();
+    let new_visits = robot.zones().total_visits() - visits;
+    let zones = if experiment == Experiment::Maze { f64::from(new_visits) } else { 0.0 };
+    let reward = reward(experiment, &s.proximity, s.units, robot.max_speed(), limit) + zones;
+    let hit = s.outcome.hit;
+    (reward, hit, !hit && robot.steps() >= limit)
 }

@@ -20,7 +20,9 @@ create_exception!(
 );
 
 /// A feed-forward network (the paper's controller) with its provenance, as a `.net` file
-/// holds it: 8 normalised readings in, two wheel speeds in [-0.5, 0.5] out.
+/// holds it: 8 normalised readings in, two wheel speeds in [-0.5, 0.5] out. Two networks are
+/// equal when their layers, steepness, weights and provenance are; pickled as its `.net` text
+/// (which keeps every weight exactly).
 #[pyclass(name = "Network", module = "yaks")]
 pub struct PyNetwork {
     file: NetFile,
@@ -87,6 +89,13 @@ impl PyNetwork {
         Self::from_file(file)
     }
 
+    /// The network of a `.net` file's text; raises `yaks.NetError` with the line at fault.
+    #[staticmethod]
+    fn from_text(text: &str) -> PyResult<Self> {
+        let file = NetFile::parse(text).map_err(|e| NetError::new_err(e.to_string()))?;
+        Self::from_file(file)
+    }
+
     /// Write the `.net` file (atomically, as the CLI does); raises `yaks.NetError`.
     fn save(&self, path: PathBuf) -> PyResult<()> {
         self.file.save(&path).map_err(|e| NetError::new_err(e.to_string()))
@@ -141,6 +150,15 @@ impl PyNetwork {
             )));
         }
         Ok(self.controller.speeds(&proximity))
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.file == other.file
+    }
+
+    /// Pickled as `Network.from_text(network.to_text())`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        Ok((slf.get_type().getattr("from_text")?, (slf.borrow().to_text(),)))
     }
 
     fn __repr__(&self) -> String {

@@ -5,15 +5,17 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
 use self_cell::self_cell;
 
+use super::robot::PyRobot;
 use super::world::PyWorld;
 use super::{RobotArgs, RobotKeyword, experiment, value_error};
-use crate::controller::{Controller, control_step};
+use crate::controller::{ControlStep, Controller, control_step};
 use crate::evolve::fitness::Experiment;
 use crate::robot::{Proximity, normalise};
 use crate::sim::sensor::SensorModel;
-use crate::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
+use crate::sim::{Body, RobotSpec, Scene, SimConfig, SimRobot, StartChoice};
 use crate::world::World;
 
 /// What every episode of a simulator reads: the world, its scene, the IR model.
@@ -27,7 +29,7 @@ type Robot<'a> = SimRobot<'a>;
 
 self_cell!(
     /// A robot together with the world it borrows, so that a Python object can own both.
-    pub(super) struct Episode {
+    struct Episode {
         owner: Arc<Shared>,
         #[covariant]
         dependent: Robot,
@@ -36,7 +38,7 @@ self_cell!(
 
 /// A controller that asks for the same speeds whatever it senses: the speeds given to
 /// `step`, sent through [`control_step`] exactly as a network's would be.
-pub(super) struct Fixed(pub(super) f32, pub(super) f32);
+struct Fixed(pub(super) f32, pub(super) f32);
 
 impl Controller for Fixed {
     fn speeds(&mut self, _: &Proximity) -> (f32, f32) {
@@ -50,13 +52,21 @@ impl Controller for Fixed {
 ///
 /// Readings are the 8 proximity sensors normalised to [0, 1] (raw / 1023), what a network
 /// sees; a pose is (x_mm, y_mm, heading_deg), heading counter-clockwise from +x.
+///
+/// Pickled (and copied by `copy.deepcopy`) whole: its world, robot and options, and the
+/// episode so far as its start, seed and the speeds of every step, which the copy replays;
+/// since every random draw comes from the seed, the copy is the same episode, number for
+/// number, and continues as the original would.
 #[pyclass(module = "yaks")]
 pub struct Simulator {
+    world: Py<PyWorld>,
+    spec: RobotSpec,
+    experiment: Experiment,
     shared: Arc<Shared>,
     config: SimConfig,
     start: StartChoice,
     seed: u64,
-    episode: Episode,
+    episode: Tracked,
 }
 
 #[pymethods]
@@ -75,7 +85,7 @@ impl Simulator {
         max_speed=None, motor_noise=None, wall_table=None, cylinder_table=None, robot_file=None, variation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        world: &PyWorld,
+        world: Bound<'_, PyWorld>,
         robot: Option<RobotKeyword>,
         ir: Option<&str>,
         seed: u64,
@@ -91,14 +101,15 @@ impl Simulator {
         let hardware =
             RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation }
                 .hardware()?;
-        let experiment = self::experiment(experiment, &world.world)?;
+        let loaded = world.get();
+        let experiment = self::experiment(experiment, &loaded.world)?;
         let reach_mm = Body::new(hardware.config.model).scene_reach_mm(&*hardware.ir);
-        let scene = world.scene(reach_mm);
-        let shared = Arc::new(Shared { world: Arc::clone(&world.world), scene, ir: hardware.ir });
+        let scene = loaded.scene(reach_mm);
+        let shared = Arc::new(Shared { world: Arc::clone(&loaded.world), scene, ir: hardware.ir });
         let config = SimConfig { relocate_zones: experiment == Experiment::Maze, ..hardware.config };
         let start = start.map_or(StartChoice::Random, StartChoice::Index);
-        let episode = new_episode(&shared, &config, start, seed)?;
-        Ok(Self { shared, config, start, seed, episode })
+        let episode = Tracked::new(&shared, &config, start, seed)?;
+        Ok(Self { world: world.unbind(), spec: hardware.spec, experiment, shared, config, start, seed, episode })
     }
 
     /// Start the episode again: at start K (None: the simulator's start choice), with
@@ -107,7 +118,7 @@ impl Simulator {
     fn reset(&mut self, start: Option<usize>, seed: Option<u64>) -> PyResult<Vec<f32>> {
         let start = start.map_or(self.start, StartChoice::Index);
         let seed = seed.unwrap_or(self.seed);
-        self.episode = new_episode(&self.shared, &self.config, start, seed)?;
+        self.episode = Tracked::new(&self.shared, &self.config, start, seed)?;
         Ok(self.readings())
     }
 
@@ -115,14 +126,7 @@ impl Simulator {
     /// units; beyond is clamped). Returns (readings, hit, pose) at the end of the step; `hit`
     /// is whether the step ended in contact (the CLI's episodes end there).
     fn step(&mut self, left: f32, right: f32) -> (Vec<f32>, bool, (f64, f64, f64)) {
-        if !(left.is_finite() && right.is_finite()) {
-            // NaN speeds would reach the pulse conversion; stand still instead.
-            return self.step(0.0, 0.0);
-        }
-        let hit = self.episode.with_dependent_mut(|_, robot| {
-            let Ok(s) = control_step(robot, &mut Fixed(left, right));
-            s.outcome.hit
-        });
+        let hit = self.episode.step(left, right).outcome.hit;
         (self.readings(), hit, self.pose())
     }
 
@@ -141,14 +145,14 @@ impl Simulator {
     /// (x_mm, y_mm, heading_deg) now.
     #[getter]
     fn pose(&self) -> (f64, f64, f64) {
-        let p = self.episode.borrow_dependent().pose();
+        let p = self.episode.robot().pose();
         (p.x_mm, p.y_mm, p.heading_rad.to_degrees())
     }
 
     /// Zone visits so far, all zones together.
     #[getter]
     fn zone_visits(&self) -> u32 {
-        self.episode.borrow_dependent().zones().total_visits()
+        self.episode.robot().zones().total_visits()
     }
 
     /// The zones entered in the last step, as (zone index in world order, x_mm, y_mm of its
@@ -156,20 +160,20 @@ impl Simulator {
     /// visited (the trajectory CSV's `zone_entries` column).
     #[getter]
     fn zones_entered(&self) -> Vec<(usize, f64, f64)> {
-        let zones = self.episode.borrow_dependent().zones();
+        let zones = self.episode.robot().zones();
         zones.entered(0).iter().map(|e| (e.zone, e.center.x_mm, e.center.y_mm)).collect()
     }
 
     /// Steps taken since the reset.
     #[getter]
     fn steps(&self) -> u64 {
-        self.episode.borrow_dependent().steps()
+        self.episode.robot().steps()
     }
 
     /// The world start the episode began at (None: a random free pose).
     #[getter]
     fn start_index(&self) -> Option<usize> {
-        self.episode.borrow_dependent().start_index()
+        self.episode.robot().start_index()
     }
 
     /// Full speed, pulse units: what a speed of 0.5 becomes (`max_speed`, else the robot
@@ -182,22 +186,112 @@ impl Simulator {
     /// The wheel speeds last sent, pulse units (the trajectory CSV's left, right).
     #[getter]
     fn speed_units(&self) -> (i32, i32) {
-        self.episode.borrow_dependent().speed_units()
+        self.episode.robot().speed_units()
+    }
+
+    /// The constructor's arguments for a copy (pickle protocol 2 and later, `copy`): the
+    /// world, the robot as a `yaks.Robot` (with its full speed), the options.
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<((Py<PyWorld>,), Bound<'py, PyDict>)> {
+        let options = PyDict::new(py);
+        options.set_item("robot", PyRobot { spec: self.spec.clone() })?;
+        options.set_item("seed", self.seed)?;
+        options.set_item("start", start_index(self.start))?;
+        options.set_item("experiment", self.experiment.name())?;
+        options.set_item("variation", self.config.variation.to_string())?;
+        Ok(((self.world.clone_ref(py),), options))
+    }
+
+    /// The episode so far: (start index or None, seed, speeds of every step as bytes).
+    fn __getstate__<'py>(&self, py: Python<'py>) -> EpisodeState<'py> {
+        self.episode.state(py)
+    }
+
+    /// Replays the episode of `__getstate__`.
+    fn __setstate__(&mut self, state: (Option<usize>, u64, Vec<u8>)) -> PyResult<()> {
+        self.episode = Tracked::replay(&self.shared, &self.config, state)?;
+        Ok(())
     }
 }
 
 impl Simulator {
     fn raw(&self) -> crate::robot::ProximityRaw {
-        self.episode.borrow_dependent().proximity()
+        self.episode.robot().proximity()
     }
 }
 
-pub(super) fn new_episode(
-    shared: &Arc<Shared>,
-    config: &SimConfig,
+/// A start choice as the `start` keyword gives it (None: at random).
+pub(super) fn start_index(start: StartChoice) -> Option<usize> {
+    match start {
+        StartChoice::Index(k) => Some(k),
+        StartChoice::Random => None,
+    }
+}
+
+/// An episode pickled: (start index or None, seed, the speeds of every step, (left, right)
+/// as little-endian float32 pairs).
+pub(super) type EpisodeState<'py> = (Option<usize>, u64, Bound<'py, PyBytes>);
+
+/// An episode with what makes it again: its start, seed and the speeds of every step since.
+/// Every random draw of an episode comes from its seed, so replaying the speeds from the same
+/// start and seed gives the same episode, number for number: that is how a simulator is
+/// pickled, whatever its state holds (pose, motor lag, sensor and motor noise streams, zones
+/// visited and moved).
+pub(super) struct Tracked {
+    episode: Episode,
     start: StartChoice,
     seed: u64,
-) -> PyResult<Episode> {
+    /// The speeds of every step so far, (left, right) as driven.
+    speeds: Vec<(f32, f32)>,
+}
+
+impl Tracked {
+    /// A new episode at `start` with `seed`.
+    pub(super) fn new(shared: &Arc<Shared>, config: &SimConfig, start: StartChoice, seed: u64) -> PyResult<Self> {
+        Ok(Self { episode: new_episode(shared, config, start, seed)?, start, seed, speeds: Vec::new() })
+    }
+
+    /// The robot now.
+    pub(super) fn robot(&self) -> &SimRobot<'_> {
+        self.episode.borrow_dependent()
+    }
+
+    /// One 100 ms step at wheel speeds (left, right) through [`control_step`], as a network's
+    /// would be driven; NaN or infinite speeds stand still (0, 0).
+    pub(super) fn step(&mut self, left: f32, right: f32) -> ControlStep {
+        let (left, right) = if left.is_finite() && right.is_finite() { (left, right) } else { (0.0, 0.0) };
+        self.speeds.push((left, right));
+        self.episode.with_dependent_mut(|_, robot| {
+            let Ok(s) = control_step(robot, &mut Fixed(left, right));
+            s
+        })
+    }
+
+    /// What makes the episode again (see [`EpisodeState`]).
+    pub(super) fn state<'py>(&self, py: Python<'py>) -> EpisodeState<'py> {
+        let bytes: Vec<u8> =
+            self.speeds.iter().flat_map(|&(l, r)| [l.to_le_bytes(), r.to_le_bytes()]).flatten().collect();
+        (start_index(self.start), self.seed, PyBytes::new(py, &bytes))
+    }
+
+    /// The episode of a [`Tracked::state`], replayed.
+    pub(super) fn replay(
+        shared: &Arc<Shared>,
+        config: &SimConfig,
+        (start, seed, speeds): (Option<usize>, u64, Vec<u8>),
+    ) -> PyResult<Self> {
+        if speeds.len() % 8 != 0 {
+            return Err(value_error(format!("an episode's speeds are pairs of float32, not {} bytes", speeds.len())));
+        }
+        let floats: Vec<f32> = speeds.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        let mut episode = Self::new(shared, config, start.map_or(StartChoice::Random, StartChoice::Index), seed)?;
+        for pair in floats.chunks_exact(2) {
+            episode.step(pair[0], pair[1]);
+        }
+        Ok(episode)
+    }
+}
+
+fn new_episode(shared: &Arc<Shared>, config: &SimConfig, start: StartChoice, seed: u64) -> PyResult<Episode> {
     Episode::try_new(Arc::clone(shared), |s| {
         SimRobot::new(&s.world, &s.scene, s.ir.as_ref(), config.clone(), start, seed)
     })

@@ -6,6 +6,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
+use pyo3::types::PyBytes;
 
 use crate::sim::Scene;
 use crate::world::{self, World};
@@ -20,11 +21,14 @@ create_exception!(
 );
 
 /// A world (Yaks-style or KSim 2.0, detected from the content). Coordinates in mm, x to the
-/// right, y up; headings in degrees counter-clockwise from +x.
+/// right, y up; headings in degrees counter-clockwise from +x. Pickled as the bytes of its
+/// file (and its `.path`), which `World.from_bytes` reads again.
 #[pyclass(name = "World", module = "yaks", frozen)]
 pub struct PyWorld {
     pub(super) world: Arc<World>,
     path: String,
+    /// The bytes it was read from.
+    source: Vec<u8>,
     /// The scenes built so far, by reach (its f32 bits): built once, as the CLI does once per
     /// run, rather than on every `evaluate` call.
     scenes: Mutex<Vec<(u32, Arc<Scene>)>>,
@@ -46,7 +50,19 @@ impl PyWorld {
 impl PyWorld {
     /// `World.load`, for the other classes.
     pub(super) fn load_path(py: Python<'_>, path: &std::path::Path) -> PyResult<Self> {
-        Self::from_result(py, world::load(path), path.display().to_string())
+        let shown = path.display().to_string();
+        match std::fs::read(path) {
+            Ok(bytes) => Self::parse(py, bytes, shown),
+            Err(source) => {
+                Self::from_result(py, Err(world::WorldError::Io { path: shown.clone(), source }), shown, vec![])
+            }
+        }
+    }
+
+    /// The world of the bytes of a world file, `name` standing for the file.
+    fn parse(py: Python<'_>, bytes: Vec<u8>, name: String) -> PyResult<Self> {
+        let result = world::parse_bytes(&name, &bytes).map_err(world::WorldError::Invalid);
+        Self::from_result(py, result, name, bytes)
     }
 
     /// A loaded world, or its `yaks.WorldError` with the CLI's located report.
@@ -54,9 +70,10 @@ impl PyWorld {
         py: Python<'_>,
         result: Result<(World, world::Format), world::WorldError>,
         path: String,
+        source: Vec<u8>,
     ) -> PyResult<Self> {
         match result {
-            Ok((w, _)) => Ok(Self { world: Arc::new(w), path, scenes: Mutex::default() }),
+            Ok((w, _)) => Ok(Self { world: Arc::new(w), path, source, scenes: Mutex::default() }),
             Err(e) => {
                 let (file, at) = e.location();
                 let err = WorldError::new_err(e.report());
@@ -81,10 +98,9 @@ impl PyWorld {
     /// A world from the bytes of a world file (either format); `name` stands for the file in
     /// messages and in `.path`. This is how a world travels to other machines (Ray workers).
     #[staticmethod]
-    #[pyo3(signature = (data, name="<bytes>".to_string()))]
-    fn from_bytes(py: Python<'_>, data: &[u8], name: String) -> PyResult<Self> {
-        let result = world::parse_bytes(&name, data).map_err(world::WorldError::Invalid);
-        Self::from_result(py, result, name)
+    #[pyo3(signature = (data, name="<bytes>"))]
+    fn from_bytes(py: Python<'_>, data: Vec<u8>, name: &str) -> PyResult<Self> {
+        Self::parse(py, data, name.to_string())
     }
 
     /// The file it was read from, as given.
@@ -109,6 +125,17 @@ impl PyWorld {
     #[getter]
     fn zones(&self) -> Vec<(f64, f64, f64)> {
         self.world.zones.iter().map(|z| (z.center.x_mm, z.center.y_mm, z.radius_mm)).collect()
+    }
+
+    /// The bytes of its file, as read.
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.source)
+    }
+
+    /// Pickled as `World.from_bytes(world.to_bytes(), world.path)`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>, String))> {
+        let world = slf.get();
+        Ok((slf.get_type().getattr("from_bytes")?, (world.to_bytes(slf.py()), world.path.clone())))
     }
 
     fn __repr__(&self) -> String {
