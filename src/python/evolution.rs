@@ -32,9 +32,6 @@ use crate::sim::{Body, Scene};
 /// A run's best individual for Python: (genome, score, 1-based generation).
 type PyBest<'py> = (Bound<'py, PyArray1<f32>>, f64, u32);
 
-/// The CLI's default generation count.
-const DEFAULT_GENERATIONS: u32 = 150;
-
 fn os_error(message: impl std::fmt::Display) -> PyErr {
     PyOSError::new_err(format!("{message}"))
 }
@@ -95,9 +92,9 @@ impl Evolution {
     /// `robot_file`), `log.csv` header and generation-0 checkpoint, as `evolve` does; a folder
     /// that already holds a run is refused.
     #[new]
-    #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=DEFAULT_GENERATIONS,
-        elites=GaParams::default().elites, crossover=0.7, mutation=0.7, mutation_rate=GaParams::default().mutation_rate,
-        mutation_sigma=None, init_range=GaParams::default().init_range, steps=None, trials=None, champions=None,
+    #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=150,
+        elites=2, crossover=0.7, mutation=0.7, mutation_rate=1.0,
+        mutation_sigma=None, init_range=1.0, steps=None, trials=None, champions=None,
         champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot=None,
         ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None, variation=None))]
     #[allow(clippy::too_many_arguments)]
