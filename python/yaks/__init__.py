@@ -8,7 +8,10 @@ the CLI's: ``World`` (a world file), ``Simulator`` (one robot stepped from Pytho
 Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in the paper.
 """
 
+from typing import Any as _Any
+
 import numpy as _np
+import numpy.typing as _npt
 
 from ._yaks import (
     BatchSimulator,
@@ -48,7 +51,7 @@ __all__ = [
 ]
 
 
-def _genomes(genomes):
+def _genomes(genomes: _npt.ArrayLike) -> _npt.NDArray[_np.float32]:
     g = _np.ascontiguousarray(genomes, dtype=_np.float32)
     if g.ndim == 1:
         g = g.reshape(1, -1)
@@ -57,7 +60,7 @@ def _genomes(genomes):
     return g
 
 
-def evaluate(world, genomes, **options):
+def evaluate(world: World, genomes: _npt.ArrayLike, **options: _Any) -> _npt.NDArray[_np.float64]:
     """The fitness of every genome (one per row), as ``yaks-rs evolve`` computes it.
 
     ``genomes`` is anything NumPy turns into an N x genes array; it is converted to float32,
@@ -74,7 +77,7 @@ def evaluate(world, genomes, **options):
     return _evaluate(world, _genomes(genomes), **options)
 
 
-def post_evaluate(world, genomes, **options):
+def post_evaluate(world: World, genomes: _npt.ArrayLike, **options: _Any) -> _npt.NDArray[_np.float64]:
     """The post-evaluation score of every genome, as ``yaks-rs evolve`` scores a generation's
     champion candidates: the mean fitness over one episode from every start of the world (six
     random starts in a world without any), ``champion_trials`` times each, on episodes fixed

@@ -21,8 +21,12 @@ evolution episode) and seeds the environment's generator; ``reset()`` then draws
 episode seed from it, as Gymnasium expects (``info["seed"]`` says which).
 """
 
+import os
+from typing import Any, SupportsFloat
+
 import gymnasium
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -33,22 +37,30 @@ import yaks
 ENV_ID = "yaks/Khepera-v0"
 _SEEDS = 2**63
 
+Observation = npt.NDArray[np.float32]
+"""The 8 normalised readings of a robot (N x 8 for the vector environment)."""
+Action = npt.NDArray[np.float32]
+"""The wheel speeds (left, right) of a robot (N x 2 for the vector environment)."""
+WorldArg = yaks.World | str | os.PathLike[str]
+"""A world: loaded, or its file."""
 
-def _world(world):
+
+def _world(world: WorldArg) -> yaks.World:
     return world if isinstance(world, yaks.World) else yaks.World.load(world)
 
 
-def _spaces():
+def _spaces() -> tuple[spaces.Box, spaces.Box]:
     return (spaces.Box(0.0, 1.0, (8,), np.float32), spaces.Box(-0.5, 0.5, (2,), np.float32))
 
 
-class KheperaEnv(gymnasium.Env):
+class KheperaEnv(gymnasium.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     """One simulated Khepera (``yaks.Simulator``) in a world; see the module's text."""
 
-    metadata = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": []}
 
-    def __init__(self, world, experiment=None, robot=None, steps=None, start=None, render_mode=None,
-                 **simulator):
+    def __init__(self, world: WorldArg, experiment: str | None = None, robot: yaks.Robot | str | None = None,
+                 steps: int | None = None, start: int | None = None, render_mode: str | None = None,
+                 **simulator: Any) -> None:
         if render_mode is not None:
             raise ValueError("yaks/Khepera-v0 draws nothing: render_mode must be None (see `yaks-rs render`)")
         self.world = _world(world)
@@ -59,16 +71,17 @@ class KheperaEnv(gymnasium.Env):
         self._sim = yaks.Simulator(self.world, robot=robot, experiment=self.experiment, start=start, **simulator)
         self.max_speed = self._sim.max_speed
         self.observation_space, self.action_space = _spaces()
-        self._readings = None
+        self._readings: Observation | None = None
 
-    def reset(self, *, seed=None, options=None):
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[Observation, dict[str, Any]]:
         super().reset(seed=seed)
         episode = int(seed) if seed is not None else int(self.np_random.integers(_SEEDS))
         start = (options or {}).get("start", self.start)
         self._readings = np.asarray(self._sim.reset(start=start, seed=episode), dtype=np.float32)
         return self._readings.copy(), {"seed": episode, "pose": self._sim.pose}
 
-    def step(self, action):
+    def step(self, action: Action) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._readings is None:
             raise RuntimeError("reset() the environment before step()")
         left, right = np.asarray(action, dtype=np.float32).reshape(2)
@@ -82,7 +95,7 @@ class KheperaEnv(gymnasium.Env):
         return self._readings.copy(), float(reward), bool(hit), bool(truncated), info
 
 
-class KheperaVectorEnv(VectorEnv):
+class KheperaVectorEnv(VectorEnv[npt.NDArray[Any], npt.NDArray[Any], npt.NDArray[Any]]):
     """``num_envs`` Kheperas in one world, all stepped by one ``yaks.BatchSimulator.step`` call.
 
     Robot i is the single environment reset with seed ``seed + i`` (``reset(seed=[...])``
@@ -91,10 +104,11 @@ class KheperaVectorEnv(VectorEnv):
     own generator as a single environment's ``reset()`` does.
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata: dict[str, Any] = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs, world, experiment=None, robot=None, steps=None, start=None, render_mode=None,
-                 **simulator):
+    def __init__(self, num_envs: int, world: WorldArg, experiment: str | None = None,
+                 robot: yaks.Robot | str | None = None, steps: int | None = None, start: int | None = None,
+                 render_mode: str | None = None, **simulator: Any) -> None:
         if render_mode is not None:
             raise ValueError("yaks/Khepera-v0 draws nothing: render_mode must be None")
         self.world = _world(world)
@@ -105,23 +119,27 @@ class KheperaVectorEnv(VectorEnv):
         self.single_observation_space, self.single_action_space = _spaces()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._rngs = [None] * self.num_envs
+        self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._ended = np.zeros(self.num_envs, dtype=bool)
         self._started = False
 
-    def _reset_one(self, i, seed, start):
+    def _reset_one(self, i: int, seed: int | None, start: int | None) -> tuple[Observation, int]:
+        rng = self._rngs[i]
         if seed is not None:
-            self._rngs[i], _ = seeding.np_random(int(seed))
+            rng, _ = seeding.np_random(int(seed))
             episode = int(seed)
         else:
-            if self._rngs[i] is None:
-                self._rngs[i], _ = seeding.np_random()
-            episode = int(self._rngs[i].integers(_SEEDS))
+            if rng is None:
+                rng, _ = seeding.np_random()
+            episode = int(rng.integers(_SEEDS))
+        self._rngs[i] = rng
         return self._batch.reset(i, episode, start), episode
 
-    def reset(self, *, seed=None, options=None):
-        super().reset(seed=seed)
+    def reset(self, *, seed: int | list[int | None] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[Observation, dict[str, Any]]:
+        super().reset(seed=seed)  # type: ignore[arg-type]  # a list seeds the generator too (NumPy's SeedSequence)
         n = self.num_envs
+        seeds: list[int | None]
         if seed is None:
             seeds = [None] * n
         elif isinstance(seed, int | np.integer):
@@ -135,19 +153,20 @@ class KheperaVectorEnv(VectorEnv):
         start = options.get("start", self.start)
         obs = self._batch.readings
         episodes = np.full(n, -1, dtype=np.int64)
-        for i in np.flatnonzero(mask):
+        for i in np.flatnonzero(mask).tolist():
             obs[i], episodes[i] = self._reset_one(i, seeds[i], start)
             self._ended[i] = False
         self._started = True
         return obs, {"seed": episodes}
 
-    def step(self, actions):
+    def step(self, actions: Action) -> tuple[Observation, npt.NDArray[np.float64], npt.NDArray[np.bool_],
+                                             npt.NDArray[np.bool_], dict[str, Any]]:
         if not self._started:
             raise RuntimeError("reset() the environments before step()")
         actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, 2)
         ended = self._ended
         obs, reward, terminated, truncated = self._batch.step(actions, ~ended)
-        for i in np.flatnonzero(ended):
+        for i in np.flatnonzero(ended).tolist():
             obs[i], _ = self._reset_one(i, None, self.start)
         self._ended = terminated | truncated
         return obs, reward, terminated, truncated, {}

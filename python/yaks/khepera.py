@@ -16,17 +16,28 @@ replaces this one; SIGKILL cannot be caught: after it the robot keeps its last s
         robot.set_speeds(0.2, 0.2); robot.wait()            # or step by step: readings(), set_speeds(), wait()
 """
 
+from __future__ import annotations
+
 import atexit
 import os
 import signal
 import threading
 import weakref
+from collections.abc import Callable
+from types import FrameType, TracebackType
+from typing import TYPE_CHECKING, Any, Literal
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+
+    from ._yaks import Network
 
 from ._yaks import KheperaDriver, KheperaError
 
 __all__ = ["Khepera", "KheperaError"]
 
-_open = weakref.WeakSet()
+_open: weakref.WeakSet[Khepera] = weakref.WeakSet()
 
 
 class Khepera:
@@ -44,18 +55,19 @@ class Khepera:
     ``is_open``.
     """
 
-    def __init__(self, port, **options):
+    def __init__(self, port: str | os.PathLike[str], **options: Any) -> None:
         self._driver = KheperaDriver(str(port), **options)
         _open.add(self)
         _watch_signals()
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:
         return getattr(self.__dict__["_driver"], name)
 
-    def __enter__(self):
+    def __enter__(self) -> Khepera:
         return self
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> Literal[False]:
         try:
             self.close()
         except KheperaError:
@@ -63,12 +75,12 @@ class Khepera:
                 raise  # else the block's own exception is the one to see
         return False
 
-    def close(self):
+    def close(self) -> None:
         """Stop the motors (``D,0,0``) and close the port; a closed robot stays closed."""
         _open.discard(self)
         self._driver.close()
 
-    def drive(self, network, steps):
+    def drive(self, network: Network, steps: int) -> list[tuple[npt.NDArray[np.uint16], tuple[int, int]]]:
         """``steps`` control steps of ``network`` (a ``yaks.Network``), as ``yaks-rs drive``
         takes them, then ``D,0,0``. Returns every step's (raw readings, (left, right) units)."""
         rows = []
@@ -79,10 +91,10 @@ class Khepera:
             self._driver.stop()
         return rows
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return repr(self._driver)
 
-    def __del__(self):
+    def __del__(self) -> None:
         driver = self.__dict__.get("_driver")
         if driver is not None:
             try:
@@ -92,7 +104,7 @@ class Khepera:
 
 
 @atexit.register
-def _stop_all():
+def _stop_all() -> None:
     """The interpreter is exiting: no robot is left driving."""
     for robot in list(_open):
         try:
@@ -104,10 +116,10 @@ def _stop_all():
 # The termination signals `yaks-rs drive` stops the robot on, besides SIGINT.
 _SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
 # Each watched signal's handler from before ours.
-_previous = {}
+_previous: dict[int, Callable[[int, FrameType | None], Any] | int] = {}
 
 
-def _watch_signals():
+def _watch_signals() -> None:
     """Install the stopping handler for SIGTERM and SIGHUP, once (see the module docstring)."""
     if threading.current_thread() is not threading.main_thread():
         return
@@ -121,11 +133,12 @@ def _watch_signals():
         signal.signal(signum, _on_signal)
 
 
-def _on_signal(signum, frame):
+def _on_signal(signum: int, frame: FrameType | None) -> None:
     """Stop every open robot (``D,0,0``, acknowledged or bounded), then pass the signal on: to
     the previous handler (the robots stay open, stopped), or to the default action (closed)."""
     previous = _previous.get(signum, signal.SIG_DFL)
-    ending = not callable(previous)
+    handler = previous if callable(previous) else None
+    ending = handler is None
     for robot in list(_open):
         try:
             if ending:
@@ -134,8 +147,8 @@ def _on_signal(signum, frame):
                 robot._driver.stop()
         except Exception:  # noqa: BLE001 - the driver has tried its bounded stop; go on
             pass
-    if not ending:
-        previous(signum, frame)
+    if handler is not None:
+        handler(signum, frame)
         return
     # End the process by the signal itself, as without this handler.
     signal.signal(signum, signal.SIG_DFL)

@@ -28,12 +28,18 @@ Ray is imported only when a run starts (``pip install ray``).
 
 import argparse
 import hashlib
+import logging
 import math
+import os
 import pathlib
 import sys
 import time
+from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 import yaks
 
@@ -46,10 +52,14 @@ EVOLVE_FLAGS = (
     "motor_noise", "robots", "robot_file", "variation",
 )
 
-_worlds = {}
+_worlds: dict[str, yaks.World] = {}
+
+_Genomes = npt.NDArray[np.float32]
+_Scores = npt.NDArray[np.float64]
+_Path = str | os.PathLike[str]
 
 
-def _world(data, name):
+def _world(data: bytes, name: str) -> yaks.World:
     """The world of these file bytes, parsed once per worker process."""
     key = hashlib.sha256(data).hexdigest()
     if key not in _worlds:
@@ -57,19 +67,21 @@ def _world(data, name):
     return _worlds[key]
 
 
-def _evaluate_batch(data, name, genomes, first, options, threads):
+def _evaluate_batch(data: bytes, name: str, genomes: _Genomes, first: int, options: dict[str, Any],
+                    threads: int) -> tuple[_Scores, float]:
     t = time.perf_counter()
     fitness = yaks.evaluate(_world(data, name), genomes, first_individual=first, threads=threads, **options)
     return fitness, time.perf_counter() - t
 
 
-def _post_batch(data, name, genomes, options, threads):
+def _post_batch(data: bytes, name: str, genomes: _Genomes, options: dict[str, Any],
+                threads: int) -> tuple[_Scores, float]:
     t = time.perf_counter()
     scores = yaks.post_evaluate(_world(data, name), genomes, threads=threads, **options)
     return scores, time.perf_counter() - t
 
 
-def _batches(n, size):
+def _batches(n: int, size: int) -> list[tuple[int, int]]:
     return [(start, min(start + size, n)) for start in range(0, n, size)]
 
 
@@ -77,12 +89,12 @@ class Timing:
     """What each generation cost: its wall time in the driver, and the time the tasks spent
     inside ``yaks.evaluate``/``yaks.post_evaluate`` (summed over tasks)."""
 
-    def __init__(self, slots):
+    def __init__(self, slots: int) -> None:
         self.slots = slots
-        self.wall_s = []
-        self.busy_s = []
+        self.wall_s: list[float] = []
+        self.busy_s: list[float] = []
 
-    def summary(self):
+    def summary(self) -> tuple[float, float, float]:
         """(mean generation s, mean evaluation s, mean overhead s): the evaluation time is the
         tasks' busy time over the slots (the generation's time on a perfectly shared cluster);
         the overhead is the rest (scheduling, transfers, breeding, files)."""
@@ -93,17 +105,18 @@ class Timing:
         return wall, busy, wall - busy
 
 
-def _init(address, num_cpus):
+def _init(address: str | None, num_cpus: int | None) -> ModuleType:
     import ray
 
     if not ray.is_initialized():
         ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
-                 logging_level="WARNING", log_to_driver=False)
+                 logging_level=logging.WARNING, log_to_driver=False)
     return ray
 
 
-def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=None, task_cpus=1, quiet=False,
-           **flags):
+def evolve(world: _Path | None, out: _Path | None = None, *, resume: _Path | None = None, address: str | None = None,
+           num_cpus: int | None = None, batch: int | None = None, task_cpus: int = 1, quiet: bool = False,
+           **flags: Any) -> tuple[yaks.Evolution, Timing]:
     """One run of ``yaks-rs evolve`` (``flags`` are its, as ``yaks.Evolution`` keywords), each
     generation's evaluations in Ray tasks of ``batch`` individuals (default: the population
     shared evenly over the cluster's CPUs), each task using ``task_cpus`` threads. Connects to
@@ -114,6 +127,8 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
     if resume is not None:
         evo = yaks.Evolution.resume(resume, generations=flags.get("generations"))
         world = evo.world_copy
+    elif world is None:
+        raise ValueError("give a world file, or a run folder to resume")
     else:
         evo = yaks.Evolution(world, out, **flags)  # bad flags fail before Ray starts
     ray = _init(address, num_cpus)
@@ -139,7 +154,7 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
         fitness = np.concatenate([f for f, _ in parts])
         busy = sum(s for _, s in parts)
         picked = evo.candidates(fitness)
-        scores = None
+        scores: _Scores | None = None
         if picked:
             chosen = genomes[picked]
             k = math.ceil(len(chosen) / slots)
@@ -159,7 +174,8 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
     return evo, timing
 
 
-def evolve_here(world, out=None, *, threads=None, **flags):
+def evolve_here(world: _Path, out: _Path | None = None, *, threads: int | None = None,
+                **flags: Any) -> yaks.Evolution:
     """The same run without Ray: ``yaks.Evolution`` with ``yaks.evaluate`` on this machine
     (``threads`` threads, default all cores). Returns the finished ``yaks.Evolution``."""
     evo = yaks.Evolution(world, out, **flags)
@@ -174,13 +190,14 @@ def evolve_here(world, out=None, *, threads=None, **flags):
     return evo
 
 
-def _sweep_run(world, out, threads, flags):
+def _sweep_run(world: str, out: str, threads: int, flags: dict[str, Any]) -> tuple[int, str, float | None]:
     evo = evolve_here(world, out, threads=threads, **flags)
     best = evo.best
     return flags["seed"], str(evo.dir), None if best is None else best[1]
 
 
-def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, **flags):
+def sweep(world: _Path, seeds: Sequence[int], out: _Path | None = None, *, address: str | None = None,
+          num_cpus: int | None = None, task_cpus: int = 1, **flags: Any) -> list[tuple[int, str, float | None]]:
     """Independent runs, one Ray task each (``task_cpus`` threads): seed ``s`` in
     ``OUT/NAME`` where NAME is the CLI's default run folder name (``out`` None: ``runs``, as
     the CLI). Returns [(seed, run folder, champion score)] in the order of ``seeds``."""
@@ -192,12 +209,13 @@ def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, *
     for s in seeds:
         folder = parent / pathlib.Path(yaks.default_run_folder(world, s, flags.get("experiment"), flags.get("robots", 1))).name
         jobs.append(task.remote(world, str(folder), task_cpus, {**flags, "seed": s}))
-    return ray.get(jobs)
+    done: list[tuple[int, str, float | None]] = ray.get(jobs)
+    return done
 
 
-def parse_seeds(text):
+def parse_seeds(text: str) -> list[int]:
     """``1..4`` (inclusive), ``1,3,7`` or a mix: ``1..3,10``."""
-    seeds = []
+    seeds: list[int] = []
     for part in text.split(","):
         part = part.strip()
         if ".." in part:
@@ -213,7 +231,7 @@ def parse_seeds(text):
     return seeds
 
 
-def _parser():
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m yaks.ray_evolve",
         description="yaks-rs evolve with each generation's evaluations spread over Ray workers; the run folder "
@@ -257,7 +275,7 @@ def _report(e: Exception) -> str:
     text = str(e)
     return text if ": error: " in text.split("\n", 1)[0] else f"error: {text}"
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     flags = {k: v for k, v in vars(args).items() if k in EVOLVE_FLAGS and v is not None}
     try:
