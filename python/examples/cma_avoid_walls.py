@@ -22,7 +22,7 @@ import yaks
 GENES = (8 + 1) * 4 + (4 + 1) * 2  # the 8-4-2 network of the paper: 46 weights and biases
 
 
-def main():
+def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--world", default="worlds/avoid-walls.world")
     p.add_argument("--iterations", type=int, default=60)
@@ -45,6 +45,7 @@ def main():
         if fitness.max() > best_fitness:
             best, best_fitness = genomes[fitness.argmax()], float(fitness.max())
         print(f"iteration {i + 1}/{args.iterations}: best {fitness.max():.4f}  mean {fitness.mean():.4f}")
+    assert best is not None, "no iteration ran"
     net = yaks.Network([8, 4, 2], best.tolist(), experiment="avoid-walls", world=args.world, seed=args.seed,
                        fitness=best_fitness)
     net.save(args.out)

@@ -54,7 +54,7 @@ for start in range(len(world.starts)) or [None]:
     readings = sim.reset()
     xs, ys = [sim.pose[0]], [sim.pose[1]]
     for _ in range(steps):
-        readings, hit, (x, y, _) = sim.step(*net.speeds(readings))
+        readings, hit, (x, y, _heading) = sim.step(*net.speeds(readings))
         xs.append(x)
         ys.append(y)
         if hit:

@@ -1,15 +1,21 @@
 """yaks.evaluate scores genomes bit for bit as `yaks-rs evolve` does."""
 
 import csv
+import pathlib
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 import yaks
+from conftest import RunCli
 
 
-def read_checkpoint(path):
-    best, population = None, []
+def read_checkpoint(path: pathlib.Path) -> tuple[int, tuple[int, float, npt.NDArray[np.float32]], npt.NDArray[np.float32]]:
+    best = None
+    population: list[npt.NDArray[np.float32]] = []
+    generation = -1
     for line in path.read_text().splitlines():
         words = line.split()
         if words[0] == "generation":
@@ -18,6 +24,7 @@ def read_checkpoint(path):
             best = (int(words[1]), float(words[2]), np.array(words[3:], dtype=np.float32))
         elif words[0] == "individual":
             population.append(np.array(words[1:], dtype=np.float32))
+    assert best is not None, path
     return generation, best, np.array(population)
 
 
@@ -26,7 +33,8 @@ def read_checkpoint(path):
     ("maze.world", ["--trials", "2"], dict(trials=2)),
     ("maze.world", ["--robots", "3"], dict(trials=2, robots=3)),  # a team of clones
 ])
-def test_evaluate_equals_the_cli_evolution(root, tmp_path, run_cli, world, extra, options):
+def test_evaluate_equals_the_cli_evolution(root: pathlib.Path, tmp_path: pathlib.Path, run_cli: RunCli,
+                                          world: str, extra: list[str], options: dict[str, Any]) -> None:
     """Generation 1 of a CLI run, evaluated by yaks.evaluate, has the statistics the CLI logs
     for it, and the best fitness bit for bit."""
     run = tmp_path / "run"
@@ -51,7 +59,7 @@ def test_evaluate_equals_the_cli_evolution(root, tmp_path, run_cli, world, extra
         assert np.array_equal(weights, population[fitness.argmax()])
 
 
-def test_any_batch_split_and_thread_count_give_the_same(root):
+def test_any_batch_split_and_thread_count_give_the_same(root: pathlib.Path) -> None:
     world = yaks.World.load(root / "worlds" / "avoid-walls.world")
     genomes = np.random.default_rng(1).uniform(-1, 1, (12, 46))
     whole = yaks.evaluate(world, genomes, seed=3, generation=2)
@@ -63,7 +71,7 @@ def test_any_batch_split_and_thread_count_give_the_same(root):
     assert len(set(whole.tolist())) > 1
 
 
-def test_shape_errors(root):
+def test_shape_errors(root: pathlib.Path) -> None:
     world = yaks.World.load(root / "worlds" / "avoid-walls.world")
     with pytest.raises(ValueError, match="46"):
         yaks.evaluate(world, np.zeros((2, 45)))

@@ -1,8 +1,12 @@
 """yaks.gym: the Gymnasium environment passes Gymnasium's checker, its rewards add up to the
 crate's fitness, and the vector form (one Rust call per step) is N single environments."""
 
+import pathlib
+from typing import Any, SupportsFloat
+
 import numpy as np
 import pytest
+
 
 gym = pytest.importorskip("gymnasium")
 import yaks  # noqa: E402
@@ -11,7 +15,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 
 @pytest.mark.parametrize("world", ["avoid-walls.world", "maze.world"])
-def test_passes_the_environment_checker(root, world):
+def test_passes_the_environment_checker(root: pathlib.Path, world: str) -> None:
     env = gym.make("yaks/Khepera-v0", world=root / "worlds" / world)
     check_env(env.unwrapped, skip_render_check=True)
     obs, info = env.reset(seed=3)
@@ -19,7 +23,7 @@ def test_passes_the_environment_checker(root, world):
     assert env.action_space.shape == (2,) and env.action_space.high.tolist() == [0.5, 0.5]
 
 
-def test_reset_without_a_seed_is_a_new_episode_and_a_seed_replays(root):
+def test_reset_without_a_seed_is_a_new_episode_and_a_seed_replays(root: pathlib.Path) -> None:
     env = yaks.gym.KheperaEnv(root / "worlds" / "avoid-walls.world")
     _, a = env.reset(seed=7)
     _, b = env.reset()
@@ -30,12 +34,12 @@ def test_reset_without_a_seed_is_a_new_episode_and_a_seed_replays(root):
     assert env.reset(seed=7)[1] == a and env.reset()[1] == b
 
 
-def network_episode(env, net, seed):
+def network_episode(env: yaks.gym.KheperaEnv, net: yaks.Network, seed: int) -> tuple[float, int, bool]:
     obs, _ = env.reset(seed=seed)
     total, steps = 0.0, 0
     while True:
         obs, reward, terminated, truncated, info = env.step(np.array(net.speeds(obs), dtype=np.float32))
-        total += reward
+        total += float(reward)
         steps += 1
         if terminated or truncated:
             return total, steps, terminated
@@ -47,14 +51,15 @@ def network_episode(env, net, seed):
     # A robot file's robot, full speed 8 (the rewards are in its units).
     ("avoid-walls.world", 200, {"robot_file": "tests/data/uneven.robot"}),
 ])
-def test_rewards_add_up_to_the_evolution_fitness(root, world, steps, robot):
+def test_rewards_add_up_to_the_evolution_fitness(root: pathlib.Path, world: str, steps: int,
+                                                 robot: dict[str, str]) -> None:
     """A network's episode in the environment, seeded as evolve seeds individual i's, earns
     in all the fitness yaks.evaluate (the CLI's evaluation) gives that individual."""
     w = yaks.World.load(root / "worlds" / world)
-    robot = {k: root / v for k, v in robot.items()}
-    env = yaks.gym.KheperaEnv(w, steps=steps, **robot)
+    files: dict[str, Any] = {k: root / v for k, v in robot.items()}
+    env = yaks.gym.KheperaEnv(w, steps=steps, **files)
     genomes = np.random.default_rng(5).uniform(-2, 2, (6, 46)).astype(np.float32)
-    fitness = yaks.evaluate(w, genomes, seed=9, generation=4, trials=1, steps=steps, **robot)
+    fitness = yaks.evaluate(w, genomes, seed=9, generation=4, trials=1, steps=steps, **files)
     for i, g in enumerate(genomes):
         net = yaks.Network([8, 4, 2], g.tolist())
         total, taken, hit = network_episode(env, net, yaks.episode_seed(9, 4, i, 0))
@@ -64,7 +69,7 @@ def test_rewards_add_up_to_the_evolution_fitness(root, world, steps, robot):
 
 
 @pytest.mark.parametrize("world", ["avoid-walls.world", "maze.world"])
-def test_vector_form_is_n_single_environments(root, world):
+def test_vector_form_is_n_single_environments(root: pathlib.Path, world: str) -> None:
     n, steps = 4, 40
     path = root / "worlds" / world
     envs = gym.make_vec("yaks/Khepera-v0", num_envs=n, vectorization_mode="vector_entry_point", world=path,
@@ -84,7 +89,8 @@ def test_vector_form_is_n_single_environments(root, world):
         for i, e in enumerate(singles):
             if ended[i]:  # next-step autoreset: this step is the reset
                 o, _ = e.reset()
-                r, te, tr = 0.0, False, False
+                r: SupportsFloat = 0.0
+                te, tr = False, False
             else:
                 o, r, te, tr, _ = e.step(actions[i])
             assert np.array_equal(obs[i], o)
@@ -95,7 +101,7 @@ def test_vector_form_is_n_single_environments(root, world):
     envs.close()
 
 
-def test_batch_simulator_checks_its_input(root):
+def test_batch_simulator_checks_its_input(root: pathlib.Path) -> None:
     w = yaks.World.load(root / "worlds" / "avoid-walls.world")
     batch = yaks.BatchSimulator(w, 3)
     with pytest.raises(ValueError, match="3 x 2"):

@@ -1,14 +1,16 @@
 """yaks.Network: `.net` files read and written by both sides."""
 
+import pathlib
 import re
 
 import numpy as np
 import pytest
 
 import yaks
+from conftest import RunCli
 
 
-def test_round_trip_of_an_evolved_network(root, tmp_path):
+def test_round_trip_of_an_evolved_network(root: pathlib.Path, tmp_path: pathlib.Path) -> None:
     net = yaks.Network.load(root / "tests" / "data" / "avoid-walls-champion.net")
     assert net.layers == [8, 4, 2] and net.experiment == "avoid-walls"
     copy = tmp_path / "copy.net"
@@ -18,7 +20,7 @@ def test_round_trip_of_an_evolved_network(root, tmp_path):
     assert np.array_equal(again.weights, net.weights) and again.weights.dtype == np.float32
 
 
-def test_a_network_made_in_python_runs_in_the_cli(root, tmp_path, run_cli):
+def test_a_network_made_in_python_runs_in_the_cli(root: pathlib.Path, tmp_path: pathlib.Path, run_cli: RunCli) -> None:
     """A random network saved from Python drives `yaks-rs run`, which scores it as
     yaks.evaluate does the same genome on the same episode."""
     world = yaks.World.load(root / "worlds" / "avoid-walls.world")
@@ -27,11 +29,13 @@ def test_a_network_made_in_python_runs_in_the_cli(root, tmp_path, run_cli):
     yaks.Network([8, 4, 2], genome, experiment="avoid-walls").save(path)
     seed = yaks.episode_seed(9, 0, 0, 0)
     out = run_cli("run", root / "worlds" / "avoid-walls.world", path, "--seed", seed).stdout
-    fitness = re.search(r"^fitness:\s+(\S+)$", out, re.M).group(1)
+    found = re.search(r"^fitness:\s+(\S+)$", out, re.M)
+    assert found is not None, out
+    fitness = found.group(1)
     assert fitness == f"{yaks.evaluate(world, [genome], seed=9)[0]:.4f}"
 
 
-def test_bad_files_and_shapes(tmp_path):
+def test_bad_files_and_shapes(tmp_path: pathlib.Path) -> None:
     bad = tmp_path / "bad.net"
     bad.write_text("yaks-net 1\nlayers 8 2\nweights\n1 2\n")
     with pytest.raises(yaks.NetError, match=r"bad\.net"):

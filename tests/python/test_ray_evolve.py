@@ -2,17 +2,23 @@
 flags: the same files byte for byte (log.csv but for its seconds column), however the
 evaluations are split, on this machine or over Ray workers."""
 
+import pathlib
+from collections.abc import Iterator
+from typing import Any
 import subprocess
 import sys
+from types import ModuleType
 
 import numpy as np
 import pytest
 
 import yaks
+from conftest import RunCli
 from yaks import ray_evolve
 
+
 # Small runs: the maze (post-evaluated champions, two trials, moving zones) and avoid-walls.
-RUNS = {
+RUNS: dict[str, tuple[str, dict[str, Any]]] = {
     "maze": ("maze.world", dict(population=10, generations=3, steps=60, seed=5)),
     "avoid-walls": ("avoid-walls.world", dict(population=9, generations=3, steps=50, seed=2, champions=3)),
     # A team of three clones per evaluation (`evolve --robots 3`).
@@ -29,17 +35,17 @@ RUNS = {
 SAME = ["config", "checkpoint", "best.net", "last.net", "best.svg"]
 
 
-def cli_flags(flags):
+def cli_flags(flags: dict[str, Any]) -> list[object]:
     return [w for k, v in flags.items() for w in (f"--{k.replace('_', '-')}", v)]
 
 
-def without_seconds(log):
+def without_seconds(log: pathlib.Path) -> list[list[str]]:
     rows = [line.split(",") for line in log.read_text().splitlines()]
     assert rows[0][6] == "seconds"
     return [r[:6] + r[7:] for r in rows]
 
 
-def assert_same_run(cli_dir, other):
+def assert_same_run(cli_dir: pathlib.Path, other: pathlib.Path) -> None:
     for name in SAME:
         assert (other / name).read_bytes() == (cli_dir / name).read_bytes(), name
     for robot in cli_dir.glob("*.robot"):  # the copy of the robot file, if the run has one
@@ -49,7 +55,7 @@ def assert_same_run(cli_dir, other):
 
 
 @pytest.fixture(scope="module")
-def cli_runs(root, run_cli, tmp_path_factory):
+def cli_runs(root: pathlib.Path, run_cli: RunCli, tmp_path_factory: pytest.TempPathFactory) -> dict[str, pathlib.Path]:
     """Each run, by the CLI, with the world given by the same path as below."""
     out = {}
     for name, (world, flags) in RUNS.items():
@@ -60,7 +66,7 @@ def cli_runs(root, run_cli, tmp_path_factory):
 
 
 @pytest.mark.parametrize("name", RUNS)
-def test_stepwise_evolution_in_odd_batches_is_the_cli_run(root, cli_runs, tmp_path, monkeypatch, name):
+def test_stepwise_evolution_in_odd_batches_is_the_cli_run(root: pathlib.Path, cli_runs: dict[str, pathlib.Path], tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch, name: str) -> None:
     monkeypatch.chdir(root)
     world, flags = RUNS[name]
     evo = yaks.Evolution(f"worlds/{world}", tmp_path / "run", **flags)
@@ -79,11 +85,11 @@ def test_stepwise_evolution_in_odd_batches_is_the_cli_run(root, cli_runs, tmp_pa
         row = evo.tell(fitness, scores)
         assert row["best"] == fitness.max() and row["champion"] == scores.max()
     best = evo.finish()
-    assert best[2] >= 1
+    assert best is not None and best[2] >= 1
     assert_same_run(cli_runs[name], tmp_path / "run")
 
 
-def test_evolution_refuses_what_evolve_refuses(root, tmp_path, monkeypatch):
+def test_evolution_refuses_what_evolve_refuses(root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(root)
     evo = yaks.Evolution("worlds/maze.world", tmp_path / "run", population=4, generations=1, steps=10)
     with pytest.raises(ValueError, match="post-evaluates"):
@@ -103,7 +109,8 @@ def test_evolution_refuses_what_evolve_refuses(root, tmp_path, monkeypatch):
     assert yaks.default_run_folder("worlds/maze.world", 3).as_posix() == "runs/maze-3"
     assert yaks.default_run_folder("worlds/maze.world", 3, robots=3).as_posix() == "runs/maze-team3-3"
     # Sizes that would not fit in memory are refused before anything is written, as evolve refuses them.
-    for size in [dict(population=10**9), dict(hidden=[10**8]), dict(champion_trials=10**9)]:
+    sizes: list[dict[str, Any]] = [dict(population=10**9), dict(hidden=[10**8]), dict(champion_trials=10**9)]
+    for size in sizes:
         with pytest.raises(ValueError, match="more than the limit of"):
             yaks.Evolution("worlds/maze.world", tmp_path / "big", **size)
         assert not (tmp_path / "big").exists()
@@ -111,7 +118,7 @@ def test_evolution_refuses_what_evolve_refuses(root, tmp_path, monkeypatch):
 
 
 @pytest.fixture(scope="module")
-def ray_cluster():
+def ray_cluster() -> Iterator[ModuleType]:
     """A local Ray of two worker slots for the module (its start takes seconds)."""
     ray = pytest.importorskip("ray")
     ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING", log_to_driver=False)
@@ -120,7 +127,7 @@ def ray_cluster():
 
 
 @pytest.mark.parametrize("name", RUNS)
-def test_ray_evolution_is_the_cli_run(root, cli_runs, ray_cluster, tmp_path, monkeypatch, capsys, name):
+def test_ray_evolution_is_the_cli_run(root: pathlib.Path, cli_runs: dict[str, pathlib.Path], ray_cluster: ModuleType, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], name: str) -> None:
     monkeypatch.chdir(root)
     world, flags = RUNS[name]
     # The command line, with its default batches (one per slot)...
@@ -135,7 +142,7 @@ def test_ray_evolution_is_the_cli_run(root, cli_runs, ray_cluster, tmp_path, mon
     assert_same_run(cli_runs[name], tmp_path / "b")
 
 
-def test_an_interrupted_run_resumed_on_ray_is_the_cli_run(root, cli_runs, ray_cluster, tmp_path, monkeypatch, capsys):
+def test_an_interrupted_run_resumed_on_ray_is_the_cli_run(root: pathlib.Path, cli_runs: dict[str, pathlib.Path], ray_cluster: ModuleType, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     """A run stopped after its first generation (the object dropped, as by a crash) and taken
     up again with `--resume` ends exactly as the uninterrupted CLI run."""
     monkeypatch.chdir(root)
@@ -157,7 +164,7 @@ def test_an_interrupted_run_resumed_on_ray_is_the_cli_run(root, cli_runs, ray_cl
         yaks.Evolution.resume(tmp_path / "nothing")
 
 
-def test_ray_seed_sweep_runs_are_the_cli_runs(root, run_cli, ray_cluster, tmp_path, monkeypatch):
+def test_ray_seed_sweep_runs_are_the_cli_runs(root: pathlib.Path, run_cli: RunCli, ray_cluster: ModuleType, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """`python -m yaks.ray_evolve --seeds`: each seed a Ray task, each run the CLI's."""
     flags = dict(population=6, generations=2, steps=40, champions=2)
     p = subprocess.run([sys.executable, "-m", "yaks.ray_evolve", "worlds/avoid-walls.world", "--seeds", "3..5",
@@ -177,7 +184,7 @@ def test_ray_seed_sweep_runs_are_the_cli_runs(root, run_cli, ray_cluster, tmp_pa
         assert yaks.Network.load(cli / "best.net").fitness == pytest.approx(score, abs=5e-5)
 
 
-def test_bad_flags_exit_2(root, monkeypatch, tmp_path, capsys):
+def test_bad_flags_exit_2(root: pathlib.Path, monkeypatch: pytest.MonkeyPatch, tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.chdir(root)
     assert ray_evolve.main(["worlds/maze.world", "--mutation", "3", "--out", str(tmp_path / "r")]) == 2
     assert "error:" in capsys.readouterr().err

@@ -4,12 +4,18 @@ speed 8), refused together with the robot's own keywords, with the CLI's message
 in the run folder of an evolution as `evolve --robot-file` keeps it."""
 
 import csv
+import pathlib
 import pickle
+from collections.abc import Callable, Iterable
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 import yaks
+from conftest import RunCli
+
 
 ROBOT = "tests/data/uneven.robot"
 
@@ -20,10 +26,10 @@ LEFT = np.array([0.3, 0.5, 0.7, -1.6, -1.0, -0.5, 0.0, 0.0], dtype=np.float32)
 RIGHT = np.array([-0.5, -1.0, -1.4, 0.7, 0.5, 0.3, 0.0, 0.0], dtype=np.float32)
 
 
-def braitenberg(readings):
+def braitenberg(readings: npt.ArrayLike) -> tuple[float, float]:
     seen = np.asarray(readings, dtype=np.float32)
 
-    def wheel(weights):
+    def wheel(weights: npt.NDArray[np.float32]) -> float:
         dot = np.float32(0.0)
         for w, s in zip(weights, seen):
             dot = np.float32(dot + w * s)
@@ -32,10 +38,10 @@ def braitenberg(readings):
     return wheel(LEFT), wheel(RIGHT)
 
 
-def trajectory_rows(sim, steps):
+def trajectory_rows(sim: yaks.Simulator, steps: int) -> list[dict[str, str]]:
     """The episode driven by the Braitenberg avoider, as `yaks-rs sim --trajectory` rows."""
 
-    def row(step, raw, hit):
+    def row(step: int, raw: Iterable[int], hit: bool) -> dict[str, str]:
         x, y, heading = sim.pose
         left, right = sim.speed_units
         r = {"step": str(step), "time_s": f"{step * 0.1:.1f}", "x_mm": f"{x:.3f}", "y_mm": f"{y:.3f}",
@@ -54,7 +60,8 @@ def trajectory_rows(sim, steps):
 
 
 @pytest.mark.parametrize("world, seed, start", [("avoid-walls.world", 3, 0), ("maze.world", 8, 2)])
-def test_a_simulator_with_a_robot_file_is_cli_sim_row_for_row(root, run_cli, tmp_path, world, seed, start):
+def test_a_simulator_with_a_robot_file_is_cli_sim_row_for_row(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path,
+                                                              world: str, seed: int, start: int) -> None:
     out = tmp_path / "sim.csv"
     run_cli("sim", f"worlds/{world}", "--robot-file", ROBOT, "--seed", seed, "--start", start, "--steps", 300,
             "--trajectory", out)
@@ -74,7 +81,7 @@ def test_a_simulator_with_a_robot_file_is_cli_sim_row_for_row(root, run_cli, tmp
     assert ideal[1:] != got[1:]
 
 
-def test_max_speed_overrides_the_robot_file_as_on_the_cli(root):
+def test_max_speed_overrides_the_robot_file_as_on_the_cli(root: pathlib.Path) -> None:
     world = yaks.World.load(root / "worlds" / "avoid-walls.world")
     sim = yaks.Simulator(world, robot_file=root / ROBOT, start=0, max_speed=12)
     sim.step(0.5, 0.5)
@@ -84,7 +91,7 @@ def test_max_speed_overrides_the_robot_file_as_on_the_cli(root):
     assert sim.speed_units == (8, 8)
 
 
-def test_a_batch_robot_is_the_simulator_with_the_robot_file(root):
+def test_a_batch_robot_is_the_simulator_with_the_robot_file(root: pathlib.Path) -> None:
     world = yaks.World.load(root / "worlds" / "avoid-walls.world")
     batch = yaks.BatchSimulator(world, 2, robot_file=root / ROBOT, start=1)
     sim = yaks.Simulator(world, robot_file=root / ROBOT, start=1, seed=1)
@@ -95,7 +102,7 @@ def test_a_batch_robot_is_the_simulator_with_the_robot_file(root):
         assert [float(r) for r in readings[1]] == sim_readings
 
 
-def cli_error(run_cli, *args):
+def cli_error(run_cli: RunCli, *args: object) -> str:
     """The CLI's first error line, without the `error: ` the CLI prints before every message."""
     p = run_cli(*args, check=False)
     assert p.returncode == 2
@@ -104,9 +111,10 @@ def cli_error(run_cli, *args):
     return line.removeprefix("error: ")
 
 
-def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_the_cli_says(root, run_cli, tmp_path, robot_takers):
-    for given in [dict(robot="khepera1"), dict(ir="geometric"), dict(motor_noise=0.1),
-                  dict(wall_table="w.sample"), dict(cylinder_table="c.sample")]:
+def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_the_cli_says(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, robot_takers: list[Callable[..., object]]) -> None:
+    givens: list[dict[str, object]] = [dict(robot="khepera1"), dict(ir="geometric"), dict(motor_noise=0.1),
+                                       dict(wall_table="w.sample"), dict(cylinder_table="c.sample")]
+    for given in givens:
         (name,) = given
         for make in robot_takers:
             with pytest.raises(ValueError, match=f"^the argument 'robot_file' cannot be used with '{name}'$"):
@@ -127,11 +135,11 @@ def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_th
     assert "bad.robot:2:6: unknown body" in said
 
 
-def run_files(d):
+def run_files(d: pathlib.Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in d.iterdir() if p.name not in ("log.csv", "fitness.svg")}
 
 
-def evolve_in_python(evo, generations):
+def evolve_in_python(evo: yaks.Evolution, generations: int) -> None:
     while evo.generation < generations:
         genomes = evo.ask()
         fitness = yaks.evaluate(evo.world, genomes, **evo.evaluate_options)
@@ -140,9 +148,9 @@ def evolve_in_python(evo, generations):
         evo.tell(fitness, scores)
 
 
-def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(root, run_cli, tmp_path, monkeypatch):
+def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(root)
-    flags = dict(population=8, generations=3, steps=40, seed=6, champions=2)
+    flags: dict[str, Any] = dict(population=8, generations=3, steps=40, seed=6, champions=2)
     cli_flags = [w for k, v in flags.items() for w in (f"--{k.replace('_', '-')}", str(v))]
     cli = tmp_path / "cli"
     run_cli("evolve", "worlds/avoid-walls.world", *cli_flags, "--robot-file", ROBOT, "--out", cli)
@@ -168,7 +176,7 @@ def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(root,
     assert [a.step(0.5, 0.2) for _ in range(20)] == [b.step(0.5, 0.2) for _ in range(20)]
 
 
-def tiny_table():
+def tiny_table() -> str:
     """A small `.sample` table: 8 sensors, 4 orientations, 3 gaps of 5 + 10k mm."""
     rows = ["8 4 3 5 10"]
     for k in range(3):
@@ -177,7 +185,7 @@ def tiny_table():
     return "\n".join(rows + ["END", ""])
 
 
-def test_a_resumed_evolution_has_the_robot_it_was_created_with(root, tmp_path, monkeypatch):
+def test_a_resumed_evolution_has_the_robot_it_was_created_with(root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Sampled IR with its tables (in a folder with a blank) and sensor units, from a robot
     file or from the keywords: `Evolution.robot` and the evaluation options' `robot` are the
     robot the run was created with, after `Evolution.resume` too, and after a pickle."""
@@ -191,12 +199,12 @@ def test_a_resumed_evolution_has_the_robot_it_was_created_with(root, tmp_path, m
     from_file = yaks.Robot(robot_file=tmp_path / "sampled.robot")
     assert from_file.ir == "sampled" and from_file.max_speed == 9
     assert from_file.tables == (tmp_path / "my tables" / "w.sample", tmp_path / "my tables" / "c.sample")
-    keywords = dict(robot="khepera1", ir="sampled", max_speed=12, motor_noise=0.02)
+    keywords: dict[str, Any] = dict(robot="khepera1", ir="sampled", max_speed=12, motor_noise=0.02)
     from_keywords = yaks.Robot(wall_table=tmp_path / "my tables" / "w.sample",
                                cylinder_table=tmp_path / "my tables" / "c.sample", **keywords)
     world = root / "worlds" / "avoid-walls.world"
-    small = dict(population=6, generations=1, steps=30, champions=0, seed=3)
-    cases = [("file", dict(robot_file="sampled.robot"), from_file),
+    small: dict[str, Any] = dict(population=6, generations=1, steps=30, champions=0, seed=3)
+    cases: list[tuple[str, dict[str, Any], yaks.Robot]] = [("file", dict(robot_file="sampled.robot"), from_file),
              ("keywords", dict(wall_table="my tables/w.sample", cylinder_table="my tables/c.sample", **keywords),
               from_keywords)]
     for out, given, robot in cases:

@@ -3,13 +3,13 @@
 
 import inspect
 import re
-from collections.abc import Callable, Iterator
-from typing import Any
+from collections.abc import Iterator
 
 import pytest
 
 import yaks
 import yaks._yaks as native
+from conftest import RunCli
 
 # PyO3 writes a default into the signature text only when it is a literal or None; a list is
 # neither, so `hidden` (default [4], one hidden layer of 4) shows as `...`.
@@ -41,7 +41,7 @@ def test_no_default_is_shown_as_ellipsis() -> None:
     assert inspect.signature(yaks.World.from_bytes).parameters["name"].default == "<bytes>"
 
 
-def cli_defaults(run_cli: Callable[..., Any]) -> dict[str, str]:
+def cli_defaults(run_cli: RunCli) -> dict[str, str]:
     """`yaks-rs evolve --help`'s `[default: X]` of every flag, by keyword name."""
     text = run_cli("evolve", "--help").stdout
     defaults = {}
@@ -52,7 +52,7 @@ def cli_defaults(run_cli: Callable[..., Any]) -> dict[str, str]:
     return defaults
 
 
-def test_evolution_defaults_are_the_clis(run_cli: Callable[..., Any]) -> None:
+def test_evolution_defaults_are_the_clis(run_cli: RunCli) -> None:
     cli = cli_defaults(run_cli)
     assert {"population", "elites", "mutation_rate", "init_range", "normalize"} <= set(cli)
     compared = 0

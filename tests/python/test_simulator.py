@@ -2,15 +2,20 @@
 `yaks-rs run --trajectory` for the same world, network, start and seed."""
 
 import csv
+import pathlib
+from collections.abc import Iterable
+from typing import Any
 
 import pytest
 
 import yaks
+from conftest import RunCli
 
 
-def cli_trajectory(run_cli, tmp_path, world, net, seed, start, experiment):
+def cli_trajectory(run_cli: RunCli, tmp_path: pathlib.Path, world: str, net: str, seed: int, start: int | None,
+                   experiment: str) -> list[dict[str, str]]:
     out = tmp_path / "trajectory.csv"
-    args = ["run", world, net, "--seed", seed, "--trajectory", out, "--experiment", experiment]
+    args: list[object] = ["run", world, net, "--seed", seed, "--trajectory", out, "--experiment", experiment]
     if start is not None:
         args += ["--start", start]
     run_cli(*args)
@@ -18,13 +23,14 @@ def cli_trajectory(run_cli, tmp_path, world, net, seed, start, experiment):
         return list(csv.DictReader(f))
 
 
-def python_trajectory(world, net, seed, start, experiment, steps):
+def python_trajectory(world: pathlib.Path, net: pathlib.Path, seed: int, start: int | None, experiment: str,
+                      steps: int) -> list[dict[str, str]]:
     """The same episode stepped from Python, as trajectory rows (the CSV's fixed decimals)."""
     sim = yaks.Simulator(yaks.World.load(world), seed=seed, start=start, experiment=experiment)
     network = yaks.Network.load(net)
     readings = sim.reset()
 
-    def row(step, raw, hit):
+    def row(step: int, raw: Iterable[int], hit: bool) -> dict[str, str]:
         x, y, heading = sim.pose
         left, right = sim.speed_units
         r = {"step": str(step), "time_s": f"{step * 0.1:.1f}", "x_mm": f"{x:.3f}", "y_mm": f"{y:.3f}",
@@ -54,7 +60,8 @@ def python_trajectory(world, net, seed, start, experiment, steps):
         ("worlds/maze.world", "tests/data/maze-champion.net", 5, 0, "maze", 1000),
     ],
 )
-def test_simulator_matches_cli_run(root, run_cli, tmp_path, world, net, seed, start, experiment, steps):
+def test_simulator_matches_cli_run(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, world: str, net: str,
+                                   seed: int, start: int | None, experiment: str, steps: int) -> None:
     expected = cli_trajectory(run_cli, tmp_path, world, net, seed, start, experiment)
     got = python_trajectory(root / world, root / net, seed, start, experiment, steps)
     assert len(got) == len(expected)
@@ -62,7 +69,7 @@ def test_simulator_matches_cli_run(root, run_cli, tmp_path, world, net, seed, st
         assert g == e, f"step {e['step']}"
 
 
-def test_reset_repeats_and_reseeds(root):
+def test_reset_repeats_and_reseeds(root: pathlib.Path) -> None:
     sim = yaks.Simulator(yaks.World.load(root / "worlds" / "avoid-walls.world"), seed=7)
     first = sim.reset()
     path = [sim.step(0.3, 0.5)[2] for _ in range(20)]
@@ -72,12 +79,12 @@ def test_reset_repeats_and_reseeds(root):
     assert sim.start_index == 1 and sim.steps == 0
 
 
-def test_bad_start_is_a_value_error(root):
+def test_bad_start_is_a_value_error(root: pathlib.Path) -> None:
     with pytest.raises(ValueError, match="start 99 does not exist"):
         yaks.Simulator(yaks.World.load(root / "worlds" / "avoid-walls.world"), start=99)
 
 
-def test_odd_speeds_and_options(root):
+def test_odd_speeds_and_options(root: pathlib.Path) -> None:
     world = yaks.World.load(root / "worlds" / "maze.world")
     sim = yaks.Simulator(world, robot="khepera1", start=0, motor_noise=0.0)
     before = sim.pose
@@ -85,7 +92,8 @@ def test_odd_speeds_and_options(root):
     assert pose == before and not hit and len(readings) == 8
     sim.step(9.0, 9.0)  # beyond 0.5: clamped to full speed
     assert sim.speed_units == (10, 10)
-    for bad in [dict(robot="khepera3"), dict(ir="sonar"), dict(motor_noise=1.5), dict(max_speed=0),
-                dict(ir="sampled"), dict(experiment="fly")]:
+    bads: list[dict[str, Any]] = [dict(robot="khepera3"), dict(ir="sonar"), dict(motor_noise=1.5), dict(max_speed=0),
+                                  dict(ir="sampled"), dict(experiment="fly")]
+    for bad in bads:
         with pytest.raises(ValueError):
             yaks.Simulator(world, **bad)

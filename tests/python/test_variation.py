@@ -3,24 +3,30 @@ described (here the robot file tests/data/uneven.robot), drawn from the episode'
 Evolution keeps it in its config as the CLI does, resuming a CLI run keeps it, and a bad
 string is refused with the CLI's words."""
 
+import pathlib
+from typing import Any
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
 import yaks
+from conftest import RunCli
+
 
 ROBOT = "tests/data/uneven.robot"
-FLAGS = dict(population=8, generations=3, steps=40, seed=6, champions=2)
+FLAGS: dict[str, Any] = dict(population=8, generations=3, steps=40, seed=6, champions=2)
 
 
-def cli_flags(flags):
+def cli_flags(flags: dict[str, object]) -> list[str]:
     return [w for k, v in flags.items() for w in (f"--{k.replace('_', '-')}", str(v))]
 
 
-def run_files(d):
+def run_files(d: pathlib.Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in d.iterdir() if p.name not in ("log.csv", "fitness.svg")}
 
 
-def evolve_in_python(evo):
+def evolve_in_python(evo: yaks.Evolution) -> None:
     while not evo.done:
         genomes = evo.ask()
         fitness = yaks.evaluate(evo.world, genomes, **evo.evaluate_options)
@@ -30,8 +36,8 @@ def evolve_in_python(evo):
     evo.finish()
 
 
-def test_an_evolution_with_variation_is_the_cli_run_and_resuming_a_cli_run_keeps_it(root, run_cli, tmp_path,
-                                                                                      monkeypatch):
+def test_an_evolution_with_variation_is_the_cli_run_and_resuming_a_cli_run_keeps_it(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path,
+                                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(root)
     cli = tmp_path / "cli"
     run_cli("evolve", "worlds/avoid-walls.world", *cli_flags(FLAGS), "--robot-file", ROBOT, "--variation", "typical",
@@ -59,14 +65,15 @@ def test_an_evolution_with_variation_is_the_cli_run_and_resuming_a_cli_run_keeps
     assert run_files(part) == run_files(cli)
 
 
-def test_no_variation_is_left_out_of_the_config_as_the_cli_leaves_it(root, tmp_path, monkeypatch):
+def test_no_variation_is_left_out_of_the_config_as_the_cli_leaves_it(root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(root)
-    for i, given in enumerate([{}, dict(variation=None), dict(variation="none")]):
+    givens: list[dict[str, Any]] = [{}, dict(variation=None), dict(variation="none")]
+    for i, given in enumerate(givens):
         evo = yaks.Evolution("worlds/avoid-walls.world", tmp_path / str(i), population=4, generations=1, **given)
         assert "variation" not in evo.config and evo.evaluate_options["variation"] == "none"
 
 
-def test_a_bad_variation_is_refused_with_the_cli_message(run_cli, tmp_path, robot_takers):
+def test_a_bad_variation_is_refused_with_the_cli_message(run_cli: RunCli, tmp_path: pathlib.Path, robot_takers: list[Callable[..., object]]) -> None:
     for bad in ["bogus", "gain=2", "speed=0.1", "lag=x"]:
         p = run_cli("evolve", "worlds/avoid-walls.world", "--variation", bad, "--out", tmp_path / "never", check=False)
         assert p.returncode == 2

@@ -1,11 +1,14 @@
 """yaks.World: both formats, and the CLI's located errors."""
 
+import pathlib
+
 import pytest
 
 import yaks
+from conftest import RunCli
 
 
-def test_yaks_style_world(root):
+def test_yaks_style_world(root: pathlib.Path) -> None:
     w = yaks.World.load(root / "worlds" / "maze.world")
     assert w.size_mm[0] > 0 and w.size_mm[1] > 0
     assert len(w.starts) > 0 and len(w.zones) > 0
@@ -15,7 +18,7 @@ def test_yaks_style_world(root):
         assert r > 0
 
 
-def test_ksim_world(tmp_path, run_cli):
+def test_ksim_world(tmp_path: pathlib.Path, run_cli: RunCli) -> None:
     # An empty KSim 2.0 world: the header, then the 8000-word obstacle bitmap, no objects.
     ksim = tmp_path / "empty.ksim"
     ksim.write_text("0,0\nbrick\n0\nlamp\n0\ncork\n0\n" + "0," * 8000 + "\n")
@@ -27,20 +30,20 @@ def test_ksim_world(tmp_path, run_cli):
     assert (w.starts, w.zones) == ([], [])
 
 
-def test_located_error_is_the_cli_report(tmp_path, run_cli):
+def test_located_error_is_the_cli_report(tmp_path: pathlib.Path, run_cli: RunCli) -> None:
     bad = tmp_path / "bad.world"
     bad.write_text("arena 800 600\nwall 0 0 100\n")
     with pytest.raises(yaks.WorldError) as info:
         yaks.World.load(bad)
     e = info.value
     assert (e.file, e.line) == (str(bad), 2)
-    assert e.column >= 1
+    assert e.column is not None and e.column >= 1
     cli = run_cli("world", "show", bad, check=False)
     assert cli.returncode == 2
     assert str(e) == cli.stderr.rstrip("\n")
 
 
-def test_missing_file(tmp_path, run_cli):
+def test_missing_file(tmp_path: pathlib.Path, run_cli: RunCli) -> None:
     missing = tmp_path / "nope.world"
     with pytest.raises(yaks.WorldError) as info:
         yaks.World.load(missing)
