@@ -67,15 +67,15 @@ def test_a_pickled_simulator_continues_bit_identically(maze: yaks.World, champio
     visits = sim.zone_visits
     for _ in range(700):
         speeds = champion.speeds(readings)
-        step = sim.step(*speeds)
+        readings, hit, pose = sim.step(*speeds)
         for c in copies:
-            assert c.step(*speeds) == step
+            got, got_hit, got_pose = c.step(*speeds)
+            assert (list(got), got_hit, got_pose) == (list(readings), hit, pose)
             assert simulator_now(c) == simulator_now(sim)
-        readings = step[0]
     assert sim.zone_visits > visits  # the copies moved zones as the original did
     # reset() without a seed starts the simulator's own episode again, in the copies too.
     for c in copies:
-        assert c.reset() == sim.reset() and simulator_now(c) == simulator_now(sim)
+        assert list(c.reset()) == list(sim.reset()) and simulator_now(c) == simulator_now(sim)
 
 
 def test_a_pickled_batch_continues_bit_identically(maze: yaks.World) -> None:
