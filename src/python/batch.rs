@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 use super::robot::PyRobot;
 use super::simulator::{EpisodeState, Shared, Tracked, start_index};
 use super::world::PyWorld;
-use super::{RobotArgs, RobotKeyword, experiment, value_error};
+use super::{NewArgs, RobotArgs, RobotKeyword, experiment, value_error};
 use crate::evolve::fitness::{Experiment, Fitness};
 use crate::robot::{IR_COUNT, Robot, normalise};
 use crate::sim::{Body, RobotSpec, SimConfig, StartChoice};
@@ -228,7 +228,7 @@ impl BatchSimulator {
 
     /// The constructor's arguments for a copy (pickle protocol 2 and later, `copy`): the
     /// world and the robot count, the robot as a `yaks.Robot`, the options.
-    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<((Py<PyWorld>, usize), Bound<'py, PyDict>)> {
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> NewArgs<'py, (Py<PyWorld>, usize)> {
         let options = PyDict::new(py);
         options.set_item("robot", PyRobot { spec: self.spec.clone() })?;
         options.set_item("experiment", self.experiment.name())?;

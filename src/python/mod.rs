@@ -55,6 +55,14 @@ fn check_robots(robots: usize) -> PyResult<()> {
     }
 }
 
+/// What `__reduce__` returns for pickling: the callable that makes the object again, and its
+/// arguments.
+type Reduced<'py, Args> = PyResult<(Bound<'py, PyAny>, Args)>;
+
+/// What `__getnewargs_ex__` returns for pickling: the constructor's positional arguments and
+/// its keywords.
+type NewArgs<'py, Args> = PyResult<(Args, Bound<'py, pyo3::types::PyDict>)>;
+
 /// A bad argument, as a `ValueError`.
 fn value_error(message: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(message.to_string())

@@ -7,7 +7,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
-use super::value_error;
+use super::{Reduced, value_error};
 use crate::controller::{Controller, NetController, NetFile, Network};
 use crate::evolve::fitness::Experiment;
 use crate::robot::IR_COUNT;
@@ -157,7 +157,7 @@ impl PyNetwork {
     }
 
     /// Pickled as `Network.from_text(network.to_text())`.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Reduced<'py, (String,)> {
         Ok((slf.get_type().getattr("from_text")?, (slf.borrow().to_text(),)))
     }
 

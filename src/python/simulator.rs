@@ -10,7 +10,7 @@ use self_cell::self_cell;
 
 use super::robot::PyRobot;
 use super::world::PyWorld;
-use super::{RobotArgs, RobotKeyword, experiment, value_error};
+use super::{NewArgs, RobotArgs, RobotKeyword, experiment, value_error};
 use crate::controller::{ControlStep, Controller, control_step};
 use crate::evolve::fitness::Experiment;
 use crate::robot::{Proximity, normalise};
@@ -191,7 +191,7 @@ impl Simulator {
 
     /// The constructor's arguments for a copy (pickle protocol 2 and later, `copy`): the
     /// world, the robot as a `yaks.Robot` (with its full speed), the options.
-    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<((Py<PyWorld>,), Bound<'py, PyDict>)> {
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> NewArgs<'py, (Py<PyWorld>,)> {
         let options = PyDict::new(py);
         options.set_item("robot", PyRobot { spec: self.spec.clone() })?;
         options.set_item("seed", self.seed)?;

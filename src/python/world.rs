@@ -8,6 +8,7 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
+use super::Reduced;
 use crate::sim::Scene;
 use crate::world::{self, World};
 
@@ -133,7 +134,7 @@ impl PyWorld {
     }
 
     /// Pickled as `World.from_bytes(world.to_bytes(), world.path)`.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>, String))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Reduced<'py, (Bound<'py, PyBytes>, String)> {
         let world = slf.get();
         Ok((slf.get_type().getattr("from_bytes")?, (world.to_bytes(slf.py()), world.path.clone())))
     }
