@@ -9,7 +9,7 @@ normalised to [0, 1] (raw / 1023, float32), genomes float32, fitnesses float64.
 import os
 import pathlib
 from collections.abc import Sequence
-from typing import Any, Final, final
+from typing import Any, Final, TypedDict, Unpack, final
 
 import numpy as np
 import numpy.typing as npt
@@ -46,6 +46,33 @@ _Experiment = str  # "avoid-walls" or "maze"
 _Ir = str  # "geometric" or "sampled"
 _Normalize = str  # "max" or "taken"
 _EpisodeState = tuple[int | None, int, bytes]
+
+class _RobotKeywords(TypedDict, total=False):
+    """The keywords of the simulated robot, shared by `Simulator`, `BatchSimulator`, `evaluate`
+    and `post_evaluate` (None: the CLI's default)."""
+
+    robot: Robot | _RobotName | None
+    ir: _Ir | None
+    max_speed: int | None
+    motor_noise: float | None
+    wall_table: _Path | None
+    cylinder_table: _Path | None
+    robot_file: _Path | None
+    variation: str | None
+
+class _EvaluateKeywords(_RobotKeywords, total=False):
+    """The keywords `evaluate` and `post_evaluate` share, besides the robot's (the CLI's
+    defaults: seed 1, hidden [4], steepness 1.0, normalize "max", robots 1, all threads)."""
+
+    experiment: _Experiment | None
+    seed: int
+    trials: int | None
+    steps: int | None
+    hidden: Sequence[int]
+    steepness: float
+    normalize: _Normalize
+    robots: int
+    threads: int | None
 
 class WorldError(Exception):
     file: str | None
@@ -137,17 +164,10 @@ class Simulator:
         cls,
         world: World,
         *,
-        robot: Robot | _RobotName | None = None,
-        ir: _Ir | None = None,
         seed: int = 0,
         start: int | None = None,
         experiment: _Experiment | None = None,
-        max_speed: int | None = None,
-        motor_noise: float | None = None,
-        wall_table: _Path | None = None,
-        cylinder_table: _Path | None = None,
-        robot_file: _Path | None = None,
-        variation: str | None = None,
+        **robot: Unpack[_RobotKeywords],
     ) -> Simulator: ...
     def reset(self, start: int | None = None, seed: int | None = None) -> list[float]: ...
     def step(self, left: float, right: float) -> tuple[list[float], bool, _Pose]: ...
@@ -182,15 +202,8 @@ class BatchSimulator:
         *,
         experiment: _Experiment | None = None,
         steps: int | None = None,
-        robot: Robot | _RobotName | None = None,
-        ir: _Ir | None = None,
         start: int | None = None,
-        max_speed: int | None = None,
-        motor_noise: float | None = None,
-        wall_table: _Path | None = None,
-        cylinder_table: _Path | None = None,
-        robot_file: _Path | None = None,
-        variation: str | None = None,
+        **robot: Unpack[_RobotKeywords],
     ) -> BatchSimulator: ...
     def __len__(self) -> int: ...
     @property
@@ -215,48 +228,12 @@ def evaluate(
     world: World,
     genomes: _Genomes,
     *,
-    experiment: _Experiment | None = None,
-    seed: int = 1,
     generation: int = 0,
     first_individual: int = 0,
-    trials: int | None = None,
-    steps: int | None = None,
-    hidden: Sequence[int] = ...,
-    steepness: float = 1.0,
-    normalize: _Normalize = "max",
-    robot: Robot | _RobotName | None = None,
-    ir: _Ir | None = None,
-    wall_table: _Path | None = None,
-    cylinder_table: _Path | None = None,
-    max_speed: int | None = None,
-    motor_noise: float | None = None,
-    robots: int = 1,
-    threads: int | None = None,
-    robot_file: _Path | None = None,
-    variation: str | None = None,
+    **options: Unpack[_EvaluateKeywords],
 ) -> _Fitness: ...
 def post_evaluate(
-    world: World,
-    genomes: _Genomes,
-    *,
-    champion_trials: int,
-    experiment: _Experiment | None = None,
-    seed: int = 1,
-    trials: int | None = None,
-    steps: int | None = None,
-    hidden: Sequence[int] = ...,
-    steepness: float = 1.0,
-    normalize: _Normalize = "max",
-    robot: Robot | _RobotName | None = None,
-    ir: _Ir | None = None,
-    wall_table: _Path | None = None,
-    cylinder_table: _Path | None = None,
-    max_speed: int | None = None,
-    motor_noise: float | None = None,
-    robots: int = 1,
-    threads: int | None = None,
-    robot_file: _Path | None = None,
-    variation: str | None = None,
+    world: World, genomes: _Genomes, *, champion_trials: int, **options: Unpack[_EvaluateKeywords]
 ) -> _Fitness: ...
 def episode_seed(seed: int, generation: int, individual: int, trial: int) -> int: ...
 def step_reward(

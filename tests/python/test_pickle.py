@@ -92,8 +92,8 @@ def test_a_pickled_batch_continues_bit_identically(maze: yaks.World) -> None:
         for c in copies:
             assert isinstance(c, yaks.BatchSimulator)
             got = c.step(actions)
-            for a, b in zip(got, expected, strict=True):
-                assert np.array_equal(a, b)
+            for k in range(4):
+                assert np.array_equal(got[k], expected[k])
             assert (c.poses, c.steps_taken, c.steps, c.experiment) == (batch.poses, batch.steps_taken, batch.steps,
                                                                        batch.experiment)
 
