@@ -38,7 +38,7 @@ self_cell!(
 
 /// A controller that asks for the same speeds whatever it senses: the speeds given to
 /// `step`, sent through [`control_step`] exactly as a network's would be.
-struct Fixed(pub(super) f32, pub(super) f32);
+struct Fixed(f32, f32);
 
 impl Controller for Fixed {
     fn speeds(&mut self, _: &Proximity) -> (f32, f32) {
@@ -235,7 +235,7 @@ pub(super) type EpisodeState<'py> = (Option<usize>, u64, Bound<'py, PyBytes>);
 /// Every random draw of an episode comes from its seed, so replaying the speeds from the same
 /// start and seed gives the same episode, number for number: that is how a simulator is
 /// pickled, whatever its state holds (pose, motor lag, sensor and motor noise streams, zones
-/// visited and moved).
+/// visited and moved). It keeps 8 bytes a step since the episode began.
 pub(super) struct Tracked {
     episode: Episode,
     start: StartChoice,
