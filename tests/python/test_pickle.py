@@ -25,8 +25,8 @@ def test_world_pickles_as_its_file(root: pathlib.Path, maze: yaks.World) -> None
     copied = pickle.loads(pickle.dumps(maze))
     assert isinstance(copied, yaks.World)
     assert copied.to_bytes() == (root / "worlds" / "maze.world").read_bytes()
-    assert (copied.path, copied.size_mm, copied.starts, copied.zones) == (maze.path, maze.size_mm, maze.starts,
-                                                                          maze.zones)
+    assert (copied.path, copied.size_mm) == (maze.path, maze.size_mm)
+    assert np.array_equal(copied.starts, maze.starts) and np.array_equal(copied.zones, maze.zones)
 
 
 def test_network_equality_and_pickle(root: pathlib.Path, champion: yaks.Network) -> None:

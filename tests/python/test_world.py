@@ -27,7 +27,7 @@ def test_ksim_world(tmp_path: pathlib.Path, run_cli: RunCli) -> None:
     assert "Khepera Simulator 2.0" in shown
     width, height = w.size_mm
     assert f"arena:     {width:g} x {height:g}" in shown
-    assert (w.starts, w.zones) == ([], [])
+    assert (len(w.starts), len(w.zones)) == (0, 0)
 
 
 def test_located_error_is_the_cli_report(tmp_path: pathlib.Path, run_cli: RunCli) -> None:
