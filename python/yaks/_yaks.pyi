@@ -9,7 +9,7 @@ normalised to [0, 1] (raw / 1023, float32), genomes float32, fitnesses float64.
 import os
 import pathlib
 from collections.abc import Sequence
-from typing import Any, Final, TypedDict, Unpack, final
+from typing import Any, ClassVar, Final, TypedDict, Unpack, final
 
 import numpy as np
 import numpy.typing as npt
@@ -130,6 +130,7 @@ class Robot:
     @property
     def max_speed(self) -> int: ...
     def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]  # equal by value, so not hashable
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
 
 @final
@@ -164,6 +165,7 @@ class Network:
     def fitness(self) -> float | None: ...
     def speeds(self, readings: Sequence[float] | npt.NDArray[np.floating[Any]]) -> tuple[float, float]: ...
     def __eq__(self, value: object, /) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]  # equal by value, so not hashable
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
 
 @final
