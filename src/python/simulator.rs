@@ -235,7 +235,9 @@ pub(super) type EpisodeState<'py> = (Option<usize>, u64, Bound<'py, PyBytes>);
 /// Every random draw of an episode comes from its seed, so replaying the speeds from the same
 /// start and seed gives the same episode, number for number: that is how a simulator is
 /// pickled, whatever its state holds (pose, motor lag, sensor and motor noise streams, zones
-/// visited and moved). It keeps 8 bytes a step since the episode began.
+/// visited and moved). It keeps 8 bytes a step since the episode began. The episode changes
+/// only through [`Tracked::step`], so that it is all recorded: a method that drew from the
+/// episode's generators otherwise (an ambient reading, say) would have to be recorded too.
 pub(super) struct Tracked {
     episode: Episode,
     start: StartChoice,
