@@ -12,7 +12,9 @@ import yaks
 from conftest import RunCli
 
 
-def read_checkpoint(path: pathlib.Path) -> tuple[int, tuple[int, float, npt.NDArray[np.float32]], npt.NDArray[np.float32]]:
+def read_checkpoint(
+    path: pathlib.Path
+) -> tuple[int, tuple[int, float, npt.NDArray[np.float32]], npt.NDArray[np.float32]]:
     best = None
     population: list[npt.NDArray[np.float32]] = []
     generation = -1

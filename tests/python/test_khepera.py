@@ -127,7 +127,9 @@ def test_no_robot_is_a_khepera_error(tmp_path: pathlib.Path) -> None:
         yaks.Khepera(tmp_path / "nowhere", baud=12345)
 
 
-def test_a_python_network_drives_yaks_rs_drive(root: pathlib.Path, fake: Fake, cli: str, tmp_path: pathlib.Path) -> None:
+def test_a_python_network_drives_yaks_rs_drive(
+    root: pathlib.Path, fake: Fake, cli: str, tmp_path: pathlib.Path
+) -> None:
     """A network made and saved in Python runs on the (fake) robot through `yaks-rs drive`
     exactly as yaks.Simulator runs it."""
     genome = np.random.default_rng(3).uniform(-1, 1, 46).astype(np.float32)

@@ -66,7 +66,10 @@ def cli_runs(root: pathlib.Path, run_cli: RunCli, tmp_path_factory: pytest.TempP
 
 
 @pytest.mark.parametrize("name", RUNS)
-def test_stepwise_evolution_in_odd_batches_is_the_cli_run(root: pathlib.Path, cli_runs: dict[str, pathlib.Path], tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch, name: str) -> None:
+def test_stepwise_evolution_in_odd_batches_is_the_cli_run(
+    root: pathlib.Path, cli_runs: dict[str, pathlib.Path], tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch,
+    name: str,
+) -> None:
     monkeypatch.chdir(root)
     world, flags = RUNS[name]
     evo = yaks.Evolution(f"worlds/{world}", tmp_path / "run", **flags)
@@ -89,7 +92,9 @@ def test_stepwise_evolution_in_odd_batches_is_the_cli_run(root: pathlib.Path, cl
     assert_same_run(cli_runs[name], tmp_path / "run")
 
 
-def test_evolution_refuses_what_evolve_refuses(root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_evolution_refuses_what_evolve_refuses(
+    root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(root)
     evo = yaks.Evolution("worlds/maze.world", tmp_path / "run", population=4, generations=1, steps=10)
     with pytest.raises(ValueError, match="post-evaluates"):
@@ -127,7 +132,10 @@ def ray_cluster() -> Iterator[ModuleType]:
 
 
 @pytest.mark.parametrize("name", RUNS)
-def test_ray_evolution_is_the_cli_run(root: pathlib.Path, cli_runs: dict[str, pathlib.Path], ray_cluster: ModuleType, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], name: str) -> None:
+def test_ray_evolution_is_the_cli_run(
+    root: pathlib.Path, cli_runs: dict[str, pathlib.Path], ray_cluster: ModuleType, tmp_path: pathlib.Path,
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], name: str,
+) -> None:
     monkeypatch.chdir(root)
     world, flags = RUNS[name]
     # The command line, with its default batches (one per slot)...
@@ -142,7 +150,10 @@ def test_ray_evolution_is_the_cli_run(root: pathlib.Path, cli_runs: dict[str, pa
     assert_same_run(cli_runs[name], tmp_path / "b")
 
 
-def test_an_interrupted_run_resumed_on_ray_is_the_cli_run(root: pathlib.Path, cli_runs: dict[str, pathlib.Path], ray_cluster: ModuleType, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+def test_an_interrupted_run_resumed_on_ray_is_the_cli_run(
+    root: pathlib.Path, cli_runs: dict[str, pathlib.Path], ray_cluster: ModuleType, tmp_path: pathlib.Path,
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+) -> None:
     """A run stopped after its first generation (the object dropped, as by a crash) and taken
     up again with `--resume` ends exactly as the uninterrupted CLI run."""
     monkeypatch.chdir(root)
@@ -164,7 +175,10 @@ def test_an_interrupted_run_resumed_on_ray_is_the_cli_run(root: pathlib.Path, cl
         yaks.Evolution.resume(tmp_path / "nothing")
 
 
-def test_ray_seed_sweep_runs_are_the_cli_runs(root: pathlib.Path, run_cli: RunCli, ray_cluster: ModuleType, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_ray_seed_sweep_runs_are_the_cli_runs(
+    root: pathlib.Path, run_cli: RunCli, ray_cluster: ModuleType, tmp_path: pathlib.Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     """`python -m yaks.ray_evolve --seeds`: each seed a Ray task, each run the CLI's."""
     flags = dict(population=6, generations=2, steps=40, champions=2)
     p = subprocess.run([sys.executable, "-m", "yaks.ray_evolve", "worlds/avoid-walls.world", "--seeds", "3..5",
@@ -184,7 +198,9 @@ def test_ray_seed_sweep_runs_are_the_cli_runs(root: pathlib.Path, run_cli: RunCl
         assert yaks.Network.load(cli / "best.net").fitness == pytest.approx(score, abs=5e-5)
 
 
-def test_bad_flags_exit_2(root: pathlib.Path, monkeypatch: pytest.MonkeyPatch, tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_flags_exit_2(
+    root: pathlib.Path, monkeypatch: pytest.MonkeyPatch, tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     monkeypatch.chdir(root)
     assert ray_evolve.main(["worlds/maze.world", "--mutation", "3", "--out", str(tmp_path / "r")]) == 2
     assert "error:" in capsys.readouterr().err

@@ -60,8 +60,9 @@ def trajectory_rows(sim: yaks.Simulator, steps: int) -> list[dict[str, str]]:
 
 
 @pytest.mark.parametrize("world, seed, start", [("avoid-walls.world", 3, 0), ("maze.world", 8, 2)])
-def test_a_simulator_with_a_robot_file_is_cli_sim_row_for_row(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path,
-                                                              world: str, seed: int, start: int) -> None:
+def test_a_simulator_with_a_robot_file_is_cli_sim_row_for_row(
+    root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, world: str, seed: int, start: int
+) -> None:
     out = tmp_path / "sim.csv"
     run_cli("sim", f"worlds/{world}", "--robot-file", ROBOT, "--seed", seed, "--start", start, "--steps", 300,
             "--trajectory", out)
@@ -111,7 +112,9 @@ def cli_error(run_cli: RunCli, *args: object) -> str:
     return line.removeprefix("error: ")
 
 
-def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_the_cli_says(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, robot_takers: list[Callable[..., object]]) -> None:
+def test_robot_file_is_refused_with_the_robot_keywords_and_bad_files_say_what_the_cli_says(
+    root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, robot_takers: list[Callable[..., object]]
+) -> None:
     givens: list[dict[str, object]] = [dict(robot="khepera1"), dict(ir="geometric"), dict(motor_noise=0.1),
                                        dict(wall_table="w.sample"), dict(cylinder_table="c.sample")]
     for given in givens:
@@ -148,7 +151,9 @@ def evolve_in_python(evo: yaks.Evolution, generations: int) -> None:
         evo.tell(fitness, scores)
 
 
-def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_an_evolution_with_a_robot_file_is_the_cli_run_and_keeps_the_robot(
+    root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(root)
     flags: dict[str, Any] = dict(population=8, generations=3, steps=40, seed=6, champions=2)
     cli_flags = [w for k, v in flags.items() for w in (f"--{k.replace('_', '-')}", str(v))]
@@ -185,7 +190,9 @@ def tiny_table() -> str:
     return "\n".join(rows + ["END", ""])
 
 
-def test_a_resumed_evolution_has_the_robot_it_was_created_with(root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_resumed_evolution_has_the_robot_it_was_created_with(
+    root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Sampled IR with its tables (in a folder with a blank) and sensor units, from a robot
     file or from the keywords: `Evolution.robot` and the evaluation options' `robot` are the
     robot the run was created with, after `Evolution.resume` too, and after a pickle."""

@@ -36,8 +36,9 @@ def evolve_in_python(evo: yaks.Evolution) -> None:
     evo.finish()
 
 
-def test_an_evolution_with_variation_is_the_cli_run_and_resuming_a_cli_run_keeps_it(root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path,
-                                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+def test_an_evolution_with_variation_is_the_cli_run_and_resuming_a_cli_run_keeps_it(
+    root: pathlib.Path, run_cli: RunCli, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(root)
     cli = tmp_path / "cli"
     run_cli("evolve", "worlds/avoid-walls.world", *cli_flags(FLAGS), "--robot-file", ROBOT, "--variation", "typical",
@@ -65,7 +66,9 @@ def test_an_evolution_with_variation_is_the_cli_run_and_resuming_a_cli_run_keeps
     assert run_files(part) == run_files(cli)
 
 
-def test_no_variation_is_left_out_of_the_config_as_the_cli_leaves_it(root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_no_variation_is_left_out_of_the_config_as_the_cli_leaves_it(
+    root: pathlib.Path, tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(root)
     givens: list[dict[str, Any]] = [{}, dict(variation=None), dict(variation="none")]
     for i, given in enumerate(givens):
@@ -73,7 +76,9 @@ def test_no_variation_is_left_out_of_the_config_as_the_cli_leaves_it(root: pathl
         assert "variation" not in evo.config and evo.evaluate_options["variation"] == "none"
 
 
-def test_a_bad_variation_is_refused_with_the_cli_message(run_cli: RunCli, tmp_path: pathlib.Path, robot_takers: list[Callable[..., object]]) -> None:
+def test_a_bad_variation_is_refused_with_the_cli_message(
+    run_cli: RunCli, tmp_path: pathlib.Path, robot_takers: list[Callable[..., object]]
+) -> None:
     for bad in ["bogus", "gain=2", "speed=0.1", "lag=x"]:
         p = run_cli("evolve", "worlds/avoid-walls.world", "--variation", bad, "--out", tmp_path / "never", check=False)
         assert p.returncode == 2
