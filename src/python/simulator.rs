@@ -4,8 +4,9 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::types::{PyBytes, PyDict, PySlice};
 use self_cell::self_cell;
 
 use super::robot::PyRobot;
@@ -13,10 +14,12 @@ use super::world::PyWorld;
 use super::{NewArgs, RobotArgs, RobotKeyword, experiment, value_error};
 use crate::controller::{ControlStep, Controller, control_step};
 use crate::evolve::fitness::Experiment;
+use crate::render::raster::{RobotMark, world_image};
 use crate::robot::{Proximity, normalise};
+use crate::sim::rays::RayCaster;
 use crate::sim::sensor::SensorModel;
 use crate::sim::{Body, RobotSpec, Scene, SimConfig, SimRobot, StartChoice};
-use crate::world::World;
+use crate::world::{Point, World, Zone};
 
 /// What every episode of a simulator reads: the world, its scene, the IR model.
 pub(super) struct Shared {
@@ -210,6 +213,36 @@ impl Simulator {
     fn __setstate__(&mut self, state: (Option<usize>, u64, Vec<u8>)) -> PyResult<()> {
         self.episode = Tracked::replay(&self.shared, &self.config, state)?;
         Ok(())
+    }
+
+    /// The world now, as an H x W x 3 uint8 RGB image (rows from the top; the top row is the
+    /// arena's far edge, y = height): obstacles, the zones where they are now, the robot's
+    /// body and heading (red once it has touched something this episode) and, with `rays`,
+    /// its IR rays cut where they meet an obstacle. The arena's longer side is `size_px`
+    /// pixels (1 to 4096). Gymnasium's `render_mode="rgb_array"` frame.
+    #[pyo3(signature = (size_px=480, rays=true))]
+    fn frame<'py>(&self, py: Python<'py>, size_px: u32, rays: bool) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let robot = self.episode.robot();
+        let body = robot.body().clone();
+        let pose = robot.pose();
+        let zones: Vec<Zone> = robot
+            .zones()
+            .states()
+            .iter()
+            .map(|z| Zone { center: Point::new(z.center.x.into(), z.center.y.into()), radius_mm: z.radius_mm.into() })
+            .collect();
+        let rays_mm = if rays {
+            RayCaster::new(&self.shared.world, body.clone(), self.shared.ir.range_mm()).segments_mm(&pose)
+        } else {
+            Vec::new()
+        };
+        let mark = RobotMark { pose, diameter_mm: body.diameter_mm.into(), rays_mm, hit: robot.hits() > 0 };
+        let image = world_image(&self.shared.world, &zones, &[mark], size_px).map_err(value_error)?;
+        let rgba =
+            PyArray1::from_vec(py, image.rgba).reshape([image.height_px as usize, image.width_px as usize, 4])?;
+        // Alpha dropped by NumPy, fast in a debug build too.
+        let rgb = rgba.get_item((PySlice::full(py), PySlice::full(py), PySlice::new(py, 0, 3, 1)))?;
+        py.import("numpy")?.call_method1("ascontiguousarray", (rgb,))?.cast_into::<PyArray3<u8>>().map_err(Into::into)
     }
 }
 

@@ -50,3 +50,14 @@ def test_a_pool_of_processes_scores_as_one_evaluate_call(root: pathlib.Path, tmp
     world = yaks.World.load(root / "worlds" / "avoid-walls.world")
     assert genomes.shape == (7, 46) and len(set(fitness.tolist())) > 1
     assert np.array_equal(fitness, yaks.evaluate(world, genomes, seed=5, generation=0, steps=40))
+
+
+def test_plot_a_path_from_the_package_alone(root: pathlib.Path, tmp_path: pathlib.Path) -> None:
+    pytest.importorskip("matplotlib", reason="the plotting example needs `pip install matplotlib`")
+    out = subprocess.run([sys.executable, root / "python" / "examples" / "plot_path.py", "--steps", "300",
+                          "--out", tmp_path / "path.png"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    # The maze champion from start 0 (seed 1), as the Simulator runs it: no hit in 300 steps.
+    assert out.stdout == f"300 steps, zone visits 1, hit False: written to {tmp_path / 'path.png'}\n"
+    assert (tmp_path / "path.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
