@@ -7,7 +7,9 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
+use pyo3::types::PyBytes;
 
+use super::Reduced;
 use crate::sim::Scene;
 use crate::world::geometry::wall_as_box;
 use crate::world::{self, World};
@@ -22,11 +24,14 @@ create_exception!(
 );
 
 /// A world (Yaks-style or KSim 2.0, detected from the content). Coordinates in mm, x to the
-/// right, y up; headings in degrees counter-clockwise from +x.
+/// right, y up; headings in degrees counter-clockwise from +x. Pickled as the bytes of its
+/// file (and its `.path`), which `World.from_bytes` reads again.
 #[pyclass(name = "World", module = "yaks", frozen)]
 pub struct PyWorld {
     pub(super) world: Arc<World>,
     path: String,
+    /// The bytes it was read from.
+    source: Vec<u8>,
     /// The scenes built so far, by reach (its f32 bits): built once, as the CLI does once per
     /// run, rather than on every `evaluate` call.
     scenes: Mutex<Vec<(u32, Arc<Scene>)>>,
@@ -48,7 +53,19 @@ impl PyWorld {
 impl PyWorld {
     /// `World.load`, for the other classes.
     pub(super) fn load_path(py: Python<'_>, path: &std::path::Path) -> PyResult<Self> {
-        Self::from_result(py, world::load(path), path.display().to_string())
+        let shown = path.display().to_string();
+        match std::fs::read(path) {
+            Ok(bytes) => Self::parse(py, bytes, shown),
+            Err(source) => {
+                Self::from_result(py, Err(world::WorldError::Io { path: shown.clone(), source }), shown, vec![])
+            }
+        }
+    }
+
+    /// The world of the bytes of a world file, `name` standing for the file.
+    fn parse(py: Python<'_>, bytes: Vec<u8>, name: String) -> PyResult<Self> {
+        let result = world::parse_bytes(&name, &bytes).map_err(world::WorldError::Invalid);
+        Self::from_result(py, result, name, bytes)
     }
 
     /// A loaded world, or its `yaks.WorldError` with the CLI's located report.
@@ -56,9 +73,10 @@ impl PyWorld {
         py: Python<'_>,
         result: Result<(World, world::Format), world::WorldError>,
         path: String,
+        source: Vec<u8>,
     ) -> PyResult<Self> {
         match result {
-            Ok((w, _)) => Ok(Self { world: Arc::new(w), path, scenes: Mutex::default() }),
+            Ok((w, _)) => Ok(Self { world: Arc::new(w), path, source, scenes: Mutex::default() }),
             Err(e) => {
                 let (file, at) = e.location();
                 let err = WorldError::new_err(e.report());
@@ -83,10 +101,9 @@ impl PyWorld {
     /// A world from the bytes of a world file (either format); `name` stands for the file in
     /// messages and in `.path`. This is how a world travels to other machines (Ray workers).
     #[staticmethod]
-    #[pyo3(signature = (data, name="<bytes>".to_string()))]
-    fn from_bytes(py: Python<'_>, data: &[u8], name: String) -> PyResult<Self> {
-        let result = world::parse_bytes(&name, data).map_err(world::WorldError::Invalid);
-        Self::from_result(py, result, name)
+    #[pyo3(signature = (data, name="<bytes>"))]
+    fn from_bytes(py: Python<'_>, data: Vec<u8>, name: &str) -> PyResult<Self> {
+        Self::parse(py, data, name.to_string())
     }
 
     /// The file it was read from, as given.
@@ -142,6 +159,17 @@ impl PyWorld {
     fn builtin(py: Python<'_>, name: &str) -> PyResult<Self> {
         let path: PathBuf = py.import("yaks.worlds")?.call_method1("path", (name,))?.extract()?;
         Self::load_path(py, &path)
+    }
+
+    /// The bytes of its file, as read.
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.source)
+    }
+
+    /// Pickled as `World.from_bytes(world.to_bytes(), world.path)`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Reduced<'py, (Bound<'py, PyBytes>, String)> {
+        let world = slf.get();
+        Ok((slf.get_type().getattr("from_bytes")?, (world.to_bytes(slf.py()), world.path.clone())))
     }
 
     fn __repr__(&self) -> String {

@@ -1,6 +1,8 @@
 """The worlds and champions shipped in the package (one copy in the repository, linked into
 python/yaks/data/), and a world's walls, starts and zones as NumPy arrays."""
 
+import pathlib
+
 import subprocess
 import sys
 
@@ -10,7 +12,7 @@ import pytest
 import yaks
 
 
-def test_every_world_of_the_repository_is_shipped_and_read_from_the_package(root):
+def test_every_world_of_the_repository_is_shipped_and_read_from_the_package(root: pathlib.Path) -> None:
     assert yaks.worlds.names() == sorted(p.stem for p in (root / "worlds").glob("*.world"))
     for name in yaks.worlds.names():
         path = yaks.worlds.path(name)
@@ -19,7 +21,7 @@ def test_every_world_of_the_repository_is_shipped_and_read_from_the_package(root
         assert w.path == str(path) and w.size_mm == yaks.World.load(root / "worlds" / f"{name}.world").size_mm
 
 
-def test_the_champions_are_the_repository_s(root):
+def test_the_champions_are_the_repository_s(root: pathlib.Path) -> None:
     assert yaks.champions.names() == ["avoid-walls", "maze"]
     for name in yaks.champions.names():
         path = yaks.champions.path(name)
@@ -27,7 +29,7 @@ def test_the_champions_are_the_repository_s(root):
         assert yaks.Network.load(path).experiment == name
 
 
-def test_unknown_names_say_what_is_shipped():
+def test_unknown_names_say_what_is_shipped() -> None:
     with pytest.raises(ValueError, match="no shipped world 'mase': the worlds are arena, avoid-walls"):
         yaks.worlds.path("mase")
     with pytest.raises(ValueError, match="no shipped world"):
@@ -36,7 +38,7 @@ def test_unknown_names_say_what_is_shipped():
         yaks.champions.path("arena")
 
 
-def test_nothing_is_read_from_the_checkout(root, tmp_path):
+def test_nothing_is_read_from_the_checkout(root: pathlib.Path, tmp_path: pathlib.Path) -> None:
     """The installed package runs from another folder with the checkout off the path: the
     done-when command of a fresh install."""
     code = ("import gymnasium as g, yaks, pathlib; e = g.make('yaks/Khepera-v0', render_mode='rgb_array'); "
@@ -51,7 +53,7 @@ def test_nothing_is_read_from_the_checkout(root, tmp_path):
         assert root not in __import__("pathlib").Path(used).parents, used
 
 
-def test_arrays_of_the_maze(root):
+def test_arrays_of_the_maze(root: pathlib.Path) -> None:
     w = yaks.World.builtin("maze")
     assert w.arena.dtype == np.float64 and w.arena.tolist() == [1000.0, 1000.0]
     assert w.starts.shape == (6, 3) and w.starts.dtype == np.float64
@@ -61,7 +63,7 @@ def test_arrays_of_the_maze(root):
     assert (w.obstacles[:, 5] == 0).all(), "the maze's walls are all rectangles"
 
 
-def test_obstacles_columns(tmp_path):
+def test_obstacles_columns(tmp_path: pathlib.Path) -> None:
     f = tmp_path / "t.world"
     f.write_text("arena 400 300\nwall 0 100 200 100 thickness 10\nbox 300 200 40 20 angle 30\ncylinder 50 250 15\n")
     w = yaks.World.load(f)

@@ -1,8 +1,12 @@
 """yaks.gym: the Gymnasium environment passes Gymnasium's checker, its rewards add up to the
 crate's fitness, and the vector form (one Rust call per step) is N single environments."""
 
+import pathlib
+from typing import Any, SupportsFloat
+
 import numpy as np
 import pytest
+
 
 gym = pytest.importorskip("gymnasium")
 import subprocess  # noqa: E402
@@ -14,7 +18,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 
 @pytest.mark.parametrize("world", ["avoid-walls.world", "maze.world"])
-def test_passes_the_environment_checker(root, world):
+def test_passes_the_environment_checker(root: pathlib.Path, world: str) -> None:
     env = gym.make("yaks/Khepera-v0", world=root / "worlds" / world)
     check_env(env.unwrapped, skip_render_check=True)
     obs, info = env.reset(seed=3)
@@ -22,7 +26,7 @@ def test_passes_the_environment_checker(root, world):
     assert env.action_space.shape == (2,) and env.action_space.high.tolist() == [0.5, 0.5]
 
 
-def test_reset_without_a_seed_is_a_new_episode_and_a_seed_replays(root):
+def test_reset_without_a_seed_is_a_new_episode_and_a_seed_replays(root: pathlib.Path) -> None:
     env = yaks.gym.KheperaEnv(root / "worlds" / "avoid-walls.world")
     _, a = env.reset(seed=7)
     _, b = env.reset()
@@ -33,12 +37,12 @@ def test_reset_without_a_seed_is_a_new_episode_and_a_seed_replays(root):
     assert env.reset(seed=7)[1] == a and env.reset()[1] == b
 
 
-def network_episode(env, net, seed):
+def network_episode(env: yaks.gym.KheperaEnv, net: yaks.Network, seed: int) -> tuple[float, int, bool]:
     obs, _ = env.reset(seed=seed)
     total, steps = 0.0, 0
     while True:
         obs, reward, terminated, truncated, info = env.step(np.array(net.speeds(obs), dtype=np.float32))
-        total += reward
+        total += float(reward)
         steps += 1
         if terminated or truncated:
             return total, steps, terminated
@@ -50,14 +54,15 @@ def network_episode(env, net, seed):
     # A robot file's robot, full speed 8 (the rewards are in its units).
     ("avoid-walls.world", 200, {"robot_file": "tests/data/uneven.robot"}),
 ])
-def test_rewards_add_up_to_the_evolution_fitness(root, world, steps, robot):
+def test_rewards_add_up_to_the_evolution_fitness(root: pathlib.Path, world: str, steps: int,
+                                                 robot: dict[str, str]) -> None:
     """A network's episode in the environment, seeded as evolve seeds individual i's, earns
     in all the fitness yaks.evaluate (the CLI's evaluation) gives that individual."""
     w = yaks.World.load(root / "worlds" / world)
-    robot = {k: root / v for k, v in robot.items()}
-    env = yaks.gym.KheperaEnv(w, steps=steps, **robot)
+    files: dict[str, Any] = {k: root / v for k, v in robot.items()}
+    env = yaks.gym.KheperaEnv(w, steps=steps, **files)
     genomes = np.random.default_rng(5).uniform(-2, 2, (6, 46)).astype(np.float32)
-    fitness = yaks.evaluate(w, genomes, seed=9, generation=4, trials=1, steps=steps, **robot)
+    fitness = yaks.evaluate(w, genomes, seed=9, generation=4, trials=1, steps=steps, **files)
     for i, g in enumerate(genomes):
         net = yaks.Network([8, 4, 2], g.tolist())
         total, taken, hit = network_episode(env, net, yaks.episode_seed(9, 4, i, 0))
@@ -67,7 +72,7 @@ def test_rewards_add_up_to_the_evolution_fitness(root, world, steps, robot):
 
 
 @pytest.mark.parametrize("world", ["avoid-walls.world", "maze.world"])
-def test_vector_form_is_n_single_environments(root, world):
+def test_vector_form_is_n_single_environments(root: pathlib.Path, world: str) -> None:
     n, steps = 4, 40
     path = root / "worlds" / world
     envs = gym.make_vec("yaks/Khepera-v0", num_envs=n, vectorization_mode="vector_entry_point", world=path,
@@ -87,7 +92,8 @@ def test_vector_form_is_n_single_environments(root, world):
         for i, e in enumerate(singles):
             if ended[i]:  # next-step autoreset: this step is the reset
                 o, _ = e.reset()
-                r, te, tr = 0.0, False, False
+                r: SupportsFloat = 0.0
+                te, tr = False, False
             else:
                 o, r, te, tr, _ = e.step(actions[i])
             assert np.array_equal(obs[i], o)
@@ -98,7 +104,7 @@ def test_vector_form_is_n_single_environments(root, world):
     envs.close()
 
 
-def test_batch_simulator_checks_its_input(root):
+def test_batch_simulator_checks_its_input(root: pathlib.Path) -> None:
     w = yaks.World.load(root / "worlds" / "avoid-walls.world")
     batch = yaks.BatchSimulator(w, 3)
     with pytest.raises(ValueError, match="3 x 2"):
@@ -117,7 +123,7 @@ def test_batch_simulator_checks_its_input(root):
         yaks.gym.KheperaEnv(w, render_mode="ansi")
 
 
-def test_ids_need_no_import_nor_arguments(tmp_path):
+def test_ids_need_no_import_nor_arguments(tmp_path: pathlib.Path) -> None:
     """In a fresh interpreter, ``gymnasium.make`` knows both ids before anything of yaks is
     imported, and makes them with no argument: the paper's avoid-walls world and maze."""
     code = ("import sys, gymnasium as g\n"
@@ -133,7 +139,7 @@ def test_ids_need_no_import_nor_arguments(tmp_path):
 
 
 @pytest.mark.parametrize("env_id", ["yaks/Khepera-v0", "yaks/KheperaMaze-v0"])
-def test_rendering_passes_the_checker(env_id):
+def test_rendering_passes_the_checker(env_id: str) -> None:
     env = gym.make(env_id, render_mode="rgb_array")
     check_env(env.unwrapped)
     env.reset(seed=2)
@@ -143,14 +149,16 @@ def test_rendering_passes_the_checker(env_id):
                                                        round(480 * width / max(width, height)), 3)
 
 
-def test_the_frame_shows_the_robot_where_it_is():
+def test_the_frame_shows_the_robot_where_it_is() -> None:
     env = yaks.gym.KheperaEnv(render_mode="rgb_array", render_size_px=400)
     _, info = env.reset(seed=4)
     before = env.render()
+    assert before is not None
     floor = before[before.shape[0] // 2, 3].tolist()   # the left corridor, next to the outer wall
     for _ in range(5):
         _, _, _, _, info = env.step(np.array([0.3, 0.3], dtype=np.float32))
     frame = env.render()
+    assert frame is not None
     scale = 400 / max(env.world.size_mm)
     x, y, _ = info["pose"]
     behind_centre = frame[frame.shape[0] - 1 - int(y * scale), int(x * scale)].tolist()
@@ -160,7 +168,7 @@ def test_the_frame_shows_the_robot_where_it_is():
     assert not np.array_equal(frame, env._sim.frame(size_px=400, rays=False)), "its rays are drawn"
 
 
-def test_human_mode_draws_in_a_matplotlib_window():
+def test_human_mode_draws_in_a_matplotlib_window() -> None:
     matplotlib = pytest.importorskip("matplotlib", reason="render_mode='human' needs matplotlib")
     matplotlib.use("Agg")
     env = gym.make("yaks/Khepera-v0", render_mode="human")
@@ -174,7 +182,7 @@ def test_human_mode_draws_in_a_matplotlib_window():
 
 @pytest.mark.parametrize("env_id, experiment, steps", [("yaks/Khepera-v0", "avoid-walls", 200),
                                                         ("yaks/KheperaMaze-v0", "maze", 1000)])
-def test_vector_ids_need_no_argument(env_id, experiment, steps):
+def test_vector_ids_need_no_argument(env_id: str, experiment: str, steps: int) -> None:
     envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
     assert (envs.experiment, envs.steps) == (experiment, steps)
     assert envs.reset(seed=1)[0].shape == (2, 8)
