@@ -29,6 +29,7 @@ use super::{SensorModel, SensorUnits};
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
 use crate::sim::scene::ray_grid::RayGrid;
 use crate::sim::scene::{CROWDED, Obstacle, Shape};
+
 use crate::sim::{Body, Model, Pose, Scene, SimRng};
 
 /// Rays per sensor. 5 fits the wall table as well as 7 or 9 (MAE within 0.1 raw) and sees
@@ -206,12 +207,13 @@ pub struct GeometricIr {
     curve: IrCurve,
     /// (cos, sin) of each ray's angle off the sensor axis.
     offsets: [(f32, f32); RAYS],
-    /// A · w for each ray, raw units · mm².
-    strength: [f32; RAYS],
-    /// 1 / range², 1/mm²: rays track 1/d² of their nearest hit, starting here.
-    tail: f32,
+    /// A · w for each ray, lane by lane (see `soa`: ray `j` of every sensor in lane
+    /// `s · RAYS + j`), raw units · mm²; 0 past the last lane.
+    lane_strength: [f32; soa::PADDED],
     /// 1 / (range + d₀)², 1/mm²: the response's taper.
     taper: f32,
+    /// The instruction set of the read.
+    simd: SimdLevel,
     /// Facing angle and its (cos, sin) for the standard Khepera layout, so a read needs no
     /// trigonometry but the heading's (bodies with other facings are computed on the fly).
     facing: [(f32, f32, f32); IR_COUNT],
@@ -224,64 +226,23 @@ impl Default for GeometricIr {
     }
 }
 
-/// An obstacle within reach of the robot, with the half-plane that contains it.
-#[derive(Clone, Copy)]
-struct Near<'a> {
-    obstacle: &'a Obstacle,
-    /// The obstacle's point nearest to the robot's centre.
-    point: Vector,
-    /// Unit vector from the centre to `point`: the obstacle (convex) lies entirely in
-    /// `{x : (x − point) · normal ≥ 0}`. Zero when the centre is inside it.
-    normal: Vector,
-    /// When `point` lies on a flat face of the obstacle: the face's extent along
-    /// `perp(normal)`, mm from `point` (lo, hi). A ray that crosses the half-plane's edge
-    /// within it hits the face there, first. `lo > hi` for posts and corners.
-    face: (f32, f32),
-}
-
-/// No flat face at the nearest point.
-const NO_FACE: (f32, f32) = (1.0, -1.0);
-
-/// `v` turned a quarter turn counter-clockwise.
+/// Whether `obstacle` comes within `reach` mm of `centre`: one that does not can meet no ray.
 #[inline]
-fn perp(v: Vector) -> Vector {
-    Vector::new(-v.y, v.x)
+fn within(obstacle: &Obstacle, centre: Vector, reach: f32) -> bool {
+    obstacle.distance_mm(centre) < reach
 }
 
-impl<'a> Near<'a> {
-    /// `obstacle` as seen from `centre`, or `None` when it is `reach` mm away or more.
-    #[inline]
-    fn of(obstacle: &'a Obstacle, centre: Vector, reach: f32) -> Option<Self> {
-        let point = obstacle.nearest_point(centre);
-        let to = point - centre;
-        let dist = to.length();
-        if dist >= reach {
-            return None;
-        }
-        if dist <= 1e-3 {
-            return Some(Self { obstacle, point, normal: Vector::ZERO, face: NO_FACE });
-        }
-        let normal = to / dist;
-        let face = match &obstacle.shape {
-            Shape::Ball(_) => NO_FACE,
-            Shape::Cuboid(c) => {
-                let h = c.half_extents;
-                let (cl, pl) = (obstacle.to_local_point(centre), obstacle.to_local_point(point));
-                // The tangent in the box's frame is ±x on a y face, ±y on an x face.
-                let t = obstacle.pose.inverse_transform_vector(perp(normal));
-                let (lo, hi) = if cl.x.abs() > h.x && cl.y.abs() <= h.y {
-                    ((-h.y - pl.y) * t.y, (h.y - pl.y) * t.y)
-                } else if cl.y.abs() > h.y && cl.x.abs() <= h.x {
-                    ((-h.x - pl.x) * t.x, (h.x - pl.x) * t.x)
-                } else {
-                    return Some(Self { obstacle, point, normal, face: NO_FACE });
-                };
-                // Rounding may leave the signs of t a hair off ±1: shrink by a micron.
-                (lo.min(hi) + 1e-3, lo.max(hi) - 1e-3)
-            }
-        };
-        Some(Self { obstacle, point, normal, face })
-    }
+/// `obstacle` as the lanes see it.
+#[inline]
+fn target(obstacle: &Obstacle) -> soa::Target {
+    let c = obstacle.center();
+    // The shape's x axis in the world: (1, 0) in its frame is (ax, −ay), exactly.
+    let x = obstacle.to_local_dir(Vector::X);
+    let (half, round) = match &obstacle.shape {
+        Shape::Cuboid(b) => (b.half_extents, false),
+        Shape::Ball(b) => (Vector::splat(b.radius), true),
+    };
+    soa::Target { cx: c.x, cy: c.y, ax: x.x, ay: -x.y, hx: half.x, hy: half.y, round }
 }
 
 impl GeometricIr {
@@ -304,14 +265,18 @@ impl GeometricIr {
             (s.direction_rad, cos, sin)
         });
         let range = curve.range_mm.max(1.0);
+        let mut lane_strength = [0.0; soa::PADDED];
+        for (l, w) in lane_strength.iter_mut().take(soa::LANES).enumerate() {
+            *w = strength[l % RAYS];
+        }
         Self {
             noise,
             sensor_gain: [1.0; IR_COUNT],
             curve: IrCurve { range_mm: range, ..curve },
             offsets,
-            strength,
-            tail: 1.0 / (range * range),
+            lane_strength,
             taper: 1.0 / (range + curve.offset_mm).powi(2),
+            simd: SimdLevel::active(),
             facing,
         }
     }
@@ -347,117 +312,24 @@ impl GeometricIr {
         &self.curve
     }
 
+    /// The instruction set of the read ([`SimdLevel::active`] when the model was made).
+    pub fn simd(&self) -> SimdLevel {
+        self.simd
+    }
+
+    /// This model reading with the instruction set `simd` (the readings are the same, bit for
+    /// bit, whatever the level).
+    pub fn with_simd(self, simd: SimdLevel) -> Self {
+        Self { simd, ..self }
+    }
+
     /// The light a ray brings back from distance `d` mm, per unit strength and before the
     /// incidence cosine: `1 / (max(d, 1) + d₀)² − 1 / (range + d₀)²`, never negative.
-    #[inline]
+    #[cfg(test)]
     fn falloff(&self, d: f32) -> f32 {
         let d = d.max(1.0) + self.curve.offset_mm;
         (1.0 / (d * d) - self.taper).max(0.0)
     }
-
-    /// Fold obstacle `n` into the nearest hits of the rays of one sensor at `origin` with
-    /// ray directions `dirs` (unit, world frame).
-    ///
-    /// Distances are tracked as `1/d²`, which is what the response needs: a ray that hits a
-    /// face found by [`Near::of`] costs no division. Everything else goes through
-    /// [`Obstacle::cast_local_ray`]. Folding the obstacles in the scene's order, for every
-    /// sensor, is what reading sensor by sensor over the same obstacles did: each ray sees the
-    /// same comparisons in the same order, so the readings are the same bit for bit.
-    #[inline(always)]
-    fn fold<const SMALL: bool>(&self, n: &Near<'_>, origin: Vector, dirs: &[Vector; RAYS], rays: &mut SensorRays) {
-        let range = self.curve.range_mm;
-        // Distance from the sensor to the half-plane; zero or negative when the sensor is
-        // already past it (in contact), and then no ray is culled.
-        let p = (n.point - origin).dot(n.normal);
-        if p >= range {
-            return;
-        }
-        // Every ray meets the half-plane at p / toward ≥ p (toward ≤ 1 within a few ulps), so
-        // when p is beyond every ray's nearest hit (with a margin far above the rounding of
-        // toward), each ray below would `continue` at `inv <= best`: skip them all at once.
-        if p > 0.0 && p * p * rays.nearest >= OCCLUDED {
-            return;
-        }
-        let tangent = perp(n.normal);
-        let (inv_p2, along0) = (1.0 / (p * p), (origin - n.point).dot(tangent));
-        let mut local = None;
-        let mut changed = false;
-        // A small obstacle lies in a disc: a ray that passes outside it, or meets it beyond
-        // the range or beyond the ray's nearest hit, cannot hit it, and the tests below would
-        // change nothing for it. The margin is far above the rounding of these products.
-        // (A large one skips this: a separate copy of the loop, without the test.)
-        let to_centre = if SMALL { n.obstacle.center() - origin } else { Vector::ZERO };
-        let bound = n.obstacle.bounding_radius_mm() + BOUND_MARGIN_MM;
-        for ((dir, best), cos) in dirs.iter().zip(&mut rays.best).zip(&mut rays.cos) {
-            if SMALL {
-                let first = dir.dot(to_centre) - bound; // no point of the disc is nearer along the ray
-                if misses_disc(*dir, to_centre, bound, range) || (first > 0.0 && first * first * *best >= OCCLUDED) {
-                    continue;
-                }
-            }
-            if p > 0.0 {
-                let toward = dir.dot(n.normal);
-                if toward <= 0.0 {
-                    continue; // heads away from the half-plane
-                }
-                let inv = toward * toward * inv_p2; // 1 / (distance to the half-plane)²
-                if inv <= *best {
-                    continue; // meets the half-plane beyond the nearest hit so far
-                }
-                // Where it meets the edge, times `toward` (> 0), along the face.
-                let along = along0 * toward + p * dir.dot(tangent);
-                if n.face.0 * toward <= along && along <= n.face.1 * toward {
-                    *best = inv;
-                    *cos = toward;
-                    changed = true;
-                    continue;
-                }
-            }
-            let local = *local.get_or_insert_with(|| n.obstacle.to_local_point(origin));
-            let d = n.obstacle.to_local_dir(*dir);
-            if let Some(h) = n.obstacle.cast_local_ray(local, d, range)
-                && h.distance_mm * h.distance_mm * *best < 1.0
-            {
-                *best = 1.0 / (h.distance_mm * h.distance_mm);
-                *cos = h.normal.dot(d).abs();
-                changed = true;
-            }
-        }
-        if changed {
-            rays.nearest = rays.best.iter().copied().fold(f32::INFINITY, f32::min);
-        }
-    }
-
-    /// Light summed over the rays of one sensor, before gain and threshold.
-    #[inline]
-    fn light(&self, rays: &SensorRays) -> f32 {
-        // d < 1 mm counts as 1 mm; contact (d = 0) saturates.
-        let mut light = 0.0;
-        for ((&strength, &best), &cos) in self.strength.iter().zip(&rays.best).zip(&rays.cos) {
-            if cos == 0.0 {
-                continue;
-            }
-            // Without an offset the response is 1/d² itself: no square root needed.
-            let falloff = if self.curve.offset_mm == 0.0 {
-                (best.min(1.0) - self.taper).max(0.0)
-            } else {
-                self.falloff(best.sqrt().recip())
-            };
-            light += strength * cos * falloff;
-        }
-        light
-    }
-}
-
-/// The nearest hits of one sensor's rays during a read.
-#[derive(Clone, Copy)]
-struct SensorRays {
-    /// Per ray: 1/d² of the nearest hit so far (starting at 1 / range²).
-    best: [f32; RAYS],
-    /// Per ray: the incidence cosine of that hit (0: no hit).
-    cos: [f32; RAYS],
-    /// The smallest of `best`: 1/d² of the farthest of the rays' nearest hits.
-    nearest: f32,
 }
 
 /// `x.sin_cos()` out of line: a body whose sensors face other ways than the standard layout
@@ -480,16 +352,8 @@ pub(super) fn misses_disc(dir: Vector, to_centre: Vector, bound: f32, max_mm: f3
     (dir.x * to_centre.y - dir.y * to_centre.x).abs() > bound || along < -bound || along - bound > max_mm
 }
 
-/// Obstacles whose bounding disc is at most this wide (radius, mm) are culled ray by ray
-/// against it (a KSim bitmap's pixel boxes); larger ones are not worth the test.
-const SMALL_MM: f32 = 25.0;
-
 /// Margin of the disc culling, mm: far above f32 rounding at arena coordinates (≈ 10⁻⁴ mm).
 const BOUND_MARGIN_MM: f32 = 0.01;
-
-/// `p² · nearest` at or above which an obstacle's half-plane lies beyond every ray's nearest
-/// hit: 1 plus a margin (a thousandth) far above the rounding of a ray's cosine to it.
-const OCCLUDED: f32 = 1.001;
 
 /// Round a non-negative reading to the nearest integer and clip it to 0..=1023 (`f32::round`
 /// is a library call; this is two instructions).
@@ -529,15 +393,15 @@ impl SensorModel for GeometricIr {
 impl GeometricIr {
     /// Each sensor's position (world frame, mm) and its rays' unit directions, for a robot
     /// with centre `centre` (mm) at `pose`, into `origins` and `dirs` (written in place: returning
-    /// the 384 bytes cost a copy, about 140 instructions a read in callgrind).
+    /// the 384 bytes cost a copy, about 140 instructions a read in callgrind), and lane by lane
+    /// into `rays`.
     #[inline]
     fn place_sensors(
         &self,
-        centre: Vector,
-        body: &Body,
-        pose: &Pose,
+        (centre, body, pose): (Vector, &Body, &Pose),
         origins: &mut [Vector; IR_COUNT],
         dirs: &mut [[Vector; RAYS]; IR_COUNT],
+        rays: &mut soa::Rays,
     ) {
         let (sh, ch) = (pose.heading_rad as f32).sin_cos();
         for (s, ((origin, dirs), sensor)) in origins.iter_mut().zip(dirs.iter_mut()).zip(&body.sensors).enumerate() {
@@ -547,29 +411,9 @@ impl GeometricIr {
             let (fs, fc) = if f == sensor.direction_rad { (fs, fc) } else { sin_cos_cold(sensor.direction_rad) };
             let axis = Vector::new(ch * fc - sh * fs, sh * fc + ch * fs);
             *dirs = self.offsets.map(|(c, s)| Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y));
-        }
-    }
-
-    /// Fold `n` into the rays of the sensors that `mask` names ([`cull::Wedges::mask`]'s
-    /// layout): the others' rays it meets none of, and folding it would change nothing.
-    #[inline(always)]
-    fn fold_masked(
-        &self,
-        n: &Near<'_>,
-        mask: u64,
-        origins: &[Vector; IR_COUNT],
-        dirs: &[[Vector; RAYS]; IR_COUNT],
-        rays: &mut [SensorRays; IR_COUNT],
-    ) {
-        let small = n.obstacle.bounding_radius_mm() <= SMALL_MM;
-        for (s, ((origin, dirs), rays)) in origins.iter().zip(dirs).zip(rays).enumerate() {
-            if !cull::Wedges::has(mask, s) {
-                continue;
-            }
-            if small {
-                self.fold::<true>(n, *origin, dirs, rays);
-            } else {
-                self.fold::<false>(n, *origin, dirs, rays);
+            for (j, d) in dirs.iter().enumerate() {
+                let l = s * RAYS + j;
+                (rays.ox[l], rays.oy[l], rays.dx[l], rays.dy[l]) = (origin.x, origin.y, d.x, d.y);
             }
         }
     }
@@ -588,7 +432,7 @@ impl GeometricIr {
         (centre, reach): (Vector, f32),
         origins: &[Vector; IR_COUNT],
         dirs: &[[Vector; RAYS]; IR_COUNT],
-        rays: &mut [SensorRays; IR_COUNT],
+        rays: &mut soa::Rays,
     ) -> Option<bool> {
         walk::with_walked(|w| {
             if !w.walk(grid, obstacles.len(), origins, dirs, self.curve.range_mm) {
@@ -596,9 +440,10 @@ impl GeometricIr {
             }
             let mut seen = false;
             for (i, mask) in w.met() {
-                if let Some(n) = Near::of(&obstacles[i], centre, reach) {
+                let o = &obstacles[i];
+                if within(o, centre, reach) {
                     seen = true;
-                    self.fold_masked(&n, mask, origins, dirs, rays);
+                    self.simd.fold(rays, &target(o), self.curve.range_mm, mask);
                 }
             }
             Some(seen)
@@ -623,8 +468,9 @@ impl GeometricIr {
         crowded: usize,
     ) -> bool {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
-        let reach = body.radius_mm() + self.curve.range_mm;
-        let mut rays = [SensorRays { best: [self.tail; RAYS], cos: [0.0; RAYS], nearest: self.tail }; IR_COUNT];
+        let range = self.curve.range_mm;
+        let reach = body.radius_mm() + range;
+        let mut rays = soa::Rays::new(range);
         let obstacles = scene.obstacles();
         let listed = scene.near(centre);
         let nearby = || listed.iter().map(|&i| &obstacles[i as usize]).chain(others);
@@ -636,8 +482,8 @@ impl GeometricIr {
         if !listed.is_empty() || !others.is_empty() {
             let mut origins = [Vector::ZERO; IR_COUNT];
             let mut dirs = [[Vector::ZERO; RAYS]; IR_COUNT];
-            self.place_sensors(centre, body, pose, &mut origins, &mut dirs);
-            let wedges = cull::Wedges::new(&origins, &dirs, self.curve.range_mm, self.curve.cone_half_angle_deg);
+            self.place_sensors((centre, body, pose), &mut origins, &mut dirs, &mut rays);
+            let wedges = cull::Wedges::new(&origins, &dirs, range, self.curve.cone_half_angle_deg);
             // In a crowded place, only the obstacles along the rays (see `walk`), still in the
             // scene's order; elsewhere, or when a ray leaves the walk's grid, the whole list.
             let grid = scene.ray_grid().filter(|_| listed.len() > crowded);
@@ -651,9 +497,9 @@ impl GeometricIr {
                 let mut mask = cull::Wedges::ALL;
                 // An obstacle larger than the range (an outer wall, a long wall) meets a ray of
                 // nearly every sensor: not worth the tests.
-                if o.bounding_radius_mm() < self.curve.range_mm {
+                if o.bounding_radius_mm() < range {
                     // Wholly beyond reach (with a margin): beyond every sensor's range, and
-                    // `Near::of` would find it out of reach too.
+                    // `within` would find it out of reach too.
                     let far = reach + o.bounding_radius_mm() + cull::CULL_MARGIN_MM;
                     if (o.center() - centre).length_squared() >= far * far {
                         continue;
@@ -664,24 +510,37 @@ impl GeometricIr {
                         continue;
                     }
                 }
-                let Some(n) = Near::of(o, centre, reach) else { continue };
+                if !within(o, centre, reach) {
+                    continue;
+                }
                 seen = true;
-                self.fold_masked(&n, mask, &origins, &dirs, &mut rays);
+                self.simd.fold(&mut rays, &target(o), range, mask);
             }
         }
         // A walk meets only the obstacles along the rays, so it may miss one within reach that
         // no ray meets. That matters only to a curve whose threshold is negative: otherwise a
         // read with no ray's hit reads 0 whether anything is within reach or not.
         if !seen && (skipped || (walked && self.curve.threshold_raw < 0.0)) {
-            seen = nearby().any(|o| Near::of(o, centre, reach).is_some());
+            seen = nearby().any(|o| within(o, centre, reach));
+        }
+        self.readings(&rays, seen, units, rng, out);
+        walked
+    }
+
+    /// The readings from the rays' nearest hits (`seen`: anything within reach), with noise.
+    #[inline]
+    fn readings(&self, rays: &soa::Rays, seen: bool, units: &SensorUnits, rng: &mut SimRng, out: &mut ProximityRaw) {
+        let mut light = [0.0; soa::PADDED];
+        if seen {
+            self.simd.light(rays, &self.lane_strength, (self.curve.offset_mm, self.taper), &mut light);
         }
         let noisy = !self.noise.is_none();
-        for (s, (o, rays)) in out.iter_mut().zip(&rays).enumerate() {
+        for (s, (o, rays)) in out.iter_mut().zip(light.as_chunks::<RAYS>().0).enumerate() {
             let mut v = 0.0;
             // With nothing within reach no light is computed at all (a negative threshold
             // would otherwise read as light).
             if seen {
-                let light = self.light(rays) * self.sensor_gain[s];
+                let light = rays.iter().fold(0.0, |sum, l| sum + l) * self.sensor_gain[s];
                 v = (light - self.curve.threshold_raw).max(0.0);
             }
             v = units.apply(s, v);
@@ -690,12 +549,15 @@ impl GeometricIr {
             }
             *o = to_raw(v);
         }
-        walked
     }
 }
 
 mod cull;
+mod simd;
+mod soa;
 mod walk;
+
+pub use simd::{SimdError, SimdLevel};
 
 #[cfg(test)]
 mod oracle;
@@ -731,23 +593,41 @@ mod tests {
         mixed
     }
 
-    /// Worlds for the oracle: the shipped ones, a crowded row of short walls, boxes at angles
-    /// with walls and posts, and (when the upstream files are there) KSim worlds.
+    /// Every world of a folder, by file name.
+    fn worlds_in(dir: &std::path::Path, prefix: &str) -> Vec<(String, World)> {
+        let mut paths: Vec<_> = std::fs::read_dir(dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "world"))
+            .collect();
+        paths.sort();
+        paths
+            .iter()
+            .map(|p| {
+                let (w, _) = crate::world::load(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                (format!("{prefix}{}", p.file_stem().unwrap_or_default().to_string_lossy()), w)
+            })
+            .collect()
+    }
+
+    /// Worlds for the oracle: every shipped one, a crowded row of short walls, boxes at
+    /// angles with walls and posts, and every KSim world when `$YAKS_KSIM_WORLDS` (default:
+    /// the upstream files beside the repository) holds them; without them a SKIPPED line,
+    /// and under CI (`CI` set) a failure.
     fn oracle_worlds() -> Vec<(String, World)> {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let mut worlds = Vec::new();
-        for name in ["arena", "avoid-walls", "maze"] {
-            let path = root.join(format!("worlds/{name}.world"));
-            let (w, _) = crate::world::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            worlds.push((name.to_string(), w));
-        }
+        let mut worlds = worlds_in(&root.join("worlds"), "");
         let ksim = std::env::var_os("YAKS_KSIM_WORLDS")
             .map(std::path::PathBuf::from)
             .unwrap_or_else(|| root.join("../shared/worlds-upstream/ksim2/WORLD"));
-        for name in ["chaos", "Y", "maze1", "circle"] {
-            if let Ok((w, _)) = crate::world::load(&ksim.join(format!("{name}.world"))) {
-                worlds.push((format!("ksim {name}"), w));
-            }
+        if ksim.join("chaos.world").is_file() {
+            worlds.extend(worlds_in(&ksim, "ksim "));
+        } else {
+            let why = format!("no KSim worlds in {} (set YAKS_KSIM_WORLDS)", ksim.display());
+            assert!(std::env::var_os("CI").is_none(), "{why}");
+            use std::io::Write as _;
+            let test = std::thread::current().name().unwrap_or("a test").to_string();
+            let _ = writeln!(std::io::stderr().lock(), "SKIPPED: {test}: {why}");
         }
         worlds.push(("crowded".into(), crowded_row()));
         worlds.push(("mixed".into(), mixed_world()));
@@ -774,39 +654,89 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_read_is_the_old_read_bit_for_bit() {
-        // Random poses (inside obstacles too), both robots, with and without noise, and the
-        // Evorobot unit's gains: the same readings and the same draws as the old read, which
-        // had a slow path beyond 16 obstacles within reach; there the old fast path,
-        // unlimited, is the reference (the slow path agreed with it within 1 raw).
+    /// Another robot's body 10..60 mm from `pose` at a random bearing, every third read `k`.
+    fn maybe_other(rng: &mut SimRng, body: &Body, pose: &Pose, k: usize) -> Vec<Obstacle> {
         use rand::RngExt;
+        if k % 3 != 0 {
+            return Vec::new();
+        }
+        let (a, r) = (rng.random_range(-3.2f64..3.2), rng.random_range(10.0..60.0) + 2.0 * f64::from(body.radius_mm()));
+        let at = Vector::new((pose.x_mm + r * a.cos()) as f32, (pose.y_mm + r * a.sin()) as f32);
+        vec![Obstacle::disc(at, body.radius_mm())]
+    }
+
+    #[test]
+    fn every_level_reads_the_same_bits() {
+        // Random poses (inside obstacles too) in every shipped and KSim world, the crowded row
+        // and the mixed world, both robots, with and without noise, the Evorobot unit, and
+        // every third read another robot's body near, walked and not: every instruction set
+        // this CPU has gives the scalar level's readings and draws, bit for bit.
+        use rand::RngExt;
+        let levels = SimdLevel::available();
+        assert_eq!(levels[0], SimdLevel::SCALAR);
+        #[cfg(target_arch = "x86_64")]
+        assert!(levels.len() >= 2, "SSE2 is on every x86-64: {levels:?}");
         let models = oracle_models();
         let mut rng = SimRng::seed_from_u64(11);
-        let (mut nonzero, mut crowded) = (0, 0);
+        let (mut nonzero, mut reads) = (0, 0);
         for (name, world) in oracle_worlds() {
             let (w, h) = (world.arena.width_mm, world.arena.height_mm);
             for (body, m) in &models {
-                let scene = Scene::new(&world, body.scene_reach_mm(m));
-                for _ in 0..800 {
+                let scene = Scene::with_ray_grid(&world, body.scene_reach_mm(m));
+                for k in 0..300 {
                     let pose = random_pose(&mut rng, w, h);
-                    let (mut new, mut old) = ([0; IR_COUNT], [0; IR_COUNT]);
-                    let (mut a, mut b) = (SimRng::seed_from_u64(rng.random()), SimRng::seed_from_u64(0));
-                    b.clone_from(&a);
-                    m.proximity(&scene, body, &pose, &mut a, &mut new);
-                    if m.old_near_count(&scene, body, &pose) <= oracle::MAX_NEAR {
-                        m.old_proximity(&scene, body, &pose, &mut b, &mut old);
-                    } else {
-                        crowded += 1;
-                        m.old_unlimited(&scene, body, &pose, &mut b, &mut old);
+                    let others = maybe_other(&mut rng, body, &pose, k);
+                    let crowded = if k % 2 == 0 { CROWDED } else { usize::MAX };
+                    let seed: u64 = rng.random();
+                    let read = |level: SimdLevel| {
+                        let (mut r, mut out) = (SimRng::seed_from_u64(seed), [0; IR_COUNT]);
+                        let m = m.clone().with_simd(level);
+                        m.proximity_with(&scene, &others, body, &pose, &SensorUnits::IDEAL, &mut r, &mut out, crowded);
+                        (out, r.random::<u64>())
+                    };
+                    let want = read(SimdLevel::SCALAR);
+                    for &level in &levels[1..] {
+                        assert_eq!(read(level), want, "{}: {name}, {pose:?}", level.name());
                     }
-                    assert_eq!(new, old, "{name}, {pose:?}");
-                    assert_eq!(a.random::<u64>(), b.random::<u64>(), "the same draws");
-                    nonzero += usize::from(new.iter().any(|&v| v > 0));
+                    nonzero += usize::from(want.0.iter().any(|&v| v > 0));
+                    reads += 1;
                 }
             }
         }
-        assert!(nonzero > 3_000 && crowded > 100, "{nonzero} {crowded}");
+        assert!(nonzero * 3 > reads, "{nonzero} of {reads}");
+    }
+
+    #[test]
+    fn the_read_is_within_1_raw_of_plain_ray_casts() {
+        // Random poses (inside obstacles too) in every shipped and KSim world, the crowded row
+        // and the mixed world, both robots, with and without noise, the Evorobot unit: the
+        // read, at the best level, within 1 raw of casting every ray through Scene::cast_ray
+        // (the same noise draws).
+        use rand::RngExt;
+        let models = oracle_models();
+        let mut rng = SimRng::seed_from_u64(13);
+        let (mut nonzero, mut reads) = (0, 0);
+        for (name, world) in oracle_worlds() {
+            let (w, h) = (world.arena.width_mm, world.arena.height_mm);
+            for (body, m) in &models {
+                let m = m.clone().with_simd(SimdLevel::best());
+                let scene = Scene::with_ray_grid(&world, body.scene_reach_mm(&m));
+                for _ in 0..300 {
+                    let pose = random_pose(&mut rng, w, h);
+                    let seed: u64 = rng.random();
+                    let (mut a, mut b) = (SimRng::seed_from_u64(seed), SimRng::seed_from_u64(seed));
+                    let (mut read, mut plain) = ([0; IR_COUNT], [0; IR_COUNT]);
+                    m.proximity(&scene, body, &pose, &mut a, &mut read);
+                    m.plain_read(&scene, body, &pose, &mut b, &mut plain);
+                    for (x, y) in read.iter().zip(&plain) {
+                        assert!(x.abs_diff(*y) <= 1, "{name}, {pose:?}: {read:?} vs {plain:?}");
+                    }
+                    nonzero += usize::from(read.iter().any(|&v| v > 0));
+                    reads += 1;
+                }
+            }
+        }
+        assert!(nonzero * 3 > reads, "{nonzero} of {reads}");
     }
 
     #[test]
@@ -826,15 +756,7 @@ mod tests {
                 for k in 0..600 {
                     let pose = random_pose(&mut rng, w, h);
                     // Every third read with a robot's body 10..60 mm away.
-                    let mut others = Vec::new();
-                    if k % 3 == 0 {
-                        let (a, r) = (
-                            rng.random_range(-3.2f64..3.2),
-                            rng.random_range(10.0..60.0) + 2.0 * f64::from(body.radius_mm()),
-                        );
-                        let at = Vector::new((pose.x_mm + r * a.cos()) as f32, (pose.y_mm + r * a.sin()) as f32);
-                        others.push(Obstacle::disc(at, body.radius_mm()));
-                    }
+                    let others = maybe_other(&mut rng, body, &pose, k);
                     let (mut a, mut b) = (SimRng::seed_from_u64(rng.random()), SimRng::seed_from_u64(0));
                     b.clone_from(&a);
                     let (mut walk, mut list) = ([0; IR_COUNT], [0; IR_COUNT]);
@@ -872,7 +794,7 @@ mod tests {
     fn weights_follow_the_fit() {
         // tools/fit-ir.py prints these normalised weights for the committed σ.
         let m = GeometricIr::khepera1();
-        let w = m.strength.map(|s| s / GAIN_RAW_MM2);
+        let w = m.lane_strength[..RAYS].iter().map(|s| s / GAIN_RAW_MM2).collect::<Vec<_>>();
         for (got, want) in w.iter().zip([0.046, 0.2427, 0.4226, 0.2427, 0.046]) {
             assert!((got - want).abs() < 2e-4, "{w:?}");
         }
@@ -898,7 +820,7 @@ mod tests {
             };
             let (mut fast, mut slow) = ([0; IR_COUNT], [0; IR_COUNT]);
             m.proximity(&scene, &body, &pose, &mut rng, &mut fast);
-            m.read_crowded(&scene, &body, &pose, &mut rng, &mut slow);
+            m.plain_read(&scene, &body, &pose, &mut rng, &mut slow);
             for (a, b) in fast.iter().zip(&slow) {
                 assert!(a.abs_diff(*b) <= 1, "{pose:?}: {fast:?} vs {slow:?}");
             }

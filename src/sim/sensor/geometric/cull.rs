@@ -81,12 +81,6 @@ impl Wedges {
         }
         u64::from_ne_bytes(meets)
     }
-
-    /// Whether sensor `s` is set in `mask` (from [`Wedges::mask`]).
-    #[inline]
-    pub(super) fn has(mask: u64, s: usize) -> bool {
-        mask.to_ne_bytes()[s] != 0
-    }
 }
 
 #[cfg(test)]
@@ -119,7 +113,7 @@ mod tests {
 
     #[test]
     fn culled_obstacles_change_no_reading() {
-        // Against the old read, which folds every obstacle within reach into every sensor:
+        // Against the read that folds every obstacle within reach into every sensor:
         // the default cone, a narrow one, one wider than a half turn (no wedge test) and a
         // single ray, with noise so that the draws are compared too.
         let narrow = IrCurve { cone_half_angle_deg: 20.0, ..IrCurve::KHEPERA_II };
@@ -145,7 +139,7 @@ mod tests {
                 let mut a = SimRng::seed_from_u64(rng.random());
                 let mut b = a.clone();
                 m.proximity(&scene, body, &pose, &mut a, &mut new);
-                m.old_unlimited(&scene, body, &pose, &mut b, &mut old);
+                m.unculled(&scene, body, &pose, &mut b, &mut old);
                 assert_eq!(new, old, "{pose:?}");
                 assert_eq!(a.random::<u64>(), b.random::<u64>(), "the same draws");
                 lit += usize::from(new.iter().filter(|&&v| v > 20).count() >= 2);

@@ -1,0 +1,180 @@
+//! The instruction set the IR read runs on, chosen at run time: the best the CPU has, or the
+//! one the environment variable `YAKS_SIMD` names (`scalar`, `sse2`, `avx2`, `avx512`).
+//!
+//! The kernels are the loops of `soa`, compiled once per level: the scalar level a lane at a
+//! time, SSE2 (every x86-64 has it) and AVX2 eight lanes at a time, AVX-512 sixteen. Every
+//! level performs the same IEEE operations in the same order on each lane (no fused
+//! multiply-add: the compiler never contracts, and no level enables `fma`; no approximate
+//! reciprocal or square root), so every level gives the same readings, bit for bit.
+//!
+//! This module holds all the `unsafe` of the read. Safety: a function compiled with
+//! `#[target_feature(enable = ...)]` may use instructions the CPU lacks, so it may be called
+//! only once the CPU is known to have them. Every call below is reached only through a
+//! [`SimdLevel`] other than `Scalar` and `Sse2`, and the only ways to make one are
+//! `SimdLevel::on_this_cpu`, which returns a level only after `is_x86_feature_detected!` has
+//! confirmed its features.
+
+use std::sync::OnceLock;
+
+use super::soa::{self, PADDED, Rays, Target};
+
+/// An instruction set the IR read can run on (see the module documentation). Every level
+/// gives the same readings, bit for bit; only the speed differs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct SimdLevel(Level);
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Level {
+    Scalar,
+    #[cfg(target_arch = "x86_64")]
+    Sse2,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+/// A level that `YAKS_SIMD` or a caller asked for and cannot have.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SimdError {
+    /// Not one of the names.
+    #[error("YAKS_SIMD={0:?}: not a level (scalar, sse2, avx2 or avx512)")]
+    Unknown(String),
+    /// A level this CPU (or this build's architecture) does not have.
+    #[error("YAKS_SIMD={0}: this CPU does not have it (it has: {1})")]
+    Unsupported(String, String),
+}
+
+/// The level names, lowest first, as `YAKS_SIMD` spells them.
+const NAMES: [&str; 4] = ["scalar", "sse2", "avx2", "avx512"];
+
+impl SimdLevel {
+    /// The lane-at-a-time level: every CPU has it.
+    pub const SCALAR: Self = Self(Level::Scalar);
+
+    /// The fastest level this CPU has.
+    pub fn best() -> Self {
+        Self::available().last().copied().unwrap_or(Self::SCALAR)
+    }
+
+    /// The levels this CPU has, lowest first.
+    pub fn available() -> Vec<Self> {
+        NAMES.iter().filter_map(|name| Self::on_this_cpu(name)).collect()
+    }
+
+    /// The level called `name` (`scalar`, `sse2`, `avx2`, `avx512`), if this CPU has it.
+    pub fn checked(name: &str) -> Result<Self, SimdError> {
+        if !NAMES.contains(&name) {
+            return Err(SimdError::Unknown(name.to_string()));
+        }
+        Self::on_this_cpu(name).ok_or_else(|| {
+            let have: Vec<&str> = Self::available().iter().map(|l| l.name()).collect();
+            SimdError::Unsupported(name.to_string(), have.join(", "))
+        })
+    }
+
+    /// The level called `name`, if it is one and this CPU has it: the only place a level
+    /// above `Sse2` is made (see the module documentation).
+    fn on_this_cpu(name: &str) -> Option<Self> {
+        match name {
+            "scalar" => Some(Self::SCALAR),
+            #[cfg(target_arch = "x86_64")]
+            "sse2" => Some(Self(Level::Sse2)),
+            #[cfg(target_arch = "x86_64")]
+            "avx2" if std::arch::is_x86_feature_detected!("avx2") => Some(Self(Level::Avx2)),
+            #[cfg(target_arch = "x86_64")]
+            "avx512" if std::arch::is_x86_feature_detected!("avx512f") => Some(Self(Level::Avx512)),
+            _ => None,
+        }
+    }
+
+    /// The level `YAKS_SIMD` asks for, or [`SimdLevel::best`] when it is unset or empty;
+    /// read once per process. The command line reports an error here before anything runs.
+    pub fn configured() -> Result<Self, SimdError> {
+        static CONFIGURED: OnceLock<Result<SimdLevel, SimdError>> = OnceLock::new();
+        CONFIGURED
+            .get_or_init(|| match std::env::var("YAKS_SIMD") {
+                Ok(name) if !name.is_empty() => Self::checked(&name.to_ascii_lowercase()),
+                _ => Ok(Self::best()),
+            })
+            .clone()
+    }
+
+    /// The level a new model uses: [`SimdLevel::configured`], or the best this CPU has when
+    /// `YAKS_SIMD` asks for one it cannot have (which the command line refuses first).
+    pub fn active() -> Self {
+        Self::configured().unwrap_or_else(|_| Self::best())
+    }
+
+    /// The level's name, as `YAKS_SIMD` spells it.
+    pub fn name(self) -> &'static str {
+        NAMES[self.0 as usize]
+    }
+
+    /// Fold `t` into `rays` (see `soa::fold`).
+    #[inline]
+    pub(super) fn fold(self, rays: &mut Rays, t: &Target, range_mm: f32, mask: u64) {
+        match self.0 {
+            Level::Scalar => soa::fold::<1>(rays, t, range_mm, mask),
+            #[cfg(target_arch = "x86_64")]
+            Level::Sse2 => soa::fold::<8>(rays, t, range_mm, mask),
+            // SAFETY: an `Avx2` level exists only once the CPU is known to have AVX2 (see the
+            // module documentation).
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx2 => unsafe { x86::fold_avx2(rays, t, range_mm, mask) },
+            // SAFETY: likewise for AVX-512 (foundation).
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx512 => unsafe { x86::fold_avx512(rays, t, range_mm, mask) },
+        }
+    }
+
+    /// Each ray's light into `out` (see `soa::light`).
+    #[inline]
+    pub(super) fn light(self, rays: &Rays, strength: &[f32; PADDED], curve: (f32, f32), out: &mut [f32; PADDED]) {
+        match self.0 {
+            Level::Scalar => soa::light::<1>(rays, strength, curve, out),
+            #[cfg(target_arch = "x86_64")]
+            Level::Sse2 => soa::light::<8>(rays, strength, curve, out),
+            // SAFETY: as in `fold`.
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx2 => unsafe { x86::light_avx2(rays, strength, curve, out) },
+            // SAFETY: as in `fold`.
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx512 => unsafe { x86::light_avx512(rays, strength, curve, out) },
+        }
+    }
+}
+
+impl Default for SimdLevel {
+    /// [`SimdLevel::active`].
+    fn default() -> Self {
+        Self::active()
+    }
+}
+
+/// The kernels compiled for AVX2 and AVX-512: the same loops, with the compiler free to use
+/// those instruction sets (and only those: no `fma`).
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::soa::{self, PADDED, Rays, Target};
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn fold_avx2(rays: &mut Rays, t: &Target, range_mm: f32, mask: u64) {
+        soa::fold::<8>(rays, t, range_mm, mask);
+    }
+
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn fold_avx512(rays: &mut Rays, t: &Target, range_mm: f32, mask: u64) {
+        soa::fold::<16>(rays, t, range_mm, mask);
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn light_avx2(rays: &Rays, strength: &[f32; PADDED], curve: (f32, f32), out: &mut [f32; PADDED]) {
+        soa::light::<8>(rays, strength, curve, out);
+    }
+
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn light_avx512(rays: &Rays, strength: &[f32; PADDED], curve: (f32, f32), out: &mut [f32; PADDED]) {
+        soa::light::<16>(rays, strength, curve, out);
+    }
+}

@@ -1,0 +1,182 @@
+//! A read's rays as a structure of arrays: one lane per ray (8 sensors × [`RAYS`] rays, lane
+//! `s · RAYS + j` for ray `j` of sensor `s`), each field an array over the lanes, so that
+//! folding one obstacle into every ray is a few loops without branches, the same operations
+//! on every lane, which the compiler turns into vector instructions.
+//!
+//! The loops are generic over a chunk width `W`: lanes go `W` at a time, and a chunk none of
+//! whose sensors the obstacle can meet is skipped. `simd` compiles them once per instruction
+//! set (1 lane at a time for the scalar level, 8 for SSE2 and AVX2, 16 for AVX-512). Every
+//! lane performs the same IEEE operations in the same order whatever `W` and the instruction
+//! set (the compiler neither reassociates nor fuses floating-point operations), and a lane
+//! of a sensor the obstacle cannot meet is left alone by the fold (the culling's margin is far
+//! above the rounding), so every level gives the same readings, bit for bit.
+
+use super::RAYS;
+use crate::robot::IR_COUNT;
+
+/// Lanes in use: one per ray.
+pub(super) const LANES: usize = IR_COUNT * RAYS;
+
+/// Lanes stored: [`LANES`] rounded up to a whole number of the widest chunk (16). The lanes
+/// past [`LANES`] hold a harmless ray and are never read back.
+pub(super) const PADDED: usize = 48;
+
+const _: () = assert!(PADDED >= LANES && PADDED % 16 == 0);
+
+/// Every ray of one read: where it starts, where it points and its nearest hit so far.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+pub(super) struct Rays {
+    /// Start of each ray (its sensor's position), world frame, mm.
+    pub(super) ox: [f32; PADDED],
+    pub(super) oy: [f32; PADDED],
+    /// Unit direction of each ray, world frame.
+    pub(super) dx: [f32; PADDED],
+    pub(super) dy: [f32; PADDED],
+    /// Distance of each ray's nearest hit so far, mm (the range: no hit).
+    pub(super) dist: [f32; PADDED],
+    /// Incidence cosine of that hit (0: no hit).
+    pub(super) cos: [f32; PADDED],
+}
+
+impl Rays {
+    /// Rays of `range_mm` with no hit yet, all starting at the origin along +x (the caller
+    /// places the first [`LANES`]).
+    #[inline]
+    pub(super) fn new(range_mm: f32) -> Self {
+        Self {
+            ox: [0.0; PADDED],
+            oy: [0.0; PADDED],
+            dx: [1.0; PADDED],
+            dy: [0.0; PADDED],
+            dist: [range_mm; PADDED],
+            cos: [0.0; PADDED],
+        }
+    }
+}
+
+/// One obstacle as the lanes see it (see [`crate::sim::scene::Obstacle`]).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Target {
+    /// Centre, world frame, mm.
+    pub(super) cx: f32,
+    pub(super) cy: f32,
+    /// The shape's x axis in the world (cos, sin of its rotation); unused for a disc.
+    pub(super) ax: f32,
+    pub(super) ay: f32,
+    /// Half extents of a box, mm; for a disc, `hx` is the radius.
+    pub(super) hx: f32,
+    pub(super) hy: f32,
+    /// A disc (else a box).
+    pub(super) round: bool,
+}
+
+/// The sensors (bytes of a [`super::cull::Wedges::mask`]) that chunk `k` of `w` lanes holds
+/// rays of.
+#[inline(always)]
+fn chunk_sensors(w: usize, k: usize) -> u64 {
+    let mut bytes = [0u8; IR_COUNT];
+    for (s, b) in bytes.iter_mut().enumerate() {
+        *b = u8::from(s * RAYS < (k + 1) * w && k * w < (s + 1) * RAYS);
+    }
+    u64::from_ne_bytes(bytes)
+}
+
+/// `a < b ? a : b` and `a < b ? b : a`: the orders of two values as one instruction each on
+/// every instruction set (unlike `f32::min`, whose NaN rule costs more), the same on every lane.
+#[inline(always)]
+fn order(a: f32, b: f32) -> (f32, f32) {
+    if a < b { (a, b) } else { (b, a) }
+}
+
+/// Fold obstacle `t` into the rays of the sensors that `mask` names (and perhaps into others
+/// it cannot meet, which it leaves alone): a hit nearer than a ray's nearest so far, within
+/// `range_mm`, becomes its nearest. A ray that starts inside the obstacle hits it at 0 with
+/// cosine 1.
+#[inline(always)]
+pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, range_mm: f32, mask: u64) {
+    let (ox, _) = rays.ox.as_chunks::<W>();
+    let (oy, _) = rays.oy.as_chunks::<W>();
+    let (dx, _) = rays.dx.as_chunks::<W>();
+    let (dy, _) = rays.dy.as_chunks::<W>();
+    let (dist, _) = rays.dist.as_chunks_mut::<W>();
+    let (cos, _) = rays.cos.as_chunks_mut::<W>();
+    let chunks = ox.iter().zip(oy).zip(dx.iter().zip(dy)).zip(dist.iter_mut().zip(cos));
+    if t.round {
+        let (r2, inv_r) = (t.hx * t.hx, 1.0 / t.hx);
+        for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate() {
+            if mask & chunk_sensors(W, k) == 0 {
+                continue;
+            }
+            for i in 0..W {
+                let (vx, vy) = (ox[i] - t.cx, oy[i] - t.cy);
+                let along = vx * dx[i] + vy * dy[i];
+                let c = (vx * vx + vy * vy) - r2;
+                let disc = along * along - c;
+                let root = (if disc > 0.0 { disc } else { 0.0 }).sqrt();
+                let far = -along - root;
+                let inside = c <= 0.0;
+                let hit = inside | ((along < 0.0) & (disc >= 0.0) & (far <= range_mm));
+                let d = if inside { 0.0 } else { far };
+                let incidence = if inside { 1.0 } else { root * inv_r };
+                let nearer = hit & (d < dist[i]);
+                dist[i] = if nearer { d } else { dist[i] };
+                cos[i] = if nearer { incidence } else { cos[i] };
+            }
+        }
+    } else {
+        let (nhx, nhy) = (-t.hx, -t.hy);
+        for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate() {
+            if mask & chunk_sensors(W, k) == 0 {
+                continue;
+            }
+            for i in 0..W {
+                // The ray in the box's frame, then the slabs: entering both is entering the box.
+                let (vx, vy) = (ox[i] - t.cx, oy[i] - t.cy);
+                let (lx, ly) = (vx * t.ax + vy * t.ay, vy * t.ax - vx * t.ay);
+                let (ldx, ldy) = (dx[i] * t.ax + dy[i] * t.ay, dy[i] * t.ax - dx[i] * t.ay);
+                let (ix, iy) = (1.0 / ldx, 1.0 / ldy);
+                let (nx, fx) = order((nhx - lx) * ix, (t.hx - lx) * ix);
+                let (ny, fy) = order((nhy - ly) * iy, (t.hy - ly) * iy);
+                let y_face = ny > nx;
+                let t_in = if y_face { ny } else { nx };
+                let t_out = if fy < fx { fy } else { fx };
+                let inside = t_in <= 0.0;
+                let start = if inside { 0.0 } else { t_in };
+                let hit = (t_out >= start) & (t_in <= range_mm);
+                let incidence = if inside {
+                    1.0
+                } else if y_face {
+                    ldy.abs()
+                } else {
+                    ldx.abs()
+                };
+                let nearer = hit & (start < dist[i]);
+                dist[i] = if nearer { start } else { dist[i] };
+                cos[i] = if nearer { incidence } else { cos[i] };
+            }
+        }
+    }
+}
+
+/// Each ray's light, `strength · cos · max(1 / (max(d, 1) + d₀)² − taper, 0)`, into `out`
+/// (see the module documentation of `geometric`: `offset_mm` is `d₀`).
+#[inline(always)]
+pub(super) fn light<const W: usize>(
+    rays: &Rays,
+    strength: &[f32; PADDED],
+    (offset_mm, taper): (f32, f32),
+    out: &mut [f32; PADDED],
+) {
+    let (dist, _) = rays.dist.as_chunks::<W>();
+    let (cos, _) = rays.cos.as_chunks::<W>();
+    let (strength, _) = strength.as_chunks::<W>();
+    let (out, _) = out.as_chunks_mut::<W>();
+    for (((dist, cos), strength), out) in dist.iter().zip(cos).zip(strength).zip(out) {
+        for i in 0..W {
+            let d = (if dist[i] > 1.0 { dist[i] } else { 1.0 }) + offset_mm;
+            let falloff = 1.0 / (d * d) - taper;
+            out[i] = strength[i] * cos[i] * if falloff > 0.0 { falloff } else { 0.0 };
+        }
+    }
+}
