@@ -214,9 +214,12 @@ pub struct GeometricIr {
     taper: f32,
     /// The instruction set of the read.
     simd: SimdLevel,
-    /// Facing angle and its (cos, sin) for the standard Khepera layout, so a read needs no
+    /// Facing angle of each sensor of the standard Khepera layout, and each lane's ray
+    /// direction in the body's frame for that layout (x forward, unit), so a read needs no
     /// trigonometry but the heading's (bodies with other facings are computed on the fly).
-    facing: [(f32, f32, f32); IR_COUNT],
+    facing: [f32; IR_COUNT],
+    body_dx: [f32; soa::PADDED],
+    body_dy: [f32; soa::PADDED],
 }
 
 impl Default for GeometricIr {
@@ -226,15 +229,13 @@ impl Default for GeometricIr {
     }
 }
 
-/// Whether `obstacle` comes within `reach` mm of `centre`: one that does not can meet no ray.
+/// `obstacle` as the lanes see it from a robot's centre `centre`, or `None` when it is `reach`
+/// mm away or more (it can meet no ray).
 #[inline]
-fn within(obstacle: &Obstacle, centre: Vector, reach: f32) -> bool {
-    obstacle.distance_mm(centre) < reach
-}
-
-/// `obstacle` as the lanes see it.
-#[inline]
-fn target(obstacle: &Obstacle) -> soa::Target {
+fn target(obstacle: &Obstacle, centre: Vector, reach: f32) -> Option<soa::Target> {
+    if (obstacle.nearest_point(centre) - centre).length_squared() >= reach * reach {
+        return None;
+    }
     let c = obstacle.center();
     // The shape's x axis in the world: (1, 0) in its frame is (ax, −ay), exactly.
     let x = obstacle.to_local_dir(Vector::X);
@@ -242,7 +243,17 @@ fn target(obstacle: &Obstacle) -> soa::Target {
         Shape::Cuboid(b) => (b.half_extents, false),
         Shape::Ball(b) => (Vector::splat(b.radius), true),
     };
-    soa::Target { cx: c.x, cy: c.y, ax: x.x, ay: -x.y, hx: half.x, hy: half.y, round }
+    Some(soa::Target { cx: c.x, cy: c.y, ax: x.x, ay: -x.y, hx: half.x, hy: half.y, round })
+}
+
+/// One read's inputs (see [`GeometricIr::proximity_with`]).
+struct Read<'a> {
+    scene: &'a Scene,
+    others: &'a [Obstacle],
+    body: &'a Body,
+    pose: &'a Pose,
+    units: &'a SensorUnits,
+    crowded: usize,
 }
 
 impl GeometricIr {
@@ -260,10 +271,8 @@ impl GeometricIr {
         }
         let total: f32 = weights.iter().sum::<f32>().max(f32::MIN_POSITIVE);
         let strength = weights.map(|w| curve.gain_raw_mm2 * w / total);
-        let facing = Body::default().sensors.map(|s| {
-            let (sin, cos) = s.direction_rad.sin_cos();
-            (s.direction_rad, cos, sin)
-        });
+        let facing = Body::default().sensors.map(|s| s.direction_rad);
+        let (body_dx, body_dy) = body_dirs(&offsets, &facing);
         let range = curve.range_mm.max(1.0);
         let mut lane_strength = [0.0; soa::PADDED];
         for (l, w) in lane_strength.iter_mut().take(soa::LANES).enumerate() {
@@ -278,6 +287,8 @@ impl GeometricIr {
             taper: 1.0 / (range + curve.offset_mm).powi(2),
             simd: SimdLevel::active(),
             facing,
+            body_dx,
+            body_dy,
         }
     }
 
@@ -332,13 +343,26 @@ impl GeometricIr {
     }
 }
 
-/// `x.sin_cos()` out of line: a body whose sensors face other ways than the standard layout
-/// is rare, and inlined, the compiler computes the sines of every sensor whatever the test
-/// says (it vectorises the loop and blends), eight library calls a read for nothing.
+/// Each lane's ray direction in the body's frame (x forward, unit) for sensors facing
+/// `facing` (radians): the ray's offset from its sensor's axis turned by the facing. Lanes past
+/// the last point forward.
+fn body_dirs(offsets: &[(f32, f32); RAYS], facing: &[f32; IR_COUNT]) -> ([f32; soa::PADDED], [f32; soa::PADDED]) {
+    let (mut dx, mut dy) = ([1.0; soa::PADDED], [0.0; soa::PADDED]);
+    for (s, f) in facing.iter().enumerate() {
+        let (fs, fc) = f.sin_cos();
+        for (j, &(c, sn)) in offsets.iter().enumerate() {
+            (dx[s * RAYS + j], dy[s * RAYS + j]) = (c * fc - sn * fs, sn * fc + c * fs);
+        }
+    }
+    (dx, dy)
+}
+
+/// [`body_dirs`] out of line, for a body whose sensors face other ways than the standard
+/// layout: rare, and inlined, its trigonometry would be computed on every read.
 #[cold]
 #[inline(never)]
-fn sin_cos_cold(x: f32) -> (f32, f32) {
-    x.sin_cos()
+fn body_dirs_cold(offsets: &[(f32, f32); RAYS], body: &Body) -> ([f32; soa::PADDED], [f32; soa::PADDED]) {
+    body_dirs(offsets, &body.sensors.map(|s| s.direction_rad))
 }
 
 /// Whether the ray from a sensor along `dir` (unit) certainly misses, within `max_mm`, a disc
@@ -392,10 +416,10 @@ impl SensorModel for GeometricIr {
 
 impl GeometricIr {
     /// Each sensor's position (world frame, mm) and its rays' unit directions, for a robot
-    /// with centre `centre` (mm) at `pose`, into `origins` and `dirs` (written in place: returning
-    /// the 384 bytes cost a copy, about 140 instructions a read in callgrind), and lane by lane
-    /// into `rays`.
-    #[inline]
+    /// with centre `centre` (mm) at `pose`: lane by lane into `rays`, and sensor by sensor
+    /// into `origins` and `dirs` (for `cull` and `walk`). The rays turn from the body's frame
+    /// with the heading's sine and cosine, the only trigonometry of a read.
+    #[inline(always)]
     fn place_sensors(
         &self,
         (centre, body, pose): (Vector, &Body, &Pose),
@@ -404,16 +428,26 @@ impl GeometricIr {
         rays: &mut soa::Rays,
     ) {
         let (sh, ch) = (pose.heading_rad as f32).sin_cos();
-        for (s, ((origin, dirs), sensor)) in origins.iter_mut().zip(dirs.iter_mut()).zip(&body.sensors).enumerate() {
+        for (origin, sensor) in origins.iter_mut().zip(&body.sensors) {
             let p = sensor.position;
             *origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
-            let (f, fc, fs) = self.facing[s];
-            let (fs, fc) = if f == sensor.direction_rad { (fs, fc) } else { sin_cos_cold(sensor.direction_rad) };
-            let axis = Vector::new(ch * fc - sh * fs, sh * fc + ch * fs);
-            *dirs = self.offsets.map(|(c, s)| Vector::new(c * axis.x - s * axis.y, s * axis.x + c * axis.y));
-            for (j, d) in dirs.iter().enumerate() {
+        }
+        let cold;
+        let (bx, by) = if body.sensors.iter().zip(&self.facing).all(|(s, &f)| s.direction_rad == f) {
+            (&self.body_dx, &self.body_dy)
+        } else {
+            cold = body_dirs_cold(&self.offsets, body);
+            (&cold.0, &cold.1)
+        };
+        for l in 0..soa::PADDED {
+            rays.dx[l] = ch * bx[l] - sh * by[l];
+            rays.dy[l] = sh * bx[l] + ch * by[l];
+        }
+        for (s, (origin, dirs)) in origins.iter().zip(dirs).enumerate() {
+            for (j, d) in dirs.iter_mut().enumerate() {
                 let l = s * RAYS + j;
-                (rays.ox[l], rays.oy[l], rays.dx[l], rays.dy[l]) = (origin.x, origin.y, d.x, d.y);
+                (rays.ox[l], rays.oy[l]) = (origin.x, origin.y);
+                *d = Vector::new(rays.dx[l], rays.dy[l]);
             }
         }
     }
@@ -440,10 +474,9 @@ impl GeometricIr {
             }
             let mut seen = false;
             for (i, mask) in w.met() {
-                let o = &obstacles[i];
-                if within(o, centre, reach) {
+                if let Some(t) = target(&obstacles[i], centre, reach) {
                     seen = true;
-                    self.simd.fold(rays, &target(o), self.curve.range_mm, mask);
+                    self.simd.fold(rays, &t, mask);
                 }
             }
             Some(seen)
@@ -467,6 +500,14 @@ impl GeometricIr {
         out: &mut ProximityRaw,
         crowded: usize,
     ) -> bool {
+        self.simd.read(self, &Read { scene, others, body, pose, units, crowded }, rng, out)
+    }
+
+    /// [`GeometricIr::proximity_with`] with the lanes `W` at a time (see `soa`), inlined
+    /// into each level's kernel (`simd`).
+    #[inline(always)]
+    fn read<const W: usize>(&self, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
+        let Read { scene, others, body, pose, units, crowded } = *r;
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let range = self.curve.range_mm;
         let reach = body.radius_mm() + range;
@@ -510,29 +551,34 @@ impl GeometricIr {
                         continue;
                     }
                 }
-                if !within(o, centre, reach) {
-                    continue;
-                }
+                let Some(t) = target(o, centre, reach) else { continue };
                 seen = true;
-                self.simd.fold(&mut rays, &target(o), range, mask);
+                soa::fold::<W>(&mut rays, &t, mask);
             }
         }
         // A walk meets only the obstacles along the rays, so it may miss one within reach that
         // no ray meets. That matters only to a curve whose threshold is negative: otherwise a
         // read with no ray's hit reads 0 whether anything is within reach or not.
         if !seen && (skipped || (walked && self.curve.threshold_raw < 0.0)) {
-            seen = nearby().any(|o| within(o, centre, reach));
+            seen = nearby().any(|o| target(o, centre, reach).is_some());
         }
-        self.readings(&rays, seen, units, rng, out);
+        self.readings::<W>(&rays, seen, units, rng, out);
         walked
     }
 
     /// The readings from the rays' nearest hits (`seen`: anything within reach), with noise.
-    #[inline]
-    fn readings(&self, rays: &soa::Rays, seen: bool, units: &SensorUnits, rng: &mut SimRng, out: &mut ProximityRaw) {
+    #[inline(always)]
+    fn readings<const W: usize>(
+        &self,
+        rays: &soa::Rays,
+        seen: bool,
+        units: &SensorUnits,
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) {
         let mut light = [0.0; soa::PADDED];
         if seen {
-            self.simd.light(rays, &self.lane_strength, (self.curve.offset_mm, self.taper), &mut light);
+            soa::light::<W>(rays, &self.lane_strength, (self.curve.offset_mm, self.taper), &mut light);
         }
         let noisy = !self.noise.is_none();
         for (s, (o, rays)) in out.iter_mut().zip(light.as_chunks::<RAYS>().0).enumerate() {

@@ -7,7 +7,7 @@ use parry2d::math::Vector;
 use parry2d::query::Ray;
 use rand::Rng;
 
-use super::{GeometricIr, RAYS, cull, soa, target, to_raw, within};
+use super::{GeometricIr, RAYS, cull, soa, target, to_raw};
 use crate::robot::{IR_COUNT, ProximityRaw};
 use crate::sim::sensor::SensorUnits;
 use crate::sim::{Body, Pose, Scene, SimRng};
@@ -23,13 +23,12 @@ impl GeometricIr {
         self.place_sensors((centre, body, pose), &mut origins, &mut dirs, &mut rays);
         let mut seen = false;
         for &i in scene.near(centre) {
-            let o = &scene.obstacles()[i as usize];
-            if within(o, centre, reach) {
+            if let Some(t) = target(&scene.obstacles()[i as usize], centre, reach) {
                 seen = true;
-                self.simd.fold(&mut rays, &target(o), self.curve.range_mm, cull::Wedges::ALL);
+                self.simd.fold(&mut rays, &t, cull::Wedges::ALL);
             }
         }
-        self.readings(&rays, seen, &SensorUnits::IDEAL, rng, out);
+        self.readings::<1>(&rays, seen, &SensorUnits::IDEAL, rng, out);
     }
 
     /// The reference read of `scene` at `pose` (the scene's obstacles only), drawing one

@@ -16,7 +16,10 @@
 
 use std::sync::OnceLock;
 
-use super::soa::{self, PADDED, Rays, Target};
+use super::soa::{self, Rays, Target};
+use super::{GeometricIr, Read};
+use crate::robot::ProximityRaw;
+use crate::sim::SimRng;
 
 /// An instruction set the IR read can run on (see the module documentation). Every level
 /// gives the same readings, bit for bit; only the speed differs.
@@ -113,34 +116,34 @@ impl SimdLevel {
 
     /// Fold `t` into `rays` (see `soa::fold`).
     #[inline]
-    pub(super) fn fold(self, rays: &mut Rays, t: &Target, range_mm: f32, mask: u64) {
+    pub(super) fn fold(self, rays: &mut Rays, t: &Target, mask: u64) {
         match self.0 {
-            Level::Scalar => soa::fold::<1>(rays, t, range_mm, mask),
+            Level::Scalar => soa::fold::<1>(rays, t, mask),
             #[cfg(target_arch = "x86_64")]
-            Level::Sse2 => soa::fold::<8>(rays, t, range_mm, mask),
+            Level::Sse2 => soa::fold::<8>(rays, t, mask),
             // SAFETY: an `Avx2` level exists only once the CPU is known to have AVX2 (see the
             // module documentation).
             #[cfg(target_arch = "x86_64")]
-            Level::Avx2 => unsafe { x86::fold_avx2(rays, t, range_mm, mask) },
+            Level::Avx2 => unsafe { x86::fold_avx2(rays, t, mask) },
             // SAFETY: likewise for AVX-512 (foundation).
             #[cfg(target_arch = "x86_64")]
-            Level::Avx512 => unsafe { x86::fold_avx512(rays, t, range_mm, mask) },
+            Level::Avx512 => unsafe { x86::fold_avx512(rays, t, mask) },
         }
     }
 
-    /// Each ray's light into `out` (see `soa::light`).
+    /// `m`'s read (see `GeometricIr::read`) at this level.
     #[inline]
-    pub(super) fn light(self, rays: &Rays, strength: &[f32; PADDED], curve: (f32, f32), out: &mut [f32; PADDED]) {
+    pub(super) fn read(self, m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
         match self.0 {
-            Level::Scalar => soa::light::<1>(rays, strength, curve, out),
+            Level::Scalar => m.read::<1>(r, rng, out),
             #[cfg(target_arch = "x86_64")]
-            Level::Sse2 => soa::light::<8>(rays, strength, curve, out),
+            Level::Sse2 => m.read::<8>(r, rng, out),
             // SAFETY: as in `fold`.
             #[cfg(target_arch = "x86_64")]
-            Level::Avx2 => unsafe { x86::light_avx2(rays, strength, curve, out) },
+            Level::Avx2 => unsafe { x86::read_avx2(m, r, rng, out) },
             // SAFETY: as in `fold`.
             #[cfg(target_arch = "x86_64")]
-            Level::Avx512 => unsafe { x86::light_avx512(rays, strength, curve, out) },
+            Level::Avx512 => unsafe { x86::read_avx512(m, r, rng, out) },
         }
     }
 }
@@ -156,25 +159,26 @@ impl Default for SimdLevel {
 /// those instruction sets (and only those: no `fma`).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::soa::{self, PADDED, Rays, Target};
+    use super::soa::{self, Rays, Target};
+    use super::{GeometricIr, ProximityRaw, Read, SimRng};
 
     #[target_feature(enable = "avx2")]
-    pub(super) fn fold_avx2(rays: &mut Rays, t: &Target, range_mm: f32, mask: u64) {
-        soa::fold::<8>(rays, t, range_mm, mask);
+    pub(super) fn fold_avx2(rays: &mut Rays, t: &Target, mask: u64) {
+        soa::fold::<8>(rays, t, mask);
     }
 
     #[target_feature(enable = "avx512f")]
-    pub(super) fn fold_avx512(rays: &mut Rays, t: &Target, range_mm: f32, mask: u64) {
-        soa::fold::<16>(rays, t, range_mm, mask);
+    pub(super) fn fold_avx512(rays: &mut Rays, t: &Target, mask: u64) {
+        soa::fold::<16>(rays, t, mask);
     }
 
     #[target_feature(enable = "avx2")]
-    pub(super) fn light_avx2(rays: &Rays, strength: &[f32; PADDED], curve: (f32, f32), out: &mut [f32; PADDED]) {
-        soa::light::<8>(rays, strength, curve, out);
+    pub(super) fn read_avx2(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
+        m.read::<8>(r, rng, out)
     }
 
     #[target_feature(enable = "avx512f")]
-    pub(super) fn light_avx512(rays: &Rays, strength: &[f32; PADDED], curve: (f32, f32), out: &mut [f32; PADDED]) {
-        soa::light::<16>(rays, strength, curve, out);
+    pub(super) fn read_avx512(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
+        m.read::<16>(r, rng, out)
     }
 }

@@ -71,15 +71,22 @@ pub(super) struct Target {
     pub(super) round: bool,
 }
 
-/// The sensors (bytes of a [`super::cull::Wedges::mask`]) that chunk `k` of `w` lanes holds
-/// rays of.
-#[inline(always)]
-fn chunk_sensors(w: usize, k: usize) -> u64 {
-    let mut bytes = [0u8; IR_COUNT];
-    for (s, b) in bytes.iter_mut().enumerate() {
-        *b = u8::from(s * RAYS < (k + 1) * w && k * w < (s + 1) * RAYS);
+/// Per chunk `k` of `w` lanes, the sensors (bytes of a [`super::cull::Wedges::mask`]) it
+/// holds rays of (0 past the last chunk).
+const fn chunk_sensors(w: usize) -> [u64; PADDED] {
+    let mut table = [0; PADDED];
+    let mut k = 0;
+    while k * w < PADDED {
+        let mut bytes = [0u8; IR_COUNT];
+        let mut s = 0;
+        while s < IR_COUNT {
+            bytes[s] = (s * RAYS < (k + 1) * w && k * w < (s + 1) * RAYS) as u8;
+            s += 1;
+        }
+        table[k] = u64::from_ne_bytes(bytes);
+        k += 1;
     }
-    u64::from_ne_bytes(bytes)
+    table
 }
 
 /// `a < b ? a : b` and `a < b ? b : a`: the orders of two values as one instruction each on
@@ -90,11 +97,14 @@ fn order(a: f32, b: f32) -> (f32, f32) {
 }
 
 /// Fold obstacle `t` into the rays of the sensors that `mask` names (and perhaps into others
-/// it cannot meet, which it leaves alone): a hit nearer than a ray's nearest so far, within
-/// `range_mm`, becomes its nearest. A ray that starts inside the obstacle hits it at 0 with
-/// cosine 1.
+/// it cannot meet, which it leaves alone): a hit nearer than a ray's nearest so far becomes its
+/// nearest (every ray starts at its range, so only hits within the range count). A ray that
+/// starts inside the obstacle hits it at 0 with cosine 1.
+///
+/// Each lane computes its candidate distance (infinite for a miss) with selects only, no
+/// boolean arithmetic, so that every mask stays in a vector register.
 #[inline(always)]
-pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, range_mm: f32, mask: u64) {
+pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     let (ox, _) = rays.ox.as_chunks::<W>();
     let (oy, _) = rays.oy.as_chunks::<W>();
     let (dx, _) = rays.dx.as_chunks::<W>();
@@ -102,34 +112,41 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, range_mm: f32, m
     let (dist, _) = rays.dist.as_chunks_mut::<W>();
     let (cos, _) = rays.cos.as_chunks_mut::<W>();
     let chunks = ox.iter().zip(oy).zip(dx.iter().zip(dy)).zip(dist.iter_mut().zip(cos));
+    let sensors = const { chunk_sensors(W) };
     if t.round {
         let (r2, inv_r) = (t.hx * t.hx, 1.0 / t.hx);
         for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate() {
-            if mask & chunk_sensors(W, k) == 0 {
+            if mask & sensors[k] == 0 {
                 continue;
             }
+            // Updated in registers and stored whole: a store under a condition would not vectorise
+            // without masked stores (SSE2 has none).
+            let (mut nd, mut nc) = (*dist, *cos);
             for i in 0..W {
                 let (vx, vy) = (ox[i] - t.cx, oy[i] - t.cy);
                 let along = vx * dx[i] + vy * dy[i];
                 let c = (vx * vx + vy * vy) - r2;
                 let disc = along * along - c;
                 let root = (if disc > 0.0 { disc } else { 0.0 }).sqrt();
-                let far = -along - root;
+                // Outside, a hit needs the disc ahead (along < 0) and the line to meet it.
+                let ahead = if disc >= 0.0 { -along - root } else { f32::INFINITY };
+                let ahead = if along < 0.0 { ahead } else { f32::INFINITY };
                 let inside = c <= 0.0;
-                let hit = inside | ((along < 0.0) & (disc >= 0.0) & (far <= range_mm));
-                let d = if inside { 0.0 } else { far };
+                let d = if inside { 0.0 } else { ahead };
                 let incidence = if inside { 1.0 } else { root * inv_r };
-                let nearer = hit & (d < dist[i]);
-                dist[i] = if nearer { d } else { dist[i] };
-                cos[i] = if nearer { incidence } else { cos[i] };
+                let nearer = d < nd[i];
+                nd[i] = if nearer { d } else { nd[i] };
+                nc[i] = if nearer { incidence } else { nc[i] };
             }
+            (*dist, *cos) = (nd, nc);
         }
     } else {
         let (nhx, nhy) = (-t.hx, -t.hy);
         for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate() {
-            if mask & chunk_sensors(W, k) == 0 {
+            if mask & sensors[k] == 0 {
                 continue;
             }
+            let (mut nd, mut nc) = (*dist, *cos);
             for i in 0..W {
                 // The ray in the box's frame, then the slabs: entering both is entering the box.
                 let (vx, vy) = (ox[i] - t.cx, oy[i] - t.cy);
@@ -141,20 +158,16 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, range_mm: f32, m
                 let y_face = ny > nx;
                 let t_in = if y_face { ny } else { nx };
                 let t_out = if fy < fx { fy } else { fx };
-                let inside = t_in <= 0.0;
-                let start = if inside { 0.0 } else { t_in };
-                let hit = (t_out >= start) & (t_in <= range_mm);
-                let incidence = if inside {
-                    1.0
-                } else if y_face {
-                    ldy.abs()
-                } else {
-                    ldx.abs()
-                };
-                let nearer = hit & (start < dist[i]);
-                dist[i] = if nearer { start } else { dist[i] };
-                cos[i] = if nearer { incidence } else { cos[i] };
+                let face = if y_face { ldy.abs() } else { ldx.abs() };
+                let outside = t_in > 0.0;
+                let start = if outside { t_in } else { 0.0 };
+                let incidence = if outside { face } else { 1.0 };
+                let d = if t_out >= start { start } else { f32::INFINITY };
+                let nearer = d < nd[i];
+                nd[i] = if nearer { d } else { nd[i] };
+                nc[i] = if nearer { incidence } else { nc[i] };
             }
+            (*dist, *cos) = (nd, nc);
         }
     }
 }
