@@ -180,8 +180,9 @@ impl IrNoise {
     #[inline]
     pub(crate) fn apply(&self, v: f32, bits: u64) -> f32 {
         const SCALE: f32 = 1.0 / (1u32 << 24) as f32;
-        let u = (bits >> 40) as f32 * SCALE;
-        let a = ((bits >> 16) & 0xFF_FFFF) as f32 * SCALE;
+        // 24-bit integers: through i32, exactly (a conversion that vectorises, unlike u64's).
+        let u = ((bits >> 40) as i32) as f32 * SCALE;
+        let a = (((bits >> 16) & 0xFF_FFFF) as i32) as f32 * SCALE;
         v * (1.0 + self.relative * (2.0 * u - 1.0))
             + self.additive_min_raw
             + (self.additive_max_raw - self.additive_min_raw) * a
@@ -580,21 +581,26 @@ impl GeometricIr {
         if seen {
             soa::light::<W>(rays, &self.lane_strength, (self.curve.offset_mm, self.taper), &mut light);
         }
-        let noisy = !self.noise.is_none();
-        for (s, (o, rays)) in out.iter_mut().zip(light.as_chunks::<RAYS>().0).enumerate() {
-            let mut v = 0.0;
-            // With nothing within reach no light is computed at all (a negative threshold
-            // would otherwise read as light).
-            if seen {
-                let light = rays.iter().fold(0.0, |sum, l| sum + l) * self.sensor_gain[s];
-                v = (light - self.curve.threshold_raw).max(0.0);
+        // Sensor by sensor, each step a loop over the eight of them (which vectorises).
+        let mut v = [0.0f32; IR_COUNT];
+        // With nothing within reach no light is computed at all (a negative threshold would
+        // otherwise read as light).
+        if seen {
+            for (v, (rays, gain)) in v.iter_mut().zip(light.as_chunks::<RAYS>().0.iter().zip(&self.sensor_gain)) {
+                let light = rays.iter().fold(0.0, |sum, l| sum + l) * gain;
+                *v = (light - self.curve.threshold_raw).max(0.0);
             }
-            v = units.apply(s, v);
-            if noisy {
-                v = units.noise_of(s, &self.noise).apply(v, rng.next_u64());
-            }
-            *o = to_raw(v);
         }
+        for (s, v) in v.iter_mut().enumerate() {
+            *v = units.apply(s, *v);
+        }
+        if !self.noise.is_none() {
+            let bits: [u64; IR_COUNT] = std::array::from_fn(|_| rng.next_u64());
+            for (s, (v, bits)) in v.iter_mut().zip(bits).enumerate() {
+                *v = units.noise_of(s, &self.noise).apply(*v, bits);
+            }
+        }
+        *out = v.map(to_raw);
     }
 }
 

@@ -64,7 +64,7 @@ impl Wedges {
 
     /// Byte `s` (in memory order) 1: `obstacle` may meet a ray of sensor `s`; 0: it meets
     /// none of them. As a `u64`, so that "no sensor" is one comparison.
-    #[inline]
+    #[inline(always)]
     pub(super) fn mask(&self, obstacle: &Obstacle) -> u64 {
         let c = obstacle.center();
         let b = obstacle.bounding_radius_mm() + CULL_MARGIN_MM;
