@@ -159,3 +159,33 @@ fn verbose_sim_and_evolve_log_each_step_generation_and_evaluation() {
     let debug = evolve(&["-vv"], "debug");
     assert_eq!(debug.lines().filter(|l| l.contains(": evaluated ")).count(), 2 * 4, "one line per evaluation: {debug}");
 }
+
+#[test]
+fn every_simd_level_gives_the_same_trajectory_and_a_missing_one_is_refused() {
+    // `YAKS_SIMD` picks the IR read's instruction set: each one this CPU has writes the same
+    // trajectory, byte for byte; a name that is no level, or one the CPU lacks, is a clear
+    // input error (exit code 2) before anything runs.
+    let dir = temp("simd");
+    let levels = yaks::sim::sensor::SimdLevel::available();
+    let mut trajectories = Vec::new();
+    for level in &levels {
+        let path = dir.join(format!("{}.csv", level.name()));
+        let out = yaks()
+            .env("YAKS_SIMD", level.name())
+            .args(["-q", "sim", &world("avoid-walls.world"), "--steps", "300", "--seed", "3", "--trajectory"])
+            .arg(&path)
+            .output()
+            .expect("run yaks-rs");
+        ok(&out);
+        trajectories.push(std::fs::read(&path).expect("trajectory"));
+    }
+    assert!(trajectories.windows(2).all(|w| w[0] == w[1]), "levels {levels:?} differ");
+    let mut refused = vec!["neon"];
+    refused.extend(["sse2", "avx2", "avx512"].into_iter().filter(|n| levels.iter().all(|l| l.name() != *n)));
+    for name in refused {
+        let out = yaks().env("YAKS_SIMD", name).args(["-q", "sim", &world("avoid-walls.world")]).output().expect("run");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(&format!("YAKS_SIMD=")) && stderr.contains(name), "{name}: {stderr}");
+    }
+}

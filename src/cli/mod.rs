@@ -143,6 +143,12 @@ pub fn run(cli: Cli) -> ExitCode {
         die_quietly_on_closed_pipe();
     }
     init_tracing(cli.verbose, cli.quiet);
+    // A `YAKS_SIMD` the CPU cannot honour is refused before anything runs.
+    if let Err(e) = yaks::sim::sensor::SimdLevel::configured() {
+        let failure = Failure::Input(e.to_string());
+        eprintln!("{}", failure.report());
+        return failure.exit_code();
+    }
     let result = match cli.command {
         Command::World(cmd) => world::run(cmd),
         Command::Evolve(args) => evolve::run(*args),

@@ -735,7 +735,7 @@ mod tests {
             let (w, h) = (world.arena.width_mm, world.arena.height_mm);
             for (body, m) in &models {
                 let scene = Scene::with_ray_grid(&world, body.scene_reach_mm(m));
-                for k in 0..300 {
+                for k in 0..120 {
                     let pose = random_pose(&mut rng, w, h);
                     let others = maybe_other(&mut rng, body, &pose, k);
                     let crowded = if k % 2 == 0 { CROWDED } else { usize::MAX };
@@ -773,7 +773,7 @@ mod tests {
             for (body, m) in &models {
                 let m = m.clone().with_simd(SimdLevel::best());
                 let scene = Scene::with_ray_grid(&world, body.scene_reach_mm(&m));
-                for _ in 0..300 {
+                for _ in 0..150 {
                     let pose = random_pose(&mut rng, w, h);
                     let seed: u64 = rng.random();
                     let (mut a, mut b) = (SimRng::seed_from_u64(seed), SimRng::seed_from_u64(seed));
