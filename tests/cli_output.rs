@@ -186,6 +186,6 @@ fn every_simd_level_gives_the_same_trajectory_and_a_missing_one_is_refused() {
         let out = yaks().env("YAKS_SIMD", name).args(["-q", "sim", &world("avoid-walls.world")]).output().expect("run");
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
-        assert!(stderr.contains(&format!("YAKS_SIMD=")) && stderr.contains(name), "{name}: {stderr}");
+        assert!(stderr.contains("YAKS_SIMD=") && stderr.contains(name), "{name}: {stderr}");
     }
 }

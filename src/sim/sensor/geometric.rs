@@ -709,7 +709,7 @@ mod tests {
     /// Another robot's body 10..60 mm from `pose` at a random bearing, every third read `k`.
     fn maybe_other(rng: &mut SimRng, body: &Body, pose: &Pose, k: usize) -> Vec<Obstacle> {
         use rand::RngExt;
-        if k % 3 != 0 {
+        if !k.is_multiple_of(3) {
             return Vec::new();
         }
         let (a, r) = (rng.random_range(-3.2f64..3.2), rng.random_range(10.0..60.0) + 2.0 * f64::from(body.radius_mm()));
@@ -738,7 +738,7 @@ mod tests {
                 for k in 0..120 {
                     let pose = random_pose(&mut rng, w, h);
                     let others = maybe_other(&mut rng, body, &pose, k);
-                    let crowded = if k % 2 == 0 { CROWDED } else { usize::MAX };
+                    let crowded = if k.is_multiple_of(2) { CROWDED } else { usize::MAX };
                     let seed: u64 = rng.random();
                     let read = |level: SimdLevel| {
                         let (mut r, mut out) = (SimRng::seed_from_u64(seed), [0; IR_COUNT]);

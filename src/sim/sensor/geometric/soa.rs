@@ -21,7 +21,7 @@ pub(super) const LANES: usize = IR_COUNT * RAYS;
 /// past [`LANES`] hold a harmless ray and are never read back.
 pub(super) const PADDED: usize = 48;
 
-const _: () = assert!(PADDED >= LANES && PADDED % 16 == 0);
+const _: () = assert!(PADDED >= LANES && PADDED.is_multiple_of(16));
 
 /// Every ray of one read: where it starts, where it points and its nearest hit so far.
 #[derive(Clone, Copy)]
@@ -105,6 +105,46 @@ fn order(a: f32, b: f32) -> (f32, f32) {
 /// boolean arithmetic, so that every mask stays in a vector register.
 #[inline(always)]
 pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
+    if t.round {
+        let (r2, inv_r) = (t.hx * t.hx, 1.0 / t.hx);
+        each_lane::<W>(rays, mask, |ox, oy, dx, dy| {
+            let (vx, vy) = (ox - t.cx, oy - t.cy);
+            let along = vx * dx + vy * dy;
+            let c = (vx * vx + vy * vy) - r2;
+            let disc = along * along - c;
+            let root = (if disc > 0.0 { disc } else { 0.0 }).sqrt();
+            // Outside, a hit needs the disc ahead (along < 0) and the line to meet it.
+            let ahead = if disc >= 0.0 { -along - root } else { f32::INFINITY };
+            let ahead = if along < 0.0 { ahead } else { f32::INFINITY };
+            let inside = c <= 0.0;
+            (if inside { 0.0 } else { ahead }, if inside { 1.0 } else { root * inv_r })
+        });
+    } else {
+        let (nhx, nhy) = (-t.hx, -t.hy);
+        each_lane::<W>(rays, mask, |ox, oy, dx, dy| {
+            // The ray in the box's frame, then the slabs: entering both is entering the box.
+            let (vx, vy) = (ox - t.cx, oy - t.cy);
+            let (lx, ly) = (vx * t.ax + vy * t.ay, vy * t.ax - vx * t.ay);
+            let (ldx, ldy) = (dx * t.ax + dy * t.ay, dy * t.ax - dx * t.ay);
+            let (ix, iy) = (1.0 / ldx, 1.0 / ldy);
+            let (nx, fx) = order((nhx - lx) * ix, (t.hx - lx) * ix);
+            let (ny, fy) = order((nhy - ly) * iy, (t.hy - ly) * iy);
+            let y_face = ny > nx;
+            let t_in = if y_face { ny } else { nx };
+            let t_out = if fy < fx { fy } else { fx };
+            let face = if y_face { ldy.abs() } else { ldx.abs() };
+            let outside = t_in > 0.0;
+            let start = if outside { t_in } else { 0.0 };
+            (if t_out >= start { start } else { f32::INFINITY }, if outside { face } else { 1.0 })
+        });
+    }
+}
+
+/// Run `hit` on every lane of the chunks that hold a ray of a sensor in `mask`: from a ray's
+/// start and direction (x, y, x, y) it gives the distance of the obstacle's hit (infinite for
+/// none) and its incidence cosine, which replace the ray's nearest if nearer.
+#[inline(always)]
+fn each_lane<const W: usize>(rays: &mut Rays, mask: u64, hit: impl Fn(f32, f32, f32, f32) -> (f32, f32)) {
     let (ox, _) = rays.ox.as_chunks::<W>();
     let (oy, _) = rays.oy.as_chunks::<W>();
     let (dx, _) = rays.dx.as_chunks::<W>();
@@ -113,62 +153,20 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     let (cos, _) = rays.cos.as_chunks_mut::<W>();
     let chunks = ox.iter().zip(oy).zip(dx.iter().zip(dy)).zip(dist.iter_mut().zip(cos));
     let sensors = const { chunk_sensors(W) };
-    if t.round {
-        let (r2, inv_r) = (t.hx * t.hx, 1.0 / t.hx);
-        for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate() {
-            if mask & sensors[k] == 0 {
-                continue;
-            }
-            // Updated in registers and stored whole: a store under a condition would not vectorise
-            // without masked stores (SSE2 has none).
-            let (mut nd, mut nc) = (*dist, *cos);
-            for i in 0..W {
-                let (vx, vy) = (ox[i] - t.cx, oy[i] - t.cy);
-                let along = vx * dx[i] + vy * dy[i];
-                let c = (vx * vx + vy * vy) - r2;
-                let disc = along * along - c;
-                let root = (if disc > 0.0 { disc } else { 0.0 }).sqrt();
-                // Outside, a hit needs the disc ahead (along < 0) and the line to meet it.
-                let ahead = if disc >= 0.0 { -along - root } else { f32::INFINITY };
-                let ahead = if along < 0.0 { ahead } else { f32::INFINITY };
-                let inside = c <= 0.0;
-                let d = if inside { 0.0 } else { ahead };
-                let incidence = if inside { 1.0 } else { root * inv_r };
-                let nearer = d < nd[i];
-                nd[i] = if nearer { d } else { nd[i] };
-                nc[i] = if nearer { incidence } else { nc[i] };
-            }
-            (*dist, *cos) = (nd, nc);
+    for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate() {
+        if mask & sensors[k] == 0 {
+            continue;
         }
-    } else {
-        let (nhx, nhy) = (-t.hx, -t.hy);
-        for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate() {
-            if mask & sensors[k] == 0 {
-                continue;
-            }
-            let (mut nd, mut nc) = (*dist, *cos);
-            for i in 0..W {
-                // The ray in the box's frame, then the slabs: entering both is entering the box.
-                let (vx, vy) = (ox[i] - t.cx, oy[i] - t.cy);
-                let (lx, ly) = (vx * t.ax + vy * t.ay, vy * t.ax - vx * t.ay);
-                let (ldx, ldy) = (dx[i] * t.ax + dy[i] * t.ay, dy[i] * t.ax - dx[i] * t.ay);
-                let (ix, iy) = (1.0 / ldx, 1.0 / ldy);
-                let (nx, fx) = order((nhx - lx) * ix, (t.hx - lx) * ix);
-                let (ny, fy) = order((nhy - ly) * iy, (t.hy - ly) * iy);
-                let y_face = ny > nx;
-                let t_in = if y_face { ny } else { nx };
-                let t_out = if fy < fx { fy } else { fx };
-                let face = if y_face { ldy.abs() } else { ldx.abs() };
-                let outside = t_in > 0.0;
-                let start = if outside { t_in } else { 0.0 };
-                let incidence = if outside { face } else { 1.0 };
-                let d = if t_out >= start { start } else { f32::INFINITY };
-                let nearer = d < nd[i];
-                nd[i] = if nearer { d } else { nd[i] };
-                nc[i] = if nearer { incidence } else { nc[i] };
-            }
-            (*dist, *cos) = (nd, nc);
+        // Updated in registers and stored whole: a store under a condition would not vectorise
+        // without masked stores (SSE2 has none).
+        let (mut nd, mut nc) = (*dist, *cos);
+        for i in 0..W {
+            let (d, incidence) = hit(ox[i], oy[i], dx[i], dy[i]);
+            let nearer = d < nd[i];
+            nd[i] = if nearer { d } else { nd[i] };
+            nc[i] = if nearer { incidence } else { nc[i] };
         }
+        (*dist, *cos) = (nd, nc);
     }
 }
 
