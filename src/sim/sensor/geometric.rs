@@ -21,6 +21,13 @@
 //!
 //! Only the nearest hit of each ray counts (obstacles occlude). Obstacles of every kind use
 //! the same curve: the scene has no colours or materials.
+//!
+//! A read holds its 40 rays as a structure of arrays (`soa`) and folds each obstacle within
+//! reach into all of them at once, a slab test for a box and a quadratic for a disc, with no
+//! branch per ray, so that the compiler vectorises it; `simd` compiles the read once per
+//! instruction set and picks one at run time ([`SimdLevel`], `YAKS_SIMD`). Every level gives
+//! the same readings, bit for bit; they stay within 1 raw of plain ray casts through
+//! [`Scene::cast_ray`] (the tests' reference, `oracle`).
 
 use parry2d::math::Vector;
 use rand::Rng;
@@ -369,8 +376,8 @@ fn body_dirs_cold(offsets: &[(f32, f32); RAYS], body: &Body) -> ([f32; soa::PADD
 /// Whether the ray from a sensor along `dir` (unit) certainly misses, within `max_mm`, a disc
 /// of radius `bound` (mm, the margin included) whose centre lies `to_centre` from the sensor:
 /// the ray passes beside it, the disc lies behind the sensor, or the disc's nearest point
-/// along the ray is beyond `max_mm`. The fold culls small obstacles with it, and a walk
-/// (`walk`) decides with it which obstacles other than boxes along the axes a ray meets.
+/// along the ray is beyond `max_mm`. A walk (`walk`) decides with it which obstacles other
+/// than boxes along the axes a ray meets.
 #[inline(always)]
 pub(super) fn misses_disc(dir: Vector, to_centre: Vector, bound: f32, max_mm: f32) -> bool {
     let along = dir.dot(to_centre);
@@ -388,10 +395,10 @@ pub(crate) fn to_raw(v: f32) -> u16 {
 }
 
 impl SensorModel for GeometricIr {
-    /// Obstacle by obstacle, in the scene's order, every sensor's rays at once: each nearby
-    /// obstacle is examined once (`Near::of`) whatever the number of obstacles, and an
-    /// obstacle beyond a sensor's nearest hits costs that sensor one comparison. Where the
-    /// robot's list is [`CROWDED`] (a KSim bitmap's pixel boxes), the rays are first walked
+    /// Obstacle by obstacle, in the scene's order, every ray at once (`soa`: the 40 rays as
+    /// lanes of vectors, at the [`SimdLevel`] the model was made with): each nearby obstacle
+    /// is examined once whatever the number of obstacles, and an obstacle that no sensor's
+    /// wedge meets (`cull`) costs no ray anything. Where the robot's list is [`CROWDED`] (a KSim bitmap's pixel boxes), the rays are first walked
     /// through the scene's ray grid and only the obstacles they meet are folded (`walk`).
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
         self.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out, CROWDED);
