@@ -2,7 +2,9 @@
 //! one the environment variable `YAKS_SIMD` names (`scalar`, `sse2`, `avx2`, `avx512`).
 //!
 //! The kernels are the loops of `soa`, compiled once per level: the scalar level a lane at a
-//! time, SSE2 (every x86-64 has it) and AVX2 eight lanes at a time, AVX-512 sixteen. Every
+//! time, SSE2 (every x86-64 has it) and AVX2 eight lanes at a time, AVX-512 sixteen. Off
+//! x86-64 the scalar level is the only one and goes eight lanes at a time: the compiler
+//! vectorises that with the vectors every such CPU has (aarch64's NEON). Every
 //! level performs the same IEEE operations in the same order on each lane (no fused
 //! multiply-add: the compiler never contracts, and no level enables `fma`; no approximate
 //! reciprocal or square root), so every level gives the same readings, bit for bit.
@@ -47,6 +49,10 @@ pub enum SimdError {
     #[error("YAKS_SIMD={0}: this CPU does not have it (it has: {1})")]
     Unsupported(String, String),
 }
+
+/// Lanes at a time of the scalar level: one on x86-64 (SSE2 has its own level), eight
+/// elsewhere (see the module documentation).
+const SCALAR_LANES: usize = if cfg!(target_arch = "x86_64") { 1 } else { 8 };
 
 /// The level names, lowest first, as `YAKS_SIMD` spells them.
 const NAMES: [&str; 4] = ["scalar", "sse2", "avx2", "avx512"];
@@ -118,7 +124,7 @@ impl SimdLevel {
     #[inline]
     pub(super) fn fold(self, rays: &mut Rays, t: &Target, mask: u64) {
         match self.0 {
-            Level::Scalar => soa::fold::<1>(rays, t, mask),
+            Level::Scalar => soa::fold::<SCALAR_LANES>(rays, t, mask),
             #[cfg(target_arch = "x86_64")]
             Level::Sse2 => soa::fold::<8>(rays, t, mask),
             // SAFETY: an `Avx2` level exists only once the CPU is known to have AVX2 (see the
@@ -135,7 +141,7 @@ impl SimdLevel {
     #[inline]
     pub(super) fn read(self, m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
         match self.0 {
-            Level::Scalar => m.read::<1>(r, rng, out),
+            Level::Scalar => m.read::<SCALAR_LANES>(r, rng, out),
             #[cfg(target_arch = "x86_64")]
             Level::Sse2 => m.read::<8>(r, rng, out),
             // SAFETY: as in `fold`.
