@@ -64,7 +64,7 @@ impl Wedges {
 
     /// Byte `s` (in memory order) 1: `obstacle` may meet a ray of sensor `s`; 0: it meets
     /// none of them. As a `u64`, so that "no sensor" is one comparison.
-    #[inline]
+    #[inline(always)]
     pub(super) fn mask(&self, obstacle: &Obstacle) -> u64 {
         let c = obstacle.center();
         let b = obstacle.bounding_radius_mm() + CULL_MARGIN_MM;
@@ -80,12 +80,6 @@ impl Wedges {
             *m = u8::from((vx * vx + vy * vy <= far) & (inside_lo >= -b) & (inside_hi >= -b));
         }
         u64::from_ne_bytes(meets)
-    }
-
-    /// Whether sensor `s` is set in `mask` (from [`Wedges::mask`]).
-    #[inline]
-    pub(super) fn has(mask: u64, s: usize) -> bool {
-        mask.to_ne_bytes()[s] != 0
     }
 }
 
@@ -119,7 +113,7 @@ mod tests {
 
     #[test]
     fn culled_obstacles_change_no_reading() {
-        // Against the old read, which folds every obstacle within reach into every sensor:
+        // Against the read that folds every obstacle within reach into every sensor:
         // the default cone, a narrow one, one wider than a half turn (no wedge test) and a
         // single ray, with noise so that the draws are compared too.
         let narrow = IrCurve { cone_half_angle_deg: 20.0, ..IrCurve::KHEPERA_II };
@@ -145,7 +139,7 @@ mod tests {
                 let mut a = SimRng::seed_from_u64(rng.random());
                 let mut b = a.clone();
                 m.proximity(&scene, body, &pose, &mut a, &mut new);
-                m.old_unlimited(&scene, body, &pose, &mut b, &mut old);
+                m.unculled(&scene, body, &pose, &mut b, &mut old);
                 assert_eq!(new, old, "{pose:?}");
                 assert_eq!(a.random::<u64>(), b.random::<u64>(), "the same draws");
                 lit += usize::from(new.iter().filter(|&&v| v > 20).count() >= 2);
