@@ -501,7 +501,12 @@ fn writer_keeps_text_values_on_one_line() {
 }
 
 fn arb_network() -> impl Strategy<Value = Network> {
-    (proptest::collection::vec(1usize..6, 2..5), 0.01f32..100.0).prop_flat_map(|(layers, t)| {
+    arb_network_of(proptest::collection::vec(1usize..6, 2..5))
+}
+
+/// A network of the layers `layers` gives, with any finite weights and steepness.
+fn arb_network_of(layers: impl Strategy<Value = Vec<usize>>) -> impl Strategy<Value = Network> {
+    (layers, 0.01f32..100.0).prop_flat_map(|(layers, t)| {
         let n = Network::weight_count(&layers);
         // Any finite f32, subnormals and -0 included.
         let weight = any::<f32>().prop_filter("finite", |w| w.is_finite());
@@ -534,7 +539,43 @@ fn arb_provenance() -> impl Strategy<Value = Provenance> {
         })
 }
 
+/// The forward pass as the network's documentation writes it, neuron after neuron in the
+/// weight order: each sum starts at the bias and adds `w_i x_i` for the inputs in order.
+fn forward_neuron_by_neuron(net: &Network, input: &[f32]) -> Vec<f32> {
+    let mut x = input.to_vec();
+    let mut weights = net.weights();
+    for pair in net.layers().windows(2) {
+        let (layer, rest) = weights.split_at((pair[0] + 1) * pair[1]);
+        weights = rest;
+        x = layer
+            .chunks_exact(pair[0] + 1)
+            .map(|row| {
+                let mut sum = row[0];
+                for (w, x) in row[1..].iter().zip(&x) {
+                    sum += w * x;
+                }
+                sigmoid(sum, net.steepness())
+            })
+            .collect();
+    }
+    x
+}
+
 proptest! {
+    /// The pass gives the same bits as the plain neuron-by-neuron formula, for any layers
+    /// and weights, the paper's 8-4-2 (a pass of its own) included: it may read the weights
+    /// in another order, never add them in another.
+    #[test]
+    fn forward_is_the_neuron_by_neuron_sum_bit_for_bit(
+        (network, input) in prop_oneof![arb_network(), arb_network_of(Just(DEFAULT_LAYERS.to_vec()))].prop_flat_map(|n| {
+            let inputs = n.inputs();
+            (Just(n), proptest::collection::vec(-2.0f32..2.0, inputs))
+        })
+    ) {
+        let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+        prop_assert_eq!(bits(&forward(&network, &input)), bits(&forward_neuron_by_neuron(&network, &input)));
+    }
+
     #[test]
     fn write_parse_round_trips_exactly(network in arb_network(), provenance in arb_provenance()) {
         let f = NetFile { network, provenance };

@@ -4,11 +4,15 @@ Everything is computed by the Rust library behind the CLI ``yaks-rs``, so the nu
 the CLI's: ``World`` (a world file), ``Simulator`` (one robot stepped from Python),
 ``Network`` (``.net`` files), ``Robot`` (a simulated Khepera, every setting), ``evaluate`` (a batch of genomes scored on all cores),
 ``Evolution`` (``yaks-rs evolve``'s run, one generation at a time, evaluated by the caller;
-``python -m yaks.ray_evolve`` spreads it over Ray).
+``python -m yaks.ray_evolve`` spreads it over Ray); ``yaks.worlds`` and ``yaks.champions``:
+the shipped worlds (``World.builtin("maze")``) and the paper's champion networks.
 Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in the paper.
 """
 
+from typing import Any as _Any
+
 import numpy as _np
+import numpy.typing as _npt
 
 from ._yaks import (
     BatchSimulator,
@@ -26,6 +30,7 @@ from ._yaks import (
 )
 from ._yaks import evaluate as _evaluate
 from ._yaks import post_evaluate as _post_evaluate
+from . import champions, worlds
 from .khepera import Khepera, KheperaError
 
 __all__ = [
@@ -45,10 +50,12 @@ __all__ = [
     "post_evaluate",
     "step_reward",
     "__version__",
+    "champions",
+    "worlds",
 ]
 
 
-def _genomes(genomes):
+def _genomes(genomes: _npt.ArrayLike) -> _npt.NDArray[_np.float32]:
     g = _np.ascontiguousarray(genomes, dtype=_np.float32)
     if g.ndim == 1:
         g = g.reshape(1, -1)
@@ -57,7 +64,7 @@ def _genomes(genomes):
     return g
 
 
-def evaluate(world, genomes, **options):
+def evaluate(world: World, genomes: _npt.ArrayLike, **options: _Any) -> _npt.NDArray[_np.float64]:
     """The fitness of every genome (one per row), as ``yaks-rs evolve`` computes it.
 
     ``genomes`` is anything NumPy turns into an N x genes array; it is converted to float32,
@@ -74,7 +81,7 @@ def evaluate(world, genomes, **options):
     return _evaluate(world, _genomes(genomes), **options)
 
 
-def post_evaluate(world, genomes, **options):
+def post_evaluate(world: World, genomes: _npt.ArrayLike, **options: _Any) -> _npt.NDArray[_np.float64]:
     """The post-evaluation score of every genome, as ``yaks-rs evolve`` scores a generation's
     champion candidates: the mean fitness over one episode from every start of the world (six
     random starts in a world without any), ``champion_trials`` times each, on episodes fixed

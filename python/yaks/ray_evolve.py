@@ -23,17 +23,24 @@ of many machines); its run folders are written where the task runs: ``OUT/NAME``
 CLI's default NAME (``avoid-walls-3``, ``maze-2``...), so on a cluster of several machines
 ``--out`` must be a shared folder.
 
-Ray is imported only when a run starts (``pip install ray``).
+Ray is imported only when a run starts (``pip install 'yaks-rs[ray]'``: Ray with its
+dashboard, which ``ray job submit`` needs).
 """
 
 import argparse
 import hashlib
+import logging
 import math
+import os
 import pathlib
 import sys
 import time
+from collections.abc import Sequence
+from types import ModuleType
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 import yaks
 
@@ -46,10 +53,14 @@ EVOLVE_FLAGS = (
     "motor_noise", "robots", "robot_file", "variation",
 )
 
-_worlds = {}
+_worlds: dict[str, yaks.World] = {}
+
+_Genomes = npt.NDArray[np.float32]
+_Scores = npt.NDArray[np.float64]
+_Path = str | os.PathLike[str]
 
 
-def _world(data, name):
+def _world(data: bytes, name: str) -> yaks.World:
     """The world of these file bytes, parsed once per worker process."""
     key = hashlib.sha256(data).hexdigest()
     if key not in _worlds:
@@ -57,19 +68,21 @@ def _world(data, name):
     return _worlds[key]
 
 
-def _evaluate_batch(data, name, genomes, first, options, threads):
+def _evaluate_batch(data: bytes, name: str, genomes: _Genomes, first: int, options: dict[str, Any],
+                    threads: int) -> tuple[_Scores, float]:
     t = time.perf_counter()
     fitness = yaks.evaluate(_world(data, name), genomes, first_individual=first, threads=threads, **options)
     return fitness, time.perf_counter() - t
 
 
-def _post_batch(data, name, genomes, options, threads):
+def _post_batch(data: bytes, name: str, genomes: _Genomes, options: dict[str, Any],
+                threads: int) -> tuple[_Scores, float]:
     t = time.perf_counter()
     scores = yaks.post_evaluate(_world(data, name), genomes, threads=threads, **options)
     return scores, time.perf_counter() - t
 
 
-def _batches(n, size):
+def _batches(n: int, size: int) -> list[tuple[int, int]]:
     return [(start, min(start + size, n)) for start in range(0, n, size)]
 
 
@@ -77,12 +90,12 @@ class Timing:
     """What each generation cost: its wall time in the driver, and the time the tasks spent
     inside ``yaks.evaluate``/``yaks.post_evaluate`` (summed over tasks)."""
 
-    def __init__(self, slots):
+    def __init__(self, slots: int) -> None:
         self.slots = slots
-        self.wall_s = []
-        self.busy_s = []
+        self.wall_s: list[float] = []
+        self.busy_s: list[float] = []
 
-    def summary(self):
+    def summary(self) -> tuple[float, float, float]:
         """(mean generation s, mean evaluation s, mean overhead s): the evaluation time is the
         tasks' busy time over the slots (the generation's time on a perfectly shared cluster);
         the overhead is the rest (scheduling, transfers, breeding, files)."""
@@ -93,27 +106,43 @@ class Timing:
         return wall, busy, wall - busy
 
 
-def _init(address, num_cpus):
-    import ray
+def _init(address: str | None, num_cpus: int | None) -> ModuleType:
+    """Ray, connected to the cluster at ``address`` (None: the one ``RAY_ADDRESS`` names, as
+    in a ``ray job submit`` job, else a local one of ``num_cpus`` CPUs)."""
+    try:
+        import ray
+    except ImportError as e:
+        raise ImportError("yaks.ray_evolve needs Ray: pip install 'yaks-rs[ray]'") from e
 
     if not ray.is_initialized():
-        ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
-                 logging_level="WARNING", log_to_driver=False)
+        try:
+            ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
+                     logging_level=logging.WARNING, log_to_driver=False)
+        except ConnectionError as e:
+            raise ConnectionError(f"no Ray cluster at --address {address}: {e}") from None
     return ray
 
 
-def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=None, task_cpus=1, quiet=False,
-           **flags):
+def evolve(world: _Path | None, out: _Path | None = None, *, resume: _Path | None = None, address: str | None = None,
+           num_cpus: int | None = None, batch: int | None = None, task_cpus: int = 1, threads: int | None = None,
+           quiet: bool = False, **flags: Any) -> tuple[yaks.Evolution, Timing]:
     """One run of ``yaks-rs evolve`` (``flags`` are its, as ``yaks.Evolution`` keywords), each
     generation's evaluations in Ray tasks of ``batch`` individuals (default: the population
-    shared evenly over the cluster's CPUs), each task using ``task_cpus`` threads. Connects to
-    the cluster at ``address`` (None: the one running, else a local one of ``num_cpus`` CPUs,
-    default all). ``resume``: a run folder to go on with from its checkpoint instead (as
-    ``yaks-rs evolve --resume``; of ``flags`` only ``generations`` counts, and ``world`` is
-    not used). Returns (``yaks.Evolution``, ``Timing``)."""
+    shared evenly over the cluster's CPUs), each task taking ``task_cpus`` CPUs and
+    evaluating on ``threads`` threads (default ``task_cpus``; as ``evolve --threads``, the
+    run is the same for any number). Connects to the cluster at ``address`` (None: the one
+    ``RAY_ADDRESS`` names, else a local one of ``num_cpus`` CPUs, default all) before
+    anything is written. ``resume``: a run folder to go on with from its checkpoint instead
+    (as ``yaks-rs evolve --resume``; of ``flags`` only ``generations`` counts, and ``world``
+    is not used). Returns (``yaks.Evolution``, ``Timing``)."""
+    threads = task_cpus if threads is None else threads
+    if address is not None:
+        _init(address, num_cpus)  # a cluster that is not there must leave no run folder behind
     if resume is not None:
         evo = yaks.Evolution.resume(resume, generations=flags.get("generations"))
         world = evo.world_copy
+    elif world is None:
+        raise ValueError("give a world file, or a run folder to resume")
     else:
         evo = yaks.Evolution(world, out, **flags)  # bad flags fail before Ray starts
     ray = _init(address, num_cpus)
@@ -134,16 +163,16 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
         n = len(genomes)
         size = batch or math.ceil(n / slots)
         options = evo.evaluate_options
-        parts = ray.get([evaluate_task.remote(data_ref, name, genomes[a:b], a, options, task_cpus)
+        parts = ray.get([evaluate_task.remote(data_ref, name, genomes[a:b], a, options, threads)
                          for a, b in _batches(n, size)])
         fitness = np.concatenate([f for f, _ in parts])
         busy = sum(s for _, s in parts)
         picked = evo.candidates(fitness)
-        scores = None
+        scores: _Scores | None = None
         if picked:
             chosen = genomes[picked]
             k = math.ceil(len(chosen) / slots)
-            posts = ray.get([post_task.remote(data_ref, name, chosen[a:b], post_options, task_cpus)
+            posts = ray.get([post_task.remote(data_ref, name, chosen[a:b], post_options, threads)
                              for a, b in _batches(len(chosen), k)])
             scores = np.concatenate([s for s, _ in posts])
             busy += sum(s for _, s in posts)
@@ -159,7 +188,8 @@ def evolve(world, out=None, *, resume=None, address=None, num_cpus=None, batch=N
     return evo, timing
 
 
-def evolve_here(world, out=None, *, threads=None, **flags):
+def evolve_here(world: _Path, out: _Path | None = None, *, threads: int | None = None,
+                **flags: Any) -> yaks.Evolution:
     """The same run without Ray: ``yaks.Evolution`` with ``yaks.evaluate`` on this machine
     (``threads`` threads, default all cores). Returns the finished ``yaks.Evolution``."""
     evo = yaks.Evolution(world, out, **flags)
@@ -174,14 +204,17 @@ def evolve_here(world, out=None, *, threads=None, **flags):
     return evo
 
 
-def _sweep_run(world, out, threads, flags):
+def _sweep_run(world: str, out: str, threads: int, flags: dict[str, Any]) -> tuple[int, str, float | None]:
     evo = evolve_here(world, out, threads=threads, **flags)
     best = evo.best
     return flags["seed"], str(evo.dir), None if best is None else best[1]
 
 
-def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, **flags):
-    """Independent runs, one Ray task each (``task_cpus`` threads): seed ``s`` in
+def sweep(world: _Path, seeds: Sequence[int], out: _Path | None = None, *, address: str | None = None,
+          num_cpus: int | None = None, task_cpus: int = 1, threads: int | None = None,
+          **flags: Any) -> list[tuple[int, str, float | None]]:
+    """Independent runs, one Ray task each (``task_cpus`` CPUs, ``threads`` threads, default
+    ``task_cpus``): seed ``s`` in
     ``OUT/NAME`` where NAME is the CLI's default run folder name (``out`` None: ``runs``, as
     the CLI). Returns [(seed, run folder, champion score)] in the order of ``seeds``."""
     ray = _init(address, num_cpus)
@@ -191,13 +224,14 @@ def sweep(world, seeds, out=None, *, address=None, num_cpus=None, task_cpus=1, *
     jobs = []
     for s in seeds:
         folder = parent / pathlib.Path(yaks.default_run_folder(world, s, flags.get("experiment"), flags.get("robots", 1))).name
-        jobs.append(task.remote(world, str(folder), task_cpus, {**flags, "seed": s}))
-    return ray.get(jobs)
+        jobs.append(task.remote(world, str(folder), task_cpus if threads is None else threads, {**flags, "seed": s}))
+    done: list[tuple[int, str, float | None]] = ray.get(jobs)
+    return done
 
 
-def parse_seeds(text):
+def parse_seeds(text: str) -> list[int]:
     """``1..4`` (inclusive), ``1,3,7`` or a mix: ``1..3,10``."""
-    seeds = []
+    seeds: list[int] = []
     for part in text.split(","):
         part = part.strip()
         if ".." in part:
@@ -213,7 +247,7 @@ def parse_seeds(text):
     return seeds
 
 
-def _parser():
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m yaks.ray_evolve",
         description="yaks-rs evolve with each generation's evaluations spread over Ray workers; the run folder "
@@ -224,7 +258,9 @@ def _parser():
     p.add_argument("--address", help="the Ray cluster (default: the one running, else a local one)")
     p.add_argument("--num-cpus", type=int, help="CPUs of the local Ray started without --address (default: all)")
     p.add_argument("--batch", type=int, help="individuals per Ray task (default: the population over the CPUs)")
-    p.add_argument("--task-cpus", type=int, default=1, help="CPUs (evaluation threads) per task (default 1)")
+    p.add_argument("--task-cpus", type=int, default=1, help="CPUs per task (default 1)")
+    p.add_argument("--threads", type=int,
+                   help="evaluation threads of each task (default: --task-cpus); the run is the same for any number")
     p.add_argument("--seeds", help="a seed sweep: one whole run per seed, each a Ray task (1..8, or 1,4,9)")
     p.add_argument("--out", help="run folder (with --seeds: the folder of the runs); default: the CLI's")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
@@ -257,8 +293,11 @@ def _report(e: Exception) -> str:
     text = str(e)
     return text if ": error: " in text.split("\n", 1)[0] else f"error: {text}"
 
-def main(argv=None):
-    args = _parser().parse_args(argv)
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.threads is not None and args.threads < 0:
+        parser.error(f"argument --threads: invalid value '{args.threads}': must be a whole number, 0 or more")
     flags = {k: v for k, v in vars(args).items() if k in EVOLVE_FLAGS and v is not None}
     try:
         if (args.world is None) == (args.resume is None):
@@ -268,11 +307,12 @@ def main(argv=None):
         if args.seeds:
             seeds = parse_seeds(args.seeds)
             for seed, folder, score in sweep(args.world, seeds, args.out, address=args.address,
-                                             num_cpus=args.num_cpus, task_cpus=args.task_cpus, **flags):
+                                             num_cpus=args.num_cpus, task_cpus=args.task_cpus, threads=args.threads,
+                                             **flags):
                 print(f"seed {seed}: champion score {score:.4f} in {folder}")
         else:
             _, timing = evolve(args.world, args.out, resume=args.resume, address=args.address, num_cpus=args.num_cpus, batch=args.batch,
-                               task_cpus=args.task_cpus, quiet=args.quiet, **flags)
+                               task_cpus=args.task_cpus, threads=args.threads, quiet=args.quiet, **flags)
             if args.timing:
                 wall, busy, overhead = timing.summary()
                 print(f"timing: {timing.slots} slots, {wall:.3f} s per generation, evaluation {busy:.3f} s, "

@@ -7,7 +7,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
-use super::value_error;
+use super::{Reduced, value_error, whole, whole_opt};
 use crate::controller::{Controller, NetController, NetFile, Network};
 use crate::evolve::fitness::Experiment;
 use crate::robot::IR_COUNT;
@@ -20,7 +20,9 @@ create_exception!(
 );
 
 /// A feed-forward network (the paper's controller) with its provenance, as a `.net` file
-/// holds it: 8 normalised readings in, two wheel speeds in [-0.5, 0.5] out.
+/// holds it: 8 normalised readings in, two wheel speeds in [-0.5, 0.5] out. Two networks are
+/// equal when their layers, steepness, weights and provenance are; pickled as its `.net` text
+/// (which keeps every weight exactly).
 #[pyclass(name = "Network", module = "yaks")]
 pub struct PyNetwork {
     file: NetFile,
@@ -58,15 +60,17 @@ impl PyNetwork {
         generation=None, fitness=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        layers: Vec<usize>,
+        layers: Vec<i128>,
         weights: Vec<f32>,
         steepness: f32,
         experiment: Option<&str>,
         world: Option<String>,
-        seed: Option<u64>,
-        generation: Option<u64>,
+        seed: Option<i128>,
+        generation: Option<i128>,
         fitness: Option<f64>,
     ) -> PyResult<Self> {
+        let layers = layers.into_iter().map(|n| whole("layers", n)).collect::<PyResult<Vec<usize>>>()?;
+        let (seed, generation) = (whole_opt("seed", seed)?, whole_opt("generation", generation)?);
         let network = Network::new(layers, steepness, weights).map_err(value_error)?;
         let mut file = NetFile::new(network);
         file.provenance.experiment = experiment
@@ -84,6 +88,13 @@ impl PyNetwork {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         let file = NetFile::load(&path).map_err(|e| NetError::new_err(e.to_string()))?;
+        Self::from_file(file)
+    }
+
+    /// The network of a `.net` file's text; raises `yaks.NetError` with the line at fault.
+    #[staticmethod]
+    fn from_text(text: &str) -> PyResult<Self> {
+        let file = NetFile::parse(text).map_err(|e| NetError::new_err(e.to_string()))?;
         Self::from_file(file)
     }
 
@@ -141,6 +152,15 @@ impl PyNetwork {
             )));
         }
         Ok(self.controller.speeds(&proximity))
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.file == other.file
+    }
+
+    /// Pickled as `Network.from_text(network.to_text())`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Reduced<'py, (String,)> {
+        Ok((slf.get_type().getattr("from_text")?, (slf.borrow().to_text(),)))
     }
 
     fn __repr__(&self) -> String {

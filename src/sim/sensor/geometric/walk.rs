@@ -234,9 +234,7 @@ mod tests {
     #[test]
     fn reads_cast_through_the_pixels_are_within_1_raw_of_the_plain_read_in_every_ksim_world() {
         // Against the plain read (each ray cast through `Scene::cast_ray`), with the same
-        // draws. (Not against the whole list's fold: with the robot's centre a hair from a
-        // face, its half-plane's normal is a few 10⁻⁴ off, which a Khepera I sensor millimetres
-        // away reads as several raw.)
+        // draws.
         let Some(worlds) = ksim_worlds() else { return };
         let mut rng = SimRng::seed_from_u64(31);
         let (mut cast, mut lit, mut reads) = (0, 0, 0);
@@ -248,7 +246,7 @@ mod tests {
                     let seed = rng.random();
                     let (got, was_cast, draw) = cast_read(m, &scene, body, &pose, seed);
                     let (mut plain, mut b) = ([0; IR_COUNT], SimRng::seed_from_u64(seed));
-                    m.read_crowded(&scene, body, &pose, &mut b, &mut plain);
+                    m.plain_read(&scene, body, &pose, &mut b, &mut plain);
                     let close = got.iter().zip(&plain).all(|(x, y)| x.abs_diff(*y) <= 1);
                     assert!(close, "{name}, {pose:?}: {got:?} against {plain:?}");
                     assert_eq!(draw, b.random::<u64>(), "the same draws");
