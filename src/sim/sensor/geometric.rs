@@ -398,8 +398,10 @@ impl SensorModel for GeometricIr {
     /// Obstacle by obstacle, in the scene's order, every ray at once (`soa`: the 40 rays as
     /// lanes of vectors, at the [`SimdLevel`] the model was made with): each nearby obstacle
     /// is examined once whatever the number of obstacles, and an obstacle that no sensor's
-    /// wedge meets (`cull`) costs no ray anything. Where the robot's list is [`CROWDED`] (a KSim bitmap's pixel boxes), the rays are first walked
-    /// through the scene's ray grid and only the obstacles they meet are folded (`walk`).
+    /// wedge meets (`cull`) costs no ray anything. Where the robot's list is [`CROWDED`],
+    /// each ray is cast through the scene's pixels instead ([`Scene::pixels`], a KSim
+    /// bitmap), or else the rays are first walked through the scene's ray grid and only the
+    /// obstacles they meet are folded (`walk`).
     fn proximity(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
         self.proximity_with(scene, &[], body, pose, &SensorUnits::IDEAL, rng, out, CROWDED);
     }
@@ -460,12 +462,44 @@ impl GeometricIr {
         }
     }
 
+    /// A crowded read's nearest hits: cast through the scene's [`Pixels`] when it has them,
+    /// else the rays walked through its [`RayGrid`] ([`GeometricIr::fold_walked`]). Returns
+    /// whether any obstacle was seen, or `None`, having changed nothing, when the scene has
+    /// neither or a ray leaves them: then the caller folds the whole list.
+    ///
+    /// [`Pixels`]: crate::sim::scene::pixels::Pixels
+    #[inline(never)]
+    fn fold_crowded(
+        &self,
+        scene: &Scene,
+        centre_reach: (Vector, f32),
+        origins: &[Vector; IR_COUNT],
+        dirs: &[[Vector; RAYS]; IR_COUNT],
+        rays: &mut soa::Rays,
+    ) -> Option<bool> {
+        let Some(pixels) = scene.pixels() else {
+            return self.fold_walked(scene.ray_grid()?, scene.obstacles(), centre_reach, origins, dirs, rays);
+        };
+        let hits = pixels.cast(origins, dirs, self.curve.range_mm)?;
+        let mut seen = false;
+        for (s, hits) in hits.iter().enumerate() {
+            for (j, hit) in hits.iter().enumerate() {
+                if let Some(h) = hit {
+                    let l = s * RAYS + j;
+                    (rays.dist[l], rays.cos[l]) = (h.distance_mm, h.cos);
+                    seen = true;
+                }
+            }
+        }
+        Some(seen)
+    }
+
     /// Fold the scene's obstacles that the rays meet, walked through `grid` (see `walk`), in
     /// the scene's order, each into the sensors whose rays met it (those within `reach` mm of
     /// `centre`, as the whole list's fold would). Returns whether any was within reach, or
     /// `None`, having folded nothing, when a ray leaves the grid: then the caller folds the
     /// whole list.
-    #[inline(never)]
+    #[inline]
     #[allow(clippy::too_many_arguments)]
     fn fold_walked(
         &self,
@@ -535,9 +569,8 @@ impl GeometricIr {
             let wedges = cull::Wedges::new(&origins, &dirs, range, self.curve.cone_half_angle_deg);
             // In a crowded place, only the obstacles along the rays (see `walk`), still in the
             // scene's order; elsewhere, or when a ray leaves the walk's grid, the whole list.
-            let grid = scene.ray_grid().filter(|_| listed.len() > crowded);
-            if let Some(grid) = grid
-                && let Some(any) = self.fold_walked(grid, obstacles, (centre, reach), &origins, &dirs, &mut rays)
+            if listed.len() > crowded
+                && let Some(any) = self.fold_crowded(scene, (centre, reach), &origins, &dirs, &mut rays)
             {
                 (walked, seen) = (true, any);
             }
