@@ -188,7 +188,7 @@ def test_vector_ids_need_no_argument(env_id: str, experiment: str, steps: int) -
     assert envs.reset(seed=1)[0].shape == (2, 8)
 
 
-def test_readings_are_numpy_arrays_and_actions_either_float(root):
+def test_readings_are_numpy_arrays_and_actions_either_float(root: pathlib.Path) -> None:
     w = yaks.World.load(root / "worlds" / "avoid-walls.world")
     sim = yaks.Simulator(w, start=0)
     readings = sim.reset()
@@ -201,6 +201,6 @@ def test_readings_are_numpy_arrays_and_actions_either_float(root):
     speeds = np.random.default_rng(1).uniform(-0.5, 0.5, (4, 2))  # float64, NumPy's default
     for _ in range(10):
         a, b = single.step(speeds.astype(np.float32)), double.step(speeds)
-        assert all(np.array_equal(x, y) for x, y in zip(a, b))
+        assert all(np.array_equal(a[i], b[i]) for i in range(len(a)))  # observations, rewards, hits, truncations
     assert np.array_equal(single.proximity_raw, double.proximity_raw)
     assert np.array_equal(single.readings, single.proximity_raw / np.float32(1023))

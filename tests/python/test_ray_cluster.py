@@ -3,21 +3,29 @@ each, as `ray.cluster_utils.Cluster` starts them), given the cluster's address a
 `ray job submit`, writes the run folder of `yaks-rs evolve` with the same flags; with
 `--address auto` and no cluster it fails before writing anything."""
 
+from __future__ import annotations
+
 import os
 import pathlib
 import socket
 import subprocess
 import sys
+from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
 import pytest
 
+from conftest import RunCli
 from test_ray_evolve import assert_same_run, cli_flags
+
+if TYPE_CHECKING:
+    from ray.cluster_utils import Cluster
 
 # A team of two clones (`--robots`), champions post-evaluated, evaluations on one thread each.
 FLAGS = dict(population=6, generations=3, steps=40, seed=4, champions=2, robots=2)
 
 
-def ray_running():
+def ray_running() -> bool:
     """Whether a Ray cluster (its GCS server) runs on this machine: `--address auto` finds it."""
     for cmdline in pathlib.Path("/proc").glob("[0-9]*/cmdline"):
         try:
@@ -28,7 +36,7 @@ def ray_running():
     return False
 
 
-def test_address_auto_with_no_cluster_writes_nothing(root, tmp_path):
+def test_address_auto_with_no_cluster_writes_nothing(root: pathlib.Path, tmp_path: pathlib.Path) -> None:
     # First in the module: before its cluster starts (and the next module's local Ray).
     if ray_running():
         if os.environ.get("CI"):
@@ -45,14 +53,15 @@ def test_address_auto_with_no_cluster_writes_nothing(root, tmp_path):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
-def free_port():
+def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+        port: int = s.getsockname()[1]
+        return port
 
 
 @pytest.fixture(scope="module")
-def two_nodes():
+def two_nodes() -> Iterator[tuple[Cluster, str]]:
     """A head and a worker node of one CPU each, with the dashboard on the loopback address
     (`ray job submit` talks to it): (cluster, dashboard URL)."""
     ray = pytest.importorskip("ray")
@@ -67,19 +76,21 @@ def two_nodes():
         yield cluster, f"http://127.0.0.1:{port}"
     finally:
         ray.shutdown()
-        cluster.shutdown()
+        cluster.shutdown()  # type: ignore[no-untyped-call]  # Ray leaves Cluster.shutdown unannotated
 
 
 @pytest.fixture(scope="module")
-def cli_run(root, run_cli, tmp_path_factory):
+def cli_run(root: pathlib.Path, run_cli: RunCli, tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
     """The run by the CLI, the world named by its absolute path (a job runs elsewhere)."""
     d = tmp_path_factory.mktemp("cli") / "run"
     run_cli("evolve", root / "worlds" / "avoid-walls.world", *cli_flags(FLAGS), "--threads", 1, "--out", d)
     return d
 
 
-def test_a_run_over_two_nodes_is_the_cli_run(root, two_nodes, cli_run, tmp_path, monkeypatch, capsys):
-    import ray
+def test_a_run_over_two_nodes_is_the_cli_run(root: pathlib.Path, two_nodes: tuple[Cluster, str], cli_run: pathlib.Path,
+                                             tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    ray = pytest.importorskip("ray")  # a module, as yaks.ray_evolve holds it (ray.nodes is unannotated)
 
     from yaks import ray_evolve
 
@@ -97,7 +108,8 @@ def test_a_run_over_two_nodes_is_the_cli_run(root, two_nodes, cli_run, tmp_path,
     assert_same_run(cli_run, tmp_path / "run")
 
 
-def test_ray_job_submit_runs_it_on_the_cluster(root, two_nodes, cli_run, tmp_path):
+def test_ray_job_submit_runs_it_on_the_cluster(root: pathlib.Path, two_nodes: tuple[Cluster, str], cli_run: pathlib.Path,
+                                               tmp_path: pathlib.Path) -> None:
     _, dashboard = two_nodes
     out = tmp_path / "job"
     entrypoint = [sys.executable, "-m", "yaks.ray_evolve", str(root / "worlds" / "avoid-walls.world"),
