@@ -9,7 +9,8 @@ the shipped worlds (``World.builtin("maze")``) and the paper's champion networks
 Units are in the names: ``_mm``, ``_deg``; wheel speeds are in [-0.5, 0.5] as in the paper.
 """
 
-from typing import Any as _Any
+from typing import TYPE_CHECKING as _TYPE_CHECKING
+from typing import Unpack as _Unpack
 
 import numpy as _np
 import numpy.typing as _npt
@@ -32,6 +33,9 @@ from ._yaks import evaluate as _evaluate
 from ._yaks import post_evaluate as _post_evaluate
 from . import champions, worlds
 from .khepera import Khepera, KheperaError
+
+if _TYPE_CHECKING:
+    from ._yaks import _EvaluateOptions, _PostEvaluateOptions
 
 __all__ = [
     "BatchSimulator",
@@ -64,7 +68,7 @@ def _genomes(genomes: _npt.ArrayLike) -> _npt.NDArray[_np.float32]:
     return g
 
 
-def evaluate(world: World, genomes: _npt.ArrayLike, **options: _Any) -> _npt.NDArray[_np.float64]:
+def evaluate(world: World, genomes: _npt.ArrayLike, **options: "_Unpack[_EvaluateOptions]") -> _npt.NDArray[_np.float64]:
     """The fitness of every genome (one per row), as ``yaks-rs evolve`` computes it.
 
     ``genomes`` is anything NumPy turns into an N x genes array; it is converted to float32,
@@ -81,7 +85,8 @@ def evaluate(world: World, genomes: _npt.ArrayLike, **options: _Any) -> _npt.NDA
     return _evaluate(world, _genomes(genomes), **options)
 
 
-def post_evaluate(world: World, genomes: _npt.ArrayLike, **options: _Any) -> _npt.NDArray[_np.float64]:
+def post_evaluate(world: World, genomes: _npt.ArrayLike,
+                  **options: "_Unpack[_PostEvaluateOptions]") -> _npt.NDArray[_np.float64]:
     """The post-evaluation score of every genome, as ``yaks-rs evolve`` scores a generation's
     champion candidates: the mean fitness over one episode from every start of the world (six
     random starts in a world without any), ``champion_trials`` times each, on episodes fixed

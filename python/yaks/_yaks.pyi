@@ -9,7 +9,7 @@ normalised to [0, 1] (raw / 1023, float32), genomes float32, fitnesses float64.
 import os
 import pathlib
 from collections.abc import Sequence
-from typing import Any, ClassVar, Final, TypedDict, Unpack, final
+from typing import Any, ClassVar, Final, Required, TypedDict, Unpack, final
 
 import numpy as np
 import numpy.typing as npt
@@ -74,6 +74,17 @@ class _EvaluateKeywords(_RobotKeywords, total=False):
     normalize: _Normalize
     robots: int
     threads: int | None
+
+class _EvaluateOptions(_EvaluateKeywords, total=False):
+    """The keywords of the package's `yaks.evaluate` (which takes any array of genomes)."""
+
+    generation: int
+    first_individual: int
+
+class _PostEvaluateOptions(_EvaluateKeywords, total=False):
+    """The keywords of the package's `yaks.post_evaluate`."""
+
+    champion_trials: Required[int]
 
 class WorldError(Exception):
     file: str | None

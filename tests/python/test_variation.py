@@ -50,7 +50,7 @@ def test_an_evolution_with_variation_is_the_cli_run_and_resuming_a_cli_run_keeps
     assert evo.evaluate_options["variation"] == evo.post_options["variation"] == "gain=0.15,offset=15,wheels=0.03,lag=0.5"
     # The variation is what the workers evaluate with: the same genomes score otherwise without it.
     genomes = evo.ask()
-    plain = {**evo.evaluate_options, "variation": None}
+    plain: dict[str, Any] = {**evo.evaluate_options, "variation": None}
     assert not np.array_equal(yaks.evaluate(evo.world, genomes, **evo.evaluate_options),
                               yaks.evaluate(evo.world, genomes, **plain))
     evolve_in_python(evo)
