@@ -97,6 +97,7 @@ pub mod seed;
 pub mod sim;
 #[cfg(feature = "view")]
 pub mod view;
+pub mod whole;
 pub mod world;
 
 /// `import yaks`: the Python bindings, built by maturin (`pip install .`); only with the

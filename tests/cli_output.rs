@@ -189,3 +189,20 @@ fn every_simd_level_gives_the_same_trajectory_and_a_missing_one_is_refused() {
         assert!(stderr.contains("YAKS_SIMD=") && stderr.contains(name), "{name}: {stderr}");
     }
 }
+
+/// A whole-number flag given a negative, fractional or too large value says what it takes (as
+/// the Python keywords do), not the parser's "invalid digit found in string".
+#[test]
+fn a_whole_number_flag_out_of_its_range_says_what_is_allowed() {
+    for (args, allowed) in [
+        (&["evolve", "worlds/avoid-walls.world", "--steps=-1"][..], "from 0 to 18446744073709551615"),
+        (&["evolve", "worlds/avoid-walls.world", "--trials", "1.5"][..], "from 0 to 4294967295"),
+        (&["sim", "worlds/avoid-walls.world", "--seed", "18446744073709551616"][..], "from 0 to 18446744073709551615"),
+    ] {
+        let out = yaks().args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("yaks-rs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(&format!("must be a whole number {allowed}")), "{args:?}: {err}");
+        assert!(!err.contains("invalid digit"), "{err}");
+    }
+}

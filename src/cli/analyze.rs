@@ -29,13 +29,13 @@ pub struct AnalyzeArgs {
     /// The network (`best.net` or `last.net` of a run); with `--population`, the run folder.
     net: PathBuf,
     /// Steps per episode (100 ms each); episodes go on after contacts.
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, default_value_t = 3000, value_parser = yaks::whole::parse_whole::<u64>)]
     steps: u64,
     /// Episodes per start, each with its own seed (at most 10000).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = yaks::whole::parse_whole::<u32>)]
     trials: u32,
     /// Master seed: each episode's seed is a hash of (seed, start, trial).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = yaks::whole::parse_whole::<u64>)]
     seed: u64,
     /// Analyse only start K (0-based, file order); repeat it or give a list (`--start 0,3`).
     /// Default: every start.

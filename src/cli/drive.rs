@@ -52,10 +52,10 @@ pub struct DriveArgs {
     /// On a team server (`yaks-rs serve --robots N`), drive robot K (from 0): `*K`, the Yaks
     /// protocol's robot select, is sent after the handshake. A lockstep team of several robots
     /// refuses the speeds of a connection that selected none.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = yaks::whole::parse_whole::<u32>)]
     robot: Option<u32>,
     /// Stop after N steps (default: run until Ctrl-C or another signal).
-    #[arg(long, conflicts_with = "duration")]
+    #[arg(long, conflicts_with = "duration", value_parser = yaks::whole::parse_whole::<u64>)]
     steps: Option<u64>,
     /// Stop after S seconds.
     #[arg(long, value_name = "S")]

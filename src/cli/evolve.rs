@@ -36,13 +36,13 @@ pub struct EvolveArgs {
     experiment: Option<ExperimentArg>,
     /// Individuals per generation (N), at most 100000; a generation (N × the network's
     /// weights) at most 50 million weights.
-    #[arg(long, default_value_t = 150)]
+    #[arg(long, default_value_t = 150, value_parser = yaks::whole::parse_whole::<usize>)]
     population: usize,
     /// Generations (G_max). With --resume: run until this many generations in all.
-    #[arg(long)]
+    #[arg(long, value_parser = yaks::whole::parse_whole::<u32>)]
     generations: Option<u32>,
     /// Best individuals copied unchanged into the next generation (E; the paper gives none).
-    #[arg(long, default_value_t = GaParams::default().elites)]
+    #[arg(long, default_value_t = GaParams::default().elites, value_parser = yaks::whole::parse_whole::<usize>)]
     elites: usize,
     /// Crossover probability per pair (p_c).
     #[arg(long, default_value_t = 0.7)]
@@ -62,21 +62,21 @@ pub struct EvolveArgs {
     init_range: f32,
     /// Step limit of an evaluation (100 ms steps); a hit ends it earlier. Default: the
     /// paper's 200 for avoid-walls, 1000 for the maze (see EXPERIMENTS.md).
-    #[arg(long)]
+    #[arg(long, value_parser = yaks::whole::parse_whole::<u64>)]
     steps: Option<u64>,
     /// Episodes averaged per evaluation, each from a random start, at most 10000. Default:
     /// the paper's 1 for avoid-walls, 2 for the maze (see EXPERIMENTS.md).
-    #[arg(long)]
+    #[arg(long, value_parser = yaks::whole::parse_whole::<u32>)]
     trials: Option<u32>,
     /// Post-evaluation: re-evaluate the K fittest of each generation from every start; the
     /// best of them is the generation's champion (`last.net`, and `best.net` over the run).
     /// 0: the champion is the single highest fitness. Default: 10 for avoid-walls, 5 for
     /// the maze.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = yaks::whole::parse_whole::<usize>)]
     champions: Option<usize>,
     /// Post-evaluation episodes per start and champion, at most 10000. Default: 5 for
     /// avoid-walls, 2 for the maze.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", value_parser = yaks::whole::parse_whole::<u32>)]
     champion_trials: Option<u32>,
     /// Hidden layer sizes, e.g. 4 or 6,4 (0 for none), each at most 100000.
     #[arg(long, default_value = "4", value_delimiter = ',')]
@@ -88,7 +88,7 @@ pub struct EvolveArgs {
     #[arg(long, value_enum, default_value_t = NormalizeArg::Max)]
     normalize: NormalizeArg,
     /// The run's seed.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = yaks::whole::parse_whole::<u64>)]
     seed: u64,
     /// The simulated robot.
     #[command(flatten)]
@@ -104,7 +104,7 @@ pub struct EvolveArgs {
     #[arg(long, default_value = "none", value_parser = Variation::parse)]
     variation: Variation,
     /// Evaluation threads (default: all cores). Results are the same for any number.
-    #[arg(long)]
+    #[arg(long, value_parser = yaks::whole::parse_whole::<usize>)]
     threads: Option<usize>,
     /// Evaluate every individual ON THE ROBOT behind this serial port (or tcp:HOST:PORT)
     /// instead of in the simulator: in real time, one after another, each episode after

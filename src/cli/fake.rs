@@ -37,7 +37,7 @@ pub struct FakeArgs {
     #[arg(long)]
     lockstep: bool,
     /// The baud rate to pretend (for the pace fault); the pty itself does not care.
-    #[arg(long, default_value_t = 38400)]
+    #[arg(long, default_value_t = 38400, value_parser = yaks::whole::parse_whole::<u32>)]
     baud: u32,
     /// Pretend 8N1 instead of 8N2 (for the pace fault).
     #[arg(long)]
@@ -49,7 +49,7 @@ pub struct FakeArgs {
     tcp: Option<SocketAddr>,
     /// Drop a TCP host that has sent nothing for S seconds (after a line `z,idle ...`), so a
     /// forgotten client or a stale socat does not hold the robot for ever; 0: never.
-    #[arg(long, value_name = "S", default_value_t = DEFAULT_TCP_IDLE_S)]
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_TCP_IDLE_S, value_parser = yaks::whole::parse_whole::<u64>)]
     tcp_idle_timeout_s: u64,
     /// Faults to inject, e.g. pace,banner,drop=0.01 (see protocol/README.md).
     #[arg(long, value_name = "SPEC", default_value = "")]

@@ -30,7 +30,7 @@ use clap::{Parser, Subcommand};
 #[command(name = "yaks-rs", version, about, propagate_version = true)]
 pub struct Cli {
     /// More log output (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
-    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    #[arg(short, long, global = true, action = clap::ArgAction::Count, value_parser = yaks::whole::parse_whole::<u8>)]
     pub verbose: u8,
     /// Only errors and each command's results: no progress, no status lines, no warnings.
     #[arg(short, long, global = true, conflicts_with = "verbose")]

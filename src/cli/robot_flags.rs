@@ -21,10 +21,10 @@ use yaks::sim::{Model, RobotSpec, StartChoice};
 #[derive(Debug, Args, Clone)]
 pub struct EpisodeFlags {
     /// Start at the world's start K (0-based, file order); default: one at random, chosen by --seed.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = yaks::whole::parse_whole::<usize>)]
     pub start: Option<usize>,
     /// Seed of every random choice of the episode: the start, sensor and motor noise, zone moves.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = yaks::whole::parse_whole::<u64>)]
     pub seed: u64,
 }
 

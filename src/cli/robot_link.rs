@@ -51,21 +51,21 @@ pub const DEFAULT_PERIOD_MS: u64 = 100;
 #[derive(Debug, Args, Clone)]
 pub struct LinkFlags {
     /// Baud rate: the robot's mode jumpers decide it (Khepera I: up to 38400).
-    #[arg(long, default_value_t = 38400)]
+    #[arg(long, default_value_t = 38400, value_parser = yaks::whole::parse_whole::<u32>)]
     pub baud: u32,
     /// Use 1 stop bit (8N1) instead of the K-Team 2 (8N2).
     #[arg(long)]
     pub one_stop_bit: bool,
     /// Added to the wire time of each exchange to make its reply timeout, milliseconds.
-    #[arg(long, default_value_t = 100, value_name = "MS")]
+    #[arg(long, default_value_t = 100, value_name = "MS", value_parser = yaks::whole::parse_whole::<u64>)]
     pub reply_margin_ms: u64,
     /// Retries of a failed N or D (and the other idempotent commands).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = yaks::whole::parse_whole::<u32>)]
     pub retries: u32,
     /// Control period, milliseconds [default: 100, the simulator's step, at which networks are
     /// evolved]. 0 runs as fast as the link allows, which only makes sense against
     /// `fake-khepera --lockstep`.
-    #[arg(long, value_name = "MS")]
+    #[arg(long, value_name = "MS", value_parser = yaks::whole::parse_whole::<u64>)]
     pub period_ms: Option<u64>,
 }
 

@@ -34,7 +34,7 @@ pub struct RunArgs {
     episode: super::robot_flags::EpisodeFlags,
     /// Step limit (100 ms steps); the episode also ends at the first hit. Default: the
     /// experiment's evaluation length (200 for avoid-walls, 1000 for the maze).
-    #[arg(long)]
+    #[arg(long, value_parser = yaks::whole::parse_whole::<u64>)]
     steps: Option<u64>,
     /// The fitness average's n, as in `evolve`.
     #[arg(long, value_enum, default_value_t = super::evolve::NormalizeArg::Max)]

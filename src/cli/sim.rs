@@ -29,7 +29,7 @@ pub struct SimArgs {
     #[command(flatten)]
     episode: super::robot_flags::EpisodeFlags,
     /// Number of 100 ms steps.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = yaks::whole::parse_whole::<u64>)]
     steps: u64,
     /// Stop at the first contact (as an evaluation during evolution does).
     #[arg(long)]

@@ -49,10 +49,10 @@ pub enum WorldCommand {
 #[derive(Debug, Args)]
 pub struct MazeArgs {
     /// Cells along x (1 to 100; at least 2 cells in all).
-    #[arg(long, default_value_t = MazeSpec::default().columns)]
+    #[arg(long, default_value_t = MazeSpec::default().columns, value_parser = yaks::whole::parse_whole::<usize>)]
     columns: usize,
     /// Cells along y (1 to 100).
-    #[arg(long, default_value_t = MazeSpec::default().rows)]
+    #[arg(long, default_value_t = MazeSpec::default().rows, value_parser = yaks::whole::parse_whole::<usize>)]
     rows: usize,
     /// Cell size, grid line to grid line, mm (a corridor plus one wall).
     #[arg(
@@ -71,13 +71,13 @@ pub struct MazeArgs {
     )]
     wall_thickness_mm: f64,
     /// Random seed: the same flags and seed give the same maze.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = yaks::whole::parse_whole::<u64>)]
     seed: u64,
     /// Start locations, each at a cell centre heading down an open side.
-    #[arg(long, default_value_t = MazeSpec::default().starts)]
+    #[arg(long, default_value_t = MazeSpec::default().starts, value_parser = yaks::whole::parse_whole::<usize>)]
     starts: usize,
     /// Zones, each at the centre of a cell with no start.
-    #[arg(long, default_value_t = MazeSpec::default().zones)]
+    #[arg(long, default_value_t = MazeSpec::default().zones, value_parser = yaks::whole::parse_whole::<usize>)]
     zones: usize,
     /// Zone radius, mm.
     #[arg(

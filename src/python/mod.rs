@@ -21,6 +21,7 @@ use crate::robot::{MaxSpeedError, check_max_speed};
 use crate::sim::sensor::SensorModel;
 use crate::sim::spec::{DEFAULT_MOTOR_NOISE, validate_motor_noise};
 use crate::sim::{Model, RobotSpec, SimConfig, Variation};
+use crate::whole::Whole;
 use crate::world::World;
 
 /// The native module; `python/yaks/__init__.py` re-exports it.
@@ -57,12 +58,11 @@ fn invalid_value(name: &str, value: impl std::fmt::Display, why: impl std::fmt::
     value_error(format!("invalid value '{value}' for '{name}': {why}"))
 }
 
-/// A whole-number keyword as the Rust type the CLI parses its flag into: any Python int is
-/// taken in, so that one out of the type's range (a negative count, say) is a `ValueError`
-/// that says what is allowed, not PyO3's `OverflowError`.
+/// A whole-number keyword as the Rust type the CLI parses its flag into ([`crate::whole`]):
+/// any Python int is taken in, so that one out of the type's range (a negative count, say) is
+/// a `ValueError` that says what is allowed, in the CLI's words, not PyO3's `OverflowError`.
 fn whole<T: Whole>(name: &str, value: i128) -> PyResult<T> {
-    T::try_from(value)
-        .map_err(|_| invalid_value(name, value, format!("must be a whole number from {} to {}", T::MIN, T::MAX)))
+    crate::whole::whole(value).map_err(|e| invalid_value(name, value, e))
 }
 
 /// The `max_speed` keyword checked as `--max-speed` is ([`check_max_speed`]).
@@ -77,24 +77,6 @@ fn max_speed(value: i128) -> PyResult<i32> {
 fn whole_opt<T: Whole>(name: &str, value: Option<i128>) -> PyResult<Option<T>> {
     value.map(|v| whole(name, v)).transpose()
 }
-
-/// The integer types of the CLI's whole-number flags, with their ranges.
-trait Whole: TryFrom<i128> {
-    /// The least value.
-    const MIN: i128;
-    /// The greatest value.
-    const MAX: i128;
-}
-
-macro_rules! whole_types {
-    ($($t:ty),*) => {$(
-        impl Whole for $t {
-            const MIN: i128 = <$t>::MIN as i128;
-            const MAX: i128 = <$t>::MAX as i128;
-        }
-    )*};
-}
-whole_types!(u32, u64, usize, i32);
 
 /// What `__reduce__` returns for pickling: the callable that makes the object again, and its
 /// arguments.
