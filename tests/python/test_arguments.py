@@ -105,7 +105,7 @@ def test_python_refuses_what_the_cli_refuses_with_its_words(root: pathlib.Path, 
 
 
 # A whole number out of its type's range is a ValueError saying what is allowed, not an
-# OverflowError. (The CLI refuses these too, but with Rust's "invalid digit found in string".)
+# OverflowError; the CLI refuses the same value of its flag with the same reason.
 U64 = "must be a whole number from 0 to 18446744073709551615"
 WHOLE: dict[str, tuple[Call, str, list[str] | None]] = {
     "evaluate steps": (lambda w: yaks.evaluate(w, GENOMES, steps=-1),
@@ -153,6 +153,8 @@ def test_a_whole_number_out_of_range_is_a_value_error(root: pathlib.Path, run_cl
     if args is not None:
         cli = run_cli(*args, check=False)
         assert cli.returncode == 2 and cli.stderr.startswith("error: invalid value"), cli.stderr
+        if "': must be" in why:
+            assert why.split("': ", 1)[1] in cli.stderr.splitlines()[0], (why, cli.stderr)
 
 
 def test_nan_genomes_and_weights_are_refused(root: pathlib.Path) -> None:
