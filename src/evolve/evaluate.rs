@@ -1,7 +1,7 @@
 //! Evaluating one genome: build its network, run episodes in the simulator, score them.
 
-use super::config::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
 use super::fitness::{Experiment, Fitness, Normalize};
+use super::limits::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
 use crate::controller::{NetController, Network, NetworkError};
 use crate::robot::{Robot, normalise};
 use crate::seed::{Stream, stream_seed};

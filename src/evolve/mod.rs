@@ -15,6 +15,7 @@ pub mod evaluate;
 pub mod evolution;
 pub mod fitness;
 pub mod ga;
+pub mod limits;
 pub mod on_robot;
 pub mod run_folder;
 
