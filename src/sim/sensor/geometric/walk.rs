@@ -3,9 +3,8 @@
 //!
 //! Folding only these, in the scene's order, gives each ray the same nearest hit, bit for bit,
 //! as folding the robot's whole list. Every other obstacle misses the ray by a margin (its
-//! bounding disc, as the fold's own culling test says, or for a box along the axes, the box
-//! grown by the margin), or lies clearly farther along the ray than a certain hit, or beyond
-//! the range. And every test of the fold leaves a ray alone when an obstacle is clearly
+//! bounding disc, [`misses_disc`], or for a box along the axes, the box grown by the
+//! margin), or lies clearly farther along the ray than a certain hit, or beyond the range. And every test of the fold leaves a ray alone when an obstacle is clearly
 //! farther than its nearest hit so far, whatever came before it, so such an obstacle changes
 //! nothing wherever it comes in the order: the fold over the whole list and the fold over
 //! the walked ones agree once they reach the obstacles that can be nearest, and those are in
@@ -62,10 +61,10 @@ impl Walked {
     /// through `grid` (of a scene of `obstacles` obstacles) up to `range_mm`. Returns `false`
     /// when a ray leaves the grid: then the walks are incomplete and must not be used.
     ///
-    /// An obstacle meets a ray when the ray passes its bounding disc (the fold's own culling
-    /// test, [`misses_disc`]), or for a box along the axes, the box grown by
-    /// [`BOUND_MARGIN_MM`]: anything else the fold would cull or miss as well. A ray that passes through such a box shrunk by the margin has certainly hit
-    /// it, and its walk stops soon after.
+    /// An obstacle meets a ray when the ray passes its bounding disc ([`misses_disc`]), or for
+    /// a box along the axes, the box grown by [`BOUND_MARGIN_MM`]: the fold would miss anything
+    /// else as well. A ray that passes through such a box shrunk by the margin has certainly
+    /// hit it, and its walk stops soon after.
     #[inline]
     pub(super) fn walk(
         &mut self,
