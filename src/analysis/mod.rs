@@ -28,6 +28,7 @@
 //! replayed alone.
 
 pub mod coverage;
+pub mod group;
 pub mod odometry;
 pub mod side;
 
