@@ -69,6 +69,7 @@
 //!     normalize: Normalize::Max,
 //!     layers: layers.clone(),
 //!     steepness: 1.0,
+//!     network: Default::default(),
 //!     sim: SimConfig::default(),
 //!     robots: 1,
 //! };

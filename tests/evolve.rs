@@ -57,6 +57,7 @@ fn config(experiment: Experiment, steps: u64, normalize: Normalize) -> EvalConfi
         normalize,
         layers: vec![8, 4, 2],
         steepness: 1.0,
+        network: Default::default(),
         sim: SimConfig::default(),
         robots: 1,
     }

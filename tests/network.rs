@@ -251,8 +251,8 @@ fn check_io_names_the_mismatch() {
 
 #[test]
 fn version_and_header_errors() {
-    let (line, _, msg) = parse_err("yaks-net 2\nlayers 1 1\nweights 0 0\n");
-    assert_eq!((line, msg.as_str()), (1, "line 1: this .net file is version 2; this yaks-rs reads version 1"));
+    let (line, _, msg) = parse_err("yaks-net 3\nlayers 1 1\nweights 0 0\n");
+    assert_eq!((line, msg.as_str()), (1, "line 1: this .net file is version 3; this yaks-rs reads versions 1 to 2"));
     let (line, kind, _) = parse_err("# comment\n\nlayers 8 4 2\n");
     assert_eq!(line, 3);
     assert!(matches!(kind, ParseErrorKind::NotANetFile { .. }));
@@ -303,7 +303,7 @@ fn missing_duplicate_and_unknown() {
     let (line, _, msg) = parse_err("yaks-net 1\nlayers 2 1\nseed 1\nseed 2\nweights 0 0 0\n");
     assert_eq!((line, msg.as_str()), (4, "line 4: `seed` is given twice (first on line 3)"));
     let (line, kind, _) = parse_err("yaks-net 1\nlayers 2 1\nbias 1\nweights 0 0 0\n");
-    assert_eq!((line, kind), (3, ParseErrorKind::UnknownKey("bias".to_string())));
+    assert_eq!((line, kind), (3, ParseErrorKind::UnknownKey { key: "bias".to_string(), version: 1 }));
 }
 
 #[test]
@@ -481,10 +481,10 @@ fn save_and_load() {
     assert_eq!(names, vec![std::ffi::OsString::from("best.net")]);
     // Errors carry the path.
     assert!(matches!(NetFile::load(&dir.join("nope.net")), Err(NetFileError::Read { .. })));
-    std::fs::write(dir.join("bad.net"), "yaks-net 2\n").expect("write");
-    let e = NetFile::load(&dir.join("bad.net")).expect_err("version 2");
+    std::fs::write(dir.join("bad.net"), "yaks-net 3\n").expect("write");
+    let e = NetFile::load(&dir.join("bad.net")).expect_err("version 3");
     assert!(matches!(e, NetFileError::Invalid { .. }));
-    assert!(e.to_string().ends_with("bad.net:1: this .net file is version 2; this yaks-rs reads version 1"), "{e}");
+    assert!(e.to_string().ends_with("bad.net:1: this .net file is version 3; this yaks-rs reads versions 1 to 2"), "{e}");
     assert!(matches!(f.save(&dir.join("no/such/dir/x.net")), Err(NetFileError::Write { .. })));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -14,7 +14,6 @@ use serde_json::{Value, json};
 use super::json::report;
 use rayon::prelude::*;
 use yaks::analysis::{self, Aggregate, AnalysisOptions, EpisodeMeasures, Report};
-use yaks::controller::Network;
 use yaks::evolve::checkpoint;
 use yaks::evolve::fitness::Experiment;
 use yaks::evolve::run_folder::RunFolder;
@@ -151,7 +150,7 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
     let networks = state
         .population
         .iter()
-        .map(|genome| Network::new(config.layers(), config.steepness, genome.clone()))
+        .map(|genome| config.eval_config().build_network(genome))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| not_a_run("checkpoint", &e))?;
     let began = Instant::now();

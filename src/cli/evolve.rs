@@ -13,6 +13,7 @@ use clap::{Args, ValueEnum};
 use super::robot_link::{self, DEFAULT_PERIOD_MS, Ending, LinkFlags, Stopper};
 use super::{Failure, world::load};
 use yaks::evolve::checkpoint;
+use yaks::controller::NetworkKind;
 use yaks::evolve::config::{OnRobot, RunConfig, default_run_dir, world_copy_name};
 use yaks::evolve::evaluate::Evaluator;
 use yaks::evolve::evolution::{Champions, GenerationStats, State};
@@ -84,6 +85,11 @@ pub struct EvolveArgs {
     /// Sigmoid steepness t.
     #[arg(long, default_value_t = 1.0)]
     steepness: f32,
+    /// The kind of network: the paper's reactive feedforward one, or one with a memory
+    /// (elman: context units; ctrnn: neurons with evolved time constants). See
+    /// docs/evolution.md.
+    #[arg(long, value_enum, default_value_t = NetworkArg::Feedforward)]
+    network: NetworkArg,
     /// The fitness average's n: steps taken, or the step limit.
     #[arg(long, value_enum, default_value_t = NormalizeArg::Max)]
     normalize: NormalizeArg,
@@ -172,6 +178,27 @@ pub enum NormalizeArg {
     Taken,
     /// n = the step limit.
     Max,
+}
+
+/// `--network`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum NetworkArg {
+    /// The paper's: hidden neurons see the readings of this step only.
+    Feedforward,
+    /// Hidden neurons also see their layer's activations of the step before.
+    Elman,
+    /// Hidden neurons are leaky integrators with evolved time constants (0.1 s to 10 s).
+    Ctrnn,
+}
+
+impl From<NetworkArg> for NetworkKind {
+    fn from(n: NetworkArg) -> Self {
+        match n {
+            NetworkArg::Feedforward => NetworkKind::Feedforward,
+            NetworkArg::Elman => NetworkKind::Elman,
+            NetworkArg::Ctrnn => NetworkKind::Ctrnn,
+        }
+    }
 }
 
 impl From<NormalizeArg> for Normalize {
@@ -337,6 +364,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         champions,
         hidden,
         steepness: args.steepness,
+        network: args.network.into(),
         normalize: args.normalize.into(),
         seed: args.seed,
         // Tables absolute, so the run resumes from any directory.

@@ -81,6 +81,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             normalize: Normalize::from(args.normalize),
             layers: network.layers().to_vec(),
             steepness: network.steepness(),
+            network: network.kind(),
             sim,
             robots: args.robots,
         },

@@ -8,8 +8,8 @@ mod network;
 pub use braitenberg::Braitenberg;
 pub use netfile::{NET_FORMAT_VERSION, NET_MAGIC, NetFile, NetFileError, ParseError, ParseErrorKind, Provenance};
 pub use network::{
-    DEFAULT_LAYERS, DEFAULT_STEEPNESS, MOTOR_COUNT, NetController, Network, NetworkError, Scratch, output_to_speed,
-    sigmoid,
+    DEFAULT_LAYERS, DEFAULT_STEEPNESS, MOTOR_COUNT, NetController, NetState, Network, NetworkError, NetworkKind,
+    Scratch, TAU_MAX_S, TAU_MIN_S, output_to_speed, sigmoid, tau_s,
 };
 
 use crate::robot::{Proximity, ProximityRaw, Robot, StepOutcome, normalise};
@@ -19,6 +19,10 @@ use crate::robot::{Proximity, ProximityRaw, Robot, StepOutcome, normalise};
 pub trait Controller {
     /// The wheel speeds for these readings.
     fn speeds(&mut self, proximity: &Proximity) -> (f32, f32);
+
+    /// Forget what the steps before left behind, as at the start of an episode (a recurrent
+    /// network's state back to zero); nothing for a controller without a memory.
+    fn reset(&mut self) {}
 }
 
 /// What one control step did.

@@ -3,11 +3,13 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::network::{DEFAULT_STEEPNESS, Network, NetworkError, join};
+use super::network::{DEFAULT_STEEPNESS, Network, NetworkError, NetworkKind, join, kind_prefix, tau_s};
 use crate::experiment::Experiment;
 
-/// The format version this yaks-rs reads and writes.
-pub const NET_FORMAT_VERSION: u32 = 1;
+/// The newest format version this yaks-rs reads and writes: 2, which names the network's kind.
+/// A feed-forward network is still written as version 1 (what every yaks-rs reads); version
+/// 2 is for recurrent networks.
+pub const NET_FORMAT_VERSION: u32 = 2;
 
 /// The first word of every `.net` file.
 pub const NET_MAGIC: &str = "yaks-net";
@@ -65,10 +67,30 @@ impl Provenance {
 /// -0.1 -1 1 -0.5 0.5
 /// ```
 ///
+/// A recurrent network ([`NetworkKind`]) is written as version 2, which adds one key,
+/// `network KIND`, and longer rows for the hidden neurons (see
+/// [`Network`](super::Network#weight-order)): the context weights, and for a CTRNN the
+/// time-constant gene `g` (τ = [`tau_s`]`(g)`, which a comment gives in seconds):
+///
+/// ```text
+/// yaks-net 2
+/// layers 8 2 2
+/// steepness 1
+/// network ctrnn
+/// weights
+/// # layer 1: 2 neurons, each: bias, then 8 weights (one per neuron of layer 0), then 2 context weights (one per neuron of layer 1), then its time-constant gene
+/// # time constants (s): 1 0.5
+/// 0.1 1 0 0 0 0 0 0 -1 0.5 -0.5 0
+/// -0.1 0 0 0 0 0 0 1 -1 -0.5 0.5 -1.0986123
+/// # layer 2: 2 neurons, each: bias, then 2 weights (one per neuron of layer 1)
+/// 0 1 -1
+/// 0 -1 1
+/// ```
+///
 /// Rules:
 ///
 /// * The first line that is not blank or a comment is `yaks-net <version>`; this yaks-rs
-///   reads version [`NET_FORMAT_VERSION`] (1) and rejects any other.
+///   reads versions 1 and 2 ([`NET_FORMAT_VERSION`]) and rejects any other.
 /// * A line whose first non-blank character is `#` is a comment; blank lines are ignored.
 ///   (Comments are whole lines only, so a world path may contain `#`.)
 /// * Then `key value` lines, in any order, each at most once:
@@ -79,10 +101,13 @@ impl Provenance {
 ///     error), `seed N` and `generation N` (unsigned integers), `fitness F` (a finite decimal
 ///     number; `inf` and `NaN` are refused, and the writer leaves a non-finite fitness out),
 ///     `yaks-rs VERSION` (the version that wrote the file).
+/// * `network KIND` (version 2 only, optional, default `feedforward`): `feedforward`,
+///   `elman` or `ctrnn`; in version 1 it is an unknown key, so a version 1 file is always a
+///   feed-forward network.
 /// * `weights` (required) comes last: every whitespace-separated token after it, on the same
 ///   line or the following ones, is one weight, in the order documented on
 ///   [`Network`](super::Network#weight-order). Their count must be exactly what the layers
-///   need (46 for 8-4-2). The writer puts one neuron per line.
+///   and kind need (46 for a feed-forward 8-4-2, 62 for an Elman one, 66 for a CTRNN). The writer puts one neuron per line.
 ///
 /// Numbers are decimal (`0.5`, `-1e-3`); weights must be finite. The writer prints `f32` with
 /// Rust's shortest round-trip formatting, so write → parse gives back the identical bits.
@@ -115,13 +140,13 @@ pub struct ParseError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParseErrorKind {
     /// The file does not start with `yaks-net <version>`.
-    #[error("this is not a yaks-rs network file: expected `{NET_MAGIC} {NET_FORMAT_VERSION}`, found {found}")]
+    #[error("this is not a yaks-rs network file: expected `{NET_MAGIC} 1` or `{NET_MAGIC} {NET_FORMAT_VERSION}`, found {found}")]
     NotANetFile {
         /// What was there instead (quoted), or "the end of the file".
         found: String,
     },
     /// A version this yaks-rs does not read.
-    #[error("this .net file is version {found}; this yaks-rs reads version {NET_FORMAT_VERSION}")]
+    #[error("this .net file is version {found}; this yaks-rs reads versions 1 to {NET_FORMAT_VERSION}")]
     UnsupportedVersion {
         /// The version in the file.
         found: String,
@@ -138,10 +163,16 @@ pub enum ParseErrorKind {
     },
     /// A key this version does not know.
     #[error(
-        "unknown key `{0}`; expected one of layers, steepness, world, experiment, seed, generation, fitness, \
-         yaks-rs, weights"
+        "unknown key `{key}`; expected one of layers, steepness, {}world, experiment, seed, generation, fitness, \
+         yaks-rs, weights",
+        if *version >= 2 {"network, "} else {""}
     )]
-    UnknownKey(String),
+    UnknownKey {
+        /// The key.
+        key: String,
+        /// The file's format version (`network` is a key of version 2 only).
+        version: u32,
+    },
     /// A key given twice.
     #[error("`{key}` is given twice (first on line {first})")]
     Duplicate {
@@ -154,8 +185,10 @@ pub enum ParseErrorKind {
     #[error("missing `{0}` line")]
     Missing(&'static str),
     /// The weight count does not fit the layers.
-    #[error("layers {} need {expected} weights; the file has {got}", join(layers))]
+    #[error("{}layers {} need {expected} weights; the file has {got}", kind_prefix(*kind), join(layers))]
     WeightCount {
+        /// The kind of network.
+        kind: NetworkKind,
         /// The layer sizes.
         layers: Vec<usize>,
         /// How many they need.
@@ -169,6 +202,9 @@ pub enum ParseErrorKind {
     /// The bytes are not UTF-8 text.
     #[error("the file is not valid UTF-8 text")]
     NotUtf8,
+    /// A network kind this yaks-rs does not know.
+    #[error("unknown network kind `{0}`; expected feedforward, elman or ctrnn")]
+    UnknownKind(String),
     /// An experiment name this yaks-rs does not know.
     #[error("unknown experiment `{0}`; expected avoid-walls or maze")]
     UnknownExperiment(String),
@@ -234,9 +270,13 @@ impl NetFile {
         let p = &self.provenance;
         let mut s = String::new();
         // `write!` into a String cannot fail.
-        let _ = writeln!(s, "{NET_MAGIC} {NET_FORMAT_VERSION}");
+        let kind = net.kind();
+        let _ = writeln!(s, "{NET_MAGIC} {}", if kind.is_recurrent() { NET_FORMAT_VERSION } else { 1 });
         let _ = writeln!(s, "layers {}", join(net.layers()));
         let _ = writeln!(s, "steepness {}", net.steepness());
+        if kind.is_recurrent() {
+            let _ = writeln!(s, "network {kind}");
+        }
         let text = |s: &mut String, key: &str, v: &Option<String>| {
             if let Some(v) = v.as_deref().map(one_line).filter(|v| !v.is_empty()) {
                 let _ = writeln!(s, "{key} {v}");
@@ -258,16 +298,28 @@ impl NetFile {
         text(&mut s, "yaks-rs", &p.yaks_rs);
         s.push_str("weights\n");
         let mut weights = net.weights();
+        let last = net.layers().len() - 1;
         for (l, pair) in net.layers().windows(2).enumerate() {
             let (n_in, n_out) = (pair[0], pair[1]);
-            let _ = writeln!(
+            let hidden = kind.is_recurrent() && l + 1 < last;
+            let _ = write!(
                 s,
                 "# layer {}: {n_out} neurons, each: bias, then {n_in} weights (one per neuron of layer {l})",
                 l + 1
             );
-            for _ in 0..n_out {
-                let (row, rest) = weights.split_at(n_in + 1);
-                weights = rest;
+            if hidden {
+                let _ = write!(s, ", then {n_out} context weights (one per neuron of layer {})", l + 1);
+            }
+            let ctrnn = hidden && kind == NetworkKind::Ctrnn;
+            s.push_str(if ctrnn { ", then its time-constant gene\n" } else { "\n" });
+            let row_len = n_in + 1 + if hidden { n_out } else { 0 } + usize::from(ctrnn);
+            let (layer, rest) = weights.split_at(row_len * n_out);
+            weights = rest;
+            if ctrnn {
+                let taus: Vec<String> = layer.chunks_exact(row_len).map(|r| tau_s(r[row_len - 1]).to_string()).collect();
+                let _ = writeln!(s, "# time constants (s): {}", taus.join(" "));
+            }
+            for row in layer.chunks_exact(row_len) {
                 let row: Vec<String> = row.iter().map(f32::to_string).collect();
                 s.push_str(&row.join(" "));
                 s.push('\n');
@@ -326,15 +378,18 @@ impl NetFile {
     }
 }
 
-/// The keys before `weights`.
-const KEYS: [&str; 8] = ["layers", "steepness", "world", "experiment", "seed", "generation", "fitness", "yaks-rs"];
+/// The keys before `weights`; the last, `network`, only in version 2.
+const KEYS: [&str; 9] =
+    ["layers", "steepness", "world", "experiment", "seed", "generation", "fitness", "yaks-rs", "network"];
 
-/// Parser state: the lines where each key was seen, and the values.
+/// Parser state: the file's version, the lines where each key was seen, and the values.
 #[derive(Default)]
 struct Parser {
+    version: u32,
     seen: [Option<usize>; KEYS.len()],
     layers: Option<Vec<usize>>,
     steepness: Option<f32>,
+    kind: NetworkKind,
     provenance: Provenance,
 }
 
@@ -388,9 +443,10 @@ impl Parser {
         }
         let version = tokens.next();
         let v: u64 = number(n, NET_MAGIC, version, "a format version number")?;
-        if v != u64::from(NET_FORMAT_VERSION) {
+        if !(1..=u64::from(NET_FORMAT_VERSION)).contains(&v) {
             return Err(ParseError { line: n, kind: ParseErrorKind::UnsupportedVersion { found: v.to_string() } });
         }
+        self.version = v as u32;
         single(n, NET_MAGIC, tokens.next(), "only the version number")?;
 
         // Keys, up to `weights`.
@@ -416,7 +472,8 @@ impl Parser {
 
         // Weights: every token after `weights`. Counting goes on past the expected number so
         // the message can say how many there are; memory stays bounded by the file size.
-        let expected = Network::weight_count(&layers);
+        let kind = self.kind;
+        let expected = kind.weight_count(&layers);
         let mut weights = Vec::with_capacity(expected.min(1 << 16));
         for (n, line) in std::iter::once((weights_line, first_weights)).chain(content) {
             for token in line.split_whitespace() {
@@ -437,12 +494,12 @@ impl Parser {
         if weights.len() != expected {
             return Err(ParseError {
                 line: weights_line,
-                kind: ParseErrorKind::WeightCount { layers, expected, got: weights.len() },
+                kind: ParseErrorKind::WeightCount { kind, layers, expected, got: weights.len() },
             });
         }
         let steepness_line = self.seen[1].unwrap_or(layers_line);
         let steepness = self.steepness.unwrap_or(DEFAULT_STEEPNESS);
-        let network = Network::new(layers, steepness, weights).map_err(|e| {
+        let network = Network::with_kind(kind, layers, steepness, weights).map_err(|e| {
             // Layer problems were caught on the layers line; what is left is the steepness.
             let line = if matches!(e, NetworkError::BadSteepness(_)) { steepness_line } else { weights_line };
             ParseError { line, kind: ParseErrorKind::Network(e) }
@@ -452,8 +509,12 @@ impl Parser {
 
     /// One `key value` line before `weights`.
     fn key(&mut self, n: usize, key: &str, rest: &str) -> Result<(), ParseError> {
-        let Some(k) = KEYS.iter().position(|&k| k == key) else {
-            return Err(ParseError { line: n, kind: ParseErrorKind::UnknownKey(key.chars().take(40).collect()) });
+        let known = if self.version >= 2 { &KEYS[..] } else { &KEYS[..KEYS.len() - 1] };
+        let Some(k) = known.iter().position(|&k| k == key) else {
+            return Err(ParseError {
+                line: n,
+                kind: ParseErrorKind::UnknownKey { key: key.chars().take(40).collect(), version: self.version },
+            });
         };
         if let Some(first) = self.seen[k] {
             return Err(ParseError { line: n, kind: ParseErrorKind::Duplicate { key: key.to_string(), first } });
@@ -532,6 +593,12 @@ impl Parser {
                     });
                 }
                 match key {
+                    "network" => {
+                        self.kind = NetworkKind::from_name(rest).ok_or_else(|| ParseError {
+                            line: n,
+                            kind: ParseErrorKind::UnknownKind(rest.chars().take(40).collect()),
+                        })?;
+                    }
                     "experiment" => {
                         let e = Experiment::from_name(rest).ok_or_else(|| ParseError {
                             line: n,

@@ -1,4 +1,6 @@
-//! The evolved controller: a small feed-forward neural network (paper §2.1).
+//! The evolved controller: a small neural network, feed-forward as in the paper (§2.1), or
+//! with a memory (Elman context units, or a continuous-time recurrent network); see
+//! [`NetworkKind`].
 //!
 //! Every neuron of a hidden or output layer computes `y = σ(w₀ + Σᵢ wᵢ xᵢ)` (eq. 2.1 with a bias
 //! input fixed at 1, so `w₀` is the bias weight) with the logistic sigmoid of steepness `t`,
@@ -12,7 +14,7 @@
 //! [`Scratch`] and [`NetController`]).
 
 use super::Controller;
-use crate::robot::{IR_COUNT, Proximity};
+use crate::robot::{IR_COUNT, Proximity, STEP_S};
 
 /// The paper's layer sizes: 8 sensors, 4 hidden neurons, 2 motors.
 pub const DEFAULT_LAYERS: [usize; 3] = [8, 4, 2];
@@ -22,6 +24,98 @@ pub const DEFAULT_STEEPNESS: f32 = 1.0;
 
 /// Number of motor outputs a robot controller needs (left, right).
 pub const MOTOR_COUNT: usize = 2;
+
+/// The shortest time constant of a CTRNN neuron, seconds: one control step, so that an Euler
+/// step never overshoots (`Δt/τ ≤ 1`); at `τ = Δt` the neuron has no memory of its own state.
+pub const TAU_MIN_S: f32 = 0.1;
+
+/// The longest time constant of a CTRNN neuron, seconds: 100 control steps.
+pub const TAU_MAX_S: f32 = 10.0;
+
+/// The time constant of a CTRNN neuron, seconds, from its gene `g` (any real number):
+/// `τ = TAU_MIN_S · (TAU_MAX_S / TAU_MIN_S)^σ(g)`, log-uniform over [0.1 s, 10 s] as the
+/// logistic `σ(g)` sweeps (0, 1); `g = 0` gives 1 s. Beer (1995) and most evolutionary
+/// robotics work since evolve τ on such an exponential scale (Beer, "On the dynamics of small
+/// continuous-time recurrent neural networks", Adaptive Behavior 3(4), 469–509).
+pub fn tau_s(gene: f32) -> f32 {
+    TAU_MIN_S * (TAU_MAX_S / TAU_MIN_S).powf(sigmoid(gene, 1.0))
+}
+
+/// What kind of network: how its hidden neurons remember (or not) the steps before.
+///
+/// - `Feedforward`, the paper's: every step is computed from the readings alone.
+/// - `Elman` (Elman, "Finding structure in time", Cognitive Science 14, 1990): each hidden
+///   neuron also gets its layer's activations of the previous step as inputs (context units,
+///   with evolved weights); the context is 0 at the start of an episode.
+/// - `Ctrnn`, a continuous-time recurrent network (Beer 1995, see [`tau_s`]): each hidden
+///   neuron `j` has a state `s_j`, 0 at the start of an episode, with
+///   `τ_j ds_j/dt = −s_j + b_j + Σ_i w_ji x_i + Σ_k r_jk σ(s_k)`, integrated by one Euler
+///   step of the 100 ms control step per step: `s_j ← s_j + (Δt/τ_j)(−s_j + I_j)`, the
+///   recurrent inputs `σ(s_k)` taken from the states before the step. Its activation, what
+///   the next layer reads, is `σ(s_j)`.
+///
+/// Output neurons are the paper's in every kind (sigmoid, wheel speed `o − 0.5`). With more
+/// than one hidden layer, each hidden layer is recurrent onto itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NetworkKind {
+    /// The paper's reactive network.
+    #[default]
+    Feedforward,
+    /// Hidden layers with context units.
+    Elman,
+    /// Hidden layers of leaky integrators with evolved time constants.
+    Ctrnn,
+}
+
+impl NetworkKind {
+    /// Every kind, in the order of [`NetworkKind::NAMES`].
+    pub const ALL: [NetworkKind; 3] = [NetworkKind::Feedforward, NetworkKind::Elman, NetworkKind::Ctrnn];
+
+    /// The names flags and files use, in the order of [`NetworkKind::ALL`].
+    pub const NAMES: [&'static str; 3] = ["feedforward", "elman", "ctrnn"];
+
+    /// The name flags and files use: `feedforward`, `elman` or `ctrnn`.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    /// The kind of a name, `None` for an unknown one.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::NAMES.iter().position(|&n| n == name).map(|i| Self::ALL[i])
+    }
+
+    /// Whether hidden neurons keep a state from step to step.
+    pub fn is_recurrent(self) -> bool {
+        self != NetworkKind::Feedforward
+    }
+
+    /// How many weights (genes) a network of this kind with these layer sizes needs: a hidden
+    /// neuron of layer `l` has, beyond the feed-forward `n_{l−1} + 1`, `n_l` context weights,
+    /// and a CTRNN neuron one time-constant gene more. 46 for a feed-forward 8-4-2, 62 for an
+    /// Elman one, 66 for a CTRNN. Saturates like [`Network::weight_count`].
+    pub fn weight_count(self, layers: &[usize]) -> usize {
+        let last = layers.len().saturating_sub(1);
+        (1..layers.len()).fold(0usize, |sum, l| {
+            sum.saturating_add(self.row_len(layers[l - 1], layers[l], l < last).saturating_mul(layers[l]))
+        })
+    }
+
+    /// The weights of one neuron receiving `n_in` inputs in a layer of `n_out` (hidden or not).
+    fn row_len(self, n_in: usize, n_out: usize, hidden: bool) -> usize {
+        let own = match (hidden, self) {
+            (false, _) | (_, NetworkKind::Feedforward) => 0,
+            (true, NetworkKind::Elman) => n_out,
+            (true, NetworkKind::Ctrnn) => n_out.saturating_add(1),
+        };
+        n_in.saturating_add(1).saturating_add(own)
+    }
+}
+
+impl std::fmt::Display for NetworkKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Why a network cannot be built, or cannot drive a given robot.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -38,8 +132,10 @@ pub enum NetworkError {
         layers: Vec<usize>,
     },
     /// The weights do not fit the layer sizes.
-    #[error("layers {} need {expected} weights; got {got}", join(layers))]
+    #[error("{}layers {} need {expected} weights; got {got}", kind_prefix(*kind), join(layers))]
     WeightCount {
+        /// The kind of network.
+        kind: NetworkKind,
         /// The layer sizes, inputs first.
         layers: Vec<usize>,
         /// What [`Network::weight_count`] asks for.
@@ -81,6 +177,16 @@ pub(crate) fn join(layers: &[usize]) -> String {
     layers.iter().map(usize::to_string).collect::<Vec<_>>().join(" ")
 }
 
+/// How an error names the network a weight count is for: nothing for the paper's
+/// (feed-forward), else its kind (`elman layers 8 4 2 need 62 weights`).
+pub(crate) fn kind_prefix(kind: NetworkKind) -> &'static str {
+    match kind {
+        NetworkKind::Feedforward => "",
+        NetworkKind::Elman => "elman ",
+        NetworkKind::Ctrnn => "ctrnn ",
+    }
+}
+
 /// The logistic sigmoid with steepness `t`: `1 / (1 + e^(−ξt))`, in (0, 1) for finite
 /// arguments (it rounds to exactly 0 or 1 in `f32` once `|ξt|` passes about 17 or 104).
 #[inline]
@@ -113,11 +219,22 @@ pub fn sigmoid(xi: f32, t: f32) -> f32 {
 ///
 /// so weight `i` of neuron `j` in layer `l ≥ 1` is at
 /// `Σ_{k<l} (n_{k−1}+1)·n_k  +  j·(n_{l−1}+1)  +  i`, with `i = 0` the bias.
+///
+/// A recurrent network ([`NetworkKind`]) keeps this order and makes the rows of its hidden
+/// neurons longer: after the weights from the layer below come `n_l` context weights, one per
+/// neuron of the neuron's own layer in order (`r_jk`, from neuron `k`'s previous activation),
+/// and for a CTRNN then the time-constant gene of [`tau_s`]. An Elman 8-4-2 has hidden rows
+/// of 13 (bias, in0 .. in7, ctx0 .. ctx3), a CTRNN rows of 14 (the same and the τ gene); the
+/// output rows are as above. The state a recurrent network carries from step to step is in a
+/// [`NetState`], outside the network, so one network can drive many robots.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Network {
+    kind: NetworkKind,
     layers: Vec<usize>,
     steepness: f32,
     weights: Vec<f32>,
+    /// A CTRNN's `Δt/τ_j` of each hidden neuron, layers in order (empty for other kinds).
+    rates: Vec<f32>,
     /// The same weights, each layer column by column (see [`columns`]), the order
     /// [`Network::forward`] reads them in.
     columns: Vec<f32>,
@@ -150,12 +267,23 @@ impl Network {
             .fold(0usize, |sum, pair| sum.saturating_add(pair[0].saturating_add(1).saturating_mul(pair[1])))
     }
 
-    /// A network from its layer sizes (inputs first), sigmoid steepness `t` (eq. 2.2) and
-    /// weights in the documented [order](Network#weight-order).
+    /// A feed-forward network (the paper's) from its layer sizes (inputs first), sigmoid
+    /// steepness `t` (eq. 2.2) and weights in the documented [order](Network#weight-order).
     ///
     /// Checks: at least 2 layers, no empty layer, exactly [`Network::weight_count`] weights,
     /// all finite, steepness finite and positive.
     pub fn new(layers: Vec<usize>, steepness: f32, weights: Vec<f32>) -> Result<Self, NetworkError> {
+        Self::with_kind(NetworkKind::Feedforward, layers, steepness, weights)
+    }
+
+    /// A network of any [`NetworkKind`], with [`NetworkKind::weight_count`] weights in the
+    /// documented [order](Network#weight-order); the checks of [`Network::new`].
+    pub fn with_kind(
+        kind: NetworkKind,
+        layers: Vec<usize>,
+        steepness: f32,
+        weights: Vec<f32>,
+    ) -> Result<Self, NetworkError> {
         if layers.len() < 2 {
             return Err(NetworkError::TooFewLayers(layers.len()));
         }
@@ -165,13 +293,96 @@ impl Network {
         if !(steepness.is_finite() && steepness > 0.0) {
             return Err(NetworkError::BadSteepness(steepness));
         }
-        let expected = Self::weight_count(&layers);
+        let expected = kind.weight_count(&layers);
         if weights.len() != expected {
-            return Err(NetworkError::WeightCount { layers, expected, got: weights.len() });
+            return Err(NetworkError::WeightCount { kind, layers, expected, got: weights.len() });
         }
         Self::check_weights(&weights)?;
-        let columns = columns(&layers, &weights);
-        Ok(Self { layers, steepness, weights, columns })
+        let columns = if kind.is_recurrent() { Vec::new() } else { columns(&layers, &weights) };
+        let mut rates = Vec::new();
+        if kind == NetworkKind::Ctrnn {
+            let mut rows = weights.as_slice();
+            for l in 1..layers.len() - 1 {
+                let row = kind.row_len(layers[l - 1], layers[l], true);
+                let (layer, rest) = rows.split_at(row * layers[l]);
+                rows = rest;
+                rates.extend(layer.chunks_exact(row).map(|r| STEP_S as f32 / tau_s(r[row - 1])));
+            }
+        }
+        Ok(Self { kind, layers, steepness, weights, rates, columns })
+    }
+
+    /// The kind of network.
+    pub fn kind(&self) -> NetworkKind {
+        self.kind
+    }
+
+    /// How many values a [`NetState`] of this network holds: one per hidden neuron for a
+    /// recurrent network, none for a feed-forward one.
+    pub fn state_len(&self) -> usize {
+        if self.kind.is_recurrent() { self.layers[1..self.layers.len() - 1].iter().sum() } else { 0 }
+    }
+
+    /// One control step: [`Network::forward`] for a feed-forward network; for a recurrent one
+    /// the same from the readings and `state` (the hidden layers' previous activations for an
+    /// Elman network, the neurons' states for a CTRNN), which it updates. Outputs borrowed
+    /// from `scratch`; no allocation once `scratch` and `state` fit the network.
+    ///
+    /// # Panics
+    ///
+    /// If `input.len()` is not [`Network::inputs`] or `state` is not
+    /// [`NetState::for_network`] of a network of these sizes and kind.
+    pub fn step<'s>(&self, input: &[f32], state: &mut NetState, scratch: &'s mut Scratch) -> &'s [f32] {
+        if !self.kind.is_recurrent() {
+            return self.forward(input, scratch);
+        }
+        assert_eq!(input.len(), self.inputs(), "network input size");
+        assert_eq!(state.values.len(), self.state_len(), "network state size");
+        let (mut current, mut next) = scratch.buffers(self.max_width());
+        current[..input.len()].copy_from_slice(input);
+        let t = self.steepness;
+        let last = self.layers.len() - 1;
+        let (mut rows, mut values, mut rates) = (self.weights.as_slice(), state.values.as_mut_slice(), self.rates.as_slice());
+        for l in 1..=last {
+            let (n_in, n_out) = (self.layers[l - 1], self.layers[l]);
+            let row_len = self.kind.row_len(n_in, n_out, l < last);
+            let (layer, rest) = rows.split_at(row_len * n_out);
+            rows = rest;
+            let x = &current[..n_in];
+            if l == last {
+                for (y, row) in next[..n_out].iter_mut().zip(layer.chunks_exact(row_len)) {
+                    *y = sigmoid(row[0] + dot(&row[1..], x), t);
+                }
+            } else {
+                let (own, rest) = std::mem::take(&mut values).split_at_mut(n_out);
+                values = rest;
+                // The context each neuron reads: the previous activations, from before the step.
+                let context = &mut next[n_out..2 * n_out];
+                for (c, &v) in context.iter_mut().zip(own.iter()) {
+                    *c = if self.kind == NetworkKind::Ctrnn { sigmoid(v, t) } else { v };
+                }
+                let (y, context) = next.split_at_mut(n_out);
+                let context = &context[..n_out];
+                for (j, row) in layer.chunks_exact(row_len).enumerate() {
+                    let sum = row[0] + dot(&row[1..=n_in], x) + dot(&row[1 + n_in..1 + n_in + n_out], context);
+                    y[j] = match self.kind {
+                        NetworkKind::Ctrnn => own[j] + rates[j] * (sum - own[j]),
+                        _ => sigmoid(sum, t),
+                    };
+                }
+                if self.kind == NetworkKind::Ctrnn {
+                    rates = &rates[n_out..];
+                    own.copy_from_slice(y);
+                    for y in y.iter_mut() {
+                        *y = sigmoid(*y, t);
+                    }
+                } else {
+                    own.copy_from_slice(y);
+                }
+            }
+            std::mem::swap(&mut current, &mut next);
+        }
+        &current[..self.outputs()]
     }
 
     /// Whether every weight is a finite number: the check of [`Network::new`], also run on
@@ -216,9 +427,12 @@ impl Network {
         self.weights
     }
 
-    /// The widest layer: the size each [`Scratch`] buffer needs.
+    /// The size each [`Scratch`] buffer needs: the widest layer, or for a recurrent network
+    /// twice its widest hidden layer if that is more (activations and context side by side).
     pub fn max_width(&self) -> usize {
-        self.layers.iter().copied().max().unwrap_or(0)
+        let widest = self.layers.iter().copied().max().unwrap_or(0);
+        let hidden = self.layers[1..self.layers.len() - 1].iter().copied().max().unwrap_or(0);
+        if self.kind.is_recurrent() { widest.max(2 * hidden) } else { widest }
     }
 
     /// Check that this network can drive a robot with `inputs` sensors and `outputs` motors.
@@ -243,14 +457,8 @@ impl Network {
     /// with [`Network::check_io`]).
     pub fn forward<'s>(&self, input: &[f32], scratch: &'s mut Scratch) -> &'s [f32] {
         assert_eq!(input.len(), self.inputs(), "network input size");
-        let width = self.max_width();
-        let Scratch { a, b } = scratch;
-        if a.len() < width {
-            a.resize(width, 0.0);
-        }
-        if b.len() < width {
-            b.resize(width, 0.0);
-        }
+        assert!(!self.kind.is_recurrent(), "a recurrent network runs with a state: Network::step");
+        let (a, b) = scratch.buffers(self.max_width());
         if let ([8, 4, 2], Some(input)) = (self.layers.as_slice(), input.first_chunk::<8>()) {
             // The paper's 8-4-2, with sizes the compiler knows: the same sums, unrolled.
             let (hidden, output) = self.columns.split_at(Network::weight_count(&[8, 4]));
@@ -301,6 +509,12 @@ fn add_columns(sums: &mut [f32], columns: &[f32], x: &[f32]) {
     }
 }
 
+/// `Σ w_i x_i`, adding the terms in order.
+#[inline]
+fn dot(w: &[f32], x: &[f32]) -> f32 {
+    w.iter().zip(x).fold(0.0, |sum, (w, x)| sum + w * x)
+}
+
 /// Two activation buffers for [`Network::forward`], reused between steps so a forward pass
 /// allocates nothing. One `Scratch` serves any number of networks (it grows to the widest).
 #[derive(Debug, Clone, Default)]
@@ -315,14 +529,52 @@ impl Scratch {
         let w = network.max_width();
         Self { a: vec![0.0; w], b: vec![0.0; w] }
     }
+
+    /// Both buffers, grown to at least `width`.
+    fn buffers(&mut self, width: usize) -> (&mut [f32], &mut [f32]) {
+        for buffer in [&mut self.a, &mut self.b] {
+            if buffer.len() < width {
+                buffer.resize(width, 0.0);
+            }
+        }
+        (&mut self.a, &mut self.b)
+    }
+}
+
+/// What a recurrent network remembers between steps ([`Network::step`]): for each hidden
+/// neuron, layers in order, its previous activation (Elman) or its state `s` (CTRNN). All 0
+/// at the start of an episode; empty for a feed-forward network.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct NetState {
+    values: Vec<f32>,
+}
+
+impl NetState {
+    /// The zero state of `network`.
+    pub fn for_network(network: &Network) -> Self {
+        Self { values: vec![0.0; network.state_len()] }
+    }
+
+    /// Back to the zero state, as at the start of an episode.
+    pub fn reset(&mut self) {
+        self.values.fill(0.0);
+    }
+
+    /// The values, hidden neurons in order.
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
 }
 
 /// A network driving a Khepera: the 8 normalised proximity readings in, output `o` of the
 /// two output neurons to wheel speeds `o − 0.5` (left, right), so an output of 1 is full
 /// speed forward and 0.5 stands still. Owns its scratch buffers: no allocation per step.
+/// A recurrent network's [`NetState`] lives here too: it starts at zero, goes on from step
+/// to step, and [`Controller::reset`] (or a fresh controller) zeroes it for a new episode.
 #[derive(Debug, Clone)]
 pub struct NetController {
     network: Network,
+    state: NetState,
     scratch: Scratch,
 }
 
@@ -332,7 +584,13 @@ impl NetController {
     pub fn new(network: Network) -> Result<Self, NetworkError> {
         network.check_io(IR_COUNT, MOTOR_COUNT)?;
         let scratch = Scratch::for_network(&network);
-        Ok(Self { network, scratch })
+        let state = NetState::for_network(&network);
+        Ok(Self { network, state, scratch })
+    }
+
+    /// The network's state (empty for a feed-forward network).
+    pub fn state(&self) -> &NetState {
+        &self.state
     }
 
     /// The network.
@@ -354,7 +612,106 @@ pub fn output_to_speed(o: f32) -> f32 {
 
 impl Controller for NetController {
     fn speeds(&mut self, proximity: &Proximity) -> (f32, f32) {
-        let out = self.network.forward(proximity, &mut self.scratch);
+        let out = self.network.step(proximity, &mut self.state, &mut self.scratch);
         (output_to_speed(out[0]), output_to_speed(out[1]))
+    }
+
+    fn reset(&mut self) {
+        self.state.reset();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `network`'s outputs for `input` over `steps` steps from the zero state.
+    fn outputs(network: &Network, input: &[f32], steps: usize) -> Vec<f32> {
+        let (mut state, mut scratch) = (NetState::for_network(network), Scratch::default());
+        (0..steps).map(|_| network.step(input, &mut state, &mut scratch)[0]).collect()
+    }
+
+    fn close(got: &[f32], want: &[f64]) {
+        assert_eq!(got.len(), want.len());
+        for (g, w) in got.iter().zip(want) {
+            assert!((f64::from(*g) - w).abs() < 1e-6, "{got:?} against {want:?}");
+        }
+    }
+
+    #[test]
+    fn genome_lengths_follow_the_kind() {
+        assert_eq!(NetworkKind::Feedforward.weight_count(&[8, 4, 2]), Network::weight_count(&[8, 4, 2]));
+        assert_eq!(NetworkKind::Elman.weight_count(&[8, 4, 2]), 46 + 16);
+        assert_eq!(NetworkKind::Ctrnn.weight_count(&[8, 4, 2]), 46 + 16 + 4);
+        // No hidden layer: nothing to remember, the feed-forward count.
+        assert_eq!(NetworkKind::Ctrnn.weight_count(&[8, 2]), 18);
+        // Two hidden layers, each recurrent onto itself.
+        assert_eq!(NetworkKind::Elman.weight_count(&[8, 6, 4, 2]), 9 * 6 + 7 * 4 + 5 * 2 + 36 + 16);
+        let e = Network::with_kind(NetworkKind::Elman, vec![8, 4, 2], 1.0, vec![0.0; 46]).expect_err("short");
+        assert_eq!(e.to_string(), "elman layers 8 4 2 need 62 weights; got 46");
+        for kind in NetworkKind::ALL {
+            assert_eq!(NetworkKind::from_name(kind.name()), Some(kind));
+        }
+    }
+
+    /// 1-1-1 Elman: hidden `σ(x + 2·c)`, `c` its previous activation (0 at first), output
+    /// `σ(h)`; by hand, h₁ = σ(1) = 0.7310586, h₂ = σ(1 + 2·0.7310586) = 0.9214431.
+    #[test]
+    fn elman_feeds_the_previous_hidden_activation_back() {
+        let net = Network::with_kind(NetworkKind::Elman, vec![1, 1, 1], 1.0, vec![0.0, 1.0, 2.0, 0.0, 1.0])
+            .expect("net");
+        close(&outputs(&net, &[1.0], 2), &[0.6750375273768237, 0.7153360461576794]);
+        let mut state = NetState::for_network(&net);
+        net.step(&[1.0], &mut state, &mut Scratch::default());
+        close(state.values(), &[0.7310585786300049]);
+        state.reset();
+        assert_eq!(state.values(), [0.0]);
+    }
+
+    /// 1-1-1 CTRNN, τ gene 0 (τ = 1 s, Δt/τ = 0.1), recurrent weight 2: from s = 0,
+    /// s₁ = 0.1·(1 + 2·σ(0)) = 0.2, s₂ = 0.2 + 0.1·(1 + 2·σ(0.2) − 0.2) = 0.3899668; the
+    /// output is σ(σ(s)).
+    #[test]
+    fn ctrnn_takes_one_euler_step_of_its_time_constant() {
+        let net = Network::with_kind(NetworkKind::Ctrnn, vec![1, 1, 1], 1.0, vec![0.0, 1.0, 2.0, 0.0, 0.0, 1.0])
+            .expect("net");
+        close(&outputs(&net, &[1.0], 2), &[0.6340970762609854, 0.6448035561508931]);
+        let mut controller_state = NetState::for_network(&net);
+        let mut scratch = Scratch::default();
+        net.step(&[1.0], &mut controller_state, &mut scratch);
+        net.step(&[1.0], &mut controller_state, &mut scratch);
+        close(controller_state.values(), &[0.38996679946249563]);
+        // The shortest τ is one step: the state is the input sum, no memory of its own.
+        let fast = Network::with_kind(NetworkKind::Ctrnn, vec![1, 1, 1], 1.0, vec![0.0, 1.0, 0.0, -1e9, 0.0, 1.0])
+            .expect("net");
+        let s = 1.0f64 / (1.0 + (-1.0f64).exp());
+        close(&outputs(&fast, &[1.0], 2), &[1.0 / (1.0 + (-s).exp()); 2]);
+    }
+
+    #[test]
+    fn time_constants_span_a_tenth_of_a_second_to_ten() {
+        assert!((tau_s(0.0) - 1.0).abs() < 1e-6);
+        assert!((tau_s(-100.0) - TAU_MIN_S).abs() < 1e-6);
+        assert!((tau_s(100.0) - TAU_MAX_S).abs() < 1e-5);
+        assert!(tau_s(-1.0) < tau_s(1.0));
+    }
+
+    #[test]
+    fn a_controller_keeps_its_state_until_reset() {
+        let net = Network::with_kind(NetworkKind::Elman, vec![8, 1, 2], 1.0, {
+            let mut w = vec![0.0; NetworkKind::Elman.weight_count(&[8, 1, 2])];
+            w[1] = 1.0; // hidden from sensor 0
+            w[9] = 3.0; // hidden from its own previous activation
+            w[11] = 4.0; // left output from hidden
+            w
+        })
+        .expect("net");
+        let mut c = NetController::new(net).expect("controller");
+        let near = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let first = c.speeds(&near);
+        let second = c.speeds(&near);
+        assert!(second.0 > first.0, "the memory speeds the left wheel up: {first:?} {second:?}");
+        c.reset();
+        assert_eq!(c.speeds(&near), first);
     }
 }

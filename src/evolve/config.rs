@@ -13,7 +13,7 @@ use super::evaluate::EvalConfig;
 use super::evolution::Champions;
 use super::fitness::{Experiment, Normalize};
 use super::ga::GaParams;
-use crate::controller::{NetFile, Network, NetworkError, Provenance};
+use crate::controller::{NetFile, NetworkError, NetworkKind, Provenance};
 use crate::sim::{IrSpec, Model, RobotSpec, Variation};
 
 /// The files of a run folder besides the world's copy.
@@ -76,6 +76,9 @@ pub struct RunConfig {
     pub hidden: Vec<usize>,
     /// Sigmoid steepness.
     pub steepness: f32,
+    /// The kind of network evolved; in the file only when not the paper's feed-forward one
+    /// (files without it are feed-forward runs).
+    pub network: NetworkKind,
     /// What n is in the fitness average.
     pub normalize: Normalize,
     /// The run's seed.
@@ -149,7 +152,7 @@ impl RunConfig {
         check_champion_trials(self.champions.trials)?;
         self.eval_config().validate()?;
         // Within these limits, no count overflows.
-        let weights = Network::weight_count(&self.layers()) as u64;
+        let weights = self.network.weight_count(&self.layers()) as u64;
         if (self.ga.population as u64).saturating_mul(weights) > MAX_GENERATION_WEIGHTS {
             return Err(InvalidRun::TooManyWeights { population: self.ga.population, weights });
         }
@@ -174,6 +177,7 @@ impl RunConfig {
             normalize: self.normalize,
             layers: self.layers(),
             steepness: self.steepness,
+            network: self.network,
             sim,
             robots: self.robots,
         }
@@ -202,7 +206,7 @@ impl RunConfig {
     /// # Errors
     /// The genome does not fit the run's layers.
     pub fn net_file(&self, genome: &[f32], fitness: f64, generation: u32) -> Result<NetFile, NetworkError> {
-        let network = Network::new(self.layers(), self.steepness, genome.to_vec())?;
+        let network = self.eval_config().build_network(genome)?;
         let mut file = NetFile::new(network);
         file.provenance = Provenance {
             world: Some(self.world.clone()),
@@ -240,6 +244,9 @@ impl RunConfig {
             ("normalize", self.normalize.name().to_string()),
             ("seed", self.seed.to_string()),
         ];
+        if self.network.is_recurrent() {
+            fields.push(("network", self.network.name().to_string()));
+        }
         if self.robots > 1 {
             fields.push(("robots", self.robots.to_string()));
         }
@@ -387,6 +394,13 @@ impl RunConfig {
             },
             hidden,
             steepness: num("steepness", get("steepness")?)?,
+            network: match pairs.get("network") {
+                None => NetworkKind::Feedforward,
+                Some((line, v)) => NetworkKind::from_name(v).ok_or_else(|| ConfigError {
+                    line: *line,
+                    message: format!("unknown network `{v}`; expected feedforward, elman or ctrnn"),
+                })?,
+            },
             normalize,
             seed: num("seed", get("seed")?)?,
             robot,
@@ -502,6 +516,7 @@ mod tests {
             champions: Champions { top: 4, trials: 3 },
             hidden: vec![6, 4],
             steepness: 1.5,
+            network: NetworkKind::Feedforward,
             normalize: Normalize::Max,
             seed: 42,
             robot: RobotSpec { max_speed: 12, ..RobotSpec::khepera2() },

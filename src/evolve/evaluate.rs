@@ -2,7 +2,7 @@
 
 use super::fitness::{Experiment, Fitness, Normalize};
 use super::limits::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
-use crate::controller::{NetController, Network, NetworkError};
+use crate::controller::{NetController, Network, NetworkError, NetworkKind};
 use crate::robot::{Robot, normalise};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
@@ -26,6 +26,8 @@ pub struct EvalConfig {
     pub layers: Vec<usize>,
     /// Sigmoid steepness.
     pub steepness: f32,
+    /// The kind of network the genome is (feed-forward, the paper's, or recurrent).
+    pub network: NetworkKind,
     /// The simulated robot.
     pub sim: SimConfig,
     /// Robots in the world (1: the paper's lone robot). More make a homogeneous team: every
@@ -56,6 +58,16 @@ impl EvalConfig {
         }
         check_robots(self.robots)?;
         Ok(())
+    }
+}
+
+impl EvalConfig {
+    /// The network of `genome`: these layers, steepness and kind.
+    ///
+    /// # Errors
+    /// The genome does not fit them.
+    pub fn build_network(&self, genome: &[f32]) -> Result<Network, NetworkError> {
+        Network::with_kind(self.network, self.layers.clone(), self.steepness, genome.to_vec())
     }
 }
 
@@ -134,7 +146,7 @@ impl Evaluator<'_> {
         seed: u64,
         mut observe: impl FnMut(&StepRecord),
     ) -> Result<Evaluation, EvalError> {
-        let net = Network::new(self.config.layers.clone(), self.config.steepness, genome.to_vec())?;
+        let net = self.config.build_network(genome)?;
         let mut controller = NetController::new(net)?;
         let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
         let mut robot = SimRobot::new(self.world, self.scene, self.ir, sim, start, seed)?;
@@ -170,7 +182,7 @@ impl Evaluator<'_> {
         seed: u64,
         mut observe: impl FnMut(usize, &StepRecord),
     ) -> Result<Evaluation, EvalError> {
-        let net = Network::new(self.config.layers.clone(), self.config.steepness, genome.to_vec())?;
+        let net = self.config.build_network(genome)?;
         let controller = NetController::new(net)?;
         let n = self.config.robots.max(1);
         let mut controllers = vec![controller; n];

@@ -18,7 +18,7 @@
 
 use super::evaluate::EvalConfig;
 use super::fitness::Fitness;
-use crate::controller::{Braitenberg, NetController, Network, NetworkError, control_step};
+use crate::controller::{Braitenberg, NetController, NetworkError, control_step};
 use crate::robot::{Robot, UNIT_MM_PER_S};
 
 /// Steps the avoider drives before every evaluation on a robot: 3 s at the 100 ms step.
@@ -89,7 +89,7 @@ impl RobotEvaluator {
         robot: &mut R,
         genome: &[f32],
     ) -> Result<RobotEvaluation, RobotEvalError<R::Error>> {
-        let net = Network::new(self.config.layers.clone(), self.config.steepness, genome.to_vec())?;
+        let net = self.config.build_network(genome)?;
         let trials = self.config.trials.max(1);
         let max_speed = robot.max_speed();
         let (mut total, mut steps, mut speed_sum, mut max_activity) = (0.0, 0u64, 0.0, 0.0f64);
@@ -169,6 +169,7 @@ mod tests {
             normalize: Normalize::Max,
             layers: vec![8, 2],
             steepness: 1.0,
+            network: Default::default(),
             sim: SimConfig::default(),
             robots: 1,
         }

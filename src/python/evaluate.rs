@@ -60,6 +60,7 @@ impl Setup {
             normalize,
             layers,
             steepness,
+            network: Default::default(),
             sim: hardware.config,
             robots,
         };

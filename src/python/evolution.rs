@@ -180,6 +180,7 @@ impl Evolution {
             champions,
             hidden: hidden.into_iter().filter(|&h| h > 0).collect(),
             steepness,
+            network: Default::default(),
             normalize,
             seed,
             // Tables absolute, so the run resumes from any directory.
