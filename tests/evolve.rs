@@ -341,6 +341,38 @@ fn evolve_writes_a_run_folder_and_resume_continues_it_exactly() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A recurrent run: its genomes are the kind's length, its config and `best.net` name the
+/// kind, a resumed run and a run on one thread are the same run, and `analyze` reads it.
+#[test]
+fn evolve_a_recurrent_network_resumes_and_runs_on_any_thread_count() {
+    let dir = std::env::temp_dir().join(format!("yaks-evolve-ctrnn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let world = shipped("maze.world");
+    let world = world.to_str().expect("utf-8 path");
+    let run = |out: &str, generations: &str, threads: &str| {
+        let common = ["--population", "10", "--steps", "40", "--seed", "3", "--network", "ctrnn"];
+        let mut a = vec!["evolve", world, "--generations", generations, "--threads", threads, "--out", out];
+        a.extend(common);
+        yaks(&a, &dir)
+    };
+    let out = run("two", "3", "2");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let net = std::fs::read_to_string(dir.join("two/best.net")).expect("net");
+    assert!(net.starts_with("yaks-net 2\n") && net.contains("\nnetwork ctrnn\n"), "{net}");
+    let config = std::fs::read_to_string(dir.join("two/config")).expect("config");
+    assert!(config.contains("\nnetwork = ctrnn\n"), "{config}");
+    assert!(run("one", "3", "1").status.success());
+    assert_eq!(std::fs::read_to_string(dir.join("one/best.net")).expect("net"), net);
+    assert!(run("split", "1", "2").status.success());
+    assert!(yaks(&["evolve", "--resume", "split", "--generations", "3"], &dir).status.success());
+    assert_eq!(std::fs::read_to_string(dir.join("split/best.net")).expect("net"), net);
+    let out = yaks(&["analyze", world, "two/best.net", "--steps", "50", "--start", "0"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = yaks(&["analyze", world, "two", "--population", "--steps", "20", "--csv"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn run_rejects_bad_network_files_clearly() {
     let dir = std::env::temp_dir().join(format!("yaks-badnet-{}", std::process::id()));

@@ -10,6 +10,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use khepera_common::*;
+use yaks::controller::{NetFile, Network, NetworkKind};
 use yaks::khepera::fake::Clock;
 
 fn yaks() -> Command {
@@ -22,8 +23,38 @@ fn yaks() -> Command {
 /// run lasted (300 unless it hit something; at least 50 for a meaningful test).
 #[test]
 fn drive_against_a_lockstep_fake_reproduces_run() {
-    let dir = scratch("equivalence");
-    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    drive_reproduces_run("equivalence", AVOIDER_NET);
+}
+
+/// The same with a recurrent network: its state goes on from step to step on the robot as in
+/// the simulator (an Elman version of the avoider, its context weights strong enough to
+/// change what it does: it drives otherwise than the reactive avoider).
+#[test]
+fn a_recurrent_network_driven_in_lockstep_equals_run() {
+    let reactive = NetFile::parse(AVOIDER_NET).expect("net").network;
+    let (layers, weights) = (reactive.layers().to_vec(), reactive.weights());
+    let mut elman = Vec::new();
+    for (j, row) in weights[..36].chunks(9).enumerate() {
+        elman.extend_from_slice(row);
+        elman.extend((0..4).map(|k| if k == j { 3.0 } else { -1.0 }));
+    }
+    elman.extend_from_slice(&weights[36..]);
+    let net = Network::with_kind(NetworkKind::Elman, layers, 1.0, elman).expect("elman");
+    let text = NetFile::new(net).write();
+    assert!(text.starts_with("yaks-net 2\n") && text.contains("network elman\n"), "{text}");
+    assert_ne!(
+        drive_reproduces_run("equivalence-elman", &text),
+        drive_reproduces_run("equivalence-reactive", AVOIDER_NET),
+        "the context changes the drive"
+    );
+}
+
+/// `run` the network of `net_text` in process, then `drive` it on a lockstep fake robot with
+/// the same start and seed, in the folder `name`: the same readings and speeds step for
+/// step. Returns the logged steps.
+fn drive_reproduces_run(name: &str, net_text: &str) -> Vec<String> {
+    let dir = scratch(name);
+    std::fs::write(dir.join("avoid.net"), net_text).expect("net");
     let world = world_path(WORLD);
     let world = world.to_str().expect("utf-8");
     let mut run = yaks();
@@ -65,6 +96,7 @@ fn drive_against_a_lockstep_fake_reproduces_run() {
         };
         assert_eq!(fitness(&stdout), fitness(&run_stdout), "{stdout}\n{run_stdout}");
     }
+    got
 }
 
 /// `drive` on `port` (the in-process fake's), in real time, with a log; stdout and stderr piped.

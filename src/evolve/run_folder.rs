@@ -21,7 +21,7 @@ use super::checkpoint::{self, CheckpointError, write_atomically};
 use super::config::{RunConfig, shell_quote};
 use super::evaluate::Evaluator;
 use super::evolution::{GenerationStats, State, best_paths, log_row, log_up_to};
-use crate::controller::{NetFile, Network};
+use crate::controller::NetFile;
 use crate::render::csv::LOG_HEADER;
 use crate::render::{self, Trajectory};
 use crate::sim::{IrSpec, RobotSpec};
@@ -193,7 +193,7 @@ impl RunFolder {
             )));
         }
         config.validate().map_err(|e| RunFolderError::Refused(e.to_string()))?;
-        let genes = Network::weight_count(&config.layers());
+        let genes = config.network.weight_count(&config.layers());
         let state = State::new(&config.ga, genes, config.seed).map_err(|e| RunFolderError::Refused(e.to_string()))?;
         let world = std::fs::read(world_path)
             .map_err(|e| RunFolderError::Refused(format!("cannot read {}: {e}", world_path.display())))?;
@@ -269,7 +269,7 @@ impl RunFolder {
             )),
         })?;
         let state = saved.state;
-        let genes = Network::weight_count(&config.layers());
+        let genes = config.network.weight_count(&config.layers());
         if state.population.iter().any(|g| g.len() != genes) {
             return Err(RunFolderError::Refused(format!(
                 "{}: the checkpoint does not match the config's network",

@@ -65,7 +65,7 @@ impl Setup {
             robots,
         };
         config.validate().map_err(value_error)?;
-        let genes = Network::weight_count(&config.layers);
+        let genes = config.network.weight_count(&config.layers);
         let view = genomes.as_array();
         if view.ncols() != genes {
             return Err(value_error(format!(
