@@ -74,7 +74,8 @@ def evaluate(world: World, genomes: _npt.ArrayLike, **options: "_Unpack[_Evaluat
     ``genomes`` is anything NumPy turns into an N x genes array; it is converted to float32,
     the genome type of the CLI. Returns N fitnesses (float64). Keywords: ``experiment``,
     ``seed``, ``generation``, ``first_individual`` (the index of row 0 in the generation),
-    ``trials``, ``steps``, ``hidden``, ``steepness``, ``normalize``, ``robot`` (a Khepera's name, or
+    ``trials``, ``steps``, ``hidden``, ``steepness``, ``network`` (``"feedforward"``, the default,
+    ``"elman"`` or ``"ctrnn"``, as ``--network``), ``normalize``, ``robot`` (a Khepera's name, or
     a whole ``yaks.Robot``, as ``Evolution.evaluate_options`` gives a run's: not with ``ir``, the
     tables or ``motor_noise``), ``ir``,
     ``wall_table``, ``cylinder_table``, ``max_speed``, ``motor_noise``, ``robots``, ``threads``,

@@ -46,6 +46,7 @@ _RobotName = str  # "khepera2" or "khepera1"
 _Experiment = str  # "avoid-walls" or "maze"
 _Ir = str  # "geometric" or "sampled"
 _Normalize = str  # "max" or "taken"
+_NetworkKind = str  # "feedforward", "elman" or "ctrnn"
 _EpisodeState = tuple[int | None, int, bytes]
 
 class _RobotKeywords(TypedDict, total=False):
@@ -63,7 +64,8 @@ class _RobotKeywords(TypedDict, total=False):
 
 class _EvaluateKeywords(_RobotKeywords, total=False):
     """The keywords `evaluate` and `post_evaluate` share, besides the robot's (the CLI's
-    defaults: seed 1, hidden [4], steepness 1.0, normalize "max", robots 1, all threads)."""
+    defaults: seed 1, hidden [4], steepness 1.0, network "feedforward", normalize "max",
+    robots 1, all threads)."""
 
     experiment: _Experiment | None
     seed: int
@@ -71,6 +73,7 @@ class _EvaluateKeywords(_RobotKeywords, total=False):
     steps: int | None
     hidden: Sequence[int]
     steepness: float
+    network: _NetworkKind
     normalize: _Normalize
     robots: int
     threads: int | None
@@ -152,6 +155,7 @@ class Network:
         layers: Sequence[int],
         weights: Sequence[float] | npt.NDArray[np.floating[Any]],
         *,
+        kind: _NetworkKind = "feedforward",
         steepness: float = 1.0,
         experiment: _Experiment | None = None,
         world: str | None = None,
@@ -169,6 +173,11 @@ class Network:
     def layers(self) -> list[int]: ...
     @property
     def steepness(self) -> float: ...
+    @property
+    def kind(self) -> _NetworkKind: ...
+    @property
+    def state(self) -> npt.NDArray[np.float32]: ...
+    def reset(self) -> None: ...
     @property
     def weights(self) -> npt.NDArray[np.float32]: ...
     @property
@@ -296,6 +305,7 @@ class Evolution:
         champion_trials: int | None = None,
         hidden: Sequence[int] = ...,
         steepness: float = 1.0,
+        network: _NetworkKind = "feedforward",
         normalize: _Normalize = "max",
         seed: int = 1,
         robot: _RobotName | None = None,

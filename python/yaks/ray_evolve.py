@@ -49,7 +49,7 @@ import yaks
 EVOLVE_FLAGS = (
     "experiment", "population", "generations", "elites", "crossover", "mutation", "mutation_rate",
     "mutation_sigma", "init_range", "steps", "trials", "champions", "champion_trials", "hidden",
-    "steepness", "normalize", "seed", "robot", "ir", "wall_table", "cylinder_table", "max_speed",
+    "steepness", "network", "normalize", "seed", "robot", "ir", "wall_table", "cylinder_table", "max_speed",
     "motor_noise", "robots", "robot_file", "variation",
 )
 
@@ -275,6 +275,8 @@ def _parser() -> argparse.ArgumentParser:
                        ("max-speed", int), ("motor-noise", float), ("robots", int)]:
         p.add_argument(f"--{flag}", type=kind)
     p.add_argument("--hidden", type=lambda s: [int(h) for h in s.split(",")], help="hidden layer sizes, e.g. 4 or 6,4")
+    p.add_argument("--network", choices=["feedforward", "elman", "ctrnn"],
+                   help="the kind of network (default feedforward, the paper's)")
     p.add_argument("--normalize", choices=["taken", "max"])
     p.add_argument("--robot", choices=["khepera2", "khepera1"])
     p.add_argument("--ir", choices=["geometric", "sampled"])

@@ -36,6 +36,7 @@ impl Setup {
         steps: Option<i128>,
         hidden: Vec<i128>,
         steepness: f32,
+        network: &str,
         normalize: &str,
         robot: RobotArgs<'_>,
         robots: i128,
@@ -60,7 +61,7 @@ impl Setup {
             normalize,
             layers,
             steepness,
-            network: Default::default(),
+            network: super::network::network_kind(network)?,
             sim: hardware.config,
             robots,
         };
@@ -69,9 +70,10 @@ impl Setup {
         let view = genomes.as_array();
         if view.ncols() != genes {
             return Err(value_error(format!(
-                "genomes have {} genes, the layers {:?} need {genes}",
+                "genomes have {} genes, the layers {:?} need {genes}{}",
                 view.ncols(),
-                config.layers
+                config.layers,
+                if config.network.is_recurrent() { format!(" ({})", config.network) } else { String::new() }
             )));
         }
         let rows: Vec<Vec<f32>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
@@ -122,7 +124,7 @@ impl Setup {
 /// do not depend on `threads` (default: all cores).
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, experiment=None, seed=1, generation=0, first_individual=0, trials=None,
-    steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
+    steps=None, hidden=vec![4], steepness=1.0, network="feedforward", normalize="max", robot=None, ir=None,
     wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
@@ -137,6 +139,7 @@ pub fn evaluate<'py>(
     steps: Option<i128>,
     hidden: Vec<i128>,
     steepness: f32,
+    network: &str,
     normalize: &str,
     robot: Option<RobotKeyword>,
     ir: Option<&str>,
@@ -157,6 +160,7 @@ pub fn evaluate<'py>(
         steps,
         hidden,
         steepness,
+        network,
         normalize,
         RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation },
         robots,
@@ -175,7 +179,7 @@ pub fn evaluate<'py>(
 /// `evaluate`'s (`trials` is not used).
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, champion_trials, experiment=None, seed=1, trials=None,
-    steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
+    steps=None, hidden=vec![4], steepness=1.0, network="feedforward", normalize="max", robot=None, ir=None,
     wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn post_evaluate<'py>(
@@ -189,6 +193,7 @@ pub fn post_evaluate<'py>(
     steps: Option<i128>,
     hidden: Vec<i128>,
     steepness: f32,
+    network: &str,
     normalize: &str,
     robot: Option<RobotKeyword>,
     ir: Option<&str>,
@@ -212,6 +217,7 @@ pub fn post_evaluate<'py>(
         steps,
         hidden,
         steepness,
+        network,
         normalize,
         RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation },
         robots,

@@ -95,7 +95,7 @@ impl Evolution {
     #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=150,
         elites=2, crossover=0.7, mutation=0.7, mutation_rate=1.0,
         mutation_sigma=None, init_range=1.0, steps=None, trials=None, champions=None,
-        champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot=None,
+        champion_trials=None, hidden=vec![4], steepness=1.0, network="feedforward", normalize="max", seed=1, robot=None,
         ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None, variation=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -117,6 +117,7 @@ impl Evolution {
         champion_trials: Option<i128>,
         hidden: Vec<i128>,
         steepness: f32,
+        network: &str,
         normalize: &str,
         seed: i128,
         robot: Option<&str>,
@@ -180,7 +181,7 @@ impl Evolution {
             champions,
             hidden: hidden.into_iter().filter(|&h| h > 0).collect(),
             steepness,
-            network: Default::default(),
+            network: super::network::network_kind(network)?,
             normalize,
             seed,
             // Tables absolute, so the run resumes from any directory.
@@ -414,6 +415,7 @@ impl Evolution {
         d.set_item("steps", c.steps)?;
         d.set_item("hidden", c.hidden.clone())?;
         d.set_item("steepness", c.steepness)?;
+        d.set_item("network", c.network.name())?;
         d.set_item("normalize", c.normalize.name())?;
         // The run's robot, every setting of it, as its config holds it.
         d.set_item("robot", PyRobot { spec: c.robot.clone() })?;

@@ -8,9 +8,16 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 use super::{Reduced, value_error, whole, whole_opt};
-use crate::controller::{Controller, NetController, NetFile, Network};
+use crate::controller::{Controller, NetController, NetFile, Network, NetworkKind};
 use crate::evolve::fitness::Experiment;
 use crate::robot::IR_COUNT;
+
+/// The kind a `kind` or `network` keyword names, or a `ValueError` saying which there are.
+pub(super) fn network_kind(name: &str) -> PyResult<NetworkKind> {
+    NetworkKind::from_name(name).ok_or_else(|| {
+        value_error(format!("network kind must be \"feedforward\", \"elman\" or \"ctrnn\", not {name:?}"))
+    })
+}
 
 create_exception!(
     yaks,
@@ -19,10 +26,12 @@ create_exception!(
     "A `.net` file that cannot be read, written or parsed; the message is the CLI's."
 );
 
-/// A feed-forward network (the paper's controller) with its provenance, as a `.net` file
-/// holds it: 8 normalised readings in, two wheel speeds in [-0.5, 0.5] out. Two networks are
-/// equal when their layers, steepness, weights and provenance are; pickled as its `.net` text
-/// (which keeps every weight exactly).
+/// A network (the paper's feed-forward controller, or a recurrent one: `kind`) with its
+/// provenance, as a `.net` file holds it: 8 normalised readings in, two wheel speeds in
+/// [-0.5, 0.5] out. A recurrent network's state goes on from one `speeds` (or
+/// `Khepera.step`) to the next, as on a robot; `reset` starts an episode afresh. Two networks
+/// are equal when their kind, layers, steepness, weights and provenance are (not their
+/// state); pickled as its `.net` text (which keeps every weight exactly).
 #[pyclass(name = "Network", module = "yaks")]
 pub struct PyNetwork {
     file: NetFile,
@@ -53,15 +62,18 @@ impl PyNetwork {
 impl PyNetwork {
     /// A network of `layers` (8 first, 2 last for a Khepera) with `weights` in the `.net`
     /// order: per layer, per neuron, its bias then one weight per neuron of the layer below
-    /// (a genome of `yaks.evaluate` is the same list). `experiment`, `world`, `seed`,
+    /// (a genome of `yaks.evaluate` is the same list); a recurrent `kind` ("elman", "ctrnn")
+    /// adds to each hidden neuron's row its context weights (and a CTRNN its time-constant
+    /// gene), as `yaks-rs evolve --network` does. `experiment`, `world`, `seed`,
     /// `generation`, `fitness` are the provenance written to the file.
     #[new]
-    #[pyo3(signature = (layers, weights, *, steepness=1.0, experiment=None, world=None, seed=None,
-        generation=None, fitness=None))]
+    #[pyo3(signature = (layers, weights, *, kind="feedforward", steepness=1.0, experiment=None, world=None,
+        seed=None, generation=None, fitness=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         layers: Vec<i128>,
         weights: Vec<f32>,
+        kind: &str,
         steepness: f32,
         experiment: Option<&str>,
         world: Option<String>,
@@ -71,7 +83,7 @@ impl PyNetwork {
     ) -> PyResult<Self> {
         let layers = layers.into_iter().map(|n| whole("layers", n)).collect::<PyResult<Vec<usize>>>()?;
         let (seed, generation) = (whole_opt("seed", seed)?, whole_opt("generation", generation)?);
-        let network = Network::new(layers, steepness, weights).map_err(value_error)?;
+        let network = Network::with_kind(network_kind(kind)?, layers, steepness, weights).map_err(value_error)?;
         let mut file = NetFile::new(network);
         file.provenance.experiment = experiment
             .map(|n| Experiment::from_name(n).ok_or_else(|| value_error(format!("no experiment named {n:?}"))))
@@ -120,6 +132,24 @@ impl PyNetwork {
         self.file.network.steepness()
     }
 
+    /// The kind of network: "feedforward", "elman" or "ctrnn".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.file.network.kind().name()
+    }
+
+    /// What a recurrent network remembers now (float32, one value per hidden neuron: its last
+    /// activation for an Elman network, its state for a CTRNN); empty for a feed-forward one.
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, self.controller.state().values())
+    }
+
+    /// Forget the steps before: the state back to zero, as at the start of an episode.
+    fn reset(&mut self) {
+        self.controller.reset();
+    }
+
     /// The weights (the genome), float32, `.net` order.
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
@@ -139,7 +169,8 @@ impl PyNetwork {
     }
 
     /// The wheel speeds (left, right) in [-0.5, 0.5] for 8 readings normalised to [0, 1]:
-    /// the controller the CLI runs, float32 throughout.
+    /// the controller the CLI runs, float32 throughout; one step of a recurrent network, whose
+    /// state goes on to the next call.
     fn speeds(&mut self, readings: Vec<f32>) -> PyResult<(f32, f32)> {
         let proximity: [f32; IR_COUNT] = readings
             .try_into()
@@ -165,6 +196,8 @@ impl PyNetwork {
 
     fn __repr__(&self) -> String {
         let layers: Vec<String> = self.layers().iter().map(usize::to_string).collect();
-        format!("yaks.Network({}, steepness {})", layers.join("-"), self.steepness())
+        let kind = self.file.network.kind();
+        let kind = if kind.is_recurrent() { format!(" {kind}") } else { String::new() };
+        format!("yaks.Network({}{kind}, steepness {})", layers.join("-"), self.steepness())
     }
 }

@@ -35,6 +35,35 @@ def test_a_network_made_in_python_runs_in_the_cli(root: pathlib.Path, tmp_path: 
     assert fitness == f"{yaks.evaluate(world, [genome], seed=9)[0]:.4f}"
 
 
+def test_a_recurrent_network_keeps_its_state_until_reset(root: pathlib.Path, tmp_path: pathlib.Path,
+                                                         run_cli: RunCli) -> None:
+    """An Elman network remembers between `speeds` calls, `reset` forgets; its `.net` is
+    version 2, and `yaks-rs run` scores it as `yaks.evaluate(network="elman")` does."""
+    genome = np.random.default_rng(6).uniform(-2, 2, 62).astype(np.float32)
+    net = yaks.Network([8, 4, 2], genome, kind="elman", experiment="avoid-walls")
+    assert net.kind == "elman" and repr(net) == "yaks.Network(8-4-2 elman, steepness 1)"
+    assert net.to_text().startswith("yaks-net 2\nlayers 8 4 2\nsteepness 1\nnetwork elman\n")
+    assert yaks.Network.from_text(net.to_text()) == net
+    near = [0.9, 0.1, 0.0, 0.0, 0.0, 0.0, 0.3, 0.0]
+    assert not net.state.any()
+    first, second = net.speeds(near), net.speeds(near)
+    assert first != second and net.state.shape == (4,)
+    net.reset()
+    assert not net.state.any() and net.speeds(near) == first
+    with pytest.raises(ValueError, match="62 weights; got 46"):
+        yaks.Network([8, 4, 2], genome[:46], kind="elman")
+    with pytest.raises(ValueError, match='"feedforward", "elman" or "ctrnn", not "lstm"'):
+        yaks.Network([8, 4, 2], genome, kind="lstm")
+    path = tmp_path / "elman.net"
+    net.save(path)
+    world = yaks.World.load(root / "worlds" / "avoid-walls.world")
+    seed = yaks.episode_seed(9, 0, 0, 0)
+    out = run_cli("run", root / "worlds" / "avoid-walls.world", path, "--seed", seed).stdout
+    found = re.search(r"^fitness:\s+(\S+)$", out, re.M)
+    assert found is not None, out
+    assert found.group(1) == f"{yaks.evaluate(world, [genome], seed=9, network='elman')[0]:.4f}"
+
+
 def test_bad_files_and_shapes(tmp_path: pathlib.Path) -> None:
     bad = tmp_path / "bad.net"
     bad.write_text("yaks-net 1\nlayers 8 2\nweights\n1 2\n")
