@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""The memory experiment's tables (EXPERIMENTS.md, "Memory") from the run folders of
+tools/memory-experiment.sh: for each run, its champion's worst-start coverage and what it
+does there, the tuning sweep's runs first, then the held-out seeds, recurrent beside
+feedforward.
+
+    tools/memory-report.py [OUT_DIR]      default: runs/memory
+"""
+
+import json
+import pathlib
+import re
+import sys
+
+TARGET = 0.80  # coverage from every start that counts as exploring the maze
+
+
+def champion(path: pathlib.Path) -> dict | None:
+    """The analyze report of a run folder's champion, or None when the run is not there."""
+    report = path / "analyze.json"
+    return json.loads(report.read_text()) if report.is_file() else None
+
+
+def words(summary: dict) -> str:
+    """What the robot does from a start, in a few words."""
+    if summary["episodes_in_place"]:
+        return "stays in place (spins)"
+    side = summary["wall_side"]
+    if side != "none":
+        return f"follows the {side} wall"
+    if summary["hits"]:
+        return "hits a wall"
+    return "loops without a wall"
+
+
+def worst(report: dict) -> tuple[float, int, str]:
+    """The worst start's coverage, the start, and what the champion does there."""
+    start = min(report["starts"], key=lambda s: s["summary"]["min_coverage"])
+    return start["summary"]["min_coverage"], start["start"], words(start["summary"])
+
+
+def cell(report: dict | None) -> str:
+    if report is None:
+        return "—"
+    coverage, start, what = worst(report)
+    return f"{100 * coverage:.1f} % (start {start}: {what})"
+
+
+def main() -> int:
+    out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "runs/memory")
+    runs = sorted(p.name for p in out.iterdir() if p.is_dir() and (p / "analyze.json").is_file())
+    sweep = sorted({int(m.group(2)) for n in runs if (m := re.fullmatch(r"sweep-(\w+)-(\d+)", n))})
+    if sweep:
+        print("### Sweep (tuning seeds): worst-start coverage of each champion\n")
+        print("| seed | elman | ctrnn |\n|---|---|---|")
+        for seed in sweep:
+            print(f"| {seed} | {cell(champion(out / f'sweep-elman-{seed}'))} | "
+                  f"{cell(champion(out / f'sweep-ctrnn-{seed}'))} |")
+        print()
+    kinds = [k for k in ("elman", "ctrnn", "feedforward") if any(re.fullmatch(f"{k}-\\d+", n) for n in runs)]
+    seeds = sorted({int(n.split("-")[1]) for n in runs if re.fullmatch(r"(elman|ctrnn|feedforward)-\d+", n)})
+    if not seeds:
+        return 0
+    print("### Held-out seeds: worst-start coverage of each champion (every start, 3000 steps)\n")
+    print("| seed | " + " | ".join(kinds) + " |\n|---|" + "---|" * len(kinds))
+    reached = {k: 0 for k in kinds}
+    for seed in seeds:
+        row = []
+        for k in kinds:
+            report = champion(out / f"{k}-{seed}")
+            row.append(cell(report))
+            if report is not None and worst(report)[0] >= TARGET:
+                reached[k] += 1
+        print(f"| {seed} | " + " | ".join(row) + " |")
+    print()
+    print("; ".join(f"{k}: {reached[k]} of {len(seeds)} champions cover >= {TARGET:.0%} from every start"
+                    for k in kinds))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
