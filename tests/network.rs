@@ -7,8 +7,8 @@ use std::path::PathBuf;
 
 use proptest::prelude::*;
 use yaks::controller::{
-    Controller, DEFAULT_LAYERS, NetController, NetFile, NetFileError, Network, NetworkError, ParseErrorKind,
-    Provenance, Scratch, output_to_speed, sigmoid,
+    Controller, DEFAULT_LAYERS, NetController, NetFile, NetFileError, Network, NetworkError, NetworkKind,
+    ParseErrorKind, Provenance, Scratch, output_to_speed, sigmoid,
 };
 use yaks::evolve::fitness::Experiment;
 
@@ -249,6 +249,31 @@ fn check_io_names_the_mismatch() {
     f.check_io(9, 2).expect("fits");
 }
 
+/// Version 2: the kind's line, its errors located like version 1's, and `network` unknown in
+/// version 1 (a version 1 file is always feed-forward).
+#[test]
+fn version_2_names_the_kind_and_its_errors_are_located() {
+    let elman = "yaks-net 2\nlayers 1 1 1\nnetwork elman\nweights\n0 1 2\n0 1\n";
+    let f = NetFile::parse(elman).expect("elman");
+    assert_eq!((f.network.kind(), f.network.weights()), (NetworkKind::Elman, &[0.0, 1.0, 2.0, 0.0, 1.0][..]));
+    assert_eq!(NetFile::parse(&f.write()).expect("again"), f);
+    let (line, _, msg) = parse_err("yaks-net 2\nlayers 1 1 1\nnetwork lstm\nweights\n0 1 2\n0 1\n");
+    assert_eq!((line, msg.as_str()), (3, "line 3: unknown network kind `lstm`; expected feedforward, elman or ctrnn"));
+    let (line, _, msg) = parse_err("yaks-net 2\nlayers 1 1 1\nnetwork ctrnn\nweights\n0 1 2\n0 1\n");
+    assert_eq!((line, msg.as_str()), (4, "line 4: ctrnn layers 1 1 1 need 6 weights; the file has 5"));
+    let (line, kind, _) = parse_err("yaks-net 1\nlayers 1 1 1\nnetwork elman\nweights\n0 1 2\n0 1\n");
+    assert_eq!((line, kind), (3, ParseErrorKind::UnknownKey { key: "network".to_string(), version: 1 }));
+    let (line, _, msg) = parse_err("yaks-net 2\nnetwork elman\nlayers 1 1 1\nnetwork elman\nweights\n0 1 2\n0 1\n");
+    assert_eq!((line, msg.as_str()), (4, "line 4: `network` is given twice (first on line 2)"));
+    // Without the key, version 2 is feed-forward too.
+    let ff = NetFile::parse("yaks-net 2\nlayers 1 1\nweights 0 1\n").expect("feedforward");
+    assert_eq!(ff.network.kind(), NetworkKind::Feedforward);
+    assert!(ff.write().starts_with("yaks-net 1\n"));
+    // A CTRNN's file says its time constants in seconds, in a comment.
+    let ctrnn = "yaks-net 2\nlayers 1 1 1\nnetwork ctrnn\nweights\n0 1 2 0\n0 1\n";
+    assert!(NetFile::parse(ctrnn).expect("ctrnn").write().contains("\n# time constants (s): 1\n"));
+}
+
 #[test]
 fn version_and_header_errors() {
     let (line, _, msg) = parse_err("yaks-net 3\nlayers 1 1\nweights 0 0\n");
@@ -484,7 +509,10 @@ fn save_and_load() {
     std::fs::write(dir.join("bad.net"), "yaks-net 3\n").expect("write");
     let e = NetFile::load(&dir.join("bad.net")).expect_err("version 3");
     assert!(matches!(e, NetFileError::Invalid { .. }));
-    assert!(e.to_string().ends_with("bad.net:1: this .net file is version 3; this yaks-rs reads versions 1 to 2"), "{e}");
+    assert!(
+        e.to_string().ends_with("bad.net:1: this .net file is version 3; this yaks-rs reads versions 1 to 2"),
+        "{e}"
+    );
     assert!(matches!(f.save(&dir.join("no/such/dir/x.net")), Err(NetFileError::Write { .. })));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -511,6 +539,16 @@ fn arb_network_of(layers: impl Strategy<Value = Vec<usize>>) -> impl Strategy<Va
         // Any finite f32, subnormals and -0 included.
         let weight = any::<f32>().prop_filter("finite", |w| w.is_finite());
         proptest::collection::vec(weight, n).prop_map(move |w| Network::new(layers.clone(), t, w).expect("valid"))
+    })
+}
+
+/// A network of any kind ([`NetworkKind`]), small layers, any finite weights and steepness.
+fn arb_any_network() -> impl Strategy<Value = Network> {
+    let kind = prop_oneof![Just(NetworkKind::Feedforward), Just(NetworkKind::Elman), Just(NetworkKind::Ctrnn)];
+    (kind, proptest::collection::vec(1usize..6, 2..5), 0.01f32..100.0).prop_flat_map(|(kind, layers, t)| {
+        let weight = any::<f32>().prop_filter("finite", |w| w.is_finite());
+        proptest::collection::vec(weight, kind.weight_count(&layers))
+            .prop_map(move |w| Network::with_kind(kind, layers.clone(), t, w).expect("valid"))
     })
 }
 
@@ -576,9 +614,13 @@ proptest! {
         prop_assert_eq!(bits(&forward(&network, &input)), bits(&forward_neuron_by_neuron(&network, &input)));
     }
 
+    /// Any kind: a feed-forward network is written as version 1, a recurrent one as version
+    /// 2 naming its kind, and both read back to the same bits.
     #[test]
-    fn write_parse_round_trips_exactly(network in arb_network(), provenance in arb_provenance()) {
+    fn write_parse_round_trips_exactly(network in arb_any_network(), provenance in arb_provenance()) {
         let f = NetFile { network, provenance };
+        let version = if f.network.kind().is_recurrent() { "yaks-net 2\n" } else { "yaks-net 1\n" };
+        prop_assert!(f.write().starts_with(version));
         let back = NetFile::parse(&f.write()).expect("own output parses");
         let bits = |n: &Network| n.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>();
         prop_assert_eq!(bits(&back.network), bits(&f.network));
@@ -595,7 +637,7 @@ proptest! {
             Ok(f) => {
                 let net = &f.network;
                 prop_assert!(net.layers().len() >= 2 && net.layers().iter().all(|&n| n > 0));
-                prop_assert_eq!(net.weights().len(), Network::weight_count(net.layers()));
+                prop_assert_eq!(net.weights().len(), net.kind().weight_count(net.layers()));
                 prop_assert!(net.weights().iter().all(|w| w.is_finite()));
                 prop_assert!(net.steepness().is_finite() && net.steepness() > 0.0);
                 prop_assert!(f.provenance.fitness.is_none_or(f64::is_finite));

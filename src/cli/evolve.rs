@@ -12,8 +12,8 @@ use clap::{Args, ValueEnum};
 
 use super::robot_link::{self, DEFAULT_PERIOD_MS, Ending, LinkFlags, Stopper};
 use super::{Failure, world::load};
-use yaks::evolve::checkpoint;
 use yaks::controller::NetworkKind;
+use yaks::evolve::checkpoint;
 use yaks::evolve::config::{OnRobot, RunConfig, default_run_dir, world_copy_name};
 use yaks::evolve::evaluate::Evaluator;
 use yaks::evolve::evolution::{Champions, GenerationStats, State};

@@ -140,7 +140,9 @@ pub struct ParseError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParseErrorKind {
     /// The file does not start with `yaks-net <version>`.
-    #[error("this is not a yaks-rs network file: expected `{NET_MAGIC} 1` or `{NET_MAGIC} {NET_FORMAT_VERSION}`, found {found}")]
+    #[error(
+        "this is not a yaks-rs network file: expected `{NET_MAGIC} 1` or `{NET_MAGIC} {NET_FORMAT_VERSION}`, found {found}"
+    )]
     NotANetFile {
         /// What was there instead (quoted), or "the end of the file".
         found: String,
@@ -316,7 +318,8 @@ impl NetFile {
             let (layer, rest) = weights.split_at(row_len * n_out);
             weights = rest;
             if ctrnn {
-                let taus: Vec<String> = layer.chunks_exact(row_len).map(|r| tau_s(r[row_len - 1]).to_string()).collect();
+                let taus: Vec<String> =
+                    layer.chunks_exact(row_len).map(|r| tau_s(r[row_len - 1]).to_string()).collect();
                 let _ = writeln!(s, "# time constants (s): {}", taus.join(" "));
             }
             for row in layer.chunks_exact(row_len) {

@@ -342,7 +342,8 @@ impl Network {
         current[..input.len()].copy_from_slice(input);
         let t = self.steepness;
         let last = self.layers.len() - 1;
-        let (mut rows, mut values, mut rates) = (self.weights.as_slice(), state.values.as_mut_slice(), self.rates.as_slice());
+        let (mut rows, mut values, mut rates) =
+            (self.weights.as_slice(), state.values.as_mut_slice(), self.rates.as_slice());
         for l in 1..=last {
             let (n_in, n_out) = (self.layers[l - 1], self.layers[l]);
             let row_len = self.kind.row_len(n_in, n_out, l < last);
@@ -658,8 +659,8 @@ mod tests {
     /// `σ(h)`; by hand, h₁ = σ(1) = 0.7310586, h₂ = σ(1 + 2·0.7310586) = 0.9214431.
     #[test]
     fn elman_feeds_the_previous_hidden_activation_back() {
-        let net = Network::with_kind(NetworkKind::Elman, vec![1, 1, 1], 1.0, vec![0.0, 1.0, 2.0, 0.0, 1.0])
-            .expect("net");
+        let net =
+            Network::with_kind(NetworkKind::Elman, vec![1, 1, 1], 1.0, vec![0.0, 1.0, 2.0, 0.0, 1.0]).expect("net");
         close(&outputs(&net, &[1.0], 2), &[0.6750375273768237, 0.7153360461576794]);
         let mut state = NetState::for_network(&net);
         net.step(&[1.0], &mut state, &mut Scratch::default());

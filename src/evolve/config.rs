@@ -566,6 +566,12 @@ mod tests {
         assert!(team.to_text().contains("robots = 3\n") && !config().to_text().contains("robots"));
         assert_eq!(read(&team.to_text()), Ok(team.clone()));
         assert!(team.command_line("w", "o").contains(" --robots 3 "));
+        let ctrnn = RunConfig { network: NetworkKind::Ctrnn, ..config() };
+        assert!(ctrnn.to_text().contains("\nnetwork = ctrnn\n") && !config().to_text().contains("network"));
+        assert_eq!(read(&ctrnn.to_text()), Ok(ctrnn.clone()));
+        assert!(ctrnn.command_line("w", "o").contains(" --network ctrnn "));
+        let e = read(&ctrnn.to_text().replace("= ctrnn", "= lstm")).expect_err("unknown kind");
+        assert!(e.message.contains("unknown network `lstm`"), "{e}");
         assert_eq!(config().layers(), [8, 6, 4, 2]);
         let mut odd = RobotSpec::khepera2();
         odd.sensors.offset_raw[2] = 40.5;
