@@ -79,7 +79,7 @@ impl Provenance {
 /// network ctrnn
 /// weights
 /// # layer 1: 2 neurons, each: bias, then 8 weights (one per neuron of layer 0), then 2 context weights (one per neuron of layer 1), then its time-constant gene
-/// # time constants (s): 1 0.5
+/// # time constants (s): 1 0.31622776
 /// 0.1 1 0 0 0 0 0 0 -1 0.5 -0.5 0
 /// -0.1 0 0 0 0 0 0 1 -1 -0.5 0.5 -1.0986123
 /// # layer 2: 2 neurons, each: bias, then 2 weights (one per neuron of layer 1)
