@@ -295,12 +295,18 @@ fn without_seconds(log: &str) -> Vec<String> {
         .collect()
 }
 
+/// A new scratch folder `NAME-PID` in the temporary directory, and the path of the shipped
+/// world `world`.
+fn scratch(name: &str, world: &str) -> (PathBuf, String) {
+    let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    (dir, shipped(world).to_str().expect("utf-8 path").to_string())
+}
+
 #[test]
 fn evolve_writes_a_run_folder_and_resume_continues_it_exactly() {
-    let dir = std::env::temp_dir().join(format!("yaks-evolve-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let world = shipped("avoid-walls.world");
-    let world = world.to_str().expect("utf-8 path");
+    let (dir, world) = scratch("yaks-evolve", "avoid-walls.world");
+    let world = world.as_str();
     let common = ["--population", "12", "--steps", "40", "--seed", "5"];
     let run = |out: &str, generations: &str| {
         let mut a = vec!["evolve", world, "--generations", generations, "--out", out];
@@ -345,10 +351,8 @@ fn evolve_writes_a_run_folder_and_resume_continues_it_exactly() {
 /// kind, a resumed run and a run on one thread are the same run, and `analyze` reads it.
 #[test]
 fn evolve_a_recurrent_network_resumes_and_runs_on_any_thread_count() {
-    let dir = std::env::temp_dir().join(format!("yaks-evolve-ctrnn-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let world = shipped("maze.world");
-    let world = world.to_str().expect("utf-8 path");
+    let (dir, world) = scratch("yaks-evolve-ctrnn", "maze.world");
+    let world = world.as_str();
     let run = |out: &str, generations: &str, threads: &str| {
         let common = ["--population", "10", "--steps", "40", "--seed", "3", "--network", "ctrnn"];
         let mut a = vec!["evolve", world, "--generations", generations, "--threads", threads, "--out", out];
