@@ -43,7 +43,8 @@ def cell(report: dict | None) -> str:
     if report is None:
         return "—"
     coverage, start, what = worst(report)
-    return f"{100 * coverage:.1f} % (start {start}: {what})"
+    good = sum(s["summary"]["min_coverage"] >= TARGET for s in report["starts"])
+    return f"{100 * coverage:.1f} % (start {start}: {what}; {good}/{len(report['starts'])} starts >= {TARGET:.0%})"
 
 
 def main() -> int:
