@@ -24,13 +24,13 @@ def champion(path: pathlib.Path) -> dict | None:
 def words(summary: dict) -> str:
     """What the robot does from a start, in a few words."""
     if summary["episodes_in_place"]:
-        return "stays in place (spins)"
+        return "spins in place"
     side = summary["wall_side"]
     if side != "none":
         return f"follows the {side} wall"
-    if summary["hits"]:
-        return "hits a wall"
-    return "loops without a wall"
+    if summary["active_share"] < 0.1:
+        return "circles in the open"
+    return f"wanders, {summary['hits']} hits"
 
 
 def worst(report: dict) -> tuple[float, int, str]:
