@@ -13,6 +13,7 @@ import re
 import sys
 
 TARGET = 0.80  # coverage from every start that counts as exploring the maze
+ROOM_STARTS = (2, 6, 7)  # the starts of worlds/maze-room.world in its open room
 
 
 def champion(path: pathlib.Path) -> dict | None:
@@ -74,8 +75,17 @@ def main() -> int:
                 reached[k] += 1
         print(f"| {seed} | " + " | ".join(row) + " |")
     print()
-    print("; ".join(f"{k}: {reached[k]} of {len(seeds)} champions cover >= {TARGET:.0%} from every start"
+    runs_of = {k: sum(champion(out / f"{k}-{seed}") is not None for seed in seeds) for k in kinds}
+    print("; ".join(f"{k}: {reached[k]} of {runs_of[k]} champions cover >= {TARGET:.0%} from every start"
                     for k in kinds))
+    for k in kinds:
+        reports = [r for seed in seeds if (r := champion(out / f"{k}-{seed}")) is not None]
+
+        def all_good(report: dict, room: bool) -> bool:
+            return all(s["summary"]["min_coverage"] >= TARGET for s in report["starts"]
+                       if (s["start"] in ROOM_STARTS) == room)
+        print(f"{k}: from every corridor start {sum(all_good(r, False) for r in reports)} of {len(reports)}, "
+              f"from every start in the room {sum(all_good(r, True) for r in reports)} of {len(reports)}")
     return 0
 
 
