@@ -143,6 +143,18 @@ impl Reachable {
     pub fn contains(&self, index: usize) -> bool {
         self.cells[index]
     }
+
+    /// The cells reachable from any of `sets` (of one grid): a team's space, its robots
+    /// starting in pockets of their own or not. `None` for no sets.
+    pub fn union<'r>(sets: impl IntoIterator<Item = &'r Reachable>) -> Option<Reachable> {
+        let mut sets = sets.into_iter();
+        let mut cells = sets.next()?.cells.clone();
+        for set in sets {
+            cells.iter_mut().zip(&set.cells).for_each(|(c, &r)| *c |= r);
+        }
+        let count = cells.iter().filter(|&&c| c).count();
+        Some(Reachable { cells, count })
+    }
 }
 
 /// The cells one path has covered, counted against one start's reachable set.
@@ -166,7 +178,15 @@ impl<'a> Coverage<'a> {
     /// point, points along the straight line between them are added too, so a fast robot
     /// leaves no gaps (a step's arc is that close to its chord at the Khepera's speeds).
     pub fn add_point(&mut self, x_mm: f64, y_mm: f64) {
-        if let Some((px, py)) = self.last {
+        let from = self.last.replace((x_mm, y_mm));
+        self.add_move(from, x_mm, y_mm);
+    }
+
+    /// Add a move of one of several paths (a team's) that share this coverage: from its
+    /// previous point `from` (`None` for its first) to (`x_mm`, `y_mm`), filled in as
+    /// [`Coverage::add_point`] fills a gap. Leaves [`Coverage::add_point`]'s own path alone.
+    pub fn add_move(&mut self, from: Option<(f64, f64)>, x_mm: f64, y_mm: f64) {
+        if let Some((px, py)) = from {
             let gap = (x_mm - px).hypot(y_mm - py);
             let pieces = (gap / self.grid.cell_mm).ceil() as usize;
             for k in 1..pieces {
@@ -175,7 +195,6 @@ impl<'a> Coverage<'a> {
             }
         }
         self.mark(x_mm, y_mm);
-        self.last = Some((x_mm, y_mm));
     }
 
     fn mark(&mut self, x_mm: f64, y_mm: f64) {
@@ -206,6 +225,11 @@ impl<'a> Coverage<'a> {
     /// Covered reachable cells.
     pub fn covered_count(&self) -> usize {
         self.covered_reachable
+    }
+
+    /// Reachable cells: the share's denominator.
+    pub fn reachable_count(&self) -> usize {
+        self.reachable.count
     }
 
     /// Covered reachable cells / reachable cells, in [0, 1].

@@ -31,6 +31,7 @@ pub mod coverage;
 pub mod group;
 pub mod odometry;
 pub mod side;
+pub mod team;
 
 use rand::{RngExt, SeedableRng};
 
@@ -372,6 +373,14 @@ pub struct GridInfo {
     pub free_cells: usize,
 }
 
+impl GridInfo {
+    /// The record of `grid`.
+    pub fn of(grid: &FreeGrid) -> Self {
+        let (cols, rows) = grid.size();
+        Self { cell_mm: grid.cell_mm(), cols, rows, free_cells: grid.free_count() }
+    }
+}
+
 /// Everything [`analyze`] measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
@@ -414,38 +423,9 @@ pub fn analyze_controller<C: Controller + Clone>(
     controller: &C,
     opts: &AnalysisOptions,
 ) -> Result<Report, AnalysisError> {
-    check_options(opts)?;
     let sim = SimConfig { relocate_zones: opts.relocate_zones, ..sim };
-    let radius_mm = Body::new(sim.model).radius_mm();
-    let (cols, rows) = FreeGrid::cells_for(scene, opts.grid_mm);
-    if cols.saturating_mul(rows) > MAX_CELLS {
-        return Err(AnalysisError::Option(format!(
-            "a {} mm grid over this arena has {cols} x {rows} cells, more than {MAX_CELLS}: choose a coarser grid",
-            opts.grid_mm
-        )));
-    }
-    let grid = FreeGrid::new(scene, radius_mm, opts.grid_mm);
-
-    let random_starts = world.starts.is_empty();
-    let mut with_starts;
-    let world = if random_starts {
-        with_starts = world.clone();
-        with_starts.starts = draw_starts(scene, radius_mm, opts.random_starts, opts.seed)?;
-        &with_starts
-    } else {
-        world
-    };
-    let count = world.starts.len();
-    let mut chosen: Vec<usize> = Vec::new();
-    for &index in opts.starts.as_deref().unwrap_or(&(0..count).collect::<Vec<_>>()) {
-        if index >= count {
-            return Err(AnalysisError::NoSuchStart { index, count });
-        }
-        if !chosen.contains(&index) {
-            chosen.push(index);
-        }
-    }
-
+    let Setup { grid, world, chosen, random_starts, radius_mm } = Setup::new(world, scene, &sim, opts)?;
+    let world = &*world;
     let mut episodes = Vec::with_capacity(chosen.len() * opts.trials as usize);
     let mut starts = Vec::with_capacity(chosen.len());
     for &index in &chosen {
@@ -464,8 +444,53 @@ pub fn analyze_controller<C: Controller + Clone>(
         starts.push(StartReport { index, start, reachable_cells: reachable.count(), summary });
     }
     let total = Aggregate::of(&episodes);
-    let grid = GridInfo { cell_mm: opts.grid_mm, cols, rows, free_cells: grid.free_count() };
+    let grid = GridInfo::of(&grid);
     Ok(Report { episodes, starts, total, grid, random_starts })
+}
+
+/// What every analysis sets up before its episodes: the coverage grid, the world with its
+/// starts (drawn at random for a world without any), and the starts chosen, in order.
+struct Setup<'w> {
+    grid: FreeGrid,
+    world: std::borrow::Cow<'w, World>,
+    chosen: Vec<usize>,
+    random_starts: bool,
+    radius_mm: f32,
+}
+
+impl<'w> Setup<'w> {
+    /// The setup of `opts` (checked) for a body of `sim`'s model in `world` and its `scene`.
+    fn new(world: &'w World, scene: &Scene, sim: &SimConfig, opts: &AnalysisOptions) -> Result<Self, AnalysisError> {
+        check_options(opts)?;
+        let radius_mm = Body::new(sim.model).radius_mm();
+        let (cols, rows) = FreeGrid::cells_for(scene, opts.grid_mm);
+        if cols.saturating_mul(rows) > MAX_CELLS {
+            return Err(AnalysisError::Option(format!(
+                "a {} mm grid over this arena has {cols} x {rows} cells, more than {MAX_CELLS}: choose a coarser grid",
+                opts.grid_mm
+            )));
+        }
+        let grid = FreeGrid::new(scene, radius_mm, opts.grid_mm);
+        let random_starts = world.starts.is_empty();
+        let world = if random_starts {
+            let mut with_starts = world.clone();
+            with_starts.starts = draw_starts(scene, radius_mm, opts.random_starts, opts.seed)?;
+            std::borrow::Cow::Owned(with_starts)
+        } else {
+            std::borrow::Cow::Borrowed(world)
+        };
+        let count = world.starts.len();
+        let mut chosen: Vec<usize> = Vec::new();
+        for &index in opts.starts.as_deref().unwrap_or(&(0..count).collect::<Vec<_>>()) {
+            if index >= count {
+                return Err(AnalysisError::NoSuchStart { index, count });
+            }
+            if !chosen.contains(&index) {
+                chosen.push(index);
+            }
+        }
+        Ok(Self { grid, world, chosen, random_starts, radius_mm })
+    }
 }
 
 fn check_options(opts: &AnalysisOptions) -> Result<(), AnalysisError> {

@@ -7,6 +7,8 @@ use std::time::Instant;
 
 use clap::Args;
 
+mod team;
+
 use super::Failure;
 use super::evolve::ExperimentArg;
 use serde_json::{Value, json};
@@ -75,6 +77,23 @@ pub struct AnalyzeArgs {
     /// The simulated robot.
     #[command(flatten)]
     robot_flags: super::robot_flags::RobotFlags,
+    /// Robots in the world, each a clone of the network (a team, as `evolve --robots`
+    /// evaluates it): robot 0 on the analysed start, the others on the world's next starts,
+    /// then on random free poses. Above 1, adds the group measures.
+    #[arg(long, default_value_t = 1, value_parser = super::sim::robots_in_range, conflicts_with = "population")]
+    robots: usize,
+    /// The window of the group measures: the last K steps of each episode (default: the
+    /// last third).
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
+    window_steps: Option<u64>,
+    /// Robots whose centres are at most this far apart are linked into one cluster, mm
+    /// (default: two body diameters).
+    #[arg(long, default_value_t = analysis::group::DEFAULT_LINK_MM, value_name = "MM")]
+    link_mm: f64,
+    /// Draw the first episode's paths, one colour per robot, over the world: SVG, or PNG by
+    /// the name (`.png`). Reports the group measures, even for one robot.
+    #[arg(long, value_name = "FILE", conflicts_with = "population")]
+    svg: Option<PathBuf>,
 }
 
 pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
@@ -96,6 +115,10 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(sim.model).scene_reach_mm(ir));
     let opts = options(&args, relocate);
+    if args.robots > 1 || args.svg.is_some() {
+        let context = Context { world: &args.world, net: &args.net, experiment, opts: &opts, spec: &spec };
+        return team::run(&args, &context, &world, &scene, ir, sim, &file.network);
+    }
     let began = Instant::now();
     let report = analysis::analyze(&world, &scene, ir, sim.clone(), &file.network, &opts)
         .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
@@ -354,21 +377,7 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
     let mut rows: Vec<Vec<String>> = vec![header.iter().map(|h| h.to_string()).collect()];
     rows.extend(r.starts.iter().map(|s| row(s.index.to_string(), &s.summary)));
     rows.push(row("total".into(), &r.total));
-    let widths: Vec<usize> =
-        (0..header.len()).map(|i| rows.iter().map(|row| row[i].chars().count()).max().unwrap_or(0)).collect();
-    for (k, cells) in rows.iter().enumerate() {
-        let line: Vec<String> = cells
-            .iter()
-            .zip(&widths)
-            .enumerate()
-            .map(|(i, (cell, &w))| if i == 9 { format!("{cell:<w$}") } else { format!("{cell:>w$}") })
-            .collect();
-        let _ = writeln!(out, "{}", line.join("  ").trim_end());
-        if k == 0 || k == rows.len() - 2 {
-            let total: usize = widths.iter().sum::<usize>() + 2 * (widths.len() - 1);
-            let _ = writeln!(out, "{}", "-".repeat(total));
-        }
-    }
+    aligned(&mut out, &rows, Some(9));
     let t = &r.total;
     let _ = writeln!(out);
     let _ = writeln!(out, "coverage:   mean {} %, min {} %", percent(t.mean_coverage), percent(t.min_coverage));
@@ -393,6 +402,27 @@ fn table(c: &Context<'_>, r: &Report, seconds: f64) -> String {
     out
 }
 
+/// `rows` (a header, rows, a total) as aligned columns, right-aligned but for column `left`,
+/// with a rule under the header and above the total.
+fn aligned(out: &mut String, rows: &[Vec<String>], left: Option<usize>) {
+    let columns = rows.first().map_or(0, Vec::len);
+    let widths: Vec<usize> =
+        (0..columns).map(|i| rows.iter().map(|row| row[i].chars().count()).max().unwrap_or(0)).collect();
+    for (k, cells) in rows.iter().enumerate() {
+        let line: Vec<String> = cells
+            .iter()
+            .zip(&widths)
+            .enumerate()
+            .map(|(i, (cell, &w))| if Some(i) == left { format!("{cell:<w$}") } else { format!("{cell:>w$}") })
+            .collect();
+        let _ = writeln!(out, "{}", line.join("  ").trim_end());
+        if k == 0 || k == rows.len() - 2 {
+            let total: usize = widths.iter().sum::<usize>() + 2 * (widths.len() - 1);
+            let _ = writeln!(out, "{}", "-".repeat(total));
+        }
+    }
+}
+
 /// The CSV columns, one row per episode.
 const CSV_HEADER: &str = "start,trial,seed,steps,steps_lived,hits,contact_steps,active_share,mean_wheel_speed,\
 full_speed_share,forward_speed,right_contact_share,left_contact_share,wall_side,zone_visits,coverage,covered_cells,reachable_cells,distance_mm,\
@@ -402,34 +432,38 @@ fn csv(r: &Report) -> String {
     let mut out = format!("{CSV_HEADER}\n");
     for e in &r.episodes {
         let reachable = r.starts.iter().find(|s| s.index == e.start).map_or(0, |s| s.reachable_cells);
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{},{},{:.1},{:.1},{:.1},{}",
-            e.start,
-            e.trial,
-            e.seed,
-            e.steps,
-            e.steps_lived,
-            e.hits,
-            e.contact_steps,
-            e.active_share,
-            e.mean_wheel_speed,
-            e.full_speed_share,
-            e.forward_speed,
-            e.right_contact_share,
-            e.left_contact_share,
-            e.wall_side.name(),
-            e.zone_visits,
-            e.coverage,
-            e.covered_cells,
-            reachable,
-            e.distance_mm,
-            e.net_displacement_mm,
-            e.farthest_from_start_mm,
-            u8::from(e.stays_in_place)
-        );
+        let _ = writeln!(out, "{}", csv_row(e, reachable));
     }
     out
+}
+
+/// An episode's CSV row (no terminator), `reachable` cells from its start.
+fn csv_row(e: &EpisodeMeasures, reachable: usize) -> String {
+    format!(
+        "{},{},{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{},{},{:.1},{:.1},{:.1},{}",
+        e.start,
+        e.trial,
+        e.seed,
+        e.steps,
+        e.steps_lived,
+        e.hits,
+        e.contact_steps,
+        e.active_share,
+        e.mean_wheel_speed,
+        e.full_speed_share,
+        e.forward_speed,
+        e.right_contact_share,
+        e.left_contact_share,
+        e.wall_side.name(),
+        e.zone_visits,
+        e.coverage,
+        e.covered_cells,
+        reachable,
+        e.distance_mm,
+        e.net_displacement_mm,
+        e.farthest_from_start_mm,
+        u8::from(e.stays_in_place)
+    )
 }
 
 fn aggregate_json(a: &Aggregate) -> Value {
@@ -487,6 +521,11 @@ fn episode_json(e: &EpisodeMeasures, reachable: usize) -> Value {
 }
 
 fn json(c: &Context<'_>, r: &Report) -> String {
+    report(&json_value(c, r))
+}
+
+/// [`json`]'s object.
+fn json_value(c: &Context<'_>, r: &Report) -> Value {
     let o = c.opts;
     let options = json!({
         "steps": o.steps,
@@ -525,7 +564,7 @@ fn json(c: &Context<'_>, r: &Report) -> String {
             })
         })
         .collect();
-    report(&json!({
+    json!({
         "world": c.world.display().to_string(),
         "network": c.net.display().to_string(),
         "experiment": c.experiment.name(),
@@ -535,5 +574,5 @@ fn json(c: &Context<'_>, r: &Report) -> String {
         "episodes": episodes,
         "starts": starts,
         "totals": aggregate_json(&r.total),
-    }))
+    })
 }

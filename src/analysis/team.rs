@@ -1,0 +1,460 @@
+//! A team's analysis: N clones of one controller in one world ([`Team`]), each robot measured
+//! as a lone robot is ([`EpisodeMeter`]), and the group as a whole ([`GroupMeter`]).
+//!
+//! The group measures, per episode, use [`GroupState`] and [`largest_cluster`] at the end of
+//! every step:
+//!
+//! - the group radius (the farthest robot from the centroid) at the start, at the end, and
+//!   its mean and maximum over the *window*, the last K steps of the episode;
+//! - the largest cluster (robots linked by chains of neighbours within a link distance) at
+//!   the end and its mean over the window;
+//! - the alignment (length of the mean unit heading) averaged over the window;
+//! - the centre's speed over the window: the mean distance the centroid moves in a step,
+//!   as a share of the distance full speed covers in one (1: the group moves as one body at
+//!   full speed straight ahead; near 0 for a group that stays, whatever its robots do);
+//! - contacts: *robot contacts* are the times two bodies begin touching (a pair whose
+//!   centres are within two radii plus the simulator's contact gap,
+//!   [`CONTACT_MM`]), *wall contacts* the times a body begins touching the world (its
+//!   clearance within the contact gap); each robot's own `hits` count both kinds;
+//! - team coverage: the share of the free cells reachable from any robot's start that came
+//!   within the coverage radius of some robot's path (the paths' union, [`coverage`]).
+//!
+//! Starts follow the team's rules ([`Team::new`]): robot 0 on the analysed start, the others
+//! on the world's next starts, then on random free poses drawn from the episode's seed; in a
+//! world without starts robot 0 stands on the drawn start and every other robot on a random
+//! free pose of its own. Episodes go on after contacts, as a lone robot's do. Pure: no I/O,
+//! and every episode is a function of (seed, start, trial), whatever the thread count.
+//!
+//! [`coverage`]: super::coverage
+
+use super::coverage::{Coverage, FreeGrid, Reachable};
+use super::group::{DEFAULT_LINK_MM, GroupState, largest_cluster};
+use super::{Aggregate, AnalysisError, AnalysisOptions, EpisodeMeasures, EpisodeMeter, GridInfo, Setup, StartReport};
+use crate::controller::{Controller, NetController, Network};
+use crate::robot::{STEP_S, UNIT_MM_PER_S};
+use crate::seed::{Stream, stream_seed};
+use crate::sim::collision::CONTACT_MM;
+use crate::sim::episode::{StepRecord, run_team_episode};
+use crate::sim::sensor::SensorModel;
+use crate::sim::{Pose, Scene, SimConfig, StartChoice, Team};
+use crate::world::World;
+
+/// What a team analysis adds to [`AnalysisOptions`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupOptions {
+    /// Robots in the team, 1 to [`MAX_ROBOTS`](crate::sim::team::MAX_ROBOTS).
+    pub robots: usize,
+    /// The window of the windowed measures, in steps: the last this many steps of an
+    /// episode (at most all of them). `None`: the last third ([`default_window`]).
+    pub window_steps: Option<u64>,
+    /// Link distance of the clusters, mm, centre to centre ([`DEFAULT_LINK_MM`]).
+    pub link_mm: f64,
+    /// Keep every robot's step records of the first episode, for a picture.
+    pub keep_first_paths: bool,
+}
+
+impl Default for GroupOptions {
+    fn default() -> Self {
+        Self { robots: 1, window_steps: None, link_mm: DEFAULT_LINK_MM, keep_first_paths: false }
+    }
+}
+
+/// The default window of an episode of `steps` steps: its last third (at least 1 step), long
+/// enough to average out a step's noise, late enough that the group has settled from its
+/// starts.
+pub fn default_window(steps: u64) -> u64 {
+    (steps / 3).max(1)
+}
+
+/// What a group did in one episode (see the module documentation). Distances in mm; the
+/// windowed measures are over the last [`GroupMeasures::window_steps`] steps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupMeasures {
+    /// Steps in the window.
+    pub window_steps: u64,
+    /// Group radius at the start (step 0), mm.
+    pub radius_start_mm: f64,
+    /// Group radius at the end, mm.
+    pub radius_end_mm: f64,
+    /// Mean group radius over the window, mm.
+    pub radius_mean_mm: f64,
+    /// Largest group radius in the window, mm.
+    pub radius_max_mm: f64,
+    /// Robots in the largest cluster at the end.
+    pub largest_cluster_end: usize,
+    /// Mean number of robots in the largest cluster over the window.
+    pub largest_cluster_mean: f64,
+    /// Mean alignment over the window, in [0, 1].
+    pub alignment_mean: f64,
+    /// The centroid's mean speed over the window, a share of full speed (≥ 0).
+    pub centre_speed: f64,
+    /// Times two bodies began touching.
+    pub robot_contacts: u64,
+    /// Times a body began touching the world.
+    pub wall_contacts: u64,
+    /// Covered cells / cells reachable from any robot's start, in [0, 1].
+    pub team_coverage: f64,
+    /// Reachable cells some path covered.
+    pub team_covered_cells: usize,
+    /// Cells reachable from any robot's start.
+    pub team_reachable_cells: usize,
+    /// The team's zone visits, all zones together.
+    pub zone_visits: u32,
+}
+
+/// The running group measures of one episode: fed every robot's pose at the end of each
+/// step in order (step 0, the starts, first), it gives the episode's [`GroupMeasures`].
+#[derive(Debug)]
+pub struct GroupMeter<'a> {
+    scene: &'a Scene,
+    radius_mm: f64,
+    link_mm: f64,
+    full_step_mm: f64,
+    /// The first step of the window.
+    window_from: u64,
+    coverage: Coverage<'a>,
+    /// Steps observed (the next step's number).
+    next_step: u64,
+    last_poses: Vec<Pose>,
+    radius_start_mm: f64,
+    last: Option<GroupState>,
+    window_steps: u64,
+    radius_sum_mm: f64,
+    radius_max_mm: f64,
+    cluster_sum: f64,
+    alignment_sum: f64,
+    centre_path_mm: f64,
+    /// Pairs (i < j) touching at the last step, sorted.
+    touching_pairs: Vec<(usize, usize)>,
+    touching_world: Vec<bool>,
+    robot_contacts: u64,
+    wall_contacts: u64,
+}
+
+impl<'a> GroupMeter<'a> {
+    /// A meter for an episode of `opts.steps` steps of bodies of `radius_mm` in `scene`,
+    /// full speed `max_speed` pulse units, coverage on `grid` over `reachable` within
+    /// `opts.coverage_mm`, the window and link of `group`.
+    pub fn new(
+        scene: &'a Scene,
+        grid: &'a FreeGrid,
+        reachable: &'a Reachable,
+        radius_mm: f32,
+        max_speed: i32,
+        opts: &AnalysisOptions,
+        group: &GroupOptions,
+    ) -> Self {
+        let steps = opts.steps;
+        let window = group.window_steps.unwrap_or_else(|| default_window(steps)).clamp(1, steps.max(1));
+        Self {
+            scene,
+            radius_mm: f64::from(radius_mm),
+            link_mm: group.link_mm,
+            full_step_mm: f64::from(max_speed) * UNIT_MM_PER_S * STEP_S,
+            window_from: steps.saturating_sub(window) + 1,
+            coverage: Coverage::new(grid, reachable, opts.coverage_mm),
+            next_step: 0,
+            last_poses: Vec::new(),
+            radius_start_mm: 0.0,
+            last: None,
+            window_steps: 0,
+            radius_sum_mm: 0.0,
+            radius_max_mm: 0.0,
+            cluster_sum: 0.0,
+            alignment_sum: 0.0,
+            centre_path_mm: 0.0,
+            touching_pairs: Vec::new(),
+            touching_world: Vec::new(),
+            robot_contacts: 0,
+            wall_contacts: 0,
+        }
+    }
+
+    /// Take every robot's pose at the end of the next step (the first call: the starts).
+    pub fn observe(&mut self, poses: &[Pose]) {
+        let step = self.next_step;
+        self.next_step += 1;
+        for (i, p) in poses.iter().enumerate() {
+            let from = self.last_poses.get(i).map(|q| (q.x_mm, q.y_mm));
+            self.coverage.add_move(from, p.x_mm, p.y_mm);
+        }
+        let Some(state) = GroupState::of(poses) else { return };
+        // Contacts: the pairs and bodies touching now, counted when they were not before.
+        let touch = 2.0 * self.radius_mm + f64::from(CONTACT_MM);
+        let mut pairs = Vec::new();
+        for i in 0..poses.len() {
+            for j in i + 1..poses.len() {
+                if (poses[i].x_mm - poses[j].x_mm).hypot(poses[i].y_mm - poses[j].y_mm) < touch {
+                    pairs.push((i, j));
+                }
+            }
+        }
+        let world: Vec<bool> = poses
+            .iter()
+            .map(|p| {
+                let c = parry2d::math::Vector::new(p.x_mm as f32, p.y_mm as f32);
+                f64::from(self.scene.clearance_mm(c)) - self.radius_mm < f64::from(CONTACT_MM)
+            })
+            .collect();
+        if step > 0 {
+            self.robot_contacts +=
+                pairs.iter().filter(|p| self.touching_pairs.binary_search(p).is_err()).count() as u64;
+            self.wall_contacts +=
+                world.iter().zip(&self.touching_world).filter(|&(&now, &before)| now && !before).count() as u64;
+        } else {
+            self.radius_start_mm = state.radius_mm;
+        }
+        self.touching_pairs = pairs;
+        self.touching_world = world;
+        if step >= self.window_from {
+            self.window_steps += 1;
+            self.radius_sum_mm += state.radius_mm;
+            self.radius_max_mm = self.radius_max_mm.max(state.radius_mm);
+            self.cluster_sum += largest_cluster(poses, self.link_mm) as f64;
+            self.alignment_sum += state.alignment;
+            if let Some(before) = self.last {
+                let (a, b) = (before.centre_mm, state.centre_mm);
+                self.centre_path_mm += (b.0 - a.0).hypot(b.1 - a.1);
+            }
+        }
+        self.last = Some(state);
+        self.last_poses.clear();
+        self.last_poses.extend_from_slice(poses);
+    }
+
+    /// The episode's measures, with the team's `zone_visits`.
+    pub fn finish(self, zone_visits: u32) -> GroupMeasures {
+        let n = self.window_steps.max(1) as f64;
+        GroupMeasures {
+            window_steps: self.window_steps,
+            radius_start_mm: self.radius_start_mm,
+            radius_end_mm: self.last.map_or(0.0, |s| s.radius_mm),
+            radius_mean_mm: self.radius_sum_mm / n,
+            radius_max_mm: self.radius_max_mm,
+            largest_cluster_end: largest_cluster(&self.last_poses, self.link_mm),
+            largest_cluster_mean: self.cluster_sum / n,
+            alignment_mean: self.alignment_sum / n,
+            centre_speed: self.centre_path_mm / (n * self.full_step_mm),
+            robot_contacts: self.robot_contacts,
+            wall_contacts: self.wall_contacts,
+            team_coverage: self.coverage.share(),
+            team_covered_cells: self.coverage.covered_count(),
+            team_reachable_cells: self.coverage.reachable_count(),
+            zone_visits,
+        }
+    }
+}
+
+/// Group measures of several episodes: means, and sums for counts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupSummary {
+    /// Episodes.
+    pub episodes: usize,
+    /// Mean [`GroupMeasures::radius_start_mm`].
+    pub radius_start_mm: f64,
+    /// Mean [`GroupMeasures::radius_end_mm`].
+    pub radius_end_mm: f64,
+    /// Mean [`GroupMeasures::radius_mean_mm`].
+    pub radius_mean_mm: f64,
+    /// Largest [`GroupMeasures::radius_max_mm`].
+    pub radius_max_mm: f64,
+    /// Mean [`GroupMeasures::largest_cluster_end`].
+    pub largest_cluster_end: f64,
+    /// Mean [`GroupMeasures::largest_cluster_mean`].
+    pub largest_cluster_mean: f64,
+    /// Mean [`GroupMeasures::alignment_mean`].
+    pub alignment_mean: f64,
+    /// Mean [`GroupMeasures::centre_speed`].
+    pub centre_speed: f64,
+    /// Robot contacts, all episodes.
+    pub robot_contacts: u64,
+    /// Wall contacts, all episodes.
+    pub wall_contacts: u64,
+    /// Mean team coverage.
+    pub team_coverage: f64,
+    /// Zone visits, all episodes.
+    pub zone_visits: u64,
+}
+
+impl GroupSummary {
+    /// The summary of `episodes` (all zeros for none).
+    pub fn of<'e>(episodes: impl IntoIterator<Item = &'e GroupMeasures>) -> Self {
+        let list: Vec<&GroupMeasures> = episodes.into_iter().collect();
+        let n = list.len();
+        let mean = |f: fn(&GroupMeasures) -> f64| {
+            if n == 0 { 0.0 } else { list.iter().map(|g| f(g)).sum::<f64>() / n as f64 }
+        };
+        Self {
+            episodes: n,
+            radius_start_mm: mean(|g| g.radius_start_mm),
+            radius_end_mm: mean(|g| g.radius_end_mm),
+            radius_mean_mm: mean(|g| g.radius_mean_mm),
+            radius_max_mm: list.iter().map(|g| g.radius_max_mm).fold(0.0, f64::max),
+            largest_cluster_end: mean(|g| g.largest_cluster_end as f64),
+            largest_cluster_mean: mean(|g| g.largest_cluster_mean),
+            alignment_mean: mean(|g| g.alignment_mean),
+            centre_speed: mean(|g| g.centre_speed),
+            robot_contacts: list.iter().map(|g| g.robot_contacts).sum(),
+            wall_contacts: list.iter().map(|g| g.wall_contacts).sum(),
+            team_coverage: mean(|g| g.team_coverage),
+            zone_visits: list.iter().map(|g| u64::from(g.zone_visits)).sum(),
+        }
+    }
+}
+
+/// One team episode: every robot's measures and the group's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamEpisode {
+    /// The start robot 0 stood on.
+    pub start: usize,
+    /// The trial, 0-based.
+    pub trial: u32,
+    /// The episode's seed.
+    pub seed: u64,
+    /// Robot `i`'s measures (coverage against the cells reachable from its own start, zone
+    /// visits its own entries); `start`, `trial` and `seed` are the episode's.
+    pub robots: Vec<EpisodeMeasures>,
+    /// The free cells reachable from robot `i`'s start: its coverage's denominator.
+    pub reachable_cells: Vec<usize>,
+    /// The group's measures.
+    pub group: GroupMeasures,
+}
+
+/// One start's team episodes summed up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamStartReport {
+    /// The start, its reachable cells (from robot 0's start) and every robot's episodes.
+    pub report: StartReport,
+    /// The group measures of its episodes.
+    pub group: GroupSummary,
+}
+
+/// Everything [`analyze_team`] measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamReport {
+    /// One entry per (start, trial), as [`super::Report::episodes`].
+    pub episodes: Vec<TeamEpisode>,
+    /// One entry per start analysed, in the order asked.
+    pub starts: Vec<TeamStartReport>,
+    /// Every robot's episodes.
+    pub total: Aggregate,
+    /// Every episode's group measures.
+    pub group: GroupSummary,
+    /// The coverage grid.
+    pub grid: GridInfo,
+    /// Whether the starts were drawn at random (the world has none).
+    pub random_starts: bool,
+    /// With [`GroupOptions::keep_first_paths`]: each robot's step records of the first
+    /// episode (step 0 first).
+    pub first_paths: Vec<Vec<StepRecord>>,
+}
+
+/// [`super::analyze`] for a team of `group.robots` clones of `network`.
+pub fn analyze_team(
+    world: &World,
+    scene: &Scene,
+    ir: &dyn SensorModel,
+    sim: SimConfig,
+    network: &Network,
+    opts: &AnalysisOptions,
+    group: &GroupOptions,
+) -> Result<TeamReport, AnalysisError> {
+    let controller = NetController::new(network.clone())?;
+    analyze_team_controller(world, scene, ir, sim, &controller, opts, group)
+}
+
+/// [`analyze_team`] for any controller: each robot of each episode drives a fresh clone.
+pub fn analyze_team_controller<C: Controller + Clone>(
+    world: &World,
+    scene: &Scene,
+    ir: &dyn SensorModel,
+    sim: SimConfig,
+    controller: &C,
+    opts: &AnalysisOptions,
+    group: &GroupOptions,
+) -> Result<TeamReport, AnalysisError> {
+    let n = crate::sim::team::check_robots(group.robots).map_err(|e| AnalysisError::Option(format!("robots {e}")))?;
+    if !(group.link_mm.is_finite() && group.link_mm >= 0.0) {
+        return Err(AnalysisError::Option(format!(
+            "the link distance must be a finite number of mm, 0 or more, not {}",
+            group.link_mm
+        )));
+    }
+    if group.window_steps == Some(0) {
+        return Err(AnalysisError::Option("the window needs at least 1 step".into()));
+    }
+    let sim = SimConfig { relocate_zones: opts.relocate_zones, ..sim };
+    let Setup { grid, world, chosen, random_starts, radius_mm } = Setup::new(world, scene, &sim, opts)?;
+    let mut episodes = Vec::with_capacity(chosen.len() * opts.trials as usize);
+    let mut starts = Vec::with_capacity(chosen.len());
+    let mut first_paths = Vec::new();
+    for &index in &chosen {
+        let start = world.starts[index];
+        // A world without starts: robot 0 on its drawn start, the others on random poses.
+        let alone;
+        let (team_world, team_index) = if random_starts {
+            alone = World { starts: vec![start], ..(*world).clone() };
+            (&alone, 0)
+        } else {
+            (&*world, index)
+        };
+        let first = episodes.len();
+        for trial in 0..opts.trials {
+            let seed = stream_seed(opts.seed, Stream::Analysis { start: index as u64, trial: u64::from(trial) });
+            let mut team = Team::new(team_world, scene, ir, sim.clone(), n, StartChoice::Index(team_index), seed)?;
+            let reach = (0..n)
+                .map(|i| {
+                    let p = team.pose(i);
+                    grid.reachable_from(p.x_mm, p.y_mm).ok_or(AnalysisError::NoFreeSpace)
+                })
+                .collect::<Result<Vec<Reachable>, _>>()?;
+            let union = Reachable::union(&reach).ok_or(AnalysisError::NoFreeSpace)?;
+            let max_speed = team.max_speed();
+            let mut meters: Vec<EpisodeMeter<'_>> =
+                reach.iter().map(|r| EpisodeMeter::new(scene, &grid, r, radius_mm, max_speed, opts)).collect();
+            let mut meter = GroupMeter::new(scene, &grid, &union, radius_mm, max_speed, opts, group);
+            let keep = group.keep_first_paths && episodes.is_empty();
+            let mut paths = vec![Vec::new(); if keep { n } else { 0 }];
+            let mut zone_entries = vec![0u32; n];
+            let mut poses = vec![team.pose(0); n];
+            let mut controllers = vec![controller.clone(); n];
+            let summary = run_team_episode(&mut team, &mut controllers, opts.steps, false, |i, r| {
+                meters[i].observe(r);
+                zone_entries[i] += r.zones_entered.len() as u32;
+                poses[i] = r.pose;
+                if i == n - 1 {
+                    meter.observe(&poses);
+                }
+                if keep {
+                    paths[i].push(r.clone());
+                }
+            });
+            if keep {
+                first_paths = paths;
+            }
+            let robots = meters
+                .into_iter()
+                .enumerate()
+                .map(|(i, m)| m.finish(index, trial, seed, zone_entries[i], summary.distances_mm[i]))
+                .collect();
+            let group = meter.finish(summary.zone_visits.iter().sum());
+            let reachable_cells = reach.iter().map(Reachable::count).collect();
+            episodes.push(TeamEpisode { start: index, trial, seed, robots, reachable_cells, group });
+        }
+        let reachable_cells =
+            grid.reachable_from(start.position.x_mm, start.position.y_mm).ok_or(AnalysisError::NoFreeSpace)?.count();
+        let mine = &episodes[first..];
+        let report =
+            StartReport { index, start, reachable_cells, summary: Aggregate::of(mine.iter().flat_map(|e| &e.robots)) };
+        starts.push(TeamStartReport { report, group: GroupSummary::of(mine.iter().map(|e| &e.group)) });
+    }
+    Ok(TeamReport {
+        total: Aggregate::of(episodes.iter().flat_map(|e| &e.robots)),
+        group: GroupSummary::of(episodes.iter().map(|e| &e.group)),
+        episodes,
+        starts,
+        grid: GridInfo::of(&grid),
+        random_starts,
+        first_paths,
+    })
+}
