@@ -268,6 +268,27 @@ mod tests {
     }
 
     #[test]
+    fn paths_sharing_a_coverage_are_filled_in_each_along_itself() {
+        let scene = Scene::new(&World::empty(1000.0, 600.0), 85.0);
+        let grid = FreeGrid::new(&scene, R, 10.0);
+        let reach = grid.reachable_from(500.0, 300.0).expect("free");
+        let mut two = Coverage::new(&grid, &reach, 20.0);
+        // Two robots standing still 600 mm apart, one step each after the other.
+        for _ in 0..2 {
+            two.add_move(Some((200.0, 300.0)), 200.0, 300.0);
+            two.add_move(Some((800.0, 300.0)), 800.0, 300.0);
+        }
+        let mut one = Coverage::new(&grid, &reach, 20.0);
+        one.add_move(None, 200.0, 300.0);
+        // Two discs of radius 20 mm, not the band between them that one path would fill.
+        assert_eq!(two.covered_count(), 2 * one.covered_count());
+        let mut joined = Coverage::new(&grid, &reach, 20.0);
+        joined.add_point(200.0, 300.0);
+        joined.add_point(800.0, 300.0);
+        assert!(joined.covered_count() > 10 * one.covered_count());
+    }
+
+    #[test]
     fn the_flood_fill_stays_on_its_side_of_a_wall() {
         let mut w = World::empty(1000.0, 600.0);
         // A wall across the arena at x = 400 (395..405): the left part is 395 mm wide.

@@ -458,3 +458,144 @@ pub fn analyze_team_controller<C: Controller + Clone>(
         first_paths,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Proximity;
+    use crate::sim::Body;
+    use crate::sim::sensor::GeometricIr;
+    use crate::world::{Point, Start};
+    use std::f64::consts::PI;
+
+    fn at(x_mm: f64, y_mm: f64, heading_rad: f64) -> Pose {
+        Pose { x_mm, y_mm, heading_rad }
+    }
+
+    /// Both wheels at full speed ahead, whatever the sensors read.
+    #[derive(Debug, Clone)]
+    struct Ahead;
+
+    impl Controller for Ahead {
+        fn speeds(&mut self, _: &Proximity) -> (f32, f32) {
+            (0.5, 0.5)
+        }
+    }
+
+    #[test]
+    fn a_hand_made_episode_gives_its_group_measures() {
+        // Three robots on a line across a 1 m square, five records (steps 0 to 4), a window
+        // of the last 2 steps.
+        let world = World::empty(1000.0, 1000.0);
+        let scene = Scene::new(&world, 85.0);
+        let grid = FreeGrid::new(&scene, 35.0, 10.0);
+        let reachable = grid.reachable_from(500.0, 500.0).expect("free");
+        let opts = AnalysisOptions { steps: 4, ..AnalysisOptions::default() };
+        let group = GroupOptions { robots: 3, window_steps: Some(2), ..GroupOptions::default() };
+        let mut meter = GroupMeter::new(&scene, &grid, &reachable, 35.0, 10, &opts, &group);
+        let steps = [
+            [at(200.0, 500.0, 0.0), at(500.0, 500.0, 0.0), at(800.0, 500.0, 0.0)],
+            [at(300.0, 500.0, 0.0), at(500.0, 500.0, 0.0), at(700.0, 500.0, 0.0)],
+            // 0 and 1 touch (70 mm apart); 2 touches the right wall (its edge at 1000).
+            [at(430.0, 500.0, 0.0), at(500.0, 500.0, 0.0), at(965.0, 500.0, 0.0)],
+            // Apart again; 2 turned round. Window: this step and the next.
+            [at(400.0, 500.0, 0.0), at(500.0, 500.0, 0.0), at(900.0, 500.0, PI)],
+            // 0-1 touch again, and 1-2 for the first time: a chain of three.
+            [at(430.0, 500.0, 0.0), at(500.0, 500.0, 0.0), at(570.0, 500.0, PI)],
+        ];
+        for poses in &steps {
+            meter.observe(poses);
+        }
+        let g = meter.finish(4);
+        assert_eq!(g.window_steps, 2);
+        assert!((g.radius_start_mm - 300.0).abs() < 1e-9, "{g:?}");
+        assert!((g.radius_end_mm - 70.0).abs() < 1e-9, "{g:?}");
+        assert!((g.radius_mean_mm - (300.0 + 70.0) / 2.0).abs() < 1e-9, "{g:?}");
+        assert!((g.radius_max_mm - 300.0).abs() < 1e-9, "{g:?}");
+        // Step 3: 0-1 linked (100 mm), 2 alone; step 4: all three.
+        assert_eq!(g.largest_cluster_end, 3);
+        assert!((g.largest_cluster_mean - 2.5).abs() < 1e-12);
+        assert!((g.alignment_mean - 1.0 / 3.0).abs() < 1e-12, "{g:?}");
+        // The centroid moves 1895/3 → 600 → 500 along x in the window's two steps.
+        let full_step_mm = 10.0 * UNIT_MM_PER_S * STEP_S;
+        let moved_mm = (1895.0 / 3.0 - 600.0) + 100.0;
+        assert!((g.centre_speed - moved_mm / (2.0 * full_step_mm)).abs() < 1e-9, "{g:?}");
+        assert_eq!((g.robot_contacts, g.wall_contacts), (3, 1));
+        assert!(g.team_coverage > 0.0 && g.team_covered_cells <= g.team_reachable_cells, "{g:?}");
+        assert_eq!((g.team_reachable_cells, g.zone_visits), (reachable.count(), 4));
+    }
+
+    /// A 2 x 0.4 m corridor with a start at each end, facing each other.
+    fn facing() -> World {
+        let mut w = World::empty(2000.0, 400.0);
+        w.starts.push(Start { position: Point::new(100.0, 200.0), heading_deg: 0.0 });
+        w.starts.push(Start { position: Point::new(1900.0, 200.0), heading_deg: 180.0 });
+        w
+    }
+
+    fn team_run(world: &World, robots: usize, opts: &AnalysisOptions) -> TeamReport {
+        let ir = GeometricIr::default();
+        let scene = Scene::new(world, Body::default().scene_reach_mm(&ir));
+        let sim = SimConfig { motor_noise: 0.0, ..SimConfig::default() };
+        let group = GroupOptions { robots, keep_first_paths: true, ..GroupOptions::default() };
+        analyze_team_controller(world, &scene, &ir, sim, &Ahead, opts, &group).expect("analysis")
+    }
+
+    #[test]
+    fn two_robots_driving_at_each_other_meet_once_and_stay() {
+        // 1.73 m between their bodies, 8 mm a step each: they meet in the middle at step
+        // 109 and push against each other for the rest of the 300 steps.
+        let opts = AnalysisOptions { steps: 300, starts: Some(vec![0]), ..AnalysisOptions::default() };
+        let r = team_run(&facing(), 2, &opts);
+        let e = &r.episodes[0];
+        let g = &e.group;
+        assert_eq!((g.robot_contacts, g.wall_contacts), (1, 0), "{g:?}");
+        for m in &e.robots {
+            assert_eq!(m.hits, 1, "the other robot is a contact, as a wall is: {m:?}");
+            assert!(m.steps_lived > 100 && m.steps_lived < 120, "{m:?}");
+        }
+        assert!((g.radius_start_mm - 900.0).abs() < 1e-9, "{g:?}");
+        assert!((g.radius_end_mm - 35.0).abs() < 0.01, "{g:?}");
+        assert_eq!(g.largest_cluster_end, 2);
+        assert!(g.alignment_mean < 1e-9, "they face each other: {g:?}");
+        assert!(g.centre_speed < 1e-6 && g.window_steps == 100, "{g:?}");
+        // Their paths together cover the corridor's middle band from end to end.
+        assert!(g.team_covered_cells > e.robots[0].covered_cells + e.robots[1].covered_cells / 2, "{g:?}");
+        assert_eq!(r.first_paths.len(), 2);
+        assert!(r.first_paths.iter().all(|p| p.len() == 301));
+    }
+
+    #[test]
+    fn a_team_of_one_is_the_lone_robot() {
+        let opts = AnalysisOptions { steps: 120, trials: 2, ..AnalysisOptions::default() };
+        let world = facing();
+        let ir = GeometricIr::default();
+        let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
+        let lone =
+            super::super::analyze_controller(&world, &scene, &ir, SimConfig::default(), &Ahead, &opts).expect("lone");
+        let group = GroupOptions::default();
+        let team =
+            analyze_team_controller(&world, &scene, &ir, SimConfig::default(), &Ahead, &opts, &group).expect("team");
+        let robots: Vec<EpisodeMeasures> = team.episodes.iter().map(|e| e.robots[0].clone()).collect();
+        assert_eq!(robots, lone.episodes);
+        assert_eq!(team.total, lone.total);
+        assert_eq!(team.starts.iter().map(|s| s.report.clone()).collect::<Vec<_>>(), lone.starts);
+        let g = &team.episodes[0].group;
+        assert_eq!((g.radius_end_mm, g.largest_cluster_end, g.robot_contacts), (0.0, 1, 0));
+    }
+
+    #[test]
+    fn a_world_without_starts_puts_the_others_on_random_free_poses() {
+        let opts = AnalysisOptions { steps: 10, random_starts: 2, ..AnalysisOptions::default() };
+        let a = team_run(&World::empty(1500.0, 1500.0), 4, &opts);
+        assert!(a.random_starts && a.episodes.len() == 2);
+        // Robot 0 stands on the drawn start; the others not on the other drawn start (as the
+        // team would put them in a world with starts) but on poses of their own.
+        let (s0, s1) = (a.starts[0].report.start.position, a.starts[1].report.start.position);
+        let first: Vec<Pose> = a.first_paths.iter().map(|p| p[0].pose).collect();
+        assert_eq!((first[0].x_mm, first[0].y_mm), (s0.x_mm, s0.y_mm));
+        assert!(first[1..].iter().all(|p| (p.x_mm, p.y_mm) != (s1.x_mm, s1.y_mm)), "{first:?}");
+        assert_eq!(a.episodes[0].robots.len(), 4);
+        assert_eq!(a, team_run(&World::empty(1500.0, 1500.0), 4, &opts), "the same seed, the same report");
+    }
+}
