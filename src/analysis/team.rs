@@ -349,6 +349,30 @@ pub struct TeamReport {
     pub first_paths: Vec<Vec<StepRecord>>,
 }
 
+/// The index in `components` of the cells reachable from (`x_mm`, `y_mm`), found and added
+/// when none of them holds the point's cell.
+fn component_of(
+    grid: &FreeGrid,
+    components: &mut Vec<Reachable>,
+    x_mm: f64,
+    y_mm: f64,
+) -> Result<usize, AnalysisError> {
+    let cell = grid.cell_of(x_mm, y_mm);
+    if let Some(k) = components.iter().position(|c| c.contains(cell)) {
+        return Ok(k);
+    }
+    components.push(grid.reachable_from(x_mm, y_mm).ok_or(AnalysisError::NoFreeSpace)?);
+    Ok(components.len() - 1)
+}
+
+/// The distinct values of `indices`, in increasing order.
+fn unique(indices: &[usize]) -> impl Iterator<Item = usize> {
+    let mut v = indices.to_vec();
+    v.sort_unstable();
+    v.dedup();
+    v.into_iter()
+}
+
 /// [`super::analyze`] for a team of `group.robots` clones of `network`.
 pub fn analyze_team(
     world: &World,
@@ -388,6 +412,9 @@ pub fn analyze_team_controller<C: Controller + Clone>(
     let mut episodes = Vec::with_capacity(chosen.len() * opts.trials as usize);
     let mut starts = Vec::with_capacity(chosen.len());
     let mut first_paths = Vec::new();
+    // The free space's parts found so far: the robots of a team, and of every episode,
+    // mostly start in the same part (a flood fill of a large arena costs more than a step).
+    let mut components: Vec<Reachable> = Vec::new();
     for &index in &chosen {
         let start = world.starts[index];
         // A world without starts: robot 0 on its drawn start, the others on random poses.
@@ -402,16 +429,18 @@ pub fn analyze_team_controller<C: Controller + Clone>(
         for trial in 0..opts.trials {
             let seed = stream_seed(opts.seed, Stream::Analysis { start: index as u64, trial: u64::from(trial) });
             let mut team = Team::new(team_world, scene, ir, sim.clone(), n, StartChoice::Index(team_index), seed)?;
-            let reach = (0..n)
-                .map(|i| {
-                    let p = team.pose(i);
-                    grid.reachable_from(p.x_mm, p.y_mm).ok_or(AnalysisError::NoFreeSpace)
-                })
-                .collect::<Result<Vec<Reachable>, _>>()?;
-            let union = Reachable::union(&reach).ok_or(AnalysisError::NoFreeSpace)?;
+            let mut reach = Vec::with_capacity(n);
+            for i in 0..n {
+                let p = team.pose(i);
+                reach.push(component_of(&grid, &mut components, p.x_mm, p.y_mm)?);
+            }
+            let (components, reach) = (&components, &reach);
+            let union = Reachable::union(unique(reach).map(|k| &components[k])).ok_or(AnalysisError::NoFreeSpace)?;
             let max_speed = team.max_speed();
-            let mut meters: Vec<EpisodeMeter<'_>> =
-                reach.iter().map(|r| EpisodeMeter::new(scene, &grid, r, radius_mm, max_speed, opts)).collect();
+            let mut meters: Vec<EpisodeMeter<'_>> = reach
+                .iter()
+                .map(|&k| EpisodeMeter::new(scene, &grid, &components[k], radius_mm, max_speed, opts))
+                .collect();
             let mut meter = GroupMeter::new(scene, &grid, &union, radius_mm, max_speed, opts, group);
             let keep = group.keep_first_paths && episodes.is_empty();
             let mut paths = vec![Vec::new(); if keep { n } else { 0 }];
@@ -438,7 +467,7 @@ pub fn analyze_team_controller<C: Controller + Clone>(
                 .map(|(i, m)| m.finish(index, trial, seed, zone_entries[i], summary.distances_mm[i]))
                 .collect();
             let group = meter.finish(summary.zone_visits.iter().sum());
-            let reachable_cells = reach.iter().map(Reachable::count).collect();
+            let reachable_cells = reach.iter().map(|&k| components[k].count()).collect();
             episodes.push(TeamEpisode { start: index, trial, seed, robots, reachable_cells, group });
         }
         let reachable_cells =
