@@ -146,3 +146,24 @@ fn bad_team_flags_exit_2_with_a_message() {
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn run_covers_what_analyze_covers_for_a_team_standing_still() {
+    // Two robots that never move cover two discs, not the band between them: `run --robots`
+    // and `analyze --robots` measure the same coverage.
+    let dir = temp("still-team");
+    let mut text = String::from("yaks-net 1\nlayers 8 4 2\nweights\n");
+    text.push_str(&"0 0 0 0 0 0 0 0 0\n".repeat(4));
+    text.push_str(&"0 0 0 0 0\n".repeat(2));
+    let net = dir.join("still.net");
+    std::fs::write(&net, text).expect("write net");
+    let (w, net) = (world("avoid-walls.world"), net.display().to_string());
+    let flags = ["--robots", "2", "--start", "0", "--steps", "20", "--motor-noise", "0"];
+    let run = ok(&yaks(&[&["run", &w, &net][..], &flags].concat()));
+    let line = run.lines().find(|l| l.starts_with("coverage:")).expect("a coverage line");
+    let report = parse_json(&ok(&yaks(&[&["analyze", &w, &net, "--json"][..], &flags].concat())));
+    let g = report.arr("episodes")[0].get("group");
+    assert_eq!(g.num("robot_contacts") + report.get("totals").num("distance_mm"), 0.0);
+    let want = format!("coverage:    {:.1} %", 100.0 * g.num("team_coverage"));
+    assert!(line.starts_with(&want), "{line} / {want}");
+}

@@ -221,8 +221,12 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
         let grid = FreeGrid::new(evaluator.scene, radius_mm, 10.0);
         let reachable = grid.reachable_from(s0.x_mm, s0.y_mm)?;
         let mut c = Coverage::new(&grid, &reachable, 70.0);
-        for s in drawn.iter().flat_map(|t| &t.steps) {
-            c.add_point(s.x_mm, s.y_mm);
+        // Each path filled in along itself: one robot's end is not joined to the next's start.
+        for t in &drawn {
+            let mut from = None;
+            for s in &t.steps {
+                c.add_move(from.replace((s.x_mm, s.y_mm)), s.x_mm, s.y_mm);
+            }
         }
         Some(c.share())
     });
