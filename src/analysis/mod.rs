@@ -23,6 +23,9 @@
 //! - coverage: the share of the space the robot could reach that its path came near
 //!   ([`coverage`]).
 //!
+//! [`team`] measures a team of clones the same way, robot by robot, and as a group
+//! ([`group`]: its spread, clusters, alignment, the centre's speed, contacts between robots).
+//!
 //! Pure: no I/O. Every episode is a function of the options' seed, the start and the trial,
 //! so a report is reproducible, and each episode's seed is reported so that one can be
 //! replayed alone.
@@ -312,9 +315,7 @@ impl Aggregate {
     pub fn of<'e>(episodes: impl IntoIterator<Item = &'e EpisodeMeasures>) -> Self {
         let list: Vec<&EpisodeMeasures> = episodes.into_iter().collect();
         let n = list.len();
-        let mean = |f: fn(&EpisodeMeasures) -> f64| {
-            if n == 0 { 0.0 } else { list.iter().map(|e| f(e)).sum::<f64>() / n as f64 }
-        };
+        let mean = |f: fn(&EpisodeMeasures) -> f64| mean_of(&list, f);
         let (right_contact_share, left_contact_share) =
             (mean(|e| e.right_contact_share), mean(|e| e.left_contact_share));
         Self {
@@ -345,6 +346,11 @@ impl Aggregate {
             episodes_in_place: list.iter().filter(|e| e.stays_in_place).count(),
         }
     }
+}
+
+/// The mean of `f` over `items`; 0 for none.
+fn mean_of<T>(items: &[&T], f: impl Fn(&T) -> f64) -> f64 {
+    if items.is_empty() { 0.0 } else { items.iter().map(|x| f(x)).sum::<f64>() / items.len() as f64 }
 }
 
 /// One start's place and its episodes summed up.

@@ -29,7 +29,9 @@
 
 use super::coverage::{Coverage, FreeGrid, Reachable};
 use super::group::{DEFAULT_LINK_MM, GroupState, largest_cluster};
-use super::{Aggregate, AnalysisError, AnalysisOptions, EpisodeMeasures, EpisodeMeter, GridInfo, Setup, StartReport};
+use super::{
+    Aggregate, AnalysisError, AnalysisOptions, EpisodeMeasures, EpisodeMeter, GridInfo, Report, Setup, StartReport,
+};
 use crate::controller::{Controller, NetController, Network};
 use crate::robot::{STEP_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
@@ -281,9 +283,7 @@ impl GroupSummary {
     pub fn of<'e>(episodes: impl IntoIterator<Item = &'e GroupMeasures>) -> Self {
         let list: Vec<&GroupMeasures> = episodes.into_iter().collect();
         let n = list.len();
-        let mean = |f: fn(&GroupMeasures) -> f64| {
-            if n == 0 { 0.0 } else { list.iter().map(|g| f(g)).sum::<f64>() / n as f64 }
-        };
+        let mean = |f: fn(&GroupMeasures) -> f64| super::mean_of(&list, f);
         Self {
             episodes: n,
             radius_start_mm: mean(|g| g.radius_start_mm),
@@ -302,7 +302,7 @@ impl GroupSummary {
     }
 }
 
-/// One team episode: every robot's measures and the group's.
+/// One team episode: the group's measures (its robots' are in [`TeamReport::robots`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TeamEpisode {
     /// The start robot 0 stood on.
@@ -311,42 +311,37 @@ pub struct TeamEpisode {
     pub trial: u32,
     /// The episode's seed.
     pub seed: u64,
-    /// Robot `i`'s measures (coverage against the cells reachable from its own start, zone
-    /// visits its own entries); `start`, `trial` and `seed` are the episode's.
-    pub robots: Vec<EpisodeMeasures>,
     /// The free cells reachable from robot `i`'s start: its coverage's denominator.
     pub reachable_cells: Vec<usize>,
     /// The group's measures.
     pub group: GroupMeasures,
 }
 
-/// One start's team episodes summed up.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TeamStartReport {
-    /// The start, its reachable cells (from robot 0's start) and every robot's episodes.
-    pub report: StartReport,
-    /// The group measures of its episodes.
-    pub group: GroupSummary,
-}
-
 /// Everything [`analyze_team`] measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TeamReport {
-    /// One entry per (start, trial), as [`super::Report::episodes`].
+    /// Every robot's measures, as a lone robot's report holds them: episode by episode, and
+    /// robot by robot within an episode ([`TeamReport::robots_of`]; each robot's coverage is
+    /// of the cells reachable from its own start, zone visits its own entries); the starts'
+    /// summaries and the total are over every robot's episodes.
+    pub robots: Report,
+    /// The team's episodes, in order.
     pub episodes: Vec<TeamEpisode>,
-    /// One entry per start analysed, in the order asked.
-    pub starts: Vec<TeamStartReport>,
-    /// Every robot's episodes.
-    pub total: Aggregate,
+    /// The group measures of each start's episodes, in the order of `robots.starts`.
+    pub starts: Vec<GroupSummary>,
     /// Every episode's group measures.
     pub group: GroupSummary,
-    /// The coverage grid.
-    pub grid: GridInfo,
-    /// Whether the starts were drawn at random (the world has none).
-    pub random_starts: bool,
     /// With [`GroupOptions::keep_first_paths`]: each robot's step records of the first
     /// episode (step 0 first).
     pub first_paths: Vec<Vec<StepRecord>>,
+}
+
+impl TeamReport {
+    /// Each robot's measures in episode `k` (robot order). Panics if there is no episode `k`.
+    pub fn robots_of(&self, k: usize) -> &[EpisodeMeasures] {
+        let n = self.episodes[k].reachable_cells.len();
+        &self.robots.episodes[k * n..(k + 1) * n]
+    }
 }
 
 /// The index in `components` of the cells reachable from (`x_mm`, `y_mm`), found and added
@@ -410,7 +405,9 @@ pub fn analyze_team_controller<C: Controller + Clone>(
     let sim = SimConfig { relocate_zones: opts.relocate_zones, ..sim };
     let Setup { grid, world, chosen, random_starts, radius_mm } = Setup::new(world, scene, &sim, opts)?;
     let mut episodes = Vec::with_capacity(chosen.len() * opts.trials as usize);
+    let mut robots = Vec::with_capacity(chosen.len() * opts.trials as usize * n);
     let mut starts = Vec::with_capacity(chosen.len());
+    let mut groups = Vec::with_capacity(chosen.len());
     let mut first_paths = Vec::new();
     // The free space's parts found so far: the robots of a team, and of every episode,
     // mostly start in the same part (a flood fill of a large arena costs more than a step).
@@ -461,29 +458,28 @@ pub fn analyze_team_controller<C: Controller + Clone>(
             if keep {
                 first_paths = paths;
             }
-            let robots = meters
-                .into_iter()
-                .enumerate()
-                .map(|(i, m)| m.finish(index, trial, seed, zone_entries[i], summary.distances_mm[i]))
-                .collect();
+            robots.extend(
+                meters
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, m)| m.finish(index, trial, seed, zone_entries[i], summary.distances_mm[i])),
+            );
             let group = meter.finish(summary.zone_visits.iter().sum());
             let reachable_cells = reach.iter().map(|&k| components[k].count()).collect();
-            episodes.push(TeamEpisode { start: index, trial, seed, robots, reachable_cells, group });
+            episodes.push(TeamEpisode { start: index, trial, seed, reachable_cells, group });
         }
-        let reachable_cells =
-            grid.reachable_from(start.position.x_mm, start.position.y_mm).ok_or(AnalysisError::NoFreeSpace)?.count();
-        let mine = &episodes[first..];
-        let report =
-            StartReport { index, start, reachable_cells, summary: Aggregate::of(mine.iter().flat_map(|e| &e.robots)) };
-        starts.push(TeamStartReport { report, group: GroupSummary::of(mine.iter().map(|e| &e.group)) });
+        let k = component_of(&grid, &mut components, start.position.x_mm, start.position.y_mm)?;
+        let reachable_cells = components[k].count();
+        let summary = Aggregate::of(&robots[first * n..]);
+        starts.push(StartReport { index, start, reachable_cells, summary });
+        groups.push(GroupSummary::of(episodes[first..].iter().map(|e| &e.group)));
     }
+    let total = Aggregate::of(&robots);
     Ok(TeamReport {
-        total: Aggregate::of(episodes.iter().flat_map(|e| &e.robots)),
+        robots: Report { episodes: robots, starts, total, grid: GridInfo::of(&grid), random_starts },
         group: GroupSummary::of(episodes.iter().map(|e| &e.group)),
         episodes,
-        starts,
-        grid: GridInfo::of(&grid),
-        random_starts,
+        starts: groups,
         first_paths,
     })
 }
@@ -579,7 +575,7 @@ mod tests {
         let e = &r.episodes[0];
         let g = &e.group;
         assert_eq!((g.robot_contacts, g.wall_contacts), (1, 0), "{g:?}");
-        for m in &e.robots {
+        for m in r.robots_of(0) {
             assert_eq!(m.hits, 1, "the other robot is a contact, as a wall is: {m:?}");
             assert!(m.steps_lived > 100 && m.steps_lived < 120, "{m:?}");
         }
@@ -589,7 +585,8 @@ mod tests {
         assert!(g.alignment_mean < 1e-9, "they face each other: {g:?}");
         assert!(g.centre_speed < 1e-6 && g.window_steps == 100, "{g:?}");
         // Their paths together cover the corridor's middle band from end to end.
-        assert!(g.team_covered_cells > e.robots[0].covered_cells + e.robots[1].covered_cells / 2, "{g:?}");
+        let each = r.robots_of(0);
+        assert!(g.team_covered_cells > each[0].covered_cells + each[1].covered_cells / 2, "{g:?}");
         assert_eq!(r.first_paths.len(), 2);
         assert!(r.first_paths.iter().all(|p| p.len() == 301));
     }
@@ -605,10 +602,8 @@ mod tests {
         let group = GroupOptions::default();
         let team =
             analyze_team_controller(&world, &scene, &ir, SimConfig::default(), &Ahead, &opts, &group).expect("team");
-        let robots: Vec<EpisodeMeasures> = team.episodes.iter().map(|e| e.robots[0].clone()).collect();
-        assert_eq!(robots, lone.episodes);
-        assert_eq!(team.total, lone.total);
-        assert_eq!(team.starts.iter().map(|s| s.report.clone()).collect::<Vec<_>>(), lone.starts);
+        assert_eq!(team.robots, lone);
+        assert_eq!(team.robots_of(1), &lone.episodes[1..2]);
         let g = &team.episodes[0].group;
         assert_eq!((g.radius_end_mm, g.largest_cluster_end, g.robot_contacts), (0.0, 1, 0));
     }
@@ -617,14 +612,14 @@ mod tests {
     fn a_world_without_starts_puts_the_others_on_random_free_poses() {
         let opts = AnalysisOptions { steps: 10, random_starts: 2, ..AnalysisOptions::default() };
         let a = team_run(&World::empty(1500.0, 1500.0), 4, &opts);
-        assert!(a.random_starts && a.episodes.len() == 2);
+        assert!(a.robots.random_starts && a.episodes.len() == 2);
         // Robot 0 stands on the drawn start; the others not on the other drawn start (as the
         // team would put them in a world with starts) but on poses of their own.
-        let (s0, s1) = (a.starts[0].report.start.position, a.starts[1].report.start.position);
+        let (s0, s1) = (a.robots.starts[0].start.position, a.robots.starts[1].start.position);
         let first: Vec<Pose> = a.first_paths.iter().map(|p| p[0].pose).collect();
         assert_eq!((first[0].x_mm, first[0].y_mm), (s0.x_mm, s0.y_mm));
         assert!(first[1..].iter().all(|p| (p.x_mm, p.y_mm) != (s1.x_mm, s1.y_mm)), "{first:?}");
-        assert_eq!(a.episodes[0].robots.len(), 4);
+        assert_eq!(a.robots_of(1).len(), 4);
         assert_eq!(a, team_run(&World::empty(1500.0, 1500.0), 4, &opts), "the same seed, the same report");
     }
 }

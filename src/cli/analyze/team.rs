@@ -6,8 +6,8 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use serde_json::{Value, json};
+use yaks::analysis::EpisodeMeasures;
 use yaks::analysis::team::{self, GroupMeasures, GroupOptions, GroupSummary, TeamReport};
-use yaks::analysis::{EpisodeMeasures, Report};
 use yaks::controller::Network;
 use yaks::render::{self, Trajectory};
 use yaks::sim::sensor::SensorModel;
@@ -65,41 +65,27 @@ pub(super) fn run(
     Ok(())
 }
 
-/// The per-robot part of a team report, as the lone robot's report holds it: every robot's
-/// episodes, start by start.
-fn robots_view(r: &TeamReport) -> Report {
-    Report {
-        episodes: r.episodes.iter().flat_map(|e| e.robots.iter().cloned()).collect(),
-        starts: r.starts.iter().map(|s| s.report.clone()).collect(),
-        total: r.total.clone(),
-        grid: r.grid,
-        random_starts: r.random_starts,
-    }
-}
-
+/// An episode's group measures: its window, the fields its summary has, its cells.
 fn group_json(g: &GroupMeasures) -> Value {
-    json!({
-        "window_steps": g.window_steps,
-        "radius_start_mm": g.radius_start_mm,
-        "radius_end_mm": g.radius_end_mm,
-        "radius_mean_mm": g.radius_mean_mm,
-        "radius_max_mm": g.radius_max_mm,
-        "largest_cluster_end": g.largest_cluster_end,
-        "largest_cluster_mean": g.largest_cluster_mean,
-        "alignment_mean": g.alignment_mean,
-        "centre_speed": g.centre_speed,
-        "robot_contacts": g.robot_contacts,
-        "wall_contacts": g.wall_contacts,
-        "team_coverage": g.team_coverage,
-        "team_covered_cells": g.team_covered_cells,
-        "team_reachable_cells": g.team_reachable_cells,
-        "zone_visits": g.zone_visits,
-    })
+    let mut fields = serde_json::Map::new();
+    fields.insert("window_steps".into(), json!(g.window_steps));
+    // A summary of one episode holds its values as they are.
+    fields.extend(summary_fields(&GroupSummary::of([g])));
+    fields.insert("team_covered_cells".into(), json!(g.team_covered_cells));
+    fields.insert("team_reachable_cells".into(), json!(g.team_reachable_cells));
+    Value::Object(fields)
 }
 
 fn group_summary_json(g: &GroupSummary) -> Value {
-    json!({
-        "episodes": g.episodes,
+    let mut fields = serde_json::Map::new();
+    fields.insert("episodes".into(), json!(g.episodes));
+    fields.extend(summary_fields(g));
+    Value::Object(fields)
+}
+
+/// The measures of a group summary, and of an episode's group.
+fn summary_fields(g: &GroupSummary) -> serde_json::Map<String, Value> {
+    let v = json!({
         "radius_start_mm": g.radius_start_mm,
         "radius_end_mm": g.radius_end_mm,
         "radius_mean_mm": g.radius_mean_mm,
@@ -112,7 +98,11 @@ fn group_summary_json(g: &GroupSummary) -> Value {
         "wall_contacts": g.wall_contacts,
         "team_coverage": g.team_coverage,
         "zone_visits": g.zone_visits,
-    })
+    });
+    match v {
+        Value::Object(fields) => fields,
+        _ => serde_json::Map::new(),
+    }
 }
 
 /// The lone robot's JSON with the team's: `options` gain `robots`, `window_steps` (the
@@ -121,7 +111,7 @@ fn group_summary_json(g: &GroupSummary) -> Value {
 /// `reachable_cells` are those of its own start); each
 /// start and the report gain a `group` summary.
 fn team_json(c: &Context<'_>, r: &TeamReport, group: &GroupOptions) -> String {
-    let mut v = json_value(c, &robots_view(r));
+    let mut v = json_value(c, &r.robots);
     let robot_json = |i: usize, m: &EpisodeMeasures, reachable: usize| {
         let mut fields = serde_json::Map::new();
         fields.insert("robot".into(), json!(i));
@@ -133,8 +123,10 @@ fn team_json(c: &Context<'_>, r: &TeamReport, group: &GroupOptions) -> String {
     let episodes: Vec<Value> = r
         .episodes
         .iter()
-        .map(|e| {
-            let robots: Vec<Value> = e.robots.iter().enumerate().map(|(i, m)| robot_json(i, m, e.reachable_cells[i])).collect();
+        .enumerate()
+        .map(|(k, e)| {
+            let robots: Vec<Value> =
+                r.robots_of(k).iter().enumerate().map(|(i, m)| robot_json(i, m, e.reachable_cells[i])).collect();
             json!({ "start": e.start, "trial": e.trial, "seed": e.seed, "group": group_json(&e.group), "robots": robots })
         })
         .collect();
@@ -148,7 +140,7 @@ fn team_json(c: &Context<'_>, r: &TeamReport, group: &GroupOptions) -> String {
         if let Some(Value::Array(starts)) = o.get_mut("starts") {
             for (s, t) in starts.iter_mut().zip(&r.starts) {
                 if let Some(s) = s.as_object_mut() {
-                    s.insert("group".into(), group_summary_json(&t.group));
+                    s.insert("group".into(), group_summary_json(t));
                 }
             }
         }
@@ -166,7 +158,7 @@ fn window(r: &TeamReport) -> u64 {
 /// from the robot's own start), `robot`, then the episode's group columns.
 fn team_csv(r: &TeamReport, robots: usize) -> String {
     let mut out = format!("{CSV_HEADER},robot,{GROUP_CSV_HEADER}\n");
-    for e in &r.episodes {
+    for (k, e) in r.episodes.iter().enumerate() {
         let g = &e.group;
         let group = format!(
             "{robots},{},{:.1},{:.1},{:.1},{:.1},{},{:.3},{:.4},{:.4},{},{},{:.4},{},{},{}",
@@ -186,7 +178,7 @@ fn team_csv(r: &TeamReport, robots: usize) -> String {
             g.team_reachable_cells,
             g.zone_visits
         );
-        for (i, m) in e.robots.iter().enumerate() {
+        for (i, m) in r.robots_of(k).iter().enumerate() {
             let _ = writeln!(out, "{},{i},{group}", csv_row(m, e.reachable_cells[i]));
         }
     }
@@ -196,7 +188,7 @@ fn team_csv(r: &TeamReport, robots: usize) -> String {
 /// The lone robot's table over every robot's episodes, then the group's: one row per start
 /// (means over its trials; contacts are sums), then the totals.
 fn team_table(c: &Context<'_>, r: &TeamReport, group: &GroupOptions, seconds: f64) -> String {
-    let mut out = table(c, &robots_view(r), seconds);
+    let mut out = table(c, &r.robots, seconds);
     let time = out.rfind("time:").map_or(String::new(), |at| out.split_off(at));
     let _ = writeln!(
         out,
@@ -241,7 +233,7 @@ fn team_table(c: &Context<'_>, r: &TeamReport, group: &GroupOptions, seconds: f6
         ]
     };
     let mut rows: Vec<Vec<String>> = vec![header.iter().map(|h| h.to_string()).collect()];
-    rows.extend(r.starts.iter().map(|s| row(s.report.index.to_string(), &s.group)));
+    rows.extend(r.robots.starts.iter().zip(&r.starts).map(|(s, g)| row(s.index.to_string(), g)));
     rows.push(row("total".into(), &r.group));
     aligned(&mut out, &rows, None);
     let _ = writeln!(out);
