@@ -19,9 +19,10 @@ use yaks::evolve::evolution::{Champions, GenerationStats, State};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::ga::GaParams;
 use yaks::evolve::run_folder::{Resumed, RunFolder, RunFolderError};
+use yaks::sim::episode::StepRecord;
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::{Body, Scene, StartChoice, Variation};
-use yaks::view::{GenPoint, Page, Publisher, Scenery, View};
+use yaks::view::{GenPoint, Page, Publisher, Scenery, TeamSteps, View};
 use yaks::world::World;
 
 /// Options of `yaks-rs evolve`.
@@ -574,12 +575,27 @@ fn show(
         return;
     }
     let start = if evaluator.world.starts.is_empty() { StartChoice::Random } else { StartChoice::Index(0) };
-    let mut records = Vec::new();
-    if evaluator.episode_with(&best.genome, start, config.seed, |r| records.push(r.clone())).is_ok() {
+    if let Some(frames) = replay(evaluator, &best.genome, start, config.seed) {
         let label = format!("best network: generation {}, fitness {:.4}", best.generation + 1, best.fitness);
-        view.champion(label, records);
+        view.champion(label, frames);
         *replayed = Some(best.fitness);
     }
+}
+
+/// The frames of one evaluation episode of `genome`, as the run evaluates it (a team's, with
+/// `--robots`): every robot at each step, robot 0 first; `None` if it cannot run.
+fn replay(evaluator: &Evaluator<'_>, genome: &[f32], start: StartChoice, seed: u64) -> Option<Vec<Vec<StepRecord>>> {
+    let mut frames = Vec::new();
+    if evaluator.config.robots > 1 {
+        let mut team = TeamSteps::default();
+        evaluator
+            .team_episode_with(genome, start, seed, |i, r| team.observe(i, r, |f| frames.push(f.to_vec())))
+            .ok()?;
+        frames.push(team.latest().to_vec());
+    } else {
+        evaluator.episode_with(genome, start, seed, |r| frames.push(vec![r.clone()])).ok()?;
+    }
+    Some(frames)
 }
 
 /// A progress or status line on stdout, left out under `-q` (the final result line is not).

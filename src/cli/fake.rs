@@ -143,7 +143,7 @@ impl Brain for Watched {
             let robot = self.fake.robot();
             let hits = robot.hits();
             let steps = self.fake.steps();
-            view.step(&StepRecord {
+            view.step(&[StepRecord {
                 step: steps,
                 time_s: steps as f64 * STEP_S,
                 pose: robot.pose(),
@@ -154,7 +154,7 @@ impl Brain for Watched {
                 hit: hits > self.hits,
                 zone_visits: robot.zones().total_visits(),
                 zones_entered: robot.zones().entered(0).to_vec(),
-            });
+            }]);
             self.hits = hits;
         }
         reply

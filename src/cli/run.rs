@@ -16,7 +16,7 @@ use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
 use yaks::sim::episode::TrajectoryCsv;
 use yaks::sim::{Body, Scene, Variation};
-use yaks::view::{Page, Scenery, View};
+use yaks::view::{Page, Scenery, TeamSteps, View};
 use yaks::world::World;
 
 /// Options of `yaks-rs run`.
@@ -85,22 +85,10 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             robots: args.robots,
         },
     };
-    args.view.refuse_for_team(args.robots)?;
     if args.robots > 1 {
         return run_team(&args, &world, &evaluator, &file.network);
     }
-    let view = args.view.start(
-        || Page {
-            title: format!("run: {} in {}", args.net.display(), args.world.display()),
-            scenery: Scenery::World {
-                world: Box::new(world.clone()),
-                body: Body::new(evaluator.config.sim.model),
-                range_mm: ir.range_mm(),
-            },
-            fitness: false,
-        },
-        None,
-    )?;
+    let view = start_view(&args, &evaluator)?;
     let mut publisher = view.as_ref().map(View::publisher);
     let mut last_record = None;
     let pacer = args.pace.pacer();
@@ -115,7 +103,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     let result = evaluator
         .episode_with(network.weights(), start, args.episode.seed, |r| {
             if let Some(p) = &mut publisher {
-                p.step(r);
+                p.step(std::slice::from_ref(r));
                 last_record = Some(r.clone());
             }
             pacer.wait(r.step);
@@ -136,7 +124,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         })
         .map_err(|e| Failure::Input(e.to_string()))?;
     if let (Some(p), Some(r)) = (&mut publisher, &last_record) {
-        p.last_step(r);
+        p.last_step(std::slice::from_ref(r));
     }
     if let Some(path) = &args.trajectory {
         let text = format!("{}\n{rows}", columns.header());
@@ -188,6 +176,22 @@ pub(super) fn load_world_and_net(
     Ok((world, file, experiment))
 }
 
+/// `--view`: the page of `run` in the evaluator's world.
+fn start_view(args: &RunArgs, evaluator: &Evaluator<'_>) -> Result<Option<View>, Failure> {
+    args.view.start(
+        || Page {
+            title: format!("run: {} in {}", args.net.display(), args.world.display()),
+            scenery: Scenery::World {
+                world: Box::new(evaluator.world.clone()),
+                body: Body::new(evaluator.config.sim.model),
+                range_mm: evaluator.ir.range_mm(),
+            },
+            fitness: false,
+        },
+        None,
+    )
+}
+
 /// `run --robots N`, N > 1: the team's episode.
 fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &Network) -> Result<(), Failure> {
     let n = args.robots;
@@ -195,8 +199,20 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
     let mut records = vec![Vec::new(); n];
     let columns = TrajectoryCsv { team: true, zone_entries: evaluator.config.experiment == Experiment::Maze };
     let start = args.episode.start_choice();
+    let view = start_view(args, evaluator)?;
+    let mut publisher = view.as_ref().map(View::publisher);
+    let mut frames = TeamSteps::default();
+    let pacer = args.pace.pacer();
+    let mut paced = 0;
     let result = evaluator
         .team_episode_with(network.weights(), start, args.episode.seed, |i, r| {
+            if let Some(p) = &mut publisher {
+                frames.observe(i, r, |f| p.step(f));
+            }
+            if r.step != paced {
+                paced = r.step;
+                pacer.wait(paced);
+            }
             if args.trajectory.is_some() {
                 rows.push_str(&columns.row(i, r));
                 rows.push('\n');
@@ -204,6 +220,9 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
             records[i].push(r.clone());
         })
         .map_err(|e| Failure::Input(e.to_string()))?;
+    if let Some(p) = &mut publisher {
+        p.last_step(frames.latest());
+    }
     if let Some(path) = &args.trajectory {
         super::sim::write_text(path, &format!("{}\n{rows}", columns.header()))?;
     }

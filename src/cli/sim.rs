@@ -13,8 +13,8 @@ use yaks::render::{self, PictureOptions, Trajectory};
 use yaks::sim::episode::{TrajectoryCsv, run_episode, run_team_episode};
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::team::check_robots;
-use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};
-use yaks::view::{Page, Scenery, View};
+use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice, Team};
+use yaks::view::{Page, Scenery, TeamSteps, View};
 use yaks::world::World;
 
 /// Options of `yaks-rs sim`.
@@ -72,7 +72,6 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     if let Some(p) = &args.svg {
         picture_kind(p)?;
     }
-    args.view.refuse_for_team(args.robots)?;
     let (world, _) = load(&args.world)?;
     let spec = args.robot_flags.spec()?;
     let model = spec.model;
@@ -101,14 +100,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
         }
         None => None,
     };
-    let view = args.view.start(
-        || Page {
-            title: format!("sim: {}", args.world.display()),
-            scenery: Scenery::World { world: Box::new(world.clone()), body: Body::new(model), range_mm: ir.range_mm() },
-            fitness: false,
-        },
-        None,
-    )?;
+    let view = start_view(&args, &world, model, ir)?;
     let mut publisher = view.as_ref().map(View::publisher);
     let mut last = None;
     let mut write_error = None;
@@ -138,7 +130,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
             tracing::info!(step = r.step, x_mm = p.x_mm, y_mm = p.y_mm, "hit");
         }
         if let Some(p) = &mut publisher {
-            p.step(r);
+            p.step(std::slice::from_ref(r));
             last = Some(r.clone());
         }
         pacer.wait(r.step);
@@ -154,7 +146,7 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     });
     let seconds = began.elapsed().as_secs_f64();
     if let (Some(p), Some(r)) = (&mut publisher, &last) {
-        p.last_step(r);
+        p.last_step(std::slice::from_ref(r));
     }
     if let Some((mut w, path)) = csv
         && let Some(e) = write_error.take().or_else(|| w.flush().err())
@@ -197,6 +189,18 @@ pub(super) fn run(args: SimArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `--view`: the page of `sim` in `world`.
+fn start_view(args: &SimArgs, world: &World, model: Model, ir: &dyn SensorModel) -> Result<Option<View>, Failure> {
+    args.view.start(
+        || Page {
+            title: format!("sim: {}", args.world.display()),
+            scenery: Scenery::World { world: Box::new(world.clone()), body: Body::new(model), range_mm: ir.range_mm() },
+            fitness: false,
+        },
+        None,
+    )
+}
+
 /// `sim --robots N`, N > 1: a team, one controller per robot.
 fn run_team(
     args: &SimArgs,
@@ -215,8 +219,20 @@ fn run_team(
     };
     let mut rows = String::new();
     let mut records = vec![Vec::new(); args.robots];
+    let view = start_view(args, world, model, ir)?;
+    let mut publisher = view.as_ref().map(View::publisher);
+    let mut frames = TeamSteps::default();
+    let pacer = args.pace.pacer();
+    let mut paced = 0;
     let began = Instant::now();
     let summary = run_team_episode(&mut team, &mut controllers, args.steps, args.stop_on_hit, |i, r| {
+        if let Some(p) = &mut publisher {
+            frames.observe(i, r, |f| p.step(f));
+        }
+        if r.step != paced {
+            paced = r.step;
+            pacer.wait(paced);
+        }
         if args.svg.is_some() {
             records[i].push(r.clone());
         }
@@ -226,6 +242,9 @@ fn run_team(
         }
     });
     let seconds = began.elapsed().as_secs_f64();
+    if let Some(p) = &mut publisher {
+        p.last_step(frames.latest());
+    }
     if let Some(path) = &args.trajectory {
         write_text(path, &format!("{}\n{rows}", columns.header()))?;
     }

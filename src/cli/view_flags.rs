@@ -21,16 +21,6 @@ pub struct ViewFlags {
 }
 
 impl ViewFlags {
-    /// Refuse `--view` for a team: the page draws one robot.
-    pub fn refuse_for_team(&self, robots: usize) -> Result<(), Failure> {
-        if self.view.is_some() && robots > 1 {
-            return Err(Failure::Input(format!(
-                "the live view draws one robot, not a team of {robots}: leave out --view or --robots"
-            )));
-        }
-        Ok(())
-    }
-
     /// Start the view if asked for (`page` builds its page) and print its address, with
     /// `-q` too: the address is what `--view` is for.
     pub fn start(&self, page: impl FnOnce() -> Page, on_stop: Option<StopAction>) -> Result<Option<View>, Failure> {

@@ -47,6 +47,11 @@ impl RayCaster {
         self.range_mm
     }
 
+    /// The body whose rays these are.
+    pub fn body(&self) -> &Body {
+        &self.body
+    }
+
     /// The length of every ray of a robot at `pose`, mm, sensor by sensor ([`DRAWN_RAYS`]);
     /// full length at a pose that is not finite.
     pub fn lengths_mm(&self, pose: &Pose) -> [f32; DRAWN_RAYS] {

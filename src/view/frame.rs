@@ -3,13 +3,24 @@
 //! The simulation side hands over plain copies ([`StepRecord`], [`DriveFrame`],
 //! [`GenPoint`]); the IR rays are cast here, on the view's thread, from the pose alone, so
 //! the simulation does no work for a picture nobody may be looking at.
+//!
+//! A frame is every robot at one step, robot 0 first. Robot 0's step is the `now` (or
+//! `steps`) object, as for a lone robot; a team adds `team`: every robot, robot 0 too, as
+//! the page draws it (see [`live_json`]). A lone robot's frame has no `team`.
 
 use serde::Serialize;
+use serde::ser::SerializeSeq;
 
 use crate::render::replay::script_json;
 use crate::robot::IR_COUNT;
+use crate::sim::Pose;
 use crate::sim::episode::StepRecord;
 pub use crate::sim::rays::{DRAWN_RAYS, RayCaster};
+
+/// Robots of a team whose rays a frame carries: the first this many. A robot's rays are
+/// [`DRAWN_RAYS`] lines to draw (and to cast); a swarm of a thousand would make a frame
+/// ten times larger and slower to draw for a tangle no one can read.
+pub const RAYED_ROBOTS: usize = 100;
 
 /// One step of the real robot (`drive`), as it happens.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -92,14 +103,120 @@ impl StepJson {
     }
 }
 
+/// One robot of a team as the page draws it, a JSON array: `[x_mm, y_mm, heading_deg, hit]`
+/// (hit: 1 in contact, else 0; 1 decimal), then, for the first [`RAYED_ROBOTS`], its ray
+/// lengths (mm, sensor by sensor, cut by the world and by the other robots' bodies) and its
+/// 8 readings.
+#[derive(Debug)]
+struct MemberJson {
+    pose: [f64; 3],
+    hit: bool,
+    rays: Option<(Vec<f32>, [u16; IR_COUNT])>,
+}
+
+impl Serialize for MemberJson {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut seq = s.serialize_seq(Some(if self.rays.is_some() { 6 } else { 4 }))?;
+        for v in self.pose {
+            seq.serialize_element(&v)?;
+        }
+        seq.serialize_element(&u8::from(self.hit))?;
+        if let Some((rays, ir)) = &self.rays {
+            seq.serialize_element(rays)?;
+            seq.serialize_element(ir)?;
+        }
+        seq.end()
+    }
+}
+
+/// A team at one step: the step (the latest of its robots': a halted robot keeps its last)
+/// and every robot, robot 0 first.
+#[derive(Debug, Serialize)]
+struct TeamJson {
+    step: u64,
+    robots: Vec<MemberJson>,
+}
+
+impl TeamJson {
+    fn new(robots: &[StepRecord], rays: Option<&RayCaster>) -> Self {
+        let poses: Vec<Pose> = robots.iter().map(|r| r.pose).collect();
+        let members = robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| MemberJson {
+                pose: [round(r.pose.x_mm, 1), round(r.pose.y_mm, 1), round(r.pose.heading_rad.to_degrees(), 1)],
+                hit: r.hit,
+                rays: rays.filter(|_| i < RAYED_ROBOTS).map(|c| (rays_among(c, &poses, i), r.proximity)),
+            })
+            .collect();
+        Self { step: robots.iter().map(|r| r.step).max().unwrap_or(0), robots: members }
+    }
+}
+
+/// Robot `i`'s ray lengths among `poses` (mm, 1 decimal, sensor by sensor): each cut by the
+/// world (the caster's), then by the nearest other robot's body in its way, a disc as the
+/// team's sensors see it.
+fn rays_among(caster: &RayCaster, poses: &[Pose], i: usize) -> Vec<f32> {
+    let segments = caster.segments_mm(&poses[i]);
+    if segments.is_empty() {
+        return caster.lengths_mm(&poses[i]).to_vec();
+    }
+    let radius_mm = f64::from(caster.body().radius_mm());
+    let reach_mm = 2.0 * radius_mm + f64::from(caster.range_mm());
+    let me = poses[i];
+    let near: Vec<(f64, f64)> = poses
+        .iter()
+        .enumerate()
+        .filter(|&(k, p)| k != i && (p.x_mm - me.x_mm).hypot(p.y_mm - me.y_mm) < reach_mm)
+        .map(|(_, p)| (p.x_mm, p.y_mm))
+        .collect();
+    segments
+        .iter()
+        .map(|&[x0, y0, x1, y1]| {
+            let (x0, y0) = (f64::from(x0), f64::from(y0));
+            let (dx, dy) = (f64::from(x1) - x0, f64::from(y1) - y0);
+            let length = dx.hypot(dy);
+            let mut cut = length;
+            if length > 0.0 {
+                let (ux, uy) = (dx / length, dy / length);
+                for &(cx, cy) in &near {
+                    cut = cut.min(ray_to_disc(x0 - cx, y0 - cy, ux, uy, radius_mm).unwrap_or(cut));
+                }
+            }
+            round(cut, 1) as f32
+        })
+        .collect()
+}
+
+/// How far a ray from `(ox, oy)` (relative to a disc's centre) along the unit `(ux, uy)`
+/// goes before it meets the disc of `radius`: 0 from inside it, `None` if it misses.
+fn ray_to_disc(ox: f64, oy: f64, ux: f64, uy: f64, radius: f64) -> Option<f64> {
+    let c = ox * ox + oy * oy - radius * radius;
+    if c <= 0.0 {
+        return Some(0.0);
+    }
+    let b = ox * ux + oy * uy;
+    let d = b * b - c;
+    (b < 0.0 && d >= 0.0).then(|| -b - d.sqrt())
+}
+
 /// The messages of the WebSocket, each a JSON object whose `type` says which.
 #[derive(Debug, Serialize)]
 #[serde(tag = "type", rename_all = "lowercase")]
 enum Message<'a> {
-    /// The robot now.
-    Live { now: StepJson },
-    /// A whole episode to animate.
-    Replay { label: &'a str, steps: Vec<StepJson> },
+    /// The robot now (robot 0 of a team), and a team's every robot.
+    Live {
+        now: StepJson,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        team: Option<TeamJson>,
+    },
+    /// A whole episode to animate: robot 0's steps, and a team's every robot step by step.
+    Replay {
+        label: &'a str,
+        steps: Vec<StepJson>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        team: Option<Vec<TeamJson>>,
+    },
     /// The fitness curves: `[generation, best, mean, champion]` per generation.
     Gens { rows: Vec<(u32, f64, f64, Option<f64>)> },
     /// The real robot's step.
@@ -126,14 +243,27 @@ impl Message<'_> {
     }
 }
 
-/// `{"type":"live", ...}`: the robot now (`sim`, `run`, `fake-khepera`).
-pub fn live_json(r: &StepRecord, rays: Option<&RayCaster>) -> String {
-    Message::Live { now: StepJson::new(r, rays) }.json()
+/// `{"type":"live","now":{...}}`: the robots now (`sim`, `run`, `fake-khepera`), robot 0
+/// first: `now` is robot 0's step (pose, readings, wheels, contact, zone visits, rays); with
+/// more than one robot, `"team":{"step":S,"robots":[[x,y,h,hit(,rays,ir)],...]}` too (see
+/// [`RAYED_ROBOTS`]). Nothing to show (no robot): `None`.
+pub fn live_json(robots: &[StepRecord], rays: Option<&RayCaster>) -> Option<String> {
+    let first = robots.first()?;
+    Some(Message::Live { now: StepJson::new(first, rays), team: team_json(robots, rays) }.json())
 }
 
-/// `{"type":"replay", ...}`: a whole episode to animate (the current champion of `evolve`).
-pub fn replay_json(label: &str, records: &[StepRecord], rays: Option<&RayCaster>) -> String {
-    Message::Replay { label, steps: records.iter().map(|r| StepJson::new(r, rays)).collect() }.json()
+/// The `team` of a frame of more than one robot.
+fn team_json(robots: &[StepRecord], rays: Option<&RayCaster>) -> Option<TeamJson> {
+    (robots.len() > 1).then(|| TeamJson::new(robots, rays))
+}
+
+/// `{"type":"replay", ...}`: a whole episode to animate (the current champion of `evolve`),
+/// one frame a step, each every robot robot 0 first: `steps` are robot 0's, and a team's
+/// frames are in `team`, one per step (as in [`live_json`]).
+pub fn replay_json(label: &str, frames: &[Vec<StepRecord>], rays: Option<&RayCaster>) -> String {
+    let steps = frames.iter().filter_map(|f| f.first()).map(|r| StepJson::new(r, rays)).collect();
+    let team = frames.iter().any(|f| f.len() > 1).then(|| frames.iter().map(|f| TeamJson::new(f, rays)).collect());
+    Message::Replay { label, steps, team }.json()
 }
 
 /// `{"type":"gens", ...}`: the fitness curves so far, one `[generation, best, mean,
@@ -186,15 +316,84 @@ mod tests {
             zone_visits: 2,
             zones_entered: Vec::new(),
         };
-        let j = live_json(&r, None);
+        let j = live_json(std::slice::from_ref(&r), None);
         assert_eq!(
-            j,
+            j.as_deref().expect("a frame"),
             "{\"type\":\"live\",\"now\":{\"step\":3,\"time_s\":0.3,\"x\":null,\"y\":1.0,\"h\":28.65,\
              \"ir\":[1,2,3,4,5,6,7,8],\"l\":4,\"r\":-4,\"hit\":true,\"zones\":2}}"
         );
         let g = gens_json(&[GenPoint { generation: 1, best: 0.5, mean: 0.123456, champion: None }]);
         assert_eq!(g, "{\"type\":\"gens\",\"rows\":[[1,0.5,0.1235,null]]}");
         assert_eq!(stopping_json(), "{\"type\":\"stopping\"}");
-        assert!(replay_json("a</script>", &[r], None).contains("a\\u003c/script\\u003e"));
+        assert!(replay_json("a</script>", &[vec![r]], None).contains("a\\u003c/script\\u003e"));
+    }
+
+    fn at(x_mm: f64, hit: bool) -> StepRecord {
+        StepRecord {
+            step: 4,
+            hit,
+            zone_visits: 1,
+            ..StepRecord::start(Pose { x_mm, y_mm: 500.0, heading_rad: 0.0 }, [0, 0, 900, 0, 0, 0, 0, 0])
+        }
+    }
+
+    #[test]
+    fn a_team_frame_carries_every_robot_and_robot_0_as_a_lone_frame_does() {
+        let world = crate::world::parse_bytes("t.world", b"arena 1000 1000\n").expect("world").0;
+        let body = crate::sim::Body::new(crate::sim::Model::KheperaII);
+        let gap_mm = 20.0;
+        let ahead = 300.0 + 2.0 * f64::from(body.radius_mm()) + gap_mm;
+        let caster = RayCaster::new(&world, body, 50.0);
+        // Robot 1 right ahead of robot 0, robot 2 far off and in contact.
+        let team = [at(300.0, false), at(ahead, false), at(800.0, true)];
+        let parse = |j: Option<String>| serde_json::from_str::<serde_json::Value>(&j.expect("a frame")).expect("JSON");
+        let frame = parse(live_json(&team, Some(&caster)));
+        let lone = parse(live_json(&team[..1], Some(&caster)));
+        assert_eq!(frame["now"], lone["now"], "robot 0 as alone");
+        assert!(lone.get("team").is_none(), "a lone robot's frame is unchanged");
+        assert_eq!(frame["team"]["step"], 4);
+        let robots = frame["team"]["robots"].as_array().expect("robots");
+        assert_eq!(robots.len(), 3);
+        assert_eq!(robots[2].as_array().expect("robot 2")[..4], [800.0, 500.0, 0.0, 1.0]);
+        assert_eq!(robots[0][3], 0);
+        for r in robots {
+            assert_eq!(r[4].as_array().expect("rays").len(), DRAWN_RAYS);
+            assert_eq!(r[5], serde_json::json!([0, 0, 900, 0, 0, 0, 0, 0]));
+        }
+        // Robot 0's front rays stop at robot 1's body, which the world's caster alone
+        // does not see; its back rays and robot 2's reach the full 50 mm.
+        let middle = crate::sim::sensor::RAYS / 2;
+        let ray =
+            |robot: usize, k: usize| robots[robot][4][k * crate::sim::sensor::RAYS + middle].as_f64().expect("ray");
+        for k in [2, 3] {
+            assert!(ray(0, k) > gap_mm - 5.0 && ray(0, k) < gap_mm + 5.0, "sensor {k}: {}", ray(0, k));
+            assert_eq!(lone["now"]["rays"][k * crate::sim::sensor::RAYS + middle], 50.0);
+        }
+        assert_eq!((ray(0, 6), ray(2, 2)), (50.0, 50.0));
+        // Robot 1 sees robot 0 behind it.
+        assert!(ray(1, 6) < 30.0, "{}", ray(1, 6));
+    }
+
+    #[test]
+    fn a_swarm_frame_carries_rays_for_its_first_robots_only() {
+        let swarm: Vec<StepRecord> = (0..RAYED_ROBOTS + 2).map(|i| at(i as f64, false)).collect();
+        let world = crate::world::parse_bytes("t.world", b"arena 1000 1000\n").expect("world").0;
+        let caster = RayCaster::new(&world, crate::sim::Body::new(crate::sim::Model::KheperaII), 50.0);
+        let frame: serde_json::Value =
+            serde_json::from_str(&live_json(&swarm, Some(&caster)).expect("a frame")).expect("JSON");
+        let lengths: Vec<usize> = frame["team"]["robots"]
+            .as_array()
+            .expect("robots")
+            .iter()
+            .map(|r| r.as_array().expect("robot").len())
+            .collect();
+        assert_eq!(lengths, [[6].repeat(RAYED_ROBOTS), vec![4, 4]].concat());
+        let replay: serde_json::Value =
+            serde_json::from_str(&replay_json("t", &[swarm[..2].to_vec(), swarm[..2].to_vec()], None)).expect("JSON");
+        assert_eq!(
+            (replay["steps"].as_array().map(Vec::len), replay["team"].as_array().map(Vec::len)),
+            (Some(2), Some(2))
+        );
+        assert_eq!(replay["team"][1]["robots"][1].as_array().map(Vec::len), Some(4), "no caster, no rays");
     }
 }

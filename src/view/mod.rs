@@ -11,6 +11,13 @@
 //!   [`FRAMES_PER_S`] times a second, and nothing is built while no viewer is connected
 //!   (the fitness curves are kept, so a late viewer sees them whole). Rays are cast on the
 //!   view's thread, from the pose.
+//! * **A team** is shown whole: a frame is every robot at one step ([`TeamSteps`] gathers
+//!   them as a team's episode shows them robot by robot), each robot in its colour (the
+//!   pictures' [`PATH_COLOURS`](crate::render::world::PATH_COLOURS)), with its trail,
+//!   contact and, for the first [`RAYED_ROBOTS`], its rays; the panel shows robot 0's
+//!   readings. The page draws the team as a few SVG paths (a path per colour, not an
+//!   element per robot) and shortens the trails as the team grows, so a swarm of a
+//!   thousand stays fluid.
 //! * **Security.** The server listens on loopback unless an address is given. Every request
 //!   but the page's script, style and icon needs the random 128-bit token of the printed URL
 //!   (else 403); a WebSocket upgrade whose `Origin` is not the page's own is refused (403),
@@ -32,7 +39,7 @@ use std::time::{Duration, Instant};
 
 use tokio::sync::watch;
 
-pub use frame::{DriveFrame, GenPoint, RayCaster};
+pub use frame::{DriveFrame, GenPoint, RAYED_ROBOTS, RayCaster};
 pub use page::{Page, Scenery};
 
 use crate::sim::episode::StepRecord;
@@ -65,8 +72,8 @@ pub fn parse_addr(text: &str) -> Result<SocketAddr, String> {
 /// The latest of each kind of frame, shared by the publishers and the connections.
 #[derive(Debug)]
 struct Hub {
-    /// The robot now (a simulated step).
-    live: watch::Sender<Option<StepRecord>>,
+    /// The robots now (a simulated step), robot 0 first.
+    live: watch::Sender<Option<Arc<[StepRecord]>>>,
     /// The real robot now.
     drive: watch::Sender<Option<DriveFrame>>,
     /// The fitness curves so far.
@@ -82,8 +89,8 @@ struct Hub {
 struct Champion {
     /// What the page says about it.
     label: String,
-    /// Its steps, from the start (step 0).
-    records: Vec<StepRecord>,
+    /// Its frames, from the start (step 0): every robot at each step, robot 0 first.
+    frames: Vec<Vec<StepRecord>>,
 }
 
 /// A running view server. Dropping it stops serving (the process usually just ends).
@@ -194,16 +201,17 @@ impl Publisher {
         true
     }
 
-    /// The simulated robot's step; dropped unless a frame is due.
-    pub fn step(&mut self, r: &StepRecord) {
+    /// The simulated robots' step, robot 0 first (one robot, or a team's every robot);
+    /// dropped unless a frame is due.
+    pub fn step(&mut self, robots: &[StepRecord]) {
         if self.due() {
-            self.hub.live.send_replace(Some(r.clone()));
+            self.hub.live.send_replace(Some(robots.into()));
         }
     }
 
-    /// The simulated robot's last step: always kept, so a page shows how a run ended.
-    pub fn last_step(&mut self, r: &StepRecord) {
-        self.hub.live.send_replace(Some(r.clone()));
+    /// The simulated robots' last step: always kept, so a page shows how a run ended.
+    pub fn last_step(&mut self, robots: &[StepRecord]) {
+        self.hub.live.send_replace(Some(robots.into()));
     }
 
     /// The real robot's step; dropped unless a frame is due.
@@ -218,9 +226,42 @@ impl Publisher {
         self.hub.gens.send_modify(|v| v.push(p));
     }
 
-    /// The episode of the current champion, to replay in the world.
-    pub fn champion(&mut self, label: String, records: Vec<StepRecord>) {
-        self.hub.champion.send_replace(Some(Arc::new(Champion { label, records })));
+    /// The episode of the current champion, to replay in the world: its frames, each
+    /// every robot at one step (robot 0 first), from step 0.
+    pub fn champion(&mut self, label: String, frames: Vec<Vec<StepRecord>>) {
+        self.hub.champion.send_replace(Some(Arc::new(Champion { label, frames })));
+    }
+}
+
+/// A team's steps gathered into frames: a team's episode shows its steps robot by robot
+/// (`run_team_episode`), and a halted robot's not at all; a frame is every robot's latest
+/// step, robot 0 first, so a halted robot stays where it stopped.
+#[derive(Debug, Default)]
+pub struct TeamSteps {
+    /// Each robot's latest step, robot 0 first (empty until the start is shown).
+    latest: Vec<StepRecord>,
+    /// The step being shown.
+    step: u64,
+}
+
+impl TeamSteps {
+    /// Robot `i`'s step `r` (each robot's step 0 comes first, in order). The first step of
+    /// a new step number completes the frame of the one before: `complete` is given it.
+    pub fn observe(&mut self, i: usize, r: &StepRecord, complete: impl FnOnce(&[StepRecord])) {
+        if r.step != self.step {
+            complete(&self.latest);
+            self.step = r.step;
+        }
+        match self.latest.get_mut(i) {
+            Some(s) => s.clone_from(r),
+            None => self.latest.push(r.clone()),
+        }
+    }
+
+    /// The frame of the latest step (empty before any step): the last one, once the episode
+    /// has ended.
+    pub fn latest(&self) -> &[StepRecord] {
+        &self.latest
     }
 }
 
@@ -236,5 +277,23 @@ mod tests {
         assert_eq!(parse_addr("[::1]:9").expect("v6"), "[::1]:9".parse().expect("addr"));
         assert_eq!(parse_addr("::1").expect("v6 ip"), "[::1]:0".parse().expect("addr"));
         assert!(parse_addr("localhost:x").is_err());
+    }
+
+    #[test]
+    fn a_team_frame_keeps_a_halted_robot_where_it_stopped() {
+        let at = |step, x_mm| StepRecord {
+            pose: crate::sim::Pose { x_mm, y_mm: 0.0, heading_rad: 0.0 },
+            step,
+            ..StepRecord::start(crate::sim::Pose { x_mm: 0.0, y_mm: 0.0, heading_rad: 0.0 }, [0; 8])
+        };
+        let mut team = TeamSteps::default();
+        let mut frames: Vec<Vec<(u64, f64)>> = Vec::new();
+        let mut keep = |f: &[StepRecord]| frames.push(f.iter().map(|r| (r.step, r.pose.x_mm)).collect());
+        // Robot 1 halts after step 1: step 2 shows robot 0 alone.
+        for (i, r) in [(0, at(0, 0.0)), (1, at(0, 10.0)), (0, at(1, 1.0)), (1, at(1, 11.0)), (0, at(2, 2.0))] {
+            team.observe(i, &r, &mut keep);
+        }
+        keep(team.latest());
+        assert_eq!(frames, [vec![(0, 0.0), (0, 10.0)], vec![(1, 1.0), (1, 11.0)], vec![(2, 2.0), (1, 11.0)]]);
     }
 }

@@ -3,6 +3,12 @@
 //! wheels, step and time, zone visits, the fitness curves of an evolution, and STOP for the
 //! real robot. Pure.
 //!
+//! A team is drawn by a layer of its own (`#team`, shown by the first team frame instead of
+//! the lone robot's `#robot`): one path per colour for the bodies and one for the trails,
+//! four for the rays (by reading, as the lone robot's are shaded), one for the heading
+//! marks and one for the contacts, each holding every robot of its kind, so a frame of a
+//! thousand robots sets a score of attributes, not thousands of elements.
+//!
 //! The HTML, script and style are files in `src/view/page/` (`index.html` with its pieces
 //! `stop.html` and `fitness.html`, `app.js`, `style.css`), built into the program: the
 //! server serves the page, its script and its style at three addresses of its own, so its
@@ -15,7 +21,7 @@ use super::frame::RayCaster;
 use crate::render::PictureOptions;
 use crate::render::replay::{SENSOR_BARS_CSS, push_sensor_bars, script_json};
 use crate::render::svg::{Svg, attrs, escape, num};
-use crate::render::world::{Frame, draw_all, layout};
+use crate::render::world::{Frame, PATH_COLOURS, draw_all, layout};
 use crate::robot::IR_COUNT;
 use crate::sim::Body;
 use crate::sim::sensor::RAYS;
@@ -90,6 +96,10 @@ struct PageData {
     /// Each sensor's place in the robot frame, mm, and the direction it faces, radians:
     /// `[x_mm, y_mm, direction_rad]`.
     sensors: [[f32; 3]; IR_COUNT],
+    /// The body's radius, mm.
+    radius_mm: f32,
+    /// The colours of a team's robots, robot `i` in `colours[i % len]` (the pictures').
+    colours: &'static [&'static str],
 }
 
 /// `template` with each `{{name}}` replaced by its value in `values` (and an unknown name by
@@ -143,6 +153,7 @@ impl Page {
                 let l = layout(world, 0, &opts);
                 let mut svg = Svg::new(l.width_px, l.height_px, false);
                 draw_all(&mut svg, world, &[], &opts, &l, false);
+                draw_team(&mut svg);
                 draw_robot(&mut svg, &l.frame, body, *range_mm);
                 (svg.finish(), l.frame, *range_mm)
             }
@@ -172,6 +183,8 @@ impl Page {
             range_mm,
             offsets: offsets_rad,
             sensors: body.sensors.map(|s| [s.position.x, s.position.y, s.direction_rad]),
+            radius_mm: body.radius_mm(),
+            colours: &PATH_COLOURS,
         };
         let mut bars = String::new();
         push_sensor_bars(&mut bars);
@@ -187,6 +200,43 @@ impl Page {
             ],
         )
     }
+}
+
+/// Opacity of a team's rays by their sensor's reading: up to a quarter of the range (0..=1023)
+/// in the first path, and so on (the lone robot's rays go from 0.3 to 1 smoothly).
+const TEAM_RAY_OPACITY: [&str; 4] = ["0.3", "0.5", "0.75", "1"];
+
+/// A team's layer, hidden until the first team frame: empty paths the script fills with
+/// every robot (see the module documentation), trails under rays under bodies.
+fn draw_team(svg: &mut Svg) {
+    svg.open("g", &attrs!["id" => "team", "visibility" => "hidden"]);
+    for (c, colour) in PATH_COLOURS.iter().enumerate() {
+        svg.leaf(
+            "path",
+            &attrs!["id" => format!("team-trail-{c}"), "class" => "team-trail", "d" => "", "fill" => "none",
+                "stroke" => *colour, "stroke-opacity" => "0.5", "stroke-width" => 1.5, "stroke-linejoin" => "round"],
+        );
+    }
+    for (b, opacity) in TEAM_RAY_OPACITY.iter().enumerate() {
+        svg.leaf(
+            "path",
+            &attrs!["id" => format!("team-rays-{b}"), "class" => "team-rays", "d" => "", "stroke" => "#e0201b",
+                "stroke-opacity" => *opacity, "stroke-width" => 1.0, "stroke-linecap" => "round"],
+        );
+    }
+    for (c, colour) in PATH_COLOURS.iter().enumerate() {
+        svg.leaf(
+            "path",
+            &attrs!["id" => format!("team-body-{c}"), "class" => "team-body", "d" => "", "fill" => *colour,
+                "fill-opacity" => "0.35", "stroke" => *colour, "stroke-width" => 1.5],
+        );
+    }
+    svg.leaf(
+        "path",
+        &attrs!["id" => "team-hit", "d" => "", "fill" => "none", "stroke" => "#e0201b", "stroke-width" => 2.0],
+    );
+    svg.leaf("path", &attrs!["id" => "team-heading", "d" => "", "stroke" => "#222222", "stroke-width" => 1.5]);
+    svg.close();
 }
 
 /// The robot at the origin in its own frame, hidden until the first frame (the script moves

@@ -244,7 +244,7 @@ async fn viewer(mut socket: WebSocket, st: Shared) {
             r = live.changed() => {
                 if r.is_err() { break }
                 let now = live.borrow_and_update().clone();
-                now.map(|r| live_json(&r, caster))
+                now.and_then(|r| live_json(&r, caster))
             }
             r = drive.changed() => {
                 if r.is_err() { break }
@@ -259,7 +259,7 @@ async fn viewer(mut socket: WebSocket, st: Shared) {
             r = champion.changed() => {
                 if r.is_err() { break }
                 let c = champion.borrow_and_update().clone();
-                c.map(|c| replay_json(&c.label, &c.records, caster))
+                c.map(|c| replay_json(&c.label, &c.frames, caster))
             }
             m = socket.recv() => match m {
                 Some(Ok(Message::Text(t))) => {

@@ -50,23 +50,87 @@
       "\nwheels: left " + s.l + ", right " + s.r + " units" +
       "\nzone visits " + s.zones + (s.hit ? "   CONTACT" : "");
   }
+  // A team: every robot of a frame's `team`, in a few paths for them all (see page.rs).
+  var teamEl = document.getElementById("team"), C = D.colours, NC = C.length, R = D.radius_mm * S;
+  function byId(prefix, n) { var a = []; for (var i = 0; i < n; i++) a.push(document.getElementById(prefix + i)); return a; }
+  var teamBodies = byId("team-body-", NC), teamTrailEls = byId("team-trail-", NC), teamRayEls = byId("team-rays-", 4);
+  var teamHit = document.getElementById("team-hit"), teamHeading = document.getElementById("team-heading");
+  // Points kept by all the trails together: 600 each for a few robots, fewer for a swarm.
+  var TEAM_TRAIL_POINTS = 24000, teamTrails = [], teamStep = -1;
+  function f1(v) { return v.toFixed(1); }
+  function circle(x, y) {
+    var r = R.toFixed(2), d = (2 * R).toFixed(2);
+    return "M" + f1(x - R) + " " + f1(y) + "a" + r + " " + r + " 0 1 0 " + d + " 0a" + r + " " + r + " 0 1 0 -" + d + " 0";
+  }
+  // Robot m's rays (its lengths m[4] and readings m[5]) into `rays`, by reading.
+  function memberRays(m, x, y, a, rays) {
+    var ca = Math.cos(a), sa = Math.sin(a);
+    for (var k = 0; k < 8; k++) {
+      var s = D.sensors[k], ox = x + S * (ca * s[0] - sa * s[1]), oy = y - S * (sa * s[0] + ca * s[1]);
+      var into = rays[Math.min(3, Math.floor(4 * m[5][k] / 1024))];
+      for (var j = 0; j < NR; j++) {
+        var d = a + s[2] + D.offsets[j], l = m[4][k * NR + j] * S;
+        into.push("M" + f1(ox) + " " + f1(oy) + "L" + f1(ox + l * Math.cos(d)) + " " + f1(oy - l * Math.sin(d)));
+      }
+    }
+  }
+  function drawTeam(t) {
+    if (t.step < teamStep) teamTrails = [];
+    teamStep = t.step;
+    robot.setAttribute("visibility", "hidden");
+    teamEl.setAttribute("visibility", "visible");
+    var n = t.robots.length, keep = Math.max(10, Math.min(600, Math.floor(TEAM_TRAIL_POINTS / n)));
+    var bodies = [], trails = [], rays = [[], [], [], []], hits = [], heads = [];
+    for (var c = 0; c < NC; c++) { bodies.push([]); trails.push([]); }
+    for (var i = 0; i < n; i++) {
+      var m = t.robots[i];
+      if (m[0] === null || m[1] === null || m[2] === null) continue;
+      var x = X(m[0]), y = Y(m[1]), a = m[2] * Math.PI / 180, o = circle(x, y);
+      bodies[i % NC].push(o);
+      if (m[3]) hits.push(o);
+      heads.push("M" + f1(x) + " " + f1(y) + "l" + f1(R * Math.cos(a)) + " " + f1(-R * Math.sin(a)));
+      var tr = teamTrails[i] || (teamTrails[i] = []), p = f1(x) + " " + f1(y);
+      if (tr[tr.length - 1] !== p) tr.push(p);
+      if (tr.length > keep) tr.splice(0, tr.length - keep);
+      if (tr.length > 1) trails[i % NC].push("M" + tr.join("L"));
+      if (m.length > 5) memberRays(m, x, y, a, rays);
+    }
+    for (c = 0; c < NC; c++) {
+      teamBodies[c].setAttribute("d", bodies[c].join(""));
+      teamTrailEls[c].setAttribute("d", trails[c].join(""));
+    }
+    for (var b = 0; b < 4; b++) teamRayEls[b].setAttribute("d", rays[b].join(""));
+    teamHit.setAttribute("d", hits.join(""));
+    teamHeading.setAttribute("d", heads.join(""));
+    return hits.length;
+  }
+  // A frame: the team if there is one (the panel shows robot 0), else the lone robot.
+  function show(s, t, what) {
+    if (!t) {
+      place(s, true);
+      readout.textContent = stepText(s, what);
+      return;
+    }
+    var hit = drawTeam(t);
+    bars(s.ir);
+    readout.textContent = (what ? what + "\n" : "") + t.robots.length + " robots, step " + t.step + ": " + hit +
+      " in contact\nrobot 0 (the readings below):\n" + stepText(s, null);
+  }
   var lastStep = -1;
-  function live(s) {
-    if (s.step < lastStep) trailPts = [];
-    lastStep = s.step;
-    place(s, true);
-    readout.textContent = stepText(s, null);
+  function live(m) {
+    if (m.now.step < lastStep) trailPts = [];
+    lastStep = m.now.step;
+    show(m.now, m.team, null);
   }
   // The champion's episode, replayed at 10 steps per second, over and over.
   var replay = null, ri = 0, timer = null;
   function startReplay(m) {
-    replay = m; ri = 0; trailPts = [];
+    replay = m; ri = 0; trailPts = []; teamTrails = [];
     if (timer === null) timer = setInterval(function () {
       if (!replay || replay.steps.length === 0) return;
-      if (ri >= replay.steps.length) { ri = 0; trailPts = []; }
-      var s = replay.steps[ri++];
-      place(s, true);
-      readout.textContent = stepText(s, replay.label);
+      if (ri >= replay.steps.length) { ri = 0; trailPts = []; teamTrails = []; }
+      show(replay.steps[ri], replay.team ? replay.team[ri] : null, replay.label);
+      ri++;
     }, 100);
   }
   function gens(rows) {
@@ -115,7 +179,7 @@
     ws.onopen = function () { setStatus("live", "live"); };
     ws.onmessage = function (e) {
       var m = JSON.parse(e.data);
-      if (m.type === "live") live(m.now);
+      if (m.type === "live") live(m);
       else if (m.type === "replay") startReplay(m);
       else if (m.type === "gens") gens(m.rows);
       else if (m.type === "drive") drive(m);
