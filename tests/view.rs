@@ -160,6 +160,35 @@ fn a_watched_sim_gives_the_same_results_and_streams_the_robot() {
     assert_eq!(results(&String::from_utf8_lossy(&plain.stdout)), results(&viewed.stdout()));
 }
 
+/// `sim --robots 3 --view --realtime` streams the whole team (robot 0 as `now`, every robot
+/// in `team`) at 100 ms a step, as a lone robot's; `run --robots 2 --view` its team of two.
+#[test]
+fn a_watched_team_streams_every_robot_at_the_robots_pace() {
+    let dir = scratch("team");
+    std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
+    let world = world_path("avoid-walls.world").display().to_string();
+    for (command, robots) in [
+        (vec!["sim", &world, "--robots", "3", "--steps", "12"], 3),
+        (vec!["run", &world, "avoid.net", "--robots", "2", "--steps", "12"], 2),
+    ] {
+        let mut viewed = start_viewed(&[&command[..], &["--view", "--realtime"]].concat(), &dir);
+        let began = Instant::now();
+        let got = frames(viewed.view.addr, &viewed.view.token, 3);
+        let status = viewed.child.wait_timeout(Duration::from_secs(20)).expect("the run ends");
+        assert!(status.success(), "{}", viewed.stderr());
+        assert!(began.elapsed() >= Duration::from_millis(1000), "{}: --realtime: 12 steps take 1.2 s", command[0]);
+        assert_eq!(got.len(), 3, "{got:?}");
+        for m in &got {
+            let v: serde_json::Value = serde_json::from_str(m).expect("JSON");
+            let team = v["team"]["robots"].as_array().unwrap_or_else(|| panic!("no team: {m}"));
+            assert_eq!((v["type"].as_str(), team.len()), (Some("live"), robots), "{m}");
+            let x = v["now"]["x"].as_f64().expect("x");
+            assert!((team[0][0].as_f64().expect("x") - x).abs() < 0.06, "robot 0 is `now`: {m}");
+            assert!(team.iter().all(|r| r.as_array().is_some_and(|r| r.len() == 6)), "each with rays: {m}");
+        }
+    }
+}
+
 /// `evolve --view` with a page watching (so the best network is replayed for it) writes the
 /// same networks, checkpoint and log (but for the timing column) as `evolve` alone.
 #[test]

@@ -1,9 +1,11 @@
 //! The live view in a real browser: headless Chromium (Debian's `chromium` and
 //! `chromium-driver` packages) driven by chromedriver over WebDriver (plain HTTP + JSON).
 //! In a 1280×900 window, it opens the view of a `sim` run in the maze and sees the drawn
-//! robot move between frames, then the view of an `evolve` (the fitness curves labelled with
-//! the run's best), each page within the window, keeping screenshots
-//! (`target/view-browser/sim.png`, `evolve.png`), then presses STOP on the view of a `drive`
+//! robot move between frames, then of a `sim --robots 3` (three robots drawn, in three
+//! colours, moving), then the view of an `evolve` (the fitness curves labelled with the
+//! run's best) and of an `evolve --robots 2` (its champion replayed as a team of two), each
+//! page within the window, keeping screenshots (`target/view-browser/sim.png`,
+//! `sim-team.png`, `evolve.png`, `evolve-team.png`), then presses STOP on the view of a `drive`
 //! against a fake robot on a pty: the fake receives `D,0,0`, drive exits as after Ctrl-C, and
 //! the button says the run ended.
 //!
@@ -227,9 +229,27 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
     assert_ne!(first, second, "the robot's drawn position changes between frames");
     let readout = browser.script("return document.getElementById('readout').textContent");
     assert!(readout.as_str().is_some_and(|t| t.starts_with("step ")), "{readout}");
-    fits_the_window(&browser, "sim");
+    fits_the_window(&browser, "sim", "body");
     browser.screenshot(&artefacts().join("sim.png"));
     let _ = sim.child.0.kill();
+
+    // sim --robots 3: three robots drawn, each in its colour, moving; the lone robot hidden.
+    let mut team = start_viewed(&["sim", &world, "--robots", "3", "--steps", "600", "--realtime", "--view"], &dir);
+    browser.open(&team.view.url);
+    browser.wait_for(&format!("return {DRAWN_ROBOTS}[0] === 3"), "3 robots drawn");
+    let drawn = browser.script(&format!("return {DRAWN_ROBOTS}"));
+    assert_eq!(drawn[1], 3, "each robot in a colour of its own: {drawn}");
+    let hidden = browser.script("return document.getElementById('robot').getAttribute('visibility')");
+    assert_eq!(hidden.as_str(), Some("hidden"), "the lone robot is not drawn over the team");
+    let bodies = format!("return {DRAWN_ROBOTS}[2]");
+    let first = browser.script(&bodies);
+    std::thread::sleep(Duration::from_millis(700));
+    assert_ne!(first, browser.script(&bodies), "the team moves between frames");
+    let readout = browser.script("return document.getElementById('readout').textContent");
+    assert!(readout.as_str().is_some_and(|t| t.starts_with("3 robots, step ")), "{readout}");
+    fits_the_window(&browser, "sim --robots 3", "team");
+    browser.screenshot(&artefacts().join("sim-team.png"));
+    let _ = team.child.0.kill();
 
     // evolve: the world, readings and fitness curves all in the window; the curves' label
     // is the best fitness of the run.
@@ -258,13 +278,41 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
     let best = log.lines().skip(1).filter_map(|l| l.split(',').nth(1)?.parse::<f64>().ok()).fold(f64::MIN, f64::max);
     let label = browser.script("return document.getElementById('fit-top').textContent");
     assert_eq!(label.as_str(), Some(format!("best {best:.4}").as_str()), "{log}");
-    fits_the_window(&browser, "evolve");
+    fits_the_window(&browser, "evolve", "body");
     let fitness_bottom = browser.script("return document.getElementById('fit-readout').getBoundingClientRect().bottom");
     assert!(
         fitness_bottom.as_f64().is_some_and(|b| b > 0.0 && b <= 900.0),
         "fitness below the window: {fitness_bottom}"
     );
     browser.screenshot(&artefacts().join("evolve.png"));
+
+    // evolve --robots 2: the best network is replayed as the team it was evaluated as.
+    let mut evolve = start_viewed(
+        &[
+            "evolve",
+            &evolve_world,
+            "--robots",
+            "2",
+            "--population",
+            "8",
+            "--generations",
+            "3",
+            "--steps",
+            "60",
+            "--out",
+            "ev-team",
+            "--view",
+        ],
+        &dir,
+    );
+    browser.open(&evolve.view.url);
+    browser.wait_for(&format!("return {DRAWN_ROBOTS}[0] === 2"), "the replayed team of 2");
+    let status = evolve.child.wait_timeout(Duration::from_secs(60)).expect("evolve ends");
+    assert!(status.success(), "{}", evolve.stderr());
+    let readout = browser.script("return document.getElementById('readout').textContent");
+    assert!(readout.as_str().is_some_and(|t| t.starts_with("best network: ") && t.contains("2 robots")), "{readout}");
+    fits_the_window(&browser, "evolve --robots 2", "team");
+    browser.screenshot(&artefacts().join("evolve-team.png"));
 
     // drive against a fake robot: STOP.
     std::fs::write(dir.join("avoid.net"), AVOIDER_NET).expect("net");
@@ -292,9 +340,17 @@ fn the_browser_sees_the_robot_move_and_stop_stops_the_real_robot() {
     assert_eq!(button, json!(["STOPPED: RUN ENDED", true]));
 }
 
+/// What the page draws of a team: `[robots drawn, colours used, the bodies' path data]` (a
+/// robot is a circle, one `M` in its colour's body path).
+const DRAWN_ROBOTS: &str = "(function () { var n = 0, c = 0, d = ''; \
+     document.querySelectorAll('#team .team-body').forEach(function (p) { \
+       var k = (p.getAttribute('d').match(/M/g) || []).length; n += k; c += k > 0 ? 1 : 0; d += p.getAttribute('d'); }); \
+     return [n, c, d]; })()";
+
 /// At 1280×900 the page needs no scrolling (world, readings and curves side by side), and the
-/// robot, once drawn, lies within the world's picture and the window.
-fn fits_the_window(browser: &Browser, page: &str) {
+/// robot (the element `robot`: `body`, or a team's layer `team`), once drawn, lies within the
+/// world's picture and the window.
+fn fits_the_window(browser: &Browser, page: &str, robot: &str) {
     let sizes = browser.script(
         "var e = document.documentElement; return [e.scrollHeight, window.innerHeight, e.scrollWidth, window.innerWidth]",
     );
@@ -305,11 +361,11 @@ fn fits_the_window(browser: &Browser, page: &str) {
     );
     let p: Vec<f64> = panel.as_array().expect("sizes").iter().filter_map(Value::as_f64).collect();
     assert!(p[0] <= p[1] && p[2] <= p[3], "{page}: the panel's content does not fit it: {panel}");
-    let inside = browser.script(
-        "var r = document.getElementById('body').getBoundingClientRect(); \
+    let inside = browser.script(&format!(
+        "var r = document.getElementById('{robot}').getBoundingClientRect(); \
          var w = document.querySelector('#view svg').getBoundingClientRect(); \
          return r.width > 0 && r.left >= w.left && r.right <= w.right && r.top >= w.top && r.bottom <= w.bottom \
-           && w.bottom <= window.innerHeight && w.right <= window.innerWidth",
-    );
+           && w.bottom <= window.innerHeight && w.right <= window.innerWidth"
+    ));
     assert_eq!(inside, Value::Bool(true), "{page}: the robot or the world is cut off");
 }
