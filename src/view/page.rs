@@ -207,35 +207,36 @@ impl Page {
 const TEAM_RAY_OPACITY: [&str; 4] = ["0.3", "0.5", "0.75", "1"];
 
 /// A team's layer, hidden until the first team frame: empty paths the script fills with
-/// every robot (see the module documentation), trails under rays under bodies.
+/// every robot (see the module documentation), trails under rays under bodies. The script
+/// writes whole tenths of a pixel: the layer is scaled by 0.1, its stroke widths by 10.
 fn draw_team(svg: &mut Svg) {
-    svg.open("g", &attrs!["id" => "team", "visibility" => "hidden"]);
+    svg.open("g", &attrs!["id" => "team", "visibility" => "hidden", "transform" => "scale(0.1)"]);
     for (c, colour) in PATH_COLOURS.iter().enumerate() {
         svg.leaf(
             "path",
             &attrs!["id" => format!("team-trail-{c}"), "class" => "team-trail", "d" => "", "fill" => "none",
-                "stroke" => *colour, "stroke-opacity" => "0.5", "stroke-width" => 1.5, "stroke-linejoin" => "round"],
+                "stroke" => *colour, "stroke-opacity" => "0.5", "stroke-width" => 15.0, "stroke-linejoin" => "round"],
         );
     }
     for (b, opacity) in TEAM_RAY_OPACITY.iter().enumerate() {
         svg.leaf(
             "path",
             &attrs!["id" => format!("team-rays-{b}"), "class" => "team-rays", "d" => "", "stroke" => "#e0201b",
-                "stroke-opacity" => *opacity, "stroke-width" => 1.0, "stroke-linecap" => "round"],
+                "stroke-opacity" => *opacity, "stroke-width" => 10.0, "stroke-linecap" => "round"],
         );
     }
     for (c, colour) in PATH_COLOURS.iter().enumerate() {
         svg.leaf(
             "path",
             &attrs!["id" => format!("team-body-{c}"), "class" => "team-body", "d" => "", "fill" => *colour,
-                "fill-opacity" => "0.35", "stroke" => *colour, "stroke-width" => 1.5],
+                "fill-opacity" => "0.35", "stroke" => *colour, "stroke-width" => 15.0],
         );
     }
     svg.leaf(
         "path",
-        &attrs!["id" => "team-hit", "d" => "", "fill" => "none", "stroke" => "#e0201b", "stroke-width" => 2.0],
+        &attrs!["id" => "team-hit", "d" => "", "fill" => "none", "stroke" => "#e0201b", "stroke-width" => 20.0],
     );
-    svg.leaf("path", &attrs!["id" => "team-heading", "d" => "", "stroke" => "#222222", "stroke-width" => 1.5]);
+    svg.leaf("path", &attrs!["id" => "team-heading", "d" => "", "stroke" => "#222222", "stroke-width" => 15.0]);
     svg.close();
 }
 
@@ -312,6 +313,7 @@ mod tests {
         }
         assert_eq!(html.matches("url(").count(), html.matches("url(#").count(), "only references within the page");
         assert!(html.contains("id=\"ray-7-4\"") && html.contains("id=\"fit-best\""));
+        assert!(html.contains("id=\"team-body-7\"") && html.contains("id=\"team-rays-3\""), "the team layer");
         assert!(!html.contains("{{"), "every piece filled in");
         for (css_js, needle) in [(style_css(), "url("), (APP_JS.to_string(), "http://")] {
             assert!(!css_js.contains(needle), "the style or script refers to something outside: {needle}");

@@ -56,12 +56,12 @@
   var teamBodies = byId("team-body-", NC), teamTrailEls = byId("team-trail-", NC), teamRayEls = byId("team-rays-", 4);
   var teamHit = document.getElementById("team-hit"), teamHeading = document.getElementById("team-heading");
   // Points kept by all the trails together: 600 each for a few robots, fewer for a swarm.
-  var TEAM_TRAIL_POINTS = 24000, teamTrails = [], teamStep = -1;
-  function f1(v) { return v.toFixed(1); }
-  function circle(x, y) {
-    var r = R.toFixed(2), d = (2 * R).toFixed(2);
-    return "M" + f1(x - R) + " " + f1(y) + "a" + r + " " + r + " 0 1 0 " + d + " 0a" + r + " " + r + " 0 1 0 -" + d + " 0";
-  }
+  var TEAM_TRAIL_POINTS = 12000, teamTrails = [], teamStep = -1;
+  // The team's paths are in tenths of a pixel (the layer is scaled by 0.1): whole numbers,
+  // which a swarm's thousands of coordinates a frame write much faster than decimals.
+  function f1(v) { return Math.round(v * 10); }
+  var RT = Math.max(1, f1(R)), ARC = "a" + RT + " " + RT + " 0 1 0 " + 2 * RT + " 0a" + RT + " " + RT + " 0 1 0 -" + 2 * RT + " 0";
+  function circle(x, y) { return "M" + (f1(x) - RT) + " " + f1(y) + ARC; }
   // Robot m's rays (its lengths m[4] and readings m[5]) into `rays`, by reading.
   function memberRays(m, x, y, a, rays) {
     var ca = Math.cos(a), sa = Math.sin(a);
@@ -116,11 +116,25 @@
     readout.textContent = (what ? what + "\n" : "") + t.robots.length + " robots, step " + t.step + ": " + hit +
       " in contact\nrobot 0 (the readings below):\n" + stepText(s, null);
   }
-  var lastStep = -1;
-  function live(m) {
+  // Drawing a frame of a large team takes a while: the page spends at most half its time
+  // drawing, keeping only the newest frame (unparsed) meanwhile, as the server sends only
+  // the newest to a slow page.
+  var lastStep = -1, pending = null, drawAt = 0, drawTimer = null;
+  function live(text) {
+    pending = text;
+    if (drawTimer !== null) return;
+    var wait = drawAt - performance.now();
+    if (wait > 0) drawTimer = setTimeout(drawPending, wait);
+    else drawPending();
+  }
+  function drawPending() {
+    drawTimer = null;
+    var t0 = performance.now(), m = JSON.parse(pending);
+    pending = null;
     if (m.now.step < lastStep) trailPts = [];
     lastStep = m.now.step;
     show(m.now, m.team, null);
+    drawAt = t0 + 2 * (performance.now() - t0);
   }
   // The champion's episode, replayed at 10 steps per second, over and over.
   var replay = null, ri = 0, timer = null;
@@ -178,9 +192,10 @@
     ws = new WebSocket((location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws" + location.search);
     ws.onopen = function () { setStatus("live", "live"); };
     ws.onmessage = function (e) {
+      // A live frame is parsed when it is drawn (see live).
+      if (e.data.lastIndexOf('{"type":"live"', 0) === 0) { live(e.data); return; }
       var m = JSON.parse(e.data);
-      if (m.type === "live") live(m);
-      else if (m.type === "replay") startReplay(m);
+      if (m.type === "replay") startReplay(m);
       else if (m.type === "gens") gens(m.rows);
       else if (m.type === "drive") drive(m);
       else if (m.type === "stopping") { setStatus("stopping the robot…", "gone"); if (stopButton) stopButton.disabled = true; }
