@@ -215,7 +215,7 @@ fn draw_team(svg: &mut Svg) {
         svg.leaf(
             "path",
             &attrs!["id" => format!("team-trail-{c}"), "class" => "team-trail", "d" => "", "fill" => "none",
-                "stroke" => *colour, "stroke-opacity" => "0.5", "stroke-width" => 15.0, "stroke-linejoin" => "round"],
+                "stroke" => *colour, "stroke-opacity" => "0.5", "stroke-width" => 15.0],
         );
     }
     for (b, opacity) in TEAM_RAY_OPACITY.iter().enumerate() {

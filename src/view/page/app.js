@@ -55,8 +55,10 @@
   function byId(prefix, n) { var a = []; for (var i = 0; i < n; i++) a.push(document.getElementById(prefix + i)); return a; }
   var teamBodies = byId("team-body-", NC), teamTrailEls = byId("team-trail-", NC), teamRayEls = byId("team-rays-", 4);
   var teamHit = document.getElementById("team-hit"), teamHeading = document.getElementById("team-heading");
-  // Points kept by all the trails together: 600 each for a few robots, fewer for a swarm.
-  var TEAM_TRAIL_POINTS = 12000, teamTrails = [], teamStep = -1;
+  // Points kept by all the trails together (600 each for a few robots, fewer for a swarm),
+  // a point every 2 px of the way (a swarm's robots are small and slow on the screen: its
+  // trails drawn frame by frame would be tangles of dots, slow to paint).
+  var TEAM_TRAIL_POINTS = 12000, TRAIL_STEP = 20, teamTrails = [], teamStep = -1;
   // The team's paths are in tenths of a pixel (the layer is scaled by 0.1): whole numbers,
   // which a swarm's thousands of coordinates a frame write much faster than decimals.
   function f1(v) { return Math.round(v * 10); }
@@ -89,10 +91,13 @@
       bodies[i % NC].push(o);
       if (m[3]) hits.push(o);
       heads.push("M" + f1(x) + " " + f1(y) + "l" + f1(R * Math.cos(a)) + " " + f1(-R * Math.sin(a)));
-      var tr = teamTrails[i] || (teamTrails[i] = []), p = f1(x) + " " + f1(y);
-      if (tr[tr.length - 1] !== p) tr.push(p);
-      if (tr.length > keep) tr.splice(0, tr.length - keep);
-      if (tr.length > 1) trails[i % NC].push("M" + tr.join("L"));
+      var tr = teamTrails[i] || (teamTrails[i] = { pts: [], x: 0, y: 0 }), tx = f1(x), ty = f1(y);
+      if (tr.pts.length === 0 || Math.abs(tx - tr.x) + Math.abs(ty - tr.y) >= TRAIL_STEP) {
+        tr.pts.push(tx + " " + ty);
+        tr.x = tx; tr.y = ty;
+        if (tr.pts.length > keep) tr.pts.splice(0, tr.pts.length - keep);
+      }
+      if (tr.pts.length > 0) trails[i % NC].push("M" + tr.pts.join("L") + "L" + tx + " " + ty);
       if (m.length > 5) memberRays(m, x, y, a, rays);
     }
     for (c = 0; c < NC; c++) {
