@@ -72,13 +72,6 @@ fn run_with_a_team_reports_the_team_and_bad_counts_are_usage_errors() {
         let o = yaks(&["sim", &maze, "--robots", bad], &dir);
         assert_eq!(o.status.code(), Some(2), "--robots {bad}: {}", String::from_utf8_lossy(&o.stderr));
     }
-    // The live view draws one robot: a team with --view is a usage error, said before anything runs.
-    for cmd in [vec!["sim", &maze, "--robots", "2", "--view"], vec!["run", &maze, &net, "--robots", "3", "--view"]] {
-        let o = yaks(&cmd, &dir);
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{cmd:?}: {stderr}");
-        assert!(stderr.contains("the live view draws one robot") && !stderr.contains("view: http"), "{stderr}");
-    }
     // More robots than the arena holds: an input error, not a hang or a panic.
     std::fs::write(dir.join("tiny.world"), "arena 200 200\n").expect("world");
     let o = yaks(&["sim", "tiny.world", "--robots", "50", "--steps", "1"], &dir);

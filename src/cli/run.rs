@@ -16,7 +16,7 @@ use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::robot::IR_COUNT;
 use yaks::sim::episode::TrajectoryCsv;
 use yaks::sim::{Body, Scene, Variation};
-use yaks::view::{Page, Scenery, TeamSteps, View};
+use yaks::view::{Page, Scenery, View};
 use yaks::world::World;
 
 /// Options of `yaks-rs run`.
@@ -200,19 +200,10 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
     let columns = TrajectoryCsv { team: true, zone_entries: evaluator.config.experiment == Experiment::Maze };
     let start = args.episode.start_choice();
     let view = start_view(args, evaluator)?;
-    let mut publisher = view.as_ref().map(View::publisher);
-    let mut frames = TeamSteps::default();
-    let pacer = args.pace.pacer();
-    let mut paced = 0;
+    let mut show = super::view_flags::TeamShow::new(view.as_ref(), &args.pace);
     let result = evaluator
         .team_episode_with(network.weights(), start, args.episode.seed, |i, r| {
-            if let Some(p) = &mut publisher {
-                frames.observe(i, r, |f| p.step(f));
-            }
-            if r.step != paced {
-                paced = r.step;
-                pacer.wait(paced);
-            }
+            show.observe(i, r);
             if args.trajectory.is_some() {
                 rows.push_str(&columns.row(i, r));
                 rows.push('\n');
@@ -220,9 +211,7 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
             records[i].push(r.clone());
         })
         .map_err(|e| Failure::Input(e.to_string()))?;
-    if let Some(p) = &mut publisher {
-        p.last_step(frames.latest());
-    }
+    show.finish();
     if let Some(path) = &args.trajectory {
         super::sim::write_text(path, &format!("{}\n{rows}", columns.header()))?;
     }

@@ -14,7 +14,7 @@ use yaks::sim::episode::{TrajectoryCsv, run_episode, run_team_episode};
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::team::check_robots;
 use yaks::sim::{Body, Model, Scene, SimConfig, SimRobot, StartChoice, Team};
-use yaks::view::{Page, Scenery, TeamSteps, View};
+use yaks::view::{Page, Scenery, View};
 use yaks::world::World;
 
 /// Options of `yaks-rs sim`.
@@ -220,19 +220,10 @@ fn run_team(
     let mut rows = String::new();
     let mut records = vec![Vec::new(); args.robots];
     let view = start_view(args, world, model, ir)?;
-    let mut publisher = view.as_ref().map(View::publisher);
-    let mut frames = TeamSteps::default();
-    let pacer = args.pace.pacer();
-    let mut paced = 0;
+    let mut show = super::view_flags::TeamShow::new(view.as_ref(), &args.pace);
     let began = Instant::now();
     let summary = run_team_episode(&mut team, &mut controllers, args.steps, args.stop_on_hit, |i, r| {
-        if let Some(p) = &mut publisher {
-            frames.observe(i, r, |f| p.step(f));
-        }
-        if r.step != paced {
-            paced = r.step;
-            pacer.wait(paced);
-        }
+        show.observe(i, r);
         if args.svg.is_some() {
             records[i].push(r.clone());
         }
@@ -242,9 +233,7 @@ fn run_team(
         }
     });
     let seconds = began.elapsed().as_secs_f64();
-    if let Some(p) = &mut publisher {
-        p.last_step(frames.latest());
-    }
+    show.finish();
     if let Some(path) = &args.trajectory {
         write_text(path, &format!("{}\n{rows}", columns.header()))?;
     }

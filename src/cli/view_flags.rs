@@ -7,7 +7,8 @@ use clap::Args;
 
 use super::{Failure, signals};
 use yaks::robot::STEP_S;
-use yaks::view::{Page, StopAction, View, parse_addr};
+use yaks::sim::episode::StepRecord;
+use yaks::view::{Page, Publisher, StopAction, TeamSteps, View, parse_addr};
 
 /// The live view's flag.
 #[derive(Debug, Args)]
@@ -75,6 +76,42 @@ impl Pacer {
         let now = Instant::now();
         if due > now {
             std::thread::sleep(due - now);
+        }
+    }
+}
+
+/// A team's episode as it goes: its steps, shown robot by robot, gathered into frames for
+/// the view (if any), and paced once a step (with `--realtime`).
+#[derive(Debug)]
+pub struct TeamShow {
+    publisher: Option<Publisher>,
+    frames: TeamSteps,
+    pacer: Pacer,
+    /// The step last paced.
+    paced: u64,
+}
+
+impl TeamShow {
+    /// Show a team's episode on `view` (if any), at the pace `pace` asks for, from now.
+    pub fn new(view: Option<&View>, pace: &PaceFlag) -> Self {
+        Self { publisher: view.map(View::publisher), frames: TeamSteps::default(), pacer: pace.pacer(), paced: 0 }
+    }
+
+    /// Robot `i`'s step `r`, as the team's episode shows it.
+    pub fn observe(&mut self, i: usize, r: &StepRecord) {
+        if let Some(p) = &mut self.publisher {
+            self.frames.observe(i, r, |f| p.step(f));
+        }
+        if r.step != self.paced {
+            self.paced = r.step;
+            self.pacer.wait(r.step);
+        }
+    }
+
+    /// The episode has ended: its last frame is kept for the page.
+    pub fn finish(mut self) {
+        if let Some(p) = &mut self.publisher {
+            p.last_step(self.frames.latest());
         }
     }
 }
