@@ -121,19 +121,19 @@
     readout.textContent = (what ? what + "\n" : "") + t.robots.length + " robots, step " + t.step + ": " + hit +
       " in contact\nrobot 0 (the readings below):\n" + stepText(s, null);
   }
-  // Drawing a frame of a large team takes a while: the page spends at most half its time
-  // drawing, keeping only the newest frame (unparsed) meanwhile, as the server sends only
-  // the newest to a slow page.
-  var lastStep = -1, pending = null, drawAt = 0, drawTimer = null;
+  // Drawing a frame of a large team takes a while: the page draws when the browser is ready
+  // to show a new picture (an animation frame, so drawing never outruns painting) and spends
+  // at most half its time drawing, keeping only the newest frame (unparsed) meanwhile, as the
+  // server sends only the newest to a slow page.
+  var lastStep = -1, pending = null, drawAt = 0, scheduled = false;
   function live(text) {
     pending = text;
-    if (drawTimer !== null) return;
-    var wait = drawAt - performance.now();
-    if (wait > 0) drawTimer = setTimeout(drawPending, wait);
-    else drawPending();
+    if (scheduled) return;
+    scheduled = true;
+    setTimeout(function () { requestAnimationFrame(drawPending); }, Math.max(0, drawAt - performance.now()));
   }
   function drawPending() {
-    drawTimer = null;
+    scheduled = false;
     var t0 = performance.now(), m = JSON.parse(pending);
     pending = null;
     if (m.now.step < lastStep) trailPts = [];
