@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use yaks::world::{
-    Arena, BoxObstacle, Cylinder, Light, MAX_SHOWN_ERRORS, Origin, Point, Start, Wall, World, Zone, geometry, limits,
-    line_col, parse_bytes, yaks_style,
+    Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, Light, MAX_SHOWN_ERRORS, Origin, Point, RobotLamp, Start,
+    Wall, World, Zone, geometry, limits, line_col, parse_bytes, yaks_style,
 };
 
 fn parse(text: &str) -> Result<World, yaks::world::Diagnostics> {
@@ -65,6 +65,27 @@ fn every_statement_with_and_without_optional_fields() {
     );
     assert_eq!(w.zones, [Zone { center: p(200.0, 600.0), radius_mm: 50.0 }]);
     assert_eq!(w.origin, Origin::Yaks);
+}
+
+#[test]
+fn robot_lamp_takes_an_intensity_and_a_range() {
+    assert_eq!(parse("arena 100 100\n").expect("valid").robot_lamp, None);
+    let w = parse("arena 100 100\nrobot-lamp 0.5\n").expect("valid");
+    assert_eq!(w.robot_lamp, Some(RobotLamp { intensity: 0.5, range_mm: DEFAULT_LAMP_RANGE_MM }));
+    let w = parse("arena 100 100\nrobot-lamp 2 range 600\n").expect("valid");
+    assert_eq!(w.robot_lamp, Some(RobotLamp { intensity: 2.0, range_mm: 600.0 }));
+    let e = errors("arena 100 100\nrobot-lamp 1\nrobot-lamp 1\n");
+    assert_eq!((e.len(), e[0].0, e[0].1), (1, 3, 1), "{e:?}");
+    assert!(e[0].2.contains("a second `robot-lamp`"), "{e:?}");
+    let e = errors("arena 100 100\nrobot-lamp -1\n");
+    assert_eq!((e[0].0, e[0].1), (2, 12), "{e:?}");
+    assert!(e[0].2.contains("the lamp intensity must be positive"), "{e:?}");
+    let e = errors("arena 100 100\nrobot-lamp 1 range 0\n");
+    assert_eq!((e[0].0, e[0].1), (2, 20), "{e:?}");
+    assert!(e[0].2.contains("the lamp range must be positive"), "{e:?}");
+    let e = errors("arena 100 100\nrobot-lamp 2000\n");
+    assert_eq!((e[0].0, e[0].1), (2, 12), "{e:?}");
+    assert!(e[0].2.contains("at most 1000"), "{e:?}");
 }
 
 #[test]
@@ -302,6 +323,11 @@ fn world() -> impl Strategy<Value = World> {
     let light = (point(), prop_oneof![Just(1.0), 1e-3..=limits::MAX_LIGHT_INTENSITY])
         .prop_map(|(position, intensity)| Light { position, intensity });
     let start = (point(), angle()).prop_map(|(position, heading_deg)| Start { position, heading_deg });
+    let lamp = (prop_oneof![Just(1.0), 1e-3..=limits::MAX_LIGHT_INTENSITY], prop_oneof![
+        Just(DEFAULT_LAMP_RANGE_MM),
+        positive()
+    ])
+    .prop_map(|(intensity, range_mm)| RobotLamp { intensity, range_mm });
     let zone = (point(), positive()).prop_map(|(center, radius_mm)| Zone { center, radius_mm });
     (
         name,
@@ -312,9 +338,11 @@ fn world() -> impl Strategy<Value = World> {
         prop::collection::vec(light, 0..3),
         prop::collection::vec(start, 0..6),
         prop::collection::vec(zone, 0..4),
+        proptest::option::of(lamp),
     )
-        .prop_map(|(name, arena, walls, boxes, cylinders, lights, starts, zones)| {
-            let mut w = World { name, arena, walls, boxes, cylinders, lights, starts, zones, origin: Origin::Yaks };
+        .prop_map(|(name, arena, walls, boxes, cylinders, lights, starts, zones, robot_lamp)| {
+            let mut w =
+                World { name, arena, walls, boxes, cylinders, lights, robot_lamp, starts, zones, origin: Origin::Yaks };
             let bad = limits::check(&w);
             let keep = |item: fn(usize) -> limits::Item| {
                 let bad = &bad;
@@ -333,6 +361,9 @@ fn world() -> impl Strategy<Value = World> {
             retain(&mut w.lights, keep(limits::Item::Light));
             retain(&mut w.starts, keep(limits::Item::Start));
             retain(&mut w.zones, keep(limits::Item::Zone));
+            if bad.iter().any(|v| v.item == limits::Item::RobotLamp) {
+                w.robot_lamp = None;
+            }
             // Keep only what a valid world may hold: free starts and zones inside the arena.
             let starts = std::mem::take(&mut w.starts);
             w.starts = starts
@@ -373,7 +404,7 @@ proptest! {
     fn random_statement_soup_never_panics(lines in prop::collection::vec(
         prop_oneof![
             Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
-            Just("start".to_string()), Just("zone".to_string()), Just("angle".to_string()), Just("\"".to_string()),
+            Just("start".to_string()), Just("zone".to_string()), Just("robot-lamp".to_string()), Just("range".to_string()), Just("angle".to_string()), Just("\"".to_string()),
             Just("thickness".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
             "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",
         ], 0..60)) {

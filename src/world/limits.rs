@@ -86,6 +86,8 @@ pub enum Item {
     Cylinder(usize),
     /// `lights[i]`.
     Light(usize),
+    /// The `robot-lamp`.
+    RobotLamp,
     /// `starts[i]`.
     Start(usize),
     /// `zones[i]`.
@@ -172,6 +174,24 @@ pub fn check(world: &World) -> Vec<Violation> {
             );
         }
         extent(&mut v, item, "light", &bounds, disc_bounds(l.position, 0.0));
+    }
+    if let Some(lamp) = &world.robot_lamp {
+        if lamp.intensity > MAX_LIGHT_INTENSITY {
+            v(
+                Item::RobotLamp,
+                Some(0),
+                format!("the lamp intensity must be at most {MAX_LIGHT_INTENSITY}, not {}", short(lamp.intensity)),
+                "intensities are relative to a standard lamp (1); the ambient sensors saturate long before".into(),
+            );
+        }
+        if lamp.range_mm > MAX_ARENA_SIDE_MM {
+            v(
+                Item::RobotLamp,
+                Some(1),
+                format!("the lamp range must be at most {MAX_ARENA_SIDE_MM} mm, not {}", short(lamp.range_mm)),
+                "no arena is longer; lengths are in millimetres".into(),
+            );
+        }
     }
     for (i, s) in world.starts.iter().enumerate() {
         let item = Item::Start(i);

@@ -90,6 +90,28 @@ pub struct Light {
 /// Default light intensity when a `light` statement gives none.
 pub const DEFAULT_LIGHT_INTENSITY: f64 = 1.0;
 
+/// How far a lamp lights an ambient sensor by default, mm: Khepera Simulator 2.0's reach
+/// (a real Khepera's ambient sensor sees a lamp much farther; KSim's 250 mm approximates it).
+pub const DEFAULT_LAMP_RANGE_MM: f64 = 250.0;
+
+/// The lamp every robot of the world carries on top of its centre (the `robot-lamp`
+/// statement): the other robots' ambient-light sensors see it as they see a [`Light`],
+/// within `range_mm` instead of 250 mm, and walls and other robots' bodies hide it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotLamp {
+    /// Relative intensity, 1 = a standard lamp.
+    pub intensity: f64,
+    /// How far it lights a sensor, mm ([`DEFAULT_LAMP_RANGE_MM`] unless given).
+    pub range_mm: f64,
+}
+
+impl RobotLamp {
+    /// A lamp of `intensity` with the default reach.
+    pub fn new(intensity: f64) -> Self {
+        Self { intensity, range_mm: DEFAULT_LAMP_RANGE_MM }
+    }
+}
+
 /// A start location: where an episode may put the robot's centre, and its heading.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Start {
@@ -163,6 +185,8 @@ pub struct World {
     pub cylinders: Vec<Cylinder>,
     /// Lamps for the ambient-light sensors.
     pub lights: Vec<Light>,
+    /// The lamp each robot carries, seen by the other robots (none: robots are dark).
+    pub robot_lamp: Option<RobotLamp>,
     /// Start locations, in file order.
     pub starts: Vec<Start>,
     /// Zones, in file order.
@@ -181,6 +205,7 @@ impl World {
             boxes: Vec::new(),
             cylinders: Vec::new(),
             lights: Vec::new(),
+            robot_lamp: None,
             starts: Vec::new(),
             zones: Vec::new(),
             origin: Origin::Yaks,

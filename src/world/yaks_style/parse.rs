@@ -10,8 +10,8 @@ use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, Violation};
 use crate::world::{
-    Arena, BoxObstacle, Cylinder, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Diagnostic, Diagnostics,
-    KHEPERA_II_DIAMETER_MM, Light, Point, Start, Wall, World, Zone,
+    Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Diagnostic, Diagnostics,
+    KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start, Wall, World, Zone,
 };
 
 /// The statements of the format: keyword, positional fields, optional `key value` fields.
@@ -32,12 +32,13 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "box", positional: &["CX", "CY", "W", "H"], optional: &[("angle", 0.0)] },
     Spec { keyword: "cylinder", positional: &["CX", "CY", "R"], optional: &[] },
     Spec { keyword: "light", positional: &["X", "Y"], optional: &[("intensity", DEFAULT_LIGHT_INTENSITY)] },
+    Spec { keyword: "robot-lamp", positional: &["INTENSITY"], optional: &[("range", DEFAULT_LAMP_RANGE_MM)] },
     Spec { keyword: "start", positional: &["X", "Y", "HEADING"], optional: &[] },
     Spec { keyword: "zone", positional: &["X", "Y", "R"], optional: &[] },
 ];
 
 /// The keywords, for messages.
-pub const KEYWORDS: &[&str] = &["name", "arena", "wall", "box", "cylinder", "light", "start", "zone"];
+pub const KEYWORDS: &[&str] = &["name", "arena", "wall", "box", "cylinder", "light", "robot-lamp", "start", "zone"];
 
 impl Spec {
     fn usage(&self) -> String {
@@ -73,6 +74,8 @@ struct Placed {
     start: usize,
     /// Offset of the end of the line.
     end: usize,
+    /// 1-based line.
+    line: usize,
     /// The numeric fields, positional then optional (a defaulted one points at the keyword).
     values: Vec<Num>,
 }
@@ -103,6 +106,7 @@ struct Places {
     boxes: Vec<Placed>,
     cylinders: Vec<Placed>,
     lights: Vec<Placed>,
+    robot_lamp: Option<Placed>,
     starts: Vec<Placed>,
     zones: Vec<Placed>,
     /// Keyword offsets of the obstacle statements, in file order.
@@ -165,6 +169,7 @@ fn locate(v: Violation, places: &Places) -> Diagnostic {
         Item::Box(i) => places.boxes.get(i),
         Item::Cylinder(i) => places.cylinders.get(i),
         Item::Light(i) => places.lights.get(i),
+        Item::RobotLamp => places.robot_lamp.as_ref(),
         Item::Start(i) => places.starts.get(i),
         Item::Zone(i) => places.zones.get(i),
         Item::KsimObject(_) => None,
@@ -221,7 +226,7 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         ok
     };
     let values = values.clone();
-    let placed = Placed { start: keyword.offset, end: line_end, values };
+    let placed = Placed { start: keyword.offset, end: line_end, line: line_no, values };
     let values = &placed.values;
     let places = &mut *ctx.places;
     match spec.keyword {
@@ -274,6 +279,19 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
             if positive(2, "the light intensity", ctx.errors) {
                 world.lights.push(Light { position: Point::new(v(0), v(1)), intensity: v(2) });
                 places.lights.push(placed);
+            }
+        }
+        "robot-lamp" => {
+            if let Some(first) = &places.robot_lamp {
+                let line = first.line;
+                ctx.errors.push(
+                    keyword
+                        .error("a second `robot-lamp` statement")
+                        .with_help(format!("every robot carries the same lamp; the first is on line {line}")),
+                );
+            } else if positive(0, "the lamp intensity", ctx.errors) & positive(1, "the lamp range", ctx.errors) {
+                world.robot_lamp = Some(RobotLamp { intensity: v(0), range_mm: v(1) });
+                places.robot_lamp = Some(placed);
             }
         }
         "start" => {

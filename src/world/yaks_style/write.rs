@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use crate::world::{DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Origin, World};
+use crate::world::{DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Origin, World};
 
 /// Write `world` in the Yaks-style format. KSim object lists are not part of the format:
 /// a converted KSim world keeps its obstacles (the bitmap's boxes) and lights.
@@ -36,6 +36,10 @@ pub fn write(world: &World) -> String {
     for l in &world.lights {
         let _ = write!(out, "light {} {}", num(l.position.x_mm), num(l.position.y_mm));
         optional(&mut out, "intensity", l.intensity, DEFAULT_LIGHT_INTENSITY);
+    }
+    if let Some(lamp) = &world.robot_lamp {
+        let _ = write!(out, "robot-lamp {}", num(lamp.intensity));
+        optional(&mut out, "range", lamp.range_mm, DEFAULT_LAMP_RANGE_MM);
     }
     for s in &world.starts {
         let _ = writeln!(out, "start {} {} {}", num(s.position.x_mm), num(s.position.y_mm), num(s.heading_deg));
