@@ -49,7 +49,7 @@
 //! with run folders, checkpoints and resume):
 //!
 //! ```
-//! use yaks::controller::Network;
+//! use yaks::controller::{Inputs, Network};
 //! use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 //! use yaks::evolve::evolution::{Champions, State};
 //! use yaks::evolve::fitness::Normalize;
@@ -68,6 +68,7 @@
 //!     trials: 1,
 //!     normalize: Normalize::Max,
 //!     layers: layers.clone(),
+//!     inputs: Inputs::Ir,
 //!     steepness: 1.0,
 //!     sim: SimConfig::default(),
 //!     robots: 1,

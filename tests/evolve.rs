@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use yaks::controller::{Network, sigmoid};
+use yaks::controller::{Inputs, Network, sigmoid};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::evolution::{self, Champions, State};
 use yaks::evolve::fitness::{Experiment, Normalize};
@@ -56,6 +56,7 @@ fn config(experiment: Experiment, steps: u64, normalize: Normalize) -> EvalConfi
         trials: 1,
         normalize,
         layers: vec![8, 4, 2],
+        inputs: Inputs::Ir,
         steepness: 1.0,
         sim: SimConfig::default(),
         robots: 1,

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use proptest::prelude::*;
 use yaks::controller::{
-    Controller, DEFAULT_LAYERS, NetController, NetFile, NetFileError, Network, NetworkError, ParseErrorKind,
+    Controller, DEFAULT_LAYERS, Inputs, NetController, NetFile, NetFileError, Network, NetworkError, ParseErrorKind,
     Provenance, Scratch, output_to_speed, sigmoid,
 };
 use yaks::evolve::fitness::Experiment;
@@ -578,7 +578,7 @@ proptest! {
 
     #[test]
     fn write_parse_round_trips_exactly(network in arb_network(), provenance in arb_provenance()) {
-        let f = NetFile { network, provenance };
+        let f = NetFile { network, provenance, inputs: Inputs::Ir };
         let back = NetFile::parse(&f.write()).expect("own output parses");
         let bits = |n: &Network| n.weights().iter().map(|w| w.to_bits()).collect::<Vec<_>>();
         prop_assert_eq!(bits(&back.network), bits(&f.network));
@@ -663,4 +663,25 @@ fn commands_refuse_bad_fields_with_file_and_line() {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_inputs_line_round_trips_and_an_ir_net_has_none() {
+    let net = |inputs: usize| Network::new(vec![inputs, 4, 2], 1.0, vec![0.25; (inputs + 1) * 4 + 10]).expect("valid");
+    let ir = NetFile::new(net(8));
+    assert!(!ir.write().contains("inputs"), "an IR net's file is as it always was:\n{}", ir.write());
+    assert_eq!(NetFile::parse(&ir.write()).expect("parses").inputs, Inputs::Ir);
+    for (inputs, n) in [(Inputs::Light, 8), (Inputs::Both, 16), (Inputs::Ir, 8)] {
+        let f = NetFile { inputs, ..NetFile::new(net(n)) };
+        let text = f.write();
+        assert_eq!(text.contains(&format!("inputs {}\n", inputs.name())), inputs != Inputs::Ir, "{text}");
+        assert_eq!(NetFile::parse(&text).expect("parses"), f);
+        f.controller().expect("the controller takes the net's inputs");
+    }
+    let text = NetFile { inputs: Inputs::Both, ..NetFile::new(net(16)) }.write();
+    let e = NetFile::parse(&text.replace("layers 16 4 2", "layers 8 4 2")).expect_err("16 inputs needed");
+    assert_eq!(e.line, 4, "{e}");
+    assert_eq!(e.kind.to_string(), "`inputs both` needs an input layer of 16; the layers give 8");
+    let e = NetFile::parse(&text.replace("inputs both", "inputs sonar")).expect_err("unknown");
+    assert!(matches!(e.kind, ParseErrorKind::UnknownInputs(_)) && e.line == 4, "{e}");
 }

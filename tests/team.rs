@@ -9,7 +9,7 @@ use yaks::controller::{Braitenberg, control_step};
 use yaks::sim::episode::run_team_episode;
 use yaks::sim::sensor::{GeometricIr, SampledIr, SensorModel};
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};
-use yaks::world::{Point, Start, World};
+use yaks::world::{Point, RobotLamp, Start, World};
 
 fn shipped(name: &str) -> World {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name);
@@ -148,4 +148,52 @@ fn a_crowd_never_overlaps_and_a_seed_repeats_it() {
     assert_eq!(a.0, 30 * 301);
     assert_eq!(a, b);
     assert!(a.1.hits.iter().sum::<u64>() > 0, "30 robots in 0.36 m² bump into something");
+}
+
+/// A world of `starts` (x, y, heading) in a 1000 x 400 arena, optionally with a wall across
+/// it at x = `wall_x`, every robot carrying a lamp of intensity 0.5 reaching 400 mm.
+fn lit(starts: &[(f64, f64, f64)], wall_x: Option<f64>) -> World {
+    let mut w = World::empty(1000.0, 400.0);
+    for &(x, y, heading_deg) in starts {
+        w.starts.push(Start { position: Point::new(x, y), heading_deg });
+    }
+    if let Some(x) = wall_x {
+        w.walls.push(yaks::world::Wall { a: Point::new(x, 0.0), b: Point::new(x, 400.0), thickness_mm: 10.0 });
+    }
+    w.robot_lamp = Some(RobotLamp { intensity: 0.5, range_mm: 400.0 });
+    w
+}
+
+/// Robot 0's ambient readings in `world`, a team of a robot per start, each on its start.
+fn ambient_of_robot_0(world: &World) -> [u16; 8] {
+    let ir = GeometricIr::default();
+    let scene = scene_for(world, &ir);
+    let n = world.starts.len();
+    let mut team = Team::new(world, &scene, &ir, SimConfig::default(), n, StartChoice::Index(0), 3).expect("start");
+    team.ambient_raw(0)
+}
+
+#[test]
+fn a_robot_facing_another_robots_lamp_reads_bright_unless_a_wall_or_a_robot_is_between() {
+    // Robot 0 at x = 300 facing +x, robot 1 (the lamp) 200 mm ahead.
+    let pair = [(300.0, 200.0, 0.0), (500.0, 200.0, 180.0)];
+    let a = ambient_of_robot_0(&lit(&pair, None));
+    assert!(a[2] < 400 && a[3] < 400, "the lamp ahead lights the front sensors: {a:?}");
+    assert!(a[6] > 450 && a[7] > 450, "the back sensors see no lamp, their own neither: {a:?}");
+    let dark = ambient_of_robot_0(&lit(&pair[..1], None));
+    assert!(dark.iter().all(|&v| v > 450), "alone, its own lamp does not light it: {dark:?}");
+    let walled = ambient_of_robot_0(&lit(&pair, Some(420.0)));
+    assert_eq!(walled, dark, "a wall between: dark, with the same noise");
+    // A third robot between them lights robot 0 with its own lamp, and hides robot 1's:
+    // robot 0 reads what it reads without robot 1 (the same noise: its own stream).
+    let blocker = (400.0, 200.0, 90.0);
+    let three = ambient_of_robot_0(&lit(&[pair[0], pair[1], blocker], None));
+    let without_1 = ambient_of_robot_0(&lit(&[pair[0], blocker], None));
+    assert!(without_1[2] < 450, "the robot between is lit: {without_1:?}");
+    assert_eq!(three, without_1, "robot 1's lamp is hidden by the robot between");
+    // Aside, it hides nothing: robot 1's lamp adds to its light.
+    let aside = (400.0, 320.0, 90.0);
+    let three = ambient_of_robot_0(&lit(&[pair[0], pair[1], aside], None));
+    let without_1 = ambient_of_robot_0(&lit(&[pair[0], aside], None));
+    assert!(three[2] < without_1[2] - 50 && three[3] < without_1[3] - 50, "{three:?} {without_1:?}");
 }

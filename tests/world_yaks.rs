@@ -323,11 +323,11 @@ fn world() -> impl Strategy<Value = World> {
     let light = (point(), prop_oneof![Just(1.0), 1e-3..=limits::MAX_LIGHT_INTENSITY])
         .prop_map(|(position, intensity)| Light { position, intensity });
     let start = (point(), angle()).prop_map(|(position, heading_deg)| Start { position, heading_deg });
-    let lamp = (prop_oneof![Just(1.0), 1e-3..=limits::MAX_LIGHT_INTENSITY], prop_oneof![
-        Just(DEFAULT_LAMP_RANGE_MM),
-        positive()
-    ])
-    .prop_map(|(intensity, range_mm)| RobotLamp { intensity, range_mm });
+    let lamp = (
+        prop_oneof![Just(1.0), 1e-3..=limits::MAX_LIGHT_INTENSITY],
+        prop_oneof![Just(DEFAULT_LAMP_RANGE_MM), positive()],
+    )
+        .prop_map(|(intensity, range_mm)| RobotLamp { intensity, range_mm });
     let zone = (point(), positive()).prop_map(|(center, radius_mm)| Zone { center, radius_mm });
     (
         name,

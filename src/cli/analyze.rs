@@ -14,7 +14,7 @@ use serde_json::{Value, json};
 use super::json::report;
 use rayon::prelude::*;
 use yaks::analysis::{self, Aggregate, AnalysisOptions, EpisodeMeasures, Report};
-use yaks::controller::Network;
+use yaks::controller::{NetController, Network};
 use yaks::evolve::checkpoint;
 use yaks::evolve::fitness::Experiment;
 use yaks::evolve::run_folder::RunFolder;
@@ -75,6 +75,9 @@ pub struct AnalyzeArgs {
     /// The simulated robot.
     #[command(flatten)]
     robot_flags: super::robot_flags::RobotFlags,
+    /// The robots' lamps.
+    #[command(flatten)]
+    lamps: super::robot_flags::LampFlags,
 }
 
 pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
@@ -88,7 +91,8 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
             args.net.join("best.net").display()
         )));
     }
-    let (world, file, experiment) = super::run::load_world_and_net(&args.world, &args.net, args.experiment)?;
+    let (world, file, experiment) =
+        super::run::load_world_and_net(&args.world, &args.net, args.experiment, &args.lamps)?;
     let relocate = experiment == Experiment::Maze;
     let spec = args.robot_flags.spec()?;
     let sim = spec.sim_config(relocate, Variation::NONE);
@@ -97,7 +101,8 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     let scene = Scene::new(&world, Body::new(sim.model).scene_reach_mm(ir));
     let opts = options(&args, relocate);
     let began = Instant::now();
-    let report = analysis::analyze(&world, &scene, ir, sim.clone(), &file.network, &opts)
+    let controller = file.controller().map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
+    let report = analysis::analyze_controller(&world, &scene, ir, sim.clone(), &controller, &opts)
         .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let seconds = began.elapsed().as_secs_f64();
     tracing::info!("analysed {} episodes in {seconds:.3} s", report.episodes.len());
@@ -140,7 +145,11 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
     };
     let config = RunFolder::read_config(dir).map_err(|e| not_a_run("config", &e))?;
     let state = checkpoint::load(&dir.join("checkpoint")).map_err(|e| not_a_run("checkpoint", &e))?;
-    let (world, _) = super::world::load(&args.world)?;
+    let (mut world, _) = super::world::load(&args.world)?;
+    if let Some(lamp) = config.robot_lamp {
+        world.robot_lamp = Some(lamp);
+    }
+    args.lamps.apply(&mut world)?;
     let experiment = args.experiment.map_or(config.experiment, Experiment::from);
     let relocate = experiment == Experiment::Maze;
     let sim = SimConfig { relocate_zones: relocate, ..config.eval_config().sim };
@@ -151,13 +160,15 @@ fn population(args: &AnalyzeArgs) -> Result<(), Failure> {
     let networks = state
         .population
         .iter()
-        .map(|genome| Network::new(config.layers(), config.steepness, genome.clone()))
+        .map(|genome| {
+            NetController::with_inputs(Network::new(config.layers(), config.steepness, genome.clone())?, config.inputs)
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| not_a_run("checkpoint", &e))?;
     let began = Instant::now();
     let totals = networks
         .par_iter()
-        .map(|net| analysis::analyze(&world, &scene, ir, sim.clone(), net, &opts).map(|r| r.total))
+        .map(|net| analysis::analyze_controller(&world, &scene, ir, sim.clone(), net, &opts).map(|r| r.total))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let seconds = began.elapsed().as_secs_f64();

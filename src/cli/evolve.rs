@@ -12,6 +12,7 @@ use clap::{Args, ValueEnum};
 
 use super::robot_link::{self, DEFAULT_PERIOD_MS, Ending, LinkFlags, Stopper};
 use super::{Failure, world::load};
+use yaks::controller::Inputs;
 use yaks::evolve::checkpoint;
 use yaks::evolve::config::{OnRobot, RunConfig, default_run_dir, world_copy_name};
 use yaks::evolve::evaluate::Evaluator;
@@ -27,6 +28,8 @@ use yaks::world::World;
 /// Options of `yaks-rs evolve`.
 #[derive(Debug, Args)]
 #[command(mut_arg("period_ms", |a| a.help(PERIOD_HELP)))]
+#[command(mut_arg("robot_lamp", |a| a.conflicts_with("resume")))]
+#[command(mut_arg("robot_lamp_range", |a| a.conflicts_with("resume")))]
 pub struct EvolveArgs {
     /// The world file (Yaks-style or KSim 2.0). Not needed with --resume.
     #[arg(required_unless_present = "resume")]
@@ -97,6 +100,14 @@ pub struct EvolveArgs {
     /// by the mean of its robots' fitness with the zones the team found.
     #[arg(long, default_value_t = 1, value_parser = super::sim::robots_in_range)]
     robots: usize,
+    /// What the network reads: `ir`, the 8 proximity sensors (the paper's); `light`, the 8
+    /// ambient-light sensors, brighter = larger ((500 − raw) / 450 in [0, 1]); `both`, 16
+    /// inputs, IR first [default: ir].
+    #[arg(long, value_enum, conflicts_with = "resume")]
+    inputs: Option<InputsArg>,
+    /// The robots' lamps (kept in the run: not with --resume).
+    #[command(flatten)]
+    lamps: super::robot_flags::LampFlags,
     /// How far each episode's robot strays from the robot described, so champions do not
     /// depend on one exact robot: `none`, `typical` (sensor gains ±15 %, offsets ±15 raw,
     /// wheels ±3 %, the motors' lag ±50 %: for a robot whose calibration is old or
@@ -161,6 +172,27 @@ impl From<ExperimentArg> for Experiment {
         match e {
             ExperimentArg::AvoidWalls => Experiment::AvoidWalls,
             ExperimentArg::Maze => Experiment::Maze,
+        }
+    }
+}
+
+/// What a network reads, on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum InputsArg {
+    /// The 8 IR proximity sensors.
+    Ir,
+    /// The 8 ambient-light sensors.
+    Light,
+    /// Both, 16 inputs, IR first.
+    Both,
+}
+
+impl From<InputsArg> for Inputs {
+    fn from(i: InputsArg) -> Self {
+        match i {
+            InputsArg::Ir => Inputs::Ir,
+            InputsArg::Light => Inputs::Light,
+            InputsArg::Both => Inputs::Both,
         }
     }
 }
@@ -282,7 +314,11 @@ pub(super) fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failu
 /// A new run: its configuration from the flags, a new folder.
 fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let world_path = args.world.clone().ok_or_else(|| input("a world file is needed (or --resume DIR)"))?;
-    let (world, _) = load(&world_path)?;
+    let (mut world, _) = load(&world_path)?;
+    let robot_lamp = args.lamps.lamp(&world)?;
+    if let Some(lamp) = robot_lamp {
+        world.robot_lamp = Some(lamp);
+    }
     let experiment = args.experiment.map(Experiment::from).unwrap_or(if world.zones.is_empty() {
         Experiment::AvoidWalls
     } else {
@@ -342,6 +378,8 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         // Tables absolute, so the run resumes from any directory.
         robot: spec.with_absolute_tables(),
         robots: args.robots,
+        inputs: args.inputs.map_or(Inputs::Ir, Inputs::from),
+        robot_lamp,
         robot_file: None,
         variation: args.variation,
         evaluate_on,
@@ -415,7 +453,10 @@ fn resume(dir: &Path, args: &EvolveArgs) -> Result<Setup, Failure> {
             dir.join("checkpoint").display()
         );
     }
-    let (world, _) = load(&RunFolder::world_path(dir, folder.config()).map_err(folder_failure)?)?;
+    let (mut world, _) = load(&RunFolder::world_path(dir, folder.config()).map_err(folder_failure)?)?;
+    if let Some(lamp) = folder.config().robot_lamp {
+        world.robot_lamp = Some(lamp);
+    }
     let ir = ir_model(folder.config())?;
     if !super::quiet() {
         eprintln!("resuming {} at generation {} of {}", dir.display(), state.generation, folder.config().generations);

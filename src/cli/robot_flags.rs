@@ -14,6 +14,8 @@ use yaks::robot::check_max_speed;
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::spec::validate_motor_noise;
 use yaks::sim::{Model, RobotSpec, StartChoice};
+use yaks::world::limits::check_robot_lamp;
+use yaks::world::{DEFAULT_LAMP_RANGE_MM, RobotLamp, World};
 
 /// Where an episode starts and the seed of its random choices: the same flags, with the
 /// same meaning, on `sim`, `run` and `fake-khepera` (so that `drive` against the fake
@@ -149,4 +151,48 @@ pub enum IrKind {
     Geometric,
     /// Look-up in real-robot tables (8 sensors x 180 orientations x 20 distances).
     Sampled,
+}
+
+/// The lamp every robot carries, on the commands that put several robots in a world
+/// (`sim`, `run`, `evolve`, `analyze`, `serve`): it replaces the world file's `robot-lamp`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct LampFlags {
+    /// Every robot carries a lamp of this intensity (1 = a standard lamp) on top of its
+    /// centre, which the other robots' ambient sensors see unless a wall or a robot's body
+    /// is in the way [default: the world file's `robot-lamp`, else none].
+    #[arg(long, value_name = "INTENSITY")]
+    pub robot_lamp: Option<f64>,
+    /// How far the robots' lamps light an ambient sensor, mm [default: the world file's,
+    /// else 250, Khepera Simulator 2.0's reach].
+    #[arg(long, value_name = "MM")]
+    pub robot_lamp_range: Option<f64>,
+}
+
+impl LampFlags {
+    /// The lamp the flags give, with what they leave unsaid taken from `world`'s; `None`
+    /// when they give none.
+    pub fn lamp(&self, world: &World) -> Result<Option<RobotLamp>, Failure> {
+        let intensity = match (self.robot_lamp, world.robot_lamp) {
+            (None, _) if self.robot_lamp_range.is_none() => return Ok(None),
+            (Some(i), _) => i,
+            (None, Some(lamp)) => lamp.intensity,
+            (None, None) => {
+                return Err(Failure::Input(
+                    "--robot-lamp-range needs a lamp: --robot-lamp INTENSITY, or a world with `robot-lamp`".into(),
+                ));
+            }
+        };
+        let range_mm = self.robot_lamp_range.or(world.robot_lamp.map(|l| l.range_mm)).unwrap_or(DEFAULT_LAMP_RANGE_MM);
+        check_robot_lamp(RobotLamp { intensity, range_mm })
+            .map(Some)
+            .map_err(|e| Failure::Input(format!("--robot-lamp: {e}")))
+    }
+
+    /// `world` with the flags' lamp, if they give one.
+    pub fn apply(&self, world: &mut World) -> Result<(), Failure> {
+        if let Some(lamp) = self.lamp(world)? {
+            world.robot_lamp = Some(lamp);
+        }
+        Ok(())
+    }
 }

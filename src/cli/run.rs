@@ -13,7 +13,6 @@ use yaks::controller::{NetFile, Network};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
-use yaks::robot::IR_COUNT;
 use yaks::sim::episode::TrajectoryCsv;
 use yaks::sim::{Body, Scene, Variation};
 use yaks::view::{Page, Scenery, View};
@@ -57,13 +56,16 @@ pub struct RunArgs {
     /// world's other starts, then on random free poses.
     #[arg(long, default_value_t = 1, value_parser = super::sim::robots_in_range)]
     robots: usize,
+    /// The robots' lamps.
+    #[command(flatten)]
+    lamps: super::robot_flags::LampFlags,
 }
 
 pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     if let Some(p) = &args.svg {
         picture_kind(p)?;
     }
-    let (world, file, experiment) = load_world_and_net(&args.world, &args.net, args.experiment)?;
+    let (world, file, experiment) = load_world_and_net(&args.world, &args.net, args.experiment, &args.lamps)?;
     let spec = args.robot_flags.spec()?;
     let sim = spec.sim_config(false, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
@@ -80,6 +82,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             trials: 1,
             normalize: Normalize::from(args.normalize),
             layers: network.layers().to_vec(),
+            inputs: file.inputs,
             steepness: network.steepness(),
             sim,
             robots: args.robots,
@@ -169,17 +172,20 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The world, the network (checked against the robot's 8 sensors and 2 wheels) and the
-/// experiment: `experiment`, else the one the network was evolved for, else by the world
-/// (maze if it has zones). Shared by `run` and `analyze`.
+/// The world (with the robots' lamps of `lamps`), the network (checked against the inputs
+/// it reads and the robot's 2 wheels) and the experiment: `experiment`, else the one the
+/// network was evolved for, else by the world (maze if it has zones). Shared by `run` and
+/// `analyze`.
 pub(super) fn load_world_and_net(
     world_path: &Path,
     net_path: &Path,
     experiment: Option<ExperimentArg>,
+    lamps: &super::robot_flags::LampFlags,
 ) -> Result<(World, NetFile, Experiment), Failure> {
-    let (world, _) = load(world_path)?;
+    let (mut world, _) = load(world_path)?;
+    lamps.apply(&mut world)?;
     let file = NetFile::load(net_path).map_err(|e| Failure::Input(e.to_string()))?;
-    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("{}: {e}", net_path.display())))?;
+    file.check_io(file.inputs.count(), 2).map_err(|e| Failure::Input(format!("{}: {e}", net_path.display())))?;
     let experiment = match (experiment, file.provenance.experiment) {
         (Some(e), _) => e.into(),
         (None, Some(e)) => e,

@@ -115,15 +115,15 @@ struct Measuring<'a> {
 pub(super) fn run(args: TransferArgs) -> Result<(), Failure> {
     let spec = args.robot_flags.spec()?;
     let config = args.link.driver_config(spec.max_speed)?;
-    let (world, file, experiment) = super::run::load_world_and_net(&args.world, &args.net, args.experiment)?;
+    let (world, file, experiment) =
+        super::run::load_world_and_net(&args.world, &args.net, args.experiment, &Default::default())?;
     let steps = args.steps.unwrap_or(experiment.defaults().steps);
     let sim = spec.sim_config(experiment == Experiment::Maze, Variation::NONE);
     let ir = sensor_model(&spec)?;
     let ir = ir.as_ref();
     let body = Body::new(spec.model);
     let scene = Scene::new(&world, body.scene_reach_mm(ir));
-    let controller =
-        NetController::new(file.network).map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
+    let controller = file.controller().map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
 
     let mut robot = SimRobot::new(&world, &scene, ir, sim, args.episode.start_choice(), args.episode.seed)
         .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;

@@ -2,10 +2,12 @@
 //! and on the real robot, through the [`Robot`] trait.
 
 mod braitenberg;
+mod inputs;
 mod netfile;
 mod network;
 
 pub use braitenberg::Braitenberg;
+pub use inputs::{Brightness, Inputs, Senses, brightness};
 pub use netfile::{NET_FORMAT_VERSION, NET_MAGIC, NetFile, NetFileError, ParseError, ParseErrorKind, Provenance};
 pub use network::{
     DEFAULT_LAYERS, DEFAULT_STEEPNESS, MOTOR_COUNT, NetController, Network, NetworkError, Scratch, output_to_speed,
@@ -15,10 +17,24 @@ pub use network::{
 use crate::robot::{Proximity, ProximityRaw, Robot, StepOutcome, normalise};
 
 /// A controller: normalised proximity readings in [0, 1] in, wheel speeds (left, right) in
-/// [-0.5, 0.5] out, once per 100 ms step.
+/// [-0.5, 0.5] out, once per 100 ms step. A controller that reads the ambient-light sensors
+/// too says so ([`Controller::inputs`]) and takes them in [`Controller::sensed_speeds`]; the
+/// others cost nothing more than their proximity readings.
 pub trait Controller {
-    /// The wheel speeds for these readings.
+    /// The wheel speeds for these proximity readings (the ambient sensors, if it reads them,
+    /// in the dark).
     fn speeds(&mut self, proximity: &Proximity) -> (f32, f32);
+
+    /// Which readings it needs: [`Inputs::Ir`] unless it reads the ambient sensors.
+    fn inputs(&self) -> Inputs {
+        Inputs::Ir
+    }
+
+    /// The wheel speeds for these readings (`senses.ambient` is there when
+    /// [`Controller::inputs`] asks for it).
+    fn sensed_speeds(&mut self, senses: &Senses) -> (f32, f32) {
+        self.speeds(&senses.proximity)
+    }
 }
 
 /// What one control step did.
@@ -28,6 +44,9 @@ pub struct ControlStep {
     pub raw: ProximityRaw,
     /// The readings the controller saw, normalised (raw / 1023).
     pub proximity: Proximity,
+    /// The ambient readings as the robot reported them, raw 0..=1023, when the controller
+    /// reads them ([`Controller::inputs`]).
+    pub ambient_raw: Option<ProximityRaw>,
     /// The speeds it asked for, in [-0.5, 0.5].
     pub speeds: (f32, f32),
     /// The speeds sent, pulse units.
@@ -47,7 +66,8 @@ pub fn control_step<R: Robot + ?Sized, C: Controller + ?Sized>(
     Ok(s)
 }
 
-/// The first half of [`control_step`]: read the sensors, run the controller, set the speeds,
+/// The first half of [`control_step`]: read the sensors (proximity, then ambient if the
+/// controller reads it), run the controller, set the speeds,
 /// without advancing (`outcome` is the default). For a caller that must keep a step whose
 /// speeds were sent even when the wait that follows ([`Robot::step`]) fails: a real robot's
 /// driver, whose wait a signal cuts short.
@@ -57,7 +77,8 @@ pub fn sense_and_act<R: Robot + ?Sized, C: Controller + ?Sized>(
 ) -> Result<ControlStep, R::Error> {
     let raw = robot.proximity_raw()?;
     let proximity = normalise(&raw);
-    let speeds = controller.speeds(&proximity);
+    let ambient_raw = if controller.inputs().ambient() { Some(robot.ambient_raw()?) } else { None };
+    let speeds = controller.sensed_speeds(&Senses { proximity, ambient: ambient_raw.as_ref().map(brightness) });
     let units = robot.set_speeds(speeds.0, speeds.1)?;
-    Ok(ControlStep { raw, proximity, speeds, units, outcome: StepOutcome::default() })
+    Ok(ControlStep { raw, proximity, ambient_raw, speeds, units, outcome: StepOutcome::default() })
 }

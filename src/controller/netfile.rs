@@ -3,7 +3,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::network::{DEFAULT_STEEPNESS, Network, NetworkError, join};
+use super::Inputs;
+use super::network::{DEFAULT_STEEPNESS, NetController, Network, NetworkError, join};
 use crate::experiment::Experiment;
 
 /// The format version this yaks-rs reads and writes.
@@ -74,6 +75,10 @@ impl Provenance {
 /// * Then `key value` lines, in any order, each at most once:
 ///   - `layers N0 N1 … Nk` (required): layer sizes, inputs first, at least two, none zero;
 ///   - `steepness T` (optional, default 1): the sigmoid steepness `t` of eq. 2.2, finite, > 0;
+///   - `inputs KIND` (optional, default `ir`): what the network reads ([`Inputs`]): `ir` (the
+///     8 proximity readings), `light` (the 8 ambient readings) or `both` (16, IR first); the
+///     input layer must then be that size (without the line, whether the network fits the
+///     robot is [`NetFile::check_io`]'s to say). The writer leaves it out for `ir`;
 ///   - provenance, all optional (a hand-made net has none): `world PATH` (the rest of the
 ///     line, trimmed), `experiment NAME` (`avoid-walls` or `maze`; any other name is an
 ///     error), `seed N` and `generation N` (unsigned integers), `fitness F` (a finite decimal
@@ -99,6 +104,8 @@ pub struct NetFile {
     pub network: Network,
     /// Where it came from.
     pub provenance: Provenance,
+    /// What the network reads (its input layer is [`Inputs::count`] of it).
+    pub inputs: Inputs,
 }
 
 /// A problem in the text of a `.net` file, with the line (1-based) where it was found.
@@ -138,8 +145,8 @@ pub enum ParseErrorKind {
     },
     /// A key this version does not know.
     #[error(
-        "unknown key `{0}`; expected one of layers, steepness, world, experiment, seed, generation, fitness, \
-         yaks-rs, weights"
+        "unknown key `{0}`; expected one of layers, steepness, inputs, world, experiment, seed, generation, \
+         fitness, yaks-rs, weights"
     )]
     UnknownKey(String),
     /// A key given twice.
@@ -172,6 +179,17 @@ pub enum ParseErrorKind {
     /// An experiment name this yaks-rs does not know.
     #[error("unknown experiment `{0}`; expected avoid-walls or maze")]
     UnknownExperiment(String),
+    /// An `inputs` kind this yaks-rs does not know.
+    #[error("unknown inputs `{0}`; expected ir, light or both")]
+    UnknownInputs(String),
+    /// The input layer is not the size the `inputs` line asks for.
+    #[error("`inputs {inputs}` needs an input layer of {}; the layers give {layer}", inputs.count())]
+    InputLayer {
+        /// What the file says the network reads.
+        inputs: Inputs,
+        /// The input layer's size.
+        layer: usize,
+    },
 }
 
 /// Why a `.net` file could not be loaded or saved.
@@ -219,7 +237,15 @@ fn one_line(s: &str) -> String {
 impl NetFile {
     /// A network without provenance.
     pub fn new(network: Network) -> Self {
-        Self { network, provenance: Provenance::default() }
+        Self { network, provenance: Provenance::default(), inputs: Inputs::Ir }
+    }
+
+    /// A controller running the network on the inputs it reads.
+    ///
+    /// # Errors
+    /// The network does not have [`Inputs::count`] inputs and 2 outputs.
+    pub fn controller(&self) -> Result<NetController, NetworkError> {
+        NetController::with_inputs(self.network.clone(), self.inputs)
     }
 
     /// Check that the network fits a robot with `inputs` sensors and `outputs` motors, e.g.
@@ -237,6 +263,9 @@ impl NetFile {
         let _ = writeln!(s, "{NET_MAGIC} {NET_FORMAT_VERSION}");
         let _ = writeln!(s, "layers {}", join(net.layers()));
         let _ = writeln!(s, "steepness {}", net.steepness());
+        if self.inputs != Inputs::Ir {
+            let _ = writeln!(s, "inputs {}", self.inputs);
+        }
         let text = |s: &mut String, key: &str, v: &Option<String>| {
             if let Some(v) = v.as_deref().map(one_line).filter(|v| !v.is_empty()) {
                 let _ = writeln!(s, "{key} {v}");
@@ -327,7 +356,8 @@ impl NetFile {
 }
 
 /// The keys before `weights`.
-const KEYS: [&str; 8] = ["layers", "steepness", "world", "experiment", "seed", "generation", "fitness", "yaks-rs"];
+const KEYS: [&str; 9] =
+    ["layers", "steepness", "world", "experiment", "seed", "generation", "fitness", "yaks-rs", "inputs"];
 
 /// Parser state: the lines where each key was seen, and the values.
 #[derive(Default)]
@@ -335,6 +365,7 @@ struct Parser {
     seen: [Option<usize>; KEYS.len()],
     layers: Option<Vec<usize>>,
     steepness: Option<f32>,
+    inputs: Inputs,
     provenance: Provenance,
 }
 
@@ -413,6 +444,14 @@ impl Parser {
             return Err(ParseError { line: weights_line, kind: ParseErrorKind::Missing("layers") });
         };
         let layers_line = self.seen[0].unwrap_or(weights_line);
+        if let Some(line) = self.seen[8]
+            && layers[0] != self.inputs.count()
+        {
+            return Err(ParseError {
+                line,
+                kind: ParseErrorKind::InputLayer { inputs: self.inputs, layer: layers[0] },
+            });
+        }
 
         // Weights: every token after `weights`. Counting goes on past the expected number so
         // the message can say how many there are; memory stays bounded by the file size.
@@ -447,7 +486,7 @@ impl Parser {
             let line = if matches!(e, NetworkError::BadSteepness(_)) { steepness_line } else { weights_line };
             ParseError { line, kind: ParseErrorKind::Network(e) }
         })?;
-        Ok(NetFile { network, provenance: self.provenance })
+        Ok(NetFile { network, provenance: self.provenance, inputs: self.inputs })
     }
 
     /// One `key value` line before `weights`.
@@ -488,6 +527,14 @@ impl Parser {
                     return Err(ParseError { line: n, kind: ParseErrorKind::Network(NetworkError::BadSteepness(t)) });
                 }
                 self.steepness = Some(t);
+            }
+            "inputs" => {
+                let token = tokens.next();
+                single(n, key, tokens.next(), "one of ir, light, both")?;
+                self.inputs = Inputs::from_name(token.unwrap_or("")).ok_or_else(|| ParseError {
+                    line: n,
+                    kind: ParseErrorKind::UnknownInputs(token.unwrap_or("").chars().take(40).collect()),
+                })?;
             }
             "seed" | "generation" => {
                 let v: u64 = number(n, key, tokens.next(), "an unsigned integer")?;

@@ -11,7 +11,7 @@
 //! what matters is not allocating, so the two activation buffers are allocated once (see
 //! [`Scratch`] and [`NetController`]).
 
-use super::Controller;
+use super::{Controller, Inputs, Senses};
 use crate::robot::{IR_COUNT, Proximity};
 
 /// The paper's layer sizes: 8 sensors, 4 hidden neurons, 2 motors.
@@ -317,22 +317,32 @@ impl Scratch {
     }
 }
 
-/// A network driving a Khepera: the 8 normalised proximity readings in, output `o` of the
+/// A network driving a Khepera: its inputs (the 8 normalised proximity readings, the
+/// paper's; or the ambient ones, or both: [`Inputs`]) in, output `o` of the
 /// two output neurons to wheel speeds `o − 0.5` (left, right), so an output of 1 is full
 /// speed forward and 0.5 stands still. Owns its scratch buffers: no allocation per step.
 #[derive(Debug, Clone)]
 pub struct NetController {
     network: Network,
     scratch: Scratch,
+    inputs: Inputs,
+    /// The input vector of a network that does not read the IR readings alone.
+    input: [f32; 2 * IR_COUNT],
 }
 
 impl NetController {
     /// A controller for `network`, which must have [`IR_COUNT`] inputs and [`MOTOR_COUNT`]
-    /// outputs.
+    /// outputs: the proximity readings in.
     pub fn new(network: Network) -> Result<Self, NetworkError> {
-        network.check_io(IR_COUNT, MOTOR_COUNT)?;
+        Self::with_inputs(network, Inputs::Ir)
+    }
+
+    /// A controller for `network` fed `inputs`: it must have [`Inputs::count`] inputs and
+    /// [`MOTOR_COUNT`] outputs.
+    pub fn with_inputs(network: Network, inputs: Inputs) -> Result<Self, NetworkError> {
+        network.check_io(inputs.count(), MOTOR_COUNT)?;
         let scratch = Scratch::for_network(&network);
-        Ok(Self { network, scratch })
+        Ok(Self { network, scratch, inputs, input: [0.0; 2 * IR_COUNT] })
     }
 
     /// The network.
@@ -354,7 +364,20 @@ pub fn output_to_speed(o: f32) -> f32 {
 
 impl Controller for NetController {
     fn speeds(&mut self, proximity: &Proximity) -> (f32, f32) {
-        let out = self.network.forward(proximity, &mut self.scratch);
+        self.sensed_speeds(&Senses { proximity: *proximity, ambient: None })
+    }
+
+    fn inputs(&self) -> Inputs {
+        self.inputs
+    }
+
+    fn sensed_speeds(&mut self, senses: &Senses) -> (f32, f32) {
+        let out = if self.inputs == Inputs::Ir {
+            self.network.forward(&senses.proximity, &mut self.scratch)
+        } else {
+            senses.fill(self.inputs, &mut self.input);
+            self.network.forward(&self.input[..self.inputs.count()], &mut self.scratch)
+        };
         (output_to_speed(out[0]), output_to_speed(out[1]))
     }
 }

@@ -13,8 +13,9 @@ use super::evaluate::EvalConfig;
 use super::evolution::Champions;
 use super::fitness::{Experiment, Normalize};
 use super::ga::GaParams;
-use crate::controller::{NetFile, Network, NetworkError, Provenance};
+use crate::controller::{Inputs, NetFile, Network, NetworkError, Provenance};
 use crate::sim::{IrSpec, Model, RobotSpec, Variation};
+use crate::world::RobotLamp;
 
 /// The files of a run folder besides the world's copy.
 pub const RUN_FILES: [&str; 9] = [
@@ -87,6 +88,13 @@ pub struct RunConfig {
     /// Robots in the world: 1, or a homogeneous team evolved together. In the file only
     /// when more than 1 (files without it are runs of one robot).
     pub robots: usize,
+    /// What the network reads. In the file only when not [`Inputs::Ir`] (files without it
+    /// read the proximity sensors).
+    pub inputs: Inputs,
+    /// The lamp each robot carries when the flags gave one (`--robot-lamp`,
+    /// `--robot-lamp-range`), replacing the world file's `robot-lamp`; `None`: the world's
+    /// own. In the file only when some.
+    pub robot_lamp: Option<RobotLamp>,
     /// The copy of the robot file in the run folder (a file name relative to it), when the
     /// run's robot is described by one (`evolve --robot-file`): the file the run's command
     /// line names; the config's own `robot` is what the run reads back.
@@ -156,9 +164,9 @@ impl RunConfig {
         Ok(())
     }
 
-    /// Layer sizes of the network: 8 sensors, the hidden layers, 2 motors.
+    /// Layer sizes of the network: its inputs (8 sensors, or 16), the hidden layers, 2 motors.
     pub fn layers(&self) -> Vec<usize> {
-        let mut l = vec![crate::robot::IR_COUNT];
+        let mut l = vec![self.inputs.count()];
         l.extend(&self.hidden);
         l.push(2);
         l
@@ -173,6 +181,7 @@ impl RunConfig {
             trials: self.trials,
             normalize: self.normalize,
             layers: self.layers(),
+            inputs: self.inputs,
             steepness: self.steepness,
             sim,
             robots: self.robots,
@@ -204,6 +213,7 @@ impl RunConfig {
     pub fn net_file(&self, genome: &[f32], fitness: f64, generation: u32) -> Result<NetFile, NetworkError> {
         let network = Network::new(self.layers(), self.steepness, genome.to_vec())?;
         let mut file = NetFile::new(network);
+        file.inputs = self.inputs;
         file.provenance = Provenance {
             world: Some(self.world.clone()),
             experiment: Some(self.experiment),
@@ -242,6 +252,13 @@ impl RunConfig {
         ];
         if self.robots > 1 {
             fields.push(("robots", self.robots.to_string()));
+        }
+        if self.inputs != Inputs::Ir {
+            fields.push(("inputs", self.inputs.to_string()));
+        }
+        if let Some(lamp) = &self.robot_lamp {
+            fields.push(("robot-lamp", lamp.intensity.to_string()));
+            fields.push(("robot-lamp-range", lamp.range_mm.to_string()));
         }
         if let Some(copy) = &self.robot_file {
             fields.push(("robot-file", copy.clone()));
@@ -391,6 +408,18 @@ impl RunConfig {
             seed: num("seed", get("seed")?)?,
             robot,
             robots: pairs.get("robots").map_or(Ok(1), |p| num("robots", p))?,
+            inputs: match pairs.get("inputs") {
+                None => Inputs::Ir,
+                Some((line, v)) => Inputs::from_name(v)
+                    .ok_or_else(|| ConfigError { line: *line, message: format!("unknown inputs `{v}`") })?,
+            },
+            robot_lamp: match pairs.get("robot-lamp") {
+                None => None,
+                Some(p) => Some(RobotLamp {
+                    intensity: num("robot-lamp", p)?,
+                    range_mm: num("robot-lamp-range", get("robot-lamp-range")?)?,
+                }),
+            },
             robot_file: pairs.get("robot-file").map(|(_, v)| v.clone()),
             variation: match pairs.get("variation") {
                 None => Variation::NONE,
@@ -506,6 +535,8 @@ mod tests {
             seed: 42,
             robot: RobotSpec { max_speed: 12, ..RobotSpec::khepera2() },
             robots: 1,
+            inputs: Inputs::Ir,
+            robot_lamp: None,
             robot_file: None,
             variation: Variation::NONE,
             evaluate_on: None,

@@ -2,7 +2,7 @@
 
 use super::fitness::{Experiment, Fitness, Normalize};
 use super::limits::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
-use crate::controller::{NetController, Network, NetworkError};
+use crate::controller::{Inputs, NetController, Network, NetworkError};
 use crate::robot::{Robot, normalise};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
@@ -22,8 +22,10 @@ pub struct EvalConfig {
     pub trials: u32,
     /// What n is in the paper's average.
     pub normalize: Normalize,
-    /// Layer sizes, inputs (8) first, outputs (2) last.
+    /// Layer sizes, inputs ([`Inputs::count`] of `inputs`) first, outputs (2) last.
     pub layers: Vec<usize>,
+    /// What the network reads.
+    pub inputs: Inputs,
     /// Sigmoid steepness.
     pub steepness: f32,
     /// The simulated robot.
@@ -135,7 +137,7 @@ impl Evaluator<'_> {
         mut observe: impl FnMut(&StepRecord),
     ) -> Result<Evaluation, EvalError> {
         let net = Network::new(self.config.layers.clone(), self.config.steepness, genome.to_vec())?;
-        let mut controller = NetController::new(net)?;
+        let mut controller = NetController::with_inputs(net, self.config.inputs)?;
         let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
         let mut robot = SimRobot::new(self.world, self.scene, self.ir, sim, start, seed)?;
         let max_speed = robot.max_speed();
@@ -171,7 +173,7 @@ impl Evaluator<'_> {
         mut observe: impl FnMut(usize, &StepRecord),
     ) -> Result<Evaluation, EvalError> {
         let net = Network::new(self.config.layers.clone(), self.config.steepness, genome.to_vec())?;
-        let controller = NetController::new(net)?;
+        let controller = NetController::with_inputs(net, self.config.inputs)?;
         let n = self.config.robots.max(1);
         let mut controllers = vec![controller; n];
         let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };

@@ -95,7 +95,7 @@ impl RobotEvaluator {
         let (mut total, mut steps, mut speed_sum, mut max_activity) = (0.0, 0u64, 0.0, 0.0f64);
         for _ in 0..trials {
             self.reposition(robot).map_err(RobotEvalError::Robot)?;
-            let mut controller = NetController::new(net.clone())?;
+            let mut controller = NetController::with_inputs(net.clone(), self.config.inputs)?;
             let mut fitness = Fitness::new(self.config.experiment);
             for _ in 0..self.config.steps {
                 let s = control_step(robot, &mut controller).map_err(RobotEvalError::Robot)?;
@@ -168,6 +168,7 @@ mod tests {
             trials,
             normalize: Normalize::Max,
             layers: vec![8, 2],
+            inputs: crate::controller::Inputs::Ir,
             steepness: 1.0,
             sim: SimConfig::default(),
             robots: 1,

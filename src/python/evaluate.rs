@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::world::PyWorld;
 use super::{RobotArgs, RobotKeyword, check_robots, experiment, value_error, whole, whole_opt};
-use crate::controller::Network;
+use crate::controller::{Inputs, Network};
 use crate::evolve::config::check_champion_trials;
 use crate::evolve::evaluate::{EvalConfig, Evaluator};
 use crate::evolve::evolution::post_score;
@@ -59,6 +59,7 @@ impl Setup {
             trials: trials.unwrap_or(defaults.trials),
             normalize,
             layers,
+            inputs: Inputs::Ir,
             steepness,
             sim: hardware.config,
             robots,

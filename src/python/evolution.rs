@@ -20,6 +20,7 @@ use pyo3::types::PyDict;
 use super::robot::PyRobot;
 use super::world::PyWorld;
 use super::{Hardware, RobotArgs, RobotKeyword, check_robots, experiment, value_error, whole, whole_opt};
+use crate::controller::Inputs;
 use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
 use crate::evolve::evaluate::Evaluator;
 use crate::evolve::evolution::{Champions, State, candidates};
@@ -185,6 +186,8 @@ impl Evolution {
             // Tables absolute, so the run resumes from any directory.
             robot: hardware.spec.clone().with_absolute_tables(),
             robots,
+            inputs: Inputs::Ir,
+            robot_lamp: None,
             robot_file: None,
             variation: hardware.config.variation,
             evaluate_on: None,

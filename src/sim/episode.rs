@@ -2,7 +2,7 @@
 
 use super::zones::ZoneEntry;
 use super::{Pose, SimRobot};
-use crate::controller::{Controller, control_step};
+use crate::controller::{Controller, Senses, brightness, control_step};
 use crate::robot::{ProximityRaw, Robot, STEP_S};
 
 /// One step of an episode, as the trajectory CSV records it.
@@ -191,7 +191,8 @@ pub struct TeamSummary {
     pub zone_visits: Vec<u32>,
 }
 
-/// Run a team: robot `i` is driven by `controllers[i]` (there must be one per robot), for
+/// Run a team: robot `i` is driven by `controllers[i]` (there must be one per robot, each
+/// reading the ambient sensors, before any robot moves, if it asks: [`Controller::inputs`]), for
 /// up to `steps` steps. With `stop_on_hit` a robot is halted at its first hit (and shows no
 /// more steps), and the episode ends when every robot is. `observe` sees every robot's start
 /// (step 0) and every step of a robot not halted before it, with the robot's number.
@@ -219,7 +220,9 @@ pub fn run_team_episode<C: Controller>(
                 continue;
             }
             raws[i] = team.proximity(i);
-            let (l, r) = c.speeds(&crate::robot::normalise(&raws[i]));
+            let proximity = crate::robot::normalise(&raws[i]);
+            let ambient = c.inputs().ambient().then(|| brightness(&team.ambient_raw(i)));
+            let (l, r) = c.sensed_speeds(&Senses { proximity, ambient });
             let (l, r) = (crate::robot::speed_to_units(l, max_speed), crate::robot::speed_to_units(r, max_speed));
             team.set_speed_units(i, l, r);
         }

@@ -15,13 +15,12 @@ use rand::{RngExt, SeedableRng};
 use super::collision::{move_body, move_body_among};
 use super::motors::{Motors, respond};
 use super::scene::Obstacle;
-use super::sensor::{SensorModel, SensorUnits, ambient};
+use super::sensor::{Lamps, SensorModel, SensorUnits, ambient};
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartError};
 #[cfg(doc)]
 use super::{SimRobot, Team};
 use crate::robot::{ProximityRaw, SPEED_UNIT_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
-use crate::world::Light;
 
 /// One robot's state in an episode (see the module documentation).
 #[derive(Debug, Clone)]
@@ -182,9 +181,9 @@ impl RobotCore {
         out
     }
 
-    /// The ambient-light readings now.
-    pub(super) fn ambient(&mut self, lights: &[Light], body: &Body) -> ProximityRaw {
-        ambient(lights, body, &self.pose, &mut self.ambient_rng)
+    /// The ambient-light readings now, in `scene` lit by `lamps`.
+    pub(super) fn ambient(&mut self, scene: &Scene, lamps: &Lamps<'_>, body: &Body) -> ProximityRaw {
+        ambient(scene, lamps, body, &self.pose, &mut self.ambient_rng)
     }
 }
 

@@ -7,7 +7,7 @@ use rand::RngExt;
 use super::collision::is_free;
 use super::motors::{Motors, Variation};
 use super::robot_core::RobotCore;
-use super::sensor::{SensorModel, SensorUnits};
+use super::sensor::{Lamps, SensorModel, SensorUnits};
 use super::zones::Zones;
 use super::{Body, Model, Pose, Scene, SimRng};
 use crate::robot::{DEFAULT_MAX_SPEED, ProximityRaw, Robot, STEP_S, StepOutcome, clamp_max_speed};
@@ -247,7 +247,7 @@ impl Robot for SimRobot<'_> {
     }
 
     fn ambient_raw(&mut self) -> Result<ProximityRaw, Infallible> {
-        Ok(self.core.ambient(&self.world.lights, &self.body))
+        Ok(self.core.ambient(self.scene, &Lamps::lone(&self.world.lights), &self.body))
     }
 
     fn set_speed_units(&mut self, left: i32, right: i32) -> Result<(), Infallible> {

@@ -36,7 +36,7 @@ use super::collision::is_free;
 use super::kinematics::wrap_angle;
 use super::robot_core::{RobotCore, centre};
 use super::scene::Obstacle;
-use super::sensor::SensorModel;
+use super::sensor::{Lamps, SensorModel};
 use super::simulated::start_pose;
 use super::zones::Zones;
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartChoice, StartError};
@@ -416,9 +416,24 @@ impl<'a> Team<'a> {
         self.zones.total_visits()
     }
 
-    /// Robot `i`'s ambient-light readings now.
+    /// Robot `i`'s ambient-light readings now: the world's lights and the other robots'
+    /// lamps (the world's [`RobotLamp`](crate::world::RobotLamp)), hidden by walls and by
+    /// the other robots' bodies. Computed only when asked for: a step never reads them.
     pub fn ambient_raw(&mut self, i: usize) -> ProximityRaw {
-        self.members[i].core.ambient(&self.world.lights, &self.body)
+        let radius = self.body.radius_mm();
+        let lamps =
+            Lamps { lights: &self.world.lights, robot_lamp: self.world.robot_lamp, others: &[], radius_mm: radius };
+        let p = self.members[i].core.centre;
+        let mut near = std::mem::take(&mut self.near);
+        self.candidates(p, lamps.reach_mm() + 3.0 * radius + 1.0, &mut near);
+        let mut pts = std::mem::take(&mut self.pts);
+        pts.clear();
+        pts.extend(near.iter().filter(|&&j| j as usize != i).map(|&j| self.members[j as usize].core.centre));
+        let lamps = Lamps { others: &pts, ..lamps };
+        let out = self.members[i].core.ambient(self.scene, &lamps, &self.body);
+        self.near = near;
+        self.pts = pts;
+        out
     }
 
     /// A proximity reading of robot `i` taken now, with noise of its own stream (as

@@ -13,7 +13,7 @@
 
 use super::KHEPERA_II_DIAMETER_MM;
 use super::geometry::{clearance_mm, wall_as_box};
-use super::model::{BoxObstacle, Origin, Point, World};
+use super::model::{BoxObstacle, Origin, Point, RobotLamp, World};
 
 /// Longest side of an arena, mm (20 m): ten times the largest real Khepera arena. It keeps
 /// the simulator's grid to a few million cells and `analyze`'s 10 mm coverage grid within
@@ -70,6 +70,44 @@ pub const MAX_COVER_MM2: f64 = 1e10;
 /// picture of the world stays a bounded size.
 pub fn margin_mm(world: &World) -> f64 {
     world.arena.width_mm.max(world.arena.height_mm)
+}
+
+/// What is wrong with a robot lamp beyond its numbers being positive: (its field, 0 the
+/// intensity and 1 the range; the message; why the limit is there).
+fn lamp_problems(lamp: &RobotLamp) -> Vec<(usize, String, &'static str)> {
+    let mut out = Vec::new();
+    if lamp.intensity > MAX_LIGHT_INTENSITY {
+        let message =
+            format!("the lamp intensity must be at most {MAX_LIGHT_INTENSITY}, not {}", short(lamp.intensity));
+        out.push((0, message, INTENSITY_HELP));
+    }
+    if lamp.range_mm > MAX_ARENA_SIDE_MM {
+        let message = format!("the lamp range must be at most {MAX_ARENA_SIDE_MM} mm, not {}", short(lamp.range_mm));
+        out.push((1, message, "no arena is longer; lengths are in millimetres"));
+    }
+    out
+}
+
+/// Why a light's intensity is bounded.
+const INTENSITY_HELP: &str =
+    "intensities are relative to a standard lamp (1); the ambient sensors saturate long before";
+
+/// `lamp` if a world may hold it: intensity and range positive and within the limits; the
+/// one check of the world file's `robot-lamp`, the `--robot-lamp` flags and Python's.
+///
+/// # Errors
+/// What is wrong, one line.
+pub fn check_robot_lamp(lamp: RobotLamp) -> Result<RobotLamp, String> {
+    if !(lamp.intensity.is_finite() && lamp.intensity > 0.0) {
+        return Err(format!("the lamp intensity must be positive, not {}", lamp.intensity));
+    }
+    if !(lamp.range_mm.is_finite() && lamp.range_mm > 0.0) {
+        return Err(format!("the lamp range must be positive, not {}", lamp.range_mm));
+    }
+    match lamp_problems(&lamp).into_iter().next() {
+        Some((_, message, _)) => Err(message),
+        None => Ok(lamp),
+    }
 }
 
 /// What a limit is about, by the world's lists (indices are list positions, which are file
@@ -170,27 +208,14 @@ pub fn check(world: &World) -> Vec<Violation> {
                 item,
                 Some(2),
                 format!("the light intensity must be at most {MAX_LIGHT_INTENSITY}, not {}", short(l.intensity)),
-                "intensities are relative to a standard lamp (1); the ambient sensors saturate long before".into(),
+                INTENSITY_HELP.into(),
             );
         }
         extent(&mut v, item, "light", &bounds, disc_bounds(l.position, 0.0));
     }
     if let Some(lamp) = &world.robot_lamp {
-        if lamp.intensity > MAX_LIGHT_INTENSITY {
-            v(
-                Item::RobotLamp,
-                Some(0),
-                format!("the lamp intensity must be at most {MAX_LIGHT_INTENSITY}, not {}", short(lamp.intensity)),
-                "intensities are relative to a standard lamp (1); the ambient sensors saturate long before".into(),
-            );
-        }
-        if lamp.range_mm > MAX_ARENA_SIDE_MM {
-            v(
-                Item::RobotLamp,
-                Some(1),
-                format!("the lamp range must be at most {MAX_ARENA_SIDE_MM} mm, not {}", short(lamp.range_mm)),
-                "no arena is longer; lengths are in millimetres".into(),
-            );
+        for (field, message, help) in lamp_problems(lamp) {
+            v(Item::RobotLamp, Some(field), message, help.into());
         }
     }
     for (i, s) in world.starts.iter().enumerate() {

@@ -12,7 +12,7 @@ pub use geometric::{
     CONE_HALF_ANGLE_DEG, EVOROBOT_UNIT_GAINS, GAIN_RAW_MM2, GeometricIr, IrCurve, IrNoise, K2_GAIN_RAW_MM2,
     K2_OFFSET_MM, K2_RANGE_MM, K2_THRESHOLD_RAW, RANGE_MM, RAYS, SimdError, SimdLevel, THRESHOLD_RAW, WEIGHT_SIGMA_DEG,
 };
-pub use light::ambient;
+pub use light::{Lamps, ambient, blocks_segment};
 pub use sampled::{SampleError, SampleTable, SampledIr};
 
 use super::scene::Obstacle;

@@ -10,8 +10,8 @@ use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, Violation};
 use crate::world::{
-    Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Diagnostic, Diagnostics,
-    KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start, Wall, World, Zone,
+    Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM,
+    Diagnostic, Diagnostics, KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start, Wall, World, Zone,
 };
 
 /// The statements of the format: keyword, positional fields, optional `key value` fields.
