@@ -357,3 +357,64 @@ fn the_emergency_stop_writes_d00_on_its_own() {
     robot.proximity_raw().expect("N after the stray d");
     assert_eq!(robot.stats().backlogs, 1);
 }
+
+#[test]
+fn a_network_of_ir_and_light_on_the_fake_robot_in_lockstep_equals_run_step_by_step() {
+    use yaks::controller::{Inputs, NetFile, Network, control_step};
+    use yaks::khepera::fake::{self, ServeOptions};
+    use yaks::sim::sensor::GeometricIr;
+    use yaks::sim::{Body, Scene, SimRobot, StartChoice};
+    use yaks::world::{Light, Point};
+    // The avoider, its hidden neurons also turning it towards lamps: 16 inputs, IR first.
+    let mut weights = Vec::new();
+    let left = [20.0, 20.0, 20.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let right = [0.0, 0.0, 0.0, 20.0, 20.0, 20.0, 0.0, 0.0];
+    let light_right = [0.0, 0.0, 0.0, 4.0, 4.0, 4.0, 0.0, 0.0];
+    let light_left = [4.0, 4.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for (ir, light) in [(left, light_right), (right, light_left), ([0.0; 8], [0.0; 8]), ([0.0; 8], [0.0; 8])] {
+        weights.push(-2.0);
+        weights.extend(ir);
+        weights.extend(light);
+    }
+    weights.extend([0.5, 3.0, -3.0, 0.0, 0.0, 0.5, -3.0, 3.0, 0.0, 0.0]);
+    let network = Network::new(vec![16, 4, 2], 1.0, weights).expect("16-4-2");
+    let file = NetFile { inputs: Inputs::Both, ..NetFile::new(network) };
+    // Lamps along the corridor ahead of start 0 (600, 70, heading west).
+    let mut lit = world(WORLD);
+    lit.lights.extend([450.0, 300.0].map(|x| Light { position: Point::new(x, 80.0), intensity: 1.0 }));
+
+    let steps = 60;
+    let ir = GeometricIr::default();
+    let scene = Scene::new(&lit, Body::default().scene_reach_mm(&ir));
+    let mut sim = SimRobot::new(&lit, &scene, &ir, run_config(), StartChoice::Index(START), SEED).expect("start");
+    let mut c = file.controller().expect("16 inputs");
+    let reference: Vec<_> = (0..steps)
+        .map(|_| {
+            let Ok(s) = control_step(&mut sim, &mut c);
+            (s.raw, s.ambient_raw, s.units)
+        })
+        .collect();
+    assert!(
+        reference.iter().any(|(_, a, _)| a.is_some_and(|a| a.iter().any(|&v| v < 300))),
+        "the robot sees the lamps"
+    );
+
+    let brain = fake::simulated(
+        lit,
+        Box::new(GeometricIr::default()),
+        run_config(),
+        StartChoice::Index(START),
+        SEED,
+        Clock::Lockstep,
+    )
+    .expect("start");
+    let server = FakeServer::start(brain, ServeOptions::default()).expect("pty");
+    let mut robot = open(&server);
+    let mut c = file.controller().expect("16 inputs");
+    for (step, expected) in reference.iter().enumerate() {
+        let s = control_step(&mut robot, &mut c).expect("step");
+        assert_eq!(&(s.raw, s.ambient_raw, s.units), expected, "step {step}");
+    }
+    assert!(server.received().iter().any(|l| l == "O"), "the driver asked for the ambient readings");
+    robot.stop().expect("stop");
+}

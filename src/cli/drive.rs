@@ -30,7 +30,7 @@ use clap::Args;
 
 use super::Failure;
 use super::robot_link::{Ending, PortFlags, Stopper, robot_line, say};
-use yaks::controller::{NetController, NetFile, sense_and_act};
+use yaks::controller::{NetFile, sense_and_act};
 use yaks::evolve::fitness::{Experiment, Fitness, Normalize};
 use yaks::khepera::driver::DriverError;
 use yaks::robot::{IR_COUNT, Robot};
@@ -100,9 +100,7 @@ pub(super) fn run(args: DriveArgs) -> Result<(), Failure> {
         return Err(Failure::Input(format!("--duration must be a positive number of seconds, not {d}")));
     }
     let file = NetFile::load(&args.net).map_err(|e| Failure::Input(e.to_string()))?;
-    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
-    let mut controller =
-        NetController::new(file.network).map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
+    let mut controller = file.controller().map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
     // Create the log, header written, before the robot moves: a bad path or a full disk must
     // not cost a run.
     let mut log = args.log.as_deref().map(Log::create).transpose()?;

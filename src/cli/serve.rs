@@ -41,12 +41,16 @@ pub struct ServeArgs {
     /// The simulated robots.
     #[command(flatten)]
     robot_flags: super::robot_flags::HardwareFlags,
+    /// The robots' lamps, which the others' ambient sensors (`O`) see.
+    #[command(flatten)]
+    lamps: super::robot_flags::LampFlags,
 }
 
 pub(super) fn run(args: ServeArgs) -> Result<(), Failure> {
     // The robot takes any speed up to its limit: full speed is the driver's.
     let spec = RobotSpec { max_speed: MAX_SPEED_LIMIT, ..args.robot_flags.spec()? };
-    let (world, _) = load(&args.world)?;
+    let (mut world, _) = load(&args.world)?;
+    args.lamps.apply(&mut world)?;
     let relocate = args.relocate_zones.unwrap_or(Experiment::of_world(&world) == Experiment::Maze);
     let config = spec.sim_config(relocate, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
