@@ -46,6 +46,7 @@ _RobotName = str  # "khepera2" or "khepera1"
 _Experiment = str  # "avoid-walls" or "maze"
 _Ir = str  # "geometric" or "sampled"
 _Normalize = str  # "max" or "taken"
+_Inputs = str  # "ir", "light" or "both"
 _EpisodeState = tuple[int | None, int, bytes]
 
 class _RobotKeywords(TypedDict, total=False):
@@ -74,6 +75,9 @@ class _EvaluateKeywords(_RobotKeywords, total=False):
     normalize: _Normalize
     robots: int
     threads: int | None
+    inputs: _Inputs
+    robot_lamp: float | None
+    robot_lamp_range: float | None
 
 class _EvaluateOptions(_EvaluateKeywords, total=False):
     """The keywords of the package's `yaks.evaluate` (which takes any array of genomes)."""
@@ -307,6 +311,9 @@ class Evolution:
         robots: int = 1,
         robot_file: _Path | None = None,
         variation: str | None = None,
+        inputs: _Inputs = "ir",
+        robot_lamp: float | None = None,
+        robot_lamp_range: float | None = None,
     ) -> Evolution: ...
     @staticmethod
     def resume(dir: _Path, generations: int | None = None) -> Evolution: ...

@@ -14,8 +14,8 @@ use yaks::robot::check_max_speed;
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::spec::validate_motor_noise;
 use yaks::sim::{Model, RobotSpec, StartChoice};
-use yaks::world::limits::check_robot_lamp;
-use yaks::world::{DEFAULT_LAMP_RANGE_MM, RobotLamp, World};
+use yaks::world::limits::robot_lamp_with;
+use yaks::world::{RobotLamp, World};
 
 /// Where an episode starts and the seed of its random choices: the same flags, with the
 /// same meaning, on `sim`, `run` and `fake-khepera` (so that `drive` against the fake
@@ -172,19 +172,7 @@ impl LampFlags {
     /// The lamp the flags give, with what they leave unsaid taken from `world`'s; `None`
     /// when they give none.
     pub fn lamp(&self, world: &World) -> Result<Option<RobotLamp>, Failure> {
-        let intensity = match (self.robot_lamp, world.robot_lamp) {
-            (None, _) if self.robot_lamp_range.is_none() => return Ok(None),
-            (Some(i), _) => i,
-            (None, Some(lamp)) => lamp.intensity,
-            (None, None) => {
-                return Err(Failure::Input(
-                    "--robot-lamp-range needs a lamp: --robot-lamp INTENSITY, or a world with `robot-lamp`".into(),
-                ));
-            }
-        };
-        let range_mm = self.robot_lamp_range.or(world.robot_lamp.map(|l| l.range_mm)).unwrap_or(DEFAULT_LAMP_RANGE_MM);
-        check_robot_lamp(RobotLamp { intensity, range_mm })
-            .map(Some)
+        robot_lamp_with(world, self.robot_lamp, self.robot_lamp_range)
             .map_err(|e| Failure::Input(format!("--robot-lamp: {e}")))
     }
 

@@ -8,19 +8,21 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use super::world::PyWorld;
-use super::{RobotArgs, RobotKeyword, check_robots, experiment, value_error, whole, whole_opt};
-use crate::controller::{Inputs, Network};
+use super::{RobotArgs, RobotKeyword, Senses, check_robots, experiment, value_error, whole, whole_opt};
+use crate::controller::Network;
 use crate::evolve::config::check_champion_trials;
 use crate::evolve::evaluate::{EvalConfig, Evaluator};
 use crate::evolve::evolution::post_score;
 use crate::evolve::fitness::Normalize;
-use crate::robot::IR_COUNT;
 use crate::sim::Body;
 use crate::sim::sensor::SensorModel;
+use crate::world::{RobotLamp, World};
 
 /// The settings of `evaluate` and `post_evaluate`, as `evolve`'s flags give them.
 struct Setup {
     config: EvalConfig,
+    /// The lamp the keywords give, replacing the world's.
+    lamp: Option<RobotLamp>,
     ir: Box<dyn SensorModel>,
     rows: Vec<Vec<f32>>,
     pool: Option<rayon::ThreadPool>,
@@ -38,9 +40,11 @@ impl Setup {
         steepness: f32,
         normalize: &str,
         robot: RobotArgs<'_>,
+        senses: Senses<'_>,
         robots: i128,
         threads: Option<i128>,
     ) -> PyResult<Self> {
+        let (inputs, lamp) = (senses.inputs()?, senses.robot_lamp(&world.world)?);
         let robots = check_robots(whole("robots", robots)?)?;
         let (trials, steps) = (whole_opt::<u32>("trials", trials)?, whole_opt::<u64>("steps", steps)?);
         let hidden = hidden.into_iter().map(|h| whole::<usize>("hidden", h)).collect::<PyResult<Vec<_>>>()?;
@@ -49,7 +53,7 @@ impl Setup {
         let experiment = self::experiment(experiment, &world.world)?;
         let normalize = Normalize::from_name(normalize)
             .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
-        let mut layers = vec![IR_COUNT];
+        let mut layers = vec![inputs.count()];
         layers.extend(hidden.into_iter().filter(|&h| h > 0));
         layers.push(2);
         let defaults = experiment.defaults();
@@ -59,7 +63,7 @@ impl Setup {
             trials: trials.unwrap_or(defaults.trials),
             normalize,
             layers,
-            inputs: Inputs::Ir,
+            inputs,
             steepness,
             sim: hardware.config,
             robots,
@@ -88,7 +92,7 @@ impl Setup {
             ),
             None => None,
         };
-        Ok(Self { config, ir: hardware.ir, rows, pool })
+        Ok(Self { config, lamp, ir: hardware.ir, rows, pool })
     }
 
     /// `score(evaluator, row index, genome)` for every row, on the pool, the GIL released.
@@ -98,9 +102,11 @@ impl Setup {
         world: &PyWorld,
         score: impl Fn(&Evaluator<'_>, usize, &[f32]) -> f64 + Sync,
     ) -> Vec<f64> {
-        let Self { config, ir, rows, pool } = self;
+        let Self { config, lamp, ir, rows, pool } = self;
         let scene = world.scene(Body::new(config.sim.model).scene_reach_mm(&*ir));
-        let world = &*world.world;
+        // A lamp changes no obstacle: the world's scene serves.
+        let lit = lamp.map(|l| World { robot_lamp: Some(l), ..(*world.world).clone() });
+        let world = lit.as_ref().unwrap_or(&world.world);
         py.detach(|| {
             let evaluator = Evaluator { world, scene: &scene, ir: ir.as_ref(), config };
             let run = || -> Vec<f64> { rows.par_iter().enumerate().map(|(i, g)| score(&evaluator, i, g)).collect() };
@@ -123,7 +129,7 @@ impl Setup {
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, experiment=None, seed=1, generation=0, first_individual=0, trials=None,
     steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
-    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None))]
+    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None, inputs="ir", robot_lamp=None, robot_lamp_range=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -148,6 +154,9 @@ pub fn evaluate<'py>(
     threads: Option<i128>,
     robot_file: Option<PathBuf>,
     variation: Option<&str>,
+    inputs: &str,
+    robot_lamp: Option<f64>,
+    robot_lamp_range: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let setup = Setup::new(
         world,
@@ -159,6 +168,7 @@ pub fn evaluate<'py>(
         steepness,
         normalize,
         RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation },
+        Senses { inputs, robot_lamp, robot_lamp_range },
         robots,
         threads,
     )?;
@@ -176,7 +186,7 @@ pub fn evaluate<'py>(
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, champion_trials, experiment=None, seed=1, trials=None,
     steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
-    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None))]
+    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None, inputs="ir", robot_lamp=None, robot_lamp_range=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn post_evaluate<'py>(
     py: Python<'py>,
@@ -200,6 +210,9 @@ pub fn post_evaluate<'py>(
     threads: Option<i128>,
     robot_file: Option<PathBuf>,
     variation: Option<&str>,
+    inputs: &str,
+    robot_lamp: Option<f64>,
+    robot_lamp_range: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let champion_trials = whole::<u32>("champion_trials", champion_trials)?;
     check_champion_trials(champion_trials).map_err(value_error)?;
@@ -214,6 +227,7 @@ pub fn post_evaluate<'py>(
         steepness,
         normalize,
         RobotArgs { robot_file, robot, ir, wall_table, cylinder_table, max_speed, motor_noise, variation },
+        Senses { inputs, robot_lamp, robot_lamp_range },
         robots,
         threads,
     )?;

@@ -19,8 +19,7 @@ use pyo3::types::PyDict;
 
 use super::robot::PyRobot;
 use super::world::PyWorld;
-use super::{Hardware, RobotArgs, RobotKeyword, check_robots, experiment, value_error, whole, whole_opt};
-use crate::controller::Inputs;
+use super::{Hardware, RobotArgs, RobotKeyword, Senses, check_robots, experiment, value_error, whole, whole_opt};
 use crate::evolve::config::{RunConfig, default_run_dir, world_copy_name};
 use crate::evolve::evaluate::Evaluator;
 use crate::evolve::evolution::{Champions, State, candidates};
@@ -97,7 +96,8 @@ impl Evolution {
         elites=2, crossover=0.7, mutation=0.7, mutation_rate=1.0,
         mutation_sigma=None, init_range=1.0, steps=None, trials=None, champions=None,
         champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot=None,
-        ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None, variation=None))]
+        ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None, variation=None,
+        inputs="ir", robot_lamp=None, robot_lamp_range=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -129,6 +129,9 @@ impl Evolution {
         robots: i128,
         robot_file: Option<PathBuf>,
         variation: Option<&str>,
+        inputs: &str,
+        robot_lamp: Option<f64>,
+        robot_lamp_range: Option<f64>,
     ) -> PyResult<Self> {
         let robots = check_robots(whole("robots", robots)?)?;
         let (population, generations, elites) =
@@ -140,6 +143,8 @@ impl Evolution {
         let seed = whole("seed", seed)?;
         let loaded = PyWorld::load_path(py, &world)?;
         let experiment = self::experiment(experiment, &loaded.world)?;
+        let senses = Senses { inputs, robot_lamp, robot_lamp_range };
+        let (inputs, robot_lamp) = (senses.inputs()?, senses.robot_lamp(&loaded.world)?);
         let defaults = experiment.defaults();
         let ga = GaParams {
             population,
@@ -186,8 +191,8 @@ impl Evolution {
             // Tables absolute, so the run resumes from any directory.
             robot: hardware.spec.clone().with_absolute_tables(),
             robots,
-            inputs: Inputs::Ir,
-            robot_lamp: None,
+            inputs,
+            robot_lamp,
             robot_file: None,
             variation: hardware.config.variation,
             evaluate_on: None,
@@ -421,6 +426,11 @@ impl Evolution {
         d.set_item("robot", PyRobot { spec: c.robot.clone() })?;
         d.set_item("variation", c.variation.to_string())?;
         d.set_item("robots", c.robots)?;
+        d.set_item("inputs", c.inputs.name())?;
+        if let Some(lamp) = c.robot_lamp {
+            d.set_item("robot_lamp", lamp.intensity)?;
+            d.set_item("robot_lamp_range", lamp.range_mm)?;
+        }
         Ok(d)
     }
 }

@@ -16,13 +16,15 @@ use std::path::PathBuf;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+use crate::controller::Inputs;
 use crate::evolve::fitness::Experiment;
 use crate::robot::{MaxSpeedError, check_max_speed};
 use crate::sim::sensor::SensorModel;
 use crate::sim::spec::{DEFAULT_MOTOR_NOISE, validate_motor_noise};
 use crate::sim::{Model, RobotSpec, SimConfig, Variation};
 use crate::whole::Whole;
-use crate::world::World;
+use crate::world::limits::robot_lamp_with;
+use crate::world::{RobotLamp, World};
 
 /// The native module; `python/yaks/__init__.py` re-exports it.
 #[pymodule]
@@ -216,5 +218,29 @@ fn experiment(name: Option<&str>, world: &World) -> PyResult<Experiment> {
             .ok_or_else(|| value_error(format!("experiment must be \"avoid-walls\" or \"maze\", not {n:?}"))),
         None if world.zones.is_empty() => Ok(Experiment::AvoidWalls),
         None => Ok(Experiment::Maze),
+    }
+}
+
+/// What a network reads and the lamp every robot carries, as `yaks.evaluate`,
+/// `yaks.post_evaluate` and `yaks.Evolution` take them (`evolve --inputs`, `--robot-lamp`,
+/// `--robot-lamp-range`).
+#[derive(Debug, Clone, Copy)]
+struct Senses<'a> {
+    inputs: &'a str,
+    robot_lamp: Option<f64>,
+    robot_lamp_range: Option<f64>,
+}
+
+impl Senses<'_> {
+    /// The inputs named.
+    fn inputs(&self) -> PyResult<Inputs> {
+        Inputs::from_name(self.inputs)
+            .ok_or_else(|| value_error(format!("inputs must be \"ir\", \"light\" or \"both\", not {:?}", self.inputs)))
+    }
+
+    /// The lamp the keywords give for `world` (None: the world's own).
+    fn robot_lamp(&self, world: &World) -> PyResult<Option<RobotLamp>> {
+        robot_lamp_with(world, self.robot_lamp, self.robot_lamp_range)
+            .map_err(|e| value_error(format!("robot_lamp: {e}")))
     }
 }

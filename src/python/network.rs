@@ -30,12 +30,14 @@ pub struct PyNetwork {
 }
 
 impl PyNetwork {
-    /// The controller, for a robot: refused unless the network has 8 inputs and 2 outputs.
+    /// The controller, for a robot: refused unless the network has the inputs it reads (8,
+    /// or 16 for both IR and light) and 2 outputs.
     pub(super) fn controller_mut(&mut self) -> PyResult<&mut NetController> {
         let net = &self.file.network;
-        if net.inputs() != IR_COUNT || net.outputs() != 2 {
+        let inputs = self.file.inputs.count();
+        if net.inputs() != inputs || net.outputs() != 2 {
             return Err(value_error(format!(
-                "the network has {} inputs and {} outputs; a Khepera controller has {IR_COUNT} and 2",
+                "the network has {} inputs and {} outputs; a Khepera controller has {inputs} and 2",
                 net.inputs(),
                 net.outputs()
             )));
@@ -44,7 +46,7 @@ impl PyNetwork {
     }
 
     fn from_file(file: NetFile) -> PyResult<Self> {
-        let controller = NetController::new(file.network.clone()).map_err(value_error)?;
+        let controller = file.controller().map_err(value_error)?;
         Ok(Self { file, controller })
     }
 }

@@ -13,7 +13,7 @@
 
 use super::KHEPERA_II_DIAMETER_MM;
 use super::geometry::{clearance_mm, wall_as_box};
-use super::model::{BoxObstacle, Origin, Point, RobotLamp, World};
+use super::model::{BoxObstacle, DEFAULT_LAMP_RANGE_MM, Origin, Point, RobotLamp, World};
 
 /// Longest side of an arena, mm (20 m): ten times the largest real Khepera arena. It keeps
 /// the simulator's grid to a few million cells and `analyze`'s 10 mm coverage grid within
@@ -108,6 +108,30 @@ pub fn check_robot_lamp(lamp: RobotLamp) -> Result<RobotLamp, String> {
         Some((_, message, _)) => Err(message),
         None => Ok(lamp),
     }
+}
+
+/// The lamp every robot carries when `intensity` or `range_mm` is given (`--robot-lamp`,
+/// `--robot-lamp-range`, Python's `robot_lamp=`, `robot_lamp_range=`), what is not given
+/// taken from `world`'s own `robot-lamp` (else a range of [`DEFAULT_LAMP_RANGE_MM`]);
+/// `None` when neither is given.
+///
+/// # Errors
+/// A range without any intensity (none given, and the world has no lamp), or a lamp
+/// [`check_robot_lamp`] refuses.
+pub fn robot_lamp_with(
+    world: &World,
+    intensity: Option<f64>,
+    range_mm: Option<f64>,
+) -> Result<Option<RobotLamp>, String> {
+    if intensity.is_none() && range_mm.is_none() {
+        return Ok(None);
+    }
+    let own = world.robot_lamp;
+    let intensity = intensity
+        .or(own.map(|l| l.intensity))
+        .ok_or("a lamp range needs a lamp: an intensity, or a world with `robot-lamp`")?;
+    let range_mm = range_mm.or(own.map(|l| l.range_mm)).unwrap_or(DEFAULT_LAMP_RANGE_MM);
+    check_robot_lamp(RobotLamp { intensity, range_mm }).map(Some)
 }
 
 /// What a limit is about, by the world's lists (indices are list positions, which are file

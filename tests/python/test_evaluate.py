@@ -61,6 +61,30 @@ def test_evaluate_equals_the_cli_evolution(root: pathlib.Path, tmp_path: pathlib
         assert np.array_equal(weights, population[fitness.argmax()])
 
 
+def test_a_team_with_lamps_and_light_inputs_evaluates_as_the_cli_evolves(root: pathlib.Path, tmp_path: pathlib.Path,
+                                                                        run_cli: RunCli) -> None:
+    """`inputs`, `robot_lamp` and `robot_lamp_range` are `evolve`'s flags: the same run's
+    generation 1, in the CLI and in `yaks.Evolution` + `yaks.evaluate`, has the same best."""
+    path = root / "worlds" / "arena.world"
+    flags = ["--population", "8", "--seed", "4", "--champions", "0", "--steps", "60", "--robots", "3",
+             "--inputs", "both", "--robot-lamp", "0.8", "--robot-lamp-range", "400"]
+    run_cli("evolve", path, "--generations", "1", *flags, "--out", tmp_path / "cli")
+    evo = yaks.Evolution(path, tmp_path / "py", population=8, generations=1, seed=4, champions=0, steps=60,
+                         robots=3, inputs="both", robot_lamp=0.8, robot_lamp_range=400)
+    options = evo.evaluate_options
+    assert (options["inputs"], options["robot_lamp"], options["robot_lamp_range"]) == ("both", 0.8, 400.0)
+    genomes = evo.ask()
+    assert genomes.shape == (8, 17 * 4 + 5 * 2), "16 inputs"
+    evo.tell(yaks.evaluate(evo.world, genomes, **options))
+    evo.finish()
+    assert (tmp_path / "py" / "config").read_text() == (tmp_path / "cli" / "config").read_text().replace(
+        str(tmp_path / "cli"), str(tmp_path / "py"))
+    assert (tmp_path / "py" / "best.net").read_text() == (tmp_path / "cli" / "best.net").read_text()
+    assert "inputs both\n" in (tmp_path / "py" / "best.net").read_text()
+    with pytest.raises(ValueError, match="inputs must be"):
+        yaks.evaluate(evo.world, genomes, inputs="sonar")
+
+
 def test_any_batch_split_and_thread_count_give_the_same(root: pathlib.Path) -> None:
     world = yaks.World.load(root / "worlds" / "avoid-walls.world")
     genomes = np.random.default_rng(1).uniform(-1, 1, (12, 46))
