@@ -77,8 +77,13 @@ pub fn sense_and_act<R: Robot + ?Sized, C: Controller + ?Sized>(
 ) -> Result<ControlStep, R::Error> {
     let raw = robot.proximity_raw()?;
     let proximity = normalise(&raw);
-    let ambient_raw = if controller.inputs().ambient() { Some(robot.ambient_raw()?) } else { None };
-    let speeds = controller.sensed_speeds(&Senses { proximity, ambient: ambient_raw.as_ref().map(brightness) });
+    // An IR-only controller costs what it did before ambient readings existed.
+    let (speeds, ambient_raw) = if controller.inputs().ambient() {
+        let raw = robot.ambient_raw()?;
+        (controller.sensed_speeds(&Senses { proximity, ambient: Some(brightness(&raw)) }), Some(raw))
+    } else {
+        (controller.speeds(&proximity), None)
+    };
     let units = robot.set_speeds(speeds.0, speeds.1)?;
     Ok(ControlStep { raw, proximity, ambient_raw, speeds, units, outcome: StepOutcome::default() })
 }

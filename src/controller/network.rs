@@ -364,6 +364,10 @@ pub fn output_to_speed(o: f32) -> f32 {
 
 impl Controller for NetController {
     fn speeds(&mut self, proximity: &Proximity) -> (f32, f32) {
+        if self.inputs == Inputs::Ir {
+            let out = self.network.forward(proximity, &mut self.scratch);
+            return (output_to_speed(out[0]), output_to_speed(out[1]));
+        }
         self.sensed_speeds(&Senses { proximity: *proximity, ambient: None })
     }
 

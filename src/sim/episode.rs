@@ -221,8 +221,11 @@ pub fn run_team_episode<C: Controller>(
             }
             raws[i] = team.proximity(i);
             let proximity = crate::robot::normalise(&raws[i]);
-            let ambient = c.inputs().ambient().then(|| brightness(&team.ambient_raw(i)));
-            let (l, r) = c.sensed_speeds(&Senses { proximity, ambient });
+            let (l, r) = if c.inputs().ambient() {
+                c.sensed_speeds(&Senses { proximity, ambient: Some(brightness(&team.ambient_raw(i))) })
+            } else {
+                c.speeds(&proximity)
+            };
             let (l, r) = (crate::robot::speed_to_units(l, max_speed), crate::robot::speed_to_units(r, max_speed));
             team.set_speed_units(i, l, r);
         }
