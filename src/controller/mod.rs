@@ -57,6 +57,7 @@ pub struct ControlStep {
 
 /// One control step on any robot: read the sensors, run the controller, set the speeds,
 /// advance 100 ms.
+#[inline(always)]
 pub fn control_step<R: Robot + ?Sized, C: Controller + ?Sized>(
     robot: &mut R,
     controller: &mut C,
@@ -71,6 +72,7 @@ pub fn control_step<R: Robot + ?Sized, C: Controller + ?Sized>(
 /// without advancing (`outcome` is the default). For a caller that must keep a step whose
 /// speeds were sent even when the wait that follows ([`Robot::step`]) fails: a real robot's
 /// driver, whose wait a signal cuts short.
+#[inline(always)]
 pub fn sense_and_act<R: Robot + ?Sized, C: Controller + ?Sized>(
     robot: &mut R,
     controller: &mut C,
