@@ -80,6 +80,17 @@ fn usage_errors_exit_2_and_help_and_version_work() {
 }
 
 #[test]
+fn show_tells_the_robots_lamp() {
+    let dir = std::env::temp_dir().join(format!("yaks-show-lamp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("lit.world");
+    std::fs::write(&file, "arena 500 500\nrobot-lamp 0.5 range 600\n").expect("write");
+    let out = yaks().args(["world", "show"]).arg(&file).output().expect("run");
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && s.contains("robot lamp: intensity 0.5, range 600 mm, on every robot"), "{s}");
+}
+
+#[test]
 fn show_summarises_and_convert_round_trips() {
     let out = yaks().args(["world", "show"]).arg(shipped("maze.world")).output().expect("run");
     let s = String::from_utf8_lossy(&out.stdout);

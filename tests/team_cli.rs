@@ -86,3 +86,52 @@ fn run_with_a_team_reports_the_team_and_bad_counts_are_usage_errors() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no free place"), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_team_evolved_with_lamps_and_light_inputs_runs_and_resumes_with_them() {
+    let dir = scratch("lamps");
+    let arena = root("worlds/arena.world");
+    let evolve = [
+        "evolve",
+        &arena,
+        "--robots",
+        "3",
+        "--robot-lamp",
+        "0.8",
+        "--robot-lamp-range",
+        "400",
+        "--inputs",
+        "light",
+        "--population",
+        "6",
+        "--generations",
+        "1",
+        "--steps",
+        "40",
+        "--champions",
+        "0",
+        "--out",
+        "run",
+        "-q",
+    ];
+    let o = yaks(&evolve, &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let config = std::fs::read_to_string(dir.join("run/config")).expect("config");
+    assert!(config.contains("inputs = light\nrobot-lamp = 0.8\nrobot-lamp-range = 400\n"), "{config}");
+    let net = std::fs::read_to_string(dir.join("run/best.net")).expect("net");
+    assert!(net.contains("layers 8 4 2\nsteepness 1\ninputs light\n"), "{net}");
+    let o = yaks(&["evolve", "--resume", "run", "--generations", "2", "-q"], &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = yaks(&["evolve", "--resume", "run", "--robot-lamp", "1"], &dir);
+    assert_eq!(o.status.code(), Some(2), "the lamp is the run's: {}", String::from_utf8_lossy(&o.stderr));
+    let run = ["run", &arena, "run/best.net", "--robots", "3", "--robot-lamp", "0.8", "--robot-lamp-range", "400"];
+    let o = yaks(&[&run[..], &["--steps", "40"]].concat(), &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = yaks(&["analyze", &arena, "run/best.net", "--steps", "40", "--trials", "1", "--robot-lamp", "0.8"], &dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (bad, why) in [(&["--robot-lamp-range", "400"][..], "needs a lamp"), (&["--robot-lamp", "0"], "positive")] {
+        let o = yaks(&[&["run", &arena, "run/best.net"][..], bad].concat(), &dir);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.code() == Some(2) && stderr.contains(why), "{stderr}");
+    }
+}

@@ -267,6 +267,9 @@ fn show(path: &Path, w: &World, format: Format) -> String {
     for (i, l) in w.lights.iter().enumerate() {
         let _ = writeln!(s, "    {i}: ({}, {}) mm, intensity {}", l.position.x_mm, l.position.y_mm, l.intensity);
     }
+    if let Some(lamp) = &w.robot_lamp {
+        let _ = writeln!(s, "  robot lamp: intensity {}, range {} mm, on every robot", lamp.intensity, lamp.range_mm);
+    }
     let _ = writeln!(s, "  starts:    {}", w.starts.len());
     for (i, st) in w.starts.iter().enumerate() {
         let clear = world::geometry::clearance_mm(w, st.position);
