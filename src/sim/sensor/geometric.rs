@@ -425,18 +425,15 @@ impl SensorModel for GeometricIr {
 }
 
 impl GeometricIr {
-    /// Each sensor's position (world frame, mm) and its rays' unit directions, for a robot
-    /// with centre `centre` (mm) at `pose`: lane by lane into `rays`, and sensor by sensor
-    /// into `origins` and `dirs` (for `cull` and `walk`). The rays turn from the body's frame
-    /// with the heading's sine and cosine, the only trigonometry of a read.
+    /// Each sensor's position (world frame, mm) into `origins`, and the rays, lane by lane,
+    /// with no hit yet, for a robot with centre `centre` (mm) at `pose`. The rays turn from
+    /// the body's frame with the heading's sine and cosine, the only trigonometry of a read.
     #[inline(always)]
     fn place_sensors(
         &self,
         (centre, body, pose): (Vector, &Body, &Pose),
         origins: &mut [Vector; IR_COUNT],
-        dirs: &mut [[Vector; RAYS]; IR_COUNT],
-        rays: &mut soa::Rays,
-    ) {
+    ) -> soa::Rays {
         let (sh, ch) = (pose.heading_rad as f32).sin_cos();
         for (origin, sensor) in origins.iter_mut().zip(&body.sensors) {
             let p = sensor.position;
@@ -449,17 +446,17 @@ impl GeometricIr {
             cold = body_dirs_cold(&self.offsets, body);
             (&cold.0, &cold.1)
         };
+        let mut rays = soa::Rays::new(self.curve.range_mm);
         for l in 0..soa::PADDED {
             rays.dx[l] = ch * bx[l] - sh * by[l];
             rays.dy[l] = sh * bx[l] + ch * by[l];
         }
-        for (s, (origin, dirs)) in origins.iter().zip(dirs).enumerate() {
-            for (j, d) in dirs.iter_mut().enumerate() {
-                let l = s * RAYS + j;
-                (rays.ox[l], rays.oy[l]) = (origin.x, origin.y);
-                *d = Vector::new(rays.dx[l], rays.dy[l]);
-            }
+        let (ox, _) = rays.ox.as_chunks_mut::<RAYS>();
+        let (oy, _) = rays.oy.as_chunks_mut::<RAYS>();
+        for ((ox, oy), origin) in ox.iter_mut().zip(oy).zip(origins.iter()) {
+            (*ox, *oy) = ([origin.x; RAYS], [origin.y; RAYS]);
         }
+        rays
     }
 
     /// A crowded read's nearest hits: cast through the scene's [`Pixels`] when it has them,
@@ -474,13 +471,13 @@ impl GeometricIr {
         scene: &Scene,
         centre_reach: (Vector, f32),
         origins: &[Vector; IR_COUNT],
-        dirs: &[[Vector; RAYS]; IR_COUNT],
         rays: &mut soa::Rays,
     ) -> Option<bool> {
+        let dirs = rays.dirs();
         let Some(pixels) = scene.pixels() else {
-            return self.fold_walked(scene.ray_grid()?, scene.obstacles(), centre_reach, origins, dirs, rays);
+            return self.fold_walked(scene.ray_grid()?, scene.obstacles(), centre_reach, origins, &dirs, rays);
         };
-        let hits = pixels.cast(origins, dirs, self.curve.range_mm)?;
+        let hits = pixels.cast(origins, &dirs, self.curve.range_mm)?;
         let mut seen = false;
         for (s, hits) in hits.iter().enumerate() {
             for (j, hit) in hits.iter().enumerate() {
@@ -553,7 +550,6 @@ impl GeometricIr {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let range = self.curve.range_mm;
         let reach = body.radius_mm() + range;
-        let mut rays = soa::Rays::new(range);
         let obstacles = scene.obstacles();
         let listed = scene.near(centre);
         let nearby = || listed.iter().map(|&i| &obstacles[i as usize]).chain(others);
@@ -562,19 +558,20 @@ impl GeometricIr {
         let (mut seen, mut skipped, mut walked) = (false, false, false);
         // With no obstacle listed near, the robot in the open reads noise alone: the sensors
         // are not even placed (no trigonometry).
-        if !listed.is_empty() || !others.is_empty() {
+        let rays = if listed.is_empty() && others.is_empty() {
+            None
+        } else {
             let mut origins = [Vector::ZERO; IR_COUNT];
-            let mut dirs = [[Vector::ZERO; RAYS]; IR_COUNT];
-            self.place_sensors((centre, body, pose), &mut origins, &mut dirs, &mut rays);
-            let wedges = cull::Wedges::new(&origins, &dirs, range, self.curve.cone_half_angle_deg);
+            let mut rays = self.place_sensors((centre, body, pose), &mut origins);
             // In a crowded place, only the obstacles along the rays (see `walk`), still in the
             // scene's order; elsewhere, or when a ray leaves the walk's grid, the whole list.
             if listed.len() > crowded
-                && let Some(any) = self.fold_crowded(scene, (centre, reach), &origins, &dirs, &mut rays)
+                && let Some(any) = self.fold_crowded(scene, (centre, reach), &origins, &mut rays)
             {
                 (walked, seen) = (true, any);
             }
             let scene_part = if walked { &[][..] } else { listed };
+            let wedges = cull::Wedges::new(&origins, &rays, range, self.curve.cone_half_angle_deg);
             for o in scene_part.iter().map(|&i| &obstacles[i as usize]).chain(others) {
                 let mut mask = cull::Wedges::ALL;
                 // An obstacle larger than the range (an outer wall, a long wall) meets a ray of
@@ -596,36 +593,35 @@ impl GeometricIr {
                 seen = true;
                 soa::fold::<W>(&mut rays, &t, mask);
             }
-        }
+            Some(rays)
+        };
         // A walk meets only the obstacles along the rays, so it may miss one within reach that
         // no ray meets. That matters only to a curve whose threshold is negative: otherwise a
         // read with no ray's hit reads 0 whether anything is within reach or not.
         if !seen && (skipped || (walked && self.curve.threshold_raw < 0.0)) {
             seen = nearby().any(|o| target(o, centre, reach).is_some());
         }
-        self.readings::<W>(&rays, seen, units, rng, out);
+        self.readings::<W>(rays.as_ref().filter(|_| seen), units, rng, out);
         walked
     }
 
-    /// The readings from the rays' nearest hits (`seen`: anything within reach), with noise.
+    /// The readings from the rays' nearest hits, `None` when nothing is within reach (or
+    /// the sensors were not placed: nothing was listed near), with noise.
     #[inline(always)]
     fn readings<const W: usize>(
         &self,
-        rays: &soa::Rays,
-        seen: bool,
+        rays: Option<&soa::Rays>,
         units: &SensorUnits,
         rng: &mut SimRng,
         out: &mut ProximityRaw,
     ) {
-        let mut light = [0.0; soa::PADDED];
-        if seen {
-            soa::light::<W>(rays, &self.lane_strength, (self.curve.offset_mm, self.taper), &mut light);
-        }
         // Sensor by sensor, each step a loop over the eight of them (which vectorises).
         let mut v = [0.0f32; IR_COUNT];
         // With nothing within reach no light is computed at all (a negative threshold would
         // otherwise read as light).
-        if seen {
+        if let Some(rays) = rays {
+            let mut light = [0.0; soa::PADDED];
+            soa::light::<W>(rays, &self.lane_strength, (self.curve.offset_mm, self.taper), &mut light);
             for (v, (rays, gain)) in v.iter_mut().zip(light.as_chunks::<RAYS>().0.iter().zip(&self.sensor_gain)) {
                 let light = rays.iter().fold(0.0, |sum, l| sum + l) * gain;
                 *v = (light - self.curve.threshold_raw).max(0.0);

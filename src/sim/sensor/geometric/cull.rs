@@ -13,6 +13,7 @@
 use parry2d::math::Vector;
 
 use super::RAYS;
+use super::soa::{PADDED, Rays};
 use crate::robot::IR_COUNT;
 use crate::sim::scene::Obstacle;
 
@@ -36,25 +37,22 @@ pub(super) struct Wedges {
 }
 
 impl Wedges {
-    /// The wedges of sensors at `origins` with ray directions `dirs` (unit, fanned out from
-    /// the first ray to the last counter-clockwise, as [`super::GeometricIr`] builds them)
-    /// and rays `range_mm` long. A cone wider than a half turn is not convex: then only the
-    /// range is used.
-    pub(super) fn new(
-        origins: &[Vector; IR_COUNT],
-        dirs: &[[Vector; RAYS]; IR_COUNT],
-        range_mm: f32,
-        cone_half_angle_deg: f32,
-    ) -> Self {
+    /// The wedges of sensors at `origins` with the rays `rays` (unit directions, each
+    /// sensor's fanned out from its first ray to its last counter-clockwise, as
+    /// [`super::GeometricIr`] places them), `range_mm` long. A cone wider than a half turn is
+    /// not convex: then only the range is used.
+    pub(super) fn new(origins: &[Vector; IR_COUNT], rays: &Rays, range_mm: f32, cone_half_angle_deg: f32) -> Self {
         let convex = cone_half_angle_deg.abs() <= 90.0;
-        let edge = |d: Vector| if convex { d } else { Vector::ZERO };
+        let edge = |lanes: &[f32; PADDED], j: usize| -> [f32; IR_COUNT] {
+            std::array::from_fn(|s| if convex { lanes[s * RAYS + j] } else { 0.0 })
+        };
         Self {
             ox: origins.map(|o| o.x),
             oy: origins.map(|o| o.y),
-            lox: dirs.map(|d| edge(d[0]).x),
-            loy: dirs.map(|d| edge(d[0]).y),
-            hix: dirs.map(|d| edge(d[RAYS - 1]).x),
-            hiy: dirs.map(|d| edge(d[RAYS - 1]).y),
+            lox: edge(&rays.dx, 0),
+            loy: edge(&rays.dy, 0),
+            hix: edge(&rays.dx, RAYS - 1),
+            hiy: edge(&rays.dy, RAYS - 1),
             range_mm,
         }
     }

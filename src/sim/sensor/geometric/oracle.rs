@@ -18,9 +18,7 @@ impl GeometricIr {
     pub(super) fn unculled(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let reach = body.radius_mm() + self.curve.range_mm;
-        let mut rays = soa::Rays::new(self.curve.range_mm);
-        let (mut origins, mut dirs) = ([Vector::ZERO; IR_COUNT], [[Vector::ZERO; RAYS]; IR_COUNT]);
-        self.place_sensors((centre, body, pose), &mut origins, &mut dirs, &mut rays);
+        let mut rays = self.place_sensors((centre, body, pose), &mut [Vector::ZERO; IR_COUNT]);
         let mut seen = false;
         for &i in scene.near(centre) {
             if let Some(t) = target(&scene.obstacles()[i as usize], centre, reach) {
@@ -28,7 +26,7 @@ impl GeometricIr {
                 self.simd.fold(&mut rays, &t, cull::Wedges::ALL);
             }
         }
-        self.readings::<1>(&rays, seen, &SensorUnits::IDEAL, rng, out);
+        self.readings::<1>(seen.then_some(&rays), &SensorUnits::IDEAL, rng, out);
     }
 
     /// The reference read of `scene` at `pose` (the scene's obstacles only), drawing one

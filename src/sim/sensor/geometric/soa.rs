@@ -11,6 +11,8 @@
 //! of a sensor the obstacle cannot meet is left alone by the fold (the culling's margin is far
 //! above the rounding), so every level gives the same readings, bit for bit.
 
+use parry2d::math::Vector;
+
 use super::RAYS;
 use crate::robot::IR_COUNT;
 
@@ -52,6 +54,13 @@ impl Rays {
             dist: [range_mm; PADDED],
             cos: [0.0; PADDED],
         }
+    }
+
+    /// Each sensor's ray directions, for the walks that go sensor by sensor (`walk`, the
+    /// scene's pixels).
+    #[inline]
+    pub(super) fn dirs(&self) -> [[Vector; RAYS]; IR_COUNT] {
+        std::array::from_fn(|s| std::array::from_fn(|j| Vector::new(self.dx[s * RAYS + j], self.dy[s * RAYS + j])))
     }
 }
 
