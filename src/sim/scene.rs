@@ -415,9 +415,8 @@ impl Scene {
     /// do. Points outside the arena use the nearest border cell.
     #[inline]
     pub fn near(&self, p: Vector) -> &[u32] {
-        // Float-to-int casts saturate: negative coordinates give cell 0.
-        let col = ((p.x * self.inv_cell_mm) as usize).min(self.cols - 1);
-        let row = ((p.y * self.inv_cell_mm) as usize).min(self.rows - 1);
+        let col = cell_of(p.x * self.inv_cell_mm, self.cols);
+        let row = cell_of(p.y * self.inv_cell_mm, self.rows);
         let c = row * self.cols + col;
         &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
     }
@@ -461,6 +460,15 @@ impl Scene {
         }
         best
     }
+}
+
+/// The cell of a coordinate `v` (in cells) along an axis of `n` cells: float-to-int casts
+/// saturate, so a negative coordinate (or NaN) gives cell 0 and one beyond the grid its last.
+/// Through `i32`, a conversion of one instruction (to `usize` it takes a dozen); a grid has far
+/// fewer than 2³¹ cells a side.
+#[inline(always)]
+fn cell_of(v: f32, n: usize) -> usize {
+    ((v as i32).max(0) as usize).min(n - 1)
 }
 
 fn obstacles_of(world: &World) -> Vec<Obstacle> {

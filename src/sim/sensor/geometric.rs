@@ -528,6 +528,7 @@ impl GeometricIr {
     /// A read walks its rays when the robot's list is longer than `crowded` (and the scene has
     /// a ray grid); it returns whether it did.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn proximity_with(
         &self,
         scene: &Scene,

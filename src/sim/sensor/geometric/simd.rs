@@ -138,7 +138,7 @@ impl SimdLevel {
     }
 
     /// `m`'s read (see `GeometricIr::read`) at this level.
-    #[inline]
+    #[inline(always)]
     pub(super) fn read(self, m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
         match self.0 {
             Level::Scalar => m.read::<SCALAR_LANES>(r, rng, out),
