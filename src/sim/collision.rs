@@ -6,7 +6,7 @@
 
 use parry2d::math::Vector;
 
-use super::{Pose, Scene, kinematics::advance};
+use super::{Pose, Scene, kinematics::advance_from};
 
 /// Gap at which the body counts as touching, mm.
 pub const CONTACT_MM: f32 = 0.01;
@@ -41,68 +41,86 @@ pub fn move_body(
     radius_mm: f32,
     dt_s: f64,
 ) -> (Pose, bool) {
-    move_body_among(
+    let moved = move_body_among(
         |p: &Pose| clearance(scene, p),
         from,
+        from.heading_rad.sin_cos(),
         from_clearance_mm,
         left_mm_s,
         right_mm_s,
         wheel_base_mm,
         radius_mm,
         dt_s,
-    )
+    );
+    (moved.to, moved.hit)
+}
+
+/// Where a motion ended ([`move_body_among`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moved {
+    /// The pose reached.
+    pub to: Pose,
+    /// Whether the motion was stopped by a contact.
+    pub hit: bool,
+    /// The sine and cosine of `to`'s heading when the motion computed them (exactly
+    /// `to.heading_rad.sin_cos()`), for the next motion.
+    pub to_sin_cos: Option<(f64, f64)>,
 }
 
 /// [`move_body`] against any obstacles: `clearance` gives the distance from a pose's centre
 /// to the nearest obstacle, mm, as [`Scene::clearance_mm`] does for the world's (a team adds
-/// the other robots' bodies). `from_clearance_mm` is `clearance(&from)`.
+/// the other robots' bodies). `from_clearance_mm` is `clearance(&from)`, `from_sin_cos`
+/// exactly `from.heading_rad.sin_cos()` (see [`advance_from`]).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn move_body_among(
     clearance: impl Fn(&Pose) -> f32,
     from: Pose,
+    from_sin_cos: (f64, f64),
     from_clearance_mm: f32,
     left_mm_s: f64,
     right_mm_s: f64,
     wheel_base_mm: f64,
     radius_mm: f32,
     dt_s: f64,
-) -> (Pose, bool) {
-    let to = advance(from, left_mm_s, right_mm_s, wheel_base_mm, dt_s);
+) -> Moved {
+    let advance = |dt_s: f64| advance_from(from, from_sin_cos, left_mm_s, right_mm_s, wheel_base_mm, dt_s);
+    let (to, to_sin_cos) = advance(dt_s);
+    let whole = Moved { to, hit: false, to_sin_cos };
     // The centre's path length along the arc; a pure rotation needs no check (round body).
     let path_mm = (left_mm_s + right_mm_s).abs() / 2.0 * dt_s;
     let mut gap = f64::from(from_clearance_mm - radius_mm);
     if path_mm <= gap {
-        return (to, false);
+        return whole;
     }
     let (mut done_mm, mut at) = (0.0, from);
     for _ in 0..MAX_ADVANCES {
         if gap < f64::from(CONTACT_MM) {
             // Touching: go on only if the motion leads away from the contact.
             let probe_mm = (done_mm + PROBE_MM).min(path_mm);
-            let probe = advance(from, left_mm_s, right_mm_s, wheel_base_mm, dt_s * probe_mm / path_mm);
+            let probe = advance(dt_s * probe_mm / path_mm).0;
             let probe_gap = f64::from(clearance(&probe) - radius_mm);
             if probe_gap <= gap {
                 break;
             }
             (done_mm, at, gap) = (probe_mm, probe, probe_gap);
             if done_mm >= path_mm {
-                return (to, false);
+                return whole;
             }
             continue;
         }
         // Stop half the contact distance short: f32 rounding never puts the body inside.
         done_mm += gap - f64::from(CONTACT_MM) / 2.0;
         if done_mm >= path_mm {
-            return (to, false);
+            return whole;
         }
-        at = advance(from, left_mm_s, right_mm_s, wheel_base_mm, dt_s * done_mm / path_mm);
+        at = advance(dt_s * done_mm / path_mm).0;
         gap = f64::from(clearance(&at) - radius_mm);
         if gap >= path_mm - done_mm {
-            return (to, false);
+            return whole;
         }
     }
-    (at, true)
+    Moved { to: at, hit: true, to_sin_cos: None }
 }
 
 #[cfg(test)]

@@ -15,9 +15,12 @@ pub struct Pose {
     pub heading_rad: f64,
 }
 
-/// Wrap an angle into (-π, π].
+/// Wrap an angle into (-π, π]. An angle already there comes back unchanged, bit for bit.
 pub fn wrap_angle(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        return a;
+    }
     let w = (a + PI).rem_euclid(TAU) - PI;
     if w <= -PI { w + TAU } else { w }
 }
@@ -26,18 +29,34 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// with the wheels `wheel_base_mm` apart: the exact circular arc (a straight line when
 /// both wheels turn at the same speed), not an Euler step.
 pub fn advance(pose: Pose, left_mm_s: f64, right_mm_s: f64, wheel_base_mm: f64, dt_s: f64) -> Pose {
+    advance_from(pose, pose.heading_rad.sin_cos(), left_mm_s, right_mm_s, wheel_base_mm, dt_s).0
+}
+
+/// [`advance`] from a pose whose heading's sine and cosine are `sin_cos` (exactly
+/// `pose.heading_rad.sin_cos()`), with the end heading's sine and cosine when the arc has
+/// computed them (exactly `heading_rad.sin_cos()` of the pose returned): a step that starts
+/// where the last ended then evaluates them once, not twice.
+pub fn advance_from(
+    pose: Pose,
+    (s0, c0): (f64, f64),
+    left_mm_s: f64,
+    right_mm_s: f64,
+    wheel_base_mm: f64,
+    dt_s: f64,
+) -> (Pose, Option<(f64, f64)>) {
     let v = (left_mm_s + right_mm_s) / 2.0;
     let omega = (right_mm_s - left_mm_s) / wheel_base_mm;
     let dtheta = omega * dt_s;
-    let (s0, c0) = pose.heading_rad.sin_cos();
-    let (dx, dy) = if dtheta.abs() < 1e-9 {
-        (v * dt_s * c0, v * dt_s * s0)
+    let heading = pose.heading_rad + dtheta;
+    let wrapped = wrap_angle(heading);
+    let (dx, dy, end) = if dtheta.abs() < 1e-9 {
+        (v * dt_s * c0, v * dt_s * s0, (wrapped == pose.heading_rad).then_some((s0, c0)))
     } else {
-        let (s1, c1) = (pose.heading_rad + dtheta).sin_cos();
+        let (s1, c1) = heading.sin_cos();
         let r = v / omega;
-        (r * (s1 - s0), r * (c0 - c1))
+        (r * (s1 - s0), r * (c0 - c1), (wrapped == heading).then_some((s1, c1)))
     };
-    Pose { x_mm: pose.x_mm + dx, y_mm: pose.y_mm + dy, heading_rad: wrap_angle(pose.heading_rad + dtheta) }
+    (Pose { x_mm: pose.x_mm + dx, y_mm: pose.y_mm + dy, heading_rad: wrapped }, end)
 }
 
 /// Dead reckoning from a differential-drive robot's position counters (the Khepera's `H`,
@@ -144,7 +163,24 @@ mod tests {
     }
 
     #[test]
+    fn an_arc_gives_its_end_headings_sine_and_cosine() {
+        // Turning, straight, and across ±π: when given, exactly those of the end heading.
+        for (from, l, r) in
+            [(0.3, 10.0, 30.0), (-0.2, 50.0, 50.0), (3.1, 10.0, 40.0), (-3.1, 40.0, 10.0), (1.0, 0.0, 0.0)]
+        {
+            let start = Pose { heading_rad: from, ..O };
+            let (p, end) = advance_from(start, from.sin_cos(), l, r, 53.0, 0.1);
+            assert_eq!(p, advance(start, l, r, 53.0, 0.1));
+            if let Some(sc) = end {
+                assert_eq!(sc, p.heading_rad.sin_cos(), "{from} {l} {r}");
+            }
+            assert_eq!(end.is_some(), l != r && p.heading_rad.abs() < 3.0 || l == r && from == p.heading_rad);
+        }
+    }
+
+    #[test]
     fn headings_wrap() {
+        assert_eq!(wrap_angle(0.1 + 0.2), 0.1 + 0.2, "a heading in range is kept, bit for bit");
         assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
         assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
         assert!((wrap_angle(0.5) - 0.5).abs() < 1e-12);

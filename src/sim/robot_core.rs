@@ -12,7 +12,7 @@
 use parry2d::math::Vector;
 use rand::{RngExt, SeedableRng};
 
-use super::collision::{move_body, move_body_among};
+use super::collision::move_body_among;
 use super::motors::{Motors, respond};
 use super::scene::Obstacle;
 use super::sensor::{SensorModel, SensorUnits, ambient};
@@ -28,6 +28,10 @@ use crate::world::Light;
 pub(super) struct RobotCore {
     /// The pose now.
     pub(super) pose: Pose,
+    /// A heading and its sine and cosine, the last a motion computed (exactly
+    /// `heading.sin_cos()`): the next motion, which starts at that heading, takes them
+    /// instead of evaluating them again.
+    heading_sin_cos: (f64, (f64, f64)),
     /// `pose`'s centre, f32 (the scene's precision).
     pub(super) centre: Vector,
     /// Clearance of `pose` to the world's obstacles (not other robots), mm, capped at the
@@ -80,6 +84,7 @@ impl RobotCore {
         let centre = centre(&pose);
         Ok(Self {
             pose,
+            heading_sin_cos: (pose.heading_rad, pose.heading_rad.sin_cos()),
             centre,
             clearance_mm: scene.clearance_mm(centre),
             speed_units: (0, 0),
@@ -122,11 +127,12 @@ impl RobotCore {
 
     /// Where driving `wheels_mm_s` for `dt_s` from the pose now takes the body, against the
     /// world and other robots' bodies centred at `others`; whether the motion ended in
-    /// contact. Does not move the robot. `others` must hold every robot whose centre comes
-    /// within the scene's reach plus a radius of the path; more change nothing (their bodies
-    /// lie beyond the reach, at which the world's clearance is capped).
+    /// contact. Does not move the robot (it keeps the end heading's sine and cosine for the
+    /// next motion). `others` must hold every robot whose centre comes within the scene's
+    /// reach plus a radius of the path; more change nothing (their bodies lie beyond the
+    /// reach, at which the world's clearance is capped).
     pub(super) fn motion(
-        &self,
+        &mut self,
         scene: &Scene,
         others: &[Vector],
         wheels_mm_s: (f64, f64),
@@ -136,21 +142,28 @@ impl RobotCore {
         let radius_mm = body.radius_mm();
         let (l, r) = wheels_mm_s;
         let wheel_base_mm = f64::from(body.wheel_base_mm);
-        if others.is_empty() {
-            return move_body(scene, self.pose, self.clearance_mm, l, r, wheel_base_mm, radius_mm, dt_s);
-        }
+        let (h, sin_cos) = self.heading_sin_cos;
+        let sin_cos = if h == self.pose.heading_rad { sin_cos } else { self.pose.heading_rad.sin_cos() };
         let robots = |p: Vector| others.iter().map(|o| p.distance(*o) - radius_mm).fold(f32::INFINITY, f32::min);
         let start = self.clearance_mm.min(robots(self.centre));
         let clearance = |p: &Pose| {
             let c = centre(p);
-            scene.clearance_mm(c).min(robots(c))
+            let world = scene.clearance_mm(c);
+            if others.is_empty() { world } else { world.min(robots(c)) }
         };
-        move_body_among(clearance, self.pose, start, l, r, wheel_base_mm, radius_mm, dt_s)
+        let moved = move_body_among(clearance, self.pose, sin_cos, start, l, r, wheel_base_mm, radius_mm, dt_s);
+        self.heading_sin_cos = match moved.to_sin_cos {
+            Some(end) => (moved.to.heading_rad, end),
+            None => (self.pose.heading_rad, sin_cos),
+        };
+        (moved.to, moved.hit)
     }
 
     /// Move the robot to `to` (a motion's end): distance, pose and clearance updated.
     pub(super) fn arrive(&mut self, scene: &Scene, to: Pose) {
-        self.distance_mm += (to.x_mm - self.pose.x_mm).hypot(to.y_mm - self.pose.y_mm);
+        let (dx, dy) = (to.x_mm - self.pose.x_mm, to.y_mm - self.pose.y_mm);
+        // Steps are millimetres: no overflow for `hypot` to guard against, at a tenth of its cost.
+        self.distance_mm += (dx * dx + dy * dy).sqrt();
         self.pose = to;
         self.centre = centre(&to);
         self.clearance_mm = scene.clearance_mm(self.centre);

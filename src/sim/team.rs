@@ -462,7 +462,7 @@ impl<'a> Team<'a> {
         self.moved.clear();
         let mut pts = std::mem::take(&mut self.pts);
         for i in 0..n {
-            let m = &self.members[i];
+            let m = &mut self.members[i];
             if m.halted {
                 self.moved.push((m.core.pose, false));
                 continue;
