@@ -252,6 +252,10 @@ pub struct Scene {
     /// `cell_start[c]..cell_start[c + 1]` indexes `cell_items` for cell `c` (row-major).
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
+    /// The same for [`Scene::clearance_mm`]: of each cell's list, only the obstacles that can
+    /// be the nearest to a point of the cell (see [`nearest_lists`]).
+    nearest_start: Vec<u32>,
+    nearest_items: Vec<u32>,
     /// The fine grid for walking rays, when some cell is [`CROWDED`] and the scene has no
     /// `pixels`.
     ray_grid: Option<RayGrid>,
@@ -319,6 +323,8 @@ impl Scene {
             *at += 1;
         }
         let inv_cell_mm = 1.0 / cell_mm;
+        let (nearest_start, nearest_items) =
+            nearest_lists(&obstacles, (&cell_start, &cell_items), cols, cell_mm, reach_mm + 2.0 * half_diagonal);
         let crowded = cell_start.windows(2).any(|w| (w[1] - w[0]) as usize > CROWDED);
         let mut scene = Self {
             obstacles,
@@ -330,6 +336,8 @@ impl Scene {
             rows,
             cell_start,
             cell_items,
+            nearest_start,
+            nearest_items,
             ray_grid: None,
             pixels: None,
         };
@@ -436,7 +444,7 @@ impl Scene {
             }
             best = best.min(hi_mm + CLEARANCE_MARGIN_MM);
         }
-        for &i in self.near(p) {
+        for &i in self.nearest_candidates(p) {
             let o = &self.obstacles[i as usize];
             let beyond = best + o.bound_mm + CLEARANCE_MARGIN_MM;
             if (o.center - p).length_squared() < beyond * beyond {
@@ -444,6 +452,19 @@ impl Scene {
             }
         }
         best
+    }
+
+    /// The obstacles [`Scene::clearance_mm`] measures at `p`: inside the grid, those of its
+    /// cell's list that can be the nearest to a point of the cell; outside, the border cell's
+    /// whole list (the short one holds for the points of the cell only).
+    #[inline]
+    fn nearest_candidates(&self, p: Vector) -> &[u32] {
+        let (x, y) = (p.x * self.inv_cell_mm, p.y * self.inv_cell_mm);
+        if !(x >= 0.0 && y >= 0.0 && x < self.cols as f32 && y < self.rows as f32) {
+            return self.near(p);
+        }
+        let c = cell_of(y, self.rows) * self.cols + cell_of(x, self.cols);
+        &self.nearest_items[self.nearest_start[c] as usize..self.nearest_start[c + 1] as usize]
     }
 
     /// The nearest hit of a ray (unit direction, origin within reach of the grid) within
@@ -460,6 +481,36 @@ impl Scene {
         }
         best
     }
+}
+
+/// Of each cell's list (`lists`: starts and items, as [`Scene`] holds them, `cols` cells a
+/// row of side `cell_mm`), the obstacles that can be the nearest to a point of the cell, in
+/// the list's order: with `n` the distance from the cell's centre to the nearest obstacle of
+/// its list, every point `p` of the cell (within half a diagonal `h` of the centre) has an
+/// obstacle within `n + h`, so its nearest lies within `n + 2h` of the centre (with a margin
+/// far above f32 rounding). Once `n + 2h` reaches `all_mm` (the reach plus a diagonal, past
+/// which no point of the cell looks), the whole list is kept.
+fn nearest_lists(
+    obstacles: &[Obstacle],
+    lists: (&[u32], &[u32]),
+    cols: usize,
+    cell_mm: f32,
+    all_mm: f32,
+) -> (Vec<u32>, Vec<u32>) {
+    let (cell_start, cell_items) = lists;
+    let diagonal = cell_mm * std::f32::consts::SQRT_2;
+    let mut start = Vec::with_capacity(cell_start.len());
+    let mut items = Vec::new();
+    start.push(0);
+    for (c, w) in cell_start.windows(2).enumerate() {
+        let list = &cell_items[w[0] as usize..w[1] as usize];
+        let centre = Vector::new(((c % cols) as f32 + 0.5) * cell_mm, ((c / cols) as f32 + 0.5) * cell_mm);
+        let distance = |i: &u32| obstacles[*i as usize].distance_mm(centre);
+        let keep = list.iter().map(distance).fold(f32::INFINITY, f32::min) + diagonal + CLEARANCE_MARGIN_MM;
+        items.extend(list.iter().filter(|i| keep >= all_mm || distance(i) <= keep));
+        start.push(items.len() as u32);
+    }
+    (start, items)
 }
 
 /// The cell of a coordinate `v` (in cells) along an axis of `n` cells: float-to-int casts

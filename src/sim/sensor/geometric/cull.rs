@@ -13,7 +13,7 @@
 use parry2d::math::Vector;
 
 use super::RAYS;
-use super::soa::{PADDED, Rays};
+use super::soa::Rays;
 use crate::robot::IR_COUNT;
 use crate::sim::scene::Obstacle;
 
@@ -41,20 +41,26 @@ impl Wedges {
     /// sensor's fanned out from its first ray to its last counter-clockwise, as
     /// [`super::GeometricIr`] places them), `range_mm` long. A cone wider than a half turn is
     /// not convex: then only the range is used.
+    #[inline(always)]
     pub(super) fn new(origins: &[Vector; IR_COUNT], rays: &Rays, range_mm: f32, cone_half_angle_deg: f32) -> Self {
-        let convex = cone_half_angle_deg.abs() <= 90.0;
-        let edge = |lanes: &[f32; PADDED], j: usize| -> [f32; IR_COUNT] {
-            std::array::from_fn(|s| if convex { lanes[s * RAYS + j] } else { 0.0 })
-        };
-        Self {
-            ox: origins.map(|o| o.x),
-            oy: origins.map(|o| o.y),
-            lox: edge(&rays.dx, 0),
-            loy: edge(&rays.dy, 0),
-            hix: edge(&rays.dx, RAYS - 1),
-            hiy: edge(&rays.dy, RAYS - 1),
+        let mut w = Self {
+            ox: [0.0; IR_COUNT],
+            oy: [0.0; IR_COUNT],
+            lox: [0.0; IR_COUNT],
+            loy: [0.0; IR_COUNT],
+            hix: [0.0; IR_COUNT],
+            hiy: [0.0; IR_COUNT],
             range_mm,
+        };
+        let convex = cone_half_angle_deg.abs() <= 90.0;
+        for (s, o) in origins.iter().enumerate() {
+            (w.ox[s], w.oy[s]) = (o.x, o.y);
+            if convex {
+                let (lo, hi) = (s * RAYS, s * RAYS + RAYS - 1);
+                (w.lox[s], w.loy[s], w.hix[s], w.hiy[s]) = (rays.dx[lo], rays.dy[lo], rays.dx[hi], rays.dy[hi]);
+            }
         }
+        w
     }
 
     /// Every sensor set (see [`Wedges::mask`]).
