@@ -398,8 +398,9 @@ impl Scene {
         self.ray_grid.as_ref()
     }
 
-    /// The grid's size: (cells, entries over all the cells' lists). Its memory is about
-    /// 4 bytes for each, which the [world limits](crate::world::limits) keep bounded.
+    /// The grid's size: (cells, entries over all the cells' lists). Its memory is at most
+    /// 8 bytes for each (the lists and their shorter copies for [`Scene::clearance_mm`]),
+    /// which the [world limits](crate::world::limits) keep bounded.
     pub fn grid_len(&self) -> (usize, usize) {
         (self.cols * self.rows, self.cell_items.len())
     }
