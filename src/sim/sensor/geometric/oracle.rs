@@ -7,7 +7,7 @@ use parry2d::math::Vector;
 use parry2d::query::Ray;
 use rand::Rng;
 
-use super::{GeometricIr, RAYS, cull, soa, target, to_raw};
+use super::{GeometricIr, RAYS, cull, target, to_raw};
 use crate::robot::{IR_COUNT, ProximityRaw};
 use crate::sim::sensor::SensorUnits;
 use crate::sim::{Body, Pose, Scene, SimRng};
