@@ -47,6 +47,7 @@ _Experiment = str  # "avoid-walls" or "maze"
 _Ir = str  # "geometric" or "sampled"
 _Normalize = str  # "max" or "taken"
 _NetworkKind = str  # "feedforward", "elman" or "ctrnn"
+_Inputs = str  # "ir", "light" or "both"
 _EpisodeState = tuple[int | None, int, bytes]
 
 class _RobotKeywords(TypedDict, total=False):
@@ -77,6 +78,9 @@ class _EvaluateKeywords(_RobotKeywords, total=False):
     normalize: _Normalize
     robots: int
     threads: int | None
+    inputs: _Inputs
+    robot_lamp: float | None
+    robot_lamp_range: float | None
 
 class _EvaluateOptions(_EvaluateKeywords, total=False):
     """The keywords of the package's `yaks.evaluate` (which takes any array of genomes)."""
@@ -317,6 +321,9 @@ class Evolution:
         robots: int = 1,
         robot_file: _Path | None = None,
         variation: str | None = None,
+        inputs: _Inputs = "ir",
+        robot_lamp: float | None = None,
+        robot_lamp_range: float | None = None,
     ) -> Evolution: ...
     @staticmethod
     def resume(dir: _Path, generations: int | None = None) -> Evolution: ...

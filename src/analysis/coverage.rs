@@ -143,6 +143,18 @@ impl Reachable {
     pub fn contains(&self, index: usize) -> bool {
         self.cells[index]
     }
+
+    /// The cells reachable from any of `sets` (of one grid): a team's space, its robots
+    /// starting in pockets of their own or not. `None` for no sets.
+    pub fn union<'r>(sets: impl IntoIterator<Item = &'r Reachable>) -> Option<Reachable> {
+        let mut sets = sets.into_iter();
+        let mut cells = sets.next()?.cells.clone();
+        for set in sets {
+            cells.iter_mut().zip(&set.cells).for_each(|(c, &r)| *c |= r);
+        }
+        let count = cells.iter().filter(|&&c| c).count();
+        Some(Reachable { cells, count })
+    }
 }
 
 /// The cells one path has covered, counted against one start's reachable set.
@@ -166,7 +178,15 @@ impl<'a> Coverage<'a> {
     /// point, points along the straight line between them are added too, so a fast robot
     /// leaves no gaps (a step's arc is that close to its chord at the Khepera's speeds).
     pub fn add_point(&mut self, x_mm: f64, y_mm: f64) {
-        if let Some((px, py)) = self.last {
+        let from = self.last.replace((x_mm, y_mm));
+        self.add_move(from, x_mm, y_mm);
+    }
+
+    /// Add a move of one of several paths (a team's) that share this coverage: from its
+    /// previous point `from` (`None` for its first) to (`x_mm`, `y_mm`), filled in as
+    /// [`Coverage::add_point`] fills a gap. Leaves [`Coverage::add_point`]'s own path alone.
+    pub fn add_move(&mut self, from: Option<(f64, f64)>, x_mm: f64, y_mm: f64) {
+        if let Some((px, py)) = from {
             let gap = (x_mm - px).hypot(y_mm - py);
             let pieces = (gap / self.grid.cell_mm).ceil() as usize;
             for k in 1..pieces {
@@ -175,7 +195,6 @@ impl<'a> Coverage<'a> {
             }
         }
         self.mark(x_mm, y_mm);
-        self.last = Some((x_mm, y_mm));
     }
 
     fn mark(&mut self, x_mm: f64, y_mm: f64) {
@@ -206,6 +225,11 @@ impl<'a> Coverage<'a> {
     /// Covered reachable cells.
     pub fn covered_count(&self) -> usize {
         self.covered_reachable
+    }
+
+    /// Reachable cells: the share's denominator.
+    pub fn reachable_count(&self) -> usize {
+        self.reachable.count
     }
 
     /// Covered reachable cells / reachable cells, in [0, 1].
@@ -241,6 +265,27 @@ mod tests {
         let band_cells = (2.0 * 70.0 * 600.0 + std::f64::consts::PI * 70.0 * 70.0) / 100.0;
         let expected = band_cells / reach.count() as f64;
         assert!((cov.share() / expected - 1.0).abs() < 0.02, "{} vs {expected}", cov.share());
+    }
+
+    #[test]
+    fn paths_sharing_a_coverage_are_filled_in_each_along_itself() {
+        let scene = Scene::new(&World::empty(1000.0, 600.0), 85.0);
+        let grid = FreeGrid::new(&scene, R, 10.0);
+        let reach = grid.reachable_from(500.0, 300.0).expect("free");
+        let mut two = Coverage::new(&grid, &reach, 20.0);
+        // Two robots standing still 600 mm apart, one step each after the other.
+        for _ in 0..2 {
+            two.add_move(Some((200.0, 300.0)), 200.0, 300.0);
+            two.add_move(Some((800.0, 300.0)), 800.0, 300.0);
+        }
+        let mut one = Coverage::new(&grid, &reach, 20.0);
+        one.add_move(None, 200.0, 300.0);
+        // Two discs of radius 20 mm, not the band between them that one path would fill.
+        assert_eq!(two.covered_count(), 2 * one.covered_count());
+        let mut joined = Coverage::new(&grid, &reach, 20.0);
+        joined.add_point(200.0, 300.0);
+        joined.add_point(800.0, 300.0);
+        assert!(joined.covered_count() > 10 * one.covered_count());
     }
 
     #[test]

@@ -13,7 +13,6 @@ use yaks::controller::{NetFile, Network};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::render::{self, Trajectory, csv::label_for};
-use yaks::robot::IR_COUNT;
 use yaks::sim::episode::TrajectoryCsv;
 use yaks::sim::{Body, Scene, Variation};
 use yaks::view::{Page, Scenery, View};
@@ -57,13 +56,16 @@ pub struct RunArgs {
     /// world's other starts, then on random free poses.
     #[arg(long, default_value_t = 1, value_parser = super::sim::robots_in_range)]
     robots: usize,
+    /// The robots' lamps.
+    #[command(flatten)]
+    lamps: super::robot_flags::LampFlags,
 }
 
 pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     if let Some(p) = &args.svg {
         picture_kind(p)?;
     }
-    let (world, file, experiment) = load_world_and_net(&args.world, &args.net, args.experiment)?;
+    let (world, file, experiment) = load_world_and_net(&args.world, &args.net, args.experiment, &args.lamps)?;
     let spec = args.robot_flags.spec()?;
     let sim = spec.sim_config(false, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
@@ -80,28 +82,17 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             trials: 1,
             normalize: Normalize::from(args.normalize),
             layers: network.layers().to_vec(),
+            inputs: file.inputs,
             steepness: network.steepness(),
             network: network.kind(),
             sim,
             robots: args.robots,
         },
     };
-    args.view.refuse_for_team(args.robots)?;
     if args.robots > 1 {
         return run_team(&args, &world, &evaluator, &file.network);
     }
-    let view = args.view.start(
-        || Page {
-            title: format!("run: {} in {}", args.net.display(), args.world.display()),
-            scenery: Scenery::World {
-                world: Box::new(world.clone()),
-                body: Body::new(evaluator.config.sim.model),
-                range_mm: ir.range_mm(),
-            },
-            fitness: false,
-        },
-        None,
-    )?;
+    let view = start_view(&args, &evaluator)?;
     let mut publisher = view.as_ref().map(View::publisher);
     let mut last_record = None;
     let pacer = args.pace.pacer();
@@ -116,7 +107,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     let result = evaluator
         .episode_with(network.weights(), start, args.episode.seed, |r| {
             if let Some(p) = &mut publisher {
-                p.step(r);
+                p.step(std::slice::from_ref(r));
                 last_record = Some(r.clone());
             }
             pacer.wait(r.step);
@@ -137,7 +128,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         })
         .map_err(|e| Failure::Input(e.to_string()))?;
     if let (Some(p), Some(r)) = (&mut publisher, &last_record) {
-        p.last_step(r);
+        p.last_step(std::slice::from_ref(r));
     }
     if let Some(path) = &args.trajectory {
         let text = format!("{}\n{rows}", columns.header());
@@ -170,23 +161,42 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The world, the network (checked against the robot's 8 sensors and 2 wheels) and the
-/// experiment: `experiment`, else the one the network was evolved for, else by the world
-/// (maze if it has zones). Shared by `run` and `analyze`.
+/// The world (with the robots' lamps of `lamps`), the network (checked against the inputs
+/// it reads and the robot's 2 wheels) and the experiment: `experiment`, else the one the
+/// network was evolved for, else by the world (maze if it has zones). Shared by `run` and
+/// `analyze`.
 pub(super) fn load_world_and_net(
     world_path: &Path,
     net_path: &Path,
     experiment: Option<ExperimentArg>,
+    lamps: &super::robot_flags::LampFlags,
 ) -> Result<(World, NetFile, Experiment), Failure> {
-    let (world, _) = load(world_path)?;
+    let (mut world, _) = load(world_path)?;
+    lamps.apply(&mut world)?;
     let file = NetFile::load(net_path).map_err(|e| Failure::Input(e.to_string()))?;
-    file.check_io(IR_COUNT, 2).map_err(|e| Failure::Input(format!("{}: {e}", net_path.display())))?;
+    file.check_io(file.inputs.count(), 2).map_err(|e| Failure::Input(format!("{}: {e}", net_path.display())))?;
     let experiment = match (experiment, file.provenance.experiment) {
         (Some(e), _) => e.into(),
         (None, Some(e)) => e,
         (None, None) => Experiment::of_world(&world),
     };
     Ok((world, file, experiment))
+}
+
+/// `--view`: the page of `run` in the evaluator's world.
+fn start_view(args: &RunArgs, evaluator: &Evaluator<'_>) -> Result<Option<View>, Failure> {
+    args.view.start(
+        || Page {
+            title: format!("run: {} in {}", args.net.display(), args.world.display()),
+            scenery: Scenery::World {
+                world: Box::new(evaluator.world.clone()),
+                body: Body::new(evaluator.config.sim.model),
+                range_mm: evaluator.ir.range_mm(),
+            },
+            fitness: false,
+        },
+        None,
+    )
 }
 
 /// `run --robots N`, N > 1: the team's episode.
@@ -196,8 +206,11 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
     let mut records = vec![Vec::new(); n];
     let columns = TrajectoryCsv { team: true, zone_entries: evaluator.config.experiment == Experiment::Maze };
     let start = args.episode.start_choice();
+    let view = start_view(args, evaluator)?;
+    let mut show = super::view_flags::TeamShow::new(view.as_ref(), &args.pace);
     let result = evaluator
         .team_episode_with(network.weights(), start, args.episode.seed, |i, r| {
+            show.observe(i, r);
             if args.trajectory.is_some() {
                 rows.push_str(&columns.row(i, r));
                 rows.push('\n');
@@ -205,6 +218,7 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
             records[i].push(r.clone());
         })
         .map_err(|e| Failure::Input(e.to_string()))?;
+    show.finish();
     if let Some(path) = &args.trajectory {
         super::sim::write_text(path, &format!("{}\n{rows}", columns.header()))?;
     }
@@ -222,8 +236,12 @@ fn run_team(args: &RunArgs, world: &World, evaluator: &Evaluator<'_>, network: &
         let grid = FreeGrid::new(evaluator.scene, radius_mm, 10.0);
         let reachable = grid.reachable_from(s0.x_mm, s0.y_mm)?;
         let mut c = Coverage::new(&grid, &reachable, 70.0);
-        for s in drawn.iter().flat_map(|t| &t.steps) {
-            c.add_point(s.x_mm, s.y_mm);
+        // Each path filled in along itself: one robot's end is not joined to the next's start.
+        for t in &drawn {
+            let mut from = None;
+            for s in &t.steps {
+                c.add_move(from.replace((s.x_mm, s.y_mm)), s.x_mm, s.y_mm);
+            }
         }
         Some(c.share())
     });

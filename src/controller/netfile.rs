@@ -3,7 +3,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::network::{DEFAULT_STEEPNESS, Network, NetworkError, NetworkKind, join, kind_prefix, tau_s};
+use super::Inputs;
+use super::network::{DEFAULT_STEEPNESS, NetController, Network, NetworkError, NetworkKind, join, kind_prefix, tau_s};
 use crate::experiment::Experiment;
 
 /// The newest format version this yaks-rs reads and writes: 2, which names the network's kind.
@@ -96,6 +97,10 @@ impl Provenance {
 /// * Then `key value` lines, in any order, each at most once:
 ///   - `layers N0 N1 … Nk` (required): layer sizes, inputs first, at least two, none zero;
 ///   - `steepness T` (optional, default 1): the sigmoid steepness `t` of eq. 2.2, finite, > 0;
+///   - `inputs KIND` (optional, default `ir`): what the network reads ([`Inputs`]): `ir` (the
+///     8 proximity readings), `light` (the 8 ambient readings) or `both` (16, IR first); the
+///     input layer must then be that size (without the line, whether the network fits the
+///     robot is [`NetFile::check_io`]'s to say). The writer leaves it out for `ir`;
 ///   - provenance, all optional (a hand-made net has none): `world PATH` (the rest of the
 ///     line, trimmed), `experiment NAME` (`avoid-walls` or `maze`; any other name is an
 ///     error), `seed N` and `generation N` (unsigned integers), `fitness F` (a finite decimal
@@ -124,6 +129,8 @@ pub struct NetFile {
     pub network: Network,
     /// Where it came from.
     pub provenance: Provenance,
+    /// What the network reads (its input layer is [`Inputs::count`] of it).
+    pub inputs: Inputs,
 }
 
 /// A problem in the text of a `.net` file, with the line (1-based) where it was found.
@@ -165,8 +172,8 @@ pub enum ParseErrorKind {
     },
     /// A key this version does not know.
     #[error(
-        "unknown key `{key}`; expected one of layers, steepness, {}world, experiment, seed, generation, fitness, \
-         yaks-rs, weights",
+        "unknown key `{key}`; expected one of layers, steepness, {}inputs, world, experiment, seed, generation, \
+         fitness, yaks-rs, weights",
         if *version >= 2 {"network, "} else {""}
     )]
     UnknownKey {
@@ -210,6 +217,17 @@ pub enum ParseErrorKind {
     /// An experiment name this yaks-rs does not know.
     #[error("unknown experiment `{0}`; expected avoid-walls or maze")]
     UnknownExperiment(String),
+    /// An `inputs` kind this yaks-rs does not know.
+    #[error("unknown inputs `{0}`; expected ir, light or both")]
+    UnknownInputs(String),
+    /// The input layer is not the size the `inputs` line asks for.
+    #[error("`inputs {inputs}` needs an input layer of {}; the layers give {layer}", inputs.count())]
+    InputLayer {
+        /// What the file says the network reads.
+        inputs: Inputs,
+        /// The input layer's size.
+        layer: usize,
+    },
 }
 
 /// Why a `.net` file could not be loaded or saved.
@@ -257,7 +275,15 @@ fn one_line(s: &str) -> String {
 impl NetFile {
     /// A network without provenance.
     pub fn new(network: Network) -> Self {
-        Self { network, provenance: Provenance::default() }
+        Self { network, provenance: Provenance::default(), inputs: Inputs::Ir }
+    }
+
+    /// A controller running the network on the inputs it reads.
+    ///
+    /// # Errors
+    /// The network does not have [`Inputs::count`] inputs and 2 outputs.
+    pub fn controller(&self) -> Result<NetController, NetworkError> {
+        NetController::with_inputs(self.network.clone(), self.inputs)
     }
 
     /// Check that the network fits a robot with `inputs` sensors and `outputs` motors, e.g.
@@ -278,6 +304,9 @@ impl NetFile {
         let _ = writeln!(s, "steepness {}", net.steepness());
         if kind.is_recurrent() {
             let _ = writeln!(s, "network {kind}");
+        }
+        if self.inputs != Inputs::Ir {
+            let _ = writeln!(s, "inputs {}", self.inputs);
         }
         let text = |s: &mut String, key: &str, v: &Option<String>| {
             if let Some(v) = v.as_deref().map(one_line).filter(|v| !v.is_empty()) {
@@ -382,8 +411,8 @@ impl NetFile {
 }
 
 /// The keys before `weights`; the last, `network`, only in version 2.
-const KEYS: [&str; 9] =
-    ["layers", "steepness", "world", "experiment", "seed", "generation", "fitness", "yaks-rs", "network"];
+const KEYS: [&str; 10] =
+    ["layers", "steepness", "world", "experiment", "seed", "generation", "fitness", "yaks-rs", "inputs", "network"];
 
 /// Parser state: the file's version, the lines where each key was seen, and the values.
 #[derive(Default)]
@@ -393,6 +422,7 @@ struct Parser {
     layers: Option<Vec<usize>>,
     steepness: Option<f32>,
     kind: NetworkKind,
+    inputs: Inputs,
     provenance: Provenance,
 }
 
@@ -472,6 +502,14 @@ impl Parser {
             return Err(ParseError { line: weights_line, kind: ParseErrorKind::Missing("layers") });
         };
         let layers_line = self.seen[0].unwrap_or(weights_line);
+        if let Some(line) = self.seen[8]
+            && layers[0] != self.inputs.count()
+        {
+            return Err(ParseError {
+                line,
+                kind: ParseErrorKind::InputLayer { inputs: self.inputs, layer: layers[0] },
+            });
+        }
 
         // Weights: every token after `weights`. Counting goes on past the expected number so
         // the message can say how many there are; memory stays bounded by the file size.
@@ -507,7 +545,7 @@ impl Parser {
             let line = if matches!(e, NetworkError::BadSteepness(_)) { steepness_line } else { weights_line };
             ParseError { line, kind: ParseErrorKind::Network(e) }
         })?;
-        Ok(NetFile { network, provenance: self.provenance })
+        Ok(NetFile { network, provenance: self.provenance, inputs: self.inputs })
     }
 
     /// One `key value` line before `weights`.
@@ -552,6 +590,14 @@ impl Parser {
                     return Err(ParseError { line: n, kind: ParseErrorKind::Network(NetworkError::BadSteepness(t)) });
                 }
                 self.steepness = Some(t);
+            }
+            "inputs" => {
+                let token = tokens.next();
+                single(n, key, tokens.next(), "one of ir, light, both")?;
+                self.inputs = Inputs::from_name(token.unwrap_or("")).ok_or_else(|| ParseError {
+                    line: n,
+                    kind: ParseErrorKind::UnknownInputs(token.unwrap_or("").chars().take(40).collect()),
+                })?;
             }
             "seed" | "generation" => {
                 let v: u64 = number(n, key, tokens.next(), "an unsigned integer")?;

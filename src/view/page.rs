@@ -3,6 +3,12 @@
 //! wheels, step and time, zone visits, the fitness curves of an evolution, and STOP for the
 //! real robot. Pure.
 //!
+//! A team is drawn by a layer of its own (`#team`, shown by the first team frame instead of
+//! the lone robot's `#robot`): one path per colour for the bodies and one for the trails,
+//! four for the rays (by reading, as the lone robot's are shaded), one for the heading
+//! marks and one for the contacts, each holding every robot of its kind, so a frame of a
+//! thousand robots sets a score of attributes, not thousands of elements.
+//!
 //! The HTML, script and style are files in `src/view/page/` (`index.html` with its pieces
 //! `stop.html` and `fitness.html`, `app.js`, `style.css`), built into the program: the
 //! server serves the page, its script and its style at three addresses of its own, so its
@@ -15,7 +21,7 @@ use super::frame::RayCaster;
 use crate::render::PictureOptions;
 use crate::render::replay::{SENSOR_BARS_CSS, push_sensor_bars, script_json};
 use crate::render::svg::{Svg, attrs, escape, num};
-use crate::render::world::{Frame, draw_all, layout};
+use crate::render::world::{Frame, PATH_COLOURS, draw_all, layout};
 use crate::robot::IR_COUNT;
 use crate::sim::Body;
 use crate::sim::sensor::RAYS;
@@ -90,6 +96,10 @@ struct PageData {
     /// Each sensor's place in the robot frame, mm, and the direction it faces, radians:
     /// `[x_mm, y_mm, direction_rad]`.
     sensors: [[f32; 3]; IR_COUNT],
+    /// The body's radius, mm.
+    radius_mm: f32,
+    /// The colours of a team's robots, robot `i` in `colours[i % len]` (the pictures').
+    colours: &'static [&'static str],
 }
 
 /// `template` with each `{{name}}` replaced by its value in `values` (and an unknown name by
@@ -143,6 +153,7 @@ impl Page {
                 let l = layout(world, 0, &opts);
                 let mut svg = Svg::new(l.width_px, l.height_px, false);
                 draw_all(&mut svg, world, &[], &opts, &l, false);
+                draw_team(&mut svg);
                 draw_robot(&mut svg, &l.frame, body, *range_mm);
                 (svg.finish(), l.frame, *range_mm)
             }
@@ -172,6 +183,8 @@ impl Page {
             range_mm,
             offsets: offsets_rad,
             sensors: body.sensors.map(|s| [s.position.x, s.position.y, s.direction_rad]),
+            radius_mm: body.radius_mm(),
+            colours: &PATH_COLOURS,
         };
         let mut bars = String::new();
         push_sensor_bars(&mut bars);
@@ -187,6 +200,44 @@ impl Page {
             ],
         )
     }
+}
+
+/// Opacity of a team's rays by their sensor's reading: up to a quarter of the range (0..=1023)
+/// in the first path, and so on (the lone robot's rays go from 0.3 to 1 smoothly).
+const TEAM_RAY_OPACITY: [&str; 4] = ["0.3", "0.5", "0.75", "1"];
+
+/// A team's layer, hidden until the first team frame: empty paths the script fills with
+/// every robot (see the module documentation), trails under rays under bodies. The script
+/// writes whole tenths of a pixel: the layer is scaled by 0.1, its stroke widths by 10.
+fn draw_team(svg: &mut Svg) {
+    svg.open("g", &attrs!["id" => "team", "visibility" => "hidden", "transform" => "scale(0.1)"]);
+    for (c, colour) in PATH_COLOURS.iter().enumerate() {
+        svg.leaf(
+            "path",
+            &attrs!["id" => format!("team-trail-{c}"), "class" => "team-trail", "d" => "", "fill" => "none",
+                "stroke" => *colour, "stroke-opacity" => "0.5", "stroke-width" => 15.0],
+        );
+    }
+    for (b, opacity) in TEAM_RAY_OPACITY.iter().enumerate() {
+        svg.leaf(
+            "path",
+            &attrs!["id" => format!("team-rays-{b}"), "class" => "team-rays", "d" => "", "stroke" => "#e0201b",
+                "stroke-opacity" => *opacity, "stroke-width" => 10.0, "stroke-linecap" => "round"],
+        );
+    }
+    for (c, colour) in PATH_COLOURS.iter().enumerate() {
+        svg.leaf(
+            "path",
+            &attrs!["id" => format!("team-body-{c}"), "class" => "team-body", "d" => "", "fill" => *colour,
+                "fill-opacity" => "0.35", "stroke" => *colour, "stroke-width" => 15.0],
+        );
+    }
+    svg.leaf(
+        "path",
+        &attrs!["id" => "team-hit", "d" => "", "fill" => "none", "stroke" => "#e0201b", "stroke-width" => 20.0],
+    );
+    svg.leaf("path", &attrs!["id" => "team-heading", "d" => "", "stroke" => "#222222", "stroke-width" => 15.0]);
+    svg.close();
 }
 
 /// The robot at the origin in its own frame, hidden until the first frame (the script moves
@@ -262,6 +313,7 @@ mod tests {
         }
         assert_eq!(html.matches("url(").count(), html.matches("url(#").count(), "only references within the page");
         assert!(html.contains("id=\"ray-7-4\"") && html.contains("id=\"fit-best\""));
+        assert!(html.contains("id=\"team-body-7\"") && html.contains("id=\"team-rays-3\""), "the team layer");
         assert!(!html.contains("{{"), "every piece filled in");
         for (css_js, needle) in [(style_css(), "url("), (APP_JS.to_string(), "http://")] {
             assert!(!css_js.contains(needle), "the style or script refers to something outside: {needle}");

@@ -13,6 +13,7 @@
 use parry2d::math::Vector;
 
 use super::RAYS;
+use super::soa::Rays;
 use crate::robot::IR_COUNT;
 use crate::sim::scene::Obstacle;
 
@@ -36,27 +37,30 @@ pub(super) struct Wedges {
 }
 
 impl Wedges {
-    /// The wedges of sensors at `origins` with ray directions `dirs` (unit, fanned out from
-    /// the first ray to the last counter-clockwise, as [`super::GeometricIr`] builds them)
-    /// and rays `range_mm` long. A cone wider than a half turn is not convex: then only the
-    /// range is used.
-    pub(super) fn new(
-        origins: &[Vector; IR_COUNT],
-        dirs: &[[Vector; RAYS]; IR_COUNT],
-        range_mm: f32,
-        cone_half_angle_deg: f32,
-    ) -> Self {
-        let convex = cone_half_angle_deg.abs() <= 90.0;
-        let edge = |d: Vector| if convex { d } else { Vector::ZERO };
-        Self {
-            ox: origins.map(|o| o.x),
-            oy: origins.map(|o| o.y),
-            lox: dirs.map(|d| edge(d[0]).x),
-            loy: dirs.map(|d| edge(d[0]).y),
-            hix: dirs.map(|d| edge(d[RAYS - 1]).x),
-            hiy: dirs.map(|d| edge(d[RAYS - 1]).y),
+    /// The wedges of sensors at `origins` with the rays `rays` (unit directions, each
+    /// sensor's fanned out from its first ray to its last counter-clockwise, as
+    /// [`super::GeometricIr`] places them), `range_mm` long. A cone wider than a half turn is
+    /// not convex: then only the range is used.
+    #[inline(always)]
+    pub(super) fn new(origins: &[Vector; IR_COUNT], rays: &Rays, range_mm: f32, cone_half_angle_deg: f32) -> Self {
+        let mut w = Self {
+            ox: [0.0; IR_COUNT],
+            oy: [0.0; IR_COUNT],
+            lox: [0.0; IR_COUNT],
+            loy: [0.0; IR_COUNT],
+            hix: [0.0; IR_COUNT],
+            hiy: [0.0; IR_COUNT],
             range_mm,
+        };
+        let convex = cone_half_angle_deg.abs() <= 90.0;
+        for (s, o) in origins.iter().enumerate() {
+            (w.ox[s], w.oy[s]) = (o.x, o.y);
+            if convex {
+                let (lo, hi) = (s * RAYS, s * RAYS + RAYS - 1);
+                (w.lox[s], w.loy[s], w.hix[s], w.hiy[s]) = (rays.dx[lo], rays.dy[lo], rays.dx[hi], rays.dy[hi]);
+            }
         }
+        w
     }
 
     /// Every sensor set (see [`Wedges::mask`]).
