@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use yaks::controller::{Network, sigmoid};
+use yaks::controller::{NetFile, Network, sigmoid};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::evolution::{self, Champions, State};
 use yaks::evolve::fitness::{Experiment, Normalize};
@@ -228,6 +228,43 @@ fn a_candidate_met_again_is_post_evaluated_once() {
     assert_eq!(fresh.advance(&e, &params, CHAMPIONS, 9).expect("generation"), stats);
     assert!(with_memo < ir.reads() - before, "{with_memo} reads with the scores known");
     assert_eq!(fresh, state);
+}
+
+/// Choosing a generation's champion needs only the champion's score: a candidate whose
+/// score can no longer reach another's stops its post-evaluation, and the run is the same
+/// as one that scores every candidate in full (which ranking them needs).
+#[test]
+fn a_candidate_that_cannot_be_the_champion_stops_its_post_evaluation() {
+    let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
+    let ir = Counting::default();
+    let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
+    let config = EvalConfig {
+        sim: SimConfig { motor_noise: 0.05, ..SimConfig::default() },
+        ..config(Experiment::AvoidWalls, 60, Normalize::Taken)
+    };
+    let e = Evaluator { world: &world, scene: &scene, ir: &ir, config };
+    let params = small_params();
+    let champions = Champions { top: 5, trials: 3 };
+    // A good avoider among random ones: their scores fall short of its soon.
+    let net = NetFile::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net"))
+        .expect("champion");
+    let mut cut = State::new(&params, 46, 9).expect("state");
+    cut.population[3] = net.network.weights().to_vec();
+    let mut full = cut.clone();
+    let (mut cut_reads, mut full_reads) = (0, 0);
+    for _ in 0..3 {
+        let before = ir.reads();
+        let stats = cut.advance(&e, &params, champions, 9).expect("generation");
+        cut_reads += ir.reads() - before;
+        let before = ir.reads();
+        let (all, ranked) = full.advance_ranked(&e, &params, champions, 9, 16).expect("generation");
+        full_reads += ir.reads() - before;
+        assert_eq!(stats, all);
+        assert_eq!(ranked.len(), champions.top, "every candidate scored");
+        assert_eq!(Some(ranked[0].score), stats.champion);
+    }
+    assert_eq!(cut, full);
+    assert!(cut_reads < full_reads, "{cut_reads} reads cut short, {full_reads} in full");
 }
 
 #[test]

@@ -12,10 +12,13 @@
 //! so the selection and mutation of a generation depend on its fitness alone, never on
 //! where the run was interrupted.
 
+use std::collections::{HashMap, HashSet};
+
 use rand::SeedableRng;
 use rayon::prelude::*;
 
 use super::evaluate::{EvalError, Evaluator};
+use super::fitness::Fitness;
 use super::ga::{self, GaError, GaParams};
 use crate::render::csv::LOG_HEADER;
 use crate::seed::{Stream, stream_seed};
@@ -43,20 +46,24 @@ pub struct State {
     pub post_scores: PostScores,
 }
 
-/// The post-evaluation scores of the last generation's [`candidates`], by genome.
+/// What a run knows of the post-evaluation of genomes still in its population: each one's
+/// fitness in the episodes of [`Evaluator::post_episodes`] measured so far.
 ///
-/// A candidate's score is a pure function of its genome and of the run's post-evaluation
-/// episodes, whose seeds are fixed for the whole run ([`Evaluator::post_episodes`]). The
-/// candidates of a generation are often those of the one before (the elites, copies that
-/// neither crossover nor mutation touched), so their scores are taken from here instead of
-/// being measured again: the same numbers, without the episodes. A cache, not part of the
-/// run's state: any two compare equal, and a resumed run starts with an empty one.
+/// An episode's fitness is a pure function of the genome and of the episode, whose seeds
+/// are fixed for the whole run. The candidates of a generation are often genomes met before
+/// (the elites, copies that neither crossover nor mutation touched), so what was measured
+/// of them is taken from here instead of being measured again: the same numbers, without
+/// the episodes. A candidate whose post-evaluation was cut short (it could not be the
+/// champion, see [`post_evaluate`]) keeps the episodes it ran, and runs only the others
+/// if it is ever needed in full. Genomes that leave the population are forgotten. A cache,
+/// not part of the run's state: any two compare equal, and a resumed run starts with an
+/// empty one.
 #[derive(Debug, Clone, Default)]
 pub struct PostScores {
-    /// The episodes the scores were measured on.
+    /// The episodes the results were measured on.
     episodes: Vec<(StartChoice, u64)>,
-    /// Each candidate's genome, as bits (so `-0.0` and `0.0` differ), and its score.
-    scores: Vec<(Vec<u32>, f64)>,
+    /// By genome, as bits (so `-0.0` and `0.0` differ): each episode's fitness, once run.
+    results: HashMap<Vec<u32>, Vec<Option<f64>>>,
 }
 
 impl PartialEq for PostScores {
@@ -66,12 +73,14 @@ impl PartialEq for PostScores {
 }
 
 impl PostScores {
-    /// The score of `genome` measured on `episodes`, if it is known.
-    fn get(&self, episodes: &[(StartChoice, u64)], genome: &[u32]) -> Option<f64> {
-        if self.episodes != episodes {
-            return None;
+    /// Forget every genome not in `population`: it can be a candidate again only if it
+    /// comes back, which mutation makes all but impossible.
+    fn keep_only(&mut self, population: &[Vec<f32>]) {
+        if self.results.is_empty() {
+            return;
         }
-        self.scores.iter().find(|(g, _)| g == genome).map(|&(_, score)| score)
+        let alive: HashSet<Vec<u32>> = population.iter().map(|g| genome_bits(g)).collect();
+        self.results.retain(|genome, _| alive.contains(genome));
     }
 }
 
@@ -226,11 +235,21 @@ impl State {
         for (individual, f) in fitness.iter().enumerate() {
             tracing::debug!(generation = g + 1, individual, fitness = f, "evaluated");
         }
+        // Ranking candidates needs all their scores; choosing the champion does not.
+        let cut = keep == 0;
         let scores = (champions.top > 0)
-            .then(|| post_evaluate(&self.population, &fitness, evaluator, champions, seed, &mut self.post_scores));
+            .then(|| post_evaluate(&self.population, &fitness, evaluator, champions, seed, &mut self.post_scores, cut));
         if let Some(scores) = &scores {
-            for (individual, score) in candidates(&fitness, champions.top).into_iter().zip(scores) {
-                tracing::debug!(generation = g + 1, individual, score, "post-evaluated");
+            for (individual, &score) in candidates(&fitness, champions.top).iter().zip(scores) {
+                if score.is_nan() {
+                    tracing::debug!(
+                        generation = g + 1,
+                        individual,
+                        "post-evaluation cut short: cannot be the champion"
+                    );
+                } else {
+                    tracing::debug!(generation = g + 1, individual, score, "post-evaluated");
+                }
             }
         }
         let best: Vec<Ranked> = ranked(&fitness, scores.as_deref(), champions.top)
@@ -239,6 +258,7 @@ impl State {
             .map(|(individual, score)| Ranked { individual, genome: self.population[individual].clone(), score })
             .collect();
         let stats = self.finish(&fitness, scores.as_deref(), evaluator.config.trials, params, champions, seed)?;
+        self.post_scores.keep_only(&self.population);
         Ok((stats, best))
     }
 
@@ -394,10 +414,24 @@ fn choose(order: &[usize], scores: &[f64]) -> (usize, f64) {
     best
 }
 
-/// The post-evaluation score of each of the [`candidates`]. Every episode of a candidate not
-/// in `known` (nor the same genome as an earlier candidate) runs on the pool; the sums are
-/// sequential, so the result does not depend on the thread count, nor on what `known` held.
-/// `known` is left with this generation's candidates.
+/// How far below another candidate's least possible score a candidate's greatest possible
+/// score must be for its post-evaluation to stop: far more than the rounding of a mean of
+/// [`MAX_TRIALS`](super::limits::MAX_TRIALS) × starts episodes, so a candidate stopped
+/// could not have been the champion whatever the order of the sums.
+const CUT_MARGIN: f64 = 1e-9;
+
+/// The post-evaluation score of each of the [`candidates`], in their order; `NaN` for a
+/// candidate whose post-evaluation was cut short, which cannot be the champion.
+///
+/// The episodes of a candidate (a distinct genome) not in `known` run on the pool, and
+/// each score is the sum of its episodes in their order ([`mean_score`]), so the scores do
+/// not depend on the thread count, nor on what `known` held. With `cut`, when the
+/// experiment's episode fitness is bounded ([`Fitness::range`]), a candidate stops as soon
+/// as its greatest possible score (its episodes so far, the best for the rest) falls below
+/// another's least possible one: the one that may have run the most episodes before runs all
+/// of them first, then the others run one trial from every start at a time. The champion
+/// and its score are those of the full post-evaluation: only the scores of candidates that
+/// could not win are missing. `known` is left with what this generation measured.
 fn post_evaluate(
     population: &[Vec<f32>],
     fitness: &[f64],
@@ -405,32 +439,78 @@ fn post_evaluate(
     champions: Champions,
     seed: u64,
     known: &mut PostScores,
+    cut: bool,
 ) -> Vec<f64> {
     let order = candidates(fitness, champions.top);
     let episodes = evaluator.post_episodes(seed, champions.trials);
+    if known.episodes != episodes {
+        *known = PostScores { episodes: episodes.clone(), results: HashMap::new() };
+    }
     let genomes: Vec<Vec<u32>> = order.iter().map(|&i| genome_bits(&population[i])).collect();
-    // The candidates to measure: the first of each genome whose score is not known.
-    let new: Vec<usize> = (0..order.len())
-        .filter(|&k| known.get(&episodes, &genomes[k]).is_none() && !genomes[..k].contains(&genomes[k]))
-        .collect();
-    let jobs: Vec<(usize, StartChoice, u64)> =
-        new.iter().flat_map(|&k| episodes.iter().map(move |&(start, s)| (k, start, s))).collect();
-    let results: Vec<f64> =
-        jobs.par_iter().map(|&(k, start, s)| evaluator.episode(&population[order[k]], start, s).fitness).collect();
-    let measured: Vec<(Vec<u32>, f64)> = new
+    // The first candidate of each genome, and what is known of it.
+    let distinct: Vec<usize> = (0..order.len()).filter(|&k| !genomes[..k].contains(&genomes[k])).collect();
+    let mut results: Vec<Vec<Option<f64>>> = distinct
         .iter()
-        .zip(results.chunks(episodes.len().max(1)))
-        .map(|(&k, r)| (genomes[k].clone(), mean_score(r)))
+        .map(|&k| known.results.remove(&genomes[k]).unwrap_or_else(|| vec![None; episodes.len()]))
         .collect();
+    let range = if cut { Fitness::range(evaluator.config.experiment) } else { None };
+    // Episodes in the order they run: one trial from every start, then the next trial.
+    let trials = champions.trials.max(1) as usize;
+    let mut sequence: Vec<usize> = (0..episodes.len()).collect();
+    sequence.sort_by_key(|&e| e % trials);
+    let per_round = (episodes.len() / trials).max(1);
+    let missing = |r: &[Option<f64>]| sequence.iter().copied().filter(|&e| r[e].is_none()).collect::<Vec<usize>>();
+    let complete = |r: &[Option<f64>]| r.iter().all(Option::is_some);
+    let mut open: Vec<usize> = (0..distinct.len()).filter(|&d| !complete(&results[d])).collect();
+    loop {
+        if let Some((least, most)) = range {
+            let bounds = |r: &[Option<f64>]| {
+                let (sum, unknown) = r.iter().fold((0.0, 0.0), |(s, u), x| x.map_or((s, u + 1.0), |f| (s + f, u)));
+                let n = r.len().max(1) as f64;
+                ((sum + unknown * least) / n, (sum + unknown * most) / n)
+            };
+            let floor = results.iter().map(|r| bounds(r).0).fold(f64::NEG_INFINITY, f64::max);
+            open.retain(|&d| bounds(&results[d]).1 + CUT_MARGIN >= floor);
+        }
+        if open.is_empty() {
+            break;
+        }
+        let jobs: Vec<(usize, usize)> = match range {
+            Some(_) if !results.iter().any(|r| complete(r)) => {
+                // The most advanced (the first of them): its full score bounds the others soonest.
+                let known_count = |d: usize| results[d].iter().filter(|r| r.is_some()).count();
+                let leader = open.iter().copied().rev().max_by_key(|&d| known_count(d)).unwrap_or(open[0]);
+                missing(&results[leader]).into_iter().map(|e| (leader, e)).collect()
+            }
+            Some(_) => open
+                .iter()
+                .flat_map(|&d| missing(&results[d]).into_iter().take(per_round).map(move |e| (d, e)))
+                .collect(),
+            None => open.iter().flat_map(|&d| missing(&results[d]).into_iter().map(move |e| (d, e))).collect(),
+        };
+        let measured: Vec<f64> = jobs
+            .par_iter()
+            .map(|&(d, e)| {
+                let (start, s) = episodes[e];
+                evaluator.episode(&population[order[distinct[d]]], start, s).fitness
+            })
+            .collect();
+        for (&(d, e), f) in jobs.iter().zip(measured) {
+            results[d][e] = Some(f);
+        }
+        open.retain(|&d| !complete(&results[d]));
+    }
     let scores: Vec<f64> = genomes
         .iter()
         .map(|g| {
-            // Every genome is measured now or known: `new` holds the first of each unknown one.
-            let fresh = measured.iter().find(|(m, _)| m == g).map(|&(_, score)| score);
-            fresh.or_else(|| known.get(&episodes, g)).unwrap_or(f64::NAN)
+            let d = distinct.iter().position(|&k| genomes[k] == *g).unwrap_or(0);
+            let complete: Option<Vec<f64>> = results[d].iter().copied().collect();
+            complete.map_or(f64::NAN, |r| mean_score(&r))
         })
         .collect();
-    *known = PostScores { episodes, scores: genomes.into_iter().zip(scores.iter().copied()).collect() };
+    for (d, r) in results.into_iter().enumerate() {
+        known.results.insert(genomes[distinct[d]].clone(), r);
+    }
     scores
 }
 

@@ -119,6 +119,18 @@ impl Fitness {
         self.step(proximity, f64::from(units.0) / full, f64::from(units.1) / full);
     }
 
+    /// The least and the most an episode's fitness can be, whatever the robot does, when it
+    /// is bounded: avoid walls, whose every step gains V(1 − √Δv)(1 − i) in [0, 1] (V ≤ 1,
+    /// the wheels clamped to full speed; i in [0, 1]) and whose average divides the sum by
+    /// n ≥ the steps taken, lies in [0, 1] (so does a team's mean); the maze's zone visits
+    /// have no bound (a moved zone may land anywhere), so `None`.
+    pub fn range(experiment: Experiment) -> Option<(f64, f64)> {
+        match experiment {
+            Experiment::AvoidWalls => Some((0.0, 1.0)),
+            Experiment::Maze => None,
+        }
+    }
+
     /// The fitness of the evaluation: the average gain over n steps (see [`Normalize`]), plus
     /// the zone visits for the maze.
     pub fn finish(&self, normalize: Normalize, max_steps: u64, zone_visits: u32) -> f64 {
