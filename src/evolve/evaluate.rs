@@ -3,7 +3,7 @@
 use super::fitness::{Experiment, Fitness, Normalize};
 use super::limits::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
 use crate::controller::{NetController, Network, NetworkError};
-use crate::robot::{Robot, normalise};
+use crate::robot::Robot;
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
 use crate::sim::sensor::SensorModel;
@@ -142,7 +142,7 @@ impl Evaluator<'_> {
         let mut fitness = Fitness::new(self.config.experiment);
         let summary = run_episode(&mut robot, &mut controller, self.config.steps, true, |r| {
             if r.step > 0 {
-                fitness.step_units(&normalise(&r.proximity), r.units, max_speed);
+                fitness.step_raw_units(&r.proximity, r.units, max_speed);
             }
             observe(r);
         });
@@ -180,7 +180,7 @@ impl Evaluator<'_> {
         let mut fitness = vec![Fitness::new(self.config.experiment); n];
         let summary = run_team_episode(&mut team, &mut controllers, self.config.steps, true, |i, r| {
             if r.step > 0 {
-                fitness[i].step_units(&normalise(&r.proximity), r.units, max_speed);
+                fitness[i].step_raw_units(&r.proximity, r.units, max_speed);
             }
             observe(i, r);
         });

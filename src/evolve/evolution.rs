@@ -428,8 +428,9 @@ const CUT_MARGIN: f64 = 1e-9;
 /// not depend on the thread count, nor on what `known` held. With `cut`, when the
 /// experiment's episode fitness is bounded ([`Fitness::range`]), a candidate stops as soon
 /// as its greatest possible score (its episodes so far, the best for the rest) falls below
-/// another's least possible one: the one that may have run the most episodes before runs all
-/// of them first, then the others run one trial from every start at a time. The champion
+/// another's least possible one. The candidates run one trial from every start at a time;
+/// after the first, unless one is complete already, the best so far runs all its episodes,
+/// so that its score bounds the others soonest. The champion
 /// and its score are those of the full post-evaluation: only the scores of candidates that
 /// could not win are missing. `known` is left with what this generation measured.
 fn post_evaluate(
@@ -461,7 +462,10 @@ fn post_evaluate(
     let per_round = (episodes.len() / trials).max(1);
     let missing = |r: &[Option<f64>]| sequence.iter().copied().filter(|&e| r[e].is_none()).collect::<Vec<usize>>();
     let complete = |r: &[Option<f64>]| r.iter().all(Option::is_some);
+    // The sum and the count of the episodes run.
+    let ran = |r: &[Option<f64>]| r.iter().flatten().fold((0.0, 0), |(s, n), f| (s + f, n + 1));
     let mut open: Vec<usize> = (0..distinct.len()).filter(|&d| !complete(&results[d])).collect();
+    let mut run = 0;
     loop {
         if let Some((least, most)) = range {
             let bounds = |r: &[Option<f64>]| {
@@ -476,10 +480,15 @@ fn post_evaluate(
             break;
         }
         let jobs: Vec<(usize, usize)> = match range {
-            Some(_) if !results.iter().any(|r| complete(r)) => {
-                // The most advanced (the first of them): its full score bounds the others soonest.
-                let known_count = |d: usize| results[d].iter().filter(|r| r.is_some()).count();
-                let leader = open.iter().copied().rev().max_by_key(|&d| known_count(d)).unwrap_or(open[0]);
+            Some(_)
+                if !results.iter().any(|r| complete(r)) && open.iter().all(|&d| ran(&results[d]).1 >= per_round) =>
+            {
+                // The best so far (the first of them) runs in full: its score bounds the others.
+                let mean = |d: usize| {
+                    let (sum, count) = ran(&results[d]);
+                    sum / count as f64
+                };
+                let leader = open.iter().copied().rev().max_by(|&a, &b| mean(a).total_cmp(&mean(b))).unwrap_or(open[0]);
                 missing(&results[leader]).into_iter().map(|e| (leader, e)).collect()
             }
             Some(_) => open
@@ -495,6 +504,7 @@ fn post_evaluate(
                 evaluator.episode(&population[order[distinct[d]]], start, s).fitness
             })
             .collect();
+        run += jobs.len();
         for (&(d, e), f) in jobs.iter().zip(measured) {
             results[d][e] = Some(f);
         }
@@ -508,6 +518,7 @@ fn post_evaluate(
             complete.map_or(f64::NAN, |r| mean_score(&r))
         })
         .collect();
+    tracing::debug!(episodes = run, of = order.len() * episodes.len(), "post-evaluation episodes run");
     for (d, r) in results.into_iter().enumerate() {
         known.results.insert(genomes[distinct[d]].clone(), r);
     }

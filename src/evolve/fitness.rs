@@ -4,7 +4,7 @@
 //! in [-0.5, 0.5] like the network's outputs, but quantised as on the real robot. The
 //! sensor term `i` is the most active proximity sensor in [0, 1] during the step.
 
-use crate::robot::Proximity;
+use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
 
 pub use crate::experiment::Experiment;
 
@@ -95,7 +95,11 @@ impl Fitness {
     /// The fitness gain of one step: `proximity` as the controller saw it, `left`/`right`
     /// the wheel speeds in [-0.5, 0.5].
     pub fn gain(experiment: Experiment, proximity: &Proximity, left: f64, right: f64) -> f64 {
-        let i = f64::from(proximity.iter().copied().fold(0.0f32, f32::max));
+        Self::gain_of_most_active(experiment, f64::from(proximity.iter().copied().fold(0.0f32, f32::max)), left, right)
+    }
+
+    /// [`Fitness::gain`] given `i`, the most active sensor's normalised reading.
+    fn gain_of_most_active(experiment: Experiment, i: f64, left: f64, right: f64) -> f64 {
         match experiment {
             Experiment::AvoidWalls => {
                 let v = left.abs() + right.abs();
@@ -117,6 +121,18 @@ impl Fitness {
     pub fn step_units(&mut self, proximity: &Proximity, units: (i32, i32), max_speed: i32) {
         let full = 2.0 * f64::from(max_speed);
         self.step(proximity, f64::from(units.0) / full, f64::from(units.1) / full);
+    }
+
+    /// [`Fitness::step_units`] given the raw readings (what [`crate::robot::normalise`] turns into the
+    /// controller's): the same sums with one division instead of eight, since the most
+    /// active sensor is the normalised largest raw value (a division by a positive
+    /// constant keeps the order of its operands).
+    pub fn step_raw_units(&mut self, raw: &ProximityRaw, units: (i32, i32), max_speed: i32) {
+        let most = raw.iter().copied().max().unwrap_or(0);
+        let i = f64::from(f32::from(most.min(IR_RAW_MAX)) / f32::from(IR_RAW_MAX));
+        let full = 2.0 * f64::from(max_speed);
+        self.sum += Self::gain_of_most_active(self.experiment, i, f64::from(units.0) / full, f64::from(units.1) / full);
+        self.steps += 1;
     }
 
     /// The least and the most an episode's fitness can be, whatever the robot does, when it
@@ -149,6 +165,7 @@ impl Fitness {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::robot::{IR_COUNT, normalise};
 
     #[test]
     fn avoid_walls_gain_by_hand() {
@@ -182,5 +199,37 @@ mod tests {
         m.step(&[0.0; 8], 0.0, 0.0);
         assert!((m.finish(Normalize::Taken, 2, 3) - (0.9 + 3.0)).abs() < 1e-7);
         assert_eq!(Fitness::new(Experiment::Maze).finish(Normalize::Taken, 200, 0), 0.0);
+    }
+
+    #[test]
+    fn raw_readings_sum_as_the_normalised_ones() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = crate::sim::SimRng::seed_from_u64(3);
+        for experiment in [Experiment::AvoidWalls, Experiment::Maze] {
+            let (mut normalised, mut raw) = (Fitness::new(experiment), Fitness::new(experiment));
+            for _ in 0..2000 {
+                // Beyond 1023 too: normalise clamps, so must the shortcut.
+                let r: ProximityRaw = std::array::from_fn(|_| rng.random_range(0..1200));
+                let units = (rng.random_range(-10..=10), rng.random_range(-10..=10));
+                normalised.step_units(&normalise(&r), units, 10);
+                raw.step_raw_units(&r, units, 10);
+            }
+            assert_eq!(raw.sum.to_bits(), normalised.sum.to_bits());
+            assert_eq!(raw, normalised);
+        }
+    }
+
+    #[test]
+    fn every_avoid_walls_step_gains_within_the_range() {
+        let (least, most) = Fitness::range(Experiment::AvoidWalls).expect("bounded");
+        for units in [(-10, -10), (-10, 10), (10, 10), (10, 9), (0, 10), (3, -7)] {
+            for raw in [0, 1, 500, 1023, 1500] {
+                let mut f = Fitness::new(Experiment::AvoidWalls);
+                f.step_raw_units(&[raw; IR_COUNT], units, 10);
+                let fitness = f.finish(Normalize::Taken, 1, 0);
+                assert!((least..=most).contains(&fitness), "{units:?} {raw}: {fitness}");
+            }
+        }
+        assert_eq!(Fitness::range(Experiment::Maze), None, "zone visits have no bound");
     }
 }
