@@ -7,7 +7,11 @@
 # checkpoint (a faster path must not change a run). The load average is printed before and
 # after: quote the medians with it.
 #
-# Usage: [RUNS=5] [THREADS=2] [BIN=path] [VS=path] [ARGS='--generations 40'] tools/bench-evolve.sh [WORLD ...]
+# With CALLGRIND=1 each binary runs once per world under callgrind instead, on one thread,
+# and the script prints the whole run's instruction total (and B/A with VS): a figure that,
+# unlike wall time, the machine's load does not move (needs valgrind; some 40 times slower).
+#
+# Usage: [RUNS=5] [THREADS=2] [BIN=path] [VS=path] [ARGS='--generations 40'] [CALLGRIND=1] tools/bench-evolve.sh [WORLD ...]
 #   default worlds: worlds/avoid-walls.world worlds/maze.world. Without BIN it builds
 #   `cargo build --release` and uses target/release/yaks-rs. ARGS are more `evolve` flags.
 # Prints one line per run (wall, user, sys seconds) and a summary per world.
@@ -32,6 +36,28 @@ run() {
 }
 
 median() { sort -n | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+
+# The instruction total of one run of binary $1 on world $2 under callgrind, one thread.
+instructions() {
+    rm -rf "$TMP/$3"
+    # shellcheck disable=SC2086  # ARGS are words
+    valgrind --tool=callgrind --callgrind-out-file=/dev/null "$1" -q evolve "$2" --threads 1 --out "$TMP/$3" $ARGS \
+        2>&1 >/dev/null | sed -n 's/.*Collected : //p'
+}
+
+if [ -n "${CALLGRIND:-}" ]; then
+    for w in "$@"; do
+        name=$(basename "$w" .world)
+        a=$(instructions "$BIN" "$w" a)
+        if [ -n "${VS:-}" ]; then
+            b=$(instructions "$VS" "$w" b)
+            echo "$name: instructions A $a, B $b, B/A $(echo "$a $b" | awk '{ printf "%.4f", $2 / $1 }')"
+        else
+            echo "$name: instructions $a (one run, one thread)"
+        fi
+    done
+    exit 0
+fi
 
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 for w in "$@"; do
