@@ -264,8 +264,9 @@ impl State {
 
     /// End the current generation from its fitness (one per individual, in order) and, with
     /// post-evaluation (`champions.top > 0`), the post-evaluation score of each of the
-    /// [`candidates`] (in their order): choose its champion, update the best, breed the next
-    /// generation. `trials` is the episodes per evaluation (for the evaluation count).
+    /// [`candidates`] (in their order; a `NaN` score, a candidate whose post-evaluation was
+    /// cut short, is never the champion): choose its champion, update the best, breed the
+    /// next generation. `trials` is the episodes per evaluation (for the evaluation count).
     ///
     /// # Errors
     /// The population is empty, the fitness or scores do not match the population or the
