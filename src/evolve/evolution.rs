@@ -54,7 +54,7 @@ pub struct State {
 /// (the elites, copies that neither crossover nor mutation touched), so what was measured
 /// of them is taken from here instead of being measured again: the same numbers, without
 /// the episodes. A candidate whose post-evaluation was cut short (it could not be the
-/// champion, see [`post_evaluate`]) keeps the episodes it ran, and runs only the others
+/// champion: see [`State::advance`]) keeps the episodes it ran, and runs only the others
 /// if it is ever needed in full. Genomes that leave the population are forgotten. A cache,
 /// not part of the run's state: any two compare equal, and a resumed run starts with an
 /// empty one.
@@ -198,7 +198,11 @@ impl State {
     /// The same as [`State::finish`] given the population's fitness (each individual `i`
     /// scored by `evaluator.evaluate(genome, seed, generation, i)`) and, with post-evaluation,
     /// the [`post_score`] of each of the [`candidates`]: that is how evaluation can be done
-    /// elsewhere (the Python package spreads it over Ray) with the same result.
+    /// elsewhere (the Python package spreads it over Ray) with the same result. Only the
+    /// champion's score is needed for that result: where an episode's fitness is bounded
+    /// ([`Fitness::range`], avoid walls), a candidate stops its post-evaluation as soon as
+    /// it cannot be the champion, and its score is not measured ([`State::advance_ranked`]
+    /// with `keep > 0` measures every one).
     pub fn advance(
         &mut self,
         evaluator: &Evaluator<'_>,
