@@ -129,16 +129,20 @@ fn small_params() -> GaParams {
 /// The post-evaluation of the small runs below.
 const CHAMPIONS: Champions = Champions { top: 5, trials: 2 };
 
-/// `f` with an evaluator of 60-step avoid-walls episodes with motor noise 0.05.
+/// 60-step avoid-walls episodes with motor noise 0.05.
+fn noisy_avoid_walls(normalize: Normalize) -> EvalConfig {
+    EvalConfig {
+        sim: SimConfig { motor_noise: 0.05, ..SimConfig::default() },
+        ..config(Experiment::AvoidWalls, 60, normalize)
+    }
+}
+
+/// `f` with an evaluator of [`noisy_avoid_walls`] episodes.
 fn with_avoid_walls<R>(f: impl FnOnce(&Evaluator<'_>) -> R) -> R {
     let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
     let ir = GeometricIr::default();
     let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
-    let config = EvalConfig {
-        sim: SimConfig { motor_noise: 0.05, ..SimConfig::default() },
-        ..config(Experiment::AvoidWalls, 60, Normalize::Max)
-    };
-    let e = Evaluator { world: &world, scene: &scene, ir: &ir, config };
+    let e = Evaluator { world: &world, scene: &scene, ir: &ir, config: noisy_avoid_walls(Normalize::Max) };
     f(&e)
 }
 
@@ -238,11 +242,7 @@ fn a_candidate_that_cannot_be_the_champion_stops_its_post_evaluation() {
     let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
     let ir = Counting::default();
     let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
-    let config = EvalConfig {
-        sim: SimConfig { motor_noise: 0.05, ..SimConfig::default() },
-        ..config(Experiment::AvoidWalls, 60, Normalize::Taken)
-    };
-    let e = Evaluator { world: &world, scene: &scene, ir: &ir, config };
+    let e = Evaluator { world: &world, scene: &scene, ir: &ir, config: noisy_avoid_walls(Normalize::Taken) };
     let params = small_params();
     let champions = Champions { top: 5, trials: 3 };
     // A good avoider among random ones: their scores fall short of its soon.
