@@ -1,8 +1,10 @@
-//! Which of the paper's two experiments a run, a network or an analysis is about. Its own
-//! room, below both the controller (a `.net` file records the experiment it was evolved for)
-//! and the evolution (which scores it: `evolve::fitness`), so neither imports the other.
+//! Which experiment a run, a network or an analysis is about: the paper's two (§4.1, §4.2)
+//! and the two collective ones its §5 plans ("a group of robots able to display collective
+//! behaviour"). Its own room, below both the controller (a `.net` file records the
+//! experiment it was evolved for) and the evolution (which scores it: `evolve::fitness`), so
+//! neither imports the other.
 
-/// Which experiment: the paper's §4.1 or §4.2.
+/// Which experiment: the paper's §4.1 or §4.2, or a team's aggregation or flock.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Experiment {
     /// §4.1: move fast and straight, away from walls. Per step V(1 − √Δv)(1 − i) with
@@ -11,25 +13,48 @@ pub enum Experiment {
     /// §4.2: stay away from walls, find zones. Per step (1 − i), plus the zone visits Z at the
     /// end (eqs 4.5–4.6); zones move when visited.
     Maze,
+    /// A team scattered in a hall gathers, without collisions: per step the shrinking of the
+    /// group's radius times the share of robots that have not hit (`evolve::fitness`).
+    Aggregation,
+    /// A team keeps together while its centre travels: per step cohesion × the centre's
+    /// speed × the robots' (1 − i) (`evolve::fitness`).
+    Flock,
 }
 
 impl Experiment {
+    /// Every experiment, in the order of the command line's list.
+    pub const ALL: [Experiment; 4] =
+        [Experiment::AvoidWalls, Experiment::Maze, Experiment::Aggregation, Experiment::Flock];
+
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
         match self {
             Experiment::AvoidWalls => "avoid-walls",
             Experiment::Maze => "maze",
+            Experiment::Aggregation => "aggregation",
+            Experiment::Flock => "flock",
         }
     }
 
-    /// The experiment a world is for when nothing else says: the maze if it has zones (the
-    /// maze's fitness counts visits to them), else avoid walls.
+    /// The experiment a world is for when nothing else says: the one its `experiment`
+    /// statement names, else the maze if it has zones (the maze's fitness counts visits to
+    /// them), else avoid walls.
     pub fn of_world(world: &crate::world::World) -> Self {
-        if world.zones.is_empty() { Experiment::AvoidWalls } else { Experiment::Maze }
+        match world.experiment {
+            Some(e) => e,
+            None if world.zones.is_empty() => Experiment::AvoidWalls,
+            None => Experiment::Maze,
+        }
     }
 
     /// The experiment of a name.
     pub fn from_name(name: &str) -> Option<Self> {
-        [Experiment::AvoidWalls, Experiment::Maze].into_iter().find(|e| e.name() == name)
+        Self::ALL.into_iter().find(|e| e.name() == name)
+    }
+
+    /// Whether the fitness is a team's, of the group's poses (aggregation, flock), rather than
+    /// the mean of each robot's own.
+    pub fn is_collective(self) -> bool {
+        matches!(self, Experiment::Aggregation | Experiment::Flock)
     }
 }

@@ -63,6 +63,13 @@ pub enum Stream {
         /// The robot's index in the team.
         index: usize,
     },
+    /// A team's placement `attempt` (1, 2, ...) in a world whose `scatter` radius the
+    /// placement from the episode's own seed did not reach: the seed its robots are then
+    /// placed (and driven) from.
+    Scatter {
+        /// The placement, from 1.
+        attempt: u64,
+    },
     /// An episode's ambient-light noise.
     Ambient,
     /// An episode's sensor-reading noise.
@@ -86,6 +93,7 @@ pub fn stream_seed(seed: u64, stream: Stream) -> u64 {
         Stream::AnalysisStarts => splitmix(seed ^ 0x57A2_75EE_D5EE_D000),
         Stream::TeamMember { index: 0 } => seed,
         Stream::TeamMember { index } => finalise(seed ^ (index as u64).wrapping_mul(GOLDEN)),
+        Stream::Scatter { attempt } => fold(seed ^ 0x5CA7_7E12_0F1E_D5EE, &[attempt]),
         Stream::Ambient => seed ^ 0xA3B1_95C4_D2E7_F601,
         Stream::Readings => seed ^ 0x5E4D_17C2_9B08_A36F,
         Stream::Variation => seed ^ 0x7A51_C0DE_4E3F_9B21,

@@ -314,7 +314,7 @@ fn world() -> impl Strategy<Value = World> {
         prop::collection::vec(zone, 0..4),
     )
         .prop_map(|(name, arena, walls, boxes, cylinders, lights, starts, zones)| {
-            let mut w = World { name, arena, walls, boxes, cylinders, lights, starts, zones, origin: Origin::Yaks };
+            let mut w = World { name, arena, walls, boxes, cylinders, lights, starts, zones, ..World::empty(0.0, 0.0) };
             let bad = limits::check(&w);
             let keep = |item: fn(usize) -> limits::Item| {
                 let bad = &bad;

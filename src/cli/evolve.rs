@@ -31,7 +31,8 @@ pub struct EvolveArgs {
     /// The world file (Yaks-style or KSim 2.0). Not needed with --resume.
     #[arg(required_unless_present = "resume")]
     world: Option<PathBuf>,
-    /// Which fitness; default: maze if the world has zones, else avoid-walls.
+    /// Which fitness; default: the world's `experiment` statement, else maze if the world has
+    /// zones, else avoid-walls.
     #[arg(long, value_enum)]
     experiment: Option<ExperimentArg>,
     /// Individuals per generation (N), at most 100000; a generation (N × the network's
@@ -154,6 +155,10 @@ pub enum ExperimentArg {
     AvoidWalls,
     /// Paper §4.2: away from walls, plus zone visits.
     Maze,
+    /// A team gathers from a scattered start (docs/evolution.md).
+    Aggregation,
+    /// A team keeps together while its centre travels (docs/evolution.md).
+    Flock,
 }
 
 impl From<ExperimentArg> for Experiment {
@@ -161,6 +166,8 @@ impl From<ExperimentArg> for Experiment {
         match e {
             ExperimentArg::AvoidWalls => Experiment::AvoidWalls,
             ExperimentArg::Maze => Experiment::Maze,
+            ExperimentArg::Aggregation => Experiment::Aggregation,
+            ExperimentArg::Flock => Experiment::Flock,
         }
     }
 }
@@ -283,11 +290,7 @@ pub(super) fn ir_model(config: &RunConfig) -> Result<Box<dyn SensorModel>, Failu
 fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let world_path = args.world.clone().ok_or_else(|| input("a world file is needed (or --resume DIR)"))?;
     let (world, _) = load(&world_path)?;
-    let experiment = args.experiment.map(Experiment::from).unwrap_or(if world.zones.is_empty() {
-        Experiment::AvoidWalls
-    } else {
-        Experiment::Maze
-    });
+    let experiment = args.experiment.map_or_else(|| Experiment::of_world(&world), Experiment::from);
     let defaults = experiment.defaults();
     let ga = GaParams {
         population: args.population,

@@ -1,9 +1,9 @@
 //! Evaluating one genome: build its network, run episodes in the simulator, score them.
 
-use super::fitness::{Experiment, Fitness, Normalize};
+use super::fitness::{Experiment, Fitness, GroupFitness, Member, Normalize, sensor_term};
 use super::limits::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
 use crate::controller::{NetController, Network, NetworkError};
-use crate::robot::{Robot, normalise};
+use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S, normalise};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
 use crate::sim::sensor::SensorModel;
@@ -116,9 +116,10 @@ impl Evaluator<'_> {
     }
 
     /// One evaluation episode: stops at the step limit or the first hit (a team's, when
-    /// every robot has hit).
+    /// every robot has hit). A collective experiment's is always a team's, of one robot or
+    /// more (a team of one is the lone robot, step by step).
     pub fn episode(&self, genome: &[f32], start: StartChoice, seed: u64) -> Evaluation {
-        let result = if self.config.robots > 1 {
+        let result = if self.config.robots > 1 || self.config.experiment.is_collective() {
             self.team_episode_with(genome, start, seed, |_, _| {})
         } else {
             self.episode_with(genome, start, seed, |_| {})
@@ -162,6 +163,8 @@ impl Evaluator<'_> {
     /// the step limit or when every robot has hit. Zones are the team's: a zone found by any
     /// robot counts for all (and moves, in the maze). Each robot's fitness is the paper's,
     /// over its own steps, with the team's zone visits; the team's fitness is their mean.
+    /// In a collective experiment the team's fitness is instead its [`GroupFitness`], of
+    /// every robot's pose after each step (a halted robot stays where it stopped).
     /// `observe` sees each robot's steps with its number (step 0 is the start).
     pub fn team_episode_with(
         &self,
@@ -178,16 +181,36 @@ impl Evaluator<'_> {
         let mut team = Team::new(self.world, self.scene, self.ir, sim, n, start, seed)?;
         let max_speed = team.max_speed();
         let mut fitness = vec![Fitness::new(self.config.experiment); n];
+        let collective = self.config.experiment.is_collective();
+        // The robots as the last step left them; a step is complete when the next one begins
+        // (robots are shown in order, step by step) or the episode ends.
+        let mut members: Vec<Member> = (0..n).map(|i| Member { pose: team.pose(i), alive: true, i: 0.0 }).collect();
+        let start: Vec<_> = members.iter().map(|m| m.pose).collect();
+        let full_step_mm = f64::from(max_speed) * UNIT_MM_PER_S * STEP_S;
+        let mut group = GroupFitness::new(self.config.experiment, &start, full_step_mm);
+        let mut step = 0;
         let summary = run_team_episode(&mut team, &mut controllers, self.config.steps, true, |i, r| {
             if r.step > 0 {
-                fitness[i].step_units(&normalise(&r.proximity), r.units, max_speed);
+                let proximity = normalise(&r.proximity);
+                if collective {
+                    if r.step != step && step > 0 {
+                        group.step(&members);
+                    }
+                    step = r.step;
+                    members[i] = Member { pose: r.pose, alive: members[i].alive && !r.hit, i: sensor_term(&proximity) };
+                } else {
+                    fitness[i].step_units(&proximity, r.units, max_speed);
+                }
             }
             observe(i, r);
         });
+        if step > 0 {
+            group.step(&members);
+        }
         let zone_visits = summary.zone_visits.iter().sum();
         let total: f64 = fitness.iter().map(|f| f.finish(self.config.normalize, self.config.steps, zone_visits)).sum();
         Ok(Evaluation {
-            fitness: total / n as f64,
+            fitness: if collective { group.finish(self.config.normalize, self.config.steps) } else { total / n as f64 },
             steps: summary.steps,
             hit: summary.first_hits.iter().any(Option::is_some),
             zone_visits,

@@ -1,10 +1,34 @@
-//! The paper's two fitness functions (§4.1 and §4.2), accumulated step by step.
+//! The fitness functions, accumulated step by step: the paper's two (§4.1 and §4.2, a
+//! robot's own, [`Fitness`]) and the two collective ones (a team's, of the group's poses,
+//! [`GroupFitness`]).
 //!
 //! Speeds enter as the robot drives them: pulse units divided by twice the full speed, so
 //! in [-0.5, 0.5] like the network's outputs, but quantised as on the real robot. The
 //! sensor term `i` is the most active proximity sensor in [0, 1] during the step.
+//!
+//! # The collective fitness functions
+//!
+//! A team of N robots, each running a clone of the network; after step t (t = 1..n) the
+//! robots' centres p_k and the group's measures of [`GroupState::of`]: its centre c_t and
+//! its radius R_t (the farthest centre from the centroid, mm). R_0 is the radius of the
+//! start. Per step, with a_k = 1 while robot k has not hit (0 from the step of its first
+//! hit on: a robot is halted at its first hit, a wall's or another robot's) and i_k its
+//! sensor term:
+//!
+//! - cohesion C_t = max(0, 1 − R_t / R_0) (1 when R_0 = 0: one robot is a group of radius
+//!   0): 0 while the group is as spread as it started, 1 when every robot is at the centre;
+//! - the share of robots alive A_t = (1/N) Σ_k a_k, and alive and clear of obstacles
+//!   Q_t = (1/N) Σ_k a_k (1 − i_k);
+//! - the centre's speed S_t = min(1, |c_t − c_{t−1}| / (v · Δt)), v the full speed (mm/s)
+//!   and Δt the step (0.1 s): 1 when the group's centre moves at full speed.
+//!
+//! Aggregation gains g_t = C_t · A_t, the flock g_t = C_t · S_t · Q_t; the fitness is
+//! F = (1/n) Σ_t g_t, n as [`Normalize`] says (with [`Normalize::Max`], an episode that
+//! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
 
+use crate::analysis::group::GroupState;
 use crate::robot::Proximity;
+use crate::sim::Pose;
 
 pub use crate::experiment::Experiment;
 
@@ -14,6 +38,8 @@ impl Experiment {
         match self {
             Experiment::AvoidWalls => ExperimentDefaults::AVOID_WALLS,
             Experiment::Maze => ExperimentDefaults::MAZE,
+            Experiment::Aggregation => ExperimentDefaults::AGGREGATION,
+            Experiment::Flock => ExperimentDefaults::FLOCK,
         }
     }
 }
@@ -52,6 +78,15 @@ impl ExperimentDefaults {
     /// turning in place, a plateau that mutation noise 0.5 leaves late or never. 5 champions
     /// post-evaluated twice from each start.
     pub const MAZE: Self = Self { steps: 1000, trials: 2, mutation_sigma: 1.5, champions: 5, champion_trials: 2 };
+
+    /// Aggregation: 500 steps (50 s: a robot at full speed crosses the hall's 1.5 m in
+    /// 18 s), the mean of 2 episodes, mutation noise 1.0, 5 champions post-evaluated once
+    /// from each of 6 random placements.
+    pub const AGGREGATION: Self = Self { steps: 500, trials: 2, mutation_sigma: 1.0, champions: 5, champion_trials: 1 };
+
+    /// Flock: 1000 steps, the mean of 2 episodes, mutation noise 1.0, 5 champions
+    /// post-evaluated once from each of 6 random placements.
+    pub const FLOCK: Self = Self { steps: 1000, trials: 2, mutation_sigma: 1.0, champions: 5, champion_trials: 1 };
 }
 
 /// What the paper's "divided by the number of steps n" means.
@@ -95,7 +130,7 @@ impl Fitness {
     /// The fitness gain of one step: `proximity` as the controller saw it, `left`/`right`
     /// the wheel speeds in [-0.5, 0.5].
     pub fn gain(experiment: Experiment, proximity: &Proximity, left: f64, right: f64) -> f64 {
-        let i = f64::from(proximity.iter().copied().fold(0.0f32, f32::max));
+        let i = sensor_term(proximity);
         match experiment {
             Experiment::AvoidWalls => {
                 let v = left.abs() + right.abs();
@@ -103,6 +138,12 @@ impl Fitness {
                 v * (1.0 - dv.sqrt()) * (1.0 - i)
             }
             Experiment::Maze => 1.0 - i,
+            // A lone robot's share of the collective fitness: a group of one (cohesion 1)
+            // alive, for aggregation; for the flock its own speed, the centre's forward
+            // motion |V_L + V_R| (1 at full speed straight), times (1 − i). A team's comes
+            // from its poses: [`GroupFitness`].
+            Experiment::Aggregation => 1.0,
+            Experiment::Flock => (left + right).abs().min(1.0) * (1.0 - i),
         }
     }
 
@@ -122,15 +163,102 @@ impl Fitness {
     /// The fitness of the evaluation: the average gain over n steps (see [`Normalize`]), plus
     /// the zone visits for the maze.
     pub fn finish(&self, normalize: Normalize, max_steps: u64, zone_visits: u32) -> f64 {
-        let n = match normalize {
-            Normalize::Taken => self.steps,
-            Normalize::Max => max_steps,
-        };
-        let average = if n == 0 { 0.0 } else { self.sum / n as f64 };
+        let average = average(self.sum, normalize, self.steps, max_steps);
         match self.experiment {
-            Experiment::AvoidWalls => average,
             Experiment::Maze => average + f64::from(zone_visits),
+            _ => average,
         }
+    }
+}
+
+/// The sensor term `i` of a step: the most active proximity sensor, in [0, 1].
+pub fn sensor_term(proximity: &Proximity) -> f64 {
+    f64::from(proximity.iter().copied().fold(0.0f32, f32::max))
+}
+
+/// The average of `sum` over the n of `normalize`.
+fn average(sum: f64, normalize: Normalize, steps: u64, max_steps: u64) -> f64 {
+    let n = match normalize {
+        Normalize::Taken => steps,
+        Normalize::Max => max_steps,
+    };
+    if n == 0 { 0.0 } else { sum / n as f64 }
+}
+
+/// One robot of a team in a step of [`GroupFitness::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Member {
+    /// Its pose after the step.
+    pub pose: Pose,
+    /// It has not hit yet, this step included (a_k).
+    pub alive: bool,
+    /// Its sensor term i_k in [0, 1]: its most active proximity sensor during the step.
+    pub i: f64,
+}
+
+/// A team's running collective fitness (aggregation, flock; see the module documentation):
+/// feed it every step's robots, then [`GroupFitness::finish`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupFitness {
+    experiment: Experiment,
+    /// R_0, mm.
+    start_radius_mm: f64,
+    /// v · Δt: the distance of a step at full speed, mm.
+    full_step_mm: f64,
+    /// c_{t−1}.
+    centre_mm: (f64, f64),
+    sum: f64,
+    steps: u64,
+}
+
+impl GroupFitness {
+    /// Nothing accumulated yet: the team at its start `start` (at least one robot), full speed
+    /// `full_step_mm` per step.
+    pub fn new(experiment: Experiment, start: &[Pose], full_step_mm: f64) -> Self {
+        let g = GroupState::of(start);
+        Self {
+            experiment,
+            start_radius_mm: g.map_or(0.0, |g| g.radius_mm),
+            full_step_mm,
+            centre_mm: g.map_or((0.0, 0.0), |g| g.centre_mm),
+            sum: 0.0,
+            steps: 0,
+        }
+    }
+
+    /// The gain g_t of a step whose robots ended as `robots` (as many as the start had),
+    /// the group's centre having been at `previous_mm`; 0 for no robots.
+    pub fn gain(&self, robots: &[Member], previous_mm: (f64, f64)) -> (f64, (f64, f64)) {
+        let poses: Vec<Pose> = robots.iter().map(|m| m.pose).collect();
+        let Some(g) = GroupState::of(&poses) else {
+            return (0.0, previous_mm);
+        };
+        let cohesion =
+            if self.start_radius_mm > 0.0 { (1.0 - g.radius_mm / self.start_radius_mm).max(0.0) } else { 1.0 };
+        let n = robots.len() as f64;
+        let gain = match self.experiment {
+            Experiment::Flock => {
+                let moved = (g.centre_mm.0 - previous_mm.0).hypot(g.centre_mm.1 - previous_mm.1);
+                let speed = if self.full_step_mm > 0.0 { (moved / self.full_step_mm).min(1.0) } else { 0.0 };
+                let clear: f64 = robots.iter().filter(|m| m.alive).map(|m| 1.0 - m.i).sum();
+                cohesion * speed * clear / n
+            }
+            _ => cohesion * robots.iter().filter(|m| m.alive).count() as f64 / n,
+        };
+        (gain, g.centre_mm)
+    }
+
+    /// Add one step.
+    pub fn step(&mut self, robots: &[Member]) {
+        let (gain, centre) = self.gain(robots, self.centre_mm);
+        self.sum += gain;
+        self.centre_mm = centre;
+        self.steps += 1;
+    }
+
+    /// The fitness of the episode: the average gain over n steps (see [`Normalize`]).
+    pub fn finish(&self, normalize: Normalize, max_steps: u64) -> f64 {
+        average(self.sum, normalize, self.steps, max_steps)
     }
 }
 

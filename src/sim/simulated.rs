@@ -79,6 +79,14 @@ pub enum StartError {
     /// No free place for the body was found in a world without starts.
     #[error("no free place for the robot was found: the world has no starts and is too full")]
     NoFreePlace,
+    /// No placement of a team reached the world's `scatter` radius.
+    #[error(
+        "no placement of the team spread to a group radius of {radius_mm} mm was found: the world's `scatter` is too large for its free space"
+    )]
+    NoScatter {
+        /// The world's scatter radius, mm.
+        radius_mm: f64,
+    },
     /// The chosen start overlaps an obstacle for this body (a Khepera I world used with a Khepera II).
     #[error("start {0} is too close to an obstacle for this robot's body")]
     Blocked(usize),

@@ -47,6 +47,9 @@ use crate::world::World;
 /// Most tries at a random free pose for a robot beyond the world's starts.
 const POSE_TRIES: u32 = 100_000;
 
+/// Most placements of a team drawn for a world's `scatter` radius before giving up.
+const SCATTER_TRIES: u64 = 1000;
+
 /// Energy a robot spends per millimetre its wheels roll (the mean of the two wheels'
 /// distances): a full charge lasts 10 m of driving, about 2 minutes at 10 units.
 pub const ENERGY_PER_MM: f64 = 1.0 / 10_000.0;
@@ -205,7 +208,11 @@ impl<'a> Team<'a> {
     /// Put `robots` (at least 1) robots in `world` (whose scene is `scene`). Robot 0 starts
     /// as a lone [`SimRobot`] with `seed` and `start` would; the others on distinct world
     /// starts (after `start`'s index in file order, or drawn at random), then, when the
-    /// world has too few starts free, on random free poses.
+    /// world has too few starts free, on random free poses. In a world without starts that
+    /// has a `scatter` radius ([`World::scatter_mm`]), a team of two or more is placed again,
+    /// from the seeds of [`Stream::Scatter`] attempts 1, 2, ..., until its group radius (the
+    /// farthest centre from the centroid) is at least that radius: deterministic from `seed`,
+    /// and the first placement is kept when it is spread enough.
     pub fn new(
         world: &'a World,
         scene: &'a Scene,
@@ -218,59 +225,17 @@ impl<'a> Team<'a> {
         let body = Body::new(config.model);
         let radius = body.radius_mm();
         let (w, h) = scene.size_mm();
-        let mut members: Vec<Member> = Vec::with_capacity(robots.max(1));
-        let mut used = vec![false; world.starts.len()];
-        for i in 0..robots.max(1) {
-            let place = |rng: &mut SimRng| {
-                if i == 0 {
-                    return start_pose(world, scene, &body, start, rng);
+        let mut members = place(world, scene, &body, &config, robots, start, seed)?;
+        if let Some(min_mm) = world.scatter_mm.filter(|_| world.starts.is_empty() && members.len() > 1) {
+            let mut attempt = 0;
+            while group_radius_mm(&members) < min_mm {
+                attempt += 1;
+                if attempt > SCATTER_TRIES {
+                    return Err(StartError::NoScatter { radius_mm: min_mm });
                 }
-                let apart = f64::from(2.0 * radius);
-                // hypot ≥ the larger leg: only robots near on both axes need it.
-                let clear_of_team = |p: &Pose| {
-                    members.iter().all(|m| {
-                        let (dx, dy) = (m.core.pose.x_mm - p.x_mm, m.core.pose.y_mm - p.y_mm);
-                        dx.abs() >= apart || dy.abs() >= apart || dx.hypot(dy) >= apart
-                    })
-                };
-                let pose_of = |k: usize| {
-                    let s = world.starts[k];
-                    Pose {
-                        x_mm: s.position.x_mm,
-                        y_mm: s.position.y_mm,
-                        heading_rad: wrap_angle(s.heading_deg.to_radians()),
-                    }
-                };
-                let free: Vec<usize> = (0..world.starts.len())
-                    .filter(|&k| !used[k])
-                    .filter(|&k| is_free(scene, &pose_of(k), radius) && clear_of_team(&pose_of(k)))
-                    .collect();
-                let chosen = match start {
-                    StartChoice::Index(first) => {
-                        let n = world.starts.len();
-                        (1..=n).map(|d| (first + d) % n).find(|k| free.contains(k))
-                    }
-                    StartChoice::Random if free.is_empty() => None,
-                    StartChoice::Random => Some(free[rng.random_range(0..free.len())]),
-                };
-                if let Some(k) = chosen {
-                    return Ok((pose_of(k), Some(k)));
-                }
-                let pose = (0..POSE_TRIES)
-                    .map(|_| Pose {
-                        x_mm: rng.random_range(0.0..f64::from(w)),
-                        y_mm: rng.random_range(0.0..f64::from(h)),
-                        heading_rad: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
-                    })
-                    .find(|p| is_free(scene, p, radius) && clear_of_team(p))
-                    .ok_or(StartError::NoFreePlace)?;
-                Ok((pose, None))
-            };
-            let core = RobotCore::new(stream_seed(seed, Stream::TeamMember { index: i }), &config, scene, place)?;
-            if let Some(k) = core.start_index {
-                used[k] = true;
+                let again = stream_seed(seed, Stream::Scatter { attempt });
+                members = place(world, scene, &body, &config, robots, start, again)?;
             }
-            members.push(Member { core, halted: false, energy: 1.0, since_zone_s: f64::INFINITY });
         }
         let starts: Vec<Vector> = members.iter().map(|m| m.core.centre).collect();
         let zones = Zones::new(&world.zones, config.relocate_zones, &starts, radius);
@@ -617,6 +582,84 @@ impl<'a> Team<'a> {
         }
         self.neighbours = neighbours;
     }
+}
+
+/// The robots of a new team, placed as [`Team::new`] says (before any `scatter` redraw).
+fn place(
+    world: &World,
+    scene: &Scene,
+    body: &Body,
+    config: &SimConfig,
+    robots: usize,
+    start: StartChoice,
+    seed: u64,
+) -> Result<Vec<Member>, StartError> {
+    let radius = body.radius_mm();
+    let (w, h) = scene.size_mm();
+    let mut members: Vec<Member> = Vec::with_capacity(robots.max(1));
+    let mut used = vec![false; world.starts.len()];
+    for i in 0..robots.max(1) {
+        let place = |rng: &mut SimRng| {
+            if i == 0 {
+                return start_pose(world, scene, body, start, rng);
+            }
+            let apart = f64::from(2.0 * radius);
+            // hypot ≥ the larger leg: only robots near on both axes need it.
+            let clear_of_team = |p: &Pose| {
+                members.iter().all(|m| {
+                    let (dx, dy) = (m.core.pose.x_mm - p.x_mm, m.core.pose.y_mm - p.y_mm);
+                    dx.abs() >= apart || dy.abs() >= apart || dx.hypot(dy) >= apart
+                })
+            };
+            let pose_of = |k: usize| {
+                let s = world.starts[k];
+                Pose {
+                    x_mm: s.position.x_mm,
+                    y_mm: s.position.y_mm,
+                    heading_rad: wrap_angle(s.heading_deg.to_radians()),
+                }
+            };
+            let free: Vec<usize> = (0..world.starts.len())
+                .filter(|&k| !used[k])
+                .filter(|&k| is_free(scene, &pose_of(k), radius) && clear_of_team(&pose_of(k)))
+                .collect();
+            let chosen = match start {
+                StartChoice::Index(first) => {
+                    let n = world.starts.len();
+                    (1..=n).map(|d| (first + d) % n).find(|k| free.contains(k))
+                }
+                StartChoice::Random if free.is_empty() => None,
+                StartChoice::Random => Some(free[rng.random_range(0..free.len())]),
+            };
+            if let Some(k) = chosen {
+                return Ok((pose_of(k), Some(k)));
+            }
+            let pose = (0..POSE_TRIES)
+                .map(|_| Pose {
+                    x_mm: rng.random_range(0.0..f64::from(w)),
+                    y_mm: rng.random_range(0.0..f64::from(h)),
+                    heading_rad: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                })
+                .find(|p| is_free(scene, p, radius) && clear_of_team(p))
+                .ok_or(StartError::NoFreePlace)?;
+            Ok((pose, None))
+        };
+        let core = RobotCore::new(stream_seed(seed, Stream::TeamMember { index: i }), config, scene, place)?;
+        if let Some(k) = core.start_index {
+            used[k] = true;
+        }
+        members.push(Member { core, halted: false, energy: 1.0, since_zone_s: f64::INFINITY });
+    }
+    Ok(members)
+}
+
+/// The group radius of `members`: the farthest centre from their centroid, mm (the measure
+/// of `analysis::group::GroupState::radius_mm`, which the simulator's room cannot import).
+fn group_radius_mm(members: &[Member]) -> f64 {
+    let n = members.len() as f64;
+    let (sx, sy) = members.iter().fold((0.0, 0.0), |(x, y), m| (x + m.core.pose.x_mm, y + m.core.pose.y_mm));
+    let (cx, cy) = (sx / n, sy / n);
+    members.iter().map(|m| (m.core.pose.x_mm - cx).hypot(m.core.pose.y_mm - cy)).fold(0.0, f64::max)
 }
 
 /// Robot `i`'s zones after a motion of `dt_s` ([`Zones::update`], the team's zones, its

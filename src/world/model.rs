@@ -167,6 +167,12 @@ pub struct World {
     pub starts: Vec<Start>,
     /// Zones, in file order.
     pub zones: Vec<Zone>,
+    /// The experiment the world is for (its `experiment` statement), if it names one.
+    pub experiment: Option<crate::experiment::Experiment>,
+    /// The smallest group radius of a team's random start, mm (its `scatter` statement): in
+    /// a world without starts, a team is put on random free poses, drawn again until the
+    /// robots' farthest centre from their centroid is at least this far.
+    pub scatter_mm: Option<f64>,
     /// The format the world was read from.
     pub origin: Origin,
 }
@@ -183,6 +189,8 @@ impl World {
             lights: Vec::new(),
             starts: Vec::new(),
             zones: Vec::new(),
+            experiment: None,
+            scatter_mm: None,
             origin: Origin::Yaks,
         }
     }

@@ -6,6 +6,7 @@
 use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
+use crate::experiment::Experiment;
 use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, Violation};
@@ -34,10 +35,13 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "light", positional: &["X", "Y"], optional: &[("intensity", DEFAULT_LIGHT_INTENSITY)] },
     Spec { keyword: "start", positional: &["X", "Y", "HEADING"], optional: &[] },
     Spec { keyword: "zone", positional: &["X", "Y", "R"], optional: &[] },
+    Spec { keyword: "experiment", positional: &["NAME"], optional: &[] },
+    Spec { keyword: "scatter", positional: &["R"], optional: &[] },
 ];
 
 /// The keywords, for messages.
-pub const KEYWORDS: &[&str] = &["name", "arena", "wall", "box", "cylinder", "light", "start", "zone"];
+pub const KEYWORDS: &[&str] =
+    &["name", "arena", "wall", "box", "cylinder", "light", "start", "zone", "experiment", "scatter"];
 
 impl Spec {
     fn usage(&self) -> String {
@@ -105,6 +109,10 @@ struct Places {
     lights: Vec<Placed>,
     starts: Vec<Placed>,
     zones: Vec<Placed>,
+    /// The `scatter` statement, and its line.
+    scatter: Option<(Placed, usize)>,
+    /// Line of the `experiment` statement.
+    experiment_at: Option<usize>,
     /// Keyword offsets of the obstacle statements, in file order.
     obstacles: Vec<usize>,
 }
@@ -197,6 +205,10 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         name_statement(keyword, fields, line_end, line_no, world, ctx);
         return;
     }
+    if spec.keyword == "experiment" {
+        experiment_statement(keyword, fields, line_end, line_no, world, ctx);
+        return;
+    }
     if spec.keyword == "arena" {
         // Counted even when its fields are bad, so a broken arena is not also "missing".
         if let Some(first) = *ctx.arena_at {
@@ -286,6 +298,16 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
                 places.zones.push(placed);
             }
         }
+        "scatter" => {
+            if let Some((_, line)) = &places.scatter {
+                ctx.errors.push(
+                    keyword.error("a second `scatter` statement").with_help(format!("the first is on line {line}")),
+                );
+            } else if positive(0, "the scatter radius", ctx.errors) {
+                world.scatter_mm = Some(v(0));
+                places.scatter = Some((placed, line_no));
+            }
+        }
         _ => unreachable!("every keyword in SPECS is handled"),
     }
 }
@@ -330,6 +352,48 @@ fn name_statement(
     }
     *ctx.name_at = Some(line_no);
     world.name = Some(text.clone());
+}
+
+/// `experiment NAME`: the experiment the world is for, one of [`Experiment::ALL`]'s names.
+fn experiment_statement(
+    keyword: &Token,
+    fields: &[Token],
+    line_end: usize,
+    line_no: usize,
+    world: &mut World,
+    ctx: &mut Ctx,
+) {
+    let names = Experiment::ALL.map(Experiment::name).join(", ");
+    let Some(first) = fields.first() else {
+        ctx.errors.push(
+            Diagnostic::new(line_end, 0, "`experiment` needs a name")
+                .with_help(format!("write it as `experiment NAME`, NAME one of: {names}")),
+        );
+        return;
+    };
+    let Some(experiment) = Experiment::from_name(first.raw).filter(|_| first.string.is_none()) else {
+        ctx.errors.push(
+            first
+                .error(format!("unknown experiment `{}`", clip_text(first.raw)))
+                .with_help(format!("the experiments are: {names}")),
+        );
+        return;
+    };
+    if let Some(extra) = fields.get(1) {
+        ctx.errors.push(
+            extra
+                .error(format!("unexpected `{}` after the experiment", clip_text(extra.raw)))
+                .with_help("`experiment` takes one name"),
+        );
+        return;
+    }
+    if let Some(line) = ctx.places.experiment_at {
+        ctx.errors
+            .push(keyword.error("a second `experiment` statement").with_help(format!("the first is on line {line}")));
+        return;
+    }
+    ctx.places.experiment_at = Some(line_no);
+    world.experiment = Some(experiment);
 }
 
 /// Parse the positional numbers and the optional `key value` pairs of a statement, in the
@@ -477,5 +541,12 @@ fn check_placements(world: &World, places: &Places, errors: &mut Collected) {
         if !arena.contains(z.center) {
             errors.push(at.position_error(format!("this zone is outside the arena ({size} mm)")));
         }
+    }
+    if let (Some((at, _)), false) = (&places.scatter, world.starts.is_empty()) {
+        errors.push(
+            at.error(None, "`scatter` places a team in a world without starts, and this world has starts").with_help(
+                "remove the `start` statements (robots then start on random free poses) or the `scatter` statement",
+            ),
+        );
     }
 }

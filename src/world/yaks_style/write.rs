@@ -21,6 +21,12 @@ pub fn write(world: &World) -> String {
         let _ = writeln!(out, "name {}", quote(name));
     }
     let _ = writeln!(out, "arena {} {}", num(world.arena.width_mm), num(world.arena.height_mm));
+    if let Some(e) = world.experiment {
+        let _ = writeln!(out, "experiment {}", e.name());
+    }
+    if let Some(r) = world.scatter_mm {
+        let _ = writeln!(out, "scatter {}", num(r));
+    }
     for w in &world.walls {
         let _ = write!(out, "wall {} {} {} {}", num(w.a.x_mm), num(w.a.y_mm), num(w.b.x_mm), num(w.b.y_mm));
         optional(&mut out, "thickness", w.thickness_mm, DEFAULT_WALL_THICKNESS_MM);
