@@ -118,6 +118,41 @@ fn maze_fitness_adds_zone_visits() {
     assert!((r.fitness - ((1.0 - 512.0 / 1023.0) + f64::from(r.zone_visits))).abs() < 1e-9, "{r:?}");
 }
 
+/// Two robots driving straight at full speed (10 units, 8.33 mm a step) for 15 steps, from
+/// `a` and `b`, every sensor reading 512: their team's collective fitness.
+fn two_robots(experiment: Experiment, a: Start, b: Start) -> f64 {
+    let mut w = World::empty(2000.0, 600.0);
+    w.starts.extend([a, b]);
+    let ir = Constant(512);
+    let scene = Scene::new(&w, 90.0);
+    let config = EvalConfig { robots: 2, ..config(experiment, 15, Normalize::Max) };
+    let e = Evaluator { world: &w, scene: &scene, ir: &ir, config };
+    let r = e.episode(&constant_net(5.0, 5.0), StartChoice::Index(0), 1);
+    assert_eq!((r.steps, r.hit), (15, false), "{r:?}");
+    r.fitness
+}
+
+#[test]
+fn collective_fitness_of_hand_computed_team_episodes() {
+    assert_eq!(units(5.0), 10.0);
+    let step_mm = 10.0 * 100.0 / 12.0 * 0.1;
+    let start = |x: f64, y: f64, heading_deg: f64| Start { position: Point::new(x, y), heading_deg };
+    // Face to face, 400 mm apart: R_t = 200 − t·d, so C_t = t·d/200; both alive:
+    // (1/15) Σ t·d/200 = d · 120 / 3000.
+    let facing = [start(100.0, 300.0, 0.0), start(500.0, 300.0, 180.0)];
+    let aggregation = two_robots(Experiment::Aggregation, facing[0], facing[1]);
+    assert!((aggregation - step_mm * 120.0 / 3000.0).abs() < 1e-9, "{aggregation}");
+    // The flock's centre does not move: nothing.
+    assert!(two_robots(Experiment::Flock, facing[0], facing[1]).abs() < 1e-9);
+    // Side by side, 100 mm apart, the same way: R = 50, C = 1 − 50/600, the centre at full
+    // speed, i = 512/1023 for both.
+    let side = [start(100.0, 250.0, 0.0), start(100.0, 350.0, 0.0)];
+    let flock = two_robots(Experiment::Flock, side[0], side[1]);
+    assert!((flock - (1.0 - 50.0 / 600.0) * (1.0 - 512.0 / 1023.0)).abs() < 1e-9, "{flock}");
+    // Aggregation: the group never shrinks from its start.
+    assert!(two_robots(Experiment::Aggregation, side[0], side[1]).abs() < 1e-9);
+}
+
 fn shipped(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name)
 }
@@ -454,6 +489,53 @@ fn each_experiment_gets_its_own_defaults_and_flags_override_them() {
     }
     let defaults = yaks::evolve::fitness::ExperimentDefaults::MAZE;
     assert_eq!((defaults.steps, defaults.trials), (1000, 2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `evolve worlds/aggregation.world --robots 5`, tiny: the world names its experiment, the
+/// run takes its defaults and scores a team; the flock's world likewise.
+#[test]
+fn the_collective_worlds_evolve_teams_at_their_experiments_defaults() {
+    use yaks::evolve::fitness::ExperimentDefaults;
+    let dir = empty_dir("collective");
+    for (world, experiment, defaults) in [
+        ("aggregation.world", "aggregation", ExperimentDefaults::AGGREGATION),
+        ("flock.world", "flock", ExperimentDefaults::FLOCK),
+    ] {
+        let path = shipped(world);
+        let args = [
+            "evolve",
+            path.to_str().expect("utf-8"),
+            "--robots",
+            "5",
+            "--population",
+            "6",
+            "--generations",
+            "2",
+            "--steps",
+            "40",
+            "--champions",
+            "1",
+            "--threads",
+            "1",
+            "-q",
+        ];
+        let o = yaks(&args, &dir);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let run = dir.join(format!("runs/{experiment}-team5-1"));
+        let config = std::fs::read_to_string(run.join("config")).expect("config");
+        let sigma = format!("mutation-sigma = {}", defaults.mutation_sigma);
+        let trials = format!("trials = {}", defaults.trials);
+        for line in [&format!("experiment = {experiment}"), "robots = 5", "steps = 40", &trials, &sigma] {
+            assert!(config.lines().any(|l| l == line), "{line} in\n{config}");
+        }
+        let log = std::fs::read_to_string(run.join("log.csv")).expect("log");
+        let best: f64 =
+            log.lines().nth(2).and_then(|l| l.split(',').nth(1)).and_then(|f| f.parse().ok()).expect("best");
+        assert!((0.0..=1.0).contains(&best), "a collective fitness is in [0, 1]: {log}");
+        let net = std::fs::read_to_string(run.join("best.net")).expect("best.net");
+        assert!(net.contains(&format!("experiment {experiment}")), "{net}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -149,3 +149,40 @@ fn a_crowd_never_overlaps_and_a_seed_repeats_it() {
     assert_eq!(a, b);
     assert!(a.1.hits.iter().sum::<u64>() > 0, "30 robots in 0.36 m² bump into something");
 }
+
+#[test]
+fn a_scatter_world_spreads_every_team_start_deterministically() {
+    use yaks::analysis::group::GroupState;
+    let ir = GeometricIr::default();
+    let world = shipped("aggregation.world");
+    assert_eq!(world.scatter_mm, Some(600.0));
+    let mut plain = world.clone();
+    plain.scatter_mm = None;
+    let (scene, plain_scene) = (scene_for(&world, &ir), scene_for(&plain, &ir));
+    let poses = |w: &World, scene: &Scene, seed: u64| {
+        let team = Team::new(w, scene, &ir, SimConfig::default(), 5, StartChoice::Random, seed).expect("start");
+        (0..5).map(|i| team.pose(i)).collect::<Vec<_>>()
+    };
+    let (mut kept, mut redrawn) = (0, 0);
+    for seed in 1..=30 {
+        let spread = poses(&world, &scene, seed);
+        assert!(GroupState::of(&spread).expect("robots").radius_mm >= 600.0, "seed {seed}: {spread:?}");
+        assert_eq!(spread, poses(&world, &scene, seed), "seed {seed}: the same seed, the same start");
+        let first = poses(&plain, &plain_scene, seed);
+        if GroupState::of(&first).expect("robots").radius_mm >= 600.0 {
+            assert_eq!(spread, first, "seed {seed}: a spread first placement is kept");
+            kept += 1;
+        } else {
+            redrawn += 1;
+        }
+    }
+    assert!(kept > 0 && redrawn > 0, "both cases met: {kept} kept, {redrawn} drawn again");
+    // A radius the hall cannot hold is an error, not a hang.
+    let mut tight = World::empty(300.0, 300.0);
+    tight.scatter_mm = Some(1000.0);
+    let scene = scene_for(&tight, &ir);
+    let e = Team::new(&tight, &scene, &ir, SimConfig::default(), 3, StartChoice::Random, 1).expect_err("too tight");
+    assert!(e.to_string().contains("group radius of 1000 mm"), "{e}");
+    // One robot has no group to spread.
+    assert!(Team::new(&tight, &scene, &ir, SimConfig::default(), 1, StartChoice::Random, 1).is_ok());
+}

@@ -155,6 +155,45 @@ fn missing_and_extra_fields_are_located() {
 }
 
 #[test]
+fn experiment_and_scatter_statements() {
+    use yaks::experiment::Experiment;
+    let w = parse("arena 1500 1500\nexperiment aggregation\nscatter 600\n").expect("valid world");
+    assert_eq!((w.experiment, w.scatter_mm), (Some(Experiment::Aggregation), Some(600.0)));
+    assert_eq!(Experiment::of_world(&w), Experiment::Aggregation);
+    let w = parse("arena 100 100\nexperiment flock # a comment\nzone 50 50 10\n").expect("valid world");
+    assert_eq!(Experiment::of_world(&w), Experiment::Flock, "the statement wins over the zones");
+    let none = parse("arena 100 100\n").expect("valid world");
+    assert_eq!((none.experiment, none.scatter_mm), (None, None));
+    for e in Experiment::ALL {
+        let w = parse(&format!("arena 100 100\nexperiment {}\n", e.name())).expect("every name");
+        assert_eq!(w.experiment, Some(e));
+    }
+    assert_eq!(errors("arena 100 100\nexperiment\n"), [(2, 11, "`experiment` needs a name".to_string())]);
+    assert_eq!(errors("arena 100 100\nexperiment herd\n"), [(2, 12, "unknown experiment `herd`".to_string())]);
+    let d = parse("arena 100 100\nexperiment herd\n").expect_err("unknown");
+    assert!(d.items[0].help.as_deref().is_some_and(|h| h.contains("aggregation, flock")), "{:?}", d.items[0].help);
+    assert_eq!(errors("arena 100 100\nexperiment \"maze\"\n"), [(2, 12, "unknown experiment `\"maze\"`".to_string())]);
+    assert_eq!(
+        errors("arena 100 100\nexperiment maze flock\n"),
+        [(2, 17, "unexpected `flock` after the experiment".to_string())]
+    );
+    assert_eq!(
+        errors("arena 100 100\nexperiment maze\nexperiment flock\n"),
+        [(3, 1, "a second `experiment` statement".to_string())]
+    );
+    assert_eq!(errors("arena 100 100\nscatter\n"), [(2, 8, "`scatter` is missing field R".to_string())]);
+    assert_eq!(
+        errors("arena 100 100\nscatter 0\n"),
+        [(2, 9, "the scatter radius must be positive, not 0".to_string())]
+    );
+    assert_eq!(errors("arena 100 100\nscatter 10\nscatter 20\n"), [(3, 1, "a second `scatter` statement".to_string())]);
+    assert_eq!(
+        errors("arena 100 100\nscatter 10\nstart 50 50 0\n"),
+        [(2, 1, "`scatter` places a team in a world without starts, and this world has starts".to_string())]
+    );
+}
+
+#[test]
 fn bad_and_non_finite_numbers() {
     assert_eq!(errors("arena 1x0 100\n"), [(1, 7, "`1x0` is not a number".to_string())]);
     assert_eq!(errors("arena 1e999 100\n"), [(1, 7, "`1e999` is too large: numbers must be finite".to_string())]);
@@ -312,9 +351,23 @@ fn world() -> impl Strategy<Value = World> {
         prop::collection::vec(light, 0..3),
         prop::collection::vec(start, 0..6),
         prop::collection::vec(zone, 0..4),
+        proptest::option::of(proptest::sample::select(yaks::experiment::Experiment::ALL.to_vec())),
+        proptest::option::of(positive()),
     )
-        .prop_map(|(name, arena, walls, boxes, cylinders, lights, starts, zones)| {
-            let mut w = World { name, arena, walls, boxes, cylinders, lights, starts, zones, ..World::empty(0.0, 0.0) };
+        .prop_map(|(name, arena, walls, boxes, cylinders, lights, starts, zones, experiment, scatter_mm)| {
+            let mut w = World {
+                name,
+                arena,
+                walls,
+                boxes,
+                cylinders,
+                lights,
+                starts,
+                zones,
+                experiment,
+                scatter_mm,
+                origin: Origin::Yaks,
+            };
             let bad = limits::check(&w);
             let keep = |item: fn(usize) -> limits::Item| {
                 let bad = &bad;
@@ -340,6 +393,10 @@ fn world() -> impl Strategy<Value = World> {
                 .filter(|s| w.arena.contains(s.position) && geometry::clearance_mm(&w, s.position) >= 35.0)
                 .collect();
             w.zones.retain(|z| w.arena.contains(z.center));
+            // `scatter` is for worlds without starts.
+            if !w.starts.is_empty() {
+                w.scatter_mm = None;
+            }
             // A world without starts needs room for the robot somewhere.
             if w.starts.is_empty() && limits::free_place(&w).is_none() {
                 w.walls.clear();
@@ -374,7 +431,8 @@ proptest! {
         prop_oneof![
             Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
             Just("start".to_string()), Just("zone".to_string()), Just("angle".to_string()), Just("\"".to_string()),
-            Just("thickness".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
+            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()),
+            Just("flock".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
             "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",
         ], 0..60)) {
         let text = lines.join(" ");

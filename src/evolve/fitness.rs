@@ -15,8 +15,10 @@
 //! hit on: a robot is halted at its first hit, a wall's or another robot's) and i_k its
 //! sensor term:
 //!
-//! - cohesion C_t = max(0, 1 − R_t / R_0) (1 when R_0 = 0: one robot is a group of radius
-//!   0): 0 while the group is as spread as it started, 1 when every robot is at the centre;
+//! - cohesion C_t: for aggregation max(0, 1 − R_t / R_0) (1 when R_0 = 0: one robot is a
+//!   group of radius 0), 0 while the group is as spread as it started and 1 when every robot
+//!   is at the centre; for the flock max(0, 1 − R_t / R_F) with R_F = [`FLOCK_RADIUS_MM`],
+//!   so that a group that starts together and stays together keeps its cohesion;
 //! - the share of robots alive A_t = (1/N) Σ_k a_k, and alive and clear of obstacles
 //!   Q_t = (1/N) Σ_k a_k (1 − i_k);
 //! - the centre's speed S_t = min(1, |c_t − c_{t−1}| / (v · Δt)), v the full speed (mm/s)
@@ -185,6 +187,10 @@ fn average(sum: f64, normalize: Normalize, steps: u64, max_steps: u64) -> f64 {
     if n == 0 { 0.0 } else { sum / n as f64 }
 }
 
+/// R_F of the flock's cohesion, mm: a group this spread or more has none. 600 mm, the
+/// radius from which aggregation starts.
+pub const FLOCK_RADIUS_MM: f64 = 600.0;
+
 /// One robot of a team in a step of [`GroupFitness::step`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Member {
@@ -201,7 +207,7 @@ pub struct Member {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GroupFitness {
     experiment: Experiment,
-    /// R_0, mm.
+    /// R_0, the start's group radius, mm.
     start_radius_mm: f64,
     /// v · Δt: the distance of a step at full speed, mm.
     full_step_mm: f64,
@@ -233,8 +239,8 @@ impl GroupFitness {
         let Some(g) = GroupState::of(&poses) else {
             return (0.0, previous_mm);
         };
-        let cohesion =
-            if self.start_radius_mm > 0.0 { (1.0 - g.radius_mm / self.start_radius_mm).max(0.0) } else { 1.0 };
+        let scale_mm = if self.experiment == Experiment::Flock { FLOCK_RADIUS_MM } else { self.start_radius_mm };
+        let cohesion = if scale_mm > 0.0 { (1.0 - g.radius_mm / scale_mm).max(0.0) } else { 1.0 };
         let n = robots.len() as f64;
         let gain = match self.experiment {
             Experiment::Flock => {
@@ -298,5 +304,55 @@ mod tests {
         m.step(&[0.0; 8], 0.0, 0.0);
         assert!((m.finish(Normalize::Taken, 2, 3) - (0.9 + 3.0)).abs() < 1e-7);
         assert_eq!(Fitness::new(Experiment::Maze).finish(Normalize::Taken, 200, 0), 0.0);
+    }
+
+    fn at(x_mm: f64, y_mm: f64, alive: bool, i: f64) -> Member {
+        Member { pose: Pose { x_mm, y_mm, heading_rad: 0.0 }, alive, i }
+    }
+
+    #[test]
+    fn aggregation_gain_by_hand() {
+        // Start: two robots 400 mm apart, R_0 = 200.
+        let start = [at(0.0, 0.0, true, 0.0).pose, at(400.0, 0.0, true, 0.0).pose];
+        let mut f = GroupFitness::new(Experiment::Aggregation, &start, 8.0);
+        // 100 mm apart: R = 50, C = 1 − 50/200 = 0.75; both alive, IR ignored.
+        f.step(&[at(150.0, 0.0, true, 0.9), at(250.0, 0.0, true, 0.0)]);
+        // Then one has hit: A = 1/2, R = 25: 0.875 / 2.
+        f.step(&[at(175.0, 0.0, false, 0.0), at(225.0, 0.0, true, 0.0)]);
+        // Spread wider than at the start: no cohesion, not negative.
+        f.step(&[at(-100.0, 0.0, true, 0.0), at(500.0, 0.0, true, 0.0)]);
+        assert!((f.finish(Normalize::Taken, 10) - (0.75 + 0.4375 + 0.0) / 3.0).abs() < 1e-12);
+        assert!((f.finish(Normalize::Max, 10) - (0.75 + 0.4375) / 10.0).abs() < 1e-12);
+        // One robot is a group of radius 0: cohesion 1, so its share alive.
+        let mut one = GroupFitness::new(Experiment::Aggregation, &[start[0]], 8.0);
+        one.step(&[at(3.0, 0.0, true, 0.5)]);
+        one.step(&[at(3.0, 0.0, false, 0.0)]);
+        assert_eq!(one.finish(Normalize::Taken, 2), 0.5);
+        assert_eq!(GroupFitness::new(Experiment::Aggregation, &start, 8.0).finish(Normalize::Taken, 5), 0.0);
+    }
+
+    #[test]
+    fn flock_gain_by_hand() {
+        // Two robots 200 mm apart, centre at (100, 0); full speed 8 mm per step.
+        let start = [at(0.0, 0.0, true, 0.0).pose, at(200.0, 0.0, true, 0.0).pose];
+        let mut f = GroupFitness::new(Experiment::Flock, &start, 8.0);
+        // Both 4 mm up: the centre moves half the full step; R = 100, C = 1 − 100/600;
+        // i = 0.5 and 0: Q = (0.5 + 1)/2.
+        f.step(&[at(0.0, 4.0, true, 0.5), at(200.0, 4.0, true, 0.0)]);
+        let first = (1.0 - 100.0 / 600.0) * 0.5 * 0.75;
+        // Then 12 mm on (faster than full speed: S = 1), one has hit: Q = 1/2.
+        f.step(&[at(0.0, 16.0, false, 0.0), at(200.0, 16.0, true, 0.0)]);
+        let second = (1.0 - 100.0 / 600.0) * 1.0 * 0.5;
+        assert!((f.finish(Normalize::Taken, 4) - (first + second) / 2.0).abs() < 1e-12);
+        // Standing still, or spread beyond R_F, gains nothing.
+        let mut still = GroupFitness::new(Experiment::Flock, &start, 8.0);
+        still.step(&[at(0.0, 0.0, true, 0.0), at(200.0, 0.0, true, 0.0)]);
+        still.step(&[at(-700.0, 50.0, true, 0.0), at(700.0, 50.0, true, 0.0)]);
+        assert_eq!(still.finish(Normalize::Taken, 2), 0.0);
+        // A lone robot's share: its own forward speed |V_L + V_R| times (1 − i).
+        let mut p = [0.0; 8];
+        p[2] = 0.25;
+        assert!((Fitness::gain(Experiment::Flock, &p, 0.5, 0.25) - 0.75 * 0.75).abs() < 1e-12);
+        assert_eq!(Fitness::gain(Experiment::Aggregation, &p, 0.0, 0.0), 1.0);
     }
 }
