@@ -266,7 +266,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     p.add_argument("--timing", action="store_true",
                    help="print the mean time per generation, its evaluation part and the rest (Ray overhead)")
-    p.add_argument("--experiment", choices=["avoid-walls", "maze"])
+    p.add_argument("--experiment", choices=["avoid-walls", "maze", "aggregation", "flock"])
     p.add_argument("--population", type=int, help="population size (default 150)")
     p.add_argument("--generations", type=int, help="generations to run (default 150)")
     for flag, kind in [("elites", int), ("crossover", float), ("mutation", float), ("mutation-rate", float),

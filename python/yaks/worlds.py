@@ -1,8 +1,8 @@
 """The worlds shipped with the package, the repository's ``worlds/*.world`` (the paper's
-``avoid-walls`` and ``maze``, ``arena``, ``calibration``, ``swarm``: see ``worlds/README.md``),
+``avoid-walls`` and ``maze``, ``aggregation`` and ``flock``, ``arena``, ``calibration``, ``swarm``: see ``worlds/README.md``),
 so a program runs without a checkout::
 
-    yaks.worlds.names()                  # ['arena', 'avoid-walls', 'calibration', 'maze', 'swarm']
+    yaks.worlds.names()                  # ['aggregation', 'arena', 'avoid-walls', 'calibration', 'flock', ...]
     yaks.World.load(yaks.worlds.path("maze"))   # the same as yaks.World.builtin("maze")
 """
 

@@ -22,7 +22,8 @@
 //! Starts follow the team's rules ([`Team::new`]): robot 0 on the analysed start, the others
 //! on the world's next starts, then on random free poses drawn from the episode's seed; in a
 //! world without starts robot 0 stands on the drawn start and every other robot on a random
-//! free pose of its own. Episodes go on after contacts, as a lone robot's do. Pure: no I/O,
+//! free pose of its own, or, in a world with a `scatter` radius, the whole team placed as
+//! [`Team::new`] places it there (spread to that group radius). Episodes go on after contacts, as a lone robot's do. Pure: no I/O,
 //! and every episode is a function of (seed, start, trial), whatever the thread count.
 //!
 //! [`coverage`]: super::coverage
@@ -390,18 +391,21 @@ pub fn analyze_team_controller<C: Controller + Clone>(
     let mut first_paths = Vec::new();
     for &index in &chosen {
         let start = world.starts[index];
-        // A world without starts: robot 0 on its drawn start, the others on random poses.
+        // A world without starts: robot 0 on its drawn start, the others on random poses; with
+        // a `scatter` radius, every robot as the team places itself there (the drawn start
+        // then only numbers and seeds the episodes).
         let alone;
-        let (team_world, team_index) = if random_starts {
-            alone = World { starts: vec![start], ..(*world).clone() };
-            (&alone, 0)
+        let (team_world, choice) = if random_starts {
+            let starts = if world.scatter_mm.is_some() { Vec::new() } else { vec![start] };
+            alone = World { starts, ..(*world).clone() };
+            (&alone, if alone.starts.is_empty() { StartChoice::Random } else { StartChoice::Index(0) })
         } else {
-            (&*world, index)
+            (&*world, StartChoice::Index(index))
         };
         let first = episodes.len();
         for trial in 0..opts.trials {
             let seed = stream_seed(opts.seed, Stream::Analysis { start: index as u64, trial: u64::from(trial) });
-            let mut team = Team::new(team_world, scene, ir, sim.clone(), n, StartChoice::Index(team_index), seed)?;
+            let mut team = Team::new(team_world, scene, ir, sim.clone(), n, choice, seed)?;
             let reach = (0..n)
                 .map(|i| {
                     let p = team.pose(i);

@@ -42,8 +42,8 @@ pub fn step_reward(
     steps: u64,
     new_visits: u32,
 ) -> PyResult<f64> {
-    let experiment = Experiment::from_name(experiment)
-        .ok_or_else(|| value_error(format!("experiment must be \"avoid-walls\" or \"maze\", not {experiment:?}")))?;
+    let experiment =
+        Experiment::from_name(experiment).ok_or_else(|| value_error(super::unknown_experiment(experiment)))?;
     let zones = if experiment == Experiment::Maze { f64::from(new_visits) } else { 0.0 };
     Ok(reward(experiment, &readings, speed_units, max_speed, steps) + zones)
 }

@@ -209,12 +209,16 @@ impl Hardware {
     }
 }
 
-/// The experiment named, else the CLI's default for the world: maze if it has zones.
+/// The experiment named, else the CLI's default for the world (`Experiment::of_world`).
 fn experiment(name: Option<&str>, world: &World) -> PyResult<Experiment> {
     match name {
-        Some(n) => Experiment::from_name(n)
-            .ok_or_else(|| value_error(format!("experiment must be \"avoid-walls\" or \"maze\", not {n:?}"))),
-        None if world.zones.is_empty() => Ok(Experiment::AvoidWalls),
-        None => Ok(Experiment::Maze),
+        Some(n) => Experiment::from_name(n).ok_or_else(|| value_error(unknown_experiment(n))),
+        None => Ok(Experiment::of_world(world)),
     }
+}
+
+/// The message of an experiment name that is none of [`Experiment::ALL`]'s.
+fn unknown_experiment(name: &str) -> String {
+    let names: Vec<String> = Experiment::ALL.iter().map(|e| format!("{:?}", e.name())).collect();
+    format!("experiment must be one of {}, not {name:?}", names.join(", "))
 }

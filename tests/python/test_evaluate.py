@@ -34,6 +34,9 @@ def read_checkpoint(
     ("avoid-walls.world", [], dict(trials=1)),
     ("maze.world", ["--trials", "2"], dict(trials=2)),
     ("maze.world", ["--robots", "3"], dict(trials=2, robots=3)),  # a team of clones
+    # The collective experiments: the world's own, and one named.
+    ("aggregation.world", ["--robots", "3"], dict(trials=2, robots=3, experiment="aggregation")),
+    ("aggregation.world", ["--robots", "3", "--experiment", "flock"], dict(trials=2, robots=3, experiment="flock")),
 ])
 def test_evaluate_equals_the_cli_evolution(root: pathlib.Path, tmp_path: pathlib.Path, run_cli: RunCli,
                                           world: str, extra: list[str], options: dict[str, Any]) -> None:
