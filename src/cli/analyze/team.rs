@@ -8,7 +8,7 @@ use std::time::Instant;
 use serde_json::{Value, json};
 use yaks::analysis::team::{self, GroupMeasures, GroupOptions, GroupSummary, TeamReport};
 use yaks::analysis::{EpisodeMeasures, Report};
-use yaks::controller::Network;
+use yaks::controller::NetController;
 use yaks::render::{self, Trajectory};
 use yaks::sim::sensor::SensorModel;
 use yaks::sim::{Scene, SimConfig};
@@ -23,7 +23,8 @@ const GROUP_CSV_HEADER: &str = "robots,window_steps,radius_start_mm,radius_end_m
 largest_cluster_end,largest_cluster_mean,alignment_mean,centre_speed,robot_contacts,wall_contacts,team_coverage,\
 team_covered_cells,team_reachable_cells,team_zone_visits";
 
-/// Analyse the team of `args.robots` clones of `network` and print the report.
+/// Analyse the team of `args.robots` clones of `controller` (a network on the inputs its
+/// file names) and print the report.
 pub(super) fn run(
     args: &AnalyzeArgs,
     context: &Context<'_>,
@@ -31,7 +32,7 @@ pub(super) fn run(
     scene: &Scene,
     ir: &dyn SensorModel,
     sim: SimConfig,
-    network: &Network,
+    controller: &NetController,
 ) -> Result<(), Failure> {
     if let Some(path) = &args.svg {
         super::super::render::picture_kind(path)?;
@@ -43,7 +44,7 @@ pub(super) fn run(
         keep_first_paths: args.svg.is_some(),
     };
     let began = Instant::now();
-    let r = team::analyze_team(world, scene, ir, sim, network, context.opts, &group)
+    let r = team::analyze_team_controller(world, scene, ir, sim, controller, context.opts, &group)
         .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let seconds = began.elapsed().as_secs_f64();
     tracing::info!("analysed {} team episodes in {seconds:.3} s", r.episodes.len());
