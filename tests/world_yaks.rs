@@ -381,63 +381,65 @@ fn world() -> impl Strategy<Value = World> {
         proptest::option::of(proptest::sample::select(yaks::experiment::Experiment::ALL.to_vec())),
         proptest::option::of(positive()),
     )
-        .prop_map(|(name, arena, walls, boxes, cylinders, lights, starts, zones, robot_lamp, experiment, scatter_mm)| {
-            let mut w = World {
-                name,
-                arena,
-                walls,
-                boxes,
-                cylinders,
-                lights,
-                robot_lamp,
-                starts,
-                zones,
-                experiment,
-                scatter_mm,
-                origin: Origin::Yaks,
-            };
-            let bad = limits::check(&w);
-            let keep = |item: fn(usize) -> limits::Item| {
-                let bad = &bad;
-                move |i: &usize| !bad.iter().any(|v| v.item == item(*i))
-            };
-            fn retain<T>(v: &mut Vec<T>, keep: impl Fn(&usize) -> bool) {
-                let mut i = 0;
-                v.retain(|_| {
-                    i += 1;
-                    keep(&(i - 1))
-                });
-            }
-            retain(&mut w.walls, keep(limits::Item::Wall));
-            retain(&mut w.boxes, keep(limits::Item::Box));
-            retain(&mut w.cylinders, keep(limits::Item::Cylinder));
-            retain(&mut w.lights, keep(limits::Item::Light));
-            retain(&mut w.starts, keep(limits::Item::Start));
-            retain(&mut w.zones, keep(limits::Item::Zone));
-            if bad.iter().any(|v| v.item == limits::Item::RobotLamp) {
-                w.robot_lamp = None;
-            }
-            // Keep only what a valid world may hold: free starts and zones inside the arena.
-            let starts = std::mem::take(&mut w.starts);
-            w.starts = starts
-                .into_iter()
-                .filter(|s| w.arena.contains(s.position) && geometry::clearance_mm(&w, s.position) >= 35.0)
-                .collect();
-            w.zones.retain(|z| w.arena.contains(z.center));
-            // `scatter` is for worlds without starts.
-            if !w.starts.is_empty() {
-                w.scatter_mm = None;
-            }
-            // A world without starts needs room for the robot somewhere.
-            if w.starts.is_empty() && limits::free_place(&w).is_none() {
-                w.walls.clear();
-                w.boxes.clear();
-                w.cylinders.clear();
-                w.arena.width_mm = w.arena.width_mm.max(100.0);
-                w.arena.height_mm = w.arena.height_mm.max(100.0);
-            }
-            w
-        })
+        .prop_map(
+            |(name, arena, walls, boxes, cylinders, lights, starts, zones, robot_lamp, experiment, scatter_mm)| {
+                let mut w = World {
+                    name,
+                    arena,
+                    walls,
+                    boxes,
+                    cylinders,
+                    lights,
+                    robot_lamp,
+                    starts,
+                    zones,
+                    experiment,
+                    scatter_mm,
+                    origin: Origin::Yaks,
+                };
+                let bad = limits::check(&w);
+                let keep = |item: fn(usize) -> limits::Item| {
+                    let bad = &bad;
+                    move |i: &usize| !bad.iter().any(|v| v.item == item(*i))
+                };
+                fn retain<T>(v: &mut Vec<T>, keep: impl Fn(&usize) -> bool) {
+                    let mut i = 0;
+                    v.retain(|_| {
+                        i += 1;
+                        keep(&(i - 1))
+                    });
+                }
+                retain(&mut w.walls, keep(limits::Item::Wall));
+                retain(&mut w.boxes, keep(limits::Item::Box));
+                retain(&mut w.cylinders, keep(limits::Item::Cylinder));
+                retain(&mut w.lights, keep(limits::Item::Light));
+                retain(&mut w.starts, keep(limits::Item::Start));
+                retain(&mut w.zones, keep(limits::Item::Zone));
+                if bad.iter().any(|v| v.item == limits::Item::RobotLamp) {
+                    w.robot_lamp = None;
+                }
+                // Keep only what a valid world may hold: free starts and zones inside the arena.
+                let starts = std::mem::take(&mut w.starts);
+                w.starts = starts
+                    .into_iter()
+                    .filter(|s| w.arena.contains(s.position) && geometry::clearance_mm(&w, s.position) >= 35.0)
+                    .collect();
+                w.zones.retain(|z| w.arena.contains(z.center));
+                // `scatter` is for worlds without starts.
+                if !w.starts.is_empty() {
+                    w.scatter_mm = None;
+                }
+                // A world without starts needs room for the robot somewhere.
+                if w.starts.is_empty() && limits::free_place(&w).is_none() {
+                    w.walls.clear();
+                    w.boxes.clear();
+                    w.cylinders.clear();
+                    w.arena.width_mm = w.arena.width_mm.max(100.0);
+                    w.arena.height_mm = w.arena.height_mm.max(100.0);
+                }
+                w
+            },
+        )
 }
 
 proptest! {

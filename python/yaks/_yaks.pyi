@@ -287,7 +287,7 @@ class Evolution:
         *,
         experiment: _Experiment | None = None,
         population: int = 150,
-        generations: int = 150,
+        generations: int | None = None,
         elites: int = 2,
         crossover: float = 0.7,
         mutation: float = 0.7,
@@ -311,7 +311,7 @@ class Evolution:
         robots: int = 1,
         robot_file: _Path | None = None,
         variation: str | None = None,
-        inputs: _Inputs = "ir",
+        inputs: _Inputs | None = None,
         robot_lamp: float | None = None,
         robot_lamp_range: float | None = None,
     ) -> Evolution: ...

@@ -42,7 +42,8 @@ pub struct EvolveArgs {
     /// weights) at most 50 million weights.
     #[arg(long, default_value_t = 150, value_parser = yaks::whole::parse_whole::<usize>)]
     population: usize,
-    /// Generations (G_max). With --resume: run until this many generations in all.
+    /// Generations (G_max) [default: the experiment's, 150 for avoid-walls and the maze, 60 for
+    /// aggregation and the flock]. With --resume: run until this many generations in all.
     #[arg(long, value_parser = yaks::whole::parse_whole::<u32>)]
     generations: Option<u32>,
     /// Best individuals copied unchanged into the next generation (E; the paper gives none).
@@ -103,7 +104,8 @@ pub struct EvolveArgs {
     robots: usize,
     /// What the network reads: `ir`, the 8 proximity sensors (the paper's); `light`, the 8
     /// ambient-light sensors, brighter = larger ((500 − raw) / 450 in [0, 1]); `both`, 16
-    /// inputs, IR first [default: ir].
+    /// inputs, IR first [default: the experiment's, ir for avoid-walls and the maze, both for
+    /// aggregation and the flock].
     #[arg(long, value_enum, conflicts_with = "resume")]
     inputs: Option<InputsArg>,
     /// The robots' lamps (kept in the run: not with --resume).
@@ -221,8 +223,6 @@ impl From<NormalizeArg> for Normalize {
         }
     }
 }
-
-const DEFAULT_GENERATIONS: u32 = 150;
 
 fn input(m: impl std::fmt::Display) -> Failure {
     Failure::Input(m.to_string())
@@ -370,7 +370,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         world_copy: Some(world_copy.clone()),
         experiment,
         ga,
-        generations: args.generations.unwrap_or(DEFAULT_GENERATIONS),
+        generations: args.generations.unwrap_or(defaults.generations),
         steps,
         trials,
         champions,
@@ -381,7 +381,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         // Tables absolute, so the run resumes from any directory.
         robot: spec.with_absolute_tables(),
         robots: args.robots,
-        inputs: args.inputs.map_or(Inputs::Ir, Inputs::from),
+        inputs: args.inputs.map_or(defaults.inputs, Inputs::from),
         robot_lamp,
         robot_file: None,
         variation: args.variation,

@@ -29,6 +29,7 @@
 //! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
 
 use crate::analysis::group::GroupState;
+use crate::controller::Inputs;
 use crate::robot::Proximity;
 use crate::sim::Pose;
 
@@ -49,6 +50,9 @@ impl Experiment {
 /// The paper's step limit of an evaluation (§4: "at most 200 steps").
 pub const PAPER_STEPS: u64 = 200;
 
+/// The paper's generations of a run (§4: 150 generations).
+pub const PAPER_GENERATIONS: u32 = 150;
+
 /// The settings the paper leaves open, or that had to differ from its text for its result
 /// to emerge, per experiment: the defaults of `yaks-rs evolve`, each chosen by the sweeps in
 /// EXPERIMENTS.md (on seeds other than those the results are reported for).
@@ -64,6 +68,10 @@ pub struct ExperimentDefaults {
     pub champions: usize,
     /// Post-evaluation episodes per start and champion.
     pub champion_trials: u32,
+    /// What the network reads.
+    pub inputs: Inputs,
+    /// Generations of a run.
+    pub generations: u32,
 }
 
 impl ExperimentDefaults {
@@ -71,24 +79,49 @@ impl ExperimentDefaults {
     /// run in ten stays on robots that drive straight into the first wall; two episodes per
     /// evaluation do less at twice the cost); 10 champions post-evaluated 5 times from each
     /// start (cheap at 200 steps, and fewer lucky ones).
-    pub const AVOID_WALLS: Self =
-        Self { steps: PAPER_STEPS, trials: 1, mutation_sigma: 0.75, champions: 10, champion_trials: 5 };
+    pub const AVOID_WALLS: Self = Self {
+        steps: PAPER_STEPS,
+        trials: 1,
+        mutation_sigma: 0.75,
+        champions: 10,
+        champion_trials: 5,
+        inputs: Inputs::Ir,
+        generations: PAPER_GENERATIONS,
+    };
 
     /// Maze: 1000 steps, the mean of 2 episodes, mutation noise 1.5. In 200 steps a robot
     /// that explores meets a zone too rarely for eq. 4.6 to reward it, and one episode from
     /// one random start is so noisy that lucky individuals win; then evolution settles on
     /// turning in place, a plateau that mutation noise 0.5 leaves late or never. 5 champions
     /// post-evaluated twice from each start.
-    pub const MAZE: Self = Self { steps: 1000, trials: 2, mutation_sigma: 1.5, champions: 5, champion_trials: 2 };
+    pub const MAZE: Self = Self {
+        steps: 1000,
+        trials: 2,
+        mutation_sigma: 1.5,
+        champions: 5,
+        champion_trials: 2,
+        inputs: Inputs::Ir,
+        generations: PAPER_GENERATIONS,
+    };
 
-    /// Aggregation: 500 steps (50 s: a robot at full speed crosses the hall's 1.5 m in
-    /// 18 s), the mean of 2 episodes, mutation noise 1.0, 5 champions post-evaluated once
-    /// from each of 6 random placements.
-    pub const AGGREGATION: Self = Self { steps: 500, trials: 2, mutation_sigma: 1.0, champions: 5, champion_trials: 1 };
+    /// Aggregation: 400 steps (40 s: a robot at full speed crosses the 1.5 m hall in 18 s),
+    /// one episode, mutation noise 1.0, the 16 inputs (IR to avoid, light to find the others'
+    /// lamps: light alone bumps and stops, see EXPERIMENTS.md), 60 generations (the run's
+    /// CPU time is about 40 s); 5 champions post-evaluated once from each of 6 random
+    /// placements.
+    pub const AGGREGATION: Self = Self {
+        steps: 400,
+        trials: 1,
+        mutation_sigma: 1.0,
+        champions: 5,
+        champion_trials: 1,
+        inputs: Inputs::Both,
+        generations: 60,
+    };
 
-    /// Flock: 1000 steps, the mean of 2 episodes, mutation noise 1.0, 5 champions
-    /// post-evaluated once from each of 6 random placements.
-    pub const FLOCK: Self = Self { steps: 1000, trials: 2, mutation_sigma: 1.0, champions: 5, champion_trials: 1 };
+    /// Flock: as aggregation, on 500 steps: the group must first agree on a way, then keep
+    /// it.
+    pub const FLOCK: Self = Self { steps: 500, ..Self::AGGREGATION };
 }
 
 /// What the paper's "divided by the number of steps n" means.

@@ -44,13 +44,13 @@ impl Setup {
         robots: i128,
         threads: Option<i128>,
     ) -> PyResult<Self> {
-        let (inputs, lamp) = (senses.inputs()?, senses.robot_lamp(&world.world)?);
+        let experiment = self::experiment(experiment, &world.world)?;
+        let (inputs, lamp) = (senses.inputs(experiment)?, senses.robot_lamp(&world.world)?);
         let robots = check_robots(whole("robots", robots)?)?;
         let (trials, steps) = (whole_opt::<u32>("trials", trials)?, whole_opt::<u64>("steps", steps)?);
         let hidden = hidden.into_iter().map(|h| whole::<usize>("hidden", h)).collect::<PyResult<Vec<_>>>()?;
         let threads = whole_opt::<usize>("threads", threads)?;
         let hardware = robot.hardware()?;
-        let experiment = self::experiment(experiment, &world.world)?;
         let normalize = Normalize::from_name(normalize)
             .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;
         let mut layers = vec![inputs.count()];
@@ -129,7 +129,7 @@ impl Setup {
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, experiment=None, seed=1, generation=0, first_individual=0, trials=None,
     steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
-    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None, inputs="ir", robot_lamp=None, robot_lamp_range=None))]
+    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None, inputs=None, robot_lamp=None, robot_lamp_range=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -154,7 +154,7 @@ pub fn evaluate<'py>(
     threads: Option<i128>,
     robot_file: Option<PathBuf>,
     variation: Option<&str>,
-    inputs: &str,
+    inputs: Option<&str>,
     robot_lamp: Option<f64>,
     robot_lamp_range: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
@@ -186,7 +186,7 @@ pub fn evaluate<'py>(
 #[pyfunction]
 #[pyo3(signature = (world, genomes, *, champion_trials, experiment=None, seed=1, trials=None,
     steps=None, hidden=vec![4], steepness=1.0, normalize="max", robot=None, ir=None,
-    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None, inputs="ir", robot_lamp=None, robot_lamp_range=None))]
+    wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, threads=None, robot_file=None, variation=None, inputs=None, robot_lamp=None, robot_lamp_range=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn post_evaluate<'py>(
     py: Python<'py>,
@@ -210,7 +210,7 @@ pub fn post_evaluate<'py>(
     threads: Option<i128>,
     robot_file: Option<PathBuf>,
     variation: Option<&str>,
-    inputs: &str,
+    inputs: Option<&str>,
     robot_lamp: Option<f64>,
     robot_lamp_range: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {

@@ -92,12 +92,12 @@ impl Evolution {
     /// `robot_file`), `log.csv` header and generation-0 checkpoint, as `evolve` does; a folder
     /// that already holds a run is refused.
     #[new]
-    #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=150,
+    #[pyo3(signature = (world, out=None, *, experiment=None, population=150, generations=None,
         elites=2, crossover=0.7, mutation=0.7, mutation_rate=1.0,
         mutation_sigma=None, init_range=1.0, steps=None, trials=None, champions=None,
         champion_trials=None, hidden=vec![4], steepness=1.0, normalize="max", seed=1, robot=None,
         ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None, variation=None,
-        inputs="ir", robot_lamp=None, robot_lamp_range=None))]
+        inputs=None, robot_lamp=None, robot_lamp_range=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -105,7 +105,7 @@ impl Evolution {
         out: Option<PathBuf>,
         experiment: Option<&str>,
         population: i128,
-        generations: i128,
+        generations: Option<i128>,
         elites: i128,
         crossover: f64,
         mutation: f64,
@@ -129,13 +129,13 @@ impl Evolution {
         robots: i128,
         robot_file: Option<PathBuf>,
         variation: Option<&str>,
-        inputs: &str,
+        inputs: Option<&str>,
         robot_lamp: Option<f64>,
         robot_lamp_range: Option<f64>,
     ) -> PyResult<Self> {
         let robots = check_robots(whole("robots", robots)?)?;
         let (population, generations, elites) =
-            (whole("population", population)?, whole("generations", generations)?, whole("elites", elites)?);
+            (whole("population", population)?, whole_opt("generations", generations)?, whole("elites", elites)?);
         let (steps, trials) = (whole_opt("steps", steps)?, whole_opt("trials", trials)?);
         let (champions, champion_trials) =
             (whole_opt("champions", champions)?, whole_opt("champion_trials", champion_trials)?);
@@ -144,7 +144,7 @@ impl Evolution {
         let loaded = PyWorld::load_path(py, &world)?;
         let experiment = self::experiment(experiment, &loaded.world)?;
         let senses = Senses { inputs, robot_lamp, robot_lamp_range };
-        let (inputs, robot_lamp) = (senses.inputs()?, senses.robot_lamp(&loaded.world)?);
+        let (inputs, robot_lamp) = (senses.inputs(experiment)?, senses.robot_lamp(&loaded.world)?);
         let defaults = experiment.defaults();
         let ga = GaParams {
             population,
@@ -180,7 +180,7 @@ impl Evolution {
             world_copy: Some(world_copy.clone()),
             experiment,
             ga,
-            generations,
+            generations: generations.unwrap_or(defaults.generations),
             steps,
             trials,
             champions,

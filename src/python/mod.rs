@@ -230,16 +230,19 @@ fn unknown_experiment(name: &str) -> String {
 /// `--robot-lamp-range`).
 #[derive(Debug, Clone, Copy)]
 struct Senses<'a> {
-    inputs: &'a str,
+    inputs: Option<&'a str>,
     robot_lamp: Option<f64>,
     robot_lamp_range: Option<f64>,
 }
 
 impl Senses<'_> {
-    /// The inputs named.
-    fn inputs(&self) -> PyResult<Inputs> {
-        Inputs::from_name(self.inputs)
-            .ok_or_else(|| value_error(format!("inputs must be \"ir\", \"light\" or \"both\", not {:?}", self.inputs)))
+    /// The inputs named, else the experiment's default (as `evolve --inputs`).
+    fn inputs(&self, experiment: Experiment) -> PyResult<Inputs> {
+        match self.inputs {
+            None => Ok(experiment.defaults().inputs),
+            Some(name) => Inputs::from_name(name)
+                .ok_or_else(|| value_error(format!("inputs must be \"ir\", \"light\" or \"both\", not {name:?}"))),
+        }
     }
 
     /// The lamp the keywords give for `world` (None: the world's own).

@@ -37,7 +37,8 @@ def test_no_default_is_shown_as_ellipsis() -> None:
               if p.default is Ellipsis and p.name not in SHOWN_AS_ELLIPSIS]
     assert hidden == []
     params = inspect.signature(yaks.Evolution).parameters
-    assert (params["generations"].default, params["elites"].default, params["init_range"].default) == (150, 2, 1.0)
+    # generations: None, the experiment's (150 for the paper's two), as `evolve --generations`.
+    assert (params["generations"].default, params["elites"].default, params["init_range"].default) == (None, 2, 1.0)
     assert inspect.signature(yaks.World.from_bytes).parameters["name"].default == "<bytes>"
 
 
