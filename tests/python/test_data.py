@@ -30,7 +30,7 @@ def test_the_champions_are_the_repository_s(root: pathlib.Path) -> None:
 
 
 def test_unknown_names_say_what_is_shipped() -> None:
-    with pytest.raises(ValueError, match="no shipped world 'mase': the worlds are arena, avoid-walls"):
+    with pytest.raises(ValueError, match="no shipped world 'mase': the worlds are aggregation, arena, avoid-walls"):
         yaks.worlds.path("mase")
     with pytest.raises(ValueError, match="no shipped world"):
         yaks.World.builtin("../worlds/maze")

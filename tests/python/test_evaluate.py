@@ -35,8 +35,8 @@ def read_checkpoint(
     ("maze.world", ["--trials", "2"], dict(trials=2)),
     ("maze.world", ["--robots", "3"], dict(trials=2, robots=3)),  # a team of clones
     # The collective experiments: the world's own, and one named.
-    ("aggregation.world", ["--robots", "3"], dict(trials=2, robots=3, experiment="aggregation")),
-    ("aggregation.world", ["--robots", "3", "--experiment", "flock"], dict(trials=2, robots=3, experiment="flock")),
+    ("aggregation.world", ["--robots", "3"], dict(robots=3, experiment="aggregation")),
+    ("flock.world", ["--robots", "3", "--experiment", "flock"], dict(robots=3)),
 ])
 def test_evaluate_equals_the_cli_evolution(root: pathlib.Path, tmp_path: pathlib.Path, run_cli: RunCli,
                                           world: str, extra: list[str], options: dict[str, Any]) -> None:
@@ -47,7 +47,10 @@ def test_evaluate_equals_the_cli_evolution(root: pathlib.Path, tmp_path: pathlib
     flags = ["--population", "8", "--seed", "4", "--champions", "0", "--steps", "60", *extra]
     run_cli("evolve", path, "--generations", "1", *flags, "--out", run)
     generation, (_, best_before, _), population = read_checkpoint(run / "checkpoint")
-    assert generation == 1 and population.shape == (8, 46)
+    # 8-4-2 networks: 46 weights; the collective experiments read IR and light by default,
+    # 16-4-2: 78.
+    genes = 78 if world in ("aggregation.world", "flock.world") else 46
+    assert generation == 1 and population.shape == (8, genes)
     fitness = yaks.evaluate(yaks.World.load(path), population, seed=4, generation=1, steps=60, **options)
     assert fitness.dtype == np.float64 and fitness.shape == (8,)
     # The same generation, evaluated by the CLI.
