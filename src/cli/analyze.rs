@@ -535,7 +535,7 @@ fn json(c: &Context<'_>, r: &Report) -> String {
     report(&json_value(c, r))
 }
 
-/// [`json`]'s object.
+/// [`json()`]'s object.
 fn json_value(c: &Context<'_>, r: &Report) -> Value {
     let o = c.opts;
     let options = json!({
