@@ -43,7 +43,7 @@ _Genomes = npt.NDArray[np.float32]
 _Fitness = npt.NDArray[np.float64]
 _Best = tuple[npt.NDArray[np.float32], float, int]
 _RobotName = str  # "khepera2" or "khepera1"
-_Experiment = str  # "avoid-walls" or "maze"
+_Experiment = str  # "avoid-walls", "maze", "aggregation" or "flock"
 _Ir = str  # "geometric" or "sampled"
 _Normalize = str  # "max" or "taken"
 _NetworkKind = str  # "feedforward", "elman" or "ctrnn"
@@ -296,7 +296,7 @@ class Evolution:
         *,
         experiment: _Experiment | None = None,
         population: int = 150,
-        generations: int = 150,
+        generations: int | None = None,
         elites: int = 2,
         crossover: float = 0.7,
         mutation: float = 0.7,
@@ -321,7 +321,7 @@ class Evolution:
         robots: int = 1,
         robot_file: _Path | None = None,
         variation: str | None = None,
-        inputs: _Inputs = "ir",
+        inputs: _Inputs | None = None,
         robot_lamp: float | None = None,
         robot_lamp_range: float | None = None,
     ) -> Evolution: ...

@@ -119,12 +119,12 @@ pub(super) fn run(args: AnalyzeArgs) -> Result<(), Failure> {
     let ir = ir.as_ref();
     let scene = Scene::new(&world, Body::new(sim.model).scene_reach_mm(ir));
     let opts = options(&args, relocate);
+    let controller = file.controller().map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
     if args.robots > 1 || args.svg.is_some() {
         let context = Context { world: &args.world, net: &args.net, experiment, opts: &opts, spec: &spec };
-        return team::run(&args, &context, &world, &scene, ir, sim, &file.network);
+        return team::run(&args, &context, &world, &scene, ir, sim, &controller);
     }
     let began = Instant::now();
-    let controller = file.controller().map_err(|e| Failure::Input(format!("{}: {e}", args.net.display())))?;
     let report = analysis::analyze_controller(&world, &scene, ir, sim.clone(), &controller, &opts)
         .map_err(|e| Failure::Input(format!("{}: {e}", args.world.display())))?;
     let seconds = began.elapsed().as_secs_f64();

@@ -35,14 +35,16 @@ pub struct EvolveArgs {
     /// The world file (Yaks-style or KSim 2.0). Not needed with --resume.
     #[arg(required_unless_present = "resume")]
     world: Option<PathBuf>,
-    /// Which fitness; default: maze if the world has zones, else avoid-walls.
+    /// Which fitness; default: the world's `experiment` statement, else maze if the world has
+    /// zones, else avoid-walls.
     #[arg(long, value_enum)]
     experiment: Option<ExperimentArg>,
     /// Individuals per generation (N), at most 100000; a generation (N × the network's
     /// weights) at most 50 million weights.
     #[arg(long, default_value_t = 150, value_parser = yaks::whole::parse_whole::<usize>)]
     population: usize,
-    /// Generations (G_max). With --resume: run until this many generations in all.
+    /// Generations (G_max) [default: the experiment's, 150 for avoid-walls and the maze, 60 for
+    /// aggregation and the flock]. With --resume: run until this many generations in all.
     #[arg(long, value_parser = yaks::whole::parse_whole::<u32>)]
     generations: Option<u32>,
     /// Best individuals copied unchanged into the next generation (E; the paper gives none).
@@ -108,7 +110,8 @@ pub struct EvolveArgs {
     robots: usize,
     /// What the network reads: `ir`, the 8 proximity sensors (the paper's); `light`, the 8
     /// ambient-light sensors, brighter = larger ((500 − raw) / 450 in [0, 1]); `both`, 16
-    /// inputs, IR first [default: ir].
+    /// inputs, IR first [default: the experiment's, ir for avoid-walls and the maze, both for
+    /// aggregation and the flock].
     #[arg(long, value_enum, conflicts_with = "resume")]
     inputs: Option<InputsArg>,
     /// The robots' lamps (kept in the run: not with --resume).
@@ -171,6 +174,10 @@ pub enum ExperimentArg {
     AvoidWalls,
     /// Paper §4.2: away from walls, plus zone visits.
     Maze,
+    /// A team gathers from a scattered start (docs/evolution.md).
+    Aggregation,
+    /// A team keeps together while its centre travels (docs/evolution.md).
+    Flock,
 }
 
 impl From<ExperimentArg> for Experiment {
@@ -178,6 +185,8 @@ impl From<ExperimentArg> for Experiment {
         match e {
             ExperimentArg::AvoidWalls => Experiment::AvoidWalls,
             ExperimentArg::Maze => Experiment::Maze,
+            ExperimentArg::Aggregation => Experiment::Aggregation,
+            ExperimentArg::Flock => Experiment::Flock,
         }
     }
 }
@@ -241,8 +250,6 @@ impl From<NormalizeArg> for Normalize {
         }
     }
 }
-
-const DEFAULT_GENERATIONS: u32 = 150;
 
 fn input(m: impl std::fmt::Display) -> Failure {
     Failure::Input(m.to_string())
@@ -346,11 +353,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     if let Some(lamp) = robot_lamp {
         world.robot_lamp = Some(lamp);
     }
-    let experiment = args.experiment.map(Experiment::from).unwrap_or(if world.zones.is_empty() {
-        Experiment::AvoidWalls
-    } else {
-        Experiment::Maze
-    });
+    let experiment = args.experiment.map_or_else(|| Experiment::of_world(&world), Experiment::from);
     let defaults = experiment.defaults();
     let ga = GaParams {
         population: args.population,
@@ -394,7 +397,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         world_copy: Some(world_copy.clone()),
         experiment,
         ga,
-        generations: args.generations.unwrap_or(DEFAULT_GENERATIONS),
+        generations: args.generations.unwrap_or(defaults.generations),
         steps,
         trials,
         champions,
@@ -406,7 +409,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         // Tables absolute, so the run resumes from any directory.
         robot: spec.with_absolute_tables(),
         robots: args.robots,
-        inputs: args.inputs.map_or(Inputs::Ir, Inputs::from),
+        inputs: args.inputs.map_or(defaults.inputs, Inputs::from),
         robot_lamp,
         robot_file: None,
         variation: args.variation,

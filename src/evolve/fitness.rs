@@ -1,10 +1,37 @@
-//! The paper's two fitness functions (§4.1 and §4.2), accumulated step by step.
+//! The fitness functions, accumulated step by step: the paper's two (§4.1 and §4.2, a
+//! robot's own, [`Fitness`]) and the two collective ones (a team's, of the group's poses,
+//! [`GroupFitness`]).
 //!
 //! Speeds enter as the robot drives them: pulse units divided by twice the full speed, so
 //! in [-0.5, 0.5] like the network's outputs, but quantised as on the real robot. The
 //! sensor term `i` is the most active proximity sensor in [0, 1] during the step.
+//!
+//! # The collective fitness functions
+//!
+//! A team of N robots, each running a clone of the network; after step t (t = 1..n) the
+//! robots' centres p_k and the group's measures of [`GroupState::of`]: its centre c_t and
+//! its radius R_t (the farthest centre from the centroid, mm). R_0 is the radius of the
+//! start. Per step, with a_k = 1 while robot k has not hit (0 from the step of its first
+//! hit on: a robot is halted at its first hit, a wall's or another robot's) and i_k its
+//! sensor term:
+//!
+//! - cohesion C_t: for aggregation max(0, 1 − R_t / R_0) (1 when R_0 = 0: one robot is a
+//!   group of radius 0), 0 while the group is as spread as it started and 1 when every robot
+//!   is at the centre; for the flock max(0, 1 − R_t / R_F) with R_F = [`FLOCK_RADIUS_MM`],
+//!   so that a group that starts together and stays together keeps its cohesion;
+//! - the share of robots alive A_t = (1/N) Σ_k a_k, and alive and clear of obstacles
+//!   Q_t = (1/N) Σ_k a_k (1 − i_k);
+//! - the centre's speed S_t = min(1, |c_t − c_{t−1}| / (v · Δt)), v the full speed (mm/s)
+//!   and Δt the step (0.1 s): 1 when the group's centre moves at full speed.
+//!
+//! Aggregation gains g_t = C_t · A_t, the flock g_t = C_t · S_t · Q_t; the fitness is
+//! F = (1/n) Σ_t g_t, n as [`Normalize`] says (with [`Normalize::Max`], an episode that
+//! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
 
+use crate::analysis::group::GroupState;
+use crate::controller::Inputs;
 use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
+use crate::sim::Pose;
 
 pub use crate::experiment::Experiment;
 
@@ -14,12 +41,17 @@ impl Experiment {
         match self {
             Experiment::AvoidWalls => ExperimentDefaults::AVOID_WALLS,
             Experiment::Maze => ExperimentDefaults::MAZE,
+            Experiment::Aggregation => ExperimentDefaults::AGGREGATION,
+            Experiment::Flock => ExperimentDefaults::FLOCK,
         }
     }
 }
 
 /// The paper's step limit of an evaluation (§4: "at most 200 steps").
 pub const PAPER_STEPS: u64 = 200;
+
+/// The paper's generations of a run (§4: 150 generations).
+pub const PAPER_GENERATIONS: u32 = 150;
 
 /// The settings the paper leaves open, or that had to differ from its text for its result
 /// to emerge, per experiment: the defaults of `yaks-rs evolve`, each chosen by the sweeps in
@@ -36,6 +68,10 @@ pub struct ExperimentDefaults {
     pub champions: usize,
     /// Post-evaluation episodes per start and champion.
     pub champion_trials: u32,
+    /// What the network reads.
+    pub inputs: Inputs,
+    /// Generations of a run.
+    pub generations: u32,
 }
 
 impl ExperimentDefaults {
@@ -43,15 +79,49 @@ impl ExperimentDefaults {
     /// run in ten stays on robots that drive straight into the first wall; two episodes per
     /// evaluation do less at twice the cost); 10 champions post-evaluated 5 times from each
     /// start (cheap at 200 steps, and fewer lucky ones).
-    pub const AVOID_WALLS: Self =
-        Self { steps: PAPER_STEPS, trials: 1, mutation_sigma: 0.75, champions: 10, champion_trials: 5 };
+    pub const AVOID_WALLS: Self = Self {
+        steps: PAPER_STEPS,
+        trials: 1,
+        mutation_sigma: 0.75,
+        champions: 10,
+        champion_trials: 5,
+        inputs: Inputs::Ir,
+        generations: PAPER_GENERATIONS,
+    };
 
     /// Maze: 1000 steps, the mean of 2 episodes, mutation noise 1.5. In 200 steps a robot
     /// that explores meets a zone too rarely for eq. 4.6 to reward it, and one episode from
     /// one random start is so noisy that lucky individuals win; then evolution settles on
     /// turning in place, a plateau that mutation noise 0.5 leaves late or never. 5 champions
     /// post-evaluated twice from each start.
-    pub const MAZE: Self = Self { steps: 1000, trials: 2, mutation_sigma: 1.5, champions: 5, champion_trials: 2 };
+    pub const MAZE: Self = Self {
+        steps: 1000,
+        trials: 2,
+        mutation_sigma: 1.5,
+        champions: 5,
+        champion_trials: 2,
+        inputs: Inputs::Ir,
+        generations: PAPER_GENERATIONS,
+    };
+
+    /// Aggregation: 400 steps (40 s: a robot at full speed crosses the 1.5 m hall in 18 s),
+    /// one episode, mutation noise 1.0, the 16 inputs (IR to avoid, light to find the others'
+    /// lamps: light alone bumps and stops, see EXPERIMENTS.md), 60 generations (the run's
+    /// CPU time is about 40 s); 5 champions post-evaluated once from each of 6 random
+    /// placements.
+    pub const AGGREGATION: Self = Self {
+        steps: 400,
+        trials: 1,
+        mutation_sigma: 1.0,
+        champions: 5,
+        champion_trials: 1,
+        inputs: Inputs::Both,
+        generations: 60,
+    };
+
+    /// Flock: as aggregation, on 500 steps: the group must first agree on a way, then keep
+    /// it.
+    pub const FLOCK: Self = Self { steps: 500, ..Self::AGGREGATION };
 }
 
 /// What the paper's "divided by the number of steps n" means.
@@ -95,7 +165,7 @@ impl Fitness {
     /// The fitness gain of one step: `proximity` as the controller saw it, `left`/`right`
     /// the wheel speeds in [-0.5, 0.5].
     pub fn gain(experiment: Experiment, proximity: &Proximity, left: f64, right: f64) -> f64 {
-        Self::gain_of_most_active(experiment, f64::from(proximity.iter().copied().fold(0.0f32, f32::max)), left, right)
+        Self::gain_of_most_active(experiment, sensor_term(proximity), left, right)
     }
 
     /// [`Fitness::gain`] given `i`, the most active sensor's normalised reading.
@@ -107,6 +177,12 @@ impl Fitness {
                 v * (1.0 - dv.sqrt()) * (1.0 - i)
             }
             Experiment::Maze => 1.0 - i,
+            // A lone robot's share of the collective fitness: a group of one (cohesion 1)
+            // alive, for aggregation; for the flock its own speed, the centre's forward
+            // motion |V_L + V_R| (1 at full speed straight), times (1 − i). A team's comes
+            // from its poses: [`GroupFitness`].
+            Experiment::Aggregation => 1.0,
+            Experiment::Flock => (left + right).abs().min(1.0) * (1.0 - i),
         }
     }
 
@@ -139,10 +215,12 @@ impl Fitness {
     /// is bounded: avoid walls, whose every step gains V(1 − √Δv)(1 − i) in [0, 1] (V ≤ 1,
     /// the wheels clamped to full speed; i in [0, 1]) and whose average divides the sum by
     /// n ≥ the steps taken, lies in [0, 1] (so does a team's mean); the maze's zone visits
-    /// have no bound (a moved zone may land anywhere), so `None`.
+    /// have no bound (a moved zone may land anywhere), so `None`. The collective
+    /// experiments' gains are products of shares in [0, 1] (a lone robot's too), so their
+    /// fitness lies in [0, 1] as well.
     pub fn range(experiment: Experiment) -> Option<(f64, f64)> {
         match experiment {
-            Experiment::AvoidWalls => Some((0.0, 1.0)),
+            Experiment::AvoidWalls | Experiment::Aggregation | Experiment::Flock => Some((0.0, 1.0)),
             Experiment::Maze => None,
         }
     }
@@ -150,15 +228,106 @@ impl Fitness {
     /// The fitness of the evaluation: the average gain over n steps (see [`Normalize`]), plus
     /// the zone visits for the maze.
     pub fn finish(&self, normalize: Normalize, max_steps: u64, zone_visits: u32) -> f64 {
-        let n = match normalize {
-            Normalize::Taken => self.steps,
-            Normalize::Max => max_steps,
-        };
-        let average = if n == 0 { 0.0 } else { self.sum / n as f64 };
+        let average = average(self.sum, normalize, self.steps, max_steps);
         match self.experiment {
-            Experiment::AvoidWalls => average,
             Experiment::Maze => average + f64::from(zone_visits),
+            _ => average,
         }
+    }
+}
+
+/// The sensor term `i` of a step: the most active proximity sensor, in [0, 1].
+pub fn sensor_term(proximity: &Proximity) -> f64 {
+    f64::from(proximity.iter().copied().fold(0.0f32, f32::max))
+}
+
+/// The average of `sum` over the n of `normalize`.
+fn average(sum: f64, normalize: Normalize, steps: u64, max_steps: u64) -> f64 {
+    let n = match normalize {
+        Normalize::Taken => steps,
+        Normalize::Max => max_steps,
+    };
+    if n == 0 { 0.0 } else { sum / n as f64 }
+}
+
+/// R_F of the flock's cohesion, mm: a group this spread or more has none. 600 mm, the
+/// radius from which aggregation starts.
+pub const FLOCK_RADIUS_MM: f64 = 600.0;
+
+/// One robot of a team in a step of [`GroupFitness::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Member {
+    /// Its pose after the step.
+    pub pose: Pose,
+    /// It has not hit yet, this step included (a_k).
+    pub alive: bool,
+    /// Its sensor term i_k in [0, 1]: its most active proximity sensor during the step.
+    pub i: f64,
+}
+
+/// A team's running collective fitness (aggregation, flock; see the module documentation):
+/// feed it every step's robots, then [`GroupFitness::finish`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupFitness {
+    experiment: Experiment,
+    /// R_0, the start's group radius, mm.
+    start_radius_mm: f64,
+    /// v · Δt: the distance of a step at full speed, mm.
+    full_step_mm: f64,
+    /// c_{t−1}.
+    centre_mm: (f64, f64),
+    sum: f64,
+    steps: u64,
+}
+
+impl GroupFitness {
+    /// Nothing accumulated yet: the team at its start `start` (at least one robot), full speed
+    /// `full_step_mm` per step.
+    pub fn new(experiment: Experiment, start: &[Pose], full_step_mm: f64) -> Self {
+        let g = GroupState::of(start);
+        Self {
+            experiment,
+            start_radius_mm: g.map_or(0.0, |g| g.radius_mm),
+            full_step_mm,
+            centre_mm: g.map_or((0.0, 0.0), |g| g.centre_mm),
+            sum: 0.0,
+            steps: 0,
+        }
+    }
+
+    /// The gain g_t of a step whose robots ended as `robots` (as many as the start had),
+    /// the group's centre having been at `previous_mm`; 0 for no robots.
+    pub fn gain(&self, robots: &[Member], previous_mm: (f64, f64)) -> (f64, (f64, f64)) {
+        let poses: Vec<Pose> = robots.iter().map(|m| m.pose).collect();
+        let Some(g) = GroupState::of(&poses) else {
+            return (0.0, previous_mm);
+        };
+        let scale_mm = if self.experiment == Experiment::Flock { FLOCK_RADIUS_MM } else { self.start_radius_mm };
+        let cohesion = if scale_mm > 0.0 { (1.0 - g.radius_mm / scale_mm).max(0.0) } else { 1.0 };
+        let n = robots.len() as f64;
+        let gain = match self.experiment {
+            Experiment::Flock => {
+                let moved = (g.centre_mm.0 - previous_mm.0).hypot(g.centre_mm.1 - previous_mm.1);
+                let speed = if self.full_step_mm > 0.0 { (moved / self.full_step_mm).min(1.0) } else { 0.0 };
+                let clear: f64 = robots.iter().filter(|m| m.alive).map(|m| 1.0 - m.i).sum();
+                cohesion * speed * clear / n
+            }
+            _ => cohesion * robots.iter().filter(|m| m.alive).count() as f64 / n,
+        };
+        (gain, g.centre_mm)
+    }
+
+    /// Add one step.
+    pub fn step(&mut self, robots: &[Member]) {
+        let (gain, centre) = self.gain(robots, self.centre_mm);
+        self.sum += gain;
+        self.centre_mm = centre;
+        self.steps += 1;
+    }
+
+    /// The fitness of the episode: the average gain over n steps (see [`Normalize`]).
+    pub fn finish(&self, normalize: Normalize, max_steps: u64) -> f64 {
+        average(self.sum, normalize, self.steps, max_steps)
     }
 }
 
@@ -231,5 +400,55 @@ mod tests {
             }
         }
         assert_eq!(Fitness::range(Experiment::Maze), None, "zone visits have no bound");
+    }
+
+    fn at(x_mm: f64, y_mm: f64, alive: bool, i: f64) -> Member {
+        Member { pose: Pose { x_mm, y_mm, heading_rad: 0.0 }, alive, i }
+    }
+
+    #[test]
+    fn aggregation_gain_by_hand() {
+        // Start: two robots 400 mm apart, R_0 = 200.
+        let start = [at(0.0, 0.0, true, 0.0).pose, at(400.0, 0.0, true, 0.0).pose];
+        let mut f = GroupFitness::new(Experiment::Aggregation, &start, 8.0);
+        // 100 mm apart: R = 50, C = 1 − 50/200 = 0.75; both alive, IR ignored.
+        f.step(&[at(150.0, 0.0, true, 0.9), at(250.0, 0.0, true, 0.0)]);
+        // Then one has hit: A = 1/2, R = 25: 0.875 / 2.
+        f.step(&[at(175.0, 0.0, false, 0.0), at(225.0, 0.0, true, 0.0)]);
+        // Spread wider than at the start: no cohesion, not negative.
+        f.step(&[at(-100.0, 0.0, true, 0.0), at(500.0, 0.0, true, 0.0)]);
+        assert!((f.finish(Normalize::Taken, 10) - (0.75 + 0.4375 + 0.0) / 3.0).abs() < 1e-12);
+        assert!((f.finish(Normalize::Max, 10) - (0.75 + 0.4375) / 10.0).abs() < 1e-12);
+        // One robot is a group of radius 0: cohesion 1, so its share alive.
+        let mut one = GroupFitness::new(Experiment::Aggregation, &[start[0]], 8.0);
+        one.step(&[at(3.0, 0.0, true, 0.5)]);
+        one.step(&[at(3.0, 0.0, false, 0.0)]);
+        assert_eq!(one.finish(Normalize::Taken, 2), 0.5);
+        assert_eq!(GroupFitness::new(Experiment::Aggregation, &start, 8.0).finish(Normalize::Taken, 5), 0.0);
+    }
+
+    #[test]
+    fn flock_gain_by_hand() {
+        // Two robots 200 mm apart, centre at (100, 0); full speed 8 mm per step.
+        let start = [at(0.0, 0.0, true, 0.0).pose, at(200.0, 0.0, true, 0.0).pose];
+        let mut f = GroupFitness::new(Experiment::Flock, &start, 8.0);
+        // Both 4 mm up: the centre moves half the full step; R = 100, C = 1 − 100/600;
+        // i = 0.5 and 0: Q = (0.5 + 1)/2.
+        f.step(&[at(0.0, 4.0, true, 0.5), at(200.0, 4.0, true, 0.0)]);
+        let first = (1.0 - 100.0 / 600.0) * 0.5 * 0.75;
+        // Then 12 mm on (faster than full speed: S = 1), one has hit: Q = 1/2.
+        f.step(&[at(0.0, 16.0, false, 0.0), at(200.0, 16.0, true, 0.0)]);
+        let second = (1.0 - 100.0 / 600.0) * 1.0 * 0.5;
+        assert!((f.finish(Normalize::Taken, 4) - (first + second) / 2.0).abs() < 1e-12);
+        // Standing still, or spread beyond R_F, gains nothing.
+        let mut still = GroupFitness::new(Experiment::Flock, &start, 8.0);
+        still.step(&[at(0.0, 0.0, true, 0.0), at(200.0, 0.0, true, 0.0)]);
+        still.step(&[at(-700.0, 50.0, true, 0.0), at(700.0, 50.0, true, 0.0)]);
+        assert_eq!(still.finish(Normalize::Taken, 2), 0.0);
+        // A lone robot's share: its own forward speed |V_L + V_R| times (1 − i).
+        let mut p = [0.0; 8];
+        p[2] = 0.25;
+        assert!((Fitness::gain(Experiment::Flock, &p, 0.5, 0.25) - 0.75 * 0.75).abs() < 1e-12);
+        assert_eq!(Fitness::gain(Experiment::Aggregation, &p, 0.0, 0.0), 1.0);
     }
 }

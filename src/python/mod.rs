@@ -211,14 +211,18 @@ impl Hardware {
     }
 }
 
-/// The experiment named, else the CLI's default for the world: maze if it has zones.
+/// The experiment named, else the CLI's default for the world (`Experiment::of_world`).
 fn experiment(name: Option<&str>, world: &World) -> PyResult<Experiment> {
     match name {
-        Some(n) => Experiment::from_name(n)
-            .ok_or_else(|| value_error(format!("experiment must be \"avoid-walls\" or \"maze\", not {n:?}"))),
-        None if world.zones.is_empty() => Ok(Experiment::AvoidWalls),
-        None => Ok(Experiment::Maze),
+        Some(n) => Experiment::from_name(n).ok_or_else(|| value_error(unknown_experiment(n))),
+        None => Ok(Experiment::of_world(world)),
     }
+}
+
+/// The message of an experiment name that is none of [`Experiment::ALL`]'s.
+fn unknown_experiment(name: &str) -> String {
+    let names: Vec<String> = Experiment::ALL.iter().map(|e| format!("{:?}", e.name())).collect();
+    format!("experiment must be one of {}, not {name:?}", names.join(", "))
 }
 
 /// What a network reads and the lamp every robot carries, as `yaks.evaluate`,
@@ -226,16 +230,19 @@ fn experiment(name: Option<&str>, world: &World) -> PyResult<Experiment> {
 /// `--robot-lamp-range`).
 #[derive(Debug, Clone, Copy)]
 struct Senses<'a> {
-    inputs: &'a str,
+    inputs: Option<&'a str>,
     robot_lamp: Option<f64>,
     robot_lamp_range: Option<f64>,
 }
 
 impl Senses<'_> {
-    /// The inputs named.
-    fn inputs(&self) -> PyResult<Inputs> {
-        Inputs::from_name(self.inputs)
-            .ok_or_else(|| value_error(format!("inputs must be \"ir\", \"light\" or \"both\", not {:?}", self.inputs)))
+    /// The inputs named, else the experiment's default (as `evolve --inputs`).
+    fn inputs(&self, experiment: Experiment) -> PyResult<Inputs> {
+        match self.inputs {
+            None => Ok(experiment.defaults().inputs),
+            Some(name) => Inputs::from_name(name)
+                .ok_or_else(|| value_error(format!("inputs must be \"ir\", \"light\" or \"both\", not {name:?}"))),
+        }
     }
 
     /// The lamp the keywords give for `world` (None: the world's own).
