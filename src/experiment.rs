@@ -1,6 +1,6 @@
 //! Which experiment a run, a network or an analysis is about: the paper's two (§4.1, §4.2)
 //! and the two collective ones its §5 plans ("a group of robots able to display collective
-//! behaviour"). Its own room, below both the controller (a `.net` file records the
+//! behaviour"). Its own room, below the world (a world file may name its experiment), the controller (a `.net` file records the
 //! experiment it was evolved for) and the evolution (which scores it: `evolve::fitness`), so
 //! neither imports the other.
 
@@ -33,17 +33,6 @@ impl Experiment {
             Experiment::Maze => "maze",
             Experiment::Aggregation => "aggregation",
             Experiment::Flock => "flock",
-        }
-    }
-
-    /// The experiment a world is for when nothing else says: the one its `experiment`
-    /// statement names, else the maze if it has zones (the maze's fitness counts visits to
-    /// them), else avoid walls.
-    pub fn of_world(world: &crate::world::World) -> Self {
-        match world.experiment {
-            Some(e) => e,
-            None if world.zones.is_empty() => Experiment::AvoidWalls,
-            None => Experiment::Maze,
         }
     }
 

@@ -180,9 +180,9 @@ fn experiment_and_scatter_statements() {
     use yaks::experiment::Experiment;
     let w = parse("arena 1500 1500\nexperiment aggregation\nscatter 600\n").expect("valid world");
     assert_eq!((w.experiment, w.scatter_mm), (Some(Experiment::Aggregation), Some(600.0)));
-    assert_eq!(Experiment::of_world(&w), Experiment::Aggregation);
+    assert_eq!(w.intended_experiment(), Experiment::Aggregation);
     let w = parse("arena 100 100\nexperiment flock # a comment\nzone 50 50 10\n").expect("valid world");
-    assert_eq!(Experiment::of_world(&w), Experiment::Flock, "the statement wins over the zones");
+    assert_eq!(w.intended_experiment(), Experiment::Flock, "the statement wins over the zones");
     let none = parse("arena 100 100\n").expect("valid world");
     assert_eq!((none.experiment, none.scatter_mm), (None, None));
     for e in Experiment::ALL {

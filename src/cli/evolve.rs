@@ -353,7 +353,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     if let Some(lamp) = robot_lamp {
         world.robot_lamp = Some(lamp);
     }
-    let experiment = args.experiment.map_or_else(|| Experiment::of_world(&world), Experiment::from);
+    let experiment = args.experiment.map_or_else(|| world.intended_experiment(), Experiment::from);
     let defaults = experiment.defaults();
     let ga = GaParams {
         population: args.population,

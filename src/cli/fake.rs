@@ -83,7 +83,7 @@ pub(super) fn run(args: FakeArgs) -> Result<(), Failure> {
     let spec = RobotSpec { max_speed: MAX_SPEED_LIMIT, ..args.robot_flags.spec()? };
     let faults: FaultSpec = args.faults.parse().map_err(|e| Failure::Input(format!("--faults: {e}")))?;
     let (world, _) = load(&world_path)?;
-    let relocate = args.relocate_zones.unwrap_or(Experiment::of_world(&world) == Experiment::Maze);
+    let relocate = args.relocate_zones.unwrap_or(world.intended_experiment() == Experiment::Maze);
     let config = spec.sim_config(relocate, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
     let start = args.episode.start_choice();

@@ -178,7 +178,7 @@ pub(super) fn load_world_and_net(
     let experiment = match (experiment, file.provenance.experiment) {
         (Some(e), _) => e.into(),
         (None, Some(e)) => e,
-        (None, None) => Experiment::of_world(&world),
+        (None, None) => world.intended_experiment(),
     };
     Ok((world, file, experiment))
 }

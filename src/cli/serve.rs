@@ -51,7 +51,7 @@ pub(super) fn run(args: ServeArgs) -> Result<(), Failure> {
     let spec = RobotSpec { max_speed: MAX_SPEED_LIMIT, ..args.robot_flags.spec()? };
     let (mut world, _) = load(&args.world)?;
     args.lamps.apply(&mut world)?;
-    let relocate = args.relocate_zones.unwrap_or(Experiment::of_world(&world) == Experiment::Maze);
+    let relocate = args.relocate_zones.unwrap_or(world.intended_experiment() == Experiment::Maze);
     let config = spec.sim_config(relocate, Variation::NONE);
     let ir = super::robot_flags::sensor_model(&spec)?;
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::RealTime };

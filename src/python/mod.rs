@@ -211,11 +211,11 @@ impl Hardware {
     }
 }
 
-/// The experiment named, else the CLI's default for the world (`Experiment::of_world`).
+/// The experiment named, else the CLI's default for the world (`World::intended_experiment`).
 fn experiment(name: Option<&str>, world: &World) -> PyResult<Experiment> {
     match name {
         Some(n) => Experiment::from_name(n).ok_or_else(|| value_error(unknown_experiment(n))),
-        None => Ok(Experiment::of_world(world)),
+        None => Ok(world.intended_experiment()),
     }
 }
 

@@ -9,6 +9,8 @@
 //! explicit obstacle. The model holds no derived geometry: the simulator builds its own
 //! acceleration structures from it.
 
+use crate::experiment::Experiment;
+
 /// A point or position in world coordinates, millimetres.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Point {
@@ -192,7 +194,7 @@ pub struct World {
     /// Zones, in file order.
     pub zones: Vec<Zone>,
     /// The experiment the world is for (its `experiment` statement), if it names one.
-    pub experiment: Option<crate::experiment::Experiment>,
+    pub experiment: Option<Experiment>,
     /// The smallest group radius of a team's random start, mm (its `scatter` statement): in
     /// a world without starts, a team is put on random free poses, drawn again until the
     /// robots' farthest centre from their centroid is at least this far.
@@ -217,6 +219,17 @@ impl World {
             experiment: None,
             scatter_mm: None,
             origin: Origin::Yaks,
+        }
+    }
+
+    /// The experiment this world is for when nothing else says: the one its `experiment`
+    /// statement names, else the maze if it has zones (the maze's fitness counts visits to
+    /// them), else avoid walls.
+    pub fn intended_experiment(&self) -> Experiment {
+        match self.experiment {
+            Some(e) => e,
+            None if self.zones.is_empty() => Experiment::AvoidWalls,
+            None => Experiment::Maze,
         }
     }
 
