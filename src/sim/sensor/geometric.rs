@@ -876,7 +876,9 @@ mod tests {
                 }
             }
         }
-        assert!(walked * 10 > reads * 8 && nonzero * 3 > reads, "{walked} walked, {nonzero} seen of {reads}");
+        // Most reads walk; the open halls (aggregation, flock) leave many random poses with
+        // nothing in reach, which need no walk.
+        assert!(walked * 10 > reads * 7 && nonzero * 3 > reads, "{walked} walked, {nonzero} seen of {reads}");
     }
 
     #[test]
