@@ -66,7 +66,7 @@ class _RobotKeywords(TypedDict, total=False):
 class _EvaluateKeywords(_RobotKeywords, total=False):
     """The keywords `evaluate` and `post_evaluate` share, besides the robot's (the CLI's
     defaults: seed 1, hidden [4], steepness 1.0, network "feedforward", normalize "max",
-    robots 1, all threads)."""
+    robots 1, all threads; inputs None: the experiment's)."""
 
     experiment: _Experiment | None
     seed: int
@@ -78,7 +78,7 @@ class _EvaluateKeywords(_RobotKeywords, total=False):
     normalize: _Normalize
     robots: int
     threads: int | None
-    inputs: _Inputs
+    inputs: _Inputs | None
     robot_lamp: float | None
     robot_lamp_range: float | None
 
