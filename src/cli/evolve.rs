@@ -60,7 +60,8 @@ pub struct EvolveArgs {
     #[arg(long, default_value_t = GaParams::default().mutation_rate)]
     mutation_rate: f64,
     /// Standard deviation of the Gaussian noise added to a mutated weight. Default: 0.75 for
-    /// avoid-walls, 1.5 for the maze (see EXPERIMENTS.md).
+    /// avoid-walls, 1.5 for the maze, 0.75 for the maze with a recurrent --network (elman,
+    /// ctrnn), 1.0 for aggregation and the flock (see EXPERIMENTS.md).
     #[arg(long)]
     mutation_sigma: Option<f32>,
     /// Initial weights are uniform in [-R, R].
@@ -361,7 +362,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         crossover_prob: args.crossover,
         mutation_prob: args.mutation,
         mutation_rate: args.mutation_rate,
-        mutation_sigma: args.mutation_sigma.unwrap_or(defaults.mutation_sigma),
+        mutation_sigma: args.mutation_sigma.unwrap_or(defaults.mutation_sigma_of(args.network.into())),
         init_range: args.init_range,
     };
     let steps = args.steps.unwrap_or(defaults.steps);

@@ -29,7 +29,7 @@
 //! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
 
 use crate::analysis::group::GroupState;
-use crate::controller::Inputs;
+use crate::controller::{Inputs, NetworkKind};
 use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
 use crate::sim::Pose;
 
@@ -62,8 +62,11 @@ pub struct ExperimentDefaults {
     pub steps: u64,
     /// Episodes per evaluation, each from a random start.
     pub trials: u32,
-    /// Standard deviation of the mutation noise.
+    /// Standard deviation of the mutation noise (of a feed-forward network's genes).
     pub mutation_sigma: f32,
+    /// Standard deviation of the mutation noise of a recurrent network's genes (`elman`,
+    /// `ctrnn`: 62 and 66 genes for 8-4-2, against 46).
+    pub recurrent_mutation_sigma: f32,
     /// Champions re-evaluated per generation (post-evaluation).
     pub champions: usize,
     /// Post-evaluation episodes per start and champion.
@@ -75,14 +78,21 @@ pub struct ExperimentDefaults {
 }
 
 impl ExperimentDefaults {
+    /// The default standard deviation of the mutation noise for a network of `kind`.
+    pub fn mutation_sigma_of(&self, kind: NetworkKind) -> f32 {
+        if kind.is_recurrent() { self.recurrent_mutation_sigma } else { self.mutation_sigma }
+    }
+
     /// Avoid walls: the paper's 200 steps and one episode; mutation noise 0.75 (with 0.5 one
     /// run in ten stays on robots that drive straight into the first wall; two episodes per
     /// evaluation do less at twice the cost); 10 champions post-evaluated 5 times from each
-    /// start (cheap at 200 steps, and fewer lucky ones).
+    /// start (cheap at 200 steps, and fewer lucky ones). Recurrent networks: the same noise
+    /// (not measured).
     pub const AVOID_WALLS: Self = Self {
         steps: PAPER_STEPS,
         trials: 1,
         mutation_sigma: 0.75,
+        recurrent_mutation_sigma: 0.75,
         champions: 10,
         champion_trials: 5,
         inputs: Inputs::Ir,
@@ -93,11 +103,14 @@ impl ExperimentDefaults {
     /// that explores meets a zone too rarely for eq. 4.6 to reward it, and one episode from
     /// one random start is so noisy that lucky individuals win; then evolution settles on
     /// turning in place, a plateau that mutation noise 0.5 leaves late or never. 5 champions
-    /// post-evaluated twice from each start.
+    /// post-evaluated twice from each start. A recurrent network's longer genome gets mutation
+    /// noise 0.75: with 1.5, fewer Elman runs leave the open room of `maze-room.world`
+    /// (EXPERIMENTS.md, "Memory").
     pub const MAZE: Self = Self {
         steps: 1000,
         trials: 2,
         mutation_sigma: 1.5,
+        recurrent_mutation_sigma: 0.75,
         champions: 5,
         champion_trials: 2,
         inputs: Inputs::Ir,
@@ -108,11 +121,12 @@ impl ExperimentDefaults {
     /// one episode, mutation noise 1.0, the 16 inputs (IR to avoid, light to find the others'
     /// lamps: light alone bumps and stops, see EXPERIMENTS.md), 60 generations (the run's
     /// CPU time is about 40 s); 5 champions post-evaluated once from each of 6 random
-    /// placements.
+    /// placements. Recurrent networks: the same noise (not measured).
     pub const AGGREGATION: Self = Self {
         steps: 400,
         trials: 1,
         mutation_sigma: 1.0,
+        recurrent_mutation_sigma: 1.0,
         champions: 5,
         champion_trials: 1,
         inputs: Inputs::Both,
@@ -350,6 +364,17 @@ mod tests {
         let g = Fitness::gain(Experiment::AvoidWalls, &p, 0.4, 0.2);
         assert!((g - 0.6 * (1.0 - 0.2f64.sqrt()) * 0.5).abs() < 1e-7, "{g}");
         assert!((Fitness::gain(Experiment::Maze, &p, 0.0, 0.0) - 0.5).abs() < 1e-7);
+    }
+
+    #[test]
+    fn recurrent_maze_networks_default_to_a_smaller_mutation_noise() {
+        let maze = Experiment::Maze.defaults();
+        assert_eq!(maze.mutation_sigma_of(NetworkKind::Feedforward), 1.5);
+        for kind in [NetworkKind::Elman, NetworkKind::Ctrnn] {
+            assert_eq!(maze.mutation_sigma_of(kind), 0.75, "{kind:?}");
+        }
+        let walls = Experiment::AvoidWalls.defaults();
+        assert_eq!(walls.mutation_sigma_of(NetworkKind::Elman), walls.mutation_sigma);
     }
 
     #[test]

@@ -147,13 +147,14 @@ impl Evolution {
         let senses = Senses { inputs, robot_lamp, robot_lamp_range };
         let (inputs, robot_lamp) = (senses.inputs(experiment)?, senses.robot_lamp(&loaded.world)?);
         let defaults = experiment.defaults();
+        let network = super::network::network_kind(network)?;
         let ga = GaParams {
             population,
             elites,
             crossover_prob: crossover,
             mutation_prob: mutation,
             mutation_rate,
-            mutation_sigma: mutation_sigma.unwrap_or(defaults.mutation_sigma),
+            mutation_sigma: mutation_sigma.unwrap_or(defaults.mutation_sigma_of(network)),
             init_range,
         };
         let steps = steps.unwrap_or(defaults.steps);
@@ -187,7 +188,7 @@ impl Evolution {
             champions,
             hidden: hidden.into_iter().filter(|&h| h > 0).collect(),
             steepness,
-            network: super::network::network_kind(network)?,
+            network,
             normalize,
             seed,
             // Tables absolute, so the run resumes from any directory.
