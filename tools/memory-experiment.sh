@@ -6,10 +6,16 @@
 #
 #   tools/memory-experiment.sh [OUT_DIR]      default: runs/memory
 #
-# Phases (PHASES="sweep heldout" by default): `sweep` evolves elman and ctrnn on the tuning
-# seeds (SWEEP_SEEDS, default 1 2 3); `heldout` evolves KINDS (default "elman feedforward")
-# on the held-out seeds (SEEDS, default 301..310), never used while choosing. Every run is
-# at the maze defaults; extra evolve flags: EVOLVE_ARGS. About 2 minutes a run on 2 cores.
+# Phases (PHASES="sweep heldout" by default):
+# - `sweep` runs each setting of SWEEP on the tuning seeds (SWEEP_SEEDS, default 1..6). A
+#   setting is KIND:ZONES:SIGMA, e.g. elman:6:0.75: the network kind, the world's zones (6:
+#   the shipped world; 2: the world with its first two zones only) and the mutation noise.
+#   Its runs are sweep-KIND-zZONES-sSIGMA-SEED.
+# - `heldout` evolves KINDS (default "elman feedforward") on the held-out seeds (SEEDS,
+#   default 301..310), never used while choosing, at the defaults (the mutation noise is
+#   the network kind's default, see docs/evolution.md).
+# Extra evolve flags: EVOLVE_ARGS. Every run uses one thread (THREADS) and takes about a
+# minute on a quiet machine; the whole (62 runs) about an hour.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/memory}"
@@ -17,21 +23,34 @@ world=worlds/maze-room.world
 cargo build --release --quiet
 bin=target/release/yaks-rs
 mkdir -p "$out"
-one() { # KIND SEED NAME: evolve, then analyze from every start
-  local dir="$out/$3"
+# The world with its first two zones only: the sweep's "2 zones".
+awk '/^zone /{ if (++zones > 2) next } 1' "$world" > "$out/maze-room-2-zones.world"
+one() { # WORLD KIND SEED NAME [FLAGS...]: evolve, then analyze from every start
+  local w=$1 kind=$2 seed=$3 dir="$out/$4"
+  shift 4
   rm -rf "$dir"
   # shellcheck disable=SC2086
-  "$bin" evolve "$world" --experiment maze --network "$1" --seed "$2" --out "$dir" -q ${EVOLVE_ARGS:-} > "$dir.out"
-  "$bin" analyze "$world" "$dir/best.net" --steps 3000 --json > "$dir/analyze.json"
+  "$bin" evolve "$w" --experiment maze --network "$kind" --seed "$seed" --out "$dir" --threads "${THREADS:-1}" \
+    -q "$@" ${EVOLVE_ARGS:-} > "$dir.out"
+  "$bin" analyze "$w" "$dir/best.net" --steps 3000 --json > "$dir/analyze.json"
 }
+sweep="${SWEEP:-elman:2:1.5 elman:2:0.75 ctrnn:2:0.75 elman:6:1.5 elman:6:1.0 elman:6:0.75 elman:6:0.5 ctrnn:6:0.75}"
 for phase in ${PHASES:-sweep heldout}; do
   if [ "$phase" = sweep ]; then
-    for kind in elman ctrnn; do
-      for seed in ${SWEEP_SEEDS:-1 2 3}; do one "$kind" "$seed" "sweep-$kind-$seed"; done
+    for setting in $sweep; do
+      IFS=: read -r kind zones sigma <<< "$setting"
+      case $zones in
+        6) w=$world ;;
+        2) w=$out/maze-room-2-zones.world ;;
+        *) echo "a sweep setting has 2 or 6 zones, not $zones ($setting)" >&2; exit 2 ;;
+      esac
+      for seed in ${SWEEP_SEEDS:-1 2 3 4 5 6}; do
+        one "$w" "$kind" "$seed" "sweep-$kind-z$zones-s$sigma-$seed" --mutation-sigma "$sigma"
+      done
     done
   else
     for seed in ${SEEDS:-301 302 303 304 305 306 307 308 309 310}; do
-      for kind in ${KINDS:-elman feedforward}; do one "$kind" "$seed" "$kind-$seed"; done
+      for kind in ${KINDS:-elman feedforward}; do one "$world" "$kind" "$seed" "$kind-$seed"; done
     done
   fi
 done

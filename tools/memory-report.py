@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The memory experiment's tables (EXPERIMENTS.md, "Memory") from the run folders of
 tools/memory-experiment.sh: for each run, its champion's worst-start coverage and what it
-does there, the tuning sweep's runs first, then the held-out seeds, recurrent beside
+does there, the tuning sweep's settings first, then the held-out seeds, recurrent beside
 feedforward.
 
     tools/memory-report.py [OUT_DIR]      default: runs/memory
@@ -48,17 +48,40 @@ def cell(report: dict | None) -> str:
     return f"{100 * coverage:.1f} % (start {start}: {what}; {good}/{len(report['starts'])} starts >= {TARGET:.0%})"
 
 
+SWEEP_RUN = re.compile(r"sweep-(\w+)-z(\d+)-s([\d.]+)-(\d+)")
+
+
+def sweep_table(out: pathlib.Path, runs: list[str]) -> None:
+    """The tuning sweep: one row per setting (kind, zones, mutation noise), one column per
+    seed, each cell the champion's worst-start coverage (and, below the target, what it does
+    there)."""
+    found = [m.groups() for n in runs if (m := SWEEP_RUN.fullmatch(n))]
+    if not found:
+        return
+    settings = sorted({(k, int(z), float(s), s) for k, z, s, _ in found}, key=lambda t: (t[0], -t[1], -t[2]))
+    seeds = sorted({int(seed) for *_, seed in found})
+    print("### Sweep (tuning seeds): worst-start coverage of each champion (every start, 3000 steps)\n")
+    print("| network | zones | σ | " + " | ".join(f"seed {s}" for s in seeds) + " | every start >= 80 % |")
+    print("|---|---|---|" + "---|" * (len(seeds) + 1))
+    for kind, zones, _, sigma in settings:
+        row, reached, ran = [], 0, 0
+        for seed in seeds:
+            report = champion(out / f"sweep-{kind}-z{zones}-s{sigma}-{seed}")
+            if report is None:
+                row.append("—")
+                continue
+            coverage, start, what = worst(report)
+            ran += 1
+            reached += coverage >= TARGET
+            row.append(f"{100 * coverage:.0f}" + ("" if coverage >= TARGET else f" (start {start}: {what})"))
+        print(f"| {kind} | {zones} | {sigma} | " + " | ".join(row) + f" | {reached} of {ran} |")
+    print()
+
+
 def main() -> int:
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "runs/memory")
     runs = sorted(p.name for p in out.iterdir() if p.is_dir() and (p / "analyze.json").is_file())
-    sweep = sorted({int(m.group(2)) for n in runs if (m := re.fullmatch(r"sweep-(\w+)-(\d+)", n))})
-    if sweep:
-        print("### Sweep (tuning seeds): worst-start coverage of each champion\n")
-        print("| seed | elman | ctrnn |\n|---|---|---|")
-        for seed in sweep:
-            print(f"| {seed} | {cell(champion(out / f'sweep-elman-{seed}'))} | "
-                  f"{cell(champion(out / f'sweep-ctrnn-{seed}'))} |")
-        print()
+    sweep_table(out, runs)
     kinds = [k for k in ("elman", "ctrnn", "feedforward") if any(re.fullmatch(f"{k}-\\d+", n) for n in runs)]
     seeds = sorted({int(n.split("-")[1]) for n in runs if re.fullmatch(r"(elman|ctrnn|feedforward)-\d+", n)})
     if not seeds:
