@@ -558,9 +558,9 @@ fn each_experiment_gets_its_own_defaults_and_flags_override_them() {
     for line in ["experiment = maze", "steps = 30", "trials = 2", "mutation-sigma = 1.5"] {
         assert!(maze.lines().any(|l| l == line), "{line} in\n{maze}");
     }
-    // A recurrent network's longer genome: mutation noise 0.75 in the maze, unless given.
+    // A recurrent network's longer genome: mutation noise 1 in the maze, unless given.
     let elman = config("maze-room.world", "elman", &["--steps", "30", "--network", "elman"]);
-    assert!(elman.lines().any(|l| l == "mutation-sigma = 0.75"), "{elman}");
+    assert!(elman.lines().any(|l| l == "mutation-sigma = 1"), "{elman}");
     let ctrnn = config("maze-room.world", "ctrnn", &["--steps", "30", "--network", "ctrnn", "--mutation-sigma", "2"]);
     assert!(ctrnn.lines().any(|l| l == "mutation-sigma = 2"), "{ctrnn}");
     let aw = config("avoid-walls.world", "aw", &["--trials", "3"]);

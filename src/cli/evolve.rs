@@ -60,7 +60,7 @@ pub struct EvolveArgs {
     #[arg(long, default_value_t = GaParams::default().mutation_rate)]
     mutation_rate: f64,
     /// Standard deviation of the Gaussian noise added to a mutated weight. Default: 0.75 for
-    /// avoid-walls, 1.5 for the maze, 0.75 for the maze with a recurrent --network (elman,
+    /// avoid-walls, 1.5 for the maze, 1.0 for the maze with a recurrent --network (elman,
     /// ctrnn), 1.0 for aggregation and the flock (see EXPERIMENTS.md).
     #[arg(long)]
     mutation_sigma: Option<f32>,

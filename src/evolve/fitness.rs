@@ -104,13 +104,13 @@ impl ExperimentDefaults {
     /// one random start is so noisy that lucky individuals win; then evolution settles on
     /// turning in place, a plateau that mutation noise 0.5 leaves late or never. 5 champions
     /// post-evaluated twice from each start. A recurrent network's longer genome gets mutation
-    /// noise 0.75: with 1.5, fewer Elman runs leave the open room of `maze-room.world`
+    /// noise 1.0: with 1.5 or 0.5, fewer Elman runs leave the open room of `maze-room.world`
     /// (EXPERIMENTS.md, "Memory").
     pub const MAZE: Self = Self {
         steps: 1000,
         trials: 2,
         mutation_sigma: 1.5,
-        recurrent_mutation_sigma: 0.75,
+        recurrent_mutation_sigma: 1.0,
         champions: 5,
         champion_trials: 2,
         inputs: Inputs::Ir,
@@ -371,7 +371,7 @@ mod tests {
         let maze = Experiment::Maze.defaults();
         assert_eq!(maze.mutation_sigma_of(NetworkKind::Feedforward), 1.5);
         for kind in [NetworkKind::Elman, NetworkKind::Ctrnn] {
-            assert_eq!(maze.mutation_sigma_of(kind), 0.75, "{kind:?}");
+            assert_eq!(maze.mutation_sigma_of(kind), 1.0, "{kind:?}");
         }
         let walls = Experiment::AvoidWalls.defaults();
         assert_eq!(walls.mutation_sigma_of(NetworkKind::Elman), walls.mutation_sigma);
