@@ -15,7 +15,7 @@
 #   default 301..310), never used while choosing, at the defaults (the mutation noise is
 #   the network kind's default, see docs/evolution.md).
 # Extra evolve flags: EVOLVE_ARGS. Every run uses one thread (THREADS) and takes about a
-# minute on a quiet machine; the whole (62 runs) about an hour.
+# minute on a quiet machine; the whole (68 runs) about an hour and a quarter.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/memory}"
