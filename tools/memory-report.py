@@ -31,6 +31,9 @@ def words(summary: dict) -> str:
         return f"follows the {side} wall"
     if summary["active_share"] < 0.1:
         return "circles in the open"
+    if summary["min_coverage"] >= TARGET:  # explores, on neither side long enough to be a follower
+        share, lean = max((summary[f"{k}_contact_share"], k) for k in ("left", "right"))
+        return f"explores, the {lean} wall sensed {100 * share:.0f} % of steps"
     return f"wanders, {summary['hits']} hits"
 
 
