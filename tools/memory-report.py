@@ -14,6 +14,7 @@ import sys
 
 TARGET = 0.80  # coverage from every start that counts as exploring the maze
 ROOM_STARTS = (2, 6, 7)  # the starts of worlds/maze-room.world in its open room
+KINDS = ("elman", "ctrnn", "feedforward")  # the network kinds, in the tables' order
 
 
 def champion(path: pathlib.Path) -> dict | None:
@@ -61,7 +62,7 @@ def sweep_table(out: pathlib.Path, runs: list[str]) -> None:
     found = [m.groups() for n in runs if (m := SWEEP_RUN.fullmatch(n))]
     if not found:
         return
-    settings = sorted({(k, int(z), float(s), s) for k, z, s, _ in found}, key=lambda t: (t[0], -t[1], -t[2]))
+    settings = sorted({(k, int(z), float(s), s) for k, z, s, _ in found}, key=lambda t: (KINDS.index(t[0]), -t[1], -t[2]))
     seeds = sorted({int(seed) for *_, seed in found})
     print("### Sweep (tuning seeds): worst-start coverage of each champion (every start, 3000 steps)\n")
     print("| network | zones | σ | " + " | ".join(f"seed {s}" for s in seeds) + " | every start >= 80 % |")
@@ -85,7 +86,7 @@ def main() -> int:
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "runs/memory")
     runs = sorted(p.name for p in out.iterdir() if p.is_dir() and (p / "analyze.json").is_file())
     sweep_table(out, runs)
-    kinds = [k for k in ("elman", "ctrnn", "feedforward") if any(re.fullmatch(f"{k}-\\d+", n) for n in runs)]
+    kinds = [k for k in KINDS if any(re.fullmatch(f"{k}-\\d+", n) for n in runs)]
     seeds = sorted({int(n.split("-")[1]) for n in runs if re.fullmatch(r"(elman|ctrnn|feedforward)-\d+", n)})
     if not seeds:
         return 0
