@@ -62,7 +62,8 @@ def sweep_table(out: pathlib.Path, runs: list[str]) -> None:
     found = [m.groups() for n in runs if (m := SWEEP_RUN.fullmatch(n))]
     if not found:
         return
-    settings = sorted({(k, int(z), float(s), s) for k, z, s, _ in found}, key=lambda t: (KINDS.index(t[0]), -t[1], -t[2]))
+    settings = sorted({(k, int(z), float(s), s) for k, z, s, _ in found},
+                      key=lambda t: (KINDS.index(t[0]), -t[1], -t[2]))
     seeds = sorted({int(seed) for *_, seed in found})
     print("### Sweep (tuning seeds): worst-start coverage of each champion (every start, 3000 steps)\n")
     print("| network | zones | σ | " + " | ".join(f"seed {s}" for s in seeds) + " | every start >= 80 % |")

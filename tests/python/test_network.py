@@ -75,3 +75,13 @@ def test_bad_files_and_shapes(tmp_path: pathlib.Path) -> None:
         yaks.Network([8, 2], [0.0] * 5)
     with pytest.raises(ValueError, match="8 readings"):
         yaks.Network([8, 2], [0.0] * 18).speeds([0.0] * 7)
+
+
+def test_a_recurrent_maze_run_has_its_own_default_mutation_noise(root: pathlib.Path, tmp_path: pathlib.Path) -> None:
+    """In the maze a recurrent genome's mutation noise is 1 unless given, a feed-forward
+    one's 1.5, as `yaks-rs evolve` has them."""
+    world = root / "worlds" / "maze-room.world"
+    for network, given, sigma in [("elman", None, "1"), ("feedforward", None, "1.5"), ("ctrnn", 2.0, "2")]:
+        evo = yaks.Evolution(world, tmp_path / network, population=4, generations=1, steps=10, network=network,
+                             mutation_sigma=given)
+        assert f"mutation-sigma = {sigma}" in evo.config.splitlines(), evo.config
