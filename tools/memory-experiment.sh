@@ -15,7 +15,7 @@
 #   default 301..310), never used while choosing, at the defaults (the mutation noise is
 #   the network kind's default, see docs/evolution.md).
 # Extra evolve flags: EVOLVE_ARGS. Every run uses one thread (THREADS) and takes about a
-# minute on a quiet machine; the whole (68 runs) about an hour and a quarter.
+# minute on a quiet machine; the whole (74 runs) about an hour and a quarter.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/memory}"
@@ -34,7 +34,8 @@ one() { # WORLD KIND SEED NAME [FLAGS...]: evolve, then analyze from every start
     -q "$@" ${EVOLVE_ARGS:-} > "$dir.out"
   "$bin" analyze "$w" "$dir/best.net" --steps 3000 --json > "$dir/analyze.json"
 }
-sweep="${SWEEP:-elman:2:1.5 elman:2:0.75 ctrnn:2:0.75 elman:6:1.5 elman:6:1.0 elman:6:0.75 elman:6:0.5 ctrnn:6:0.75}"
+sweep="${SWEEP:-elman:2:1.5 elman:2:0.75 ctrnn:2:0.75 elman:6:1.5 elman:6:1.0 elman:6:0.75 elman:6:0.5 ctrnn:6:0.75
+  feedforward:6:1.5}"
 for phase in ${PHASES:-sweep heldout}; do
   if [ "$phase" = sweep ]; then
     for setting in $sweep; do
