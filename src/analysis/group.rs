@@ -6,9 +6,14 @@
 //! radius of the smallest circle around the centroid that holds every robot's centre; the
 //! agreement of headings is the *alignment*, the length of the mean of the robots' unit heading
 //! vectors (1 when all face the same way, near 0 when they face every way); a *cluster* is a
-//! set of robots linked by chains of neighbours closer than a link distance.
+//! set of robots linked by chains of neighbours closer than a link distance. How fast the
+//! group travels is its *centre's travel* ([`CentreTravel`]): the centroid's displacement over
+//! the last few seconds, not its path, so that robots circling in place, whose centroid
+//! jitters but goes nowhere, do not count as travelling.
 //!
 //! Pure: functions of poses, used alike by fitness (during evolution) and by `analyze`.
+
+use std::collections::VecDeque;
 
 use crate::sim::Pose;
 
@@ -43,6 +48,47 @@ impl GroupState {
         let (hx, hy) = poses.iter().fold((0.0, 0.0), |(x, y), p| (x + p.heading_rad.cos(), y + p.heading_rad.sin()));
         let alignment = ((hx / n).hypot(hy / n)).min(1.0);
         Some(Self { centre_mm, radius_mm, alignment })
+    }
+}
+
+/// W of [`CentreTravel`], steps: the centre's speed is its displacement over the last 50 steps
+/// (5 s of 100 ms steps): long next to a robot circling in place, whose centroid comes back
+/// where it was, short next to a group's journey across a hall (a Khepera at full speed, 83 mm/s,
+/// crosses 2 m in 24 s).
+pub const CENTRE_WINDOW_STEPS: usize = 50;
+
+/// The speed of a group's centre, step by step: after step t with centre c_t,
+/// S_t = ‖c_t − c_{t−w}‖ / (w · v · Δt), w = min(t, W) with W = [`CENTRE_WINDOW_STEPS`],
+/// v · Δt the distance of a step at full speed: the centroid's mean speed over the last w
+/// steps as a share of full speed (1 for a group that moved as one body at full speed
+/// straight ahead over them; near 0 for one that stays, whatever its robots do).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CentreTravel {
+    /// v · Δt, mm.
+    full_step_mm: f64,
+    /// c_{t−w} .. c_{t−1}, oldest first (c_0 the start's).
+    centres_mm: VecDeque<(f64, f64)>,
+}
+
+impl CentreTravel {
+    /// A group whose centre starts at `start_mm` (c_0), full speed `full_step_mm` per step.
+    pub fn new(start_mm: (f64, f64), full_step_mm: f64) -> Self {
+        let mut centres_mm = VecDeque::with_capacity(CENTRE_WINDOW_STEPS + 1);
+        centres_mm.push_back(start_mm);
+        Self { full_step_mm, centres_mm }
+    }
+
+    /// S_t of the next step t, whose centre is `centre_mm` (≥ 0; may exceed 1 only if the
+    /// centroid outran full speed; 0 when full speed is 0).
+    pub fn step(&mut self, centre_mm: (f64, f64)) -> f64 {
+        let w = self.centres_mm.len();
+        let base = self.centres_mm.front().copied().unwrap_or(centre_mm);
+        if w == CENTRE_WINDOW_STEPS {
+            self.centres_mm.pop_front();
+        }
+        self.centres_mm.push_back(centre_mm);
+        let full_mm = self.full_step_mm * w as f64;
+        if full_mm > 0.0 { (centre_mm.0 - base.0).hypot(centre_mm.1 - base.1) / full_mm } else { 0.0 }
     }
 }
 
@@ -120,6 +166,35 @@ mod tests {
         // Two at 0 and one at π/2: mean vector (2/3, 1/3).
         let g = GroupState::of(&[at(0.0, 0.0, 0.0), at(0.0, 0.0, 0.0), at(0.0, 0.0, PI / 2.0)]).unwrap();
         assert!((g.alignment - (5f64).sqrt() / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_centre_travel_is_a_displacement_over_the_window_not_a_path() {
+        let w = CENTRE_WINDOW_STEPS;
+        // A centre that jumps 8 mm back and forth (t odd: at y = 8): S_t = 8 / (8 t) at odd
+        // t ≤ W (its base is still c_0), 0 at even t; from t = W + 1 the base c_{t−W} is where
+        // the centre is again.
+        let mut jitter = CentreTravel::new((0.0, 0.0), 8.0);
+        for t in 1..=3 * w {
+            let s = jitter.step((0.0, if t % 2 == 1 { 8.0 } else { 0.0 }));
+            let expected = if t % 2 == 1 && t <= w { 1.0 / t as f64 } else { 0.0 };
+            assert!((s - expected).abs() < 1e-12, "step {t}: {s} vs {expected}");
+        }
+        // Half speed straight on: 1/2 at every step, within the window and beyond it.
+        let mut travel = CentreTravel::new((10.0, 0.0), 8.0);
+        for t in 1..=2 * w {
+            assert!((travel.step((10.0 + 4.0 * t as f64, 0.0)) - 0.5).abs() < 1e-12);
+        }
+        // A circle of 50 steps at full speed: back at its start after W steps.
+        let r_mm = 8.0 * w as f64 / (2.0 * PI);
+        let mut circle = CentreTravel::new((r_mm, 0.0), 8.0);
+        let mut s = 0.0;
+        for t in 1..=w {
+            let a = 2.0 * PI * t as f64 / w as f64;
+            s = circle.step((r_mm * a.cos(), r_mm * a.sin()));
+        }
+        assert!(s < 1e-9, "{s}");
+        assert_eq!(CentreTravel::new((0.0, 0.0), 0.0).step((5.0, 0.0)), 0.0);
     }
 
     #[test]

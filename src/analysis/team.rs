@@ -9,9 +9,11 @@
 //! - the largest cluster (robots linked by chains of neighbours within a link distance) at
 //!   the end and its mean over the window;
 //! - the alignment (length of the mean unit heading) averaged over the window;
-//! - the centre's speed over the window: the mean distance the centroid moves in a step,
-//!   as a share of the distance full speed covers in one (1: the group moves as one body at
-//!   full speed straight ahead; near 0 for a group that stays, whatever its robots do);
+//! - the centre's speed over the window: [`CentreTravel`]'s S_t, the centroid's
+//!   displacement over the last 50 steps (5 s) as a share of the distance full speed covers
+//!   in them, averaged over the window's steps (1: the group moves as one body at full speed
+//!   straight ahead; near 0 for a group that stays, whatever its robots do, circling in
+//!   place included): the speed the flock's fitness rewards;
 //! - contacts: *robot contacts* are the times two bodies begin touching (a pair whose
 //!   centres are within two radii plus the simulator's contact gap,
 //!   [`CONTACT_MM`]), *wall contacts* the times a body begins touching the world (its
@@ -29,7 +31,7 @@
 //! [`coverage`]: super::coverage
 
 use super::coverage::{Coverage, FreeGrid, Reachable};
-use super::group::{DEFAULT_LINK_MM, GroupState, largest_cluster};
+use super::group::{CentreTravel, DEFAULT_LINK_MM, GroupState, largest_cluster};
 use super::{
     Aggregate, AnalysisError, AnalysisOptions, EpisodeMeasures, EpisodeMeter, GridInfo, Report, Setup, StartReport,
 };
@@ -89,7 +91,8 @@ pub struct GroupMeasures {
     pub largest_cluster_mean: f64,
     /// Mean alignment over the window, in [0, 1].
     pub alignment_mean: f64,
-    /// The centroid's mean speed over the window, a share of full speed (≥ 0).
+    /// The centre's mean speed over the window, a share of full speed (≥ 0): the mean of
+    /// [`CentreTravel`]'s S_t, its displacement over the last 50 steps.
     pub centre_speed: f64,
     /// Times two bodies began touching.
     pub robot_contacts: u64,
@@ -113,6 +116,8 @@ pub struct GroupMeter<'a> {
     radius_mm: f64,
     link_mm: f64,
     full_step_mm: f64,
+    /// The centre's travel, from the start's centre on (none before the first call).
+    travel: Option<CentreTravel>,
     /// The first step of the window.
     window_from: u64,
     coverage: Coverage<'a>,
@@ -126,7 +131,7 @@ pub struct GroupMeter<'a> {
     radius_max_mm: f64,
     cluster_sum: f64,
     alignment_sum: f64,
-    centre_path_mm: f64,
+    speed_sum: f64,
     /// Pairs (i < j) touching at the last step, sorted.
     touching_pairs: Vec<(usize, usize)>,
     touching_world: Vec<bool>,
@@ -154,6 +159,7 @@ impl<'a> GroupMeter<'a> {
             radius_mm: f64::from(radius_mm),
             link_mm: group.link_mm,
             full_step_mm: f64::from(max_speed) * UNIT_MM_PER_S * STEP_S,
+            travel: None,
             window_from: steps.saturating_sub(window) + 1,
             coverage: Coverage::new(grid, reachable, opts.coverage_mm),
             next_step: 0,
@@ -165,7 +171,7 @@ impl<'a> GroupMeter<'a> {
             radius_max_mm: 0.0,
             cluster_sum: 0.0,
             alignment_sum: 0.0,
-            centre_path_mm: 0.0,
+            speed_sum: 0.0,
             touching_pairs: Vec::new(),
             touching_world: Vec::new(),
             robot_contacts: 0,
@@ -209,16 +215,20 @@ impl<'a> GroupMeter<'a> {
         }
         self.touching_pairs = pairs;
         self.touching_world = world;
+        let speed = match &mut self.travel {
+            Some(travel) => travel.step(state.centre_mm),
+            None => {
+                self.travel = Some(CentreTravel::new(state.centre_mm, self.full_step_mm));
+                0.0
+            }
+        };
         if step >= self.window_from {
             self.window_steps += 1;
             self.radius_sum_mm += state.radius_mm;
             self.radius_max_mm = self.radius_max_mm.max(state.radius_mm);
             self.cluster_sum += largest_cluster(poses, self.link_mm) as f64;
             self.alignment_sum += state.alignment;
-            if let Some(before) = self.last {
-                let (a, b) = (before.centre_mm, state.centre_mm);
-                self.centre_path_mm += (b.0 - a.0).hypot(b.1 - a.1);
-            }
+            self.speed_sum += speed;
         }
         self.last = Some(state);
         self.last_poses.clear();
@@ -237,7 +247,7 @@ impl<'a> GroupMeter<'a> {
             largest_cluster_end: largest_cluster(&self.last_poses, self.link_mm),
             largest_cluster_mean: self.cluster_sum / n,
             alignment_mean: self.alignment_sum / n,
-            centre_speed: self.centre_path_mm / (n * self.full_step_mm),
+            centre_speed: self.speed_sum / n,
             robot_contacts: self.robot_contacts,
             wall_contacts: self.wall_contacts,
             team_coverage: self.coverage.share(),
@@ -545,10 +555,11 @@ mod tests {
         assert_eq!(g.largest_cluster_end, 3);
         assert!((g.largest_cluster_mean - 2.5).abs() < 1e-12);
         assert!((g.alignment_mean - 1.0 / 3.0).abs() < 1e-12, "{g:?}");
-        // The centroid moves 1895/3 → 600 → 500 along x in the window's two steps.
+        // The centroid starts at x = 500 and is at 600 at step 3, back at 500 at step 4: over
+        // the window's two steps S = 100 / (3 v Δt), then 0 (the displacement from the start,
+        // the window of 50 steps not yet full), however far it went in between.
         let full_step_mm = 10.0 * UNIT_MM_PER_S * STEP_S;
-        let moved_mm = (1895.0 / 3.0 - 600.0) + 100.0;
-        assert!((g.centre_speed - moved_mm / (2.0 * full_step_mm)).abs() < 1e-9, "{g:?}");
+        assert!((g.centre_speed - (100.0 / (3.0 * full_step_mm) + 0.0) / 2.0).abs() < 1e-9, "{g:?}");
         assert_eq!((g.robot_contacts, g.wall_contacts), (3, 1));
         assert!(g.team_coverage > 0.0 && g.team_covered_cells <= g.team_reachable_cells, "{g:?}");
         assert_eq!((g.team_reachable_cells, g.zone_visits), (reachable.count(), 4));

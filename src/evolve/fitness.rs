@@ -21,14 +21,17 @@
 //!   so that a group that starts together and stays together keeps its cohesion;
 //! - the share of robots alive A_t = (1/N) Σ_k a_k, and alive and clear of obstacles
 //!   Q_t = (1/N) Σ_k a_k (1 − i_k);
-//! - the centre's speed S_t = min(1, |c_t − c_{t−1}| / (v · Δt)), v the full speed (mm/s)
-//!   and Δt the step (0.1 s): 1 when the group's centre moves at full speed.
+//! - the centre's speed S_t = min(1, ‖c_t − c_{t−w}‖ / (w · v · Δt)), w = min(t, W) with
+//!   W = [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS) (5 s), v the full speed (mm/s) and Δt the step (0.1 s): 1
+//!   when the group's centre has travelled at full speed over the last w steps
+//!   ([`CentreTravel`], the speed `analyze` reports); robots circling in place move their
+//!   centroid back and forth, which earns nothing over W steps.
 //!
 //! Aggregation gains g_t = C_t · A_t, the flock g_t = C_t · S_t · Q_t; the fitness is
 //! F = (1/n) Σ_t g_t, n as [`Normalize`] says (with [`Normalize::Max`], an episode that
 //! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
 
-use crate::analysis::group::GroupState;
+use crate::analysis::group::{CentreTravel, GroupState};
 use crate::controller::Inputs;
 use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
 use crate::sim::Pose;
@@ -272,10 +275,8 @@ pub struct GroupFitness {
     experiment: Experiment,
     /// R_0, the start's group radius, mm.
     start_radius_mm: f64,
-    /// v · Δt: the distance of a step at full speed, mm.
-    full_step_mm: f64,
-    /// c_{t−1}.
-    centre_mm: (f64, f64),
+    /// The centre's travel: S_t.
+    travel: CentreTravel,
     sum: f64,
     steps: u64,
 }
@@ -288,40 +289,35 @@ impl GroupFitness {
         Self {
             experiment,
             start_radius_mm: g.map_or(0.0, |g| g.radius_mm),
-            full_step_mm,
-            centre_mm: g.map_or((0.0, 0.0), |g| g.centre_mm),
+            travel: CentreTravel::new(g.map_or((0.0, 0.0), |g| g.centre_mm), full_step_mm),
             sum: 0.0,
             steps: 0,
         }
     }
 
     /// The gain g_t of a step whose robots ended as `robots` (as many as the start had),
-    /// the group's centre having been at `previous_mm`; 0 for no robots.
-    pub fn gain(&self, robots: &[Member], previous_mm: (f64, f64)) -> (f64, (f64, f64)) {
+    /// the centre's travel taking the step; 0 for no robots.
+    fn gain(&mut self, robots: &[Member]) -> f64 {
         let poses: Vec<Pose> = robots.iter().map(|m| m.pose).collect();
         let Some(g) = GroupState::of(&poses) else {
-            return (0.0, previous_mm);
+            return 0.0;
         };
+        let speed = self.travel.step(g.centre_mm).min(1.0);
         let scale_mm = if self.experiment == Experiment::Flock { FLOCK_RADIUS_MM } else { self.start_radius_mm };
         let cohesion = if scale_mm > 0.0 { (1.0 - g.radius_mm / scale_mm).max(0.0) } else { 1.0 };
         let n = robots.len() as f64;
-        let gain = match self.experiment {
+        match self.experiment {
             Experiment::Flock => {
-                let moved = (g.centre_mm.0 - previous_mm.0).hypot(g.centre_mm.1 - previous_mm.1);
-                let speed = if self.full_step_mm > 0.0 { (moved / self.full_step_mm).min(1.0) } else { 0.0 };
                 let clear: f64 = robots.iter().filter(|m| m.alive).map(|m| 1.0 - m.i).sum();
                 cohesion * speed * clear / n
             }
             _ => cohesion * robots.iter().filter(|m| m.alive).count() as f64 / n,
-        };
-        (gain, g.centre_mm)
+        }
     }
 
     /// Add one step.
     pub fn step(&mut self, robots: &[Member]) {
-        let (gain, centre) = self.gain(robots, self.centre_mm);
-        self.sum += gain;
-        self.centre_mm = centre;
+        self.sum += self.gain(robots);
         self.steps += 1;
     }
 
@@ -445,6 +441,18 @@ mod tests {
         still.step(&[at(0.0, 0.0, true, 0.0), at(200.0, 0.0, true, 0.0)]);
         still.step(&[at(-700.0, 50.0, true, 0.0), at(700.0, 50.0, true, 0.0)]);
         assert_eq!(still.finish(Normalize::Taken, 2), 0.0);
+        // The speed is the centre's displacement over the last 50 steps: a centre that jumps
+        // a full step back and forth earns S_t = 1/t at odd t ≤ 50 and nothing after.
+        let mut jitter = GroupFitness::new(Experiment::Flock, &start, 8.0);
+        let mut expected = 0.0;
+        for t in 1..=200 {
+            let y_mm = if t % 2 == 1 { 8.0 } else { 0.0 };
+            jitter.step(&[at(0.0, y_mm, true, 0.0), at(200.0, y_mm, true, 0.0)]);
+            if t % 2 == 1 && t <= 50 {
+                expected += (1.0 - 100.0 / 600.0) / f64::from(t);
+            }
+        }
+        assert!((jitter.finish(Normalize::Taken, 200) - expected / 200.0).abs() < 1e-12);
         // A lone robot's share: its own forward speed |V_L + V_R| times (1 − i).
         let mut p = [0.0; 8];
         p[2] = 0.25;
