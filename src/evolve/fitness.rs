@@ -122,9 +122,11 @@ impl ExperimentDefaults {
         generations: 60,
     };
 
-    /// Flock: as aggregation, on 500 steps: the group must first agree on a way, then keep
-    /// it.
-    pub const FLOCK: Self = Self { steps: 500, ..Self::AGGREGATION };
+    /// Flock: as aggregation, on 1500 steps (150 s, half the 3000 steps its champions are
+    /// measured on: shorter episodes leave the bumps of a longer journey unseen), launched in
+    /// formation by `worlds/flock.world` (EXPERIMENTS.md: a team started facing every way
+    /// does not come to agree on one).
+    pub const FLOCK: Self = Self { steps: 1500, ..Self::AGGREGATION };
 }
 
 /// What the paper's "divided by the number of steps n" means.
