@@ -31,13 +31,15 @@ pub const MAX_PIXELS: usize = 1 << 22;
 /// a jump costs more than a few steps).
 const JUMP_PIXELS: u8 = 2;
 
-/// Where a ray first meets an obstacle.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PixelHit {
-    /// Distance from the ray's origin, mm (0 when it starts inside an obstacle).
-    pub distance_mm: f32,
-    /// Incidence cosine: |d · n| for the face's normal n; 1 when the ray starts inside.
-    pub cos: f32,
+/// Where a ray's walk starts: its pixel (row-major index), the distance along the ray to the
+/// next boundary between columns and between rows (mm), the distance between boundaries per
+/// axis (mm, ∞ along an axis the ray does not cross) and the index step across them.
+#[derive(Debug, Clone, Copy)]
+struct Start {
+    at: usize,
+    next: (f32, f32),
+    delta: (f32, f32),
+    step: (isize, isize),
 }
 
 /// The scene's pixels (see the module documentation).
@@ -91,84 +93,119 @@ impl Pixels {
         Some(Self { origin, cols, rows, clear })
     }
 
-    /// The first hit of each ray within `range_mm` (`None`: no hit before the range), for
-    /// sensors at `origins` with rays along the unit directions `dirs` (world frame, mm), or
-    /// `None` when some ray leaves the bitmap: then nothing is known.
-    #[inline]
-    pub fn cast<const SENSORS: usize, const RAYS: usize>(
+    /// The first hit of each ray within `range_mm`, for rays given as lanes: ray `l` starts at
+    /// (`ox[l]`, `oy[l]`) along the unit direction (`dx[l]`, `dy[l]`) (world frame, mm). A ray
+    /// that meets an obstacle before the range gets its distance in `dist[l]` (0 when it starts
+    /// inside one) and its incidence cosine in `cos[l]` (|d · n| for the face's normal n; 1
+    /// from inside); the others are left alone. Returns
+    /// whether any ray met one, or `None`, having changed nothing, when some ray leaves the
+    /// bitmap: then nothing is known.
+    ///
+    /// The rays go `W` at a time, each chunk's rays walked together, a pixel (or a jump) of
+    /// each at every turn, without a branch per ray, so that the compiler vectorises the walk
+    /// (`W` = 1 walks one ray at a time). Every ray meets the same pixels with the same
+    /// operations whatever `W`: the hits are the same bits. The slices must have the same
+    /// length, a multiple of `W`.
+    #[inline(always)]
+    pub fn cast_lanes<const W: usize>(
         &self,
-        origins: &[Vector; SENSORS],
-        dirs: &[[Vector; RAYS]; SENSORS],
+        (ox, oy): (&[f32], &[f32]),
+        (dx, dy): (&[f32], &[f32]),
         range_mm: f32,
-    ) -> Option<[[Option<PixelHit>; RAYS]; SENSORS]> {
-        let mut hits = [[None; RAYS]; SENSORS];
-        for ((&o, dirs), hits) in origins.iter().zip(dirs).zip(&mut hits) {
-            // Both ends of every ray a pixel inside the bitmap: then so is all of each ray (the
-            // bitmap is convex), and a walk never leaves it.
-            if !self.holds(o) {
-                return None;
-            }
-            for (&d, hit) in dirs.iter().zip(hits) {
-                if !self.holds(o + d * range_mm) {
-                    return None;
-                }
-                *hit = self.cast_one(o, d, range_mm);
-            }
+        (dist, cos): (&mut [f32], &mut [f32]),
+    ) -> Option<bool> {
+        // Both ends of every ray a pixel inside the bitmap: then so is all of each ray (the
+        // bitmap is convex), and a walk never leaves it.
+        let mut inside = true;
+        for l in 0..ox.len() {
+            let o = Vector::new(ox[l], oy[l]);
+            inside &= self.holds(o) & self.holds(o + Vector::new(dx[l], dy[l]) * range_mm);
         }
-        Some(hits)
-    }
-
-    /// Bounds on the distance from `p` to the nearest obstacle, mm (`None` outside the
-    /// bitmap): the nearest set pixel is `k` pixels from `p`'s in Chebyshev distance, so at
-    /// least `k − 1` pixels' width away along an axis and at most `k` along each.
-    #[inline]
-    pub fn distance_bounds_mm(&self, p: Vector) -> Option<(f32, f32)> {
-        if !self.holds(p) {
+        if !inside {
             return None;
         }
-        let q = (p - self.origin) / PIXEL_MM;
-        let k = f32::from(self.clear[q.y as i32 as usize * self.cols + q.x as i32 as usize]);
-        Some(((k - 1.0).max(0.0) * PIXEL_MM, k * PIXEL_MM * std::f32::consts::SQRT_2))
+        let mut seen = false;
+        let chunks = ox.as_chunks::<W>().0.iter().zip(oy.as_chunks::<W>().0);
+        let dirs = dx.as_chunks::<W>().0.iter().zip(dy.as_chunks::<W>().0);
+        let hits = dist.as_chunks_mut::<W>().0.iter_mut().zip(cos.as_chunks_mut::<W>().0);
+        for (((ox, oy), (dx, dy)), (dist, cos)) in chunks.zip(dirs).zip(hits) {
+            seen |= self.cast_chunk((ox, oy), (dx, dy), range_mm, (dist, cos));
+        }
+        Some(seen)
     }
 
-    /// Whether `p` (mm) lies at least a pixel inside the bitmap's edges.
-    #[inline]
-    fn holds(&self, p: Vector) -> bool {
-        let q = (p - self.origin) / PIXEL_MM;
-        q.x >= 1.0 && q.y >= 1.0 && q.x < (self.cols - 1) as f32 && q.y < (self.rows - 1) as f32
-    }
-
-    /// The first hit of the ray from `o` along `d` (unit) before `range_mm`; `o` and the ray's
-    /// end must lie inside the bitmap ([`Pixels::holds`]).
-    #[inline]
-    fn cast_one(&self, o: Vector, d: Vector, range_mm: f32) -> Option<PixelHit> {
-        // Per axis: the step between pixels (in the row-major index), and the distance along
-        // the ray between boundaries.
-        let axis = |dir: f32, stride: isize| -> (isize, f32) {
-            if dir > 0.0 {
-                (stride, PIXEL_MM / dir)
-            } else if dir < 0.0 {
-                (-stride, PIXEL_MM / -dir)
-            } else {
-                (0, f32::INFINITY)
+    /// [`Pixels::cast_lanes`] for one chunk of `W` rays, inside the bitmap: whether any met
+    /// an obstacle. Where each ray starts its walk is worked out for the whole chunk at once
+    /// (with selects only, so that it vectorises); then each ray walks on its own.
+    #[inline(always)]
+    fn cast_chunk<const W: usize>(
+        &self,
+        (ox, oy): (&[f32; W], &[f32; W]),
+        (dx, dy): (&[f32; W], &[f32; W]),
+        range_mm: f32,
+        (dist, cos): (&mut [f32; W], &mut [f32; W]),
+    ) -> bool {
+        let cols = self.cols as i32;
+        // Per lane and axis: the step between pixels (in the row-major index), the distance
+        // along the ray between boundaries, and from the start to the axis' first boundary.
+        let (mut step_x, mut step_y) = ([0i32; W], [0i32; W]);
+        let (mut delta_x, mut delta_y) = ([0f32; W], [0f32; W]);
+        let (mut next_x, mut next_y) = ([0f32; W], [0f32; W]);
+        let mut at = [0i32; W];
+        for l in 0..W {
+            let (px, py) = ((ox[l] - self.origin.x) / PIXEL_MM, (oy[l] - self.origin.y) / PIXEL_MM);
+            // The point is inside the bitmap, so positive: truncation is the floor, and through
+            // i32 it is one instruction (`f32::floor` is a library call).
+            let (col, row) = (px as i32, py as i32);
+            at[l] = row * cols + col;
+            // 2 / |d| is ∞ along an axis the ray does not move on (its step is 0).
+            (delta_x[l], delta_y[l]) = (PIXEL_MM / dx[l].abs(), PIXEL_MM / dy[l].abs());
+            let first = |pos: f32, cell: f32, dir: f32, delta: f32| {
+                let ahead = (cell + 1.0 - pos) * delta;
+                let behind = (pos - cell) * delta;
+                if dir > 0.0 {
+                    ahead
+                } else if dir < 0.0 {
+                    behind
+                } else {
+                    f32::INFINITY
+                }
+            };
+            next_x[l] = first(px, col as f32, dx[l], delta_x[l]);
+            next_y[l] = first(py, row as f32, dy[l], delta_y[l]);
+            let sign = |dir: f32| {
+                if dir > 0.0 {
+                    1
+                } else if dir < 0.0 {
+                    -1
+                } else {
+                    0
+                }
+            };
+            (step_x[l], step_y[l]) = (sign(dx[l]), sign(dy[l]) * cols);
+        }
+        let mut seen = false;
+        for l in 0..W {
+            let start = Start {
+                at: at[l] as usize,
+                next: (next_x[l], next_y[l]),
+                delta: (delta_x[l], delta_y[l]),
+                step: (step_x[l] as isize, step_y[l] as isize),
+            };
+            if let Some((distance_mm, incidence)) = self.walk(&start, Vector::new(dx[l], dy[l]), range_mm) {
+                (dist[l], cos[l]) = (distance_mm, incidence);
+                seen = true;
             }
-        };
-        let ((step_x, delta_x), (step_y, delta_y)) = (axis(d.x, 1), axis(d.y, self.cols as isize));
-        // Distance along the ray from its start (at `pos` in pixel units, in pixel `cell`) to
-        // the first boundary of the axis.
-        let first = |pos: f32, cell: f32, step: isize, delta: f32| match step.signum() {
-            1 => (cell + 1.0 - pos) * delta,
-            -1 => (pos - cell) * delta,
-            _ => f32::INFINITY,
-        };
-        // The ray's pixel at its start and the distances to its next boundaries.
-        let p = (o - self.origin) / PIXEL_MM;
-        // The point is inside the bitmap, so positive: truncation is the floor, and through
-        // i32 it is one instruction (`f32::floor` is a library call).
-        let (col, row) = (p.x as i32, p.y as i32);
-        let mut at = row as usize * self.cols + col as usize;
-        let mut next_x = first(p.x, col as f32, step_x, delta_x);
-        let mut next_y = first(p.y, row as f32, step_y, delta_y);
+        }
+        seen
+    }
+
+    /// The first hit (distance, mm, and incidence cosine) of the ray along `d` (unit) from
+    /// `start` before `range_mm`, walking pixel by pixel and jumping over free space.
+    #[inline(always)]
+    fn walk(&self, start: &Start, d: Vector, range_mm: f32) -> Option<(f32, f32)> {
+        let Start { mut at, next: (mut next_x, mut next_y), delta: (delta_x, delta_y), step: (step_x, step_y) } =
+            *start;
         // Boundaries per mm along the ray, per axis (1 / delta, for counting crossings).
         let (per_mm_x, per_mm_y) = (d.x.abs() / PIXEL_MM, d.y.abs() / PIXEL_MM);
         // `entered`: where the ray entered the current pixel, mm along it; `across_x`: whether
@@ -186,7 +223,7 @@ impl Pixels {
                     } else {
                         d.y.abs()
                     };
-                    return Some(PixelHit { distance_mm: entered, cos });
+                    return Some((entered, cos));
                 }
                 // Every pixel within `clear - 1` of this one is free: jump to where the ray
                 // leaves that square, `clear` boundaries on from here on one axis, and on the
@@ -240,6 +277,26 @@ impl Pixels {
             }
         }
     }
+
+    /// Bounds on the distance from `p` to the nearest obstacle, mm (`None` outside the
+    /// bitmap): the nearest set pixel is `k` pixels from `p`'s in Chebyshev distance, so at
+    /// least `k − 1` pixels' width away along an axis and at most `k` along each.
+    #[inline]
+    pub fn distance_bounds_mm(&self, p: Vector) -> Option<(f32, f32)> {
+        if !self.holds(p) {
+            return None;
+        }
+        let q = (p - self.origin) / PIXEL_MM;
+        let k = f32::from(self.clear[q.y as i32 as usize * self.cols + q.x as i32 as usize]);
+        Some(((k - 1.0).max(0.0) * PIXEL_MM, k * PIXEL_MM * std::f32::consts::SQRT_2))
+    }
+
+    /// Whether `p` (mm) lies at least a pixel inside the bitmap's edges.
+    #[inline]
+    fn holds(&self, p: Vector) -> bool {
+        let q = (p - self.origin) / PIXEL_MM;
+        q.x >= 1.0 && q.y >= 1.0 && q.x < (self.cols - 1) as f32 && q.y < (self.rows - 1) as f32
+    }
 }
 
 #[cfg(test)]
@@ -276,12 +333,23 @@ mod tests {
         Pixels::new(scene.obstacles(), -pad, Vector::new(w, h) + pad)
     }
 
+    /// Rays as lanes: (ox, oy, dx, dy).
+    type Lanes = [Vec<f32>; 4];
+
+    /// `rays` cast `W` at a time: each ray's hit (distance, cosine), `None` for no hit.
+    fn cast<const W: usize>(pixels: &Pixels, [ox, oy, dx, dy]: &Lanes, range: f32) -> Option<Vec<Option<(f32, f32)>>> {
+        let (mut dist, mut cos) = (vec![range; ox.len()], vec![0.0; ox.len()]);
+        pixels.cast_lanes::<W>((ox, oy), (dx, dy), range, (&mut dist, &mut cos))?;
+        Some(dist.iter().zip(&cos).map(|(&d, &c)| (d < range).then_some((d, c))).collect())
+    }
+
     #[test]
-    fn a_cast_meets_what_casting_against_every_box_meets() {
+    fn a_cast_meets_what_casting_against_every_box_meets_whatever_the_lanes() {
         let scene = Scene::new(&pixel_world(), 155.0);
         let pixels = pixels_of(&scene).expect("pixel boxes make a bitmap");
         let mut rng = rand::rngs::StdRng::seed_from_u64(4);
-        let (mut hits, mut inside) = (0, 0);
+        let range = 120.0;
+        let mut rays: Lanes = Default::default();
         for _ in 0..20_000 {
             let o = Vector::new(rng.random_range(-5.0..305.0), rng.random_range(-5.0..205.0));
             // One ray in ten along an axis (a heading of exactly 0 makes them).
@@ -289,7 +357,17 @@ mod tests {
             let axes = [Vector::X, Vector::Y, -Vector::X, -Vector::Y];
             let d =
                 if rng.random_range(0..10) == 0 { axes[rng.random_range(0..4)] } else { Vector::new(a.cos(), a.sin()) };
-            let range = 120.0;
+            for (lane, v) in rays.iter_mut().zip([o.x, o.y, d.x, d.y]) {
+                lane.push(v);
+            }
+        }
+        let got = cast::<1>(&pixels, &rays, range).expect("inside the bitmap");
+        // Walked together, each ray meets the same pixels: the same bits.
+        assert_eq!(cast::<8>(&pixels, &rays, range).as_ref(), Some(&got), "8 lanes");
+        assert_eq!(cast::<16>(&pixels, &rays, range).as_ref(), Some(&got), "16 lanes");
+        let (mut hits, mut inside) = (0, 0);
+        for (l, got) in got.into_iter().enumerate() {
+            let (o, d) = (Vector::new(rays[0][l], rays[1][l]), Vector::new(rays[2][l], rays[3][l]));
             let ray = parry2d::query::Ray::new(o, d);
             let want = scene
                 .obstacles()
@@ -297,18 +375,17 @@ mod tests {
                 .filter_map(|ob| ob.cast_ray(&ray, range))
                 .filter(|h| h.distance_mm < range)
                 .min_by(|a, b| a.distance_mm.total_cmp(&b.distance_mm));
-            let got = pixels.cast(&[o], &[[d]], range).expect("inside the bitmap")[0][0];
             match (want, got) {
                 (None, None) => {}
-                (Some(w), Some(g)) => {
+                (Some(w), Some((distance, cos))) => {
                     // The crossing distances round differently: across the face by a few
                     // 10⁻⁵ mm, which along a ray that grazes it (a small cosine) grows by 1 / cos.
-                    let cos = if w.distance_mm <= 0.0 { 1.0 } else { w.normal.dot(d).abs() };
-                    let error = (w.distance_mm - g.distance_mm).abs();
-                    assert!(error * cos < 1e-4 && error < 0.05, "{o:?} {d:?}: {w:?} vs {g:?}");
-                    assert!((cos - g.cos).abs() < 1e-6, "{o:?} {d:?}: {w:?} vs {g:?}");
+                    let want_cos = if w.distance_mm <= 0.0 { 1.0 } else { w.normal.dot(d).abs() };
+                    let error = (w.distance_mm - distance).abs();
+                    assert!(error * want_cos < 1e-4 && error < 0.05, "{o:?} {d:?}: {w:?} vs {got:?}");
+                    assert!((want_cos - cos).abs() < 1e-6, "{o:?} {d:?}: {w:?} vs {got:?}");
                     hits += 1;
-                    inside += usize::from(g.distance_mm == 0.0);
+                    inside += usize::from(distance == 0.0);
                 }
                 _ => panic!("{o:?} {d:?}: {want:?} vs {got:?}"),
             }
@@ -320,8 +397,12 @@ mod tests {
     fn only_boxes_on_the_lattice_make_a_bitmap_and_a_ray_off_it_says_so() {
         let mut w = pixel_world();
         let pixels = pixels_of(&Scene::new(&w, 155.0)).expect("a bitmap");
-        assert!(pixels.cast(&[Vector::new(-400.0, 10.0)], &[[Vector::X]], 120.0).is_none(), "starts off the bitmap");
-        assert!(pixels.cast(&[Vector::new(10.0, 10.0)], &[[-Vector::X]], 500.0).is_none(), "ends off the bitmap");
+        let ray = |o: Vector, d: Vector| [o.x, o.y, d.x, d.y].map(|v| vec![v]);
+        assert!(
+            cast::<1>(&pixels, &ray(Vector::new(-400.0, 10.0), Vector::X), 120.0).is_none(),
+            "starts off the bitmap"
+        );
+        assert!(cast::<1>(&pixels, &ray(Vector::new(10.0, 10.0), -Vector::X), 500.0).is_none(), "ends off the bitmap");
         w.cylinders.push(Cylinder { center: Point::new(100.0, 100.0), radius_mm: 10.0 });
         assert!(pixels_of(&Scene::new(&w, 155.0)).is_none(), "a post");
         w.cylinders.clear();

@@ -473,22 +473,11 @@ impl GeometricIr {
         origins: &[Vector; IR_COUNT],
         rays: &mut soa::Rays,
     ) -> Option<bool> {
-        let dirs = rays.dirs();
         let Some(pixels) = scene.pixels() else {
+            let dirs = rays.dirs();
             return self.fold_walked(scene.ray_grid()?, scene.obstacles(), centre_reach, origins, &dirs, rays);
         };
-        let hits = pixels.cast(origins, &dirs, self.curve.range_mm)?;
-        let mut seen = false;
-        for (s, hits) in hits.iter().enumerate() {
-            for (j, hit) in hits.iter().enumerate() {
-                if let Some(h) = hit {
-                    let l = s * RAYS + j;
-                    (rays.dist[l], rays.cos[l]) = (h.distance_mm, h.cos);
-                    seen = true;
-                }
-            }
-        }
-        Some(seen)
+        self.simd.cast(pixels, rays, self.curve.range_mm)
     }
 
     /// Fold the scene's obstacles that the rays meet, walked through `grid` (see `walk`), in

@@ -22,6 +22,7 @@ use super::soa::{self, Rays, Target};
 use super::{GeometricIr, Read};
 use crate::robot::ProximityRaw;
 use crate::sim::SimRng;
+use crate::sim::scene::pixels::Pixels;
 
 /// An instruction set the IR read can run on (see the module documentation). Every level
 /// gives the same readings, bit for bit; only the speed differs.
@@ -137,6 +138,23 @@ impl SimdLevel {
         }
     }
 
+    /// Cast `rays` through `pixels` (see `Pixels::cast_lanes`), a chunk of lanes at a time as
+    /// wide as the level's vectors.
+    #[inline]
+    pub(super) fn cast(self, pixels: &Pixels, rays: &mut Rays, range_mm: f32) -> Option<bool> {
+        match self.0 {
+            Level::Scalar => soa::cast::<SCALAR_LANES>(pixels, rays, range_mm),
+            #[cfg(target_arch = "x86_64")]
+            Level::Sse2 => soa::cast::<4>(pixels, rays, range_mm),
+            // SAFETY: as in `fold`.
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx2 => unsafe { x86::cast_avx2(pixels, rays, range_mm) },
+            // SAFETY: as in `fold`.
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx512 => unsafe { x86::cast_avx512(pixels, rays, range_mm) },
+        }
+    }
+
     /// `m`'s read (see `GeometricIr::read`) at this level.
     #[inline(always)]
     pub(super) fn read(self, m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
@@ -166,7 +184,7 @@ impl Default for SimdLevel {
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::soa::{self, Rays, Target};
-    use super::{GeometricIr, ProximityRaw, Read, SimRng};
+    use super::{GeometricIr, Pixels, ProximityRaw, Read, SimRng};
 
     #[target_feature(enable = "avx2")]
     pub(super) fn fold_avx2(rays: &mut Rays, t: &Target, mask: u64) {
@@ -176,6 +194,16 @@ mod x86 {
     #[target_feature(enable = "avx512f")]
     pub(super) fn fold_avx512(rays: &mut Rays, t: &Target, mask: u64) {
         soa::fold::<16>(rays, t, mask);
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn cast_avx2(pixels: &Pixels, rays: &mut Rays, range_mm: f32) -> Option<bool> {
+        soa::cast::<8>(pixels, rays, range_mm)
+    }
+
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn cast_avx512(pixels: &Pixels, rays: &mut Rays, range_mm: f32) -> Option<bool> {
+        soa::cast::<16>(pixels, rays, range_mm)
     }
 
     #[target_feature(enable = "avx2")]

@@ -15,6 +15,7 @@ use parry2d::math::Vector;
 
 use super::RAYS;
 use crate::robot::IR_COUNT;
+use crate::sim::scene::pixels::Pixels;
 
 /// Lanes in use: one per ray.
 pub(super) const LANES: usize = IR_COUNT * RAYS;
@@ -62,6 +63,15 @@ impl Rays {
     pub(super) fn dirs(&self) -> [[Vector; RAYS]; IR_COUNT] {
         std::array::from_fn(|s| std::array::from_fn(|j| Vector::new(self.dx[s * RAYS + j], self.dy[s * RAYS + j])))
     }
+}
+
+/// Cast the rays through `pixels`, `W` lanes at a time (see `Pixels::cast_lanes`): the lanes
+/// in use, rounded up to whole chunks.
+#[inline(always)]
+pub(super) fn cast<const W: usize>(pixels: &Pixels, rays: &mut Rays, range_mm: f32) -> Option<bool> {
+    let n = LANES.next_multiple_of(W);
+    let Rays { ox, oy, dx, dy, dist, cos } = rays;
+    pixels.cast_lanes::<W>((&ox[..n], &oy[..n]), (&dx[..n], &dy[..n]), range_mm, (&mut dist[..n], &mut cos[..n]))
 }
 
 /// One obstacle as the lanes see it (see [`crate::sim::scene::Obstacle`]).
