@@ -253,9 +253,11 @@ pub struct Scene {
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     /// The same for [`Scene::clearance_mm`]: of each cell's list, only the obstacles that can
-    /// be the nearest to a point of the cell (see [`nearest_lists`]).
+    /// be the nearest to a point of the cell, nearest first, each with a lower bound on its
+    /// distance from any point of the cell, mm (see [`nearest_lists`]).
     nearest_start: Vec<u32>,
     nearest_items: Vec<u32>,
+    nearest_low_mm: Vec<f32>,
     /// The fine grid for walking rays, when some cell is [`CROWDED`] and the scene has no
     /// `pixels`.
     ray_grid: Option<RayGrid>,
@@ -323,7 +325,7 @@ impl Scene {
             *at += 1;
         }
         let inv_cell_mm = 1.0 / cell_mm;
-        let (nearest_start, nearest_items) =
+        let (nearest_start, nearest_items, nearest_low_mm) =
             nearest_lists(&obstacles, (&cell_start, &cell_items), cols, cell_mm, reach_mm + 2.0 * half_diagonal);
         let crowded = cell_start.windows(2).any(|w| (w[1] - w[0]) as usize > CROWDED);
         let mut scene = Self {
@@ -338,6 +340,7 @@ impl Scene {
             cell_items,
             nearest_start,
             nearest_items,
+            nearest_low_mm,
             ray_grid: None,
             pixels: None,
         };
@@ -399,7 +402,8 @@ impl Scene {
     }
 
     /// The grid's size: (cells, entries over all the cells' lists). Its memory is at most
-    /// 8 bytes for each (the lists and their shorter copies for [`Scene::clearance_mm`]),
+    /// 12 bytes for each (the lists and their shorter copies for [`Scene::clearance_mm`], with
+    /// a bound each),
     /// which the [world limits](crate::world::limits) keep bounded.
     pub fn grid_len(&self) -> (usize, usize) {
         (self.cols * self.rows, self.cell_items.len())
@@ -433,8 +437,10 @@ impl Scene {
     /// Distance from `p` to the nearest obstacle within reach, mm (`reach_mm` if none is).
     ///
     /// An obstacle whose bounding disc lies farther than the nearest found so far (by a
-    /// margin far above f32 rounding) is not measured: its distance could not be smaller, and
-    /// the minimum, whatever the order, is the same number.
+    /// margin far above f32 rounding) is not measured, nor, inside the grid, are those of the
+    /// cell's list after the first that is certainly farther (the list is sorted by a lower
+    /// bound on the distance): their distance could not be smaller, and the minimum, whatever
+    /// the order, is the same number.
     pub fn clearance_mm(&self, p: Vector) -> f32 {
         let mut best = self.reach_mm;
         // With pixels, the nearest obstacle is nearer than their upper bound: starting there
@@ -445,27 +451,32 @@ impl Scene {
             }
             best = best.min(hi_mm + CLEARANCE_MARGIN_MM);
         }
-        for &i in self.nearest_candidates(p) {
+        let measure = |best: f32, i: u32| {
             let o = &self.obstacles[i as usize];
             let beyond = best + o.bound_mm + CLEARANCE_MARGIN_MM;
-            if (o.center - p).length_squared() < beyond * beyond {
-                best = best.min(o.distance_mm(p));
+            if (o.center - p).length_squared() < beyond * beyond { best.min(o.distance_mm(p)) } else { best }
+        };
+        // Outside the grid, the border cell's whole list (the short one holds for the points
+        // of the cell only).
+        let Some(c) = self.cell_inside(p) else {
+            return self.near(p).iter().fold(best, |best, &i| measure(best, i));
+        };
+        let (from, to) = (self.nearest_start[c] as usize, self.nearest_start[c + 1] as usize);
+        for (&i, &low_mm) in self.nearest_items[from..to].iter().zip(&self.nearest_low_mm[from..to]) {
+            if low_mm > best {
+                break;
             }
+            best = measure(best, i);
         }
         best
     }
 
-    /// The obstacles [`Scene::clearance_mm`] measures at `p`: inside the grid, those of its
-    /// cell's list that can be the nearest to a point of the cell; outside, the border cell's
-    /// whole list (the short one holds for the points of the cell only).
+    /// The cell of `p` when it lies inside the grid.
     #[inline]
-    fn nearest_candidates(&self, p: Vector) -> &[u32] {
+    fn cell_inside(&self, p: Vector) -> Option<usize> {
         let (x, y) = (p.x * self.inv_cell_mm, p.y * self.inv_cell_mm);
-        if !(x >= 0.0 && y >= 0.0 && x < self.cols as f32 && y < self.rows as f32) {
-            return self.near(p);
-        }
-        let c = cell_of(y, self.rows) * self.cols + cell_of(x, self.cols);
-        &self.nearest_items[self.nearest_start[c] as usize..self.nearest_start[c + 1] as usize]
+        (x >= 0.0 && y >= 0.0 && x < self.cols as f32 && y < self.rows as f32)
+            .then(|| cell_of(y, self.rows) * self.cols + cell_of(x, self.cols))
     }
 
     /// The nearest hit of a ray (unit direction, origin within reach of the grid) within
@@ -485,33 +496,40 @@ impl Scene {
 }
 
 /// Of each cell's list (`lists`: starts and items, as [`Scene`] holds them, `cols` cells a
-/// row of side `cell_mm`), the obstacles that can be the nearest to a point of the cell, in
-/// the list's order: with `n` the distance from the cell's centre to the nearest obstacle of
-/// its list, every point `p` of the cell (within half a diagonal `h` of the centre) has an
-/// obstacle within `n + h`, so its nearest lies within `n + 2h` of the centre (with a margin
-/// far above f32 rounding). Once `n + 2h` reaches `all_mm` (the reach plus a diagonal, past
-/// which no point of the cell looks), the whole list is kept.
+/// row of side `cell_mm`), the obstacles that can be the nearest to a point of the cell,
+/// nearest the cell's centre first: with `n` the distance from the cell's centre to the
+/// nearest obstacle of its list, every point `p` of the cell (within half a diagonal `h` of
+/// the centre) has an obstacle within `n + h`, so its nearest lies within `n + 2h` of the
+/// centre (with a margin far above f32 rounding). Once `n + 2h` reaches `all_mm` (the reach
+/// plus a diagonal, past which no point of the cell looks), the whole list is kept. With each
+/// obstacle, a lower bound on its distance from any point of the cell: its distance from the
+/// centre less `h` and the margin (a distance changes by no more than the point moves).
 fn nearest_lists(
     obstacles: &[Obstacle],
     lists: (&[u32], &[u32]),
     cols: usize,
     cell_mm: f32,
     all_mm: f32,
-) -> (Vec<u32>, Vec<u32>) {
+) -> (Vec<u32>, Vec<u32>, Vec<f32>) {
     let (cell_start, cell_items) = lists;
     let diagonal = cell_mm * std::f32::consts::SQRT_2;
     let mut start = Vec::with_capacity(cell_start.len());
-    let mut items = Vec::new();
+    let (mut items, mut lows) = (Vec::new(), Vec::new());
     start.push(0);
     for (c, w) in cell_start.windows(2).enumerate() {
         let list = &cell_items[w[0] as usize..w[1] as usize];
         let centre = Vector::new(((c % cols) as f32 + 0.5) * cell_mm, ((c / cols) as f32 + 0.5) * cell_mm);
-        let distance = |i: &u32| obstacles[*i as usize].distance_mm(centre);
-        let keep = list.iter().map(distance).fold(f32::INFINITY, f32::min) + diagonal + CLEARANCE_MARGIN_MM;
-        items.extend(list.iter().filter(|i| keep >= all_mm || distance(i) <= keep));
+        let mut near: Vec<(f32, u32)> = list.iter().map(|&i| (obstacles[i as usize].distance_mm(centre), i)).collect();
+        let keep = near.iter().map(|n| n.0).fold(f32::INFINITY, f32::min) + diagonal + CLEARANCE_MARGIN_MM;
+        near.retain(|n| keep >= all_mm || n.0 <= keep);
+        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (distance_mm, i) in near {
+            items.push(i);
+            lows.push(distance_mm - 0.5 * diagonal - CLEARANCE_MARGIN_MM);
+        }
         start.push(items.len() as u32);
     }
-    (start, items)
+    (start, items, lows)
 }
 
 /// The cell of a coordinate `v` (in cells) along an axis of `n` cells: float-to-int casts
