@@ -232,8 +232,17 @@ impl Pixels {
                 // pixel is the ray's).
                 let beyond = f32::from(clear - 1);
                 let (jump_x, jump_y) = (next_x + beyond * delta_x, next_y + beyond * delta_y);
+                // (`x` below `beyond` is a whole number of crossings less than `clear - 1`; at
+                // or above it, `clear - 1`: the same as truncating and taking the least.)
                 let crossed = |jump: f32, next: f32, per_mm: f32| {
-                    if jump < next { 0 } else { (((jump - next) * per_mm) as i32 + 1).min(i32::from(clear) - 1) }
+                    let x = (jump - next) * per_mm;
+                    if jump < next {
+                        0
+                    } else if x < beyond {
+                        x as u8 as i32 + 1
+                    } else {
+                        i32::from(clear) - 1
+                    }
                 };
                 if jump_x < jump_y {
                     if jump_x >= range_mm {
