@@ -11,11 +11,11 @@
 #   setting is KIND:ZONES:SIGMA, e.g. elman:6:0.75: the network kind, the world's zones (6:
 #   the shipped world; 2: the world with its first two zones only) and the mutation noise.
 #   Its runs are sweep-KIND-zZONES-sSIGMA-SEED.
-# - `heldout` evolves KINDS (default "elman feedforward") on the held-out seeds (SEEDS,
+# - `heldout` evolves KINDS (default "elman ctrnn feedforward") on the held-out seeds (SEEDS,
 #   default 301..310), never used while choosing, at the defaults (the mutation noise is
 #   the network kind's default, see docs/evolution.md).
 # Extra evolve flags: EVOLVE_ARGS. Every run uses one thread (THREADS) and takes about a
-# minute on a quiet machine; the whole (74 runs) about an hour and a quarter.
+# minute on a quiet machine; the whole (90 runs) about an hour and a half.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/memory}"
@@ -35,7 +35,7 @@ one() { # WORLD KIND SEED NAME [FLAGS...]: evolve, then analyze from every start
   "$bin" analyze "$w" "$dir/best.net" --steps 3000 --json > "$dir/analyze.json"
 }
 sweep="${SWEEP:-elman:2:1.5 elman:2:0.75 ctrnn:2:0.75 elman:6:1.5 elman:6:1.0 elman:6:0.75 elman:6:0.5 ctrnn:6:0.75
-  feedforward:6:1.5}"
+  ctrnn:6:1.0 feedforward:6:1.5}"
 for phase in ${PHASES:-sweep heldout}; do
   if [ "$phase" = sweep ]; then
     for setting in $sweep; do
@@ -51,7 +51,7 @@ for phase in ${PHASES:-sweep heldout}; do
     done
   else
     for seed in ${SEEDS:-301 302 303 304 305 306 307 308 309 310}; do
-      for kind in ${KINDS:-elman feedforward}; do one "$world" "$kind" "$seed" "$kind-$seed"; done
+      for kind in ${KINDS:-elman ctrnn feedforward}; do one "$world" "$kind" "$seed" "$kind-$seed"; done
     done
   fi
 done
