@@ -291,7 +291,7 @@ pub struct GroupFitness {
     experiment: Experiment,
     /// R_0, the start's group radius, mm.
     start_radius_mm: f64,
-    /// The centre's travel: S_t.
+    /// The centre's travel: S_t, stepped by the flock only (aggregation does not use it).
     travel: CentreTravel,
     sum: f64,
     steps: u64,
@@ -318,12 +318,12 @@ impl GroupFitness {
         let Some(g) = GroupState::of(&poses) else {
             return 0.0;
         };
-        let speed = self.travel.step(g.centre_mm).min(1.0);
         let scale_mm = if self.experiment == Experiment::Flock { FLOCK_RADIUS_MM } else { self.start_radius_mm };
         let cohesion = if scale_mm > 0.0 { (1.0 - g.radius_mm / scale_mm).max(0.0) } else { 1.0 };
         let n = robots.len() as f64;
         match self.experiment {
             Experiment::Flock => {
+                let speed = self.travel.step(g.centre_mm).min(1.0);
                 let clear: f64 = robots.iter().filter(|m| m.alive).map(|m| 1.0 - m.i).sum();
                 cohesion * speed * clear / n
             }
