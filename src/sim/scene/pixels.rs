@@ -93,19 +93,20 @@ impl Pixels {
         Some(Self { origin, cols, rows, clear })
     }
 
-    /// The first hit of each ray within `range_mm`, for rays given as lanes: ray `l` starts at
-    /// (`ox[l]`, `oy[l]`) along the unit direction (`dx[l]`, `dy[l]`) (world frame, mm). A ray
-    /// that meets an obstacle before the range gets its distance in `dist[l]` (0 when it starts
-    /// inside one) and its incidence cosine in `cos[l]` (|d · n| for the face's normal n; 1
-    /// from inside); the others are left alone. Returns
-    /// whether any ray met one, or `None`, having changed nothing, when some ray leaves the
-    /// bitmap: then nothing is known.
+    /// The first hit of each of the first `live` rays within `range_mm`, for rays given as
+    /// lanes: ray `l` starts at (`ox[l]`, `oy[l]`) along the unit direction (`dx[l]`, `dy[l]`)
+    /// (world frame, mm). A ray that meets an obstacle before the range gets its distance in
+    /// `dist[l]` (0 when it starts inside one) and its incidence cosine in `cos[l]` (|d · n|
+    /// for the face's normal n; 1 from inside); the others are left alone, as are the lanes
+    /// from `live` on (padding that only fills the last chunk). Returns whether any ray met
+    /// one, or `None`, having changed nothing, when some ray leaves the bitmap: then nothing
+    /// is known.
     ///
-    /// The rays go `W` at a time, each chunk's rays walked together, a pixel (or a jump) of
-    /// each at every turn, without a branch per ray, so that the compiler vectorises the walk
-    /// (`W` = 1 walks one ray at a time). Every ray meets the same pixels with the same
-    /// operations whatever `W`: the hits are the same bits. The slices must have the same
-    /// length, a multiple of `W`.
+    /// The rays go `W` at a time: where each ray starts its walk is worked out for a chunk at
+    /// once (so that it vectorises), then each ray walks on its own (`W` = 1 does all one ray
+    /// at a time). Every ray meets the same pixels with the same operations whatever `W`: the
+    /// hits are the same bits. The slices must have the same length, a multiple of `W`, and
+    /// `live` at most that length.
     #[inline(always)]
     pub fn cast_lanes<const W: usize>(
         &self,
@@ -113,11 +114,12 @@ impl Pixels {
         (dx, dy): (&[f32], &[f32]),
         range_mm: f32,
         (dist, cos): (&mut [f32], &mut [f32]),
+        live: usize,
     ) -> Option<bool> {
         // Both ends of every ray a pixel inside the bitmap: then so is all of each ray (the
         // bitmap is convex), and a walk never leaves it.
         let mut inside = true;
-        for l in 0..ox.len() {
+        for l in 0..live {
             let o = Vector::new(ox[l], oy[l]);
             inside &= self.holds(o) & self.holds(o + Vector::new(dx[l], dy[l]) * range_mm);
         }
@@ -128,15 +130,17 @@ impl Pixels {
         let chunks = ox.as_chunks::<W>().0.iter().zip(oy.as_chunks::<W>().0);
         let dirs = dx.as_chunks::<W>().0.iter().zip(dy.as_chunks::<W>().0);
         let hits = dist.as_chunks_mut::<W>().0.iter_mut().zip(cos.as_chunks_mut::<W>().0);
-        for (((ox, oy), (dx, dy)), (dist, cos)) in chunks.zip(dirs).zip(hits) {
-            seen |= self.cast_chunk((ox, oy), (dx, dy), range_mm, (dist, cos));
+        for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.zip(dirs).zip(hits).enumerate() {
+            let live = live.saturating_sub(k * W).min(W);
+            seen |= self.cast_chunk((ox, oy), (dx, dy), range_mm, (dist, cos), live);
         }
         Some(seen)
     }
 
-    /// [`Pixels::cast_lanes`] for one chunk of `W` rays, inside the bitmap: whether any met
-    /// an obstacle. Where each ray starts its walk is worked out for the whole chunk at once
-    /// (with selects only, so that it vectorises); then each ray walks on its own.
+    /// [`Pixels::cast_lanes`] for one chunk of `W` rays, inside the bitmap, of which the first
+    /// `live` are walked: whether any met an obstacle. Where each ray starts its walk is
+    /// worked out for the whole chunk at once (with selects only, so that it vectorises); then
+    /// each ray walks on its own.
     #[inline(always)]
     fn cast_chunk<const W: usize>(
         &self,
@@ -144,6 +148,7 @@ impl Pixels {
         (dx, dy): (&[f32; W], &[f32; W]),
         range_mm: f32,
         (dist, cos): (&mut [f32; W], &mut [f32; W]),
+        live: usize,
     ) -> bool {
         let cols = self.cols as i32;
         // Per lane and axis: the step between pixels (in the row-major index), the distance
@@ -185,7 +190,7 @@ impl Pixels {
             (step_x[l], step_y[l]) = (sign(dx[l]), sign(dy[l]) * cols);
         }
         let mut seen = false;
-        for l in 0..W {
+        for l in 0..live {
             let start = Start {
                 at: at[l] as usize,
                 next: (next_x[l], next_y[l]),
@@ -348,7 +353,7 @@ mod tests {
     /// `rays` cast `W` at a time: each ray's hit (distance, cosine), `None` for no hit.
     fn cast<const W: usize>(pixels: &Pixels, [ox, oy, dx, dy]: &Lanes, range: f32) -> Option<Vec<Option<(f32, f32)>>> {
         let (mut dist, mut cos) = (vec![range; ox.len()], vec![0.0; ox.len()]);
-        pixels.cast_lanes::<W>((ox, oy), (dx, dy), range, (&mut dist, &mut cos))?;
+        pixels.cast_lanes::<W>((ox, oy), (dx, dy), range, (&mut dist, &mut cos), ox.len())?;
         Some(dist.iter().zip(&cos).map(|(&d, &c)| (d < range).then_some((d, c))).collect())
     }
 
@@ -371,7 +376,7 @@ mod tests {
             }
         }
         let got = cast::<1>(&pixels, &rays, range).expect("inside the bitmap");
-        // Walked together, each ray meets the same pixels: the same bits.
+        // Set up a chunk at a time, each ray meets the same pixels: the same bits.
         assert_eq!(cast::<8>(&pixels, &rays, range).as_ref(), Some(&got), "8 lanes");
         assert_eq!(cast::<16>(&pixels, &rays, range).as_ref(), Some(&got), "16 lanes");
         let (mut hits, mut inside) = (0, 0);
@@ -412,6 +417,14 @@ mod tests {
             "starts off the bitmap"
         );
         assert!(cast::<1>(&pixels, &ray(Vector::new(10.0, 10.0), -Vector::X), 500.0).is_none(), "ends off the bitmap");
+        // Padding past the live lanes is neither checked nor walked: a padding ray off the
+        // bitmap spoils nothing, and its lane keeps what it held.
+        let (o, d) = (Vector::new(10.0, 10.0), -Vector::X);
+        let (ox, oy, dx, dy) = ([o.x, -400.0], [o.y, 10.0], [d.x, 1.0], [d.y, 0.0]);
+        let (mut dist, mut cos) = ([120.0; 2], [0.0; 2]);
+        assert_eq!(pixels.cast_lanes::<2>((&ox, &oy), (&dx, &dy), 120.0, (&mut dist, &mut cos), 1), Some(true));
+        let alone = cast::<1>(&pixels, &ray(o, d), 120.0).expect("inside the bitmap");
+        assert_eq!((Some((dist[0], cos[0])), dist[1], cos[1]), (alone[0], 120.0, 0.0));
         w.cylinders.push(Cylinder { center: Point::new(100.0, 100.0), radius_mm: 10.0 });
         assert!(pixels_of(&Scene::new(&w, 155.0)).is_none(), "a post");
         w.cylinders.clear();

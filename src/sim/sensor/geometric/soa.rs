@@ -66,12 +66,12 @@ impl Rays {
 }
 
 /// Cast the rays through `pixels`, `W` lanes at a time (see `Pixels::cast_lanes`): the lanes
-/// in use, rounded up to whole chunks.
+/// in use, rounded up to whole chunks, whose padding is neither checked nor walked.
 #[inline(always)]
 pub(super) fn cast<const W: usize>(pixels: &Pixels, rays: &mut Rays, range_mm: f32) -> Option<bool> {
     let n = LANES.next_multiple_of(W);
     let Rays { ox, oy, dx, dy, dist, cos } = rays;
-    pixels.cast_lanes::<W>((&ox[..n], &oy[..n]), (&dx[..n], &dy[..n]), range_mm, (&mut dist[..n], &mut cos[..n]))
+    pixels.cast_lanes::<W>((&ox[..n], &oy[..n]), (&dx[..n], &dy[..n]), range_mm, (&mut dist[..n], &mut cos[..n]), LANES)
 }
 
 /// One obstacle as the lanes see it (see [`crate::sim::scene::Obstacle`]).
