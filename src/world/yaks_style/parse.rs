@@ -217,11 +217,7 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
     if spec.keyword == "arena" {
         // Counted even when its fields are bad, so a broken arena is not also "missing".
         if let Some(first) = *ctx.arena_at {
-            ctx.errors.push(
-                keyword
-                    .error("a second `arena` statement")
-                    .with_help(format!("a world has exactly one arena; the first is on line {first}")),
-            );
+            ctx.errors.push(second_statement(keyword, first, Some("a world has exactly one arena")));
             return;
         }
         *ctx.arena_at = Some(line_no);
@@ -295,12 +291,7 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         }
         "robot-lamp" => {
             if let Some(first) = &places.robot_lamp {
-                let line = first.line;
-                ctx.errors.push(
-                    keyword
-                        .error("a second `robot-lamp` statement")
-                        .with_help(format!("every robot carries the same lamp; the first is on line {line}")),
-                );
+                ctx.errors.push(second_statement(keyword, first.line, Some("every robot carries the same lamp")));
             } else if positive(0, "the lamp intensity", ctx.errors) & positive(1, "the lamp range", ctx.errors) {
                 world.robot_lamp = Some(RobotLamp { intensity: v(0), range_mm: v(1) });
                 places.robot_lamp = Some(placed);
@@ -318,9 +309,7 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         }
         "scatter" => {
             if let Some((_, line)) = &places.scatter {
-                ctx.errors.push(
-                    keyword.error("a second `scatter` statement").with_help(format!("the first is on line {line}")),
-                );
+                ctx.errors.push(second_statement(keyword, *line, None));
             } else if positive(0, "the scatter radius", ctx.errors) {
                 world.scatter_mm = Some(v(0));
                 places.scatter = Some((placed, line_no));
@@ -328,6 +317,16 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         }
         _ => unreachable!("every keyword in SPECS is handled"),
     }
+}
+
+/// The error for a statement a world may hold once, met again (`keyword` the second's), the
+/// first on `first_line`; `why` says why there is only one, where that is not plain.
+fn second_statement(keyword: &Token, first_line: usize, why: Option<&str>) -> Diagnostic {
+    let first = format!("the first is on line {first_line}");
+    keyword.error(format!("a second `{}` statement", keyword.raw)).with_help(match why {
+        Some(why) => format!("{why}; {first}"),
+        None => first,
+    })
 }
 
 fn span(first: &Num, last: &Num) -> usize {
@@ -365,7 +364,7 @@ fn name_statement(
         return;
     }
     if let Some(line) = *ctx.name_at {
-        ctx.errors.push(keyword.error("a second `name` statement").with_help(format!("the first is on line {line}")));
+        ctx.errors.push(second_statement(keyword, line, None));
         return;
     }
     *ctx.name_at = Some(line_no);
@@ -406,8 +405,7 @@ fn experiment_statement(
         return;
     }
     if let Some(line) = ctx.places.experiment_at {
-        ctx.errors
-            .push(keyword.error("a second `experiment` statement").with_help(format!("the first is on line {line}")));
+        ctx.errors.push(second_statement(keyword, line, None));
         return;
     }
     ctx.places.experiment_at = Some(line_no);
