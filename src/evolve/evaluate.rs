@@ -1,9 +1,9 @@
 //! Evaluating one genome: build its network, run episodes in the simulator, score them.
 
-use super::fitness::{Experiment, Fitness, GroupFitness, Member, Normalize, sensor_term};
+use super::fitness::{Experiment, Fitness, GroupFitness, Member, Normalize, sensor_term_raw};
 use super::limits::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
 use crate::controller::{Inputs, NetController, Network, NetworkError, NetworkKind};
-use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S, normalise};
+use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
 use crate::sim::sensor::SensorModel;
@@ -210,11 +210,8 @@ impl Evaluator<'_> {
                         group.step(&members);
                     }
                     step = r.step;
-                    members[i] = Member {
-                        pose: r.pose,
-                        alive: members[i].alive && !r.hit,
-                        i: sensor_term(&normalise(&r.proximity)),
-                    };
+                    members[i] =
+                        Member { pose: r.pose, alive: members[i].alive && !r.hit, i: sensor_term_raw(&r.proximity) };
                 } else {
                     fitness[i].step_raw_units(&r.proximity, r.units, max_speed);
                 }

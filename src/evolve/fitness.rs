@@ -219,12 +219,9 @@ impl Fitness {
     }
 
     /// [`Fitness::step_units`] given the raw readings (what [`crate::robot::normalise`] turns into the
-    /// controller's): the same sums with one division instead of eight, since the most
-    /// active sensor is the normalised largest raw value (a division by a positive
-    /// constant keeps the order of its operands).
+    /// controller's): the same sums with one division instead of eight ([`sensor_term_raw`]).
     pub fn step_raw_units(&mut self, raw: &ProximityRaw, units: (i32, i32), max_speed: i32) {
-        let most = raw.iter().copied().max().unwrap_or(0);
-        let i = f64::from(f32::from(most.min(IR_RAW_MAX)) / f32::from(IR_RAW_MAX));
+        let i = sensor_term_raw(raw);
         let full = 2.0 * f64::from(max_speed);
         self.sum += Self::gain_of_most_active(self.experiment, i, f64::from(units.0) / full, f64::from(units.1) / full);
         self.steps += 1;
@@ -258,6 +255,14 @@ impl Fitness {
 /// The sensor term `i` of a step: the most active proximity sensor, in [0, 1].
 pub fn sensor_term(proximity: &Proximity) -> f64 {
     f64::from(proximity.iter().copied().fold(0.0f32, f32::max))
+}
+
+/// [`sensor_term`] of the readings [`crate::robot::normalise`] makes of `raw`, the same
+/// number from one division instead of eight: the most active sensor is the normalised
+/// largest raw value (a division by a positive constant keeps the order of its operands).
+pub fn sensor_term_raw(raw: &ProximityRaw) -> f64 {
+    let most = raw.iter().copied().max().unwrap_or(0);
+    f64::from(f32::from(most.min(IR_RAW_MAX)) / f32::from(IR_RAW_MAX))
 }
 
 /// The average of `sum` over the n of `normalize`.
