@@ -71,7 +71,22 @@ pub fn speed_to_units(speed: f32, max_speed: i32) -> i32 {
     if speed.is_nan() {
         return 0;
     }
-    (speed.clamp(-0.5, 0.5) * 2.0 * max_speed as f32).round() as i32
+    round_to_i32(speed.clamp(-0.5, 0.5) * 2.0 * max_speed as f32)
+}
+
+/// `x.round() as i32` (halves away from zero, saturating) for an `x` that is not NaN,
+/// without the library call that `f32::round` is on x86-64 (no SSE4.1 in its baseline):
+/// the truncation, then one more away from zero when the fraction left is a half or more.
+/// That fraction, `x` less its truncation, is exact (it needs no more bits than `x`); from
+/// 2²³ on, every `f32` is an integer already.
+#[inline]
+fn round_to_i32(x: f32) -> i32 {
+    let t = x as i32;
+    if x.abs() >= 8_388_608.0 {
+        return t;
+    }
+    let fraction = x - t as f32;
+    t + i32::from(fraction >= 0.5) - i32::from(fraction <= -0.5)
 }
 
 /// Wheel speeds of which one at least is not a finite number.
@@ -144,6 +159,26 @@ mod tests {
         assert_eq!(speed_to_units(3.0, 127), 127);
         assert_eq!(speed_to_units(f32::NAN, 10), 0);
         assert!((UNIT_MM_PER_S - 8.333).abs() < 1e-3);
+    }
+
+    #[test]
+    fn rounding_is_f32_round() {
+        // Every float within 64 steps of each half and each integer up to ±300, a sweep of
+        // the full-speed range, and values beyond i32's range (saturation).
+        let mut xs = vec![f32::MAX, -f32::MAX, 3.0e9, -3.0e9, 8_388_607.5, 8_388_608.0, 16_777_217.0, 0.0, -0.0];
+        for k in -600..=600 {
+            let at = k as f32 / 2.0;
+            let mut up = at;
+            let mut down = at;
+            for _ in 0..64 {
+                (up, down) = (up.next_up(), down.next_down());
+                xs.extend([up, down]);
+            }
+        }
+        xs.extend((0..200_000).map(|i| (i as f32 - 100_000.0) * 0.001_27));
+        for x in xs {
+            assert_eq!(round_to_i32(x), x.round() as i32, "{x:e}");
+        }
     }
 
     #[test]
