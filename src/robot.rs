@@ -60,6 +60,7 @@ pub type ProximityRaw = [u16; IR_COUNT];
 pub type Proximity = [f32; IR_COUNT];
 
 /// Normalise raw readings to [0, 1].
+#[inline]
 pub fn normalise(raw: &ProximityRaw) -> Proximity {
     raw.map(|r| f32::from(r.min(IR_RAW_MAX)) / f32::from(IR_RAW_MAX))
 }
@@ -67,6 +68,7 @@ pub fn normalise(raw: &ProximityRaw) -> Proximity {
 /// A wheel speed in [-0.5, 0.5] (0.5 = full speed forward, as in the paper) to pulse units,
 /// rounded to the nearest unit, with full speed = `max_speed` units. Out-of-range and NaN
 /// speeds are clamped (NaN stops the wheel).
+#[inline]
 pub fn speed_to_units(speed: f32, max_speed: i32) -> i32 {
     if speed.is_nan() {
         return 0;

@@ -278,6 +278,7 @@ impl<'a> Team<'a> {
     }
 
     /// Robots in the team.
+    #[inline]
     pub fn len(&self) -> usize {
         self.members.len()
     }
@@ -293,26 +294,31 @@ impl<'a> Team<'a> {
     }
 
     /// Full speed, pulse units.
+    #[inline]
     pub fn max_speed(&self) -> i32 {
         self.config.max_speed
     }
 
     /// Robot `i`'s pose. Panics if there is no robot `i` (as indexing does).
+    #[inline]
     pub fn pose(&self, i: usize) -> Pose {
         self.members[i].core.pose
     }
 
     /// Robot `i`'s readings of the step, raw.
+    #[inline]
     pub fn proximity(&self, i: usize) -> ProximityRaw {
         self.members[i].core.proximity
     }
 
     /// Robot `i`'s wheel speeds set, pulse units (left, right).
+    #[inline]
     pub fn speed_units(&self, i: usize) -> (i32, i32) {
         self.members[i].core.speed_units
     }
 
     /// Set robot `i`'s wheel speeds, pulse units, clamped to ±[`Team::max_speed`].
+    #[inline]
     pub fn set_speed_units(&mut self, i: usize, left: i32, right: i32) {
         self.members[i].core.set_speed_units(left, right, self.config.max_speed);
     }
@@ -326,6 +332,7 @@ impl<'a> Team<'a> {
     }
 
     /// Whether robot `i` was halted.
+    #[inline]
     pub fn halted(&self, i: usize) -> bool {
         self.members[i].halted
     }
@@ -372,11 +379,13 @@ impl<'a> Team<'a> {
     }
 
     /// The zones, with the team's visits.
+    #[inline]
     pub fn zones(&self) -> &Zones {
         &self.zones
     }
 
     /// Zone visits of the team, all zones together.
+    #[inline]
     pub fn zone_visits(&self) -> u32 {
         self.zones.total_visits()
     }

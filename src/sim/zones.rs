@@ -98,6 +98,7 @@ impl Zones {
 
     /// The zones robot `robot` entered at its last update (a step, or a piece of one), in
     /// world order, with where each was when entered.
+    #[inline]
     pub fn entered(&self, robot: usize) -> &[ZoneEntry] {
         &self.entered[robot]
     }
