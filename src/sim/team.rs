@@ -150,6 +150,26 @@ impl Grid {
         }
     }
 
+    /// The robots after the one at `pos` of the grid's order (cell by cell, in robot order
+    /// within a cell: `items`), whose centre is `p`, in the cells that a square of half side
+    /// `within_mm` about `p` meets, to `visit`, in that order: the rows of the square from
+    /// its own row on, the rest of its own row's cells from its own place.
+    #[inline]
+    fn visit_later(&self, pos: usize, p: Vector, within_mm: f32, mut visit: impl FnMut(u32)) {
+        let own_row = (self.cell_of[self.items[pos] as usize] as usize) / self.cols;
+        let (lo_c, _) = self.cell(p - Vector::splat(within_mm));
+        let (hi_c, hi_r) = self.cell(p + Vector::splat(within_mm));
+        let mut from = pos + 1;
+        for r in own_row..=hi_r {
+            let row = r * self.cols;
+            let to = self.start[row + hi_c + 1] as usize;
+            self.items[from.min(to)..to].iter().for_each(|&j| visit(j));
+            if r < hi_r {
+                from = self.start[row + self.cols + lo_c] as usize;
+            }
+        }
+    }
+
     /// [`Grid::visit`]'s robots into `out`.
     fn around(&self, p: Vector, within_mm: f32, out: &mut Vec<u32>) {
         out.clear();
@@ -162,6 +182,10 @@ impl Grid {
 struct Neighbours {
     start: Vec<u32>,
     items: Vec<u32>,
+    /// Scratch of the grid's search: each pair of neighbours once, the one earlier in the
+    /// grid's order first, in the order found; and where each robot's list fills next.
+    pairs: Vec<(u32, u32)>,
+    next: Vec<u32>,
 }
 
 impl Neighbours {
@@ -553,13 +577,22 @@ impl<'a> Team<'a> {
     }
 
     /// List each robot's neighbours: the others whose centre is within `within_mm` of its
-    /// own, from the grid (which must hold the centres now); `centres` are the centres.
+    /// own, from the grid (which must hold the centres now), in the grid's order.
+    ///
+    /// With a grid, each pair is tested once, from the robot earlier in the grid's order (a
+    /// search over the cells from its own on: half the square), and each robot of a pair
+    /// found goes into the other's list. The lists are those of a search over the whole
+    /// square from every robot, in the same order: a robot's list holds first the neighbours
+    /// earlier in the grid's order, put in as each of those was searched from (in that
+    /// order), then the later ones, as its own search finds them (in that order too); and
+    /// the test is symmetric (`q - p` is `-(p - q)` exactly).
     fn find_neighbours(&mut self, within_mm: f32) {
-        let Neighbours { start, items } = &mut self.neighbours;
+        let n = self.members.len();
+        let Neighbours { start, items, pairs, next } = &mut self.neighbours;
         start.clear();
         items.clear();
         start.push(0);
-        if self.members.len() == 1 {
+        if n == 1 {
             start.push(0);
             return;
         }
@@ -567,17 +600,43 @@ impl<'a> Team<'a> {
         self.centres.extend(self.members.iter().map(|m| m.core.centre));
         let centres = &self.centres[..];
         let within2 = within_mm * within_mm;
-        for (i, &p) in centres.iter().enumerate() {
-            let mut near = |j: u32, q: Vector| {
-                if j as usize != i && (q - p).length_squared() < within2 {
-                    items.push(j);
+        let Some(grid) = &self.grid else {
+            for (i, &p) in centres.iter().enumerate() {
+                for (&q, j) in centres.iter().zip(0..) {
+                    if j as usize != i && (q - p).length_squared() < within2 {
+                        items.push(j);
+                    }
                 }
-            };
-            match &self.grid {
-                Some(grid) => grid.visit(p, within_mm, |j| near(j, centres[j as usize])),
-                None => centres.iter().zip(0..).for_each(|(&q, j)| near(j, q)),
+                start.push(items.len() as u32);
             }
-            start.push(items.len() as u32);
+            return;
+        };
+        pairs.clear();
+        for (pos, &i) in grid.items.iter().enumerate() {
+            let p = centres[i as usize];
+            grid.visit_later(pos, p, within_mm, |j| {
+                if (centres[j as usize] - p).length_squared() < within2 {
+                    pairs.push((i, j));
+                }
+            });
+        }
+        start.resize(n + 1, 0);
+        for &(i, j) in pairs.iter() {
+            start[i as usize + 1] += 1;
+            start[j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        items.resize(start[n] as usize, 0);
+        next.clear();
+        next.extend_from_slice(&start[..n]);
+        for &(i, j) in pairs.iter() {
+            for (a, b) in [(i, j), (j, i)] {
+                let at = &mut next[a as usize];
+                items[*at as usize] = b;
+                *at += 1;
+            }
         }
     }
 
@@ -752,6 +811,34 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn each_pair_tested_once_gives_every_robots_own_search_in_grid_order() {
+        // A crowded team: the lists are, list by list and in order, what a search over the
+        // whole square about each robot finds (the grid's order, with the distance test).
+        let world = World::empty(1500.0, 1500.0);
+        let ir = crate::sim::sensor::GeometricIr::default();
+        let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
+        let mut team =
+            Team::new(&world, &scene, &ir, SimConfig::default(), 300, StartChoice::Random, 3).expect("start");
+        let grid = team.grid.clone().expect("a grid");
+        let mut found = 0;
+        for within in [30.0, 150.0, 400.0, 2000.0] {
+            team.find_neighbours(within);
+            for i in 0..team.len() {
+                let p = team.centres[i];
+                let mut own = Vec::new();
+                grid.visit(p, within, |j| {
+                    if j as usize != i && (team.centres[j as usize] - p).length_squared() < within * within {
+                        own.push(j);
+                    }
+                });
+                assert_eq!(team.neighbours.of(i), own, "robot {i} within {within}");
+                found += own.len();
+            }
+        }
+        assert!(found > 1000, "{found}");
     }
 
     #[test]
