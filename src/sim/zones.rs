@@ -42,6 +42,37 @@ pub struct Zones {
     body_radius_mm: f32,
     /// The zones each robot entered at its last update, by robot.
     entered: Vec<Vec<ZoneEntry>>,
+    /// Each robot's room clear of every zone, as its last full test left it.
+    clear: Clearings,
+}
+
+/// Margin of [`Clearing`], mm: far above the rounding of an `f32` distance in an arena (a
+/// few thousandths of a millimetre at 10 m).
+const CLEAR_MARGIN_MM: f32 = 0.5;
+
+/// Where a robot stood at its last full test of the zones, touching none and entering none,
+/// and how far it may go from there touching none still: the smallest gap between its body
+/// and a zone then, less [`CLEAR_MARGIN_MM`]. Valid while no zone has moved since (the
+/// zones' `moves` count then).
+#[derive(Debug, Clone, Copy)]
+struct Clearing {
+    at: Vector,
+    room_mm: f32,
+    moves: u64,
+}
+
+/// Every robot's [`Clearing`] and the count of zone moves: a cache of what the zones' state
+/// already says, so two `Zones` are equal whatever their caches hold.
+#[derive(Debug, Clone)]
+struct Clearings {
+    robots: Vec<Clearing>,
+    moves: u64,
+}
+
+impl PartialEq for Clearings {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Tries at finding a free place for a moved zone before leaving it where it is.
@@ -64,28 +95,45 @@ impl Zones {
             .iter()
             .flat_map(|&start| zones.iter().map(move |z| z.center.distance(start) < z.radius_mm + body_radius_mm))
             .collect();
-        Self { zones, inside, relocate, body_radius_mm, entered: vec![Vec::new(); starts.len()] }
+        // No room at first: every robot's first update tests every zone.
+        let none = Clearing { at: Vector::ZERO, room_mm: f32::NEG_INFINITY, moves: 0 };
+        let clear = Clearings { robots: vec![none; starts.len()], moves: 0 };
+        Self { zones, inside, relocate, body_radius_mm, entered: vec![Vec::new(); starts.len()], clear }
     }
 
     /// Update with robot `robot`'s new centre `at`; returns the number of zones it entered
     /// ([`Zones::entered`] says which, and where). `rng` (the robot's) draws a visited
     /// zone's new place. A moved zone's centre keeps at least the body's radius of
     /// clearance, so a robot can reach it, and lies clear of the body.
+    ///
+    /// A robot that touched no zone at its last full test and has since stayed within the
+    /// room that test left it (no zone having moved) touches none now: nothing changes, and
+    /// the zones are not tested again (most updates of a robot far from every zone).
     pub fn update(&mut self, robot: usize, at: Vector, scene: &Scene, rng: &mut SimRng) -> u32 {
+        let last = self.clear.robots[robot];
+        // Each zone's distance from `at` is then at least its distance from `last.at` less
+        // the distance between the two, more than the touch plus the margin.
+        if last.moves == self.clear.moves && last.at.distance(at) < last.room_mm {
+            return 0;
+        }
         let body = self.body_radius_mm;
         let n = self.zones.len();
         let inside = &mut self.inside[robot * n..(robot + 1) * n];
         let entered = &mut self.entered[robot];
         entered.clear();
-        for (k, (z, was_inside)) in self.zones.iter_mut().zip(inside).enumerate() {
+        let mut gap_mm = f32::INFINITY;
+        for (k, (z, was_inside)) in self.zones.iter_mut().zip(inside.iter_mut()).enumerate() {
             let touch = z.radius_mm + body;
-            let now_inside = z.center.distance(at) < touch;
+            let distance = z.center.distance(at);
+            let now_inside = distance < touch;
+            gap_mm = gap_mm.min(distance - touch);
             if now_inside && !*was_inside {
                 z.visits += 1;
                 entered.push(ZoneEntry { zone: k, center: Point::new(f64::from(z.center.x), f64::from(z.center.y)) });
                 if self.relocate {
                     if let Some(c) = free_place(scene, body, at, touch, rng) {
                         z.center = c;
+                        self.clear.moves += 1;
                     }
                     *was_inside = z.center.distance(at) < touch;
                     continue;
@@ -93,6 +141,9 @@ impl Zones {
             }
             *was_inside = now_inside;
         }
+        let clear = entered.is_empty() && !inside.contains(&true);
+        let room_mm = if clear { gap_mm - CLEAR_MARGIN_MM } else { f32::NEG_INFINITY };
+        self.clear.robots[robot] = Clearing { at, room_mm, moves: self.clear.moves };
         entered.len() as u32
     }
 
@@ -175,6 +226,41 @@ mod tests {
         assert_eq!(z.update(0, moved, &scene, &mut rng), 1);
         let at = Point::new(f64::from(moved.x), f64::from(moved.y));
         assert_eq!(z.entered(0), [ZoneEntry { zone: 0, center: at }]);
+    }
+
+    #[test]
+    fn a_robot_clear_of_the_zones_changes_what_a_full_test_changes() {
+        // Three robots wandering among relocated zones, against the same zones tested in
+        // full at every update (their room cleared first): the same entries, insides,
+        // zones and draws, update by update.
+        use rand::RngExt;
+        let mut w = World::empty(1000.0, 1000.0);
+        for (x, y, r) in [(200.0, 200.0, 40.0), (700.0, 300.0, 60.0), (500.0, 800.0, 30.0)] {
+            w.zones.push(Zone { center: Point::new(x, y), radius_mm: r });
+        }
+        let scene = Scene::new(&w, 100.0);
+        let starts = [Vector::new(100.0, 100.0), Vector::new(900.0, 900.0), Vector::new(500.0, 500.0)];
+        let mut cached = Zones::new(&w.zones, true, &starts, 35.0);
+        let mut full = cached.clone();
+        let (mut rng_a, mut rng_b, mut walk) =
+            (SimRng::seed_from_u64(3), SimRng::seed_from_u64(3), SimRng::seed_from_u64(4));
+        let mut at = starts;
+        let (mut skipped, mut visits) = (0, 0);
+        for _ in 0..20_000 {
+            let r = walk.random_range(0..3);
+            let step = if walk.random_range(0..10) == 0 { 120.0 } else { 6.0 };
+            let p = at[r] + Vector::new(walk.random_range(-step..step), walk.random_range(-step..step));
+            at[r] = p.clamp(Vector::ZERO, Vector::splat(1000.0));
+            skipped += usize::from(cached.clear.robots[r].at.distance(at[r]) < cached.clear.robots[r].room_mm);
+            full.clear.robots[r].room_mm = f32::NEG_INFINITY;
+            let entered = cached.update(r, at[r], &scene, &mut rng_a);
+            assert_eq!(entered, full.update(r, at[r], &scene, &mut rng_b));
+            assert_eq!(cached.entered(r), full.entered(r));
+            assert_eq!((cached.states(), &cached.inside), (full.states(), &full.inside));
+            visits += entered;
+        }
+        assert_eq!(rng_a.random::<u64>(), rng_b.random::<u64>(), "the same draws");
+        assert!(skipped > 5_000 && visits > 20, "{skipped} updates skipped, {visits} visits");
     }
 
     #[test]
