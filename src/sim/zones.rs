@@ -109,6 +109,7 @@ impl Zones {
     /// A robot that touched no zone at its last full test and has since stayed within the
     /// room that test left it (no zone having moved) touches none now: nothing changes, and
     /// the zones are not tested again (most updates of a robot far from every zone).
+    #[inline]
     pub fn update(&mut self, robot: usize, at: Vector, scene: &Scene, rng: &mut SimRng) -> u32 {
         let last = self.clear.robots[robot];
         // Each zone's distance from `at` is then at least its distance from `last.at` less
@@ -116,6 +117,13 @@ impl Zones {
         if last.moves == self.clear.moves && last.at.distance(at) < last.room_mm {
             return 0;
         }
+        self.test_all(robot, at, scene, rng)
+    }
+
+    /// [`Zones::update`], every zone tested (out of line: the update inlined is the test of
+    /// the robot's room alone).
+    #[inline(never)]
+    fn test_all(&mut self, robot: usize, at: Vector, scene: &Scene, rng: &mut SimRng) -> u32 {
         let body = self.body_radius_mm;
         let n = self.zones.len();
         let inside = &mut self.inside[robot * n..(robot + 1) * n];
