@@ -216,7 +216,8 @@ pub struct Team<'a> {
     /// Whether each robot's last motion ended in contact.
     hits: Vec<bool>,
     /// Scratch: robot indices near a point, every robot's centre (packed, for the neighbour
-    /// search), centres and discs of the other robots, and a
+    /// search and the discs; as the last motion left them), centres and discs of the other
+    /// robots, and a
     /// step's wheel speeds, motions, conflicts and positions while they are resolved.
     near: Vec<u32>,
     centres: Vec<Vector>,
@@ -558,10 +559,13 @@ impl<'a> Team<'a> {
         hit
     }
 
-    /// Sort the robots' centres into the grid, if the team has one.
+    /// Copy every robot's centre into `centres`, and sort them into the grid, if the team
+    /// has one: after every motion.
     fn rebuild_grid(&mut self) {
+        self.centres.clear();
+        self.centres.extend(self.members.iter().map(|m| m.core.centre));
         if let Some(grid) = &mut self.grid {
-            grid.rebuild(self.members.iter().map(|m| m.core.centre));
+            grid.rebuild(self.centres.iter().copied());
         }
     }
 
@@ -577,7 +581,8 @@ impl<'a> Team<'a> {
     }
 
     /// List each robot's neighbours: the others whose centre is within `within_mm` of its
-    /// own, from the grid (which must hold the centres now), in the grid's order.
+    /// own, from the grid and `centres` (which must hold the centres now:
+    /// [`Team::rebuild_grid`] after every motion), in the grid's order.
     ///
     /// With a grid, each pair is tested once, from the robot earlier in the grid's order (a
     /// search over the cells from its own on: half the square), and each robot of a pair
@@ -596,8 +601,6 @@ impl<'a> Team<'a> {
             start.push(0);
             return;
         }
-        self.centres.clear();
-        self.centres.extend(self.members.iter().map(|m| m.core.centre));
         let centres = &self.centres[..];
         let within2 = within_mm * within_mm;
         let Some(grid) = &self.grid else {
@@ -641,14 +644,14 @@ impl<'a> Team<'a> {
     }
 
     /// The discs of the robots among `candidates` other than `i` within sight of it, into
-    /// `self.discs`.
+    /// `self.discs` (from `centres`, which must hold the centres now).
     fn collect_discs(&mut self, i: usize, candidates: &[u32]) {
         let radius = self.body.radius_mm();
         let within = self.sight_mm;
-        let p = self.members[i].core.centre;
+        let p = self.centres[i];
         self.discs.clear();
         for &j in candidates {
-            let q = self.members[j as usize].core.centre;
+            let q = self.centres[j as usize];
             if j as usize != i && q.distance(p) < within {
                 self.discs.push(Obstacle::disc(q, radius));
             }
