@@ -2,7 +2,7 @@
 //! and the two collective ones its §5 plans ("a group of robots able to display collective
 //! behaviour"). Its own room, below the world (a world file may name its experiment), the controller (a `.net` file records the
 //! experiment it was evolved for) and the evolution (which scores it: `evolve::fitness`), so
-//! neither imports the other.
+//! neither imports the other. So does [`ChampionScore`], how a world's champions are judged.
 
 /// Which experiment: the paper's §4.1 or §4.2, or a team's aggregation or flock.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,5 +45,37 @@ impl Experiment {
     /// the mean of each robot's own.
     pub fn is_collective(self) -> bool {
         matches!(self, Experiment::Aggregation | Experiment::Flock)
+    }
+}
+
+/// How a run's post-evaluated candidates are compared to choose each generation's champion,
+/// and so the run's (`best.net`): a world's `champion-score` statement, the mean when it
+/// has none. The scores are over the episodes of `Evaluator::post_episodes` (`trials` from
+/// each start of the world).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ChampionScore {
+    /// The mean fitness over every episode: good on average over the starts.
+    #[default]
+    Mean,
+    /// The mean fitness of the episodes from the candidate's worst start: good from every
+    /// start, the champion of a world where one bad start makes a controller fail.
+    WorstStart,
+}
+
+impl ChampionScore {
+    /// Every way, in the order of the world format's list.
+    pub const ALL: [ChampionScore; 2] = [ChampionScore::Mean, ChampionScore::WorstStart];
+
+    /// The name used in world files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ChampionScore::Mean => "mean",
+            ChampionScore::WorstStart => "worst-start",
+        }
+    }
+
+    /// The way of a name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|e| e.name() == name)
     }
 }

@@ -10,6 +10,7 @@ use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::evolution::{self, Champions, State};
 use yaks::evolve::fitness::{Experiment, Normalize};
 use yaks::evolve::{checkpoint, ga::GaParams};
+use yaks::experiment::ChampionScore;
 use yaks::robot::ProximityRaw;
 use yaks::sim::scene::Obstacle;
 use yaks::sim::sensor::{GeometricIr, SensorModel, SensorUnits};
@@ -279,29 +280,67 @@ fn a_candidate_that_cannot_be_the_champion_stops_its_post_evaluation() {
     let (world, _) = yaks::world::load(&shipped("avoid-walls.world")).expect("world");
     let ir = Counting::default();
     let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
-    let e = Evaluator { world: &world, scene: &scene, ir: &ir, config: noisy_avoid_walls(Normalize::Taken) };
     let params = small_params();
     let champions = Champions { top: 5, trials: 3 };
     // A good avoider among random ones: their scores fall short of its soon.
     let net = NetFile::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net"))
         .expect("champion");
-    let mut cut = State::new(&params, 46, 9).expect("state");
-    cut.population[3] = net.network.weights().to_vec();
-    let mut full = cut.clone();
-    let (mut cut_reads, mut full_reads) = (0, 0);
-    for _ in 0..3 {
-        let before = ir.reads();
-        let stats = cut.advance(&e, &params, champions, 9).expect("generation");
-        cut_reads += ir.reads() - before;
-        let before = ir.reads();
-        let (all, ranked) = full.advance_ranked(&e, &params, champions, 9, 16).expect("generation");
-        full_reads += ir.reads() - before;
-        assert_eq!(stats, all);
-        assert_eq!(ranked.len(), champions.top, "every candidate scored");
-        assert_eq!(Some(ranked[0].score), stats.champion);
+    // Either score is bounded by the episodes left at their least and at their most.
+    for champion_score in ChampionScore::ALL {
+        let world = World { champion_score, ..world.clone() };
+        let e = Evaluator { world: &world, scene: &scene, ir: &ir, config: noisy_avoid_walls(Normalize::Taken) };
+        let mut cut = State::new(&params, 46, 9).expect("state");
+        cut.population[3] = net.network.weights().to_vec();
+        let mut full = cut.clone();
+        let (mut cut_reads, mut full_reads) = (0, 0);
+        for _ in 0..3 {
+            let before = ir.reads();
+            let stats = cut.advance(&e, &params, champions, 9).expect("generation");
+            cut_reads += ir.reads() - before;
+            let before = ir.reads();
+            let (all, ranked) = full.advance_ranked(&e, &params, champions, 9, 16).expect("generation");
+            full_reads += ir.reads() - before;
+            assert_eq!(stats, all);
+            assert_eq!(ranked.len(), champions.top, "every candidate scored");
+            assert_eq!(Some(ranked[0].score), stats.champion);
+        }
+        assert_eq!(cut, full);
+        assert!(cut_reads < full_reads, "{champion_score:?}: {cut_reads} reads cut short, {full_reads} in full");
     }
-    assert_eq!(cut, full);
-    assert!(cut_reads < full_reads, "{cut_reads} reads cut short, {full_reads} in full");
+}
+
+#[test]
+fn a_worst_start_world_chooses_the_champion_good_from_every_start() {
+    let (world, _) = yaks::world::load(&shipped("maze-room.world")).expect("world");
+    let ir = GeometricIr::default();
+    let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
+    let trials = 2;
+    // Two candidates' fitness in the post-evaluation's 8 starts × 2 trials (start by start):
+    // the first scores 4 from every start but start 6 (0.5, then 0), the second 1.5 from all.
+    let lucky: Vec<f64> = (0..16).map(|e| [4.0, 0.5, 0.0][if e / trials == 6 { 1 + e % trials } else { 0 }]).collect();
+    let fair = vec![1.5; 16];
+    let params = small_params();
+    // They are the population's fittest, individuals 4 and 9: the candidates, in that order.
+    let mut fitness = vec![0.0; params.population];
+    (fitness[4], fitness[9]) = (3.0, 2.0);
+    // By the mean the first is the champion; by the worst start, the second.
+    for (champion_score, lucky_score, champion) in
+        [(ChampionScore::Mean, 56.5 / 16.0, 4), (ChampionScore::WorstStart, 0.25, 9)]
+    {
+        let world = World { champion_score, ..world.clone() };
+        let e =
+            Evaluator { world: &world, scene: &scene, ir: &ir, config: config(Experiment::Maze, 10, Normalize::Max) };
+        assert_eq!(e.post_episodes(1, trials as u32).len(), lucky.len());
+        let scores = [e.post_score_of(&lucky), e.post_score_of(&fair)];
+        assert_eq!(scores, [lucky_score, 1.5], "{champion_score:?}");
+        let mut state = State::new(&params, 46, 9).expect("state");
+        let population = state.population.clone();
+        let champions = Champions { top: 2, trials: trials as u32 };
+        let stats = state.finish(&fitness, Some(&scores), 2, &params, champions, 9).expect("generation");
+        let best = state.best.expect("a champion");
+        assert_eq!(best.genome, population[champion], "{champion_score:?}");
+        assert_eq!(stats.champion, Some(scores[0].max(scores[1])));
+    }
 }
 
 #[test]

@@ -208,6 +208,35 @@ fn experiment_and_scatter_statements() {
         [(2, 9, "the scatter radius must be positive, not 0".to_string())]
     );
     assert_eq!(errors("arena 100 100\nscatter 10\nscatter 20\n"), [(3, 1, "a second `scatter` statement".to_string())]);
+}
+
+#[test]
+fn champion_score_statement() {
+    use yaks::experiment::ChampionScore;
+    assert_eq!(parse("arena 100 100\n").expect("valid world").champion_score, ChampionScore::Mean);
+    for score in ChampionScore::ALL {
+        let w = parse(&format!("arena 100 100\nchampion-score {}\n", score.name())).expect("every name");
+        assert_eq!(w.champion_score, score);
+    }
+    assert_eq!(errors("arena 100 100\nchampion-score\n"), [(2, 15, "`champion-score` needs a name".to_string())]);
+    assert_eq!(errors("arena 100 100\nchampion-score best\n"), [(2, 16, "unknown champion score `best`".to_string())]);
+    let d = parse("arena 100 100\nchampion-score best\n").expect_err("unknown");
+    assert_eq!(d.items[0].help.as_deref(), Some("the champion scores are: mean, worst-start"));
+    assert_eq!(
+        errors("arena 100 100\nchampion-score mean worst-start\n"),
+        [(2, 21, "unexpected `worst-start` after the champion score".to_string())]
+    );
+    assert_eq!(
+        errors("arena 100 100\nchampion-score mean\nchampion-score worst-start\n"),
+        [(3, 1, "a second `champion-score` statement".to_string())]
+    );
+    // The shipped maze with a room judges its champions by their worst start; the others by the mean.
+    let shipped = |name: &str| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name);
+        yaks::world::load(&path).expect("shipped world").0.champion_score
+    };
+    assert_eq!(shipped("maze-room.world"), ChampionScore::WorstStart);
+    assert_eq!((shipped("maze.world"), shipped("avoid-walls.world")), (ChampionScore::Mean, ChampionScore::Mean));
     assert_eq!(
         errors("arena 100 100\nscatter 10\nstart 50 50 0\n"),
         [(2, 1, "`scatter` places a team in a world without starts, and this world has starts".to_string())]
@@ -380,9 +409,23 @@ fn world() -> impl Strategy<Value = World> {
         proptest::option::of(lamp),
         proptest::option::of(proptest::sample::select(yaks::experiment::Experiment::ALL.to_vec())),
         proptest::option::of(positive()),
+        proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec()),
     )
         .prop_map(
-            |(name, arena, walls, boxes, cylinders, lights, starts, zones, robot_lamp, experiment, scatter_mm)| {
+            |(
+                name,
+                arena,
+                walls,
+                boxes,
+                cylinders,
+                lights,
+                starts,
+                zones,
+                robot_lamp,
+                experiment,
+                scatter_mm,
+                champion_score,
+            )| {
                 let mut w = World {
                     name,
                     arena,
@@ -395,6 +438,7 @@ fn world() -> impl Strategy<Value = World> {
                     zones,
                     experiment,
                     scatter_mm,
+                    champion_score,
                     origin: Origin::Yaks,
                 };
                 let bad = limits::check(&w);
@@ -464,7 +508,7 @@ proptest! {
         prop_oneof![
             Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
             Just("start".to_string()), Just("zone".to_string()), Just("robot-lamp".to_string()), Just("range".to_string()), Just("angle".to_string()), Just("\"".to_string()),
-            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()),
+            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()),
             Just("flock".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
             "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",
         ], 0..60)) {

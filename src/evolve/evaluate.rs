@@ -3,6 +3,7 @@
 use super::fitness::{Experiment, Fitness, GroupFitness, Member, Normalize, sensor_term_raw};
 use super::limits::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
 use crate::controller::{Inputs, NetController, Network, NetworkError, NetworkKind};
+use crate::experiment::ChampionScore;
 use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
@@ -117,16 +118,38 @@ impl Evaluator<'_> {
     /// times each. The seeds depend on (run seed, start, trial) only, so every champion of a
     /// run is judged on exactly the same episodes, whatever its generation.
     pub fn post_episodes(&self, seed: u64, trials: u32) -> Vec<(StartChoice, u64)> {
-        let starts = self.world.starts.len();
-        let (count, choice): (usize, fn(usize) -> StartChoice) =
-            if starts == 0 { (6, |_| StartChoice::Random) } else { (starts, StartChoice::Index) };
-        (0..count)
+        let choice: fn(usize) -> StartChoice =
+            if self.world.starts.is_empty() { |_| StartChoice::Random } else { StartChoice::Index };
+        (0..self.post_starts())
             .flat_map(|k| {
                 (0..trials.max(1)).map(move |t| {
                     (choice(k), stream_seed(seed, Stream::PostEvaluation { start: k as u64, trial: u64::from(t) }))
                 })
             })
             .collect()
+    }
+
+    /// The starts of [`Evaluator::post_episodes`]: the world's, or six random ones.
+    fn post_starts(&self) -> usize {
+        match self.world.starts.len() {
+            0 => 6,
+            n => n,
+        }
+    }
+
+    /// A candidate's post-evaluation score from its fitness in each episode of
+    /// [`Evaluator::post_episodes`], in their order: the mean of them all, or, in a world
+    /// whose [`ChampionScore`] is the worst start's, the mean of its episodes from the start
+    /// where that mean is lowest. Summed in order, so the same bits whatever the thread count.
+    pub fn post_score_of(&self, results: &[f64]) -> f64 {
+        let mean = |r: &[f64]| r.iter().sum::<f64>() / r.len().max(1) as f64;
+        match self.world.champion_score {
+            ChampionScore::Mean => mean(results),
+            ChampionScore::WorstStart => {
+                let per_start = (results.len() / self.post_starts()).max(1);
+                results.chunks(per_start).map(mean).reduce(f64::min).unwrap_or(0.0)
+            }
+        }
     }
 
     /// One evaluation episode: stops at the step limit or the first hit (a team's, when

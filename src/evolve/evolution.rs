@@ -95,7 +95,9 @@ fn genome_bits(genome: &[f32]) -> Vec<u32> {
 /// the highest fitness is often a lucky one. With `top > 0` the `top` best of each
 /// generation are re-evaluated (post-evaluation, standard practice in evolutionary
 /// robotics) on every start of the world, `trials` times each, with seeds fixed for the
-/// whole run ([`Evaluator::post_episodes`]); the champion is the one with the highest mean.
+/// whole run ([`Evaluator::post_episodes`]); the champion is the one with the highest score
+/// ([`Evaluator::post_score_of`]: the mean, or the worst start's mean where the world's
+/// `champion-score` says so).
 /// With `top = 0` the champion is simply the highest fitness.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Champions {
@@ -115,7 +117,7 @@ impl Champions {
 pub struct Best {
     /// Its weights.
     pub genome: Vec<f32>,
-    /// Its score: the post-evaluation mean when champions are post-evaluated, else its
+    /// Its score: the post-evaluation score when champions are post-evaluated, else its
     /// fitness when it was evaluated.
     pub fitness: f64,
     /// The generation it was evaluated in.
@@ -328,7 +330,7 @@ pub struct Ranked {
     pub individual: usize,
     /// Its weights.
     pub genome: Vec<f32>,
-    /// Its score: the post-evaluation mean when champions are post-evaluated, else its
+    /// Its score: the post-evaluation score when champions are post-evaluated, else its
     /// fitness (as [`Best::fitness`]).
     pub score: f64,
 }
@@ -396,16 +398,11 @@ pub fn best_paths(
         .collect()
 }
 
-/// A candidate's post-evaluation score: its mean fitness over `episodes` (from
-/// [`Evaluator::post_episodes`]), summed in their order.
+/// A candidate's post-evaluation score over `episodes` (from [`Evaluator::post_episodes`]):
+/// [`Evaluator::post_score_of`] its fitness in each.
 pub fn post_score(evaluator: &Evaluator<'_>, genome: &[f32], episodes: &[(StartChoice, u64)]) -> f64 {
     let results: Vec<f64> = episodes.iter().map(|&(start, s)| evaluator.episode(genome, start, s).fitness).collect();
-    mean_score(&results)
-}
-
-/// The mean of one candidate's post-evaluation episodes, summed in order.
-fn mean_score(results: &[f64]) -> f64 {
-    results.iter().sum::<f64>() / results.len().max(1) as f64
+    evaluator.post_score_of(&results)
 }
 
 /// The champion among the candidates: the first with the highest score.
@@ -429,7 +426,7 @@ const CUT_MARGIN: f64 = 1e-9;
 /// candidate whose post-evaluation was cut short, which cannot be the champion.
 ///
 /// The episodes of a candidate (a distinct genome) not in `known` run on the pool, and
-/// each score is the sum of its episodes in their order ([`mean_score`]), so the scores do
+/// each score is [`Evaluator::post_score_of`] its episodes in their order, so the scores do
 /// not depend on the thread count, nor on what `known` held. With `cut`, when the
 /// experiment's episode fitness is bounded ([`Fitness::range`]), a candidate stops as soon
 /// as its greatest possible score (its episodes so far, the best for the rest) falls below
@@ -473,10 +470,11 @@ fn post_evaluate(
     let mut run = 0;
     loop {
         if let Some((least, most)) = range {
+            // A score grows with each episode's fitness: the episodes not run yet at their
+            // least and at their most bound it.
             let bounds = |r: &[Option<f64>]| {
-                let (sum, unknown) = r.iter().fold((0.0, 0.0), |(s, u), x| x.map_or((s, u + 1.0), |f| (s + f, u)));
-                let n = r.len().max(1) as f64;
-                ((sum + unknown * least) / n, (sum + unknown * most) / n)
+                let filled = |v: f64| r.iter().map(|x| x.unwrap_or(v)).collect::<Vec<f64>>();
+                (evaluator.post_score_of(&filled(least)), evaluator.post_score_of(&filled(most)))
             };
             let floor = results.iter().map(|r| bounds(r).0).fold(f64::NEG_INFINITY, f64::max);
             open.retain(|&d| bounds(&results[d]).1 + CUT_MARGIN >= floor);
@@ -520,7 +518,7 @@ fn post_evaluate(
         .map(|g| {
             let d = distinct.iter().position(|&k| genomes[k] == *g).unwrap_or(0);
             let complete: Option<Vec<f64>> = results[d].iter().copied().collect();
-            complete.map_or(f64::NAN, |r| mean_score(&r))
+            complete.map_or(f64::NAN, |r| evaluator.post_score_of(&r))
         })
         .collect();
     tracing::debug!(episodes = run, of = order.len() * episodes.len(), "post-evaluation episodes run");

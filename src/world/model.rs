@@ -9,7 +9,7 @@
 //! explicit obstacle. The model holds no derived geometry: the simulator builds its own
 //! acceleration structures from it.
 
-use crate::experiment::Experiment;
+use crate::experiment::{ChampionScore, Experiment};
 
 /// A point or position in world coordinates, millimetres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -199,6 +199,9 @@ pub struct World {
     /// a world without starts, a team is put on random free poses, drawn again until the
     /// robots' farthest centre from their centroid is at least this far.
     pub scatter_mm: Option<f64>,
+    /// How evolution judges its champions in this world (its `champion-score` statement; the
+    /// mean without one).
+    pub champion_score: ChampionScore,
     /// The format the world was read from.
     pub origin: Origin,
 }
@@ -218,6 +221,7 @@ impl World {
             zones: Vec::new(),
             experiment: None,
             scatter_mm: None,
+            champion_score: ChampionScore::Mean,
             origin: Origin::Yaks,
         }
     }

@@ -6,7 +6,7 @@
 use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
-use crate::experiment::Experiment;
+use crate::experiment::{ChampionScore, Experiment};
 use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, Violation};
@@ -38,11 +38,24 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "zone", positional: &["X", "Y", "R"], optional: &[] },
     Spec { keyword: "experiment", positional: &["NAME"], optional: &[] },
     Spec { keyword: "scatter", positional: &["R"], optional: &[] },
+    Spec { keyword: "champion-score", positional: &["NAME"], optional: &[] },
 ];
 
 /// The keywords, for messages.
-pub const KEYWORDS: &[&str] =
-    &["name", "arena", "wall", "box", "cylinder", "light", "robot-lamp", "start", "zone", "experiment", "scatter"];
+pub const KEYWORDS: &[&str] = &[
+    "name",
+    "arena",
+    "wall",
+    "box",
+    "cylinder",
+    "light",
+    "robot-lamp",
+    "start",
+    "zone",
+    "experiment",
+    "scatter",
+    "champion-score",
+];
 
 impl Spec {
     fn usage(&self) -> String {
@@ -117,6 +130,8 @@ struct Places {
     scatter: Option<(Placed, usize)>,
     /// Line of the `experiment` statement.
     experiment_at: Option<usize>,
+    /// Line of the `champion-score` statement.
+    champion_score_at: Option<usize>,
     /// Keyword offsets of the obstacle statements, in file order.
     obstacles: Vec<usize>,
 }
@@ -210,8 +225,22 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         name_statement(keyword, fields, line_end, line_no, world, ctx);
         return;
     }
+    // `experiment NAME`: the experiment the world is for; `champion-score NAME`: how
+    // evolution judges its champions.
     if spec.keyword == "experiment" {
-        experiment_statement(keyword, fields, line_end, line_no, world, ctx);
+        let names = Experiment::ALL.map(Experiment::name);
+        let at = &mut ctx.places.experiment_at;
+        if let Some(name) = one_name(keyword, fields, line_end, line_no, "experiment", &names, at, ctx.errors) {
+            world.experiment = Experiment::from_name(name);
+        }
+        return;
+    }
+    if spec.keyword == "champion-score" {
+        let names = ChampionScore::ALL.map(ChampionScore::name);
+        let at = &mut ctx.places.champion_score_at;
+        if let Some(name) = one_name(keyword, fields, line_end, line_no, "champion score", &names, at, ctx.errors) {
+            world.champion_score = ChampionScore::from_name(name).unwrap_or_default();
+        }
         return;
     }
     if spec.keyword == "arena" {
@@ -371,45 +400,50 @@ fn name_statement(
     world.name = Some(text.clone());
 }
 
-/// `experiment NAME`: the experiment the world is for, one of [`Experiment::ALL`]'s names.
-fn experiment_statement(
+/// The one name of a statement that names one of `names` (`what`, in messages: the
+/// `experiment` statement's "experiment"), at most once (`at`: the line of the first; set
+/// here). `None`, the error pushed, when the statement is not that.
+#[allow(clippy::too_many_arguments)]
+fn one_name(
     keyword: &Token,
     fields: &[Token],
     line_end: usize,
     line_no: usize,
-    world: &mut World,
-    ctx: &mut Ctx,
-) {
-    let names = Experiment::ALL.map(Experiment::name).join(", ");
+    what: &str,
+    names: &[&'static str],
+    at: &mut Option<usize>,
+    errors: &mut Collected,
+) -> Option<&'static str> {
+    let list = names.join(", ");
     let Some(first) = fields.first() else {
-        ctx.errors.push(
-            Diagnostic::new(line_end, 0, "`experiment` needs a name")
-                .with_help(format!("write it as `experiment NAME`, NAME one of: {names}")),
+        errors.push(
+            Diagnostic::new(line_end, 0, format!("`{}` needs a name", keyword.raw))
+                .with_help(format!("write it as `{} NAME`, NAME one of: {list}", keyword.raw)),
         );
-        return;
+        return None;
     };
-    let Some(experiment) = Experiment::from_name(first.raw).filter(|_| first.string.is_none()) else {
-        ctx.errors.push(
+    let Some(name) = names.iter().copied().find(|&n| n == first.raw).filter(|_| first.string.is_none()) else {
+        errors.push(
             first
-                .error(format!("unknown experiment `{}`", clip_text(first.raw)))
-                .with_help(format!("the experiments are: {names}")),
+                .error(format!("unknown {what} `{}`", clip_text(first.raw)))
+                .with_help(format!("the {what}s are: {list}")),
         );
-        return;
+        return None;
     };
     if let Some(extra) = fields.get(1) {
-        ctx.errors.push(
+        errors.push(
             extra
-                .error(format!("unexpected `{}` after the experiment", clip_text(extra.raw)))
-                .with_help("`experiment` takes one name"),
+                .error(format!("unexpected `{}` after the {what}", clip_text(extra.raw)))
+                .with_help(format!("`{}` takes one name", keyword.raw)),
         );
-        return;
+        return None;
     }
-    if let Some(line) = ctx.places.experiment_at {
-        ctx.errors.push(second_statement(keyword, line, None));
-        return;
+    if let Some(line) = *at {
+        errors.push(second_statement(keyword, line, None));
+        return None;
     }
-    ctx.places.experiment_at = Some(line_no);
-    world.experiment = Some(experiment);
+    *at = Some(line_no);
+    Some(name)
 }
 
 /// Parse the positional numbers and the optional `key value` pairs of a statement, in the

@@ -3,6 +3,8 @@
 
 use std::fmt::Write as _;
 
+use crate::experiment::ChampionScore;
+
 use crate::world::{DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Origin, World};
 
 /// Write `world` in the Yaks-style format. KSim object lists are not part of the format:
@@ -23,6 +25,9 @@ pub fn write(world: &World) -> String {
     let _ = writeln!(out, "arena {} {}", num(world.arena.width_mm), num(world.arena.height_mm));
     if let Some(e) = world.experiment {
         let _ = writeln!(out, "experiment {}", e.name());
+    }
+    if world.champion_score != ChampionScore::default() {
+        let _ = writeln!(out, "champion-score {}", world.champion_score.name());
     }
     if let Some(r) = world.scatter_mm {
         let _ = writeln!(out, "scatter {}", num(r));
