@@ -585,7 +585,7 @@ fn each_experiment_gets_its_own_defaults_and_flags_override_them() {
     let config = |world: &str, out: &str, extra: &[&str]| -> String {
         let world = shipped(world);
         let mut a = vec!["evolve", world.to_str().expect("utf-8 path"), "--population", "4", "--generations", "1"];
-        a.extend(["--champions", "1", "--champion-trials", "1", "--out", out]);
+        a.extend(["--champions", "1", "--out", out]);
         a.extend(extra);
         let output = yaks(&a, &dir);
         assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
@@ -600,8 +600,16 @@ fn each_experiment_gets_its_own_defaults_and_flags_override_them() {
     // A recurrent network's longer genome: mutation noise 1 in the maze, unless given.
     let elman = config("maze-room.world", "elman", &["--steps", "30", "--network", "elman"]);
     assert!(elman.lines().any(|l| l == "mutation-sigma = 1"), "{elman}");
-    let ctrnn = config("maze-room.world", "ctrnn", &["--steps", "30", "--network", "ctrnn", "--mutation-sigma", "2"]);
+    // Its world asks for 5 post-evaluation episodes a start, against the maze's 2.
+    assert!(elman.lines().any(|l| l == "champion-trials = 5"), "{elman}");
+    assert!(maze.lines().any(|l| l == "champion-trials = 2"), "{maze}");
+    let ctrnn = config(
+        "maze-room.world",
+        "ctrnn",
+        &["--steps", "30", "--network", "ctrnn", "--mutation-sigma", "2", "--champion-trials", "3"],
+    );
     assert!(ctrnn.lines().any(|l| l == "mutation-sigma = 2"), "{ctrnn}");
+    assert!(ctrnn.lines().any(|l| l == "champion-trials = 3"), "the flag wins over the world: {ctrnn}");
     let aw = config("avoid-walls.world", "aw", &["--trials", "3"]);
     for line in ["experiment = avoid-walls", "steps = 200", "trials = 3", "mutation-sigma = 0.75"] {
         assert!(aw.lines().any(|l| l == line), "{line} in\n{aw}");

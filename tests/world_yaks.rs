@@ -233,10 +233,30 @@ fn champion_score_statement() {
     // The shipped maze with a room judges its champions by their worst start; the others by the mean.
     let shipped = |name: &str| {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name);
-        yaks::world::load(&path).expect("shipped world").0.champion_score
+        let world = yaks::world::load(&path).expect("shipped world").0;
+        (world.champion_score, world.champion_trials)
     };
-    assert_eq!(shipped("maze-room.world"), ChampionScore::WorstStart);
-    assert_eq!((shipped("maze.world"), shipped("avoid-walls.world")), (ChampionScore::Mean, ChampionScore::Mean));
+    assert_eq!(shipped("maze-room.world"), (ChampionScore::WorstStart, Some(5)));
+    for other in ["maze.world", "avoid-walls.world"] {
+        assert_eq!(shipped(other), (ChampionScore::Mean, None), "{other}");
+    }
+}
+
+#[test]
+fn champion_trials_statement() {
+    assert_eq!(parse("arena 100 100\n").expect("valid world").champion_trials, None);
+    assert_eq!(parse("arena 100 100\nchampion-trials 5\n").expect("valid world").champion_trials, Some(5));
+    assert_eq!(parse("arena 100 100\nchampion-trials 10000\n").expect("valid world").champion_trials, Some(10_000));
+    for bad in ["0", "2.5", "10001", "-1"] {
+        assert_eq!(
+            errors(&format!("arena 100 100\nchampion-trials {bad}\n")),
+            [(2, 17, format!("the champion trials must be a whole number from 1 to 10000, not {bad}"))]
+        );
+    }
+    assert_eq!(
+        errors("arena 100 100\nchampion-trials 2\nchampion-trials 3\n"),
+        [(3, 1, "a second `champion-trials` statement".to_string())]
+    );
     assert_eq!(
         errors("arena 100 100\nscatter 10\nstart 50 50 0\n"),
         [(2, 1, "`scatter` places a team in a world without starts, and this world has starts".to_string())]
@@ -409,7 +429,7 @@ fn world() -> impl Strategy<Value = World> {
         proptest::option::of(lamp),
         proptest::option::of(proptest::sample::select(yaks::experiment::Experiment::ALL.to_vec())),
         proptest::option::of(positive()),
-        proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec()),
+        (proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec()), proptest::option::of(1..=10_000u32)),
     )
         .prop_map(
             |(
@@ -424,7 +444,7 @@ fn world() -> impl Strategy<Value = World> {
                 robot_lamp,
                 experiment,
                 scatter_mm,
-                champion_score,
+                (champion_score, champion_trials),
             )| {
                 let mut w = World {
                     name,
@@ -439,6 +459,7 @@ fn world() -> impl Strategy<Value = World> {
                     experiment,
                     scatter_mm,
                     champion_score,
+                    champion_trials,
                     origin: Origin::Yaks,
                 };
                 let bad = limits::check(&w);
@@ -508,7 +529,7 @@ proptest! {
         prop_oneof![
             Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
             Just("start".to_string()), Just("zone".to_string()), Just("robot-lamp".to_string()), Just("range".to_string()), Just("angle".to_string()), Just("\"".to_string()),
-            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()),
+            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()), Just("champion-trials".to_string()),
             Just("flock".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
             "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",
         ], 0..60)) {

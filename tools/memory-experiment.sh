@@ -7,15 +7,17 @@
 #   tools/memory-experiment.sh [OUT_DIR]      default: runs/memory
 #
 # Phases (PHASES="sweep heldout" by default):
-# - `sweep` runs each setting of SWEEP on the tuning seeds (SWEEP_SEEDS, default 1..6). A
-#   setting is KIND:ZONES:SIGMA, e.g. elman:6:0.75: the network kind, the world's zones (6:
-#   the shipped world; 2: the world with its first two zones only) and the mutation noise.
-#   Its runs are sweep-KIND-zZONES-sSIGMA-SEED.
-# - `heldout` evolves KINDS (default "elman ctrnn feedforward") on the held-out seeds (SEEDS,
-#   default 301..310), never used while choosing, at the defaults (the mutation noise is
+# - `sweep` runs each setting of SWEEP on the tuning seeds (SWEEP_SEEDS, default 1..12). A
+#   setting is KIND:ZONES:SIGMA:SCORE:TRIALS, e.g. elman:6:0.75:mean:2: the network kind,
+#   the world's zones (6: the shipped world's; 2: its first two only), the mutation noise,
+#   and how champions are judged, the world's `champion-score` (mean or worst-start) and
+#   `champion-trials` (the shipped world's: worst-start, 5). Its runs are
+#   sweep-KIND-zZONES-sSIGMA-SCORE-tTRIALS-SEED.
+# - `heldout` evolves KINDS (default "elman feedforward ctrnn") on the held-out seeds (SEEDS,
+#   default 311..320), never used while choosing, at the defaults (the mutation noise is
 #   the network kind's default, see docs/evolution.md).
 # Extra evolve flags: EVOLVE_ARGS. Every run uses one thread (THREADS) and takes about a
-# minute on a quiet machine; the whole (90 runs) about an hour and a half.
+# minute on a quiet machine; the whole (78 runs) about an hour and a quarter.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/memory}"
@@ -23,8 +25,13 @@ world=worlds/maze-room.world
 cargo build --release --quiet
 bin=target/release/yaks-rs
 mkdir -p "$out"
-# The world with its first two zones only: the sweep's "2 zones".
-awk '/^zone /{ if (++zones > 2) next } 1' "$world" > "$out/maze-room-2-zones.world"
+variant() { # ZONES SCORE TRIALS: the path of the world with these zones and champions
+  local w=$out/maze-room-z$1-$2-t$3.world
+  awk -v zones="$1" -v score="$2" -v trials="$3" \
+    '/^zone /{ if (++z > zones) next } /^champion-score /{ $2 = score } /^champion-trials /{ $2 = trials } 1' \
+    "$world" > "$w"
+  echo "$w"
+}
 one() { # WORLD KIND SEED NAME [FLAGS...]: evolve, then analyze from every start
   local w=$1 kind=$2 seed=$3 dir="$out/$4"
   shift 4
@@ -34,24 +41,24 @@ one() { # WORLD KIND SEED NAME [FLAGS...]: evolve, then analyze from every start
     -q "$@" ${EVOLVE_ARGS:-} > "$dir.out"
   "$bin" analyze "$w" "$dir/best.net" --steps 3000 --json > "$dir/analyze.json"
 }
-sweep="${SWEEP:-elman:2:1.5 elman:2:0.75 ctrnn:2:0.75 elman:6:1.5 elman:6:1.0 elman:6:0.75 elman:6:0.5 ctrnn:6:0.75
-  ctrnn:6:1.0 feedforward:6:1.5}"
+sweep="${SWEEP:-elman:6:1.0:mean:2 elman:6:1.0:worst-start:2 elman:6:1.0:worst-start:5 feedforward:6:1.5:worst-start:2
+  feedforward:6:1.5:worst-start:5 ctrnn:6:1.0:worst-start:5}"
 for phase in ${PHASES:-sweep heldout}; do
   if [ "$phase" = sweep ]; then
     for setting in $sweep; do
-      IFS=: read -r kind zones sigma <<< "$setting"
-      case $zones in
-        6) w=$world ;;
-        2) w=$out/maze-room-2-zones.world ;;
-        *) echo "a sweep setting has 2 or 6 zones, not $zones ($setting)" >&2; exit 2 ;;
+      IFS=: read -r kind zones sigma score trials <<< "$setting"
+      case $zones:$score:$trials in
+        [26]:mean:[1-9]* | [26]:worst-start:[1-9]*) w=$(variant "$zones" "$score" "$trials") ;;
+        *) echo "a sweep setting is KIND:ZONES:SIGMA:SCORE:TRIALS, 2 or 6 zones, mean or worst-start, not $setting" >&2
+          exit 2 ;;
       esac
-      for seed in ${SWEEP_SEEDS:-1 2 3 4 5 6}; do
-        one "$w" "$kind" "$seed" "sweep-$kind-z$zones-s$sigma-$seed" --mutation-sigma "$sigma"
+      for seed in ${SWEEP_SEEDS:-1 2 3 4 5 6 7 8 9 10 11 12}; do
+        one "$w" "$kind" "$seed" "sweep-$kind-z$zones-s$sigma-$score-t$trials-$seed" --mutation-sigma "$sigma"
       done
     done
   else
-    for seed in ${SEEDS:-301 302 303 304 305 306 307 308 309 310}; do
-      for kind in ${KINDS:-elman ctrnn feedforward}; do one "$world" "$kind" "$seed" "$kind-$seed"; done
+    for seed in ${SEEDS:-311 312 313 314 315 316 317 318 319 320}; do
+      for kind in ${KINDS:-elman feedforward ctrnn}; do one "$world" "$kind" "$seed" "$kind-$seed"; done
     done
   fi
 done

@@ -52,26 +52,27 @@ def cell(report: dict | None) -> str:
     return f"{100 * coverage:.1f} % (start {start}: {what}; {good}/{len(report['starts'])} starts >= {TARGET:.0%})"
 
 
-SWEEP_RUN = re.compile(r"sweep-(\w+)-z(\d+)-s([\d.]+)-(\d+)")
+SWEEP_RUN = re.compile(r"sweep-(\w+)-z(\d+)-s([\d.]+)-(mean|worst-start)-t(\d+)-(\d+)")
 
 
 def sweep_table(out: pathlib.Path, runs: list[str]) -> None:
-    """The tuning sweep: one row per setting (kind, zones, mutation noise), one column per
-    seed, each cell the champion's worst-start coverage (and, below the target, what it does
-    there)."""
+    """The tuning sweep: one row per setting (kind, zones, mutation noise, how champions are
+    judged), one column per seed, each cell the champion's worst-start coverage (and, below
+    the target, what it does there)."""
     found = [m.groups() for n in runs if (m := SWEEP_RUN.fullmatch(n))]
     if not found:
         return
-    settings = sorted({(k, int(z), float(s), s) for k, z, s, _ in found},
-                      key=lambda t: (KINDS.index(t[0]), -t[1], -t[2]))
+    settings = sorted({(k, int(z), float(s), s, score, int(t)) for k, z, s, score, t, _ in found},
+                      key=lambda t: (KINDS.index(t[0]), -t[1], -t[2], t[4], t[5]))
     seeds = sorted({int(seed) for *_, seed in found})
     print("### Sweep (tuning seeds): worst-start coverage of each champion (every start, 3000 steps)\n")
-    print("| network | zones | σ | " + " | ".join(f"seed {s}" for s in seeds) + " | every start >= 80 % |")
-    print("|---|---|---|" + "---|" * (len(seeds) + 1))
-    for kind, zones, _, sigma in settings:
+    print("| network | zones | σ | champions by | trials a start | " + " | ".join(f"seed {s}" for s in seeds)
+          + " | every start >= 80 % |")
+    print("|---|---|---|---|---|" + "---|" * (len(seeds) + 1))
+    for kind, zones, _, sigma, score, trials in settings:
         row, reached, ran = [], 0, 0
         for seed in seeds:
-            report = champion(out / f"sweep-{kind}-z{zones}-s{sigma}-{seed}")
+            report = champion(out / f"sweep-{kind}-z{zones}-s{sigma}-{score}-t{trials}-{seed}")
             if report is None:
                 row.append("—")
                 continue
@@ -79,7 +80,7 @@ def sweep_table(out: pathlib.Path, runs: list[str]) -> None:
             ran += 1
             reached += coverage >= TARGET
             row.append(f"{100 * coverage:.0f}" + ("" if coverage >= TARGET else f" (start {start}: {what})"))
-        print(f"| {kind} | {zones} | {sigma} | " + " | ".join(row) + f" | {reached} of {ran} |")
+        print(f"| {kind} | {zones} | {sigma} | {score} | {trials} | " + " | ".join(row) + f" | {reached} of {ran} |")
     print()
 
 

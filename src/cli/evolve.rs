@@ -81,8 +81,8 @@ pub struct EvolveArgs {
     /// the maze.
     #[arg(long, value_name = "K", value_parser = yaks::whole::parse_whole::<usize>)]
     champions: Option<usize>,
-    /// Post-evaluation episodes per start and champion, at most 10000. Default: 5 for
-    /// avoid-walls, 2 for the maze.
+    /// Post-evaluation episodes per start and champion, at most 10000. Default: the world's
+    /// `champion-trials`, else 5 for avoid-walls, 2 for the maze.
     #[arg(long, value_name = "T", value_parser = yaks::whole::parse_whole::<u32>)]
     champion_trials: Option<u32>,
     /// Hidden layer sizes, e.g. 4 or 6,4 (0 for none), each at most 100000.
@@ -373,7 +373,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     } else {
         Champions {
             top: args.champions.unwrap_or(defaults.champions),
-            trials: args.champion_trials.unwrap_or(defaults.champion_trials),
+            trials: args.champion_trials.or(world.champion_trials).unwrap_or(defaults.champion_trials),
         }
     };
     if let Some(k) = args.robot_champions

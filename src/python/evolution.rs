@@ -161,7 +161,7 @@ impl Evolution {
         let trials = trials.unwrap_or(defaults.trials);
         let champions = Champions {
             top: champions.unwrap_or(defaults.champions),
-            trials: champion_trials.unwrap_or(defaults.champion_trials),
+            trials: champion_trials.or(loaded.world.champion_trials).unwrap_or(defaults.champion_trials),
         };
         let normalize = Normalize::from_name(normalize)
             .ok_or_else(|| value_error(format!("normalize must be \"max\" or \"taken\", not {normalize:?}")))?;

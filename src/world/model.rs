@@ -202,6 +202,10 @@ pub struct World {
     /// How evolution judges its champions in this world (its `champion-score` statement; the
     /// mean without one).
     pub champion_score: ChampionScore,
+    /// Post-evaluation episodes per start and candidate in this world (its `champion-trials`
+    /// statement), 1 to [`MAX_TRIALS`](crate::evolve::limits::MAX_TRIALS); `None`: the
+    /// experiment's default.
+    pub champion_trials: Option<u32>,
     /// The format the world was read from.
     pub origin: Origin,
 }
@@ -222,6 +226,7 @@ impl World {
             experiment: None,
             scatter_mm: None,
             champion_score: ChampionScore::Mean,
+            champion_trials: None,
             origin: Origin::Yaks,
         }
     }

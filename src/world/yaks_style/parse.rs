@@ -6,6 +6,7 @@
 use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
+use crate::evolve::limits::MAX_TRIALS;
 use crate::experiment::{ChampionScore, Experiment};
 use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
@@ -39,6 +40,7 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "experiment", positional: &["NAME"], optional: &[] },
     Spec { keyword: "scatter", positional: &["R"], optional: &[] },
     Spec { keyword: "champion-score", positional: &["NAME"], optional: &[] },
+    Spec { keyword: "champion-trials", positional: &["N"], optional: &[] },
 ];
 
 /// The keywords, for messages.
@@ -55,6 +57,7 @@ pub const KEYWORDS: &[&str] = &[
     "experiment",
     "scatter",
     "champion-score",
+    "champion-trials",
 ];
 
 impl Spec {
@@ -132,6 +135,8 @@ struct Places {
     experiment_at: Option<usize>,
     /// Line of the `champion-score` statement.
     champion_score_at: Option<usize>,
+    /// Line of the `champion-trials` statement.
+    champion_trials_at: Option<usize>,
     /// Keyword offsets of the obstacle statements, in file order.
     obstacles: Vec<usize>,
 }
@@ -342,6 +347,20 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
             } else if positive(0, "the scatter radius", ctx.errors) {
                 world.scatter_mm = Some(v(0));
                 places.scatter = Some((placed, line_no));
+            }
+        }
+        "champion-trials" => {
+            let n = v(0);
+            if let Some(line) = places.champion_trials_at {
+                ctx.errors.push(second_statement(keyword, line, None));
+            } else if n.fract() != 0.0 || !(1.0..=f64::from(MAX_TRIALS)).contains(&n) {
+                ctx.errors.push(
+                    values[0]
+                        .error(format!("the champion trials must be a whole number from 1 to {MAX_TRIALS}, not {n}")),
+                );
+            } else {
+                world.champion_trials = Some(n as u32);
+                places.champion_trials_at = Some(line_no);
             }
         }
         _ => unreachable!("every keyword in SPECS is handled"),

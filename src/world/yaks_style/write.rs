@@ -29,6 +29,9 @@ pub fn write(world: &World) -> String {
     if world.champion_score != ChampionScore::default() {
         let _ = writeln!(out, "champion-score {}", world.champion_score.name());
     }
+    if let Some(t) = world.champion_trials {
+        let _ = writeln!(out, "champion-trials {t}");
+    }
     if let Some(r) = world.scatter_mm {
         let _ = writeln!(out, "scatter {}", num(r));
     }
