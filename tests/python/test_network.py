@@ -85,3 +85,14 @@ def test_a_recurrent_maze_run_has_its_own_default_mutation_noise(root: pathlib.P
         evo = yaks.Evolution(world, tmp_path / network, population=4, generations=1, steps=10, network=network,
                              mutation_sigma=given)
         assert f"mutation-sigma = {sigma}" in evo.config.splitlines(), evo.config
+
+
+def test_a_world_s_champion_trials_are_the_run_s_default(root: pathlib.Path, tmp_path: pathlib.Path) -> None:
+    """`worlds/maze-room.world` asks for 5 post-evaluation episodes a start (the maze's
+    default is 2); `champion_trials` still overrides it, as `--champion-trials` does."""
+    world = root / "worlds" / "maze-room.world"
+    for name, given, trials in [("world", None, "5"), ("given", 3, "3")]:
+        evo = yaks.Evolution(world, tmp_path / name, population=4, generations=1, steps=10, champion_trials=given)
+        assert f"champion-trials = {trials}" in evo.config.splitlines(), evo.config
+    maze = yaks.Evolution(root / "worlds" / "maze.world", tmp_path / "maze", population=4, generations=1, steps=10)
+    assert "champion-trials = 2" in maze.config.splitlines(), maze.config
