@@ -218,18 +218,16 @@ fn champion_score_statement() {
         let w = parse(&format!("arena 100 100\nchampion-score {}\n", score.name())).expect("every name");
         assert_eq!(w.champion_score, score);
     }
-    assert_eq!(errors("arena 100 100\nchampion-score\n"), [(2, 15, "`champion-score` needs a name".to_string())]);
-    assert_eq!(errors("arena 100 100\nchampion-score best\n"), [(2, 16, "unknown champion score `best`".to_string())]);
+    for (text, line, column, message) in [
+        ("champion-score", 2, 15, "`champion-score` needs a name"),
+        ("champion-score best", 2, 16, "unknown champion score `best`"),
+        ("champion-score mean worst-start", 2, 21, "unexpected `worst-start` after the champion score"),
+        ("champion-score mean\nchampion-score worst-start", 3, 1, "a second `champion-score` statement"),
+    ] {
+        assert_eq!(errors(&format!("arena 100 100\n{text}\n")), [(line, column, message.to_string())], "{text}");
+    }
     let d = parse("arena 100 100\nchampion-score best\n").expect_err("unknown");
     assert_eq!(d.items[0].help.as_deref(), Some("the champion scores are: mean, worst-start"));
-    assert_eq!(
-        errors("arena 100 100\nchampion-score mean worst-start\n"),
-        [(2, 21, "unexpected `worst-start` after the champion score".to_string())]
-    );
-    assert_eq!(
-        errors("arena 100 100\nchampion-score mean\nchampion-score worst-start\n"),
-        [(3, 1, "a second `champion-score` statement".to_string())]
-    );
     // The shipped maze with a room judges its champions by their worst start; the others by the mean.
     let shipped = |name: &str| {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name);
@@ -397,9 +395,19 @@ fn point() -> impl Strategy<Value = Point> {
     (coord(), coord()).prop_map(|(x, y)| Point::new(x, y))
 }
 
+/// A valid world of [`plain_world`]'s objects, with any champion score and trials.
+fn world() -> impl Strategy<Value = World> {
+    let score = proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec());
+    (plain_world(), score, proptest::option::of(1..=10_000u32)).prop_map(|(w, champion_score, champion_trials)| World {
+        champion_score,
+        champion_trials,
+        ..w
+    })
+}
+
 /// Worlds that `world check` accepts, extremes included: generated freely, then every object
 /// that breaks a limit, every start that is not free and every zone outside the arena dropped.
-fn world() -> impl Strategy<Value = World> {
+fn plain_world() -> impl Strategy<Value = World> {
     let name = proptest::option::of("[ -~\t\n\"\\\\é]{0,20}");
     let arena = (side(), side()).prop_map(|(w, h)| Arena { width_mm: w, height_mm: h });
     let wall = (point(), point(), prop_oneof![Just(10.0), positive()])
@@ -429,23 +437,9 @@ fn world() -> impl Strategy<Value = World> {
         proptest::option::of(lamp),
         proptest::option::of(proptest::sample::select(yaks::experiment::Experiment::ALL.to_vec())),
         proptest::option::of(positive()),
-        (proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec()), proptest::option::of(1..=10_000u32)),
     )
         .prop_map(
-            |(
-                name,
-                arena,
-                walls,
-                boxes,
-                cylinders,
-                lights,
-                starts,
-                zones,
-                robot_lamp,
-                experiment,
-                scatter_mm,
-                (champion_score, champion_trials),
-            )| {
+            |(name, arena, walls, boxes, cylinders, lights, starts, zones, robot_lamp, experiment, scatter_mm)| {
                 let mut w = World {
                     name,
                     arena,
@@ -458,9 +452,8 @@ fn world() -> impl Strategy<Value = World> {
                     zones,
                     experiment,
                     scatter_mm,
-                    champion_score,
-                    champion_trials,
                     origin: Origin::Yaks,
+                    ..World::empty(1.0, 1.0)
                 };
                 let bad = limits::check(&w);
                 let keep = |item: fn(usize) -> limits::Item| {
