@@ -106,9 +106,10 @@ impl ExperimentDefaults {
     /// that explores meets a zone too rarely for eq. 4.6 to reward it, and one episode from
     /// one random start is so noisy that lucky individuals win; then evolution settles on
     /// turning in place, a plateau that mutation noise 0.5 leaves late or never. 5 champions
-    /// post-evaluated twice from each start. A recurrent network's longer genome gets mutation
-    /// noise 1.0: with 1.5 or 0.5, fewer Elman runs leave the open room of `maze-room.world`
-    /// (EXPERIMENTS.md, "Memory").
+    /// post-evaluated twice from each start (`maze-room.world` asks for 5, by its worst start:
+    /// its `champion-trials` and `champion-score`). A recurrent network's longer genome gets
+    /// mutation noise 1.0: with 1.5 or 0.5, fewer Elman runs leave the open room of
+    /// `maze-room.world` (EXPERIMENTS.md, "Memory").
     pub const MAZE: Self = Self {
         steps: 1000,
         trials: 2,
