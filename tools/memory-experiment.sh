@@ -17,7 +17,7 @@
 #   default 311..320), never used while choosing, at the defaults (the mutation noise is
 #   the network kind's default, see docs/evolution.md).
 # Extra evolve flags: EVOLVE_ARGS. Every run uses one thread (THREADS) and takes about a
-# minute on a quiet machine; the whole (78 runs) about an hour and a quarter.
+# minute on a quiet machine; the whole (102 runs) about an hour and three quarters.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-runs/memory}"
