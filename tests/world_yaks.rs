@@ -208,6 +208,53 @@ fn experiment_and_scatter_statements() {
         [(2, 9, "the scatter radius must be positive, not 0".to_string())]
     );
     assert_eq!(errors("arena 100 100\nscatter 10\nscatter 20\n"), [(3, 1, "a second `scatter` statement".to_string())]);
+}
+
+#[test]
+fn champion_score_statement() {
+    use yaks::experiment::ChampionScore;
+    assert_eq!(parse("arena 100 100\n").expect("valid world").champion_score, ChampionScore::Mean);
+    for score in ChampionScore::ALL {
+        let w = parse(&format!("arena 100 100\nchampion-score {}\n", score.name())).expect("every name");
+        assert_eq!(w.champion_score, score);
+    }
+    for (text, line, column, message) in [
+        ("champion-score", 2, 15, "`champion-score` needs a name"),
+        ("champion-score best", 2, 16, "unknown champion score `best`"),
+        ("champion-score mean worst-start", 2, 21, "unexpected `worst-start` after the champion score"),
+        ("champion-score mean\nchampion-score worst-start", 3, 1, "a second `champion-score` statement"),
+    ] {
+        assert_eq!(errors(&format!("arena 100 100\n{text}\n")), [(line, column, message.to_string())], "{text}");
+    }
+    let d = parse("arena 100 100\nchampion-score best\n").expect_err("unknown");
+    assert_eq!(d.items[0].help.as_deref(), Some("the champion scores are: mean, worst-start"));
+    // The shipped maze with a room judges its champions by their worst start; the others by the mean.
+    let shipped = |name: &str| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name);
+        let world = yaks::world::load(&path).expect("shipped world").0;
+        (world.champion_score, world.champion_trials)
+    };
+    assert_eq!(shipped("maze-room.world"), (ChampionScore::WorstStart, Some(5)));
+    for other in ["maze.world", "avoid-walls.world"] {
+        assert_eq!(shipped(other), (ChampionScore::Mean, None), "{other}");
+    }
+}
+
+#[test]
+fn champion_trials_statement() {
+    assert_eq!(parse("arena 100 100\n").expect("valid world").champion_trials, None);
+    assert_eq!(parse("arena 100 100\nchampion-trials 5\n").expect("valid world").champion_trials, Some(5));
+    assert_eq!(parse("arena 100 100\nchampion-trials 10000\n").expect("valid world").champion_trials, Some(10_000));
+    for bad in ["0", "2.5", "10001", "-1"] {
+        assert_eq!(
+            errors(&format!("arena 100 100\nchampion-trials {bad}\n")),
+            [(2, 17, format!("the champion trials must be a whole number from 1 to 10000, not {bad}"))]
+        );
+    }
+    assert_eq!(
+        errors("arena 100 100\nchampion-trials 2\nchampion-trials 3\n"),
+        [(3, 1, "a second `champion-trials` statement".to_string())]
+    );
     assert_eq!(
         errors("arena 100 100\nscatter 10\nstart 50 50 0\n"),
         [(2, 1, "`scatter` places a team in a world without starts, and this world has starts".to_string())]
@@ -348,9 +395,19 @@ fn point() -> impl Strategy<Value = Point> {
     (coord(), coord()).prop_map(|(x, y)| Point::new(x, y))
 }
 
+/// A valid world of [`plain_world`]'s objects, with any champion score and trials.
+fn world() -> impl Strategy<Value = World> {
+    let score = proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec());
+    (plain_world(), score, proptest::option::of(1..=10_000u32)).prop_map(|(w, champion_score, champion_trials)| World {
+        champion_score,
+        champion_trials,
+        ..w
+    })
+}
+
 /// Worlds that `world check` accepts, extremes included: generated freely, then every object
 /// that breaks a limit, every start that is not free and every zone outside the arena dropped.
-fn world() -> impl Strategy<Value = World> {
+fn plain_world() -> impl Strategy<Value = World> {
     let name = proptest::option::of("[ -~\t\n\"\\\\é]{0,20}");
     let arena = (side(), side()).prop_map(|(w, h)| Arena { width_mm: w, height_mm: h });
     let wall = (point(), point(), prop_oneof![Just(10.0), positive()])
@@ -396,6 +453,7 @@ fn world() -> impl Strategy<Value = World> {
                     experiment,
                     scatter_mm,
                     origin: Origin::Yaks,
+                    ..World::empty(1.0, 1.0)
                 };
                 let bad = limits::check(&w);
                 let keep = |item: fn(usize) -> limits::Item| {
@@ -464,7 +522,7 @@ proptest! {
         prop_oneof![
             Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
             Just("start".to_string()), Just("zone".to_string()), Just("robot-lamp".to_string()), Just("range".to_string()), Just("angle".to_string()), Just("\"".to_string()),
-            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()),
+            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()), Just("champion-trials".to_string()),
             Just("flock".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
             "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",
         ], 0..60)) {
