@@ -15,8 +15,7 @@ pub const MAX_HIDDEN: usize = 100_000;
 /// a generation and its offspring fit in.
 pub const MAX_GENERATION_WEIGHTS: u64 = 50_000_000;
 
-/// Most episodes per evaluation (`trials`) and per start and champion (`champion_trials`).
-pub const MAX_TRIALS: u32 = 10_000;
+pub use crate::world::limits::MAX_TRIALS;
 
 /// Why a run's settings cannot make a run; the flags are named as `yaks-rs evolve` takes
 /// them.

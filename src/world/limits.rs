@@ -51,6 +51,10 @@ pub const MAX_STARTS: usize = 1000;
 /// Most zones: every step looks at every zone.
 pub const MAX_ZONES: usize = 1000;
 
+/// Most episodes per evaluation and per start and champion: a world's `champion-trials` and
+/// `yaks-rs evolve`'s `--trials` and `--champion-trials` (evolve's limits take it from here).
+pub const MAX_TRIALS: u32 = 10_000;
+
 /// Most objects in a KSim object list (drawn, counted): as many as obstacles.
 pub const MAX_KSIM_OBJECTS: usize = MAX_OBSTACLES;
 

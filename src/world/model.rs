@@ -203,7 +203,7 @@ pub struct World {
     /// mean without one).
     pub champion_score: ChampionScore,
     /// Post-evaluation episodes per start and candidate in this world (its `champion-trials`
-    /// statement), 1 to [`MAX_TRIALS`](crate::evolve::limits::MAX_TRIALS); `None`: the
+    /// statement), 1 to [`MAX_TRIALS`](super::limits::MAX_TRIALS); `None`: the
     /// experiment's default.
     pub champion_trials: Option<u32>,
     /// The format the world was read from.

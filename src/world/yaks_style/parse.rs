@@ -6,11 +6,10 @@
 use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
-use crate::evolve::limits::MAX_TRIALS;
 use crate::experiment::{ChampionScore, Experiment};
 use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
-use crate::world::limits::{self, Item, Violation};
+use crate::world::limits::{self, Item, MAX_TRIALS, Violation};
 use crate::world::{
     Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM,
     Diagnostic, Diagnostics, KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start, Wall, World, Zone,
