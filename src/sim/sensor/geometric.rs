@@ -251,7 +251,9 @@ fn target(obstacle: &Obstacle, centre: Vector, reach: f32) -> Option<soa::Target
         Shape::Cuboid(b) => (b.half_extents, false),
         Shape::Ball(b) => (Vector::splat(b.radius), true),
     };
-    Some(soa::Target { cx: c.x, cy: c.y, ax: x.x, ay: -x.y, hx: half.x, hy: half.y, round })
+    let (ax, ay) = (x.x, -x.y);
+    let aligned = !round && soa::Target::is_world_frame(ax, ay);
+    Some(soa::Target { cx: c.x, cy: c.y, ax, ay, hx: half.x, hy: half.y, round, aligned })
 }
 
 /// One read's inputs (see [`GeometricIr::proximity_with`]).
@@ -548,50 +550,49 @@ impl GeometricIr {
         let (mut seen, mut skipped, mut walked) = (false, false, false);
         // With no obstacle listed near, the robot in the open reads noise alone: the sensors
         // are not even placed (no trigonometry).
-        let rays = if listed.is_empty() && others.is_empty() {
-            None
-        } else {
-            let mut origins = [Vector::ZERO; IR_COUNT];
-            let mut rays = self.place_sensors((centre, body, pose), &mut origins);
-            // In a crowded place, only the obstacles along the rays (see `walk`), still in the
-            // scene's order; elsewhere, or when a ray leaves the walk's grid, the whole list.
-            if listed.len() > crowded
-                && let Some(any) = self.fold_crowded(scene, (centre, reach), &origins, &mut rays)
-            {
-                (walked, seen) = (true, any);
-            }
-            let scene_part = if walked { &[][..] } else { listed };
-            let wedges = cull::Wedges::new(&origins, &rays, range, self.curve.cone_half_angle_deg);
-            for o in scene_part.iter().map(|&i| &obstacles[i as usize]).chain(others) {
-                let mut mask = cull::Wedges::ALL;
-                // An obstacle larger than the range (an outer wall, a long wall) meets a ray of
-                // nearly every sensor: not worth the tests.
-                if o.bounding_radius_mm() < range {
-                    // Wholly beyond reach (with a margin): beyond every sensor's range, and
-                    // `within` would find it out of reach too.
-                    let far = reach + o.bounding_radius_mm() + cull::CULL_MARGIN_MM;
-                    if (o.center() - centre).length_squared() >= far * far {
-                        continue;
-                    }
-                    mask = wedges.mask(o);
-                    if mask == 0 {
-                        skipped = true;
-                        continue;
-                    }
+        if listed.is_empty() && others.is_empty() {
+            self.readings::<W>(None, units, rng, out);
+            return false;
+        }
+        let mut origins = [Vector::ZERO; IR_COUNT];
+        let mut rays = self.place_sensors((centre, body, pose), &mut origins);
+        // In a crowded place, only the obstacles along the rays (see `walk`), still in the
+        // scene's order; elsewhere, or when a ray leaves the walk's grid, the whole list.
+        if listed.len() > crowded
+            && let Some(any) = self.fold_crowded(scene, (centre, reach), &origins, &mut rays)
+        {
+            (walked, seen) = (true, any);
+        }
+        let scene_part = if walked { &[][..] } else { listed };
+        let wedges = cull::Wedges::new(&origins, &rays, range, self.curve.cone_half_angle_deg);
+        for o in scene_part.iter().map(|&i| &obstacles[i as usize]).chain(others) {
+            let mut mask = cull::Wedges::ALL;
+            // An obstacle larger than the range (an outer wall, a long wall) meets a ray of
+            // nearly every sensor: not worth the tests.
+            if o.bounding_radius_mm() < range {
+                // Wholly beyond reach (with a margin): beyond every sensor's range, and
+                // `within` would find it out of reach too.
+                let far = reach + o.bounding_radius_mm() + cull::CULL_MARGIN_MM;
+                if (o.center() - centre).length_squared() >= far * far {
+                    continue;
                 }
-                let Some(t) = target(o, centre, reach) else { continue };
-                seen = true;
-                soa::fold::<W>(&mut rays, &t, mask);
+                mask = wedges.mask(o);
+                if mask == 0 {
+                    skipped = true;
+                    continue;
+                }
             }
-            Some(rays)
-        };
+            let Some(t) = target(o, centre, reach) else { continue };
+            seen = true;
+            soa::fold::<W>(&mut rays, &t, mask);
+        }
         // A walk meets only the obstacles along the rays, so it may miss one within reach that
         // no ray meets. That matters only to a curve whose threshold is negative: otherwise a
         // read with no ray's hit reads 0 whether anything is within reach or not.
         if !seen && (skipped || (walked && self.curve.threshold_raw < 0.0)) {
             seen = nearby().any(|o| target(o, centre, reach).is_some());
         }
-        self.readings::<W>(rays.as_ref().filter(|_| seen), units, rng, out);
+        self.readings::<W>(seen.then_some(&rays), units, rng, out);
         walked
     }
 
@@ -741,6 +742,24 @@ mod tests {
         let (a, r) = (rng.random_range(-3.2f64..3.2), rng.random_range(10.0..60.0) + 2.0 * f64::from(body.radius_mm()));
         let at = Vector::new((pose.x_mm + r * a.cos()) as f32, (pose.y_mm + r * a.sin()) as f32);
         vec![Obstacle::disc(at, body.radius_mm())]
+    }
+
+    #[test]
+    fn boxes_not_turned_and_the_outer_walls_are_in_the_worlds_frame() {
+        // The boxes that the fold takes without turning its rays' starts: every box and outer
+        // wall at angle 0 (the avoid-walls blocks, a KSim bitmap's boxes), not one turned.
+        let scene = Scene::new(&mixed_world(), 200.0);
+        let mut straight = World::empty(600.0, 600.0);
+        straight.walls.push(Wall { a: Point::new(100.0, 300.0), b: Point::new(400.0, 300.0), thickness_mm: 20.0 });
+        let straight = Scene::new(&straight, 200.0);
+        let far = Vector::new(300.0, 300.0);
+        let aligned = |o: &Obstacle| target(o, far, 1e6).expect("within reach").aligned;
+        let kinds: Vec<_> = scene.obstacles().iter().map(|o| (o.kind, aligned(o))).collect();
+        use crate::sim::scene::ObstacleKind::{Flat, OuterWall, Round};
+        let expect = [(OuterWall, true), (OuterWall, true), (OuterWall, true), (OuterWall, true)];
+        assert_eq!(kinds[..4], expect);
+        assert_eq!(kinds[4..], [(Flat, false), (Flat, false), (Round, false), (Round, false)]);
+        assert!(aligned(&straight.obstacles()[4]), "a wall drawn along x");
     }
 
     #[test]

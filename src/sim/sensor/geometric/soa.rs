@@ -88,6 +88,18 @@ pub(super) struct Target {
     pub(super) hy: f32,
     /// A disc (else a box).
     pub(super) round: bool,
+    /// A box whose frame is the world's: its x axis is exactly (1, −0), as every box that
+    /// is not turned has it (the outer walls, every KSim bitmap box), so that a ray's start
+    /// needs no turning into the box's frame (see [`fold`]).
+    pub(super) aligned: bool,
+}
+
+impl Target {
+    /// Whether (`ax`, `ay`) is (1, −0), bit for bit (see [`Target::aligned`]).
+    #[inline]
+    pub(super) fn is_world_frame(ax: f32, ay: f32) -> bool {
+        ax.to_bits() == 1.0f32.to_bits() && ay.to_bits() == (-0.0f32).to_bits()
+    }
 }
 
 /// Per chunk `k` of `w` lanes, the sensors (bytes of a [`super::cull::Wedges::mask`]) it
@@ -126,8 +138,7 @@ fn order(a: f32, b: f32) -> (f32, f32) {
 pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     if t.round {
         let (r2, inv_r) = (t.hx * t.hx, 1.0 / t.hx);
-        each_lane::<W>(rays, mask, |ox, oy, dx, dy| {
-            let (vx, vy) = (ox - t.cx, oy - t.cy);
+        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
             let along = vx * dx + vy * dy;
             let c = (vx * vx + vy * vy) - r2;
             let disc = along * along - c;
@@ -138,32 +149,47 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
             let inside = c <= 0.0;
             (if inside { 0.0 } else { ahead }, if inside { 1.0 } else { root * inv_r })
         });
+    } else if t.aligned {
+        each_lane::<W>(rays, t, mask, |lx, ly, dx, dy| {
+            // The turn into the box's frame below, by (1, −0), gives a start's x and y back up
+            // to the sign of a zero, which changes nothing (such a zero is only subtracted from
+            // a half extent); the direction is turned as below, the same numbers.
+            let (one, zero) = (1.0f32, -0.0f32);
+            let (ldx, ldy) = (dx * one + dy * zero, dy * one - dx * zero);
+            slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
+        });
     } else {
-        let (nhx, nhy) = (-t.hx, -t.hy);
-        each_lane::<W>(rays, mask, |ox, oy, dx, dy| {
-            // The ray in the box's frame, then the slabs: entering both is entering the box.
-            let (vx, vy) = (ox - t.cx, oy - t.cy);
+        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+            // The ray in the box's frame, then the slabs.
             let (lx, ly) = (vx * t.ax + vy * t.ay, vy * t.ax - vx * t.ay);
             let (ldx, ldy) = (dx * t.ax + dy * t.ay, dy * t.ax - dx * t.ay);
-            let (ix, iy) = (1.0 / ldx, 1.0 / ldy);
-            let (nx, fx) = order((nhx - lx) * ix, (t.hx - lx) * ix);
-            let (ny, fy) = order((nhy - ly) * iy, (t.hy - ly) * iy);
-            let y_face = ny > nx;
-            let t_in = if y_face { ny } else { nx };
-            let t_out = if fy < fx { fy } else { fx };
-            let face = if y_face { ldy.abs() } else { ldx.abs() };
-            let outside = t_in > 0.0;
-            let start = if outside { t_in } else { 0.0 };
-            (if t_out >= start { start } else { f32::INFINITY }, if outside { face } else { 1.0 })
+            slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
         });
     }
 }
 
-/// Run `hit` on every lane of the chunks that hold a ray of a sensor in `mask`: from a ray's
-/// start and direction (x, y, x, y) it gives the distance of the obstacle's hit (infinite for
-/// none) and its incidence cosine, which replace the ray's nearest if nearer.
+/// The slab test of box `t` for a ray from `(lx, ly)` in the box's frame whose direction
+/// there has reciprocals `(ix, iy)` and magnitudes `(ax, ay)`: entering both slabs is
+/// entering the box. The distance of the hit (infinite for none) and its incidence cosine.
 #[inline(always)]
-fn each_lane<const W: usize>(rays: &mut Rays, mask: u64, hit: impl Fn(f32, f32, f32, f32) -> (f32, f32)) {
+fn slabs((lx, ly): (f32, f32), (ix, iy): (f32, f32), (ax, ay): (f32, f32), t: &Target) -> (f32, f32) {
+    let (nx, fx) = order((-t.hx - lx) * ix, (t.hx - lx) * ix);
+    let (ny, fy) = order((-t.hy - ly) * iy, (t.hy - ly) * iy);
+    let y_face = ny > nx;
+    let t_in = if y_face { ny } else { nx };
+    let t_out = if fy < fx { fy } else { fx };
+    let face = if y_face { ay } else { ax };
+    let outside = t_in > 0.0;
+    let start = if outside { t_in } else { 0.0 };
+    (if t_out >= start { start } else { f32::INFINITY }, if outside { face } else { 1.0 })
+}
+
+/// Run `hit` on every lane of the chunks that hold a ray of a sensor in `mask`: from a ray's
+/// start less the centre of `t` and its direction (x, y, x, y) it gives the distance of the
+/// obstacle's hit (infinite for none) and its incidence cosine, which replace the ray's
+/// nearest if nearer.
+#[inline(always)]
+fn each_lane<const W: usize>(rays: &mut Rays, t: &Target, mask: u64, hit: impl Fn(f32, f32, f32, f32) -> (f32, f32)) {
     let (ox, _) = rays.ox.as_chunks::<W>();
     let (oy, _) = rays.oy.as_chunks::<W>();
     let (dx, _) = rays.dx.as_chunks::<W>();
@@ -172,7 +198,8 @@ fn each_lane<const W: usize>(rays: &mut Rays, mask: u64, hit: impl Fn(f32, f32, 
     let (cos, _) = rays.cos.as_chunks_mut::<W>();
     let chunks = ox.iter().zip(oy).zip(dx.iter().zip(dy)).zip(dist.iter_mut().zip(cos));
     let sensors = const { chunk_sensors(W) };
-    for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate() {
+    // The chunks that hold a lane in use (a padding chunk has no sensor).
+    for (k, (((ox, oy), (dx, dy)), (dist, cos))) in chunks.enumerate().take(LANES.div_ceil(W)) {
         if mask & sensors[k] == 0 {
             continue;
         }
@@ -180,7 +207,7 @@ fn each_lane<const W: usize>(rays: &mut Rays, mask: u64, hit: impl Fn(f32, f32, 
         // without masked stores (SSE2 has none).
         let (mut nd, mut nc) = (*dist, *cos);
         for i in 0..W {
-            let (d, incidence) = hit(ox[i], oy[i], dx[i], dy[i]);
+            let (d, incidence) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
             let nearer = d < nd[i];
             nd[i] = if nearer { d } else { nd[i] };
             nc[i] = if nearer { incidence } else { nc[i] };
@@ -207,6 +234,58 @@ pub(super) fn light<const W: usize>(
             let d = (if dist[i] > 1.0 { dist[i] } else { 1.0 }) + offset_mm;
             let falloff = 1.0 / (d * d) - taper;
             out[i] = strength[i] * cos[i] * if falloff > 0.0 { falloff } else { 0.0 };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+    use crate::sim::SimRng;
+
+    /// A coordinate, sometimes one of the values where a signed zero or an edge could tell
+    /// the two folds apart.
+    fn pick(rng: &mut SimRng, special: &[f32], lo: f32, hi: f32) -> f32 {
+        if rng.random_range(0..4) == 0 { special[rng.random_range(0..special.len())] } else { rng.random_range(lo..hi) }
+    }
+
+    #[test]
+    fn a_box_in_the_worlds_frame_folds_as_a_turned_one() {
+        // The same box folded as one in the world's frame and through the general turn by
+        // (1, −0): the same distances and cosines, bit for bit, rays along the axes (±0
+        // components), starts on the edges and inside, and boxes of no thickness included.
+        let mut rng = SimRng::seed_from_u64(5);
+        for _ in 0..2000 {
+            let (hx, hy) = (pick(&mut rng, &[0.0, 20.0], 0.0, 60.0), pick(&mut rng, &[0.0, 10.0], 0.0, 60.0));
+            let (cx, cy) = (rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+            let aligned = Target { cx, cy, ax: 1.0, ay: -0.0, hx, hy, round: false, aligned: true };
+            assert!(Target::is_world_frame(aligned.ax, aligned.ay));
+            let turned = Target { aligned: false, ..aligned };
+            let mut rays = Rays::new(120.0);
+            for l in 0..LANES {
+                let edges = [cx - hx, cx + hx, cx, 0.0, -0.0];
+                rays.ox[l] = pick(&mut rng, &edges, -150.0, 150.0);
+                let edges = [cy - hy, cy + hy, cy, 0.0, -0.0];
+                rays.oy[l] = pick(&mut rng, &edges, -150.0, 150.0);
+                let a: f32 = rng.random_range(-3.2..3.2);
+                (rays.dx[l], rays.dy[l]) = match rng.random_range(0..6) {
+                    0 => (0.0, if a < 0.0 { -1.0 } else { 1.0 }),
+                    1 => (-0.0, if a < 0.0 { -1.0 } else { 1.0 }),
+                    2 => (if a < 0.0 { -1.0 } else { 1.0 }, 0.0),
+                    3 => (if a < 0.0 { -1.0 } else { 1.0 }, -0.0),
+                    _ => (a.cos(), a.sin()),
+                };
+            }
+            let (mut a, mut b) = (rays, rays);
+            fold::<1>(&mut a, &aligned, u64::MAX);
+            fold::<1>(&mut b, &turned, u64::MAX);
+            let bits = |r: &Rays| (r.dist.map(f32::to_bits), r.cos.map(f32::to_bits));
+            assert_eq!(bits(&a), bits(&b), "{aligned:?}");
+            let mut c = rays;
+            fold::<8>(&mut c, &aligned, u64::MAX);
+            assert_eq!(bits(&a), bits(&c), "{aligned:?}");
         }
     }
 }
