@@ -71,7 +71,17 @@ pub fn speed_to_units(speed: f32, max_speed: i32) -> i32 {
     if speed.is_nan() {
         return 0;
     }
-    (speed.clamp(-0.5, 0.5) * 2.0 * max_speed as f32).round() as i32
+    round_to_i32(speed.clamp(-0.5, 0.5) * 2.0 * max_speed as f32)
+}
+
+/// `x.round() as i32` (halves away from zero) for `|x| ≤ 2³¹`, without `f32::round`'s
+/// library call (a robot-step rounds two speeds): `x` less its truncation is exact there
+/// (below 2²⁴ the two share a binade or the truncation is 0; above, `x` is a whole number).
+#[inline]
+fn round_to_i32(x: f32) -> i32 {
+    let whole = x as i32;
+    let frac = x - whole as f32;
+    whole.saturating_add(i32::from(frac >= 0.5) - i32::from(frac <= -0.5))
 }
 
 /// Wheel speeds of which one at least is not a finite number.
@@ -144,6 +154,27 @@ mod tests {
         assert_eq!(speed_to_units(3.0, 127), 127);
         assert_eq!(speed_to_units(f32::NAN, 10), 0);
         assert!((UNIT_MM_PER_S - 8.333).abs() < 1e-3);
+    }
+
+    #[test]
+    fn rounding_is_f32_round() {
+        // Halves, their neighbours, whole numbers and the ends of the range.
+        let mut xs = vec![0.0f32, -0.0, 2f32.powi(31), -(2f32.powi(31)), 2f32.powi(24), 8_388_607.5];
+        for i in -300..=300 {
+            let h = i as f32 + 0.5;
+            xs.extend([h, h.next_up(), h.next_down(), i as f32, (i as f32).next_up(), (i as f32).next_down()]);
+            xs.push(i as f32 * 0.37);
+        }
+        for x in xs.into_iter().flat_map(|x| [x, -x]) {
+            assert_eq!(round_to_i32(x), x.round() as i32, "{x}");
+        }
+        for max_speed in [1, 10, 20, 127, i32::MAX] {
+            for i in -600..=600 {
+                let speed = i as f32 / 1000.0;
+                let expect = (speed.clamp(-0.5, 0.5) * 2.0 * max_speed as f32).round() as i32;
+                assert_eq!(speed_to_units(speed, max_speed), expect, "{speed} {max_speed}");
+            }
+        }
     }
 
     #[test]
