@@ -22,6 +22,10 @@ use super::{SimRobot, Team};
 use crate::robot::{ProximityRaw, SPEED_UNIT_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
 
+/// Margin of the clearance's lower bound, mm: far above the rounding of a clearance and of a
+/// centre at arena coordinates (≈ 10⁻⁴ mm).
+const CLEARANCE_BOUND_MARGIN_MM: f32 = 0.05;
+
 /// One robot's state in an episode (see the module documentation).
 #[derive(Debug, Clone)]
 pub(super) struct RobotCore {
@@ -34,8 +38,11 @@ pub(super) struct RobotCore {
     /// `pose`'s centre, f32 (the scene's precision).
     pub(super) centre: Vector,
     /// Clearance of `pose` to the world's obstacles (not other robots), mm, capped at the
-    /// scene's reach.
-    pub(super) clearance_mm: f32,
+    /// scene's reach; when not `clearance_exact`, only a lower bound of it (see
+    /// [`RobotCore::arrive`]).
+    clearance_mm: f32,
+    /// Whether `clearance_mm` is the clearance itself.
+    clearance_exact: bool,
     /// Wheel speeds set, pulse units (left, right).
     pub(super) speed_units: (i32, i32),
     /// The readings of the step, raw.
@@ -86,6 +93,7 @@ impl RobotCore {
             heading_sin_cos: (pose.heading_rad, pose.heading_rad.sin_cos()),
             centre,
             clearance_mm: scene.clearance_mm(centre),
+            clearance_exact: true,
             speed_units: (0, 0),
             proximity: [0; 8],
             rng,
@@ -144,7 +152,15 @@ impl RobotCore {
         let (h, sin_cos) = self.heading_sin_cos;
         let sin_cos = if h == self.pose.heading_rad { sin_cos } else { self.pose.heading_rad.sin_cos() };
         let robots = |p: Vector| others.iter().map(|o| p.distance(*o) - radius_mm).fold(f32::INFINITY, f32::min);
-        let start = self.clearance_mm.min(robots(self.centre));
+        let near = robots(self.centre);
+        // A motion whose path fits in the gap to the nearest obstacle is free, and only that
+        // test reads the clearance: a lower bound that passes it passes for the clearance too
+        // (the same test, on a number no larger), which is needed only when it does not.
+        let path_mm = (l + r).abs() / 2.0 * dt_s;
+        if !self.clearance_exact && !(path_mm <= f64::from(self.clearance_mm.min(near) - radius_mm)) {
+            (self.clearance_mm, self.clearance_exact) = (scene.clearance_mm(self.centre), true);
+        }
+        let start = self.clearance_mm.min(near);
         let clearance = |p: &Pose| {
             let c = centre(p);
             let world = scene.clearance_mm(c);
@@ -158,14 +174,19 @@ impl RobotCore {
         (moved.to, moved.hit)
     }
 
-    /// Move the robot to `to` (a motion's end): distance, pose and clearance updated.
-    pub(super) fn arrive(&mut self, scene: &Scene, to: Pose) {
+    /// Move the robot to `to` (a motion's end): distance and pose updated, and the clearance
+    /// lowered by the distance moved (and a margin), a lower bound of the new one (a distance
+    /// to a set changes no faster than the point moves), which the next motion measures only
+    /// if it needs the clearance itself.
+    pub(super) fn arrive(&mut self, to: Pose) {
         let (dx, dy) = (to.x_mm - self.pose.x_mm, to.y_mm - self.pose.y_mm);
         // Steps are millimetres: no overflow for `hypot` to guard against, at a tenth of its cost.
-        self.distance_mm += (dx * dx + dy * dy).sqrt();
+        let moved_mm = (dx * dx + dy * dy).sqrt();
+        self.distance_mm += moved_mm;
         self.pose = to;
         self.centre = centre(&to);
-        self.clearance_mm = scene.clearance_mm(self.centre);
+        self.clearance_mm -= moved_mm as f32 + CLEARANCE_BOUND_MARGIN_MM;
+        self.clearance_exact = false;
     }
 
     /// Count a step, and a hit if it ended in contact.
@@ -212,4 +233,65 @@ fn slip(mut v: f64, noise: f64, rng: &mut SimRng) -> f64 {
 #[inline]
 pub(super) fn centre(p: &Pose) -> Vector {
     Vector::new(p.x_mm as f32, p.y_mm as f32)
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+    use crate::sim::collision::move_body_among;
+
+    #[test]
+    fn a_motion_on_the_lower_bound_is_the_motion_on_the_clearance() {
+        // Random wheel speeds, into the walls too, in the avoid-walls and maze worlds: the
+        // clearance kept is never above the clearance of the pose, equal to it once measured,
+        // and every motion is the one that measures the clearance at every step.
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let (mut refreshed, mut kept) = (0, 0);
+        for name in ["avoid-walls", "maze"] {
+            let (world, _) = crate::world::load(&root.join(format!("worlds/{name}.world"))).expect("a shipped world");
+            let body = Body::default();
+            let scene = Scene::new(&world, body.radius_mm() + 120.0);
+            let config = SimConfig { motor_noise: 0.05, ..SimConfig::default() };
+            let start = world.starts[0];
+            let pose = Pose { x_mm: start.position.x_mm, y_mm: start.position.y_mm, heading_rad: 0.0 };
+            let mut core = RobotCore::new(7, &config, &scene, |_| Ok((pose, Some(0)))).expect("a start");
+            let mut rng = SimRng::seed_from_u64(3);
+            for step in 0..4000 {
+                if step % 20 == 0 {
+                    let top = config.max_speed;
+                    core.set_speed_units(rng.random_range(-top..=top), rng.random_range(-top..=top), top);
+                }
+                let wheels = core.wheels_mm_s(config.motor_noise, 0.1);
+                let (from, exact) = (core.pose, scene.clearance_mm(core.centre));
+                assert!(core.clearance_mm <= exact, "{name} step {step}");
+                let was_exact = core.clearance_exact;
+                let mut reference = core.clone();
+                let (to, hit) = core.motion(&scene, &[], wheels, &body, 0.1);
+                let (h, sin_cos) = reference.heading_sin_cos;
+                let moved = move_body_among(
+                    |p: &Pose| scene.clearance_mm(centre(p)),
+                    from,
+                    if h == from.heading_rad { sin_cos } else { from.heading_rad.sin_cos() },
+                    exact,
+                    wheels.0,
+                    wheels.1,
+                    f64::from(body.wheel_base_mm),
+                    body.radius_mm(),
+                    0.1,
+                );
+                assert_eq!((to, hit), (moved.to, moved.hit), "{name} step {step}");
+                assert_eq!((to, hit), reference.motion(&scene, &[], wheels, &body, 0.1));
+                if core.clearance_exact && !was_exact {
+                    refreshed += 1;
+                    assert_eq!(core.clearance_mm, exact);
+                } else if !was_exact {
+                    kept += 1;
+                }
+                core.arrive(to);
+            }
+        }
+        assert!(refreshed > 500 && kept > 500, "measured {refreshed}, bound enough {kept}");
+    }
 }

@@ -194,7 +194,7 @@ impl<'a> SimRobot<'a> {
         let core = &mut self.core;
         let wheels = core.wheels_mm_s(self.config.motor_noise, dt_s);
         let (to, hit) = core.motion(self.scene, &[], wheels, &self.body, dt_s);
-        core.arrive(self.scene, to);
+        core.arrive(to);
         self.zones.update(0, core.centre, self.scene, &mut core.rng);
         hit
     }

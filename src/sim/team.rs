@@ -484,7 +484,7 @@ impl<'a> Team<'a> {
         self.hits.clear();
         for (i, m) in self.members.iter_mut().enumerate() {
             let (to, hit) = self.moved[i];
-            m.core.arrive(self.scene, to);
+            m.core.arrive(to);
             let (vl, vr) = self.wheels[i];
             m.energy -= (vl.abs() + vr.abs()) / 2.0 * dt_s * ENERGY_PER_MM;
             if m.halted {
@@ -518,7 +518,7 @@ impl<'a> Team<'a> {
         let (to, hit) = m.core.motion(self.scene, &pts, wheels, &self.body, dt_s);
         self.near = near;
         self.pts = pts;
-        m.core.arrive(self.scene, to);
+        m.core.arrive(to);
         m.energy -= (wheels.0.abs() + wheels.1.abs()) / 2.0 * dt_s * ENERGY_PER_MM;
         visit_zones(&mut self.zones, i, m, self.scene, dt_s);
         self.rebuild_grid();
