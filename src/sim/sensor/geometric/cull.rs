@@ -64,26 +64,26 @@ impl Wedges {
     }
 
     /// Every sensor set (see [`Wedges::mask`]).
-    pub(super) const ALL: u64 = u64::from_ne_bytes([1; IR_COUNT]);
+    pub(super) const ALL: u64 = (1 << IR_COUNT) - 1;
 
-    /// Byte `s` (in memory order) 1: `obstacle` may meet a ray of sensor `s`; 0: it meets
-    /// none of them. As a `u64`, so that "no sensor" is one comparison.
+    /// Bit `s` set: `obstacle` may meet a ray of sensor `s`; clear: it meets none of them.
+    /// A whole number, so that "no sensor" is one comparison.
     #[inline(always)]
     pub(super) fn mask(&self, obstacle: &Obstacle) -> u64 {
         let c = obstacle.center();
         let b = obstacle.bounding_radius_mm() + CULL_MARGIN_MM;
         let far = (self.range_mm + b) * (self.range_mm + b);
         // Lane by lane, without branches, so that it compiles to a few vector instructions.
-        let mut meets = [0u8; IR_COUNT];
+        let mut meets = [false; IR_COUNT];
         for (s, m) in meets.iter_mut().enumerate() {
             let (vx, vy) = (c.x - self.ox[s], c.y - self.oy[s]);
             // Signed distances of the centre inside the two edges (the wedge is convex: the
             // intersection of the two half-planes), and the distance from the sensor.
             let inside_lo = self.lox[s] * vy - self.loy[s] * vx;
             let inside_hi = vx * self.hiy[s] - vy * self.hix[s];
-            *m = u8::from((vx * vx + vy * vy <= far) & (inside_lo >= -b) & (inside_hi >= -b));
+            *m = (vx * vx + vy * vy <= far) & (inside_lo >= -b) & (inside_hi >= -b);
         }
-        u64::from_ne_bytes(meets)
+        meets.iter().enumerate().fold(0, |bits, (s, &m)| bits | (u64::from(m) << s))
     }
 }
 

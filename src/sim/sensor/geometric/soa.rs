@@ -102,19 +102,17 @@ impl Target {
     }
 }
 
-/// Per chunk `k` of `w` lanes, the sensors (bytes of a [`super::cull::Wedges::mask`]) it
+/// Per chunk `k` of `w` lanes, the sensors (bits of a [`super::cull::Wedges::mask`]) it
 /// holds rays of (0 past the last chunk).
 const fn chunk_sensors(w: usize) -> [u64; PADDED] {
     let mut table = [0; PADDED];
     let mut k = 0;
     while k * w < PADDED {
-        let mut bytes = [0u8; IR_COUNT];
         let mut s = 0;
         while s < IR_COUNT {
-            bytes[s] = (s * RAYS < (k + 1) * w && k * w < (s + 1) * RAYS) as u8;
+            table[k] |= ((s * RAYS < (k + 1) * w && k * w < (s + 1) * RAYS) as u64) << s;
             s += 1;
         }
-        table[k] = u64::from_ne_bytes(bytes);
         k += 1;
     }
     table

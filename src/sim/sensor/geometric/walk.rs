@@ -128,15 +128,16 @@ impl Walked {
     }
 
     /// The obstacles met, in the scene's order, each with the sensors whose rays met it as a
-    /// mask in [`Wedges::mask`]'s layout (byte `s` is 1 for sensor `s`).
+    /// mask in [`Wedges::mask`]'s layout (bit `s` set for sensor `s`).
     ///
     /// [`Wedges::mask`]: super::cull::Wedges::mask
     #[inline]
     pub(super) fn met(&self) -> impl Iterator<Item = (usize, u64)> + '_ {
         self.met.iter().map(|&i| {
             let rays = self.slots[i as usize].met;
-            let sensors = std::array::from_fn(|s| u8::from((rays >> (s * RAYS)) & ((1 << RAYS) - 1) != 0));
-            (i as usize, u64::from_ne_bytes(sensors))
+            let sensors =
+                (0..IR_COUNT).fold(0, |bits, s| bits | (u64::from((rays >> (s * RAYS)) & ((1 << RAYS) - 1) != 0) << s));
+            (i as usize, sensors)
         })
     }
 }
