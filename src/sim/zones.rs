@@ -42,6 +42,8 @@ pub struct Zones {
     body_radius_mm: f32,
     /// The zones each robot entered at its last update, by robot.
     entered: Vec<Vec<ZoneEntry>>,
+    /// The zones' visits, summed (read every step).
+    total_visits: u32,
 }
 
 /// Tries at finding a free place for a moved zone before leaving it where it is.
@@ -64,7 +66,7 @@ impl Zones {
             .iter()
             .flat_map(|&start| zones.iter().map(move |z| z.center.distance(start) < z.radius_mm + body_radius_mm))
             .collect();
-        Self { zones, inside, relocate, body_radius_mm, entered: vec![Vec::new(); starts.len()] }
+        Self { zones, inside, relocate, body_radius_mm, entered: vec![Vec::new(); starts.len()], total_visits: 0 }
     }
 
     /// Update with robot `robot`'s new centre `at`; returns the number of zones it entered
@@ -82,6 +84,7 @@ impl Zones {
             let now_inside = z.center.distance(at) < touch;
             if now_inside && !*was_inside {
                 z.visits += 1;
+                self.total_visits += 1;
                 entered.push(ZoneEntry { zone: k, center: Point::new(f64::from(z.center.x), f64::from(z.center.y)) });
                 if self.relocate {
                     if let Some(c) = free_place(scene, body, at, touch, rng) {
@@ -115,7 +118,7 @@ impl Zones {
 
     /// Total visits over all zones.
     pub fn total_visits(&self) -> u32 {
-        self.zones.iter().map(|z| z.visits).sum()
+        self.total_visits
     }
 }
 
