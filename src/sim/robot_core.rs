@@ -157,7 +157,8 @@ impl RobotCore {
         // test reads the clearance: a lower bound that passes it passes for the clearance too
         // (the same test, on a number no larger), which is needed only when it does not.
         let path_mm = (l + r).abs() / 2.0 * dt_s;
-        if !self.clearance_exact && !(path_mm <= f64::from(self.clearance_mm.min(near) - radius_mm)) {
+        let free = path_mm <= f64::from(self.clearance_mm.min(near) - radius_mm);
+        if !self.clearance_exact && !free {
             (self.clearance_mm, self.clearance_exact) = (scene.clearance_mm(self.centre), true);
         }
         let start = self.clearance_mm.min(near);
