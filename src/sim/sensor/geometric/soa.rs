@@ -201,14 +201,16 @@ fn each_lane<const W: usize>(rays: &mut Rays, t: &Target, mask: u64, hit: impl F
         if mask & sensors[k] == 0 {
             continue;
         }
-        // Every lane stored, a select between the old and the new (a store under a condition
-        // would not vectorise without masked stores, which SSE2 lacks).
+        // Updated in registers and stored whole: a store under a condition would not vectorise
+        // without masked stores (SSE2 has none).
+        let (mut nd, mut nc) = (*dist, *cos);
         for i in 0..W {
             let (d, incidence) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
-            let nearer = d < dist[i];
-            cos[i] = if nearer { incidence } else { cos[i] };
-            dist[i] = if nearer { d } else { dist[i] };
+            let nearer = d < nd[i];
+            nd[i] = if nearer { d } else { nd[i] };
+            nc[i] = if nearer { incidence } else { nc[i] };
         }
+        (*dist, *cos) = (nd, nc);
     }
 }
 
