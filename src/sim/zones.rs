@@ -44,6 +44,8 @@ pub struct Zones {
     entered: Vec<Vec<ZoneEntry>>,
     /// Each robot's room clear of every zone, as its last full test left it.
     clear: Clearings,
+    /// The zones' visits, summed (read every step).
+    total_visits: u32,
 }
 
 /// Margin of [`Clearing`], mm: far above the rounding of an `f32` distance in an arena (a
@@ -98,7 +100,8 @@ impl Zones {
         // No room at first: every robot's first update tests every zone.
         let none = Clearing { at: Vector::ZERO, room_mm: f32::NEG_INFINITY, moves: 0 };
         let clear = Clearings { robots: vec![none; starts.len()], moves: 0 };
-        Self { zones, inside, relocate, body_radius_mm, entered: vec![Vec::new(); starts.len()], clear }
+        let entered = vec![Vec::new(); starts.len()];
+        Self { zones, inside, relocate, body_radius_mm, entered, clear, total_visits: 0 }
     }
 
     /// Update with robot `robot`'s new centre `at`; returns the number of zones it entered
@@ -137,6 +140,7 @@ impl Zones {
             gap_mm = gap_mm.min(distance - touch);
             if now_inside && !*was_inside {
                 z.visits += 1;
+                self.total_visits += 1;
                 entered.push(ZoneEntry { zone: k, center: Point::new(f64::from(z.center.x), f64::from(z.center.y)) });
                 if self.relocate {
                     if let Some(c) = free_place(scene, body, at, touch, rng) {
@@ -175,7 +179,7 @@ impl Zones {
 
     /// Total visits over all zones.
     pub fn total_visits(&self) -> u32 {
-        self.zones.iter().map(|z| z.visits).sum()
+        self.total_visits
     }
 }
 
