@@ -472,12 +472,15 @@ fn post_evaluate(
         if let Some((least, most)) = range {
             // A score grows with each episode's fitness: the episodes not run yet at their
             // least and at their most bound it.
-            let bounds = |r: &[Option<f64>]| {
-                let filled = |v: f64| r.iter().map(|x| x.unwrap_or(v)).collect::<Vec<f64>>();
-                (evaluator.post_score_of(&filled(least)), evaluator.post_score_of(&filled(most)))
-            };
-            let floor = results.iter().map(|r| bounds(r).0).fold(f64::NEG_INFINITY, f64::max);
-            open.retain(|&d| bounds(&results[d]).1 + CUT_MARGIN >= floor);
+            let bounds: Vec<(f64, f64)> = results
+                .iter()
+                .map(|r| {
+                    let filled = |v: f64| r.iter().map(|x| x.unwrap_or(v)).collect::<Vec<f64>>();
+                    (evaluator.post_score_of(&filled(least)), evaluator.post_score_of(&filled(most)))
+                })
+                .collect();
+            let floor = bounds.iter().map(|b| b.0).fold(f64::NEG_INFINITY, f64::max);
+            open.retain(|&d| bounds[d].1 + CUT_MARGIN >= floor);
         }
         if open.is_empty() {
             break;
