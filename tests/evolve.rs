@@ -9,6 +9,7 @@ use yaks::controller::{Inputs, NetFile, Network, sigmoid};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::evolution::{self, Champions, State};
 use yaks::evolve::fitness::{Experiment, Normalize};
+use yaks::evolve::run_folder::RunFolder;
 use yaks::evolve::{checkpoint, ga::GaParams};
 use yaks::experiment::ChampionScore;
 use yaks::robot::ProximityRaw;
@@ -991,5 +992,117 @@ fn a_full_disk_at_the_pictures_says_the_run_is_complete_and_how_to_draw_them() {
     let out = yaks(&["evolve", "--resume", &run.display().to_string()], Path::new("/"));
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(run.join("best.svg").is_file() && run.join("last.net").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `evolve` of avoid-walls in `dir` at small settings whose post-evaluation scores every
+/// individual (`--champions` = the population), into `out`, with `extra` flags.
+fn small_avoid_walls(dir: &Path, out: &str, generations: &str, extra: &[&str]) -> std::process::Output {
+    let world = shipped("avoid-walls.world");
+    let world = world.to_str().expect("utf-8");
+    let common = ["--population", "10", "--steps", "50", "--champions", "10", "--champion-trials", "1", "--seed", "2"];
+    yaks(&[&["evolve", world, "--generations", generations, "--out", out][..], &common, extra].concat(), dir)
+}
+
+/// The `champion` column of a log's generation `g` (1-based).
+fn champion_of(log: &str, g: usize) -> f64 {
+    let row = log.lines().nth(g).expect("a row");
+    row.rsplit(',').next().and_then(|c| c.parse().ok()).expect("a champion score")
+}
+
+/// A champion's file fed back (`--init-network`) starts a run whose generation 0 holds it as
+/// it is, beside mutated copies, so its champion scores at least what the champion scored
+/// (the post-evaluation episodes are the run's seed's, the same in both runs); the run
+/// folder keeps the network and names it in its config.
+#[test]
+fn a_champion_fed_back_starts_the_next_run_from_itself() {
+    let dir = empty_dir("init-network");
+    let out = small_avoid_walls(&dir, "first", "3", &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let champion = NetFile::load(&dir.join("first/best.net")).expect("best.net");
+    let score = champion.provenance.fitness.expect("its score");
+    let first = std::fs::read_to_string(dir.join("first/log.csv")).expect("log");
+    assert!(champion_of(&first, 1) < score, "the random generation 0 scores less: {first}");
+
+    let out = small_avoid_walls(&dir, "again", "1", &["--init-network", "first/best.net"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let log = std::fs::read_to_string(dir.join("again/log.csv")).expect("log");
+    assert!(champion_of(&log, 1) >= score - 5e-7, "generation 0's champion against {score}: {log}");
+    assert_eq!(std::fs::read(dir.join("again/init.net")).ok(), std::fs::read(dir.join("first/best.net")).ok());
+    let config = std::fs::read_to_string(dir.join("again/config")).expect("config");
+    assert!(config.contains("\ninit-network = init.net\n"), "{config}");
+
+    // Generation 0 itself: the network, then copies of it, each mutated.
+    assert!(small_avoid_walls(&dir, "zero", "0", &["--init-network", "first/best.net"]).status.success());
+    let state = checkpoint::load(&dir.join("zero/checkpoint")).expect("checkpoint");
+    let genome = champion.network.weights();
+    assert_eq!(state.population[0], genome);
+    assert!(state.population[1..].iter().all(|g| g.len() == genome.len() && g != genome), "mutated copies");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A run grown from a network is a function of its seed: the same bytes on one thread and
+/// two, and the same resumed from its checkpoint (which `--init-network` cannot be given
+/// with) or redone from its config's command line (which names the folder's copy).
+#[test]
+fn a_run_from_a_network_is_the_same_on_any_thread_count_and_resumed() {
+    let dir = empty_dir("init-network-threads");
+    let net = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net");
+    let net = net.to_str().expect("utf-8");
+    let files = |out: &str| {
+        let read = |f: &str| std::fs::read_to_string(dir.join(out).join(f)).expect(f);
+        (without_seconds(&read("log.csv")), read("best.net"), read("checkpoint"))
+    };
+    for (out, threads) in [("one", "1"), ("two", "2")] {
+        let o = small_avoid_walls(&dir, out, "3", &["--init-network", net, "--threads", threads]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(files("one"), files("two"));
+    assert!(small_avoid_walls(&dir, "split", "1", &["--init-network", net]).status.success());
+    let out = yaks(&["evolve", "--resume", "split", "--init-network", net], &dir);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = yaks(&["evolve", "--resume", "split", "--generations", "3"], &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(files("split"), files("one"));
+    // The command that redoes the run starts from the folder's copy of the network.
+    let config = RunFolder::read_config(&dir.join("one")).expect("config");
+    let line = config.command_line("one/avoid-walls.world", "redone");
+    assert!(line.contains(" --init-network one/init.net "), "{line}");
+    let words: Vec<&str> = line.split(' ').skip(1).collect();
+    let out = yaks(&words, &dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (log, _, checkpoint) = files("redone");
+    assert_eq!((log, checkpoint), (files("one").0, files("one").2), "best.net names the world as given");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A network of another shape than the run's is refused before anything is written, with
+/// both shapes and the flags that make the run's the network's.
+#[test]
+fn a_start_network_of_another_shape_is_refused_with_the_flags_that_fit_it() {
+    let dir = empty_dir("init-network-shape");
+    let net = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/avoid-walls-champion.net");
+    let net = net.to_str().expect("utf-8");
+    let out = small_avoid_walls(&dir, "run", "1", &["--init-network", net, "--hidden", "6", "--inputs", "both"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(
+            "its network is feedforward 8-4-2 (inputs ir, steepness 1); this run's is feedforward 16-6-2 (inputs \
+             both, steepness 1): give --inputs ir --hidden 4 to evolve from it"
+        ),
+        "{stderr}"
+    );
+    let out = small_avoid_walls(&dir, "run", "1", &["--init-network", net, "--network", "elman"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("this run's is elman 8-4-2 (inputs ir, steepness 1): give --network feedforward to"),
+        "{stderr}"
+    );
+    let out = small_avoid_walls(&dir, "run", "1", &["--init-network", "missing.net"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--init-network: cannot read missing.net"), "{stderr}");
+    assert!(!dir.join("run").exists(), "nothing is written");
     let _ = std::fs::remove_dir_all(&dir);
 }

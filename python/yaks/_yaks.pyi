@@ -324,6 +324,7 @@ class Evolution:
         inputs: _Inputs | None = None,
         robot_lamp: float | None = None,
         robot_lamp_range: float | None = None,
+        init_network: _Path | None = None,
     ) -> Evolution: ...
     @staticmethod
     def resume(dir: _Path, generations: int | None = None) -> Evolution: ...

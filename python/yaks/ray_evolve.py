@@ -50,7 +50,7 @@ EVOLVE_FLAGS = (
     "experiment", "population", "generations", "elites", "crossover", "mutation", "mutation_rate",
     "mutation_sigma", "init_range", "steps", "trials", "champions", "champion_trials", "hidden",
     "steepness", "network", "normalize", "seed", "robot", "ir", "wall_table", "cylinder_table", "max_speed",
-    "motor_noise", "robots", "robot_file", "variation",
+    "motor_noise", "robots", "robot_file", "variation", "init_network",
 )
 
 _worlds: dict[str, yaks.World] = {}
@@ -285,6 +285,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--robot-file", help="the robot of a robot file (not with --robot, --ir, the tables, --motor-noise)")
     p.add_argument("--variation", help="how far each episode's robot strays: none (default), typical, or "
                                        "gain=F,offset=RAW,wheels=F,lag=F")
+    p.add_argument("--init-network", metavar="FILE",
+                   help="start from this network (.net): generation 0 is it and mutated copies of it")
     return p
 
 

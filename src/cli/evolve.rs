@@ -67,6 +67,14 @@ pub struct EvolveArgs {
     /// Initial weights are uniform in [-R, R].
     #[arg(long, default_value_t = GaParams::default().init_range, value_name = "R")]
     init_range: f32,
+    /// Start from this network (a .net file, e.g. a run's best.net) instead of random
+    /// weights: generation 0 is the network itself and population - 1 copies of it, each
+    /// mutated once as the GA mutates (--mutation-rate, --mutation-sigma). Its kind, layers,
+    /// inputs and steepness must be the run's (--network, --hidden, --inputs, --steepness);
+    /// the run folder keeps a copy, init.net. Not with --resume: a run goes on from its
+    /// checkpoint, whose population already came from its start.
+    #[arg(long, value_name = "FILE", conflicts_with = "resume")]
+    init_network: Option<PathBuf>,
     /// Step limit of an evaluation (100 ms steps); a hit ends it earlier. Default: the
     /// paper's 200 for avoid-walls, 1000 for the maze (see EXPERIMENTS.md).
     #[arg(long, value_parser = yaks::whole::parse_whole::<u64>)]
@@ -415,6 +423,7 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
         robot_file: None,
         variation: args.variation,
         evaluate_on,
+        init_network: None,
     };
     if let Some(path) = &args.robot_flags.hardware.robot_file {
         config.use_robot_file(path);
@@ -428,7 +437,11 @@ fn fresh(args: &EvolveArgs) -> Result<Setup, Failure> {
     let ir = ir_model(&config)?;
     let dir = args.out.clone().unwrap_or_else(|| default_run_dir(&world_path, experiment, args.robots, args.seed));
     let robot_file = args.robot_flags.hardware.robot_file.as_deref();
-    let (folder, state) = RunFolder::create(&dir, config, &world_path, robot_file).map_err(folder_failure)?;
+    let init = args.init_network.as_deref();
+    let (folder, state) = RunFolder::create(&dir, config, &world_path, robot_file, init).map_err(folder_failure)?;
+    if let Some(path) = init {
+        say(&format!("generation 0 grown from {}", path.display()));
+    }
     Ok(Setup { folder, state, world, ir })
 }
 

@@ -18,7 +18,7 @@ use crate::sim::{IrSpec, Model, RobotSpec, Variation};
 use crate::world::RobotLamp;
 
 /// The files of a run folder besides the world's copy.
-pub const RUN_FILES: [&str; 9] = [
+pub const RUN_FILES: [&str; 10] = [
     "config",
     "log.csv",
     "checkpoint",
@@ -28,7 +28,12 @@ pub const RUN_FILES: [&str; 9] = [
     "best.svg",
     "robot.csv",
     "evaluations.csv",
+    INIT_NETWORK_COPY,
 ];
+
+/// The name of the copy of the network a run started from (`evolve --init-network`) in
+/// its run folder.
+pub const INIT_NETWORK_COPY: &str = "init.net";
 
 /// The name of the world's copy in the run folder: the world file's own name, unless that
 /// could be taken for one of the run's files or does not fit on a `config` line.
@@ -107,6 +112,10 @@ pub struct RunConfig {
     /// Where the individuals are evaluated when not in the simulator: on the robot behind
     /// this port (`evolve --evaluate-on`). In the file only when some.
     pub evaluate_on: Option<OnRobot>,
+    /// The copy of the network generation 0 was grown from (`evolve --init-network`), a
+    /// file name relative to the run folder ([`INIT_NETWORK_COPY`]); `None`: random weights.
+    /// In the file only when some.
+    pub init_network: Option<String>,
 }
 
 /// A run whose individuals are evaluated on a robot, one after another, in real time
@@ -229,6 +238,50 @@ impl RunConfig {
         Ok(file)
     }
 
+    /// Whether `file`'s network can start this run (`evolve --init-network`): its kind,
+    /// layers, inputs and steepness are the run's, so that its weights are a genome of the
+    /// run and drive as they did. The run's shape comes from its flags, never from the file,
+    /// so the defaults do not change with the file given.
+    ///
+    /// # Errors
+    /// A message naming both shapes and the `evolve` flags that would make the run's the
+    /// file's.
+    pub fn check_start_network(&self, file: &NetFile) -> Result<(), String> {
+        let net = &file.network;
+        let layers = self.layers();
+        let mut flags = Vec::new();
+        if net.kind() != self.network {
+            flags.push(format!("--network {}", net.kind()));
+        }
+        if file.inputs != self.inputs {
+            flags.push(format!("--inputs {}", file.inputs));
+        }
+        let hidden = &net.layers()[1..net.layers().len() - 1];
+        if hidden != self.hidden.as_slice() {
+            let sizes = hidden.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
+            flags.push(format!("--hidden {}", if sizes.is_empty() { "0".into() } else { sizes }));
+        }
+        if net.steepness() != self.steepness {
+            flags.push(format!("--steepness {}", net.steepness()));
+        }
+        if flags.is_empty() && net.layers() == layers.as_slice() {
+            return Ok(());
+        }
+        let shape = |kind: NetworkKind, layers: &[usize], inputs: Inputs, steepness: f32| {
+            let layers = layers.iter().map(usize::to_string).collect::<Vec<_>>().join("-");
+            format!("{kind} {layers} (inputs {inputs}, steepness {steepness})")
+        };
+        let theirs = shape(net.kind(), net.layers(), file.inputs, net.steepness());
+        let ours = shape(self.network, &layers, self.inputs, self.steepness);
+        let advice = if flags.is_empty() {
+            // An input layer not the size of what the file says it reads, or not 2 outputs.
+            "no flag makes it fit: a run's network has an input per reading and 2 outputs".to_string()
+        } else {
+            format!("give {} to evolve from it", flags.join(" "))
+        };
+        Err(format!("its network is {theirs}; this run's is {ours}: {advice}"))
+    }
+
     /// Every `key = value` of the file but `world-copy` and the robot's, in file order; the
     /// keys are the `yaks-rs evolve` flags.
     fn fields(&self) -> Vec<(&'static str, String)> {
@@ -277,6 +330,9 @@ impl RunConfig {
             fields.push(("evaluate-on", on.port.clone()));
             fields.push(("period-ms", on.period_ms.to_string()));
         }
+        if let Some(copy) = &self.init_network {
+            fields.push(("init-network", copy.clone()));
+        }
         fields.push(("yaks-rs", env!("CARGO_PKG_VERSION").to_string()));
         fields
     }
@@ -299,16 +355,17 @@ impl RunConfig {
 
     /// The `yaks-rs evolve` command that starts this run afresh from `world` into the folder
     /// `out`, shell-quoted: a run is a function of its configuration, so it redoes exactly the
-    /// same generations. The robot is the copy of its robot file beside `world`, else the
+    /// same generations. The copies of its robot file and of its start network
+    /// (`--init-network`) are those beside `world` (an absolute name is taken as it is). The robot is the copy of its robot file beside `world`, else the
     /// flags of the ideal robot it is (`--max-speed`, `--motor-noise`, `--robot`, `--ir`).
     pub fn command_line(&self, world: &str, out: &str) -> String {
         let mut words = vec!["yaks-rs".to_string(), "evolve".to_string(), shell_quote(world)];
         for (k, v) in self.fields() {
             match k {
                 "world" | "yaks-rs" => {}
-                "robot-file" => {
+                "robot-file" | "init-network" => {
                     let copy = Path::new(world).parent().unwrap_or(Path::new("")).join(&v);
-                    words.push(format!("--robot-file {}", shell_quote(&copy.display().to_string())));
+                    words.push(format!("--{k} {}", shell_quote(&copy.display().to_string())));
                 }
                 "hidden" if v.is_empty() => words.push("--hidden 0".into()),
                 _ => words.push(format!("--{k} {}", shell_quote(&v))),
@@ -445,6 +502,7 @@ impl RunConfig {
                     Some(OnRobot { port: port.clone(), period_ms: num("period-ms", get("period-ms")?)? })
                 }
             },
+            init_network: pairs.get("init-network").map(|(_, v)| v.clone()),
         })
     }
 }
@@ -555,6 +613,7 @@ mod tests {
             robot_file: None,
             variation: Variation::NONE,
             evaluate_on: None,
+            init_network: None,
         }
     }
 
@@ -621,6 +680,12 @@ mod tests {
         assert_eq!(read(&text), Ok(on_robot.clone()));
         assert!(on_robot.command_line("w", "o").contains(" --evaluate-on tcp:127.0.0.1:4000 --period-ms 100 "));
         assert!(!config().to_text().contains("evaluate-on"));
+        let grown = RunConfig { init_network: Some(INIT_NETWORK_COPY.into()), ..config() };
+        assert!(
+            grown.to_text().contains("\ninit-network = init.net\n") && !config().to_text().contains("init-network")
+        );
+        assert_eq!(read(&grown.to_text()), Ok(grown.clone()));
+        assert!(grown.command_line("run/maze.world", "o").contains(" --init-network run/init.net "));
     }
 
     #[test]

@@ -149,14 +149,33 @@ impl State {
     pub fn new(params: &GaParams, genes: usize, seed: u64) -> Result<Self, GaError> {
         let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::InitialPopulation));
         let population = ga::initial_population(params.population, genes, params.init_range, &mut rng)?;
-        Ok(Self {
+        Ok(Self::at_start(population))
+    }
+
+    /// Generation 0 grown from a saved network's `genome` ([`ga::seeded_population`], with
+    /// the run's mutation rate and sigma, drawn from the run's seed as [`State::new`]'s
+    /// random one): evolution goes on from the network (`evolve --init-network`).
+    ///
+    /// # Errors
+    /// The parameters are invalid.
+    pub fn from_genome(params: &GaParams, genome: &[f32], seed: u64) -> Result<Self, GaError> {
+        params.validate()?;
+        let mut rng = SimRng::seed_from_u64(stream_seed(seed, Stream::InitialPopulation));
+        let population =
+            ga::seeded_population(params.population, genome, params.mutation_rate, params.mutation_sigma, &mut rng);
+        Ok(Self::at_start(population))
+    }
+
+    /// Generation 0 of `population`, nothing evaluated yet.
+    fn at_start(population: Vec<Vec<f32>>) -> Self {
+        Self {
             generation: 0,
             population,
             best: None,
             last_best: None,
             evaluated: Vec::new(),
             post_scores: PostScores::default(),
-        })
+        }
     }
 
     /// The individual to evaluate next when they are evaluated one at a time: the first

@@ -192,6 +192,23 @@ pub fn initial_population<R: Rng + ?Sized>(
     Ok((0..n).map(|_| (0..genes).map(|_| rng.random_range(-range..=range)).collect()).collect())
 }
 
+/// An initial population grown from one genome (incremental evolution, `evolve
+/// --init-network`): `n` genomes, the first `genome` itself, each other a copy of it
+/// mutated once by [`mutate`] at `rate` and `sigma` (the GA's own mutation), in order, so
+/// the copies explore around the network while the network itself stays in the population.
+/// `n` = 0 gives none.
+pub fn seeded_population<R: Rng + ?Sized>(n: usize, genome: &[f32], rate: f64, sigma: f32, rng: &mut R) -> Vec<Genome> {
+    (0..n)
+        .map(|k| {
+            let mut copy = genome.to_vec();
+            if k > 0 {
+                mutate(&mut copy, rate, sigma, rng);
+            }
+            copy
+        })
+        .collect()
+}
+
 /// The weight roulette gives one fitness value: itself if finite and positive, otherwise 0.
 /// Negative fitness counts as 0 (it cannot have a negative share of the wheel); NaN and ±∞
 /// also count as 0, so one broken evaluation cannot take over the population.

@@ -18,7 +18,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::checkpoint::{self, CheckpointError, write_atomically};
-use super::config::{RunConfig, shell_quote};
+use super::config::{INIT_NETWORK_COPY, RunConfig, shell_quote};
 use super::evaluate::Evaluator;
 use super::evolution::{GenerationStats, State, best_paths, log_row, log_up_to};
 use crate::controller::NetFile;
@@ -170,20 +170,25 @@ impl RunFolder {
     }
 
     /// A new run of `config` in `dir`, from generation 0: the folder's `config`, a copy of
-    /// the world file `world_path` and of the robot file `robot_file` (if any), the
-    /// `log.csv` header and the first checkpoint. Nothing is written when the run is
-    /// invalid, and if a file cannot be written, the files written are removed again (the
-    /// folder too, if this made it), so no folder is left that looks like a run but cannot
-    /// be resumed.
+    /// the world file `world_path`, of the robot file `robot_file` (if any) and of the
+    /// network `init_network` (if any: generation 0 is grown from it,
+    /// [`State::from_genome`], and the config names its copy, [`INIT_NETWORK_COPY`]; else
+    /// random), the `log.csv` header and the first checkpoint. Nothing is written when the
+    /// run is invalid, and if a file cannot be written, the files written are removed again
+    /// (the folder too, if this made it), so no folder is left that looks like a run but
+    /// cannot be resumed.
     ///
     /// # Errors
-    /// [`RunFolderError::Refused`]: `dir` already holds a run, the config is invalid, or the
-    /// world cannot be read; [`RunFolderError::Files`]: a file cannot be written.
+    /// [`RunFolderError::Refused`]: `dir` already holds a run, the config is invalid, the
+    /// world cannot be read, or the network cannot be read or is not of the run's shape
+    /// ([`RunConfig::check_start_network`]); [`RunFolderError::Files`]: a file cannot be
+    /// written.
     pub fn create(
         dir: &Path,
-        config: RunConfig,
+        mut config: RunConfig,
         world_path: &Path,
         robot_file: Option<&Path>,
+        init_network: Option<&Path>,
     ) -> Result<(Self, State), RunFolderError> {
         if dir.join("checkpoint").exists() {
             return Err(RunFolderError::Refused(format!(
@@ -193,8 +198,27 @@ impl RunFolder {
             )));
         }
         config.validate().map_err(|e| RunFolderError::Refused(e.to_string()))?;
-        let genes = config.network.weight_count(&config.layers());
-        let state = State::new(&config.ga, genes, config.seed).map_err(|e| RunFolderError::Refused(e.to_string()))?;
+        let refused = |e: &dyn std::fmt::Display| RunFolderError::Refused(e.to_string());
+        let (state, start) = match init_network {
+            Some(path) => {
+                let bytes = std::fs::read(path)
+                    .map_err(|e| refused(&format!("--init-network: cannot read {}: {e}", path.display())))?;
+                let file = NetFile::parse_bytes(&bytes)
+                    .map_err(|e| refused(&format!("--init-network {}:{}: {}", path.display(), e.line, e.kind)))?;
+                config
+                    .check_start_network(&file)
+                    .map_err(|e| refused(&format!("--init-network {}: {e}", path.display())))?;
+                config.init_network = Some(INIT_NETWORK_COPY.into());
+                let state =
+                    State::from_genome(&config.ga, file.network.weights(), config.seed).map_err(|e| refused(&e))?;
+                (state, Some((absolute(path), bytes)))
+            }
+            None => {
+                config.init_network = None;
+                let genes = config.network.weight_count(&config.layers());
+                (State::new(&config.ga, genes, config.seed).map_err(|e| refused(&e))?, None)
+            }
+        };
         let world = std::fs::read(world_path)
             .map_err(|e| RunFolderError::Refused(format!("cannot read {}: {e}", world_path.display())))?;
         let mut files: Vec<(String, Vec<u8>)> = Vec::new();
@@ -203,6 +227,9 @@ impl RunFolder {
         }
         if let Some((name, text)) = robot_file.and_then(|path| config.robot_copy(path)) {
             files.push((name, text.into_bytes()));
+        }
+        if let Some((_, bytes)) = &start {
+            files.push((INIT_NETWORK_COPY.into(), bytes.clone()));
         }
         files.push(("config".into(), config.to_text().into_bytes()));
         files.push(("log.csv".into(), format!("{LOG_HEADER}\n").into_bytes()));
@@ -228,9 +255,14 @@ impl RunFolder {
                 let _ = std::fs::remove_dir(dir);
             }
             let left = if existed { "the files it had written are removed" } else { "its folder is removed" };
+            // The network's copy is gone with the folder: the command names the network given.
+            let mut again = config.clone();
+            if let Some((path, _)) = &start {
+                again.init_network = Some(path.display().to_string());
+            }
             return Err(RunFolderError::Files(format!(
                 "{what}\nThe run could not start ({left}). Once there is room, start it again with:\n  {}",
-                config.command_line(&absolute(world_path).display().to_string(), &absolute(dir).display().to_string())
+                again.command_line(&absolute(world_path).display().to_string(), &absolute(dir).display().to_string())
             )));
         }
         Ok((Self { dir: dir.to_path_buf(), config, best_saved: None, writing: None }, state))

@@ -88,7 +88,8 @@ impl Evolution {
     /// a robot file's path, with none of `robot`, `ir`, the tables and `motor_noise`;
     /// `variation`, how far each episode's robot strays, as `--variation` takes it: "none"
     /// (None), "typical" or "gain=F,offset=RAW,wheels=F,lag=F"; kept in the config as
-    /// `evolve` keeps it). Writes the folder's `config`, world copy, robot copy (with
+    /// `evolve` keeps it; `init_network`, a `.net` file generation 0 is grown from, as
+    /// `--init-network`). Writes the folder's `config`, world copy, robot copy (with
     /// `robot_file`), `log.csv` header and generation-0 checkpoint, as `evolve` does; a folder
     /// that already holds a run is refused.
     #[new]
@@ -97,7 +98,7 @@ impl Evolution {
         mutation_sigma=None, init_range=1.0, steps=None, trials=None, champions=None,
         champion_trials=None, hidden=vec![4], steepness=1.0, network="feedforward", normalize="max", seed=1, robot=None,
         ir=None, wall_table=None, cylinder_table=None, max_speed=None, motor_noise=None, robots=1, robot_file=None, variation=None,
-        inputs=None, robot_lamp=None, robot_lamp_range=None))]
+        inputs=None, robot_lamp=None, robot_lamp_range=None, init_network=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -133,6 +134,7 @@ impl Evolution {
         inputs: Option<&str>,
         robot_lamp: Option<f64>,
         robot_lamp_range: Option<f64>,
+        init_network: Option<PathBuf>,
     ) -> PyResult<Self> {
         let robots = check_robots(whole("robots", robots)?)?;
         let (population, generations, elites) =
@@ -199,12 +201,14 @@ impl Evolution {
             robot_file: None,
             variation: hardware.config.variation,
             evaluate_on: None,
+            init_network: None,
         };
         if let Some(path) = &robot_file {
             config.use_robot_file(path);
         }
         let dir = out.unwrap_or_else(|| default_run_dir(&world, experiment, robots, seed));
-        let (folder, state) = RunFolder::create(&dir, config, &world, robot_file.as_deref()).map_err(folder_error)?;
+        let (folder, state) = RunFolder::create(&dir, config, &world, robot_file.as_deref(), init_network.as_deref())
+            .map_err(folder_error)?;
         Self::open(py, folder, state, loaded, hardware)
     }
 

@@ -110,3 +110,25 @@ def test_shape_errors(root: pathlib.Path) -> None:
     assert yaks.evaluate(world, np.zeros((0, 46))).shape == (0,)
     with pytest.raises(ValueError, match="experiment"):
         yaks.evaluate(world, np.zeros((1, 46)), experiment="fly")
+
+
+def test_a_run_grown_from_a_network_is_the_clis(root: pathlib.Path, tmp_path: pathlib.Path, run_cli: RunCli) -> None:
+    """`init_network` is `evolve --init-network`: generation 0 is the network and mutated
+    copies of it, the folder keeps its copy, and the run is the CLI's; a network of another
+    shape is refused with the flags that fit it."""
+    path = root / "worlds" / "avoid-walls.world"
+    net = root / "tests" / "data" / "avoid-walls-champion.net"
+    flags = ["--population", "6", "--seed", "4", "--champions", "0", "--steps", "40"]
+    run_cli("evolve", path, "--generations", "1", *flags, "--init-network", net, "--out", tmp_path / "cli")
+    evo = yaks.Evolution(path, tmp_path / "py", population=6, generations=1, seed=4, champions=0, steps=40,
+                         init_network=net)
+    genomes = evo.ask()
+    assert np.array_equal(genomes[0], yaks.Network.load(net).weights)
+    assert not any(np.array_equal(g, genomes[0]) for g in genomes[1:])
+    evo.tell(yaks.evaluate(evo.world, genomes, **evo.evaluate_options))
+    evo.finish()
+    assert (tmp_path / "py" / "init.net").read_bytes() == net.read_bytes()
+    assert (tmp_path / "py" / "best.net").read_text() == (tmp_path / "cli" / "best.net").read_text()
+    with pytest.raises(ValueError, match="give --hidden 4 to evolve from it"):
+        yaks.Evolution(path, tmp_path / "never", hidden=[6], init_network=net)
+    assert not (tmp_path / "never").exists()
