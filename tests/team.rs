@@ -9,7 +9,7 @@ use yaks::controller::{Braitenberg, control_step};
 use yaks::sim::episode::run_team_episode;
 use yaks::sim::sensor::{GeometricIr, SampledIr, SensorModel};
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};
-use yaks::world::{Point, RobotLamp, Start, World};
+use yaks::world::{Halt, Point, RobotLamp, Start, World};
 
 fn shipped(name: &str) -> World {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds").join(name);
@@ -233,4 +233,47 @@ fn a_robot_facing_another_robots_lamp_reads_bright_unless_a_wall_or_a_robot_is_b
     let three = ambient_of_robot_0(&lit(&[pair[0], pair[1], aside], None));
     let without_1 = ambient_of_robot_0(&lit(&[pair[0], aside], None));
     assert!(three[2] < without_1[2] - 50 && three[3] < without_1[3] - 50, "{three:?} {without_1:?}");
+}
+
+/// Drives at a constant speed, whatever it senses.
+#[derive(Debug, Clone)]
+struct Straight;
+
+impl yaks::controller::Controller for Straight {
+    fn speeds(&mut self, _: &yaks::robot::Proximity) -> (f32, f32) {
+        (0.3, 0.3)
+    }
+}
+
+/// Two robots driving head-on into each other, then on into the walls behind: by the
+/// paper's rule (`halt all`) both are halted where they meet; with `halt walls` they push
+/// against each other, each blocked by the other's body, and go on (here: stay in contact,
+/// stepping) until the episode ends, and a robot driving into a wall is halted there.
+#[test]
+fn halt_walls_halts_a_robot_at_the_world_only() {
+    let ir = GeometricIr::noise_free();
+    let steps_of = |halt: Halt, world: &World| {
+        let world = World { halt, ..world.clone() };
+        let scene = scene_for(&world, &ir);
+        let mut team =
+            Team::new(&world, &scene, &ir, SimConfig::default(), 2, StartChoice::Index(0), 3).expect("start");
+        let mut steps = [0u64; 2];
+        let summary = run_team_episode(&mut team, &mut [Straight, Straight], 120, true, |i, r| steps[i] = r.step);
+        assert!(summary.first_hits.iter().all(Option::is_some), "{halt:?}: both hit");
+        (steps, (0..2).map(|i| team.halted(i)).collect::<Vec<_>>())
+    };
+    // Head-on, 400 mm apart: they meet at step 34.
+    let (steps, halted) = steps_of(Halt::All, &facing(400.0));
+    assert!(steps == [34, 34] && halted == [true, true], "{steps:?} {halted:?}");
+    let (steps, halted) = steps_of(Halt::Walls, &facing(400.0));
+    assert!(steps == [120, 120] && halted == [false, false], "{steps:?} {halted:?}");
+    // Back to back: each drives into the wall behind it and is halted there by either rule.
+    let mut apart = facing(400.0);
+    for s in &mut apart.starts {
+        s.heading_deg += 180.0;
+    }
+    for halt in Halt::ALL {
+        let (steps, halted) = steps_of(halt, &apart);
+        assert!(steps.iter().all(|&s| s < 120) && halted == [true, true], "{halt:?}: {steps:?} {halted:?}");
+    }
 }

@@ -211,6 +211,26 @@ fn experiment_and_scatter_statements() {
 }
 
 #[test]
+fn halt_statement() {
+    use yaks::world::Halt;
+    assert_eq!(parse("arena 100 100\n").expect("valid world").halt, Halt::All);
+    for halt in Halt::ALL {
+        let w = parse(&format!("arena 100 100\nhalt {}\n", halt.name())).expect("every name");
+        assert_eq!(w.halt, halt);
+        assert_eq!(parse(&yaks_style::write(&w)).expect("round trip").halt, halt);
+    }
+    for (text, line, column, message) in [
+        ("halt", 2, 5, "`halt` needs a name"),
+        ("halt robots", 2, 6, "unknown halt rule `robots`"),
+        ("halt walls\nhalt all", 3, 1, "a second `halt` statement"),
+    ] {
+        assert_eq!(errors(&format!("arena 100 100\n{text}\n")), [(line, column, message.to_string())], "{text}");
+    }
+    let d = parse("arena 100 100\nhalt robots\n").expect_err("unknown");
+    assert_eq!(d.items[0].help.as_deref(), Some("the halt rules are: all, walls"));
+}
+
+#[test]
 fn champion_score_statement() {
     use yaks::experiment::ChampionScore;
     assert_eq!(parse("arena 100 100\n").expect("valid world").champion_score, ChampionScore::Mean);
@@ -395,14 +415,13 @@ fn point() -> impl Strategy<Value = Point> {
     (coord(), coord()).prop_map(|(x, y)| Point::new(x, y))
 }
 
-/// A valid world of [`plain_world`]'s objects, with any champion score and trials.
+/// A valid world of [`plain_world`]'s objects, with any champion score and trials, and
+/// any halt rule.
 fn world() -> impl Strategy<Value = World> {
     let score = proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec());
-    (plain_world(), score, proptest::option::of(1..=10_000u32)).prop_map(|(w, champion_score, champion_trials)| World {
-        champion_score,
-        champion_trials,
-        ..w
-    })
+    let halt = proptest::sample::select(yaks::world::Halt::ALL.to_vec());
+    (plain_world(), score, proptest::option::of(1..=10_000u32), halt)
+        .prop_map(|(w, champion_score, champion_trials, halt)| World { champion_score, champion_trials, halt, ..w })
 }
 
 /// Worlds that `world check` accepts, extremes included: generated freely, then every object

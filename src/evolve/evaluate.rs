@@ -8,7 +8,7 @@ use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
 use crate::sim::sensor::SensorModel;
-use crate::sim::team::check_robots;
+use crate::sim::team::{check_robots, touches_world};
 use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError, Team};
 use crate::world::World;
 
@@ -196,8 +196,9 @@ impl Evaluator<'_> {
 
 impl Evaluator<'_> {
     /// A team's evaluation episode: [`EvalConfig::robots`] robots ([`Team`]) each driven by
-    /// a clone of `genome`'s network, each halted at its own first hit; the episode ends at
-    /// the step limit or when every robot has hit. Zones are the team's: a zone found by any
+    /// a clone of `genome`'s network, each halted at its own first hit (its first against the
+    /// world where the world says `halt walls`: [`Team::hit_halts`]); the episode ends at
+    /// the step limit or when every robot is halted. Zones are the team's: a zone found by any
     /// robot counts for all (and moves, in the maze). Each robot's fitness is the paper's,
     /// over its own steps, with the team's zone visits; the team's fitness is their mean.
     /// In a collective experiment the team's fitness is instead its [`GroupFitness`], of
@@ -217,6 +218,9 @@ impl Evaluator<'_> {
         let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
         let mut team = Team::new(self.world, self.scene, self.ir, sim, n, start, seed)?;
         let max_speed = team.max_speed();
+        let body = team.body().clone();
+        // Whether a robot's hit halts it, as the team decides it (the world's `halt`).
+        let halts = |r: &StepRecord| self.world.halt.halts(r.hit, || touches_world(self.scene, &body, &r.pose));
         let mut fitness = vec![Fitness::new(self.config.experiment); n];
         let collective = self.config.experiment.is_collective();
         // The robots as the last step left them; a step is complete when the next one begins
@@ -234,7 +238,7 @@ impl Evaluator<'_> {
                     }
                     step = r.step;
                     members[i] =
-                        Member { pose: r.pose, alive: members[i].alive && !r.hit, i: sensor_term_raw(&r.proximity) };
+                        Member { pose: r.pose, alive: members[i].alive && !halts(r), i: sensor_term_raw(&r.proximity) };
                 } else {
                     fitness[i].step_raw_units(&r.proximity, r.units, max_speed);
                 }

@@ -11,9 +11,10 @@
 //! A team of N robots, each running a clone of the network; after step t (t = 1..n) the
 //! robots' centres p_k and the group's measures of [`GroupState::of`]: its centre c_t and
 //! its radius R_t (the farthest centre from the centroid, mm). R_0 is the radius of the
-//! start. Per step, with a_k = 1 while robot k has not hit (0 from the step of its first
-//! hit on: a robot is halted at its first hit, a wall's or another robot's) and i_k its
-//! sensor term:
+//! start. Per step, with a_k = 1 while robot k has not been halted (0 from the step of its
+//! halting hit on: a robot is halted at its first hit, a wall's or another robot's, or in a
+//! world that says `halt walls` at its first hit against the world,
+//! [`World::halt`](crate::world::World::halt)) and i_k its sensor term:
 //!
 //! - cohesion C_t: for aggregation max(0, 1 − R_t / R_0) (1 when R_0 = 0: one robot is a
 //!   group of radius 0), 0 while the group is as spread as it started and 1 when every robot

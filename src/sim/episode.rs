@@ -194,7 +194,8 @@ pub struct TeamSummary {
 /// Run a team: robot `i` is driven by `controllers[i]` (there must be one per robot, each
 /// reading the ambient sensors, before any robot moves, if it asks: [`Controller::inputs`]), for
 /// up to `steps` steps. With `stop_on_hit` a robot is halted at its first hit (and shows no
-/// more steps), and the episode ends when every robot is. `observe` sees every robot's start
+/// more steps), or at its first hit against the world in a world that says `halt walls`
+/// ([`Team::hit_halts`](super::Team::hit_halts)), and the episode ends when every robot is. `observe` sees every robot's start
 /// (step 0) and every step of a robot not halted before it, with the robot's number.
 pub fn run_team_episode<C: Controller>(
     team: &mut super::Team<'_>,
@@ -252,7 +253,7 @@ pub fn run_team_episode<C: Controller>(
                     zones_entered: team.zones().entered(i).to_vec(),
                 },
             );
-            if hits[i] && stop_on_hit {
+            if stop_on_hit && team.hit_halts(i) {
                 team.halt(i);
             }
         }

@@ -32,7 +32,7 @@ use rand::RngExt;
 
 #[cfg(doc)]
 use super::SimRobot;
-use super::collision::is_free;
+use super::collision::{CONTACT_MM, is_free};
 use super::kinematics::wrap_angle;
 use super::robot_core::{RobotCore, centre};
 use super::scene::Obstacle;
@@ -195,6 +195,13 @@ impl Neighbours {
     }
 }
 
+/// Whether a body at `pose` touches the world (a wall, a box, a cylinder, the arena's edge):
+/// its clearance to the world is within [`CONTACT_MM`], the gap at which a motion stops in
+/// contact. A body touching only other robots does not.
+pub fn touches_world(scene: &Scene, body: &Body, pose: &Pose) -> bool {
+    scene.clearance_mm(centre(pose)) - body.radius_mm() < CONTACT_MM
+}
+
 /// Several simulated Kheperas in one world (see the module documentation). An episode is a
 /// pure function of (world, sensor model, config, robots, controllers, seed, start).
 #[derive(Debug)]
@@ -354,6 +361,13 @@ impl<'a> Team<'a> {
         let m = &mut self.members[i];
         m.halted = true;
         m.core.speed_units = (0, 0);
+    }
+
+    /// Whether robot `i`'s last hit halts it by the world's rule ([`World::halt`]): any hit,
+    /// or one with its body against the world ([`touches_world`]).
+    pub fn hit_halts(&self, i: usize) -> bool {
+        let hit = self.hits.get(i).copied().unwrap_or(false);
+        self.world.halt.halts(hit, || touches_world(self.scene, &self.body, &self.members[i].core.pose))
     }
 
     /// Whether robot `i` was halted.

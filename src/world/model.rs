@@ -114,6 +114,43 @@ impl RobotLamp {
     }
 }
 
+/// What halts a robot of a team in an evaluation (the world's `halt` statement). The
+/// paper halts a robot at its first hit; among several robots, a hit may be another robot's
+/// body, which the robots cannot always avoid when they must keep together.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Halt {
+    /// Its first hit, a wall's or another robot's (the paper's; the default).
+    #[default]
+    All,
+    /// Its first hit of the world (a wall, a box, a cylinder): a robot that touches only
+    /// another robot is blocked by its body, as always, and goes on.
+    Walls,
+}
+
+impl Halt {
+    /// Every rule, in the order of the world format's list.
+    pub const ALL: [Halt; 2] = [Halt::All, Halt::Walls];
+
+    /// The name used in world files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Halt::All => "all",
+            Halt::Walls => "walls",
+        }
+    }
+
+    /// The rule of a name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|h| h.name() == name)
+    }
+
+    /// Whether a robot's hit halts it, `at_world` saying whether its body touches the world
+    /// (asked only when that matters).
+    pub fn halts(self, hit: bool, at_world: impl FnOnce() -> bool) -> bool {
+        hit && (self == Halt::All || at_world())
+    }
+}
+
 /// A start location: where an episode may put the robot's centre, and its heading.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Start {
@@ -206,6 +243,8 @@ pub struct World {
     /// statement), 1 to [`MAX_TRIALS`](super::limits::MAX_TRIALS); `None`: the
     /// experiment's default.
     pub champion_trials: Option<u32>,
+    /// What halts a team's robot in an evaluation (its `halt` statement; any hit without one).
+    pub halt: Halt,
     /// The format the world was read from.
     pub origin: Origin,
 }
@@ -227,6 +266,7 @@ impl World {
             scatter_mm: None,
             champion_score: ChampionScore::Mean,
             champion_trials: None,
+            halt: Halt::All,
             origin: Origin::Yaks,
         }
     }

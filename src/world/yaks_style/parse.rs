@@ -12,7 +12,7 @@ use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, MAX_TRIALS, Violation};
 use crate::world::{
     Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM,
-    Diagnostic, Diagnostics, KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start, Wall, World, Zone,
+    Diagnostic, Diagnostics, Halt, KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start, Wall, World, Zone,
 };
 
 /// The statements of the format: keyword, positional fields, optional `key value` fields.
@@ -40,6 +40,7 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "scatter", positional: &["R"], optional: &[] },
     Spec { keyword: "champion-score", positional: &["NAME"], optional: &[] },
     Spec { keyword: "champion-trials", positional: &["N"], optional: &[] },
+    Spec { keyword: "halt", positional: &["NAME"], optional: &[] },
 ];
 
 /// The keywords, for messages.
@@ -57,6 +58,7 @@ pub const KEYWORDS: &[&str] = &[
     "scatter",
     "champion-score",
     "champion-trials",
+    "halt",
 ];
 
 impl Spec {
@@ -134,6 +136,8 @@ struct Places {
     experiment_at: Option<usize>,
     /// Line of the `champion-score` statement.
     champion_score_at: Option<usize>,
+    /// Line of the `halt` statement.
+    halt_at: Option<usize>,
     /// Line of the `champion-trials` statement.
     champion_trials_at: Option<usize>,
     /// Keyword offsets of the obstacle statements, in file order.
@@ -244,6 +248,15 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         let at = &mut ctx.places.champion_score_at;
         if let Some(name) = one_name(keyword, fields, line_end, line_no, "champion score", &names, at, ctx.errors) {
             world.champion_score = ChampionScore::from_name(name).unwrap_or_default();
+        }
+        return;
+    }
+    // `halt NAME`: what halts a team's robot in an evaluation.
+    if spec.keyword == "halt" {
+        let names = Halt::ALL.map(Halt::name);
+        let at = &mut ctx.places.halt_at;
+        if let Some(name) = one_name(keyword, fields, line_end, line_no, "halt rule", &names, at, ctx.errors) {
+            world.halt = Halt::from_name(name).unwrap_or_default();
         }
         return;
     }

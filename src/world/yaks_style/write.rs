@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use crate::experiment::ChampionScore;
 
-use crate::world::{DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Origin, World};
+use crate::world::{DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Halt, Origin, World};
 
 /// Write `world` in the Yaks-style format. KSim object lists are not part of the format:
 /// a converted KSim world keeps its obstacles (the bitmap's boxes) and lights.
@@ -31,6 +31,9 @@ pub fn write(world: &World) -> String {
     }
     if let Some(t) = world.champion_trials {
         let _ = writeln!(out, "champion-trials {t}");
+    }
+    if world.halt != Halt::default() {
+        let _ = writeln!(out, "halt {}", world.halt.name());
     }
     if let Some(r) = world.scatter_mm {
         let _ = writeln!(out, "scatter {}", num(r));
