@@ -355,9 +355,10 @@ impl RunConfig {
 
     /// The `yaks-rs evolve` command that starts this run afresh from `world` into the folder
     /// `out`, shell-quoted: a run is a function of its configuration, so it redoes exactly the
-    /// same generations. The copies of its robot file and of its start network
-    /// (`--init-network`) are those beside `world` (an absolute name is taken as it is). The robot is the copy of its robot file beside `world`, else the
-    /// flags of the ideal robot it is (`--max-speed`, `--motor-noise`, `--robot`, `--ir`).
+    /// same generations. The robot is the copy of its robot file beside `world`, else the
+    /// flags of the ideal robot it is (`--max-speed`, `--motor-noise`, `--robot`, `--ir`);
+    /// the network it started from (`--init-network`), its copy beside `world` (a name the
+    /// config holds absolute is taken as it is).
     pub fn command_line(&self, world: &str, out: &str) -> String {
         let mut words = vec!["yaks-rs".to_string(), "evolve".to_string(), shell_quote(world)];
         for (k, v) in self.fields() {

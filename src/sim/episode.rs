@@ -195,8 +195,9 @@ pub struct TeamSummary {
 /// reading the ambient sensors, before any robot moves, if it asks: [`Controller::inputs`]), for
 /// up to `steps` steps. With `stop_on_hit` a robot is halted at its first hit (and shows no
 /// more steps), or at its first hit against the world in a world that says `halt walls`
-/// ([`Team::hit_halts`](super::Team::hit_halts)), and the episode ends when every robot is. `observe` sees every robot's start
-/// (step 0) and every step of a robot not halted before it, with the robot's number.
+/// ([`Team::hit_halts`](super::Team::hit_halts)), and the episode ends when every robot is.
+/// `observe` sees every robot's start (step 0) and every step of a robot not halted before
+/// it, with the robot's number.
 pub fn run_team_episode<C: Controller>(
     team: &mut super::Team<'_>,
     controllers: &mut [C],
