@@ -16,7 +16,7 @@ use yaks::robot::ProximityRaw;
 use yaks::sim::scene::Obstacle;
 use yaks::sim::sensor::{GeometricIr, SensorModel, SensorUnits};
 use yaks::sim::{Body, Pose, Scene, SimConfig, SimRng, StartChoice};
-use yaks::world::{Point, Start, World, Zone};
+use yaks::world::{Halt, Point, Start, World, Zone};
 
 /// Every sensor reads the same raw value: makes fitness computable by hand.
 #[derive(Debug)]
@@ -122,18 +122,41 @@ fn maze_fitness_adds_zone_visits() {
     assert!((r.fitness - ((1.0 - 512.0 / 1023.0) + f64::from(r.zone_visits))).abs() < 1e-9, "{r:?}");
 }
 
-/// Two robots driving straight at full speed (10 units, 8.33 mm a step) for 15 steps, from
-/// `a` and `b`, every sensor reading 512: their team's collective fitness.
-fn two_robots(experiment: Experiment, a: Start, b: Start) -> f64 {
-    let mut w = World::empty(2000.0, 600.0);
+/// Two robots driving straight at full speed (10 units, 8.33 mm a step) for up to 15 steps,
+/// from `a` and `b`, every sensor reading 512, in a world halting them by `halt`: their
+/// team's evaluation.
+fn two_robots_halted(experiment: Experiment, halt: Halt, a: Start, b: Start) -> yaks::evolve::evaluate::Evaluation {
+    let mut w = World { halt, ..World::empty(2000.0, 600.0) };
     w.starts.extend([a, b]);
     let ir = Constant(512);
     let scene = Scene::new(&w, 90.0);
     let config = EvalConfig { robots: 2, ..config(experiment, 15, Normalize::Max) };
     let e = Evaluator { world: &w, scene: &scene, ir: &ir, config };
-    let r = e.episode(&constant_net(5.0, 5.0), StartChoice::Index(0), 1);
+    e.episode(&constant_net(5.0, 5.0), StartChoice::Index(0), 1)
+}
+
+/// [`two_robots_halted`] by the paper's rule, when they do not touch: the team's fitness.
+fn two_robots(experiment: Experiment, a: Start, b: Start) -> f64 {
+    let r = two_robots_halted(experiment, Halt::All, a, b);
     assert_eq!((r.steps, r.hit), (15, false), "{r:?}");
     r.fitness
+}
+
+/// Two robots 100 mm apart driving into each other: halted at the contact by the paper's
+/// rule, so their aggregation stops paying; with `halt walls` they stay, pressed together,
+/// alive, and the group's radius (35 mm of 50: C = 0.3) pays every step after the contact.
+#[test]
+fn with_halt_walls_robots_that_touch_each_other_stay_in_the_teams_fitness() {
+    let start = |x: f64, heading_deg: f64| Start { position: Point::new(x, 300.0), heading_deg };
+    let (a, b) = (start(250.0, 0.0), start(350.0, 180.0));
+    let all = two_robots_halted(Experiment::Aggregation, Halt::All, a, b);
+    let walls = two_robots_halted(Experiment::Aggregation, Halt::Walls, a, b);
+    assert!(all.hit && walls.hit, "they touch: {all:?} {walls:?}");
+    assert!(all.steps < 5 && walls.steps == 15, "{all:?} {walls:?}");
+    // Halted: a few steps of C ≤ 0.3 over the 15. Pressed together: C = 0.3 (to the
+    // contact's gap) in all but the first few of the 15.
+    assert!(all.fitness < 0.3 * 4.0 / 15.0, "{all:?}");
+    assert!(walls.fitness > 0.3 * 11.0 / 15.0 && walls.fitness < 0.3 + 1e-3, "{walls:?}");
 }
 
 #[test]
