@@ -51,31 +51,41 @@ impl GroupState {
     }
 }
 
-/// W of [`CentreTravel`], steps: the centre's speed is its displacement over the last 50 steps
-/// (5 s of 100 ms steps): long next to a robot circling in place, whose centroid comes back
-/// where it was, short next to a group's journey across a hall (a Khepera at full speed, 83 mm/s,
-/// crosses 2 m in 24 s).
+/// The window of `analyze`'s `centre_speed`, steps: the centre's speed is its displacement over
+/// the last 50 steps (5 s of 100 ms steps): long next to a robot circling in place, whose
+/// centroid comes back where it was, short next to a group's journey across a hall (a Khepera
+/// at full speed, 80 mm/s, crosses 2 m in 25 s).
 pub const CENTRE_WINDOW_STEPS: usize = 50;
 
+/// A window longer than a lap, steps (20 s): the window of `analyze`'s `centre_speed_20s`. A
+/// team circling in step on circles of 250 to 330 mm (a lap of 10 to 14 s at 0.65 to 0.85 of
+/// full speed) moves its centre at most a circle's diameter over it, under 0.21 of the 1600 mm
+/// full speed covers; a group that travels keeps its speed.
+pub const LONG_CENTRE_WINDOW_STEPS: usize = 200;
+
 /// The speed of a group's centre, step by step: after step t with centre c_t,
-/// S_t = ‖c_t − c_{t−w}‖ / (w · v · Δt), w = min(t, W) with W = [`CENTRE_WINDOW_STEPS`],
-/// v · Δt the distance of a step at full speed: the centroid's mean speed over the last w
-/// steps as a share of full speed (1 for a group that moved as one body at full speed
-/// straight ahead over them; near 0 for one that stays, whatever its robots do).
+/// S_t = ‖c_t − c_{t−w}‖ / (w · v · Δt), w = min(t, W) with W the window (e.g.
+/// [`CENTRE_WINDOW_STEPS`]), v · Δt the distance of a step at full speed: the centroid's mean
+/// speed over the last w steps as a share of full speed (1 for a group that moved as one body
+/// at full speed straight ahead over them; near 0 for one that stays, whatever its robots do).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CentreTravel {
     /// v · Δt, mm.
     full_step_mm: f64,
+    /// W, steps (at least 1).
+    window_steps: usize,
     /// c_{t−w} .. c_{t−1}, oldest first (c_0 the start's).
     centres_mm: VecDeque<(f64, f64)>,
 }
 
 impl CentreTravel {
-    /// A group whose centre starts at `start_mm` (c_0), full speed `full_step_mm` per step.
-    pub fn new(start_mm: (f64, f64), full_step_mm: f64) -> Self {
-        let mut centres_mm = VecDeque::with_capacity(CENTRE_WINDOW_STEPS + 1);
+    /// A group whose centre starts at `start_mm` (c_0), full speed `full_step_mm` per step, its
+    /// speed taken over windows of `window_steps` steps (0 counts as 1).
+    pub fn new(start_mm: (f64, f64), full_step_mm: f64, window_steps: usize) -> Self {
+        let window_steps = window_steps.max(1);
+        let mut centres_mm = VecDeque::with_capacity(window_steps + 1);
         centres_mm.push_back(start_mm);
-        Self { full_step_mm, centres_mm }
+        Self { full_step_mm, window_steps, centres_mm }
     }
 
     /// S_t of the next step t, whose centre is `centre_mm` (≥ 0; may exceed 1 only if the
@@ -83,7 +93,7 @@ impl CentreTravel {
     pub fn step(&mut self, centre_mm: (f64, f64)) -> f64 {
         let w = self.centres_mm.len();
         let base = self.centres_mm.front().copied().unwrap_or(centre_mm);
-        if w == CENTRE_WINDOW_STEPS {
+        if w == self.window_steps {
             self.centres_mm.pop_front();
         }
         self.centres_mm.push_back(centre_mm);
@@ -174,27 +184,53 @@ mod tests {
         // A centre that jumps 8 mm back and forth (t odd: at y = 8): S_t = 8 / (8 t) at odd
         // t ≤ W (its base is still c_0), 0 at even t; from t = W + 1 the base c_{t−W} is where
         // the centre is again.
-        let mut jitter = CentreTravel::new((0.0, 0.0), 8.0);
+        let mut jitter = CentreTravel::new((0.0, 0.0), 8.0, w);
         for t in 1..=3 * w {
             let s = jitter.step((0.0, if t % 2 == 1 { 8.0 } else { 0.0 }));
             let expected = if t % 2 == 1 && t <= w { 1.0 / t as f64 } else { 0.0 };
             assert!((s - expected).abs() < 1e-12, "step {t}: {s} vs {expected}");
         }
         // Half speed straight on: 1/2 at every step, within the window and beyond it.
-        let mut travel = CentreTravel::new((10.0, 0.0), 8.0);
+        let mut travel = CentreTravel::new((10.0, 0.0), 8.0, w);
         for t in 1..=2 * w {
             assert!((travel.step((10.0 + 4.0 * t as f64, 0.0)) - 0.5).abs() < 1e-12);
         }
         // A circle of 50 steps at full speed: back at its start after W steps.
         let r_mm = 8.0 * w as f64 / (2.0 * PI);
-        let mut circle = CentreTravel::new((r_mm, 0.0), 8.0);
+        let mut circle = CentreTravel::new((r_mm, 0.0), 8.0, w);
         let mut s = 0.0;
         for t in 1..=w {
             let a = 2.0 * PI * t as f64 / w as f64;
             s = circle.step((r_mm * a.cos(), r_mm * a.sin()));
         }
         assert!(s < 1e-9, "{s}");
-        assert_eq!(CentreTravel::new((0.0, 0.0), 0.0).step((5.0, 0.0)), 0.0);
+        assert_eq!(CentreTravel::new((0.0, 0.0), 0.0, w).step((5.0, 0.0)), 0.0);
+    }
+
+    #[test]
+    fn a_window_longer_than_a_lap_pays_a_circling_centre_nothing() {
+        // A centre on a circle of radius 100 mm, a lap every 100 steps: over 50 steps it moves
+        // half a lap, the diameter; over 200, two laps, nothing. A straight path keeps its speed.
+        let lap = 100;
+        let on_circle = |t: usize| {
+            let a = 2.0 * PI * t as f64 / lap as f64;
+            (100.0 * a.cos(), 100.0 * a.sin())
+        };
+        let mut short = CentreTravel::new(on_circle(0), 8.0, CENTRE_WINDOW_STEPS);
+        let mut long = CentreTravel::new(on_circle(0), 8.0, LONG_CENTRE_WINDOW_STEPS);
+        let mut straight = CentreTravel::new((0.0, 0.0), 8.0, LONG_CENTRE_WINDOW_STEPS);
+        for t in 1..=3 * LONG_CENTRE_WINDOW_STEPS {
+            let (s, l) = (short.step(on_circle(t)), long.step(on_circle(t)));
+            let ahead = straight.step((6.0 * t as f64, 0.0));
+            assert!((ahead - 0.75).abs() < 1e-12, "step {t}: {ahead}");
+            if t >= LONG_CENTRE_WINDOW_STEPS {
+                assert!((s - 200.0 / (8.0 * 50.0)).abs() < 1e-9, "step {t}: {s}");
+                assert!(l < 1e-9, "step {t}: {l}");
+            }
+        }
+        // A window of 0 steps is one of 1: the last step's displacement.
+        let mut one = CentreTravel::new((0.0, 0.0), 8.0, 0);
+        assert_eq!((one.step((4.0, 0.0)), one.step((4.0, 0.0))), (0.5, 0.0));
     }
 
     #[test]

@@ -13,7 +13,9 @@
 //!   displacement over the last 50 steps (5 s) as a share of the distance full speed covers
 //!   in them, averaged over the window's steps (1: the group moves as one body at full speed
 //!   straight ahead; near 0 for a group that stays, whatever its robots do, circling in
-//!   place included): the speed the flock's fitness rewards;
+//!   place included): the speed the flock's fitness rewards; and `centre_speed_20s`, the
+//!   same over the last 200 steps (20 s, [`LONG_CENTRE_WINDOW_STEPS`]), longer than a lap of
+//!   a team circling in step;
 //! - contacts: *robot contacts* are the times two bodies begin touching (a pair whose
 //!   centres are within two radii plus the simulator's contact gap,
 //!   [`CONTACT_MM`]), *wall contacts* the times a body begins touching the world (its
@@ -31,7 +33,9 @@
 //! [`coverage`]: super::coverage
 
 use super::coverage::{Coverage, FreeGrid, Reachable};
-use super::group::{CentreTravel, DEFAULT_LINK_MM, GroupState, largest_cluster};
+use super::group::{
+    CENTRE_WINDOW_STEPS, CentreTravel, DEFAULT_LINK_MM, GroupState, LONG_CENTRE_WINDOW_STEPS, largest_cluster,
+};
 use super::{
     Aggregate, AnalysisError, AnalysisOptions, EpisodeMeasures, EpisodeMeter, GridInfo, Report, Setup, StartReport,
 };
@@ -94,6 +98,9 @@ pub struct GroupMeasures {
     /// The centre's mean speed over the window, a share of full speed (≥ 0): the mean of
     /// [`CentreTravel`]'s S_t, its displacement over the last 50 steps.
     pub centre_speed: f64,
+    /// The same over the last 200 steps ([`LONG_CENTRE_WINDOW_STEPS`], 20 s): the mean of
+    /// the centroid's displacement over 200 steps, a share of the 200 full-speed steps.
+    pub centre_speed_20s: f64,
     /// Times two bodies began touching.
     pub robot_contacts: u64,
     /// Times a body began touching the world.
@@ -116,8 +123,9 @@ pub struct GroupMeter<'a> {
     radius_mm: f64,
     link_mm: f64,
     full_step_mm: f64,
-    /// The centre's travel, from the start's centre on (none before the first call).
-    travel: Option<CentreTravel>,
+    /// The centre's travel over 50 and over 200 steps, from the start's centre on (none
+    /// before the first call).
+    travel: Option<[CentreTravel; 2]>,
     /// The first step of the window.
     window_from: u64,
     coverage: Coverage<'a>,
@@ -132,6 +140,7 @@ pub struct GroupMeter<'a> {
     cluster_sum: f64,
     alignment_sum: f64,
     speed_sum: f64,
+    speed_20s_sum: f64,
     /// Pairs (i < j) touching at the last step, sorted.
     touching_pairs: Vec<(usize, usize)>,
     touching_world: Vec<bool>,
@@ -172,6 +181,7 @@ impl<'a> GroupMeter<'a> {
             cluster_sum: 0.0,
             alignment_sum: 0.0,
             speed_sum: 0.0,
+            speed_20s_sum: 0.0,
             touching_pairs: Vec::new(),
             touching_world: Vec::new(),
             robot_contacts: 0,
@@ -216,10 +226,13 @@ impl<'a> GroupMeter<'a> {
         self.touching_pairs = pairs;
         self.touching_world = world;
         let speed = match &mut self.travel {
-            Some(travel) => travel.step(state.centre_mm),
+            Some([short, long]) => [short.step(state.centre_mm), long.step(state.centre_mm)],
             None => {
-                self.travel = Some(CentreTravel::new(state.centre_mm, self.full_step_mm));
-                0.0
+                self.travel = Some(
+                    [CENTRE_WINDOW_STEPS, LONG_CENTRE_WINDOW_STEPS]
+                        .map(|w| CentreTravel::new(state.centre_mm, self.full_step_mm, w)),
+                );
+                [0.0; 2]
             }
         };
         if step >= self.window_from {
@@ -228,7 +241,8 @@ impl<'a> GroupMeter<'a> {
             self.radius_max_mm = self.radius_max_mm.max(state.radius_mm);
             self.cluster_sum += largest_cluster(poses, self.link_mm) as f64;
             self.alignment_sum += state.alignment;
-            self.speed_sum += speed;
+            self.speed_sum += speed[0];
+            self.speed_20s_sum += speed[1];
         }
         self.last = Some(state);
         self.last_poses.clear();
@@ -248,6 +262,7 @@ impl<'a> GroupMeter<'a> {
             largest_cluster_mean: self.cluster_sum / n,
             alignment_mean: self.alignment_sum / n,
             centre_speed: self.speed_sum / n,
+            centre_speed_20s: self.speed_20s_sum / n,
             robot_contacts: self.robot_contacts,
             wall_contacts: self.wall_contacts,
             team_coverage: self.coverage.share(),
@@ -279,6 +294,8 @@ pub struct GroupSummary {
     pub alignment_mean: f64,
     /// Mean [`GroupMeasures::centre_speed`].
     pub centre_speed: f64,
+    /// Mean [`GroupMeasures::centre_speed_20s`].
+    pub centre_speed_20s: f64,
     /// Robot contacts, all episodes.
     pub robot_contacts: u64,
     /// Wall contacts, all episodes.
@@ -305,6 +322,7 @@ impl GroupSummary {
             largest_cluster_mean: mean(|g| g.largest_cluster_mean),
             alignment_mean: mean(|g| g.alignment_mean),
             centre_speed: mean(|g| g.centre_speed),
+            centre_speed_20s: mean(|g| g.centre_speed_20s),
             robot_contacts: list.iter().map(|g| g.robot_contacts).sum(),
             wall_contacts: list.iter().map(|g| g.wall_contacts).sum(),
             team_coverage: mean(|g| g.team_coverage),
@@ -560,6 +578,7 @@ mod tests {
         // the window of 50 steps not yet full), however far it went in between.
         let full_step_mm = 10.0 * UNIT_MM_PER_S * STEP_S;
         assert!((g.centre_speed - (100.0 / (3.0 * full_step_mm) + 0.0) / 2.0).abs() < 1e-9, "{g:?}");
+        assert_eq!(g.centre_speed_20s, g.centre_speed, "neither window is full yet");
         assert_eq!((g.robot_contacts, g.wall_contacts), (3, 1));
         assert!(g.team_coverage > 0.0 && g.team_covered_cells <= g.team_reachable_cells, "{g:?}");
         assert_eq!((g.team_reachable_cells, g.zone_visits), (reachable.count(), 4));

@@ -31,7 +31,7 @@
 //! F = (1/n) Σ_t g_t, n as [`Normalize`] says (with [`Normalize::Max`], an episode that
 //! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
 
-use crate::analysis::group::{CentreTravel, GroupState};
+use crate::analysis::group::{CENTRE_WINDOW_STEPS, CentreTravel, GroupState};
 use crate::controller::{Inputs, NetworkKind};
 use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
 use crate::sim::Pose;
@@ -311,7 +311,7 @@ impl GroupFitness {
         Self {
             experiment,
             start_radius_mm: g.map_or(0.0, |g| g.radius_mm),
-            travel: CentreTravel::new(g.map_or((0.0, 0.0), |g| g.centre_mm), full_step_mm),
+            travel: CentreTravel::new(g.map_or((0.0, 0.0), |g| g.centre_mm), full_step_mm, CENTRE_WINDOW_STEPS),
             sum: 0.0,
             steps: 0,
         }

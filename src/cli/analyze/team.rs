@@ -20,7 +20,7 @@ use super::{AnalyzeArgs, CSV_HEADER, Context, aligned, csv_row, episode_json, js
 
 /// The group columns of the team CSV, after the robot's columns and `robot`.
 const GROUP_CSV_HEADER: &str = "robots,window_steps,radius_start_mm,radius_end_mm,radius_mean_mm,radius_max_mm,\
-largest_cluster_end,largest_cluster_mean,alignment_mean,centre_speed,robot_contacts,wall_contacts,team_coverage,\
+largest_cluster_end,largest_cluster_mean,alignment_mean,centre_speed,centre_speed_20s,robot_contacts,wall_contacts,team_coverage,\
 team_covered_cells,team_reachable_cells,team_zone_visits";
 
 /// Analyse the team of `args.robots` clones of `controller` (a network on the inputs its
@@ -95,6 +95,7 @@ fn summary_fields(g: &GroupSummary) -> serde_json::Map<String, Value> {
         "largest_cluster_mean": g.largest_cluster_mean,
         "alignment_mean": g.alignment_mean,
         "centre_speed": g.centre_speed,
+        "centre_speed_20s": g.centre_speed_20s,
         "robot_contacts": g.robot_contacts,
         "wall_contacts": g.wall_contacts,
         "team_coverage": g.team_coverage,
@@ -162,7 +163,7 @@ fn team_csv(r: &TeamReport, robots: usize) -> String {
     for (k, e) in r.episodes.iter().enumerate() {
         let g = &e.group;
         let group = format!(
-            "{robots},{},{:.1},{:.1},{:.1},{:.1},{},{:.3},{:.4},{:.4},{},{},{:.4},{},{},{}",
+            "{robots},{},{:.1},{:.1},{:.1},{:.1},{},{:.3},{:.4},{:.4},{:.4},{},{},{:.4},{},{},{}",
             g.window_steps,
             g.radius_start_mm,
             g.radius_end_mm,
@@ -172,6 +173,7 @@ fn team_csv(r: &TeamReport, robots: usize) -> String {
             g.largest_cluster_mean,
             g.alignment_mean,
             g.centre_speed,
+            g.centre_speed_20s,
             g.robot_contacts,
             g.wall_contacts,
             g.team_coverage,
@@ -198,7 +200,7 @@ fn team_table(c: &Context<'_>, r: &TeamReport, group: &GroupOptions, seconds: f6
     );
     let _ = writeln!(
         out,
-        "group:      radius: farthest robot from the centroid; over the last {} steps: mean radius, max, cluster (linked within {} mm), alignment, centre speed (of full speed)",
+        "group:      radius: farthest robot from the centroid; over the last {} steps: mean radius, max, cluster (linked within {} mm), alignment, centre speed (of full speed) over 5 s and over 20 s",
         window(r),
         group.link_mm
     );
@@ -213,6 +215,7 @@ fn team_table(c: &Context<'_>, r: &TeamReport, group: &GroupOptions, seconds: f6
         "cluster",
         "alignment",
         "centre speed",
+        "20 s",
         "robot contacts",
         "wall contacts",
         "team coverage %",
@@ -228,6 +231,7 @@ fn team_table(c: &Context<'_>, r: &TeamReport, group: &GroupOptions, seconds: f6
             format!("{:.2}", g.largest_cluster_mean),
             format!("{:.2}", g.alignment_mean),
             format!("{:.3}", g.centre_speed),
+            format!("{:.3}", g.centre_speed_20s),
             g.robot_contacts.to_string(),
             g.wall_contacts.to_string(),
             percent(g.team_coverage),
