@@ -22,7 +22,7 @@
 //! - the share of robots alive A_t = (1/N) Σ_k a_k, and alive and clear of obstacles
 //!   Q_t = (1/N) Σ_k a_k (1 − i_k);
 //! - the centre's speed S_t = min(1, ‖c_t − c_{t−w}‖ / (w · v · Δt)), w = min(t, W) with
-//!   W = [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS) (5 s), v the full speed (mm/s) and Δt the step (0.1 s): 1
+//!   W = [`CENTRE_WINDOW_STEPS`] (5 s), v the full speed (mm/s) and Δt the step (0.1 s): 1
 //!   when the group's centre has travelled at full speed over the last w steps
 //!   ([`CentreTravel`], the speed `analyze` reports); robots circling in place move their
 //!   centroid back and forth, which earns nothing over W steps.
