@@ -23,7 +23,7 @@
 //! - the share of robots alive A_t = (1/N) Σ_k a_k, and alive and clear of obstacles
 //!   Q_t = (1/N) Σ_k a_k (1 − i_k);
 //! - the centre's speed S_t = min(1, ‖c_t − c_{t−w}‖ / (w · v · Δt)), w = min(t, W) with
-//!   W = [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS) (5 s), v the full speed (mm/s) and Δt the step (0.1 s): 1
+//!   W = [`CENTRE_WINDOW_STEPS`] (5 s), v the full speed (mm/s) and Δt the step (0.1 s): 1
 //!   when the group's centre has travelled at full speed over the last w steps
 //!   ([`CentreTravel`], the speed `analyze` reports); robots circling in place move their
 //!   centroid back and forth, which earns nothing over W steps.
@@ -32,7 +32,7 @@
 //! F = (1/n) Σ_t g_t, n as [`Normalize`] says (with [`Normalize::Max`], an episode that
 //! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
 
-use crate::analysis::group::{CentreTravel, GroupState};
+use crate::analysis::group::{CENTRE_WINDOW_STEPS, CentreTravel, GroupState};
 use crate::controller::{Inputs, NetworkKind};
 use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
 use crate::sim::Pose;
@@ -312,7 +312,7 @@ impl GroupFitness {
         Self {
             experiment,
             start_radius_mm: g.map_or(0.0, |g| g.radius_mm),
-            travel: CentreTravel::new(g.map_or((0.0, 0.0), |g| g.centre_mm), full_step_mm),
+            travel: CentreTravel::new(g.map_or((0.0, 0.0), |g| g.centre_mm), full_step_mm, CENTRE_WINDOW_STEPS),
             sum: 0.0,
             steps: 0,
         }
