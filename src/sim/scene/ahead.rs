@@ -9,7 +9,8 @@
 //! `ex + 1`-th boundary between columns or the `ey + 1`-th between rows from `p`, whichever
 //! comes first, with no set pixel met on the way. Among the rectangles that fit, it is the
 //! one through which a ray along the middle of the octant (22.5° off its main axis) goes
-//! farthest, chosen among those `1, 2, 4, ...` rows (or columns) deep.
+//! farthest, chosen among the free square about `p` and the rectangles `1, 2, 4, ..., 32`
+//! rows (or columns) deep, each as long as it fits.
 //!
 //! Units: pixels. Pure.
 
@@ -37,9 +38,10 @@ pub fn octant_of(dx: f32, dy: f32) -> u32 {
 
 /// The free rectangles of the `cols` x `rows` bitmap whose pixel `p` (row-major) is set when
 /// `set[p]`, given each pixel's Chebyshev distance to the nearest set one (`clear`: 0 for a
-/// set pixel, every pixel nearer than it free): octant-major, [`OCTANTS`] blocks of `cols · rows` pairs, each `[0, 0]` for a set
-/// pixel and otherwise `[ex + 1, ey + 1]` (see the module documentation; each at most 254).
-/// Outside the bitmap counts as set.
+/// set pixel, every pixel nearer than it free): octant-major, [`OCTANTS`] blocks of
+/// `cols · rows` pairs, each `[0, 0]` for a set pixel and otherwise `[ex + 1, ey + 1]` (see
+/// the module documentation). A rectangle holds no set pixel of the bitmap; only the free
+/// square may reach past its edge (a walk never leaves the bitmap).
 pub fn free_rectangles(set: &[bool], clear: &[u8], cols: usize, rows: usize) -> Vec<[u8; 2]> {
     let n = cols * rows;
     let mut out = vec![[0u8; 2]; OCTANTS * n];
@@ -49,16 +51,14 @@ pub fn free_rectangles(set: &[bool], clear: &[u8], cols: usize, rows: usize) -> 
     let along_y = [1, -1].map(|sy| runs(set, cols, rows, (0, sy)));
     for q in 0..4 {
         let (sx, sy) = (if q & 1 == 0 { 1 } else { -1 }, if q & 2 == 0 { 1 } else { -1 });
-        // Free pixels from each pixel on along a row (x) and along a column (y), itself
-        // included: 0 for a set one.
         let (run_x, run_y) = (&along_x[q & 1], &along_y[q >> 1]);
         // The y-major octant is the same with the axes swapped.
         for (m, run) in [run_x, run_y].into_iter().enumerate() {
             // `least[p]`: the least run over `2^k` lines from `p`'s on across the main axis
             // (rows for x-major, columns for y-major), doubling with `k`: the rectangle `2^k`
             // lines deep reaches that many pixels along. Then the best rectangle so far: how
-            // far a ray along the octant's middle goes through it (main-axis pixels), how far
-            // along and how deep.
+            // far a ray along the octant's middle goes through it (whole main-axis pixels),
+            // how far along it reaches and how deep it is (pixels, the pixel's own included).
             let mut least = run.clone();
             // The free square about the pixel (see `clear`) is one: `clear` on along and across.
             let mut reach = clear.to_vec();
