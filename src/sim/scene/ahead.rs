@@ -67,14 +67,15 @@ pub fn free_rectangles(set: &[bool], clear: &[u8], cols: usize, rows: usize) -> 
                 // It leaves through the main axis after `least` boundaries, across it after
                 // `2^k` at the octant's middle slope (whole pixels, at most 255).
                 let across = ((1u32 << k) as f32 / SLOPE).min(255.0) as u8;
-                // (Selects only, so that it vectorises.)
-                let lanes = reach.iter_mut().zip(along.iter_mut().zip(deep.iter_mut())).zip(&least);
-                for ((reach, (along, deep)), &least) in lanes {
-                    let r = least.min(across);
-                    let better = r > *reach;
-                    *reach = if better { r } else { *reach };
-                    *along = if better { least } else { *along };
-                    *deep = if better { 1 << k } else { *deep };
+                // (Selects only, so that it vectorises; indices and plain comparisons, so that
+                // the tests' unoptimised build is not slow.)
+                let (now, reach, along, deep) = (&least[..n], &mut reach[..n], &mut along[..n], &mut deep[..n]);
+                for p in 0..n {
+                    let r = if now[p] < across { now[p] } else { across };
+                    let better = r > reach[p];
+                    reach[p] = if better { r } else { reach[p] };
+                    along[p] = if better { now[p] } else { along[p] };
+                    deep[p] = if better { 1 << k } else { deep[p] };
                 }
                 if k + 1 < DEPTHS {
                     least = deeper(&least, (cols, rows), 1 << k, if m == 0 { (0, sy) } else { (sx, 0) });
@@ -106,16 +107,16 @@ fn deeper(least: &[u8], (cols, rows): (usize, usize), lines: usize, (dc, dr): (i
                 continue;
             }
             let theirs = &least[r2 as usize * cols..(r2 as usize + 1) * cols];
-            for (o, (a, b)) in row.iter_mut().zip(mine.iter().zip(theirs)) {
-                *o = (*a).min(*b);
+            for c in 0..cols {
+                row[c] = if mine[c] < theirs[c] { mine[c] } else { theirs[c] };
             }
         } else if lines < cols {
             // Across columns: within the row, the least of it and itself shifted.
-            let w = cols - lines;
-            let (to, a, b) =
-                if dc > 0 { (0..w, &mine[..w], &mine[lines..]) } else { (lines..cols, &mine[lines..], &mine[..w]) };
-            for (o, (a, b)) in row[to].iter_mut().zip(a.iter().zip(b)) {
-                *o = (*a).min(*b);
+            // Pixel `c` and pixel `c + lines` (ahead in +x) or `c - lines` (in −x).
+            let (first, other) = if dc > 0 { (0, lines) } else { (lines, 0) };
+            for c in 0..cols - lines {
+                let (a, b) = (mine[first + c], mine[other + c]);
+                row[first + c] = if a < b { a } else { b };
             }
         }
     }
