@@ -463,8 +463,8 @@ impl Network {
         if let ([8, 4, 2], Some(input)) = (self.layers.as_slice(), input.first_chunk::<8>()) {
             // The paper's 8-4-2, with sizes the compiler knows: the same sums, unrolled.
             let (hidden, output) = self.columns.split_at(Network::weight_count(&[8, 4]));
-            let hidden: [f32; 4] = fixed_layer(hidden, input, self.steepness);
-            let output: [f32; 2] = fixed_layer(output, &hidden, self.steepness);
+            let hidden: [f32; 4] = fixed_layer(hidden, input, self.steepness, b);
+            let output: [f32; 2] = fixed_layer(output, &hidden, self.steepness, b);
             a[..2].copy_from_slice(&output);
             return &a[..2];
         }
@@ -490,12 +490,23 @@ impl Network {
 
 /// One layer of `I` inputs and `O` neurons of [`Network::forward`], from its [`columns`]
 /// (`(I + 1) · O` of them): the same sums in the same order as the general pass.
+///
+/// The sums are also stored to `sums` (at least `O` long): from such stores the compiler
+/// adds each input's terms to all `O` sums at once in one vector (the same operations, lane
+/// by lane), where otherwise it sinks each neuron's sum down to its sigmoid's `expf` call
+/// and adds the terms one at a time.
 #[inline]
-fn fixed_layer<const I: usize, const O: usize>(columns: &[f32], x: &[f32; I], steepness: f32) -> [f32; O] {
+fn fixed_layer<const I: usize, const O: usize>(
+    columns: &[f32],
+    x: &[f32; I],
+    steepness: f32,
+    sums: &mut [f32],
+) -> [f32; O] {
     let columns = &columns[..(I + 1) * O];
-    let mut sums: [f32; O] = std::array::from_fn(|j| columns[j]);
-    add_columns(&mut sums, &columns[O..], x);
-    sums.map(|s| sigmoid(s, steepness))
+    let mut s: [f32; O] = std::array::from_fn(|j| columns[j]);
+    add_columns(&mut s, &columns[O..], x);
+    sums[..O].copy_from_slice(&s);
+    s.map(|s| sigmoid(s, steepness))
 }
 
 /// Add to each of `sums` its neuron's `w_{j,i} x_i`, input after input: `columns` holds, for
