@@ -396,6 +396,27 @@ pub(crate) fn to_raw(v: f32) -> u16 {
     (v.clamp(0.0, f32::from(IR_RAW_MAX)) + 0.5) as u16
 }
 
+/// [`to_raw`] of each of the eight readings, the same numbers for every `f32` (NaN reads 0),
+/// without a conversion the compiler must saturate lane by lane: `r`, the reading clipped
+/// (NaN to 0) plus ½, lies in [½, 1023½], and its integer part is the nearest integer of
+/// `r` (`r + 2²³ − 2²³`, exact), less 1 where that is above `r`; its bits plus 2²³ hold it
+/// in their low 16. Branch-free, so the eight go at once in a vector (22 instructions with
+/// AVX2 instead of 51).
+#[inline(always)]
+fn to_raw_all(v: &[f32; IR_COUNT]) -> ProximityRaw {
+    const SHIFT: f32 = 8_388_608.0;
+    let top = f32::from(IR_RAW_MAX);
+    let mut bits = [0u32; IR_COUNT];
+    for (b, &v) in bits.iter_mut().zip(v) {
+        let clipped = if v > 0.0 { v } else { 0.0 };
+        let r = (if clipped < top { clipped } else { top }) + 0.5;
+        let nearest = (r + SHIFT) - SHIFT;
+        let whole = if nearest > r { nearest - 1.0 } else { nearest };
+        *b = (whole + SHIFT).to_bits();
+    }
+    bits.map(|b| (b - SHIFT.to_bits()) as u16)
+}
+
 impl SensorModel for GeometricIr {
     /// Obstacle by obstacle, in the scene's order, every ray at once (`soa`: the 40 rays as
     /// lanes of vectors, at the [`SimdLevel`] the model was made with): each nearby obstacle
@@ -627,7 +648,7 @@ impl GeometricIr {
                 *v = units.noise_of(s, &self.noise).apply(*v, bits);
             }
         }
-        *out = v.map(to_raw);
+        *out = to_raw_all(&v);
     }
 }
 
@@ -887,6 +908,26 @@ mod tests {
         // Most reads walk; the open halls (aggregation, flock) leave many random poses with
         // nothing in reach, which need no walk.
         assert!(walked * 10 > reads * 7 && nonzero * 3 > reads, "{walked} walked, {nonzero} seen of {reads}");
+    }
+
+    #[test]
+    fn the_readings_round_as_to_raw_does() {
+        // Every reading through `to_raw_all` is `to_raw`'s: a sweep across the range and
+        // beyond in steps of 1/1024 (every half way included), the values next to each half
+        // way, random bit patterns (NaN, infinities, subnormals) and the edges.
+        use rand::RngExt;
+        let mut rng = SimRng::seed_from_u64(3);
+        let mut values: Vec<f32> = (-2048..1_100_000).map(|i| i as f32 / 1024.0).collect();
+        for k in 0..=1024 {
+            let half = k as f32 + 0.5;
+            values.extend([half.next_down(), half, half.next_up()]);
+        }
+        values.extend((0..200_000).map(|_| f32::from_bits(rng.random())));
+        values.extend([f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0, f32::MIN_POSITIVE, 1023.0, 1e30, -1e30]);
+        for chunk in values.chunks_exact(IR_COUNT) {
+            let v: [f32; IR_COUNT] = chunk.try_into().expect("eight");
+            assert_eq!(to_raw_all(&v), v.map(to_raw), "{v:?}");
+        }
     }
 
     #[test]
