@@ -73,17 +73,24 @@ impl Wedges {
         let c = obstacle.center();
         let b = obstacle.bounding_radius_mm() + CULL_MARGIN_MM;
         let far = (self.range_mm + b) * (self.range_mm + b);
-        // Lane by lane, without branches, so that it compiles to a few vector instructions.
-        let mut meets = [false; IR_COUNT];
-        for (s, m) in meets.iter_mut().enumerate() {
+        // Lane by lane, without branches, so that it compiles to a few vector instructions:
+        // the least of the room left inside each edge (the wedge is convex: the intersection
+        // of the two half-planes, each grown by `b`) and within the range, non-negative just
+        // where all three are (a sum with `b > 0`, or a difference, is negative exactly
+        // where the comparison with the other term fails).
+        let mut room = [0.0f32; IR_COUNT];
+        for (s, room) in room.iter_mut().enumerate() {
             let (vx, vy) = (c.x - self.ox[s], c.y - self.oy[s]);
-            // Signed distances of the centre inside the two edges (the wedge is convex: the
-            // intersection of the two half-planes), and the distance from the sensor.
-            let inside_lo = self.lox[s] * vy - self.loy[s] * vx;
-            let inside_hi = vx * self.hiy[s] - vy * self.hix[s];
-            *m = (vx * vx + vy * vy <= far) & (inside_lo >= -b) & (inside_hi >= -b);
+            let inside_lo = self.lox[s] * vy - self.loy[s] * vx + b;
+            let inside_hi = vx * self.hiy[s] - vy * self.hix[s] + b;
+            let within = far - (vx * vx + vy * vy);
+            let inside = if inside_lo < inside_hi { inside_lo } else { inside_hi };
+            *room = if inside < within { inside } else { within };
         }
-        meets.iter().enumerate().fold(0, |bits, (s, &m)| bits | (u64::from(m) << s))
+        // Through memory: the eight rooms are then worked out in one vector, where as values
+        // the compiler pairs the x and y of the centre and goes four sensors at a time.
+        let room = std::hint::black_box(room);
+        room.iter().enumerate().fold(0, |bits, (s, &r)| bits | (u64::from(r >= 0.0) << s))
     }
 }
 
