@@ -68,6 +68,8 @@ pub struct Obstacle {
     round: bool,
     /// Radius of the smallest disc about `center` that holds the shape, mm.
     bound_mm: f32,
+    /// [`Obstacle::x_axis_in_world`], worked out once.
+    x_axis: (Vector, bool),
 }
 
 /// Where a ray met an obstacle.
@@ -87,7 +89,24 @@ impl Obstacle {
         };
         let axis = pose.rotation * Vector::X;
         let bound_mm = if round { half.x } else { half.length() };
-        Self { shape, pose, kind, center: pose.translation, axis, half, round, bound_mm }
+        let mut o =
+            Self { shape, pose, kind, center: pose.translation, axis, half, round, bound_mm, x_axis: (axis, false) };
+        // (1, 0) of the shape's frame in the world: (ax, −ay) of (ax, ay) = the world's x in
+        // the shape's frame, computed as that turn computes it (the same bits).
+        let x = o.to_local_dir(Vector::X);
+        let world_x = Vector::new(x.x, -x.y);
+        let world_frame = world_x.x.to_bits() == 1.0f32.to_bits() && world_x.y.to_bits() == (-0.0f32).to_bits();
+        o.x_axis = (world_x, world_frame);
+        o
+    }
+
+    /// The shape's x axis in the world, (cos, sin) of its rotation, as the world's x axis
+    /// turned into the shape's frame gives it (mirrored), and whether it is (1, −0) bit for
+    /// bit: a box not turned, whose frame is the world's. Worked out when the obstacle is
+    /// made, for the IR read, which needs it of every obstacle near.
+    #[inline]
+    pub fn x_axis_in_world(&self) -> (Vector, bool) {
+        self.x_axis
     }
 
     /// The shape's centre in the world, mm.

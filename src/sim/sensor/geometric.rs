@@ -245,15 +245,13 @@ fn target(obstacle: &Obstacle, centre: Vector, reach: f32) -> Option<soa::Target
         return None;
     }
     let c = obstacle.center();
-    // The shape's x axis in the world: (1, 0) in its frame is (ax, −ay), exactly.
-    let x = obstacle.to_local_dir(Vector::X);
+    let (x, world_frame) = obstacle.x_axis_in_world();
     let (half, round) = match &obstacle.shape {
         Shape::Cuboid(b) => (b.half_extents, false),
         Shape::Ball(b) => (Vector::splat(b.radius), true),
     };
-    let (ax, ay) = (x.x, -x.y);
-    let aligned = !round && soa::Target::is_world_frame(ax, ay);
-    Some(soa::Target { cx: c.x, cy: c.y, ax, ay, hx: half.x, hy: half.y, round, aligned })
+    let aligned = !round && world_frame;
+    Some(soa::Target { cx: c.x, cy: c.y, ax: x.x, ay: x.y, hx: half.x, hy: half.y, round, aligned })
 }
 
 /// One read's inputs (see [`GeometricIr::proximity_with`]).

@@ -95,8 +95,9 @@ pub(super) struct Target {
 }
 
 impl Target {
-    /// Whether (`ax`, `ay`) is (1, −0), bit for bit (see [`Target::aligned`]).
-    #[inline]
+    /// Whether (`ax`, `ay`) is (1, −0), bit for bit (see [`Target::aligned`]; the read
+    /// takes it from [`crate::sim::scene::Obstacle::x_axis_in_world`]).
+    #[cfg(test)]
     pub(super) fn is_world_frame(ax: f32, ay: f32) -> bool {
         ax.to_bits() == 1.0f32.to_bits() && ay.to_bits() == (-0.0f32).to_bits()
     }
