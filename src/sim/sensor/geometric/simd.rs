@@ -155,13 +155,15 @@ impl SimdLevel {
         }
     }
 
-    /// `m`'s read (see `GeometricIr::read`) at this level.
+    /// `m`'s read (see `GeometricIr::read`) at this level. Every level's read is a function
+    /// of its own, so that this is a jump to one: with the scalar and SSE2 reads inlined here,
+    /// every read went through the large stack frame they need (some 25 instructions).
     #[inline(always)]
     pub(super) fn read(self, m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
         match self.0 {
-            Level::Scalar => m.read::<SCALAR_LANES>(r, rng, out),
+            Level::Scalar => read_scalar(m, r, rng, out),
             #[cfg(target_arch = "x86_64")]
-            Level::Sse2 => m.read::<8>(r, rng, out),
+            Level::Sse2 => read_sse2(m, r, rng, out),
             // SAFETY: as in `fold`.
             #[cfg(target_arch = "x86_64")]
             Level::Avx2 => unsafe { x86::read_avx2(m, r, rng, out) },
@@ -170,6 +172,19 @@ impl SimdLevel {
             Level::Avx512 => unsafe { x86::read_avx512(m, r, rng, out) },
         }
     }
+}
+
+/// The scalar level's read (see [`SimdLevel::read`]).
+#[inline(never)]
+fn read_scalar(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
+    m.read::<SCALAR_LANES>(r, rng, out)
+}
+
+/// The SSE2 level's read (see [`SimdLevel::read`]).
+#[cfg(target_arch = "x86_64")]
+#[inline(never)]
+fn read_sse2(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
+    m.read::<8>(r, rng, out)
 }
 
 impl Default for SimdLevel {
