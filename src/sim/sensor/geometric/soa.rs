@@ -157,14 +157,35 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
             let (ldx, ldy) = (dx * one + dy * zero, dy * one - dx * zero);
             slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
         });
-    } else {
+    } else if t.ay == 1.0 {
+        // A box turned a quarter (the maze's walls drawn along +y, axis (−4.4·10⁻⁸, 1)):
+        // the turn below without its products by 1, which give their factor back exactly.
         each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
-            // The ray in the box's frame, then the slabs.
-            let (lx, ly) = (vx * t.ax + vy * t.ay, vy * t.ax - vx * t.ay);
-            let (ldx, ldy) = (dx * t.ax + dy * t.ay, dy * t.ax - dx * t.ay);
+            let (lx, ly) = (vx * t.ax + vy, vy * t.ax - vx);
+            let (ldx, ldy) = (dx * t.ax + dy, dy * t.ax - dx);
             slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
         });
+    } else if t.ay == -1.0 {
+        // Turned a quarter the other way (drawn along −y): a product by −1 is the negation,
+        // and adding a negation is subtracting, exactly.
+        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+            let (lx, ly) = (vx * t.ax - vy, vy * t.ax + vx);
+            let (ldx, ldy) = (dx * t.ax - dy, dy * t.ax + dx);
+            slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
+        });
+    } else {
+        turned::<W>(rays, t, mask);
     }
+}
+
+/// [`fold`] of a box at any angle: each ray turned into the box's frame, then the slabs.
+#[inline(always)]
+fn turned<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
+    each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+        let (lx, ly) = (vx * t.ax + vy * t.ay, vy * t.ax - vx * t.ay);
+        let (ldx, ldy) = (dx * t.ax + dy * t.ay, dy * t.ax - dx * t.ay);
+        slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
+    });
 }
 
 /// The slab test of box `t` for a ray from `(lx, ly)` in the box's frame whose direction
@@ -248,6 +269,50 @@ mod tests {
     /// the two folds apart.
     fn pick(rng: &mut SimRng, special: &[f32], lo: f32, hi: f32) -> f32 {
         if rng.random_range(0..4) == 0 { special[rng.random_range(0..special.len())] } else { rng.random_range(lo..hi) }
+    }
+
+    #[test]
+    fn a_box_turned_a_quarter_folds_as_any_turned_one() {
+        // Boxes whose axis is (a, ±1) (a wall drawn along y: a ≈ −4.4·10⁻⁸), and (±0, ±1),
+        // folded by the quarter turn's shortcut and by the general turn: the same distances
+        // and cosines, bit for bit, rays along the axes (±0 components) and starts on the
+        // edges included; and the maze's walls drawn along y are such boxes.
+        let mut rng = SimRng::seed_from_u64(6);
+        let quarter = std::f32::consts::FRAC_PI_2;
+        for k in 0..2000 {
+            let ay = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let ax = [quarter.cos(), -quarter.cos(), 0.0, -0.0][k % 4];
+            let (hx, hy) = (pick(&mut rng, &[0.0, 20.0], 0.0, 60.0), pick(&mut rng, &[0.0, 10.0], 0.0, 60.0));
+            let (cx, cy) = (rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+            let t = Target { cx, cy, ax, ay, hx, hy, round: false, aligned: false };
+            let mut rays = Rays::new(120.0);
+            for l in 0..LANES {
+                let edges = [cx - hy, cx + hy, cx, 0.0, -0.0];
+                rays.ox[l] = pick(&mut rng, &edges, -150.0, 150.0);
+                let edges = [cy - hx, cy + hx, cy, 0.0, -0.0];
+                rays.oy[l] = pick(&mut rng, &edges, -150.0, 150.0);
+                let a: f32 = rng.random_range(-3.2..3.2);
+                (rays.dx[l], rays.dy[l]) = match rng.random_range(0..6) {
+                    0 => (0.0, if a < 0.0 { -1.0 } else { 1.0 }),
+                    1 => (-0.0, if a < 0.0 { -1.0 } else { 1.0 }),
+                    2 => (if a < 0.0 { -1.0 } else { 1.0 }, 0.0),
+                    3 => (if a < 0.0 { -1.0 } else { 1.0 }, -0.0),
+                    _ => (a.cos(), a.sin()),
+                };
+            }
+            let (mut a, mut b, mut c) = (rays, rays, rays);
+            fold::<1>(&mut a, &t, u64::MAX);
+            turned::<1>(&mut b, &t, u64::MAX);
+            fold::<8>(&mut c, &t, u64::MAX);
+            let bits = |r: &Rays| (r.dist.map(f32::to_bits), r.cos.map(f32::to_bits));
+            assert_eq!(bits(&a), bits(&b), "{t:?}");
+            assert_eq!(bits(&a), bits(&c), "{t:?}");
+        }
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let (world, _) = crate::world::load(&root.join("worlds/maze.world")).expect("the maze");
+        let scene = crate::sim::Scene::new(&world, 155.0);
+        let along_y = scene.obstacles().iter().filter(|o| o.x_axis_in_world().0.y.abs() == 1.0).count();
+        assert_eq!(along_y, 5, "the maze's five walls drawn along y");
     }
 
     #[test]
