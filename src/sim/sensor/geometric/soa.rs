@@ -271,6 +271,26 @@ mod tests {
         if rng.random_range(0..4) == 0 { special[rng.random_range(0..special.len())] } else { rng.random_range(lo..hi) }
     }
 
+    /// Rays of 120 mm from random starts, a quarter of them on the edges of a box at
+    /// (`cx`, `cy`) of half extents (`ex`, `ey`) along x and y, on its centre lines or at ±0,
+    /// and in random directions, a third of them along the axes (±0 components).
+    fn random_rays(rng: &mut SimRng, (cx, cy): (f32, f32), (ex, ey): (f32, f32)) -> Rays {
+        let mut rays = Rays::new(120.0);
+        for l in 0..LANES {
+            rays.ox[l] = pick(rng, &[cx - ex, cx + ex, cx, 0.0, -0.0], -150.0, 150.0);
+            rays.oy[l] = pick(rng, &[cy - ey, cy + ey, cy, 0.0, -0.0], -150.0, 150.0);
+            let a: f32 = rng.random_range(-3.2..3.2);
+            (rays.dx[l], rays.dy[l]) = match rng.random_range(0..6) {
+                0 => (0.0, if a < 0.0 { -1.0 } else { 1.0 }),
+                1 => (-0.0, if a < 0.0 { -1.0 } else { 1.0 }),
+                2 => (if a < 0.0 { -1.0 } else { 1.0 }, 0.0),
+                3 => (if a < 0.0 { -1.0 } else { 1.0 }, -0.0),
+                _ => (a.cos(), a.sin()),
+            };
+        }
+        rays
+    }
+
     #[test]
     fn a_box_turned_a_quarter_folds_as_any_turned_one() {
         // Boxes whose axis is (a, ±1) (a wall drawn along y: a ≈ −4.4·10⁻⁸), and (±0, ±1),
@@ -285,21 +305,8 @@ mod tests {
             let (hx, hy) = (pick(&mut rng, &[0.0, 20.0], 0.0, 60.0), pick(&mut rng, &[0.0, 10.0], 0.0, 60.0));
             let (cx, cy) = (rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
             let t = Target { cx, cy, ax, ay, hx, hy, round: false, aligned: false };
-            let mut rays = Rays::new(120.0);
-            for l in 0..LANES {
-                let edges = [cx - hy, cx + hy, cx, 0.0, -0.0];
-                rays.ox[l] = pick(&mut rng, &edges, -150.0, 150.0);
-                let edges = [cy - hx, cy + hx, cy, 0.0, -0.0];
-                rays.oy[l] = pick(&mut rng, &edges, -150.0, 150.0);
-                let a: f32 = rng.random_range(-3.2..3.2);
-                (rays.dx[l], rays.dy[l]) = match rng.random_range(0..6) {
-                    0 => (0.0, if a < 0.0 { -1.0 } else { 1.0 }),
-                    1 => (-0.0, if a < 0.0 { -1.0 } else { 1.0 }),
-                    2 => (if a < 0.0 { -1.0 } else { 1.0 }, 0.0),
-                    3 => (if a < 0.0 { -1.0 } else { 1.0 }, -0.0),
-                    _ => (a.cos(), a.sin()),
-                };
-            }
+            // In the world, the quarter-turned box's extents along x and y are hy and hx.
+            let rays = random_rays(&mut rng, (cx, cy), (hy, hx));
             let (mut a, mut b, mut c) = (rays, rays, rays);
             fold::<1>(&mut a, &t, u64::MAX);
             turned::<1>(&mut b, &t, u64::MAX);
@@ -327,21 +334,7 @@ mod tests {
             let aligned = Target { cx, cy, ax: 1.0, ay: -0.0, hx, hy, round: false, aligned: true };
             assert!(Target::is_world_frame(aligned.ax, aligned.ay));
             let turned = Target { aligned: false, ..aligned };
-            let mut rays = Rays::new(120.0);
-            for l in 0..LANES {
-                let edges = [cx - hx, cx + hx, cx, 0.0, -0.0];
-                rays.ox[l] = pick(&mut rng, &edges, -150.0, 150.0);
-                let edges = [cy - hy, cy + hy, cy, 0.0, -0.0];
-                rays.oy[l] = pick(&mut rng, &edges, -150.0, 150.0);
-                let a: f32 = rng.random_range(-3.2..3.2);
-                (rays.dx[l], rays.dy[l]) = match rng.random_range(0..6) {
-                    0 => (0.0, if a < 0.0 { -1.0 } else { 1.0 }),
-                    1 => (-0.0, if a < 0.0 { -1.0 } else { 1.0 }),
-                    2 => (if a < 0.0 { -1.0 } else { 1.0 }, 0.0),
-                    3 => (if a < 0.0 { -1.0 } else { 1.0 }, -0.0),
-                    _ => (a.cos(), a.sin()),
-                };
-            }
+            let rays = random_rays(&mut rng, (cx, cy), (hx, hy));
             let (mut a, mut b) = (rays, rays);
             fold::<1>(&mut a, &aligned, u64::MAX);
             fold::<1>(&mut b, &turned, u64::MAX);
