@@ -461,7 +461,12 @@ impl GeometricIr {
             *origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
         }
         let cold;
-        let (bx, by) = if body.sensors.iter().zip(&self.facing).all(|(s, &f)| s.direction_rad == f) {
+        // The standard layout's facings, bit for bit, all eight tested at once (no branch a
+        // sensor); a facing of −0 where the table has +0 takes the other way, to the same
+        // directions.
+        let differ =
+            body.sensors.iter().zip(&self.facing).fold(0, |d, (s, f)| d | (s.direction_rad.to_bits() ^ f.to_bits()));
+        let (bx, by) = if differ == 0 {
             (&self.body_dx, &self.body_dy)
         } else {
             cold = body_dirs_cold(&self.offsets, body);
@@ -906,6 +911,33 @@ mod tests {
         // Most reads walk; the open halls (aggregation, flock) leave many random poses with
         // nothing in reach, which need no walk.
         assert!(walked * 10 > reads * 7 && nonzero * 3 > reads, "{walked} walked, {nonzero} seen of {reads}");
+    }
+
+    #[test]
+    fn a_body_whose_sensors_face_other_ways_reads_with_its_own_facings() {
+        // Sensor 2 turned a quarter to the left and sensor 3's facing −0 (the table's +0 with
+        // another sign: the same directions): within 1 raw of plain ray casts with the body's
+        // own facings, and sensor 2 reads otherwise than the standard body's.
+        let mut body = Body::default();
+        body.sensors[2].direction_rad += std::f32::consts::FRAC_PI_2;
+        body.sensors[3].direction_rad = -0.0;
+        let m = GeometricIr::noise_free();
+        let scene = Scene::new(&mixed_world(), body.scene_reach_mm(&m));
+        let mut rng = SimRng::seed_from_u64(9);
+        let mut differ = 0;
+        for _ in 0..3000 {
+            let pose = random_pose(&mut rng, 600.0, 600.0);
+            let (mut read, mut plain, mut standard) = ([0; IR_COUNT], [0; IR_COUNT], [0; IR_COUNT]);
+            m.proximity(&scene, &body, &pose, &mut rng, &mut read);
+            m.plain_read(&scene, &body, &pose, &mut rng, &mut plain);
+            m.proximity(&scene, &Body::default(), &pose, &mut rng, &mut standard);
+            for (x, y) in read.iter().zip(&plain) {
+                assert!(x.abs_diff(*y) <= 1, "{pose:?}: {read:?} vs {plain:?}");
+            }
+            assert_eq!(read[3], standard[3], "{pose:?}");
+            differ += usize::from(read[2] != standard[2]);
+        }
+        assert!(differ > 300, "{differ}");
     }
 
     #[test]
