@@ -245,15 +245,13 @@ fn target(obstacle: &Obstacle, centre: Vector, reach: f32) -> Option<soa::Target
         return None;
     }
     let c = obstacle.center();
-    // The shape's x axis in the world: (1, 0) in its frame is (ax, −ay), exactly.
-    let x = obstacle.to_local_dir(Vector::X);
+    let (x, world_frame) = obstacle.x_axis_in_world();
     let (half, round) = match &obstacle.shape {
         Shape::Cuboid(b) => (b.half_extents, false),
         Shape::Ball(b) => (Vector::splat(b.radius), true),
     };
-    let (ax, ay) = (x.x, -x.y);
-    let aligned = !round && soa::Target::is_world_frame(ax, ay);
-    Some(soa::Target { cx: c.x, cy: c.y, ax, ay, hx: half.x, hy: half.y, round, aligned })
+    let aligned = !round && world_frame;
+    Some(soa::Target { cx: c.x, cy: c.y, ax: x.x, ay: x.y, hx: half.x, hy: half.y, round, aligned })
 }
 
 /// One read's inputs (see [`GeometricIr::proximity_with`]).
@@ -396,6 +394,27 @@ pub(crate) fn to_raw(v: f32) -> u16 {
     (v.clamp(0.0, f32::from(IR_RAW_MAX)) + 0.5) as u16
 }
 
+/// [`to_raw`] of each of the eight readings, the same numbers for every `f32` (NaN reads 0),
+/// without a conversion the compiler must saturate lane by lane: `r`, the reading clipped
+/// (NaN to 0) plus ½, lies in [½, 1023½], and its integer part is the nearest integer of
+/// `r` (`r + 2²³ − 2²³`, exact), less 1 where that is above `r`; its bits plus 2²³ hold it
+/// in their low 16. Branch-free, so the eight go at once in a vector (22 instructions with
+/// AVX2 instead of 51).
+#[inline(always)]
+fn to_raw_all(v: &[f32; IR_COUNT]) -> ProximityRaw {
+    const SHIFT: f32 = 8_388_608.0;
+    let top = f32::from(IR_RAW_MAX);
+    let mut bits = [0u32; IR_COUNT];
+    for (b, &v) in bits.iter_mut().zip(v) {
+        let clipped = if v > 0.0 { v } else { 0.0 };
+        let r = (if clipped < top { clipped } else { top }) + 0.5;
+        let nearest = (r + SHIFT) - SHIFT;
+        let whole = if nearest > r { nearest - 1.0 } else { nearest };
+        *b = (whole + SHIFT).to_bits();
+    }
+    bits.map(|b| (b - SHIFT.to_bits()) as u16)
+}
+
 impl SensorModel for GeometricIr {
     /// Obstacle by obstacle, in the scene's order, every ray at once (`soa`: the 40 rays as
     /// lanes of vectors, at the [`SimdLevel`] the model was made with): each nearby obstacle
@@ -442,7 +461,12 @@ impl GeometricIr {
             *origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
         }
         let cold;
-        let (bx, by) = if body.sensors.iter().zip(&self.facing).all(|(s, &f)| s.direction_rad == f) {
+        // The standard layout's facings, bit for bit, all eight tested at once (no branch a
+        // sensor); a facing of −0 where the table has +0 takes the other way, to the same
+        // directions.
+        let differ =
+            body.sensors.iter().zip(&self.facing).fold(0, |d, (s, f)| d | (s.direction_rad.to_bits() ^ f.to_bits()));
+        let (bx, by) = if differ == 0 {
             (&self.body_dx, &self.body_dy)
         } else {
             cold = body_dirs_cold(&self.offsets, body);
@@ -627,7 +651,7 @@ impl GeometricIr {
                 *v = units.noise_of(s, &self.noise).apply(*v, bits);
             }
         }
-        *out = v.map(to_raw);
+        *out = to_raw_all(&v);
     }
 }
 
@@ -887,6 +911,53 @@ mod tests {
         // Most reads walk; the open halls (aggregation, flock) leave many random poses with
         // nothing in reach, which need no walk.
         assert!(walked * 10 > reads * 7 && nonzero * 3 > reads, "{walked} walked, {nonzero} seen of {reads}");
+    }
+
+    #[test]
+    fn a_body_whose_sensors_face_other_ways_reads_with_its_own_facings() {
+        // Sensor 2 turned a quarter to the left and sensor 3's facing −0 (the table's +0 with
+        // another sign: the same directions): within 1 raw of plain ray casts with the body's
+        // own facings, and sensor 2 reads otherwise than the standard body's.
+        let mut body = Body::default();
+        body.sensors[2].direction_rad += std::f32::consts::FRAC_PI_2;
+        body.sensors[3].direction_rad = -0.0;
+        let m = GeometricIr::noise_free();
+        let scene = Scene::new(&mixed_world(), body.scene_reach_mm(&m));
+        let mut rng = SimRng::seed_from_u64(9);
+        let mut differ = 0;
+        for _ in 0..3000 {
+            let pose = random_pose(&mut rng, 600.0, 600.0);
+            let (mut read, mut plain, mut standard) = ([0; IR_COUNT], [0; IR_COUNT], [0; IR_COUNT]);
+            m.proximity(&scene, &body, &pose, &mut rng, &mut read);
+            m.plain_read(&scene, &body, &pose, &mut rng, &mut plain);
+            m.proximity(&scene, &Body::default(), &pose, &mut rng, &mut standard);
+            for (x, y) in read.iter().zip(&plain) {
+                assert!(x.abs_diff(*y) <= 1, "{pose:?}: {read:?} vs {plain:?}");
+            }
+            assert_eq!(read[3], standard[3], "{pose:?}");
+            differ += usize::from(read[2] != standard[2]);
+        }
+        assert!(differ > 300, "{differ}");
+    }
+
+    #[test]
+    fn the_readings_round_as_to_raw_does() {
+        // Every reading through `to_raw_all` is `to_raw`'s: a sweep across the range and
+        // beyond in steps of 1/1024 (every half way included), the values next to each half
+        // way, random bit patterns (NaN, infinities, subnormals) and the edges.
+        use rand::RngExt;
+        let mut rng = SimRng::seed_from_u64(3);
+        let mut values: Vec<f32> = (-2048..1_100_000).map(|i| i as f32 / 1024.0).collect();
+        for k in 0..=1024 {
+            let half = k as f32 + 0.5;
+            values.extend([half.next_down(), half, half.next_up()]);
+        }
+        values.extend((0..200_000).map(|_| f32::from_bits(rng.random())));
+        values.extend([f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0, f32::MIN_POSITIVE, 1023.0, 1e30, -1e30]);
+        for chunk in values.chunks_exact(IR_COUNT) {
+            let v: [f32; IR_COUNT] = chunk.try_into().expect("eight");
+            assert_eq!(to_raw_all(&v), v.map(to_raw), "{v:?}");
+        }
     }
 
     #[test]
