@@ -11,7 +11,6 @@ use parry2d::shape::{Ball, Cuboid};
 
 use crate::world::{World, geometry::wall_as_box};
 
-mod ahead;
 pub mod pixels;
 pub mod ray_grid;
 

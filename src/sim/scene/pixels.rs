@@ -10,11 +10,8 @@
 //! ray that grazes a face or slips exactly through the corner where two pixels touch, which
 //! random rays never do.
 //!
-//! Each free pixel also stores, per octant of directions, a rectangle of free pixels ahead of
-//! it (`ahead`), so that a ray in free space jumps across it instead of stepping: along a
-//! wall, out through a gap, or from beside an obstacle behind it, the free space ahead is far
-//! longer than the free square around the pixel (its Chebyshev distance to the nearest set
-//! pixel, which the bounds on the distance to the nearest obstacle use).
+//! Each free pixel also stores its Chebyshev distance to the nearest set pixel, so that a ray
+//! in open space jumps across the square of free pixels around it instead of stepping.
 //!
 //! Units: millimetres, f32, world frame. Pixels are aligned on whole multiples of
 //! [`PIXEL_MM`] from the world's origin.
@@ -22,27 +19,21 @@
 use parry2d::math::Vector;
 
 use super::Obstacle;
-use super::ahead::{OCTANTS, free_rectangles, octant_of};
 use super::ray_grid::clearances;
 
 /// Side of a pixel, mm: a KSim bitmap's.
 pub const PIXEL_MM: f32 = 2.0;
 
-/// Most pixels a bitmap may have (17 bytes each: its clearance and a rectangle per octant): a
-/// 4 m square arena.
+/// Most pixels a bitmap may have (one byte each): a 4 m square arena.
 pub const MAX_PIXELS: usize = 1 << 22;
 
-const _: () = assert!(MAX_PIXELS * OCTANTS <= i32::MAX as usize);
+/// A walk jumps over free pixels when it may jump more than this many at once (resuming after
+/// a jump costs more than a few steps).
+const JUMP_PIXELS: u8 = 2;
 
-/// A walk jumps across the free rectangle ahead of its pixel when the rectangle's extents
-/// beyond the pixel, along x and along y, add up to at least this many pixels (a jump costs
-/// about three steps; measured against 2 on either axis and a sum of 6 in the KSim worlds).
-const JUMP_PIXELS: u16 = 4;
-
-/// Where a ray's walk starts: its pixel (its index in [`Pixels::ahead`]: in the block of its
-/// direction's octant ([`octant_of`]), row-major), the distance along the ray to the next
-/// boundary between columns and between rows (mm), the distance between boundaries per axis
-/// (mm, ∞ along an axis the ray does not cross) and the index step across them.
+/// Where a ray's walk starts: its pixel (row-major index), the distance along the ray to the
+/// next boundary between columns and between rows (mm), the distance between boundaries per
+/// axis (mm, ∞ along an axis the ray does not cross) and the index step across them.
 #[derive(Debug, Clone, Copy)]
 struct Start {
     at: usize,
@@ -79,9 +70,6 @@ pub struct Pixels {
     /// Row-major: 0 for a set pixel; otherwise the Chebyshev distance, in pixels, to the
     /// nearest set one (at most 255): every pixel nearer than that is free.
     clear: Vec<u8>,
-    /// The free rectangle ahead of each pixel, per octant of directions
-    /// ([`free_rectangles`]): [`OCTANTS`] blocks of `cols · rows`.
-    ahead: Vec<[u8; 2]>,
 }
 
 /// `v / PIXEL_MM` when `v` is a whole multiple of [`PIXEL_MM`] (exactly, as a float).
@@ -118,10 +106,8 @@ impl Pixels {
             }
         }
         let clear = clearances(|p| set[p], cols, rows);
-        let ahead = free_rectangles(&set, &clear, cols, rows);
-        debug_assert_eq!(ahead.len(), OCTANTS * cols * rows);
         let origin = Vector::new(c0 as f32, r0 as f32) * PIXEL_MM;
-        Some(Self { origin, cols, rows, clear, ahead })
+        Some(Self { origin, cols, rows, clear })
     }
 
     /// The first hit of each of the first `live` rays within `range_mm`, for rays given as
@@ -187,15 +173,13 @@ impl Pixels {
         let (mut step_x, mut step_y) = ([0i32; W], [0i32; W]);
         let (mut delta_x, mut delta_y) = ([0f32; W], [0f32; W]);
         let (mut next_x, mut next_y) = ([0f32; W], [0f32; W]);
-        let block = (self.cols * self.rows) as i32;
         let mut at = [0i32; W];
         for l in 0..W {
             let (px, py) = ((ox[l] - self.origin.x) / PIXEL_MM, (oy[l] - self.origin.y) / PIXEL_MM);
             // The point is inside the bitmap: its pixel's column and row, as floats and as
             // integers, without a conversion per lane (see `floor`).
             let ((col, col_f), (row, row_f)) = (floor(px), floor(py));
-            // In the block of the ray's octant (`MAX_PIXELS` · `OCTANTS` fits in an i32).
-            at[l] = octant_of(dx[l], dy[l]) as i32 * block + row * cols + col;
+            at[l] = row * cols + col;
             // 2 / |d| is ∞ along an axis the ray does not move on (its step is 0).
             (delta_x[l], delta_y[l]) = (PIXEL_MM / dx[l].abs(), PIXEL_MM / dy[l].abs());
             let first = |pos: f32, cell: f32, dir: f32, delta: f32| {
@@ -239,8 +223,7 @@ impl Pixels {
     }
 
     /// The first hit (distance, mm, and incidence cosine) of the ray along `d` (unit) from
-    /// `start` before `range_mm`, walking pixel by pixel and jumping across the free
-    /// rectangles ahead.
+    /// `start` before `range_mm`, walking pixel by pixel and jumping over free space.
     #[inline(always)]
     fn walk(&self, start: &Start, d: Vector, range_mm: f32) -> Option<(f32, f32)> {
         let Start { mut at, next: (mut next_x, mut next_y), delta: (delta_x, delta_y), step: (step_x, step_y) } =
@@ -251,12 +234,10 @@ impl Pixels {
         // through a boundary between columns.
         let (mut entered, mut across_x) = (0.0f32, false);
         loop {
-            let [ax, ay] = self.ahead[at];
-            // The free columns and rows ahead beyond this pixel (255 for a set pixel).
-            let (ex, ey) = (ax.wrapping_sub(1), ay.wrapping_sub(1));
+            let clear = self.clear[at];
             // One test for the usual pixel: free, but too near a set one to jump.
-            if u16::from(ex) + u16::from(ey) >= JUMP_PIXELS {
-                if ax == 0 {
+            if clear.wrapping_sub(1) >= JUMP_PIXELS {
+                if clear == 0 {
                     let cos = if entered <= 0.0 {
                         1.0
                     } else if across_x {
@@ -266,48 +247,47 @@ impl Pixels {
                     };
                     return Some((entered, cos));
                 }
-                // The `ex` columns and `ey` rows ahead are free: jump to where the ray leaves
-                // them, `ex + 1` boundaries on from here on x or `ey + 1` on y, and on the
-                // other axis, across the boundaries it meets before that (at most that axis'
-                // extent; counted in floats, so off by one only at a pixel's corner, where
-                // either pixel is the ray's). An axis with nothing free ahead stays at its next
-                // boundary (its delta may be ∞, and 0 · ∞ is NaN).
-                let ahead_of = |next: f32, e: u8, delta: f32| if e == 0 { next } else { next + f32::from(e) * delta };
-                let (jump_x, jump_y) = (ahead_of(next_x, ex, delta_x), ahead_of(next_y, ey, delta_y));
-                // (`x` below the extent is a whole number of crossings less than it; at or
-                // above it, the extent: the same as truncating and taking the least.)
-                let crossed = |jump: f32, next: f32, per_mm: f32, most: u8| {
+                // Every pixel within `clear - 1` of this one is free: jump to where the ray
+                // leaves that square, `clear` boundaries on from here on one axis, and on the
+                // other, across the boundaries it meets before that (at most `clear - 1`;
+                // counted in floats, so off by one only at a pixel's corner, where either
+                // pixel is the ray's).
+                let beyond = f32::from(clear - 1);
+                let (jump_x, jump_y) = (next_x + beyond * delta_x, next_y + beyond * delta_y);
+                // (`x` below `beyond` is a whole number of crossings less than `clear - 1`; at
+                // or above it, `clear - 1`: the same as truncating and taking the least.)
+                let crossed = |jump: f32, next: f32, per_mm: f32| {
                     let x = (jump - next) * per_mm;
                     if jump < next {
                         0
-                    } else if x < f32::from(most) {
+                    } else if x < beyond {
                         x as u8 as i32 + 1
                     } else {
-                        i32::from(most)
+                        i32::from(clear) - 1
                     }
                 };
                 if jump_x < jump_y {
                     if jump_x >= range_mm {
                         return None;
                     }
-                    let n = crossed(jump_x, next_y, per_mm_y, ey);
+                    let n = crossed(jump_x, next_y, per_mm_y);
                     (entered, across_x) = (jump_x, true);
                     next_x = jump_x + delta_x;
                     if n > 0 {
                         next_y += n as f32 * delta_y; // finite: not along the axis (0 · ∞ is NaN)
                     }
-                    at = at.wrapping_add_signed(isize::from(ax) * step_x + n as isize * step_y);
+                    at = at.wrapping_add_signed(isize::from(clear) * step_x + n as isize * step_y);
                 } else {
                     if jump_y >= range_mm {
                         return None;
                     }
-                    let n = crossed(jump_y, next_x, per_mm_x, ex);
+                    let n = crossed(jump_y, next_x, per_mm_x);
                     (entered, across_x) = (jump_y, false);
                     next_y = jump_y + delta_y;
                     if n > 0 {
                         next_x += n as f32 * delta_x;
                     }
-                    at = at.wrapping_add_signed(isize::from(ay) * step_y + n as isize * step_x);
+                    at = at.wrapping_add_signed(isize::from(clear) * step_y + n as isize * step_x);
                 }
                 continue;
             }
