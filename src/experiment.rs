@@ -73,9 +73,4 @@ impl ChampionScore {
             ChampionScore::WorstStart => "worst-start",
         }
     }
-
-    /// The way of a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|e| e.name() == name)
-    }
 }

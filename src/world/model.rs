@@ -139,11 +139,6 @@ impl Halt {
         }
     }
 
-    /// The rule of a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|h| h.name() == name)
-    }
-
     /// Whether a robot's hit halts it, `at_world` saying whether its body touches the world
     /// (asked only when that matters).
     pub fn halts(self, hit: bool, at_world: impl FnOnce() -> bool) -> bool {

@@ -238,16 +238,16 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
     if spec.keyword == "experiment" {
         let names = Experiment::ALL.map(Experiment::name);
         let at = &mut ctx.places.experiment_at;
-        if let Some(name) = one_name(keyword, fields, line_end, line_no, "experiment", &names, at, ctx.errors) {
-            world.experiment = Experiment::from_name(name);
+        if let Some(k) = one_name(keyword, fields, line_end, line_no, "experiment", &names, at, ctx.errors) {
+            world.experiment = Some(Experiment::ALL[k]);
         }
         return;
     }
     if spec.keyword == "champion-score" {
         let names = ChampionScore::ALL.map(ChampionScore::name);
         let at = &mut ctx.places.champion_score_at;
-        if let Some(name) = one_name(keyword, fields, line_end, line_no, "champion score", &names, at, ctx.errors) {
-            world.champion_score = ChampionScore::from_name(name).unwrap_or_default();
+        if let Some(k) = one_name(keyword, fields, line_end, line_no, "champion score", &names, at, ctx.errors) {
+            world.champion_score = ChampionScore::ALL[k];
         }
         return;
     }
@@ -255,8 +255,8 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
     if spec.keyword == "halt" {
         let names = Halt::ALL.map(Halt::name);
         let at = &mut ctx.places.halt_at;
-        if let Some(name) = one_name(keyword, fields, line_end, line_no, "halt rule", &names, at, ctx.errors) {
-            world.halt = Halt::from_name(name).unwrap_or_default();
+        if let Some(k) = one_name(keyword, fields, line_end, line_no, "halt rule", &names, at, ctx.errors) {
+            world.halt = Halt::ALL[k];
         }
         return;
     }
@@ -431,9 +431,10 @@ fn name_statement(
     world.name = Some(text.clone());
 }
 
-/// The one name of a statement that names one of `names` (`what`, in messages: the
-/// `experiment` statement's "experiment"), at most once (`at`: the line of the first; set
-/// here). `None`, the error pushed, when the statement is not that.
+/// Which of `names` a statement names (its index: `names` is a type's `ALL` by name), the
+/// statement at most once (`what`, in messages: the `experiment` statement's "experiment";
+/// `at`: the line of the first, set here). `None`, the error pushed, when the statement is
+/// not that.
 #[allow(clippy::too_many_arguments)]
 fn one_name(
     keyword: &Token,
@@ -444,7 +445,7 @@ fn one_name(
     names: &[&'static str],
     at: &mut Option<usize>,
     errors: &mut Collected,
-) -> Option<&'static str> {
+) -> Option<usize> {
     let list = names.join(", ");
     let Some(first) = fields.first() else {
         errors.push(
@@ -453,7 +454,7 @@ fn one_name(
         );
         return None;
     };
-    let Some(name) = names.iter().copied().find(|&n| n == first.raw).filter(|_| first.string.is_none()) else {
+    let Some(k) = names.iter().position(|&n| n == first.raw).filter(|_| first.string.is_none()) else {
         errors.push(
             first
                 .error(format!("unknown {what} `{}`", clip_text(first.raw)))
@@ -474,7 +475,7 @@ fn one_name(
         return None;
     }
     *at = Some(line_no);
-    Some(name)
+    Some(k)
 }
 
 /// Parse the positional numbers and the optional `key value` pairs of a statement, in the
