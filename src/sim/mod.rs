@@ -4,6 +4,7 @@
 pub mod body;
 pub mod collision;
 pub mod episode;
+mod float;
 pub mod kinematics;
 pub mod motors;
 pub mod rays;

@@ -20,6 +20,7 @@ use parry2d::math::Vector;
 
 use super::Obstacle;
 use super::ray_grid::clearances;
+use crate::sim::float::floor_small;
 
 /// Side of a pixel, mm: a KSim bitmap's.
 pub const PIXEL_MM: f32 = 2.0;
@@ -40,23 +41,6 @@ struct Start {
     next: (f32, f32),
     delta: (f32, f32),
     step: (isize, isize),
-}
-
-/// 2²³: adding it to a float in [0, 2²³) rounds that to a whole number, which then fills the
-/// mantissa.
-const TWO_23: f32 = 8_388_608.0;
-
-/// The floor of `v`, in [0, 2²²) (a point inside the bitmap, in pixels), as an integer and as
-/// a float, with float operations and a bit cast only, which vectorise over a chunk of lanes
-/// (the saturating `as i32` does not: it goes lane by lane, with a fix-up for NaN and overflow
-/// each). The float is `(v as i32) as f32` exactly, the integer `v as i32`.
-#[inline(always)]
-fn floor(v: f32) -> (i32, f32) {
-    // The nearest whole number (exact: `v + 2²³` lies in [2²³, 2²⁴), where floats are the
-    // whole numbers), less one where that is above `v`.
-    let nearest = (v + TWO_23) - TWO_23;
-    let down = nearest - if nearest > v { 1.0 } else { 0.0 };
-    ((down + TWO_23).to_bits() as i32 - TWO_23.to_bits() as i32, down)
 }
 
 /// The scene's pixels (see the module documentation).
@@ -177,8 +161,8 @@ impl Pixels {
         for l in 0..W {
             let (px, py) = ((ox[l] - self.origin.x) / PIXEL_MM, (oy[l] - self.origin.y) / PIXEL_MM);
             // The point is inside the bitmap: its pixel's column and row, as floats and as
-            // integers, without a conversion per lane (see `floor`).
-            let ((col, col_f), (row, row_f)) = (floor(px), floor(py));
+            // integers, without a conversion per lane (see `floor_small`).
+            let ((col, col_f), (row, row_f)) = (floor_small(px), floor_small(py));
             at[l] = row * cols + col;
             // 2 / |d| is ∞ along an axis the ray does not move on (its step is 0).
             (delta_x[l], delta_y[l]) = (PIXEL_MM / dx[l].abs(), PIXEL_MM / dy[l].abs());
@@ -422,20 +406,6 @@ mod tests {
             }
         }
         assert!(hits > 10_000 && inside > 100, "{hits} hits, {inside} from inside");
-    }
-
-    #[test]
-    fn floor_is_the_truncation_through_i32_over_the_bitmaps_range() {
-        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-        let edges = [0.0, 0.5, 1.0, 1.5, 2.5, 1.0 - f32::EPSILON, 2_047.999_9, 4_194_303.5, 4_194_303.8];
-        let random =
-            (0..100_000).map(|k| if k % 2 == 0 { rng.random_range(0.0..4096.0) } else { rng.random_range(0.0..4.2e6) });
-        for v in edges.into_iter().chain(random).chain((1..4096).map(|k| k as f32)) {
-            for v in [v, f32::from_bits(v.to_bits().saturating_sub(1)), f32::from_bits(v.to_bits() + 1)] {
-                let (i, f) = floor(v);
-                assert_eq!((i, f.to_bits()), (v as i32, (v as i32 as f32).to_bits()), "{v}");
-            }
-        }
     }
 
     #[test]

@@ -34,6 +34,7 @@ use rand::Rng;
 
 use super::{SensorModel, SensorUnits};
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
+use crate::sim::float::floor_small;
 use crate::sim::scene::ray_grid::RayGrid;
 use crate::sim::scene::{CROWDED, Obstacle, Shape};
 
@@ -396,23 +397,17 @@ pub(crate) fn to_raw(v: f32) -> u16 {
 
 /// [`to_raw`] of each of the eight readings, the same numbers for every `f32` (NaN reads 0),
 /// without a conversion the compiler must saturate lane by lane: `r`, the reading clipped
-/// (NaN to 0) plus ½, lies in [½, 1023½], and its integer part is the nearest integer of
-/// `r` (`r + 2²³ − 2²³`, exact), less 1 where that is above `r`; its bits plus 2²³ hold it
-/// in their low 16. Branch-free, so the eight go at once in a vector (22 instructions with
-/// AVX2 instead of 51).
+/// (NaN to 0) plus ½, lies in [½, 1023½], and its integer part is [`floor_small`]'s.
+/// Branch-free, so the eight go at once in a vector (22 instructions with AVX2 instead of 51).
 #[inline(always)]
 fn to_raw_all(v: &[f32; IR_COUNT]) -> ProximityRaw {
-    const SHIFT: f32 = 8_388_608.0;
     let top = f32::from(IR_RAW_MAX);
-    let mut bits = [0u32; IR_COUNT];
-    for (b, &v) in bits.iter_mut().zip(v) {
+    let mut whole = [0i32; IR_COUNT];
+    for (w, &v) in whole.iter_mut().zip(v) {
         let clipped = if v > 0.0 { v } else { 0.0 };
-        let r = (if clipped < top { clipped } else { top }) + 0.5;
-        let nearest = (r + SHIFT) - SHIFT;
-        let whole = if nearest > r { nearest - 1.0 } else { nearest };
-        *b = (whole + SHIFT).to_bits();
+        *w = floor_small((if clipped < top { clipped } else { top }) + 0.5).0;
     }
-    bits.map(|b| (b - SHIFT.to_bits()) as u16)
+    whole.map(|w| w as u16)
 }
 
 impl SensorModel for GeometricIr {
