@@ -197,7 +197,7 @@ fn lit(starts: &[(f64, f64, f64)], wall_x: Option<f64>) -> World {
     if let Some(x) = wall_x {
         w.walls.push(yaks::world::Wall { a: Point::new(x, 0.0), b: Point::new(x, 400.0), thickness_mm: 10.0 });
     }
-    w.robot_lamp = Some(RobotLamp { intensity: 0.5, range_mm: 400.0 });
+    w.robot_lamp = Some(RobotLamp { range_mm: 400.0, ..RobotLamp::new(0.5) });
     w
 }
 
@@ -233,6 +233,27 @@ fn a_robot_facing_another_robots_lamp_reads_bright_unless_a_wall_or_a_robot_is_b
     let three = ambient_of_robot_0(&lit(&[pair[0], pair[1], aside], None));
     let without_1 = ambient_of_robot_0(&lit(&[pair[0], aside], None));
     assert!(three[2] < without_1[2] - 50 && three[3] < without_1[3] - 50, "{three:?} {without_1:?}");
+}
+
+#[test]
+fn a_team_sees_a_tail_light_only_from_behind_its_robot_as_the_robot_turns() {
+    // Robot 1, 200 mm ahead of robot 0, with a tail light of ±60°: robot 0 behind it
+    // (robot 1 facing away, +x, or turned 45°) sees it as a lamp seen all around; in front
+    // of it (robot 1 facing robot 0, or turned 90°, robot 0 then 90° off its rear axis) not.
+    let tail = |heading_deg: f64| {
+        let mut w = lit(&[(300.0, 200.0, 0.0), (500.0, 200.0, heading_deg)], None);
+        w.robot_lamp = w.robot_lamp.map(|l| RobotLamp { beam_deg: 60.0, ..l });
+        w
+    };
+    let dark = ambient_of_robot_0(&lit(&[(300.0, 200.0, 0.0)], None));
+    for heading_deg in [0.0, 45.0] {
+        let all_around = ambient_of_robot_0(&lit(&[(300.0, 200.0, 0.0), (500.0, 200.0, heading_deg)], None));
+        let a = ambient_of_robot_0(&tail(heading_deg));
+        assert!(a[2] < 400 && a == all_around, "behind, heading {heading_deg}: {a:?}");
+    }
+    for heading_deg in [180.0, 90.0] {
+        assert_eq!(ambient_of_robot_0(&tail(heading_deg)), dark, "heading {heading_deg}");
+    }
 }
 
 /// Drives at a constant speed, whatever it senses.

@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use yaks::world::{
-    Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, Light, MAX_SHOWN_ERRORS, Origin, Point, RobotLamp, Start,
-    Wall, World, Zone, geometry, limits, line_col, parse_bytes, yaks_style,
+    ALL_AROUND_BEAM_DEG, Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, Light, MAX_SHOWN_ERRORS, Origin, Point,
+    RobotLamp, Start, Wall, World, Zone, geometry, limits, line_col, parse_bytes, yaks_style,
 };
 
 fn parse(text: &str) -> Result<World, yaks::world::Diagnostics> {
@@ -68,12 +68,24 @@ fn every_statement_with_and_without_optional_fields() {
 }
 
 #[test]
-fn robot_lamp_takes_an_intensity_and_a_range() {
+fn robot_lamp_takes_an_intensity_a_range_and_a_beam() {
     assert_eq!(parse("arena 100 100\n").expect("valid").robot_lamp, None);
     let w = parse("arena 100 100\nrobot-lamp 0.5\n").expect("valid");
-    assert_eq!(w.robot_lamp, Some(RobotLamp { intensity: 0.5, range_mm: DEFAULT_LAMP_RANGE_MM }));
+    assert_eq!(w.robot_lamp, Some(RobotLamp::new(0.5)));
+    assert_eq!(RobotLamp::new(0.5).range_mm, DEFAULT_LAMP_RANGE_MM);
     let w = parse("arena 100 100\nrobot-lamp 2 range 600\n").expect("valid");
-    assert_eq!(w.robot_lamp, Some(RobotLamp { intensity: 2.0, range_mm: 600.0 }));
+    assert_eq!(w.robot_lamp, Some(RobotLamp { intensity: 2.0, range_mm: 600.0, beam_deg: ALL_AROUND_BEAM_DEG }));
+    let w = parse("arena 100 100\nrobot-lamp 1 beam 45 range 800\n").expect("valid");
+    assert_eq!(w.robot_lamp, Some(RobotLamp { intensity: 1.0, range_mm: 800.0, beam_deg: 45.0 }));
+    assert!(w.robot_lamp.is_some_and(|l| l.is_tail_light()) && !RobotLamp::new(1.0).is_tail_light());
+    let e = errors("arena 100 100\nrobot-lamp 1 range 800 beam 0\n");
+    assert_eq!((e.len(), e[0].0, e[0].1), (1, 2, 29), "{e:?}");
+    assert!(e[0].2.contains("the lamp beam must be positive"), "{e:?}");
+    let e = errors("arena 100 100\nrobot-lamp 1 beam 190\n");
+    assert_eq!((e.len(), e[0].0, e[0].1), (1, 2, 19), "{e:?}");
+    assert!(e[0].2.contains("the lamp beam must be at most 180 degrees, not 190"), "{e:?}");
+    let e = errors("arena 100 100\nrobot-lamp 1 beam\n");
+    assert!(e[0].2.contains("beam"), "{e:?}");
     let e = errors("arena 100 100\nrobot-lamp 1\nrobot-lamp 1\n");
     assert_eq!((e.len(), e[0].0, e[0].1), (1, 3, 1), "{e:?}");
     assert!(e[0].2.contains("a second `robot-lamp`"), "{e:?}");
@@ -441,8 +453,9 @@ fn plain_world() -> impl Strategy<Value = World> {
     let lamp = (
         prop_oneof![Just(1.0), 1e-3..=limits::MAX_LIGHT_INTENSITY],
         prop_oneof![Just(DEFAULT_LAMP_RANGE_MM), positive()],
+        prop_oneof![Just(ALL_AROUND_BEAM_DEG), 1e-3..ALL_AROUND_BEAM_DEG],
     )
-        .prop_map(|(intensity, range_mm)| RobotLamp { intensity, range_mm });
+        .prop_map(|(intensity, range_mm, beam_deg)| RobotLamp { intensity, range_mm, beam_deg });
     let zone = (point(), positive()).prop_map(|(center, radius_mm)| Zone { center, radius_mm });
     (
         name,
@@ -540,7 +553,7 @@ proptest! {
     fn random_statement_soup_never_panics(lines in prop::collection::vec(
         prop_oneof![
             Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
-            Just("start".to_string()), Just("zone".to_string()), Just("robot-lamp".to_string()), Just("range".to_string()), Just("angle".to_string()), Just("\"".to_string()),
+            Just("start".to_string()), Just("zone".to_string()), Just("robot-lamp".to_string()), Just("range".to_string()), Just("beam".to_string()), Just("angle".to_string()), Just("\"".to_string()),
             Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()), Just("champion-trials".to_string()),
             Just("flock".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
             "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",

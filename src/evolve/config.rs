@@ -15,7 +15,7 @@ use super::fitness::{Experiment, Normalize};
 use super::ga::GaParams;
 use crate::controller::{Inputs, NetFile, NetworkError, NetworkKind, Provenance};
 use crate::sim::{IrSpec, Model, RobotSpec, Variation};
-use crate::world::RobotLamp;
+use crate::world::{ALL_AROUND_BEAM_DEG, RobotLamp};
 
 /// The files of a run folder besides the world's copy.
 pub const RUN_FILES: [&str; 10] = [
@@ -100,8 +100,9 @@ pub struct RunConfig {
     /// read the proximity sensors).
     pub inputs: Inputs,
     /// The lamp each robot carries when the flags gave one (`--robot-lamp`,
-    /// `--robot-lamp-range`), replacing the world file's `robot-lamp`; `None`: the world's
-    /// own. In the file only when some.
+    /// `--robot-lamp-range`; the beam is the world's), replacing the world file's
+    /// `robot-lamp`; `None`: the world's own. In the file only when some, its beam only
+    /// when a tail light's.
     pub robot_lamp: Option<RobotLamp>,
     /// The copy of the robot file in the run folder (a file name relative to it), when the
     /// run's robot is described by one (`evolve --robot-file`): the file the run's command
@@ -319,6 +320,9 @@ impl RunConfig {
         if let Some(lamp) = &self.robot_lamp {
             fields.push(("robot-lamp", lamp.intensity.to_string()));
             fields.push(("robot-lamp-range", lamp.range_mm.to_string()));
+            if lamp.is_tail_light() {
+                fields.push(("robot-lamp-beam", lamp.beam_deg.to_string()));
+            }
         }
         if let Some(copy) = &self.robot_file {
             fields.push(("robot-file", copy.clone()));
@@ -490,6 +494,9 @@ impl RunConfig {
                 Some(p) => Some(RobotLamp {
                     intensity: num("robot-lamp", p)?,
                     range_mm: num("robot-lamp-range", get("robot-lamp-range")?)?,
+                    beam_deg: pairs
+                        .get("robot-lamp-beam")
+                        .map_or(Ok(ALL_AROUND_BEAM_DEG), |p| num("robot-lamp-beam", p))?,
                 }),
             },
             robot_file: pairs.get("robot-file").map(|(_, v)| v.clone()),
@@ -656,6 +663,13 @@ mod tests {
         let team = RunConfig { robots: 3, ..config() };
         assert!(team.to_text().contains("robots = 3\n") && !config().to_text().contains("robots"));
         assert_eq!(read(&team.to_text()), Ok(team.clone()));
+        let lamp = RobotLamp { range_mm: 800.0, ..RobotLamp::new(0.5) };
+        let lit = RunConfig { robot_lamp: Some(lamp), ..config() };
+        assert!(!lit.to_text().contains("beam"), "{}", lit.to_text());
+        assert_eq!(read(&lit.to_text()), Ok(lit));
+        let tail = RunConfig { robot_lamp: Some(RobotLamp { beam_deg: 60.0, ..lamp }), ..config() };
+        assert!(tail.to_text().contains("robot-lamp-range = 800\nrobot-lamp-beam = 60\n"), "{}", tail.to_text());
+        assert_eq!(read(&tail.to_text()), Ok(tail));
         assert!(team.command_line("w", "o").contains(" --robots 3 "));
         let ctrnn = RunConfig { network: NetworkKind::Ctrnn, ..config() };
         assert!(ctrnn.to_text().contains("\nnetwork = ctrnn\n") && !config().to_text().contains("network"));

@@ -223,12 +223,13 @@ pub struct Team<'a> {
     /// Whether each robot's last motion ended in contact.
     hits: Vec<bool>,
     /// Scratch: robot indices near a point, every robot's centre (packed, for the neighbour
-    /// search and the discs; as the last motion left them), centres and discs of the other
-    /// robots, and a
+    /// search and the discs; as the last motion left them), centres, rear axes and discs of
+    /// the other robots, and a
     /// step's wheel speeds, motions, conflicts and positions while they are resolved.
     near: Vec<u32>,
     centres: Vec<Vector>,
     pts: Vec<Vector>,
+    backs: Vec<Vector>,
     discs: Vec<Obstacle>,
     wheels: Vec<(f64, f64)>,
     moved: Vec<(Pose, bool)>,
@@ -297,6 +298,7 @@ impl<'a> Team<'a> {
             near: Vec::new(),
             centres: Vec::new(),
             pts: Vec::new(),
+            backs: Vec::new(),
             discs: Vec::new(),
             wheels: Vec::new(),
             moved: Vec::new(),
@@ -430,22 +432,35 @@ impl<'a> Team<'a> {
     }
 
     /// Robot `i`'s ambient-light readings now: the world's lights and the other robots'
-    /// lamps (the world's [`RobotLamp`](crate::world::RobotLamp)), hidden by walls and by
-    /// the other robots' bodies. Computed only when asked for: a step never reads them.
+    /// lamps (the world's [`RobotLamp`](crate::world::RobotLamp), a tail light seen only
+    /// from behind its carrier), hidden by walls and by the other robots' bodies. Computed only when asked for: a step never reads them.
     pub fn ambient_raw(&mut self, i: usize) -> ProximityRaw {
         let radius = self.body.radius_mm();
-        let lamps =
-            Lamps { lights: &self.world.lights, robot_lamp: self.world.robot_lamp, others: &[], radius_mm: radius };
+        let lamps = Lamps {
+            lights: &self.world.lights,
+            robot_lamp: self.world.robot_lamp,
+            others: &[],
+            backs: &[],
+            radius_mm: radius,
+        };
         let p = self.members[i].core.centre;
         let mut near = std::mem::take(&mut self.near);
         self.candidates(p, lamps.reach_mm() + 3.0 * radius + 1.0, &mut near);
         let mut pts = std::mem::take(&mut self.pts);
         pts.clear();
-        pts.extend(near.iter().filter(|&&j| j as usize != i).map(|&j| self.members[j as usize].core.centre));
-        let lamps = Lamps { others: &pts, ..lamps };
+        let mut backs = std::mem::take(&mut self.backs);
+        backs.clear();
+        for &j in near.iter().filter(|&&j| j as usize != i) {
+            let core = &self.members[j as usize].core;
+            pts.push(core.centre);
+            let (s, c) = (core.pose.heading_rad as f32).sin_cos();
+            backs.push(Vector::new(-c, -s));
+        }
+        let lamps = Lamps { others: &pts, backs: &backs, ..lamps };
         let out = self.members[i].core.ambient(self.scene, &lamps, &self.body);
         self.near = near;
         self.pts = pts;
+        self.backs = backs;
         out
     }
 

@@ -13,7 +13,7 @@
 
 use super::KHEPERA_II_DIAMETER_MM;
 use super::geometry::{clearance_mm, wall_as_box};
-use super::model::{BoxObstacle, DEFAULT_LAMP_RANGE_MM, Origin, Point, RobotLamp, World};
+use super::model::{ALL_AROUND_BEAM_DEG, BoxObstacle, DEFAULT_LAMP_RANGE_MM, Origin, Point, RobotLamp, World};
 
 /// Longest side of an arena, mm (20 m): ten times the largest real Khepera arena. It keeps
 /// the simulator's grid to a few million cells and `analyze`'s 10 mm coverage grid within
@@ -77,7 +77,7 @@ pub fn margin_mm(world: &World) -> f64 {
 }
 
 /// What is wrong with a robot lamp beyond its numbers being positive: (its field, 0 the
-/// intensity and 1 the range; the message; why the limit is there).
+/// intensity, 1 the range and 2 the beam; the message; why the limit is there).
 fn lamp_problems(lamp: &RobotLamp) -> Vec<(usize, String, &'static str)> {
     let mut out = Vec::new();
     if lamp.intensity > MAX_LIGHT_INTENSITY {
@@ -89,6 +89,11 @@ fn lamp_problems(lamp: &RobotLamp) -> Vec<(usize, String, &'static str)> {
         let message = format!("the lamp range must be at most {MAX_ARENA_SIDE_MM} mm, not {}", short(lamp.range_mm));
         out.push((1, message, "no arena is longer; lengths are in millimetres"));
     }
+    if lamp.beam_deg > ALL_AROUND_BEAM_DEG {
+        let message =
+            format!("the lamp beam must be at most {ALL_AROUND_BEAM_DEG} degrees, not {}", short(lamp.beam_deg));
+        out.push((2, message, "the beam is degrees either side of the robot's rear axis: 180 is all around"));
+    }
     out
 }
 
@@ -96,7 +101,7 @@ fn lamp_problems(lamp: &RobotLamp) -> Vec<(usize, String, &'static str)> {
 const INTENSITY_HELP: &str =
     "intensities are relative to a standard lamp (1); the ambient sensors saturate long before";
 
-/// `lamp` if a world may hold it: intensity and range positive and within the limits; the
+/// `lamp` if a world may hold it: intensity, range and beam positive and within the limits; the
 /// one check of the world file's `robot-lamp`, the `--robot-lamp` flags and Python's.
 ///
 /// # Errors
@@ -108,6 +113,9 @@ pub fn check_robot_lamp(lamp: RobotLamp) -> Result<RobotLamp, String> {
     if !(lamp.range_mm.is_finite() && lamp.range_mm > 0.0) {
         return Err(format!("the lamp range must be positive, not {}", lamp.range_mm));
     }
+    if !(lamp.beam_deg.is_finite() && lamp.beam_deg > 0.0) {
+        return Err(format!("the lamp beam must be positive, not {}", lamp.beam_deg));
+    }
     match lamp_problems(&lamp).into_iter().next() {
         Some((_, message, _)) => Err(message),
         None => Ok(lamp),
@@ -116,8 +124,8 @@ pub fn check_robot_lamp(lamp: RobotLamp) -> Result<RobotLamp, String> {
 
 /// The lamp every robot carries when `intensity` or `range_mm` is given (`--robot-lamp`,
 /// `--robot-lamp-range`, Python's `robot_lamp=`, `robot_lamp_range=`), what is not given
-/// taken from `world`'s own `robot-lamp` (else a range of [`DEFAULT_LAMP_RANGE_MM`]);
-/// `None` when neither is given.
+/// taken from `world`'s own `robot-lamp` (else a range of [`DEFAULT_LAMP_RANGE_MM`]), and
+/// its beam always from the world's (else all around); `None` when neither is given.
 ///
 /// # Errors
 /// A range without any intensity (none given, and the world has no lamp), or a lamp
@@ -135,7 +143,8 @@ pub fn robot_lamp_with(
         .or(own.map(|l| l.intensity))
         .ok_or("a lamp range needs a lamp: an intensity, or a world with `robot-lamp`")?;
     let range_mm = range_mm.or(own.map(|l| l.range_mm)).unwrap_or(DEFAULT_LAMP_RANGE_MM);
-    check_robot_lamp(RobotLamp { intensity, range_mm }).map(Some)
+    let beam_deg = own.map_or(ALL_AROUND_BEAM_DEG, |l| l.beam_deg);
+    check_robot_lamp(RobotLamp { intensity, range_mm, beam_deg }).map(Some)
 }
 
 /// What a limit is about, by the world's lists (indices are list positions, which are file
@@ -491,5 +500,19 @@ mod tests {
         w.boxes.clear();
         assert_eq!(free_place(&w), Some(Point::new(156.25, 156.25)));
         assert_eq!(check(&w), vec![]);
+    }
+
+    #[test]
+    fn a_lamp_from_flags_keeps_the_worlds_beam() {
+        let mut w = World::empty(1000.0, 1000.0);
+        let all_around = robot_lamp_with(&w, Some(2.0), None);
+        assert_eq!(all_around, Ok(Some(RobotLamp::new(2.0))));
+        w.robot_lamp = Some(RobotLamp { intensity: 1.0, range_mm: 800.0, beam_deg: 60.0 });
+        let lamp = robot_lamp_with(&w, Some(0.0001), None);
+        assert_eq!(lamp, Ok(Some(RobotLamp { intensity: 0.0001, range_mm: 800.0, beam_deg: 60.0 })));
+        let wide = check_robot_lamp(RobotLamp { beam_deg: 181.0, ..RobotLamp::new(1.0) });
+        assert_eq!(wide, Err("the lamp beam must be at most 180 degrees, not 181".into()));
+        let none = check_robot_lamp(RobotLamp { beam_deg: 0.0, ..RobotLamp::new(1.0) });
+        assert_eq!(none, Err("the lamp beam must be positive, not 0".into()));
     }
 }

@@ -96,21 +96,36 @@ pub const DEFAULT_LIGHT_INTENSITY: f64 = 1.0;
 /// (a real Khepera's ambient sensor sees a lamp much farther; KSim's 250 mm approximates it).
 pub const DEFAULT_LAMP_RANGE_MM: f64 = 250.0;
 
+/// A robot lamp's beam by default, degrees either side of its rear axis: 180, all around.
+pub const ALL_AROUND_BEAM_DEG: f64 = 180.0;
+
 /// The lamp every robot of the world carries on top of its centre (the `robot-lamp`
 /// statement): the other robots' ambient-light sensors see it as they see a [`Light`],
-/// within `range_mm` instead of 250 mm, and walls and other robots' bodies hide it.
+/// within `range_mm` instead of 250 mm, and walls and other robots' bodies hide it. With a
+/// beam narrower than [`ALL_AROUND_BEAM_DEG`] it is a tail light, an LED on the turret
+/// pointing backwards: seen only from within `beam_deg` of the carrier's rear axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RobotLamp {
     /// Relative intensity, 1 = a standard lamp.
     pub intensity: f64,
     /// How far it lights a sensor, mm ([`DEFAULT_LAMP_RANGE_MM`] unless given).
     pub range_mm: f64,
+    /// Half the angle it shines into, degrees about the carrier's rear axis (the heading
+    /// plus 180°), in (0, 180]; [`ALL_AROUND_BEAM_DEG`] unless given: a lamp seen from
+    /// every side. A hard edge: a sensor within the beam sees the lamp at full intensity,
+    /// one outside does not see it.
+    pub beam_deg: f64,
 }
 
 impl RobotLamp {
-    /// A lamp of `intensity` with the default reach.
+    /// A lamp of `intensity` with the default reach, seen all around.
     pub fn new(intensity: f64) -> Self {
-        Self { intensity, range_mm: DEFAULT_LAMP_RANGE_MM }
+        Self { intensity, range_mm: DEFAULT_LAMP_RANGE_MM, beam_deg: ALL_AROUND_BEAM_DEG }
+    }
+
+    /// Whether it shines backwards only (a beam narrower than all around).
+    pub fn is_tail_light(&self) -> bool {
+        self.beam_deg < ALL_AROUND_BEAM_DEG
     }
 }
 

@@ -6,7 +6,11 @@
 //! Lamps are the world's `light`s and the lamps robots carry ([`RobotLamp`], on top of each
 //! robot's centre). A lamp lights a sensor only if the segment from the sensor to the lamp
 //! crosses no obstacle of the scene and no other robot's body (KSim has no occlusion); a
-//! robot never sees its own lamp, and the robot that carries a lamp does not hide it.
+//! robot never sees its own lamp, and the robot that carries a lamp does not hide it. A
+//! carried lamp with a beam (a tail light) lights a sensor only if the sensor lies within
+//! the beam's half-angle of the carrier's rear axis, seen from the lamp; within it, as a lamp
+//! seen from every side (a hard edge: an LED in a hood, so that a sensor either sees the
+//! light or does not; the sensor's own cos(1.5 β) acceptance already grades the reading).
 
 use parry2d::math::Vector;
 use parry2d::query::Ray;
@@ -32,6 +36,9 @@ pub struct Lamps<'a> {
     /// The other robots' centres (never the reading robot's own), mm: every robot that may
     /// light or hide anything within the lamps' reach of the reading robot (more do no harm).
     pub others: &'a [Vector],
+    /// The other robots' rear axes, unit vectors (backwards along each one's heading), in
+    /// the order of `others`: read only for a tail light ([`RobotLamp::is_tail_light`]).
+    pub backs: &'a [Vector],
     /// The other robots' body radius, mm.
     pub radius_mm: f32,
 }
@@ -39,7 +46,7 @@ pub struct Lamps<'a> {
 impl<'a> Lamps<'a> {
     /// The world's lights alone, no other robot: a lone robot's sky.
     pub fn lone(lights: &'a [Light]) -> Self {
-        Self { lights, robot_lamp: None, others: &[], radius_mm: 0.0 }
+        Self { lights, robot_lamp: None, others: &[], backs: &[], radius_mm: 0.0 }
     }
 
     /// The farthest any lamp lights a sensor, mm.
@@ -87,6 +94,8 @@ pub fn ambient(scene: &Scene, lamps: &Lamps<'_>, body: &Body, pose: &Pose, rng: 
     let (s, c) = (pose.heading_rad as f32).sin_cos();
     let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
     let carried = lamps.robot_lamp.map(|l| (l.intensity as f32, l.range_mm as f32));
+    // The cosine of a tail light's half-angle, if the carried lamps are tail lights.
+    let beam_cos = lamps.robot_lamp.filter(RobotLamp::is_tail_light).map(|l| l.beam_deg.to_radians().cos() as f32);
     body.sensors.map(|sensor| {
         let p = sensor.position;
         let at = centre + Vector::new(c * p.x - s * p.y, s * p.x + c * p.y);
@@ -116,6 +125,12 @@ pub fn ambient(scene: &Scene, lamps: &Lamps<'_>, body: &Body, pose: &Pose, rng: 
         }
         if let Some((intensity, range)) = carried {
             for (j, &lamp) in lamps.others.iter().enumerate() {
+                if let Some(cos) = beam_cos {
+                    let from_lamp = at - lamp;
+                    if from_lamp.dot(lamps.backs[j]) < cos * from_lamp.length() {
+                        continue;
+                    }
+                }
                 let dv = depth(lamp, intensity, range);
                 if dv != 0.0 && !lamps.hidden(scene, at, lamp, Some(j)) {
                     v -= dv;
@@ -146,6 +161,55 @@ mod tests {
         let r = ambient(&scene, &Lamps::lone(&lamp), &body, &pose, &mut rng);
         assert!(r[2] < 150 && r[3] < 150, "front sensors see the lamp: {r:?}");
         assert!(r[6] > 450 && r[7] > 450, "back sensors do not: {r:?}");
+    }
+
+    /// Robot 0 at (100, 100) facing +x reads a lamp carried by a robot at (300, 100) heading
+    /// `heading_deg`, of intensity 1, reach 800 mm and half-angle `beam_deg`, with noise seed 7.
+    fn behind(heading_deg: f32, beam_deg: f64) -> ProximityRaw {
+        let scene = Scene::new(&World::empty(1000.0, 400.0), 100.0);
+        let lamp = RobotLamp { intensity: 1.0, range_mm: 800.0, beam_deg };
+        let h = heading_deg.to_radians();
+        let lamps = Lamps {
+            lights: &[],
+            robot_lamp: Some(lamp),
+            others: &[Vector::new(300.0, 100.0)],
+            backs: &[Vector::new(-h.cos(), -h.sin())],
+            radius_mm: 35.0,
+        };
+        let pose = Pose { x_mm: 100.0, y_mm: 100.0, heading_rad: 0.0 };
+        ambient(&scene, &lamps, &Body::default(), &pose, &mut SimRng::seed_from_u64(7))
+    }
+
+    #[test]
+    fn a_tail_light_lights_a_sensor_behind_its_robot_and_none_in_front() {
+        let dark = ambient(
+            &Scene::new(&World::empty(1000.0, 400.0), 100.0),
+            &Lamps::lone(&[]),
+            &Body::default(),
+            &Pose { x_mm: 100.0, y_mm: 100.0, heading_rad: 0.0 },
+            &mut SimRng::seed_from_u64(7),
+        );
+        // Sensor 2 sits at 35 mm, bearing 12.65°, (34.15, 7.66) mm, facing +x: the lamp is
+        // 166.03 mm away at β = −2.64°, so it lowers 500 by 450 · cos(3.97°) · (800 − 166.03)
+        // / 800 = 355.8, to 144.2: 0.2885 of the dark reading, under the same noise.
+        let lit = behind(0.0, 60.0);
+        let ratio = f32::from(lit[2]) / f32::from(dark[2]);
+        assert!((ratio - 0.2885).abs() < 0.006, "behind the carrier, lit: {lit:?} against {dark:?}");
+        assert_eq!(lit, behind(0.0, 180.0), "within the beam, as a lamp seen all around");
+        assert_eq!(behind(180.0, 60.0), dark, "in front of the carrier (facing it), dark");
+        assert!(behind(180.0, 180.0)[2] < 200, "a lamp seen all around lights it from the front too");
+        // From the lamp, sensor 2 lies 177.36° from +x and sensor 3 182.64°: with the carrier
+        // at 57° its rear axis is 237°, 59.64° from sensor 2 and 54.36° from sensor 3, both
+        // within ±60°; at 58° sensor 2 is 60.64° off, out of the beam, sensor 3 still in it.
+        // (Sensor 1, at (25.07, 24.42) mm, is 172.06° from +x, 64.9° off the axis: dark.)
+        let all_around = behind(57.0, 180.0);
+        let edge_in = behind(57.0, 60.0);
+        assert_eq!(edge_in[2..4], all_around[2..4], "both front sensors within the beam's edge");
+        assert!(edge_in[1] == dark[1] && all_around[1] < dark[1] - 50, "{edge_in:?} {all_around:?}");
+        let edge_out = behind(58.0, 60.0);
+        assert_eq!(edge_out[2], dark[2], "sensor 2 just outside the beam: dark");
+        assert_eq!(edge_out[3], all_around[3], "sensor 3 still within it: lit");
+        assert!(edge_out[3] < 200, "{edge_out:?}");
     }
 
     #[test]

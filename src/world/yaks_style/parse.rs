@@ -11,8 +11,9 @@ use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, MAX_TRIALS, Violation};
 use crate::world::{
-    Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM,
-    Diagnostic, Diagnostics, Halt, KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start, Wall, World, Zone,
+    ALL_AROUND_BEAM_DEG, Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY,
+    DEFAULT_WALL_THICKNESS_MM, Diagnostic, Diagnostics, Halt, KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start,
+    Wall, World, Zone,
 };
 
 /// The statements of the format: keyword, positional fields, optional `key value` fields.
@@ -33,7 +34,11 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "box", positional: &["CX", "CY", "W", "H"], optional: &[("angle", 0.0)] },
     Spec { keyword: "cylinder", positional: &["CX", "CY", "R"], optional: &[] },
     Spec { keyword: "light", positional: &["X", "Y"], optional: &[("intensity", DEFAULT_LIGHT_INTENSITY)] },
-    Spec { keyword: "robot-lamp", positional: &["INTENSITY"], optional: &[("range", DEFAULT_LAMP_RANGE_MM)] },
+    Spec {
+        keyword: "robot-lamp",
+        positional: &["INTENSITY"],
+        optional: &[("range", DEFAULT_LAMP_RANGE_MM), ("beam", ALL_AROUND_BEAM_DEG)],
+    },
     Spec { keyword: "start", positional: &["X", "Y", "HEADING"], optional: &[] },
     Spec { keyword: "zone", positional: &["X", "Y", "R"], optional: &[] },
     Spec { keyword: "experiment", positional: &["NAME"], optional: &[] },
@@ -338,8 +343,11 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         "robot-lamp" => {
             if let Some(first) = &places.robot_lamp {
                 ctx.errors.push(second_statement(keyword, first.line, Some("every robot carries the same lamp")));
-            } else if positive(0, "the lamp intensity", ctx.errors) & positive(1, "the lamp range", ctx.errors) {
-                world.robot_lamp = Some(RobotLamp { intensity: v(0), range_mm: v(1) });
+            } else if positive(0, "the lamp intensity", ctx.errors)
+                & positive(1, "the lamp range", ctx.errors)
+                & positive(2, "the lamp beam", ctx.errors)
+            {
+                world.robot_lamp = Some(RobotLamp { intensity: v(0), range_mm: v(1), beam_deg: v(2) });
                 places.robot_lamp = Some(placed);
             }
         }

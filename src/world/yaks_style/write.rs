@@ -5,7 +5,9 @@ use std::fmt::Write as _;
 
 use crate::experiment::ChampionScore;
 
-use crate::world::{DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Halt, Origin, World};
+use crate::world::{
+    ALL_AROUND_BEAM_DEG, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Halt, Origin, World,
+};
 
 /// Write `world` in the Yaks-style format. KSim object lists are not part of the format:
 /// a converted KSim world keeps its obstacles (the bitmap's boxes) and lights.
@@ -56,7 +58,8 @@ pub fn write(world: &World) -> String {
     }
     if let Some(lamp) = &world.robot_lamp {
         let _ = write!(out, "robot-lamp {}", num(lamp.intensity));
-        optional(&mut out, "range", lamp.range_mm, DEFAULT_LAMP_RANGE_MM);
+        optional_field(&mut out, "range", lamp.range_mm, DEFAULT_LAMP_RANGE_MM);
+        optional(&mut out, "beam", lamp.beam_deg, ALL_AROUND_BEAM_DEG);
     }
     for s in &world.starts {
         let _ = writeln!(out, "start {} {} {}", num(s.position.x_mm), num(s.position.y_mm), num(s.heading_deg));
@@ -67,11 +70,17 @@ pub fn write(world: &World) -> String {
     out
 }
 
+/// ` key value` unless `value` is the default, then the end of the line.
 fn optional(out: &mut String, key: &str, value: f64, default: f64) {
+    optional_field(out, key, value, default);
+    out.push('\n');
+}
+
+/// ` key value` unless `value` is the default; the line goes on.
+fn optional_field(out: &mut String, key: &str, value: f64, default: f64) {
     if value != default {
         let _ = write!(out, " {key} {}", num(value));
     }
-    out.push('\n');
 }
 
 /// The shortest text that reads back as exactly `v`; plain decimals for ordinary sizes,
