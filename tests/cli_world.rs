@@ -88,6 +88,11 @@ fn show_tells_the_robots_lamp() {
     let out = yaks().args(["world", "show"]).arg(&file).output().expect("run");
     let s = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success() && s.contains("robot lamp: intensity 0.5, range 600 mm, on every robot"), "{s}");
+    std::fs::write(&file, "arena 500 500\nrobot-lamp 0.5 range 600 beam 45\n").expect("write");
+    let out = yaks().args(["world", "show"]).arg(&file).output().expect("run");
+    let s = String::from_utf8_lossy(&out.stdout);
+    let tail = "robot lamp: intensity 0.5, range 600 mm, shining backwards ±45 deg, on every robot";
+    assert!(out.status.success() && s.contains(tail), "{s}");
 }
 
 #[test]

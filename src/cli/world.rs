@@ -268,7 +268,8 @@ fn show(path: &Path, w: &World, format: Format) -> String {
         let _ = writeln!(s, "    {i}: ({}, {}) mm, intensity {}", l.position.x_mm, l.position.y_mm, l.intensity);
     }
     if let Some(lamp) = &w.robot_lamp {
-        let beam = if lamp.is_tail_light() { format!(", shining backwards ±{} deg", lamp.beam_deg) } else { String::new() };
+        let beam =
+            if lamp.is_tail_light() { format!(", shining backwards ±{} deg", lamp.beam_deg) } else { String::new() };
         let _ =
             writeln!(s, "  robot lamp: intensity {}, range {} mm{beam}, on every robot", lamp.intensity, lamp.range_mm);
     }

@@ -37,7 +37,8 @@ pub struct Lamps<'a> {
     /// light or hide anything within the lamps' reach of the reading robot (more do no harm).
     pub others: &'a [Vector],
     /// The other robots' rear axes, unit vectors (backwards along each one's heading), in
-    /// the order of `others`: read only for a tail light ([`RobotLamp::is_tail_light`]).
+    /// the order of `others`: read only for a tail light ([`RobotLamp::is_tail_light`]),
+    /// and then as long as `others`.
     pub backs: &'a [Vector],
     /// The other robots' body radius, mm.
     pub radius_mm: f32,
