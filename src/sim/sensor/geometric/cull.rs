@@ -87,10 +87,7 @@ impl Wedges {
             let inside = if inside_lo < inside_hi { inside_lo } else { inside_hi };
             *room = if inside < within { inside } else { within };
         }
-        // Through memory: the eight rooms are then worked out in one vector, where as values
-        // the compiler pairs the x and y of the centre and goes four sensors at a time.
-        let room = std::hint::black_box(room);
-        room.iter().enumerate().fold(0, |bits, (s, &r)| bits | (u64::from(r >= 0.0) << s))
+        super::simd::non_negative_bits(&room)
     }
 }
 

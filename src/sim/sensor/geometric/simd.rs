@@ -14,13 +14,14 @@
 //! only once the CPU is known to have them. Every call below is reached only through a
 //! [`SimdLevel`] other than `Scalar` and `Sse2`, and the only ways to make one are
 //! `SimdLevel::on_this_cpu`, which returns a level only after `is_x86_feature_detected!` has
-//! confirmed its features.
+//! confirmed its features. The one exception, `non_negative_bits`, uses SSE only, which
+//! every x86-64 CPU has.
 
 use std::sync::OnceLock;
 
 use super::soa::{self, Rays, Target};
 use super::{GeometricIr, Read};
-use crate::robot::ProximityRaw;
+use crate::robot::{IR_COUNT, ProximityRaw};
 use crate::sim::SimRng;
 use crate::sim::scene::pixels::Pixels;
 
@@ -187,6 +188,24 @@ fn read_sse2(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut Proximit
     m.read::<8>(r, rng, out)
 }
 
+/// Bit `s` set where `room[s] >= 0.0` (NaN: clear), at every level: on x86-64 two SSE
+/// compares and movemasks (an AVX level merges them into one), where the compiler's own
+/// packing of the eight comparisons into bits took some 30 instructions.
+#[inline(always)]
+pub(super) fn non_negative_bits(room: &[f32; IR_COUNT]) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cmpge_ps, _mm_movemask_ps, _mm_setr_ps, _mm_setzero_ps};
+        // SAFETY: SSE is part of x86-64's baseline: every x86-64 CPU has it.
+        let half =
+            |r: &[f32]| unsafe { _mm_movemask_ps(_mm_cmpge_ps(_mm_setr_ps(r[0], r[1], r[2], r[3]), _mm_setzero_ps())) };
+        let (lo, hi) = room.split_at(4);
+        u64::from((half(lo) | half(hi) << 4) as u8)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    room.iter().enumerate().fold(0, |bits, (s, &r)| bits | (u64::from(r >= 0.0) << s))
+}
+
 impl Default for SimdLevel {
     /// [`SimdLevel::active`].
     fn default() -> Self {
@@ -229,5 +248,25 @@ mod x86 {
     #[target_feature(enable = "avx512f")]
     pub(super) fn read_avx512(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
         m.read::<16>(r, rng, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    use super::*;
+
+    #[test]
+    fn the_bits_of_the_non_negative_rooms_are_those_of_the_comparisons() {
+        // Signed zeros, infinities, NaNs and the smallest numbers either side of 0 among
+        // random rooms: bit s set just where `room[s] >= 0.0`.
+        let special = [0.0, -0.0, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, -f32::NAN, 1e-45, -1e-45, 3.0, -3.0];
+        let mut rng = SimRng::seed_from_u64(4);
+        for _ in 0..5000 {
+            let room: [f32; IR_COUNT] = std::array::from_fn(|_| special[rng.random_range(0..special.len())]);
+            let want = room.iter().enumerate().fold(0, |bits, (s, &r)| bits | (u64::from(r >= 0.0) << s));
+            assert_eq!(non_negative_bits(&room), want, "{room:?}");
+        }
     }
 }
