@@ -638,9 +638,12 @@ impl<'a> Team<'a> {
             });
         }
         start.resize(n + 1, 0);
+        // Through slices, whose bounds the compiler keeps in registers (a vector's are read
+        // again after every store).
+        let counts = &mut start[1..];
         for &(i, j) in pairs.iter() {
-            start[i as usize + 1] += 1;
-            start[j as usize + 1] += 1;
+            counts[i as usize] += 1;
+            counts[j as usize] += 1;
         }
         for i in 0..n {
             start[i + 1] += start[i];
@@ -648,6 +651,7 @@ impl<'a> Team<'a> {
         items.resize(start[n] as usize, 0);
         next.clear();
         next.extend_from_slice(&start[..n]);
+        let (next, items) = (&mut next[..], &mut items[..]);
         for &(i, j) in pairs.iter() {
             for (a, b) in [(i, j), (j, i)] {
                 let at = &mut next[a as usize];
