@@ -770,8 +770,8 @@ fn group_radius_mm(members: &[Member]) -> f64 {
 /// generator drawing a visited zone's new place), its ground sensor, and its energy
 /// refilled if the motion ended touching a zone (entering one counts, even if it moved).
 fn visit_zones(zones: &mut Zones, i: usize, m: &mut Member, scene: &Scene, dt_s: f64) {
-    let entered = zones.update(i, m.core.centre, scene, &mut m.core.rng);
-    if entered > 0 || zones.touching(i) {
+    let (entered, touching) = zones.update_touching(i, m.core.centre, scene, &mut m.core.rng);
+    if entered > 0 || touching {
         m.since_zone_s = 0.0;
         m.energy += ENERGY_REFILL_PER_S * dt_s;
     } else {

@@ -114,13 +114,32 @@ impl Zones {
     /// the zones are not tested again (most updates of a robot far from every zone).
     #[inline]
     pub fn update(&mut self, robot: usize, at: Vector, scene: &Scene, rng: &mut SimRng) -> u32 {
-        let last = self.clear.robots[robot];
-        // Each zone's distance from `at` is then at least its distance from `last.at` less
-        // the distance between the two, more than the touch plus the margin.
-        if last.moves == self.clear.moves && last.at.distance(at) < last.room_mm {
+        if self.stays_clear(robot, at) {
             return 0;
         }
         self.test_all(robot, at, scene, rng)
+    }
+
+    /// [`Zones::update`], and then whether the robot touches a zone ([`Zones::touching`]):
+    /// after an update that tests no zone, none (the robot touched none at its last test,
+    /// and only a test changes that), so its zones are not looked at again.
+    #[inline]
+    pub fn update_touching(&mut self, robot: usize, at: Vector, scene: &Scene, rng: &mut SimRng) -> (u32, bool) {
+        if self.stays_clear(robot, at) {
+            return (0, false);
+        }
+        let entered = self.test_all(robot, at, scene, rng);
+        (entered, self.touching(robot))
+    }
+
+    /// Whether robot `robot`, now at `at`, touched no zone at its last full test and has
+    /// stayed within the room that test left it, no zone having moved: it touches none now.
+    #[inline]
+    fn stays_clear(&self, robot: usize, at: Vector) -> bool {
+        let last = self.clear.robots[robot];
+        // Each zone's distance from `at` is then at least its distance from `last.at` less
+        // the distance between the two, more than the touch plus the margin.
+        last.moves == self.clear.moves && last.at.distance(at) < last.room_mm
     }
 
     /// [`Zones::update`], every zone tested (out of line: the update inlined is the test of
@@ -244,7 +263,8 @@ mod tests {
     fn a_robot_clear_of_the_zones_changes_what_a_full_test_changes() {
         // Three robots wandering among relocated zones, against the same zones tested in
         // full at every update (their room cleared first): the same entries, insides,
-        // zones and draws, update by update.
+        // touches, zones and draws, update by update (robots 0 and 1 updated with their
+        // touch, robot 2 without).
         use rand::RngExt;
         let mut w = World::empty(1000.0, 1000.0);
         for (x, y, r) in [(200.0, 200.0, 40.0), (700.0, 300.0, 60.0), (500.0, 800.0, 30.0)] {
@@ -265,8 +285,12 @@ mod tests {
             at[r] = p.clamp(Vector::ZERO, Vector::splat(1000.0));
             skipped += usize::from(cached.clear.robots[r].at.distance(at[r]) < cached.clear.robots[r].room_mm);
             full.clear.robots[r].room_mm = f32::NEG_INFINITY;
-            let entered = cached.update(r, at[r], &scene, &mut rng_a);
-            assert_eq!(entered, full.update(r, at[r], &scene, &mut rng_b));
+            let (entered, touching) = if r == 2 {
+                (cached.update(r, at[r], &scene, &mut rng_a), cached.touching(r))
+            } else {
+                cached.update_touching(r, at[r], &scene, &mut rng_a)
+            };
+            assert_eq!((entered, touching), (full.update(r, at[r], &scene, &mut rng_b), full.touching(r)));
             assert_eq!(cached.entered(r), full.entered(r));
             assert_eq!((cached.states(), &cached.inside), (full.states(), &full.inside));
             visits += entered;
