@@ -87,7 +87,9 @@ impl Wedges {
             let inside = if inside_lo < inside_hi { inside_lo } else { inside_hi };
             *room = if inside < within { inside } else { within };
         }
-        super::simd::non_negative_bits(&room)
+        // Through memory: the eight rooms are then worked out in one vector, where as values
+        // the compiler pairs the x and y of the centre and goes four sensors at a time.
+        super::simd::non_negative_bits(&std::hint::black_box(room))
     }
 }
 
