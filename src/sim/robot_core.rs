@@ -151,7 +151,12 @@ impl RobotCore {
         let wheel_base_mm = f64::from(body.wheel_base_mm);
         let (h, sin_cos) = self.heading_sin_cos;
         let sin_cos = if h == self.pose.heading_rad { sin_cos } else { self.pose.heading_rad.sin_cos() };
-        let robots = |p: Vector| others.iter().map(|o| p.distance(*o) - radius_mm).fold(f32::INFINITY, f32::min);
+        // The least gap through a select rather than `f32::min` (whose NaN rule costs more):
+        // the same number, a NaN gap passed over by both, and a gap never −0 (a root less
+        // the radius).
+        let robots = |p: Vector| {
+            others.iter().map(|o| p.distance(*o) - radius_mm).fold(f32::INFINITY, |m, d| if d < m { d } else { m })
+        };
         let near = robots(self.centre);
         // A motion whose path fits in the gap to the nearest obstacle is free, and only that
         // test reads the clearance: a lower bound that passes it passes for the clearance too
