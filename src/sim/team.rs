@@ -653,9 +653,12 @@ impl<'a> Team<'a> {
             });
         }
         start.resize(n + 1, 0);
+        // Through slices, whose bounds the compiler keeps in registers (a vector's are read
+        // again after every store).
+        let counts = &mut start[1..];
         for &(i, j) in pairs.iter() {
-            start[i as usize + 1] += 1;
-            start[j as usize + 1] += 1;
+            counts[i as usize] += 1;
+            counts[j as usize] += 1;
         }
         for i in 0..n {
             start[i + 1] += start[i];
@@ -663,6 +666,7 @@ impl<'a> Team<'a> {
         items.resize(start[n] as usize, 0);
         next.clear();
         next.extend_from_slice(&start[..n]);
+        let (next, items) = (&mut next[..], &mut items[..]);
         for &(i, j) in pairs.iter() {
             for (a, b) in [(i, j), (j, i)] {
                 let at = &mut next[a as usize];
@@ -781,8 +785,8 @@ fn group_radius_mm(members: &[Member]) -> f64 {
 /// generator drawing a visited zone's new place), its ground sensor, and its energy
 /// refilled if the motion ended touching a zone (entering one counts, even if it moved).
 fn visit_zones(zones: &mut Zones, i: usize, m: &mut Member, scene: &Scene, dt_s: f64) {
-    let entered = zones.update(i, m.core.centre, scene, &mut m.core.rng);
-    if entered > 0 || zones.touching(i) {
+    let (entered, touching) = zones.update_touching(i, m.core.centre, scene, &mut m.core.rng);
+    if entered > 0 || touching {
         m.since_zone_s = 0.0;
         m.energy += ENERGY_REFILL_PER_S * dt_s;
     } else {
