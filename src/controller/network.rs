@@ -238,6 +238,8 @@ pub struct Network {
     /// The same weights, each layer column by column (see [`columns`]), the order
     /// [`Network::forward`] reads them in.
     columns: Vec<f32>,
+    /// [`Network::max_width`], computed once: a forward pass asks for it every step.
+    width: usize,
 }
 
 /// The weights of every layer in the order a forward pass reads them: a layer's `n_out`
@@ -252,7 +254,12 @@ fn columns(layers: &[usize], weights: &[f32]) -> Vec<f32> {
         let (n_in, n_out) = (pair[0], pair[1]);
         let (layer, tail) = rest.split_at((n_in + 1) * n_out);
         rest = tail;
-        columns.extend((0..=n_in).flat_map(|i| layer.iter().skip(i).step_by(n_in + 1)));
+        // Indexed, not an iterator of strides: a network is built for every episode.
+        for i in 0..=n_in {
+            for j in 0..n_out {
+                columns.push(layer[j * (n_in + 1) + i]);
+            }
+        }
     }
     columns
 }
@@ -309,7 +316,8 @@ impl Network {
                 rates.extend(layer.chunks_exact(row).map(|r| STEP_S as f32 / tau_s(r[row - 1])));
             }
         }
-        Ok(Self { kind, layers, steepness, weights, rates, columns })
+        let width = max_width(kind, &layers);
+        Ok(Self { kind, layers, steepness, weights, rates, columns, width })
     }
 
     /// The kind of network.
@@ -431,9 +439,7 @@ impl Network {
     /// The size each [`Scratch`] buffer needs: the widest layer, or for a recurrent network
     /// twice its widest hidden layer if that is more (activations and context side by side).
     pub fn max_width(&self) -> usize {
-        let widest = self.layers.iter().copied().max().unwrap_or(0);
-        let hidden = self.layers[1..self.layers.len() - 1].iter().copied().max().unwrap_or(0);
-        if self.kind.is_recurrent() { widest.max(2 * hidden) } else { widest }
+        self.width
     }
 
     /// Check that this network can drive a robot with `inputs` sensors and `outputs` motors.
@@ -519,6 +525,13 @@ fn add_columns(sums: &mut [f32], columns: &[f32], x: &[f32]) {
             *s += w * x;
         }
     }
+}
+
+/// [`Network::max_width`] of a network of `kind` with these layers (at least 2).
+fn max_width(kind: NetworkKind, layers: &[usize]) -> usize {
+    let widest = layers.iter().copied().max().unwrap_or(0);
+    let hidden = layers[1..layers.len() - 1].iter().copied().max().unwrap_or(0);
+    if kind.is_recurrent() { widest.max(2 * hidden) } else { widest }
 }
 
 /// `Σ w_i x_i`, adding the terms in order.
@@ -675,6 +688,21 @@ mod tests {
         for (g, w) in got.iter().zip(want) {
             assert!((f64::from(*g) - w).abs() < 1e-6, "{got:?} against {want:?}");
         }
+    }
+
+    /// The columns hold a layer's biases, then for each input the weights of every neuron;
+    /// a 2-3-1 net by hand (weights numbered in their documented order).
+    #[test]
+    fn columns_are_the_weights_input_by_input() {
+        let weights: Vec<f32> = (0..13).map(|w| w as f32).collect();
+        // Hidden rows: [0 1 2] [3 4 5] [6 7 8]; output row [9 10 11 12].
+        assert_eq!(columns(&[2, 3, 1], &weights), [0., 3., 6., 1., 4., 7., 2., 5., 8., 9., 10., 11., 12.]);
+        let net = Network::new(vec![2, 3, 1], 1.0, weights).expect("net");
+        assert_eq!(net.max_width(), 3);
+        let elman = Network::with_kind(NetworkKind::Elman, vec![8, 4, 2], 1.0, vec![0.0; 62]).expect("net");
+        assert_eq!(elman.max_width(), 8);
+        let wide = Network::with_kind(NetworkKind::Elman, vec![2, 5, 1], 1.0, vec![0.0; 46]).expect("net");
+        assert_eq!(wide.max_width(), 10);
     }
 
     #[test]
