@@ -8,7 +8,7 @@ use std::process::Command;
 use yaks::controller::{Inputs, NetFile, Network, sigmoid};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::evolution::{self, Champions, State};
-use yaks::evolve::fitness::{Experiment, Normalize};
+use yaks::evolve::fitness::{Experiment, GroupFitness, Member, Normalize, sensor_term_raw};
 use yaks::evolve::run_folder::RunFolder;
 use yaks::evolve::{checkpoint, ga::GaParams};
 use yaks::experiment::ChampionScore;
@@ -178,6 +178,36 @@ fn collective_fitness_of_hand_computed_team_episodes() {
     assert!((flock - (1.0 - 50.0 / 600.0) * (1.0 - 512.0 / 1023.0)).abs() < 1e-9, "{flock}");
     // Aggregation: the group never shrinks from its start.
     assert!(two_robots(Experiment::Aggregation, side[0], side[1]).abs() < 1e-9);
+}
+
+/// A pair side by side driving circles of about 70 mm radius in step, 300 steps, in a world
+/// whose `centre-window` is 200 steps: the team's fitness is the flock's over 200-step
+/// windows of the centre's travel (recomputed from the robots' poses), not over 50.
+#[test]
+fn the_worlds_centre_window_is_the_flocks() {
+    let mut w = World { centre_window_steps: Some(200), ..World::empty(2000.0, 600.0) };
+    w.starts.extend([250.0, 350.0].map(|y| Start { position: Point::new(1000.0, y), heading_deg: 0.0 }));
+    let ir = Constant(512);
+    let scene = Scene::new(&w, 90.0);
+    let config = EvalConfig { robots: 2, ..config(Experiment::Flock, 300, Normalize::Max) };
+    let e = Evaluator { world: &w, scene: &scene, ir: &ir, config };
+    let mut steps: Vec<Vec<Member>> = vec![Vec::new(); 301];
+    let i = sensor_term_raw(&[512; 8]);
+    let r = e
+        .team_episode_with(&constant_net(5.0, 1.0), StartChoice::Index(0), 1, |_, r| {
+            steps[r.step as usize].push(Member { pose: r.pose, alive: true, i });
+        })
+        .expect("episode");
+    assert_eq!((r.steps, r.hit), (300, false), "{r:?}");
+    let fitness_over = |window_steps| {
+        let start: Vec<Pose> = steps[0].iter().map(|m| m.pose).collect();
+        let mut f = GroupFitness::new(Experiment::Flock, &start, 10.0 * 100.0 / 12.0 * 0.1, window_steps);
+        steps[1..].iter().for_each(|members| f.step(members));
+        f.finish(Normalize::Max, 300)
+    };
+    let (long, short) = (fitness_over(200), fitness_over(50));
+    assert!((r.fitness - long).abs() < 1e-12, "{} {long}", r.fitness);
+    assert!(long < 0.5 * short, "laps of about 450 mm earn less over 20 s: {long} {short}");
 }
 
 fn shipped(name: &str) -> PathBuf {

@@ -231,6 +231,29 @@ fn halt_statement() {
 }
 
 #[test]
+fn centre_window_statement() {
+    assert_eq!(parse("arena 100 100\n").expect("valid world").centre_window_steps, None);
+    for steps in [1, 200, 10_000] {
+        let w = parse(&format!("arena 100 100\ncentre-window {steps}\n")).expect("valid world");
+        assert_eq!(w.centre_window_steps, Some(steps));
+        assert_eq!(parse(&yaks_style::write(&w)).expect("round trip").centre_window_steps, Some(steps));
+    }
+    for bad in ["0", "2.5", "10001", "-1"] {
+        assert_eq!(
+            errors(&format!("arena 100 100\ncentre-window {bad}\n")),
+            [(2, 15, format!("the centre window must be a whole number from 1 to 10000, not {bad}"))]
+        );
+    }
+    for (text, line, column, message) in [
+        ("centre-window", 2, 14, "`centre-window` is missing field STEPS"),
+        ("centre-window 200 50", 2, 19, "unexpected `50` in `centre-window`"),
+        ("centre-window 200\ncentre-window 100", 3, 1, "a second `centre-window` statement"),
+    ] {
+        assert_eq!(errors(&format!("arena 100 100\n{text}\n")), [(line, column, message.to_string())], "{text}");
+    }
+}
+
+#[test]
 fn champion_score_statement() {
     use yaks::experiment::ChampionScore;
     assert_eq!(parse("arena 100 100\n").expect("valid world").champion_score, ChampionScore::Mean);
@@ -415,13 +438,21 @@ fn point() -> impl Strategy<Value = Point> {
     (coord(), coord()).prop_map(|(x, y)| Point::new(x, y))
 }
 
-/// A valid world of [`plain_world`]'s objects, with any champion score and trials, and
-/// any halt rule.
+/// A valid world of [`plain_world`]'s objects, with any champion score and trials, any halt
+/// rule and any centre window.
 fn world() -> impl Strategy<Value = World> {
     let score = proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec());
     let halt = proptest::sample::select(yaks::world::Halt::ALL.to_vec());
-    (plain_world(), score, proptest::option::of(1..=10_000u32), halt)
-        .prop_map(|(w, champion_score, champion_trials, halt)| World { champion_score, champion_trials, halt, ..w })
+    let window = proptest::option::of(1..=limits::MAX_CENTRE_WINDOW_STEPS);
+    (plain_world(), score, proptest::option::of(1..=10_000u32), halt, window).prop_map(
+        |(w, champion_score, champion_trials, halt, centre_window_steps)| World {
+            champion_score,
+            champion_trials,
+            halt,
+            centre_window_steps,
+            ..w
+        },
+    )
 }
 
 /// Worlds that `world check` accepts, extremes included: generated freely, then every object
@@ -541,7 +572,7 @@ proptest! {
         prop_oneof![
             Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
             Just("start".to_string()), Just("zone".to_string()), Just("robot-lamp".to_string()), Just("range".to_string()), Just("angle".to_string()), Just("\"".to_string()),
-            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()), Just("champion-trials".to_string()),
+            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()), Just("champion-trials".to_string()), Just("centre-window".to_string()),
             Just("flock".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
             "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",
         ], 0..60)) {

@@ -2,6 +2,7 @@
 
 use super::fitness::{Experiment, Fitness, GroupFitness, Member, Normalize, sensor_term_raw};
 use super::limits::{InvalidRun, MAX_HIDDEN, MAX_TRIALS};
+use crate::analysis::group::CENTRE_WINDOW_STEPS;
 use crate::controller::{Inputs, NetController, Network, NetworkError, NetworkKind};
 use crate::experiment::ChampionScore;
 use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
@@ -228,7 +229,8 @@ impl Evaluator<'_> {
         let mut members: Vec<Member> = (0..n).map(|i| Member { pose: team.pose(i), alive: true, i: 0.0 }).collect();
         let start: Vec<_> = members.iter().map(|m| m.pose).collect();
         let full_step_mm = f64::from(max_speed) * UNIT_MM_PER_S * STEP_S;
-        let mut group = GroupFitness::new(self.config.experiment, &start, full_step_mm);
+        let window_steps = self.world.centre_window_steps.map_or(CENTRE_WINDOW_STEPS, |w| w as usize);
+        let mut group = GroupFitness::new(self.config.experiment, &start, full_step_mm, window_steps);
         let mut step = 0;
         let summary = run_team_episode(&mut team, &mut controllers, self.config.steps, true, |i, r| {
             if r.step > 0 {

@@ -23,16 +23,19 @@
 //! - the share of robots alive A_t = (1/N) Σ_k a_k, and alive and clear of obstacles
 //!   Q_t = (1/N) Σ_k a_k (1 − i_k);
 //! - the centre's speed S_t = min(1, ‖c_t − c_{t−w}‖ / (w · v · Δt)), w = min(t, W) with
-//!   W = [`CENTRE_WINDOW_STEPS`] (5 s), v the full speed (mm/s) and Δt the step (0.1 s): 1
-//!   when the group's centre has travelled at full speed over the last w steps
-//!   ([`CentreTravel`], the speed `analyze` reports); robots circling in place move their
-//!   centroid back and forth, which earns nothing over W steps.
+//!   W = [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS) (5 s) unless the world's `centre-window` says otherwise
+//!   ([`World::centre_window_steps`](crate::world::World::centre_window_steps)), v the full
+//!   speed (mm/s) and Δt the step (0.1 s): 1 when the group's centre has travelled at full
+//!   speed over the last w steps ([`CentreTravel`], the speed `analyze` reports); robots
+//!   circling in place move their centroid back and forth, which earns nothing over W steps
+//!   when W is a whole number of laps, and at most a circle's diameter over W when W is longer
+//!   than a lap.
 //!
 //! Aggregation gains g_t = C_t · A_t, the flock g_t = C_t · S_t · Q_t; the fitness is
 //! F = (1/n) Σ_t g_t, n as [`Normalize`] says (with [`Normalize::Max`], an episode that
 //! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
 
-use crate::analysis::group::{CENTRE_WINDOW_STEPS, CentreTravel, GroupState};
+use crate::analysis::group::{CentreTravel, GroupState};
 use crate::controller::{Inputs, NetworkKind};
 use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
 use crate::sim::Pose;
@@ -306,13 +309,15 @@ pub struct GroupFitness {
 
 impl GroupFitness {
     /// Nothing accumulated yet: the team at its start `start` (at least one robot), full speed
-    /// `full_step_mm` per step.
-    pub fn new(experiment: Experiment, start: &[Pose], full_step_mm: f64) -> Self {
+    /// `full_step_mm` per step, the flock's centre speed S_t taken over windows of
+    /// `window_steps` steps (W; e.g.
+    /// [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS)).
+    pub fn new(experiment: Experiment, start: &[Pose], full_step_mm: f64, window_steps: usize) -> Self {
         let g = GroupState::of(start);
         Self {
             experiment,
             start_radius_mm: g.map_or(0.0, |g| g.radius_mm),
-            travel: CentreTravel::new(g.map_or((0.0, 0.0), |g| g.centre_mm), full_step_mm, CENTRE_WINDOW_STEPS),
+            travel: CentreTravel::new(g.map_or((0.0, 0.0), |g| g.centre_mm), full_step_mm, window_steps),
             sum: 0.0,
             steps: 0,
         }
@@ -353,6 +358,7 @@ impl GroupFitness {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::group::{CENTRE_WINDOW_STEPS, LONG_CENTRE_WINDOW_STEPS};
     use crate::robot::{IR_COUNT, normalise};
 
     #[test]
@@ -440,7 +446,7 @@ mod tests {
     fn aggregation_gain_by_hand() {
         // Start: two robots 400 mm apart, R_0 = 200.
         let start = [at(0.0, 0.0, true, 0.0).pose, at(400.0, 0.0, true, 0.0).pose];
-        let mut f = GroupFitness::new(Experiment::Aggregation, &start, 8.0);
+        let mut f = GroupFitness::new(Experiment::Aggregation, &start, 8.0, CENTRE_WINDOW_STEPS);
         // 100 mm apart: R = 50, C = 1 − 50/200 = 0.75; both alive, IR ignored.
         f.step(&[at(150.0, 0.0, true, 0.9), at(250.0, 0.0, true, 0.0)]);
         // Then one has hit: A = 1/2, R = 25: 0.875 / 2.
@@ -450,18 +456,21 @@ mod tests {
         assert!((f.finish(Normalize::Taken, 10) - (0.75 + 0.4375 + 0.0) / 3.0).abs() < 1e-12);
         assert!((f.finish(Normalize::Max, 10) - (0.75 + 0.4375) / 10.0).abs() < 1e-12);
         // One robot is a group of radius 0: cohesion 1, so its share alive.
-        let mut one = GroupFitness::new(Experiment::Aggregation, &[start[0]], 8.0);
+        let mut one = GroupFitness::new(Experiment::Aggregation, &[start[0]], 8.0, CENTRE_WINDOW_STEPS);
         one.step(&[at(3.0, 0.0, true, 0.5)]);
         one.step(&[at(3.0, 0.0, false, 0.0)]);
         assert_eq!(one.finish(Normalize::Taken, 2), 0.5);
-        assert_eq!(GroupFitness::new(Experiment::Aggregation, &start, 8.0).finish(Normalize::Taken, 5), 0.0);
+        assert_eq!(
+            GroupFitness::new(Experiment::Aggregation, &start, 8.0, CENTRE_WINDOW_STEPS).finish(Normalize::Taken, 5),
+            0.0
+        );
     }
 
     #[test]
     fn flock_gain_by_hand() {
         // Two robots 200 mm apart, centre at (100, 0); full speed 8 mm per step.
         let start = [at(0.0, 0.0, true, 0.0).pose, at(200.0, 0.0, true, 0.0).pose];
-        let mut f = GroupFitness::new(Experiment::Flock, &start, 8.0);
+        let mut f = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
         // Both 4 mm up: the centre moves half the full step; R = 100, C = 1 − 100/600;
         // i = 0.5 and 0: Q = (0.5 + 1)/2.
         f.step(&[at(0.0, 4.0, true, 0.5), at(200.0, 4.0, true, 0.0)]);
@@ -471,13 +480,13 @@ mod tests {
         let second = (1.0 - 100.0 / 600.0) * 1.0 * 0.5;
         assert!((f.finish(Normalize::Taken, 4) - (first + second) / 2.0).abs() < 1e-12);
         // Standing still, or spread beyond R_F, gains nothing.
-        let mut still = GroupFitness::new(Experiment::Flock, &start, 8.0);
+        let mut still = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
         still.step(&[at(0.0, 0.0, true, 0.0), at(200.0, 0.0, true, 0.0)]);
         still.step(&[at(-700.0, 50.0, true, 0.0), at(700.0, 50.0, true, 0.0)]);
         assert_eq!(still.finish(Normalize::Taken, 2), 0.0);
         // The speed is the centre's displacement over the last 50 steps: a centre that jumps
         // a full step back and forth earns S_t = 1/t at odd t ≤ 50 and nothing after.
-        let mut jitter = GroupFitness::new(Experiment::Flock, &start, 8.0);
+        let mut jitter = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
         let mut expected = 0.0;
         for t in 1..=200 {
             let y_mm = if t % 2 == 1 { 8.0 } else { 0.0 };
@@ -492,5 +501,53 @@ mod tests {
         p[2] = 0.25;
         assert!((Fitness::gain(Experiment::Flock, &p, 0.5, 0.25) - 0.75 * 0.75).abs() < 1e-12);
         assert_eq!(Fitness::gain(Experiment::Aggregation, &p, 0.0, 0.0), 1.0);
+    }
+
+    #[test]
+    fn a_window_of_two_laps_pays_a_circling_group_nothing() {
+        // Two robots 200 mm apart (R = 100, C = 5/6, nothing seen) whose centre drives a
+        // circle at full speed, 8 mm a step: a lap of 100 steps, radius 800 / 2π mm.
+        use std::f64::consts::{PI, TAU};
+        let pair = |t: u32, lap_steps: f64| {
+            let a = TAU * f64::from(t) / lap_steps;
+            let (x, y) = (8.0 * lap_steps / TAU * a.cos(), 8.0 * lap_steps / TAU * a.sin());
+            [at(x - 100.0, y, true, 0.0), at(x + 100.0, y, true, 0.0)]
+        };
+        let start = pair(0, 100.0).map(|m| m.pose);
+        let mut short = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
+        let mut long = GroupFitness::new(Experiment::Flock, &start, 8.0, LONG_CENTRE_WINDOW_STEPS);
+        let cohesion = 1.0 - 100.0 / 600.0;
+        for t in 1..=400 {
+            let (s, l) = (short.gain(&pair(t, 100.0)), long.gain(&pair(t, 100.0)));
+            // 50 steps are half a lap: the centre crosses a diameter, 1600 / 2π mm in the
+            // 400 mm of 50 full steps, S = 2/π; 200 steps are two laps: it is back, S = 0.
+            if t >= 50 {
+                assert!((s - cohesion * 2.0 / PI).abs() < 1e-9, "t {t}: {s}");
+            }
+            if t >= 200 {
+                assert!(l.abs() < 1e-9, "t {t}: {l}");
+            }
+        }
+        // On a circle as large as the window (a lap of 200 steps, nearly straight over 50) the
+        // short window pays S = sin(π/4) / (π/4) = 0.90 after 50 steps, the long one still 0.
+        let start = pair(0, 200.0).map(|m| m.pose);
+        let mut short = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
+        let mut long = GroupFitness::new(Experiment::Flock, &start, 8.0, LONG_CENTRE_WINDOW_STEPS);
+        for t in 1..=200 {
+            let (s, l) = (short.gain(&pair(t, 200.0)), long.gain(&pair(t, 200.0)));
+            if t >= 50 {
+                assert!((s - cohesion * (PI / 4.0).sin() / (PI / 4.0)).abs() < 1e-9, "t {t}: {s}");
+            }
+            if t == 200 {
+                assert!(l.abs() < 1e-9, "{l}");
+            }
+        }
+        // A pair that drives straight at full speed earns C over either window.
+        let line = |t: u32| [at(-100.0, 8.0 * f64::from(t), true, 0.0), at(100.0, 8.0 * f64::from(t), true, 0.0)];
+        let mut long = GroupFitness::new(Experiment::Flock, &line(0).map(|m| m.pose), 8.0, LONG_CENTRE_WINDOW_STEPS);
+        for t in 1..=300 {
+            long.step(&line(t));
+        }
+        assert!((long.finish(Normalize::Taken, 300) - cohesion).abs() < 1e-12);
     }
 }

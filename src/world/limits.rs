@@ -55,6 +55,10 @@ pub const MAX_ZONES: usize = 1000;
 /// `yaks-rs evolve`'s `--trials` and `--champion-trials` (evolve's limits take it from here).
 pub const MAX_TRIALS: u32 = 10_000;
 
+/// The longest window of the flock fitness's centre speed, steps (1000 s): a world's
+/// `centre-window`. The fitness keeps the window's centres, 16 bytes a step.
+pub const MAX_CENTRE_WINDOW_STEPS: u32 = 10_000;
+
 /// Most objects in a KSim object list (drawn, counted): as many as obstacles.
 pub const MAX_KSIM_OBJECTS: usize = MAX_OBSTACLES;
 

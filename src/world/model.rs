@@ -240,6 +240,11 @@ pub struct World {
     pub champion_trials: Option<u32>,
     /// What halts a team's robot in an evaluation (its `halt` statement; any hit without one).
     pub halt: Halt,
+    /// The window of the flock fitness's centre speed S_t, steps (its `centre-window`
+    /// statement), 1 to [`MAX_CENTRE_WINDOW_STEPS`](super::limits::MAX_CENTRE_WINDOW_STEPS);
+    /// `None`: [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS). A
+    /// window longer than a lap pays a group that travels, not one that circles.
+    pub centre_window_steps: Option<u32>,
     /// The format the world was read from.
     pub origin: Origin,
 }
@@ -262,6 +267,7 @@ impl World {
             champion_score: ChampionScore::Mean,
             champion_trials: None,
             halt: Halt::All,
+            centre_window_steps: None,
             origin: Origin::Yaks,
         }
     }

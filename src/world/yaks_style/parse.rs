@@ -9,7 +9,7 @@ use super::lex::{Token, lex_line};
 use crate::experiment::{ChampionScore, Experiment};
 use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
-use crate::world::limits::{self, Item, MAX_TRIALS, Violation};
+use crate::world::limits::{self, Item, MAX_CENTRE_WINDOW_STEPS, MAX_TRIALS, Violation};
 use crate::world::{
     Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM,
     Diagnostic, Diagnostics, Halt, KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start, Wall, World, Zone,
@@ -41,6 +41,7 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "champion-score", positional: &["NAME"], optional: &[] },
     Spec { keyword: "champion-trials", positional: &["N"], optional: &[] },
     Spec { keyword: "halt", positional: &["NAME"], optional: &[] },
+    Spec { keyword: "centre-window", positional: &["STEPS"], optional: &[] },
 ];
 
 /// The keywords, for messages.
@@ -59,6 +60,7 @@ pub const KEYWORDS: &[&str] = &[
     "champion-score",
     "champion-trials",
     "halt",
+    "centre-window",
 ];
 
 impl Spec {
@@ -140,6 +142,8 @@ struct Places {
     halt_at: Option<usize>,
     /// Line of the `champion-trials` statement.
     champion_trials_at: Option<usize>,
+    /// Line of the `centre-window` statement.
+    centre_window_at: Option<usize>,
     /// Keyword offsets of the obstacle statements, in file order.
     obstacles: Vec<usize>,
 }
@@ -362,17 +366,16 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
             }
         }
         "champion-trials" => {
-            let n = v(0);
-            if let Some(line) = places.champion_trials_at {
-                ctx.errors.push(second_statement(keyword, line, None));
-            } else if n.fract() != 0.0 || !(1.0..=f64::from(MAX_TRIALS)).contains(&n) {
-                ctx.errors.push(
-                    values[0]
-                        .error(format!("the champion trials must be a whole number from 1 to {MAX_TRIALS}, not {n}")),
-                );
-            } else {
-                world.champion_trials = Some(n as u32);
-                places.champion_trials_at = Some(line_no);
+            let at = &mut places.champion_trials_at;
+            if let Some(n) = one_whole(keyword, &values[0], line_no, "the champion trials", MAX_TRIALS, at, ctx.errors)
+            {
+                world.champion_trials = Some(n);
+            }
+        }
+        "centre-window" => {
+            let (at, max) = (&mut places.centre_window_at, MAX_CENTRE_WINDOW_STEPS);
+            if let Some(n) = one_whole(keyword, &values[0], line_no, "the centre window", max, at, ctx.errors) {
+                world.centre_window_steps = Some(n);
             }
         }
         _ => unreachable!("every keyword in SPECS is handled"),
@@ -387,6 +390,30 @@ fn second_statement(keyword: &Token, first_line: usize, why: Option<&str>) -> Di
         Some(why) => format!("{why}; {first}"),
         None => first,
     })
+}
+
+/// The whole number `n` from 1 to `max` of a statement a world may hold once (`what`, in
+/// messages: "the champion trials"; `at`: the line of the first, set here). `None`, the error
+/// pushed, when it is not that.
+fn one_whole(
+    keyword: &Token,
+    n: &Num,
+    line_no: usize,
+    what: &str,
+    max: u32,
+    at: &mut Option<usize>,
+    errors: &mut Collected,
+) -> Option<u32> {
+    if let Some(line) = *at {
+        errors.push(second_statement(keyword, line, None));
+        return None;
+    }
+    if n.value.fract() != 0.0 || !(1.0..=f64::from(max)).contains(&n.value) {
+        errors.push(n.error(format!("{what} must be a whole number from 1 to {max}, not {}", n.value)));
+        return None;
+    }
+    *at = Some(line_no);
+    Some(n.value as u32)
 }
 
 fn span(first: &Num, last: &Num) -> usize {

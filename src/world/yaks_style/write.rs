@@ -35,6 +35,9 @@ pub fn write(world: &World) -> String {
     if world.halt != Halt::default() {
         let _ = writeln!(out, "halt {}", world.halt.name());
     }
+    if let Some(w) = world.centre_window_steps {
+        let _ = writeln!(out, "centre-window {w}");
+    }
     if let Some(r) = world.scatter_mm {
         let _ = writeln!(out, "scatter {}", num(r));
     }
