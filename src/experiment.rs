@@ -2,7 +2,8 @@
 //! and the two collective ones its §5 plans ("a group of robots able to display collective
 //! behaviour"). Its own room, below the world (a world file may name its experiment), the controller (a `.net` file records the
 //! experiment it was evolved for) and the evolution (which scores it: `evolve::fitness`), so
-//! neither imports the other. So does [`ChampionScore`], how a world's champions are judged.
+//! neither imports the other. So do [`ChampionScore`], how a world's champions are judged, and
+//! [`FlockGain`], how its flock's fitness pays the group's travel.
 
 /// Which experiment: the paper's §4.1 or §4.2, or a team's aggregation or flock.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,6 +72,32 @@ impl ChampionScore {
         match self {
             ChampionScore::Mean => "mean",
             ChampionScore::WorstStart => "worst-start",
+        }
+    }
+}
+
+/// How the flock's fitness pays the group's travel: a world's `flock-gain` statement, the
+/// centre's speed when it has none (`evolve::fitness` gives the formulas).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FlockGain {
+    /// Per step cohesion × the centre's speed over the window × the robots' (1 − i).
+    #[default]
+    Speed,
+    /// The episode's mean of cohesion × the robots' (1 − i), times the centre's distance from
+    /// its start at the end over the distance of the episode at full speed (Baldassarre, Nolfi
+    /// and Parisi 2003: compactness and distance).
+    Distance,
+}
+
+impl FlockGain {
+    /// Every gain, in the order of the world format's list.
+    pub const ALL: [FlockGain; 2] = [FlockGain::Speed, FlockGain::Distance];
+
+    /// The name used in world files.
+    pub fn name(self) -> &'static str {
+        match self {
+            FlockGain::Speed => "speed",
+            FlockGain::Distance => "distance",
         }
     }
 }

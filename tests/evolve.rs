@@ -8,7 +8,7 @@ use std::process::Command;
 use yaks::controller::{Inputs, NetFile, Network, sigmoid};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::evolution::{self, Champions, State};
-use yaks::evolve::fitness::{Experiment, GroupFitness, Member, Normalize, sensor_term_raw};
+use yaks::evolve::fitness::{Experiment, FlockGain, GroupFitness, Member, Normalize, sensor_term_raw};
 use yaks::evolve::run_folder::RunFolder;
 use yaks::evolve::{checkpoint, ga::GaParams};
 use yaks::experiment::ChampionScore;
@@ -201,7 +201,8 @@ fn the_worlds_centre_window_is_the_flocks() {
     assert_eq!((r.steps, r.hit), (300, false), "{r:?}");
     let fitness_over = |window_steps| {
         let start: Vec<Pose> = steps[0].iter().map(|m| m.pose).collect();
-        let mut f = GroupFitness::new(Experiment::Flock, &start, 10.0 * 100.0 / 12.0 * 0.1, window_steps);
+        let mut f =
+            GroupFitness::new(Experiment::Flock, &start, 10.0 * 100.0 / 12.0 * 0.1, window_steps, FlockGain::Speed);
         steps[1..].iter().for_each(|members| f.step(members));
         f.finish(Normalize::Max, 300)
     };

@@ -254,6 +254,27 @@ fn centre_window_statement() {
 }
 
 #[test]
+fn flock_gain_statement() {
+    use yaks::experiment::FlockGain;
+    let gain_of = |text: &str| parse(&format!("arena 100 100\n{text}")).map(|w| w.flock_gain);
+    assert_eq!(gain_of("").expect("valid world"), FlockGain::Speed);
+    for gain in FlockGain::ALL {
+        let w = parse(&format!("arena 100 100\nflock-gain {}\n", gain.name())).expect("every name");
+        assert_eq!(w.flock_gain, gain);
+        assert_eq!(parse(&yaks_style::write(&w)).expect("round trip").flock_gain, gain);
+    }
+    let unknown = gain_of("flock-gain far\n").expect_err("unknown");
+    assert_eq!(
+        (unknown.items[0].message.as_str(), unknown.items[0].help.as_deref()),
+        ("unknown flock gain `far`", Some("the flock gains are: speed, distance"))
+    );
+    assert_eq!(
+        errors("arena 100 100\nflock-gain distance\nflock-gain speed\n"),
+        [(3, 1, "a second `flock-gain` statement".to_string())]
+    );
+}
+
+#[test]
 fn champion_score_statement() {
     use yaks::experiment::ChampionScore;
     assert_eq!(parse("arena 100 100\n").expect("valid world").champion_score, ChampionScore::Mean);
@@ -439,17 +460,19 @@ fn point() -> impl Strategy<Value = Point> {
 }
 
 /// A valid world of [`plain_world`]'s objects, with any champion score and trials, any halt
-/// rule and any centre window.
+/// rule, any centre window and any flock gain.
 fn world() -> impl Strategy<Value = World> {
     let score = proptest::sample::select(yaks::experiment::ChampionScore::ALL.to_vec());
     let halt = proptest::sample::select(yaks::world::Halt::ALL.to_vec());
     let window = proptest::option::of(1..=limits::MAX_CENTRE_WINDOW_STEPS);
-    (plain_world(), score, proptest::option::of(1..=10_000u32), halt, window).prop_map(
-        |(w, champion_score, champion_trials, halt, centre_window_steps)| World {
+    let gain = proptest::sample::select(yaks::experiment::FlockGain::ALL.to_vec());
+    (plain_world(), score, proptest::option::of(1..=10_000u32), halt, (window, gain)).prop_map(
+        |(w, champion_score, champion_trials, halt, (centre_window_steps, flock_gain))| World {
             champion_score,
             champion_trials,
             halt,
             centre_window_steps,
+            flock_gain,
             ..w
         },
     )
@@ -572,7 +595,7 @@ proptest! {
         prop_oneof![
             Just("arena".to_string()), Just("wall".to_string()), Just("box".to_string()), Just("name".to_string()),
             Just("start".to_string()), Just("zone".to_string()), Just("robot-lamp".to_string()), Just("range".to_string()), Just("angle".to_string()), Just("\"".to_string()),
-            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()), Just("champion-trials".to_string()), Just("centre-window".to_string()),
+            Just("thickness".to_string()), Just("experiment".to_string()), Just("scatter".to_string()), Just("champion-score".to_string()), Just("champion-trials".to_string()), Just("centre-window".to_string()), Just("flock-gain".to_string()), Just("distance".to_string()),
             Just("flock".to_string()), Just("#".to_string()), Just("\t".to_string()), Just("\r\n".to_string()),
             "[-+0-9.eE]{1,6}", "[ -~é\\\\]{0,5}",
         ], 0..60)) {

@@ -230,7 +230,8 @@ impl Evaluator<'_> {
         let start: Vec<_> = members.iter().map(|m| m.pose).collect();
         let full_step_mm = f64::from(max_speed) * UNIT_MM_PER_S * STEP_S;
         let window_steps = self.world.centre_window_steps.map_or(CENTRE_WINDOW_STEPS, |w| w as usize);
-        let mut group = GroupFitness::new(self.config.experiment, &start, full_step_mm, window_steps);
+        let mut group =
+            GroupFitness::new(self.config.experiment, &start, full_step_mm, window_steps, self.world.flock_gain);
         let mut step = 0;
         let summary = run_team_episode(&mut team, &mut controllers, self.config.steps, true, |i, r| {
             if r.step > 0 {

@@ -34,13 +34,19 @@
 //! Aggregation gains g_t = C_t · A_t, the flock g_t = C_t · S_t · Q_t; the fitness is
 //! F = (1/n) Σ_t g_t, n as [`Normalize`] says (with [`Normalize::Max`], an episode that
 //! ends early, every robot having hit, forfeits its other steps). Both lie in [0, 1].
+//!
+//! In a world that says `flock-gain distance` ([`FlockGain::Distance`]) the flock's fitness
+//! is instead compactness times distance (Baldassarre, Nolfi and Parisi 2003):
+//! F = ((1/n) Σ_t C_t · Q_t) · D with D = min(1, ‖c_t − c_0‖ / (n · v · Δt)) at the episode's
+//! last step t, the centre's distance from its start as a share of the episode at full
+//! speed; also in [0, 1].
 
 use crate::analysis::group::{CentreTravel, GroupState};
 use crate::controller::{Inputs, NetworkKind};
 use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
 use crate::sim::Pose;
 
-pub use crate::experiment::Experiment;
+pub use crate::experiment::{Experiment, FlockGain};
 
 impl Experiment {
     /// What `yaks-rs evolve` does for this experiment unless told otherwise.
@@ -270,12 +276,17 @@ pub fn sensor_term_raw(raw: &ProximityRaw) -> f64 {
     f64::from(f32::from(most.min(IR_RAW_MAX)) / f32::from(IR_RAW_MAX))
 }
 
-/// The average of `sum` over the n of `normalize`.
-fn average(sum: f64, normalize: Normalize, steps: u64, max_steps: u64) -> f64 {
-    let n = match normalize {
+/// The n of `normalize`: the steps taken or the step limit.
+fn n_of(normalize: Normalize, steps: u64, max_steps: u64) -> u64 {
+    match normalize {
         Normalize::Taken => steps,
         Normalize::Max => max_steps,
-    };
+    }
+}
+
+/// The average of `sum` over the n of `normalize`.
+fn average(sum: f64, normalize: Normalize, steps: u64, max_steps: u64) -> f64 {
+    let n = n_of(normalize, steps, max_steps);
     if n == 0 { 0.0 } else { sum / n as f64 }
 }
 
@@ -303,6 +314,12 @@ pub struct GroupFitness {
     start_radius_mm: f64,
     /// The centre's travel: S_t, stepped by the flock only (aggregation does not use it).
     travel: CentreTravel,
+    /// How the flock pays the travel.
+    flock_gain: FlockGain,
+    /// c_0 and the last step's c_t, mm.
+    centres_mm: [(f64, f64); 2],
+    /// v · Δt, mm.
+    full_step_mm: f64,
     sum: f64,
     steps: u64,
 }
@@ -311,13 +328,24 @@ impl GroupFitness {
     /// Nothing accumulated yet: the team at its start `start` (at least one robot), full speed
     /// `full_step_mm` per step, the flock's centre speed S_t taken over windows of
     /// `window_steps` steps (W; e.g.
-    /// [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS)).
-    pub fn new(experiment: Experiment, start: &[Pose], full_step_mm: f64, window_steps: usize) -> Self {
+    /// [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS)), the travel paid
+    /// as `flock_gain` says.
+    pub fn new(
+        experiment: Experiment,
+        start: &[Pose],
+        full_step_mm: f64,
+        window_steps: usize,
+        flock_gain: FlockGain,
+    ) -> Self {
         let g = GroupState::of(start);
+        let centre_mm = g.map_or((0.0, 0.0), |g| g.centre_mm);
         Self {
             experiment,
             start_radius_mm: g.map_or(0.0, |g| g.radius_mm),
-            travel: CentreTravel::new(g.map_or((0.0, 0.0), |g| g.centre_mm), full_step_mm, window_steps),
+            travel: CentreTravel::new(centre_mm, full_step_mm, window_steps),
+            flock_gain,
+            centres_mm: [centre_mm; 2],
+            full_step_mm,
             sum: 0.0,
             steps: 0,
         }
@@ -335,7 +363,11 @@ impl GroupFitness {
         let n = robots.len() as f64;
         match self.experiment {
             Experiment::Flock => {
-                let speed = self.travel.step(g.centre_mm).min(1.0);
+                self.centres_mm[1] = g.centre_mm;
+                let speed = match self.flock_gain {
+                    FlockGain::Speed => self.travel.step(g.centre_mm).min(1.0),
+                    FlockGain::Distance => 1.0,
+                };
                 let clear: f64 = robots.iter().filter(|m| m.alive).map(|m| 1.0 - m.i).sum();
                 cohesion * speed * clear / n
             }
@@ -349,9 +381,16 @@ impl GroupFitness {
         self.steps += 1;
     }
 
-    /// The fitness of the episode: the average gain over n steps (see [`Normalize`]).
+    /// The fitness of the episode: the average gain over n steps (see [`Normalize`]), times
+    /// the distance D for the flock's [`FlockGain::Distance`].
     pub fn finish(&self, normalize: Normalize, max_steps: u64) -> f64 {
-        average(self.sum, normalize, self.steps, max_steps)
+        let mean = average(self.sum, normalize, self.steps, max_steps);
+        if self.experiment != Experiment::Flock || self.flock_gain == FlockGain::Speed {
+            return mean;
+        }
+        let [(x0, y0), (x, y)] = self.centres_mm;
+        let full_mm = self.full_step_mm * n_of(normalize, self.steps, max_steps) as f64;
+        mean * if full_mm > 0.0 { ((x - x0).hypot(y - y0) / full_mm).min(1.0) } else { 0.0 }
     }
 }
 
@@ -446,7 +485,7 @@ mod tests {
     fn aggregation_gain_by_hand() {
         // Start: two robots 400 mm apart, R_0 = 200.
         let start = [at(0.0, 0.0, true, 0.0).pose, at(400.0, 0.0, true, 0.0).pose];
-        let mut f = GroupFitness::new(Experiment::Aggregation, &start, 8.0, CENTRE_WINDOW_STEPS);
+        let mut f = GroupFitness::new(Experiment::Aggregation, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Speed);
         // 100 mm apart: R = 50, C = 1 − 50/200 = 0.75; both alive, IR ignored.
         f.step(&[at(150.0, 0.0, true, 0.9), at(250.0, 0.0, true, 0.0)]);
         // Then one has hit: A = 1/2, R = 25: 0.875 / 2.
@@ -456,12 +495,14 @@ mod tests {
         assert!((f.finish(Normalize::Taken, 10) - (0.75 + 0.4375 + 0.0) / 3.0).abs() < 1e-12);
         assert!((f.finish(Normalize::Max, 10) - (0.75 + 0.4375) / 10.0).abs() < 1e-12);
         // One robot is a group of radius 0: cohesion 1, so its share alive.
-        let mut one = GroupFitness::new(Experiment::Aggregation, &[start[0]], 8.0, CENTRE_WINDOW_STEPS);
+        let mut one =
+            GroupFitness::new(Experiment::Aggregation, &[start[0]], 8.0, CENTRE_WINDOW_STEPS, FlockGain::Speed);
         one.step(&[at(3.0, 0.0, true, 0.5)]);
         one.step(&[at(3.0, 0.0, false, 0.0)]);
         assert_eq!(one.finish(Normalize::Taken, 2), 0.5);
         assert_eq!(
-            GroupFitness::new(Experiment::Aggregation, &start, 8.0, CENTRE_WINDOW_STEPS).finish(Normalize::Taken, 5),
+            GroupFitness::new(Experiment::Aggregation, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Speed)
+                .finish(Normalize::Taken, 5),
             0.0
         );
     }
@@ -470,7 +511,7 @@ mod tests {
     fn flock_gain_by_hand() {
         // Two robots 200 mm apart, centre at (100, 0); full speed 8 mm per step.
         let start = [at(0.0, 0.0, true, 0.0).pose, at(200.0, 0.0, true, 0.0).pose];
-        let mut f = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
+        let mut f = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Speed);
         // Both 4 mm up: the centre moves half the full step; R = 100, C = 1 − 100/600;
         // i = 0.5 and 0: Q = (0.5 + 1)/2.
         f.step(&[at(0.0, 4.0, true, 0.5), at(200.0, 4.0, true, 0.0)]);
@@ -480,13 +521,13 @@ mod tests {
         let second = (1.0 - 100.0 / 600.0) * 1.0 * 0.5;
         assert!((f.finish(Normalize::Taken, 4) - (first + second) / 2.0).abs() < 1e-12);
         // Standing still, or spread beyond R_F, gains nothing.
-        let mut still = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
+        let mut still = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Speed);
         still.step(&[at(0.0, 0.0, true, 0.0), at(200.0, 0.0, true, 0.0)]);
         still.step(&[at(-700.0, 50.0, true, 0.0), at(700.0, 50.0, true, 0.0)]);
         assert_eq!(still.finish(Normalize::Taken, 2), 0.0);
         // The speed is the centre's displacement over the last 50 steps: a centre that jumps
         // a full step back and forth earns S_t = 1/t at odd t ≤ 50 and nothing after.
-        let mut jitter = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
+        let mut jitter = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Speed);
         let mut expected = 0.0;
         for t in 1..=200 {
             let y_mm = if t % 2 == 1 { 8.0 } else { 0.0 };
@@ -514,8 +555,8 @@ mod tests {
             [at(x - 100.0, y, true, 0.0), at(x + 100.0, y, true, 0.0)]
         };
         let start = pair(0, 100.0).map(|m| m.pose);
-        let mut short = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
-        let mut long = GroupFitness::new(Experiment::Flock, &start, 8.0, LONG_CENTRE_WINDOW_STEPS);
+        let mut short = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Speed);
+        let mut long = GroupFitness::new(Experiment::Flock, &start, 8.0, LONG_CENTRE_WINDOW_STEPS, FlockGain::Speed);
         let cohesion = 1.0 - 100.0 / 600.0;
         for t in 1..=400 {
             let (s, l) = (short.gain(&pair(t, 100.0)), long.gain(&pair(t, 100.0)));
@@ -531,8 +572,8 @@ mod tests {
         // On a circle as large as the window (a lap of 200 steps, nearly straight over 50) the
         // short window pays S = sin(π/4) / (π/4) = 0.90 after 50 steps, the long one still 0.
         let start = pair(0, 200.0).map(|m| m.pose);
-        let mut short = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS);
-        let mut long = GroupFitness::new(Experiment::Flock, &start, 8.0, LONG_CENTRE_WINDOW_STEPS);
+        let mut short = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Speed);
+        let mut long = GroupFitness::new(Experiment::Flock, &start, 8.0, LONG_CENTRE_WINDOW_STEPS, FlockGain::Speed);
         for t in 1..=200 {
             let (s, l) = (short.gain(&pair(t, 200.0)), long.gain(&pair(t, 200.0)));
             if t >= 50 {
@@ -544,10 +585,45 @@ mod tests {
         }
         // A pair that drives straight at full speed earns C over either window.
         let line = |t: u32| [at(-100.0, 8.0 * f64::from(t), true, 0.0), at(100.0, 8.0 * f64::from(t), true, 0.0)];
-        let mut long = GroupFitness::new(Experiment::Flock, &line(0).map(|m| m.pose), 8.0, LONG_CENTRE_WINDOW_STEPS);
+        let mut long = GroupFitness::new(
+            Experiment::Flock,
+            &line(0).map(|m| m.pose),
+            8.0,
+            LONG_CENTRE_WINDOW_STEPS,
+            FlockGain::Speed,
+        );
         for t in 1..=300 {
             long.step(&line(t));
         }
         assert!((long.finish(Normalize::Taken, 300) - cohesion).abs() < 1e-12);
+    }
+
+    #[test]
+    fn flock_distance_gain_by_hand() {
+        // Two robots 200 mm apart (R = 100, C = 5/6), full speed 8 mm a step, drive 4 mm up
+        // a step for 10 steps, i = 0.5 and 0 (Q = 3/4), then stand 10 steps, the first halted
+        // (Q = 1/2): mean(C · Q) = 5/6 · (10 · 3/4 + 10 · 1/2) / 20, D = 40 / (20 · 8).
+        let start = [at(0.0, 0.0, true, 0.0).pose, at(200.0, 0.0, true, 0.0).pose];
+        let mut f = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Distance);
+        for t in 1..=20 {
+            let y_mm = 4.0 * f64::from(t.min(10));
+            f.step(&[at(0.0, y_mm, t <= 10, 0.5), at(200.0, y_mm, true, 0.0)]);
+        }
+        let cq = 5.0 / 6.0 * (10.0 * 0.75 + 10.0 * 0.5);
+        assert!((f.finish(Normalize::Taken, 20) - cq / 20.0 * (40.0 / 160.0)).abs() < 1e-12);
+        // Over a limit of 40 steps: both means over 40.
+        assert!((f.finish(Normalize::Max, 40) - cq / 40.0 * (40.0 / 320.0)).abs() < 1e-12);
+        // Back where it started: no distance, no fitness; faster than full speed: D = 1.
+        let mut back = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Distance);
+        back.step(&[at(0.0, 8.0, true, 0.0), at(200.0, 8.0, true, 0.0)]);
+        back.step(&[at(0.0, 0.0, true, 0.0), at(200.0, 0.0, true, 0.0)]);
+        assert_eq!(back.finish(Normalize::Taken, 2), 0.0);
+        let mut fast = GroupFitness::new(Experiment::Flock, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Distance);
+        fast.step(&[at(0.0, 20.0, true, 0.0), at(200.0, 20.0, true, 0.0)]);
+        assert!((fast.finish(Normalize::Taken, 1) - 5.0 / 6.0).abs() < 1e-12);
+        // Aggregation ignores it: R = 50 of R_0 = 100, C · A = 0.5.
+        let mut agg = GroupFitness::new(Experiment::Aggregation, &start, 8.0, CENTRE_WINDOW_STEPS, FlockGain::Distance);
+        agg.step(&[at(50.0, 0.0, true, 0.0), at(150.0, 0.0, true, 0.0)]);
+        assert_eq!(agg.finish(Normalize::Taken, 1), 0.5);
     }
 }

@@ -9,7 +9,7 @@
 //! explicit obstacle. The model holds no derived geometry: the simulator builds its own
 //! acceleration structures from it.
 
-use crate::experiment::{ChampionScore, Experiment};
+use crate::experiment::{ChampionScore, Experiment, FlockGain};
 
 /// A point or position in world coordinates, millimetres.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -245,6 +245,9 @@ pub struct World {
     /// `None`: [`CENTRE_WINDOW_STEPS`](crate::analysis::group::CENTRE_WINDOW_STEPS). A
     /// window longer than a lap pays a group that travels, not one that circles.
     pub centre_window_steps: Option<u32>,
+    /// How the flock's fitness pays the group's travel (its `flock-gain` statement; the
+    /// centre's speed without one).
+    pub flock_gain: FlockGain,
     /// The format the world was read from.
     pub origin: Origin,
 }
@@ -268,6 +271,7 @@ impl World {
             champion_trials: None,
             halt: Halt::All,
             centre_window_steps: None,
+            flock_gain: FlockGain::Speed,
             origin: Origin::Yaks,
         }
     }

@@ -6,7 +6,7 @@
 use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
-use crate::experiment::{ChampionScore, Experiment};
+use crate::experiment::{ChampionScore, Experiment, FlockGain};
 use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
 use crate::world::limits::{self, Item, MAX_CENTRE_WINDOW_STEPS, MAX_TRIALS, Violation};
@@ -42,6 +42,7 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "champion-trials", positional: &["N"], optional: &[] },
     Spec { keyword: "halt", positional: &["NAME"], optional: &[] },
     Spec { keyword: "centre-window", positional: &["STEPS"], optional: &[] },
+    Spec { keyword: "flock-gain", positional: &["NAME"], optional: &[] },
 ];
 
 /// The keywords, for messages.
@@ -61,6 +62,7 @@ pub const KEYWORDS: &[&str] = &[
     "champion-trials",
     "halt",
     "centre-window",
+    "flock-gain",
 ];
 
 impl Spec {
@@ -144,6 +146,8 @@ struct Places {
     champion_trials_at: Option<usize>,
     /// Line of the `centre-window` statement.
     centre_window_at: Option<usize>,
+    /// Line of the `flock-gain` statement.
+    flock_gain_at: Option<usize>,
     /// Keyword offsets of the obstacle statements, in file order.
     obstacles: Vec<usize>,
 }
@@ -261,6 +265,14 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         let at = &mut ctx.places.halt_at;
         if let Some(k) = one_name(keyword, fields, line_end, line_no, "halt rule", &names, at, ctx.errors) {
             world.halt = Halt::ALL[k];
+        }
+        return;
+    }
+    if spec.keyword == "flock-gain" {
+        let names = FlockGain::ALL.map(FlockGain::name);
+        let at = &mut ctx.places.flock_gain_at;
+        if let Some(k) = one_name(keyword, fields, line_end, line_no, "flock gain", &names, at, ctx.errors) {
+            world.flock_gain = FlockGain::ALL[k];
         }
         return;
     }

@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use crate::experiment::ChampionScore;
+use crate::experiment::{ChampionScore, FlockGain};
 
 use crate::world::{DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Halt, Origin, World};
 
@@ -34,6 +34,9 @@ pub fn write(world: &World) -> String {
     }
     if world.halt != Halt::default() {
         let _ = writeln!(out, "halt {}", world.halt.name());
+    }
+    if world.flock_gain != FlockGain::default() {
+        let _ = writeln!(out, "flock-gain {}", world.flock_gain.name());
     }
     if let Some(w) = world.centre_window_steps {
         let _ = writeln!(out, "centre-window {w}");
