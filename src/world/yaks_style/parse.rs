@@ -241,39 +241,38 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         name_statement(keyword, fields, line_end, line_no, world, ctx);
         return;
     }
-    // `experiment NAME`: the experiment the world is for; `champion-score NAME`: how
-    // evolution judges its champions.
-    if spec.keyword == "experiment" {
-        let names = Experiment::ALL.map(Experiment::name);
-        let at = &mut ctx.places.experiment_at;
-        if let Some(k) = one_name(keyword, fields, line_end, line_no, "experiment", &names, at, ctx.errors) {
-            world.experiment = Some(Experiment::ALL[k]);
+    // The statements of one name: `experiment` (the experiment the world is for),
+    // `champion-score` (how evolution judges its champions), `halt` (what halts a team's robot
+    // in an evaluation), `flock-gain` (how the flock's fitness pays travel).
+    let places = &mut *ctx.places;
+    let mut named = |names: &[&'static str], what: &str, at: &mut Option<usize>| {
+        one_name(keyword, fields, line_end, line_no, what, names, at, ctx.errors)
+    };
+    match spec.keyword {
+        "experiment" => {
+            if let Some(k) = named(&Experiment::ALL.map(Experiment::name), "experiment", &mut places.experiment_at) {
+                world.experiment = Some(Experiment::ALL[k]);
+            }
         }
-        return;
+        "champion-score" => {
+            let names = ChampionScore::ALL.map(ChampionScore::name);
+            if let Some(k) = named(&names, "champion score", &mut places.champion_score_at) {
+                world.champion_score = ChampionScore::ALL[k];
+            }
+        }
+        "halt" => {
+            if let Some(k) = named(&Halt::ALL.map(Halt::name), "halt rule", &mut places.halt_at) {
+                world.halt = Halt::ALL[k];
+            }
+        }
+        "flock-gain" => {
+            if let Some(k) = named(&FlockGain::ALL.map(FlockGain::name), "flock gain", &mut places.flock_gain_at) {
+                world.flock_gain = FlockGain::ALL[k];
+            }
+        }
+        _ => {}
     }
-    if spec.keyword == "champion-score" {
-        let names = ChampionScore::ALL.map(ChampionScore::name);
-        let at = &mut ctx.places.champion_score_at;
-        if let Some(k) = one_name(keyword, fields, line_end, line_no, "champion score", &names, at, ctx.errors) {
-            world.champion_score = ChampionScore::ALL[k];
-        }
-        return;
-    }
-    // `halt NAME`: what halts a team's robot in an evaluation.
-    if spec.keyword == "halt" {
-        let names = Halt::ALL.map(Halt::name);
-        let at = &mut ctx.places.halt_at;
-        if let Some(k) = one_name(keyword, fields, line_end, line_no, "halt rule", &names, at, ctx.errors) {
-            world.halt = Halt::ALL[k];
-        }
-        return;
-    }
-    if spec.keyword == "flock-gain" {
-        let names = FlockGain::ALL.map(FlockGain::name);
-        let at = &mut ctx.places.flock_gain_at;
-        if let Some(k) = one_name(keyword, fields, line_end, line_no, "flock gain", &names, at, ctx.errors) {
-            world.flock_gain = FlockGain::ALL[k];
-        }
+    if matches!(spec.keyword, "experiment" | "champion-score" | "halt" | "flock-gain") {
         return;
     }
     if spec.keyword == "arena" {
