@@ -6,10 +6,10 @@
 use nom::{Parser, combinator::all_consuming, number::complete::recognize_float};
 
 use super::lex::{Token, lex_line};
-use crate::experiment::{ChampionScore, Experiment};
+use crate::experiment::{ChampionScore, Experiment, FlockGain};
 use crate::world::diagnostic::{Collected, clip_text};
 use crate::world::geometry::clearance_mm;
-use crate::world::limits::{self, Item, MAX_TRIALS, Violation};
+use crate::world::limits::{self, Item, MAX_CENTRE_WINDOW_STEPS, MAX_TRIALS, Violation};
 use crate::world::{
     ALL_AROUND_BEAM_DEG, Arena, BoxObstacle, Cylinder, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY,
     DEFAULT_WALL_THICKNESS_MM, Diagnostic, Diagnostics, Halt, KHEPERA_II_DIAMETER_MM, Light, Point, RobotLamp, Start,
@@ -46,6 +46,8 @@ const SPECS: &[Spec] = &[
     Spec { keyword: "champion-score", positional: &["NAME"], optional: &[] },
     Spec { keyword: "champion-trials", positional: &["N"], optional: &[] },
     Spec { keyword: "halt", positional: &["NAME"], optional: &[] },
+    Spec { keyword: "centre-window", positional: &["STEPS"], optional: &[] },
+    Spec { keyword: "flock-gain", positional: &["NAME"], optional: &[] },
 ];
 
 /// The keywords, for messages.
@@ -64,6 +66,8 @@ pub const KEYWORDS: &[&str] = &[
     "champion-score",
     "champion-trials",
     "halt",
+    "centre-window",
+    "flock-gain",
 ];
 
 impl Spec {
@@ -145,6 +149,10 @@ struct Places {
     halt_at: Option<usize>,
     /// Line of the `champion-trials` statement.
     champion_trials_at: Option<usize>,
+    /// Line of the `centre-window` statement.
+    centre_window_at: Option<usize>,
+    /// Line of the `flock-gain` statement.
+    flock_gain_at: Option<usize>,
     /// Keyword offsets of the obstacle statements, in file order.
     obstacles: Vec<usize>,
 }
@@ -238,31 +246,38 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
         name_statement(keyword, fields, line_end, line_no, world, ctx);
         return;
     }
-    // `experiment NAME`: the experiment the world is for; `champion-score NAME`: how
-    // evolution judges its champions.
-    if spec.keyword == "experiment" {
-        let names = Experiment::ALL.map(Experiment::name);
-        let at = &mut ctx.places.experiment_at;
-        if let Some(k) = one_name(keyword, fields, line_end, line_no, "experiment", &names, at, ctx.errors) {
-            world.experiment = Some(Experiment::ALL[k]);
+    // The statements of one name: `experiment` (the experiment the world is for),
+    // `champion-score` (how evolution judges its champions), `halt` (what halts a team's robot
+    // in an evaluation), `flock-gain` (how the flock's fitness pays travel).
+    let places = &mut *ctx.places;
+    let mut named = |names: &[&'static str], what: &str, at: &mut Option<usize>| {
+        one_name(keyword, fields, line_end, line_no, what, names, at, ctx.errors)
+    };
+    match spec.keyword {
+        "experiment" => {
+            if let Some(k) = named(&Experiment::ALL.map(Experiment::name), "experiment", &mut places.experiment_at) {
+                world.experiment = Some(Experiment::ALL[k]);
+            }
         }
-        return;
+        "champion-score" => {
+            let names = ChampionScore::ALL.map(ChampionScore::name);
+            if let Some(k) = named(&names, "champion score", &mut places.champion_score_at) {
+                world.champion_score = ChampionScore::ALL[k];
+            }
+        }
+        "halt" => {
+            if let Some(k) = named(&Halt::ALL.map(Halt::name), "halt rule", &mut places.halt_at) {
+                world.halt = Halt::ALL[k];
+            }
+        }
+        "flock-gain" => {
+            if let Some(k) = named(&FlockGain::ALL.map(FlockGain::name), "flock gain", &mut places.flock_gain_at) {
+                world.flock_gain = FlockGain::ALL[k];
+            }
+        }
+        _ => {}
     }
-    if spec.keyword == "champion-score" {
-        let names = ChampionScore::ALL.map(ChampionScore::name);
-        let at = &mut ctx.places.champion_score_at;
-        if let Some(k) = one_name(keyword, fields, line_end, line_no, "champion score", &names, at, ctx.errors) {
-            world.champion_score = ChampionScore::ALL[k];
-        }
-        return;
-    }
-    // `halt NAME`: what halts a team's robot in an evaluation.
-    if spec.keyword == "halt" {
-        let names = Halt::ALL.map(Halt::name);
-        let at = &mut ctx.places.halt_at;
-        if let Some(k) = one_name(keyword, fields, line_end, line_no, "halt rule", &names, at, ctx.errors) {
-            world.halt = Halt::ALL[k];
-        }
+    if matches!(spec.keyword, "experiment" | "champion-score" | "halt" | "flock-gain") {
         return;
     }
     if spec.keyword == "arena" {
@@ -370,17 +385,16 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
             }
         }
         "champion-trials" => {
-            let n = v(0);
-            if let Some(line) = places.champion_trials_at {
-                ctx.errors.push(second_statement(keyword, line, None));
-            } else if n.fract() != 0.0 || !(1.0..=f64::from(MAX_TRIALS)).contains(&n) {
-                ctx.errors.push(
-                    values[0]
-                        .error(format!("the champion trials must be a whole number from 1 to {MAX_TRIALS}, not {n}")),
-                );
-            } else {
-                world.champion_trials = Some(n as u32);
-                places.champion_trials_at = Some(line_no);
+            let at = &mut places.champion_trials_at;
+            if let Some(n) = one_whole(keyword, &values[0], line_no, "the champion trials", MAX_TRIALS, at, ctx.errors)
+            {
+                world.champion_trials = Some(n);
+            }
+        }
+        "centre-window" => {
+            let (at, max) = (&mut places.centre_window_at, MAX_CENTRE_WINDOW_STEPS);
+            if let Some(n) = one_whole(keyword, &values[0], line_no, "the centre window", max, at, ctx.errors) {
+                world.centre_window_steps = Some(n);
             }
         }
         _ => unreachable!("every keyword in SPECS is handled"),
@@ -395,6 +409,30 @@ fn second_statement(keyword: &Token, first_line: usize, why: Option<&str>) -> Di
         Some(why) => format!("{why}; {first}"),
         None => first,
     })
+}
+
+/// The whole number `n` from 1 to `max` of a statement a world may hold once (`what`, in
+/// messages: "the champion trials"; `at`: the line of the first, set here). `None`, the error
+/// pushed, when it is not that.
+fn one_whole(
+    keyword: &Token,
+    n: &Num,
+    line_no: usize,
+    what: &str,
+    max: u32,
+    at: &mut Option<usize>,
+    errors: &mut Collected,
+) -> Option<u32> {
+    if let Some(line) = *at {
+        errors.push(second_statement(keyword, line, None));
+        return None;
+    }
+    if n.value.fract() != 0.0 || !(1.0..=f64::from(max)).contains(&n.value) {
+        errors.push(n.error(format!("{what} must be a whole number from 1 to {max}, not {}", n.value)));
+        return None;
+    }
+    *at = Some(line_no);
+    Some(n.value as u32)
 }
 
 fn span(first: &Num, last: &Num) -> usize {

@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use crate::experiment::ChampionScore;
+use crate::experiment::{ChampionScore, FlockGain};
 
 use crate::world::{
     ALL_AROUND_BEAM_DEG, DEFAULT_LAMP_RANGE_MM, DEFAULT_LIGHT_INTENSITY, DEFAULT_WALL_THICKNESS_MM, Halt, Origin, World,
@@ -36,6 +36,12 @@ pub fn write(world: &World) -> String {
     }
     if world.halt != Halt::default() {
         let _ = writeln!(out, "halt {}", world.halt.name());
+    }
+    if world.flock_gain != FlockGain::default() {
+        let _ = writeln!(out, "flock-gain {}", world.flock_gain.name());
+    }
+    if let Some(w) = world.centre_window_steps {
+        let _ = writeln!(out, "centre-window {w}");
     }
     if let Some(r) = world.scatter_mm {
         let _ = writeln!(out, "scatter {}", num(r));
