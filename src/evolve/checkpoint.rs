@@ -112,108 +112,10 @@ fn payload(state: &State) -> String {
 }
 
 fn push_weights(s: &mut String, w: &[f32]) {
-    let mut line = Vec::with_capacity(16 * w.len() + 1);
-    for &v in w {
-        line.push(b' ');
-        push_f32(&mut line, v);
+    for v in w {
+        let _ = write!(s, " {v}");
     }
-    line.push(b'\n');
-    s.push_str(&String::from_utf8_lossy(&line));
-}
-
-/// Append `v` as `{v}` writes it (Rust's `Display`: the shortest digits that read back as
-/// `v`, in plain decimal notation, never an exponent; `-0` for negative zero), at a
-/// fraction of its cost: a checkpoint holds every weight of the population and is written
-/// every generation. The digits are Ryū's (`ryu`), like `Display`'s the shortest that read
-/// back as `v` and, of those, the closest to it, laid out as `Display` lays them out.
-fn push_f32(out: &mut Vec<u8>, v: f32) {
-    if !v.is_finite() {
-        out.extend_from_slice(v.to_string().as_bytes());
-        return;
-    }
-    let mut buffer = ryu::Buffer::new();
-    let text = buffer.format_finite(v).as_bytes();
-    // Ryū writes `[-]D[.DDD][eX]` (`1234.0`, `12.34`, `0.001234`, `1e30`, `1.234e-7`): its
-    // digits without the zeros before the first and after the last, and where the point is,
-    // `point` digits after the first digit kept (before it when negative).
-    let (mut digits, mut n) = ([0u8; 24], 0);
-    let (mut point, mut before_point) = (0i32, true);
-    let mut bytes = text.iter();
-    while let Some(&b) = bytes.next() {
-        match b {
-            b'-' => out.push(b'-'),
-            b'.' => before_point = false,
-            b'e' => {
-                let (negative, magnitude) = bytes.fold((false, 0i32), |(negative, m), &d| match d {
-                    b'-' => (true, m),
-                    d => (negative, 10 * m + i32::from(d - b'0')),
-                });
-                point += if negative { -magnitude } else { magnitude };
-                break;
-            }
-            b'0' if n == 0 => point -= i32::from(!before_point),
-            d => {
-                point += i32::from(before_point);
-                if n < digits.len() {
-                    digits[n] = d;
-                    n += 1;
-                }
-            }
-        }
-    }
-    // The zeros after the last digit (`1200.0`) are the point's to place.
-    while n > 0 && digits[n - 1] == b'0' {
-        n -= 1;
-    }
-    // Where `v` lies exactly halfway between two shortest candidates, Ryū keeps the even
-    // one and `Display` the one above (away from zero): its last digit one more, never a
-    // carry (an even digit is at most 8).
-    if n > 0 && digits[n - 1] % 2 == 0 && is_midpoint(v, &digits[..n], point) {
-        digits[n - 1] += 1;
-    }
-    let (digits, n) = (&digits[..n], n as i32);
-    if n == 0 {
-        out.push(b'0');
-    } else if point <= 0 {
-        out.extend_from_slice(b"0.");
-        out.resize(out.len() + point.unsigned_abs() as usize, b'0');
-        out.extend_from_slice(digits);
-    } else if point < n {
-        let (whole, fraction) = digits.split_at(point as usize);
-        out.extend_from_slice(whole);
-        out.push(b'.');
-        out.extend_from_slice(fraction);
-    } else {
-        out.extend_from_slice(digits);
-        out.resize(out.len() + (point - n) as usize, b'0');
-    }
-}
-
-/// Whether `|v|` is exactly the decimal `digits` (ASCII, at most 9, the first not 0) with a
-/// 5 after them, the point `point` digits after the first: the midpoint between `digits` and
-/// the next number of as many digits. `|v| = M · 2^e` with `M` odd, the midpoint
-/// `m · 10^k = m · 5^k · 2^k` with `m` odd (it ends in 5): equal only if `k = e`, and then if
-/// `m · 5^k = M` (`k ≥ 0`) or `m = M · 5^−k` (`k < 0`), in integers.
-fn is_midpoint(v: f32, digits: &[u8], point: i32) -> bool {
-    let bits = v.to_bits() & 0x7fff_ffff;
-    let (field, fraction) = (bits >> 23, bits & 0x7f_ffff);
-    let (mantissa, exponent) = if field == 0 { (fraction, -149) } else { (fraction | 0x80_0000, field as i32 - 150) };
-    if mantissa == 0 {
-        return false;
-    }
-    let (mantissa, exponent) =
-        (u64::from(mantissa >> mantissa.trailing_zeros()), exponent + mantissa.trailing_zeros() as i32);
-    let k = point - digits.len() as i32 - 1;
-    if k != exponent {
-        return false;
-    }
-    let m = digits.iter().fold(0u64, |m, &d| m * 10 + u64::from(d - b'0')) * 10 + 5;
-    let power = 5u64.checked_pow(k.unsigned_abs());
-    if k >= 0 {
-        power.and_then(|p| p.checked_mul(m)) == Some(mantissa)
-    } else {
-        power.and_then(|p| p.checked_mul(mantissa)) == Some(m)
-    }
+    s.push('\n');
 }
 
 /// Read a checkpoint's text; `path` names it in errors.
@@ -412,48 +314,6 @@ mod tests {
         assert!(parse("c", "yaks-checkpoint 3\n").is_err());
         assert!(parse("c", "yaks-checkpoint 1\ngeneration 1\ngenes 2\nindividual 1 x\n").is_err());
         assert!(parse("c", "yaks-checkpoint 1\ngeneration 1\ngenes 2\nindividual 1\n").is_err());
-    }
-
-    /// The weights are written as `{v}` writes them: the same bytes, in every range of
-    /// exponents (plain decimals from 10⁻⁴⁵ to 10³⁸), at the edges, and on a sweep of the
-    /// bit patterns.
-    #[test]
-    fn weights_are_written_as_display_writes_them() {
-        let edges = [
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            0.1,
-            -1.0 / 3.0,
-            10.0,
-            100.0,
-            1e7,
-            1e8,
-            16_777_216.0,
-            123_456_790.0,
-            0.001,
-            1e-5,
-            f32::MIN_POSITIVE,
-            1e-45,
-            f32::MAX,
-            f32::MIN,
-            f32::EPSILON,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NAN,
-        ];
-        let sweep = (0..=u32::MAX).step_by(40_009).map(f32::from_bits);
-        let powers = (-149..128).flat_map(|e| {
-            let p = 2f32.powi(e);
-            [p, f32::from_bits(p.to_bits().wrapping_sub(1)), f32::from_bits(p.to_bits() + 1)]
-        });
-        let tens = (-45..39).map(|e| format!("1e{e}").parse::<f32>().unwrap_or(0.0));
-        for v in edges.into_iter().chain(sweep).chain(powers).chain(tens) {
-            let mut s = Vec::new();
-            push_f32(&mut s, v);
-            assert_eq!(String::from_utf8_lossy(&s), format!("{v}"), "bits {:#010x}", v.to_bits());
-        }
     }
 
     #[test]
