@@ -1,6 +1,7 @@
 #!/bin/sh
 # The collective experiments of EXPERIMENTS.md ("Aggregation" and "Flock"): evolve a team of
-# 5 clones in worlds/aggregation.world and worlds/flock.world at the experiments' defaults
+# 5 clones in worlds/aggregation.world and worlds/flock.world (or worlds/flock-hall.world:
+# EXPERIMENTS=flock-hall) at the experiments' defaults
 # (`evolve WORLD --robots 5 --threads 1`), seeds 1-10 (the sweeps used others), then
 # measure every champion's behaviour with `analyze --robots 5`:
 # - aggregation: 5 random placements (group radius >= 600 mm, the world's `scatter`), 1000
@@ -30,7 +31,7 @@ echo "experiment,seed,placement,radius_start_mm,radius_end_mm,radius_mean_mm,ali
 for e in $experiments; do
     case $e in
         aggregation) flags="--random-starts 5 --steps 1000" ;;
-        flock) flags="--start 0,2,4,6,8 --steps 3000 --window-steps 1000" ;;
+        flock*) flags="--start 0,2,4,6,8 --steps 3000 --window-steps 1000" ;;
         *) echo "unknown experiment $e" >&2; exit 2 ;;
     esac
     for s in $seeds; do

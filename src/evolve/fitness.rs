@@ -148,9 +148,9 @@ impl ExperimentDefaults {
     };
 
     /// Flock: as aggregation, on 1500 steps (150 s, half the 3000 steps its champions are
-    /// measured on: shorter episodes leave the bumps of a longer journey unseen), launched in
-    /// formation by `worlds/flock.world` (EXPERIMENTS.md: a team started facing every way
-    /// does not come to agree on one).
+    /// measured on: shorter episodes leave the bumps of a longer journey unseen). The
+    /// setting that makes a team travel is the world's: `worlds/flock.world`'s open field,
+    /// spread headings, tail lights and 200-step centre window (EXPERIMENTS.md).
     pub const FLOCK: Self = Self { steps: 1500, ..Self::AGGREGATION };
 }
 
