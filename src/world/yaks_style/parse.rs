@@ -275,11 +275,22 @@ fn statement(keyword: &Token, fields: &[Token], line_end: usize, line_no: usize,
                 world.flock_gain = FlockGain::ALL[k];
             }
         }
-        _ => {}
+        // The statements of numbers, below.
+        _ => numeric_statement(spec, keyword, fields, line_end, line_no, world, ctx),
     }
-    if matches!(spec.keyword, "experiment" | "champion-score" | "halt" | "flock-gain") {
-        return;
-    }
+}
+
+/// A statement of numbers (`spec`, every statement but the name and the one-name ones):
+/// its fields read and checked, then put into `world`.
+fn numeric_statement(
+    spec: &Spec,
+    keyword: &Token,
+    fields: &[Token],
+    line_end: usize,
+    line_no: usize,
+    world: &mut World,
+    ctx: &mut Ctx<'_>,
+) {
     if spec.keyword == "arena" {
         // Counted even when its fields are bad, so a broken arena is not also "missing".
         if let Some(first) = *ctx.arena_at {
