@@ -450,11 +450,15 @@ impl<'a> Team<'a> {
         pts.clear();
         let mut backs = std::mem::take(&mut self.backs);
         backs.clear();
+        // The rear axes only for tail lights, the only lamps that read them.
+        let tail = lamps.robot_lamp.is_some_and(|l| l.is_tail_light());
         for &j in near.iter().filter(|&&j| j as usize != i) {
             let core = &self.members[j as usize].core;
             pts.push(core.centre);
-            let (s, c) = (core.pose.heading_rad as f32).sin_cos();
-            backs.push(Vector::new(-c, -s));
+            if tail {
+                let (s, c) = (core.pose.heading_rad as f32).sin_cos();
+                backs.push(Vector::new(-c, -s));
+            }
         }
         let lamps = Lamps { others: &pts, backs: &backs, ..lamps };
         let out = self.members[i].core.ambient(self.scene, &lamps, &self.body);
