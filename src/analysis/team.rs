@@ -13,9 +13,10 @@
 //!   displacement over the last 50 steps (5 s) as a share of the distance full speed covers
 //!   in them, averaged over the window's steps (1: the group moves as one body at full speed
 //!   straight ahead; near 0 for a group that stays, whatever its robots do, circling in
-//!   place included): the speed the flock's fitness rewards; and `centre_speed_20s`, the
-//!   same over the last 200 steps (20 s, [`LONG_CENTRE_WINDOW_STEPS`]), longer than a lap of
-//!   a team circling in step;
+//!   place included): the speed the flock's fitness rewards in a world without a
+//!   `centre-window`; and `centre_speed_20s`, the same over the last 200 steps (20 s,
+//!   [`LONG_CENTRE_WINDOW_STEPS`]), longer than a lap of a team circling in step: the speed
+//!   it rewards under `centre-window 200` (`worlds/flock.world`'s);
 //! - contacts: *robot contacts* are the times two bodies begin touching (a pair whose
 //!   centres are within two radii plus the simulator's contact gap,
 //!   [`CONTACT_MM`]), *wall contacts* the times a body begins touching the world (its
