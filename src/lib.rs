@@ -4,7 +4,8 @@
 //! [`robot`] (the interface the simulator and the real robot both implement), [`sim`] (the
 //! simulated robot), [`experiment`] (which of the paper's two experiments), [`controller`]
 //! (Braitenberg, networks, `.net` files), [`evolve`] (GA,
-//! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec), [`render`] (pictures:
+//! fitness, evaluation, checkpoints), [`khepera`] (the serial protocol codec), [`math`] (sines,
+//! exponentials and their kin with the same bits on every CPU), [`render`] (pictures:
 //! world and paths, fitness curves, replay page), [`analysis`] (behaviour measures of a
 //! network: survival, speed, wall side, coverage), [`calibrate`] (the procedure that measures a
 //! real robot's sensor units and motors, and its fit), [`view`] (the live web view: its server
@@ -93,6 +94,7 @@ pub mod controller;
 pub mod evolve;
 pub mod experiment;
 pub mod khepera;
+pub mod math;
 pub mod render;
 pub mod robot;
 pub mod seed;

@@ -6,6 +6,7 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::{Command, Output};
+use yaks::math;
 
 mod cli_common;
 use cli_common::json::{Json, parse_json};
@@ -39,7 +40,7 @@ fn a_team_of_three_reports_its_group_measures() {
     assert_eq!((o.num("robots"), o.num("window_steps"), o.num("link_mm")), (3.0, 100.0, 140.0));
     let episodes = r.arr("episodes");
     assert_eq!(episodes.len(), 6, "one per start of the maze");
-    let diagonal_mm = 2000.0f64.hypot(2000.0);
+    let diagonal_mm = math::hypot(2000.0f64, 2000.0);
     let mut contacts = 0.0;
     for e in episodes {
         let g = e.get("group");

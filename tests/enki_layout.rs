@@ -7,6 +7,7 @@ mod data_common;
 
 use std::path::PathBuf;
 use std::process::Command;
+use yaks::math;
 
 use data_common::{ci, needs};
 
@@ -85,7 +86,7 @@ fn the_hall_layout_holds_1000_robots_apart_and_clear_of_obstacles() {
     for (i, a) in robots.iter().enumerate() {
         assert!(clearance_mm(&world, Point::new(a[0], a[1])) >= radius_mm, "robot {i} at {a:?}");
         for b in &robots[..i] {
-            assert!((a[0] - b[0]).hypot(a[1] - b[1]) >= 2.0 * radius_mm, "robots at {a:?} and {b:?}");
+            assert!(math::hypot(a[0] - b[0], a[1] - b[1]) >= 2.0 * radius_mm, "robots at {a:?} and {b:?}");
         }
     }
 }

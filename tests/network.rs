@@ -4,6 +4,7 @@
 #![cfg(feature = "cli")]
 
 use std::path::PathBuf;
+use yaks::math;
 
 use proptest::prelude::*;
 use yaks::controller::{
@@ -14,7 +15,7 @@ use yaks::evolve::fitness::Experiment;
 
 /// σ(ξ) = 1 / (1 + e^(−ξt)), in f64 for reference values.
 fn s(xi: f64, t: f64) -> f64 {
-    1.0 / (1.0 + (-xi * t).exp())
+    1.0 / (1.0 + math::exp(-xi * t))
 }
 
 fn close(a: f32, b: f64) -> bool {

@@ -12,6 +12,7 @@
 //!   almost all the time, faster than the maze robot.
 
 use std::path::PathBuf;
+use yaks::math;
 
 use yaks::analysis::{AnalysisOptions, Report, analyze};
 use yaks::controller::{NetController, NetFile};
@@ -154,7 +155,7 @@ fn no_symmetry_maps_the_avoid_walls_world_or_its_starts_onto_themselves() {
         for (i, s) in w.starts.iter().enumerate() {
             let image = g.point(&w, s.position);
             for (j, t) in w.starts.iter().enumerate().filter(|&(j, _)| j != i) {
-                let gap_mm = (image.x_mm - t.position.x_mm).hypot(image.y_mm - t.position.y_mm);
+                let gap_mm = math::hypot(image.x_mm - t.position.x_mm, image.y_mm - t.position.y_mm);
                 let turn_deg = heading_gap_deg(g.heading_deg(s.heading_deg), t.heading_deg);
                 assert!(gap_mm >= 40.0 || turn_deg >= 45.0, "{g:?} maps start {i} onto start {j}");
             }
@@ -183,7 +184,7 @@ fn one_network_takes_six_different_paths_from_the_six_avoid_walls_starts() {
             .zip(b)
             .map(|(p, q)| {
                 let q = g.map_or(*q, |g| g.point(&w, *q));
-                (p.x_mm - q.x_mm).hypot(p.y_mm - q.y_mm)
+                math::hypot(p.x_mm - q.x_mm, p.y_mm - q.y_mm)
             })
             .fold(0.0, f64::max)
     };

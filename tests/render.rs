@@ -6,6 +6,7 @@
 mod data_common;
 
 use std::path::Path;
+use yaks::math;
 
 use proptest::prelude::*;
 use yaks::render::csv::{parse_log, parse_trajectory};
@@ -138,7 +139,7 @@ fn pictures_ring_the_zones_where_the_robot_entered_them() {
     assert_eq!(entries.len(), visits as usize, "one entry per visit");
     let relocated = |e: &yaks::sim::zones::ZoneEntry| {
         let z = world.zones[e.zone].center;
-        (e.center.x_mm - z.x_mm).hypot(e.center.y_mm - z.y_mm) > 1.0
+        math::hypot(e.center.x_mm - z.x_mm, e.center.y_mm - z.y_mm) > 1.0
     };
     assert!(entries.iter().any(|(_, e)| relocated(e)), "a zone found again where it moved to: {entries:?}");
 

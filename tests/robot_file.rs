@@ -10,6 +10,7 @@ mod khepera_common;
 use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
+use yaks::math;
 
 use khepera_common::*;
 use yaks::robot::Robot;
@@ -112,10 +113,10 @@ fn a_robots_floor_gains_wheels_and_lag_reach_its_episode() {
     assert_eq!((first, after), ((100.0, 100.0), (1000.0, 1000.0)));
     assert_eq!(pose.heading_rad, 0.0);
     let (first, after, pose) = go(&still);
-    let lagged = 100.0 * (1.0 - 0.4 * (1.0 - (-2.5f64).exp()));
+    let lagged = 100.0 * (1.0 - 0.4 * (1.0 - math::exp(-2.5f64)));
     assert!((first.0 - 0.97 * lagged).abs() < 1e-9 && (first.1 - 1.02 * lagged).abs() < 1e-9, "{first:?}");
     // In all, the lag costs τ × the speed: 40 ms × 1000 pulses/s (less e^−25 of it).
-    let steady = |g: f64| g * (1000.0 - 40.0 * (1.0 - (-25.0f64).exp()));
+    let steady = |g: f64| g * (1000.0 - 40.0 * (1.0 - math::exp(-25.0f64)));
     assert!((after.0 - steady(0.97)).abs() < 1e-6 && (after.1 - steady(1.02)).abs() < 1e-6, "{after:?}");
     assert!(pose.heading_rad > 0.0, "the faster right wheel turns it left: {pose:?}");
 }
@@ -142,7 +143,7 @@ fn a_fake_playing_a_robot_file_counts_what_its_wheels_turn() {
         robot.set_speed_units(8, 8).expect("D");
     }
     let (l, r) = robot.read_position().expect("H");
-    let steady = |g: f64| (g * (800.0 - 32.0 * (1.0 - (-25.0f64).exp()))).round() as i32;
+    let steady = |g: f64| (g * (800.0 - 32.0 * (1.0 - math::exp(-25.0f64)))).round() as i32;
     assert_eq!((l, r), (steady(0.97), steady(1.02)));
     robot.stop().expect("stop");
 }

@@ -11,6 +11,7 @@ mod data_common;
 
 use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
+use yaks::math;
 
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -311,7 +312,7 @@ fn rises_monotonically(model: Model) {
     for (s, sensor) in body.sensors.iter().enumerate() {
         // Heading such that sensor s faces the bottom wall squarely.
         let heading = -std::f64::consts::FRAC_PI_2 - f64::from(sensor.direction_rad);
-        let (sin, cos) = heading.sin_cos();
+        let (sin, cos) = math::sin_cos(heading);
         let p = sensor.position;
         // Height of the sensor above the robot's centre, so the gap is the sensor's own.
         let sensor_dy = sin * f64::from(p.x) + cos * f64::from(p.y);
@@ -563,7 +564,7 @@ fn time_reads(world: &World) {
         let mut poses = Vec::new();
         while poses.len() < 100_000 {
             let h = pose.heading_rad + rng.random_range(-0.15..0.15);
-            let (x, y) = (pose.x_mm + 8.0 * h.cos(), pose.y_mm + 8.0 * h.sin());
+            let (x, y) = (pose.x_mm + 8.0 * math::cos(h), pose.y_mm + 8.0 * math::sin(h));
             if clear(x, y) > body.radius_mm() + 2.0 {
                 pose = Pose { x_mm: x, y_mm: y, heading_rad: h };
             } else {

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 use std::process::Command;
+use yaks::math;
 
 use yaks::controller::{Braitenberg, Controller};
 use yaks::robot::{Robot, UNIT_MM_PER_S};
@@ -192,7 +193,7 @@ fn sim_command_prints_a_summary_and_writes_the_trajectory() {
     assert_eq!(rows.len(), 2001);
     assert!(rows.iter().all(|r| r.len() == 17));
     let (x0, y0) = (rows[0][2], rows[0][3]);
-    let far = rows.iter().map(|r| (r[2] - x0).hypot(r[3] - y0)).fold(0.0, f64::max);
+    let far = rows.iter().map(|r| math::hypot(r[2] - x0, r[3] - y0)).fold(0.0, f64::max);
     assert!(far > 200.0, "the robot moves away from its start: {far} mm");
     // Bad start index: bad input.
     let out = run("9");

@@ -4,6 +4,7 @@
 mod data_common;
 
 use std::path::PathBuf;
+use yaks::math;
 
 use yaks::controller::{Braitenberg, control_step};
 use yaks::sim::episode::run_team_episode;
@@ -137,7 +138,7 @@ fn a_crowd_never_overlaps_and_a_seed_repeats_it() {
         for step in poses.chunks(30) {
             for (a, (_, p)) in step.iter().enumerate() {
                 for (_, q) in &step[a + 1..] {
-                    let d = (p.x_mm - q.x_mm).hypot(p.y_mm - q.y_mm);
+                    let d = math::hypot(p.x_mm - q.x_mm, p.y_mm - q.y_mm);
                     assert!(d >= 70.0 - 1e-3, "overlap: {d}");
                 }
             }

@@ -11,6 +11,7 @@
 //! Grid cells approximate areas to within a cell along every border, so a 10 mm grid is
 //! good to a few per cent for corridors of a body width or more.
 
+use crate::math;
 use parry2d::math::Vector;
 
 use crate::sim::Scene;
@@ -187,7 +188,7 @@ impl<'a> Coverage<'a> {
     /// [`Coverage::add_point`] fills a gap. Leaves [`Coverage::add_point`]'s own path alone.
     pub fn add_move(&mut self, from: Option<(f64, f64)>, x_mm: f64, y_mm: f64) {
         if let Some((px, py)) = from {
-            let gap = (x_mm - px).hypot(y_mm - py);
+            let gap = math::hypot(x_mm - px, y_mm - py);
             let pieces = (gap / self.grid.cell_mm).ceil() as usize;
             for k in 1..pieces {
                 let f = k as f64 / pieces as f64;

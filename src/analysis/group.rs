@@ -13,6 +13,7 @@
 //!
 //! Pure: functions of poses, used alike by fitness (during evolution) and by `analyze`.
 
+use crate::math;
 use std::collections::VecDeque;
 
 use crate::sim::Pose;
@@ -44,9 +45,11 @@ impl GroupState {
         let n = poses.len() as f64;
         let (sx, sy) = poses.iter().fold((0.0, 0.0), |(x, y), p| (x + p.x_mm, y + p.y_mm));
         let centre_mm = (sx / n, sy / n);
-        let radius_mm = poses.iter().map(|p| (p.x_mm - centre_mm.0).hypot(p.y_mm - centre_mm.1)).fold(0.0, f64::max);
-        let (hx, hy) = poses.iter().fold((0.0, 0.0), |(x, y), p| (x + p.heading_rad.cos(), y + p.heading_rad.sin()));
-        let alignment = ((hx / n).hypot(hy / n)).min(1.0);
+        let radius_mm =
+            poses.iter().map(|p| math::hypot(p.x_mm - centre_mm.0, p.y_mm - centre_mm.1)).fold(0.0, f64::max);
+        let (hx, hy) =
+            poses.iter().fold((0.0, 0.0), |(x, y), p| (x + math::cos(p.heading_rad), y + math::sin(p.heading_rad)));
+        let alignment = (math::hypot(hx / n, hy / n)).min(1.0);
         Some(Self { centre_mm, radius_mm, alignment })
     }
 }
@@ -98,7 +101,7 @@ impl CentreTravel {
         }
         self.centres_mm.push_back(centre_mm);
         let full_mm = self.full_step_mm * w as f64;
-        if full_mm > 0.0 { (centre_mm.0 - base.0).hypot(centre_mm.1 - base.1) / full_mm } else { 0.0 }
+        if full_mm > 0.0 { math::hypot(centre_mm.0 - base.0, centre_mm.1 - base.1) / full_mm } else { 0.0 }
     }
 }
 
@@ -117,7 +120,7 @@ pub fn largest_cluster(poses: &[Pose], link_mm: f64) -> usize {
     }
     for i in 0..poses.len() {
         for j in i + 1..poses.len() {
-            let d = (poses[i].x_mm - poses[j].x_mm).hypot(poses[i].y_mm - poses[j].y_mm);
+            let d = math::hypot(poses[i].x_mm - poses[j].x_mm, poses[i].y_mm - poses[j].y_mm);
             if d <= link_mm {
                 let (a, b) = (root(&mut parent, i), root(&mut parent, j));
                 parent[a] = b;
@@ -201,7 +204,7 @@ mod tests {
         let mut s = 0.0;
         for t in 1..=w {
             let a = 2.0 * PI * t as f64 / w as f64;
-            s = circle.step((r_mm * a.cos(), r_mm * a.sin()));
+            s = circle.step((r_mm * math::cos(a), r_mm * math::sin(a)));
         }
         assert!(s < 1e-9, "{s}");
         assert_eq!(CentreTravel::new((0.0, 0.0), 0.0, w).step((5.0, 0.0)), 0.0);
@@ -214,7 +217,7 @@ mod tests {
         let lap = 100;
         let on_circle = |t: usize| {
             let a = 2.0 * PI * t as f64 / lap as f64;
-            (100.0 * a.cos(), 100.0 * a.sin())
+            (100.0 * math::cos(a), 100.0 * math::sin(a))
         };
         let mut short = CentreTravel::new(on_circle(0), 8.0, CENTRE_WINDOW_STEPS);
         let mut long = CentreTravel::new(on_circle(0), 8.0, LONG_CENTRE_WINDOW_STEPS);

@@ -36,6 +36,7 @@ pub mod odometry;
 pub mod side;
 pub mod team;
 
+use crate::math;
 use rand::{RngExt, SeedableRng};
 
 use crate::controller::{Controller, NetController, Network, NetworkError};
@@ -650,7 +651,7 @@ impl<'a> EpisodeMeter<'a> {
         self.turn_sum_rad += turn_rad;
         self.abs_turn_sum_rad += turn_rad.abs();
         let mid = from.heading_rad + turn_rad / 2.0;
-        self.forward_sum_mm += (pose.x_mm - from.x_mm) * mid.cos() + (pose.y_mm - from.y_mm) * mid.sin();
+        self.forward_sum_mm += (pose.x_mm - from.x_mm) * math::cos(mid) + (pose.y_mm - from.y_mm) * math::sin(mid);
         self.path_sum_mm += distance(&from, &pose);
     }
 
@@ -707,7 +708,7 @@ impl<'a> EpisodeMeter<'a> {
 
 /// The straight-line distance between two poses' centres, mm.
 fn distance(a: &Pose, b: &Pose) -> f64 {
-    (b.x_mm - a.x_mm).hypot(b.y_mm - a.y_mm)
+    math::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm)
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@
 //! at ±45° and call it contact on both sides. A wall beside the robot counts as long as the
 //! robot runs along it within 45° (its nearest point is then within 45° of abeam).
 
+use crate::math;
 use parry2d::math::Vector;
 
 use crate::sim::kinematics::wrap_angle;
@@ -59,7 +60,7 @@ impl<'a> SideProbe<'a> {
                 return;
             }
             let d = o.nearest_point(centre) - centre;
-            let bearing_deg = wrap_angle(f64::from(d.y).atan2(f64::from(d.x)) - pose.heading_rad).to_degrees();
+            let bearing_deg = wrap_angle(math::atan2(f64::from(d.y), f64::from(d.x)) - pose.heading_rad).to_degrees();
             let abeam = (SIDE_FROM_DEG..=SIDE_TO_DEG).contains(&bearing_deg.abs());
             out.right |= abeam && bearing_deg < 0.0;
             out.left |= abeam && bearing_deg > 0.0;

@@ -41,6 +41,7 @@ use super::{
     Aggregate, AnalysisError, AnalysisOptions, EpisodeMeasures, EpisodeMeter, GridInfo, Report, Setup, StartReport,
 };
 use crate::controller::{Controller, NetController, Network};
+use crate::math;
 use crate::robot::{STEP_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::collision::CONTACT_MM;
@@ -204,7 +205,7 @@ impl<'a> GroupMeter<'a> {
         let mut pairs = Vec::new();
         for i in 0..poses.len() {
             for j in i + 1..poses.len() {
-                if (poses[i].x_mm - poses[j].x_mm).hypot(poses[i].y_mm - poses[j].y_mm) < touch {
+                if math::hypot(poses[i].x_mm - poses[j].x_mm, poses[i].y_mm - poses[j].y_mm) < touch {
                     pairs.push((i, j));
                 }
             }

@@ -23,6 +23,7 @@
 //! `gain · (u − v₀) / 10 ms`, over every change with [`SETTLE_S`] of steady speed before and
 //! after it. It is measured if it is well below [`SETTLE_S`] (a Khepera's is tens of ms).
 
+use crate::math;
 use rand::SeedableRng;
 
 use super::procedure::{Recording, Sample, SpeedCommand, Stage};
@@ -308,7 +309,7 @@ impl WallModel {
 
     /// The world pose of `relative` (to the start) from `start`.
     fn place(start: &Pose, relative: &Pose) -> Pose {
-        let (s, c) = start.heading_rad.sin_cos();
+        let (s, c) = math::sin_cos(start.heading_rad);
         Pose {
             x_mm: start.x_mm + c * relative.x_mm - s * relative.y_mm,
             y_mm: start.y_mm + s * relative.x_mm + c * relative.y_mm,
@@ -337,7 +338,7 @@ impl WallModel {
     /// Sensor `s`'s position (world, mm) and facing (radians) at `pose`.
     fn sensor(&self, s: usize, pose: &Pose) -> (f64, f64, f64) {
         let sensor = &self.body.sensors[s];
-        let (sin, cos) = pose.heading_rad.sin_cos();
+        let (sin, cos) = math::sin_cos(pose.heading_rad);
         let (px, py) = (f64::from(sensor.position.x), f64::from(sensor.position.y));
         (
             pose.x_mm + cos * px - sin * py,
@@ -602,7 +603,7 @@ impl Track {
         for (o, through) in self.odometry.iter().zip(&self.through) {
             let drift: f64 = through.iter().zip(&p[2..]).map(|(t, d)| t * d).sum::<f64>().to_radians();
             let (dx, dy) = (o.x_mm - previous.x_mm, o.y_mm - previous.y_mm);
-            let (s, c) = drift.sin_cos();
+            let (s, c) = math::sin_cos(drift);
             at = Pose {
                 x_mm: at.x_mm + c * dx - s * dy,
                 y_mm: at.y_mm + s * dx + c * dy,

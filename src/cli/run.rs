@@ -2,6 +2,7 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use yaks::math;
 
 use clap::Args;
 
@@ -120,7 +121,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             }
             let p = (r.pose.x_mm, r.pose.y_mm);
             if let Some(q) = last {
-                distance_mm += (p.0 - q.0).hypot(p.1 - q.1);
+                distance_mm += math::hypot(p.0 - q.0, p.1 - q.1);
             } else {
                 start_at = Some(r.pose);
             }

@@ -14,6 +14,7 @@
 //! [`Scratch`] and [`NetController`]).
 
 use super::{Controller, Inputs, Senses};
+use crate::math;
 use crate::robot::{IR_COUNT, Proximity, STEP_S};
 
 /// The paper's layer sizes: 8 sensors, 4 hidden neurons, 2 motors.
@@ -38,7 +39,7 @@ pub const TAU_MAX_S: f32 = 10.0;
 /// robotics work since evolve τ on such an exponential scale (Beer, "On the dynamics of small
 /// continuous-time recurrent neural networks", Adaptive Behavior 3(4), 469–509).
 pub fn tau_s(gene: f32) -> f32 {
-    TAU_MIN_S * (TAU_MAX_S / TAU_MIN_S).powf(sigmoid(gene, 1.0))
+    TAU_MIN_S * math::powf_f32(TAU_MAX_S / TAU_MIN_S, sigmoid(gene, 1.0))
 }
 
 /// What kind of network: how its hidden neurons remember (or not) the steps before.
@@ -191,7 +192,7 @@ pub(crate) fn kind_prefix(kind: NetworkKind) -> &'static str {
 /// arguments (it rounds to exactly 0 or 1 in `f32` once `|ξt|` passes about 17 or 104).
 #[inline]
 pub fn sigmoid(xi: f32, t: f32) -> f32 {
-    1.0 / (1.0 + (-xi * t).exp())
+    1.0 / (1.0 + math::exp_f32(-xi * t))
 }
 
 /// A feed-forward network: layer sizes, sigmoid steepness and one flat weight vector (the
@@ -751,8 +752,8 @@ mod tests {
         // The shortest τ is one step: the state is the input sum, no memory of its own.
         let fast = Network::with_kind(NetworkKind::Ctrnn, vec![1, 1, 1], 1.0, vec![0.0, 1.0, 0.0, -1e9, 0.0, 1.0])
             .expect("net");
-        let s = 1.0f64 / (1.0 + (-1.0f64).exp());
-        close(&outputs(&fast, &[1.0], 2), &[1.0 / (1.0 + (-s).exp()); 2]);
+        let s = 1.0f64 / (1.0 + math::exp(-1.0f64));
+        close(&outputs(&fast, &[1.0], 2), &[1.0 / (1.0 + math::exp(-s)); 2]);
     }
 
     #[test]

@@ -43,6 +43,7 @@
 
 use crate::analysis::group::{CentreTravel, GroupState};
 use crate::controller::{Inputs, NetworkKind};
+use crate::math;
 use crate::robot::{IR_RAW_MAX, Proximity, ProximityRaw};
 use crate::sim::Pose;
 
@@ -390,7 +391,7 @@ impl GroupFitness {
         }
         let [(x0, y0), (x, y)] = self.centres_mm;
         let full_mm = self.full_step_mm * n_of(normalize, self.steps, max_steps) as f64;
-        mean * if full_mm > 0.0 { ((x - x0).hypot(y - y0) / full_mm).min(1.0) } else { 0.0 }
+        mean * if full_mm > 0.0 { (math::hypot(x - x0, y - y0) / full_mm).min(1.0) } else { 0.0 }
     }
 }
 
@@ -551,7 +552,7 @@ mod tests {
         use std::f64::consts::{PI, TAU};
         let pair = |t: u32, lap_steps: f64| {
             let a = TAU * f64::from(t) / lap_steps;
-            let (x, y) = (8.0 * lap_steps / TAU * a.cos(), 8.0 * lap_steps / TAU * a.sin());
+            let (x, y) = (8.0 * lap_steps / TAU * math::cos(a), 8.0 * lap_steps / TAU * math::sin(a));
             [at(x - 100.0, y, true, 0.0), at(x + 100.0, y, true, 0.0)]
         };
         let start = pair(0, 100.0).map(|m| m.pose);
@@ -577,7 +578,7 @@ mod tests {
         for t in 1..=200 {
             let (s, l) = (short.gain(&pair(t, 200.0)), long.gain(&pair(t, 200.0)));
             if t >= 50 {
-                assert!((s - cohesion * (PI / 4.0).sin() / (PI / 4.0)).abs() < 1e-9, "t {t}: {s}");
+                assert!((s - cohesion * math::sin(PI / 4.0) / (PI / 4.0)).abs() < 1e-9, "t {t}: {s}");
             }
             if t == 200 {
                 assert!(l.abs() < 1e-9, "{l}");

@@ -15,6 +15,7 @@
 //! function of (population, fitness, parameters, RNG state), independent of how fitness was
 //! computed in parallel.
 
+use crate::math;
 use rand::{Rng, RngExt};
 
 /// A chromosome: a network's weights, in the order documented on
@@ -176,7 +177,7 @@ pub enum GaError {
 pub fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     let u1 = 1.0 - rng.random::<f64>();
     let u2 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    (-2.0 * math::ln(u1)).sqrt() * math::cos(std::f64::consts::TAU * u2)
 }
 
 /// The initial population `P(0)`: `n` genomes of `genes` weights each, uniform in

@@ -6,6 +6,7 @@
 //! line 1). Nothing here panics on bad input: a picture of a hand-edited or truncated file
 //! either draws or says which line to fix.
 
+use crate::math;
 use std::path::Path;
 
 use crate::robot::IR_COUNT;
@@ -95,13 +96,13 @@ impl Trajectory {
     /// Distance travelled by the centre, mm: the odometer, which a robot vibrating in place
     /// runs up as fast as one that drives on.
     pub fn distance_mm(&self) -> f64 {
-        self.steps.windows(2).map(|w| (w[1].x_mm - w[0].x_mm).hypot(w[1].y_mm - w[0].y_mm)).sum()
+        self.steps.windows(2).map(|w| math::hypot(w[1].x_mm - w[0].x_mm, w[1].y_mm - w[0].y_mm)).sum()
     }
 
     /// Net displacement of the centre, mm: the straight line from the first row to the last.
     pub fn net_displacement_mm(&self) -> f64 {
         match (self.steps.first(), self.steps.last()) {
-            (Some(a), Some(b)) => (b.x_mm - a.x_mm).hypot(b.y_mm - a.y_mm),
+            (Some(a), Some(b)) => math::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm),
             _ => 0.0,
         }
     }
@@ -119,10 +120,10 @@ impl Trajectory {
         let mut walked_mm = 0.0;
         for w in self.steps.windows(2) {
             let (dx, dy) = (w[1].x_mm - w[0].x_mm, w[1].y_mm - w[0].y_mm);
-            let len = dx.hypot(dy);
+            let len = math::hypot(dx, dy);
             while len > 0.0 && walked_mm + len >= next_mm && marks.len() < max_marks {
                 let t = (next_mm - walked_mm) / len;
-                marks.push((w[0].x_mm + t * dx, w[0].y_mm + t * dy, dy.atan2(dx)));
+                marks.push((w[0].x_mm + t * dx, w[0].y_mm + t * dy, math::atan2(dy, dx)));
                 next_mm += spacing_mm;
             }
             walked_mm += len;

@@ -9,6 +9,7 @@
 //! Hand-written SVG rather than plotters: two lines, two bands, axes and a legend are a page
 //! of code, and this keeps the text in the SVG for the viewer to lay out (no font files).
 
+use crate::math;
 use std::collections::BTreeMap;
 
 use super::csv::FitnessLog;
@@ -86,7 +87,7 @@ fn curves(logs: &[FitnessLog]) -> (Curve, Curve) {
 /// A tick step of 1, 2 or 5 times a power of ten giving about `n` intervals over `span`.
 fn tick_step(span: f64, n: f64) -> f64 {
     let raw = (span / n).max(f64::MIN_POSITIVE);
-    let p = 10f64.powf(raw.log10().floor());
+    let p = math::powf(10f64, math::log10(raw).floor());
     [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * p).find(|&v| v >= raw).unwrap_or(10.0 * p)
 }
 
@@ -98,7 +99,7 @@ fn ticks(lo: f64, hi: f64, step: f64) -> Vec<f64> {
 
 /// A tick label with as many decimals as the step needs.
 fn tick_label(v: f64, step: f64) -> String {
-    let decimals = (-step.log10().floor()).clamp(0.0, 6.0) as usize;
+    let decimals = (-math::log10(step).floor()).clamp(0.0, 6.0) as usize;
     let s = format!("{v:.decimals$}");
     if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { format!("{:.decimals$}", 0.0) } else { s }
 }

@@ -6,6 +6,7 @@
 //! its body, a line along its heading and its IR rays. World y points up: the image's top
 //! row is the arena's far edge (y = height), as in the SVG pictures.
 
+use crate::math;
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use super::world::{HIT, OBSTACLE, ZONE, box_corners};
@@ -130,7 +131,7 @@ pub fn world_image(
         }
         let mut nose = PathBuilder::new();
         nose.move_to(x, y);
-        nose.line_to(x + radius * heading.cos(), y + radius * heading.sin());
+        nose.line_to(x + radius * math::cos_f32(heading), y + radius * math::sin_f32(heading));
         if let Some(path) = nose.finish() {
             pixmap.stroke_path(&path, &paint(colour, 255), &px(2.0), to_px, None);
         }

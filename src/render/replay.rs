@@ -7,6 +7,7 @@
 //! double-click. The trajectory is embedded as JSON in a `<script type="application/json">`
 //! block, with `<`, `>` and `&` escaped so no label can close the block.
 
+use crate::math;
 use std::fmt::Write as _;
 
 use super::csv::Trajectory;
@@ -141,7 +142,7 @@ fn draw_robots(svg: &mut Svg, frame: &Frame, trajectories: &[Trajectory], opts: 
             svg.leaf(
                 "line",
                 &attrs!["id" => format!("ray-{i}-{k}"), "class" => "ray", "x1" => x1, "y1" => y1,
-                    "x2" => x1 + l * dir.cos(), "y2" => y1 - l * dir.sin(), "stroke" => "#e0201b",
+                    "x2" => x1 + l * math::cos(dir), "y2" => y1 - l * math::sin(dir), "stroke" => "#e0201b",
                     "stroke-opacity" => "0.15", "stroke-width" => 1.0, "stroke-linecap" => "round"],
             );
         }

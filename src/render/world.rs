@@ -5,6 +5,7 @@
 //! fixed pixel sizes. World y points up and SVG y points down: every point goes through
 //! [`Frame`], which flips it, so text stays upright and rotations keep their sense on screen.
 
+use crate::math;
 use std::f64::consts::PI;
 
 use super::csv::Trajectory;
@@ -160,7 +161,7 @@ pub(crate) fn draw_all(
 
 /// Corners of a (rotated) box, world coordinates, counter-clockwise.
 pub(crate) fn box_corners(b: &BoxObstacle) -> [Point; 4] {
-    let (s, c) = b.angle_deg.to_radians().sin_cos();
+    let (s, c) = math::sin_cos(b.angle_deg.to_radians());
     let (hw, hh) = (b.width_mm / 2.0, b.height_mm / 2.0);
     [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)]
         .map(|(x, y)| Point::new(b.center.x_mm + c * x - s * y, b.center.y_mm + s * x + c * y))
@@ -176,13 +177,13 @@ pub(crate) fn nice_length(target: f64) -> f64 {
     if !(target.is_finite() && target >= 1.0) {
         return 1.0;
     }
-    let p = 10f64.powf(target.log10().floor());
+    let p = math::powf(10f64, math::log10(target).floor());
     [5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|&v| v <= target).unwrap_or(p)
 }
 
 /// A unit vector on screen for a world heading (degrees counter-clockwise from +x).
 fn screen_dir(heading_deg: f64) -> (f64, f64) {
-    let (s, c) = heading_deg.to_radians().sin_cos();
+    let (s, c) = math::sin_cos(heading_deg.to_radians());
     (c, -s)
 }
 
@@ -311,7 +312,7 @@ pub(crate) fn draw_world(svg: &mut Svg, world: &World, f: &Frame, opts: &Picture
         ));
         for k in 0..8 {
             let a = f64::from(k) * PI / 4.0;
-            let (dx, dy) = (a.cos(), a.sin());
+            let (dx, dy) = (math::cos(a), math::sin(a));
             svg.leaf(
                 "line",
                 &attrs!["x1" => cx + 8.0 * dx, "y1" => cy + 8.0 * dy, "x2" => cx + 12.0 * dx, "y2" => cy + 12.0 * dy,
@@ -425,7 +426,7 @@ pub const MAX_DIRECTION_MARKS: usize = 400;
 /// (counter-clockwise from +x in the world, so with y flipped on the screen): the path data
 /// `M tip L corner L corner Z`.
 fn arrowhead(x: f64, y: f64, dir_rad: f64, r: f64) -> String {
-    let (ux, uy) = (dir_rad.cos(), -dir_rad.sin());
+    let (ux, uy) = (math::cos(dir_rad), -math::sin(dir_rad));
     let (nx, ny) = (-uy, ux);
     let (bx, by) = (x - 0.6 * r * ux, y - 0.6 * r * uy);
     let p = |px: f64, py: f64| format!("{} {}", num(px), num(py));

@@ -2,6 +2,7 @@
 //!
 //! Robot frame: x forward, y to the robot's left, mm; angles counter-clockwise from forward.
 
+use crate::math;
 use parry2d::math::Vector;
 
 use crate::robot::IR_COUNT;
@@ -62,7 +63,10 @@ impl Body {
         let r = diameter_mm / 2.0;
         let sensors = LAYOUT_DEG.map(|(bearing, facing)| {
             let b = bearing.to_radians();
-            IrSensor { position: Vector::new(r * b.cos(), r * b.sin()), direction_rad: facing.to_radians() }
+            IrSensor {
+                position: Vector::new(r * math::cos_f32(b), r * math::sin_f32(b)),
+                direction_rad: facing.to_radians(),
+            }
         });
         Self { model, diameter_mm, wheel_base_mm: 53.0, sensors }
     }

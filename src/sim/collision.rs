@@ -4,6 +4,7 @@
 //! [`CONTACT_MM`] before the arc's end, the robot stops there, in contact, and the step
 //! counts as a hit.
 
+use crate::math;
 use parry2d::math::Vector;
 
 use super::{Pose, Scene, kinematics::advance_from};
@@ -44,7 +45,7 @@ pub fn move_body(
     let moved = move_body_among(
         |p: &Pose| clearance(scene, p),
         from,
-        from.heading_rad.sin_cos(),
+        math::sin_cos(from.heading_rad),
         from_clearance_mm,
         left_mm_s,
         right_mm_s,

@@ -1,6 +1,7 @@
 //! Differential-drive kinematics: the exact arc a two-wheeled robot drives in one step, and
 //! dead reckoning from its wheels' counters.
 
+use crate::math;
 use crate::robot::PULSE_MM;
 
 /// The robot's pose in the world: centre in mm (x right, y up), heading in radians
@@ -29,7 +30,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// with the wheels `wheel_base_mm` apart: the exact circular arc (a straight line when
 /// both wheels turn at the same speed), not an Euler step.
 pub fn advance(pose: Pose, left_mm_s: f64, right_mm_s: f64, wheel_base_mm: f64, dt_s: f64) -> Pose {
-    advance_from(pose, pose.heading_rad.sin_cos(), left_mm_s, right_mm_s, wheel_base_mm, dt_s).0
+    advance_from(pose, math::sin_cos(pose.heading_rad), left_mm_s, right_mm_s, wheel_base_mm, dt_s).0
 }
 
 /// [`advance`] from a pose whose heading's sine and cosine are `sin_cos` (exactly
@@ -52,7 +53,7 @@ pub fn advance_from(
     let (dx, dy, end) = if dtheta.abs() < 1e-9 {
         (v * dt_s * c0, v * dt_s * s0, (wrapped == pose.heading_rad).then_some((s0, c0)))
     } else {
-        let (s1, c1) = heading.sin_cos();
+        let (s1, c1) = math::sin_cos(heading);
         let r = v / omega;
         (r * (s1 - s0), r * (c0 - c1), (wrapped == heading).then_some((s1, c1)))
     };
@@ -169,10 +170,10 @@ mod tests {
             [(0.3, 10.0, 30.0), (-0.2, 50.0, 50.0), (3.1, 10.0, 40.0), (-3.1, 40.0, 10.0), (1.0, 0.0, 0.0)]
         {
             let start = Pose { heading_rad: from, ..O };
-            let (p, end) = advance_from(start, from.sin_cos(), l, r, 53.0, 0.1);
+            let (p, end) = advance_from(start, math::sin_cos(from), l, r, 53.0, 0.1);
             assert_eq!(p, advance(start, l, r, 53.0, 0.1));
             if let Some(sc) = end {
-                assert_eq!(sc, p.heading_rad.sin_cos(), "{from} {l} {r}");
+                assert_eq!(sc, math::sin_cos(p.heading_rad), "{from} {l} {r}");
             }
             assert_eq!(end.is_some(), l != r && p.heading_rad.abs() < 3.0 || l == r && from == p.heading_rad);
         }

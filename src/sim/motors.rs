@@ -9,6 +9,7 @@
 //! motors turn (gain and lag included); the motor noise is slip between wheels and floor, so
 //! the body moves by that, and the counters do not see it.
 
+use crate::math;
 use rand::{RngExt, SeedableRng};
 
 use super::SimRng;
@@ -42,7 +43,7 @@ pub fn respond(now: f64, target: f64, tau_s: f64, dt_s: f64) -> (f64, f64) {
     if tau_s <= 0.0 || dt_s <= 0.0 {
         return (target, target);
     }
-    let decay = (-dt_s / tau_s).exp();
+    let decay = math::exp(-dt_s / tau_s);
     let gap = now - target;
     (target + gap * tau_s / dt_s * (1.0 - decay), target + gap * decay)
 }
@@ -167,8 +168,8 @@ mod tests {
         assert_eq!(respond(3.0, 10.0, 0.0, 0.1), (10.0, 10.0));
         // From rest toward 10 with τ = 40 ms over 100 ms: mean 10 (1 − 0.4 (1 − e^−2.5)).
         let (mean, end) = respond(0.0, 10.0, 0.04, 0.1);
-        assert!((mean - 10.0 * (1.0 - 0.4 * (1.0 - (-2.5f64).exp()))).abs() < 1e-12, "{mean}");
-        assert!((end - 10.0 * (1.0 - (-2.5f64).exp())).abs() < 1e-12, "{end}");
+        assert!((mean - 10.0 * (1.0 - 0.4 * (1.0 - math::exp(-2.5f64)))).abs() < 1e-12, "{mean}");
+        assert!((end - 10.0 * (1.0 - math::exp(-2.5f64))).abs() < 1e-12, "{end}");
         // Ten pieces of 10 ms travel what one piece of 100 ms does.
         let (mut v, mut travel) = (0.0, 0.0);
         for _ in 0..10 {

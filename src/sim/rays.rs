@@ -1,6 +1,7 @@
 //! The robot's IR rays as drawn (the live view's and `yaks`' frames): each sensor's cone cast
 //! from the pose alone, so a picture costs the simulation nothing. Pure.
 
+use crate::math;
 use parry2d::math::Vector;
 use parry2d::query::Ray;
 
@@ -78,14 +79,14 @@ impl RayCaster {
             return;
         }
         let heading = pose.heading_rad as f32;
-        let (sh, ch) = heading.sin_cos();
+        let (sh, ch) = math::sin_cos_f32(heading);
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let max = self.range_mm.min(self.scene.reach_mm());
         for (k, sensor) in self.body.sensors.iter().enumerate() {
             let p = sensor.position;
             let origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
             for (j, off) in self.offsets_rad.iter().enumerate() {
-                let (s, c) = (heading + sensor.direction_rad + off).sin_cos();
+                let (s, c) = math::sin_cos_f32(heading + sensor.direction_rad + off);
                 let dir = Vector::new(c, s);
                 let length = self
                     .scene
@@ -131,7 +132,7 @@ mod tests {
         for (i, [x0, y0, x1, y1]) in segments.iter().enumerate() {
             let sensor = Body::new(Model::KheperaII).sensors[i / RAYS].position;
             assert!((x0 - (440.0 + sensor.x)).abs() < 1e-3 && (y0 - (250.0 + sensor.y)).abs() < 1e-3);
-            assert!(((x1 - x0).hypot(y1 - y0) - lengths[i]).abs() < 1e-3, "ray {i}");
+            assert!((math::hypot_f32(x1 - x0, y1 - y0) - lengths[i]).abs() < 1e-3, "ray {i}");
         }
         assert!(caster.segments_mm(&Pose { x_mm: f64::NAN, ..pose }).is_empty());
     }

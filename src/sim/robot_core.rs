@@ -9,6 +9,7 @@
 //! place and the sensor noise; the ambient and on-demand proximity readings have streams of
 //! their own, so a step is the same whether or not anybody reads them.
 
+use crate::math;
 use parry2d::math::Vector;
 use rand::{RngExt, SeedableRng};
 
@@ -90,7 +91,7 @@ impl RobotCore {
         let centre = centre(&pose);
         Ok(Self {
             pose,
-            heading_sin_cos: (pose.heading_rad, pose.heading_rad.sin_cos()),
+            heading_sin_cos: (pose.heading_rad, math::sin_cos(pose.heading_rad)),
             centre,
             clearance_mm: scene.clearance_mm(centre),
             clearance_exact: true,
@@ -150,7 +151,7 @@ impl RobotCore {
         let (l, r) = wheels_mm_s;
         let wheel_base_mm = f64::from(body.wheel_base_mm);
         let (h, sin_cos) = self.heading_sin_cos;
-        let sin_cos = if h == self.pose.heading_rad { sin_cos } else { self.pose.heading_rad.sin_cos() };
+        let sin_cos = if h == self.pose.heading_rad { sin_cos } else { math::sin_cos(self.pose.heading_rad) };
         // The least gap through a select rather than `f32::min` (whose NaN rule costs more):
         // the same number, a NaN gap passed over by both, and a gap never −0 (a root less
         // the radius).
@@ -279,7 +280,7 @@ mod tests {
                 let moved = move_body_among(
                     |p: &Pose| scene.clearance_mm(centre(p)),
                     from,
-                    if h == from.heading_rad { sin_cos } else { from.heading_rad.sin_cos() },
+                    if h == from.heading_rad { sin_cos } else { math::sin_cos(from.heading_rad) },
                     exact,
                     wheels.0,
                     wheels.1,

@@ -645,7 +645,7 @@ mod tests {
             let o = &shapes[rng.random_range(0..shapes.len())];
             let p = Vector::new(rng.random_range(-80.0..80.0), rng.random_range(-80.0..80.0));
             let a: f32 = rng.random_range(-3.2..3.2);
-            let ray = Ray::new(p, Vector::new(a.cos(), a.sin()));
+            let ray = Ray::new(p, Vector::new(crate::math::cos_f32(a), crate::math::sin_f32(a)));
             let (theirs, their_d) = match &o.shape {
                 Shape::Cuboid(c) => {
                     (c.cast_ray_and_get_normal(&o.pose, &ray, 60.0, true), c.distance_to_point(&o.pose, p, true))

@@ -27,6 +27,7 @@
 //! each robot's neighbours (the robots near enough to matter to its motion) are listed,
 //! and the same lists serve the contacts between robots and the readings after the motion.
 
+use crate::math;
 use parry2d::math::Vector;
 use rand::RngExt;
 
@@ -456,7 +457,7 @@ impl<'a> Team<'a> {
             let core = &self.members[j as usize].core;
             pts.push(core.centre);
             if tail {
-                let (s, c) = (core.pose.heading_rad as f32).sin_cos();
+                let (s, c) = math::sin_cos_f32(core.pose.heading_rad as f32);
                 backs.push(Vector::new(-c, -s));
             }
         }
@@ -731,7 +732,7 @@ fn place(
             let clear_of_team = |p: &Pose| {
                 members.iter().all(|m| {
                     let (dx, dy) = (m.core.pose.x_mm - p.x_mm, m.core.pose.y_mm - p.y_mm);
-                    dx.abs() >= apart || dy.abs() >= apart || dx.hypot(dy) >= apart
+                    dx.abs() >= apart || dy.abs() >= apart || math::hypot(dx, dy) >= apart
                 })
             };
             let pose_of = |k: usize| {
@@ -782,7 +783,7 @@ fn group_radius_mm(members: &[Member]) -> f64 {
     let n = members.len() as f64;
     let (sx, sy) = members.iter().fold((0.0, 0.0), |(x, y), m| (x + m.core.pose.x_mm, y + m.core.pose.y_mm));
     let (cx, cy) = (sx / n, sy / n);
-    members.iter().map(|m| (m.core.pose.x_mm - cx).hypot(m.core.pose.y_mm - cy)).fold(0.0, f64::max)
+    members.iter().map(|m| math::hypot(m.core.pose.x_mm - cx, m.core.pose.y_mm - cy)).fold(0.0, f64::max)
 }
 
 /// Robot `i`'s zones after a motion of `dt_s` ([`Zones::update`], the team's zones, its

@@ -8,6 +8,7 @@
 //! `steps`) object, as for a lone robot; a team adds `team`: every robot, robot 0 too, as
 //! the page draws it (see [`live_json`]). A lone robot's frame has no `team`.
 
+use crate::math;
 use serde::Serialize;
 use serde::ser::SerializeSeq;
 
@@ -167,7 +168,7 @@ fn rays_among(caster: &RayCaster, poses: &[Pose], i: usize) -> Vec<f32> {
     let near: Vec<(f64, f64)> = poses
         .iter()
         .enumerate()
-        .filter(|&(k, p)| k != i && (p.x_mm - me.x_mm).hypot(p.y_mm - me.y_mm) < reach_mm)
+        .filter(|&(k, p)| k != i && math::hypot(p.x_mm - me.x_mm, p.y_mm - me.y_mm) < reach_mm)
         .map(|(_, p)| (p.x_mm, p.y_mm))
         .collect();
     segments
@@ -175,7 +176,7 @@ fn rays_among(caster: &RayCaster, poses: &[Pose], i: usize) -> Vec<f32> {
         .map(|&[x0, y0, x1, y1]| {
             let (x0, y0) = (f64::from(x0), f64::from(y0));
             let (dx, dy) = (f64::from(x1) - x0, f64::from(y1) - y0);
-            let length = dx.hypot(dy);
+            let length = math::hypot(dx, dy);
             let mut cut = length;
             if length > 0.0 {
                 let (ux, uy) = (dx / length, dy / length);

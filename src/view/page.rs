@@ -15,6 +15,7 @@
 //! `Content-Security-Policy` can forbid inline script. Nothing else is fetched but the
 //! WebSocket: no fonts, images or other sites, so the page works offline.
 
+use crate::math;
 use serde::Serialize;
 
 use super::frame::RayCaster;
@@ -263,7 +264,7 @@ fn draw_robot(svg: &mut Svg, frame: &Frame, body: &Body, range_mm: f32) {
             svg.leaf(
                 "line",
                 &attrs!["id" => format!("ray-{k}-{j}"), "class" => "ray", "x1" => x1, "y1" => y1,
-                    "x2" => x1 + l * dir.cos(), "y2" => y1 - l * dir.sin(), "stroke" => "#e0201b",
+                    "x2" => x1 + l * math::cos(dir), "y2" => y1 - l * math::sin(dir), "stroke" => "#e0201b",
                     "stroke-opacity" => "0.35", "stroke-width" => 1.0, "stroke-linecap" => "round"],
             );
         }

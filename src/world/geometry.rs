@@ -2,16 +2,17 @@
 //! start locations and to find free places. The simulator has its own fast geometry.
 
 use super::model::{BoxObstacle, Point, World};
+use crate::math;
 
 /// Signed distance from `p` to a rectangle centred at `c` with half extents `hw`, `hh`,
 /// rotated `angle_deg`: positive outside, negative inside, mm.
 pub fn rect_signed_distance_mm(p: Point, c: Point, hw: f64, hh: f64, angle_deg: f64) -> f64 {
-    let (s, co) = angle_deg.to_radians().sin_cos();
+    let (s, co) = math::sin_cos(angle_deg.to_radians());
     let (dx, dy) = (p.x_mm - c.x_mm, p.y_mm - c.y_mm);
     // Rotate into the rectangle's frame.
     let lx = (co * dx + s * dy).abs() - hw;
     let ly = (-s * dx + co * dy).abs() - hh;
-    let outside = lx.max(0.0).hypot(ly.max(0.0));
+    let outside = math::hypot(lx.max(0.0), ly.max(0.0));
     outside + lx.max(ly).min(0.0)
 }
 
@@ -20,9 +21,9 @@ pub fn wall_as_box(a: Point, b: Point, thickness_mm: f64) -> BoxObstacle {
     let (dx, dy) = (b.x_mm - a.x_mm, b.y_mm - a.y_mm);
     BoxObstacle {
         center: Point::new((a.x_mm + b.x_mm) / 2.0, (a.y_mm + b.y_mm) / 2.0),
-        width_mm: dx.hypot(dy),
+        width_mm: math::hypot(dx, dy),
         height_mm: thickness_mm,
-        angle_deg: dy.atan2(dx).to_degrees(),
+        angle_deg: math::atan2(dy, dx).to_degrees(),
     }
 }
 
@@ -39,7 +40,7 @@ pub fn clearance_mm(world: &World, p: Point) -> f64 {
         best = best.min(box_distance(p, b));
     }
     for c in &world.cylinders {
-        let d = (p.x_mm - c.center.x_mm).hypot(p.y_mm - c.center.y_mm) - c.radius_mm;
+        let d = math::hypot(p.x_mm - c.center.x_mm, p.y_mm - c.center.y_mm) - c.radius_mm;
         best = best.min(d);
     }
     best

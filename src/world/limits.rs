@@ -14,6 +14,7 @@
 use super::KHEPERA_II_DIAMETER_MM;
 use super::geometry::{clearance_mm, wall_as_box};
 use super::model::{ALL_AROUND_BEAM_DEG, BoxObstacle, DEFAULT_LAMP_RANGE_MM, Origin, Point, RobotLamp, World};
+use crate::math;
 
 /// Longest side of an arena, mm (20 m): ten times the largest real Khepera arena. It keeps
 /// the simulator's grid to a few million cells and `analyze`'s 10 mm coverage grid within
@@ -224,7 +225,7 @@ pub fn check(world: &World) -> Vec<Violation> {
     for (i, w) in world.walls.iter().enumerate() {
         let item = Item::Wall(i);
         size(&mut v, item, 4, "wall thickness", w.thickness_mm);
-        let length = (w.b.x_mm - w.a.x_mm).hypot(w.b.y_mm - w.a.y_mm);
+        let length = math::hypot(w.b.x_mm - w.a.x_mm, w.b.y_mm - w.a.y_mm);
         if length < MIN_SIZE_MM {
             v(item, None, format!("this wall is only {} mm long", short(length)), min_size_help());
         }
@@ -341,7 +342,7 @@ struct Bounds {
 }
 
 fn rect_bounds(b: &BoxObstacle) -> Bounds {
-    let (s, c) = b.angle_deg.to_radians().sin_cos();
+    let (s, c) = math::sin_cos(b.angle_deg.to_radians());
     let (hw, hh) = (b.width_mm / 2.0, b.height_mm / 2.0);
     let (ex, ey) = ((c * hw).abs() + (s * hh).abs(), (s * hw).abs() + (c * hh).abs());
     Bounds { x0: b.center.x_mm - ex, y0: b.center.y_mm - ey, x1: b.center.x_mm + ex, y1: b.center.y_mm + ey }

@@ -601,8 +601,11 @@ mod tests {
             // One ray in ten along an axis (a heading of exactly 0 makes them).
             let a = rng.random_range(-3.2f32..3.2);
             let axes = [Vector::X, Vector::Y, -Vector::X, -Vector::Y];
-            let d =
-                if rng.random_range(0..10) == 0 { axes[rng.random_range(0..4)] } else { Vector::new(a.cos(), a.sin()) };
+            let d = if rng.random_range(0..10) == 0 {
+                axes[rng.random_range(0..4)]
+            } else {
+                Vector::new(crate::math::cos_f32(a), crate::math::sin_f32(a))
+            };
             for (lane, v) in rays.iter_mut().zip([o.x, o.y, d.x, d.y]) {
                 lane.push(v);
             }

@@ -15,6 +15,7 @@
 //! that in a world too large for so many) and aligned on whole multiples of their side from
 //! the world's origin, so they align with a KSim bitmap's 2 mm pixels.
 
+use crate::math;
 use parry2d::math::Vector;
 
 use super::{Obstacle, Shape};
@@ -160,7 +161,7 @@ impl RayGrid {
                 }
             }
             // Halvings down to 2 mm squares (the KSim pixels), at most three.
-            let depth = ((cell_mm / 2.0).log2().round() as u32).min(3);
+            let depth = (math::log2_f32(cell_mm / 2.0).round() as u32).min(3);
             let mut cells = Vec::with_capacity(cols * rows);
             for c in 0..cols * rows {
                 let (a, b) = (start[c], start[c + 1]);
@@ -384,7 +385,7 @@ mod tests {
             let (a, l) = (rng.random_range(0.0..6.3f64), rng.random_range(5.0..60.0));
             w.walls.push(Wall {
                 a: Point::new(x, y),
-                b: Point::new(x + l * a.cos(), y + l * a.sin()),
+                b: Point::new(x + l * math::cos(a), y + l * math::sin(a)),
                 thickness_mm: 3.0,
             });
         }
@@ -465,7 +466,7 @@ mod tests {
         for _ in 0..20_000 {
             let o = Vector::new(rng.random_range(0.0..600.0), rng.random_range(0.0..600.0));
             let a = rng.random_range(-3.2f32..3.2);
-            let d = Vector::new(a.cos(), a.sin());
+            let d = Vector::new(math::cos_f32(a), math::sin_f32(a));
             let range = 120.0;
             let ray = parry2d::query::Ray::new(o, d);
             let casts: Vec<(usize, f32)> = scene

@@ -29,6 +29,7 @@
 //! the same readings, bit for bit; they stay within 1 raw of plain ray casts through
 //! [`Scene::cast_ray`] (the tests' reference, `oracle`).
 
+use crate::math;
 use parry2d::math::Vector;
 use rand::Rng;
 
@@ -274,9 +275,9 @@ impl GeometricIr {
         let mut weights = [1.0f32; RAYS];
         for (j, (o, w)) in offsets.iter_mut().zip(&mut weights).enumerate() {
             let alpha = if RAYS > 1 { half * (2.0 * j as f32 / (RAYS - 1) as f32 - 1.0) } else { 0.0 };
-            let (s, c) = alpha.sin_cos();
+            let (s, c) = math::sin_cos_f32(alpha);
             *o = (c, s);
-            *w = if sigma > 0.0 { (-0.5 * (alpha / sigma).powi(2)).exp() } else { f32::from(alpha == 0.0) };
+            *w = if sigma > 0.0 { math::exp_f32(-0.5 * (alpha / sigma).powi(2)) } else { f32::from(alpha == 0.0) };
         }
         let total: f32 = weights.iter().sum::<f32>().max(f32::MIN_POSITIVE);
         let strength = weights.map(|w| curve.gain_raw_mm2 * w / total);
@@ -358,7 +359,7 @@ impl GeometricIr {
 fn body_dirs(offsets: &[(f32, f32); RAYS], facing: &[f32; IR_COUNT]) -> ([f32; soa::PADDED], [f32; soa::PADDED]) {
     let (mut dx, mut dy) = ([1.0; soa::PADDED], [0.0; soa::PADDED]);
     for (s, f) in facing.iter().enumerate() {
-        let (fs, fc) = f.sin_cos();
+        let (fs, fc) = math::sin_cos_f32(*f);
         for (j, &(c, sn)) in offsets.iter().enumerate() {
             (dx[s * RAYS + j], dy[s * RAYS + j]) = (c * fc - sn * fs, sn * fc + c * fs);
         }
@@ -450,7 +451,7 @@ impl GeometricIr {
         (centre, body, pose): (Vector, &Body, &Pose),
         origins: &mut [Vector; IR_COUNT],
     ) -> soa::Rays {
-        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
+        let (sh, ch) = math::sin_cos_f32(pose.heading_rad as f32);
         for (origin, sensor) in origins.iter_mut().zip(&body.sensors) {
             let p = sensor.position;
             *origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
@@ -759,7 +760,7 @@ mod tests {
             return Vec::new();
         }
         let (a, r) = (rng.random_range(-3.2f64..3.2), rng.random_range(10.0..60.0) + 2.0 * f64::from(body.radius_mm()));
-        let at = Vector::new((pose.x_mm + r * a.cos()) as f32, (pose.y_mm + r * a.sin()) as f32);
+        let at = Vector::new((pose.x_mm + r * math::cos(a)) as f32, (pose.y_mm + r * math::sin(a)) as f32);
         vec![Obstacle::disc(at, body.radius_mm())]
     }
 

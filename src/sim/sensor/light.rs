@@ -12,6 +12,7 @@
 //! seen from every side (a hard edge: an LED in a hood, so that a sensor either sees the
 //! light or does not; the sensor's own cos(1.5 β) acceptance already grades the reading).
 
+use crate::math;
 use parry2d::math::Vector;
 use parry2d::query::Ray;
 use rand::RngExt;
@@ -92,11 +93,11 @@ pub fn blocks_segment(scene: &Scene, a: Vector, b: Vector) -> bool {
 
 /// The 8 ambient-light readings of a robot with `body` at `pose` in `scene`, lit by `lamps`.
 pub fn ambient(scene: &Scene, lamps: &Lamps<'_>, body: &Body, pose: &Pose, rng: &mut SimRng) -> ProximityRaw {
-    let (s, c) = (pose.heading_rad as f32).sin_cos();
+    let (s, c) = math::sin_cos_f32(pose.heading_rad as f32);
     let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
     let carried = lamps.robot_lamp.map(|l| (l.intensity as f32, l.range_mm as f32));
     // The cosine of a tail light's half-angle, if the carried lamps are tail lights.
-    let beam_cos = lamps.robot_lamp.filter(RobotLamp::is_tail_light).map(|l| l.beam_deg.to_radians().cos() as f32);
+    let beam_cos = lamps.robot_lamp.filter(RobotLamp::is_tail_light).map(|l| math::cos(l.beam_deg.to_radians()) as f32);
     body.sensors.map(|sensor| {
         let p = sensor.position;
         let at = centre + Vector::new(c * p.x - s * p.y, s * p.x + c * p.y);
@@ -109,9 +110,9 @@ pub fn ambient(scene: &Scene, lamps: &Lamps<'_>, body: &Body, pose: &Pose, rng: 
             if d >= range {
                 return 0.0;
             }
-            let beta = crate::sim::kinematics::wrap_angle(f64::from(to.y.atan2(to.x) - facing)) as f32;
+            let beta = crate::sim::kinematics::wrap_angle(f64::from(math::atan2_f32(to.y, to.x) - facing)) as f32;
             if beta.abs() < 60f32.to_radians() {
-                LAMP_DEPTH * intensity * (1.5 * beta).cos() * (range - d) / range
+                LAMP_DEPTH * intensity * math::cos_f32(1.5 * beta) * (range - d) / range
             } else {
                 0.0
             }
@@ -174,7 +175,7 @@ mod tests {
             lights: &[],
             robot_lamp: Some(lamp),
             others: &[Vector::new(300.0, 100.0)],
-            backs: &[Vector::new(-h.cos(), -h.sin())],
+            backs: &[Vector::new(-math::cos_f32(h), -math::sin_f32(h))],
             radius_mm: 35.0,
         };
         let pose = Pose { x_mm: 100.0, y_mm: 100.0, heading_rad: 0.0 };

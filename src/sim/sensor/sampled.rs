@@ -19,6 +19,7 @@
 //! The rows of all obstacles are summed, each sensor clipped to 1, and raw = round(v · 1023).
 //! Noise (off by default) as in [`IrNoise`].
 
+use crate::math;
 use std::fmt;
 use std::path::Path;
 
@@ -353,7 +354,7 @@ impl SensorModel for SampledIr {
             };
             let to = obstacle.nearest_point(centre) - centre;
             let Some(row) = table.row(to.length() - radius) else { continue };
-            let orientation = table.orientation(heading - to.y.atan2(to.x));
+            let orientation = table.orientation(heading - math::atan2_f32(to.y, to.x));
             if let Some(a) = table.activations(row, orientation) {
                 for (s, v) in sum.iter_mut().zip(a) {
                     *s += v;

@@ -3,6 +3,7 @@
 //! of its first hit summed; no culling, no shortcut, no lanes. The read must stay within 1 raw
 //! of it everywhere. And the read without culling, for the culling's tests.
 
+use crate::math;
 use parry2d::math::Vector;
 use parry2d::query::Ray;
 use rand::Rng;
@@ -32,13 +33,13 @@ impl GeometricIr {
     /// The reference read of `scene` at `pose` (the scene's obstacles only), drawing one
     /// noise sample per sensor as the read does.
     pub(super) fn plain_read(&self, scene: &Scene, body: &Body, pose: &Pose, rng: &mut SimRng, out: &mut ProximityRaw) {
-        let (sh, ch) = (pose.heading_rad as f32).sin_cos();
+        let (sh, ch) = math::sin_cos_f32(pose.heading_rad as f32);
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let range = self.curve.range_mm.min(scene.reach_mm());
         for (s, (o, sensor)) in out.iter_mut().zip(&body.sensors).enumerate() {
             let p = sensor.position;
             let origin = centre + Vector::new(ch * p.x - sh * p.y, sh * p.x + ch * p.y);
-            let (fs, fc) = (pose.heading_rad as f32 + sensor.direction_rad).sin_cos();
+            let (fs, fc) = math::sin_cos_f32(pose.heading_rad as f32 + sensor.direction_rad);
             let axis = Vector::new(fc, fs);
             let mut light = 0.0;
             for (&(c, s), &strength) in self.offsets.iter().zip(&self.lane_strength[..RAYS]) {

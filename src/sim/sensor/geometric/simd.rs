@@ -357,8 +357,11 @@ mod tests {
             for l in 0..8 {
                 let a = rng.random_range(-3.2f32..3.2);
                 let axes = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
-                let (dx, dy) =
-                    if rng.random_range(0..5) == 0 { axes[rng.random_range(0..4)] } else { (a.cos(), a.sin()) };
+                let (dx, dy) = if rng.random_range(0..5) == 0 {
+                    axes[rng.random_range(0..4)]
+                } else {
+                    (crate::math::cos_f32(a), crate::math::sin_f32(a))
+                };
                 let delta = [2.0 / dx.abs(), 2.0 / dy.abs()];
                 let far = rng.random_range(0.0..60.0f32);
                 walks.at[l] = rng.random_range(0..10_000);

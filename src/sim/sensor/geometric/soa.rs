@@ -286,7 +286,7 @@ mod tests {
                 1 => (-0.0, if a < 0.0 { -1.0 } else { 1.0 }),
                 2 => (if a < 0.0 { -1.0 } else { 1.0 }, 0.0),
                 3 => (if a < 0.0 { -1.0 } else { 1.0 }, -0.0),
-                _ => (a.cos(), a.sin()),
+                _ => (crate::math::cos_f32(a), crate::math::sin_f32(a)),
             };
         }
         rays
@@ -302,7 +302,7 @@ mod tests {
         let quarter = std::f32::consts::FRAC_PI_2;
         for k in 0..2000 {
             let ay = if k % 2 == 0 { 1.0 } else { -1.0 };
-            let ax = [quarter.cos(), -quarter.cos(), 0.0, -0.0][k % 4];
+            let ax = [crate::math::cos_f32(quarter), -crate::math::cos_f32(quarter), 0.0, -0.0][k % 4];
             let (hx, hy) = (pick(&mut rng, &[0.0, 20.0], 0.0, 60.0), pick(&mut rng, &[0.0, 10.0], 0.0, 60.0));
             let (cx, cy) = (rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
             let t = Target { cx, cy, ax, ay, hx, hy, round: false, aligned: false };
