@@ -7,10 +7,10 @@ mod data_common;
 
 use std::path::PathBuf;
 use std::process::Command;
-use yaks::math;
 
 use data_common::{ci, needs};
 
+use yaks::math;
 use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};
 use yaks::world::geometry::clearance_mm;

@@ -4,7 +4,6 @@
 #![cfg(feature = "cli")]
 
 use std::path::PathBuf;
-use yaks::math;
 
 use proptest::prelude::*;
 use yaks::controller::{
@@ -12,6 +11,7 @@ use yaks::controller::{
     ParseErrorKind, Provenance, Scratch, output_to_speed, sigmoid,
 };
 use yaks::evolve::fitness::Experiment;
+use yaks::math;
 
 /// σ(ξ) = 1 / (1 + e^(−ξt)), in f64 for reference values.
 fn s(xi: f64, t: f64) -> f64 {

@@ -12,10 +12,10 @@
 //!   almost all the time, faster than the maze robot.
 
 use std::path::PathBuf;
-use yaks::math;
 
 use yaks::analysis::{AnalysisOptions, Report, analyze};
 use yaks::controller::{NetController, NetFile};
+use yaks::math;
 use yaks::sim::episode::run_episode;
 use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice};

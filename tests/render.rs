@@ -6,9 +6,9 @@
 mod data_common;
 
 use std::path::Path;
-use yaks::math;
 
 use proptest::prelude::*;
+use yaks::math;
 use yaks::render::csv::{parse_log, parse_trajectory};
 use yaks::render::{
     FitnessLog, LogRow, PictureOptions, PlotOptions, ReplayOptions, Trajectory, TrajectoryStep, fitness_svg,

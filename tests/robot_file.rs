@@ -10,9 +10,9 @@ mod khepera_common;
 use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
-use yaks::math;
 
 use khepera_common::*;
+use yaks::math;
 use yaks::robot::Robot;
 use yaks::sim::{RobotSpec, Scene, SimRobot, StartChoice, Variation};
 

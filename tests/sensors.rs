@@ -11,10 +11,10 @@ mod data_common;
 
 use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
-use yaks::math;
 
 use proptest::prelude::*;
 use rand::SeedableRng;
+use yaks::math;
 use yaks::robot::{IR_COUNT, ProximityRaw};
 use yaks::sim::sensor::{GeometricIr, IrNoise, SampleError, SampleTable, SampledIr, SensorModel};
 use yaks::sim::{Body, Model, Pose, Scene, SimRng};

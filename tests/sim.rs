@@ -4,9 +4,9 @@
 
 use std::path::PathBuf;
 use std::process::Command;
-use yaks::math;
 
 use yaks::controller::{Braitenberg, Controller};
+use yaks::math;
 use yaks::robot::{Robot, UNIT_MM_PER_S};
 use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
 use yaks::sim::sensor::GeometricIr;

@@ -4,9 +4,9 @@
 mod data_common;
 
 use std::path::PathBuf;
-use yaks::math;
 
 use yaks::controller::{Braitenberg, control_step};
+use yaks::math;
 use yaks::sim::episode::run_team_episode;
 use yaks::sim::sensor::{GeometricIr, SampledIr, SensorModel};
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, Team};

@@ -11,9 +11,9 @@
 //! Grid cells approximate areas to within a cell along every border, so a 10 mm grid is
 //! good to a few per cent for corridors of a body width or more.
 
-use crate::math;
 use parry2d::math::Vector;
 
+use crate::math;
 use crate::sim::Scene;
 
 /// The arena's cells and which of them the robot's centre may occupy.

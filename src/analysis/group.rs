@@ -13,9 +13,9 @@
 //!
 //! Pure: functions of poses, used alike by fitness (during evolution) and by `analyze`.
 
-use crate::math;
 use std::collections::VecDeque;
 
+use crate::math;
 use crate::sim::Pose;
 
 /// Default link distance of [`largest_cluster`], mm, centre to centre: two Khepera II body

@@ -36,10 +36,10 @@ pub mod odometry;
 pub mod side;
 pub mod team;
 
-use crate::math;
 use rand::{RngExt, SeedableRng};
 
 use crate::controller::{Controller, NetController, Network, NetworkError};
+use crate::math;
 use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
 use crate::sim::collision::is_free;

@@ -10,9 +10,9 @@
 //! at ±45° and call it contact on both sides. A wall beside the robot counts as long as the
 //! robot runs along it within 45° (its nearest point is then within 45° of abeam).
 
-use crate::math;
 use parry2d::math::Vector;
 
+use crate::math;
 use crate::sim::kinematics::wrap_angle;
 use crate::sim::{Pose, Scene};
 

@@ -23,10 +23,10 @@
 //! `gain · (u − v₀) / 10 ms`, over every change with [`SETTLE_S`] of steady speed before and
 //! after it. It is measured if it is well below [`SETTLE_S`] (a Khepera's is tens of ms).
 
-use crate::math;
 use rand::SeedableRng;
 
 use super::procedure::{Recording, Sample, SpeedCommand, Stage};
+use crate::math;
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw, SPEED_UNIT_S};
 use crate::sim::kinematics::DeadReckoning;
 use crate::sim::kinematics::{Pose, wrap_angle};

@@ -2,7 +2,6 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use yaks::math;
 
 use clap::Args;
 
@@ -13,6 +12,7 @@ use yaks::analysis::coverage::{Coverage, FreeGrid};
 use yaks::controller::{NetFile, Network};
 use yaks::evolve::evaluate::{EvalConfig, Evaluator};
 use yaks::evolve::fitness::{Experiment, Normalize};
+use yaks::math;
 use yaks::render::{self, Trajectory, csv::label_for};
 use yaks::sim::episode::TrajectoryCsv;
 use yaks::sim::{Body, Scene, Variation};

@@ -6,9 +6,9 @@
 //! line 1). Nothing here panics on bad input: a picture of a hand-edited or truncated file
 //! either draws or says which line to fix.
 
-use crate::math;
 use std::path::Path;
 
+use crate::math;
 use crate::robot::IR_COUNT;
 use crate::sim::episode::{StepRecord, TRAJECTORY_HEADER, ZONE_ENTRIES_COLUMN};
 use crate::sim::zones::ZoneEntry;

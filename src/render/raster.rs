@@ -6,10 +6,10 @@
 //! its body, a line along its heading and its IR rays. World y points up: the image's top
 //! row is the arena's far edge (y = height), as in the SVG pictures.
 
-use crate::math;
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use super::world::{HIT, OBSTACLE, ZONE, box_corners};
+use crate::math;
 use crate::sim::Pose;
 use crate::world::geometry::wall_as_box;
 use crate::world::{Point, World, Zone};

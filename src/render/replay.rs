@@ -7,12 +7,12 @@
 //! double-click. The trajectory is embedded as JSON in a `<script type="application/json">`
 //! block, with `<`, `>` and `&` escaped so no label can close the block.
 
-use crate::math;
 use std::fmt::Write as _;
 
 use super::csv::Trajectory;
 use super::svg::{Svg, attrs, escape, num};
 use super::world::{Frame, PictureOptions, draw_all, layout, path_colour};
+use crate::math;
 use crate::robot::IR_COUNT;
 use crate::sim::Body;
 

@@ -5,11 +5,11 @@
 //! fixed pixel sizes. World y points up and SVG y points down: every point goes through
 //! [`Frame`], which flips it, so text stays upright and rotations keep their sense on screen.
 
-use crate::math;
 use std::f64::consts::PI;
 
 use super::csv::Trajectory;
 use super::svg::{Svg, attrs, num, path_data, points};
+use crate::math;
 use crate::world::geometry::wall_as_box;
 use crate::world::{BoxObstacle, KsimObjectKind, Origin, Point, World};
 

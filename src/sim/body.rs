@@ -2,9 +2,9 @@
 //!
 //! Robot frame: x forward, y to the robot's left, mm; angles counter-clockwise from forward.
 
-use crate::math;
 use parry2d::math::Vector;
 
+use crate::math;
 use crate::robot::IR_COUNT;
 
 /// Which Khepera.

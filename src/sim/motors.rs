@@ -9,11 +9,11 @@
 //! motors turn (gain and lag included); the motor noise is slip between wheels and floor, so
 //! the body moves by that, and the counters do not see it.
 
-use crate::math;
 use rand::{RngExt, SeedableRng};
 
 use super::SimRng;
 use super::sensor::SensorUnits;
+use crate::math;
 use crate::robot::IR_COUNT;
 
 /// A robot's two motors.

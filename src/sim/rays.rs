@@ -1,10 +1,10 @@
 //! The robot's IR rays as drawn (the live view's and `yaks`' frames): each sensor's cone cast
 //! from the pose alone, so a picture costs the simulation nothing. Pure.
 
-use crate::math;
 use parry2d::math::Vector;
 use parry2d::query::Ray;
 
+use crate::math;
 use crate::robot::IR_COUNT;
 use crate::sim::sensor::{GeometricIr, RAYS};
 use crate::sim::{Body, Pose, Scene};

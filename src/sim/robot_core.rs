@@ -9,7 +9,6 @@
 //! place and the sensor noise; the ambient and on-demand proximity readings have streams of
 //! their own, so a step is the same whether or not anybody reads them.
 
-use crate::math;
 use parry2d::math::Vector;
 use rand::{RngExt, SeedableRng};
 
@@ -20,6 +19,7 @@ use super::sensor::{Lamps, SensorModel, SensorUnits, ambient};
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartError};
 #[cfg(doc)]
 use super::{SimRobot, Team};
+use crate::math;
 use crate::robot::{ProximityRaw, SPEED_UNIT_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
 

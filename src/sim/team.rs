@@ -27,7 +27,6 @@
 //! each robot's neighbours (the robots near enough to matter to its motion) are listed,
 //! and the same lists serve the contacts between robots and the readings after the motion.
 
-use crate::math;
 use parry2d::math::Vector;
 use rand::RngExt;
 
@@ -41,6 +40,7 @@ use super::sensor::{Lamps, SensorModel};
 use super::simulated::start_pose;
 use super::zones::Zones;
 use super::{Body, Pose, Scene, SimConfig, SimRng, StartChoice, StartError};
+use crate::math;
 use crate::robot::{ProximityRaw, STEP_S, clamp_max_speed};
 use crate::seed::{Stream, stream_seed};
 use crate::world::World;

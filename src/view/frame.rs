@@ -8,10 +8,10 @@
 //! `steps`) object, as for a lone robot; a team adds `team`: every robot, robot 0 too, as
 //! the page draws it (see [`live_json`]). A lone robot's frame has no `team`.
 
-use crate::math;
 use serde::Serialize;
 use serde::ser::SerializeSeq;
 
+use crate::math;
 use crate::render::replay::script_json;
 use crate::robot::IR_COUNT;
 use crate::sim::Pose;

@@ -15,10 +15,10 @@
 //! `Content-Security-Policy` can forbid inline script. Nothing else is fetched but the
 //! WebSocket: no fonts, images or other sites, so the page works offline.
 
-use crate::math;
 use serde::Serialize;
 
 use super::frame::RayCaster;
+use crate::math;
 use crate::render::PictureOptions;
 use crate::render::replay::{SENSOR_BARS_CSS, push_sensor_bars, script_json};
 use crate::render::svg::{Svg, attrs, escape, num};

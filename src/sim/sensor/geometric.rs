@@ -29,11 +29,11 @@
 //! the same readings, bit for bit; they stay within 1 raw of plain ray casts through
 //! [`Scene::cast_ray`] (the tests' reference, `oracle`).
 
-use crate::math;
 use parry2d::math::Vector;
 use rand::Rng;
 
 use super::{SensorModel, SensorUnits};
+use crate::math;
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
 use crate::sim::float::floor_small;
 use crate::sim::scene::ray_grid::RayGrid;

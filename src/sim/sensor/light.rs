@@ -12,11 +12,11 @@
 //! seen from every side (a hard edge: an LED in a hood, so that a sensor either sees the
 //! light or does not; the sensor's own cos(1.5 β) acceptance already grades the reading).
 
-use crate::math;
 use parry2d::math::Vector;
 use parry2d::query::Ray;
 use rand::RngExt;
 
+use crate::math;
 use crate::robot::ProximityRaw;
 use crate::sim::{Body, Pose, Scene, SimRng};
 use crate::world::{Light, RobotLamp};

@@ -19,7 +19,6 @@
 //! The rows of all obstacles are summed, each sensor clipped to 1, and raw = round(v · 1023).
 //! Noise (off by default) as in [`IrNoise`].
 
-use crate::math;
 use std::fmt;
 use std::path::Path;
 
@@ -27,6 +26,7 @@ use parry2d::math::Vector;
 use rand::Rng;
 
 use super::{IrNoise, SensorModel, SensorUnits};
+use crate::math;
 use crate::robot::{IR_COUNT, IR_RAW_MAX, ProximityRaw};
 use crate::sim::scene::{Obstacle, ObstacleKind};
 use crate::sim::{Body, Pose, Scene, SimRng};

@@ -3,12 +3,12 @@
 //! of its first hit summed; no culling, no shortcut, no lanes. The read must stay within 1 raw
 //! of it everywhere. And the read without culling, for the culling's tests.
 
-use crate::math;
 use parry2d::math::Vector;
 use parry2d::query::Ray;
 use rand::Rng;
 
 use super::{GeometricIr, RAYS, cull, target, to_raw};
+use crate::math;
 use crate::robot::{IR_COUNT, ProximityRaw};
 use crate::sim::sensor::SensorUnits;
 use crate::sim::{Body, Pose, Scene, SimRng};
