@@ -5,7 +5,8 @@
 //! them, another where it does not. The two differ in the last bit of some results (glibc
 //! 2.36: 5,442 of 8 million f64 sines and cosines of headings in (−π, π]), so a run could
 //! change its bytes with the machine it runs on. These are the `libm` crate's instead (musl's
-//! algorithms in plain Rust): each does the same IEEE operations on every CPU, and Rust never
+//! algorithms in plain Rust), but for the single-precision exponential, which is ours
+//! ([`exp_f32`]): each does the same IEEE operations on every CPU, and Rust never
 //! fuses a multiply and an add on its own, so one build gives one result everywhere.
 //!
 //! Every call goes through here, the pictures' too (one rule, no exceptions to remember):
@@ -54,11 +55,77 @@ pub fn exp(x: f64) -> f64 {
     libm::exp(x)
 }
 
-/// e to the power `x`, in single precision (the networks' sigmoid).
+/// e to the power `x`, in single precision (the networks' sigmoid, six a step), within
+/// 0.51 units in the last place.
+///
+/// Ours rather than `libm::expf`, whose FreeBSD algorithm divides and ran twice the
+/// instructions of glibc's: the table method glibc uses too, in plain double operations.
+/// x / ln 2 = k / 32 + r / 32 with k an integer and |r| ≤ 1/2; then e^x = 2^(k div 32) ·
+/// 2^((k mod 32) / 32) · 2^(r / 32), the middle factor from [`EXP2_BY_32`], the last from its
+/// cubic Taylor polynomial (relative error under 6·10⁻¹⁰, far below the single-precision
+/// rounding at the end).
 #[inline]
 pub fn exp_f32(x: f32) -> f32 {
-    libm::expf(x)
+    // e^x overflows single precision above 88.73 and underflows below -103.98.
+    if x.is_nan() {
+        return x;
+    }
+    if x.abs() > 128.0 {
+        return if x > 0.0 { f32::INFINITY } else { 0.0 };
+    }
+    const LN2_BY_32: f64 = std::f64::consts::LN_2 / 32.0;
+    const C1: f64 = LN2_BY_32;
+    const C2: f64 = LN2_BY_32 * LN2_BY_32 / 2.0;
+    const C3: f64 = LN2_BY_32 * LN2_BY_32 * LN2_BY_32 / 6.0;
+    // 1.5 · 2^52: adding it rounds a double below 2^51 in size to an integer, held in the
+    // low bits of the sum.
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let z = f64::from(x) * (32.0 / std::f64::consts::LN_2);
+    let kd = z + ROUND;
+    let k = kd.to_bits();
+    let r = z - (kd - ROUND);
+    // k's low five bits pick the table entry; the rest, shifted into the exponent field,
+    // scales by 2^(k div 32) (the table entries have (k mod 32) << 47 taken off for this).
+    let scale = f64::from_bits(EXP2_BY_32[(k % 32) as usize].wrapping_add(k << 47));
+    let p = (C3 * r + C2) * (r * r) + (C1 * r + 1.0);
+    (p * scale) as f32
 }
+
+/// The bits of 2^(i / 32), correctly rounded, less i << 47 (see [`exp_f32`]).
+const EXP2_BY_32: [u64; 32] = [
+    0x3ff0000000000000,
+    0x3fefd9b0d3158574,
+    0x3fefb5586cf9890f,
+    0x3fef9301d0125b51,
+    0x3fef72b83c7d517b,
+    0x3fef54873168b9aa,
+    0x3fef387a6e756238,
+    0x3fef1e9df51fdee1,
+    0x3fef06fe0a31b715,
+    0x3feef1a7373aa9cb,
+    0x3feedea64c123422,
+    0x3feece086061892d,
+    0x3feebfdad5362a27,
+    0x3feeb42b569d4f82,
+    0x3feeab07dd485429,
+    0x3feea47eb03a5585,
+    0x3feea09e667f3bcd,
+    0x3fee9f75e8ec5f74,
+    0x3feea11473eb0187,
+    0x3feea589994cce13,
+    0x3feeace5422aa0db,
+    0x3feeb737b0cdc5e5,
+    0x3feec49182a3f090,
+    0x3feed503b23e255d,
+    0x3feee89f995ad3ad,
+    0x3feeff76f2fb5e47,
+    0x3fef199bdd85529c,
+    0x3fef3720dcef9069,
+    0x3fef5818dcfba487,
+    0x3fef7c97337b9b5f,
+    0x3fefa4afa2a490da,
+    0x3fefd0765b6e4540,
+];
 
 /// Natural logarithm of `x`.
 #[inline]
@@ -143,6 +210,34 @@ mod tests {
             }
             assert_eq!((sin(x), cos(x)), (s, c));
         }
+    }
+
+    /// Against the double-precision exponential rounded to single, over a spread of every
+    /// single-precision number from -110 to 95 (a million of them) and the edges.
+    #[test]
+    fn the_single_precision_exponential_is_within_one_unit() {
+        let ulps = |a: f32, b: f32| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
+        let (mut off, mut all) = (0, 0);
+        for bits in (0..=0x42be_0000u32).step_by(1117).chain((0x8000_0000..=0xc2dc_0000u32).step_by(1117)) {
+            let x = f32::from_bits(bits);
+            let want = exp(f64::from(x)) as f32;
+            let got = exp_f32(x);
+            assert!(ulps(got, want) <= 1, "exp_f32({x}) = {got}, want {want}");
+            off += usize::from(got != want);
+            all += 1;
+        }
+        // Off only where the exact value is within a hair of a rounding boundary.
+        assert!(off * 1000 < all, "{off} of {all} off by one unit");
+        println!("{off} of {all} off by one unit");
+        assert_eq!(exp_f32(0.0), 1.0);
+        assert_eq!(exp_f32(-0.0), 1.0);
+        assert_eq!(exp_f32(1.0), std::f32::consts::E);
+        assert_eq!(exp_f32(89.0), f32::INFINITY);
+        assert_eq!(exp_f32(1e30), f32::INFINITY);
+        assert_eq!(exp_f32(-104.0), 0.0);
+        assert_eq!(exp_f32(f32::NEG_INFINITY), 0.0);
+        assert!(exp_f32(f32::NAN).is_nan());
+        assert!(exp_f32(-103.0) > 0.0, "a subnormal result");
     }
 
     #[test]
