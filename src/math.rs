@@ -61,7 +61,7 @@ pub fn exp(x: f64) -> f64 {
 /// Ours rather than `libm::expf`, whose FreeBSD algorithm divides and ran twice the
 /// instructions of glibc's: the table method glibc uses too, in plain double operations.
 /// x / ln 2 = k / 32 + r / 32 with k an integer and |r| ≤ 1/2; then e^x = 2^(k div 32) ·
-/// 2^((k mod 32) / 32) · 2^(r / 32), the middle factor from [`EXP2_BY_32`], the last from its
+/// 2^((k mod 32) / 32) · 2^(r / 32), the middle factor from a table, the last from its
 /// cubic Taylor polynomial (relative error under 6·10⁻¹⁰, far below the single-precision
 /// rounding at the end).
 #[inline]
