@@ -226,19 +226,20 @@ fn each_lane<const W: usize>(rays: &mut Rays, t: &Target, mask: u64, hit: impl F
         }
         // Updated in registers and stored whole: a store under a condition would not vectorise
         // without masked stores (SSE2 has none). The nearest so far are read through a pointer
-        // the compiler cannot see through (`black_box`), so that it cannot merge the select
-        // with the store into a masked store (AVX's `vmaskmovps`, AVX-512's masked `vmovups`),
-        // which it did, into a copy on the stack read back at once: a load that a masked store
-        // cannot forward to waits for the store to reach the cache. The same values, the same
-        // selects; only where the old values are loaded from is hidden.
-        let (old_d, old_c) = (*std::hint::black_box(&*dist), *std::hint::black_box(&*cos));
-        let mut hits = [(0.0f32, 0.0f32); W];
-        for (i, h) in hits.iter_mut().enumerate() {
-            *h = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
+        // the compiler cannot see through (`simd::opaque_read`), so that it cannot merge the
+        // select with the store into a masked store (AVX's `vmaskmovps`, AVX-512's masked
+        // `vmovups`), which it did, into a copy on the stack read back at once: a load that a
+        // masked store cannot forward to waits for the store to reach the cache. The same
+        // values, the same selects; only where the old values are loaded from is hidden.
+        let (old_d, old_c) = (super::simd::opaque_read(dist), super::simd::opaque_read(cos));
+        let (mut d, mut incidence) = ([0.0f32; W], [0.0f32; W]);
+        for i in 0..W {
+            (d[i], incidence[i]) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
         }
-        let nearer: [bool; W] = std::array::from_fn(|i| hits[i].0 < old_d[i]);
-        *dist = std::array::from_fn(|i| if nearer[i] { hits[i].0 } else { old_d[i] });
-        *cos = std::array::from_fn(|i| if nearer[i] { hits[i].1 } else { old_c[i] });
+        // Whether nearer, tested in each select (an array of the tests took the compiler
+        // through bytes and back).
+        *dist = std::array::from_fn(|i| if d[i] < old_d[i] { d[i] } else { old_d[i] });
+        *cos = std::array::from_fn(|i| if d[i] < old_d[i] { incidence[i] } else { old_c[i] });
     }
 }
 
