@@ -554,10 +554,16 @@ impl GeometricIr {
         self.simd.read(self, &Read { scene, others, body, pose, units, crowded }, rng, out)
     }
 
-    /// [`GeometricIr::proximity_with`] with the lanes `W` at a time (see `soa`), inlined
+    /// [`GeometricIr::proximity_with`] with the lanes `W` at a time (see `soa`) and each
+    /// sensor's light from `sensor_light` (`soa::sensor_light`, or the level's own), inlined
     /// into each level's kernel (`simd`).
     #[inline(always)]
-    fn read<const W: usize>(&self, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
+    fn read<const W: usize>(
+        &self,
+        (r, sensor_light): (&Read<'_>, soa::SensorLight),
+        rng: &mut SimRng,
+        out: &mut ProximityRaw,
+    ) -> bool {
         let Read { scene, others, body, pose, units, crowded } = *r;
         let centre = Vector::new(pose.x_mm as f32, pose.y_mm as f32);
         let range = self.curve.range_mm;
@@ -571,7 +577,7 @@ impl GeometricIr {
         // With no obstacle listed near, the robot in the open reads noise alone: the sensors
         // are not even placed (no trigonometry).
         if listed.is_empty() && others.is_empty() {
-            self.readings::<W>(None, units, rng, out);
+            self.readings((None, sensor_light), units, rng, out);
             return false;
         }
         let mut origins = [Vector::ZERO; IR_COUNT];
@@ -612,16 +618,16 @@ impl GeometricIr {
         if !seen && (skipped || (walked && self.curve.threshold_raw < 0.0)) {
             seen = nearby().any(|o| target(o, centre, reach).is_some());
         }
-        self.readings::<W>(seen.then_some(&rays), units, rng, out);
+        self.readings((seen.then_some(&rays), sensor_light), units, rng, out);
         walked
     }
 
     /// The readings from the rays' nearest hits, `None` when nothing is within reach (or
     /// the sensors were not placed: nothing was listed near), with noise.
     #[inline(always)]
-    fn readings<const W: usize>(
+    fn readings(
         &self,
-        rays: Option<&soa::Rays>,
+        (rays, sensor_light): (Option<&soa::Rays>, soa::SensorLight),
         units: &SensorUnits,
         rng: &mut SimRng,
         out: &mut ProximityRaw,
@@ -631,11 +637,9 @@ impl GeometricIr {
         // With nothing within reach no light is computed at all (a negative threshold would
         // otherwise read as light).
         if let Some(rays) = rays {
-            let mut light = [0.0; soa::PADDED];
-            soa::light::<W>(rays, &self.lane_strength, (self.curve.offset_mm, self.taper), &mut light);
-            for (v, (rays, gain)) in v.iter_mut().zip(light.as_chunks::<RAYS>().0.iter().zip(&self.sensor_gain)) {
-                let light = rays.iter().fold(0.0, |sum, l| sum + l) * gain;
-                *v = (light - self.curve.threshold_raw).max(0.0);
+            let light = sensor_light(rays, &self.lane_strength, (self.curve.offset_mm, self.taper));
+            for (v, (light, gain)) in v.iter_mut().zip(light.iter().zip(&self.sensor_gain)) {
+                *v = (light * gain - self.curve.threshold_raw).max(0.0);
             }
         }
         for (s, v) in v.iter_mut().enumerate() {

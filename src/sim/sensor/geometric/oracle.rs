@@ -27,7 +27,7 @@ impl GeometricIr {
                 self.simd.fold(&mut rays, &t, cull::Wedges::ALL);
             }
         }
-        self.readings::<1>(seen.then_some(&rays), &SensorUnits::IDEAL, rng, out);
+        self.readings((seen.then_some(&rays), super::soa::sensor_light::<1>), &SensorUnits::IDEAL, rng, out);
     }
 
     /// The reference read of `scene` at `pose` (the scene's obstacles only), drawing one

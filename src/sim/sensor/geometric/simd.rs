@@ -180,14 +180,14 @@ impl SimdLevel {
 /// The scalar level's read (see [`SimdLevel::read`]).
 #[inline(never)]
 fn read_scalar(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
-    m.read::<SCALAR_LANES>(r, rng, out)
+    m.read::<SCALAR_LANES>((r, soa::sensor_light::<SCALAR_LANES>), rng, out)
 }
 
 /// The SSE2 level's read (see [`SimdLevel::read`]).
 #[cfg(target_arch = "x86_64")]
 #[inline(never)]
 fn read_sse2(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
-    m.read::<8>(r, rng, out)
+    m.read::<8>((r, soa::sensor_light::<8>), rng, out)
 }
 
 /// Bit `s` set where `room[s] >= 0.0` (NaN: clear), at every level: on x86-64 two SSE
@@ -241,8 +241,9 @@ impl Default for SimdLevel {
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::soa::{self, Rays, Target};
-    use super::{GeometricIr, Pixels, ProximityRaw, Read, SimRng};
+    use super::{GeometricIr, IR_COUNT, Pixels, ProximityRaw, Read, SimRng};
     use crate::sim::scene::pixels::{JUMP_PIXELS, Turn, Walks};
+    use crate::sim::sensor::geometric::RAYS;
 
     #[target_feature(enable = "avx2")]
     pub(super) fn fold_avx2(rays: &mut Rays, t: &Target, mask: u64) {
@@ -345,12 +346,60 @@ mod x86 {
 
     #[target_feature(enable = "avx2")]
     pub(super) fn read_avx2(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
-        m.read::<8>(r, rng, out)
+        m.read::<8>((r, soa::sensor_light::<8>), rng, out)
     }
 
     #[target_feature(enable = "avx512f")]
     pub(super) fn read_avx512(m: &GeometricIr, r: &Read<'_>, rng: &mut SimRng, out: &mut ProximityRaw) -> bool {
-        m.read::<16>(r, rng, out)
+        // The closure has this function's features, so it may call `light_avx512`.
+        m.read::<16>((r, |rays, strength, curve| light_avx512(rays, strength, curve)), rng, out)
+    }
+
+    /// `soa::sensor_light` in AVX-512 vectors: each ray's light in three vectors of 16 lanes,
+    /// the same IEEE operations in the same order on each lane, then each sensor's five rays
+    /// summed from 0 in ray order, eight sensors at once, the lanes of ray `j` of every sensor
+    /// gathered from the three vectors by permutes. Left to the compiler, that gathering
+    /// stored the lanes and read them back at offsets no store matched (a load spanning two
+    /// stores waits for them to reach the cache).
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn light_avx512(
+        rays: &Rays,
+        strength: &[f32; soa::PADDED],
+        (offset_mm, taper): (f32, f32),
+    ) -> [f32; IR_COUNT] {
+        use std::arch::x86_64::*;
+        // Safety: 16 lanes from lane 16 k, k < 3, lie within the 48 of `v`.
+        let load = |v: &[f32; soa::PADDED], k: usize| unsafe { _mm512_loadu_ps(v[16 * k..16 * k + 16].as_ptr()) };
+        let (one, zero) = (_mm512_set1_ps(1.0), _mm512_setzero_ps());
+        let (offset, taper) = (_mm512_set1_ps(offset_mm), _mm512_set1_ps(taper));
+        // `max(a, b)` is `a > b ? a : b`, as the generic code's selects (NaN: b).
+        let light = |k: usize| {
+            let d = _mm512_add_ps(_mm512_max_ps(load(&rays.dist, k), one), offset);
+            let falloff = _mm512_sub_ps(_mm512_div_ps(one, _mm512_mul_ps(d, d)), taper);
+            _mm512_mul_ps(_mm512_mul_ps(load(strength, k), load(&rays.cos, k)), _mm512_max_ps(falloff, zero))
+        };
+        let lanes = [light(0), light(1), light(2)];
+        let mut sum = zero;
+        for j in 0..RAYS {
+            // Lane s of the sum: lane n = s RAYS + j, from the first two vectors (n < 32) or
+            // the last two (n ≥ 32, lane n − 16 of those).
+            let n = |s: usize| (s * RAYS + j) as i32;
+            let low: [i32; 16] = std::array::from_fn(|s| if s < IR_COUNT && n(s) < 32 { n(s) } else { 0 });
+            let high: [i32; 16] = std::array::from_fn(|s| if s < IR_COUNT && n(s) >= 32 { n(s) - 16 } else { 0 });
+            let from_high = (0..IR_COUNT).fold(0u16, |m, s| m | (u16::from(n(s) >= 32) << s));
+            // Safety: 16 integers read from arrays of 16.
+            let (low, high) = unsafe { (_mm512_loadu_epi32(low.as_ptr()), _mm512_loadu_epi32(high.as_ptr())) };
+            let ray = _mm512_mask_blend_ps(
+                from_high,
+                _mm512_permutex2var_ps(lanes[0], low, lanes[1]),
+                _mm512_permutex2var_ps(lanes[1], high, lanes[2]),
+            );
+            sum = _mm512_add_ps(sum, ray);
+        }
+        let mut out = [0.0f32; IR_COUNT];
+        // Safety: 8 lanes written to an array of 8.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), _mm512_castps512_ps256(sum)) };
+        out
     }
 }
 
@@ -401,6 +450,40 @@ mod tests {
             // Safety: the CPU has AVX2 (checked above).
             assert_eq!(unsafe { x86::turn_avx2(&mut got, &clear, range_mm) }, ends, "{walks:?}");
             assert_eq!(format!("{got:?}"), format!("{want:?}"), "{walks:?}");
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx512_light_of_each_sensor_is_the_generic_one_bit_for_bit() {
+        if !is_x86_feature_detected!("avx512f") {
+            return;
+        }
+        // Rays with no hit, hits at 0, within 1 mm, across the range and beyond, infinite
+        // and NaN distances, cosines 0 to 1 and −0, both robots' curves and strengths of
+        // every lane (the padding's too): the sums of `soa::sensor_light`, bit for bit.
+        let mut rng = SimRng::seed_from_u64(10);
+        let special = [0.0, -0.0, 0.5, 1.0, 1.0f32.next_up(), 50.0, 120.0, f32::INFINITY, f32::NAN];
+        for k in 0..20_000 {
+            let (offset, range) = if k % 2 == 0 { (8.9f32, 120.0f32) } else { (0.0, 50.0) };
+            let taper = 1.0 / ((range + offset) * (range + offset));
+            let mut rays = Rays::new(range);
+            let mut strength = [0.0f32; soa::PADDED];
+            for (l, strength) in strength.iter_mut().enumerate() {
+                rays.dist[l] = if rng.random_range(0..4) == 0 {
+                    special[rng.random_range(0..special.len())]
+                } else {
+                    rng.random_range(0.0..range * 1.2)
+                };
+                rays.cos[l] =
+                    if k % 3 == 0 { [0.0, -0.0, 1.0][rng.random_range(0..3)] } else { rng.random_range(0.0..1.0) };
+                *strength = rng.random_range(0.0..200_000.0);
+            }
+            let bits = |v: [f32; IR_COUNT]| v.map(f32::to_bits);
+            let want = bits(soa::sensor_light::<1>(&rays, &strength, (offset, taper)));
+            assert_eq!(bits(soa::sensor_light::<8>(&rays, &strength, (offset, taper))), want);
+            // Safety: the CPU has AVX-512 (checked above).
+            assert_eq!(bits(unsafe { x86::light_avx512(&rays, &strength, (offset, taper)) }), want);
         }
     }
 

@@ -243,19 +243,21 @@ fn each_lane<const W: usize>(rays: &mut Rays, t: &Target, mask: u64, hit: impl F
     }
 }
 
-/// Each ray's light, `strength · cos · max(1 / (max(d, 1) + d₀)² − taper, 0)`, into `out`
-/// (see the module documentation of `geometric`: `offset_mm` is `d₀`).
+/// The light of each sensor: the sum, in ray order from 0, of its rays' light,
+/// `strength · cos · max(1 / (max(d, 1) + d₀)² − taper, 0)` (see the module documentation of
+/// `geometric`: `offset_mm` is `d₀`), each ray's worked out `W` lanes at a time. The AVX-512
+/// level has its own (`simd`), the same operations in the same order.
 #[inline(always)]
-pub(super) fn light<const W: usize>(
+pub(super) fn sensor_light<const W: usize>(
     rays: &Rays,
     strength: &[f32; PADDED],
     (offset_mm, taper): (f32, f32),
-    out: &mut [f32; PADDED],
-) {
+) -> [f32; IR_COUNT] {
+    let mut light = [0.0f32; PADDED];
     let (dist, _) = rays.dist.as_chunks::<W>();
     let (cos, _) = rays.cos.as_chunks::<W>();
     let (strength, _) = strength.as_chunks::<W>();
-    let (out, _) = out.as_chunks_mut::<W>();
+    let (out, _) = light.as_chunks_mut::<W>();
     for (((dist, cos), strength), out) in dist.iter().zip(cos).zip(strength).zip(out) {
         for i in 0..W {
             let d = (if dist[i] > 1.0 { dist[i] } else { 1.0 }) + offset_mm;
@@ -263,7 +265,12 @@ pub(super) fn light<const W: usize>(
             out[i] = strength[i] * cos[i] * if falloff > 0.0 { falloff } else { 0.0 };
         }
     }
+    let (rays, _) = light.as_chunks::<RAYS>();
+    std::array::from_fn(|s| rays[s].iter().fold(0.0, |sum, l| sum + l))
 }
+
+/// The signature of [`sensor_light`]: each level's read is given its own.
+pub(super) type SensorLight = fn(&Rays, &[f32; PADDED], (f32, f32)) -> [f32; IR_COUNT];
 
 #[cfg(test)]
 mod tests {
