@@ -2,9 +2,10 @@
 //! one the environment variable `YAKS_SIMD` names (`scalar`, `sse2`, `avx2`, `avx512`).
 //!
 //! The kernels are the loops of `soa`, compiled once per level: the scalar level a lane at a
-//! time, SSE2 (every x86-64 has it) and AVX2 eight lanes at a time, AVX-512 sixteen; and one
-//! written with AVX2 intrinsics, the turn of the pixel walks in lanes (`turn_avx2`, at the
-//! AVX2 and AVX-512 levels), which the compiler left scalar. Off
+//! time, SSE2 (every x86-64 has it) and AVX2 eight lanes at a time, AVX-512 sixteen; and two
+//! written with intrinsics: the turn of the pixel walks in lanes (`turn_avx2`, at the AVX2
+//! and AVX-512 levels), which the compiler left scalar, and each sensor's light at the
+//! AVX-512 level (`light_avx512`), whose lanes the compiler regrouped through memory. Off
 //! x86-64 the scalar level is the only one and goes eight lanes at a time: the compiler
 //! vectorises that with the vectors every such CPU has (aarch64's NEON). Every
 //! level performs the same IEEE operations in the same order on each lane (no fused

@@ -138,7 +138,10 @@ fn order(a: f32, b: f32) -> (f32, f32) {
 pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     if t.round {
         let (r2, inv_r) = (t.hx * t.hx, 1.0 / t.hx);
-        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+        // Fewer than 16 lanes at a time, the compiler vectorises a disc only as a loop that
+        // updates a copy in place (see `each_lane`).
+        let update = if W < 16 { Update::InPlace } else { Update::Fresh };
+        each_lane::<W>(rays, t, (mask, update), |vx, vy, dx, dy| {
             let along = vx * dx + vy * dy;
             let c = (vx * vx + vy * vy) - r2;
             let disc = along * along - c;
@@ -150,7 +153,7 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
             (if inside { 0.0 } else { ahead }, if inside { 1.0 } else { root * inv_r })
         });
     } else if t.aligned {
-        each_lane::<W>(rays, t, mask, |lx, ly, dx, dy| {
+        each_lane::<W>(rays, t, (mask, Update::Fresh), |lx, ly, dx, dy| {
             // The turn into the box's frame below, by (1, −0), gives a start's x and y back up
             // to the sign of a zero, which changes nothing (such a zero is only subtracted from
             // a half extent); the direction is turned as below, the same numbers.
@@ -161,7 +164,7 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     } else if t.ay == 1.0 {
         // A box turned a quarter (the maze's walls drawn along +y, axis (−4.4·10⁻⁸, 1)):
         // the turn below without its products by 1, which give their factor back exactly.
-        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+        each_lane::<W>(rays, t, (mask, Update::Fresh), |vx, vy, dx, dy| {
             let (lx, ly) = (vx * t.ax + vy, vy * t.ax - vx);
             let (ldx, ldy) = (dx * t.ax + dy, dy * t.ax - dx);
             slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
@@ -169,7 +172,7 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     } else if t.ay == -1.0 {
         // Turned a quarter the other way (drawn along −y): a product by −1 is the negation,
         // and adding a negation is subtracting, exactly.
-        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+        each_lane::<W>(rays, t, (mask, Update::Fresh), |vx, vy, dx, dy| {
             let (lx, ly) = (vx * t.ax - vy, vy * t.ax + vx);
             let (ldx, ldy) = (dx * t.ax - dy, dy * t.ax + dx);
             slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
@@ -182,7 +185,7 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
 /// [`fold`] of a box at any angle: each ray turned into the box's frame, then the slabs.
 #[inline(always)]
 fn turned<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
-    each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+    each_lane::<W>(rays, t, (mask, Update::Fresh), |vx, vy, dx, dy| {
         let (lx, ly) = (vx * t.ax + vy * t.ay, vy * t.ax - vx * t.ay);
         let (ldx, ldy) = (dx * t.ax + dy * t.ay, dy * t.ax - dx * t.ay);
         slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
@@ -205,12 +208,28 @@ fn slabs((lx, ly): (f32, f32), (ix, iy): (f32, f32), (ax, ay): (f32, f32), t: &T
     (if t_out >= start { start } else { f32::INFINITY }, if outside { face } else { 1.0 })
 }
 
+/// How [`each_lane`] updates a chunk's nearest hits: the same values either way.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Update {
+    /// Into new arrays from the old values read through `simd::opaque_read`: no masked store.
+    Fresh,
+    /// A copy of the old values updated in place, the form the compiler's loop vectoriser
+    /// takes where it leaves the other's square roots scalar (a disc, 8 lanes at a time: its
+    /// cost model at AVX2), at the price of a masked store into the copy at AVX2.
+    InPlace,
+}
+
 /// Run `hit` on every lane of the chunks that hold a ray of a sensor in `mask`: from a ray's
 /// start less the centre of `t` and its direction (x, y, x, y) it gives the distance of the
 /// obstacle's hit (infinite for none) and its incidence cosine, which replace the ray's
 /// nearest if nearer.
 #[inline(always)]
-fn each_lane<const W: usize>(rays: &mut Rays, t: &Target, mask: u64, hit: impl Fn(f32, f32, f32, f32) -> (f32, f32)) {
+fn each_lane<const W: usize>(
+    rays: &mut Rays,
+    t: &Target,
+    (mask, update): (u64, Update),
+    hit: impl Fn(f32, f32, f32, f32) -> (f32, f32),
+) {
     let (ox, _) = rays.ox.as_chunks::<W>();
     let (oy, _) = rays.oy.as_chunks::<W>();
     let (dx, _) = rays.dx.as_chunks::<W>();
@@ -232,14 +251,27 @@ fn each_lane<const W: usize>(rays: &mut Rays, t: &Target, mask: u64, hit: impl F
         // masked store cannot forward to waits for the store to reach the cache. The same
         // values, the same selects; only where the old values are loaded from is hidden.
         let (old_d, old_c) = (super::simd::opaque_read(dist), super::simd::opaque_read(cos));
-        let (mut d, mut incidence) = ([0.0f32; W], [0.0f32; W]);
-        for i in 0..W {
-            (d[i], incidence[i]) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
+        if update == Update::InPlace {
+            let (mut nd, mut nc) = (*dist, *cos);
+            for i in 0..W {
+                let (d, incidence) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
+                let nearer = d < nd[i];
+                nd[i] = if nearer { d } else { nd[i] };
+                nc[i] = if nearer { incidence } else { nc[i] };
+            }
+            (*dist, *cos) = (nd, nc);
+            continue;
         }
-        // Whether nearer, tested in each select (an array of the tests took the compiler
-        // through bytes and back).
-        *dist = std::array::from_fn(|i| if d[i] < old_d[i] { d[i] } else { old_d[i] });
-        *cos = std::array::from_fn(|i| if d[i] < old_d[i] { incidence[i] } else { old_c[i] });
+        // Into arrays of their own, only written (a copy updated in place is what the compiler
+        // turned into the masked store).
+        let (mut nd, mut nc) = ([0.0f32; W], [0.0f32; W]);
+        for i in 0..W {
+            let (d, incidence) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
+            let nearer = d < old_d[i];
+            nd[i] = if nearer { d } else { old_d[i] };
+            nc[i] = if nearer { incidence } else { old_c[i] };
+        }
+        (*dist, *cos) = (nd, nc);
     }
 }
 
