@@ -138,7 +138,10 @@ fn order(a: f32, b: f32) -> (f32, f32) {
 pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     if t.round {
         let (r2, inv_r) = (t.hx * t.hx, 1.0 / t.hx);
-        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+        // Fewer than 16 lanes at a time, the compiler vectorises a disc only as a loop that
+        // updates a copy in place (see `each_lane`).
+        let update = if W < 16 { Update::InPlace } else { Update::Fresh };
+        each_lane::<W>(rays, t, (mask, update), |vx, vy, dx, dy| {
             let along = vx * dx + vy * dy;
             let c = (vx * vx + vy * vy) - r2;
             let disc = along * along - c;
@@ -150,7 +153,7 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
             (if inside { 0.0 } else { ahead }, if inside { 1.0 } else { root * inv_r })
         });
     } else if t.aligned {
-        each_lane::<W>(rays, t, mask, |lx, ly, dx, dy| {
+        each_lane::<W>(rays, t, (mask, Update::Fresh), |lx, ly, dx, dy| {
             // The turn into the box's frame below, by (1, −0), gives a start's x and y back up
             // to the sign of a zero, which changes nothing (such a zero is only subtracted from
             // a half extent); the direction is turned as below, the same numbers.
@@ -161,7 +164,7 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     } else if t.ay == 1.0 {
         // A box turned a quarter (the maze's walls drawn along +y, axis (−4.4·10⁻⁸, 1)):
         // the turn below without its products by 1, which give their factor back exactly.
-        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+        each_lane::<W>(rays, t, (mask, Update::Fresh), |vx, vy, dx, dy| {
             let (lx, ly) = (vx * t.ax + vy, vy * t.ax - vx);
             let (ldx, ldy) = (dx * t.ax + dy, dy * t.ax - dx);
             slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
@@ -169,7 +172,7 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
     } else if t.ay == -1.0 {
         // Turned a quarter the other way (drawn along −y): a product by −1 is the negation,
         // and adding a negation is subtracting, exactly.
-        each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+        each_lane::<W>(rays, t, (mask, Update::Fresh), |vx, vy, dx, dy| {
             let (lx, ly) = (vx * t.ax - vy, vy * t.ax + vx);
             let (ldx, ldy) = (dx * t.ax - dy, dy * t.ax + dx);
             slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
@@ -182,7 +185,7 @@ pub(super) fn fold<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
 /// [`fold`] of a box at any angle: each ray turned into the box's frame, then the slabs.
 #[inline(always)]
 fn turned<const W: usize>(rays: &mut Rays, t: &Target, mask: u64) {
-    each_lane::<W>(rays, t, mask, |vx, vy, dx, dy| {
+    each_lane::<W>(rays, t, (mask, Update::Fresh), |vx, vy, dx, dy| {
         let (lx, ly) = (vx * t.ax + vy * t.ay, vy * t.ax - vx * t.ay);
         let (ldx, ldy) = (dx * t.ax + dy * t.ay, dy * t.ax - dx * t.ay);
         slabs((lx, ly), (1.0 / ldx, 1.0 / ldy), (ldx.abs(), ldy.abs()), t)
@@ -205,12 +208,28 @@ fn slabs((lx, ly): (f32, f32), (ix, iy): (f32, f32), (ax, ay): (f32, f32), t: &T
     (if t_out >= start { start } else { f32::INFINITY }, if outside { face } else { 1.0 })
 }
 
+/// How [`each_lane`] updates a chunk's nearest hits: the same values either way.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Update {
+    /// Into new arrays from the old values read through `simd::opaque_read`: no masked store.
+    Fresh,
+    /// A copy of the old values updated in place, the form the compiler's loop vectoriser
+    /// takes where it leaves the other's square roots scalar (a disc, 8 lanes at a time: its
+    /// cost model at AVX2), at the price of a masked store into the copy at AVX2.
+    InPlace,
+}
+
 /// Run `hit` on every lane of the chunks that hold a ray of a sensor in `mask`: from a ray's
 /// start less the centre of `t` and its direction (x, y, x, y) it gives the distance of the
 /// obstacle's hit (infinite for none) and its incidence cosine, which replace the ray's
 /// nearest if nearer.
 #[inline(always)]
-fn each_lane<const W: usize>(rays: &mut Rays, t: &Target, mask: u64, hit: impl Fn(f32, f32, f32, f32) -> (f32, f32)) {
+fn each_lane<const W: usize>(
+    rays: &mut Rays,
+    t: &Target,
+    (mask, update): (u64, Update),
+    hit: impl Fn(f32, f32, f32, f32) -> (f32, f32),
+) {
     let (ox, _) = rays.ox.as_chunks::<W>();
     let (oy, _) = rays.oy.as_chunks::<W>();
     let (dx, _) = rays.dx.as_chunks::<W>();
@@ -225,31 +244,52 @@ fn each_lane<const W: usize>(rays: &mut Rays, t: &Target, mask: u64, hit: impl F
             continue;
         }
         // Updated in registers and stored whole: a store under a condition would not vectorise
-        // without masked stores (SSE2 has none).
-        let (mut nd, mut nc) = (*dist, *cos);
+        // without masked stores (SSE2 has none). The nearest so far are read through a pointer
+        // the compiler cannot see through (`simd::opaque_read`), so that it cannot merge the
+        // select with the store into a masked store (AVX's `vmaskmovps`, AVX-512's masked
+        // `vmovups`), which it did, into a copy on the stack read back at once: a load that a
+        // masked store cannot forward to waits for the store to reach the cache. The same
+        // values, the same selects; only where the old values are loaded from is hidden.
+        let (old_d, old_c) = (super::simd::opaque_read(dist), super::simd::opaque_read(cos));
+        if update == Update::InPlace {
+            let (mut nd, mut nc) = (*dist, *cos);
+            for i in 0..W {
+                let (d, incidence) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
+                let nearer = d < nd[i];
+                nd[i] = if nearer { d } else { nd[i] };
+                nc[i] = if nearer { incidence } else { nc[i] };
+            }
+            (*dist, *cos) = (nd, nc);
+            continue;
+        }
+        // Into arrays of their own, only written (a copy updated in place is what the compiler
+        // turned into the masked store).
+        let (mut nd, mut nc) = ([0.0f32; W], [0.0f32; W]);
         for i in 0..W {
             let (d, incidence) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
-            let nearer = d < nd[i];
-            nd[i] = if nearer { d } else { nd[i] };
-            nc[i] = if nearer { incidence } else { nc[i] };
+            let nearer = d < old_d[i];
+            nd[i] = if nearer { d } else { old_d[i] };
+            nc[i] = if nearer { incidence } else { old_c[i] };
         }
         (*dist, *cos) = (nd, nc);
     }
 }
 
-/// Each ray's light, `strength · cos · max(1 / (max(d, 1) + d₀)² − taper, 0)`, into `out`
-/// (see the module documentation of `geometric`: `offset_mm` is `d₀`).
+/// The light of each sensor: the sum, in ray order from 0, of its rays' light,
+/// `strength · cos · max(1 / (max(d, 1) + d₀)² − taper, 0)` (see the module documentation of
+/// `geometric`: `offset_mm` is `d₀`), each ray's worked out `W` lanes at a time. The AVX-512
+/// level has its own (`simd`), the same operations in the same order.
 #[inline(always)]
-pub(super) fn light<const W: usize>(
+pub(super) fn sensor_light<const W: usize>(
     rays: &Rays,
     strength: &[f32; PADDED],
     (offset_mm, taper): (f32, f32),
-    out: &mut [f32; PADDED],
-) {
+) -> [f32; IR_COUNT] {
+    let mut light = [0.0f32; PADDED];
     let (dist, _) = rays.dist.as_chunks::<W>();
     let (cos, _) = rays.cos.as_chunks::<W>();
     let (strength, _) = strength.as_chunks::<W>();
-    let (out, _) = out.as_chunks_mut::<W>();
+    let (out, _) = light.as_chunks_mut::<W>();
     for (((dist, cos), strength), out) in dist.iter().zip(cos).zip(strength).zip(out) {
         for i in 0..W {
             let d = (if dist[i] > 1.0 { dist[i] } else { 1.0 }) + offset_mm;
@@ -257,7 +297,12 @@ pub(super) fn light<const W: usize>(
             out[i] = strength[i] * cos[i] * if falloff > 0.0 { falloff } else { 0.0 };
         }
     }
+    let (rays, _) = light.as_chunks::<RAYS>();
+    std::array::from_fn(|s| rays[s].iter().fold(0.0, |sum, l| sum + l))
 }
+
+/// The signature of [`sensor_light`]: each level's read is given its own.
+pub(super) type SensorLight = fn(&Rays, &[f32; PADDED], (f32, f32)) -> [f32; IR_COUNT];
 
 #[cfg(test)]
 mod tests {
