@@ -18,7 +18,7 @@
 //! [`SimdLevel`] other than `Scalar` and `Sse2`, and the only ways to make one are
 //! `SimdLevel::on_this_cpu`, which returns a level only after `is_x86_feature_detected!` has
 //! confirmed its features. The exceptions: `non_negative_bits` uses SSE only, which every
-//! x86-64 CPU has, and `opaque_read` an empty `asm!` statement, no instruction at all.
+//! x86-64 CPU has, and `opaque::read` an empty `asm!` statement, no instruction at all.
 
 use std::sync::OnceLock;
 
@@ -27,6 +27,11 @@ use super::{GeometricIr, Read};
 use crate::robot::{IR_COUNT, ProximityRaw};
 use crate::sim::SimRng;
 use crate::sim::scene::pixels::Pixels;
+
+/// The empty `asm!` statement that hides a pointer from the compiler (`opaque::read`), in a
+/// file of its own so that `soa`, whose loops `simd` compiles per level, uses it without
+/// `soa` and `simd` each depending on the other.
+pub(super) mod opaque;
 
 /// An instruction set the IR read can run on (see the module documentation). Every level
 /// gives the same readings, bit for bit; only the speed differs.
@@ -207,27 +212,6 @@ pub(super) fn non_negative_bits(room: &[f32; IR_COUNT]) -> u64 {
     }
     #[cfg(not(target_arch = "x86_64"))]
     room.iter().enumerate().fold(0, |bits, (s, &r)| bits | (u64::from(r >= 0.0) << s))
-}
-
-/// A copy of `v`, read through a pointer that has passed through an empty `asm!` statement,
-/// so that the compiler no longer knows where it points (see `soa::each_lane`): the same
-/// load, without `black_box`'s trip through the stack. Any architecture with general
-/// registers has the statement; it emits no instruction.
-#[inline(always)]
-#[allow(
-    clippy::pointers_in_nomem_asm_block,
-    reason = "the statement only passes the pointer through, it reads nothing"
-)]
-pub(super) fn opaque_read<const W: usize>(v: &[f32; W]) -> [f32; W] {
-    let mut p: *const [f32; W] = v;
-    // SAFETY: the template is a comment, so `p` leaves the statement as it entered it, a
-    // pointer from the reference `v`: aligned, and valid for reads while `v` is borrowed,
-    // which it is until the copy is made. The statement touches no memory, no stack and no
-    // flags, as its options say.
-    unsafe {
-        std::arch::asm!("/* {0} */", inout(reg) p, options(pure, nomem, nostack, preserves_flags));
-        *p
-    }
 }
 
 impl Default for SimdLevel {

@@ -211,7 +211,7 @@ fn slabs((lx, ly): (f32, f32), (ix, iy): (f32, f32), (ax, ay): (f32, f32), t: &T
 /// How [`each_lane`] updates a chunk's nearest hits: the same values either way.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Update {
-    /// Into new arrays from the old values read through `simd::opaque_read`: no masked store.
+    /// Into new arrays from the old values read through `simd::opaque::read`: no masked store.
     Fresh,
     /// A copy of the old values updated in place, the form the compiler's loop vectoriser
     /// takes where it leaves the other's square roots scalar (a disc, 8 lanes at a time: its
@@ -245,12 +245,12 @@ fn each_lane<const W: usize>(
         }
         // Updated in registers and stored whole: a store under a condition would not vectorise
         // without masked stores (SSE2 has none). The nearest so far are read through a pointer
-        // the compiler cannot see through (`simd::opaque_read`), so that it cannot merge the
+        // the compiler cannot see through (`simd::opaque::read`), so that it cannot merge the
         // select with the store into a masked store (AVX's `vmaskmovps`, AVX-512's masked
         // `vmovups`), which it did, into a copy on the stack read back at once: a load that a
         // masked store cannot forward to waits for the store to reach the cache. The same
         // values, the same selects; only where the old values are loaded from is hidden.
-        let (old_d, old_c) = (super::simd::opaque_read(dist), super::simd::opaque_read(cos));
+        let (old_d, old_c) = (super::simd::opaque::read(dist), super::simd::opaque::read(cos));
         if update == Update::InPlace {
             let (mut nd, mut nc) = (*dist, *cos);
             for i in 0..W {
