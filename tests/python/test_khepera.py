@@ -148,6 +148,9 @@ def test_a_python_network_drives_yaks_rs_drive(
 # the program's own comes first: it is called after the stop and exits 3.
 SIGNALLED = """
 import signal, sys, time, yaks
+# SIGHUP at its default, as in a program started from a shell, whatever runs this test: under
+# nohup it is inherited ignored, and yaks leaves an ignored signal ignored.
+signal.signal(signal.SIGHUP, signal.SIG_DFL)
 if sys.argv[2] == "chain":
     def mine(signum: int, frame: object) -> None:
         print("mine", signum, flush=True)
