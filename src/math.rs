@@ -66,10 +66,10 @@ pub fn exp(x: f64) -> f64 {
 /// rounding at the end).
 #[inline]
 pub fn exp_f32(x: f32) -> f32 {
-    // e^x overflows single precision above 88.73 and underflows below -103.98.
     if x.is_nan() {
         return x;
     }
+    // e^x overflows single precision above 88.73 and underflows below -103.98.
     if x.abs() > 128.0 {
         return if x > 0.0 { f32::INFINITY } else { 0.0 };
     }
@@ -212,8 +212,8 @@ mod tests {
         }
     }
 
-    /// Against the double-precision exponential rounded to single, over a spread of every
-    /// single-precision number from -110 to 95 (a million of them) and the edges.
+    /// Against the double-precision exponential rounded to single, over every 1117th
+    /// single-precision number from -110 to 95 (two million of them) and the edges.
     #[test]
     fn the_single_precision_exponential_is_within_one_unit() {
         let ulps = |a: f32, b: f32| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();

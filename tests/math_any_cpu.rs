@@ -28,7 +28,8 @@ fn digests() -> (u64, u64) {
             u64::from(cf.to_bits()),
             u64::from(math::exp_f32(-8.0 * t as f32).to_bits()),
         ]);
-        platform.add(&[platform_sin_cos(a).0.to_bits(), platform_sin_cos(a).1.to_bits()]);
+        let (ps, pc) = platform_sin_cos(a);
+        platform.add(&[ps.to_bits(), pc.to_bits()]);
     }
     (ours.0, platform.0)
 }

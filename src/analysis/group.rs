@@ -49,7 +49,7 @@ impl GroupState {
             poses.iter().map(|p| math::hypot(p.x_mm - centre_mm.0, p.y_mm - centre_mm.1)).fold(0.0, f64::max);
         let (hx, hy) =
             poses.iter().fold((0.0, 0.0), |(x, y), p| (x + math::cos(p.heading_rad), y + math::sin(p.heading_rad)));
-        let alignment = (math::hypot(hx / n, hy / n)).min(1.0);
+        let alignment = math::hypot(hx / n, hy / n).min(1.0);
         Some(Self { centre_mm, radius_mm, alignment })
     }
 }

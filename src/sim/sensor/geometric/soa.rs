@@ -244,13 +244,7 @@ fn each_lane<const W: usize>(
             continue;
         }
         // Updated in registers and stored whole: a store under a condition would not vectorise
-        // without masked stores (SSE2 has none). The nearest so far are read through a pointer
-        // the compiler cannot see through (`simd::opaque::read`), so that it cannot merge the
-        // select with the store into a masked store (AVX's `vmaskmovps`, AVX-512's masked
-        // `vmovups`), which it did, into a copy on the stack read back at once: a load that a
-        // masked store cannot forward to waits for the store to reach the cache. The same
-        // values, the same selects; only where the old values are loaded from is hidden.
-        let (old_d, old_c) = (super::simd::opaque::read(dist), super::simd::opaque::read(cos));
+        // without masked stores (SSE2 has none).
         if update == Update::InPlace {
             let (mut nd, mut nc) = (*dist, *cos);
             for i in 0..W {
@@ -262,8 +256,15 @@ fn each_lane<const W: usize>(
             (*dist, *cos) = (nd, nc);
             continue;
         }
-        // Into arrays of their own, only written (a copy updated in place is what the compiler
-        // turned into the masked store).
+        // The nearest so far are read through a pointer the compiler cannot see through
+        // (`simd::opaque::read`), so that it cannot merge the select with the store into a
+        // masked store (AVX's `vmaskmovps`, AVX-512's masked `vmovups`), which it did, into a
+        // copy on the stack read back at once: a load that a masked store cannot forward to
+        // waits for the store to reach the cache. The new values go into arrays of their own,
+        // only written (a copy updated in place is what the compiler turned into the masked
+        // store). The same values, the same selects; only where the old values are loaded from
+        // is hidden.
+        let (old_d, old_c) = (super::simd::opaque::read(dist), super::simd::opaque::read(cos));
         let (mut nd, mut nc) = ([0.0f32; W], [0.0f32; W]);
         for i in 0..W {
             let (d, incidence) = hit(ox[i] - t.cx, oy[i] - t.cy, dx[i], dy[i]);
