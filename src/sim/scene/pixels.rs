@@ -32,10 +32,13 @@ pub const PIXEL_MM: f32 = 2.0;
 /// Most pixels a bitmap may have (one byte each): a 4 m square arena.
 pub const MAX_PIXELS: usize = 1 << 22;
 
-/// A walk jumps over free pixels when it may jump more than this many at once (resuming after
-/// a jump costs more than a few steps; the walks in lanes, where a jump costs what a step
-/// does, jump from the same pixels, so as to meet the same ones).
-pub(crate) const JUMP_PIXELS: u8 = 2;
+/// A walk jumps over free pixels when it may jump more than this many at once: from every
+/// free pixel whose neighbours are all free. The walks in lanes, where a jump costs what a
+/// step does, gain from each one (in KSim's `chaos`, 33 turns a read instead of 41 when they
+/// jumped only from pixels 3 or more from a set one). The walk of one ray at a time (the
+/// levels without AVX2) pays a little for its shortest jumps, and jumps from the same pixels,
+/// so as to meet the same ones.
+pub(crate) const JUMP_PIXELS: u8 = 1;
 
 /// Rays whose walks' starts are worked out at once, before they are walked: a whole read's
 /// (40 rays, 48 lanes stored), a multiple of every chunk width.
