@@ -50,16 +50,24 @@ const BLOCK: usize = 48;
 /// cross), the boundaries per mm along the ray per axis (their inverse, for counting
 /// crossings), and the index step across them.
 #[derive(Debug, Clone, Copy)]
-struct Starts {
-    at: [i32; BLOCK],
-    next: [[f32; BLOCK]; 2],
-    delta: [[f32; BLOCK]; 2],
-    per_mm: [[f32; BLOCK]; 2],
-    step: [[i32; BLOCK]; 2],
+pub(crate) struct Starts {
+    pub(crate) at: [i32; BLOCK],
+    pub(crate) next: [[f32; BLOCK]; 2],
+    pub(crate) delta: [[f32; BLOCK]; 2],
+    pub(crate) per_mm: [[f32; BLOCK]; 2],
+    pub(crate) step: [[i32; BLOCK]; 2],
 }
+
+/// Walks the first `live` rays of a block from their [`Starts`] through a bitmap's
+/// clearances (`clear`, see [`Pixels::clear`]) up to `range_mm`, in lanes: each ray that meets
+/// a set pixel gets its distance and incidence cosine in `dist` and `cos` by its index in the
+/// block, as [`Pixels::cast_lanes`] says (`dx`, `dy` are the rays' directions). Whether any
+/// did. A vector kernel of the read's `simd`; its reference, the tests' `walk_in_lanes`.
+pub(crate) type Walker = fn(&[u8], &Starts, usize, (&[f32], &[f32]), f32, (&mut [f32], &mut [f32])) -> bool;
 
 /// A ray index of a lane that walks only to keep its place: its walks are ray 0's again and
 /// their ends are thrown away.
+#[cfg(test)]
 const IDLE: usize = usize::MAX;
 
 /// `W` walks at once, one a lane, each as a [`Starts`] gives it plus where the ray entered
@@ -67,6 +75,7 @@ const IDLE: usize = usize::MAX;
 /// (`across_x`, all ones, else 0), and both for the pixel it read at the last turn (`read_*`:
 /// those of a hit). A turn (`Walks::turn`, or a vector kernel doing the same
 /// operations per lane) moves every lane on at once.
+#[cfg(test)]
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(32))]
 pub(crate) struct Walks<const W: usize> {
@@ -89,8 +98,10 @@ pub(crate) struct Walks<const W: usize> {
 }
 
 /// A turn of `W` walks through a bitmap's clearances (see `Walks::turn`).
+#[cfg(test)]
 pub(crate) type Turn<const W: usize> = fn(&mut Walks<W>, &[u8], f32) -> (u32, u32);
 
+#[cfg(test)]
 impl<const W: usize> Walks<W> {
     /// Lanes that walk no ray yet, all at pixel 0 (each is given a ray before its first turn).
     #[inline(always)]
@@ -130,7 +141,6 @@ impl<const W: usize> Walks<W> {
     /// and those whose walk ended: at a set pixel or at `range_mm` (those lanes' state is
     /// then spent). The reference of the vector kernels (in the read's `simd`), which the
     /// tests compare with it.
-    #[cfg(test)]
     pub(crate) fn turn(&mut self, clear: &[u8], range_mm: f32) -> (u32, u32) {
         let pixel: [u8; W] = std::array::from_fn(|l| clear[self.at[l] as usize]);
         let (mut hits, mut ends) = ([false; W], [false; W]);
@@ -251,19 +261,19 @@ impl Pixels {
     /// is known.
     ///
     /// The rays go `W` at a time: where each ray starts its walk is worked out for a chunk at
-    /// once (so that it vectorises). Then, without a `turn`, each ray walks on its own (`W` =
-    /// 1 does all one ray at a time); with one, the rays walk in `L` lanes at once, a `turn`
-    /// of every lane at a time (a vector kernel that does the operations of `Walks::turn` on
-    /// every lane), each lane taking the next ray as soon as its own walk ends, so that no
-    /// lane waits on the longest ray and a walk's choices (step or jump, across which
-    /// boundary) are selects, not branches that mispredict. Every ray meets the same pixels
-    /// with the same operations whatever `W` and `L`: the hits are the same bits. The slices
-    /// must have the same length, a multiple of `W` (1, 2, 4, 8 or 16), and `live` at most
-    /// that length.
+    /// once (so that it vectorises). Then, without a `walker`, each ray walks on its own (`W`
+    /// = 1 does all one ray at a time); with one, the rays walk in lanes at once (a vector
+    /// kernel that does the operations of the tests' `Walks::turn` on every lane at a time),
+    /// each lane taking the next ray as soon as its own walk ends, so that no lane waits on
+    /// the longest ray and a walk's choices (step or jump, across which boundary) are
+    /// selects, not branches that mispredict. Every ray meets the same pixels with the same
+    /// operations whatever `W` and the lanes: the hits are the same bits. The slices must
+    /// have the same length, a multiple of `W` (1, 2, 4, 8 or 16), and `live` at most that
+    /// length.
     #[inline(always)]
-    pub(crate) fn cast_lanes<const W: usize, const L: usize>(
+    pub(crate) fn cast_lanes<const W: usize>(
         &self,
-        turn: Option<Turn<L>>,
+        walker: Option<Walker>,
         (ox, oy): (&[f32], &[f32]),
         (dx, dy): (&[f32], &[f32]),
         range_mm: f32,
@@ -296,7 +306,7 @@ impl Pixels {
             }
             let (dx, dy) = (&dx[base..], &dy[base..]);
             let (dist, cos) = (&mut dist[base..], &mut cos[base..]);
-            let Some(turn) = turn else {
+            let Some(walker) = walker else {
                 for r in 0..block_live {
                     if let Some((distance_mm, incidence)) = self.walk(&starts, r, Vector::new(dx[r], dy[r]), range_mm) {
                         (dist[r], cos[r]) = (distance_mm, incidence);
@@ -305,7 +315,7 @@ impl Pixels {
                 }
                 continue;
             };
-            seen |= self.walk_block::<L>(turn, &starts, block_live, (dx, dy), range_mm, (dist, cos));
+            seen |= walker(&self.clear, &starts, block_live, (dx, dy), range_mm, (dist, cos));
         }
         Some(seen)
     }
@@ -457,65 +467,6 @@ impl Pixels {
         }
     }
 
-    /// Walk the first `live` rays of a block from `starts`, `W` at a time (a `turn` each
-    /// time), each lane taking the next ray as soon as its own walk ends (so that no lane
-    /// waits on a chunk's longest ray): each ray that meets a set pixel before `range_mm` gets its distance and incidence
-    /// cosine (see [`Pixels::cast_lanes`]) in `dist` and `cos` (by its index in the block;
-    /// `dx`, `dy` are its direction). Whether any did.
-    #[inline(always)]
-    fn walk_block<const W: usize>(
-        &self,
-        turn: Turn<W>,
-        starts: &Starts,
-        live: usize,
-        (dx, dy): (&[f32], &[f32]),
-        range_mm: f32,
-        (dist, cos): (&mut [f32], &mut [f32]),
-    ) -> bool {
-        let mut walks = Walks::idle();
-        // The next ray to start, and the lanes walking one.
-        let (mut next, mut walking) = (0, 0);
-        let mut take = |walks: &mut Walks<W>, l: usize| {
-            if next < live {
-                walks.start(l, starts, next, next);
-                next += 1;
-                1
-            } else {
-                walks.start(l, starts, 0, IDLE);
-                0
-            }
-        };
-        for l in 0..W {
-            walking += take(&mut walks, l);
-        }
-        let mut seen = false;
-        while walking > 0 {
-            let (hits, mut ends) = turn(&mut walks, &self.clear, range_mm);
-            while ends != 0 {
-                let l = ends.trailing_zeros() as usize;
-                ends &= ends - 1;
-                let r = walks.ray[l];
-                if r != IDLE {
-                    walking -= 1;
-                    if hits >> l & 1 != 0 {
-                        let entered = walks.read_entered[l];
-                        dist[r] = entered;
-                        cos[r] = if entered <= 0.0 {
-                            1.0
-                        } else if walks.read_across_x[l] != 0 {
-                            dx[r].abs()
-                        } else {
-                            dy[r].abs()
-                        };
-                        seen = true;
-                    }
-                }
-                walking += take(&mut walks, l);
-            }
-        }
-        seen
-    }
-
     /// Bounds on the distance from `p` to the nearest obstacle, mm (`None` outside the
     /// bitmap): the nearest set pixel is `k` pixels from `p`'s in Chebyshev distance, so at
     /// least `k − 1` pixels' width away along an axis and at most `k` along each.
@@ -535,6 +486,63 @@ impl Pixels {
         let q = (p - self.origin) / PIXEL_MM;
         q.x >= 1.0 && q.y >= 1.0 && q.x < (self.cols - 1) as f32 && q.y < (self.rows - 1) as f32
     }
+}
+
+/// A [`Walker`] in `W` lanes with `turn`: the reference of the vector kernels' walkers. Each
+/// lane takes the next ray as soon as its own walk ends; one that finds none left walks ray
+/// 0 again to keep its place, and its ends are thrown away.
+#[cfg(test)]
+pub(crate) fn walk_in_lanes<const W: usize>(
+    turn: Turn<W>,
+    clear: &[u8],
+    starts: &Starts,
+    live: usize,
+    (dx, dy): (&[f32], &[f32]),
+    range_mm: f32,
+    (dist, cos): (&mut [f32], &mut [f32]),
+) -> bool {
+    let mut walks = Walks::idle();
+    // The next ray to start, and the lanes walking one.
+    let (mut next, mut walking) = (0, 0);
+    let mut take = |walks: &mut Walks<W>, l: usize| {
+        if next < live {
+            walks.start(l, starts, next, next);
+            next += 1;
+            1
+        } else {
+            walks.start(l, starts, 0, IDLE);
+            0
+        }
+    };
+    for l in 0..W {
+        walking += take(&mut walks, l);
+    }
+    let mut seen = false;
+    while walking > 0 {
+        let (hits, mut ends) = turn(&mut walks, clear, range_mm);
+        while ends != 0 {
+            let l = ends.trailing_zeros() as usize;
+            ends &= ends - 1;
+            let r = walks.ray[l];
+            if r != IDLE {
+                walking -= 1;
+                if hits >> l & 1 != 0 {
+                    let entered = walks.read_entered[l];
+                    dist[r] = entered;
+                    cos[r] = if entered <= 0.0 {
+                        1.0
+                    } else if walks.read_across_x[l] != 0 {
+                        dx[r].abs()
+                    } else {
+                        dy[r].abs()
+                    };
+                    seen = true;
+                }
+            }
+            walking += take(&mut walks, l);
+        }
+    }
+    seen
 }
 
 #[cfg(test)]
@@ -576,19 +584,19 @@ mod tests {
 
     /// `rays` cast `W` at a time: each ray's hit (distance, cosine), `None` for no hit.
     fn cast<const W: usize>(pixels: &Pixels, rays: &Lanes, range: f32) -> Option<Vec<Option<(f32, f32)>>> {
-        cast_in::<W, 1>(pixels, None, rays, range)
+        cast_in::<W>(pixels, None, rays, range)
     }
 
-    /// The same, the walks in `L` lanes with `turn` when there is one.
-    fn cast_in<const W: usize, const L: usize>(
+    /// The same, the walks in lanes with `walker` when there is one.
+    fn cast_in<const W: usize>(
         pixels: &Pixels,
-        turn: Option<Turn<L>>,
+        walker: Option<Walker>,
         [ox, oy, dx, dy]: &Lanes,
         range: f32,
     ) -> Option<Vec<Option<(f32, f32)>>> {
         let (mut dist, mut cos) = (vec![range; ox.len()], vec![0.0; ox.len()]);
         let (o, d, hits, live) = ((&ox[..], &oy[..]), (&dx[..], &dy[..]), (&mut dist[..], &mut cos[..]), ox.len());
-        pixels.cast_lanes::<W, L>(turn, o, d, range, hits, live)?;
+        pixels.cast_lanes::<W>(walker, o, d, range, hits, live)?;
         Some(dist.iter().zip(&cos).map(|(&d, &c)| (d < range).then_some((d, c))).collect())
     }
 
@@ -618,9 +626,12 @@ mod tests {
         assert_eq!(cast::<8>(&pixels, &rays, range).as_ref(), Some(&got), "8 lanes");
         assert_eq!(cast::<16>(&pixels, &rays, range).as_ref(), Some(&got), "16 lanes");
         // Walked in lanes, each lane taking the next ray when its own ends: the same bits.
-        let (turn_8, turn_3): (Turn<8>, Turn<3>) = (Walks::turn, Walks::turn);
-        assert_eq!(cast_in::<8, 8>(&pixels, Some(turn_8), &rays, range).as_ref(), Some(&got), "in 8 lanes");
-        assert_eq!(cast_in::<16, 3>(&pixels, Some(turn_3), &rays, range).as_ref(), Some(&got), "in 3 lanes");
+        let in_8: Walker =
+            |clear, s, live, d, range, hits| walk_in_lanes::<8>(Walks::turn, clear, s, live, d, range, hits);
+        let in_3: Walker =
+            |clear, s, live, d, range, hits| walk_in_lanes::<3>(Walks::turn, clear, s, live, d, range, hits);
+        assert_eq!(cast_in::<8>(&pixels, Some(in_8), &rays, range).as_ref(), Some(&got), "in 8 lanes");
+        assert_eq!(cast_in::<16>(&pixels, Some(in_3), &rays, range).as_ref(), Some(&got), "in 3 lanes");
         let (mut hits, mut inside) = (0, 0);
         for (l, got) in got.into_iter().enumerate() {
             let (o, d) = (Vector::new(rays[0][l], rays[1][l]), Vector::new(rays[2][l], rays[3][l]));
@@ -664,10 +675,7 @@ mod tests {
         let (o, d) = (Vector::new(10.0, 10.0), -Vector::X);
         let (ox, oy, dx, dy) = ([o.x, -400.0], [o.y, 10.0], [d.x, 1.0], [d.y, 0.0]);
         let (mut dist, mut cos) = ([120.0; 2], [0.0; 2]);
-        assert_eq!(
-            pixels.cast_lanes::<2, 2>(None, (&ox, &oy), (&dx, &dy), 120.0, (&mut dist, &mut cos), 1),
-            Some(true)
-        );
+        assert_eq!(pixels.cast_lanes::<2>(None, (&ox, &oy), (&dx, &dy), 120.0, (&mut dist, &mut cos), 1), Some(true));
         let alone = cast::<1>(&pixels, &ray(o, d), 120.0).expect("inside the bitmap");
         assert_eq!((Some((dist[0], cos[0])), dist[1], cos[1]), (alone[0], 120.0, 0.0));
         w.cylinders.push(Cylinder { center: Point::new(100.0, 100.0), radius_mm: 10.0 });

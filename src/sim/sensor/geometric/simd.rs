@@ -3,9 +3,9 @@
 //!
 //! The kernels are the loops of `soa`, compiled once per level: the scalar level a lane at a
 //! time, SSE2 (every x86-64 has it) and AVX2 eight lanes at a time, AVX-512 sixteen; and two
-//! written with intrinsics: the turn of the pixel walks in lanes (`turn_avx2`, at the AVX2
-//! and AVX-512 levels), which the compiler left scalar, and each sensor's light at the
-//! AVX-512 level (`light_avx512`), whose lanes the compiler regrouped through memory. Off
+//! written with intrinsics: the pixel walks in lanes (`walk_avx2`, at the AVX2 and AVX-512
+//! levels), whose turn the compiler left scalar, and each sensor's light at the AVX-512 level
+//! (`light_avx512`), whose lanes the compiler regrouped through memory. Off
 //! x86-64 the scalar level is the only one and goes eight lanes at a time: the compiler
 //! vectorises that with the vectors every such CPU has (aarch64's NEON). Every
 //! level performs the same IEEE operations in the same order on each lane (no fused
@@ -225,9 +225,13 @@ impl Default for SimdLevel {
 /// those instruction sets (and only those: no `fma`).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
+    use std::arch::x86_64::*;
+
     use super::soa::{self, Rays, Target};
     use super::{GeometricIr, IR_COUNT, Pixels, ProximityRaw, Read, SimRng};
-    use crate::sim::scene::pixels::{JUMP_PIXELS, Turn, Walks};
+    #[cfg(test)]
+    use crate::sim::scene::pixels::Walks;
+    use crate::sim::scene::pixels::{JUMP_PIXELS, Starts, Walker};
     use crate::sim::sensor::geometric::RAYS;
 
     #[target_feature(enable = "avx2")]
@@ -250,83 +254,233 @@ mod x86 {
         cast_in_lanes::<16>(pixels, rays, range_mm)
     }
 
-    /// Cast `rays` through `pixels` as `soa::cast` does, the walks in 8 lanes of AVX2
-    /// vectors (`Pixels::cast_lanes` with a turn), their starts `W` lanes at a time. Only for a CPU
-    /// with AVX2 (AVX-512 has it).
+    /// Cast `rays` through `pixels` as `soa::cast` does, the walks in the 8 lanes of AVX2
+    /// registers ([`walk_avx2`]), their starts `W` lanes at a time. Only for a CPU with AVX2
+    /// (AVX-512 has it).
     #[inline(always)]
     fn cast_in_lanes<const W: usize>(pixels: &Pixels, rays: &mut Rays, range_mm: f32) -> Option<bool> {
         let n = soa::LANES.next_multiple_of(W);
         let Rays { ox, oy, dx, dy, dist, cos } = rays;
         // Safety: called only from `cast_avx2` and `cast_avx512`, which run only on a CPU
         // with AVX2 (see the module documentation).
-        let turn: Turn<8> = |walks, clear, range_mm| unsafe { turn_avx2(walks, clear, range_mm) };
+        let walker: Walker =
+            |clear, starts, live, d, range_mm, hits| unsafe { walk_avx2(clear, starts, live, d, range_mm, hits) };
         let (o, d, hits) = ((&ox[..n], &oy[..n]), (&dx[..n], &dy[..n]), (&mut dist[..n], &mut cos[..n]));
-        pixels.cast_lanes::<W, 8>(Some(turn), o, d, range_mm, hits, soa::LANES)
+        pixels.cast_lanes::<W>(Some(walker), o, d, range_mm, hits, soa::LANES)
     }
 
-    /// `Walks::turn` for 8 lanes in AVX2 vectors, with the same IEEE operations in the same
-    /// order on each lane (a select for each of its branches), and the 8 pixels read with one
-    /// gather of 4 bytes each (`clear` holds 3 bytes past its last pixel), their indices
-    /// clamped to the pixels (a lane whose walk ended may have left them: its state is spent).
+    /// Eight walks in AVX2 registers (the tests' `Walks<8>` without its bookkeeping), a lane
+    /// each: the pixel (row-major index), the distances along the ray to the next boundary
+    /// between columns and between rows and between two boundaries per axis (mm), the
+    /// boundaries per mm per axis, the index steps across them, and where the ray entered its
+    /// pixel (mm) and whether across a boundary between columns (all ones) or not (0).
+    #[derive(Clone, Copy)]
+    struct Lanes8 {
+        at: __m256i,
+        next: [__m256; 2],
+        delta: [__m256; 2],
+        per_mm: [__m256; 2],
+        step: [__m256i; 2],
+        entered: __m256,
+        across_x: __m256,
+    }
+
+    impl Lanes8 {
+        /// One turn of every lane: the tests' `Walks::turn`, with the same IEEE operations in
+        /// the same order on each lane (a select for each of its branches), and the 8 pixels
+        /// read with one gather of 4 bytes each (`clear` holds 3 bytes past its last pixel),
+        /// their indices clamped to the pixels (a lane whose walk ended may have left them:
+        /// its state is spent). Returns the lanes (bits) whose pixel was set, those whose walk
+        /// ended, and each lane's `entered` and `across_x` from before the turn (a hit's).
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        fn turn(&mut self, clear: &[u8], range_mm: f32) -> (u32, u32, __m256, __m256) {
+            // `if mask { a } else { b }` per lane.
+            let pick = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
+            let pick_i = |mask: __m256, a: __m256i, b: __m256i| _mm256_blendv_epi8(b, a, _mm256_castps_si256(mask));
+            let at = self.at;
+            let last = _mm256_set1_epi32(clear.len() as i32 - 4);
+            let within = _mm256_min_epu32(at, last);
+            // Safety: every index is at most `clear.len() - 4`, so each 4 bytes read lie in
+            // `clear`.
+            let pixel = unsafe { _mm256_i32gather_epi32::<1>(clear.as_ptr().cast(), within) };
+            let pixel = _mm256_and_si256(pixel, _mm256_set1_epi32(0xff));
+            let one = _mm256_set1_epi32(1);
+            let hit = _mm256_castsi256_ps(_mm256_cmpeq_epi32(pixel, _mm256_setzero_si256()));
+            let jump = _mm256_castsi256_ps(_mm256_cmpgt_epi32(pixel, _mm256_set1_epi32(i32::from(JUMP_PIXELS))));
+            let ahead = pick_i(jump, pixel, one);
+            let beyond_i = _mm256_sub_epi32(ahead, one);
+            let beyond = _mm256_cvtepi32_ps(beyond_i);
+            let [next_x, next_y] = self.next;
+            let [delta_x, delta_y] = self.delta;
+            let jump_x = pick(jump, _mm256_add_ps(next_x, _mm256_mul_ps(beyond, delta_x)), next_x);
+            let jump_y = pick(jump, _mm256_add_ps(next_y, _mm256_mul_ps(beyond, delta_y)), next_y);
+            let along_x = _mm256_cmp_ps::<_CMP_LT_OQ>(jump_x, jump_y);
+            let end = pick(along_x, jump_x, jump_y);
+            let other_next = pick(along_x, next_y, next_x);
+            let x = _mm256_mul_ps(_mm256_sub_ps(end, other_next), pick(along_x, self.per_mm[1], self.per_mm[0]));
+            let before = _mm256_cmp_ps::<_CMP_LT_OQ>(end, other_next);
+            let counted =
+                _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(end, other_next), _mm256_cmp_ps::<_CMP_LT_OQ>(x, beyond));
+            // `floor_small` of the counted lanes' `x` (0 elsewhere).
+            let x = _mm256_and_ps(counted, x);
+            let two_23 = _mm256_set1_ps(8_388_608.0);
+            let nearest = _mm256_sub_ps(_mm256_add_ps(x, two_23), two_23);
+            let down =
+                _mm256_sub_ps(nearest, _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(nearest, x), _mm256_set1_ps(1.0)));
+            let floor = _mm256_sub_epi32(_mm256_castps_si256(_mm256_add_ps(down, two_23)), _mm256_castps_si256(two_23));
+            let crossed =
+                pick_i(before, _mm256_setzero_si256(), pick_i(counted, _mm256_add_epi32(floor, one), beyond_i));
+            let some = _mm256_castsi256_ps(_mm256_cmpgt_epi32(crossed, _mm256_setzero_si256()));
+            let other_delta = pick(along_x, delta_y, delta_x);
+            let other_moved = pick(
+                some,
+                _mm256_add_ps(other_next, _mm256_mul_ps(_mm256_cvtepi32_ps(crossed), other_delta)),
+                other_next,
+            );
+            let main_moved = _mm256_add_ps(end, pick(along_x, delta_x, delta_y));
+            self.next = [pick(along_x, main_moved, other_moved), pick(along_x, other_moved, main_moved)];
+            let [step_x, step_y] = self.step;
+            let moved = _mm256_add_epi32(
+                _mm256_mullo_epi32(ahead, pick_i(along_x, step_x, step_y)),
+                _mm256_mullo_epi32(crossed, pick_i(along_x, step_y, step_x)),
+            );
+            self.at = _mm256_add_epi32(at, moved);
+            let read = (self.entered, self.across_x);
+            (self.entered, self.across_x) = (end, along_x);
+            let ends = _mm256_or_ps(hit, _mm256_cmp_ps::<_CMP_GE_OQ>(end, _mm256_set1_ps(range_mm)));
+            (_mm256_movemask_ps(hit) as u32, _mm256_movemask_ps(ends) as u32, read.0, read.1)
+        }
+    }
+
+    /// The [`Walker`] of the AVX2 and AVX-512 levels: eight walks in registers ([`Lanes8`]),
+    /// each lane taking the next ray as soon as its own walk ends, its start blended in; a
+    /// lane with no ray left walks on to keep its place, its ends ignored. Kept in registers
+    /// from turn to turn, the walks leave no store of a single lane for the next turn's
+    /// vector loads to wait on (a store cannot pass its data on to a wider load).
+    #[target_feature(enable = "avx2")]
+    pub(super) fn walk_avx2(
+        clear: &[u8],
+        starts: &Starts,
+        live: usize,
+        (dx, dy): (&[f32], &[f32]),
+        range_mm: f32,
+        (dist, cos): (&mut [f32], &mut [f32]),
+    ) -> bool {
+        // Row `l`: all ones in lane `l`, the mask that blends a start into that lane.
+        const LANE: [[i32; 8]; 8] = {
+            let mut rows = [[0; 8]; 8];
+            let mut l = 0;
+            while l < 8 {
+                rows[l][l] = -1;
+                l += 1;
+            }
+            rows
+        };
+        let (zero, zero_i) = (_mm256_setzero_ps(), _mm256_setzero_si256());
+        let mut w = Lanes8 {
+            at: zero_i,
+            next: [zero; 2],
+            delta: [zero; 2],
+            per_mm: [zero; 2],
+            step: [zero_i; 2],
+            entered: zero,
+            across_x: zero,
+        };
+        // Lane `l` starts ray `r`: where it starts, at its pixel's entry 0 mm along it.
+        let start = |w: &mut Lanes8, l: usize, r: usize| {
+            // Safety: a row of `LANE` is 8 integers.
+            let m = unsafe { _mm256_loadu_si256(LANE[l].as_ptr().cast()) };
+            let m_f = _mm256_castsi256_ps(m);
+            w.at = _mm256_blendv_epi8(w.at, _mm256_set1_epi32(starts.at[r]), m);
+            for axis in 0..2 {
+                w.next[axis] = _mm256_blendv_ps(w.next[axis], _mm256_set1_ps(starts.next[axis][r]), m_f);
+                w.delta[axis] = _mm256_blendv_ps(w.delta[axis], _mm256_set1_ps(starts.delta[axis][r]), m_f);
+                w.per_mm[axis] = _mm256_blendv_ps(w.per_mm[axis], _mm256_set1_ps(starts.per_mm[axis][r]), m_f);
+                w.step[axis] = _mm256_blendv_epi8(w.step[axis], _mm256_set1_epi32(starts.step[axis][r]), m);
+            }
+            w.entered = _mm256_andnot_ps(m_f, w.entered);
+            w.across_x = _mm256_andnot_ps(m_f, w.across_x);
+        };
+        // The next ray to start, each lane's ray, and the lanes walking one (bits).
+        let (mut next, mut ray, mut active) = (0, [0usize; 8], 0u32);
+        for (l, ray) in ray.iter_mut().enumerate().take(live) {
+            start(&mut w, l, l);
+            (*ray, next, active) = (l, l + 1, active | 1 << l);
+        }
+        let mut seen = false;
+        while active != 0 {
+            let (hits, ends, entered, across_x) = w.turn(clear, range_mm);
+            let mut ends = ends & active;
+            if ends == 0 {
+                continue;
+            }
+            let (mut entered_mm, mut across) = ([0.0f32; 8], [0u32; 8]);
+            // Safety: 8 lanes of 4 bytes into arrays of 8.
+            unsafe {
+                _mm256_storeu_ps(entered_mm.as_mut_ptr(), entered);
+                _mm256_storeu_si256(across.as_mut_ptr().cast(), _mm256_castps_si256(across_x));
+            }
+            while ends != 0 {
+                let l = ends.trailing_zeros() as usize;
+                ends &= ends - 1;
+                let r = ray[l];
+                if hits >> l & 1 != 0 {
+                    let entered = entered_mm[l];
+                    dist[r] = entered;
+                    cos[r] = if entered <= 0.0 {
+                        1.0
+                    } else if across[l] != 0 {
+                        dx[r].abs()
+                    } else {
+                        dy[r].abs()
+                    };
+                    seen = true;
+                }
+                if next < live {
+                    start(&mut w, l, next);
+                    (ray[l], next) = (next, next + 1);
+                } else {
+                    active &= !(1 << l);
+                }
+            }
+        }
+        seen
+    }
+
+    /// One [`Lanes8::turn`] of `w`'s lanes, from and back to memory: what the tests compare
+    /// with `Walks::turn`.
+    #[cfg(test)]
     #[target_feature(enable = "avx2")]
     pub(super) fn turn_avx2(w: &mut Walks<8>, clear: &[u8], range_mm: f32) -> (u32, u32) {
-        use std::arch::x86_64::*;
+        // Safety: every load and store below is of 8 lanes of 4 bytes, to or from arrays of 8.
         let load = |v: &[f32; 8]| unsafe { _mm256_loadu_ps(v.as_ptr()) };
         let load_i = |v: &[i32; 8]| unsafe { _mm256_loadu_si256(v.as_ptr().cast()) };
         let store = |v: &mut [f32; 8], x: __m256| unsafe { _mm256_storeu_ps(v.as_mut_ptr(), x) };
-        // `if mask { a } else { b }` per lane.
-        let pick = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
-        let pick_i = |mask: __m256, a: __m256i, b: __m256i| _mm256_blendv_epi8(b, a, _mm256_castps_si256(mask));
-        let at = load_i(&w.at);
-        let last = _mm256_set1_epi32(clear.len() as i32 - 4);
-        let within = _mm256_min_epu32(at, last);
-        // Safety: every index is at most `clear.len() - 4`, so each 4 bytes read lie in `clear`.
-        let pixel = unsafe { _mm256_i32gather_epi32::<1>(clear.as_ptr().cast(), within) };
-        let pixel = _mm256_and_si256(pixel, _mm256_set1_epi32(0xff));
-        let one = _mm256_set1_epi32(1);
-        let hit = _mm256_castsi256_ps(_mm256_cmpeq_epi32(pixel, _mm256_setzero_si256()));
-        let jump = _mm256_castsi256_ps(_mm256_cmpgt_epi32(pixel, _mm256_set1_epi32(i32::from(JUMP_PIXELS))));
-        let ahead = pick_i(jump, pixel, one);
-        let beyond_i = _mm256_sub_epi32(ahead, one);
-        let beyond = _mm256_cvtepi32_ps(beyond_i);
-        let (next_x, next_y) = (load(&w.next[0]), load(&w.next[1]));
-        let (delta_x, delta_y) = (load(&w.delta[0]), load(&w.delta[1]));
-        let jump_x = pick(jump, _mm256_add_ps(next_x, _mm256_mul_ps(beyond, delta_x)), next_x);
-        let jump_y = pick(jump, _mm256_add_ps(next_y, _mm256_mul_ps(beyond, delta_y)), next_y);
-        let along_x = _mm256_cmp_ps::<_CMP_LT_OQ>(jump_x, jump_y);
-        let end = pick(along_x, jump_x, jump_y);
-        let other_next = pick(along_x, next_y, next_x);
-        let x = _mm256_mul_ps(_mm256_sub_ps(end, other_next), pick(along_x, load(&w.per_mm[1]), load(&w.per_mm[0])));
-        let before = _mm256_cmp_ps::<_CMP_LT_OQ>(end, other_next);
-        let counted =
-            _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(end, other_next), _mm256_cmp_ps::<_CMP_LT_OQ>(x, beyond));
-        // `floor_small` of the counted lanes' `x` (0 elsewhere).
-        let x = _mm256_and_ps(counted, x);
-        let two_23 = _mm256_set1_ps(8_388_608.0);
-        let nearest = _mm256_sub_ps(_mm256_add_ps(x, two_23), two_23);
-        let down = _mm256_sub_ps(nearest, _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(nearest, x), _mm256_set1_ps(1.0)));
-        let floor = _mm256_sub_epi32(_mm256_castps_si256(_mm256_add_ps(down, two_23)), _mm256_castps_si256(two_23));
-        let crossed = pick_i(before, _mm256_setzero_si256(), pick_i(counted, _mm256_add_epi32(floor, one), beyond_i));
-        let some = _mm256_castsi256_ps(_mm256_cmpgt_epi32(crossed, _mm256_setzero_si256()));
-        let other_delta = pick(along_x, delta_y, delta_x);
-        let other_moved =
-            pick(some, _mm256_add_ps(other_next, _mm256_mul_ps(_mm256_cvtepi32_ps(crossed), other_delta)), other_next);
-        let main_moved = _mm256_add_ps(end, pick(along_x, delta_x, delta_y));
-        store(&mut w.next[0], pick(along_x, main_moved, other_moved));
-        store(&mut w.next[1], pick(along_x, other_moved, main_moved));
-        let (step_x, step_y) = (load_i(&w.step[0]), load_i(&w.step[1]));
-        let moved = _mm256_add_epi32(
-            _mm256_mullo_epi32(ahead, pick_i(along_x, step_x, step_y)),
-            _mm256_mullo_epi32(crossed, pick_i(along_x, step_y, step_x)),
-        );
-        unsafe { _mm256_storeu_si256(w.at.as_mut_ptr().cast(), _mm256_add_epi32(at, moved)) };
-        let (entered, across_x) = (load(&w.entered), load_i(&w.across_x.map(|m| m as i32)));
+        let store_i = |v: &mut [i32; 8], x: __m256i| unsafe { _mm256_storeu_si256(v.as_mut_ptr().cast(), x) };
+        let across_x = w.across_x.map(|m| m as i32);
+        let mut lanes = Lanes8 {
+            at: load_i(&w.at),
+            next: [load(&w.next[0]), load(&w.next[1])],
+            delta: [load(&w.delta[0]), load(&w.delta[1])],
+            per_mm: [load(&w.per_mm[0]), load(&w.per_mm[1])],
+            step: [load_i(&w.step[0]), load_i(&w.step[1])],
+            entered: load(&w.entered),
+            across_x: _mm256_castsi256_ps(load_i(&across_x)),
+        };
+        let (hits, ends, entered, across_x) = lanes.turn(clear, range_mm);
+        store_i(&mut w.at, lanes.at);
+        for axis in 0..2 {
+            store(&mut w.next[axis], lanes.next[axis]);
+        }
         store(&mut w.read_entered, entered);
-        unsafe { _mm256_storeu_si256(w.read_across_x.as_mut_ptr().cast(), across_x) };
-        store(&mut w.entered, end);
-        unsafe { _mm256_storeu_si256(w.across_x.as_mut_ptr().cast(), _mm256_castps_si256(along_x)) };
-        let ends = _mm256_or_ps(hit, _mm256_cmp_ps::<_CMP_GE_OQ>(end, _mm256_set1_ps(range_mm)));
-        (_mm256_movemask_ps(hit) as u32, _mm256_movemask_ps(ends) as u32)
+        store(&mut w.entered, lanes.entered);
+        let mut across = [0i32; 8];
+        store_i(&mut across, _mm256_castps_si256(across_x));
+        w.read_across_x = across.map(|m| m as u32);
+        store_i(&mut across, _mm256_castps_si256(lanes.across_x));
+        w.across_x = across.map(|m| m as u32);
+        (hits, ends)
     }
 
     #[target_feature(enable = "avx2")]
@@ -352,7 +506,6 @@ mod x86 {
         strength: &[f32; soa::PADDED],
         (offset_mm, taper): (f32, f32),
     ) -> [f32; IR_COUNT] {
-        use std::arch::x86_64::*;
         // Safety: 16 lanes from lane 16 k, k < 3, lie within the 48 of `v`.
         let load = |v: &[f32; soa::PADDED], k: usize| unsafe { _mm512_loadu_ps(v[16 * k..16 * k + 16].as_ptr()) };
         let (one, zero) = (_mm512_set1_ps(1.0), _mm512_setzero_ps());
@@ -435,6 +588,70 @@ mod tests {
             // Safety: the CPU has AVX2 (checked above).
             assert_eq!(unsafe { x86::turn_avx2(&mut got, &clear, range_mm) }, ends, "{walks:?}");
             assert_eq!(format!("{got:?}"), format!("{want:?}"), "{walks:?}");
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_walker_finds_what_the_reference_lanes_find_bit_for_bit() {
+        use crate::sim::scene::pixels::{Starts, Walker, Walks, walk_in_lanes};
+        if !is_x86_feature_detected!("avx2") {
+            return;
+        }
+        // A bitmap of 100 x 100 pixels, set around its edge, its other pixels free 1 to 9
+        // pixels from a set one but never farther than the edge (so no jump leaves it); then
+        // blocks of 1 to 40 rays from random points of random pixels, along random
+        // directions (one in five along an axis).
+        let mut rng = SimRng::seed_from_u64(12);
+        let cols: i32 = 100;
+        let mut clear: Vec<u8> = (0..cols * cols)
+            .map(|p| {
+                let (c, r) = (p % cols, p / cols);
+                let edge = c.min(r).min(cols - 1 - c).min(cols - 1 - r) as u8;
+                rng.random_range(0..10).min(edge)
+            })
+            .collect();
+        clear.extend([0; 3]);
+        let reference: Walker =
+            |clear, s, live, d, range, hits| walk_in_lanes::<8>(Walks::turn, clear, s, live, d, range, hits);
+        for _ in 0..4_000 {
+            let mut starts = Starts {
+                at: [0; 48],
+                next: [[0.0; 48]; 2],
+                delta: [[0.0; 48]; 2],
+                per_mm: [[0.0; 48]; 2],
+                step: [[0; 48]; 2],
+            };
+            let (mut dx, mut dy) = (vec![0.0f32; 48], vec![0.0f32; 48]);
+            for r in 0..48 {
+                let a = rng.random_range(-3.2f32..3.2);
+                let axes = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
+                (dx[r], dy[r]) = if rng.random_range(0..5) == 0 {
+                    axes[rng.random_range(0..4)]
+                } else {
+                    (crate::math::cos_f32(a), crate::math::sin_f32(a))
+                };
+                starts.at[r] = rng.random_range(1..cols - 1) + cols * rng.random_range(1..cols - 1);
+                for (axis, d) in [dx[r], dy[r]].into_iter().enumerate() {
+                    starts.delta[axis][r] = 2.0 / d.abs();
+                    starts.next[axis][r] =
+                        if d == 0.0 { f32::INFINITY } else { rng.random_range(0.0..1.0) * starts.delta[axis][r] };
+                    starts.per_mm[axis][r] = d.abs() / 2.0;
+                    let unit = [1, cols][axis];
+                    starts.step[axis][r] = unit * i32::from(d > 0.0) - unit * i32::from(d < 0.0);
+                }
+            }
+            let live = rng.random_range(1..=40);
+            let range_mm = rng.random_range(10.0..120.0);
+            let run = |walker: Walker| {
+                let (mut dist, mut cos) = (vec![range_mm; 48], vec![-1.0f32; 48]);
+                let seen = walker(&clear, &starts, live, (&dx, &dy), range_mm, (&mut dist, &mut cos));
+                (seen, dist.iter().chain(&cos).map(|v| v.to_bits()).collect::<Vec<u32>>())
+            };
+            // Safety: the CPU has AVX2 (checked above).
+            let avx2: Walker =
+                |clear, s, live, d, range, hits| unsafe { x86::walk_avx2(clear, s, live, d, range, hits) };
+            assert_eq!(run(avx2), run(reference), "{live} rays");
         }
     }
 

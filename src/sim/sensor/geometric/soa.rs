@@ -72,7 +72,7 @@ pub(super) fn cast<const W: usize>(pixels: &Pixels, rays: &mut Rays, range_mm: f
     let n = LANES.next_multiple_of(W);
     let Rays { ox, oy, dx, dy, dist, cos } = rays;
     let (o, d, hits) = ((&ox[..n], &oy[..n]), (&dx[..n], &dy[..n]), (&mut dist[..n], &mut cos[..n]));
-    pixels.cast_lanes::<W, W>(None, o, d, range_mm, hits, LANES)
+    pixels.cast_lanes::<W>(None, o, d, range_mm, hits, LANES)
 }
 
 /// One obstacle as the lanes see it (see [`crate::sim::scene::Obstacle`]).
