@@ -44,6 +44,10 @@ pub(crate) const JUMP_PIXELS: u8 = 1;
 /// (40 rays, 48 lanes stored), a multiple of every chunk width.
 const BLOCK: usize = 48;
 
+/// The length of a block's [`Starts`] arrays: 8 lanes more than its rays, so that a vector
+/// kernel may load 8 from any ray's.
+pub(crate) const PADDED_BLOCK: usize = BLOCK + 8;
+
 /// Where the walks of a block's rays start, an array over the rays each: the pixel (row-major
 /// index), the distance along the ray to the next boundary between columns and between rows
 /// (mm), the distance between boundaries per axis (mm, ∞ along an axis the ray does not
@@ -51,11 +55,11 @@ const BLOCK: usize = 48;
 /// crossings), and the index step across them.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Starts {
-    pub(crate) at: [i32; BLOCK],
-    pub(crate) next: [[f32; BLOCK]; 2],
-    pub(crate) delta: [[f32; BLOCK]; 2],
-    pub(crate) per_mm: [[f32; BLOCK]; 2],
-    pub(crate) step: [[i32; BLOCK]; 2],
+    pub(crate) at: [i32; PADDED_BLOCK],
+    pub(crate) next: [[f32; PADDED_BLOCK]; 2],
+    pub(crate) delta: [[f32; PADDED_BLOCK]; 2],
+    pub(crate) per_mm: [[f32; PADDED_BLOCK]; 2],
+    pub(crate) step: [[i32; PADDED_BLOCK]; 2],
 }
 
 /// Walks the first `live` rays of a block from their [`Starts`] through a bitmap's
@@ -292,11 +296,11 @@ impl Pixels {
         }
         let mut seen = false;
         let mut starts = Starts {
-            at: [0; BLOCK],
-            next: [[0.0; BLOCK]; 2],
-            delta: [[0.0; BLOCK]; 2],
-            per_mm: [[0.0; BLOCK]; 2],
-            step: [[0; BLOCK]; 2],
+            at: [0; PADDED_BLOCK],
+            next: [[0.0; PADDED_BLOCK]; 2],
+            delta: [[0.0; PADDED_BLOCK]; 2],
+            per_mm: [[0.0; PADDED_BLOCK]; 2],
+            step: [[0; PADDED_BLOCK]; 2],
         };
         for base in (0..live).step_by(BLOCK) {
             let block_live = (live - base).min(BLOCK);
@@ -332,7 +336,7 @@ impl Pixels {
         starts: &mut Starts,
     ) {
         let cols = self.cols as i32;
-        fn chunk<T, const W: usize>(v: &mut [T; BLOCK], k: usize) -> &mut [T] {
+        fn chunk<T, const W: usize>(v: &mut [T; PADDED_BLOCK], k: usize) -> &mut [T] {
             &mut v[k..][..W]
         }
         let at = chunk::<_, W>(&mut starts.at, k);

@@ -231,7 +231,7 @@ mod x86 {
     use super::{GeometricIr, IR_COUNT, Pixels, ProximityRaw, Read, SimRng};
     #[cfg(test)]
     use crate::sim::scene::pixels::Walks;
-    use crate::sim::scene::pixels::{JUMP_PIXELS, Starts, Walker};
+    use crate::sim::scene::pixels::{JUMP_PIXELS, PADDED_BLOCK, Starts, Walker};
     use crate::sim::sensor::geometric::RAYS;
 
     #[target_feature(enable = "avx2")]
@@ -354,10 +354,12 @@ mod x86 {
     }
 
     /// The [`Walker`] of the AVX2 and AVX-512 levels: eight walks in registers ([`Lanes8`]),
-    /// each lane taking the next ray as soon as its own walk ends, its start blended in; a
-    /// lane with no ray left walks on to keep its place, its ends ignored. Kept in registers
-    /// from turn to turn, the walks leave no store of a single lane for the next turn's
-    /// vector loads to wait on (a store cannot pass its data on to a wider load).
+    /// each lane taking the next ray as soon as its own walk ends; the lanes that end in a
+    /// turn take the next rays together, in lane order, their starts loaded 8 at a time and
+    /// permuted into place. A lane with no ray left walks on to keep its place, its ends
+    /// ignored. Kept in registers from turn to turn, the walks leave no store of a single
+    /// lane for the next turn's vector loads to wait on (a store cannot pass its data on to
+    /// a wider load).
     #[target_feature(enable = "avx2")]
     pub(super) fn walk_avx2(
         clear: &[u8],
@@ -367,13 +369,18 @@ mod x86 {
         range_mm: f32,
         (dist, cos): (&mut [f32], &mut [f32]),
     ) -> bool {
-        // Row `l`: all ones in lane `l`, the mask that blends a start into that lane.
-        const LANE: [[i32; 8]; 8] = {
-            let mut rows = [[0; 8]; 8];
-            let mut l = 0;
-            while l < 8 {
-                rows[l][l] = -1;
-                l += 1;
+        // Row `f`, lane `l`: how many lanes below `l` the bits `f` name, the permute that
+        // spreads consecutive rays over those lanes in order.
+        const SPREAD: [[i32; 8]; 256] = {
+            let mut rows = [[0; 8]; 256];
+            let mut f = 0;
+            while f < 256 {
+                let mut l = 0;
+                while l < 8 {
+                    rows[f][l] = (f & ((1 << l) - 1)).count_ones() as i32;
+                    l += 1;
+                }
+                f += 1;
             }
             rows
         };
@@ -387,46 +394,54 @@ mod x86 {
             entered: zero,
             across_x: zero,
         };
-        // Lane `l` starts ray `r`: where it starts, at its pixel's entry 0 mm along it.
-        let start = |w: &mut Lanes8, l: usize, r: usize| {
-            // Safety: a row of `LANE` is 8 integers.
-            let m = unsafe { _mm256_loadu_si256(LANE[l].as_ptr().cast()) };
+        let lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+        // The lanes `fill` (bits) start rays `next`, `next + 1`, ... in lane order: where each
+        // starts, at its pixel's entry 0 mm along it, every field blended in from the 8
+        // starts from `next` (a block's arrays hold 8 more than its rays).
+        let start = |w: &mut Lanes8, ray: &mut __m256i, fill: u32, next: usize| {
+            let m = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(fill as i32), lane_bits), lane_bits);
             let m_f = _mm256_castsi256_ps(m);
-            w.at = _mm256_blendv_epi8(w.at, _mm256_set1_epi32(starts.at[r]), m);
+            // Safety: a row of `SPREAD` is 8 integers; 8 lanes from `next` lie within the
+            // arrays, `PADDED_BLOCK` long, since `next` is below `BLOCK`.
+            let spread = unsafe { _mm256_loadu_si256(SPREAD[fill as usize].as_ptr().cast()) };
+            let f = |v: &[f32; PADDED_BLOCK]| {
+                _mm256_permutevar8x32_ps(unsafe { _mm256_loadu_ps(v[next..next + 8].as_ptr()) }, spread)
+            };
+            let i = |v: &[i32; PADDED_BLOCK]| {
+                _mm256_permutevar8x32_epi32(unsafe { _mm256_loadu_si256(v[next..next + 8].as_ptr().cast()) }, spread)
+            };
+            w.at = _mm256_blendv_epi8(w.at, i(&starts.at), m);
             for axis in 0..2 {
-                w.next[axis] = _mm256_blendv_ps(w.next[axis], _mm256_set1_ps(starts.next[axis][r]), m_f);
-                w.delta[axis] = _mm256_blendv_ps(w.delta[axis], _mm256_set1_ps(starts.delta[axis][r]), m_f);
-                w.per_mm[axis] = _mm256_blendv_ps(w.per_mm[axis], _mm256_set1_ps(starts.per_mm[axis][r]), m_f);
-                w.step[axis] = _mm256_blendv_epi8(w.step[axis], _mm256_set1_epi32(starts.step[axis][r]), m);
+                w.next[axis] = _mm256_blendv_ps(w.next[axis], f(&starts.next[axis]), m_f);
+                w.delta[axis] = _mm256_blendv_ps(w.delta[axis], f(&starts.delta[axis]), m_f);
+                w.per_mm[axis] = _mm256_blendv_ps(w.per_mm[axis], f(&starts.per_mm[axis]), m_f);
+                w.step[axis] = _mm256_blendv_epi8(w.step[axis], i(&starts.step[axis]), m);
             }
             w.entered = _mm256_andnot_ps(m_f, w.entered);
             w.across_x = _mm256_andnot_ps(m_f, w.across_x);
+            *ray = _mm256_blendv_epi8(*ray, _mm256_add_epi32(_mm256_set1_epi32(next as i32), spread), m);
         };
-        // The next ray to start, each lane's ray, and the lanes walking one (bits).
-        let (mut next, mut ray, mut active) = (0, [0usize; 8], 0u32);
-        for (l, ray) in ray.iter_mut().enumerate().take(live) {
-            start(&mut w, l, l);
-            (*ray, next, active) = (l, l + 1, active | 1 << l);
-        }
+        // Each lane's ray, the lanes walking one (bits), the next ray to start; the lanes
+        // whose walk ended at the last turn (all, before the first), those that ended on a
+        // set pixel, and every lane's entry into the pixel it read then.
+        let (mut ray, mut active, mut next) = (zero_i, 0u32, 0usize);
+        let (mut ends, mut hits, mut entered, mut across_x) = (0xff_u32, 0u32, zero, zero);
         let mut seen = false;
-        while active != 0 {
-            let (hits, ends, entered, across_x) = w.turn(clear, range_mm);
-            let mut ends = ends & active;
-            if ends == 0 {
-                continue;
-            }
-            let (mut entered_mm, mut across) = ([0.0f32; 8], [0u32; 8]);
-            // Safety: 8 lanes of 4 bytes into arrays of 8.
-            unsafe {
-                _mm256_storeu_ps(entered_mm.as_mut_ptr(), entered);
-                _mm256_storeu_si256(across.as_mut_ptr().cast(), _mm256_castps_si256(across_x));
-            }
-            while ends != 0 {
-                let l = ends.trailing_zeros() as usize;
-                ends &= ends - 1;
-                let r = ray[l];
-                if hits >> l & 1 != 0 {
-                    let entered = entered_mm[l];
+        loop {
+            let found = hits & ends;
+            if found != 0 {
+                let (mut entered_mm, mut across, mut rays) = ([0.0f32; 8], [0u32; 8], [0i32; 8]);
+                // Safety: 8 lanes of 4 bytes into arrays of 8.
+                unsafe {
+                    _mm256_storeu_ps(entered_mm.as_mut_ptr(), entered);
+                    _mm256_storeu_si256(across.as_mut_ptr().cast(), _mm256_castps_si256(across_x));
+                    _mm256_storeu_si256(rays.as_mut_ptr().cast(), ray);
+                }
+                let mut found = found;
+                while found != 0 {
+                    let l = found.trailing_zeros() as usize;
+                    found &= found - 1;
+                    let (r, entered) = (rays[l] as usize, entered_mm[l]);
                     dist[r] = entered;
                     cos[r] = if entered <= 0.0 {
                         1.0
@@ -435,17 +450,29 @@ mod x86 {
                     } else {
                         dy[r].abs()
                     };
-                    seen = true;
                 }
-                if next < live {
-                    start(&mut w, l, next);
-                    (ray[l], next) = (next, next + 1);
-                } else {
-                    active &= !(1 << l);
-                }
+                seen = true;
             }
+            if ends != 0 {
+                // The lowest of the lanes that ended take the rays left, one each.
+                let (k, left) = (ends.count_ones() as usize, live - next);
+                let mut fill = ends;
+                for _ in left.min(k)..k {
+                    fill &= !(1 << (31 - fill.leading_zeros()));
+                }
+                if fill != 0 {
+                    start(&mut w, &mut ray, fill, next);
+                    next += left.min(k);
+                }
+                active = (active & !ends) | fill;
+            }
+            if active == 0 {
+                return seen;
+            }
+            let turned;
+            (hits, turned, entered, across_x) = w.turn(clear, range_mm);
+            ends = turned & active;
         }
-        seen
     }
 
     /// One [`Lanes8::turn`] of `w`'s lanes, from and back to memory: what the tests compare
@@ -594,7 +621,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx2_walker_finds_what_the_reference_lanes_find_bit_for_bit() {
-        use crate::sim::scene::pixels::{Starts, Walker, Walks, walk_in_lanes};
+        use crate::sim::scene::pixels::{PADDED_BLOCK, Starts, Walker, Walks, walk_in_lanes};
         if !is_x86_feature_detected!("avx2") {
             return;
         }
@@ -616,11 +643,11 @@ mod tests {
             |clear, s, live, d, range, hits| walk_in_lanes::<8>(Walks::turn, clear, s, live, d, range, hits);
         for _ in 0..4_000 {
             let mut starts = Starts {
-                at: [0; 48],
-                next: [[0.0; 48]; 2],
-                delta: [[0.0; 48]; 2],
-                per_mm: [[0.0; 48]; 2],
-                step: [[0; 48]; 2],
+                at: [0; PADDED_BLOCK],
+                next: [[0.0; PADDED_BLOCK]; 2],
+                delta: [[0.0; PADDED_BLOCK]; 2],
+                per_mm: [[0.0; PADDED_BLOCK]; 2],
+                step: [[0; PADDED_BLOCK]; 2],
             };
             let (mut dx, mut dy) = (vec![0.0f32; 48], vec![0.0f32; 48]);
             for r in 0..48 {
