@@ -574,6 +574,25 @@ mod tests {
 
     use super::*;
 
+    /// A random unit direction, one in five along an axis.
+    #[cfg(target_arch = "x86_64")]
+    fn random_direction(rng: &mut SimRng) -> (f32, f32) {
+        let a = rng.random_range(-3.2f32..3.2);
+        let axes = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
+        if rng.random_range(0..5) == 0 {
+            axes[rng.random_range(0..4)]
+        } else {
+            (crate::math::cos_f32(a), crate::math::sin_f32(a))
+        }
+    }
+
+    /// The pixel index's step across a boundary of an axis whose neighbouring pixel is `unit`
+    /// away, along a direction whose component on it is `d`.
+    #[cfg(target_arch = "x86_64")]
+    fn index_step(d: f32, unit: i32) -> i32 {
+        unit * i32::from(d > 0.0) - unit * i32::from(d < 0.0)
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx2_turn_of_the_pixel_walks_is_the_reference_turn_bit_for_bit() {
@@ -590,13 +609,7 @@ mod tests {
         for _ in 0..20_000 {
             let mut walks = Walks::<8>::idle();
             for l in 0..8 {
-                let a = rng.random_range(-3.2f32..3.2);
-                let axes = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
-                let (dx, dy) = if rng.random_range(0..5) == 0 {
-                    axes[rng.random_range(0..4)]
-                } else {
-                    (crate::math::cos_f32(a), crate::math::sin_f32(a))
-                };
+                let (dx, dy) = random_direction(&mut rng);
                 let delta = [2.0 / dx.abs(), 2.0 / dy.abs()];
                 let far = rng.random_range(0.0..60.0f32);
                 walks.at[l] = rng.random_range(0..10_000);
@@ -604,7 +617,7 @@ mod tests {
                     walks.delta[axis][l] = delta[axis];
                     walks.next[axis][l] = far + rng.random_range(0.0..1.0) * delta[axis];
                     walks.per_mm[axis][l] = d.abs() / 2.0;
-                    walks.step[axis][l] = [1, 100][axis] * (d > 0.0) as i32 - [1, 100][axis] * (d < 0.0) as i32;
+                    walks.step[axis][l] = index_step(d, [1, 100][axis]);
                 }
                 walks.entered[l] = far;
                 walks.across_x[l] = 0u32.wrapping_sub(rng.random_range(0..2));
@@ -651,21 +664,14 @@ mod tests {
             };
             let (mut dx, mut dy) = (vec![0.0f32; 48], vec![0.0f32; 48]);
             for r in 0..48 {
-                let a = rng.random_range(-3.2f32..3.2);
-                let axes = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
-                (dx[r], dy[r]) = if rng.random_range(0..5) == 0 {
-                    axes[rng.random_range(0..4)]
-                } else {
-                    (crate::math::cos_f32(a), crate::math::sin_f32(a))
-                };
+                (dx[r], dy[r]) = random_direction(&mut rng);
                 starts.at[r] = rng.random_range(1..cols - 1) + cols * rng.random_range(1..cols - 1);
                 for (axis, d) in [dx[r], dy[r]].into_iter().enumerate() {
                     starts.delta[axis][r] = 2.0 / d.abs();
                     starts.next[axis][r] =
                         if d == 0.0 { f32::INFINITY } else { rng.random_range(0.0..1.0) * starts.delta[axis][r] };
                     starts.per_mm[axis][r] = d.abs() / 2.0;
-                    let unit = [1, cols][axis];
-                    starts.step[axis][r] = unit * i32::from(d > 0.0) - unit * i32::from(d < 0.0);
+                    starts.step[axis][r] = index_step(d, [1, cols][axis]);
                 }
             }
             let live = rng.random_range(1..=40);
