@@ -62,6 +62,20 @@ pub(crate) struct Starts {
     pub(crate) step: [[i32; PADDED_BLOCK]; 2],
 }
 
+impl Starts {
+    /// Every field 0, to be filled.
+    #[inline(always)]
+    pub(crate) fn zeroed() -> Self {
+        Self {
+            at: [0; PADDED_BLOCK],
+            next: [[0.0; PADDED_BLOCK]; 2],
+            delta: [[0.0; PADDED_BLOCK]; 2],
+            per_mm: [[0.0; PADDED_BLOCK]; 2],
+            step: [[0; PADDED_BLOCK]; 2],
+        }
+    }
+}
+
 /// Walks the first `live` rays of a block from their [`Starts`] through a bitmap's
 /// clearances (`clear`, see [`Pixels::clear`]) up to `range_mm`, in lanes: each ray that meets
 /// a set pixel gets its distance and incidence cosine in `dist` and `cos` by its index in the
@@ -295,13 +309,7 @@ impl Pixels {
             return None;
         }
         let mut seen = false;
-        let mut starts = Starts {
-            at: [0; PADDED_BLOCK],
-            next: [[0.0; PADDED_BLOCK]; 2],
-            delta: [[0.0; PADDED_BLOCK]; 2],
-            per_mm: [[0.0; PADDED_BLOCK]; 2],
-            step: [[0; PADDED_BLOCK]; 2],
-        };
+        let mut starts = Starts::zeroed();
         for base in (0..live).step_by(BLOCK) {
             let block_live = (live - base).min(BLOCK);
             for k in (0..block_live).step_by(W) {

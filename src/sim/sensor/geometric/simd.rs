@@ -634,7 +634,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_avx2_walker_finds_what_the_reference_lanes_find_bit_for_bit() {
-        use crate::sim::scene::pixels::{PADDED_BLOCK, Starts, Walker, Walks, walk_in_lanes};
+        use crate::sim::scene::pixels::{Starts, Walker, Walks, walk_in_lanes};
         if !is_x86_feature_detected!("avx2") {
             return;
         }
@@ -655,13 +655,7 @@ mod tests {
         let reference: Walker =
             |clear, s, live, d, range, hits| walk_in_lanes::<8>(Walks::turn, clear, s, live, d, range, hits);
         for _ in 0..4_000 {
-            let mut starts = Starts {
-                at: [0; PADDED_BLOCK],
-                next: [[0.0; PADDED_BLOCK]; 2],
-                delta: [[0.0; PADDED_BLOCK]; 2],
-                per_mm: [[0.0; PADDED_BLOCK]; 2],
-                step: [[0; PADDED_BLOCK]; 2],
-            };
+            let mut starts = Starts::zeroed();
             let (mut dx, mut dy) = (vec![0.0f32; 48], vec![0.0f32; 48]);
             for r in 0..48 {
                 (dx[r], dy[r]) = random_direction(&mut rng);
