@@ -10,8 +10,12 @@
 //! ray that grazes a face or slips exactly through the corner where two pixels touch, which
 //! random rays never do.
 //!
-//! Each free pixel also stores its Chebyshev distance to the nearest set pixel, so that a ray
-//! in open space jumps across the square of free pixels around it instead of stepping.
+//! Each free pixel also stores, for each quadrant of directions, the side of the largest
+//! square of free pixels that has it at a corner and extends toward that quadrant, so that a
+//! ray jumps across the free square ahead of it instead of stepping (a ray moving toward +x
+//! and +y from inside a pixel never enters a pixel left of or below it, so only the square
+//! ahead matters: an obstacle beside or behind the ray no longer shortens its jumps). And
+//! its Chebyshev distance to the nearest set pixel, which bounds the robot's clearance.
 //!
 //! A read's rays walk one at a time, or in lanes of a vector, each lane taking the next ray
 //! when its own walk ends, with a select wherever the walk a ray at a time branches (see
@@ -33,11 +37,11 @@ pub const PIXEL_MM: f32 = 2.0;
 pub const MAX_PIXELS: usize = 1 << 22;
 
 /// A walk jumps over free pixels when it may jump more than this many at once: from every
-/// free pixel whose neighbours are all free. The walks in lanes, where a jump costs what a
-/// step does, gain from each one (in KSim's `chaos`, 33 turns a read instead of 41 when they
-/// jumped only from pixels 3 or more from a set one). The walk of one ray at a time (the
-/// levels without AVX2) pays a little for its shortest jumps, and jumps from the same pixels,
-/// so as to meet the same ones.
+/// free pixel whose free square ahead is 2 pixels wide or more. The walks in lanes, where a
+/// jump costs what a step does, gain from each one (in KSim's `chaos`, 33 turns a read
+/// instead of 41 when they jumped only across squares 5 pixels wide or more, around the
+/// pixel). The walk of one ray at a time (the levels without AVX2) pays a little for its
+/// shortest jumps, and jumps from the same pixels, so as to meet the same ones.
 pub(crate) const JUMP_PIXELS: u8 = 1;
 
 /// Rays whose walks' starts are worked out at once, before they are walked: a whole read's
@@ -48,11 +52,12 @@ const BLOCK: usize = 48;
 /// kernel may load 8 from any ray's.
 pub(crate) const PADDED_BLOCK: usize = BLOCK + 8;
 
-/// Where the walks of a block's rays start, an array over the rays each: the pixel (row-major
-/// index), the distance along the ray to the next boundary between columns and between rows
+/// Where the walks of a block's rays start, an array over the rays each: where in
+/// [`Pixels::ahead`] the ray's pixel and quadrant are (4 · the pixel's row-major index + the
+/// quadrant), the distance along the ray to the next boundary between columns and between rows
 /// (mm), the distance between boundaries per axis (mm, ∞ along an axis the ray does not
 /// cross), the boundaries per mm along the ray per axis (their inverse, for counting
-/// crossings), and the index step across them.
+/// crossings), and the index step across them (in [`Pixels::ahead`], 4 bytes a pixel).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Starts {
     pub(crate) at: [i32; PADDED_BLOCK],
@@ -60,6 +65,37 @@ pub(crate) struct Starts {
     pub(crate) delta: [[f32; PADDED_BLOCK]; 2],
     pub(crate) per_mm: [[f32; PADDED_BLOCK]; 2],
     pub(crate) step: [[i32; PADDED_BLOCK]; 2],
+}
+
+/// [`Pixels::ahead`] of a bitmap of `cols` × `rows` pixels (`set`, row-major), without its
+/// last 3 bytes. Each quadrant's squares from the far side of the bitmap back: a free pixel's
+/// square is one more than the least of its three neighbours' toward the quadrant (a
+/// neighbour off the bitmap counts as set).
+fn squares_ahead(set: &[bool], cols: usize, rows: usize) -> Vec<u8> {
+    let mut ahead = vec![0u8; 4 * cols * rows];
+    for quadrant in 0..4 {
+        let (toward_left, toward_down) = (quadrant & 1 != 0, quadrant & 2 != 0);
+        // The neighbour toward the quadrant of column `c` (or row), if on the bitmap.
+        let next = |i: usize, n: usize, back: bool| if back { i.checked_sub(1) } else { (i + 1 < n).then_some(i + 1) };
+        for i in 0..rows {
+            let r = if toward_down { i } else { rows - 1 - i };
+            for j in 0..cols {
+                let c = if toward_left { j } else { cols - 1 - j };
+                let p = r * cols + c;
+                if set[p] {
+                    continue;
+                }
+                let (nc, nr) = (next(c, cols, toward_left), next(r, rows, toward_down));
+                let side = |c: Option<usize>, r: Option<usize>| match (c, r) {
+                    (Some(c), Some(r)) => ahead[4 * (r * cols + c) + quadrant],
+                    _ => 0,
+                };
+                let least = side(nc, Some(r)).min(side(Some(c), nr)).min(side(nc, nr));
+                ahead[4 * p + quadrant] = least.saturating_add(1);
+            }
+        }
+    }
+    ahead
 }
 
 impl Starts {
@@ -76,8 +112,8 @@ impl Starts {
     }
 }
 
-/// Walks the first `live` rays of a block from their [`Starts`] through a bitmap's
-/// clearances (`clear`, see [`Pixels::clear`]) up to `range_mm`, in lanes: each ray that meets
+/// Walks the first `live` rays of a block from their [`Starts`] through a bitmap's free
+/// squares ahead (`ahead`, see [`Pixels::ahead`]) up to `range_mm`, in lanes: each ray that meets
 /// a set pixel gets its distance and incidence cosine in `dist` and `cos` by its index in the
 /// block, as [`Pixels::cast_lanes`] says (`dx`, `dy` are the rays' directions). Whether any
 /// did. A vector kernel of the read's `simd`; its reference, the tests' `walk_in_lanes`.
@@ -153,9 +189,9 @@ impl<const W: usize> Walks<W> {
         (self.entered[l], self.across_x[l]) = (0.0, 0);
     }
 
-    /// One turn of every lane's walk through `clear` (a bitmap's clearances): each reads its
-    /// pixel and, unless that is set, moves on to the next (a step across one boundary, or a
-    /// jump across the free square around it). Returns the lanes (bits) whose pixel was set,
+    /// One turn of every lane's walk through `clear` (a bitmap's free squares ahead,
+    /// [`Pixels::ahead`]): each reads its pixel and, unless that is set, moves on to the next
+    /// (a step across one boundary, or a jump across the free square ahead of it). Returns the lanes (bits) whose pixel was set,
     /// and those whose walk ended: at a set pixel or at `range_mm` (those lanes' state is
     /// then spent). The reference of the vector kernels (in the read's `simd`), which the
     /// tests compare with it.
@@ -224,8 +260,14 @@ pub struct Pixels {
     rows: usize,
     /// Row-major: 0 for a set pixel; otherwise the Chebyshev distance, in pixels, to the
     /// nearest set one (at most 255): every pixel nearer than that is free. Then 3 bytes
-    /// more, so that 4 bytes from any pixel lie in the vector.
+    /// more, as in `ahead`.
     clear: Vec<u8>,
+    /// Row-major, 4 bytes a pixel, one per quadrant (+x +y, −x +y, +x −y, −x −y: bit 0 of
+    /// the quadrant toward −x, bit 1 toward −y): 0 for a set pixel; otherwise the side, in
+    /// pixels, of the largest square of free pixels with this pixel at its corner that
+    /// extends toward the quadrant (at most 255). Then 3 bytes more, so that 4 bytes from any
+    /// of them lie in the vector.
+    ahead: Vec<u8>,
 }
 
 /// `v / PIXEL_MM` when `v` is a whole multiple of [`PIXEL_MM`] (exactly, as a float).
@@ -262,11 +304,13 @@ impl Pixels {
             }
         }
         let mut clear = clearances(|p| set[p], cols, rows);
+        let mut ahead = squares_ahead(&set, cols, rows);
         // Past the last pixel, bytes that a 4-byte load at any pixel may read (see
-        // [`Pixels::clear`]).
+        // [`Pixels::ahead`]).
         clear.extend([0; 3]);
+        ahead.extend([0; 3]);
         let origin = Vector::new(c0 as f32, r0 as f32) * PIXEL_MM;
-        Some(Self { origin, cols, rows, clear })
+        Some(Self { origin, cols, rows, clear, ahead })
     }
 
     /// The first hit of each of the first `live` rays within `range_mm`, for rays given as
@@ -327,7 +371,7 @@ impl Pixels {
                 }
                 continue;
             };
-            seen |= walker(&self.clear, &starts, block_live, (dx, dy), range_mm, (dist, cos));
+            seen |= walker(&self.ahead, &starts, block_live, (dx, dy), range_mm, (dist, cos));
         }
         Some(seen)
     }
@@ -361,7 +405,10 @@ impl Pixels {
             // The point is inside the bitmap: its pixel's column and row, as floats and as
             // integers, without a conversion per lane (see `floor_small`).
             let ((col, col_f), (row, row_f)) = (floor_small(px), floor_small(py));
-            at[l] = row * cols + col;
+            // The quadrant the ray moves toward (a ray along an axis stays in its row or
+            // column: either quadrant holds its path).
+            let quadrant = i32::from(dx[l] < 0.0) + 2 * i32::from(dy[l] < 0.0);
+            at[l] = 4 * (row * cols + col) + quadrant;
             // 2 / |d| is ∞ along an axis the ray does not move on (its step is 0).
             (delta_x[l], delta_y[l]) = (PIXEL_MM / dx[l].abs(), PIXEL_MM / dy[l].abs());
             (per_mm_x[l], per_mm_y[l]) = (dx[l].abs() / PIXEL_MM, dy[l].abs() / PIXEL_MM);
@@ -387,7 +434,7 @@ impl Pixels {
                     0
                 }
             };
-            (step_x[l], step_y[l]) = (sign(dx[l]), sign(dy[l]) * cols);
+            (step_x[l], step_y[l]) = (4 * sign(dx[l]), 4 * sign(dy[l]) * cols);
         }
     }
 
@@ -404,7 +451,7 @@ impl Pixels {
         // through a boundary between columns.
         let (mut entered, mut across_x) = (0.0f32, false);
         loop {
-            let clear = self.clear[at];
+            let clear = self.ahead[at];
             // One test for the usual pixel: free, but too near a set one to jump.
             if clear.wrapping_sub(1) >= JUMP_PIXELS {
                 if clear == 0 {
@@ -417,9 +464,10 @@ impl Pixels {
                     };
                     return Some((entered, cos));
                 }
-                // Every pixel within `clear - 1` of this one is free: jump to where the ray
-                // leaves that square, `clear` boundaries on from here on one axis, and on the
-                // other, across the boundaries it meets before that (at most `clear - 1`;
+                // The square of `clear` pixels from this one toward the ray's quadrant is
+                // free: jump to where the ray leaves it, `clear` boundaries on from here on
+                // one axis, and on the other, across the boundaries it meets before that (at
+                // most `clear - 1`;
                 // counted in floats, so off by one only at a pixel's corner, where either
                 // pixel is the ray's).
                 let beyond = f32::from(clear - 1);
@@ -670,6 +718,32 @@ mod tests {
             }
         }
         assert!(hits > 10_000 && inside > 100, "{hits} hits, {inside} from inside");
+    }
+
+    #[test]
+    fn each_square_ahead_is_the_largest_free_one_toward_its_quadrant() {
+        // A bitmap of 30 x 20 pixels, one in six set; each pixel's square per quadrant
+        // against the largest k for which every pixel of the k x k square from it toward
+        // the quadrant is on the bitmap and free.
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let (cols, rows) = (30usize, 20usize);
+        let set: Vec<bool> = (0..cols * rows).map(|_| rng.random_range(0..6) == 0).collect();
+        let ahead = squares_ahead(&set, cols, rows);
+        for (r, c, quadrant) in (0..rows).flat_map(|r| (0..cols).flat_map(move |c| (0..4).map(move |q| (r, c, q)))) {
+            let (sx, sy) = (if quadrant & 1 == 0 { 1 } else { -1 }, if quadrant & 2 == 0 { 1 } else { -1 });
+            let free = |k: i64| {
+                (0..k).all(|i| {
+                    (0..k).all(|j| {
+                        let (c, r) = (c as i64 + sx * i, r as i64 + sy * j);
+                        (0..cols as i64).contains(&c)
+                            && (0..rows as i64).contains(&r)
+                            && !set[r as usize * cols + c as usize]
+                    })
+                })
+            };
+            let want = (0..=30).take_while(|&k| free(k)).last().unwrap_or(0);
+            assert_eq!(i64::from(ahead[4 * (r * cols + c) + quadrant]), want, "pixel ({c}, {r}), quadrant {quadrant}");
+        }
     }
 
     #[test]
