@@ -73,26 +73,26 @@ pub(crate) struct Starts {
 /// neighbour off the bitmap counts as set).
 fn squares_ahead(set: &[bool], cols: usize, rows: usize) -> Vec<u8> {
     let mut ahead = vec![0u8; 4 * cols * rows];
+    // The squares of the row done last (the neighbours toward the quadrant) and of this one,
+    // in the order the columns are done, from index 1: index 0 is off the bitmap, 0.
+    let (mut done, mut row) = (vec![0u8; cols + 1], vec![0u8; cols + 1]);
     for quadrant in 0..4 {
         let (toward_left, toward_down) = (quadrant & 1 != 0, quadrant & 2 != 0);
-        // The neighbour toward the quadrant of column `c` (or row), if on the bitmap.
-        let next = |i: usize, n: usize, back: bool| if back { i.checked_sub(1) } else { (i + 1 < n).then_some(i + 1) };
+        done.fill(0);
         for i in 0..rows {
             let r = if toward_down { i } else { rows - 1 - i };
-            for j in 0..cols {
-                let c = if toward_left { j } else { cols - 1 - j };
-                let p = r * cols + c;
-                if set[p] {
-                    continue;
-                }
-                let (nc, nr) = (next(c, cols, toward_left), next(r, rows, toward_down));
-                let side = |c: Option<usize>, r: Option<usize>| match (c, r) {
-                    (Some(c), Some(r)) => ahead[4 * (r * cols + c) + quadrant],
-                    _ => 0,
-                };
-                let least = side(nc, Some(r)).min(side(Some(c), nr)).min(side(nc, nr));
-                ahead[4 * p + quadrant] = least.saturating_add(1);
+            let cells = ahead[4 * r * cols..4 * (r + 1) * cols].chunks_exact_mut(4).zip(&set[r * cols..(r + 1) * cols]);
+            let mut square = |j: usize, (cell, &set): (&mut [u8], &bool)| {
+                let side = if set { 0 } else { row[j].min(done[j]).min(done[j + 1]).saturating_add(1) };
+                row[j + 1] = side;
+                cell[quadrant] = side;
+            };
+            if toward_left {
+                cells.enumerate().for_each(|(j, c)| square(j, c));
+            } else {
+                cells.rev().enumerate().for_each(|(j, c)| square(j, c));
             }
+            std::mem::swap(&mut done, &mut row);
         }
     }
     ahead
