@@ -259,8 +259,7 @@ pub struct Pixels {
     cols: usize,
     rows: usize,
     /// Row-major: 0 for a set pixel; otherwise the Chebyshev distance, in pixels, to the
-    /// nearest set one (at most 255): every pixel nearer than that is free. Then 3 bytes
-    /// more, as in `ahead`.
+    /// nearest set one (at most 255): every pixel nearer than that is free.
     clear: Vec<u8>,
     /// Row-major, 4 bytes a pixel, one per quadrant (+x +y, −x +y, +x −y, −x −y: bit 0 of
     /// the quadrant toward −x, bit 1 toward −y): 0 for a set pixel; otherwise the side, in
@@ -303,11 +302,10 @@ impl Pixels {
                 set[row * cols..(row + 1) * cols][span(x0, x1, c0, cols)].fill(true);
             }
         }
-        let mut clear = clearances(|p| set[p], cols, rows);
+        let clear = clearances(|p| set[p], cols, rows);
         let mut ahead = squares_ahead(&set, cols, rows);
         // Past the last pixel, bytes that a 4-byte load at any pixel may read (see
         // [`Pixels::ahead`]).
-        clear.extend([0; 3]);
         ahead.extend([0; 3]);
         let origin = Vector::new(c0 as f32, r0 as f32) * PIXEL_MM;
         Some(Self { origin, cols, rows, clear, ahead })

@@ -270,7 +270,8 @@ mod x86 {
     }
 
     /// Eight walks in AVX2 registers (the tests' `Walks<8>` without its bookkeeping), a lane
-    /// each: the pixel (row-major index), the distances along the ray to the next boundary
+    /// each: where in the bitmap's squares ahead its pixel and quadrant are (`Starts::at`),
+    /// the distances along the ray to the next boundary
     /// between columns and between rows and between two boundaries per axis (mm), the
     /// boundaries per mm per axis, the index steps across them, and where the ray entered its
     /// pixel (mm) and whether across a boundary between columns (all ones) or not (0).
@@ -288,7 +289,8 @@ mod x86 {
     impl Lanes8 {
         /// One turn of every lane: the tests' `Walks::turn`, with the same IEEE operations in
         /// the same order on each lane (a select for each of its branches), and the 8 pixels
-        /// read with one gather of 4 bytes each (`clear` holds 3 bytes past its last pixel),
+        /// read with one gather of 4 bytes each (`clear`, the squares ahead, holds 3 bytes past
+        /// its last),
         /// their indices clamped to the pixels (a lane whose walk ended may have left them:
         /// its state is spent). Returns the lanes (bits) whose pixel was set, those whose walk
         /// ended, and each lane's `entered` and `across_x` from before the turn (a hit's).
