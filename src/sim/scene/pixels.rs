@@ -98,6 +98,15 @@ fn squares_ahead(set: &[bool], cols: usize, rows: usize) -> Vec<u8> {
     ahead
 }
 
+/// The incidence cosine of a walk's hit at `entered_mm` along the ray: |d · n| for the normal
+/// of the face it crossed into the set pixel, the component of its direction across that
+/// face (`d_across`: x for a boundary between columns, else y); 1 for a ray that starts
+/// inside one (`entered_mm` 0).
+#[inline(always)]
+pub(crate) fn incidence(entered_mm: f32, d_across: f32) -> f32 {
+    if entered_mm <= 0.0 { 1.0 } else { d_across.abs() }
+}
+
 impl Starts {
     /// Every field 0, to be filled.
     #[inline(always)]
@@ -113,10 +122,11 @@ impl Starts {
 }
 
 /// Walks the first `live` rays of a block from their [`Starts`] through a bitmap's free
-/// squares ahead (`ahead`, see [`Pixels::ahead`]) up to `range_mm`, in lanes: each ray that meets
-/// a set pixel gets its distance and incidence cosine in `dist` and `cos` by its index in the
-/// block, as [`Pixels::cast_lanes`] says (`dx`, `dy` are the rays' directions). Whether any
-/// did. A vector kernel of the read's `simd`; its reference, the tests' `walk_in_lanes`.
+/// squares ahead (`squares`, see [`Pixels::ahead`]) up to `range_mm`, in lanes: each ray that
+/// meets a set pixel gets its distance and [`incidence`] cosine in `dist` and `cos` by its
+/// index in the block, as [`Pixels::cast_lanes`] says (`dx`, `dy` are the rays' directions).
+/// Whether any did. A vector kernel of the read's `simd`; its reference, the tests'
+/// `walk_in_lanes`.
 pub(crate) type Walker = fn(&[u8], &Starts, usize, (&[f32], &[f32]), f32, (&mut [f32], &mut [f32])) -> bool;
 
 /// A ray index of a lane that walks only to keep its place: its walks are ray 0's again and
@@ -151,7 +161,7 @@ pub(crate) struct Walks<const W: usize> {
     ray: [usize; W],
 }
 
-/// A turn of `W` walks through a bitmap's clearances (see `Walks::turn`).
+/// A turn of `W` walks through a bitmap's free squares ahead (see `Walks::turn`).
 #[cfg(test)]
 pub(crate) type Turn<const W: usize> = fn(&mut Walks<W>, &[u8], f32) -> (u32, u32);
 
@@ -189,14 +199,15 @@ impl<const W: usize> Walks<W> {
         (self.entered[l], self.across_x[l]) = (0.0, 0);
     }
 
-    /// One turn of every lane's walk through `clear` (a bitmap's free squares ahead,
+    /// One turn of every lane's walk through `squares` (a bitmap's free squares ahead,
     /// [`Pixels::ahead`]): each reads its pixel and, unless that is set, moves on to the next
-    /// (a step across one boundary, or a jump across the free square ahead of it). Returns the lanes (bits) whose pixel was set,
+    /// (a step across one boundary, or a jump across the free square ahead of it). Returns
+    /// the lanes (bits) whose pixel was set,
     /// and those whose walk ended: at a set pixel or at `range_mm` (those lanes' state is
     /// then spent). The reference of the vector kernels (in the read's `simd`), which the
     /// tests compare with it.
-    pub(crate) fn turn(&mut self, clear: &[u8], range_mm: f32) -> (u32, u32) {
-        let pixel: [u8; W] = std::array::from_fn(|l| clear[self.at[l] as usize]);
+    pub(crate) fn turn(&mut self, squares: &[u8], range_mm: f32) -> (u32, u32) {
+        let pixel: [u8; W] = std::array::from_fn(|l| squares[self.at[l] as usize]);
         let (mut hits, mut ends) = ([false; W], [false; W]);
         for l in 0..W {
             let clear = i32::from(pixel[l]);
@@ -453,14 +464,7 @@ impl Pixels {
             // One test for the usual pixel: free, but too near a set one to jump.
             if clear.wrapping_sub(1) >= JUMP_PIXELS {
                 if clear == 0 {
-                    let cos = if entered <= 0.0 {
-                        1.0
-                    } else if across_x {
-                        d.x.abs()
-                    } else {
-                        d.y.abs()
-                    };
-                    return Some((entered, cos));
+                    return Some((entered, incidence(entered, if across_x { d.x } else { d.y })));
                 }
                 // The square of `clear` pixels from this one toward the ray's quadrant is
                 // free: jump to where the ray leaves it, `clear` boundaries on from here on
@@ -552,7 +556,7 @@ impl Pixels {
 #[cfg(test)]
 pub(crate) fn walk_in_lanes<const W: usize>(
     turn: Turn<W>,
-    clear: &[u8],
+    squares: &[u8],
     starts: &Starts,
     live: usize,
     (dx, dy): (&[f32], &[f32]),
@@ -577,7 +581,7 @@ pub(crate) fn walk_in_lanes<const W: usize>(
     }
     let mut seen = false;
     while walking > 0 {
-        let (hits, mut ends) = turn(&mut walks, clear, range_mm);
+        let (hits, mut ends) = turn(&mut walks, squares, range_mm);
         while ends != 0 {
             let l = ends.trailing_zeros() as usize;
             ends &= ends - 1;
@@ -587,13 +591,7 @@ pub(crate) fn walk_in_lanes<const W: usize>(
                 if hits >> l & 1 != 0 {
                     let entered = walks.read_entered[l];
                     dist[r] = entered;
-                    cos[r] = if entered <= 0.0 {
-                        1.0
-                    } else if walks.read_across_x[l] != 0 {
-                        dx[r].abs()
-                    } else {
-                        dy[r].abs()
-                    };
+                    cos[r] = incidence(entered, if walks.read_across_x[l] != 0 { dx[r] } else { dy[r] });
                     seen = true;
                 }
             }
@@ -685,9 +683,9 @@ mod tests {
         assert_eq!(cast::<16>(&pixels, &rays, range).as_ref(), Some(&got), "16 lanes");
         // Walked in lanes, each lane taking the next ray when its own ends: the same bits.
         let in_8: Walker =
-            |clear, s, live, d, range, hits| walk_in_lanes::<8>(Walks::turn, clear, s, live, d, range, hits);
+            |squares, s, live, d, range, hits| walk_in_lanes::<8>(Walks::turn, squares, s, live, d, range, hits);
         let in_3: Walker =
-            |clear, s, live, d, range, hits| walk_in_lanes::<3>(Walks::turn, clear, s, live, d, range, hits);
+            |squares, s, live, d, range, hits| walk_in_lanes::<3>(Walks::turn, squares, s, live, d, range, hits);
         assert_eq!(cast_in::<8>(&pixels, Some(in_8), &rays, range).as_ref(), Some(&got), "in 8 lanes");
         assert_eq!(cast_in::<16>(&pixels, Some(in_3), &rays, range).as_ref(), Some(&got), "in 3 lanes");
         let (mut hits, mut inside) = (0, 0);

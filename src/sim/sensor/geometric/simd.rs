@@ -231,7 +231,7 @@ mod x86 {
     use super::{GeometricIr, IR_COUNT, Pixels, ProximityRaw, Read, SimRng};
     #[cfg(test)]
     use crate::sim::scene::pixels::Walks;
-    use crate::sim::scene::pixels::{JUMP_PIXELS, PADDED_BLOCK, Starts, Walker};
+    use crate::sim::scene::pixels::{JUMP_PIXELS, PADDED_BLOCK, Starts, Walker, incidence};
     use crate::sim::sensor::geometric::RAYS;
 
     #[target_feature(enable = "avx2")]
@@ -264,17 +264,17 @@ mod x86 {
         // Safety: called only from `cast_avx2` and `cast_avx512`, which run only on a CPU
         // with AVX2 (see the module documentation).
         let walker: Walker =
-            |clear, starts, live, d, range_mm, hits| unsafe { walk_avx2(clear, starts, live, d, range_mm, hits) };
+            |squares, starts, live, d, range_mm, hits| unsafe { walk_avx2(squares, starts, live, d, range_mm, hits) };
         let (o, d, hits) = ((&ox[..n], &oy[..n]), (&dx[..n], &dy[..n]), (&mut dist[..n], &mut cos[..n]));
         pixels.cast_lanes::<W>(Some(walker), o, d, range_mm, hits, soa::LANES)
     }
 
     /// Eight walks in AVX2 registers (the tests' `Walks<8>` without its bookkeeping), a lane
     /// each: where in the bitmap's squares ahead its pixel and quadrant are (`Starts::at`),
-    /// the distances along the ray to the next boundary
-    /// between columns and between rows and between two boundaries per axis (mm), the
-    /// boundaries per mm per axis, the index steps across them, and where the ray entered its
-    /// pixel (mm) and whether across a boundary between columns (all ones) or not (0).
+    /// the distances along the ray to the next boundary between columns and between rows and
+    /// between two boundaries per axis (mm), the boundaries per mm per axis, the index steps
+    /// across them, and where the ray entered its pixel (mm) and whether across a boundary
+    /// between columns (all ones) or not (0).
     #[derive(Clone, Copy)]
     struct Lanes8 {
         at: __m256i,
@@ -287,25 +287,25 @@ mod x86 {
     }
 
     impl Lanes8 {
-        /// One turn of every lane: the tests' `Walks::turn`, with the same IEEE operations in
-        /// the same order on each lane (a select for each of its branches), and the 8 pixels
-        /// read with one gather of 4 bytes each (`clear`, the squares ahead, holds 3 bytes past
-        /// its last),
-        /// their indices clamped to the pixels (a lane whose walk ended may have left them:
-        /// its state is spent). Returns the lanes (bits) whose pixel was set, those whose walk
-        /// ended, and each lane's `entered` and `across_x` from before the turn (a hit's).
+        /// One turn of every lane through `squares` (a bitmap's free squares ahead): the
+        /// tests' `Walks::turn`, with the same IEEE operations in the same order on each lane
+        /// (a select for each of its branches), and the 8 pixels read with one gather of 4
+        /// bytes each (`squares` holds 3 bytes past its last), their indices clamped to the
+        /// pixels (a lane whose walk ended may have left them: its state is spent). Returns
+        /// the lanes (bits) whose pixel was set, those whose walk ended, and each lane's
+        /// `entered` and `across_x` from before the turn (a hit's).
         #[target_feature(enable = "avx2")]
         #[inline]
-        fn turn(&mut self, clear: &[u8], range_mm: f32) -> (u32, u32, __m256, __m256) {
+        fn turn(&mut self, squares: &[u8], range_mm: f32) -> (u32, u32, __m256, __m256) {
             // `if mask { a } else { b }` per lane.
             let pick = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
             let pick_i = |mask: __m256, a: __m256i, b: __m256i| _mm256_blendv_epi8(b, a, _mm256_castps_si256(mask));
             let at = self.at;
-            let last = _mm256_set1_epi32(clear.len() as i32 - 4);
+            let last = _mm256_set1_epi32(squares.len() as i32 - 4);
             let within = _mm256_min_epu32(at, last);
-            // Safety: every index is at most `clear.len() - 4`, so each 4 bytes read lie in
-            // `clear`.
-            let pixel = unsafe { _mm256_i32gather_epi32::<1>(clear.as_ptr().cast(), within) };
+            // Safety: every index is at most `squares.len() - 4`, so each 4 bytes read lie in
+            // `squares`.
+            let pixel = unsafe { _mm256_i32gather_epi32::<1>(squares.as_ptr().cast(), within) };
             let pixel = _mm256_and_si256(pixel, _mm256_set1_epi32(0xff));
             let one = _mm256_set1_epi32(1);
             let hit = _mm256_castsi256_ps(_mm256_cmpeq_epi32(pixel, _mm256_setzero_si256()));
@@ -364,7 +364,7 @@ mod x86 {
     /// a wider load).
     #[target_feature(enable = "avx2")]
     pub(super) fn walk_avx2(
-        clear: &[u8],
+        squares: &[u8],
         starts: &Starts,
         live: usize,
         (dx, dy): (&[f32], &[f32]),
@@ -445,13 +445,7 @@ mod x86 {
                     found &= found - 1;
                     let (r, entered) = (rays[l] as usize, entered_mm[l]);
                     dist[r] = entered;
-                    cos[r] = if entered <= 0.0 {
-                        1.0
-                    } else if across[l] != 0 {
-                        dx[r].abs()
-                    } else {
-                        dy[r].abs()
-                    };
+                    cos[r] = incidence(entered, if across[l] != 0 { dx[r] } else { dy[r] });
                 }
                 seen = true;
             }
@@ -472,7 +466,7 @@ mod x86 {
                 return seen;
             }
             let turned;
-            (hits, turned, entered, across_x) = w.turn(clear, range_mm);
+            (hits, turned, entered, across_x) = w.turn(squares, range_mm);
             ends = turned & active;
         }
     }
@@ -481,7 +475,7 @@ mod x86 {
     /// with `Walks::turn`.
     #[cfg(test)]
     #[target_feature(enable = "avx2")]
-    pub(super) fn turn_avx2(w: &mut Walks<8>, clear: &[u8], range_mm: f32) -> (u32, u32) {
+    pub(super) fn turn_avx2(w: &mut Walks<8>, squares: &[u8], range_mm: f32) -> (u32, u32) {
         // Safety: every load and store below is of 8 lanes of 4 bytes, to or from arrays of 8.
         let load = |v: &[f32; 8]| unsafe { _mm256_loadu_ps(v.as_ptr()) };
         let load_i = |v: &[i32; 8]| unsafe { _mm256_loadu_si256(v.as_ptr().cast()) };
@@ -497,7 +491,7 @@ mod x86 {
             entered: load(&w.entered),
             across_x: _mm256_castsi256_ps(load_i(&across_x)),
         };
-        let (hits, ends, entered, across_x) = lanes.turn(clear, range_mm);
+        let (hits, ends, entered, across_x) = lanes.turn(squares, range_mm);
         store_i(&mut w.at, lanes.at);
         for axis in 0..2 {
             store(&mut w.next[axis], lanes.next[axis]);
