@@ -73,22 +73,87 @@ pub fn exp_f32(x: f32) -> f32 {
     if x.abs() > 128.0 {
         return if x > 0.0 { f32::INFINITY } else { 0.0 };
     }
-    const LN2_BY_32: f64 = std::f64::consts::LN_2 / 32.0;
-    const C1: f64 = LN2_BY_32;
-    const C2: f64 = LN2_BY_32 * LN2_BY_32 / 2.0;
-    const C3: f64 = LN2_BY_32 * LN2_BY_32 * LN2_BY_32 / 6.0;
-    // 1.5 · 2^52: adding it rounds a double below 2^51 in size to an integer, held in the
-    // low bits of the sum.
-    const ROUND: f64 = 6_755_399_441_055_744.0;
-    let z = f64::from(x) * (32.0 / std::f64::consts::LN_2);
-    let kd = z + ROUND;
+    let z = f64::from(x) * EXP_BY_32;
+    let kd = z + EXP_ROUND;
     let k = kd.to_bits();
-    let r = z - (kd - ROUND);
+    let r = z - (kd - EXP_ROUND);
     // k's low five bits pick the table entry; the rest, shifted into the exponent field,
     // scales by 2^(k div 32) (the table entries have (k mod 32) << 47 taken off for this).
     let scale = f64::from_bits(EXP2_BY_32[(k % 32) as usize].wrapping_add(k << 47));
-    let p = (C3 * r + C2) * (r * r) + (C1 * r + 1.0);
+    let p = (EXP_C3 * r + EXP_C2) * (r * r) + (EXP_C1 * r + 1.0);
     (p * scale) as f32
+}
+
+/// `1 / (1 + exp_f32(x))` of each of four numbers in single precision, bit for bit: the
+/// same operations, four lanes at a time (SSE2, which every x86-64 CPU has, on x86-64; else
+/// one after another). A network layer's sigmoids (of −x), every step, where the compiler
+/// left the four a chain of scalar calls.
+#[inline]
+pub fn recip_one_plus_exp_f32_x4(x: [f32; 4]) -> [f32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE2 is part of x86-64 itself: every x86-64 CPU has it.
+    unsafe {
+        sse2::recip_one_plus_exp_f32_x4(x)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x.map(|x| 1.0 / (1.0 + exp_f32(x)))
+    }
+}
+
+/// 32 / ln 2: [`exp_f32`]'s x / ln 2 = k / 32 + r / 32 is x · this.
+const EXP_BY_32: f64 = 32.0 / std::f64::consts::LN_2;
+/// The Taylor coefficients of 2^(r / 32) = e^(r ln 2 / 32).
+const EXP_C1: f64 = std::f64::consts::LN_2 / 32.0;
+const EXP_C2: f64 = EXP_C1 * EXP_C1 / 2.0;
+const EXP_C3: f64 = EXP_C1 * EXP_C1 * EXP_C1 / 6.0;
+/// 1.5 · 2^52: adding it rounds a double below 2^51 in size to an integer, held in the low
+/// bits of the sum.
+const EXP_ROUND: f64 = 6_755_399_441_055_744.0;
+
+#[cfg(target_arch = "x86_64")]
+mod sse2 {
+    //! [`super::recip_one_plus_exp_f32_x4`] in SSE2 intrinsics (the safety argument is at the call).
+    use super::{EXP_BY_32, EXP_C1, EXP_C2, EXP_C3, EXP_ROUND, EXP2_BY_32};
+    use std::arch::x86_64::*;
+
+    /// [`super::recip_one_plus_exp_f32_x4`]: [`super::exp_f32`]'s operations on two pairs
+    /// of doubles, the table read lane by lane, NaN and the ends past ±128 chosen by masks,
+    /// then 1 / (1 + e) on the four singles.
+    #[inline]
+    #[target_feature(enable = "sse2")]
+    pub(super) fn recip_one_plus_exp_f32_x4(x: [f32; 4]) -> [f32; 4] {
+        let xs = _mm_set_ps(x[3], x[2], x[1], x[0]);
+        let halves = [_mm_cvtps_pd(xs), _mm_cvtps_pd(_mm_movehl_ps(xs, xs))];
+        let e = halves.map(|x| {
+            let z = _mm_mul_pd(x, _mm_set1_pd(EXP_BY_32));
+            let kd = _mm_add_pd(z, _mm_set1_pd(EXP_ROUND));
+            let r = _mm_sub_pd(z, _mm_sub_pd(kd, _mm_set1_pd(EXP_ROUND)));
+            let k = _mm_castpd_si128(kd);
+            let k0 = _mm_cvtsi128_si64(k) as u64;
+            let k1 = _mm_cvtsi128_si64(_mm_unpackhi_epi64(k, k)) as u64;
+            let table = _mm_set_epi64x(EXP2_BY_32[(k1 % 32) as usize] as i64, EXP2_BY_32[(k0 % 32) as usize] as i64);
+            let scale = _mm_castsi128_pd(_mm_add_epi64(table, _mm_slli_epi64::<47>(k)));
+            let r2 = _mm_mul_pd(r, r);
+            let high = _mm_mul_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(EXP_C3), r), _mm_set1_pd(EXP_C2)), r2);
+            let low = _mm_add_pd(_mm_mul_pd(_mm_set1_pd(EXP_C1), r), _mm_set1_pd(1.0));
+            _mm_cvtpd_ps(_mm_mul_pd(_mm_add_pd(high, low), scale))
+        });
+        let e = _mm_movelh_ps(e[0], e[1]);
+        let nan = _mm_cmpunord_ps(xs, xs);
+        let big = _mm_cmpgt_ps(_mm_andnot_ps(_mm_set1_ps(-0.0), xs), _mm_set1_ps(128.0));
+        let end = _mm_and_ps(_mm_cmpgt_ps(xs, _mm_setzero_ps()), _mm_set1_ps(f32::INFINITY));
+        let e = _mm_or_ps(_mm_and_ps(big, end), _mm_andnot_ps(big, e));
+        let e = _mm_or_ps(_mm_and_ps(nan, xs), _mm_andnot_ps(nan, e));
+        let one = _mm_set1_ps(1.0);
+        let e = _mm_div_ps(one, _mm_add_ps(one, e));
+        [
+            _mm_cvtss_f32(e),
+            _mm_cvtss_f32(_mm_shuffle_ps::<0b01>(e, e)),
+            _mm_cvtss_f32(_mm_movehl_ps(e, e)),
+            _mm_cvtss_f32(_mm_shuffle_ps::<0b11>(e, e)),
+        ]
+    }
 }
 
 /// The bits of 2^(i / 32), correctly rounded, less i << 47 (see [`exp_f32`]).
@@ -238,6 +303,21 @@ mod tests {
         assert_eq!(exp_f32(f32::NEG_INFINITY), 0.0);
         assert!(exp_f32(f32::NAN).is_nan());
         assert!(exp_f32(-103.0) > 0.0, "a subnormal result");
+    }
+
+    /// Four at a time, each number's `1 / (1 + exp_f32(x))` bit for bit: every 4099th
+    /// single-precision number (NaNs, infinities and the saturating ends among them), in
+    /// every lane.
+    #[test]
+    fn the_sigmoids_four_at_a_time_are_the_one_at_a_time_bit_for_bit() {
+        let xs: Vec<f32> = (0..=u32::MAX).step_by(4099).map(f32::from_bits).collect();
+        for (i, chunk) in xs.windows(4).enumerate().step_by(3) {
+            let four = recip_one_plus_exp_f32_x4([chunk[0], chunk[1], chunk[2], chunk[3]]);
+            for (x, got) in chunk.iter().zip(four) {
+                let one = 1.0 / (1.0 + exp_f32(*x));
+                assert_eq!(got.to_bits(), one.to_bits(), "recip_one_plus_exp_f32_x4 at {x} (window {i})");
+            }
+        }
     }
 
     #[test]

@@ -486,8 +486,10 @@ impl Network {
             let sums = &mut next[..n_out];
             sums.copy_from_slice(bias);
             add_columns(sums, layer, &current[..n_in]);
-            for s in sums {
-                *s = sigmoid(*s, self.steepness);
+            for four in sums.chunks_mut(4) {
+                let mut x = [0.0; 4];
+                x[..four.len()].copy_from_slice(four);
+                four.copy_from_slice(&sigmoid_lanes(x, self.steepness)[..four.len()]);
             }
             std::mem::swap(&mut current, &mut next);
         }
@@ -513,7 +515,22 @@ fn fixed_layer<const I: usize, const O: usize>(
     let mut s: [f32; O] = std::array::from_fn(|j| columns[j]);
     add_columns(&mut s, &columns[O..], x);
     sums[..O].copy_from_slice(&s);
-    s.map(|s| sigmoid(s, steepness))
+    sigmoid_lanes(s, steepness)
+}
+
+/// [`sigmoid`] of each of `xi`, bit for bit: the same operations, four lanes at a time
+/// ([`math::recip_one_plus_exp_f32_x4`]; a layer of 2 computes two lanes it does not need).
+#[inline(always)]
+fn sigmoid_lanes<const N: usize>(xi: [f32; N], t: f32) -> [f32; N] {
+    let mut y = [0.0; N];
+    for (y, xi) in y.chunks_mut(4).zip(xi.chunks(4)) {
+        let mut x = [0.0; 4];
+        for (x, xi) in x.iter_mut().zip(xi) {
+            *x = -xi * t;
+        }
+        y.copy_from_slice(&math::recip_one_plus_exp_f32_x4(x)[..y.len()]);
+    }
+    y
 }
 
 /// Add to each of `sums` its neuron's `w_{j,i} x_i`, input after input: `columns` holds, for
@@ -704,6 +721,36 @@ mod tests {
         assert_eq!(elman.max_width(), 8);
         let wide = Network::with_kind(NetworkKind::Elman, vec![2, 5, 1], 1.0, vec![0.0; 46]).expect("net");
         assert_eq!(wide.max_width(), 10);
+    }
+
+    /// The forward pass, the paper's 8-4-2 and other shapes (layers of 4 and of other
+    /// widths), is neuron by neuron `σ(w₀ + w₁x₁ + … + wₙxₙ)` summed in that order, bit for
+    /// bit: weights wide enough to saturate the sigmoid, inputs 0 to 1 and a few past them.
+    #[test]
+    fn the_forward_pass_is_the_neuron_by_neuron_one_bit_for_bit() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+        for layers in [vec![8, 4, 2], vec![5, 7, 3], vec![3, 9, 6, 1], vec![8, 2]] {
+            for _ in 0..300 {
+                let weights: Vec<f32> =
+                    (0..Network::weight_count(&layers)).map(|_| rng.random_range(-40.0..40.0)).collect();
+                let t = [1.0, 0.3, 2.5][rng.random_range(0..3)];
+                let net = Network::new(layers.clone(), t, weights.clone()).expect("net");
+                let input: Vec<f32> = (0..layers[0]).map(|_| rng.random_range(-0.5..1.5)).collect();
+                let (mut x, mut rows) = (input.clone(), weights.as_slice());
+                for pair in layers.windows(2) {
+                    let (layer, rest) = rows.split_at((pair[0] + 1) * pair[1]);
+                    rows = rest;
+                    x = layer
+                        .chunks_exact(pair[0] + 1)
+                        .map(|row| sigmoid(row[1..].iter().zip(&x).fold(row[0], |s, (w, x)| s + w * x), t))
+                        .collect();
+                }
+                let got = net.forward(&input, &mut Scratch::default()).to_vec();
+                let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<u32>>();
+                assert_eq!(bits(&got), bits(&x), "layers {layers:?}, input {input:?}");
+            }
+        }
     }
 
     #[test]
