@@ -239,6 +239,47 @@ fn with_avoid_walls<R>(f: impl FnOnce(&Evaluator<'_>) -> R) -> R {
     f(&e)
 }
 
+/// [`Evaluator::episodes`] gives each job what [`Evaluator::episode`] gives it alone, bit for
+/// bit, in the jobs' order: random networks whose episodes end at different steps, from the
+/// world's starts and random ones, and a genome that fits no network (scored 0).
+#[test]
+fn episodes_run_together_score_as_each_alone() {
+    use rand::{RngExt, SeedableRng};
+    for (name, experiment) in [("avoid-walls.world", Experiment::AvoidWalls), ("maze.world", Experiment::Maze)] {
+        let (world, _) = yaks::world::load(&shipped(name)).expect("world");
+        let ir = GeometricIr::default();
+        let scene = Scene::new(&world, Body::default().scene_reach_mm(&ir));
+        let config = EvalConfig {
+            sim: SimConfig { motor_noise: 0.05, ..SimConfig::default() },
+            ..config(experiment, 120, Normalize::Max)
+        };
+        let e = Evaluator { world: &world, scene: &scene, ir: &ir, config };
+        let mut rng = SimRng::seed_from_u64(9);
+        let mut genomes: Vec<Vec<f32>> = (0..11)
+            .map(|_| (0..Network::weight_count(&[8, 4, 2])).map(|_| rng.random_range(-4.0..4.0)).collect())
+            .collect();
+        genomes[4].pop();
+        let jobs: Vec<(&[f32], StartChoice, u64)> = genomes
+            .iter()
+            .enumerate()
+            .map(|(k, g)| {
+                let start = if k.is_multiple_of(3) { StartChoice::Random } else { StartChoice::Index(k % world.starts.len()) };
+                (g.as_slice(), start, 100 + k as u64)
+            })
+            .collect();
+        let together = e.episodes(&jobs);
+        assert_eq!(together.len(), jobs.len());
+        let steps: Vec<u64> = together.iter().map(|r| r.steps).collect();
+        assert!(steps.iter().any(|&n| n > 0 && n < 120) && steps.contains(&120), "{name}: steps {steps:?}");
+        for (k, (&(genome, start, seed), got)) in jobs.iter().zip(&together).enumerate() {
+            let want = e.episode(genome, start, seed);
+            assert_eq!(got.fitness.to_bits(), want.fitness.to_bits(), "{name}: job {k}");
+            assert_eq!(got, &want, "{name}: job {k}");
+        }
+        assert_eq!(together[4].fitness, 0.0, "{name}: the genome that fits no network");
+    }
+}
+
 /// `generations` generations on avoid-walls with `threads` threads: final state and log rows.
 fn evolve(threads: usize, from: Option<State>, generations: u32) -> (State, Vec<String>) {
     evolve_with(threads, from, generations, false)

@@ -5,10 +5,12 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use yaks::controller::{Braitenberg, Controller};
+use yaks::controller::{Braitenberg, Controller, NetController, Network};
 use yaks::math;
 use yaks::robot::{Robot, UNIT_MM_PER_S};
-use yaks::sim::episode::{TRAJECTORY_HEADER, run_episode, trajectory_row};
+use yaks::sim::episode::{
+    Episode, EpisodeSummary, TRAJECTORY_HEADER, run_episode, run_episodes_together, trajectory_row,
+};
 use yaks::sim::sensor::GeometricIr;
 use yaks::sim::{Body, Scene, SimConfig, SimRobot, StartChoice, StartError};
 use yaks::world::{Point, Start, World, Zone};
@@ -138,6 +140,63 @@ fn trajectory(world: &World, seed: u64, noise: f64) -> String {
         out.push('\n');
     });
     out
+}
+
+/// Episodes run together, 1 to 5 at a time, are each the episode run alone: the same steps
+/// (poses, readings, speeds, hits, zones entered) and the same summary, whichever ends first.
+#[test]
+fn episodes_run_together_are_each_the_episode_alone() {
+    use rand::{RngExt, SeedableRng};
+    const EPISODES: usize = 7;
+    for name in ["avoid-walls.world", "maze.world"] {
+        let w = shipped(name);
+        let ir = GeometricIr::default();
+        let scene = scene_for(&w, &ir);
+        let cfg = SimConfig { motor_noise: 0.05, relocate_zones: true, ..SimConfig::default() };
+        // Networks of random weights: some turn on the spot, some hit a wall soon, some drive on.
+        let mut rng = yaks::sim::SimRng::seed_from_u64(5);
+        let controllers: Vec<NetController> = (0..EPISODES)
+            .map(|_| {
+                let weights = (0..Network::weight_count(&[8, 4, 2])).map(|_| rng.random_range(-4.0..4.0)).collect();
+                NetController::new(Network::new(vec![8, 4, 2], 1.0, weights).expect("net")).expect("controller")
+            })
+            .collect();
+        let robot = |k: usize| {
+            let start = if k.is_multiple_of(2) { StartChoice::Index(k % w.starts.len()) } else { StartChoice::Random };
+            SimRobot::new(&w, &scene, &ir, cfg.clone(), start, 40 + k as u64).expect("start")
+        };
+        let row = |r: &yaks::sim::episode::StepRecord| format!("{} {:?}", trajectory_row(r), r.zones_entered);
+        let alone: Vec<(Vec<String>, EpisodeSummary)> = (0..EPISODES)
+            .map(|k| {
+                let mut rows = Vec::new();
+                let summary = run_episode(&mut robot(k), &mut controllers[k].clone(), 150, true, |r| rows.push(row(r)));
+                (rows, summary)
+            })
+            .collect();
+        let lengths: Vec<usize> = alone.iter().map(|(rows, _)| rows.len()).collect();
+        assert!(lengths.iter().any(|&n| n < 151) && lengths.contains(&151), "{name}: lengths {lengths:?}");
+        for width in [1, 2, 3, 5] {
+            let mut together: Vec<Option<(Vec<String>, EpisodeSummary)>> = vec![None; EPISODES];
+            let mut pending = 0..EPISODES;
+            run_episodes_together(
+                width,
+                150,
+                true,
+                || {
+                    pending.next().map(|k| Episode {
+                        robot: robot(k),
+                        controller: controllers[k].clone(),
+                        tag: (k, Vec::new()),
+                    })
+                },
+                |(_, rows), r| rows.push(row(r)),
+                |(k, rows), summary| together[k] = Some((rows, summary)),
+            );
+            for (k, (got, want)) in together.iter().zip(&alone).enumerate() {
+                assert_eq!(got.as_ref(), Some(want), "{name}, {width} together: episode {k}");
+            }
+        }
+    }
 }
 
 #[test]

@@ -7,11 +7,14 @@ use crate::controller::{Inputs, NetController, Network, NetworkError, NetworkKin
 use crate::experiment::ChampionScore;
 use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
-use crate::sim::episode::{StepRecord, run_episode, run_team_episode};
+use crate::sim::episode::{Episode, StepRecord, run_episode, run_episodes_together, run_team_episode};
 use crate::sim::sensor::SensorModel;
 use crate::sim::team::{check_robots, touches_world};
 use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError, Team};
 use crate::world::World;
+
+/// How many of a lone robot's episodes [`Evaluator::episodes`] runs together on one thread.
+pub const EPISODES_TOGETHER: usize = 4;
 
 /// Everything an evaluation depends on besides the genome and its seed.
 #[derive(Debug, Clone)]
@@ -105,13 +108,18 @@ impl Evaluator<'_> {
     /// The mean fitness of `genome` over the configured trials.
     pub fn evaluate(&self, genome: &[f32], seed: u64, generation: u64, individual: u64) -> f64 {
         let trials = self.config.trials.max(1);
-        let total: f64 = (0..trials)
-            .map(|t| {
-                let s = stream_seed(seed, Stream::Evolution { generation, individual, trial: u64::from(t) });
-                self.episode(genome, StartChoice::Random, s).fitness
-            })
+        let total: f64 = self
+            .evaluation_seeds(seed, generation, individual)
+            .map(|s| self.episode(genome, StartChoice::Random, s).fitness)
             .sum();
         total / f64::from(trials)
+    }
+
+    /// The episode seeds of [`Evaluator::evaluate`], one per trial, in order (each episode
+    /// from a random start).
+    pub fn evaluation_seeds(&self, seed: u64, generation: u64, individual: u64) -> impl Iterator<Item = u64> {
+        (0..self.config.trials.max(1))
+            .map(move |t| stream_seed(seed, Stream::Evolution { generation, individual, trial: u64::from(t) }))
     }
 
     /// The (start, episode seed) of every post-evaluation episode of run `seed`: one episode
@@ -151,6 +159,51 @@ impl Evaluator<'_> {
                 results.chunks(per_start).map(mean).reduce(f64::min).unwrap_or(0.0)
             }
         }
+    }
+
+    /// The result of each of `jobs` (genome, start, episode seed), in their order: what
+    /// [`Evaluator::episode`] gives for each. A lone robot's episodes run
+    /// [`EPISODES_TOGETHER`] at a time ([`run_episodes_together`]), which changes nothing
+    /// but the time they take; a team's run one after another.
+    pub fn episodes(&self, jobs: &[(&[f32], StartChoice, u64)]) -> Vec<Evaluation> {
+        let zero = Evaluation { fitness: 0.0, steps: 0, hit: false, zone_visits: 0 };
+        if self.config.robots > 1 || self.config.experiment.is_collective() || jobs.len() < 2 {
+            return jobs.iter().map(|&(genome, start, seed)| self.episode(genome, start, seed)).collect();
+        }
+        let mut results = vec![zero; jobs.len()];
+        let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
+        let mut pending = jobs.iter().enumerate();
+        let next = || {
+            // A job that cannot start scores as in `episode`: zero.
+            pending.find_map(|(k, &(genome, start, seed))| {
+                let net = self.config.build_network(genome).ok()?;
+                let controller = NetController::with_inputs(net, self.config.inputs).ok()?;
+                let robot = SimRobot::new(self.world, self.scene, self.ir, sim.clone(), start, seed).ok()?;
+                let max_speed = robot.max_speed();
+                Some(Episode { robot, controller, tag: (k, Fitness::new(self.config.experiment), max_speed) })
+            })
+        };
+        run_episodes_together(
+            EPISODES_TOGETHER,
+            self.config.steps,
+            true,
+            next,
+            |(_, fitness, max_speed), r| {
+                if r.step > 0 {
+                    fitness.step_raw_units(&r.proximity, r.units, *max_speed);
+                }
+            },
+            |(k, fitness, _), summary| {
+                let zone_visits = summary.zone_visits.iter().sum();
+                results[k] = Evaluation {
+                    fitness: fitness.finish(self.config.normalize, self.config.steps, zone_visits),
+                    steps: summary.steps,
+                    hit: summary.first_hit.is_some(),
+                    zone_visits,
+                };
+            },
+        );
+        results
     }
 
     /// One evaluation episode: stops at the step limit or the first hit (a team's, when

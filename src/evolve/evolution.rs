@@ -17,7 +17,7 @@ use std::collections::{HashMap, HashSet};
 use rand::SeedableRng;
 use rayon::prelude::*;
 
-use super::evaluate::{EvalError, Evaluator};
+use super::evaluate::{EPISODES_TOGETHER, EvalError, Evaluation, Evaluator};
 use super::fitness::Fitness;
 use super::ga::{self, GaError, GaParams};
 use crate::render::csv::LOG_HEADER;
@@ -442,12 +442,34 @@ impl State {
 }
 
 /// Each individual's fitness in generation `g` of run `seed`, on the current rayon pool.
+/// The same as each individual's [`Evaluator::evaluate`], with the episodes run together.
 fn evaluate_population(evaluator: &Evaluator<'_>, population: &[Vec<f32>], seed: u64, g: u32) -> Vec<f64> {
-    population
-        .par_iter()
+    let trials = evaluator.config.trials.max(1);
+    let jobs: Vec<(&[f32], StartChoice, u64)> = population
+        .iter()
         .enumerate()
-        .map(|(i, genome)| evaluator.evaluate(genome, seed, u64::from(g), i as u64))
+        .flat_map(|(i, genome)| {
+            evaluator
+                .evaluation_seeds(seed, u64::from(g), i as u64)
+                .map(|s| (genome.as_slice(), StartChoice::Random, s))
+        })
+        .collect();
+    run_jobs(evaluator, &jobs)
+        .chunks(trials as usize)
+        .map(|r| r.iter().map(|e| e.fitness).sum::<f64>() / f64::from(trials))
         .collect()
+}
+
+/// The most episodes handed to one thread at a time: enough for [`Evaluator::episodes`] to
+/// keep [`EPISODES_TOGETHER`] running as some end before others.
+const JOBS_PER_TASK: usize = EPISODES_TOGETHER;
+
+/// Every job's [`Evaluation`], in order, on the current rayon pool. A short list (a round of
+/// post-evaluation) goes out in smaller parts, at least two for each thread, so that no
+/// thread is left with most of it.
+fn run_jobs(evaluator: &Evaluator<'_>, jobs: &[(&[f32], StartChoice, u64)]) -> Vec<Evaluation> {
+    let per_task = (jobs.len() / (2 * rayon::current_num_threads())).clamp(1, JOBS_PER_TASK);
+    jobs.par_chunks(per_task).flat_map_iter(|c| evaluator.episodes(c)).collect()
 }
 
 /// The population after generation `g` (of `population` with `fitness`): its breeding, with
@@ -643,13 +665,14 @@ fn post_evaluate(
                 .collect(),
             None => open.iter().flat_map(|&d| missing(&results[d]).into_iter().map(move |e| (d, e))).collect(),
         };
-        let measured: Vec<f64> = jobs
-            .par_iter()
+        let episode_jobs: Vec<(&[f32], StartChoice, u64)> = jobs
+            .iter()
             .map(|&(d, e)| {
                 let (start, s) = episodes[e];
-                evaluator.episode(&population[order[distinct[d]]], start, s).fitness
+                (population[order[distinct[d]]].as_slice(), start, s)
             })
             .collect();
+        let measured: Vec<f64> = run_jobs(evaluator, &episode_jobs).into_iter().map(|e| e.fitness).collect();
         run += jobs.len();
         for (&(d, e), f) in jobs.iter().zip(measured) {
             results[d][e] = Some(f);

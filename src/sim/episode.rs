@@ -2,7 +2,7 @@
 
 use super::zones::ZoneEntry;
 use super::{Pose, SimRobot};
-use crate::controller::{Controller, Senses, brightness, control_step};
+use crate::controller::{ControlStep, Controller, Senses, brightness, sense_and_act};
 use crate::robot::{ProximityRaw, Robot, STEP_S};
 
 /// One step of an episode, as the trajectory CSV records it.
@@ -67,28 +67,132 @@ pub fn run_episode<C: Controller + ?Sized>(
     stop_on_hit: bool,
     mut observe: impl FnMut(&StepRecord),
 ) -> EpisodeSummary {
-    let Ok(proximity) = robot.proximity_raw();
-    observe(&StepRecord::start(robot.pose(), proximity));
+    begin(robot, &mut observe);
     let mut first_hit = None;
     for step in 1..=steps {
-        let Ok(s) = control_step(robot, controller);
-        if s.outcome.hit && first_hit.is_none() {
-            first_hit = Some(step);
-        }
-        observe(&StepRecord {
-            step,
-            time_s: step as f64 * STEP_S,
-            pose: robot.pose(),
-            proximity: s.raw,
-            units: s.units,
-            hit: s.outcome.hit,
-            zone_visits: robot.zones().total_visits(),
-            zones_entered: robot.zones().entered(0).to_vec(),
-        });
-        if s.outcome.hit && stop_on_hit {
+        let Ok(s) = sense_and_act(robot, controller);
+        if end_step(robot, s, step, &mut first_hit, &mut observe) && stop_on_hit {
             break;
         }
     }
+    summary(robot, first_hit)
+}
+
+/// One episode for [`run_episodes_together`]: its robot and controller, as they start, and
+/// what the caller keeps of it (`tag`), handed back when it ends.
+#[derive(Debug)]
+pub struct Episode<'w, C, T> {
+    /// The robot at its start.
+    pub robot: SimRobot<'w>,
+    /// Its controller.
+    pub controller: C,
+    /// The caller's: shown with each of the episode's steps and its end.
+    pub tag: T,
+}
+
+/// Run every episode `next` hands out, `width` at a time, each exactly as [`run_episode`]
+/// runs it with `steps` and `stop_on_hit`: `observe` sees each one's start and steps in
+/// order, with its tag, and `end` gets its tag and summary when it ends. A new episode takes
+/// the place of one that ends, so the order among episodes is not their order in `next`.
+///
+/// Why together: one robot's step is a chain of dependent work (pose, readings, network,
+/// speeds, pose), and alone it leaves the CPU waiting on each link; the steps of the other
+/// episodes, read while one robot's network works, fill those waits. The robots share
+/// nothing that changes (the scene and the sensor model are read-only, each robot's noise is
+/// its own), so each episode's results are those it has alone, bit for bit.
+pub fn run_episodes_together<'w, C: Controller, T>(
+    width: usize,
+    steps: u64,
+    stop_on_hit: bool,
+    mut next: impl FnMut() -> Option<Episode<'w, C, T>>,
+    mut observe: impl FnMut(&mut T, &StepRecord),
+    mut end: impl FnMut(T, EpisodeSummary),
+) {
+    struct Running<'w, C, T> {
+        episode: Episode<'w, C, T>,
+        step: u64,
+        first_hit: Option<u64>,
+    }
+    let width = width.max(1);
+    let mut lanes: Vec<Running<'w, C, T>> = Vec::with_capacity(width);
+    let mut acted = Vec::with_capacity(width);
+    let mut open = true;
+    loop {
+        while open && lanes.len() < width {
+            let Some(mut episode) = next() else {
+                open = false;
+                break;
+            };
+            let tag = &mut episode.tag;
+            begin(&mut episode.robot, &mut |r| observe(tag, r));
+            if steps == 0 {
+                end(episode.tag, summary(&episode.robot, None));
+            } else {
+                lanes.push(Running { episode, step: 0, first_hit: None });
+            }
+        }
+        if lanes.is_empty() {
+            return;
+        }
+        // Every robot reads and decides, then every robot moves: each one's network has the
+        // others' reads to overlap with.
+        acted.clear();
+        for lane in &mut lanes {
+            let Ok(s) = sense_and_act(&mut lane.episode.robot, &mut lane.episode.controller);
+            acted.push(s);
+        }
+        let mut k = 0;
+        for s in acted.drain(..) {
+            let lane = &mut lanes[k];
+            lane.step += 1;
+            let Episode { robot, tag, .. } = &mut lane.episode;
+            let hit = end_step(robot, s, lane.step, &mut lane.first_hit, &mut |r| observe(tag, r));
+            if lane.step == steps || (hit && stop_on_hit) {
+                let done = lanes.remove(k);
+                end(done.episode.tag, summary(&done.episode.robot, done.first_hit));
+            } else {
+                k += 1;
+            }
+        }
+    }
+}
+
+/// An episode's start: its first readings, shown to `observe` as step 0.
+fn begin(robot: &mut SimRobot<'_>, observe: &mut impl FnMut(&StepRecord)) {
+    let Ok(proximity) = robot.proximity_raw();
+    observe(&StepRecord::start(robot.pose(), proximity));
+}
+
+/// The rest of step `step` after `s` (the readings taken and the speeds set): the robot
+/// moves, `observe` sees the step. Whether it ended in contact.
+#[inline(always)]
+fn end_step(
+    robot: &mut SimRobot<'_>,
+    mut s: ControlStep,
+    step: u64,
+    first_hit: &mut Option<u64>,
+    observe: &mut impl FnMut(&StepRecord),
+) -> bool {
+    let Ok(outcome) = robot.step();
+    s.outcome = outcome;
+    if s.outcome.hit && first_hit.is_none() {
+        *first_hit = Some(step);
+    }
+    observe(&StepRecord {
+        step,
+        time_s: step as f64 * STEP_S,
+        pose: robot.pose(),
+        proximity: s.raw,
+        units: s.units,
+        hit: s.outcome.hit,
+        zone_visits: robot.zones().total_visits(),
+        zones_entered: robot.zones().entered(0).to_vec(),
+    });
+    s.outcome.hit
+}
+
+/// How the episode of `robot` went.
+fn summary(robot: &SimRobot<'_>, first_hit: Option<u64>) -> EpisodeSummary {
     EpisodeSummary {
         steps: robot.steps(),
         hits: robot.hits(),
