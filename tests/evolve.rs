@@ -263,7 +263,8 @@ fn episodes_run_together_score_as_each_alone() {
             .iter()
             .enumerate()
             .map(|(k, g)| {
-                let start = if k.is_multiple_of(3) { StartChoice::Random } else { StartChoice::Index(k % world.starts.len()) };
+                let start =
+                    if k.is_multiple_of(3) { StartChoice::Random } else { StartChoice::Index(k % world.starts.len()) };
                 (g.as_slice(), start, 100 + k as u64)
             })
             .collect();
