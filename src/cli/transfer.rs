@@ -209,16 +209,7 @@ fn simulate(robot: &mut SimRobot<'_>, controller: &mut NetController, steps: u64
         let now = robot.wheel_travel_pulses();
         signs.push(HitSigns::of(&s.raw, s.units, before, (now.0 - travel.0, now.1 - travel.1), STEP_S));
         (travel, before) = (now, s.units);
-        records.push(StepRecord {
-            step,
-            time_s: step as f64 * STEP_S,
-            pose: robot.pose(),
-            proximity: s.raw,
-            units: s.units,
-            hit: s.outcome.hit,
-            zone_visits: robot.zones().total_visits(),
-            zones_entered: robot.zones().entered(0).to_vec(),
-        });
+        records.push(StepRecord::after(step, robot, &s));
     }
     Steps { records, signs }
 }

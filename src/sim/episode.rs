@@ -28,6 +28,21 @@ pub struct StepRecord {
 }
 
 impl StepRecord {
+    /// Step `step` of `robot` (1, 2, ...) as the control step `s` (its readings, speeds and
+    /// outcome) left it.
+    pub fn after(step: u64, robot: &SimRobot<'_>, s: &ControlStep) -> Self {
+        Self {
+            step,
+            time_s: step as f64 * STEP_S,
+            pose: robot.pose(),
+            proximity: s.raw,
+            units: s.units,
+            hit: s.outcome.hit,
+            zone_visits: robot.zones().total_visits(),
+            zones_entered: robot.zones().entered(0).to_vec(),
+        }
+    }
+
     /// The start of an episode (step 0, before any motion): the pose and the first readings.
     pub fn start(pose: Pose, proximity: ProximityRaw) -> Self {
         Self {
@@ -178,16 +193,7 @@ fn end_step(
     if s.outcome.hit && first_hit.is_none() {
         *first_hit = Some(step);
     }
-    observe(&StepRecord {
-        step,
-        time_s: step as f64 * STEP_S,
-        pose: robot.pose(),
-        proximity: s.raw,
-        units: s.units,
-        hit: s.outcome.hit,
-        zone_visits: robot.zones().total_visits(),
-        zones_entered: robot.zones().entered(0).to_vec(),
-    });
+    observe(&StepRecord::after(step, robot, &s));
     s.outcome.hit
 }
 
