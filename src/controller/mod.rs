@@ -39,6 +39,20 @@ pub trait Controller {
     fn sensed_speeds(&mut self, senses: &Senses) -> (f32, f32) {
         self.speeds(&senses.proximity)
     }
+
+    /// The wheel speeds of each of `controllers` for its own readings (`proximity`, in the
+    /// same order), into `speeds`: what each one's [`Controller::speeds`] gives. For robots
+    /// stepped side by side ([`crate::sim::episode::run_episodes_together`]); a controller
+    /// whose work gains from going side by side with others' overrides it (the networks,
+    /// four at a time).
+    fn speeds_of_each(controllers: &mut [Self], proximity: &[Proximity], speeds: &mut [(f32, f32)])
+    where
+        Self: Sized,
+    {
+        for ((c, p), s) in controllers.iter_mut().zip(proximity).zip(speeds) {
+            *s = c.speeds(p);
+        }
+    }
 }
 
 /// What one control step did.

@@ -454,6 +454,35 @@ impl Network {
         Ok(())
     }
 
+    /// Whether this is the paper's network: feed-forward, 8-4-2.
+    #[inline]
+    pub fn is_paper_feedforward(&self) -> bool {
+        !self.kind.is_recurrent() && self.layers == [8, 4, 2]
+    }
+
+    /// The forward passes of four of the paper's networks ([`Network::is_paper_feedforward`]),
+    /// each on its own input: each one's [`Network::forward`], bit for bit, done stage by
+    /// stage (the four hidden layers' sums, their sigmoids, the output sums, their
+    /// sigmoids two networks to a vector), so that the four chains of dependent operations
+    /// go side by side.
+    ///
+    /// # Panics
+    ///
+    /// If one is not the paper's network (a programming error).
+    pub fn forward_x4(nets: [&Network; 4], inputs: &[Proximity; 4]) -> [[f32; 2]; 4] {
+        assert!(nets.iter().all(|n| n.is_paper_feedforward()), "forward_x4 takes 8-4-2 feed-forward networks");
+        let split = Network::weight_count(&[8, 4]);
+        let sums: [[f32; 4]; 4] = std::array::from_fn(|j| layer_sums::<8, 4>(&nets[j].columns[..split], &inputs[j]));
+        let hidden: [[f32; 4]; 4] = std::array::from_fn(|j| sigmoid_lanes(sums[j], nets[j].steepness));
+        let out: [[f32; 2]; 4] = std::array::from_fn(|j| layer_sums::<4, 2>(&nets[j].columns[split..], &hidden[j]));
+        let pair = |a: usize, b: usize| {
+            let (ta, tb) = (nets[a].steepness, nets[b].steepness);
+            math::recip_one_plus_exp_f32_x4([-out[a][0] * ta, -out[a][1] * ta, -out[b][0] * tb, -out[b][1] * tb])
+        };
+        let (ab, cd) = (pair(0, 1), pair(2, 3));
+        [[ab[0], ab[1]], [ab[2], ab[3]], [cd[0], cd[1]], [cd[2], cd[3]]]
+    }
+
     /// One forward pass: the output layer's activations, each in [0, 1] (in (0, 1) unless the
     /// sigmoid saturates), borrowed from `scratch`. No allocation once `scratch` is as wide
     /// as [`Network::max_width`] (it grows on first use otherwise). A NaN input gives NaN
@@ -511,11 +540,19 @@ fn fixed_layer<const I: usize, const O: usize>(
     steepness: f32,
     sums: &mut [f32],
 ) -> [f32; O] {
+    let s = layer_sums::<I, O>(columns, x);
+    sums[..O].copy_from_slice(&s);
+    sigmoid_lanes(s, steepness)
+}
+
+/// The sums of one layer of `I` inputs and `O` neurons from its [`columns`]: each neuron's
+/// bias, then its `w_{j,i} x_i` added input after input.
+#[inline(always)]
+fn layer_sums<const I: usize, const O: usize>(columns: &[f32], x: &[f32; I]) -> [f32; O] {
     let columns = &columns[..(I + 1) * O];
     let mut s: [f32; O] = std::array::from_fn(|j| columns[j]);
     add_columns(&mut s, &columns[O..], x);
-    sums[..O].copy_from_slice(&s);
-    sigmoid_lanes(s, steepness)
+    s
 }
 
 /// [`sigmoid`] of each of `xi`, bit for bit: the same operations, four lanes at a time
@@ -672,6 +709,27 @@ impl Controller for NetController {
         self.sensed_speeds(&Senses { proximity: *proximity, ambient: None })
     }
 
+    /// Four at a time where four in a row are the paper's 8-4-2 feed-forward networks on the
+    /// proximity readings ([`Network::forward_x4`]: their chains of dependent sums and
+    /// sigmoids side by side), else one at a time; the same speeds either way.
+    fn speeds_of_each(controllers: &mut [Self], proximity: &[Proximity], speeds: &mut [(f32, f32)]) {
+        let mut k = 0;
+        while k < controllers.len() {
+            if let (Some(four), Some(inputs)) = (controllers[k..].first_chunk::<4>(), proximity[k..].first_chunk::<4>())
+                && four.iter().all(|c| c.inputs == Inputs::Ir && c.network.is_paper_feedforward())
+            {
+                let out = Network::forward_x4(std::array::from_fn(|j| &four[j].network), inputs);
+                for (s, o) in speeds[k..k + 4].iter_mut().zip(out) {
+                    *s = (output_to_speed(o[0]), output_to_speed(o[1]));
+                }
+                k += 4;
+            } else {
+                speeds[k] = controllers[k].speeds(&proximity[k]);
+                k += 1;
+            }
+        }
+    }
+
     fn inputs(&self) -> Inputs {
         self.inputs
     }
@@ -749,6 +807,69 @@ mod tests {
                 let got = net.forward(&input, &mut Scratch::default()).to_vec();
                 let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<u32>>();
                 assert_eq!(bits(&got), bits(&x), "layers {layers:?}, input {input:?}");
+            }
+        }
+    }
+
+    /// Four of the paper's networks at once give each one's forward pass, bit for bit (each
+    /// with its own weights, steepness and input), and controllers side by side give each
+    /// one's speeds, four at a time or one at a time (other shapes, kinds and inputs among
+    /// them).
+    #[test]
+    fn four_networks_at_once_are_each_one_alone_bit_for_bit() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(12);
+        let mut random_net = |layers: &[usize], kind: NetworkKind| {
+            let weights = (0..kind.weight_count(layers)).map(|_| rng.random_range(-30.0..30.0)).collect();
+            let t = [1.0, 0.5, 3.0][rng.random_range(0..3)];
+            Network::with_kind(kind, layers.to_vec(), t, weights).expect("net")
+        };
+        let bits = |v: &[f32]| v.iter().map(|y| y.to_bits()).collect::<Vec<u32>>();
+        let mut inputs_rng = rand_pcg::Pcg64Mcg::seed_from_u64(13);
+        let mut input = || -> Proximity { std::array::from_fn(|_| inputs_rng.random_range(-0.2..1.2)) };
+        for _ in 0..200 {
+            let nets: [Network; 4] = std::array::from_fn(|_| random_net(&[8, 4, 2], NetworkKind::Feedforward));
+            let inputs: [Proximity; 4] = std::array::from_fn(|_| input());
+            let together = Network::forward_x4(std::array::from_fn(|j| &nets[j]), &inputs);
+            for j in 0..4 {
+                let alone = nets[j].forward(&inputs[j], &mut Scratch::default()).to_vec();
+                assert_eq!(bits(&together[j]), bits(&alone), "network {j}");
+            }
+        }
+        // Eleven controllers: runs of the paper's networks, broken by others.
+        let shapes: [(&[usize], NetworkKind, Inputs); 11] = [
+            (&[8, 4, 2], NetworkKind::Feedforward, Inputs::Ir),
+            (&[8, 4, 2], NetworkKind::Feedforward, Inputs::Ir),
+            (&[8, 4, 2], NetworkKind::Feedforward, Inputs::Ir),
+            (&[8, 4, 2], NetworkKind::Elman, Inputs::Ir),
+            (&[8, 4, 2], NetworkKind::Feedforward, Inputs::Ir),
+            (&[8, 4, 2], NetworkKind::Feedforward, Inputs::Ir),
+            (&[8, 4, 2], NetworkKind::Feedforward, Inputs::Ir),
+            (&[8, 4, 2], NetworkKind::Feedforward, Inputs::Ir),
+            (&[8, 6, 2], NetworkKind::Feedforward, Inputs::Ir),
+            (&[16, 4, 2], NetworkKind::Feedforward, Inputs::Both),
+            (&[8, 4, 2], NetworkKind::Feedforward, Inputs::Ir),
+        ];
+        for _ in 0..20 {
+            let mut controllers: Vec<NetController> = shapes
+                .iter()
+                .map(|&(layers, kind, inputs)| {
+                    NetController::with_inputs(random_net(layers, kind), inputs).expect("controller")
+                })
+                .collect();
+            let mut alone = controllers.clone();
+            let proximity: Vec<Proximity> = (0..shapes.len()).map(|_| input()).collect();
+            for _ in 0..3 {
+                let mut speeds = vec![(0.0, 0.0); shapes.len()];
+                NetController::speeds_of_each(&mut controllers, &proximity, &mut speeds);
+                for (k, (c, p)) in alone.iter_mut().zip(&proximity).enumerate() {
+                    let (l, r) = c.speeds(p);
+                    assert_eq!(
+                        (speeds[k].0.to_bits(), speeds[k].1.to_bits()),
+                        (l.to_bits(), r.to_bits()),
+                        "controller {k}"
+                    );
+                }
             }
         }
     }

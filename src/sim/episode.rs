@@ -112,9 +112,11 @@ pub struct Episode<'w, C, T> {
 ///
 /// Why together: one robot's step is a chain of dependent work (pose, readings, network,
 /// speeds, pose), and alone it leaves the CPU waiting on each link; the steps of the other
-/// episodes, read while one robot's network works, fill those waits. The robots share
-/// nothing that changes (the scene and the sensor model are read-only, each robot's noise is
-/// its own), so each episode's results are those it has alone, bit for bit.
+/// episodes fill those waits. Stage by stage: every robot's controller decides
+/// ([`Controller::speeds_of_each`], the networks four at a time), then every robot moves and
+/// reads. The robots share nothing that changes (the scene and the sensor model are
+/// read-only, each robot's noise is its own), so each episode's results are those it has
+/// alone, bit for bit.
 pub fn run_episodes_together<'w, C: Controller, T>(
     width: usize,
     steps: u64,
@@ -123,48 +125,78 @@ pub fn run_episodes_together<'w, C: Controller, T>(
     mut observe: impl FnMut(&mut T, &StepRecord),
     mut end: impl FnMut(T, EpisodeSummary),
 ) {
-    struct Running<'w, C, T> {
-        episode: Episode<'w, C, T>,
+    struct Running<'w, T> {
+        robot: SimRobot<'w>,
+        tag: T,
         step: u64,
         first_hit: Option<u64>,
     }
     let width = width.max(1);
-    let mut lanes: Vec<Running<'w, C, T>> = Vec::with_capacity(width);
-    let mut acted = Vec::with_capacity(width);
+    // Lane by lane; the controllers side by side, for `Controller::speeds_of_each`.
+    let mut lanes: Vec<Running<'w, T>> = Vec::with_capacity(width);
+    let mut controllers: Vec<C> = Vec::with_capacity(width);
+    let (mut acted, mut raws, mut proximity, mut speeds) =
+        (Vec::with_capacity(width), Vec::with_capacity(width), Vec::with_capacity(width), Vec::with_capacity(width));
     let mut open = true;
     loop {
         while open && lanes.len() < width {
-            let Some(mut episode) = next() else {
+            let Some(Episode { mut robot, controller, mut tag }) = next() else {
                 open = false;
                 break;
             };
-            let tag = &mut episode.tag;
-            begin(&mut episode.robot, &mut |r| observe(tag, r));
+            begin(&mut robot, &mut |r| observe(&mut tag, r));
             if steps == 0 {
-                end(episode.tag, summary(&episode.robot, None));
+                end(tag, summary(&robot, None));
             } else {
-                lanes.push(Running { episode, step: 0, first_hit: None });
+                lanes.push(Running { robot, tag, step: 0, first_hit: None });
+                controllers.push(controller);
             }
         }
         if lanes.is_empty() {
             return;
         }
         // Every robot reads and decides, then every robot moves: each one's network has the
-        // others' reads to overlap with.
+        // others' beside it. A controller that reads the ambient sensors decides as
+        // `sense_and_act` has it; the others all at once, as `sense_and_act` would each.
         acted.clear();
-        for lane in &mut lanes {
-            let Ok(s) = sense_and_act(&mut lane.episode.robot, &mut lane.episode.controller);
-            acted.push(s);
+        if controllers.iter().any(|c| c.inputs().ambient()) {
+            for (lane, c) in lanes.iter_mut().zip(&mut controllers) {
+                let Ok(s) = sense_and_act(&mut lane.robot, c);
+                acted.push(s);
+            }
+        } else {
+            raws.clear();
+            proximity.clear();
+            for lane in &mut lanes {
+                let Ok(raw) = lane.robot.proximity_raw();
+                raws.push(raw);
+                proximity.push(crate::robot::normalise(&raw));
+            }
+            speeds.clear();
+            speeds.resize(lanes.len(), (0.0, 0.0));
+            C::speeds_of_each(&mut controllers, &proximity, &mut speeds);
+            for (((lane, &raw), &proximity), &speeds) in lanes.iter_mut().zip(&raws).zip(&proximity).zip(&speeds) {
+                let Ok(units) = lane.robot.set_speeds(speeds.0, speeds.1);
+                acted.push(ControlStep {
+                    raw,
+                    proximity,
+                    ambient_raw: None,
+                    speeds,
+                    units,
+                    outcome: Default::default(),
+                });
+            }
         }
         let mut k = 0;
         for s in acted.drain(..) {
             let lane = &mut lanes[k];
             lane.step += 1;
-            let Episode { robot, tag, .. } = &mut lane.episode;
-            let hit = end_step(robot, s, lane.step, &mut lane.first_hit, &mut |r| observe(tag, r));
+            let Running { robot, tag, step, first_hit } = lane;
+            let hit = end_step(robot, s, *step, first_hit, &mut |r| observe(tag, r));
             if lane.step == steps || (hit && stop_on_hit) {
                 let done = lanes.remove(k);
-                end(done.episode.tag, summary(&done.episode.robot, done.first_hit));
+                controllers.remove(k);
+                end(done.tag, summary(&done.robot, done.first_hit));
             } else {
                 k += 1;
             }
