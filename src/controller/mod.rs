@@ -104,6 +104,18 @@ pub fn sense_and_act<R: Robot + ?Sized, C: Controller + ?Sized>(
     } else {
         (controller.speeds(&proximity), None)
     };
+    act(robot, (raw, proximity, ambient_raw), speeds)
+}
+
+/// The end of [`sense_and_act`], for a caller whose controller decided elsewhere (robots
+/// deciding side by side): `speeds` set on `robot`, and the step so far, with the readings
+/// it was decided on (raw, normalised, and the ambient ones if read).
+#[inline(always)]
+pub fn act<R: Robot + ?Sized>(
+    robot: &mut R,
+    (raw, proximity, ambient_raw): (ProximityRaw, Proximity, Option<ProximityRaw>),
+    speeds: (f32, f32),
+) -> Result<ControlStep, R::Error> {
     let units = robot.set_speeds(speeds.0, speeds.1)?;
     Ok(ControlStep { raw, proximity, ambient_raw, speeds, units, outcome: StepOutcome::default() })
 }

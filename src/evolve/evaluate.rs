@@ -7,7 +7,7 @@ use crate::controller::{Inputs, NetController, Network, NetworkError, NetworkKin
 use crate::experiment::ChampionScore;
 use crate::robot::{Robot, STEP_S, UNIT_MM_PER_S};
 use crate::seed::{Stream, stream_seed};
-use crate::sim::episode::{Episode, StepRecord, run_episode, run_episodes_together, run_team_episode};
+use crate::sim::episode::{Episode, EpisodeSummary, StepRecord, run_episode, run_episodes_together, run_team_episode};
 use crate::sim::sensor::SensorModel;
 use crate::sim::team::{check_robots, touches_world};
 use crate::sim::{Scene, SimConfig, SimRobot, StartChoice, StartError, Team};
@@ -104,6 +104,40 @@ pub struct Evaluation {
     pub zone_visits: u32,
 }
 
+impl Evaluation {
+    /// The score of an episode that could not run (its genome fits no network, its start
+    /// is blocked): nothing.
+    const NONE: Self = Self { fitness: 0.0, steps: 0, hit: false, zone_visits: 0 };
+}
+
+/// A lone robot's fitness as its episode goes: the paper's, step by step.
+#[derive(Debug)]
+struct LoneScore {
+    fitness: Fitness,
+    /// The robot's full speed, pulse units.
+    max_speed: i32,
+}
+
+impl LoneScore {
+    /// Count step `r` (not the start).
+    fn step(&mut self, r: &StepRecord) {
+        if r.step > 0 {
+            self.fitness.step_raw_units(&r.proximity, r.units, self.max_speed);
+        }
+    }
+
+    /// The episode's result, from how it went.
+    fn evaluation(&self, config: &EvalConfig, summary: &EpisodeSummary) -> Evaluation {
+        let zone_visits = summary.zone_visits.iter().sum();
+        Evaluation {
+            fitness: self.fitness.finish(config.normalize, config.steps, zone_visits),
+            steps: summary.steps,
+            hit: summary.first_hit.is_some(),
+            zone_visits,
+        }
+    }
+}
+
 impl Evaluator<'_> {
     /// The mean fitness of `genome` over the configured trials.
     pub fn evaluate(&self, genome: &[f32], seed: u64, generation: u64, individual: u64) -> f64 {
@@ -166,21 +200,16 @@ impl Evaluator<'_> {
     /// [`EPISODES_TOGETHER`] at a time ([`run_episodes_together`]), which changes nothing
     /// but the time they take; a team's run one after another.
     pub fn episodes(&self, jobs: &[(&[f32], StartChoice, u64)]) -> Vec<Evaluation> {
-        let zero = Evaluation { fitness: 0.0, steps: 0, hit: false, zone_visits: 0 };
-        if self.config.robots > 1 || self.config.experiment.is_collective() || jobs.len() < 2 {
+        if self.is_team() || jobs.len() < 2 {
             return jobs.iter().map(|&(genome, start, seed)| self.episode(genome, start, seed)).collect();
         }
-        let mut results = vec![zero; jobs.len()];
-        let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
+        let mut results = vec![Evaluation::NONE; jobs.len()];
         let mut pending = jobs.iter().enumerate();
         let next = || {
-            // A job that cannot start scores as in `episode`: zero.
+            // A job that cannot start scores as in `episode`: nothing.
             pending.find_map(|(k, &(genome, start, seed))| {
-                let net = self.config.build_network(genome).ok()?;
-                let controller = NetController::with_inputs(net, self.config.inputs).ok()?;
-                let robot = SimRobot::new(self.world, self.scene, self.ir, sim.clone(), start, seed).ok()?;
-                let max_speed = robot.max_speed();
-                Some(Episode { robot, controller, tag: (k, Fitness::new(self.config.experiment), max_speed) })
+                let Episode { robot, controller, tag } = self.lone_start(genome, start, seed).ok()?;
+                Some(Episode { robot, controller, tag: (k, tag) })
             })
         };
         run_episodes_together(
@@ -188,34 +217,44 @@ impl Evaluator<'_> {
             self.config.steps,
             true,
             next,
-            |(_, fitness, max_speed), r| {
-                if r.step > 0 {
-                    fitness.step_raw_units(&r.proximity, r.units, *max_speed);
-                }
-            },
-            |(k, fitness, _), summary| {
-                let zone_visits = summary.zone_visits.iter().sum();
-                results[k] = Evaluation {
-                    fitness: fitness.finish(self.config.normalize, self.config.steps, zone_visits),
-                    steps: summary.steps,
-                    hit: summary.first_hit.is_some(),
-                    zone_visits,
-                };
-            },
+            |(_, score), r| score.step(r),
+            |(k, score), summary| results[k] = score.evaluation(&self.config, &summary),
         );
         results
+    }
+
+    /// Whether an episode is a team's ([`Evaluator::team_episode_with`]): more than one
+    /// robot, or a collective experiment.
+    fn is_team(&self) -> bool {
+        self.config.robots > 1 || self.config.experiment.is_collective()
+    }
+
+    /// A lone robot's episode of `genome` from `start` with `seed`, as it begins: the robot
+    /// (zones that move in the maze), the network's controller and the fitness to come.
+    fn lone_start(
+        &self,
+        genome: &[f32],
+        start: StartChoice,
+        seed: u64,
+    ) -> Result<Episode<'_, NetController, LoneScore>, EvalError> {
+        let net = self.config.build_network(genome)?;
+        let controller = NetController::with_inputs(net, self.config.inputs)?;
+        let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
+        let robot = SimRobot::new(self.world, self.scene, self.ir, sim, start, seed)?;
+        let tag = LoneScore { fitness: Fitness::new(self.config.experiment), max_speed: robot.max_speed() };
+        Ok(Episode { robot, controller, tag })
     }
 
     /// One evaluation episode: stops at the step limit or the first hit (a team's, when
     /// every robot has hit). A collective experiment's is always a team's, of one robot or
     /// more (a team of one is the lone robot, step by step).
     pub fn episode(&self, genome: &[f32], start: StartChoice, seed: u64) -> Evaluation {
-        let result = if self.config.robots > 1 || self.config.experiment.is_collective() {
+        let result = if self.is_team() {
             self.team_episode_with(genome, start, seed, |_, _| {})
         } else {
             self.episode_with(genome, start, seed, |_| {})
         };
-        result.unwrap_or(Evaluation { fitness: 0.0, steps: 0, hit: false, zone_visits: 0 })
+        result.unwrap_or(Evaluation::NONE)
     }
 
     /// [`Evaluator::episode`], showing every step to `observe` (step 0 is the start).
@@ -226,25 +265,12 @@ impl Evaluator<'_> {
         seed: u64,
         mut observe: impl FnMut(&StepRecord),
     ) -> Result<Evaluation, EvalError> {
-        let net = self.config.build_network(genome)?;
-        let mut controller = NetController::with_inputs(net, self.config.inputs)?;
-        let sim = SimConfig { relocate_zones: self.config.experiment == Experiment::Maze, ..self.config.sim.clone() };
-        let mut robot = SimRobot::new(self.world, self.scene, self.ir, sim, start, seed)?;
-        let max_speed = robot.max_speed();
-        let mut fitness = Fitness::new(self.config.experiment);
+        let Episode { mut robot, mut controller, tag: mut score } = self.lone_start(genome, start, seed)?;
         let summary = run_episode(&mut robot, &mut controller, self.config.steps, true, |r| {
-            if r.step > 0 {
-                fitness.step_raw_units(&r.proximity, r.units, max_speed);
-            }
+            score.step(r);
             observe(r);
         });
-        let zone_visits = summary.zone_visits.iter().sum();
-        Ok(Evaluation {
-            fitness: fitness.finish(self.config.normalize, self.config.steps, zone_visits),
-            steps: summary.steps,
-            hit: summary.first_hit.is_some(),
-            zone_visits,
-        })
+        Ok(score.evaluation(&self.config, &summary))
     }
 }
 

@@ -2,7 +2,7 @@
 
 use super::zones::ZoneEntry;
 use super::{Pose, SimRobot};
-use crate::controller::{ControlStep, Controller, Senses, brightness, sense_and_act};
+use crate::controller::{ControlStep, Controller, Senses, act, brightness, sense_and_act};
 use crate::robot::{ProximityRaw, Robot, STEP_S};
 
 /// One step of an episode, as the trajectory CSV records it.
@@ -176,15 +176,8 @@ pub fn run_episodes_together<'w, C: Controller, T>(
             speeds.resize(lanes.len(), (0.0, 0.0));
             C::speeds_of_each(&mut controllers, &proximity, &mut speeds);
             for (((lane, &raw), &proximity), &speeds) in lanes.iter_mut().zip(&raws).zip(&proximity).zip(&speeds) {
-                let Ok(units) = lane.robot.set_speeds(speeds.0, speeds.1);
-                acted.push(ControlStep {
-                    raw,
-                    proximity,
-                    ambient_raw: None,
-                    speeds,
-                    units,
-                    outcome: Default::default(),
-                });
+                let Ok(s) = act(&mut lane.robot, (raw, proximity, None), speeds);
+                acted.push(s);
             }
         }
         let mut k = 0;
