@@ -515,11 +515,7 @@ impl Network {
             let sums = &mut next[..n_out];
             sums.copy_from_slice(bias);
             add_columns(sums, layer, &current[..n_in]);
-            for four in sums.chunks_mut(4) {
-                let mut x = [0.0; 4];
-                x[..four.len()].copy_from_slice(four);
-                four.copy_from_slice(&sigmoid_lanes(x, self.steepness)[..four.len()]);
-            }
+            sigmoid_in_place(sums, self.steepness);
             std::mem::swap(&mut current, &mut next);
         }
         &current[..self.outputs()]
@@ -555,19 +551,25 @@ fn layer_sums<const I: usize, const O: usize>(columns: &[f32], x: &[f32; I]) -> 
     s
 }
 
-/// [`sigmoid`] of each of `xi`, bit for bit: the same operations, four lanes at a time
-/// ([`math::recip_one_plus_exp_f32_x4`]; a layer of 2 computes two lanes it does not need).
+/// [`sigmoid`] of each of `xi`, bit for bit ([`sigmoid_in_place`]).
 #[inline(always)]
-fn sigmoid_lanes<const N: usize>(xi: [f32; N], t: f32) -> [f32; N] {
-    let mut y = [0.0; N];
-    for (y, xi) in y.chunks_mut(4).zip(xi.chunks(4)) {
+fn sigmoid_lanes<const N: usize>(mut xi: [f32; N], t: f32) -> [f32; N] {
+    sigmoid_in_place(&mut xi, t);
+    xi
+}
+
+/// Each of `values` replaced by its [`sigmoid`], bit for bit: the same operations, four
+/// lanes at a time ([`math::recip_one_plus_exp_f32_x4`]; a last group of fewer computes
+/// lanes it does not need).
+#[inline(always)]
+fn sigmoid_in_place(values: &mut [f32], t: f32) {
+    for four in values.chunks_mut(4) {
         let mut x = [0.0; 4];
-        for (x, xi) in x.iter_mut().zip(xi) {
-            *x = -xi * t;
+        for (x, v) in x.iter_mut().zip(four.iter()) {
+            *x = -v * t;
         }
-        y.copy_from_slice(&math::recip_one_plus_exp_f32_x4(x)[..y.len()]);
+        four.copy_from_slice(&math::recip_one_plus_exp_f32_x4(x)[..four.len()]);
     }
-    y
 }
 
 /// Add to each of `sums` its neuron's `w_{j,i} x_i`, input after input: `columns` holds, for
