@@ -67,10 +67,10 @@ pub(crate) struct Starts {
     pub(crate) step: [[i32; PADDED_BLOCK]; 2],
 }
 
-/// [`Pixels::ahead`] of a bitmap of `cols` × `rows` pixels (`set`, row-major), without its
-/// last 3 bytes. Each quadrant's squares from the far side of the bitmap back: a free pixel's
-/// square is one more than the least of its three neighbours' toward the quadrant (a
-/// neighbour off the bitmap counts as set).
+/// [`Pixels::ahead`] of a bitmap of `cols` × `rows` pixels (`set`, row-major). Each
+/// quadrant's squares from the far side of the bitmap back: a free pixel's square is one more
+/// than the least of its three neighbours' toward the quadrant (a neighbour off the bitmap
+/// counts as set).
 fn squares_ahead(set: &[bool], cols: usize, rows: usize) -> Vec<u8> {
     let mut ahead = vec![0u8; 4 * cols * rows];
     // The squares of the row done last (the neighbours toward the quadrant) and of this one,
@@ -275,8 +275,7 @@ pub struct Pixels {
     /// Row-major, 4 bytes a pixel, one per quadrant (+x +y, −x +y, +x −y, −x −y: bit 0 of
     /// the quadrant toward −x, bit 1 toward −y): 0 for a set pixel; otherwise the side, in
     /// pixels, of the largest square of free pixels with this pixel at its corner that
-    /// extends toward the quadrant (at most 255). Then 3 bytes more, so that 4 bytes from any
-    /// of them lie in the vector.
+    /// extends toward the quadrant (at most 255).
     ahead: Vec<u8>,
 }
 
@@ -314,10 +313,7 @@ impl Pixels {
             }
         }
         let clear = clearances(|p| set[p], cols, rows);
-        let mut ahead = squares_ahead(&set, cols, rows);
-        // Past the last pixel, bytes that a 4-byte load at any pixel may read (see
-        // [`Pixels::ahead`]).
-        ahead.extend([0; 3]);
+        let ahead = squares_ahead(&set, cols, rows);
         let origin = Vector::new(c0 as f32, r0 as f32) * PIXEL_MM;
         Some(Self { origin, cols, rows, clear, ahead })
     }

@@ -289,9 +289,11 @@ mod x86 {
     impl Lanes8 {
         /// One turn of every lane through `squares` (a bitmap's free squares ahead): the
         /// tests' `Walks::turn`, with the same IEEE operations in the same order on each lane
-        /// (a select for each of its branches), and the 8 pixels read with one gather of 4
-        /// bytes each (`squares` holds 3 bytes past its last), their indices clamped to the
-        /// pixels (a lane whose walk ended may have left them: its state is spent). Returns
+        /// (a select for each of its branches), and the 8 pixels read by 8 loads of a byte,
+        /// their indices clamped to the pixels (a lane whose walk ended may have left them: its
+        /// state is spent). The loads, not a gather: one turn waits on the pixels of the last,
+        /// and on an AMD EPYC (Zen 3) the 8 loads, packed into one register and widened, reach
+        /// the next turn sooner than a gather does (`chaos` 0.94x the CPU time). Returns
         /// the lanes (bits) whose pixel was set, those whose walk ended, and each lane's
         /// `entered` and `across_x` from before the turn (a hit's).
         #[target_feature(enable = "avx2")]
@@ -301,18 +303,30 @@ mod x86 {
             let pick = |mask: __m256, a: __m256, b: __m256| _mm256_blendv_ps(b, a, mask);
             let pick_i = |mask: __m256, a: __m256i, b: __m256i| _mm256_blendv_epi8(b, a, _mm256_castps_si256(mask));
             let at = self.at;
-            let last = _mm256_set1_epi32(squares.len() as i32 - 4);
+            let last = _mm256_set1_epi32(squares.len() as i32 - 1);
             let within = _mm256_min_epu32(at, last);
-            // Safety: every index is at most `squares.len() - 4`, so each 4 bytes read lie in
-            // `squares`.
-            let pixel = unsafe { _mm256_i32gather_epi32::<1>(squares.as_ptr().cast(), within) };
-            let pixel = _mm256_and_si256(pixel, _mm256_set1_epi32(0xff));
+            // The lanes' indices two to a 64-bit half, each pixel's byte loaded into its place
+            // of a 64-bit word, and the word widened to the 8 lanes.
+            let (lo, hi) = (_mm256_castsi256_si128(within), _mm256_extracti128_si256::<1>(within));
+            let pairs =
+                [_mm_cvtsi128_si64(lo), _mm_extract_epi64::<1>(lo), _mm_cvtsi128_si64(hi), _mm_extract_epi64::<1>(hi)];
+            let mut packed = 0u64;
+            for (k, pair) in pairs.into_iter().enumerate() {
+                for (half, index) in [pair as u32, (pair as u64 >> 32) as u32].into_iter().enumerate() {
+                    // Safety: every index is at most `squares.len() - 1`.
+                    let byte = unsafe { *squares.get_unchecked(index as usize) };
+                    packed |= u64::from(byte) << (16 * k + 8 * half);
+                }
+            }
+            let pixel = _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(packed as i64));
             let one = _mm256_set1_epi32(1);
             let hit = _mm256_castsi256_ps(_mm256_cmpeq_epi32(pixel, _mm256_setzero_si256()));
             let jump = _mm256_castsi256_ps(_mm256_cmpgt_epi32(pixel, _mm256_set1_epi32(i32::from(JUMP_PIXELS))));
             let ahead = pick_i(jump, pixel, one);
             let beyond_i = _mm256_sub_epi32(ahead, one);
-            let beyond = _mm256_cvtepi32_ps(beyond_i);
+            // `beyond_i` as a float, converted from the pixel's square (+0 where no jump, as
+            // from 0): the conversion starts before the select, one step sooner.
+            let beyond = pick(jump, _mm256_cvtepi32_ps(_mm256_sub_epi32(pixel, one)), _mm256_setzero_ps());
             let [next_x, next_y] = self.next;
             let [delta_x, delta_y] = self.delta;
             let jump_x = pick(jump, _mm256_add_ps(next_x, _mm256_mul_ps(beyond, delta_x)), next_x);
@@ -324,13 +338,10 @@ mod x86 {
             let before = _mm256_cmp_ps::<_CMP_LT_OQ>(end, other_next);
             let counted =
                 _mm256_and_ps(_mm256_cmp_ps::<_CMP_GE_OQ>(end, other_next), _mm256_cmp_ps::<_CMP_LT_OQ>(x, beyond));
-            // `floor_small` of the counted lanes' `x` (0 elsewhere).
-            let x = _mm256_and_ps(counted, x);
-            let two_23 = _mm256_set1_ps(8_388_608.0);
-            let nearest = _mm256_sub_ps(_mm256_add_ps(x, two_23), two_23);
-            let down =
-                _mm256_sub_ps(nearest, _mm256_and_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(nearest, x), _mm256_set1_ps(1.0)));
-            let floor = _mm256_sub_epi32(_mm256_castps_si256(_mm256_add_ps(down, two_23)), _mm256_castps_si256(two_23));
+            // `floor_small` of the counted lanes' `x`, which lies in [0, 255) (the others' is
+            // not used): a floor is exact, so AVX's rounding toward −∞ gives the same whole
+            // number in 2 operations instead of 7, on the chain from pixel to pixel.
+            let floor = _mm256_cvttps_epi32(_mm256_round_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(x));
             let crossed =
                 pick_i(before, _mm256_setzero_si256(), pick_i(counted, _mm256_add_epi32(floor, one), beyond_i));
             let some = _mm256_castsi256_ps(_mm256_cmpgt_epi32(crossed, _mm256_setzero_si256()));
@@ -620,8 +631,7 @@ mod tests {
         // set one, along random directions (one in five along an axis) from random points
         // of their pixels, some of them far along their rays.
         let mut rng = SimRng::seed_from_u64(8);
-        let mut clear: Vec<u8> = (0..10_000).map(|_| rng.random_range(0..10)).collect();
-        clear.extend([0; 3]);
+        let clear: Vec<u8> = (0..10_000).map(|_| rng.random_range(0..10)).collect();
         for _ in 0..20_000 {
             let mut walks = Walks::<8>::idle();
             for l in 0..8 {
@@ -660,14 +670,13 @@ mod tests {
         // directions (one in five along an axis).
         let mut rng = SimRng::seed_from_u64(12);
         let cols: i32 = 100;
-        let mut clear: Vec<u8> = (0..cols * cols)
+        let clear: Vec<u8> = (0..cols * cols)
             .map(|p| {
                 let (c, r) = (p % cols, p / cols);
                 let edge = c.min(r).min(cols - 1 - c).min(cols - 1 - r) as u8;
                 rng.random_range(0..10).min(edge)
             })
             .collect();
-        clear.extend([0; 3]);
         let reference: Walker =
             |clear, s, live, d, range, hits| walk_in_lanes::<8>(Walks::turn, clear, s, live, d, range, hits);
         for _ in 0..4_000 {
