@@ -53,11 +53,12 @@ const BLOCK: usize = 48;
 pub(crate) const PADDED_BLOCK: usize = BLOCK + 8;
 
 /// Where the walks of a block's rays start, an array over the rays each: where in
-/// [`Pixels::ahead`] the ray's pixel and quadrant are (4 · the pixel's row-major index + the
-/// quadrant), the distance along the ray to the next boundary between columns and between rows
+/// [`Pixels::ahead`] the ray's pixel and quadrant are (the start of the quadrant's plane plus
+/// the pixel's row-major index), the distance along the ray to the next boundary between columns and between rows
 /// (mm), the distance between boundaries per axis (mm, ∞ along an axis the ray does not
 /// cross), the boundaries per mm along the ray per axis (their inverse, for counting
-/// crossings), and the index step across them (in [`Pixels::ahead`], 4 bytes a pixel).
+/// crossings), and the index step across them (in a plane of [`Pixels::ahead`], a byte a
+/// pixel).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Starts {
     pub(crate) at: [i32; PADDED_BLOCK],
@@ -72,7 +73,8 @@ pub(crate) struct Starts {
 /// than the least of its three neighbours' toward the quadrant (a neighbour off the bitmap
 /// counts as set).
 fn squares_ahead(set: &[bool], cols: usize, rows: usize) -> Vec<u8> {
-    let mut ahead = vec![0u8; 4 * cols * rows];
+    let pixels = cols * rows;
+    let mut ahead = vec![0u8; 4 * pixels];
     // The squares of the row done last (the neighbours toward the quadrant) and of this one,
     // in the order the columns are done, from index 1: index 0 is off the bitmap, 0.
     let (mut done, mut row) = (vec![0u8; cols + 1], vec![0u8; cols + 1]);
@@ -81,11 +83,12 @@ fn squares_ahead(set: &[bool], cols: usize, rows: usize) -> Vec<u8> {
         done.fill(0);
         for i in 0..rows {
             let r = if toward_down { i } else { rows - 1 - i };
-            let cells = ahead[4 * r * cols..4 * (r + 1) * cols].chunks_exact_mut(4).zip(&set[r * cols..(r + 1) * cols]);
-            let mut square = |j: usize, (cell, &set): (&mut [u8], &bool)| {
+            let plane = &mut ahead[quadrant * pixels..][..pixels];
+            let cells = plane[r * cols..(r + 1) * cols].iter_mut().zip(&set[r * cols..(r + 1) * cols]);
+            let mut square = |j: usize, (cell, &set): (&mut u8, &bool)| {
                 let side = if set { 0 } else { row[j].min(done[j]).min(done[j + 1]).saturating_add(1) };
                 row[j + 1] = side;
-                cell[quadrant] = side;
+                *cell = side;
             };
             if toward_left {
                 cells.enumerate().for_each(|(j, c)| square(j, c));
@@ -272,10 +275,12 @@ pub struct Pixels {
     /// Row-major: 0 for a set pixel; otherwise the Chebyshev distance, in pixels, to the
     /// nearest set one (at most 255): every pixel nearer than that is free.
     clear: Vec<u8>,
-    /// Row-major, 4 bytes a pixel, one per quadrant (+x +y, −x +y, +x −y, −x −y: bit 0 of
-    /// the quadrant toward −x, bit 1 toward −y): 0 for a set pixel; otherwise the side, in
-    /// pixels, of the largest square of free pixels with this pixel at its corner that
-    /// extends toward the quadrant (at most 255).
+    /// A plane per quadrant (+x +y, −x +y, +x −y, −x −y: bit 0 of the quadrant toward −x,
+    /// bit 1 toward −y), one after another, each row-major, a byte a pixel: 0 for a set
+    /// pixel; otherwise the side, in pixels, of the largest square of free pixels with this
+    /// pixel at its corner that extends toward the quadrant (at most 255). A walk reads only
+    /// its ray's quadrant, so a cache line holds 64 pixels of a row of its path, not 16
+    /// (`chaos` 0.97x the CPU time of 4 bytes a pixel on an AMD EPYC).
     ahead: Vec<u8>,
 }
 
@@ -392,7 +397,7 @@ impl Pixels {
         (dx, dy): (&[f32; W], &[f32; W]),
         starts: &mut Starts,
     ) {
-        let cols = self.cols as i32;
+        let (cols, pixels) = (self.cols as i32, (self.cols * self.rows) as i32);
         fn chunk<T, const W: usize>(v: &mut [T; PADDED_BLOCK], k: usize) -> &mut [T] {
             &mut v[k..][..W]
         }
@@ -413,7 +418,7 @@ impl Pixels {
             // The quadrant the ray moves toward (a ray along an axis stays in its row or
             // column: either quadrant holds its path).
             let quadrant = i32::from(dx[l] < 0.0) + 2 * i32::from(dy[l] < 0.0);
-            at[l] = 4 * (row * cols + col) + quadrant;
+            at[l] = quadrant * pixels + row * cols + col;
             // 2 / |d| is ∞ along an axis the ray does not move on (its step is 0).
             (delta_x[l], delta_y[l]) = (PIXEL_MM / dx[l].abs(), PIXEL_MM / dy[l].abs());
             (per_mm_x[l], per_mm_y[l]) = (dx[l].abs() / PIXEL_MM, dy[l].abs() / PIXEL_MM);
@@ -439,7 +444,7 @@ impl Pixels {
                     0
                 }
             };
-            (step_x[l], step_y[l]) = (4 * sign(dx[l]), 4 * sign(dy[l]) * cols);
+            (step_x[l], step_y[l]) = (sign(dx[l]), sign(dy[l]) * cols);
         }
     }
 
@@ -734,7 +739,11 @@ mod tests {
                 })
             };
             let want = (0..=30).take_while(|&k| free(k)).last().unwrap_or(0);
-            assert_eq!(i64::from(ahead[4 * (r * cols + c) + quadrant]), want, "pixel ({c}, {r}), quadrant {quadrant}");
+            assert_eq!(
+                i64::from(ahead[quadrant * cols * rows + r * cols + c]),
+                want,
+                "pixel ({c}, {r}), quadrant {quadrant}"
+            );
         }
     }
 
