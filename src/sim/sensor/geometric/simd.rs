@@ -292,8 +292,8 @@ mod x86 {
         /// (a select for each of its branches), and the 8 pixels read by 8 loads of a byte,
         /// their indices clamped to the pixels (a lane whose walk ended may have left them: its
         /// state is spent). The loads, not a gather: one turn waits on the pixels of the last,
-        /// and on an AMD EPYC (Zen 3) the 8 loads, packed into one register and widened, reach
-        /// the next turn sooner than a gather does (`chaos` 0.94x the CPU time). Returns
+        /// and on an AMD EPYC (Zen 3) the 8 loads, packed into one register and widened, with
+        /// the shorter floor below, bring `chaos` to 0.92x the CPU time of the gather. Returns
         /// the lanes (bits) whose pixel was set, those whose walk ended, and each lane's
         /// `entered` and `across_x` from before the turn (a hit's).
         #[target_feature(enable = "avx2")]
