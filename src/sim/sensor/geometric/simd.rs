@@ -462,6 +462,9 @@ mod x86 {
             *ray = _mm256_blendv_epi8(*ray, _mm256_add_epi32(_mm256_set1_epi32(next as i32), spread), m);
             _mm256_movemask_ps(m_f) as u32
         };
+        // Each lane's ray, the lanes walking one (bits), the next ray to start; the lanes
+        // whose walk ended at the last turn (all, before the first), those that ended on a
+        // set pixel, and every lane's entry into the pixel it read then.
         let (mut ray, mut active, mut next) = (zero_i, 0u32, 0usize);
         let (mut ends, mut hits, mut entered, mut across_x) = (0xff_u32, 0u32, zero, zero);
         // The hits so far, a ray each: its index, where it entered its set pixel (mm along
