@@ -54,11 +54,11 @@ pub(crate) const PADDED_BLOCK: usize = BLOCK + 8;
 
 /// Where the walks of a block's rays start, an array over the rays each: where in
 /// [`Pixels::ahead`] the ray's pixel and quadrant are (the start of the quadrant's plane plus
-/// the pixel's row-major index), the distance along the ray to the next boundary between columns and between rows
-/// (mm), the distance between boundaries per axis (mm, ∞ along an axis the ray does not
-/// cross), the boundaries per mm along the ray per axis (their inverse, for counting
-/// crossings), and the index step across them (in a plane of [`Pixels::ahead`], a byte a
-/// pixel).
+/// the pixel's row-major index), the distance along the ray to the next boundary between
+/// columns and between rows (mm), the distance between boundaries per axis (mm, ∞ along an
+/// axis the ray does not cross), the boundaries per mm along the ray per axis (their inverse,
+/// for counting crossings), and the index step across them (in a plane of [`Pixels::ahead`],
+/// a byte a pixel).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Starts {
     pub(crate) at: [i32; PADDED_BLOCK],
@@ -81,9 +81,9 @@ fn squares_ahead(set: &[bool], cols: usize, rows: usize) -> Vec<u8> {
     for quadrant in 0..4 {
         let (toward_left, toward_down) = (quadrant & 1 != 0, quadrant & 2 != 0);
         done.fill(0);
+        let plane = &mut ahead[quadrant * pixels..][..pixels];
         for i in 0..rows {
             let r = if toward_down { i } else { rows - 1 - i };
-            let plane = &mut ahead[quadrant * pixels..][..pixels];
             let cells = plane[r * cols..(r + 1) * cols].iter_mut().zip(&set[r * cols..(r + 1) * cols]);
             let mut square = |j: usize, (cell, &set): (&mut u8, &bool)| {
                 let side = if set { 0 } else { row[j].min(done[j]).min(done[j + 1]).saturating_add(1) };

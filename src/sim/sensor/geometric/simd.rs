@@ -290,7 +290,7 @@ mod x86 {
         /// One turn of every lane through `squares` (a bitmap's free squares ahead): the
         /// tests' `Walks::turn`, with the same IEEE operations in the same order on each lane
         /// (a select for each of its branches), and the 8 pixels read by 8 loads of a byte,
-        /// their indices clamped to the pixels (a lane whose walk ended may have left them: its
+        /// their indices clamped to `squares` (a lane whose walk ended may have left it: its
         /// state is spent). The loads, not a gather: one turn waits on the pixels of the last,
         /// and on an AMD EPYC (Zen 3) the 8 loads, packed into one register and widened, with
         /// the shorter floor below, bring `chaos` to 0.92x the CPU time of the gather. Returns
