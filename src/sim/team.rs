@@ -153,10 +153,11 @@ impl Grid {
 
     /// The robots after the one at `pos` of the grid's order (cell by cell, in robot order
     /// within a cell: `items`), whose centre is `p`, in the cells that a square of half side
-    /// `within_mm` about `p` meets, to `visit`, in that order: the rows of the square from
-    /// its own row on, the rest of its own row's cells from its own place.
+    /// `within_mm` about `p` meets, to `visit`, in that order, a row of cells at a time: the
+    /// rows of the square from its own row on, the rest of its own row's cells from its own
+    /// place.
     #[inline]
-    fn visit_later(&self, pos: usize, p: Vector, within_mm: f32, mut visit: impl FnMut(u32)) {
+    fn visit_later(&self, pos: usize, p: Vector, within_mm: f32, mut visit: impl FnMut(&[u32])) {
         let own_row = (self.cell_of[self.items[pos] as usize] as usize) / self.cols;
         let (lo_c, _) = self.cell(p - Vector::splat(within_mm));
         let (hi_c, hi_r) = self.cell(p + Vector::splat(within_mm));
@@ -164,7 +165,7 @@ impl Grid {
         for r in own_row..=hi_r {
             let row = r * self.cols;
             let to = self.start[row + hi_c + 1] as usize;
-            self.items[from.min(to)..to].iter().for_each(|&j| visit(j));
+            visit(&self.items[from.min(to)..to]);
             if r < hi_r {
                 from = self.start[row + self.cols + lo_c] as usize;
             }
@@ -651,10 +652,16 @@ impl<'a> Team<'a> {
         pairs.clear();
         for (pos, &i) in grid.items.iter().enumerate() {
             let p = centres[i as usize];
-            grid.visit_later(pos, p, within_mm, |j| {
-                if (centres[j as usize] - p).length_squared() < within2 {
-                    pairs.push((i, j));
+            grid.visit_later(pos, p, within_mm, |row| {
+                // Every robot of the row written, the count moved on past those within: no
+                // branch on a test that goes either way.
+                let mut found = pairs.len();
+                pairs.resize(found + row.len(), (i, 0));
+                for &j in row {
+                    pairs[found].1 = j;
+                    found += usize::from((centres[j as usize] - p).length_squared() < within2);
                 }
+                pairs.truncate(found);
             });
         }
         start.resize(n + 1, 0);
